@@ -1,0 +1,259 @@
+//! From a placed grasp to a verdict: per-finger stiffness, the sums of Eqs. (61)–(62), the
+//! equilibrium residual, the symmetric eigen-decomposition and the stability rule.
+//!
+//! Eigenvalues come out ascending; each eigenvector is a unit vector over `[x, y, ζ]` whose
+//! largest-magnitude component is positive. A grasp is `stable` when its status is `ok` and
+//! `λ_min > 1e-9·max|λ|` (a zero mode, as for a disk, is not stable). The weighted matrix
+//! `D·H·D` (D = diag of the user's units) ranks poses (Sec. 9.5). Units are SI: H in N/m,
+//! N and N·m/rad. The per-point path reuses the buffers of [`Analysis`] and never allocates
+//! once they have grown to the number of fingers.
+
+use crate::contact::ContactMode;
+use crate::geometry::{Mat2, Mat3, Vec2, Vec3};
+use crate::model::{Grasp, Stiffness};
+use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
+use crate::status::Status;
+
+/// Relative zero-mode threshold of the stability rule.
+pub const ZERO_MODE: f64 = 1e-9;
+
+/// Eigenvalues (ascending) and unit eigenvectors (columns, sign rule applied).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Eigen {
+    /// λ₁ ≤ λ₂ ≤ λ₃.
+    pub values: Vec3,
+    /// Column k is the eigenvector of `values[k]`.
+    pub vectors: Mat3,
+}
+
+impl Eigen {
+    /// Eigenvector k.
+    pub fn vector(&self, k: usize) -> Vec3 {
+        self.vectors.column(k).into_owned()
+    }
+}
+
+/// Flips `v` so that its largest-magnitude component (the first, on a tie) is positive.
+#[inline]
+pub fn sign_rule(v: Vec3) -> Vec3 {
+    let mut k = 0;
+    for i in 1..3 {
+        if v[i].abs() > v[k].abs() {
+            k = i;
+        }
+    }
+    if v[k] < 0.0 {
+        -v
+    } else {
+        v
+    }
+}
+
+/// The symmetric eigen-decomposition of a 3×3 matrix, sorted ascending.
+pub fn eigen_sym(h: &Mat3) -> Eigen {
+    let e = nalgebra::SymmetricEigen::new(*h);
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
+    let mut values = Vec3::zeros();
+    let mut vectors = Mat3::zeros();
+    for (k, &i) in idx.iter().enumerate() {
+        values[k] = e.eigenvalues[i];
+        let v = sign_rule(e.eigenvectors.column(i).normalize());
+        vectors.set_column(k, &v);
+    }
+    Eigen { values, vectors }
+}
+
+/// The smallest eigenvalue of the symmetric matrix `D·H·D`, `D = diag(scale)`.
+pub fn weighted_lambda_min(h: &Mat3, scale: &Vec3) -> f64 {
+    let d = Mat3::from_diagonal(scale);
+    let w = d * h * d;
+    nalgebra::SymmetricEigen::new(w).eigenvalues.min()
+}
+
+/// The stability rule of SCENARIO.md.
+pub fn is_stable(status: Status, values: &Vec3) -> bool {
+    status == Status::Ok && values[0] > ZERO_MODE * values.amax()
+}
+
+/// A plain-words name of a displacement direction, e.g. "mainly y translation".
+pub fn mode_name(v: &Vec3) -> String {
+    const AXES: [&str; 3] = ["x translation", "y translation", "rotation"];
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| v[b].abs().total_cmp(&v[a].abs()));
+    let (first, second) = (order[0], order[1]);
+    let share = v[first] * v[first] / v.norm_squared();
+    if share >= 1.0 - 1e-12 {
+        format!("pure {}", AXES[first])
+    } else if share >= 0.5 {
+        format!("mainly {}", AXES[first])
+    } else {
+        format!("mixed {} and {}", AXES[first], AXES[second])
+    }
+}
+
+/// The result for one finger, as reported.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerOutcome {
+    /// The analytic stiffness and its checks.
+    pub stiffness: FingerStiffness,
+    /// The contact force on the finger, Σb.
+    pub force: Vec2,
+    /// The joint stiffness S that was used (given, or by design from Eqs. 35/49).
+    pub joint_stiffness: Mat2,
+    /// The contact mode.
+    pub mode: ContactMode,
+}
+
+/// Everything computed for one grasp.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// `ok` or the first failed check.
+    pub status: Status,
+    /// The wrench G of Eq. (61) (zero in equilibrium).
+    pub g: Vec3,
+    /// The stiffness H of Eq. (62), where it means something.
+    pub h: Option<Mat3>,
+    /// Eigen-decomposition of H.
+    pub eigen: Option<Eigen>,
+    /// Smallest eigenvalue of D·H·D.
+    pub weighted_lambda_min: Option<f64>,
+    /// `max |G_k|`.
+    pub residual: f64,
+    /// The stability verdict.
+    pub stable: bool,
+    /// The optimal value of the force assignment, when forces were assigned.
+    pub force_objective: Option<f64>,
+    /// Per-finger results, in scenario order.
+    pub fingers: Vec<FingerOutcome>,
+}
+
+impl Default for Analysis {
+    fn default() -> Self {
+        Analysis {
+            status: Status::Ok,
+            g: Vec3::zeros(),
+            h: None,
+            eigen: None,
+            weighted_lambda_min: None,
+            residual: f64::NAN,
+            stable: false,
+            force_objective: None,
+            fingers: Vec::new(),
+        }
+    }
+}
+
+impl Analysis {
+    /// Resets to an empty result with status `status` (buffers are kept).
+    pub fn reset(&mut self, status: Status) {
+        self.status = status;
+        self.g = Vec3::zeros();
+        self.h = None;
+        self.eigen = None;
+        self.weighted_lambda_min = None;
+        self.residual = f64::NAN;
+        self.stable = false;
+        self.force_objective = None;
+        self.fingers.clear();
+    }
+
+    /// The smallest eigenvalue, if H is defined.
+    pub fn lambda_min(&self) -> Option<f64> {
+        self.eigen.map(|e| e.values[0])
+    }
+}
+
+/// The equilibrium tolerance `1e-9·max(1, Σ|f_i| + m|g|)` of SCENARIO.md.
+pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
+    let total: f64 = grasp.fingers.iter().map(|f| f.force.norm()).sum::<f64>() + grasp.object.weight().norm();
+    1e-9 * total.max(1.0)
+}
+
+/// Analyses a grasp whose forces are set, writing into `out` (whose status may already
+/// carry a force-assignment outcome such as `infeasible`, which is kept).
+pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
+    let object = grasp.object.pose;
+    let mut status = out.status;
+    out.fingers.clear();
+    let mut g = Vec3::zeros();
+    let mut h = Some(Mat3::zeros());
+    for finger in &grasp.fingers {
+        let contact = finger.contact_frame(&object);
+        let Ok(base) = finger.base_pose(&contact) else {
+            out.reset(Status::InvalidInput);
+            return;
+        };
+        let mut state = finger.state(contact, &base, Mat2::identity(), finger.force);
+        let joint = match finger.stiffness {
+            Stiffness::Joint(s) => s,
+            Stiffness::AtContact(sp) => match crate::design::joint_stiffness_for(&state, sp) {
+                Some(s) => s,
+                None => {
+                    out.reset(Status::Singular);
+                    return;
+                }
+            },
+        };
+        state.stiffness = joint;
+        let fs = finger_stiffness(&state, &object);
+        status = status.worst(fs.status);
+        g += fs.g;
+        h = match (h, fs.h) {
+            (Some(a), Some(b)) => Some(a + b),
+            _ => None,
+        };
+        out.fingers.push(FingerOutcome { stiffness: fs, force: finger.force, joint_stiffness: joint, mode: finger.contact.mode });
+    }
+    let (gg, hg) = gravity(&object, grasp.object.com_b(), grasp.object.weight());
+    g += gg;
+    let residual = g.amax();
+    if residual > equilibrium_tolerance(grasp) {
+        status = status.worst(Status::NotInEquilibrium);
+    }
+    out.g = g;
+    out.residual = residual;
+    out.status = status;
+    out.h = if status.has_stiffness() { h.map(|h| h + hg) } else { None };
+    out.eigen = out.h.as_ref().map(eigen_sym);
+    out.weighted_lambda_min = out.h.as_ref().map(|h| weighted_lambda_min(h, scale));
+    out.stable = out.eigen.is_some_and(|e| is_stable(status, &e.values));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sign_rule_makes_largest_positive() {
+        assert_eq!(sign_rule(Vec3::new(0.1, -0.9, 0.2)), Vec3::new(-0.1, 0.9, -0.2));
+        assert_eq!(sign_rule(Vec3::new(0.0, 1.0, 0.0)), Vec3::new(0.0, 1.0, 0.0));
+    }
+
+    #[test]
+    fn eigen_sorted_and_unit() {
+        let h = Mat3::new(2.0, 0.5, 0.0, 0.5, -1.0, 0.3, 0.0, 0.3, 4.0);
+        let e = eigen_sym(&h);
+        assert!(e.values[0] <= e.values[1] && e.values[1] <= e.values[2]);
+        for k in 0..3 {
+            let v = e.vector(k);
+            assert!((v.norm() - 1.0).abs() < 1e-14);
+            assert!(((h * v) - e.values[k] * v).amax() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn zero_mode_is_not_stable() {
+        assert!(!is_stable(Status::Ok, &Vec3::new(1e-12, 1.0, 2.0)));
+        assert!(is_stable(Status::Ok, &Vec3::new(1e-6, 1.0, 2.0)));
+        assert!(!is_stable(Status::NotInEquilibrium, &Vec3::new(1.0, 1.0, 2.0)));
+    }
+
+    #[test]
+    fn mode_names() {
+        assert_eq!(mode_name(&Vec3::new(0.0, 1.0, 0.0)), "pure y translation");
+        assert_eq!(mode_name(&Vec3::new(0.9999, 0.0, 0.0012)), "mainly x translation");
+        assert_eq!(mode_name(&Vec3::new(0.6, 0.0, 0.8)), "mainly rotation");
+        assert_eq!(mode_name(&Vec3::new(0.6, 0.56, 0.57)), "mixed x translation and rotation");
+    }
+}

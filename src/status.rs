@@ -1,0 +1,93 @@
+//! The status of one grid point: `ok` or the first check it failed.
+//!
+//! A physical outcome is data, not an error: an unstable, infeasible or singular grasp is
+//! reported with its status, and one bad point never aborts a sweep. The order of the
+//! variants is the precedence of SCENARIO.md (the first failed check, over all fingers, wins);
+//! `invalid_input` and `solver_failed` are this implementation's additions.
+
+use serde::Serialize;
+
+/// Outcome of the checks of one grasp, in precedence order (`Ok` last).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// A swept value broke a rule of the scenario format at this point (a non-finite
+    /// expression, a stiffness that is not positive definite, a fixed base that misses its
+    /// contact, …). Rules that fail everywhere are scenario errors instead.
+    InvalidInput,
+    /// Force assignment found no forces that satisfy the constraints.
+    Infeasible,
+    /// The force-assignment solver failed numerically.
+    SolverFailed,
+    /// A finger Jacobian is not invertible (σ_min/σ_max < 1e-12).
+    Singular,
+    /// κo + κf ≤ 0 at a contact.
+    InvalidCurvature,
+    /// A sliding finger fails Eq. (28): U_αα ≤ 0.
+    FingerUnstable,
+    /// A sliding contact force has a tangential part (U_α ≠ 0).
+    ForceNotNormal,
+    /// A rolling contact force is outside its friction cone (or pulls).
+    OutsideFrictionCone,
+    /// The wrench G of Eq. (61) is not zero.
+    NotInEquilibrium,
+    /// Every check passed.
+    Ok,
+}
+
+impl Status {
+    /// All statuses, in precedence order.
+    pub const ALL: [Status; 10] = [
+        Status::InvalidInput,
+        Status::Infeasible,
+        Status::SolverFailed,
+        Status::Singular,
+        Status::InvalidCurvature,
+        Status::FingerUnstable,
+        Status::ForceNotNormal,
+        Status::OutsideFrictionCone,
+        Status::NotInEquilibrium,
+        Status::Ok,
+    ];
+
+    /// The name written to CSV and JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::InvalidInput => "invalid_input",
+            Status::Infeasible => "infeasible",
+            Status::SolverFailed => "solver_failed",
+            Status::Singular => "singular",
+            Status::InvalidCurvature => "invalid_curvature",
+            Status::FingerUnstable => "finger_unstable",
+            Status::ForceNotNormal => "force_not_normal",
+            Status::OutsideFrictionCone => "outside_friction_cone",
+            Status::NotInEquilibrium => "not_in_equilibrium",
+            Status::Ok => "ok",
+        }
+    }
+
+    /// The more severe of two statuses (the one that comes first in the order).
+    #[inline]
+    pub fn worst(self, other: Status) -> Status {
+        self.min(other)
+    }
+
+    /// Whether H and the values derived from it mean anything at this status.
+    pub fn has_stiffness(self) -> bool {
+        !matches!(
+            self,
+            Status::InvalidInput
+                | Status::Infeasible
+                | Status::SolverFailed
+                | Status::Singular
+                | Status::InvalidCurvature
+                | Status::ForceNotNormal
+        )
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
