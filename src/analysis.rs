@@ -180,11 +180,11 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     let mut h = Some(Mat3::zeros());
     for finger in &grasp.fingers {
         let contact = finger.contact_frame(&object);
-        let Ok(base) = finger.base_pose(&contact) else {
+        let Ok((_, kin)) = finger.place(&contact) else {
             out.reset(Status::InvalidInput);
             return;
         };
-        let mut state = finger.state(contact, &base, Mat2::identity(), finger.force);
+        let mut state = finger.state(contact, kin, Mat2::identity(), finger.force);
         let joint = match finger.stiffness {
             Stiffness::Joint(s) => s,
             Stiffness::AtContact(sp) => match crate::design::joint_stiffness_for(&state, sp) {

@@ -58,8 +58,8 @@ impl ContactFrame {
     /// The contact of a point `point_o` with outward normal angle `normal_o`, both given in
     /// the object frame `object` (`^bA_Lo = ^bA_o ^oA_Lo`, Eq. 9 at ε = 0).
     pub fn on_object(object: &Pose, point_o: Vec2, normal_o: f64, kappa_o: f64, kappa_f: f64) -> Self {
-        let theta = object.theta + normal_o;
-        ContactFrame { p: object.apply(point_o), n: unit(theta), theta, kappa_o, kappa_f }
+        let theta = object.theta() + normal_o;
+        ContactFrame { p: object.apply(point_o), n: object.apply_dir(unit(normal_o)), theta, kappa_o, kappa_f }
     }
 
     /// Tangent `t = Ω n` of the object surface (`u2` of Σlo).
@@ -83,7 +83,7 @@ impl ContactFrame {
     /// The finger's contact frame Σlf (Eq. 12: `^bA_Lf = ^bA_Lo A_rot(π)`).
     #[inline]
     pub fn finger_frame(&self) -> Pose {
-        Pose { p: self.p, theta: self.theta + PI }
+        Pose::with_axis(self.p, self.theta + PI, -self.n)
     }
 
     /// `κo + κf > 0`: the surfaces touch at a single point (Sec. 3.3).

@@ -96,7 +96,9 @@ fn newton2(mut r: impl FnMut(Vec2) -> Vec2, scale: f64) -> Option<Vec2> {
         q -= step;
         let size = step.norm();
         if size <= 1e-15 * (1.0 + q.norm()) * scale.max(1.0) || (size >= last_step && size < 1e-13) {
-            return Some(q);
+            // One more step polishes the last bits; keep it only if it does not worsen r.
+            let polished = q - jac.try_inverse()? * r(q);
+            return Some(if r(polished).norm() <= r(q).norm() { polished } else { q });
         }
         last_step = size;
     }
@@ -230,7 +232,7 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
             stiffness: joint_stiffness[i],
             tau,
             mode: finger.contact.mode,
-            d_alpha: 1e-3 * scale,
+            d_alpha: 1e-4 * scale,
         });
     }
     let weight = grasp.object.weight();
@@ -247,39 +249,75 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
         Ok(u - weight.dot(&dp))
     };
 
-    let base_step = 1e-3 * ell;
-    let steps = Vec3::new(base_step, base_step, base_step / rho);
-    let at = |k: usize, sk: f64, l: usize, sl: f64, scale: f64| {
-        let mut e = Vec3::zeros();
-        e[k] += sk * steps[k] * scale;
-        e[l] += sl * steps[l] * scale;
-        e
-    };
-    let mut g = Vec3::zeros();
-    let mut h = Mat3::zeros();
-    let mut gs = [Vec3::zeros(); 2];
-    let mut hs = [Mat3::zeros(); 2];
-    for (level, scale) in [1.0, 0.5].into_iter().enumerate() {
+    // Central differences at steps h_k = h_0/2^k, extrapolated per entry by a Richardson
+    // (Neville) tableau; each entry keeps the estimate with the smallest error estimate
+    // (Ridders' method). A step whose energy cannot be evaluated (a contact constraint that
+    // does not converge that far from the initial grasp) starts the tableau lower.
+    const LEVELS: usize = 9;
+    let central = |base_step: f64| -> Result<[f64; 9], ExactError> {
+        let steps = Vec3::new(base_step, base_step, base_step / rho);
+        let at = |k: usize, sk: f64, l: usize, sl: f64| {
+            let mut e = Vec3::zeros();
+            e[k] += sk * steps[k];
+            e[l] += sl * steps[l];
+            e
+        };
+        let mut d = [0.0; 9]; // G_x, G_y, G_ζ, H_xx, H_yy, H_ζζ, H_xy, H_xζ, H_yζ
         for k in 0..3 {
-            let hk = steps[k] * scale;
-            let up = energy(&at(k, 1.0, k, 0.0, scale))?;
-            let um = energy(&at(k, -1.0, k, 0.0, scale))?;
-            gs[level][k] = (up - um) / (2.0 * hk);
-            hs[level][(k, k)] = (up + um) / (hk * hk); // U(0) = 0
-            for l in (k + 1)..3 {
-                let hl = steps[l] * scale;
-                let pp = energy(&at(k, 1.0, l, 1.0, scale))?;
-                let pm = energy(&at(k, 1.0, l, -1.0, scale))?;
-                let mp = energy(&at(k, -1.0, l, 1.0, scale))?;
-                let mm = energy(&at(k, -1.0, l, -1.0, scale))?;
-                let v = (pp - pm - mp + mm) / (4.0 * hk * hl);
-                hs[level][(k, l)] = v;
-                hs[level][(l, k)] = v;
+            let up = energy(&at(k, 1.0, k, 0.0))?;
+            let um = energy(&at(k, -1.0, k, 0.0))?;
+            d[k] = (up - um) / (2.0 * steps[k]);
+            d[3 + k] = (up + um) / (steps[k] * steps[k]); // U(0) = 0
+        }
+        for (slot, (k, l)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+            let pp = energy(&at(k, 1.0, l, 1.0))?;
+            let pm = energy(&at(k, 1.0, l, -1.0))?;
+            let mp = energy(&at(k, -1.0, l, 1.0))?;
+            let mm = energy(&at(k, -1.0, l, -1.0))?;
+            d[6 + slot] = (pp - pm - mp + mm) / (4.0 * steps[k] * steps[l]);
+        }
+        Ok(d)
+    };
+    let h0 = 2e-2 * ell;
+    let mut best = [f64::NAN; 9];
+    let mut best_err = [f64::INFINITY; 9];
+    let mut prev: Option<Vec<[f64; 9]>> = None; // previous row of the tableau
+    let mut last_error = None;
+    for level in 0..LEVELS {
+        let d0 = match central(h0 / 2f64.powi(level as i32)) {
+            Ok(d) => d,
+            Err(e) => {
+                if prev.is_some() {
+                    return Err(e); // smaller steps failing after larger ones worked: give up
+                }
+                last_error = Some(e);
+                continue;
+            }
+        };
+        let mut row = vec![d0];
+        if let Some(p) = &prev {
+            let mut factor = 4.0;
+            for j in 1..=p.len() {
+                let mut t = [0.0; 9];
+                for q in 0..9 {
+                    t[q] = (factor * row[j - 1][q] - p[j - 1][q]) / (factor - 1.0);
+                    let err = (t[q] - row[j - 1][q]).abs().max((t[q] - p[j - 1][q]).abs());
+                    if err < best_err[q] {
+                        best_err[q] = err;
+                        best[q] = t[q];
+                    }
+                }
+                row.push(t);
+                factor *= 4.0;
             }
         }
+        prev = Some(row);
     }
-    g += (4.0 * gs[1] - gs[0]) / 3.0;
-    h += (4.0 * hs[1] - hs[0]) / 3.0;
+    if best.iter().any(|v| v.is_nan()) {
+        return Err(last_error.unwrap_or(ExactError::NoConvergence { finger: 0, eps: [0.0; 3] }));
+    }
+    let g = Vec3::new(best[0], best[1], best[2]);
+    let h = Mat3::new(best[3], best[6], best[7], best[6], best[4], best[8], best[7], best[8], best[5]);
     Ok((g, h))
 }
 

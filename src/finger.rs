@@ -109,14 +109,28 @@ impl Chain {
     }
 
     /// The base pose with orientation `base_angle` that puts the fingertip-circle centre at
-    /// `p_kf` (CONVENTIONS §2: the base position is derived from the contact).
-    pub fn base_for(&self, base_angle: f64, p_kf: Vec2) -> Pose {
+    /// `p_kf` (CONVENTIONS §2: the base position is derived from the contact), and the chain's
+    /// kinematics there.
+    pub fn place(&self, base_angle: f64, p_kf: Vec2) -> (Pose, Kinematics) {
         let at_origin = self.forward(&Pose::rot(base_angle), self.q());
-        Pose { p: p_kf - at_origin.p_kf, theta: base_angle }
+        let shift = p_kf - at_origin.p_kf;
+        (Pose::rot(base_angle).moved_to(shift), at_origin.translated(shift))
+    }
+
+    /// The base pose of [`Chain::place`] alone.
+    pub fn base_for(&self, base_angle: f64, p_kf: Vec2) -> Pose {
+        self.place(base_angle, p_kf).0
     }
 }
 
 impl Kinematics {
+    /// The same chain moved by `shift`.
+    #[inline]
+    pub fn translated(&self, shift: Vec2) -> Kinematics {
+        let mv = |f: &Pose| f.moved_to(f.p + shift);
+        Kinematics { kinds: self.kinds, frames: [mv(&self.frames[0]), mv(&self.frames[1])], last: mv(&self.last), p_kf: self.p_kf + shift }
+    }
+
     /// `J_X = ∂p_X/∂q` for a point X fixed to the last link (Eqs. 25, 47, 131–132): a revolute
     /// column is `Ω (p_X − o_j)`, a prismatic column the joint's axis.
     #[inline]

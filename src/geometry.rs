@@ -57,72 +57,111 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// A frame in SE(2): origin `p` and orientation `theta` relative to a parent frame.
+/// A frame in SE(2): origin `p` and orientation `theta` relative to a parent frame. The
+/// cosine and sine of `theta` are kept with it, so composing poses costs no trigonometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
     /// Origin of the frame in the parent frame.
     pub p: Vec2,
-    /// Orientation of the frame in the parent frame (rad).
-    pub theta: f64,
+    theta: f64,
+    c: f64,
+    s: f64,
 }
 
 impl Pose {
     /// The identity pose.
-    pub const IDENTITY: Pose = Pose { p: Vec2::new(0.0, 0.0), theta: 0.0 };
+    pub const IDENTITY: Pose = Pose { p: Vec2::new(0.0, 0.0), theta: 0.0, c: 1.0, s: 0.0 };
 
     /// A pose from its parts.
     #[inline]
     pub fn new(x: f64, y: f64, theta: f64) -> Self {
-        Pose { p: Vec2::new(x, y), theta }
+        Pose::at(Vec2::new(x, y), theta)
+    }
+
+    /// A pose at `p` with orientation `theta`.
+    #[inline]
+    pub fn at(p: Vec2, theta: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        Pose { p, theta, c, s }
+    }
+
+    /// A pose whose x axis `(cos θ, sin θ)` is already known (unit length, consistent with θ).
+    #[inline]
+    pub fn with_axis(p: Vec2, theta: f64, x_axis: Vec2) -> Self {
+        Pose { p, theta, c: x_axis.x, s: x_axis.y }
     }
 
     /// `A_trans(v)` of Eq. (8).
     #[inline]
     pub fn trans(v: Vec2) -> Self {
-        Pose { p: v, theta: 0.0 }
+        Pose { p: v, ..Pose::IDENTITY }
     }
 
     /// `A_rot(t)` of Eq. (8).
     #[inline]
     pub fn rot(t: f64) -> Self {
-        Pose { p: Vec2::zeros(), theta: t }
+        Pose::at(Vec2::zeros(), t)
+    }
+
+    /// The same orientation at another origin.
+    #[inline]
+    pub fn moved_to(&self, p: Vec2) -> Self {
+        Pose { p, ..*self }
+    }
+
+    /// Orientation in the parent frame (rad).
+    #[inline]
+    pub fn theta(&self) -> f64 {
+        self.theta
     }
 
     /// The rotation block `R` of this pose.
     #[inline]
     pub fn rotation(&self) -> Mat2 {
-        rot(self.theta)
+        Mat2::new(self.c, -self.s, self.s, self.c)
     }
 
     /// `self · other` (this frame's child `other` expressed in this frame's parent).
     #[inline]
     pub fn compose(&self, other: &Pose) -> Pose {
-        Pose { p: self.p + self.rotation() * other.p, theta: self.theta + other.theta }
+        Pose {
+            p: self.apply(other.p),
+            theta: self.theta + other.theta,
+            c: self.c * other.c - self.s * other.s,
+            s: self.s * other.c + self.c * other.s,
+        }
     }
 
     /// The inverse transformation.
     #[inline]
     pub fn inverse(&self) -> Pose {
-        let rt = self.rotation().transpose();
-        Pose { p: -(rt * self.p), theta: -self.theta }
+        let (c, s) = (self.c, -self.s);
+        let p = -Vec2::new(c * self.p.x - s * self.p.y, s * self.p.x + c * self.p.y);
+        Pose { p, theta: -self.theta, c, s }
     }
 
     /// Maps a point given in this frame to the parent frame.
     #[inline]
     pub fn apply(&self, v: Vec2) -> Vec2 {
-        self.p + self.rotation() * v
+        self.p + self.apply_dir(v)
     }
 
     /// Maps a direction given in this frame to the parent frame.
     #[inline]
     pub fn apply_dir(&self, v: Vec2) -> Vec2 {
-        self.rotation() * v
+        Vec2::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y)
+    }
+
+    /// Maps a direction given in the parent frame into this frame (`Rᵀ v`).
+    #[inline]
+    pub fn unapply_dir(&self, v: Vec2) -> Vec2 {
+        Vec2::new(self.c * v.x + self.s * v.y, -self.s * v.x + self.c * v.y)
     }
 
     /// The frame's x axis (`u1`) in the parent frame.
     #[inline]
     pub fn x_axis(&self) -> Vec2 {
-        unit(self.theta)
+        Vec2::new(self.c, self.s)
     }
 }
 
@@ -142,7 +181,7 @@ pub fn arc_offset(kappa: f64, alpha: f64) -> Vec2 {
 /// The contact frame moved along its surface: `^L A_C(α)` of Eq. (12).
 #[inline]
 pub fn arc_frame(kappa: f64, alpha: f64) -> Pose {
-    Pose { p: arc_offset(kappa, alpha), theta: kappa * alpha }
+    Pose::at(arc_offset(kappa, alpha), kappa * alpha)
 }
 
 #[cfg(test)]
@@ -156,7 +195,8 @@ mod tests {
         let b = Pose::new(-1.0, 2.0, -2.1);
         let c = a.compose(&b).compose(&b.inverse());
         assert_relative_eq!(c.p, a.p, epsilon = 1e-14);
-        assert_relative_eq!(c.theta, a.theta, epsilon = 1e-14);
+        assert_relative_eq!(c.theta(), a.theta(), epsilon = 1e-14);
+        assert_relative_eq!(c.rotation(), a.rotation(), epsilon = 1e-14);
     }
 
     #[test]
@@ -177,6 +217,6 @@ mod tests {
         assert_eq!(arc_offset(0.0, 0.01), Vec2::new(0.0, 0.01));
         assert_relative_eq!(arc_offset(1e-9, 0.01), Vec2::new(0.0, 0.01), epsilon = 1e-12);
         let f = arc_frame(-50.0, 0.01);
-        assert_relative_eq!(f.theta, -0.5);
+        assert_relative_eq!(f.theta(), -0.5);
     }
 }

@@ -1,1 +1,95 @@
-fn main(){}
+//! The `graspopt` command line: parse the arguments, run the command, map the outcome to an
+//! exit code (0 done, 2 bad usage or scenario, 1 I/O or internal failure).
+
+use clap::{Parser, Subcommand, ValueEnum};
+use graspopt::commands::{self, AnalyzeOptions, CommandError, Format};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "graspopt", version, about = "Static stability of planar grasps by the potential-energy method")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Text,
+    Json,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Analyse one grasp (grid point 0): stiffness matrix, eigenvalues, verdict.
+    Analyze {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "text")]
+        format: FormatArg,
+        /// Also compute H from the exact potential energy and report the difference.
+        #[arg(long)]
+        verify: bool,
+        /// Add the derived analyses (curvature sensitivity, sliding vs rolling, prismatic equivalence).
+        #[arg(long)]
+        detail: bool,
+    },
+    /// Run every grid point of the scenario's [sweep] and write CSV.
+    Sweep {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// CSV output path (default results/<name>.csv).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run part K of N (0-based): the points with index ≡ K (mod N).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Evaluate every point but write only the best list and the summary.
+        #[arg(long = "no-csv")]
+        no_csv: bool,
+    },
+    /// Parse and validate a scenario; print nothing else on success.
+    Check {
+        /// Scenario file (TOML).
+        file: PathBuf,
+    },
+}
+
+fn run(cli: Cli) -> Result<(), CommandError> {
+    let mut stdout = std::io::stdout().lock();
+    let mut stderr = std::io::stderr();
+    match cli.command {
+        Command::Analyze { file, format, verify, detail } => {
+            let format = match format {
+                FormatArg::Text => Format::Text,
+                FormatArg::Json => Format::Json,
+            };
+            commands::analyze(&file, &AnalyzeOptions { format, verify, detail }, &mut stdout, &mut stderr)
+        }
+        Command::Sweep { file, output, threads, shard, quiet, no_csv } => {
+            let opts = commands::SweepArgs { output, threads, shard, quiet, no_csv };
+            commands::sweep(&file, &opts, &mut stdout, &mut stderr)
+        }
+        Command::Check { file } => commands::check(&file, &mut stderr),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let err = anyhow::Error::new(e);
+            eprintln!("error: {err}");
+            let code = err.downcast_ref::<CommandError>().map_or(1, CommandError::exit_code);
+            ExitCode::from(code as u8)
+        }
+    }
+}

@@ -8,7 +8,7 @@
 //! with opposite normals (CONVENTIONS §2); a fixed base is checked to do so.
 
 use crate::contact::{ContactFrame, ContactMode};
-use crate::finger::Chain;
+use crate::finger::{Chain, Kinematics};
 use crate::geometry::{wrap_angle, Mat2, Pose, Vec2};
 use crate::stiffness::FingerState;
 
@@ -108,10 +108,10 @@ impl Finger {
         ContactFrame::on_object(object, self.contact.point, self.contact.normal, self.contact.kappa_o, 1.0 / self.tip_radius)
     }
 
-    /// The base pose in Σb, derived or checked.
-    pub fn base_pose(&self, contact: &ContactFrame) -> Result<Pose, BaseMiss> {
+    /// The base pose in Σb, derived or checked, and the chain's kinematics there.
+    pub fn place(&self, contact: &ContactFrame) -> Result<(Pose, Kinematics), BaseMiss> {
         match self.base {
-            BasePlacement::Derived { angle } => Ok(self.chain.base_for(angle, contact.p_kf())),
+            BasePlacement::Derived { angle } => Ok(self.chain.place(angle, contact.p_kf())),
             BasePlacement::Fixed(base) => {
                 let kin = self.chain.forward(&base, self.chain.q());
                 let d = contact.p - kin.p_kf;
@@ -120,7 +120,7 @@ impl Finger {
                 let distance = (kin.p_kf - contact.p_kf()).norm();
                 let angle = if d.norm() > 0.0 { wrap_angle(d.y.atan2(d.x) - (contact.theta + std::f64::consts::PI)).abs() } else { std::f64::consts::PI };
                 if distance <= TOUCH_TOL && angle <= TOUCH_TOL {
-                    Ok(base)
+                    Ok((base, kin))
                 } else {
                     Err(BaseMiss { distance, angle })
                 }
@@ -128,17 +128,15 @@ impl Finger {
         }
     }
 
-    /// The finger placed at the grasp, with a given joint stiffness and force.
-    pub fn state(&self, contact: ContactFrame, base: &Pose, stiffness: Mat2, force: Vec2) -> FingerState {
-        FingerState {
-            kin: self.chain.forward(base, self.chain.q()),
-            c_q: self.chain.c_q(),
-            contact,
-            stiffness,
-            force,
-            mode: self.contact.mode,
-            friction: self.contact.friction,
-        }
+    /// The base pose in Σb, derived or checked.
+    pub fn base_pose(&self, contact: &ContactFrame) -> Result<Pose, BaseMiss> {
+        self.place(contact).map(|(base, _)| base)
+    }
+
+    /// The finger placed at the grasp (kinematics from [`Finger::place`]), with a given joint
+    /// stiffness and force.
+    pub fn state(&self, contact: ContactFrame, kin: Kinematics, stiffness: Mat2, force: Vec2) -> FingerState {
+        FingerState { kin, c_q: self.chain.c_q(), contact, stiffness, force, mode: self.contact.mode, friction: self.contact.friction }
     }
 }
 

@@ -66,6 +66,12 @@ impl Status {
         }
     }
 
+    /// Position in [`Status::ALL`].
+    #[inline]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// The more severe of two statuses (the one that comes first in the order).
     #[inline]
     pub fn worst(self, other: Status) -> Status {

@@ -87,7 +87,12 @@ pub struct SlidingTerms {
     pub grad: Vector4<f64>,
     /// The 4×4 Hessian of Eq. (23).
     pub hess: Matrix4<f64>,
+    /// Sum of the magnitudes of the terms of `U_αα`, the scale of its rounding error.
+    pub u_aa_scale: f64,
 }
+
+/// `U_αα` counts as zero (Eq. 28 fails) below this fraction of the size of its terms.
+pub const U_AA_TOL: f64 = 1e-12;
 
 impl SlidingTerms {
     /// `U_αα`.
@@ -126,13 +131,17 @@ pub fn sliding_terms(st: &FingerState, object: &Pose, tau: Vec2, j_kf: Mat2, j_k
     let m = Matrix4x2::new(w[(0, 0)], w[(0, 1)], w[(1, 0)], w[(1, 1)], w[(2, 0)], w[(2, 1)], lever * t.x, lever * t.y);
     let k = m * j_kf_inv.transpose();
     let grad = m * f_kf;
+    let k4 = k.row(3);
+    let spring = (k4 * st.stiffness * k4.transpose())[0];
+    let geometric = (k4 * s_kf * k4.transpose())[0];
     let mut hess = k * (st.stiffness - s_kf) * k.transpose();
     hess[(2, 2)] -= f_kf.dot(&(p_kf - object.p));
     let c1 = -f_kf.dot(&c.n); // f_kfᵀ R_kf u1, R_kf u1 = −n
     hess[(2, 3)] += lever * c1;
     hess[(3, 2)] += lever * c1;
     hess[(3, 3)] += c.kappa_o * lever * c1;
-    SlidingTerms { j_kf, f_kf, s_kf, k, grad, hess }
+    let u_aa_scale = spring.abs() + geometric.abs() + (c.kappa_o * lever * c1).abs();
+    SlidingTerms { j_kf, f_kf, s_kf, k, grad, hess, u_aa_scale }
 }
 
 /// The terms of the rolling-contact stiffness (Eqs. 44–47, 53).
@@ -199,7 +208,7 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
             out.u_alpha_alpha = Some(u_aa);
             // G^fs = U_ε (Eq. 31); equal to W_Lf f when the force is normal.
             out.g = terms.grad.fixed_rows::<3>(0).into_owned();
-            if u_aa <= 0.0 {
+            if u_aa <= U_AA_TOL * terms.u_aa_scale {
                 out.status = Status::FingerUnstable;
             } else if f.dot(&c.t()).abs() > FORCE_TOL * f_norm {
                 out.status = Status::ForceNotNormal;

@@ -1,0 +1,255 @@
+//! The commands behind the CLI: `analyze`, `check` and `sweep`, returning typed errors that
+//! the binary maps to exit codes (2 bad usage or scenario, 1 I/O or internal failure).
+//!
+//! Output goes to writers passed in, so the commands are testable without a terminal.
+
+use crate::exact::{exact_stiffness, max_rel_diff};
+use crate::point::PointEvaluator;
+use crate::report::{AnalyzeReport, VerifyReport};
+use crate::scenario::{Scenario, ScenarioError};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why a command failed.
+#[derive(Debug, Error)]
+pub enum CommandError {
+    /// The scenario file is invalid (exit 2).
+    #[error("{file}: {source}")]
+    Scenario {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong.
+        source: ScenarioError,
+    },
+    /// Bad command-line usage (exit 2).
+    #[error("{0}")]
+    Usage(String),
+    /// Reading or writing a file failed (exit 1).
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+impl CommandError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CommandError::Scenario { .. } | CommandError::Usage(_) => 2,
+            CommandError::Io { .. } => 1,
+        }
+    }
+
+    /// An I/O error on `file`.
+    pub fn io(file: impl AsRef<Path>, source: std::io::Error) -> Self {
+        CommandError::Io { file: file.as_ref().to_path_buf(), source }
+    }
+}
+
+/// Reads and validates a scenario file.
+pub fn load(path: &Path) -> Result<Scenario, CommandError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CommandError::io(path, e))?;
+    Scenario::from_toml(&text).map_err(|source| CommandError::Scenario { file: path.to_path_buf(), source })
+}
+
+/// Output format of `analyze`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Human-readable text.
+    Text,
+    /// JSON with the keys of SCENARIO.md.
+    Json,
+}
+
+/// Options of `analyze`.
+#[derive(Clone, Copy, Debug)]
+pub struct AnalyzeOptions {
+    /// Text or JSON.
+    pub format: Format,
+    /// Also run the exact-energy route.
+    pub verify: bool,
+    /// Add the derived analyses.
+    pub detail: bool,
+}
+
+/// Builds the `analyze` report of grid point 0.
+pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeReport {
+    let mut ev = PointEvaluator::new(scenario);
+    ev.evaluate(0);
+    let mut report = AnalyzeReport::new(scenario, 0, &ev.vars, &ev.grasp, &ev.analysis);
+    if opts.verify {
+        report.verify = Some(match ev.analysis.h {
+            None => VerifyReport { max_rel_diff: None, h_exact: None, g_exact: None, error: Some(format!("H is undefined at status {}", ev.analysis.status)) },
+            Some(h) => {
+                let s: Vec<_> = ev.analysis.fingers.iter().map(|f| f.joint_stiffness).collect();
+                let mut grasp = ev.grasp.clone();
+                for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+                    finger.force = fo.force;
+                }
+                match exact_stiffness(&grasp, &s) {
+                    Ok((g, he)) => VerifyReport {
+                        max_rel_diff: Some(max_rel_diff(&h, &he)),
+                        h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
+                        g_exact: Some([g.x, g.y, g.z]),
+                        error: None,
+                    },
+                    Err(e) => VerifyReport { max_rel_diff: None, h_exact: None, g_exact: None, error: Some(e.to_string()) },
+                }
+            }
+        });
+    }
+    report
+}
+
+/// `graspopt analyze`.
+pub fn analyze(path: &Path, opts: &AnalyzeOptions, out: &mut dyn Write, err: &mut dyn Write) -> Result<(), CommandError> {
+    let scenario = load(path)?;
+    for w in &scenario.warnings {
+        let _ = writeln!(err, "warning: {}: {w}", path.display());
+    }
+    let report = analyze_report(&scenario, opts);
+    let text = match opts.format {
+        Format::Json => serde_json::to_string_pretty(&report).expect("the report serialises") + "\n",
+        Format::Text => report.to_text(scenario.description.as_deref()),
+    };
+    out.write_all(text.as_bytes()).map_err(|e| CommandError::io("<stdout>", e))
+}
+
+/// `graspopt check`: validates, prints nothing on success (warnings go to `err`).
+pub fn check(path: &Path, err: &mut dyn Write) -> Result<(), CommandError> {
+    let scenario = load(path)?;
+    for w in &scenario.warnings {
+        let _ = writeln!(err, "warning: {}: {w}", path.display());
+    }
+    Ok(())
+}
+
+/// Command-line options of `sweep`.
+#[derive(Clone, Debug, Default)]
+pub struct SweepArgs {
+    /// CSV path (default `results/<name>.csv`).
+    pub output: Option<PathBuf>,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// `K/N`.
+    pub shard: Option<String>,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Write only the best list and the summary.
+    pub no_csv: bool,
+}
+
+/// `<dir>/<stem>.best.csv` beside a CSV path.
+pub fn best_path(csv: &Path) -> PathBuf {
+    let stem = csv.file_stem().map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
+    csv.with_file_name(format!("{stem}.best.csv"))
+}
+
+/// `PATH.partial`.
+fn partial_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+/// Writes `bytes` to `path` through `PATH.partial` and a rename.
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), CommandError> {
+    let partial = partial_path(path);
+    std::fs::write(&partial, bytes).map_err(|e| CommandError::io(&partial, e))?;
+    std::fs::rename(&partial, path).map_err(|e| CommandError::io(path, e))
+}
+
+fn ensure_parent(path: &Path) -> Result<(), CommandError> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir).map_err(|e| CommandError::io(dir, e)),
+        _ => Ok(()),
+    }
+}
+
+/// `graspopt sweep`.
+pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<(), CommandError> {
+    use crate::output::{header_line, progress_bar};
+    use crate::status::Status;
+    use crate::sweep::{run, Shard, SweepOptions};
+    use std::io::BufWriter;
+
+    let scenario = load(path)?;
+    for w in &scenario.warnings {
+        let _ = writeln!(err, "warning: {}: {w}", path.display());
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(|e| CommandError::Usage(e.to_string()))?,
+        None => Shard::ALL,
+    };
+    if args.threads == Some(0) {
+        return Err(CommandError::Usage("--threads must be at least 1".to_owned()));
+    }
+    let csv_path = args.output.clone().unwrap_or_else(|| PathBuf::from("results").join(format!("{}.csv", scenario.name)));
+    let opts = SweepOptions { threads: args.threads, shard, csv: !args.no_csv, top: scenario.select.as_ref().map_or(0, |s| s.top) };
+    let total = shard.range(scenario.len()).end - shard.range(scenario.len()).start;
+    let progress = progress_bar(total, args.quiet);
+    let started = std::time::Instant::now();
+    let summary = if args.no_csv {
+        run(&scenario, &opts, &mut std::io::sink(), &progress)
+    } else {
+        ensure_parent(&csv_path)?;
+        let partial = partial_path(&csv_path);
+        let file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+        let mut w = BufWriter::with_capacity(1 << 20, file);
+        w.write_all(&header_line(&scenario, false)).map_err(|e| CommandError::io(&partial, e))?;
+        let summary = run(&scenario, &opts, &mut w, &progress);
+        let file = w.into_inner().map_err(|e| CommandError::io(&partial, e.into_error()))?;
+        file.sync_all().map_err(|e| CommandError::io(&partial, e))?;
+        if summary.is_ok() {
+            std::fs::rename(&partial, &csv_path).map_err(|e| CommandError::io(&csv_path, e))?;
+        }
+        summary
+    }
+    .map_err(|e| CommandError::io(&csv_path, std::io::Error::other(e.to_string())))?;
+    progress.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
+
+    let best = best_path(&csv_path);
+    if scenario.select.is_some() {
+        ensure_parent(&best)?;
+        let mut bytes = header_line(&scenario, true);
+        let mut itoa = itoa::Buffer::new();
+        for (rank, r) in summary.best.iter().enumerate() {
+            bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
+            bytes.push(b',');
+            bytes.extend_from_slice(&r.row);
+        }
+        write_atomically(&best, &bytes)?;
+    }
+
+    let mut s = String::new();
+    use std::fmt::Write as _;
+    let rate = summary.points as f64 / elapsed.max(1e-9);
+    let _ = writeln!(s, "sweep {}: {} points (shard {}/{}) in {elapsed:.3} s, {rate:.0} points/s", scenario.name, summary.points, shard.k, shard.n);
+    if !args.no_csv {
+        let _ = writeln!(s, "  csv:  {}", csv_path.display());
+    }
+    if scenario.select.is_some() {
+        let _ = writeln!(s, "  best: {}", best.display());
+    }
+    let counts: Vec<String> = Status::ALL.iter().zip(summary.counts).filter(|(_, c)| *c > 0).map(|(st, c)| format!("{st} {c}")).collect();
+    let _ = writeln!(s, "status counts: {}", counts.join(", "));
+    if let Some(sel) = &scenario.select {
+        let _ = writeln!(s, "best points by weighted λ_min (D = diag[{}, {}, {}]):", sel.scale.x, sel.scale.y, sel.scale.z);
+        if summary.best.is_empty() {
+            let _ = writeln!(s, "  none: no point has status ok");
+        }
+        let mut vars = vec![0.0; scenario.grid.vars.len()];
+        for (rank, r) in summary.best.iter().enumerate() {
+            scenario.grid.point(r.index, &mut vars);
+            let values = crate::report::point_values(&scenario, &vars);
+            let shown: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+            let _ = writeln!(s, "  {:>3}. index {:>8}  {}  weighted λ_min = {:.6e}  λ_min = {:.6e}", rank + 1, r.index, shown.join(", "), r.score, r.lambda_min);
+        }
+    }
+    out.write_all(s.as_bytes()).map_err(|e| CommandError::io("<stdout>", e))
+}

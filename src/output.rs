@@ -1,0 +1,199 @@
+//! CSV output: the header of SCENARIO.md and fast row formatting, plus the progress bar.
+//!
+//! Rows are formatted in the workers into byte buffers, with the shortest round-trip float
+//! formatting of `ryu` and integers by `itoa`; the header goes through the `csv` crate so that
+//! unusual finger names are quoted correctly. An empty field means "undefined at this
+//! point" (H and what derives from it where the status makes it meaningless, `u_aa` of a
+//! rolling finger). Values are SI.
+
+use crate::analysis::Analysis;
+use crate::contact::ContactMode;
+use crate::scenario::{ForceSpec, Scenario, SweepValues};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+
+/// The fixed columns after `index` and the sweep variables.
+pub const GRASP_COLUMNS: [&str; 17] = [
+    "status",
+    "stable",
+    "lambda_min",
+    "lambda_1",
+    "lambda_2",
+    "lambda_3",
+    "weighted_lambda_min",
+    "v_min_x",
+    "v_min_y",
+    "v_min_zeta",
+    "h_xx",
+    "h_xy",
+    "h_xzeta",
+    "h_yy",
+    "h_yzeta",
+    "h_zetazeta",
+    "residual",
+];
+
+/// Per-finger column suffixes.
+pub const FINGER_COLUMNS: [&str; 6] = ["fx", "fy", "tau1", "tau2", "u_aa", "ok"];
+
+/// The CSV header of a scenario's sweep.
+pub fn header(scenario: &Scenario) -> Vec<String> {
+    let mut cols = vec!["index".to_owned()];
+    cols.extend(scenario.grid.vars.iter().map(|v| v.name.clone()));
+    cols.extend(GRASP_COLUMNS.iter().map(|c| (*c).to_owned()));
+    for f in &scenario.fingers {
+        cols.extend(FINGER_COLUMNS.iter().map(|c| format!("{}_{c}", f.name)));
+    }
+    if !matches!(scenario.forces, ForceSpec::Given) {
+        cols.push("force_objective".to_owned());
+    }
+    cols
+}
+
+/// The header as one CSV line (with `rank` first when `rank` is set).
+pub fn header_line(scenario: &Scenario, rank: bool) -> Vec<u8> {
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    let mut cols = header(scenario);
+    if rank {
+        cols.insert(0, "rank".to_owned());
+    }
+    w.write_record(&cols).expect("writing to memory");
+    w.into_inner().expect("writing to memory")
+}
+
+/// Appends floats and integers to a row buffer.
+pub struct RowWriter<'a> {
+    buf: &'a mut Vec<u8>,
+    first: bool,
+    ryu: ryu::Buffer,
+    itoa: itoa::Buffer,
+}
+
+impl<'a> RowWriter<'a> {
+    /// Starts a row at the end of `buf`.
+    pub fn new(buf: &'a mut Vec<u8>) -> Self {
+        RowWriter { buf, first: true, ryu: ryu::Buffer::new(), itoa: itoa::Buffer::new() }
+    }
+
+    #[inline]
+    fn sep(&mut self) {
+        if !self.first {
+            self.buf.push(b',');
+        }
+        self.first = false;
+    }
+
+    /// A float, or an empty field when it is not finite.
+    #[inline]
+    pub fn float(&mut self, v: f64) {
+        self.sep();
+        if v.is_finite() {
+            self.buf.extend_from_slice(self.ryu.format_finite(v).as_bytes());
+        }
+    }
+
+    /// An optional float.
+    #[inline]
+    pub fn opt(&mut self, v: Option<f64>) {
+        self.float(v.unwrap_or(f64::NAN));
+    }
+
+    /// An unsigned integer.
+    #[inline]
+    pub fn int(&mut self, v: u64) {
+        self.sep();
+        self.buf.extend_from_slice(self.itoa.format(v).as_bytes());
+    }
+
+    /// A field that needs no quoting.
+    #[inline]
+    pub fn raw(&mut self, s: &str) {
+        self.sep();
+        self.buf.extend_from_slice(s.as_bytes());
+    }
+
+    /// A boolean as `true`/`false`.
+    #[inline]
+    pub fn bool(&mut self, b: bool) {
+        self.raw(if b { "true" } else { "false" });
+    }
+
+    /// Ends the row.
+    #[inline]
+    pub fn end(self) {
+        self.buf.push(b'\n');
+    }
+}
+
+/// Formats the row of grid point `index` into `buf` (columns of [`header`]).
+pub fn write_row(buf: &mut Vec<u8>, scenario: &Scenario, index: u64, vars: &[f64], a: &Analysis) {
+    let mut w = RowWriter::new(buf);
+    w.int(index);
+    for (var, &v) in scenario.grid.vars.iter().zip(vars) {
+        match &var.values {
+            SweepValues::Modes(m) => w.raw(m[v as usize].as_str()),
+            _ => w.float(v),
+        }
+    }
+    w.raw(a.status.as_str());
+    w.bool(a.stable);
+    match &a.eigen {
+        Some(e) => {
+            w.float(e.values[0]);
+            w.float(e.values[0]);
+            w.float(e.values[1]);
+            w.float(e.values[2]);
+        }
+        None => (0..4).for_each(|_| w.float(f64::NAN)),
+    }
+    w.opt(a.weighted_lambda_min);
+    match &a.eigen {
+        Some(e) => (0..3).for_each(|i| w.float(e.vectors[(i, 0)])),
+        None => (0..3).for_each(|_| w.float(f64::NAN)),
+    }
+    match &a.h {
+        Some(h) => {
+            for (i, j) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)] {
+                w.float(h[(i, j)]);
+            }
+        }
+        None => (0..6).for_each(|_| w.float(f64::NAN)),
+    }
+    w.float(a.residual);
+    for k in 0..scenario.fingers.len() {
+        match a.fingers.get(k) {
+            Some(f) => {
+                w.float(f.force.x);
+                w.float(f.force.y);
+                w.float(f.stiffness.tau.x);
+                w.float(f.stiffness.tau.y);
+                match f.mode {
+                    ContactMode::Sliding => w.opt(f.stiffness.u_alpha_alpha),
+                    ContactMode::Rolling => w.float(f64::NAN),
+                }
+                w.bool(f.stiffness.status == crate::status::Status::Ok);
+            }
+            None => {
+                (0..5).for_each(|_| w.float(f64::NAN));
+                w.raw("");
+            }
+        }
+    }
+    if !matches!(scenario.forces, ForceSpec::Given) {
+        w.opt(a.force_objective);
+    }
+    w.end();
+}
+
+/// A progress bar on stderr: points done and total, rate and ETA. Hidden when `quiet` or
+/// when stderr is not a terminal.
+pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+    }
+    let bar = ProgressBar::new(total);
+    let style = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} points  {per_sec}  ETA {eta}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
+}

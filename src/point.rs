@@ -1,0 +1,114 @@
+//! One grid point, from scenario to result: variable values → concrete grasp → contact
+//! forces (given, or assigned by the equilibrium step) → stiffness analysis.
+//!
+//! A [`PointEvaluator`] owns every buffer the path needs, so evaluating a point allocates
+//! nothing once the evaluator exists; keep one per worker thread. `analyze` and `sweep` both
+//! go through it, so a sweep row and `analyze` of the same point agree exactly.
+
+use crate::analysis::{analyze_into, Analysis};
+use crate::contact::ContactMode;
+use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
+use crate::geometry::{Vec2, Vec3};
+use crate::model::Grasp;
+use crate::scenario::Scenario;
+use crate::status::Status;
+
+/// Evaluates grid points of one scenario, reusing its buffers.
+pub struct PointEvaluator<'s> {
+    scenario: &'s Scenario,
+    scale: Vec3,
+    /// Variable values of the last point.
+    pub vars: Vec<f64>,
+    /// The grasp of the last point.
+    pub grasp: Grasp,
+    /// The result of the last point.
+    pub analysis: Analysis,
+    assigner: ForceAssigner,
+    contacts: Vec<ForceContact>,
+    forces: Vec<Vec2>,
+}
+
+impl<'s> PointEvaluator<'s> {
+    /// An evaluator for `scenario`.
+    pub fn new(scenario: &'s Scenario) -> Self {
+        let n = scenario.fingers.len();
+        PointEvaluator {
+            scenario,
+            scale: scenario.scale(),
+            vars: vec![0.0; scenario.grid.vars.len()],
+            grasp: scenario.empty_grasp(),
+            analysis: Analysis { fingers: Vec::with_capacity(n), ..Analysis::default() },
+            assigner: ForceAssigner::new(),
+            contacts: Vec::with_capacity(n),
+            forces: vec![Vec2::zeros(); n],
+        }
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &'s Scenario {
+        self.scenario
+    }
+
+    /// Evaluates grid point `index`; the result is in [`PointEvaluator::analysis`].
+    pub fn evaluate(&mut self, index: u64) -> &Analysis {
+        self.scenario.grid.point(index, &mut self.vars);
+        self.analysis.reset(Status::Ok);
+        if self.scenario.instantiate(Some(&self.vars), &mut self.grasp).is_err() {
+            self.analysis.reset(Status::InvalidInput);
+            return &self.analysis;
+        }
+        match self.scenario.force_bounds(Some(&self.vars)) {
+            Err(_) => {
+                self.analysis.reset(Status::InvalidInput);
+                return &self.analysis;
+            }
+            Ok(None) => {}
+            Ok(Some((method, grip, limit))) => {
+                if let Err(status) = self.assign(method, grip, limit) {
+                    self.analysis.reset(status);
+                    return &self.analysis;
+                }
+            }
+        }
+        analyze_into(&self.grasp, &self.scale, &mut self.analysis);
+        &self.analysis
+    }
+
+    /// Equilibrium force assignment into the grasp's finger forces.
+    fn assign(&mut self, method: AssignMethod, grip: f64, limit: Option<f64>) -> Result<(), Status> {
+        let object = self.grasp.object;
+        self.contacts.clear();
+        for finger in &self.grasp.fingers {
+            let c = finger.contact_frame(&object.pose);
+            let friction = match finger.contact.mode {
+                ContactMode::Sliding => None,
+                ContactMode::Rolling => Some(finger.contact.friction.ok_or(Status::InvalidInput)?),
+            };
+            self.contacts.push(ForceContact { point: c.p, normal: c.n, friction });
+        }
+        if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
+            return Err(Status::InvalidInput);
+        }
+        let problem = ForceProblem {
+            contacts: &self.contacts,
+            origin: object.pose.p,
+            com: object.com_b(),
+            weight: object.weight(),
+            grip,
+            limit,
+            method,
+        };
+        let outcome = self.assigner.assign(&problem, &mut self.forces);
+        match outcome.status {
+            ForceStatus::Ok => {
+                for (finger, f) in self.grasp.fingers.iter_mut().zip(&self.forces) {
+                    finger.force = *f;
+                }
+                self.analysis.force_objective = Some(outcome.objective);
+                Ok(())
+            }
+            ForceStatus::Infeasible => Err(Status::Infeasible),
+            ForceStatus::NumericalFailure => Err(Status::SolverFailed),
+        }
+    }
+}

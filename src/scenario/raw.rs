@@ -1,0 +1,876 @@
+//! The raw TOML layer of a scenario file: syntax and types only.
+//!
+//! The types here mirror the file format of `SCENARIO.md` one to one. Every table
+//! rejects unknown keys, required keys must be present and values must have the right
+//! TOML type; nothing else is checked (array lengths, ranges, combinations of keys and
+//! the meaning of expressions are the validation layer's job).
+//!
+//! [`parse_raw`] reports the first problem as a [`RawError`]: a TOML syntax error with
+//! its line and column, or a schema error with the dotted path of the offending value
+//! (`finger[1].contact.curvature`, `object.pose[2]`, `sweep.theta.steps`), the line it
+//! is on, and a message such as ``unknown key `curvatur` (did you mean `curvature`?)``.
+
+use std::fmt;
+
+use serde::de::{self, value::MapAccessDeserializer, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
+
+/// A number, or a string holding an expression (parsed later).
+///
+/// TOML integers and floats (also `inf` and `nan`, which validation rejects) become
+/// [`RawNum::Num`]; strings become [`RawNum::Expr`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawNum {
+    Num(f64),
+    Expr(String),
+}
+
+impl<'de> Deserialize<'de> for RawNum {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct NumVisitor;
+
+        impl Visitor<'_> for NumVisitor {
+            type Value = RawNum;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or an expression string")
+            }
+
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawNum, E> {
+                Ok(RawNum::Num(v as f64))
+            }
+
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawNum, E> {
+                Ok(RawNum::Num(v as f64))
+            }
+
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawNum, E> {
+                Ok(RawNum::Num(v))
+            }
+
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<RawNum, E> {
+                Ok(RawNum::Expr(v.to_owned()))
+            }
+
+            fn visit_string<E: de::Error>(self, v: String) -> Result<RawNum, E> {
+                Ok(RawNum::Expr(v))
+            }
+        }
+
+        deserializer.deserialize_any(NumVisitor)
+    }
+}
+
+/// A value of a `values = [...]` sweep list: a number or a string (a contact mode).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawValue {
+    Num(f64),
+    Str(String),
+}
+
+impl<'de> Deserialize<'de> for RawValue {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ValueVisitor;
+
+        impl Visitor<'_> for ValueVisitor {
+            type Value = RawValue;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or a string")
+            }
+
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawValue, E> {
+                Ok(RawValue::Num(v as f64))
+            }
+
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawValue, E> {
+                Ok(RawValue::Num(v as f64))
+            }
+
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawValue, E> {
+                Ok(RawValue::Num(v))
+            }
+
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<RawValue, E> {
+                Ok(RawValue::Str(v.to_owned()))
+            }
+
+            fn visit_string<E: de::Error>(self, v: String) -> Result<RawValue, E> {
+                Ok(RawValue::Str(v))
+            }
+        }
+
+        deserializer.deserialize_any(ValueVisitor)
+    }
+}
+
+/// The whole scenario file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawScenario {
+    pub name: String,
+    pub description: Option<String>,
+    pub object: Option<RawObject>,
+    /// The `[[finger]]` tables, in file order (empty when there are none).
+    #[serde(default)]
+    pub finger: Vec<RawFinger>,
+    pub sweep: Option<RawSweep>,
+    pub select: Option<RawSelect>,
+    pub forces: Option<RawForces>,
+    pub output: Option<RawOutput>,
+}
+
+/// `[object]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawObject {
+    pub pose: Option<Vec<RawNum>>,
+    pub mass: Option<RawNum>,
+    pub com: Option<Vec<RawNum>>,
+    pub gravity: Option<Vec<RawNum>>,
+}
+
+/// One `[[finger]]` table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawFinger {
+    pub name: String,
+    pub links: Option<Vec<RawNum>>,
+    pub angles: Option<Vec<RawNum>>,
+    pub types: Option<Vec<String>>,
+    pub joints: Option<Vec<RawJoint>>,
+    pub tip: Option<Vec<RawNum>>,
+    pub tip_radius: RawNum,
+    pub base_angle: Option<RawNum>,
+    pub base: Option<Vec<RawNum>>,
+    pub stiffness: RawStiffness,
+    pub force: Option<Vec<RawNum>>,
+    pub contact: RawContact,
+}
+
+/// One element of a finger's `joints` array.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawJoint {
+    #[serde(rename = "type")]
+    pub kind: Option<String>,
+    pub offset: Option<Vec<RawNum>>,
+    pub q: RawNum,
+}
+
+/// A finger's joint stiffness, in one of its three forms.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RawStiffness {
+    /// `[s1, s2]`: the diagonal of S.
+    Diagonal(Vec<RawNum>),
+    /// `[[s11, s12], [s21, s22]]`: the full matrix S, by rows.
+    Full(Vec<Vec<RawNum>>),
+    /// `{ prismatic = [sx, sy] }`.
+    Prismatic(Vec<RawNum>),
+}
+
+/// An element of a stiffness array: a number (diagonal form) or a row (full form).
+enum StiffnessEntry {
+    Num(RawNum),
+    Row(Vec<RawNum>),
+}
+
+impl<'de> Deserialize<'de> for StiffnessEntry {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct EntryVisitor;
+
+        impl<'de> Visitor<'de> for EntryVisitor {
+            type Value = StiffnessEntry;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number, an expression string or an array of them (a matrix row)")
+            }
+
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<StiffnessEntry, E> {
+                Ok(StiffnessEntry::Num(RawNum::Num(v as f64)))
+            }
+
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<StiffnessEntry, E> {
+                Ok(StiffnessEntry::Num(RawNum::Num(v as f64)))
+            }
+
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<StiffnessEntry, E> {
+                Ok(StiffnessEntry::Num(RawNum::Num(v)))
+            }
+
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<StiffnessEntry, E> {
+                Ok(StiffnessEntry::Num(RawNum::Expr(v.to_owned())))
+            }
+
+            fn visit_string<E: de::Error>(self, v: String) -> Result<StiffnessEntry, E> {
+                Ok(StiffnessEntry::Num(RawNum::Expr(v)))
+            }
+
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<StiffnessEntry, A::Error> {
+                let mut row = Vec::new();
+                while let Some(x) = seq.next_element::<RawNum>()? {
+                    row.push(x);
+                }
+                Ok(StiffnessEntry::Row(row))
+            }
+        }
+
+        deserializer.deserialize_any(EntryVisitor)
+    }
+}
+
+/// The table form of a stiffness, `{ prismatic = [sx, sy] }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table `{ prismatic = [sx, sy] }`")]
+struct PrismaticTable {
+    prismatic: Vec<RawNum>,
+}
+
+impl<'de> Deserialize<'de> for RawStiffness {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct StiffnessVisitor;
+
+        impl<'de> Visitor<'de> for StiffnessVisitor {
+            type Value = RawStiffness;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(
+                    "a diagonal `[s1, s2]`, a matrix `[[s11, s12], [s21, s22]]` \
+                     or a table `{ prismatic = [sx, sy] }`",
+                )
+            }
+
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawStiffness, A::Error> {
+                let mut nums = Vec::new();
+                let mut rows = Vec::new();
+                while let Some(entry) = seq.next_element::<StiffnessEntry>()? {
+                    match entry {
+                        StiffnessEntry::Num(x) => nums.push(x),
+                        StiffnessEntry::Row(r) => rows.push(r),
+                    }
+                }
+                match (nums.is_empty(), rows.is_empty()) {
+                    (_, true) => Ok(RawStiffness::Diagonal(nums)),
+                    (true, false) => Ok(RawStiffness::Full(rows)),
+                    (false, false) => Err(de::Error::custom(
+                        "a stiffness array mixes numbers and rows: write a diagonal \
+                         `[s1, s2]` or a matrix `[[s11, s12], [s21, s22]]`",
+                    )),
+                }
+            }
+
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawStiffness, A::Error> {
+                let table = PrismaticTable::deserialize(MapAccessDeserializer::new(map))?;
+                Ok(RawStiffness::Prismatic(table.prismatic))
+            }
+        }
+
+        deserializer.deserialize_any(StiffnessVisitor)
+    }
+}
+
+/// `[finger.contact]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawContact {
+    pub point: Vec<RawNum>,
+    pub normal: RawNum,
+    pub curvature: Option<RawNum>,
+    pub radius: Option<RawNum>,
+    pub mode: String,
+    pub friction: Option<RawNum>,
+}
+
+/// `[sweep]`: the sweep variables in declaration order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RawSweep(pub Vec<(String, RawSweepVar)>);
+
+impl<'de> Deserialize<'de> for RawSweep {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct SweepVisitor;
+
+        impl<'de> Visitor<'de> for SweepVisitor {
+            type Value = RawSweep;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a table of sweep variables")
+            }
+
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawSweep, A::Error> {
+                let mut vars = Vec::new();
+                while let Some(name) = map.next_key::<String>()? {
+                    let var = map.next_value::<RawSweepVar>()?;
+                    vars.push((name, var));
+                }
+                Ok(RawSweep(vars))
+            }
+        }
+
+        deserializer.deserialize_map(SweepVisitor)
+    }
+}
+
+/// One sweep variable: `{ from, to, steps }` or `{ values = [...] }`. Which keys go
+/// together is checked by the validation layer.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table `{ from, to, steps }` or `{ values = [...] }`"
+)]
+pub struct RawSweepVar {
+    pub from: Option<RawNum>,
+    pub to: Option<RawNum>,
+    pub steps: Option<i64>,
+    pub values: Option<Vec<RawValue>>,
+}
+
+/// `[select]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawSelect {
+    pub objective: Option<String>,
+    pub scale: Option<Vec<RawNum>>,
+    pub top: Option<i64>,
+}
+
+/// `[forces]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawForces {
+    pub assign: Option<String>,
+    pub grip: Option<RawNum>,
+    pub limit: Option<RawNum>,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawOutput {
+    pub detail: Option<bool>,
+}
+
+/// Why a scenario file could not be read into a [`RawScenario`].
+///
+/// The messages read well after a file-name prefix (`scenarios/x.toml: ...`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RawError {
+    /// The file is not valid TOML (this includes duplicate keys). `line` and `column`
+    /// are 1-based; the column counts characters.
+    #[error("line {line}, column {column}: TOML syntax error: {msg}")]
+    Syntax {
+        line: usize,
+        column: usize,
+        msg: String,
+    },
+    /// Valid TOML that does not fit the schema: an unknown key, a missing key or a
+    /// value of the wrong type.
+    ///
+    /// `path` is dotted with 0-based array indices (`finger[1].contact.curvature`;
+    /// empty for the root). For an unknown key it ends with the key itself; for a
+    /// missing key it is the table. `line` (1-based) is where the problem is, when known.
+    ///
+    /// Display names the table for an unknown key (the message names the key):
+    /// ``finger[1].contact: unknown key `curvatur` (did you mean `curvature`?) (line 14)``.
+    #[error("{}", display_schema(.path, *.line, .msg))]
+    Schema {
+        path: String,
+        line: Option<usize>,
+        msg: String,
+    },
+}
+
+fn display_schema(path: &str, line: Option<usize>, msg: &str) -> String {
+    let mut shown = path;
+    // For an unknown key, show the table: the message already names the key.
+    if let Some(key) = unknown_key_of(msg) {
+        if shown == key {
+            shown = "";
+        } else if let Some(parent) = shown.strip_suffix(key).and_then(|p| p.strip_suffix('.')) {
+            shown = parent;
+        }
+    }
+    let mut out = String::new();
+    if !shown.is_empty() {
+        out.push_str(shown);
+        out.push_str(": ");
+    }
+    out.push_str(msg);
+    if let Some(line) = line {
+        out.push_str(&format!(" (line {line})"));
+    }
+    out
+}
+
+/// The key named by an ``unknown key `k`...`` message.
+fn unknown_key_of(msg: &str) -> Option<&str> {
+    let rest = msg.strip_prefix("unknown key `")?;
+    rest.find('`').map(|end| &rest[..end])
+}
+
+/// Parses a scenario file into its raw form; see the module documentation.
+pub fn parse_raw(src: &str) -> Result<RawScenario, RawError> {
+    let root = toml::de::DeTable::parse(src).map_err(|err| {
+        let (line, column) = err.span().map_or((1, 1), |span| line_col(src, span.start));
+        RawError::Syntax {
+            line,
+            column,
+            msg: err.message().trim_end().to_owned(),
+        }
+    })?;
+    let sweep_order = sweep_declaration_order(root.get_ref());
+    let deserializer = toml::Deserializer::from(root);
+    let mut scenario: RawScenario =
+        serde_path_to_error::deserialize(deserializer).map_err(|err| schema_error(src, &err))?;
+    if let Some(sweep) = &mut scenario.sweep {
+        // Without toml's `preserve_order` feature its tables iterate in key order;
+        // restore the order of the file from the keys' positions.
+        sweep.0.sort_by_key(|(name, _)| {
+            sweep_order
+                .iter()
+                .find(|(key, _)| key == name)
+                .map_or(usize::MAX, |&(_, pos)| pos)
+        });
+    }
+    Ok(scenario)
+}
+
+/// The keys of the `[sweep]` table with the byte offset of their first appearance.
+fn sweep_declaration_order(root: &toml::de::DeTable<'_>) -> Vec<(String, usize)> {
+    root.iter()
+        .find(|(key, _)| key.get_ref() == "sweep")
+        .and_then(|(_, value)| value.get_ref().as_table())
+        .map(|table| {
+            table
+                .iter()
+                .map(|(key, _)| (key.get_ref().to_string(), key.span().start))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The key under which the `toml` crate presents a date-time to serde, as a table.
+const TOML_DATETIME_KEY: &str = "$__toml_private_datetime";
+
+fn schema_error(src: &str, err: &serde_path_to_error::Error<toml::de::Error>) -> RawError {
+    let mut path = format_path(err.path());
+    let inner = err.inner();
+    let span = inner.span();
+    let mut msg = rewrite_message(inner.message());
+    // `toml` hands a date-time to serde as a one-key table: say what it really is.
+    let span_text = span.clone().and_then(|s| src.get(s)).unwrap_or_default();
+    if unknown_key_of(&msg) == Some(TOML_DATETIME_KEY) {
+        path = path
+            .strip_suffix(TOML_DATETIME_KEY)
+            .map(|p| p.trim_end_matches('.').to_owned())
+            .unwrap_or(path);
+        msg = "a date-time is not allowed here".to_owned();
+    } else if msg.ends_with(", found a table")
+        && span_text.starts_with(|c: char| c.is_ascii_digit())
+    {
+        msg.truncate(msg.len() - "a table".len());
+        msg.push_str("a date-time");
+    }
+    // A key missing at the root has the whole document as its span: no useful line.
+    let line = match span {
+        Some(_) if path.is_empty() && msg.starts_with("missing key") => None,
+        Some(span) => Some(line_col(src, span.start).0),
+        None => None,
+    };
+    RawError::Schema { path, line, msg }
+}
+
+/// `finger[1].contact.curvature`: keys joined by dots, array indices in brackets.
+fn format_path(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path.iter() {
+        match segment {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
+            }
+            Segment::Unknown => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push('?');
+            }
+        }
+    }
+    out
+}
+
+/// Turns serde's messages into the scenario's wording: "unknown key" with a
+/// suggestion, "missing key", and "expected X, found Y" in TOML terms.
+fn rewrite_message(msg: &str) -> String {
+    if let Some(rest) = msg.strip_prefix("unknown field `") {
+        // "unknown field `k`, expected one of `a`, `b`" / "expected `a` or `b`" /
+        // "expected `a`" / "there are no fields"
+        // Split on backticks: the key, the connecting text, then every other part
+        // is a valid key.
+        let key = rest.split('`').next().unwrap_or_default();
+        let valid = rest.split('`').skip(2).step_by(2);
+        let mut out = format!("unknown key `{key}`");
+        if let Some(s) = suggest(key, valid) {
+            out.push_str(&format!(" (did you mean `{s}`?)"));
+        }
+        return out;
+    }
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        let key = rest.split('`').next().unwrap_or_default();
+        return format!("missing key `{key}`");
+    }
+    for prefix in ["invalid type: ", "invalid value: "] {
+        if let Some(rest) = msg.strip_prefix(prefix) {
+            if let Some(at) = rest.rfind(", expected ") {
+                let found = toml_found(&rest[..at]);
+                let expected = toml_expected(&rest[at + ", expected ".len()..]);
+                return format!("expected {expected}, found {found}");
+            }
+        }
+    }
+    msg.to_owned()
+}
+
+/// serde's name of an unexpected value, in TOML terms.
+fn toml_found(found: &str) -> String {
+    match found {
+        "sequence" => "an array".to_owned(),
+        "map" => "a table".to_owned(),
+        _ => match found.strip_prefix("floating point ") {
+            Some(v) => format!("float {v}"),
+            None => found.to_owned(),
+        },
+    }
+}
+
+/// serde's description of an expected type, in TOML terms.
+fn toml_expected(expected: &str) -> String {
+    match expected {
+        "i64" | "u64" | "i32" | "u32" | "usize" => "an integer".to_owned(),
+        "a sequence" => "an array".to_owned(),
+        "a map" => "a table".to_owned(),
+        _ => expected.to_owned(),
+    }
+}
+
+/// 1-based line and character column of byte offset `pos` in `src`.
+fn line_col(src: &str, pos: usize) -> (usize, usize) {
+    let pos = pos.min(src.len());
+    let before = &src.as_bytes()[..pos];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let column = match src.get(line_start..pos) {
+        Some(text) => text.chars().count() + 1,
+        None => pos - line_start + 1,
+    };
+    (line, column)
+}
+
+/// The valid key closest to `key`, if it is close enough to be a plausible typo.
+fn suggest<'a>(key: &str, candidates: impl Iterator<Item = &'a str>) -> Option<String> {
+    let mut best: Option<(f64, &str)> = None;
+    for cand in candidates {
+        let score = if cand.eq_ignore_ascii_case(key) {
+            2.0
+        } else {
+            strsim::jaro_winkler(key, cand)
+        };
+        // Close by Jaro-Winkler, or one edit away (for short names like `to`).
+        let plausible = score >= 0.8 || (key.len() >= 2 && strsim::osa_distance(key, cand) <= 1);
+        let better = match best {
+            Some((s, _)) => score > s,
+            None => true,
+        };
+        if plausible && better {
+            best = Some((score, cand));
+        }
+    }
+    best.map(|(_, c)| c.to_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deserializes `value` as the right-hand side of `v = ...`.
+    fn value<T: for<'de> Deserialize<'de>>(value: &str) -> Result<T, RawError> {
+        #[derive(Deserialize)]
+        struct Wrap<T> {
+            v: T,
+        }
+        let src = format!("v = {value}");
+        let root = toml::de::DeTable::parse(&src).map_err(|e| RawError::Syntax {
+            line: 0,
+            column: 0,
+            msg: e.message().to_owned(),
+        })?;
+        serde_path_to_error::deserialize(toml::Deserializer::from(root))
+            .map(|w: Wrap<T>| w.v)
+            .map_err(|e| schema_error(&src, &e))
+    }
+
+    fn msg_of(err: RawError) -> String {
+        match err {
+            RawError::Schema { msg, .. } | RawError::Syntax { msg, .. } => msg,
+        }
+    }
+
+    #[test]
+    fn raw_num_accepts_numbers_and_strings() {
+        assert_eq!(value::<RawNum>("3").unwrap(), RawNum::Num(3.0));
+        assert_eq!(value::<RawNum>("-2.5e-1").unwrap(), RawNum::Num(-0.25));
+        assert_eq!(value::<RawNum>("0x10").unwrap(), RawNum::Num(16.0));
+        assert_eq!(value::<RawNum>("inf").unwrap(), RawNum::Num(f64::INFINITY));
+        assert!(matches!(value::<RawNum>("nan").unwrap(), RawNum::Num(v) if v.is_nan()));
+        assert_eq!(
+            value::<RawNum>("'pi/4'").unwrap(),
+            RawNum::Expr("pi/4".into())
+        );
+        assert_eq!(
+            value::<RawNum>("\"\"").unwrap(),
+            RawNum::Expr(String::new())
+        );
+        assert_eq!(
+            msg_of(value::<RawNum>("true").unwrap_err()),
+            "expected a number or an expression string, found boolean `true`"
+        );
+        assert_eq!(
+            msg_of(value::<RawNum>("{}").unwrap_err()),
+            "expected a number or an expression string, found a table"
+        );
+    }
+
+    #[test]
+    fn raw_value_accepts_numbers_and_strings() {
+        assert_eq!(value::<RawValue>("1").unwrap(), RawValue::Num(1.0));
+        assert_eq!(value::<RawValue>("1.5").unwrap(), RawValue::Num(1.5));
+        assert_eq!(
+            value::<RawValue>("'rolling'").unwrap(),
+            RawValue::Str("rolling".into())
+        );
+        assert_eq!(
+            msg_of(value::<RawValue>("[1]").unwrap_err()),
+            "expected a number or a string, found an array"
+        );
+    }
+
+    #[test]
+    fn stiffness_forms() {
+        use RawNum::{Expr as E, Num as N};
+        assert_eq!(
+            value::<RawStiffness>("[1, '2']").unwrap(),
+            RawStiffness::Diagonal(vec![N(1.0), E("2".into())])
+        );
+        assert_eq!(
+            value::<RawStiffness>("[[1, 0], [0, 1]]").unwrap(),
+            RawStiffness::Full(vec![vec![N(1.0), N(0.0)], vec![N(0.0), N(1.0)]])
+        );
+        assert_eq!(
+            value::<RawStiffness>("{ prismatic = [3, 4] }").unwrap(),
+            RawStiffness::Prismatic(vec![N(3.0), N(4.0)])
+        );
+        // Lengths are the validator's business.
+        assert_eq!(
+            value::<RawStiffness>("[]").unwrap(),
+            RawStiffness::Diagonal(vec![])
+        );
+        assert_eq!(
+            value::<RawStiffness>("[[1], []]").unwrap(),
+            RawStiffness::Full(vec![vec![N(1.0)], vec![]])
+        );
+        let err = value::<RawStiffness>("[[1, 0], 2]").unwrap_err();
+        assert!(
+            matches!(err, RawError::Schema { ref path, .. } if path == "v"),
+            "{err:?}"
+        );
+        let err = value::<RawStiffness>("{ prismatic = [1, 2], extra = 1 }").unwrap_err();
+        assert!(
+            matches!(err, RawError::Schema { ref path, ref msg, .. }
+                if path == "v.extra" && msg == "unknown key `extra`"),
+            "{err:?}"
+        );
+        let err = value::<RawStiffness>("'diag'").unwrap_err();
+        assert!(msg_of(err).starts_with("expected a diagonal `[s1, s2]`"));
+        let err = value::<RawStiffness>("[[1, [2]]]").unwrap_err();
+        assert!(
+            matches!(err, RawError::Schema { ref path, .. } if path == "v[0][1]"),
+            "{err:?}"
+        );
+    }
+
+    #[test]
+    fn sweep_collects_variables() {
+        let sweep =
+            value::<RawSweep>("{ a = { values = [1] }, b = { from = 0, to = 1, steps = 2 } }")
+                .unwrap();
+        assert_eq!(sweep.0.len(), 2);
+        assert_eq!(sweep.0[1].0, "b");
+        assert_eq!(sweep.0[1].1.steps, Some(2));
+        assert_eq!(value::<RawSweep>("{}").unwrap(), RawSweep::default());
+        let err = value::<RawSweep>("{ a = { values = [1], form = 0 } }").unwrap_err();
+        assert!(
+            matches!(err, RawError::Schema { ref path, ref msg, .. }
+                if path == "v.a.form" && msg == "unknown key `form` (did you mean `from`?)"),
+            "{err:?}"
+        );
+        assert_eq!(
+            msg_of(value::<RawSweep>("[1]").unwrap_err()),
+            "expected a table of sweep variables, found an array"
+        );
+    }
+
+    #[test]
+    fn messages_are_rewritten() {
+        assert_eq!(
+            rewrite_message(
+                "unknown field `curvatur`, expected one of `point`, `normal`, `curvature`"
+            ),
+            "unknown key `curvatur` (did you mean `curvature`?)"
+        );
+        assert_eq!(
+            rewrite_message("unknown field `prismatik`, expected `prismatic`"),
+            "unknown key `prismatik` (did you mean `prismatic`?)"
+        );
+        assert_eq!(
+            rewrite_message("unknown field `tu`, expected `from` or `to`"),
+            "unknown key `tu` (did you mean `to`?)"
+        );
+        assert_eq!(
+            rewrite_message("unknown field `x`, there are no fields"),
+            "unknown key `x`"
+        );
+        assert_eq!(rewrite_message("missing field `q`"), "missing key `q`");
+        assert_eq!(
+            rewrite_message("invalid type: sequence, expected i64"),
+            "expected an integer, found an array"
+        );
+        assert_eq!(
+            rewrite_message("invalid type: map, expected a sequence"),
+            "expected an array, found a table"
+        );
+        assert_eq!(
+            rewrite_message("invalid type: string \"a, expected b\", expected a boolean"),
+            "expected a boolean, found string \"a, expected b\""
+        );
+        assert_eq!(rewrite_message("something else"), "something else");
+    }
+
+    #[test]
+    fn display() {
+        let e = RawError::Syntax {
+            line: 3,
+            column: 7,
+            msg: "invalid key".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "line 3, column 7: TOML syntax error: invalid key"
+        );
+        let e = RawError::Schema {
+            path: "finger[1].contact.curvatur".into(),
+            line: Some(14),
+            msg: "unknown key `curvatur` (did you mean `curvature`?)".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "finger[1].contact: unknown key `curvatur` (did you mean `curvature`?) (line 14)"
+        );
+        let e = RawError::Schema {
+            path: "object.pose[2]".into(),
+            line: None,
+            msg: "expected a number or an expression string, found boolean `true`".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "object.pose[2]: expected a number or an expression string, found boolean `true`"
+        );
+        let e = RawError::Schema {
+            path: String::new(),
+            line: None,
+            msg: "missing key `name`".into(),
+        };
+        assert_eq!(e.to_string(), "missing key `name`");
+    }
+
+    #[test]
+    fn lines_and_columns() {
+        assert_eq!(line_col("abc", 0), (1, 1));
+        assert_eq!(line_col("abc", 2), (1, 3));
+        assert_eq!(line_col("a\nbc", 2), (2, 1));
+        assert_eq!(line_col("a\nbc", 3), (2, 2));
+        assert_eq!(line_col("a\r\nbc", 4), (2, 2));
+        // Columns count characters, not bytes.
+        assert_eq!(line_col("x = \"θθ\" y", 11), (1, 10));
+        // Out of range offsets are clamped.
+        assert_eq!(line_col("ab", 99), (1, 3));
+        let err = parse_raw("name = \"θ\"\nname2 = ="); // syntax error on line 2
+        assert!(
+            matches!(
+                err,
+                Err(RawError::Syntax {
+                    line: 2,
+                    column: 9,
+                    ..
+                })
+            ),
+            "{err:?}"
+        );
+        let err = parse_raw("s = 'θθ' x");
+        assert!(
+            matches!(
+                err,
+                Err(RawError::Syntax {
+                    line: 1,
+                    column: 10,
+                    ..
+                })
+            ),
+            "{err:?}"
+        );
+    }
+
+    #[test]
+    fn suggestions() {
+        let keys = ["point", "normal", "curvature", "radius", "mode", "friction"];
+        assert_eq!(
+            suggest("curvatur", keys.into_iter()).as_deref(),
+            Some("curvature")
+        );
+        assert_eq!(
+            suggest("radus", keys.into_iter()).as_deref(),
+            Some("radius")
+        );
+        assert_eq!(suggest("Mode", keys.into_iter()).as_deref(), Some("mode"));
+        assert_eq!(
+            suggest("frction", keys.into_iter()).as_deref(),
+            Some("friction")
+        );
+        assert_eq!(suggest("xyz", keys.into_iter()), None);
+        assert_eq!(suggest("", keys.into_iter()), None);
+        assert_eq!(
+            suggest("to", ["from", "tu"].into_iter()).as_deref(),
+            Some("tu")
+        );
+        assert_eq!(suggest("x", ["y", "z"].into_iter()), None);
+    }
+
+    #[test]
+    fn date_times_are_named() {
+        let err = value::<RawStiffness>("1979-05-27").unwrap_err();
+        assert_eq!(msg_of(err), "a date-time is not allowed here");
+        let err = value::<String>("07:32:00").unwrap_err();
+        assert_eq!(msg_of(err), "expected a string, found a date-time");
+        let err = parse_raw("name = 'x'\nobject = 1979-05-27T07:32:00Z\n").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "object: a date-time is not allowed here (line 2)"
+        );
+    }
+}

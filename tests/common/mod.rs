@@ -1,0 +1,89 @@
+//! Shared helpers of the integration tests: scenario text for the paper's Example 1 and a
+//! one-call analysis through the library.
+#![allow(dead_code)]
+
+use graspopt::analysis::Analysis;
+use graspopt::point::PointEvaluator;
+use graspopt::scenario::Scenario;
+
+/// Example 1 (Sec. 9) as TOML: two 2R fingers, `fx` on finger 1, `-fx` on finger 2,
+/// object curvature `kappa_o`, `stiffness` a TOML value for both fingers.
+pub fn example1(mode: &str, fx: f64, kappa_o: f64, stiffness: &str) -> String {
+    example1_with(mode, fx, kappa_o, stiffness, stiffness, ("pi/4", "pi/2"), ("3*pi/4", "-pi/2"))
+}
+
+/// Example 1 with each finger's stiffness and joint angles given.
+pub fn example1_with(mode: &str, fx: f64, kappa_o: f64, s1: &str, s2: &str, q1: (&str, &str), q2: (&str, &str)) -> String {
+    format!(
+        r#"name = "ex1"
+[[finger]]
+name = "f1"
+links = [0.03, 0.03]
+angles = ["{}", "{}"]
+tip_radius = 0.005
+stiffness = {s1}
+force = [{fx:e}, 0]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+curvature = {kappa_o:e}
+mode = "{mode}"
+
+[[finger]]
+name = "f2"
+links = [0.03, 0.03]
+angles = ["{}", "{}"]
+tip_radius = 0.005
+stiffness = {s2}
+force = [{:e}, 0]
+[finger.contact]
+point = [-0.02, 0]
+normal = "pi"
+curvature = {kappa_o:e}
+mode = "{mode}"
+"#,
+        q1.0, q1.1, q2.0, q2.1, -fx
+    )
+}
+
+/// The prismatic model of Example 1 (Fig. 16): `S = diag(sx, sy)` at the contact.
+pub fn example1_prismatic(mode: &str, fx: f64, sx: f64, sy: f64) -> String {
+    let finger = |name: &str, base_angle: &str, x: f64, normal: &str, f: f64| {
+        format!(
+            r#"
+[[finger]]
+name = "{name}"
+base_angle = "{base_angle}"
+joints = [ {{ type = "prismatic", q = 0 }}, {{ type = "prismatic", offset = [0, 0, "pi/2"], q = 0 }} ]
+tip = [0, -0.005]
+tip_radius = 0.005
+stiffness = [{sx:e}, {sy:e}]
+force = [{f:e}, 0]
+[finger.contact]
+point = [{x:e}, 0]
+normal = "{normal}"
+curvature = 100
+mode = "{mode}"
+"#
+        )
+    };
+    format!("name = \"ex1p\"\n{}{}", finger("f1", "0", 0.02, "0", fx), finger("f2", "pi", -0.02, "pi", -fx))
+}
+
+/// Parses scenario text (panics with the message on error).
+pub fn scenario(text: &str) -> Scenario {
+    Scenario::from_toml(text).unwrap_or_else(|e| panic!("scenario does not parse: {e}\n{text}"))
+}
+
+/// Analyses grid point 0 of scenario text.
+pub fn analyze(text: &str) -> Analysis {
+    let s = scenario(text);
+    let mut ev = PointEvaluator::new(&s);
+    ev.evaluate(0);
+    ev.analysis.clone()
+}
+
+/// Relative difference of two numbers, scaled by the larger magnitude (or 1e-300).
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+}

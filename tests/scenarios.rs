@@ -1,0 +1,34 @@
+//! Every file in `scenarios/` parses and validates; the committed paper curves in `results/`
+//! are what the shipped sweeps produce.
+
+mod common;
+
+use assert_cmd::Command;
+
+#[test]
+fn every_shipped_scenario_parses() {
+    let mut n = 0;
+    for entry in std::fs::read_dir("scenarios").unwrap() {
+        let path = entry.unwrap().path();
+        assert_eq!(path.extension().and_then(|e| e.to_str()), Some("toml"), "only scenarios in scenarios/: {}", path.display());
+        let text = std::fs::read_to_string(&path).unwrap();
+        let s = graspopt::scenario::Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(Some(s.name.as_str()), path.file_stem().and_then(|x| x.to_str()), "name matches the file");
+        assert!(s.warnings.is_empty(), "{}: {:?}", path.display(), s.warnings);
+        n += 1;
+    }
+    assert!(n >= 9);
+}
+
+#[test]
+fn committed_paper_curves_are_reproduced() {
+    for name in ["paper_fig14_17_force", "paper_fig19_20_curvature", "paper_fig22_23_joint_angle"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("{name}.csv"));
+        Command::cargo_bin("graspopt").unwrap().args(["sweep", &format!("scenarios/{name}.toml"), "--quiet", "-o", out.to_str().unwrap()]).assert().success();
+        let committed = std::fs::read(format!("results/{name}.csv")).unwrap();
+        let fresh = std::fs::read(&out).unwrap();
+        assert!(fresh == committed, "results/{name}.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`");
+        assert!(committed.iter().filter(|&&b| b == b'\n').count() <= 2001, "at most 2,000 rows");
+    }
+}
