@@ -49,26 +49,97 @@ pub fn sign_rule(v: Vec3) -> Vec3 {
     }
 }
 
-/// The symmetric eigen-decomposition of a 3×3 matrix, sorted ascending.
+/// Cyclic Jacobi rotations on a symmetric 3×3 matrix: returns the diagonalised matrix and,
+/// when `vectors` is given, accumulates the rotations into it (columns = eigenvectors).
+/// Jacobi's method is accurate in the small eigenvalues too (relative to the matrix's
+/// scale), which matters here: a rotational stiffness of 0.1 N·m/rad sits beside
+/// translational ones of 10³ N/m.
+#[inline]
+fn jacobi(mut a: Mat3, mut vectors: Option<&mut Mat3>) -> Mat3 {
+    const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+    for sweep in 0..50 {
+        let off = a[(0, 1)].abs() + a[(0, 2)].abs() + a[(1, 2)].abs();
+        if off == 0.0 || !off.is_finite() {
+            break;
+        }
+        for (p, q) in PAIRS {
+            let apq = a[(p, q)];
+            if apq == 0.0 {
+                continue;
+            }
+            let (app, aqq) = (a[(p, p)], a[(q, q)]);
+            let g = 100.0 * apq.abs();
+            // Past the first sweeps an element below the rounding of both diagonal entries is zero.
+            if sweep > 0 && app.abs() + g == app.abs() && aqq.abs() + g == aqq.abs() {
+                a[(p, q)] = 0.0;
+                a[(q, p)] = 0.0;
+                continue;
+            }
+            let diff = aqq - app;
+            let t = if diff.abs() + g == diff.abs() {
+                apq / diff
+            } else {
+                let theta = 0.5 * diff / apq;
+                let t = 1.0 / (theta.abs() + (theta * theta + 1.0).sqrt());
+                if theta < 0.0 {
+                    -t
+                } else {
+                    t
+                }
+            };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            let tau = s / (1.0 + c);
+            a[(p, p)] = app - t * apq;
+            a[(q, q)] = aqq + t * apq;
+            a[(p, q)] = 0.0;
+            a[(q, p)] = 0.0;
+            let r = 3 - p - q; // the third index
+            let (arp, arq) = (a[(r, p)], a[(r, q)]);
+            let new_rp = arp - s * (arq + tau * arp);
+            let new_rq = arq + s * (arp - tau * arq);
+            a[(r, p)] = new_rp;
+            a[(p, r)] = new_rp;
+            a[(r, q)] = new_rq;
+            a[(q, r)] = new_rq;
+            if let Some(v) = vectors.as_deref_mut() {
+                for k in 0..3 {
+                    let (vkp, vkq) = (v[(k, p)], v[(k, q)]);
+                    v[(k, p)] = vkp - s * (vkq + tau * vkp);
+                    v[(k, q)] = vkq + s * (vkp - tau * vkq);
+                }
+            }
+        }
+    }
+    a
+}
+
+/// The symmetric eigen-decomposition of a 3×3 matrix, sorted ascending (Jacobi's method).
 pub fn eigen_sym(h: &Mat3) -> Eigen {
-    let e = nalgebra::SymmetricEigen::new(*h);
+    let mut v = Mat3::identity();
+    let d = jacobi(*h, Some(&mut v));
     let mut idx = [0usize, 1, 2];
-    idx.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
+    idx.sort_by(|&a, &b| d[(a, a)].total_cmp(&d[(b, b)]));
     let mut values = Vec3::zeros();
     let mut vectors = Mat3::zeros();
     for (k, &i) in idx.iter().enumerate() {
-        values[k] = e.eigenvalues[i];
-        let v = sign_rule(e.eigenvectors.column(i).normalize());
-        vectors.set_column(k, &v);
+        values[k] = d[(i, i)];
+        vectors.set_column(k, &sign_rule(v.column(i).normalize()));
     }
     Eigen { values, vectors }
+}
+
+/// The smallest eigenvalue of a symmetric 3×3 matrix.
+#[inline]
+pub fn min_eigenvalue(h: &Mat3) -> f64 {
+    let d = jacobi(*h, None);
+    d[(0, 0)].min(d[(1, 1)]).min(d[(2, 2)])
 }
 
 /// The smallest eigenvalue of the symmetric matrix `D·H·D`, `D = diag(scale)`.
 pub fn weighted_lambda_min(h: &Mat3, scale: &Vec3) -> f64 {
     let d = Mat3::from_diagonal(scale);
-    let w = d * h * d;
-    nalgebra::SymmetricEigen::new(w).eigenvalues.min()
+    min_eigenvalue(&(d * h * d))
 }
 
 /// The stability rule of SCENARIO.md.
@@ -216,7 +287,11 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     out.status = status;
     out.h = if status.has_stiffness() { h.map(|h| h + hg) } else { None };
     out.eigen = out.h.as_ref().map(eigen_sym);
-    out.weighted_lambda_min = out.h.as_ref().map(|h| weighted_lambda_min(h, scale));
+    out.weighted_lambda_min = match (&out.h, &out.eigen) {
+        (Some(_), Some(e)) if *scale == Vec3::repeat(1.0) => Some(e.values[0]),
+        (Some(h), _) => Some(weighted_lambda_min(h, scale)),
+        _ => None,
+    };
     out.stable = out.eigen.is_some_and(|e| is_stable(status, &e.values));
 }
 
@@ -240,6 +315,42 @@ mod tests {
             assert!((v.norm() - 1.0).abs() < 1e-14);
             assert!(((h * v) - e.values[k] * v).amax() < 1e-12);
         }
+    }
+
+    #[test]
+    fn jacobi_matches_nalgebra_and_keeps_small_eigenvalues_accurate() {
+        let mut seed: u64 = 12345;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..2000 {
+            let mut h = Mat3::zeros();
+            for i in 0..3 {
+                for j in i..3 {
+                    let v = rnd() * 10f64.powf(3.0 * rnd());
+                    h[(i, j)] = v;
+                    h[(j, i)] = v;
+                }
+            }
+            let e = eigen_sym(&h);
+            let n = nalgebra::SymmetricEigen::new(h);
+            let mut nv = [n.eigenvalues[0], n.eigenvalues[1], n.eigenvalues[2]];
+            nv.sort_by(f64::total_cmp);
+            let scale = h.amax();
+            for k in 0..3 {
+                assert!((e.values[k] - nv[k]).abs() <= 1e-13 * scale, "{} vs {}", e.values[k], nv[k]);
+                let v = e.vector(k);
+                assert!(((h * v) - e.values[k] * v).amax() <= 1e-13 * scale);
+            }
+            assert!((e.vectors.transpose() * e.vectors - Mat3::identity()).amax() < 1e-13);
+            assert_eq!(min_eigenvalue(&h), e.values[0]);
+        }
+        // Example 1, sliding: the rotational eigenvalue is 1e-4 of the largest.
+        let h = Mat3::new(806.8107180969449, 0.0, 0.9717924315634434, 0.0, -431.03448275862, 0.0, 0.9717924315634434, 0.0, -0.10310344827586282);
+        let e = eigen_sym(&h);
+        // Reference from 40-digit arithmetic; Jacobi keeps it to a few units in the last place.
+        assert!((e.values[1] - -0.104_273_807_656_365_74).abs() < 1e-16, "{}", e.values[1]);
     }
 
     #[test]

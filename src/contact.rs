@@ -8,7 +8,7 @@
 //! `p_kf = p + n/κf` (n the object's outward normal). Two bodies touch at one point only
 //! when `κo + κf > 0` (Sec. 3.3). Frames are given in Σb; lengths in m, curvature in 1/m.
 
-use crate::geometry::{perp, unit, Pose, Vec2};
+use crate::geometry::{perp, Angle, Pose, Vec2};
 use std::f64::consts::PI;
 
 /// How a fingertip moves on the object.
@@ -57,9 +57,9 @@ pub struct ContactFrame {
 impl ContactFrame {
     /// The contact of a point `point_o` with outward normal angle `normal_o`, both given in
     /// the object frame `object` (`^bA_Lo = ^bA_o ^oA_Lo`, Eq. 9 at ε = 0).
-    pub fn on_object(object: &Pose, point_o: Vec2, normal_o: f64, kappa_o: f64, kappa_f: f64) -> Self {
-        let theta = object.theta() + normal_o;
-        ContactFrame { p: object.apply(point_o), n: object.apply_dir(unit(normal_o)), theta, kappa_o, kappa_f }
+    pub fn on_object(object: &Pose, point_o: Vec2, normal_o: Angle, kappa_o: f64, kappa_f: f64) -> Self {
+        let theta = object.theta() + normal_o.rad();
+        ContactFrame { p: object.apply(point_o), n: object.apply_dir(normal_o.unit()), theta, kappa_o, kappa_f }
     }
 
     /// Tangent `t = Ω n` of the object surface (`u2` of Σlo).

@@ -8,7 +8,7 @@
 //!
 //! All outputs are in the base frame Σb; lengths in m, angles in rad.
 
-use crate::geometry::{perp, Mat2, Pose, Vec2};
+use crate::geometry::{perp, Angle, Mat2, Pose, Vec2};
 
 /// The kind of a finger joint (Eqs. 6–7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,14 +111,15 @@ impl Chain {
     /// The base pose with orientation `base_angle` that puts the fingertip-circle centre at
     /// `p_kf` (CONVENTIONS §2: the base position is derived from the contact), and the chain's
     /// kinematics there.
-    pub fn place(&self, base_angle: f64, p_kf: Vec2) -> (Pose, Kinematics) {
-        let at_origin = self.forward(&Pose::rot(base_angle), self.q());
+    pub fn place(&self, base_angle: Angle, p_kf: Vec2) -> (Pose, Kinematics) {
+        let orientation = Pose::oriented(Vec2::zeros(), base_angle);
+        let at_origin = self.forward(&orientation, self.q());
         let shift = p_kf - at_origin.p_kf;
-        (Pose::rot(base_angle).moved_to(shift), at_origin.translated(shift))
+        (orientation.moved_to(shift), at_origin.translated(shift))
     }
 
     /// The base pose of [`Chain::place`] alone.
-    pub fn base_for(&self, base_angle: f64, p_kf: Vec2) -> Pose {
+    pub fn base_for(&self, base_angle: Angle, p_kf: Vec2) -> Pose {
         self.place(base_angle, p_kf).0
     }
 }
@@ -198,7 +199,7 @@ mod tests {
     #[test]
     fn example_one_base_and_jacobian() {
         let chain = Chain::shorthand([0.03, 0.03], [PI / 4.0, PI / 2.0], [JointType::Revolute; 2]);
-        let base = chain.base_for(0.0, Vec2::new(0.025, 0.0));
+        let base = chain.base_for(Angle::ZERO, Vec2::new(0.025, 0.0));
         assert_relative_eq!(base.p, Vec2::new(0.025, -0.03 * 2f64.sqrt()), epsilon = 1e-15);
         let kin = chain.forward(&base, chain.q());
         let x = Vec2::new(0.02, 0.0);

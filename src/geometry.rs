@@ -57,6 +57,38 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// A planar angle (rad) with its cosine and sine, computed once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Angle {
+    rad: f64,
+    c: f64,
+    s: f64,
+}
+
+impl Angle {
+    /// Zero.
+    pub const ZERO: Angle = Angle { rad: 0.0, c: 1.0, s: 0.0 };
+
+    /// The angle `rad`.
+    #[inline]
+    pub fn new(rad: f64) -> Self {
+        let (s, c) = rad.sin_cos();
+        Angle { rad, c, s }
+    }
+
+    /// The value in radians.
+    #[inline]
+    pub fn rad(&self) -> f64 {
+        self.rad
+    }
+
+    /// `e(a) = [cos a, sin a]`.
+    #[inline]
+    pub fn unit(&self) -> Vec2 {
+        Vec2::new(self.c, self.s)
+    }
+}
+
 /// A frame in SE(2): origin `p` and orientation `theta` relative to a parent frame. The
 /// cosine and sine of `theta` are kept with it, so composing poses costs no trigonometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,6 +115,12 @@ impl Pose {
     pub fn at(p: Vec2, theta: f64) -> Self {
         let (s, c) = theta.sin_cos();
         Pose { p, theta, c, s }
+    }
+
+    /// A pose at `p` with orientation `angle`.
+    #[inline]
+    pub fn oriented(p: Vec2, angle: Angle) -> Self {
+        Pose { p, theta: angle.rad, c: angle.c, s: angle.s }
     }
 
     /// A pose whose x axis `(cos θ, sin θ)` is already known (unit length, consistent with θ).

@@ -9,7 +9,7 @@
 
 use crate::contact::{ContactFrame, ContactMode};
 use crate::finger::{Chain, Kinematics};
-use crate::geometry::{wrap_angle, Mat2, Pose, Vec2};
+use crate::geometry::{wrap_angle, Angle, Mat2, Pose, Vec2};
 use crate::stiffness::FingerState;
 
 /// Tolerance of the fixed-base touch check: distance (m) and normal angle (rad).
@@ -45,7 +45,7 @@ pub enum BasePlacement {
     /// Orientation given, position derived from the contact.
     Derived {
         /// Orientation of the base frame in Σb.
-        angle: f64,
+        angle: Angle,
     },
     /// A fixed base pose in Σb, checked against the contact.
     Fixed(Pose),
@@ -67,7 +67,7 @@ pub struct Contact {
     /// Contact point on the object surface, in Σo.
     pub point: Vec2,
     /// Angle of the object's outward normal, in Σo.
-    pub normal: f64,
+    pub normal: Angle,
     /// Object surface curvature κo (1/m).
     pub kappa_o: f64,
     /// Sliding or rolling.

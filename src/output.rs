@@ -1,7 +1,7 @@
 //! CSV output: the header of SCENARIO.md and fast row formatting, plus the progress bar.
 //!
 //! Rows are formatted in the workers into byte buffers, with the shortest round-trip float
-//! formatting of `ryu` and integers by `itoa`; the header goes through the `csv` crate so that
+//! formatting of `zmij` (Schubfach-based, several times faster than Ryū) and integers by `itoa`; the header goes through the `csv` crate so that
 //! unusual finger names are quoted correctly. An empty field means "undefined at this
 //! point" (H and what derives from it where the status makes it meaningless, `u_aa` of a
 //! rolling finger). Values are SI.
@@ -65,14 +65,14 @@ pub fn header_line(scenario: &Scenario, rank: bool) -> Vec<u8> {
 pub struct RowWriter<'a> {
     buf: &'a mut Vec<u8>,
     first: bool,
-    ryu: ryu::Buffer,
+    ryu: zmij::Buffer,
     itoa: itoa::Buffer,
 }
 
 impl<'a> RowWriter<'a> {
     /// Starts a row at the end of `buf`.
     pub fn new(buf: &'a mut Vec<u8>) -> Self {
-        RowWriter { buf, first: true, ryu: ryu::Buffer::new(), itoa: itoa::Buffer::new() }
+        RowWriter { buf, first: true, ryu: zmij::Buffer::new(), itoa: itoa::Buffer::new() }
     }
 
     #[inline]

@@ -10,12 +10,13 @@ use crate::contact::ContactMode;
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
 use crate::geometry::{Vec2, Vec3};
 use crate::model::Grasp;
-use crate::scenario::Scenario;
+use crate::scenario::{PointProgram, Scenario};
 use crate::status::Status;
 
 /// Evaluates grid points of one scenario, reusing its buffers.
 pub struct PointEvaluator<'s> {
     scenario: &'s Scenario,
+    program: PointProgram,
     scale: Vec3,
     /// Variable values of the last point.
     pub vars: Vec<f64>,
@@ -32,11 +33,13 @@ impl<'s> PointEvaluator<'s> {
     /// An evaluator for `scenario`.
     pub fn new(scenario: &'s Scenario) -> Self {
         let n = scenario.fingers.len();
+        let program = scenario.compile();
         PointEvaluator {
             scenario,
             scale: scenario.scale(),
             vars: vec![0.0; scenario.grid.vars.len()],
-            grasp: scenario.empty_grasp(),
+            grasp: program.grasp(),
+            program,
             analysis: Analysis { fingers: Vec::with_capacity(n), ..Analysis::default() },
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
@@ -53,7 +56,7 @@ impl<'s> PointEvaluator<'s> {
     pub fn evaluate(&mut self, index: u64) -> &Analysis {
         self.scenario.grid.point(index, &mut self.vars);
         self.analysis.reset(Status::Ok);
-        if self.scenario.instantiate(Some(&self.vars), &mut self.grasp).is_err() {
+        if self.program.instantiate(self.scenario, &self.vars, &mut self.grasp).is_err() {
             self.analysis.reset(Status::InvalidInput);
             return &self.analysis;
         }

@@ -8,7 +8,7 @@ use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::contact::ContactMode;
 use graspopt::exact::{exact_stiffness, max_rel_diff};
 use graspopt::finger::{condition_ratio, Chain, Joint, JointType};
-use graspopt::geometry::{perp, unit, Mat2, Pose, Vec2, Vec3};
+use graspopt::geometry::{perp, unit, Angle, Mat2, Pose, Vec2, Vec3};
 use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
 use graspopt::point::PointEvaluator;
 use graspopt::status::Status;
@@ -136,12 +136,12 @@ fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option<Gra
         fingers.push(Finger {
             chain: Chain { joints, tip: d.tip },
             tip_radius: d.tip_radius,
-            base: BasePlacement::Derived { angle: d.base_angle },
+            base: BasePlacement::Derived { angle: Angle::new(d.base_angle) },
             stiffness: Stiffness::Joint(Mat2::new(a, c, c, b)),
             force: Vec2::zeros(),
             contact: Contact {
                 point: unit(d.contact_angle) * d.contact_radius,
-                normal: d.contact_angle + d.normal_tilt,
+                normal: Angle::new(d.contact_angle + d.normal_tilt),
                 kappa_o,
                 mode: if d.rolling { ContactMode::Rolling } else { ContactMode::Sliding },
                 friction: None,

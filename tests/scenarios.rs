@@ -32,3 +32,30 @@ fn committed_paper_curves_are_reproduced() {
         assert!(committed.iter().filter(|&&b| b == b'\n').count() <= 2001, "at most 2,000 rows");
     }
 }
+
+#[test]
+fn compiled_instantiation_equals_the_general_path() {
+    let mut texts: Vec<String> = std::fs::read_dir("scenarios").unwrap().map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap()).collect();
+    // Every kind of swept field at once.
+    texts.push(
+        common::example1("rolling", 3.0, 100.0, "[[\"1 + s\", \"0.1*s\"], [\"0.1*s\", 2]]")
+            .replace("normal = 0\n", "normal = \"0.1*s\"\n")
+            .replace("point = [0.02, 0]", "point = [\"0.02 + 0.001*s\", \"0.001*s\"]")
+            .replace("tip_radius = 0.005\nstiffness = [[\"1", "tip_radius = \"0.005 + 0.0001*s\"\nstiffness = [[\"1")
+            .replacen("curvature = 1e2", "radius = \"0.01 + 0.001*s\"", 1)
+            + "[object]\npose = [\"0.001*s\", 0, \"0.01*s\"]\nmass = \"0.1*s\"\ncom = [\"0.001*s\", 0]\n[sweep]\ns = { from = 0, to = 1, steps = 5 }\n",
+    );
+    for text in &texts {
+        let s = common::scenario(text);
+        let program = s.compile();
+        let mut fast = program.grasp();
+        let mut slow = s.empty_grasp();
+        let mut vars = vec![0.0; s.grid.vars.len()];
+        let n = s.len();
+        for index in [0, n / 3, n / 2, n - 1] {
+            s.grid.point(index, &mut vars);
+            assert_eq!(program.instantiate(&s, &vars, &mut fast).is_ok(), s.instantiate(Some(&vars), &mut slow).is_ok());
+            assert_eq!(fast, slow, "{} point {index}", s.name);
+        }
+    }
+}

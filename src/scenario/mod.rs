@@ -17,7 +17,7 @@ use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, EvalError, Expr, ExprError};
 use crate::finger::{Chain, Joint, JointType};
-use crate::geometry::{Mat2, Pose, Vec2, Vec3};
+use crate::geometry::{Angle, Mat2, Pose, Vec2, Vec3};
 use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness, TOUCH_TOL};
 use raw::{RawContact, RawError, RawFinger, RawNum, RawScenario, RawStiffness, RawSweepVar, RawValue};
 use std::fmt;
@@ -476,10 +476,10 @@ impl Scenario {
         let finger = Finger {
             chain,
             tip_radius: 1.0,
-            base: BasePlacement::Derived { angle: 0.0 },
+            base: BasePlacement::Derived { angle: Angle::ZERO },
             stiffness: Stiffness::Joint(Mat2::identity()),
             force: Vec2::zeros(),
-            contact: Contact { point: Vec2::zeros(), normal: 0.0, kappa_o: 0.0, mode: ContactMode::Sliding, friction: None },
+            contact: Contact { point: Vec2::zeros(), normal: Angle::ZERO, kappa_o: 0.0, mode: ContactMode::Sliding, friction: None },
         };
         Grasp {
             object: Object { pose: Pose::IDENTITY, mass: 0.0, com: Vec2::zeros(), gravity: Vec2::zeros() },
@@ -521,7 +521,7 @@ impl Scenario {
                 return Err(ev.fail("tip_radius", "must be > 0"));
             }
             let base = match &spec.base {
-                BaseSpec::Derived(a) => BasePlacement::Derived { angle: ev.get(a, "base_angle")? },
+                BaseSpec::Derived(a) => BasePlacement::Derived { angle: Angle::new(ev.get(a, "base_angle")?) },
                 BaseSpec::Fixed(b) => BasePlacement::Fixed(Pose::new(ev.get(&b[0], "base")?, ev.get(&b[1], "base")?, ev.get(&b[2], "base")?)),
             };
             let stiffness = match &spec.stiffness {
@@ -580,7 +580,7 @@ impl Scenario {
                 force,
                 contact: Contact {
                     point: Vec2::new(ev.get(&c.point[0], "contact.point")?, ev.get(&c.point[1], "contact.point")?),
-                    normal: ev.get(&c.normal, "contact.normal")?,
+                    normal: Angle::new(ev.get(&c.normal, "contact.normal")?),
                     kappa_o,
                     mode,
                     friction,
@@ -1155,4 +1155,201 @@ impl Scenario {
     pub fn variable_names(&self) -> impl Iterator<Item = &str> {
         self.grid.vars.iter().map(|v| v.name.as_str())
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// The per-point fast path: a template grasp with every constant filled in once, and the
+// list of swept values to write into it at each point.
+
+/// Where a swept value goes in the concrete grasp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Slot {
+    ObjectPose(usize),
+    Mass,
+    Com(usize),
+    Gravity(usize),
+    Offset(usize, usize, usize),
+    Q(usize, usize),
+    Tip(usize, usize),
+    TipRadius(usize),
+    BaseAngle(usize),
+    Base(usize, usize),
+    Stiffness(usize, usize),
+    Prismatic(usize, usize),
+    Force(usize, usize),
+    Point(usize, usize),
+    Normal(usize),
+    Curvature(usize),
+    Radius(usize),
+    Friction(usize),
+}
+
+/// One swept value and where it goes.
+#[derive(Clone, Debug)]
+struct Binding {
+    slot: Slot,
+    expr: Expr,
+    finger: Option<usize>,
+    field: &'static str,
+}
+
+/// A scenario compiled for fast per-point instantiation (see [`Scenario::compile`]).
+#[derive(Clone, Debug)]
+pub struct PointProgram {
+    template: Grasp,
+    bindings: Vec<Binding>,
+    modes: Vec<(usize, usize)>,
+}
+
+fn set_pose(pose: &mut Pose, k: usize, v: f64) {
+    match k {
+        0 => pose.p.x = v,
+        1 => pose.p.y = v,
+        _ => *pose = Pose::at(pose.p, v),
+    }
+}
+
+impl Scenario {
+    /// Compiles the scenario: constants are resolved once into a template grasp, and each
+    /// value that depends on a sweep variable becomes a binding evaluated per point.
+    pub fn compile(&self) -> PointProgram {
+        let mut template = self.empty_grasp();
+        // Constant rules were checked at validation; swept values are NaN placeholders here.
+        let _ = self.instantiate(None, &mut template);
+        let mut bindings = Vec::new();
+        let mut bind = |slot: Slot, p: &Param, finger: Option<usize>, field: &'static str| {
+            if let Param::Expr(e) = p {
+                bindings.push(Binding { slot, expr: (**e).clone(), finger, field });
+            }
+        };
+        let o = &self.object;
+        for k in 0..3 {
+            bind(Slot::ObjectPose(k), &o.pose[k], None, "object.pose");
+        }
+        bind(Slot::Mass, &o.mass, None, "object.mass");
+        for k in 0..2 {
+            bind(Slot::Com(k), &o.com[k], None, "object.com");
+            bind(Slot::Gravity(k), &o.gravity[k], None, "object.gravity");
+        }
+        let mut modes = Vec::new();
+        for (i, f) in self.fingers.iter().enumerate() {
+            let fi = Some(i);
+            for (j, js) in f.joints.iter().enumerate() {
+                const F: [&str; 2] = ["joints[0]", "joints[1]"];
+                for k in 0..3 {
+                    bind(Slot::Offset(i, j, k), &js.offset[k], fi, F[j]);
+                }
+                bind(Slot::Q(i, j), &js.q, fi, F[j]);
+            }
+            for k in 0..2 {
+                bind(Slot::Tip(i, k), &f.tip[k], fi, "tip");
+            }
+            bind(Slot::TipRadius(i), &f.tip_radius, fi, "tip_radius");
+            match &f.base {
+                BaseSpec::Derived(a) => bind(Slot::BaseAngle(i), a, fi, "base_angle"),
+                BaseSpec::Fixed(b) => (0..3).for_each(|k| bind(Slot::Base(i, k), &b[k], fi, "base")),
+            }
+            match &f.stiffness {
+                StiffnessSpec::Joint(s) => (0..4).for_each(|k| bind(Slot::Stiffness(i, k), &s[k], fi, "stiffness")),
+                StiffnessSpec::Prismatic(s) => (0..2).for_each(|k| bind(Slot::Prismatic(i, k), &s[k], fi, "stiffness.prismatic")),
+            }
+            if let Some(force) = &f.force {
+                (0..2).for_each(|k| bind(Slot::Force(i, k), &force[k], fi, "force"));
+            }
+            let c = &f.contact;
+            (0..2).for_each(|k| bind(Slot::Point(i, k), &c.point[k], fi, "contact.point"));
+            bind(Slot::Normal(i), &c.normal, fi, "contact.normal");
+            match &c.curvature {
+                CurvatureSpec::Curvature(k) => bind(Slot::Curvature(i), k, fi, "contact.curvature"),
+                CurvatureSpec::Radius(r) => bind(Slot::Radius(i), r, fi, "contact.radius"),
+            }
+            if let Some(mu) = &c.friction {
+                bind(Slot::Friction(i), mu, fi, "contact.friction");
+            }
+            if let ModeSpec::Var(k) = c.mode {
+                modes.push((i, k));
+            }
+        }
+        PointProgram { template, bindings, modes }
+    }
+}
+
+impl PointProgram {
+    /// A grasp to instantiate into (a copy of the template).
+    pub fn grasp(&self) -> Grasp {
+        self.template.clone()
+    }
+
+    /// Writes the swept values of a point into `out`, which must come from
+    /// [`PointProgram::grasp`] (constants are not rewritten). Same result as
+    /// [`Scenario::instantiate`], without allocating and without recomputing constants.
+    pub fn instantiate(&self, scenario: &Scenario, vars: &[f64], out: &mut Grasp) -> Result<(), PointError> {
+        for b in &self.bindings {
+            let v = b.expr.eval(vars).map_err(|e| PointError { finger: b.finger, field: b.field, problem: PointProblem::Eval(e) })?;
+            let rule = |r: &'static str| PointError { finger: b.finger, field: b.field, problem: PointProblem::Rule(r) };
+            match b.slot {
+                Slot::ObjectPose(k) => set_pose(&mut out.object.pose, k, v),
+                Slot::Mass => out.object.mass = v,
+                Slot::Com(k) => out.object.com[k] = v,
+                Slot::Gravity(k) => out.object.gravity[k] = v,
+                Slot::Offset(i, j, k) => set_pose(&mut out.fingers[i].chain.joints[j].offset, k, v),
+                Slot::Q(i, j) => out.fingers[i].chain.joints[j].q = v,
+                Slot::Tip(i, k) => out.fingers[i].chain.tip[k] = v,
+                Slot::TipRadius(i) => out.fingers[i].tip_radius = v,
+                Slot::BaseAngle(i) => out.fingers[i].base = BasePlacement::Derived { angle: Angle::new(v) },
+                Slot::Base(i, k) => {
+                    if let BasePlacement::Fixed(pose) = &mut out.fingers[i].base {
+                        set_pose(pose, k, v);
+                    }
+                }
+                Slot::Stiffness(i, k) => {
+                    if let Stiffness::Joint(m) = &mut out.fingers[i].stiffness {
+                        m[(k / 2, k % 2)] = v;
+                    }
+                }
+                Slot::Prismatic(i, k) => {
+                    if let Stiffness::AtContact(s) = &mut out.fingers[i].stiffness {
+                        s[k] = v;
+                    }
+                }
+                Slot::Force(i, k) => out.fingers[i].force[k] = v,
+                Slot::Point(i, k) => out.fingers[i].contact.point[k] = v,
+                Slot::Normal(i) => out.fingers[i].contact.normal = Angle::new(v),
+                Slot::Curvature(i) => out.fingers[i].contact.kappa_o = v,
+                Slot::Radius(i) => {
+                    if v == 0.0 {
+                        return Err(rule("must not be 0 (use curvature = 0 for a flat surface)"));
+                    }
+                    out.fingers[i].contact.kappa_o = 1.0 / v;
+                }
+                Slot::Friction(i) => out.fingers[i].contact.friction = Some(v),
+            }
+        }
+        for &(i, k) in &self.modes {
+            out.fingers[i].contact.mode = scenario.grid.vars[k].values.mode(vars[k] as u64).unwrap_or(ContactMode::Sliding);
+        }
+        check_point_rules(out)
+    }
+}
+
+/// The rules a swept value can break at one point (constants were checked at validation).
+fn check_point_rules(g: &Grasp) -> Result<(), PointError> {
+    let fail = |finger: Option<usize>, field: &'static str, rule: &'static str| Err(PointError { finger, field, problem: PointProblem::Rule(rule) });
+    if g.object.mass < 0.0 {
+        return fail(None, "object.mass", "must be ≥ 0");
+    }
+    for (i, f) in g.fingers.iter().enumerate() {
+        if f.tip_radius <= 0.0 {
+            return fail(Some(i), "tip_radius", "must be > 0");
+        }
+        match &f.stiffness {
+            Stiffness::Joint(m) if !is_spd(m) => return fail(Some(i), "stiffness", "must be symmetric positive definite"),
+            Stiffness::AtContact(s) if s[0] <= 0.0 || s[1] <= 0.0 => return fail(Some(i), "stiffness.prismatic", "must be > 0"),
+            _ => {}
+        }
+        if f.contact.friction.is_some_and(|mu| mu < 0.0) {
+            return fail(Some(i), "contact.friction", "must be ≥ 0");
+        }
+    }
+    Ok(())
 }
