@@ -10,7 +10,10 @@
 
 use crate::contact::ContactMode;
 use crate::geometry::{Mat2, Mat3, Vec2, Vec3};
-use crate::model::{Grasp, Stiffness};
+use crate::contact::ContactFrame;
+use crate::finger::{Chain, Kinematics};
+use crate::geometry::Pose;
+use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
 use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
 use crate::status::Status;
 
@@ -197,6 +200,36 @@ pub struct Analysis {
     pub force_objective: Option<f64>,
     /// Per-finger results, in scenario order.
     pub fingers: Vec<FingerOutcome>,
+    /// The last placement of each finger, reused while its geometry does not change.
+    placements: Vec<Option<Placement>>,
+}
+
+/// A finger's placement and what it was computed from.
+#[derive(Clone, Debug, PartialEq)]
+struct Placement {
+    chain: Chain,
+    base: BasePlacement,
+    p_kf: Vec2,
+    theta: f64,
+    result: Result<(Pose, Kinematics), BaseMiss>,
+}
+
+impl Placement {
+    fn matches(&self, finger: &Finger, contact: &ContactFrame) -> bool {
+        self.chain == finger.chain && self.base == finger.base && self.p_kf == contact.p_kf() && self.theta == contact.theta
+    }
+}
+
+/// Places a finger, reusing the cached placement when the inputs are the same.
+fn place_cached(cache: &mut Option<Placement>, finger: &Finger, contact: &ContactFrame) -> Result<(Pose, Kinematics), BaseMiss> {
+    match cache {
+        Some(p) if p.matches(finger, contact) => p.result,
+        _ => {
+            let result = finger.place(contact);
+            *cache = Some(Placement { chain: finger.chain, base: finger.base, p_kf: contact.p_kf(), theta: contact.theta, result });
+            result
+        }
+    }
 }
 
 impl Default for Analysis {
@@ -211,11 +244,17 @@ impl Default for Analysis {
             stable: false,
             force_objective: None,
             fingers: Vec::new(),
+            placements: Vec::new(),
         }
     }
 }
 
 impl Analysis {
+    /// An empty result with room for `fingers` fingers.
+    pub fn with_capacity(fingers: usize) -> Self {
+        Analysis { fingers: Vec::with_capacity(fingers), placements: Vec::with_capacity(fingers), ..Analysis::default() }
+    }
+
     /// Resets to an empty result with status `status` (buffers are kept).
     pub fn reset(&mut self, status: Status) {
         self.status = status;
@@ -249,9 +288,10 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     out.fingers.clear();
     let mut g = Vec3::zeros();
     let mut h = Some(Mat3::zeros());
-    for finger in &grasp.fingers {
+    out.placements.resize(grasp.fingers.len(), None);
+    for (i, finger) in grasp.fingers.iter().enumerate() {
         let contact = finger.contact_frame(&object);
-        let Ok((_, kin)) = finger.place(&contact) else {
+        let Ok((_, kin)) = place_cached(&mut out.placements[i], finger, &contact) else {
             out.reset(Status::InvalidInput);
             return;
         };

@@ -81,6 +81,19 @@ pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeRepo
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate(0);
     let mut report = AnalyzeReport::new(scenario, 0, &ev.vars, &ev.grasp, &ev.analysis);
+    if opts.detail {
+        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
+        match crate::detail::grasp_detail(&ev.grasp, &ev.analysis) {
+            Some(d) => {
+                report.detail = Some(crate::detail::detail_json(&d, &names));
+                report.detail_text = Some(crate::detail::detail_text(&d, &names));
+            }
+            None => {
+                report.detail = Some(serde_json::Value::Null);
+                report.detail_text = Some(format!("  not available: H is undefined at status {}", ev.analysis.status));
+            }
+        }
+    }
     if opts.verify {
         report.verify = Some(match ev.analysis.h {
             None => VerifyReport { max_rel_diff: None, h_exact: None, g_exact: None, error: Some(format!("H is undefined at status {}", ev.analysis.status)) },
@@ -175,7 +188,6 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
     use crate::output::{header_line, progress_bar};
     use crate::status::Status;
     use crate::sweep::{run, Shard, SweepOptions};
-    use std::io::BufWriter;
 
     let scenario = load(path)?;
     for w in &scenario.warnings {
@@ -198,12 +210,13 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
     } else {
         ensure_parent(&csv_path)?;
         let partial = partial_path(&csv_path);
-        let file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
-        let mut w = BufWriter::with_capacity(1 << 20, file);
-        w.write_all(&header_line(&scenario, false)).map_err(|e| CommandError::io(&partial, e))?;
-        let summary = run(&scenario, &opts, &mut w, &progress);
-        let file = w.into_inner().map_err(|e| CommandError::io(&partial, e.into_error()))?;
-        file.sync_all().map_err(|e| CommandError::io(&partial, e))?;
+        // The rows arrive in chunks of a megabyte or so: they go to the file unbuffered.
+        let mut file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+        file.write_all(&header_line(&scenario, false)).map_err(|e| CommandError::io(&partial, e))?;
+        let summary = run(&scenario, &opts, &mut file, &progress);
+        // No fsync: the rename below is what protects against a killed run; durability
+        // across a power cut is the file system's business and would cost a disk flush.
+        drop(file);
         if summary.is_ok() {
             std::fs::rename(&partial, &csv_path).map_err(|e| CommandError::io(&csv_path, e))?;
         }

@@ -289,6 +289,10 @@ impl Expr {
         if let [Op::Num(v)] = *self.ops {
             return Ok(v);
         }
+        // A bare variable (the commonest swept value) needs none either.
+        if let [Op::Var(index)] = *self.ops {
+            return finite(*vars.get(index).ok_or(EvalError::MissingVar { index })?);
+        }
         let mut stack = [0.0_f64; MAX_STACK];
         // `sp` is the number of values on the stack. `parse` guarantees that it stays
         // within 1..=MAX_STACK wherever an operation reads or writes.

@@ -9,6 +9,7 @@
 pub mod analysis;
 pub mod contact;
 pub mod design;
+pub mod detail;
 pub mod exact;
 pub mod finger;
 pub mod geometry;

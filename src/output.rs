@@ -8,6 +8,7 @@
 
 use crate::analysis::Analysis;
 use crate::contact::ContactMode;
+use crate::detail::GraspDetail;
 use crate::scenario::{ForceSpec, Scenario, SweepValues};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -47,6 +48,10 @@ pub fn header(scenario: &Scenario) -> Vec<String> {
     if !matches!(scenario.forces, ForceSpec::Given) {
         cols.push("force_objective".to_owned());
     }
+    if scenario.detail {
+        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
+        cols.extend(crate::detail::csv_columns(&names));
+    }
     cols
 }
 
@@ -65,14 +70,14 @@ pub fn header_line(scenario: &Scenario, rank: bool) -> Vec<u8> {
 pub struct RowWriter<'a> {
     buf: &'a mut Vec<u8>,
     first: bool,
-    ryu: zmij::Buffer,
+    dtoa: zmij::Buffer,
     itoa: itoa::Buffer,
 }
 
 impl<'a> RowWriter<'a> {
     /// Starts a row at the end of `buf`.
     pub fn new(buf: &'a mut Vec<u8>) -> Self {
-        RowWriter { buf, first: true, ryu: zmij::Buffer::new(), itoa: itoa::Buffer::new() }
+        RowWriter { buf, first: true, dtoa: zmij::Buffer::new(), itoa: itoa::Buffer::new() }
     }
 
     #[inline]
@@ -87,9 +92,21 @@ impl<'a> RowWriter<'a> {
     #[inline]
     pub fn float(&mut self, v: f64) {
         self.sep();
-        if v.is_finite() {
-            self.buf.extend_from_slice(self.ryu.format_finite(v).as_bytes());
+        if v == 0.0 {
+            // Exact zeros are common (forces along an axis, a symmetric H); skip the formatter.
+            self.buf.extend_from_slice(if v.is_sign_negative() { b"-0.0" } else { b"0.0" });
+        } else if v.is_finite() {
+            self.buf.extend_from_slice(self.dtoa.format_finite(v).as_bytes());
         }
+    }
+
+    /// The same field again: copies the bytes of the last field instead of reformatting.
+    #[inline]
+    pub fn repeat_last(&mut self) {
+        let start = self.buf.iter().rposition(|&b| b == b',').map_or(0, |i| i + 1);
+        let end = self.buf.len();
+        self.sep();
+        self.buf.extend_from_within(start..end);
     }
 
     /// An optional float.
@@ -126,7 +143,8 @@ impl<'a> RowWriter<'a> {
 }
 
 /// Formats the row of grid point `index` into `buf` (columns of [`header`]).
-pub fn write_row(buf: &mut Vec<u8>, scenario: &Scenario, index: u64, vars: &[f64], a: &Analysis) {
+/// `detail` is the point's derived analyses when the scenario asks for them.
+pub fn write_row(buf: &mut Vec<u8>, scenario: &Scenario, index: u64, vars: &[f64], a: &Analysis, detail: Option<&GraspDetail>) {
     let mut w = RowWriter::new(buf);
     w.int(index);
     for (var, &v) in scenario.grid.vars.iter().zip(vars) {
@@ -140,7 +158,7 @@ pub fn write_row(buf: &mut Vec<u8>, scenario: &Scenario, index: u64, vars: &[f64
     match &a.eigen {
         Some(e) => {
             w.float(e.values[0]);
-            w.float(e.values[0]);
+            w.repeat_last(); // lambda_1 = lambda_min
             w.float(e.values[1]);
             w.float(e.values[2]);
         }
@@ -181,6 +199,9 @@ pub fn write_row(buf: &mut Vec<u8>, scenario: &Scenario, index: u64, vars: &[f64
     }
     if !matches!(scenario.forces, ForceSpec::Given) {
         w.opt(a.force_objective);
+    }
+    if scenario.detail {
+        crate::detail::write_csv_fields(&mut w, detail, scenario.fingers.len());
     }
     w.end();
 }

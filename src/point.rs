@@ -7,6 +7,7 @@
 
 use crate::analysis::{analyze_into, Analysis};
 use crate::contact::ContactMode;
+use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
 use crate::geometry::{Vec2, Vec3};
 use crate::model::Grasp;
@@ -24,6 +25,10 @@ pub struct PointEvaluator<'s> {
     pub grasp: Grasp,
     /// The result of the last point.
     pub analysis: Analysis,
+    /// The derived analyses of the last point (only with `[output] detail = true`).
+    pub detail: GraspDetail,
+    /// Whether [`PointEvaluator::detail`] holds values for the last point.
+    pub has_detail: bool,
     assigner: ForceAssigner,
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
@@ -40,7 +45,9 @@ impl<'s> PointEvaluator<'s> {
             vars: vec![0.0; scenario.grid.vars.len()],
             grasp: program.grasp(),
             program,
-            analysis: Analysis { fingers: Vec::with_capacity(n), ..Analysis::default() },
+            detail: GraspDetail::default(),
+            has_detail: false,
+            analysis: Analysis::with_capacity(n),
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
@@ -56,6 +63,7 @@ impl<'s> PointEvaluator<'s> {
     pub fn evaluate(&mut self, index: u64) -> &Analysis {
         self.scenario.grid.point(index, &mut self.vars);
         self.analysis.reset(Status::Ok);
+        self.has_detail = false;
         if self.program.instantiate(self.scenario, &self.vars, &mut self.grasp).is_err() {
             self.analysis.reset(Status::InvalidInput);
             return &self.analysis;
@@ -74,6 +82,9 @@ impl<'s> PointEvaluator<'s> {
             }
         }
         analyze_into(&self.grasp, &self.scale, &mut self.analysis);
+        if self.scenario.detail {
+            self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
+        }
         &self.analysis
     }
 

@@ -122,6 +122,9 @@ pub struct AnalyzeReport {
     /// The derived analyses, with `--detail`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub detail: Option<serde_json::Value>,
+    /// The derived analyses as text, with `--detail`.
+    #[serde(skip)]
+    pub detail_text: Option<String>,
 }
 
 /// The normal/tangential parts of a finger force.
@@ -192,6 +195,7 @@ impl AnalyzeReport {
             fingers,
             verify: None,
             detail: None,
+            detail_text: None,
         }
     }
 
@@ -275,6 +279,9 @@ impl AnalyzeReport {
                 fu,
                 f.status
             );
+        }
+        if let Some(d) = &self.detail_text {
+            let _ = writeln!(s, "\n{d}");
         }
         if let Some(v) = &self.verify {
             let _ = writeln!(s, "\nExact-energy check:");

@@ -188,7 +188,7 @@ fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOp
         out.counts[a.status.index()] += 1;
         let start = out.bytes.len();
         if opts.csv {
-            write_row(&mut out.bytes, scenario, index, &ev.vars, a);
+            write_row(&mut out.bytes, scenario, index, &ev.vars, a, ev.has_detail.then_some(&ev.detail));
         }
         if a.status == Status::Ok {
             if let (Some(score), Some(lmin)) = (a.weighted_lambda_min, a.lambda_min()) {
@@ -197,7 +197,7 @@ fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOp
                         out.bytes[start..].to_vec()
                     } else {
                         scratch.clear();
-                        write_row(&mut scratch, scenario, index, &ev.vars, a);
+                        write_row(&mut scratch, scenario, index, &ev.vars, a, ev.has_detail.then_some(&ev.detail));
                         scratch.clone()
                     };
                     out.top.push(Ranked { index, score, lambda_min: lmin, row });

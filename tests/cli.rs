@@ -272,3 +272,42 @@ fn unused_sweep_variable_warns() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("warning") && String::from_utf8_lossy(&out.stderr).contains("`zeta`"));
 }
+
+#[test]
+fn analyze_detail_adds_the_derived_analyses() {
+    let v = json(&["analyze", "scenarios/paper_ex1_sliding.toml", "--format", "json", "--detail"]);
+    let d = &v["detail"];
+    for key in ["fingers", "curvature_invariant_directions", "b_invariant_directions", "fd_invariant_directions", "curvature_sensitivity_min_eig"] {
+        assert!(d.get(key).is_some(), "detail lacks {key}");
+    }
+    for key in ["dH_dkappa_o", "dH_dkappa_f", "Q", "b", "prismatic_equivalent", "rolling_minus_sliding"] {
+        assert!(d["fingers"][0].get(key).is_some(), "detail.fingers[0] lacks {key}");
+    }
+    // Without --detail there is no detail key.
+    let plain = json(&["analyze", "scenarios/paper_ex1_sliding.toml", "--format", "json"]);
+    assert!(plain.get("detail").is_none());
+    let out = graspopt().args(["analyze", "scenarios/paper_ex1_rolling.toml", "--detail"]).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("Curvature-invariant directions"), "{text}");
+}
+
+#[test]
+fn sweep_detail_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("detail.toml");
+    let text = std::fs::read_to_string("scenarios/paper_fig19_20_curvature.toml").unwrap() + "\n[output]\ndetail = true\n";
+    std::fs::write(&path, text).unwrap();
+    let out = dir.path().join("detail.csv");
+    sweep(path.to_str().unwrap(), &out, &[]);
+    let mut r = csv::Reader::from_path(&out).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    for c in ["f1_Q_x", "f1_Q_y", "f1_Q_zeta", "f2_Q_x", "f2_Q_y", "f2_Q_zeta", "curvature_sensitivity_min_eig"] {
+        assert!(header.contains(&c.to_owned()), "missing {c}");
+    }
+    let k = header.iter().position(|h| h == "curvature_sensitivity_min_eig").unwrap();
+    for row in r.records() {
+        let row = row.unwrap();
+        assert_eq!(row.len(), header.len());
+        assert!(row[k].parse::<f64>().unwrap() <= 1e-12, "Σ ∂H/∂κo is negative semi-definite");
+    }
+}

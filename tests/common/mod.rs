@@ -2,6 +2,8 @@
 //! one-call analysis through the library.
 #![allow(dead_code)]
 
+pub mod random;
+
 use graspopt::analysis::Analysis;
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
