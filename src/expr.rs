@@ -25,6 +25,8 @@
 
 use std::fmt;
 
+use crate::suggest::suggest;
+
 /// Named constants usable in every expression.
 pub const CONSTANTS: &[&str] = &["pi", "e"];
 
@@ -772,28 +774,6 @@ impl<'s> Parser<'s, '_> {
         }
         self.ops.push(Op::Bin(op));
     }
-}
-
-/// The candidate closest to `name`, if it is close enough to be a plausible typo.
-fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<String> {
-    let mut best: Option<(f64, &str)> = None;
-    for cand in candidates {
-        let score = if cand.eq_ignore_ascii_case(name) {
-            2.0
-        } else {
-            strsim::jaro_winkler(name, cand)
-        };
-        // Close by Jaro-Winkler, or one edit away (for short names like `to`).
-        let plausible = score >= 0.8 || (name.len() >= 2 && strsim::osa_distance(name, cand) <= 1);
-        let better = match best {
-            Some((s, _)) => score > s,
-            None => true,
-        };
-        if plausible && better {
-            best = Some((score, cand));
-        }
-    }
-    best.map(|(_, c)| c.to_owned())
 }
 
 #[cfg(test)]

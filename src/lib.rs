@@ -16,6 +16,7 @@ pub mod geometry;
 pub mod model;
 pub mod status;
 pub mod stiffness;
+pub mod suggest;
 pub mod equilibrium;
 pub mod expr;
 pub mod scenario;

@@ -16,6 +16,7 @@ pub mod raw;
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, EvalError, Expr, ExprError};
+use crate::suggest::did_you_mean;
 use crate::finger::{Chain, Joint, JointType};
 use crate::geometry::{Angle, Mat2, Pose, Vec2, Vec3};
 use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness, TOUCH_TOL};
@@ -686,20 +687,11 @@ fn constant(raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
     }
 }
 
-fn suggestion(word: &str, options: &[&str]) -> String {
-    options
-        .iter()
-        .map(|o| (strsim::jaro_winkler(word, o), *o))
-        .filter(|(s, _)| *s > 0.7)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map_or(String::new(), |(_, o)| format!(" (did you mean `{o}`?)"))
-}
-
 fn joint_type(s: &str, path: &str) -> Result<JointType, ScenarioError> {
     match s {
         "revolute" => Ok(JointType::Revolute),
         "prismatic" => Ok(JointType::Prismatic),
-        _ => Err(ScenarioError::value(path, format!("\"{s}\""), format!("must be \"revolute\" or \"prismatic\"{}", suggestion(s, &["revolute", "prismatic"])))),
+        _ => Err(ScenarioError::value(path, format!("\"{s}\""), format!("must be \"revolute\" or \"prismatic\"{}", did_you_mean(s, ["revolute", "prismatic"])))),
     }
 }
 
@@ -875,7 +867,7 @@ fn contact_spec(raw: &RawContact, p: &str, names: &Names<'_>) -> Result<ContactS
                 return Err(ScenarioError::value(
                     format!("{p}.mode"),
                     format!("\"{}\"", raw.mode),
-                    format!("must be \"sliding\", \"rolling\" or a string sweep variable{}", suggestion(&raw.mode, &options)),
+                    format!("must be \"sliding\", \"rolling\" or a string sweep variable{}", did_you_mean(&raw.mode, options.iter().copied())),
                 ));
             }
         },
@@ -924,7 +916,7 @@ impl TryFrom<RawScenario> for Scenario {
                     "max_margin" => Some(AssignMethod::MaxMargin),
                     other => {
                         let options = ["given", "min_norm", "min_max", "max_margin"];
-                        return Err(ScenarioError::value("forces.assign", format!("\"{other}\""), format!("must be one of \"given\", \"min_norm\", \"min_max\", \"max_margin\"{}", suggestion(other, &options))));
+                        return Err(ScenarioError::value("forces.assign", format!("\"{other}\""), format!("must be one of \"given\", \"min_norm\", \"min_max\", \"max_margin\"{}", did_you_mean(other, options))));
                     }
                 };
                 match method {

@@ -12,6 +12,8 @@
 
 use std::fmt;
 
+use crate::suggest::suggest;
+
 use serde::de::{self, value::MapAccessDeserializer, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 
@@ -571,28 +573,6 @@ fn line_col(src: &str, pos: usize) -> (usize, usize) {
         None => pos - line_start + 1,
     };
     (line, column)
-}
-
-/// The valid key closest to `key`, if it is close enough to be a plausible typo.
-fn suggest<'a>(key: &str, candidates: impl Iterator<Item = &'a str>) -> Option<String> {
-    let mut best: Option<(f64, &str)> = None;
-    for cand in candidates {
-        let score = if cand.eq_ignore_ascii_case(key) {
-            2.0
-        } else {
-            strsim::jaro_winkler(key, cand)
-        };
-        // Close by Jaro-Winkler, or one edit away (for short names like `to`).
-        let plausible = score >= 0.8 || (key.len() >= 2 && strsim::osa_distance(key, cand) <= 1);
-        let better = match best {
-            Some((s, _)) => score > s,
-            None => true,
-        };
-        if plausible && better {
-            best = Some((score, cand));
-        }
-    }
-    best.map(|(_, c)| c.to_owned())
 }
 
 #[cfg(test)]
