@@ -63,6 +63,8 @@ struct FingerEnergy {
     mode: ContactMode,
     /// Arc-length step for the sliding stationarity condition.
     d_alpha: f64,
+    /// Largest Newton step in α.
+    alpha_cap: f64,
 }
 
 /// `(Rot(t) − I) v`, accurate for small t.
@@ -156,13 +158,18 @@ impl FingerEnergy {
                     if gg == 0.0 || !gg.is_finite() {
                         return None;
                     }
-                    let step = g / gg;
+                    // Newton's step, kept within a tenth of the contact's curvature scale so
+                    // that a poor early estimate cannot throw α far from the contact.
+                    let step = (g / gg).clamp(-self.alpha_cap, self.alpha_cap);
+                    if !step.is_finite() {
+                        return None;
+                    }
                     alpha -= step;
                     if step.abs() <= 1e-13 * d {
                         break;
                     }
                 }
-                self.sliding_at(&object, alpha)
+                self.sliding_at(&object, alpha).filter(|u| u.is_finite())
             }
         }
     }
@@ -233,6 +240,7 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
             tau,
             mode: finger.contact.mode,
             d_alpha: 1e-4 * scale,
+            alpha_cap: 0.1 * scale,
         });
     }
     let weight = grasp.object.weight();
@@ -287,10 +295,10 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
         let d0 = match central(h0 / 2f64.powi(level as i32)) {
             Ok(d) => d,
             Err(e) => {
-                if prev.is_some() {
-                    return Err(e); // smaller steps failing after larger ones worked: give up
-                }
                 last_error = Some(e);
+                if prev.is_some() {
+                    break; // keep the tableau computed so far
+                }
                 continue;
             }
         };

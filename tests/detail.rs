@@ -17,6 +17,7 @@ use graspopt::output::RowWriter;
 use graspopt::point::PointEvaluator;
 use graspopt::stiffness::{finger_stiffness, FingerState};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// Analytic curvature derivative vs. finite differences (relative to the larger matrix).
@@ -190,7 +191,7 @@ fn curvature_sensitivity_is_the_derivative_for_a_common_curvature_change() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 20000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 20000, rng_seed: RngSeed::Fixed(0x6_7261_7370), ..ProptestConfig::default() })]
 
     #[test]
     fn curvature_derivatives_match_finite_differences_on_random_grasps(

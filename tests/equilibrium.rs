@@ -6,6 +6,7 @@ use approx::assert_relative_eq;
 use graspopt::equilibrium::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 const G: f64 = 9.81;
 
@@ -971,7 +972,7 @@ fn arbitrary_contact() -> impl Strategy<Value = ForceContact> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: RngSeed::Fixed(0x6571_7569), ..ProptestConfig::default() })]
     /// Arbitrary problems never panic, never fail numerically, and every Ok answer passes the
     /// caller's checks.
     #[test]

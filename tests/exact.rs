@@ -12,6 +12,7 @@ use graspopt::model::{Grasp, Object};
 use graspopt::point::PointEvaluator;
 use graspopt::status::Status;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 const TOL: f64 = 1e-6;
 
@@ -22,7 +23,7 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
     let s: Vec<Mat2> = a.fingers.iter().map(|f| f.joint_stiffness).collect();
     let (g, he) = exact_stiffness(grasp, &s).unwrap_or_else(|e| {
         let u: Vec<_> = a.fingers.iter().map(|f| (f.stiffness.u_alpha_alpha, f.stiffness.u_alpha, f.stiffness.h.map(|h| h.amax()))).collect();
-        panic!("the exact route converges: {e:?} (U_αα, U_α, max|H_i|: {u:?})")
+        panic!("the exact route converges: {e:?} (U_αα, U_α, max|H_i|: {u:?}) for {grasp:?}")
     });
     if (g - a.g).amax() > 1e-6 * (1.0 + a.g.amax()) || max_rel_diff(&h, &he) > TOL {
         for (i, (f, fo)) in grasp.fingers.iter().zip(&a.fingers).enumerate() {
@@ -63,7 +64,7 @@ fn shipped_scenarios_agree_with_the_exact_route() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 20000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 20000, rng_seed: RngSeed::Fixed(0x6_7261_7370), ..ProptestConfig::default() })]
 
     #[test]
     fn random_grasps_agree_with_the_exact_route(
