@@ -266,3 +266,50 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
     }
     out.write_all(s.as_bytes()).map_err(|e| CommandError::io("<stdout>", e))
 }
+
+/// `graspopt merge-best`: merges the best lists of several shards into one ranking (the same
+/// list a single run over the whole grid writes): points by weighted λ_min, best first, ties
+/// in index order, re-ranked from 1.
+pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize, CommandError> {
+    let mut header: Option<csv::StringRecord> = None;
+    let mut rows: Vec<(f64, u64, csv::StringRecord)> = Vec::new();
+    for path in inputs {
+        let mut r = csv::Reader::from_path(path).map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
+        let h = r.headers().map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?.clone();
+        match &header {
+            None => header = Some(h.clone()),
+            Some(first) if *first != h => {
+                return Err(CommandError::Usage(format!("{}: its columns differ from those of {}", path.display(), inputs[0].display())));
+            }
+            Some(_) => {}
+        }
+        let col = |name: &str| h.iter().position(|c| c == name).ok_or_else(|| CommandError::Usage(format!("{}: no `{name}` column: not a best list", path.display())));
+        let (rank, index, score) = (col("rank")?, col("index")?, col("weighted_lambda_min")?);
+        if rank != 0 {
+            return Err(CommandError::Usage(format!("{}: `rank` is not the first column: not a best list", path.display())));
+        }
+        for rec in r.records() {
+            let rec = rec.map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
+            let bad = |what: &str| CommandError::Usage(format!("{}: line {}: {what}", path.display(), rec.position().map_or(0, |p| p.line())));
+            let i: u64 = rec[index].parse().map_err(|_| bad("`index` is not an integer"))?;
+            let s: f64 = rec[score].parse().map_err(|_| bad("`weighted_lambda_min` is not a number"))?;
+            rows.push((s, i, rec));
+        }
+    }
+    let header = header.ok_or_else(|| CommandError::Usage("merge-best needs at least one best list".to_owned()))?;
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    rows.dedup_by_key(|r| r.1);
+    rows.truncate(top);
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    let io = |e: csv::Error| CommandError::io(output, std::io::Error::other(e.to_string()));
+    w.write_record(&header).map_err(io)?;
+    for (rank, (_, _, rec)) in rows.iter().enumerate() {
+        let mut fields: Vec<String> = rec.iter().map(String::from).collect();
+        fields[0] = (rank + 1).to_string();
+        w.write_record(&fields).map_err(io)?;
+    }
+    let bytes = w.into_inner().map_err(|e| CommandError::io(output, std::io::Error::other(e.to_string())))?;
+    ensure_parent(output)?;
+    write_atomically(output, &bytes)?;
+    Ok(rows.len())
+}

@@ -45,7 +45,7 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Run part K of N (0-based): the points with index ≡ K (mod N).
+        /// Run part K of N (0-based): the contiguous index range [K·len/N, (K+1)·len/N).
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
         /// No progress bar.
@@ -54,6 +54,18 @@ enum Command {
         /// Evaluate every point but write only the best list and the summary.
         #[arg(long = "no-csv")]
         no_csv: bool,
+    },
+    /// Merge the best lists of several shards into one ranking.
+    MergeBest {
+        /// Best lists (`*.best.csv`) of the shards.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The merged list.
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        /// How many points to keep.
+        #[arg(long, default_value_t = 10)]
+        top: usize,
     },
     /// Parse and validate a scenario; print nothing else on success.
     Check {
@@ -77,6 +89,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             let opts = commands::SweepArgs { output, threads, shard, quiet, no_csv };
             commands::sweep(&file, &opts, &mut stdout, &mut stderr)
         }
+        Command::MergeBest { inputs, output, top } => commands::merge_best(&inputs, &output, top).map(|_| ()),
         Command::Check { file } => commands::check(&file, &mut stderr),
     }
 }

@@ -311,3 +311,22 @@ fn sweep_detail_columns() {
         assert!(row[k].parse::<f64>().unwrap() <= 1e-12, "Σ ∂H/∂κo is negative semi-definite");
     }
 }
+
+#[test]
+fn merged_shard_best_lists_equal_the_full_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.csv");
+    sweep("scenarios/paper_fig22_23_joint_angle.toml", &full, &["--no-csv"]);
+    let mut parts = Vec::new();
+    for k in 0..3 {
+        let part = dir.path().join(format!("part{k}.csv"));
+        sweep("scenarios/paper_fig22_23_joint_angle.toml", &part, &["--no-csv", "--shard", &format!("{k}/3")]);
+        parts.push(dir.path().join(format!("part{k}.best.csv")));
+    }
+    let merged = dir.path().join("merged.best.csv");
+    let o = graspopt().arg("merge-best").args(&parts).args(["-o", merged.to_str().unwrap(), "--top", "5"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&merged).unwrap() == std::fs::read(dir.path().join("full.best.csv")).unwrap(), "same ranking");
+    let bad = graspopt().args(["merge-best", "scenarios/paper_ex1_rolling.toml", "-o", merged.to_str().unwrap()]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
