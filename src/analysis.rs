@@ -58,24 +58,26 @@ pub fn sign_rule(v: Vec3) -> Vec3 {
 /// scale), which matters here: a rotational stiffness of 0.1 N·m/rad sits beside
 /// translational ones of 10³ N/m.
 #[inline]
-fn jacobi(mut a: Mat3, mut vectors: Option<&mut Mat3>) -> Mat3 {
-    const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+fn jacobi(h: &Mat3, mut vectors: Option<&mut [[f64; 3]; 3]>) -> [f64; 3] {
+    // Plain arrays: the index pattern is fixed, so no bounds checks survive.
+    let mut a = [[h[(0, 0)], h[(0, 1)], h[(0, 2)]], [h[(1, 0)], h[(1, 1)], h[(1, 2)]], [h[(2, 0)], h[(2, 1)], h[(2, 2)]]];
+    const PAIRS: [(usize, usize, usize); 3] = [(0, 1, 2), (0, 2, 1), (1, 2, 0)];
     for sweep in 0..50 {
-        let off = a[(0, 1)].abs() + a[(0, 2)].abs() + a[(1, 2)].abs();
+        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
         if off == 0.0 || !off.is_finite() {
             break;
         }
-        for (p, q) in PAIRS {
-            let apq = a[(p, q)];
+        for (p, q, r) in PAIRS {
+            let apq = a[p][q];
             if apq == 0.0 {
                 continue;
             }
-            let (app, aqq) = (a[(p, p)], a[(q, q)]);
+            let (app, aqq) = (a[p][p], a[q][q]);
             let g = 100.0 * apq.abs();
-            // Past the first sweeps an element below the rounding of both diagonal entries is zero.
+            // Past the first sweep an element below the rounding of both diagonal entries is zero.
             if sweep > 0 && app.abs() + g == app.abs() && aqq.abs() + g == aqq.abs() {
-                a[(p, q)] = 0.0;
-                a[(q, p)] = 0.0;
+                a[p][q] = 0.0;
+                a[q][p] = 0.0;
                 continue;
             }
             let diff = aqq - app;
@@ -93,41 +95,50 @@ fn jacobi(mut a: Mat3, mut vectors: Option<&mut Mat3>) -> Mat3 {
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
             let tau = s / (1.0 + c);
-            a[(p, p)] = app - t * apq;
-            a[(q, q)] = aqq + t * apq;
-            a[(p, q)] = 0.0;
-            a[(q, p)] = 0.0;
-            let r = 3 - p - q; // the third index
-            let (arp, arq) = (a[(r, p)], a[(r, q)]);
+            a[p][p] = app - t * apq;
+            a[q][q] = aqq + t * apq;
+            a[p][q] = 0.0;
+            a[q][p] = 0.0;
+            let (arp, arq) = (a[r][p], a[r][q]);
             let new_rp = arp - s * (arq + tau * arp);
             let new_rq = arq + s * (arp - tau * arq);
-            a[(r, p)] = new_rp;
-            a[(p, r)] = new_rp;
-            a[(r, q)] = new_rq;
-            a[(q, r)] = new_rq;
+            a[r][p] = new_rp;
+            a[p][r] = new_rp;
+            a[r][q] = new_rq;
+            a[q][r] = new_rq;
             if let Some(v) = vectors.as_deref_mut() {
-                for k in 0..3 {
-                    let (vkp, vkq) = (v[(k, p)], v[(k, q)]);
-                    v[(k, p)] = vkp - s * (vkq + tau * vkp);
-                    v[(k, q)] = vkq + s * (vkp - tau * vkq);
+                for row in v.iter_mut() {
+                    let (vkp, vkq) = (row[p], row[q]);
+                    row[p] = vkp - s * (vkq + tau * vkp);
+                    row[q] = vkq + s * (vkp - tau * vkq);
                 }
             }
         }
     }
-    a
+    [a[0][0], a[1][1], a[2][2]]
 }
 
 /// The symmetric eigen-decomposition of a 3×3 matrix, sorted ascending (Jacobi's method).
 pub fn eigen_sym(h: &Mat3) -> Eigen {
-    let mut v = Mat3::identity();
-    let d = jacobi(*h, Some(&mut v));
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let d = jacobi(h, Some(&mut v));
+    // Sort three values with three compare-and-swaps.
     let mut idx = [0usize, 1, 2];
-    idx.sort_by(|&a, &b| d[(a, a)].total_cmp(&d[(b, b)]));
+    if d[idx[1]] < d[idx[0]] {
+        idx.swap(0, 1);
+    }
+    if d[idx[2]] < d[idx[1]] {
+        idx.swap(1, 2);
+    }
+    if d[idx[1]] < d[idx[0]] {
+        idx.swap(0, 1);
+    }
     let mut values = Vec3::zeros();
     let mut vectors = Mat3::zeros();
     for (k, &i) in idx.iter().enumerate() {
-        values[k] = d[(i, i)];
-        vectors.set_column(k, &sign_rule(v.column(i).normalize()));
+        values[k] = d[i];
+        // Products of plane rotations: the columns are orthonormal to rounding already.
+        vectors.set_column(k, &sign_rule(Vec3::new(v[0][i], v[1][i], v[2][i])));
     }
     Eigen { values, vectors }
 }
@@ -135,8 +146,8 @@ pub fn eigen_sym(h: &Mat3) -> Eigen {
 /// The smallest eigenvalue of a symmetric 3×3 matrix.
 #[inline]
 pub fn min_eigenvalue(h: &Mat3) -> f64 {
-    let d = jacobi(*h, None);
-    d[(0, 0)].min(d[(1, 1)]).min(d[(2, 2)])
+    let d = jacobi(h, None);
+    d[0].min(d[1]).min(d[2])
 }
 
 /// The smallest eigenvalue of the symmetric matrix `D·H·D`, `D = diag(scale)`.

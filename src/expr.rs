@@ -292,8 +292,10 @@ impl Expr {
             return Ok(v);
         }
         // A bare variable (the commonest swept value) needs none either.
-        if let [Op::Var(index)] = *self.ops {
-            return finite(*vars.get(index).ok_or(EvalError::MissingVar { index })?);
+        match *self.ops {
+            [Op::Var(index)] => return finite(*vars.get(index).ok_or(EvalError::MissingVar { index })?),
+            [Op::Var(index), Op::Neg] => return finite(-*vars.get(index).ok_or(EvalError::MissingVar { index })?),
+            _ => {}
         }
         let mut stack = [0.0_f64; MAX_STACK];
         // `sp` is the number of values on the stack. `parse` guarantees that it stays

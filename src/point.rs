@@ -11,13 +11,14 @@ use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
 use crate::geometry::{Vec2, Vec3};
 use crate::model::Grasp;
-use crate::scenario::{PointProgram, Scenario};
+use crate::scenario::{GridCursor, PointProgram, Scenario};
 use crate::status::Status;
 
 /// Evaluates grid points of one scenario, reusing its buffers.
 pub struct PointEvaluator<'s> {
     scenario: &'s Scenario,
     program: PointProgram,
+    cursor: GridCursor,
     scale: Vec3,
     /// Variable values of the last point.
     pub vars: Vec<f64>,
@@ -45,6 +46,7 @@ impl<'s> PointEvaluator<'s> {
             vars: vec![0.0; scenario.grid.vars.len()],
             grasp: program.grasp(),
             program,
+            cursor: GridCursor::default(),
             detail: GraspDetail::default(),
             has_detail: false,
             analysis: Analysis::with_capacity(n),
@@ -61,7 +63,7 @@ impl<'s> PointEvaluator<'s> {
 
     /// Evaluates grid point `index`; the result is in [`PointEvaluator::analysis`].
     pub fn evaluate(&mut self, index: u64) -> &Analysis {
-        self.scenario.grid.point(index, &mut self.vars);
+        self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
         if self.program.instantiate(self.scenario, &self.vars, &mut self.grasp).is_err() {

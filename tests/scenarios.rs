@@ -59,3 +59,21 @@ fn compiled_instantiation_equals_the_general_path() {
         }
     }
 }
+
+#[test]
+fn the_grid_cursor_walks_the_grid_like_the_index_formula() {
+    let text = common::example1("rolling", 3.0, 100.0, "[1, 1]")
+        + "[sweep]\na = { from = 0.1, to = 0.3, steps = 3 }\nm = { values = [\"sliding\", \"rolling\"] }\nb = { values = [1, 2, 5, 7] }\nc = { from = -1, to = 1, steps = 1 }\n";
+    let s = common::scenario(&text);
+    let mut cursor = graspopt::scenario::GridCursor::default();
+    let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
+    // In order, with jumps, and backwards.
+    let order: Vec<u64> = (0..s.len()).chain([5, 6, 7, 0, 23, 22, 21, 11, 12]).collect();
+    for i in order {
+        cursor.seek(&s.grid, i, &mut a);
+        s.grid.point(i, &mut b);
+        assert_eq!(a, b, "index {i}");
+    }
+    s.grid.point(s.len() - 1, &mut b);
+    assert_eq!(b[0], 0.3, "the last value is exactly `to`");
+}

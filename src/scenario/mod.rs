@@ -254,6 +254,44 @@ impl Grid {
     }
 }
 
+/// Walks a grid in index order without divisions: the per-variable digits of the current
+/// point are kept, and stepping to the next index updates only the variables that change.
+#[derive(Clone, Debug, Default)]
+pub struct GridCursor {
+    index: Option<u64>,
+    digits: Vec<u64>,
+}
+
+impl GridCursor {
+    /// Sets `vars` to the values of point `index`, stepping from the previous point when
+    /// `index` follows it (the same values as [`Grid::point`]).
+    #[inline]
+    pub fn seek(&mut self, grid: &Grid, index: u64, vars: &mut [f64]) {
+        if self.index.is_some_and(|i| i + 1 == index) && self.digits.len() == grid.vars.len() {
+            for k in (0..grid.vars.len()).rev() {
+                let values = &grid.vars[k].values;
+                self.digits[k] += 1;
+                if self.digits[k] < values.len() {
+                    vars[k] = values.value(self.digits[k]);
+                    break;
+                }
+                self.digits[k] = 0;
+                vars[k] = values.value(0);
+            }
+        } else {
+            self.digits.resize(grid.vars.len(), 0);
+            let mut rest = index;
+            for (k, var) in grid.vars.iter().enumerate().rev() {
+                let n = var.values.len();
+                self.digits[k] = rest % n;
+                vars[k] = var.values.value(rest % n);
+                rest /= n;
+            }
+        }
+        self.index = Some(index);
+    }
+}
+
 /// How a joint is given.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointSpec {
@@ -1191,6 +1229,8 @@ pub struct PointProgram {
     template: Grasp,
     bindings: Vec<Binding>,
     modes: Vec<(usize, usize)>,
+    /// Whether a swept value feeds a rule that a point can break.
+    checks_rules: bool,
 }
 
 fn set_pose(pose: &mut Pose, k: usize, v: f64) {
@@ -1262,7 +1302,10 @@ impl Scenario {
                 modes.push((i, k));
             }
         }
-        PointProgram { template, bindings, modes }
+        let checks_rules = bindings.iter().any(|b| {
+            matches!(b.slot, Slot::Mass | Slot::TipRadius(_) | Slot::Stiffness(..) | Slot::Prismatic(..) | Slot::Friction(_))
+        });
+        PointProgram { template, bindings, modes, checks_rules }
     }
 }
 
@@ -1320,7 +1363,11 @@ impl PointProgram {
         for &(i, k) in &self.modes {
             out.fingers[i].contact.mode = scenario.grid.vars[k].values.mode(vars[k] as u64).unwrap_or(ContactMode::Sliding);
         }
-        check_point_rules(out)
+        if self.checks_rules {
+            check_point_rules(out)
+        } else {
+            Ok(())
+        }
     }
 }
 
