@@ -1,11 +1,12 @@
 //! The sweep engine: every grid point evaluated in parallel, rows streamed in index order,
 //! the best poses kept in a bounded heap.
 //!
-//! Points are cut into chunks of consecutive indices; a batch of chunks is evaluated in
-//! parallel with rayon (one [`PointEvaluator`] per worker), each chunk formatting its own CSV
-//! rows, and a writer thread writes the batches in order while the next batch is computed.
-//! Memory is bounded by two batches whatever the grid size, and every row depends on its
-//! index only, so the output is byte-identical for any thread count.
+//! Points are cut into chunks of consecutive indices. Every rayon worker (one
+//! [`PointEvaluator`] each) takes the next chunk, evaluates it and formats its CSV rows; the
+//! calling thread writes the chunks in index order from a reorder buffer, and a worker never
+//! runs more than a small window of chunks ahead of the writer. Memory is bounded by that
+//! window whatever the grid size, and every row depends on its index only, so the output is
+//! byte-identical for any thread count.
 //!
 //! Sharding: `--shard K/N` runs the contiguous index range
 //! `[⌊K·len/N⌋, ⌊(K+1)·len/N⌋)`; rows keep their global `index`, so the shards' rows
@@ -19,9 +20,10 @@ use crate::point::PointEvaluator;
 use crate::scenario::Scenario;
 use crate::status::Status;
 use indicatif::ProgressBar;
-use rayon::prelude::*;
 use std::cmp::{Ordering, Reverse};
-use std::collections::BinaryHeap;
+use std::collections::{BTreeMap, BinaryHeap};
+use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
+use std::sync::{Condvar, Mutex};
 use std::io::Write;
 use std::ops::Range;
 use thiserror::Error;
@@ -173,11 +175,23 @@ struct ChunkOut {
     top: TopK,
 }
 
-fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOptions, progress: &ProgressBar) -> ChunkOut {
+/// Row buffers handed back by the writer, so that chunks reuse memory instead of mapping
+/// fresh pages for every chunk.
+type BufferPool = Mutex<Vec<Vec<u8>>>;
+
+fn take_buffer(pool: &BufferPool, capacity: usize) -> Vec<u8> {
+    let reused = pool.lock().ok().and_then(|mut p| p.pop());
+    let mut buf = reused.unwrap_or_default();
+    buf.clear();
+    buf.reserve(capacity);
+    buf
+}
+
+fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOptions, progress: &ProgressBar, buffers: &BufferPool) -> ChunkOut {
     let scenario = ev.scenario();
     let n = (range.end - range.start) as usize;
     let mut out = ChunkOut {
-        bytes: Vec::with_capacity(if opts.csv { n * 32 * (8 + scenario.fingers.len()) } else { 0 }),
+        bytes: if opts.csv { take_buffer(buffers, n * 32 * (8 + scenario.fingers.len())) } else { Vec::new() },
         counts: [0; Status::ALL.len()],
         top: TopK::new(opts.top),
     };
@@ -232,57 +246,133 @@ pub fn run(scenario: &Scenario, opts: &SweepOptions, sink: &mut (dyn Write + Sen
         builder = builder.num_threads(t);
     }
     let pool = builder.build().map_err(|e| SweepError::Threads { threads: opts.threads.unwrap_or(0), message: e.to_string() })?;
+    let threads = pool.current_num_threads();
     let range = opts.shard.range(scenario.len());
     let chunk: u64 = if opts.csv { 2048 } else { 8192 };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
-    let per_batch = (pool.current_num_threads() as u64 * 4).max(1);
+    // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
+    let window = (threads as u64 * 4).max(2);
+    let next_chunk = AtomicU64::new(0);
+    let order = Reorder { state: Mutex::new(ReorderState::default()), changed: Condvar::new() };
+    let buffers: BufferPool = Mutex::new(Vec::new());
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
-    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Vec<u8>>>(1);
-    let written = std::thread::scope(|s| {
-        let writer = s.spawn(move || -> std::io::Result<()> {
-            for batch in rx {
-                for bytes in batch {
-                    sink.write_all(&bytes)?;
+
+    let written = std::thread::scope(|s| -> std::io::Result<()> {
+        // The workers: rayon threads that take the next chunk index, wait while they would run
+        // more than `window` chunks ahead of the writer, and hand their chunk to the writer.
+        let workers = s.spawn(|| {
+            // Should a worker panic, the writer must not wait for its chunk forever.
+            let _stop = StopOnDrop(&order);
+            pool.broadcast(|_| {
+                let mut ev = PointEvaluator::new(scenario);
+                loop {
+                    let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);
+                    if c >= n_chunks {
+                        break;
+                    }
+                    if !order.wait_for_room(c, window) {
+                        break; // the writer stopped
+                    }
+                    let start = range.start + c * chunk;
+                    let out = evaluate_chunk(&mut ev, start..(start + chunk).min(range.end), opts, progress, &buffers);
+                    order.put(c, out);
                 }
-            }
-            Ok(())
-        });
-        let mut first = 0;
-        while first < n_chunks {
-            let last = (first + per_batch).min(n_chunks);
-            let outs: Vec<ChunkOut> = pool.install(|| {
-                (first..last)
-                    .into_par_iter()
-                    .map_init(
-                        || PointEvaluator::new(scenario),
-                        |ev, c| {
-                            let start = range.start + c * chunk;
-                            evaluate_chunk(ev, start..(start + chunk).min(range.end), opts, progress)
-                        },
-                    )
-                    .collect()
             });
-            let mut bytes = Vec::with_capacity(outs.len());
-            for out in outs {
-                for (total, c) in counts.iter_mut().zip(out.counts) {
-                    *total += c;
-                }
-                top.merge(out.top);
-                if opts.csv {
-                    bytes.push(out.bytes);
+        });
+        // The writer (this thread): chunks in index order.
+        let mut result = Ok(());
+        for c in 0..n_chunks {
+            let Some(out) = order.take(c) else { break };
+            for (total, n) in counts.iter_mut().zip(out.counts) {
+                *total += n;
+            }
+            top.merge(out.top);
+            if opts.csv && result.is_ok() {
+                result = sink.write_all(&out.bytes);
+                if result.is_err() {
+                    order.stop();
                 }
             }
-            if opts.csv && tx.send(bytes).is_err() {
-                break; // the writer failed; its error is reported below
+            if let Ok(mut pool) = buffers.lock() {
+                pool.push(out.bytes);
             }
-            first = last;
         }
-        drop(tx);
-        writer.join().unwrap_or_else(|_| Err(std::io::Error::other("the CSV writer thread panicked")))
+        order.stop();
+        workers.join().map_err(|_| std::io::Error::other("a sweep worker panicked"))?;
+        result
     });
     written?;
     Ok(SweepSummary { points: range.end - range.start, counts, best: top.into_sorted() })
+}
+
+/// Stops the reorder buffer when dropped (also while unwinding).
+struct StopOnDrop<'a>(&'a Reorder);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.stop();
+    }
+}
+
+/// Chunks evaluated out of order, waiting to be written in order.
+#[derive(Default)]
+struct ReorderState {
+    /// The next chunk the writer needs.
+    next: u64,
+    /// Finished chunks not yet written.
+    ready: BTreeMap<u64, ChunkOut>,
+    /// The writer has stopped (done or failed).
+    stopped: bool,
+}
+
+/// The bounded reorder buffer between the workers and the writer.
+struct Reorder {
+    state: Mutex<ReorderState>,
+    changed: Condvar,
+}
+
+impl Reorder {
+    fn lock(&self) -> std::sync::MutexGuard<'_, ReorderState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Blocks while chunk `c` is `window` or more chunks ahead of the writer; false if the
+    /// writer has stopped.
+    fn wait_for_room(&self, c: u64, window: u64) -> bool {
+        let mut st = self.lock();
+        while !st.stopped && c >= st.next + window {
+            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
+        }
+        !st.stopped
+    }
+
+    fn put(&self, c: u64, out: ChunkOut) {
+        self.lock().ready.insert(c, out);
+        self.changed.notify_all();
+    }
+
+    /// Waits for chunk `c` (the next in order) and removes it.
+    fn take(&self, c: u64) -> Option<ChunkOut> {
+        let mut st = self.lock();
+        loop {
+            if let Some(out) = st.ready.remove(&c) {
+                st.next = c + 1;
+                drop(st);
+                self.changed.notify_all();
+                return Some(out);
+            }
+            if st.stopped {
+                return None;
+            }
+            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn stop(&self) {
+        self.lock().stopped = true;
+        self.changed.notify_all();
+    }
 }
 
 #[cfg(test)]
