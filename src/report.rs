@@ -54,6 +54,9 @@ pub struct FingerReport {
     pub q_c: [f64; 2],
     /// The joint stiffness S used.
     pub joint_stiffness: [[f64; 2]; 2],
+    /// `[sx, sy]` when the stiffness was given at the contact (`{ prismatic = [sx, sy] }`):
+    /// then `joint_stiffness` is the S that realises it (Eq. 35 or 49).
+    pub prismatic_stiffness: Option<[f64; 2]>,
     /// The finger's wrench G_i.
     #[serde(rename = "G")]
     pub g: [f64; 3],
@@ -170,6 +173,10 @@ impl AnalyzeReport {
                     tau: v2(&fo.stiffness.tau),
                     q_c: v2(&fo.stiffness.q_c),
                     joint_stiffness: m2(&fo.joint_stiffness),
+                    prismatic_stiffness: match finger.stiffness {
+                        crate::model::Stiffness::AtContact(sp) => Some(sp),
+                        crate::model::Stiffness::Joint(_) => None,
+                    },
                     g: v3(&fo.stiffness.g),
                     h: fo.stiffness.h.as_ref().map(m3),
                     u_alpha_alpha: fo.stiffness.u_alpha_alpha,
@@ -279,6 +286,23 @@ impl AnalyzeReport {
                 fu,
                 f.status
             );
+        }
+        for f in &self.fingers {
+            if let Some(sp) = f.prismatic_stiffness {
+                let s_ = f.joint_stiffness;
+                let _ = writeln!(
+                    s,
+                    "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",
+                    f.name,
+                    sp[0],
+                    sp[1],
+                    s_[0][0],
+                    s_[0][1],
+                    s_[1][0],
+                    s_[1][1],
+                    if f.mode == "sliding" { "35" } else { "49" }
+                );
+            }
         }
         if let Some(d) = &self.detail_text {
             let _ = writeln!(s, "\n{d}");

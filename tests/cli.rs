@@ -330,3 +330,18 @@ fn merged_shard_best_lists_equal_the_full_run() {
     let bad = graspopt().args(["merge-best", "scenarios/paper_ex1_rolling.toml", "-o", merged.to_str().unwrap()]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn stiffness_by_design_reports_the_joint_stiffness() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("design.toml");
+    let text = std::fs::read_to_string("scenarios/paper_ex1_sliding.toml").unwrap().replace("stiffness = [1, 1]", "stiffness = { prismatic = [1000, 2000] }");
+    std::fs::write(&path, text).unwrap();
+    let v = json(&["analyze", path.to_str().unwrap(), "--format", "json"]);
+    let f = &v["fingers"][0];
+    assert_eq!(f["prismatic_stiffness"][0].as_f64(), Some(1000.0));
+    // Eq. (72) at fx = 3: S11 = 36 sx / 20000.
+    assert!((f["joint_stiffness"][0][0].as_f64().unwrap() - 1.8).abs() < 1e-12);
+    let out = graspopt().args(["analyze", path.to_str().unwrap()]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stiffness by design"));
+}
