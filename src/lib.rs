@@ -2,26 +2,37 @@
 //! potential-energy method of Yamada et al. ("Static Stability Analysis of a Single Planar
 //! Object Grasped by a Multifingered Hand").
 //!
-//! Dependencies point one way: `geometry` → `finger`, `contact` → `stiffness`, `design` →
-//! `model` → `analysis`, `exact` → `scenario` → `sweep` → `output`. The binary only parses the
-//! command line, calls into this library and maps the outcome to an exit code.
+//! The layers, each depending only on those above it:
+//!
+//! | layer | modules |
+//! |---|---|
+//! | mathematics | [`geometry`] (SE(2), Ω, ×) |
+//! | mechanics | [`finger`] (chains, Jacobians), [`contact`] (frames, curvature), [`status`] |
+//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (eigen-analysis, verdict), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
+//! | the check | [`exact`] (exact-energy route, independent of the formulas) |
+//! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
+//! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded) |
+//! | output | [`output`] (CSV, progress), [`report`] (analyze text/JSON), [`commands`] |
+//!
+//! The binary only parses the command line, calls [`commands`] and maps the outcome to an
+//! exit code.
 
 pub mod analysis;
+pub mod commands;
 pub mod contact;
 pub mod design;
 pub mod detail;
+pub mod equilibrium;
 pub mod exact;
+pub mod expr;
 pub mod finger;
 pub mod geometry;
 pub mod model;
-pub mod status;
-pub mod stiffness;
-pub mod suggest;
-pub mod equilibrium;
-pub mod expr;
-pub mod scenario;
-pub mod commands;
 pub mod output;
 pub mod point;
 pub mod report;
+pub mod scenario;
+pub mod status;
+pub mod stiffness;
+pub mod suggest;
 pub mod sweep;
