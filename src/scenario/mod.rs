@@ -1089,41 +1089,25 @@ impl Scenario {
         Ok(())
     }
 
-    /// The constant value of a field, for messages.
+    /// The value of a field as written, for messages.
     fn shown_value(&self, path: &str) -> String {
-        let mut grasp = self.empty_grasp();
-        if self.instantiate(None, &mut grasp).is_err() {
-            // The first failing field is reported; its value is in the partially filled grasp.
-        }
-        let Some(rest) = path.strip_prefix("finger[") else {
-            return match path {
-                "object.mass" => grasp.object.mass.to_string(),
-                _ => "see file".to_owned(),
-            };
-        };
-        let Some((idx, field)) = rest.split_once("].") else { return "see file".to_owned() };
-        let Ok(i) = idx.parse::<usize>() else { return "see file".to_owned() };
-        let spec = &self.fingers[i];
         let show = |p: &Param| match p {
             Param::Const(v) => v.to_string(),
             Param::Expr(e) => format!("\"{}\"", e.source()),
         };
-        match field {
-            "tip_radius" => show(&spec.tip_radius),
-            "stiffness" => match &spec.stiffness {
-                StiffnessSpec::Joint(s) => format!("[[{}, {}], [{}, {}]]", show(&s[0]), show(&s[1]), show(&s[2]), show(&s[3])),
-                StiffnessSpec::Prismatic(s) => format!("{{ prismatic = [{}, {}] }}", show(&s[0]), show(&s[1])),
-            },
-            "stiffness.prismatic" => match &spec.stiffness {
-                StiffnessSpec::Prismatic(s) => format!("[{}, {}]", show(&s[0]), show(&s[1])),
-                StiffnessSpec::Joint(_) => "see file".to_owned(),
-            },
-            "contact.friction" => spec.contact.friction.as_ref().map_or("none".to_owned(), show),
-            "contact.radius" => match &spec.contact.curvature {
-                CurvatureSpec::Radius(r) => show(r),
-                CurvatureSpec::Curvature(_) => "see file".to_owned(),
-            },
-            _ => "see file".to_owned(),
+        let unknown = || "see the file".to_owned();
+        if path == "object.mass" {
+            return show(&self.object.mass);
+        }
+        let Some((idx, field)) = path.strip_prefix("finger[").and_then(|rest| rest.split_once("].")) else { return unknown() };
+        let Some(spec) = idx.parse::<usize>().ok().and_then(|i| self.fingers.get(i)) else { return unknown() };
+        match (field, &spec.stiffness, &spec.contact.curvature) {
+            ("tip_radius", _, _) => show(&spec.tip_radius),
+            ("stiffness", StiffnessSpec::Joint(s), _) => format!("[[{}, {}], [{}, {}]]", show(&s[0]), show(&s[1]), show(&s[2]), show(&s[3])),
+            ("stiffness.prismatic", StiffnessSpec::Prismatic(s), _) => format!("[{}, {}]", show(&s[0]), show(&s[1])),
+            ("contact.friction", _, _) => spec.contact.friction.as_ref().map_or_else(unknown, show),
+            ("contact.radius", _, CurvatureSpec::Radius(r)) => show(r),
+            _ => unknown(),
         }
     }
 
@@ -1181,10 +1165,6 @@ impl Scenario {
         params.iter().any(|p| p.uses(k))
     }
 
-    /// The sweep variables that hold numbers and those that hold modes, by index.
-    pub fn variable_names(&self) -> impl Iterator<Item = &str> {
-        self.grid.vars.iter().map(|v| v.name.as_str())
-    }
 }
 
 // ---------------------------------------------------------------------------------------
