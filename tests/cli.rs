@@ -345,3 +345,32 @@ fn stiffness_by_design_reports_the_joint_stiffness() {
     let out = graspopt().args(["analyze", path.to_str().unwrap()]).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stdout).contains("stiffness by design"));
 }
+
+#[test]
+fn point_statuses_in_a_sweep_leave_undefined_values_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("statuses.toml");
+    // κo + κf crosses zero (κf = 200) and θ = π/2 straightens the fingers (sliding: J_kf singular).
+    let text = std::fs::read_to_string("scenarios/paper_fig22_23_joint_angle.toml")
+        .unwrap()
+        .replace("mode = { values = [\"sliding\", \"rolling\"] }", "mode = { values = [\"sliding\"] }\nk = { values = [-250, -200, -50] }")
+        .replace("theta = { from = \"pi/12\", to = \"5*pi/12\", steps = 361 }", "theta = { values = [\"pi/4\", \"pi/2\"] }")
+        .replace("curvature = -50", "curvature = \"k\"");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.path().join("statuses.csv");
+    sweep(path.to_str().unwrap(), &out, &[]);
+    let mut r = csv::Reader::from_path(&out).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let h_xx = header.iter().position(|h| h == "h_xx").unwrap();
+    let got: Vec<(String, String)> = r.records().map(|x| x.unwrap()).map(|row| (row[4].to_owned(), row[h_xx].to_owned())).collect();
+    for (status, h) in &got {
+        if status == "invalid_curvature" || status == "singular" {
+            assert_eq!(h, "", "H is empty at status {status}");
+        } else {
+            assert!(h.parse::<f64>().is_ok());
+        }
+    }
+    let statuses: Vec<&str> = got.iter().map(|g| g.0.as_str()).collect();
+    // k = -250, -200 (κo + κf ≤ 0) then -50, each at θ = π/4 and π/2.
+    assert_eq!(statuses, ["invalid_curvature", "singular", "invalid_curvature", "singular", "ok", "singular"]);
+}
