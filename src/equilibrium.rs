@@ -209,7 +209,7 @@ impl ForceProblem<'_> {
         }
         for (contact, c) in self.contacts.iter().enumerate() {
             let finite = c.point.iter().chain(c.normal.iter()).all(|v| v.is_finite())
-                && c.friction.map_or(true, f64::is_finite);
+                && c.friction.is_none_or(f64::is_finite);
             if !finite {
                 return Err(ForceInputError::NonFiniteContact { contact });
             }
@@ -237,7 +237,7 @@ impl ForceProblem<'_> {
         if self.grip < 0.0 {
             return Err(ForceInputError::NegativeGrip(self.grip));
         }
-        if !self.limit.map_or(true, f64::is_finite) {
+        if !self.limit.is_none_or(f64::is_finite) {
             return Err(ForceInputError::NonFinite { field: "limit" });
         }
         Ok(())
@@ -830,7 +830,7 @@ fn verify(problem: &ForceProblem<'_>, lambda: &[f64], forces: &[Vec2]) -> bool {
             let tangent = Vec2::new(-contact.normal.y, contact.normal.x);
             let (f_n, f_t, size) = (f.dot(&contact.normal), f.dot(&tangent), f.norm());
             let in_bounds = l >= problem.grip - bound_tol
-                && problem.limit.map_or(true, |limit| l <= limit + bound_tol);
+                && problem.limit.is_none_or(|limit| l <= limit + bound_tol);
             let in_cone = match contact.friction {
                 Some(mu) => f_t.abs() <= mu * f_n + VERIFY_TOL * size && f_n >= -VERIFY_TOL * size,
                 None => f_t.abs() <= VERIFY_TOL * size,

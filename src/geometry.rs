@@ -241,7 +241,7 @@ mod tests {
     fn cross_is_row_operator() {
         let a = Vec2::new(2.0, 3.0);
         let b = Vec2::new(-1.0, 5.0);
-        assert_eq!(cross(a, b), 2.0 * 5.0 - 3.0 * (-1.0));
+        assert_eq!(cross(a, b), 13.0); // a_x b_y − a_y b_x = 2·5 − 3·(−1)
         assert_eq!(cross(a, b), perp(a).dot(&b));
         assert_relative_eq!(OMEGA * a, perp(a));
     }

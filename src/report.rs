@@ -267,8 +267,8 @@ impl AnalyzeReport {
         let _ = writeln!(s, "\nFingers:");
         let _ = writeln!(
             s,
-            "  {:<10} {:<8} {:>24} {:>11} {:>11} {:>24} {:>12} {:>11}  {}",
-            "name", "mode", "force on finger [N]", "normal", "tangential", "tau", "U_αα", "friction", "check"
+            "  {:<10} {:<8} {:>24} {:>11} {:>11} {:>24} {:>12} {:>11}  check",
+            "name", "mode", "force on finger [N]", "normal", "tangential", "tau", "U_αα", "friction"
         );
         for f in &self.fingers {
             let uaa = f.u_alpha_alpha.map_or("-".to_owned(), |u| format!("{u:.5e}"));

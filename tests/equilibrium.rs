@@ -511,7 +511,7 @@ impl Reference {
                 continue;
             }
             let value: f64 = c.iter().zip(x).map(|(a, b)| a * b).sum();
-            if best.as_ref().map_or(true, |(v, _)| value < *v) {
+            if best.as_ref().is_none_or(|(v, _)| value < *v) {
                 best = Some((value, x.clone()));
             }
         }
