@@ -10,7 +10,8 @@ use graspopt::scenario::Scenario;
 use std::hint::black_box;
 
 fn load(path: &str) -> Scenario {
-    Scenario::from_toml(&std::fs::read_to_string(path).expect("scenario file")).expect("valid scenario")
+    Scenario::from_toml(&std::fs::read_to_string(path).expect("scenario file"))
+        .expect("valid scenario")
 }
 
 fn bench_points(c: &mut Criterion) {
@@ -53,7 +54,9 @@ fn bench_assignment(c: &mut Criterion) {
         + "\n[forces]\nassign = \"min_norm\"\ngrip = 1\nlimit = 20\n";
     let scenario = Scenario::from_toml(&text).expect("valid scenario");
     let mut ev = PointEvaluator::new(&scenario);
-    c.bench_function("evaluate/ex2_four_contacts_min_norm", |b| b.iter(|| black_box(ev.evaluate(0).status)));
+    c.bench_function("evaluate/ex2_four_contacts_min_norm", |b| {
+        b.iter(|| black_box(ev.evaluate(0).status))
+    });
 }
 
 criterion_group!(benches, bench_points, bench_assignment);

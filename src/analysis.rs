@@ -8,14 +8,14 @@
 //! N and N·m/rad. The per-point path reuses the buffers of [`Analysis`] and never allocates
 //! once they have grown to the number of fingers.
 
-use crate::contact::ContactMode;
-use crate::geometry::{Mat2, Mat3, Vec2, Vec3};
 use crate::contact::ContactFrame;
+use crate::contact::ContactMode;
 use crate::finger::{Chain, Kinematics};
 use crate::geometry::Pose;
+use crate::geometry::{Mat2, Mat3, Vec2, Vec3};
 use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
-use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
 use crate::status::Status;
+use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
 
 /// Relative zero-mode threshold of the stability rule.
 pub const ZERO_MODE: f64 = 1e-9;
@@ -60,7 +60,11 @@ pub fn sign_rule(v: Vec3) -> Vec3 {
 #[inline]
 fn jacobi(h: &Mat3, mut vectors: Option<&mut [[f64; 3]; 3]>) -> [f64; 3] {
     // Plain arrays: the index pattern is fixed, so no bounds checks survive.
-    let mut a = [[h[(0, 0)], h[(0, 1)], h[(0, 2)]], [h[(1, 0)], h[(1, 1)], h[(1, 2)]], [h[(2, 0)], h[(2, 1)], h[(2, 2)]]];
+    let mut a = [
+        [h[(0, 0)], h[(0, 1)], h[(0, 2)]],
+        [h[(1, 0)], h[(1, 1)], h[(1, 2)]],
+        [h[(2, 0)], h[(2, 1)], h[(2, 2)]],
+    ];
     const PAIRS: [(usize, usize, usize); 3] = [(0, 1, 2), (0, 2, 1), (1, 2, 0)];
     for sweep in 0..50 {
         let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
@@ -227,17 +231,30 @@ struct Placement {
 
 impl Placement {
     fn matches(&self, finger: &Finger, contact: &ContactFrame) -> bool {
-        self.chain == finger.chain && self.base == finger.base && self.p_kf == contact.p_kf() && self.theta == contact.theta
+        self.chain == finger.chain
+            && self.base == finger.base
+            && self.p_kf == contact.p_kf()
+            && self.theta == contact.theta
     }
 }
 
 /// Places a finger, reusing the cached placement when the inputs are the same.
-fn place_cached(cache: &mut Option<Placement>, finger: &Finger, contact: &ContactFrame) -> Result<(Pose, Kinematics), BaseMiss> {
+fn place_cached(
+    cache: &mut Option<Placement>,
+    finger: &Finger,
+    contact: &ContactFrame,
+) -> Result<(Pose, Kinematics), BaseMiss> {
     match cache {
         Some(p) if p.matches(finger, contact) => p.result,
         _ => {
             let result = finger.place(contact);
-            *cache = Some(Placement { chain: finger.chain, base: finger.base, p_kf: contact.p_kf(), theta: contact.theta, result });
+            *cache = Some(Placement {
+                chain: finger.chain,
+                base: finger.base,
+                p_kf: contact.p_kf(),
+                theta: contact.theta,
+                result,
+            });
             result
         }
     }
@@ -263,7 +280,11 @@ impl Default for Analysis {
 impl Analysis {
     /// An empty result with room for `fingers` fingers.
     pub fn with_capacity(fingers: usize) -> Self {
-        Analysis { fingers: Vec::with_capacity(fingers), placements: Vec::with_capacity(fingers), ..Analysis::default() }
+        Analysis {
+            fingers: Vec::with_capacity(fingers),
+            placements: Vec::with_capacity(fingers),
+            ..Analysis::default()
+        }
     }
 
     /// Resets to an empty result with status `status` (buffers are kept).
@@ -287,7 +308,8 @@ impl Analysis {
 
 /// The equilibrium tolerance `1e-9·max(1, Σ|f_i| + m|g|)` of SCENARIO.md.
 pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
-    let total: f64 = grasp.fingers.iter().map(|f| f.force.norm()).sum::<f64>() + grasp.object.weight().norm();
+    let total: f64 =
+        grasp.fingers.iter().map(|f| f.force.norm()).sum::<f64>() + grasp.object.weight().norm();
     1e-9 * total.max(1.0)
 }
 
@@ -325,7 +347,12 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
             (Some(a), Some(b)) => Some(a + b),
             _ => None,
         };
-        out.fingers.push(FingerOutcome { stiffness: fs, force: finger.force, joint_stiffness: joint, mode: finger.contact.mode });
+        out.fingers.push(FingerOutcome {
+            stiffness: fs,
+            force: finger.force,
+            joint_stiffness: joint,
+            mode: finger.contact.mode,
+        });
     }
     let (gg, hg) = gravity(&object, grasp.object.com_b(), grasp.object.weight());
     g += gg;
@@ -336,7 +363,11 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     out.g = g;
     out.residual = residual;
     out.status = status;
-    out.h = if status.has_stiffness() { h.map(|h| h + hg) } else { None };
+    out.h = if status.has_stiffness() {
+        h.map(|h| h + hg)
+    } else {
+        None
+    };
     out.eigen = out.h.as_ref().map(eigen_sym);
     out.weighted_lambda_min = match (&out.h, &out.eigen) {
         (Some(_), Some(e)) if *scale == Vec3::repeat(1.0) => Some(e.values[0]),
@@ -352,8 +383,14 @@ mod tests {
 
     #[test]
     fn sign_rule_makes_largest_positive() {
-        assert_eq!(sign_rule(Vec3::new(0.1, -0.9, 0.2)), Vec3::new(-0.1, 0.9, -0.2));
-        assert_eq!(sign_rule(Vec3::new(0.0, 1.0, 0.0)), Vec3::new(0.0, 1.0, 0.0));
+        assert_eq!(
+            sign_rule(Vec3::new(0.1, -0.9, 0.2)),
+            Vec3::new(-0.1, 0.9, -0.2)
+        );
+        assert_eq!(
+            sign_rule(Vec3::new(0.0, 1.0, 0.0)),
+            Vec3::new(0.0, 1.0, 0.0)
+        );
     }
 
     #[test]
@@ -372,7 +409,9 @@ mod tests {
     fn jacobi_matches_nalgebra_and_keeps_small_eigenvalues_accurate() {
         let mut seed: u64 = 12345;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         for _ in 0..2000 {
@@ -390,7 +429,12 @@ mod tests {
             nv.sort_by(f64::total_cmp);
             let scale = h.amax();
             for k in 0..3 {
-                assert!((e.values[k] - nv[k]).abs() <= 1e-13 * scale, "{} vs {}", e.values[k], nv[k]);
+                assert!(
+                    (e.values[k] - nv[k]).abs() <= 1e-13 * scale,
+                    "{} vs {}",
+                    e.values[k],
+                    nv[k]
+                );
                 let v = e.vector(k);
                 assert!(((h * v) - e.values[k] * v).amax() <= 1e-13 * scale);
             }
@@ -398,24 +442,47 @@ mod tests {
             assert_eq!(min_eigenvalue(&h), e.values[0]);
         }
         // Example 1, sliding: the rotational eigenvalue is 1e-4 of the largest.
-        let h = Mat3::new(806.8107180969449, 0.0, 0.9717924315634434, 0.0, -431.03448275862, 0.0, 0.9717924315634434, 0.0, -0.10310344827586282);
+        let h = Mat3::new(
+            806.8107180969449,
+            0.0,
+            0.9717924315634434,
+            0.0,
+            -431.03448275862,
+            0.0,
+            0.9717924315634434,
+            0.0,
+            -0.10310344827586282,
+        );
         let e = eigen_sym(&h);
         // Reference from 40-digit arithmetic; Jacobi keeps it to a few units in the last place.
-        assert!((e.values[1] - -0.104_273_807_656_365_74).abs() < 1e-16, "{}", e.values[1]);
+        assert!(
+            (e.values[1] - -0.104_273_807_656_365_74).abs() < 1e-16,
+            "{}",
+            e.values[1]
+        );
     }
 
     #[test]
     fn zero_mode_is_not_stable() {
         assert!(!is_stable(Status::Ok, &Vec3::new(1e-12, 1.0, 2.0)));
         assert!(is_stable(Status::Ok, &Vec3::new(1e-6, 1.0, 2.0)));
-        assert!(!is_stable(Status::NotInEquilibrium, &Vec3::new(1.0, 1.0, 2.0)));
+        assert!(!is_stable(
+            Status::NotInEquilibrium,
+            &Vec3::new(1.0, 1.0, 2.0)
+        ));
     }
 
     #[test]
     fn mode_names() {
         assert_eq!(mode_name(&Vec3::new(0.0, 1.0, 0.0)), "pure y translation");
-        assert_eq!(mode_name(&Vec3::new(0.9999, 0.0, 0.0012)), "mainly x translation");
+        assert_eq!(
+            mode_name(&Vec3::new(0.9999, 0.0, 0.0012)),
+            "mainly x translation"
+        );
         assert_eq!(mode_name(&Vec3::new(0.6, 0.0, 0.8)), "mainly rotation");
-        assert_eq!(mode_name(&Vec3::new(0.6, 0.56, 0.57)), "mixed x translation and rotation");
+        assert_eq!(
+            mode_name(&Vec3::new(0.6, 0.56, 0.57)),
+            "mixed x translation and rotation"
+        );
     }
 }

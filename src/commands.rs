@@ -46,14 +46,20 @@ impl CommandError {
 
     /// An I/O error on `file`.
     pub fn io(file: impl AsRef<Path>, source: std::io::Error) -> Self {
-        CommandError::Io { file: file.as_ref().to_path_buf(), source }
+        CommandError::Io {
+            file: file.as_ref().to_path_buf(),
+            source,
+        }
     }
 }
 
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, CommandError> {
     let text = std::fs::read_to_string(path).map_err(|e| CommandError::io(path, e))?;
-    Scenario::from_toml(&text).map_err(|source| CommandError::Scenario { file: path.to_path_buf(), source })
+    Scenario::from_toml(&text).map_err(|source| CommandError::Scenario {
+        file: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Output format of `analyze`.
@@ -90,15 +96,28 @@ pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeRepo
             }
             None => {
                 report.detail = Some(serde_json::Value::Null);
-                report.detail_text = Some(format!("  not available: H is undefined at status {}", ev.analysis.status));
+                report.detail_text = Some(format!(
+                    "  not available: H is undefined at status {}",
+                    ev.analysis.status
+                ));
             }
         }
     }
     if opts.verify {
         report.verify = Some(match ev.analysis.h {
-            None => VerifyReport { max_rel_diff: None, h_exact: None, g_exact: None, error: Some(format!("H is undefined at status {}", ev.analysis.status)) },
+            None => VerifyReport {
+                max_rel_diff: None,
+                h_exact: None,
+                g_exact: None,
+                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
+            },
             Some(h) => {
-                let s: Vec<_> = ev.analysis.fingers.iter().map(|f| f.joint_stiffness).collect();
+                let s: Vec<_> = ev
+                    .analysis
+                    .fingers
+                    .iter()
+                    .map(|f| f.joint_stiffness)
+                    .collect();
                 let mut grasp = ev.grasp.clone();
                 for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
                     finger.force = fo.force;
@@ -110,7 +129,12 @@ pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeRepo
                         g_exact: Some([g.x, g.y, g.z]),
                         error: None,
                     },
-                    Err(e) => VerifyReport { max_rel_diff: None, h_exact: None, g_exact: None, error: Some(e.to_string()) },
+                    Err(e) => VerifyReport {
+                        max_rel_diff: None,
+                        h_exact: None,
+                        g_exact: None,
+                        error: Some(e.to_string()),
+                    },
                 }
             }
         });
@@ -119,17 +143,25 @@ pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeRepo
 }
 
 /// `graspopt analyze`.
-pub fn analyze(path: &Path, opts: &AnalyzeOptions, out: &mut dyn Write, err: &mut dyn Write) -> Result<(), CommandError> {
+pub fn analyze(
+    path: &Path,
+    opts: &AnalyzeOptions,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), CommandError> {
     let scenario = load(path)?;
     for w in &scenario.warnings {
         let _ = writeln!(err, "warning: {}: {w}", path.display());
     }
     let report = analyze_report(&scenario, opts);
     let text = match opts.format {
-        Format::Json => serde_json::to_string_pretty(&report).expect("the report serialises") + "\n",
+        Format::Json => {
+            serde_json::to_string_pretty(&report).expect("the report serialises") + "\n"
+        }
         Format::Text => report.to_text(scenario.description.as_deref()),
     };
-    out.write_all(text.as_bytes()).map_err(|e| CommandError::io("<stdout>", e))
+    out.write_all(text.as_bytes())
+        .map_err(|e| CommandError::io("<stdout>", e))
 }
 
 /// `graspopt check`: validates, prints nothing on success (warnings go to `err`).
@@ -158,7 +190,9 @@ pub struct SweepArgs {
 
 /// `<dir>/<stem>.best.csv` beside a CSV path.
 pub fn best_path(csv: &Path) -> PathBuf {
-    let stem = csv.file_stem().map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
+    let stem = csv
+        .file_stem()
+        .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
     csv.with_file_name(format!("{stem}.best.csv"))
 }
 
@@ -178,13 +212,20 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), CommandError> {
 
 fn ensure_parent(path: &Path) -> Result<(), CommandError> {
     match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir).map_err(|e| CommandError::io(dir, e)),
+        Some(dir) if !dir.as_os_str().is_empty() => {
+            std::fs::create_dir_all(dir).map_err(|e| CommandError::io(dir, e))
+        }
         _ => Ok(()),
     }
 }
 
 /// `graspopt sweep`.
-pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<(), CommandError> {
+pub fn sweep(
+    path: &Path,
+    args: &SweepArgs,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), CommandError> {
     use crate::output::{header_line, progress_bar};
     use crate::status::Status;
     use crate::sweep::{run, Shard, SweepOptions};
@@ -198,10 +239,20 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
         None => Shard::ALL,
     };
     if args.threads == Some(0) {
-        return Err(CommandError::Usage("--threads must be at least 1".to_owned()));
+        return Err(CommandError::Usage(
+            "--threads must be at least 1".to_owned(),
+        ));
     }
-    let csv_path = args.output.clone().unwrap_or_else(|| PathBuf::from("results").join(format!("{}.csv", scenario.name)));
-    let opts = SweepOptions { threads: args.threads, shard, csv: !args.no_csv, top: scenario.select.as_ref().map_or(0, |s| s.top) };
+    let csv_path = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("{}.csv", scenario.name)));
+    let opts = SweepOptions {
+        threads: args.threads,
+        shard,
+        csv: !args.no_csv,
+        top: scenario.select.as_ref().map_or(0, |s| s.top),
+    };
     let total = shard.range(scenario.len()).end - shard.range(scenario.len()).start;
     let progress = progress_bar(total, args.quiet);
     let started = std::time::Instant::now();
@@ -211,8 +262,10 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
         ensure_parent(&csv_path)?;
         let partial = partial_path(&csv_path);
         // The rows arrive in chunks of a megabyte or so: they go to the file unbuffered.
-        let mut file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
-        file.write_all(&header_line(&scenario, false)).map_err(|e| CommandError::io(&partial, e))?;
+        let mut file =
+            std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+        file.write_all(&header_line(&scenario, false))
+            .map_err(|e| CommandError::io(&partial, e))?;
         let summary = run(&scenario, &opts, &mut file, &progress);
         // No fsync: the rename below is what protects against a killed run; durability
         // across a power cut is the file system's business and would cost a disk flush.
@@ -242,17 +295,30 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
     let mut s = String::new();
     use std::fmt::Write as _;
     let rate = summary.points as f64 / elapsed.max(1e-9);
-    let _ = writeln!(s, "sweep {}: {} points (shard {}/{}) in {elapsed:.3} s, {rate:.0} points/s", scenario.name, summary.points, shard.k, shard.n);
+    let _ = writeln!(
+        s,
+        "sweep {}: {} points (shard {}/{}) in {elapsed:.3} s, {rate:.0} points/s",
+        scenario.name, summary.points, shard.k, shard.n
+    );
     if !args.no_csv {
         let _ = writeln!(s, "  csv:  {}", csv_path.display());
     }
     if scenario.select.is_some() {
         let _ = writeln!(s, "  best: {}", best.display());
     }
-    let counts: Vec<String> = Status::ALL.iter().zip(summary.counts).filter(|(_, c)| *c > 0).map(|(st, c)| format!("{st} {c}")).collect();
+    let counts: Vec<String> = Status::ALL
+        .iter()
+        .zip(summary.counts)
+        .filter(|(_, c)| *c > 0)
+        .map(|(st, c)| format!("{st} {c}"))
+        .collect();
     let _ = writeln!(s, "status counts: {}", counts.join(", "));
     if let Some(sel) = &scenario.select {
-        let _ = writeln!(s, "best points by weighted λ_min (D = diag[{}, {}, {}]):", sel.scale.x, sel.scale.y, sel.scale.z);
+        let _ = writeln!(
+            s,
+            "best points by weighted λ_min (D = diag[{}, {}, {}]):",
+            sel.scale.x, sel.scale.y, sel.scale.z
+        );
         if summary.best.is_empty() {
             let _ = writeln!(s, "  none: no point has status ok");
         }
@@ -261,10 +327,19 @@ pub fn sweep(path: &Path, args: &SweepArgs, out: &mut dyn Write, err: &mut dyn W
             scenario.grid.point(r.index, &mut vars);
             let values = crate::report::point_values(&scenario, &vars);
             let shown: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-            let _ = writeln!(s, "  {:>3}. index {:>8}  {}  weighted λ_min = {:.6e}  λ_min = {:.6e}", rank + 1, r.index, shown.join(", "), r.score, r.lambda_min);
+            let _ = writeln!(
+                s,
+                "  {:>3}. index {:>8}  {}  weighted λ_min = {:.6e}  λ_min = {:.6e}",
+                rank + 1,
+                r.index,
+                shown.join(", "),
+                r.score,
+                r.lambda_min
+            );
         }
     }
-    out.write_all(s.as_bytes()).map_err(|e| CommandError::io("<stdout>", e))
+    out.write_all(s.as_bytes())
+        .map_err(|e| CommandError::io("<stdout>", e))
 }
 
 /// `graspopt merge-best`: merges the best lists of several shards into one ranking (the same
@@ -274,29 +349,59 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
     let mut header: Option<csv::StringRecord> = None;
     let mut rows: Vec<(f64, u64, csv::StringRecord)> = Vec::new();
     for path in inputs {
-        let mut r = csv::Reader::from_path(path).map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
-        let h = r.headers().map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?.clone();
+        let mut r = csv::Reader::from_path(path)
+            .map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
+        let h = r
+            .headers()
+            .map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?
+            .clone();
         match &header {
             None => header = Some(h.clone()),
             Some(first) if *first != h => {
-                return Err(CommandError::Usage(format!("{}: its columns differ from those of {}", path.display(), inputs[0].display())));
+                return Err(CommandError::Usage(format!(
+                    "{}: its columns differ from those of {}",
+                    path.display(),
+                    inputs[0].display()
+                )));
             }
             Some(_) => {}
         }
-        let col = |name: &str| h.iter().position(|c| c == name).ok_or_else(|| CommandError::Usage(format!("{}: no `{name}` column: not a best list", path.display())));
+        let col = |name: &str| {
+            h.iter().position(|c| c == name).ok_or_else(|| {
+                CommandError::Usage(format!(
+                    "{}: no `{name}` column: not a best list",
+                    path.display()
+                ))
+            })
+        };
         let (rank, index, score) = (col("rank")?, col("index")?, col("weighted_lambda_min")?);
         if rank != 0 {
-            return Err(CommandError::Usage(format!("{}: `rank` is not the first column: not a best list", path.display())));
+            return Err(CommandError::Usage(format!(
+                "{}: `rank` is not the first column: not a best list",
+                path.display()
+            )));
         }
         for rec in r.records() {
-            let rec = rec.map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
-            let bad = |what: &str| CommandError::Usage(format!("{}: line {}: {what}", path.display(), rec.position().map_or(0, |p| p.line())));
-            let i: u64 = rec[index].parse().map_err(|_| bad("`index` is not an integer"))?;
-            let s: f64 = rec[score].parse().map_err(|_| bad("`weighted_lambda_min` is not a number"))?;
+            let rec =
+                rec.map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
+            let bad = |what: &str| {
+                CommandError::Usage(format!(
+                    "{}: line {}: {what}",
+                    path.display(),
+                    rec.position().map_or(0, |p| p.line())
+                ))
+            };
+            let i: u64 = rec[index]
+                .parse()
+                .map_err(|_| bad("`index` is not an integer"))?;
+            let s: f64 = rec[score]
+                .parse()
+                .map_err(|_| bad("`weighted_lambda_min` is not a number"))?;
             rows.push((s, i, rec));
         }
     }
-    let header = header.ok_or_else(|| CommandError::Usage("merge-best needs at least one best list".to_owned()))?;
+    let header = header
+        .ok_or_else(|| CommandError::Usage("merge-best needs at least one best list".to_owned()))?;
     rows.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     rows.dedup_by_key(|r| r.1);
     rows.truncate(top);
@@ -308,7 +413,9 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
         fields[0] = (rank + 1).to_string();
         w.write_record(&fields).map_err(io)?;
     }
-    let bytes = w.into_inner().map_err(|e| CommandError::io(output, std::io::Error::other(e.to_string())))?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| CommandError::io(output, std::io::Error::other(e.to_string())))?;
     ensure_parent(output)?;
     write_atomically(output, &bytes)?;
     Ok(rows.len())

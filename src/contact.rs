@@ -57,9 +57,21 @@ pub struct ContactFrame {
 impl ContactFrame {
     /// The contact of a point `point_o` with outward normal angle `normal_o`, both given in
     /// the object frame `object` (`^bA_Lo = ^bA_o ^oA_Lo`, Eq. 9 at ε = 0).
-    pub fn on_object(object: &Pose, point_o: Vec2, normal_o: Angle, kappa_o: f64, kappa_f: f64) -> Self {
+    pub fn on_object(
+        object: &Pose,
+        point_o: Vec2,
+        normal_o: Angle,
+        kappa_o: f64,
+        kappa_f: f64,
+    ) -> Self {
         let theta = object.theta() + normal_o.rad();
-        ContactFrame { p: object.apply(point_o), n: object.apply_dir(normal_o.unit()), theta, kappa_o, kappa_f }
+        ContactFrame {
+            p: object.apply(point_o),
+            n: object.apply_dir(normal_o.unit()),
+            theta,
+            kappa_o,
+            kappa_f,
+        }
     }
 
     /// Tangent `t = Ω n` of the object surface (`u2` of Σlo).

@@ -65,7 +65,10 @@ use crate::design::prismatic_equivalent;
 use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::model::Grasp;
 use crate::output::RowWriter;
-use crate::stiffness::{invert_jacobian, rolling_terms, sliding_terms, FingerState, RollingTerms, SlidingTerms, FORCE_TOL, U_AA_TOL};
+use crate::stiffness::{
+    invert_jacobian, rolling_terms, sliding_terms, FingerState, RollingTerms, SlidingTerms,
+    FORCE_TOL, U_AA_TOL,
+};
 use nalgebra::{Matrix4x3, Vector4};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
@@ -188,7 +191,11 @@ fn force_is_normal(st: &FingerState) -> bool {
 }
 
 /// Eqs. (54)–(55) from both modes' terms, when the force is normal and `U_αα ≠ 0`.
-fn rolling_minus_sliding(st: &FingerState, sliding: Option<&SlidingTerms>, rolling: Option<&RollingTerms>) -> Option<RollingMinusSliding> {
+fn rolling_minus_sliding(
+    st: &FingerState,
+    sliding: Option<&SlidingTerms>,
+    rolling: Option<&RollingTerms>,
+) -> Option<RollingMinusSliding> {
     let (s, r) = (sliding?, rolling?);
     if !force_is_normal(st) {
         return None;
@@ -198,7 +205,11 @@ fn rolling_minus_sliding(st: &FingerState, sliding: Option<&SlidingTerms>, rolli
         return None;
     }
     let q_fd = q_rolling(r, st) - s.q_fs();
-    Some(RollingMinusSliding { h_fd: u_aa * q_fd * q_fd.transpose(), q_fd, u_alpha_alpha: u_aa })
+    Some(RollingMinusSliding {
+        h_fd: u_aa * q_fd * q_fd.transpose(),
+        q_fd,
+        u_alpha_alpha: u_aa,
+    })
 }
 
 /// The derived analyses of one finger at a grasp with the object at `object`; `None` where
@@ -231,7 +242,16 @@ pub fn finger_detail(st: &FingerState, object: &Pose) -> Option<FingerDetail> {
             let r = rolling?;
             let (q, c1) = (q_rolling(&r, st), c1(st.force, st));
             let d = c1 * q * q.transpose();
-            FingerDetail { mode: st.mode, c1, dh_dkappa_o: d, dh_dkappa_f: d, q, b: None, prismatic_equivalent: sp, rolling_minus_sliding: fd }
+            FingerDetail {
+                mode: st.mode,
+                c1,
+                dh_dkappa_o: d,
+                dh_dkappa_f: d,
+                q,
+                b: None,
+                prismatic_equivalent: sp,
+                rolling_minus_sliding: fd,
+            }
         }
     };
     Some(detail)
@@ -257,7 +277,11 @@ fn add_row(r: &mut Mat3, row: Vec3) {
 
 /// The null space of the stacked `rows` (see the module documentation), each direction with
 /// `εᵀ form ε`, written into `out`.
-fn invariant_directions(rows: impl Iterator<Item = Vec3>, form: &Mat3, out: &mut Vec<InvariantDirection>) {
+fn invariant_directions(
+    rows: impl Iterator<Item = Vec3>,
+    form: &Mat3,
+    out: &mut Vec<InvariantDirection>,
+) {
     out.clear();
     let mut r = Mat3::zeros();
     let mut any = false;
@@ -272,13 +296,18 @@ fn invariant_directions(rows: impl Iterator<Item = Vec3>, form: &Mat3, out: &mut
     // through rᵀr, which would square the condition number of the null space.
     let mut padded = Matrix4x3::zeros();
     padded.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
-    let Some(svd) = padded.try_svd(false, true, f64::EPSILON, 1000) else { return };
+    let Some(svd) = padded.try_svd(false, true, f64::EPSILON, 1000) else {
+        return;
+    };
     let Some(v_t) = svd.v_t else { return };
     let sigma_max = svd.singular_values.max();
     for k in 0..3 {
         if svd.singular_values[k] <= NULL_SPACE_TOL * sigma_max {
             let e = sign_rule(v_t.row(k).transpose().normalize());
-            out.push(InvariantDirection { direction: e, value: e.dot(&(form * e)) });
+            out.push(InvariantDirection {
+                direction: e,
+                value: e.dot(&(form * e)),
+            });
         }
     }
     out.sort_unstable_by(|a, b| a.value.total_cmp(&b.value));
@@ -307,9 +336,13 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
     out.curvature_sensitivity = Mat3::zeros();
     for (finger, outcome) in grasp.fingers.iter().zip(&analysis.fingers) {
         let contact = finger.contact_frame(&object);
-        let Ok((_, kin)) = finger.place(&contact) else { return false };
+        let Ok((_, kin)) = finger.place(&contact) else {
+            return false;
+        };
         let st = finger.state(contact, kin, outcome.joint_stiffness, outcome.force);
-        let Some(d) = finger_detail(&st, &object) else { return false };
+        let Some(d) = finger_detail(&st, &object) else {
+            return false;
+        };
         out.curvature_sensitivity += d.dh_dkappa_o;
         if let Some(fd) = &d.rolling_minus_sliding {
             out.h_fd_sum += fd.h_fd;
@@ -317,11 +350,27 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
         out.fingers.push(d);
     }
     let fingers = &out.fingers;
-    invariant_directions(fingers.iter().map(|f| f.q), &h, &mut out.curvature_invariant_directions);
-    invariant_directions(fingers.iter().filter_map(|f| f.b), &h, &mut out.b_invariant_directions);
+    invariant_directions(
+        fingers.iter().map(|f| f.q),
+        &h,
+        &mut out.curvature_invariant_directions,
+    );
+    invariant_directions(
+        fingers.iter().filter_map(|f| f.b),
+        &h,
+        &mut out.b_invariant_directions,
+    );
     let h_fd = out.h_fd_sum;
-    invariant_directions(fingers.iter().filter_map(|f| f.rolling_minus_sliding.map(|r| r.q_fd)), &h_fd, &mut out.fd_invariant_directions);
-    out.curvature_sensitivity_min_eig = nalgebra::SymmetricEigen::new(out.curvature_sensitivity).eigenvalues.min();
+    invariant_directions(
+        fingers
+            .iter()
+            .filter_map(|f| f.rolling_minus_sliding.map(|r| r.q_fd)),
+        &h_fd,
+        &mut out.fd_invariant_directions,
+    );
+    out.curvature_sensitivity_min_eig = nalgebra::SymmetricEigen::new(out.curvature_sensitivity)
+        .eigenvalues
+        .min();
     true
 }
 
@@ -335,13 +384,19 @@ fn v3(v: &Vec3) -> Value {
     json!([v.x, v.y, v.z])
 }
 fn m3(m: &Mat3) -> Value {
-    json!([[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]])
+    json!([
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
+    ])
 }
 fn m2(m: &Mat2) -> Value {
     json!([[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]])
 }
 fn directions(list: &[InvariantDirection]) -> Value {
-    list.iter().map(|d| json!({ "direction": v3(&d.direction), "value": d.value })).collect()
+    list.iter()
+        .map(|d| json!({ "direction": v3(&d.direction), "value": d.value }))
+        .collect()
 }
 
 /// The JSON form (`detail` of the `analyze` report): `fingers[i]` with `name`, `mode`, `c1`,
@@ -357,7 +412,9 @@ pub fn detail_json(detail: &GraspDetail, finger_names: &[&str]) -> Value {
         .iter()
         .enumerate()
         .map(|(i, f)| {
-            let name = finger_names.get(i).map_or_else(|| i.to_string(), |n| (*n).to_owned());
+            let name = finger_names
+                .get(i)
+                .map_or_else(|| i.to_string(), |n| (*n).to_owned());
             json!({
                 "name": name,
                 "mode": f.mode.as_str(),
@@ -403,7 +460,12 @@ fn write_directions(s: &mut String, title: &str, value: &str, list: &[InvariantD
         let _ = writeln!(s, "    none");
     }
     for d in list {
-        let _ = writeln!(s, "    ε = {}   {value} = {:.6e}", fmt_v3(&d.direction), d.value);
+        let _ = writeln!(
+            s,
+            "    ε = {}   {value} = {:.6e}",
+            fmt_v3(&d.direction),
+            d.value
+        );
     }
 }
 
@@ -412,10 +474,20 @@ fn write_directions(s: &mut String, title: &str, value: &str, list: &[InvariantD
 /// sensitivity.
 pub fn detail_text(detail: &GraspDetail, finger_names: &[&str]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "Derived analyses (ε = [x m, y m, ζ rad]; Q, b per unit ε; dH/dκ in units of H·m):");
+    let _ = writeln!(
+        s,
+        "Derived analyses (ε = [x m, y m, ζ rad]; Q, b per unit ε; dH/dκ in units of H·m):"
+    );
     for (i, f) in detail.fingers.iter().enumerate() {
-        let name = finger_names.get(i).map_or_else(|| i.to_string(), |n| (*n).to_owned());
-        let _ = writeln!(s, "  finger {name} ({}): c1 = fᵀRu1 = {:.6e} N", f.mode.as_str(), f.c1);
+        let name = finger_names
+            .get(i)
+            .map_or_else(|| i.to_string(), |n| (*n).to_owned());
+        let _ = writeln!(
+            s,
+            "  finger {name} ({}): c1 = fᵀRu1 = {:.6e} N",
+            f.mode.as_str(),
+            f.c1
+        );
         let _ = writeln!(s, "    {:<16}{}", "Q", fmt_v3(&f.q));
         if let Some(b) = &f.b {
             let _ = writeln!(s, "    {:<16}{}", "b", fmt_v3(b));
@@ -427,10 +499,24 @@ pub fn detail_text(detail: &GraspDetail, finger_names: &[&str]) -> String {
             let _ = writeln!(s, "    dH/dκf          = dH/dκo (rolling, Eq. 52)");
         }
         let p = &f.prismatic_equivalent;
-        let _ = writeln!(s, "    {:<16}[[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] N/m (normal, tangent)", "S_p", p[(0, 0)], p[(0, 1)], p[(1, 0)], p[(1, 1)]);
+        let _ = writeln!(
+            s,
+            "    {:<16}[[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] N/m (normal, tangent)",
+            "S_p",
+            p[(0, 0)],
+            p[(0, 1)],
+            p[(1, 0)],
+            p[(1, 1)]
+        );
         match &f.rolling_minus_sliding {
             Some(r) => {
-                let _ = writeln!(s, "    {:<16}{}   U_αα = {:.6e}", "Q_fd", fmt_v3(&r.q_fd), r.u_alpha_alpha);
+                let _ = writeln!(
+                    s,
+                    "    {:<16}{}   U_αα = {:.6e}",
+                    "Q_fd",
+                    fmt_v3(&r.q_fd),
+                    r.u_alpha_alpha
+                );
                 write_matrix(&mut s, "H_fd", &r.h_fd);
             }
             None => {
@@ -438,17 +524,39 @@ pub fn detail_text(detail: &GraspDetail, finger_names: &[&str]) -> String {
             }
         }
     }
-    write_directions(&mut s, "Curvature-invariant directions (ε ⊥ every Q)", "εᵀHε", &detail.curvature_invariant_directions);
-    write_directions(&mut s, "Tip-curvature-invariant directions (ε ⊥ every b)", "εᵀHε", &detail.b_invariant_directions);
-    write_directions(&mut s, "Rolling = sliding directions (ε ⊥ every Q_fd)", "εᵀΣH_fd ε", &detail.fd_invariant_directions);
-    let _ = writeln!(s, "  Curvature sensitivity: λ_min(Σ ∂H_i/∂κo_i) = {:.6e}", detail.curvature_sensitivity_min_eig);
+    write_directions(
+        &mut s,
+        "Curvature-invariant directions (ε ⊥ every Q)",
+        "εᵀHε",
+        &detail.curvature_invariant_directions,
+    );
+    write_directions(
+        &mut s,
+        "Tip-curvature-invariant directions (ε ⊥ every b)",
+        "εᵀHε",
+        &detail.b_invariant_directions,
+    );
+    write_directions(
+        &mut s,
+        "Rolling = sliding directions (ε ⊥ every Q_fd)",
+        "εᵀΣH_fd ε",
+        &detail.fd_invariant_directions,
+    );
+    let _ = writeln!(
+        s,
+        "  Curvature sensitivity: λ_min(Σ ∂H_i/∂κo_i) = {:.6e}",
+        detail.curvature_sensitivity_min_eig
+    );
     s
 }
 
 /// The CSV columns of `[output] detail = true`: per finger `<name>_Q_x`, `<name>_Q_y`,
 /// `<name>_Q_zeta` (the finger's Q of Eq. 37 or 53), then `curvature_sensitivity_min_eig`.
 pub fn csv_columns(finger_names: &[&str]) -> Vec<String> {
-    let mut cols: Vec<String> = finger_names.iter().flat_map(|n| ["Q_x", "Q_y", "Q_zeta"].map(|c| format!("{n}_{c}"))).collect();
+    let mut cols: Vec<String> = finger_names
+        .iter()
+        .flat_map(|n| ["Q_x", "Q_y", "Q_zeta"].map(|c| format!("{n}_{c}")))
+        .collect();
     cols.push("curvature_sensitivity_min_eig".to_owned());
     cols
 }
@@ -457,7 +565,9 @@ pub fn csv_columns(finger_names: &[&str]) -> Vec<String> {
 /// `None` (H undefined) or lacks a finger.
 pub fn write_csv_fields(w: &mut RowWriter<'_>, detail: Option<&GraspDetail>, n_fingers: usize) {
     for k in 0..n_fingers {
-        let q = detail.and_then(|d| d.fingers.get(k)).map_or(Vec3::repeat(f64::NAN), |f| f.q);
+        let q = detail
+            .and_then(|d| d.fingers.get(k))
+            .map_or(Vec3::repeat(f64::NAN), |f| f.q);
         q.iter().for_each(|&v| w.float(v));
     }
     w.opt(detail.map(|d| d.curvature_sensitivity_min_eig));
@@ -475,7 +585,12 @@ mod tests {
 
     #[test]
     fn givens_rows_keep_the_gram_matrix() {
-        let rows = [Vec3::new(1.0, 2.0, -0.5), Vec3::new(-0.3, 0.1, 4.0), Vec3::new(2.0, 0.0, 1.0), Vec3::new(0.5, -1.0, 0.2)];
+        let rows = [
+            Vec3::new(1.0, 2.0, -0.5),
+            Vec3::new(-0.3, 0.1, 4.0),
+            Vec3::new(2.0, 0.0, 1.0),
+            Vec3::new(0.5, -1.0, 0.2),
+        ];
         let mut r = Mat3::zeros();
         let mut gram = Mat3::zeros();
         for v in rows {

@@ -97,10 +97,15 @@ fn newton2(mut r: impl FnMut(Vec2) -> Vec2, scale: f64) -> Option<Vec2> {
         let step = jac.try_inverse()? * r0;
         q -= step;
         let size = step.norm();
-        if size <= 1e-15 * (1.0 + q.norm()) * scale.max(1.0) || (size >= last_step && size < 1e-13) {
+        if size <= 1e-15 * (1.0 + q.norm()) * scale.max(1.0) || (size >= last_step && size < 1e-13)
+        {
             // One more step polishes the last bits; keep it only if it does not worsen r.
             let polished = q - jac.try_inverse()? * r(q);
-            return Some(if r(polished).norm() <= r(q).norm() { polished } else { q });
+            return Some(if r(polished).norm() <= r(q).norm() {
+                polished
+            } else {
+                q
+            });
         }
         last_step = size;
     }
@@ -109,11 +114,16 @@ fn newton2(mut r: impl FnMut(Vec2) -> Vec2, scale: f64) -> Option<Vec2> {
 
 impl FingerEnergy {
     fn kf(&self, q_d: Vec2) -> Vec2 {
-        self.chain.forward(&self.base, [self.q0[0] + q_d.x, self.q0[1] + q_d.y]).p_kf
+        self.chain
+            .forward(&self.base, [self.q0[0] + q_d.x, self.q0[1] + q_d.y])
+            .p_kf
     }
 
     fn lf(&self, q_d: Vec2) -> Pose {
-        self.chain.forward(&self.base, [self.q0[0] + q_d.x, self.q0[1] + q_d.y]).last.compose(&self.lf_in_last)
+        self.chain
+            .forward(&self.base, [self.q0[0] + q_d.x, self.q0[1] + q_d.y])
+            .last
+            .compose(&self.lf_in_last)
     }
 
     fn spring(&self, q_d: Vec2) -> f64 {
@@ -122,7 +132,9 @@ impl FingerEnergy {
 
     /// Sliding: the energy for a given `α_o`.
     fn sliding_at(&self, object: &Pose, alpha: f64) -> Option<f64> {
-        let co = object.compose(&self.lo_in_object).compose(&arc_frame(self.kappa_o, alpha));
+        let co = object
+            .compose(&self.lo_in_object)
+            .compose(&arc_frame(self.kappa_o, alpha));
         let target = co.apply(Vec2::new(1.0 / self.kappa_f, 0.0));
         let q_d = newton2(|q| self.kf(q) - target, 1.0)?;
         Some(self.spring(q_d))
@@ -152,7 +164,13 @@ impl FingerEnergy {
                 let mut alpha = 0.0;
                 for _ in 0..40 {
                     let u = |a: f64| self.sliding_at(&object, a);
-                    let (um2, um1, u0, up1, up2) = (u(alpha - 2.0 * d)?, u(alpha - d)?, u(alpha)?, u(alpha + d)?, u(alpha + 2.0 * d)?);
+                    let (um2, um1, u0, up1, up2) = (
+                        u(alpha - 2.0 * d)?,
+                        u(alpha - d)?,
+                        u(alpha)?,
+                        u(alpha + d)?,
+                        u(alpha + 2.0 * d)?,
+                    );
                     let g = (8.0 * (up1 - um1) - (up2 - um2)) / (12.0 * d);
                     let gg = (-(up2 + um2) + 16.0 * (up1 + um1) - 30.0 * u0) / (12.0 * d * d);
                     if gg == 0.0 || !gg.is_finite() {
@@ -195,7 +213,10 @@ fn numerical_jacobian(point: impl Fn([f64; 2]) -> Vec2, q0: [f64; 2]) -> Mat2 {
 
 /// The exact-energy G and H of a grasp whose fingers have joint stiffnesses `joint_stiffness`
 /// (in finger order) and the forces stored in the grasp.
-pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3, Mat3), ExactError> {
+pub fn exact_stiffness(
+    grasp: &Grasp,
+    joint_stiffness: &[Mat2],
+) -> Result<(Vec3, Mat3), ExactError> {
     let object0 = grasp.object.pose;
     let mut fingers = Vec::with_capacity(grasp.fingers.len());
     let mut ell = f64::INFINITY; // smallest length of the grasp
@@ -205,11 +226,16 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
         if !contact.curvature_ok() {
             return Err(ExactError::Curvature { finger: i });
         }
-        let base = finger.base_pose(&contact).map_err(|_| ExactError::Placement { finger: i })?;
+        let base = finger
+            .base_pose(&contact)
+            .map_err(|_| ExactError::Placement { finger: i })?;
         let q0 = finger.chain.q();
         let last = finger.chain.forward(&base, q0).last;
         let lf_in_last = last.inverse().compose(&contact.finger_frame());
-        let j_num = numerical_jacobian(|q| finger.chain.forward(&base, q).last.compose(&lf_in_last).p, q0);
+        let j_num = numerical_jacobian(
+            |q| finger.chain.forward(&base, q).last.compose(&lf_in_last).p,
+            q0,
+        );
         let tau = j_num.transpose() * finger.force;
         let r_f = finger.tip_radius;
         let mut scale = r_f.min(1.0 / (contact.kappa_o + contact.kappa_f));
@@ -226,7 +252,9 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
             scale = scale.min(finger.chain.tip.norm());
         }
         ell = ell.min(scale);
-        rho = rho.max((contact.p - object0.p).norm()).max((contact.p_kf() - object0.p).norm());
+        rho = rho
+            .max((contact.p - object0.p).norm())
+            .max((contact.p_kf() - object0.p).norm());
         fingers.push(FingerEnergy {
             chain: finger.chain,
             base,
@@ -250,7 +278,10 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
     let energy = |eps: &Vec3| -> Result<f64, ExactError> {
         let mut u = 0.0;
         for (i, f) in fingers.iter().enumerate() {
-            u += f.energy(&object0, eps).ok_or(ExactError::NoConvergence { finger: i, eps: [eps.x, eps.y, eps.z] })?;
+            u += f.energy(&object0, eps).ok_or(ExactError::NoConvergence {
+                finger: i,
+                eps: [eps.x, eps.y, eps.z],
+            })?;
         }
         // U_g = −m g·(p_g(ε) − p_g(0)), p_g(ε) − p_g(0) = R_o (x + (Rot ζ − I) ^o p_g).
         let dp = object0.apply_dir(Vec2::new(eps.x, eps.y) + rot_minus_identity(eps.z, com));
@@ -322,10 +353,15 @@ pub fn exact_stiffness(grasp: &Grasp, joint_stiffness: &[Mat2]) -> Result<(Vec3,
         prev = Some(row);
     }
     if best.iter().any(|v| v.is_nan()) {
-        return Err(last_error.unwrap_or(ExactError::NoConvergence { finger: 0, eps: [0.0; 3] }));
+        return Err(last_error.unwrap_or(ExactError::NoConvergence {
+            finger: 0,
+            eps: [0.0; 3],
+        }));
     }
     let g = Vec3::new(best[0], best[1], best[2]);
-    let h = Mat3::new(best[3], best[6], best[7], best[6], best[4], best[8], best[7], best[8], best[5]);
+    let h = Mat3::new(
+        best[3], best[6], best[7], best[6], best[4], best[8], best[7], best[8], best[5],
+    );
     Ok((g, h))
 }
 

@@ -293,8 +293,12 @@ impl Expr {
         }
         // A bare variable (the commonest swept value) needs none either.
         match *self.ops {
-            [Op::Var(index)] => return finite(*vars.get(index).ok_or(EvalError::MissingVar { index })?),
-            [Op::Var(index), Op::Neg] => return finite(-*vars.get(index).ok_or(EvalError::MissingVar { index })?),
+            [Op::Var(index)] => {
+                return finite(*vars.get(index).ok_or(EvalError::MissingVar { index })?)
+            }
+            [Op::Var(index), Op::Neg] => {
+                return finite(-*vars.get(index).ok_or(EvalError::MissingVar { index })?)
+            }
             _ => {}
         }
         let mut stack = [0.0_f64; MAX_STACK];

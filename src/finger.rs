@@ -69,8 +69,16 @@ impl Chain {
     pub fn shorthand(links: [f64; 2], angles: [f64; 2], kinds: [JointType; 2]) -> Chain {
         Chain {
             joints: [
-                Joint { kind: kinds[0], offset: Pose::IDENTITY, q: angles[0] },
-                Joint { kind: kinds[1], offset: Pose::trans(Vec2::new(links[0], 0.0)), q: angles[1] },
+                Joint {
+                    kind: kinds[0],
+                    offset: Pose::IDENTITY,
+                    q: angles[0],
+                },
+                Joint {
+                    kind: kinds[1],
+                    offset: Pose::trans(Vec2::new(links[0], 0.0)),
+                    q: angles[1],
+                },
             ],
             tip: Vec2::new(links[1], 0.0),
         }
@@ -129,7 +137,12 @@ impl Kinematics {
     #[inline]
     pub fn translated(&self, shift: Vec2) -> Kinematics {
         let mv = |f: &Pose| f.moved_to(f.p + shift);
-        Kinematics { kinds: self.kinds, frames: [mv(&self.frames[0]), mv(&self.frames[1])], last: mv(&self.last), p_kf: self.p_kf + shift }
+        Kinematics {
+            kinds: self.kinds,
+            frames: [mv(&self.frames[0]), mv(&self.frames[1])],
+            last: mv(&self.last),
+            p_kf: self.p_kf + shift,
+        }
     }
 
     /// `J_X = ∂p_X/∂q` for a point X fixed to the last link (Eqs. 25, 47, 131–132): a revolute
@@ -189,7 +202,9 @@ mod tests {
             let mut qm = q;
             qp[j] += h;
             qm[j] -= h;
-            let d = (chain.forward(base, qp).last.apply(x_in_last) - chain.forward(base, qm).last.apply(x_in_last)) / (2.0 * h);
+            let d = (chain.forward(base, qp).last.apply(x_in_last)
+                - chain.forward(base, qm).last.apply(x_in_last))
+                / (2.0 * h);
             m[(0, j)] = d.x;
             m[(1, j)] = d.y;
         }
@@ -200,11 +215,19 @@ mod tests {
     fn example_one_base_and_jacobian() {
         let chain = Chain::shorthand([0.03, 0.03], [PI / 4.0, PI / 2.0], [JointType::Revolute; 2]);
         let base = chain.base_for(Angle::ZERO, Vec2::new(0.025, 0.0));
-        assert_relative_eq!(base.p, Vec2::new(0.025, -0.03 * 2f64.sqrt()), epsilon = 1e-15);
+        assert_relative_eq!(
+            base.p,
+            Vec2::new(0.025, -0.03 * 2f64.sqrt()),
+            epsilon = 1e-15
+        );
         let kin = chain.forward(&base, chain.q());
         let x = Vec2::new(0.02, 0.0);
         let x_last = kin.last.inverse().apply(x);
-        assert_relative_eq!(kin.jacobian(x), fd_jacobian(&chain, &base, x_last), epsilon = 1e-9);
+        assert_relative_eq!(
+            kin.jacobian(x),
+            fd_jacobian(&chain, &base, x_last),
+            epsilon = 1e-9
+        );
     }
 
     #[test]
@@ -216,8 +239,16 @@ mod tests {
         ] {
             let chain = Chain {
                 joints: [
-                    Joint { kind: kinds[0], offset: Pose::new(0.01, 0.0, 0.3), q: 0.4 },
-                    Joint { kind: kinds[1], offset: Pose::new(0.02, 0.01, 1.2), q: 0.01 },
+                    Joint {
+                        kind: kinds[0],
+                        offset: Pose::new(0.01, 0.0, 0.3),
+                        q: 0.4,
+                    },
+                    Joint {
+                        kind: kinds[1],
+                        offset: Pose::new(0.02, 0.01, 1.2),
+                        q: 0.01,
+                    },
                 ],
                 tip: Vec2::new(0.015, -0.004),
             };
@@ -225,7 +256,11 @@ mod tests {
             let kin = chain.forward(&base, chain.q());
             let x = kin.p_kf + Vec2::new(0.003, 0.001);
             let x_last = kin.last.inverse().apply(x);
-            assert_relative_eq!(kin.jacobian(x), fd_jacobian(&chain, &base, x_last), epsilon = 1e-8);
+            assert_relative_eq!(
+                kin.jacobian(x),
+                fd_jacobian(&chain, &base, x_last),
+                epsilon = 1e-8
+            );
         }
     }
 

@@ -67,7 +67,11 @@ pub struct Angle {
 
 impl Angle {
     /// Zero.
-    pub const ZERO: Angle = Angle { rad: 0.0, c: 1.0, s: 0.0 };
+    pub const ZERO: Angle = Angle {
+        rad: 0.0,
+        c: 1.0,
+        s: 0.0,
+    };
 
     /// The angle `rad`.
     #[inline]
@@ -102,7 +106,12 @@ pub struct Pose {
 
 impl Pose {
     /// The identity pose.
-    pub const IDENTITY: Pose = Pose { p: Vec2::new(0.0, 0.0), theta: 0.0, c: 1.0, s: 0.0 };
+    pub const IDENTITY: Pose = Pose {
+        p: Vec2::new(0.0, 0.0),
+        theta: 0.0,
+        c: 1.0,
+        s: 0.0,
+    };
 
     /// A pose from its parts.
     #[inline]
@@ -120,19 +129,32 @@ impl Pose {
     /// A pose at `p` with orientation `angle`.
     #[inline]
     pub fn oriented(p: Vec2, angle: Angle) -> Self {
-        Pose { p, theta: angle.rad, c: angle.c, s: angle.s }
+        Pose {
+            p,
+            theta: angle.rad,
+            c: angle.c,
+            s: angle.s,
+        }
     }
 
     /// A pose whose x axis `(cos θ, sin θ)` is already known (unit length, consistent with θ).
     #[inline]
     pub fn with_axis(p: Vec2, theta: f64, x_axis: Vec2) -> Self {
-        Pose { p, theta, c: x_axis.x, s: x_axis.y }
+        Pose {
+            p,
+            theta,
+            c: x_axis.x,
+            s: x_axis.y,
+        }
     }
 
     /// `A_trans(v)` of Eq. (8).
     #[inline]
     pub fn trans(v: Vec2) -> Self {
-        Pose { p: v, ..Pose::IDENTITY }
+        Pose {
+            p: v,
+            ..Pose::IDENTITY
+        }
     }
 
     /// `A_rot(t)` of Eq. (8).
@@ -175,7 +197,12 @@ impl Pose {
     pub fn inverse(&self) -> Pose {
         let (c, s) = (self.c, -self.s);
         let p = -Vec2::new(c * self.p.x - s * self.p.y, s * self.p.x + c * self.p.y);
-        Pose { p, theta: -self.theta, c, s }
+        Pose {
+            p,
+            theta: -self.theta,
+            c,
+            s,
+        }
     }
 
     /// Maps a point given in this frame to the parent frame.
@@ -253,7 +280,11 @@ mod tests {
         let exact = r * Vec2::new(1.0 / k, 0.0);
         assert_relative_eq!(arc_offset(k, a), exact, epsilon = 1e-15);
         assert_eq!(arc_offset(0.0, 0.01), Vec2::new(0.0, 0.01));
-        assert_relative_eq!(arc_offset(1e-9, 0.01), Vec2::new(0.0, 0.01), epsilon = 1e-12);
+        assert_relative_eq!(
+            arc_offset(1e-9, 0.01),
+            Vec2::new(0.0, 0.01),
+            epsilon = 1e-12
+        );
         let f = arc_frame(-50.0, 0.01);
         assert_relative_eq!(f.theta(), -0.5);
     }

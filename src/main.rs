@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "graspopt", version, about = "Static stability of planar grasps by the potential-energy method")]
+#[command(
+    name = "graspopt",
+    version,
+    about = "Static stability of planar grasps by the potential-energy method"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -78,18 +82,49 @@ fn run(cli: Cli) -> Result<(), CommandError> {
     let mut stdout = std::io::stdout().lock();
     let mut stderr = std::io::stderr();
     match cli.command {
-        Command::Analyze { file, format, verify, detail } => {
+        Command::Analyze {
+            file,
+            format,
+            verify,
+            detail,
+        } => {
             let format = match format {
                 FormatArg::Text => Format::Text,
                 FormatArg::Json => Format::Json,
             };
-            commands::analyze(&file, &AnalyzeOptions { format, verify, detail }, &mut stdout, &mut stderr)
+            commands::analyze(
+                &file,
+                &AnalyzeOptions {
+                    format,
+                    verify,
+                    detail,
+                },
+                &mut stdout,
+                &mut stderr,
+            )
         }
-        Command::Sweep { file, output, threads, shard, quiet, no_csv } => {
-            let opts = commands::SweepArgs { output, threads, shard, quiet, no_csv };
+        Command::Sweep {
+            file,
+            output,
+            threads,
+            shard,
+            quiet,
+            no_csv,
+        } => {
+            let opts = commands::SweepArgs {
+                output,
+                threads,
+                shard,
+                quiet,
+                no_csv,
+            };
             commands::sweep(&file, &opts, &mut stdout, &mut stderr)
         }
-        Command::MergeBest { inputs, output, top } => commands::merge_best(&inputs, &output, top).map(|_| ()),
+        Command::MergeBest {
+            inputs,
+            output,
+            top,
+        } => commands::merge_best(&inputs, &output, top).map(|_| ()),
         Command::Check { file } => commands::check(&file, &mut stderr),
     }
 }
@@ -101,7 +136,9 @@ fn main() -> ExitCode {
         Err(e) => {
             let err = anyhow::Error::new(e);
             eprintln!("error: {err}");
-            let code = err.downcast_ref::<CommandError>().map_or(1, CommandError::exit_code);
+            let code = err
+                .downcast_ref::<CommandError>()
+                .map_or(1, CommandError::exit_code);
             ExitCode::from(code as u8)
         }
     }

@@ -105,7 +105,13 @@ pub struct BaseMiss {
 impl Finger {
     /// The contact frame in Σb for an object at `object`.
     pub fn contact_frame(&self, object: &Pose) -> ContactFrame {
-        ContactFrame::on_object(object, self.contact.point, self.contact.normal, self.contact.kappa_o, 1.0 / self.tip_radius)
+        ContactFrame::on_object(
+            object,
+            self.contact.point,
+            self.contact.normal,
+            self.contact.kappa_o,
+            1.0 / self.tip_radius,
+        )
     }
 
     /// The base pose in Σb, derived or checked, and the chain's kinematics there.
@@ -118,7 +124,11 @@ impl Finger {
                 // The fingertip touches the contact point when it is on the circle, and the
                 // normals are opposite when the contact lies along −n from the centre.
                 let distance = (kin.p_kf - contact.p_kf()).norm();
-                let angle = if d.norm() > 0.0 { wrap_angle(d.y.atan2(d.x) - (contact.theta + std::f64::consts::PI)).abs() } else { std::f64::consts::PI };
+                let angle = if d.norm() > 0.0 {
+                    wrap_angle(d.y.atan2(d.x) - (contact.theta + std::f64::consts::PI)).abs()
+                } else {
+                    std::f64::consts::PI
+                };
                 if distance <= TOUCH_TOL && angle <= TOUCH_TOL {
                     Ok((base, kin))
                 } else {
@@ -135,8 +145,22 @@ impl Finger {
 
     /// The finger placed at the grasp (kinematics from [`Finger::place`]), with a given joint
     /// stiffness and force.
-    pub fn state(&self, contact: ContactFrame, kin: Kinematics, stiffness: Mat2, force: Vec2) -> FingerState {
-        FingerState { kin, c_q: self.chain.c_q(), contact, stiffness, force, mode: self.contact.mode, friction: self.contact.friction }
+    pub fn state(
+        &self,
+        contact: ContactFrame,
+        kin: Kinematics,
+        stiffness: Mat2,
+        force: Vec2,
+    ) -> FingerState {
+        FingerState {
+            kin,
+            c_q: self.chain.c_q(),
+            contact,
+            stiffness,
+            force,
+            mode: self.contact.mode,
+            friction: self.contact.friction,
+        }
     }
 }
 

@@ -77,7 +77,12 @@ pub struct RowWriter<'a> {
 impl<'a> RowWriter<'a> {
     /// Starts a row at the end of `buf`.
     pub fn new(buf: &'a mut Vec<u8>) -> Self {
-        RowWriter { buf, first: true, dtoa: zmij::Buffer::new(), itoa: itoa::Buffer::new() }
+        RowWriter {
+            buf,
+            first: true,
+            dtoa: zmij::Buffer::new(),
+            itoa: itoa::Buffer::new(),
+        }
     }
 
     #[inline]
@@ -94,16 +99,25 @@ impl<'a> RowWriter<'a> {
         self.sep();
         if v == 0.0 {
             // Exact zeros are common (forces along an axis, a symmetric H); skip the formatter.
-            self.buf.extend_from_slice(if v.is_sign_negative() { b"-0.0" } else { b"0.0" });
+            self.buf.extend_from_slice(if v.is_sign_negative() {
+                b"-0.0"
+            } else {
+                b"0.0"
+            });
         } else if v.is_finite() {
-            self.buf.extend_from_slice(self.dtoa.format_finite(v).as_bytes());
+            self.buf
+                .extend_from_slice(self.dtoa.format_finite(v).as_bytes());
         }
     }
 
     /// The same field again: copies the bytes of the last field instead of reformatting.
     #[inline]
     pub fn repeat_last(&mut self) {
-        let start = self.buf.iter().rposition(|&b| b == b',').map_or(0, |i| i + 1);
+        let start = self
+            .buf
+            .iter()
+            .rposition(|&b| b == b',')
+            .map_or(0, |i| i + 1);
         let end = self.buf.len();
         self.sep();
         self.buf.extend_from_within(start..end);
@@ -144,7 +158,14 @@ impl<'a> RowWriter<'a> {
 
 /// Formats the row of grid point `index` into `buf` (columns of [`header`]).
 /// `detail` is the point's derived analyses when the scenario asks for them.
-pub fn write_row(buf: &mut Vec<u8>, scenario: &Scenario, index: u64, vars: &[f64], a: &Analysis, detail: Option<&GraspDetail>) {
+pub fn write_row(
+    buf: &mut Vec<u8>,
+    scenario: &Scenario,
+    index: u64,
+    vars: &[f64],
+    a: &Analysis,
+    detail: Option<&GraspDetail>,
+) {
     let mut w = RowWriter::new(buf);
     w.int(index);
     for (var, &v) in scenario.grid.vars.iter().zip(vars) {

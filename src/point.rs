@@ -66,7 +66,11 @@ impl<'s> PointEvaluator<'s> {
         self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
-        if self.program.instantiate(self.scenario, &self.vars, &mut self.grasp).is_err() {
+        if self
+            .program
+            .instantiate(self.scenario, &self.vars, &mut self.grasp)
+            .is_err()
+        {
             self.analysis.reset(Status::InvalidInput);
             return &self.analysis;
         }
@@ -91,7 +95,12 @@ impl<'s> PointEvaluator<'s> {
     }
 
     /// Equilibrium force assignment into the grasp's finger forces.
-    fn assign(&mut self, method: AssignMethod, grip: f64, limit: Option<f64>) -> Result<(), Status> {
+    fn assign(
+        &mut self,
+        method: AssignMethod,
+        grip: f64,
+        limit: Option<f64>,
+    ) -> Result<(), Status> {
         let object = self.grasp.object;
         self.contacts.clear();
         for finger in &self.grasp.fingers {
@@ -100,7 +109,11 @@ impl<'s> PointEvaluator<'s> {
                 ContactMode::Sliding => None,
                 ContactMode::Rolling => Some(finger.contact.friction.ok_or(Status::InvalidInput)?),
             };
-            self.contacts.push(ForceContact { point: c.p, normal: c.n, friction });
+            self.contacts.push(ForceContact {
+                point: c.p,
+                normal: c.n,
+                friction,
+            });
         }
         if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
             return Err(Status::InvalidInput);

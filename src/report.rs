@@ -131,7 +131,12 @@ pub struct AnalyzeReport {
 }
 
 /// The normal/tangential parts of a finger force.
-pub fn force_parts(force: Vec2, normal: Vec2, mode: ContactMode, friction: Option<f64>) -> ForceParts {
+pub fn force_parts(
+    force: Vec2,
+    normal: Vec2,
+    mode: ContactMode,
+    friction: Option<f64>,
+) -> ForceParts {
     let t = crate::geometry::perp(normal);
     let (fn_, ft) = (force.dot(&normal), force.dot(&t));
     let friction_use = match (mode, friction) {
@@ -139,11 +144,18 @@ pub fn force_parts(force: Vec2, normal: Vec2, mode: ContactMode, friction: Optio
         (ContactMode::Rolling, Some(_)) if ft == 0.0 => Some(0.0),
         _ => None,
     };
-    ForceParts { normal: fn_, tangential: ft, friction_use }
+    ForceParts {
+        normal: fn_,
+        tangential: ft,
+        friction_use,
+    }
 }
 
 /// The sweep-variable values of the point, as JSON.
-pub fn point_values(scenario: &Scenario, vars: &[f64]) -> serde_json::Map<String, serde_json::Value> {
+pub fn point_values(
+    scenario: &Scenario,
+    vars: &[f64],
+) -> serde_json::Map<String, serde_json::Value> {
     let mut map = serde_json::Map::new();
     for (var, &v) in scenario.grid.vars.iter().zip(vars) {
         let value = match &var.values {
@@ -157,7 +169,13 @@ pub fn point_values(scenario: &Scenario, vars: &[f64]) -> serde_json::Map<String
 
 impl AnalyzeReport {
     /// Builds the report of grid point `index` from its analysis.
-    pub fn new(scenario: &Scenario, index: u64, vars: &[f64], grasp: &crate::model::Grasp, a: &Analysis) -> Self {
+    pub fn new(
+        scenario: &Scenario,
+        index: u64,
+        vars: &[f64],
+        grasp: &crate::model::Grasp,
+        a: &Analysis,
+    ) -> Self {
         let fingers = a
             .fingers
             .iter()
@@ -214,14 +232,24 @@ impl AnalyzeReport {
             let _ = writeln!(s, "  {d}");
         }
         if !self.point.is_empty() {
-            let vals: Vec<String> = self.point.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+            let vals: Vec<String> = self
+                .point
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect();
             let _ = writeln!(s, "  grid point {}: {}", self.index, vals.join(", "));
         }
         let _ = writeln!(s);
         let verdict = match (&self.eigenvalues, self.stable) {
             (_, true) => "STABLE (all eigenvalues positive)".to_owned(),
             (Some(ev), false) => {
-                let neg = ev.iter().filter(|&&l| l <= crate::analysis::ZERO_MODE * ev.iter().fold(0.0f64, |m, v| m.max(v.abs()))).count();
+                let neg = ev
+                    .iter()
+                    .filter(|&&l| {
+                        l <= crate::analysis::ZERO_MODE
+                            * ev.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+                    })
+                    .count();
                 if self.status == Status::Ok {
                     format!("UNSTABLE ({neg} of 3 eigenvalues not positive)")
                 } else {
@@ -232,22 +260,37 @@ impl AnalyzeReport {
         };
         let _ = writeln!(s, "Verdict: {verdict}");
         let _ = writeln!(s, "Status:  {}", self.status);
-        let _ = writeln!(s, "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]", self.residual, self.g[0], self.g[1], self.g[2]);
+        let _ = writeln!(
+            s,
+            "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
+            self.residual, self.g[0], self.g[1], self.g[2]
+        );
         if let Some(obj) = self.force_objective {
             let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
         }
         if let Some(h) = &self.h {
-            let _ = writeln!(s, "\nGrasp stiffness H (rows/columns x, y, ζ; N/m, N, N·m/rad):");
+            let _ = writeln!(
+                s,
+                "\nGrasp stiffness H (rows/columns x, y, ζ; N/m, N, N·m/rad):"
+            );
             let _ = writeln!(s, "{:>6}{:>16}{:>16}{:>16}", "", "x", "y", "ζ");
             for (name, row) in ["x", "y", "ζ"].iter().zip(h) {
-                let _ = writeln!(s, "{:>6}{:>16.6e}{:>16.6e}{:>16.6e}", name, row[0], row[1], row[2]);
+                let _ = writeln!(
+                    s,
+                    "{:>6}{:>16.6e}{:>16.6e}{:>16.6e}",
+                    name, row[0], row[1], row[2]
+                );
             }
         }
         if let (Some(ev), Some(vecs)) = (&self.eigenvalues, &self.eigenvectors) {
             let _ = writeln!(s, "\nEigenvalues (ascending) and eigenvectors [x, y, ζ]:");
             for k in 0..3 {
                 let v = Vec3::new(vecs[k][0], vecs[k][1], vecs[k][2]);
-                let sign = if ev[k] > 0.0 { "restoring" } else { "gives way" };
+                let sign = if ev[k] > 0.0 {
+                    "restoring"
+                } else {
+                    "gives way"
+                };
                 let _ = writeln!(
                     s,
                     "  λ{} = {:>14.6e}   [{:>10.6}, {:>10.6}, {:>10.6}]   {:<34} {}",
@@ -268,11 +311,23 @@ impl AnalyzeReport {
         let _ = writeln!(
             s,
             "  {:<10} {:<8} {:>24} {:>11} {:>11} {:>24} {:>12} {:>11}  check",
-            "name", "mode", "force on finger [N]", "normal", "tangential", "tau", "U_αα", "friction"
+            "name",
+            "mode",
+            "force on finger [N]",
+            "normal",
+            "tangential",
+            "tau",
+            "U_αα",
+            "friction"
         );
         for f in &self.fingers {
-            let uaa = f.u_alpha_alpha.map_or("-".to_owned(), |u| format!("{u:.5e}"));
-            let fu = f.force_parts.friction_use.map_or("-".to_owned(), |u| format!("{:.1}%", 100.0 * u));
+            let uaa = f
+                .u_alpha_alpha
+                .map_or("-".to_owned(), |u| format!("{u:.5e}"));
+            let fu = f
+                .force_parts
+                .friction_use
+                .map_or("-".to_owned(), |u| format!("{:.1}%", 100.0 * u));
             let _ = writeln!(
                 s,
                 "  {:<10} {:<8} {:>24} {:>11.4e} {:>11.4e} {:>24} {:>12} {:>11}  {}",

@@ -119,7 +119,13 @@ impl SlidingTerms {
 }
 
 /// Eqs. (22)–(25) for a finger with torques `tau`, given `J_kf` and its inverse.
-pub fn sliding_terms(st: &FingerState, object: &Pose, tau: Vec2, j_kf: Mat2, j_kf_inv: Mat2) -> SlidingTerms {
+pub fn sliding_terms(
+    st: &FingerState,
+    object: &Pose,
+    tau: Vec2,
+    j_kf: Mat2,
+    j_kf_inv: Mat2,
+) -> SlidingTerms {
     let c = &st.contact;
     let p_kf = c.p_kf();
     let lever = c.lever(); // κo ^kf p_ko = (1 + κo/κf) u1
@@ -128,7 +134,16 @@ pub fn sliding_terms(st: &FingerState, object: &Pose, tau: Vec2, j_kf: Mat2, j_k
     let s_kf = st.kin.force_hessian(&j_kf, f_kf);
     let w = wrench_map(object, p_kf - object.p);
     // M = [W_kf; −κo (^kf p_ko ⊗) ^kfR_b]; its 4th row is −(1 + κo/κf) (R_kf u2)ᵀ = lever tᵀ.
-    let m = Matrix4x2::new(w[(0, 0)], w[(0, 1)], w[(1, 0)], w[(1, 1)], w[(2, 0)], w[(2, 1)], lever * t.x, lever * t.y);
+    let m = Matrix4x2::new(
+        w[(0, 0)],
+        w[(0, 1)],
+        w[(1, 0)],
+        w[(1, 1)],
+        w[(2, 0)],
+        w[(2, 1)],
+        lever * t.x,
+        lever * t.y,
+    );
     let k = m * j_kf_inv.transpose();
     let grad = m * f_kf;
     let k4 = k.row(3);
@@ -141,7 +156,15 @@ pub fn sliding_terms(st: &FingerState, object: &Pose, tau: Vec2, j_kf: Mat2, j_k
     hess[(3, 2)] += lever * c1;
     hess[(3, 3)] += c.kappa_o * lever * c1;
     let u_aa_scale = spring.abs() + geometric.abs() + (c.kappa_o * lever * c1).abs();
-    SlidingTerms { j_kf, f_kf, s_kf, k, grad, hess, u_aa_scale }
+    SlidingTerms {
+        j_kf,
+        f_kf,
+        s_kf,
+        k,
+        grad,
+        hess,
+        u_aa_scale,
+    }
 }
 
 /// The terms of the rolling-contact stiffness (Eqs. 44–47, 53).
@@ -170,7 +193,13 @@ pub fn rolling_terms(st: &FingerState, object: &Pose, j_lf: Mat2, j_lf_inv: Mat2
     h[(2, 2)] -= f.dot(&(c.p - object.p));
     // −(fᵀ R_Lf u1)/(κo + κf) a aᵀ with R_Lf u1 = −n.
     h += (f.dot(&c.n) / (c.kappa_o + c.kappa_f)) * a * a.transpose();
-    RollingTerms { j_lf, s_lf, k, a, h }
+    RollingTerms {
+        j_lf,
+        s_lf,
+        k,
+        a,
+        h,
+    }
 }
 
 /// Whether a 2×2 Jacobian is invertible by the `σ_min/σ_max` rule; its inverse if so.
@@ -188,9 +217,20 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
     let f = st.force;
     let j_lf = st.kin.jacobian(c.p);
     let tau = j_lf.transpose() * f;
-    let q_c = st.stiffness.try_inverse().map_or(Vec2::repeat(f64::NAN), |s| s * tau);
+    let q_c = st
+        .stiffness
+        .try_inverse()
+        .map_or(Vec2::repeat(f64::NAN), |s| s * tau);
     let g = wrench_map(object, c.p - object.p) * f;
-    let mut out = FingerStiffness { status: Status::Ok, tau, q_c, g, h: None, u_alpha: None, u_alpha_alpha: None };
+    let mut out = FingerStiffness {
+        status: Status::Ok,
+        tau,
+        q_c,
+        g,
+        h: None,
+        u_alpha: None,
+        u_alpha_alpha: None,
+    };
     let f_norm = f.norm();
     match st.mode {
         ContactMode::Sliding => {
@@ -229,7 +269,10 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
             }
             out.h = Some(rolling_terms(st, object, j_lf, j_lf_inv).h);
             let (fn_, ft) = (f.dot(&c.n), f.dot(&c.t()).abs());
-            let outside = fn_ < -FORCE_TOL * f_norm || st.friction.is_some_and(|mu| ft > mu * fn_ + FORCE_TOL * f_norm);
+            let outside = fn_ < -FORCE_TOL * f_norm
+                || st
+                    .friction
+                    .is_some_and(|mu| ft > mu * fn_ + FORCE_TOL * f_norm);
             if outside {
                 out.status = Status::OutsideFrictionCone;
             }

@@ -6,7 +6,11 @@
 pub fn suggest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {
     let mut best: Option<(f64, &str)> = None;
     for cand in candidates {
-        let score = if cand.eq_ignore_ascii_case(word) { 2.0 } else { strsim::jaro_winkler(word, cand) };
+        let score = if cand.eq_ignore_ascii_case(word) {
+            2.0
+        } else {
+            strsim::jaro_winkler(word, cand)
+        };
         let plausible = score >= 0.8 || (word.len() >= 2 && strsim::osa_distance(word, cand) <= 1);
         if plausible && best.is_none_or(|(s, _)| score > s) {
             best = Some((score, cand));
@@ -26,9 +30,15 @@ mod tests {
 
     #[test]
     fn suggestions() {
-        assert_eq!(suggest("curvatur", ["curvature", "radius"]), Some("curvature".to_owned()));
+        assert_eq!(
+            suggest("curvatur", ["curvature", "radius"]),
+            Some("curvature".to_owned())
+        );
         assert_eq!(suggest("To", ["to", "from"]), Some("to".to_owned()));
         assert_eq!(suggest("xyz", ["curvature", "radius"]), None);
-        assert_eq!(did_you_mean("slidng", ["sliding", "rolling"]), " (did you mean `sliding`?)");
+        assert_eq!(
+            did_you_mean("slidng", ["sliding", "rolling"]),
+            " (did you mean `sliding`?)"
+        );
     }
 }

@@ -22,10 +22,10 @@ use crate::status::Status;
 use indicatif::ProgressBar;
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BTreeMap, BinaryHeap};
-use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
-use std::sync::{Condvar, Mutex};
 use std::io::Write;
 use std::ops::Range;
+use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
+use std::sync::{Condvar, Mutex};
 use thiserror::Error;
 
 /// A `--shard K/N` that does not parse or is out of range.
@@ -51,9 +51,14 @@ impl Shard {
 
     /// Parses `K/N`.
     pub fn parse(s: &str) -> Result<Shard, ShardError> {
-        let err = || ShardError { given: s.to_owned() };
+        let err = || ShardError {
+            given: s.to_owned(),
+        };
         let (k, n) = s.split_once('/').ok_or_else(err)?;
-        let (k, n): (u64, u64) = (k.trim().parse().map_err(|_| err())?, n.trim().parse().map_err(|_| err())?);
+        let (k, n): (u64, u64) = (
+            k.trim().parse().map_err(|_| err())?,
+            n.trim().parse().map_err(|_| err())?,
+        );
         if n == 0 || k >= n {
             return Err(err());
         }
@@ -102,7 +107,9 @@ impl PartialOrd for Ranked {
 impl Ord for Ranked {
     /// Greater is better: a larger score, then a smaller index.
     fn cmp(&self, other: &Self) -> Ordering {
-        self.score.total_cmp(&other.score).then_with(|| other.index.cmp(&self.index))
+        self.score
+            .total_cmp(&other.score)
+            .then_with(|| other.index.cmp(&self.index))
     }
 }
 
@@ -116,7 +123,10 @@ pub struct TopK {
 impl TopK {
     /// An empty list of capacity k.
     pub fn new(k: usize) -> Self {
-        TopK { k, heap: BinaryHeap::with_capacity(k + 1) }
+        TopK {
+            k,
+            heap: BinaryHeap::with_capacity(k + 1),
+        }
     }
 
     /// Whether a point with this score and index would enter the list.
@@ -129,7 +139,10 @@ impl TopK {
             return true;
         }
         let worst = &self.heap.peek().expect("non-empty").0;
-        score.total_cmp(&worst.score).then_with(|| worst.index.cmp(&index)) == Ordering::Greater
+        score
+            .total_cmp(&worst.score)
+            .then_with(|| worst.index.cmp(&index))
+            == Ordering::Greater
     }
 
     /// Offers a point.
@@ -187,11 +200,21 @@ fn take_buffer(pool: &BufferPool, capacity: usize) -> Vec<u8> {
     buf
 }
 
-fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOptions, progress: &ProgressBar, buffers: &BufferPool) -> ChunkOut {
+fn evaluate_chunk(
+    ev: &mut PointEvaluator<'_>,
+    range: Range<u64>,
+    opts: &SweepOptions,
+    progress: &ProgressBar,
+    buffers: &BufferPool,
+) -> ChunkOut {
     let scenario = ev.scenario();
     let n = (range.end - range.start) as usize;
     let mut out = ChunkOut {
-        bytes: if opts.csv { take_buffer(buffers, n * 32 * (8 + scenario.fingers.len())) } else { Vec::new() },
+        bytes: if opts.csv {
+            take_buffer(buffers, n * 32 * (8 + scenario.fingers.len()))
+        } else {
+            Vec::new()
+        },
         counts: [0; Status::ALL.len()],
         top: TopK::new(opts.top),
     };
@@ -202,7 +225,14 @@ fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOp
         out.counts[a.status.index()] += 1;
         let start = out.bytes.len();
         if opts.csv {
-            write_row(&mut out.bytes, scenario, index, &ev.vars, a, ev.has_detail.then_some(&ev.detail));
+            write_row(
+                &mut out.bytes,
+                scenario,
+                index,
+                &ev.vars,
+                a,
+                ev.has_detail.then_some(&ev.detail),
+            );
         }
         if a.status == Status::Ok {
             if let (Some(score), Some(lmin)) = (a.weighted_lambda_min, a.lambda_min()) {
@@ -211,10 +241,22 @@ fn evaluate_chunk(ev: &mut PointEvaluator<'_>, range: Range<u64>, opts: &SweepOp
                         out.bytes[start..].to_vec()
                     } else {
                         scratch.clear();
-                        write_row(&mut scratch, scenario, index, &ev.vars, a, ev.has_detail.then_some(&ev.detail));
+                        write_row(
+                            &mut scratch,
+                            scenario,
+                            index,
+                            &ev.vars,
+                            a,
+                            ev.has_detail.then_some(&ev.detail),
+                        );
                         scratch.clone()
                     };
-                    out.top.push(Ranked { index, score, lambda_min: lmin, row });
+                    out.top.push(Ranked {
+                        index,
+                        score,
+                        lambda_min: lmin,
+                        row,
+                    });
                 }
             }
         }
@@ -240,12 +282,20 @@ pub enum SweepError {
 }
 
 /// Runs the sweep, writing rows (not the header) to `sink` in index order.
-pub fn run(scenario: &Scenario, opts: &SweepOptions, sink: &mut (dyn Write + Send), progress: &ProgressBar) -> Result<SweepSummary, SweepError> {
+pub fn run(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    sink: &mut (dyn Write + Send),
+    progress: &ProgressBar,
+) -> Result<SweepSummary, SweepError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = opts.threads {
         builder = builder.num_threads(t);
     }
-    let pool = builder.build().map_err(|e| SweepError::Threads { threads: opts.threads.unwrap_or(0), message: e.to_string() })?;
+    let pool = builder.build().map_err(|e| SweepError::Threads {
+        threads: opts.threads.unwrap_or(0),
+        message: e.to_string(),
+    })?;
     let threads = pool.current_num_threads();
     let range = opts.shard.range(scenario.len());
     let chunk: u64 = if opts.csv { 2048 } else { 8192 };
@@ -253,7 +303,10 @@ pub fn run(scenario: &Scenario, opts: &SweepOptions, sink: &mut (dyn Write + Sen
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
     let next_chunk = AtomicU64::new(0);
-    let order = Reorder { state: Mutex::new(ReorderState::default()), changed: Condvar::new() };
+    let order = Reorder {
+        state: Mutex::new(ReorderState::default()),
+        changed: Condvar::new(),
+    };
     let buffers: BufferPool = Mutex::new(Vec::new());
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
@@ -275,7 +328,13 @@ pub fn run(scenario: &Scenario, opts: &SweepOptions, sink: &mut (dyn Write + Sen
                         break; // the writer stopped
                     }
                     let start = range.start + c * chunk;
-                    let out = evaluate_chunk(&mut ev, start..(start + chunk).min(range.end), opts, progress, &buffers);
+                    let out = evaluate_chunk(
+                        &mut ev,
+                        start..(start + chunk).min(range.end),
+                        opts,
+                        progress,
+                        &buffers,
+                    );
                     order.put(c, out);
                 }
             });
@@ -299,11 +358,17 @@ pub fn run(scenario: &Scenario, opts: &SweepOptions, sink: &mut (dyn Write + Sen
             }
         }
         order.stop();
-        workers.join().map_err(|_| std::io::Error::other("a sweep worker panicked"))?;
+        workers
+            .join()
+            .map_err(|_| std::io::Error::other("a sweep worker panicked"))?;
         result
     });
     written?;
-    Ok(SweepSummary { points: range.end - range.start, counts, best: top.into_sorted() })
+    Ok(SweepSummary {
+        points: range.end - range.start,
+        counts,
+        best: top.into_sorted(),
+    })
 }
 
 /// Stops the reorder buffer when dropped (also while unwinding).
@@ -402,7 +467,12 @@ mod tests {
     fn top_k_keeps_best_and_breaks_ties_by_index() {
         let mut t = TopK::new(2);
         for (i, s) in [(0, 1.0), (1, 3.0), (2, 3.0), (3, 2.0), (4, 3.0)] {
-            t.push(Ranked { index: i, score: s, lambda_min: s, row: Vec::new() });
+            t.push(Ranked {
+                index: i,
+                score: s,
+                lambda_min: s,
+                row: Vec::new(),
+            });
         }
         let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
         assert_eq!(v, vec![1, 2]);

@@ -11,10 +11,18 @@ fn check(name: &str, text: &str) -> (i32, String) {
     let dir = tempfile::tempdir().unwrap();
     let path: PathBuf = dir.path().join(name);
     std::fs::write(&path, text).unwrap();
-    let out = Command::cargo_bin("graspopt").unwrap().arg("check").arg(&path).output().unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .arg("check")
+        .arg(&path)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8(out.stderr).unwrap();
     assert!(out.stdout.is_empty(), "check prints nothing on stdout");
-    assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "no panic: {stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"),
+        "no panic: {stderr}"
+    );
     (out.status.code().unwrap(), stderr)
 }
 
@@ -43,113 +51,316 @@ fn the_base_scenario_is_valid() {
 
 #[test]
 fn toml_syntax_error_with_line() {
-    rejects("syntax.toml", &edit("normal = 0\n", "normal = = 0\n"), &["line 14", "TOML syntax error"]);
+    rejects(
+        "syntax.toml",
+        &edit("normal = 0\n", "normal = = 0\n"),
+        &["line 14", "TOML syntax error"],
+    );
 }
 
 #[test]
 fn unknown_key_suggests_the_nearest() {
-    rejects("typo.toml", &edit("curvature = 100", "curvatur = 100"), &["finger[0].contact", "unknown key `curvatur`", "did you mean `curvature`"]);
-    rejects("typo2.toml", &BASE.replacen("[[finger]]", "[object]\nmas = 1\n\n[[finger]]", 1), &["object", "unknown key `mas`", "did you mean `mass`"]);
+    rejects(
+        "typo.toml",
+        &edit("curvature = 100", "curvatur = 100"),
+        &[
+            "finger[0].contact",
+            "unknown key `curvatur`",
+            "did you mean `curvature`",
+        ],
+    );
+    rejects(
+        "typo2.toml",
+        &BASE.replacen("[[finger]]", "[object]\nmas = 1\n\n[[finger]]", 1),
+        &["object", "unknown key `mas`", "did you mean `mass`"],
+    );
 }
 
 #[test]
 fn missing_values() {
-    rejects("missing.toml", &edit("tip_radius = 0.005\n", ""), &["finger[0]", "missing key `tip_radius`"]);
-    rejects("noforce.toml", &edit("force = [3, 0]", ""), &["finger[0]", "missing `force`"]);
-    rejects("nocurv.toml", &edit("curvature = 100\n", ""), &["finger[0].contact", "`curvature`", "`radius`"]);
+    rejects(
+        "missing.toml",
+        &edit("tip_radius = 0.005\n", ""),
+        &["finger[0]", "missing key `tip_radius`"],
+    );
+    rejects(
+        "noforce.toml",
+        &edit("force = [3, 0]", ""),
+        &["finger[0]", "missing `force`"],
+    );
+    rejects(
+        "nocurv.toml",
+        &edit("curvature = 100\n", ""),
+        &["finger[0].contact", "`curvature`", "`radius`"],
+    );
 }
 
 #[test]
 fn finger_with_other_than_two_joints() {
-    rejects("joints3.toml", &edit("links = [0.03, 0.03]", "links = [0.03, 0.03, 0.02]"), &["finger[0].links", "exactly two joints", "found 3"]);
-    rejects("joints1.toml", &edit("angles = [\"pi/4\", \"pi/2\"]", "angles = [\"pi/4\"]"), &["finger[0].angles", "exactly two joints", "found 1"]);
+    rejects(
+        "joints3.toml",
+        &edit("links = [0.03, 0.03]", "links = [0.03, 0.03, 0.02]"),
+        &["finger[0].links", "exactly two joints", "found 3"],
+    );
+    rejects(
+        "joints1.toml",
+        &edit("angles = [\"pi/4\", \"pi/2\"]", "angles = [\"pi/4\"]"),
+        &["finger[0].angles", "exactly two joints", "found 1"],
+    );
     let general = edit(
         "links = [0.03, 0.03]\nangles = [\"pi/4\", \"pi/2\"]",
         "joints = [{ q = 0.1 }, { q = 0.2, offset = [0.03, 0, 0] }, { q = 0.3 }]\ntip = [0.03, 0]",
     );
-    rejects("joints_general.toml", &general, &["finger[0].joints", "exactly two joints", "found 3"]);
+    rejects(
+        "joints_general.toml",
+        &general,
+        &["finger[0].joints", "exactly two joints", "found 3"],
+    );
 }
 
 #[test]
 fn non_finite_numbers() {
-    rejects("nan.toml", &edit("curvature = 100", "curvature = nan"), &["finger[0].contact.curvature", "finite", "NaN"]);
-    rejects("inf.toml", &edit("tip_radius = 0.005", "tip_radius = inf"), &["finger[0].tip_radius", "finite", "inf"]);
-    rejects("div0.toml", &edit("curvature = 100", "curvature = \"1/0\""), &["finger[0].contact.curvature", "\"1/0\"", "division by zero"]);
-    rejects("domain.toml", &edit("normal = 0\n", "normal = \"sqrt(-1)\"\n"), &["finger[0].contact.normal", "\"sqrt(-1)\"", "domain"]);
+    rejects(
+        "nan.toml",
+        &edit("curvature = 100", "curvature = nan"),
+        &["finger[0].contact.curvature", "finite", "NaN"],
+    );
+    rejects(
+        "inf.toml",
+        &edit("tip_radius = 0.005", "tip_radius = inf"),
+        &["finger[0].tip_radius", "finite", "inf"],
+    );
+    rejects(
+        "div0.toml",
+        &edit("curvature = 100", "curvature = \"1/0\""),
+        &["finger[0].contact.curvature", "\"1/0\"", "division by zero"],
+    );
+    rejects(
+        "domain.toml",
+        &edit("normal = 0\n", "normal = \"sqrt(-1)\"\n"),
+        &["finger[0].contact.normal", "\"sqrt(-1)\"", "domain"],
+    );
 }
 
 #[test]
 fn curvatures_that_do_not_touch() {
-    rejects("kappa.toml", &edit("curvature = 100", "curvature = -300"), &["finger[0].contact.curvature", "κo + κf", "-300", "200"]);
-    rejects("kappa_r.toml", &edit("curvature = 100", "radius = -0.004"), &["finger[0].contact.radius", "κo + κf"]);
+    rejects(
+        "kappa.toml",
+        &edit("curvature = 100", "curvature = -300"),
+        &["finger[0].contact.curvature", "κo + κf", "-300", "200"],
+    );
+    rejects(
+        "kappa_r.toml",
+        &edit("curvature = 100", "radius = -0.004"),
+        &["finger[0].contact.radius", "κo + κf"],
+    );
 }
 
 #[test]
 fn stiffness_not_symmetric_positive_definite() {
-    rejects("spd.toml", &edit("stiffness = [1, 1]", "stiffness = [[1, 2], [2, 1]]"), &["finger[0].stiffness", "symmetric positive definite", "[[1, 2], [2, 1]]"]);
-    rejects("asym.toml", &edit("stiffness = [1, 1]", "stiffness = [[1, 0.1], [0.2, 1]]"), &["finger[0].stiffness", "symmetric"]);
-    rejects("neg.toml", &edit("stiffness = [1, 1]", "stiffness = [-1, 1]"), &["finger[0].stiffness", "positive definite"]);
+    rejects(
+        "spd.toml",
+        &edit("stiffness = [1, 1]", "stiffness = [[1, 2], [2, 1]]"),
+        &[
+            "finger[0].stiffness",
+            "symmetric positive definite",
+            "[[1, 2], [2, 1]]",
+        ],
+    );
+    rejects(
+        "asym.toml",
+        &edit("stiffness = [1, 1]", "stiffness = [[1, 0.1], [0.2, 1]]"),
+        &["finger[0].stiffness", "symmetric"],
+    );
+    rejects(
+        "neg.toml",
+        &edit("stiffness = [1, 1]", "stiffness = [-1, 1]"),
+        &["finger[0].stiffness", "positive definite"],
+    );
 }
 
 #[test]
 fn duplicate_finger_names() {
-    rejects("dup.toml", &BASE.replace("name = \"f2\"", "name = \"f1\""), &["finger[1].name", "duplicate finger name `f1`"]);
+    rejects(
+        "dup.toml",
+        &BASE.replace("name = \"f2\"", "name = \"f1\""),
+        &["finger[1].name", "duplicate finger name `f1`"],
+    );
 }
 
 #[test]
 fn fixed_base_that_misses_its_contact_says_by_how_far() {
-    rejects("base.toml", &edit("links = [0.03, 0.03]", "base = [0.025, -0.04, 0]\nlinks = [0.03, 0.03]"), &["finger[0].base", "misses its contact by 2.426e-3 m"]);
+    rejects(
+        "base.toml",
+        &edit(
+            "links = [0.03, 0.03]",
+            "base = [0.025, -0.04, 0]\nlinks = [0.03, 0.03]",
+        ),
+        &["finger[0].base", "misses its contact by 2.426e-3 m"],
+    );
     // The derived base of Example 1 finger 1 is (0.025, -0.03·√2): as a fixed base it is accepted.
-    let ok = edit("links = [0.03, 0.03]", "base = [0.025, \"-0.03*sqrt(2)\", 0]\nlinks = [0.03, 0.03]");
+    let ok = edit(
+        "links = [0.03, 0.03]",
+        "base = [0.025, \"-0.03*sqrt(2)\", 0]\nlinks = [0.03, 0.03]",
+    );
     assert_eq!(check("base_ok.toml", &ok).0, 0);
 }
 
 #[test]
 fn unknown_names_in_expressions() {
-    rejects("name.toml", &edit("\"pi/2\"]", "\"pi/2 + thta\"]"), &["finger[0].angles[1]", "unknown name `thta`", "\"pi/2 + thta\""]);
-    let with_sweep = format!("{}\n[sweep]\ntheta = {{ from = 0.1, to = 0.2, steps = 3 }}\n", edit("\"pi/2\"]", "\"pi/2 + thta\"]"));
-    rejects("name2.toml", &with_sweep, &["unknown name `thta`", "did you mean `theta`"]);
+    rejects(
+        "name.toml",
+        &edit("\"pi/2\"]", "\"pi/2 + thta\"]"),
+        &[
+            "finger[0].angles[1]",
+            "unknown name `thta`",
+            "\"pi/2 + thta\"",
+        ],
+    );
+    let with_sweep = format!(
+        "{}\n[sweep]\ntheta = {{ from = 0.1, to = 0.2, steps = 3 }}\n",
+        edit("\"pi/2\"]", "\"pi/2 + thta\"]")
+    );
+    rejects(
+        "name2.toml",
+        &with_sweep,
+        &["unknown name `thta`", "did you mean `theta`"],
+    );
 }
 
 #[test]
 fn bad_sweeps() {
-    let sweep = |s: &str| format!("{}\n[sweep]\n{s}\n", edit("force = [3, 0]", "force = [\"fx\", 0]"));
-    rejects("steps0.toml", &sweep("fx = { from = 0, to = 1, steps = 0 }"), &["sweep.fx.steps", "≥ 1", "0"]);
-    rejects("empty.toml", &sweep("fx = { values = [] }"), &["sweep.fx.values", "empty"]);
+    let sweep = |s: &str| {
+        format!(
+            "{}\n[sweep]\n{s}\n",
+            edit("force = [3, 0]", "force = [\"fx\", 0]")
+        )
+    };
+    rejects(
+        "steps0.toml",
+        &sweep("fx = { from = 0, to = 1, steps = 0 }"),
+        &["sweep.fx.steps", "≥ 1", "0"],
+    );
+    rejects(
+        "empty.toml",
+        &sweep("fx = { values = [] }"),
+        &["sweep.fx.values", "empty"],
+    );
     rejects("huge.toml", &sweep("fx = { from = 0, to = 1, steps = 1000000 }\na = { from = 0, to = 1, steps = 1000000 }\nb = { from = 0, to = 1, steps = 1000000 }"), &["sweep", "more than"]);
-    rejects("mixed.toml", &sweep("fx = { values = [1, \"rolling\"] }"), &["sweep.fx.values[0]", "not mixed"]);
-    rejects("reserved.toml", &sweep("pi = { values = [1, 2] }"), &["sweep.pi", "identifier"]);
-    rejects("both.toml", &sweep("fx = { from = 0, to = 1, steps = 2, values = [1] }"), &["sweep.fx", "either"]);
-    rejects("badmode.toml", &edit("mode = \"sliding\"", "mode = \"slidng\""), &["finger[0].contact.mode", "\"slidng\"", "did you mean `sliding`"]);
-    let modevar = format!("{}\n[sweep]\nm = {{ values = [\"sliding\", \"rolling\"] }}\n", edit("force = [3, 0]", "force = [\"m\", 0]"));
-    rejects("modevar.toml", &modevar, &["finger[0].force[0]", "contact-mode variable"]);
+    rejects(
+        "mixed.toml",
+        &sweep("fx = { values = [1, \"rolling\"] }"),
+        &["sweep.fx.values[0]", "not mixed"],
+    );
+    rejects(
+        "reserved.toml",
+        &sweep("pi = { values = [1, 2] }"),
+        &["sweep.pi", "identifier"],
+    );
+    rejects(
+        "both.toml",
+        &sweep("fx = { from = 0, to = 1, steps = 2, values = [1] }"),
+        &["sweep.fx", "either"],
+    );
+    rejects(
+        "badmode.toml",
+        &edit("mode = \"sliding\"", "mode = \"slidng\""),
+        &[
+            "finger[0].contact.mode",
+            "\"slidng\"",
+            "did you mean `sliding`",
+        ],
+    );
+    let modevar = format!(
+        "{}\n[sweep]\nm = {{ values = [\"sliding\", \"rolling\"] }}\n",
+        edit("force = [3, 0]", "force = [\"m\", 0]")
+    );
+    rejects(
+        "modevar.toml",
+        &modevar,
+        &["finger[0].force[0]", "contact-mode variable"],
+    );
 }
 
 #[test]
 fn bad_select_and_forces() {
-    rejects("scale.toml", &format!("{BASE}\n[select]\nscale = [1, 0, 1]\n"), &["select.scale[1]", "> 0"]);
-    rejects("assign.toml", &format!("{BASE}\n[forces]\nassign = \"min_nrom\"\ngrip = 1\n"), &["forces.assign", "did you mean `min_norm`"]);
-    rejects("grip.toml", &format!("{BASE}\n[forces]\nassign = \"min_norm\"\n"), &["forces", "missing `grip`"]);
-    rejects("grip0.toml", &format!("{BASE}\n[forces]\nassign = \"min_norm\"\ngrip = 0\n"), &["forces.grip", "> 0"]);
-    rejects("limit.toml", &format!("{BASE}\n[forces]\nassign = \"min_max\"\ngrip = 2\nlimit = 1\n"), &["forces.limit", "≥ grip"]);
-    rejects("margin.toml", &format!("{BASE}\n[forces]\nassign = \"max_margin\"\ngrip = 1\nlimit = 5\n"), &["forces.assign", "rolling contact"]);
+    rejects(
+        "scale.toml",
+        &format!("{BASE}\n[select]\nscale = [1, 0, 1]\n"),
+        &["select.scale[1]", "> 0"],
+    );
+    rejects(
+        "assign.toml",
+        &format!("{BASE}\n[forces]\nassign = \"min_nrom\"\ngrip = 1\n"),
+        &["forces.assign", "did you mean `min_norm`"],
+    );
+    rejects(
+        "grip.toml",
+        &format!("{BASE}\n[forces]\nassign = \"min_norm\"\n"),
+        &["forces", "missing `grip`"],
+    );
+    rejects(
+        "grip0.toml",
+        &format!("{BASE}\n[forces]\nassign = \"min_norm\"\ngrip = 0\n"),
+        &["forces.grip", "> 0"],
+    );
+    rejects(
+        "limit.toml",
+        &format!("{BASE}\n[forces]\nassign = \"min_max\"\ngrip = 2\nlimit = 1\n"),
+        &["forces.limit", "≥ grip"],
+    );
+    rejects(
+        "margin.toml",
+        &format!("{BASE}\n[forces]\nassign = \"max_margin\"\ngrip = 1\nlimit = 5\n"),
+        &["forces.assign", "rolling contact"],
+    );
 }
 
 #[test]
 fn missing_file_is_an_io_error() {
-    let out = Command::cargo_bin("graspopt").unwrap().args(["check", "no/such/file.toml"]).output().unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["check", "no/such/file.toml"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8(out.stderr).unwrap();
-    assert!(stderr.contains("no/such/file.toml") && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("no/such/file.toml") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
 }
 
 #[test]
 fn bad_usage_exits_2() {
-    let out = Command::cargo_bin("graspopt").unwrap().args(["analyze"]).output().unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["analyze"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let out = Command::cargo_bin("graspopt").unwrap().args(["analyze", "scenarios/paper_ex1_sliding.toml", "--format", "xml"]).output().unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args([
+            "analyze",
+            "scenarios/paper_ex1_sliding.toml",
+            "--format",
+            "xml",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let out = Command::cargo_bin("graspopt").unwrap().args(["sweep", "scenarios/paper_ex1_sliding.toml", "--shard", "3/3", "--no-csv"]).output().unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args([
+            "sweep",
+            "scenarios/paper_ex1_sliding.toml",
+            "--shard",
+            "3/3",
+            "--no-csv",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--shard 3/3"));
 }

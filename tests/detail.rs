@@ -10,7 +10,10 @@ use common::random::{build, finger_draw, object_draw, well_posed};
 use common::{analyze, example1, rel, scenario};
 use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::contact::ContactMode;
-use graspopt::detail::{csv_columns, detail_json, detail_text, grasp_detail, grasp_detail_into, write_csv_fields, GraspDetail};
+use graspopt::detail::{
+    csv_columns, detail_json, detail_text, grasp_detail, grasp_detail_into, write_csv_fields,
+    GraspDetail,
+};
 use graspopt::geometry::{Mat2, Mat3, Pose, Vec3};
 use graspopt::model::Grasp;
 use graspopt::output::RowWriter;
@@ -25,7 +28,11 @@ const FD_TOL: f64 = 1e-6;
 /// Closed forms and identities that hold to rounding.
 const EXACT_TOL: f64 = 1e-9;
 
-const PAPER: [&str; 3] = ["scenarios/paper_ex1_sliding.toml", "scenarios/paper_ex1_rolling.toml", "scenarios/paper_ex2_mixed.toml"];
+const PAPER: [&str; 3] = [
+    "scenarios/paper_ex1_sliding.toml",
+    "scenarios/paper_ex1_rolling.toml",
+    "scenarios/paper_ex2_mixed.toml",
+];
 
 /// Grid point 0 of scenario text: the grasp (with the forces used) and its analysis.
 fn evaluate(text: &str) -> (Grasp, Analysis) {
@@ -72,7 +79,9 @@ fn h_at(st: &FingerState, object: &Pose, which: Curvature, d: f64) -> Mat3 {
         Curvature::Object => s.contact.kappa_o += d,
         Curvature::Finger => s.contact.kappa_f += d,
     }
-    finger_stiffness(&s, object).h.expect("H_i defined near the grasp")
+    finger_stiffness(&s, object)
+        .h
+        .expect("H_i defined near the grasp")
 }
 
 /// `df/dx` at 0 by Ridders' extrapolation of central differences (Numerical Recipes §5.7)
@@ -92,7 +101,9 @@ fn ridders(f: &impl Fn(f64) -> Mat3, h0: f64) -> (Mat3, f64) {
         for j in 1..=i {
             table[j][i] = (table[j - 1][i] * fac - table[j - 1][i - 1]) / (fac - 1.0);
             fac *= CON * CON;
-            let e = (table[j][i] - table[j - 1][i]).amax().max((table[j][i] - table[j - 1][i - 1]).amax());
+            let e = (table[j][i] - table[j - 1][i])
+                .amax()
+                .max((table[j][i] - table[j - 1][i - 1]).amax());
             if e <= err {
                 err = e;
                 best = table[j][i];
@@ -110,7 +121,11 @@ fn ridders(f: &impl Fn(f64) -> Mat3, h0: f64) -> (Mat3, f64) {
 /// of H nearby, where U_αα vanishes) nor rounding (a derivative much smaller than H)
 /// dominates.
 fn derivative(f: impl Fn(f64) -> Mat3, h0: f64) -> (Mat3, f64) {
-    [1.0, 0.1, 0.01].map(|k| ridders(&f, k * h0)).into_iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((Mat3::zeros(), f64::INFINITY))
+    [1.0, 0.1, 0.01]
+        .map(|k| ridders(&f, k * h0))
+        .into_iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((Mat3::zeros(), f64::INFINITY))
 }
 
 /// The relative difference of an analytic derivative from its finite-difference reference,
@@ -134,8 +149,14 @@ fn worst_fd_error(grasp: &Grasp, a: &Analysis) -> Option<f64> {
     let object = grasp.object.pose;
     let mut worst = 0.0f64;
     for (st, d) in states(grasp, a).iter().zip(&detail.fingers) {
-        for (which, analytic) in [(Curvature::Object, d.dh_dkappa_o), (Curvature::Finger, d.dh_dkappa_f)] {
-            let e = fd_rel(&analytic, derivative(|h| h_at(st, &object, which, h), step(st)))?;
+        for (which, analytic) in [
+            (Curvature::Object, d.dh_dkappa_o),
+            (Curvature::Finger, d.dh_dkappa_f),
+        ] {
+            let e = fd_rel(
+                &analytic,
+                derivative(|h| h_at(st, &object, which, h), step(st)),
+            )?;
             worst = worst.max(e);
         }
     }
@@ -162,7 +183,12 @@ fn curvature_derivatives_match_finite_differences_on_the_paper_examples() {
 /// when every object curvature changes by the same amount.
 fn curvature_sensitivity_error(grasp: &Grasp, a: &Analysis) -> (Option<f64>, GraspDetail) {
     let detail = grasp_detail(grasp, a).expect("detail defined");
-    let h = 0.05 * grasp.fingers.iter().map(|f| f.contact.kappa_o + 1.0 / f.tip_radius).fold(f64::INFINITY, f64::min);
+    let h = 0.05
+        * grasp
+            .fingers
+            .iter()
+            .map(|f| f.contact.kappa_o + 1.0 / f.tip_radius)
+            .fold(f64::INFINITY, f64::min);
     let at = |d: f64| {
         let mut g = grasp.clone();
         for (f, fo) in g.fingers.iter_mut().zip(&a.fingers) {
@@ -173,7 +199,10 @@ fn curvature_sensitivity_error(grasp: &Grasp, a: &Analysis) -> (Option<f64>, Gra
         analyze_into(&g, &Vec3::repeat(1.0), &mut out);
         out.h.expect("H defined near the grasp")
     };
-    (fd_rel(&detail.curvature_sensitivity, derivative(at, h)), detail)
+    (
+        fd_rel(&detail.curvature_sensitivity, derivative(at, h)),
+        detail,
+    )
 }
 
 #[test]
@@ -186,7 +215,10 @@ fn curvature_sensitivity_is_the_derivative_for_a_common_curvature_change() {
         let eig = nalgebra::SymmetricEigen::new(d.curvature_sensitivity).eigenvalues;
         assert!(rel(d.curvature_sensitivity_min_eig, eig.min()) < EXACT_TOL);
         // Every finger pushes, so C is negative semi-definite (Secs. 4.3, 5).
-        assert!(eig.max() <= 1e-12 * eig.amax(), "{file}: eigenvalues {eig:?}");
+        assert!(
+            eig.max() <= 1e-12 * eig.amax(),
+            "{file}: eigenvalues {eig:?}"
+        );
     }
 }
 
@@ -258,7 +290,10 @@ fn eq69_prismatic_equivalent_of_the_sliding_example() {
             let off = sign * (100.0 + 3.0 * SQRT2 * fx) * 50.0 / 9.0;
             let want = Mat2::new(5000.0 / 9.0, off, off, 25000.0 / 9.0);
             let got = f.prismatic_equivalent;
-            assert!((got - want).amax() <= EXACT_TOL * want.amax(), "fx = {fx}: S_p = {got:?}, Eq. 69 (corrected) {want:?}");
+            assert!(
+                (got - want).amax() <= EXACT_TOL * want.amax(),
+                "fx = {fx}: S_p = {got:?}, Eq. 69 (corrected) {want:?}"
+            );
         }
     }
 }
@@ -269,11 +304,21 @@ fn eq69_prismatic_equivalent_of_the_sliding_example() {
 fn eq72_and_eq79_joint_stiffness_by_design() {
     let eq72 = |sx: f64, sy: f64, fx: f64| {
         let o = 6.0 * (3.0 * sx + 50.0 * SQRT2 * fx);
-        Mat2::new(36.0 * sx, o, o, 3.0 * (3.0 * (sx + sy) + 100.0 * SQRT2 * fx)) / 20000.0
+        Mat2::new(
+            36.0 * sx,
+            o,
+            o,
+            3.0 * (3.0 * (sx + sy) + 100.0 * SQRT2 * fx),
+        ) / 20000.0
     };
     let eq79 = |sx: f64, sy: f64, fx: f64| {
         let o = 36.0 * sx + (1.0 + 3.0 * SQRT2) * (sy + 200.0 * fx);
-        Mat2::new(72.0 * sx + sy + 200.0 * fx, o, o, 18.0 * sx + (19.0 + 6.0 * SQRT2) * sy + 200.0 * (1.0 + 3.0 * SQRT2) * fx) / 40000.0
+        Mat2::new(
+            72.0 * sx + sy + 200.0 * fx,
+            o,
+            o,
+            18.0 * sx + (19.0 + 6.0 * SQRT2) * sy + 200.0 * (1.0 + 3.0 * SQRT2) * fx,
+        ) / 40000.0
     };
     for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
         for fx in [1.0, 3.0, 10.0] {
@@ -285,9 +330,16 @@ fn eq72_and_eq79_joint_stiffness_by_design() {
                     // Eqs. (72) and (79) are printed for finger 1; finger 2 is its mirror
                     // image, which flips the sign of neither joint-space matrix.
                     let s = fo.joint_stiffness;
-                    assert!((s - want).amax() <= EXACT_TOL * want.amax(), "{mode} sx={sx} sy={sy} fx={fx}: S = {s:?}, paper {want:?}");
+                    assert!(
+                        (s - want).amax() <= EXACT_TOL * want.amax(),
+                        "{mode} sx={sx} sy={sy} fx={fx}: S = {s:?}, paper {want:?}"
+                    );
                     let sp = Mat2::new(sx, 0.0, 0.0, sy);
-                    assert!((fd.prismatic_equivalent - sp).amax() <= EXACT_TOL * sp.amax(), "{mode}: S_p = {:?}", fd.prismatic_equivalent);
+                    assert!(
+                        (fd.prismatic_equivalent - sp).amax() <= EXACT_TOL * sp.amax(),
+                        "{mode}: S_p = {:?}",
+                        fd.prismatic_equivalent
+                    );
                 }
             }
         }
@@ -303,19 +355,39 @@ fn eq74_to_76_rolling_minus_sliding_of_example1() {
         let x = -25.0 * (200.0 * (11.0 + 5.0 * SQRT2) + (4.0 + 47.0 * SQRT2) * fx) / den;
         let y = 100.0 * (250.0 * (12.0 - SQRT2) - (1.0 - 6.0 * SQRT2) * fx) / den;
         let z = (500.0 * (12.0 - SQRT2) - (73.0 - 12.0 * SQRT2) * fx) / den;
-        let eq75 = Vec3::new(500.0 * (12.0 - SQRT2) - (73.0 - 12.0 * SQRT2) * fx, 0.0, 25.0 * (200.0 * (11.0 + 5.0 * SQRT2) + (4.0 + 47.0 * SQRT2) * fx)).normalize();
+        let eq75 = Vec3::new(
+            500.0 * (12.0 - SQRT2) - (73.0 - 12.0 * SQRT2) * fx,
+            0.0,
+            25.0 * (200.0 * (11.0 + 5.0 * SQRT2) + (4.0 + 47.0 * SQRT2) * fx),
+        )
+        .normalize();
         for mode in ["sliding", "rolling"] {
             let (grasp, a) = evaluate(&example1(mode, fx, 100.0, "[1, 1]"));
             let d = grasp_detail(&grasp, &a).expect("detail");
             for (f, sign) in d.fingers.iter().zip([1.0, -1.0]) {
                 let want = Vec3::new(x, sign * y, z);
                 let got = f.rolling_minus_sliding.expect("normal forces").q_fd;
-                assert!((got - want).amax() <= EXACT_TOL * want.amax(), "{mode} fx={fx}: Q_fd = {got:?}, Eq. 74 {want:?}");
+                assert!(
+                    (got - want).amax() <= EXACT_TOL * want.amax(),
+                    "{mode} fx={fx}: Q_fd = {got:?}, Eq. 74 {want:?}"
+                );
             }
-            assert_eq!(d.fd_invariant_directions.len(), 1, "one direction ⊥ Q1_fd, Q2_fd");
+            assert_eq!(
+                d.fd_invariant_directions.len(),
+                1,
+                "one direction ⊥ Q1_fd, Q2_fd"
+            );
             let e = d.fd_invariant_directions[0];
-            assert!(e.direction.dot(&eq75).abs() >= 1.0 - 1e-12, "{mode} fx={fx}: ε_fd = {:?}, Eq. 75 {eq75:?}", e.direction);
-            assert!(e.value.abs() <= 1e-12 * d.h_fd_sum.amax(), "Eq. 76: εᵀ ΣH_fd ε = {}", e.value);
+            assert!(
+                e.direction.dot(&eq75).abs() >= 1.0 - 1e-12,
+                "{mode} fx={fx}: ε_fd = {:?}, Eq. 75 {eq75:?}",
+                e.direction
+            );
+            assert!(
+                e.value.abs() <= 1e-12 * d.h_fd_sum.amax(),
+                "Eq. 76: εᵀ ΣH_fd ε = {}",
+                e.value
+            );
         }
     }
 }
@@ -324,8 +396,15 @@ fn eq74_to_76_rolling_minus_sliding_of_example1() {
 /// same scenario, for Example 1 and Example 2 (whose forces are all normal, Eq. 97).
 #[test]
 fn rolling_minus_sliding_equals_two_analyses() {
-    let mut cases: Vec<String> = [1.0, 3.0, 10.0].iter().map(|&fx| example1("MODE", fx, 100.0, "[1, 1]")).collect();
-    cases.push(paper("scenarios/paper_ex2_mixed.toml").replace("\"sliding\"", "\"MODE\"").replace("\"rolling\"", "\"MODE\""));
+    let mut cases: Vec<String> = [1.0, 3.0, 10.0]
+        .iter()
+        .map(|&fx| example1("MODE", fx, 100.0, "[1, 1]"))
+        .collect();
+    cases.push(
+        paper("scenarios/paper_ex2_mixed.toml")
+            .replace("\"sliding\"", "\"MODE\"")
+            .replace("\"rolling\"", "\"MODE\""),
+    );
     for text in cases {
         let (grasp, hs) = evaluate(&text.replace("MODE", "sliding"));
         let (_, hr) = evaluate(&text.replace("MODE", "rolling"));
@@ -347,10 +426,18 @@ fn stiffness_by_design_reproduces_eq71_and_eq80() {
     for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
         for fx in [3.0, 10.0] {
             let design = format!("{{ prismatic = [{sx:e}, {sy:e}] }}");
-            let hs = analyze(&example1("sliding", fx, 100.0, &design)).h.expect("H");
-            let eq71 = Mat3::from_diagonal(&Vec3::new(2.0 * sx, -400.0 * sy * fx / (3.0 * sy - 200.0 * fx), -(sy - 40.0 * fx) * fx / (10.0 * (3.0 * sy - 200.0 * fx))));
+            let hs = analyze(&example1("sliding", fx, 100.0, &design))
+                .h
+                .expect("H");
+            let eq71 = Mat3::from_diagonal(&Vec3::new(
+                2.0 * sx,
+                -400.0 * sy * fx / (3.0 * sy - 200.0 * fx),
+                -(sy - 40.0 * fx) * fx / (10.0 * (3.0 * sy - 200.0 * fx)),
+            ));
             assert_diagonal_closed_form(&hs, &eq71, &format!("Eq. 71 sx={sx} sy={sy} fx={fx}"));
-            let hr = analyze(&example1("rolling", fx, 100.0, &design)).h.expect("H");
+            let hr = analyze(&example1("rolling", fx, 100.0, &design))
+                .h
+                .expect("H");
             let k = fx * (73.0 - 12.0 * SQRT2) / 378075.0;
             let off = k * 100.0 * (5.0 + 6.0 * SQRT2);
             let eq80 = Mat3::new(
@@ -364,7 +451,11 @@ fn stiffness_by_design_reproduces_eq71_and_eq80() {
                 0.0,
                 (3.0 * sy - 125.0 * fx) / 3750.0 + k * 12.0 * (1.0 + 2.0 * SQRT2),
             );
-            assert_diagonal_closed_form(&hr, &eq80, &format!("Eq. 80 (corrected) sx={sx} sy={sy} fx={fx}"));
+            assert_diagonal_closed_form(
+                &hr,
+                &eq80,
+                &format!("Eq. 80 (corrected) sx={sx} sy={sy} fx={fx}"),
+            );
         }
     }
 }
@@ -374,7 +465,11 @@ fn assert_diagonal_closed_form(h: &Mat3, want: &Mat3, what: &str) {
     for i in 0..3 {
         for j in 0..3 {
             let w = want[(i, j)];
-            let ok = if w == 0.0 { h[(i, j)].abs() <= EXACT_TOL * want.amax() } else { rel(h[(i, j)], w) <= EXACT_TOL };
+            let ok = if w == 0.0 {
+                h[(i, j)].abs() <= EXACT_TOL * want.amax()
+            } else {
+                rel(h[(i, j)], w) <= EXACT_TOL
+            };
             assert!(ok, "{what}: H[{i}][{j}] = {}, expected {w}", h[(i, j)]);
         }
     }
@@ -389,13 +484,32 @@ fn invariant_directions_are_orthogonal_unit_vectors() {
         let h = a.h.expect("H");
         let d = grasp_detail(&grasp, &a).expect("detail");
         let families: [(&[_], Vec<Vec3>, Mat3); 3] = [
-            (&d.curvature_invariant_directions, d.fingers.iter().map(|f| f.q).collect(), h),
-            (&d.b_invariant_directions, d.fingers.iter().filter_map(|f| f.b).collect(), h),
-            (&d.fd_invariant_directions, d.fingers.iter().filter_map(|f| f.rolling_minus_sliding.map(|r| r.q_fd)).collect(), d.h_fd_sum),
+            (
+                &d.curvature_invariant_directions,
+                d.fingers.iter().map(|f| f.q).collect(),
+                h,
+            ),
+            (
+                &d.b_invariant_directions,
+                d.fingers.iter().filter_map(|f| f.b).collect(),
+                h,
+            ),
+            (
+                &d.fd_invariant_directions,
+                d.fingers
+                    .iter()
+                    .filter_map(|f| f.rolling_minus_sliding.map(|r| r.q_fd))
+                    .collect(),
+                d.h_fd_sum,
+            ),
         ];
         for (dirs, vectors, form) in families {
             // The null space of k generic vectors in 3-D has dimension 3 − min(k, 3).
-            let expected = if vectors.is_empty() { 0 } else { 3 - vectors.len().min(3) };
+            let expected = if vectors.is_empty() {
+                0
+            } else {
+                3 - vectors.len().min(3)
+            };
             assert_eq!(dirs.len(), expected, "{file}: {} vectors", vectors.len());
             for e in dirs {
                 let v = e.direction;
@@ -418,7 +532,8 @@ fn invariant_directions_are_orthogonal_unit_vectors() {
 #[test]
 fn detail_is_undefined_without_stiffness_and_buffers_are_reused() {
     // A sliding force with a tangential part: H is undefined, and so is the detail.
-    let text = example1("sliding", 3.0, 100.0, "[1, 1]").replace("force = [3e0, 0]", "force = [3e0, 0.5]");
+    let text =
+        example1("sliding", 3.0, 100.0, "[1, 1]").replace("force = [3e0, 0]", "force = [3e0, 0.5]");
     let (grasp, a) = evaluate(&text);
     assert!(a.h.is_none());
     assert!(grasp_detail(&grasp, &a).is_none());
@@ -428,7 +543,11 @@ fn detail_is_undefined_without_stiffness_and_buffers_are_reused() {
     let (g2, a2) = evaluate(&paper(PAPER[2]));
     assert!(grasp_detail_into(&g2, &a2, &mut reused));
     assert!(!grasp_detail_into(&grasp, &a, &mut reused));
-    assert!(reused.fingers.is_empty() && reused.b_invariant_directions.is_empty() && reused.curvature_sensitivity_min_eig.is_nan());
+    assert!(
+        reused.fingers.is_empty()
+            && reused.b_invariant_directions.is_empty()
+            && reused.curvature_sensitivity_min_eig.is_nan()
+    );
     let (g1, a1) = evaluate(&paper(PAPER[0]));
     assert!(grasp_detail_into(&g1, &a1, &mut reused));
     assert_eq!(Some(reused), grasp_detail(&g1, &a1));
@@ -443,20 +562,46 @@ fn json_text_and_csv_forms() {
     let fingers = json["fingers"].as_array().expect("fingers");
     assert_eq!(fingers.len(), 4);
     for (f, fd) in fingers.iter().zip(&d.fingers) {
-        for key in ["name", "dH_dkappa_o", "dH_dkappa_f", "Q", "b", "prismatic_equivalent", "rolling_minus_sliding"] {
+        for key in [
+            "name",
+            "dH_dkappa_o",
+            "dH_dkappa_f",
+            "Q",
+            "b",
+            "prismatic_equivalent",
+            "rolling_minus_sliding",
+        ] {
             assert!(f.get(key).is_some(), "missing {key}");
         }
         assert_eq!(f["b"].is_null(), fd.mode == ContactMode::Rolling);
         assert_eq!(f["Q"][2].as_f64(), Some(fd.q.z));
-        assert_eq!(f["dH_dkappa_o"][1][2].as_f64(), Some(fd.dh_dkappa_o[(1, 2)]));
-        assert!(f["rolling_minus_sliding"]["H_fd"].is_array() && f["rolling_minus_sliding"]["Q_fd"].is_array());
+        assert_eq!(
+            f["dH_dkappa_o"][1][2].as_f64(),
+            Some(fd.dh_dkappa_o[(1, 2)])
+        );
+        assert!(
+            f["rolling_minus_sliding"]["H_fd"].is_array()
+                && f["rolling_minus_sliding"]["Q_fd"].is_array()
+        );
     }
     assert_eq!(json["fingers"][0]["name"], "f1");
-    for key in ["curvature_invariant_directions", "b_invariant_directions", "fd_invariant_directions"] {
+    for key in [
+        "curvature_invariant_directions",
+        "b_invariant_directions",
+        "fd_invariant_directions",
+    ] {
         assert!(json[key].is_array(), "{key}");
     }
-    assert_eq!(json["b_invariant_directions"][0]["direction"].as_array().map(Vec::len), Some(3));
-    assert_eq!(json["curvature_sensitivity_min_eig"].as_f64(), Some(d.curvature_sensitivity_min_eig));
+    assert_eq!(
+        json["b_invariant_directions"][0]["direction"]
+            .as_array()
+            .map(Vec::len),
+        Some(3)
+    );
+    assert_eq!(
+        json["curvature_sensitivity_min_eig"].as_f64(),
+        Some(d.curvature_sensitivity_min_eig)
+    );
 
     let text = detail_text(&d, &names);
     for name in names {
@@ -467,7 +612,10 @@ fn json_text_and_csv_forms() {
     let cols = csv_columns(&names);
     assert_eq!(cols.len(), 3 * 4 + 1);
     assert_eq!(&cols[..3], ["f1_Q_x", "f1_Q_y", "f1_Q_zeta"]);
-    assert_eq!(cols.last().map(String::as_str), Some("curvature_sensitivity_min_eig"));
+    assert_eq!(
+        cols.last().map(String::as_str),
+        Some("curvature_sensitivity_min_eig")
+    );
     for detail in [Some(&d), None] {
         let mut buf = Vec::new();
         let mut w = RowWriter::new(&mut buf);
@@ -479,10 +627,12 @@ fn json_text_and_csv_forms() {
         match detail {
             Some(d) => {
                 assert_eq!(fields[5].parse::<f64>().ok(), Some(d.fingers[1].q.z));
-                assert_eq!(fields[12].parse::<f64>().ok(), Some(d.curvature_sensitivity_min_eig));
+                assert_eq!(
+                    fields[12].parse::<f64>().ok(),
+                    Some(d.curvature_sensitivity_min_eig)
+                );
             }
             None => assert!(fields.iter().all(|f| f.is_empty())),
         }
     }
 }
-

@@ -22,18 +22,49 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
     let h = a.h.expect("H is defined");
     let s: Vec<Mat2> = a.fingers.iter().map(|f| f.joint_stiffness).collect();
     let (g, he) = exact_stiffness(grasp, &s).unwrap_or_else(|e| {
-        let u: Vec<_> = a.fingers.iter().map(|f| (f.stiffness.u_alpha_alpha, f.stiffness.u_alpha, f.stiffness.h.map(|h| h.amax()))).collect();
+        let u: Vec<_> = a
+            .fingers
+            .iter()
+            .map(|f| {
+                (
+                    f.stiffness.u_alpha_alpha,
+                    f.stiffness.u_alpha,
+                    f.stiffness.h.map(|h| h.amax()),
+                )
+            })
+            .collect();
         panic!("the exact route converges: {e:?} (U_αα, U_α, max|H_i|: {u:?}) for {grasp:?}")
     });
     if (g - a.g).amax() > 1e-6 * (1.0 + a.g.amax()) || max_rel_diff(&h, &he) > TOL {
         for (i, (f, fo)) in grasp.fingers.iter().zip(&a.fingers).enumerate() {
-            let one = Grasp { object: Object { mass: 0.0, ..grasp.object }, fingers: vec![*f] };
+            let one = Grasp {
+                object: Object {
+                    mass: 0.0,
+                    ..grasp.object
+                },
+                fingers: vec![*f],
+            };
             let (gi, hi) = exact_stiffness(&one, &s[i..=i]).unwrap();
             eprintln!("object {:?}", grasp.object);
-            eprintln!("finger {i}: {:?} κo={} rf={} G_a={:?} G_e={:?} dH={:e} uaa={:?}\n  {:?}", f.contact.mode, f.contact.kappa_o, f.tip_radius, fo.stiffness.g, gi, (fo.stiffness.h.unwrap() - hi).amax(), fo.stiffness.u_alpha_alpha, f);
+            eprintln!(
+                "finger {i}: {:?} κo={} rf={} G_a={:?} G_e={:?} dH={:e} uaa={:?}\n  {:?}",
+                f.contact.mode,
+                f.contact.kappa_o,
+                f.tip_radius,
+                fo.stiffness.g,
+                gi,
+                (fo.stiffness.h.unwrap() - hi).amax(),
+                fo.stiffness.u_alpha_alpha,
+                f
+            );
         }
     }
-    assert!((g - a.g).amax() <= 1e-6 * (1.0 + a.g.amax()), "G analytic {:?} vs exact {:?}", a.g, g);
+    assert!(
+        (g - a.g).amax() <= 1e-6 * (1.0 + a.g.amax()),
+        "G analytic {:?} vs exact {:?}",
+        a.g,
+        g
+    );
     let d = max_rel_diff(&h, &he);
     (a, d)
 }

@@ -9,19 +9,32 @@ use graspopt::status::Status;
 
 /// Example 1 with rolling contacts of friction `mu` and a `[forces]` table.
 fn example1_assigned(forces: &str, mu: f64, extra: &str) -> String {
-    common::example1("rolling", 3.0, 100.0, "[1, 1]").replace("mode = \"rolling\"", &format!("mode = \"rolling\"\nfriction = {mu:e}")) + extra + "\n[forces]\n" + forces + "\n"
+    common::example1("rolling", 3.0, 100.0, "[1, 1]").replace(
+        "mode = \"rolling\"",
+        &format!("mode = \"rolling\"\nfriction = {mu:e}"),
+    ) + extra
+        + "\n[forces]\n"
+        + forces
+        + "\n"
 }
 
 #[test]
 fn symmetric_squeeze_gets_grip_on_both_contacts_and_reproduces_table2() {
-    let a = analyze(&example1_assigned("assign = \"min_norm\"\ngrip = 3", 0.5, ""));
+    let a = analyze(&example1_assigned(
+        "assign = \"min_norm\"\ngrip = 3",
+        0.5,
+        "",
+    ));
     assert_eq!(a.status, Status::Ok);
     let f1 = a.fingers[0].force;
     let f2 = a.fingers[1].force;
     // λ = grip = 3 N along each outward normal, γ = 0: the forces of Example 1 at fx = 3 N.
     assert!((f1.x - 3.0).abs() < 1e-9 && f1.y.abs() < 1e-9, "{f1:?}");
     assert!((f2.x + 3.0).abs() < 1e-9 && f2.y.abs() < 1e-9, "{f2:?}");
-    assert!(rel(a.force_objective.unwrap(), 18.0) < 1e-9, "Σλ² + γ² = 2·3²");
+    assert!(
+        rel(a.force_objective.unwrap(), 18.0) < 1e-9,
+        "Σλ² + γ² = 2·3²"
+    );
     // So H is Table 2's.
     let given = analyze(&common::example1("rolling", 3.0, 100.0, "[1, 1]"));
     assert!((a.h.unwrap() - given.h.unwrap()).amax() < 1e-6 * given.h.unwrap().amax());
@@ -30,7 +43,11 @@ fn symmetric_squeeze_gets_grip_on_both_contacts_and_reproduces_table2() {
 /// A 0.2 kg object between two rolling side contacts, gravity down.
 fn held_mass(grip: f64, limit: Option<f64>, mu: f64) -> String {
     let limit = limit.map_or(String::new(), |l| format!("\nlimit = {l:e}"));
-    example1_assigned(&format!("assign = \"min_norm\"\ngrip = {grip:e}{limit}"), mu, "\n[object]\nmass = 0.2\n")
+    example1_assigned(
+        &format!("assign = \"min_norm\"\ngrip = {grip:e}{limit}"),
+        mu,
+        "\n[object]\nmass = 0.2\n",
+    )
 }
 
 #[test]
@@ -44,8 +61,17 @@ fn weight_between_two_frictional_side_contacts() {
             let n = if k == 0 { 1.0 } else { -1.0 };
             // Force on the finger: λ along the object's outward normal; the object pushes the
             // fingers down by half its weight each.
-            assert!(rel(f.force.x * n, lambda) < 1e-8, "normal {} vs {lambda}", f.force.x * n);
-            assert!(rel(f.force.y, -mg / 2.0) < 1e-8, "tangential {} vs {}", f.force.y, -mg / 2.0);
+            assert!(
+                rel(f.force.x * n, lambda) < 1e-8,
+                "normal {} vs {lambda}",
+                f.force.x * n
+            );
+            assert!(
+                rel(f.force.y, -mg / 2.0) < 1e-8,
+                "tangential {} vs {}",
+                f.force.y,
+                -mg / 2.0
+            );
         }
         assert!(a.residual < 1e-9);
     }
@@ -60,10 +86,21 @@ fn weight_between_two_frictional_side_contacts() {
 #[test]
 fn min_max_and_max_margin_through_the_scenario() {
     let mg = 0.2 * 9.81;
-    let a = analyze(&example1_assigned("assign = \"min_max\"\ngrip = 1", 0.5, "\n[object]\nmass = 0.2\n"));
+    let a = analyze(&example1_assigned(
+        "assign = \"min_max\"\ngrip = 1",
+        0.5,
+        "\n[object]\nmass = 0.2\n",
+    ));
     assert_eq!(a.status, Status::Ok);
-    assert!(rel(a.force_objective.unwrap(), mg) < 1e-8, "max λ = mg/(2μ) = mg");
-    let a = analyze(&example1_assigned("assign = \"max_margin\"\ngrip = 1\nlimit = 4", 0.5, "\n[object]\nmass = 0.2\n"));
+    assert!(
+        rel(a.force_objective.unwrap(), mg) < 1e-8,
+        "max λ = mg/(2μ) = mg"
+    );
+    let a = analyze(&example1_assigned(
+        "assign = \"max_margin\"\ngrip = 1\nlimit = 4",
+        0.5,
+        "\n[object]\nmass = 0.2\n",
+    ));
     assert_eq!(a.status, Status::Ok);
     // The margin μλ − |γ| is largest at λ = limit: 0.5·4 − mg/2.
     assert!(rel(a.force_objective.unwrap(), 0.5 * 4.0 - mg / 2.0) < 1e-8);
@@ -73,10 +110,24 @@ fn min_max_and_max_margin_through_the_scenario() {
 fn infeasible_points_are_rows_and_the_sweep_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("assign.toml");
-    let text = example1_assigned("assign = \"min_norm\"\ngrip = 1\nlimit = 3", 0.5, "\n[object]\nmass = \"m\"\n\n[sweep]\nm = { from = 0, to = 0.5, steps = 11 }\n");
+    let text = example1_assigned(
+        "assign = \"min_norm\"\ngrip = 1\nlimit = 3",
+        0.5,
+        "\n[object]\nmass = \"m\"\n\n[sweep]\nm = { from = 0, to = 0.5, steps = 11 }\n",
+    );
     std::fs::write(&path, text).unwrap();
     let out = dir.path().join("assign.csv");
-    let o = Command::cargo_bin("graspopt").unwrap().args(["sweep", path.to_str().unwrap(), "--quiet", "-o", out.to_str().unwrap()]).output().unwrap();
+    let o = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args([
+            "sweep",
+            path.to_str().unwrap(),
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut r = csv::Reader::from_path(&out).unwrap();
     let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
@@ -103,7 +154,11 @@ fn analyze_reports_each_contact_force_split() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("held.toml");
     std::fs::write(&path, held_mass(1.0, None, 0.5)).unwrap();
-    let o = Command::cargo_bin("graspopt").unwrap().args(["analyze", path.to_str().unwrap(), "--format", "json"]).output().unwrap();
+    let o = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["analyze", path.to_str().unwrap(), "--format", "json"])
+        .output()
+        .unwrap();
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let mg = 0.2 * 9.81;
@@ -111,10 +166,20 @@ fn analyze_reports_each_contact_force_split() {
         let parts = &f["force_parts"];
         assert!(rel(parts["normal"].as_f64().unwrap(), mg) < 1e-8);
         assert!(rel(parts["tangential"].as_f64().unwrap().abs(), mg / 2.0) < 1e-8);
-        assert!(rel(parts["friction_use"].as_f64().unwrap(), 1.0) < 1e-8, "at the edge of the cone");
+        assert!(
+            rel(parts["friction_use"].as_f64().unwrap(), 1.0) < 1e-8,
+            "at the edge of the cone"
+        );
     }
     assert!(v["force_objective"].is_number());
-    let o = Command::cargo_bin("graspopt").unwrap().args(["analyze", path.to_str().unwrap()]).output().unwrap();
+    let o = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["analyze", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("Force assignment objective") && text.contains("100.0%"), "{text}");
+    assert!(
+        text.contains("Force assignment objective") && text.contains("100.0%"),
+        "{text}"
+    );
 }

@@ -11,8 +11,16 @@ use serde_json::Value;
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
 fn analyze_json(file: &str) -> Value {
-    let out = Command::cargo_bin("graspopt").unwrap().args(["analyze", file, "--format", "json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["analyze", file, "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -25,16 +33,46 @@ fn printed_tol(printed: &str) -> f64 {
 /// Checks a table: each (eigenvalue, eigenvector) row against the JSON report, eigenvalues to
 /// every printed digit (at least 5 significant digits), eigenvectors up to sign to 1e-3.
 fn check_table(json: &Value, table: &[(&str, [f64; 3])]) {
-    let values: Vec<f64> = json["eigenvalues"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    let vectors: Vec<Vec<f64>> = json["eigenvectors"].as_array().unwrap().iter().map(|v| v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect();
+    let values: Vec<f64> = json["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let vectors: Vec<Vec<f64>> = json["eigenvectors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            v.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect();
     for (printed, vector) in table {
         let lambda: f64 = printed.parse().unwrap();
-        let k = (0..3).min_by(|&a, &b| (values[a] - lambda).abs().total_cmp(&(values[b] - lambda).abs())).unwrap();
-        assert!((values[k] - lambda).abs() <= printed_tol(printed), "eigenvalue {} vs table {printed}", values[k]);
+        let k = (0..3)
+            .min_by(|&a, &b| {
+                (values[a] - lambda)
+                    .abs()
+                    .total_cmp(&(values[b] - lambda).abs())
+            })
+            .unwrap();
+        assert!(
+            (values[k] - lambda).abs() <= printed_tol(printed),
+            "eigenvalue {} vs table {printed}",
+            values[k]
+        );
         let dot: f64 = (0..3).map(|i| vectors[k][i] * vector[i]).sum();
         let sign = dot.signum();
         for i in 0..3 {
-            assert!((vectors[k][i] - sign * vector[i]).abs() <= 1e-3, "eigenvector {:?} vs table {vector:?}", vectors[k]);
+            assert!(
+                (vectors[k][i] - sign * vector[i]).abs() <= 1e-3,
+                "eigenvector {:?} vs table {vector:?}",
+                vectors[k]
+            );
         }
     }
 }
@@ -42,7 +80,14 @@ fn check_table(json: &Value, table: &[(&str, [f64; 3])]) {
 #[test]
 fn table1_sliding_contact_fx_3() {
     let json = analyze_json("scenarios/paper_ex1_sliding.toml");
-    check_table(&json, &[("-431.034", [0.0, 1.0, 0.0]), ("806.812", [0.9999, 0.0, 0.0012]), ("-0.104274", [-0.0012, 0.0, 0.9999])]);
+    check_table(
+        &json,
+        &[
+            ("-431.034", [0.0, 1.0, 0.0]),
+            ("806.812", [0.9999, 0.0, 0.0012]),
+            ("-0.104274", [-0.0012, 0.0, 0.9999]),
+        ],
+    );
     assert_eq!(json["stable"], false);
     assert_eq!(json["status"], "ok");
 }
@@ -50,7 +95,14 @@ fn table1_sliding_contact_fx_3() {
 #[test]
 fn table2_rolling_contact_fx_3() {
     let json = analyze_json("scenarios/paper_ex1_rolling.toml");
-    check_table(&json, &[("4441.45", [0.0, 1.0, 0.0]), ("1433.25", [-0.9997, 0.0, 0.0227]), ("0.9531", [0.0227, 0.0, 0.9997])]);
+    check_table(
+        &json,
+        &[
+            ("4441.45", [0.0, 1.0, 0.0]),
+            ("1433.25", [-0.9997, 0.0, 0.0227]),
+            ("0.9531", [0.0227, 0.0, 0.9997]),
+        ],
+    );
     assert_eq!(json["stable"], true);
 }
 
@@ -80,8 +132,17 @@ fn eq68_sliding_closed_form() {
         let a = analyze(&example1("sliding", fx, 100.0, "[1, 1]"));
         let h = a.h.unwrap();
         let [hxx, hyy, hzz, hxz, uaa] = eq68(fx);
-        for (got, want, what) in [(h[(0, 0)], hxx, "h_xx"), (h[(1, 1)], hyy, "h_yy"), (h[(2, 2)], hzz, "h_ζζ"), (h[(0, 2)], hxz, "h_xζ"), (h[(2, 0)], hxz, "h_ζx")] {
-            assert!(rel(got, want) < 1e-9, "fx = {fx}: {what} = {got}, Eq. 68 gives {want}");
+        for (got, want, what) in [
+            (h[(0, 0)], hxx, "h_xx"),
+            (h[(1, 1)], hyy, "h_yy"),
+            (h[(2, 2)], hzz, "h_ζζ"),
+            (h[(0, 2)], hxz, "h_xζ"),
+            (h[(2, 0)], hxz, "h_ζx"),
+        ] {
+            assert!(
+                rel(got, want) < 1e-9,
+                "fx = {fx}: {what} = {got}, Eq. 68 gives {want}"
+            );
         }
         for f in &a.fingers {
             let u = f.stiffness.u_alpha_alpha.unwrap();
@@ -94,10 +155,20 @@ fn eq68_sliding_closed_form() {
 #[test]
 fn eq73_rolling_closed_form() {
     for fx in [0.5, 3.0, 10.0, 30.0] {
-        let h = analyze(&example1("rolling", fx, 100.0, "[1, 1]")).h.unwrap();
+        let h = analyze(&example1("rolling", fx, 100.0, "[1, 1]"))
+            .h
+            .unwrap();
         let [hxx, hyy, hzz, hxz] = eq73(fx);
-        for (got, want, what) in [(h[(0, 0)], hxx, "h_xx"), (h[(1, 1)], hyy, "h_yy"), (h[(2, 2)], hzz, "h_ζζ"), (h[(0, 2)], hxz, "h_xζ")] {
-            assert!(rel(got, want) < 1e-9, "fx = {fx}: {what} = {got}, Eq. 73 gives {want}");
+        for (got, want, what) in [
+            (h[(0, 0)], hxx, "h_xx"),
+            (h[(1, 1)], hyy, "h_yy"),
+            (h[(2, 2)], hzz, "h_ζζ"),
+            (h[(0, 2)], hxz, "h_xζ"),
+        ] {
+            assert!(
+                rel(got, want) < 1e-9,
+                "fx = {fx}: {what} = {got}, Eq. 73 gives {want}"
+            );
         }
     }
 }
@@ -105,9 +176,20 @@ fn eq73_rolling_closed_form() {
 #[test]
 fn sliding_finger_check_fails_from_125_over_3() {
     let limit = 125.0 / 3.0;
-    for (fx, unstable) in [(limit * (1.0 - 1e-9), false), (limit, true), (limit * (1.0 + 1e-9), true), (45.0, true), (30.0, false)] {
+    for (fx, unstable) in [
+        (limit * (1.0 - 1e-9), false),
+        (limit, true),
+        (limit * (1.0 + 1e-9), true),
+        (45.0, true),
+        (30.0, false),
+    ] {
         let a = analyze(&example1("sliding", fx, 100.0, "[1, 1]"));
-        assert_eq!(a.status == Status::FingerUnstable, unstable, "fx = {fx}: status {}", a.status);
+        assert_eq!(
+            a.status == Status::FingerUnstable,
+            unstable,
+            "fx = {fx}: status {}",
+            a.status
+        );
         for f in &a.fingers {
             assert_eq!(f.stiffness.status == Status::FingerUnstable, unstable);
         }
@@ -130,7 +212,11 @@ fn rolling_rotation_mode_changes_sign_between_18_8_and_18_9() {
 }
 
 fn eq71(sx: f64, sy: f64, fx: f64) -> [f64; 3] {
-    [2.0 * sx, -400.0 * sy * fx / (3.0 * sy - 200.0 * fx), -(sy - 40.0 * fx) * fx / (10.0 * (3.0 * sy - 200.0 * fx))]
+    [
+        2.0 * sx,
+        -400.0 * sy * fx / (3.0 * sy - 200.0 * fx),
+        -(sy - 40.0 * fx) * fx / (10.0 * (3.0 * sy - 200.0 * fx)),
+    ]
 }
 
 fn eq78(sx: f64, sy: f64, fx: f64) -> [f64; 3] {
@@ -142,7 +228,11 @@ fn eq80(sx: f64, sy: f64, fx: f64) -> [[f64; 3]; 3] {
     let [a, b, c] = eq78(sx, sy, fx);
     let k = fx * (73.0 - 12.0 * SQRT2) / 378075.0;
     let off = k * 100.0 * (5.0 + 6.0 * SQRT2);
-    [[a + k * 20000.0, 0.0, off], [0.0, b + k * 20000.0, 0.0], [off, 0.0, c + k * 12.0 * (1.0 + 2.0 * SQRT2)]]
+    [
+        [a + k * 20000.0, 0.0, off],
+        [0.0, b + k * 20000.0, 0.0],
+        [off, 0.0, c + k * 12.0 * (1.0 + 2.0 * SQRT2)],
+    ]
 }
 
 fn assert_matrix(h: &graspopt::geometry::Mat3, want: &[[f64; 3]; 3], tol: f64, what: &str) {
@@ -150,7 +240,11 @@ fn assert_matrix(h: &graspopt::geometry::Mat3, want: &[[f64; 3]; 3], tol: f64, w
     for i in 0..3 {
         for j in 0..3 {
             let w = want[i][j];
-            let ok = if w == 0.0 { h[(i, j)].abs() <= tol * scale } else { rel(h[(i, j)], w) <= tol };
+            let ok = if w == 0.0 {
+                h[(i, j)].abs() <= tol * scale
+            } else {
+                rel(h[(i, j)], w) <= tol
+            };
             assert!(ok, "{what}: H[{i}][{j}] = {}, expected {w}", h[(i, j)]);
         }
     }
@@ -164,10 +258,24 @@ fn diag(d: [f64; 3]) -> [[f64; 3]; 3] {
 fn prismatic_models_eq71_and_eq78() {
     for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
         for fx in [3.0, 10.0] {
-            let hs = analyze(&example1_prismatic("sliding", fx, sx, sy)).h.unwrap();
-            assert_matrix(&hs, &diag(eq71(sx, sy, fx)), 1e-9, &format!("Eq. 71 sx={sx} sy={sy} fx={fx}"));
-            let hr = analyze(&example1_prismatic("rolling", fx, sx, sy)).h.unwrap();
-            assert_matrix(&hr, &diag(eq78(sx, sy, fx)), 1e-9, &format!("Eq. 78 sx={sx} sy={sy} fx={fx}"));
+            let hs = analyze(&example1_prismatic("sliding", fx, sx, sy))
+                .h
+                .unwrap();
+            assert_matrix(
+                &hs,
+                &diag(eq71(sx, sy, fx)),
+                1e-9,
+                &format!("Eq. 71 sx={sx} sy={sy} fx={fx}"),
+            );
+            let hr = analyze(&example1_prismatic("rolling", fx, sx, sy))
+                .h
+                .unwrap();
+            assert_matrix(
+                &hr,
+                &diag(eq78(sx, sy, fx)),
+                1e-9,
+                &format!("Eq. 78 sx={sx} sy={sy} fx={fx}"),
+            );
         }
     }
 }
@@ -179,7 +287,17 @@ fn revolute_stiffness_of_eq72_reproduces_eq71() {
         let s12 = 6.0 * (3.0 * sx + 50.0 * SQRT2 * fx) / 20000.0;
         let s22 = 3.0 * (3.0 * (sx + sy) + 100.0 * SQRT2 * fx) / 20000.0;
         let s = format!("[[{s11:e}, {s12:e}], [{s12:e}, {s22:e}]]");
-        let h = analyze(&example1_with("sliding", fx, 100.0, &s, &s, ("pi/4", "pi/2"), ("3*pi/4", "-pi/2"))).h.unwrap();
+        let h = analyze(&example1_with(
+            "sliding",
+            fx,
+            100.0,
+            &s,
+            &s,
+            ("pi/4", "pi/2"),
+            ("3*pi/4", "-pi/2"),
+        ))
+        .h
+        .unwrap();
         assert_matrix(&h, &diag(eq71(sx, sy, fx)), 1e-9, "Eq. 72 → Eq. 71");
     }
 }
@@ -189,9 +307,20 @@ fn revolute_stiffness_of_eq79_reproduces_eq80() {
     for (sx, sy, fx) in [(1000.0, 2000.0, 3.0), (500.0, 3000.0, 10.0)] {
         let s11 = (72.0 * sx + sy + 200.0 * fx) / 40000.0;
         let s12 = (36.0 * sx + (1.0 + 3.0 * SQRT2) * (sy + 200.0 * fx)) / 40000.0;
-        let s22 = (18.0 * sx + (19.0 + 6.0 * SQRT2) * sy + 200.0 * (1.0 + 3.0 * SQRT2) * fx) / 40000.0;
+        let s22 =
+            (18.0 * sx + (19.0 + 6.0 * SQRT2) * sy + 200.0 * (1.0 + 3.0 * SQRT2) * fx) / 40000.0;
         let s = format!("[[{s11:e}, {s12:e}], [{s12:e}, {s22:e}]]");
-        let h = analyze(&example1_with("rolling", fx, 100.0, &s, &s, ("pi/4", "pi/2"), ("3*pi/4", "-pi/2"))).h.unwrap();
+        let h = analyze(&example1_with(
+            "rolling",
+            fx,
+            100.0,
+            &s,
+            &s,
+            ("pi/4", "pi/2"),
+            ("3*pi/4", "-pi/2"),
+        ))
+        .h
+        .unwrap();
         assert_matrix(&h, &eq80(sx, sy, fx), 1e-9, "Eq. 79 → Eq. 80");
     }
 }

@@ -10,11 +10,26 @@ fn every_shipped_scenario_parses() {
     let mut n = 0;
     for entry in std::fs::read_dir("scenarios").unwrap() {
         let path = entry.unwrap().path();
-        assert_eq!(path.extension().and_then(|e| e.to_str()), Some("toml"), "only scenarios in scenarios/: {}", path.display());
+        assert_eq!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("toml"),
+            "only scenarios in scenarios/: {}",
+            path.display()
+        );
         let text = std::fs::read_to_string(&path).unwrap();
-        let s = graspopt::scenario::Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert_eq!(Some(s.name.as_str()), path.file_stem().and_then(|x| x.to_str()), "name matches the file");
-        assert!(s.warnings.is_empty(), "{}: {:?}", path.display(), s.warnings);
+        let s = graspopt::scenario::Scenario::from_toml(&text)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(
+            Some(s.name.as_str()),
+            path.file_stem().and_then(|x| x.to_str()),
+            "name matches the file"
+        );
+        assert!(
+            s.warnings.is_empty(),
+            "{}: {:?}",
+            path.display(),
+            s.warnings
+        );
         n += 1;
     }
     assert!(n >= 9);
@@ -22,20 +37,43 @@ fn every_shipped_scenario_parses() {
 
 #[test]
 fn committed_paper_curves_are_reproduced() {
-    for name in ["paper_fig14_17_force", "paper_fig19_20_curvature", "paper_fig22_23_joint_angle"] {
+    for name in [
+        "paper_fig14_17_force",
+        "paper_fig19_20_curvature",
+        "paper_fig22_23_joint_angle",
+    ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join(format!("{name}.csv"));
-        Command::cargo_bin("graspopt").unwrap().args(["sweep", &format!("scenarios/{name}.toml"), "--quiet", "-o", out.to_str().unwrap()]).assert().success();
+        Command::cargo_bin("graspopt")
+            .unwrap()
+            .args([
+                "sweep",
+                &format!("scenarios/{name}.toml"),
+                "--quiet",
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .assert()
+            .success();
         let committed = std::fs::read(format!("results/{name}.csv")).unwrap();
         let fresh = std::fs::read(&out).unwrap();
-        assert!(fresh == committed, "results/{name}.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`");
-        assert!(committed.iter().filter(|&&b| b == b'\n').count() <= 2001, "at most 2,000 rows");
+        assert!(
+            fresh == committed,
+            "results/{name}.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`"
+        );
+        assert!(
+            committed.iter().filter(|&&b| b == b'\n').count() <= 2001,
+            "at most 2,000 rows"
+        );
     }
 }
 
 #[test]
 fn compiled_instantiation_equals_the_general_path() {
-    let mut texts: Vec<String> = std::fs::read_dir("scenarios").unwrap().map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap()).collect();
+    let mut texts: Vec<String> = std::fs::read_dir("scenarios")
+        .unwrap()
+        .map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap())
+        .collect();
     // Every kind of swept field at once.
     texts.push(
         common::example1("rolling", 3.0, 100.0, "[[\"1 + s\", \"0.1*s\"], [\"0.1*s\", 2]]")
@@ -54,7 +92,10 @@ fn compiled_instantiation_equals_the_general_path() {
         let n = s.len();
         for index in [0, n / 3, n / 2, n - 1] {
             s.grid.point(index, &mut vars);
-            assert_eq!(program.instantiate(&s, &vars, &mut fast).is_ok(), s.instantiate(Some(&vars), &mut slow).is_ok());
+            assert_eq!(
+                program.instantiate(&s, &vars, &mut fast).is_ok(),
+                s.instantiate(Some(&vars), &mut slow).is_ok()
+            );
             assert_eq!(fast, slow, "{} point {index}", s.name);
         }
     }
@@ -68,7 +109,9 @@ fn the_grid_cursor_walks_the_grid_like_the_index_formula() {
     let mut cursor = graspopt::scenario::GridCursor::default();
     let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
     // In order, with jumps, and backwards.
-    let order: Vec<u64> = (0..s.len()).chain([5, 6, 7, 0, 23, 22, 21, 11, 12]).collect();
+    let order: Vec<u64> = (0..s.len())
+        .chain([5, 6, 7, 0, 23, 22, 21, 11, 12])
+        .collect();
     for i in order {
         cursor.seek(&s.grid, i, &mut a);
         s.grid.point(i, &mut b);

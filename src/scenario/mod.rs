@@ -16,11 +16,13 @@ pub mod raw;
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, EvalError, Expr, ExprError};
-use crate::suggest::did_you_mean;
 use crate::finger::{Chain, Joint, JointType};
 use crate::geometry::{Angle, Mat2, Pose, Vec2, Vec3};
 use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness, TOUCH_TOL};
-use raw::{RawContact, RawError, RawFinger, RawNum, RawScenario, RawStiffness, RawSweepVar, RawValue};
+use crate::suggest::did_you_mean;
+use raw::{
+    RawContact, RawError, RawFinger, RawNum, RawScenario, RawStiffness, RawSweepVar, RawValue,
+};
 use std::fmt;
 use thiserror::Error;
 
@@ -111,8 +113,16 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
-    fn value(path: impl Into<String>, value: impl fmt::Display, problem: impl Into<String>) -> Self {
-        ScenarioError::Value { path: path.into(), value: value.to_string(), problem: problem.into() }
+    fn value(
+        path: impl Into<String>,
+        value: impl fmt::Display,
+        problem: impl Into<String>,
+    ) -> Self {
+        ScenarioError::Value {
+            path: path.into(),
+            value: value.to_string(),
+            problem: problem.into(),
+        }
     }
 }
 
@@ -479,12 +489,20 @@ struct Eval<'a> {
 impl Eval<'_> {
     #[inline]
     fn get(&self, p: &Param, field: &'static str) -> Result<f64, PointError> {
-        p.value(self.vars).map_err(|e| PointError { finger: self.finger, field, problem: PointProblem::Eval(e) })
+        p.value(self.vars).map_err(|e| PointError {
+            finger: self.finger,
+            field,
+            problem: PointProblem::Eval(e),
+        })
     }
 
     #[inline]
     fn fail(&self, field: &'static str, rule: &'static str) -> PointError {
-        PointError { finger: self.finger, field, problem: PointProblem::Rule(rule) }
+        PointError {
+            finger: self.finger,
+            field,
+            problem: PointProblem::Rule(rule),
+        }
     }
 }
 
@@ -518,10 +536,21 @@ impl Scenario {
             base: BasePlacement::Derived { angle: Angle::ZERO },
             stiffness: Stiffness::Joint(Mat2::identity()),
             force: Vec2::zeros(),
-            contact: Contact { point: Vec2::zeros(), normal: Angle::ZERO, kappa_o: 0.0, mode: ContactMode::Sliding, friction: None },
+            contact: Contact {
+                point: Vec2::zeros(),
+                normal: Angle::ZERO,
+                kappa_o: 0.0,
+                mode: ContactMode::Sliding,
+                friction: None,
+            },
         };
         Grasp {
-            object: Object { pose: Pose::IDENTITY, mass: 0.0, com: Vec2::zeros(), gravity: Vec2::zeros() },
+            object: Object {
+                pose: Pose::IDENTITY,
+                mass: 0.0,
+                com: Vec2::zeros(),
+                gravity: Vec2::zeros(),
+            },
             fingers: vec![finger; self.fingers.len()],
         }
     }
@@ -532,7 +561,11 @@ impl Scenario {
     pub fn instantiate(&self, vars: Option<&[f64]>, out: &mut Grasp) -> Result<(), PointError> {
         let mut ev = Eval { vars, finger: None };
         let o = &self.object;
-        let pose = Pose::new(ev.get(&o.pose[0], "object.pose")?, ev.get(&o.pose[1], "object.pose")?, ev.get(&o.pose[2], "object.pose")?);
+        let pose = Pose::new(
+            ev.get(&o.pose[0], "object.pose")?,
+            ev.get(&o.pose[1], "object.pose")?,
+            ev.get(&o.pose[2], "object.pose")?,
+        );
         let mass = ev.get(&o.mass, "object.mass")?;
         if mass < 0.0 {
             return Err(ev.fail("object.mass", "must be ≥ 0"));
@@ -540,39 +573,70 @@ impl Scenario {
         out.object = Object {
             pose,
             mass,
-            com: Vec2::new(ev.get(&o.com[0], "object.com")?, ev.get(&o.com[1], "object.com")?),
-            gravity: Vec2::new(ev.get(&o.gravity[0], "object.gravity")?, ev.get(&o.gravity[1], "object.gravity")?),
+            com: Vec2::new(
+                ev.get(&o.com[0], "object.com")?,
+                ev.get(&o.com[1], "object.com")?,
+            ),
+            gravity: Vec2::new(
+                ev.get(&o.gravity[0], "object.gravity")?,
+                ev.get(&o.gravity[1], "object.gravity")?,
+            ),
         };
         for (i, (spec, finger)) in self.fingers.iter().zip(out.fingers.iter_mut()).enumerate() {
             ev.finger = Some(i);
-            let mut joints = [Joint { kind: JointType::Revolute, offset: Pose::IDENTITY, q: 0.0 }; 2];
+            let mut joints = [Joint {
+                kind: JointType::Revolute,
+                offset: Pose::IDENTITY,
+                q: 0.0,
+            }; 2];
             for (j, js) in spec.joints.iter().enumerate() {
                 const F: [&str; 2] = ["joints[0]", "joints[1]"];
                 joints[j] = Joint {
                     kind: js.kind,
-                    offset: Pose::new(ev.get(&js.offset[0], F[j])?, ev.get(&js.offset[1], F[j])?, ev.get(&js.offset[2], F[j])?),
+                    offset: Pose::new(
+                        ev.get(&js.offset[0], F[j])?,
+                        ev.get(&js.offset[1], F[j])?,
+                        ev.get(&js.offset[2], F[j])?,
+                    ),
                     q: ev.get(&js.q, F[j])?,
                 };
             }
-            let chain = Chain { joints, tip: Vec2::new(ev.get(&spec.tip[0], "tip")?, ev.get(&spec.tip[1], "tip")?) };
+            let chain = Chain {
+                joints,
+                tip: Vec2::new(ev.get(&spec.tip[0], "tip")?, ev.get(&spec.tip[1], "tip")?),
+            };
             let tip_radius = ev.get(&spec.tip_radius, "tip_radius")?;
             if tip_radius <= 0.0 {
                 return Err(ev.fail("tip_radius", "must be > 0"));
             }
             let base = match &spec.base {
-                BaseSpec::Derived(a) => BasePlacement::Derived { angle: Angle::new(ev.get(a, "base_angle")?) },
-                BaseSpec::Fixed(b) => BasePlacement::Fixed(Pose::new(ev.get(&b[0], "base")?, ev.get(&b[1], "base")?, ev.get(&b[2], "base")?)),
+                BaseSpec::Derived(a) => BasePlacement::Derived {
+                    angle: Angle::new(ev.get(a, "base_angle")?),
+                },
+                BaseSpec::Fixed(b) => BasePlacement::Fixed(Pose::new(
+                    ev.get(&b[0], "base")?,
+                    ev.get(&b[1], "base")?,
+                    ev.get(&b[2], "base")?,
+                )),
             };
             let stiffness = match &spec.stiffness {
                 StiffnessSpec::Joint(s) => {
-                    let m = Mat2::new(ev.get(&s[0], "stiffness")?, ev.get(&s[1], "stiffness")?, ev.get(&s[2], "stiffness")?, ev.get(&s[3], "stiffness")?);
+                    let m = Mat2::new(
+                        ev.get(&s[0], "stiffness")?,
+                        ev.get(&s[1], "stiffness")?,
+                        ev.get(&s[2], "stiffness")?,
+                        ev.get(&s[3], "stiffness")?,
+                    );
                     if !is_spd(&m) && m.iter().all(|v| !v.is_nan()) {
                         return Err(ev.fail("stiffness", "must be symmetric positive definite"));
                     }
                     Stiffness::Joint(m)
                 }
                 StiffnessSpec::Prismatic(s) => {
-                    let (sx, sy) = (ev.get(&s[0], "stiffness.prismatic")?, ev.get(&s[1], "stiffness.prismatic")?);
+                    let (sx, sy) = (
+                        ev.get(&s[0], "stiffness.prismatic")?,
+                        ev.get(&s[1], "stiffness.prismatic")?,
+                    );
                     if sx <= 0.0 || sy <= 0.0 {
                         return Err(ev.fail("stiffness.prismatic", "must be > 0"));
                     }
@@ -589,7 +653,10 @@ impl Scenario {
                 CurvatureSpec::Radius(r) => {
                     let r = ev.get(r, "contact.radius")?;
                     if r == 0.0 {
-                        return Err(ev.fail("contact.radius", "must not be 0 (use curvature = 0 for a flat surface)"));
+                        return Err(ev.fail(
+                            "contact.radius",
+                            "must not be 0 (use curvature = 0 for a flat surface)",
+                        ));
                     }
                     1.0 / r
                 }
@@ -597,7 +664,10 @@ impl Scenario {
             let mode = match c.mode {
                 ModeSpec::Fixed(m) => m,
                 ModeSpec::Var(k) => match vars {
-                    Some(v) => self.grid.vars[k].values.mode(v[k] as u64).unwrap_or(ContactMode::Sliding),
+                    Some(v) => self.grid.vars[k]
+                        .values
+                        .mode(v[k] as u64)
+                        .unwrap_or(ContactMode::Sliding),
                     None => ContactMode::Sliding,
                 },
             };
@@ -618,7 +688,10 @@ impl Scenario {
                 stiffness,
                 force,
                 contact: Contact {
-                    point: Vec2::new(ev.get(&c.point[0], "contact.point")?, ev.get(&c.point[1], "contact.point")?),
+                    point: Vec2::new(
+                        ev.get(&c.point[0], "contact.point")?,
+                        ev.get(&c.point[1], "contact.point")?,
+                    ),
                     normal: Angle::new(ev.get(&c.normal, "contact.normal")?),
                     kappa_o,
                     mode,
@@ -630,8 +703,16 @@ impl Scenario {
     }
 
     /// The force-assignment bounds at a grid point: `(grip, limit)`.
-    pub fn force_bounds(&self, vars: Option<&[f64]>) -> Result<Option<(AssignMethod, f64, Option<f64>)>, PointError> {
-        let ForceSpec::Assign { method, grip, limit } = &self.forces else {
+    pub fn force_bounds(
+        &self,
+        vars: Option<&[f64]>,
+    ) -> Result<Option<(AssignMethod, f64, Option<f64>)>, PointError> {
+        let ForceSpec::Assign {
+            method,
+            grip,
+            limit,
+        } = &self.forces
+        else {
             return Ok(None);
         };
         let ev = Eval { vars, finger: None };
@@ -679,16 +760,27 @@ impl Names<'_> {
                 }
             }
             RawNum::Expr(src) => {
-                let e = Expr::parse(src, &self.names).map_err(|source| ScenarioError::Expression { path: path.to_owned(), source })?;
+                let e =
+                    Expr::parse(src, &self.names).map_err(|source| ScenarioError::Expression {
+                        path: path.to_owned(),
+                        source,
+                    })?;
                 if let Some(k) = (0..self.names.len()).find(|&k| self.modes[k] && e.uses_var(k)) {
                     return Err(ScenarioError::value(
                         path,
                         format!("\"{src}\""),
-                        format!("`{}` is a contact-mode variable and has no numeric value", self.names[k]),
+                        format!(
+                            "`{}` is a contact-mode variable and has no numeric value",
+                            self.names[k]
+                        ),
                     ));
                 }
                 if e.is_constant() {
-                    let v = e.eval(&[]).map_err(|source| ScenarioError::Evaluation { path: path.to_owned(), expr: src.clone(), source })?;
+                    let v = e.eval(&[]).map_err(|source| ScenarioError::Evaluation {
+                        path: path.to_owned(),
+                        expr: src.clone(),
+                        source,
+                    })?;
                     Ok(Param::Const(v))
                 } else {
                     Ok(Param::Expr(Box::new(e)))
@@ -697,9 +789,18 @@ impl Names<'_> {
         }
     }
 
-    fn array<const N: usize>(&self, raw: &[RawNum], path: &str, expected: &'static str) -> Result<[Param; N], ScenarioError> {
+    fn array<const N: usize>(
+        &self,
+        raw: &[RawNum],
+        path: &str,
+        expected: &'static str,
+    ) -> Result<[Param; N], ScenarioError> {
         if raw.len() != N {
-            return Err(ScenarioError::Length { path: path.to_owned(), expected, found: raw.len() });
+            return Err(ScenarioError::Length {
+                path: path.to_owned(),
+                expected,
+                found: raw.len(),
+            });
         }
         let mut out: [Param; N] = std::array::from_fn(|_| Param::ZERO);
         for (k, r) in raw.iter().enumerate() {
@@ -708,7 +809,13 @@ impl Names<'_> {
         Ok(out)
     }
 
-    fn opt_array<const N: usize>(&self, raw: &Option<Vec<RawNum>>, path: &str, expected: &'static str, default: [f64; N]) -> Result<[Param; N], ScenarioError> {
+    fn opt_array<const N: usize>(
+        &self,
+        raw: &Option<Vec<RawNum>>,
+        path: &str,
+        expected: &'static str,
+        default: [f64; N],
+    ) -> Result<[Param; N], ScenarioError> {
         match raw {
             Some(r) => self.array(r, path, expected),
             None => Ok(default.map(Param::Const)),
@@ -718,7 +825,10 @@ impl Names<'_> {
 
 /// A constant-only expression, as in `from`, `to`, `values` and `scale`.
 fn constant(raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
-    let names = Names { names: Vec::new(), modes: Vec::new() };
+    let names = Names {
+        names: Vec::new(),
+        modes: Vec::new(),
+    };
     match names.param(raw, path)? {
         Param::Const(v) => Ok(v),
         Param::Expr(_) => unreachable!("an expression without variables is constant"),
@@ -729,32 +839,58 @@ fn joint_type(s: &str, path: &str) -> Result<JointType, ScenarioError> {
     match s {
         "revolute" => Ok(JointType::Revolute),
         "prismatic" => Ok(JointType::Prismatic),
-        _ => Err(ScenarioError::value(path, format!("\"{s}\""), format!("must be \"revolute\" or \"prismatic\"{}", did_you_mean(s, ["revolute", "prismatic"])))),
+        _ => Err(ScenarioError::value(
+            path,
+            format!("\"{s}\""),
+            format!(
+                "must be \"revolute\" or \"prismatic\"{}",
+                did_you_mean(s, ["revolute", "prismatic"])
+            ),
+        )),
     }
 }
 
 fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError> {
     let path = format!("sweep.{name}");
     if !is_identifier(name) || is_reserved(name) {
-        return Err(ScenarioError::value(&path, format!("`{name}`"), "a sweep variable must be an identifier that is no constant or function name"));
+        return Err(ScenarioError::value(
+            &path,
+            format!("`{name}`"),
+            "a sweep variable must be an identifier that is no constant or function name",
+        ));
     }
     match (&raw.from, &raw.to, raw.steps, &raw.values) {
         (Some(from), Some(to), Some(steps), None) => {
             if steps < 1 {
-                return Err(ScenarioError::value(format!("{path}.steps"), steps, "must be an integer ≥ 1"));
+                return Err(ScenarioError::value(
+                    format!("{path}.steps"),
+                    steps,
+                    "must be an integer ≥ 1",
+                ));
             }
-            Ok(SweepValues::Range { from: constant(from, &format!("{path}.from"))?, to: constant(to, &format!("{path}.to"))?, steps: steps as u64 })
+            Ok(SweepValues::Range {
+                from: constant(from, &format!("{path}.from"))?,
+                to: constant(to, &format!("{path}.to"))?,
+                steps: steps as u64,
+            })
         }
         (None, None, None, Some(values)) => {
             if values.is_empty() {
-                return Err(ScenarioError::value(format!("{path}.values"), "[]", "must not be empty"));
+                return Err(ScenarioError::value(
+                    format!("{path}.values"),
+                    "[]",
+                    "must not be empty",
+                ));
             }
-            let is_mode = |v: &RawValue| matches!(v, RawValue::Str(s) if ContactMode::from_name(s).is_some());
+            let is_mode =
+                |v: &RawValue| matches!(v, RawValue::Str(s) if ContactMode::from_name(s).is_some());
             if values.iter().any(is_mode) {
                 let mut modes = Vec::with_capacity(values.len());
                 for (k, v) in values.iter().enumerate() {
                     match v {
-                        RawValue::Str(s) if ContactMode::from_name(s).is_some() => modes.push(ContactMode::from_name(s).expect("checked")),
+                        RawValue::Str(s) if ContactMode::from_name(s).is_some() => {
+                            modes.push(ContactMode::from_name(s).expect("checked"))
+                        }
                         other => {
                             let shown = match other {
                                 RawValue::Num(x) => x.to_string(),
@@ -779,36 +915,74 @@ fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError
         }
         _ => Err(ScenarioError::Conflict {
             path,
-            message: "a sweep variable is either { from, to, steps } or { values = [...] }".to_owned(),
+            message: "a sweep variable is either { from, to, steps } or { values = [...] }"
+                .to_owned(),
         }),
     }
 }
 
-fn finger_spec(i: usize, raw: &RawFinger, names: &Names<'_>, assigning: bool) -> Result<FingerSpec, ScenarioError> {
+fn finger_spec(
+    i: usize,
+    raw: &RawFinger,
+    names: &Names<'_>,
+    assigning: bool,
+) -> Result<FingerSpec, ScenarioError> {
     let p = format!("finger[{i}]");
     if raw.name.is_empty() {
-        return Err(ScenarioError::value(format!("{p}.name"), "\"\"", "must not be empty"));
+        return Err(ScenarioError::value(
+            format!("{p}.name"),
+            "\"\"",
+            "must not be empty",
+        ));
     }
     let zero = || [Param::ZERO, Param::ZERO, Param::ZERO];
     let (joints, tip) = match (&raw.links, &raw.joints) {
-        (Some(_), Some(_)) => return Err(ScenarioError::Conflict { path: p, message: "give either `links` (with `angles`) or `joints`, not both".to_owned() }),
-        (None, None) => return Err(ScenarioError::Conflict { path: p, message: "missing the chain: give `links` and `angles`, or `joints` and `tip`".to_owned() }),
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: "give either `links` (with `angles`) or `joints`, not both".to_owned(),
+            })
+        }
+        (None, None) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: "missing the chain: give `links` and `angles`, or `joints` and `tip`"
+                    .to_owned(),
+            })
+        }
         (Some(links), None) => {
             if links.len() != 2 {
-                return Err(ScenarioError::JointCount { path: format!("{p}.links"), found: links.len() });
+                return Err(ScenarioError::JointCount {
+                    path: format!("{p}.links"),
+                    found: links.len(),
+                });
             }
             let Some(angles) = &raw.angles else {
-                return Err(ScenarioError::Conflict { path: p, message: "`links` needs `angles`".to_owned() });
+                return Err(ScenarioError::Conflict {
+                    path: p,
+                    message: "`links` needs `angles`".to_owned(),
+                });
             };
             if angles.len() != 2 {
-                return Err(ScenarioError::JointCount { path: format!("{p}.angles"), found: angles.len() });
+                return Err(ScenarioError::JointCount {
+                    path: format!("{p}.angles"),
+                    found: angles.len(),
+                });
             }
             if raw.tip.is_some() {
                 return Err(ScenarioError::Conflict { path: format!("{p}.tip"), message: "`tip` goes with `joints`; with `links` the tip is at the end of the last link".to_owned() });
             }
             let kinds = match &raw.types {
-                Some(t) if t.len() != 2 => return Err(ScenarioError::JointCount { path: format!("{p}.types"), found: t.len() }),
-                Some(t) => [joint_type(&t[0], &format!("{p}.types[0]"))?, joint_type(&t[1], &format!("{p}.types[1]"))?],
+                Some(t) if t.len() != 2 => {
+                    return Err(ScenarioError::JointCount {
+                        path: format!("{p}.types"),
+                        found: t.len(),
+                    })
+                }
+                Some(t) => [
+                    joint_type(&t[0], &format!("{p}.types[0]"))?,
+                    joint_type(&t[1], &format!("{p}.types[1]"))?,
+                ],
                 None => [JointType::Revolute; 2],
             };
             let links: [Param; 2] = names.array(links, &format!("{p}.links"), "2")?;
@@ -816,17 +990,37 @@ fn finger_spec(i: usize, raw: &RawFinger, names: &Names<'_>, assigning: bool) ->
             let [l1, l2] = links;
             let [q1, q2] = angles;
             (
-                [JointSpec { kind: kinds[0], offset: zero(), q: q1 }, JointSpec { kind: kinds[1], offset: [l1, Param::ZERO, Param::ZERO], q: q2 }],
+                [
+                    JointSpec {
+                        kind: kinds[0],
+                        offset: zero(),
+                        q: q1,
+                    },
+                    JointSpec {
+                        kind: kinds[1],
+                        offset: [l1, Param::ZERO, Param::ZERO],
+                        q: q2,
+                    },
+                ],
                 [l2, Param::ZERO],
             )
         }
         (None, Some(joints)) => {
             if joints.len() != 2 {
-                return Err(ScenarioError::JointCount { path: format!("{p}.joints"), found: joints.len() });
+                return Err(ScenarioError::JointCount {
+                    path: format!("{p}.joints"),
+                    found: joints.len(),
+                });
             }
-            for key in [("angles", raw.angles.is_some()), ("types", raw.types.is_some())] {
+            for key in [
+                ("angles", raw.angles.is_some()),
+                ("types", raw.types.is_some()),
+            ] {
                 if key.1 {
-                    return Err(ScenarioError::Conflict { path: format!("{p}.{}", key.0), message: format!("`{}` goes with `links`, not with `joints`", key.0) });
+                    return Err(ScenarioError::Conflict {
+                        path: format!("{p}.{}", key.0),
+                        message: format!("`{}` goes with `links`, not with `joints`", key.0),
+                    });
                 }
             }
             let mut specs = Vec::with_capacity(2);
@@ -836,13 +1030,21 @@ fn finger_spec(i: usize, raw: &RawFinger, names: &Names<'_>, assigning: bool) ->
                     Some(t) => joint_type(t, &format!("{jp}.type"))?,
                     None => JointType::Revolute,
                 };
-                specs.push(JointSpec { kind, offset: names.opt_array(&rj.offset, &format!("{jp}.offset"), "3", [0.0; 3])?, q: names.param(&rj.q, &format!("{jp}.q"))? });
+                specs.push(JointSpec {
+                    kind,
+                    offset: names.opt_array(&rj.offset, &format!("{jp}.offset"), "3", [0.0; 3])?,
+                    q: names.param(&rj.q, &format!("{jp}.q"))?,
+                });
             }
             let Some(tip) = &raw.tip else {
                 return Err(ScenarioError::Conflict { path: p, message: "`joints` needs `tip`, the fingertip-circle centre in the last joint's frame".to_owned() });
             };
             if tip.len() != 2 && tip.len() != 3 {
-                return Err(ScenarioError::Length { path: format!("{p}.tip"), expected: "2 (or 3)", found: tip.len() });
+                return Err(ScenarioError::Length {
+                    path: format!("{p}.tip"),
+                    expected: "2 (or 3)",
+                    found: tip.len(),
+                });
             }
             let tip: [Param; 2] = names.array(&tip[..2], &format!("{p}.tip"), "2")?;
             let j1 = specs.pop().expect("two joints");
@@ -851,7 +1053,12 @@ fn finger_spec(i: usize, raw: &RawFinger, names: &Names<'_>, assigning: bool) ->
         }
     };
     let base = match (&raw.base_angle, &raw.base) {
-        (Some(_), Some(_)) => return Err(ScenarioError::Conflict { path: p, message: "give `base_angle` or a fixed `base`, not both".to_owned() }),
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: "give `base_angle` or a fixed `base`, not both".to_owned(),
+            })
+        }
         (Some(a), None) => BaseSpec::Derived(names.param(a, &format!("{p}.base_angle"))?),
         (None, Some(b)) => BaseSpec::Fixed(names.array(b, &format!("{p}.base"), "3")?),
         (None, None) => BaseSpec::Derived(Param::ZERO),
@@ -859,18 +1066,25 @@ fn finger_spec(i: usize, raw: &RawFinger, names: &Names<'_>, assigning: bool) ->
     let sp = format!("{p}.stiffness");
     let stiffness = match &raw.stiffness {
         RawStiffness::Diagonal(d) => {
-            let [s1, s2]: [Param; 2] = names.array(d, &sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
+            let [s1, s2]: [Param; 2] =
+                names.array(d, &sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
             StiffnessSpec::Joint([s1, Param::ZERO, Param::ZERO, s2])
         }
         RawStiffness::Full(rows) => {
             if rows.len() != 2 {
-                return Err(ScenarioError::Length { path: sp, expected: "2 rows", found: rows.len() });
+                return Err(ScenarioError::Length {
+                    path: sp,
+                    expected: "2 rows",
+                    found: rows.len(),
+                });
             }
             let [a, b]: [Param; 2] = names.array(&rows[0], &format!("{sp}[0]"), "2")?;
             let [c, d]: [Param; 2] = names.array(&rows[1], &format!("{sp}[1]"), "2")?;
             StiffnessSpec::Joint([a, b, c, d])
         }
-        RawStiffness::Prismatic(s) => StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?),
+        RawStiffness::Prismatic(s) => {
+            StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+        }
     };
     let force = match &raw.force {
         Some(f) => Some(names.array(f, &format!("{p}.force"), "2")?),
@@ -880,32 +1094,77 @@ fn finger_spec(i: usize, raw: &RawFinger, names: &Names<'_>, assigning: bool) ->
         }
     };
     let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names)?;
-    if assigning && contact.friction.is_none() && contact.mode != ModeSpec::Fixed(ContactMode::Sliding) {
-        return Err(ScenarioError::Conflict { path: format!("{p}.contact"), message: "a rolling contact needs `friction` when [forces] assigns forces".to_owned() });
+    if assigning
+        && contact.friction.is_none()
+        && contact.mode != ModeSpec::Fixed(ContactMode::Sliding)
+    {
+        return Err(ScenarioError::Conflict {
+            path: format!("{p}.contact"),
+            message: "a rolling contact needs `friction` when [forces] assigns forces".to_owned(),
+        });
     }
     let tip_radius = names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?;
-    Ok(FingerSpec { name: raw.name.clone(), joints, tip, tip_radius, base, stiffness, force, contact })
+    Ok(FingerSpec {
+        name: raw.name.clone(),
+        joints,
+        tip,
+        tip_radius,
+        base,
+        stiffness,
+        force,
+        contact,
+    })
 }
 
-fn contact_spec(raw: &RawContact, p: &str, names: &Names<'_>) -> Result<ContactSpec, ScenarioError> {
+fn contact_spec(
+    raw: &RawContact,
+    p: &str,
+    names: &Names<'_>,
+) -> Result<ContactSpec, ScenarioError> {
     let curvature = match (&raw.curvature, &raw.radius) {
-        (Some(_), Some(_)) => return Err(ScenarioError::Conflict { path: p.to_owned(), message: "give `curvature` or `radius`, not both".to_owned() }),
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: p.to_owned(),
+                message: "give `curvature` or `radius`, not both".to_owned(),
+            })
+        }
         (Some(k), None) => CurvatureSpec::Curvature(names.param(k, &format!("{p}.curvature"))?),
         (None, Some(r)) => CurvatureSpec::Radius(names.param(r, &format!("{p}.radius"))?),
-        (None, None) => return Err(ScenarioError::Conflict { path: p.to_owned(), message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned() }),
+        (None, None) => {
+            return Err(ScenarioError::Conflict {
+                path: p.to_owned(),
+                message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned(),
+            })
+        }
     };
     let mode = match ContactMode::from_name(&raw.mode) {
         Some(m) => ModeSpec::Fixed(m),
         None => match names.names.iter().position(|n| *n == raw.mode) {
             Some(k) if names.modes[k] => ModeSpec::Var(k),
-            Some(_) => return Err(ScenarioError::value(format!("{p}.mode"), format!("\"{}\"", raw.mode), "this sweep variable holds numbers, not contact modes")),
-            None => {
-                let mut options = vec!["sliding", "rolling"];
-                options.extend(names.names.iter().zip(&names.modes).filter(|(_, m)| **m).map(|(n, _)| *n));
+            Some(_) => {
                 return Err(ScenarioError::value(
                     format!("{p}.mode"),
                     format!("\"{}\"", raw.mode),
-                    format!("must be \"sliding\", \"rolling\" or a string sweep variable{}", did_you_mean(&raw.mode, options.iter().copied())),
+                    "this sweep variable holds numbers, not contact modes",
+                ))
+            }
+            None => {
+                let mut options = vec!["sliding", "rolling"];
+                options.extend(
+                    names
+                        .names
+                        .iter()
+                        .zip(&names.modes)
+                        .filter(|(_, m)| **m)
+                        .map(|(n, _)| *n),
+                );
+                return Err(ScenarioError::value(
+                    format!("{p}.mode"),
+                    format!("\"{}\"", raw.mode),
+                    format!(
+                        "must be \"sliding\", \"rolling\" or a string sweep variable{}",
+                        did_you_mean(&raw.mode, options.iter().copied())
+                    ),
                 ));
             }
         },
@@ -915,7 +1174,11 @@ fn contact_spec(raw: &RawContact, p: &str, names: &Names<'_>) -> Result<ContactS
         normal: names.param(&raw.normal, &format!("{p}.normal"))?,
         curvature,
         mode,
-        friction: raw.friction.as_ref().map(|f| names.param(f, &format!("{p}.friction"))).transpose()?,
+        friction: raw
+            .friction
+            .as_ref()
+            .map(|f| names.param(f, &format!("{p}.friction")))
+            .transpose()?,
     })
 }
 
@@ -923,14 +1186,26 @@ impl TryFrom<RawScenario> for Scenario {
     type Error = ScenarioError;
 
     fn try_from(raw: RawScenario) -> Result<Self, Self::Error> {
-        if raw.name.is_empty() || !raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-            return Err(ScenarioError::value("name", format!("\"{}\"", raw.name), "must match [A-Za-z0-9_-]+"));
+        if raw.name.is_empty()
+            || !raw
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(ScenarioError::value(
+                "name",
+                format!("\"{}\"", raw.name),
+                "must match [A-Za-z0-9_-]+",
+            ));
         }
         // The grid first: expressions elsewhere refer to its variables.
         let mut grid = Grid::default();
         if let Some(sweep) = &raw.sweep {
             for (name, var) in &sweep.0 {
-                grid.vars.push(SweepVar { name: name.clone(), values: sweep_var(name, var)? });
+                grid.vars.push(SweepVar {
+                    name: name.clone(),
+                    values: sweep_var(name, var)?,
+                });
             }
         }
         let mut total: u64 = 1;
@@ -941,7 +1216,11 @@ impl TryFrom<RawScenario> for Scenario {
         }
         let names = Names {
             names: grid.vars.iter().map(|v| v.name.as_str()).collect(),
-            modes: grid.vars.iter().map(|v| matches!(v.values, SweepValues::Modes(_))).collect(),
+            modes: grid
+                .vars
+                .iter()
+                .map(|v| matches!(v.values, SweepValues::Modes(_)))
+                .collect(),
         };
 
         let forces = match &raw.forces {
@@ -964,11 +1243,22 @@ impl TryFrom<RawScenario> for Scenario {
                             return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "missing `grip` (the minimum normal push, N), required when forces are assigned".to_owned() });
                         };
                         let grip = names.param(grip, "forces.grip")?;
-                        let limit = f.limit.as_ref().map(|l| names.param(l, "forces.limit")).transpose()?;
+                        let limit = f
+                            .limit
+                            .as_ref()
+                            .map(|l| names.param(l, "forces.limit"))
+                            .transpose()?;
                         if method == AssignMethod::MaxMargin && limit.is_none() {
-                            return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "`max_margin` needs a `limit`".to_owned() });
+                            return Err(ScenarioError::Conflict {
+                                path: "forces".to_owned(),
+                                message: "`max_margin` needs a `limit`".to_owned(),
+                            });
                         }
-                        ForceSpec::Assign { method, grip, limit }
+                        ForceSpec::Assign {
+                            method,
+                            grip,
+                            limit,
+                        }
                     }
                 }
             }
@@ -978,26 +1268,51 @@ impl TryFrom<RawScenario> for Scenario {
         let object = match &raw.object {
             Some(o) => ObjectSpec {
                 pose: names.opt_array(&o.pose, "object.pose", "3", [0.0; 3])?,
-                mass: o.mass.as_ref().map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
+                mass: o
+                    .mass
+                    .as_ref()
+                    .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
                 com: names.opt_array(&o.com, "object.com", "2", [0.0; 2])?,
                 gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
             },
-            None => ObjectSpec { pose: [0.0; 3].map(Param::Const), mass: Param::ZERO, com: [0.0; 2].map(Param::Const), gravity: [0.0, -9.81].map(Param::Const) },
+            None => ObjectSpec {
+                pose: [0.0; 3].map(Param::Const),
+                mass: Param::ZERO,
+                com: [0.0; 2].map(Param::Const),
+                gravity: [0.0, -9.81].map(Param::Const),
+            },
         };
 
         if raw.finger.is_empty() {
-            return Err(ScenarioError::Conflict { path: "finger".to_owned(), message: "a scenario needs at least one [[finger]]".to_owned() });
+            return Err(ScenarioError::Conflict {
+                path: "finger".to_owned(),
+                message: "a scenario needs at least one [[finger]]".to_owned(),
+            });
         }
         let mut fingers: Vec<FingerSpec> = Vec::with_capacity(raw.finger.len());
         for (i, rf) in raw.finger.iter().enumerate() {
             if let Some(first) = fingers.iter().position(|f| f.name == rf.name) {
-                return Err(ScenarioError::DuplicateName { path: format!("finger[{i}].name"), name: rf.name.clone(), first });
+                return Err(ScenarioError::DuplicateName {
+                    path: format!("finger[{i}].name"),
+                    name: rf.name.clone(),
+                    first,
+                });
             }
             fingers.push(finger_spec(i, rf, &names, assigning)?);
         }
-        if let ForceSpec::Assign { method: AssignMethod::MaxMargin, .. } = forces {
-            if fingers.iter().all(|f| f.contact.mode == ModeSpec::Fixed(ContactMode::Sliding)) {
-                return Err(ScenarioError::Conflict { path: "forces.assign".to_owned(), message: "`max_margin` needs at least one rolling contact".to_owned() });
+        if let ForceSpec::Assign {
+            method: AssignMethod::MaxMargin,
+            ..
+        } = forces
+        {
+            if fingers
+                .iter()
+                .all(|f| f.contact.mode == ModeSpec::Fixed(ContactMode::Sliding))
+            {
+                return Err(ScenarioError::Conflict {
+                    path: "forces.assign".to_owned(),
+                    message: "`max_margin` needs at least one rolling contact".to_owned(),
+                });
             }
         }
 
@@ -1006,13 +1321,21 @@ impl TryFrom<RawScenario> for Scenario {
             Some(s) => {
                 if let Some(obj) = &s.objective {
                     if obj != "lambda_min" {
-                        return Err(ScenarioError::value("select.objective", format!("\"{obj}\""), "the only objective is \"lambda_min\""));
+                        return Err(ScenarioError::value(
+                            "select.objective",
+                            format!("\"{obj}\""),
+                            "the only objective is \"lambda_min\"",
+                        ));
                     }
                 }
                 let mut scale = Vec3::repeat(1.0);
                 if let Some(sc) = &s.scale {
                     if sc.len() != 3 {
-                        return Err(ScenarioError::Length { path: "select.scale".to_owned(), expected: "3", found: sc.len() });
+                        return Err(ScenarioError::Length {
+                            path: "select.scale".to_owned(),
+                            expected: "3",
+                            found: sc.len(),
+                        });
                     }
                     for (k, r) in sc.iter().enumerate() {
                         let path = format!("select.scale[{k}]");
@@ -1025,9 +1348,16 @@ impl TryFrom<RawScenario> for Scenario {
                 }
                 let top = s.top.unwrap_or(10);
                 if top < 1 {
-                    return Err(ScenarioError::value("select.top", top, "must be an integer ≥ 1"));
+                    return Err(ScenarioError::value(
+                        "select.top",
+                        top,
+                        "must be an integer ≥ 1",
+                    ));
                 }
-                Some(Select { scale, top: top as usize })
+                Some(Select {
+                    scale,
+                    top: top as usize,
+                })
             }
         };
 
@@ -1058,8 +1388,12 @@ impl Scenario {
                 None => e.field.to_owned(),
             };
             match e.problem {
-                PointProblem::Eval(err) => ScenarioError::value(path, "expression", err.to_string()),
-                PointProblem::Rule(rule) => ScenarioError::value(path.clone(), self.shown_value(&path), rule),
+                PointProblem::Eval(err) => {
+                    ScenarioError::value(path, "expression", err.to_string())
+                }
+                PointProblem::Rule(rule) => {
+                    ScenarioError::value(path.clone(), self.shown_value(&path), rule)
+                }
             }
         };
         self.instantiate(None, &mut grasp).map_err(to_error)?;
@@ -1073,7 +1407,10 @@ impl Scenario {
                 };
                 return Err(ScenarioError::value(
                     format!("finger[{i}].contact.{field}"),
-                    format!("κo = {}, κf = 1/tip_radius = {}", finger.contact.kappa_o, kappa_f),
+                    format!(
+                        "κo = {}, κf = 1/tip_radius = {}",
+                        finger.contact.kappa_o, kappa_f
+                    ),
                     "κo + κf must be > 0 (the surfaces must touch at one point)",
                 ));
             }
@@ -1081,7 +1418,11 @@ impl Scenario {
                 let contact = finger.contact_frame(&grasp.object.pose);
                 if let Err(miss) = finger.base_pose(&contact) {
                     if miss.distance > TOUCH_TOL || miss.angle > TOUCH_TOL {
-                        return Err(ScenarioError::BaseMiss { path: format!("finger[{i}].base"), distance: miss.distance, angle: miss.angle });
+                        return Err(ScenarioError::BaseMiss {
+                            path: format!("finger[{i}].base"),
+                            distance: miss.distance,
+                            angle: miss.angle,
+                        });
                     }
                 }
             }
@@ -1099,12 +1440,27 @@ impl Scenario {
         if path == "object.mass" {
             return show(&self.object.mass);
         }
-        let Some((idx, field)) = path.strip_prefix("finger[").and_then(|rest| rest.split_once("].")) else { return unknown() };
-        let Some(spec) = idx.parse::<usize>().ok().and_then(|i| self.fingers.get(i)) else { return unknown() };
+        let Some((idx, field)) = path
+            .strip_prefix("finger[")
+            .and_then(|rest| rest.split_once("]."))
+        else {
+            return unknown();
+        };
+        let Some(spec) = idx.parse::<usize>().ok().and_then(|i| self.fingers.get(i)) else {
+            return unknown();
+        };
         match (field, &spec.stiffness, &spec.contact.curvature) {
             ("tip_radius", _, _) => show(&spec.tip_radius),
-            ("stiffness", StiffnessSpec::Joint(s), _) => format!("[[{}, {}], [{}, {}]]", show(&s[0]), show(&s[1]), show(&s[2]), show(&s[3])),
-            ("stiffness.prismatic", StiffnessSpec::Prismatic(s), _) => format!("[{}, {}]", show(&s[0]), show(&s[1])),
+            ("stiffness", StiffnessSpec::Joint(s), _) => format!(
+                "[[{}, {}], [{}, {}]]",
+                show(&s[0]),
+                show(&s[1]),
+                show(&s[2]),
+                show(&s[3])
+            ),
+            ("stiffness.prismatic", StiffnessSpec::Prismatic(s), _) => {
+                format!("[{}, {}]", show(&s[0]), show(&s[1]))
+            }
             ("contact.friction", _, _) => spec.contact.friction.as_ref().map_or_else(unknown, show),
             ("contact.radius", _, CurvatureSpec::Radius(r)) => show(r),
             _ => unknown(),
@@ -1116,7 +1472,10 @@ impl Scenario {
         let mut out = Vec::new();
         for (k, var) in self.grid.vars.iter().enumerate() {
             if !self.uses_var(k) {
-                out.push(format!("sweep variable `{}` is not used by any value", var.name));
+                out.push(format!(
+                    "sweep variable `{}` is not used by any value",
+                    var.name
+                ));
             }
         }
         out
@@ -1164,7 +1523,6 @@ impl Scenario {
         }
         params.iter().any(|p| p.uses(k))
     }
-
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1231,7 +1589,12 @@ impl Scenario {
         let mut bindings = Vec::new();
         let mut bind = |slot: Slot, p: &Param, finger: Option<usize>, field: &'static str| {
             if let Param::Expr(e) = p {
-                bindings.push(Binding { slot, expr: (**e).clone(), finger, field });
+                bindings.push(Binding {
+                    slot,
+                    expr: (**e).clone(),
+                    finger,
+                    field,
+                });
             }
         };
         let o = &self.object;
@@ -1259,11 +1622,16 @@ impl Scenario {
             bind(Slot::TipRadius(i), &f.tip_radius, fi, "tip_radius");
             match &f.base {
                 BaseSpec::Derived(a) => bind(Slot::BaseAngle(i), a, fi, "base_angle"),
-                BaseSpec::Fixed(b) => (0..3).for_each(|k| bind(Slot::Base(i, k), &b[k], fi, "base")),
+                BaseSpec::Fixed(b) => {
+                    (0..3).for_each(|k| bind(Slot::Base(i, k), &b[k], fi, "base"))
+                }
             }
             match &f.stiffness {
-                StiffnessSpec::Joint(s) => (0..4).for_each(|k| bind(Slot::Stiffness(i, k), &s[k], fi, "stiffness")),
-                StiffnessSpec::Prismatic(s) => (0..2).for_each(|k| bind(Slot::Prismatic(i, k), &s[k], fi, "stiffness.prismatic")),
+                StiffnessSpec::Joint(s) => {
+                    (0..4).for_each(|k| bind(Slot::Stiffness(i, k), &s[k], fi, "stiffness"))
+                }
+                StiffnessSpec::Prismatic(s) => (0..2)
+                    .for_each(|k| bind(Slot::Prismatic(i, k), &s[k], fi, "stiffness.prismatic")),
             }
             if let Some(force) = &f.force {
                 (0..2).for_each(|k| bind(Slot::Force(i, k), &force[k], fi, "force"));
@@ -1283,9 +1651,21 @@ impl Scenario {
             }
         }
         let checks_rules = bindings.iter().any(|b| {
-            matches!(b.slot, Slot::Mass | Slot::TipRadius(_) | Slot::Stiffness(..) | Slot::Prismatic(..) | Slot::Friction(_))
+            matches!(
+                b.slot,
+                Slot::Mass
+                    | Slot::TipRadius(_)
+                    | Slot::Stiffness(..)
+                    | Slot::Prismatic(..)
+                    | Slot::Friction(_)
+            )
         });
-        PointProgram { template, bindings, modes, checks_rules }
+        PointProgram {
+            template,
+            bindings,
+            modes,
+            checks_rules,
+        }
     }
 }
 
@@ -1298,10 +1678,23 @@ impl PointProgram {
     /// Writes the swept values of a point into `out`, which must come from
     /// [`PointProgram::grasp`] (constants are not rewritten). Same result as
     /// [`Scenario::instantiate`], without allocating and without recomputing constants.
-    pub fn instantiate(&self, scenario: &Scenario, vars: &[f64], out: &mut Grasp) -> Result<(), PointError> {
+    pub fn instantiate(
+        &self,
+        scenario: &Scenario,
+        vars: &[f64],
+        out: &mut Grasp,
+    ) -> Result<(), PointError> {
         for b in &self.bindings {
-            let v = b.expr.eval(vars).map_err(|e| PointError { finger: b.finger, field: b.field, problem: PointProblem::Eval(e) })?;
-            let rule = |r: &'static str| PointError { finger: b.finger, field: b.field, problem: PointProblem::Rule(r) };
+            let v = b.expr.eval(vars).map_err(|e| PointError {
+                finger: b.finger,
+                field: b.field,
+                problem: PointProblem::Eval(e),
+            })?;
+            let rule = |r: &'static str| PointError {
+                finger: b.finger,
+                field: b.field,
+                problem: PointProblem::Rule(r),
+            };
             match b.slot {
                 Slot::ObjectPose(k) => set_pose(&mut out.object.pose, k, v),
                 Slot::Mass => out.object.mass = v,
@@ -1311,7 +1704,11 @@ impl PointProgram {
                 Slot::Q(i, j) => out.fingers[i].chain.joints[j].q = v,
                 Slot::Tip(i, k) => out.fingers[i].chain.tip[k] = v,
                 Slot::TipRadius(i) => out.fingers[i].tip_radius = v,
-                Slot::BaseAngle(i) => out.fingers[i].base = BasePlacement::Derived { angle: Angle::new(v) },
+                Slot::BaseAngle(i) => {
+                    out.fingers[i].base = BasePlacement::Derived {
+                        angle: Angle::new(v),
+                    }
+                }
                 Slot::Base(i, k) => {
                     if let BasePlacement::Fixed(pose) = &mut out.fingers[i].base {
                         set_pose(pose, k, v);
@@ -1341,7 +1738,10 @@ impl PointProgram {
             }
         }
         for &(i, k) in &self.modes {
-            out.fingers[i].contact.mode = scenario.grid.vars[k].values.mode(vars[k] as u64).unwrap_or(ContactMode::Sliding);
+            out.fingers[i].contact.mode = scenario.grid.vars[k]
+                .values
+                .mode(vars[k] as u64)
+                .unwrap_or(ContactMode::Sliding);
         }
         if self.checks_rules {
             check_point_rules(out)
@@ -1353,7 +1753,13 @@ impl PointProgram {
 
 /// The rules a swept value can break at one point (constants were checked at validation).
 fn check_point_rules(g: &Grasp) -> Result<(), PointError> {
-    let fail = |finger: Option<usize>, field: &'static str, rule: &'static str| Err(PointError { finger, field, problem: PointProblem::Rule(rule) });
+    let fail = |finger: Option<usize>, field: &'static str, rule: &'static str| {
+        Err(PointError {
+            finger,
+            field,
+            problem: PointProblem::Rule(rule),
+        })
+    };
     if g.object.mass < 0.0 {
         return fail(None, "object.mass", "must be ≥ 0");
     }
@@ -1362,8 +1768,12 @@ fn check_point_rules(g: &Grasp) -> Result<(), PointError> {
             return fail(Some(i), "tip_radius", "must be > 0");
         }
         match &f.stiffness {
-            Stiffness::Joint(m) if !is_spd(m) => return fail(Some(i), "stiffness", "must be symmetric positive definite"),
-            Stiffness::AtContact(s) if s[0] <= 0.0 || s[1] <= 0.0 => return fail(Some(i), "stiffness.prismatic", "must be > 0"),
+            Stiffness::Joint(m) if !is_spd(m) => {
+                return fail(Some(i), "stiffness", "must be symmetric positive definite")
+            }
+            Stiffness::AtContact(s) if s[0] <= 0.0 || s[1] <= 0.0 => {
+                return fail(Some(i), "stiffness.prismatic", "must be > 0")
+            }
             _ => {}
         }
         if f.contact.friction.is_some_and(|mu| mu < 0.0) {

@@ -11,11 +11,27 @@ use graspopt::scenario::Scenario;
 /// Example 1 (Sec. 9) as TOML: two 2R fingers, `fx` on finger 1, `-fx` on finger 2,
 /// object curvature `kappa_o`, `stiffness` a TOML value for both fingers.
 pub fn example1(mode: &str, fx: f64, kappa_o: f64, stiffness: &str) -> String {
-    example1_with(mode, fx, kappa_o, stiffness, stiffness, ("pi/4", "pi/2"), ("3*pi/4", "-pi/2"))
+    example1_with(
+        mode,
+        fx,
+        kappa_o,
+        stiffness,
+        stiffness,
+        ("pi/4", "pi/2"),
+        ("3*pi/4", "-pi/2"),
+    )
 }
 
 /// Example 1 with each finger's stiffness and joint angles given.
-pub fn example1_with(mode: &str, fx: f64, kappa_o: f64, s1: &str, s2: &str, q1: (&str, &str), q2: (&str, &str)) -> String {
+pub fn example1_with(
+    mode: &str,
+    fx: f64,
+    kappa_o: f64,
+    s1: &str,
+    s2: &str,
+    q1: (&str, &str),
+    q2: (&str, &str),
+) -> String {
     format!(
         r#"name = "ex1"
 [[finger]]
@@ -69,7 +85,11 @@ mode = "{mode}"
 "#
         )
     };
-    format!("name = \"ex1p\"\n{}{}", finger("f1", "0", 0.02, "0", fx), finger("f2", "pi", -0.02, "pi", -fx))
+    format!(
+        "name = \"ex1p\"\n{}{}",
+        finger("f1", "0", 0.02, "0", fx),
+        finger("f2", "pi", -0.02, "pi", -fx)
+    )
 }
 
 /// Parses scenario text (panics with the message on error).
