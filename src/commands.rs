@@ -253,7 +253,10 @@ pub fn sweep(
         csv: !args.no_csv,
         top: scenario.select.as_ref().map_or(0, |s| s.top),
     };
-    let total = shard.range(scenario.len()).end - shard.range(scenario.len()).start;
+    let total = {
+        let range = shard.range(scenario.len());
+        range.end - range.start
+    };
     let progress = progress_bar(total, args.quiet);
     let started = std::time::Instant::now();
     let summary = if args.no_csv {

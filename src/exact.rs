@@ -80,7 +80,7 @@ fn displaced(object: &Pose, eps: &Vec3) -> Pose {
 }
 
 /// Solves `r(q_d) = 0` for a 2-vector by Newton's method with a numerical Jacobian.
-fn newton2(mut r: impl FnMut(Vec2) -> Vec2, scale: f64) -> Option<Vec2> {
+fn newton2(mut r: impl FnMut(Vec2) -> Vec2) -> Option<Vec2> {
     let mut q = Vec2::zeros();
     let h = 1e-7;
     let mut last_step = f64::INFINITY;
@@ -97,8 +97,7 @@ fn newton2(mut r: impl FnMut(Vec2) -> Vec2, scale: f64) -> Option<Vec2> {
         let step = jac.try_inverse()? * r0;
         q -= step;
         let size = step.norm();
-        if size <= 1e-15 * (1.0 + q.norm()) * scale.max(1.0) || (size >= last_step && size < 1e-13)
-        {
+        if size <= 1e-15 * (1.0 + q.norm()) || (size >= last_step && size < 1e-13) {
             // One more step polishes the last bits; keep it only if it does not worsen r.
             let polished = q - jac.try_inverse()? * r(q);
             return Some(if r(polished).norm() <= r(q).norm() {
@@ -136,7 +135,7 @@ impl FingerEnergy {
             .compose(&self.lo_in_object)
             .compose(&arc_frame(self.kappa_o, alpha));
         let target = co.apply(Vec2::new(1.0 / self.kappa_f, 0.0));
-        let q_d = newton2(|q| self.kf(q) - target, 1.0)?;
+        let q_d = newton2(|q| self.kf(q) - target)?;
         Some(self.spring(q_d))
     }
 
@@ -147,15 +146,12 @@ impl FingerEnergy {
             ContactMode::Rolling => {
                 let lo = object.compose(&self.lo_in_object);
                 let ks = self.kappa_o + self.kappa_f;
-                let q_d = newton2(
-                    |q| {
-                        let alpha_o = (self.c_q.dot(&q) - eps.z) / ks;
-                        let p_co = lo.apply(arc_offset(self.kappa_o, alpha_o));
-                        let p_cf = self.lf(q).apply(arc_offset(self.kappa_f, -alpha_o));
-                        p_cf - p_co
-                    },
-                    1.0,
-                )?;
+                let q_d = newton2(|q| {
+                    let alpha_o = (self.c_q.dot(&q) - eps.z) / ks;
+                    let p_co = lo.apply(arc_offset(self.kappa_o, alpha_o));
+                    let p_cf = self.lf(q).apply(arc_offset(self.kappa_f, -alpha_o));
+                    p_cf - p_co
+                })?;
                 Some(self.spring(q_d))
             }
             ContactMode::Sliding => {

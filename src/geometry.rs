@@ -217,12 +217,6 @@ impl Pose {
         Vec2::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y)
     }
 
-    /// Maps a direction given in the parent frame into this frame (`Rᵀ v`).
-    #[inline]
-    pub fn unapply_dir(&self, v: Vec2) -> Vec2 {
-        Vec2::new(self.c * v.x + self.s * v.y, -self.s * v.x + self.c * v.y)
-    }
-
     /// The frame's x axis (`u1`) in the parent frame.
     #[inline]
     pub fn x_axis(&self) -> Vec2 {

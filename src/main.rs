@@ -134,12 +134,8 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let err = anyhow::Error::new(e);
-            eprintln!("error: {err}");
-            let code = err
-                .downcast_ref::<CommandError>()
-                .map_or(1, CommandError::exit_code);
-            ExitCode::from(code as u8)
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
         }
     }
 }

@@ -243,12 +243,10 @@ impl AnalyzeReport {
         let verdict = match (&self.eigenvalues, self.stable) {
             (_, true) => "STABLE (all eigenvalues positive)".to_owned(),
             (Some(ev), false) => {
+                let scale = ev.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 let neg = ev
                     .iter()
-                    .filter(|&&l| {
-                        l <= crate::analysis::ZERO_MODE
-                            * ev.iter().fold(0.0f64, |m, v| m.max(v.abs()))
-                    })
+                    .filter(|&&l| l <= crate::analysis::ZERO_MODE * scale)
                     .count();
                 if self.status == Status::Ok {
                     format!("UNSTABLE ({neg} of 3 eigenvalues not positive)")

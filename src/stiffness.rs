@@ -234,7 +234,8 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
     let f_norm = f.norm();
     match st.mode {
         ContactMode::Sliding => {
-            let Some(j_kf_inv) = invert_jacobian(&st.kin.jacobian(c.p_kf())) else {
+            let j_kf = st.kin.jacobian(c.p_kf());
+            let Some(j_kf_inv) = invert_jacobian(&j_kf) else {
                 out.status = Status::Singular;
                 return out;
             };
@@ -242,7 +243,7 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
                 out.status = Status::InvalidCurvature;
                 return out;
             }
-            let terms = sliding_terms(st, object, tau, st.kin.jacobian(c.p_kf()), j_kf_inv);
+            let terms = sliding_terms(st, object, tau, j_kf, j_kf_inv);
             let u_aa = terms.u_aa();
             out.u_alpha = Some(terms.grad[3]);
             out.u_alpha_alpha = Some(u_aa);

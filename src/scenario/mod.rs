@@ -1417,6 +1417,7 @@ impl Scenario {
             if let BasePlacement::Fixed(_) = finger.base {
                 let contact = finger.contact_frame(&grasp.object.pose);
                 if let Err(miss) = finger.base_pose(&contact) {
+                    // A swept base or chain gives NaN here: that is checked per point instead.
                     if miss.distance > TOUCH_TOL || miss.angle > TOUCH_TOL {
                         return Err(ScenarioError::BaseMiss {
                             path: format!("finger[{i}].base"),
