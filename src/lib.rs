@@ -36,3 +36,6 @@ pub mod status;
 pub mod stiffness;
 pub mod suggest;
 pub mod sweep;
+pub mod shape;
+pub mod ik;
+pub mod collision;

@@ -1,0 +1,250 @@
+//! The `collision` status of SCENARIO.md ("Fixed hands", "Settled details (planning)"): a
+//! finger's chain (segments base → each joint → tip-circle centre) entering the object deeper
+//! than 1e-6 m, a tip circle overlapping the object by more than 1e-6 m away from its own
+//! contact, or two tip circles overlapping by more than 1e-6 m. Link–link and link–other-tip
+//! crossings are not collisions.
+//!
+//! **Frames and units.** Finger geometry in Σb (m); the outline in Σo, placed by the object
+//! pose; points are mapped into Σo (one inverse pose per call).
+//!
+//! **Definitions.** A segment's depth is the largest distance to the boundary among its points
+//! inside the object (`max(0, −sd)` over the segment, sd the signed distance). A tip circle's
+//! overlap is `r_f − dist(centre, object)`: the contact itself is a local distance minimum of
+//! exactly `r_f` (the tip touches there with κo + κf > 0), so the overlap is positive only where
+//! another part of the object comes closer, which is what "away from its own contact" asks; the
+//! contact therefore needs no special treatment.
+//!
+//! **Cost.** No allocation. A circle's segment depth is closed-form; an ellipse's is zero unless
+//! the segment meets the interior (a quadratic in the scaled frame), then a golden-section
+//! search of the concave depth along the chord. Polygons and paths use the signed distance
+//! (analytic per line and arc piece) in a Lipschitz branch-and-bound along the segment that
+//! stops as soon as no sub-interval can exceed the threshold.
+//!
+//! **What the next layer calls.** Per finger per point: [`FingerBody::new`]`(&base, &kin, q,
+//! r_f)`; then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>` (the first
+//! collision, fingers in order, segments before the tip, tip pairs last).
+
+use crate::finger::{JointType, Kinematics};
+use crate::geometry::{Pose, Vec2};
+use crate::shape::Outline;
+
+/// Penetration (m) above which a collision is reported.
+pub const TOLERANCE: f64 = 1e-6;
+
+/// The collision geometry of one finger, in Σb.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerBody {
+    /// The base origin and the two joint points (a revolute joint's rotation centre, a
+    /// prismatic joint's frame after it moves).
+    pub points: [Vec2; 3],
+    /// Fingertip-circle centre.
+    pub tip: Vec2,
+    /// Fingertip radius r_f (m).
+    pub tip_radius: f64,
+}
+
+impl FingerBody {
+    /// The geometry of a chain at joint values `q` (those `kin` was computed with), with its base
+    /// at `base`.
+    pub fn new(base: &Pose, kin: &Kinematics, q: [f64; 2], tip_radius: f64) -> FingerBody {
+        let point = |j: usize| match kin.kinds[j] {
+            JointType::Revolute => kin.frames[j].p,
+            JointType::Prismatic => kin.frames[j].p + kin.frames[j].x_axis() * q[j],
+        };
+        FingerBody {
+            points: [base.p, point(0), point(1)],
+            tip: kin.p_kf,
+            tip_radius,
+        }
+    }
+}
+
+/// The first collision found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Collision {
+    /// Segment `segment` (0: base → joint 1, 1: joint 1 → joint 2, 2: joint 2 → tip centre) of
+    /// finger `finger` enters the object by `depth` m.
+    Link {
+        finger: usize,
+        segment: usize,
+        depth: f64,
+    },
+    /// Finger `finger`'s tip circle overlaps the object by `overlap` m away from its contact.
+    Tip { finger: usize, overlap: f64 },
+    /// The tip circles of fingers `first` < `second` overlap by `overlap` m.
+    Tips {
+        first: usize,
+        second: usize,
+        overlap: f64,
+    },
+}
+
+/// The contract's collision check (see the module header). No allocation.
+pub fn check(outline: &Outline, object: &Pose, fingers: &[FingerBody]) -> Option<Collision> {
+    let to_o = object.inverse();
+    for (i, f) in fingers.iter().enumerate() {
+        let p = [
+            to_o.apply(f.points[0]),
+            to_o.apply(f.points[1]),
+            to_o.apply(f.points[2]),
+            to_o.apply(f.tip),
+        ];
+        for k in 0..3 {
+            if segment_exceeds(outline, p[k], p[k + 1], TOLERANCE) {
+                return Some(Collision::Link {
+                    finger: i,
+                    segment: k,
+                    depth: segment_depth(outline, p[k], p[k + 1]),
+                });
+            }
+        }
+        let overlap = tip_overlap(outline, p[3], f.tip_radius);
+        if overlap > TOLERANCE {
+            return Some(Collision::Tip { finger: i, overlap });
+        }
+    }
+    for i in 0..fingers.len() {
+        for j in i + 1..fingers.len() {
+            let (a, b) = (&fingers[i], &fingers[j]);
+            let overlap = a.tip_radius + b.tip_radius - (a.tip - b.tip).norm();
+            if overlap > TOLERANCE {
+                return Some(Collision::Tips {
+                    first: i,
+                    second: j,
+                    overlap,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// `r − dist(c, object)` for a circle of radius `r` centred at `c` (Σo).
+#[inline]
+pub fn tip_overlap(outline: &Outline, c: Vec2, r: f64) -> f64 {
+    r - outline.signed_distance(c).max(0.0)
+}
+
+/// The depth of segment `a`–`b` (Σo): the largest distance to the boundary among its points
+/// inside the object, 0 when none is (accurate to about 1e-10 m).
+pub fn segment_depth(outline: &Outline, a: Vec2, b: Vec2) -> f64 {
+    depth_search(outline, a, b, None)
+}
+
+/// Whether the depth of `a`–`b` exceeds `threshold` (cheaper than [`segment_depth`]: stops
+/// as soon as the answer is known).
+#[inline]
+pub fn segment_exceeds(outline: &Outline, a: Vec2, b: Vec2, threshold: f64) -> bool {
+    depth_search(outline, a, b, Some(threshold)) > threshold
+}
+
+/// Whether the segment's bounding box misses the outline's (then it is outside).
+#[inline]
+fn misses_bounds(outline: &Outline, a: Vec2, b: Vec2) -> bool {
+    let (lo, hi) = outline.bounds();
+    a.x.max(b.x) < lo.x || a.x.min(b.x) > hi.x || a.y.max(b.y) < lo.y || a.y.min(b.y) > hi.y
+}
+
+/// The depth (or, with `stop`, any value above `stop` as soon as one is found, else a value
+/// ≤ `stop`).
+fn depth_search(outline: &Outline, a: Vec2, b: Vec2, stop: Option<f64>) -> f64 {
+    if misses_bounds(outline, a, b) {
+        return 0.0;
+    }
+    let d = b - a;
+    let len = d.norm();
+    let f = |t: f64| -outline.signed_distance(a + d * t);
+    if let Some(c) = outline.circle_radius() {
+        // r minus the distance from the centre to the segment.
+        let t = if len > 0.0 {
+            (-a.dot(&d) / (len * len)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        return (c - (a + d * t).norm()).max(0.0);
+    }
+    if let Some((ea, eb)) = outline.ellipse_axes() {
+        // Scaled to the unit circle: |A + tD|² < 1 on an interval of t.
+        let (sa, sd) = (Vec2::new(a.x / ea, a.y / eb), Vec2::new(d.x / ea, d.y / eb));
+        let qa = sd.norm_squared();
+        let qb = 2.0 * sa.dot(&sd);
+        let qc = sa.norm_squared() - 1.0;
+        let (t0, t1) = if qa > 0.0 {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc <= 0.0 {
+                return 0.0;
+            }
+            let r = disc.sqrt();
+            (((-qb - r) / (2.0 * qa)).max(0.0), ((-qb + r) / (2.0 * qa)).min(1.0))
+        } else if qc < 0.0 {
+            (0.0, 0.0)
+        } else {
+            return 0.0;
+        };
+        if t0 > t1 {
+            return 0.0;
+        }
+        // The depth is concave on the convex interior: golden-section search.
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut lo, mut hi) = (t0, t1);
+        let mut x1 = hi - g * (hi - lo);
+        let mut x2 = lo + g * (hi - lo);
+        let (mut f1, mut f2) = (f(x1), f(x2));
+        for _ in 0..60 {
+            if (hi - lo) * len < 1e-10 {
+                break;
+            }
+            if let Some(s) = stop {
+                if f1.max(f2) > s {
+                    break;
+                }
+            }
+            if f1 < f2 {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + g * (hi - lo);
+                f2 = f(x2);
+            } else {
+                hi = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = hi - g * (hi - lo);
+                f1 = f(x1);
+            }
+        }
+        return f1.max(f2).max(f(t0)).max(f(t1)).max(0.0);
+    }
+    // Lipschitz branch-and-bound: f is 1-Lipschitz in arc length, so on [t0, t1] it is at most
+    // (f0 + f1)/2 + len (t1 − t0)/2.
+    let (fa, fb) = (f(0.0), f(1.0));
+    let mut best = fa.max(fb).max(0.0);
+    let floor = stop.unwrap_or(0.0);
+    let mut stack = [(0.0f64, 1.0f64, fa, fb); 96];
+    let mut top = 1;
+    let mut evaluations = 0;
+    while top > 0 {
+        top -= 1;
+        let (t0, t1, f0, f1) = stack[top];
+        let bound = 0.5 * (f0 + f1) + 0.5 * len * (t1 - t0);
+        if bound <= floor.max(best) + 1e-10 {
+            continue;
+        }
+        if let Some(s) = stop {
+            if best > s {
+                return best;
+            }
+        }
+        if evaluations >= 20_000 || top + 2 > stack.len() {
+            continue;
+        }
+        let tm = 0.5 * (t0 + t1);
+        let fm = f(tm);
+        evaluations += 1;
+        best = best.max(fm);
+        stack[top] = (tm, t1, fm, f1);
+        stack[top + 1] = (t0, tm, f0, fm);
+        top += 2;
+    }
+    best
+}

@@ -1,0 +1,350 @@
+//! Closed-form inverse kinematics of two-joint chains (R-R, R-P, P-R, P-P, in both the
+//! `links` shorthand and the general `joints` form, which are the same [`Chain`]) and the
+//! joint-limit rule of SCENARIO.md ("Fixed hands", "Settled details (planning)").
+//!
+//! **Frames and units.** The target is the fingertip-circle centre `p + r_f·n` in Σb; the
+//! finger base pose is in Σb. Revolute values in rad, prismatic values in m. With
+//! `w = O_1⁻¹ · base⁻¹ · target` (the target in joint 1's frame before it moves) and
+//! `v(q2) = O_2 · M_2(q2) · tip` (the tip in joint 1's moved frame) the chain equation
+//! `^bA_kf(q) = A_base O_1 M_1(q1) O_2 M_2(q2) A_trans(tip)` (Eqs. 5–7) reads
+//! `w = Rot(q1) v(q2)` (joint 1 revolute) or `w = v(q2) + [q1, 0]` (prismatic), where `v(q2)`
+//! runs on a circle (joint 2 revolute) or a line (prismatic). Each case is a circle–circle,
+//! circle–line or line–line intersection with at most two solutions.
+//!
+//! **What the next layer calls.** Once per finger: [`Ik::new`]`(&chain)`. Per point:
+//! [`Ik::solve`]`(&base, target, branch)` → [`IkOutcome`] (`Solved(q)`, `Unreachable` → status
+//! `unreachable`, `Singular` → status `singular`); then, with `limits`,
+//! [`JointLimits::check`]`(kinds, q)` → [`LimitCheck`] (`Within(q_used)` or `Violated` → status
+//! `joint_limit`). Revolute values come back wrapped into (−π, π]; `branch = "high"` takes the
+//! solution with the larger second joint value (compared wrapped), `"low"` the smaller. The
+//! shorthand R-P "low" solution with a negative extension ("behind the base") is a solution.
+//! Build the chain with the solved `q` and call `Chain::forward` for frames and Jacobians.
+//!
+//! **Tolerances.** Reach is tested with a slack of 1e-12 of the chain's length scale
+//! (`|offset_1| + |offset_2| + |tip|`): a target that far outside the workspace boundary is
+//! reached on the boundary (both branches coincide). A continuum (the target on a revolute
+//! axis that the rest of the chain can reach in every direction, zero-length links, parallel
+//! prismatic axes) is `Singular`.
+
+use crate::finger::{Chain, JointType};
+use crate::geometry::{cross, wrap_angle, Pose, Vec2};
+use std::f64::consts::{PI, TAU};
+use thiserror::Error;
+
+/// Which of the two solutions to take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Branch {
+    /// The larger second joint value (default).
+    High,
+    /// The smaller second joint value.
+    Low,
+}
+
+impl Branch {
+    /// Parses a scenario-file name (`"high"`, `"low"`).
+    pub fn from_name(s: &str) -> Option<Branch> {
+        match s {
+            "high" => Some(Branch::High),
+            "low" => Some(Branch::Low),
+            _ => None,
+        }
+    }
+
+    /// The name used in scenario files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Branch::High => "high",
+            Branch::Low => "low",
+        }
+    }
+}
+
+/// The physical outcome of inverse kinematics (data, not an error).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IkOutcome {
+    /// Joint values reaching the target (revolute values in (−π, π]).
+    Solved([f64; 2]),
+    /// The target is out of reach.
+    Unreachable,
+    /// The solutions form a continuum.
+    Singular,
+}
+
+/// The inverse kinematics of one chain, with its constant parts precomputed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ik {
+    kinds: [JointType; 2],
+    /// Inverse of joint 1's offset.
+    o1_inv: Pose,
+    /// Joint 2's offset position and angle (in joint 1's moved frame).
+    o2: Vec2,
+    phi2: f64,
+    /// The tip in joint 2's moved frame.
+    tip: Vec2,
+    /// `a = o2 + Rot(φ2) tip` and `d = Rot(φ2) e_x` (joint 2 prismatic: `v = a + q2 d`).
+    a: Vec2,
+    d: Vec2,
+    /// `|o2|`, `|tip|`, their angles.
+    r_o: f64,
+    r_t: f64,
+    ang_o: f64,
+    ang_t: f64,
+    /// Absolute reach tolerance (m).
+    tol: f64,
+}
+
+impl Ik {
+    /// Precomputes the chain's constants.
+    pub fn new(chain: &Chain) -> Ik {
+        let [j1, j2] = chain.joints;
+        let o2 = j2.offset.p;
+        let phi2 = j2.offset.theta();
+        let d = j2.offset.x_axis();
+        let a = o2 + j2.offset.apply_dir(chain.tip);
+        let scale = j1.offset.p.norm() + o2.norm() + chain.tip.norm();
+        Ik {
+            kinds: [j1.kind, j2.kind],
+            o1_inv: j1.offset.inverse(),
+            o2,
+            phi2,
+            tip: chain.tip,
+            a,
+            d,
+            r_o: o2.norm(),
+            r_t: chain.tip.norm(),
+            ang_o: o2.y.atan2(o2.x),
+            ang_t: chain.tip.y.atan2(chain.tip.x),
+            tol: 1e-12 * scale.max(f64::MIN_POSITIVE),
+        }
+    }
+
+    /// The joint kinds, base first.
+    pub fn kinds(&self) -> [JointType; 2] {
+        self.kinds
+    }
+
+    /// `v(q2)`: the tip in joint 1's moved frame.
+    #[inline]
+    fn v(&self, q2: f64) -> Vec2 {
+        match self.kinds[1] {
+            JointType::Revolute => {
+                let (s, c) = (self.phi2 + q2).sin_cos();
+                self.o2 + Vec2::new(c * self.tip.x - s * self.tip.y, s * self.tip.x + c * self.tip.y)
+            }
+            JointType::Prismatic => self.a + self.d * q2,
+        }
+    }
+
+    /// Joint values that put the fingertip-circle centre at `target` (Σb) with the finger base
+    /// at `base` (Σb), on `branch`. No allocation.
+    pub fn solve(&self, base: &Pose, target: Vec2, branch: Branch) -> IkOutcome {
+        let w = self.o1_inv.apply(base.inverse().apply(target));
+        let tol = self.tol;
+        // Up to two candidate q2 values; q1 follows from each.
+        let (q2s, n): ([f64; 2], usize) = match self.kinds {
+            [JointType::Revolute, JointType::Revolute] => {
+                let (ro, rt) = (self.r_o, self.r_t);
+                let rw = w.norm();
+                if ro <= tol || rt <= tol {
+                    // |v| is constant: either q2 or q1 + q2 is free.
+                    return if (rw - (ro + rt)).abs() <= tol {
+                        IkOutcome::Singular
+                    } else {
+                        IkOutcome::Unreachable
+                    };
+                }
+                if rw > ro + rt + tol || rw < (ro - rt).abs() - tol {
+                    return IkOutcome::Unreachable;
+                }
+                if rw <= tol {
+                    return IkOutcome::Singular; // target on joint 1's axis, reached for every q1
+                }
+                let c = ((rw * rw - ro * ro - rt * rt) / (2.0 * ro * rt)).clamp(-1.0, 1.0);
+                let g = c.acos();
+                let base_psi = self.ang_o - self.ang_t;
+                (
+                    [base_psi + g - self.phi2, base_psi - g - self.phi2],
+                    if g == 0.0 || g == PI { 1 } else { 2 },
+                )
+            }
+            [JointType::Revolute, JointType::Prismatic] => {
+                let h = cross(self.a, self.d);
+                let foot = -self.a.dot(&self.d);
+                let rw = w.norm();
+                if rw < h.abs() - tol {
+                    return IkOutcome::Unreachable;
+                }
+                if rw <= tol && h.abs() <= tol {
+                    return IkOutcome::Singular; // the line passes through joint 1's axis
+                }
+                let root = (rw * rw - h * h).max(0.0).sqrt();
+                ([foot + root, foot - root], if root == 0.0 { 1 } else { 2 })
+            }
+            [JointType::Prismatic, JointType::Revolute] => {
+                let rt = self.r_t;
+                let dy = w.y - self.o2.y;
+                if rt <= tol {
+                    return if dy.abs() <= tol {
+                        IkOutcome::Singular
+                    } else {
+                        IkOutcome::Unreachable
+                    };
+                }
+                if dy.abs() > rt + tol {
+                    return IkOutcome::Unreachable;
+                }
+                let beta = (dy / rt).clamp(-1.0, 1.0).asin();
+                (
+                    [beta - self.ang_t - self.phi2, PI - beta - self.ang_t - self.phi2],
+                    if beta.abs() == PI / 2.0 { 1 } else { 2 },
+                )
+            }
+            [JointType::Prismatic, JointType::Prismatic] => {
+                if self.d.y.abs() <= 1e-12 {
+                    return if (w.y - self.a.y).abs() <= tol {
+                        IkOutcome::Singular
+                    } else {
+                        IkOutcome::Unreachable
+                    };
+                }
+                ([(w.y - self.a.y) / self.d.y, 0.0], 1)
+            }
+        };
+        let wrap2 = |q: f64| match self.kinds[1] {
+            JointType::Revolute => wrap_angle(q),
+            JointType::Prismatic => q,
+        };
+        let pick = if n == 1 {
+            wrap2(q2s[0])
+        } else {
+            let (x, y) = (wrap2(q2s[0]), wrap2(q2s[1]));
+            match branch {
+                Branch::High => x.max(y),
+                Branch::Low => x.min(y),
+            }
+        };
+        let q1 = match self.kinds[0] {
+            JointType::Revolute => {
+                let v = self.v(pick);
+                wrap_angle(w.y.atan2(w.x) - v.y.atan2(v.x))
+            }
+            JointType::Prismatic => {
+                let v = self.v(pick);
+                w.x - v.x
+            }
+        };
+        IkOutcome::Solved([q1, pick])
+    }
+}
+
+/// Why `limits` is rejected.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum LimitsError {
+    /// `lo > hi`.
+    #[error("limits[{joint}]: lo {lo} > hi {hi}")]
+    Reversed { joint: usize, lo: f64, hi: f64 },
+    /// A bound is NaN.
+    #[error("limits[{joint}]: a bound is not a number")]
+    NotANumber { joint: usize },
+}
+
+/// Validated joint ranges `[[lo1, hi1], [lo2, hi2]]` (inclusive; rad or m; infinite bounds
+/// allowed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    ranges: [[f64; 2]; 2],
+}
+
+/// The outcome of checking joint values against limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LimitCheck {
+    /// Inside; the values to report (revolute values possibly shifted by 2kπ into the range).
+    Within([f64; 2]),
+    /// Joint `joint` (0-based) is outside its range; `value` is its value (wrapped into
+    /// (−π, π] for a revolute joint).
+    Violated { joint: usize, value: f64 },
+}
+
+impl JointLimits {
+    /// Validates the ranges.
+    pub fn new(ranges: [[f64; 2]; 2]) -> Result<JointLimits, LimitsError> {
+        for (joint, [lo, hi]) in ranges.iter().copied().enumerate() {
+            if lo.is_nan() || hi.is_nan() {
+                return Err(LimitsError::NotANumber { joint });
+            }
+            if lo > hi {
+                return Err(LimitsError::Reversed { joint, lo, hi });
+            }
+        }
+        Ok(JointLimits { ranges })
+    }
+
+    /// The ranges.
+    pub fn ranges(&self) -> [[f64; 2]; 2] {
+        self.ranges
+    }
+
+    /// Checks `q` (given or solved) joint by joint. A revolute value counts as inside when a
+    /// value `wrap(q) + 2kπ` is; among several, the smallest `|k|`, then the smaller value, is
+    /// reported.
+    pub fn check(&self, kinds: [JointType; 2], q: [f64; 2]) -> LimitCheck {
+        let mut out = q;
+        for j in 0..2 {
+            let [lo, hi] = self.ranges[j];
+            match kinds[j] {
+                JointType::Prismatic => {
+                    if !(q[j] >= lo && q[j] <= hi) {
+                        return LimitCheck::Violated {
+                            joint: j,
+                            value: q[j],
+                        };
+                    }
+                }
+                JointType::Revolute => {
+                    let w = wrap_angle(q[j]);
+                    match shift_into(w, lo, hi) {
+                        Some(v) => out[j] = v,
+                        None => {
+                            return LimitCheck::Violated { joint: j, value: w };
+                        }
+                    }
+                }
+            }
+        }
+        LimitCheck::Within(out)
+    }
+}
+
+/// `w + 2kπ` inside `[lo, hi]` with the smallest `|k|` (then the smaller value), if any.
+fn shift_into(w: f64, lo: f64, hi: f64) -> Option<f64> {
+    let inside = |v: f64| v >= lo && v <= hi;
+    if inside(w) {
+        return Some(w);
+    }
+    if lo.is_infinite() && hi.is_infinite() {
+        return Some(w);
+    }
+    // Candidate k nearest to 0 on the side of the range, then its neighbours (rounding).
+    let k0 = if w < lo {
+        ((lo - w) / TAU).ceil()
+    } else {
+        ((hi - w) / TAU).floor()
+    };
+    let mut best: Option<(f64, f64)> = None;
+    for k in [k0 - 1.0, k0, k0 + 1.0] {
+        if k == 0.0 {
+            continue;
+        }
+        let v = w + k * TAU;
+        if inside(v) {
+            let better = match best {
+                None => true,
+                Some((bk, bv)) => k.abs() < bk.abs() || (k.abs() == bk.abs() && v < bv),
+            };
+            if better {
+                best = Some((k, v));
+            }
+        }
+    }
+    best.map(|(_, v)| v)
+}

@@ -1,0 +1,235 @@
+//! Smooth parametric pieces (a whole ellipse, a cubic Bézier segment) and their arc-length
+//! tables: `s(t) = ∫ |p'(τ)| dτ` by Gauss–Legendre quadrature on adaptively chosen panels, and
+//! its inverse `t(s)` by Newton's method started from a cubic Hermite guess.
+//!
+//! Accuracy: a panel is accepted when its 8-point and 16-point lengths agree to 4e-16 of the
+//! piece's length (the integrand is analytic, so the 16-point value is far more accurate still);
+//! Newton then solves `s(t) = σ` with the 8-point rule on the partial panel, which is as accurate
+//! there. Lengths in m,
+//! the parameter `t` dimensionless (the ellipse's eccentric anomaly in rad).
+
+use super::quadrature::{GL16, GL8};
+use crate::geometry::{cross, Vec2};
+
+/// The geometry of a smooth piece.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Param {
+    /// `(a cos t, b sin t)`, `t ∈ [0, 2π]`, counter-clockwise from `(a, 0)`.
+    Ellipse { a: f64, b: f64 },
+    /// Cubic Bézier `p0 … p3`, `t ∈ [0, 1]` (a quadratic is stored degree-elevated).
+    Cubic { p: [Vec2; 4] },
+}
+
+impl Param {
+    /// The parameter interval.
+    pub(crate) fn range(&self) -> (f64, f64) {
+        match self {
+            Param::Ellipse { .. } => (0.0, std::f64::consts::TAU),
+            Param::Cubic { .. } => (0.0, 1.0),
+        }
+    }
+
+    /// Point, first and second derivative at `t`.
+    #[inline]
+    pub(crate) fn eval(&self, t: f64) -> (Vec2, Vec2, Vec2) {
+        match *self {
+            Param::Ellipse { a, b } => {
+                let (s, c) = t.sin_cos();
+                (
+                    Vec2::new(a * c, b * s),
+                    Vec2::new(-a * s, b * c),
+                    Vec2::new(-a * c, -b * s),
+                )
+            }
+            Param::Cubic { p } => {
+                let u = 1.0 - t;
+                let pt = p[0] * (u * u * u)
+                    + p[1] * (3.0 * u * u * t)
+                    + p[2] * (3.0 * u * t * t)
+                    + p[3] * (t * t * t);
+                let (d0, d1, d2) = (p[1] - p[0], p[2] - p[1], p[3] - p[2]);
+                let d = (d0 * (u * u) + d1 * (2.0 * u * t) + d2 * (t * t)) * 3.0;
+                let dd = ((d1 - d0) * u + (d2 - d1) * t) * 6.0;
+                (pt, d, dd)
+            }
+        }
+    }
+
+    /// `|p'(t)|`.
+    #[inline]
+    pub(crate) fn speed(&self, t: f64) -> f64 {
+        match *self {
+            Param::Ellipse { a, b } => {
+                let (s, c) = t.sin_cos();
+                (a * a * s * s + b * b * c * c).sqrt()
+            }
+            Param::Cubic { p } => {
+                let u = 1.0 - t;
+                let (d0, d1, d2) = (p[1] - p[0], p[2] - p[1], p[3] - p[2]);
+                ((d0 * (u * u) + d1 * (2.0 * u * t) + d2 * (t * t)) * 3.0).norm()
+            }
+        }
+    }
+
+    /// The unit tangent at `t`, also where `p'(t) = 0` (a Bézier end whose control point
+    /// coincides with it: then the direction of the first non-vanishing derivative).
+    pub(crate) fn tangent(&self, t: f64) -> Vec2 {
+        let (_, d, dd) = self.eval(t);
+        let scale = self.scale();
+        if d.norm() > 1e-12 * scale {
+            return d.normalize();
+        }
+        if let Param::Cubic { p } = self {
+            // Higher derivatives at an end: p'' then p''' (signs towards the curve's direction).
+            let d3 = (p[3] - p[2] * 3.0 + p[1] * 3.0 - p[0]) * 6.0;
+            let sign = if t < 0.5 { 1.0 } else { -1.0 };
+            if dd.norm() > 1e-12 * scale {
+                return dd.normalize() * sign;
+            }
+            if d3.norm() > 1e-12 * scale {
+                return d3.normalize();
+            }
+        }
+        Vec2::new(1.0, 0.0)
+    }
+
+    /// A length scale of the piece (for relative tolerances).
+    pub(crate) fn scale(&self) -> f64 {
+        match *self {
+            Param::Ellipse { a, b } => a.max(b),
+            Param::Cubic { p } => {
+                (p[1] - p[0]).norm() + (p[2] - p[1]).norm() + (p[3] - p[2]).norm()
+            }
+        }
+    }
+
+    /// Signed curvature `p' × p'' / |p'|³` at `t`. Where `p'` vanishes (a Bézier end on its
+    /// control point) the curvature is evaluated 1e-7 inside the piece, its limit being
+    /// unbounded or direction-dependent there.
+    #[inline]
+    pub(crate) fn curvature(&self, t: f64, d: Vec2, dd: Vec2) -> f64 {
+        let v = d.norm();
+        if v > 1e-9 * self.scale() {
+            return cross(d, dd) / (v * v * v);
+        }
+        let (lo, hi) = self.range();
+        let t2 = if t - lo < hi - t { t + 1e-7 } else { t - 1e-7 };
+        let (_, d2, dd2) = self.eval(t2);
+        let v2 = d2.norm();
+        cross(d2, dd2) / (v2 * v2 * v2)
+    }
+}
+
+/// A smooth piece with its arc-length table.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Curve {
+    pub(crate) param: Param,
+    /// Panel boundaries in `t` (first = range start, last = range end).
+    t: Vec<f64>,
+    /// Arc length from the range start to each boundary.
+    s: Vec<f64>,
+    /// Speed `|p'|` at each boundary.
+    v: Vec<f64>,
+}
+
+impl Curve {
+    /// Builds the table with at least `min_panels` equal panels, split until each is converged.
+    pub(crate) fn new(param: Param, min_panels: usize) -> Curve {
+        let (lo, hi) = param.range();
+        let len16 = |a: f64, b: f64| GL16.integrate(a, b, |t| param.speed(t));
+        // A first estimate of the length for the relative tolerance.
+        let n0 = min_panels.max(1);
+        let rough: f64 = (0..n0)
+            .map(|i| {
+                let a = lo + (hi - lo) * i as f64 / n0 as f64;
+                let b = lo + (hi - lo) * (i + 1) as f64 / n0 as f64;
+                len16(a, b)
+            })
+            .sum();
+        // A panel is accepted when the 8-point rule (used by the inversion) agrees with the
+        // 16-point rule on it, so every partial panel is integrated to rounding accuracy too.
+        let tol = 4e-16 * rough;
+        let len8 = |a: f64, b: f64| GL8.integrate(a, b, |t| param.speed(t));
+        let mut t = vec![lo];
+        let mut s = vec![0.0];
+        for i in 0..n0 {
+            let a = lo + (hi - lo) * i as f64 / n0 as f64;
+            let b = if i + 1 == n0 {
+                hi
+            } else {
+                lo + (hi - lo) * (i + 1) as f64 / n0 as f64
+            };
+            // Depth-first adaptive split; panels are appended in order.
+            let mut stack = vec![(a, b, 0u32)];
+            while let Some((pa, pb, depth)) = stack.pop() {
+                let fine = len16(pa, pb);
+                if (len8(pa, pb) - fine).abs() <= tol || depth >= 40 {
+                    let base = *s.last().expect("non-empty");
+                    t.push(pb);
+                    s.push(base + fine);
+                } else {
+                    let m = 0.5 * (pa + pb);
+                    stack.push((m, pb, depth + 1));
+                    stack.push((pa, m, depth + 1));
+                }
+            }
+        }
+        let v = t.iter().map(|&x| param.speed(x)).collect();
+        Curve { param, t, s, v }
+    }
+
+    /// The piece's length.
+    pub(crate) fn length(&self) -> f64 {
+        *self.s.last().expect("non-empty")
+    }
+
+    /// The parameter at arc length `sigma ∈ [0, length]` from the piece's start.
+    #[inline]
+    pub(crate) fn param_at(&self, sigma: f64) -> f64 {
+        let n = self.s.len();
+        // Last boundary with s ≤ sigma, kept below the final boundary.
+        let k = (self.s.partition_point(|&x| x <= sigma).max(1) - 1).min(n - 2);
+        let (t0, t1) = (self.t[k], self.t[k + 1]);
+        let (s0, s1) = (self.s[k], self.s[k + 1]);
+        let ds = s1 - s0;
+        if ds <= 0.0 {
+            return t0;
+        }
+        let h = t1 - t0;
+        let u = ((sigma - s0) / ds).clamp(0.0, 1.0);
+        // Cubic Hermite guess of t(s): slopes dt/ds = 1/v at the ends.
+        let (v0, v1) = (self.v[k], self.v[k + 1]);
+        let mut t = if v0 > 1e-3 * ds / h && v1 > 1e-3 * ds / h {
+            let (m0, m1) = (ds / (v0 * h), ds / (v1 * h));
+            let (u2, u3) = (u * u, u * u * u);
+            let h10 = u3 - 2.0 * u2 + u;
+            let h01 = -2.0 * u3 + 3.0 * u2;
+            let h11 = u3 - u2;
+            t0 + h * (h01 + h10 * m0 + h11 * m1)
+        } else {
+            t0 + h * u
+        };
+        t = t.clamp(t0, t1);
+        let target = sigma - s0;
+        let (mut lo, mut hi) = (t0, t1);
+        for _ in 0..8 {
+            let f = GL8.integrate(t0, t, |x| self.param.speed(x)) - target;
+            if f > 0.0 {
+                hi = t;
+            } else {
+                lo = t;
+            }
+            let v = self.param.speed(t);
+            let mut next = if v > 0.0 { t - f / v } else { 0.5 * (lo + hi) };
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            let step = (next - t).abs();
+            t = next;
+            if step <= 1e-9 * h {
+                break;
+            }
+        }
+        t
+    }
+}

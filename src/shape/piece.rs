@@ -1,0 +1,324 @@
+//! The pieces of a boundary that is not a circle or an ellipse: straight lines, circular arcs
+//! (fillets) and cubic Béziers (SVG curves), each traversed with the interior on its left.
+//! Frame Σo, lengths in m, angles in rad.
+
+use super::curve::{Curve, Param};
+use super::quadrature::GL8;
+use crate::geometry::{cross, perp, unit, Vec2};
+use kurbo::ParamCurveNearest;
+
+/// One piece of a boundary.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Piece {
+    /// From `a` to `b`; `dir` is the unit direction, `len` the length.
+    Line { a: Vec2, b: Vec2, dir: Vec2, len: f64 },
+    /// Centre `c`, radius `r`, from angle `a0` through the signed `sweep` (> 0 counter-clockwise:
+    /// a convex fillet, curvature 1/r; < 0: the fillet of a reflex corner, curvature −1/r).
+    Arc { c: Vec2, r: f64, a0: f64, sweep: f64 },
+    /// A smooth parametric piece with its arc-length table.
+    Curve(Box<Curve>),
+}
+
+/// Point, unit tangent and signed curvature at some place on a piece.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Local {
+    pub(crate) point: Vec2,
+    pub(crate) tangent: Vec2,
+    pub(crate) curvature: f64,
+}
+
+/// The nearest point of a piece to some point.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Foot {
+    pub(crate) dist: f64,
+    /// The nearest point.
+    pub(crate) foot: Vec2,
+    /// `None` inside the piece (then `normal` is the outward normal there); `Some(0)` at its
+    /// start, `Some(1)` at its end (the junction's pseudo-normal decides the side).
+    pub(crate) end: Option<u8>,
+    pub(crate) normal: Vec2,
+}
+
+/// The outward normal of a unit tangent: the tangent turned by −π/2.
+#[inline]
+pub(crate) fn outward(t: Vec2) -> Vec2 {
+    Vec2::new(t.y, -t.x)
+}
+
+/// Green's-theorem moments `[A, ∫x, ∫y, ∫(x²+y²)]` (per unit areal density, about Σo's origin)
+/// contributed by the directed segment `p → q` (the triangle origin–p–q).
+#[inline]
+pub(crate) fn line_moments(p: Vec2, q: Vec2) -> [f64; 4] {
+    let c = cross(p, q);
+    [
+        0.5 * c,
+        c * (p.x + q.x) / 6.0,
+        c * (p.y + q.y) / 6.0,
+        c * (p.x * p.x + p.x * q.x + q.x * q.x + p.y * p.y + p.y * q.y + q.y * q.y) / 12.0,
+    ]
+}
+
+impl Piece {
+    /// A line piece.
+    pub(crate) fn line(a: Vec2, b: Vec2) -> Piece {
+        let d = b - a;
+        let len = d.norm();
+        Piece::Line {
+            a,
+            b,
+            dir: d / len,
+            len,
+        }
+    }
+
+    /// The piece's length.
+    pub(crate) fn len(&self) -> f64 {
+        match self {
+            Piece::Line { len, .. } => *len,
+            Piece::Arc { r, sweep, .. } => r * sweep.abs(),
+            Piece::Curve(c) => c.length(),
+        }
+    }
+
+    /// Start and end points.
+    pub(crate) fn ends(&self) -> (Vec2, Vec2) {
+        match self {
+            Piece::Line { a, b, .. } => (*a, *b),
+            Piece::Arc { c, r, a0, sweep } => (c + unit(*a0) * *r, c + unit(a0 + sweep) * *r),
+            Piece::Curve(c) => match c.param {
+                Param::Cubic { p } => (p[0], p[3]),
+                Param::Ellipse { a, .. } => (Vec2::new(a, 0.0), Vec2::new(a, 0.0)),
+            },
+        }
+    }
+
+    /// Unit tangents at the start and at the end.
+    pub(crate) fn end_tangents(&self) -> (Vec2, Vec2) {
+        match self {
+            Piece::Line { dir, .. } => (*dir, *dir),
+            Piece::Arc { a0, sweep, .. } => {
+                let s = sweep.signum();
+                (perp(unit(*a0)) * s, perp(unit(a0 + sweep)) * s)
+            }
+            Piece::Curve(c) => {
+                let (lo, hi) = c.param.range();
+                (c.param.tangent(lo), c.param.tangent(hi))
+            }
+        }
+    }
+
+    /// Point, tangent and curvature at arc length `sigma ∈ [0, len]` from the start.
+    #[inline]
+    pub(crate) fn local(&self, sigma: f64) -> Local {
+        match self {
+            Piece::Line { a, dir, .. } => Local {
+                point: a + dir * sigma,
+                tangent: *dir,
+                curvature: 0.0,
+            },
+            Piece::Arc { c, r, a0, sweep } => {
+                let s = sweep.signum();
+                let e = unit(a0 + s * sigma / r);
+                Local {
+                    point: c + e * *r,
+                    tangent: perp(e) * s,
+                    curvature: s / r,
+                }
+            }
+            Piece::Curve(curve) => {
+                let t = curve.param_at(sigma);
+                let (p, d, dd) = curve.param.eval(t);
+                let v = d.norm();
+                let tangent = if v > 1e-12 * curve.param.scale() {
+                    d / v
+                } else {
+                    curve.param.tangent(t)
+                };
+                Local {
+                    point: p,
+                    tangent,
+                    curvature: curve.param.curvature(t, d, dd),
+                }
+            }
+        }
+    }
+
+    /// Green's-theorem moments `[A, ∫x, ∫y, ∫(x²+y²)]` of this piece (see [`line_moments`]):
+    /// exact for lines and arcs (a sector minus two triangles), 8-point Gauss–Legendre for a
+    /// cubic (whose integrands are polynomials of degree ≤ 11, so also exact).
+    pub(crate) fn moments(&self) -> [f64; 4] {
+        match self {
+            Piece::Line { a, b, .. } => line_moments(*a, *b),
+            Piece::Arc { c, r, a0, sweep } => {
+                let (p0, p1) = self.ends();
+                let a1 = a0 + sweep;
+                let area = 0.5 * r * r * sweep;
+                let r3 = r * r * r / 3.0;
+                let ux = r3 * (a1.sin() - a0.sin());
+                let uy = r3 * (a0.cos() - a1.cos());
+                let sector = [
+                    area,
+                    c.x * area + ux,
+                    c.y * area + uy,
+                    c.norm_squared() * area + 2.0 * (c.x * ux + c.y * uy) + r * r * r * r * sweep / 4.0,
+                ];
+                let t0 = line_moments(*c, p0);
+                let t1 = line_moments(p1, *c);
+                [0, 1, 2, 3].map(|i| sector[i] - t0[i] - t1[i])
+            }
+            Piece::Curve(curve) => {
+                let (lo, hi) = curve.param.range();
+                let mut m = [0.0; 4];
+                for (i, mi) in m.iter_mut().enumerate() {
+                    *mi = GL8.integrate(lo, hi, |t| {
+                        let (p, d, _) = curve.param.eval(t);
+                        let c = cross(p, d);
+                        match i {
+                            0 => 0.5 * c,
+                            1 => p.x * c / 3.0,
+                            2 => p.y * c / 3.0,
+                            _ => 0.25 * p.norm_squared() * c,
+                        }
+                    });
+                }
+                m
+            }
+        }
+    }
+
+    /// Axis-aligned bounds (conservative for a cubic: its control polygon).
+    pub(crate) fn bounds(&self) -> (Vec2, Vec2) {
+        let mut lo = Vec2::repeat(f64::INFINITY);
+        let mut hi = Vec2::repeat(f64::NEG_INFINITY);
+        let mut add = |p: Vec2| {
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        };
+        match self {
+            Piece::Line { a, b, .. } => {
+                add(*a);
+                add(*b);
+            }
+            Piece::Arc { c, r, a0, sweep } => {
+                let (p0, p1) = self.ends();
+                add(p0);
+                add(p1);
+                for k in 0..4 {
+                    let ang = k as f64 * std::f64::consts::FRAC_PI_2;
+                    if angle_in_arc(ang, *a0, *sweep) {
+                        add(c + unit(ang) * *r);
+                    }
+                }
+            }
+            Piece::Curve(curve) => match curve.param {
+                Param::Cubic { p } => p.iter().for_each(|&q| add(q)),
+                Param::Ellipse { a, b } => {
+                    add(Vec2::new(-a, -b));
+                    add(Vec2::new(a, b));
+                }
+            },
+        }
+        (lo, hi)
+    }
+
+    /// The nearest point of this piece to `p`.
+    #[inline]
+    pub(crate) fn nearest(&self, p: Vec2) -> Foot {
+        match self {
+            Piece::Line { a, dir, len, .. } => {
+                let u = (p - a).dot(dir);
+                let (foot, end) = if u <= 0.0 {
+                    (*a, Some(0))
+                } else if u >= *len {
+                    (a + dir * *len, Some(1))
+                } else {
+                    (a + dir * u, None)
+                };
+                Foot {
+                    dist: (p - foot).norm(),
+                    foot,
+                    end,
+                    normal: outward(*dir),
+                }
+            }
+            Piece::Arc { c, r, a0, sweep } => {
+                let d = p - c;
+                let rho = d.norm();
+                let phi = d.y.atan2(d.x);
+                if rho > 0.0 && angle_in_arc(phi, *a0, *sweep) {
+                    let e = d / rho;
+                    Foot {
+                        dist: (rho - r).abs(),
+                        foot: c + e * *r,
+                        end: None,
+                        normal: e * sweep.signum(),
+                    }
+                } else {
+                    let (p0, p1) = self.ends();
+                    let (d0, d1) = ((p - p0).norm(), (p - p1).norm());
+                    Foot {
+                        dist: d0.min(d1),
+                        foot: if d0 <= d1 { p0 } else { p1 },
+                        end: Some(if d0 <= d1 { 0 } else { 1 }),
+                        normal: Vec2::zeros(),
+                    }
+                }
+            }
+            Piece::Curve(curve) => {
+                let Param::Cubic { p: cp } = curve.param else {
+                    unreachable!("an ellipse is never a piece of a pieced outline")
+                };
+                let kb = kurbo::CubicBez::new(
+                    (cp[0].x, cp[0].y),
+                    (cp[1].x, cp[1].y),
+                    (cp[2].x, cp[2].y),
+                    (cp[3].x, cp[3].y),
+                );
+                let scale = curve.param.scale();
+                let mut t = kb.nearest(kurbo::Point::new(p.x, p.y), 1e-9 * scale).t;
+                // Newton polish of (B(t) − p)·B'(t) = 0 on the exact curve.
+                for _ in 0..3 {
+                    let (b, d, dd) = curve.param.eval(t);
+                    let g = (b - p).dot(&d);
+                    let gp = d.norm_squared() + (b - p).dot(&dd);
+                    if gp <= 0.0 {
+                        break;
+                    }
+                    let next = (t - g / gp).clamp(0.0, 1.0);
+                    let done = (next - t).abs() < 1e-15;
+                    t = next;
+                    if done {
+                        break;
+                    }
+                }
+                let (b, d, _) = curve.param.eval(t);
+                let end = if t <= 0.0 {
+                    Some(0)
+                } else if t >= 1.0 {
+                    Some(1)
+                } else {
+                    None
+                };
+                let v = d.norm();
+                let tangent = if v > 1e-12 * scale {
+                    d / v
+                } else {
+                    curve.param.tangent(t)
+                };
+                Foot {
+                    dist: (p - b).norm(),
+                    foot: b,
+                    end,
+                    normal: outward(tangent),
+                }
+            }
+        }
+    }
+}
+
+/// Whether the direction angle `phi` lies on the arc from `a0` through the signed `sweep`.
+#[inline]
+pub(crate) fn angle_in_arc(phi: f64, a0: f64, sweep: f64) -> bool {
+    let rel = ((phi - a0) * sweep.signum()).rem_euclid(std::f64::consts::TAU);
+    rel <= sweep.abs()
+}
