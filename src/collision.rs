@@ -175,7 +175,10 @@ fn depth_search(outline: &Outline, a: Vec2, b: Vec2, stop: Option<f64>) -> f64 {
                 return 0.0;
             }
             let r = disc.sqrt();
-            (((-qb - r) / (2.0 * qa)).max(0.0), ((-qb + r) / (2.0 * qa)).min(1.0))
+            (
+                ((-qb - r) / (2.0 * qa)).max(0.0),
+                ((-qb + r) / (2.0 * qa)).min(1.0),
+            )
         } else if qc < 0.0 {
             (0.0, 0.0)
         } else {

@@ -129,7 +129,11 @@ impl Ik {
         match self.kinds[1] {
             JointType::Revolute => {
                 let (s, c) = (self.phi2 + q2).sin_cos();
-                self.o2 + Vec2::new(c * self.tip.x - s * self.tip.y, s * self.tip.x + c * self.tip.y)
+                self.o2
+                    + Vec2::new(
+                        c * self.tip.x - s * self.tip.y,
+                        s * self.tip.x + c * self.tip.y,
+                    )
             }
             JointType::Prismatic => self.a + self.d * q2,
         }
@@ -195,7 +199,10 @@ impl Ik {
                 }
                 let beta = (dy / rt).clamp(-1.0, 1.0).asin();
                 (
-                    [beta - self.ang_t - self.phi2, PI - beta - self.ang_t - self.phi2],
+                    [
+                        beta - self.ang_t - self.phi2,
+                        PI - beta - self.ang_t - self.phi2,
+                    ],
                     if beta.abs() == PI / 2.0 { 1 } else { 2 },
                 )
             }

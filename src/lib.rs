@@ -18,6 +18,7 @@
 //! exit code.
 
 pub mod analysis;
+pub mod collision;
 pub mod commands;
 pub mod contact;
 pub mod design;
@@ -27,15 +28,14 @@ pub mod exact;
 pub mod expr;
 pub mod finger;
 pub mod geometry;
+pub mod ik;
 pub mod model;
 pub mod output;
 pub mod point;
 pub mod report;
 pub mod scenario;
+pub mod shape;
 pub mod status;
 pub mod stiffness;
 pub mod suggest;
 pub mod sweep;
-pub mod shape;
-pub mod ik;
-pub mod collision;

@@ -214,6 +214,9 @@ impl Curve {
         let (mut lo, mut hi) = (t0, t1);
         for _ in 0..8 {
             let f = GL8.integrate(t0, t, |x| self.param.speed(x)) - target;
+            if f == 0.0 {
+                break;
+            }
             if f > 0.0 {
                 hi = t;
             } else {
@@ -221,7 +224,7 @@ impl Curve {
             }
             let v = self.param.speed(t);
             let mut next = if v > 0.0 { t - f / v } else { 0.5 * (lo + hi) };
-            if !(next > lo && next < hi) {
+            if !(next >= lo && next <= hi) {
                 next = 0.5 * (lo + hi);
             }
             let step = (next - t).abs();

@@ -114,7 +114,9 @@ pub enum ShapeError {
     #[error("svg: the path is open (no Z, and its end is {gap:.3e} m from its first point; allowed 1e-12)")]
     OpenPath { gap: f64 },
     /// A second subpath.
-    #[error("svg: only one closed subpath is allowed; a second one starts at character {position}")]
+    #[error(
+        "svg: only one closed subpath is allowed; a second one starts at character {position}"
+    )]
     MultiPart { position: usize },
     /// No segments (or only zero-length ones).
     #[error("svg: the path has no segments of non-zero length")]
@@ -274,10 +276,7 @@ impl Outline {
             ShapeSpec::Path { svg } => {
                 let mut segs = svg::parse(svg)?;
                 let area: f64 = segs.iter().map(|s| seg_piece(s).moments()[0]).sum();
-                let scale = segs
-                    .iter()
-                    .map(|s| seg_piece(s).len())
-                    .fold(0.0, f64::max);
+                let scale = segs.iter().map(|s| seg_piece(s).len()).fold(0.0, f64::max);
                 if !(area.abs() > 1e-12 * scale * scale) {
                     return Err(ShapeError::ZeroArea { area });
                 }
@@ -357,7 +356,9 @@ impl Outline {
         };
         let w: Vec<Vec2> = order.iter().map(|&i| v[i]).collect();
         let d: Vec<f64> = order.iter().map(|&i| setback[i]).collect();
-        let scale = (0..n).map(|i| (w[(i + 1) % n] - w[i]).norm()).fold(0.0, f64::max);
+        let scale = (0..n)
+            .map(|i| (w[(i + 1) % n] - w[i]).norm())
+            .fold(0.0, f64::max);
         let tiny = 1e-14 * scale;
         let mut pieces = Vec::with_capacity(2 * n + 1);
         let mid = 0.5 * (w[0] + w[1]);
@@ -522,7 +523,7 @@ impl Outline {
                 let len = (nx * nx + ny * ny).sqrt();
                 Surface {
                     point: Vec2::new(a * ct, b * st),
-                    normal: ny.atan2(nx),
+                    normal: angle_of(nx, ny),
                     n: Vec2::new(nx / len, ny / len),
                     curvature: a * b / (q * q.sqrt()),
                 }
@@ -534,12 +535,12 @@ impl Outline {
                     };
                 }
                 let sigma = s * self.perimeter;
-                let k = starts.partition_point(|&x| x <= sigma).max(1) - 1;
+                let k = piece_index(starts, sigma, self.perimeter);
                 let local = pieces[k].local((sigma - starts[k]).clamp(0.0, pieces[k].len()));
                 let n = outward(local.tangent);
                 Surface {
                     point: local.point,
-                    normal: n.y.atan2(n.x),
+                    normal: angle_of(n.x, n.y),
                     n,
                     curvature: local.curvature,
                 }
@@ -550,7 +551,7 @@ impl Outline {
 
     fn point_on_pieces(&self, pieces: &[Piece], starts: &[f64], s: f64) -> Vec2 {
         let sigma = s * self.perimeter;
-        let k = starts.partition_point(|&x| x <= sigma).max(1) - 1;
+        let k = piece_index(starts, sigma, self.perimeter);
         pieces[k]
             .local((sigma - starts[k]).clamp(0.0, pieces[k].len()))
             .point
@@ -592,7 +593,11 @@ impl Outline {
                             Some(0) => pseudo[k],
                             Some(_) => pseudo[(k + 1) % n],
                         };
-                        sign = if (p - f.foot).dot(&normal) < 0.0 { -1.0 } else { 1.0 };
+                        sign = if (p - f.foot).dot(&normal) < 0.0 {
+                            -1.0
+                        } else {
+                            1.0
+                        };
                     }
                 }
                 sign * best
@@ -620,6 +625,26 @@ impl Outline {
             ss.dedup();
         }
         ss.into_iter().map(|s| self.at(s).point()).collect()
+    }
+}
+
+/// The piece that contains arc length `sigma`: the last one starting at or before it, where
+/// "at" allows four rounding units of the perimeter (so that at a junction the piece that starts
+/// there is taken, even when `s · perimeter` rounds just below its start).
+#[inline]
+fn piece_index(starts: &[f64], sigma: f64, perimeter: f64) -> usize {
+    let slack = 4.0 * f64::EPSILON * perimeter;
+    starts.partition_point(|&x| x <= sigma + slack).max(1) - 1
+}
+
+/// The direction angle of `(x, y)` in (−π, π] (`atan2` gives −π for `(−1, −0)`).
+#[inline]
+fn angle_of(x: f64, y: f64) -> f64 {
+    let a = y.atan2(x);
+    if a == -PI {
+        PI
+    } else {
+        a
     }
 }
 
@@ -686,7 +711,10 @@ fn check_simple(v: &[Vec2]) -> Result<(), ShapeError> {
 #[inline]
 pub(crate) fn ellipse_signed_distance(a: f64, b: f64, p: Vec2) -> f64 {
     let (px, py) = (p.x.abs(), p.y.abs());
-    let (mut tx, mut ty) = (std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2);
+    let (mut tx, mut ty) = (
+        std::f64::consts::FRAC_1_SQRT_2,
+        std::f64::consts::FRAC_1_SQRT_2,
+    );
     let ab2 = a * a - b * b;
     for _ in 0..3 {
         let (x, y) = (a * tx, b * ty);
@@ -712,7 +740,10 @@ pub(crate) fn ellipse_signed_distance(a: f64, b: f64, p: Vec2) -> f64 {
         }
         let d = -g / gp;
         let (sd, cd) = if d.abs() < 1e-4 {
-            (d - d * d * d / 6.0, 1.0 - 0.5 * d * d + d * d * d * d / 24.0)
+            (
+                d - d * d * d / 6.0,
+                1.0 - 0.5 * d * d + d * d * d * d / 24.0,
+            )
         } else {
             d.sin_cos()
         };

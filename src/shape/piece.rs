@@ -11,10 +11,20 @@ use kurbo::ParamCurveNearest;
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Piece {
     /// From `a` to `b`; `dir` is the unit direction, `len` the length.
-    Line { a: Vec2, b: Vec2, dir: Vec2, len: f64 },
+    Line {
+        a: Vec2,
+        b: Vec2,
+        dir: Vec2,
+        len: f64,
+    },
     /// Centre `c`, radius `r`, from angle `a0` through the signed `sweep` (> 0 counter-clockwise:
     /// a convex fillet, curvature 1/r; < 0: the fillet of a reflex corner, curvature −1/r).
-    Arc { c: Vec2, r: f64, a0: f64, sweep: f64 },
+    Arc {
+        c: Vec2,
+        r: f64,
+        a0: f64,
+        sweep: f64,
+    },
     /// A smooth parametric piece with its arc-length table.
     Curve(Box<Curve>),
 }
@@ -160,7 +170,9 @@ impl Piece {
                     area,
                     c.x * area + ux,
                     c.y * area + uy,
-                    c.norm_squared() * area + 2.0 * (c.x * ux + c.y * uy) + r * r * r * r * sweep / 4.0,
+                    c.norm_squared() * area
+                        + 2.0 * (c.x * ux + c.y * uy)
+                        + r * r * r * r * sweep / 4.0,
                 ];
                 let t0 = line_moments(*c, p0);
                 let t1 = line_moments(p1, *c);

@@ -100,7 +100,12 @@ pub(crate) fn parse(data: &str) -> Result<Vec<Seg>, ShapeError> {
             PathEl::LineTo(p) => Seg::Line(cur, v(p)),
             PathEl::QuadTo(q, p) => {
                 let (q, p) = (v(q), v(p));
-                Seg::Cubic([cur, cur + (q - cur) * (2.0 / 3.0), p + (q - p) * (2.0 / 3.0), p])
+                Seg::Cubic([
+                    cur,
+                    cur + (q - cur) * (2.0 / 3.0),
+                    p + (q - p) * (2.0 / 3.0),
+                    p,
+                ])
             }
             PathEl::CurveTo(a, b, p) => Seg::Cubic([cur, v(a), v(b), v(p)]),
             PathEl::ClosePath => {
