@@ -130,7 +130,24 @@ pub(crate) struct Curve {
     s: Vec<f64>,
     /// Speed `|p'|` at each boundary.
     v: Vec<f64>,
+    /// `(sin t, cos t)` at each boundary (ellipse only): points inside a panel are then
+    /// evaluated with the angle-addition formulas and short Taylor series of the (small)
+    /// offset, without trigonometric calls.
+    trig: Vec<(f64, f64)>,
 }
+
+/// `(sin u, cos u)` for |u| ≤ 0.02 by Taylor series (remainder below 1e-22).
+#[inline]
+fn small_sin_cos(u: f64) -> (f64, f64) {
+    let u2 = u * u;
+    let s = u * (1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0))));
+    let c = 1.0
+        - u2 / 2.0 * (1.0 - u2 / 12.0 * (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0 * (1.0 - u2 / 90.0))));
+    (s, c)
+}
+
+/// Widest panel (rad) of an ellipse table, so that [`small_sin_cos`] applies.
+const MAX_TRIG_PANEL: f64 = 0.02;
 
 impl Curve {
     /// Builds the table with at least `min_panels` equal panels, split until each is converged.
@@ -138,7 +155,10 @@ impl Curve {
         let (lo, hi) = param.range();
         let len16 = |a: f64, b: f64| GL16.integrate(a, b, |t| param.speed(t));
         // A first estimate of the length for the relative tolerance.
-        let n0 = min_panels.max(1);
+        let n0 = match param {
+            Param::Ellipse { .. } => min_panels.max(((hi - lo) / MAX_TRIG_PANEL).ceil() as usize),
+            Param::Cubic { .. } => min_panels.max(1),
+        };
         let rough: f64 = (0..n0)
             .map(|i| {
                 let a = lo + (hi - lo) * i as f64 / n0 as f64;
@@ -175,7 +195,17 @@ impl Curve {
             }
         }
         let v = t.iter().map(|&x| param.speed(x)).collect();
-        Curve { param, t, s, v }
+        let trig = match param {
+            Param::Ellipse { .. } => t.iter().map(|x| x.sin_cos()).collect(),
+            Param::Cubic { .. } => Vec::new(),
+        };
+        Curve {
+            param,
+            t,
+            s,
+            v,
+            trig,
+        }
     }
 
     /// The piece's length.
@@ -183,9 +213,46 @@ impl Curve {
         *self.s.last().expect("non-empty")
     }
 
-    /// The parameter at arc length `sigma ∈ [0, length]` from the piece's start.
+    /// `|p'(t)|` for `t` in panel `k`.
     #[inline]
-    pub(crate) fn param_at(&self, sigma: f64) -> f64 {
+    fn panel_speed(&self, k: usize, t: f64) -> f64 {
+        match self.param {
+            Param::Ellipse { a, b } => {
+                let (s, c) = self.panel_sin_cos(k, t);
+                (a * a * s * s + b * b * c * c).sqrt()
+            }
+            Param::Cubic { .. } => self.param.speed(t),
+        }
+    }
+
+    /// `(sin t, cos t)` for `t` in panel `k` of an ellipse table.
+    #[inline]
+    fn panel_sin_cos(&self, k: usize, t: f64) -> (f64, f64) {
+        let (sk, ck) = self.trig[k];
+        let (su, cu) = small_sin_cos(t - self.t[k]);
+        (sk * cu + ck * su, ck * cu - sk * su)
+    }
+
+    /// Point, first and second derivative at `t` in panel `k` (see [`Param::eval`]).
+    #[inline]
+    pub(crate) fn eval_in(&self, k: usize, t: f64) -> (Vec2, Vec2, Vec2) {
+        match self.param {
+            Param::Ellipse { a, b } => {
+                let (s, c) = self.panel_sin_cos(k, t);
+                (
+                    Vec2::new(a * c, b * s),
+                    Vec2::new(-a * s, b * c),
+                    Vec2::new(-a * c, -b * s),
+                )
+            }
+            Param::Cubic { .. } => self.param.eval(t),
+        }
+    }
+
+    /// The parameter at arc length `sigma ∈ [0, length]` from the piece's start, and the panel
+    /// it lies in. No allocation.
+    #[inline]
+    pub(crate) fn param_at(&self, sigma: f64) -> (f64, usize) {
         let n = self.s.len();
         // Last boundary with s ≤ sigma, kept below the final boundary.
         let k = (self.s.partition_point(|&x| x <= sigma).max(1) - 1).min(n - 2);
@@ -193,7 +260,7 @@ impl Curve {
         let (s0, s1) = (self.s[k], self.s[k + 1]);
         let ds = s1 - s0;
         if ds <= 0.0 {
-            return t0;
+            return (t0, k);
         }
         let h = t1 - t0;
         let u = ((sigma - s0) / ds).clamp(0.0, 1.0);
@@ -212,8 +279,11 @@ impl Curve {
         t = t.clamp(t0, t1);
         let target = sigma - s0;
         let (mut lo, mut hi) = (t0, t1);
+        // Newton on ∫_{t0}^{t} |p'| = target, safeguarded by bisection. Quadratic convergence:
+        // once a step is below 1e-7 of the panel, the remaining error is below ~1e-14 of it
+        // squared, i.e. at rounding level, so no further quadrature is spent.
         for _ in 0..8 {
-            let f = GL8.integrate(t0, t, |x| self.param.speed(x)) - target;
+            let f = GL8.integrate(t0, t, |x| self.panel_speed(k, x)) - target;
             if f == 0.0 {
                 break;
             }
@@ -222,17 +292,17 @@ impl Curve {
             } else {
                 lo = t;
             }
-            let v = self.param.speed(t);
+            let v = self.panel_speed(k, t);
             let mut next = if v > 0.0 { t - f / v } else { 0.5 * (lo + hi) };
             if !(next >= lo && next <= hi) {
                 next = 0.5 * (lo + hi);
             }
             let step = (next - t).abs();
             t = next;
-            if step <= 1e-9 * h {
+            if step <= 1e-7 * h {
                 break;
             }
         }
-        t
+        (t, k)
     }
 }

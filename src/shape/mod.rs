@@ -187,6 +187,8 @@ enum Form {
         /// Pseudo-normal at the start of each piece (the mean of the outward normals of the
         /// two pieces meeting there, normalised): decides the side of a point nearest to it.
         pseudo: Vec<Vec2>,
+        /// Bounds of each piece (to skip pieces farther than the best distance so far).
+        boxes: Vec<(Vec2, Vec2)>,
     },
 }
 
@@ -381,12 +383,7 @@ impl Outline {
                 let left = Vec2::new(-u.y, u.x);
                 let c = t1 + left * (corner_radius * delta.signum());
                 let e = t1 - c;
-                pieces.push(Piece::Arc {
-                    c,
-                    r: corner_radius,
-                    a0: e.y.atan2(e.x),
-                    sweep: delta,
-                });
+                pieces.push(Piece::arc(c, corner_radius, e.y.atan2(e.x), delta));
             }
         }
         push_line(&mut pieces, w[0] + (w[1] - w[0]).normalize() * d[0], mid);
@@ -429,11 +426,13 @@ impl Outline {
             hi = hi.sup(&h);
         }
         let centroid = Vec2::new(m[1] / m[0], m[2] / m[0]);
+        let boxes = pieces.iter().map(|p| p.bounds()).collect();
         Outline {
             form: Form::Pieces {
                 pieces,
                 starts,
                 pseudo,
+                boxes,
             },
             perimeter,
             corners,
@@ -516,13 +515,14 @@ impl Outline {
                 }
             }
             Form::Ellipse { a, b, curve } => {
-                let t = curve.param_at(s * self.perimeter);
-                let (st, ct) = t.sin_cos();
+                let (t, k) = curve.param_at(s * self.perimeter);
+                let (pt, _, _) = curve.eval_in(k, t);
+                let (ct, st) = (pt.x / a, pt.y / b);
                 let (nx, ny) = (b * ct, a * st);
                 let q = a * a * st * st + b * b * ct * ct;
                 let len = (nx * nx + ny * ny).sqrt();
                 Surface {
-                    point: Vec2::new(a * ct, b * st),
+                    point: pt,
                     normal: angle_of(nx, ny),
                     n: Vec2::new(nx / len, ny / len),
                     curvature: a * b / (q * q.sqrt()),
@@ -580,11 +580,21 @@ impl Outline {
         match &self.form {
             Form::Circle { r } => p.norm() - r,
             Form::Ellipse { a, b, .. } => ellipse_signed_distance(*a, *b, p),
-            Form::Pieces { pieces, pseudo, .. } => {
+            Form::Pieces {
+                pieces,
+                pseudo,
+                boxes,
+                ..
+            } => {
                 let n = pieces.len();
                 let mut best = f64::INFINITY;
                 let mut sign = 1.0;
                 for (k, piece) in pieces.iter().enumerate() {
+                    let (lo, hi) = boxes[k];
+                    let gap = (lo - p).sup(&(p - hi)).sup(&Vec2::zeros());
+                    if gap.norm_squared() >= best * best {
+                        continue;
+                    }
                     let f = piece.nearest(p);
                     if f.dist < best {
                         best = f.dist;
@@ -722,11 +732,11 @@ pub(crate) fn ellipse_signed_distance(a: f64, b: f64, p: Vec2) -> f64 {
         let ey = -ab2 * ty * ty * ty / b;
         let (rx, ry) = (x - ex, y - ey);
         let (qx, qy) = (px - ex, py - ey);
-        let r = rx.hypot(ry);
-        let q = qx.hypot(qy).max(1e-300);
+        let r = (rx * rx + ry * ry).sqrt();
+        let q = (qx * qx + qy * qy).sqrt().max(1e-300);
         tx = ((qx * r / q + ex) / a).clamp(0.0, 1.0);
         ty = ((qy * r / q + ey) / b).clamp(0.0, 1.0);
-        let t = tx.hypot(ty);
+        let t = (tx * tx + ty * ty).sqrt();
         tx /= t;
         ty /= t;
     }
@@ -754,7 +764,8 @@ pub(crate) fn ellipse_signed_distance(a: f64, b: f64, p: Vec2) -> f64 {
         c = c2;
         s = s2;
     }
-    let dist = (px - a * c).hypot(py - b * s);
+    let (dx, dy) = (px - a * c, py - b * s);
+    let dist = (dx * dx + dy * dy).sqrt();
     let inside = (px / a).powi(2) + (py / b).powi(2) < 1.0;
     if inside {
         -dist

@@ -5,7 +5,6 @@
 use super::curve::{Curve, Param};
 use super::quadrature::GL8;
 use crate::geometry::{cross, perp, unit, Vec2};
-use kurbo::ParamCurveNearest;
 
 /// One piece of a boundary.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,11 +18,15 @@ pub(crate) enum Piece {
     },
     /// Centre `c`, radius `r`, from angle `a0` through the signed `sweep` (> 0 counter-clockwise:
     /// a convex fillet, curvature 1/r; < 0: the fillet of a reflex corner, curvature −1/r).
+    /// `e0`, `e1` are the unit directions from the centre to the ends (fillets turn by less
+    /// than π, so these bound the arc).
     Arc {
         c: Vec2,
         r: f64,
         a0: f64,
         sweep: f64,
+        e0: Vec2,
+        e1: Vec2,
     },
     /// A smooth parametric piece with its arc-length table.
     Curve(Box<Curve>),
@@ -69,6 +72,18 @@ pub(crate) fn line_moments(p: Vec2, q: Vec2) -> [f64; 4] {
 }
 
 impl Piece {
+    /// A fillet arc (|sweep| < π).
+    pub(crate) fn arc(c: Vec2, r: f64, a0: f64, sweep: f64) -> Piece {
+        Piece::Arc {
+            c,
+            r,
+            a0,
+            sweep,
+            e0: unit(a0),
+            e1: unit(a0 + sweep),
+        }
+    }
+
     /// A line piece.
     pub(crate) fn line(a: Vec2, b: Vec2) -> Piece {
         let d = b - a;
@@ -94,7 +109,9 @@ impl Piece {
     pub(crate) fn ends(&self) -> (Vec2, Vec2) {
         match self {
             Piece::Line { a, b, .. } => (*a, *b),
-            Piece::Arc { c, r, a0, sweep } => (c + unit(*a0) * *r, c + unit(a0 + sweep) * *r),
+            Piece::Arc {
+                c, r, a0, sweep, ..
+            } => (c + unit(*a0) * *r, c + unit(a0 + sweep) * *r),
             Piece::Curve(c) => match c.param {
                 Param::Cubic { p } => (p[0], p[3]),
                 Param::Ellipse { a, .. } => (Vec2::new(a, 0.0), Vec2::new(a, 0.0)),
@@ -126,7 +143,9 @@ impl Piece {
                 tangent: *dir,
                 curvature: 0.0,
             },
-            Piece::Arc { c, r, a0, sweep } => {
+            Piece::Arc {
+                c, r, a0, sweep, ..
+            } => {
                 let s = sweep.signum();
                 let e = unit(a0 + s * sigma / r);
                 Local {
@@ -136,8 +155,8 @@ impl Piece {
                 }
             }
             Piece::Curve(curve) => {
-                let t = curve.param_at(sigma);
-                let (p, d, dd) = curve.param.eval(t);
+                let (t, k) = curve.param_at(sigma);
+                let (p, d, dd) = curve.eval_in(k, t);
                 let v = d.norm();
                 let tangent = if v > 1e-12 * curve.param.scale() {
                     d / v
@@ -159,7 +178,9 @@ impl Piece {
     pub(crate) fn moments(&self) -> [f64; 4] {
         match self {
             Piece::Line { a, b, .. } => line_moments(*a, *b),
-            Piece::Arc { c, r, a0, sweep } => {
+            Piece::Arc {
+                c, r, a0, sweep, ..
+            } => {
                 let (p0, p1) = self.ends();
                 let a1 = a0 + sweep;
                 let area = 0.5 * r * r * sweep;
@@ -211,7 +232,9 @@ impl Piece {
                 add(*a);
                 add(*b);
             }
-            Piece::Arc { c, r, a0, sweep } => {
+            Piece::Arc {
+                c, r, a0, sweep, ..
+            } => {
                 let (p0, p1) = self.ends();
                 add(p0);
                 add(p1);
@@ -253,20 +276,27 @@ impl Piece {
                     normal: outward(*dir),
                 }
             }
-            Piece::Arc { c, r, a0, sweep } => {
+            Piece::Arc {
+                c,
+                r,
+                sweep,
+                e0,
+                e1,
+                ..
+            } => {
                 let d = p - c;
+                let sg = sweep.signum();
                 let rho = d.norm();
-                let phi = d.y.atan2(d.x);
-                if rho > 0.0 && angle_in_arc(phi, *a0, *sweep) {
+                if rho > 0.0 && cross(*e0, d) * sg >= 0.0 && cross(d, *e1) * sg >= 0.0 {
                     let e = d / rho;
                     Foot {
                         dist: (rho - r).abs(),
                         foot: c + e * *r,
                         end: None,
-                        normal: e * sweep.signum(),
+                        normal: e * sg,
                     }
                 } else {
-                    let (p0, p1) = self.ends();
+                    let (p0, p1) = (c + e0 * *r, c + e1 * *r);
                     let (d0, d1) = ((p - p0).norm(), (p - p1).norm());
                     Foot {
                         dist: d0.min(d1),
@@ -280,24 +310,34 @@ impl Piece {
                 let Param::Cubic { p: cp } = curve.param else {
                     unreachable!("an ellipse is never a piece of a pieced outline")
                 };
-                let kb = kurbo::CubicBez::new(
-                    (cp[0].x, cp[0].y),
-                    (cp[1].x, cp[1].y),
-                    (cp[2].x, cp[2].y),
-                    (cp[3].x, cp[3].y),
-                );
                 let scale = curve.param.scale();
-                let mut t = kb.nearest(kurbo::Point::new(p.x, p.y), 1e-9 * scale).t;
-                // Newton polish of (B(t) − p)·B'(t) = 0 on the exact curve.
-                for _ in 0..3 {
+                // The best of 17 samples, then Newton on (B(t) − p)·B'(t) = 0 (a cubic has at
+                // most three local minima of the distance, well separated by the samples).
+                let mut t = 0.0;
+                let mut best = f64::INFINITY;
+                for i in 0..=16 {
+                    let ti = i as f64 / 16.0;
+                    let u = 1.0 - ti;
+                    let b = cp[0] * (u * u * u)
+                        + cp[1] * (3.0 * u * u * ti)
+                        + cp[2] * (3.0 * u * ti * ti)
+                        + cp[3] * (ti * ti * ti);
+                    let d2 = (b - p).norm_squared();
+                    if d2 < best {
+                        best = d2;
+                        t = ti;
+                    }
+                }
+                for _ in 0..8 {
                     let (b, d, dd) = curve.param.eval(t);
                     let g = (b - p).dot(&d);
                     let gp = d.norm_squared() + (b - p).dot(&dd);
-                    if gp <= 0.0 {
-                        break;
-                    }
-                    let next = (t - g / gp).clamp(0.0, 1.0);
-                    let done = (next - t).abs() < 1e-15;
+                    let next = if gp > 0.0 {
+                        (t - g / gp).clamp(0.0, 1.0)
+                    } else {
+                        t
+                    };
+                    let done = (next - t).abs() < 1e-14;
                     t = next;
                     if done {
                         break;

@@ -1,0 +1,126 @@
+//! A micro figure (not a timed test: `#[ignore]`d, run by hand with
+//! `cargo test --profile quick --test shape_timing -- --ignored --nocapture`): the cost per
+//! call of `Outline::at`, `Ik::solve`, `collision::check` and `signed_distance`.
+
+use graspopt::collision::{check, FingerBody};
+use graspopt::finger::{Chain, JointType};
+use graspopt::geometry::{Pose, Vec2};
+use graspopt::ik::{Branch, Ik, IkOutcome};
+use graspopt::shape::{Location, Outline, ShapeSpec};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// This thread's CPU time in ns (Linux `schedstat`; the machine is shared, so wall time would
+/// count other processes' slices), or wall time where that is unavailable.
+fn cpu_ns(start: Instant) -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .unwrap_or_else(|| start.elapsed().as_nanos() as f64)
+}
+
+fn per_call(n: usize, mut f: impl FnMut(usize)) -> f64 {
+    for i in 0..n / 10 {
+        f(i);
+    }
+    let origin = Instant::now();
+    let t0 = cpu_ns(origin);
+    for i in 0..n {
+        f(i);
+    }
+    (cpu_ns(origin) - t0) / n as f64
+}
+
+#[test]
+#[ignore]
+fn micro_figures() {
+    let shapes = [
+        (
+            "ellipse",
+            ShapeSpec::Ellipse {
+                semi_axes: [0.02, 0.01 * 2f64.sqrt()],
+            },
+        ),
+        ("circle", ShapeSpec::Circle { radius: 0.02 }),
+        (
+            "rounded rectangle",
+            ShapeSpec::Rectangle {
+                size: [0.05, 0.03],
+                corner_radius: 0.005,
+            },
+        ),
+        (
+            "svg cubics",
+            ShapeSpec::Path {
+                svg: "M 0 0 C 0.03 -0.02 0.06 0.01 0.05 0.03 C 0.04 0.05 0.01 0.04 0 0 Z".into(),
+            },
+        ),
+    ];
+    let chain = Chain::shorthand([0.03, 0.03], [0.0, 0.0], [JointType::Revolute; 2]);
+    let ik = Ik::new(&chain);
+    let r_f = 0.005;
+    for (name, spec) in &shapes {
+        let o = Outline::new(spec).unwrap();
+        let (lo, hi) = o.bounds();
+        let centre = 0.5 * (lo + hi);
+        let n = 400_000;
+        let at = per_call(n, |i| {
+            black_box(o.at(black_box(i as f64 * 0.618_033_988_7)));
+        });
+        let sd = per_call(n / 4, |i| {
+            let s = i as f64 * 0.618_033_988_7;
+            let p = centre + Vec2::new(0.04 * (s * 6.0).cos(), 0.04 * (s * 6.0).sin());
+            black_box(o.signed_distance(black_box(p)));
+        });
+        // Three fingers with fixed bases around the object at 120°, contacts near each base.
+        let bases: Vec<Pose> = (0..3)
+            .map(|k| {
+                let ang = k as f64 * 2.0944 + 0.3;
+                let p = centre + Vec2::new(ang.cos(), ang.sin()) * 0.06;
+                Pose::at(p, ang + std::f64::consts::PI)
+            })
+            .collect();
+        let mut ok = 0usize;
+        let all = per_call(n / 4, |i| {
+            let mut bodies = [FingerBody {
+                points: [Vec2::zeros(); 3],
+                tip: Vec2::zeros(),
+                tip_radius: r_f,
+            }; 3];
+            for (k, base) in bases.iter().enumerate() {
+                let s = (k as f64 / 3.0 + 0.05) + 0.02 * ((i % 97) as f64 / 97.0);
+                let Location::Smooth(c) = o.at(s) else {
+                    continue;
+                };
+                let target = c.point + c.n * r_f;
+                if let IkOutcome::Solved(q) = ik.solve(base, target, Branch::High) {
+                    let kin = chain.forward(base, q);
+                    bodies[k] = FingerBody::new(base, &kin, q, r_f);
+                }
+            }
+            if check(&o, &Pose::IDENTITY, &bodies).is_none() {
+                ok += 1;
+            }
+        });
+        let coll = per_call(n / 4, |_| {
+            black_box(check(
+                &o,
+                &Pose::IDENTITY,
+                black_box(
+                    &[FingerBody {
+                        points: [bases[0].p, bases[0].p, bases[0].p + Vec2::new(0.0, 0.01)],
+                        tip: centre + Vec2::new(0.03, 0.0),
+                        tip_radius: r_f,
+                    }; 3],
+                ),
+            ));
+        });
+        let ikt = per_call(n, |i| {
+            let t = Vec2::new(0.02 + 1e-8 * (i % 100) as f64, 0.03);
+            black_box(ik.solve(&Pose::IDENTITY, black_box(t), Branch::High));
+        });
+        println!(
+            "{name:>18}: at {at:6.1} ns, signed_distance {sd:7.1} ns, ik {ikt:5.1} ns, check(3 fingers) {coll:7.1} ns, at+ik+check for 3 fingers {all:7.1} ns ({ok} clear)"
+        );
+    }
+}
