@@ -12,7 +12,8 @@
 //! overlap is `r_f − dist(centre, object)`: the contact itself is a local distance minimum of
 //! exactly `r_f` (the tip touches there with κo + κf > 0), so the overlap is positive only where
 //! another part of the object comes closer, which is what "away from its own contact" asks; the
-//! contact therefore needs no special treatment.
+//! contact therefore needs no special treatment. Given the contact, a convex object skips the
+//! query (the distance is then exactly `r_f`).
 //!
 //! **Cost.** No allocation. A circle's segment depth is closed-form; an ellipse's is zero unless
 //! the segment meets the interior (a quadratic in the scaled frame), then a golden-section
@@ -21,7 +22,7 @@
 //! stops as soon as no sub-interval can exceed the threshold.
 //!
 //! **What the next layer calls.** Per finger per point: [`FingerBody::new`]`(&base, &kin, q,
-//! r_f)`; then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>` (the first
+//! r_f, Some((contact_point_b, outward_normal_b)))`; then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>` (the first
 //! collision, fingers in order, segments before the tip, tip pairs last).
 
 use crate::finger::{JointType, Kinematics};
@@ -41,12 +42,21 @@ pub struct FingerBody {
     pub tip: Vec2,
     /// Fingertip radius r_f (m).
     pub tip_radius: f64,
+    /// The contact point and the object's outward unit normal there (Σb). On a convex object a
+    /// tip centred at `contact + r_f · normal` cannot overlap it, which saves the distance query.
+    pub contact: Option<(Vec2, Vec2)>,
 }
 
 impl FingerBody {
     /// The geometry of a chain at joint values `q` (those `kin` was computed with), with its base
-    /// at `base`.
-    pub fn new(base: &Pose, kin: &Kinematics, q: [f64; 2], tip_radius: f64) -> FingerBody {
+    /// at `base`, touching the object at `contact` (point and outward unit normal, Σb) if known.
+    pub fn new(
+        base: &Pose,
+        kin: &Kinematics,
+        q: [f64; 2],
+        tip_radius: f64,
+        contact: Option<(Vec2, Vec2)>,
+    ) -> FingerBody {
         let point = |j: usize| match kin.kinds[j] {
             JointType::Revolute => kin.frames[j].p,
             JointType::Prismatic => kin.frames[j].p + kin.frames[j].x_axis() * q[j],
@@ -55,6 +65,7 @@ impl FingerBody {
             points: [base.p, point(0), point(1)],
             tip: kin.p_kf,
             tip_radius,
+            contact,
         }
     }
 }
@@ -98,7 +109,14 @@ pub fn check(outline: &Outline, object: &Pose, fingers: &[FingerBody]) -> Option
                 });
             }
         }
-        let overlap = tip_overlap(outline, p[3], f.tip_radius);
+        let touching_convex = outline.is_convex()
+            && f.contact
+                .is_some_and(|(c, n)| (c + n * f.tip_radius - f.tip).norm() <= 1e-9 * f.tip_radius);
+        let overlap = if touching_convex {
+            0.0
+        } else {
+            tip_overlap(outline, p[3], f.tip_radius)
+        };
         if overlap > TOLERANCE {
             return Some(Collision::Tip { finger: i, overlap });
         }

@@ -27,9 +27,27 @@
 //! prismatic axes) is `Singular`.
 
 use crate::finger::{Chain, JointType};
-use crate::geometry::{cross, wrap_angle, Pose, Vec2};
+use crate::geometry::{cross, wrap_angle as wrap_slow, Pose, Vec2};
 use std::f64::consts::{PI, TAU};
 use thiserror::Error;
+
+/// Wraps into (−π, π] like `geometry::wrap_angle`, without its `fmod` for the values within
+/// one turn of the range that occur here.
+#[inline]
+fn wrap_angle(a: f64) -> f64 {
+    let w = if a > PI {
+        a - TAU
+    } else if a <= -PI {
+        a + TAU
+    } else {
+        return a;
+    };
+    if w > -PI && w <= PI {
+        w
+    } else {
+        wrap_slow(a)
+    }
+}
 
 /// Which of the two solutions to take.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -79,8 +97,6 @@ pub struct Ik {
     /// Joint 2's offset position and angle (in joint 1's moved frame).
     o2: Vec2,
     phi2: f64,
-    /// The tip in joint 2's moved frame.
-    tip: Vec2,
     /// `a = o2 + Rot(φ2) tip` and `d = Rot(φ2) e_x` (joint 2 prismatic: `v = a + q2 d`).
     a: Vec2,
     d: Vec2,
@@ -107,7 +123,6 @@ impl Ik {
             o1_inv: j1.offset.inverse(),
             o2,
             phi2,
-            tip: chain.tip,
             a,
             d,
             r_o: o2.norm(),
@@ -123,29 +138,26 @@ impl Ik {
         self.kinds
     }
 
-    /// `v(q2)`: the tip in joint 1's moved frame.
-    #[inline]
-    fn v(&self, q2: f64) -> Vec2 {
-        match self.kinds[1] {
-            JointType::Revolute => {
-                let (s, c) = (self.phi2 + q2).sin_cos();
-                self.o2
-                    + Vec2::new(
-                        c * self.tip.x - s * self.tip.y,
-                        s * self.tip.x + c * self.tip.y,
-                    )
-            }
-            JointType::Prismatic => self.a + self.d * q2,
-        }
-    }
-
     /// Joint values that put the fingertip-circle centre at `target` (Σb) with the finger base
     /// at `base` (Σb), on `branch`. No allocation.
     pub fn solve(&self, base: &Pose, target: Vec2, branch: Branch) -> IkOutcome {
         let w = self.o1_inv.apply(base.inverse().apply(target));
         let tol = self.tol;
-        // Up to two candidate q2 values; q1 follows from each.
-        let (q2s, n): ([f64; 2], usize) = match self.kinds {
+        // Up to two candidates (q2, v(q2)), v the tip in joint 1's moved frame; q1 follows.
+        // Written without trigonometric calls beyond one inverse function per case.
+        let wrap2 = |q: f64| match self.kinds[1] {
+            JointType::Revolute => wrap_angle(q),
+            JointType::Prismatic => q,
+        };
+        let choose = |x: (f64, Vec2), y: (f64, Vec2)| {
+            let (qx, qy) = (wrap2(x.0), wrap2(y.0));
+            let high = qx >= qy;
+            match (branch, high) {
+                (Branch::High, true) | (Branch::Low, false) => (qx, x.1),
+                _ => (qy, y.1),
+            }
+        };
+        let (q2, v) = match self.kinds {
             [JointType::Revolute, JointType::Revolute] => {
                 let (ro, rt) = (self.r_o, self.r_t);
                 let rw = w.norm();
@@ -163,13 +175,15 @@ impl Ik {
                 if rw <= tol {
                     return IkOutcome::Singular; // target on joint 1's axis, reached for every q1
                 }
+                // cos(ψ + ang_t − ang_o) = c with ψ = φ2 + q2; then Rot(ψ) tip = rt·Rot(±g) ô.
                 let c = ((rw * rw - ro * ro - rt * rt) / (2.0 * ro * rt)).clamp(-1.0, 1.0);
                 let g = c.acos();
-                let base_psi = self.ang_o - self.ang_t;
-                (
-                    [base_psi + g - self.phi2, base_psi - g - self.phi2],
-                    if g == 0.0 || g == PI { 1 } else { 2 },
-                )
+                let sg = (1.0 - c * c).max(0.0).sqrt();
+                let u = self.o2 / ro;
+                let base_q = self.ang_o - self.ang_t - self.phi2;
+                let plus = self.o2 + (u * c + Vec2::new(-u.y, u.x) * sg) * rt;
+                let minus = self.o2 + (u * c - Vec2::new(-u.y, u.x) * sg) * rt;
+                choose((base_q + g, plus), (base_q - g, minus))
             }
             [JointType::Revolute, JointType::Prismatic] => {
                 let h = cross(self.a, self.d);
@@ -182,7 +196,8 @@ impl Ik {
                     return IkOutcome::Singular; // the line passes through joint 1's axis
                 }
                 let root = (rw * rw - h * h).max(0.0).sqrt();
-                ([foot + root, foot - root], if root == 0.0 { 1 } else { 2 })
+                let (x, y) = (foot + root, foot - root);
+                choose((x, self.a + self.d * x), (y, self.a + self.d * y))
             }
             [JointType::Prismatic, JointType::Revolute] => {
                 let rt = self.r_t;
@@ -197,13 +212,14 @@ impl Ik {
                 if dy.abs() > rt + tol {
                     return IkOutcome::Unreachable;
                 }
-                let beta = (dy / rt).clamp(-1.0, 1.0).asin();
-                (
-                    [
-                        beta - self.ang_t - self.phi2,
-                        PI - beta - self.ang_t - self.phi2,
-                    ],
-                    if beta.abs() == PI / 2.0 { 1 } else { 2 },
+                // ψ + ang_t = β or π − β with sin β = dy / rt.
+                let sn = (dy / rt).clamp(-1.0, 1.0);
+                let beta = sn.asin();
+                let cs = (1.0 - sn * sn).max(0.0).sqrt();
+                let base_q = -self.ang_t - self.phi2;
+                choose(
+                    (beta + base_q, self.o2 + Vec2::new(cs, sn) * rt),
+                    (PI - beta + base_q, self.o2 + Vec2::new(-cs, sn) * rt),
                 )
             }
             [JointType::Prismatic, JointType::Prismatic] => {
@@ -214,31 +230,15 @@ impl Ik {
                         IkOutcome::Unreachable
                     };
                 }
-                ([(w.y - self.a.y) / self.d.y, 0.0], 1)
+                let q2 = (w.y - self.a.y) / self.d.y;
+                (q2, self.a + self.d * q2)
             }
         };
-        let wrap2 = |q: f64| match self.kinds[1] {
-            JointType::Revolute => wrap_angle(q),
-            JointType::Prismatic => q,
-        };
-        let pick = if n == 1 {
-            wrap2(q2s[0])
-        } else {
-            let (x, y) = (wrap2(q2s[0]), wrap2(q2s[1]));
-            match branch {
-                Branch::High => x.max(y),
-                Branch::Low => x.min(y),
-            }
-        };
+        let pick = q2;
         let q1 = match self.kinds[0] {
-            JointType::Revolute => {
-                let v = self.v(pick);
-                wrap_angle(w.y.atan2(w.x) - v.y.atan2(v.x))
-            }
-            JointType::Prismatic => {
-                let v = self.v(pick);
-                w.x - v.x
-            }
+            // The angle from v to w.
+            JointType::Revolute => wrap_angle(cross(v, w).atan2(v.dot(&w))),
+            JointType::Prismatic => w.x - v.x,
         };
         IkOutcome::Solved([q1, pick])
     }

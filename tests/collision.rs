@@ -51,6 +51,7 @@ fn body(base: [f64; 2], j: [f64; 2], tip: [f64; 2], r: f64) -> FingerBody {
         ],
         tip: Vec2::new(tip[0], tip[1]),
         tip_radius: r,
+        contact: None,
     }
 }
 
@@ -74,6 +75,7 @@ fn circle_link_depth_closed_form_and_object_pose() {
         points: [a, a, b],
         tip,
         tip_radius: 0.005,
+        contact: None,
     };
     match check(&o, &pose, &[f]) {
         Some(Collision::Link {
@@ -165,6 +167,16 @@ fn tip_overlap_away_from_its_contact() {
         Some(Collision::Tip { finger: 0, overlap }) => assert!((overlap - 0.003).abs() < 1e-15),
         other => panic!("{other:?}"),
     }
+    // The contact hint does not hide it: the L-shape is not convex.
+    let hinted = FingerBody {
+        contact: Some((Vec2::new(0.025, 0.02), Vec2::new(0.0, 1.0))),
+        ..f
+    };
+    assert!(!l.is_convex());
+    assert!(matches!(
+        check(&l, &Pose::IDENTITY, &[hinted]),
+        Some(Collision::Tip { .. })
+    ));
     // A smaller tip at the same contact clears the other edge.
     let small = body([0.06, 0.06], [0.04, 0.05], [0.025, 0.024], 0.004);
     assert_eq!(check(&l, &Pose::IDENTITY, &[small]), None);
@@ -176,6 +188,25 @@ fn tip_overlap_away_from_its_contact() {
     };
     let centre = ct.point + ct.n * 0.02;
     assert!(tip_overlap(&e, centre, 0.02).abs() < 1e-12);
+    // With the contact given, a convex object skips the query; a tip centre that is not at
+    // contact + r_f·n is still measured.
+    assert!(e.is_convex());
+    let ok = body([0.0, 0.05], [0.01, 0.04], [centre.x, centre.y], 0.02);
+    let ok = FingerBody {
+        contact: Some((ct.point, ct.n)),
+        ..ok
+    };
+    assert_eq!(check(&e, &Pose::IDENTITY, &[ok]), None);
+    let inside = FingerBody {
+        tip: Vec2::zeros(),
+        tip_radius: 0.005,
+        points: [Vec2::new(0.0, 0.05); 3],
+        ..ok
+    };
+    match check(&e, &Pose::IDENTITY, &[inside]) {
+        Some(Collision::Link { segment: 2, .. }) => {}
+        other => panic!("{other:?}"),
+    }
     // A tip centre inside the object overlaps by its radius.
     assert_eq!(tip_overlap(&e, Vec2::zeros(), 0.005), 0.005);
 }
@@ -223,7 +254,7 @@ fn finger_body_points_of_prismatic_joints_move() {
     );
     let base = Pose::new(0.1, 0.0, 0.0);
     let kin = chain.forward(&base, chain.q());
-    let f = FingerBody::new(&base, &kin, chain.q(), 0.004);
+    let f = FingerBody::new(&base, &kin, chain.q(), 0.004, None);
     assert_eq!(f.points[0], Vec2::new(0.1, 0.0));
     assert!((f.points[1] - Vec2::new(0.13, 0.0)).norm() < 1e-16); // joint 1 after it moves
     assert!((f.points[2] - Vec2::new(0.14, 0.0)).norm() < 1e-16);
@@ -235,7 +266,7 @@ fn finger_body_points_of_prismatic_joints_move() {
         [JointType::Revolute, JointType::Prismatic],
     );
     let kin = rp.forward(&Pose::IDENTITY, rp.q());
-    let f = FingerBody::new(&Pose::IDENTITY, &kin, rp.q(), 0.004);
+    let f = FingerBody::new(&Pose::IDENTITY, &kin, rp.q(), 0.004, None);
     assert!((f.points[2] - Vec2::new(0.04, 0.0)).norm() < 1e-16);
     assert!((f.tip - Vec2::new(0.06, 0.0)).norm() < 1e-16);
 }

@@ -63,14 +63,20 @@ fn micro_figures() {
         let o = Outline::new(spec).unwrap();
         let (lo, hi) = o.bounds();
         let centre = 0.5 * (lo + hi);
-        let n = 400_000;
+        let n = 4_000_000;
         let at = per_call(n, |i| {
             black_box(o.at(black_box(i as f64 * 0.618_033_988_7)));
         });
+        let probes: Vec<Vec2> = (0..1024)
+            .map(|i| {
+                let s = i as f64 * 0.618_033_988_7;
+                centre
+                    + Vec2::new(0.04 * (s * 6.0).cos(), 0.04 * (s * 6.0).sin()) * (i % 7) as f64
+                        / 5.0
+            })
+            .collect();
         let sd = per_call(n / 4, |i| {
-            let s = i as f64 * 0.618_033_988_7;
-            let p = centre + Vec2::new(0.04 * (s * 6.0).cos(), 0.04 * (s * 6.0).sin());
-            black_box(o.signed_distance(black_box(p)));
+            black_box(o.signed_distance(black_box(probes[i & 1023])));
         });
         // Three fingers with fixed bases around the object at 120°, contacts near each base.
         let bases: Vec<Pose> = (0..3)
@@ -86,6 +92,7 @@ fn micro_figures() {
                 points: [Vec2::zeros(); 3],
                 tip: Vec2::zeros(),
                 tip_radius: r_f,
+                contact: None,
             }; 3];
             for (k, base) in bases.iter().enumerate() {
                 let s = (k as f64 / 3.0 + 0.05) + 0.02 * ((i % 97) as f64 / 97.0);
@@ -95,7 +102,7 @@ fn micro_figures() {
                 let target = c.point + c.n * r_f;
                 if let IkOutcome::Solved(q) = ik.solve(base, target, Branch::High) {
                     let kin = chain.forward(base, q);
-                    bodies[k] = FingerBody::new(base, &kin, q, r_f);
+                    bodies[k] = FingerBody::new(base, &kin, q, r_f, Some((c.point, c.n)));
                 }
             }
             if check(&o, &Pose::IDENTITY, &bodies).is_none() {
@@ -111,13 +118,16 @@ fn micro_figures() {
                         points: [bases[0].p, bases[0].p, bases[0].p + Vec2::new(0.0, 0.01)],
                         tip: centre + Vec2::new(0.03, 0.0),
                         tip_radius: r_f,
+                        contact: None,
                     }; 3],
                 ),
             ));
         });
+        let targets: Vec<Vec2> = (0..1024)
+            .map(|i| Vec2::new(0.02 + 1e-5 * i as f64, 0.03))
+            .collect();
         let ikt = per_call(n, |i| {
-            let t = Vec2::new(0.02 + 1e-8 * (i % 100) as f64, 0.03);
-            black_box(ik.solve(&Pose::IDENTITY, black_box(t), Branch::High));
+            black_box(ik.solve(&Pose::IDENTITY, black_box(targets[i & 1023]), Branch::High));
         });
         println!(
             "{name:>18}: at {at:6.1} ns, signed_distance {sd:7.1} ns, ik {ikt:5.1} ns, check(3 fingers) {coll:7.1} ns, at+ik+check for 3 fingers {all:7.1} ns ({ok} clear)"

@@ -2,13 +2,13 @@
 //! tables: `s(t) = ∫ |p'(τ)| dτ` by Gauss–Legendre quadrature on adaptively chosen panels, and
 //! its inverse `t(s)` by Newton's method started from a cubic Hermite guess.
 //!
-//! Accuracy: a panel is accepted when its 8-point and 16-point lengths agree to 4e-16 of the
+//! Accuracy: a panel is accepted when its 6-point and 16-point lengths agree to 4e-16 of the
 //! piece's length (the integrand is analytic, so the 16-point value is far more accurate still);
-//! Newton then solves `s(t) = σ` with the 8-point rule on the partial panel, which is as accurate
+//! Newton then solves `s(t) = σ` with the 6-point rule on the partial panel, which is as accurate
 //! there. Lengths in m,
 //! the parameter `t` dimensionless (the ellipse's eccentric anomaly in rad).
 
-use super::quadrature::{GL16, GL8};
+use super::quadrature::{GL16, GL6};
 use crate::geometry::{cross, Vec2};
 
 /// The geometry of a smooth piece.
@@ -134,6 +134,24 @@ pub(crate) struct Curve {
     /// evaluated with the angle-addition formulas and short Taylor series of the (small)
     /// offset, without trigonometric calls.
     trig: Vec<(f64, f64)>,
+    /// Per panel, Chebyshev coefficients of `t` as a function of `x = 2u − 1`,
+    /// `u = (s − s_k)/(s_{k+1} − s_k)`, where verified (see [`Curve::fit`]).
+    cheb: Vec<Option<[f64; CHEB]>>,
+}
+
+/// Number of Chebyshev coefficients per panel.
+const CHEB: usize = 10;
+
+/// `Σ c_m T_m(x)` by Clenshaw's recurrence.
+#[inline]
+fn clenshaw(c: &[f64; CHEB], x: f64) -> f64 {
+    let (mut b1, mut b2) = (0.0, 0.0);
+    for &cm in c.iter().skip(1).rev() {
+        let b = 2.0 * x * b1 - b2 + cm;
+        b2 = b1;
+        b1 = b;
+    }
+    x * b1 - b2 + c[0]
 }
 
 /// `(sin u, cos u)` for |u| ≤ 0.02 by Taylor series (remainder below 1e-22).
@@ -166,10 +184,10 @@ impl Curve {
                 len16(a, b)
             })
             .sum();
-        // A panel is accepted when the 8-point rule (used by the inversion) agrees with the
+        // A panel is accepted when the 6-point rule (used by the inversion) agrees with the
         // 16-point rule on it, so every partial panel is integrated to rounding accuracy too.
         let tol = 4e-16 * rough;
-        let len8 = |a: f64, b: f64| GL8.integrate(a, b, |t| param.speed(t));
+        let len6 = |a: f64, b: f64| GL6.integrate(a, b, |t| param.speed(t));
         let mut t = vec![lo];
         let mut s = vec![0.0];
         for i in 0..n0 {
@@ -183,7 +201,7 @@ impl Curve {
             let mut stack = vec![(a, b, 0u32)];
             while let Some((pa, pb, depth)) = stack.pop() {
                 let fine = len16(pa, pb);
-                if (len8(pa, pb) - fine).abs() <= tol || depth >= 40 {
+                if (len6(pa, pb) - fine).abs() <= tol || depth >= 40 {
                     let base = *s.last().expect("non-empty");
                     t.push(pb);
                     s.push(base + fine);
@@ -199,13 +217,16 @@ impl Curve {
             Param::Ellipse { .. } => t.iter().map(|x| x.sin_cos()).collect(),
             Param::Cubic { .. } => Vec::new(),
         };
-        Curve {
+        let mut curve = Curve {
             param,
             t,
             s,
             v,
             trig,
-        }
+            cheb: Vec::new(),
+        };
+        curve.fit();
+        curve
     }
 
     /// The piece's length.
@@ -249,18 +270,38 @@ impl Curve {
         }
     }
 
+    /// The panel containing arc length `sigma`: the last boundary with `s ≤ sigma`, kept below
+    /// the final boundary.
+    #[inline]
+    fn panel(&self, sigma: f64) -> usize {
+        let n = self.s.len();
+        (self.s.partition_point(|&x| x <= sigma).max(1) - 1).min(n - 2)
+    }
+
     /// The parameter at arc length `sigma ∈ [0, length]` from the piece's start, and the panel
-    /// it lies in. No allocation.
+    /// it lies in: the panel's Chebyshev interpolant of `t(s)` where it was verified against
+    /// Newton's method, Newton itself elsewhere. No allocation.
     #[inline]
     pub(crate) fn param_at(&self, sigma: f64) -> (f64, usize) {
-        let n = self.s.len();
-        // Last boundary with s ≤ sigma, kept below the final boundary.
-        let k = (self.s.partition_point(|&x| x <= sigma).max(1) - 1).min(n - 2);
+        let k = self.panel(sigma);
+        if let Some(c) = self.cheb.get(k).and_then(|c| c.as_ref()) {
+            let ds = self.s[k + 1] - self.s[k];
+            let u = ((sigma - self.s[k]) / ds).clamp(0.0, 1.0);
+            return (
+                clenshaw(c, 2.0 * u - 1.0).clamp(self.t[k], self.t[k + 1]),
+                k,
+            );
+        }
+        (self.newton_in(k, sigma), k)
+    }
+
+    /// Newton's method for `s(t) = sigma` in panel `k` (started from a cubic Hermite guess).
+    fn newton_in(&self, k: usize, sigma: f64) -> f64 {
         let (t0, t1) = (self.t[k], self.t[k + 1]);
         let (s0, s1) = (self.s[k], self.s[k + 1]);
         let ds = s1 - s0;
         if ds <= 0.0 {
-            return (t0, k);
+            return t0;
         }
         let h = t1 - t0;
         let u = ((sigma - s0) / ds).clamp(0.0, 1.0);
@@ -283,7 +324,7 @@ impl Curve {
         // once a step is below 1e-7 of the panel, the remaining error is below ~1e-14 of it
         // squared, i.e. at rounding level, so no further quadrature is spent.
         for _ in 0..8 {
-            let f = GL8.integrate(t0, t, |x| self.panel_speed(k, x)) - target;
+            let f = GL6.integrate(t0, t, |x| self.panel_speed(k, x)) - target;
             if f == 0.0 {
                 break;
             }
@@ -303,6 +344,103 @@ impl Curve {
                 break;
             }
         }
-        (t, k)
+        t
+    }
+
+    /// Fits each panel's `t(s)` by a Chebyshev interpolant through Newton solutions and keeps
+    /// it where it agrees with Newton to 1e-14 of the piece's length (in position) at 17 test
+    /// points.
+    fn fit(&mut self) {
+        let len = self.length();
+        let n = self.s.len() - 1;
+        let mut cheb = Vec::with_capacity(n);
+        for k in 0..n {
+            let (s0, s1) = (self.s[k], self.s[k + 1]);
+            let ds = s1 - s0;
+            if ds <= 0.0 {
+                cheb.push(None);
+                continue;
+            }
+            let mut vals = [0.0; CHEB];
+            for (j, v) in vals.iter_mut().enumerate() {
+                let x = -(std::f64::consts::PI * (j as f64 + 0.5) / CHEB as f64).cos();
+                *v = self.newton_in(k, s0 + ds * 0.5 * (x + 1.0));
+            }
+            let mut c = [0.0; CHEB];
+            for (m, cm) in c.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for (j, v) in vals.iter().enumerate() {
+                    let ang = std::f64::consts::PI * m as f64 * (j as f64 + 0.5) / CHEB as f64;
+                    // Nodes were taken at −cos(...), i.e. x_j = cos(π − …): T_m(x_j) = (−1)^m cos.
+                    let sign = if m % 2 == 0 { 1.0 } else { -1.0 };
+                    sum += v * sign * ang.cos();
+                }
+                *cm = sum * 2.0 / CHEB as f64;
+            }
+            c[0] *= 0.5;
+            let vmax = self.v[k]
+                .max(self.v[k + 1])
+                .max(self.param.speed(0.5 * (self.t[k] + self.t[k + 1])));
+            let ok = (0..=16).all(|i| {
+                let u = i as f64 / 16.0;
+                let exact = self.newton_in(k, s0 + ds * u);
+                (clenshaw(&c, 2.0 * u - 1.0) - exact).abs() * vmax <= 1e-14 * len
+            });
+            cheb.push(ok.then_some(c));
+        }
+        self.cheb = cheb;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolants_agree_with_newton_and_cover_ellipse_panels() {
+        for param in [
+            Param::Ellipse {
+                a: 0.02,
+                b: 0.01 * 2f64.sqrt(),
+            },
+            Param::Ellipse { a: 1.0, b: 0.05 },
+            Param::Cubic {
+                p: [
+                    Vec2::new(0.0, 0.0),
+                    Vec2::new(0.03, -0.02),
+                    Vec2::new(0.06, 0.01),
+                    Vec2::new(0.05, 0.03),
+                ],
+            },
+        ] {
+            let c = Curve::new(param, 64);
+            let verified = c.cheb.iter().filter(|x| x.is_some()).count();
+            // Panels where the interpolant is not verified fall back to Newton (the slender
+            // ellipse's ends); elsewhere the fast path covers every panel.
+            let slender = matches!(param, Param::Ellipse { a, b } if b < 0.1 * a);
+            if slender {
+                assert!(verified * 10 >= c.cheb.len() * 9 && verified < c.cheb.len());
+            } else {
+                assert_eq!(
+                    verified,
+                    c.cheb.len(),
+                    "{param:?}: {verified} of {}",
+                    c.cheb.len()
+                );
+            }
+            let len = c.length();
+            for i in 0..=1000 {
+                let sigma = len * (i as f64 + 0.123) / 1000.5;
+                let (t, k) = c.param_at(sigma);
+                let newton = c.newton_in(k, sigma);
+                assert!((t - newton).abs() * c.param.scale() <= 1e-13 * len);
+                // And the arc length to t is sigma (16-point rule from the panel start).
+                let back = c.s[k] + GL16.integrate(c.t[k], t, |x| c.param.speed(x));
+                assert!(
+                    (back - sigma).abs() <= 1e-14 * len,
+                    "{param:?}: {back} vs {sigma}"
+                );
+            }
+        }
     }
 }

@@ -42,7 +42,7 @@ mod piece;
 mod quadrature;
 mod svg;
 
-use crate::geometry::{cross, wrap_angle, Vec2};
+use crate::geometry::{cross, Vec2};
 use curve::{Curve, Param};
 use piece::{outward, Piece};
 use std::f64::consts::{PI, TAU};
@@ -202,6 +202,7 @@ pub struct Outline {
     mass: MassProperties,
     lo: Vec2,
     hi: Vec2,
+    convex: bool,
 }
 
 /// Tangent turn (rad) above which a junction is a sharp corner.
@@ -234,6 +235,7 @@ impl Outline {
                     },
                     lo: Vec2::new(-r, -r),
                     hi: Vec2::new(r, r),
+                    convex: true,
                 })
             }
             ShapeSpec::Ellipse { semi_axes } => {
@@ -259,6 +261,7 @@ impl Outline {
                     },
                     lo: Vec2::new(-a, -b),
                     hi: Vec2::new(a, b),
+                    convex: true,
                 })
             }
             ShapeSpec::Rectangle {
@@ -279,7 +282,7 @@ impl Outline {
                 let mut segs = svg::parse(svg)?;
                 let area: f64 = segs.iter().map(|s| seg_piece(s).moments()[0]).sum();
                 let scale = segs.iter().map(|s| seg_piece(s).len()).fold(0.0, f64::max);
-                if !(area.abs() > 1e-12 * scale * scale) {
+                if area.is_nan() || area.abs() <= 1e-12 * scale * scale {
                     return Err(ShapeError::ZeroArea { area });
                 }
                 if area < 0.0 {
@@ -427,6 +430,16 @@ impl Outline {
         }
         let centroid = Vec2::new(m[1] / m[0], m[2] / m[0]);
         let boxes = pieces.iter().map(|p| p.bounds()).collect();
+        // Convex: no curves, no reflex fillet, every junction turning left (or straight).
+        let convex = pieces.iter().all(|p| match p {
+            Piece::Line { .. } => true,
+            Piece::Arc { sweep, .. } => *sweep > 0.0,
+            Piece::Curve(_) => false,
+        }) && (0..n).all(|k| {
+            let (_, t_prev) = pieces[(k + n - 1) % n].end_tangents();
+            let (t_in, _) = pieces[k].end_tangents();
+            cross(t_prev, t_in) >= -1e-15
+        });
         Outline {
             form: Form::Pieces {
                 pieces,
@@ -443,6 +456,7 @@ impl Outline {
             },
             lo,
             hi,
+            convex,
         }
     }
 
@@ -480,6 +494,12 @@ impl Outline {
         !matches!(self.form, Form::Pieces { .. })
     }
 
+    /// Whether the shape is known to be convex: circles, ellipses, and outlines of lines and
+    /// fillets that only turn left (a path with curves counts as not known to be).
+    pub fn is_convex(&self) -> bool {
+        self.convex
+    }
+
     /// The radius, for a circle.
     pub fn circle_radius(&self) -> Option<f64> {
         match self.form {
@@ -499,17 +519,22 @@ impl Outline {
     /// The boundary at arc-length fraction `s` (wrapped into [0, 1)). No allocation.
     #[inline]
     pub fn at(&self, s: f64) -> Location {
-        let mut s = s.rem_euclid(1.0);
-        if s >= 1.0 {
-            s = 0.0;
+        let mut s = if (0.0..1.0).contains(&s) {
+            s
+        } else {
+            s - s.floor()
+        };
+        if s.is_nan() || s >= 1.0 {
+            s = 0.0; // a tiny negative s rounds to 1, and NaN stays out of the tables
         }
         let surface = match &self.form {
             Form::Circle { r } => {
                 let ang = TAU * s;
-                let n = Vec2::new(ang.cos(), ang.sin());
+                let (sa, ca) = ang.sin_cos();
+                let n = Vec2::new(ca, sa);
                 Surface {
                     point: n * *r,
-                    normal: wrap_angle(ang),
+                    normal: if ang > PI { ang - TAU } else { ang },
                     n,
                     curvature: 1.0 / r,
                 }

@@ -55,6 +55,8 @@ impl<const N: usize> Rule<N> {
     }
 }
 
+/// The 6-point rule (exact for polynomials of degree ≤ 11).
+pub(crate) static GL6: LazyLock<Rule<6>> = LazyLock::new(Rule::compute);
 /// The 8-point rule (exact for polynomials of degree ≤ 15).
 pub(crate) static GL8: LazyLock<Rule<8>> = LazyLock::new(Rule::compute);
 /// The 16-point rule (exact for polynomials of degree ≤ 31).
