@@ -1,6 +1,10 @@
 //! Smooth parametric pieces (a whole ellipse, a cubic Bézier segment) and their arc-length
 //! tables: `s(t) = ∫ |p'(τ)| dτ` by Gauss–Legendre quadrature on adaptively chosen panels, and
-//! its inverse `t(s)` by Newton's method started from a cubic Hermite guess.
+//! its inverse `t(s)` by Newton's method started from a cubic Hermite guess. Each panel's
+//! inverse is also fitted once by a 10-term Chebyshev interpolant through Newton solutions and
+//! kept where it matches Newton to 1e-14 of the length at 17 test points; `param_at` uses it
+//! there (one polynomial evaluation) and Newton elsewhere. Ellipse panels are at most 0.02 rad
+//! wide and keep `sin`/`cos` of their start, so points inside are evaluated trig-free.
 //!
 //! Accuracy: a panel is accepted when its 6-point and 16-point lengths agree to 4e-16 of the
 //! piece's length (the integrand is analytic, so the 16-point value is far more accurate still);

@@ -25,8 +25,10 @@
 //!
 //! **Accuracy.** Circles, lines and fillet arcs are evaluated in closed form. An ellipse and a
 //! Bézier are parametric curves whose arc length is tabulated once (adaptive Gauss–Legendre
-//! panels, see `curve.rs`) and inverted per call with Newton's method on Gauss–Legendre
-//! quadrature, to about 1e-15 of the perimeter. Area, centroid and inertia are exact for
+//! panels, see `curve.rs`) and inverted by Newton's method on Gauss–Legendre quadrature, to
+//! about 1e-15 of the perimeter; per panel that inverse is also fitted once by a Chebyshev
+//! interpolant, kept only where it agrees with Newton to 1e-14 of the length, so that a call
+//! usually costs one polynomial evaluation (Newton is the fallback). Area, centroid and inertia are exact for
 //! circles, ellipses, polygons and fillets, and by Green's theorem with an (exact) 8-point rule
 //! for cubics.
 //!
@@ -34,8 +36,14 @@
 //! curvature. Where the tangent turns by more than 1e-9 rad the junction is a sharp corner and
 //! every `s` within 1e-9 of it is [`Location::Corner`].
 //!
-//! Not covered: cusps inside a single Bézier segment are not detected as corners, and
-//! self-intersection is checked for polygons (and rectangles) only, not for SVG paths.
+//! **Cost.** Construction is the expensive part (an ellipse ≈ 300 panels, each fitted with
+//! ~25 Newton solves: a fraction of a millisecond), so build once per scenario; a shape value
+//! that depends on a sweep variable rebuilds per point. `at`, `signed_distance` allocate nothing.
+//!
+//! Not covered: cusps inside a single Bézier segment are not detected as corners;
+//! self-intersection is checked for polygons (and rectangles) only, not for SVG paths; an SVG
+//! elliptical-arc command `A` is followed as the cubic Béziers kurbo's parser turns it into (see
+//! `svg.rs`), not as the exact arc.
 
 mod curve;
 mod piece;
@@ -280,8 +288,21 @@ impl Outline {
             } => Outline::polygon(vertices, *corner_radius),
             ShapeSpec::Path { svg } => {
                 let mut segs = svg::parse(svg)?;
-                let area: f64 = segs.iter().map(|s| seg_piece(s).moments()[0]).sum();
-                let scale = segs.iter().map(|s| seg_piece(s).len()).fold(0.0, f64::max);
+                // Signed area and size from the raw segments (no arc-length tables yet).
+                let area: f64 = segs
+                    .iter()
+                    .map(|s| match *s {
+                        svg::Seg::Line(a, b) => piece::line_moments(a, b)[0],
+                        svg::Seg::Cubic(p) => piece::param_moments(&Param::Cubic { p })[0],
+                    })
+                    .sum();
+                let scale = segs
+                    .iter()
+                    .map(|s| match *s {
+                        svg::Seg::Line(a, b) => (b - a).norm(),
+                        svg::Seg::Cubic(p) => Param::Cubic { p }.scale(),
+                    })
+                    .fold(0.0, f64::max);
                 if area.is_nan() || area.abs() <= 1e-12 * scale * scale {
                     return Err(ShapeError::ZeroArea { area });
                 }

@@ -58,6 +58,26 @@ pub(crate) fn outward(t: Vec2) -> Vec2 {
     Vec2::new(t.y, -t.x)
 }
 
+/// Green's-theorem moments (see [`line_moments`]) of a parametric piece by the 8-point rule,
+/// exact for a cubic (its integrands are polynomials of degree ≤ 11).
+pub(crate) fn param_moments(param: &Param) -> [f64; 4] {
+    let (lo, hi) = param.range();
+    let mut m = [0.0; 4];
+    for (i, mi) in m.iter_mut().enumerate() {
+        *mi = GL8.integrate(lo, hi, |t| {
+            let (p, d, _) = param.eval(t);
+            let c = cross(p, d);
+            match i {
+                0 => 0.5 * c,
+                1 => p.x * c / 3.0,
+                2 => p.y * c / 3.0,
+                _ => 0.25 * p.norm_squared() * c,
+            }
+        });
+    }
+    m
+}
+
 /// Green's-theorem moments `[A, ∫x, ∫y, ∫(x²+y²)]` (per unit areal density, about Σo's origin)
 /// contributed by the directed segment `p → q` (the triangle origin–p–q).
 #[inline]
@@ -199,23 +219,7 @@ impl Piece {
                 let t1 = line_moments(p1, *c);
                 [0, 1, 2, 3].map(|i| sector[i] - t0[i] - t1[i])
             }
-            Piece::Curve(curve) => {
-                let (lo, hi) = curve.param.range();
-                let mut m = [0.0; 4];
-                for (i, mi) in m.iter_mut().enumerate() {
-                    *mi = GL8.integrate(lo, hi, |t| {
-                        let (p, d, _) = curve.param.eval(t);
-                        let c = cross(p, d);
-                        match i {
-                            0 => 0.5 * c,
-                            1 => p.x * c / 3.0,
-                            2 => p.y * c / 3.0,
-                            _ => 0.25 * p.norm_squared() * c,
-                        }
-                    });
-                }
-                m
-            }
+            Piece::Curve(curve) => param_moments(&curve.param),
         }
     }
 
