@@ -91,8 +91,8 @@ pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeRepo
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
         match crate::detail::grasp_detail(&ev.grasp, &ev.analysis) {
             Some(d) => {
-                report.detail = Some(crate::detail::detail_json(&d, &names));
-                report.detail_text = Some(crate::detail::detail_text(&d, &names));
+                report.detail = Some(crate::report::detail_json(&d, &names));
+                report.detail_text = Some(crate::report::detail_text(&d, &names));
             }
             None => {
                 report.detail = Some(serde_json::Value::Null);

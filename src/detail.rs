@@ -46,7 +46,7 @@
 //!   (Eqs. 75, 83, 89), with three or more generally none. Each direction carries `εᵀHε`
 //!   (H of Eq. 62), which to first order does not change with the curvatures in question;
 //!   for Q^fd it carries `εᵀ(Σ H^fd)ε` instead, the rolling-minus-sliding difference in that
-//!   direction (0 by Eq. 54, cf. Eq. 76). Signs follow [`crate::analysis::sign_rule`]; a
+//!   direction (0 by Eq. 54, cf. Eq. 76). Signs follow [`crate::eigen::sign_rule`]; a
 //!   list is sorted by ascending value.
 //!   A family with no vector (e.g. b in a grasp without sliding fingers) gives an empty list;
 //!   a family of zero vectors leaves every direction invariant (three orthonormal ones are
@@ -57,21 +57,21 @@
 //!   worst loss of stiffness per 1/m of extra curvature.
 //!
 //! [`grasp_detail_into`] reuses the buffers of a [`GraspDetail`] and does not allocate once
-//! they have grown, for the CSV path of sweeps.
+//! they have grown, for the CSV path of sweeps. This module only computes: the JSON and text
+//! forms are [`crate::report::detail_json`] and [`crate::report::detail_text`], the CSV
+//! columns [`crate::output::detail_columns`] and [`crate::output::write_detail_fields`].
 
-use crate::analysis::{sign_rule, Analysis};
+use crate::analysis::Analysis;
 use crate::contact::ContactMode;
 use crate::design::prismatic_equivalent;
+use crate::eigen::{min_eigenvalue, sign_rule};
 use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::model::Grasp;
-use crate::output::RowWriter;
 use crate::stiffness::{
     invert_jacobian, rolling_terms, sliding_terms, FingerState, RollingTerms, SlidingTerms,
     FORCE_TOL, U_AA_TOL,
 };
 use nalgebra::{Matrix4x3, Vector4};
-use serde_json::{json, Value};
-use std::fmt::Write as _;
 
 /// Relative tolerance of the null spaces: a singular value at most this fraction of the
 /// largest one counts as zero.
@@ -368,9 +368,7 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
         &h_fd,
         &mut out.fd_invariant_directions,
     );
-    out.curvature_sensitivity_min_eig = nalgebra::SymmetricEigen::new(out.curvature_sensitivity)
-        .eigenvalues
-        .min();
+    out.curvature_sensitivity_min_eig = min_eigenvalue(&out.curvature_sensitivity);
     true
 }
 
@@ -378,199 +376,6 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
 pub fn grasp_detail(grasp: &Grasp, analysis: &Analysis) -> Option<GraspDetail> {
     let mut out = GraspDetail::default();
     grasp_detail_into(grasp, analysis, &mut out).then_some(out)
-}
-
-fn v3(v: &Vec3) -> Value {
-    json!([v.x, v.y, v.z])
-}
-fn m3(m: &Mat3) -> Value {
-    json!([
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
-    ])
-}
-fn m2(m: &Mat2) -> Value {
-    json!([[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]])
-}
-fn directions(list: &[InvariantDirection]) -> Value {
-    list.iter()
-        .map(|d| json!({ "direction": v3(&d.direction), "value": d.value }))
-        .collect()
-}
-
-/// The JSON form (`detail` of the `analyze` report): `fingers[i]` with `name`, `mode`, `c1`,
-/// `dH_dkappa_o`, `dH_dkappa_f`, `Q`, `b` (null for rolling), `prismatic_equivalent` and
-/// `rolling_minus_sliding` (`{H_fd, Q_fd, U_alpha_alpha}` or null); then
-/// `curvature_invariant_directions`, `b_invariant_directions`, `fd_invariant_directions`
-/// (each a list of `{direction, value}`), `H_fd_sum`, `curvature_sensitivity` and
-/// `curvature_sensitivity_min_eig`. Fingers without a name in `finger_names` are named by
-/// their index.
-pub fn detail_json(detail: &GraspDetail, finger_names: &[&str]) -> Value {
-    let fingers: Vec<Value> = detail
-        .fingers
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            let name = finger_names
-                .get(i)
-                .map_or_else(|| i.to_string(), |n| (*n).to_owned());
-            json!({
-                "name": name,
-                "mode": f.mode.as_str(),
-                "c1": f.c1,
-                "dH_dkappa_o": m3(&f.dh_dkappa_o),
-                "dH_dkappa_f": m3(&f.dh_dkappa_f),
-                "Q": v3(&f.q),
-                "b": f.b.as_ref().map(v3),
-                "prismatic_equivalent": m2(&f.prismatic_equivalent),
-                "rolling_minus_sliding": f.rolling_minus_sliding.map(|r| json!({
-                    "H_fd": m3(&r.h_fd),
-                    "Q_fd": v3(&r.q_fd),
-                    "U_alpha_alpha": r.u_alpha_alpha,
-                })),
-            })
-        })
-        .collect();
-    json!({
-        "fingers": fingers,
-        "curvature_invariant_directions": directions(&detail.curvature_invariant_directions),
-        "b_invariant_directions": directions(&detail.b_invariant_directions),
-        "fd_invariant_directions": directions(&detail.fd_invariant_directions),
-        "H_fd_sum": m3(&detail.h_fd_sum),
-        "curvature_sensitivity": m3(&detail.curvature_sensitivity),
-        "curvature_sensitivity_min_eig": detail.curvature_sensitivity_min_eig,
-    })
-}
-
-fn fmt_v3(v: &Vec3) -> String {
-    format!("[{:>12.5e}, {:>12.5e}, {:>12.5e}]", v.x, v.y, v.z)
-}
-
-fn write_matrix(s: &mut String, label: &str, m: &Mat3) {
-    for i in 0..3 {
-        let head = if i == 0 { label } else { "" };
-        let _ = writeln!(s, "    {head:<16}{}", fmt_v3(&m.row(i).transpose()));
-    }
-}
-
-fn write_directions(s: &mut String, title: &str, value: &str, list: &[InvariantDirection]) {
-    let _ = writeln!(s, "  {title}:");
-    if list.is_empty() {
-        let _ = writeln!(s, "    none");
-    }
-    for d in list {
-        let _ = writeln!(
-            s,
-            "    ε = {}   {value} = {:.6e}",
-            fmt_v3(&d.direction),
-            d.value
-        );
-    }
-}
-
-/// The text form: per finger c1, Q, b, the curvature derivatives, the prismatic equivalent
-/// and the rolling-minus-sliding difference; then the invariant directions and the curvature
-/// sensitivity.
-pub fn detail_text(detail: &GraspDetail, finger_names: &[&str]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Derived analyses (ε = [x m, y m, ζ rad]; Q, b per unit ε; dH/dκ in units of H·m):"
-    );
-    for (i, f) in detail.fingers.iter().enumerate() {
-        let name = finger_names
-            .get(i)
-            .map_or_else(|| i.to_string(), |n| (*n).to_owned());
-        let _ = writeln!(
-            s,
-            "  finger {name} ({}): c1 = fᵀRu1 = {:.6e} N",
-            f.mode.as_str(),
-            f.c1
-        );
-        let _ = writeln!(s, "    {:<16}{}", "Q", fmt_v3(&f.q));
-        if let Some(b) = &f.b {
-            let _ = writeln!(s, "    {:<16}{}", "b", fmt_v3(b));
-        }
-        write_matrix(&mut s, "dH/dκo", &f.dh_dkappa_o);
-        if f.b.is_some() {
-            write_matrix(&mut s, "dH/dκf", &f.dh_dkappa_f);
-        } else {
-            let _ = writeln!(s, "    dH/dκf          = dH/dκo (rolling, Eq. 52)");
-        }
-        let p = &f.prismatic_equivalent;
-        let _ = writeln!(
-            s,
-            "    {:<16}[[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] N/m (normal, tangent)",
-            "S_p",
-            p[(0, 0)],
-            p[(0, 1)],
-            p[(1, 0)],
-            p[(1, 1)]
-        );
-        match &f.rolling_minus_sliding {
-            Some(r) => {
-                let _ = writeln!(
-                    s,
-                    "    {:<16}{}   U_αα = {:.6e}",
-                    "Q_fd",
-                    fmt_v3(&r.q_fd),
-                    r.u_alpha_alpha
-                );
-                write_matrix(&mut s, "H_fd", &r.h_fd);
-            }
-            None => {
-                let _ = writeln!(s, "    rolling − sliding: not comparable (tangential force, singular J_kf or U_αα = 0)");
-            }
-        }
-    }
-    write_directions(
-        &mut s,
-        "Curvature-invariant directions (ε ⊥ every Q)",
-        "εᵀHε",
-        &detail.curvature_invariant_directions,
-    );
-    write_directions(
-        &mut s,
-        "Tip-curvature-invariant directions (ε ⊥ every b)",
-        "εᵀHε",
-        &detail.b_invariant_directions,
-    );
-    write_directions(
-        &mut s,
-        "Rolling = sliding directions (ε ⊥ every Q_fd)",
-        "εᵀΣH_fd ε",
-        &detail.fd_invariant_directions,
-    );
-    let _ = writeln!(
-        s,
-        "  Curvature sensitivity: λ_min(Σ ∂H_i/∂κo_i) = {:.6e}",
-        detail.curvature_sensitivity_min_eig
-    );
-    s
-}
-
-/// The CSV columns of `[output] detail = true`: per finger `<name>_Q_x`, `<name>_Q_y`,
-/// `<name>_Q_zeta` (the finger's Q of Eq. 37 or 53), then `curvature_sensitivity_min_eig`.
-pub fn csv_columns(finger_names: &[&str]) -> Vec<String> {
-    let mut cols: Vec<String> = finger_names
-        .iter()
-        .flat_map(|n| ["Q_x", "Q_y", "Q_zeta"].map(|c| format!("{n}_{c}")))
-        .collect();
-    cols.push("curvature_sensitivity_min_eig".to_owned());
-    cols
-}
-
-/// Writes the fields of [`csv_columns`] for `n_fingers` fingers; empty where `detail` is
-/// `None` (H undefined) or lacks a finger.
-pub fn write_csv_fields(w: &mut RowWriter<'_>, detail: Option<&GraspDetail>, n_fingers: usize) {
-    for k in 0..n_fingers {
-        let q = detail
-            .and_then(|d| d.fingers.get(k))
-            .map_or(Vec3::repeat(f64::NAN), |f| f.q);
-        q.iter().for_each(|&v| w.float(v));
-    }
-    w.opt(detail.map(|d| d.curvature_sensitivity_min_eig));
 }
 
 #[cfg(test)]

@@ -6,13 +6,13 @@
 //!
 //! | layer | modules |
 //! |---|---|
-//! | mathematics | [`geometry`] (SE(2), Ω, ×) |
+//! | mathematics | [`geometry`] (SE(2), Ω, ×), [`eigen`] (symmetric 3×3 eigen-solver) |
 //! | mechanics | [`finger`] (chains, Jacobians), [`contact`] (frames, curvature), [`status`] |
-//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (eigen-analysis, verdict), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
+//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded) |
-//! | output | [`output`] (CSV, progress), [`report`] (analyze text/JSON), [`commands`] |
+//! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`commands`] |
 //!
 //! The binary only parses the command line, calls [`commands`] and maps the outcome to an
 //! exit code.
@@ -22,6 +22,7 @@ pub mod commands;
 pub mod contact;
 pub mod design;
 pub mod detail;
+pub mod eigen;
 pub mod equilibrium;
 pub mod exact;
 pub mod expr;

@@ -9,6 +9,7 @@
 use crate::analysis::Analysis;
 use crate::contact::ContactMode;
 use crate::detail::GraspDetail;
+use crate::geometry::Vec3;
 use crate::scenario::{ForceSpec, Scenario, SweepValues};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -50,7 +51,7 @@ pub fn header(scenario: &Scenario) -> Vec<String> {
     }
     if scenario.detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
-        cols.extend(crate::detail::csv_columns(&names));
+        cols.extend(detail_columns(&names));
     }
     cols
 }
@@ -222,7 +223,7 @@ pub fn write_row(
         w.opt(a.force_objective);
     }
     if scenario.detail {
-        crate::detail::write_csv_fields(&mut w, detail, scenario.fingers.len());
+        write_detail_fields(&mut w, detail, scenario.fingers.len());
     }
     w.end();
 }
@@ -238,4 +239,27 @@ pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
         .unwrap_or_else(|_| ProgressStyle::default_bar());
     bar.set_style(style);
     bar
+}
+
+/// The CSV columns of `[output] detail = true`: per finger `<name>_Q_x`, `<name>_Q_y`,
+/// `<name>_Q_zeta` (the finger's Q of Eq. 37 or 53), then `curvature_sensitivity_min_eig`.
+pub fn detail_columns(finger_names: &[&str]) -> Vec<String> {
+    let mut cols: Vec<String> = finger_names
+        .iter()
+        .flat_map(|n| ["Q_x", "Q_y", "Q_zeta"].map(|c| format!("{n}_{c}")))
+        .collect();
+    cols.push("curvature_sensitivity_min_eig".to_owned());
+    cols
+}
+
+/// Writes the fields of [`detail_columns`] for `n_fingers` fingers; empty where `detail` is
+/// `None` (H undefined) or lacks a finger.
+pub fn write_detail_fields(w: &mut RowWriter<'_>, detail: Option<&GraspDetail>, n_fingers: usize) {
+    for k in 0..n_fingers {
+        let q = detail
+            .and_then(|d| d.fingers.get(k))
+            .map_or(Vec3::repeat(f64::NAN), |f| f.q);
+        q.iter().for_each(|&v| w.float(v));
+    }
+    w.opt(detail.map(|d| d.curvature_sensitivity_min_eig));
 }

@@ -10,14 +10,14 @@ use common::random::{build, finger_draw, object_draw, well_posed};
 use common::{analyze, example1, rel, scenario};
 use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::contact::ContactMode;
-use graspopt::detail::{
-    csv_columns, detail_json, detail_text, grasp_detail, grasp_detail_into, write_csv_fields,
-    GraspDetail,
-};
+use graspopt::detail::{grasp_detail, grasp_detail_into, GraspDetail};
 use graspopt::geometry::{Mat2, Mat3, Pose, Vec3};
 use graspopt::model::Grasp;
-use graspopt::output::RowWriter;
+use graspopt::output::{
+    detail_columns as csv_columns, write_detail_fields as write_csv_fields, RowWriter,
+};
 use graspopt::point::PointEvaluator;
+use graspopt::report::{detail_json, detail_text};
 use graspopt::stiffness::{finger_stiffness, FingerState};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
