@@ -152,6 +152,7 @@ pub fn min_eigenvalue(h: &Mat3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
     fn sign_rule_makes_largest_positive() {
@@ -177,42 +178,43 @@ mod tests {
         }
     }
 
-    #[test]
-    fn jacobi_matches_nalgebra_and_keeps_small_eigenvalues_accurate() {
-        let mut seed: u64 = 12345;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
-        for _ in 0..2000 {
-            let mut h = Mat3::zeros();
-            for i in 0..3 {
-                for j in i..3 {
-                    let v = rnd() * 10f64.powf(3.0 * rnd());
-                    h[(i, j)] = v;
-                    h[(j, i)] = v;
-                }
-            }
+    /// A symmetric 3×3 matrix whose entries span six decades, `±10^[-3, 3]`.
+    fn symmetric() -> impl Strategy<Value = Mat3> {
+        let entry = (-1.0..1.0f64, -1.0..1.0f64).prop_map(|(m, e)| m * 10f64.powf(3.0 * e));
+        proptest::array::uniform6(entry)
+            .prop_map(|[a, b, c, d, e, f]| Mat3::new(a, b, c, b, d, e, c, e, f))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Against nalgebra's QR-based solver as an independent reference: the same
+        /// eigenvalues, eigenpairs to rounding, orthonormal vectors, and `min_eigenvalue` the
+        /// same bits as the full decomposition.
+        #[test]
+        fn jacobi_matches_nalgebra(h in symmetric()) {
             let e = eigen_sym(&h);
-            let n = nalgebra::SymmetricEigen::new(h);
-            let mut nv = [n.eigenvalues[0], n.eigenvalues[1], n.eigenvalues[2]];
-            nv.sort_by(f64::total_cmp);
+            let mut reference: Vec<f64> =
+                nalgebra::SymmetricEigen::new(h).eigenvalues.iter().copied().collect();
+            reference.sort_by(f64::total_cmp);
             let scale = h.amax();
-            for k in 0..3 {
-                assert!(
-                    (e.values[k] - nv[k]).abs() <= 1e-13 * scale,
+            for (k, want) in reference.iter().enumerate() {
+                prop_assert!(
+                    (e.values[k] - want).abs() <= 1e-13 * scale,
                     "{} vs {}",
                     e.values[k],
-                    nv[k]
+                    want
                 );
                 let v = e.vector(k);
-                assert!(((h * v) - e.values[k] * v).amax() <= 1e-13 * scale);
+                prop_assert!(((h * v) - e.values[k] * v).amax() <= 1e-13 * scale);
             }
-            assert!((e.vectors.transpose() * e.vectors - Mat3::identity()).amax() < 1e-13);
-            assert_eq!(min_eigenvalue(&h), e.values[0]);
+            prop_assert!((e.vectors.transpose() * e.vectors - Mat3::identity()).amax() < 1e-13);
+            prop_assert_eq!(min_eigenvalue(&h), e.values[0]);
         }
+    }
+
+    #[test]
+    fn small_eigenvalues_stay_accurate() {
         // Example 1, sliding: the rotational eigenvalue is 1e-4 of the largest.
         let h = Mat3::new(
             806.8107180969449,
