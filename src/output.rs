@@ -5,6 +5,9 @@
 //! unusual finger names are quoted correctly. An empty field means "undefined at this
 //! point" (H and what derives from it where the status makes it meaningless, `u_aa` of a
 //! rolling finger). Values are SI.
+//!
+//! The CSV columns of the derived analyses of [`crate::detail`] (`[output] detail = true`) are
+//! [`detail_columns`] and [`write_detail_fields`].
 
 use crate::analysis::Analysis;
 use crate::contact::ContactMode;

@@ -4,6 +4,9 @@
 //! Values are SI: H in N/m (x, y rows), N (x–ζ, y–ζ) and N·m/rad (ζζ); G in N and N·m.
 //! Eigenvectors are unit vectors over `[x, y, ζ]` with the sign rule of [`crate::analysis`].
 //! Values that mean nothing at a point's status are `null`.
+//!
+//! The forms of the derived analyses of [`crate::detail`] (`--detail`) are [`detail_json`] and
+//! [`detail_text`]; [`mode_name`] names an eigenvector in words.
 
 use crate::analysis::{Analysis, FingerOutcome};
 use crate::contact::ContactMode;

@@ -100,7 +100,7 @@ pub(super) fn verify(problem: &ForceProblem<'_>, lambda: &[f64], forces: &[Vec2]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::equilibrium::fixtures::{held, squeeze};
+    use crate::equilibrium::fixtures::{held, lifted, squeeze};
 
     #[test]
     fn validate_names_the_problem() {
@@ -141,15 +141,12 @@ mod tests {
         assert_eq!(p.validate(), Ok(()));
     }
 
-    /// The forces on the fingers of the squeeze holding 2 N with λ = 2 N, γ₁ = −γ₂ = 1 N pass;
-    /// an imbalance of 1e-9 N, a friction cone too narrow for them, or λ below the grip fail.
+    /// The forces of [`lifted`] at λ = 2 N pass; an imbalance of 1e-9 N, a friction cone too
+    /// narrow for them, λ below the grip or a NaN fail.
     #[test]
     fn verify_rejects_what_breaks_a_constraint() {
         let contacts = squeeze(Some(0.5));
-        let p = ForceProblem {
-            weight: Vec2::new(0.0, -2.0),
-            ..held(&contacts)
-        };
+        let p = lifted(&contacts);
         let lambda = [2.0, 2.0];
         let forces = [Vec2::new(2.0, -1.0), Vec2::new(-2.0, -1.0)];
         assert!(verify(&p, &lambda, &forces));

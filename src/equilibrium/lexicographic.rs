@@ -188,19 +188,15 @@ impl ForceAssigner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::equilibrium::fixtures::{held, squeeze};
-    use crate::equilibrium::{ForceProblem, Vec2};
+    use crate::equilibrium::fixtures::{held, lifted, squeeze};
 
-    /// Two opposed contacts at x = ±0.02 with μ = 0.5 hold a 2 N weight: balance forces
-    /// γ₁ = −γ₂ = 1 N and λ₁ = λ₂. So `min max λ` is |γ|/μ = 2 N, and with λ ≤ 5 N the widest
-    /// margin is μ·5 − 1 = 1.5 N. Stage 1 certifies both values exactly from its active rows.
+    /// On [`lifted`] (|γ| = 1 N, μ = 0.5) `min max λ` is |γ|/μ = 2 N, and with λ ≤ 5 N the
+    /// widest margin is μ·5 − 1 = 1.5 N. Stage 1 certifies both values exactly from its
+    /// active rows.
     #[test]
     fn stage_one_certifies_the_lp_optimum() {
         let contacts = squeeze(Some(0.5));
-        let p = ForceProblem {
-            weight: Vec2::new(0.0, -2.0),
-            ..held(&contacts)
-        };
+        let p = lifted(&contacts);
         for (program, want) in [(Program::MinMaxLp, 2.0), (Program::MaxMarginLp, 1.5)] {
             let mut assigner = ForceAssigner::new();
             assigner.scaled.load(&p);

@@ -383,6 +383,7 @@ fn objective(problem: &ForceProblem<'_>, lambda: &[f64], gamma: &[f64]) -> f64 {
 mod fixtures {
     use super::{AssignMethod, ForceContact, ForceProblem, Vec2};
 
+    /// Two opposed contacts at x = ±0.02 m, outward normals ±x, with friction `friction`.
     pub(crate) fn squeeze(friction: Option<f64>) -> Vec<ForceContact> {
         vec![
             ForceContact {
@@ -398,6 +399,7 @@ mod fixtures {
         ]
     }
 
+    /// `contacts` holding 1 N of weight at the origin, grip 1 N, limit 5 N, `MinNorm`.
     pub(crate) fn held(contacts: &[ForceContact]) -> ForceProblem<'_> {
         ForceProblem {
             contacts,
@@ -407,6 +409,16 @@ mod fixtures {
             grip: 1.0,
             limit: Some(5.0),
             method: AssignMethod::MinNorm,
+        }
+    }
+
+    /// As [`held`] with 2 N of weight. On [`squeeze`] with μ = 0.5 the balance forces
+    /// `γ₁ = −γ₂ = 1 N` (moments about the origin) and `λ₁ = λ₂`, so `λ ≥ |γ|/μ = 2 N`: the
+    /// forces on the fingers `f_i = λ n_i − γ_i t_i` are (2, −1) and (−2, −1) N at λ = 2 N.
+    pub(crate) fn lifted(contacts: &[ForceContact]) -> ForceProblem<'_> {
+        ForceProblem {
+            weight: Vec2::new(0.0, -2.0),
+            ..held(contacts)
         }
     }
 }

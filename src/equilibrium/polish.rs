@@ -12,7 +12,7 @@ use super::problem::{dot, DenseRows, EQ_ROWS};
 
 /// Allowed violation of an inequality by a polished point (scaled units, relative to
 /// `DenseRows::scale`).
-pub(super) const FEASIBILITY_TOL: f64 = 1e-11;
+const FEASIBILITY_TOL: f64 = 1e-11;
 
 /// A polished point's row counts as active when its slack is at most this (as above).
 pub(super) const ACTIVE_TOL: f64 = 1e-11;
@@ -70,29 +70,29 @@ pub(super) struct Polisher {
     /// `DenseRows::version` of the rows of the last `solve`.
     pub(super) solved_version: u64,
     /// Whether each row is in `active` (or is an equality).
-    pub(super) is_active: Vec<bool>,
+    is_active: Vec<bool>,
     /// The least-norm point on the active rows.
     pub(super) x: Vec<f64>,
     /// Per row of `[0, 1, 2] ++ active`: the `u_j` of `x = Σ u_j a_j` (0 for dependent rows).
     /// The inequality multiplier of the KKT conditions `x + Σ w_j a_j = 0` is `w_j = −u_j`.
-    pub(super) coefficients: Vec<f64>,
+    coefficients: Vec<f64>,
     /// Orthonormal basis of the independent active rows (row-major) and its right-hand sides.
-    pub(super) basis: Vec<f64>,
-    pub(super) basis_rhs: Vec<f64>,
+    basis: Vec<f64>,
+    basis_rhs: Vec<f64>,
     /// Position (in `[0, 1, 2] ++ active`) of each basis row.
-    pub(super) basis_source: Vec<usize>,
+    basis_source: Vec<usize>,
     /// Lower-triangular `L` with `a_source(i) = Σ_l L[i][l] q_l` (row-major, stride = vars).
-    pub(super) triangle: Vec<f64>,
+    triangle: Vec<f64>,
     /// Projections of the current row on the basis (the next row of `L`).
-    pub(super) projection: Vec<f64>,
+    projection: Vec<f64>,
     /// Coefficients of a unit vector in the active rows (see `express_unit_vector`).
     pub(super) expression: Vec<f64>,
     /// Iterate and step of [`Self::descend`].
-    pub(super) current: Vec<f64>,
-    pub(super) direction: Vec<f64>,
+    current: Vec<f64>,
+    direction: Vec<f64>,
     /// Positions of dependent rows that the earlier rows contradict.
-    pub(super) contradicted: Vec<usize>,
-    pub(super) work: Vec<f64>,
+    contradicted: Vec<usize>,
+    work: Vec<f64>,
 }
 
 impl Polisher {
@@ -108,7 +108,7 @@ impl Polisher {
         }
     }
 
-    pub(super) fn selected(&self, position: usize) -> usize {
+    fn selected(&self, position: usize) -> usize {
         if position < EQ_ROWS {
             position
         } else {
@@ -224,7 +224,7 @@ impl Polisher {
     /// Given `v = Σ_l β_l q_l`, writes the coefficients `u` (per row of `[0, 1, 2] ++ active`,
     /// 0 for dependent rows) with `v = Σ u_i a_i`: since `a_source(i) = Σ_l L[i][l] q_l`,
     /// `Lᵀ u = β`.
-    pub(super) fn express(&mut self, beta: &[f64], out: &mut Vec<f64>) {
+    fn express(&mut self, beta: &[f64], out: &mut Vec<f64>) {
         let vars = self.x.len();
         let accepted = self.basis_source.len();
         self.work.clear();
@@ -290,7 +290,7 @@ impl Polisher {
     /// Drops the active row whose multiplier has the most wrong sign (beyond [`MULTIPLIER_TOL`]
     /// relative to `max(1, max|x|)`); `false` if there is none, i.e. the multipliers are dual
     /// feasible.
-    pub(super) fn drop_wrong_signed(&mut self) -> bool {
+    fn drop_wrong_signed(&mut self) -> bool {
         let tol = MULTIPLIER_TOL * self.x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
         let wrong_sign = (0..self.active.len())
             .map(|k| (k, self.coefficients[EQ_ROWS + k]))

@@ -36,8 +36,8 @@ pub(super) struct Layout {
     pub(super) program: Program,
     /// There is an upper bound (`limit`, or stage 2 of `MinMax`).
     pub(super) upper: bool,
-    pub(super) n: usize,
-    pub(super) rolling_count: usize,
+    n: usize,
+    rolling_count: usize,
 }
 
 impl Layout {
@@ -107,11 +107,11 @@ pub(super) struct ScaledProblem {
     pub(super) force_scale: f64,
     pub(super) rolling: Vec<bool>,
     /// Coefficients of `λ̂_i` in the three equalities.
-    pub(super) normal_columns: Vec<[f64; 3]>,
+    normal_columns: Vec<[f64; 3]>,
     /// Per rolling variable: its contact, `μ`, and the coefficients of `γ̂` in the equalities.
-    pub(super) rolling_contacts: Vec<(usize, f64, [f64; 3])>,
-    pub(super) eq_rhs: [f64; 3],
-    pub(super) grip: f64,
+    rolling_contacts: Vec<(usize, f64, [f64; 3])>,
+    eq_rhs: [f64; 3],
+    grip: f64,
     pub(super) limit: Option<f64>,
 }
 
@@ -273,7 +273,7 @@ impl Assembly {
         self.b.push(0.0);
     }
 
-    pub(super) fn entry(&mut self, row: usize, value: f64) {
+    fn entry(&mut self, row: usize, value: f64) {
         self.rowval.push(row);
         self.nzval.push(value);
     }
