@@ -3,8 +3,49 @@
 //! ([`verify`]): equilibrium residual, grip and limit, friction cones and normality of sliding
 //! forces, each to [`VERIFY_TOL`] relative, far inside the caller's 1e-9 tolerances.
 
-use super::{ForceInputError, ForceProblem, VERIFY_TOL};
+use super::{ForceProblem, VERIFY_TOL};
 use crate::geometry::{cross, perp, Vec2};
+use thiserror::Error;
+
+/// Why a [`ForceProblem`] is malformed (as opposed to infeasible).
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ForceInputError {
+    /// The problem has no contact.
+    #[error("a force assignment needs at least one contact")]
+    NoContacts,
+    /// A contact's point, normal or friction coefficient is NaN or infinite.
+    #[error("contact {contact}: point, normal or friction is not finite")]
+    NonFiniteContact {
+        /// Index of the contact.
+        contact: usize,
+    },
+    /// A contact normal is not a unit vector (to 1e-9).
+    #[error("contact {contact}: the normal has length {length}, not 1")]
+    NotUnitNormal {
+        /// Index of the contact.
+        contact: usize,
+        /// Its length.
+        length: f64,
+    },
+    /// A friction coefficient is negative.
+    #[error("contact {contact}: friction coefficient {friction} is negative")]
+    NegativeFriction {
+        /// Index of the contact.
+        contact: usize,
+        /// The coefficient.
+        friction: f64,
+    },
+    /// `origin`, `com`, `weight`, `grip` or `limit` is NaN or infinite.
+    #[error("{field} is not finite")]
+    NonFinite {
+        /// Name of the field.
+        field: &'static str,
+    },
+    /// `grip` is negative.
+    #[error("grip {0} is negative")]
+    NegativeGrip(f64),
+}
 
 impl ForceProblem<'_> {
     /// Checks that the data are well formed: at least one contact, finite numbers, unit normals,

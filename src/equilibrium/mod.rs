@@ -85,7 +85,7 @@
 //! | `polish` | exact least-norm point on an active set, KKT corrections, active-set descent |
 //! | `solver` | the Clarabel solver cache, the remembered active sets, the least-norm solve (`MinNorm`) |
 //! | `lexicographic` | the LP strategies `MinMax`/`MaxMargin` with the least-norm tie-break |
-//! | `check` | input validation and the SI-unit verification of every `Ok` answer |
+//! | `check` | input validation ([`ForceInputError`], re-exported) and the SI-unit verification of every `Ok` answer |
 //!
 //! A new strategy is a new [`AssignMethod`] variant, its file (an `impl ForceAssigner` block
 //! that leaves the scaled answer in the polisher, as the existing ones do), one arm in
@@ -101,11 +101,11 @@ mod solver;
 use crate::geometry::perp;
 /// A planar vector in Σb (m or N): the crate's [`crate::geometry::Vec2`].
 pub use crate::geometry::Vec2;
+pub use check::ForceInputError;
 use clarabel::solver::DefaultSettings;
 use polish::Polisher;
 use problem::{Assembly, Bounds, DenseRows, Program, ScaledProblem};
 use solver::CachedSolver;
-use thiserror::Error;
 
 /// Relative slack on the LP optimum used by the second (least-norm) stage of `MinMax` and
 /// `MaxMargin`.
@@ -156,46 +156,6 @@ pub struct ForceProblem<'a> {
     pub limit: Option<f64>,
     /// The objective.
     pub method: AssignMethod,
-}
-
-/// Why a [`ForceProblem`] is malformed (as opposed to infeasible).
-#[derive(Clone, Debug, PartialEq, Error)]
-#[non_exhaustive]
-pub enum ForceInputError {
-    /// The problem has no contact.
-    #[error("a force assignment needs at least one contact")]
-    NoContacts,
-    /// A contact's point, normal or friction coefficient is NaN or infinite.
-    #[error("contact {contact}: point, normal or friction is not finite")]
-    NonFiniteContact {
-        /// Index of the contact.
-        contact: usize,
-    },
-    /// A contact normal is not a unit vector (to 1e-9).
-    #[error("contact {contact}: the normal has length {length}, not 1")]
-    NotUnitNormal {
-        /// Index of the contact.
-        contact: usize,
-        /// Its length.
-        length: f64,
-    },
-    /// A friction coefficient is negative.
-    #[error("contact {contact}: friction coefficient {friction} is negative")]
-    NegativeFriction {
-        /// Index of the contact.
-        contact: usize,
-        /// The coefficient.
-        friction: f64,
-    },
-    /// `origin`, `com`, `weight`, `grip` or `limit` is NaN or infinite.
-    #[error("{field} is not finite")]
-    NonFinite {
-        /// Name of the field.
-        field: &'static str,
-    },
-    /// `grip` is negative.
-    #[error("grip {0} is negative")]
-    NegativeGrip(f64),
 }
 
 /// Result class of an assignment.
