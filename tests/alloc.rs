@@ -1,27 +1,44 @@
 //! The per-point path allocates nothing: after a warm-up, evaluating grid points (and
 //! formatting their CSV rows into a buffer with room) makes no heap allocation. Checked with a
-//! counting global allocator, so this file is its own test binary.
+//! counting global allocator, so this file is its own test binary. The allocator counts per
+//! thread: the per-point path runs on the calling thread, and the test harness's own threads
+//! (which may still be allocating when the test starts) are not counted.
+
+mod common;
 
 use graspopt::output::write_row;
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (const-initialised, so counting never allocates).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    // `try_with`: a thread being torn down has no counter left, and is not counted.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// Allocations made by the calling thread so far.
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -35,6 +52,7 @@ fn allocations_per_sweep(path: &str, extra: &str) -> usize {
     let mut ev = PointEvaluator::new(&scenario);
     let mut buf = Vec::with_capacity(1 << 20);
     let n = scenario.len();
+    assert!(n > 0, "{path}: an empty grid");
     // Warm-up, spread over the grid: every buffer reaches its working size and every solver
     // structure (contact modes) is built.
     for i in (0..n).step_by((n as usize / 64).max(1)) {
@@ -49,7 +67,7 @@ fn allocations_per_sweep(path: &str, extra: &str) -> usize {
         );
     }
     buf.clear();
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     for i in 0..n {
         ev.evaluate(i);
         if buf.len() > (1 << 20) - 4096 {
@@ -64,11 +82,15 @@ fn allocations_per_sweep(path: &str, extra: &str) -> usize {
             ev.has_detail.then_some(&ev.detail),
         );
     }
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    allocations() - before
 }
 
 #[test]
 fn evaluating_points_does_not_allocate() {
+    // The counter sees an allocation, so the counts of zero below mean something.
+    let before = allocations();
+    drop(std::hint::black_box(Vec::<u64>::with_capacity(16)));
+    assert!(allocations() > before, "allocations are counted");
     for path in [
         "scenarios/paper_fig14_17_force.toml",
         "scenarios/paper_fig19_20_curvature.toml",
@@ -81,9 +103,13 @@ fn evaluating_points_does_not_allocate() {
     // sweep (same force problem at every point) it allocates nothing either. (A point whose
     // active set changes runs Clarabel, whose own timers allocate.)
     let assign = "\n[forces]\nassign = \"min_norm\"\ngrip = 1\nlimit = 5\n";
-    let text = std::fs::read_to_string("scenarios/paper_fig22_23_joint_angle.toml")
-        .unwrap()
-        .replace("mode = \"mode\"", "mode = \"mode\"\nfriction = 0.5");
+    // Both contacts.
+    let text = common::edit_n(
+        &common::read("scenarios/paper_fig22_23_joint_angle.toml"),
+        "mode = \"mode\"",
+        "mode = \"mode\"\nfriction = 0.5",
+        2,
+    );
     let path = std::env::temp_dir().join("graspopt_alloc_assign.toml");
     std::fs::write(&path, text).unwrap();
     assert_eq!(

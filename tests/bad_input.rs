@@ -1,7 +1,11 @@
 //! Bad input: every kind gets exit code 2 and one message that names the file, the field as a
 //! path and the value, and never a panic.
 
+mod common;
+
 use assert_cmd::Command;
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use std::path::PathBuf;
 
 const BASE: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
@@ -38,10 +42,13 @@ fn rejects(name: &str, text: &str, fragments: &[&str]) {
     }
 }
 
-/// Replaces the first occurrence of `from` in the base scenario.
+/// The base scenario with `from` replaced by `to` in the table of its first finger, where it
+/// must occur exactly once.
 fn edit(from: &str, to: &str) -> String {
-    assert!(BASE.contains(from), "{from:?} is in the base scenario");
-    BASE.replacen(from, to, 1)
+    let fingers: Vec<usize> = BASE.match_indices("[[finger]]").map(|(at, _)| at).collect();
+    assert_eq!(fingers.len(), 2, "the base scenario has two fingers");
+    let (first, rest) = BASE.split_at(fingers[1]);
+    common::edit(first, from, to) + rest
 }
 
 #[test]
@@ -71,7 +78,7 @@ fn unknown_key_suggests_the_nearest() {
     );
     rejects(
         "typo2.toml",
-        &BASE.replacen("[[finger]]", "[object]\nmas = 1\n\n[[finger]]", 1),
+        &format!("{BASE}\n[object]\nmas = 1\n"),
         &["object", "unknown key `mas`", "did you mean `mass`"],
     );
 }
@@ -183,7 +190,7 @@ fn stiffness_not_symmetric_positive_definite() {
 fn duplicate_finger_names() {
     rejects(
         "dup.toml",
-        &BASE.replace("name = \"f2\"", "name = \"f1\""),
+        &common::edit(BASE, "name = \"f2\"", "name = \"f1\""),
         &["finger[1].name", "duplicate finger name `f1`"],
     );
 }
@@ -365,19 +372,23 @@ fn bad_usage_exits_2() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--shard 3/3"));
 }
 
-#[test]
-fn garbage_never_panics() {
-    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
-    for i in 0..200 {
+/// The bytes that [`garbage_never_panics`] writes into the base scenario.
+const GARBAGE: &[u8] = b"=[]{}\"0.-xe,\n#";
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: RngSeed::Fixed(0x9E37_79B9_7F4A_7C15), ..ProptestConfig::default() })]
+
+    /// The base scenario with four bytes overwritten by TOML punctuation is accepted or
+    /// rejected (exit 0 or 2, no panic: see `check`), never anything else.
+    #[test]
+    fn garbage_never_panics(
+        edits in prop::collection::vec((0..BASE.len(), 0..GARBAGE.len()), 4),
+    ) {
         let mut text: Vec<u8> = BASE.as_bytes().to_vec();
-        for _ in 0..4 {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            let pos = (seed as usize) % text.len();
-            text[pos] = b"=[]{}\"0.-xe,\n#"[(seed >> 32) as usize % 14];
+        for (pos, byte) in edits {
+            text[pos] = GARBAGE[byte];
         }
-        let (code, stderr) = check(&format!("garbage{i}.toml"), &String::from_utf8_lossy(&text));
-        assert!(code == 0 || code == 2, "exit {code}: {stderr}");
+        let (code, stderr) = check("garbage.toml", &String::from_utf8_lossy(&text));
+        prop_assert!(code == 0 || code == 2, "exit {}: {}", code, stderr);
     }
 }

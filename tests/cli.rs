@@ -138,17 +138,25 @@ fn analyze_text_reads_at_a_glance() {
     }
 }
 
+/// An unstable grasp is a result, not an error: exit 0 in both formats, with the verdict in
+/// the output.
 #[test]
 fn unstable_grasp_exits_zero() {
-    graspopt()
-        .args([
-            "analyze",
-            "scenarios/paper_ex1_sliding.toml",
-            "--format",
-            "json",
-        ])
-        .assert()
-        .success();
+    let v = json(&[
+        "analyze",
+        "scenarios/paper_ex1_sliding.toml",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["status"], "ok", "every check passed");
+    assert_eq!(v["stable"], false, "and the grasp is unstable");
+    assert!(v["lambda_min"].as_f64().unwrap() < 0.0, "λ_min < 0");
+    let out = graspopt()
+        .args(["analyze", "scenarios/paper_ex1_sliding.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Verdict: UNSTABLE"));
 }
 
 #[test]
@@ -156,8 +164,11 @@ fn undefined_values_are_null_in_json() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tangential.toml");
     // A sliding contact with a tangential force: H means nothing.
-    let text = common::example1("sliding", 3.0, 100.0, "[1, 1]")
-        .replace("force = [3e0, 0]", "force = [3e0, 0.5]");
+    let text = common::edit(
+        &common::example1("sliding", 3.0, 100.0, "[1, 1]"),
+        "force = [3e0, 0]",
+        "force = [3e0, 0.5]",
+    );
     std::fs::write(&path, text).unwrap();
     let v = json(&["analyze", path.to_str().unwrap(), "--format", "json"]);
     assert_eq!(v["status"], "force_not_normal");
@@ -368,32 +379,14 @@ fn output_is_identical_for_any_thread_count_and_shards_add_up() {
 }
 
 #[test]
-fn sliding_force_sweep_marks_finger_unstable_exactly_from_125_over_3() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("limit.toml");
-    let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml")
-        .unwrap()
-        .replace("mode = { values = [\"sliding\", \"rolling\"] }", "mode = { values = [\"sliding\"] }")
-        .replace("fx = { from = 0, to = 40, steps = 401 }", "fx = { values = [40, 41, 41.6, \"125/3 - 1e-9\", \"125/3\", \"125/3 + 1e-9\", 41.7, 45, 50] }");
-    std::fs::write(&path, text).unwrap();
-    let out = dir.path().join("limit.csv");
-    sweep(path.to_str().unwrap(), &out, &[]);
-    let mut r = csv::Reader::from_path(&out).unwrap();
-    for row in r.records() {
-        let row = row.unwrap();
-        let fx: f64 = row[2].parse().unwrap();
-        let unstable = &row[3] == "finger_unstable";
-        assert_eq!(unstable, fx >= 125.0 / 3.0, "fx = {fx}: status {}", &row[3]);
-    }
-}
-
-#[test]
 fn a_killed_sweep_leaves_no_file_under_the_final_name() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("big.toml");
-    let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml")
-        .unwrap()
-        .replace("steps = 401", "steps = 50000000");
+    let text = common::edit(
+        &common::read("scenarios/paper_fig14_17_force.toml"),
+        "steps = 401",
+        "steps = 50000000",
+    );
     std::fs::write(&path, text).unwrap();
     let out = dir.path().join("big.csv");
     let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("graspopt"))
@@ -561,6 +554,7 @@ fn sweep_detail_columns() {
         .iter()
         .position(|h| h == "curvature_sensitivity_min_eig")
         .unwrap();
+    let mut rows = 0;
     for row in r.records() {
         let row = row.unwrap();
         assert_eq!(row.len(), header.len());
@@ -568,7 +562,15 @@ fn sweep_detail_columns() {
             row[k].parse::<f64>().unwrap() <= 1e-12,
             "Σ ∂H/∂κo is negative semi-definite"
         );
+        rows += 1;
     }
+    // Every point of the grid was checked: as many rows as the committed curve has.
+    let committed = csv::Reader::from_path("results/paper_fig19_20_curvature.csv")
+        .unwrap()
+        .records()
+        .count();
+    assert!(committed > 0);
+    assert_eq!(rows, committed);
 }
 
 #[test]
@@ -618,18 +620,38 @@ fn merged_shard_best_lists_equal_the_full_run() {
 fn stiffness_by_design_reports_the_joint_stiffness() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("design.toml");
-    let text = std::fs::read_to_string("scenarios/paper_ex1_sliding.toml")
-        .unwrap()
-        .replace(
-            "stiffness = [1, 1]",
-            "stiffness = { prismatic = [1000, 2000] }",
-        );
-    std::fs::write(&path, text).unwrap();
+    // Both fingers.
+    let text = common::edit_n(
+        &common::read("scenarios/paper_ex1_sliding.toml"),
+        "stiffness = [1, 1]",
+        "stiffness = { prismatic = [1000, 2000] }",
+        2,
+    );
+    std::fs::write(&path, &text).unwrap();
     let v = json(&["analyze", path.to_str().unwrap(), "--format", "json"]);
-    let f = &v["fingers"][0];
-    assert_eq!(f["prismatic_stiffness"][0].as_f64(), Some(1000.0));
-    // Eq. (72) at fx = 3: S11 = 36 sx / 20000.
-    assert!((f["joint_stiffness"][0][0].as_f64().unwrap() - 1.8).abs() < 1e-12);
+    // The report carries the design and the joint stiffness the library computed from it
+    // (whose values, Eq. 72, tests/detail.rs checks).
+    let library = common::analyze(&text);
+    for (k, f) in v["fingers"].as_array().unwrap().iter().enumerate() {
+        let design: Vec<f64> = f["prismatic_stiffness"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(design, [1000.0, 2000.0], "finger {k}");
+        let s = library.fingers[k].joint_stiffness;
+        for i in 0..2 {
+            for j in 0..2 {
+                let reported = f["joint_stiffness"][i][j].as_f64().unwrap();
+                assert!(
+                    common::rel(reported, s[(i, j)]) <= 1e-15,
+                    "finger {k} S[{i}][{j}]: reported {reported}, library {}",
+                    s[(i, j)]
+                );
+            }
+        }
+    }
     let out = graspopt()
         .args(["analyze", path.to_str().unwrap()])
         .output()
@@ -642,17 +664,19 @@ fn point_statuses_in_a_sweep_leave_undefined_values_empty() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("statuses.toml");
     // κo + κf crosses zero (κf = 200) and θ = π/2 straightens the fingers (sliding: J_kf singular).
-    let text = std::fs::read_to_string("scenarios/paper_fig22_23_joint_angle.toml")
-        .unwrap()
-        .replace(
-            "mode = { values = [\"sliding\", \"rolling\"] }",
-            "mode = { values = [\"sliding\"] }\nk = { values = [-250, -200, -50] }",
-        )
-        .replace(
-            "theta = { from = \"pi/12\", to = \"5*pi/12\", steps = 361 }",
-            "theta = { values = [\"pi/4\", \"pi/2\"] }",
-        )
-        .replace("curvature = -50", "curvature = \"k\"");
+    let text = common::read("scenarios/paper_fig22_23_joint_angle.toml");
+    let text = common::edit(
+        &text,
+        "mode = { values = [\"sliding\", \"rolling\"] }",
+        "mode = { values = [\"sliding\"] }\nk = { values = [-250, -200, -50] }",
+    );
+    let text = common::edit(
+        &text,
+        "theta = { from = \"pi/12\", to = \"5*pi/12\", steps = 361 }",
+        "theta = { values = [\"pi/4\", \"pi/2\"] }",
+    );
+    // Both fingers.
+    let text = common::edit_n(&text, "curvature = -50", "curvature = \"k\"", 2);
     std::fs::write(&path, text).unwrap();
     let out = dir.path().join("statuses.csv");
     sweep(path.to_str().unwrap(), &out, &[]);

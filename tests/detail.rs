@@ -1,13 +1,14 @@
 //! The derived analyses of `graspopt::detail` (issue 5): the curvature derivatives of
 //! Eqs. (36)/(52) against finite differences of the analytic H, the closed forms of
-//! Example 1 (Eqs. 69, 72, 74–76, 79), the rolling-minus-sliding difference of Eq. (54), the
-//! stiffness-by-design path (Eqs. 71, 80) and the output forms. Every comparison states its
-//! tolerance.
+//! Example 1 that the derived analyses produce (Eqs. 69, 74–76), the rolling-minus-sliding
+//! difference of Eq. (54), the stiffness-by-design path (the joint stiffness of Eqs. 72 and 79)
+//! and the output forms. Every comparison states its tolerance. The H of the paper's examples
+//! (Tables 1–2, Eqs. 68, 71, 73, 78, 80) is checked in `tests/paper.rs`, not here.
 
 mod common;
 
 use common::random::{build, finger_draw, object_draw, well_posed};
-use common::{analyze, example1, rel, scenario};
+use common::{edit, edit_n, example1, rel, scenario};
 use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::contact::ContactMode;
 use graspopt::detail::{
@@ -286,6 +287,7 @@ fn eq69_prismatic_equivalent_of_the_sliding_example() {
     for fx in [1.0, 3.0, 10.0] {
         let (grasp, a) = evaluate(&example1("sliding", fx, 100.0, "[1, 1]"));
         let d = grasp_detail(&grasp, &a).expect("detail");
+        assert_eq!(d.fingers.len(), 2);
         for (f, sign) in d.fingers.iter().zip([-1.0, 1.0]) {
             let off = sign * (100.0 + 3.0 * SQRT2 * fx) * 50.0 / 9.0;
             let want = Mat2::new(5000.0 / 9.0, off, off, 25000.0 / 9.0);
@@ -298,34 +300,22 @@ fn eq69_prismatic_equivalent_of_the_sliding_example() {
     }
 }
 
-/// Eq. (72) (sliding, Eq. 35) and Eq. (79) (rolling, Eq. 49): the joint stiffness that the
-/// `{ prismatic = [sx, sy] }` design gives, and the round trip of `prismatic_equivalent`.
+/// Stiffness by design (Eq. 35 for sliding, Eq. 49 for rolling): the joint stiffness that the
+/// `{ prismatic = [sx, sy] }` design gives is the paper's Eq. (72) (sliding) and Eq. (79)
+/// (rolling), and `prismatic_equivalent` takes it back to `diag(sx, sy)`. (That these joint
+/// stiffnesses give the H of Eqs. 71 and 80 is a paper value, checked in `tests/paper.rs`.)
 #[test]
 fn eq72_and_eq79_joint_stiffness_by_design() {
-    let eq72 = |sx: f64, sy: f64, fx: f64| {
-        let o = 6.0 * (3.0 * sx + 50.0 * SQRT2 * fx);
-        Mat2::new(
-            36.0 * sx,
-            o,
-            o,
-            3.0 * (3.0 * (sx + sy) + 100.0 * SQRT2 * fx),
-        ) / 20000.0
-    };
-    let eq79 = |sx: f64, sy: f64, fx: f64| {
-        let o = 36.0 * sx + (1.0 + 3.0 * SQRT2) * (sy + 200.0 * fx);
-        Mat2::new(
-            72.0 * sx + sy + 200.0 * fx,
-            o,
-            o,
-            18.0 * sx + (19.0 + 6.0 * SQRT2) * sy + 200.0 * (1.0 + 3.0 * SQRT2) * fx,
-        ) / 40000.0
-    };
+    let matrix = |m: [[f64; 2]; 2]| Mat2::new(m[0][0], m[0][1], m[1][0], m[1][1]);
+    let eq72 = |sx, sy, fx| matrix(common::paper::eq72(sx, sy, fx));
+    let eq79 = |sx, sy, fx| matrix(common::paper::eq79(sx, sy, fx));
     for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
         for fx in [1.0, 3.0, 10.0] {
             let design = format!("{{ prismatic = [{sx:e}, {sy:e}] }}");
             for (mode, want) in [("sliding", eq72(sx, sy, fx)), ("rolling", eq79(sx, sy, fx))] {
                 let (grasp, a) = evaluate(&example1(mode, fx, 100.0, &design));
                 let d = grasp_detail(&grasp, &a).expect("detail");
+                assert_eq!((a.fingers.len(), d.fingers.len()), (2, 2));
                 for (fo, fd) in a.fingers.iter().zip(&d.fingers) {
                     // Eqs. (72) and (79) are printed for finger 1; finger 2 is its mirror
                     // image, which flips the sign of neither joint-space matrix.
@@ -364,6 +354,7 @@ fn eq74_to_76_rolling_minus_sliding_of_example1() {
         for mode in ["sliding", "rolling"] {
             let (grasp, a) = evaluate(&example1(mode, fx, 100.0, "[1, 1]"));
             let d = grasp_detail(&grasp, &a).expect("detail");
+            assert_eq!(d.fingers.len(), 2);
             for (f, sign) in d.fingers.iter().zip([1.0, -1.0]) {
                 let want = Vec3::new(x, sign * y, z);
                 let got = f.rolling_minus_sliding.expect("normal forces").q_fd;
@@ -396,81 +387,24 @@ fn eq74_to_76_rolling_minus_sliding_of_example1() {
 /// same scenario, for Example 1 and Example 2 (whose forces are all normal, Eq. 97).
 #[test]
 fn rolling_minus_sliding_equals_two_analyses() {
-    let mut cases: Vec<String> = [1.0, 3.0, 10.0]
+    // (text with every contact mode written `MODE`, number of fingers)
+    let mut cases: Vec<(String, usize)> = [1.0, 3.0, 10.0]
         .iter()
-        .map(|&fx| example1("MODE", fx, 100.0, "[1, 1]"))
+        .map(|&fx| (example1("MODE", fx, 100.0, "[1, 1]"), 2))
         .collect();
-    cases.push(
-        paper("scenarios/paper_ex2_mixed.toml")
-            .replace("\"sliding\"", "\"MODE\"")
-            .replace("\"rolling\"", "\"MODE\""),
-    );
-    for text in cases {
-        let (grasp, hs) = evaluate(&text.replace("MODE", "sliding"));
-        let (_, hr) = evaluate(&text.replace("MODE", "rolling"));
+    // Example 2: fingers 1 and 4 sliding, 2 and 3 rolling.
+    let ex2 = paper("scenarios/paper_ex2_mixed.toml");
+    let ex2 = edit_n(&ex2, "\"sliding\"", "\"MODE\"", 2);
+    cases.push((edit_n(&ex2, "\"rolling\"", "\"MODE\"", 2), 4));
+    for (text, fingers) in cases {
+        let (grasp, hs) = evaluate(&edit_n(&text, "MODE", "sliding", fingers));
+        let (_, hr) = evaluate(&edit_n(&text, "MODE", "rolling", fingers));
         let diff = hr.h.expect("rolling H") - hs.h.expect("sliding H");
         for run in [&hs, &hr] {
             let d = grasp_detail(&grasp, run).expect("detail");
             assert!(d.fingers.iter().all(|f| f.rolling_minus_sliding.is_some()));
             let e = mat_rel(&d.h_fd_sum, &diff);
             assert!(e <= EXACT_TOL, "Σ H_fd vs H_r − H_s: {e:e}");
-        }
-    }
-}
-
-/// Eq. (71) (sliding) and Eq. (80) with its sign corrected (rolling): revolute fingers whose
-/// stiffness is designed as `diag(sx, sy)` at the contact, through `Scenario::from_toml` and
-/// `PointEvaluator`.
-#[test]
-fn stiffness_by_design_reproduces_eq71_and_eq80() {
-    for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
-        for fx in [3.0, 10.0] {
-            let design = format!("{{ prismatic = [{sx:e}, {sy:e}] }}");
-            let hs = analyze(&example1("sliding", fx, 100.0, &design))
-                .h
-                .expect("H");
-            let eq71 = Mat3::from_diagonal(&Vec3::new(
-                2.0 * sx,
-                -400.0 * sy * fx / (3.0 * sy - 200.0 * fx),
-                -(sy - 40.0 * fx) * fx / (10.0 * (3.0 * sy - 200.0 * fx)),
-            ));
-            assert_diagonal_closed_form(&hs, &eq71, &format!("Eq. 71 sx={sx} sy={sy} fx={fx}"));
-            let hr = analyze(&example1("rolling", fx, 100.0, &design))
-                .h
-                .expect("H");
-            let k = fx * (73.0 - 12.0 * SQRT2) / 378075.0;
-            let off = k * 100.0 * (5.0 + 6.0 * SQRT2);
-            let eq80 = Mat3::new(
-                2.0 * sx + k * 20000.0,
-                0.0,
-                off,
-                0.0,
-                2.0 * sy + k * 20000.0,
-                0.0,
-                off,
-                0.0,
-                (3.0 * sy - 125.0 * fx) / 3750.0 + k * 12.0 * (1.0 + 2.0 * SQRT2),
-            );
-            assert_diagonal_closed_form(
-                &hr,
-                &eq80,
-                &format!("Eq. 80 (corrected) sx={sx} sy={sy} fx={fx}"),
-            );
-        }
-    }
-}
-
-/// Each nonzero entry to `EXACT_TOL` relative, each zero entry to `EXACT_TOL` of the largest.
-fn assert_diagonal_closed_form(h: &Mat3, want: &Mat3, what: &str) {
-    for i in 0..3 {
-        for j in 0..3 {
-            let w = want[(i, j)];
-            let ok = if w == 0.0 {
-                h[(i, j)].abs() <= EXACT_TOL * want.amax()
-            } else {
-                rel(h[(i, j)], w) <= EXACT_TOL
-            };
-            assert!(ok, "{what}: H[{i}][{j}] = {}, expected {w}", h[(i, j)]);
         }
     }
 }
@@ -483,6 +417,7 @@ fn invariant_directions_are_orthogonal_unit_vectors() {
         let (grasp, a) = evaluate(&paper(file));
         let h = a.h.expect("H");
         let d = grasp_detail(&grasp, &a).expect("detail");
+        assert_eq!(d.fingers.len(), grasp.fingers.len(), "{file}");
         let families: [(&[_], Vec<Vec3>, Mat3); 3] = [
             (
                 &d.curvature_invariant_directions,
@@ -532,8 +467,11 @@ fn invariant_directions_are_orthogonal_unit_vectors() {
 #[test]
 fn detail_is_undefined_without_stiffness_and_buffers_are_reused() {
     // A sliding force with a tangential part: H is undefined, and so is the detail.
-    let text =
-        example1("sliding", 3.0, 100.0, "[1, 1]").replace("force = [3e0, 0]", "force = [3e0, 0.5]");
+    let text = edit(
+        &example1("sliding", 3.0, 100.0, "[1, 1]"),
+        "force = [3e0, 0]",
+        "force = [3e0, 0.5]",
+    );
     let (grasp, a) = evaluate(&text);
     assert!(a.h.is_none());
     assert!(grasp_detail(&grasp, &a).is_none());

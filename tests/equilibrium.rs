@@ -6,7 +6,8 @@ use approx::assert_relative_eq;
 use graspopt::equilibrium::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
+use proptest::test_runner::{RngSeed, TestCaseError, TestRunner};
+use std::cell::{Cell, RefCell};
 
 const G: f64 = 9.81;
 
@@ -631,24 +632,8 @@ fn nnls(a: &DMatrix<f64>, d: &DVector<f64>) -> DVector<f64> {
 
 // ---------------------------------------------------------------- random problems
 
-/// SplitMix64: a small seeded generator, so the random tests are reproducible.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
-
 /// Owned data of a random problem.
+#[derive(Clone, Debug)]
 struct Instance {
     contacts: Vec<ForceContact>,
     origin: Vec2,
@@ -658,43 +643,75 @@ struct Instance {
     limit: Option<f64>,
 }
 
-impl Instance {
-    fn random(rng: &mut Rng, n: usize) -> Self {
-        let centre = Vec2::new(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1));
-        let radius = rng.range(0.01, 0.05);
-        let contacts = (0..n)
-            .map(|_| {
-                let theta = rng.range(0.0, std::f64::consts::TAU);
-                let normal_angle = theta + rng.range(-0.6, 0.6);
-                let friction = (rng.next() < 0.6).then(|| rng.range(0.1, 1.0));
-                let p = centre + radius * Vec2::new(theta.cos(), theta.sin());
-                contact(p.x, p.y, normal_angle, friction)
-            })
-            .collect();
-        let gravity = rng.next() < 0.5;
-        let weight = if gravity {
-            Vec2::new(0.0, -rng.range(0.05, 1.0) * G)
-        } else {
-            Vec2::zeros()
-        };
-        let com = centre + 0.3 * radius * Vec2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-        let origin = if rng.next() < 0.5 {
-            centre
-        } else {
-            Vec2::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2))
-        };
-        let grip = rng.range(0.5, 5.0);
-        let limit = (rng.next() < 0.4).then(|| grip * rng.range(1.0, 20.0));
-        Self {
-            contacts,
-            origin,
-            com,
-            weight,
-            grip,
-            limit,
-        }
-    }
+/// A random problem with `n` contacts on a circle (centre within 0.1 m of the origin, radius
+/// 1–5 cm), normals within 0.6 rad of the radial direction, 60% of them rolling (μ in
+/// 0.1–1); gravity on half of the problems (0.05–1 kg), the centre of mass within 0.3 radii of
+/// the centre, the moment origin at the centre or anywhere within 0.2 m; grip 0.5–5 N and on
+/// 40% of the problems a limit of 1–20 grips.
+fn instance(n: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Instance> {
+    let draw = (
+        0.0..std::f64::consts::TAU,
+        -0.6..0.6f64,
+        prop::option::weighted(0.6, 0.1..1.0f64),
+    );
+    (
+        (-0.1..0.1f64, -0.1..0.1f64, 0.01..0.05f64),
+        prop::collection::vec(draw, n),
+        prop::option::weighted(0.5, 0.05..1.0f64),
+        (-1.0..1.0f64, -1.0..1.0f64),
+        prop::option::weighted(0.5, (-0.2..0.2f64, -0.2..0.2f64)),
+        0.5..5.0f64,
+        prop::option::weighted(0.4, 1.0..20.0f64),
+    )
+        .prop_map(
+            |((cx, cy, radius), contacts, mass, (ox, oy), origin, grip, limit)| {
+                let centre = Vec2::new(cx, cy);
+                let contacts = contacts
+                    .into_iter()
+                    .map(|(theta, tilt, friction)| {
+                        let p = centre + radius * Vec2::new(theta.cos(), theta.sin());
+                        contact(p.x, p.y, theta + tilt, friction)
+                    })
+                    .collect();
+                Instance {
+                    contacts,
+                    origin: origin.map_or(centre, |(x, y)| Vec2::new(x, y)),
+                    com: centre + 0.3 * radius * Vec2::new(ox, oy),
+                    weight: mass.map_or(Vec2::zeros(), |m| Vec2::new(0.0, -m * G)),
+                    grip,
+                    limit: limit.map(|k| grip * k),
+                }
+            },
+        )
+}
 
+/// A proptest runner with a fixed seed, `cases` cases and at most `rejects` rejected draws,
+/// for the properties below that also count their cases (and so are written with
+/// `TestRunner::run` rather than `proptest!`).
+fn runner(cases: u32, rejects: u32, seed: u64) -> TestRunner {
+    TestRunner::new(ProptestConfig {
+        cases,
+        max_global_rejects: rejects,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })
+}
+
+/// Runs a property, panicking with proptest's (shrunk) failing case.
+fn check<S: Strategy>(
+    mut runner: TestRunner,
+    strategy: &S,
+    test: impl Fn(S::Value) -> Result<(), TestCaseError>,
+) where
+    S::Value: std::fmt::Debug,
+{
+    if let Err(e) = runner.run(strategy, test) {
+        panic!("{e}");
+    }
+}
+
+impl Instance {
     fn problem(&self, method: AssignMethod) -> ForceProblem<'_> {
         ForceProblem {
             contacts: &self.contacts,
@@ -725,12 +742,11 @@ fn variables(p: &ForceProblem<'_>, lambda: &[f64], gamma: &[f64]) -> Vec<f64> {
 /// of the reference; for n ≤ 4 the Ok/Infeasible verdict agrees with vertex enumeration.
 #[test]
 fn min_norm_is_optimal_on_random_problems() {
-    let mut rng = Rng(0x5eed_0001);
-    let mut assigner = ForceAssigner::new();
-    let (mut feasible, mut infeasible) = (0, 0);
-    for trial in 0..600 {
-        let n = 2 + trial % 4;
-        let inst = Instance::random(&mut rng, n);
+    let assigner = RefCell::new(ForceAssigner::new());
+    let (feasible, infeasible) = (Cell::new(0), Cell::new(0));
+    check(runner(600, 0, 0x5eed_0001), &instance(2..=5), |inst| {
+        let mut assigner = assigner.borrow_mut();
+        let n = inst.contacts.len();
         let p = inst.problem(AssignMethod::MinNorm);
         let mut forces = vec![Vec2::zeros(); n];
         let outcome = assigner.assign(&p, &mut forces);
@@ -741,24 +757,26 @@ fn min_norm_is_optimal_on_random_problems() {
             assert_eq!(
                 outcome.status == ForceStatus::Ok,
                 reachable,
-                "trial {trial}: {:?}",
+                "{:?}",
                 outcome.status
             );
         }
         match outcome.status {
             ForceStatus::Ok => {
-                feasible += 1;
+                feasible.set(feasible.get() + 1);
                 assert_downstream_checks(&p, &forces);
                 let x = variables(&p, assigner.lambda(), assigner.gamma());
                 let residual = reference.least_norm_kkt_residual(&x, 1e-9);
-                assert!(residual <= 1e-6, "trial {trial}: KKT residual {residual}");
+                assert!(residual <= 1e-6, "KKT residual {residual}");
                 let norm2: f64 = x.iter().map(|v| v * v).sum();
                 assert_relative_eq!(outcome.objective, norm2, max_relative = 1e-12);
             }
-            ForceStatus::Infeasible => infeasible += 1,
-            ForceStatus::NumericalFailure => panic!("trial {trial}: numerical failure"),
+            ForceStatus::Infeasible => infeasible.set(infeasible.get() + 1),
+            ForceStatus::NumericalFailure => panic!("numerical failure"),
         }
-    }
+        Ok(())
+    });
+    let (feasible, infeasible) = (feasible.get(), infeasible.get());
     assert!(feasible >= 100, "only {feasible} feasible problems");
     assert!(infeasible >= 50, "only {infeasible} infeasible problems");
 }
@@ -768,149 +786,149 @@ fn min_norm_is_optimal_on_random_problems() {
 /// objective bounded by the optimum).
 #[test]
 fn lp_methods_are_optimal_and_least_norm_on_random_problems() {
-    let mut rng = Rng(0x5eed_0002);
-    let mut assigner = ForceAssigner::new();
-    let mut checked = [0usize; 2];
-    for trial in 0..900 {
-        let n = 2 + trial % 3;
-        let mut inst = Instance::random(&mut rng, n);
-        let method = if trial % 2 == 0 {
-            AssignMethod::MinMax
-        } else {
-            AssignMethod::MaxMargin
-        };
-        if method == AssignMethod::MaxMargin {
-            inst.limit = Some(inst.grip * rng.range(1.5, 20.0));
-            if inst.contacts.iter().all(|c| c.friction.is_none()) {
-                inst.contacts[0].friction = Some(rng.range(0.1, 1.0));
-            }
-        }
-        let p = inst.problem(method);
-        let mut forces = vec![Vec2::zeros(); n];
-        let outcome = assigner.assign(&p, &mut forces);
-        let has_rolling = p.contacts.iter().any(|c| c.friction.is_some());
-        let mut lp = Reference::new(&p, true);
-        let tau = lp.vars - 1;
-        let mut c = vec![0.0; lp.vars];
-        match method {
-            AssignMethod::MinMax => {
-                c[tau] = 1.0;
-                for i in 0..n {
-                    lp.row(&[(i, 1.0), (tau, -1.0)], 0.0);
+    let assigner = RefCell::new(ForceAssigner::new());
+    let checked = Cell::new([0usize; 2]);
+    // A MaxMargin problem gets a limit of 1.5–20 grips, and a rolling first contact (μ in
+    // 0.1–1) if it has none.
+    let strategy = (
+        instance(2..=4),
+        prop_oneof![Just(AssignMethod::MinMax), Just(AssignMethod::MaxMargin)],
+        1.5..20.0f64,
+        0.1..1.0f64,
+    );
+    check(
+        runner(900, 0, 0x5eed_0002),
+        &strategy,
+        |(mut inst, method, limit, mu)| {
+            let mut assigner = assigner.borrow_mut();
+            let n = inst.contacts.len();
+            if method == AssignMethod::MaxMargin {
+                inst.limit = Some(inst.grip * limit);
+                if inst.contacts.iter().all(|c| c.friction.is_none()) {
+                    inst.contacts[0].friction = Some(mu);
                 }
             }
-            _ => {
-                c[tau] = -1.0;
-                let mut k = n;
-                for (i, contact) in p.contacts.iter().enumerate() {
-                    if let Some(mu) = contact.friction {
-                        lp.row(&[(tau, 1.0), (k, 1.0), (i, -mu)], 0.0);
-                        lp.row(&[(tau, 1.0), (k, -1.0), (i, -mu)], 0.0);
-                        k += 1;
+            let p = inst.problem(method);
+            let mut forces = vec![Vec2::zeros(); n];
+            let outcome = assigner.assign(&p, &mut forces);
+            let has_rolling = p.contacts.iter().any(|c| c.friction.is_some());
+            let mut lp = Reference::new(&p, true);
+            let tau = lp.vars - 1;
+            let mut c = vec![0.0; lp.vars];
+            match method {
+                AssignMethod::MinMax => {
+                    c[tau] = 1.0;
+                    for i in 0..n {
+                        lp.row(&[(i, 1.0), (tau, -1.0)], 0.0);
                     }
                 }
-                lp.row(&[(tau, -1.0)], 0.0);
+                _ => {
+                    c[tau] = -1.0;
+                    let mut k = n;
+                    for (i, contact) in p.contacts.iter().enumerate() {
+                        if let Some(mu) = contact.friction {
+                            lp.row(&[(tau, 1.0), (k, 1.0), (i, -mu)], 0.0);
+                            lp.row(&[(tau, 1.0), (k, -1.0), (i, -mu)], 0.0);
+                            k += 1;
+                        }
+                    }
+                    lp.row(&[(tau, -1.0)], 0.0);
+                }
             }
-        }
-        if binomial(lp.g.len(), lp.vars.saturating_sub(3)) > 20_000 {
-            continue;
-        }
-        let optimum = lp.lp_min(&c);
-        if method == AssignMethod::MaxMargin && !has_rolling {
-            assert_ne!(outcome.status, ForceStatus::Ok);
-            continue;
-        }
-        let Some((value, _)) = optimum else {
-            assert_eq!(outcome.status, ForceStatus::Infeasible, "trial {trial}");
-            continue;
-        };
-        assert_eq!(
-            outcome.status,
-            ForceStatus::Ok,
-            "trial {trial} ({method:?})"
-        );
-        assert_downstream_checks(&p, &forces);
-        let optimum = if method == AssignMethod::MinMax {
-            value
-        } else {
-            -value
-        };
-        // The optimum is certified exactly (see the module documentation), so far tighter than
-        // the required 1e-6.
-        assert!(
-            (outcome.objective - optimum).abs() <= 1e-9 * optimum.abs().max(1.0),
-            "trial {trial} {method:?}: objective {} vs optimum {optimum}",
-            outcome.objective
-        );
-        // Least norm among the optima: the QP with the objective bounded by the optimum.
-        let mut stage2 = Reference::new(&p, false);
-        let mut k = n;
-        for (i, contact) in p.contacts.iter().enumerate() {
-            if method == AssignMethod::MinMax {
-                stage2.row(&[(i, 1.0)], optimum);
-            } else if let Some(mu) = contact.friction {
-                stage2.row(&[(k, 1.0), (i, -mu)], -optimum);
-                stage2.row(&[(k, -1.0), (i, -mu)], -optimum);
-                k += 1;
+            if binomial(lp.g.len(), lp.vars.saturating_sub(3)) > 20_000 {
+                return Ok(());
             }
-        }
-        let x = variables(&p, assigner.lambda(), assigner.gamma());
-        let residual = stage2.least_norm_kkt_residual(&x, 1e-8);
-        assert!(
-            residual <= 1e-6,
-            "trial {trial} {method:?}: KKT residual {residual}"
-        );
-        checked[usize::from(method == AssignMethod::MaxMargin)] += 1;
-    }
+            let optimum = lp.lp_min(&c);
+            if method == AssignMethod::MaxMargin && !has_rolling {
+                assert_ne!(outcome.status, ForceStatus::Ok);
+                return Ok(());
+            }
+            let Some((value, _)) = optimum else {
+                assert_eq!(outcome.status, ForceStatus::Infeasible, "{method:?}");
+                return Ok(());
+            };
+            assert_eq!(outcome.status, ForceStatus::Ok, "{method:?}");
+            assert_downstream_checks(&p, &forces);
+            let optimum = if method == AssignMethod::MinMax {
+                value
+            } else {
+                -value
+            };
+            // The optimum is certified exactly (see the module documentation), so far tighter than
+            // the required 1e-6.
+            assert!(
+                (outcome.objective - optimum).abs() <= 1e-9 * optimum.abs().max(1.0),
+                "{method:?}: objective {} vs optimum {optimum}",
+                outcome.objective
+            );
+            // Least norm among the optima: the QP with the objective bounded by the optimum.
+            let mut stage2 = Reference::new(&p, false);
+            let mut k = n;
+            for (i, contact) in p.contacts.iter().enumerate() {
+                if method == AssignMethod::MinMax {
+                    stage2.row(&[(i, 1.0)], optimum);
+                } else if let Some(mu) = contact.friction {
+                    stage2.row(&[(k, 1.0), (i, -mu)], -optimum);
+                    stage2.row(&[(k, -1.0), (i, -mu)], -optimum);
+                    k += 1;
+                }
+            }
+            let x = variables(&p, assigner.lambda(), assigner.gamma());
+            let residual = stage2.least_norm_kkt_residual(&x, 1e-8);
+            assert!(residual <= 1e-6, "{method:?}: KKT residual {residual}");
+            let mut counts = checked.get();
+            counts[usize::from(method == AssignMethod::MaxMargin)] += 1;
+            checked.set(counts);
+            Ok(())
+        },
+    );
+    let checked = checked.get();
     assert!(checked[0] >= 50 && checked[1] >= 50, "checked {checked:?}");
 }
 
 /// A limit just below the smallest feasible max λ (found by vertex enumeration) is infeasible for
 /// every method; just above it, feasible.
+///
+/// 40 instances are checked; the instances that need no finite push or have no rolling contact
+/// are rejected and redrawn, at most 260 times (300 draws in all).
 #[test]
 fn limit_below_the_needed_push_is_infeasible() {
-    let mut rng = Rng(0x5eed_0003);
-    let mut checked = 0;
-    for trial in 0..300 {
-        if checked >= 40 {
-            break;
-        }
-        let n = 2 + trial % 3;
-        let mut inst = Instance::random(&mut rng, n);
-        inst.limit = None;
-        let p = inst.problem(AssignMethod::MinMax);
-        let mut lp = Reference::new(&p, true);
-        let tau = lp.vars - 1;
-        for i in 0..n {
-            lp.row(&[(i, 1.0), (tau, -1.0)], 0.0);
-        }
-        let mut c = vec![0.0; lp.vars];
-        c[tau] = 1.0;
-        let Some((needed, _)) = lp.lp_min(&c) else {
-            continue;
-        };
-        if !p.contacts.iter().any(|c| c.friction.is_some()) {
-            continue;
-        }
-        for method in [
-            AssignMethod::MinNorm,
-            AssignMethod::MinMax,
-            AssignMethod::MaxMargin,
-        ] {
-            inst.limit = Some(needed * (1.0 - 1e-6));
-            let status = run(&inst.problem(method)).0.status;
-            assert_eq!(
-                status,
-                ForceStatus::Infeasible,
-                "trial {trial} {method:?} below"
+    check(
+        runner(40, 260, 0x5eed_0003),
+        &instance(2..=4),
+        |mut inst| {
+            let n = inst.contacts.len();
+            inst.limit = None;
+            let p = inst.problem(AssignMethod::MinMax);
+            let mut lp = Reference::new(&p, true);
+            let tau = lp.vars - 1;
+            for i in 0..n {
+                lp.row(&[(i, 1.0), (tau, -1.0)], 0.0);
+            }
+            let mut c = vec![0.0; lp.vars];
+            c[tau] = 1.0;
+            let needed = lp.lp_min(&c).map(|(needed, _)| needed);
+            prop_assume!(needed.is_some(), "no feasible push");
+            prop_assume!(
+                p.contacts.iter().any(|c| c.friction.is_some()),
+                "no rolling contact"
             );
-            inst.limit = Some(needed * (1.0 + 1e-6));
-            let status = run(&inst.problem(method)).0.status;
-            assert_eq!(status, ForceStatus::Ok, "trial {trial} {method:?} above");
-        }
-        checked += 1;
-    }
-    assert!(checked >= 40, "only {checked} instances");
+            let needed = needed.unwrap();
+            for method in [
+                AssignMethod::MinNorm,
+                AssignMethod::MinMax,
+                AssignMethod::MaxMargin,
+            ] {
+                inst.limit = Some(needed * (1.0 - 1e-6));
+                let status = run(&inst.problem(method)).0.status;
+                assert_eq!(status, ForceStatus::Infeasible, "{method:?} below");
+                inst.limit = Some(needed * (1.0 + 1e-6));
+                let status = run(&inst.problem(method)).0.status;
+                assert_eq!(status, ForceStatus::Ok, "{method:?} above");
+            }
+            Ok(())
+        },
+    );
 }
 
 /// The answer depends only on the problem: a smooth sweep solved by one assigner (which reuses

@@ -9,9 +9,12 @@ use graspopt::status::Status;
 
 /// Example 1 with rolling contacts of friction `mu` and a `[forces]` table.
 fn example1_assigned(forces: &str, mu: f64, extra: &str) -> String {
-    common::example1("rolling", 3.0, 100.0, "[1, 1]").replace(
+    // Both contacts.
+    common::edit_n(
+        &common::example1("rolling", 3.0, 100.0, "[1, 1]"),
         "mode = \"rolling\"",
         &format!("mode = \"rolling\"\nfriction = {mu:e}"),
+        2,
     ) + extra
         + "\n[forces]\n"
         + forces
@@ -162,7 +165,9 @@ fn analyze_reports_each_contact_force_split() {
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let mg = 0.2 * 9.81;
-    for f in v["fingers"].as_array().unwrap() {
+    let fingers = v["fingers"].as_array().unwrap();
+    assert_eq!(fingers.len(), 2);
+    for f in fingers {
         let parts = &f["force_parts"];
         assert!(rel(parts["normal"].as_f64().unwrap(), mg) < 1e-8);
         assert!(rel(parts["tangential"].as_f64().unwrap().abs(), mg / 2.0) < 1e-8);

@@ -1,10 +1,12 @@
 //! Golden tests: the paper's published numbers (Tables 1–2, Eqs. 68, 71–73, 78–80) and its
-//! stability thresholds, each with an explicit tolerance.
+//! stability thresholds, each with an explicit tolerance. Each published value is checked
+//! here and only here; `tests/detail.rs` checks the derived analyses built on them.
 
 mod common;
 
 use assert_cmd::Command;
-use common::{analyze, example1, example1_prismatic, example1_with, rel};
+use common::paper::{eq72, eq79};
+use common::{analyze, edit, example1, example1_prismatic, example1_with, rel};
 use graspopt::status::Status;
 use serde_json::Value;
 
@@ -144,6 +146,7 @@ fn eq68_sliding_closed_form() {
                 "fx = {fx}: {what} = {got}, Eq. 68 gives {want}"
             );
         }
+        assert_eq!(a.fingers.len(), 2);
         for f in &a.fingers {
             let u = f.stiffness.u_alpha_alpha.unwrap();
             assert!(rel(u, uaa) < 1e-9, "fx = {fx}: U_αα = {u}, paper {uaa}");
@@ -173,25 +176,47 @@ fn eq73_rolling_closed_form() {
     }
 }
 
+/// Sec. 9.1: a sliding finger of Example 1 fails Eq. (28) (U_αα = 50 (125 − 3 fx) ≤ 0) from
+/// fx = 125/3 N on. The force is written as an expression, so the parser's 125/3 is the
+/// threshold; both sides are probed at a relative and an absolute distance of 1e-9.
 #[test]
 fn sliding_finger_check_fails_from_125_over_3() {
-    let limit = 125.0 / 3.0;
     for (fx, unstable) in [
-        (limit * (1.0 - 1e-9), false),
-        (limit, true),
-        (limit * (1.0 + 1e-9), true),
-        (45.0, true),
-        (30.0, false),
+        ("30", false),
+        ("40", false),
+        ("41", false),
+        ("41.6", false),
+        ("125/3*(1 - 1e-9)", false),
+        ("125/3 - 1e-9", false),
+        ("125/3", true),
+        ("125/3 + 1e-9", true),
+        ("125/3*(1 + 1e-9)", true),
+        ("41.7", true),
+        ("45", true),
+        ("50", true),
     ] {
-        let a = analyze(&example1("sliding", fx, 100.0, "[1, 1]"));
+        let text = example1("sliding", 3.0, 100.0, "[1, 1]");
+        let text = edit(&text, "force = [3e0, 0]", &format!("force = [\"{fx}\", 0]"));
+        let text = edit(
+            &text,
+            "force = [-3e0, 0]",
+            &format!("force = [\"-({fx})\", 0]"),
+        );
+        let a = analyze(&text);
         assert_eq!(
             a.status == Status::FingerUnstable,
             unstable,
             "fx = {fx}: status {}",
             a.status
         );
+        assert_eq!(a.fingers.len(), 2);
         for f in &a.fingers {
-            assert_eq!(f.stiffness.status == Status::FingerUnstable, unstable);
+            assert_eq!(
+                f.stiffness.status == Status::FingerUnstable,
+                unstable,
+                "fx = {fx}: finger status {}",
+                f.stiffness.status
+            );
         }
     }
 }
@@ -223,7 +248,7 @@ fn eq78(sx: f64, sy: f64, fx: f64) -> [f64; 3] {
     [2.0 * sx, 2.0 * sy, (3.0 * sy - 125.0 * fx) / 3750.0]
 }
 
-/// Eq. (80) with the sign of its second term corrected (CONVENTIONS §7).
+/// Eq. (80) with the sign of its second term corrected (docs/errata.md).
 fn eq80(sx: f64, sy: f64, fx: f64) -> [[f64; 3]; 3] {
     let [a, b, c] = eq78(sx, sy, fx);
     let k = fx * (73.0 - 12.0 * SQRT2) / 378075.0;
@@ -257,7 +282,7 @@ fn diag(d: [f64; 3]) -> [[f64; 3]; 3] {
 #[test]
 fn prismatic_models_eq71_and_eq78() {
     for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
-        for fx in [3.0, 10.0] {
+        for fx in [1.0, 3.0, 10.0] {
             let hs = analyze(&example1_prismatic("sliding", fx, sx, sy))
                 .h
                 .unwrap();
@@ -280,47 +305,52 @@ fn prismatic_models_eq71_and_eq78() {
     }
 }
 
-#[test]
-fn revolute_stiffness_of_eq72_reproduces_eq71() {
-    for (sx, sy, fx) in [(1000.0, 2000.0, 3.0), (500.0, 3000.0, 10.0)] {
-        let s11 = 36.0 * sx / 20000.0;
-        let s12 = 6.0 * (3.0 * sx + 50.0 * SQRT2 * fx) / 20000.0;
-        let s22 = 3.0 * (3.0 * (sx + sy) + 100.0 * SQRT2 * fx) / 20000.0;
-        let s = format!("[[{s11:e}, {s12:e}], [{s12:e}, {s22:e}]]");
-        let h = analyze(&example1_with(
-            "sliding",
-            fx,
-            100.0,
-            &s,
-            &s,
-            ("pi/4", "pi/2"),
-            ("3*pi/4", "-pi/2"),
-        ))
-        .h
-        .unwrap();
-        assert_matrix(&h, &diag(eq71(sx, sy, fx)), 1e-9, "Eq. 72 → Eq. 71");
-    }
+/// Scenario text of a joint stiffness matrix.
+fn toml_matrix(s: [[f64; 2]; 2]) -> String {
+    format!(
+        "[[{:e}, {:e}], [{:e}, {:e}]]",
+        s[0][0], s[0][1], s[1][0], s[1][1]
+    )
 }
 
+/// Example 1 with revolute fingers of joint stiffness `s` (both fingers).
+fn example1_revolute(mode: &str, fx: f64, s: [[f64; 2]; 2]) -> String {
+    let s = toml_matrix(s);
+    example1_with(
+        mode,
+        fx,
+        100.0,
+        &s,
+        &s,
+        ("pi/4", "pi/2"),
+        ("3*pi/4", "-pi/2"),
+    )
+}
+
+/// The revolute fingers of Fig. 15 given the joint stiffness of Eq. (72) have the H of the
+/// prismatic model, Eq. (71); with the stiffness of Eq. (79) (rolling) they have Eq. (80).
 #[test]
-fn revolute_stiffness_of_eq79_reproduces_eq80() {
-    for (sx, sy, fx) in [(1000.0, 2000.0, 3.0), (500.0, 3000.0, 10.0)] {
-        let s11 = (72.0 * sx + sy + 200.0 * fx) / 40000.0;
-        let s12 = (36.0 * sx + (1.0 + 3.0 * SQRT2) * (sy + 200.0 * fx)) / 40000.0;
-        let s22 =
-            (18.0 * sx + (19.0 + 6.0 * SQRT2) * sy + 200.0 * (1.0 + 3.0 * SQRT2) * fx) / 40000.0;
-        let s = format!("[[{s11:e}, {s12:e}], [{s12:e}, {s22:e}]]");
-        let h = analyze(&example1_with(
-            "rolling",
-            fx,
-            100.0,
-            &s,
-            &s,
-            ("pi/4", "pi/2"),
-            ("3*pi/4", "-pi/2"),
-        ))
-        .h
-        .unwrap();
-        assert_matrix(&h, &eq80(sx, sy, fx), 1e-9, "Eq. 79 → Eq. 80");
+fn revolute_stiffness_of_eq72_and_eq79_reproduces_eq71_and_eq80() {
+    for (sx, sy) in [(1000.0, 2000.0), (500.0, 3000.0)] {
+        for fx in [1.0, 3.0, 10.0] {
+            let h = analyze(&example1_revolute("sliding", fx, eq72(sx, sy, fx)))
+                .h
+                .unwrap();
+            assert_matrix(
+                &h,
+                &diag(eq71(sx, sy, fx)),
+                1e-9,
+                &format!("Eq. 72 → Eq. 71 sx={sx} sy={sy} fx={fx}"),
+            );
+            let h = analyze(&example1_revolute("rolling", fx, eq79(sx, sy, fx)))
+                .h
+                .unwrap();
+            assert_matrix(
+                &h,
+                &eq80(sx, sy, fx),
+                1e-9,
+                &format!("Eq. 79 → Eq. 80 sx={sx} sy={sy} fx={fx}"),
+            );
+        }
     }
 }

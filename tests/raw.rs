@@ -1,6 +1,10 @@
 //! Integration tests of the raw TOML layer through the public API.
 
+mod common;
+
 use graspopt::scenario::raw::*;
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// A scenario that uses every key of the format: the shorthand and the general
 /// chain, the three stiffness forms, and a sweep with ranges and string values.
@@ -114,8 +118,7 @@ mode = "rolling"
 
 /// MINIMAL with `from` replaced by `to` (exactly once).
 fn edit(from: &str, to: &str) -> String {
-    assert_eq!(MINIMAL.matches(from).count(), 1, "{from}");
-    MINIMAL.replace(from, to)
+    common::edit(MINIMAL, from, to)
 }
 
 #[test]
@@ -602,26 +605,45 @@ fn wrong_type_inside_an_array_element() {
     );
 }
 
-#[test]
-fn no_panics_on_mangled_input() {
-    // Truncations and single-byte edits of a full scenario never panic.
-    let bytes = FULL.as_bytes();
-    let replacements: &[u8] = b" =[]{}\"'.,#\n0x-";
-    let mut state: u32 = 12345;
-    for _ in 0..1500 {
-        state = state.wrapping_mul(1_103_515_245).wrapping_add(12345);
-        let at = (state >> 8) as usize % bytes.len();
-        let mut mangled = bytes.to_vec();
-        match state % 3 {
-            0 => mangled.truncate(at),
-            1 => mangled[at] = replacements[(state >> 4) as usize % replacements.len()],
-            _ => {
+/// The bytes that [`no_panics_on_mangled_input`] writes into the full scenario.
+const REPLACEMENTS: &[u8] = b" =[]{}\"'.,#\n0x-";
+
+/// One edit of the full scenario: truncate it at a byte, overwrite a byte, or remove one.
+#[derive(Clone, Copy, Debug)]
+enum Mangle {
+    Truncate(usize),
+    Overwrite(usize, u8),
+    Remove(usize),
+}
+
+fn mangle() -> impl Strategy<Value = Mangle> {
+    let at = 0..FULL.len();
+    prop_oneof![
+        at.clone().prop_map(Mangle::Truncate),
+        (at.clone(), prop::sample::select(REPLACEMENTS))
+            .prop_map(|(at, b)| Mangle::Overwrite(at, b)),
+        at.prop_map(Mangle::Remove),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1500, rng_seed: RngSeed::Fixed(12345), ..ProptestConfig::default() })]
+
+    /// Truncations and single-byte edits of a full scenario never panic, and every error
+    /// they give has a message.
+    #[test]
+    fn no_panics_on_mangled_input(edit in mangle()) {
+        let mut mangled = FULL.as_bytes().to_vec();
+        match edit {
+            Mangle::Truncate(at) => mangled.truncate(at),
+            Mangle::Overwrite(at, b) => mangled[at] = b,
+            Mangle::Remove(at) => {
                 mangled.remove(at);
             }
         }
         let text = String::from_utf8_lossy(&mangled);
         if let Err(err) = parse_raw(&text) {
-            let _ = err.to_string();
+            prop_assert!(!err.to_string().is_empty(), "an error without a message");
         }
     }
 }

@@ -74,14 +74,27 @@ fn compiled_instantiation_equals_the_general_path() {
         .unwrap()
         .map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap())
         .collect();
-    // Every kind of swept field at once.
+    // Every kind of swept field at once: finger 1's contact point, normal and radius, both
+    // fingers' tip radius and stiffness, the object's pose, mass and centre of mass.
+    let text = common::example1(
+        "rolling",
+        3.0,
+        100.0,
+        "[[\"1 + s\", \"0.1*s\"], [\"0.1*s\", 2]]",
+    );
+    let text = common::edit(
+        &text,
+        "point = [0.02, 0]\nnormal = 0\ncurvature = 1e2\n",
+        "point = [\"0.02 + 0.001*s\", \"0.001*s\"]\nnormal = \"0.1*s\"\nradius = \"0.01 + 0.001*s\"\n",
+    );
+    let text = common::edit_n(
+        &text,
+        "tip_radius = 0.005\nstiffness = [[\"1",
+        "tip_radius = \"0.005 + 0.0001*s\"\nstiffness = [[\"1",
+        2,
+    );
     texts.push(
-        common::example1("rolling", 3.0, 100.0, "[[\"1 + s\", \"0.1*s\"], [\"0.1*s\", 2]]")
-            .replace("normal = 0\n", "normal = \"0.1*s\"\n")
-            .replace("point = [0.02, 0]", "point = [\"0.02 + 0.001*s\", \"0.001*s\"]")
-            .replace("tip_radius = 0.005\nstiffness = [[\"1", "tip_radius = \"0.005 + 0.0001*s\"\nstiffness = [[\"1")
-            .replacen("curvature = 1e2", "radius = \"0.01 + 0.001*s\"", 1)
-            + "[object]\npose = [\"0.001*s\", 0, \"0.01*s\"]\nmass = \"0.1*s\"\ncom = [\"0.001*s\", 0]\n[sweep]\ns = { from = 0, to = 1, steps = 5 }\n",
+        text + "[object]\npose = [\"0.001*s\", 0, \"0.01*s\"]\nmass = \"0.1*s\"\ncom = [\"0.001*s\", 0]\n[sweep]\ns = { from = 0, to = 1, steps = 5 }\n",
     );
     for text in &texts {
         let s = common::scenario(text);

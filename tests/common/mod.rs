@@ -1,7 +1,9 @@
-//! Shared helpers of the integration tests: scenario text for the paper's Example 1 and a
-//! one-call analysis through the library.
+//! Shared helpers of the integration tests: scenario text for the paper's Example 1, checked
+//! edits of scenario text, a one-call analysis through the library, and the paper's closed
+//! forms that more than one test file needs.
 #![allow(dead_code)]
 
+pub mod paper;
 pub mod random;
 
 use graspopt::analysis::Analysis;
@@ -108,4 +110,27 @@ pub fn analyze(text: &str) -> Analysis {
 /// Relative difference of two numbers, scaled by the larger magnitude (or 1e-300).
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+}
+
+/// `text` with each of the `count` occurrences of `from` replaced by `to`. Panics unless
+/// `from` occurs exactly `count` times, so that an edit of a shipped scenario (or of generated
+/// text) cannot silently stop applying when that text changes.
+pub fn edit_n(text: &str, from: &str, to: &str, count: usize) -> String {
+    let found = text.matches(from).count();
+    assert_eq!(
+        found, count,
+        "{from:?} occurs {found} times, the edit expects {count}, in:\n{text}"
+    );
+    text.replace(from, to)
+}
+
+/// `text` with its one occurrence of `from` replaced by `to` (panics unless there is exactly
+/// one): [`edit_n`] with a count of 1.
+pub fn edit(text: &str, from: &str, to: &str) -> String {
+    edit_n(text, from, to, 1)
+}
+
+/// The text of a shipped file (a path relative to the crate root), or a panic naming it.
+pub fn read(path: &str) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
