@@ -23,7 +23,9 @@ fn json(args: &[&str]) -> Value {
 
 #[test]
 fn check_prints_nothing_on_success() {
+    let mut checked = 0;
     for entry in std::fs::read_dir("scenarios").unwrap() {
+        checked += 1;
         let path = entry.unwrap().path();
         let out = graspopt().arg("check").arg(&path).output().unwrap();
         assert!(
@@ -38,6 +40,7 @@ fn check_prints_nothing_on_success() {
             path.display()
         );
     }
+    assert!(checked > 0, "no scenario was checked");
 }
 
 #[test]

@@ -103,14 +103,16 @@ fn compiled_instantiation_equals_the_general_path() {
         let mut slow = s.empty_grasp();
         let mut vars = vec![0.0; s.grid.vars.len()];
         let n = s.len();
+        let mut instantiated = 0;
         for index in [0, n / 3, n / 2, n - 1] {
             s.grid.point(index, &mut vars);
-            assert_eq!(
-                program.instantiate(&s, &vars, &mut fast).is_ok(),
-                s.instantiate(Some(&vars), &mut slow).is_ok()
-            );
+            let ok = program.instantiate(&s, &vars, &mut fast).is_ok();
+            assert_eq!(ok, s.instantiate(Some(&vars), &mut slow).is_ok());
             assert_eq!(fast, slow, "{} point {index}", s.name);
+            instantiated += usize::from(ok);
         }
+        // Grasps that were both left unfinished by an error would compare equal vacuously.
+        assert!(instantiated > 0, "{}: no point instantiates", s.name);
     }
 }
 
