@@ -141,8 +141,9 @@ fn analyze_text_reads_at_a_glance() {
     }
 }
 
-/// An unstable grasp is a result, not an error: exit 0 in both formats, with the verdict in
-/// the output.
+/// An unstable grasp is a result, not an error: exit 0 (`json` asserts it), with the verdict
+/// in the output. (The text form's exit code and verdict line are checked by
+/// `analyze_text_reads_at_a_glance`.)
 #[test]
 fn unstable_grasp_exits_zero() {
     let v = json(&[
@@ -154,12 +155,6 @@ fn unstable_grasp_exits_zero() {
     assert_eq!(v["status"], "ok", "every check passed");
     assert_eq!(v["stable"], false, "and the grasp is unstable");
     assert!(v["lambda_min"].as_f64().unwrap() < 0.0, "λ_min < 0");
-    let out = graspopt()
-        .args(["analyze", "scenarios/paper_ex1_sliding.toml"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("Verdict: UNSTABLE"));
 }
 
 #[test]
