@@ -74,7 +74,7 @@ impl<'s> PointEvaluator<'s> {
             self.analysis.reset(Status::InvalidInput);
             return &self.analysis;
         }
-        match self.scenario.force_bounds(Some(&self.vars)) {
+        match self.program.force_bounds(self.scenario, &self.vars) {
             Err(_) => {
                 self.analysis.reset(Status::InvalidInput);
                 return &self.analysis;

@@ -1,0 +1,471 @@
+//! From a validated scenario to the concrete grasp of a grid point.
+//!
+//! Two paths, both derived from the one field walk of `slots.rs` and the rules of
+//! `rules.rs`, so they cannot drift apart:
+//!
+//! * [`Scenario::instantiate`], the general path: shape the grasp, write every field,
+//!   check every per-point rule.
+//! * [`PointProgram`], the fast path used by sweeps: [`Scenario::compile`] fills a template
+//!   grasp with the constants once, and keeps one compiled binding per swept slot plus the
+//!   rules that read a swept slot. Instantiating a point evaluates those bindings into a copy
+//!   of the template and runs those rules; it allocates nothing and walks no tree.
+//!
+//! Force bounds of `[forces]` (N) are handled the same way ([`PointProgram::force_bounds`]).
+//! Forces that are assigned are left at zero in the grasp.
+
+use super::errors::{PointError, PointProblem};
+use super::rules::{AtPoint, Rule, Violation};
+use super::slots::{Field, ForceBounds, Slot};
+use super::spec::{ModeSpec, Param, Scenario};
+use crate::contact::ContactMode;
+use crate::equilibrium::AssignMethod;
+use crate::expr::Expr;
+use crate::model::Grasp;
+
+/// One swept value and where it goes.
+#[derive(Clone, Debug)]
+struct Binding {
+    slot: Slot,
+    expr: Expr,
+}
+
+impl Binding {
+    #[inline]
+    fn apply(
+        &self,
+        vars: &[f64],
+        grasp: &mut Grasp,
+        bounds: &mut ForceBounds,
+    ) -> Result<(), PointError> {
+        let v = self.expr.eval(vars).map_err(|e| PointError {
+            field: self.slot.field(),
+            problem: PointProblem::Eval(e),
+        })?;
+        self.slot.write(grasp, bounds, v).map_err(|r| PointError {
+            field: self.slot.field(),
+            problem: PointProblem::Rule(r),
+        })
+    }
+}
+
+/// A swept contact mode: finger `finger` takes the mode of variable `var`.
+#[derive(Clone, Copy, Debug)]
+struct ModeBinding {
+    finger: usize,
+    var: usize,
+}
+
+/// A rule's failure at a point, as a [`PointError`] naming the rule's field.
+fn rule_error(rule: Rule, scenario: &Scenario, v: Violation) -> PointError {
+    PointError {
+        field: rule.field_slot(scenario).field(),
+        problem: PointProblem::Rule(match v {
+            Violation::Rule(msg) => msg,
+            Violation::Curvature { .. } => "κo + κf must be > 0",
+            Violation::BaseMiss(_) => "the fingertip misses its contact",
+        }),
+    }
+}
+
+/// Writes the constant fields of `scenario` into `grasp` and `bounds` (shaped first), and
+/// with `vars` the swept ones too. Stops at the first value that cannot be stored.
+pub(crate) fn fill(
+    scenario: &Scenario,
+    vars: Option<&[f64]>,
+    grasp: &mut Grasp,
+    bounds: &mut ForceBounds,
+) -> Result<(), PointError> {
+    scenario.shape_into(grasp);
+    *bounds = ForceBounds::default();
+    let mut result = Ok(());
+    scenario.fields(|field| {
+        if result.is_err() {
+            return;
+        }
+        match field {
+            Field::Num(slot, p) => {
+                let v = match (p, vars) {
+                    (Param::Const(v), _) => Ok(*v),
+                    (Param::Expr(e), Some(vars)) => e.eval(vars).map_err(PointProblem::Eval),
+                    (Param::Expr(_), None) => return,
+                };
+                result = v
+                    .and_then(|v| slot.write(grasp, bounds, v).map_err(PointProblem::Rule))
+                    .map_err(|problem| PointError {
+                        field: slot.field(),
+                        problem,
+                    });
+            }
+            Field::Mode {
+                finger,
+                mode: ModeSpec::Var(k),
+            } => {
+                if let (Some(vars), Some(f)) = (vars, grasp.fingers.get_mut(finger)) {
+                    f.contact.mode = mode_of(scenario, k, vars);
+                }
+            }
+            Field::Mode { .. } => {}
+        }
+    });
+    result
+}
+
+/// The mode that variable `k` has at a point.
+#[inline]
+fn mode_of(scenario: &Scenario, k: usize, vars: &[f64]) -> ContactMode {
+    match (scenario.grid.vars.get(k), vars.get(k)) {
+        (Some(var), Some(&v)) => var.values.mode(v as u64).unwrap_or(ContactMode::Sliding),
+        _ => ContactMode::Sliding,
+    }
+}
+
+/// A grasp without fingers, for the force slots (which never touch it).
+fn scratch_grasp() -> Grasp {
+    Grasp {
+        object: crate::model::Object {
+            pose: crate::geometry::Pose::IDENTITY,
+            mass: 0.0,
+            com: crate::geometry::Vec2::zeros(),
+            gravity: crate::geometry::Vec2::zeros(),
+        },
+        fingers: Vec::new(),
+    }
+}
+
+/// Whether some input of `rule` is swept in `scenario`.
+pub(crate) fn is_swept(scenario: &Scenario, rule: Rule) -> bool {
+    let mut swept = false;
+    scenario.fields(|field| {
+        if let Field::Num(slot, p) = field {
+            swept |= !p.is_constant() && rule.reads(slot);
+        }
+    });
+    swept
+}
+
+impl Scenario {
+    /// Fills `out` (from [`Scenario::empty_grasp`]) with the grasp at the grid point whose
+    /// variable values are `vars` (see [`Grid::point`](super::Grid::point)), and checks the
+    /// rules a point can break. With `vars = None` only the constants are written and only
+    /// the rules that read no swept value are checked. Allocation-free when `out` has the
+    /// right number of fingers.
+    pub fn instantiate(&self, vars: Option<&[f64]>, out: &mut Grasp) -> Result<(), PointError> {
+        let mut bounds = ForceBounds::default();
+        fill(self, vars, out, &mut bounds)?;
+        self.check_point_rules(vars.is_some(), |r| !r.on_forces(), out, &bounds)
+    }
+
+    /// The force-assignment method and bounds `(method, grip, limit)` at a grid point, or
+    /// `None` when forces are given. `vars = None` as in [`Scenario::instantiate`].
+    pub fn force_bounds(
+        &self,
+        vars: Option<&[f64]>,
+    ) -> Result<Option<(AssignMethod, f64, Option<f64>)>, PointError> {
+        let Some(method) = self.assign_method() else {
+            return Ok(None);
+        };
+        // Force slots never touch the grasp: an empty one is enough (and allocates nothing).
+        let mut grasp = scratch_grasp();
+        let mut bounds = ForceBounds::default();
+        let mut result = Ok(());
+        self.fields(|field| {
+            if let (Field::Num(slot, p), Ok(())) = (field, &result) {
+                if slot.is_force_bound() {
+                    let v = match (p, vars) {
+                        (Param::Const(v), _) => Ok(*v),
+                        (Param::Expr(e), Some(vars)) => e.eval(vars),
+                        (Param::Expr(_), None) => return,
+                    };
+                    result = match v {
+                        Ok(v) => slot
+                            .write(&mut grasp, &mut bounds, v)
+                            .map_err(|r| PointError {
+                                field: slot.field(),
+                                problem: PointProblem::Rule(r),
+                            }),
+                        Err(e) => Err(PointError {
+                            field: slot.field(),
+                            problem: PointProblem::Eval(e),
+                        }),
+                    };
+                }
+            }
+        });
+        result?;
+        self.check_point_rules(vars.is_some(), Rule::on_forces, &grasp, &bounds)?;
+        Ok(Some((method, bounds.grip, bounds.limit)))
+    }
+
+    /// Runs the program-checked rules selected by `which` (all, or with `all = false` only
+    /// those that read no swept value).
+    fn check_point_rules(
+        &self,
+        all: bool,
+        which: impl Fn(Rule) -> bool,
+        grasp: &Grasp,
+        bounds: &ForceBounds,
+    ) -> Result<(), PointError> {
+        for rule in Rule::all(self) {
+            if rule.at_point() == AtPoint::Program && which(rule) && (all || !is_swept(self, rule))
+            {
+                rule.check(grasp, bounds)
+                    .map_err(|v| rule_error(rule, self, v))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Compiles the scenario for fast per-point instantiation: constants are resolved once
+    /// into a template grasp, each swept value becomes a binding, and the rules that read a
+    /// swept value are kept to be checked per point.
+    pub fn compile(&self) -> PointProgram {
+        let mut template = self.empty_grasp();
+        let mut bounds = ForceBounds::default();
+        // Constants were checked at validation; a scenario built by hand may still hold a
+        // value that cannot be stored, and then every point reports it.
+        let template_error = fill(self, None, &mut template, &mut bounds).err();
+        let mut bindings = Vec::new();
+        let mut force_bindings = Vec::new();
+        let mut modes = Vec::new();
+        self.fields(|field| match field {
+            Field::Num(slot, Param::Expr(e)) => {
+                let b = Binding {
+                    slot,
+                    expr: (**e).clone(),
+                };
+                if slot.is_force_bound() {
+                    force_bindings.push(b);
+                } else {
+                    bindings.push(b);
+                }
+            }
+            Field::Mode {
+                finger,
+                mode: ModeSpec::Var(var),
+            } => modes.push(ModeBinding { finger, var }),
+            _ => {}
+        });
+        let (mut rules, mut force_rules) = (Vec::new(), Vec::new());
+        for rule in Rule::all(self) {
+            if rule.at_point() == AtPoint::Program && is_swept(self, rule) {
+                if rule.on_forces() {
+                    force_rules.push(rule);
+                } else {
+                    rules.push(rule);
+                }
+            }
+        }
+        PointProgram {
+            template,
+            bounds,
+            method: self.assign_method(),
+            template_error,
+            bindings,
+            force_bindings,
+            modes,
+            rules,
+            force_rules,
+        }
+    }
+}
+
+/// A scenario compiled for fast per-point instantiation (see [`Scenario::compile`]).
+#[derive(Clone, Debug)]
+pub struct PointProgram {
+    template: Grasp,
+    bounds: ForceBounds,
+    method: Option<AssignMethod>,
+    template_error: Option<PointError>,
+    bindings: Vec<Binding>,
+    force_bindings: Vec<Binding>,
+    modes: Vec<ModeBinding>,
+    rules: Vec<Rule>,
+    force_rules: Vec<Rule>,
+}
+
+impl PointProgram {
+    /// A grasp to instantiate into (a copy of the template).
+    pub fn grasp(&self) -> Grasp {
+        self.template.clone()
+    }
+
+    /// Writes the swept values of a point into `out`, which must come from
+    /// [`PointProgram::grasp`] (constants are not rewritten), and checks the rules they
+    /// feed. Same result as [`Scenario::instantiate`], without allocating.
+    pub fn instantiate(
+        &self,
+        scenario: &Scenario,
+        vars: &[f64],
+        out: &mut Grasp,
+    ) -> Result<(), PointError> {
+        if let Some(e) = self.template_error {
+            return Err(e);
+        }
+        let mut bounds = self.bounds;
+        for b in &self.bindings {
+            b.apply(vars, out, &mut bounds)?;
+        }
+        for m in &self.modes {
+            if let Some(f) = out.fingers.get_mut(m.finger) {
+                f.contact.mode = mode_of(scenario, m.var, vars);
+            }
+        }
+        for &rule in &self.rules {
+            rule.check(out, &bounds)
+                .map_err(|v| rule_error(rule, scenario, v))?;
+        }
+        Ok(())
+    }
+
+    /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].
+    pub fn force_bounds(
+        &self,
+        scenario: &Scenario,
+        vars: &[f64],
+    ) -> Result<Option<(AssignMethod, f64, Option<f64>)>, PointError> {
+        let Some(method) = self.method else {
+            return Ok(None);
+        };
+        let mut bounds = self.bounds;
+        if !self.force_bindings.is_empty() {
+            let mut scratch = scratch_grasp();
+            for b in &self.force_bindings {
+                b.apply(vars, &mut scratch, &mut bounds)?;
+            }
+            for &rule in &self.force_rules {
+                rule.check(&scratch, &bounds)
+                    .map_err(|v| rule_error(rule, scenario, v))?;
+            }
+        }
+        Ok(Some((method, bounds.grip, bounds.limit)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"name = "t"
+[object]
+mass = "m"
+[sweep]
+m = { values = [1, -1] }
+s = { values = [1, 0] }
+k = { values = ["rolling", "sliding"] }
+[forces]
+assign = "min_max"
+grip = 1
+limit = "1 + m"
+[[finger]]
+name = "a"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [["s", 0], [0, 1]]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+radius = "0.01*s"
+mode = "k"
+friction = 0.5
+"#;
+
+    fn scenario() -> Scenario {
+        Scenario::from_toml(BASE).unwrap()
+    }
+
+    #[test]
+    fn the_program_equals_the_general_path_at_every_point() {
+        let s = scenario();
+        let program = s.compile();
+        let mut fast = program.grasp();
+        let mut slow = s.empty_grasp();
+        let mut vars = vec![0.0; 3];
+        for index in 0..s.len() {
+            s.grid.point(index, &mut vars);
+            let a = program.instantiate(&s, &vars, &mut fast);
+            let b = s.instantiate(Some(&vars), &mut slow);
+            assert_eq!(a.is_ok(), b.is_ok(), "point {index}");
+            if a.is_ok() {
+                assert_eq!(fast, slow, "point {index}");
+            }
+            assert_eq!(
+                program.force_bounds(&s, &vars),
+                s.force_bounds(Some(&vars)),
+                "point {index}"
+            );
+        }
+    }
+
+    #[test]
+    fn swept_rules_give_point_errors_naming_the_field() {
+        let s = scenario();
+        let program = s.compile();
+        let mut g = program.grasp();
+        // m = -1: the mass rule (limit 0 < grip too, but the grasp is checked first).
+        let e = program
+            .instantiate(&s, &[-1.0, 1.0, 0.0], &mut g)
+            .unwrap_err();
+        assert_eq!(e.field.to_string(), "object.mass");
+        assert_eq!(e.problem, PointProblem::Rule("must be ≥ 0"));
+        // s = 0: the radius 0 cannot be stored (before the stiffness rule is reached).
+        let e = program
+            .instantiate(&s, &[1.0, 0.0, 0.0], &mut g)
+            .unwrap_err();
+        assert_eq!(e.field.to_string(), "finger[0].contact.radius");
+        let e = program.force_bounds(&s, &[-1.0, 1.0, 0.0]).unwrap_err();
+        assert_eq!(e.to_string(), "forces.limit: must be ≥ grip");
+        assert_eq!(
+            program.force_bounds(&s, &[1.0, 1.0, 0.0]),
+            Ok(Some((AssignMethod::MinMax, 1.0, Some(2.0))))
+        );
+        // The mode variable.
+        program.instantiate(&s, &[1.0, 1.0, 1.0], &mut g).unwrap();
+        assert_eq!(g.fingers[0].contact.mode, ContactMode::Sliding);
+        program.instantiate(&s, &[1.0, 1.0, 0.0], &mut g).unwrap();
+        assert_eq!(g.fingers[0].contact.mode, ContactMode::Rolling);
+    }
+
+    #[test]
+    fn only_swept_rules_are_kept_per_point() {
+        let s = scenario();
+        let p = s.compile();
+        assert_eq!(p.rules, vec![Rule::Mass, Rule::JointStiffness(0)]);
+        assert_eq!(p.force_rules, vec![Rule::Limit]);
+        assert_eq!(p.bindings.len(), 3, "mass, s11, radius");
+        assert_eq!(p.force_bindings.len(), 1);
+        let constant = Scenario::from_toml(
+            &BASE
+                .replace("\"0.01*s\"", "0.01")
+                .replace("[\"s\", 0]", "[1, 0]")
+                .replace("\"m\"", "1")
+                .replace("\"1 + m\"", "2"),
+        )
+        .unwrap();
+        let p = constant.compile();
+        assert!(p.rules.is_empty() && p.force_rules.is_empty() && p.bindings.is_empty());
+    }
+
+    #[test]
+    fn without_values_only_constants_are_written_and_checked() {
+        let s = scenario();
+        let mut g = s.empty_grasp();
+        s.instantiate(None, &mut g).unwrap();
+        assert_eq!(g.object.mass, 0.0, "swept: left at zero");
+        assert_eq!(g.fingers[0].tip_radius, 0.005);
+        assert_eq!(
+            s.force_bounds(None),
+            Ok(Some((AssignMethod::MinMax, 1.0, None)))
+        );
+    }
+
+    #[test]
+    fn a_hand_built_scenario_with_a_bad_constant_fails_every_point() {
+        let mut s = scenario();
+        s.fingers[0].contact.curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
+        let p = s.compile();
+        let mut g = p.grasp();
+        let e = p.instantiate(&s, &[1.0, 1.0, 0.0], &mut g).unwrap_err();
+        assert_eq!(e.field.to_string(), "finger[0].contact.radius");
+    }
+}

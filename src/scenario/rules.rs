@@ -1,0 +1,329 @@
+//! The rules of the format that a number can break, each written once.
+//!
+//! A [`Rule`] reads some [`Slot`]s of a filled-in grasp ([`Rule::reads`]) and checks them
+//! ([`Rule::check`]). The same check serves both cases:
+//!
+//! * every input constant: it runs once at validation, on the template grasp in which the
+//!   constants are filled in; a failure rejects the file (a
+//!   [`ScenarioError`](super::ScenarioError), exit 2, with the field path and the value);
+//! * some input swept: it runs at each grid point where it decides the point's status.
+//!   The rules of the format proper ([`Rule::at_point`] = [`AtPoint::Program`]) are run by
+//!   the per-point program and give `invalid_input`; the two geometric ones are the
+//!   analysis's own checks and give its statuses (`invalid_curvature` for κo + κf ≤ 0,
+//!   `invalid_input` for a fixed base that misses its contact), so the program leaves them
+//!   to it.
+//!
+//! A new rule is a variant here with its inputs, its check and its place in [`Rule::all`].
+
+use super::slots::{ForceBounds, Slot};
+use super::spec::{BaseSpec, ForceSpec, Scenario, StiffnessSpec};
+use crate::geometry::Mat2;
+use crate::model::{BaseMiss, BasePlacement, Grasp, Stiffness};
+use crate::status::Status;
+
+/// A rule of the format, for one finger where it concerns one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Rule {
+    /// `object.mass ≥ 0`.
+    Mass,
+    /// `tip_radius > 0`.
+    TipRadius(usize),
+    /// The joint stiffness is symmetric positive definite.
+    JointStiffness(usize),
+    /// Both prismatic stiffnesses are > 0.
+    PrismaticStiffness(usize),
+    /// `friction ≥ 0`.
+    Friction(usize),
+    /// `forces.grip > 0`.
+    Grip,
+    /// `forces.limit ≥ forces.grip`.
+    Limit,
+    /// κo + κf > 0: the surfaces touch at one point (Sec. 3.3).
+    Touch(usize),
+    /// A fixed base puts the fingertip on its contact (within [`crate::model::TOUCH_TOL`]).
+    BaseMeets(usize),
+}
+
+/// Who checks a rule whose inputs are swept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AtPoint {
+    /// The per-point program (status `invalid_input`).
+    Program,
+    /// The analysis, which reports this status.
+    Analysis(Status),
+}
+
+/// How a rule failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Violation {
+    /// The rule's message.
+    Rule(&'static str),
+    /// κo + κf ≤ 0.
+    Curvature {
+        /// κo (1/m).
+        kappa_o: f64,
+        /// κf = 1/tip_radius (1/m).
+        kappa_f: f64,
+    },
+    /// The fingertip misses its contact.
+    BaseMiss(BaseMiss),
+}
+
+/// Symmetric (to rounding) and positive definite.
+pub(crate) fn is_spd(m: &Mat2) -> bool {
+    let scale = m.amax();
+    (m[(0, 1)] - m[(1, 0)]).abs() <= 1e-12 * scale && m[(0, 0)] > 0.0 && m.determinant() > 0.0
+}
+
+impl Rule {
+    /// The rules of `scenario`, in the order they are reported: the object, each finger's
+    /// values, the force bounds, then each finger's geometry.
+    pub fn all(scenario: &Scenario) -> impl Iterator<Item = Rule> + '_ {
+        let fingers = scenario.fingers.iter().enumerate();
+        let values = fingers.clone().flat_map(|(i, f)| {
+            let stiffness = match f.stiffness {
+                StiffnessSpec::Joint(_) => Rule::JointStiffness(i),
+                StiffnessSpec::Prismatic(_) => Rule::PrismaticStiffness(i),
+            };
+            let friction = f.contact.friction.is_some().then_some(Rule::Friction(i));
+            [Some(Rule::TipRadius(i)), Some(stiffness), friction]
+        });
+        let forces = match &scenario.forces {
+            ForceSpec::Assign { limit, .. } => {
+                [Some(Rule::Grip), limit.is_some().then_some(Rule::Limit)]
+            }
+            _ => [None, None],
+        };
+        let geometry = fingers.flat_map(|(i, f)| {
+            let fixed = matches!(f.base, BaseSpec::Fixed(_));
+            [Some(Rule::Touch(i)), fixed.then_some(Rule::BaseMeets(i))]
+        });
+        std::iter::once(Some(Rule::Mass))
+            .chain(values)
+            .chain(forces)
+            .chain(geometry)
+            .flatten()
+    }
+
+    /// Whether the rule reads the value in `slot`.
+    pub fn reads(self, slot: Slot) -> bool {
+        use Slot as S;
+        match self {
+            Rule::Mass => slot == S::Mass,
+            Rule::TipRadius(i) => slot == S::TipRadius(i),
+            Rule::JointStiffness(i) => matches!(slot, S::Stiffness(f, _) if f == i),
+            Rule::PrismaticStiffness(i) => matches!(slot, S::Prismatic(f, _) if f == i),
+            Rule::Friction(i) => slot == S::Friction(i),
+            Rule::Grip => slot == S::Grip,
+            Rule::Limit => matches!(slot, S::Grip | S::Limit),
+            Rule::Touch(i) => {
+                matches!(slot, S::TipRadius(f) | S::Curvature(f) | S::Radius(f) if f == i)
+            }
+            // What `Finger::place` reads: the object pose, the chain, the tip circle, the
+            // base and the contact's point and normal (not its curvature).
+            Rule::BaseMeets(i) => match slot {
+                S::ObjectPose(_) => true,
+                S::Offset(f, ..) | S::Q(f, _) | S::Tip(f, _) | S::Base(f, _) | S::Point(f, _) => {
+                    f == i
+                }
+                S::TipRadius(f) | S::Normal(f) => f == i,
+                _ => false,
+            },
+        }
+    }
+
+    /// Whether the rule concerns the force bounds rather than the grasp.
+    pub fn on_forces(self) -> bool {
+        matches!(self, Rule::Grip | Rule::Limit)
+    }
+
+    /// Who checks the rule at a grid point where an input is swept.
+    pub fn at_point(self) -> AtPoint {
+        match self {
+            Rule::Touch(_) => AtPoint::Analysis(Status::InvalidCurvature),
+            Rule::BaseMeets(_) => AtPoint::Analysis(Status::InvalidInput),
+            _ => AtPoint::Program,
+        }
+    }
+
+    /// The slot whose field names the rule in messages.
+    pub fn field_slot(self, scenario: &Scenario) -> Slot {
+        match self {
+            Rule::Mass => Slot::Mass,
+            Rule::TipRadius(i) => Slot::TipRadius(i),
+            Rule::JointStiffness(i) => Slot::Stiffness(i, 0),
+            Rule::PrismaticStiffness(i) => Slot::Prismatic(i, 0),
+            Rule::Friction(i) => Slot::Friction(i),
+            Rule::Grip => Slot::Grip,
+            Rule::Limit => Slot::Limit,
+            Rule::Touch(i) => match scenario.fingers.get(i).map(|f| f.contact.curvature.key()) {
+                Some("radius") => Slot::Radius(i),
+                _ => Slot::Curvature(i),
+            },
+            Rule::BaseMeets(i) => Slot::Base(i, 0),
+        }
+    }
+
+    /// Checks the rule on a filled-in grasp and its force bounds. A finger the grasp does
+    /// not have fails the rule.
+    pub fn check(self, grasp: &Grasp, bounds: &ForceBounds) -> Result<(), Violation> {
+        let fail = |msg| Err(Violation::Rule(msg));
+        let finger = |i: usize| {
+            grasp
+                .fingers
+                .get(i)
+                .ok_or(Violation::Rule("has no finger in this grasp"))
+        };
+        match self {
+            Rule::Mass if grasp.object.mass < 0.0 => fail("must be ≥ 0"),
+            Rule::TipRadius(i) if finger(i)?.tip_radius <= 0.0 => fail("must be > 0"),
+            Rule::JointStiffness(i) => match &finger(i)?.stiffness {
+                Stiffness::Joint(m) if !is_spd(m) => fail("must be symmetric positive definite"),
+                _ => Ok(()),
+            },
+            Rule::PrismaticStiffness(i) => match &finger(i)?.stiffness {
+                Stiffness::AtContact(s) if s[0] <= 0.0 || s[1] <= 0.0 => fail("must be > 0"),
+                _ => Ok(()),
+            },
+            Rule::Friction(i) if finger(i)?.contact.friction.is_some_and(|mu| mu < 0.0) => {
+                fail("must be ≥ 0")
+            }
+            Rule::Grip if bounds.grip <= 0.0 => fail("must be > 0"),
+            Rule::Limit if bounds.limit.is_some_and(|l| l < bounds.grip) => fail("must be ≥ grip"),
+            Rule::Touch(i) => {
+                let f = finger(i)?;
+                let contact = f.contact_frame(&grasp.object.pose);
+                if contact.curvature_ok() {
+                    Ok(())
+                } else {
+                    Err(Violation::Curvature {
+                        kappa_o: contact.kappa_o,
+                        kappa_f: contact.kappa_f,
+                    })
+                }
+            }
+            Rule::BaseMeets(i) => {
+                let f = finger(i)?;
+                if !matches!(f.base, BasePlacement::Fixed(_)) {
+                    return Ok(());
+                }
+                let contact = f.contact_frame(&grasp.object.pose);
+                f.base_pose(&contact)
+                    .map(|_| ())
+                    .map_err(Violation::BaseMiss)
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn example(stiffness: &str, extra: &str) -> Scenario {
+        let text = format!(
+            r#"name = "t"
+{extra}
+[[finger]]
+name = "a"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = "r"
+stiffness = {stiffness}
+force = [1, 0]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+curvature = 100
+mode = "rolling"
+friction = 0.5
+[sweep]
+r = {{ values = [0.005, -0.005, 0.001] }}
+"#
+        );
+        Scenario::from_toml(&text).unwrap()
+    }
+
+    #[test]
+    fn the_list_follows_the_scenario() {
+        let s = example("[1, 1]", "");
+        assert_eq!(
+            Rule::all(&s).collect::<Vec<_>>(),
+            vec![
+                Rule::Mass,
+                Rule::TipRadius(0),
+                Rule::JointStiffness(0),
+                Rule::Friction(0),
+                Rule::Touch(0)
+            ]
+        );
+    }
+
+    #[test]
+    fn inputs() {
+        assert!(Rule::Touch(0).reads(Slot::TipRadius(0)));
+        assert!(Rule::Touch(0).reads(Slot::Radius(0)));
+        assert!(!Rule::Touch(0).reads(Slot::Radius(1)));
+        assert!(Rule::BaseMeets(1).reads(Slot::ObjectPose(2)));
+        assert!(!Rule::BaseMeets(1).reads(Slot::Curvature(1)));
+        assert!(Rule::Limit.reads(Slot::Grip));
+        assert!(Rule::Limit.on_forces() && !Rule::Mass.on_forces());
+        assert_eq!(
+            Rule::Touch(0).at_point(),
+            AtPoint::Analysis(Status::InvalidCurvature)
+        );
+        assert_eq!(Rule::Mass.at_point(), AtPoint::Program);
+    }
+
+    #[test]
+    fn checks_on_a_grasp() {
+        let s = example("[1, 1]", "");
+        let mut g = s.empty_grasp();
+        let mut vars = [0.005];
+        s.instantiate(Some(&vars), &mut g).unwrap();
+        let b = ForceBounds::default();
+        for rule in Rule::all(&s) {
+            assert_eq!(rule.check(&g, &b), Ok(()), "{rule:?}");
+        }
+        vars[0] = -0.005;
+        s.instantiate(Some(&vars), &mut g).unwrap_err();
+        assert_eq!(
+            Rule::TipRadius(0).check(&g, &b),
+            Err(Violation::Rule("must be > 0"))
+        );
+        // κf = 1/0.001 = 1000 with κo = 100: they touch; with κo = -2000 they do not.
+        vars[0] = 0.001;
+        s.instantiate(Some(&vars), &mut g).unwrap();
+        g.fingers[0].contact.kappa_o = -2000.0;
+        assert_eq!(
+            Rule::Touch(0).check(&g, &b),
+            Err(Violation::Curvature {
+                kappa_o: -2000.0,
+                kappa_f: 1000.0
+            })
+        );
+        g.fingers[0].stiffness = Stiffness::Joint(Mat2::new(1.0, 0.1, 0.2, 1.0));
+        assert!(
+            Rule::JointStiffness(0).check(&g, &b).is_err(),
+            "not symmetric"
+        );
+        assert!(Rule::Friction(3).check(&g, &b).is_err(), "no such finger");
+        let bounds = ForceBounds {
+            grip: 2.0,
+            limit: Some(1.0),
+        };
+        assert!(Rule::Limit.check(&g, &bounds).is_err());
+        assert!(Rule::Grip.check(&g, &bounds).is_ok());
+    }
+
+    #[test]
+    fn spd() {
+        assert!(is_spd(&Mat2::new(2.0, 0.5, 0.5, 1.0)));
+        assert!(!is_spd(&Mat2::new(1.0, 2.0, 2.0, 1.0)));
+        assert!(!is_spd(&Mat2::new(-1.0, 0.0, 0.0, 1.0)));
+        assert!(!is_spd(&Mat2::zeros()));
+    }
+}

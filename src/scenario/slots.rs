@@ -1,0 +1,526 @@
+//! The one description of where each number of a scenario goes in a concrete grasp.
+//!
+//! [`Scenario::fields`] visits every field of the validated scenario once, as a
+//! [`Field`]: a number ([`Param`]) with its [`Slot`] in the [`Grasp`] (or in the
+//! [`ForceBounds`] of `[forces]`), or a finger's contact mode. Everything that has to
+//! touch every field derives from this walk: whether a sweep variable is used
+//! ([`Scenario::uses_var`]), the general instantiation ([`Scenario::instantiate`]) and the
+//! compiled per-point program ([`Scenario::compile`]). [`Slot::write`] is the single place
+//! a value is stored (and converted: a `radius` becomes κo = 1/radius), for constants and
+//! swept values alike.
+//!
+//! Adding a numeric field means: a [`Slot`] variant, its arm in [`Slot::field`] and
+//! [`Slot::write`], and one line in [`Scenario::fields`]. The structure a slot writes into
+//! (which base, which stiffness form, the joint types) is set by [`Scenario::shape_into`].
+
+use super::errors::FieldPath;
+use super::spec::{BaseSpec, CurvatureSpec, ForceSpec, ModeSpec, Param, Scenario, StiffnessSpec};
+use crate::contact::ContactMode;
+use crate::equilibrium::AssignMethod;
+use crate::finger::{Joint, JointType};
+use crate::geometry::{Angle, Mat2, Pose, Vec2};
+use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
+
+/// The bounds of an equilibrium force assignment at one point (`[forces]`, N).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ForceBounds {
+    /// Minimum normal push.
+    pub grip: f64,
+    /// Maximum normal push, when given.
+    pub limit: Option<f64>,
+}
+
+/// Where a number of the scenario goes. Indices are finger `i`, joint `j` and the
+/// component `k` of an array field (`[x, y, angle]`, a matrix by rows).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Slot {
+    /// `object.pose[k]`.
+    ObjectPose(usize),
+    /// `object.mass`.
+    Mass,
+    /// `object.com[k]`.
+    Com(usize),
+    /// `object.gravity[k]`.
+    Gravity(usize),
+    /// Component `k` of joint `j`'s offset, finger `i`.
+    Offset(usize, usize, usize),
+    /// Joint `j`'s value, finger `i`.
+    Q(usize, usize),
+    /// `tip[k]`, finger `i`.
+    Tip(usize, usize),
+    /// `tip_radius`, finger `i`.
+    TipRadius(usize),
+    /// `base_angle`, finger `i`.
+    BaseAngle(usize),
+    /// `base[k]`, finger `i`.
+    Base(usize, usize),
+    /// Entry `k` (by rows) of the joint stiffness, finger `i`.
+    Stiffness(usize, usize),
+    /// `stiffness.prismatic[k]`, finger `i`.
+    Prismatic(usize, usize),
+    /// `force[k]`, finger `i`.
+    Force(usize, usize),
+    /// `contact.point[k]`, finger `i`.
+    Point(usize, usize),
+    /// `contact.normal`, finger `i`.
+    Normal(usize),
+    /// `contact.curvature`, finger `i`.
+    Curvature(usize),
+    /// `contact.radius`, finger `i` (stored as κo = 1/radius).
+    Radius(usize),
+    /// `contact.friction`, finger `i`.
+    Friction(usize),
+    /// `forces.grip`.
+    Grip,
+    /// `forces.limit`.
+    Limit,
+}
+
+/// Why [`Slot::write`] could not store a value.
+const NO_SUCH_FINGER: &str = "has no place in this grasp (a grasp from another scenario?)";
+
+impl Slot {
+    /// The finger the slot belongs to.
+    pub fn finger(self) -> Option<usize> {
+        use Slot::*;
+        match self {
+            ObjectPose(_) | Mass | Com(_) | Gravity(_) | Grip | Limit => None,
+            Offset(i, ..)
+            | Q(i, _)
+            | Tip(i, _)
+            | TipRadius(i)
+            | BaseAngle(i)
+            | Base(i, _)
+            | Stiffness(i, _)
+            | Prismatic(i, _)
+            | Force(i, _)
+            | Point(i, _)
+            | Normal(i)
+            | Curvature(i)
+            | Radius(i)
+            | Friction(i) => Some(i),
+        }
+    }
+
+    /// Whether the slot is one of `[forces]` (written into [`ForceBounds`]).
+    pub fn is_force_bound(self) -> bool {
+        matches!(self, Slot::Grip | Slot::Limit)
+    }
+
+    /// The field, for messages.
+    pub fn field(self) -> FieldPath {
+        use Slot::*;
+        let top = FieldPath::top;
+        let finger = FieldPath::finger;
+        match self {
+            ObjectPose(_) => top("object.pose"),
+            Mass => top("object.mass"),
+            Com(_) => top("object.com"),
+            Gravity(_) => top("object.gravity"),
+            Grip => top("forces.grip"),
+            Limit => top("forces.limit"),
+            Offset(i, j, _) => FieldPath::joint(i, j, "offset"),
+            Q(i, j) => FieldPath::joint(i, j, "q"),
+            Tip(i, _) => finger(i, "tip"),
+            TipRadius(i) => finger(i, "tip_radius"),
+            BaseAngle(i) => finger(i, "base_angle"),
+            Base(i, _) => finger(i, "base"),
+            Stiffness(i, _) => finger(i, "stiffness"),
+            Prismatic(i, _) => finger(i, "stiffness.prismatic"),
+            Force(i, _) => finger(i, "force"),
+            Point(i, _) => finger(i, "contact.point"),
+            Normal(i) => finger(i, "contact.normal"),
+            Curvature(i) => finger(i, "contact.curvature"),
+            Radius(i) => finger(i, "contact.radius"),
+            Friction(i) => finger(i, "contact.friction"),
+        }
+    }
+
+    /// Stores `v` in its place in `grasp` or `bounds`, whose structure was set by
+    /// [`Scenario::shape_into`]. The one conversion rule (a radius must not be 0) is
+    /// checked here; every other rule is in `rules.rs`.
+    #[inline]
+    pub fn write(
+        self,
+        grasp: &mut Grasp,
+        bounds: &mut ForceBounds,
+        v: f64,
+    ) -> Result<(), &'static str> {
+        use Slot::*;
+        let object = &mut grasp.object;
+        match self {
+            ObjectPose(k) => set_pose(&mut object.pose, k, v),
+            Mass => object.mass = v,
+            Com(k) => object.com[k.min(1)] = v,
+            Gravity(k) => object.gravity[k.min(1)] = v,
+            Grip => bounds.grip = v,
+            Limit => bounds.limit = Some(v),
+            _ => {
+                let i = self.finger().unwrap_or(usize::MAX);
+                let f = grasp.fingers.get_mut(i).ok_or(NO_SUCH_FINGER)?;
+                return write_finger(self, f, v);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[inline]
+fn write_finger(slot: Slot, f: &mut Finger, v: f64) -> Result<(), &'static str> {
+    use Slot::*;
+    match slot {
+        Offset(_, j, k) => {
+            let joint = f.chain.joints.get_mut(j).ok_or(NO_SUCH_FINGER)?;
+            set_pose(&mut joint.offset, k, v)
+        }
+        Q(_, j) => f.chain.joints.get_mut(j).ok_or(NO_SUCH_FINGER)?.q = v,
+        Tip(_, k) => f.chain.tip[k.min(1)] = v,
+        TipRadius(_) => f.tip_radius = v,
+        BaseAngle(_) => {
+            f.base = BasePlacement::Derived {
+                angle: Angle::new(v),
+            }
+        }
+        Base(_, k) => {
+            if let BasePlacement::Fixed(pose) = &mut f.base {
+                set_pose(pose, k, v);
+            }
+        }
+        Stiffness(_, k) => {
+            if let crate::model::Stiffness::Joint(m) = &mut f.stiffness {
+                m[((k / 2).min(1), k % 2)] = v;
+            }
+        }
+        Prismatic(_, k) => {
+            if let crate::model::Stiffness::AtContact(s) = &mut f.stiffness {
+                s[k.min(1)] = v;
+            }
+        }
+        Force(_, k) => f.force[k.min(1)] = v,
+        Point(_, k) => f.contact.point[k.min(1)] = v,
+        Normal(_) => f.contact.normal = Angle::new(v),
+        Curvature(_) => f.contact.kappa_o = v,
+        Radius(_) => {
+            if v == 0.0 {
+                return Err("must not be 0 (use curvature = 0 for a flat surface)");
+            }
+            f.contact.kappa_o = 1.0 / v;
+        }
+        Friction(_) => f.contact.friction = Some(v),
+        ObjectPose(_) | Mass | Com(_) | Gravity(_) | Grip | Limit => {}
+    }
+    Ok(())
+}
+
+/// Component `k` of a pose `[x, y, angle]`.
+#[inline]
+fn set_pose(pose: &mut Pose, k: usize, v: f64) {
+    match k {
+        0 => pose.p.x = v,
+        1 => pose.p.y = v,
+        _ => *pose = Pose::at(pose.p, v),
+    }
+}
+
+/// One field of a scenario, as visited by [`Scenario::fields`].
+#[derive(Clone, Copy, Debug)]
+pub enum Field<'a> {
+    /// A number and where it goes.
+    Num(Slot, &'a Param),
+    /// The contact mode of finger `finger`.
+    Mode {
+        /// The finger.
+        finger: usize,
+        /// Its mode.
+        mode: ModeSpec,
+    },
+}
+
+impl Scenario {
+    /// Visits every field of the scenario once, in file order (object, fingers, forces).
+    /// See the module documentation.
+    pub fn fields<'a>(&'a self, mut visit: impl FnMut(Field<'a>)) {
+        let mut num = |slot: Slot, p: &'a Param| visit(Field::Num(slot, p));
+        let o = &self.object;
+        (0..3).for_each(|k| num(Slot::ObjectPose(k), &o.pose[k]));
+        num(Slot::Mass, &o.mass);
+        (0..2).for_each(|k| num(Slot::Com(k), &o.com[k]));
+        (0..2).for_each(|k| num(Slot::Gravity(k), &o.gravity[k]));
+        for (i, f) in self.fingers.iter().enumerate() {
+            for (j, js) in f.joints.iter().enumerate() {
+                (0..3).for_each(|k| num(Slot::Offset(i, j, k), &js.offset[k]));
+                num(Slot::Q(i, j), &js.q);
+            }
+            (0..2).for_each(|k| num(Slot::Tip(i, k), &f.tip[k]));
+            num(Slot::TipRadius(i), &f.tip_radius);
+            match &f.base {
+                BaseSpec::Derived(a) => num(Slot::BaseAngle(i), a),
+                BaseSpec::Fixed(b) => (0..3).for_each(|k| num(Slot::Base(i, k), &b[k])),
+            }
+            match &f.stiffness {
+                StiffnessSpec::Joint(s) => (0..4).for_each(|k| num(Slot::Stiffness(i, k), &s[k])),
+                StiffnessSpec::Prismatic(s) => {
+                    (0..2).for_each(|k| num(Slot::Prismatic(i, k), &s[k]))
+                }
+            }
+            if let Some(force) = &f.force {
+                (0..2).for_each(|k| num(Slot::Force(i, k), &force[k]));
+            }
+            let c = &f.contact;
+            (0..2).for_each(|k| num(Slot::Point(i, k), &c.point[k]));
+            num(Slot::Normal(i), &c.normal);
+            match &c.curvature {
+                CurvatureSpec::Curvature(k) => num(Slot::Curvature(i), k),
+                CurvatureSpec::Radius(r) => num(Slot::Radius(i), r),
+            }
+            if let Some(mu) = &c.friction {
+                num(Slot::Friction(i), mu);
+            }
+        }
+        if let ForceSpec::Assign { grip, limit, .. } = &self.forces {
+            num(Slot::Grip, grip);
+            if let Some(l) = limit {
+                num(Slot::Limit, l);
+            }
+        }
+        for (i, f) in self.fingers.iter().enumerate() {
+            visit(Field::Mode {
+                finger: i,
+                mode: f.contact.mode,
+            });
+        }
+    }
+
+    /// Whether anything depends on sweep variable `k`.
+    pub fn uses_var(&self, k: usize) -> bool {
+        let mut used = false;
+        self.fields(|field| {
+            used |= match field {
+                Field::Num(_, p) => p.uses(k),
+                Field::Mode { mode, .. } => mode == ModeSpec::Var(k),
+            }
+        });
+        used
+    }
+
+    /// The parameter in `slot`, if the scenario has that field.
+    pub fn param(&self, slot: Slot) -> Option<&Param> {
+        let mut found = None;
+        self.fields(|field| {
+            if let Field::Num(s, p) = field {
+                if s == slot {
+                    found = Some(p);
+                }
+            }
+        });
+        found
+    }
+
+    /// The force-assignment method, when forces are assigned.
+    pub fn assign_method(&self) -> Option<AssignMethod> {
+        match &self.forces {
+            ForceSpec::Given => None,
+            ForceSpec::Assign { method, .. } => Some(*method),
+        }
+    }
+
+    /// A grasp with this scenario's structure (finger count, joint types, base and
+    /// stiffness forms, whether friction is given, fixed modes) and every number zero; see
+    /// [`Scenario::instantiate`].
+    pub fn empty_grasp(&self) -> Grasp {
+        let mut g = Grasp {
+            object: Object {
+                pose: Pose::IDENTITY,
+                mass: 0.0,
+                com: Vec2::zeros(),
+                gravity: Vec2::zeros(),
+            },
+            fingers: Vec::with_capacity(self.fingers.len()),
+        };
+        self.shape_into(&mut g);
+        g
+    }
+
+    /// Gives `out` this scenario's structure (see [`Scenario::empty_grasp`]) in place,
+    /// resetting every number a slot writes; allocates only when the finger count differs.
+    pub fn shape_into(&self, out: &mut Grasp) {
+        let blank = Finger {
+            chain: crate::finger::Chain::shorthand([0.0; 2], [0.0; 2], [JointType::Revolute; 2]),
+            tip_radius: 1.0,
+            base: BasePlacement::Derived { angle: Angle::ZERO },
+            stiffness: Stiffness::Joint(Mat2::identity()),
+            force: Vec2::zeros(),
+            contact: Contact {
+                point: Vec2::zeros(),
+                normal: Angle::ZERO,
+                kappa_o: 0.0,
+                mode: ContactMode::Sliding,
+                friction: None,
+            },
+        };
+        out.fingers.resize(self.fingers.len(), blank);
+        for (spec, f) in self.fingers.iter().zip(out.fingers.iter_mut()) {
+            for (joint, js) in f.chain.joints.iter_mut().zip(&spec.joints) {
+                *joint = Joint {
+                    kind: js.kind,
+                    offset: Pose::IDENTITY,
+                    q: 0.0,
+                };
+            }
+            f.base = match spec.base {
+                BaseSpec::Derived(_) => BasePlacement::Derived { angle: Angle::ZERO },
+                BaseSpec::Fixed(_) => BasePlacement::Fixed(Pose::IDENTITY),
+            };
+            f.stiffness = match spec.stiffness {
+                StiffnessSpec::Joint(_) => Stiffness::Joint(Mat2::zeros()),
+                StiffnessSpec::Prismatic(_) => Stiffness::AtContact([0.0; 2]),
+            };
+            f.force = Vec2::zeros();
+            f.contact.friction = spec.contact.friction.as_ref().map(|_| 0.0);
+            f.contact.mode = match spec.contact.mode {
+                ModeSpec::Fixed(m) => m,
+                ModeSpec::Var(_) => ContactMode::Sliding,
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    const TWO_FINGERS: &str = r#"
+name = "t"
+[object]
+mass = "m"
+[sweep]
+m = { values = [0, 1] }
+mode = { values = ["sliding", "rolling"] }
+unused = { values = [1] }
+[forces]
+assign = "min_max"
+grip = 1
+limit = "3 + m"
+[[finger]]
+name = "a"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [[1, 0], [0, 2]]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+radius = 0.01
+mode = "mode"
+friction = 0.5
+[[finger]]
+name = "b"
+joints = [{ q = 1, type = "prismatic" }, { q = 2, offset = [0.03, 0, 0] }]
+tip = [0.03, 0]
+base = [0, -0.05, 0]
+tip_radius = 0.005
+stiffness = { prismatic = [100, 200] }
+[finger.contact]
+point = [-0.02, 0]
+normal = "pi"
+curvature = 100
+mode = "sliding"
+"#;
+
+    fn scenario() -> Scenario {
+        // The fixed base of finger `b` misses its contact: build the spec without the
+        // constant-rule check by reading a variant whose base is derived.
+        Scenario::from_toml(&TWO_FINGERS.replace("base = [0, -0.05, 0]\n", "")).unwrap()
+    }
+
+    #[test]
+    fn every_slot_is_visited_once() {
+        let s = scenario();
+        let mut slots = Vec::new();
+        let mut modes = 0;
+        s.fields(|f| match f {
+            Field::Num(slot, _) => slots.push(slot),
+            Field::Mode { .. } => modes += 1,
+        });
+        // object 3 + 1 + 2 + 2; finger a: joints 2×4, tip 2, tip_radius, base_angle,
+        // stiffness 4, force 0 (assigned), point 2, normal, radius, friction; finger b the
+        // same with prismatic 2 and curvature, no friction; forces 2.
+        assert_eq!(
+            slots.len(),
+            8 + (8 + 2 + 1 + 1 + 4 + 2 + 1 + 1 + 1) + (8 + 2 + 1 + 1 + 2 + 2 + 1 + 1) + 2
+        );
+        assert_eq!(modes, 2);
+        let mut unique = slots.clone();
+        unique.sort_by_key(|s| format!("{s:?}"));
+        unique.dedup();
+        assert_eq!(unique.len(), slots.len());
+        assert!(slots.contains(&Slot::Radius(0)) && slots.contains(&Slot::Prismatic(1, 1)));
+    }
+
+    #[test]
+    fn used_variables_follow_the_fields() {
+        let s = scenario();
+        assert!(s.uses_var(0), "mass and limit use m");
+        assert!(s.uses_var(1), "a mode variable is used by its contact");
+        assert!(!s.uses_var(2));
+        assert_eq!(
+            s.warnings,
+            vec!["sweep variable `unused` is not used by any value"]
+        );
+        assert_eq!(s.param(Slot::Mass).map(Param::is_constant), Some(false));
+        assert_eq!(s.param(Slot::Force(0, 0)), None);
+    }
+
+    #[test]
+    fn slots_name_their_fields() {
+        assert_eq!(Slot::Q(1, 0).field().to_string(), "finger[1].joints[0].q");
+        assert_eq!(
+            Slot::Radius(0).field().to_string(),
+            "finger[0].contact.radius"
+        );
+        assert_eq!(Slot::Limit.field().to_string(), "forces.limit");
+        assert!(Slot::Grip.is_force_bound() && !Slot::Mass.is_force_bound());
+        assert_eq!(Slot::Stiffness(3, 2).finger(), Some(3));
+    }
+
+    #[test]
+    fn writes_go_to_their_place_and_a_zero_radius_is_refused() {
+        let s = scenario();
+        let mut g = s.empty_grasp();
+        let mut b = ForceBounds::default();
+        Slot::Stiffness(0, 1).write(&mut g, &mut b, 0.5).unwrap();
+        assert_eq!(
+            g.fingers[0].stiffness,
+            Stiffness::Joint(Mat2::new(0.0, 0.5, 0.0, 0.0))
+        );
+        Slot::Radius(0).write(&mut g, &mut b, 0.01).unwrap();
+        assert_eq!(g.fingers[0].contact.kappa_o, 100.0);
+        assert!(Slot::Radius(0).write(&mut g, &mut b, 0.0).is_err());
+        Slot::ObjectPose(2).write(&mut g, &mut b, 0.5).unwrap();
+        assert_eq!(g.object.pose, Pose::new(0.0, 0.0, 0.5));
+        Slot::Limit.write(&mut g, &mut b, 4.0).unwrap();
+        assert_eq!(b.limit, Some(4.0));
+        assert!(
+            Slot::Tip(7, 0).write(&mut g, &mut b, 1.0).is_err(),
+            "no finger 7"
+        );
+    }
+
+    #[test]
+    fn the_shape_follows_the_spec() {
+        let s = scenario();
+        let g = s.empty_grasp();
+        assert_eq!(g.fingers.len(), 2);
+        assert_eq!(g.fingers[0].contact.friction, Some(0.0));
+        assert_eq!(g.fingers[1].contact.friction, None);
+        assert_eq!(g.fingers[1].chain.joints[0].kind, JointType::Prismatic);
+        assert!(matches!(g.fingers[1].stiffness, Stiffness::AtContact(_)));
+        let fixed = Scenario::from_toml(&TWO_FINGERS.replace(
+            "base = [0, -0.05, 0]",
+            "base = [0, -0.05, 0]\nbase_angle = 0",
+        ));
+        assert!(fixed.is_err(), "base and base_angle exclude each other");
+    }
+}

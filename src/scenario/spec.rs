@@ -1,0 +1,294 @@
+//! The validated scenario: what the file says, every rule of the format checked.
+//!
+//! Each number is a [`Param`]: a constant, or a compiled expression over the sweep
+//! variables. Structural choices (joint types, how the base, the stiffness and the
+//! curvature are given) are enums. Nothing here is checked again: the types are only
+//! built by [`Scenario::try_from`](crate::scenario::Scenario) (see `validate.rs`), and the
+//! numbers are turned into a concrete [`Grasp`](crate::model::Grasp) by the slots of
+//! `slots.rs`. Units are SI (m, rad, N, N·m/rad, N/m, kg, m/s²); frames as in the
+//! project's conventions (object quantities in Σo, poses and forces in Σb).
+
+use crate::contact::ContactMode;
+use crate::equilibrium::AssignMethod;
+use crate::expr::Expr;
+use crate::finger::JointType;
+use crate::geometry::Vec3;
+use std::fmt;
+
+use super::grid::Grid;
+
+/// A number of the scenario: a constant, or an expression over the sweep variables.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Param {
+    /// A value known when the file is read.
+    Const(f64),
+    /// An expression that uses at least one sweep variable.
+    Expr(Box<Expr>),
+}
+
+impl Param {
+    /// Zero.
+    pub const ZERO: Param = Param::Const(0.0);
+
+    /// The constant value, or `None` for a swept value.
+    #[inline]
+    pub fn constant(&self) -> Option<f64> {
+        match self {
+            Param::Const(v) => Some(*v),
+            Param::Expr(_) => None,
+        }
+    }
+
+    /// Whether the value depends on no sweep variable.
+    pub fn is_constant(&self) -> bool {
+        matches!(self, Param::Const(_))
+    }
+
+    /// Whether the value depends on sweep variable `index`.
+    pub fn uses(&self, index: usize) -> bool {
+        match self {
+            Param::Const(_) => false,
+            Param::Expr(e) => e.uses_var(index),
+        }
+    }
+}
+
+/// As written, for messages: a number, or an expression in double quotes.
+impl fmt::Display for Param {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Param::Const(v) => write!(f, "{v}"),
+            Param::Expr(e) => write!(f, "\"{}\"", e.source()),
+        }
+    }
+}
+
+/// How a joint is given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointSpec {
+    /// Revolute or prismatic.
+    pub kind: JointType,
+    /// `[x, y, angle]` of the joint frame before it moves.
+    pub offset: [Param; 3],
+    /// Initial joint value.
+    pub q: Param,
+}
+
+/// How the finger base is given.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum BaseSpec {
+    /// Orientation given; position derived from the contact.
+    Derived(Param),
+    /// A fixed pose `[x, y, angle]`, checked against the contact.
+    Fixed([Param; 3]),
+}
+
+/// How the stiffness is given.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum StiffnessSpec {
+    /// `[[s11, s12], [s21, s22]]` by rows (a diagonal `[s1, s2]` has zero off-diagonal terms).
+    Joint([Param; 4]),
+    /// `{ prismatic = [sx, sy] }`: the stiffness required at the contact.
+    Prismatic([Param; 2]),
+}
+
+/// How the object's curvature is given.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum CurvatureSpec {
+    /// κo itself.
+    Curvature(Param),
+    /// The signed radius 1/κo.
+    Radius(Param),
+}
+
+impl CurvatureSpec {
+    /// The key it was given under (`curvature` or `radius`).
+    pub fn key(&self) -> &'static str {
+        match self {
+            CurvatureSpec::Curvature(_) => "curvature",
+            CurvatureSpec::Radius(_) => "radius",
+        }
+    }
+}
+
+/// The contact mode, fixed or swept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ModeSpec {
+    /// The same at every point.
+    Fixed(ContactMode),
+    /// The value of the string sweep variable with this index.
+    Var(usize),
+}
+
+/// A contact as given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactSpec {
+    /// Point in Σo.
+    pub point: [Param; 2],
+    /// Outward normal angle in Σo.
+    pub normal: Param,
+    /// κo or its radius.
+    pub curvature: CurvatureSpec,
+    /// Sliding or rolling.
+    pub mode: ModeSpec,
+    /// μ, when given.
+    pub friction: Option<Param>,
+}
+
+/// A finger as given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FingerSpec {
+    /// Unique name; CSV columns are prefixed with it.
+    pub name: String,
+    /// The joints, base first. Validation admits exactly two (the chain model's count);
+    /// nothing downstream of validation assumes the number.
+    pub joints: Vec<JointSpec>,
+    /// Fingertip-circle centre in the last joint's moved frame.
+    pub tip: [Param; 2],
+    /// Fingertip radius.
+    pub tip_radius: Param,
+    /// Base placement.
+    pub base: BaseSpec,
+    /// Stiffness.
+    pub stiffness: StiffnessSpec,
+    /// Force on the finger (Σb), unless forces are assigned.
+    pub force: Option<[Param; 2]>,
+    /// The contact.
+    pub contact: ContactSpec,
+}
+
+/// The object as given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectSpec {
+    /// `[x, y, angle]` of Σo in Σb.
+    pub pose: [Param; 3],
+    /// Mass (kg).
+    pub mass: Param,
+    /// Centre of gravity in Σo.
+    pub com: [Param; 2],
+    /// Gravitational acceleration in Σb.
+    pub gravity: [Param; 2],
+}
+
+/// What `[select]` ranks the grid points by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Objective {
+    /// The smallest eigenvalue of D·H·D (the only objective of this version).
+    #[default]
+    LambdaMin,
+}
+
+impl Objective {
+    /// Every objective with its name in the file.
+    pub const ALL: &'static [(&'static str, Objective)] = &[("lambda_min", Objective::LambdaMin)];
+}
+
+/// Pose selection (`[select]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Select {
+    /// What the best list is ranked by.
+    pub objective: Objective,
+    /// Diagonal of D (units of x, y, ζ).
+    pub scale: Vec3,
+    /// Length of the best list.
+    pub top: usize,
+}
+
+/// How contact forces are obtained (`[forces]`).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ForceSpec {
+    /// Each finger's `force`.
+    Given,
+    /// Equilibrium force assignment.
+    Assign {
+        /// Objective.
+        method: AssignMethod,
+        /// Minimum normal push (N).
+        grip: Param,
+        /// Maximum normal push (N).
+        limit: Option<Param>,
+    },
+}
+
+/// The names of `[forces] assign` and what they select (`None`: forces are given).
+pub const ASSIGN_METHODS: &[(&str, Option<AssignMethod>)] = &[
+    ("given", None),
+    ("min_norm", Some(AssignMethod::MinNorm)),
+    ("min_max", Some(AssignMethod::MinMax)),
+    ("max_margin", Some(AssignMethod::MaxMargin)),
+];
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Name; default output names derive from it.
+    pub name: String,
+    /// Free text.
+    pub description: Option<String>,
+    /// The object.
+    pub object: ObjectSpec,
+    /// The fingers.
+    pub fingers: Vec<FingerSpec>,
+    /// The grid.
+    pub grid: Grid,
+    /// `[select]`, when present.
+    pub select: Option<Select>,
+    /// `[forces]`.
+    pub forces: ForceSpec,
+    /// `[output] detail`.
+    pub detail: bool,
+    /// Non-fatal remarks (such as an unused sweep variable).
+    pub warnings: Vec<String>,
+}
+
+impl Scenario {
+    /// Number of grid points.
+    pub fn len(&self) -> u64 {
+        self.grid.len()
+    }
+
+    /// Always false: a scenario has at least one point.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The D of `[select]` (ones without it).
+    pub fn scale(&self) -> Vec3 {
+        self.select.as_ref().map_or(Vec3::repeat(1.0), |s| s.scale)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_show_as_written() {
+        assert_eq!(Param::Const(-0.5).to_string(), "-0.5");
+        let e = Expr::parse("2*x", &["x"]).unwrap();
+        let p = Param::Expr(Box::new(e));
+        assert_eq!(p.to_string(), "\"2*x\"");
+        assert_eq!(p.constant(), None);
+        assert!(p.uses(0) && !p.uses(1) && !p.is_constant());
+        assert_eq!(Param::ZERO.constant(), Some(0.0));
+        assert!(!Param::ZERO.uses(0));
+    }
+
+    #[test]
+    fn names_are_unique() {
+        let names: Vec<&str> = ASSIGN_METHODS.iter().map(|(n, _)| *n).collect();
+        let mut sorted = names.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), names.len());
+        assert_eq!(Objective::ALL[0].0, "lambda_min");
+        assert_eq!(CurvatureSpec::Radius(Param::ZERO).key(), "radius");
+    }
+}

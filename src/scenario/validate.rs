@@ -1,0 +1,766 @@
+//! Validation: the raw file ([`super::raw`]) becomes a [`Scenario`], or the first broken
+//! rule becomes a [`ScenarioError`] naming the field and its value.
+//!
+//! In order: the name; the grid (expressions elsewhere refer to its variables); `[forces]`
+//! (whether a finger needs a `force`); the object; the fingers (chain, base, stiffness,
+//! force, contact); `[select]`. Every number becomes a [`Param`], constant expressions
+//! folded. Last, the rules of `rules.rs` whose inputs are all constant are run on the grasp
+//! those constants make, by the same code that checks a swept value at a grid point
+//! (`Scenario::check_constant_rules`); no placeholder values are involved.
+
+use super::errors::ScenarioError;
+use super::errors::{FieldPath, PointProblem};
+use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
+use super::program::{fill, is_swept};
+use super::raw::{RawContact, RawFinger, RawNum, RawScenario, RawStiffness, RawSweepVar, RawValue};
+use super::rules::{Rule, Violation};
+use super::slots::{Field, ForceBounds, Slot};
+use super::spec::{
+    BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
+    Objective, Param, Scenario, Select, StiffnessSpec, ASSIGN_METHODS,
+};
+use crate::contact::ContactMode;
+use crate::equilibrium::AssignMethod;
+use crate::expr::{is_identifier, is_reserved, Expr};
+use crate::finger::JointType;
+use crate::geometry::Vec3;
+use crate::suggest::did_you_mean;
+
+/// Names of the sweep variables, for compiling expressions.
+struct Names<'a> {
+    names: Vec<&'a str>,
+    modes: Vec<bool>,
+}
+
+impl Names<'_> {
+    fn param(&self, raw: &RawNum, path: &str) -> Result<Param, ScenarioError> {
+        match raw {
+            RawNum::Num(v) => {
+                if v.is_finite() {
+                    Ok(Param::Const(*v))
+                } else {
+                    Err(ScenarioError::value(path, v, "must be a finite number"))
+                }
+            }
+            RawNum::Expr(src) => {
+                let e =
+                    Expr::parse(src, &self.names).map_err(|source| ScenarioError::Expression {
+                        path: path.to_owned(),
+                        source,
+                    })?;
+                if let Some(k) = (0..self.names.len()).find(|&k| self.modes[k] && e.uses_var(k)) {
+                    return Err(ScenarioError::value(
+                        path,
+                        format!("\"{src}\""),
+                        format!(
+                            "`{}` is a contact-mode variable and has no numeric value",
+                            self.names[k]
+                        ),
+                    ));
+                }
+                if e.is_constant() {
+                    let v = e.eval(&[]).map_err(|source| ScenarioError::Evaluation {
+                        path: path.to_owned(),
+                        expr: src.clone(),
+                        source,
+                    })?;
+                    Ok(Param::Const(v))
+                } else {
+                    Ok(Param::Expr(Box::new(e)))
+                }
+            }
+        }
+    }
+
+    fn array<const N: usize>(
+        &self,
+        raw: &[RawNum],
+        path: &str,
+        expected: &'static str,
+    ) -> Result<[Param; N], ScenarioError> {
+        if raw.len() != N {
+            return Err(ScenarioError::Length {
+                path: path.to_owned(),
+                expected,
+                found: raw.len(),
+            });
+        }
+        let mut out: [Param; N] = std::array::from_fn(|_| Param::ZERO);
+        for (k, r) in raw.iter().enumerate() {
+            out[k] = self.param(r, &format!("{path}[{k}]"))?;
+        }
+        Ok(out)
+    }
+
+    fn opt_array<const N: usize>(
+        &self,
+        raw: &Option<Vec<RawNum>>,
+        path: &str,
+        expected: &'static str,
+        default: [f64; N],
+    ) -> Result<[Param; N], ScenarioError> {
+        match raw {
+            Some(r) => self.array(r, path, expected),
+            None => Ok(default.map(Param::Const)),
+        }
+    }
+}
+
+/// A constant-only expression, as in `from`, `to`, `values` and `scale`.
+fn constant(raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
+    let names = Names {
+        names: Vec::new(),
+        modes: Vec::new(),
+    };
+    // Without variables an expression folds to a constant; `param` guarantees it.
+    match names.param(raw, path)? {
+        Param::Const(v) => Ok(v),
+        Param::Expr(e) => Err(ScenarioError::value(
+            path,
+            format!("\"{}\"", e.source()),
+            "must be a constant",
+        )),
+    }
+}
+
+fn joint_type(s: &str, path: &str) -> Result<JointType, ScenarioError> {
+    match s {
+        "revolute" => Ok(JointType::Revolute),
+        "prismatic" => Ok(JointType::Prismatic),
+        _ => Err(ScenarioError::value(
+            path,
+            format!("\"{s}\""),
+            format!(
+                "must be \"revolute\" or \"prismatic\"{}",
+                did_you_mean(s, ["revolute", "prismatic"])
+            ),
+        )),
+    }
+}
+
+fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError> {
+    let path = format!("sweep.{name}");
+    if !is_identifier(name) || is_reserved(name) {
+        return Err(ScenarioError::value(
+            &path,
+            format!("`{name}`"),
+            "a sweep variable must be an identifier that is no constant or function name",
+        ));
+    }
+    match (&raw.from, &raw.to, raw.steps, &raw.values) {
+        (Some(from), Some(to), Some(steps), None) => {
+            if steps < 1 {
+                return Err(ScenarioError::value(
+                    format!("{path}.steps"),
+                    steps,
+                    "must be an integer ≥ 1",
+                ));
+            }
+            Ok(SweepValues::Range {
+                from: constant(from, &format!("{path}.from"))?,
+                to: constant(to, &format!("{path}.to"))?,
+                steps: steps as u64,
+            })
+        }
+        (None, None, None, Some(values)) => {
+            if values.is_empty() {
+                return Err(ScenarioError::value(
+                    format!("{path}.values"),
+                    "[]",
+                    "must not be empty",
+                ));
+            }
+            let is_mode =
+                |v: &RawValue| matches!(v, RawValue::Str(s) if ContactMode::from_name(s).is_some());
+            if values.iter().any(is_mode) {
+                let mut modes = Vec::with_capacity(values.len());
+                for (k, v) in values.iter().enumerate() {
+                    let mode = match v {
+                        RawValue::Str(s) => ContactMode::from_name(s),
+                        RawValue::Num(_) => None,
+                    };
+                    match mode {
+                        Some(m) => modes.push(m),
+                        None => {
+                            let other = v;
+                            let shown = match other {
+                                RawValue::Num(x) => x.to_string(),
+                                RawValue::Str(s) => format!("\"{s}\""),
+                            };
+                            return Err(ScenarioError::value(format!("{path}.values[{k}]"), shown, "a list of contact modes must hold only \"sliding\" and \"rolling\" (numbers and modes are not mixed)"));
+                        }
+                    }
+                }
+                Ok(SweepValues::Modes(modes))
+            } else {
+                let mut nums = Vec::with_capacity(values.len());
+                for (k, v) in values.iter().enumerate() {
+                    let raw = match v {
+                        RawValue::Num(x) => RawNum::Num(*x),
+                        RawValue::Str(s) => RawNum::Expr(s.clone()),
+                    };
+                    nums.push(constant(&raw, &format!("{path}.values[{k}]"))?);
+                }
+                Ok(SweepValues::Numbers(nums))
+            }
+        }
+        _ => Err(ScenarioError::Conflict {
+            path,
+            message: "a sweep variable is either { from, to, steps } or { values = [...] }"
+                .to_owned(),
+        }),
+    }
+}
+
+fn finger_spec(
+    i: usize,
+    raw: &RawFinger,
+    names: &Names<'_>,
+    assigning: bool,
+) -> Result<FingerSpec, ScenarioError> {
+    let p = format!("finger[{i}]");
+    if raw.name.is_empty() {
+        return Err(ScenarioError::value(
+            format!("{p}.name"),
+            "\"\"",
+            "must not be empty",
+        ));
+    }
+    let zero = || [Param::ZERO, Param::ZERO, Param::ZERO];
+    let (joints, tip) = match (&raw.links, &raw.joints) {
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: "give either `links` (with `angles`) or `joints`, not both".to_owned(),
+            })
+        }
+        (None, None) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: "missing the chain: give `links` and `angles`, or `joints` and `tip`"
+                    .to_owned(),
+            })
+        }
+        (Some(links), None) => {
+            if links.len() != 2 {
+                return Err(ScenarioError::JointCount {
+                    path: format!("{p}.links"),
+                    found: links.len(),
+                });
+            }
+            let Some(angles) = &raw.angles else {
+                return Err(ScenarioError::Conflict {
+                    path: p,
+                    message: "`links` needs `angles`".to_owned(),
+                });
+            };
+            if angles.len() != 2 {
+                return Err(ScenarioError::JointCount {
+                    path: format!("{p}.angles"),
+                    found: angles.len(),
+                });
+            }
+            if raw.tip.is_some() {
+                return Err(ScenarioError::Conflict { path: format!("{p}.tip"), message: "`tip` goes with `joints`; with `links` the tip is at the end of the last link".to_owned() });
+            }
+            let kinds = match &raw.types {
+                Some(t) if t.len() != 2 => {
+                    return Err(ScenarioError::JointCount {
+                        path: format!("{p}.types"),
+                        found: t.len(),
+                    })
+                }
+                Some(t) => [
+                    joint_type(&t[0], &format!("{p}.types[0]"))?,
+                    joint_type(&t[1], &format!("{p}.types[1]"))?,
+                ],
+                None => [JointType::Revolute; 2],
+            };
+            let links: [Param; 2] = names.array(links, &format!("{p}.links"), "2")?;
+            let angles: [Param; 2] = names.array(angles, &format!("{p}.angles"), "2")?;
+            let [l1, l2] = links;
+            let [q1, q2] = angles;
+            (
+                vec![
+                    JointSpec {
+                        kind: kinds[0],
+                        offset: zero(),
+                        q: q1,
+                    },
+                    JointSpec {
+                        kind: kinds[1],
+                        offset: [l1, Param::ZERO, Param::ZERO],
+                        q: q2,
+                    },
+                ],
+                [l2, Param::ZERO],
+            )
+        }
+        (None, Some(joints)) => {
+            if joints.len() != 2 {
+                return Err(ScenarioError::JointCount {
+                    path: format!("{p}.joints"),
+                    found: joints.len(),
+                });
+            }
+            for key in [
+                ("angles", raw.angles.is_some()),
+                ("types", raw.types.is_some()),
+            ] {
+                if key.1 {
+                    return Err(ScenarioError::Conflict {
+                        path: format!("{p}.{}", key.0),
+                        message: format!("`{}` goes with `links`, not with `joints`", key.0),
+                    });
+                }
+            }
+            let mut specs = Vec::with_capacity(2);
+            for (j, rj) in joints.iter().enumerate() {
+                let jp = format!("{p}.joints[{j}]");
+                let kind = match &rj.kind {
+                    Some(t) => joint_type(t, &format!("{jp}.type"))?,
+                    None => JointType::Revolute,
+                };
+                specs.push(JointSpec {
+                    kind,
+                    offset: names.opt_array(&rj.offset, &format!("{jp}.offset"), "3", [0.0; 3])?,
+                    q: names.param(&rj.q, &format!("{jp}.q"))?,
+                });
+            }
+            let Some(tip) = &raw.tip else {
+                return Err(ScenarioError::Conflict { path: p, message: "`joints` needs `tip`, the fingertip-circle centre in the last joint's frame".to_owned() });
+            };
+            if tip.len() != 2 && tip.len() != 3 {
+                return Err(ScenarioError::Length {
+                    path: format!("{p}.tip"),
+                    expected: "2 (or 3)",
+                    found: tip.len(),
+                });
+            }
+            let tip: [Param; 2] = names.array(&tip[..2], &format!("{p}.tip"), "2")?;
+            (specs, tip)
+        }
+    };
+    let base = match (&raw.base_angle, &raw.base) {
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: "give `base_angle` or a fixed `base`, not both".to_owned(),
+            })
+        }
+        (Some(a), None) => BaseSpec::Derived(names.param(a, &format!("{p}.base_angle"))?),
+        (None, Some(b)) => BaseSpec::Fixed(names.array(b, &format!("{p}.base"), "3")?),
+        (None, None) => BaseSpec::Derived(Param::ZERO),
+    };
+    let sp = format!("{p}.stiffness");
+    let stiffness = match &raw.stiffness {
+        RawStiffness::Diagonal(d) => {
+            let [s1, s2]: [Param; 2] =
+                names.array(d, &sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
+            StiffnessSpec::Joint([s1, Param::ZERO, Param::ZERO, s2])
+        }
+        RawStiffness::Full(rows) => {
+            if rows.len() != 2 {
+                return Err(ScenarioError::Length {
+                    path: sp,
+                    expected: "2 rows",
+                    found: rows.len(),
+                });
+            }
+            let [a, b]: [Param; 2] = names.array(&rows[0], &format!("{sp}[0]"), "2")?;
+            let [c, d]: [Param; 2] = names.array(&rows[1], &format!("{sp}[1]"), "2")?;
+            StiffnessSpec::Joint([a, b, c, d])
+        }
+        RawStiffness::Prismatic(s) => {
+            StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+        }
+    };
+    let force = match &raw.force {
+        Some(f) => Some(names.array(f, &format!("{p}.force"), "2")?),
+        None if assigning => None,
+        None => {
+            return Err(ScenarioError::Conflict { path: p, message: "missing `force` (the force of the object on the finger, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
+        }
+    };
+    let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names)?;
+    if assigning
+        && contact.friction.is_none()
+        && contact.mode != ModeSpec::Fixed(ContactMode::Sliding)
+    {
+        return Err(ScenarioError::Conflict {
+            path: format!("{p}.contact"),
+            message: "a rolling contact needs `friction` when [forces] assigns forces".to_owned(),
+        });
+    }
+    let tip_radius = names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?;
+    Ok(FingerSpec {
+        name: raw.name.clone(),
+        joints,
+        tip,
+        tip_radius,
+        base,
+        stiffness,
+        force,
+        contact,
+    })
+}
+
+fn contact_spec(
+    raw: &RawContact,
+    p: &str,
+    names: &Names<'_>,
+) -> Result<ContactSpec, ScenarioError> {
+    let curvature = match (&raw.curvature, &raw.radius) {
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: p.to_owned(),
+                message: "give `curvature` or `radius`, not both".to_owned(),
+            })
+        }
+        (Some(k), None) => CurvatureSpec::Curvature(names.param(k, &format!("{p}.curvature"))?),
+        (None, Some(r)) => CurvatureSpec::Radius(names.param(r, &format!("{p}.radius"))?),
+        (None, None) => {
+            return Err(ScenarioError::Conflict {
+                path: p.to_owned(),
+                message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned(),
+            })
+        }
+    };
+    let mode = match ContactMode::from_name(&raw.mode) {
+        Some(m) => ModeSpec::Fixed(m),
+        None => match names.names.iter().position(|n| *n == raw.mode) {
+            Some(k) if names.modes[k] => ModeSpec::Var(k),
+            Some(_) => {
+                return Err(ScenarioError::value(
+                    format!("{p}.mode"),
+                    format!("\"{}\"", raw.mode),
+                    "this sweep variable holds numbers, not contact modes",
+                ))
+            }
+            None => {
+                let mut options = vec!["sliding", "rolling"];
+                options.extend(
+                    names
+                        .names
+                        .iter()
+                        .zip(&names.modes)
+                        .filter(|(_, m)| **m)
+                        .map(|(n, _)| *n),
+                );
+                return Err(ScenarioError::value(
+                    format!("{p}.mode"),
+                    format!("\"{}\"", raw.mode),
+                    format!(
+                        "must be \"sliding\", \"rolling\" or a string sweep variable{}",
+                        did_you_mean(&raw.mode, options.iter().copied())
+                    ),
+                ));
+            }
+        },
+    };
+    Ok(ContactSpec {
+        point: names.array(&raw.point, &format!("{p}.point"), "2")?,
+        normal: names.param(&raw.normal, &format!("{p}.normal"))?,
+        curvature,
+        mode,
+        friction: raw
+            .friction
+            .as_ref()
+            .map(|f| names.param(f, &format!("{p}.friction")))
+            .transpose()?,
+    })
+}
+
+impl TryFrom<RawScenario> for Scenario {
+    type Error = ScenarioError;
+
+    fn try_from(raw: RawScenario) -> Result<Self, Self::Error> {
+        if raw.name.is_empty()
+            || !raw
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(ScenarioError::value(
+                "name",
+                format!("\"{}\"", raw.name),
+                "must match [A-Za-z0-9_-]+",
+            ));
+        }
+        // The grid first: expressions elsewhere refer to its variables.
+        let mut grid = Grid::default();
+        if let Some(sweep) = &raw.sweep {
+            for (name, var) in &sweep.0 {
+                grid.vars.push(SweepVar {
+                    name: name.clone(),
+                    values: sweep_var(name, var)?,
+                });
+            }
+        }
+        let mut total: u64 = 1;
+        for v in &grid.vars {
+            total = total.checked_mul(v.values.len()).filter(|t| *t <= MAX_GRID_POINTS).ok_or_else(|| {
+                ScenarioError::value("sweep", format!("{} × …", v.values.len()), format!("the grid has more than {MAX_GRID_POINTS} points; split it or coarsen it"))
+            })?;
+        }
+        let names = Names {
+            names: grid.vars.iter().map(|v| v.name.as_str()).collect(),
+            modes: grid
+                .vars
+                .iter()
+                .map(|v| matches!(v.values, SweepValues::Modes(_)))
+                .collect(),
+        };
+
+        let forces = match &raw.forces {
+            None => ForceSpec::Given,
+            Some(f) => {
+                let name = f.assign.as_deref().unwrap_or("given");
+                let Some(&(_, method)) = ASSIGN_METHODS.iter().find(|(n, _)| *n == name) else {
+                    let options = ASSIGN_METHODS.iter().map(|(n, _)| *n);
+                    let listed: Vec<String> = options.clone().map(|n| format!("\"{n}\"")).collect();
+                    return Err(ScenarioError::value(
+                        "forces.assign",
+                        format!("\"{name}\""),
+                        format!(
+                            "must be one of {}{}",
+                            listed.join(", "),
+                            did_you_mean(name, options)
+                        ),
+                    ));
+                };
+                match method {
+                    None => ForceSpec::Given,
+                    Some(method) => {
+                        let Some(grip) = &f.grip else {
+                            return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "missing `grip` (the minimum normal push, N), required when forces are assigned".to_owned() });
+                        };
+                        let grip = names.param(grip, "forces.grip")?;
+                        let limit = f
+                            .limit
+                            .as_ref()
+                            .map(|l| names.param(l, "forces.limit"))
+                            .transpose()?;
+                        if method == AssignMethod::MaxMargin && limit.is_none() {
+                            return Err(ScenarioError::Conflict {
+                                path: "forces".to_owned(),
+                                message: "`max_margin` needs a `limit`".to_owned(),
+                            });
+                        }
+                        ForceSpec::Assign {
+                            method,
+                            grip,
+                            limit,
+                        }
+                    }
+                }
+            }
+        };
+        let assigning = !matches!(forces, ForceSpec::Given);
+
+        let object = match &raw.object {
+            Some(o) => ObjectSpec {
+                pose: names.opt_array(&o.pose, "object.pose", "3", [0.0; 3])?,
+                mass: o
+                    .mass
+                    .as_ref()
+                    .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
+                com: names.opt_array(&o.com, "object.com", "2", [0.0; 2])?,
+                gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
+            },
+            None => ObjectSpec {
+                pose: [0.0; 3].map(Param::Const),
+                mass: Param::ZERO,
+                com: [0.0; 2].map(Param::Const),
+                gravity: [0.0, -9.81].map(Param::Const),
+            },
+        };
+
+        if raw.finger.is_empty() {
+            return Err(ScenarioError::Conflict {
+                path: "finger".to_owned(),
+                message: "a scenario needs at least one [[finger]]".to_owned(),
+            });
+        }
+        let mut fingers: Vec<FingerSpec> = Vec::with_capacity(raw.finger.len());
+        for (i, rf) in raw.finger.iter().enumerate() {
+            if let Some(first) = fingers.iter().position(|f| f.name == rf.name) {
+                return Err(ScenarioError::DuplicateName {
+                    path: format!("finger[{i}].name"),
+                    name: rf.name.clone(),
+                    first,
+                });
+            }
+            fingers.push(finger_spec(i, rf, &names, assigning)?);
+        }
+        if let ForceSpec::Assign {
+            method: AssignMethod::MaxMargin,
+            ..
+        } = forces
+        {
+            if fingers
+                .iter()
+                .all(|f| f.contact.mode == ModeSpec::Fixed(ContactMode::Sliding))
+            {
+                return Err(ScenarioError::Conflict {
+                    path: "forces.assign".to_owned(),
+                    message: "`max_margin` needs at least one rolling contact".to_owned(),
+                });
+            }
+        }
+
+        let select = match &raw.select {
+            None => None,
+            Some(s) => {
+                let objective = match &s.objective {
+                    None => Objective::default(),
+                    Some(name) => match Objective::ALL.iter().find(|(n, _)| n == name) {
+                        Some(&(_, o)) => o,
+                        None => {
+                            return Err(ScenarioError::value(
+                                "select.objective",
+                                format!("\"{name}\""),
+                                "the only objective is \"lambda_min\"",
+                            ))
+                        }
+                    },
+                };
+                let mut scale = Vec3::repeat(1.0);
+                if let Some(sc) = &s.scale {
+                    if sc.len() != 3 {
+                        return Err(ScenarioError::Length {
+                            path: "select.scale".to_owned(),
+                            expected: "3",
+                            found: sc.len(),
+                        });
+                    }
+                    for (k, r) in sc.iter().enumerate() {
+                        let path = format!("select.scale[{k}]");
+                        let v = constant(r, &path)?;
+                        if v <= 0.0 {
+                            return Err(ScenarioError::value(path, v, "must be > 0"));
+                        }
+                        scale[k] = v;
+                    }
+                }
+                let top = s.top.unwrap_or(10);
+                if top < 1 {
+                    return Err(ScenarioError::value(
+                        "select.top",
+                        top,
+                        "must be an integer ≥ 1",
+                    ));
+                }
+                Some(Select {
+                    objective,
+                    scale,
+                    top: top as usize,
+                })
+            }
+        };
+
+        let mut scenario = Scenario {
+            name: raw.name.clone(),
+            description: raw.description.clone(),
+            object,
+            fingers,
+            grid,
+            select,
+            forces,
+            detail: raw.output.as_ref().and_then(|o| o.detail).unwrap_or(false),
+            warnings: Vec::new(),
+        };
+        scenario.check_constant_rules()?;
+        scenario.warnings = scenario.unused_variables();
+        Ok(scenario)
+    }
+}
+
+impl Scenario {
+    /// Runs every rule whose inputs are all constant on the grasp the constants make (the
+    /// per-point rule functions themselves); a failure names the field and its value.
+    fn check_constant_rules(&self) -> Result<(), ScenarioError> {
+        let mut grasp = self.empty_grasp();
+        let mut bounds = ForceBounds::default();
+        fill(self, None, &mut grasp, &mut bounds).map_err(|e| {
+            let path = e.field.to_string();
+            let shown = self.shown_field(e.field);
+            match e.problem {
+                PointProblem::Rule(rule) => ScenarioError::value(path, shown, rule),
+                // Constants are folded and checked to be finite when they are read, so this
+                // is only reachable for a scenario built by hand.
+                PointProblem::Eval(source) => ScenarioError::Evaluation {
+                    path,
+                    expr: shown,
+                    source,
+                },
+            }
+        })?;
+        for rule in Rule::all(self) {
+            if is_swept(self, rule) {
+                continue;
+            }
+            let Err(violation) = rule.check(&grasp, &bounds) else {
+                continue;
+            };
+            let path = rule.field_slot(self).field().to_string();
+            return Err(match violation {
+                Violation::Rule(problem) => ScenarioError::value(path, self.shown(rule), problem),
+                Violation::Curvature { kappa_o, kappa_f } => ScenarioError::value(
+                    path,
+                    format!("κo = {kappa_o}, κf = 1/tip_radius = {kappa_f}"),
+                    "κo + κf must be > 0 (the surfaces must touch at one point)",
+                ),
+                Violation::BaseMiss(miss) => ScenarioError::BaseMiss {
+                    path,
+                    distance: miss.distance,
+                    angle: miss.angle,
+                },
+            });
+        }
+        Ok(())
+    }
+
+    /// The value of the (first) number of `field`, as written, for messages.
+    fn shown_field(&self, field: FieldPath) -> String {
+        let mut shown = None;
+        self.fields(|f| {
+            if let Field::Num(slot, p) = f {
+                if shown.is_none() && slot.field() == field {
+                    shown = Some(p.to_string());
+                }
+            }
+        });
+        shown.unwrap_or_default()
+    }
+
+    /// The values a rule reads, as written, for messages.
+    fn shown(&self, rule: Rule) -> String {
+        let show = |slot: Slot| self.param(slot).map_or_else(String::new, Param::to_string);
+        match rule {
+            Rule::JointStiffness(i) => {
+                let s = |k| show(Slot::Stiffness(i, k));
+                format!("[[{}, {}], [{}, {}]]", s(0), s(1), s(2), s(3))
+            }
+            Rule::PrismaticStiffness(i) => format!(
+                "[{}, {}]",
+                show(Slot::Prismatic(i, 0)),
+                show(Slot::Prismatic(i, 1))
+            ),
+            other => show(other.field_slot(self)),
+        }
+    }
+
+    /// Warnings for sweep variables that nothing uses.
+    fn unused_variables(&self) -> Vec<String> {
+        (0..self.grid.vars.len())
+            .filter(|&k| !self.uses_var(k))
+            .map(|k| {
+                format!(
+                    "sweep variable `{}` is not used by any value",
+                    self.grid.vars[k].name
+                )
+            })
+            .collect()
+    }
+}
