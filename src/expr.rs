@@ -60,6 +60,7 @@ pub fn is_identifier(name: &str) -> bool {
 /// An error found while parsing an expression. Every variant carries the source text
 /// so that its message can quote it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ExprError {
     /// Malformed input. `pos` is the 0-based character offset of the offending token
     /// (the length of the expression for an unexpected end).
@@ -109,6 +110,7 @@ fn plural(n: usize) -> &'static str {
 
 /// An error found while evaluating an expression.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum EvalError {
     /// An argument outside a function's domain: `sqrt(-1)`, `ln(0)`, `asin(2)`, or a
     /// negative base to a non-integer power (`func` is then `"^"`).

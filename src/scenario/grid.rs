@@ -59,7 +59,7 @@ impl SweepValues {
                         *to
                     }
                 } else {
-                    from + (to - from) * (i as f64) / ((steps - 1) as f64)
+                    from + (to - from) * (i as f64) / (steps.saturating_sub(1) as f64)
                 }
             }
             SweepValues::Numbers(v) => v.get(i as usize).copied().unwrap_or(f64::NAN),

@@ -22,6 +22,7 @@ use serde::Deserialize;
 /// TOML integers and floats (also `inf` and `nan`, which validation rejects) become
 /// [`RawNum::Num`]; strings become [`RawNum::Expr`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum RawNum {
     Num(f64),
     Expr(String),
@@ -65,6 +66,7 @@ impl<'de> Deserialize<'de> for RawNum {
 
 /// A value of a `values = [...]` sweep list: a number or a string (a contact mode).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum RawValue {
     Num(f64),
     Str(String),
@@ -162,6 +164,7 @@ pub struct RawJoint {
 
 /// A finger's joint stiffness, in one of its three forms.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum RawStiffness {
     /// `[s1, s2]`: the diagonal of S.
     Diagonal(Vec<RawNum>),
@@ -355,6 +358,7 @@ pub struct RawOutput {
 ///
 /// The messages read well after a file-name prefix (`scenarios/x.toml: ...`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum RawError {
     /// The file is not valid TOML (this includes duplicate keys). `line` and `column`
     /// are 1-based; the column counts characters.

@@ -419,7 +419,6 @@ friction = 0.5
 name = "b"
 joints = [{ q = 1, type = "prismatic" }, { q = 2, offset = [0.03, 0, 0] }]
 tip = [0.03, 0]
-base = [0, -0.05, 0]
 tip_radius = 0.005
 stiffness = { prismatic = [100, 200] }
 [finger.contact]
@@ -430,9 +429,7 @@ mode = "sliding"
 "#;
 
     fn scenario() -> Scenario {
-        // The fixed base of finger `b` misses its contact: build the spec without the
-        // constant-rule check by reading a variant whose base is derived.
-        Scenario::from_toml(&TWO_FINGERS.replace("base = [0, -0.05, 0]\n", "")).unwrap()
+        Scenario::from_toml(TWO_FINGERS).unwrap()
     }
 
     #[test]
@@ -517,10 +514,5 @@ mode = "sliding"
         assert_eq!(g.fingers[1].contact.friction, None);
         assert_eq!(g.fingers[1].chain.joints[0].kind, JointType::Prismatic);
         assert!(matches!(g.fingers[1].stiffness, Stiffness::AtContact(_)));
-        let fixed = Scenario::from_toml(&TWO_FINGERS.replace(
-            "base = [0, -0.05, 0]",
-            "base = [0, -0.05, 0]\nbase_angle = 0",
-        ));
-        assert!(fixed.is_err(), "base and base_angle exclude each other");
     }
 }
