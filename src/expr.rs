@@ -66,15 +66,21 @@ pub enum ExprError {
     /// (the length of the expression for an unexpected end).
     #[error("syntax error in expression \"{expr}\" at character {}: {msg}", .pos + 1)]
     Syntax {
+        /// The expression.
         expr: String,
+        /// 0-based character offset of the offending token.
         pos: usize,
+        /// What is wrong.
         msg: String,
     },
     /// A name that is neither a variable, a constant nor a function.
     #[error("unknown name `{name}` in expression \"{expr}\"{}", did_you_mean(.suggestion))]
     UnknownName {
+        /// The expression.
         expr: String,
+        /// The unknown name.
         name: String,
+        /// The closest known name, if one is close.
         suggestion: Option<String>,
     },
     /// A function called with the wrong number of arguments.
@@ -83,14 +89,23 @@ pub enum ExprError {
         plural(*.expected), if *.found == 1 { "was" } else { "were" }
     )]
     WrongArgCount {
+        /// The expression.
         expr: String,
+        /// The function.
         func: String,
+        /// Arguments it takes.
         expected: usize,
+        /// Arguments given.
         found: usize,
     },
     /// The expression nests or needs more evaluation stack than supported.
     #[error("expression \"{expr}\" is too deeply nested (limit {limit})")]
-    TooDeep { expr: String, limit: usize },
+    TooDeep {
+        /// The expression.
+        expr: String,
+        /// The stack size.
+        limit: usize,
+    },
 }
 
 fn did_you_mean(suggestion: &Option<String>) -> String {
@@ -115,7 +130,10 @@ pub enum EvalError {
     /// An argument outside a function's domain: `sqrt(-1)`, `ln(0)`, `asin(2)`, or a
     /// negative base to a non-integer power (`func` is then `"^"`).
     #[error("argument outside the domain of {func}")]
-    Domain { func: &'static str },
+    Domain {
+        /// The function (`"^"` for a power).
+        func: &'static str,
+    },
     /// Division by exactly zero, or zero to a negative power.
     #[error("division by zero")]
     DivisionByZero,
@@ -125,7 +143,10 @@ pub enum EvalError {
     /// `eval` was given fewer variable values than the expression uses
     /// (a programming error in the caller).
     #[error("no value for variable #{index}")]
-    MissingVar { index: usize },
+    MissingVar {
+        /// Index of the variable.
+        index: usize,
+    },
 }
 
 /// A one-argument function.

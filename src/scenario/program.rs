@@ -83,19 +83,7 @@ pub(crate) fn fill(
             return;
         }
         match field {
-            Field::Num(slot, p) => {
-                let v = match (p, vars) {
-                    (Param::Const(v), _) => Ok(*v),
-                    (Param::Expr(e), Some(vars)) => e.eval(vars).map_err(PointProblem::Eval),
-                    (Param::Expr(_), None) => return,
-                };
-                result = v
-                    .and_then(|v| slot.write(grasp, bounds, v).map_err(PointProblem::Rule))
-                    .map_err(|problem| PointError {
-                        field: slot.field(),
-                        problem,
-                    });
-            }
+            Field::Num(slot, p) => result = store(slot, p, vars, grasp, bounds),
             Field::Mode {
                 finger,
                 mode: ModeSpec::Var(k),
@@ -108,6 +96,28 @@ pub(crate) fn fill(
         }
     });
     result
+}
+
+/// Stores the value of `p` (constant, or evaluated at `vars`) in `slot`; a swept value
+/// without `vars` is skipped.
+#[inline]
+fn store(
+    slot: Slot,
+    p: &Param,
+    vars: Option<&[f64]>,
+    grasp: &mut Grasp,
+    bounds: &mut ForceBounds,
+) -> Result<(), PointError> {
+    let v = match (p, vars) {
+        (Param::Const(v), _) => Ok(*v),
+        (Param::Expr(e), Some(vars)) => e.eval(vars).map_err(PointProblem::Eval),
+        (Param::Expr(_), None) => return Ok(()),
+    };
+    v.and_then(|v| slot.write(grasp, bounds, v).map_err(PointProblem::Rule))
+        .map_err(|problem| PointError {
+            field: slot.field(),
+            problem,
+        })
 }
 
 /// The mode that variable `k` has at a point.
@@ -171,23 +181,7 @@ impl Scenario {
         self.fields(|field| {
             if let (Field::Num(slot, p), Ok(())) = (field, &result) {
                 if slot.is_force_bound() {
-                    let v = match (p, vars) {
-                        (Param::Const(v), _) => Ok(*v),
-                        (Param::Expr(e), Some(vars)) => e.eval(vars),
-                        (Param::Expr(_), None) => return,
-                    };
-                    result = match v {
-                        Ok(v) => slot
-                            .write(&mut grasp, &mut bounds, v)
-                            .map_err(|r| PointError {
-                                field: slot.field(),
-                                problem: PointProblem::Rule(r),
-                            }),
-                        Err(e) => Err(PointError {
-                            field: slot.field(),
-                            problem: PointProblem::Eval(e),
-                        }),
-                    };
+                    result = store(slot, p, vars, &mut grasp, &mut bounds);
                 }
             }
         });

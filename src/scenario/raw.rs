@@ -24,7 +24,9 @@ use serde::Deserialize;
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum RawNum {
+    /// A TOML integer or float.
     Num(f64),
+    /// A string, holding an expression.
     Expr(String),
 }
 
@@ -68,7 +70,9 @@ impl<'de> Deserialize<'de> for RawNum {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum RawValue {
+    /// A TOML integer or float.
     Num(f64),
+    /// A string (a contact mode, or an expression).
     Str(String),
 }
 
@@ -112,15 +116,22 @@ impl<'de> Deserialize<'de> for RawValue {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawScenario {
+    /// `name`.
     pub name: String,
+    /// `description`.
     pub description: Option<String>,
+    /// `[object]`.
     pub object: Option<RawObject>,
     /// The `[[finger]]` tables, in file order (empty when there are none).
     #[serde(default)]
     pub finger: Vec<RawFinger>,
+    /// `[sweep]`.
     pub sweep: Option<RawSweep>,
+    /// `[select]`.
     pub select: Option<RawSelect>,
+    /// `[forces]`.
     pub forces: Option<RawForces>,
+    /// `[output]`.
     pub output: Option<RawOutput>,
 }
 
@@ -128,9 +139,13 @@ pub struct RawScenario {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawObject {
+    /// `pose = [x, y, angle]`.
     pub pose: Option<Vec<RawNum>>,
+    /// `mass`.
     pub mass: Option<RawNum>,
+    /// `com = [x, y]`.
     pub com: Option<Vec<RawNum>>,
+    /// `gravity = [gx, gy]`.
     pub gravity: Option<Vec<RawNum>>,
 }
 
@@ -138,17 +153,29 @@ pub struct RawObject {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawFinger {
+    /// `name`.
     pub name: String,
+    /// `links = [l1, l2]` (shorthand chain).
     pub links: Option<Vec<RawNum>>,
+    /// `angles = [q1, q2]` (with `links`).
     pub angles: Option<Vec<RawNum>>,
+    /// `types` of the joints (with `links`).
     pub types: Option<Vec<String>>,
+    /// `joints` (general chain).
     pub joints: Option<Vec<RawJoint>>,
+    /// `tip` (with `joints`).
     pub tip: Option<Vec<RawNum>>,
+    /// `tip_radius`.
     pub tip_radius: RawNum,
+    /// `base_angle` (derived base).
     pub base_angle: Option<RawNum>,
+    /// `base = [x, y, angle]` (fixed base).
     pub base: Option<Vec<RawNum>>,
+    /// `stiffness`.
     pub stiffness: RawStiffness,
+    /// `force = [fx, fy]`.
     pub force: Option<Vec<RawNum>>,
+    /// `[finger.contact]`.
     pub contact: RawContact,
 }
 
@@ -157,8 +184,11 @@ pub struct RawFinger {
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawJoint {
     #[serde(rename = "type")]
+    /// `type`: `revolute` (default) or `prismatic`.
     pub kind: Option<String>,
+    /// `offset = [x, y, angle]`.
     pub offset: Option<Vec<RawNum>>,
+    /// `q`: the joint value.
     pub q: RawNum,
 }
 
@@ -278,11 +308,17 @@ impl<'de> Deserialize<'de> for RawStiffness {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawContact {
+    /// `point = [x, y]` in Σo.
     pub point: Vec<RawNum>,
+    /// `normal`: outward normal angle in Σo.
     pub normal: RawNum,
+    /// `curvature` κo.
     pub curvature: Option<RawNum>,
+    /// `radius` 1/κo.
     pub radius: Option<RawNum>,
+    /// `mode`.
     pub mode: String,
+    /// `friction` μ.
     pub friction: Option<RawNum>,
 }
 
@@ -323,9 +359,13 @@ impl<'de> Deserialize<'de> for RawSweep {
     expecting = "a table `{ from, to, steps }` or `{ values = [...] }`"
 )]
 pub struct RawSweepVar {
+    /// `from`.
     pub from: Option<RawNum>,
+    /// `to`.
     pub to: Option<RawNum>,
+    /// `steps`.
     pub steps: Option<i64>,
+    /// `values`.
     pub values: Option<Vec<RawValue>>,
 }
 
@@ -333,8 +373,11 @@ pub struct RawSweepVar {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawSelect {
+    /// `objective`.
     pub objective: Option<String>,
+    /// `scale = [dx, dy, dzeta]`.
     pub scale: Option<Vec<RawNum>>,
+    /// `top`.
     pub top: Option<i64>,
 }
 
@@ -342,8 +385,11 @@ pub struct RawSelect {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawForces {
+    /// `assign`.
     pub assign: Option<String>,
+    /// `grip`.
     pub grip: Option<RawNum>,
+    /// `limit`.
     pub limit: Option<RawNum>,
 }
 
@@ -351,6 +397,7 @@ pub struct RawForces {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawOutput {
+    /// `detail`.
     pub detail: Option<bool>,
 }
 
@@ -364,8 +411,11 @@ pub enum RawError {
     /// are 1-based; the column counts characters.
     #[error("line {line}, column {column}: TOML syntax error: {msg}")]
     Syntax {
+        /// 1-based line.
         line: usize,
+        /// 1-based column (characters).
         column: usize,
+        /// The parser's message.
         msg: String,
     },
     /// Valid TOML that does not fit the schema: an unknown key, a missing key or a
@@ -379,8 +429,11 @@ pub enum RawError {
     /// ``finger[1].contact: unknown key `curvatur` (did you mean `curvature`?) (line 14)``.
     #[error("{}", display_schema(.path, *.line, .msg))]
     Schema {
+        /// Dotted path of the offending value.
         path: String,
+        /// 1-based line, when known.
         line: Option<usize>,
+        /// What is wrong.
         msg: String,
     },
 }
