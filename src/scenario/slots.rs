@@ -149,6 +149,7 @@ impl Slot {
     ) -> Result<(), &'static str> {
         use Slot::*;
         let object = &mut grasp.object;
+        let fingers = &mut grasp.fingers[..];
         match self {
             ObjectPose(k) => set_pose(&mut object.pose, k, v),
             Mass => object.mass = v,
@@ -156,61 +157,64 @@ impl Slot {
             Gravity(k) => object.gravity[k.min(1)] = v,
             Grip => bounds.grip = v,
             Limit => bounds.limit = Some(v),
-            _ => {
-                let i = self.finger().unwrap_or(usize::MAX);
-                let f = grasp.fingers.get_mut(i).ok_or(NO_SUCH_FINGER)?;
-                return write_finger(self, f, v);
+            Offset(i, j, k) => {
+                let joint = finger(fingers, i)?
+                    .chain
+                    .joints
+                    .get_mut(j)
+                    .ok_or(NO_SUCH_FINGER)?;
+                set_pose(&mut joint.offset, k, v)
             }
+            Q(i, j) => {
+                finger(fingers, i)?
+                    .chain
+                    .joints
+                    .get_mut(j)
+                    .ok_or(NO_SUCH_FINGER)?
+                    .q = v
+            }
+            Tip(i, k) => finger(fingers, i)?.chain.tip[k.min(1)] = v,
+            TipRadius(i) => finger(fingers, i)?.tip_radius = v,
+            BaseAngle(i) => {
+                finger(fingers, i)?.base = BasePlacement::Derived {
+                    angle: Angle::new(v),
+                }
+            }
+            Base(i, k) => {
+                if let BasePlacement::Fixed(pose) = &mut finger(fingers, i)?.base {
+                    set_pose(pose, k, v);
+                }
+            }
+            Stiffness(i, k) => {
+                if let crate::model::Stiffness::Joint(m) = &mut finger(fingers, i)?.stiffness {
+                    m[((k / 2).min(1), k % 2)] = v;
+                }
+            }
+            Prismatic(i, k) => {
+                if let crate::model::Stiffness::AtContact(s) = &mut finger(fingers, i)?.stiffness {
+                    s[k.min(1)] = v;
+                }
+            }
+            Force(i, k) => finger(fingers, i)?.force[k.min(1)] = v,
+            Point(i, k) => finger(fingers, i)?.contact.point[k.min(1)] = v,
+            Normal(i) => finger(fingers, i)?.contact.normal = Angle::new(v),
+            Curvature(i) => finger(fingers, i)?.contact.kappa_o = v,
+            Radius(i) => {
+                if v == 0.0 {
+                    return Err("must not be 0 (use curvature = 0 for a flat surface)");
+                }
+                finger(fingers, i)?.contact.kappa_o = 1.0 / v;
+            }
+            Friction(i) => finger(fingers, i)?.contact.friction = Some(v),
         }
         Ok(())
     }
 }
 
+/// Finger `i`, which a grasp from another scenario may not have.
 #[inline]
-fn write_finger(slot: Slot, f: &mut Finger, v: f64) -> Result<(), &'static str> {
-    use Slot::*;
-    match slot {
-        Offset(_, j, k) => {
-            let joint = f.chain.joints.get_mut(j).ok_or(NO_SUCH_FINGER)?;
-            set_pose(&mut joint.offset, k, v)
-        }
-        Q(_, j) => f.chain.joints.get_mut(j).ok_or(NO_SUCH_FINGER)?.q = v,
-        Tip(_, k) => f.chain.tip[k.min(1)] = v,
-        TipRadius(_) => f.tip_radius = v,
-        BaseAngle(_) => {
-            f.base = BasePlacement::Derived {
-                angle: Angle::new(v),
-            }
-        }
-        Base(_, k) => {
-            if let BasePlacement::Fixed(pose) = &mut f.base {
-                set_pose(pose, k, v);
-            }
-        }
-        Stiffness(_, k) => {
-            if let crate::model::Stiffness::Joint(m) = &mut f.stiffness {
-                m[((k / 2).min(1), k % 2)] = v;
-            }
-        }
-        Prismatic(_, k) => {
-            if let crate::model::Stiffness::AtContact(s) = &mut f.stiffness {
-                s[k.min(1)] = v;
-            }
-        }
-        Force(_, k) => f.force[k.min(1)] = v,
-        Point(_, k) => f.contact.point[k.min(1)] = v,
-        Normal(_) => f.contact.normal = Angle::new(v),
-        Curvature(_) => f.contact.kappa_o = v,
-        Radius(_) => {
-            if v == 0.0 {
-                return Err("must not be 0 (use curvature = 0 for a flat surface)");
-            }
-            f.contact.kappa_o = 1.0 / v;
-        }
-        Friction(_) => f.contact.friction = Some(v),
-        ObjectPose(_) | Mass | Com(_) | Gravity(_) | Grip | Limit => {}
-    }
-    Ok(())
+fn finger(fingers: &mut [Finger], i: usize) -> Result<&mut Finger, &'static str> {
+    fingers.get_mut(i).ok_or(NO_SUCH_FINGER)
 }
 
 /// Component `k` of a pose `[x, y, angle]`.
