@@ -319,6 +319,69 @@ r = {{ values = [0.005, -0.005, 0.001] }}
         assert!(Rule::Grip.check(&g, &bounds).is_ok());
     }
 
+    /// A rule's declared inputs are complete: changing any value it does not read leaves
+    /// its outcome alone (for the two geometric rules, whose inputs are the subtle ones).
+    #[test]
+    fn values_a_rule_does_not_read_do_not_change_it() {
+        let text = r#"name = "t"
+[object]
+pose = ["0.001*b", 0, 0]
+[sweep]
+b = { values = [0] }
+[[finger]]
+name = "a"
+joints = [{ q = "pi/4" }, { q = "pi/2", offset = [0.03, 0, 0] }]
+tip = [0.03, 0]
+base = ["b", 0, 0]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [3, 0]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+curvature = 100
+mode = "rolling"
+friction = 0.5
+"#;
+        let s = Scenario::from_toml(text).unwrap();
+        let mut g = s.empty_grasp();
+        s.instantiate(Some(&[0.0]), &mut g).unwrap();
+        // Move the fixed base to where the derived one would be: then it meets its contact.
+        let f = g.fingers[0];
+        let contact = f.contact_frame(&g.object.pose);
+        let derived = crate::model::Finger {
+            base: BasePlacement::Derived {
+                angle: crate::geometry::Angle::ZERO,
+            },
+            ..f
+        };
+        g.fingers[0].base = BasePlacement::Fixed(derived.base_pose(&contact).unwrap());
+        let b = ForceBounds::default();
+        let mut slots = Vec::new();
+        s.fields(|field| {
+            if let crate::scenario::Field::Num(slot, _) = field {
+                slots.push(slot);
+            }
+        });
+        for rule in [Rule::BaseMeets(0), Rule::Touch(0)] {
+            let before = rule.check(&g, &b);
+            assert_eq!(before, Ok(()), "{rule:?}");
+            let mut changed_by_an_input = false;
+            for &slot in &slots {
+                let mut g2 = g.clone();
+                let mut b2 = b;
+                slot.write(&mut g2, &mut b2, -1000.0).unwrap();
+                let after = rule.check(&g2, &b2);
+                if rule.reads(slot) {
+                    changed_by_an_input |= after != before;
+                } else {
+                    assert_eq!(after, before, "{rule:?} changed by {slot:?}");
+                }
+            }
+            assert!(changed_by_an_input, "{rule:?} reads something");
+        }
+    }
+
     #[test]
     fn spd() {
         assert!(is_spd(&Mat2::new(2.0, 0.5, 0.5, 1.0)));
