@@ -4,15 +4,20 @@
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
 use crate::exact::{exact_stiffness, max_rel_diff};
+use crate::merge::MergeError;
 use crate::point::PointEvaluator;
 use crate::report::{AnalyzeReport, VerifyReport};
+use crate::resume::ResumeError;
 use crate::scenario::{Scenario, ScenarioError};
+use crate::sweep::{Shard, SweepError};
 use std::io::Write;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Why a command failed.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum CommandError {
     /// The scenario file is invalid (exit 2).
     #[error("{file}: {source}")]
@@ -33,6 +38,38 @@ pub enum CommandError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// Reading or writing a CSV file failed, or it is malformed (exit 1 for I/O, else 2).
+    #[error("{file}: {source}")]
+    Csv {
+        /// The file.
+        file: PathBuf,
+        /// The CSV error.
+        source: csv::Error,
+    },
+    /// The sweep failed (exit 1); `file` is where its rows were going.
+    #[error("{file}: {source}")]
+    Sweep {
+        /// The partial CSV, or the scenario with `--no-csv`.
+        file: PathBuf,
+        /// What failed.
+        source: SweepError,
+    },
+    /// A partial cannot be resumed (exit 2); it is left untouched.
+    #[error("{file}: cannot resume: {source}")]
+    Resume {
+        /// The partial.
+        file: PathBuf,
+        /// Why.
+        source: ResumeError,
+    },
+    /// The parts of `merge` do not make one sweep (exit 2, or 1 for I/O).
+    #[error("merge into {output}: {source}")]
+    Merge {
+        /// The merged CSV.
+        output: PathBuf,
+        /// Why.
+        source: MergeError,
+    },
 }
 
 impl CommandError {
@@ -40,7 +77,20 @@ impl CommandError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CommandError::Scenario { .. } | CommandError::Usage(_) => 2,
-            CommandError::Io { .. } => 1,
+            CommandError::Resume {
+                source: ResumeError::Read(_),
+                ..
+            } => 1,
+            CommandError::Resume { .. } => 2,
+            CommandError::Io { .. } | CommandError::Sweep { .. } => 1,
+            CommandError::Csv { source, .. } => match source.kind() {
+                csv::ErrorKind::Io(_) => 1,
+                _ => 2,
+            },
+            CommandError::Merge { source, .. } => match source {
+                MergeError::Read { .. } | MergeError::Write(_) => 1,
+                _ => 2,
+            },
         }
     }
 
@@ -179,13 +229,15 @@ pub struct SweepArgs {
     /// CSV path (default `results/<name>.csv`).
     pub output: Option<PathBuf>,
     /// Worker threads.
-    pub threads: Option<usize>,
-    /// `K/N`.
-    pub shard: Option<String>,
+    pub threads: Option<NonZeroUsize>,
+    /// `--shard K/N` (None: the whole grid).
+    pub shard: Option<Shard>,
     /// No progress bar.
     pub quiet: bool,
     /// Write only the best list and the summary.
     pub no_csv: bool,
+    /// Continue from `<output>.partial`.
+    pub resume: bool,
 }
 
 /// `<dir>/<stem>.best.csv` beside a CSV path.
@@ -197,7 +249,7 @@ pub fn best_path(csv: &Path) -> PathBuf {
 }
 
 /// `PATH.partial`.
-fn partial_path(path: &Path) -> PathBuf {
+pub fn partial_path(path: &Path) -> PathBuf {
     let mut s = path.as_os_str().to_owned();
     s.push(".partial");
     PathBuf::from(s)
@@ -219,6 +271,45 @@ fn ensure_parent(path: &Path) -> Result<(), CommandError> {
     }
 }
 
+/// Opens `<csv>.partial` for a resumed run: checks what a killed run left there, cuts a torn
+/// last line and returns the file positioned after the kept rows, with the kept rows'
+/// summary. The partial is not modified when it cannot be resumed.
+fn reopen_partial(
+    scenario: &Scenario,
+    partial: &Path,
+    opts: &crate::sweep::SweepOptions,
+) -> Result<(std::fs::File, crate::resume::Kept), CommandError> {
+    use crate::resume::{rows_match_scenario, scan_partial};
+    use std::io::{BufReader, Seek, SeekFrom};
+    let resume_err = |source| CommandError::Resume {
+        file: partial.to_path_buf(),
+        source,
+    };
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(partial)
+        .map_err(|e| CommandError::io(partial, e))?;
+    let range = opts.shard.range(scenario.len());
+    let kept = scan_partial(
+        &mut BufReader::with_capacity(1 << 20, &mut file),
+        scenario,
+        range,
+        opts.top,
+    )
+    .map_err(resume_err)?;
+    rows_match_scenario(scenario, &kept.ends).map_err(resume_err)?;
+    file.set_len(kept.bytes)
+        .map_err(|e| CommandError::io(partial, e))?;
+    file.seek(SeekFrom::End(0))
+        .map_err(|e| CommandError::io(partial, e))?;
+    if kept.bytes == 0 {
+        file.write_all(&crate::output::header_line(scenario, false))
+            .map_err(|e| CommandError::io(partial, e))?;
+    }
+    Ok((file, kept))
+}
+
 /// `graspopt sweep`.
 pub fn sweep(
     path: &Path,
@@ -228,60 +319,92 @@ pub fn sweep(
 ) -> Result<(), CommandError> {
     use crate::output::{header_line, progress_bar};
     use crate::status::Status;
-    use crate::sweep::{run, Shard, SweepOptions};
+    use crate::sweep::{run, SweepOptions};
 
     let scenario = load(path)?;
     for w in &scenario.warnings {
         let _ = writeln!(err, "warning: {}: {w}", path.display());
     }
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s).map_err(|e| CommandError::Usage(e.to_string()))?,
-        None => Shard::ALL,
-    };
-    if args.threads == Some(0) {
+    if args.resume && args.no_csv {
         return Err(CommandError::Usage(
-            "--threads must be at least 1".to_owned(),
+            "--resume continues the CSV of a killed run; with --no-csv there is no CSV to resume from (drop one of the two)".to_owned(),
         ));
     }
+    let shard = args.shard.unwrap_or(Shard::ALL);
     let csv_path = args
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}.csv", scenario.name)));
-    let opts = SweepOptions {
+    let mut opts = SweepOptions {
         threads: args.threads,
         shard,
+        skip: 0,
         csv: !args.no_csv,
         top: scenario.select.as_ref().map_or(0, |s| s.top),
     };
+    let partial = partial_path(&csv_path);
+    if args.resume && !partial.exists() && csv_path.exists() {
+        return writeln!(
+            out,
+            "sweep {}: {} is complete (no {} to resume from); nothing to do",
+            scenario.name,
+            csv_path.display(),
+            partial.display()
+        )
+        .map_err(|e| CommandError::io("<stdout>", e));
+    }
     let total = {
         let range = shard.range(scenario.len());
         range.end - range.start
     };
-    let progress = progress_bar(total, args.quiet);
     let started = std::time::Instant::now();
+    let mut kept_rows = None;
     let summary = if args.no_csv {
-        run(&scenario, &opts, &mut std::io::sink(), &progress)
+        let progress = progress_bar(total, args.quiet);
+        let s = run(&scenario, &opts, &mut std::io::sink(), &progress);
+        progress.finish_and_clear();
+        s
     } else {
         ensure_parent(&csv_path)?;
-        let partial = partial_path(&csv_path);
+        let (mut file, kept) = if args.resume && partial.exists() {
+            let (file, kept) = reopen_partial(&scenario, &partial, &opts)?;
+            (file, Some(kept))
+        } else {
+            let mut file =
+                std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+            file.write_all(&header_line(&scenario, false))
+                .map_err(|e| CommandError::io(&partial, e))?;
+            (file, None)
+        };
+        opts.skip = kept.as_ref().map_or(0, |k| k.rows);
+        let progress = progress_bar(total, args.quiet);
+        progress.set_position(opts.skip);
         // The rows arrive in chunks of a megabyte or so: they go to the file unbuffered.
-        let mut file =
-            std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
-        file.write_all(&header_line(&scenario, false))
-            .map_err(|e| CommandError::io(&partial, e))?;
-        let summary = run(&scenario, &opts, &mut file, &progress);
+        let summary = run(&scenario, &opts, &mut file, &progress).map(|mut s| {
+            if let Some(k) = kept {
+                kept_rows = Some(k.rows);
+                s.absorb(k.summary, opts.top);
+            }
+            s
+        });
+        progress.finish_and_clear();
         // No fsync: the rename below is what protects against a killed run; durability
         // across a power cut is the file system's business and would cost a disk flush.
         drop(file);
-        if summary.is_ok() {
-            std::fs::rename(&partial, &csv_path).map_err(|e| CommandError::io(&csv_path, e))?;
-        }
         summary
     }
-    .map_err(|e| CommandError::io(&csv_path, std::io::Error::other(e.to_string())))?;
-    progress.finish_and_clear();
+    .map_err(|source| CommandError::Sweep {
+        file: if args.no_csv {
+            path.to_path_buf()
+        } else {
+            partial.clone()
+        },
+        source,
+    })?;
     let elapsed = started.elapsed().as_secs_f64();
 
+    // The best list before the rename: a final CSV under its name means the run is complete,
+    // its best list included.
     let best = best_path(&csv_path);
     if scenario.select.is_some() {
         ensure_parent(&best)?;
@@ -294,15 +417,26 @@ pub fn sweep(
         }
         write_atomically(&best, &bytes)?;
     }
+    if !args.no_csv {
+        std::fs::rename(&partial, &csv_path).map_err(|e| CommandError::io(&csv_path, e))?;
+    }
 
     let mut s = String::new();
     use std::fmt::Write as _;
-    let rate = summary.points as f64 / elapsed.max(1e-9);
+    let evaluated = summary.points - kept_rows.unwrap_or(0);
+    let rate = evaluated as f64 / elapsed.max(1e-9);
     let _ = writeln!(
         s,
         "sweep {}: {} points (shard {}/{}) in {elapsed:.3} s, {rate:.0} points/s",
         scenario.name, summary.points, shard.k, shard.n
     );
+    if let Some(k) = kept_rows {
+        let _ = writeln!(
+            s,
+            "  resumed: {k} rows kept from {}, {evaluated} evaluated",
+            partial.display()
+        );
+    }
     if !args.no_csv {
         let _ = writeln!(s, "  csv:  {}", csv_path.display());
     }
@@ -352,12 +486,12 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
     let mut header: Option<csv::StringRecord> = None;
     let mut rows: Vec<(f64, u64, csv::StringRecord)> = Vec::new();
     for path in inputs {
-        let mut r = csv::Reader::from_path(path)
-            .map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
-        let h = r
-            .headers()
-            .map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?
-            .clone();
+        let csv_err = |source| CommandError::Csv {
+            file: path.clone(),
+            source,
+        };
+        let mut r = csv::Reader::from_path(path).map_err(csv_err)?;
+        let h = r.headers().map_err(csv_err)?.clone();
         match &header {
             None => header = Some(h.clone()),
             Some(first) if *first != h => {
@@ -385,8 +519,7 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
             )));
         }
         for rec in r.records() {
-            let rec =
-                rec.map_err(|e| CommandError::io(path, std::io::Error::other(e.to_string())))?;
+            let rec = rec.map_err(csv_err)?;
             let bad = |what: &str| {
                 CommandError::Usage(format!(
                     "{}: line {}: {what}",
@@ -409,7 +542,10 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
     rows.dedup_by_key(|r| r.1);
     rows.truncate(top);
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    let io = |e: csv::Error| CommandError::io(output, std::io::Error::other(e.to_string()));
+    let io = |source| CommandError::Csv {
+        file: output.to_path_buf(),
+        source,
+    };
     w.write_record(&header).map_err(io)?;
     for (rank, (_, _, rec)) in rows.iter().enumerate() {
         let mut fields: Vec<String> = rec.iter().map(String::from).collect();
@@ -418,8 +554,82 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
     }
     let bytes = w
         .into_inner()
-        .map_err(|e| CommandError::io(output, std::io::Error::other(e.to_string())))?;
+        .map_err(|e| CommandError::io(output, e.into_error()))?;
     ensure_parent(output)?;
     write_atomically(output, &bytes)?;
     Ok(rows.len())
+}
+
+/// Options of `graspopt merge`.
+#[derive(Clone, Debug)]
+pub struct MergeArgs {
+    /// The merged CSV.
+    pub output: PathBuf,
+    /// The shard CSVs, in any order.
+    pub parts: Vec<PathBuf>,
+    /// The scenario the parts were swept from: then the header must be its header, the rows
+    /// must cover its whole grid, and with `[select]` the parts' best lists are merged too.
+    pub scenario: Option<PathBuf>,
+}
+
+/// `graspopt merge`: joins shard CSVs into the file one run over the whole grid writes,
+/// through `OUTPUT.partial` and a rename (the partial is removed when the parts do not fit).
+pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> {
+    use crate::merge::{merge_parts, Expected};
+    use std::io::{BufReader, BufWriter};
+    if args.parts.iter().any(|p| *p == args.output) {
+        return Err(CommandError::Usage(format!(
+            "merge: the output {} is also one of the parts",
+            args.output.display()
+        )));
+    }
+    let scenario = args.scenario.as_deref().map(load).transpose()?;
+    let expected = scenario.as_ref().map(|s| Expected {
+        header: crate::output::header_line(s, false),
+        len: s.len(),
+    });
+    ensure_parent(&args.output)?;
+    let partial = partial_path(&args.output);
+    let file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+    let mut sink = BufWriter::with_capacity(1 << 20, file);
+    let merged = merge_parts(
+        &args.parts,
+        &mut |p| Ok(BufReader::with_capacity(1 << 20, std::fs::File::open(p)?)),
+        &mut sink,
+        expected.as_ref(),
+    )
+    .and_then(|m| {
+        sink.flush().map_err(crate::merge::MergeError::Write)?;
+        Ok(m)
+    });
+    drop(sink);
+    let summary = match merged {
+        Ok(m) => m,
+        Err(source) => {
+            let _ = std::fs::remove_file(&partial);
+            return Err(CommandError::Merge {
+                output: args.output.clone(),
+                source,
+            });
+        }
+    };
+    std::fs::rename(&partial, &args.output).map_err(|e| CommandError::io(&args.output, e))?;
+    let mut s = format!(
+        "merge: {} rows from {} parts into {}\n",
+        summary.rows,
+        summary.parts,
+        args.output.display()
+    );
+    if let Some(sel) = scenario.as_ref().and_then(|s| s.select.as_ref()) {
+        let lists: Vec<PathBuf> = args.parts.iter().map(|p| best_path(p)).collect();
+        let best = best_path(&args.output);
+        let n = merge_best(&lists, &best, sel.top)?;
+        s.push_str(&format!(
+            "  best: {n} points from {} best lists into {}\n",
+            lists.len(),
+            best.display()
+        ));
+    }
+    out.write_all(s.as_bytes())
+        .map_err(|e| CommandError::io("<stdout>", e))
 }

@@ -11,7 +11,7 @@
 //! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (eigen-analysis, verdict), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
-//! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded) |
+//! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
 //! | output | [`output`] (CSV, progress), [`report`] (analyze text/JSON), [`commands`] |
 //!
 //! The binary only parses the command line, calls [`commands`] and maps the outcome to an
@@ -27,10 +27,12 @@ pub mod exact;
 pub mod expr;
 pub mod finger;
 pub mod geometry;
+pub mod merge;
 pub mod model;
 pub mod output;
 pub mod point;
 pub mod report;
+pub mod resume;
 pub mod scenario;
 pub mod status;
 pub mod stiffness;

@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use graspopt::commands::{self, AnalyzeOptions, CommandError, Format};
+use graspopt::sweep::Shard;
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -46,18 +48,33 @@ enum Command {
         /// CSV output path (default results/<name>.csv).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads, at least 1 (default: all cores).
+        #[arg(long, value_name = "N", value_parser = parse_threads)]
+        threads: Option<NonZeroUsize>,
         /// Run part K of N (0-based): the contiguous index range [K·len/N, (K+1)·len/N).
         #[arg(long, value_name = "K/N")]
-        shard: Option<String>,
+        shard: Option<Shard>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
         /// Evaluate every point but write only the best list and the summary.
         #[arg(long = "no-csv")]
         no_csv: bool,
+        /// Continue a killed run from <output>.partial (a finished run is left as it is).
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Join the CSVs of the shards of one sweep into the CSV of the whole grid.
+    Merge {
+        /// The merged CSV (written through OUT.partial and a rename).
+        output: PathBuf,
+        /// The shard CSVs, in any order.
+        #[arg(required = true, value_name = "PART")]
+        parts: Vec<PathBuf>,
+        /// The scenario they were swept from: check the header and that every grid point is
+        /// there, and merge the best lists beside the parts when it has [select].
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
     },
     /// Merge the best lists of several shards into one ranking.
     MergeBest {
@@ -110,6 +127,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             shard,
             quiet,
             no_csv,
+            resume,
         } => {
             let opts = commands::SweepArgs {
                 output,
@@ -117,9 +135,22 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 shard,
                 quiet,
                 no_csv,
+                resume,
             };
             commands::sweep(&file, &opts, &mut stdout, &mut stderr)
         }
+        Command::Merge {
+            output,
+            parts,
+            scenario,
+        } => commands::merge(
+            &commands::MergeArgs {
+                output,
+                parts,
+                scenario,
+            },
+            &mut stdout,
+        ),
         Command::MergeBest {
             inputs,
             output,
@@ -129,12 +160,35 @@ fn run(cli: Cli) -> Result<(), CommandError> {
     }
 }
 
+/// `--threads N`: a whole number of at least 1.
+fn parse_threads(s: &str) -> Result<NonZeroUsize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) => NonZeroUsize::new(n).ok_or_else(|| "expected at least 1 thread".to_owned()),
+        Err(_) => Err(format!("expected a whole number of threads, got `{s}`")),
+    }
+}
+
+/// The error's message followed by each cause that the message does not already show.
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut msg = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !msg.contains(&text) {
+            msg.push_str(": ");
+            msg.push_str(&text);
+        }
+        cause = c.source();
+    }
+    msg
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", with_causes(&e));
             ExitCode::from(e.exit_code() as u8)
         }
     }

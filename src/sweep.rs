@@ -14,23 +14,28 @@
 //!
 //! Selection ranks points with status `ok` by the smallest eigenvalue of `D·H·D`; ties keep
 //! index order.
+//!
+//! The engine opens no file and draws nothing: the caller hands in the row sink (any
+//! [`Write`]) and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts
+//! after the rows a killed run already wrote (see [`crate::resume`]).
 
 use crate::output::write_row;
 use crate::point::PointEvaluator;
 use crate::scenario::Scenario;
 use crate::status::Status;
-use indicatif::ProgressBar;
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BTreeMap, BinaryHeap};
 use std::io::Write;
+use std::num::NonZeroUsize;
 use std::ops::Range;
+use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::{Condvar, Mutex};
 use thiserror::Error;
 
 /// A `--shard K/N` that does not parse or is out of range.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("--shard {given}: expected K/N with 0 ≤ K < N, e.g. 0/4")]
+#[error("expected K/N with 0 ≤ K < N (e.g. 0/4), got `{given}`")]
 pub struct ShardError {
     /// What was given.
     pub given: String,
@@ -45,12 +50,11 @@ pub struct Shard {
     pub n: u64,
 }
 
-impl Shard {
-    /// The whole grid.
-    pub const ALL: Shard = Shard { k: 0, n: 1 };
+impl FromStr for Shard {
+    type Err = ShardError;
 
-    /// Parses `K/N`.
-    pub fn parse(s: &str) -> Result<Shard, ShardError> {
+    /// Parses `K/N` (0-based K, spaces around the numbers allowed).
+    fn from_str(s: &str) -> Result<Shard, ShardError> {
         let err = || ShardError {
             given: s.to_owned(),
         };
@@ -64,6 +68,17 @@ impl Shard {
         }
         Ok(Shard { k, n })
     }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl Shard {
+    /// The whole grid.
+    pub const ALL: Shard = Shard { k: 0, n: 1 };
 
     /// The index range of this part of a grid of `len` points.
     pub fn range(&self, len: u64) -> Range<u64> {
@@ -76,9 +91,12 @@ impl Shard {
 #[derive(Clone, Copy, Debug)]
 pub struct SweepOptions {
     /// Worker threads (None: all cores).
-    pub threads: Option<usize>,
+    pub threads: Option<NonZeroUsize>,
     /// The part of the grid to run.
     pub shard: Shard,
+    /// Rows of the shard already written by an earlier, killed run: evaluation starts at
+    /// the shard's first index plus `skip` (0 for a fresh run).
+    pub skip: u64,
     /// Format CSV rows (off for `--no-csv`).
     pub csv: bool,
     /// Length of the best list (0 without `[select]`).
@@ -170,6 +188,23 @@ impl TopK {
     }
 }
 
+/// Where a sweep reports how many points it has done (a progress bar, or nothing).
+pub trait Progress: Sync {
+    /// `n` more points are done.
+    fn advance(&self, n: u64);
+}
+
+/// No progress reporting.
+impl Progress for () {
+    fn advance(&self, _n: u64) {}
+}
+
+impl Progress for indicatif::ProgressBar {
+    fn advance(&self, n: u64) {
+        self.inc(n);
+    }
+}
+
 /// What a sweep found.
 #[derive(Clone, Debug)]
 pub struct SweepSummary {
@@ -204,7 +239,7 @@ fn evaluate_chunk(
     ev: &mut PointEvaluator<'_>,
     range: Range<u64>,
     opts: &SweepOptions,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
     buffers: &BufferPool,
 ) -> ChunkOut {
     let scenario = ev.scenario();
@@ -261,43 +296,68 @@ fn evaluate_chunk(
             }
         }
     }
-    progress.inc(n as u64);
+    progress.advance(n as u64);
     out
+}
+
+impl SweepSummary {
+    /// Adds the points of another part of the same shard (a resumed run's kept rows).
+    pub fn absorb(&mut self, other: SweepSummary, top: usize) {
+        self.points += other.points;
+        for (total, n) in self.counts.iter_mut().zip(other.counts) {
+            *total += n;
+        }
+        let mut list = TopK::new(top);
+        for r in self.best.drain(..).chain(other.best) {
+            list.push(r);
+        }
+        self.best = list.into_sorted();
+    }
 }
 
 /// Errors of a sweep run.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum SweepError {
-    /// Writing the rows failed.
-    #[error("writing the CSV failed: {0}")]
-    Write(#[from] std::io::Error),
+    /// Writing the rows to the sink failed.
+    #[error("writing the rows failed")]
+    Write(#[source] std::io::Error),
     /// The thread pool could not be built.
-    #[error("could not start {threads} worker threads: {message}")]
+    #[error("could not start {} worker threads", threads.map_or(0, NonZeroUsize::get))]
     Threads {
-        /// Requested threads.
-        threads: usize,
+        /// Requested threads (None: all cores).
+        threads: Option<NonZeroUsize>,
         /// The reason.
-        message: String,
+        #[source]
+        source: rayon::ThreadPoolBuildError,
     },
+    /// A worker thread panicked (a bug): the rows after the last written chunk are missing.
+    #[error("a sweep worker panicked")]
+    WorkerPanicked,
 }
 
-/// Runs the sweep, writing rows (not the header) to `sink` in index order.
+/// Runs the sweep, writing rows (not the header) to `sink` in index order. With
+/// [`SweepOptions::skip`] the first `skip` rows of the shard are not evaluated (they are on
+/// disk already) and the summary covers the evaluated points only.
 pub fn run(
     scenario: &Scenario,
     opts: &SweepOptions,
-    sink: &mut (dyn Write + Send),
-    progress: &ProgressBar,
+    sink: &mut dyn Write,
+    progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = opts.threads {
-        builder = builder.num_threads(t);
+        builder = builder.num_threads(t.get());
     }
-    let pool = builder.build().map_err(|e| SweepError::Threads {
-        threads: opts.threads.unwrap_or(0),
-        message: e.to_string(),
+    let pool = builder.build().map_err(|source| SweepError::Threads {
+        threads: opts.threads,
+        source,
     })?;
     let threads = pool.current_num_threads();
-    let range = opts.shard.range(scenario.len());
+    let range = {
+        let r = opts.shard.range(scenario.len());
+        (r.start + opts.skip).min(r.end)..r.end
+    };
     let chunk: u64 = if opts.csv { 2048 } else { 8192 };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
@@ -311,7 +371,7 @@ pub fn run(
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
 
-    let written = std::thread::scope(|s| -> std::io::Result<()> {
+    let written = std::thread::scope(|s| -> Result<(), SweepError> {
         // The workers: rayon threads that take the next chunk index, wait while they would run
         // more than `window` chunks ahead of the writer, and hand their chunk to the writer.
         let workers = s.spawn(|| {
@@ -348,7 +408,7 @@ pub fn run(
             }
             top.merge(out.top);
             if opts.csv && result.is_ok() {
-                result = sink.write_all(&out.bytes);
+                result = sink.write_all(&out.bytes).map_err(SweepError::Write);
                 if result.is_err() {
                     order.stop();
                 }
@@ -358,9 +418,7 @@ pub fn run(
             }
         }
         order.stop();
-        workers
-            .join()
-            .map_err(|_| std::io::Error::other("a sweep worker panicked"))?;
+        workers.join().map_err(|_| SweepError::WorkerPanicked)?;
         result
     });
     written?;
@@ -457,10 +515,18 @@ mod tests {
                 assert_eq!(next, len);
             }
         }
-        assert_eq!(Shard::parse("1/3"), Ok(Shard { k: 1, n: 3 }));
-        assert!(Shard::parse("3/3").is_err());
-        assert!(Shard::parse("0/0").is_err());
-        assert!(Shard::parse("a/b").is_err());
+        assert_eq!("1/3".parse(), Ok(Shard { k: 1, n: 3 }));
+        assert_eq!(" 2 / 5 ".parse(), Ok(Shard { k: 2, n: 5 }));
+        assert_eq!(Shard { k: 2, n: 5 }.to_string(), "2/5");
+        for bad in ["3/3", "0/0", "a/b", "1", "-1/3", "1/3/4"] {
+            assert_eq!(
+                bad.parse::<Shard>(),
+                Err(ShardError {
+                    given: bad.to_owned()
+                }),
+                "{bad}"
+            );
+        }
     }
 
     #[test]
