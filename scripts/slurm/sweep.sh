@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Runs a graspopt sweep on a Slurm cluster: one shard per array task, then a merge.
+#
+#   scripts/slurm/sweep.sh SCENARIO.toml SHARDS OUT.csv [sbatch options…]
+#
+# Submits
+#   1. an array job of SHARDS tasks; task K runs
+#        graspopt sweep SCENARIO --resume --shard K/SHARDS -o OUT.parts/part.K.csv
+#      so a task that is requeued (preempted, node failure, `scontrol requeue`) continues from
+#      the rows it already wrote instead of starting again;
+#   2. a job that starts once every task has succeeded (afterok) and runs
+#        graspopt merge --scenario SCENARIO OUT.csv OUT.parts/part.*.csv
+#      which joins the shard CSVs (checking header, gaps and overlaps) and, when the scenario
+#      has [select], merges the shards' best lists into OUT.best.csv.
+# It waits for the merge job (sbatch --wait) and exits with its status. The sbatch options
+# (partition, --time, --cpus-per-task, --requeue, …) apply to both jobs; each task uses
+# $SLURM_CPUS_PER_TASK threads (1 when --cpus-per-task is not given).
+#
+# It runs $GRASPOPT when set, else the graspopt on PATH, and works from any current folder:
+# paths are made absolute before submission, and the jobs run in OUT.parts/ (logs there too).
+set -euo pipefail
+
+die() { echo "sweep.sh: $*" >&2; exit 2; }
+
+# The job steps (this file is also the batch script of both jobs).
+case "${1:-}" in
+_task)
+    # _task GRASPOPT SCENARIO SHARDS PARTS
+    k="$SLURM_ARRAY_TASK_ID"
+    exec "$2" sweep "$3" --quiet --resume --threads "${SLURM_CPUS_PER_TASK:-1}" \
+        --shard "$k/$4" -o "$5/part.$(printf %05d "$k").csv"
+    ;;
+_merge)
+    # _merge GRASPOPT SCENARIO SHARDS PARTS OUT
+    parts=()
+    for ((k = 0; k < $4; k++)); do parts+=("$5/part.$(printf %05d "$k").csv"); done
+    exec "$2" merge --scenario "$3" "$6" "${parts[@]}"
+    ;;
+esac
+
+[[ $# -ge 3 ]] || die "usage: sweep.sh SCENARIO.toml SHARDS OUT.csv [sbatch options…]"
+scenario="$1" shards="$2" out="$3"
+shift 3
+[[ "$shards" =~ ^[1-9][0-9]*$ ]] || die "SHARDS must be a whole number ≥ 1, got '$shards'"
+[[ -f "$scenario" ]] || die "no scenario file '$scenario'"
+[[ "$out" == *.csv ]] || die "OUT must end in .csv, got '$out'"
+command -v sbatch >/dev/null || die "sbatch is not on PATH: is this a Slurm login node?"
+
+exe="${GRASPOPT:-graspopt}"
+if [[ "$exe" != */* ]]; then
+    exe="$(command -v "$exe")" || die "'$exe' is not on PATH (set GRASPOPT to the binary)"
+fi
+[[ -x "$exe" ]] || die "'$exe' is not an executable (GRASPOPT)"
+exe="$(realpath "$exe")"
+scenario="$(realpath "$scenario")"
+out="$(realpath -m "$out")"
+self="$(realpath "${BASH_SOURCE[0]}")"
+parts="${out%.csv}.parts"
+mkdir -p "$parts"
+# Fail here, not in SHARDS tasks, on a bad scenario.
+"$exe" check "$scenario" || die "$scenario does not validate"
+
+name="$(basename "${out%.csv}")"
+array=$(sbatch --parsable --job-name="$name.sweep" --array="0-$((shards - 1))" \
+    --chdir="$parts" --output="$parts/slurm-%A_%a.out" "$@" \
+    "$self" _task "$exe" "$scenario" "$shards" "$parts")
+array="${array%%;*}"
+echo "sweep.sh: array job $array: $shards shards of $scenario into $parts/"
+
+# --wait: sbatch returns when the merge job ends, with its exit code. If a task fails for
+# good, the dependency can never be met and Slurm cancels the merge (kill-on-invalid-dep).
+log="$parts/slurm-merge.out"
+set +e
+sbatch --parsable --wait --job-name="$name.merge" --dependency="afterok:$array" \
+    --kill-on-invalid-dep=yes --chdir="$parts" --output="$log" "$@" \
+    "$self" _merge "$exe" "$scenario" "$shards" "$parts" "$out" >/dev/null
+status=$?
+set -e
+[[ -f "$log" ]] && cat "$log"
+if [[ $status -ne 0 ]]; then
+    echo "sweep.sh: the merge did not succeed (status $status); see $parts/slurm-*.out" >&2
+    exit "$status"
+fi
+echo "sweep.sh: merged into $out"
