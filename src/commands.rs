@@ -577,7 +577,7 @@ pub struct MergeArgs {
 pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> {
     use crate::merge::{merge_parts, Expected};
     use std::io::{BufReader, BufWriter};
-    if args.parts.iter().any(|p| *p == args.output) {
+    if args.parts.contains(&args.output) {
         return Err(CommandError::Usage(format!(
             "merge: the output {} is also one of the parts",
             args.output.display()
