@@ -394,10 +394,10 @@ pub fn sweep(
         summary
     }
     .map_err(|source| CommandError::Sweep {
-        file: if args.no_csv {
-            path.to_path_buf()
-        } else {
-            partial.clone()
+        // A write error is the partial's; the others are the sweep of the scenario.
+        file: match source {
+            crate::sweep::SweepError::Write(_) if !args.no_csv => partial.clone(),
+            _ => path.to_path_buf(),
         },
         source,
     })?;
@@ -613,23 +613,26 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
             });
         }
     };
-    std::fs::rename(&partial, &args.output).map_err(|e| CommandError::io(&args.output, e))?;
     let mut s = format!(
         "merge: {} rows from {} parts into {}\n",
         summary.rows,
         summary.parts,
         args.output.display()
     );
+    // The best lists before the rename, as `sweep` does: a final CSV means a complete merge.
     if let Some(sel) = scenario.as_ref().and_then(|s| s.select.as_ref()) {
         let lists: Vec<PathBuf> = args.parts.iter().map(|p| best_path(p)).collect();
         let best = best_path(&args.output);
-        let n = merge_best(&lists, &best, sel.top)?;
+        let n = merge_best(&lists, &best, sel.top).inspect_err(|_| {
+            let _ = std::fs::remove_file(&partial);
+        })?;
         s.push_str(&format!(
             "  best: {n} points from {} best lists into {}\n",
             lists.len(),
             best.display()
         ));
     }
+    std::fs::rename(&partial, &args.output).map_err(|e| CommandError::io(&args.output, e))?;
     out.write_all(s.as_bytes())
         .map_err(|e| CommandError::io("<stdout>", e))
 }
