@@ -324,5 +324,35 @@ PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
         task1.contains("resumed:") && task1.contains("rows kept"),
         "task 1 should have resumed its partial:\n{task1}"
     );
+
+    // A task that fails for good: the merge is cancelled and the recipe exits non-zero.
+    let wrapper = work.join("failing-graspopt");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "#!/bin/sh\ncase \"$*\" in *\"--shard 2/4\"*) echo 'task 2 fails' >&2; exit 3;; esac\nexec '{bin}' \"$@\"\n"
+        ),
+    )
+    .expect("write the wrapper");
+    run(Command::new("chmod").arg("+x").arg(&wrapper), "chmod");
+    let failed = Command::new(root.join("scripts/slurm/sweep.sh"))
+        .arg(&scenario)
+        .arg("4")
+        .arg("failed.csv")
+        .arg("--time=5")
+        .current_dir(&work)
+        .env("SLURM_CONF", &conf)
+        .env("GRASPOPT", &wrapper)
+        .output()
+        .expect("run the recipe");
+    assert!(
+        !failed.status.success(),
+        "the recipe must fail when a task fails:\n{}",
+        String::from_utf8_lossy(&failed.stdout)
+    );
+    assert!(
+        !work.join("failed.csv").exists(),
+        "no merged CSV after a failed task"
+    );
     drop(daemons);
 }

@@ -34,7 +34,12 @@ _merge)
     # _merge GRASPOPT SCENARIO SHARDS PARTS OUT
     parts=()
     for ((k = 0; k < $4; k++)); do parts+=("$5/part.$(printf %05d "$k").csv"); done
-    exec "$2" merge --scenario "$3" "$6" "${parts[@]}"
+    status=0
+    "$2" merge --scenario "$3" "$6" "${parts[@]}" || status=$?
+    # What the submitting script reads: sbatch --wait does not tell a merge job that was
+    # cancelled before it ran (a failed task) from one that succeeded.
+    echo "$status" >"$5/merge.status"
+    exit "$status"
     ;;
 esac
 
@@ -67,17 +72,25 @@ array=$(sbatch --parsable --job-name="$name.sweep" --array="0-$((shards - 1))" \
 array="${array%%;*}"
 echo "sweep.sh: array job $array: $shards shards of $scenario into $parts/"
 
-# --wait: sbatch returns when the merge job ends, with its exit code. If a task fails for
-# good, the dependency can never be met and Slurm cancels the merge (kill-on-invalid-dep).
+# --wait: sbatch returns when the merge job has ended. If a task fails for good, the
+# dependency can never be met and Slurm cancels the merge (kill-on-invalid-dep); sbatch may
+# then return 0, so the merge job's own status file is what decides.
 log="$parts/slurm-merge.out"
+rm -f "$parts/merge.status" "$log"
 set +e
-sbatch --parsable --wait --job-name="$name.merge" --dependency="afterok:$array" \
+merge=$(sbatch --parsable --wait --job-name="$name.merge" --dependency="afterok:$array" \
     --kill-on-invalid-dep=yes --chdir="$parts" --output="$log" "$@" \
-    "$self" _merge "$exe" "$scenario" "$shards" "$parts" "$out" >/dev/null
-status=$?
+    "$self" _merge "$exe" "$scenario" "$shards" "$parts" "$out")
+waited=$?
 set -e
 [[ -f "$log" ]] && cat "$log"
-if [[ $status -ne 0 ]]; then
+if [[ -f "$parts/merge.status" ]]; then
+    status="$(cat "$parts/merge.status")"
+else
+    echo "sweep.sh: the merge job ${merge%%;*} did not run: a shard task failed (see $parts/slurm-${array}_*.out)" >&2
+    status=$((waited == 0 ? 1 : waited))
+fi
+if [[ "$status" -ne 0 ]]; then
     echo "sweep.sh: the merge did not succeed (status $status); see $parts/slurm-*.out" >&2
     exit "$status"
 fi
