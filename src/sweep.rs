@@ -35,7 +35,7 @@ use thiserror::Error;
 
 /// A `--shard K/N` that does not parse or is out of range.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("expected K/N with 0 ≤ K < N (e.g. 0/4), got `{given}`")]
+#[error("--shard {given}: expected K/N with 0 ≤ K < N (e.g. 0/4)")]
 pub struct ShardError {
     /// What was given.
     pub given: String,

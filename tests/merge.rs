@@ -193,7 +193,7 @@ fn a_missing_doubled_torn_or_foreign_part_is_refused() {
 fn shard_and_threads_are_parsed_by_clap_with_clear_messages() {
     for (args, needle) in [
         (&["--shard", "4/4"][..], "expected K/N with 0 ≤ K < N"),
-        (&["--shard", "x"][..], "got `x`"),
+        (&["--shard", "x"][..], "--shard x: expected K/N"),
         (&["--threads", "0"][..], "at least 1 thread"),
         (&["--threads", "two"][..], "whole number of threads"),
     ] {
