@@ -215,26 +215,26 @@ pub fn scan_partial(
                 first: shard.start,
             });
         }
-        let n_fields = row.iter().filter(|&&b| b == b',').count() + 1;
+        // One pass over the fields: the three that matter, and how many there are.
+        let mut status_field: &[u8] = &[];
+        let mut lmin_field: &[u8] = &[];
+        let mut weighted_field: &[u8] = &[];
+        let mut n_fields = 1;
+        for f in fields {
+            if n_fields == cols.status {
+                status_field = f;
+            } else if n_fields == cols.lambda_min {
+                lmin_field = f;
+            } else if n_fields == cols.weighted {
+                weighted_field = f;
+            }
+            n_fields += 1;
+        }
         if n_fields != cols.count {
             return Err(ResumeError::Malformed {
                 line: line_no,
                 what: format!("{n_fields} fields where the header has {}", cols.count),
             });
-        }
-        // Fields after the index, by position (the split iterator is past field 0).
-        let mut status_field: &[u8] = &[];
-        let mut lmin_field: &[u8] = &[];
-        let mut weighted_field: &[u8] = &[];
-        for (i, f) in fields.enumerate().map(|(i, f)| (i + 1, f)) {
-            if i == cols.status {
-                status_field = f;
-            } else if i == cols.lambda_min {
-                lmin_field = f;
-            } else if i == cols.weighted {
-                weighted_field = f;
-                break;
-            }
         }
         let status = Status::ALL
             .iter()
