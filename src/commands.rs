@@ -1,5 +1,6 @@
-//! The commands behind the CLI: `analyze`, `check` and `sweep`, returning typed errors that
-//! the binary maps to exit codes (2 bad usage or scenario, 1 I/O or internal failure).
+//! The commands behind the CLI: `analyze`, `check`, `sweep` (with `--resume`), `merge` and
+//! `merge-best`, returning typed errors that the binary maps to exit codes (2 bad usage or
+//! scenario, 1 I/O or internal failure).
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
@@ -280,7 +281,7 @@ fn reopen_partial(
     opts: &crate::sweep::SweepOptions,
 ) -> Result<(std::fs::File, crate::resume::Kept), CommandError> {
     use crate::resume::{rows_match_scenario, scan_partial};
-    use std::io::{BufReader, Seek, SeekFrom};
+    use std::io::{Seek, SeekFrom};
     let resume_err = |source| CommandError::Resume {
         file: partial.to_path_buf(),
         source,
@@ -291,13 +292,22 @@ fn reopen_partial(
         .open(partial)
         .map_err(|e| CommandError::io(partial, e))?;
     let range = opts.shard.range(scenario.len());
-    let kept = scan_partial(
-        &mut BufReader::with_capacity(1 << 20, &mut file),
-        scenario,
-        range,
-        opts.top,
-    )
-    .map_err(resume_err)?;
+    // The kept rows are scanned in parallel pieces, on as many threads as the sweep uses.
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = opts.threads {
+        pool = pool.num_threads(t.get());
+    }
+    let pool = pool.build().map_err(|source| CommandError::Sweep {
+        file: partial.to_path_buf(),
+        source: crate::sweep::SweepError::Threads {
+            threads: opts.threads,
+            source,
+        },
+    })?;
+    let pieces = pool.current_num_threads() * 4;
+    let kept = pool
+        .install(|| scan_partial(&file, scenario, range, opts.top, pieces))
+        .map_err(resume_err)?;
     rows_match_scenario(scenario, &kept.ends).map_err(resume_err)?;
     file.set_len(kept.bytes)
         .map_err(|e| CommandError::io(partial, e))?;

@@ -136,84 +136,85 @@ fn parse_float(field: &[u8]) -> Option<f64> {
     std::str::from_utf8(field).ok()?.parse().ok()
 }
 
-/// Streams a partial (`reader` at its start) of the sweep of `scenario` over the index range
-/// `shard` with a best list of `top` points.
-pub fn scan_partial(
+/// The rows of one byte range of a partial.
+struct Segment {
+    /// Index of its first row (None: no complete row).
+    first: Option<u64>,
+    rows: u64,
+    /// Bytes of its complete rows.
+    bytes: u64,
+    counts: [u64; Status::ALL.len()],
+    best: TopK,
+    ends: Vec<(u64, Vec<u8>)>,
+}
+
+/// A row error with its line number counted from the segment's start (1 = its first row);
+/// made absolute once the rows before the segment are known.
+type RowError = (u64, Box<dyn FnOnce(u64) -> ResumeError + Send>);
+
+/// Scans the complete rows readable from `reader` (a torn last line is left out). The first
+/// row's index is `expected` when given (else any index: the segment's start, checked by
+/// the caller); every following row must carry the next index.
+fn scan_rows(
     reader: &mut dyn BufRead,
-    scenario: &Scenario,
-    shard: Range<u64>,
+    cols: &Columns,
+    expected: Option<u64>,
+    shard: &Range<u64>,
     top: usize,
-) -> Result<Kept, ResumeError> {
-    let expected_header = header_line(scenario, false);
-    let cols = Columns::of(scenario);
-    let mut line: Vec<u8> = Vec::with_capacity(4096);
-    let mut kept = Kept {
+) -> Result<Segment, RowError> {
+    let mut seg = Segment {
+        first: None,
         rows: 0,
         bytes: 0,
-        summary: SweepSummary {
-            points: 0,
-            counts: [0; Status::ALL.len()],
-            best: Vec::new(),
-        },
+        counts: [0; Status::ALL.len()],
+        best: TopK::new(top),
         ends: Vec::new(),
     };
-
-    reader
-        .read_until(b'\n', &mut line)
-        .map_err(ResumeError::Read)?;
-    if line != expected_header {
-        if line.last() != Some(&b'\n') && expected_header.starts_with(&line) {
-            // Killed while writing the header: nothing to keep.
-            return Ok(kept);
-        }
-        return Err(ResumeError::HeaderMismatch {
-            found: String::from_utf8_lossy(line.strip_suffix(b"\n").unwrap_or(&line)).into_owned(),
-            expected: String::from_utf8_lossy(
-                expected_header
-                    .strip_suffix(b"\n")
-                    .unwrap_or(&expected_header),
-            )
-            .into_owned(),
-        });
-    }
-    kept.bytes = line.len() as u64;
-
-    let mut best = TopK::new(top);
+    let mut line: Vec<u8> = Vec::with_capacity(4096);
     let mut last: Option<(u64, Vec<u8>)> = None;
-    let mut line_no: u64 = 1;
+    let (first_of_shard, end) = (shard.start, shard.end);
     loop {
         line.clear();
-        let n = reader
-            .read_until(b'\n', &mut line)
-            .map_err(ResumeError::Read)?;
+        let n = match reader.read_until(b'\n', &mut line) {
+            Ok(n) => n,
+            Err(e) => return Err((seg.rows + 1, Box::new(move |_| ResumeError::Read(e)))),
+        };
         if n == 0 || line.last() != Some(&b'\n') {
             break; // the end, or a torn last line: dropped
         }
-        line_no += 1;
-        let expected = shard.start + kept.rows;
+        let local = seg.rows + 1;
         let row = &line[..line.len() - 1];
         let mut fields = row.split(|&b| b == b',');
         let first = fields.next().unwrap_or_default();
-        let index = parse_index(first).ok_or_else(|| ResumeError::UnexpectedIndex {
-            line: line_no,
-            found: String::from_utf8_lossy(first).into_owned(),
-            expected,
-            first: shard.start,
-        })?;
-        if index >= shard.end {
-            return Err(ResumeError::PastEnd {
-                line: line_no,
-                index,
-                end: shard.end,
-            });
+        let want = seg.first.map(|f| f + seg.rows).or(expected);
+        let Some(index) = parse_index(first) else {
+            let found = String::from_utf8_lossy(first).into_owned();
+            return Err((
+                local,
+                Box::new(move |line| ResumeError::UnexpectedIndex {
+                    line,
+                    found,
+                    expected: want.unwrap_or(first_of_shard),
+                    first: first_of_shard,
+                }),
+            ));
+        };
+        if index >= end {
+            return Err((
+                local,
+                Box::new(move |line| ResumeError::PastEnd { line, index, end }),
+            ));
         }
-        if index != expected {
-            return Err(ResumeError::UnexpectedIndex {
-                line: line_no,
-                found: index.to_string(),
-                expected,
-                first: shard.start,
-            });
+        if let Some(want) = want.filter(|&w| w != index) {
+            return Err((
+                local,
+                Box::new(move |line| ResumeError::UnexpectedIndex {
+                    line,
+                    found: index.to_string(),
+                    expected: want,
+                    first: first_of_shard,
+                }),
+            ));
         }
         // One pass over the fields: the three that matter, and how many there are.
         let mut status_field: &[u8] = &[];
@@ -231,28 +232,32 @@ pub fn scan_partial(
             n_fields += 1;
         }
         if n_fields != cols.count {
-            return Err(ResumeError::Malformed {
-                line: line_no,
-                what: format!("{n_fields} fields where the header has {}", cols.count),
-            });
+            let what = format!("{n_fields} fields where the header has {}", cols.count);
+            return Err((
+                local,
+                Box::new(move |line| ResumeError::Malformed { line, what }),
+            ));
         }
-        let status = Status::ALL
+        let Some(status) = Status::ALL
             .iter()
             .copied()
             .find(|s| s.as_str().as_bytes() == status_field)
-            .ok_or_else(|| ResumeError::Malformed {
-                line: line_no,
-                what: format!("unknown status `{}`", String::from_utf8_lossy(status_field)),
-            })?;
-        kept.summary.counts[status.index()] += 1;
+        else {
+            let what = format!("unknown status `{}`", String::from_utf8_lossy(status_field));
+            return Err((
+                local,
+                Box::new(move |line| ResumeError::Malformed { line, what }),
+            ));
+        };
+        seg.counts[status.index()] += 1;
         if top > 0 && status == Status::Ok {
             // The sweep ranks a point with a finite weighted λ_min and a λ_min (CSV: empty
             // field when undefined).
             if let (Some(score), Some(lambda_min)) =
                 (parse_float(weighted_field), parse_float(lmin_field))
             {
-                if score.is_finite() && best.admits(score, index) {
-                    best.push(Ranked {
+                if score.is_finite() && seg.best.admits(score, index) {
+                    seg.best.push(Ranked {
                         index,
                         score,
                         lambda_min,
@@ -261,8 +266,9 @@ pub fn scan_partial(
                 }
             }
         }
-        if kept.rows == 0 {
-            kept.ends.push((index, line.clone()));
+        if seg.first.is_none() {
+            seg.first = Some(index);
+            seg.ends.push((index, line.clone()));
         } else {
             match &mut last {
                 Some((i, bytes)) => {
@@ -273,10 +279,171 @@ pub fn scan_partial(
                 None => last = Some((index, line.clone())),
             }
         }
-        kept.rows += 1;
-        kept.bytes += line.len() as u64;
+        seg.rows += 1;
+        seg.bytes += line.len() as u64;
     }
-    kept.ends.extend(last);
+    seg.ends.extend(last);
+    Ok(seg)
+}
+
+/// Reads a file from `pos` to `end` through positioned reads (several readers share it).
+struct At<'a> {
+    file: &'a std::fs::File,
+    pos: u64,
+    end: u64,
+}
+
+impl std::io::Read for At<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        use std::os::unix::fs::FileExt;
+        let want = buf.len().min((self.end - self.pos) as usize);
+        if want == 0 {
+            return Ok(0);
+        }
+        let n = self.file.read_at(&mut buf[..want], self.pos)?;
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+/// The offset just after the first newline at or after `from` (or `end`).
+fn next_line_start(file: &std::fs::File, from: u64, end: u64) -> std::io::Result<u64> {
+    use std::io::Read;
+    let mut r = At {
+        file,
+        pos: from,
+        end,
+    };
+    let mut buf = [0u8; 8192];
+    let mut at = from;
+    loop {
+        let n = r.read(&mut buf)?;
+        if n == 0 {
+            return Ok(end);
+        }
+        if let Some(i) = buf[..n].iter().position(|&b| b == b'\n') {
+            return Ok(at + i as u64 + 1);
+        }
+        at += n as u64;
+    }
+}
+
+/// Scans the partial `file` of the sweep of `scenario` over the index range `shard` with a
+/// best list of `top` points, cut into `pieces` byte ranges at line starts that are scanned in
+/// parallel (on the current rayon pool) and joined in order: the result is the one a single
+/// pass gives.
+pub fn scan_partial(
+    file: &std::fs::File,
+    scenario: &Scenario,
+    shard: Range<u64>,
+    top: usize,
+    pieces: usize,
+) -> Result<Kept, ResumeError> {
+    use rayon::prelude::*;
+    use std::io::BufReader;
+    let expected_header = header_line(scenario, false);
+    let cols = Columns::of(scenario);
+    let len = file.metadata().map_err(ResumeError::Read)?.len();
+    let mut kept = Kept {
+        rows: 0,
+        bytes: 0,
+        summary: SweepSummary {
+            points: 0,
+            counts: [0; Status::ALL.len()],
+            best: Vec::new(),
+        },
+        ends: Vec::new(),
+    };
+
+    let mut line = Vec::new();
+    BufReader::new(At {
+        file,
+        pos: 0,
+        end: len,
+    })
+    .read_until(b'\n', &mut line)
+    .map_err(ResumeError::Read)?;
+    if line != expected_header {
+        if line.last() != Some(&b'\n') && expected_header.starts_with(&line) {
+            // Killed while writing the header: nothing to keep.
+            return Ok(kept);
+        }
+        return Err(ResumeError::HeaderMismatch {
+            found: String::from_utf8_lossy(line.strip_suffix(b"\n").unwrap_or(&line)).into_owned(),
+            expected: String::from_utf8_lossy(
+                expected_header
+                    .strip_suffix(b"\n")
+                    .unwrap_or(&expected_header),
+            )
+            .into_owned(),
+        });
+    }
+    let body = line.len() as u64;
+    kept.bytes = body;
+
+    // Cut points at line starts; a piece below a few MiB is not worth a thread.
+    let pieces = (pieces as u64).clamp(1, ((len - body) >> 22).max(1));
+    let mut cuts = vec![body];
+    for k in 1..pieces {
+        let at = body + (len - body) * k / pieces;
+        let start = next_line_start(file, at.max(*cuts.last().expect("non-empty")), len)
+            .map_err(ResumeError::Read)?;
+        cuts.push(start);
+    }
+    cuts.push(len);
+    cuts.dedup();
+    let segments: Vec<Result<Segment, RowError>> = cuts
+        .par_windows(2)
+        .enumerate()
+        .map(|(k, w)| {
+            let mut r = BufReader::with_capacity(
+                1 << 20,
+                At {
+                    file,
+                    pos: w[0],
+                    end: w[1],
+                },
+            );
+            scan_rows(&mut r, &cols, (k == 0).then_some(shard.start), &shard, top)
+        })
+        .collect();
+
+    let mut best = TopK::new(top);
+    let mut last_end: Option<(u64, Vec<u8>)> = None;
+    let n_segments = segments.len();
+    for (k, seg) in segments.into_iter().enumerate() {
+        let seg = seg.map_err(|(local, err)| err(1 + kept.rows + local))?;
+        let Some(first) = seg.first else { continue };
+        let expected = shard.start + kept.rows;
+        if first != expected {
+            return Err(ResumeError::UnexpectedIndex {
+                line: 2 + kept.rows,
+                found: first.to_string(),
+                expected,
+                first: shard.start,
+            });
+        }
+        if k + 1 < n_segments && seg.bytes != cuts[k + 1] - cuts[k] {
+            // Only the last piece may end in a torn line.
+            return Err(ResumeError::Malformed {
+                line: 2 + kept.rows + seg.rows,
+                what: "a line without newline inside the file".to_owned(),
+            });
+        }
+        if kept.ends.is_empty() {
+            kept.ends.push(seg.ends[0].clone());
+        }
+        last_end = seg.ends.last().cloned();
+        kept.rows += seg.rows;
+        kept.bytes += seg.bytes;
+        for (total, n) in kept.summary.counts.iter_mut().zip(seg.counts) {
+            *total += n;
+        }
+        best.merge(seg.best);
+    }
+    if kept.rows > 1 {
+        kept.ends.extend(last_end);
+    }
     kept.summary.points = kept.rows;
     kept.summary.best = best.into_sorted();
     Ok(kept)

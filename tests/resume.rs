@@ -383,3 +383,29 @@ fn resume_with_no_csv_is_a_usage_error() {
     );
     assert!(!dir.path().join("x.best.csv").exists(), "nothing was run");
 }
+
+#[test]
+fn a_row_missing_deep_in_a_large_partial_is_found_and_named() {
+    // Large enough to be scanned in several pieces in parallel.
+    let dir = tempfile::tempdir().expect("tmp");
+    let file = dir.path().join("big.toml");
+    std::fs::write(&file, BIG).expect("write");
+    let full = dir.path().join("full.csv");
+    sweep(&file, &full, &[]);
+    let text = std::fs::read_to_string(&full).expect("full");
+    let out = dir.path().join("r.csv");
+    let mut lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let gone = 300_000; // grid index 300000 is on line 300002
+    lines.remove(gone + 1);
+    std::fs::write(partial(&out), lines.concat()).expect("write");
+    refused(
+        &file,
+        &out,
+        &["--threads", "2"],
+        &format!(
+            "line {}: index {} where {gone} was expected",
+            gone + 2,
+            gone + 1
+        ),
+    );
+}
