@@ -1,8 +1,8 @@
 //! Resuming a killed sweep: reading back the rows it left in `<output>.partial`.
 //!
 //! A sweep writes its header, then complete rows in index order, so a killed run leaves a
-//! prefix of the uninterrupted file, possibly ending in a torn line. [`scan_partial`] streams
-//! that prefix once: it checks the header against the scenario's, checks that the rows carry
+//! prefix of the uninterrupted file, possibly ending in a torn line. [`scan_partial`] reads
+//! that prefix once, in byte ranges cut at line starts and scanned in parallel: it checks the header against the scenario's, checks that the rows carry
 //! the contiguous indices from the shard's first index on, counts their statuses and rebuilds
 //! the best list from them (every row holds its `status`, `lambda_min` and
 //! `weighted_lambda_min` in the shortest round-trip form, so parsing them back gives the very
@@ -12,8 +12,8 @@
 //!
 //! Rows hold numbers, status and mode names and booleans only (no quoting), so a field is the
 //! bytes between two commas. The scanner is hand-written for that reason: a general CSV reader
-//! would allocate a record per row and parse every field, which is several times slower on a
-//! 10⁷-row partial than this byte scan. No units: the values are copied, not interpreted.
+//! would allocate a record per row and parse every field, several times the work of this
+//! byte scan on a 10⁷-row partial. No units: the values are copied, not interpreted.
 
 use crate::output::{header, header_line, write_row};
 use crate::point::PointEvaluator;
