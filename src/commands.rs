@@ -1,4 +1,4 @@
-//! The commands behind the CLI: `analyze`, `check` and `sweep`, returning typed errors that
+//! The commands behind the CLI: `analyze`, `check`, `draw` and `sweep`, returning typed errors that
 //! the binary maps to exit codes (2 bad usage or scenario, 1 I/O or internal failure).
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
@@ -25,6 +25,14 @@ pub enum CommandError {
     /// Bad command-line usage (exit 2).
     #[error("{0}")]
     Usage(String),
+    /// `--index`, `--best` or `--mode` do not fit the scenario (exit 2).
+    #[error("{file}: {source}")]
+    Point {
+        /// The scenario file.
+        file: PathBuf,
+        /// What does not fit.
+        source: PointChoiceError,
+    },
     /// Reading or writing a file failed (exit 1).
     #[error("{file}: {source}")]
     Io {
@@ -39,7 +47,9 @@ impl CommandError {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> i32 {
         match self {
-            CommandError::Scenario { .. } | CommandError::Usage(_) => 2,
+            CommandError::Scenario { .. } | CommandError::Usage(_) | CommandError::Point { .. } => {
+                2
+            }
             CommandError::Io { .. } => 1,
         }
     }
@@ -62,6 +72,91 @@ pub fn load(path: &Path) -> Result<Scenario, CommandError> {
     })
 }
 
+/// Which grid point `analyze` and `draw` look at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointChoice {
+    /// Grid point N (`--index N`; 0 by default).
+    Index(u64),
+    /// The top of the best list (`--best`), ranked as `sweep` ranks for `[select]`.
+    Best,
+}
+
+impl Default for PointChoice {
+    fn default() -> Self {
+        PointChoice::Index(0)
+    }
+}
+
+/// A grid point or eigenvector that the scenario does not have.
+#[derive(Debug, thiserror::Error)]
+pub enum PointChoiceError {
+    /// `--index` past the end of the grid.
+    #[error("--index {index} is outside the grid, which has {len} point(s): indices 0..={last}", last = len - 1)]
+    IndexOutOfRange {
+        /// The index given.
+        index: u64,
+        /// The number of grid points.
+        len: u64,
+    },
+    /// `--best` on a scenario without `[select]`.
+    #[error("--best needs a [select] table: without one there is no best list")]
+    BestWithoutSelect,
+    /// `--best` where no point has status `ok`.
+    #[error("--best: no grid point has status ok, so the best list is empty")]
+    NoRankedPoint,
+    /// `--mode` outside 1..3.
+    #[error(transparent)]
+    Mode(#[from] crate::draw::ModeIndexError),
+    /// The in-process sweep of `--best` failed.
+    #[error("--best: the sweep failed: {0}")]
+    Sweep(#[from] crate::sweep::SweepError),
+}
+
+/// Resolves `choice` to a grid index. `--best` evaluates every grid point in process (no CSV
+/// is written) and says so on `err`.
+pub fn resolve_point(
+    scenario: &Scenario,
+    choice: PointChoice,
+    err: &mut dyn Write,
+) -> Result<u64, PointChoiceError> {
+    match choice {
+        PointChoice::Index(index) if index < scenario.len() => Ok(index),
+        PointChoice::Index(index) => Err(PointChoiceError::IndexOutOfRange {
+            index,
+            len: scenario.len(),
+        }),
+        PointChoice::Best => {
+            if scenario.select.is_none() {
+                return Err(PointChoiceError::BestWithoutSelect);
+            }
+            let _ = writeln!(
+                err,
+                "--best: evaluating all {} grid points of {} in process to rank them (no CSV is written)",
+                scenario.len(),
+                scenario.name
+            );
+            let opts = crate::sweep::SweepOptions {
+                threads: None,
+                shard: crate::sweep::Shard::ALL,
+                csv: false,
+                top: 1,
+            };
+            let progress = crate::output::progress_bar(scenario.len(), true);
+            let summary = crate::sweep::run(scenario, &opts, &mut std::io::sink(), &progress)?;
+            let best = summary
+                .best
+                .first()
+                .ok_or(PointChoiceError::NoRankedPoint)?;
+            let _ = writeln!(
+                err,
+                "--best: grid point {} (weighted λ_min = {:.6e})",
+                best.index, best.score
+            );
+            Ok(best.index)
+        }
+    }
+}
+
 /// Output format of `analyze`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -80,13 +175,15 @@ pub struct AnalyzeOptions {
     pub verify: bool,
     /// Add the derived analyses.
     pub detail: bool,
+    /// The grid point to analyse.
+    pub point: PointChoice,
 }
 
-/// Builds the `analyze` report of grid point 0.
-pub fn analyze_report(scenario: &Scenario, opts: &AnalyzeOptions) -> AnalyzeReport {
+/// Builds the `analyze` report of grid point `index` (which must lie in the grid).
+pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) -> AnalyzeReport {
     let mut ev = PointEvaluator::new(scenario);
-    ev.evaluate(0);
-    let mut report = AnalyzeReport::new(scenario, 0, &ev.vars, &ev.grasp, &ev.analysis);
+    ev.evaluate(index);
+    let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);
     if opts.detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
         match crate::detail::grasp_detail(&ev.grasp, &ev.analysis) {
@@ -153,7 +250,12 @@ pub fn analyze(
     for w in &scenario.warnings {
         let _ = writeln!(err, "warning: {}: {w}", path.display());
     }
-    let report = analyze_report(&scenario, opts);
+    let index =
+        resolve_point(&scenario, opts.point, err).map_err(|source| CommandError::Point {
+            file: path.to_path_buf(),
+            source,
+        })?;
+    let report = analyze_report(&scenario, index, opts);
     let text = match opts.format {
         Format::Json => {
             serde_json::to_string_pretty(&report).expect("the report serialises") + "\n"
@@ -171,6 +273,53 @@ pub fn check(path: &Path, err: &mut dyn Write) -> Result<(), CommandError> {
         let _ = writeln!(err, "warning: {}: {w}", path.display());
     }
     Ok(())
+}
+
+/// Command-line options of `draw`.
+#[derive(Clone, Debug, Default)]
+pub struct DrawArgs {
+    /// The grid point.
+    pub point: PointChoice,
+    /// The eigenvector of the displaced outline, 1..=3 (default 1, the weakest).
+    pub mode: Option<u64>,
+    /// SVG path (default `results/<name>.svg`).
+    pub output: Option<PathBuf>,
+}
+
+/// `graspopt draw`: writes the SVG picture of one grid point.
+pub fn draw(
+    path: &Path,
+    args: &DrawArgs,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), CommandError> {
+    let scenario = load(path)?;
+    for w in &scenario.warnings {
+        let _ = writeln!(err, "warning: {}: {w}", path.display());
+    }
+    let point_error = |source| CommandError::Point {
+        file: path.to_path_buf(),
+        source,
+    };
+    let mode =
+        crate::draw::ModeIndex::new(args.mode.unwrap_or(1)).map_err(|e| point_error(e.into()))?;
+    let index = resolve_point(&scenario, args.point, err).map_err(point_error)?;
+    let picture = crate::draw::draw_point(&scenario, index, mode);
+    let svg = crate::draw::to_svg(&picture, &format!("{}, grid point {index}", scenario.name));
+    let svg_path = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("{}.svg", scenario.name)));
+    ensure_parent(&svg_path)?;
+    write_atomically(&svg_path, svg.as_bytes())?;
+    writeln!(
+        out,
+        "draw {}: grid point {index}, eigenvector {} → {}",
+        scenario.name,
+        mode.get(),
+        svg_path.display()
+    )
+    .map_err(|e| CommandError::io("<stdout>", e))
 }
 
 /// Command-line options of `sweep`.

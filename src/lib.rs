@@ -12,7 +12,7 @@
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded) |
-//! | output | [`output`] (CSV, progress), [`report`] (analyze text/JSON), [`commands`] |
+//! | output | [`output`] (CSV, progress), [`report`] (analyze text/JSON), [`draw`] (pictures: model → SVG), [`commands`] |
 //!
 //! The binary only parses the command line, calls [`commands`] and maps the outcome to an
 //! exit code.
@@ -22,6 +22,7 @@ pub mod commands;
 pub mod contact;
 pub mod design;
 pub mod detail;
+pub mod draw;
 pub mod equilibrium;
 pub mod exact;
 pub mod expr;

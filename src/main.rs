@@ -1,8 +1,8 @@
 //! The `graspopt` command line: parse the arguments, run the command, map the outcome to an
 //! exit code (0 done, 2 bad usage or scenario, 1 I/O or internal failure).
 
-use clap::{Parser, Subcommand, ValueEnum};
-use graspopt::commands::{self, AnalyzeOptions, CommandError, Format};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use graspopt::commands::{self, AnalyzeOptions, CommandError, Format, PointChoice};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -23,12 +23,37 @@ enum FormatArg {
     Json,
 }
 
+/// `--index N | --best`, shared by `analyze` and `draw`.
+#[derive(Args, Clone, Copy)]
+struct PointArgs {
+    /// The grid point to look at (default 0).
+    #[arg(long, value_name = "N", conflicts_with = "best")]
+    index: Option<u64>,
+    /// The top of the best list of a scenario with [select] (evaluates every grid point in
+    /// process; no CSV is written).
+    #[arg(long)]
+    best: bool,
+}
+
+impl PointArgs {
+    fn choice(self) -> PointChoice {
+        if self.best {
+            PointChoice::Best
+        } else {
+            PointChoice::Index(self.index.unwrap_or(0))
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Analyse one grasp (grid point 0): stiffness matrix, eigenvalues, verdict.
+    /// Analyse one grasp (grid point 0, or --index N, or --best): stiffness matrix,
+    /// eigenvalues, verdict.
     Analyze {
         /// Scenario file (TOML).
         file: PathBuf,
+        #[command(flatten)]
+        point: PointArgs,
         /// Output format.
         #[arg(long, value_enum, default_value = "text")]
         format: FormatArg,
@@ -38,6 +63,20 @@ enum Command {
         /// Add the derived analyses (curvature sensitivity, sliding vs rolling, prismatic equivalence).
         #[arg(long)]
         detail: bool,
+    },
+    /// Draw one grasp as an SVG: object, fingers, forces, and the object displaced along an
+    /// eigenvector of H.
+    Draw {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        #[command(flatten)]
+        point: PointArgs,
+        /// The eigenvector of the dashed displaced outline: 1 (the weakest, default), 2 or 3.
+        #[arg(long, value_name = "K")]
+        mode: Option<u64>,
+        /// SVG output path (default results/<name>.svg).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
     },
     /// Run every grid point of the scenario's [sweep] and write CSV.
     Sweep {
@@ -84,6 +123,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::Analyze {
             file,
+            point,
             format,
             verify,
             detail,
@@ -98,11 +138,27 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                     format,
                     verify,
                     detail,
+                    point: point.choice(),
                 },
                 &mut stdout,
                 &mut stderr,
             )
         }
+        Command::Draw {
+            file,
+            point,
+            mode,
+            output,
+        } => commands::draw(
+            &file,
+            &commands::DrawArgs {
+                point: point.choice(),
+                mode,
+                output,
+            },
+            &mut stdout,
+            &mut stderr,
+        ),
         Command::Sweep {
             file,
             output,

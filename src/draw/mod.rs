@@ -1,0 +1,49 @@
+//! Pictures of a grasp (`graspopt draw`): the object, every finger, the contact forces with
+//! their friction cones, and the object displaced along one eigenvector of H, as an SVG.
+//!
+//! Two layers: [`picture`] is a pure function from an evaluated grasp to primitives in model
+//! coordinates (Σb, metres), and [`svg`] maps them through the public [`View`] transform to
+//! picture coordinates (pixels, y down) and writes the document. Tests compute pixel
+//! positions with the same [`View`] that the writer uses.
+
+pub mod picture;
+pub mod svg;
+
+pub use picture::{picture, Item, ModeIndex, ModeIndexError, Picture, PointInfo, Role, Shape};
+pub use svg::{to_svg, View};
+
+use crate::point::PointEvaluator;
+use crate::scenario::Scenario;
+
+/// The caption facts of grid point `index` of `scenario` (its variable values as the JSON
+/// report gives them).
+pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
+    let values = crate::report::point_values(scenario, vars)
+        .into_iter()
+        .map(|(k, v)| {
+            let shown = match &v {
+                serde_json::Value::String(s) => s.clone(),
+                serde_json::Value::Number(n) => n
+                    .as_f64()
+                    .map_or_else(|| n.to_string(), |x| picture::sci(x)),
+                other => other.to_string(),
+            };
+            (k, shown)
+        })
+        .collect();
+    PointInfo {
+        name: scenario.name.clone(),
+        index,
+        values,
+        fingers: scenario.fingers.iter().map(|f| f.name.clone()).collect(),
+    }
+}
+
+/// Evaluates grid point `index` of `scenario` and builds its picture (`index` must be in
+/// the grid).
+pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
+    let mut ev = PointEvaluator::new(scenario);
+    ev.evaluate(index);
+    let info = point_info(scenario, index, &ev.vars);
+    picture(&ev.grasp, &ev.analysis, &info, mode)
+}

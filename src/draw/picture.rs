@@ -1,0 +1,753 @@
+//! The picture model: a pure function from an evaluated grasp to drawing primitives in model
+//! coordinates (the base frame Σb, metres), independent of any output format.
+//!
+//! Every size in the picture (joint circles, arrow heads, the length of the longest force
+//! arrow, the curvature arcs, the displacement amplitude) is a fixed fraction of the grasp's
+//! size `L`: the diagonal of the box around the object origin, the centre of gravity, the
+//! contacts, the finger bases and joints and the fingertip circles. The picture therefore
+//! looks the same for a 1 mm and a 1 m grasp.
+//!
+//! **Displacement amplitude.** The object is displaced along eigenvector K by `ε = A·v_K`
+//! (Eq. 10: `^bA_o(ε) = ^bA_o · A_trans([x, y]) · A_rot(ζ)`, v_K in the initial object frame),
+//! with `A` chosen so that the point of the outline (or the contact) that moves most moves by
+//! [`DISPLACEMENT`]`·L`. The picture shows the shape of the mode, not a physical magnitude.
+//!
+//! **Object outline.** Without a shape the object is drawn as a short arc of the local
+//! curvature κo at each contact (Eq. 13's arc, half-length [`ARC`]`·L`, at most 1.2 rad of
+//! turn). The outline is built in Σo by [`object_outline`]; an object shape's closed boundary
+//! polyline takes the place of the arcs there, and everything downstream (the nominal and the
+//! displaced outline) works on it unchanged.
+//!
+//! Forces are drawn **on the object**: `c_i = −f_i` (SCENARIO.md `[forces]`), from the contact
+//! into the object, the largest [`FORCE`]`·L` long, and the weight `m g` at the centre of
+//! gravity on the same scale. The friction cone `|γ| ≤ μ λ` of a rolling
+//! contact is drawn where μ is given (a rolling contact without `friction` has no cone to draw).
+
+use crate::analysis::{mode_name, Analysis};
+use crate::contact::ContactMode;
+use crate::finger::JointType;
+use crate::geometry::{arc_offset, perp, unit, Pose, Vec2, Vec3};
+use crate::model::{Finger, Grasp};
+use crate::status::Status;
+
+/// Largest displacement of the displaced outline, as a fraction of the grasp size.
+pub const DISPLACEMENT: f64 = 0.07;
+/// Half-length of a curvature arc at a contact, as a fraction of the grasp size.
+pub const ARC: f64 = 0.12;
+/// Length of the largest force arrow, as a fraction of the grasp size.
+pub const FORCE: f64 = 0.12;
+/// Length of the edges of a friction cone, as a fraction of the grasp size.
+pub const CONE: f64 = 0.08;
+/// Radius of a revolute-joint circle, as a fraction of the grasp size.
+pub const JOINT: f64 = 0.012;
+/// Smallest sweep of the rotation arrow (rad), so that a small rotation still shows its sense.
+pub const MIN_ROTATION_SWEEP: f64 = 40.0 * std::f64::consts::PI / 180.0;
+
+/// What a primitive shows; the writer gives each role its colour and stroke.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Role {
+    /// The object's outline (or its curvature arcs).
+    Object,
+    /// The object displaced along the chosen eigenvector (dashed).
+    Displaced,
+    /// The arrows of the object frame Σo and their labels.
+    ObjectFrame,
+    /// The centre of gravity.
+    Com,
+    /// A finger's links.
+    Link,
+    /// A finger's base block.
+    Base,
+    /// A revolute joint (circle).
+    Joint,
+    /// A prismatic joint (slider sleeve).
+    Slider,
+    /// The fingertip circle.
+    Tip,
+    /// The friction cone of a rolling contact.
+    Cone,
+    /// A contact force on the object.
+    Force,
+    /// The contact point.
+    Contact,
+    /// The arrows of the displacement (rotation arc, translation of the origin).
+    Motion,
+    /// A text label (finger names, axis names).
+    Label,
+}
+
+/// A geometric primitive in model coordinates (Σb, m).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// An open or closed polyline (a closed one may be filled).
+    Polyline {
+        /// The vertices.
+        points: Vec<Vec2>,
+        /// Whether the last vertex joins the first.
+        closed: bool,
+    },
+    /// A circle.
+    Circle {
+        /// Centre.
+        centre: Vec2,
+        /// Radius (m).
+        radius: f64,
+    },
+    /// A polyline ending in an arrow head at its last vertex.
+    Arrow {
+        /// The vertices, tail first.
+        points: Vec<Vec2>,
+        /// Length of the head (m).
+        head: f64,
+    },
+    /// A text anchored (centred) at a point.
+    Text {
+        /// Anchor.
+        at: Vec2,
+        /// The text.
+        text: String,
+    },
+}
+
+/// One primitive with its role.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Item {
+    /// What it shows.
+    pub role: Role,
+    /// Where it is.
+    pub shape: Shape,
+}
+
+impl Item {
+    /// The item moved rigidly by `pose` (points mapped, radii and head lengths kept).
+    pub fn transformed(&self, pose: &Pose) -> Item {
+        let map = |v: &[Vec2]| v.iter().map(|p| pose.apply(*p)).collect::<Vec<_>>();
+        let shape = match &self.shape {
+            Shape::Polyline { points, closed } => Shape::Polyline {
+                points: map(points),
+                closed: *closed,
+            },
+            Shape::Circle { centre, radius } => Shape::Circle {
+                centre: pose.apply(*centre),
+                radius: *radius,
+            },
+            Shape::Arrow { points, head } => Shape::Arrow {
+                points: map(points),
+                head: *head,
+            },
+            Shape::Text { at, text } => Shape::Text {
+                at: pose.apply(*at),
+                text: text.clone(),
+            },
+        };
+        Item {
+            role: self.role,
+            shape,
+        }
+    }
+
+    /// The model points that bound the item (a circle by its four extremes).
+    fn extent(&self, out: &mut Vec<Vec2>) {
+        match &self.shape {
+            Shape::Polyline { points, .. } | Shape::Arrow { points, .. } => {
+                out.extend_from_slice(points)
+            }
+            Shape::Circle { centre, radius } => {
+                for d in [
+                    Vec2::new(1.0, 0.0),
+                    Vec2::new(-1.0, 0.0),
+                    Vec2::new(0.0, 1.0),
+                    Vec2::new(0.0, -1.0),
+                ] {
+                    out.push(centre + d * *radius);
+                }
+            }
+            Shape::Text { at, .. } => out.push(*at),
+        }
+    }
+}
+
+/// The object's outline in Σo: the pieces to draw (curvature arcs, or one closed boundary).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outline {
+    /// Polylines in Σo.
+    pub pieces: Vec<Vec<Vec2>>,
+    /// Whether each piece is closed.
+    pub closed: bool,
+}
+
+/// Which eigenvector the displaced outline follows: K in 1..=3 (1 = the smallest eigenvalue).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModeIndex(u8);
+
+/// A mode index outside 1..=3.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("--mode {given} is outside 1..3 (1 is the eigenvector of the smallest eigenvalue)")]
+pub struct ModeIndexError {
+    /// The value given.
+    pub given: u64,
+}
+
+impl ModeIndex {
+    /// The weakest mode, K = 1.
+    pub const WEAKEST: ModeIndex = ModeIndex(1);
+
+    /// Mode `k` (1-based), checked to lie in 1..=3.
+    pub fn new(k: u64) -> Result<Self, ModeIndexError> {
+        match k {
+            1..=3 => Ok(ModeIndex(k as u8)),
+            _ => Err(ModeIndexError { given: k }),
+        }
+    }
+
+    /// K (1-based).
+    pub fn get(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// What the caption needs besides the analysis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointInfo {
+    /// Scenario name.
+    pub name: String,
+    /// Grid index.
+    pub index: u64,
+    /// `(variable, value)` of the grid point, in declaration order.
+    pub values: Vec<(String, String)>,
+    /// Finger names, in scenario order.
+    pub fingers: Vec<String>,
+}
+
+/// The displacement shown by the dashed outline.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Displacement {
+    /// K.
+    pub mode: ModeIndex,
+    /// λ_K.
+    pub eigenvalue: f64,
+    /// The unit eigenvector v_K over `[x, y, ζ]` (sign rule of [`crate::analysis`]).
+    pub vector: Vec3,
+    /// The amplitude A: the object is drawn at `ε = A·v_K`.
+    pub amplitude: f64,
+}
+
+/// The picture of one grasp: primitives in Σb, drawn in order, and the caption lines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Picture {
+    /// The primitives, back to front.
+    pub items: Vec<Item>,
+    /// Caption lines, top to bottom.
+    pub caption: Vec<String>,
+    /// The grasp size L (m) that every picture size derives from.
+    pub size: f64,
+    /// Force per metre of arrow (N/m), when a force is drawn.
+    pub force_scale: Option<f64>,
+    /// The displacement drawn, when H has eigenvectors.
+    pub displacement: Option<Displacement>,
+}
+
+impl Picture {
+    /// The model points that bound the picture.
+    pub fn extent(&self) -> Vec<Vec2> {
+        let mut out = Vec::new();
+        for item in &self.items {
+            item.extent(&mut out);
+        }
+        out
+    }
+
+    /// The items of one role.
+    pub fn of_role(&self, role: Role) -> impl Iterator<Item = &Item> {
+        self.items.iter().filter(move |i| i.role == role)
+    }
+}
+
+/// A finger's drawn geometry in Σb.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FingerGeometry {
+    /// The base pose.
+    pub base: Pose,
+    /// Each joint's frame before its motion (a revolute joint's centre, a slider's sleeve).
+    pub joints: [(JointType, Pose); 2],
+    /// The link polyline: base, joint 1, its moved frame, joint 2, its moved frame, tip centre.
+    pub links: Vec<Vec2>,
+    /// Centre of the fingertip circle Σkf.
+    pub tip_centre: Vec2,
+    /// Fingertip radius.
+    pub tip_radius: f64,
+    /// Contact point.
+    pub contact: Vec2,
+    /// The object's outward normal at the contact.
+    pub normal: Vec2,
+}
+
+/// The geometry of `finger` placed at the grasp (`None` when a fixed base misses its contact).
+pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry> {
+    let contact = finger.contact_frame(object);
+    let (base, kin) = finger.place(&contact).ok()?;
+    let q = finger.chain.q();
+    let moved = |j: usize, frame: &Pose| match finger.chain.joints[j].kind {
+        JointType::Revolute => frame.compose(&Pose::rot(q[j])),
+        JointType::Prismatic => frame.compose(&Pose::trans(Vec2::new(q[j], 0.0))),
+    };
+    let links = vec![
+        base.p,
+        kin.frames[0].p,
+        moved(0, &kin.frames[0]).p,
+        kin.frames[1].p,
+        kin.last.p,
+        kin.p_kf,
+    ];
+    Some(FingerGeometry {
+        base,
+        joints: [(kin.kinds[0], kin.frames[0]), (kin.kinds[1], kin.frames[1])],
+        links,
+        tip_centre: kin.p_kf,
+        tip_radius: finger.tip_radius,
+        contact: contact.p,
+        normal: contact.n,
+    })
+}
+
+/// The grasp size L: the diagonal of the box around the object origin, the centre of gravity,
+/// and each finger's base, joints, contact and fingertip circle.
+pub fn grasp_size(grasp: &Grasp, fingers: &[Option<FingerGeometry>]) -> f64 {
+    let mut pts = vec![grasp.object.pose.p, grasp.object.com_b()];
+    for (finger, g) in grasp.fingers.iter().zip(fingers) {
+        match g {
+            Some(g) => {
+                pts.extend_from_slice(&g.links);
+                pts.push(g.contact);
+                for d in [Vec2::new(1.0, 1.0), Vec2::new(-1.0, -1.0)] {
+                    pts.push(g.tip_centre + d * g.tip_radius);
+                }
+            }
+            None => pts.push(grasp.object.pose.apply(finger.contact.point)),
+        }
+    }
+    let (lo, hi) = bounds(&pts);
+    let d = (hi - lo).norm();
+    if d > 0.0 && d.is_finite() {
+        d
+    } else {
+        1e-3
+    }
+}
+
+/// The smallest box around `pts`.
+pub fn bounds(pts: &[Vec2]) -> (Vec2, Vec2) {
+    let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+    let mut hi = -lo;
+    for p in pts {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    (lo, hi)
+}
+
+/// The object's outline in Σo: without a shape, an arc of the local curvature at each contact
+/// (see the module header).
+pub fn object_outline(grasp: &Grasp, size: f64) -> Outline {
+    const N: usize = 32;
+    let pieces = grasp
+        .fingers
+        .iter()
+        .map(|f| {
+            let c = &f.contact;
+            let k = c.kappa_o;
+            let mut half = ARC * size;
+            if k != 0.0 {
+                half = half.min(1.2 / k.abs());
+            }
+            let frame = Pose::oriented(c.point, c.normal);
+            (0..=N)
+                .map(|i| {
+                    let s = -half + 2.0 * half * i as f64 / N as f64;
+                    frame.apply(arc_offset(k, s))
+                })
+                .collect()
+        })
+        .collect();
+    Outline {
+        pieces,
+        closed: false,
+    }
+}
+
+/// The displaced object pose `^bA_o · A_trans([x, y]) · A_rot(ζ)` at `ε` (Eq. 10).
+pub fn displaced_pose(object: &Pose, eps: Vec3) -> Pose {
+    object
+        .compose(&Pose::trans(Vec2::new(eps.x, eps.y)))
+        .compose(&Pose::rot(eps.z))
+}
+
+/// Builds the picture of an evaluated grasp: `analysis` is the result for `grasp` (its forces
+/// are the forces drawn), `mode` the eigenvector of the displaced outline.
+pub fn picture(grasp: &Grasp, analysis: &Analysis, info: &PointInfo, mode: ModeIndex) -> Picture {
+    let object = grasp.object.pose;
+    let geometry: Vec<Option<FingerGeometry>> = grasp
+        .fingers
+        .iter()
+        .map(|f| finger_geometry(f, &object))
+        .collect();
+    let size = grasp_size(grasp, &geometry);
+    let outline = object_outline(grasp, size);
+    let mut items = Vec::new();
+    let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
+
+    // The displaced object, behind everything.
+    let displacement = analysis.eigen.and_then(|e| {
+        let v = e.vector(mode.get() - 1);
+        let reach = outline
+            .pieces
+            .iter()
+            .flatten()
+            .chain(std::iter::once(&grasp.object.com))
+            .map(|q| (Vec2::new(v.x, v.y) + perp(*q) * v.z).norm())
+            .fold(0.0f64, f64::max);
+        (reach > 0.0 && reach.is_finite()).then(|| Displacement {
+            mode,
+            eigenvalue: e.values[mode.get() - 1],
+            vector: v,
+            amplitude: DISPLACEMENT * size / reach,
+        })
+    });
+    if let Some(d) = &displacement {
+        let moved = displaced_pose(&object, d.vector * d.amplitude);
+        for piece in &outline.pieces {
+            push(
+                &mut items,
+                Role::Displaced,
+                Shape::Polyline {
+                    points: piece.iter().map(|q| moved.apply(*q)).collect(),
+                    closed: outline.closed,
+                },
+            );
+        }
+        motion_arrows(&mut items, &object, &moved, d, size);
+    }
+
+    // The object: outline, frame, centre of gravity.
+    for piece in &outline.pieces {
+        push(
+            &mut items,
+            Role::Object,
+            Shape::Polyline {
+                points: piece.iter().map(|q| object.apply(*q)).collect(),
+                closed: outline.closed,
+            },
+        );
+    }
+    let axis = 0.08 * size;
+    for (dir, name) in [(Vec2::new(1.0, 0.0), "xₒ"), (Vec2::new(0.0, 1.0), "yₒ")] {
+        let tip = object.apply(dir * axis);
+        push(
+            &mut items,
+            Role::ObjectFrame,
+            Shape::Arrow {
+                points: vec![object.p, tip],
+                head: 0.025 * size,
+            },
+        );
+        push(
+            &mut items,
+            Role::Label,
+            Shape::Text {
+                at: object.apply(dir * axis + perp(dir) * (0.035 * size)),
+                text: name.to_owned(),
+            },
+        );
+    }
+    push(
+        &mut items,
+        Role::Com,
+        Shape::Circle {
+            centre: grasp.object.com_b(),
+            radius: 0.012 * size,
+        },
+    );
+
+    // The fingers.
+    for (i, g) in geometry.iter().enumerate() {
+        let Some(g) = g else { continue };
+        // The label sits beside the fingertip, square to the last link, on the side of the
+        // object's outward normal.
+        let label_at = {
+            let link = g.links[4] - g.tip_centre;
+            let link = if link.norm() > 0.0 {
+                link / link.norm()
+            } else {
+                g.normal
+            };
+            let across = perp(link);
+            let away = if across.dot(&g.normal) >= 0.0 {
+                across
+            } else {
+                -across
+            };
+            g.tip_centre + away * (g.tip_radius + 0.04 * size)
+        };
+        let b = 0.03 * size;
+        let block = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .iter()
+            .map(|&(x, y)| g.base.apply(Vec2::new(x * b, y * b)))
+            .collect();
+        push(
+            &mut items,
+            Role::Base,
+            Shape::Polyline {
+                points: block,
+                closed: true,
+            },
+        );
+        if let Some(name) = info.fingers.get(i) {
+            push(
+                &mut items,
+                Role::Label,
+                Shape::Text {
+                    at: label_at,
+                    text: name.clone(),
+                },
+            );
+        }
+        push(
+            &mut items,
+            Role::Link,
+            Shape::Polyline {
+                points: g.links.clone(),
+                closed: false,
+            },
+        );
+        for (kind, frame) in &g.joints {
+            let shape = match kind {
+                JointType::Revolute => Shape::Circle {
+                    centre: frame.p,
+                    radius: JOINT * size,
+                },
+                JointType::Prismatic => {
+                    let (h, w) = (0.05 * size, 0.018 * size);
+                    Shape::Polyline {
+                        points: [(-h, -w), (h, -w), (h, w), (-h, w)]
+                            .iter()
+                            .map(|&(x, y)| frame.apply(Vec2::new(x, y)))
+                            .collect(),
+                        closed: true,
+                    }
+                }
+            };
+            let role = match kind {
+                JointType::Revolute => Role::Joint,
+                JointType::Prismatic => Role::Slider,
+            };
+            push(&mut items, role, shape);
+        }
+        push(
+            &mut items,
+            Role::Tip,
+            Shape::Circle {
+                centre: g.tip_centre,
+                radius: g.tip_radius,
+            },
+        );
+    }
+
+    // Forces on the object and friction cones.
+    let weight = grasp.object.weight();
+    let fmax = grasp
+        .fingers
+        .iter()
+        .map(|f| f.force.norm())
+        .fold(weight.norm(), f64::max);
+    let force_scale = (fmax > 0.0 && fmax.is_finite()).then(|| fmax / (FORCE * size));
+    for (finger, g) in grasp.fingers.iter().zip(&geometry) {
+        let Some(g) = g else { continue };
+        if let (ContactMode::Rolling, Some(mu)) = (finger.contact.mode, finger.contact.friction) {
+            let half = mu.atan();
+            let reach = CONE * size;
+            let inward = (-g.normal.y).atan2(-g.normal.x);
+            let mut pts = vec![g.contact];
+            const N: usize = 16;
+            for k in 0..=N {
+                let a = inward - half + 2.0 * half * k as f64 / N as f64;
+                pts.push(g.contact + unit(a) * reach);
+            }
+            push(
+                &mut items,
+                Role::Cone,
+                Shape::Polyline {
+                    points: pts,
+                    closed: true,
+                },
+            );
+        }
+        if let Some(scale) = force_scale {
+            let c = -finger.force / scale;
+            if c.norm() > 1e-6 * size {
+                push(
+                    &mut items,
+                    Role::Force,
+                    Shape::Arrow {
+                        points: vec![g.contact, g.contact + c],
+                        head: (0.04 * size).min(0.5 * c.norm()),
+                    },
+                );
+            }
+        }
+    }
+    if let Some(scale) = force_scale {
+        if weight.norm() > 0.0 {
+            let com = grasp.object.com_b();
+            let w = weight / scale;
+            push(
+                &mut items,
+                Role::Force,
+                Shape::Arrow {
+                    points: vec![com, com + w],
+                    head: (0.04 * size).min(0.5 * w.norm()),
+                },
+            );
+        }
+    }
+    for g in geometry.iter().flatten() {
+        push(
+            &mut items,
+            Role::Contact,
+            Shape::Circle {
+                centre: g.contact,
+                radius: 0.008 * size,
+            },
+        );
+    }
+
+    let caption = caption(info, analysis, displacement.as_ref(), force_scale, mode);
+    Picture {
+        items,
+        caption,
+        size,
+        force_scale,
+        displacement,
+    }
+}
+
+/// The rotation arc (about the displaced origin, in the sense of ζ) and the translation arrow
+/// of the object origin.
+fn motion_arrows(items: &mut Vec<Item>, object: &Pose, moved: &Pose, d: &Displacement, size: f64) {
+    let zeta = d.vector.z * d.amplitude;
+    if zeta.abs() > 1f64.to_radians() {
+        let sweep = zeta.signum() * zeta.abs().max(MIN_ROTATION_SWEEP);
+        let r = 0.16 * size;
+        // Centred below the origin of the displaced frame.
+        let start = moved.theta() - std::f64::consts::FRAC_PI_2 - 0.5 * sweep;
+        const N: usize = 24;
+        let points = (0..=N)
+            .map(|k| moved.p + unit(start + sweep * k as f64 / N as f64) * r)
+            .collect();
+        items.push(Item {
+            role: Role::Motion,
+            shape: Shape::Arrow {
+                points,
+                head: 0.03 * size,
+            },
+        });
+    }
+    let shift = moved.p - object.p;
+    if shift.norm() > 0.01 * size {
+        items.push(Item {
+            role: Role::Motion,
+            shape: Shape::Arrow {
+                points: vec![object.p, moved.p],
+                head: (0.03 * size).min(0.5 * shift.norm()),
+            },
+        });
+    }
+}
+
+/// The caption lines. Each line is a list of entries joined by " · ", so a new quantity is
+/// one more entry.
+fn caption(
+    info: &PointInfo,
+    analysis: &Analysis,
+    displacement: Option<&Displacement>,
+    force_scale: Option<f64>,
+    mode: ModeIndex,
+) -> Vec<String> {
+    let mut lines = Vec::new();
+    let point = if info.values.is_empty() {
+        format!("grid point {}", info.index)
+    } else {
+        let v: Vec<String> = info
+            .values
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        format!("grid point {}: {}", info.index, v.join(", "))
+    };
+    lines.push(vec![info.name.clone(), point]);
+
+    let mut verdict = vec![format!(
+        "status {}{}",
+        analysis.status,
+        match (analysis.status, analysis.stable) {
+            (Status::Ok, true) => ", stable",
+            (Status::Ok, false) => ", not stable",
+            _ => "",
+        }
+    )];
+    match analysis.lambda_min() {
+        Some(l) => verdict.push(format!("λ_min = {}", sci(l))),
+        None => verdict.push("λ_min undefined".to_owned()),
+    }
+    lines.push(verdict);
+
+    let mut shown = Vec::new();
+    match displacement {
+        Some(d) => {
+            shown.push(format!(
+                "dashed: the object at ε = {}·v{} (eigenvector {}: λ{} = {}, v = [{:.3}, {:.3}, {:.3}], {})",
+                sci(d.amplitude),
+                d.mode.get(),
+                d.mode.get(),
+                d.mode.get(),
+                sci(d.eigenvalue),
+                d.vector.x + 0.0, // no "-0.000"
+                d.vector.y + 0.0,
+                d.vector.z + 0.0,
+                mode_name(&d.vector),
+            ));
+        }
+        None => shown.push(format!(
+            "no displaced outline: eigenvector {} is undefined at status {}",
+            mode.get(),
+            analysis.status
+        )),
+    }
+    lines.push(std::mem::take(&mut shown));
+    if let Some(s) = force_scale {
+        shown.push(format!(
+            "arrows: forces on the object (contacts, weight), 1 mm = {}",
+            with_unit(s * 1e-3, "N")
+        ));
+    }
+    if !shown.is_empty() {
+        lines.push(shown);
+    }
+    lines.into_iter().map(|l| l.join(" · ")).collect()
+}
+
+/// A number with 4 significant digits: plain between 1e-3 and 1e4, scientific otherwise.
+pub fn sci(x: f64) -> String {
+    if x == 0.0 {
+        "0".to_owned()
+    } else if (1e-3..1e4).contains(&x.abs()) {
+        let e = x.abs().log10().floor() as i32;
+        let decimals = (3 - e).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+fn with_unit(x: f64, unit: &str) -> String {
+    format!("{} {unit}", sci(x))
+}

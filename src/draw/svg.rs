@@ -1,0 +1,342 @@
+//! The SVG writer: the model→picture transform ([`View`]) and the bytes of a self-contained
+//! SVG (no scripts, no external fonts or images) for a [`Picture`].
+//!
+//! Picture coordinates are SVG user units (one pixel at 100 %), x to the right and y
+//! **down**; model coordinates are Σb in metres, y up. [`View::fit`] chooses the scale and the
+//! offset so that the whole picture fits a drawing area of at most [`DRAW_W`]×[`DRAW_H`] px
+//! with a margin; the caption and the scale bar (in mm) sit below it. Stroke widths are in
+//! pixels: since the view scales every grasp to the same drawing size, they are in effect
+//! proportional to the grasp's size as well.
+//!
+//! The SVG is written by hand with `std::fmt::Write`: the document is a few dozen elements of
+//! four kinds (path, circle, text, rect), and plain writing keeps every number's formatting
+//! (two decimals) under control, which the byte-for-byte check of the shipped pictures needs.
+
+use super::picture::{bounds, Item, Picture, Role, Shape};
+use crate::geometry::Vec2;
+use std::fmt::Write as _;
+
+/// Largest width of the drawing area (px).
+pub const DRAW_W: f64 = 720.0;
+/// Largest height of the drawing area (px).
+pub const DRAW_H: f64 = 560.0;
+/// Margin around the drawing area (px).
+pub const MARGIN: f64 = 40.0;
+/// Width of the whole SVG (px).
+pub const WIDTH: f64 = DRAW_W + 2.0 * MARGIN;
+/// Height of one caption line (px).
+pub const LINE: f64 = 18.0;
+
+/// The map from model coordinates (Σb, m, y up) to picture coordinates (px, y down).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// Pixels per metre.
+    pub scale: f64,
+    /// Picture position of the model origin.
+    pub offset: Vec2,
+    /// Height of the drawing area including its margins (px); the caption starts here.
+    pub drawing_height: f64,
+}
+
+impl View {
+    /// The view that fits every primitive of `picture` into the drawing area, centred.
+    pub fn fit(picture: &Picture) -> View {
+        let (lo, hi) = bounds(&picture.extent());
+        let span = hi - lo;
+        let pad = 0.02 * picture.size;
+        let (w, h) = (span.x + 2.0 * pad, span.y + 2.0 * pad);
+        let scale = (DRAW_W / w).min(DRAW_H / h);
+        let scale = if scale.is_finite() && scale > 0.0 {
+            scale
+        } else {
+            DRAW_W / picture.size
+        };
+        let dh = h * scale;
+        let centre = (lo + hi) / 2.0;
+        let offset = Vec2::new(
+            WIDTH / 2.0 - centre.x * scale,
+            MARGIN + dh / 2.0 + centre.y * scale,
+        );
+        View {
+            scale,
+            offset,
+            drawing_height: dh + 2.0 * MARGIN,
+        }
+    }
+
+    /// Picture coordinates (px) of a model point.
+    pub fn to_px(&self, p: Vec2) -> Vec2 {
+        Vec2::new(
+            self.offset.x + p.x * self.scale,
+            self.offset.y - p.y * self.scale,
+        )
+    }
+
+    /// A model length in pixels.
+    pub fn len_px(&self, l: f64) -> f64 {
+        l * self.scale
+    }
+}
+
+/// The colour (`#rrggbb`) of a role.
+pub fn colour(role: Role) -> &'static str {
+    match role {
+        Role::Object => "#202020",
+        Role::Displaced => "#d62728",
+        Role::ObjectFrame => "#505050",
+        Role::Com => "#000000",
+        Role::Link => "#8c8c8c",
+        Role::Base => "#5a5a5a",
+        Role::Joint => "#1f5fbf",
+        Role::Slider => "#1f5fbf",
+        Role::Tip => "#2ca02c",
+        Role::Cone => "#ff7f0e",
+        Role::Force => "#e06000",
+        Role::Contact => "#7b2fbf",
+        Role::Motion => "#d62728",
+        Role::Label => "#303030",
+    }
+}
+
+/// The colour of a role as RGB bytes.
+pub fn rgb(role: Role) -> [u8; 3] {
+    let c = colour(role);
+    let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap_or(0);
+    [byte(1), byte(3), byte(5)]
+}
+
+/// Stroke width (px) of a role.
+pub fn stroke_width(role: Role) -> f64 {
+    match role {
+        Role::Object => 2.5,
+        Role::Displaced => 2.0,
+        Role::Link => 6.0,
+        Role::Tip => 3.0,
+        Role::Force => 2.5,
+        Role::Motion => 1.6,
+        Role::Cone => 1.0,
+        _ => 1.5,
+    }
+}
+
+/// The presentation attributes of a role's shapes.
+fn style(role: Role, closed: bool) -> String {
+    let c = colour(role);
+    let w = stroke_width(role);
+    match role {
+        Role::Displaced => {
+            format!(r#"fill="none" stroke="{c}" stroke-width="{w}" stroke-dasharray="7 5""#)
+        }
+        Role::Link => format!(
+            r#"fill="none" stroke="{c}" stroke-width="{w}" stroke-linecap="round" stroke-linejoin="round""#
+        ),
+        Role::Base | Role::Slider | Role::Joint | Role::Contact => {
+            format!(r#"fill="{c}" stroke="white" stroke-width="1""#)
+        }
+        Role::Cone => format!(r#"fill="{c}" fill-opacity="0.18" stroke="{c}" stroke-width="{w}""#),
+        Role::Tip => format!(r#"fill="white" fill-opacity="0.6" stroke="{c}" stroke-width="{w}""#),
+        _ if closed => format!(r#"fill="{c}" stroke="{c}" stroke-width="{w}""#),
+        _ => format!(
+            r#"fill="none" stroke="{c}" stroke-width="{w}" stroke-linecap="round" stroke-linejoin="round""#
+        ),
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn path_data(view: &View, points: &[Vec2], closed: bool) -> String {
+    let mut d = String::new();
+    for (i, p) in points.iter().enumerate() {
+        let q = view.to_px(*p);
+        let _ = write!(
+            d,
+            "{}{:.2} {:.2}",
+            if i == 0 { "M" } else { " L" },
+            q.x,
+            q.y
+        );
+    }
+    if closed {
+        d.push_str(" Z");
+    }
+    d
+}
+
+/// Writes one item.
+fn item(out: &mut String, view: &View, item: &Item) {
+    match &item.shape {
+        Shape::Polyline { points, closed } => {
+            let _ = writeln!(
+                out,
+                r#"<path d="{}" {}/>"#,
+                path_data(view, points, *closed),
+                style(item.role, *closed)
+            );
+        }
+        Shape::Circle { centre, radius } => {
+            let c = view.to_px(*centre);
+            let r = view.len_px(*radius);
+            if item.role == Role::Com {
+                // The centre-of-gravity symbol: a ring with two filled quarters.
+                let k = colour(Role::Com);
+                let _ = writeln!(
+                    out,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{r:.2}" fill="white" stroke="{k}" stroke-width="1.5"/>"#,
+                    c.x, c.y
+                );
+                let _ = writeln!(
+                    out,
+                    r#"<path d="M{x:.2} {y:.2} L{xr:.2} {y:.2} A{r:.2} {r:.2} 0 0 0 {x:.2} {yt:.2} Z M{x:.2} {y:.2} L{xl:.2} {y:.2} A{r:.2} {r:.2} 0 0 0 {x:.2} {yb:.2} Z" fill="{k}"/>"#,
+                    x = c.x,
+                    y = c.y,
+                    xr = c.x + r,
+                    xl = c.x - r,
+                    yt = c.y - r,
+                    yb = c.y + r,
+                );
+            } else {
+                let _ = writeln!(
+                    out,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{r:.2}" {}/>"#,
+                    c.x,
+                    c.y,
+                    style(item.role, true)
+                );
+            }
+        }
+        Shape::Arrow { points, head } => {
+            let n = points.len();
+            if n < 2 {
+                return;
+            }
+            let px: Vec<Vec2> = points.iter().map(|p| view.to_px(*p)).collect();
+            let tip = px[n - 1];
+            let dir = tip - px[n - 2];
+            let len = dir.norm();
+            if len == 0.0 {
+                return;
+            }
+            let u = dir / len;
+            let h = view.len_px(*head).max(4.0);
+            let w = 0.45 * h;
+            let back = tip - u * h;
+            let side = Vec2::new(-u.y, u.x) * w;
+            let c = colour(item.role);
+            // The shaft stops inside the head, so the head's point stays sharp.
+            let mut d = String::new();
+            for (i, q) in px.iter().enumerate() {
+                let q = if i == n - 1 { tip - u * (0.6 * h) } else { *q };
+                let _ = write!(
+                    d,
+                    "{}{:.2} {:.2}",
+                    if i == 0 { "M" } else { " L" },
+                    q.x,
+                    q.y
+                );
+            }
+            let _ = writeln!(out, r#"<path d="{d}" {}/>"#, style(item.role, false));
+            let (a, b) = (back + side, back - side);
+            let _ = writeln!(
+                out,
+                r#"<path d="M{:.2} {:.2} L{:.2} {:.2} L{:.2} {:.2} Z" fill="{c}"/>"#,
+                tip.x, tip.y, a.x, a.y, b.x, b.y
+            );
+        }
+        Shape::Text { at, text } => {
+            let p = view.to_px(*at);
+            let _ = writeln!(
+                out,
+                r#"<text x="{:.2}" y="{:.2}" font-size="13" fill="{}" text-anchor="middle" dominant-baseline="central">{}</text>"#,
+                p.x,
+                p.y,
+                colour(item.role),
+                escape(text)
+            );
+        }
+    }
+}
+
+/// A round length (1, 2 or 5 × 10^k mm) near a fifth of the drawing width.
+pub fn scale_bar_mm(view: &View) -> f64 {
+    let target_mm = 0.2 * DRAW_W / view.scale * 1e3;
+    let e = target_mm.log10().floor();
+    let base = 10f64.powf(e);
+    let m = target_mm / base;
+    let step = if m >= 5.0 {
+        5.0
+    } else if m >= 2.0 {
+        2.0
+    } else {
+        1.0
+    };
+    step * base
+}
+
+fn mm_label(mm: f64) -> String {
+    if mm >= 1.0 {
+        format!("{mm:.0} mm")
+    } else {
+        let decimals = (-mm.log10().floor()) as usize;
+        format!("{mm:.decimals$} mm")
+    }
+}
+
+/// The SVG document of `picture`, with `title` as its `<title>`.
+pub fn to_svg(picture: &Picture, title: &str) -> String {
+    let view = View::fit(picture);
+    let caption_top = view.drawing_height;
+    let height = caption_top + LINE * (picture.caption.len() as f64 + 1.0) + 16.0;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH:.0}" height="{height:.0}" viewBox="0 0 {WIDTH:.0} {height:.0}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif">"#
+    );
+    let _ = writeln!(out, "<title>{}</title>", escape(title));
+    let _ = writeln!(
+        out,
+        r#"<rect x="0" y="0" width="{WIDTH:.0}" height="{height:.0}" fill="white"/>"#
+    );
+    for it in &picture.items {
+        item(&mut out, &view, it);
+    }
+    let _ = writeln!(
+        out,
+        r##"<line x1="{MARGIN:.0}" y1="{y:.2}" x2="{x2:.2}" y2="{y:.2}" stroke="#c8c8c8" stroke-width="1"/>"##,
+        y = caption_top - 0.5 * MARGIN,
+        x2 = WIDTH - MARGIN
+    );
+    for (i, line) in picture.caption.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            r##"<text x="{MARGIN:.0}" y="{:.2}" font-size="{}" fill="#202020">{}</text>"##,
+            caption_top + LINE * i as f64,
+            if i == 0 { 14 } else { 12 },
+            escape(line)
+        );
+    }
+    // The scale bar, on the last row.
+    let mm = scale_bar_mm(&view);
+    let len = view.len_px(mm * 1e-3);
+    let y = caption_top + LINE * picture.caption.len() as f64;
+    let (x0, x1) = (MARGIN, MARGIN + len);
+    let _ = writeln!(
+        out,
+        r##"<path d="M{x0:.2} {a:.2} L{x0:.2} {b:.2} M{x0:.2} {y:.2} L{x1:.2} {y:.2} M{x1:.2} {a:.2} L{x1:.2} {b:.2}" fill="none" stroke="#202020" stroke-width="1.5"/>"##,
+        a = y - 5.0,
+        b = y + 5.0
+    );
+    let _ = writeln!(
+        out,
+        r##"<text x="{:.2}" y="{:.2}" font-size="12" fill="#202020" dominant-baseline="central">{}</text>"##,
+        x1 + 8.0,
+        y,
+        mm_label(mm)
+    );
+    out.push_str("</svg>\n");
+    out
+}
