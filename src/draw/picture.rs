@@ -3,8 +3,9 @@
 //!
 //! Every size in the picture (joint circles, arrow heads, the length of the longest force
 //! arrow, the curvature arcs, the displacement amplitude) is a fixed fraction of the grasp's
-//! size `L`: the diagonal of the box around the object origin, the centre of gravity, the
-//! contacts, the finger bases and joints and the fingertip circles. The picture therefore
+//! size `L`: the diameter of the set of the object origin, the centre of gravity, the
+//! contacts, the finger bases and joints and the fingertip circles (a diameter, so that a
+//! grasp and the same grasp turned get the same sizes). The picture therefore
 //! looks the same for a 1 mm and a 1 m grasp.
 //!
 //! **Displacement amplitude.** The object is displaced along eigenvector K by `ε = A·v_K`
@@ -310,8 +311,8 @@ pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry>
     })
 }
 
-/// The grasp size L: the diagonal of the box around the object origin, the centre of gravity,
-/// and each finger's base, joints, contact and fingertip circle.
+/// The grasp size L: the diameter (largest distance between two points) of the object origin,
+/// the centre of gravity, and each finger's base, joints, contact and fingertip circle.
 pub fn grasp_size(grasp: &Grasp, fingers: &[Option<FingerGeometry>]) -> f64 {
     let mut pts = vec![grasp.object.pose.p, grasp.object.com_b()];
     for (finger, g) in grasp.fingers.iter().zip(fingers) {
@@ -326,8 +327,13 @@ pub fn grasp_size(grasp: &Grasp, fingers: &[Option<FingerGeometry>]) -> f64 {
             None => pts.push(grasp.object.pose.apply(finger.contact.point)),
         }
     }
-    let (lo, hi) = bounds(&pts);
-    let d = (hi - lo).norm();
+    // The diameter of the point set: unlike a box, it does not change when the grasp turns.
+    let mut d = 0.0f64;
+    for (i, a) in pts.iter().enumerate() {
+        for b in &pts[i + 1..] {
+            d = d.max((a - b).norm());
+        }
+    }
     if d > 0.0 && d.is_finite() {
         d
     } else {
@@ -425,7 +431,6 @@ pub fn picture(grasp: &Grasp, analysis: &Analysis, info: &PointInfo, mode: ModeI
                 },
             );
         }
-        motion_arrows(&mut items, &object, &moved, d, size);
     }
 
     // The object: outline, frame, centre of gravity.
@@ -467,6 +472,11 @@ pub fn picture(grasp: &Grasp, analysis: &Analysis, info: &PointInfo, mode: ModeI
             radius: 0.012 * size,
         },
     );
+
+    if let Some(d) = &displacement {
+        let moved = displaced_pose(&object, d.vector * d.amplitude);
+        motion_arrows(&mut items, &object, &moved, d, size);
+    }
 
     // The fingers.
     for (i, g) in geometry.iter().enumerate() {
@@ -704,15 +714,15 @@ fn caption(
     match displacement {
         Some(d) => {
             shown.push(format!(
-                "dashed: the object at ε = {}·v{} (eigenvector {}: λ{} = {}, v = [{:.3}, {:.3}, {:.3}], {})",
+                "dashed: the object at ε = {}·v{} (eigenvector {}: λ{} = {}, v = [{}, {}, {}], {})",
                 sci(d.amplitude),
                 d.mode.get(),
                 d.mode.get(),
                 d.mode.get(),
                 sci(d.eigenvalue),
-                d.vector.x + 0.0, // no "-0.000"
-                d.vector.y + 0.0,
-                d.vector.z + 0.0,
+                fixed3(d.vector.x),
+                fixed3(d.vector.y),
+                fixed3(d.vector.z),
                 mode_name(&d.vector),
             ));
         }
@@ -745,6 +755,16 @@ pub fn sci(x: f64) -> String {
         format!("{x:.decimals$}")
     } else {
         format!("{x:.3e}")
+    }
+}
+
+/// Three decimals, without a "-0.000".
+fn fixed3(x: f64) -> String {
+    let s = format!("{x:.3}");
+    if s == "-0.000" {
+        "0.000".to_owned()
+    } else {
+        s
     }
 }
 
