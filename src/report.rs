@@ -91,7 +91,7 @@ pub struct VerifyReport {
 pub struct AnalyzeReport {
     /// Scenario name.
     pub name: String,
-    /// Grid point reported (always 0).
+    /// Grid point reported (0 unless `--index N` or `--best` chose another).
     pub index: u64,
     /// The sweep-variable values of that point.
     pub point: serde_json::Map<String, serde_json::Value>,

@@ -23,9 +23,9 @@ pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
         .map(|(k, v)| {
             let shown = match &v {
                 serde_json::Value::String(s) => s.clone(),
-                serde_json::Value::Number(n) => n
-                    .as_f64()
-                    .map_or_else(|| n.to_string(), |x| picture::sci(x)),
+                serde_json::Value::Number(n) => {
+                    n.as_f64().map_or_else(|| n.to_string(), picture::sci)
+                }
                 other => other.to_string(),
             };
             (k, shown)
