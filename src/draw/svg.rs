@@ -340,3 +340,68 @@ pub fn to_svg(picture: &Picture, title: &str) -> String {
     out.push_str("</svg>\n");
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::draw::picture::Item;
+
+    fn picture_of(points: Vec<Vec2>, size: f64) -> Picture {
+        Picture {
+            items: vec![Item {
+                role: Role::Object,
+                shape: Shape::Polyline {
+                    points,
+                    closed: false,
+                },
+            }],
+            caption: vec!["a".to_owned()],
+            size,
+            force_scale: None,
+            displacement: None,
+        }
+    }
+
+    #[test]
+    fn the_view_fits_the_drawing_area_with_y_up() {
+        for (a, b) in [
+            (Vec2::new(-0.05, 0.0), Vec2::new(0.05, 0.01)),
+            (Vec2::new(3.0, -2.0), Vec2::new(3.001, 5.0)),
+        ] {
+            let pic = picture_of(vec![a, b], (b - a).norm());
+            let v = View::fit(&pic);
+            let (pa, pb) = (v.to_px(a), v.to_px(b));
+            for p in [pa, pb] {
+                assert!(
+                    p.x >= MARGIN - 1e-9 && p.x <= WIDTH - MARGIN + 1e-9,
+                    "{p:?}"
+                );
+                assert!(p.y >= MARGIN - 1e-9 && p.y <= v.drawing_height - MARGIN + 1e-9);
+            }
+            assert!(pb.y < pa.y, "model y up is picture y down");
+            assert!(((pb.x - pa.x) - v.len_px(b.x - a.x)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn scale_bars_are_round() {
+        for size in [1e-3, 0.07, 0.5, 20.0] {
+            let pic = picture_of(vec![Vec2::zeros(), Vec2::new(size, 0.0)], size);
+            let v = View::fit(&pic);
+            let mm = scale_bar_mm(&v);
+            let m = mm / 10f64.powf(mm.log10().floor());
+            assert!([1.0, 2.0, 5.0].iter().any(|r| (m - r).abs() < 1e-9), "{mm}");
+            let px = v.len_px(mm * 1e-3);
+            assert!(
+                (0.08 * DRAW_W..=0.21 * DRAW_W).contains(&px),
+                "{mm} mm is {px} px"
+            );
+        }
+    }
+
+    #[test]
+    fn colours_are_rgb() {
+        assert_eq!(rgb(Role::Tip), [0x2c, 0xa0, 0x2c]);
+        assert_eq!(escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
+    }
+}
