@@ -169,6 +169,143 @@ fn drawn_geometry_sits_at_the_predicted_pixels() {
     }
 }
 
+/// Distance (px) from picture point `p` to a segment.
+fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let d = b - a;
+    let t = if d.norm_squared() > 0.0 {
+        ((p - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + d * t)).norm()
+}
+
+/// Whether `p` lies inside the polygon `poly` (even–odd rule).
+fn inside(p: Vec2, poly: &[Vec2]) -> bool {
+    let mut c = false;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) {
+            c = !c;
+        }
+    }
+    c
+}
+
+/// Distance (px) from picture point `p` to the ink of a primitive: strokes as their centre
+/// lines, circles and closed polylines as filled, a text as its anchor.
+fn distance_to_ink(view: &View, p: Vec2, shape: &Shape) -> f64 {
+    let px = |v: &[Vec2]| v.iter().map(|q| view.to_px(*q)).collect::<Vec<_>>();
+    match shape {
+        Shape::Polyline { points, closed } => {
+            let q = px(points);
+            if *closed && inside(p, &q) {
+                return 0.0;
+            }
+            let n = q.len();
+            let segments = if *closed { n } else { n - 1 };
+            (0..segments)
+                .map(|i| to_segment(p, q[i], q[(i + 1) % n]))
+                .fold(f64::INFINITY, f64::min)
+        }
+        Shape::Arrow { points, .. } => {
+            let q = px(points);
+            q.windows(2)
+                .map(|w| to_segment(p, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min)
+        }
+        Shape::Circle { centre, radius } => {
+            ((p - view.to_px(*centre)).norm() - view.len_px(*radius)).max(0.0)
+        }
+        Shape::Text { at, .. } => (p - view.to_px(*at)).norm(),
+    }
+}
+
+#[test]
+fn nothing_is_inked_far_from_every_primitive() {
+    for name in SCENARIOS {
+        let scenario = load(Path::new(&scenario_path(name))).unwrap();
+        let picture = draw_point(&scenario, 0, ModeIndex::WEAKEST);
+        let pixmap = render(&to_svg(&picture, name));
+        let view = View::fit(&picture);
+        let (mut blank, mut near) = (0, 0);
+        let mut y = 5.0;
+        while y < view.drawing_height {
+            let mut x = 5.0;
+            while x < WIDTH {
+                let p = Vec2::new(x, y);
+                let d = picture
+                    .items
+                    .iter()
+                    .map(|i| match i.shape {
+                        // A label reaches some 45 px from its anchor.
+                        Shape::Text { .. } => distance_to_ink(&view, p, &i.shape) - 45.0,
+                        _ => distance_to_ink(&view, p, &i.shape),
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                // Strokes are at most 6 px wide and arrow heads about 25 px long.
+                if d > 30.0 {
+                    assert_eq!(
+                        colour_at(&pixmap, p),
+                        [255, 255, 255],
+                        "{name}: ({x}, {y}) is {d:.0} px from every primitive but inked"
+                    );
+                    blank += 1;
+                } else if d == 0.0 {
+                    near += 1;
+                }
+                x += 9.0;
+            }
+            y += 9.0;
+        }
+        assert!(
+            blank > 1000 && near > 50,
+            "{name}: {blank} blank, {near} on ink"
+        );
+    }
+}
+
+#[test]
+fn draw_writes_to_results_by_default_and_names_the_point_in_its_caption() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = std::fs::canonicalize(scenario_path("paper_fig22_23_joint_angle")).unwrap();
+    let out = graspopt()
+        .current_dir(dir.path())
+        .args([
+            "draw",
+            scenario.to_str().unwrap(),
+            "--index",
+            "400",
+            "--mode",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let svg =
+        std::fs::read_to_string(dir.path().join("results/paper_fig22_23_joint_angle.svg")).unwrap();
+    let s = load(&scenario).unwrap();
+    let mut vars = vec![0.0; s.grid.vars.len()];
+    s.grid.point(400, &mut vars);
+    let picture = draw_point(&s, 400, ModeIndex::new(2).unwrap());
+    assert!(picture.caption[0].contains("grid point 400: mode = "));
+    assert!(picture.caption[0].contains(&format!(
+        "theta = {}",
+        graspopt::draw::picture::sci(vars[1])
+    )));
+    assert!(picture.caption[2].contains("eigenvector 2"));
+    for line in &picture.caption {
+        let escaped = line
+            .replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;");
+        assert!(
+            svg.contains(&escaped),
+            "the SVG holds the caption line {line}"
+        );
+    }
+}
+
 /// The displaced outline and its nominal counterpart, point by point.
 fn outline_pairs(picture: &Picture) -> Vec<(Vec2, Vec2)> {
     let pts = |role| -> Vec<Vec2> {

@@ -13,22 +13,22 @@ pub use picture::{picture, Item, ModeIndex, ModeIndexError, Picture, PointInfo, 
 pub use svg::{to_svg, View};
 
 use crate::point::PointEvaluator;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, SweepValues};
 
-/// The caption facts of grid point `index` of `scenario` (its variable values as the JSON
-/// report gives them).
+/// The caption facts of grid point `index` of `scenario`: its variable values in declaration
+/// order, a mode by its name and a number to 4 significant digits.
 pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
-    let values = crate::report::point_values(scenario, vars)
-        .into_iter()
-        .map(|(k, v)| {
-            let shown = match &v {
-                serde_json::Value::String(s) => s.clone(),
-                serde_json::Value::Number(n) => {
-                    n.as_f64().map_or_else(|| n.to_string(), picture::sci)
-                }
-                other => other.to_string(),
+    let values = scenario
+        .grid
+        .vars
+        .iter()
+        .zip(vars)
+        .map(|(var, &v)| {
+            let shown = match &var.values {
+                SweepValues::Modes(m) => m[v as usize].as_str().to_owned(),
+                _ => picture::sci(v),
             };
-            (k, shown)
+            (var.name.clone(), shown)
         })
         .collect();
     PointInfo {
