@@ -293,6 +293,7 @@ fn draw_writes_to_results_by_default_and_names_the_point_in_its_caption() {
         "theta = {}",
         graspopt::draw::picture::sci(vars[1])
     )));
+    assert!(picture.caption[1].contains("weighted λ_min = "));
     assert!(picture.caption[2].contains("eigenvector 2"));
     for line in &picture.caption {
         let escaped = line

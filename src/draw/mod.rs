@@ -36,6 +36,7 @@ pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
         index,
         values,
         fingers: scenario.fingers.iter().map(|f| f.name.clone()).collect(),
+        ranked: scenario.select.is_some(),
     }
 }
 

@@ -218,6 +218,9 @@ pub struct PointInfo {
     pub values: Vec<(String, String)>,
     /// Finger names, in scenario order.
     pub fingers: Vec<String>,
+    /// Whether the scenario ranks points (`[select]`): the caption then gives the weighted
+    /// λ_min that the ranking uses.
+    pub ranked: bool,
 }
 
 /// The displacement shown by the dashed outline.
@@ -713,6 +716,9 @@ fn caption(
     match analysis.lambda_min() {
         Some(l) => verdict.push(format!("λ_min = {}", sci(l))),
         None => verdict.push("λ_min undefined".to_owned()),
+    }
+    if let (true, Some(w)) = (info.ranked, analysis.weighted_lambda_min) {
+        verdict.push(format!("weighted λ_min = {}", sci(w)));
     }
     lines.push(verdict);
 
