@@ -1,8 +1,10 @@
 //! The `graspopt` command line: parse the arguments, run the command, map the outcome to an
 //! exit code (0 done, 2 bad usage or scenario, 1 I/O or internal failure).
 
-use clap::{Parser, Subcommand, ValueEnum};
-use graspopt::commands::{self, AnalyzeOptions, CommandError, Format};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use graspopt::commands::{self, AnalyzeOptions, CommandError, Format, PointChoice};
+use graspopt::sweep::Shard;
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -23,12 +25,37 @@ enum FormatArg {
     Json,
 }
 
+/// `--index N | --best`, shared by `analyze` and `draw`.
+#[derive(Args, Clone, Copy)]
+struct PointArgs {
+    /// The grid point to look at (default 0).
+    #[arg(long, value_name = "N", conflicts_with = "best")]
+    index: Option<u64>,
+    /// The top of the best list of a scenario with [select] (evaluates every grid point in
+    /// process; no CSV is written).
+    #[arg(long)]
+    best: bool,
+}
+
+impl PointArgs {
+    fn choice(self) -> PointChoice {
+        if self.best {
+            PointChoice::Best
+        } else {
+            PointChoice::Index(self.index.unwrap_or(0))
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Analyse one grasp (grid point 0): stiffness matrix, eigenvalues, verdict.
+    /// Analyse one grasp (grid point 0, or --index N, or --best): stiffness matrix,
+    /// eigenvalues, verdict.
     Analyze {
         /// Scenario file (TOML).
         file: PathBuf,
+        #[command(flatten)]
+        point: PointArgs,
         /// Output format.
         #[arg(long, value_enum, default_value = "text")]
         format: FormatArg,
@@ -39,6 +66,20 @@ enum Command {
         #[arg(long)]
         detail: bool,
     },
+    /// Draw one grasp as an SVG: object, fingers, forces, and the object displaced along an
+    /// eigenvector of H.
+    Draw {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        #[command(flatten)]
+        point: PointArgs,
+        /// The eigenvector of the dashed displaced outline: 1 (the weakest, default), 2 or 3.
+        #[arg(long, value_name = "K")]
+        mode: Option<u64>,
+        /// SVG output path (default results/<name>.svg).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
     /// Run every grid point of the scenario's [sweep] and write CSV.
     Sweep {
         /// Scenario file (TOML).
@@ -46,18 +87,33 @@ enum Command {
         /// CSV output path (default results/<name>.csv).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads, at least 1 (default: all cores).
+        #[arg(long, value_name = "N", value_parser = parse_threads)]
+        threads: Option<NonZeroUsize>,
         /// Run part K of N (0-based): the contiguous index range [K·len/N, (K+1)·len/N).
         #[arg(long, value_name = "K/N")]
-        shard: Option<String>,
+        shard: Option<Shard>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
         /// Evaluate every point but write only the best list and the summary.
         #[arg(long = "no-csv")]
         no_csv: bool,
+        /// Continue a killed run from <output>.partial (a finished run is left as it is).
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Join the CSVs of the shards of one sweep into the CSV of the whole grid.
+    Merge {
+        /// The merged CSV (written through OUT.partial and a rename).
+        output: PathBuf,
+        /// The shard CSVs, in any order.
+        #[arg(required = true, value_name = "PART")]
+        parts: Vec<PathBuf>,
+        /// The scenario they were swept from: check the header and that every grid point is
+        /// there, and merge the best lists beside the parts when it has [select].
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
     },
     /// Merge the best lists of several shards into one ranking.
     MergeBest {
@@ -84,6 +140,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::Analyze {
             file,
+            point,
             format,
             verify,
             detail,
@@ -98,11 +155,27 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                     format,
                     verify,
                     detail,
+                    point: point.choice(),
                 },
                 &mut stdout,
                 &mut stderr,
             )
         }
+        Command::Draw {
+            file,
+            point,
+            mode,
+            output,
+        } => commands::draw(
+            &file,
+            &commands::DrawArgs {
+                point: point.choice(),
+                mode,
+                output,
+            },
+            &mut stdout,
+            &mut stderr,
+        ),
         Command::Sweep {
             file,
             output,
@@ -110,6 +183,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             shard,
             quiet,
             no_csv,
+            resume,
         } => {
             let opts = commands::SweepArgs {
                 output,
@@ -117,9 +191,22 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 shard,
                 quiet,
                 no_csv,
+                resume,
             };
             commands::sweep(&file, &opts, &mut stdout, &mut stderr)
         }
+        Command::Merge {
+            output,
+            parts,
+            scenario,
+        } => commands::merge(
+            &commands::MergeArgs {
+                output,
+                parts,
+                scenario,
+            },
+            &mut stdout,
+        ),
         Command::MergeBest {
             inputs,
             output,
@@ -129,12 +216,35 @@ fn run(cli: Cli) -> Result<(), CommandError> {
     }
 }
 
+/// `--threads N`: a whole number of at least 1.
+fn parse_threads(s: &str) -> Result<NonZeroUsize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) => NonZeroUsize::new(n).ok_or_else(|| "expected at least 1 thread".to_owned()),
+        Err(_) => Err(format!("expected a whole number of threads, got `{s}`")),
+    }
+}
+
+/// The error's message followed by each cause that the message does not already show.
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut msg = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !msg.contains(&text) {
+            msg.push_str(": ");
+            msg.push_str(&text);
+        }
+        cause = c.source();
+    }
+    msg
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", with_causes(&e));
             ExitCode::from(e.exit_code() as u8)
         }
     }
