@@ -141,6 +141,9 @@ pub(crate) struct Curve {
     /// Per panel, Chebyshev coefficients of `t` as a function of `x = 2u − 1`,
     /// `u = (s − s_k)/(s_{k+1} − s_k)`, where verified (see [`Curve::fit`]).
     cheb: Vec<Option<[f64; CHEB]>>,
+    /// `lookup[j]` is the panel containing arc length `j · length / lookup.len()`: the panel
+    /// of any `sigma` is then found by one index and a short forward scan.
+    lookup: Vec<u32>,
 }
 
 /// Number of Chebyshev coefficients per panel.
@@ -228,7 +231,13 @@ impl Curve {
             v,
             trig,
             cheb: Vec::new(),
+            lookup: Vec::new(),
         };
+        let m = 2 * (curve.s.len() - 1);
+        let len = curve.length();
+        curve.lookup = (0..m)
+            .map(|j| curve.panel_search(len * j as f64 / m as f64) as u32)
+            .collect();
         curve.fit();
         curve
     }
@@ -278,6 +287,21 @@ impl Curve {
     /// the final boundary.
     #[inline]
     fn panel(&self, sigma: f64) -> usize {
+        let n = self.s.len();
+        let m = self.lookup.len();
+        let j = (sigma / self.length() * m as f64) as usize; // saturates at 0 for sigma < 0
+        if j >= m {
+            return n - 2;
+        }
+        let mut k = self.lookup[j] as usize;
+        while k + 2 < n && self.s[k + 1] <= sigma {
+            k += 1;
+        }
+        k
+    }
+
+    /// [`Curve::panel`] by binary search (used to build the lookup table).
+    fn panel_search(&self, sigma: f64) -> usize {
         let n = self.s.len();
         (self.s.partition_point(|&x| x <= sigma).max(1) - 1).min(n - 2)
     }
@@ -433,6 +457,14 @@ mod tests {
                 );
             }
             let len = c.length();
+            for i in 0..=20_000 {
+                let sigma = len * i as f64 / 20_000.0;
+                assert_eq!(c.panel(sigma), c.panel_search(sigma));
+                assert_eq!(
+                    c.panel(c.s[i % c.s.len()]),
+                    c.panel_search(c.s[i % c.s.len()])
+                );
+            }
             for i in 0..=1000 {
                 let sigma = len * (i as f64 + 0.123) / 1000.5;
                 let (t, k) = c.param_at(sigma);
