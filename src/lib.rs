@@ -18,12 +18,14 @@
 //! exit code.
 
 pub mod analysis;
+pub mod chain_n;
 pub mod commands;
 pub mod contact;
 pub mod design;
 pub mod detail;
 pub mod equilibrium;
 pub mod exact;
+pub mod exact_n;
 pub mod expr;
 pub mod finger;
 pub mod geometry;
@@ -34,5 +36,6 @@ pub mod report;
 pub mod scenario;
 pub mod status;
 pub mod stiffness;
+pub mod stiffness_n;
 pub mod suggest;
 pub mod sweep;

@@ -1,0 +1,628 @@
+//! The general stiffness route for fingers of any number n ≥ 2 of joints, through the
+//! constrained Hessian (issue 13, SCENARIO.md "Fingers with any number of joints").
+//!
+//! **Model.** Finger i has the spring energy `E = ½ (q − q̄)ᵀ S (q − q̄)` with the rest
+//! position `q̄ = q0 − q_c`, `q_c = S⁻¹ τ`, `τ = J_Lfᵀ f` (Eqs. 4, 46; f the force by the object
+//! on the finger, Σb). Written in the deviations `d = q − q0` it is `τᵀ d + ½ dᵀ S d` plus a
+//! constant. The contact constraints `c = 0` (2 equations) are those of the paper:
+//! * rolling (Eqs. 11, 15, 38–39): `α_o = (Σ_{revolute j} d_j − ζ)/(κo + κf)`, `α_f = −α_o`,
+//!   and the contact points match, `c = p_Cf(q, α_f) − p_Co(ε, α_o)`; unknowns `x = d`;
+//! * sliding (Eq. 18): the tip-circle centre stays on the object's offset curve at a free
+//!   contact location α, `c = p_kf(q) − (p_Co(ε, α) + r_f ^bR_Co(ε, α) u1)`; unknowns
+//!   `x = (d, α)`.
+//!
+//! With the Lagrangian `L = E − λᵀ c` (λ = f for rolling; for sliding the least-squares
+//! solution of `c_dᵀ λ = τ`, which is f when f is normal), the implicit-function theorem on
+//! `∇_{x,λ} L = 0` gives `H_i = L_εε − Bᵀ K⁻¹ B` with the KKT matrix
+//! `K = [[L_xx, −c_xᵀ], [−c_x, 0]]` and `B = [L_xε; −c_ε]`, and `G_i = L_ε = −c_εᵀ λ`
+//! (envelope theorem). ε = [x, y, ζ] is the object displacement in the initial object frame
+//! (Eq. 10); G in N and N·m, H in N/m, N and N·m/rad.
+//!
+//! **Exact second derivatives** by forward-mode automatic differentiation with hyper-dual
+//! numbers (`num_dual::HyperDual64`, one evaluation per Hessian entry), in two parts that the
+//! chain rule joins exactly: the chain `p_X(q0 + d)` (X = Σlf rolling, Σkf sliding) through
+//! the generic [`ChainN::point`], and the contact geometry `g(φ, ζ)` (φ = the last link's
+//! turn `Σ_rev d_j` when rolling, α when sliding), so that `c = p_X(q) + g` (rolling) or
+//! `c = p_kf(q) − g − R_o [x, y]` (sliding). The translation x, y enters c additively through
+//! the constant `R_o`, so its first derivatives are those columns and its second derivatives
+//! vanish; no finite difference is used anywhere here.
+//!
+//! **Checks** (order of SCENARIO.md): `singular` (σ_min/σ_max of the 2×n Jacobian J_Lf
+//! rolling, J_kf sliding, below 1e-12), `invalid_curvature`, `finger_unstable` (the reduced
+//! Hessian `Zᵀ L_xx Z` on the constraints' tangent space, Z a null-space basis of c_x, not
+//! positive definite; `internal_dof` = n − 2 rolling, n − 1 sliding), then `force_not_normal`
+//! (sliding) or `outside_friction_cone` (rolling) with the tolerances of
+//! [`crate::stiffness`]. H is null for `singular`, `invalid_curvature`, `force_not_normal`
+//! and where the KKT system is singular; it is reported for `finger_unstable`.
+//! `u_alpha_alpha` (sliding) is `∂²E/∂α²` with α prescribed and the self-motion relaxed: the
+//! same implicit-function formula with α as the parameter and (d, λ) as the unknowns (for
+//! n = 2 the paper's U_αα, Eq. 23).
+//!
+//! **For the wiring:** build a [`FingerInput`] per finger (from a [`crate::model::Finger`]
+//! with [`FingerInput::from_model`] for two joints, or from its parts with
+//! [`FingerInput::new`]) and call [`finger_stiffness_n`]; sum `g`/`h` over the fingers and add
+//! [`crate::stiffness::gravity`] as for two joints. For n = 2 the result equals
+//! [`crate::stiffness::finger_stiffness`] to rounding, which stays the fast path.
+
+use crate::chain_n::{condition_ratio_2xn, ChainN};
+use crate::contact::ContactMode;
+use crate::geometry::{Mat3, Pose, Vec2, Vec3};
+use crate::model::{BaseMiss, Finger};
+use crate::status::Status;
+use crate::stiffness::{wrench_map, FORCE_TOL, SINGULAR_RATIO};
+use nalgebra::{DMatrix, DVector, Matrix2, Matrix2xX};
+use num_dual::{DualNum, HyperDual64};
+use std::f64::consts::PI;
+use thiserror::Error;
+
+/// The reduced Hessian counts as not positive definite below this fraction of the size of
+/// its terms (as `U_AA_TOL` of the two-joint route).
+pub const INTERNAL_TOL: f64 = 1e-12;
+
+/// Why a [`FingerInput`] could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FingerInputError {
+    /// `q0` does not have one entry per joint.
+    #[error("q0 has {got} entries for a chain of {joints} joints")]
+    JointValues {
+        /// Number of joints.
+        joints: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// The stiffness matrix is not n×n.
+    #[error("the stiffness is {rows}×{cols} for a chain of {joints} joints")]
+    StiffnessShape {
+        /// Number of joints.
+        joints: usize,
+        /// Rows given.
+        rows: usize,
+        /// Columns given.
+        cols: usize,
+    },
+    /// The fingertip curvature is not positive and finite.
+    #[error("the fingertip curvature κf = {kappa_f} is not positive")]
+    TipCurvature {
+        /// The value given.
+        kappa_f: f64,
+    },
+}
+
+/// The contact of one finger.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactN {
+    /// The object's contact frame Σlo in Σo (origin the contact point, x axis the object's
+    /// outward normal).
+    pub pose: Pose,
+    /// Object surface curvature κo (1/m).
+    pub kappa_o: f64,
+    /// Fingertip curvature κf = 1/r_f (1/m), > 0.
+    pub kappa_f: f64,
+    /// Sliding or rolling.
+    pub mode: ContactMode,
+    /// Coulomb coefficient μ, when given.
+    pub friction: Option<f64>,
+}
+
+/// One finger at the initial grasp, as the general route needs it (borrowed data, Σb).
+#[derive(Clone, Copy, Debug)]
+pub struct FingerInput<'a> {
+    chain: &'a ChainN,
+    base: Pose,
+    q0: &'a [f64],
+    stiffness: &'a DMatrix<f64>,
+    force: Vec2,
+    contact: ContactN,
+    object: Pose,
+}
+
+impl<'a> FingerInput<'a> {
+    /// A finger: its chain, base pose in Σb (it must put the tip circle on the contact with
+    /// opposite normals, as [`Finger::place`] or [`ChainN::base_for`] do), initial joint
+    /// values, joint stiffness S (n×n, symmetric positive definite: checked by the scenario
+    /// layer), the force on the finger in Σb, its contact and the object pose Σo in Σb.
+    pub fn new(
+        chain: &'a ChainN,
+        base: Pose,
+        q0: &'a [f64],
+        stiffness: &'a DMatrix<f64>,
+        force: Vec2,
+        contact: ContactN,
+        object: Pose,
+    ) -> Result<Self, FingerInputError> {
+        let n = chain.len();
+        if q0.len() != n {
+            return Err(FingerInputError::JointValues {
+                joints: n,
+                got: q0.len(),
+            });
+        }
+        if stiffness.nrows() != n || stiffness.ncols() != n {
+            return Err(FingerInputError::StiffnessShape {
+                joints: n,
+                rows: stiffness.nrows(),
+                cols: stiffness.ncols(),
+            });
+        }
+        if !(contact.kappa_f > 0.0 && contact.kappa_f.is_finite()) {
+            return Err(FingerInputError::TipCurvature {
+                kappa_f: contact.kappa_f,
+            });
+        }
+        Ok(FingerInput {
+            chain,
+            base,
+            q0,
+            stiffness,
+            force,
+            contact,
+            object,
+        })
+    }
+
+    /// The input of a two-joint [`Finger`] of the model, placed at `object` (its base derived
+    /// or checked by [`Finger::place`]), with `chain`/`q0` from [`ChainN::from_chain`] and the
+    /// joint stiffness `stiffness` (2×2) it uses.
+    pub fn from_model(
+        finger: &Finger,
+        object: &Pose,
+        chain: &'a ChainN,
+        q0: &'a [f64],
+        stiffness: &'a DMatrix<f64>,
+    ) -> Result<Result<Self, FingerInputError>, BaseMiss> {
+        let frame = finger.contact_frame(object);
+        let base = finger.base_pose(&frame)?;
+        Ok(FingerInput::new(
+            chain,
+            base,
+            q0,
+            stiffness,
+            finger.force,
+            ContactN {
+                pose: Pose::oriented(finger.contact.point, finger.contact.normal),
+                kappa_o: finger.contact.kappa_o,
+                kappa_f: 1.0 / finger.tip_radius,
+                mode: finger.contact.mode,
+                friction: finger.contact.friction,
+            },
+            *object,
+        ))
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &'a ChainN {
+        self.chain
+    }
+    /// The base pose in Σb.
+    pub fn base(&self) -> Pose {
+        self.base
+    }
+    /// The initial joint values.
+    pub fn q0(&self) -> &'a [f64] {
+        self.q0
+    }
+    /// The joint stiffness S.
+    pub fn stiffness(&self) -> &'a DMatrix<f64> {
+        self.stiffness
+    }
+    /// The force on the finger, Σb.
+    pub fn force(&self) -> Vec2 {
+        self.force
+    }
+    /// The contact.
+    pub fn contact(&self) -> ContactN {
+        self.contact
+    }
+    /// The object pose Σo in Σb.
+    pub fn object(&self) -> Pose {
+        self.object
+    }
+    /// The object's contact frame Σlo in Σb.
+    pub fn contact_frame(&self) -> Pose {
+        self.object.compose(&self.contact.pose)
+    }
+    /// The finger's contact frame Σlf in Σb (Σlo turned by π, Eq. 12).
+    pub fn finger_frame(&self) -> Pose {
+        let lo = self.contact_frame();
+        Pose::with_axis(lo.p, lo.theta() + PI, -lo.x_axis())
+    }
+}
+
+/// The result of the general route for one finger.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FingerStiffnessN {
+    /// `ok` or the first check this finger failed.
+    pub status: Status,
+    /// Joint torques `τ = J_Lfᵀ f` (n entries).
+    pub tau: Vec<f64>,
+    /// Spring pre-compression `q_c = S⁻¹ τ` (n entries).
+    pub q_c: Vec<f64>,
+    /// Spring rest position `q̄ = q0 − q_c` (n entries).
+    pub q_rest: Vec<f64>,
+    /// The finger's wrench `G_i = −c_εᵀ λ`.
+    pub g: Vec3,
+    /// The finger's stiffness `H_i`; `None` where it means nothing.
+    pub h: Option<Mat3>,
+    /// `∂E/∂α` (sliding only; zero when the force is normal).
+    pub u_alpha: Option<f64>,
+    /// `∂²E/∂α²` with the self-motion relaxed (sliding only).
+    pub u_alpha_alpha: Option<f64>,
+    /// Internal degrees of freedom: n − 2 rolling, n − 1 sliding.
+    pub internal_dof: usize,
+    /// Whether they form a strict constrained minimum; `None` when the checks before it
+    /// (`singular`, `invalid_curvature`) failed.
+    pub internal_stable: Option<bool>,
+    /// The smallest eigenvalue of the reduced Hessian in the basis used (its sign is the
+    /// verdict; its size depends on the basis); `None` when not evaluated or dof = 0.
+    pub reduced_min: Option<f64>,
+}
+
+#[inline]
+fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
+    HyperDual64::new(re, e1, e2, 0.0)
+}
+
+/// `(Rot(κα) − I) u1 / κ` (Eq. 12) in the accurate form of Eq. (13), for any scalar.
+#[inline]
+fn arc_offset_t<T: DualNum<f64> + Copy>(kappa: f64, alpha: T) -> [T; 2] {
+    if kappa == 0.0 {
+        return [T::zero(), alpha];
+    }
+    let t = alpha * kappa;
+    let h = (t * 0.5).sin();
+    [h * h * (-2.0 / kappa), t.sin() * (1.0 / kappa)]
+}
+
+/// `R v` for a constant rotation given by its x axis `a`.
+#[inline]
+fn rotate<T: DualNum<f64> + Copy>(a: Vec2, v: [T; 2]) -> [T; 2] {
+    [v[0] * a.x - v[1] * a.y, v[0] * a.y + v[1] * a.x]
+}
+
+/// `Rot(t) v` for a variable angle t.
+#[inline]
+fn rotate_by<T: DualNum<f64> + Copy>(t: T, v: [T; 2]) -> [T; 2] {
+    let (s, c) = t.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+/// The contact-geometry part `g(φ, ζ)` of the constraint (x = y = 0; see the module header).
+fn contact_part<T: DualNum<f64> + Copy>(input: &FingerInput<'_>, phi: T, zeta: T) -> [T; 2] {
+    let c = &input.contact;
+    let obj = &input.object;
+    let lo = &c.pose;
+    // A point v given in Σlo, moved with the object by ζ: p_o + R_o Rot(ζ) (p_lo + R_lo v).
+    let on_object = |v: [T; 2], zeta: T| -> [T; 2] {
+        let w = rotate(lo.x_axis(), v);
+        let w = [w[0] + lo.p.x, w[1] + lo.p.y];
+        let w = rotate(obj.x_axis(), rotate_by(zeta, w));
+        [w[0] + obj.p.x, w[1] + obj.p.y]
+    };
+    match c.mode {
+        ContactMode::Rolling => {
+            let alpha = (phi - zeta) * (1.0 / (c.kappa_o + c.kappa_f));
+            let a_f = arc_offset_t(c.kappa_f, -alpha);
+            let a_o = arc_offset_t(c.kappa_o, alpha);
+            let lf = input.finger_frame();
+            let finger = rotate(lf.x_axis(), rotate_by(phi, a_f));
+            let object = on_object(a_o, zeta);
+            [finger[0] - object[0], finger[1] - object[1]]
+        }
+        ContactMode::Sliding => {
+            let a_o = arc_offset_t(c.kappa_o, phi);
+            let (s, co) = (phi * c.kappa_o).sin_cos();
+            let r_f = 1.0 / c.kappa_f;
+            on_object([a_o[0] + co * r_f, a_o[1] + s * r_f], zeta)
+        }
+    }
+}
+
+/// The derivatives of the contact part: value, gradient in (φ, ζ) and the λ-weighted Hessian
+/// `[λ·g_φφ, λ·g_φζ, λ·g_ζζ]`.
+struct ContactDerivatives {
+    g_phi: Vec2,
+    g_zeta: Vec2,
+    l_pp: f64,
+    l_pz: f64,
+    l_zz: f64,
+}
+
+fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivatives {
+    let second = |a: [f64; 2], b: [f64; 2]| {
+        let g = contact_part(input, hd(0.0, a[0], b[0]), hd(0.0, a[1], b[1]));
+        (
+            Vec2::new(g[0].eps1, g[1].eps1),
+            lambda.x * g[0].eps1eps2 + lambda.y * g[1].eps1eps2,
+        )
+    };
+    let (g_phi, l_pp) = second([1.0, 0.0], [1.0, 0.0]);
+    let (_, l_pz) = second([1.0, 0.0], [0.0, 1.0]);
+    let (g_zeta, l_zz) = second([0.0, 1.0], [0.0, 1.0]);
+    ContactDerivatives {
+        g_phi,
+        g_zeta,
+        l_pp,
+        l_pz,
+        l_zz,
+    }
+}
+
+/// The chain part: `J_X` (2×n) and `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for the point at `local`
+/// in the last moved frame, by hyper-dual evaluation of [`ChainN::point`].
+fn chain_derivatives(
+    input: &FingerInput<'_>,
+    local: Vec2,
+    lambda: Vec2,
+) -> (Matrix2xX<f64>, DMatrix<f64>) {
+    let n = input.chain.len();
+    let mut j = Matrix2xX::zeros(n);
+    let mut lam = DMatrix::zeros(n, n);
+    let mut d = vec![HyperDual64::from_re(0.0); n];
+    for a in 0..n {
+        for b in a..n {
+            d[a] = hd(0.0, 1.0, if a == b { 1.0 } else { 0.0 });
+            d[b] = hd(0.0, if a == b { 1.0 } else { 0.0 }, 1.0);
+            let p = input.chain.point(&input.base, input.q0, &d, local);
+            if a == b {
+                j[(0, a)] = p[0].eps1;
+                j[(1, a)] = p[1].eps1;
+            }
+            let v = lambda.x * p[0].eps1eps2 + lambda.y * p[1].eps1eps2;
+            lam[(a, b)] = v;
+            lam[(b, a)] = v;
+            d[a] = HyperDual64::from_re(0.0);
+            d[b] = HyperDual64::from_re(0.0);
+        }
+    }
+    (j, lam)
+}
+
+/// A null-space basis Z (m×(m−2)) of a full-rank 2×m matrix C: the two columns with the
+/// largest |det| are the dependent ones, so every entry of `−C_B⁻¹ C_N` is at most 1 in
+/// magnitude (maximal-volume pivoting) and Z is well conditioned.
+fn null_space(c: &Matrix2xX<f64>) -> DMatrix<f64> {
+    let m = c.ncols();
+    let (mut pa, mut pb, mut best) = (0, 1, -1.0);
+    for a in 0..m {
+        for b in a + 1..m {
+            let det = (c[(0, a)] * c[(1, b)] - c[(0, b)] * c[(1, a)]).abs();
+            if det > best {
+                (pa, pb, best) = (a, b, det);
+            }
+        }
+    }
+    let cb = Matrix2::new(c[(0, pa)], c[(0, pb)], c[(1, pa)], c[(1, pb)]);
+    let cb_inv = cb.try_inverse().unwrap_or_else(Matrix2::zeros);
+    let mut z = DMatrix::zeros(m, m - 2);
+    let mut k = 0;
+    for col in 0..m {
+        if col == pa || col == pb {
+            continue;
+        }
+        let y = -(cb_inv * Vec2::new(c[(0, col)], c[(1, col)]));
+        z[(pa, k)] = y.x;
+        z[(pb, k)] = y.y;
+        z[(col, k)] = 1.0;
+        k += 1;
+    }
+    z
+}
+
+/// The smallest eigenvalue of a small symmetric matrix.
+fn min_eigen(m: &DMatrix<f64>) -> f64 {
+    match m.nrows() {
+        0 => f64::INFINITY,
+        1 => m[(0, 0)],
+        _ => m
+            .clone()
+            .symmetric_eigenvalues()
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// The KKT matrix `[[A, −Cᵀ], [−C, 0]]`.
+fn kkt(a: &DMatrix<f64>, c: &Matrix2xX<f64>) -> DMatrix<f64> {
+    let m = a.nrows();
+    let mut k = DMatrix::zeros(m + 2, m + 2);
+    k.view_mut((0, 0), (m, m)).copy_from(a);
+    for r in 0..2 {
+        for j in 0..m {
+            k[(j, m + r)] = -c[(r, j)];
+            k[(m + r, j)] = -c[(r, j)];
+        }
+    }
+    k
+}
+
+/// The general-route wrench, stiffness and checks of one finger.
+pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
+    let chain = input.chain;
+    let n = chain.len();
+    let c = &input.contact;
+    let f = input.force;
+    let sliding = c.mode == ContactMode::Sliding;
+    let lo = input.contact_frame();
+    let p_c = lo.p;
+    let normal = lo.x_axis();
+    let tangent = Vec2::new(-normal.y, normal.x);
+    let p_kf = p_c + normal / c.kappa_f;
+
+    let kin = chain.forward(&input.base, input.q0);
+    let j_lf = kin.jacobian(p_c);
+    let tau = j_lf.transpose() * f;
+    let q_c = input
+        .stiffness
+        .clone()
+        .cholesky()
+        .map_or(DVector::from_element(n, f64::NAN), |ch| ch.solve(&tau));
+    let q_rest: Vec<f64> = input
+        .q0
+        .iter()
+        .zip(q_c.iter())
+        .map(|(q, c)| q - c)
+        .collect();
+    let internal_dof = if sliding { n - 1 } else { n - 2 };
+    let mut out = FingerStiffnessN {
+        status: Status::Ok,
+        tau: tau.iter().copied().collect(),
+        q_c: q_c.iter().copied().collect(),
+        q_rest,
+        g: wrench_map(&input.object, p_c - input.object.p) * f,
+        h: None,
+        u_alpha: None,
+        u_alpha_alpha: None,
+        internal_dof,
+        internal_stable: None,
+        reduced_min: None,
+    };
+
+    // The constrained point X and the multipliers.
+    let (x_b, j_x) = if sliding {
+        (p_kf, kin.jacobian(p_kf))
+    } else {
+        (p_c, j_lf.clone())
+    };
+    if condition_ratio_2xn(&j_x) < SINGULAR_RATIO {
+        out.status = Status::Singular;
+        return out;
+    }
+    if c.kappa_o + c.kappa_f <= 0.0 {
+        out.status = Status::InvalidCurvature;
+        return out;
+    }
+    let lambda = if sliding {
+        // Least squares of J_kfᵀ λ = τ: λ = (J Jᵀ)⁻¹ J τ (for n = 2, J_kf⁻ᵀ τ).
+        let jjt = &j_x * j_x.transpose();
+        let rhs = &j_x * &tau;
+        let jjt = Matrix2::new(jjt[(0, 0)], jjt[(0, 1)], jjt[(1, 0)], jjt[(1, 1)]);
+        jjt.try_inverse().map_or(Vec2::repeat(f64::NAN), |inv| {
+            inv * Vec2::new(rhs[0], rhs[1])
+        })
+    } else {
+        f
+    };
+    let local = kin.last.inverse().apply(x_b);
+    let (j_ad, lam_chain) = chain_derivatives(input, local, lambda);
+    let cd = contact_derivatives(input, lambda);
+    let rx = input.object.x_axis(); // R_o e1
+    let ry = Vec2::new(-rx.y, rx.x); // R_o e2
+
+    // Assemble c_x (2×m), λᵀc_xx (m×m), λᵀc_xε (m×3), c_ε (2×3), λᵀc_εε (ζζ only).
+    let m = if sliding { n + 1 } else { n };
+    let rev: Vec<f64> = (0..n)
+        .map(|j| if chain.is_revolute(j) { 1.0 } else { 0.0 })
+        .collect();
+    let mut cx = Matrix2xX::zeros(m);
+    let mut lcxx = DMatrix::zeros(m, m);
+    let mut lcxe = DMatrix::zeros(m, 3);
+    let c_eps;
+    let lc_zz;
+    if sliding {
+        cx.columns_mut(0, n).copy_from(&j_ad);
+        cx[(0, n)] = -cd.g_phi.x;
+        cx[(1, n)] = -cd.g_phi.y;
+        lcxx.view_mut((0, 0), (n, n)).copy_from(&lam_chain);
+        lcxx[(n, n)] = -cd.l_pp;
+        lcxe[(n, 2)] = -cd.l_pz;
+        c_eps = [-rx, -ry, -cd.g_zeta];
+        lc_zz = -cd.l_zz;
+    } else {
+        for j in 0..n {
+            cx[(0, j)] = j_ad[(0, j)] + cd.g_phi.x * rev[j];
+            cx[(1, j)] = j_ad[(1, j)] + cd.g_phi.y * rev[j];
+            lcxe[(j, 2)] = cd.l_pz * rev[j];
+            for k in 0..n {
+                lcxx[(j, k)] = lam_chain[(j, k)] + cd.l_pp * rev[j] * rev[k];
+            }
+        }
+        c_eps = [-rx, -ry, cd.g_zeta];
+        lc_zz = cd.l_zz;
+    }
+    let g = Vec3::new(
+        -c_eps[0].dot(&lambda),
+        -c_eps[1].dot(&lambda),
+        -c_eps[2].dot(&lambda),
+    );
+    let mut s_x = DMatrix::zeros(m, m);
+    s_x.view_mut((0, 0), (n, n)).copy_from(input.stiffness);
+    let a = &s_x - &lcxx;
+    if sliding {
+        out.g = g;
+        out.u_alpha = Some(-(cx[(0, n)] * lambda.x + cx[(1, n)] * lambda.y));
+        // α prescribed, (d, λ) relaxed: U_αα = A_αα − bᵀ K_q⁻¹ b, b = [A_dα; −c_α].
+        let kq = kkt(
+            &a.view((0, 0), (n, n)).into_owned(),
+            &cx.columns(0, n).into_owned(),
+        );
+        let mut b = DVector::zeros(n + 2);
+        for j in 0..n {
+            b[j] = a[(j, n)];
+        }
+        b[n] = -cx[(0, n)];
+        b[n + 1] = -cx[(1, n)];
+        out.u_alpha_alpha = kq
+            .lu()
+            .solve(&b)
+            .map(|y| a[(n, n)] - b.dot(&y))
+            .filter(|v| v.is_finite());
+    }
+
+    // Internal stability: the reduced Hessian on the tangent space of the constraints.
+    let stable = if m > 2 {
+        let z = null_space(&cx);
+        let zt = z.transpose();
+        let red = &zt * &a * &z;
+        let scale = (&zt * &s_x * &z).amax() + (&zt * &lcxx * &z).amax();
+        let mu = min_eigen(&red);
+        out.reduced_min = Some(mu);
+        mu > INTERNAL_TOL * scale
+    } else {
+        true
+    };
+    out.internal_stable = Some(stable);
+    let f_norm = f.norm();
+    if !stable {
+        out.status = Status::FingerUnstable;
+    }
+    if sliding {
+        if stable && f.dot(&tangent).abs() > FORCE_TOL * f_norm {
+            out.status = Status::ForceNotNormal;
+            return out;
+        }
+    } else {
+        let (fn_, ft) = (f.dot(&normal), f.dot(&tangent).abs());
+        let outside = fn_ < -FORCE_TOL * f_norm
+            || c.friction
+                .is_some_and(|mu| ft > mu * fn_ + FORCE_TOL * f_norm);
+        if outside && stable {
+            out.status = Status::OutsideFrictionCone;
+        }
+    }
+
+    // H = L_εε − Bᵀ K⁻¹ B.
+    let k = kkt(&a, &cx);
+    let mut b = DMatrix::zeros(m + 2, 3);
+    for j in 0..m {
+        for e in 0..3 {
+            b[(j, e)] = -lcxe[(j, e)];
+        }
+    }
+    for (e, col) in c_eps.iter().enumerate() {
+        b[(m, e)] = -col.x;
+        b[(m + 1, e)] = -col.y;
+    }
+    out.h = k.lu().solve(&b).and_then(|y| {
+        let mut h = Mat3::zeros();
+        h[(2, 2)] = -lc_zz;
+        let corr = b.transpose() * y;
+        for r in 0..3 {
+            for s in 0..3 {
+                h[(r, s)] -= corr[(r, s)];
+            }
+        }
+        h.iter().all(|v| v.is_finite()).then_some(h)
+    });
+    out
+}
