@@ -308,26 +308,36 @@ impl KinematicsN {
     }
 }
 
-/// `σ_min / σ_max` of a 2×n matrix (0 for the zero matrix): for n = 2 the rule of
-/// [`condition_ratio`] itself; otherwise that of the 2×2 factor L of `J = L Q` (Q with
-/// orthonormal rows, by Gram–Schmidt with one re-orthogonalisation), which has the same
-/// singular values and keeps ratios far below 1e-8 accurate (forming `J Jᵀ` would not).
-pub fn condition_ratio_2xn(j: &Matrix2xX<f64>) -> f64 {
-    if j.ncols() == 2 {
-        return condition_ratio(&Mat2::new(j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]));
-    }
+/// The factorisation `J = L Q` of a 2×n matrix (n ≥ 2): L lower triangular 2×2, Q with
+/// orthonormal rows, by Gram–Schmidt with one re-orthogonalisation; `None` when the first
+/// row is zero. L has the singular values of J.
+pub fn lq_2xn(j: &Matrix2xX<f64>) -> Option<(Mat2, Matrix2xX<f64>)> {
     let a = j.row(0).transpose();
     let mut b = j.row(1).transpose();
     let r11 = a.norm();
     if r11 == 0.0 || !r11.is_finite() {
-        return 0.0;
+        return None;
     }
-    let q = a / r11;
-    let mut r21 = q.dot(&b);
-    b -= &q * r21;
-    let again = q.dot(&b);
+    let q1 = a / r11;
+    let mut r21 = q1.dot(&b);
+    b -= &q1 * r21;
+    let again = q1.dot(&b);
     r21 += again;
-    b -= &q * again;
+    b -= &q1 * again;
     let r22 = b.norm();
-    condition_ratio(&Mat2::new(r11, 0.0, r21, r22))
+    let q2 = if r22 > 0.0 { b / r22 } else { b };
+    let mut q = Matrix2xX::zeros(j.ncols());
+    q.row_mut(0).copy_from(&q1.transpose());
+    q.row_mut(1).copy_from(&q2.transpose());
+    Some((Mat2::new(r11, 0.0, r21, r22), q))
+}
+
+/// `σ_min / σ_max` of a 2×n matrix (0 for the zero matrix): for n = 2 the rule of
+/// [`condition_ratio`] itself; otherwise that of the factor L of [`lq_2xn`], which has the
+/// same singular values and keeps ratios far below 1e-8 accurate (forming `J Jᵀ` would not).
+pub fn condition_ratio_2xn(j: &Matrix2xX<f64>) -> f64 {
+    if j.ncols() == 2 {
+        return condition_ratio(&Mat2::new(j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]));
+    }
+    lq_2xn(j).map_or(0.0, |(l, _)| condition_ratio(&l))
 }

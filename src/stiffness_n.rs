@@ -11,8 +11,8 @@
 //!   contact location α, `c = p_kf(q) − (p_Co(ε, α) + r_f ^bR_Co(ε, α) u1)`; unknowns
 //!   `x = (d, α)`.
 //!
-//! With the Lagrangian `L = E − λᵀ c` (λ = f for rolling; for sliding the least-squares
-//! solution of `c_dᵀ λ = τ`, which is f when f is normal), the implicit-function theorem on
+//! With the Lagrangian `L = E − λᵀ c` (λ = f for rolling; for sliding the solution of
+//! `J_kfᵀ λ = τ`, in least squares for n > 2, which is f when f is normal), the implicit-function theorem on
 //! `∇_{x,λ} L = 0` gives `H_i = L_εε − Bᵀ K⁻¹ B` with the KKT matrix
 //! `K = [[L_xx, −c_xᵀ], [−c_x, 0]]` and `B = [L_xε; −c_ε]`, and `G_i = L_ε = −c_εᵀ λ`
 //! (envelope theorem). ε = [x, y, ζ] is the object displacement in the initial object frame
@@ -44,7 +44,7 @@
 //! [`crate::stiffness::gravity`] as for two joints. For n = 2 the result equals
 //! [`crate::stiffness::finger_stiffness`] to rounding, which stays the fast path.
 
-use crate::chain_n::{condition_ratio_2xn, ChainN};
+use crate::chain_n::{condition_ratio_2xn, lq_2xn, ChainN};
 use crate::contact::ContactMode;
 use crate::geometry::{Mat3, Pose, Vec2, Vec3};
 use crate::model::{BaseMiss, Finger};
@@ -492,16 +492,23 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
         out.status = Status::InvalidCurvature;
         return out;
     }
-    let lambda = if sliding {
-        // Least squares of J_kfᵀ λ = τ: λ = (J Jᵀ)⁻¹ J τ (for n = 2, J_kf⁻ᵀ τ).
-        let jjt = &j_x * j_x.transpose();
-        let rhs = &j_x * &tau;
-        let jjt = Matrix2::new(jjt[(0, 0)], jjt[(0, 1)], jjt[(1, 0)], jjt[(1, 1)]);
-        jjt.try_inverse().map_or(Vec2::repeat(f64::NAN), |inv| {
-            inv * Vec2::new(rhs[0], rhs[1])
+    let lambda = if !sliding {
+        f
+    } else if n == 2 {
+        // J_kfᵀ λ = τ: λ = J_kf⁻ᵀ τ, as Eq. (24).
+        let j2 = Matrix2::new(j_x[(0, 0)], j_x[(0, 1)], j_x[(1, 0)], j_x[(1, 1)]);
+        j2.try_inverse().map_or(Vec2::repeat(f64::NAN), |inv| {
+            inv.transpose() * Vec2::new(tau[0], tau[1])
         })
     } else {
-        f
+        // Least squares of J_kfᵀ λ = τ with J_kf = L Q: λ = L⁻ᵀ Q τ.
+        lq_2xn(&j_x)
+            .and_then(|(l, q)| {
+                let qt = &q * &tau;
+                l.try_inverse()
+                    .map(|inv| inv.transpose() * Vec2::new(qt[0], qt[1]))
+            })
+            .unwrap_or(Vec2::repeat(f64::NAN))
     };
     let local = kin.last.inverse().apply(x_b);
     let (j_ad, lam_chain) = chain_derivatives(input, local, lambda);

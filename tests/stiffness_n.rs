@@ -2,17 +2,22 @@
 //! src/stiffness.rs, and its limits, invariances and internal stability.
 
 mod common;
+mod njoint_common;
 
-use common::random::{build, finger_draw, object_draw};
-use graspopt::analysis::Analysis;
-use graspopt::chain_n::ChainN;
-use graspopt::geometry::{Mat3, Pose};
+use common::random::{build, finger_draw, object_draw, well_posed};
+use graspopt::analysis::{analyze_into, Analysis};
+use graspopt::chain_n::{ChainN, JointN};
+use graspopt::contact::ContactMode;
+use graspopt::finger::JointType;
+use graspopt::geometry::{perp, Angle, Mat3, Pose, Vec2, Vec3};
 use graspopt::model::Grasp;
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use graspopt::status::Status;
+use graspopt::stiffness_n::ContactN;
 use graspopt::stiffness_n::{finger_stiffness_n, FingerInput, FingerStiffnessN};
 use nalgebra::DMatrix;
+use njoint_common::random_finger;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -108,4 +113,242 @@ fn general_route_reproduces_closed_forms_on_every_shipped_scenario() {
         }
     }
     assert!(total > 100, "{total}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 20000, rng_seed: RngSeed::Fixed(0x6e6a_6f69), ..ProptestConfig::default() })]
+
+    #[test]
+    fn general_route_reproduces_closed_forms_on_random_two_joint_grasps(
+        draws in prop::collection::vec(finger_draw(), 2..=5),
+        (object, mass, com) in object_draw(),
+    ) {
+        let grasp = build(&draws, object, mass, com);
+        prop_assume!(grasp.is_some());
+        let grasp = grasp.unwrap();
+        let mut a = Analysis::default();
+        analyze_into(&grasp, &Vec3::repeat(1.0), &mut a);
+        prop_assume!(a.fingers.len() == grasp.fingers.len() && well_posed(&grasp, &a));
+        prop_assert!(compare(&grasp, &a, "random grasp") >= 2);
+    }
+
+    #[test]
+    fn h_is_symmetric_and_moves_with_the_object_frame(
+        rf in random_finger(2..=5),
+        (dx, dy, dt) in (-0.05..0.05f64, -0.05..0.05f64, -3.1..3.1f64),
+    ) {
+        let a = finger_stiffness_n(&rf.input());
+        prop_assume!(a.h.is_some() && a.reduced_min.is_none_or(|m| m > 5e-2 * rf.stiffness.amax().min(1.0)));
+        let kin = rf.chain.forward(&rf.base, &rf.q0);
+        let lo = rf.object.compose(&rf.contact.pose);
+        let x = if rf.contact.mode == ContactMode::Rolling { lo.p } else { lo.p + lo.x_axis() / rf.contact.kappa_f };
+        prop_assume!(graspopt::chain_n::condition_ratio_2xn(&kin.jacobian(x)) > 0.05);
+        let h = a.h.unwrap();
+        prop_assert!((h - h.transpose()).amax() <= 1e-12 * h.amax(), "asymmetric {h}");
+        // The same grasp described in a frame Σo' = Σo·D: contact pose D⁻¹·C, ε' = T ε with
+        // T = [[R_dᵀ, R_dᵀ Ω p_d], [0, 1]] to first order, so G = Tᵀ G'.
+        let d = Pose::new(dx, dy, dt);
+        let mut moved = rf.clone();
+        moved.object = rf.object.compose(&d);
+        moved.contact.pose = d.inverse().compose(&rf.contact.pose);
+        let b = finger_stiffness_n(&moved.input());
+        prop_assert_eq!(a.status, b.status);
+        let hm = b.h.expect("H in the moved frame");
+        let rt = d.rotation().transpose();
+        let w = rt * perp(d.p);
+        let t = Mat3::new(rt[(0, 0)], rt[(0, 1)], w.x, rt[(1, 0)], rt[(1, 1)], w.y, 0.0, 0.0, 1.0);
+        // ε' = φ(ε) = (R_dᵀ (v + (Rot ζ − I) p_d), ζ) is nonlinear in ζ, so a finger that is
+        // not in equilibrium alone (G ≠ 0) has the extra term G'_xy·∂²φ_xy/∂ζ² in H_ζζ; in
+        // equilibrium (the grasp's G = 0) it is H = Tᵀ H' T.
+        let mut back = t.transpose() * hm * t;
+        back[(2, 2)] -= Vec2::new(b.g.x, b.g.y).dot(&(rt * d.p));
+        prop_assert!(rel3(&h, &back) <= 1e-11, "rel {:e}\n{h}\n{back}\n{rf:?}\n{a:?}", rel3(&h, &back));
+        let g_back = t.transpose() * b.g;
+        prop_assert!((a.g - g_back).amax() <= 1e-12 * a.g.amax().max(1e-300));
+    }
+}
+
+/// A finger with `joints` and `tip` at joint values `q0`, tip radius 5 mm, base angle 0,
+/// touching an object (Σo = Σb) whose outward normal at the contact has angle
+/// `normal_angle`; the force on the finger is `push` along that normal.
+fn three_joint(
+    joints: Vec<JointN>,
+    tip: Vec2,
+    q0: &[f64],
+    mode: ContactMode,
+    kappa_o: f64,
+    normal_angle: f64,
+    push: f64,
+) -> (ChainN, Pose, ContactN, Vec2) {
+    let chain = ChainN::new(joints, tip).unwrap();
+    let r_f = 0.005;
+    let kin = chain.forward(&Pose::IDENTITY, q0);
+    // Contact point on the tip circle opposite to the object's outward normal.
+    let n = Vec2::new(normal_angle.cos(), normal_angle.sin());
+    let p_c = kin.p_kf - n * r_f;
+    let contact = ContactN {
+        pose: Pose::at(p_c, normal_angle),
+        kappa_o,
+        kappa_f: 1.0 / r_f,
+        mode,
+        friction: None,
+    };
+    let base = chain.base_for(Angle::ZERO, q0, kin.p_kf);
+    (chain, base, contact, n * push)
+}
+
+fn revolute(x: f64, y: f64, a: f64) -> JointN {
+    JointN {
+        kind: JointType::Revolute,
+        offset: Pose::new(x, y, a),
+    }
+}
+
+/// The finger of `three_joint` with joint 3 frozen at its value: a two-joint chain whose tip
+/// is joint 3's frame turned by q3, then the tip.
+fn frozen(chain: &ChainN, q3: f64) -> ChainN {
+    let j = chain.joints();
+    let last = j[2].offset.compose(&Pose::rot(q3));
+    ChainN::new(vec![j[0], j[1]], last.apply(chain.tip())).unwrap()
+}
+
+#[test]
+fn a_stiff_third_joint_converges_to_the_frozen_two_joint_finger() {
+    let q0 = [0.6, 0.9, -0.5];
+    let joints = vec![
+        revolute(0.0, 0.0, 0.0),
+        revolute(0.03, 0.0, 0.0),
+        revolute(0.025, 0.0, 0.0),
+    ];
+    for (mode, kappa_o) in [
+        (ContactMode::Rolling, 100.0),
+        (ContactMode::Sliding, -50.0),
+        (ContactMode::Rolling, 0.0),
+    ] {
+        let (chain, base, contact, f) = three_joint(
+            joints.clone(),
+            Vec2::new(0.02, 0.0),
+            &q0,
+            mode,
+            kappa_o,
+            -2.2,
+            2.0,
+        );
+        let force = if mode == ContactMode::Rolling {
+            f + perp(f) * 0.2
+        } else {
+            f
+        };
+        let two = frozen(&chain, q0[2]);
+        let s2 = DMatrix::from_row_slice(2, 2, &[1.2, 0.1, 0.1, 0.7]);
+        let reference = finger_stiffness_n(
+            &FingerInput::new(&two, base, &q0[..2], &s2, force, contact, Pose::IDENTITY).unwrap(),
+        );
+        let h2 = reference.h.unwrap();
+        assert_eq!(reference.status, Status::Ok, "{mode:?}");
+        let mut errors = Vec::new();
+        for k in [1e6, 1e8, 1e10] {
+            let s3 = DMatrix::from_row_slice(3, 3, &[1.2, 0.1, 0.0, 0.1, 0.7, 0.0, 0.0, 0.0, k]);
+            let r = finger_stiffness_n(
+                &FingerInput::new(&chain, base, &q0, &s3, force, contact, Pose::IDENTITY).unwrap(),
+            );
+            assert_eq!(r.status, Status::Ok, "{mode:?} k = {k:e}");
+            errors.push(rel3(&r.h.unwrap(), &h2));
+            if mode == ContactMode::Sliding {
+                let (a, b) = (r.u_alpha_alpha.unwrap(), reference.u_alpha_alpha.unwrap());
+                assert!((a - b).abs() <= 1e-4 * b.abs(), "U_aa {a} vs {b}");
+            }
+        }
+        // The error falls as 1/k: each factor 100 in k divides it by about 100.
+        assert!(errors[0] < 1e-4, "{mode:?}: {errors:?}");
+        for w in errors.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!(
+                (50.0..200.0).contains(&ratio),
+                "{mode:?}: errors {errors:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_soft_joint_at_the_fingertip_centre_turns_rolling_into_sliding() {
+    let q0 = [0.6, 0.9, 0.3];
+    // Joint 3 sits at the tip-circle centre: the fingertip disc turns about its centre.
+    let joints = vec![
+        revolute(0.0, 0.0, 0.0),
+        revolute(0.03, 0.0, 0.0),
+        revolute(0.03, 0.0, 0.0),
+    ];
+    for kappa_o in [100.0, 0.0, -60.0] {
+        let (chain, base, contact, f) = three_joint(
+            joints.clone(),
+            Vec2::zeros(),
+            &q0,
+            ContactMode::Rolling,
+            kappa_o,
+            -2.0,
+            1.5,
+        );
+        let two = ChainN::shorthand(&[0.03, 0.03], &[JointType::Revolute; 2]).unwrap();
+        let s2 = DMatrix::from_row_slice(2, 2, &[1.0, 0.2, 0.2, 0.8]);
+        let sliding = ContactN {
+            mode: ContactMode::Sliding,
+            ..contact
+        };
+        let reference = finger_stiffness_n(
+            &FingerInput::new(&two, base, &q0[..2], &s2, f, sliding, Pose::IDENTITY).unwrap(),
+        );
+        assert_eq!(reference.status, Status::Ok);
+        let h_s = reference.h.unwrap();
+        let mut errors = Vec::new();
+        for k in [1e-3, 1e-5, 1e-7] {
+            let s3 = DMatrix::from_row_slice(3, 3, &[1.0, 0.2, 0.0, 0.2, 0.8, 0.0, 0.0, 0.0, k]);
+            let r = finger_stiffness_n(
+                &FingerInput::new(&chain, base, &q0, &s3, f, contact, Pose::IDENTITY).unwrap(),
+            );
+            assert_eq!(r.status, Status::Ok, "κo {kappa_o} k {k:e}");
+            assert_eq!(r.internal_dof, 1);
+            errors.push(rel3(&r.h.unwrap(), &h_s));
+        }
+        assert!(errors[2] < 1e-5, "κo {kappa_o}: {errors:?}");
+        for w in errors.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!(
+                (50.0..200.0).contains(&ratio),
+                "κo {kappa_o}: errors {errors:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_compressed_three_joint_rolling_finger_buckles() {
+    // A nearly straight 3R finger pushing along its length on a flat object.
+    let q0 = [0.15, -0.3, 0.15];
+    let joints = vec![
+        revolute(0.0, 0.0, 0.0),
+        revolute(0.03, 0.0, 0.0),
+        revolute(0.03, 0.0, 0.0),
+    ];
+    let status_at = |push: f64| {
+        let (chain, base, contact, f) = three_joint(
+            joints.clone(),
+            Vec2::new(0.03, 0.0),
+            &q0,
+            ContactMode::Rolling,
+            0.0,
+            std::f64::consts::PI,
+            push,
+        );
+        let s = DMatrix::from_row_slice(3, 3, &[0.5, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.5]);
+        let r = finger_stiffness_n(
+            &FingerInput::new(&chain, base, &q0, &s, f, contact, Pose::IDENTITY).unwrap(),
+        );
+        assert_eq!(r.internal_dof, 1);
+        assert!(r.h.is_some(), "H is still reported");
+        (r.status, r.internal_stable)
+    };
+    assert_eq!(status_at(0.5), (Status::Ok, Some(true)));
+    assert_eq!(status_at(200.0), (Status::FingerUnstable, Some(false)));
 }
