@@ -209,7 +209,7 @@ impl ExactFingerN {
             }
         }
         let size = j_c.amax();
-        if !(best > 1e-10 * size * size) {
+        if best.is_nan() || best <= 1e-10 * size * size {
             return Err(ExactNError::Singular { finger: index });
         }
         finger.dependent = pair;

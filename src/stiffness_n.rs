@@ -579,9 +579,27 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
     // Internal stability: the reduced Hessian on the tangent space of the constraints.
     let stable = if m > 2 {
         let z = null_space(&cx);
-        let zt = z.transpose();
-        let red = &zt * &a * &z;
-        let scale = (&zt * &s_x * &z).amax() + (&zt * &lcxx * &z).amax();
+        let r = m - 2;
+        // Zᵀ A Z, and the size of its two parts Zᵀ S Z and Zᵀ (λᵀc_xx) Z.
+        let mut red = DMatrix::zeros(r, r);
+        let (mut s_size, mut c_size) = (0.0f64, 0.0f64);
+        for k in 0..r {
+            for l in k..r {
+                let (mut vs, mut vc) = (0.0, 0.0);
+                for i in 0..m {
+                    for j in 0..m {
+                        let w = z[(i, k)] * z[(j, l)];
+                        vs += w * s_x[(i, j)];
+                        vc += w * lcxx[(i, j)];
+                    }
+                }
+                red[(k, l)] = vs - vc;
+                red[(l, k)] = vs - vc;
+                s_size = s_size.max(vs.abs());
+                c_size = c_size.max(vc.abs());
+            }
+        }
+        let scale = s_size + c_size;
         let mu = min_eigen(&red);
         out.reduced_min = Some(mu);
         mu > INTERNAL_TOL * scale
