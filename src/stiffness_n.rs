@@ -12,8 +12,8 @@
 //!   `x = (d, α)`.
 //!
 //! With the Lagrangian `L = E − λᵀ c` (λ = f for rolling; for sliding the solution of
-//! `J_kfᵀ λ = τ`, in least squares for n > 2, which is f when f is normal), the implicit-function theorem on
-//! `∇_{x,λ} L = 0` gives `H_i = L_εε − Bᵀ K⁻¹ B` with the KKT matrix
+//! `J_kfᵀ λ = τ`, in least squares for n > 2, which is f when f is normal), the
+//! implicit-function theorem on `∇_{x,λ} L = 0` gives `H_i = L_εε − Bᵀ K⁻¹ B` with the KKT matrix
 //! `K = [[L_xx, −c_xᵀ], [−c_x, 0]]` and `B = [L_xε; −c_ε]`, and `G_i = L_ε = −c_εᵀ λ`
 //! (envelope theorem). ε = [x, y, ζ] is the object displacement in the initial object frame
 //! (Eq. 10); G in N and N·m, H in N/m, N and N·m/rad.
@@ -32,8 +32,13 @@
 //! Hessian `Zᵀ L_xx Z` on the constraints' tangent space, Z a null-space basis of c_x, not
 //! positive definite; `internal_dof` = n − 2 rolling, n − 1 sliding), then `force_not_normal`
 //! (sliding) or `outside_friction_cone` (rolling) with the tolerances of
-//! [`crate::stiffness`]. H is null for `singular`, `invalid_curvature`, `force_not_normal`
-//! and where the KKT system is singular; it is reported for `finger_unstable`.
+//! [`crate::stiffness`]. The reduced Hessian fails when its smallest eigenvalue is
+//! ≤ [`INTERNAL_TOL`] times the size of its two parts (`Zᵀ S Z`, `Zᵀ λᵀc_xx Z`); for n = 2
+//! sliding this is the `U_αα` rule up to how that size is measured (the two can disagree only
+//! within 1e-12 of neutral). H is null for `singular`, `invalid_curvature`,
+//! `force_not_normal` and where the KKT system is singular (LU fails, or H is not finite, as
+//! the two-joint route's `U_αα = 0`); it is reported for `finger_unstable`.
+//! `internal_stable` is `None` when `singular` or `invalid_curvature` stopped the checks.
 //! `u_alpha_alpha` (sliding) is `∂²E/∂α²` with α prescribed and the self-motion relaxed: the
 //! same implicit-function formula with α as the parameter and (d, λ) as the unknowns (for
 //! n = 2 the paper's U_αα, Eq. 23).
@@ -42,7 +47,9 @@
 //! with [`FingerInput::from_model`] for two joints, or from its parts with
 //! [`FingerInput::new`]) and call [`finger_stiffness_n`]; sum `g`/`h` over the fingers and add
 //! [`crate::stiffness::gravity`] as for two joints. For n = 2 the result equals
-//! [`crate::stiffness::finger_stiffness`] to rounding, which stays the fast path.
+//! [`crate::stiffness::finger_stiffness`] to rounding (tested to 1e-12), which stays the fast
+//! path. Cost: about 3 µs per 3R finger (quick profile); the result's `tau`, `q_c`, `q_rest`
+//! and the small dynamic matrices inside allocate.
 
 use crate::chain_n::{condition_ratio_2xn, lq_2xn, ChainN};
 use crate::contact::ContactMode;
