@@ -18,6 +18,7 @@
 //! exit code.
 
 pub mod analysis;
+pub mod chain_n;
 pub mod collision;
 pub mod commands;
 pub mod contact;
@@ -27,6 +28,7 @@ pub mod draw;
 pub mod eigen;
 pub mod equilibrium;
 pub mod exact;
+pub mod exact_n;
 pub mod expr;
 pub mod finger;
 pub mod geometry;
@@ -41,5 +43,6 @@ pub mod scenario;
 pub mod shape;
 pub mod status;
 pub mod stiffness;
+pub mod stiffness_n;
 pub mod suggest;
 pub mod sweep;
