@@ -8,7 +8,7 @@
 //! |---|---|
 //! | mathematics | [`geometry`] (SE(2), Ω, ×) |
 //! | mechanics | [`finger`] (chains, Jacobians), [`contact`] (frames, curvature), [`status`] |
-//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (eigen-analysis, verdict), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
+//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (eigen-analysis, verdict), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces) |
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded) |
@@ -27,11 +27,13 @@ pub mod exact;
 pub mod expr;
 pub mod finger;
 pub mod geometry;
+pub mod modal;
 pub mod model;
 pub mod output;
 pub mod point;
 pub mod report;
 pub mod scenario;
+pub mod stability_opt;
 pub mod status;
 pub mod stiffness;
 pub mod suggest;

@@ -1,0 +1,289 @@
+//! Modal analysis of the held object: its mass matrix about Σo's origin and the generalized
+//! eigenproblem `H v = μ M v`, whose eigenvalues do not depend on the object frame or the units.
+//!
+//! # Frames and units
+//! The coordinates are those of the object displacement `ε = [x, y, ζ]` of Eq. (10):
+//! `^bA_o(ε) = A_bo · A_trans([x, y]) · A_rot(ζ)`, so x, y are translations along the axes of the
+//! initial object frame Σo (m) and ζ its rotation (rad). A body point at `r` in Σo moves with
+//! velocity `R_bo ([ẋ, ẏ] + ζ̇ Ω r)` at ε = 0, and the kinetic energy `½ Σ m_k |v_k|²` is
+//! `½ ε̇ᵀ M ε̇` with
+//!
+//! ```text
+//! M = [[m, 0, −m c_y], [0, m, m c_x], [−m c_y, m c_x, I + m (c_x² + c_y²)]]
+//! ```
+//!
+//! (m the mass in kg, c the centre of gravity in Σo in m, I the moment of inertia about c in
+//! kg·m²). H (N/m, N, N·m/rad: the stiffness matrix of Eqs. 61–62) and M transform alike under a
+//! change of object frame (`H' = TᵀHT`, `M' = TᵀMT`), so the eigenvalues μ (1/s²) of
+//! `H v = μ M v` and the natural frequencies `√μ / (2π)` (Hz) are physical, unlike the
+//! eigenvalues of H itself.
+//!
+//! # Method
+//! M's Cholesky factor has a closed form, `L = [[√m, 0, 0], [0, √m, 0], [−√m c_y, √m c_x, √I]]`
+//! (the Schur complement of M's translational block is I), so the problem reduces to the
+//! symmetric one `C w = μ w`, `C = L⁻¹ H L⁻ᵀ`, `v = L⁻ᵀ w`, solved by the crate's symmetric 3×3
+//! eigen-solver (called in one place, [`sym_eigen`] / [`sym_min`]). The vectors are therefore
+//! M-orthonormal (`vᵀ M v = 1`); each is then flipped so that its largest-magnitude component is
+//! positive. Everything is on the stack: a call allocates nothing and costs about one extra 3×3
+//! eigen-decomposition.
+//!
+//! # Wiring
+//! Build a [`MassMatrix`] once per grid point (mass, centre of gravity and inertia of the
+//! object, validated by [`MassMatrix::new`]) and call [`modal`] for the JSON `modal` object and
+//! `natural_freq_min`, or [`modal_lambda_min`] for the CSV column and the `natural_freq`
+//! ranking. `[forces] assign = "max_stability"` with the modal objective optimises the same
+//! number through [`MassMatrix::reduce`] (see `stability_opt`).
+
+use crate::analysis::{sign_rule, ZERO_MODE};
+use crate::geometry::{Mat3, Vec2, Vec3};
+use thiserror::Error;
+
+/// Why a mass matrix cannot be formed.
+#[derive(Clone, Copy, Debug, PartialEq, Error)]
+pub enum MassError {
+    /// The mass is not a positive finite number (kg).
+    #[error("object mass {0} must be > 0 for modal outputs")]
+    Mass(f64),
+    /// The moment of inertia about the centre of gravity is not a positive finite number (kg·m²).
+    #[error("object inertia {0} must be > 0")]
+    Inertia(f64),
+    /// A component of the centre of gravity is not finite (m).
+    #[error("object centre of gravity component {0} is not finite")]
+    Com(f64),
+}
+
+/// The object's mass matrix about Σo's origin in ε coordinates, with its Cholesky factor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassMatrix {
+    mass: f64,
+    com: Vec2,
+    inertia: f64,
+    /// √m.
+    sqrt_m: f64,
+    /// √I.
+    sqrt_i: f64,
+}
+
+impl MassMatrix {
+    /// The mass matrix of an object of mass `mass` (kg) with centre of gravity `com` (Σo, m) and
+    /// moment of inertia `inertia` about the centre of gravity (kg·m²).
+    ///
+    /// # Errors
+    /// [`MassError`] when the mass or the inertia is not positive and finite, or `com` is not
+    /// finite (then M is not positive definite).
+    pub fn new(mass: f64, com: Vec2, inertia: f64) -> Result<Self, MassError> {
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(MassError::Mass(mass));
+        }
+        if !(inertia.is_finite() && inertia > 0.0) {
+            return Err(MassError::Inertia(inertia));
+        }
+        if let Some(&c) = com.iter().find(|c| !c.is_finite()) {
+            return Err(MassError::Com(c));
+        }
+        Ok(Self {
+            mass,
+            com,
+            inertia,
+            sqrt_m: mass.sqrt(),
+            sqrt_i: inertia.sqrt(),
+        })
+    }
+
+    /// The mass (kg).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// The centre of gravity in Σo (m).
+    pub fn com(&self) -> Vec2 {
+        self.com
+    }
+
+    /// The moment of inertia about the centre of gravity (kg·m²).
+    pub fn inertia(&self) -> f64 {
+        self.inertia
+    }
+
+    /// M itself (kg, kg·m, kg·m²).
+    pub fn matrix(&self) -> Mat3 {
+        let (m, c) = (self.mass, self.com);
+        Mat3::new(
+            m,
+            0.0,
+            -m * c.y,
+            0.0,
+            m,
+            m * c.x,
+            -m * c.y,
+            m * c.x,
+            self.inertia + m * c.norm_squared(),
+        )
+    }
+
+    /// The lower-triangular Cholesky factor L, `M = L Lᵀ`.
+    pub fn cholesky(&self) -> Mat3 {
+        let (s, c) = (self.sqrt_m, self.com);
+        Mat3::new(s, 0.0, 0.0, 0.0, s, 0.0, -s * c.y, s * c.x, self.sqrt_i)
+    }
+
+    /// `L⁻¹` (lower triangular).
+    pub fn cholesky_inverse(&self) -> Mat3 {
+        let (a, b, c) = (1.0 / self.sqrt_m, 1.0 / self.sqrt_i, self.com);
+        Mat3::new(a, 0.0, 0.0, 0.0, a, 0.0, c.y * b, -c.x * b, b)
+    }
+
+    /// The reduced symmetric matrix `C = L⁻¹ H L⁻ᵀ` (1/s²), whose eigenvalues are the μ of
+    /// `H v = μ M v`. The result is symmetrised exactly.
+    pub fn reduce(&self, h: &Mat3) -> Mat3 {
+        let e = self.cholesky_inverse();
+        let c = e * h * e.transpose();
+        (c + c.transpose()) * 0.5
+    }
+
+    /// `v = L⁻ᵀ w`: a mode shape in ε coordinates from an eigenvector of the reduced matrix.
+    pub fn lift(&self, w: &Vec3) -> Vec3 {
+        let (a, b, c) = (1.0 / self.sqrt_m, 1.0 / self.sqrt_i, self.com);
+        Vec3::new(
+            a * w[0] + c.y * b * w[2],
+            a * w[1] - c.x * b * w[2],
+            b * w[2],
+        )
+    }
+}
+
+/// The modes of `H v = μ M v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Modal {
+    /// μ₁ ≤ μ₂ ≤ μ₃ (1/s²).
+    pub lambdas: Vec3,
+    /// Column k is the mode shape of `lambdas[k]` over `[x, y, ζ]`, M-normalised
+    /// (`vᵀ M v = 1`), its largest-magnitude component positive.
+    pub vectors: Mat3,
+    /// `√μ_k / (2π)` (Hz), `None` where `μ_k ≤ 1e-9·max|μ|` (a zero or unstable mode).
+    pub natural_freqs: [Option<f64>; 3],
+}
+
+impl Modal {
+    /// Mode shape k.
+    pub fn vector(&self, k: usize) -> Vec3 {
+        self.vectors.column(k).into_owned()
+    }
+
+    /// The smallest μ (1/s²).
+    pub fn lambda_min(&self) -> f64 {
+        self.lambdas[0]
+    }
+
+    /// The lowest natural frequency (Hz), `None` where `μ₁ ≤ 1e-9·max|μ|`.
+    pub fn natural_freq_min(&self) -> Option<f64> {
+        self.natural_freqs[0]
+    }
+}
+
+/// The crate's symmetric 3×3 eigen-solver (ascending values, unit vectors): the one place to
+/// re-point when the solver moves.
+#[inline]
+fn sym_eigen(c: &Mat3) -> crate::analysis::Eigen {
+    crate::analysis::eigen_sym(c)
+}
+
+/// The smallest eigenvalue of a symmetric 3×3 matrix, by the same solver as [`sym_eigen`].
+#[inline]
+pub(crate) fn sym_min(c: &Mat3) -> f64 {
+    crate::analysis::min_eigenvalue(c)
+}
+
+/// `√μ / (2π)` (Hz) where `μ > 1e-9·max_abs` (`max_abs` = max|μ| over the modes), else `None`.
+#[inline]
+pub fn natural_freq(mu: f64, max_abs: f64) -> Option<f64> {
+    (mu > ZERO_MODE * max_abs).then(|| mu.sqrt() / (2.0 * std::f64::consts::PI))
+}
+
+/// The generalized eigenproblem `H v = μ M v` of a symmetric stiffness matrix H.
+pub fn modal(h: &Mat3, mass: &MassMatrix) -> Modal {
+    let e = sym_eigen(&mass.reduce(h));
+    let mut vectors = Mat3::zeros();
+    for k in 0..3 {
+        vectors.set_column(k, &sign_rule(mass.lift(&e.vector(k))));
+    }
+    let max_abs = e.values.amax();
+    Modal {
+        lambdas: e.values,
+        vectors,
+        natural_freqs: [0, 1, 2].map(|k| natural_freq(e.values[k], max_abs)),
+    }
+}
+
+/// The smallest μ of `H v = μ M v` (1/s²): the CSV's `modal_lambda_min`.
+#[inline]
+pub fn modal_lambda_min(h: &Mat3, mass: &MassMatrix) -> f64 {
+    sym_min(&mass.reduce(h))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mass() -> MassMatrix {
+        MassMatrix::new(0.3, Vec2::new(0.004, -0.007), 2.5e-5).unwrap()
+    }
+
+    #[test]
+    fn cholesky_factor_and_inverse() {
+        let m = mass();
+        let l = m.cholesky();
+        assert!((l * l.transpose() - m.matrix()).amax() < 1e-15);
+        assert!((m.cholesky_inverse() * l - Mat3::identity()).amax() < 1e-14);
+        let w = Vec3::new(0.3, -1.2, 0.7);
+        assert!((m.lift(&w) - m.cholesky_inverse().transpose() * w).amax() < 1e-12);
+    }
+
+    #[test]
+    fn modes_solve_the_generalized_problem() {
+        let m = mass();
+        let h = Mat3::new(900.0, 12.0, 0.8, 12.0, 700.0, -1.1, 0.8, -1.1, 0.05);
+        let r = modal(&h, &m);
+        let mm = m.matrix();
+        assert!(r.lambdas[0] <= r.lambdas[1] && r.lambdas[1] <= r.lambdas[2]);
+        for k in 0..3 {
+            let v = r.vector(k);
+            let res = h * v - r.lambdas[k] * (mm * v);
+            assert!(res.amax() < 1e-10 * (h * v).amax(), "{res:?}");
+            assert!(((v.transpose() * mm * v)[0] - 1.0).abs() < 1e-12);
+            assert_eq!(sign_rule(v), v);
+            for j in 0..k {
+                assert!((v.transpose() * mm * r.vector(j))[0].abs() < 1e-10);
+            }
+        }
+        assert_eq!(modal_lambda_min(&h, &m), r.lambda_min());
+        let f = r.natural_freq_min().unwrap();
+        assert!((f * 2.0 * std::f64::consts::PI - r.lambdas[0].sqrt()).abs() < 1e-12 * f);
+    }
+
+    #[test]
+    fn zero_and_negative_modes_have_no_frequency() {
+        let m = MassMatrix::new(1.0, Vec2::zeros(), 1.0).unwrap();
+        let r = modal(&Mat3::from_diagonal(&Vec3::new(4.0, 1e-12, -2.0)), &m);
+        assert_eq!(r.lambdas, Vec3::new(-2.0, 1e-12, 4.0));
+        assert_eq!(r.natural_freqs[0], None);
+        assert_eq!(r.natural_freqs[1], None);
+        assert_eq!(r.natural_freqs[2], Some(1.0 / std::f64::consts::PI));
+    }
+
+    #[test]
+    fn invalid_mass_data_are_errors() {
+        assert_eq!(
+            MassMatrix::new(0.0, Vec2::zeros(), 1.0),
+            Err(MassError::Mass(0.0))
+        );
+        assert_eq!(
+            MassMatrix::new(1.0, Vec2::zeros(), -1.0),
+            Err(MassError::Inertia(-1.0))
+        );
+        assert!(matches!(
+            MassMatrix::new(1.0, Vec2::new(f64::NAN, 0.0), 1.0),
+            Err(MassError::Com(_))
+        ));
+    }
+}
