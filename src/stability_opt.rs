@@ -876,29 +876,28 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     // Target gap of the maximisation (scaled): a quarter of the least-norm slack.
     let mut tau = 1.0;
     let mut best: Option<(f64, Vec<f64>)> = None;
-    let mut centred_tau = None;
+    // The last centred point: the certificate's source.
+    let mut centred: Option<Vec<f64>> = None;
     for _ in 0..MAX_OUTER {
         if !bar.center(&mut z, tau) {
             break;
         }
-        centred_tau = Some(tau);
         let f = red.forces(&z[..d]);
         let v = objective_at(b0, bk, &f);
         if best.as_ref().is_none_or(|b| v > b.0) {
             best = Some((v, z.clone()));
         }
+        centred = Some(z.clone());
         let delta = least_norm_slack(v, red.bscale);
         if nu / tau * red.bscale <= 0.25 * delta {
             break;
         }
         tau *= TAU_GROWTH;
     }
-    let (Some((_, zbest)), Some(tau_c)) = (best, centred_tau) else {
+    let (Some((_, zbest)), Some(zc)) = (best, centred) else {
         return MaxStability::failed(OptStatus::SolverFailed, n);
     };
-    // The certificate from the last centred point (z), whatever its quality.
-    let _ = tau_c;
-    let bound = certificate(polytope, b0, bk, &red, &bar, &z);
+    let bound = certificate(polytope, b0, bk, &red, &bar, &zc);
     let ystar = &zbest[..d];
     let f_star = red.forces(ystar);
     let v_star = objective_at(b0, bk, &f_star);
@@ -1092,13 +1091,73 @@ fn certificate(
         }
     }
     let f0: Vec<f64> = red.x0.iter().map(|x| x * red.fscale).collect();
-    let mut bound = frob(&zmat, b0) + dot(&proj, &f0) + dot(&zg, &p.h);
+    let base = frob(&zmat, b0);
+    let mut bound = base + dot(&proj, &f0) + dot(&zg, &p.h);
     for k in 0..n {
         let r = q[k] - proj[k];
         bound += (r * p.lo[k]).max(r * p.hi[k]);
     }
+    // Polished multipliers: the barrier's multipliers of nearly active rows carry the relative
+    // error of their tiny slacks, which the box term then pays for. Solving for exact ones on the
+    // active rows (least squares, signs clipped) gives a second valid bound; take the smaller.
+    let mut cols: Vec<(Vec<f64>, f64, bool)> = Vec::new();
+    for (row, &b) in p.a.chunks(n).zip(&p.b) {
+        cols.push((row.to_vec(), b, false));
+    }
+    for (k, v) in red.fixed.iter().enumerate() {
+        if let Some(v) = v {
+            let mut e = vec![0.0; n];
+            e[k] = 1.0;
+            cols.push((e, *v, false));
+        }
+    }
+    for (i, row) in red.rows.chunks(d).enumerate() {
+        let slack = red.rhs[i] - dot(row, &z[..d]);
+        if slack > ACTIVE_SLACK {
+            continue;
+        }
+        let (a, h) = match red.src[i].0 {
+            Source::G(r) => (p.g[r * n..(r + 1) * n].to_vec(), p.h[r]),
+            Source::Hi(k) => {
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                (e, p.hi[k])
+            }
+            Source::Lo(k) => {
+                let mut e = vec![0.0; n];
+                e[k] = -1.0;
+                (e, -p.lo[k])
+            }
+        };
+        cols.push((a, h, true));
+    }
+    let mat = nalgebra::DMatrix::from_fn(n, cols.len(), |r, j| cols[j].0[r]);
+    let svd = mat.clone().svd(true, true);
+    if let Ok(mult) = svd.solve(&nalgebra::DVector::from_column_slice(&c), 1e-12) {
+        let mut resid = c.clone();
+        let mut polished = base;
+        for (j, (a, h, sign)) in cols.iter().enumerate() {
+            let mu = if *sign { mult[j].max(0.0) } else { mult[j] };
+            if !mu.is_finite() {
+                return bound;
+            }
+            polished += mu * h;
+            for k in 0..n {
+                resid[k] -= mu * a[k];
+            }
+        }
+        for k in 0..n {
+            polished += (resid[k] * p.lo[k]).max(resid[k] * p.hi[k]);
+        }
+        if polished < bound {
+            bound = polished;
+        }
+    }
     bound
 }
+
+/// Scaled slack below which a row counts as active for the polished certificate.
+const ACTIVE_SLACK: f64 = 1e-6;
 
 /// The result of [`local_ascent`].
 #[derive(Clone, Debug, PartialEq)]
