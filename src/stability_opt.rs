@@ -70,6 +70,10 @@
 //! `force_objective` and [`MaxStability::gap`] to `force_gap`. Then recompute H at those forces
 //! as for any other method (it equals the affine model's to rounding).
 
+// Dense small-matrix kernels index several arrays with one counter; iterator chains would hide
+// the row/column structure.
+#![allow(clippy::needless_range_loop)]
+
 use crate::geometry::{cross, perp, Mat3, Vec2, Vec3};
 use crate::modal::{sym_min, MassMatrix};
 
@@ -333,7 +337,7 @@ fn cholesky_solve(a: &mut [f64], p: usize, rhs: &mut [f64]) -> bool {
         for k in 0..j {
             d -= a[j * p + k] * a[j * p + k];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
@@ -656,8 +660,10 @@ struct Barrier {
 const MAX_NEWTON: usize = 60;
 const MAX_OUTER: usize = 40;
 /// Growth of τ between centerings.
-const TAU_GROWTH: f64 = 12.0;
-/// Squared Newton decrement below which a point counts as centred.
+const TAU_GROWTH: f64 = 100.0;
+/// Squared Newton decrement below which a point counts as centred: on the way, and for the
+/// point the certificate is taken from.
+const ROUGHLY_CENTRED: f64 = 1e-3;
 const CENTRED: f64 = 1e-10;
 
 impl Barrier {
@@ -706,7 +712,7 @@ impl Barrier {
         let mut v = tau * (dot(&self.lin, z) + 0.5 * self.quad * dot(z, z));
         for (row, &r) in self.rows.chunks(self.p.max(1)).zip(&self.rhs) {
             let s = r - dot(row, z);
-            if !(s > 0.0) {
+            if s.is_nan() || s <= 0.0 {
                 return None;
             }
             v -= s.ln();
@@ -735,7 +741,7 @@ impl Barrier {
         }
         for (i, (row, &r)) in self.rows.chunks(p.max(1)).zip(&self.rhs).enumerate() {
             let s = r - dot(row, z);
-            if !(s > 0.0) {
+            if s.is_nan() || s <= 0.0 {
                 return None;
             }
             self.slack[i] = s;
@@ -777,7 +783,7 @@ impl Barrier {
     }
 
     /// Centres z for this τ by damped Newton. False on failure.
-    fn center(&mut self, z: &mut [f64], tau: f64) -> bool {
+    fn center(&mut self, z: &mut [f64], tau: f64, tol: f64) -> bool {
         let Some(mut f0) = self.value(z, tau) else {
             return false;
         };
@@ -785,10 +791,17 @@ impl Barrier {
             let Some(dec) = self.newton(z, tau) else {
                 return false;
             };
-            if dec <= CENTRED {
+            if dec <= tol {
                 return true;
             }
-            let mut alpha = 1.0;
+            // Ratio test on the linear rows: stay 1 % inside their boundary.
+            let mut alpha: f64 = 1.0;
+            for (i, row) in self.rows.chunks(self.p.max(1)).enumerate() {
+                let rate = dot(row, &self.step);
+                if rate > 0.0 {
+                    alpha = alpha.min(0.99 * self.slack[i] / rate);
+                }
+            }
             let accepted = loop {
                 for j in 0..self.p {
                     self.trial[j] = z[j] + alpha * self.step[j];
@@ -873,13 +886,21 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     let mut z = y.clone();
     z.push(sym_min(&red.lmi(&y)) - 1.0);
     let nu = bar.nu();
-    // Target gap of the maximisation (scaled): a quarter of the least-norm slack.
-    let mut tau = 1.0;
+    // The first τ puts the barrier's gap at a tenth of the scaled objective's range; the
+    // target gap is a quarter of the least-norm slack.
+    let mut tau = 10.0 * nu;
     let mut best: Option<(f64, Vec<f64>)> = None;
     // The last centred point: the certificate's source.
     let mut centred: Option<Vec<f64>> = None;
     for _ in 0..MAX_OUTER {
-        if !bar.center(&mut z, tau) {
+        if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
+            break;
+        }
+        let f = red.forces(&z[..d]);
+        let v = objective_at(b0, bk, &f);
+        let delta = least_norm_slack(v, red.bscale);
+        let last = nu / tau * red.bscale <= 0.25 * delta;
+        if last && !bar.center(&mut z, tau, CENTRED) {
             break;
         }
         let f = red.forces(&z[..d]);
@@ -888,8 +909,7 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
             best = Some((v, z.clone()));
         }
         centred = Some(z.clone());
-        let delta = least_norm_slack(v, red.bscale);
-        if nu / tau * red.bscale <= 0.25 * delta {
+        if last {
             break;
         }
         tau *= TAU_GROWTH;
@@ -939,8 +959,9 @@ enum Phase1 {
     Failed,
 }
 
-/// Phase 1: `max s` subject to `g_iᵀ y + s ≤ r_i`, stopped as soon as the margin is positive and
-/// known to within half of itself, or once its optimum is certified below −tolerance.
+/// Phase 1: `max s` subject to `g_iᵀ y + s ≤ r_i`, stopped at the first centred point with a
+/// positive margin, or once its optimum is bounded below −[`INFEASIBILITY_TOL`] (by twice the
+/// barrier gap of the exact centre, for the rough centring).
 fn phase1(red: &Reduced) -> Phase1 {
     let d = red.d;
     let m = red.rhs.len();
@@ -958,17 +979,18 @@ fn phase1(red: &Reduced) -> Phase1 {
     let mut z = vec![0.0; d + 1];
     z[d] = red.rhs.iter().copied().fold(f64::INFINITY, f64::min) - 1.0;
     let nu = bar.nu();
-    let mut tau = 1.0;
+    let mut tau = 30.0 * nu;
     for _ in 0..MAX_OUTER {
-        if !bar.center(&mut z, tau) {
+        if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
             return Phase1::Failed;
         }
         let s = z[d];
-        let gap = nu / tau;
+        // Twice the exact centre's gap, for the rough centring.
+        let gap = 2.0 * nu / tau;
         if s + gap < -INFEASIBILITY_TOL {
             return Phase1::Infeasible;
         }
-        if s > 0.0 && gap <= 0.5 * s {
+        if s > 0.0 {
             z.truncate(d);
             return Phase1::Interior(z);
         }
@@ -1009,14 +1031,14 @@ fn least_norm(red: &Reduced, y: &[f64], level: f64) -> Option<Vec<f64>> {
     bar.value(&z, 1.0)?;
     let nu = bar.nu();
     let scale = dot(&red.x0, &red.x0).max(1.0);
-    let mut tau = 1.0;
+    let mut tau = 10.0 * nu;
     let mut ok = false;
     for _ in 0..MAX_OUTER {
-        if !bar.center(&mut z, tau) {
+        if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
             break;
         }
         ok = true;
-        if nu / tau <= 1e-13 * scale {
+        if nu / tau <= 1e-11 * scale {
             break;
         }
         tau *= TAU_GROWTH;
@@ -1052,7 +1074,7 @@ fn certificate(
         zmat += v * v.transpose() * e.values[k].max(0.0);
     }
     let ztr = zmat.trace();
-    if !(ztr > 0.0) {
+    if ztr.is_nan() || ztr <= 0.0 {
         return f64::NAN;
     }
     zmat /= ztr;
