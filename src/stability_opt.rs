@@ -1153,8 +1153,13 @@ fn certificate(
         };
         cols.push((a, h, true));
     }
+    if cols.is_empty() || !c.iter().all(|v| v.is_finite()) {
+        return bound;
+    }
     let mat = nalgebra::DMatrix::from_fn(n, cols.len(), |r, j| cols[j].0[r]);
-    let svd = mat.clone().svd(true, true);
+    let Some(svd) = nalgebra::linalg::SVD::try_new(mat, true, true, f64::EPSILON, 200) else {
+        return bound;
+    };
     if let Ok(mult) = svd.solve(&nalgebra::DVector::from_column_slice(&c), 1e-12) {
         let mut resid = c.clone();
         let mut polished = base;
