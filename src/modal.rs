@@ -134,11 +134,31 @@ impl MassMatrix {
     }
 
     /// The reduced symmetric matrix `C = L⁻¹ H L⁻ᵀ` (1/s²), whose eigenvalues are the μ of
-    /// `H v = μ M v`. The result is symmetrised exactly.
+    /// `H v = μ M v`. Computed from the upper triangle of H, so the result is exactly symmetric.
     pub fn reduce(&self, h: &Mat3) -> Mat3 {
-        let e = self.cholesky_inverse();
-        let c = e * h * e.transpose();
-        (c + c.transpose()) * 0.5
+        // L⁻¹ = [[a, 0, 0], [0, a, 0], [u, v, b]]: the product in closed form, from the upper
+        // triangle of H (symmetric by contract).
+        let (a, b) = (1.0 / self.sqrt_m, 1.0 / self.sqrt_i);
+        let (u, v) = (self.com.y * b, -self.com.x * b);
+        let (h00, h01, h02) = (h[(0, 0)], h[(0, 1)], h[(0, 2)]);
+        let (h11, h12, h22) = (h[(1, 1)], h[(1, 2)], h[(2, 2)]);
+        // w = H [u, v, b]ᵀ.
+        let w0 = u * h00 + v * h01 + b * h02;
+        let w1 = u * h01 + v * h11 + b * h12;
+        let w2 = u * h02 + v * h12 + b * h22;
+        let aa = a * a;
+        let (c01, c02, c12) = (aa * h01, a * w0, a * w1);
+        Mat3::new(
+            aa * h00,
+            c01,
+            c02,
+            c01,
+            aa * h11,
+            c12,
+            c02,
+            c12,
+            u * w0 + v * w1 + b * w2,
+        )
     }
 
     /// `v = L⁻ᵀ w`: a mode shape in ε coordinates from an eigenvector of the reduced matrix.
@@ -188,10 +208,73 @@ fn sym_eigen(c: &Mat3) -> crate::analysis::Eigen {
     crate::analysis::eigen_sym(c)
 }
 
-/// The smallest eigenvalue of a symmetric 3×3 matrix, by the same solver as [`sym_eigen`].
+/// The smallest eigenvalue of a symmetric 3×3 matrix, for the per-point path.
+///
+/// A full Jacobi decomposition of a reduced matrix (which, unlike many grasps' H, has no zero
+/// entries) costs about as much as the rest of a grid point, so the smallest eigenvalue comes
+/// from the closed form of the characteristic cubic (trigonometric solution) polished by two
+/// Newton steps on `det(C − μI)`, accurate to rounding relative to the matrix's scale as Jacobi
+/// is. Where the two smallest eigenvalues are within 1e-4 of that scale (a nearly double
+/// root, on which Newton's method and the cubic's conditioning degrade) the crate's Jacobi
+/// solver answers instead. Agrees with [`sym_eigen`]'s smallest value to about 1e-14 of
+/// max|μ|.
 #[inline]
 pub(crate) fn sym_min(c: &Mat3) -> f64 {
-    crate::analysis::min_eigenvalue(c)
+    fast_min(c).unwrap_or_else(|| crate::analysis::min_eigenvalue(c))
+}
+
+/// Relative separation of the two smallest eigenvalues required by the closed form.
+const SEPARATION: f64 = 1e-4;
+
+/// The closed-form smallest eigenvalue with Newton polishing; `None` when the two smallest
+/// eigenvalues are nearly equal or the numbers are not finite.
+#[inline]
+fn fast_min(a: &Mat3) -> Option<f64> {
+    let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
+    let (a01, a02, a12) = (
+        0.5 * (a[(0, 1)] + a[(1, 0)]),
+        0.5 * (a[(0, 2)] + a[(2, 0)]),
+        0.5 * (a[(1, 2)] + a[(2, 1)]),
+    );
+    let q = (a00 + a11 + a22) / 3.0;
+    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
+    let off = a01 * a01 + a02 * a02 + a12 * a12;
+    let p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off;
+    if !(p2.is_finite() && p2 > 0.0) {
+        return None;
+    }
+    let p = (p2 / 6.0).sqrt();
+    // det((A − qI)/p) / 2, in [−1, 1] up to rounding.
+    let det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+        + a02 * (a01 * a12 - b11 * a02);
+    let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let third = 2.0 * std::f64::consts::FRAC_PI_3;
+    let hi = q + 2.0 * p * phi.cos();
+    let mut lo = q + 2.0 * p * (phi + third).cos();
+    let mid = 3.0 * q - hi - lo;
+    if mid - lo <= SEPARATION * p {
+        return None;
+    }
+    // Newton on f(μ) = det(A − μI), f'(μ) = −(sum of the principal 2×2 minors of A − μI).
+    for _ in 0..2 {
+        let (c00, c11, c22) = (a00 - lo, a11 - lo, a22 - lo);
+        let m0 = c11 * c22 - a12 * a12;
+        let m1 = c00 * c22 - a02 * a02;
+        let m2 = c00 * c11 - a01 * a01;
+        let f = c00 * m0 - a01 * (a01 * c22 - a12 * a02) + a02 * (a01 * a12 - c11 * a02);
+        let df = -(m0 + m1 + m2);
+        if df == 0.0 {
+            break;
+        }
+        let step = f / df;
+        // A step beyond the separation would leave the root's basin: keep the estimate.
+        if step.abs() > 0.5 * (mid - lo) {
+            break;
+        }
+        lo -= step;
+    }
+    lo.is_finite().then_some(lo)
 }
 
 /// `√μ / (2π)` (Hz) where `μ > 1e-9·max_abs` (`max_abs` = max|μ| over the modes), else `None`.
@@ -235,6 +318,9 @@ mod tests {
         let l = m.cholesky();
         assert!((l * l.transpose() - m.matrix()).amax() < 1e-15);
         assert!((m.cholesky_inverse() * l - Mat3::identity()).amax() < 1e-14);
+        let h = Mat3::new(900.0, 12.0, 0.8, 12.0, 700.0, -1.1, 0.8, -1.1, 0.05);
+        let e = m.cholesky_inverse();
+        assert!((m.reduce(&h) - e * h * e.transpose()).amax() < 1e-12 * m.reduce(&h).amax());
         let w = Vec3::new(0.3, -1.2, 0.7);
         assert!((m.lift(&w) - m.cholesky_inverse().transpose() * w).amax() < 1e-12);
     }
@@ -256,9 +342,49 @@ mod tests {
                 assert!((v.transpose() * mm * r.vector(j))[0].abs() < 1e-10);
             }
         }
-        assert_eq!(modal_lambda_min(&h, &m), r.lambda_min());
+        assert!((modal_lambda_min(&h, &m) - r.lambda_min()).abs() < 1e-13 * r.lambdas.amax());
         let f = r.natural_freq_min().unwrap();
         assert!((f * 2.0 * std::f64::consts::PI - r.lambdas[0].sqrt()).abs() < 1e-12 * f);
+    }
+
+    #[test]
+    fn fast_smallest_eigenvalue_agrees_with_jacobi() {
+        let mut seed: u64 = 2024;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut fast = 0;
+        for case in 0..20000 {
+            let mut h = Mat3::zeros();
+            for i in 0..3 {
+                for j in i..3 {
+                    let v = rnd() * 10f64.powf(3.0 * rnd());
+                    h[(i, j)] = v;
+                    h[(j, i)] = v;
+                }
+            }
+            if case % 4 == 0 {
+                // Nearly double smallest eigenvalues, by construction.
+                let e = crate::analysis::eigen_sym(&h);
+                let v = e.vectors;
+                let d = Vec3::new(e.values[0], e.values[0] * (1.0 + 1e-7 * rnd()), e.values[2]);
+                h = v * Mat3::from_diagonal(&d) * v.transpose();
+                h = (h + h.transpose()) * 0.5;
+            }
+            let reference = crate::analysis::min_eigenvalue(&h);
+            if fast_min(&h).is_some() {
+                fast += 1;
+            }
+            let got = sym_min(&h);
+            assert!(
+                (got - reference).abs() <= 1e-14 * h.amax() * 3.0,
+                "{got} vs {reference} for {h}"
+            );
+        }
+        assert!(fast > 10000, "the closed form answers most cases ({fast})");
     }
 
     #[test]

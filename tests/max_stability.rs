@@ -403,9 +403,9 @@ fn results_are_deterministic_across_runs_and_threads() {
 
 #[test]
 fn least_norm_among_equal_optima() {
-    // A weighting that sees only the x translation of Example 1: H_xx does not depend on the
-    // squeeze... unless it does; whatever the optimum set, no admissible force within the gap
-    // has a smaller norm than the reported one.
+    // Whatever the set of optimal forces, no admissible force whose objective is within the
+    // reported gap of the bound has a smaller norm than the reported forces (random samples
+    // of the internal-force space).
     let c = case(two_rolling(0.5, false), 1.0, 30.0);
     let w = Weighting::Scale(Vec3::repeat(1.0));
     let bmodel = c.model().weighted(&w);

@@ -158,7 +158,8 @@ fn modal_eigenvalues_do_not_depend_on_the_object_frame() {
             let v2 = t * b.vector(k);
             assert!((v - v2).amax() < 1e-8 * v.amax(), "{v:?} {v2:?}");
         }
-        assert_eq!(modal_lambda_min(&h2, &mass2), b.lambdas[0]);
+        // The per-point smallest μ (closed form) and the full decomposition agree to rounding.
+        assert!((modal_lambda_min(&h2, &mass2) - b.lambdas[0]).abs() < 1e-13 * b.lambdas.amax());
         if d.norm() > 0.0 {
             assert!(rel(min_eigenvalue(&h), min_eigenvalue(&h2)) > 1e-3);
         }
