@@ -21,11 +21,18 @@
 //! # Method
 //! M's Cholesky factor has a closed form, `L = [[√m, 0, 0], [0, √m, 0], [−√m c_y, √m c_x, √I]]`
 //! (the Schur complement of M's translational block is I), so the problem reduces to the
-//! symmetric one `C w = μ w`, `C = L⁻¹ H L⁻ᵀ`, `v = L⁻ᵀ w`, solved by the crate's symmetric 3×3
-//! eigen-solver (called in one place, [`sym_eigen`] / [`sym_min`]). The vectors are therefore
-//! M-orthonormal (`vᵀ M v = 1`); each is then flipped so that its largest-magnitude component is
-//! positive. Everything is on the stack: a call allocates nothing and costs about one extra 3×3
-//! eigen-decomposition.
+//! symmetric one `C w = μ w`, `C = L⁻¹ H L⁻ᵀ`, `v = L⁻ᵀ w`. [`modal`] solves it with the crate's
+//! symmetric 3×3 eigen-solver (Jacobi, called in one place, `sym_eigen`); the vectors are
+//! therefore M-orthonormal (`vᵀ M v = 1`), and each is flipped so that its largest-magnitude
+//! component is positive. [`modal_lambda_min`], which runs at every grid point, uses the closed
+//! form of the characteristic cubic polished by Newton steps instead (`sym_min`, with Jacobi
+//! where the two smallest μ nearly coincide): Jacobi on the reduced matrix, which has no zero
+//! entries, costs about as much as the rest of a point. The two agree to ~1e-14 of max|μ|.
+//! Everything is on the stack: a call allocates nothing. Measured on the shared 2-core machine
+//! under load (CPU time, `--profile quick`): `modal_lambda_min` + `natural_freq` add about
+//! 10–25 % (≈ 90–130 ns) to a 450–850 ns grid point of the shipped scenarios: about 10–15 % on
+//! the 3- and 4-finger grasps, 20–25 % on Example 1's, whose H has zero entries and therefore a
+//! cheap eigen-decomposition of its own.
 //!
 //! # Wiring
 //! Build a [`MassMatrix`] once per grid point (mass, centre of gravity and inertia of the

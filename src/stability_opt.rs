@@ -29,8 +29,10 @@
 //! duality gap of about 1e-10 of the data's scale. Clarabel's PSD cone would need its `sdp`
 //! feature with BLAS/LAPACK from system packages (the default build must stay a plain
 //! `cargo build`), and a cutting-plane method on Clarabel LPs needs dozens of LP solves of
-//! ~50 µs each; the hand-written method needs neither and solves a 3-finger problem with gravity
-//! in well under the 200 µs budget (see the README figures).
+//! ~50 µs each; the hand-written method needs neither. Measured (`--profile quick`, CPU time on
+//! the shared 2-core machine under a load of ~6): 75–90 µs per solve for three rolling contacts
+//! with gravity, 30–45 µs for two, against the budget of 200 µs (about 100 Newton steps over
+//! the three barrier solves).
 //!
 //! **Certificate.** For any `Z ⪰ 0` with `tr Z = 1`, `λ_min(B(f)) ≤ ⟨Z, B(f)⟩`, a linear function
 //! of f whose maximum over the polytope is bounded by LP duality. The barrier's central point
@@ -47,7 +49,9 @@
 //! rounding of evaluating λ_min) of the bound, `force_gap = bound − value ≤ 1e-6·max(1, |value|)`,
 //! and the forces are the least-norm ones within that gap. The whole computation depends only on
 //! the problem's numbers (no warm start across problems), so results are the same for any
-//! thread count or shard.
+//! thread count or shard. λ_min is evaluated by `modal::sym_min` (closed form, Jacobi near a
+//! double root), which agrees with `analysis::weighted_lambda_min` to ~1e-14 of the matrix's
+//! scale; the wiring reports the value recomputed from the analysis' H.
 //!
 //! **Outcomes are data.** [`OptStatus::Infeasible`] when phase 1 certifies (by its barrier
 //! duality gap) that no point satisfies the rows to 1e-9 of the force scale;
