@@ -1208,8 +1208,9 @@ pub struct Ascent {
 /// forces do not count (a sliding finger's `U_αα ≤ 0`). Starting from the admissible `start`
 /// (with a value), Nelder–Mead runs on the internal-force coordinates y, `f = start + F N y`
 /// (N an orthonormal basis of the equalities' null space including fixed variables, F the force
-/// scale), with points outside the polytope (rows violated by more than 1e-12 of F) or where
-/// the objective is `None` ranked worst. The initial simplex has edges of `0.05 F`; the search
+/// scale), with points outside the polytope (rows violated by more than 1e-12 of F, or than the
+/// start is) or where the objective is `None` ranked worst. The start must be admissible to
+/// 1e-9 of F (the tolerance of the crate's force checks), as the other methods' forces are. The initial simplex has edges of `0.05 F`; the search
 /// stops after `max_evaluations` or when the simplex's values agree to 1e-12 (relative).
 /// The result is never worse than the start; `None` when `start` is not admissible or has no
 /// value.
@@ -1229,10 +1230,13 @@ pub fn local_ascent(
         return None;
     };
     let fscale = red.fscale;
-    let tol = 1e-12 * fscale;
-    if polytope.violation(start) > tol {
+    // The start is accepted within the contract's 1e-9 (of the force scale); trial points may
+    // violate a row by no more than the start does, or 1e-12 of the force scale.
+    let start_violation = polytope.violation(start);
+    if start_violation > 1e-9 * fscale.max(1.0) {
         return None;
     }
+    let tol = start_violation.max(1e-12 * fscale);
     let v0 = objective(start)?;
     let d = red.d;
     let mut evaluations = 1;

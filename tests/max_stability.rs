@@ -461,4 +461,11 @@ fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
     let mut bad = start.forces.clone();
     bad[0] += 1.0;
     assert!(local_ascent(&c.polytope, &bad, 100, objective).is_none());
+    // A start off equilibrium by rounding-level amounts (as from another solver) is accepted,
+    // and the ascent does not leave the polytope by more than the start does.
+    let mut near = start.forces.clone();
+    near[2] += 1e-11;
+    let r = local_ascent(&c.polytope, &near, 2000, objective).unwrap();
+    assert!(r.value >= objective(&near).unwrap());
+    assert!(c.polytope.violation(&r.forces) <= c.polytope.violation(&near).max(1e-12 * 12.0));
 }
