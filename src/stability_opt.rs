@@ -668,7 +668,7 @@ const TAU_GROWTH: f64 = 100.0;
 /// Squared Newton decrement below which a point counts as centred: on the way, and for the
 /// point the certificate is taken from.
 const ROUGHLY_CENTRED: f64 = 1e-3;
-const CENTRED: f64 = 1e-10;
+const CENTRED: f64 = 1e-18;
 
 impl Barrier {
     fn new(
@@ -811,6 +811,9 @@ impl Barrier {
                     self.trial[j] = z[j] + alpha * self.step[j];
                 }
                 if let Some(f1) = self.value(&self.trial, tau) {
+                    // Inside the quadratic-convergence region of the self-concordant barrier
+                    // (Newton decrement below 1/4) the full step is taken without the descent
+                    // test, which rounding in the large barrier values defeats at high τ.
                     if f1 <= f0 - 0.25 * alpha * dec && f1 < f0 {
                         break Some(f1);
                     }
@@ -1157,34 +1160,135 @@ fn certificate(
         };
         cols.push((a, h, true));
     }
-    if cols.is_empty() || !c.iter().all(|v| v.is_finite()) {
-        return bound;
+    if let Some(polished) = polish(p, &cols, &zmat, b0, bk) {
+        bound = bound.min(polished);
     }
-    let mat = nalgebra::DMatrix::from_fn(n, cols.len(), |r, j| cols[j].0[r]);
-    let Some(svd) = nalgebra::linalg::SVD::try_new(mat, true, true, f64::EPSILON, 200) else {
-        return bound;
+    // Polished Z as well: at a maximum where λ_min is multiple, the optimal Z mixes the
+    // eigenvectors of the nearly singular part of S, and S⁻¹ gets the mix only to the centring's
+    // accuracy. Solve for the mix W (Z = V W Vᵀ, tr W = 1) together with the multipliers, make W
+    // PSD, and polish the multipliers for that Z.
+    let es = crate::analysis::eigen_sym(&s);
+    let k = (1..3)
+        .take_while(|&i| es.values[i] <= 1e3 * es.values[0].max(0.0))
+        .count()
+        + 1;
+    let mut params: Vec<(usize, usize)> = Vec::new();
+    for a in 0..k {
+        for b in a..k {
+            params.push((a, b));
+        }
+    }
+    let basis_mat = |a: usize, b: usize| -> Mat3 {
+        let (va, vb) = (es.vector(a), es.vector(b));
+        if a == b {
+            va * va.transpose()
+        } else {
+            va * vb.transpose() + vb * va.transpose()
+        }
     };
-    if let Ok(mult) = svd.solve(&nalgebra::DVector::from_column_slice(&c), 1e-12) {
-        let mut resid = c.clone();
-        let mut polished = base;
-        for (j, (a, h, sign)) in cols.iter().enumerate() {
-            let mu = if *sign { mult[j].max(0.0) } else { mult[j] };
-            if !mu.is_finite() {
-                return bound;
+    let ncols = params.len() + cols.len();
+    let mut sys = nalgebra::DMatrix::zeros(n + 1, ncols);
+    for (j, &(a, b)) in params.iter().enumerate() {
+        let e = basis_mat(a, b);
+        for kk in 0..n {
+            sys[(kk, j)] = frob(&e, &bk[kk]);
+        }
+        sys[(n, j)] = if a == b { 1.0 } else { 0.0 };
+    }
+    for (j, (a, _, _)) in cols.iter().enumerate() {
+        for kk in 0..n {
+            sys[(kk, params.len() + j)] = -a[kk];
+        }
+    }
+    let mut rhs = nalgebra::DVector::zeros(n + 1);
+    rhs[n] = 1.0;
+    if sys.iter().all(|v| v.is_finite()) {
+        if let Some(svd) = nalgebra::linalg::SVD::try_new(sys, true, true, f64::EPSILON, 200) {
+            if let Ok(sol) = svd.solve(&rhs, 1e-12) {
+                let mut w = Mat3::zeros();
+                for (j, &(a, b)) in params.iter().enumerate() {
+                    w += basis_mat(a, b) * sol[j];
+                }
+                let ew = crate::analysis::eigen_sym(&((w + w.transpose()) * 0.5));
+                let mut zw = Mat3::zeros();
+                for i in 0..3 {
+                    let v = ew.vector(i);
+                    zw += v * v.transpose() * ew.values[i].max(0.0);
+                }
+                let tr = zw.trace();
+                if tr > 0.0 && tr.is_finite() {
+                    zw /= tr;
+                    if let Some(polished) = polish(p, &cols, &zw, b0, bk) {
+                        bound = bound.min(polished);
+                    }
+                }
             }
-            polished += mu * h;
+        }
+    }
+    bound
+}
+
+/// The bound `⟨Z, B0⟩ + max_f ⟨Z, Σ f_k B_k⟩` over the polytope, bounded through multipliers
+/// solved by least squares on the given rows (`(a, rhs, inequality)`; inequality multipliers
+/// clipped to ≥ 0) and the box for the residual. Valid for any PSD Z of unit trace.
+fn polish(
+    p: &ForcePolytope,
+    cols: &[(Vec<f64>, f64, bool)],
+    zmat: &Mat3,
+    b0: &Mat3,
+    bk: &[Mat3],
+) -> Option<f64> {
+    let n = p.n;
+    let c: Vec<f64> = bk.iter().map(|b| frob(zmat, b)).collect();
+    if cols.is_empty() || !c.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    // At a degenerate vertex (more active rows than free directions) the least-squares
+    // multipliers may take wrong signs although valid ones exist: drop the most negative
+    // inequality row and solve again; every attempt gives a valid bound, the smallest is kept.
+    let mut keep: Vec<usize> = (0..cols.len()).collect();
+    let mut best: Option<f64> = None;
+    for _ in 0..=cols.len() {
+        if keep.is_empty() {
+            break;
+        }
+        let mat = nalgebra::DMatrix::from_fn(n, keep.len(), |r, j| cols[keep[j]].0[r]);
+        let svd = nalgebra::linalg::SVD::try_new(mat, true, true, f64::EPSILON, 200)?;
+        let mult = svd
+            .solve(&nalgebra::DVector::from_column_slice(&c), 1e-12)
+            .ok()?;
+        let mut resid = c.clone();
+        let mut bound = frob(zmat, b0);
+        let mut worst: Option<(f64, usize)> = None;
+        for (j, &col) in keep.iter().enumerate() {
+            let (a, h, sign) = &cols[col];
+            let raw = mult[j];
+            if !raw.is_finite() {
+                return best;
+            }
+            if *sign && raw < 0.0 && worst.is_none_or(|w| raw < w.0) {
+                worst = Some((raw, j));
+            }
+            let mu = if *sign { raw.max(0.0) } else { raw };
+            bound += mu * h;
             for k in 0..n {
                 resid[k] -= mu * a[k];
             }
         }
         for k in 0..n {
-            polished += (resid[k] * p.lo[k]).max(resid[k] * p.hi[k]);
+            bound += (resid[k] * p.lo[k]).max(resid[k] * p.hi[k]);
         }
-        if polished < bound {
-            bound = polished;
+        if bound.is_finite() {
+            best = Some(best.map_or(bound, |b: f64| b.min(bound)));
+        }
+        match worst {
+            Some((_, j)) => {
+                keep.remove(j);
+            }
+            None => break,
         }
     }
-    bound
+    best
 }
 
 /// Scaled slack below which a row counts as active for the polished certificate.

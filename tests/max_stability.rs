@@ -176,6 +176,21 @@ fn internal_forces(p: &ForcePolytope) -> (DVector<f64>, Vec<DVector<f64>>) {
     (x0, basis)
 }
 
+/// Inequalities and bounds hold exactly, equalities to 1e-12 of the force scale (the
+/// null-space parametrisation leaves rounding there).
+fn admissible(p: &ForcePolytope, f: &[f64], scale: f64) -> bool {
+    let n = p.n;
+    let eq = p.a.chunks(n).zip(&p.b).all(|(row, b)| {
+        (row.iter().zip(f).map(|(a, x)| a * x).sum::<f64>() - b).abs() <= 1e-12 * scale
+    });
+    let ineq =
+        p.g.chunks(n)
+            .zip(&p.h)
+            .all(|(row, h)| row.iter().zip(f).map(|(a, x)| a * x).sum::<f64>() <= *h);
+    let bounds = (0..n).all(|k| p.lo[k] <= f[k] && f[k] <= p.hi[k]);
+    eq && ineq && bounds
+}
+
 /// The maximum of `objective` over the polytope by a zooming grid over the internal forces.
 fn dense_search(p: &ForcePolytope, objective: impl Fn(&[f64]) -> f64) -> (f64, Vec<f64>) {
     let (x0, basis) = internal_forces(p);
@@ -211,7 +226,7 @@ fn dense_search(p: &ForcePolytope, objective: impl Fn(&[f64]) -> f64) -> (f64, V
             for (b, yj) in basis.iter().zip(&y) {
                 f += b * *yj;
             }
-            if p.violation(f.as_slice()) > 1e-12 * scale {
+            if !admissible(p, f.as_slice(), scale) {
                 continue;
             }
             let v = objective(f.as_slice());
@@ -468,4 +483,74 @@ fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
     let r = local_ascent(&c.polytope, &near, 2000, objective).unwrap();
     assert!(r.value >= objective(&near).unwrap());
     assert!(c.polytope.violation(&r.forces) <= c.polytope.violation(&near).max(1e-12 * 12.0));
+}
+
+/// A random symmetric matrix with entries in [-s, s].
+fn random_sym(rnd: &mut Lcg, s: f64) -> Mat3 {
+    let mut m = Mat3::zeros();
+    for i in 0..3 {
+        for j in i..3 {
+            let v = s * (2.0 * rnd.next() - 1.0);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+    m
+}
+
+#[test]
+fn random_objectives_on_real_polytopes_are_certified() {
+    // Random affine objectives on the force polytopes of real grasps with random grip, limit
+    // and friction: every answer is optimal or infeasible, and when optimal, no sampled
+    // admissible force beats the certified bound and the forces are admissible.
+    let mut rnd = Lcg(2026);
+    let mut optimal = 0;
+    for trial in 0..60 {
+        let mu = 0.05 + rnd.next();
+        let grasp = if trial % 2 == 0 {
+            three_rolling(mu, trial % 4 == 0)
+        } else {
+            two_rolling(mu, trial % 3 == 0)
+        };
+        let grip = 0.1 + 2.0 * rnd.next();
+        let limit = grip + 20.0 * rnd.next();
+        let c = case(grasp, grip, limit);
+        let n = c.polytope.n;
+        let b0 = random_sym(&mut rnd, 10.0);
+        let bk: Vec<Mat3> = (0..n).map(|_| random_sym(&mut rnd, 1.0)).collect();
+        let r = maximize(&c.polytope, &b0, &bk);
+        match r.status {
+            OptStatus::Infeasible => continue,
+            OptStatus::SolverFailed => panic!("trial {trial}: {r:?}"),
+            OptStatus::Optimal => optimal += 1,
+        }
+        let gap = r.gap().unwrap();
+        assert!(
+            gap <= GAP_TOL * r.value.abs().max(1.0),
+            "trial {trial}: {r:?}"
+        );
+        assert!(c.polytope.violation(&r.forces) <= 1e-9 * limit.max(1.0));
+        let model = (b0, bk);
+        assert!(
+            (lambda_min_of(&model, &r.forces) - r.value).abs() <= 1e-12 * r.value.abs().max(1.0)
+        );
+        let (x0, basis) = internal_forces(&c.polytope);
+        for _ in 0..300 {
+            let mut f = x0.clone();
+            for b in &basis {
+                f += b * (2.0 * limit * (2.0 * rnd.next() - 1.0));
+            }
+            let f = f.as_slice();
+            if !admissible(&c.polytope, f, limit) {
+                continue;
+            }
+            let v = lambda_min_of(&model, f);
+            assert!(
+                v <= r.bound + 1e-12 * r.bound.abs().max(1.0),
+                "trial {trial}: {v} at {f:?} beats the bound {}",
+                r.bound
+            );
+        }
+    }
+    assert!(optimal >= 30, "{optimal} of 60 feasible");
 }
