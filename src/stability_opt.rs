@@ -40,7 +40,11 @@
 //! units as `⟨Z, B0⟩ + pᵀf_0 + zᵀh + Σ_k max(r_k lo_k, r_k hi_k)` with the multipliers `z ≥ 0`,
 //! `p` the part of the residual in the row space of A, and the leftover r absorbed by the box.
 //! It is an upper bound whatever the quality of the multipliers, so `bound − value` is a
-//! certified gap (up to rounding in evaluating it).
+//! certified gap (up to rounding in evaluating it). Where the barrier's multipliers leave it
+//! loose (tiny slacks of active rows, a multiple λ_min at the optimum, a degenerate vertex),
+//! it is polished: multipliers by least squares on the active rows (dropping wrong-signed
+//! ones), and Z re-mixed over the eigenvectors of the nearly singular part of `B − tI`; each
+//! candidate is again a valid bound and the smallest is kept.
 //!
 //! **Least-norm optimum.** Optimal forces need not be unique. With `δ = 1e-9·max(1, |bound|)`
 //! (at least 1e-12 of the data's scale) a second barrier solve minimises `Σ f_k²` subject to
@@ -924,10 +928,12 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     let (Some((_, zbest)), Some(zc)) = (best, centred) else {
         return MaxStability::failed(OptStatus::SolverFailed, n);
     };
-    let bound = certificate(polytope, b0, bk, &red, &bar, &zc);
     let ystar = &zbest[..d];
     let f_star = red.forces(ystar);
     let v_star = objective_at(b0, bk, &f_star);
+    // A bound within a quarter of the least-norm slack of the best value needs no polishing.
+    let enough = v_star + 0.25 * least_norm_slack(v_star, red.bscale);
+    let bound = certificate(polytope, b0, bk, &red, &bar, &zc, enough);
     // Least-norm stage: min |f|² s.t. λ_min(B(f)) ≥ τ_ln on the polytope.
     let delta = least_norm_slack(bound, red.bscale);
     let level = if bound.is_finite() {
@@ -1053,7 +1059,8 @@ fn least_norm(red: &Reduced, y: &[f64], level: f64) -> Option<Vec<f64>> {
     ok.then_some(z)
 }
 
-/// The certified upper bound (SI units) from the centred phase-2 point z.
+/// The certified upper bound (SI units) from the centred phase-2 point z; the polishing steps
+/// are skipped once the bound is at most `enough`.
 fn certificate(
     p: &ForcePolytope,
     b0: &Mat3,
@@ -1061,6 +1068,7 @@ fn certificate(
     red: &Reduced,
     bar: &Barrier,
     z: &[f64],
+    enough: f64,
 ) -> f64 {
     let n = red.n;
     let d = red.d;
@@ -1126,6 +1134,9 @@ fn certificate(
         let r = q[k] - proj[k];
         bound += (r * p.lo[k]).max(r * p.hi[k]);
     }
+    if bound <= enough {
+        return bound;
+    }
     // Polished multipliers: the barrier's multipliers of nearly active rows carry the relative
     // error of their tiny slacks, which the box term then pays for. Solving for exact ones on the
     // active rows (least squares, signs clipped) gives a second valid bound; take the smaller.
@@ -1162,6 +1173,9 @@ fn certificate(
     }
     if let Some(polished) = polish(p, &cols, &zmat, b0, bk) {
         bound = bound.min(polished);
+    }
+    if bound <= enough {
+        return bound;
     }
     // Polished Z as well: at a maximum where λ_min is multiple, the optimal Z mixes the
     // eigenvectors of the nearly singular part of S, and S⁻¹ gets the mix only to the centring's
