@@ -8,7 +8,7 @@
 //! |---|---|
 //! | mathematics | [`geometry`] (SE(2), Ω, ×), [`eigen`] (symmetric 3×3 eigen-solver) |
 //! | mechanics | [`finger`] (chains, Jacobians), [`contact`] (frames, curvature), [`status`] |
-//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
+//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces) |
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
@@ -34,6 +34,7 @@ pub mod finger;
 pub mod geometry;
 pub mod ik;
 pub mod merge;
+pub mod modal;
 pub mod model;
 pub mod output;
 pub mod point;
@@ -41,6 +42,7 @@ pub mod report;
 pub mod resume;
 pub mod scenario;
 pub mod shape;
+pub mod stability_opt;
 pub mod status;
 pub mod stiffness;
 pub mod stiffness_n;
