@@ -1148,41 +1148,38 @@ mod tests {
         assert!(!is_reserved("theta") && !is_reserved("Pi") && !is_reserved("log"));
     }
 
-    /// Parsing and evaluating arbitrary input never panics.
+    /// Parsing and evaluating arbitrary input never panics: 20,000 strings of up to 23 bytes,
+    /// each byte from the expression alphabet or (one in eight) any byte, on a fixed seed.
     #[test]
     fn fuzz_no_panics() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{RngSeed, TestRunner};
+        use std::cell::Cell;
         const ALPHABET: &[u8] = b"0123456789.eE+-*/^(),  xpisnqrtalgbco_\t\xce\xb8";
-        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut next = || {
-            // xorshift64*
-            state ^= state >> 12;
-            state ^= state << 25;
-            state ^= state >> 27;
-            state.wrapping_mul(0x2545_F491_4F6C_DD1D)
-        };
-        let mut parsed = 0;
-        for _ in 0..20_000 {
-            let len = (next() % 24) as usize;
-            let raw_bytes: Vec<u8> = (0..len)
-                .map(|_| {
-                    let r = next();
-                    if r % 8 == 0 {
-                        (r >> 8) as u8
-                    } else {
-                        ALPHABET[(r >> 8) as usize % ALPHABET.len()]
-                    }
-                })
-                .collect();
-            let src = String::from_utf8_lossy(&raw_bytes);
+        let byte = prop_oneof![7 => prop::sample::select(ALPHABET), 1 => any::<u8>()];
+        let mut runner = TestRunner::new(ProptestConfig {
+            cases: 20_000,
+            rng_seed: RngSeed::Fixed(0x9E37_79B9_7F4A_7C15),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        });
+        let parsed = Cell::new(0);
+        let result = runner.run(&prop::collection::vec(byte, 0..24), |bytes| {
+            let src = String::from_utf8_lossy(&bytes);
             if let Ok(e) = Expr::parse(&src, &["x", "pi2"]) {
-                parsed += 1;
+                parsed.set(parsed.get() + 1);
                 let _ = e.eval(&[0.5, -1.0]);
                 let _ = e.eval(&[]);
                 let _ = e.is_constant();
             } else if let Err(err) = Expr::parse(&src, &["x"]) {
-                let _ = err.to_string();
+                prop_assert!(!err.to_string().is_empty());
             }
+            Ok(())
+        });
+        if let Err(e) = result {
+            panic!("{e}");
         }
+        let parsed = parsed.get();
         assert!(
             parsed > 100,
             "fuzz produced too few valid expressions: {parsed}"

@@ -18,7 +18,6 @@
 //! exit code.
 
 pub mod analysis;
-pub mod commands;
 pub mod contact;
 pub mod design;
 pub mod detail;

@@ -1,8 +1,16 @@
 //! The `graspopt` command line: parse the arguments, run the command, map the outcome to an
 //! exit code (0 done, 2 bad usage or scenario, 1 I/O or internal failure).
+//!
+//! The commands themselves (files, writers, exit codes) are CLI glue in `src/cli/`, compiled
+//! only into this binary; the computation they call is the `graspopt` library.
+
+/// CLI glue: only the binary needs it, so it is not part of the library's API.
+mod cli {
+    pub mod commands;
+}
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use graspopt::commands::{self, AnalyzeOptions, CommandError, Format, PointChoice};
+use cli::commands::{self, AnalyzeOptions, CommandError, Format, PointChoice};
 use graspopt::sweep::Shard;
 use std::num::NonZeroUsize;
 use std::path::PathBuf;

@@ -1,6 +1,7 @@
 //! The module graph under `src/` (issue 8): which top-level module uses which, read from the
 //! `crate::…` paths of its files. There is no import circle, and the computation modules do
-//! not reach the presentation ones (`output`, `report`, `commands`).
+//! not reach the presentation ones (`output`, `report`). The CLI glue under `src/cli/` is
+//! compiled only into the binary: the library neither declares nor uses it.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -126,7 +127,7 @@ fn no_import_circle() {
 #[test]
 fn computation_does_not_reach_presentation() {
     let graph = graph();
-    let presentation = ["output", "report", "commands"];
+    let presentation = ["output", "report", "cli"];
     for module in [
         "eigen",
         "analysis",
@@ -139,5 +140,34 @@ fn computation_does_not_reach_presentation() {
         for p in presentation {
             assert!(!reached.contains(p), "{module} reaches {p}: {reached:?}");
         }
+    }
+}
+
+#[test]
+fn the_cli_glue_is_only_in_the_binary() {
+    let graph = graph();
+    assert!(
+        graph.contains_key("cli"),
+        "modules found: {:?}",
+        graph.keys()
+    );
+    let lib = std::fs::read_to_string("src/lib.rs").unwrap();
+    for line in lib.lines() {
+        let code = line.split("//").next().unwrap_or("").trim();
+        assert!(
+            !(code.contains("mod cli") || code.contains("mod commands")),
+            "src/lib.rs declares CLI glue: {line}"
+        );
+    }
+    let main = std::fs::read_to_string("src/main.rs").unwrap();
+    assert!(
+        main.contains("pub mod commands;"),
+        "src/main.rs no longer holds the CLI glue"
+    );
+    for (module, uses) in &graph {
+        assert!(
+            !uses.contains("cli"),
+            "library module {module} uses the CLI glue"
+        );
     }
 }

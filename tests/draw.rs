@@ -5,7 +5,6 @@
 
 use assert_cmd::Command;
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::commands::load;
 use graspopt::draw::picture::{finger_geometry, FingerGeometry};
 use graspopt::draw::svg::{rgb, View, MARGIN, WIDTH};
 use graspopt::draw::{draw_point, to_svg, ModeIndex, Picture, Role, Shape};
@@ -24,6 +23,12 @@ const SCENARIOS: [&str; 5] = [
     "gravity_held_from_below",
     "paper_fig22_23_joint_angle",
 ];
+
+/// Reads and validates a scenario file (the library has no file I/O of its own).
+fn load(path: &Path) -> Result<graspopt::scenario::Scenario, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    graspopt::scenario::Scenario::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
 
 fn scenario_path(name: &str) -> String {
     format!("scenarios/{name}.toml")

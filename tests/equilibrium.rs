@@ -773,6 +773,7 @@ fn min_norm_is_optimal_on_random_problems() {
             }
             ForceStatus::Infeasible => infeasible.set(infeasible.get() + 1),
             ForceStatus::NumericalFailure => panic!("numerical failure"),
+            other => panic!("unexpected status {other:?}"),
         }
         Ok(())
     });
@@ -1020,6 +1021,7 @@ proptest! {
             ForceStatus::NumericalFailure => {
                 prop_assert!(method == AssignMethod::MaxMargin && !has_rolling, "numerical failure");
             }
+            other => prop_assert!(false, "unexpected status {:?}", other),
         }
     }
 }

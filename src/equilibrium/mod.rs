@@ -160,6 +160,7 @@ pub struct ForceProblem<'a> {
 
 /// Result class of an assignment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ForceStatus {
     /// Forces found and verified.
     Ok,

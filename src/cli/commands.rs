@@ -4,13 +4,13 @@
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
-use crate::exact::{exact_stiffness, max_rel_diff};
-use crate::merge::MergeError;
-use crate::point::PointEvaluator;
-use crate::report::{AnalyzeReport, VerifyReport};
-use crate::resume::ResumeError;
-use crate::scenario::{Scenario, ScenarioError};
-use crate::sweep::{Shard, SweepError};
+use graspopt::exact::{exact_stiffness, max_rel_diff};
+use graspopt::merge::MergeError;
+use graspopt::point::PointEvaluator;
+use graspopt::report::{AnalyzeReport, VerifyReport};
+use graspopt::resume::ResumeError;
+use graspopt::scenario::{Scenario, ScenarioError};
+use graspopt::sweep::{Shard, SweepError};
 use std::io::Write;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
@@ -157,10 +157,10 @@ pub enum PointChoiceError {
     NoRankedPoint,
     /// `--mode` outside 1..3.
     #[error(transparent)]
-    Mode(#[from] crate::draw::ModeIndexError),
+    Mode(#[from] graspopt::draw::ModeIndexError),
     /// The in-process sweep of `--best` failed.
     #[error("--best: the sweep failed: {0}")]
-    Sweep(#[from] crate::sweep::SweepError),
+    Sweep(#[from] graspopt::sweep::SweepError),
 }
 
 /// Resolves `choice` to a grid index. `--best` evaluates every grid point in process (no CSV
@@ -186,14 +186,14 @@ pub fn resolve_point(
                 scenario.len(),
                 scenario.name
             );
-            let opts = crate::sweep::SweepOptions {
+            let opts = graspopt::sweep::SweepOptions {
                 threads: None,
-                shard: crate::sweep::Shard::ALL,
+                shard: graspopt::sweep::Shard::ALL,
                 skip: 0,
                 csv: false,
                 top: 1,
             };
-            let summary = crate::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
+            let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
             let best = summary
                 .best
                 .first()
@@ -237,10 +237,10 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
     let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);
     if opts.detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
-        match crate::detail::grasp_detail(&ev.grasp, &ev.analysis) {
+        match graspopt::detail::grasp_detail(&ev.grasp, &ev.analysis) {
             Some(d) => {
-                report.detail = Some(crate::report::detail_json(&d, &names));
-                report.detail_text = Some(crate::report::detail_text(&d, &names));
+                report.detail = Some(graspopt::report::detail_json(&d, &names));
+                report.detail_text = Some(graspopt::report::detail_text(&d, &names));
             }
             None => {
                 report.detail = Some(serde_json::Value::Null);
@@ -352,11 +352,11 @@ pub fn draw(
         file: path.to_path_buf(),
         source,
     };
-    let mode =
-        crate::draw::ModeIndex::new(args.mode.unwrap_or(1)).map_err(|e| point_error(e.into()))?;
+    let mode = graspopt::draw::ModeIndex::new(args.mode.unwrap_or(1))
+        .map_err(|e| point_error(e.into()))?;
     let index = resolve_point(&scenario, args.point, err).map_err(point_error)?;
-    let picture = crate::draw::draw_point(&scenario, index, mode);
-    let svg = crate::draw::to_svg(&picture, &format!("{}, grid point {index}", scenario.name));
+    let picture = graspopt::draw::draw_point(&scenario, index, mode);
+    let svg = graspopt::draw::to_svg(&picture, &format!("{}, grid point {index}", scenario.name));
     let svg_path = args
         .output
         .clone()
@@ -427,9 +427,9 @@ fn ensure_parent(path: &Path) -> Result<(), CommandError> {
 fn reopen_partial(
     scenario: &Scenario,
     partial: &Path,
-    opts: &crate::sweep::SweepOptions,
-) -> Result<(std::fs::File, crate::resume::Kept), CommandError> {
-    use crate::resume::{rows_match_scenario, scan_partial};
+    opts: &graspopt::sweep::SweepOptions,
+) -> Result<(std::fs::File, graspopt::resume::Kept), CommandError> {
+    use graspopt::resume::{rows_match_scenario, scan_partial};
     use std::io::{Seek, SeekFrom};
     let resume_err = |source| CommandError::Resume {
         file: partial.to_path_buf(),
@@ -448,7 +448,7 @@ fn reopen_partial(
     }
     let pool = pool.build().map_err(|source| CommandError::Sweep {
         file: partial.to_path_buf(),
-        source: crate::sweep::SweepError::Threads {
+        source: graspopt::sweep::SweepError::Threads {
             threads: opts.threads,
             source,
         },
@@ -463,7 +463,7 @@ fn reopen_partial(
     file.seek(SeekFrom::End(0))
         .map_err(|e| CommandError::io(partial, e))?;
     if kept.bytes == 0 {
-        file.write_all(&crate::output::header_line(scenario, false))
+        file.write_all(&graspopt::output::header_line(scenario, false))
             .map_err(|e| CommandError::io(partial, e))?;
     }
     Ok((file, kept))
@@ -476,9 +476,9 @@ pub fn sweep(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
-    use crate::output::{header_line, progress_bar};
-    use crate::status::Status;
-    use crate::sweep::{run, SweepOptions};
+    use graspopt::output::{header_line, progress_bar};
+    use graspopt::status::Status;
+    use graspopt::sweep::{run, SweepOptions};
 
     let scenario = load(path)?;
     for w in &scenario.warnings {
@@ -555,7 +555,7 @@ pub fn sweep(
     .map_err(|source| CommandError::Sweep {
         // A write error is the partial's; the others are the sweep of the scenario.
         file: match source {
-            crate::sweep::SweepError::Write(_) if !args.no_csv => partial.clone(),
+            graspopt::sweep::SweepError::Write(_) if !args.no_csv => partial.clone(),
             _ => path.to_path_buf(),
         },
         source,
@@ -621,7 +621,7 @@ pub fn sweep(
         let mut vars = vec![0.0; scenario.grid.vars.len()];
         for (rank, r) in summary.best.iter().enumerate() {
             scenario.grid.point(r.index, &mut vars);
-            let values = crate::report::point_values(&scenario, &vars);
+            let values = graspopt::report::point_values(&scenario, &vars);
             let shown: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
             let _ = writeln!(
                 s,
@@ -734,7 +734,7 @@ pub struct MergeArgs {
 /// `graspopt merge`: joins shard CSVs into the file one run over the whole grid writes,
 /// through `OUTPUT.partial` and a rename (the partial is removed when the parts do not fit).
 pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> {
-    use crate::merge::{merge_parts, Expected};
+    use graspopt::merge::{merge_parts, Expected};
     use std::io::{BufReader, BufWriter};
     if args.parts.contains(&args.output) {
         return Err(CommandError::Usage(format!(
@@ -744,7 +744,7 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     }
     let scenario = args.scenario.as_deref().map(load).transpose()?;
     let expected = scenario.as_ref().map(|s| Expected {
-        header: crate::output::header_line(s, false),
+        header: graspopt::output::header_line(s, false),
         len: s.len(),
     });
     ensure_parent(&args.output)?;
@@ -758,7 +758,7 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
         expected.as_ref(),
     )
     .and_then(|m| {
-        sink.flush().map_err(crate::merge::MergeError::Write)?;
+        sink.flush().map_err(graspopt::merge::MergeError::Write)?;
         Ok(m)
     });
     drop(sink);
