@@ -2,7 +2,68 @@
 //! potential-energy method of Yamada et al. ("Static Stability Analysis of a Single Planar
 //! Object Grasped by a Multifingered Hand").
 //!
-//! The layers, each depending only on those above it:
+//! # The main path
+//!
+//! A scenario (the TOML format of `docs/scenario.md`) is parsed and validated once into a
+//! [`Scenario`]; a [`PointEvaluator`] builds the grasp of one grid point, assigns the contact
+//! forces when the scenario asks for it, and analyses it into an [`Analysis`]: the stiffness
+//! matrix H (Eq. 62), its eigen-decomposition, the verdict and a [`Status`] (an unstable,
+//! infeasible or singular grasp is data, not an error). A [`ForceAssigner`] solves the
+//! equilibrium force-assignment problem ([`ForceProblem`], [`AssignMethod`]) on its own too.
+//! Sweeping a whole grid in parallel is [`sweep::run`].
+//!
+//! ```
+//! use graspopt::{PointEvaluator, Scenario, Status};
+//!
+//! // Example 1 of the paper: two 2R fingers squeezing the object with rolling contacts.
+//! let toml = r#"
+//! name = "squeeze"
+//!
+//! [[finger]]
+//! name = "f1"
+//! links = [0.03, 0.03]
+//! angles = ["pi/4", "pi/2"]
+//! tip_radius = 0.005
+//! stiffness = [1, 1]
+//! force = [3, 0]
+//! [finger.contact]
+//! point = [0.02, 0]
+//! normal = 0
+//! curvature = 100
+//! mode = "rolling"
+//!
+//! [[finger]]
+//! name = "f2"
+//! links = [0.03, 0.03]
+//! angles = ["3*pi/4", "-pi/2"]
+//! tip_radius = 0.005
+//! stiffness = [1, 1]
+//! force = [-3, 0]
+//! [finger.contact]
+//! point = [-0.02, 0]
+//! normal = "pi"
+//! curvature = 100
+//! mode = "rolling"
+//! "#;
+//! let scenario = Scenario::from_toml(toml)?;
+//! let mut evaluator = PointEvaluator::new(&scenario);
+//! let analysis = evaluator.evaluate(0);
+//! assert_eq!(analysis.status, Status::Ok);
+//! let eigen = analysis.eigen.as_ref().expect("H of an analysed grasp");
+//! let lambda_min = eigen.values[0]; // ascending
+//! assert!(lambda_min > 0.0 && analysis.stable);
+//! println!("λ_min = {lambda_min:.4} along {:?}", eigen.vector(0));
+//! # Ok::<(), graspopt::ScenarioError>(())
+//! ```
+//!
+//! `examples/stability_of_a_squeeze.rs` does the same from a shipped scenario file and also
+//! assigns the forces. The format, the conventions (frames, signs, units) and the corrections to
+//! the paper are in `docs/scenario.md`, `docs/conventions.md` and `docs/errata.md`.
+//!
+//! # Layers
+//!
+//! Each layer depends only on those above it (`tests/architecture.rs` checks that there is no
+//! import circle and that the computation does not reach the presentation):
 //!
 //! | layer | modules |
 //! |---|---|
@@ -12,10 +73,25 @@
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
-//! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`draw`] (pictures: model → SVG), [`commands`] |
+//! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`draw`] (pictures: model → SVG) |
 //!
-//! The binary only parses the command line, calls [`commands`] and maps the outcome to an
-//! exit code.
+//! The command line is not part of the library. `src/main.rs` parses the arguments, and the
+//! commands behind it (`src/cli/commands.rs`: reading files, choosing output paths, writing
+//! atomically, mapping errors to exit codes) are CLI glue compiled only into the binary; they
+//! call the modules above and nothing else.
+
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub use analysis::Analysis;
+pub use eigen::Eigen;
+pub use equilibrium::{
+    AssignMethod, ForceAssigner, ForceContact, ForceOutcome, ForceProblem, ForceStatus,
+};
+pub use model::Grasp;
+pub use point::PointEvaluator;
+pub use scenario::{Scenario, ScenarioError};
+pub use status::Status;
 
 pub mod analysis;
 pub mod contact;

@@ -4,6 +4,9 @@
 //! thread: the per-point path runs on the calling thread, and the test harness's own threads
 //! (which may still be allocating when the test starts) are not counted.
 
+// A global allocator is an `unsafe impl`: the one place the crate's `unsafe_code = "deny"` is lifted.
+#![allow(unsafe_code)]
+
 mod common;
 
 use graspopt::output::write_row;

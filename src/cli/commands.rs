@@ -160,7 +160,7 @@ pub enum PointChoiceError {
     Mode(#[from] graspopt::draw::ModeIndexError),
     /// The in-process sweep of `--best` failed.
     #[error("--best: the sweep failed: {0}")]
-    Sweep(#[from] graspopt::sweep::SweepError),
+    Sweep(#[from] SweepError),
 }
 
 /// Resolves `choice` to a grid index. `--best` evaluates every grid point in process (no CSV
@@ -188,7 +188,7 @@ pub fn resolve_point(
             );
             let opts = graspopt::sweep::SweepOptions {
                 threads: None,
-                shard: graspopt::sweep::Shard::ALL,
+                shard: Shard::ALL,
                 skip: 0,
                 csv: false,
                 top: 1,
@@ -448,7 +448,7 @@ fn reopen_partial(
     }
     let pool = pool.build().map_err(|source| CommandError::Sweep {
         file: partial.to_path_buf(),
-        source: graspopt::sweep::SweepError::Threads {
+        source: SweepError::Threads {
             threads: opts.threads,
             source,
         },
@@ -555,7 +555,7 @@ pub fn sweep(
     .map_err(|source| CommandError::Sweep {
         // A write error is the partial's; the others are the sweep of the scenario.
         file: match source {
-            graspopt::sweep::SweepError::Write(_) if !args.no_csv => partial.clone(),
+            SweepError::Write(_) if !args.no_csv => partial.clone(),
             _ => path.to_path_buf(),
         },
         source,
@@ -758,7 +758,7 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
         expected.as_ref(),
     )
     .and_then(|m| {
-        sink.flush().map_err(graspopt::merge::MergeError::Write)?;
+        sink.flush().map_err(MergeError::Write)?;
         Ok(m)
     });
     drop(sink);

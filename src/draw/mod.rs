@@ -1,10 +1,10 @@
 //! Pictures of a grasp (`graspopt draw`): the object, every finger, the contact forces with
 //! their friction cones, and the object displaced along one eigenvector of H, as an SVG.
 //!
-//! Two layers: [`picture`] is a pure function from an evaluated grasp to primitives in model
-//! coordinates (Σb, metres), and [`svg`] maps them through the public [`View`] transform to
-//! picture coordinates (pixels, y down) and writes the document. Tests compute pixel
-//! positions with the same [`View`] that the writer uses.
+//! Two layers: [`picture`](mod@picture) is a pure function from an evaluated grasp to
+//! primitives in model coordinates (Σb, metres), and [`svg`] maps them through the public
+//! [`View`] transform to picture coordinates (pixels, y down) and writes the document. Tests
+//! compute pixel positions with the same [`View`] that the writer uses.
 
 pub mod picture;
 pub mod svg;

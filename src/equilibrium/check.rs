@@ -49,8 +49,9 @@ pub enum ForceInputError {
 
 impl ForceProblem<'_> {
     /// Checks that the data are well formed: at least one contact, finite numbers, unit normals,
-    /// `μ ≥ 0` and `grip ≥ 0`. [`ForceAssigner::assign`] answers a malformed problem with
-    /// [`ForceStatus::NumericalFailure`]; call this first for a precise message.
+    /// `μ ≥ 0` and `grip ≥ 0`. [`ForceAssigner::assign`](super::ForceAssigner::assign) answers
+    /// a malformed problem with [`ForceStatus::NumericalFailure`](super::ForceStatus::NumericalFailure);
+    /// call this first for a precise message.
     ///
     /// # Errors
     /// The first problem found, as a [`ForceInputError`].
