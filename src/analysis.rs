@@ -26,7 +26,7 @@ pub fn weighted_lambda_min(h: &Mat3, scale: &Vec3) -> f64 {
     min_eigenvalue(&(d * h * d))
 }
 
-/// The stability rule of SCENARIO.md.
+/// The stability rule of `docs/scenario.md#statuses`.
 pub fn is_stable(status: Status, values: &Vec3) -> bool {
     status == Status::Ok && values[0] > ZERO_MODE * values.amax()
 }
@@ -156,7 +156,7 @@ impl Analysis {
     }
 }
 
-/// The equilibrium tolerance `1e-9·max(1, Σ|f_i| + m|g|)` of SCENARIO.md.
+/// The equilibrium tolerance `1e-9·max(1, Σ|f_i| + m|g|)` of `docs/scenario.md#tolerances`.
 pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
     let total: f64 =
         grasp.fingers.iter().map(|f| f.force.norm()).sum::<f64>() + grasp.object.weight().norm();

@@ -104,7 +104,8 @@ impl ContactFrame {
         self.kappa_o + self.kappa_f > 0.0
     }
 
-    /// `κo ^kf p_ko · u1 = 1 + κo/κf`: finite also for a flat object (CONVENTIONS §3, Eq. 109).
+    /// `κo ^kf p_ko · u1 = 1 + κo/κf`: finite also for a flat object (Eq. 109;
+    /// `docs/conventions.md#contact-frames-and-curvature`).
     #[inline]
     pub fn lever(&self) -> f64 {
         1.0 + self.kappa_o / self.kappa_f

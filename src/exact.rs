@@ -1,5 +1,5 @@
 //! The independent exact route: potential energy of the displaced grasp, differentiated
-//! numerically (CONVENTIONS §3).
+//! numerically (`docs/conventions.md#the-analytic-and-the-exact-route`).
 //!
 //! For a small object displacement ε (in the initial object frame, Eq. 10) each finger's
 //! nonlinear contact constraint, Eq. (11), is solved by Newton's method:
@@ -10,9 +10,9 @@
 //!   energy, `∂U_i/∂α_o = 0` (Eq. 27).
 //!
 //! The energy is `U(ε) = Σ U_i + U_g` with `U_i − U_i(0) = τᵀ q_d + ½ q_dᵀ S q_d` (Eq. 21,
-//! `S q_c = τ`) and `U_g = −m g·Δp_g` (CONVENTIONS §5). The torques `τ` come from a numerical
-//! derivative of the forward kinematics. G and H are central differences with one Richardson
-//! step. Nothing here calls the analytic stiffness formulas; it shares only the forward
+//! `S q_c = τ`) and `U_g = −m g·Δp_g` (`docs/conventions.md#gravity`). The torques `τ` come from a
+//! numerical derivative of the forward kinematics. G and H are central differences with one
+//! Richardson step. Nothing here calls the analytic stiffness formulas; it shares only the forward
 //! kinematics and the frames. Units as everywhere: m, rad, N.
 
 use crate::contact::ContactMode;

@@ -1,6 +1,6 @@
 //! Arithmetic expressions that may stand wherever a scenario expects a number.
 //!
-//! The grammar (see `SCENARIO.md`, "Numbers and expressions"):
+//! The grammar (see `docs/scenario.md#numbers-and-expressions`):
 //!
 //! ```text
 //! expr    := term   (('+' | '-') term)*

@@ -3,8 +3,9 @@
 //! A chain is `^bA_kf(q) = A_i0 · O_1 M_1(q_1) · O_2 M_2(q_2) · A_trans(tip)` (Eqs. 5–7), where
 //! `O_j` is joint j's fixed offset pose and `M_j = A_rot(q_j)` for a revolute joint or
 //! `A_trans(q_j u1)` for a prismatic one. The chain ends at the **centre of the fingertip
-//! circle** Σkf (CONVENTIONS §2). The shorthand `links = [l1, l2]` is `O_1 = I`,
-//! `O_2 = A_trans([l1, 0])`, `tip = [l2, 0]`, so q_2 is relative to link 1.
+//! circle** Σkf (`docs/conventions.md#finger-kinematics`). The shorthand
+//! `links = [l1, l2]` is `O_1 = I`, `O_2 = A_trans([l1, 0])`, `tip = [l2, 0]`, so q_2 is
+//! relative to link 1.
 //!
 //! All outputs are in the base frame Σb; lengths in m, angles in rad.
 
@@ -65,7 +66,7 @@ pub struct Kinematics {
 }
 
 impl Chain {
-    /// The `links`/`angles`/`types` shorthand of SCENARIO.md.
+    /// The `links`/`angles`/`types` shorthand of `docs/scenario.md#finger`.
     pub fn shorthand(links: [f64; 2], angles: [f64; 2], kinds: [JointType; 2]) -> Chain {
         Chain {
             joints: [
@@ -117,8 +118,8 @@ impl Chain {
     }
 
     /// The base pose with orientation `base_angle` that puts the fingertip-circle centre at
-    /// `p_kf` (CONVENTIONS §2: the base position is derived from the contact), and the chain's
-    /// kinematics there.
+    /// `p_kf` (`docs/conventions.md#finger-kinematics`: the base position is derived from the
+    /// contact), and the chain's kinematics there.
     pub fn place(&self, base_angle: Angle, p_kf: Vec2) -> (Pose, Kinematics) {
         let orientation = Pose::oriented(Vec2::zeros(), base_angle);
         let at_origin = self.forward(&orientation, self.q());
@@ -158,8 +159,8 @@ impl Kinematics {
     }
 
     /// `S_X = ∂²(fᵀ p_X)/∂q∂qᵀ` for the Jacobian `j = J_X` (Eqs. 25, 47, 131–132 in the
-    /// corrected form of CONVENTIONS §3): `S_ab = S_ba = fᵀ Ω J_b` for a ≤ b when joint a is
-    /// revolute, else 0.
+    /// corrected form of `docs/errata.md#eq-25-the-force-hessian-s_kf`): `S_ab = S_ba = fᵀ Ω J_b`
+    /// for a ≤ b when joint a is revolute, else 0.
     #[inline]
     pub fn force_hessian(&self, j: &Mat2, f: Vec2) -> Mat2 {
         let fo = Vec2::new(f.y, -f.x); // fᵀ Ω = (Ωᵀ f)ᵀ

@@ -4,8 +4,8 @@
 //! `A = [[Rot(theta), p], [0 0 1]]` of Eq. (1); composing poses is multiplying those
 //! matrices. `Rot(t) = [[c, -s], [s, c]]` (Eq. 8) and `Ω = Rot(π/2)` (Eq. 24).
 //! The paper's row operator `(a ⊗)` is `[-a_y, a_x]`, so `(a ⊗) b = a × b`
-//! (CONVENTIONS §1). Units: metres and radians. Everything here is `Copy` and
-//! allocation-free.
+//! (`docs/conventions.md#frames-and-poses`). Units: metres and radians. Everything here is `Copy`
+//! and allocation-free.
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 

@@ -5,7 +5,8 @@
 //! (contact points, normals, centre of gravity) and in Σb otherwise (object pose, gravity,
 //! forces, a fixed finger base). Placing a finger ([`Finger::place`]) resolves its contact
 //! frame and its base pose in Σb: a derived base puts the fingertip circle on the contact
-//! with opposite normals (CONVENTIONS §2); a fixed base is checked to do so.
+//! with opposite normals (`docs/conventions.md#finger-kinematics`); a fixed base is checked
+//! to do so.
 
 use crate::contact::{ContactFrame, ContactMode};
 use crate::finger::{Chain, Kinematics};

@@ -1,4 +1,5 @@
-//! CSV output: the header of SCENARIO.md and fast row formatting, plus the progress bar.
+//! CSV output: the header of `docs/scenario.md#csv-columns` and fast row formatting, plus the
+//! progress bar.
 //!
 //! Rows are formatted in the workers into byte buffers, with the shortest round-trip float
 //! formatting of `zmij` (Schubfach-based, several times faster than Ryū) and integers by `itoa`; the header goes through the `csv` crate so that

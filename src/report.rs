@@ -1,5 +1,5 @@
-//! The `analyze` report: JSON with the keys of SCENARIO.md, and a text form that reads at a
-//! glance (matrix, eigenpairs named as modes, verdict, per-finger table).
+//! The `analyze` report: JSON with the keys of `docs/scenario.md#json-keys-of-analyze`, and a text
+//! form that reads at a glance (matrix, eigenpairs named as modes, verdict, per-finger table).
 //!
 //! Values are SI: H in N/m (x, y rows), N (x–ζ, y–ζ) and N·m/rad (ζζ); G in N and N·m.
 //! Eigenvectors are unit vectors over `[x, y, ζ]` with the sign rule of [`crate::analysis`].

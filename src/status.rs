@@ -2,8 +2,8 @@
 //!
 //! A physical outcome is data, not an error: an unstable, infeasible or singular grasp is
 //! reported with its status, and one bad point never aborts a sweep. The order of the
-//! variants is the precedence of SCENARIO.md (the first failed check, over all fingers, wins);
-//! `invalid_input` and `solver_failed` are this implementation's additions.
+//! variants is the precedence of `docs/scenario.md#statuses` (the first failed check, over all
+//! fingers, wins); `invalid_input` and `solver_failed` are this implementation's additions.
 
 use serde::Serialize;
 

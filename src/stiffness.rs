@@ -2,8 +2,9 @@
 //!
 //! * Frictionless sliding: Eqs. (22)–(25) give the 4×4 Hessian of `U_i(ε, α_o)` and
 //!   Eqs. (31)–(32) eliminate α_o: `H^fs = U_εε − U_εα U_αα⁻¹ U_αε`.
-//! * Frictional rolling: Eqs. (44)–(47) with `^o p_Lf` in the second term (CONVENTIONS §7).
-//! * Gravity: Eqs. (56)–(59) with the physical sign of CONVENTIONS §5.
+//! * Frictional rolling: Eqs. (44)–(47) with `^o p_Lf` in the second term
+//!   (`docs/errata.md#eq-45-the-object-position-in-the-rolling-stiffness`).
+//! * Gravity: Eqs. (56)–(59) with the physical sign of `docs/conventions.md#gravity`.
 //! * The grasp: Eqs. (61)–(62).
 //!
 //! `S_kf`/`S_Lf` use the Eq. (47) form without Ω (the Ω of Eq. 25 is an erratum). The force
@@ -19,9 +20,9 @@ use crate::geometry::{perp, Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::status::Status;
 use nalgebra::{Matrix3x2, Matrix4, Matrix4x2, Vector4};
 
-/// A finger Jacobian is singular below this `σ_min/σ_max` (SCENARIO.md).
+/// A finger Jacobian is singular below this `σ_min/σ_max` (`docs/scenario.md#tolerances`).
 pub const SINGULAR_RATIO: f64 = 1e-12;
-/// Relative tolerance of the force checks (SCENARIO.md).
+/// Relative tolerance of the force checks (`docs/scenario.md#tolerances`).
 pub const FORCE_TOL: f64 = 1e-9;
 
 /// One finger at the initial grasp, with everything the formulas need (Σb).
@@ -282,9 +283,9 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
     out
 }
 
-/// Gravity's wrench and stiffness (Eqs. 58–59 with the physical sign of CONVENTIONS §5):
-/// `U_g = −m g·Δp_g`, `G_g = −W_g m g`, `H_g = ((p_g − p_o)·m g) v_ζ v_ζᵀ`, where
-/// `weight = m g` and `com` is the centre of gravity in Σb.
+/// Gravity's wrench and stiffness (Eqs. 58–59 with the physical sign of
+/// `docs/conventions.md#gravity`): `U_g = −m g·Δp_g`, `G_g = −W_g m g`, `H_g = ((p_g − p_o)·m g)
+/// v_ζ v_ζᵀ`, where `weight = m g` and `com` is the centre of gravity in Σb.
 pub fn gravity(object: &Pose, com: Vec2, weight: Vec2) -> (Vec3, Mat3) {
     let r = com - object.p;
     let g = -(wrench_map(object, r) * weight);

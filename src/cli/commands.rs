@@ -142,7 +142,8 @@ impl Default for PointChoice {
 #[derive(Debug, thiserror::Error)]
 pub enum PointChoiceError {
     /// `--index` past the end of the grid.
-    #[error("--index {index} is outside the grid, which has {len} point(s): indices 0..={last}", last = len - 1)]
+    #[error("--index {index} is outside the grid, which has {len} point(s): indices 0..={last}",
+    #last = len - 1)]
     IndexOutOfRange {
         /// The index given.
         index: u64,
@@ -213,7 +214,7 @@ pub fn resolve_point(
 pub enum Format {
     /// Human-readable text.
     Text,
-    /// JSON with the keys of SCENARIO.md.
+    /// JSON with the keys of `docs/scenario.md#json-keys-of-analyze`.
     Json,
 }
 

@@ -19,7 +19,7 @@
 //! polyline takes the place of the arcs there, and everything downstream (the nominal and the
 //! displaced outline) works on it unchanged.
 //!
-//! Forces are drawn **on the object**: `c_i = −f_i` (SCENARIO.md `[forces]`), from the contact
+//! Forces are drawn **on the object**: `c_i = −f_i` (`docs/scenario.md#forces`), from the contact
 //! into the object, the largest [`FORCE`]`·L` long, and the weight `m g` at the centre of
 //! gravity on the same scale. The friction cone `|γ| ≤ μ λ` of a rolling
 //! contact is drawn where μ is given (a rolling contact without `friction` has no cone to draw).

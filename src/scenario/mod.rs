@@ -1,4 +1,5 @@
-//! Scenario files: from TOML text to the concrete grasp of each grid point.
+//! Scenario files: from TOML text to the concrete grasp of each grid point. The format is
+//! `docs/scenario.md`.
 //!
 //! Three layers, one file each:
 //!

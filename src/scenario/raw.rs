@@ -1,6 +1,6 @@
 //! The raw TOML layer of a scenario file: syntax and types only.
 //!
-//! The types here mirror the file format of `SCENARIO.md` one to one. Every table
+//! The types here mirror the file format of `docs/scenario.md` one to one. Every table
 //! rejects unknown keys, required keys must be present and values must have the right
 //! TOML type; nothing else is checked (array lengths, ranges, combinations of keys and
 //! the meaning of expressions are the validation layer's job).

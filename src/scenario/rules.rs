@@ -1,4 +1,5 @@
-//! The rules of the format that a number can break, each written once.
+//! The rules of the format that a number can break, each written once (the format's side:
+//! `docs/scenario.md#rules-that-depend-on-swept-values`).
 //!
 //! A [`Rule`] reads some [`Slot`]s of a filled-in grasp ([`Rule::reads`]) and checks them
 //! ([`Rule::check`]). The same check serves both cases:
