@@ -284,8 +284,9 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
 }
 
 /// Gravity's wrench and stiffness (Eqs. 58–59 with the physical sign of
-/// `docs/conventions.md#gravity`): `U_g = −m g·Δp_g`, `G_g = −W_g m g`, `H_g = ((p_g − p_o)·m g)
-/// v_ζ v_ζᵀ`, where `weight = m g` and `com` is the centre of gravity in Σb.
+/// `docs/conventions.md#gravity`): `U_g = −m g·Δp_g`, `G_g = −W_g m g`,
+/// `H_g = ((p_g − p_o)·m g) v_ζ v_ζᵀ`, where `weight = m g` and `com` is the centre of gravity
+/// in Σb.
 pub fn gravity(object: &Pose, com: Vec2, weight: Vec2) -> (Vec3, Mat3) {
     let r = com - object.p;
     let g = -(wrench_map(object, r) * weight);

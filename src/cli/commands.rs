@@ -142,8 +142,7 @@ impl Default for PointChoice {
 #[derive(Debug, thiserror::Error)]
 pub enum PointChoiceError {
     /// `--index` past the end of the grid.
-    #[error("--index {index} is outside the grid, which has {len} point(s): indices 0..={last}",
-    #last = len - 1)]
+    #[error("--index {index} is outside the grid, which has {len} point(s): indices 0..={last}", last = len - 1)]
     IndexOutOfRange {
         /// The index given.
         index: u64,
