@@ -68,7 +68,7 @@
 //! | layer | modules |
 //! |---|---|
 //! | mathematics | [`geometry`] (SE(2), Ω, ×), [`eigen`] (symmetric 3×3 eigen-solver) |
-//! | mechanics | [`finger`] (chains, Jacobians), [`contact`] (frames, curvature), [`status`] |
+//! | mechanics | [`finger`] (chains, Jacobians), [`ik`] (closed-form inverse kinematics), [`contact`] (frames, curvature), [`shape`] (object outlines), [`collision`] (fingers against the object), [`status`] |
 //! | the paper's model | [`stiffness`] (Eqs. 22–62), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment) |
 //! | the check | [`exact`] (exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
@@ -94,6 +94,7 @@ pub use scenario::{Scenario, ScenarioError};
 pub use status::Status;
 
 pub mod analysis;
+pub mod collision;
 pub mod contact;
 pub mod design;
 pub mod detail;
@@ -104,6 +105,7 @@ pub mod exact;
 pub mod expr;
 pub mod finger;
 pub mod geometry;
+pub mod ik;
 pub mod merge;
 pub mod model;
 pub mod output;
@@ -111,6 +113,7 @@ pub mod point;
 pub mod report;
 pub mod resume;
 pub mod scenario;
+pub mod shape;
 pub mod status;
 pub mod stiffness;
 pub mod suggest;
