@@ -76,16 +76,27 @@ pub enum Collision {
     /// Segment `segment` (0: base → joint 1, 1: joint 1 → joint 2, 2: joint 2 → tip centre) of
     /// finger `finger` enters the object by `depth` m.
     Link {
+        /// The finger (0-based, scenario order).
         finger: usize,
+        /// The segment (0, 1 or 2).
         segment: usize,
+        /// How deep it enters (m).
         depth: f64,
     },
     /// Finger `finger`'s tip circle overlaps the object by `overlap` m away from its contact.
-    Tip { finger: usize, overlap: f64 },
+    Tip {
+        /// The finger (0-based, scenario order).
+        finger: usize,
+        /// The overlap (m).
+        overlap: f64,
+    },
     /// The tip circles of fingers `first` < `second` overlap by `overlap` m.
     Tips {
+        /// The lower-numbered finger.
         first: usize,
+        /// The other finger.
         second: usize,
+        /// The overlap (m).
         overlap: f64,
     },
 }

@@ -249,10 +249,20 @@ impl Ik {
 pub enum LimitsError {
     /// `lo > hi`.
     #[error("limits[{joint}]: lo {lo} > hi {hi}")]
-    Reversed { joint: usize, lo: f64, hi: f64 },
+    Reversed {
+        /// The joint (0-based).
+        joint: usize,
+        /// The lower bound given.
+        lo: f64,
+        /// The upper bound given.
+        hi: f64,
+    },
     /// A bound is NaN.
     #[error("limits[{joint}]: a bound is not a number")]
-    NotANumber { joint: usize },
+    NotANumber {
+        /// The joint (0-based).
+        joint: usize,
+    },
 }
 
 /// Validated joint ranges `[[lo1, hi1], [lo2, hi2]]` (inclusive; rad or m; infinite bounds
@@ -269,7 +279,12 @@ pub enum LimitCheck {
     Within([f64; 2]),
     /// Joint `joint` (0-based) is outside its range; `value` is its value (wrapped into
     /// (−π, π] for a revolute joint).
-    Violated { joint: usize, value: f64 },
+    Violated {
+        /// The joint (0-based).
+        joint: usize,
+        /// Its value (rad or m).
+        value: f64,
+    },
 }
 
 impl JointLimits {

@@ -60,18 +60,34 @@ use thiserror::Error;
 #[derive(Clone, Debug, PartialEq)]
 pub enum ShapeSpec {
     /// `radius` > 0, centred on the origin.
-    Circle { radius: f64 },
+    Circle {
+        /// The radius (m).
+        radius: f64,
+    },
     /// `semi_axes = [a, b]` > 0 along x and y, centred on the origin.
-    Ellipse { semi_axes: [f64; 2] },
+    Ellipse {
+        /// `[a, b]`, the semi-axes along x and y (m).
+        semi_axes: [f64; 2],
+    },
     /// `size = [width, height]` > 0, centred on the origin, fillet radius `corner_radius` ≥ 0.
-    Rectangle { size: [f64; 2], corner_radius: f64 },
+    Rectangle {
+        /// `[width, height]` (m).
+        size: [f64; 2],
+        /// The fillet radius of the four corners (m; 0 for sharp corners).
+        corner_radius: f64,
+    },
     /// A simple polygon in either orientation, fillet radius `corner_radius` ≥ 0.
     Polygon {
+        /// The vertices in order (m).
         vertices: Vec<[f64; 2]>,
+        /// The fillet radius of every corner (m; 0 for sharp corners).
         corner_radius: f64,
     },
     /// SVG path data of one closed subpath, in metres, read literally in Σo.
-    Path { svg: String },
+    Path {
+        /// The SVG path data.
+        svg: String,
+    },
 }
 
 /// Why a shape is rejected. Edge `i` runs from `vertices[i]` to `vertices[i+1]` (cyclically);
@@ -80,58 +96,103 @@ pub enum ShapeSpec {
 pub enum ShapeError {
     /// A size that must be finite and positive is not.
     #[error("{field} must be finite and > 0 (got {value})")]
-    NonPositive { field: &'static str, value: f64 },
+    NonPositive {
+        /// The key, e.g. `radius`.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// `corner_radius` is negative or not finite.
     #[error("corner_radius must be finite and ≥ 0 (got {value})")]
-    NegativeCornerRadius { value: f64 },
+    NegativeCornerRadius {
+        /// The value of `corner_radius`.
+        value: f64,
+    },
     /// A vertex coordinate is not finite.
     #[error("vertices[{vertex}] is not finite (got [{x}, {y}])")]
-    NonFiniteVertex { vertex: usize, x: f64, y: f64 },
+    NonFiniteVertex {
+        /// The index of the vertex.
+        vertex: usize,
+        /// Its x coordinate.
+        x: f64,
+        /// Its y coordinate.
+        y: f64,
+    },
     /// Fewer than three vertices.
     #[error("vertices: a polygon needs at least 3 vertices (got {count})")]
-    TooFewVertices { count: usize },
+    TooFewVertices {
+        /// The number of vertices given.
+        count: usize,
+    },
     /// Two consecutive vertices coincide.
     #[error("vertices: edge {edge} (vertices[{edge}] → its successor) has zero length")]
-    ZeroLengthEdge { edge: usize },
+    ZeroLengthEdge {
+        /// The edge (from `vertices[edge]`).
+        edge: usize,
+    },
     /// Two edges cross, touch or overlap.
     #[error("vertices: the polygon is not simple: edge {first} and edge {second} intersect")]
-    SelfIntersecting { first: usize, second: usize },
+    SelfIntersecting {
+        /// The lower-numbered edge.
+        first: usize,
+        /// The other edge.
+        second: usize,
+    },
     /// An edge is too short for the fillets at its two ends.
     #[error("corner_radius {corner_radius} is too large: edge {edge} has length {length:.6e} but its two fillets need {needed:.6e}")]
     FilletTooLarge {
+        /// The edge.
         edge: usize,
+        /// The value of `corner_radius` (m).
         corner_radius: f64,
+        /// The edge's length (m).
         length: f64,
+        /// The length its two fillets take (m).
         needed: f64,
     },
     /// The middle of edge 0 (the start point) lies on a fillet.
     #[error("corner_radius {corner_radius}: the start point, the middle of edge 0 (half length {half_length:.6e}), lies on a fillet that takes {setback:.6e} of the edge")]
     StartOnFillet {
+        /// The value of `corner_radius` (m).
         corner_radius: f64,
+        /// Half the length of edge 0 (m).
         half_length: f64,
+        /// The length of edge 0 that a fillet takes (m).
         setback: f64,
     },
     /// kurbo could not parse the SVG path data.
     #[error("svg: syntax error at character {position} (near \"{near}\"): {message}")]
     SvgSyntax {
+        /// The character position of the error in the path data.
         position: usize,
+        /// kurbo's message.
         message: String,
+        /// The path data around `position`.
         near: String,
     },
     /// The subpath does not end with `Z` and does not return to its first point.
     #[error("svg: the path is open (no Z, and its end is {gap:.3e} m from its first point; allowed 1e-12)")]
-    OpenPath { gap: f64 },
+    OpenPath {
+        /// The distance from the end to the first point (m).
+        gap: f64,
+    },
     /// A second subpath.
     #[error(
         "svg: only one closed subpath is allowed; a second one starts at character {position}"
     )]
-    MultiPart { position: usize },
+    MultiPart {
+        /// The character position where the second subpath starts.
+        position: usize,
+    },
     /// No segments (or only zero-length ones).
     #[error("svg: the path has no segments of non-zero length")]
     EmptyPath,
     /// The closed path encloses no area.
     #[error("svg: the path encloses no area (signed area {area:e} m²)")]
-    ZeroArea { area: f64 },
+    ZeroArea {
+        /// The signed area (m²).
+        area: f64,
+    },
 }
 
 /// The boundary at some `s`.
@@ -141,7 +202,10 @@ pub enum Location {
     Smooth(Surface),
     /// Within 1e-9 (in `s`) of a sharp corner: no normal (status `corner`). `point` is the
     /// boundary point at `s` itself.
-    Corner { point: Vec2 },
+    Corner {
+        /// The boundary point at `s` (Σo, m).
+        point: Vec2,
+    },
 }
 
 impl Location {
