@@ -63,6 +63,11 @@ pub struct Analysis {
     pub stable: bool,
     /// The optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// The smallest μ of `H v = μ M v` (1/s², [`crate::modal`]), where H exists and the
+    /// object has a mass matrix (mass > 0 and an inertia); set by the point evaluator.
+    pub modal_lambda_min: Option<f64>,
+    /// `√μ₁/(2π)` (Hz) where `μ₁ > 1e-9·max|μ|`, with [`Analysis::modal_lambda_min`].
+    pub natural_freq_min: Option<f64>,
     /// Per-finger results, in scenario order.
     pub fingers: Vec<FingerOutcome>,
     /// The last placement of each finger, reused while its geometry does not change.
@@ -121,6 +126,8 @@ impl Default for Analysis {
             residual: f64::NAN,
             stable: false,
             force_objective: None,
+            modal_lambda_min: None,
+            natural_freq_min: None,
             fingers: Vec::new(),
             placements: Vec::new(),
         }
@@ -147,6 +154,8 @@ impl Analysis {
         self.residual = f64::NAN;
         self.stable = false;
         self.force_objective = None;
+        self.modal_lambda_min = None;
+        self.natural_freq_min = None;
         self.fingers.clear();
     }
 

@@ -11,7 +11,8 @@
 //! method keeps the small eigenvalues accurate relative to the matrix's scale (a rotational
 //! stiffness of 0.1 N·m/rad beside translational ones of 10³ N/m, Example 1), runs on plain
 //! arrays without allocation, and [`min_eigenvalue`] skips the eigenvectors on the per-point
-//! path. Every matrix of the method is 3×3, so no other size is provided.
+//! path; [`min_eigenvalue_fast`] (closed-form cubic, Jacobi fallback) serves the modal
+//! outputs and the force optimiser. Every matrix of the method is 3×3, so no other size is provided.
 
 use crate::geometry::{Mat3, Vec3};
 
@@ -147,6 +148,76 @@ pub fn eigen_sym(h: &Mat3) -> Eigen {
 pub fn min_eigenvalue(h: &Mat3) -> f64 {
     let d = jacobi(h, None);
     d[0].min(d[1]).min(d[2])
+}
+
+/// The smallest eigenvalue of a symmetric 3×3 matrix by the closed form, for per-point paths
+/// (modal outputs, `stability_opt`).
+///
+/// A full Jacobi decomposition of a matrix without zero entries (a mass-reduced H, say) costs
+/// about as much as the rest of a grid point, so the smallest eigenvalue comes from the closed
+/// form of the characteristic cubic (trigonometric solution) polished by two Newton steps on
+/// `det(C − μI)`, accurate to rounding relative to the matrix's scale as Jacobi is.
+/// Fallback: where the two smallest eigenvalues are within 1e-4 of that scale (a nearly
+/// double root, on which Newton's method and the cubic's conditioning degrade) or the numbers
+/// are not finite, [`min_eigenvalue`] (Jacobi) answers instead. Agrees with [`eigen_sym`]'s
+/// smallest value to about 1e-14 of max|μ|.
+#[inline]
+pub fn min_eigenvalue_fast(c: &Mat3) -> f64 {
+    fast_min(c).unwrap_or_else(|| min_eigenvalue(c))
+}
+
+/// Relative separation of the two smallest eigenvalues required by the closed form.
+const SEPARATION: f64 = 1e-4;
+
+/// The closed-form smallest eigenvalue with Newton polishing; `None` when the two smallest
+/// eigenvalues are nearly equal or the numbers are not finite.
+#[inline]
+pub(crate) fn fast_min(a: &Mat3) -> Option<f64> {
+    let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
+    let (a01, a02, a12) = (
+        0.5 * (a[(0, 1)] + a[(1, 0)]),
+        0.5 * (a[(0, 2)] + a[(2, 0)]),
+        0.5 * (a[(1, 2)] + a[(2, 1)]),
+    );
+    let q = (a00 + a11 + a22) / 3.0;
+    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
+    let off = a01 * a01 + a02 * a02 + a12 * a12;
+    let p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off;
+    if !(p2.is_finite() && p2 > 0.0) {
+        return None;
+    }
+    let p = (p2 / 6.0).sqrt();
+    // det((A − qI)/p) / 2, in [−1, 1] up to rounding.
+    let det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+        + a02 * (a01 * a12 - b11 * a02);
+    let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let third = 2.0 * std::f64::consts::FRAC_PI_3;
+    let hi = q + 2.0 * p * phi.cos();
+    let mut lo = q + 2.0 * p * (phi + third).cos();
+    let mid = 3.0 * q - hi - lo;
+    if mid - lo <= SEPARATION * p {
+        return None;
+    }
+    // Newton on f(μ) = det(A − μI), f'(μ) = −(sum of the principal 2×2 minors of A − μI).
+    for _ in 0..2 {
+        let (c00, c11, c22) = (a00 - lo, a11 - lo, a22 - lo);
+        let m0 = c11 * c22 - a12 * a12;
+        let m1 = c00 * c22 - a02 * a02;
+        let m2 = c00 * c11 - a01 * a01;
+        let f = c00 * m0 - a01 * (a01 * c22 - a12 * a02) + a02 * (a01 * a12 - c11 * a02);
+        let df = -(m0 + m1 + m2);
+        if df == 0.0 {
+            break;
+        }
+        let step = f / df;
+        // A step beyond the separation would leave the root's basin: keep the estimate.
+        if step.abs() > 0.5 * (mid - lo) {
+            break;
+        }
+        lo -= step;
+    }
+    lo.is_finite().then_some(lo)
 }
 
 #[cfg(test)]

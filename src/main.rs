@@ -134,6 +134,10 @@ enum Command {
         /// How many points to keep.
         #[arg(long, default_value_t = 10)]
         top: usize,
+        /// The score column the lists are ranked by (`modal_lambda_min` for
+        /// `objective = "natural_freq"`).
+        #[arg(long, default_value = "weighted_lambda_min")]
+        by: String,
     },
     /// Parse and validate a scenario; print nothing else on success.
     Check {
@@ -219,7 +223,8 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             inputs,
             output,
             top,
-        } => commands::merge_best(&inputs, &output, top).map(|_| ()),
+            by,
+        } => commands::merge_best(&inputs, &output, top, &by).map(|_| ()),
         Command::Check { file } => commands::check(&file, &mut stderr),
     }
 }

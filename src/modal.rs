@@ -22,10 +22,10 @@
 //! M's Cholesky factor has a closed form, `L = [[√m, 0, 0], [0, √m, 0], [−√m c_y, √m c_x, √I]]`
 //! (the Schur complement of M's translational block is I), so the problem reduces to the
 //! symmetric one `C w = μ w`, `C = L⁻¹ H L⁻ᵀ`, `v = L⁻ᵀ w`. [`modal`] solves it with the crate's
-//! symmetric 3×3 eigen-solver (Jacobi, called in one place, `sym_eigen`); the vectors are
+//! symmetric 3×3 eigen-solver (Jacobi, `crate::eigen::eigen_sym`); the vectors are
 //! therefore M-orthonormal (`vᵀ M v = 1`), and each is flipped so that its largest-magnitude
 //! component is positive. [`modal_lambda_min`], which runs at every grid point, uses the closed
-//! form of the characteristic cubic polished by Newton steps instead (`sym_min`, with Jacobi
+//! form of the characteristic cubic polished by Newton steps instead (`eigen::min_eigenvalue_fast`, with Jacobi
 //! where the two smallest μ nearly coincide): Jacobi on the reduced matrix, which has no zero
 //! entries, costs about as much as the rest of a point. The two agree to ~1e-14 of max|μ|.
 //! Everything is on the stack: a call allocates nothing. Measured on the shared 2-core machine
@@ -41,7 +41,8 @@
 //! ranking. `[forces] assign = "max_stability"` with the modal objective optimises the same
 //! number through [`MassMatrix::reduce`] (see `stability_opt`).
 
-use crate::analysis::{sign_rule, ZERO_MODE};
+use crate::analysis::ZERO_MODE;
+use crate::eigen::sign_rule;
 use crate::geometry::{Mat3, Vec2, Vec3};
 use thiserror::Error;
 
@@ -208,80 +209,10 @@ impl Modal {
     }
 }
 
-/// The crate's symmetric 3×3 eigen-solver (ascending values, unit vectors): the one place to
-/// re-point when the solver moves.
-#[inline]
-fn sym_eigen(c: &Mat3) -> crate::analysis::Eigen {
-    crate::analysis::eigen_sym(c)
-}
-
-/// The smallest eigenvalue of a symmetric 3×3 matrix, for the per-point path.
-///
-/// A full Jacobi decomposition of a reduced matrix (which, unlike many grasps' H, has no zero
-/// entries) costs about as much as the rest of a grid point, so the smallest eigenvalue comes
-/// from the closed form of the characteristic cubic (trigonometric solution) polished by two
-/// Newton steps on `det(C − μI)`, accurate to rounding relative to the matrix's scale as Jacobi
-/// is. Where the two smallest eigenvalues are within 1e-4 of that scale (a nearly double
-/// root, on which Newton's method and the cubic's conditioning degrade) the crate's Jacobi
-/// solver answers instead. Agrees with [`sym_eigen`]'s smallest value to about 1e-14 of
-/// max|μ|.
+/// The smallest μ of a reduced (symmetric) matrix: [`crate::eigen::min_eigenvalue_fast`].
 #[inline]
 pub(crate) fn sym_min(c: &Mat3) -> f64 {
-    fast_min(c).unwrap_or_else(|| crate::analysis::min_eigenvalue(c))
-}
-
-/// Relative separation of the two smallest eigenvalues required by the closed form.
-const SEPARATION: f64 = 1e-4;
-
-/// The closed-form smallest eigenvalue with Newton polishing; `None` when the two smallest
-/// eigenvalues are nearly equal or the numbers are not finite.
-#[inline]
-fn fast_min(a: &Mat3) -> Option<f64> {
-    let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
-    let (a01, a02, a12) = (
-        0.5 * (a[(0, 1)] + a[(1, 0)]),
-        0.5 * (a[(0, 2)] + a[(2, 0)]),
-        0.5 * (a[(1, 2)] + a[(2, 1)]),
-    );
-    let q = (a00 + a11 + a22) / 3.0;
-    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
-    let off = a01 * a01 + a02 * a02 + a12 * a12;
-    let p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off;
-    if !(p2.is_finite() && p2 > 0.0) {
-        return None;
-    }
-    let p = (p2 / 6.0).sqrt();
-    // det((A − qI)/p) / 2, in [−1, 1] up to rounding.
-    let det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
-        + a02 * (a01 * a12 - b11 * a02);
-    let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
-    let phi = r.acos() / 3.0;
-    let third = 2.0 * std::f64::consts::FRAC_PI_3;
-    let hi = q + 2.0 * p * phi.cos();
-    let mut lo = q + 2.0 * p * (phi + third).cos();
-    let mid = 3.0 * q - hi - lo;
-    if mid - lo <= SEPARATION * p {
-        return None;
-    }
-    // Newton on f(μ) = det(A − μI), f'(μ) = −(sum of the principal 2×2 minors of A − μI).
-    for _ in 0..2 {
-        let (c00, c11, c22) = (a00 - lo, a11 - lo, a22 - lo);
-        let m0 = c11 * c22 - a12 * a12;
-        let m1 = c00 * c22 - a02 * a02;
-        let m2 = c00 * c11 - a01 * a01;
-        let f = c00 * m0 - a01 * (a01 * c22 - a12 * a02) + a02 * (a01 * a12 - c11 * a02);
-        let df = -(m0 + m1 + m2);
-        if df == 0.0 {
-            break;
-        }
-        let step = f / df;
-        // A step beyond the separation would leave the root's basin: keep the estimate.
-        if step.abs() > 0.5 * (mid - lo) {
-            break;
-        }
-        lo -= step;
-    }
-    lo.is_finite().then_some(lo)
+    crate::eigen::min_eigenvalue_fast(c)
 }
 
 /// `√μ / (2π)` (Hz) where `μ > 1e-9·max_abs` (`max_abs` = max|μ| over the modes), else `None`.
@@ -292,7 +223,7 @@ pub fn natural_freq(mu: f64, max_abs: f64) -> Option<f64> {
 
 /// The generalized eigenproblem `H v = μ M v` of a symmetric stiffness matrix H.
 pub fn modal(h: &Mat3, mass: &MassMatrix) -> Modal {
-    let e = sym_eigen(&mass.reduce(h));
+    let e = crate::eigen::eigen_sym(&mass.reduce(h));
     let mut vectors = Mat3::zeros();
     for k in 0..3 {
         vectors.set_column(k, &sign_rule(mass.lift(&e.vector(k))));
@@ -309,6 +240,33 @@ pub fn modal(h: &Mat3, mass: &MassMatrix) -> Modal {
 #[inline]
 pub fn modal_lambda_min(h: &Mat3, mass: &MassMatrix) -> f64 {
     sym_min(&mass.reduce(h))
+}
+
+/// The smallest μ of `H v = μ M v` (1/s²) and the lowest natural frequency (Hz, `None` where
+/// `μ₁ ≤ 1e-9·max|μ|`), as [`modal`] gives them, for the per-point path (CSV
+/// `modal_lambda_min`, `natural_freq_min`).
+///
+/// μ₁ comes from [`modal_lambda_min`]. The frequency rule needs max|μ| only where μ₁ > 0;
+/// then the reduced matrix C is positive definite and `tr C / 3 ≤ max μ ≤ tr C`, so the
+/// rule is decided by the trace except in the narrow band between the two bounds, where the
+/// full decomposition answers. Allocates nothing.
+#[inline]
+pub fn modal_min(h: &Mat3, mass: &MassMatrix) -> (f64, Option<f64>) {
+    let c = mass.reduce(h);
+    let mu = crate::eigen::min_eigenvalue_fast(&c);
+    if mu.is_nan() || mu <= 0.0 {
+        return (mu, None);
+    }
+    let trace = c.trace();
+    let freq = mu.sqrt() / (2.0 * std::f64::consts::PI);
+    if mu > ZERO_MODE * trace {
+        (mu, Some(freq))
+    } else if mu <= ZERO_MODE * trace / 3.0 {
+        (mu, None)
+    } else {
+        let max = crate::eigen::eigen_sym(&c).values.amax();
+        (mu, (mu > ZERO_MODE * max).then_some(freq))
+    }
 }
 
 #[cfg(test)]
@@ -375,14 +333,14 @@ mod tests {
             }
             if case % 4 == 0 {
                 // Nearly double smallest eigenvalues, by construction.
-                let e = crate::analysis::eigen_sym(&h);
+                let e = crate::eigen::eigen_sym(&h);
                 let v = e.vectors;
                 let d = Vec3::new(e.values[0], e.values[0] * (1.0 + 1e-7 * rnd()), e.values[2]);
                 h = v * Mat3::from_diagonal(&d) * v.transpose();
                 h = (h + h.transpose()) * 0.5;
             }
-            let reference = crate::analysis::min_eigenvalue(&h);
-            if fast_min(&h).is_some() {
+            let reference = crate::eigen::min_eigenvalue(&h);
+            if crate::eigen::fast_min(&h).is_some() {
                 fast += 1;
             }
             let got = sym_min(&h);

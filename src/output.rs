@@ -19,7 +19,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
 /// The fixed columns after `index` and the sweep variables.
-pub const GRASP_COLUMNS: [&str; 17] = [
+pub const GRASP_COLUMNS: [&str; 19] = [
     "status",
     "stable",
     "lambda_min",
@@ -37,6 +37,8 @@ pub const GRASP_COLUMNS: [&str; 17] = [
     "h_yzeta",
     "h_zetazeta",
     "residual",
+    "modal_lambda_min",
+    "natural_freq_min",
 ];
 
 /// Per-finger column suffixes.
@@ -204,6 +206,8 @@ pub fn write_row(
         None => (0..6).for_each(|_| w.float(f64::NAN)),
     }
     w.float(a.residual);
+    w.opt(a.modal_lambda_min);
+    w.opt(a.natural_freq_min);
     for k in 0..scenario.fingers.len() {
         match a.fingers.get(k) {
             Some(f) => {

@@ -88,6 +88,14 @@ impl<'s> PointEvaluator<'s> {
             }
         }
         analyze_into(&self.grasp, &self.scale, &mut self.analysis);
+        if let (Some(h), Some(mass)) = (
+            &self.analysis.h,
+            self.scenario.mass_matrix(&self.grasp.object),
+        ) {
+            let (mu, freq) = crate::modal::modal_min(h, &mass);
+            self.analysis.modal_lambda_min = Some(mu);
+            self.analysis.natural_freq_min = freq;
+        }
         if self.scenario.detail {
             self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
         }

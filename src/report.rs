@@ -89,6 +89,28 @@ pub struct VerifyReport {
     pub error: Option<String>,
 }
 
+/// The modes of `H v = μ M v` ([`crate::modal::modal`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct ModalReport {
+    /// μ₁ ≤ μ₂ ≤ μ₃ (1/s²).
+    pub lambdas: [f64; 3],
+    /// Mode shapes over `[x, y, ζ]`, same order, M-normalised (`vᵀ M v = 1`), the
+    /// largest-magnitude component positive.
+    pub vectors: [[f64; 3]; 3],
+    /// `√μ/(2π)` (Hz) per mode, null where `μ ≤ 1e-9·max|μ|`.
+    pub natural_freqs: [Option<f64>; 3],
+}
+
+impl From<crate::modal::Modal> for ModalReport {
+    fn from(m: crate::modal::Modal) -> Self {
+        ModalReport {
+            lambdas: v3(&m.lambdas),
+            vectors: std::array::from_fn(|k| v3(&m.vector(k))),
+            natural_freqs: m.natural_freqs,
+        }
+    }
+}
+
 /// The whole `analyze` report.
 #[derive(Clone, Debug, Serialize)]
 pub struct AnalyzeReport {
@@ -120,6 +142,12 @@ pub struct AnalyzeReport {
     pub weighted_lambda_min: Option<f64>,
     /// Optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// The smallest μ of `H v = μ M v` (1/s²), where H and the mass matrix exist.
+    pub modal_lambda_min: Option<f64>,
+    /// The lowest natural frequency (Hz), null where `μ₁ ≤ 1e-9·max|μ|`.
+    pub natural_freq_min: Option<f64>,
+    /// The modes of `H v = μ M v`, where H and the mass matrix exist.
+    pub modal: Option<ModalReport>,
     /// Per-finger results.
     pub fingers: Vec<FingerReport>,
     /// The exact-energy check, with `--verify`.
@@ -220,6 +248,12 @@ impl AnalyzeReport {
             lambda_min: a.lambda_min(),
             weighted_lambda_min: a.weighted_lambda_min,
             force_objective: a.force_objective,
+            modal_lambda_min: a.modal_lambda_min,
+            natural_freq_min: a.natural_freq_min,
+            modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
+                (Some(h), Some(mass)) => Some(crate::modal::modal(h, &mass).into()),
+                _ => None,
+            },
             fingers,
             verify: None,
             detail: None,
@@ -306,6 +340,29 @@ impl AnalyzeReport {
             }
             if let Some(w) = self.weighted_lambda_min {
                 let _ = writeln!(s, "  weighted λ_min (D·H·D) = {w:.6e}");
+            }
+        }
+        if let Some(m) = &self.modal {
+            let _ = writeln!(
+                s,
+                "\nNatural modes (H v = μ M v; μ in 1/s², f = √μ/2π in Hz; shapes [x, y, ζ], vᵀMv = 1):"
+            );
+            for k in 0..3 {
+                let v = m.vectors[k];
+                let f =
+                    m.natural_freqs[k].map_or("       -".to_owned(), |f| format!("{f:>12.6} Hz"));
+                let _ = writeln!(
+                    s,
+                    "  μ{} = {:>14.6e}   f{} = {}   [{:>11.4e}, {:>11.4e}, {:>11.4e}]   {}",
+                    k + 1,
+                    m.lambdas[k],
+                    k + 1,
+                    f,
+                    v[0],
+                    v[1],
+                    v[2],
+                    mode_name(&Vec3::new(v[0], v[1], v[2]))
+                );
             }
         }
         let _ = writeln!(s, "\nFingers:");

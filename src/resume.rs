@@ -97,6 +97,7 @@ struct Columns {
     count: usize,
     status: usize,
     lambda_min: usize,
+    /// The `[select]` objective's score column.
     weighted: usize,
 }
 
@@ -112,7 +113,7 @@ impl Columns {
             count: cols.len(),
             status: at("status"),
             lambda_min: at("lambda_min"),
-            weighted: at("weighted_lambda_min"),
+            weighted: at(scenario.objective().column()),
         }
     }
 }
@@ -251,7 +252,8 @@ fn scan_rows(
         };
         seg.counts[status.index()] += 1;
         if top > 0 && status == Status::Ok {
-            // The sweep ranks a point with a finite weighted λ_min and a λ_min (CSV: empty
+            // The sweep ranks a point with a finite score (weighted λ_min or modal λ_min, the
+            // `[select]` objective's column) and a λ_min (CSV: empty
             // field when undefined).
             if let (Some(score), Some(lambda_min)) =
                 (parse_float(weighted_field), parse_float(lmin_field))

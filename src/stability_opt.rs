@@ -53,7 +53,7 @@
 //! rounding of evaluating λ_min) of the bound, `force_gap = bound − value ≤ 1e-6·max(1, |value|)`,
 //! and the forces are the least-norm ones within that gap. The whole computation depends only on
 //! the problem's numbers (no warm start across problems), so results are the same for any
-//! thread count or shard. λ_min is evaluated by `modal::sym_min` (closed form, Jacobi near a
+//! thread count or shard. λ_min is evaluated by `eigen::min_eigenvalue_fast` (closed form, Jacobi near a
 //! double root), which agrees with `analysis::weighted_lambda_min` to ~1e-14 of the matrix's
 //! scale; the wiring reports the value recomputed from the analysis' H.
 //!
@@ -82,8 +82,9 @@
 // the row/column structure.
 #![allow(clippy::needless_range_loop)]
 
+use crate::eigen::min_eigenvalue_fast as sym_min;
 use crate::geometry::{cross, perp, Mat3, Vec2, Vec3};
-use crate::modal::{sym_min, MassMatrix};
+use crate::modal::MassMatrix;
 
 /// Relative slack of the least-norm stage: the reported value is within
 /// `LEAST_NORM_SLACK·max(1, |bound|)` of the certified bound.
@@ -1082,7 +1083,7 @@ fn certificate(
     let sinv = ch.inverse();
     let sinv = (sinv + sinv.transpose()) * 0.5;
     let tr = sinv.trace();
-    let e = crate::analysis::eigen_sym(&sinv);
+    let e = crate::eigen::eigen_sym(&sinv);
     let mut zmat = Mat3::zeros();
     for k in 0..3 {
         let v = e.vector(k);
@@ -1181,7 +1182,7 @@ fn certificate(
     // eigenvectors of the nearly singular part of S, and S⁻¹ gets the mix only to the centring's
     // accuracy. Solve for the mix W (Z = V W Vᵀ, tr W = 1) together with the multipliers, make W
     // PSD, and polish the multipliers for that Z.
-    let es = crate::analysis::eigen_sym(&s);
+    let es = crate::eigen::eigen_sym(&s);
     let k = (1..3)
         .take_while(|&i| es.values[i] <= 1e3 * es.values[0].max(0.0))
         .count()
@@ -1223,7 +1224,7 @@ fn certificate(
                 for (j, &(a, b)) in params.iter().enumerate() {
                     w += basis_mat(a, b) * sol[j];
                 }
-                let ew = crate::analysis::eigen_sym(&((w + w.transpose()) * 0.5));
+                let ew = crate::eigen::eigen_sym(&((w + w.transpose()) * 0.5));
                 let mut zw = Mat3::zeros();
                 for i in 0..3 {
                     let v = ew.vector(i);

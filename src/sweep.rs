@@ -270,7 +270,7 @@ fn evaluate_chunk(
             );
         }
         if a.status == Status::Ok {
-            if let (Some(score), Some(lmin)) = (a.weighted_lambda_min, a.lambda_min()) {
+            if let (Some(score), Some(lmin)) = (scenario.objective().score(a), a.lambda_min()) {
                 if score.is_finite() && out.top.admits(score, index) {
                     let row = if opts.csv {
                         out.bytes[start..].to_vec()

@@ -200,8 +200,10 @@ pub fn resolve_point(
                 .ok_or(PointChoiceError::NoRankedPoint)?;
             let _ = writeln!(
                 err,
-                "--best: grid point {} (weighted λ_min = {:.6e})",
-                best.index, best.score
+                "--best: grid point {} ({} = {:.6e})",
+                best.index,
+                scenario.objective().label(),
+                best.score
             );
             Ok(best.index)
         }
@@ -612,8 +614,11 @@ pub fn sweep(
     if let Some(sel) = &scenario.select {
         let _ = writeln!(
             s,
-            "best points by weighted λ_min (D = diag[{}, {}, {}]):",
-            sel.scale.x, sel.scale.y, sel.scale.z
+            "best points by {} (D = diag[{}, {}, {}]):",
+            sel.objective.label(),
+            sel.scale.x,
+            sel.scale.y,
+            sel.scale.z
         );
         if summary.best.is_empty() {
             let _ = writeln!(s, "  none: no point has status ok");
@@ -625,10 +630,11 @@ pub fn sweep(
             let shown: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
             let _ = writeln!(
                 s,
-                "  {:>3}. index {:>8}  {}  weighted λ_min = {:.6e}  λ_min = {:.6e}",
+                "  {:>3}. index {:>8}  {}  {} = {:.6e}  λ_min = {:.6e}",
                 rank + 1,
                 r.index,
                 shown.join(", "),
+                sel.objective.label(),
                 r.score,
                 r.lambda_min
             );
@@ -640,8 +646,14 @@ pub fn sweep(
 
 /// `graspopt merge-best`: merges the best lists of several shards into one ranking (the same
 /// list a single run over the whole grid writes): points by weighted λ_min, best first, ties
-/// in index order, re-ranked from 1.
-pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize, CommandError> {
+/// in index order, re-ranked from 1. `by` is the score column (`weighted_lambda_min`, or
+/// `modal_lambda_min` for `objective = "natural_freq"`).
+pub fn merge_best(
+    inputs: &[PathBuf],
+    output: &Path,
+    top: usize,
+    by: &str,
+) -> Result<usize, CommandError> {
     let mut header: Option<csv::StringRecord> = None;
     let mut rows: Vec<(f64, u64, csv::StringRecord)> = Vec::new();
     for path in inputs {
@@ -670,7 +682,7 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
                 ))
             })
         };
-        let (rank, index, score) = (col("rank")?, col("index")?, col("weighted_lambda_min")?);
+        let (rank, index, score) = (col("rank")?, col("index")?, col(by)?);
         if rank != 0 {
             return Err(CommandError::Usage(format!(
                 "{}: `rank` is not the first column: not a best list",
@@ -691,7 +703,7 @@ pub fn merge_best(inputs: &[PathBuf], output: &Path, top: usize) -> Result<usize
                 .map_err(|_| bad("`index` is not an integer"))?;
             let s: f64 = rec[score]
                 .parse()
-                .map_err(|_| bad("`weighted_lambda_min` is not a number"))?;
+                .map_err(|_| bad(&format!("`{by}` is not a number")))?;
             rows.push((s, i, rec));
         }
     }
@@ -782,7 +794,7 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     if let Some(sel) = scenario.as_ref().and_then(|s| s.select.as_ref()) {
         let lists: Vec<PathBuf> = args.parts.iter().map(|p| best_path(p)).collect();
         let best = best_path(&args.output);
-        let n = merge_best(&lists, &best, sel.top).inspect_err(|_| {
+        let n = merge_best(&lists, &best, sel.top, sel.objective.column()).inspect_err(|_| {
             let _ = std::fs::remove_file(&partial);
         })?;
         s.push_str(&format!(

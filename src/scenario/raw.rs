@@ -147,6 +147,8 @@ pub struct RawObject {
     pub com: Option<Vec<RawNum>>,
     /// `gravity = [gx, gy]`.
     pub gravity: Option<Vec<RawNum>>,
+    /// `inertia` (kg·m² about the centre of gravity; a constant).
+    pub inertia: Option<RawNum>,
 }
 
 /// One `[[finger]]` table.

@@ -173,20 +173,54 @@ pub struct ObjectSpec {
     pub com: [Param; 2],
     /// Gravitational acceleration in Σb.
     pub gravity: [Param; 2],
+    /// Moment of inertia about the centre of gravity (kg·m², > 0), when given: with
+    /// `mass > 0` it defines the mass matrix of the modal outputs. A constant.
+    pub inertia: Option<f64>,
 }
 
 /// What `[select]` ranks the grid points by.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[non_exhaustive]
 pub enum Objective {
-    /// The smallest eigenvalue of D·H·D (the only objective of this version).
+    /// The smallest eigenvalue of D·H·D.
     #[default]
     LambdaMin,
+    /// The smallest μ of `H v = μ M v` (`modal_lambda_min`, 1/s²): needs `mass > 0` and an
+    /// `inertia`.
+    NaturalFreq,
 }
 
 impl Objective {
     /// Every objective with its name in the file.
-    pub const ALL: &'static [(&'static str, Objective)] = &[("lambda_min", Objective::LambdaMin)];
+    pub const ALL: &'static [(&'static str, Objective)] = &[
+        ("lambda_min", Objective::LambdaMin),
+        ("natural_freq", Objective::NaturalFreq),
+    ];
+
+    /// The CSV column holding the score a point is ranked by.
+    pub fn column(self) -> &'static str {
+        match self {
+            Objective::LambdaMin => "weighted_lambda_min",
+            Objective::NaturalFreq => "modal_lambda_min",
+        }
+    }
+
+    /// The score's name in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            Objective::LambdaMin => "weighted λ_min",
+            Objective::NaturalFreq => "modal λ_min [1/s²]",
+        }
+    }
+
+    /// The score of an analysed point (greater is better), where it is defined.
+    #[inline]
+    pub fn score(self, a: &crate::analysis::Analysis) -> Option<f64> {
+        match self {
+            Objective::LambdaMin => a.weighted_lambda_min,
+            Objective::NaturalFreq => a.modal_lambda_min,
+        }
+    }
 }
 
 /// Pose selection (`[select]`).
@@ -257,6 +291,23 @@ impl Scenario {
     /// Always false: a scenario has at least one point.
     pub fn is_empty(&self) -> bool {
         false
+    }
+
+    /// The object's mass matrix at a point (`object` as the point's slots filled it), where
+    /// the modal outputs exist: an `inertia` is given and the mass is > 0.
+    pub fn mass_matrix(&self, object: &crate::model::Object) -> Option<crate::modal::MassMatrix> {
+        let inertia = self.object.inertia?;
+        if object.mass <= 0.0 {
+            return None;
+        }
+        crate::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
+    }
+
+    /// What `[select]` ranks by (`lambda_min` without it).
+    pub fn objective(&self) -> Objective {
+        self.select
+            .as_ref()
+            .map_or(Objective::default(), |s| s.objective)
     }
 
     /// The D of `[select]` (ones without it).

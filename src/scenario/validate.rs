@@ -567,12 +567,32 @@ impl TryFrom<RawScenario> for Scenario {
                     .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
                 com: names.opt_array(&o.com, "object.com", "2", [0.0; 2])?,
                 gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
+                inertia: match &o.inertia {
+                    None => None,
+                    Some(r) => {
+                        let v = match names.param(r, "object.inertia")? {
+                            Param::Const(v) => v,
+                            Param::Expr(e) => {
+                                return Err(ScenarioError::value(
+                                    "object.inertia",
+                                    format!("\"{}\"", e.source()),
+                                    "must be a constant (no sweep variables)",
+                                ))
+                            }
+                        };
+                        if v <= 0.0 {
+                            return Err(ScenarioError::value("object.inertia", v, "must be > 0"));
+                        }
+                        Some(v)
+                    }
+                },
             },
             None => ObjectSpec {
                 pose: [0.0; 3].map(Param::Const),
                 mass: Param::ZERO,
                 com: [0.0; 2].map(Param::Const),
                 gravity: [0.0, -9.81].map(Param::Const),
+                inertia: None,
             },
         };
 
@@ -620,7 +640,7 @@ impl TryFrom<RawScenario> for Scenario {
                             return Err(ScenarioError::value(
                                 "select.objective",
                                 format!("\"{name}\""),
-                                "the only objective is \"lambda_min\"",
+                                "the objectives are \"lambda_min\" and \"natural_freq\"",
                             ))
                         }
                     },
@@ -651,6 +671,9 @@ impl TryFrom<RawScenario> for Scenario {
                         "must be an integer ≥ 1",
                     ));
                 }
+                if objective == Objective::NaturalFreq {
+                    object.check_modal("select.objective")?;
+                }
                 Some(Select {
                     objective,
                     scale,
@@ -673,6 +696,27 @@ impl TryFrom<RawScenario> for Scenario {
         scenario.check_constant_rules()?;
         scenario.warnings = scenario.unused_variables();
         Ok(scenario)
+    }
+}
+
+impl ObjectSpec {
+    /// Checks that the modal outputs can exist, for a feature (`field`) that needs them:
+    /// an `inertia` is given and `mass` is not a constant ≤ 0.
+    fn check_modal(&self, field: &str) -> Result<(), ScenarioError> {
+        if self.inertia.is_none() {
+            return Err(ScenarioError::Conflict {
+                path: field.to_owned(),
+                message: "`natural_freq` needs `object.inertia` (and `object.mass` > 0)".to_owned(),
+            });
+        }
+        match self.mass.constant() {
+            Some(m) if m <= 0.0 => Err(ScenarioError::value(
+                "object.mass",
+                m,
+                "must be > 0 for `natural_freq`",
+            )),
+            _ => Ok(()),
+        }
     }
 }
 
