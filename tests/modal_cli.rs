@@ -295,3 +295,28 @@ fn bad_modal_input_exits_2_naming_the_field() {
         }
     }
 }
+
+#[test]
+fn modal_sweeps_are_the_same_bytes_for_1_and_2_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut got = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("nf{threads}.csv"));
+        bin()
+            .args([
+                "sweep",
+                "scenarios/natural_freq_joint_angle.toml",
+                "--quiet",
+            ])
+            .args(["--threads", threads, "-o"])
+            .arg(&out)
+            .assert()
+            .success();
+        let best = dir.path().join(format!("nf{threads}.best.csv"));
+        got.push((std::fs::read(&out).unwrap(), std::fs::read(&best).unwrap()));
+    }
+    assert!(
+        got[0] == got[1],
+        "1 and 2 threads give the same CSV and best list"
+    );
+}
