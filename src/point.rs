@@ -64,6 +64,23 @@ impl<'s> PointEvaluator<'s> {
     /// Evaluates grid point `index`; the result is in [`PointEvaluator::analysis`].
     pub fn evaluate(&mut self, index: u64) -> &Analysis {
         self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.evaluate_current()
+    }
+
+    /// Evaluates the grasp at arbitrary variable values (one per sweep variable, in
+    /// declaration order; a mode variable holds the index into its list), not only at grid
+    /// points: the local refinement of the best list ([`crate::refine`]) goes through here.
+    /// The values are copied into [`PointEvaluator::vars`]; the result is in
+    /// [`PointEvaluator::analysis`].
+    pub fn evaluate_values(&mut self, values: &[f64]) -> &Analysis {
+        self.vars.copy_from_slice(values);
+        // The cursor's digits no longer describe `vars`: the next grid point is sought afresh.
+        self.cursor = GridCursor::default();
+        self.evaluate_current()
+    }
+
+    /// Evaluates the grasp at the values in [`PointEvaluator::vars`].
+    fn evaluate_current(&mut self) -> &Analysis {
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
         if self

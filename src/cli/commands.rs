@@ -565,14 +565,34 @@ pub fn sweep(
     // The best list before the rename: a final CSV under its name means the run is complete,
     // its best list included.
     let best = best_path(&csv_path);
+    // With `refine`, the best list is polished after the whole shard is known (resumed rows
+    // included), so it depends on the shard's best grid points only.
+    let refined = scenario
+        .select
+        .as_ref()
+        .filter(|s| s.refine)
+        .map(|_| graspopt::refine::refine_best(&scenario, &summary.best));
     if scenario.select.is_some() {
         ensure_parent(&best)?;
-        let mut bytes = header_line(&scenario, true);
         let mut itoa = itoa::Buffer::new();
-        for (rank, r) in summary.best.iter().enumerate() {
-            bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
-            bytes.push(b',');
-            bytes.extend_from_slice(&r.row);
+        let mut bytes;
+        match &refined {
+            Some(list) => {
+                bytes = graspopt::refine::best_header(&scenario);
+                for (rank, r) in list.iter().enumerate() {
+                    bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
+                    bytes.push(b',');
+                    bytes.extend_from_slice(&r.row);
+                }
+            }
+            None => {
+                bytes = header_line(&scenario, true);
+                for (rank, r) in summary.best.iter().enumerate() {
+                    bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
+                    bytes.push(b',');
+                    bytes.extend_from_slice(&r.row);
+                }
+            }
         }
         write_atomically(&best, &bytes)?;
     }
@@ -619,18 +639,45 @@ pub fn sweep(
             let _ = writeln!(s, "  none: no point has status ok");
         }
         let mut vars = vec![0.0; scenario.grid.vars.len()];
-        for (rank, r) in summary.best.iter().enumerate() {
-            scenario.grid.point(r.index, &mut vars);
-            let values = graspopt::report::point_values(&scenario, &vars);
-            let shown: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        // (start index, variable values, objective, λ_min, moved by refinement)
+        let shown: Vec<(u64, Vec<f64>, f64, f64, Option<bool>)> = match &refined {
+            Some(list) => list
+                .iter()
+                .map(|r| {
+                    (
+                        r.start,
+                        r.vars.clone(),
+                        r.score,
+                        r.lambda_min,
+                        Some(r.moved),
+                    )
+                })
+                .collect(),
+            None => summary
+                .best
+                .iter()
+                .map(|r| {
+                    scenario.grid.point(r.index, &mut vars);
+                    (r.index, vars.clone(), r.score, r.lambda_min, None)
+                })
+                .collect(),
+        };
+        for (rank, (index, vars, score, lambda_min, moved)) in shown.iter().enumerate() {
+            let values = graspopt::report::point_values(&scenario, vars);
+            let values: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+            let note = match moved {
+                Some(true) => "  (refined)",
+                Some(false) => "  (not moved by refinement)",
+                None => "",
+            };
             let _ = writeln!(
                 s,
-                "  {:>3}. index {:>8}  {}  weighted λ_min = {:.6e}  λ_min = {:.6e}",
+                "  {:>3}. index {:>8}  {}  weighted λ_min = {:.6e}  λ_min = {:.6e}{note}",
                 rank + 1,
-                r.index,
-                shown.join(", "),
-                r.score,
-                r.lambda_min
+                index,
+                values.join(", "),
+                score,
+                lambda_min
             );
         }
     }

@@ -379,6 +379,8 @@ pub struct RawSelect {
     pub scale: Option<Vec<RawNum>>,
     /// `top`.
     pub top: Option<i64>,
+    /// `refine`: polish the best list by a local optimisation (see [`crate::refine`]).
+    pub refine: Option<bool>,
 }
 
 /// `[forces]`.

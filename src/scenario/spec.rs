@@ -198,6 +198,9 @@ pub struct Select {
     pub scale: Vec3,
     /// Length of the best list.
     pub top: usize,
+    /// Refine the best list by a local optimisation over the numeric sweep variables
+    /// (`refine`, default false; see [`crate::refine`]).
+    pub refine: bool,
 }
 
 /// How contact forces are obtained (`[forces]`).

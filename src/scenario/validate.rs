@@ -655,6 +655,7 @@ impl TryFrom<RawScenario> for Scenario {
                     objective,
                     scale,
                     top: top as usize,
+                    refine: s.refine.unwrap_or(false),
                 })
             }
         };

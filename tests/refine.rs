@@ -1,0 +1,326 @@
+//! `[select] refine = true` on the joint-angle study of Sec. 9.5
+//! (`scenarios/paper_fig22_23_joint_angle.toml`): the refined optimum of θ for each contact
+//! mode against a dense 1-D search computed here through the library's evaluator, the box of
+//! one grid step, the `refined` column, the merging of coinciding points, determinism across
+//! thread counts, and a `refine` that is not a bool.
+
+mod common;
+
+use assert_cmd::Command;
+use graspopt::point::PointEvaluator;
+use graspopt::scenario::Scenario;
+use graspopt::status::Status;
+use std::f64::consts::PI;
+
+const LO: f64 = PI / 12.0;
+const HI: f64 = 5.0 * PI / 12.0;
+const STEPS: u64 = 361;
+
+/// The joint-angle study with `refine = true` and the whole grid (722 points) in the best list.
+fn refined_text() -> String {
+    let text = common::read("scenarios/paper_fig22_23_joint_angle.toml");
+    common::edit(&text, "top = 5\n", "top = 722\nrefine = true\n")
+}
+
+/// One row of a best list.
+struct Row {
+    rank: usize,
+    index: u64,
+    mode: String,
+    theta: f64,
+    score: f64,
+    refined: bool,
+}
+
+/// Sweeps `text` (written to a temp file) with `extra` arguments and returns the best list's
+/// bytes.
+fn sweep_best(text: &str, extra: &[&str]) -> Vec<u8> {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, text).unwrap();
+    let out = dir.path().join("s.csv");
+    Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&out)
+        .args(extra)
+        .assert()
+        .success();
+    std::fs::read(dir.path().join("s.best.csv")).unwrap()
+}
+
+fn parse(bytes: &[u8]) -> Vec<Row> {
+    let mut r = csv::Reader::from_reader(bytes);
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| {
+        h.iter()
+            .position(|c| c == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let (rank, index, mode, theta, score, refined) = (
+        col("rank"),
+        col("index"),
+        col("mode"),
+        col("theta"),
+        col("weighted_lambda_min"),
+        col("refined"),
+    );
+    assert_eq!(refined, h.len() - 1, "`refined` is the last column");
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            Row {
+                rank: rec[rank].parse().unwrap(),
+                index: rec[index].parse().unwrap(),
+                mode: rec[mode].to_owned(),
+                theta: rec[theta].parse().unwrap(),
+                score: rec[score].parse().unwrap(),
+                refined: match &rec[refined] {
+                    "true" => true,
+                    "false" => false,
+                    other => panic!("refined = {other}"),
+                },
+            }
+        })
+        .collect()
+}
+
+/// The objective (weighted λ_min of an `ok` point, else −∞) at `mode` (index into the mode
+/// list: 0 sliding, 1 rolling) and `theta`.
+fn objective(ev: &mut PointEvaluator<'_>, mode: f64, theta: f64) -> f64 {
+    let a = ev.evaluate_values(&[mode, theta]);
+    match (a.status, a.weighted_lambda_min) {
+        (Status::Ok, Some(v)) if v.is_finite() => v,
+        _ => f64::NEG_INFINITY,
+    }
+}
+
+/// Dense 1-D search for the maximum of the objective on [a, b]: `n` + 1 equally spaced points,
+/// then golden-section search between the neighbours of the best one.
+fn dense_max(ev: &mut PointEvaluator<'_>, mode: f64, a: f64, b: f64, n: usize) -> (f64, f64) {
+    let at = |k: usize| {
+        if k == n {
+            b
+        } else {
+            a + (b - a) * k as f64 / n as f64
+        }
+    };
+    let mut best = (a, f64::NEG_INFINITY, 0);
+    for k in 0..=n {
+        let t = at(k);
+        let f = objective(ev, mode, t);
+        if f > best.1 {
+            best = (t, f, k);
+        }
+    }
+    let (mut lo, mut hi) = (at(best.2.saturating_sub(1)), at((best.2 + 1).min(n)));
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut f1, mut f2) = (objective(ev, mode, x1), objective(ev, mode, x2));
+    for _ in 0..200 {
+        if f1 >= f2 {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - g * (hi - lo);
+            f1 = objective(ev, mode, x1);
+        } else {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + g * (hi - lo);
+            f2 = objective(ev, mode, x2);
+        }
+    }
+    for (t, f) in [(x1, f1), (x2, f2)] {
+        if f > best.1 {
+            best = (t, f, best.2);
+        }
+    }
+    (best.0, best.1)
+}
+
+fn grid_theta(index: u64) -> f64 {
+    let i = index % STEPS;
+    if i + 1 == STEPS {
+        HI
+    } else {
+        LO + (HI - LO) * i as f64 / (STEPS - 1) as f64
+    }
+}
+
+fn mode_of(index: u64) -> f64 {
+    (index / STEPS) as f64
+}
+
+/// The box of one grid step around the start, inside the range.
+fn step_box(index: u64) -> (f64, f64) {
+    let h = (HI - LO) / (STEPS - 1) as f64;
+    let t0 = grid_theta(index);
+    ((t0 - h).max(LO), (t0 + h).min(HI))
+}
+
+#[test]
+fn the_refined_optimum_of_each_mode_matches_a_dense_search() {
+    let text = refined_text();
+    let rows = parse(&sweep_best(&text, &[]));
+    let s: Scenario = common::scenario(&text);
+    let mut ev = PointEvaluator::new(&s);
+    for (mode, name) in [(0.0, "sliding"), (1.0, "rolling")] {
+        let best = rows
+            .iter()
+            .filter(|r| r.mode == name)
+            .max_by(|a, b| a.score.total_cmp(&b.score).then(b.index.cmp(&a.index)))
+            .unwrap();
+        let (theta, f) = dense_max(&mut ev, mode, LO, HI, 20_000);
+        assert!(
+            (best.theta - theta).abs() <= 1e-6,
+            "{name}: refined θ = {} against the dense search's {theta}",
+            best.theta
+        );
+        assert!(
+            common::rel(best.score, f) <= 1e-9,
+            "{name}: refined objective {} against the dense search's {f}",
+            best.score
+        );
+    }
+}
+
+#[test]
+fn every_refined_point_is_the_maximum_of_its_box_and_reports_it() {
+    let text = refined_text();
+    let rows = parse(&sweep_best(&text, &[]));
+    let s: Scenario = common::scenario(&text);
+    let mut ev = PointEvaluator::new(&s);
+    let mut moved = 0;
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.rank, k + 1);
+        let (a, b) = step_box(r.index);
+        assert!(
+            r.theta >= a - 1e-15 && r.theta <= b + 1e-15,
+            "start {}: θ = {} outside [{a}, {b}]",
+            r.index,
+            r.theta
+        );
+        assert!(
+            (LO..=HI).contains(&r.theta),
+            "θ = {} outside the range",
+            r.theta
+        );
+        assert_eq!(
+            mode_of(r.index),
+            if r.mode == "sliding" { 0.0 } else { 1.0 }
+        );
+        // The row is the evaluation at the refined θ, and `refined` says whether θ moved.
+        assert_eq!(objective(&mut ev, mode_of(r.index), r.theta), r.score);
+        assert_eq!(
+            r.refined,
+            r.theta != grid_theta(r.index),
+            "start {}",
+            r.index
+        );
+        moved += usize::from(r.refined);
+        // Never worse than the start, and the best of its box.
+        assert!(r.score >= objective(&mut ev, mode_of(r.index), grid_theta(r.index)));
+        let (theta, f) = dense_max(&mut ev, mode_of(r.index), a, b, 100);
+        assert!(
+            (r.theta - theta).abs() <= 1e-6 && common::rel(r.score, f) <= 1e-9,
+            "start {}: refined ({}, {}) against the box's dense search ({theta}, {f})",
+            r.index,
+            r.theta,
+            r.score
+        );
+    }
+    assert!(
+        moved > 0 && moved < rows.len(),
+        "{moved} of {} moved",
+        rows.len()
+    );
+    // Ranked again by the refined objective, ties by start index.
+    for w in rows.windows(2) {
+        assert!(w[0].score > w[1].score || (w[0].score == w[1].score && w[0].index < w[1].index));
+    }
+}
+
+#[test]
+fn coinciding_refined_points_count_as_one_keeping_the_better_start() {
+    let text = refined_text();
+    let rows = parse(&sweep_best(&text, &[]));
+    for (i, a) in rows.iter().enumerate() {
+        for b in &rows[i + 1..] {
+            assert!(
+                a.mode != b.mode || (a.theta - b.theta).abs() > 1e-9,
+                "starts {} and {} both kept at θ = {}",
+                a.index,
+                b.index,
+                a.theta
+            );
+        }
+    }
+    // Every start was refined (top = the whole grid); a missing start's refined point is one
+    // that a better-ranked start (by its grid objective) reached.
+    let s: Scenario = common::scenario(&text);
+    let mut ev = PointEvaluator::new(&s);
+    let kept: std::collections::HashSet<u64> = rows.iter().map(|r| r.index).collect();
+    let missing: Vec<u64> = (0..2 * STEPS).filter(|i| !kept.contains(i)).collect();
+    assert!(!missing.is_empty(), "some starts reach the same optimum");
+    for &i in &missing {
+        let (a, b) = step_box(i);
+        let (theta, _) = dense_max(&mut ev, mode_of(i), a, b, 100);
+        let start = objective(&mut ev, mode_of(i), grid_theta(i));
+        let twin = rows
+            .iter()
+            .find(|r| mode_of(r.index) == mode_of(i) && (r.theta - theta).abs() <= 1e-6)
+            .unwrap_or_else(|| {
+                panic!("start {i} is missing but its optimum θ = {theta} is not listed")
+            });
+        let twin_start = objective(&mut ev, mode_of(twin.index), grid_theta(twin.index));
+        assert!(
+            twin_start > start || (twin_start == start && twin.index < i),
+            "start {i} was dropped in favour of the worse-ranked start {}",
+            twin.index
+        );
+    }
+}
+
+#[test]
+fn the_refined_list_is_the_same_for_one_and_two_threads() {
+    let text = common::edit(&refined_text(), "top = 722\n", "top = 40\n");
+    let one = sweep_best(&text, &["--threads", "1"]);
+    let two = sweep_best(&text, &["--threads", "2"]);
+    assert!(one == two, "the best lists differ between 1 and 2 threads");
+    assert!(parse(&one).len() > 1);
+}
+
+#[test]
+fn refine_off_writes_no_refined_column() {
+    let text = common::read("scenarios/paper_fig22_23_joint_angle.toml");
+    let off = common::edit(&text, "top = 5\n", "top = 5\nrefine = false\n");
+    let bytes = sweep_best(&off, &[]);
+    let header = String::from_utf8(bytes.split(|&b| b == b'\n').next().unwrap().to_vec()).unwrap();
+    assert!(!header.contains("refined"), "{header}");
+    assert!(
+        bytes == sweep_best(&text, &[]),
+        "refine = false is the default"
+    );
+}
+
+#[test]
+fn refine_that_is_not_a_bool_is_exit_2_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = common::edit(&refined_text(), "refine = true\n", "refine = \"yes\"\n");
+    let toml = dir.path().join("bad.toml");
+    std::fs::write(&toml, text).unwrap();
+    for cmd in ["check", "sweep"] {
+        let out = Command::cargo_bin("graspopt")
+            .unwrap()
+            .current_dir(dir.path())
+            .args([cmd, "bad.toml"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("bad.toml") && err.contains("refine"),
+            "{cmd}: {err}"
+        );
+    }
+}
