@@ -69,6 +69,33 @@ fn committed_paper_curves_are_reproduced() {
 }
 
 #[test]
+fn committed_best_lists_are_reproduced() {
+    // The plain best list stays what it was; the refined one is `[select] refine = true`.
+    for name in ["paper_fig22_23_joint_angle", "paper_fig22_23_refined"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("{name}.csv"));
+        Command::cargo_bin("graspopt")
+            .unwrap()
+            .args([
+                "sweep",
+                &format!("scenarios/{name}.toml"),
+                "--quiet",
+                "--no-csv",
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .assert()
+            .success();
+        let committed = std::fs::read(format!("results/{name}.best.csv")).unwrap();
+        let fresh = std::fs::read(dir.path().join(format!("{name}.best.csv"))).unwrap();
+        assert!(
+            fresh == committed,
+            "results/{name}.best.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`"
+        );
+    }
+}
+
+#[test]
 fn compiled_instantiation_equals_the_general_path() {
     let mut texts: Vec<String> = std::fs::read_dir("scenarios")
         .unwrap()

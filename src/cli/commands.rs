@@ -639,8 +639,10 @@ pub fn sweep(
             let _ = writeln!(s, "  none: no point has status ok");
         }
         let mut vars = vec![0.0; scenario.grid.vars.len()];
-        // (start index, variable values, objective, λ_min, moved by refinement)
-        let shown: Vec<(u64, Vec<f64>, f64, f64, Option<bool>)> = match &refined {
+        /// A line of the summary: start index, variable values, objective, λ_min, and
+        /// whether refinement moved it (None without refinement).
+        type Shown = (u64, Vec<f64>, f64, f64, Option<bool>);
+        let shown: Vec<Shown> = match &refined {
             Some(list) => list
                 .iter()
                 .map(|r| {
