@@ -324,3 +324,68 @@ fn refine_that_is_not_a_bool_is_exit_2_naming_the_field() {
         );
     }
 }
+
+#[test]
+fn two_numeric_variables_are_refined_together_to_the_best_of_their_box() {
+    // The joint-angle study with the grasping force swept too, on a coarse grid.
+    let text = common::read("scenarios/paper_fig22_23_joint_angle.toml");
+    let text = common::edit(&text, "top = 5\n", "top = 8\nrefine = true\n");
+    let text = common::edit(
+        &text,
+        "steps = 361 }\n",
+        "steps = 13 }\nfx = { from = 2, to = 4, steps = 5 }\n",
+    );
+    let text = common::edit(&text, "force = [3, 0]", "force = [\"fx\", 0]");
+    let text = common::edit(&text, "force = [-3, 0]", "force = [\"-fx\", 0]");
+    let s: Scenario = common::scenario(&text);
+    let bytes = sweep_best(&text, &[]);
+    let mut r = csv::Reader::from_reader(&bytes[..]);
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (index, theta, fx, score) = (
+        col("index"),
+        col("theta"),
+        col("fx"),
+        col("weighted_lambda_min"),
+    );
+    let mut ev = PointEvaluator::new(&s);
+    let mut vars = vec![0.0; 3];
+    let (th_step, fx_step) = ((HI - LO) / 12.0, 0.5);
+    let mut rows = 0;
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let i: u64 = rec[index].parse().unwrap();
+        let (t, f, v): (f64, f64, f64) = (
+            rec[theta].parse().unwrap(),
+            rec[fx].parse().unwrap(),
+            rec[score].parse().unwrap(),
+        );
+        s.grid.point(i, &mut vars);
+        let (ta, tb) = ((vars[1] - th_step).max(LO), (vars[1] + th_step).min(HI));
+        let (fa, fb) = ((vars[2] - fx_step).max(2.0), (vars[2] + fx_step).min(4.0));
+        assert!(t >= ta - 1e-15 && t <= tb + 1e-15 && f >= fa - 1e-15 && f <= fb + 1e-15);
+        let at = ev
+            .evaluate_values(&[vars[0], t, f])
+            .weighted_lambda_min
+            .unwrap();
+        assert_eq!(at, v, "the row is the evaluation at the refined values");
+        // No point of a dense 2-D grid over the box is better.
+        let n = 40;
+        for a in 0..=n {
+            for b in 0..=n {
+                let tt = ta + (tb - ta) * a as f64 / n as f64;
+                let ff = fa + (fb - fa) * b as f64 / n as f64;
+                let an = ev.evaluate_values(&[vars[0], tt, ff]);
+                if an.status == Status::Ok {
+                    let w = an.weighted_lambda_min.unwrap();
+                    assert!(
+                        w <= v + 1e-9 * v.abs(),
+                        "start {i}: ({tt}, {ff}) gives {w} > refined {v} at ({t}, {f})"
+                    );
+                }
+            }
+        }
+        rows += 1;
+    }
+    assert!(rows > 1);
+}
