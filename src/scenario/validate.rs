@@ -678,6 +678,7 @@ impl TryFrom<RawScenario> for Scenario {
                     objective,
                     scale,
                     top: top as usize,
+                    refine: s.refine.unwrap_or(false),
                 })
             }
         };
