@@ -86,6 +86,16 @@ pub enum ScenarioError {
         /// Index of the first finger with this name.
         first: usize,
     },
+    /// An `[object.shape]` that is no valid outline (a self-intersecting polygon, a fillet
+    /// too large, SVG data that does not parse or is not one closed subpath).
+    #[error("{path}: {source}")]
+    Shape {
+        /// The table (`object.shape`); the message names the key and the value.
+        path: String,
+        /// What is wrong.
+        #[source]
+        source: crate::shape::ShapeError,
+    },
     /// A fixed base that does not put the fingertip on its contact.
     #[error("{path}: the fingertip misses its contact by {distance:.3e} m (normal off by {angle:.3e} rad); allowed 1e-9")]
     BaseMiss {

@@ -49,7 +49,7 @@ pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{
     BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
-    Objective, Param, Scenario, Select, StiffnessSpec, ASSIGN_METHODS,
+    Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec, ASSIGN_METHODS,
 };
 
 impl Scenario {

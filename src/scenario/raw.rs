@@ -147,6 +147,32 @@ pub struct RawObject {
     pub com: Option<Vec<RawNum>>,
     /// `gravity = [gx, gy]`.
     pub gravity: Option<Vec<RawNum>>,
+    /// `density` (kg/m², with a shape; not with `mass`).
+    pub density: Option<RawNum>,
+    /// `[object.shape]`.
+    pub shape: Option<RawShape>,
+}
+
+/// `[object.shape]`: every key of every shape type; which belong to the given `type` is
+/// checked by the validation layer.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawShape {
+    /// `type`: `circle`, `ellipse`, `rectangle`, `polygon` or `path`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// `radius` (circle).
+    pub radius: Option<RawNum>,
+    /// `semi_axes = [a, b]` (ellipse).
+    pub semi_axes: Option<Vec<RawNum>>,
+    /// `size = [width, height]` (rectangle).
+    pub size: Option<Vec<RawNum>>,
+    /// `vertices = [[x, y], …]` (polygon).
+    pub vertices: Option<Vec<Vec<RawNum>>>,
+    /// `corner_radius` (rectangle, polygon).
+    pub corner_radius: Option<RawNum>,
+    /// `svg` path data (path).
+    pub svg: Option<String>,
 }
 
 /// One `[[finger]]` table.

@@ -13,7 +13,9 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::Vec3;
+use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
+use std::sync::Arc;
 
 use super::grid::Grid;
 
@@ -162,17 +164,42 @@ pub struct FingerSpec {
     pub contact: ContactSpec,
 }
 
+/// The object's outline (`[object.shape]`): the shape as given and the [`Outline`] built
+/// from it once, at validation. Shape values are constants (see `validate.rs`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeInfo {
+    /// The validated numbers of `[object.shape]`.
+    pub spec: ShapeSpec,
+    /// The outline with its tables, shared by every grid point.
+    pub outline: Arc<Outline>,
+}
+
+impl ShapeInfo {
+    /// Area, centroid and polar inertia per unit areal density of the uniform shape.
+    ///
+    /// This is where the object's defaults from the shape come from: `com` (the centroid,
+    /// applied at validation), the mass of a `density` (density × area) and, for modal
+    /// outputs, the inertia about the centre of gravity (`polar_inertia × mass / area`).
+    pub fn mass_properties(&self) -> MassProperties {
+        self.outline.mass_properties()
+    }
+}
+
 /// The object as given.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectSpec {
     /// `[x, y, angle]` of Σo in Σb.
     pub pose: [Param; 3],
-    /// Mass (kg).
+    /// Mass (kg): `mass` as given, or `density × area` of the shape.
     pub mass: Param,
-    /// Centre of gravity in Σo.
+    /// `density` (kg/m²) as given, when the mass comes from it.
+    pub density: Option<Param>,
+    /// Centre of gravity in Σo (defaults to the shape's centroid).
     pub com: [Param; 2],
     /// Gravitational acceleration in Σb.
     pub gravity: [Param; 2],
+    /// `[object.shape]`, when given.
+    pub shape: Option<ShapeInfo>,
 }
 
 /// What `[select]` ranks the grid points by.

@@ -12,19 +12,24 @@ use super::errors::ScenarioError;
 use super::errors::{FieldPath, PointProblem};
 use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
-use super::raw::{RawContact, RawFinger, RawNum, RawScenario, RawStiffness, RawSweepVar, RawValue};
+use super::raw::{
+    RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
+    RawValue,
+};
 use super::rules::{Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
     BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
-    Objective, Param, Scenario, Select, StiffnessSpec, ASSIGN_METHODS,
+    Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec, ASSIGN_METHODS,
 };
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::finger::JointType;
 use crate::geometry::Vec3;
+use crate::shape::{Outline, ShapeSpec};
 use crate::suggest::did_you_mean;
+use std::sync::Arc;
 
 /// Names of the sweep variables, for compiling expressions.
 struct Names<'a> {
@@ -210,6 +215,196 @@ fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError
                 .to_owned(),
         }),
     }
+}
+
+/// The keys of `[object.shape]` and the shape types they belong to.
+const SHAPE_KEYS: &[(&str, &[&str])] = &[
+    ("radius", &["circle"]),
+    ("semi_axes", &["ellipse"]),
+    ("size", &["rectangle"]),
+    ("vertices", &["polygon"]),
+    ("corner_radius", &["rectangle", "polygon"]),
+    ("svg", &["path"]),
+];
+
+/// The shape types of `[object.shape] type`.
+const SHAPE_TYPES: &[&str] = &["circle", "ellipse", "rectangle", "polygon", "path"];
+
+/// A shape value: a constant. An outline is built once per scenario, so a value that
+/// depends on a sweep variable is refused with a message that says so.
+fn shape_number(names: &Names<'_>, raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
+    match names.param(raw, path)? {
+        Param::Const(v) => Ok(v),
+        Param::Expr(e) => Err(ScenarioError::value(
+            path,
+            format!("\"{}\"", e.source()),
+            "a shape value must not depend on a sweep variable in this version \
+             (the outline is built once per scenario)",
+        )),
+    }
+}
+
+fn shape_pair(names: &Names<'_>, raw: &[RawNum], path: &str) -> Result<[f64; 2], ScenarioError> {
+    if raw.len() != 2 {
+        return Err(ScenarioError::Length {
+            path: path.to_owned(),
+            expected: "2",
+            found: raw.len(),
+        });
+    }
+    Ok([
+        shape_number(names, &raw[0], &format!("{path}[0]"))?,
+        shape_number(names, &raw[1], &format!("{path}[1]"))?,
+    ])
+}
+
+/// `[object.shape]`: the keys of its `type` only, every value constant, then the
+/// [`Outline`] (whose [`ShapeError`](crate::shape::ShapeError) names the key and value).
+fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioError> {
+    let p = "object.shape";
+    let kind = raw.kind.as_str();
+    if !SHAPE_TYPES.contains(&kind) {
+        let listed: Vec<String> = SHAPE_TYPES.iter().map(|n| format!("\"{n}\"")).collect();
+        return Err(ScenarioError::value(
+            format!("{p}.type"),
+            format!("\"{kind}\""),
+            format!(
+                "must be one of {}{}",
+                listed.join(", "),
+                did_you_mean(kind, SHAPE_TYPES.iter().copied())
+            ),
+        ));
+    }
+    let given = [
+        raw.radius.is_some(),
+        raw.semi_axes.is_some(),
+        raw.size.is_some(),
+        raw.vertices.is_some(),
+        raw.corner_radius.is_some(),
+        raw.svg.is_some(),
+    ];
+    for ((key, types), present) in SHAPE_KEYS.iter().zip(given) {
+        if present && !types.contains(&kind) {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.{key}"),
+                message: format!(
+                    "`{key}` belongs to a shape of type {}, not to a {kind}",
+                    types
+                        .iter()
+                        .map(|t| format!("\"{t}\""))
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            });
+        }
+    }
+    let missing = |key: &str| ScenarioError::Conflict {
+        path: p.to_owned(),
+        message: format!("a {kind} needs `{key}`"),
+    };
+    let corner_radius = raw.corner_radius.as_ref().map_or(Ok(0.0), |r| {
+        shape_number(names, r, &format!("{p}.corner_radius"))
+    })?;
+    let spec = match kind {
+        "circle" => ShapeSpec::Circle {
+            radius: shape_number(
+                names,
+                raw.radius.as_ref().ok_or_else(|| missing("radius"))?,
+                &format!("{p}.radius"),
+            )?,
+        },
+        "ellipse" => ShapeSpec::Ellipse {
+            semi_axes: shape_pair(
+                names,
+                raw.semi_axes.as_ref().ok_or_else(|| missing("semi_axes"))?,
+                &format!("{p}.semi_axes"),
+            )?,
+        },
+        "rectangle" => ShapeSpec::Rectangle {
+            size: shape_pair(
+                names,
+                raw.size.as_ref().ok_or_else(|| missing("size"))?,
+                &format!("{p}.size"),
+            )?,
+            corner_radius,
+        },
+        "polygon" => {
+            let raw_vertices = raw.vertices.as_ref().ok_or_else(|| missing("vertices"))?;
+            let mut vertices = Vec::with_capacity(raw_vertices.len());
+            for (k, v) in raw_vertices.iter().enumerate() {
+                vertices.push(shape_pair(names, v, &format!("{p}.vertices[{k}]"))?);
+            }
+            ShapeSpec::Polygon {
+                vertices,
+                corner_radius,
+            }
+        }
+        _ => ShapeSpec::Path {
+            svg: raw.svg.clone().ok_or_else(|| missing("svg"))?,
+        },
+    };
+    let outline = Outline::new(&spec).map_err(|source| ScenarioError::Shape {
+        path: p.to_owned(),
+        source,
+    })?;
+    Ok(ShapeInfo {
+        spec,
+        outline: Arc::new(outline),
+    })
+}
+
+/// `[object]`: a shape first (its centroid is `com`'s default), then `mass` or `density`.
+fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioError> {
+    let shape = o.shape.as_ref().map(|s| shape_info(s, names)).transpose()?;
+    let (mass, density) = match (&o.mass, &o.density, &shape) {
+        (Some(_), Some(_), _) => {
+            return Err(ScenarioError::Conflict {
+                path: "object.density".to_owned(),
+                message: "give `mass` or `density` (mass = density × area), not both".to_owned(),
+            })
+        }
+        (_, Some(d), None) => {
+            return Err(ScenarioError::value(
+                "object.density",
+                names.param(d, "object.density")?,
+                "`density` needs an [object.shape] (mass = density × area)",
+            ))
+        }
+        (_, Some(d), Some(shape)) => {
+            let density = names.param(d, "object.density")?;
+            let area = shape.mass_properties().area;
+            let mass = match &density {
+                Param::Const(v) if *v < 0.0 => {
+                    return Err(ScenarioError::value("object.density", v, "must be ≥ 0"))
+                }
+                Param::Const(v) => Param::Const(v * area),
+                // mass = density × area at each point: the expression times the area
+                // (`{:?}` prints the shortest decimal that reads back to the same f64).
+                Param::Expr(e) => names.param(
+                    &RawNum::Expr(format!("({}) * {area:?}", e.source())),
+                    "object.density",
+                )?,
+            };
+            (mass, Some(density))
+        }
+        (m, None, _) => (
+            m.as_ref()
+                .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
+            None,
+        ),
+    };
+    let com_default = shape.as_ref().map_or([0.0; 2], |s| {
+        let c = s.mass_properties().centroid;
+        [c.x, c.y]
+    });
+    Ok(ObjectSpec {
+        pose: names.opt_array(&o.pose, "object.pose", "3", [0.0; 3])?,
+        mass,
+        density,
+        com: names.opt_array(&o.com, "object.com", "2", com_default)?,
+        gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
+        shape,
+    })
 }
 
 fn finger_spec(
@@ -559,20 +754,14 @@ impl TryFrom<RawScenario> for Scenario {
         let assigning = !matches!(forces, ForceSpec::Given);
 
         let object = match &raw.object {
-            Some(o) => ObjectSpec {
-                pose: names.opt_array(&o.pose, "object.pose", "3", [0.0; 3])?,
-                mass: o
-                    .mass
-                    .as_ref()
-                    .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
-                com: names.opt_array(&o.com, "object.com", "2", [0.0; 2])?,
-                gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
-            },
+            Some(o) => object_spec(o, &names)?,
             None => ObjectSpec {
                 pose: [0.0; 3].map(Param::Const),
                 mass: Param::ZERO,
+                density: None,
                 com: [0.0; 2].map(Param::Const),
                 gravity: [0.0, -9.81].map(Param::Const),
+                shape: None,
             },
         };
 
