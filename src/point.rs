@@ -66,12 +66,12 @@ impl<'s> PointEvaluator<'s> {
         self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
-        if self
+        if let Err(e) = self
             .program
             .instantiate(self.scenario, &self.vars, &mut self.grasp)
-            .is_err()
         {
-            self.analysis.reset(Status::InvalidInput);
+            // `invalid_input`, or a planning status such as `corner`.
+            self.analysis.reset(e.status());
             return &self.analysis;
         }
         match self.program.force_bounds(self.scenario, &self.vars) {

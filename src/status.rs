@@ -3,7 +3,9 @@
 //! A physical outcome is data, not an error: an unstable, infeasible or singular grasp is
 //! reported with its status, and one bad point never aborts a sweep. The order of the
 //! variants is the precedence of SCENARIO.md (the first failed check, over all fingers, wins);
-//! `invalid_input` and `solver_failed` are this implementation's additions.
+//! `invalid_input` and `solver_failed` are this implementation's additions; the planning
+//! statuses `corner`, `unreachable`, `joint_limit` and `collision` follow `invalid_input`
+//! (SCENARIO.md, "Settled details (planning)").
 
 use serde::Serialize;
 
@@ -15,6 +17,14 @@ pub enum Status {
     /// expression, a stiffness that is not positive definite, a fixed base that misses its
     /// contact, …). Rules that fail everywhere are scenario errors instead.
     InvalidInput,
+    /// A contact placed `at` a sharp corner of the outline: it has no normal.
+    Corner,
+    /// A fixed hand's fingertip-circle centre is out of its chain's reach.
+    Unreachable,
+    /// A joint value, given or solved, is outside its `limits`.
+    JointLimit,
+    /// A finger's chain or tip circle enters the object, or two tip circles overlap.
+    Collision,
     /// Force assignment found no forces that satisfy the constraints.
     Infeasible,
     /// The force-assignment solver failed numerically.
@@ -37,8 +47,12 @@ pub enum Status {
 
 impl Status {
     /// All statuses, in precedence order.
-    pub const ALL: [Status; 10] = [
+    pub const ALL: [Status; 14] = [
         Status::InvalidInput,
+        Status::Corner,
+        Status::Unreachable,
+        Status::JointLimit,
+        Status::Collision,
         Status::Infeasible,
         Status::SolverFailed,
         Status::Singular,
@@ -54,6 +68,10 @@ impl Status {
     pub fn as_str(self) -> &'static str {
         match self {
             Status::InvalidInput => "invalid_input",
+            Status::Corner => "corner",
+            Status::Unreachable => "unreachable",
+            Status::JointLimit => "joint_limit",
+            Status::Collision => "collision",
             Status::Infeasible => "infeasible",
             Status::SolverFailed => "solver_failed",
             Status::Singular => "singular",
@@ -78,11 +96,14 @@ impl Status {
         self.min(other)
     }
 
-    /// Whether H and the values derived from it mean anything at this status.
+    /// Whether H and the values derived from it mean anything at this status (they do at
+    /// `joint_limit` and `collision`: the grasp exists, it is just not allowed).
     pub fn has_stiffness(self) -> bool {
         !matches!(
             self,
             Status::InvalidInput
+                | Status::Corner
+                | Status::Unreachable
                 | Status::Infeasible
                 | Status::SolverFailed
                 | Status::Singular

@@ -179,3 +179,35 @@ fn unknown_type_missing_and_unknown_keys_and_bad_values() {
         &["object.shape.radius", "\"r\"", "sweep variable"],
     );
 }
+
+#[test]
+fn at_without_a_shape() {
+    let text = BASE.replacen(
+        "point = [0.02, 0]\nnormal = 0\ncurvature = 100\n",
+        "at = 0\n",
+        1,
+    );
+    rejects(
+        "noshape_at.toml",
+        &text,
+        &["finger[0].contact.at", "needs an [object.shape]", "(got 0)"],
+    );
+}
+
+#[test]
+fn at_together_with_point_normal_or_curvature() {
+    let shape = "[object.shape]\ntype = \"circle\"\nradius = 0.02\n";
+    for key in ["point = [0.02, 0]", "normal = 0", "curvature = 100"] {
+        let text = with_object(shape).replacen(
+            "point = [0.02, 0]\nnormal = 0\ncurvature = 100\n",
+            &format!("{key}\nat = 0\n"),
+            1,
+        );
+        let field = key.split(' ').next().unwrap();
+        rejects(
+            "both_at.toml",
+            &text,
+            &[&format!("finger[0].contact.{field}"), "give `at` or"],
+        );
+    }
+}

@@ -155,8 +155,9 @@ fn full_scenario_parses_every_key() {
     assert_eq!(
         left.contact,
         RawContact {
-            point: vec![num(-0.05), num(0.0)],
-            normal: ex("pi"),
+            point: Some(vec![num(-0.05), num(0.0)]),
+            normal: Some(ex("pi")),
+            at: None,
             curvature: Some(num(20.0)),
             radius: None,
             mode: "rolling".into(),
@@ -274,7 +275,7 @@ fn sweep_order_is_declaration_order() {
 #[test]
 fn non_finite_floats_are_accepted_here() {
     let s = parse_raw(&edit("normal = 0", "normal = nan\ncurvature = -inf")).unwrap();
-    assert!(matches!(s.finger[0].contact.normal, RawNum::Num(v) if v.is_nan()));
+    assert!(matches!(s.finger[0].contact.normal, Some(RawNum::Num(v)) if v.is_nan()));
     assert_eq!(s.finger[0].contact.curvature, Some(num(f64::NEG_INFINITY)));
 }
 

@@ -9,6 +9,7 @@
 
 use super::raw::RawError;
 use crate::expr::{EvalError, ExprError};
+use crate::status::Status;
 use std::fmt;
 use thiserror::Error;
 
@@ -177,7 +178,8 @@ impl fmt::Display for FieldPath {
     }
 }
 
-/// A rule broken by a swept value at one grid point (status `invalid_input`).
+/// A rule broken by a swept value at one grid point (status `invalid_input`), or a grasp
+/// that a planning status prevents ([`PointProblem::Status`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointError {
     /// The field.
@@ -194,6 +196,20 @@ pub enum PointProblem {
     Eval(EvalError),
     /// A value breaks a rule.
     Rule(&'static str),
+    /// The point's grasp cannot be built for a planning reason (`corner`: a contact `at` a
+    /// sharp corner), which is the point's status rather than `invalid_input`. Such a
+    /// status is a status even where its cause is constant (SCENARIO.md, planning).
+    Status(Status),
+}
+
+impl PointError {
+    /// The status of a point that failed this way: `invalid_input`, or the planning status.
+    pub fn status(&self) -> Status {
+        match self.problem {
+            PointProblem::Status(s) => s,
+            PointProblem::Eval(_) | PointProblem::Rule(_) => Status::InvalidInput,
+        }
+    }
 }
 
 impl fmt::Display for PointError {
@@ -201,6 +217,7 @@ impl fmt::Display for PointError {
         match self.problem {
             PointProblem::Eval(e) => write!(f, "{}: {e}", self.field),
             PointProblem::Rule(r) => write!(f, "{}: {r}", self.field),
+            PointProblem::Status(s) => write!(f, "{}: {s}", self.field),
         }
     }
 }
@@ -209,7 +226,7 @@ impl std::error::Error for PointError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match &self.problem {
             PointProblem::Eval(e) => Some(e),
-            PointProblem::Rule(_) => None,
+            PointProblem::Rule(_) | PointProblem::Status(_) => None,
         }
     }
 }

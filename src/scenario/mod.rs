@@ -48,8 +48,9 @@ pub use program::PointProgram;
 pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{
-    BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
-    Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec, ASSIGN_METHODS,
+    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec,
+    ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec,
+    ASSIGN_METHODS,
 };
 
 impl Scenario {

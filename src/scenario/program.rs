@@ -20,7 +20,10 @@ use super::spec::{ModeSpec, Param, Scenario};
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
+use crate::geometry::Angle;
 use crate::model::Grasp;
+use crate::shape::Location;
+use crate::status::Status;
 
 /// One swept value and where it goes.
 #[derive(Clone, Debug)]
@@ -46,6 +49,13 @@ impl Binding {
             problem: PointProblem::Rule(r),
         })
     }
+}
+
+/// A contact placed `at` a swept location: finger `finger`, the fraction `expr`.
+#[derive(Clone, Debug)]
+struct AtBinding {
+    finger: usize,
+    expr: Expr,
 }
 
 /// A swept contact mode: finger `finger` takes the mode of variable `var`.
@@ -78,11 +88,36 @@ pub(crate) fn fill(
     scenario.shape_into(grasp);
     *bounds = ForceBounds::default();
     let mut result = Ok(());
+    // The first planning status (a contact at a corner); the walk goes on so that every
+    // other field, and every other contact, is still filled in.
+    let mut status = None;
     scenario.fields(|field| {
         if result.is_err() {
             return;
         }
         match field {
+            Field::Num(Slot::At(i), p) => {
+                let s = match (p, vars) {
+                    (Param::Const(v), _) => *v,
+                    (Param::Expr(e), Some(vars)) => match e.eval(vars) {
+                        Ok(v) => v,
+                        Err(e) => {
+                            result = Err(PointError {
+                                field: Slot::At(i).field(),
+                                problem: PointProblem::Eval(e),
+                            });
+                            return;
+                        }
+                    },
+                    (Param::Expr(_), None) => return,
+                };
+                match place_at(scenario, i, s, grasp) {
+                    Err(e) if matches!(e.problem, PointProblem::Status(_)) => {
+                        status = status.or(Some(e));
+                    }
+                    other => result = other,
+                }
+            }
             Field::Num(slot, p) => result = store(slot, p, vars, grasp, bounds),
             Field::Mode {
                 finger,
@@ -95,7 +130,48 @@ pub(crate) fn fill(
             Field::Mode { .. } => {}
         }
     });
-    result
+    result?;
+    status.map_or(Ok(()), Err)
+}
+
+/// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
+/// point, the outward normal and the curvature κo in Σo, from [`Outline::at`]
+/// (`crate::shape`). At a sharp corner only the point is written and the point's status is
+/// `corner`.
+#[inline]
+pub(crate) fn place_at(
+    scenario: &Scenario,
+    i: usize,
+    s: f64,
+    grasp: &mut Grasp,
+) -> Result<(), PointError> {
+    let field = Slot::At(i).field();
+    let (Some(shape), Some(finger)) = (&scenario.object.shape, grasp.fingers.get_mut(i)) else {
+        return Err(PointError {
+            field,
+            problem: PointProblem::Rule("has no [object.shape] or finger to place it on"),
+        });
+    };
+    match shape.outline.at(s) {
+        Location::Smooth(c) => {
+            finger.contact.point = c.point;
+            finger.contact.normal = Angle::new(c.normal);
+            finger.contact.kappa_o = c.curvature;
+            Ok(())
+        }
+        Location::Corner { point } => {
+            finger.contact.point = point;
+            Err(PointError {
+                field,
+                problem: PointProblem::Status(Status::Corner),
+            })
+        }
+    }
+}
+
+/// Whether `e` is a planning status rather than a broken rule.
+fn is_status(e: &PointError) -> bool {
+    matches!(e.problem, PointProblem::Status(_))
 }
 
 /// Stores the value of `p` (constant, or evaluated at `vars`) in `slot`; a swept value
@@ -161,8 +237,16 @@ impl Scenario {
     /// right number of fingers.
     pub fn instantiate(&self, vars: Option<&[f64]>, out: &mut Grasp) -> Result<(), PointError> {
         let mut bounds = ForceBounds::default();
-        fill(self, vars, out, &mut bounds)?;
-        self.check_point_rules(vars.is_some(), |r| !r.on_forces(), out, &bounds)
+        let status = match fill(self, vars, out, &mut bounds) {
+            Err(e) if is_status(&e) => Some(e),
+            other => {
+                other?;
+                None
+            }
+        };
+        // A broken rule (`invalid_input`) comes before a planning status.
+        self.check_point_rules(vars.is_some(), |r| !r.on_forces(), out, &bounds)?;
+        status.map_or(Ok(()), Err)
     }
 
     /// The force-assignment method and bounds `(method, grip, limit)` at a grid point, or
@@ -220,8 +304,13 @@ impl Scenario {
         let template_error = fill(self, None, &mut template, &mut bounds).err();
         let mut bindings = Vec::new();
         let mut force_bindings = Vec::new();
+        let mut at_bindings = Vec::new();
         let mut modes = Vec::new();
         self.fields(|field| match field {
+            Field::Num(Slot::At(finger), Param::Expr(e)) => at_bindings.push(AtBinding {
+                finger,
+                expr: (**e).clone(),
+            }),
             Field::Num(slot, Param::Expr(e)) => {
                 let b = Binding {
                     slot,
@@ -249,13 +338,19 @@ impl Scenario {
                 }
             }
         }
+        let (template_error, template_status) = match template_error {
+            Some(e) if is_status(&e) => (None, Some(e)),
+            other => (other, None),
+        };
         PointProgram {
             template,
             bounds,
             method: self.assign_method(),
             template_error,
+            template_status,
             bindings,
             force_bindings,
+            at_bindings,
             modes,
             rules,
             force_rules,
@@ -270,8 +365,11 @@ pub struct PointProgram {
     bounds: ForceBounds,
     method: Option<AssignMethod>,
     template_error: Option<PointError>,
+    /// A planning status of the constants (a constant `at` on a corner): every point's.
+    template_status: Option<PointError>,
     bindings: Vec<Binding>,
     force_bindings: Vec<Binding>,
+    at_bindings: Vec<AtBinding>,
     modes: Vec<ModeBinding>,
     rules: Vec<Rule>,
     force_rules: Vec<Rule>,
@@ -304,11 +402,24 @@ impl PointProgram {
                 f.contact.mode = mode_of(scenario, m.var, vars);
             }
         }
+        // Contacts placed `at` a swept location, after the slot writes (every contact is
+        // placed, so that the points of all of them can be reported).
+        let mut status = self.template_status;
+        for b in &self.at_bindings {
+            let s = b.expr.eval(vars).map_err(|e| PointError {
+                field: Slot::At(b.finger).field(),
+                problem: PointProblem::Eval(e),
+            })?;
+            match place_at(scenario, b.finger, s, out) {
+                Err(e) if is_status(&e) => status = status.or(Some(e)),
+                other => other?,
+            }
+        }
         for &rule in &self.rules {
             rule.check(out, &bounds)
                 .map_err(|v| rule_error(rule, scenario, v))?;
         }
-        Ok(())
+        status.map_or(Ok(()), Err)
     }
 
     /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].
@@ -456,7 +567,11 @@ friction = 0.5
     #[test]
     fn a_hand_built_scenario_with_a_bad_constant_fails_every_point() {
         let mut s = scenario();
-        s.fingers[0].contact.curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
+        if let super::super::spec::ContactGeometry::Given { curvature, .. } =
+            &mut s.fingers[0].contact.geometry
+        {
+            *curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
+        }
         let p = s.compile();
         let mut g = p.grasp();
         let e = p.instantiate(&s, &[1.0, 1.0, 0.0], &mut g).unwrap_err();

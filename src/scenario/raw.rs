@@ -334,10 +334,12 @@ impl<'de> Deserialize<'de> for RawStiffness {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawContact {
-    /// `point = [x, y]` in Σo.
-    pub point: Vec<RawNum>,
-    /// `normal`: outward normal angle in Σo.
-    pub normal: RawNum,
+    /// `point = [x, y]` in Σo (not with `at`).
+    pub point: Option<Vec<RawNum>>,
+    /// `normal`: outward normal angle in Σo (not with `at`).
+    pub normal: Option<RawNum>,
+    /// `at`: arc-length fraction on `[object.shape]`, instead of point, normal, curvature.
+    pub at: Option<RawNum>,
     /// `curvature` κo.
     pub curvature: Option<RawNum>,
     /// `radius` 1/κo.

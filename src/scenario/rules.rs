@@ -16,7 +16,7 @@
 //! A new rule is a variant here with its inputs, its check and its place in [`Rule::all`].
 
 use super::slots::{ForceBounds, Slot};
-use super::spec::{BaseSpec, ForceSpec, Scenario, StiffnessSpec};
+use super::spec::{BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, Scenario, StiffnessSpec};
 use crate::geometry::Mat2;
 use crate::model::{BaseMiss, BasePlacement, Grasp, Stiffness};
 use crate::status::Status;
@@ -118,7 +118,7 @@ impl Rule {
             Rule::Grip => slot == S::Grip,
             Rule::Limit => matches!(slot, S::Grip | S::Limit),
             Rule::Touch(i) => {
-                matches!(slot, S::TipRadius(f) | S::Curvature(f) | S::Radius(f) if f == i)
+                matches!(slot, S::TipRadius(f) | S::Curvature(f) | S::Radius(f) | S::At(f) if f == i)
             }
             // What `Finger::place` reads: the object pose, the chain, the tip circle, the
             // base and the contact's point and normal (not its curvature).
@@ -127,7 +127,7 @@ impl Rule {
                 S::Offset(f, ..) | S::Q(f, _) | S::Tip(f, _) | S::Base(f, _) | S::Point(f, _) => {
                     f == i
                 }
-                S::TipRadius(f) | S::Normal(f) => f == i,
+                S::TipRadius(f) | S::Normal(f) | S::At(f) => f == i,
                 _ => false,
             },
         }
@@ -157,8 +157,12 @@ impl Rule {
             Rule::Friction(i) => Slot::Friction(i),
             Rule::Grip => Slot::Grip,
             Rule::Limit => Slot::Limit,
-            Rule::Touch(i) => match scenario.fingers.get(i).map(|f| f.contact.curvature.key()) {
-                Some("radius") => Slot::Radius(i),
+            Rule::Touch(i) => match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
+                Some(ContactGeometry::At(_)) => Slot::At(i),
+                Some(ContactGeometry::Given {
+                    curvature: CurvatureSpec::Radius(_),
+                    ..
+                }) => Slot::Radius(i),
                 _ => Slot::Curvature(i),
             },
             Rule::BaseMeets(i) => Slot::Base(i, 0),

@@ -14,7 +14,9 @@
 //! (which base, which stiffness form, the joint types) is set by [`Scenario::shape_into`].
 
 use super::errors::FieldPath;
-use super::spec::{BaseSpec, CurvatureSpec, ForceSpec, ModeSpec, Param, Scenario, StiffnessSpec};
+use super::spec::{
+    BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, ModeSpec, Param, Scenario, StiffnessSpec,
+};
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::finger::{Joint, JointType};
@@ -71,6 +73,10 @@ pub enum Slot {
     Radius(usize),
     /// `contact.friction`, finger `i`.
     Friction(usize),
+    /// `contact.at`, finger `i`: the arc-length fraction on the outline. Not stored by
+    /// [`Slot::write`]: the program places the contact from it after the slot writes
+    /// (`program.rs`, `place_at`).
+    At(usize),
     /// `forces.grip`.
     Grip,
     /// `forces.limit`.
@@ -99,7 +105,8 @@ impl Slot {
             | Normal(i)
             | Curvature(i)
             | Radius(i)
-            | Friction(i) => Some(i),
+            | Friction(i)
+            | At(i) => Some(i),
         }
     }
 
@@ -134,6 +141,7 @@ impl Slot {
             Curvature(i) => finger(i, "contact.curvature"),
             Radius(i) => finger(i, "contact.radius"),
             Friction(i) => finger(i, "contact.friction"),
+            At(i) => finger(i, "contact.at"),
         }
     }
 
@@ -206,6 +214,9 @@ impl Slot {
                 finger(fingers, i)?.contact.kappa_o = 1.0 / v;
             }
             Friction(i) => finger(fingers, i)?.contact.friction = Some(v),
+            At(i) => {
+                finger(fingers, i)?;
+            }
         }
         Ok(())
     }
@@ -272,11 +283,20 @@ impl Scenario {
                 (0..2).for_each(|k| num(Slot::Force(i, k), &force[k]));
             }
             let c = &f.contact;
-            (0..2).for_each(|k| num(Slot::Point(i, k), &c.point[k]));
-            num(Slot::Normal(i), &c.normal);
-            match &c.curvature {
-                CurvatureSpec::Curvature(k) => num(Slot::Curvature(i), k),
-                CurvatureSpec::Radius(r) => num(Slot::Radius(i), r),
+            match &c.geometry {
+                ContactGeometry::Given {
+                    point,
+                    normal,
+                    curvature,
+                } => {
+                    (0..2).for_each(|k| num(Slot::Point(i, k), &point[k]));
+                    num(Slot::Normal(i), normal);
+                    match curvature {
+                        CurvatureSpec::Curvature(k) => num(Slot::Curvature(i), k),
+                        CurvatureSpec::Radius(r) => num(Slot::Radius(i), r),
+                    }
+                }
+                ContactGeometry::At(s) => num(Slot::At(i), s),
             }
             if let Some(mu) = &c.friction {
                 num(Slot::Friction(i), mu);

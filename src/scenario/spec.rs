@@ -127,15 +127,28 @@ pub enum ModeSpec {
     Var(usize),
 }
 
+/// Where a contact is and how the surface is shaped there.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ContactGeometry {
+    /// Written out: `point`, `normal` and `curvature` or `radius`.
+    Given {
+        /// Point in Σo.
+        point: [Param; 2],
+        /// Outward normal angle in Σo.
+        normal: Param,
+        /// κo or its radius.
+        curvature: CurvatureSpec,
+    },
+    /// `at = s`: point, normal and curvature of `[object.shape]` at arc-length fraction s.
+    At(Param),
+}
+
 /// A contact as given.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ContactSpec {
-    /// Point in Σo.
-    pub point: [Param; 2],
-    /// Outward normal angle in Σo.
-    pub normal: Param,
-    /// κo or its radius.
-    pub curvature: CurvatureSpec,
+    /// Point, normal and curvature, or their location on the outline.
+    pub geometry: ContactGeometry,
     /// Sliding or rolling.
     pub mode: ModeSpec,
     /// μ, when given.

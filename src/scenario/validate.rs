@@ -19,8 +19,9 @@ use super::raw::{
 use super::rules::{Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
-    BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
-    Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec, ASSIGN_METHODS,
+    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec,
+    ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec,
+    ASSIGN_METHODS,
 };
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
@@ -412,6 +413,7 @@ fn finger_spec(
     raw: &RawFinger,
     names: &Names<'_>,
     assigning: bool,
+    has_shape: bool,
 ) -> Result<FingerSpec, ScenarioError> {
     let p = format!("finger[{i}]");
     if raw.name.is_empty() {
@@ -577,7 +579,7 @@ fn finger_spec(
             return Err(ScenarioError::Conflict { path: p, message: "missing `force` (the force of the object on the finger, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
         }
     };
-    let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names)?;
+    let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names, has_shape)?;
     if assigning
         && contact.friction.is_none()
         && contact.mode != ModeSpec::Fixed(ContactMode::Sliding)
@@ -604,21 +606,67 @@ fn contact_spec(
     raw: &RawContact,
     p: &str,
     names: &Names<'_>,
+    has_shape: bool,
 ) -> Result<ContactSpec, ScenarioError> {
-    let curvature = match (&raw.curvature, &raw.radius) {
-        (Some(_), Some(_)) => {
-            return Err(ScenarioError::Conflict {
-                path: p.to_owned(),
-                message: "give `curvature` or `radius`, not both".to_owned(),
-            })
+    let geometry = match &raw.at {
+        Some(at) => {
+            let given = [
+                ("point", raw.point.is_some()),
+                ("normal", raw.normal.is_some()),
+                ("curvature", raw.curvature.is_some()),
+                ("radius", raw.radius.is_some()),
+            ];
+            if let Some((key, _)) = given.iter().find(|(_, present)| *present) {
+                return Err(ScenarioError::Conflict {
+                    path: format!("{p}.{key}"),
+                    message: format!(
+                        "`at` places the contact on the shape (point, normal and curvature); \
+                         give `at` or `{key}`, not both"
+                    ),
+                });
+            }
+            let at = names.param(at, &format!("{p}.at"))?;
+            if !has_shape {
+                return Err(ScenarioError::value(
+                    format!("{p}.at"),
+                    at,
+                    "`at` needs an [object.shape] to place the contact on",
+                ));
+            }
+            ContactGeometry::At(at)
         }
-        (Some(k), None) => CurvatureSpec::Curvature(names.param(k, &format!("{p}.curvature"))?),
-        (None, Some(r)) => CurvatureSpec::Radius(names.param(r, &format!("{p}.radius"))?),
-        (None, None) => {
-            return Err(ScenarioError::Conflict {
+        None => {
+            let curvature = match (&raw.curvature, &raw.radius) {
+                (Some(_), Some(_)) => {
+                    return Err(ScenarioError::Conflict {
+                        path: p.to_owned(),
+                        message: "give `curvature` or `radius`, not both".to_owned(),
+                    })
+                }
+                (Some(k), None) => {
+                    CurvatureSpec::Curvature(names.param(k, &format!("{p}.curvature"))?)
+                }
+                (None, Some(r)) => CurvatureSpec::Radius(names.param(r, &format!("{p}.radius"))?),
+                (None, None) => {
+                    return Err(ScenarioError::Conflict {
+                        path: p.to_owned(),
+                        message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned(),
+                    })
+                }
+            };
+            let missing = |key: &str| ScenarioError::Conflict {
                 path: p.to_owned(),
-                message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned(),
-            })
+                message: format!(
+                    "missing key `{key}` (or place the contact on the shape with `at`)"
+                ),
+            };
+            let point = raw.point.as_ref().ok_or_else(|| missing("point"))?;
+            let normal = raw.normal.as_ref().ok_or_else(|| missing("normal"))?;
+            ContactGeometry::Given {
+                point: names.array(point, &format!("{p}.point"), "2")?,
+                normal: names.param(normal, &format!("{p}.normal"))?,
+                curvature,
+            }
         }
     };
     let mode = match ContactMode::from_name(&raw.mode) {
@@ -654,9 +702,7 @@ fn contact_spec(
         },
     };
     Ok(ContactSpec {
-        point: names.array(&raw.point, &format!("{p}.point"), "2")?,
-        normal: names.param(&raw.normal, &format!("{p}.normal"))?,
-        curvature,
+        geometry,
         mode,
         friction: raw
             .friction
@@ -780,7 +826,13 @@ impl TryFrom<RawScenario> for Scenario {
                     first,
                 });
             }
-            fingers.push(finger_spec(i, rf, &names, assigning)?);
+            fingers.push(finger_spec(
+                i,
+                rf,
+                &names,
+                assigning,
+                object.shape.is_some(),
+            )?);
         }
         if let ForceSpec::Assign {
             method: AssignMethod::MaxMargin,
@@ -871,22 +923,29 @@ impl Scenario {
     fn check_constant_rules(&self) -> Result<(), ScenarioError> {
         let mut grasp = self.empty_grasp();
         let mut bounds = ForceBounds::default();
-        fill(self, None, &mut grasp, &mut bounds).map_err(|e| {
+        // A planning status (a constant `at` on a corner) is a status at every point, not a
+        // scenario error; the rules that read that contact are then left to the points.
+        let mut status_at = None;
+        if let Err(e) = fill(self, None, &mut grasp, &mut bounds) {
             let path = e.field.to_string();
-            let shown = self.shown_field(e.field);
             match e.problem {
-                PointProblem::Rule(rule) => ScenarioError::value(path, shown, rule),
+                PointProblem::Status(_) => status_at = e.field.finger,
+                PointProblem::Rule(rule) => {
+                    return Err(ScenarioError::value(path, self.shown_field(e.field), rule))
+                }
                 // Constants are folded and checked to be finite when they are read, so this
                 // is only reachable for a scenario built by hand.
-                PointProblem::Eval(source) => ScenarioError::Evaluation {
-                    path,
-                    expr: shown,
-                    source,
-                },
+                PointProblem::Eval(source) => {
+                    return Err(ScenarioError::Evaluation {
+                        path,
+                        expr: self.shown_field(e.field),
+                        source,
+                    })
+                }
             }
-        })?;
+        }
         for rule in Rule::all(self) {
-            if is_swept(self, rule) {
+            if is_swept(self, rule) || status_at.is_some_and(|i| rule.reads(Slot::At(i))) {
                 continue;
             }
             let Err(violation) = rule.check(&grasp, &bounds) else {
