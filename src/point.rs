@@ -66,24 +66,46 @@ impl<'s> PointEvaluator<'s> {
         self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
+        // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
+        // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
+        // `collision` the grasp exists and is analysed, and that status is reported.
+        let mut flag = None;
         if let Err(e) = self
             .program
             .instantiate(self.scenario, &self.vars, &mut self.grasp)
         {
-            // `invalid_input`, or a planning status such as `corner`.
-            self.analysis.reset(e.status());
-            return &self.analysis;
+            match e.status() {
+                s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
+                s => {
+                    self.analysis.reset(s);
+                    return &self.analysis;
+                }
+            }
         }
+        self.evaluate_built();
+        if let Some(s) = flag {
+            // Both precede every status of the analysis and of force assignment; only an
+            // `invalid_input` of the force bounds comes first.
+            if self.analysis.status > s {
+                self.analysis.status = s;
+                self.analysis.stable = false;
+            }
+        }
+        &self.analysis
+    }
+
+    /// Forces (given or assigned) and the analysis of the instantiated grasp.
+    fn evaluate_built(&mut self) {
         match self.program.force_bounds(self.scenario, &self.vars) {
             Err(_) => {
                 self.analysis.reset(Status::InvalidInput);
-                return &self.analysis;
+                return;
             }
             Ok(None) => {}
             Ok(Some((method, grip, limit))) => {
                 if let Err(status) = self.assign(method, grip, limit) {
                     self.analysis.reset(status);
-                    return &self.analysis;
+                    return;
                 }
             }
         }
@@ -91,7 +113,6 @@ impl<'s> PointEvaluator<'s> {
         if self.scenario.detail {
             self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
         }
-        &self.analysis
     }
 
     /// Equilibrium force assignment into the grasp's finger forces.

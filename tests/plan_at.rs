@@ -138,3 +138,31 @@ fn the_corner_status_comes_after_invalid_input() {
     assert_eq!(e.evaluate(0).status, Status::InvalidInput);
     assert_eq!(e.evaluate(1).status, Status::Corner);
 }
+
+/// Example 1 planned (`scenarios/paper_ex1_planned.toml`: ellipse, `at`, fixed bases, joint
+/// values by inverse kinematics) gives the H of the written-out Example 1 (Table 2), and the
+/// solved joint values are the paper's.
+#[test]
+fn example_1_planned_with_fixed_bases_reproduces_table_2() {
+    let written = Scenario::from_toml(ROLLING).unwrap();
+    let planned = Scenario::from_toml(include_str!("../scenarios/paper_ex1_planned.toml")).unwrap();
+    let mut a = PointEvaluator::new(&written);
+    let mut b = PointEvaluator::new(&planned);
+    let ha = a.evaluate(0).h.unwrap();
+    let hb = b.evaluate(0).h.unwrap();
+    assert_eq!(b.analysis.status, Status::Ok);
+    let diff = max_abs_diff(ha.as_slice(), hb.as_slice()) / ha.amax();
+    assert!(diff <= 1e-12, "relative H difference {diff:e}");
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    let expected = [[FRAC_PI_4, FRAC_PI_2], [3.0 * FRAC_PI_4, -FRAC_PI_2]];
+    for (finger, q) in b.grasp.fingers.iter().zip(expected) {
+        for (j, (joint, want)) in finger.chain.joints.iter().zip(q).enumerate() {
+            let got = joint.q;
+            assert!(
+                (got - want).abs() <= 1e-12,
+                "q{} = {got}, expected {want}",
+                j + 1
+            );
+        }
+    }
+}

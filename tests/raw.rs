@@ -173,12 +173,12 @@ fn full_scenario_parses_every_key() {
             RawJoint {
                 kind: Some("revolute".into()),
                 offset: Some(vec![num(0.0), num(0.0), num(0.0)]),
-                q: num(0.3),
+                q: Some(num(0.3)),
             },
             RawJoint {
                 kind: Some("prismatic".into()),
                 offset: Some(vec![num(0.1), num(0.0), ex("pi/2")]),
-                q: ex("0.02"),
+                q: Some(ex("0.02")),
             },
         ])
     );
@@ -442,15 +442,15 @@ fn missing_required_key() {
         err.to_string(),
         "finger[0]: missing key `stiffness` (line 3)"
     );
-    // A joint without `q`.
-    let (path, _, msg) = schema_err(&edit(
+    // A joint without `q` is valid raw input since fixed hands may leave joint values to
+    // inverse kinematics; a `q` given for some joints only is a validation error
+    // (tests/plan_hands.rs).
+    let raw = parse_raw(&edit(
         "links = [1, 1]\nangles = [0, \"pi/2\"]",
         "joints = [{ q = 0 }, { type = 'revolute' }]\ntip = [1, 0]",
-    ));
-    assert_eq!(
-        (path.as_str(), msg.as_str()),
-        ("finger[0].joints[1]", "missing key `q`")
-    );
+    ))
+    .unwrap();
+    assert_eq!(raw.finger[0].joints.as_ref().unwrap()[1].q, None);
     // An empty prismatic table.
     let (path, _, msg) = schema_err(&edit("stiffness = [1, 2]", "stiffness = {}"));
     assert_eq!(

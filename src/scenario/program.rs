@@ -13,7 +13,7 @@
 //! Force bounds of `[forces]` (N) are handled the same way ([`PointProgram::force_bounds`]).
 //! Forces that are assigned are left at zero in the grasp.
 
-use super::errors::{PointError, PointProblem};
+use super::errors::{FieldPath, PointError, PointProblem};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{ModeSpec, Param, Scenario};
@@ -21,7 +21,8 @@ use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::geometry::Angle;
-use crate::model::Grasp;
+use crate::ik::{Ik, IkOutcome, LimitCheck};
+use crate::model::{BasePlacement, Grasp};
 use crate::shape::Location;
 use crate::status::Status;
 
@@ -131,7 +132,62 @@ pub(crate) fn fill(
         }
     });
     result?;
+    if status.is_none() && vars.is_some() {
+        status = solve_hands(scenario, grasp);
+    }
     status.map_or(Ok(()), Err)
+}
+
+/// Joint values of the fixed hands and the joint-limit rule, after every contact is placed:
+/// for each finger with [`FingerSpec::solve`](super::FingerSpec) the joint values by
+/// [`Ik::solve`] (tip-circle centre at `p + r_f·n` in Σb), then its `limits` on the values
+/// given or solved. Returns the worst planning status over the fingers: `unreachable` or
+/// `singular` (nothing built) or `joint_limit` (the grasp is complete and still analysed).
+#[inline]
+pub(crate) fn solve_hands(scenario: &Scenario, grasp: &mut Grasp) -> Option<PointError> {
+    let mut worst: Option<PointError> = None;
+    let pose = grasp.object.pose;
+    for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
+        let field = |name| FieldPath::finger(i, name);
+        let mut flag = |status: Status, name| {
+            if worst.is_none_or(|w| status < w.status()) {
+                worst = Some(PointError {
+                    field: field(name),
+                    problem: PointProblem::Status(status),
+                });
+            }
+        };
+        if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
+            let contact = finger.contact_frame(&pose);
+            let target = contact.p + finger.tip_radius * contact.n;
+            match Ik::new(&finger.chain).solve(&base, target, branch) {
+                IkOutcome::Solved(q) => {
+                    finger.chain.joints[0].q = q[0];
+                    finger.chain.joints[1].q = q[1];
+                }
+                IkOutcome::Unreachable => {
+                    flag(Status::Unreachable, "base");
+                    continue;
+                }
+                IkOutcome::Singular => {
+                    flag(Status::Singular, "base");
+                    continue;
+                }
+            }
+        }
+        if let Some(limits) = &spec.limits {
+            let joints = &mut finger.chain.joints;
+            let kinds = [joints[0].kind, joints[1].kind];
+            match limits.check(kinds, [joints[0].q, joints[1].q]) {
+                LimitCheck::Within(q) => {
+                    joints[0].q = q[0];
+                    joints[1].q = q[1];
+                }
+                LimitCheck::Violated { .. } => flag(Status::JointLimit, "limits"),
+            }
+        }
+    }
+    worst
 }
 
 /// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
@@ -414,6 +470,9 @@ impl PointProgram {
                 Err(e) if is_status(&e) => status = status.or(Some(e)),
                 other => other?,
             }
+        }
+        if status.is_none() {
+            status = solve_hands(scenario, out);
         }
         for &rule in &self.rules {
             rule.check(out, &bounds)

@@ -197,6 +197,10 @@ pub struct RawFinger {
     pub base_angle: Option<RawNum>,
     /// `base = [x, y, angle]` (fixed base).
     pub base: Option<Vec<RawNum>>,
+    /// `branch`: `high` or `low` (a fixed hand solved by inverse kinematics).
+    pub branch: Option<String>,
+    /// `limits = [[lo1, hi1], [lo2, hi2]]`.
+    pub limits: Option<Vec<Vec<RawNum>>>,
     /// `stiffness`.
     pub stiffness: RawStiffness,
     /// `force = [fx, fy]`.
@@ -214,8 +218,9 @@ pub struct RawJoint {
     pub kind: Option<String>,
     /// `offset = [x, y, angle]`.
     pub offset: Option<Vec<RawNum>>,
-    /// `q`: the joint value.
-    pub q: RawNum,
+    /// `q`: the joint value (omitted in every joint of a fixed hand solved by inverse
+    /// kinematics).
+    pub q: Option<RawNum>,
 }
 
 /// A finger's joint stiffness, in one of its three forms.

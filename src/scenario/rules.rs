@@ -96,7 +96,9 @@ impl Rule {
             _ => [None, None],
         };
         let geometry = fingers.flat_map(|(i, f)| {
-            let fixed = matches!(f.base, BaseSpec::Fixed(_));
+            // A fixed base with given joint values must meet its contact; one whose joint
+            // values are solved meets it by construction.
+            let fixed = matches!(f.base, BaseSpec::Fixed(_)) && f.solve.is_none();
             [Some(Rule::Touch(i)), fixed.then_some(Rule::BaseMeets(i))]
         });
         std::iter::once(Some(Rule::Mass))

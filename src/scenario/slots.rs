@@ -265,7 +265,9 @@ impl Scenario {
         for (i, f) in self.fingers.iter().enumerate() {
             for (j, js) in f.joints.iter().enumerate() {
                 (0..3).for_each(|k| num(Slot::Offset(i, j, k), &js.offset[k]));
-                num(Slot::Q(i, j), &js.q);
+                if let Some(q) = &js.q {
+                    num(Slot::Q(i, j), q);
+                }
             }
             (0..2).for_each(|k| num(Slot::Tip(i, k), &f.tip[k]));
             num(Slot::TipRadius(i), &f.tip_radius);

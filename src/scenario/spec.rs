@@ -13,6 +13,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::Vec3;
+use crate::ik::{Branch, JointLimits};
 use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
@@ -73,8 +74,8 @@ pub struct JointSpec {
     pub kind: JointType,
     /// `[x, y, angle]` of the joint frame before it moves.
     pub offset: [Param; 3],
-    /// Initial joint value.
-    pub q: Param,
+    /// Joint value; `None` where inverse kinematics solves it ([`FingerSpec::solve`]).
+    pub q: Option<Param>,
 }
 
 /// How the finger base is given.
@@ -169,6 +170,11 @@ pub struct FingerSpec {
     pub tip_radius: Param,
     /// Base placement.
     pub base: BaseSpec,
+    /// `Some(branch)`: a fixed base without joint values, which inverse kinematics solves
+    /// at each point (`crate::ik`) on this branch.
+    pub solve: Option<Branch>,
+    /// `limits` on the joint values (given or solved), validated.
+    pub limits: Option<JointLimits>,
     /// Stiffness.
     pub stiffness: StiffnessSpec,
     /// Force on the finger (Σb), unless forces are assigned.

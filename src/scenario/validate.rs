@@ -28,6 +28,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::finger::JointType;
 use crate::geometry::Vec3;
+use crate::ik::{Branch, JointLimits};
 use crate::shape::{Outline, ShapeSpec};
 use crate::suggest::did_you_mean;
 use std::sync::Arc;
@@ -445,17 +446,13 @@ fn finger_spec(
                     found: links.len(),
                 });
             }
-            let Some(angles) = &raw.angles else {
-                return Err(ScenarioError::Conflict {
-                    path: p,
-                    message: "`links` needs `angles`".to_owned(),
-                });
-            };
-            if angles.len() != 2 {
-                return Err(ScenarioError::JointCount {
-                    path: format!("{p}.angles"),
-                    found: angles.len(),
-                });
+            if let Some(angles) = &raw.angles {
+                if angles.len() != 2 {
+                    return Err(ScenarioError::JointCount {
+                        path: format!("{p}.angles"),
+                        found: angles.len(),
+                    });
+                }
             }
             if raw.tip.is_some() {
                 return Err(ScenarioError::Conflict { path: format!("{p}.tip"), message: "`tip` goes with `joints`; with `links` the tip is at the end of the last link".to_owned() });
@@ -474,9 +471,14 @@ fn finger_spec(
                 None => [JointType::Revolute; 2],
             };
             let links: [Param; 2] = names.array(links, &format!("{p}.links"), "2")?;
-            let angles: [Param; 2] = names.array(angles, &format!("{p}.angles"), "2")?;
+            let [q1, q2] = match &raw.angles {
+                Some(angles) => {
+                    let [q1, q2]: [Param; 2] = names.array(angles, &format!("{p}.angles"), "2")?;
+                    [Some(q1), Some(q2)]
+                }
+                None => [None, None],
+            };
             let [l1, l2] = links;
-            let [q1, q2] = angles;
             (
                 vec![
                     JointSpec {
@@ -521,7 +523,11 @@ fn finger_spec(
                 specs.push(JointSpec {
                     kind,
                     offset: names.opt_array(&rj.offset, &format!("{jp}.offset"), "3", [0.0; 3])?,
-                    q: names.param(&rj.q, &format!("{jp}.q"))?,
+                    q: rj
+                        .q
+                        .as_ref()
+                        .map(|q| names.param(q, &format!("{jp}.q")))
+                        .transpose()?,
                 });
             }
             let Some(tip) = &raw.tip else {
@@ -548,6 +554,99 @@ fn finger_spec(
         (Some(a), None) => BaseSpec::Derived(names.param(a, &format!("{p}.base_angle"))?),
         (None, Some(b)) => BaseSpec::Fixed(names.array(b, &format!("{p}.base"), "3")?),
         (None, None) => BaseSpec::Derived(Param::ZERO),
+    };
+    let given = joints.iter().filter(|j| j.q.is_some()).count();
+    let solve = match (given, &base, &raw.branch) {
+        (0, BaseSpec::Fixed(_), branch) => Some(match branch {
+            None => Branch::High,
+            Some(b) => Branch::from_name(b).ok_or_else(|| {
+                ScenarioError::value(
+                    format!("{p}.branch"),
+                    format!("\"{b}\""),
+                    format!(
+                        "must be \"high\" or \"low\"{}",
+                        did_you_mean(b, ["high", "low"])
+                    ),
+                )
+            })?,
+        }),
+        (0, _, _) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: if raw.links.is_some() {
+                    "`links` needs `angles`, unless a fixed `base` lets inverse kinematics \
+                     solve them"
+                } else {
+                    "every joint needs `q`, unless a fixed `base` lets inverse kinematics \
+                     solve them"
+                }
+                .to_owned(),
+            })
+        }
+        (_, _, Some(b)) if given == joints.len() => {
+            return Err(ScenarioError::value(
+                format!("{p}.branch"),
+                format!("\"{b}\""),
+                "`branch` chooses an inverse-kinematics solution; this finger's joint \
+                 values are given",
+            ))
+        }
+        (_, _, _) if given < joints.len() => {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.joints"),
+                message: format!(
+                    "`q` is given for {given} of {} joints: give every joint value, or \
+                     none (with a fixed `base`, to solve them)",
+                    joints.len()
+                ),
+            })
+        }
+        _ => None,
+    };
+    let limits = match &raw.limits {
+        None => None,
+        Some(rows) => {
+            let lp = format!("{p}.limits");
+            if rows.len() != 2 {
+                return Err(ScenarioError::JointCount {
+                    path: lp,
+                    found: rows.len(),
+                });
+            }
+            let mut ranges = [[0.0; 2]; 2];
+            for (j, row) in rows.iter().enumerate() {
+                if row.len() != 2 {
+                    return Err(ScenarioError::Length {
+                        path: format!("{lp}[{j}]"),
+                        expected: "2 ([lo, hi])",
+                        found: row.len(),
+                    });
+                }
+                for k in 0..2 {
+                    let path = format!("{lp}[{j}][{k}]");
+                    ranges[j][k] = match names.param(&row[k], &path)? {
+                        Param::Const(v) => v,
+                        Param::Expr(e) => {
+                            return Err(ScenarioError::value(
+                                path,
+                                format!("\"{}\"", e.source()),
+                                "joint limits must be constants in this version",
+                            ))
+                        }
+                    };
+                }
+            }
+            Some(JointLimits::new(ranges).map_err(|e| {
+                ScenarioError::value(
+                    lp.clone(),
+                    format!(
+                        "[[{}, {}], [{}, {}]]",
+                        ranges[0][0], ranges[0][1], ranges[1][0], ranges[1][1]
+                    ),
+                    e.to_string(),
+                )
+            })?)
+        }
     };
     let sp = format!("{p}.stiffness");
     let stiffness = match &raw.stiffness {
@@ -596,6 +695,8 @@ fn finger_spec(
         tip,
         tip_radius,
         base,
+        solve,
+        limits,
         stiffness,
         force,
         contact,
@@ -1067,7 +1168,7 @@ mode = "sliding"
             &(edit("angles = [\"pi/4\"", "angles = [\"q\"") + "[sweep]\nq = { values = [0.1] }\n"),
         )
         .unwrap();
-        assert!(!s.fingers[0].joints[0].q.is_constant());
+        assert!(!s.fingers[0].joints[0].q.as_ref().unwrap().is_constant());
         assert!(s.warnings.is_empty());
         assert_eq!(s.fingers[0].joints.len(), 2);
         assert_eq!(s.fingers[0].tip, [Param::Const(0.03), Param::ZERO]);
