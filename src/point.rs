@@ -6,6 +6,7 @@
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
 use crate::analysis::{analyze_into, Analysis};
+use crate::collision::{self, FingerBody};
 use crate::contact::ContactMode;
 use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
@@ -33,6 +34,7 @@ pub struct PointEvaluator<'s> {
     assigner: ForceAssigner,
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
+    bodies: Vec<FingerBody>,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -53,6 +55,7 @@ impl<'s> PointEvaluator<'s> {
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
+            bodies: Vec::with_capacity(n),
         }
     }
 
@@ -82,6 +85,9 @@ impl<'s> PointEvaluator<'s> {
                 }
             }
         }
+        if flag.is_none() && self.collides() {
+            flag = Some(Status::Collision);
+        }
         self.evaluate_built();
         if let Some(s) = flag {
             // Both precede every status of the analysis and of force assignment; only an
@@ -92,6 +98,32 @@ impl<'s> PointEvaluator<'s> {
             }
         }
         &self.analysis
+    }
+
+    /// Whether the instantiated grasp collides with the object's outline (only with
+    /// `[object.shape]`): [`collision::check`] on every finger's chain and tip circle, placed
+    /// at its base (fixed, or derived from the contact). A fixed base that misses its
+    /// contact is left to the analysis (`invalid_input`).
+    fn collides(&mut self) -> bool {
+        let Some(shape) = &self.scenario.object.shape else {
+            return false;
+        };
+        let pose = self.grasp.object.pose;
+        self.bodies.clear();
+        for f in &self.grasp.fingers {
+            let c = f.contact_frame(&pose);
+            let Ok((base, kin)) = f.place(&c) else {
+                return false;
+            };
+            self.bodies.push(FingerBody::new(
+                &base,
+                &kin,
+                f.chain.q(),
+                f.tip_radius,
+                Some((c.p, c.n)),
+            ));
+        }
+        collision::check(&shape.outline, &pose, &self.bodies).is_some()
     }
 
     /// Forces (given or assigned) and the analysis of the instantiated grasp.
