@@ -160,17 +160,22 @@ pub(crate) fn solve_hands(scenario: &Scenario, grasp: &mut Grasp) -> Option<Poin
         if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
             let contact = finger.contact_frame(&pose);
             let target = contact.p + finger.tip_radius * contact.n;
-            match Ik::new(&finger.chain).solve(&base, target, branch) {
+            let outcome = Ik::new(&finger.chain).solve(&base, target, branch);
+            match outcome {
                 IkOutcome::Solved(q) => {
                     finger.chain.joints[0].q = q[0];
                     finger.chain.joints[1].q = q[1];
                 }
-                IkOutcome::Unreachable => {
-                    flag(Status::Unreachable, "base");
-                    continue;
-                }
-                IkOutcome::Singular => {
-                    flag(Status::Singular, "base");
+                // Nothing is built: the joint values are reset to zero (the general path's
+                // fresh grasp), so that no value of an earlier point is left behind.
+                IkOutcome::Unreachable | IkOutcome::Singular => {
+                    finger.chain.joints[0].q = 0.0;
+                    finger.chain.joints[1].q = 0.0;
+                    let status = match outcome {
+                        IkOutcome::Unreachable => Status::Unreachable,
+                        _ => Status::Singular,
+                    };
+                    flag(status, "base");
                     continue;
                 }
             }
@@ -216,7 +221,11 @@ pub(crate) fn place_at(
             Ok(())
         }
         Location::Corner { point } => {
+            // No normal or curvature here: zero, as in a fresh grasp, so that nothing of an
+            // earlier point is left behind.
             finger.contact.point = point;
+            finger.contact.normal = Angle::new(0.0);
+            finger.contact.kappa_o = 0.0;
             Err(PointError {
                 field,
                 problem: PointProblem::Status(Status::Corner),
