@@ -9,7 +9,9 @@
 pub mod picture;
 pub mod svg;
 
-pub use picture::{picture, Item, ModeIndex, ModeIndexError, Picture, PointInfo, Role, Shape};
+pub use picture::{
+    picture, picture_with_shape, Item, ModeIndex, ModeIndexError, Picture, PointInfo, Role, Shape,
+};
 pub use svg::{to_svg, View};
 
 use crate::point::PointEvaluator;
@@ -46,5 +48,6 @@ pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate(index);
     let info = point_info(scenario, index, &ev.vars);
-    picture(&ev.grasp, &ev.analysis, &info, mode)
+    let shape = scenario.object.shape.as_ref().map(|s| &*s.outline);
+    picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
 }

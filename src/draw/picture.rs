@@ -393,8 +393,24 @@ pub fn displaced_pose(object: &Pose, eps: Vec3) -> Pose {
 }
 
 /// Builds the picture of an evaluated grasp: `analysis` is the result for `grasp` (its forces
-/// are the forces drawn), `mode` the eigenvector of the displaced outline.
+/// are the forces drawn), `mode` the eigenvector of the displaced outline. The object is drawn
+/// as arcs at its contacts; [`picture_with_shape`] draws an `[object.shape]` instead.
 pub fn picture(grasp: &Grasp, analysis: &Analysis, info: &PointInfo, mode: ModeIndex) -> Picture {
+    picture_with_shape(grasp, analysis, info, mode, None)
+}
+
+/// Number of `s` samples of a shape's boundary polyline (plus every junction of its pieces).
+pub const SHAPE_SAMPLES: usize = 256;
+
+/// [`picture`], with the object drawn as the closed boundary of its outline where one is
+/// given (`[object.shape]`, in Σo).
+pub fn picture_with_shape(
+    grasp: &Grasp,
+    analysis: &Analysis,
+    info: &PointInfo,
+    mode: ModeIndex,
+    shape: Option<&crate::shape::Outline>,
+) -> Picture {
     let object = grasp.object.pose;
     let geometry: Vec<Option<FingerGeometry>> = grasp
         .fingers
@@ -402,7 +418,13 @@ pub fn picture(grasp: &Grasp, analysis: &Analysis, info: &PointInfo, mode: ModeI
         .map(|f| finger_geometry(f, &object))
         .collect();
     let size = grasp_size(grasp, &geometry);
-    let outline = object_outline(grasp, size);
+    let outline = match shape {
+        Some(shape) => Outline {
+            pieces: vec![shape.polyline(SHAPE_SAMPLES)],
+            closed: true,
+        },
+        None => object_outline(grasp, size),
+    };
     let mut items = Vec::new();
     let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
 
