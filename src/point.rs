@@ -6,6 +6,7 @@
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
 use crate::analysis::{analyze_into, Analysis};
+use crate::collision::{self, FingerBody};
 use crate::contact::ContactMode;
 use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
@@ -33,6 +34,7 @@ pub struct PointEvaluator<'s> {
     assigner: ForceAssigner,
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
+    bodies: Vec<FingerBody>,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -53,6 +55,7 @@ impl<'s> PointEvaluator<'s> {
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
+            bodies: Vec::with_capacity(n),
         }
     }
 
@@ -83,24 +86,75 @@ impl<'s> PointEvaluator<'s> {
     fn evaluate_current(&mut self) -> &Analysis {
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
-        if self
+        // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
+        // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
+        // `collision` the grasp exists and is analysed, and that status is reported.
+        let mut flag = None;
+        if let Err(e) = self
             .program
             .instantiate(self.scenario, &self.vars, &mut self.grasp)
-            .is_err()
         {
-            self.analysis.reset(Status::InvalidInput);
-            return &self.analysis;
+            match e.status() {
+                s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
+                s => {
+                    self.analysis.reset(s);
+                    return &self.analysis;
+                }
+            }
         }
+        if flag.is_none() && self.collides() {
+            flag = Some(Status::Collision);
+        }
+        self.evaluate_built();
+        if let Some(s) = flag {
+            // Both precede every status of the analysis and of force assignment; only an
+            // `invalid_input` of the force bounds comes first.
+            if self.analysis.status > s {
+                self.analysis.status = s;
+                self.analysis.stable = false;
+            }
+        }
+        &self.analysis
+    }
+
+    /// Whether the instantiated grasp collides with the object's outline (only with
+    /// `[object.shape]`): [`collision::check`] on every finger's chain and tip circle, placed
+    /// at its base (fixed, or derived from the contact). A fixed base that misses its
+    /// contact is left to the analysis (`invalid_input`).
+    fn collides(&mut self) -> bool {
+        let Some(shape) = &self.scenario.object.shape else {
+            return false;
+        };
+        let pose = self.grasp.object.pose;
+        self.bodies.clear();
+        for f in &self.grasp.fingers {
+            let c = f.contact_frame(&pose);
+            let Ok((base, kin)) = f.place(&c) else {
+                return false;
+            };
+            self.bodies.push(FingerBody::new(
+                &base,
+                &kin,
+                f.chain.q(),
+                f.tip_radius,
+                Some((c.p, c.n)),
+            ));
+        }
+        collision::check(&shape.outline, &pose, &self.bodies).is_some()
+    }
+
+    /// Forces (given or assigned) and the analysis of the instantiated grasp.
+    fn evaluate_built(&mut self) {
         match self.program.force_bounds(self.scenario, &self.vars) {
             Err(_) => {
                 self.analysis.reset(Status::InvalidInput);
-                return &self.analysis;
+                return;
             }
             Ok(None) => {}
             Ok(Some((method, grip, limit))) => {
                 if let Err(status) = self.assign(method, grip, limit) {
                     self.analysis.reset(status);
-                    return &self.analysis;
+                    return;
                 }
             }
         }
@@ -116,7 +170,6 @@ impl<'s> PointEvaluator<'s> {
         if self.scenario.detail {
             self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
         }
-        &self.analysis
     }
 
     /// Equilibrium force assignment into the grasp's finger forces.

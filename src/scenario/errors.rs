@@ -9,6 +9,7 @@
 
 use super::raw::RawError;
 use crate::expr::{EvalError, ExprError};
+use crate::status::Status;
 use std::fmt;
 use thiserror::Error;
 
@@ -85,6 +86,16 @@ pub enum ScenarioError {
         name: String,
         /// Index of the first finger with this name.
         first: usize,
+    },
+    /// An `[object.shape]` that is no valid outline (a self-intersecting polygon, a fillet
+    /// too large, SVG data that does not parse or is not one closed subpath).
+    #[error("{path}: {source}")]
+    Shape {
+        /// The table (`object.shape`); the message names the key and the value.
+        path: String,
+        /// What is wrong.
+        #[source]
+        source: crate::shape::ShapeError,
     },
     /// A fixed base that does not put the fingertip on its contact.
     #[error("{path}: the fingertip misses its contact by {distance:.3e} m (normal off by {angle:.3e} rad); allowed 1e-9")]
@@ -167,7 +178,8 @@ impl fmt::Display for FieldPath {
     }
 }
 
-/// A rule broken by a swept value at one grid point (status `invalid_input`).
+/// A rule broken by a swept value at one grid point (status `invalid_input`), or a grasp
+/// that a planning status prevents ([`PointProblem::Status`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointError {
     /// The field.
@@ -184,6 +196,20 @@ pub enum PointProblem {
     Eval(EvalError),
     /// A value breaks a rule.
     Rule(&'static str),
+    /// The point's grasp cannot be built for a planning reason (`corner`: a contact `at` a
+    /// sharp corner), which is the point's status rather than `invalid_input`. Such a
+    /// status is a status even where its cause is constant (SCENARIO.md, planning).
+    Status(Status),
+}
+
+impl PointError {
+    /// The status of a point that failed this way: `invalid_input`, or the planning status.
+    pub fn status(&self) -> Status {
+        match self.problem {
+            PointProblem::Status(s) => s,
+            PointProblem::Eval(_) | PointProblem::Rule(_) => Status::InvalidInput,
+        }
+    }
 }
 
 impl fmt::Display for PointError {
@@ -191,6 +217,7 @@ impl fmt::Display for PointError {
         match self.problem {
             PointProblem::Eval(e) => write!(f, "{}: {e}", self.field),
             PointProblem::Rule(r) => write!(f, "{}: {r}", self.field),
+            PointProblem::Status(s) => write!(f, "{}: {s}", self.field),
         }
     }
 }
@@ -199,7 +226,7 @@ impl std::error::Error for PointError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match &self.problem {
             PointProblem::Eval(e) => Some(e),
-            PointProblem::Rule(_) => None,
+            PointProblem::Rule(_) | PointProblem::Status(_) => None,
         }
     }
 }

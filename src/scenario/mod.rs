@@ -49,8 +49,9 @@ pub use program::PointProgram;
 pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{
-    BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
-    Objective, Param, Scenario, Select, StiffnessSpec, ASSIGN_METHODS,
+    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, Inertia,
+    JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec,
+    ASSIGN_METHODS,
 };
 
 impl Scenario {

@@ -13,14 +13,18 @@
 //! Force bounds of `[forces]` (N) are handled the same way ([`PointProgram::force_bounds`]).
 //! Forces that are assigned are left at zero in the grasp.
 
-use super::errors::{PointError, PointProblem};
+use super::errors::{FieldPath, PointError, PointProblem};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{ModeSpec, Param, Scenario};
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
-use crate::model::Grasp;
+use crate::geometry::Angle;
+use crate::ik::{Ik, IkOutcome, LimitCheck};
+use crate::model::{BasePlacement, Grasp};
+use crate::shape::Location;
+use crate::status::Status;
 
 /// One swept value and where it goes.
 #[derive(Clone, Debug)]
@@ -46,6 +50,13 @@ impl Binding {
             problem: PointProblem::Rule(r),
         })
     }
+}
+
+/// A contact placed `at` a swept location: finger `finger`, the fraction `expr`.
+#[derive(Clone, Debug)]
+struct AtBinding {
+    finger: usize,
+    expr: Expr,
 }
 
 /// A swept contact mode: finger `finger` takes the mode of variable `var`.
@@ -78,11 +89,36 @@ pub(crate) fn fill(
     scenario.shape_into(grasp);
     *bounds = ForceBounds::default();
     let mut result = Ok(());
+    // The first planning status (a contact at a corner); the walk goes on so that every
+    // other field, and every other contact, is still filled in.
+    let mut status = None;
     scenario.fields(|field| {
         if result.is_err() {
             return;
         }
         match field {
+            Field::Num(Slot::At(i), p) => {
+                let s = match (p, vars) {
+                    (Param::Const(v), _) => *v,
+                    (Param::Expr(e), Some(vars)) => match e.eval(vars) {
+                        Ok(v) => v,
+                        Err(e) => {
+                            result = Err(PointError {
+                                field: Slot::At(i).field(),
+                                problem: PointProblem::Eval(e),
+                            });
+                            return;
+                        }
+                    },
+                    (Param::Expr(_), None) => return,
+                };
+                match place_at(scenario, i, s, grasp) {
+                    Err(e) if matches!(e.problem, PointProblem::Status(_)) => {
+                        status = status.or(Some(e));
+                    }
+                    other => result = other,
+                }
+            }
             Field::Num(slot, p) => result = store(slot, p, vars, grasp, bounds),
             Field::Mode {
                 finger,
@@ -95,7 +131,112 @@ pub(crate) fn fill(
             Field::Mode { .. } => {}
         }
     });
-    result
+    result?;
+    if status.is_none() && vars.is_some() {
+        status = solve_hands(scenario, grasp);
+    }
+    status.map_or(Ok(()), Err)
+}
+
+/// Joint values of the fixed hands and the joint-limit rule, after every contact is placed:
+/// for each finger with [`FingerSpec::solve`](super::FingerSpec) the joint values by
+/// [`Ik::solve`] (tip-circle centre at `p + r_f·n` in Σb), then its `limits` on the values
+/// given or solved. Returns the worst planning status over the fingers: `unreachable` or
+/// `singular` (nothing built) or `joint_limit` (the grasp is complete and still analysed).
+#[inline]
+pub(crate) fn solve_hands(scenario: &Scenario, grasp: &mut Grasp) -> Option<PointError> {
+    let mut worst: Option<PointError> = None;
+    let pose = grasp.object.pose;
+    for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
+        let field = |name| FieldPath::finger(i, name);
+        let mut flag = |status: Status, name| {
+            if worst.is_none_or(|w| status < w.status()) {
+                worst = Some(PointError {
+                    field: field(name),
+                    problem: PointProblem::Status(status),
+                });
+            }
+        };
+        if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
+            let contact = finger.contact_frame(&pose);
+            let target = contact.p + finger.tip_radius * contact.n;
+            let outcome = Ik::new(&finger.chain).solve(&base, target, branch);
+            match outcome {
+                IkOutcome::Solved(q) => {
+                    finger.chain.joints[0].q = q[0];
+                    finger.chain.joints[1].q = q[1];
+                }
+                // Nothing is built: the joint values are reset to zero (the general path's
+                // fresh grasp), so that no value of an earlier point is left behind.
+                IkOutcome::Unreachable | IkOutcome::Singular => {
+                    finger.chain.joints[0].q = 0.0;
+                    finger.chain.joints[1].q = 0.0;
+                    let status = match outcome {
+                        IkOutcome::Unreachable => Status::Unreachable,
+                        _ => Status::Singular,
+                    };
+                    flag(status, "base");
+                    continue;
+                }
+            }
+        }
+        if let Some(limits) = &spec.limits {
+            let joints = &mut finger.chain.joints;
+            let kinds = [joints[0].kind, joints[1].kind];
+            match limits.check(kinds, [joints[0].q, joints[1].q]) {
+                LimitCheck::Within(q) => {
+                    joints[0].q = q[0];
+                    joints[1].q = q[1];
+                }
+                LimitCheck::Violated { .. } => flag(Status::JointLimit, "limits"),
+            }
+        }
+    }
+    worst
+}
+
+/// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
+/// point, the outward normal and the curvature κo in Σo, from [`Outline::at`]
+/// (`crate::shape`). At a sharp corner only the point is written and the point's status is
+/// `corner`.
+#[inline]
+pub(crate) fn place_at(
+    scenario: &Scenario,
+    i: usize,
+    s: f64,
+    grasp: &mut Grasp,
+) -> Result<(), PointError> {
+    let field = Slot::At(i).field();
+    let (Some(shape), Some(finger)) = (&scenario.object.shape, grasp.fingers.get_mut(i)) else {
+        return Err(PointError {
+            field,
+            problem: PointProblem::Rule("has no [object.shape] or finger to place it on"),
+        });
+    };
+    match shape.outline.at(s) {
+        Location::Smooth(c) => {
+            finger.contact.point = c.point;
+            finger.contact.normal = Angle::new(c.normal);
+            finger.contact.kappa_o = c.curvature;
+            Ok(())
+        }
+        Location::Corner { point } => {
+            // No normal or curvature here: zero, as in a fresh grasp, so that nothing of an
+            // earlier point is left behind.
+            finger.contact.point = point;
+            finger.contact.normal = Angle::new(0.0);
+            finger.contact.kappa_o = 0.0;
+            Err(PointError {
+                field,
+                problem: PointProblem::Status(Status::Corner),
+            })
+        }
+    }
+}
+
+/// Whether `e` is a planning status rather than a broken rule.
+fn is_status(e: &PointError) -> bool {
+    matches!(e.problem, PointProblem::Status(_))
 }
 
 /// Stores the value of `p` (constant, or evaluated at `vars`) in `slot`; a swept value
@@ -161,8 +302,16 @@ impl Scenario {
     /// right number of fingers.
     pub fn instantiate(&self, vars: Option<&[f64]>, out: &mut Grasp) -> Result<(), PointError> {
         let mut bounds = ForceBounds::default();
-        fill(self, vars, out, &mut bounds)?;
-        self.check_point_rules(vars.is_some(), |r| !r.on_forces(), out, &bounds)
+        let status = match fill(self, vars, out, &mut bounds) {
+            Err(e) if is_status(&e) => Some(e),
+            other => {
+                other?;
+                None
+            }
+        };
+        // A broken rule (`invalid_input`) comes before a planning status.
+        self.check_point_rules(vars.is_some(), |r| !r.on_forces(), out, &bounds)?;
+        status.map_or(Ok(()), Err)
     }
 
     /// The force-assignment method and bounds `(method, grip, limit)` at a grid point, or
@@ -220,8 +369,13 @@ impl Scenario {
         let template_error = fill(self, None, &mut template, &mut bounds).err();
         let mut bindings = Vec::new();
         let mut force_bindings = Vec::new();
+        let mut at_bindings = Vec::new();
         let mut modes = Vec::new();
         self.fields(|field| match field {
+            Field::Num(Slot::At(finger), Param::Expr(e)) => at_bindings.push(AtBinding {
+                finger,
+                expr: (**e).clone(),
+            }),
             Field::Num(slot, Param::Expr(e)) => {
                 let b = Binding {
                     slot,
@@ -249,13 +403,19 @@ impl Scenario {
                 }
             }
         }
+        let (template_error, template_status) = match template_error {
+            Some(e) if is_status(&e) => (None, Some(e)),
+            other => (other, None),
+        };
         PointProgram {
             template,
             bounds,
             method: self.assign_method(),
             template_error,
+            template_status,
             bindings,
             force_bindings,
+            at_bindings,
             modes,
             rules,
             force_rules,
@@ -270,8 +430,11 @@ pub struct PointProgram {
     bounds: ForceBounds,
     method: Option<AssignMethod>,
     template_error: Option<PointError>,
+    /// A planning status of the constants (a constant `at` on a corner): every point's.
+    template_status: Option<PointError>,
     bindings: Vec<Binding>,
     force_bindings: Vec<Binding>,
+    at_bindings: Vec<AtBinding>,
     modes: Vec<ModeBinding>,
     rules: Vec<Rule>,
     force_rules: Vec<Rule>,
@@ -304,11 +467,27 @@ impl PointProgram {
                 f.contact.mode = mode_of(scenario, m.var, vars);
             }
         }
+        // Contacts placed `at` a swept location, after the slot writes (every contact is
+        // placed, so that the points of all of them can be reported).
+        let mut status = self.template_status;
+        for b in &self.at_bindings {
+            let s = b.expr.eval(vars).map_err(|e| PointError {
+                field: Slot::At(b.finger).field(),
+                problem: PointProblem::Eval(e),
+            })?;
+            match place_at(scenario, b.finger, s, out) {
+                Err(e) if is_status(&e) => status = status.or(Some(e)),
+                other => other?,
+            }
+        }
+        if status.is_none() {
+            status = solve_hands(scenario, out);
+        }
         for &rule in &self.rules {
             rule.check(out, &bounds)
                 .map_err(|v| rule_error(rule, scenario, v))?;
         }
-        Ok(())
+        status.map_or(Ok(()), Err)
     }
 
     /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].
@@ -456,7 +635,11 @@ friction = 0.5
     #[test]
     fn a_hand_built_scenario_with_a_bad_constant_fails_every_point() {
         let mut s = scenario();
-        s.fingers[0].contact.curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
+        if let super::super::spec::ContactGeometry::Given { curvature, .. } =
+            &mut s.fingers[0].contact.geometry
+        {
+            *curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
+        }
         let p = s.compile();
         let mut g = p.grasp();
         let e = p.instantiate(&s, &[1.0, 1.0, 0.0], &mut g).unwrap_err();

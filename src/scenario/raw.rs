@@ -149,6 +149,32 @@ pub struct RawObject {
     pub gravity: Option<Vec<RawNum>>,
     /// `inertia` (kg·m² about the centre of gravity; a constant).
     pub inertia: Option<RawNum>,
+    /// `density` (kg/m², with a shape; not with `mass`).
+    pub density: Option<RawNum>,
+    /// `[object.shape]`.
+    pub shape: Option<RawShape>,
+}
+
+/// `[object.shape]`: every key of every shape type; which belong to the given `type` is
+/// checked by the validation layer.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawShape {
+    /// `type`: `circle`, `ellipse`, `rectangle`, `polygon` or `path`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// `radius` (circle).
+    pub radius: Option<RawNum>,
+    /// `semi_axes = [a, b]` (ellipse).
+    pub semi_axes: Option<Vec<RawNum>>,
+    /// `size = [width, height]` (rectangle).
+    pub size: Option<Vec<RawNum>>,
+    /// `vertices = [[x, y], …]` (polygon).
+    pub vertices: Option<Vec<Vec<RawNum>>>,
+    /// `corner_radius` (rectangle, polygon).
+    pub corner_radius: Option<RawNum>,
+    /// `svg` path data (path).
+    pub svg: Option<String>,
 }
 
 /// One `[[finger]]` table.
@@ -173,6 +199,10 @@ pub struct RawFinger {
     pub base_angle: Option<RawNum>,
     /// `base = [x, y, angle]` (fixed base).
     pub base: Option<Vec<RawNum>>,
+    /// `branch`: `high` or `low` (a fixed hand solved by inverse kinematics).
+    pub branch: Option<String>,
+    /// `limits = [[lo1, hi1], [lo2, hi2]]`.
+    pub limits: Option<Vec<Vec<RawNum>>>,
     /// `stiffness`.
     pub stiffness: RawStiffness,
     /// `force = [fx, fy]`.
@@ -190,8 +220,9 @@ pub struct RawJoint {
     pub kind: Option<String>,
     /// `offset = [x, y, angle]`.
     pub offset: Option<Vec<RawNum>>,
-    /// `q`: the joint value.
-    pub q: RawNum,
+    /// `q`: the joint value (omitted in every joint of a fixed hand solved by inverse
+    /// kinematics).
+    pub q: Option<RawNum>,
 }
 
 /// A finger's joint stiffness, in one of its three forms.
@@ -310,10 +341,12 @@ impl<'de> Deserialize<'de> for RawStiffness {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub struct RawContact {
-    /// `point = [x, y]` in Σo.
-    pub point: Vec<RawNum>,
-    /// `normal`: outward normal angle in Σo.
-    pub normal: RawNum,
+    /// `point = [x, y]` in Σo (not with `at`).
+    pub point: Option<Vec<RawNum>>,
+    /// `normal`: outward normal angle in Σo (not with `at`).
+    pub normal: Option<RawNum>,
+    /// `at`: arc-length fraction on `[object.shape]`, instead of point, normal, curvature.
+    pub at: Option<RawNum>,
     /// `curvature` κo.
     pub curvature: Option<RawNum>,
     /// `radius` 1/κo.

@@ -17,7 +17,7 @@
 //! A new rule is a variant here with its inputs, its check and its place in [`Rule::all`].
 
 use super::slots::{ForceBounds, Slot};
-use super::spec::{BaseSpec, ForceSpec, Scenario, StiffnessSpec};
+use super::spec::{BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, Scenario, StiffnessSpec};
 use crate::geometry::Mat2;
 use crate::model::{BaseMiss, BasePlacement, Grasp, Stiffness};
 use crate::status::Status;
@@ -97,7 +97,9 @@ impl Rule {
             _ => [None, None],
         };
         let geometry = fingers.flat_map(|(i, f)| {
-            let fixed = matches!(f.base, BaseSpec::Fixed(_));
+            // A fixed base with given joint values must meet its contact; one whose joint
+            // values are solved meets it by construction.
+            let fixed = matches!(f.base, BaseSpec::Fixed(_)) && f.solve.is_none();
             [Some(Rule::Touch(i)), fixed.then_some(Rule::BaseMeets(i))]
         });
         std::iter::once(Some(Rule::Mass))
@@ -119,7 +121,7 @@ impl Rule {
             Rule::Grip => slot == S::Grip,
             Rule::Limit => matches!(slot, S::Grip | S::Limit),
             Rule::Touch(i) => {
-                matches!(slot, S::TipRadius(f) | S::Curvature(f) | S::Radius(f) if f == i)
+                matches!(slot, S::TipRadius(f) | S::Curvature(f) | S::Radius(f) | S::At(f) if f == i)
             }
             // What `Finger::place` reads: the object pose, the chain, the tip circle, the
             // base and the contact's point and normal (not its curvature).
@@ -128,7 +130,7 @@ impl Rule {
                 S::Offset(f, ..) | S::Q(f, _) | S::Tip(f, _) | S::Base(f, _) | S::Point(f, _) => {
                     f == i
                 }
-                S::TipRadius(f) | S::Normal(f) => f == i,
+                S::TipRadius(f) | S::Normal(f) | S::At(f) => f == i,
                 _ => false,
             },
         }
@@ -158,8 +160,12 @@ impl Rule {
             Rule::Friction(i) => Slot::Friction(i),
             Rule::Grip => Slot::Grip,
             Rule::Limit => Slot::Limit,
-            Rule::Touch(i) => match scenario.fingers.get(i).map(|f| f.contact.curvature.key()) {
-                Some("radius") => Slot::Radius(i),
+            Rule::Touch(i) => match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
+                Some(ContactGeometry::At(_)) => Slot::At(i),
+                Some(ContactGeometry::Given {
+                    curvature: CurvatureSpec::Radius(_),
+                    ..
+                }) => Slot::Radius(i),
                 _ => Slot::Curvature(i),
             },
             Rule::BaseMeets(i) => Slot::Base(i, 0),

@@ -13,7 +13,10 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::Vec3;
+use crate::ik::{Branch, JointLimits};
+use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
+use std::sync::Arc;
 
 use super::grid::Grid;
 
@@ -71,8 +74,8 @@ pub struct JointSpec {
     pub kind: JointType,
     /// `[x, y, angle]` of the joint frame before it moves.
     pub offset: [Param; 3],
-    /// Initial joint value.
-    pub q: Param,
+    /// Joint value; `None` where inverse kinematics solves it ([`FingerSpec::solve`]).
+    pub q: Option<Param>,
 }
 
 /// How the finger base is given.
@@ -125,15 +128,28 @@ pub enum ModeSpec {
     Var(usize),
 }
 
+/// Where a contact is and how the surface is shaped there.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ContactGeometry {
+    /// Written out: `point`, `normal` and `curvature` or `radius`.
+    Given {
+        /// Point in Σo.
+        point: [Param; 2],
+        /// Outward normal angle in Σo.
+        normal: Param,
+        /// κo or its radius.
+        curvature: CurvatureSpec,
+    },
+    /// `at = s`: point, normal and curvature of `[object.shape]` at arc-length fraction s.
+    At(Param),
+}
+
 /// A contact as given.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ContactSpec {
-    /// Point in Σo.
-    pub point: [Param; 2],
-    /// Outward normal angle in Σo.
-    pub normal: Param,
-    /// κo or its radius.
-    pub curvature: CurvatureSpec,
+    /// Point, normal and curvature, or their location on the outline.
+    pub geometry: ContactGeometry,
     /// Sliding or rolling.
     pub mode: ModeSpec,
     /// μ, when given.
@@ -154,6 +170,11 @@ pub struct FingerSpec {
     pub tip_radius: Param,
     /// Base placement.
     pub base: BaseSpec,
+    /// `Some(branch)`: a fixed base without joint values, which inverse kinematics solves
+    /// at each point (`crate::ik`) on this branch.
+    pub solve: Option<Branch>,
+    /// `limits` on the joint values (given or solved), validated.
+    pub limits: Option<JointLimits>,
     /// Stiffness.
     pub stiffness: StiffnessSpec,
     /// Force on the finger (Σb), unless forces are assigned.
@@ -162,20 +183,56 @@ pub struct FingerSpec {
     pub contact: ContactSpec,
 }
 
+/// The object's outline (`[object.shape]`): the shape as given and the [`Outline`] built
+/// from it once, at validation. Shape values are constants (see `validate.rs`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeInfo {
+    /// The validated numbers of `[object.shape]`.
+    pub spec: ShapeSpec,
+    /// The outline with its tables, shared by every grid point.
+    pub outline: Arc<Outline>,
+}
+
+impl ShapeInfo {
+    /// Area, centroid and polar inertia per unit areal density of the uniform shape.
+    ///
+    /// This is where the object's defaults from the shape come from: `com` (the centroid,
+    /// applied at validation), the mass of a `density` (density × area) and, for modal
+    /// outputs, the inertia about the centre of gravity (`polar_inertia × mass / area`).
+    pub fn mass_properties(&self) -> MassProperties {
+        self.outline.mass_properties()
+    }
+}
+
+/// The object's moment of inertia about its centre of gravity (kg·m²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Inertia {
+    /// `[object] inertia`, a constant > 0.
+    Given(f64),
+    /// The uniform shape's, per unit mass (J/A in m²: the polar moment of area about the
+    /// centroid over the area); the inertia at a point is its mass times this.
+    PerMass(f64),
+}
+
 /// The object as given.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectSpec {
     /// `[x, y, angle]` of Σo in Σb.
     pub pose: [Param; 3],
-    /// Mass (kg).
+    /// Mass (kg): `mass` as given, or `density × area` of the shape.
     pub mass: Param,
-    /// Centre of gravity in Σo.
+    /// `density` (kg/m²) as given, when the mass comes from it.
+    pub density: Option<Param>,
+    /// Centre of gravity in Σo (defaults to the shape's centroid).
     pub com: [Param; 2],
     /// Gravitational acceleration in Σb.
     pub gravity: [Param; 2],
-    /// Moment of inertia about the centre of gravity (kg·m², > 0), when given: with
-    /// `mass > 0` it defines the mass matrix of the modal outputs. A constant.
-    pub inertia: Option<f64>,
+    /// Moment of inertia about the centre of gravity, where the modal outputs need one:
+    /// `inertia` as given, or that of the uniform shape (see [`Inertia`]).
+    pub inertia: Option<Inertia>,
+    /// `[object.shape]`, when given.
+    pub shape: Option<ShapeInfo>,
 }
 
 /// What `[select]` ranks the grid points by.
@@ -299,10 +356,13 @@ impl Scenario {
     /// The object's mass matrix at a point (`object` as the point's slots filled it), where
     /// the modal outputs exist: an `inertia` is given and the mass is > 0.
     pub fn mass_matrix(&self, object: &crate::model::Object) -> Option<crate::modal::MassMatrix> {
-        let inertia = self.object.inertia?;
         if object.mass <= 0.0 {
             return None;
         }
+        let inertia = match self.object.inertia? {
+            Inertia::Given(v) => v,
+            Inertia::PerMass(k2) => object.mass * k2,
+        };
         crate::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
     }
 

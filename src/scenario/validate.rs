@@ -12,19 +12,26 @@ use super::errors::ScenarioError;
 use super::errors::{FieldPath, PointProblem};
 use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
-use super::raw::{RawContact, RawFinger, RawNum, RawScenario, RawStiffness, RawSweepVar, RawValue};
+use super::raw::{
+    RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
+    RawValue,
+};
 use super::rules::{Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
-    BaseSpec, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, JointSpec, ModeSpec, ObjectSpec,
-    Objective, Param, Scenario, Select, StiffnessSpec, ASSIGN_METHODS,
+    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, Inertia,
+    JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec,
+    ASSIGN_METHODS,
 };
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::finger::JointType;
 use crate::geometry::Vec3;
+use crate::ik::{Branch, JointLimits};
+use crate::shape::{Outline, ShapeSpec};
 use crate::suggest::did_you_mean;
+use std::sync::Arc;
 
 /// Names of the sweep variables, for compiling expressions.
 struct Names<'a> {
@@ -212,11 +219,229 @@ fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError
     }
 }
 
+/// The keys of `[object.shape]` and the shape types they belong to.
+const SHAPE_KEYS: &[(&str, &[&str])] = &[
+    ("radius", &["circle"]),
+    ("semi_axes", &["ellipse"]),
+    ("size", &["rectangle"]),
+    ("vertices", &["polygon"]),
+    ("corner_radius", &["rectangle", "polygon"]),
+    ("svg", &["path"]),
+];
+
+/// The shape types of `[object.shape] type`.
+const SHAPE_TYPES: &[&str] = &["circle", "ellipse", "rectangle", "polygon", "path"];
+
+/// A shape value: a constant. An outline is built once per scenario, so a value that
+/// depends on a sweep variable is refused with a message that says so.
+fn shape_number(names: &Names<'_>, raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
+    match names.param(raw, path)? {
+        Param::Const(v) => Ok(v),
+        Param::Expr(e) => Err(ScenarioError::value(
+            path,
+            format!("\"{}\"", e.source()),
+            "a shape value must not depend on a sweep variable in this version \
+             (the outline is built once per scenario)",
+        )),
+    }
+}
+
+fn shape_pair(names: &Names<'_>, raw: &[RawNum], path: &str) -> Result<[f64; 2], ScenarioError> {
+    if raw.len() != 2 {
+        return Err(ScenarioError::Length {
+            path: path.to_owned(),
+            expected: "2",
+            found: raw.len(),
+        });
+    }
+    Ok([
+        shape_number(names, &raw[0], &format!("{path}[0]"))?,
+        shape_number(names, &raw[1], &format!("{path}[1]"))?,
+    ])
+}
+
+/// `[object.shape]`: the keys of its `type` only, every value constant, then the
+/// [`Outline`] (whose [`ShapeError`](crate::shape::ShapeError) names the key and value).
+fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioError> {
+    let p = "object.shape";
+    let kind = raw.kind.as_str();
+    if !SHAPE_TYPES.contains(&kind) {
+        let listed: Vec<String> = SHAPE_TYPES.iter().map(|n| format!("\"{n}\"")).collect();
+        return Err(ScenarioError::value(
+            format!("{p}.type"),
+            format!("\"{kind}\""),
+            format!(
+                "must be one of {}{}",
+                listed.join(", "),
+                did_you_mean(kind, SHAPE_TYPES.iter().copied())
+            ),
+        ));
+    }
+    let given = [
+        raw.radius.is_some(),
+        raw.semi_axes.is_some(),
+        raw.size.is_some(),
+        raw.vertices.is_some(),
+        raw.corner_radius.is_some(),
+        raw.svg.is_some(),
+    ];
+    for ((key, types), present) in SHAPE_KEYS.iter().zip(given) {
+        if present && !types.contains(&kind) {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.{key}"),
+                message: format!(
+                    "`{key}` belongs to a shape of type {}, not to a {kind}",
+                    types
+                        .iter()
+                        .map(|t| format!("\"{t}\""))
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            });
+        }
+    }
+    let missing = |key: &str| ScenarioError::Conflict {
+        path: p.to_owned(),
+        message: format!("a {kind} needs `{key}`"),
+    };
+    let corner_radius = raw.corner_radius.as_ref().map_or(Ok(0.0), |r| {
+        shape_number(names, r, &format!("{p}.corner_radius"))
+    })?;
+    let spec = match kind {
+        "circle" => ShapeSpec::Circle {
+            radius: shape_number(
+                names,
+                raw.radius.as_ref().ok_or_else(|| missing("radius"))?,
+                &format!("{p}.radius"),
+            )?,
+        },
+        "ellipse" => ShapeSpec::Ellipse {
+            semi_axes: shape_pair(
+                names,
+                raw.semi_axes.as_ref().ok_or_else(|| missing("semi_axes"))?,
+                &format!("{p}.semi_axes"),
+            )?,
+        },
+        "rectangle" => ShapeSpec::Rectangle {
+            size: shape_pair(
+                names,
+                raw.size.as_ref().ok_or_else(|| missing("size"))?,
+                &format!("{p}.size"),
+            )?,
+            corner_radius,
+        },
+        "polygon" => {
+            let raw_vertices = raw.vertices.as_ref().ok_or_else(|| missing("vertices"))?;
+            let mut vertices = Vec::with_capacity(raw_vertices.len());
+            for (k, v) in raw_vertices.iter().enumerate() {
+                vertices.push(shape_pair(names, v, &format!("{p}.vertices[{k}]"))?);
+            }
+            ShapeSpec::Polygon {
+                vertices,
+                corner_radius,
+            }
+        }
+        _ => ShapeSpec::Path {
+            svg: raw.svg.clone().ok_or_else(|| missing("svg"))?,
+        },
+    };
+    let outline = Outline::new(&spec).map_err(|source| ScenarioError::Shape {
+        path: p.to_owned(),
+        source,
+    })?;
+    Ok(ShapeInfo {
+        spec,
+        outline: Arc::new(outline),
+    })
+}
+
+/// `[object]`: a shape first (its centroid is `com`'s default), then `mass` or `density`.
+fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioError> {
+    let shape = o.shape.as_ref().map(|s| shape_info(s, names)).transpose()?;
+    let (mass, density) = match (&o.mass, &o.density, &shape) {
+        (Some(_), Some(_), _) => {
+            return Err(ScenarioError::Conflict {
+                path: "object.density".to_owned(),
+                message: "give `mass` or `density` (mass = density × area), not both".to_owned(),
+            })
+        }
+        (_, Some(d), None) => {
+            return Err(ScenarioError::value(
+                "object.density",
+                names.param(d, "object.density")?,
+                "`density` needs an [object.shape] (mass = density × area)",
+            ))
+        }
+        (_, Some(d), Some(shape)) => {
+            let density = names.param(d, "object.density")?;
+            let area = shape.mass_properties().area;
+            let mass = match &density {
+                Param::Const(v) if *v < 0.0 => {
+                    return Err(ScenarioError::value("object.density", v, "must be ≥ 0"))
+                }
+                Param::Const(v) => Param::Const(v * area),
+                // mass = density × area at each point: the expression times the area
+                // (`{:?}` prints the shortest decimal that reads back to the same f64).
+                Param::Expr(e) => names.param(
+                    &RawNum::Expr(format!("({}) * {area:?}", e.source())),
+                    "object.density",
+                )?,
+            };
+            (mass, Some(density))
+        }
+        (m, None, _) => (
+            m.as_ref()
+                .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
+            None,
+        ),
+    };
+    let com_default = shape.as_ref().map_or([0.0; 2], |s| {
+        let c = s.mass_properties().centroid;
+        [c.x, c.y]
+    });
+    let inertia = match &o.inertia {
+        Some(r) => {
+            let v = match names.param(r, "object.inertia")? {
+                Param::Const(v) => v,
+                Param::Expr(e) => {
+                    return Err(ScenarioError::value(
+                        "object.inertia",
+                        format!("\"{}\"", e.source()),
+                        "must be a constant (no sweep variables)",
+                    ))
+                }
+            };
+            if v <= 0.0 {
+                return Err(ScenarioError::value("object.inertia", v, "must be > 0"));
+            }
+            Some(Inertia::Given(v))
+        }
+        // The uniform shape's, unless the centre of gravity is given apart from the shape.
+        None => match (&shape, &o.com) {
+            (Some(s), None) => {
+                let mp = s.mass_properties();
+                Some(Inertia::PerMass(mp.polar_inertia / mp.area))
+            }
+            _ => None,
+        },
+    };
+    Ok(ObjectSpec {
+        pose: names.opt_array(&o.pose, "object.pose", "3", [0.0; 3])?,
+        mass,
+        density,
+        com: names.opt_array(&o.com, "object.com", "2", com_default)?,
+        gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
+        inertia,
+        shape,
+    })
+}
+
 fn finger_spec(
     i: usize,
     raw: &RawFinger,
     names: &Names<'_>,
     assigning: bool,
+    has_shape: bool,
 ) -> Result<FingerSpec, ScenarioError> {
     let p = format!("finger[{i}]");
     if raw.name.is_empty() {
@@ -248,17 +473,13 @@ fn finger_spec(
                     found: links.len(),
                 });
             }
-            let Some(angles) = &raw.angles else {
-                return Err(ScenarioError::Conflict {
-                    path: p,
-                    message: "`links` needs `angles`".to_owned(),
-                });
-            };
-            if angles.len() != 2 {
-                return Err(ScenarioError::JointCount {
-                    path: format!("{p}.angles"),
-                    found: angles.len(),
-                });
+            if let Some(angles) = &raw.angles {
+                if angles.len() != 2 {
+                    return Err(ScenarioError::JointCount {
+                        path: format!("{p}.angles"),
+                        found: angles.len(),
+                    });
+                }
             }
             if raw.tip.is_some() {
                 return Err(ScenarioError::Conflict { path: format!("{p}.tip"), message: "`tip` goes with `joints`; with `links` the tip is at the end of the last link".to_owned() });
@@ -277,9 +498,14 @@ fn finger_spec(
                 None => [JointType::Revolute; 2],
             };
             let links: [Param; 2] = names.array(links, &format!("{p}.links"), "2")?;
-            let angles: [Param; 2] = names.array(angles, &format!("{p}.angles"), "2")?;
+            let [q1, q2] = match &raw.angles {
+                Some(angles) => {
+                    let [q1, q2]: [Param; 2] = names.array(angles, &format!("{p}.angles"), "2")?;
+                    [Some(q1), Some(q2)]
+                }
+                None => [None, None],
+            };
             let [l1, l2] = links;
-            let [q1, q2] = angles;
             (
                 vec![
                     JointSpec {
@@ -324,7 +550,11 @@ fn finger_spec(
                 specs.push(JointSpec {
                     kind,
                     offset: names.opt_array(&rj.offset, &format!("{jp}.offset"), "3", [0.0; 3])?,
-                    q: names.param(&rj.q, &format!("{jp}.q"))?,
+                    q: rj
+                        .q
+                        .as_ref()
+                        .map(|q| names.param(q, &format!("{jp}.q")))
+                        .transpose()?,
                 });
             }
             let Some(tip) = &raw.tip else {
@@ -351,6 +581,99 @@ fn finger_spec(
         (Some(a), None) => BaseSpec::Derived(names.param(a, &format!("{p}.base_angle"))?),
         (None, Some(b)) => BaseSpec::Fixed(names.array(b, &format!("{p}.base"), "3")?),
         (None, None) => BaseSpec::Derived(Param::ZERO),
+    };
+    let given = joints.iter().filter(|j| j.q.is_some()).count();
+    let solve = match (given, &base, &raw.branch) {
+        (0, BaseSpec::Fixed(_), branch) => Some(match branch {
+            None => Branch::High,
+            Some(b) => Branch::from_name(b).ok_or_else(|| {
+                ScenarioError::value(
+                    format!("{p}.branch"),
+                    format!("\"{b}\""),
+                    format!(
+                        "must be \"high\" or \"low\"{}",
+                        did_you_mean(b, ["high", "low"])
+                    ),
+                )
+            })?,
+        }),
+        (0, _, _) => {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: if raw.links.is_some() {
+                    "`links` needs `angles`, unless a fixed `base` lets inverse kinematics \
+                     solve them"
+                } else {
+                    "every joint needs `q`, unless a fixed `base` lets inverse kinematics \
+                     solve them"
+                }
+                .to_owned(),
+            })
+        }
+        (_, _, Some(b)) if given == joints.len() => {
+            return Err(ScenarioError::value(
+                format!("{p}.branch"),
+                format!("\"{b}\""),
+                "`branch` chooses an inverse-kinematics solution; this finger's joint \
+                 values are given",
+            ))
+        }
+        (_, _, _) if given < joints.len() => {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.joints"),
+                message: format!(
+                    "`q` is given for {given} of {} joints: give every joint value, or \
+                     none (with a fixed `base`, to solve them)",
+                    joints.len()
+                ),
+            })
+        }
+        _ => None,
+    };
+    let limits = match &raw.limits {
+        None => None,
+        Some(rows) => {
+            let lp = format!("{p}.limits");
+            if rows.len() != 2 {
+                return Err(ScenarioError::JointCount {
+                    path: lp,
+                    found: rows.len(),
+                });
+            }
+            let mut ranges = [[0.0; 2]; 2];
+            for (j, row) in rows.iter().enumerate() {
+                if row.len() != 2 {
+                    return Err(ScenarioError::Length {
+                        path: format!("{lp}[{j}]"),
+                        expected: "2 ([lo, hi])",
+                        found: row.len(),
+                    });
+                }
+                for k in 0..2 {
+                    let path = format!("{lp}[{j}][{k}]");
+                    ranges[j][k] = match names.param(&row[k], &path)? {
+                        Param::Const(v) => v,
+                        Param::Expr(e) => {
+                            return Err(ScenarioError::value(
+                                path,
+                                format!("\"{}\"", e.source()),
+                                "joint limits must be constants in this version",
+                            ))
+                        }
+                    };
+                }
+            }
+            Some(JointLimits::new(ranges).map_err(|e| {
+                ScenarioError::value(
+                    lp.clone(),
+                    format!(
+                        "[[{}, {}], [{}, {}]]",
+                        ranges[0][0], ranges[0][1], ranges[1][0], ranges[1][1]
+                    ),
+                    e.to_string(),
+                )
+            })?)
+        }
     };
     let sp = format!("{p}.stiffness");
     let stiffness = match &raw.stiffness {
@@ -382,7 +705,7 @@ fn finger_spec(
             return Err(ScenarioError::Conflict { path: p, message: "missing `force` (the force of the object on the finger, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
         }
     };
-    let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names)?;
+    let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names, has_shape)?;
     if assigning
         && contact.friction.is_none()
         && contact.mode != ModeSpec::Fixed(ContactMode::Sliding)
@@ -399,6 +722,8 @@ fn finger_spec(
         tip,
         tip_radius,
         base,
+        solve,
+        limits,
         stiffness,
         force,
         contact,
@@ -409,21 +734,67 @@ fn contact_spec(
     raw: &RawContact,
     p: &str,
     names: &Names<'_>,
+    has_shape: bool,
 ) -> Result<ContactSpec, ScenarioError> {
-    let curvature = match (&raw.curvature, &raw.radius) {
-        (Some(_), Some(_)) => {
-            return Err(ScenarioError::Conflict {
-                path: p.to_owned(),
-                message: "give `curvature` or `radius`, not both".to_owned(),
-            })
+    let geometry = match &raw.at {
+        Some(at) => {
+            let given = [
+                ("point", raw.point.is_some()),
+                ("normal", raw.normal.is_some()),
+                ("curvature", raw.curvature.is_some()),
+                ("radius", raw.radius.is_some()),
+            ];
+            if let Some((key, _)) = given.iter().find(|(_, present)| *present) {
+                return Err(ScenarioError::Conflict {
+                    path: format!("{p}.{key}"),
+                    message: format!(
+                        "`at` places the contact on the shape (point, normal and curvature); \
+                         give `at` or `{key}`, not both"
+                    ),
+                });
+            }
+            let at = names.param(at, &format!("{p}.at"))?;
+            if !has_shape {
+                return Err(ScenarioError::value(
+                    format!("{p}.at"),
+                    at,
+                    "`at` needs an [object.shape] to place the contact on",
+                ));
+            }
+            ContactGeometry::At(at)
         }
-        (Some(k), None) => CurvatureSpec::Curvature(names.param(k, &format!("{p}.curvature"))?),
-        (None, Some(r)) => CurvatureSpec::Radius(names.param(r, &format!("{p}.radius"))?),
-        (None, None) => {
-            return Err(ScenarioError::Conflict {
+        None => {
+            let curvature = match (&raw.curvature, &raw.radius) {
+                (Some(_), Some(_)) => {
+                    return Err(ScenarioError::Conflict {
+                        path: p.to_owned(),
+                        message: "give `curvature` or `radius`, not both".to_owned(),
+                    })
+                }
+                (Some(k), None) => {
+                    CurvatureSpec::Curvature(names.param(k, &format!("{p}.curvature"))?)
+                }
+                (None, Some(r)) => CurvatureSpec::Radius(names.param(r, &format!("{p}.radius"))?),
+                (None, None) => {
+                    return Err(ScenarioError::Conflict {
+                        path: p.to_owned(),
+                        message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned(),
+                    })
+                }
+            };
+            let missing = |key: &str| ScenarioError::Conflict {
                 path: p.to_owned(),
-                message: "missing `curvature` (κo, 1/m) or `radius` (1/κo, m)".to_owned(),
-            })
+                message: format!(
+                    "missing key `{key}` (or place the contact on the shape with `at`)"
+                ),
+            };
+            let point = raw.point.as_ref().ok_or_else(|| missing("point"))?;
+            let normal = raw.normal.as_ref().ok_or_else(|| missing("normal"))?;
+            ContactGeometry::Given {
+                point: names.array(point, &format!("{p}.point"), "2")?,
+                normal: names.param(normal, &format!("{p}.normal"))?,
+                curvature,
+            }
         }
     };
     let mode = match ContactMode::from_name(&raw.mode) {
@@ -459,9 +830,7 @@ fn contact_spec(
         },
     };
     Ok(ContactSpec {
-        point: names.array(&raw.point, &format!("{p}.point"), "2")?,
-        normal: names.param(&raw.normal, &format!("{p}.normal"))?,
-        curvature,
+        geometry,
         mode,
         friction: raw
             .friction
@@ -559,40 +928,15 @@ impl TryFrom<RawScenario> for Scenario {
         let assigning = !matches!(forces, ForceSpec::Given);
 
         let object = match &raw.object {
-            Some(o) => ObjectSpec {
-                pose: names.opt_array(&o.pose, "object.pose", "3", [0.0; 3])?,
-                mass: o
-                    .mass
-                    .as_ref()
-                    .map_or(Ok(Param::ZERO), |m| names.param(m, "object.mass"))?,
-                com: names.opt_array(&o.com, "object.com", "2", [0.0; 2])?,
-                gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
-                inertia: match &o.inertia {
-                    None => None,
-                    Some(r) => {
-                        let v = match names.param(r, "object.inertia")? {
-                            Param::Const(v) => v,
-                            Param::Expr(e) => {
-                                return Err(ScenarioError::value(
-                                    "object.inertia",
-                                    format!("\"{}\"", e.source()),
-                                    "must be a constant (no sweep variables)",
-                                ))
-                            }
-                        };
-                        if v <= 0.0 {
-                            return Err(ScenarioError::value("object.inertia", v, "must be > 0"));
-                        }
-                        Some(v)
-                    }
-                },
-            },
+            Some(o) => object_spec(o, &names)?,
             None => ObjectSpec {
                 pose: [0.0; 3].map(Param::Const),
                 mass: Param::ZERO,
+                density: None,
                 com: [0.0; 2].map(Param::Const),
                 gravity: [0.0, -9.81].map(Param::Const),
                 inertia: None,
+                shape: None,
             },
         };
 
@@ -611,7 +955,13 @@ impl TryFrom<RawScenario> for Scenario {
                     first,
                 });
             }
-            fingers.push(finger_spec(i, rf, &names, assigning)?);
+            fingers.push(finger_spec(
+                i,
+                rf,
+                &names,
+                assigning,
+                object.shape.is_some(),
+            )?);
         }
         if let ForceSpec::Assign {
             method: AssignMethod::MaxMargin,
@@ -727,22 +1077,29 @@ impl Scenario {
     fn check_constant_rules(&self) -> Result<(), ScenarioError> {
         let mut grasp = self.empty_grasp();
         let mut bounds = ForceBounds::default();
-        fill(self, None, &mut grasp, &mut bounds).map_err(|e| {
+        // A planning status (a constant `at` on a corner) is a status at every point, not a
+        // scenario error; the rules that read that contact are then left to the points.
+        let mut status_at = None;
+        if let Err(e) = fill(self, None, &mut grasp, &mut bounds) {
             let path = e.field.to_string();
-            let shown = self.shown_field(e.field);
             match e.problem {
-                PointProblem::Rule(rule) => ScenarioError::value(path, shown, rule),
+                PointProblem::Status(_) => status_at = e.field.finger,
+                PointProblem::Rule(rule) => {
+                    return Err(ScenarioError::value(path, self.shown_field(e.field), rule))
+                }
                 // Constants are folded and checked to be finite when they are read, so this
                 // is only reachable for a scenario built by hand.
-                PointProblem::Eval(source) => ScenarioError::Evaluation {
-                    path,
-                    expr: shown,
-                    source,
-                },
+                PointProblem::Eval(source) => {
+                    return Err(ScenarioError::Evaluation {
+                        path,
+                        expr: self.shown_field(e.field),
+                        source,
+                    })
+                }
             }
-        })?;
+        }
         for rule in Rule::all(self) {
-            if is_swept(self, rule) {
+            if is_swept(self, rule) || status_at.is_some_and(|i| rule.reads(Slot::At(i))) {
                 continue;
             }
             let Err(violation) = rule.check(&grasp, &bounds) else {
@@ -864,7 +1221,7 @@ mode = "sliding"
             &(edit("angles = [\"pi/4\"", "angles = [\"q\"") + "[sweep]\nq = { values = [0.1] }\n"),
         )
         .unwrap();
-        assert!(!s.fingers[0].joints[0].q.is_constant());
+        assert!(!s.fingers[0].joints[0].q.as_ref().unwrap().is_constant());
         assert!(s.warnings.is_empty());
         assert_eq!(s.fingers[0].joints.len(), 2);
         assert_eq!(s.fingers[0].tip, [Param::Const(0.03), Param::ZERO]);
