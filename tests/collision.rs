@@ -8,6 +8,7 @@ use graspopt::finger::{Chain, JointType};
 use graspopt::geometry::{Pose, Vec2};
 use graspopt::shape::{Outline, ShapeSpec};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 fn circle(r: f64) -> Outline {
     Outline::new(&ShapeSpec::Circle { radius: r }).unwrap()
@@ -271,15 +272,52 @@ fn finger_body_points_of_prismatic_joints_move() {
     assert!((f.tip - Vec2::new(0.06, 0.0)).norm() < 1e-16);
 }
 
+/// The SVG path of two cubics used by the depth tests.
+fn two_cubics() -> Outline {
+    Outline::new(&ShapeSpec::Path {
+        svg: "M 0 0 C 0.03 -0.02 0.06 0.01 0.05 0.03 C 0.04 0.05 0.01 0.04 0 0 Z".into(),
+    })
+    .unwrap()
+}
+
+/// Regression (found by `depth_matches_brute_force`): this link passes near the medial axis of
+/// the two-cubic path, where the second cubic has two local distance minima 5e-6 m apart; the
+/// nearest-point query used to settle in the wrong one, overstating the distance there and
+/// making the signed distance jump. The depth must match brute force and the signed distance
+/// must be 1-Lipschitz along the link.
+#[test]
+fn depth_near_the_medial_axis_of_two_cubics() {
+    let o = two_cubics();
+    let a = Vec2::new(0.04028796763186102, 0.02059992293178656);
+    let b = Vec2::new(-0.004990184710863571, 0.03844073551539045);
+    let d = segment_depth(&o, a, b);
+    let brute = brute_depth(&o, a, b);
+    let spacing = (b - a).norm() / 20_000.0;
+    assert!(d >= brute - 1e-9, "{d} < brute {brute}");
+    assert!(d <= brute + spacing + 1e-9, "{d} > brute {brute}");
+    let n = 200_000;
+    let step = (b - a).norm() / n as f64;
+    let sd = |i: usize| o.signed_distance(a + (b - a) * (i as f64 / n as f64));
+    let mut prev = sd(0);
+    for i in 1..=n {
+        let cur = sd(i);
+        assert!(
+            (cur - prev).abs() <= step * (1.0 + 1e-9) + 1e-15,
+            "jump at {i}: {prev} → {cur}"
+        );
+        prev = cur;
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(60))]
+    #![proptest_config(ProptestConfig { cases: 60, rng_seed: RngSeed::Fixed(0x636f_6c6c), ..ProptestConfig::default() })]
     #[test]
     fn depth_matches_brute_force(shape in 0usize..4, a in prop::array::uniform2(-0.05f64..0.05), b in prop::array::uniform2(-0.05f64..0.05)) {
         let shapes = [
             ellipse(0.03, 0.012),
             lshape(),
             Outline::new(&ShapeSpec::Rectangle { size: [0.05, 0.03], corner_radius: 0.006 }).unwrap(),
-            Outline::new(&ShapeSpec::Path { svg: "M 0 0 C 0.03 -0.02 0.06 0.01 0.05 0.03 C 0.04 0.05 0.01 0.04 0 0 Z".into() }).unwrap(),
+            two_cubics(),
         ];
         let o = &shapes[shape];
         let (a, b) = (Vec2::new(a[0], a[1]), Vec2::new(b[0], b[1]));

@@ -6,6 +6,7 @@ use graspopt::finger::{Chain, Joint, JointType};
 use graspopt::geometry::{wrap_angle, Pose, Vec2};
 use graspopt::ik::{Branch, Ik, IkOutcome, JointLimits, LimitCheck, LimitsError};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 
 use JointType::{Prismatic as P, Revolute as R};
@@ -84,7 +85,7 @@ fn recheck(chain: &Chain, base: &Pose, scale: f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(ProptestConfig { cases: 400, rng_seed: RngSeed::Fixed(0x696b), ..ProptestConfig::default() })]
     #[test]
     fn random_general_chains_are_solved(
         t in 0usize..4,

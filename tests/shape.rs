@@ -5,6 +5,7 @@
 use graspopt::geometry::{wrap_angle, Vec2};
 use graspopt::shape::{Location, Outline, ShapeError, ShapeSpec, Surface};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use std::f64::consts::{PI, TAU};
 
 fn smooth(o: &Outline, s: f64) -> Surface {
@@ -119,6 +120,7 @@ fn paper_ellipse_has_curvature_100_at_both_ends() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: RngSeed::Fixed(0x7368_6170_6531), ..ProptestConfig::default() })]
     #[test]
     fn ellipse_points_normals_curvatures_and_arc_length(
         a in 0.005f64..0.1, ratio in 0.05f64..1.0, s in 0.0f64..1.0, swap in any::<bool>()
@@ -206,6 +208,7 @@ fn sample_shapes() -> Vec<Outline> {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: RngSeed::Fixed(0x7368_6170_6532), ..ProptestConfig::default() })]
     #[test]
     fn curvature_is_dtheta_ds_everywhere(i in 0usize..6, s in 0.0f64..1.0) {
         let shapes = sample_shapes();

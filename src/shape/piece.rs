@@ -1,6 +1,19 @@
 //! The pieces of a boundary that is not a circle or an ellipse: straight lines, circular arcs
 //! (fillets) and cubic Béziers (SVG curves), each traversed with the interior on its left.
 //! Frame Σo, lengths in m, angles in rad.
+//!
+//! **Nearest point on a cubic.** The squared distance `|B(t) − p|²` has its interior minima
+//! where the quintic `g(t) = (B(t) − p)·B'(t)` changes sign from − to +. Inside an object,
+//! near its medial axis (where the deepest point of a link lies), a cubic can have two local
+//! minima of almost equal distance; a start chosen from samples then easily lands in the wrong
+//! basin and the distance jumps (the signed distance would no longer be 1-Lipschitz, which the
+//! collision search relies on). So [`cubic_nearest_t`] isolates every sign change of `g` by the
+//! variation-diminishing property of its Bernstein coefficients (recursive de Casteljau
+//! subdivision, as in P. J. Schneider, "Solving the nearest-point-on-curve problem", Graphics
+//! Gems I, 1990), solves each −/+ change by safeguarded Newton, and compares those minima with
+//! both ends. Hand-written: kurbo's `CubicBez::nearest` approximates the cubic by quadratics to
+//! a requested accuracy (more pieces and allocation-free only up to its own limits), which is
+//! both slower at rounding-level accuracy and not exact.
 
 use super::curve::{Curve, Param};
 use super::quadrature::GL8;
@@ -315,38 +328,7 @@ impl Piece {
                     unreachable!("an ellipse is never a piece of a pieced outline")
                 };
                 let scale = curve.param.scale();
-                // The best of 17 samples, then Newton on (B(t) − p)·B'(t) = 0 (a cubic has at
-                // most three local minima of the distance, well separated by the samples).
-                let mut t = 0.0;
-                let mut best = f64::INFINITY;
-                for i in 0..=16 {
-                    let ti = i as f64 / 16.0;
-                    let u = 1.0 - ti;
-                    let b = cp[0] * (u * u * u)
-                        + cp[1] * (3.0 * u * u * ti)
-                        + cp[2] * (3.0 * u * ti * ti)
-                        + cp[3] * (ti * ti * ti);
-                    let d2 = (b - p).norm_squared();
-                    if d2 < best {
-                        best = d2;
-                        t = ti;
-                    }
-                }
-                for _ in 0..8 {
-                    let (b, d, dd) = curve.param.eval(t);
-                    let g = (b - p).dot(&d);
-                    let gp = d.norm_squared() + (b - p).dot(&dd);
-                    let next = if gp > 0.0 {
-                        (t - g / gp).clamp(0.0, 1.0)
-                    } else {
-                        t
-                    };
-                    let done = (next - t).abs() < 1e-14;
-                    t = next;
-                    if done {
-                        break;
-                    }
-                }
+                let t = cubic_nearest_t(&cp, p);
                 let (b, d, _) = curve.param.eval(t);
                 let end = if t <= 0.0 {
                     Some(0)
@@ -370,6 +352,170 @@ impl Piece {
             }
         }
     }
+}
+
+/// Binomial weights `C(3, i) C(2, j) / C(5, i + j)` of the product of a cubic and a quadratic
+/// Bernstein polynomial, indexed `[i][j]`.
+const PRODUCT_WEIGHTS: [[f64; 3]; 4] = [
+    [1.0, 0.4, 0.1],
+    [0.6, 0.6, 0.3],
+    [0.3, 0.6, 0.6],
+    [0.1, 0.4, 1.0],
+];
+
+/// Intervals narrower than this (in `t`) with several sign changes of `g` left are not split
+/// further: `g` then has a (near) double root there, where the distance is flat to far below
+/// rounding, and the interval's midpoint is taken as a candidate.
+const MIN_WIDTH: f64 = 1e-10;
+
+/// The value and derivative (in the local parameter `u ∈ [0, 1]`) of a quintic in Bernstein
+/// form, by de Casteljau's algorithm.
+#[inline]
+fn bernstein5(c: &[f64; 6], u: f64) -> (f64, f64) {
+    let mut b = *c;
+    for n in (2..6).rev() {
+        for k in 0..n {
+            b[k] = b[k] * (1.0 - u) + b[k + 1] * u;
+        }
+    }
+    (b[0] * (1.0 - u) + b[1] * u, 5.0 * (b[1] - b[0]))
+}
+
+/// The root in `u ∈ [0, 1]` of a quintic in Bernstein form with `c[0] < 0 < c[5]` and exactly
+/// one sign change among its coefficients (so exactly one root): Newton's method kept inside a
+/// shrinking bracket, bisection when a step would leave it.
+fn bernstein5_root(c: &[f64; 6]) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    // Regula-falsi start from the end coefficients.
+    let mut u = c[0] / (c[0] - c[5]);
+    for _ in 0..60 {
+        let (v, dv) = bernstein5(c, u);
+        if v == 0.0 {
+            return u;
+        }
+        if v < 0.0 {
+            lo = u;
+        } else {
+            hi = u;
+        }
+        let mut next = if dv > 0.0 {
+            u - v / dv
+        } else {
+            0.5 * (lo + hi)
+        };
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let step = (next - u).abs();
+        u = next;
+        // Quadratic convergence: after a step below 1e-9 the error is at rounding level.
+        if step <= 1e-9 || hi - lo <= 1e-15 {
+            break;
+        }
+    }
+    u
+}
+
+/// The parameter `t ∈ [0, 1]` of the point of the cubic Bézier `cp` nearest to `p` (the global
+/// minimum of the distance; see the module header). No allocation.
+pub(crate) fn cubic_nearest_t(cp: &[Vec2; 4], p: Vec2) -> f64 {
+    let q = [cp[0] - p, cp[1] - p, cp[2] - p, cp[3] - p];
+    let e = [
+        (cp[1] - cp[0]) * 3.0,
+        (cp[2] - cp[1]) * 3.0,
+        (cp[3] - cp[2]) * 3.0,
+    ];
+    // Bernstein coefficients of g = (B − p)·B' (degree 5).
+    let mut g = [0.0; 6];
+    for (i, qi) in q.iter().enumerate() {
+        for (j, ej) in e.iter().enumerate() {
+            g[i + j] += PRODUCT_WEIGHTS[i][j] * qi.dot(ej);
+        }
+    }
+    let dist2 = |t: f64| {
+        let u = 1.0 - t;
+        (q[0] * (u * u * u)
+            + q[1] * (3.0 * u * u * t)
+            + q[2] * (3.0 * u * t * t)
+            + q[3] * (t * t * t))
+            .norm_squared()
+    };
+    // The best candidate so far: (squared distance, t).
+    let mut best = (dist2(0.0), 0.0);
+    let consider = |t: f64, best: &mut (f64, f64)| {
+        let d = dist2(t);
+        if d < best.0 {
+            *best = (d, t);
+        }
+    };
+    consider(1.0, &mut best);
+    // |B'| is at most the largest of its Bernstein coefficients e_j (convex hull), so on an
+    // interval of half-width h around m the distance is at least |B(m) − p| − speed · h: an
+    // interval that cannot beat the best candidate so far is dropped unexamined.
+    let speed = e[0].norm().max(e[1].norm()).max(e[2].norm());
+    let mut stack = [(0.0f64, 1.0f64, [0.0f64; 6]); 48];
+    stack[0] = (0.0, 1.0, g);
+    let mut top = 1;
+    while top > 0 {
+        top -= 1;
+        let (lo, hi, c) = stack[top];
+        let mid = 0.5 * (lo + hi);
+        let dm = dist2(mid);
+        if dm < best.0 {
+            best = (dm, mid);
+        }
+        if dm.sqrt() - speed * 0.5 * (hi - lo) > best.0.sqrt() {
+            continue;
+        }
+        let mut changes = 0;
+        let mut last = 0.0f64;
+        for &ck in &c {
+            if ck != 0.0 {
+                if last != 0.0 && (ck > 0.0) != (last > 0.0) {
+                    changes += 1;
+                }
+                last = ck;
+            }
+        }
+        if changes == 0 {
+            // A root exactly at an end (a split point) shows as a zero end coefficient.
+            if c[0] == 0.0 {
+                consider(lo, &mut best);
+            }
+            if c[5] == 0.0 {
+                consider(hi, &mut best);
+            }
+            continue;
+        }
+        if changes == 1 && c[0] != 0.0 && c[5] != 0.0 {
+            // Exactly one root; a minimum of the distance only where g goes from − to +.
+            if c[0] < 0.0 {
+                consider(lo + (hi - lo) * bernstein5_root(&c), &mut best);
+            }
+            continue;
+        }
+        if hi - lo <= MIN_WIDTH || top + 2 > stack.len() {
+            continue; // its midpoint is already a candidate
+        }
+        // Split at the middle (de Casteljau): left coefficients from the first column, right
+        // from the diagonal.
+        let mut b = c;
+        let mut left = [0.0; 6];
+        let mut right = [0.0; 6];
+        left[0] = b[0];
+        right[5] = b[5];
+        for n in (1..6).rev() {
+            for k in 0..n {
+                b[k] = 0.5 * (b[k] + b[k + 1]);
+            }
+            left[6 - n] = b[0];
+            right[n - 1] = b[n - 1];
+        }
+        stack[top] = (mid, hi, right);
+        stack[top + 1] = (lo, mid, left);
+        top += 2;
+    }
+    best.1
 }
 
 /// Whether the direction angle `phi` lies on the arc from `a0` through the signed `sweep`.
