@@ -524,3 +524,47 @@ pub(crate) fn angle_in_arc(phi: f64, a0: f64, sweep: f64) -> bool {
     let rel = ((phi - a0) * sweep.signum()).rem_euclid(std::f64::consts::TAU);
     rel <= sweep.abs()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The nearest point is never farther than the best of 4001 samples of the cubic, for
+    /// points all over (and around) the two-cubic path of the collision tests, including those
+    /// near its medial axis where a cubic has two almost equally near local minima.
+    #[test]
+    fn cubic_nearest_is_global() {
+        let v = Vec2::new;
+        let cubics = [
+            [v(0.0, 0.0), v(0.03, -0.02), v(0.06, 0.01), v(0.05, 0.03)],
+            [v(0.05, 0.03), v(0.04, 0.05), v(0.01, 0.04), v(0.0, 0.0)],
+            // An S-curve and a loop-like cubic.
+            [v(0.0, 0.0), v(0.05, 0.04), v(-0.01, 0.04), v(0.04, 0.0)],
+            [v(0.0, 0.0), v(0.06, 0.05), v(-0.02, 0.05), v(0.04, 0.0)],
+        ];
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            rng = rng
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let bez = |c: &[Vec2; 4], t: f64| {
+            let u = 1.0 - t;
+            c[0] * (u * u * u)
+                + c[1] * (3.0 * u * u * t)
+                + c[2] * (3.0 * u * t * t)
+                + c[3] * (t * t * t)
+        };
+        for c in &cubics {
+            for _ in 0..1500 {
+                let p = v(-0.02 + 0.1 * uniform(), -0.03 + 0.1 * uniform());
+                let d = (bez(c, cubic_nearest_t(c, p)) - p).norm();
+                let dense = (0..=4000)
+                    .map(|i| (bez(c, i as f64 / 4000.0) - p).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d <= dense + 1e-15, "{c:?}, {p:?}: {d} > sampled {dense}");
+            }
+        }
+    }
+}
