@@ -18,8 +18,10 @@
 //! **Cost.** No allocation. A circle's segment depth is closed-form; an ellipse's is zero unless
 //! the segment meets the interior (a quadratic in the scaled frame), then a golden-section
 //! search of the concave depth along the chord. Polygons and paths use the signed distance
-//! (analytic per line and arc piece) in a Lipschitz branch-and-bound along the segment that
-//! stops as soon as no sub-interval can exceed the threshold.
+//! (analytic per line and arc piece; the global nearest point of a cubic piece by isolating the
+//! roots of a quintic, see `shape/piece.rs`, so that the signed distance is the true one and
+//! hence 1-Lipschitz) in a Lipschitz branch-and-bound along the segment that stops as soon as
+//! no sub-interval can exceed the threshold.
 //!
 //! **What the next layer calls.** Per finger per point: [`FingerBody::new`]`(&base, &kin, q,
 //! r_f, Some((contact_point_b, outward_normal_b)))`; then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>` (the first
