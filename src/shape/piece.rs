@@ -515,6 +515,35 @@ pub(crate) fn cubic_nearest_t(cp: &[Vec2; 4], p: Vec2) -> f64 {
         stack[top + 1] = (lo, mid, left);
         top += 2;
     }
+    // Polish the winner to full precision: Newton steps on g(t) = (B − p)·B' (its isolation
+    // above ends at MIN_WIDTH or in a bracketed solve), kept only while they bring B closer.
+    let point = |t: f64| {
+        let u = 1.0 - t;
+        q[0] * (u * u * u)
+            + q[1] * (3.0 * u * u * t)
+            + q[2] * (3.0 * u * t * t)
+            + q[3] * (t * t * t)
+    };
+    let d1 = |t: f64| {
+        let u = 1.0 - t;
+        e[0] * (u * u) + e[1] * (2.0 * u * t) + e[2] * (t * t)
+    };
+    let d2 = |t: f64| ((e[1] - e[0]) * (1.0 - t) + (e[2] - e[1]) * t) * 2.0;
+    for _ in 0..4 {
+        let t = best.1;
+        let (r, v) = (point(t), d1(t));
+        let slope = v.norm_squared() + r.dot(&d2(t));
+        if slope <= 0.0 {
+            break;
+        }
+        let next = (t - r.dot(&v) / slope).clamp(0.0, 1.0);
+        let d = dist2(next);
+        if d < best.0 {
+            best = (d, next);
+        } else {
+            break;
+        }
+    }
     best.1
 }
 
