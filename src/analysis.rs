@@ -44,6 +44,24 @@ pub struct FingerOutcome {
     pub mode: ContactMode,
 }
 
+/// The planning outputs of one finger at a point (`docs/scenario.md#csv-columns`), set by the
+/// point evaluator ([`crate::point`]); `None` where the value does not exist there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerPlan {
+    /// The joint values used (given or solved), rad or m; `None` where a fixed hand's
+    /// inverse kinematics was not solved.
+    pub q: Option<[f64; 2]>,
+    /// `[x, y, angle]` of the finger base used, Σb (m, rad): for a `joints` chain the frame
+    /// before joint 1's offset; `None` where it cannot be placed.
+    pub base: Option<[f64; 3]>,
+    /// The contact point, Σb (m).
+    pub point: Vec2,
+    /// The angle of the outward object normal, Σb, wrapped into (−π, π]; `None` at a corner.
+    pub normal: Option<f64>,
+    /// The object curvature κo there (1/m); `None` at a corner.
+    pub kappa_o: Option<f64>,
+}
+
 /// Everything computed for one grasp.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Analysis {
@@ -70,6 +88,9 @@ pub struct Analysis {
     pub natural_freq_min: Option<f64>,
     /// Per-finger results, in scenario order.
     pub fingers: Vec<FingerOutcome>,
+    /// Per-finger planning outputs, in scenario order (every finger, also where nothing is
+    /// built); empty where the analysis did not come from the point evaluator.
+    pub plan: Vec<FingerPlan>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Option<Placement>>,
 }
@@ -129,6 +150,7 @@ impl Default for Analysis {
             modal_lambda_min: None,
             natural_freq_min: None,
             fingers: Vec::new(),
+            plan: Vec::new(),
             placements: Vec::new(),
         }
     }
@@ -139,6 +161,7 @@ impl Analysis {
     pub fn with_capacity(fingers: usize) -> Self {
         Analysis {
             fingers: Vec::with_capacity(fingers),
+            plan: Vec::with_capacity(fingers),
             placements: Vec::with_capacity(fingers),
             ..Analysis::default()
         }

@@ -5,7 +5,8 @@
 //! formatting of `zmij` (Schubfach-based, several times faster than Ryū) and integers by `itoa`; the header goes through the `csv` crate so that
 //! unusual finger names are quoted correctly. An empty field means "undefined at this
 //! point" (H and what derives from it where the status makes it meaningless, `u_aa` of a
-//! rolling finger). Values are SI.
+//! rolling finger; the planning outputs `<name>_q1` … `<name>_kappa_o` that do not exist at an
+//! unbuilt point, [`crate::analysis::FingerPlan`]). Values are SI; points and normal angles in Σb.
 //!
 //! The CSV columns of the derived analyses of [`crate::detail`] (`[output] detail = true`) are
 //! [`detail_columns`] and [`write_detail_fields`].
@@ -42,7 +43,9 @@ pub const GRASP_COLUMNS: [&str; 19] = [
 ];
 
 /// Per-finger column suffixes.
-pub const FINGER_COLUMNS: [&str; 6] = ["fx", "fy", "tau1", "tau2", "u_aa", "ok"];
+pub const FINGER_COLUMNS: [&str; 12] = [
+    "fx", "fy", "tau1", "tau2", "u_aa", "ok", "q1", "q2", "px", "py", "normal", "kappa_o",
+];
 
 /// The CSV header of a scenario's sweep.
 pub fn header(scenario: &Scenario) -> Vec<String> {
@@ -225,6 +228,20 @@ pub fn write_row(
                 (0..5).for_each(|_| w.float(f64::NAN));
                 w.raw("");
             }
+        }
+        // The planning outputs: empty where they do not exist at this point.
+        match a.plan.get(k) {
+            Some(p) => {
+                match p.q {
+                    Some(q) => q.iter().for_each(|&v| w.float(v)),
+                    None => (0..2).for_each(|_| w.float(f64::NAN)),
+                }
+                w.float(p.point.x);
+                w.float(p.point.y);
+                w.opt(p.normal);
+                w.opt(p.kappa_o);
+            }
+            None => (0..6).for_each(|_| w.float(f64::NAN)),
         }
     }
     if !matches!(scenario.forces, ForceSpec::Given) {

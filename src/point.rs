@@ -5,14 +5,15 @@
 //! nothing once the evaluator exists; keep one per worker thread. `analyze` and `sweep` both
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
-use crate::analysis::{analyze_into, Analysis};
+use crate::analysis::{analyze_into, Analysis, FingerPlan};
 use crate::collision::{self, FingerBody};
 use crate::contact::ContactMode;
 use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
+use crate::geometry::wrap_angle;
 use crate::geometry::{Vec2, Vec3};
-use crate::model::Grasp;
-use crate::scenario::{GridCursor, PointProgram, Scenario};
+use crate::model::{BasePlacement, Grasp};
+use crate::scenario::{known_outputs, FingerKnown, GridCursor, PointProgram, Scenario};
 use crate::status::Status;
 
 /// Evaluates grid points of one scenario, reusing its buffers.
@@ -35,6 +36,7 @@ pub struct PointEvaluator<'s> {
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
     bodies: Vec<FingerBody>,
+    known: Vec<FingerKnown>,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -56,6 +58,7 @@ impl<'s> PointEvaluator<'s> {
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
             bodies: Vec::with_capacity(n),
+            known: vec![FingerKnown::default(); n],
         }
     }
 
@@ -82,8 +85,55 @@ impl<'s> PointEvaluator<'s> {
         self.evaluate_current()
     }
 
-    /// Evaluates the grasp at the values in [`PointEvaluator::vars`].
+    /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
+    /// outputs ([`Analysis::plan`]).
     fn evaluate_current(&mut self) -> &Analysis {
+        self.evaluate_grasp();
+        self.plan_outputs();
+        &self.analysis
+    }
+
+    /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
+    /// exists is decided from the status ([`known_outputs`]), not from the values the grasp
+    /// holds where nothing was built.
+    fn plan_outputs(&mut self) {
+        self.analysis.plan.clear();
+        if self.analysis.status == Status::InvalidInput {
+            // A broken rule: the grasp is not a point of the scenario; nothing is reported.
+            return;
+        }
+        known_outputs(
+            self.scenario,
+            &self.vars,
+            &self.grasp,
+            self.analysis.status,
+            &mut self.known,
+        );
+        let pose = self.grasp.object.pose;
+        for (finger, k) in self.grasp.fingers.iter().zip(&self.known) {
+            let c = finger.contact_frame(&pose);
+            let q = k.q.then(|| finger.chain.q());
+
+            let base = match finger.base {
+                BasePlacement::Fixed(b) => Some(b),
+                BasePlacement::Derived { .. } if k.q && k.normal => {
+                    finger.place(&c).ok().map(|(b, _)| b)
+                }
+                BasePlacement::Derived { .. } => None,
+            };
+            self.analysis.plan.push(FingerPlan {
+                q,
+                base: base.map(|b| [b.p.x, b.p.y, b.theta()]),
+                point: c.p,
+                normal: k.normal.then(|| wrap_angle(c.theta)),
+                kappa_o: k.normal.then_some(finger.contact.kappa_o),
+            });
+        }
+    }
+
+    /// Evaluates the grasp at the values in [`PointEvaluator::vars`] into
+    /// [`PointEvaluator::analysis`].
+    fn evaluate_grasp(&mut self) {
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
         // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
@@ -98,7 +148,7 @@ impl<'s> PointEvaluator<'s> {
                 s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
                 s => {
                     self.analysis.reset(s);
-                    return &self.analysis;
+                    return;
                 }
             }
         }
@@ -114,7 +164,6 @@ impl<'s> PointEvaluator<'s> {
                 self.analysis.stable = false;
             }
         }
-        &self.analysis
     }
 
     /// Whether the instantiated grasp collides with the object's outline (only with

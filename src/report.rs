@@ -72,6 +72,24 @@ pub struct FingerReport {
     pub status: Status,
     /// Whether the finger passes its own checks.
     pub ok: bool,
+    /// The joint values used (given or solved); null where they were not solved.
+    pub q: Option<[f64; 2]>,
+    /// `[x, y, angle]` of the finger base used, Σb (for a `joints` chain the frame before
+    /// joint 1's offset); null where it cannot be placed.
+    pub base: Option<[f64; 3]>,
+    /// The contact in Σb.
+    pub contact: Option<ContactReport>,
+}
+
+/// A finger's contact location in the JSON report, Σb.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct ContactReport {
+    /// The contact point (m).
+    pub point: [f64; 2],
+    /// The outward object normal's angle, in (−π, π]; null at a corner.
+    pub normal: Option<f64>,
+    /// The object curvature κo there (1/m); null at a corner.
+    pub curvature: Option<f64>,
 }
 
 /// The `--verify` result.
@@ -212,8 +230,10 @@ impl AnalyzeReport {
             .iter()
             .zip(&scenario.fingers)
             .zip(&grasp.fingers)
-            .map(|((fo, spec), finger): ((&FingerOutcome, _), _)| {
+            .enumerate()
+            .map(|(k, ((fo, spec), finger)): (_, ((&FingerOutcome, _), _))| {
                 let normal = finger.contact_frame(&grasp.object.pose).n;
+                let plan = a.plan.get(k);
                 FingerReport {
                     name: spec.name.clone(),
                     mode: fo.mode.as_str(),
@@ -231,6 +251,13 @@ impl AnalyzeReport {
                     u_alpha_alpha: fo.stiffness.u_alpha_alpha,
                     status: fo.stiffness.status,
                     ok: fo.stiffness.status == Status::Ok,
+                    q: plan.and_then(|p| p.q),
+                    base: plan.and_then(|p| p.base),
+                    contact: plan.map(|p| ContactReport {
+                        point: v2(&p.point),
+                        normal: p.normal,
+                        curvature: p.kappa_o,
+                    }),
                 }
             })
             .collect();
@@ -399,6 +426,23 @@ impl AnalyzeReport {
                 fu,
                 f.status
             );
+        }
+        let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
+        for f in &self.fingers {
+            let q =
+                f.q.map_or("-".to_owned(), |q| format!("[{:.6}, {:.6}]", q[0], q[1]));
+            if let Some(c) = &f.contact {
+                let _ = writeln!(
+                    s,
+                    "  {}: q = {}, contact at [{:.6e}, {:.6e}] m, normal {} rad, κo {} 1/m",
+                    f.name,
+                    q,
+                    c.point[0],
+                    c.point[1],
+                    opt(c.normal),
+                    opt(c.curvature)
+                );
+            }
         }
         for f in &self.fingers {
             if let Some(sp) = f.prismatic_stiffness {

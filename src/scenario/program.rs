@@ -234,6 +234,72 @@ pub(crate) fn place_at(
     }
 }
 
+/// Which planning outputs of one finger exist at a point (`docs/scenario.md#csv-columns`):
+/// the contact point always does; the normal and κo not at a sharp corner, the joint values
+/// not where the inverse kinematics of a fixed hand was not solved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FingerKnown {
+    /// The joint values are the ones used (given, or solved).
+    pub q: bool,
+    /// The contact has a normal and a curvature.
+    pub normal: bool,
+}
+
+/// Fills `out[i]` with what is known of finger `i` at a point of status `status`, decided
+/// from the status and by re-deriving the outcome (the corner test of [`place_at`], the
+/// inverse kinematics of [`solve_hands`]), never from the zero values those leave behind.
+/// Allocation-free; the re-derivation runs only at `corner`, `unreachable` and `singular`.
+pub fn known_outputs(
+    scenario: &Scenario,
+    vars: &[f64],
+    grasp: &Grasp,
+    status: Status,
+    out: &mut [FingerKnown],
+) {
+    out.fill(FingerKnown {
+        q: true,
+        normal: true,
+    });
+    match status {
+        Status::Corner => {
+            // Nothing after the corner is built: the hands are not solved.
+            for (k, spec) in out.iter_mut().zip(&scenario.fingers) {
+                k.q = spec.solve.is_none();
+            }
+            let Some(shape) = &scenario.object.shape else {
+                return;
+            };
+            scenario.fields(|field| {
+                if let Field::Num(Slot::At(i), p) = field {
+                    let s = match p {
+                        Param::Const(v) => Some(*v),
+                        Param::Expr(e) => e.eval(vars).ok(),
+                    };
+                    if let (Some(s), Some(k)) = (s, out.get_mut(i)) {
+                        if matches!(shape.outline.at(s), Location::Corner { .. }) {
+                            k.normal = false;
+                        }
+                    }
+                }
+            });
+        }
+        Status::Unreachable | Status::Singular => {
+            let pose = grasp.object.pose;
+            for ((k, spec), finger) in out.iter_mut().zip(&scenario.fingers).zip(&grasp.fingers) {
+                if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
+                    let contact = finger.contact_frame(&pose);
+                    let target = contact.p + finger.tip_radius * contact.n;
+                    k.q = matches!(
+                        Ik::new(&finger.chain).solve(&base, target, branch),
+                        IkOutcome::Solved(_)
+                    );
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
 /// Whether `e` is a planning status rather than a broken rule.
 fn is_status(e: &PointError) -> bool {
     matches!(e.problem, PointProblem::Status(_))
