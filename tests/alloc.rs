@@ -135,15 +135,19 @@ fn planned_points_do_not_allocate() {
     // Contacts placed `at` swept locations on an ellipse, joint values by inverse kinematics
     // for fixed bases, joint limits and the collision check (some points unreachable, some
     // at a joint limit).
-    let planned = common::read("scenarios/paper_ex1_planned.toml")
-        .replacen("at = 0\n", "at = \"s1\"\n", 1)
-        .replacen("at = 0.5\n", "at = \"s2\"\n", 1)
-        .replacen(
-            "branch = \"high\"",
-            "branch = \"high\"\nlimits = [[0, 1], [-3, 3]]",
-            1,
-        )
-        + "[sweep]\ns1 = { from = -0.2, to = 0.2, steps = 21 }\ns2 = { from = 0.3, to = 0.7, steps = 21 }\n";
+    let planned = common::edit(
+        &common::edit(
+            &common::edit(
+                &common::read("scenarios/paper_ex1_planned.toml"),
+                "at = 0\n",
+                "at = \"s1\"\n",
+            ),
+            "at = 0.5\n",
+            "at = \"s2\"\n",
+        ),
+        "branch = \"high\"",
+        "branch = \"high\"\nlimits = [[0, 1], [-3, 3]]",
+    ) + "[sweep]\ns1 = { from = -0.2, to = 0.2, steps = 21 }\ns2 = { from = 0.3, to = 0.7, steps = 21 }\n";
     let path = std::env::temp_dir().join("graspopt_alloc_planned.toml");
     std::fs::write(&path, &planned).unwrap();
     assert_eq!(
@@ -152,16 +156,41 @@ fn planned_points_do_not_allocate() {
         "planned"
     );
     // On a filleted polygon (piecewise outline, corners, signed-distance collision queries).
-    let polygon = planned.replacen(
+    let polygon = common::edit(
+        &planned,
         "type = \"ellipse\"\nsemi_axes = [0.02, \"0.01*sqrt(2)\"]",
         "type = \"polygon\"\nvertices = [[0.02, -0.02], [0.02, 0.02], [-0.02, 0.02], [-0.02, -0.02]]\ncorner_radius = 0.002",
-        1,
     );
-    assert_ne!(polygon, planned);
     std::fs::write(&path, &polygon).unwrap();
     assert_eq!(
         allocations_per_sweep(path.to_str().unwrap(), ""),
         0,
         "polygon"
     );
+}
+
+/// The modal outputs (mass matrix, `modal_lambda_min`, `natural_freq_min`) allocate nothing.
+#[test]
+fn modal_outputs_do_not_allocate() {
+    for path in [
+        "scenarios/natural_freq_joint_angle.toml",
+        "scenarios/modal_frame_a.toml",
+        "scenarios/modal_frame_b.toml",
+    ] {
+        assert_eq!(allocations_per_sweep(path, ""), 0, "{path}");
+    }
+}
+
+#[test]
+fn the_sweeps_checked_have_modal_outputs() {
+    let text = std::fs::read_to_string("scenarios/natural_freq_joint_angle.toml").unwrap();
+    let scenario = Scenario::from_toml(&text).unwrap();
+    let mut ev = PointEvaluator::new(&scenario);
+    for i in 0..scenario.len() {
+        let a = ev.evaluate(i);
+        assert!(
+            a.modal_lambda_min.is_some() && a.natural_freq_min.is_some(),
+            "point {i}"
+        );
+    }
 }
