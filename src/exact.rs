@@ -284,12 +284,33 @@ pub fn exact_stiffness(
         Ok(u - weight.dot(&dp))
     };
 
-    // Central differences at steps h_k = h_0/2^k, extrapolated per entry by a Richardson
-    // (Neville) tableau; each entry keeps the estimate with the smallest error estimate
-    // (Ridders' method). A step whose energy cannot be evaluated (a contact constraint that
-    // does not converge that far from the initial grasp) starts the tableau lower.
+    // Central differences extrapolated by Ridders' method (see [`ridders`]).
+    ridders(
+        &energy,
+        ell,
+        rho,
+        ExactError::NoConvergence {
+            finger: 0,
+            eps: [0.0; 3],
+        },
+    )
+}
+
+/// G and H of an energy function of ε by central differences at steps `h_k = h_0/2^k` with a
+/// Richardson (Neville) tableau per entry, keeping the estimate with the smallest error
+/// estimate (Ridders' method); `ell` is the length scale (m), `rho` the lever arm (m) that
+/// turns it into a rotation step. A step whose energy cannot be evaluated (a constraint that
+/// does not converge that far from the initial grasp) starts the tableau lower; where no
+/// entry could be estimated, the last such error (or `no_convergence`) is returned. Shared by
+/// the exact routes of two- and n-joint fingers (`exact_n`).
+pub(crate) fn ridders<E>(
+    energy: &dyn Fn(&Vec3) -> Result<f64, E>,
+    ell: f64,
+    rho: f64,
+    no_convergence: E,
+) -> Result<(Vec3, Mat3), E> {
     const LEVELS: usize = 9;
-    let central = |base_step: f64| -> Result<[f64; 9], ExactError> {
+    let central = |base_step: f64| -> Result<[f64; 9], E> {
         let steps = Vec3::new(base_step, base_step, base_step / rho);
         let at = |k: usize, sk: f64, l: usize, sl: f64| {
             let mut e = Vec3::zeros();
@@ -316,7 +337,7 @@ pub fn exact_stiffness(
     let h0 = 2e-2 * ell;
     let mut best = [f64::NAN; 9];
     let mut best_err = [f64::INFINITY; 9];
-    let mut prev: Option<Vec<[f64; 9]>> = None; // previous row of the tableau
+    let mut prev: Option<Vec<[f64; 9]>> = None;
     let mut last_error = None;
     for level in 0..LEVELS {
         let d0 = match central(h0 / 2f64.powi(level as i32)) {
@@ -324,7 +345,7 @@ pub fn exact_stiffness(
             Err(e) => {
                 last_error = Some(e);
                 if prev.is_some() {
-                    break; // keep the tableau computed so far
+                    break;
                 }
                 continue;
             }
@@ -349,10 +370,7 @@ pub fn exact_stiffness(
         prev = Some(row);
     }
     if best.iter().any(|v| v.is_nan()) {
-        return Err(last_error.unwrap_or(ExactError::NoConvergence {
-            finger: 0,
-            eps: [0.0; 3],
-        }));
+        return Err(last_error.unwrap_or(no_convergence));
     }
     let g = Vec3::new(best[0], best[1], best[2]);
     let h = Mat3::new(

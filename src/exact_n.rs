@@ -357,88 +357,6 @@ impl ExactFingerN {
     }
 }
 
-/// G and H of an energy function of ε by central differences at steps `h_k = h_0/2^k` with a
-/// Richardson (Neville) tableau per entry, keeping the estimate with the smallest error
-/// estimate (Ridders' method); `ell` is the length scale (m), `rho` the lever arm (m) that
-/// turns it into a rotation step.
-fn ridders(
-    energy: &dyn Fn(&Vec3) -> Result<f64, ExactNError>,
-    ell: f64,
-    rho: f64,
-) -> Result<(Vec3, Mat3), ExactNError> {
-    const LEVELS: usize = 9;
-    let central = |base_step: f64| -> Result<[f64; 9], ExactNError> {
-        let steps = Vec3::new(base_step, base_step, base_step / rho);
-        let at = |k: usize, sk: f64, l: usize, sl: f64| {
-            let mut e = Vec3::zeros();
-            e[k] += sk * steps[k];
-            e[l] += sl * steps[l];
-            e
-        };
-        let mut d = [0.0; 9]; // G_x, G_y, G_ζ, H_xx, H_yy, H_ζζ, H_xy, H_xζ, H_yζ
-        for k in 0..3 {
-            let up = energy(&at(k, 1.0, k, 0.0))?;
-            let um = energy(&at(k, -1.0, k, 0.0))?;
-            d[k] = (up - um) / (2.0 * steps[k]);
-            d[3 + k] = (up + um) / (steps[k] * steps[k]); // U(0) = 0
-        }
-        for (slot, (k, l)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
-            let pp = energy(&at(k, 1.0, l, 1.0))?;
-            let pm = energy(&at(k, 1.0, l, -1.0))?;
-            let mp = energy(&at(k, -1.0, l, 1.0))?;
-            let mm = energy(&at(k, -1.0, l, -1.0))?;
-            d[6 + slot] = (pp - pm - mp + mm) / (4.0 * steps[k] * steps[l]);
-        }
-        Ok(d)
-    };
-    let h0 = 2e-2 * ell;
-    let mut best = [f64::NAN; 9];
-    let mut best_err = [f64::INFINITY; 9];
-    let mut prev: Option<Vec<[f64; 9]>> = None;
-    let mut last_error = None;
-    for level in 0..LEVELS {
-        let d0 = match central(h0 / 2f64.powi(level as i32)) {
-            Ok(d) => d,
-            Err(e) => {
-                last_error = Some(e);
-                if prev.is_some() {
-                    break;
-                }
-                continue;
-            }
-        };
-        let mut row = vec![d0];
-        if let Some(p) = &prev {
-            let mut factor = 4.0;
-            for j in 1..=p.len() {
-                let mut t = [0.0; 9];
-                for q in 0..9 {
-                    t[q] = (factor * row[j - 1][q] - p[j - 1][q]) / (factor - 1.0);
-                    let err = (t[q] - row[j - 1][q]).abs().max((t[q] - p[j - 1][q]).abs());
-                    if err < best_err[q] {
-                        best_err[q] = err;
-                        best[q] = t[q];
-                    }
-                }
-                row.push(t);
-                factor *= 4.0;
-            }
-        }
-        prev = Some(row);
-    }
-    if best.iter().any(|v| v.is_nan()) {
-        return Err(last_error.unwrap_or(ExactNError::NoConvergence {
-            finger: 0,
-            eps: [0.0; 3],
-        }));
-    }
-    let g = Vec3::new(best[0], best[1], best[2]);
-    let h = Mat3::new(
-        best[3], best[6], best[7], best[6], best[4], best[8], best[7], best[8], best[5],
-    );
-    Ok((g, h))
-}
-
 /// The exact-energy `G_i`, `H_i` of one finger.
 pub fn exact_finger_n(input: &FingerInput<'_>) -> Result<(Vec3, Mat3), ExactNError> {
     let finger = ExactFingerN::new(input, 0)?;
@@ -449,7 +367,15 @@ pub fn exact_finger_n(input: &FingerInput<'_>) -> Result<(Vec3, Mat3), ExactNErr
         })
     };
     let rho = finger.lever.max(finger.scale);
-    ridders(&energy, finger.scale, rho)
+    crate::exact::ridders(
+        &energy,
+        finger.scale,
+        rho,
+        ExactNError::NoConvergence {
+            finger: 0,
+            eps: [0.0; 3],
+        },
+    )
 }
 
 /// `(Rot(t) − I) v`, accurate for small t.
@@ -492,5 +418,13 @@ pub fn exact_grasp_n(
         let dp = object0.apply_dir(Vec2::new(eps.x, eps.y) + rot_minus_identity(eps.z, com));
         Ok(u - weight.dot(&dp))
     };
-    ridders(&energy, ell, rho)
+    crate::exact::ridders(
+        &energy,
+        ell,
+        rho,
+        ExactNError::NoConvergence {
+            finger: 0,
+            eps: [0.0; 3],
+        },
+    )
 }
