@@ -1,13 +1,13 @@
 //! From a placed grasp to a verdict: per-finger stiffness, the sums of Eqs. (61)–(62), the
 //! equilibrium residual, the eigen-decomposition of H and the stability rule.
 //!
-//! The decomposition is [`crate::eigen`]'s (re-exported here): eigenvalues ascending, each
+//! The decomposition is [`super::eigen`]'s (re-exported here): eigenvalues ascending, each
 //! eigenvector a unit vector over `[x, y, ζ]` whose largest-magnitude component is positive.
 //! A grasp is `stable` when its status is `ok` and `λ_min > 1e-9·max|λ|` (a zero mode, as for
 //! a disk, is not stable). The weighted matrix `D·H·D` (D = diag of the user's units) ranks
 //! poses (Sec. 9.5). Units are SI: H in N/m, N and N·m/rad. The per-point path reuses the
 //! buffers of [`Analysis`] and never allocates once they have grown to the number of fingers.
-//! Naming the modes in words is a presentation concern ([`crate::report::mode_name`]).
+//! Naming the modes in words is a presentation concern ([`super::report::mode_name`]).
 
 use crate::contact::{ContactFrame, ContactMode};
 pub use crate::eigen::{eigen_sym, min_eigenvalue, sign_rule, Eigen};
@@ -45,7 +45,7 @@ pub struct FingerOutcome {
 }
 
 /// The planning outputs of one finger at a point (`docs/scenario.md#csv-columns`), set by the
-/// point evaluator ([`crate::point`]); `None` where the value does not exist there.
+/// point evaluator (module `point`); `None` where the value does not exist there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FingerPlan {
     /// The joint values used (given or solved), rad or m; `None` where a fixed hand's
@@ -81,7 +81,7 @@ pub struct Analysis {
     pub stable: bool,
     /// The optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
-    /// The smallest μ of `H v = μ M v` (1/s², [`crate::modal`]), where H exists and the
+    /// The smallest μ of `H v = μ M v` (1/s², module `modal`), where H exists and the
     /// object has a mass matrix (mass > 0 and an inertia); set by the point evaluator.
     pub modal_lambda_min: Option<f64>,
     /// `√μ₁/(2π)` (Hz) where `μ₁ > 1e-9·max|μ|`, with [`Analysis::modal_lambda_min`].

@@ -8,7 +8,7 @@
 //! `O_1 = I`, `O_{j+1} = A_trans([l_j, 0])`, `tip = [l_n, 0]`.
 //!
 //! [`ChainN::last_frame`] is generic over the scalar type ([`num_dual::DualNum`]), so the
-//! same code is evaluated in `f64` and in hyper-dual numbers by [`crate::stiffness_n`]. The
+//! same code is evaluated in `f64` and in hyper-dual numbers by [`super::stiffness_n`]. The
 //! joint values passed to it are the deviations `d = q − q0` from the initial values, so that
 //! a dual number seeded at `d_j = 0` differentiates with respect to joint j. The `f64`
 //! [`ChainN::forward`] keeps every joint frame and gives the Jacobian of a point fixed to the
@@ -175,7 +175,7 @@ impl ChainN {
         ChainN::new(joints, Vec2::new(links.last().copied().unwrap_or(0.0), 0.0))
     }
 
-    /// The two-joint chain of [`crate::finger`] and its initial joint values.
+    /// The two-joint chain of [`super::finger`] and its initial joint values.
     pub fn from_chain(chain: &Chain) -> (ChainN, [f64; 2]) {
         let joints = chain
             .joints

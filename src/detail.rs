@@ -5,7 +5,7 @@
 //! effects vanish (Secs. 9.3–9.4, Eqs. 75–76, 83, 89).
 //!
 //! # Frames, signs and units
-//! Everything is in Σb at the initial grasp, with the conventions of [`crate::stiffness`]:
+//! Everything is in Σb at the initial grasp, with the conventions of [`super::stiffness`]:
 //! `ε = [x, y, ζ]` in the initial object frame (m, m, rad); H in N/m, N and N·m/rad; the
 //! force `f` is the one **on the finger** (`^b f_Lf`), and `n` the object's outward normal, so
 //! `^bR_Lf u1 = ^bR_kf u1 = −n`.
@@ -33,7 +33,7 @@
 //!   κo/κf) tᵀ] J_kf⁻ᵀ`, `h = [U_εα; U_αα]/(1 + κo/κf)`; the Schur complement of Eq. 32 maps
 //!   it by `[I₃, Q^fs]`, which annihilates h, leaving `c1 b bᵀ`.)
 //! * `prismatic_equivalent` (N/m, contact axes, normal first): Eq. (34) at Σkf for sliding,
-//!   Eq. (49) solved for `S_p` at Σlf for rolling ([`crate::design::prismatic_equivalent`]).
+//!   Eq. (49) solved for `S_p` at Σlf for rolling ([`super::design::prismatic_equivalent`]).
 //! * `rolling_minus_sliding`, for a finger whose force is normal (`U_α = 0`, `|f·t| ≤
 //!   1e-9 |f|`) in either mode: `Q^fd = Q^fr − Q^fs` (Eq. 55) and `H^fd = H^fr − H^fs =
 //!   U_αα Q^fd Q^fdᵀ` (Eq. 54), positive semi-definite when `U_αα > 0`.
@@ -46,7 +46,7 @@
 //!   (Eqs. 75, 83, 89), with three or more generally none. Each direction carries `εᵀHε`
 //!   (H of Eq. 62), which to first order does not change with the curvatures in question;
 //!   for Q^fd it carries `εᵀ(Σ H^fd)ε` instead, the rolling-minus-sliding difference in that
-//!   direction (0 by Eq. 54, cf. Eq. 76). Signs follow [`crate::eigen::sign_rule`]; a
+//!   direction (0 by Eq. 54, cf. Eq. 76). Signs follow [`super::eigen::sign_rule`]; a
 //!   list is sorted by ascending value.
 //!   A family with no vector (e.g. b in a grasp without sliding fingers) gives an empty list;
 //!   a family of zero vectors leaves every direction invariant (three orthonormal ones are
@@ -58,8 +58,8 @@
 //!
 //! [`grasp_detail_into`] reuses the buffers of a [`GraspDetail`] and does not allocate once
 //! they have grown, for the CSV path of sweeps. This module only computes: the JSON and text
-//! forms are [`crate::report::detail_json`] and [`crate::report::detail_text`], the CSV
-//! columns [`crate::output::detail_columns`] and [`crate::output::write_detail_fields`].
+//! forms are [`super::report::detail_json`] and [`super::report::detail_text`], the CSV
+//! columns [`super::output::detail_columns`] and [`super::output::write_detail_fields`].
 
 use crate::analysis::Analysis;
 use crate::contact::ContactMode;

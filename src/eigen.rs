@@ -2,8 +2,9 @@
 //! 3×3 matrix over the object displacement `ε = [x, y, ζ]`, by cyclic Jacobi rotations.
 //!
 //! Every 3×3 symmetric matrix the crate decomposes goes through here: the grasp stiffness H
-//! of Eq. (62) and its weighted form D·H·D ([`crate::analysis`]), and the curvature
-//! sensitivity `Σ ∂H_i/∂κo_i` of Eqs. (36)/(52) ([`crate::detail`]). Units are those of the
+//! of Eq. (62) and its weighted form D·H·D (module `analysis`), the curvature sensitivity
+//! `Σ ∂H_i/∂κo_i` of Eqs. (36)/(52) (module `detail`) and the reduced modal matrix (module
+//! `modal`); this module uses none of them. Units are those of the
 //! matrix (for H: N/m, N and N·m/rad); eigenvectors are dimensionless unit vectors.
 //!
 //! Eigenvalues come out ascending; each eigenvector has its largest-magnitude component

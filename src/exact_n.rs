@@ -1,6 +1,6 @@
 //! The exact route for fingers of any number of joints: the potential energy of the
 //! displaced grasp, with each finger's internal degrees of freedom settled numerically, then
-//! differentiated numerically (CONVENTIONS §3, in the spirit of [`crate::exact`]).
+//! differentiated numerically (CONVENTIONS §3, in the spirit of [`super::exact`]).
 //!
 //! For a small object displacement ε (initial object frame, Eq. 10) each finger's
 //! constrained equilibrium is solved: two "dependent" joints (the pair with the best
@@ -8,14 +8,14 @@
 //! equations by Newton's method for given values of the free unknowns u (the other n − 2
 //! joints, and for sliding the contact location α_o); then u is the stationary point of the
 //! spring energy `e(u) = τᵀ d + ½ dᵀ S d` (Eq. 21, d = q − q0), found by Newton's method on
-//! fourth-order central differences of e at two steps, extrapolated. The constraints are those of [`crate::exact`]:
+//! fourth-order central differences of e at two steps, extrapolated. The constraints are those of [`super::exact`]:
 //! * rolling: `α_o = (Σ_{revolute j} d_j − ζ)/(κo + κf)`, `α_f = −α_o`,
 //!   `p_Cf(q, α_f) = p_Co(ε, α_o)` (Eqs. 11, 15, 38–39, exact);
 //! * sliding: `p_kf(q) = p_Co(ε, α_o) + r_f ^bR_Co u1` (Eq. 18).
 //!
 //! The torques τ come from a numerical derivative of the forward kinematics; G and H of the
 //! summed energy from central differences with Ridders' extrapolation. Nothing here uses the
-//! derivative code of [`crate::stiffness_n`] or [`crate::stiffness`]: it shares only the
+//! derivative code of [`super::stiffness_n`] or [`super::stiffness`]: it shares only the
 //! forward kinematics ([`ChainN::forward`]) and the frames. Units: m, rad, N.
 //!
 //! **For the wiring:** [`exact_finger_n`] gives one finger's G_i, H_i; [`exact_grasp_n`] the

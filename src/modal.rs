@@ -22,7 +22,7 @@
 //! M's Cholesky factor has a closed form, `L = [[√m, 0, 0], [0, √m, 0], [−√m c_y, √m c_x, √I]]`
 //! (the Schur complement of M's translational block is I), so the problem reduces to the
 //! symmetric one `C w = μ w`, `C = L⁻¹ H L⁻ᵀ`, `v = L⁻ᵀ w`. [`modal`] solves it with the crate's
-//! symmetric 3×3 eigen-solver (Jacobi, `crate::eigen::eigen_sym`); the vectors are
+//! symmetric 3×3 eigen-solver (Jacobi, `super::eigen::eigen_sym`); the vectors are
 //! therefore M-orthonormal (`vᵀ M v = 1`), and each is flipped so that its largest-magnitude
 //! component is positive. [`modal_lambda_min`], which runs at every grid point, uses the closed
 //! form of the characteristic cubic polished by Newton steps instead (`eigen::min_eigenvalue_fast`, with Jacobi
@@ -209,7 +209,7 @@ impl Modal {
     }
 }
 
-/// The smallest μ of a reduced (symmetric) matrix: [`crate::eigen::min_eigenvalue_fast`].
+/// The smallest μ of a reduced (symmetric) matrix: [`super::eigen::min_eigenvalue_fast`].
 #[inline]
 pub(crate) fn sym_min(c: &Mat3) -> f64 {
     crate::eigen::min_eigenvalue_fast(c)

@@ -6,9 +6,9 @@
 //! unusual finger names are quoted correctly. An empty field means "undefined at this
 //! point" (H and what derives from it where the status makes it meaningless, `u_aa` of a
 //! rolling finger; the planning outputs `<name>_q1` … `<name>_kappa_o` that do not exist at an
-//! unbuilt point, [`crate::analysis::FingerPlan`]). Values are SI; points and normal angles in Σb.
+//! unbuilt point, [`super::analysis::FingerPlan`]). Values are SI; points and normal angles in Σb.
 //!
-//! The CSV columns of the derived analyses of [`crate::detail`] (`[output] detail = true`) are
+//! The CSV columns of the derived analyses of [`super::detail`] (`[output] detail = true`) are
 //! [`detail_columns`] and [`write_detail_fields`].
 
 use crate::analysis::Analysis;

@@ -75,7 +75,7 @@ impl<'s> PointEvaluator<'s> {
 
     /// Evaluates the grasp at arbitrary variable values (one per sweep variable, in
     /// declaration order; a mode variable holds the index into its list), not only at grid
-    /// points: the local refinement of the best list ([`crate::refine`]) goes through here.
+    /// points: the local refinement of the best list ([`super::refine`]) goes through here.
     /// The values are copied into [`PointEvaluator::vars`]; the result is in
     /// [`PointEvaluator::analysis`].
     pub fn evaluate_values(&mut self, values: &[f64]) -> &Analysis {

@@ -2,10 +2,10 @@
 //! form that reads at a glance (matrix, eigenpairs named as modes, verdict, per-finger table).
 //!
 //! Values are SI: H in N/m (x, y rows), N (x–ζ, y–ζ) and N·m/rad (ζζ); G in N and N·m.
-//! Eigenvectors are unit vectors over `[x, y, ζ]` with the sign rule of [`crate::analysis`].
+//! Eigenvectors are unit vectors over `[x, y, ζ]` with the sign rule of [`super::analysis`].
 //! Values that mean nothing at a point's status are `null`.
 //!
-//! The forms of the derived analyses of [`crate::detail`] (`--detail`) are [`detail_json`] and
+//! The forms of the derived analyses of [`super::detail`] (`--detail`) are [`detail_json`] and
 //! [`detail_text`]; [`mode_name`] names an eigenvector in words.
 
 use crate::analysis::{Analysis, FingerOutcome};
@@ -107,7 +107,7 @@ pub struct VerifyReport {
     pub error: Option<String>,
 }
 
-/// The modes of `H v = μ M v` ([`crate::modal::modal`]).
+/// The modes of `H v = μ M v` ([`super::modal::modal`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct ModalReport {
     /// μ₁ ≤ μ₂ ≤ μ₃ (1/s²).
@@ -500,7 +500,7 @@ pub fn mode_name(v: &Vec3) -> String {
 
 pub use detail_render::{detail_json, detail_text};
 
-/// The JSON and text forms of the derived analyses of [`crate::detail`] (`analyze --detail`).
+/// The JSON and text forms of the derived analyses of [`super::detail`] (`analyze --detail`).
 mod detail_render {
     use crate::detail::{GraspDetail, InvariantDirection};
     use crate::geometry::{Mat2, Mat3, Vec3};

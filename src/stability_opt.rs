@@ -16,7 +16,7 @@
 //! that evaluates H at given forces (the wiring passes one that writes the forces into the
 //! grasp and runs the analysis). The objective matrix is `B(f) = W H(f) Wᵀ` ([`Weighting`]):
 //! `W = D` for `weighted_lambda_min` (D = diag of `[select] scale`), `W = L⁻¹` with `M = L Lᵀ`
-//! for `modal_lambda_min` (`crate::modal`). `λ_min` of an affine matrix function is concave, so
+//! for `modal_lambda_min` (`super::modal`). `λ_min` of an affine matrix function is concave, so
 //! every local optimum is global.
 //!
 //! # Method, and why

@@ -32,7 +32,7 @@
 //! Hessian `Zᵀ L_xx Z` on the constraints' tangent space, Z a null-space basis of c_x, not
 //! positive definite; `internal_dof` = n − 2 rolling, n − 1 sliding), then `force_not_normal`
 //! (sliding) or `outside_friction_cone` (rolling) with the tolerances of
-//! [`crate::stiffness`]. The reduced Hessian fails when its smallest eigenvalue is
+//! [`super::stiffness`]. The reduced Hessian fails when its smallest eigenvalue is
 //! ≤ [`INTERNAL_TOL`] times the size of its two parts (`Zᵀ S Z`, `Zᵀ λᵀc_xx Z`); for n = 2
 //! sliding this is the `U_αα` rule up to how that size is measured (the two can disagree only
 //! within 1e-12 of neutral). H is null for `singular`, `invalid_curvature`,
@@ -43,11 +43,11 @@
 //! same implicit-function formula with α as the parameter and (d, λ) as the unknowns (for
 //! n = 2 the paper's U_αα, Eq. 23).
 //!
-//! **For the wiring:** build a [`FingerInput`] per finger (from a [`crate::model::Finger`]
+//! **For the wiring:** build a [`FingerInput`] per finger (from a [`super::model::Finger`]
 //! with [`FingerInput::from_model`] for two joints, or from its parts with
 //! [`FingerInput::new`]) and call [`finger_stiffness_n`]; sum `g`/`h` over the fingers and add
-//! [`crate::stiffness::gravity`] as for two joints. For n = 2 the result equals
-//! [`crate::stiffness::finger_stiffness`] to rounding (tested to 1e-12), which stays the fast
+//! [`super::stiffness::gravity`] as for two joints. For n = 2 the result equals
+//! [`super::stiffness::finger_stiffness`] to rounding (tested to 1e-12), which stays the fast
 //! path. Cost: about 3 µs per 3R finger (quick profile); the result's `tau`, `q_c`, `q_rest`
 //! and the small dynamic matrices inside allocate.
 

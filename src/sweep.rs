@@ -17,7 +17,7 @@
 //!
 //! The engine opens no file and draws nothing: the caller hands in the row sink (any
 //! [`Write`]) and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts
-//! after the rows a killed run already wrote (see [`crate::resume`]).
+//! after the rows a killed run already wrote (see [`super::resume`]).
 
 use crate::output::write_row;
 use crate::point::PointEvaluator;

@@ -231,7 +231,7 @@ pub struct Displacement {
     pub mode: ModeIndex,
     /// λ_K.
     pub eigenvalue: f64,
-    /// The unit eigenvector v_K over `[x, y, ζ]` (sign rule of [`crate::analysis`]).
+    /// The unit eigenvector v_K over `[x, y, ζ]` (sign rule of [`super::super::analysis`]).
     pub vector: Vec3,
     /// The amplitude A: the object is drawn at `ε = A·v_K`.
     pub amplitude: f64,

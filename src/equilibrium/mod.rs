@@ -14,8 +14,8 @@
 //! (−n_y, n_x)`. The unknowns are the normal push `λ_i` and the tangential force `γ_i`; the force
 //! **on the object** is `c_i = −λ_i n_i + γ_i t_i`, and the force the caller gets back is the one
 //! **on the finger**, `f_i = −c_i = λ_i n_i − γ_i t_i` (the paper's `f_Lf`, exerted by the object
-//! on the finger). The 2-D cross product is [`crate::geometry::cross`], `a × b = a_x b_y − a_y b_x`,
-//! and `t_i` is [`crate::geometry::perp`]`(n_i)`.
+//! on the finger). The 2-D cross product is [`super::geometry::cross`], `a × b = a_x b_y − a_y b_x`,
+//! and `t_i` is [`super::geometry::perp`]`(n_i)`.
 //!
 //! # Formulation
 //! With the weight `W = m g` acting at the centre of gravity `p_g` and moments taken about `p_o`:
@@ -99,7 +99,7 @@ mod problem;
 mod solver;
 
 use crate::geometry::perp;
-/// A planar vector in Σb (m or N): the crate's [`crate::geometry::Vec2`].
+/// A planar vector in Σb (m or N): the crate's [`super::geometry::Vec2`].
 pub use crate::geometry::Vec2;
 pub use check::ForceInputError;
 use clarabel::solver::DefaultSettings;

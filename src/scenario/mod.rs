@@ -10,7 +10,7 @@
 //!    expression over the sweep variables of the [`Grid`], `grid.rs`). Nothing is validated
 //!    again afterwards.
 //! 3. **per-point program** (`program.rs`): [`Scenario::compile`] resolves the constants
-//!    once into a template [`Grasp`](crate::model::Grasp) and keeps one compiled binding per
+//!    once into a template [`Grasp`](super::model::Grasp) and keeps one compiled binding per
 //!    swept value; [`PointProgram::instantiate`] fills a grid point without allocating.
 //!
 //! Between 2 and 3 sit the two tables everything else derives from: `slots.rs`, the one walk

@@ -197,7 +197,7 @@ pub(crate) fn solve_hands(scenario: &Scenario, grasp: &mut Grasp) -> Option<Poin
 
 /// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
 /// point, the outward normal and the curvature κo in Σo, from [`Outline::at`]
-/// (`crate::shape`). At a sharp corner only the point is written and the point's status is
+/// (`super::super::shape`). At a sharp corner only the point is written and the point's status is
 /// `corner`.
 #[inline]
 pub(crate) fn place_at(
@@ -246,8 +246,8 @@ pub struct FingerKnown {
 }
 
 /// Fills `out[i]` with what is known of finger `i` at a point of status `status`, decided
-/// from the status and by re-deriving the outcome (the corner test of [`place_at`], the
-/// inverse kinematics of [`solve_hands`]), never from the zero values those leave behind.
+/// from the status and by re-deriving the outcome (the corner test of `place_at`, the
+/// inverse kinematics of `solve_hands`), never from the zero values those leave behind.
 /// Allocation-free; the re-derivation runs only at `corner`, `unreachable` and `singular`.
 pub fn known_outputs(
     scenario: &Scenario,

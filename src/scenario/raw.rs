@@ -414,7 +414,7 @@ pub struct RawSelect {
     pub scale: Option<Vec<RawNum>>,
     /// `top`.
     pub top: Option<i64>,
-    /// `refine`: polish the best list by a local optimisation (see [`crate::refine`]).
+    /// `refine`: polish the best list by a local optimisation (see [`super::super::refine`]).
     pub refine: Option<bool>,
 }
 

@@ -42,7 +42,7 @@ pub enum Rule {
     Limit,
     /// κo + κf > 0: the surfaces touch at one point (Sec. 3.3).
     Touch(usize),
-    /// A fixed base puts the fingertip on its contact (within [`crate::model::TOUCH_TOL`]).
+    /// A fixed base puts the fingertip on its contact (within [`super::super::model::TOUCH_TOL`]).
     BaseMeets(usize),
 }
 

@@ -3,8 +3,8 @@
 //! Each number is a [`Param`]: a constant, or a compiled expression over the sweep
 //! variables. Structural choices (joint types, how the base, the stiffness and the
 //! curvature are given) are enums. Nothing here is checked again: the types are only
-//! built by [`Scenario::try_from`](crate::scenario::Scenario) (see `validate.rs`), and the
-//! numbers are turned into a concrete [`Grasp`](crate::model::Grasp) by the slots of
+//! built by [`Scenario::try_from`](super::super::scenario::Scenario) (see `validate.rs`), and the
+//! numbers are turned into a concrete [`Grasp`](super::super::model::Grasp) by the slots of
 //! `slots.rs`. Units are SI (m, rad, N, N·m/rad, N/m, kg, m/s²); frames as in the
 //! project's conventions (object quantities in Σo, poses and forces in Σb).
 
@@ -171,7 +171,7 @@ pub struct FingerSpec {
     /// Base placement.
     pub base: BaseSpec,
     /// `Some(branch)`: a fixed base without joint values, which inverse kinematics solves
-    /// at each point (`crate::ik`) on this branch.
+    /// at each point (`super::super::ik`) on this branch.
     pub solve: Option<Branch>,
     /// `limits` on the joint values (given or solved), validated.
     pub limits: Option<JointLimits>,
@@ -290,7 +290,7 @@ pub struct Select {
     /// Length of the best list.
     pub top: usize,
     /// Refine the best list by a local optimisation over the numeric sweep variables
-    /// (`refine`, default false; see [`crate::refine`]).
+    /// (`refine`, default false; see [`super::super::refine`]).
     pub refine: bool,
 }
 

@@ -261,7 +261,7 @@ fn shape_pair(names: &Names<'_>, raw: &[RawNum], path: &str) -> Result<[f64; 2],
 }
 
 /// `[object.shape]`: the keys of its `type` only, every value constant, then the
-/// [`Outline`] (whose [`ShapeError`](crate::shape::ShapeError) names the key and value).
+/// [`Outline`] (whose [`ShapeError`](super::super::shape::ShapeError) names the key and value).
 fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioError> {
     let p = "object.shape";
     let kind = raw.kind.as_str();

@@ -20,7 +20,7 @@
 //!    `ContactFrame::on_object(point, normal, …)` as for a hand-written contact.
 //! 3. Object defaults: [`Outline::mass_properties`] (area, centroid, polar inertia about the
 //!    centroid per unit areal density: multiply by `density`, or scale by `mass / area`).
-//! 4. Collision: [`crate::collision::check`] takes the outline and the object pose.
+//! 4. Collision: `collision::check` (a module above this one) takes the outline and the object pose.
 //! 5. Drawing: [`Outline::polyline`].
 //!
 //! **Accuracy.** Circles, lines and fillet arcs are evaluated in closed form. An ellipse and a
