@@ -123,6 +123,15 @@ pub fn load(path: &Path) -> Result<Scenario, CommandError> {
     })
 }
 
+/// [`load`], then the scenario's warnings (an unused sweep variable, say) to `err`.
+fn load_warning(path: &Path, err: &mut dyn Write) -> Result<Scenario, CommandError> {
+    let scenario = load(path)?;
+    for w in &scenario.warnings {
+        let _ = writeln!(err, "warning: {}: {w}", path.display());
+    }
+    Ok(scenario)
+}
+
 /// Which grid point `analyze` and `draw` look at.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PointChoice {
@@ -299,10 +308,7 @@ pub fn analyze(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
-    let scenario = load(path)?;
-    for w in &scenario.warnings {
-        let _ = writeln!(err, "warning: {}: {w}", path.display());
-    }
+    let scenario = load_warning(path, err)?;
     let index =
         resolve_point(&scenario, opts.point, err).map_err(|source| CommandError::Point {
             file: path.to_path_buf(),
@@ -321,11 +327,7 @@ pub fn analyze(
 
 /// `graspopt check`: validates, prints nothing on success (warnings go to `err`).
 pub fn check(path: &Path, err: &mut dyn Write) -> Result<(), CommandError> {
-    let scenario = load(path)?;
-    for w in &scenario.warnings {
-        let _ = writeln!(err, "warning: {}: {w}", path.display());
-    }
-    Ok(())
+    load_warning(path, err).map(drop)
 }
 
 /// Command-line options of `draw`.
@@ -346,10 +348,7 @@ pub fn draw(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
-    let scenario = load(path)?;
-    for w in &scenario.warnings {
-        let _ = writeln!(err, "warning: {}: {w}", path.display());
-    }
+    let scenario = load_warning(path, err)?;
     let point_error = |source| CommandError::Point {
         file: path.to_path_buf(),
         source,
@@ -482,10 +481,7 @@ pub fn sweep(
     use graspopt::status::Status;
     use graspopt::sweep::{run, SweepOptions};
 
-    let scenario = load(path)?;
-    for w in &scenario.warnings {
-        let _ = writeln!(err, "warning: {}: {w}", path.display());
-    }
+    let scenario = load_warning(path, err)?;
     if args.resume && args.no_csv {
         return Err(CommandError::Usage(
             "--resume continues the CSV of a killed run; with --no-csv there is no CSV to resume from (drop one of the two)".to_owned(),
