@@ -29,3 +29,42 @@ fn a_shaped_object_is_drawn_as_its_closed_outline() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-12, "{worst:e}");
 }
+
+/// The committed pictures of the planning scenarios are what `graspopt draw` writes: the best
+/// point of a scenario with `[select]`, grid point 0 otherwise.
+#[test]
+fn shipped_planning_pictures_are_what_draw_writes() {
+    for (name, best) in [
+        ("paper_ex1_planned", false),
+        ("plan_three_finger_ellipse", true),
+        ("plan_fixture_plate", true),
+        ("plan_svg_outline", true),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("{name}.svg"));
+        let scenario = format!("scenarios/{name}.toml");
+        let mut args = vec!["draw", scenario.as_str(), "-o", out.to_str().unwrap()];
+        if best {
+            args.push("--best");
+        }
+        assert_cmd::Command::cargo_bin("graspopt")
+            .unwrap()
+            .args(&args)
+            .assert()
+            .success();
+        let fresh = std::fs::read(&out).unwrap();
+        let committed = std::fs::read(format!("results/{name}.svg")).unwrap();
+        assert!(
+            fresh == committed,
+            "results/{name}.svg is not what `graspopt draw` writes: regenerate it"
+        );
+        // The caption gives the lowest natural frequency where the object has mass (and so,
+        // from its shape, an inertia).
+        let massive = name != "paper_ex1_planned" && name != "plan_svg_outline";
+        assert_eq!(
+            String::from_utf8_lossy(&fresh).contains("natural_freq_min = "),
+            massive,
+            "{name}"
+        );
+    }
+}

@@ -743,6 +743,9 @@ fn caption(
     if let (true, Some(w)) = (info.ranked, analysis.weighted_lambda_min) {
         verdict.push(format!("weighted λ_min = {}", sci(w)));
     }
+    if let Some(f) = analysis.natural_freq_min {
+        verdict.push(format!("natural_freq_min = {} Hz", sci(f)));
+    }
     lines.push(verdict);
 
     let mut shown = Vec::new();
