@@ -114,6 +114,25 @@ impl Placement {
     }
 }
 
+impl Analysis {
+    /// The base pose of finger `i` placed at `contact` (as `Finger::place` does),
+    /// from the placement the analysis made of that finger when the inputs are the same (no
+    /// second forward-kinematics pass), else computed and cached.
+    pub(crate) fn placed_base(
+        &mut self,
+        i: usize,
+        finger: &Finger,
+        contact: &ContactFrame,
+    ) -> Option<Pose> {
+        if self.placements.len() <= i {
+            self.placements.resize(i + 1, None);
+        }
+        place_cached(&mut self.placements[i], finger, contact)
+            .ok()
+            .map(|(base, _)| base)
+    }
+}
+
 /// Places a finger, reusing the cached placement when the inputs are the same.
 fn place_cached(
     cache: &mut Option<Placement>,

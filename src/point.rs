@@ -110,14 +110,14 @@ impl<'s> PointEvaluator<'s> {
             &mut self.known,
         );
         let pose = self.grasp.object.pose;
-        for (finger, k) in self.grasp.fingers.iter().zip(&self.known) {
+        for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
             let q = k.q.then(|| finger.chain.q());
 
             let base = match finger.base {
                 BasePlacement::Fixed(b) => Some(b),
                 BasePlacement::Derived { .. } if k.q && k.normal => {
-                    finger.place(&c).ok().map(|(b, _)| b)
+                    self.analysis.placed_base(i, finger, &c)
                 }
                 BasePlacement::Derived { .. } => None,
             };
