@@ -1,42 +1,11 @@
 //! Bad planning input (`[object.shape]`, `density`): exit code 2 and one message that names the
 //! file, the field and the value, never a panic.
 
-use assert_cmd::Command;
-use std::path::PathBuf;
+mod common;
+
+use common::{check, rejects};
 
 const BASE: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
-
-/// Writes `text` to a temporary file named `name` and runs `graspopt check` on it.
-fn check(name: &str, text: &str) -> (i32, String) {
-    let dir = tempfile::tempdir().unwrap();
-    let path: PathBuf = dir.path().join(name);
-    std::fs::write(&path, text).unwrap();
-    let out = Command::cargo_bin("graspopt")
-        .unwrap()
-        .arg("check")
-        .arg(&path)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    assert!(out.stdout.is_empty(), "check prints nothing on stdout");
-    assert!(
-        !stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"),
-        "no panic: {stderr}"
-    );
-    (out.status.code().unwrap(), stderr)
-}
-
-/// Asserts exit code 2 and one error line containing the file name and every fragment.
-fn rejects(name: &str, text: &str, fragments: &[&str]) {
-    let (code, stderr) = check(name, text);
-    assert_eq!(code, 2, "exit code for {name}: {stderr}");
-    assert_eq!(stderr.lines().count(), 1, "one message: {stderr}");
-    assert!(stderr.starts_with("error: "), "{stderr}");
-    assert!(stderr.contains(name), "names the file: {stderr}");
-    for f in fragments {
-        assert!(stderr.contains(f), "message {stderr:?} lacks {f:?}");
-    }
-}
 
 /// The base scenario (Example 1, sliding) with an `[object]` table in front.
 fn with_object(object: &str) -> String {

@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: scenario text for the paper's Example 1, checked
 //! edits of scenario text, a one-call analysis through the library, and the paper's closed
-//! forms that more than one test file needs.
+//! forms that more than one test file needs, and the `check`-must-reject helpers of the
+//! bad-input tests.
 #![allow(dead_code)]
 
 pub mod paper;
@@ -133,4 +134,36 @@ pub fn edit(text: &str, from: &str, to: &str) -> String {
 /// The text of a shipped file (a path relative to the crate root), or a panic naming it.
 pub fn read(path: &str) -> String {
     std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Writes `text` to a temporary file named `name` and runs `graspopt check` on it.
+pub fn check(name: &str, text: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path: std::path::PathBuf = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = assert_cmd::Command::cargo_bin("graspopt")
+        .unwrap()
+        .arg("check")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(out.stdout.is_empty(), "check prints nothing on stdout");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"),
+        "no panic: {stderr}"
+    );
+    (out.status.code().unwrap(), stderr)
+}
+
+/// Asserts exit code 2 and one error line containing the file name and every fragment.
+pub fn rejects(name: &str, text: &str, fragments: &[&str]) {
+    let (code, stderr) = check(name, text);
+    assert_eq!(code, 2, "exit code for {name}: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "one message: {stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(stderr.contains(name), "names the file: {stderr}");
+    for f in fragments {
+        assert!(stderr.contains(f), "message {stderr:?} lacks {f:?}");
+    }
 }
