@@ -58,7 +58,13 @@ impl<'s> PointEvaluator<'s> {
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
             bodies: Vec::with_capacity(n),
-            known: vec![FingerKnown::default(); n],
+            known: vec![
+                FingerKnown {
+                    q: true,
+                    normal: true,
+                };
+                n
+            ],
         }
     }
 
@@ -85,30 +91,45 @@ impl<'s> PointEvaluator<'s> {
         self.evaluate_current()
     }
 
+    /// Evaluates grid point `index` like [`PointEvaluator::evaluate`] but leaves
+    /// [`Analysis::plan`] empty: the planning outputs are only output columns, and a sweep
+    /// without CSV completes them ([`PointEvaluator::complete_plan`]) only for the points
+    /// whose row it writes (the best list).
+    pub(crate) fn evaluate_unplanned(&mut self, index: u64) -> &Analysis {
+        self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.evaluate_grasp();
+        self.analysis.plan.clear();
+        &self.analysis
+    }
+
     /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
     /// outputs ([`Analysis::plan`]).
     fn evaluate_current(&mut self) -> &Analysis {
         self.evaluate_grasp();
-        self.plan_outputs();
+        self.complete_plan();
         &self.analysis
     }
 
     /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
     /// exists is decided from the status ([`known_outputs`]), not from the values the grasp
     /// holds where nothing was built.
-    fn plan_outputs(&mut self) {
+    pub(crate) fn complete_plan(&mut self) {
         self.analysis.plan.clear();
         if self.analysis.status == Status::InvalidInput {
             // A broken rule: the grasp is not a point of the scenario; nothing is reported.
             return;
         }
-        known_outputs(
-            self.scenario,
-            &self.vars,
-            &self.grasp,
-            self.analysis.status,
-            &mut self.known,
-        );
+        if self.program.needs.planning() {
+            known_outputs(
+                self.scenario,
+                &self.vars,
+                &self.grasp,
+                self.analysis.status,
+                &mut self.known,
+            );
+        }
+        // Without planning every output is known at every point: `known` keeps the
+        // all-true value it was created with.
         let pose = self.grasp.object.pose;
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
@@ -208,13 +229,15 @@ impl<'s> PointEvaluator<'s> {
             }
         }
         analyze_into(&self.grasp, &self.scale, &mut self.analysis);
-        if let (Some(h), Some(mass)) = (
-            &self.analysis.h,
-            self.scenario.mass_matrix(&self.grasp.object),
-        ) {
-            let (mu, freq) = crate::modal::modal_min(h, &mass);
-            self.analysis.modal_lambda_min = Some(mu);
-            self.analysis.natural_freq_min = freq;
+        if self.program.needs.modal {
+            if let (Some(h), Some(mass)) = (
+                &self.analysis.h,
+                self.scenario.mass_matrix(&self.grasp.object),
+            ) {
+                let (mu, freq) = crate::modal::modal_min(h, &mass);
+                self.analysis.modal_lambda_min = Some(mu);
+                self.analysis.natural_freq_min = freq;
+            }
         }
         if self.scenario.detail {
             self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);

@@ -255,7 +255,13 @@ fn evaluate_chunk(
     };
     let mut scratch = Vec::new();
     for index in range {
-        ev.evaluate(index);
+        // Without CSV the planning outputs are needed only for the rows of the best list:
+        // they are completed below for a point that enters it.
+        if opts.csv {
+            ev.evaluate(index);
+        } else {
+            ev.evaluate_unplanned(index);
+        }
         let a = &ev.analysis;
         out.counts[a.status.index()] += 1;
         let start = out.bytes.len();
@@ -275,6 +281,8 @@ fn evaluate_chunk(
                     let row = if opts.csv {
                         out.bytes[start..].to_vec()
                     } else {
+                        ev.complete_plan();
+                        let a = &ev.analysis;
                         scratch.clear();
                         write_row(
                             &mut scratch,

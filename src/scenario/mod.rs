@@ -45,7 +45,7 @@ mod validate;
 
 pub use errors::{FieldPath, PointError, PointProblem, ScenarioError};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};
-pub use program::{known_outputs, FingerKnown, PointProgram};
+pub use program::{known_outputs, FingerKnown, PlanNeeds, PointProgram};
 pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{

@@ -474,6 +474,7 @@ impl Scenario {
             other => (other, None),
         };
         PointProgram {
+            needs: PlanNeeds::of(self),
             template,
             bounds,
             method: self.assign_method(),
@@ -489,9 +490,46 @@ impl Scenario {
     }
 }
 
+/// Which per-point planning and modal work a scenario can need, decided once at compile
+/// time: a scenario with none of it (no `[object.shape]`, no fixed hand to solve or limit,
+/// no `inertia`) takes the plain path of graspopt 0.1 plus the planning outputs, which are
+/// then known at every point ([`known_outputs`] is all true).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlanNeeds {
+    /// `[object.shape]` is given: contacts `at` a location (status `corner`) and collision.
+    pub shape: bool,
+    /// Some finger's joint values are solved by inverse kinematics or checked against
+    /// `limits` ([`solve_hands`]; statuses `unreachable`, `joint_limit`, `singular`).
+    pub hands: bool,
+    /// The object has an `inertia` (given or the shape's): the modal outputs may exist.
+    pub modal: bool,
+}
+
+impl PlanNeeds {
+    /// What `scenario` needs.
+    pub fn of(scenario: &Scenario) -> Self {
+        PlanNeeds {
+            shape: scenario.object.shape.is_some(),
+            hands: scenario
+                .fingers
+                .iter()
+                .any(|f| f.solve.is_some() || f.limits.is_some()),
+            modal: scenario.object.inertia.is_some(),
+        }
+    }
+
+    /// Whether a planning status (`corner`, `unreachable`, `joint_limit`, `collision`, an
+    /// inverse-kinematics `singular`) can occur at some point.
+    pub fn planning(&self) -> bool {
+        self.shape || self.hands
+    }
+}
+
 /// A scenario compiled for fast per-point instantiation (see [`Scenario::compile`]).
 #[derive(Clone, Debug)]
 pub struct PointProgram {
+    /// The planning and modal work the points need.
+    pub needs: PlanNeeds,
     template: Grasp,
     bounds: ForceBounds,
     method: Option<AssignMethod>,
@@ -546,7 +584,7 @@ impl PointProgram {
                 other => other?,
             }
         }
-        if status.is_none() {
+        if status.is_none() && self.needs.hands {
             status = solve_hands(scenario, out);
         }
         for &rule in &self.rules {
