@@ -124,12 +124,21 @@ impl Analysis {
         finger: &Finger,
         contact: &ContactFrame,
     ) -> Option<Pose> {
+        self.placed(i, finger, contact).ok().map(|(base, _)| base)
+    }
+
+    /// Finger `i` placed at `contact` (base pose and kinematics, as `Finger::place`), from
+    /// the same placement cache as [`Analysis::placed_base`].
+    pub(crate) fn placed(
+        &mut self,
+        i: usize,
+        finger: &Finger,
+        contact: &ContactFrame,
+    ) -> Result<(Pose, Kinematics), BaseMiss> {
         if self.placements.len() <= i {
             self.placements.resize(i + 1, None);
         }
         place_cached(&mut self.placements[i], finger, contact)
-            .ok()
-            .map(|(base, _)| base)
     }
 }
 

@@ -13,7 +13,7 @@ use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem
 use crate::geometry::wrap_angle;
 use crate::geometry::{Vec2, Vec3};
 use crate::model::{BasePlacement, Grasp};
-use crate::scenario::{known_outputs, FingerKnown, GridCursor, PointProgram, Scenario};
+use crate::scenario::{known_outputs, FingerKnown, GridCursor, PlanMemo, PointProgram, Scenario};
 use crate::status::Status;
 
 /// Evaluates grid points of one scenario, reusing its buffers.
@@ -37,6 +37,7 @@ pub struct PointEvaluator<'s> {
     forces: Vec<Vec2>,
     bodies: Vec<FingerBody>,
     known: Vec<FingerKnown>,
+    memo: PlanMemo,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -49,6 +50,7 @@ impl<'s> PointEvaluator<'s> {
             scale: scenario.scale(),
             vars: vec![0.0; scenario.grid.vars.len()],
             grasp: program.grasp(),
+            memo: program.memo(),
             program,
             cursor: GridCursor::default(),
             detail: GraspDetail::default(),
@@ -161,10 +163,12 @@ impl<'s> PointEvaluator<'s> {
         // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
         // `collision` the grasp exists and is analysed, and that status is reported.
         let mut flag = None;
-        if let Err(e) = self
-            .program
-            .instantiate(self.scenario, &self.vars, &mut self.grasp)
-        {
+        if let Err(e) = self.program.instantiate_memo(
+            self.scenario,
+            &self.vars,
+            &mut self.grasp,
+            &mut self.memo,
+        ) {
             match e.status() {
                 s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
                 s => {
@@ -197,9 +201,10 @@ impl<'s> PointEvaluator<'s> {
         };
         let pose = self.grasp.object.pose;
         self.bodies.clear();
-        for f in &self.grasp.fingers {
+        for (i, f) in self.grasp.fingers.iter().enumerate() {
             let c = f.contact_frame(&pose);
-            let Ok((base, kin)) = f.place(&c) else {
+            // The analysis' placement cache: the analysis that follows reuses this placement.
+            let Ok((base, kin)) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
             self.bodies.push(FingerBody::new(

@@ -37,6 +37,7 @@ pub mod raw;
 
 mod errors;
 mod grid;
+mod memo;
 mod program;
 mod rules;
 mod slots;
@@ -45,6 +46,7 @@ mod validate;
 
 pub use errors::{FieldPath, PointError, PointProblem, ScenarioError};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};
+pub use memo::PlanMemo;
 pub use program::{known_outputs, FingerKnown, PlanNeeds, PointProgram};
 pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};

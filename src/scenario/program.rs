@@ -14,15 +14,17 @@
 //! Forces that are assigned are left at zero in the grasp.
 
 use super::errors::{FieldPath, PointError, PointProblem};
+use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
-use super::spec::{ModeSpec, Param, Scenario};
+use super::spec::{FingerSpec, ModeSpec, Param, Scenario, ShapeInfo};
+use super::SweepValues;
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
-use crate::geometry::Angle;
+use crate::geometry::{Angle, Pose};
 use crate::ik::{Ik, IkOutcome, LimitCheck};
-use crate::model::{BasePlacement, Grasp};
+use crate::model::{BasePlacement, Finger, Grasp};
 use crate::shape::Location;
 use crate::status::Status;
 
@@ -145,54 +147,77 @@ pub(crate) fn fill(
 /// `singular` (nothing built) or `joint_limit` (the grasp is complete and still analysed).
 #[inline]
 pub(crate) fn solve_hands(scenario: &Scenario, grasp: &mut Grasp) -> Option<PointError> {
-    let mut worst: Option<PointError> = None;
     let pose = grasp.object.pose;
+    let mut worst = None;
     for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
-        let field = |name| FieldPath::finger(i, name);
-        let mut flag = |status: Status, name| {
-            if worst.is_none_or(|w| status < w.status()) {
-                worst = Some(PointError {
-                    field: field(name),
-                    problem: PointProblem::Status(status),
-                });
-            }
+        worst = worse(worst, i, solve_finger(spec, None, finger, &pose));
+    }
+    worst
+}
+
+/// The worse of `worst` and finger `i`'s planning status `flag` (on a tie the earlier finger).
+#[inline]
+fn worse(
+    worst: Option<PointError>,
+    i: usize,
+    flag: Option<(Status, &'static str)>,
+) -> Option<PointError> {
+    match flag {
+        Some((status, name)) if worst.is_none_or(|w| status < w.status()) => Some(PointError {
+            field: FieldPath::finger(i, name),
+            problem: PointProblem::Status(status),
+        }),
+        _ => worst,
+    }
+}
+
+/// One finger's step of [`solve_hands`]: writes its joint values (solved, or zero where
+/// nothing is built) and returns its planning status with the field it names. `ik` is the
+/// finger's [`Ik`] when it was built once for a constant chain.
+#[inline]
+fn solve_finger(
+    spec: &FingerSpec,
+    ik: Option<&Ik>,
+    finger: &mut Finger,
+    pose: &Pose,
+) -> Option<(Status, &'static str)> {
+    if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
+        let contact = finger.contact_frame(pose);
+        let target = contact.p + finger.tip_radius * contact.n;
+        let outcome = match ik {
+            Some(ik) => ik.solve(&base, target, branch),
+            None => Ik::new(&finger.chain).solve(&base, target, branch),
         };
-        if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
-            let contact = finger.contact_frame(&pose);
-            let target = contact.p + finger.tip_radius * contact.n;
-            let outcome = Ik::new(&finger.chain).solve(&base, target, branch);
-            match outcome {
-                IkOutcome::Solved(q) => {
-                    finger.chain.joints[0].q = q[0];
-                    finger.chain.joints[1].q = q[1];
-                }
-                // Nothing is built: the joint values are reset to zero (the general path's
-                // fresh grasp), so that no value of an earlier point is left behind.
-                IkOutcome::Unreachable | IkOutcome::Singular => {
-                    finger.chain.joints[0].q = 0.0;
-                    finger.chain.joints[1].q = 0.0;
-                    let status = match outcome {
-                        IkOutcome::Unreachable => Status::Unreachable,
-                        _ => Status::Singular,
-                    };
-                    flag(status, "base");
-                    continue;
-                }
+        match outcome {
+            IkOutcome::Solved(q) => {
+                finger.chain.joints[0].q = q[0];
+                finger.chain.joints[1].q = q[1];
             }
-        }
-        if let Some(limits) = &spec.limits {
-            let joints = &mut finger.chain.joints;
-            let kinds = [joints[0].kind, joints[1].kind];
-            match limits.check(kinds, [joints[0].q, joints[1].q]) {
-                LimitCheck::Within(q) => {
-                    joints[0].q = q[0];
-                    joints[1].q = q[1];
-                }
-                LimitCheck::Violated { .. } => flag(Status::JointLimit, "limits"),
+            // Nothing is built: the joint values are reset to zero (the general path's
+            // fresh grasp), so that no value of an earlier point is left behind.
+            IkOutcome::Unreachable | IkOutcome::Singular => {
+                finger.chain.joints[0].q = 0.0;
+                finger.chain.joints[1].q = 0.0;
+                let status = match outcome {
+                    IkOutcome::Unreachable => Status::Unreachable,
+                    _ => Status::Singular,
+                };
+                return Some((status, "base"));
             }
         }
     }
-    worst
+    if let Some(limits) = &spec.limits {
+        let joints = &mut finger.chain.joints;
+        let kinds = [joints[0].kind, joints[1].kind];
+        match limits.check(kinds, [joints[0].q, joints[1].q]) {
+            LimitCheck::Within(q) => {
+                joints[0].q = q[0];
+                joints[1].q = q[1];
+            }
+            LimitCheck::Violated { .. } => return Some((Status::JointLimit, "limits")),
+        }
+    }
+    None
 }
 
 /// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
@@ -206,31 +231,51 @@ pub(crate) fn place_at(
     s: f64,
     grasp: &mut Grasp,
 ) -> Result<(), PointError> {
+    let placed = scenario.object.shape.as_ref().map(|shape| locate(shape, s));
+    write_placed(i, placed, grasp)
+}
+
+/// The contact at arc-length fraction `s` of `shape` (see [`place_at`]).
+#[inline]
+fn locate(shape: &ShapeInfo, s: f64) -> Placed {
+    match shape.outline.at(s) {
+        Location::Smooth(c) => Placed {
+            point: c.point,
+            normal: Angle::new(c.normal),
+            kappa_o: c.curvature,
+            corner: false,
+        },
+        // No normal or curvature here: zero, as in a fresh grasp, so that nothing of an
+        // earlier point is left behind.
+        Location::Corner { point } => Placed {
+            point,
+            normal: Angle::new(0.0),
+            kappa_o: 0.0,
+            corner: true,
+        },
+    }
+}
+
+/// Writes a placed contact into finger `i` (`None`: the scenario has no shape).
+#[inline]
+fn write_placed(i: usize, placed: Option<Placed>, grasp: &mut Grasp) -> Result<(), PointError> {
     let field = Slot::At(i).field();
-    let (Some(shape), Some(finger)) = (&scenario.object.shape, grasp.fingers.get_mut(i)) else {
+    let (Some(p), Some(finger)) = (placed, grasp.fingers.get_mut(i)) else {
         return Err(PointError {
             field,
             problem: PointProblem::Rule("has no [object.shape] or finger to place it on"),
         });
     };
-    match shape.outline.at(s) {
-        Location::Smooth(c) => {
-            finger.contact.point = c.point;
-            finger.contact.normal = Angle::new(c.normal);
-            finger.contact.kappa_o = c.curvature;
-            Ok(())
-        }
-        Location::Corner { point } => {
-            // No normal or curvature here: zero, as in a fresh grasp, so that nothing of an
-            // earlier point is left behind.
-            finger.contact.point = point;
-            finger.contact.normal = Angle::new(0.0);
-            finger.contact.kappa_o = 0.0;
-            Err(PointError {
-                field,
-                problem: PointProblem::Status(Status::Corner),
-            })
-        }
+    finger.contact.point = p.point;
+    finger.contact.normal = p.normal;
+    finger.contact.kappa_o = p.kappa_o;
+    if p.corner {
+        Err(PointError {
+            field,
+            problem: PointProblem::Status(Status::Corner),
+        })
+    } else {
+        Ok(())
     }
 }
 
@@ -340,7 +385,7 @@ fn mode_of(scenario: &Scenario, k: usize, vars: &[f64]) -> ContactMode {
 fn scratch_grasp() -> Grasp {
     Grasp {
         object: crate::model::Object {
-            pose: crate::geometry::Pose::IDENTITY,
+            pose: Pose::IDENTITY,
             mass: 0.0,
             com: crate::geometry::Vec2::zeros(),
             gravity: crate::geometry::Vec2::zeros(),
@@ -424,6 +469,70 @@ impl Scenario {
         Ok(())
     }
 
+    /// Per finger, its [`Ik`] built from the template's chain when no offset or tip of that
+    /// chain is swept.
+    fn constant_iks(&self, template: &Grasp) -> Vec<Option<Ik>> {
+        let mut swept = vec![false; self.fingers.len()];
+        self.fields(|field| {
+            if let Field::Num(slot @ (Slot::Offset(..) | Slot::Tip(..)), p) = field {
+                if let (false, Some(i)) = (p.is_constant(), slot.finger()) {
+                    swept[i] = true;
+                }
+            }
+        });
+        template
+            .fingers
+            .iter()
+            .zip(&swept)
+            .map(|(f, &s)| (!s).then(|| Ik::new(&f.chain)))
+            .collect()
+    }
+
+    /// Per finger, how it is tabled (see [`Table`] and `memo.rs`): an `at` reading exactly
+    /// one numeric variable of at most [`MAX_VALUES`] values; its solve step too when no
+    /// other input of it is swept (the object pose, the finger's chain, joint values, tip,
+    /// tip radius and base).
+    fn tables(&self, at_bindings: &[AtBinding]) -> Vec<Option<Table>> {
+        let mut other_swept = vec![false; self.fingers.len()];
+        let mut pose_swept = false;
+        self.fields(|field| {
+            if let Field::Num(slot, p) = field {
+                if p.is_constant() {
+                    return;
+                }
+                match slot {
+                    Slot::ObjectPose(_) => pose_swept = true,
+                    Slot::Offset(i, ..)
+                    | Slot::Q(i, _)
+                    | Slot::Tip(i, _)
+                    | Slot::TipRadius(i)
+                    | Slot::BaseAngle(i)
+                    | Slot::Base(i, _) => other_swept[i] = true,
+                    _ => {}
+                }
+            }
+        });
+        let mut tables = vec![None; self.fingers.len()];
+        for b in at_bindings {
+            let vars: Vec<usize> = (0..self.grid.vars.len())
+                .filter(|&k| b.expr.uses_var(k))
+                .collect();
+            let [var] = vars[..] else { continue };
+            let values = &self.grid.vars[var].values;
+            if matches!(values, SweepValues::Modes(_)) || values.len() > MAX_VALUES {
+                continue;
+            }
+            if let Some(t) = tables.get_mut(b.finger) {
+                *t = Some(Table {
+                    var,
+                    len: values.len(),
+                    solve: !pose_swept && !other_swept[b.finger],
+                });
+            }
+        }
+        tables
+    }
+
     /// Compiles the scenario for fast per-point instantiation: constants are resolved once
     /// into a template grasp, each swept value becomes a binding, and the rules that read a
     /// swept value are kept to be checked per point.
@@ -473,8 +582,12 @@ impl Scenario {
             Some(e) if is_status(&e) => (None, Some(e)),
             other => (other, None),
         };
+        let iks = self.constant_iks(&template);
+        let tables = self.tables(&at_bindings);
         PointProgram {
             needs: PlanNeeds::of(self),
+            iks,
+            tables,
             template,
             bounds,
             method: self.assign_method(),
@@ -488,6 +601,16 @@ impl Scenario {
             force_rules,
         }
     }
+}
+
+/// How a finger is tabled in a [`PlanMemo`]: its `at` reads only variable `var` (a numeric
+/// variable of `len` ≤ [`MAX_VALUES`] values), and with `solve` its fixed-hand step depends
+/// on nothing else that is swept.
+#[derive(Clone, Copy, Debug)]
+struct Table {
+    var: usize,
+    len: u64,
+    solve: bool,
 }
 
 /// Which per-point planning and modal work a scenario can need, decided once at compile
@@ -530,6 +653,10 @@ impl PlanNeeds {
 pub struct PointProgram {
     /// The planning and modal work the points need.
     pub needs: PlanNeeds,
+    /// Per finger, its [`Ik`] when its chain is constant (built once, not per point).
+    iks: Vec<Option<Ik>>,
+    /// Per finger, how it is tabled in a [`PlanMemo`] (see [`Table`]).
+    tables: Vec<Option<Table>>,
     template: Grasp,
     bounds: ForceBounds,
     method: Option<AssignMethod>,
@@ -559,6 +686,31 @@ impl PointProgram {
         vars: &[f64],
         out: &mut Grasp,
     ) -> Result<(), PointError> {
+        self.instantiate_memo(scenario, vars, out, &mut PlanMemo::default())
+    }
+
+    /// Empty per-value tables for [`PointProgram::instantiate_memo`] (one per evaluator:
+    /// this allocates, the points do not).
+    pub fn memo(&self) -> PlanMemo {
+        PlanMemo {
+            fingers: self
+                .tables
+                .iter()
+                .map(|t| t.map(|t| FingerTable::new(t.len, t.solve)))
+                .collect(),
+        }
+    }
+
+    /// [`PointProgram::instantiate`] with the contacts `at` a location and their fixed
+    /// hands looked up in (and filled into) `memo` from [`PointProgram::memo`]; the same
+    /// result bit for bit (see `memo.rs`).
+    pub fn instantiate_memo(
+        &self,
+        scenario: &Scenario,
+        vars: &[f64],
+        out: &mut Grasp,
+        memo: &mut PlanMemo,
+    ) -> Result<(), PointError> {
         if let Some(e) = self.template_error {
             return Err(e);
         }
@@ -579,19 +731,76 @@ impl PointProgram {
                 field: Slot::At(b.finger).field(),
                 problem: PointProblem::Eval(e),
             })?;
-            match place_at(scenario, b.finger, s, out) {
+            let shape = scenario.object.shape.as_ref();
+            let table = memo.fingers.get_mut(b.finger).and_then(Option::as_mut);
+            let tabled = match (self.value_index(scenario, b.finger, vars), table, shape) {
+                (Some(d), Some(t), Some(shape)) => t.placed(d, || locate(shape, s)),
+                _ => None,
+            };
+            let placed = match tabled {
+                Some(p) => write_placed(b.finger, Some(p), out),
+                None => place_at(scenario, b.finger, s, out),
+            };
+            match placed {
                 Err(e) if is_status(&e) => status = status.or(Some(e)),
                 other => other?,
             }
         }
         if status.is_none() && self.needs.hands {
-            status = solve_hands(scenario, out);
+            status = self.solve_hands_memo(scenario, vars, out, memo);
         }
         for &rule in &self.rules {
             rule.check(out, &bounds)
                 .map_err(|v| rule_error(rule, scenario, v))?;
         }
         status.map_or(Ok(()), Err)
+    }
+
+    /// The index of the value finger `i`'s tabled variable has at `vars` (see `memo.rs`).
+    #[inline]
+    fn value_index(&self, scenario: &Scenario, i: usize, vars: &[f64]) -> Option<usize> {
+        let t = self.tables.get(i).copied().flatten()?;
+        index_of(&scenario.grid.vars.get(t.var)?.values, *vars.get(t.var)?)
+    }
+
+    /// [`solve_hands`] with each tabled finger's step looked up in `memo`.
+    #[inline]
+    fn solve_hands_memo(
+        &self,
+        scenario: &Scenario,
+        vars: &[f64],
+        grasp: &mut Grasp,
+        memo: &mut PlanMemo,
+    ) -> Option<PointError> {
+        let pose = grasp.object.pose;
+        let mut worst = None;
+        for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
+            let ik = self.iks.get(i).and_then(Option::as_ref);
+            let table = memo.fingers.get_mut(i).and_then(Option::as_mut);
+            let flag = match (self.value_index(scenario, i, vars), table) {
+                (Some(d), Some(t)) => {
+                    let mut computed = None;
+                    let solved = t.solved(d, || {
+                        let flag = solve_finger(spec, ik, finger, &pose);
+                        let q = finger.chain.q();
+                        computed = Some(flag);
+                        Solved { q, flag }
+                    });
+                    match (computed, solved) {
+                        (Some(flag), _) => flag,
+                        (None, Some(s)) => {
+                            finger.chain.joints[0].q = s.q[0];
+                            finger.chain.joints[1].q = s.q[1];
+                            s.flag
+                        }
+                        (None, None) => solve_finger(spec, ik, finger, &pose),
+                    }
+                }
+                _ => solve_finger(spec, ik, finger, &pose),
+            };
+            worst = worse(worst, i, flag);
+        }
+        worst
     }
 
     /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].

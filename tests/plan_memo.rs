@@ -1,0 +1,136 @@
+//! The per-value tables of the planning path (`src/scenario/memo.rs`): a point instantiated
+//! with tables filled by earlier points (in any order) is bit for bit the point instantiated
+//! without them, statuses included, on grids with corners, unreachable targets, joint limits
+//! and collisions, and between grid values (where nothing is tabled).
+
+use graspopt::model::Grasp;
+use graspopt::scenario::{PlanMemo, PointError, PointProgram, Scenario};
+
+/// A polygon plate (sharp corners, so `corner` points) held by two fixed hands swept along
+/// it (unreachable and joint-limit points) and one locator.
+const CORNERS: &str = r#"name = "memo"
+[object.shape]
+type = "polygon"
+vertices = [[0.03, -0.02], [0.03, 0.02], [-0.03, 0.02], [-0.03, -0.02]]
+
+[sweep]
+s1 = { from = -0.25, to = 0.25, steps = 41 }
+s2 = { values = [0.375, 0.4, 0.5, 0.55, 0.625, 0.7] }
+
+[[finger]]
+name = "f1"
+links = [0.04, 0.04]
+base = [0.07, -0.04, 0]
+branch = "high"
+limits = [[-3, 3], [0, 1.2]]
+tip_radius = 0.005
+stiffness = [2, 2]
+force = [0.5, 0]
+[finger.contact]
+at = "s1"
+mode = "rolling"
+friction = 0.8
+
+[[finger]]
+name = "f2"
+links = [0.04, 0.04]
+base = [-0.07, -0.04, 0]
+branch = "low"
+tip_radius = 0.005
+stiffness = [2, 2]
+force = [-0.5, 0]
+[finger.contact]
+at = "s2"
+mode = "rolling"
+friction = 0.8
+
+[[finger]]
+name = "f3"
+links = [0.03, 0.03]
+angles = ["-pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [2, 2]
+force = [0, 0]
+[finger.contact]
+at = "0.75 + 0.1*s1"
+mode = "sliding"
+"#;
+
+/// The same point through the tables (`warm`) and without them (`cold`, a grasp reused in
+/// the same order, as an evaluator reuses its own).
+fn instantiate_both(
+    s: &Scenario,
+    vars: &[f64],
+    warm: &mut (Grasp, PlanMemo),
+    cold: &mut Grasp,
+    program: &PointProgram,
+) -> (Result<(), PointError>, Result<(), PointError>) {
+    let a = program.instantiate_memo(s, vars, &mut warm.0, &mut warm.1);
+    let b = program.instantiate(s, vars, cold);
+    (a, b)
+}
+
+fn check(text: &str) -> std::collections::BTreeSet<String> {
+    let s = Scenario::from_toml(text).unwrap();
+    let program = s.compile();
+    let mut warm = (program.grasp(), program.memo());
+    let mut cold = program.grasp();
+    let n = s.len();
+    let nv = s.grid.vars.len();
+    let mut vars = vec![0.0; nv];
+    let mut statuses = std::collections::BTreeSet::new();
+    // Forward, backward and strided: every table entry is reused from another point.
+    let order: Vec<u64> = (0..n)
+        .chain((0..n).rev())
+        .chain((0..n).map(|i| (i * 7) % n))
+        .collect();
+    for &index in &order {
+        s.grid.point(index, &mut vars);
+        let (a, b) = instantiate_both(&s, &vars, &mut warm, &mut cold, &program);
+        assert_eq!(a, b, "point {index}");
+        // Bit for bit: the Debug form shows every float exactly.
+        assert_eq!(
+            format!("{:?}", warm.0),
+            format!("{cold:?}"),
+            "point {index}"
+        );
+        statuses.insert(format!("{:?}", a.map_err(|e| e.status())));
+    }
+    // Between grid values nothing is tabled; still the same.
+    for index in 0..n.saturating_sub(1) {
+        let mut next = vec![0.0; nv];
+        s.grid.point(index, &mut vars);
+        s.grid.point(index + 1, &mut next);
+        let mid: Vec<f64> = vars.iter().zip(&next).map(|(a, b)| 0.5 * (a + b)).collect();
+        let (a, b) = instantiate_both(&s, &mid, &mut warm, &mut cold, &program);
+        assert_eq!(a, b, "between {index} and {}", index + 1);
+        assert_eq!(format!("{:?}", warm.0), format!("{cold:?}"));
+    }
+    statuses
+}
+
+#[test]
+fn tabled_points_equal_untabled_ones_on_corners_limits_and_unreachable_targets() {
+    let kinds = check(CORNERS);
+    for k in [
+        "Ok(())",
+        "Err(Corner)",
+        "Err(Unreachable)",
+        "Err(JointLimit)",
+    ] {
+        assert!(kinds.contains(k), "{k} among {kinds:?}");
+    }
+}
+
+#[test]
+fn tabled_points_equal_untabled_ones_in_the_shipped_planning_scenarios() {
+    for name in [
+        "plan_three_finger_ellipse",
+        "plan_fixture_plate",
+        "plan_svg_outline",
+        "paper_ex1_planned",
+    ] {
+        let text = std::fs::read_to_string(format!("scenarios/{name}.toml")).unwrap();
+        check(&text);
+    }
+}
