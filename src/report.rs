@@ -47,29 +47,32 @@ pub struct FingerReport {
     pub name: String,
     /// `sliding` or `rolling`.
     pub mode: &'static str,
-    /// Force of the object on the finger, Σb (N).
-    pub force: [f64; 2],
+    /// Force of the object on the finger, Σb (N). This and the analysis' other values
+    /// below are null where the analysis did not run (`corner`, `unreachable`, an
+    /// inverse-kinematics `singular`, a force-assignment failure): the finger is then listed
+    /// with its location only (`q`, `base`, `contact`).
+    pub force: Option<[f64; 2]>,
     /// Its normal and tangential parts.
-    pub force_parts: ForceParts,
+    pub force_parts: Option<ForceParts>,
     /// Joint torques τ.
-    pub tau: [f64; 2],
+    pub tau: Option<[f64; 2]>,
     /// Spring pre-compression q_c = S⁻¹τ.
-    pub q_c: [f64; 2],
+    pub q_c: Option<[f64; 2]>,
     /// The joint stiffness S used.
-    pub joint_stiffness: [[f64; 2]; 2],
+    pub joint_stiffness: Option<[[f64; 2]; 2]>,
     /// `[sx, sy]` when the stiffness was given at the contact (`{ prismatic = [sx, sy] }`):
     /// then `joint_stiffness` is the S that realises it (Eq. 35 or 49).
     pub prismatic_stiffness: Option<[f64; 2]>,
     /// The finger's wrench G_i.
     #[serde(rename = "G")]
-    pub g: [f64; 3],
+    pub g: Option<[f64; 3]>,
     /// The finger's stiffness H_i.
     #[serde(rename = "H")]
     pub h: Option<[[f64; 3]; 3]>,
     /// U_αα (Eq. 28), sliding only.
     pub u_alpha_alpha: Option<f64>,
     /// `ok` or the finger's failed check.
-    pub status: Status,
+    pub status: Option<Status>,
     /// Whether the finger passes its own checks.
     pub ok: bool,
     /// The joint values used (given or solved); null where they were not solved.
@@ -225,32 +228,36 @@ impl AnalyzeReport {
         grasp: &crate::model::Grasp,
         a: &Analysis,
     ) -> Self {
-        let fingers = a
+        // Every finger with an analysis or a location (at an unbuilt point only the
+        // location exists; at `invalid_input` neither, and the list is empty).
+        let fingers = scenario
             .fingers
             .iter()
-            .zip(&scenario.fingers)
             .zip(&grasp.fingers)
             .enumerate()
-            .map(|(k, ((fo, spec), finger)): (_, ((&FingerOutcome, _), _))| {
+            .filter(|(k, _)| a.fingers.get(*k).is_some() || a.plan.get(*k).is_some())
+            .map(|(k, (spec, finger))| {
+                let fo: Option<&FingerOutcome> = a.fingers.get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan.get(k);
                 FingerReport {
                     name: spec.name.clone(),
-                    mode: fo.mode.as_str(),
-                    force: v2(&fo.force),
-                    force_parts: force_parts(fo.force, normal, fo.mode, finger.contact.friction),
-                    tau: v2(&fo.stiffness.tau),
-                    q_c: v2(&fo.stiffness.q_c),
-                    joint_stiffness: m2(&fo.joint_stiffness),
+                    mode: fo.map_or(finger.contact.mode, |fo| fo.mode).as_str(),
+                    force: fo.map(|fo| v2(&fo.force)),
+                    force_parts: fo
+                        .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
+                    tau: fo.map(|fo| v2(&fo.stiffness.tau)),
+                    q_c: fo.map(|fo| v2(&fo.stiffness.q_c)),
+                    joint_stiffness: fo.map(|fo| m2(&fo.joint_stiffness)),
                     prismatic_stiffness: match finger.stiffness {
                         crate::model::Stiffness::AtContact(sp) => Some(sp),
                         crate::model::Stiffness::Joint(_) => None,
                     },
-                    g: v3(&fo.stiffness.g),
-                    h: fo.stiffness.h.as_ref().map(m3),
-                    u_alpha_alpha: fo.stiffness.u_alpha_alpha,
-                    status: fo.stiffness.status,
-                    ok: fo.stiffness.status == Status::Ok,
+                    g: fo.map(|fo| v3(&fo.stiffness.g)),
+                    h: fo.and_then(|fo| fo.stiffness.h.as_ref().map(m3)),
+                    u_alpha_alpha: fo.and_then(|fo| fo.stiffness.u_alpha_alpha),
+                    status: fo.map(|fo| fo.stiffness.status),
+                    ok: fo.is_some_and(|fo| fo.stiffness.status == Status::Ok),
                     q: plan.and_then(|p| p.q),
                     base: plan.and_then(|p| p.base),
                     contact: plan.map(|p| ContactReport {
@@ -406,11 +413,16 @@ impl AnalyzeReport {
             "friction"
         );
         for f in &self.fingers {
+            // Only the fingers the analysis ran for have a row here.
+            let (Some(force), Some(parts), Some(tau), Some(status)) =
+                (f.force, f.force_parts, f.tau, f.status)
+            else {
+                continue;
+            };
             let uaa = f
                 .u_alpha_alpha
                 .map_or("-".to_owned(), |u| format!("{u:.5e}"));
-            let fu = f
-                .force_parts
+            let fu = parts
                 .friction_use
                 .map_or("-".to_owned(), |u| format!("{:.1}%", 100.0 * u));
             let _ = writeln!(
@@ -418,13 +430,13 @@ impl AnalyzeReport {
                 "  {:<10} {:<8} {:>24} {:>11.4e} {:>11.4e} {:>24} {:>12} {:>11}  {}",
                 f.name,
                 f.mode,
-                format!("[{:.4e}, {:.4e}]", f.force[0], f.force[1]),
-                f.force_parts.normal,
-                f.force_parts.tangential,
-                format!("[{:.4e}, {:.4e}]", f.tau[0], f.tau[1]),
+                format!("[{:.4e}, {:.4e}]", force[0], force[1]),
+                parts.normal,
+                parts.tangential,
+                format!("[{:.4e}, {:.4e}]", tau[0], tau[1]),
                 uaa,
                 fu,
-                f.status
+                status
             );
         }
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
@@ -445,8 +457,7 @@ impl AnalyzeReport {
             }
         }
         for f in &self.fingers {
-            if let Some(sp) = f.prismatic_stiffness {
-                let s_ = f.joint_stiffness;
+            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, f.joint_stiffness) {
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",
