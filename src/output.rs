@@ -15,7 +15,7 @@ use crate::analysis::Analysis;
 use crate::contact::ContactMode;
 use crate::detail::GraspDetail;
 use crate::geometry::Vec3;
-use crate::scenario::{ForceSpec, Scenario, SweepValues};
+use crate::scenario::{ForceSpec, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
@@ -179,8 +179,8 @@ pub fn write_row(
     let mut w = RowWriter::new(buf);
     w.int(index);
     for (var, &v) in scenario.grid.vars.iter().zip(vars) {
-        match &var.values {
-            SweepValues::Modes(m) => w.raw(m[v as usize].as_str()),
+        match var.values.label(v as u64) {
+            Some(label) => w.raw(label),
             _ => w.float(v),
         }
     }

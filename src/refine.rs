@@ -56,11 +56,11 @@ pub fn objective_value(objective: Objective, a: &Analysis) -> Option<f64> {
 
 /// The interval a variable may move in when it starts at its value number `digit`: one grid
 /// step either side, inside the sweep's range (`None`: the variable keeps its value, being a
-/// contact mode or having a single value). A `Range` moves by `|to − from|/(steps − 1)`; a list
+/// contact mode or a branch, or having a single value). A `Range` moves by `|to − from|/(steps − 1)`; a list
 /// of numbers between the neighbours of its value in ascending order.
 pub fn search_interval(values: &SweepValues, digit: u64) -> Option<(f64, f64)> {
     let (lo, hi) = match values {
-        SweepValues::Modes(_) => return None,
+        SweepValues::Modes(_) | SweepValues::Branches(_) => return None,
         SweepValues::Range { from, to, steps } => {
             if *steps < 2 {
                 return None;

@@ -11,7 +11,7 @@
 use crate::analysis::{Analysis, FingerOutcome};
 use crate::contact::ContactMode;
 use crate::geometry::{Mat2, Mat3, Vec2, Vec3};
-use crate::scenario::{Scenario, SweepValues};
+use crate::scenario::Scenario;
 use crate::status::Status;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -210,8 +210,8 @@ pub fn point_values(
 ) -> serde_json::Map<String, serde_json::Value> {
     let mut map = serde_json::Map::new();
     for (var, &v) in scenario.grid.vars.iter().zip(vars) {
-        let value = match &var.values {
-            SweepValues::Modes(m) => serde_json::Value::from(m[v as usize].as_str()),
+        let value = match var.values.label(v as u64) {
+            Some(label) => serde_json::Value::from(label),
             _ => serde_json::Value::from(v),
         };
         map.insert(var.name.clone(), value);

@@ -15,7 +15,7 @@ pub use picture::{
 pub use svg::{to_svg, View};
 
 use crate::point::PointEvaluator;
-use crate::scenario::{Scenario, SweepValues};
+use crate::scenario::Scenario;
 
 /// The caption facts of grid point `index` of `scenario`: its variable values in declaration
 /// order, a mode by its name and a number to 4 significant digits.
@@ -26,8 +26,8 @@ pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
         .iter()
         .zip(vars)
         .map(|(var, &v)| {
-            let shown = match &var.values {
-                SweepValues::Modes(m) => m[v as usize].as_str().to_owned(),
+            let shown = match var.values.label(v as u64) {
+                Some(label) => label.to_owned(),
                 _ => picture::sci(v),
             };
             (var.name.clone(), shown)

@@ -8,6 +8,7 @@
 //! stores the index into its list of modes.
 
 use crate::contact::ContactMode;
+use crate::ik::Branch;
 
 /// The largest grid this version accepts (points).
 pub const MAX_GRID_POINTS: u64 = 1_000_000_000_000;
@@ -29,6 +30,8 @@ pub enum SweepValues {
     Numbers(Vec<f64>),
     /// An explicit list of contact modes (a string variable).
     Modes(Vec<ContactMode>),
+    /// An explicit list of inverse-kinematics branches (a string variable for `branch`).
+    Branches(Vec<Branch>),
 }
 
 impl SweepValues {
@@ -38,6 +41,7 @@ impl SweepValues {
             SweepValues::Range { steps, .. } => *steps,
             SweepValues::Numbers(v) => v.len() as u64,
             SweepValues::Modes(v) => v.len() as u64,
+            SweepValues::Branches(v) => v.len() as u64,
         }
     }
 
@@ -63,8 +67,32 @@ impl SweepValues {
                 }
             }
             SweepValues::Numbers(v) => v.get(i as usize).copied().unwrap_or(f64::NAN),
-            SweepValues::Modes(_) => i as f64,
+            SweepValues::Modes(_) | SweepValues::Branches(_) => i as f64,
         }
+    }
+
+    /// The branch of value `i`, for a branch variable with at least `i + 1` values.
+    pub fn branch(&self, i: u64) -> Option<Branch> {
+        match self {
+            SweepValues::Branches(b) => b.get(usize::try_from(i).ok()?).copied(),
+            _ => None,
+        }
+    }
+
+    /// The string of value `i` of a string variable (a mode or a branch, as written in
+    /// scenario files and outputs); `None` for numbers.
+    pub fn label(&self, i: u64) -> Option<&'static str> {
+        let i = usize::try_from(i).ok()?;
+        match self {
+            SweepValues::Modes(m) => m.get(i).map(|m| m.as_str()),
+            SweepValues::Branches(b) => b.get(i).map(|b| b.as_str()),
+            _ => None,
+        }
+    }
+
+    /// Whether the values are strings (modes or branches).
+    pub fn is_strings(&self) -> bool {
+        matches!(self, SweepValues::Modes(_) | SweepValues::Branches(_))
     }
 
     /// The mode of value `i`, for a mode variable with at least `i + 1` values.

@@ -18,12 +18,11 @@ use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{FingerSpec, ModeSpec, Param, Scenario, ShapeInfo};
-use super::SweepValues;
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::geometry::{Angle, Pose};
-use crate::ik::{Ik, IkOutcome, LimitCheck};
+use crate::ik::{Branch, Ik, IkOutcome, LimitCheck};
 use crate::model::{BasePlacement, Finger, Grasp};
 use crate::shape::Location;
 use crate::status::Status;
@@ -134,8 +133,8 @@ pub(crate) fn fill(
         }
     });
     result?;
-    if status.is_none() && vars.is_some() {
-        status = solve_hands(scenario, grasp);
+    if let (None, Some(vars)) = (status, vars) {
+        status = solve_hands(scenario, vars, grasp);
     }
     status.map_or(Ok(()), Err)
 }
@@ -146,11 +145,16 @@ pub(crate) fn fill(
 /// given or solved. Returns the worst planning status over the fingers: `unreachable` or
 /// `singular` (nothing built) or `joint_limit` (the grasp is complete and still analysed).
 #[inline]
-pub(crate) fn solve_hands(scenario: &Scenario, grasp: &mut Grasp) -> Option<PointError> {
+pub(crate) fn solve_hands(
+    scenario: &Scenario,
+    vars: &[f64],
+    grasp: &mut Grasp,
+) -> Option<PointError> {
     let pose = grasp.object.pose;
     let mut worst = None;
     for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
-        worst = worse(worst, i, solve_finger(spec, None, finger, &pose));
+        let branch = spec.branch_at(&scenario.grid, vars);
+        worst = worse(worst, i, solve_finger(spec, branch, None, finger, &pose));
     }
     worst
 }
@@ -171,17 +175,19 @@ fn worse(
     }
 }
 
-/// One finger's step of [`solve_hands`]: writes its joint values (solved, or zero where
-/// nothing is built) and returns its planning status with the field it names. `ik` is the
-/// finger's [`Ik`] when it was built once for a constant chain.
+/// One finger's step of [`solve_hands`]: writes its joint values (solved on `branch`, or
+/// zero where nothing is built) and returns its planning status with the field it names.
+/// `branch` is `None` where the joint values are given; `ik` is the finger's [`Ik`] when it
+/// was built once for a constant chain.
 #[inline]
 fn solve_finger(
     spec: &FingerSpec,
+    branch: Option<Branch>,
     ik: Option<&Ik>,
     finger: &mut Finger,
     pose: &Pose,
 ) -> Option<(Status, &'static str)> {
-    if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
+    if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
         let contact = finger.contact_frame(pose);
         let target = contact.p + finger.tip_radius * contact.n;
         let outcome = match ik {
@@ -331,7 +337,8 @@ pub fn known_outputs(
         Status::Unreachable | Status::Singular => {
             let pose = grasp.object.pose;
             for ((k, spec), finger) in out.iter_mut().zip(&scenario.fingers).zip(&grasp.fingers) {
-                if let (Some(branch), BasePlacement::Fixed(base)) = (spec.solve, finger.base) {
+                let branch = spec.branch_at(&scenario.grid, vars);
+                if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
                     let contact = finger.contact_frame(&pose);
                     let target = contact.p + finger.tip_radius * contact.n;
                     k.q = matches!(
@@ -491,7 +498,7 @@ impl Scenario {
     /// Per finger, how it is tabled (see [`Table`] and `memo.rs`): an `at` reading exactly
     /// one numeric variable of at most [`MAX_VALUES`] values; its solve step too when no
     /// other input of it is swept (the object pose, the finger's chain, joint values, tip,
-    /// tip radius and base).
+    /// tip radius and base, a branch variable).
     fn tables(&self, at_bindings: &[AtBinding]) -> Vec<Option<Table>> {
         let mut other_swept = vec![false; self.fingers.len()];
         let mut pose_swept = false;
@@ -512,6 +519,9 @@ impl Scenario {
                 }
             }
         });
+        for (swept, spec) in other_swept.iter_mut().zip(&self.fingers) {
+            *swept |= spec.branch_var.is_some();
+        }
         let mut tables = vec![None; self.fingers.len()];
         for b in at_bindings {
             let vars: Vec<usize> = (0..self.grid.vars.len())
@@ -519,7 +529,7 @@ impl Scenario {
                 .collect();
             let [var] = vars[..] else { continue };
             let values = &self.grid.vars[var].values;
-            if matches!(values, SweepValues::Modes(_)) || values.len() > MAX_VALUES {
+            if values.is_strings() || values.len() > MAX_VALUES {
                 continue;
             }
             if let Some(t) = tables.get_mut(b.finger) {
@@ -776,12 +786,13 @@ impl PointProgram {
         let mut worst = None;
         for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
             let ik = self.iks.get(i).and_then(Option::as_ref);
+            let branch = spec.branch_at(&scenario.grid, vars);
             let table = memo.fingers.get_mut(i).and_then(Option::as_mut);
             let flag = match (self.value_index(scenario, i, vars), table) {
                 (Some(d), Some(t)) => {
                     let mut computed = None;
                     let solved = t.solved(d, || {
-                        let flag = solve_finger(spec, ik, finger, &pose);
+                        let flag = solve_finger(spec, branch, ik, finger, &pose);
                         let q = finger.chain.q();
                         computed = Some(flag);
                         Solved { q, flag }
@@ -793,10 +804,10 @@ impl PointProgram {
                             finger.chain.joints[1].q = s.q[1];
                             s.flag
                         }
-                        (None, None) => solve_finger(spec, ik, finger, &pose),
+                        (None, None) => solve_finger(spec, branch, ik, finger, &pose),
                     }
                 }
-                _ => solve_finger(spec, ik, finger, &pose),
+                _ => solve_finger(spec, branch, ik, finger, &pose),
             };
             worst = worse(worst, i, flag);
         }

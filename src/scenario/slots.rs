@@ -327,7 +327,7 @@ impl Scenario {
                 Field::Mode { mode, .. } => mode == ModeSpec::Var(k),
             }
         });
-        used
+        used || self.fingers.iter().any(|f| f.branch_var == Some(k))
     }
 
     /// The parameter in `slot`, if the scenario has that field.

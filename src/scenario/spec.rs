@@ -173,6 +173,9 @@ pub struct FingerSpec {
     /// `Some(branch)`: a fixed base without joint values, which inverse kinematics solves
     /// at each point (`super::super::ik`) on this branch.
     pub solve: Option<Branch>,
+    /// `branch` given as a string sweep variable (its index): each point's branch is that
+    /// variable's value there ([`FingerSpec::branch_at`]); `solve` holds its first value.
+    pub branch_var: Option<usize>,
     /// `limits` on the joint values (given or solved), validated.
     pub limits: Option<JointLimits>,
     /// Stiffness.
@@ -181,6 +184,23 @@ pub struct FingerSpec {
     pub force: Option<[Param; 2]>,
     /// The contact.
     pub contact: ContactSpec,
+}
+
+impl FingerSpec {
+    /// The inverse-kinematics branch at a point whose variable values are `vars` (`None`
+    /// where the joint values are given): [`FingerSpec::solve`], or with a branch variable
+    /// its value there.
+    #[inline]
+    pub fn branch_at(&self, grid: &Grid, vars: &[f64]) -> Option<Branch> {
+        let k = match (self.solve, self.branch_var) {
+            (Some(_), Some(k)) => k,
+            (solve, _) => return solve,
+        };
+        match (grid.vars.get(k), vars.get(k)) {
+            (Some(var), Some(&v)) => var.values.branch(v as u64).or(self.solve),
+            _ => self.solve,
+        }
+    }
 }
 
 /// The object's outline (`[object.shape]`): the shape as given and the [`Outline`] built

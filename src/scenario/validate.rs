@@ -37,6 +37,8 @@ use std::sync::Arc;
 struct Names<'a> {
     names: Vec<&'a str>,
     modes: Vec<bool>,
+    /// For each variable that holds inverse-kinematics branches (`branch`), its first value.
+    branches: Vec<Option<Branch>>,
 }
 
 impl Names<'_> {
@@ -55,6 +57,18 @@ impl Names<'_> {
                         path: path.to_owned(),
                         source,
                     })?;
+                if let Some(k) =
+                    (0..self.names.len()).find(|&k| self.branches[k].is_some() && e.uses_var(k))
+                {
+                    return Err(ScenarioError::value(
+                        path,
+                        format!("\"{src}\""),
+                        format!(
+                            "`{}` is a branch variable and has no numeric value",
+                            self.names[k]
+                        ),
+                    ));
+                }
                 if let Some(k) = (0..self.names.len()).find(|&k| self.modes[k] && e.uses_var(k)) {
                     return Err(ScenarioError::value(
                         path,
@@ -118,6 +132,7 @@ fn constant(raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
     let names = Names {
         names: Vec::new(),
         modes: Vec::new(),
+        branches: Vec::new(),
     };
     // Without variables an expression folds to a constant; `param` guarantees it.
     match names.param(raw, path)? {
@@ -179,6 +194,31 @@ fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError
             }
             let is_mode =
                 |v: &RawValue| matches!(v, RawValue::Str(s) if ContactMode::from_name(s).is_some());
+            let is_branch =
+                |v: &RawValue| matches!(v, RawValue::Str(s) if Branch::from_name(s).is_some());
+            if !values.iter().any(is_mode) && values.iter().any(is_branch) {
+                let mut branches = Vec::with_capacity(values.len());
+                for (k, v) in values.iter().enumerate() {
+                    match v {
+                        RawValue::Str(s) if Branch::from_name(s).is_some() => {
+                            branches.extend(Branch::from_name(s))
+                        }
+                        other => {
+                            let shown = match other {
+                                RawValue::Num(x) => x.to_string(),
+                                RawValue::Str(s) => format!("\"{s}\""),
+                            };
+                            return Err(ScenarioError::value(
+                                format!("{path}.values[{k}]"),
+                                shown,
+                                "a list of branches must hold only \"high\" and \"low\" \
+                                 (numbers, modes and branches are not mixed)",
+                            ));
+                        }
+                    }
+                }
+                return Ok(SweepValues::Branches(branches));
+            }
             if values.iter().any(is_mode) {
                 let mut modes = Vec::with_capacity(values.len());
                 for (k, v) in values.iter().enumerate() {
@@ -583,16 +623,35 @@ fn finger_spec(
         (None, None) => BaseSpec::Derived(Param::ZERO),
     };
     let given = joints.iter().filter(|j| j.q.is_some()).count();
+    // A branch variable: its index, and the first value's branch as the constant one.
+    let branch_var = match &raw.branch {
+        Some(b) if Branch::from_name(b).is_none() => names
+            .names
+            .iter()
+            .position(|n| n == b)
+            .filter(|&k| names.branches[k].is_some()),
+        _ => None,
+    };
     let solve = match (given, &base, &raw.branch) {
-        (0, BaseSpec::Fixed(_), branch) => Some(match branch {
-            None => Branch::High,
-            Some(b) => Branch::from_name(b).ok_or_else(|| {
+        (0, BaseSpec::Fixed(_), branch) => Some(match (branch, branch_var) {
+            (_, Some(k)) => names.branches[k].unwrap_or(Branch::High),
+            (None, _) => Branch::High,
+            (Some(b), None) => Branch::from_name(b).ok_or_else(|| {
+                let mut options = vec!["high", "low"];
+                options.extend(
+                    names
+                        .names
+                        .iter()
+                        .zip(&names.branches)
+                        .filter(|(_, b)| b.is_some())
+                        .map(|(n, _)| *n),
+                );
                 ScenarioError::value(
                     format!("{p}.branch"),
                     format!("\"{b}\""),
                     format!(
-                        "must be \"high\" or \"low\"{}",
-                        did_you_mean(b, ["high", "low"])
+                        "must be \"high\", \"low\" or a branch sweep variable{}",
+                        did_you_mean(b, options.iter().copied())
                     ),
                 )
             })?,
@@ -723,6 +782,7 @@ fn finger_spec(
         tip_radius,
         base,
         solve,
+        branch_var,
         limits,
         stiffness,
         force,
@@ -801,11 +861,15 @@ fn contact_spec(
         Some(m) => ModeSpec::Fixed(m),
         None => match names.names.iter().position(|n| *n == raw.mode) {
             Some(k) if names.modes[k] => ModeSpec::Var(k),
-            Some(_) => {
+            Some(k) => {
                 return Err(ScenarioError::value(
                     format!("{p}.mode"),
                     format!("\"{}\"", raw.mode),
-                    "this sweep variable holds numbers, not contact modes",
+                    if names.branches[k].is_some() {
+                        "this sweep variable holds branches, not contact modes"
+                    } else {
+                        "this sweep variable holds numbers, not contact modes"
+                    },
                 ))
             }
             None => {
@@ -879,6 +943,7 @@ impl TryFrom<RawScenario> for Scenario {
                 .iter()
                 .map(|v| matches!(v.values, SweepValues::Modes(_)))
                 .collect(),
+            branches: grid.vars.iter().map(|v| v.values.branch(0)).collect(),
         };
 
         let forces = match &raw.forces {
