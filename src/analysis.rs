@@ -81,6 +81,12 @@ pub struct Analysis {
     pub stable: bool,
     /// The optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// With `assign = "max_stability"`: a certified upper bound on the objective minus
+    /// [`Analysis::force_objective`] (the objective's units), where one is certified.
+    pub force_gap: Option<f64>,
+    /// With `assign = "max_stability"`: whether the forces attain the global or a local
+    /// optimum of the objective; set by the point evaluator.
+    pub force_optimum: Option<ForceOptimum>,
     /// The smallest μ of `H v = μ M v` (1/s², module `modal`), where H exists and the
     /// object has a mass matrix (mass > 0 and an inertia); set by the point evaluator.
     pub modal_lambda_min: Option<f64>,
@@ -93,6 +99,27 @@ pub struct Analysis {
     pub plan: Vec<FingerPlan>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Option<Placement>>,
+}
+
+/// What kind of optimum the forces of `assign = "max_stability"` attain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ForceOptimum {
+    /// All contacts roll: H is affine in the forces, the objective concave, and the forces
+    /// are optimal to the certified [`Analysis::force_gap`].
+    Global,
+    /// A contact slides: H is not affine, and the forces are the end of a local ascent.
+    Local,
+}
+
+impl ForceOptimum {
+    /// `"global"` or `"local"`, as `analyze` says it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ForceOptimum::Global => "global",
+            ForceOptimum::Local => "local",
+        }
+    }
 }
 
 /// A finger's placement and what it was computed from.
@@ -166,6 +193,8 @@ impl Default for Analysis {
             residual: f64::NAN,
             stable: false,
             force_objective: None,
+            force_gap: None,
+            force_optimum: None,
             modal_lambda_min: None,
             natural_freq_min: None,
             fingers: Vec::new(),
@@ -196,6 +225,8 @@ impl Analysis {
         self.residual = f64::NAN;
         self.stable = false;
         self.force_objective = None;
+        self.force_gap = None;
+        self.force_optimum = None;
         self.modal_lambda_min = None;
         self.natural_freq_min = None;
         self.fingers.clear();

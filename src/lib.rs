@@ -69,7 +69,7 @@
 //! |---|---|
 //! | mathematics | [`geometry`] (SE(2), Ω, ×), [`eigen`] (symmetric 3×3 eigen-solver) |
 //! | mechanics | [`finger`] (chains, Jacobians), [`chain_n`] (chains of n joints), [`ik`] (closed-form inverse kinematics), [`contact`] (frames, curvature), [`shape`] (object outlines), [`collision`] (fingers against the object), [`status`] |
-//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`stiffness_n`] (the constrained-Hessian route for n joints), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces) |
+//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`stiffness_n`] (the constrained-Hessian route for n joints), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces), [`stability_forces`] (`max_stability` on a grasp) |
 //! | the check | [`exact`], [`exact_n`] (exact-energy routes, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
@@ -118,6 +118,7 @@ pub mod report;
 pub mod resume;
 pub mod scenario;
 pub mod shape;
+pub mod stability_forces;
 pub mod stability_opt;
 pub mod status;
 pub mod stiffness;

@@ -15,7 +15,7 @@ use crate::analysis::Analysis;
 use crate::contact::ContactMode;
 use crate::detail::GraspDetail;
 use crate::geometry::Vec3;
-use crate::scenario::{ForceSpec, Scenario, SweepValues};
+use crate::scenario::{ForceMethod, ForceSpec, Scenario, SweepValues};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
@@ -47,6 +47,18 @@ pub const FINGER_COLUMNS: [&str; 12] = [
     "fx", "fy", "tau1", "tau2", "u_aa", "ok", "q1", "q2", "px", "py", "normal", "kappa_o",
 ];
 
+/// Whether the scenario assigns `max_stability` forces: only then does the CSV have
+/// `force_gap` (right after `force_objective`), so that no other scenario's CSV changes.
+fn most_stable(scenario: &Scenario) -> bool {
+    matches!(
+        scenario.forces,
+        ForceSpec::Assign {
+            method: ForceMethod::MaxStability,
+            ..
+        }
+    )
+}
+
 /// The CSV header of a scenario's sweep.
 pub fn header(scenario: &Scenario) -> Vec<String> {
     let mut cols = vec!["index".to_owned()];
@@ -57,6 +69,9 @@ pub fn header(scenario: &Scenario) -> Vec<String> {
     }
     if !matches!(scenario.forces, ForceSpec::Given) {
         cols.push("force_objective".to_owned());
+    }
+    if most_stable(scenario) {
+        cols.push("force_gap".to_owned());
     }
     if scenario.detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
@@ -246,6 +261,9 @@ pub fn write_row(
     }
     if !matches!(scenario.forces, ForceSpec::Given) {
         w.opt(a.force_objective);
+    }
+    if most_stable(scenario) {
+        w.opt(a.force_gap);
     }
     if scenario.detail {
         write_detail_fields(&mut w, detail, scenario.fingers.len());

@@ -13,7 +13,11 @@ use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem
 use crate::geometry::wrap_angle;
 use crate::geometry::{Vec2, Vec3};
 use crate::model::{BasePlacement, Grasp};
-use crate::scenario::{known_outputs, FingerKnown, GridCursor, PointProgram, Scenario};
+use crate::scenario::{
+    known_outputs, FingerKnown, ForceMethod, GridCursor, Objective, PointProgram, Scenario,
+};
+use crate::stability_forces::{Found, MostStable, Request};
+use crate::stability_opt::Weighting;
 use crate::status::Status;
 
 /// Evaluates grid points of one scenario, reusing its buffers.
@@ -33,6 +37,7 @@ pub struct PointEvaluator<'s> {
     /// Whether [`PointEvaluator::detail`] holds values for the last point.
     pub has_detail: bool,
     assigner: ForceAssigner,
+    most_stable: MostStable,
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
     bodies: Vec<FingerBody>,
@@ -44,11 +49,13 @@ impl<'s> PointEvaluator<'s> {
     pub fn new(scenario: &'s Scenario) -> Self {
         let n = scenario.fingers.len();
         let program = scenario.compile();
+        let grasp = program.grasp();
         PointEvaluator {
             scenario,
             scale: scenario.scale(),
             vars: vec![0.0; scenario.grid.vars.len()],
-            grasp: program.grasp(),
+            most_stable: MostStable::new(&grasp),
+            grasp,
             program,
             cursor: GridCursor::default(),
             detail: GraspDetail::default(),
@@ -194,16 +201,26 @@ impl<'s> PointEvaluator<'s> {
 
     /// Forces (given or assigned) and the analysis of the instantiated grasp.
     fn evaluate_built(&mut self) {
+        let mut most_stable = None;
         match self.program.force_bounds(self.scenario, &self.vars) {
             Err(_) => {
                 self.analysis.reset(Status::InvalidInput);
                 return;
             }
             Ok(None) => {}
-            Ok(Some((method, grip, limit))) => {
+            Ok(Some((ForceMethod::Program(method), grip, limit))) => {
                 if let Err(status) = self.assign(method, grip, limit) {
                     self.analysis.reset(status);
                     return;
+                }
+            }
+            Ok(Some((ForceMethod::MaxStability, grip, limit))) => {
+                match self.assign_most_stable(grip, limit) {
+                    Ok(found) => most_stable = Some(found),
+                    Err(status) => {
+                        self.analysis.reset(status);
+                        return;
+                    }
                 }
             }
         }
@@ -216,18 +233,22 @@ impl<'s> PointEvaluator<'s> {
             self.analysis.modal_lambda_min = Some(mu);
             self.analysis.natural_freq_min = freq;
         }
+        if let Some(Found::Optimum { kind, bound }) = most_stable {
+            // The value at the written forces, from the analysis just made: the reported H is
+            // the H of the reported forces.
+            let value = self.scenario.objective().score(&self.analysis);
+            self.analysis.force_objective = value;
+            self.analysis.force_gap = bound.zip(value).map(|(b, v)| b - v);
+            self.analysis.force_optimum = value.map(|_| kind);
+        }
         if self.scenario.detail {
             self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
         }
     }
 
-    /// Equilibrium force assignment into the grasp's finger forces.
-    fn assign(
-        &mut self,
-        method: AssignMethod,
-        grip: f64,
-        limit: Option<f64>,
-    ) -> Result<(), Status> {
+    /// The contacts of the instantiated grasp, for force assignment, into `self.contacts`
+    /// (`invalid_input` for a rolling contact without friction).
+    fn load_contacts(&mut self) -> Result<(), Status> {
         let object = self.grasp.object;
         self.contacts.clear();
         for finger in &self.grasp.fingers {
@@ -242,6 +263,42 @@ impl<'s> PointEvaluator<'s> {
                 friction,
             });
         }
+        Ok(())
+    }
+
+    /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
+    /// forces, maximising the `[select]` objective.
+    fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
+        let limit = limit.ok_or(Status::InvalidInput)?;
+        self.load_contacts()?;
+        let weighting = match self.scenario.objective() {
+            Objective::LambdaMin => Weighting::Scale(self.scale),
+            Objective::NaturalFreq => Weighting::Modal(
+                self.scenario
+                    .mass_matrix(&self.grasp.object)
+                    .ok_or(Status::InvalidInput)?,
+            ),
+        };
+        let request = Request {
+            contacts: &self.contacts,
+            grip,
+            limit,
+            weighting,
+            scale: self.scale,
+        };
+        self.most_stable
+            .assign(&mut self.grasp, &request, &mut self.assigner)
+    }
+
+    /// Equilibrium force assignment into the grasp's finger forces.
+    fn assign(
+        &mut self,
+        method: AssignMethod,
+        grip: f64,
+        limit: Option<f64>,
+    ) -> Result<(), Status> {
+        let object = self.grasp.object;
+        self.load_contacts()?;
         if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
             return Err(Status::InvalidInput);
         }

@@ -160,6 +160,15 @@ pub struct AnalyzeReport {
     pub weighted_lambda_min: Option<f64>,
     /// Optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// `max_stability`: certified upper bound minus `force_objective`, null where no bound is
+    /// certified.
+    pub force_gap: Option<f64>,
+    /// `max_stability`: `"global"` or `"local"` optimum (text only).
+    #[serde(skip)]
+    pub force_optimum: Option<crate::analysis::ForceOptimum>,
+    /// The `[select]` objective's name in messages (text only).
+    #[serde(skip)]
+    pub objective_label: &'static str,
     /// The smallest μ of `H v = μ M v` (1/s²), where H and the mass matrix exist.
     pub modal_lambda_min: Option<f64>,
     /// The lowest natural frequency (Hz), null where `μ₁ ≤ 1e-9·max|μ|`.
@@ -275,6 +284,9 @@ impl AnalyzeReport {
             lambda_min: a.lambda_min(),
             weighted_lambda_min: a.weighted_lambda_min,
             force_objective: a.force_objective,
+            force_gap: a.force_gap,
+            force_optimum: a.force_optimum,
+            objective_label: scenario.objective().label(),
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
             modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
@@ -327,8 +339,22 @@ impl AnalyzeReport {
             "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
             self.residual, self.g[0], self.g[1], self.g[2]
         );
-        if let Some(obj) = self.force_objective {
-            let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
+        match (self.force_optimum, self.force_objective) {
+            (Some(kind), Some(obj)) => {
+                let gap = self
+                    .force_gap
+                    .map_or("none certified".to_owned(), |g| format!("{g:.3e}"));
+                let _ = writeln!(
+                    s,
+                    "Most stable forces ({} optimum): {} = {obj:.6e}   gap = {gap}",
+                    kind.as_str(),
+                    self.objective_label
+                );
+            }
+            (None, Some(obj)) => {
+                let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
+            }
+            _ => {}
         }
         if let Some(h) = &self.h {
             let _ = writeln!(

@@ -323,6 +323,17 @@ impl ForceAssigner {
     }
 }
 
+/// Whether forces found by other means pass the final check of every `Ok` answer of
+/// [`ForceAssigner::assign`]: `forces[i]` the force on finger i and `lambda[i]` its normal push
+/// `λ_i` (Σb, N), checked in SI units to [`VERIFY_TOL`] for the equilibrium residual, grip and
+/// limit, the friction cones of rolling contacts and the normality of sliding forces. The
+/// problem's `method` is not read. False on a length mismatch or a non-finite value.
+#[must_use]
+pub fn verify_forces(problem: &ForceProblem<'_>, lambda: &[f64], forces: &[Vec2]) -> bool {
+    let n = problem.contacts.len();
+    n > 0 && lambda.len() == n && forces.len() == n && check::verify(problem, lambda, forces)
+}
+
 /// The value of the method's objective at an answer (SI units): `Σ λ_i² + γ_i²` (N²) for
 /// `MinNorm`, `max λ_i` (N) for `MinMax`, `min (μ_i λ_i − |γ_i|)` over the rolling contacts (N)
 /// for `MaxMargin`.

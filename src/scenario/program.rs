@@ -16,9 +16,8 @@
 use super::errors::{FieldPath, PointError, PointProblem};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
-use super::spec::{ModeSpec, Param, Scenario};
+use super::spec::{ForceMethod, ModeSpec, Param, Scenario};
 use crate::contact::ContactMode;
-use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::geometry::Angle;
 use crate::ik::{Ik, IkOutcome, LimitCheck};
@@ -385,7 +384,7 @@ impl Scenario {
     pub fn force_bounds(
         &self,
         vars: Option<&[f64]>,
-    ) -> Result<Option<(AssignMethod, f64, Option<f64>)>, PointError> {
+    ) -> Result<Option<(ForceMethod, f64, Option<f64>)>, PointError> {
         let Some(method) = self.assign_method() else {
             return Ok(None);
         };
@@ -494,7 +493,7 @@ impl Scenario {
 pub struct PointProgram {
     template: Grasp,
     bounds: ForceBounds,
-    method: Option<AssignMethod>,
+    method: Option<ForceMethod>,
     template_error: Option<PointError>,
     /// A planning status of the constants (a constant `at` on a corner): every point's.
     template_status: Option<PointError>,
@@ -561,7 +560,7 @@ impl PointProgram {
         &self,
         scenario: &Scenario,
         vars: &[f64],
-    ) -> Result<Option<(AssignMethod, f64, Option<f64>)>, PointError> {
+    ) -> Result<Option<(ForceMethod, f64, Option<f64>)>, PointError> {
         let Some(method) = self.method else {
             return Ok(None);
         };
@@ -583,6 +582,7 @@ impl PointProgram {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::equilibrium::AssignMethod;
 
     const BASE: &str = r#"name = "t"
 [object]
@@ -656,7 +656,11 @@ friction = 0.5
         assert_eq!(e.to_string(), "forces.limit: must be ≥ grip");
         assert_eq!(
             program.force_bounds(&s, &[1.0, 1.0, 0.0]),
-            Ok(Some((AssignMethod::MinMax, 1.0, Some(2.0))))
+            Ok(Some((
+                ForceMethod::Program(AssignMethod::MinMax),
+                1.0,
+                Some(2.0)
+            )))
         );
         // The mode variable.
         program.instantiate(&s, &[1.0, 1.0, 1.0], &mut g).unwrap();
@@ -694,7 +698,11 @@ friction = 0.5
         assert_eq!(g.fingers[0].tip_radius, 0.005);
         assert_eq!(
             s.force_bounds(None),
-            Ok(Some((AssignMethod::MinMax, 1.0, None)))
+            Ok(Some((
+                ForceMethod::Program(AssignMethod::MinMax),
+                1.0,
+                None
+            )))
         );
     }
 

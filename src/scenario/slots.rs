@@ -15,10 +15,10 @@
 
 use super::errors::FieldPath;
 use super::spec::{
-    BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, ModeSpec, Param, Scenario, StiffnessSpec,
+    BaseSpec, ContactGeometry, CurvatureSpec, ForceMethod, ForceSpec, ModeSpec, Param, Scenario,
+    StiffnessSpec,
 };
 use crate::contact::ContactMode;
-use crate::equilibrium::AssignMethod;
 use crate::finger::{Joint, JointType};
 use crate::geometry::{Angle, Mat2, Pose, Vec2};
 use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
@@ -344,7 +344,7 @@ impl Scenario {
     }
 
     /// The force-assignment method, when forces are assigned.
-    pub fn assign_method(&self) -> Option<AssignMethod> {
+    pub fn assign_method(&self) -> Option<ForceMethod> {
         match &self.forces {
             ForceSpec::Given => None,
             ForceSpec::Assign { method, .. } => Some(*method),

@@ -303,7 +303,7 @@ pub enum ForceSpec {
     /// Equilibrium force assignment.
     Assign {
         /// Objective.
-        method: AssignMethod,
+        method: ForceMethod,
         /// Minimum normal push (N).
         grip: Param,
         /// Maximum normal push (N).
@@ -311,12 +311,31 @@ pub enum ForceSpec {
     },
 }
 
+/// What `[forces] assign` asks for, when forces are assigned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ForceMethod {
+    /// One of the equilibrium programs (`min_norm`, `min_max`, `max_margin`; module
+    /// `equilibrium`).
+    Program(AssignMethod),
+    /// `max_stability`: the admissible forces that maximise the `[select]` objective on H of
+    /// those forces (module `stability_forces`). Needs a `limit`.
+    MaxStability,
+}
+
 /// The names of `[forces] assign` and what they select (`None`: forces are given).
-pub const ASSIGN_METHODS: &[(&str, Option<AssignMethod>)] = &[
+pub const ASSIGN_METHODS: &[(&str, Option<ForceMethod>)] = &[
     ("given", None),
-    ("min_norm", Some(AssignMethod::MinNorm)),
-    ("min_max", Some(AssignMethod::MinMax)),
-    ("max_margin", Some(AssignMethod::MaxMargin)),
+    (
+        "min_norm",
+        Some(ForceMethod::Program(AssignMethod::MinNorm)),
+    ),
+    ("min_max", Some(ForceMethod::Program(AssignMethod::MinMax))),
+    (
+        "max_margin",
+        Some(ForceMethod::Program(AssignMethod::MaxMargin)),
+    ),
+    ("max_stability", Some(ForceMethod::MaxStability)),
 ];
 
 /// A validated scenario.

@@ -19,9 +19,9 @@ use super::raw::{
 use super::rules::{Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
-    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, Inertia,
-    JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec,
-    ASSIGN_METHODS,
+    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
+    Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo,
+    StiffnessSpec, ASSIGN_METHODS,
 };
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
@@ -910,10 +910,20 @@ impl TryFrom<RawScenario> for Scenario {
                             .as_ref()
                             .map(|l| names.param(l, "forces.limit"))
                             .transpose()?;
-                        if method == AssignMethod::MaxMargin && limit.is_none() {
+                        if method == ForceMethod::Program(AssignMethod::MaxMargin)
+                            && limit.is_none()
+                        {
                             return Err(ScenarioError::Conflict {
                                 path: "forces".to_owned(),
                                 message: "`max_margin` needs a `limit`".to_owned(),
+                            });
+                        }
+                        if method == ForceMethod::MaxStability && limit.is_none() {
+                            return Err(ScenarioError::Conflict {
+                                path: "forces".to_owned(),
+                                message:
+                                    "`max_stability` needs a `limit` (the maximum normal push, N)"
+                                        .to_owned(),
                             });
                         }
                         ForceSpec::Assign {
@@ -964,7 +974,7 @@ impl TryFrom<RawScenario> for Scenario {
             )?);
         }
         if let ForceSpec::Assign {
-            method: AssignMethod::MaxMargin,
+            method: ForceMethod::Program(AssignMethod::MaxMargin),
             ..
         } = forces
         {
