@@ -42,7 +42,7 @@ use crate::modal::modal_min;
 use crate::model::Grasp;
 use crate::stability_opt::{
     finger_force, local_ascent, maximize, AffineStiffness, ForcePolytope, OptStatus,
-    PolytopeContact, Weighting,
+    PolytopeContact, Weighting, LEAST_NORM_SLACK,
 };
 use crate::status::Status;
 
@@ -239,14 +239,63 @@ impl MostStable {
         };
         let (b0, bk): (Mat3, Vec<Mat3>) = model.weighted(&request.weighting);
         let r = maximize(polytope, &b0, &bk);
+        let found = Found::Optimum {
+            kind: ForceOptimum::Global,
+            bound: Some(r.bound),
+        };
         match r.status {
-            OptStatus::Infeasible => Err(Status::Infeasible),
-            OptStatus::SolverFailed => Err(Status::SolverFailed),
-            OptStatus::Optimal if self.accept(problem, &r.forces) => Ok(Found::Optimum {
-                kind: ForceOptimum::Global,
-                bound: Some(r.bound),
-            }),
-            OptStatus::Optimal => Err(Status::SolverFailed),
+            OptStatus::Infeasible => return Err(Status::Infeasible),
+            OptStatus::SolverFailed => return Err(Status::SolverFailed),
+            OptStatus::Optimal => {}
+        }
+        // The least-norm stage's answer is the least-norm admissible force whose objective is
+        // within `LEAST_NORM_SLACK` of the bound. Where the least-norm admissible force of all
+        // (`min_norm`) qualifies, it is that answer exactly: the barrier only approaches it
+        // from the interior (a vertex optimum, as where the cones set the least squeeze).
+        let slack = LEAST_NORM_SLACK * r.bound.abs().max(1.0);
+        if let Ok(f) = self.min_norm(problem, lp) {
+            analyse_at(
+                &mut self.scratch,
+                &mut self.analysis,
+                problem.contacts,
+                &request.scale,
+                &f,
+            );
+            let value = (self.analysis.status == Status::Ok)
+                .then(|| score(&request.weighting, &self.analysis))
+                .flatten();
+            if value.is_some_and(|v| v >= r.bound - slack) && self.accept(problem, &f) {
+                return Ok(found);
+            }
+        }
+        if self.accept(problem, &r.forces) {
+            Ok(found)
+        } else {
+            Err(Status::SolverFailed)
+        }
+    }
+
+    /// The `min_norm` force variables `[λ_1, γ_1, …]` of the problem, or the status of the
+    /// equilibrium program where it does not solve.
+    fn min_norm(
+        &mut self,
+        problem: &ForceProblem<'_>,
+        lp: &mut ForceAssigner,
+    ) -> Result<Vec<f64>, ForceStatus> {
+        self.forces.clear();
+        self.forces.resize(problem.contacts.len(), Vec2::zeros());
+        let p = ForceProblem {
+            method: AssignMethod::MinNorm,
+            ..*problem
+        };
+        match lp.assign(&p, &mut self.forces).status {
+            ForceStatus::Ok => Ok(lp
+                .lambda()
+                .iter()
+                .zip(lp.gamma())
+                .flat_map(|(&l, &g)| [l, g])
+                .collect()),
+            status => Err(status),
         }
     }
 
@@ -337,22 +386,9 @@ impl MostStable {
         problem: &ForceProblem<'_>,
         lp: &mut ForceAssigner,
     ) -> Result<Found, Status> {
-        let mut forces = vec![Vec2::zeros(); problem.contacts.len()];
-        match lp.assign(problem, &mut forces).status {
-            ForceStatus::Ok => {
-                let f: Vec<f64> = lp
-                    .lambda()
-                    .iter()
-                    .zip(lp.gamma())
-                    .flat_map(|(&l, &g)| [l, g])
-                    .collect();
-                if self.accept(problem, &f) {
-                    Ok(Found::NoObjective)
-                } else {
-                    Err(Status::SolverFailed)
-                }
-            }
-            ForceStatus::Infeasible => Err(Status::Infeasible),
+        match self.min_norm(problem, lp) {
+            Ok(f) if self.accept(problem, &f) => Ok(Found::NoObjective),
+            Err(ForceStatus::Infeasible) => Err(Status::Infeasible),
             _ => Err(Status::SolverFailed),
         }
     }
