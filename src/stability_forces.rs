@@ -154,7 +154,10 @@ impl MostStable {
         if contacts.len() != grasp.fingers.len() || contacts.is_empty() {
             return Err(Status::InvalidInput);
         }
-        if !(request.limit >= request.grip) {
+        if !(request.grip.is_finite() && request.limit.is_finite()) {
+            return Err(Status::InvalidInput);
+        }
+        if request.limit < request.grip {
             return Err(Status::Infeasible);
         }
         self.scratch.clone_from(grasp);

@@ -1,0 +1,664 @@
+//! `[forces] assign = "max_stability"` end to end, from graspopt's own reported forces: the
+//! objective recomputed at the forces `analyze` reports equals a dense search over the
+//! internal-force space (2 and 3 rolling fingers, weighted and modal objectives), the gap is
+//! within the contract, the forces pass the checks of the other methods, sliding grasps are
+//! never worse than the LP methods, the CSV is the same for 1 and 2 threads, the shipped
+//! sweeps reproduce their committed results, and bad input is a scenario error.
+
+mod common;
+
+use assert_cmd::Command;
+use graspopt::analysis::{analyze_into, Analysis};
+use graspopt::contact::ContactMode;
+use graspopt::geometry::{Mat3, Vec2, Vec3};
+use graspopt::model::Grasp;
+use graspopt::scenario::Scenario;
+use nalgebra::{DMatrix, DVector};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn bin() -> Command {
+    Command::cargo_bin("graspopt").unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn analyze_json(path: &Path, index: u64) -> Value {
+    let out = bin()
+        .args(["analyze", path.to_str().unwrap(), "--format", "json"])
+        .args(["--index", &index.to_string()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn analyze_text(path: &Path) -> String {
+    let out = bin()
+        .args(["analyze", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The CSV of `graspopt sweep` with `threads` threads.
+fn sweep_csv(path: &Path, threads: usize) -> Vec<u8> {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    bin()
+        .args(["sweep", path.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&out)
+        .args(["--threads", &threads.to_string()])
+        .assert()
+        .success();
+    std::fs::read(out).unwrap()
+}
+
+fn rows(csv_bytes: &[u8]) -> Vec<std::collections::HashMap<String, String>> {
+    let mut r = csv::Reader::from_reader(csv_bytes);
+    let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+    r.records()
+        .map(|rec| {
+            header
+                .iter()
+                .cloned()
+                .zip(rec.unwrap().iter().map(str::to_owned))
+                .collect()
+        })
+        .collect()
+}
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"))
+}
+
+/// The objective's weighting, computed here independently of the library.
+#[derive(Clone, Copy)]
+enum Objective {
+    /// `λ_min(D H D)`.
+    Scale(Vec3),
+    /// `λ_min(L⁻¹ H L⁻ᵀ)` with `M = L Lᵀ` about Σo's origin: mass, com (Σo), inertia.
+    Modal(f64, Vec2, f64),
+}
+
+impl Objective {
+    fn value(&self, h: &Mat3) -> f64 {
+        let m = self.weighted(h);
+        let sym = DMatrix::from_fn(3, 3, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
+        sym.symmetric_eigen().eigenvalues.min()
+    }
+
+    /// The matrix whose smallest eigenvalue is the objective.
+    fn weighted(&self, h: &Mat3) -> Mat3 {
+        match *self {
+            Objective::Scale(s) => {
+                let d = Mat3::from_diagonal(&s);
+                d * h * d
+            }
+            Objective::Modal(m, c, i) => {
+                let mm = Mat3::new(
+                    m,
+                    0.0,
+                    -m * c.y,
+                    0.0,
+                    m,
+                    m * c.x,
+                    -m * c.y,
+                    m * c.x,
+                    i + m * c.norm_squared(),
+                );
+                let l = mm.cholesky().unwrap().l();
+                let li = l.try_inverse().unwrap();
+                li * h * li.transpose()
+            }
+        }
+    }
+}
+
+/// One grid point of a scenario as a grasp, with the contacts' geometry in Σb.
+struct Point {
+    grasp: Grasp,
+    normals: Vec<Vec2>,
+    points: Vec<Vec2>,
+    friction: Vec<Option<f64>>,
+    grip: f64,
+    limit: f64,
+    scale: Vec3,
+}
+
+impl Point {
+    fn new(path: &Path, index: u64, grip: f64, limit: f64) -> Self {
+        let s = Scenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let mut vars = vec![0.0; s.grid.vars.len()];
+        s.grid.point(index, &mut vars);
+        let mut grasp = s.empty_grasp();
+        s.instantiate(Some(&vars), &mut grasp).unwrap();
+        let pose = grasp.object.pose;
+        let frames: Vec<_> = grasp
+            .fingers
+            .iter()
+            .map(|f| f.contact_frame(&pose))
+            .collect();
+        Point {
+            normals: frames.iter().map(|c| c.n).collect(),
+            points: frames.iter().map(|c| c.p).collect(),
+            friction: grasp
+                .fingers
+                .iter()
+                .map(|f| match f.contact.mode {
+                    ContactMode::Rolling => Some(f.contact.friction.unwrap()),
+                    ContactMode::Sliding => None,
+                })
+                .collect(),
+            grasp,
+            grip,
+            limit,
+            scale: s.scale(),
+        }
+    }
+
+    /// Finger forces from the variables `[λ_1, γ_1, …]`: `λ n − γ t`, `t = Rot(π/2) n`.
+    fn forces(&self, f: &[f64]) -> Vec<Vec2> {
+        self.normals
+            .iter()
+            .enumerate()
+            .map(|(i, n)| n * f[2 * i] - Vec2::new(-n.y, n.x) * f[2 * i + 1])
+            .collect()
+    }
+
+    fn analysis(&self, f: &[f64]) -> Analysis {
+        let mut g = self.grasp.clone();
+        for (finger, force) in g.fingers.iter_mut().zip(self.forces(f)) {
+            finger.force = force;
+        }
+        let mut a = Analysis::with_capacity(g.fingers.len());
+        analyze_into(&g, &self.scale, &mut a);
+        a
+    }
+
+    /// The variables of reported finger forces (JSON `fingers[].force`).
+    fn variables(&self, report: &Value) -> Vec<f64> {
+        let mut f = Vec::new();
+        for (finger, n) in report["fingers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(&self.normals)
+        {
+            let v = Vec2::new(
+                finger["force"][0].as_f64().unwrap(),
+                finger["force"][1].as_f64().unwrap(),
+            );
+            f.push(v.dot(n));
+            f.push(-v.dot(&Vec2::new(-n.y, n.x)));
+        }
+        f
+    }
+
+    /// Equilibrium rows `A f = b` (force x, force y, moment about Σo's origin).
+    fn equalities(&self) -> (DMatrix<f64>, DVector<f64>) {
+        let n = 2 * self.normals.len();
+        let origin = self.grasp.object.pose.p;
+        let mut a = DMatrix::zeros(3, n);
+        for (i, (nrm, p)) in self.normals.iter().zip(&self.points).enumerate() {
+            let t = Vec2::new(-nrm.y, nrm.x);
+            let r = p - origin;
+            // Force on the object: −λ n + γ t.
+            for (k, v) in [(2 * i, -nrm), (2 * i + 1, t)] {
+                a[(0, k)] = v.x;
+                a[(1, k)] = v.y;
+                a[(2, k)] = r.x * v.y - r.y * v.x;
+            }
+        }
+        let w = self.grasp.object.weight();
+        let rg = self.grasp.object.com_b() - origin;
+        let b = DVector::from_vec(vec![-w.x, -w.y, -(rg.x * w.y - rg.y * w.x)]);
+        (a, b)
+    }
+
+    /// Bounds and cones hold exactly, equilibrium to 1e-12 of the limit.
+    fn admissible(&self, f: &[f64]) -> bool {
+        let (a, b) = self.equalities();
+        let r = &a * DVector::from_column_slice(f) - b;
+        r.amax() <= 1e-12 * self.limit
+            && self.friction.iter().enumerate().all(|(i, mu)| {
+                let (l, g) = (f[2 * i], f[2 * i + 1]);
+                self.grip <= l
+                    && l <= self.limit
+                    && match mu {
+                        Some(mu) => g.abs() <= mu * l,
+                        None => g == 0.0,
+                    }
+            })
+    }
+
+    /// The feasibility checks of the other methods on reported variables `f`, in SI units.
+    fn assert_feasible(&self, name: &str, f: &[f64]) {
+        let forces = self.forces(f);
+        let total: f64 =
+            forces.iter().map(|v| v.norm()).sum::<f64>() + self.grasp.object.weight().norm();
+        let (a, b) = self.equalities();
+        let residual = (&a * DVector::from_column_slice(f) - b).amax();
+        assert!(
+            residual <= 1e-9 * total.max(1.0),
+            "{name}: residual {residual}"
+        );
+        for (i, (mu, v)) in self.friction.iter().zip(&forces).enumerate() {
+            let (l, g) = (f[2 * i], f[2 * i + 1]);
+            let tol = 1e-9 * self.limit;
+            assert!(
+                l >= self.grip - tol && l <= self.limit + tol,
+                "{name}: λ_{i} = {l}"
+            );
+            match mu {
+                Some(mu) => assert!(g.abs() <= mu * l + 1e-9 * v.norm(), "{name}: cone {i}"),
+                None => assert!(g.abs() <= 1e-9 * v.norm(), "{name}: sliding {i} not normal"),
+            }
+        }
+    }
+}
+
+/// The maximum of `objective` over the admissible forces by a zooming grid over the
+/// internal forces (null space of the equalities, from nalgebra's SVD).
+fn dense_search(p: &Point, objective: impl Fn(&[f64]) -> f64) -> f64 {
+    let (a, b) = p.equalities();
+    let n = a.ncols();
+    let svd = a.clone().svd(true, true);
+    let x0 = svd.solve(&b, 1e-12).unwrap();
+    let e = (a.transpose() * &a).symmetric_eigen();
+    let top = e.eigenvalues.amax();
+    let basis: Vec<DVector<f64>> = (0..n)
+        .filter(|&k| e.eigenvalues[k].abs() < 1e-10 * top)
+        .map(|k| e.eigenvectors.column(k).into_owned())
+        .collect();
+    let d = basis.len();
+    let per_dim: usize = match d {
+        1 => 401,
+        2 => 61,
+        _ => 17,
+    };
+    let mut center = vec![0.0; d];
+    let mut half = 2.0 * p.limit * (n as f64).sqrt() + x0.norm();
+    let mut best = f64::NEG_INFINITY;
+    for _ in 0..70 {
+        let mut level = (f64::NEG_INFINITY, center.clone());
+        for idx in 0..per_dim.pow(d as u32) {
+            let mut rem = idx;
+            let y: Vec<f64> = center
+                .iter()
+                .map(|c| {
+                    let i = rem % per_dim;
+                    rem /= per_dim;
+                    c + half * (2.0 * i as f64 / (per_dim - 1) as f64 - 1.0)
+                })
+                .collect();
+            let mut f = x0.clone();
+            for (bv, yj) in basis.iter().zip(&y) {
+                f += bv * *yj;
+            }
+            if !p.admissible(f.as_slice()) {
+                continue;
+            }
+            let v = objective(f.as_slice());
+            if v > level.0 {
+                level = (v, y);
+            }
+        }
+        best = best.max(level.0);
+        center = level.1;
+        half *= 0.7;
+    }
+    best
+}
+
+/// Checks one reported point: status, gap, feasibility, the reported objective against the one
+/// recomputed from the reported forces, and against the dense search.
+fn check_optimum(name: &str, path: &Path, index: u64, grip: f64, limit: f64, w: Objective) {
+    let report = analyze_json(path, index);
+    assert_eq!(report["status"], "ok", "{name}");
+    let p = Point::new(path, index, grip, limit);
+    let f = p.variables(&report);
+    p.assert_feasible(name, &f);
+    let reported = report["force_objective"].as_f64().unwrap();
+    let gap = report["force_gap"].as_f64().unwrap();
+    assert!(
+        gap >= -1e-12 * reported.abs().max(1.0) && gap <= 1e-6 * reported.abs().max(1.0),
+        "{name}: gap {gap}"
+    );
+    let a = p.analysis(&f);
+    let h = a.h.unwrap();
+    let recomputed = w.value(&h);
+    // Two eigen-solvers agree to rounding at the matrix's scale.
+    assert!(
+        (recomputed - reported).abs() <= 1e-13 * w.weighted(&h).amax(),
+        "{name}: reported {reported}, recomputed {recomputed}"
+    );
+    // The reported H is the H of the reported forces.
+    for (i, row) in report["H"].as_array().unwrap().iter().enumerate() {
+        for (j, v) in row.as_array().unwrap().iter().enumerate() {
+            assert_eq!(v.as_f64().unwrap(), h[(i, j)], "{name}: H[{i}][{j}]");
+        }
+    }
+    let dense = dense_search(&p, |f| w.value(&p.analysis(f).h.unwrap()));
+    assert!(
+        dense <= reported + gap + 1e-12 * reported.abs().max(1.0),
+        "{name}: dense search {dense} above the certified bound {}",
+        reported + gap
+    );
+    assert!(
+        (reported - dense).abs() <= 1e-7 * dense.abs(),
+        "{name}: {reported} vs dense search {dense}"
+    );
+}
+
+#[test]
+fn stiffness_of_the_shipped_rolling_grasps_is_affine_in_the_forces() {
+    for (name, grip, limit) in [
+        ("max_stability_ex1_rolling", 0.1, 30.0),
+        ("max_stability_three_rolling", 0.5, 12.0),
+    ] {
+        let p = Point::new(&shipped(name), 5, grip, limit);
+        let n = 2 * p.normals.len();
+        let h0 = p.analysis(&vec![0.0; n]).h.unwrap();
+        let hk: Vec<Mat3> = (0..n)
+            .map(|k| {
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                p.analysis(&e).h.unwrap() - h0
+            })
+            .collect();
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20 {
+            let f: Vec<f64> = (0..n).map(|_| limit * (2.0 * next() - 1.0)).collect();
+            let h = p.analysis(&f).h.unwrap();
+            let mut m = h0;
+            for (hk, fk) in hk.iter().zip(&f) {
+                m += hk * *fk;
+            }
+            assert!(
+                (h - m).amax() <= 1e-9 * h.amax(),
+                "{name}: not affine, {}",
+                (h - m).amax() / h.amax()
+            );
+        }
+    }
+}
+
+#[test]
+fn two_rolling_fingers_equal_a_dense_search() {
+    let path = shipped("max_stability_ex1_rolling");
+    for index in [0, 9, 19] {
+        check_optimum(
+            &format!("ex1 point {index}"),
+            &path,
+            index,
+            0.1,
+            30.0,
+            Objective::Scale(Vec3::repeat(1.0)),
+        );
+    }
+    // Weighted by `[select] scale`.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("[forces]", "[select]\nscale = [0.02, 0.02, 1]\n\n[forces]");
+    let scaled = write(dir.path(), "scaled.toml", &text);
+    check_optimum(
+        "ex1 scaled",
+        &scaled,
+        4,
+        0.1,
+        30.0,
+        Objective::Scale(Vec3::new(0.02, 0.02, 1.0)),
+    );
+}
+
+#[test]
+fn three_rolling_fingers_equal_a_dense_search() {
+    let path = shipped("max_stability_three_rolling");
+    for index in [0, 6, 15] {
+        check_optimum(
+            &format!("three point {index}"),
+            &path,
+            index,
+            0.5,
+            12.0,
+            Objective::Scale(Vec3::repeat(1.0)),
+        );
+    }
+}
+
+#[test]
+fn the_modal_objective_is_maximised_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(shipped("max_stability_three_rolling")).unwrap();
+    let text = base
+        .replace(
+            "gravity = [0, -9.81]",
+            "gravity = [0, -9.81]\ninertia = 3e-5",
+        )
+        .replace(
+            "[forces]",
+            "[select]\nobjective = \"natural_freq\"\n\n[forces]",
+        );
+    let path = write(dir.path(), "modal.toml", &text);
+    let report = analyze_json(&path, 9);
+    // The objective is modal_lambda_min, reported at the reported forces.
+    assert_eq!(report["force_objective"], report["modal_lambda_min"]);
+    assert!(analyze_text(&path).contains("modal λ_min"));
+    // cy = 0.005 at point 9 (cy is the slow variable, 4 × 4 grid).
+    let w = Objective::Modal(0.1, Vec2::new(0.0, 0.005), 3e-5);
+    check_optimum("three, modal", &path, 9, 0.5, 12.0, w);
+    // Two fingers.
+    let ex1 = std::fs::read_to_string(shipped("max_stability_ex1_rolling"))
+        .unwrap()
+        .replace(
+            "gravity = [0, -9.81]",
+            "gravity = [0, -9.81]\ninertia = 2e-6",
+        )
+        .replace(
+            "[forces]",
+            "[select]\nobjective = \"natural_freq\"\n\n[forces]",
+        );
+    let path = write(dir.path(), "modal2.toml", &ex1);
+    let m = 0.01 + 0.01 * 7.0;
+    let w = Objective::Modal(m, Vec2::new(0.004, 0.003), 2e-6);
+    check_optimum("ex1, modal", &path, 7, 0.1, 30.0, w);
+}
+
+#[test]
+fn never_worse_than_min_norm_and_strictly_inside_the_bounds() {
+    let ms = rows(&sweep_csv(&shipped("max_stability_ex1_rolling"), 1));
+    let mn = rows(&sweep_csv(
+        &shipped("max_stability_ex1_rolling_min_norm"),
+        1,
+    ));
+    assert_eq!(ms.len(), 20);
+    for (a, b) in ms.iter().zip(&mn) {
+        let best: f64 = a["force_objective"].parse().unwrap();
+        let least_norm: f64 = b["weighted_lambda_min"].parse().unwrap();
+        assert!(best >= least_norm, "{best} < {least_norm}");
+        assert_eq!(a["weighted_lambda_min"], a["force_objective"]);
+        // The squeeze lies strictly between grip and limit: the cones set it.
+        let squeeze: f64 = a["f1_fx"].parse().unwrap();
+        assert!(squeeze > 0.1 + 1e-3 && squeeze < 30.0, "{squeeze}");
+        let gap: f64 = a["force_gap"].parse().unwrap();
+        assert!(gap.abs() <= 1e-6 * best.abs().max(1.0));
+    }
+}
+
+#[test]
+fn sliding_contacts_never_lose_to_the_lp_methods_and_say_the_optimum_is_local() {
+    let path = shipped("max_stability_sliding_below");
+    let report = analyze_json(&path, 0);
+    assert_eq!(report["status"], "ok");
+    assert!(report["force_gap"].is_null());
+    let best = report["force_objective"].as_f64().unwrap();
+    assert_eq!(report["weighted_lambda_min"].as_f64().unwrap(), best);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut starts = Vec::new();
+    for method in ["min_norm", "min_max", "max_margin"] {
+        let p = write(
+            dir.path(),
+            &format!("{method}.toml"),
+            &text.replace("\"max_stability\"", &format!("\"{method}\"")),
+        );
+        let r = analyze_json(&p, 0);
+        assert_eq!(r["status"], "ok", "{method}");
+        starts.push(r["weighted_lambda_min"].as_f64().unwrap());
+    }
+    let top = starts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!(best >= top, "{best} < best start {top} ({starts:?})");
+    // The local ascent does move here (a stiffer grasp than every LP answer).
+    assert!(best > top * (1.0 + 1e-6), "{best} vs {top}");
+    // Admissible, and the sliding finger is stable there.
+    let p = Point::new(&path, 0, 0.5, 12.0);
+    let f = p.variables(&report);
+    p.assert_feasible("sliding", &f);
+    let a = p.analysis(&f);
+    assert!(a
+        .fingers
+        .iter()
+        .all(|o| o.stiffness.u_alpha_alpha.is_none_or(|u| u > 0.0)));
+    let text = analyze_text(&path);
+    assert!(text.contains("local optimum"), "{text}");
+    assert!(text.contains("none certified"), "{text}");
+    // In the CSV the gap is empty.
+    let csv = rows(&sweep_csv(&path, 1));
+    assert_eq!(csv[0]["force_gap"], "");
+    assert!(!csv[0]["force_objective"].is_empty());
+}
+
+#[test]
+fn the_global_optimum_is_said_in_analyze() {
+    let text = analyze_text(&shipped("max_stability_three_rolling"));
+    assert!(
+        text.lines().any(
+            |l| l.starts_with("Most stable forces (global optimum): weighted λ_min")
+                && l.contains("gap = ")
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_csv_is_the_same_for_one_and_two_threads_and_matches_results() {
+    for name in [
+        "max_stability_ex1_rolling",
+        "max_stability_ex1_rolling_min_norm",
+        "max_stability_three_rolling",
+    ] {
+        let one = sweep_csv(&shipped(name), 1);
+        let two = sweep_csv(&shipped(name), 2);
+        assert!(one == two, "{name}: 1 and 2 threads differ");
+        let committed = std::fs::read(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("results/{name}.csv")),
+        )
+        .unwrap();
+        assert!(
+            one == committed,
+            "results/{name}.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`"
+        );
+    }
+    // A larger grid, where the threads really interleave.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(shipped("max_stability_three_rolling"))
+        .unwrap()
+        .replace("steps = 4 }", "steps = 15 }");
+    let path = write(dir.path(), "grid.toml", &text);
+    let one = sweep_csv(&path, 1);
+    assert!(one == sweep_csv(&path, 2));
+    let header = rows(&one);
+    assert_eq!(header.len(), 225);
+    let first = String::from_utf8(one).unwrap();
+    let cols = first.lines().next().unwrap();
+    assert!(cols.ends_with(",force_objective,force_gap"), "{cols}");
+}
+
+#[test]
+fn the_min_norm_twin_has_no_gap_column() {
+    let csv =
+        String::from_utf8(sweep_csv(&shipped("max_stability_ex1_rolling_min_norm"), 1)).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with(",force_objective"), "{header}");
+    let json = analyze_json(&shipped("max_stability_ex1_rolling_min_norm"), 0);
+    assert!(json["force_gap"].is_null());
+}
+
+#[test]
+fn infeasible_points_are_statuses_and_do_not_abort_a_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(shipped("max_stability_ex1_rolling"))
+        .unwrap()
+        .replace("friction = 0.5", "friction = \"mu\"")
+        .replace(
+            "m = { from = 0.01, to = 0.2, steps = 20 }",
+            "m = { values = [0.05] }\nmu = { values = [0.01, 0.5] }",
+        )
+        .replace("limit = 30", "limit = 5");
+    let path = write(dir.path(), "infeasible.toml", &text);
+    let csv = rows(&sweep_csv(&path, 1));
+    assert_eq!(csv[0]["status"], "infeasible");
+    assert_eq!(csv[0]["force_objective"], "");
+    assert_eq!(csv[0]["force_gap"], "");
+    assert_eq!(csv[0]["h_xx"], "");
+    assert_eq!(csv[1]["status"], "ok");
+    let json = analyze_json(&path, 0);
+    assert_eq!(json["status"], "infeasible");
+    assert!(json["force_objective"].is_null() && json["force_gap"].is_null());
+    assert!(json["H"].is_null());
+}
+
+#[test]
+fn bad_input_is_a_scenario_error() {
+    let text = std::fs::read_to_string(shipped("max_stability_ex1_rolling")).unwrap();
+    // `limit` is required.
+    common::rejects(
+        "no_limit.toml",
+        &text.replace("limit = 30\n", ""),
+        &["forces", "`max_stability`", "`limit`"],
+    );
+    // `natural_freq` needs an inertia, with max_stability as with ranking.
+    common::rejects(
+        "no_inertia.toml",
+        &text.replace(
+            "[forces]",
+            "[select]\nobjective = \"natural_freq\"\n\n[forces]",
+        ),
+        &["select.objective", "inertia"],
+    );
+    // A misspelt method suggests the right one.
+    common::rejects(
+        "typo.toml",
+        &text.replace("\"max_stability\"", "\"max_stabilty\""),
+        &["forces.assign", "max_stability"],
+    );
+    // `grip` is required too.
+    common::rejects(
+        "no_grip.toml",
+        &text.replace("grip = 0.1\n", ""),
+        &["forces", "grip"],
+    );
+    // A rolling contact needs friction.
+    common::rejects(
+        "no_friction.toml",
+        &text.replacen("friction = 0.5\n", "", 1),
+        &["friction"],
+    );
+}
