@@ -22,7 +22,8 @@
 //! (with a rolling contact) `max_margin` give admissible starts; each is scored by the true
 //! objective (through the analysis), forces at which the analysis is not `ok` (a sliding
 //! finger's U_αα ≤ 0 above all) not counting; [`local_ascent`] climbs from the best start (the
-//! first in that order on ties). The result is never worse than that start, the optimum is
+//! first in that order on ties), and its end replaces the start only where it gains more than
+//! [`ASCENT_NOISE`] (relative). The result is never worse than that start, the optimum is
 //! local, and no bound is certified. Where no start has an objective, the `min_norm` forces
 //! are written and the analysis' status tells why ([`Found::NoObjective`]).
 //!
@@ -48,6 +49,9 @@ use crate::status::Status;
 
 /// Objective evaluations allowed to the local ascent of a grasp with sliding contacts.
 pub const ASCENT_EVALUATIONS: usize = 2000;
+
+/// Relative gain below which the local ascent's end is not preferred to its start.
+pub const ASCENT_NOISE: f64 = 1e-9;
 
 /// One `max_stability` problem: the grasp's contacts and bounds and the objective.
 #[derive(Clone, Copy, Debug)]
@@ -356,7 +360,7 @@ impl MostStable {
             }
             first.get_or_insert(f);
         }
-        let Some((_, start)) = best else {
+        let Some((start_value, start)) = best else {
             return match first {
                 Some(f) if self.accept(problem, &f) => Ok(Found::NoObjective),
                 Some(_) => Err(Status::SolverFailed),
@@ -375,8 +379,13 @@ impl MostStable {
             kind: ForceOptimum::Local,
             bound: None,
         };
+        // A gain at the level of rounding is no gain: it would only trade the start's exact
+        // bounds for the ascent's tolerance on them.
+        let noise = ASCENT_NOISE * start_value.abs().max(1.0);
         match ascent {
-            Some(a) if self.accept(problem, &a.forces) => Ok(local),
+            Some(a) if a.value > start_value + noise && self.accept(problem, &a.forces) => {
+                Ok(local)
+            }
             // The start passed the same check as an LP answer.
             _ if self.accept(problem, &start) => Ok(local),
             _ => Err(Status::SolverFailed),

@@ -662,3 +662,66 @@ fn bad_input_is_a_scenario_error() {
         &["friction"],
     );
 }
+
+#[test]
+fn sliding_fingers_unstable_at_every_start_keep_the_min_norm_forces() {
+    // Example 1 with both contacts sliding and no weight: the squeeze is the only internal
+    // force, U_αα falls with it and is lost above 125/3 N (Sec. 9.3). With grip 45 N no
+    // admissible force counts: the min_norm forces are reported with the analysis' status.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(shipped("max_stability_ex1_rolling"))
+        .unwrap()
+        .replace("mode = \"rolling\"", "mode = \"sliding\"")
+        .replace("friction = 0.5\n", "")
+        .replace("mass = \"m\"", "mass = 0")
+        .replace(
+            "m = { from = 0.01, to = 0.2, steps = 20 }",
+            "g = { values = [30, 45] }",
+        )
+        .replace("grip = 0.1", "grip = \"g\"")
+        .replace("limit = 30", "limit = 50");
+    let path = write(dir.path(), "sliding.toml", &text);
+    let ms = rows(&sweep_csv(&path, 1));
+    let mn = rows(&sweep_csv(
+        &write(
+            dir.path(),
+            "sliding_min_norm.toml",
+            &text.replace("\"max_stability\"", "\"min_norm\""),
+        ),
+        1,
+    ));
+    // At 30 N the least squeeze is the most stable: exactly the min_norm forces.
+    assert_eq!(ms[0]["status"], "ok");
+    assert_eq!(ms[0]["f1_fx"], mn[0]["f1_fx"]);
+    assert_eq!(ms[0]["force_objective"], mn[0]["weighted_lambda_min"]);
+    assert!(ms[0]["f1_fx"].parse::<f64>().unwrap() >= 30.0);
+    // At 45 N nothing counts.
+    assert_eq!(ms[1]["status"], "finger_unstable");
+    assert_eq!(ms[1]["force_objective"], "");
+    assert_eq!(ms[1]["force_gap"], "");
+    assert_eq!(ms[1]["f1_fx"], mn[1]["f1_fx"]);
+    let json = analyze_json(&path, 1);
+    assert!(json["force_objective"].is_null() && json["force_gap"].is_null());
+    let out = bin()
+        .args(["analyze", path.to_str().unwrap(), "--index", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("finger_unstable") && !text.contains("Most stable forces"));
+}
+
+#[test]
+fn the_benchmark_sweep_is_the_shipped_grasp_on_a_finer_grid() {
+    let bench = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("benches/max_stability_three_rolling_sweep.toml");
+    let b = Scenario::from_toml(&std::fs::read_to_string(bench).unwrap()).unwrap();
+    let s = Scenario::from_toml(
+        &std::fs::read_to_string(shipped("max_stability_three_rolling")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(b.len(), 10_000);
+    assert_eq!(
+        (&b.fingers, &b.forces, &b.object),
+        (&s.fingers, &s.forces, &s.object)
+    );
+}
