@@ -1,5 +1,6 @@
 //! Per-point cost: one grid point of Example 1 (rolling and sliding), of Example 2, with and
-//! without CSV formatting, and one equilibrium force assignment.
+//! without CSV formatting, one equilibrium force assignment, and `max_stability` on three
+//! rolling contacts with gravity.
 //!
 //! Run with `cargo bench --bench point`.
 
@@ -59,5 +60,20 @@ fn bench_assignment(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_points, bench_assignment);
+fn bench_max_stability(c: &mut Criterion) {
+    // Three rolling contacts under gravity, 10,000 points (the benchmark of issue 10: ≤ 200 µs
+    // per point per core).
+    let scenario = load("benches/max_stability_three_rolling_sweep.toml");
+    let n = scenario.len();
+    let mut ev = PointEvaluator::new(&scenario);
+    let mut i = 0u64;
+    c.bench_function("evaluate/max_stability_three_rolling", |b| {
+        b.iter(|| {
+            i = (i + 1) % n;
+            black_box(ev.evaluate(black_box(i)).status)
+        })
+    });
+}
+
+criterion_group!(benches, bench_points, bench_assignment, bench_max_stability);
 criterion_main!(benches);

@@ -71,12 +71,14 @@
 //! `max_margin` (and of [`maximize`] on the affine model at those forces, if wanted).
 //!
 //! # Wiring
-//! Per grid point: build the contacts' [`ForcePolytope::from_contacts`] (Σb points and normals,
-//! origin = Σo's origin, the weight and its point, grip, limit); get H0 and H_k with
-//! [`AffineStiffness::from_fn`]; choose the [`Weighting`]; call [`maximize`] (all rolling) and
-//! write `forces` back as finger forces `λ_i n_i − γ_i t_i` ([`finger_force`]), `value` to
-//! `force_objective` and [`MaxStability::gap`] to `force_gap`. Then recompute H at those forces
-//! as for any other method (it equals the affine model's to rounding).
+//! `super::stability_forces` does it per grid point: it builds the contacts'
+//! [`ForcePolytope::from_contacts`] (Σb points and normals, origin = Σo's origin, the weight and
+//! its point, grip, limit), gets H0 and H_k with [`AffineStiffness::from_fn`] over the analysis,
+//! chooses the [`Weighting`], calls [`maximize`] (all rolling) or [`local_ascent`] (sliding) and
+//! writes the forces back as finger forces `λ_i n_i − γ_i t_i` ([`finger_force`]). The point
+//! evaluator then recomputes H at those forces as for any other method (it equals the affine
+//! model's to rounding) and reports its objective as `force_objective` and the bound minus it
+//! as `force_gap`.
 
 // Dense small-matrix kernels index several arrays with one counter; iterator chains would hide
 // the row/column structure.
