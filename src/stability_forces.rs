@@ -14,8 +14,13 @@
 //! model `H(f) = H0 + Σ_k f_k H_k` is read off the analysis itself ([`analyze_into`]) at `f = 0`
 //! and at `limit·e_k` ([`AffineStiffness::from_fn`]): no second formula for H. The objective is
 //! then concave and [`maximize`] returns the least-norm forces within a certified gap of the
-//! global optimum, with the bound. They are checked like every other assignment
-//! ([`verify_forces`]); one that fails is `solver_failed`.
+//! global optimum, with the bound. Its least-norm stage answers the least-norm admissible forces
+//! whose objective is within [`LEAST_NORM_SLACK`] of the bound; where the `min_norm` forces (the
+//! least-norm admissible forces of all) are within it, they are that answer exactly, and are
+//! reported (the barrier only approaches such a vertex from the interior: Example 1 with a
+//! weight, where the cones set the least squeeze and the stiffness falls with squeeze). The
+//! forces are checked like every other assignment ([`verify_forces`]); failing that is
+//! `solver_failed`.
 //!
 //! # A contact slides
 //! H is not affine there (U_αα enters non-linearly). The LP methods `min_norm`, `min_max` and
@@ -146,8 +151,8 @@ impl MostStable {
     ///
     /// # Errors
     /// [`Status::Infeasible`] when no forces are admissible, [`Status::SolverFailed`] when none
-    /// could be found or certified, [`Status::InvalidInput`] for a rolling contact without
-    /// friction or a malformed request.
+    /// could be found or certified, [`Status::InvalidInput`] for a malformed request (contacts
+    /// that do not match the fingers, non-finite bounds).
     pub fn assign(
         &mut self,
         grasp: &mut Grasp,
