@@ -14,7 +14,8 @@ use crate::geometry::wrap_angle;
 use crate::geometry::{Vec2, Vec3};
 use crate::model::{BasePlacement, Grasp};
 use crate::scenario::{
-    known_outputs, FingerKnown, ForceMethod, GridCursor, Objective, PointProgram, Scenario,
+    known_outputs, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo, PointProgram,
+    Scenario,
 };
 use crate::stability_forces::{Found, MostStable, Request};
 use crate::stability_opt::Weighting;
@@ -42,6 +43,7 @@ pub struct PointEvaluator<'s> {
     forces: Vec<Vec2>,
     bodies: Vec<FingerBody>,
     known: Vec<FingerKnown>,
+    memo: PlanMemo,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -56,6 +58,7 @@ impl<'s> PointEvaluator<'s> {
             vars: vec![0.0; scenario.grid.vars.len()],
             most_stable: MostStable::new(&grasp),
             grasp,
+            memo: program.memo(),
             program,
             cursor: GridCursor::default(),
             detail: GraspDetail::default(),
@@ -65,7 +68,13 @@ impl<'s> PointEvaluator<'s> {
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
             bodies: Vec::with_capacity(n),
-            known: vec![FingerKnown::default(); n],
+            known: vec![
+                FingerKnown {
+                    q: true,
+                    normal: true,
+                };
+                n
+            ],
         }
     }
 
@@ -92,30 +101,45 @@ impl<'s> PointEvaluator<'s> {
         self.evaluate_current()
     }
 
+    /// Evaluates grid point `index` like [`PointEvaluator::evaluate`] but leaves
+    /// [`Analysis::plan`] empty: the planning outputs are only output columns, and a sweep
+    /// without CSV completes them ([`PointEvaluator::complete_plan`]) only for the points
+    /// whose row it writes (the best list).
+    pub(crate) fn evaluate_unplanned(&mut self, index: u64) -> &Analysis {
+        self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.evaluate_grasp();
+        self.analysis.plan.clear();
+        &self.analysis
+    }
+
     /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
     /// outputs ([`Analysis::plan`]).
     fn evaluate_current(&mut self) -> &Analysis {
         self.evaluate_grasp();
-        self.plan_outputs();
+        self.complete_plan();
         &self.analysis
     }
 
     /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
     /// exists is decided from the status ([`known_outputs`]), not from the values the grasp
     /// holds where nothing was built.
-    fn plan_outputs(&mut self) {
+    pub(crate) fn complete_plan(&mut self) {
         self.analysis.plan.clear();
         if self.analysis.status == Status::InvalidInput {
             // A broken rule: the grasp is not a point of the scenario; nothing is reported.
             return;
         }
-        known_outputs(
-            self.scenario,
-            &self.vars,
-            &self.grasp,
-            self.analysis.status,
-            &mut self.known,
-        );
+        if self.program.needs.planning() {
+            known_outputs(
+                self.scenario,
+                &self.vars,
+                &self.grasp,
+                self.analysis.status,
+                &mut self.known,
+            );
+        }
+        // Without planning every output is known at every point: `known` keeps the
+        // all-true value it was created with.
         let pose = self.grasp.object.pose;
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
@@ -147,10 +171,12 @@ impl<'s> PointEvaluator<'s> {
         // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
         // `collision` the grasp exists and is analysed, and that status is reported.
         let mut flag = None;
-        if let Err(e) = self
-            .program
-            .instantiate(self.scenario, &self.vars, &mut self.grasp)
-        {
+        if let Err(e) = self.program.instantiate_memo(
+            self.scenario,
+            &self.vars,
+            &mut self.grasp,
+            &mut self.memo,
+        ) {
             match e.status() {
                 s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
                 s => {
@@ -183,9 +209,10 @@ impl<'s> PointEvaluator<'s> {
         };
         let pose = self.grasp.object.pose;
         self.bodies.clear();
-        for f in &self.grasp.fingers {
+        for (i, f) in self.grasp.fingers.iter().enumerate() {
             let c = f.contact_frame(&pose);
-            let Ok((base, kin)) = f.place(&c) else {
+            // The analysis' placement cache: the analysis that follows reuses this placement.
+            let Ok((base, kin)) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
             self.bodies.push(FingerBody::new(
@@ -225,13 +252,15 @@ impl<'s> PointEvaluator<'s> {
             }
         }
         analyze_into(&self.grasp, &self.scale, &mut self.analysis);
-        if let (Some(h), Some(mass)) = (
-            &self.analysis.h,
-            self.scenario.mass_matrix(&self.grasp.object),
-        ) {
-            let (mu, freq) = crate::modal::modal_min(h, &mass);
-            self.analysis.modal_lambda_min = Some(mu);
-            self.analysis.natural_freq_min = freq;
+        if self.program.needs.modal {
+            if let (Some(h), Some(mass)) = (
+                &self.analysis.h,
+                self.scenario.mass_matrix(&self.grasp.object),
+            ) {
+                let (mu, freq) = crate::modal::modal_min(h, &mass);
+                self.analysis.modal_lambda_min = Some(mu);
+                self.analysis.natural_freq_min = freq;
+            }
         }
         if let Some(Found::Optimum { kind, bound }) = most_stable {
             // The value at the written forces, from the analysis just made: the reported H is
