@@ -16,6 +16,7 @@ use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
 use crate::status::Status;
 use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
+use crate::stiffness_n::{finger_stiffness_n, ContactN, FingerInput, FingerStiffnessN};
 
 /// Relative zero-mode threshold of the stability rule.
 pub const ZERO_MODE: f64 = 1e-9;
@@ -62,6 +63,18 @@ pub struct FingerPlan {
     pub kappa_o: Option<f64>,
 }
 
+/// The outputs of a finger with n > 2 joints beside its [`FingerOutcome`] (whose `tau` and
+/// `q_c` hold only the first two entries there).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct FingerOutcomeN {
+    /// The joint values used (n entries, rad or m); set by the point evaluator with the
+    /// planning outputs, empty where those are not reported.
+    pub q: Vec<f64>,
+    /// The general route's result ([`finger_stiffness_n`]): n-entry `tau`, `q_c`, `q_rest`,
+    /// internal stability; `None` where the finger was not analysed.
+    pub stiffness: Option<FingerStiffnessN>,
+}
+
 /// Everything computed for one grasp.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Analysis {
@@ -91,6 +104,9 @@ pub struct Analysis {
     /// Per-finger planning outputs, in scenario order (every finger, also where nothing is
     /// built); empty where the analysis did not come from the point evaluator.
     pub plan: Vec<FingerPlan>,
+    /// Per finger, what only fingers of n > 2 joints have (`None` for two-joint fingers);
+    /// empty when the grasp has no such finger.
+    pub fingers_n: Vec<Option<FingerOutcomeN>>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Option<Placement>>,
 }
@@ -170,6 +186,7 @@ impl Default for Analysis {
             natural_freq_min: None,
             fingers: Vec::new(),
             plan: Vec::new(),
+            fingers_n: Vec::new(),
             placements: Vec::new(),
         }
     }
@@ -199,6 +216,9 @@ impl Analysis {
         self.modal_lambda_min = None;
         self.natural_freq_min = None;
         self.fingers.clear();
+        for f in self.fingers_n.iter_mut().flatten() {
+            f.stiffness = None;
+        }
     }
 
     /// The smallest eigenvalue, if H is defined.
@@ -214,6 +234,34 @@ pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
     1e-9 * total.max(1.0)
 }
 
+/// The general route ([`finger_stiffness_n`]) for a finger with n > 2 joints placed at
+/// `contact`; `None` when a fixed base misses its contact (`invalid_input`).
+fn finger_n(
+    finger: &Finger,
+    fj: &crate::model::FingerJoints,
+    object: &Pose,
+    contact: &ContactFrame,
+) -> Option<FingerStiffnessN> {
+    let base = fj.base_pose(finger, contact).ok()?;
+    let input = FingerInput::new(
+        &fj.chain,
+        base,
+        &fj.q,
+        &fj.stiffness,
+        finger.force,
+        ContactN {
+            pose: Pose::oriented(finger.contact.point, finger.contact.normal),
+            kappa_o: finger.contact.kappa_o,
+            kappa_f: 1.0 / finger.tip_radius,
+            mode: finger.contact.mode,
+            friction: finger.contact.friction,
+        },
+        *object,
+    )
+    .ok()?;
+    Some(finger_stiffness_n(&input))
+}
+
 /// Analyses a grasp whose forces are set, writing into `out` (whose status may already
 /// carry a force-assignment outcome such as `infeasible`, which is kept).
 pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
@@ -223,8 +271,43 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     let mut g = Vec3::zeros();
     let mut h = Some(Mat3::zeros());
     out.placements.resize(grasp.fingers.len(), None);
+    if !grasp.joints_n.is_empty() {
+        out.fingers_n.resize(grasp.fingers.len(), None);
+    }
     for (i, finger) in grasp.fingers.iter().enumerate() {
         let contact = finger.contact_frame(&object);
+        if let Some(fj) = grasp.finger_joints(i) {
+            let Some(fs) = finger_n(finger, fj, &object, &contact) else {
+                out.reset(Status::InvalidInput);
+                return;
+            };
+            status = status.worst(fs.status);
+            g += fs.g;
+            h = match (h, fs.h) {
+                (Some(a), Some(b)) => Some(a + b),
+                _ => None,
+            };
+            let two = |v: &[f64]| Vec2::new(v[0], v[1]);
+            let s = &fj.stiffness;
+            out.fingers.push(FingerOutcome {
+                stiffness: FingerStiffness {
+                    status: fs.status,
+                    tau: two(&fs.tau),
+                    q_c: two(&fs.q_c),
+                    g: fs.g,
+                    h: fs.h,
+                    u_alpha: fs.u_alpha,
+                    u_alpha_alpha: fs.u_alpha_alpha,
+                },
+                force: finger.force,
+                joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
+                mode: finger.contact.mode,
+            });
+            out.fingers_n[i]
+                .get_or_insert_with(FingerOutcomeN::default)
+                .stiffness = Some(fs);
+            continue;
+        }
         let Ok((_, kin)) = place_cached(&mut out.placements[i], finger, &contact) else {
             out.reset(Status::InvalidInput);
             return;

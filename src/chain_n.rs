@@ -218,6 +218,19 @@ impl ChainN {
         self.tip
     }
 
+    /// The joints, to fill in place (the scenario layer writes offsets per point; the count
+    /// stays fixed).
+    #[inline]
+    pub fn joints_mut(&mut self) -> &mut [JointN] {
+        &mut self.joints
+    }
+
+    /// The tip-circle centre, to fill in place.
+    #[inline]
+    pub fn tip_mut(&mut self) -> &mut Vec2 {
+        &mut self.tip
+    }
+
     /// Whether joint j is revolute (the entries of `c_q` in Eq. 15: the orientation of the
     /// last link changes by `Σ_{revolute j} d_j`).
     #[inline]

@@ -330,6 +330,11 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
     if analysis.fingers.len() != grasp.fingers.len() {
         return false;
     }
+    if !grasp.joints_n.is_empty() {
+        // Fingers of n > 2 joints: Q (Eqs. 37, 53) and ∂H/∂κo are two-joint closed forms
+        // that do not generalise; nothing is reported for such a grasp.
+        return false;
+    }
     let object = grasp.object.pose;
     out.fingers.clear();
     out.h_fd_sum = Mat3::zeros();

@@ -19,12 +19,14 @@
 //! forward kinematics ([`ChainN::forward`]) and the frames. Units: m, rad, N.
 //!
 //! **For the wiring:** [`exact_finger_n`] gives one finger's G_i, H_i; [`exact_grasp_n`] the
-//! grasp's G, H with gravity (`analyze --verify`).
+//! grasp's G, H with gravity; [`exact_grasp_model`] the same for a model
+//! [`Grasp`] of two- and n-joint fingers (`analyze --verify` when a finger has n > 2 joints).
 
 use crate::chain_n::ChainN;
 use crate::contact::ContactMode;
 use crate::geometry::{arc_frame, arc_offset, Mat3, Pose, Vec2, Vec3};
-use crate::stiffness_n::FingerInput;
+use crate::model::Grasp;
+use crate::stiffness_n::{ContactN, FingerInput};
 use nalgebra::{DMatrix, DVector, Matrix2};
 use thiserror::Error;
 
@@ -48,6 +50,13 @@ pub enum ExactNError {
     /// The fingers of a grasp disagree on the object pose.
     #[error("finger {finger}: its object pose differs from finger 0's")]
     ObjectPose {
+        /// Finger index.
+        finger: usize,
+    },
+    /// A finger's base cannot be placed (a fixed base that misses its contact), or its input
+    /// is malformed.
+    #[error("finger {finger}: its base cannot be placed at the contact")]
+    Placement {
         /// Finger index.
         finger: usize,
     },
@@ -427,4 +436,68 @@ pub fn exact_grasp_n(
             eps: [0.0; 3],
         },
     )
+}
+
+/// The exact-energy G, H of a model grasp (its forces set) through [`exact_grasp_n`]: every
+/// finger, of two joints (with its joint stiffness from `joint_stiffness`, as the analysis
+/// used it) or of n > 2 joints (its `joints_n` entry), becomes a [`FingerInput`].
+pub fn exact_grasp_model(
+    grasp: &Grasp,
+    joint_stiffness: &[crate::geometry::Mat2],
+) -> Result<(Vec3, Mat3), ExactNError> {
+    let object = grasp.object.pose;
+    // Owned chains, values and stiffness of the two-joint fingers, borrowed below.
+    let mut owned = Vec::with_capacity(grasp.fingers.len());
+    for (i, finger) in grasp.fingers.iter().enumerate() {
+        owned.push(match grasp.finger_joints(i) {
+            Some(_) => None,
+            None => {
+                let (chain, q) = ChainN::from_chain(&finger.chain);
+                let s = joint_stiffness
+                    .get(i)
+                    .ok_or(ExactNError::Placement { finger: i })?;
+                let s = DMatrix::from_fn(2, 2, |r, c| s[(r, c)]);
+                Some((chain, q.to_vec(), s))
+            }
+        });
+    }
+    let mut inputs = Vec::with_capacity(grasp.fingers.len());
+    for (i, (finger, own)) in grasp.fingers.iter().zip(&owned).enumerate() {
+        let contact = finger.contact_frame(&object);
+        let placement = ExactNError::Placement { finger: i };
+        let (chain, q, s, base) = match (grasp.finger_joints(i), own) {
+            (Some(fj), _) => (
+                &fj.chain,
+                &fj.q,
+                &fj.stiffness,
+                fj.base_pose(finger, &contact)
+                    .map_err(|_| placement.clone())?,
+            ),
+            (None, Some((chain, q, s))) => (
+                chain,
+                q,
+                s,
+                finger.base_pose(&contact).map_err(|_| placement.clone())?,
+            ),
+            (None, None) => return Err(placement),
+        };
+        let input = FingerInput::new(
+            chain,
+            base,
+            q,
+            s,
+            finger.force,
+            ContactN {
+                pose: Pose::oriented(finger.contact.point, finger.contact.normal),
+                kappa_o: finger.contact.kappa_o,
+                kappa_f: 1.0 / finger.tip_radius,
+                mode: finger.contact.mode,
+                friction: finger.contact.friction,
+            },
+            object,
+        )
+        .map_err(|_| placement)?;
+        inputs.push(input);
+    }
+    exact_grasp_n(&inputs, grasp.object.weight(), grasp.object.com)
 }

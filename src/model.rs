@@ -8,6 +8,7 @@
 //! with opposite normals (`docs/conventions.md#finger-kinematics`); a fixed base is checked
 //! to do so.
 
+use crate::chain_n::ChainN;
 use crate::contact::{ContactFrame, ContactMode};
 use crate::finger::{Chain, Kinematics};
 use crate::geometry::{wrap_angle, Angle, Mat2, Pose, Vec2};
@@ -121,20 +122,7 @@ impl Finger {
             BasePlacement::Derived { angle } => Ok(self.chain.place(angle, contact.p_kf())),
             BasePlacement::Fixed(base) => {
                 let kin = self.chain.forward(&base, self.chain.q());
-                let d = contact.p - kin.p_kf;
-                // The fingertip touches the contact point when it is on the circle, and the
-                // normals are opposite when the contact lies along −n from the centre.
-                let distance = (kin.p_kf - contact.p_kf()).norm();
-                let angle = if d.norm() > 0.0 {
-                    wrap_angle(d.y.atan2(d.x) - (contact.theta + std::f64::consts::PI)).abs()
-                } else {
-                    std::f64::consts::PI
-                };
-                if distance <= TOUCH_TOL && angle <= TOUCH_TOL {
-                    Ok((base, kin))
-                } else {
-                    Err(BaseMiss { distance, angle })
-                }
+                touch_check(kin.p_kf, contact).map(|()| (base, kin))
             }
         }
     }
@@ -165,6 +153,55 @@ impl Finger {
     }
 }
 
+/// The chain of a finger with n > 2 joints (SCENARIO.md "Fingers with any number of
+/// joints"). Such a finger keeps its [`Finger`] for everything that does not depend on the
+/// joint count (tip radius, base placement, force, contact); its `chain` and `stiffness`
+/// there are unused, and these are the ones that count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FingerJoints {
+    /// The n-joint chain (geometry).
+    pub chain: ChainN,
+    /// The initial joint values q0 (rad or m), n entries.
+    pub q: Vec<f64>,
+    /// The joint stiffness S, n×n symmetric positive definite (N·m/rad, N/m).
+    pub stiffness: nalgebra::DMatrix<f64>,
+}
+
+impl FingerJoints {
+    /// The base pose in Σb of `finger` (whose base placement and tip radius are used) at
+    /// `contact`, derived or checked as [`Finger::place`] does for two joints.
+    pub fn base_pose(&self, finger: &Finger, contact: &ContactFrame) -> Result<Pose, BaseMiss> {
+        match finger.base {
+            BasePlacement::Derived { angle } => {
+                Ok(self.chain.base_for(angle, &self.q, contact.p_kf()))
+            }
+            BasePlacement::Fixed(base) => {
+                let p_kf = self.chain.forward(&base, &self.q).p_kf;
+                touch_check(p_kf, contact).map(|()| base)
+            }
+        }
+    }
+}
+
+/// Whether a fingertip-circle centre at `p_kf` touches `contact` with opposite normals
+/// (within [`TOUCH_TOL`]).
+fn touch_check(p_kf: Vec2, contact: &ContactFrame) -> Result<(), BaseMiss> {
+    let d = contact.p - p_kf;
+    // The fingertip touches the contact point when it is on the circle, and the normals are
+    // opposite when the contact lies along −n from the centre.
+    let distance = (p_kf - contact.p_kf()).norm();
+    let angle = if d.norm() > 0.0 {
+        wrap_angle(d.y.atan2(d.x) - (contact.theta + std::f64::consts::PI)).abs()
+    } else {
+        std::f64::consts::PI
+    };
+    if distance <= TOUCH_TOL && angle <= TOUCH_TOL {
+        Ok(())
+    } else {
+        Err(BaseMiss { distance, angle })
+    }
+}
+
 /// A grasp: one object and its fingers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grasp {
@@ -172,4 +209,15 @@ pub struct Grasp {
     pub object: Object,
     /// The fingers, in scenario order.
     pub fingers: Vec<Finger>,
+    /// Per finger, its n-joint chain where it has more than two joints; empty when no
+    /// finger does (then every finger is a two-joint [`Finger`] and nothing here is read).
+    pub joints_n: Vec<Option<FingerJoints>>,
+}
+
+impl Grasp {
+    /// The n-joint chain of finger `i`, when it has more than two joints.
+    #[inline]
+    pub fn finger_joints(&self, i: usize) -> Option<&FingerJoints> {
+        self.joints_n.get(i).and_then(Option::as_ref)
+    }
 }

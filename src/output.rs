@@ -53,7 +53,22 @@ pub fn header(scenario: &Scenario) -> Vec<String> {
     cols.extend(scenario.grid.vars.iter().map(|v| v.name.clone()));
     cols.extend(GRASP_COLUMNS.iter().map(|c| (*c).to_owned()));
     for f in &scenario.fingers {
-        cols.extend(FINGER_COLUMNS.iter().map(|c| format!("{}_{c}", f.name)));
+        let n = f.joints.len();
+        if n == 2 {
+            cols.extend(FINGER_COLUMNS.iter().map(|c| format!("{}_{c}", f.name)));
+            continue;
+        }
+        // n joints: `tau1 … tau<n>` and `q1 … q<n>` in the places of the two-joint columns.
+        for c in FINGER_COLUMNS {
+            match c {
+                "tau1" | "q1" => {
+                    let stem = &c[..c.len() - 1];
+                    cols.extend((1..=n).map(|j| format!("{}_{stem}{j}", f.name)));
+                }
+                "tau2" | "q2" => {}
+                c => cols.push(format!("{}_{c}", f.name)),
+            }
+        }
     }
     if !matches!(scenario.forces, ForceSpec::Given) {
         cols.push("force_objective".to_owned());
@@ -211,7 +226,12 @@ pub fn write_row(
     w.float(a.residual);
     w.opt(a.modal_lambda_min);
     w.opt(a.natural_freq_min);
-    for k in 0..scenario.fingers.len() {
+    for (k, spec) in scenario.fingers.iter().enumerate() {
+        let n = spec.joints.len();
+        if n > 2 {
+            write_finger_n(&mut w, a, k, n);
+            continue;
+        }
         match a.fingers.get(k) {
             Some(f) => {
                 w.float(f.force.x);
@@ -251,6 +271,37 @@ pub fn write_row(
         write_detail_fields(&mut w, detail, scenario.fingers.len());
     }
     w.end();
+}
+
+/// The per-finger fields of a finger with `n` > 2 joints (columns of [`header`]).
+fn write_finger_n(w: &mut RowWriter<'_>, a: &Analysis, k: usize, n: usize) {
+    let extra = a.fingers_n.get(k).and_then(Option::as_ref);
+    match (a.fingers.get(k), extra.and_then(|e| e.stiffness.as_ref())) {
+        (Some(f), Some(fs)) => {
+            w.float(f.force.x);
+            w.float(f.force.y);
+            fs.tau.iter().for_each(|&t| w.float(t));
+            match f.mode {
+                ContactMode::Sliding => w.opt(f.stiffness.u_alpha_alpha),
+                ContactMode::Rolling => w.float(f64::NAN),
+            }
+            w.bool(f.stiffness.status == crate::status::Status::Ok);
+        }
+        _ => {
+            (0..n + 3).for_each(|_| w.float(f64::NAN));
+            w.raw("");
+        }
+    }
+    match (a.plan.get(k), extra) {
+        (Some(p), Some(e)) => {
+            (0..n).for_each(|j| w.float(e.q.get(j).copied().unwrap_or(f64::NAN)));
+            w.float(p.point.x);
+            w.float(p.point.y);
+            w.opt(p.normal);
+            w.opt(p.kappa_o);
+        }
+        _ => (0..n + 4).for_each(|_| w.float(f64::NAN)),
+    }
 }
 
 /// A progress bar on stderr: points done and total, rate and ETA. Hidden when `quiet` or

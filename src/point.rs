@@ -110,8 +110,24 @@ impl<'s> PointEvaluator<'s> {
             &mut self.known,
         );
         let pose = self.grasp.object.pose;
+        if !self.grasp.joints_n.is_empty() {
+            self.plan_outputs_n();
+        }
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
+            if let Some(fj) = self.grasp.finger_joints(i) {
+                // n > 2 joints: the values are given (no inverse kinematics), in
+                // `Analysis::fingers_n`; here the base, contact point, normal and κo.
+                let base = k.normal.then(|| fj.base_pose(finger, &c).ok()).flatten();
+                self.analysis.plan.push(FingerPlan {
+                    q: None,
+                    base: base.map(|b| [b.p.x, b.p.y, b.theta()]),
+                    point: c.p,
+                    normal: k.normal.then(|| wrap_angle(c.theta)),
+                    kappa_o: k.normal.then_some(finger.contact.kappa_o),
+                });
+                continue;
+            }
             let q = k.q.then(|| finger.chain.q());
 
             let base = match finger.base {
@@ -128,6 +144,23 @@ impl<'s> PointEvaluator<'s> {
                 normal: k.normal.then(|| wrap_angle(c.theta)),
                 kappa_o: k.normal.then_some(finger.contact.kappa_o),
             });
+        }
+    }
+
+    /// The joint values of the fingers with n > 2 joints into [`Analysis::fingers_n`]
+    /// (reusing its buffers).
+    fn plan_outputs_n(&mut self) {
+        let a = &mut self.analysis;
+        a.fingers_n.resize(self.grasp.fingers.len(), None);
+        for (slot, fj) in a.fingers_n.iter_mut().zip(&self.grasp.joints_n) {
+            match fj {
+                Some(fj) => {
+                    let out = slot.get_or_insert_with(Default::default);
+                    out.q.clear();
+                    out.q.extend_from_slice(&fj.q);
+                }
+                None => *slot = None,
+            }
         }
     }
 

@@ -51,12 +51,22 @@ pub struct FingerReport {
     pub force: [f64; 2],
     /// Its normal and tangential parts.
     pub force_parts: ForceParts,
-    /// Joint torques τ.
-    pub tau: [f64; 2],
-    /// Spring pre-compression q_c = S⁻¹τ.
-    pub q_c: [f64; 2],
-    /// The joint stiffness S used.
-    pub joint_stiffness: [[f64; 2]; 2],
+    /// The number of joints n.
+    pub n_joints: usize,
+    /// Joint torques τ (n entries).
+    pub tau: Vec<f64>,
+    /// Spring pre-compression q_c = S⁻¹τ (n entries).
+    pub q_c: Vec<f64>,
+    /// The spring rest position q̄ = q − q_c (n entries); null where the joint values are not
+    /// known.
+    pub q_rest: Option<Vec<f64>>,
+    /// Internal degrees of freedom: n − 2 rolling, n − 1 sliding.
+    pub internal_dof: usize,
+    /// Whether they form a strict constrained minimum (for n = 2: true rolling, U_αα > 0
+    /// sliding); null where the checks before it (`singular`, `invalid_curvature`) failed.
+    pub internal_stable: Option<bool>,
+    /// The joint stiffness S used (n×n).
+    pub joint_stiffness: Vec<Vec<f64>>,
     /// `[sx, sy]` when the stiffness was given at the contact (`{ prismatic = [sx, sy] }`):
     /// then `joint_stiffness` is the S that realises it (Eq. 35 or 49).
     pub prismatic_stiffness: Option<[f64; 2]>,
@@ -72,8 +82,8 @@ pub struct FingerReport {
     pub status: Status,
     /// Whether the finger passes its own checks.
     pub ok: bool,
-    /// The joint values used (given or solved); null where they were not solved.
-    pub q: Option<[f64; 2]>,
+    /// The joint values used (given or solved, n entries); null where they were not solved.
+    pub q: Option<Vec<f64>>,
     /// `[x, y, angle]` of the finger base used, Σb (for a `joints` chain the frame before
     /// joint 1's offset); null where it cannot be placed.
     pub base: Option<[f64; 3]>,
@@ -200,6 +210,23 @@ pub fn force_parts(
     }
 }
 
+/// `[a, b, …]` with each entry formatted by `fmt`.
+fn list(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
+    let items: Vec<String> = v.iter().map(|&x| fmt(x)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// `internal_stable` of a two-joint finger from its closed-form checks: no internal freedom
+/// when rolling (true), `U_αα > 0` when sliding; null where `singular` or
+/// `invalid_curvature` stopped the checks.
+fn two_joint_internal(fo: &FingerOutcome) -> Option<bool> {
+    match fo.stiffness.status {
+        Status::Singular | Status::InvalidCurvature => None,
+        Status::FingerUnstable => Some(false),
+        _ => Some(true),
+    }
+}
+
 /// The sweep-variable values of the point, as JSON.
 pub fn point_values(
     scenario: &Scenario,
@@ -234,14 +261,46 @@ impl AnalyzeReport {
             .map(|(k, ((fo, spec), finger)): (_, ((&FingerOutcome, _), _))| {
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan.get(k);
+                let n_joints = spec.joints.len();
+                let extra = a.fingers_n.get(k).and_then(Option::as_ref);
+                let general = extra.and_then(|e| e.stiffness.as_ref());
+                let (tau, q_c) = match general {
+                    Some(g) => (g.tau.clone(), g.q_c.clone()),
+                    None => (
+                        v2(&fo.stiffness.tau).to_vec(),
+                        v2(&fo.stiffness.q_c).to_vec(),
+                    ),
+                };
+                let q: Option<Vec<f64>> = match extra {
+                    Some(e) => plan.map(|_| e.q.clone()),
+                    None => plan.and_then(|p| p.q).map(|q| q.to_vec()),
+                };
+                let joint_stiffness = match grasp.finger_joints(k) {
+                    Some(fj) => (0..n_joints)
+                        .map(|r| (0..n_joints).map(|c| fj.stiffness[(r, c)]).collect())
+                        .collect(),
+                    None => m2(&fo.joint_stiffness).iter().map(|r| r.to_vec()).collect(),
+                };
+                let sliding = fo.mode == ContactMode::Sliding;
+                let internal_dof = n_joints - if sliding { 1 } else { 2 };
+                let internal_stable = match general {
+                    Some(g) => g.internal_stable,
+                    None => two_joint_internal(fo),
+                };
                 FingerReport {
                     name: spec.name.clone(),
                     mode: fo.mode.as_str(),
                     force: v2(&fo.force),
                     force_parts: force_parts(fo.force, normal, fo.mode, finger.contact.friction),
-                    tau: v2(&fo.stiffness.tau),
-                    q_c: v2(&fo.stiffness.q_c),
-                    joint_stiffness: m2(&fo.joint_stiffness),
+                    n_joints,
+                    q_rest: q
+                        .as_ref()
+                        .map(|q| q.iter().zip(&q_c).map(|(q, c)| q - c).collect()),
+                    tau,
+                    q_c,
+                    internal_dof,
+                    internal_stable,
+                    joint_stiffness,
                     prismatic_stiffness: match finger.stiffness {
                         crate::model::Stiffness::AtContact(sp) => Some(sp),
                         crate::model::Stiffness::Joint(_) => None,
@@ -251,7 +310,7 @@ impl AnalyzeReport {
                     u_alpha_alpha: fo.stiffness.u_alpha_alpha,
                     status: fo.stiffness.status,
                     ok: fo.stiffness.status == Status::Ok,
-                    q: plan.and_then(|p| p.q),
+                    q,
                     base: plan.and_then(|p| p.base),
                     contact: plan.map(|p| ContactReport {
                         point: v2(&p.point),
@@ -421,7 +480,7 @@ impl AnalyzeReport {
                 format!("[{:.4e}, {:.4e}]", f.force[0], f.force[1]),
                 f.force_parts.normal,
                 f.force_parts.tangential,
-                format!("[{:.4e}, {:.4e}]", f.tau[0], f.tau[1]),
+                list(&f.tau, |t| format!("{t:.4e}")),
                 uaa,
                 fu,
                 f.status
@@ -430,7 +489,8 @@ impl AnalyzeReport {
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
         for f in &self.fingers {
             let q =
-                f.q.map_or("-".to_owned(), |q| format!("[{:.6}, {:.6}]", q[0], q[1]));
+                f.q.as_ref()
+                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}")));
             if let Some(c) = &f.contact {
                 let _ = writeln!(
                     s,
@@ -446,7 +506,7 @@ impl AnalyzeReport {
         }
         for f in &self.fingers {
             if let Some(sp) = f.prismatic_stiffness {
-                let s_ = f.joint_stiffness;
+                let s_ = &f.joint_stiffness;
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",

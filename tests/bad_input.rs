@@ -71,25 +71,27 @@ fn missing_values() {
 }
 
 #[test]
-fn finger_with_other_than_two_joints() {
+fn finger_joint_counts_must_agree() {
+    // Fingers may have any n ≥ 2 joints (SCENARIO.md "Fingers with any number of joints"):
+    // the lists must agree in length, and one joint is an error.
     rejects(
         "joints3.toml",
         &edit("links = [0.03, 0.03]", "links = [0.03, 0.03, 0.02]"),
-        &["finger[0].links", "exactly two joints", "found 3"],
+        &["finger[0].angles", "has 2 entries but `links` has 3"],
     );
     rejects(
         "joints1.toml",
         &edit("angles = [\"pi/4\", \"pi/2\"]", "angles = [\"pi/4\"]"),
-        &["finger[0].angles", "exactly two joints", "found 1"],
+        &["finger[0].angles", "has 1 entries but `links` has 2"],
     );
     let general = edit(
         "links = [0.03, 0.03]\nangles = [\"pi/4\", \"pi/2\"]",
-        "joints = [{ q = 0.1 }, { q = 0.2, offset = [0.03, 0, 0] }, { q = 0.3 }]\ntip = [0.03, 0]",
+        "joints = [{ q = 0.1 }]\ntip = [0.03, 0]",
     );
     rejects(
         "joints_general.toml",
         &general,
-        &["finger[0].joints", "exactly two joints", "found 3"],
+        &["finger[0].joints", "at least two joints", "found 1"],
     );
 }
 

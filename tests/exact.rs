@@ -43,6 +43,7 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
                     ..grasp.object
                 },
                 fingers: vec![*f],
+                joints_n: Vec::new(),
             };
             let (gi, hi) = exact_stiffness(&one, &s[i..=i]).unwrap();
             eprintln!("object {:?}", grasp.object);
@@ -80,7 +81,8 @@ fn shipped_scenarios_agree_with_the_exact_route() {
         let s = common::scenario(&std::fs::read_to_string(&path).unwrap());
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
-        if ev.analysis.h.is_none() {
+        if ev.analysis.h.is_none() || !ev.grasp.joints_n.is_empty() {
+            // Fingers of n > 2 joints have their own exact route (tests/njoint_cli.rs).
             continue;
         }
         let mut grasp = ev.grasp.clone();

@@ -32,6 +32,9 @@ fn compare(grasp: &Grasp, analysis: &Analysis, what: &str) -> usize {
     let object = grasp.object.pose;
     let mut compared = 0;
     for (i, (finger, fo)) in grasp.fingers.iter().zip(&analysis.fingers).enumerate() {
+        if grasp.finger_joints(i).is_some() {
+            continue; // n > 2 joints: the general route is the analysis itself
+        }
         let (chain, q0) = ChainN::from_chain(&finger.chain);
         let s = DMatrix::from_fn(2, 2, |r, c| fo.joint_stiffness[(r, c)]);
         let input = FingerInput::from_model(finger, &object, &chain, &q0, &s)

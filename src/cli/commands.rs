@@ -255,10 +255,17 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
             }
             None => {
                 report.detail = Some(serde_json::Value::Null);
-                report.detail_text = Some(format!(
-                    "  not available: H is undefined at status {}",
-                    ev.analysis.status
-                ));
+                report.detail_text =
+                    Some(if ev.grasp.joints_n.is_empty() || ev.analysis.h.is_none() {
+                        format!(
+                            "  not available: H is undefined at status {}",
+                            ev.analysis.status
+                        )
+                    } else {
+                        "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
+                     two-joint closed forms; this grasp has a finger of more than two joints"
+                            .to_owned()
+                    });
             }
         }
     }
@@ -281,7 +288,13 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
                 for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
                     finger.force = fo.force;
                 }
-                match exact_stiffness(&grasp, &s) {
+                // Fingers of n > 2 joints: the n-joint exact route for the whole grasp.
+                let exact = if grasp.joints_n.is_empty() {
+                    exact_stiffness(&grasp, &s).map_err(|e| e.to_string())
+                } else {
+                    graspopt::exact_n::exact_grasp_model(&grasp, &s).map_err(|e| e.to_string())
+                };
+                match exact {
                     Ok((g, he)) => VerifyReport {
                         max_rel_diff: Some(max_rel_diff(&h, &he)),
                         h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
@@ -292,7 +305,7 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
                         max_rel_diff: None,
                         h_exact: None,
                         g_exact: None,
-                        error: Some(e.to_string()),
+                        error: Some(e),
                     },
                 }
             }

@@ -869,6 +869,7 @@ mod tests {
                     friction: Some(0.5),
                 },
             }],
+            joints_n: Vec::new(),
         }
     }
 

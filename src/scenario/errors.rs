@@ -61,8 +61,8 @@ pub enum ScenarioError {
         /// Actual length.
         found: usize,
     },
-    /// A finger with other than two joints.
-    #[error("{path}: this version handles fingers of exactly two joints, found {found}")]
+    /// A finger with fewer than two joints.
+    #[error("{path}: a finger needs at least two joints, found {found}")]
     JointCount {
         /// The field that sets the count.
         path: String,

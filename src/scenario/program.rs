@@ -346,6 +346,7 @@ fn scratch_grasp() -> Grasp {
             gravity: crate::geometry::Vec2::zeros(),
         },
         fingers: Vec::new(),
+        joints_n: Vec::new(),
     }
 }
 

@@ -77,6 +77,14 @@ pub(crate) fn is_spd(m: &Mat2) -> bool {
     (m[(0, 1)] - m[(1, 0)]).abs() <= 1e-12 * scale && m[(0, 0)] > 0.0 && m.determinant() > 0.0
 }
 
+/// Symmetric (to rounding) and positive definite, for an n×n matrix (Cholesky).
+pub(crate) fn is_spd_n(m: &nalgebra::DMatrix<f64>) -> bool {
+    let scale = m.amax();
+    let n = m.nrows();
+    let symmetric = (0..n).all(|r| (0..r).all(|c| (m[(r, c)] - m[(c, r)]).abs() <= 1e-12 * scale));
+    n == m.ncols() && symmetric && m.clone().cholesky().is_some()
+}
+
 impl Rule {
     /// The rules of `scenario`, in the order they are reported: the object, each finger's
     /// values, the force bounds, then each finger's geometry.
@@ -84,7 +92,7 @@ impl Rule {
         let fingers = scenario.fingers.iter().enumerate();
         let values = fingers.clone().flat_map(|(i, f)| {
             let stiffness = match f.stiffness {
-                StiffnessSpec::Joint(_) => Rule::JointStiffness(i),
+                StiffnessSpec::Joint(_) | StiffnessSpec::JointN(_) => Rule::JointStiffness(i),
                 StiffnessSpec::Prismatic(_) => Rule::PrismaticStiffness(i),
             };
             let friction = f.contact.friction.is_some().then_some(Rule::Friction(i));
@@ -115,7 +123,9 @@ impl Rule {
         match self {
             Rule::Mass => slot == S::Mass,
             Rule::TipRadius(i) => slot == S::TipRadius(i),
-            Rule::JointStiffness(i) => matches!(slot, S::Stiffness(f, _) if f == i),
+            Rule::JointStiffness(i) => {
+                matches!(slot, S::Stiffness(f, _) | S::StiffnessN(f, _) if f == i)
+            }
             Rule::PrismaticStiffness(i) => matches!(slot, S::Prismatic(f, _) if f == i),
             Rule::Friction(i) => slot == S::Friction(i),
             Rule::Grip => slot == S::Grip,
@@ -130,6 +140,7 @@ impl Rule {
                 S::Offset(f, ..) | S::Q(f, _) | S::Tip(f, _) | S::Base(f, _) | S::Point(f, _) => {
                     f == i
                 }
+                S::OffsetN(f, ..) | S::QN(f, _) | S::TipN(f, _) => f == i,
                 S::TipRadius(f) | S::Normal(f) | S::At(f) => f == i,
                 _ => false,
             },
@@ -185,8 +196,13 @@ impl Rule {
         match self {
             Rule::Mass if grasp.object.mass < 0.0 => fail("must be ≥ 0"),
             Rule::TipRadius(i) if finger(i)?.tip_radius <= 0.0 => fail("must be > 0"),
-            Rule::JointStiffness(i) => match &finger(i)?.stiffness {
-                Stiffness::Joint(m) if !is_spd(m) => fail("must be symmetric positive definite"),
+            Rule::JointStiffness(i) => match (grasp.finger_joints(i), &finger(i)?.stiffness) {
+                (Some(fj), _) if !is_spd_n(&fj.stiffness) => {
+                    fail("must be symmetric positive definite")
+                }
+                (None, Stiffness::Joint(m)) if !is_spd(m) => {
+                    fail("must be symmetric positive definite")
+                }
                 _ => Ok(()),
             },
             Rule::PrismaticStiffness(i) => match &finger(i)?.stiffness {
@@ -216,9 +232,12 @@ impl Rule {
                     return Ok(());
                 }
                 let contact = f.contact_frame(&grasp.object.pose);
-                f.base_pose(&contact)
-                    .map(|_| ())
-                    .map_err(Violation::BaseMiss)
+                match grasp.finger_joints(i) {
+                    Some(fj) => fj.base_pose(f, &contact),
+                    None => f.base_pose(&contact),
+                }
+                .map(|_| ())
+                .map_err(Violation::BaseMiss)
             }
             _ => Ok(()),
         }

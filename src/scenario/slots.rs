@@ -17,11 +17,13 @@ use super::errors::FieldPath;
 use super::spec::{
     BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, ModeSpec, Param, Scenario, StiffnessSpec,
 };
+use crate::chain_n::{ChainN, JointN};
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::finger::{Joint, JointType};
 use crate::geometry::{Angle, Mat2, Pose, Vec2};
-use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
+use crate::model::{BasePlacement, Contact, Finger, FingerJoints, Grasp, Object, Stiffness};
+use nalgebra::DMatrix;
 
 /// The bounds of an equilibrium force assignment at one point (`[forces]`, N).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -77,6 +79,15 @@ pub enum Slot {
     /// [`Slot::write`]: the program places the contact from it after the slot writes
     /// (`program.rs`, `place_at`).
     At(usize),
+    /// Component `k` of joint `j`'s offset, finger `i` with n > 2 joints.
+    OffsetN(usize, usize, usize),
+    /// Joint `j`'s value, finger `i` with n > 2 joints.
+    QN(usize, usize),
+    /// `tip[k]`, finger `i` with n > 2 joints.
+    TipN(usize, usize),
+    /// Entry `k` (by rows, `k = r·n + c`) of the n×n joint stiffness, finger `i` with n > 2
+    /// joints.
+    StiffnessN(usize, usize),
     /// `forces.grip`.
     Grip,
     /// `forces.limit`.
@@ -106,7 +117,11 @@ impl Slot {
             | Curvature(i)
             | Radius(i)
             | Friction(i)
-            | At(i) => Some(i),
+            | At(i)
+            | OffsetN(i, ..)
+            | QN(i, _)
+            | TipN(i, _)
+            | StiffnessN(i, _) => Some(i),
         }
     }
 
@@ -127,13 +142,13 @@ impl Slot {
             Gravity(_) => top("object.gravity"),
             Grip => top("forces.grip"),
             Limit => top("forces.limit"),
-            Offset(i, j, _) => FieldPath::joint(i, j, "offset"),
-            Q(i, j) => FieldPath::joint(i, j, "q"),
-            Tip(i, _) => finger(i, "tip"),
+            Offset(i, j, _) | OffsetN(i, j, _) => FieldPath::joint(i, j, "offset"),
+            Q(i, j) | QN(i, j) => FieldPath::joint(i, j, "q"),
+            Tip(i, _) | TipN(i, _) => finger(i, "tip"),
             TipRadius(i) => finger(i, "tip_radius"),
             BaseAngle(i) => finger(i, "base_angle"),
             Base(i, _) => finger(i, "base"),
-            Stiffness(i, _) => finger(i, "stiffness"),
+            Stiffness(i, _) | StiffnessN(i, _) => finger(i, "stiffness"),
             Prismatic(i, _) => finger(i, "stiffness.prismatic"),
             Force(i, _) => finger(i, "force"),
             Point(i, _) => finger(i, "contact.point"),
@@ -217,6 +232,29 @@ impl Slot {
             At(i) => {
                 finger(fingers, i)?;
             }
+            OffsetN(i, j, k) => {
+                let joint = joints_n(&mut grasp.joints_n, i)?
+                    .chain
+                    .joints_mut()
+                    .get_mut(j)
+                    .ok_or(NO_SUCH_FINGER)?;
+                set_pose(&mut joint.offset, k, v)
+            }
+            QN(i, j) => {
+                *joints_n(&mut grasp.joints_n, i)?
+                    .q
+                    .get_mut(j)
+                    .ok_or(NO_SUCH_FINGER)? = v
+            }
+            TipN(i, k) => joints_n(&mut grasp.joints_n, i)?.chain.tip_mut()[k.min(1)] = v,
+            StiffnessN(i, k) => {
+                let m = &mut joints_n(&mut grasp.joints_n, i)?.stiffness;
+                let n = m.nrows();
+                if k >= n * n {
+                    return Err(NO_SUCH_FINGER);
+                }
+                m[(k / n, k % n)] = v;
+            }
         }
         Ok(())
     }
@@ -226,6 +264,18 @@ impl Slot {
 #[inline]
 fn finger(fingers: &mut [Finger], i: usize) -> Result<&mut Finger, &'static str> {
     fingers.get_mut(i).ok_or(NO_SUCH_FINGER)
+}
+
+/// The n-joint chain of finger `i`, which a grasp from another scenario may not have.
+#[inline]
+fn joints_n(
+    joints: &mut [Option<FingerJoints>],
+    i: usize,
+) -> Result<&mut FingerJoints, &'static str> {
+    joints
+        .get_mut(i)
+        .and_then(Option::as_mut)
+        .ok_or(NO_SUCH_FINGER)
 }
 
 /// Component `k` of a pose `[x, y, angle]`.
@@ -263,13 +313,30 @@ impl Scenario {
         (0..2).for_each(|k| num(Slot::Com(k), &o.com[k]));
         (0..2).for_each(|k| num(Slot::Gravity(k), &o.gravity[k]));
         for (i, f) in self.fingers.iter().enumerate() {
+            // Two-joint fingers write into the grasp's `Finger` chain, longer ones into its
+            // `joints_n`.
+            let long = f.joints.len() > 2;
             for (j, js) in f.joints.iter().enumerate() {
-                (0..3).for_each(|k| num(Slot::Offset(i, j, k), &js.offset[k]));
+                let offset = |k| {
+                    if long {
+                        Slot::OffsetN(i, j, k)
+                    } else {
+                        Slot::Offset(i, j, k)
+                    }
+                };
+                (0..3).for_each(|k| num(offset(k), &js.offset[k]));
                 if let Some(q) = &js.q {
-                    num(Slot::Q(i, j), q);
+                    num(if long { Slot::QN(i, j) } else { Slot::Q(i, j) }, q);
                 }
             }
-            (0..2).for_each(|k| num(Slot::Tip(i, k), &f.tip[k]));
+            let tip = |k| {
+                if long {
+                    Slot::TipN(i, k)
+                } else {
+                    Slot::Tip(i, k)
+                }
+            };
+            (0..2).for_each(|k| num(tip(k), &f.tip[k]));
             num(Slot::TipRadius(i), &f.tip_radius);
             match &f.base {
                 BaseSpec::Derived(a) => num(Slot::BaseAngle(i), a),
@@ -280,6 +347,10 @@ impl Scenario {
                 StiffnessSpec::Prismatic(s) => {
                     (0..2).for_each(|k| num(Slot::Prismatic(i, k), &s[k]))
                 }
+                StiffnessSpec::JointN(s) => s
+                    .iter()
+                    .enumerate()
+                    .for_each(|(k, p)| num(Slot::StiffnessN(i, k), p)),
             }
             if let Some(force) = &f.force {
                 (0..2).for_each(|k| num(Slot::Force(i, k), &force[k]));
@@ -363,6 +434,7 @@ impl Scenario {
                 gravity: Vec2::zeros(),
             },
             fingers: Vec::with_capacity(self.fingers.len()),
+            joints_n: Vec::new(),
         };
         self.shape_into(&mut g);
         g
@@ -401,6 +473,8 @@ impl Scenario {
             f.stiffness = match spec.stiffness {
                 StiffnessSpec::Joint(_) => Stiffness::Joint(Mat2::zeros()),
                 StiffnessSpec::Prismatic(_) => Stiffness::AtContact([0.0; 2]),
+                // Unused: the n×n stiffness is in `joints_n`.
+                StiffnessSpec::JointN(_) => Stiffness::Joint(Mat2::identity()),
             };
             f.force = Vec2::zeros();
             f.contact.friction = spec.contact.friction.as_ref().map(|_| 0.0);
@@ -408,6 +482,64 @@ impl Scenario {
                 ModeSpec::Fixed(m) => m,
                 ModeSpec::Var(_) => ContactMode::Sliding,
             };
+        }
+        self.shape_joints_n(out);
+    }
+
+    /// The `joints_n` part of [`Scenario::shape_into`]: empty when every finger has two
+    /// joints, else one entry per finger (`Some` for those with more), every number zero;
+    /// an entry of the right structure is reset in place.
+    fn shape_joints_n(&self, out: &mut Grasp) {
+        if self.fingers.iter().all(|f| f.joints.len() <= 2) {
+            out.joints_n.clear();
+            return;
+        }
+        out.joints_n.resize(self.fingers.len(), None);
+        for (spec, slot) in self.fingers.iter().zip(out.joints_n.iter_mut()) {
+            let n = spec.joints.len();
+            if n <= 2 {
+                *slot = None;
+                continue;
+            }
+            let same = slot.as_ref().is_some_and(|fj| {
+                fj.q.len() == n
+                    && fj
+                        .chain
+                        .joints()
+                        .iter()
+                        .zip(&spec.joints)
+                        .all(|(a, b)| a.kind == b.kind)
+            });
+            if same {
+                if let Some(fj) = slot.as_mut() {
+                    fj.chain
+                        .joints_mut()
+                        .iter_mut()
+                        .for_each(|j| j.offset = Pose::IDENTITY);
+                    *fj.chain.tip_mut() = Vec2::zeros();
+                    fj.q.iter_mut().for_each(|q| *q = 0.0);
+                    fj.stiffness.fill(0.0);
+                }
+                continue;
+            }
+            let joints = spec
+                .joints
+                .iter()
+                .map(|js| JointN {
+                    kind: js.kind,
+                    offset: Pose::IDENTITY,
+                })
+                .collect();
+            // n > 2 ≥ 2: the chain is valid by construction.
+            let Ok(chain) = ChainN::new(joints, Vec2::zeros()) else {
+                *slot = None;
+                continue;
+            };
+            *slot = Some(FingerJoints {
+                chain,
+                q: vec![0.0; n],
+                stiffness: DMatrix::zeros(n, n),
+            });
         }
     }
 }

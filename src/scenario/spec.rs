@@ -96,6 +96,9 @@ pub enum StiffnessSpec {
     Joint([Param; 4]),
     /// `{ prismatic = [sx, sy] }`: the stiffness required at the contact.
     Prismatic([Param; 2]),
+    /// The n×n joint stiffness of a finger with n > 2 joints, by rows (n² entries; a
+    /// diagonal n-vector has zero off-diagonal terms).
+    JointN(Vec<Param>),
 }
 
 /// How the object's curvature is given.
@@ -161,8 +164,8 @@ pub struct ContactSpec {
 pub struct FingerSpec {
     /// Unique name; CSV columns are prefixed with it.
     pub name: String,
-    /// The joints, base first. Validation admits exactly two (the chain model's count);
-    /// nothing downstream of validation assumes the number.
+    /// The joints, base first: n ≥ 2. Two-joint fingers go into the grasp's [`Finger`]
+    /// (`crate::model::Finger`) chain, those with more into its `joints_n`.
     pub joints: Vec<JointSpec>,
     /// Fingertip-circle centre in the last joint's moved frame.
     pub tip: [Param; 2],

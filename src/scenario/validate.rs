@@ -99,6 +99,14 @@ impl Names<'_> {
         Ok(out)
     }
 
+    /// Every entry of a list of any length, each as a [`Param`].
+    fn list(&self, raw: &[RawNum], path: &str) -> Result<Vec<Param>, ScenarioError> {
+        raw.iter()
+            .enumerate()
+            .map(|(k, r)| self.param(r, &format!("{path}[{k}]")))
+            .collect()
+    }
+
     fn opt_array<const N: usize>(
         &self,
         raw: &Option<Vec<RawNum>>,
@@ -127,6 +135,36 @@ fn constant(raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
             format!("\"{}\"", e.source()),
             "must be a constant",
         )),
+    }
+}
+
+/// A list of numbers as written, for messages: `[0.03, "pi/4"]`.
+fn show_nums(raw: &[RawNum]) -> String {
+    let items: Vec<String> = raw
+        .iter()
+        .map(|r| match r {
+            RawNum::Num(v) => v.to_string(),
+            RawNum::Expr(e) => format!("\"{e}\""),
+        })
+        .collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// A list of strings as written, for messages.
+fn show_strs(raw: &[String]) -> String {
+    let items: Vec<String> = raw.iter().map(|t| format!("\"{t}\"")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// A stiffness as written, for messages.
+fn show_stiffness(raw: &RawStiffness) -> String {
+    match raw {
+        RawStiffness::Diagonal(d) => show_nums(d),
+        RawStiffness::Full(rows) => {
+            let rows: Vec<String> = rows.iter().map(|r| show_nums(r)).collect();
+            format!("[{}]", rows.join(", "))
+        }
+        RawStiffness::Prismatic(s) => format!("{{ prismatic = {} }}", show_nums(s)),
     }
 }
 
@@ -436,6 +474,66 @@ fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioE
     })
 }
 
+/// The joint stiffness of a finger with n > 2 joints: an n-vector (the diagonal) or an n×n
+/// matrix, by rows (its symmetry and definiteness are [`Rule::JointStiffness`]'s).
+fn stiffness_n(
+    raw: &RawStiffness,
+    n: usize,
+    sp: &str,
+    names: &Names<'_>,
+) -> Result<StiffnessSpec, ScenarioError> {
+    let mismatch = |what: String| {
+        ScenarioError::value(
+            sp,
+            show_stiffness(raw),
+            format!("{what}; this finger has {n} joints (give an {n}-vector or an {n}×{n} matrix)"),
+        )
+    };
+    let mut entries = vec![Param::ZERO; n * n];
+    match raw {
+        RawStiffness::Diagonal(d) => {
+            if d.len() != n {
+                return Err(mismatch(format!("has {} entries", d.len())));
+            }
+            for (k, v) in names.list(d, sp)?.into_iter().enumerate() {
+                entries[k * n + k] = v;
+            }
+        }
+        RawStiffness::Full(rows) => {
+            if let Some(r) = rows
+                .iter()
+                .position(|r| r.len() != n)
+                .filter(|_| rows.len() == n)
+            {
+                return Err(mismatch(format!("row {r} has {} entries", rows[r].len())));
+            }
+            if rows.len() != n {
+                return Err(mismatch(format!("has {} rows", rows.len())));
+            }
+            for (r, row) in rows.iter().enumerate() {
+                for (c, v) in names
+                    .list(row, &format!("{sp}[{r}]"))?
+                    .into_iter()
+                    .enumerate()
+                {
+                    entries[r * n + c] = v;
+                }
+            }
+        }
+        RawStiffness::Prismatic(_) => {
+            return Err(ScenarioError::value(
+                sp,
+                show_stiffness(raw),
+                format!(
+                    "the stiffness at the contact (`prismatic`) is for two-joint fingers; \
+                     this finger has {n} joints"
+                ),
+            ))
+        }
+    }
+    Ok(StiffnessSpec::JointN(entries))
+}
+
 fn finger_spec(
     i: usize,
     raw: &RawFinger,
@@ -467,63 +565,73 @@ fn finger_spec(
             })
         }
         (Some(links), None) => {
-            if links.len() != 2 {
+            let n = links.len();
+            if n < 2 {
                 return Err(ScenarioError::JointCount {
                     path: format!("{p}.links"),
-                    found: links.len(),
+                    found: n,
                 });
             }
-            if let Some(angles) = &raw.angles {
-                if angles.len() != 2 {
-                    return Err(ScenarioError::JointCount {
-                        path: format!("{p}.angles"),
-                        found: angles.len(),
-                    });
+            for (key, len, shown) in [
+                (
+                    "angles",
+                    raw.angles.as_ref().map(Vec::len),
+                    raw.angles.as_deref().map(show_nums),
+                ),
+                (
+                    "types",
+                    raw.types.as_ref().map(Vec::len),
+                    raw.types.as_deref().map(show_strs),
+                ),
+            ] {
+                if let (Some(len), Some(shown)) = (len, shown) {
+                    if len != n {
+                        return Err(ScenarioError::value(
+                            format!("{p}.{key}"),
+                            shown,
+                            format!("has {len} entries but `links` has {n} (one per joint)"),
+                        ));
+                    }
                 }
             }
             if raw.tip.is_some() {
                 return Err(ScenarioError::Conflict { path: format!("{p}.tip"), message: "`tip` goes with `joints`; with `links` the tip is at the end of the last link".to_owned() });
             }
             let kinds = match &raw.types {
-                Some(t) if t.len() != 2 => {
-                    return Err(ScenarioError::JointCount {
-                        path: format!("{p}.types"),
-                        found: t.len(),
-                    })
-                }
-                Some(t) => [
-                    joint_type(&t[0], &format!("{p}.types[0]"))?,
-                    joint_type(&t[1], &format!("{p}.types[1]"))?,
-                ],
-                None => [JointType::Revolute; 2],
+                Some(t) => t
+                    .iter()
+                    .enumerate()
+                    .map(|(j, t)| joint_type(t, &format!("{p}.types[{j}]")))
+                    .collect::<Result<Vec<_>, _>>()?,
+                None => vec![JointType::Revolute; n],
             };
-            let links: [Param; 2] = names.array(links, &format!("{p}.links"), "2")?;
-            let [q1, q2] = match &raw.angles {
-                Some(angles) => {
-                    let [q1, q2]: [Param; 2] = names.array(angles, &format!("{p}.angles"), "2")?;
-                    [Some(q1), Some(q2)]
-                }
-                None => [None, None],
+            let links = names.list(links, &format!("{p}.links"))?;
+            let angles = match &raw.angles {
+                Some(angles) => names
+                    .list(angles, &format!("{p}.angles"))?
+                    .into_iter()
+                    .map(Some)
+                    .collect(),
+                None => vec![None; n],
             };
-            let [l1, l2] = links;
-            (
-                vec![
-                    JointSpec {
-                        kind: kinds[0],
-                        offset: zero(),
-                        q: q1,
+            let specs = kinds
+                .iter()
+                .zip(angles)
+                .enumerate()
+                .map(|(j, (&kind, q))| JointSpec {
+                    kind,
+                    offset: if j == 0 {
+                        zero()
+                    } else {
+                        [links[j - 1].clone(), Param::ZERO, Param::ZERO]
                     },
-                    JointSpec {
-                        kind: kinds[1],
-                        offset: [l1, Param::ZERO, Param::ZERO],
-                        q: q2,
-                    },
-                ],
-                [l2, Param::ZERO],
-            )
+                    q,
+                })
+                .collect();
+            (specs, [links[n - 1].clone(), Param::ZERO])
         }
         (None, Some(joints)) => {
-            if joints.len() != 2 {
+            if joints.len() < 2 {
                 return Err(ScenarioError::JointCount {
                     path: format!("{p}.joints"),
                     found: joints.len(),
@@ -540,7 +648,7 @@ fn finger_spec(
                     });
                 }
             }
-            let mut specs = Vec::with_capacity(2);
+            let mut specs = Vec::with_capacity(joints.len());
             for (j, rj) in joints.iter().enumerate() {
                 let jp = format!("{p}.joints[{j}]");
                 let kind = match &rj.kind {
@@ -583,6 +691,42 @@ fn finger_spec(
         (None, None) => BaseSpec::Derived(Param::ZERO),
     };
     let given = joints.iter().filter(|j| j.q.is_some()).count();
+    let n = joints.len();
+    if n > 2 && has_shape {
+        return Err(ScenarioError::Conflict {
+            path: p,
+            message: format!(
+                "a finger of {n} joints with [object.shape]: the collision test and contacts \
+                 `at` the outline are for two-joint fingers in this version"
+            ),
+        });
+    }
+    if n > 2 {
+        // No inverse kinematics for n > 2 (SCENARIO.md "Fingers with any number of joints").
+        if let Some(b) = &raw.branch {
+            return Err(ScenarioError::value(
+                format!("{p}.branch"),
+                format!("\"{b}\""),
+                format!("`branch` is for two-joint fingers; this finger has {n} joints"),
+            ));
+        }
+        if given == 0 && matches!(base, BaseSpec::Fixed(_)) {
+            return Err(ScenarioError::Conflict {
+                path: p,
+                message: format!(
+                    "a fixed `base` with {n} joints needs the joint values (`angles`, or `q` \
+                     in every joint): inverse kinematics is for two-joint fingers"
+                ),
+            });
+        }
+        if let Some(rows) = &raw.limits {
+            return Err(ScenarioError::value(
+                format!("{p}.limits"),
+                format!("{} rows", rows.len()),
+                format!("joint `limits` are for two-joint fingers in this version; this finger has {n} joints"),
+            ));
+        }
+    }
     let solve = match (given, &base, &raw.branch) {
         (0, BaseSpec::Fixed(_), branch) => Some(match branch {
             None => Branch::High,
@@ -676,26 +820,30 @@ fn finger_spec(
         }
     };
     let sp = format!("{p}.stiffness");
-    let stiffness = match &raw.stiffness {
-        RawStiffness::Diagonal(d) => {
-            let [s1, s2]: [Param; 2] =
-                names.array(d, &sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
-            StiffnessSpec::Joint([s1, Param::ZERO, Param::ZERO, s2])
-        }
-        RawStiffness::Full(rows) => {
-            if rows.len() != 2 {
-                return Err(ScenarioError::Length {
-                    path: sp,
-                    expected: "2 rows",
-                    found: rows.len(),
-                });
+    let stiffness = if n > 2 {
+        stiffness_n(&raw.stiffness, n, &sp, names)?
+    } else {
+        match &raw.stiffness {
+            RawStiffness::Diagonal(d) => {
+                let [s1, s2]: [Param; 2] =
+                    names.array(d, &sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
+                StiffnessSpec::Joint([s1, Param::ZERO, Param::ZERO, s2])
             }
-            let [a, b]: [Param; 2] = names.array(&rows[0], &format!("{sp}[0]"), "2")?;
-            let [c, d]: [Param; 2] = names.array(&rows[1], &format!("{sp}[1]"), "2")?;
-            StiffnessSpec::Joint([a, b, c, d])
-        }
-        RawStiffness::Prismatic(s) => {
-            StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+            RawStiffness::Full(rows) => {
+                if rows.len() != 2 {
+                    return Err(ScenarioError::Length {
+                        path: sp,
+                        expected: "2 rows",
+                        found: rows.len(),
+                    });
+                }
+                let [a, b]: [Param; 2] = names.array(&rows[0], &format!("{sp}[0]"), "2")?;
+                let [c, d]: [Param; 2] = names.array(&rows[1], &format!("{sp}[1]"), "2")?;
+                StiffnessSpec::Joint([a, b, c, d])
+            }
+            RawStiffness::Prismatic(s) => {
+                StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+            }
         }
     };
     let force = match &raw.force {
@@ -1140,10 +1288,23 @@ impl Scenario {
     fn shown(&self, rule: Rule) -> String {
         let show = |slot: Slot| self.param(slot).map_or_else(String::new, Param::to_string);
         match rule {
-            Rule::JointStiffness(i) => {
-                let s = |k| show(Slot::Stiffness(i, k));
-                format!("[[{}, {}], [{}, {}]]", s(0), s(1), s(2), s(3))
-            }
+            Rule::JointStiffness(i) => match self.fingers.get(i).map(|f| &f.stiffness) {
+                Some(StiffnessSpec::JointN(e)) => {
+                    let n = self.fingers[i].joints.len();
+                    let rows: Vec<String> = e
+                        .chunks(n.max(1))
+                        .map(|r| {
+                            let r: Vec<String> = r.iter().map(Param::to_string).collect();
+                            format!("[{}]", r.join(", "))
+                        })
+                        .collect();
+                    format!("[{}]", rows.join(", "))
+                }
+                _ => {
+                    let s = |k| show(Slot::Stiffness(i, k));
+                    format!("[[{}, {}], [{}, {}]]", s(0), s(1), s(2), s(3))
+                }
+            },
             Rule::PrismaticStiffness(i) => format!(
                 "[{}, {}]",
                 show(Slot::Prismatic(i, 0)),
@@ -1324,7 +1485,15 @@ mode = "sliding"
             "finger[0]: give `base_angle` or a fixed `base`, not both"
         );
         let e = err(&edit("links = [0.03, 0.03]", "links = [0.03, 0.03, 0.01]"));
-        assert!(e.contains("exactly two joints, found 3"), "{e}");
+        assert!(
+            e.starts_with("finger[0].angles: has 2 entries but `links` has 3"),
+            "{e}"
+        );
+        let e = err(&edit("links = [0.03, 0.03]", "links = [0.03]"));
+        assert_eq!(
+            e,
+            "finger[0].links: a finger needs at least two joints, found 1"
+        );
     }
 
     #[test]

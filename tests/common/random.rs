@@ -165,6 +165,7 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
             gravity,
         },
         fingers,
+        joints_n: Vec::new(),
     };
     // Unknowns: λ_i (normal) for every finger, γ_i (tangential) for rolling fingers.
     let n = draws.len();
