@@ -273,9 +273,11 @@ impl Picture {
 pub struct FingerGeometry {
     /// The base pose.
     pub base: Pose,
-    /// Each joint's frame before its motion (a revolute joint's centre, a slider's sleeve).
-    pub joints: [(JointType, Pose); 2],
-    /// The link polyline: base, joint 1, its moved frame, joint 2, its moved frame, tip centre.
+    /// Each joint's frame before its motion (a revolute joint's centre, a slider's sleeve),
+    /// n entries.
+    pub joints: Vec<(JointType, Pose)>,
+    /// The link polyline: base, then per joint its frame and its moved frame, then the tip
+    /// centre.
     pub links: Vec<Vec2>,
     /// Centre of the fingertip circle Σkf.
     pub tip_centre: Vec2,
@@ -306,7 +308,43 @@ pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry>
     ];
     Some(FingerGeometry {
         base,
-        joints: [(kin.kinds[0], kin.frames[0]), (kin.kinds[1], kin.frames[1])],
+        joints: vec![(kin.kinds[0], kin.frames[0]), (kin.kinds[1], kin.frames[1])],
+        links,
+        tip_centre: kin.p_kf,
+        tip_radius: finger.tip_radius,
+        contact: contact.p,
+        normal: contact.n,
+    })
+}
+
+/// The geometry of a finger with n > 2 joints (`fj`, with `finger`'s base placement, tip and
+/// contact) placed at the grasp; `None` when a fixed base misses its contact.
+pub fn finger_geometry_n(
+    finger: &Finger,
+    fj: &crate::model::FingerJoints,
+    object: &Pose,
+) -> Option<FingerGeometry> {
+    let contact = finger.contact_frame(object);
+    let base = fj.base_pose(finger, &contact).ok()?;
+    let kin = fj.chain.forward(&base, &fj.q);
+    let mut links = vec![base.p];
+    for (j, frame) in kin.frames.iter().enumerate() {
+        links.push(frame.p);
+        let moved = match kin.kinds[j] {
+            JointType::Revolute => frame.compose(&Pose::rot(fj.q[j])),
+            JointType::Prismatic => frame.compose(&Pose::trans(Vec2::new(fj.q[j], 0.0))),
+        };
+        links.push(moved.p);
+    }
+    links.push(kin.p_kf);
+    Some(FingerGeometry {
+        base,
+        joints: kin
+            .kinds
+            .iter()
+            .copied()
+            .zip(kin.frames.iter().copied())
+            .collect(),
         links,
         tip_centre: kin.p_kf,
         tip_radius: finger.tip_radius,
@@ -415,7 +453,11 @@ pub fn picture_with_shape(
     let geometry: Vec<Option<FingerGeometry>> = grasp
         .fingers
         .iter()
-        .map(|f| finger_geometry(f, &object))
+        .enumerate()
+        .map(|(i, f)| match grasp.finger_joints(i) {
+            Some(fj) => finger_geometry_n(f, fj, &object),
+            None => finger_geometry(f, &object),
+        })
         .collect();
     let size = grasp_size(grasp, &geometry);
     let outline = match shape {
