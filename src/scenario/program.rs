@@ -390,6 +390,7 @@ fn scratch_grasp() -> Grasp {
             gravity: crate::geometry::Vec2::zeros(),
         },
         fingers: Vec::new(),
+        joints_n: Vec::new(),
     }
 }
 
