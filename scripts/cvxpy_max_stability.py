@@ -32,12 +32,39 @@ import cvxpy as cp
 import numpy as np
 
 
+ENV = {k: getattr(math, k) for k in ("pi", "sin", "cos", "tan", "sqrt", "atan2", "asin", "acos")}
+
+
 def num(v):
     """A scenario number: a float, or an expression string in pi and the usual functions."""
     if isinstance(v, (int, float)):
         return float(v)
-    env = {k: getattr(math, k) for k in ("pi", "sin", "cos", "tan", "sqrt", "atan2", "asin", "acos")}
-    return float(eval(v, {"__builtins__": {}}, env))
+    return float(eval(v, {"__builtins__": {}}, ENV))
+
+
+def fix_point_zero(scen):
+    """Grid point 0: every sweep variable at its first value, substituted where it is used."""
+    sweep = scen.pop("sweep", {})
+    names = {}
+    for k, v in sweep.items():
+        names[k] = v["values"][0] if "values" in v else num(v["from"])
+    ENV.update({k: v for k, v in names.items() if not isinstance(v, str)})
+
+    def walk(x):
+        if isinstance(x, dict):
+            return {k: walk(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [walk(v) for v in x]
+        if isinstance(x, str) and x in names and isinstance(names[x], str):
+            return names[x]
+        if isinstance(x, str) and any(n in x for n in names):
+            try:
+                return num(x)
+            except Exception:
+                return x
+        return x
+
+    return walk(scen)
 
 
 def dump_toml(d):
@@ -97,8 +124,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=20)
     a = ap.parse_args()
     with open(a.scenario, "rb") as f:
-        scen = tomllib.load(f)
-    scen.pop("sweep", None)
+        scen = fix_point_zero(tomllib.load(f))
     forces = scen.get("forces", {})
     grip, limit = num(forces["grip"]), num(forces["limit"])
     obj = scen.get("object", {})
