@@ -54,12 +54,23 @@ pub struct FingerReport {
     pub force: Option<[f64; 2]>,
     /// Its normal and tangential parts.
     pub force_parts: Option<ForceParts>,
-    /// Joint torques τ.
-    pub tau: Option<[f64; 2]>,
-    /// Spring pre-compression q_c = S⁻¹τ.
-    pub q_c: Option<[f64; 2]>,
-    /// The joint stiffness S used.
-    pub joint_stiffness: Option<[[f64; 2]; 2]>,
+    /// The number of joints n.
+    pub n_joints: usize,
+    /// Joint torques τ (n entries).
+    pub tau: Option<Vec<f64>>,
+    /// Spring pre-compression q_c = S⁻¹τ (n entries).
+    pub q_c: Option<Vec<f64>>,
+    /// The spring rest position q̄ = q − q_c (n entries); null where the joint values are not
+    /// known.
+    pub q_rest: Option<Vec<f64>>,
+    /// Internal degrees of freedom: n − 2 rolling, n − 1 sliding.
+    pub internal_dof: usize,
+    /// Whether they form a strict constrained minimum (for n = 2: true rolling, U_αα > 0
+    /// sliding); null where the checks before it (`singular`, `invalid_curvature`) failed or
+    /// the analysis did not run.
+    pub internal_stable: Option<bool>,
+    /// The joint stiffness S used (n×n).
+    pub joint_stiffness: Option<Vec<Vec<f64>>>,
     /// `[sx, sy]` when the stiffness was given at the contact (`{ prismatic = [sx, sy] }`):
     /// then `joint_stiffness` is the S that realises it (Eq. 35 or 49).
     pub prismatic_stiffness: Option<[f64; 2]>,
@@ -75,8 +86,8 @@ pub struct FingerReport {
     pub status: Option<Status>,
     /// Whether the finger passes its own checks.
     pub ok: bool,
-    /// The joint values used (given or solved); null where they were not solved.
-    pub q: Option<[f64; 2]>,
+    /// The joint values used (given or solved, n entries); null where they were not solved.
+    pub q: Option<Vec<f64>>,
     /// `[x, y, angle]` of the finger base used, Σb (for a `joints` chain the frame before
     /// joint 1's offset); null where it cannot be placed.
     pub base: Option<[f64; 3]>,
@@ -163,6 +174,15 @@ pub struct AnalyzeReport {
     pub weighted_lambda_min: Option<f64>,
     /// Optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// `max_stability`: certified upper bound minus `force_objective`, null where no bound is
+    /// certified.
+    pub force_gap: Option<f64>,
+    /// `max_stability`: `"global"` or `"local"` optimum (text only).
+    #[serde(skip)]
+    pub force_optimum: Option<crate::analysis::ForceOptimum>,
+    /// The `[select]` objective's name in messages (text only).
+    #[serde(skip)]
+    pub objective_label: &'static str,
     /// The smallest μ of `H v = μ M v` (1/s²), where H and the mass matrix exist.
     pub modal_lambda_min: Option<f64>,
     /// The lowest natural frequency (Hz), null where `μ₁ ≤ 1e-9·max|μ|`.
@@ -203,6 +223,23 @@ pub fn force_parts(
     }
 }
 
+/// `[a, b, …]` with each entry formatted by `fmt`.
+fn list(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
+    let items: Vec<String> = v.iter().map(|&x| fmt(x)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// `internal_stable` of a two-joint finger from its closed-form checks: no internal freedom
+/// when rolling (true), `U_αα > 0` when sliding; null where `singular` or
+/// `invalid_curvature` stopped the checks.
+fn two_joint_internal(fo: &FingerOutcome) -> Option<bool> {
+    match fo.stiffness.status {
+        Status::Singular | Status::InvalidCurvature => None,
+        Status::FingerUnstable => Some(false),
+        _ => Some(true),
+    }
+}
+
 /// The sweep-variable values of the point, as JSON.
 pub fn point_values(
     scenario: &Scenario,
@@ -240,15 +277,54 @@ impl AnalyzeReport {
                 let fo: Option<&FingerOutcome> = a.fingers.get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan.get(k);
+                let n_joints = spec.joints.len();
+                let extra = a.fingers_n.get(k).and_then(Option::as_ref);
+                let general = extra.and_then(|e| e.stiffness.as_ref());
+                let (tau, q_c) = match (fo, general) {
+                    (None, _) => (None, None),
+                    (Some(_), Some(g)) => (Some(g.tau.clone()), Some(g.q_c.clone())),
+                    (Some(fo), None) => (
+                        Some(v2(&fo.stiffness.tau).to_vec()),
+                        Some(v2(&fo.stiffness.q_c).to_vec()),
+                    ),
+                };
+                let q: Option<Vec<f64>> = match extra {
+                    Some(e) => plan.map(|_| e.q.clone()),
+                    None => plan.and_then(|p| p.q).map(|q| q.to_vec()),
+                };
+                let joint_stiffness = match grasp.finger_joints(k) {
+                    Some(fj) => Some(
+                        (0..n_joints)
+                            .map(|r| (0..n_joints).map(|c| fj.stiffness[(r, c)]).collect())
+                            .collect(),
+                    ),
+                    None => {
+                        fo.map(|fo| m2(&fo.joint_stiffness).iter().map(|r| r.to_vec()).collect())
+                    }
+                };
+                let mode = fo.map_or(finger.contact.mode, |fo| fo.mode);
+                let internal_dof = n_joints - if mode == ContactMode::Sliding { 1 } else { 2 };
+                let internal_stable = match (fo, general) {
+                    (None, _) => None,
+                    (Some(_), Some(g)) => g.internal_stable,
+                    (Some(fo), None) => two_joint_internal(fo),
+                };
                 FingerReport {
                     name: spec.name.clone(),
-                    mode: fo.map_or(finger.contact.mode, |fo| fo.mode).as_str(),
+                    mode: mode.as_str(),
                     force: fo.map(|fo| v2(&fo.force)),
                     force_parts: fo
                         .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
-                    tau: fo.map(|fo| v2(&fo.stiffness.tau)),
-                    q_c: fo.map(|fo| v2(&fo.stiffness.q_c)),
-                    joint_stiffness: fo.map(|fo| m2(&fo.joint_stiffness)),
+                    n_joints,
+                    q_rest: q
+                        .as_ref()
+                        .zip(q_c.as_ref())
+                        .map(|(q, q_c)| q.iter().zip(q_c).map(|(q, c)| q - c).collect()),
+                    tau,
+                    q_c,
+                    internal_dof,
+                    internal_stable,
+                    joint_stiffness,
                     prismatic_stiffness: match finger.stiffness {
                         crate::model::Stiffness::AtContact(sp) => Some(sp),
                         crate::model::Stiffness::Joint(_) => None,
@@ -258,7 +334,7 @@ impl AnalyzeReport {
                     u_alpha_alpha: fo.and_then(|fo| fo.stiffness.u_alpha_alpha),
                     status: fo.map(|fo| fo.stiffness.status),
                     ok: fo.is_some_and(|fo| fo.stiffness.status == Status::Ok),
-                    q: plan.and_then(|p| p.q),
+                    q,
                     base: plan.and_then(|p| p.base),
                     contact: plan.map(|p| ContactReport {
                         point: v2(&p.point),
@@ -282,6 +358,9 @@ impl AnalyzeReport {
             lambda_min: a.lambda_min(),
             weighted_lambda_min: a.weighted_lambda_min,
             force_objective: a.force_objective,
+            force_gap: a.force_gap,
+            force_optimum: a.force_optimum,
+            objective_label: scenario.objective().label(),
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
             modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
@@ -334,8 +413,22 @@ impl AnalyzeReport {
             "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
             self.residual, self.g[0], self.g[1], self.g[2]
         );
-        if let Some(obj) = self.force_objective {
-            let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
+        match (self.force_optimum, self.force_objective) {
+            (Some(kind), Some(obj)) => {
+                let gap = self
+                    .force_gap
+                    .map_or("none certified".to_owned(), |g| format!("{g:.3e}"));
+                let _ = writeln!(
+                    s,
+                    "Most stable forces ({} optimum): {} = {obj:.6e}   gap = {gap}",
+                    kind.as_str(),
+                    self.objective_label
+                );
+            }
+            (None, Some(obj)) => {
+                let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
+            }
+            _ => {}
         }
         if let Some(h) = &self.h {
             let _ = writeln!(
@@ -415,7 +508,7 @@ impl AnalyzeReport {
         for f in &self.fingers {
             // Only the fingers the analysis ran for have a row here.
             let (Some(force), Some(parts), Some(tau), Some(status)) =
-                (f.force, f.force_parts, f.tau, f.status)
+                (f.force, f.force_parts, &f.tau, f.status)
             else {
                 continue;
             };
@@ -433,7 +526,7 @@ impl AnalyzeReport {
                 format!("[{:.4e}, {:.4e}]", force[0], force[1]),
                 parts.normal,
                 parts.tangential,
-                format!("[{:.4e}, {:.4e}]", tau[0], tau[1]),
+                list(tau, |t| format!("{t:.4e}")),
                 uaa,
                 fu,
                 status
@@ -442,7 +535,8 @@ impl AnalyzeReport {
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
         for f in &self.fingers {
             let q =
-                f.q.map_or("-".to_owned(), |q| format!("[{:.6}, {:.6}]", q[0], q[1]));
+                f.q.as_ref()
+                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}")));
             if let Some(c) = &f.contact {
                 let _ = writeln!(
                     s,
@@ -457,7 +551,7 @@ impl AnalyzeReport {
             }
         }
         for f in &self.fingers {
-            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, f.joint_stiffness) {
+            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",

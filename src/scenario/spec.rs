@@ -96,6 +96,9 @@ pub enum StiffnessSpec {
     Joint([Param; 4]),
     /// `{ prismatic = [sx, sy] }`: the stiffness required at the contact.
     Prismatic([Param; 2]),
+    /// The n×n joint stiffness of a finger with n > 2 joints, by rows (n² entries; a
+    /// diagonal n-vector has zero off-diagonal terms).
+    JointN(Vec<Param>),
 }
 
 /// How the object's curvature is given.
@@ -161,8 +164,8 @@ pub struct ContactSpec {
 pub struct FingerSpec {
     /// Unique name; CSV columns are prefixed with it.
     pub name: String,
-    /// The joints, base first. Validation admits exactly two (the chain model's count);
-    /// nothing downstream of validation assumes the number.
+    /// The joints, base first: n ≥ 2. Two-joint fingers go into the grasp's [`Finger`]
+    /// (`crate::model::Finger`) chain, those with more into its `joints_n`.
     pub joints: Vec<JointSpec>,
     /// Fingertip-circle centre in the last joint's moved frame.
     pub tip: [Param; 2],
@@ -323,7 +326,7 @@ pub enum ForceSpec {
     /// Equilibrium force assignment.
     Assign {
         /// Objective.
-        method: AssignMethod,
+        method: ForceMethod,
         /// Minimum normal push (N).
         grip: Param,
         /// Maximum normal push (N).
@@ -331,12 +334,31 @@ pub enum ForceSpec {
     },
 }
 
+/// What `[forces] assign` asks for, when forces are assigned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ForceMethod {
+    /// One of the equilibrium programs (`min_norm`, `min_max`, `max_margin`; module
+    /// `equilibrium`).
+    Program(AssignMethod),
+    /// `max_stability`: the admissible forces that maximise the `[select]` objective on H of
+    /// those forces (module `stability_forces`). Needs a `limit`.
+    MaxStability,
+}
+
 /// The names of `[forces] assign` and what they select (`None`: forces are given).
-pub const ASSIGN_METHODS: &[(&str, Option<AssignMethod>)] = &[
+pub const ASSIGN_METHODS: &[(&str, Option<ForceMethod>)] = &[
     ("given", None),
-    ("min_norm", Some(AssignMethod::MinNorm)),
-    ("min_max", Some(AssignMethod::MinMax)),
-    ("max_margin", Some(AssignMethod::MaxMargin)),
+    (
+        "min_norm",
+        Some(ForceMethod::Program(AssignMethod::MinNorm)),
+    ),
+    ("min_max", Some(ForceMethod::Program(AssignMethod::MinMax))),
+    (
+        "max_margin",
+        Some(ForceMethod::Program(AssignMethod::MaxMargin)),
+    ),
+    ("max_stability", Some(ForceMethod::MaxStability)),
 ];
 
 /// A validated scenario.
