@@ -41,9 +41,9 @@
 //! that depends on a sweep variable rebuilds per point. `at`, `signed_distance` allocate nothing.
 //!
 //! Not covered: cusps inside a single Bézier segment are not detected as corners;
-//! self-intersection is checked for polygons (and rectangles) only, not for SVG paths; an SVG
-//! elliptical-arc command `A` is followed as the cubic Béziers kurbo's parser turns it into (see
-//! `svg.rs`), not as the exact arc.
+//! self-intersection is checked for polygons (and rectangles) only, not for SVG paths. An SVG
+//! arc `A` with equal radii is an exact circular arc; one with unequal radii is followed as
+//! cubic Béziers within 1e-15 of its larger radius (see `svg.rs`).
 
 mod curve;
 mod piece;
@@ -358,6 +358,9 @@ impl Outline {
                     .map(|s| match *s {
                         svg::Seg::Line(a, b) => piece::line_moments(a, b)[0],
                         svg::Seg::Cubic(p) => piece::param_moments(&Param::Cubic { p })[0],
+                        svg::Seg::Arc { c, r, a0, sweep } => {
+                            Piece::arc(c, r, a0, sweep).moments()[0]
+                        }
                     })
                     .sum();
                 let scale = segs
@@ -365,6 +368,7 @@ impl Outline {
                     .map(|s| match *s {
                         svg::Seg::Line(a, b) => (b - a).norm(),
                         svg::Seg::Cubic(p) => Param::Cubic { p }.scale(),
+                        svg::Seg::Arc { r, .. } => 2.0 * r,
                     })
                     .fold(0.0, f64::max);
                 if area.is_nan() || area.abs() <= 1e-12 * scale * scale {
@@ -772,6 +776,7 @@ fn seg_piece(s: &svg::Seg) -> Piece {
     match *s {
         svg::Seg::Line(a, b) => Piece::line(a, b),
         svg::Seg::Cubic(p) => Piece::Curve(Box::new(Curve::new(Param::Cubic { p }, 8))),
+        svg::Seg::Arc { c, r, a0, sweep } => Piece::arc(c, r, a0, sweep),
     }
 }
 
