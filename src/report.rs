@@ -316,9 +316,10 @@ impl AnalyzeReport {
                     force_parts: fo
                         .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
                     n_joints,
-                    q_rest: q.as_ref().zip(q_c.as_ref()).map(|(q, q_c)| {
-                        q.iter().zip(q_c).map(|(q, c)| q - c).collect()
-                    }),
+                    q_rest: q
+                        .as_ref()
+                        .zip(q_c.as_ref())
+                        .map(|(q, q_c)| q.iter().zip(q_c).map(|(q, c)| q - c).collect()),
                     tau,
                     q_c,
                     internal_dof,

@@ -8,7 +8,7 @@
 //! `weighted_lambda_min` (`λ_min(D H D)`, units of `[select] scale`) or `modal_lambda_min`
 //! (`λ_min(L⁻¹ H L⁻ᵀ)`, 1/s², `M = L Lᵀ`), chosen by the [`Weighting`].
 //!
-//! # All contacts roll
+//! # All contacts roll, every finger has two joints
 //! H is affine in the forces (Eqs. 44–47 and 58–59 are linear in `f_Lf` at a fixed
 //! configuration; `tests/max_stability.rs` and `tests/max_stability_cli.rs` check it), so the
 //! model `H(f) = H0 + Σ_k f_k H_k` is read off the analysis itself ([`analyze_into`]) at `f = 0`
@@ -22,8 +22,9 @@
 //! forces are checked like every other assignment ([`verify_forces`]); failing that is
 //! `solver_failed`.
 //!
-//! # A contact slides
-//! H is not affine there (U_αα enters non-linearly). The LP methods `min_norm`, `min_max` and
+//! # A contact slides, or a finger has more than two joints
+//! H is not affine there (U_αα enters non-linearly; the internal motion of a redundant finger
+//! enters through a Schur complement of the general route). The LP methods `min_norm`, `min_max` and
 //! (with a rolling contact) `max_margin` give admissible starts; each is scored by the true
 //! objective (through the analysis), forces at which the analysis is not `ok` (a sliding
 //! finger's U_αα ≤ 0 above all) not counting; [`local_ascent`] climbs from the best start (the
@@ -195,11 +196,12 @@ impl MostStable {
             limit: Some(request.limit),
             method: AssignMethod::MinNorm,
         };
-        let all_rolling = grasp
-            .fingers
-            .iter()
-            .all(|f| f.contact.mode == ContactMode::Rolling);
-        let found = if all_rolling {
+        // H is affine in the forces where every contact rolls and every finger has two joints
+        // (with more, the internal joint motion enters through a Schur complement).
+        let affine = grasp.fingers.iter().enumerate().all(|(i, f)| {
+            f.contact.mode == ContactMode::Rolling && grasp.finger_joints(i).is_none()
+        });
+        let found = if affine {
             self.global(&polytope, &problem, request, lp)?
         } else {
             self.local(&polytope, &problem, request, lp)?

@@ -725,3 +725,47 @@ fn the_benchmark_sweep_is_the_shipped_grasp_on_a_finer_grid() {
         (&s.fingers, &s.forces, &s.object)
     );
 }
+
+#[test]
+fn fingers_of_three_joints_are_not_affine_and_get_a_local_optimum() {
+    // The shipped three-finger 3R hand: H is not affine in the forces (the second difference
+    // along one force component is far above rounding), so the answer is a local one, never
+    // worse than the LP methods.
+    let path = shipped("njoint_hand_three_finger_disc");
+    let s = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut g = s.empty_grasp();
+    s.instantiate(None, &mut g).unwrap();
+    let n = g.fingers.len();
+    let h = |fx: f64| -> Mat3 {
+        let mut gg = g.clone();
+        for finger in &mut gg.fingers {
+            finger.force = Vec2::zeros();
+        }
+        gg.fingers[0].force = Vec2::new(fx, 0.0);
+        let mut a = Analysis::with_capacity(n);
+        analyze_into(&gg, &Vec3::repeat(1.0), &mut a);
+        a.h.unwrap()
+    };
+    let (h0, h1, h2) = (h(0.0), h(1.0), h(2.0));
+    assert!(((h2 - h1) - (h1 - h0)).amax() > 1e-9 * h1.amax());
+
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("assign = \"min_norm\"") && text.contains("grip = 1\n"));
+    let dir = tempfile::tempdir().unwrap();
+    let with = |method: &str| {
+        text.replace("assign = \"min_norm\"", &format!("assign = \"{method}\""))
+            .replace("grip = 1\n", "grip = 1\nlimit = 20\n")
+    };
+    let p = write(dir.path(), "ms.toml", &with("max_stability"));
+    let report = analyze_json(&p, 0);
+    assert_eq!(report["status"], "ok");
+    assert!(report["force_gap"].is_null());
+    let best = report["force_objective"].as_f64().unwrap();
+    for method in ["min_norm", "min_max", "max_margin"] {
+        let q = write(dir.path(), &format!("{method}.toml"), &with(method));
+        let r = analyze_json(&q, 0);
+        let v = r["weighted_lambda_min"].as_f64().unwrap();
+        assert!(best >= v, "{method}: {v} beats {best}");
+    }
+    assert!(analyze_text(&p).contains("(local optimum)"));
+}
