@@ -248,8 +248,9 @@ impl MostStable {
             analysis.h
         });
         let Some(model) = model else {
-            // H exists at no forces (a singular finger, κo + κf ≤ 0): nothing to maximise.
-            return self.no_objective(problem, lp);
+            // H is undefined at some of the unit forces (a singular finger, κo + κf ≤ 0): no
+            // model; the local path scores the admissible starts themselves.
+            return self.local(polytope, problem, request, lp);
         };
         let (b0, bk): (Mat3, Vec<Mat3>) = model.weighted(&request.weighting);
         let r = maximize(polytope, &b0, &bk);
@@ -395,19 +396,6 @@ impl MostStable {
             }
             // The start passed the same check as an LP answer.
             _ if self.accept(problem, &start) => Ok(local),
-            _ => Err(Status::SolverFailed),
-        }
-    }
-
-    /// The `min_norm` forces, for a grasp whose H exists at no forces.
-    fn no_objective(
-        &mut self,
-        problem: &ForceProblem<'_>,
-        lp: &mut ForceAssigner,
-    ) -> Result<Found, Status> {
-        match self.min_norm(problem, lp) {
-            Ok(f) if self.accept(problem, &f) => Ok(Found::NoObjective),
-            Err(ForceStatus::Infeasible) => Err(Status::Infeasible),
             _ => Err(Status::SolverFailed),
         }
     }
