@@ -769,3 +769,31 @@ fn fingers_of_three_joints_are_not_affine_and_get_a_local_optimum() {
     }
     assert!(analyze_text(&p).contains("(local optimum)"));
 }
+
+#[test]
+fn shards_merge_into_the_bytes_of_the_full_run() {
+    // Every point's answer depends only on that point: shards (each starting cold, at a
+    // different point) give the same rows as one run.
+    let dir = tempfile::tempdir().unwrap();
+    let path = shipped("max_stability_three_rolling");
+    let full = sweep_csv(&path, 1);
+    let mut parts = Vec::new();
+    for k in 0..3 {
+        let out = dir.path().join(format!("part.{k}.csv"));
+        bin()
+            .args(["sweep", path.to_str().unwrap(), "--quiet", "-o"])
+            .arg(&out)
+            .args(["--shard", &format!("{k}/3")])
+            .assert()
+            .success();
+        parts.push(out);
+    }
+    let merged = dir.path().join("merged.csv");
+    bin()
+        .arg("merge")
+        .arg(&merged)
+        .args(&parts)
+        .assert()
+        .success();
+    assert!(std::fs::read(merged).unwrap() == full);
+}
