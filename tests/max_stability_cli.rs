@@ -364,6 +364,7 @@ fn check_optimum(name: &str, path: &Path, index: u64, grip: f64, limit: f64, w: 
 fn stiffness_of_the_shipped_rolling_grasps_is_affine_in_the_forces() {
     for (name, grip, limit) in [
         ("max_stability_ex1_rolling", 0.1, 30.0),
+        ("max_stability_ex1_jaw", 0.1, 30.0),
         ("max_stability_three_rolling", 0.5, 12.0),
     ] {
         let p = Point::new(&shipped(name), 5, grip, limit);
@@ -479,6 +480,38 @@ fn the_modal_objective_is_maximised_too() {
     let m = 0.01 + 0.01 * 7.0;
     let w = Objective::Modal(m, Vec2::new(0.004, 0.003), 2e-6);
     check_optimum("ex1, modal", &path, 7, 0.1, 30.0, w);
+}
+
+#[test]
+fn the_jaw_gripper_is_most_stable_at_an_interior_squeeze_above_the_least_norm_one() {
+    let path = shipped("max_stability_ex1_jaw");
+    for index in [0, 10, 19] {
+        check_optimum(
+            &format!("jaw point {index}"),
+            &path,
+            index,
+            0.1,
+            30.0,
+            Objective::Scale(Vec3::repeat(1.0)),
+        );
+    }
+    let ms = rows(&sweep_csv(&path, 1));
+    let mn = rows(&sweep_csv(&shipped("max_stability_ex1_jaw_min_norm"), 1));
+    assert_eq!(ms.len(), 20);
+    for (a, b) in ms.iter().zip(&mn) {
+        let best: f64 = a["force_objective"].parse().unwrap();
+        let least_norm: f64 = b["weighted_lambda_min"].parse().unwrap();
+        // Not the least-norm forces: the optimum is where squeezing stops helping.
+        assert!(best > 1.4 * least_norm, "{best} vs {least_norm}");
+        let squeeze: f64 = a["f1_fx"].parse().unwrap();
+        let least: f64 = b["f1_fx"].parse().unwrap();
+        assert!(
+            squeeze > 2.0 * least && squeeze < 30.0 - 1.0,
+            "{squeeze} vs {least}"
+        );
+        let gap: f64 = a["force_gap"].parse().unwrap();
+        assert!(gap >= 0.0 && gap <= 1e-6 * best.abs().max(1.0), "gap {gap}");
+    }
 }
 
 #[test]

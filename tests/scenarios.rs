@@ -162,3 +162,45 @@ fn the_grid_cursor_walks_the_grid_like_the_index_formula() {
     s.grid.point(s.len() - 1, &mut b);
     assert_eq!(b[0], 0.3, "the last value is exactly `to`");
 }
+
+/// Every committed output in `results/` (a full CSV, or a best list alone) is what the shipped
+/// scenario of that name gives now, byte for byte: a scenario whose results were not rerun
+/// after a change fails here, whichever issue added it.
+#[test]
+fn every_committed_result_is_reproduced() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir("results").unwrap() {
+        let path = entry.unwrap().path();
+        let file = path.file_name().unwrap().to_str().unwrap().to_owned();
+        let Some(stem) = file.strip_suffix(".csv") else {
+            continue;
+        };
+        let (name, best_only) = match stem.strip_suffix(".best") {
+            Some(name) => (name.to_owned(), true),
+            None => (stem.to_owned(), false),
+        };
+        let scenario = format!("scenarios/{name}.toml");
+        assert!(
+            std::path::Path::new(&scenario).exists(),
+            "results/{file} has no scenario {scenario}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("{name}.csv"));
+        let mut args = vec!["sweep", &scenario, "--quiet", "-o", out.to_str().unwrap()];
+        if best_only {
+            args.push("--no-csv");
+        }
+        Command::cargo_bin("graspopt")
+            .unwrap()
+            .args(&args)
+            .assert()
+            .success();
+        let fresh = std::fs::read(dir.path().join(&file)).unwrap();
+        assert!(
+            fresh == std::fs::read(&path).unwrap(),
+            "results/{file} is stale: rerun `graspopt sweep {scenario}`"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 17, "only {checked} committed results");
+}
