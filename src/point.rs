@@ -44,6 +44,9 @@ pub struct PointEvaluator<'s> {
     bodies: Vec<FingerBody>,
     known: Vec<FingerKnown>,
     memo: PlanMemo,
+    /// Whether the modal outputs of the last point were left for [`PointEvaluator::complete_plan`]
+    /// (see [`PointEvaluator::evaluate_unplanned`]).
+    modal_deferred: bool,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -63,6 +66,7 @@ impl<'s> PointEvaluator<'s> {
             cursor: GridCursor::default(),
             detail: GraspDetail::default(),
             has_detail: false,
+            modal_deferred: false,
             analysis: Analysis::with_capacity(n),
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
@@ -102,11 +106,13 @@ impl<'s> PointEvaluator<'s> {
     }
 
     /// Evaluates grid point `index` like [`PointEvaluator::evaluate`] but leaves
-    /// [`Analysis::plan`] empty: the planning outputs are only output columns, and a sweep
-    /// without CSV completes them ([`PointEvaluator::complete_plan`]) only for the points
-    /// whose row it writes (the best list).
+    /// [`Analysis::plan`] empty, and the modal outputs too unless the ranking needs them
+    /// (`objective = "natural_freq"`): they are only output columns, and a sweep without CSV
+    /// completes them ([`PointEvaluator::complete_plan`]) only for the points whose row it
+    /// writes (the best list).
     pub(crate) fn evaluate_unplanned(&mut self, index: u64) -> &Analysis {
         self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
         self.evaluate_grasp();
         self.analysis.plan.clear();
         &self.analysis
@@ -120,10 +126,30 @@ impl<'s> PointEvaluator<'s> {
         &self.analysis
     }
 
+    /// `modal_lambda_min` and `natural_freq_min` of the last point, where the scenario has
+    /// modal outputs and H exists.
+    fn modal_outputs(&mut self) {
+        if !self.program.needs.modal {
+            return;
+        }
+        if let (Some(h), Some(mass)) = (
+            &self.analysis.h,
+            self.scenario.mass_matrix(&self.grasp.object),
+        ) {
+            let (mu, freq) = crate::modal::modal_min(h, &mass);
+            self.analysis.modal_lambda_min = Some(mu);
+            self.analysis.natural_freq_min = freq;
+        }
+    }
+
     /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
     /// exists is decided from the status ([`known_outputs`]), not from the values the grasp
-    /// holds where nothing was built.
+    /// holds where nothing was built. Also the modal outputs where
+    /// [`PointEvaluator::evaluate_unplanned`] left them.
     pub(crate) fn complete_plan(&mut self) {
+        if std::mem::take(&mut self.modal_deferred) {
+            self.modal_outputs();
+        }
         self.analysis.plan.clear();
         if self.analysis.status == Status::InvalidInput {
             // A broken rule: the grasp is not a point of the scenario; nothing is reported.
@@ -285,15 +311,8 @@ impl<'s> PointEvaluator<'s> {
             }
         }
         analyze_into(&self.grasp, &self.scale, &mut self.analysis);
-        if self.program.needs.modal {
-            if let (Some(h), Some(mass)) = (
-                &self.analysis.h,
-                self.scenario.mass_matrix(&self.grasp.object),
-            ) {
-                let (mu, freq) = crate::modal::modal_min(h, &mass);
-                self.analysis.modal_lambda_min = Some(mu);
-                self.analysis.natural_freq_min = freq;
-            }
+        if !self.modal_deferred {
+            self.modal_outputs();
         }
         if let Some(Found::Optimum { kind, bound }) = most_stable {
             // The value at the written forces, from the analysis just made: the reported H is

@@ -1,5 +1,5 @@
-//! A sweep without CSV completes the planning outputs (`<name>_q1` … `<name>_kappa_o`) only
-//! for the rows of its best list: that best list must be byte-identical to the one of the
+//! A sweep without CSV completes the planning outputs (`<name>_q1` … `<name>_kappa_o`) and,
+//! unless it ranks by them, the modal outputs only for the rows of its best list: that best list must be byte-identical to the one of the
 //! same sweep with CSV, and each of its rows the full CSV's row of that index.
 
 use assert_cmd::Command;
@@ -17,8 +17,9 @@ fn sweep(file: &str, out: &Path, extra: &[&str]) {
 
 /// Every shipped scenario with `[select]`: planning (shapes, fixed hands, locators), modal
 /// and refined ones.
-const RANKED: [&str; 6] = [
+const RANKED: [&str; 7] = [
     "natural_freq_joint_angle",
+    "njoint_middle_joint_sweep",
     "paper_fig22_23_joint_angle",
     "paper_fig22_23_refined",
     "plan_fixture_plate",
