@@ -364,6 +364,7 @@ fn check_optimum(name: &str, path: &Path, index: u64, grip: f64, limit: f64, w: 
 fn stiffness_of_the_shipped_rolling_grasps_is_affine_in_the_forces() {
     for (name, grip, limit) in [
         ("max_stability_ex1_rolling", 0.1, 30.0),
+        ("max_stability_ex1_jaw", 0.1, 30.0),
         ("max_stability_three_rolling", 0.5, 12.0),
     ] {
         let p = Point::new(&shipped(name), 5, grip, limit);
@@ -479,6 +480,38 @@ fn the_modal_objective_is_maximised_too() {
     let m = 0.01 + 0.01 * 7.0;
     let w = Objective::Modal(m, Vec2::new(0.004, 0.003), 2e-6);
     check_optimum("ex1, modal", &path, 7, 0.1, 30.0, w);
+}
+
+#[test]
+fn the_jaw_gripper_is_most_stable_at_an_interior_squeeze_above_the_least_norm_one() {
+    let path = shipped("max_stability_ex1_jaw");
+    for index in [0, 10, 19] {
+        check_optimum(
+            &format!("jaw point {index}"),
+            &path,
+            index,
+            0.1,
+            30.0,
+            Objective::Scale(Vec3::repeat(1.0)),
+        );
+    }
+    let ms = rows(&sweep_csv(&path, 1));
+    let mn = rows(&sweep_csv(&shipped("max_stability_ex1_jaw_min_norm"), 1));
+    assert_eq!(ms.len(), 20);
+    for (a, b) in ms.iter().zip(&mn) {
+        let best: f64 = a["force_objective"].parse().unwrap();
+        let least_norm: f64 = b["weighted_lambda_min"].parse().unwrap();
+        // Not the least-norm forces: the optimum is where squeezing stops helping.
+        assert!(best > 1.4 * least_norm, "{best} vs {least_norm}");
+        let squeeze: f64 = a["f1_fx"].parse().unwrap();
+        let least: f64 = b["f1_fx"].parse().unwrap();
+        assert!(
+            squeeze > 2.0 * least && squeeze < 30.0 - 1.0,
+            "{squeeze} vs {least}"
+        );
+        let gap: f64 = a["force_gap"].parse().unwrap();
+        assert!(gap >= 0.0 && gap <= 1e-6 * best.abs().max(1.0), "gap {gap}");
+    }
 }
 
 #[test]
@@ -724,4 +757,76 @@ fn the_benchmark_sweep_is_the_shipped_grasp_on_a_finer_grid() {
         (&b.fingers, &b.forces, &b.object),
         (&s.fingers, &s.forces, &s.object)
     );
+}
+
+#[test]
+fn fingers_of_three_joints_are_not_affine_and_get_a_local_optimum() {
+    // The shipped three-finger 3R hand: H is not affine in the forces (the second difference
+    // along one force component is far above rounding), so the answer is a local one, never
+    // worse than the LP methods.
+    let path = shipped("njoint_hand_three_finger_disc");
+    let s = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut g = s.empty_grasp();
+    s.instantiate(None, &mut g).unwrap();
+    let n = g.fingers.len();
+    let h = |fx: f64| -> Mat3 {
+        let mut gg = g.clone();
+        for finger in &mut gg.fingers {
+            finger.force = Vec2::zeros();
+        }
+        gg.fingers[0].force = Vec2::new(fx, 0.0);
+        let mut a = Analysis::with_capacity(n);
+        analyze_into(&gg, &Vec3::repeat(1.0), &mut a);
+        a.h.unwrap()
+    };
+    let (h0, h1, h2) = (h(0.0), h(1.0), h(2.0));
+    assert!(((h2 - h1) - (h1 - h0)).amax() > 1e-9 * h1.amax());
+
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("assign = \"min_norm\"") && text.contains("grip = 1\n"));
+    let dir = tempfile::tempdir().unwrap();
+    let with = |method: &str| {
+        text.replace("assign = \"min_norm\"", &format!("assign = \"{method}\""))
+            .replace("grip = 1\n", "grip = 1\nlimit = 20\n")
+    };
+    let p = write(dir.path(), "ms.toml", &with("max_stability"));
+    let report = analyze_json(&p, 0);
+    assert_eq!(report["status"], "ok");
+    assert!(report["force_gap"].is_null());
+    let best = report["force_objective"].as_f64().unwrap();
+    for method in ["min_norm", "min_max", "max_margin"] {
+        let q = write(dir.path(), &format!("{method}.toml"), &with(method));
+        let r = analyze_json(&q, 0);
+        let v = r["weighted_lambda_min"].as_f64().unwrap();
+        assert!(best >= v, "{method}: {v} beats {best}");
+    }
+    assert!(analyze_text(&p).contains("(local optimum)"));
+}
+
+#[test]
+fn shards_merge_into_the_bytes_of_the_full_run() {
+    // Every point's answer depends only on that point: shards (each starting cold, at a
+    // different point) give the same rows as one run.
+    let dir = tempfile::tempdir().unwrap();
+    let path = shipped("max_stability_three_rolling");
+    let full = sweep_csv(&path, 1);
+    let mut parts = Vec::new();
+    for k in 0..3 {
+        let out = dir.path().join(format!("part.{k}.csv"));
+        bin()
+            .args(["sweep", path.to_str().unwrap(), "--quiet", "-o"])
+            .arg(&out)
+            .args(["--shard", &format!("{k}/3")])
+            .assert()
+            .success();
+        parts.push(out);
+    }
+    let merged = dir.path().join("merged.csv");
+    bin()
+        .arg("merge")
+        .arg(&merged)
+        .args(&parts)
+        .assert()
+        .success();
+    assert!(std::fs::read(merged).unwrap() == full);
 }
