@@ -20,8 +20,9 @@ use super::grid::SweepValues;
 use crate::geometry::{Angle, Vec2};
 use crate::status::Status;
 
-/// The most values a tabled variable may have (tables are one entry per value).
-pub const MAX_VALUES: u64 = 1 << 16;
+/// The most values a tabled variable may have (tables are one entry per value: about
+/// 100 bytes each per finger and evaluator).
+pub const MAX_VALUES: u64 = 1 << 14;
 
 /// Explicit value lists longer than this are not searched for a value's index.
 const MAX_SEARCHED: usize = 64;
