@@ -160,6 +160,7 @@ impl<'s> PointEvaluator<'s> {
                 self.scenario,
                 &self.vars,
                 &self.grasp,
+                self.memo.current_outline(),
                 self.analysis.status,
                 &mut self.known,
             );
@@ -263,9 +264,9 @@ impl<'s> PointEvaluator<'s> {
     /// at its base (fixed, or derived from the contact). A fixed base that misses its
     /// contact is left to the analysis (`invalid_input`).
     fn collides(&mut self) -> bool {
-        let Some(shape) = &self.scenario.object.shape else {
+        if self.scenario.object.shape.is_none() {
             return false;
-        };
+        }
         let pose = self.grasp.object.pose;
         self.bodies.clear();
         for (i, f) in self.grasp.fingers.iter().enumerate() {
@@ -282,7 +283,16 @@ impl<'s> PointEvaluator<'s> {
                 Some((c.p, c.n)),
             ));
         }
-        collision::check(&shape.outline, &pose, &self.bodies).is_some()
+        // The point's outline (with a swept shape value) or the scenario's.
+        self.memo
+            .outline(self.scenario)
+            .is_some_and(|o| collision::check(o, &pose, &self.bodies).is_some())
+    }
+
+    /// The object's outline at the last point: its own where a shape value is swept, else
+    /// the scenario's (`None` without `[object.shape]`).
+    pub fn outline(&self) -> Option<&crate::shape::Outline> {
+        self.memo.outline(self.scenario)
     }
 
     /// Forces (given or assigned) and the analysis of the instantiated grasp.

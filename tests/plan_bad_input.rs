@@ -141,11 +141,13 @@ fn unknown_type_missing_and_unknown_keys_and_bad_values() {
         &with_object("[object.shape]\ntype = \"circle\"\nradius = -0.02\n"),
         &["object.shape", "radius", "-0.02"],
     );
+    // A swept shape value is allowed (tests/plan_swept_shape.rs); one that is invalid at
+    // every grid point is still an error naming the key and the value.
     rejects(
         "swept.toml",
         &(with_object("[object.shape]\ntype = \"circle\"\nradius = \"r\"\n")
-            + "[sweep]\nr = { values = [0.01] }\n"),
-        &["object.shape.radius", "\"r\"", "sweep variable"],
+            + "[sweep]\nr = { values = [-0.01] }\n"),
+        &["object.shape", "radius", "-0.01"],
     );
 }
 

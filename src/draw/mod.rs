@@ -48,6 +48,7 @@ pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate(index);
     let info = point_info(scenario, index, &ev.vars);
-    let shape = scenario.object.shape.as_ref().map(|s| &*s.outline);
+    // The point's own outline where a shape value is swept.
+    let shape = ev.outline();
     picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
 }

@@ -15,10 +15,19 @@
 //! sized at [`PointProgram::memo`](super::PointProgram::memo) (an allocation per evaluator,
 //! none per point); a variable with more than [`MAX_VALUES`] values is not tabled. Units are
 //! those of the grasp: m, rad, 1/m.
+//!
+//! Where a shape value depends on a sweep variable, nothing is tabled (the outline changes);
+//! instead [`PlanMemo`] keeps the outline of each distinct set of shape values it has built
+//! (allocating once per set, not at a point that repeats one).
 
+use super::errors::{FieldPath, PointError, PointProblem};
 use super::grid::SweepValues;
+use super::spec::Scenario;
 use crate::geometry::{Angle, Vec2};
+use crate::shape::Outline;
 use crate::status::Status;
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// The most values a tabled variable may have (tables are one entry per value: about
 /// 100 bytes each per finger and evaluator).
@@ -83,10 +92,69 @@ impl FingerTable {
     }
 }
 
-/// The tables of one evaluator, per finger (`None`: the finger is not tabled).
+/// The tables of one evaluator, per finger (`None`: the finger is not tabled), and the
+/// outlines of a swept shape (one per distinct set of shape values, built the first time:
+/// allocation happens then, not at a repeated value).
 #[derive(Clone, Debug, Default)]
 pub struct PlanMemo {
     pub(crate) fingers: Vec<Option<FingerTable>>,
+    /// The outline of the current point, where a shape value is swept.
+    pub(crate) current: Option<Arc<Outline>>,
+    pub(crate) outlines: HashMap<Vec<u64>, Result<Arc<Outline>, PointError>>,
+    pub(crate) values: Vec<f64>,
+    pub(crate) key: Vec<u64>,
+}
+
+/// The most outlines of a swept shape kept (past it the cache starts afresh).
+const MAX_OUTLINES: usize = 1024;
+
+impl PlanMemo {
+    /// The outline at the current point: the point's where a shape value is swept, else the
+    /// scenario's.
+    #[inline]
+    pub(crate) fn outline<'a>(&'a self, scenario: &'a Scenario) -> Option<&'a Outline> {
+        match &self.current {
+            Some(o) => Some(o),
+            None => scenario.object.shape.as_ref().map(|s| &*s.outline),
+        }
+    }
+
+    /// Sets the current outline for the point at `vars` (nothing to do for a constant
+    /// shape); where the point's shape values make no valid outline, that point's error
+    /// (`invalid_input`).
+    #[inline]
+    pub(crate) fn shape_at(&mut self, scenario: &Scenario, vars: &[f64]) -> Result<(), PointError> {
+        let Some(shape) = scenario.object.shape.as_ref().filter(|s| s.swept.is_some()) else {
+            return Ok(());
+        };
+        self.current = None;
+        if let Some(Err(e)) = shape.values_at(vars, &mut self.values) {
+            return Err(PointError {
+                field: FieldPath::top("object.shape"),
+                problem: PointProblem::Eval(e),
+            });
+        }
+        self.key.clear();
+        self.key.extend(self.values.iter().map(|v| v.to_bits()));
+        let built = match self.outlines.get(self.key.as_slice()) {
+            Some(b) => b.clone(),
+            None => {
+                let b = shape.outline_at(vars);
+                if self.outlines.len() >= MAX_OUTLINES {
+                    self.outlines.clear();
+                }
+                self.outlines.insert(self.key.clone(), b.clone());
+                b
+            }
+        };
+        self.current = Some(built?);
+        Ok(())
+    }
+
+    /// The outline of the current point, where a shape value is swept.
+    pub fn current_outline(&self) -> Option<&Outline> {
+        self.current.as_deref()
+    }
 }
 
 /// The index of `v` among `values` when it is one of them bit for bit (see the module

@@ -17,13 +17,13 @@ use super::errors::{FieldPath, PointError, PointProblem};
 use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{Field, ForceBounds, Slot};
-use super::spec::{FingerSpec, ForceMethod, ModeSpec, Param, Scenario, ShapeInfo};
+use super::spec::{FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
 use crate::contact::ContactMode;
 use crate::expr::Expr;
 use crate::geometry::{Angle, Pose};
 use crate::ik::{Branch, Ik, IkOutcome, LimitCheck};
 use crate::model::{BasePlacement, Finger, Grasp};
-use crate::shape::Location;
+use crate::shape::{Location, Outline};
 use crate::status::Status;
 
 /// One swept value and where it goes.
@@ -56,7 +56,9 @@ impl Binding {
 #[derive(Clone, Debug)]
 struct AtBinding {
     finger: usize,
-    expr: Expr,
+    /// An expression, or (with a swept shape, where every contact is placed per point) a
+    /// constant.
+    at: Param,
 }
 
 /// A swept contact mode: finger `finger` takes the mode of variable `var`.
@@ -88,6 +90,16 @@ pub(crate) fn fill(
 ) -> Result<(), PointError> {
     scenario.shape_into(grasp);
     *bounds = ForceBounds::default();
+    // The outline: the scenario's, or with a swept shape value the point's (built here; the
+    // compiled program keeps the outlines it built). Without values a swept shape places no
+    // contact.
+    let shape = scenario.object.shape.as_ref();
+    let swept = shape.is_some_and(|s| s.swept.is_some());
+    let outline = match (shape, vars) {
+        (Some(s), Some(vars)) if swept => Some(s.outline_at(vars)?),
+        (Some(s), _) => Some(s.outline.clone()),
+        (None, _) => None,
+    };
     let mut result = Ok(());
     // The first planning status (a contact at a corner); the walk goes on so that every
     // other field, and every other contact, is still filled in.
@@ -112,7 +124,10 @@ pub(crate) fn fill(
                     },
                     (Param::Expr(_), None) => return,
                 };
-                match place_at(scenario, i, s, grasp) {
+                if swept && vars.is_none() {
+                    return;
+                }
+                match place_at(outline.as_deref(), i, s, grasp) {
                     Err(e) if matches!(e.problem, PointProblem::Status(_)) => {
                         status = status.or(Some(e));
                     }
@@ -231,19 +246,19 @@ fn solve_finger(
 /// `corner`.
 #[inline]
 pub(crate) fn place_at(
-    scenario: &Scenario,
+    outline: Option<&Outline>,
     i: usize,
     s: f64,
     grasp: &mut Grasp,
 ) -> Result<(), PointError> {
-    let placed = scenario.object.shape.as_ref().map(|shape| locate(shape, s));
+    let placed = outline.map(|o| locate(o, s));
     write_placed(i, placed, grasp)
 }
 
-/// The contact at arc-length fraction `s` of `shape` (see [`place_at`]).
+/// The contact at arc-length fraction `s` of `outline` (see [`place_at`]).
 #[inline]
-fn locate(shape: &ShapeInfo, s: f64) -> Placed {
-    match shape.outline.at(s) {
+fn locate(outline: &Outline, s: f64) -> Placed {
+    match outline.at(s) {
         Location::Smooth(c) => Placed {
             point: c.point,
             normal: Angle::new(c.normal),
@@ -295,7 +310,8 @@ pub struct FingerKnown {
     pub normal: bool,
 }
 
-/// Fills `out[i]` with what is known of finger `i` at a point of status `status`, decided
+/// Fills `out[i]` with what is known of finger `i` at a point of status `status` (`outline`:
+/// the point's, where a shape value is swept; `None` for the scenario's), decided
 /// from the status and by re-deriving the outcome (the corner test of `place_at`, the
 /// inverse kinematics of `solve_hands`), never from the zero values those leave behind.
 /// Allocation-free; the re-derivation runs only at `corner`, `unreachable` and `singular`.
@@ -303,6 +319,7 @@ pub fn known_outputs(
     scenario: &Scenario,
     vars: &[f64],
     grasp: &Grasp,
+    outline: Option<&Outline>,
     status: Status,
     out: &mut [FingerKnown],
 ) {
@@ -316,7 +333,9 @@ pub fn known_outputs(
             for (k, spec) in out.iter_mut().zip(&scenario.fingers) {
                 k.q = spec.solve.is_none();
             }
-            let Some(shape) = &scenario.object.shape else {
+            // The point's outline (with a swept shape value), else the scenario's.
+            let Some(outline) = outline.or(scenario.object.shape.as_ref().map(|s| &*s.outline))
+            else {
                 return;
             };
             scenario.fields(|field| {
@@ -326,7 +345,7 @@ pub fn known_outputs(
                         Param::Expr(e) => e.eval(vars).ok(),
                     };
                     if let (Some(s), Some(k)) = (s, out.get_mut(i)) {
-                        if matches!(shape.outline.at(s), Location::Corner { .. }) {
+                        if matches!(outline.at(s), Location::Corner { .. }) {
                             k.normal = false;
                         }
                     }
@@ -524,8 +543,16 @@ impl Scenario {
         }
         let mut tables = vec![None; self.fingers.len()];
         for b in at_bindings {
+            if self
+                .object
+                .shape
+                .as_ref()
+                .is_some_and(|s| s.swept.is_some())
+            {
+                break; // the outline changes per point: nothing is tabled
+            }
             let vars: Vec<usize> = (0..self.grid.vars.len())
-                .filter(|&k| b.expr.uses_var(k))
+                .filter(|&k| b.at.uses(k))
                 .collect();
             let [var] = vars[..] else { continue };
             let values = &self.grid.vars[var].values;
@@ -555,12 +582,19 @@ impl Scenario {
         let mut bindings = Vec::new();
         let mut force_bindings = Vec::new();
         let mut at_bindings = Vec::new();
+        let swept_shape = self
+            .object
+            .shape
+            .as_ref()
+            .is_some_and(|s| s.swept.is_some());
         let mut modes = Vec::new();
         self.fields(|field| match field {
-            Field::Num(Slot::At(finger), Param::Expr(e)) => at_bindings.push(AtBinding {
-                finger,
-                expr: (**e).clone(),
-            }),
+            Field::Num(Slot::At(finger), p) if !p.is_constant() || swept_shape => {
+                at_bindings.push(AtBinding {
+                    finger,
+                    at: p.clone(),
+                })
+            }
             Field::Num(slot, Param::Expr(e)) => {
                 let b = Binding {
                     slot,
@@ -708,6 +742,7 @@ impl PointProgram {
                 .iter()
                 .map(|t| t.map(|t| FingerTable::new(t.len, t.solve)))
                 .collect(),
+            ..PlanMemo::default()
         }
     }
 
@@ -724,6 +759,7 @@ impl PointProgram {
         if let Some(e) = self.template_error {
             return Err(e);
         }
+        memo.shape_at(scenario, vars)?;
         let mut bounds = self.bounds;
         for b in &self.bindings {
             b.apply(vars, out, &mut bounds)?;
@@ -737,19 +773,25 @@ impl PointProgram {
         // placed, so that the points of all of them can be reported).
         let mut status = self.template_status;
         for b in &self.at_bindings {
-            let s = b.expr.eval(vars).map_err(|e| PointError {
-                field: Slot::At(b.finger).field(),
-                problem: PointProblem::Eval(e),
-            })?;
-            let shape = scenario.object.shape.as_ref();
+            let s = match &b.at {
+                Param::Const(v) => *v,
+                Param::Expr(e) => e.eval(vars).map_err(|e| PointError {
+                    field: Slot::At(b.finger).field(),
+                    problem: PointProblem::Eval(e),
+                })?,
+            };
+            let outline = match &memo.current {
+                Some(o) => Some(&**o),
+                None => scenario.object.shape.as_ref().map(|s| &*s.outline),
+            };
             let table = memo.fingers.get_mut(b.finger).and_then(Option::as_mut);
-            let tabled = match (self.value_index(scenario, b.finger, vars), table, shape) {
-                (Some(d), Some(t), Some(shape)) => t.placed(d, || locate(shape, s)),
+            let tabled = match (self.value_index(scenario, b.finger, vars), table, outline) {
+                (Some(d), Some(t), Some(o)) => t.placed(d, || locate(o, s)),
                 _ => None,
             };
             let placed = match tabled {
                 Some(p) => write_placed(b.finger, Some(p), out),
-                None => place_at(scenario, b.finger, s, out),
+                None => place_at(outline, b.finger, s, out),
             };
             match placed {
                 Err(e) if is_status(&e) => status = status.or(Some(e)),

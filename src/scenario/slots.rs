@@ -398,7 +398,13 @@ impl Scenario {
                 Field::Mode { mode, .. } => mode == ModeSpec::Var(k),
             }
         });
-        used || self.fingers.iter().any(|f| f.branch_var == Some(k))
+        let in_shape = self
+            .object
+            .shape
+            .as_ref()
+            .and_then(|s| s.swept.as_ref())
+            .is_some_and(|values| values.iter().any(|p| p.uses(k)));
+        used || in_shape || self.fingers.iter().any(|f| f.branch_var == Some(k))
     }
 
     /// The parameter in `slot`, if the scenario has that field.

@@ -18,6 +18,7 @@ use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
 
+use super::errors::{FieldPath, PointError, PointProblem};
 use super::grid::Grid;
 
 /// A number of the scenario: a constant, or an expression over the sweep variables.
@@ -207,14 +208,66 @@ impl FingerSpec {
 }
 
 /// The object's outline (`[object.shape]`): the shape as given and the [`Outline`] built
-/// from it once, at validation. Shape values are constants (see `validate.rs`).
+/// from it once, at validation; where a shape value depends on a sweep variable, the outline
+/// of each point is built from [`ShapeInfo::swept`] (see `validate.rs` and `memo.rs`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShapeInfo {
-    /// The validated numbers of `[object.shape]`.
+    /// The validated numbers of `[object.shape]` (with a swept value: those of the first
+    /// grid point whose outline can be built).
     pub spec: ShapeSpec,
-    /// The outline with its tables, shared by every grid point.
+    /// The outline with its tables, shared by every grid point (with a swept value: that of
+    /// [`ShapeInfo::spec`]; a point's own comes from [`ShapeInfo::outline_at`]).
     pub outline: Arc<Outline>,
+    /// Where a shape value depends on a sweep variable: every value of the shape as a
+    /// parameter, in the order of [`ShapeSpec::values`].
+    pub swept: Option<Vec<Param>>,
 }
+
+impl ShapeInfo {
+    /// The shape at a point: the numbers of [`ShapeInfo::swept`] evaluated at `vars` into
+    /// `values` (reused), or `None` for a constant shape.
+    pub fn values_at(
+        &self,
+        vars: &[f64],
+        values: &mut Vec<f64>,
+    ) -> Option<Result<(), crate::expr::EvalError>> {
+        let swept = self.swept.as_ref()?;
+        values.clear();
+        for p in swept {
+            match p {
+                Param::Const(v) => values.push(*v),
+                Param::Expr(e) => match e.eval(vars) {
+                    Ok(v) => values.push(v),
+                    Err(err) => return Some(Err(err)),
+                },
+            }
+        }
+        Some(Ok(()))
+    }
+
+    /// The outline at a point (built anew for a swept shape: this allocates; the point
+    /// evaluator keeps the outlines it built, see `memo.rs`).
+    pub fn outline_at(&self, vars: &[f64]) -> Result<Arc<Outline>, PointError> {
+        let mut values = Vec::new();
+        match self.values_at(vars, &mut values) {
+            None => Ok(self.outline.clone()),
+            Some(Err(e)) => Err(PointError {
+                field: FieldPath::top("object.shape"),
+                problem: PointProblem::Eval(e),
+            }),
+            Some(Ok(())) => Outline::new(&self.spec.with_values(&values))
+                .map(Arc::new)
+                .map_err(|_| PointError {
+                    field: FieldPath::top("object.shape"),
+                    problem: PointProblem::Rule(SWEPT_SHAPE_INVALID),
+                }),
+        }
+    }
+}
+
+/// The rule a swept shape breaks at a point where its outline cannot be built.
+pub const SWEPT_SHAPE_INVALID: &str =
+    "is not a valid outline at this point (as a constant it would be a scenario error)";
 
 impl ShapeInfo {
     /// Area, centroid and polar inertia per unit areal density of the uniform shape.

@@ -31,6 +31,7 @@ use crate::geometry::Vec3;
 use crate::ik::{Branch, JointLimits};
 use crate::shape::{Outline, ShapeSpec};
 use crate::suggest::did_you_mean;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 /// Names of the sweep variables, for compiling expressions.
@@ -310,21 +311,51 @@ const SHAPE_KEYS: &[(&str, &[&str])] = &[
 /// The shape types of `[object.shape] type`.
 const SHAPE_TYPES: &[&str] = &["circle", "ellipse", "rectangle", "polygon", "path"];
 
-/// A shape value: a constant. An outline is built once per scenario, so a value that
-/// depends on a sweep variable is refused with a message that says so.
-fn shape_number(names: &Names<'_>, raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
+/// A shape value: a constant, or an expression of sweep variables (recorded in `swept` with
+/// its path; the constant returned is then a placeholder, see [`shape_info`]).
+fn shape_number(
+    names: &Names<'_>,
+    raw: &RawNum,
+    path: &str,
+    swept: &RefCell<Vec<(String, Param)>>,
+) -> Result<f64, ScenarioError> {
     match names.param(raw, path)? {
         Param::Const(v) => Ok(v),
-        Param::Expr(e) => Err(ScenarioError::value(
-            path,
-            format!("\"{}\"", e.source()),
-            "a shape value must not depend on a sweep variable in this version \
-             (the outline is built once per scenario)",
-        )),
+        p @ Param::Expr(_) => {
+            swept.borrow_mut().push((path.to_owned(), p));
+            Ok(0.0)
+        }
     }
 }
 
-fn shape_pair(names: &Names<'_>, raw: &[RawNum], path: &str) -> Result<[f64; 2], ScenarioError> {
+/// The index in [`ShapeSpec::values`] of the shape value at `path` (`object.shape.…`).
+fn shape_value_index(spec: &ShapeSpec, path: &str) -> Option<usize> {
+    let key = path.strip_prefix("object.shape.")?;
+    let index = |s: &str| s.trim_end_matches(']').parse::<usize>().ok();
+    let last = spec.values().len().checked_sub(1)?;
+    if key == "corner_radius" {
+        return Some(last);
+    }
+    if key == "radius" {
+        return Some(0);
+    }
+    if let Some(k) = key
+        .strip_prefix("semi_axes[")
+        .or_else(|| key.strip_prefix("size["))
+    {
+        return index(k);
+    }
+    let rest = key.strip_prefix("vertices[")?;
+    let (k, c) = rest.split_once("][")?;
+    Some(2 * k.parse::<usize>().ok()? + index(c)?)
+}
+
+fn shape_pair(
+    names: &Names<'_>,
+    raw: &[RawNum],
+    path: &str,
+    swept: &RefCell<Vec<(String, Param)>>,
+) -> Result<[f64; 2], ScenarioError> {
     if raw.len() != 2 {
         return Err(ScenarioError::Length {
             path: path.to_owned(),
@@ -333,15 +364,16 @@ fn shape_pair(names: &Names<'_>, raw: &[RawNum], path: &str) -> Result<[f64; 2],
         });
     }
     Ok([
-        shape_number(names, &raw[0], &format!("{path}[0]"))?,
-        shape_number(names, &raw[1], &format!("{path}[1]"))?,
+        shape_number(names, &raw[0], &format!("{path}[0]"), swept)?,
+        shape_number(names, &raw[1], &format!("{path}[1]"), swept)?,
     ])
 }
 
 /// `[object.shape]`: the keys of its `type` only, every value constant, then the
 /// [`Outline`] (whose [`ShapeError`](super::super::shape::ShapeError) names the key and value).
-fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioError> {
+fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInfo, ScenarioError> {
     let p = "object.shape";
+    let swept = RefCell::new(Vec::new());
     let kind = raw.kind.as_str();
     if !SHAPE_TYPES.contains(&kind) {
         let listed: Vec<String> = SHAPE_TYPES.iter().map(|n| format!("\"{n}\"")).collect();
@@ -383,7 +415,7 @@ fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioEr
         message: format!("a {kind} needs `{key}`"),
     };
     let corner_radius = raw.corner_radius.as_ref().map_or(Ok(0.0), |r| {
-        shape_number(names, r, &format!("{p}.corner_radius"))
+        shape_number(names, r, &format!("{p}.corner_radius"), &swept)
     })?;
     let spec = match kind {
         "circle" => ShapeSpec::Circle {
@@ -391,6 +423,7 @@ fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioEr
                 names,
                 raw.radius.as_ref().ok_or_else(|| missing("radius"))?,
                 &format!("{p}.radius"),
+                &swept,
             )?,
         },
         "ellipse" => ShapeSpec::Ellipse {
@@ -398,6 +431,7 @@ fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioEr
                 names,
                 raw.semi_axes.as_ref().ok_or_else(|| missing("semi_axes"))?,
                 &format!("{p}.semi_axes"),
+                &swept,
             )?,
         },
         "rectangle" => ShapeSpec::Rectangle {
@@ -405,6 +439,7 @@ fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioEr
                 names,
                 raw.size.as_ref().ok_or_else(|| missing("size"))?,
                 &format!("{p}.size"),
+                &swept,
             )?,
             corner_radius,
         },
@@ -412,7 +447,7 @@ fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioEr
             let raw_vertices = raw.vertices.as_ref().ok_or_else(|| missing("vertices"))?;
             let mut vertices = Vec::with_capacity(raw_vertices.len());
             for (k, v) in raw_vertices.iter().enumerate() {
-                vertices.push(shape_pair(names, v, &format!("{p}.vertices[{k}]"))?);
+                vertices.push(shape_pair(names, v, &format!("{p}.vertices[{k}]"), &swept)?);
             }
             ShapeSpec::Polygon {
                 vertices,
@@ -423,19 +458,81 @@ fn shape_info(raw: &RawShape, names: &Names<'_>) -> Result<ShapeInfo, ScenarioEr
             svg: raw.svg.clone().ok_or_else(|| missing("svg"))?,
         },
     };
-    let outline = Outline::new(&spec).map_err(|source| ScenarioError::Shape {
-        path: p.to_owned(),
-        source,
-    })?;
-    Ok(ShapeInfo {
-        spec,
-        outline: Arc::new(outline),
+    let swept = swept.into_inner();
+    if swept.is_empty() {
+        let outline = Outline::new(&spec).map_err(|source| ScenarioError::Shape {
+            path: p.to_owned(),
+            source,
+        })?;
+        return Ok(ShapeInfo {
+            spec,
+            outline: Arc::new(outline),
+            swept: None,
+        });
+    }
+    // A swept shape: every value as a parameter, and the outline of the first grid point
+    // (of the first SWEPT_SEARCH) whose shape is valid; a point whose shape is invalid gets
+    // `invalid_input`, and a scenario in which no searched point has a valid shape is an error.
+    let mut params: Vec<Param> = spec.values().into_iter().map(Param::Const).collect();
+    for (path, param) in swept {
+        if let Some(slot) = shape_value_index(&spec, &path).and_then(|k| params.get_mut(k)) {
+            *slot = param;
+        }
+    }
+    let mut vars = vec![0.0; grid.vars.len()];
+    let mut values = Vec::with_capacity(params.len());
+    let mut first_error = None;
+    for index in 0..grid.len().min(SWEPT_SEARCH) {
+        grid.point(index, &mut vars);
+        values.clear();
+        let evaluated = params.iter().all(|p| match p {
+            Param::Const(v) => {
+                values.push(*v);
+                true
+            }
+            Param::Expr(e) => e.eval(&vars).map(|v| values.push(v)).is_ok(),
+        });
+        if !evaluated {
+            continue;
+        }
+        let at_point = spec.with_values(&values);
+        match Outline::new(&at_point) {
+            Ok(outline) => {
+                return Ok(ShapeInfo {
+                    spec: at_point,
+                    outline: Arc::new(outline),
+                    swept: Some(params),
+                })
+            }
+            Err(source) => {
+                first_error.get_or_insert(source);
+            }
+        }
+    }
+    Err(match first_error {
+        Some(source) => ScenarioError::Shape {
+            path: p.to_owned(),
+            source,
+        },
+        None => ScenarioError::value(
+            p,
+            "…",
+            "its values cannot be evaluated at any of the first grid points",
+        ),
     })
 }
 
+/// How many grid points a swept shape is tried at for a valid outline.
+const SWEPT_SEARCH: u64 = 4096;
+
 /// `[object]`: a shape first (its centroid is `com`'s default), then `mass` or `density`.
-fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioError> {
-    let shape = o.shape.as_ref().map(|s| shape_info(s, names)).transpose()?;
+fn object_spec(o: &RawObject, names: &Names<'_>, grid: &Grid) -> Result<ObjectSpec, ScenarioError> {
+    let shape = o
+        .shape
+        .as_ref()
+        .map(|s| shape_info(s, names, grid))
+        .transpose()?;
+    let swept_shape = shape.as_ref().is_some_and(|s| s.swept.is_some());
     let (mass, density) = match (&o.mass, &o.density, &shape) {
         (Some(_), Some(_), _) => {
             return Err(ScenarioError::Conflict {
@@ -449,6 +546,14 @@ fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioE
                 names.param(d, "object.density")?,
                 "`density` needs an [object.shape] (mass = density × area)",
             ))
+        }
+        (_, Some(_), Some(_)) if swept_shape => {
+            return Err(ScenarioError::Conflict {
+                path: "object.density".to_owned(),
+                message: "`density` needs a constant shape in this version (its area gives \
+                          the mass); with a swept shape value give `mass`"
+                    .to_owned(),
+            })
         }
         (_, Some(d), Some(shape)) => {
             let density = names.param(d, "object.density")?;
@@ -473,10 +578,23 @@ fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioE
             None,
         ),
     };
-    let com_default = shape.as_ref().map_or([0.0; 2], |s| {
-        let c = s.mass_properties().centroid;
-        [c.x, c.y]
-    });
+    // A swept circle, ellipse or rectangle stays centred on the origin; a swept polygon's
+    // centroid moves, so its `com` must be given.
+    if swept_shape && o.com.is_none() && matches!(o.shape.as_ref(), Some(s) if s.kind == "polygon")
+    {
+        return Err(ScenarioError::Conflict {
+            path: "object.com".to_owned(),
+            message: "a polygon with a swept value needs `com` (its centroid moves)".to_owned(),
+        });
+    }
+    let com_default = match &shape {
+        Some(_) if swept_shape => [0.0; 2],
+        Some(s) => {
+            let c = s.mass_properties().centroid;
+            [c.x, c.y]
+        }
+        None => [0.0; 2],
+    };
     let inertia = match &o.inertia {
         Some(r) => {
             let v = match names.param(r, "object.inertia")? {
@@ -495,8 +613,9 @@ fn object_spec(o: &RawObject, names: &Names<'_>) -> Result<ObjectSpec, ScenarioE
             Some(Inertia::Given(v))
         }
         // The uniform shape's, unless the centre of gravity is given apart from the shape.
+        // (Not for a swept shape: its inertia changes per point; give `inertia`.)
         None => match (&shape, &o.com) {
-            (Some(s), None) => {
+            (Some(s), None) if !swept_shape => {
                 let mp = s.mass_properties();
                 Some(Inertia::PerMass(mp.polar_inertia / mp.area))
             }
@@ -1151,7 +1270,7 @@ impl TryFrom<RawScenario> for Scenario {
         let assigning = !matches!(forces, ForceSpec::Given);
 
         let object = match &raw.object {
-            Some(o) => object_spec(o, &names)?,
+            Some(o) => object_spec(o, &names, &grid)?,
             None => ObjectSpec {
                 pose: [0.0; 3].map(Param::Const),
                 mass: Param::ZERO,

@@ -90,6 +90,64 @@ pub enum ShapeSpec {
     },
 }
 
+impl ShapeSpec {
+    /// The numbers of the shape in one flat list: circle `[radius]`, ellipse `[a, b]`,
+    /// rectangle `[width, height, corner_radius]`, polygon `[x0, y0, x1, y1, …,
+    /// corner_radius]`, path `[]` (see [`ShapeSpec::with_values`]).
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            ShapeSpec::Circle { radius } => vec![*radius],
+            ShapeSpec::Ellipse { semi_axes } => semi_axes.to_vec(),
+            ShapeSpec::Rectangle {
+                size,
+                corner_radius,
+            } => vec![size[0], size[1], *corner_radius],
+            ShapeSpec::Polygon {
+                vertices,
+                corner_radius,
+            } => vertices
+                .iter()
+                .flatten()
+                .copied()
+                .chain([*corner_radius])
+                .collect(),
+            ShapeSpec::Path { .. } => Vec::new(),
+        }
+    }
+
+    /// The same kind of shape with the numbers `v` (in the order of
+    /// [`ShapeSpec::values`]); numbers missing from `v` are kept.
+    pub fn with_values(&self, v: &[f64]) -> ShapeSpec {
+        let mut spec = self.clone();
+        let at = |k: usize, old: f64| v.get(k).copied().unwrap_or(old);
+        match &mut spec {
+            ShapeSpec::Circle { radius } => *radius = at(0, *radius),
+            ShapeSpec::Ellipse { semi_axes } => {
+                *semi_axes = [at(0, semi_axes[0]), at(1, semi_axes[1])];
+            }
+            ShapeSpec::Rectangle {
+                size,
+                corner_radius,
+            } => {
+                *size = [at(0, size[0]), at(1, size[1])];
+                *corner_radius = at(2, *corner_radius);
+            }
+            ShapeSpec::Polygon {
+                vertices,
+                corner_radius,
+            } => {
+                let n = vertices.len();
+                for (k, p) in vertices.iter_mut().enumerate() {
+                    *p = [at(2 * k, p[0]), at(2 * k + 1, p[1])];
+                }
+                *corner_radius = at(2 * n, *corner_radius);
+            }
+            ShapeSpec::Path { .. } => {}
+        }
+        spec
+    }
+}
+
 /// Why a shape is rejected. Edge `i` runs from `vertices[i]` to `vertices[i+1]` (cyclically);
 /// a rectangle's edges are right, top, left, bottom.
 #[derive(Debug, Error, Clone, PartialEq)]

@@ -1,0 +1,151 @@
+//! Shape values that depend on a sweep variable (SCENARIO.md "Settled details (planning)": "A
+//! shape value that depends on a sweep variable changes the perimeter per point; `at` stays a
+//! fraction"): each point equals the same grasp written with that value as a constant, a
+//! point whose value makes the outline invalid (a fillet too large) is an `invalid_input` row
+//! and the sweep goes on, and the object defaults that would change per point are asked for.
+
+mod common;
+
+use assert_cmd::Command;
+use graspopt::point::PointEvaluator;
+use graspopt::status::Status;
+
+const PLANNED: &str = include_str!("../scenarios/paper_ex1_planned.toml");
+
+const A: [f64; 4] = [0.018, 0.02, 0.022, 0.03];
+
+/// Example 1 planned with the ellipse's first semi-axis swept over `A`.
+fn swept() -> String {
+    common::edit(PLANNED, "semi_axes = [0.02,", "semi_axes = [\"a\",")
+        + "[sweep]\na = { values = [0.018, 0.02, 0.022, 0.03] }\n"
+}
+
+fn constant(a: f64) -> String {
+    common::edit(
+        PLANNED,
+        "semi_axes = [0.02,",
+        &format!("semi_axes = [{a:?},"),
+    )
+}
+
+#[test]
+fn each_point_equals_the_grasp_with_that_semi_axis_as_a_constant() {
+    let text = swept();
+    let s = common::scenario(&text);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let mut ev = PointEvaluator::new(&s);
+    let mut statuses = Vec::new();
+    // Forward and back again: the outlines kept by the evaluator give the same points.
+    for index in [0, 1, 2, 3, 2, 0, 3, 1] {
+        let a = ev.evaluate(index).clone();
+        let grasp = ev.grasp.clone();
+        let c = common::scenario(&constant(A[index as usize]));
+        let mut cv = PointEvaluator::new(&c);
+        let b = cv.evaluate(0).clone();
+        assert_eq!(a.status, b.status, "a = {}", A[index as usize]);
+        assert_eq!(a.h, b.h, "a = {}", A[index as usize]);
+        assert_eq!(a.plan, b.plan, "a = {}", A[index as usize]);
+        assert_eq!(grasp, cv.grasp, "a = {}", A[index as usize]);
+        // The perimeter changes, the fraction stays: s = 0 is (a, 0) at every point.
+        let p = ev.grasp.fingers[0].contact.point;
+        assert!(
+            (p.x - A[index as usize]).abs() < 1e-15 && p.y.abs() < 1e-15,
+            "{p:?}"
+        );
+        statuses.push(a.status);
+    }
+    // At a = 0.02 it is the paper's grasp (ok); the others move the contacts.
+    assert_eq!(statuses[1], Status::Ok);
+}
+
+/// A rounded square plate whose corner radius is swept, one value too large for its edges.
+const PLATE: &str = r#"name = "plate"
+[object]
+mass = 0.1
+gravity = [0, 0]
+[object.shape]
+type = "rectangle"
+size = [0.04, 0.04]
+corner_radius = "r"
+[sweep]
+r = { values = [0.002, 0.025, 0.005] }
+[[finger]]
+name = "f1"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [1, 0]
+[finger.contact]
+at = 0
+mode = "sliding"
+[[finger]]
+name = "f2"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [-1, 0]
+[finger.contact]
+at = 0.5
+mode = "sliding"
+"#;
+
+#[test]
+fn a_fillet_too_large_at_one_point_is_an_invalid_input_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("plate.toml");
+    std::fs::write(&toml, PLATE).unwrap();
+    let out = dir.path().join("plate.csv");
+    Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let mut r = csv::Reader::from_path(&out).unwrap();
+    let h = r.headers().unwrap().clone();
+    let status = h.iter().position(|c| c == "status").unwrap();
+    let statuses: Vec<String> = r.records().map(|x| x.unwrap()[status].to_owned()).collect();
+    assert_eq!(statuses[1], "invalid_input", "{statuses:?}");
+    assert_ne!(statuses[0], "invalid_input", "{statuses:?}");
+    assert_ne!(statuses[2], "invalid_input", "{statuses:?}");
+    // The same value as a constant is a scenario error naming the key.
+    let bad = PLATE.replace("corner_radius = \"r\"", "corner_radius = 0.025");
+    let toml2 = dir.path().join("bad.toml");
+    std::fs::write(&toml2, bad).unwrap();
+    let o = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["check", toml2.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("corner_radius"));
+}
+
+#[test]
+fn defaults_that_would_change_per_point_are_asked_for() {
+    let err = |text: &str| {
+        graspopt::scenario::Scenario::from_toml(text)
+            .unwrap_err()
+            .to_string()
+    };
+    // density × area with a swept area.
+    let dense = common::edit(PLATE, "mass = 0.1", "density = 1000");
+    assert!(err(&dense).contains("object.density"), "{}", err(&dense));
+    // A swept polygon's centroid moves: `com` is needed.
+    let poly = common::edit(
+        PLATE,
+        "type = \"rectangle\"\nsize = [0.04, 0.04]\ncorner_radius = \"r\"",
+        "type = \"polygon\"\nvertices = [[0.02, -0.02], [0.02, 0.02], [\"-r\", 0.02], [-0.02, -0.02]]",
+    );
+    let poly = common::edit(
+        &poly,
+        "r = { values = [0.002, 0.025, 0.005] }",
+        "r = { values = [0.02, 0.03] }",
+    );
+    assert!(err(&poly).contains("object.com"), "{}", err(&poly));
+    // With `com` given it is accepted.
+    let poly_com = common::edit(&poly, "mass = 0.1", "mass = 0.1\ncom = [0, 0]");
+    graspopt::scenario::Scenario::from_toml(&poly_com).unwrap();
+}
