@@ -354,8 +354,34 @@ fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivati
     }
 }
 
+/// The chain part `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for a point X fixed to the last link with
+/// Jacobian `j = J_X` (classical columns), in closed form: for a ≤ b, `∂J_b/∂q_a = Ω J_b`
+/// when joint a is revolute (it turns everything after it, J_b included; for a = b too) and
+/// 0 when it is prismatic (a translation leaves the columns after it unchanged), so
+/// `Λ_ab = Λ_ba = λᵀ Ω J_b` for a ≤ b with a revolute, else 0 (Eqs. 25, 47 with n joints:
+/// the two-joint `S_X` of [`super::finger`]). Exact, no trigonometry; the hyper-dual
+/// evaluation of [`ChainN::point`] gives the same to rounding (unit test below).
+fn chain_hessian(chain: &ChainN, j: &Matrix2xX<f64>, lambda: Vec2) -> DMatrix<f64> {
+    let n = chain.len();
+    let lo = Vec2::new(lambda.y, -lambda.x); // λᵀ Ω = (Ωᵀ λ)ᵀ
+    let mut lam = DMatrix::zeros(n, n);
+    for a in 0..n {
+        if !chain.is_revolute(a) {
+            continue;
+        }
+        for b in a..n {
+            let v = lo.x * j[(0, b)] + lo.y * j[(1, b)];
+            lam[(a, b)] = v;
+            lam[(b, a)] = v;
+        }
+    }
+    lam
+}
+
 /// The chain part: `J_X` (2×n) and `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for the point at `local`
-/// in the last moved frame, by hyper-dual evaluation of [`ChainN::point`].
+/// in the last moved frame, by hyper-dual evaluation of [`ChainN::point`] (the check of
+/// [`chain_hessian`]).
+#[cfg(test)]
 fn chain_derivatives(
     input: &FingerInput<'_>,
     local: Vec2,
@@ -486,10 +512,10 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
     };
 
     // The constrained point X and the multipliers.
-    let (x_b, j_x) = if sliding {
-        (p_kf, kin.jacobian(p_kf))
+    let j_x = if sliding {
+        kin.jacobian(p_kf)
     } else {
-        (p_c, j_lf.clone())
+        j_lf.clone()
     };
     if condition_ratio_2xn(&j_x) < SINGULAR_RATIO {
         out.status = Status::Singular;
@@ -517,8 +543,8 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
             })
             .unwrap_or(Vec2::repeat(f64::NAN))
     };
-    let local = kin.last.inverse().apply(x_b);
-    let (j_ad, lam_chain) = chain_derivatives(input, local, lambda);
+    let lam_chain = chain_hessian(chain, &j_x, lambda);
+    let j_ad = j_x;
     let cd = contact_derivatives(input, lambda);
     let rx = input.object.x_axis(); // R_o e1
     let ry = Vec2::new(-rx.y, rx.x); // R_o e2
@@ -657,4 +683,66 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
         h.iter().all(|v| v.is_finite()).then_some(h)
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain_n::JointN;
+    use crate::finger::JointType;
+
+    #[test]
+    fn the_closed_form_chain_hessian_equals_hyper_dual_differentiation() {
+        let kinds = [
+            JointType::Revolute,
+            JointType::Prismatic,
+            JointType::Revolute,
+            JointType::Revolute,
+            JointType::Prismatic,
+        ];
+        let joints = kinds
+            .iter()
+            .enumerate()
+            .map(|(j, &kind)| JointN {
+                kind,
+                offset: Pose::new(
+                    0.01 + 0.003 * j as f64,
+                    -0.002 * j as f64,
+                    0.4 - 0.3 * j as f64,
+                ),
+            })
+            .collect();
+        let chain = ChainN::new(joints, Vec2::new(0.012, 0.003)).unwrap();
+        let q0 = [0.3, 0.01, -0.7, 1.1, -0.004];
+        let stiffness = DMatrix::identity(5, 5);
+        let base = Pose::new(0.02, -0.05, 0.2);
+        let input = FingerInput::new(
+            &chain,
+            base,
+            &q0,
+            &stiffness,
+            Vec2::new(1.0, 0.5),
+            ContactN {
+                pose: Pose::IDENTITY,
+                kappa_o: 10.0,
+                kappa_f: 200.0,
+                mode: ContactMode::Rolling,
+                friction: None,
+            },
+            Pose::IDENTITY,
+        )
+        .unwrap();
+        let kin = chain.forward(&base, &q0);
+        let x = kin.p_kf + Vec2::new(0.004, -0.003);
+        let lambda = Vec2::new(-1.3, 0.7);
+        let (j_ad, lam_ad) = chain_derivatives(&input, kin.last.inverse().apply(x), lambda);
+        let j = kin.jacobian(x);
+        assert!((&j - &j_ad).amax() <= 1e-15, "{j} vs {j_ad}");
+        let lam = chain_hessian(&chain, &j, lambda);
+        assert!(
+            (&lam - &lam_ad).amax() <= 1e-15 * lam.amax(),
+            "{lam} vs {lam_ad}"
+        );
+        assert!(lam.amax() > 0.0);
+    }
 }
