@@ -16,7 +16,9 @@ use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
 use crate::status::Status;
 use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
-use crate::stiffness_n::{finger_stiffness_n, ContactN, FingerInput, FingerStiffnessN};
+use crate::stiffness_n::{
+    finger_stiffness_n_into, ContactN, FingerInput, FingerStiffnessN, ScratchN,
+};
 
 /// Relative zero-mode threshold of the stability rule.
 pub const ZERO_MODE: f64 = 1e-9;
@@ -109,6 +111,8 @@ pub struct Analysis {
     pub fingers_n: Vec<Option<FingerOutcomeN>>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Option<Placement>>,
+    /// Buffers of the general route (fingers of n > 2 joints).
+    scratch_n: ScratchN,
 }
 
 /// A finger's placement and what it was computed from.
@@ -188,6 +192,7 @@ impl Default for Analysis {
             plan: Vec::new(),
             fingers_n: Vec::new(),
             placements: Vec::new(),
+            scratch_n: ScratchN::default(),
         }
     }
 }
@@ -234,15 +239,19 @@ pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
     1e-9 * total.max(1.0)
 }
 
-/// The general route ([`finger_stiffness_n`]) for a finger with n > 2 joints placed at
-/// `contact`; `None` when a fixed base misses its contact (`invalid_input`).
+/// The general route ([`finger_stiffness_n_into`]) for a finger with n > 2 joints placed at
+/// `contact`, into `out`; `false` when a fixed base misses its contact (`invalid_input`).
 fn finger_n(
     finger: &Finger,
     fj: &crate::model::FingerJoints,
     object: &Pose,
     contact: &ContactFrame,
-) -> Option<FingerStiffnessN> {
-    let base = fj.base_pose(finger, contact).ok()?;
+    scratch: &mut ScratchN,
+    out: &mut FingerStiffnessN,
+) -> bool {
+    let Ok(base) = fj.base_pose(finger, contact) else {
+        return false;
+    };
     let input = FingerInput::new(
         &fj.chain,
         base,
@@ -257,9 +266,14 @@ fn finger_n(
             friction: finger.contact.friction,
         },
         *object,
-    )
-    .ok()?;
-    Some(finger_stiffness_n(&input))
+    );
+    match input {
+        Ok(input) => {
+            finger_stiffness_n_into(&input, scratch, out);
+            true
+        }
+        Err(_) => false,
+    }
 }
 
 /// Analyses a grasp whose forces are set, writing into `out` (whose status may already
@@ -277,10 +291,15 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     for (i, finger) in grasp.fingers.iter().enumerate() {
         let contact = finger.contact_frame(&object);
         if let Some(fj) = grasp.finger_joints(i) {
-            let Some(fs) = finger_n(finger, fj, &object, &contact) else {
+            let slot = out.fingers_n[i].get_or_insert_with(FingerOutcomeN::default);
+            let mut fs = slot
+                .stiffness
+                .take()
+                .unwrap_or_else(FingerStiffnessN::empty);
+            if !finger_n(finger, fj, &object, &contact, &mut out.scratch_n, &mut fs) {
                 out.reset(Status::InvalidInput);
                 return;
-            };
+            }
             status = status.worst(fs.status);
             g += fs.g;
             h = match (h, fs.h) {
@@ -303,9 +322,9 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
                 joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
                 mode: finger.contact.mode,
             });
-            out.fingers_n[i]
-                .get_or_insert_with(FingerOutcomeN::default)
-                .stiffness = Some(fs);
+            if let Some(slot) = out.fingers_n[i].as_mut() {
+                slot.stiffness = Some(fs);
+            }
             continue;
         }
         let Ok((_, kin)) = place_cached(&mut out.placements[i], finger, &contact) else {

@@ -298,6 +298,24 @@ impl ChainN {
         }
     }
 
+    /// [`ChainN::forward`] into `out`, reusing its buffers.
+    pub fn forward_into(&self, base: &Pose, q: &[f64], out: &mut KinematicsN) {
+        let mut frame = *base;
+        out.frames.clear();
+        out.kinds.clear();
+        for (j, joint) in self.joints.iter().enumerate() {
+            frame = frame.compose(&joint.offset);
+            out.frames.push(frame);
+            out.kinds.push(joint.kind);
+            frame = match joint.kind {
+                JointType::Revolute => frame.compose(&Pose::rot(q[j])),
+                JointType::Prismatic => frame.compose(&Pose::trans(Vec2::new(q[j], 0.0))),
+            };
+        }
+        out.last = frame;
+        out.p_kf = frame.apply(self.tip);
+    }
+
     /// The base pose with orientation `base_angle` that puts the tip-circle centre at `p_kf`
     /// at joint values `q` (CONVENTIONS §2: the base position is derived from the contact).
     pub fn base_for(&self, base_angle: Angle, q: &[f64], p_kf: Vec2) -> Pose {
@@ -319,6 +337,89 @@ impl KinematicsN {
             col[r]
         })
     }
+}
+
+impl Default for KinematicsN {
+    /// No joints, every frame at the origin (a buffer for [`ChainN::forward_into`]).
+    fn default() -> Self {
+        KinematicsN {
+            kinds: Vec::new(),
+            frames: Vec::new(),
+            last: Pose::IDENTITY,
+            p_kf: Vec2::zeros(),
+        }
+    }
+}
+
+impl KinematicsN {
+    /// [`KinematicsN::jacobian`] into `out`, reusing its buffer when it has n columns.
+    pub fn jacobian_into(&self, x: Vec2, out: &mut Matrix2xX<f64>) {
+        let n = self.kinds.len();
+        if out.ncols() != n {
+            *out = Matrix2xX::zeros(n);
+        }
+        for j in 0..n {
+            let col = match self.kinds[j] {
+                JointType::Revolute => perp(x - self.frames[j].p),
+                JointType::Prismatic => self.frames[j].x_axis(),
+            };
+            out[(0, j)] = col.x;
+            out[(1, j)] = col.y;
+        }
+    }
+}
+
+/// The factor L of [`lq_2xn`] (the same Gram–Schmidt with one re-orthogonalisation, without
+/// forming Q) and the coefficient `c` with `Q`'s second row `(b − (c/r11) a)/r22` (a, b the
+/// rows of J); `None` when the first row is zero.
+fn lq_factor_2xn(j: &Matrix2xX<f64>) -> Option<(Mat2, f64)> {
+    let n = j.ncols();
+    let (mut aa, mut ab) = (0.0, 0.0);
+    for k in 0..n {
+        aa += j[(0, k)] * j[(0, k)];
+        ab += j[(0, k)] * j[(1, k)];
+    }
+    let r11 = aa.sqrt();
+    if r11 == 0.0 || !r11.is_finite() {
+        return None;
+    }
+    let mut r21 = ab / r11;
+    // Re-orthogonalise: the part of b − r21 q1 still along q1.
+    let mut again = 0.0;
+    for k in 0..n {
+        again += j[(0, k)] * (j[(1, k)] - r21 / r11 * j[(0, k)]);
+    }
+    r21 += again / r11;
+    let mut r22 = 0.0;
+    for k in 0..n {
+        let v = j[(1, k)] - r21 / r11 * j[(0, k)];
+        r22 += v * v;
+    }
+    Some((Mat2::new(r11, 0.0, r21, r22.sqrt()), r21))
+}
+
+/// The least-squares solution λ of `Jᵀ λ = τ` for a 2×n matrix J of rank 2, `λ = L⁻ᵀ Q τ`
+/// with `J = L Q` ([`lq_2xn`]), without allocating; `None` when J has rank < 2 (or τ is not n
+/// long).
+pub fn lq_solve_2xn(j: &Matrix2xX<f64>, tau: &[f64]) -> Option<Vec2> {
+    let n = j.ncols();
+    if tau.len() != n {
+        return None;
+    }
+    let (l, c) = lq_factor_2xn(j)?;
+    let (r11, r22) = (l[(0, 0)], l[(1, 1)]);
+    let (mut at, mut bt) = (0.0, 0.0);
+    for k in 0..n {
+        at += j[(0, k)] * tau[k];
+        bt += (j[(1, k)] - c / r11 * j[(0, k)]) * tau[k];
+    }
+    if r22 == 0.0 || !r22.is_finite() {
+        return None;
+    }
+    let qt = Vec2::new(at / r11, bt / r22);
+    // Lᵀ λ = Q τ, Lᵀ upper triangular.
+    let ly = qt.y / r22;
+    Some(Vec2::new((qt.x - l[(1, 0)] * ly) / r11, ly))
 }
 
 /// The factorisation `J = L Q` of a 2×n matrix (n ≥ 2): L lower triangular 2×2, Q with
@@ -352,5 +453,5 @@ pub fn condition_ratio_2xn(j: &Matrix2xX<f64>) -> f64 {
     if j.ncols() == 2 {
         return condition_ratio(&Mat2::new(j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]));
     }
-    lq_2xn(j).map_or(0.0, |(l, _)| condition_ratio(&l))
+    lq_factor_2xn(j).map_or(0.0, |(l, _)| condition_ratio(&l))
 }

@@ -51,7 +51,7 @@
 //! path. Cost: about 3 µs per 3R finger (quick profile); the result's `tau`, `q_c`, `q_rest`
 //! and the small dynamic matrices inside allocate.
 
-use crate::chain_n::{condition_ratio_2xn, lq_2xn, ChainN};
+use crate::chain_n::{condition_ratio_2xn, lq_solve_2xn, ChainN, KinematicsN};
 use crate::contact::ContactMode;
 use crate::geometry::{Mat3, Pose, Vec2, Vec3};
 use crate::model::{BaseMiss, Finger};
@@ -360,11 +360,11 @@ fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivati
 /// 0 when it is prismatic (a translation leaves the columns after it unchanged), so
 /// `Λ_ab = Λ_ba = λᵀ Ω J_b` for a ≤ b with a revolute, else 0 (Eqs. 25, 47 with n joints:
 /// the two-joint `S_X` of [`super::finger`]). Exact, no trigonometry; the hyper-dual
-/// evaluation of [`ChainN::point`] gives the same to rounding (unit test below).
-fn chain_hessian(chain: &ChainN, j: &Matrix2xX<f64>, lambda: Vec2) -> DMatrix<f64> {
+/// evaluation of [`ChainN::point`] gives the same to rounding (unit test below). Into `lam`.
+fn chain_hessian_into(chain: &ChainN, j: &Matrix2xX<f64>, lambda: Vec2, lam: &mut DMatrix<f64>) {
     let n = chain.len();
     let lo = Vec2::new(lambda.y, -lambda.x); // λᵀ Ω = (Ωᵀ λ)ᵀ
-    let mut lam = DMatrix::zeros(n, n);
+    zero_dm(lam, n, n);
     for a in 0..n {
         if !chain.is_revolute(a) {
             continue;
@@ -375,12 +375,11 @@ fn chain_hessian(chain: &ChainN, j: &Matrix2xX<f64>, lambda: Vec2) -> DMatrix<f6
             lam[(b, a)] = v;
         }
     }
-    lam
 }
 
 /// The chain part: `J_X` (2×n) and `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for the point at `local`
 /// in the last moved frame, by hyper-dual evaluation of [`ChainN::point`] (the check of
-/// [`chain_hessian`]).
+/// [`chain_hessian_into`]).
 #[cfg(test)]
 fn chain_derivatives(
     input: &FingerInput<'_>,
@@ -410,10 +409,30 @@ fn chain_derivatives(
     (j, lam)
 }
 
-/// A null-space basis Z (m×(m−2)) of a full-rank 2×m matrix C: the two columns with the
-/// largest |det| are the dependent ones, so every entry of `−C_B⁻¹ C_N` is at most 1 in
+/// Sets `m` to the zero r×c matrix, reusing its buffer when the shape is the same.
+#[inline]
+fn zero_dm(m: &mut DMatrix<f64>, r: usize, c: usize) {
+    if m.nrows() == r && m.ncols() == c {
+        m.fill(0.0);
+    } else {
+        *m = DMatrix::zeros(r, c);
+    }
+}
+
+/// Sets `m` to the zero 2×c matrix, reusing its buffer when the shape is the same.
+#[inline]
+fn zero_2x(m: &mut Matrix2xX<f64>, c: usize) {
+    if m.ncols() == c {
+        m.fill(0.0);
+    } else {
+        *m = Matrix2xX::zeros(c);
+    }
+}
+
+/// A null-space basis Z (m×(m−2)) of a full-rank 2×m matrix C into `z`: the two columns with
+/// the largest |det| are the dependent ones, so every entry of `−C_B⁻¹ C_N` is at most 1 in
 /// magnitude (maximal-volume pivoting) and Z is well conditioned.
-fn null_space(c: &Matrix2xX<f64>) -> DMatrix<f64> {
+fn null_space(c: &Matrix2xX<f64>, z: &mut DMatrix<f64>) {
     let m = c.ncols();
     let (mut pa, mut pb, mut best) = (0, 1, -1.0);
     for a in 0..m {
@@ -426,7 +445,7 @@ fn null_space(c: &Matrix2xX<f64>) -> DMatrix<f64> {
     }
     let cb = Matrix2::new(c[(0, pa)], c[(0, pb)], c[(1, pa)], c[(1, pb)]);
     let cb_inv = cb.try_inverse().unwrap_or_else(Matrix2::zeros);
-    let mut z = DMatrix::zeros(m, m - 2);
+    zero_dm(z, m, m - 2);
     let mut k = 0;
     for col in 0..m {
         if col == pa || col == pb {
@@ -438,14 +457,26 @@ fn null_space(c: &Matrix2xX<f64>) -> DMatrix<f64> {
         z[(col, k)] = 1.0;
         k += 1;
     }
-    z
 }
 
-/// The smallest eigenvalue of a small symmetric matrix.
+/// The smallest eigenvalue of a small symmetric matrix (closed form up to 2×2).
 fn min_eigen(m: &DMatrix<f64>) -> f64 {
     match m.nrows() {
         0 => f64::INFINITY,
         1 => m[(0, 0)],
+        2 => {
+            let (a, b, d) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
+            let mean = 0.5 * (a + d);
+            let half = 0.5 * (a - d);
+            // The smaller root of λ² − (a + d) λ + (ad − b²), without cancellation.
+            let r = half.hypot(b);
+            if mean > 0.0 {
+                // λ_min = mean − r = (ad − b²)/(mean + r).
+                (a * d - b * b) / (mean + r)
+            } else {
+                mean - r
+            }
+        }
         _ => m
             .clone()
             .symmetric_eigenvalues()
@@ -455,22 +486,131 @@ fn min_eigen(m: &DMatrix<f64>) -> f64 {
     }
 }
 
-/// The KKT matrix `[[A, −Cᵀ], [−C, 0]]`.
-fn kkt(a: &DMatrix<f64>, c: &Matrix2xX<f64>) -> DMatrix<f64> {
-    let m = a.nrows();
-    let mut k = DMatrix::zeros(m + 2, m + 2);
-    k.view_mut((0, 0), (m, m)).copy_from(a);
+/// Fills `k` with the KKT matrix `[[A, −Cᵀ], [−C, 0]]` of the leading m×m block of `a` and
+/// the first m columns of `c`.
+fn kkt_into(a: &DMatrix<f64>, c: &Matrix2xX<f64>, m: usize, k: &mut DMatrix<f64>) {
+    zero_dm(k, m + 2, m + 2);
+    for r in 0..m {
+        for s in 0..m {
+            k[(r, s)] = a[(r, s)];
+        }
+    }
     for r in 0..2 {
         for j in 0..m {
             k[(j, m + r)] = -c[(r, j)];
             k[(m + r, j)] = -c[(r, j)];
         }
     }
-    k
+}
+
+/// Solves `K Y = B` in place (Gaussian elimination with partial pivoting; `K` is destroyed,
+/// `B` becomes Y). `false` when a pivot is zero or not finite: K is singular.
+fn solve_in_place(k: &mut DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
+    let n = k.nrows();
+    let rhs = b.ncols();
+    for col in 0..n {
+        let mut p = col;
+        for r in col + 1..n {
+            if k[(r, col)].abs() > k[(p, col)].abs() {
+                p = r;
+            }
+        }
+        let pivot = k[(p, col)];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return false;
+        }
+        if p != col {
+            k.swap_rows(p, col);
+            b.swap_rows(p, col);
+        }
+        for r in col + 1..n {
+            let factor = k[(r, col)] / pivot;
+            if factor == 0.0 {
+                continue;
+            }
+            for s in col + 1..n {
+                k[(r, s)] -= factor * k[(col, s)];
+            }
+            for s in 0..rhs {
+                b[(r, s)] -= factor * b[(col, s)];
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let pivot = k[(col, col)];
+        for s in 0..rhs {
+            let mut v = b[(col, s)];
+            for r in col + 1..n {
+                v -= k[(col, r)] * b[(r, s)];
+            }
+            b[(col, s)] = v / pivot;
+        }
+    }
+    true
+}
+
+/// Reusable buffers of [`finger_stiffness_n_into`]: with one kept per thread (the analysis
+/// keeps one), evaluating fingers of the same joint count allocates nothing (but for a
+/// rolling finger of n ≥ 5 joints, whose reduced Hessian's eigenvalues nalgebra computes).
+#[derive(Clone, Debug, Default)]
+pub struct ScratchN {
+    kin: Option<KinematicsN>,
+    j_lf: Matrix2xX<f64>,
+    j_kf: Matrix2xX<f64>,
+    chol: DMatrix<f64>,
+    q_c: DVector<f64>,
+    lam: DMatrix<f64>,
+    cx: Matrix2xX<f64>,
+    lcxx: DMatrix<f64>,
+    a: DMatrix<f64>,
+    z: DMatrix<f64>,
+    red: DMatrix<f64>,
+    k: DMatrix<f64>,
+    b: DMatrix<f64>,
+    b_eps: DMatrix<f64>,
+}
+
+impl FingerStiffnessN {
+    /// A result with nothing computed yet (a buffer for [`finger_stiffness_n_into`]).
+    pub fn empty() -> Self {
+        FingerStiffnessN {
+            status: Status::Ok,
+            tau: Vec::new(),
+            q_c: Vec::new(),
+            q_rest: Vec::new(),
+            g: Vec3::zeros(),
+            h: None,
+            u_alpha: None,
+            u_alpha_alpha: None,
+            internal_dof: 0,
+            internal_stable: None,
+            reduced_min: None,
+        }
+    }
+}
+
+/// Buffers carry no result: any two are equal (so that a result holding them compares by its
+/// values).
+impl PartialEq for ScratchN {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The general-route wrench, stiffness and checks of one finger.
 pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
+    let mut out = FingerStiffnessN::empty();
+    finger_stiffness_n_into(input, &mut ScratchN::default(), &mut out);
+    out
+}
+
+/// [`finger_stiffness_n`] into `out` (every field is set; its vectors are reused) with the
+/// buffers of `ws`.
+pub fn finger_stiffness_n_into(
+    input: &FingerInput<'_>,
+    ws: &mut ScratchN,
+    out: &mut FingerStiffnessN,
+) {
     let chain = input.chain;
     let n = chain.len();
     let c = &input.contact;
@@ -482,48 +622,59 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
     let tangent = Vec2::new(-normal.y, normal.x);
     let p_kf = p_c + normal / c.kappa_f;
 
-    let kin = chain.forward(&input.base, input.q0);
-    let j_lf = kin.jacobian(p_c);
-    let tau = j_lf.transpose() * f;
-    let q_c = input
-        .stiffness
-        .clone()
-        .cholesky()
-        .map_or(DVector::from_element(n, f64::NAN), |ch| ch.solve(&tau));
-    let q_rest: Vec<f64> = input
-        .q0
-        .iter()
-        .zip(q_c.iter())
-        .map(|(q, c)| q - c)
-        .collect();
-    let internal_dof = if sliding { n - 1 } else { n - 2 };
-    let mut out = FingerStiffnessN {
-        status: Status::Ok,
-        tau: tau.iter().copied().collect(),
-        q_c: q_c.iter().copied().collect(),
-        q_rest,
-        g: wrench_map(&input.object, p_c - input.object.p) * f,
-        h: None,
-        u_alpha: None,
-        u_alpha_alpha: None,
-        internal_dof,
-        internal_stable: None,
-        reduced_min: None,
-    };
+    let kin = ws.kin.get_or_insert_with(KinematicsN::default);
+    chain.forward_into(&input.base, input.q0, kin);
+    kin.jacobian_into(p_c, &mut ws.j_lf);
+    let j_lf = &ws.j_lf;
+    out.tau.clear();
+    out.tau
+        .extend((0..n).map(|j| j_lf[(0, j)] * f.x + j_lf[(1, j)] * f.y));
+    // q_c = S⁻¹ τ by Cholesky, in the scratch buffers.
+    let mut s_buf = std::mem::take(&mut ws.chol);
+    if s_buf.shape() == input.stiffness.shape() {
+        s_buf.copy_from(input.stiffness);
+    } else {
+        s_buf = input.stiffness.clone();
+    }
+    if ws.q_c.len() != n {
+        ws.q_c = DVector::zeros(n);
+    }
+    ws.q_c.iter_mut().zip(&out.tau).for_each(|(q, t)| *q = *t);
+    match s_buf.cholesky() {
+        Some(ch) => {
+            ch.solve_mut(&mut ws.q_c);
+            ws.chol = ch.unpack();
+        }
+        None => ws.q_c.fill(f64::NAN),
+    }
+    out.q_c.clear();
+    out.q_c.extend(ws.q_c.iter().copied());
+    out.q_rest.clear();
+    out.q_rest
+        .extend(input.q0.iter().zip(&out.q_c).map(|(q, c)| q - c));
+    out.status = Status::Ok;
+    out.g = wrench_map(&input.object, p_c - input.object.p) * f;
+    out.h = None;
+    out.u_alpha = None;
+    out.u_alpha_alpha = None;
+    out.internal_dof = if sliding { n - 1 } else { n - 2 };
+    out.internal_stable = None;
+    out.reduced_min = None;
 
     // The constrained point X and the multipliers.
     let j_x = if sliding {
-        kin.jacobian(p_kf)
+        kin.jacobian_into(p_kf, &mut ws.j_kf);
+        &ws.j_kf
     } else {
-        j_lf.clone()
+        &ws.j_lf
     };
-    if condition_ratio_2xn(&j_x) < SINGULAR_RATIO {
+    if condition_ratio_2xn(j_x) < SINGULAR_RATIO {
         out.status = Status::Singular;
-        return out;
+        return;
     }
     if c.kappa_o + c.kappa_f <= 0.0 {
         out.status = Status::InvalidCurvature;
-        return out;
+        return;
     }
     let lambda = if !sliding {
         f
@@ -531,98 +682,141 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
         // J_kfᵀ λ = τ: λ = J_kf⁻ᵀ τ, as Eq. (24).
         let j2 = Matrix2::new(j_x[(0, 0)], j_x[(0, 1)], j_x[(1, 0)], j_x[(1, 1)]);
         j2.try_inverse().map_or(Vec2::repeat(f64::NAN), |inv| {
-            inv.transpose() * Vec2::new(tau[0], tau[1])
+            inv.transpose() * Vec2::new(out.tau[0], out.tau[1])
         })
     } else {
-        // Least squares of J_kfᵀ λ = τ with J_kf = L Q: λ = L⁻ᵀ Q τ.
-        lq_2xn(&j_x)
-            .and_then(|(l, q)| {
-                let qt = &q * &tau;
-                l.try_inverse()
-                    .map(|inv| inv.transpose() * Vec2::new(qt[0], qt[1]))
-            })
-            .unwrap_or(Vec2::repeat(f64::NAN))
+        // Least squares of J_kfᵀ λ = τ: λ = (J Jᵀ)⁻¹ J τ through J = L Q, λ = L⁻ᵀ Q τ.
+        lq_solve_2xn(j_x, &out.tau).unwrap_or(Vec2::repeat(f64::NAN))
     };
-    let lam_chain = chain_hessian(chain, &j_x, lambda);
-    let j_ad = j_x;
+    chain_hessian_into(chain, j_x, lambda, &mut ws.lam);
+    let lam_chain = &ws.lam;
     let cd = contact_derivatives(input, lambda);
     let rx = input.object.x_axis(); // R_o e1
     let ry = Vec2::new(-rx.y, rx.x); // R_o e2
 
-    // Assemble c_x (2×m), λᵀc_xx (m×m), λᵀc_xε (m×3), c_ε (2×3), λᵀc_εε (ζζ only).
+    // Assemble c_x (2×m), λᵀc_xx (m×m), λᵀc_xε (only its ζ column is non-zero), c_ε (2×3),
+    // λᵀc_εε (ζζ only).
     let m = if sliding { n + 1 } else { n };
-    let rev: Vec<f64> = (0..n)
-        .map(|j| if chain.is_revolute(j) { 1.0 } else { 0.0 })
-        .collect();
-    let mut cx = Matrix2xX::zeros(m);
-    let mut lcxx = DMatrix::zeros(m, m);
-    let mut lcxe = DMatrix::zeros(m, 3);
+    let rev = |j: usize| if chain.is_revolute(j) { 1.0 } else { 0.0 };
+    zero_2x(&mut ws.cx, m);
+    zero_dm(&mut ws.lcxx, m, m);
+    let cx = &mut ws.cx;
+    let lcxx = &mut ws.lcxx;
+    let mut lcxe_z = [0.0; 16];
+    let mut lcxe_zeta = |j: usize, v: f64| {
+        if let Some(e) = lcxe_z.get_mut(j) {
+            *e = v;
+        }
+    };
     let c_eps;
     let lc_zz;
     if sliding {
-        cx.columns_mut(0, n).copy_from(&j_ad);
+        for j in 0..n {
+            cx[(0, j)] = j_x[(0, j)];
+            cx[(1, j)] = j_x[(1, j)];
+            for k in 0..n {
+                lcxx[(j, k)] = lam_chain[(j, k)];
+            }
+        }
         cx[(0, n)] = -cd.g_phi.x;
         cx[(1, n)] = -cd.g_phi.y;
-        lcxx.view_mut((0, 0), (n, n)).copy_from(&lam_chain);
         lcxx[(n, n)] = -cd.l_pp;
-        lcxe[(n, 2)] = -cd.l_pz;
+        lcxe_zeta(n, -cd.l_pz);
         c_eps = [-rx, -ry, -cd.g_zeta];
         lc_zz = -cd.l_zz;
     } else {
         for j in 0..n {
-            cx[(0, j)] = j_ad[(0, j)] + cd.g_phi.x * rev[j];
-            cx[(1, j)] = j_ad[(1, j)] + cd.g_phi.y * rev[j];
-            lcxe[(j, 2)] = cd.l_pz * rev[j];
+            cx[(0, j)] = j_x[(0, j)] + cd.g_phi.x * rev(j);
+            cx[(1, j)] = j_x[(1, j)] + cd.g_phi.y * rev(j);
+            lcxe_zeta(j, cd.l_pz * rev(j));
             for k in 0..n {
-                lcxx[(j, k)] = lam_chain[(j, k)] + cd.l_pp * rev[j] * rev[k];
+                lcxx[(j, k)] = lam_chain[(j, k)] + cd.l_pp * rev(j) * rev(k);
             }
         }
         c_eps = [-rx, -ry, cd.g_zeta];
         lc_zz = cd.l_zz;
     }
+    // More unknowns than the buffer: λᵀc_xε goes through a dynamic column instead.
+    let lcxe_col: DVector<f64>;
+    let lcxe: &[f64] = if m <= lcxe_z.len() {
+        &lcxe_z[..m]
+    } else {
+        let mut v = DVector::zeros(m);
+        if sliding {
+            v[n] = -cd.l_pz;
+        } else {
+            for j in 0..n {
+                v[j] = cd.l_pz * rev(j);
+            }
+        }
+        lcxe_col = v;
+        lcxe_col.as_slice()
+    };
     let g = Vec3::new(
         -c_eps[0].dot(&lambda),
         -c_eps[1].dot(&lambda),
         -c_eps[2].dot(&lambda),
     );
-    let mut s_x = DMatrix::zeros(m, m);
-    s_x.view_mut((0, 0), (n, n)).copy_from(input.stiffness);
-    let a = &s_x - &lcxx;
+    // A = S (joints) − λᵀc_xx.
+    zero_dm(&mut ws.a, m, m);
+    let a = &mut ws.a;
+    for r in 0..m {
+        for s in 0..m {
+            let sv = if r < n && s < n {
+                input.stiffness[(r, s)]
+            } else {
+                0.0
+            };
+            a[(r, s)] = sv - lcxx[(r, s)];
+        }
+    }
     if sliding {
         out.g = g;
         out.u_alpha = Some(-(cx[(0, n)] * lambda.x + cx[(1, n)] * lambda.y));
         // α prescribed, (d, λ) relaxed: U_αα = A_αα − bᵀ K_q⁻¹ b, b = [A_dα; −c_α].
-        let kq = kkt(
-            &a.view((0, 0), (n, n)).into_owned(),
-            &cx.columns(0, n).into_owned(),
-        );
-        let mut b = DVector::zeros(n + 2);
+        kkt_into(a, cx, n, &mut ws.k);
+        zero_dm(&mut ws.b, n + 2, 1);
         for j in 0..n {
-            b[j] = a[(j, n)];
+            ws.b[(j, 0)] = a[(j, n)];
         }
-        b[n] = -cx[(0, n)];
-        b[n + 1] = -cx[(1, n)];
-        out.u_alpha_alpha = kq
-            .lu()
-            .solve(&b)
-            .map(|y| a[(n, n)] - b.dot(&y))
-            .filter(|v| v.is_finite());
+        ws.b[(n, 0)] = -cx[(0, n)];
+        ws.b[(n + 1, 0)] = -cx[(1, n)];
+        let rhs: [f64; 2] = [ws.b[(n, 0)], ws.b[(n + 1, 0)]];
+        let mut y = std::mem::take(&mut ws.b);
+        out.u_alpha_alpha = if solve_in_place(&mut ws.k, &mut y) {
+            let mut bty = rhs[0] * y[(n, 0)] + rhs[1] * y[(n + 1, 0)];
+            for j in 0..n {
+                bty += a[(j, n)] * y[(j, 0)];
+            }
+            Some(a[(n, n)] - bty).filter(|v| v.is_finite())
+        } else {
+            None
+        };
+        ws.b = y;
     }
 
     // Internal stability: the reduced Hessian on the tangent space of the constraints.
     let stable = if m > 2 {
-        let z = null_space(&cx);
+        null_space(cx, &mut ws.z);
+        let z = &ws.z;
         let r = m - 2;
         // Zᵀ A Z, and the size of its two parts Zᵀ S Z and Zᵀ (λᵀc_xx) Z.
-        let mut red = DMatrix::zeros(r, r);
+        zero_dm(&mut ws.red, r, r);
+        let red = &mut ws.red;
         let (mut s_size, mut c_size) = (0.0f64, 0.0f64);
         for k in 0..r {
             for l in k..r {
                 let (mut vs, mut vc) = (0.0, 0.0);
                 for i in 0..m {
+                    let zi = z[(i, k)];
+                    if zi == 0.0 {
+                        continue;
+                    }
                     for j in 0..m {
-                        let w = z[(i, k)] * z[(j, l)];
-                        vs += w * s_x[(i, j)];
+                        let w = zi * z[(j, l)];
+                        if i < n && j < n {
+                            vs += w * input.stiffness[(i, j)];
+                        }
                         vc += w * lcxx[(i, j)];
                     }
                 }
@@ -633,7 +827,7 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
             }
         }
         let scale = s_size + c_size;
-        let mu = min_eigen(&red);
+        let mu = min_eigen(red);
         out.reduced_min = Some(mu);
         mu > INTERNAL_TOL * scale
     } else {
@@ -647,7 +841,7 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
     if sliding {
         if stable && f.dot(&tangent).abs() > FORCE_TOL * f_norm {
             out.status = Status::ForceNotNormal;
-            return out;
+            return;
         }
     } else {
         let (fn_, ft) = (f.dot(&normal), f.dot(&tangent).abs());
@@ -659,30 +853,36 @@ pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
         }
     }
 
-    // H = L_εε − Bᵀ K⁻¹ B.
-    let k = kkt(&a, &cx);
-    let mut b = DMatrix::zeros(m + 2, 3);
+    // H = L_εε − Bᵀ K⁻¹ B, B = [λᵀc_xε; −c_ε] (λᵀc_xε enters with a minus: −L_xε).
+    kkt_into(a, cx, m, &mut ws.k);
+    zero_dm(&mut ws.b, m + 2, 3);
+    zero_dm(&mut ws.b_eps, m + 2, 3);
     for j in 0..m {
-        for e in 0..3 {
-            b[(j, e)] = -lcxe[(j, e)];
-        }
+        ws.b[(j, 2)] = -lcxe[j];
     }
     for (e, col) in c_eps.iter().enumerate() {
-        b[(m, e)] = -col.x;
-        b[(m + 1, e)] = -col.y;
+        ws.b[(m, e)] = -col.x;
+        ws.b[(m + 1, e)] = -col.y;
     }
-    out.h = k.lu().solve(&b).and_then(|y| {
+    ws.b_eps.copy_from(&ws.b);
+    out.h = if solve_in_place(&mut ws.k, &mut ws.b_eps) {
+        let y = &ws.b_eps;
+        let b = &ws.b;
         let mut h = Mat3::zeros();
         h[(2, 2)] = -lc_zz;
-        let corr = b.transpose() * y;
         for r in 0..3 {
             for s in 0..3 {
-                h[(r, s)] -= corr[(r, s)];
+                let mut corr = 0.0;
+                for i in 0..m + 2 {
+                    corr += b[(i, r)] * y[(i, s)];
+                }
+                h[(r, s)] -= corr;
             }
         }
         h.iter().all(|v| v.is_finite()).then_some(h)
-    });
-    out
+    } else {
+        None
+    };
 }
 
 #[cfg(test)]
@@ -738,7 +938,8 @@ mod tests {
         let (j_ad, lam_ad) = chain_derivatives(&input, kin.last.inverse().apply(x), lambda);
         let j = kin.jacobian(x);
         assert!((&j - &j_ad).amax() <= 1e-15, "{j} vs {j_ad}");
-        let lam = chain_hessian(&chain, &j, lambda);
+        let mut lam = DMatrix::zeros(0, 0);
+        chain_hessian_into(&chain, &j, lambda, &mut lam);
         assert!(
             (&lam - &lam_ad).amax() <= 1e-15 * lam.amax(),
             "{lam} vs {lam_ad}"
