@@ -67,14 +67,23 @@ pub struct FingerPlan {
 
 /// The outputs of a finger with n > 2 joints beside its [`FingerOutcome`] (whose `tau` and
 /// `q_c` hold only the first two entries there).
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct FingerOutcomeN {
     /// The joint values used (n entries, rad or m); set by the point evaluator with the
     /// planning outputs, empty where those are not reported.
     pub q: Vec<f64>,
-    /// The general route's result ([`finger_stiffness_n`]): n-entry `tau`, `q_c`, `q_rest`,
-    /// internal stability; `None` where the finger was not analysed.
+    /// The general route's result ([`finger_stiffness_n_into`]): n-entry `tau`, `q_c`,
+    /// `q_rest`, internal stability; `None` where the finger was not analysed.
     pub stiffness: Option<FingerStiffnessN>,
+    /// The last result's buffers while `stiffness` is `None`, reused by the next point.
+    spare: Option<FingerStiffnessN>,
+}
+
+/// Compares the outputs (`q`, `stiffness`), not the spare buffers.
+impl PartialEq for FingerOutcomeN {
+    fn eq(&self, other: &Self) -> bool {
+        self.q == other.q && self.stiffness == other.stiffness
+    }
 }
 
 /// Everything computed for one grasp.
@@ -222,7 +231,9 @@ impl Analysis {
         self.natural_freq_min = None;
         self.fingers.clear();
         for f in self.fingers_n.iter_mut().flatten() {
-            f.stiffness = None;
+            if let Some(s) = f.stiffness.take() {
+                f.spare = Some(s);
+            }
         }
     }
 
@@ -295,6 +306,7 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
             let mut fs = slot
                 .stiffness
                 .take()
+                .or_else(|| slot.spare.take())
                 .unwrap_or_else(FingerStiffnessN::empty);
             if !finger_n(finger, fj, &object, &contact, &mut out.scratch_n, &mut fs) {
                 out.reset(Status::InvalidInput);

@@ -320,8 +320,21 @@ impl ChainN {
     /// at joint values `q` (CONVENTIONS §2: the base position is derived from the contact).
     pub fn base_for(&self, base_angle: Angle, q: &[f64], p_kf: Vec2) -> Pose {
         let orientation = Pose::oriented(Vec2::zeros(), base_angle);
-        let at_origin = self.forward(&orientation, q);
-        orientation.moved_to(p_kf - at_origin.p_kf)
+        orientation.moved_to(p_kf - self.tip_at(&orientation, q))
+    }
+
+    /// The tip-circle centre Σkf at joint values `q` with the base at `base` (the `p_kf` of
+    /// [`ChainN::forward`], without keeping the frames).
+    pub fn tip_at(&self, base: &Pose, q: &[f64]) -> Vec2 {
+        let mut frame = *base;
+        for (j, joint) in self.joints.iter().enumerate() {
+            frame = frame.compose(&joint.offset);
+            frame = match joint.kind {
+                JointType::Revolute => frame.compose(&Pose::rot(q[j])),
+                JointType::Prismatic => frame.compose(&Pose::trans(Vec2::new(q[j], 0.0))),
+            };
+        }
+        frame.apply(self.tip)
     }
 }
 

@@ -176,7 +176,7 @@ impl FingerJoints {
                 Ok(self.chain.base_for(angle, &self.q, contact.p_kf()))
             }
             BasePlacement::Fixed(base) => {
-                let p_kf = self.chain.forward(&base, &self.q).p_kf;
+                let p_kf = self.chain.tip_at(&base, &self.q);
                 touch_check(p_kf, contact).map(|()| base)
             }
         }

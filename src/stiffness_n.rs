@@ -18,12 +18,14 @@
 //! (envelope theorem). ε = [x, y, ζ] is the object displacement in the initial object frame
 //! (Eq. 10); G in N and N·m, H in N/m, N and N·m/rad.
 //!
-//! **Exact second derivatives** by forward-mode automatic differentiation with hyper-dual
-//! numbers (`num_dual::HyperDual64`, one evaluation per Hessian entry), in two parts that the
-//! chain rule joins exactly: the chain `p_X(q0 + d)` (X = Σlf rolling, Σkf sliding) through
-//! the generic [`ChainN::point`], and the contact geometry `g(φ, ζ)` (φ = the last link's
-//! turn `Σ_rev d_j` when rolling, α when sliding), so that `c = p_X(q) + g` (rolling) or
-//! `c = p_kf(q) − g − R_o [x, y]` (sliding). The translation x, y enters c additively through
+//! **Exact second derivatives** in two parts that the chain rule joins exactly: the chain
+//! `p_X(q0 + d)` (X = Σlf rolling, Σkf sliding) in closed form (its Jacobian's classical
+//! columns and `∂J_b/∂q_a = Ω J_b` for a revolute joint a ≤ b, 0 for a prismatic one; checked
+//! against hyper-dual differentiation of the generic [`ChainN::point`] in a unit test), and
+//! the contact geometry `g(φ, ζ)` (φ = the last link's turn `Σ_rev d_j` when rolling, α when
+//! sliding) by forward-mode automatic differentiation with hyper-dual numbers
+//! (`num_dual::HyperDual64`, one evaluation per Hessian entry), so that `c = p_X(q) + g`
+//! (rolling) or `c = p_kf(q) − g − R_o [x, y]` (sliding). The translation x, y enters c additively through
 //! the constant `R_o`, so its first derivatives are those columns and its second derivatives
 //! vanish; no finite difference is used anywhere here.
 //!
@@ -48,8 +50,10 @@
 //! [`FingerInput::new`]) and call [`finger_stiffness_n`]; sum `g`/`h` over the fingers and add
 //! [`super::stiffness::gravity`] as for two joints. For n = 2 the result equals
 //! [`super::stiffness::finger_stiffness`] to rounding (tested to 1e-12), which stays the fast
-//! path. Cost: about 3 µs per 3R finger (quick profile); the result's `tau`, `q_c`, `q_rest`
-//! and the small dynamic matrices inside allocate.
+//! path. Cost: about 1.2 µs per 3R finger (quick profile) with [`finger_stiffness_n_into`]
+//! and a reused [`ScratchN`] (no allocation per finger); [`finger_stiffness_n`] allocates
+//! fresh buffers. The KKT systems are solved by Gaussian elimination with partial pivoting,
+//! written out here because it runs in place on the reused buffers.
 
 use crate::chain_n::{condition_ratio_2xn, lq_solve_2xn, ChainN, KinematicsN};
 use crate::contact::ContactMode;
@@ -550,10 +554,32 @@ fn solve_in_place(k: &mut DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
 }
 
 /// Reusable buffers of [`finger_stiffness_n_into`]: with one kept per thread (the analysis
-/// keeps one), evaluating fingers of the same joint count allocates nothing (but for a
-/// rolling finger of n ≥ 5 joints, whose reduced Hessian's eigenvalues nalgebra computes).
+/// keeps one), evaluating fingers allocates nothing once each joint count and contact mode
+/// met has its set of buffers (but where the reduced Hessian is larger than 2×2, rolling
+/// n ≥ 5 or sliding n ≥ 4, whose eigenvalues nalgebra computes).
 #[derive(Clone, Debug, Default)]
 pub struct ScratchN {
+    /// One set per (joint count, sliding).
+    sets: Vec<(usize, bool, Buffers)>,
+}
+
+impl ScratchN {
+    /// The buffers for fingers of `n` joints in the given mode.
+    fn buffers(&mut self, n: usize, sliding: bool) -> &mut Buffers {
+        let at = match self.sets.iter().position(|s| s.0 == n && s.1 == sliding) {
+            Some(at) => at,
+            None => {
+                self.sets.push((n, sliding, Buffers::default()));
+                self.sets.len() - 1
+            }
+        };
+        &mut self.sets[at].2
+    }
+}
+
+/// The buffers of one joint count and mode.
+#[derive(Clone, Debug, Default)]
+struct Buffers {
     kin: Option<KinematicsN>,
     j_lf: Matrix2xX<f64>,
     j_kf: Matrix2xX<f64>,
@@ -568,6 +594,8 @@ pub struct ScratchN {
     k: DMatrix<f64>,
     b: DMatrix<f64>,
     b_eps: DMatrix<f64>,
+    k_alpha: DMatrix<f64>,
+    b_alpha: DMatrix<f64>,
 }
 
 impl FingerStiffnessN {
@@ -621,6 +649,7 @@ pub fn finger_stiffness_n_into(
     let normal = lo.x_axis();
     let tangent = Vec2::new(-normal.y, normal.x);
     let p_kf = p_c + normal / c.kappa_f;
+    let ws = ws.buffers(n, sliding);
 
     let kin = ws.kin.get_or_insert_with(KinematicsN::default);
     chain.forward_into(&input.base, input.q0, kin);
@@ -774,16 +803,16 @@ pub fn finger_stiffness_n_into(
         out.g = g;
         out.u_alpha = Some(-(cx[(0, n)] * lambda.x + cx[(1, n)] * lambda.y));
         // α prescribed, (d, λ) relaxed: U_αα = A_αα − bᵀ K_q⁻¹ b, b = [A_dα; −c_α].
-        kkt_into(a, cx, n, &mut ws.k);
-        zero_dm(&mut ws.b, n + 2, 1);
+        kkt_into(a, cx, n, &mut ws.k_alpha);
+        zero_dm(&mut ws.b_alpha, n + 2, 1);
         for j in 0..n {
-            ws.b[(j, 0)] = a[(j, n)];
+            ws.b_alpha[(j, 0)] = a[(j, n)];
         }
-        ws.b[(n, 0)] = -cx[(0, n)];
-        ws.b[(n + 1, 0)] = -cx[(1, n)];
-        let rhs: [f64; 2] = [ws.b[(n, 0)], ws.b[(n + 1, 0)]];
-        let mut y = std::mem::take(&mut ws.b);
-        out.u_alpha_alpha = if solve_in_place(&mut ws.k, &mut y) {
+        ws.b_alpha[(n, 0)] = -cx[(0, n)];
+        ws.b_alpha[(n + 1, 0)] = -cx[(1, n)];
+        let rhs: [f64; 2] = [ws.b_alpha[(n, 0)], ws.b_alpha[(n + 1, 0)]];
+        let y = &mut ws.b_alpha;
+        out.u_alpha_alpha = if solve_in_place(&mut ws.k_alpha, y) {
             let mut bty = rhs[0] * y[(n, 0)] + rhs[1] * y[(n + 1, 0)];
             for j in 0..n {
                 bty += a[(j, n)] * y[(j, 0)];
@@ -792,7 +821,6 @@ pub fn finger_stiffness_n_into(
         } else {
             None
         };
-        ws.b = y;
     }
 
     // Internal stability: the reduced Hessian on the tangent space of the constraints.
@@ -857,8 +885,8 @@ pub fn finger_stiffness_n_into(
     kkt_into(a, cx, m, &mut ws.k);
     zero_dm(&mut ws.b, m + 2, 3);
     zero_dm(&mut ws.b_eps, m + 2, 3);
-    for j in 0..m {
-        ws.b[(j, 2)] = -lcxe[j];
+    for (j, v) in lcxe.iter().enumerate() {
+        ws.b[(j, 2)] = -v;
     }
     for (e, col) in c_eps.iter().enumerate() {
         ws.b[(m, e)] = -col.x;
