@@ -287,6 +287,51 @@ fn finger_n(
     }
 }
 
+/// Finger `i` of n > 2 joints through the general route: its [`FingerOutcome`] pushed (with
+/// the first two entries of `tau`, `q_c` and S) and its n-joint result in
+/// [`Analysis::fingers_n`]; returns its status, G_i and H_i, or `None` at `invalid_input`.
+/// Kept out of line so that the two-joint loop of [`analyze_into`] stays as it was.
+#[inline(never)]
+fn push_finger_n(
+    out: &mut Analysis,
+    i: usize,
+    finger: &Finger,
+    fj: &crate::model::FingerJoints,
+    object: &Pose,
+    contact: &ContactFrame,
+) -> Option<(Status, Vec3, Option<Mat3>)> {
+    let slot = out.fingers_n[i].get_or_insert_with(FingerOutcomeN::default);
+    let mut fs = slot
+        .stiffness
+        .take()
+        .or_else(|| slot.spare.take())
+        .unwrap_or_else(FingerStiffnessN::empty);
+    if !finger_n(finger, fj, object, contact, &mut out.scratch_n, &mut fs) {
+        return None;
+    }
+    let two = |v: &[f64]| Vec2::new(v[0], v[1]);
+    let s = &fj.stiffness;
+    out.fingers.push(FingerOutcome {
+        stiffness: FingerStiffness {
+            status: fs.status,
+            tau: two(&fs.tau),
+            q_c: two(&fs.q_c),
+            g: fs.g,
+            h: fs.h,
+            u_alpha: fs.u_alpha,
+            u_alpha_alpha: fs.u_alpha_alpha,
+        },
+        force: finger.force,
+        joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
+        mode: finger.contact.mode,
+    });
+    let result = (fs.status, fs.g, fs.h);
+    if let Some(slot) = out.fingers_n[i].as_mut() {
+        slot.stiffness = Some(fs);
+    }
+    Some(result)
+}
+
 /// Analyses a grasp whose forces are set, writing into `out` (whose status may already
 /// carry a force-assignment outcome such as `infeasible`, which is kept).
 pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
@@ -302,41 +347,18 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     for (i, finger) in grasp.fingers.iter().enumerate() {
         let contact = finger.contact_frame(&object);
         if let Some(fj) = grasp.finger_joints(i) {
-            let slot = out.fingers_n[i].get_or_insert_with(FingerOutcomeN::default);
-            let mut fs = slot
-                .stiffness
-                .take()
-                .or_else(|| slot.spare.take())
-                .unwrap_or_else(FingerStiffnessN::empty);
-            if !finger_n(finger, fj, &object, &contact, &mut out.scratch_n, &mut fs) {
+            let Some((fs_status, fs_g, fs_h)) =
+                push_finger_n(out, i, finger, fj, &object, &contact)
+            else {
                 out.reset(Status::InvalidInput);
                 return;
-            }
-            status = status.worst(fs.status);
-            g += fs.g;
-            h = match (h, fs.h) {
+            };
+            status = status.worst(fs_status);
+            g += fs_g;
+            h = match (h, fs_h) {
                 (Some(a), Some(b)) => Some(a + b),
                 _ => None,
             };
-            let two = |v: &[f64]| Vec2::new(v[0], v[1]);
-            let s = &fj.stiffness;
-            out.fingers.push(FingerOutcome {
-                stiffness: FingerStiffness {
-                    status: fs.status,
-                    tau: two(&fs.tau),
-                    q_c: two(&fs.q_c),
-                    g: fs.g,
-                    h: fs.h,
-                    u_alpha: fs.u_alpha,
-                    u_alpha_alpha: fs.u_alpha_alpha,
-                },
-                force: finger.force,
-                joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
-                mode: finger.contact.mode,
-            });
-            if let Some(slot) = out.fingers_n[i].as_mut() {
-                slot.stiffness = Some(fs);
-            }
             continue;
         }
         let Ok((_, kin)) = place_cached(&mut out.placements[i], finger, &contact) else {

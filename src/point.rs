@@ -116,16 +116,8 @@ impl<'s> PointEvaluator<'s> {
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
             if let Some(fj) = self.grasp.finger_joints(i) {
-                // n > 2 joints: the values are given (no inverse kinematics), in
-                // `Analysis::fingers_n`; here the base, contact point, normal and κo.
-                let base = k.normal.then(|| fj.base_pose(finger, &c).ok()).flatten();
-                self.analysis.plan.push(FingerPlan {
-                    q: None,
-                    base: base.map(|b| [b.p.x, b.p.y, b.theta()]),
-                    point: c.p,
-                    normal: k.normal.then(|| wrap_angle(c.theta)),
-                    kappa_o: k.normal.then_some(finger.contact.kappa_o),
-                });
+                let plan = plan_n(finger, fj, &c, k);
+                self.analysis.plan.push(plan);
                 continue;
             }
             let q = k.q.then(|| finger.chain.q());
@@ -299,5 +291,25 @@ impl<'s> PointEvaluator<'s> {
             ForceStatus::Infeasible => Err(Status::Infeasible),
             ForceStatus::NumericalFailure => Err(Status::SolverFailed),
         }
+    }
+}
+
+/// The planning outputs of a finger with n > 2 joints (its joint values, always given, are in
+/// [`Analysis::fingers_n`](crate::analysis::Analysis)): base, contact point, normal and κo.
+/// Kept out of line so that the two-joint loop stays as it was.
+#[inline(never)]
+fn plan_n(
+    finger: &crate::model::Finger,
+    fj: &crate::model::FingerJoints,
+    c: &crate::contact::ContactFrame,
+    k: &FingerKnown,
+) -> FingerPlan {
+    let base = k.normal.then(|| fj.base_pose(finger, c).ok()).flatten();
+    FingerPlan {
+        q: None,
+        base: base.map(|b| [b.p.x, b.p.y, b.theta()]),
+        point: c.p,
+        normal: k.normal.then(|| wrap_angle(c.theta)),
+        kappa_o: k.normal.then_some(finger.contact.kappa_o),
     }
 }
