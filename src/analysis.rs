@@ -105,6 +105,12 @@ pub struct Analysis {
     pub stable: bool,
     /// The optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// With `assign = "max_stability"`: a certified upper bound on the objective minus
+    /// [`Analysis::force_objective`] (the objective's units), where one is certified.
+    pub force_gap: Option<f64>,
+    /// With `assign = "max_stability"`: whether the forces attain the global or a local
+    /// optimum of the objective; set by the point evaluator.
+    pub force_optimum: Option<ForceOptimum>,
     /// The smallest μ of `H v = μ M v` (1/s², module `modal`), where H exists and the
     /// object has a mass matrix (mass > 0 and an inertia); set by the point evaluator.
     pub modal_lambda_min: Option<f64>,
@@ -122,6 +128,27 @@ pub struct Analysis {
     placements: Vec<Option<Placement>>,
     /// Buffers of the general route (fingers of n > 2 joints).
     scratch_n: ScratchN,
+}
+
+/// What kind of optimum the forces of `assign = "max_stability"` attain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ForceOptimum {
+    /// All contacts roll: H is affine in the forces, the objective concave, and the forces
+    /// are optimal to the certified [`Analysis::force_gap`].
+    Global,
+    /// A contact slides: H is not affine, and the forces are the end of a local ascent.
+    Local,
+}
+
+impl ForceOptimum {
+    /// `"global"` or `"local"`, as `analyze` says it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ForceOptimum::Global => "global",
+            ForceOptimum::Local => "local",
+        }
+    }
 }
 
 /// A finger's placement and what it was computed from.
@@ -153,12 +180,21 @@ impl Analysis {
         finger: &Finger,
         contact: &ContactFrame,
     ) -> Option<Pose> {
+        self.placed(i, finger, contact).ok().map(|(base, _)| base)
+    }
+
+    /// Finger `i` placed at `contact` (base pose and kinematics, as `Finger::place`), from
+    /// the same placement cache as [`Analysis::placed_base`].
+    pub(crate) fn placed(
+        &mut self,
+        i: usize,
+        finger: &Finger,
+        contact: &ContactFrame,
+    ) -> Result<(Pose, Kinematics), BaseMiss> {
         if self.placements.len() <= i {
             self.placements.resize(i + 1, None);
         }
         place_cached(&mut self.placements[i], finger, contact)
-            .ok()
-            .map(|(base, _)| base)
     }
 }
 
@@ -195,6 +231,8 @@ impl Default for Analysis {
             residual: f64::NAN,
             stable: false,
             force_objective: None,
+            force_gap: None,
+            force_optimum: None,
             modal_lambda_min: None,
             natural_freq_min: None,
             fingers: Vec::new(),
@@ -227,6 +265,8 @@ impl Analysis {
         self.residual = f64::NAN;
         self.stable = false;
         self.force_objective = None;
+        self.force_gap = None;
+        self.force_optimum = None;
         self.modal_lambda_min = None;
         self.natural_freq_min = None;
         self.fingers.clear();

@@ -13,7 +13,12 @@ use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem
 use crate::geometry::wrap_angle;
 use crate::geometry::{Vec2, Vec3};
 use crate::model::{BasePlacement, Grasp};
-use crate::scenario::{known_outputs, FingerKnown, GridCursor, PointProgram, Scenario};
+use crate::scenario::{
+    known_outputs, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo, PointProgram,
+    Scenario,
+};
+use crate::stability_forces::{Found, MostStable, Request};
+use crate::stability_opt::Weighting;
 use crate::status::Status;
 
 /// Evaluates grid points of one scenario, reusing its buffers.
@@ -33,10 +38,12 @@ pub struct PointEvaluator<'s> {
     /// Whether [`PointEvaluator::detail`] holds values for the last point.
     pub has_detail: bool,
     assigner: ForceAssigner,
+    most_stable: MostStable,
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
     bodies: Vec<FingerBody>,
     known: Vec<FingerKnown>,
+    memo: PlanMemo,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -44,11 +51,14 @@ impl<'s> PointEvaluator<'s> {
     pub fn new(scenario: &'s Scenario) -> Self {
         let n = scenario.fingers.len();
         let program = scenario.compile();
+        let grasp = program.grasp();
         PointEvaluator {
             scenario,
             scale: scenario.scale(),
             vars: vec![0.0; scenario.grid.vars.len()],
-            grasp: program.grasp(),
+            most_stable: MostStable::new(&grasp),
+            grasp,
+            memo: program.memo(),
             program,
             cursor: GridCursor::default(),
             detail: GraspDetail::default(),
@@ -58,7 +68,13 @@ impl<'s> PointEvaluator<'s> {
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
             bodies: Vec::with_capacity(n),
-            known: vec![FingerKnown::default(); n],
+            known: vec![
+                FingerKnown {
+                    q: true,
+                    normal: true,
+                };
+                n
+            ],
         }
     }
 
@@ -85,30 +101,45 @@ impl<'s> PointEvaluator<'s> {
         self.evaluate_current()
     }
 
+    /// Evaluates grid point `index` like [`PointEvaluator::evaluate`] but leaves
+    /// [`Analysis::plan`] empty: the planning outputs are only output columns, and a sweep
+    /// without CSV completes them ([`PointEvaluator::complete_plan`]) only for the points
+    /// whose row it writes (the best list).
+    pub(crate) fn evaluate_unplanned(&mut self, index: u64) -> &Analysis {
+        self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.evaluate_grasp();
+        self.analysis.plan.clear();
+        &self.analysis
+    }
+
     /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
     /// outputs ([`Analysis::plan`]).
     fn evaluate_current(&mut self) -> &Analysis {
         self.evaluate_grasp();
-        self.plan_outputs();
+        self.complete_plan();
         &self.analysis
     }
 
     /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
     /// exists is decided from the status ([`known_outputs`]), not from the values the grasp
     /// holds where nothing was built.
-    fn plan_outputs(&mut self) {
+    pub(crate) fn complete_plan(&mut self) {
         self.analysis.plan.clear();
         if self.analysis.status == Status::InvalidInput {
             // A broken rule: the grasp is not a point of the scenario; nothing is reported.
             return;
         }
-        known_outputs(
-            self.scenario,
-            &self.vars,
-            &self.grasp,
-            self.analysis.status,
-            &mut self.known,
-        );
+        if self.program.needs.planning() {
+            known_outputs(
+                self.scenario,
+                &self.vars,
+                &self.grasp,
+                self.analysis.status,
+                &mut self.known,
+            );
+        }
+        // Without planning every output is known at every point: `known` keeps the
+        // all-true value it was created with.
         let pose = self.grasp.object.pose;
         if !self.grasp.joints_n.is_empty() {
             self.plan_outputs_n();
@@ -165,10 +196,12 @@ impl<'s> PointEvaluator<'s> {
         // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
         // `collision` the grasp exists and is analysed, and that status is reported.
         let mut flag = None;
-        if let Err(e) = self
-            .program
-            .instantiate(self.scenario, &self.vars, &mut self.grasp)
-        {
+        if let Err(e) = self.program.instantiate_memo(
+            self.scenario,
+            &self.vars,
+            &mut self.grasp,
+            &mut self.memo,
+        ) {
             match e.status() {
                 s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
                 s => {
@@ -201,9 +234,10 @@ impl<'s> PointEvaluator<'s> {
         };
         let pose = self.grasp.object.pose;
         self.bodies.clear();
-        for f in &self.grasp.fingers {
+        for (i, f) in self.grasp.fingers.iter().enumerate() {
             let c = f.contact_frame(&pose);
-            let Ok((base, kin)) = f.place(&c) else {
+            // The analysis' placement cache: the analysis that follows reuses this placement.
+            let Ok((base, kin)) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
             self.bodies.push(FingerBody::new(
@@ -219,40 +253,56 @@ impl<'s> PointEvaluator<'s> {
 
     /// Forces (given or assigned) and the analysis of the instantiated grasp.
     fn evaluate_built(&mut self) {
+        let mut most_stable = None;
         match self.program.force_bounds(self.scenario, &self.vars) {
             Err(_) => {
                 self.analysis.reset(Status::InvalidInput);
                 return;
             }
             Ok(None) => {}
-            Ok(Some((method, grip, limit))) => {
+            Ok(Some((ForceMethod::Program(method), grip, limit))) => {
                 if let Err(status) = self.assign(method, grip, limit) {
                     self.analysis.reset(status);
                     return;
                 }
             }
+            Ok(Some((ForceMethod::MaxStability, grip, limit))) => {
+                match self.assign_most_stable(grip, limit) {
+                    Ok(found) => most_stable = Some(found),
+                    Err(status) => {
+                        self.analysis.reset(status);
+                        return;
+                    }
+                }
+            }
         }
         analyze_into(&self.grasp, &self.scale, &mut self.analysis);
-        if let (Some(h), Some(mass)) = (
-            &self.analysis.h,
-            self.scenario.mass_matrix(&self.grasp.object),
-        ) {
-            let (mu, freq) = crate::modal::modal_min(h, &mass);
-            self.analysis.modal_lambda_min = Some(mu);
-            self.analysis.natural_freq_min = freq;
+        if self.program.needs.modal {
+            if let (Some(h), Some(mass)) = (
+                &self.analysis.h,
+                self.scenario.mass_matrix(&self.grasp.object),
+            ) {
+                let (mu, freq) = crate::modal::modal_min(h, &mass);
+                self.analysis.modal_lambda_min = Some(mu);
+                self.analysis.natural_freq_min = freq;
+            }
+        }
+        if let Some(Found::Optimum { kind, bound }) = most_stable {
+            // The value at the written forces, from the analysis just made: the reported H is
+            // the H of the reported forces.
+            let value = self.scenario.objective().score(&self.analysis);
+            self.analysis.force_objective = value;
+            self.analysis.force_gap = bound.zip(value).map(|(b, v)| b - v);
+            self.analysis.force_optimum = value.map(|_| kind);
         }
         if self.scenario.detail {
             self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
         }
     }
 
-    /// Equilibrium force assignment into the grasp's finger forces.
-    fn assign(
-        &mut self,
-        method: AssignMethod,
-        grip: f64,
-        limit: Option<f64>,
-    ) -> Result<(), Status> {
+    /// The contacts of the instantiated grasp, for force assignment, into `self.contacts`
+    /// (`invalid_input` for a rolling contact without friction).
+    fn load_contacts(&mut self) -> Result<(), Status> {
         let object = self.grasp.object;
         self.contacts.clear();
         for finger in &self.grasp.fingers {
@@ -267,6 +317,42 @@ impl<'s> PointEvaluator<'s> {
                 friction,
             });
         }
+        Ok(())
+    }
+
+    /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
+    /// forces, maximising the `[select]` objective.
+    fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
+        let limit = limit.ok_or(Status::InvalidInput)?;
+        self.load_contacts()?;
+        let weighting = match self.scenario.objective() {
+            Objective::LambdaMin => Weighting::Scale(self.scale),
+            Objective::NaturalFreq => Weighting::Modal(
+                self.scenario
+                    .mass_matrix(&self.grasp.object)
+                    .ok_or(Status::InvalidInput)?,
+            ),
+        };
+        let request = Request {
+            contacts: &self.contacts,
+            grip,
+            limit,
+            weighting,
+            scale: self.scale,
+        };
+        self.most_stable
+            .assign(&mut self.grasp, &request, &mut self.assigner)
+    }
+
+    /// Equilibrium force assignment into the grasp's finger forces.
+    fn assign(
+        &mut self,
+        method: AssignMethod,
+        grip: f64,
+        limit: Option<f64>,
+    ) -> Result<(), Status> {
+        let object = self.grasp.object;
+        self.load_contacts()?;
         if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
             return Err(Status::InvalidInput);
         }

@@ -47,39 +47,43 @@ pub struct FingerReport {
     pub name: String,
     /// `sliding` or `rolling`.
     pub mode: &'static str,
-    /// Force of the object on the finger, Σb (N).
-    pub force: [f64; 2],
+    /// Force of the object on the finger, Σb (N). This and the analysis' other values
+    /// below are null where the analysis did not run (`corner`, `unreachable`, an
+    /// inverse-kinematics `singular`, a force-assignment failure): the finger is then listed
+    /// with its location only (`q`, `base`, `contact`).
+    pub force: Option<[f64; 2]>,
     /// Its normal and tangential parts.
-    pub force_parts: ForceParts,
+    pub force_parts: Option<ForceParts>,
     /// The number of joints n.
     pub n_joints: usize,
     /// Joint torques τ (n entries).
-    pub tau: Vec<f64>,
+    pub tau: Option<Vec<f64>>,
     /// Spring pre-compression q_c = S⁻¹τ (n entries).
-    pub q_c: Vec<f64>,
+    pub q_c: Option<Vec<f64>>,
     /// The spring rest position q̄ = q − q_c (n entries); null where the joint values are not
     /// known.
     pub q_rest: Option<Vec<f64>>,
     /// Internal degrees of freedom: n − 2 rolling, n − 1 sliding.
     pub internal_dof: usize,
     /// Whether they form a strict constrained minimum (for n = 2: true rolling, U_αα > 0
-    /// sliding); null where the checks before it (`singular`, `invalid_curvature`) failed.
+    /// sliding); null where the checks before it (`singular`, `invalid_curvature`) failed or
+    /// the analysis did not run.
     pub internal_stable: Option<bool>,
     /// The joint stiffness S used (n×n).
-    pub joint_stiffness: Vec<Vec<f64>>,
+    pub joint_stiffness: Option<Vec<Vec<f64>>>,
     /// `[sx, sy]` when the stiffness was given at the contact (`{ prismatic = [sx, sy] }`):
     /// then `joint_stiffness` is the S that realises it (Eq. 35 or 49).
     pub prismatic_stiffness: Option<[f64; 2]>,
     /// The finger's wrench G_i.
     #[serde(rename = "G")]
-    pub g: [f64; 3],
+    pub g: Option<[f64; 3]>,
     /// The finger's stiffness H_i.
     #[serde(rename = "H")]
     pub h: Option<[[f64; 3]; 3]>,
     /// U_αα (Eq. 28), sliding only.
     pub u_alpha_alpha: Option<f64>,
     /// `ok` or the finger's failed check.
-    pub status: Status,
+    pub status: Option<Status>,
     /// Whether the finger passes its own checks.
     pub ok: bool,
     /// The joint values used (given or solved, n entries); null where they were not solved.
@@ -170,6 +174,15 @@ pub struct AnalyzeReport {
     pub weighted_lambda_min: Option<f64>,
     /// Optimal value of the force assignment, when forces were assigned.
     pub force_objective: Option<f64>,
+    /// `max_stability`: certified upper bound minus `force_objective`, null where no bound is
+    /// certified.
+    pub force_gap: Option<f64>,
+    /// `max_stability`: `"global"` or `"local"` optimum (text only).
+    #[serde(skip)]
+    pub force_optimum: Option<crate::analysis::ForceOptimum>,
+    /// The `[select]` objective's name in messages (text only).
+    #[serde(skip)]
+    pub objective_label: &'static str,
     /// The smallest μ of `H v = μ M v` (1/s²), where H and the mass matrix exist.
     pub modal_lambda_min: Option<f64>,
     /// The lowest natural frequency (Hz), null where `μ₁ ≤ 1e-9·max|μ|`.
@@ -252,23 +265,27 @@ impl AnalyzeReport {
         grasp: &crate::model::Grasp,
         a: &Analysis,
     ) -> Self {
-        let fingers = a
+        // Every finger with an analysis or a location (at an unbuilt point only the
+        // location exists; at `invalid_input` neither, and the list is empty).
+        let fingers = scenario
             .fingers
             .iter()
-            .zip(&scenario.fingers)
             .zip(&grasp.fingers)
             .enumerate()
-            .map(|(k, ((fo, spec), finger)): (_, ((&FingerOutcome, _), _))| {
+            .filter(|(k, _)| a.fingers.get(*k).is_some() || a.plan.get(*k).is_some())
+            .map(|(k, (spec, finger))| {
+                let fo: Option<&FingerOutcome> = a.fingers.get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan.get(k);
                 let n_joints = spec.joints.len();
                 let extra = a.fingers_n.get(k).and_then(Option::as_ref);
                 let general = extra.and_then(|e| e.stiffness.as_ref());
-                let (tau, q_c) = match general {
-                    Some(g) => (g.tau.clone(), g.q_c.clone()),
-                    None => (
-                        v2(&fo.stiffness.tau).to_vec(),
-                        v2(&fo.stiffness.q_c).to_vec(),
+                let (tau, q_c) = match (fo, general) {
+                    (None, _) => (None, None),
+                    (Some(_), Some(g)) => (Some(g.tau.clone()), Some(g.q_c.clone())),
+                    (Some(fo), None) => (
+                        Some(v2(&fo.stiffness.tau).to_vec()),
+                        Some(v2(&fo.stiffness.q_c).to_vec()),
                     ),
                 };
                 let q: Option<Vec<f64>> = match extra {
@@ -276,26 +293,33 @@ impl AnalyzeReport {
                     None => plan.and_then(|p| p.q).map(|q| q.to_vec()),
                 };
                 let joint_stiffness = match grasp.finger_joints(k) {
-                    Some(fj) => (0..n_joints)
-                        .map(|r| (0..n_joints).map(|c| fj.stiffness[(r, c)]).collect())
-                        .collect(),
-                    None => m2(&fo.joint_stiffness).iter().map(|r| r.to_vec()).collect(),
+                    Some(fj) => Some(
+                        (0..n_joints)
+                            .map(|r| (0..n_joints).map(|c| fj.stiffness[(r, c)]).collect())
+                            .collect(),
+                    ),
+                    None => {
+                        fo.map(|fo| m2(&fo.joint_stiffness).iter().map(|r| r.to_vec()).collect())
+                    }
                 };
-                let sliding = fo.mode == ContactMode::Sliding;
-                let internal_dof = n_joints - if sliding { 1 } else { 2 };
-                let internal_stable = match general {
-                    Some(g) => g.internal_stable,
-                    None => two_joint_internal(fo),
+                let mode = fo.map_or(finger.contact.mode, |fo| fo.mode);
+                let internal_dof = n_joints - if mode == ContactMode::Sliding { 1 } else { 2 };
+                let internal_stable = match (fo, general) {
+                    (None, _) => None,
+                    (Some(_), Some(g)) => g.internal_stable,
+                    (Some(fo), None) => two_joint_internal(fo),
                 };
                 FingerReport {
                     name: spec.name.clone(),
-                    mode: fo.mode.as_str(),
-                    force: v2(&fo.force),
-                    force_parts: force_parts(fo.force, normal, fo.mode, finger.contact.friction),
+                    mode: mode.as_str(),
+                    force: fo.map(|fo| v2(&fo.force)),
+                    force_parts: fo
+                        .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
                     n_joints,
                     q_rest: q
                         .as_ref()
-                        .map(|q| q.iter().zip(&q_c).map(|(q, c)| q - c).collect()),
+                        .zip(q_c.as_ref())
+                        .map(|(q, q_c)| q.iter().zip(q_c).map(|(q, c)| q - c).collect()),
                     tau,
                     q_c,
                     internal_dof,
@@ -305,11 +329,11 @@ impl AnalyzeReport {
                         crate::model::Stiffness::AtContact(sp) => Some(sp),
                         crate::model::Stiffness::Joint(_) => None,
                     },
-                    g: v3(&fo.stiffness.g),
-                    h: fo.stiffness.h.as_ref().map(m3),
-                    u_alpha_alpha: fo.stiffness.u_alpha_alpha,
-                    status: fo.stiffness.status,
-                    ok: fo.stiffness.status == Status::Ok,
+                    g: fo.map(|fo| v3(&fo.stiffness.g)),
+                    h: fo.and_then(|fo| fo.stiffness.h.as_ref().map(m3)),
+                    u_alpha_alpha: fo.and_then(|fo| fo.stiffness.u_alpha_alpha),
+                    status: fo.map(|fo| fo.stiffness.status),
+                    ok: fo.is_some_and(|fo| fo.stiffness.status == Status::Ok),
                     q,
                     base: plan.and_then(|p| p.base),
                     contact: plan.map(|p| ContactReport {
@@ -334,6 +358,9 @@ impl AnalyzeReport {
             lambda_min: a.lambda_min(),
             weighted_lambda_min: a.weighted_lambda_min,
             force_objective: a.force_objective,
+            force_gap: a.force_gap,
+            force_optimum: a.force_optimum,
+            objective_label: scenario.objective().label(),
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
             modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
@@ -386,8 +413,22 @@ impl AnalyzeReport {
             "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
             self.residual, self.g[0], self.g[1], self.g[2]
         );
-        if let Some(obj) = self.force_objective {
-            let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
+        match (self.force_optimum, self.force_objective) {
+            (Some(kind), Some(obj)) => {
+                let gap = self
+                    .force_gap
+                    .map_or("none certified".to_owned(), |g| format!("{g:.3e}"));
+                let _ = writeln!(
+                    s,
+                    "Most stable forces ({} optimum): {} = {obj:.6e}   gap = {gap}",
+                    kind.as_str(),
+                    self.objective_label
+                );
+            }
+            (None, Some(obj)) => {
+                let _ = writeln!(s, "Force assignment objective = {obj:.6e}");
+            }
+            _ => {}
         }
         if let Some(h) = &self.h {
             let _ = writeln!(
@@ -465,11 +506,16 @@ impl AnalyzeReport {
             "friction"
         );
         for f in &self.fingers {
+            // Only the fingers the analysis ran for have a row here.
+            let (Some(force), Some(parts), Some(tau), Some(status)) =
+                (f.force, f.force_parts, &f.tau, f.status)
+            else {
+                continue;
+            };
             let uaa = f
                 .u_alpha_alpha
                 .map_or("-".to_owned(), |u| format!("{u:.5e}"));
-            let fu = f
-                .force_parts
+            let fu = parts
                 .friction_use
                 .map_or("-".to_owned(), |u| format!("{:.1}%", 100.0 * u));
             let _ = writeln!(
@@ -477,13 +523,13 @@ impl AnalyzeReport {
                 "  {:<10} {:<8} {:>24} {:>11.4e} {:>11.4e} {:>24} {:>12} {:>11}  {}",
                 f.name,
                 f.mode,
-                format!("[{:.4e}, {:.4e}]", f.force[0], f.force[1]),
-                f.force_parts.normal,
-                f.force_parts.tangential,
-                list(&f.tau, |t| format!("{t:.4e}")),
+                format!("[{:.4e}, {:.4e}]", force[0], force[1]),
+                parts.normal,
+                parts.tangential,
+                list(tau, |t| format!("{t:.4e}")),
                 uaa,
                 fu,
-                f.status
+                status
             );
         }
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
@@ -505,8 +551,7 @@ impl AnalyzeReport {
             }
         }
         for f in &self.fingers {
-            if let Some(sp) = f.prismatic_stiffness {
-                let s_ = &f.joint_stiffness;
+            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",

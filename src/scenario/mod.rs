@@ -38,6 +38,7 @@ pub mod raw;
 
 mod errors;
 mod grid;
+mod memo;
 mod program;
 mod rules;
 mod slots;
@@ -46,13 +47,14 @@ mod validate;
 
 pub use errors::{FieldPath, PointError, PointProblem, ScenarioError};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};
-pub use program::{known_outputs, FingerKnown, PointProgram};
+pub use memo::PlanMemo;
+pub use program::{known_outputs, FingerKnown, PlanNeeds, PointProgram};
 pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{
-    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceSpec, Inertia,
-    JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo, StiffnessSpec,
-    ASSIGN_METHODS,
+    BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
+    Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo,
+    StiffnessSpec, ASSIGN_METHODS,
 };
 
 impl Scenario {
