@@ -498,3 +498,56 @@ fn a_straight_three_joint_finger_is_singular_with_h_null() {
     assert_eq!(v["fingers"][0]["status"], "singular");
     assert!(v["fingers"][0]["internal_stable"].is_null());
 }
+
+#[test]
+fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
+    use graspopt::draw::picture::finger_geometry_n;
+    use graspopt::draw::{draw_point, ModeIndex, Role};
+    for (name, joints) in [
+        ("njoint_4r_redundant_pair", 8),
+        ("njoint_hand_three_finger_disc", 9),
+    ] {
+        let s = Scenario::from_toml(&read(&format!("scenarios/{name}.toml"))).unwrap();
+        let mut ev = PointEvaluator::new(&s);
+        ev.evaluate(0);
+        for (i, f) in ev.grasp.fingers.iter().enumerate() {
+            let fj = ev.grasp.finger_joints(i).expect("an n-joint finger");
+            let g = finger_geometry_n(f, fj, &ev.grasp.object.pose).expect("placed");
+            let n = fj.q.len();
+            assert_eq!(g.joints.len(), n);
+            // base, each joint's frame and moved frame, the tip centre.
+            assert_eq!(g.links.len(), 2 * n + 2);
+            let c = f.contact_frame(&ev.grasp.object.pose);
+            assert!(
+                (g.tip_centre - c.p_kf()).norm() <= 1e-12,
+                "{name} finger {i}"
+            );
+            assert_eq!(g.links.last().copied(), Some(g.tip_centre));
+        }
+        let picture = draw_point(&s, 0, ModeIndex::WEAKEST);
+        let drawn = picture
+            .items
+            .iter()
+            .filter(|it| it.role == Role::Joint)
+            .count();
+        assert_eq!(drawn, joints, "{name}: every revolute joint is drawn");
+    }
+}
+
+#[test]
+fn detail_says_it_does_not_generalise_to_n_joints() {
+    let v = json(&[
+        "analyze", THREE, "--format", "json", "--detail", "--index", "1",
+    ]);
+    assert!(v["H"].is_array());
+    assert!(v["detail"].is_null());
+    let out = graspopt()
+        .args(["analyze", THREE, "--detail", "--index", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("two-joint closed forms") && text.contains("more than two joints"),
+        "{text}"
+    );
+}
