@@ -551,3 +551,58 @@ fn detail_says_it_does_not_generalise_to_n_joints() {
         "{text}"
     );
 }
+
+#[test]
+fn two_and_three_joint_fingers_mix_in_one_grasp() {
+    // Finger 1 keeps Example 1's two joints, finger 2 has three: each is analysed by its own
+    // route, and the exact route of the whole grasp agrees.
+    let text = common::edit(
+        &read("scenarios/paper_ex1_rolling.toml"),
+        "links = [0.03, 0.03]\nangles = [\"3*pi/4\", \"-pi/2\"]\ntip_radius = 0.005\nstiffness = [1, 1]",
+        "links = [0.03, 0.03, 0.02]\nangles = [\"3*pi/4\", \"-pi/4\", \"-pi/4\"]\ntip_radius = 0.005\nstiffness = [1, 1, 0.5]",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mixed.toml");
+    std::fs::write(&path, &text).unwrap();
+    let v = json(&[
+        "analyze",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+        "--verify",
+    ]);
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["fingers"][0]["n_joints"], 2);
+    assert_eq!(v["fingers"][1]["n_joints"], 3);
+    let d = v["verify"]["max_rel_diff"].as_f64().unwrap();
+    assert!(d <= 1e-6, "{d}");
+    // Finger 1's own stiffness is the two-joint closed form's, unchanged by finger 2.
+    let alone = json(&[
+        "analyze",
+        "scenarios/paper_ex1_rolling.toml",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["fingers"][0]["H"], alone["fingers"][0]["H"]);
+    let out = dir.path().join("mixed.csv");
+    graspopt()
+        .args([
+            "sweep",
+            path.to_str().unwrap(),
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("f1_tau2,f1_u_aa") && header.contains("f2_tau3,f2_u_aa"),
+        "{header}"
+    );
+    assert!(
+        header.contains("f1_q2,f1_px") && header.contains("f2_q3,f2_px"),
+        "{header}"
+    );
+}
