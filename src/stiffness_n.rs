@@ -508,46 +508,57 @@ fn kkt_into(a: &DMatrix<f64>, c: &Matrix2xX<f64>, m: usize, k: &mut DMatrix<f64>
 }
 
 /// Solves `K Y = B` in place (Gaussian elimination with partial pivoting; `K` is destroyed,
-/// `B` becomes Y). `false` when a pivot is zero or not finite: K is singular.
+/// `B` becomes Y). `false` when a pivot is zero or not finite: K is singular. Works on the
+/// column-major storage directly (entry (r, s) of an n-row matrix at `r + s·n`).
 fn solve_in_place(k: &mut DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
     let n = k.nrows();
     let rhs = b.ncols();
+    if k.ncols() != n || b.nrows() != n {
+        return false;
+    }
+    let kd = k.as_mut_slice();
+    let bd = b.as_mut_slice();
     for col in 0..n {
+        let column = &kd[col * n..(col + 1) * n];
         let mut p = col;
         for r in col + 1..n {
-            if k[(r, col)].abs() > k[(p, col)].abs() {
+            if column[r].abs() > column[p].abs() {
                 p = r;
             }
         }
-        let pivot = k[(p, col)];
+        let pivot = column[p];
         if pivot == 0.0 || !pivot.is_finite() {
             return false;
         }
         if p != col {
-            k.swap_rows(p, col);
-            b.swap_rows(p, col);
+            for s in 0..n {
+                kd.swap(p + s * n, col + s * n);
+            }
+            for s in 0..rhs {
+                bd.swap(p + s * n, col + s * n);
+            }
         }
         for r in col + 1..n {
-            let factor = k[(r, col)] / pivot;
+            let factor = kd[r + col * n] / pivot;
             if factor == 0.0 {
                 continue;
             }
             for s in col + 1..n {
-                k[(r, s)] -= factor * k[(col, s)];
+                kd[r + s * n] -= factor * kd[col + s * n];
             }
             for s in 0..rhs {
-                b[(r, s)] -= factor * b[(col, s)];
+                bd[r + s * n] -= factor * bd[col + s * n];
             }
         }
     }
     for col in (0..n).rev() {
-        let pivot = k[(col, col)];
+        let pivot = kd[col + col * n];
         for s in 0..rhs {
-            let mut v = b[(col, s)];
+            let mut v = bd[col + s * n];
             for r in col + 1..n {
-                v -= k[(col, r)] * b[(r, s)];
+                v -= kd[col + r * n] * bd[r + s * n];
             }
-            b[(col, s)] = v / pivot;
+            bd[col + s * n] = v / pivot;
         }
     }
     true
@@ -583,7 +594,8 @@ struct Buffers {
     kin: Option<KinematicsN>,
     j_lf: Matrix2xX<f64>,
     j_kf: Matrix2xX<f64>,
-    chol: DMatrix<f64>,
+    chol: Option<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>>,
+    chol_of: Option<DMatrix<f64>>,
     q_c: DVector<f64>,
     lam: DMatrix<f64>,
     cx: Matrix2xX<f64>,
@@ -658,22 +670,30 @@ pub fn finger_stiffness_n_into(
     out.tau.clear();
     out.tau
         .extend((0..n).map(|j| j_lf[(0, j)] * f.x + j_lf[(1, j)] * f.y));
-    // q_c = S⁻¹ τ by Cholesky, in the scratch buffers.
-    let mut s_buf = std::mem::take(&mut ws.chol);
-    if s_buf.shape() == input.stiffness.shape() {
-        s_buf.copy_from(input.stiffness);
-    } else {
-        s_buf = input.stiffness.clone();
-    }
+    // q_c = S⁻¹ τ by Cholesky, the factor kept while S stays the same (as in a sweep that
+    // does not sweep the stiffness).
     if ws.q_c.len() != n {
         ws.q_c = DVector::zeros(n);
     }
     ws.q_c.iter_mut().zip(&out.tau).for_each(|(q, t)| *q = *t);
-    match s_buf.cholesky() {
-        Some(ch) => {
-            ch.solve_mut(&mut ws.q_c);
-            ws.chol = ch.unpack();
+    let stiffness = input.stiffness;
+    if ws.chol_of.as_ref() != Some(stiffness) {
+        // Refactor into the old factor's buffer when it has the shape.
+        let mut m = ws
+            .chol
+            .take()
+            .map(|c| c.unpack())
+            .filter(|m| m.shape() == stiffness.shape())
+            .unwrap_or_else(|| stiffness.clone());
+        m.copy_from(stiffness);
+        match &mut ws.chol_of {
+            Some(o) if o.shape() == stiffness.shape() => o.copy_from(stiffness),
+            o => *o = Some(stiffness.clone()),
         }
+        ws.chol = m.cholesky();
+    }
+    match &ws.chol {
+        Some(ch) => ch.solve_mut(&mut ws.q_c),
         None => ws.q_c.fill(f64::NAN),
     }
     out.q_c.clear();

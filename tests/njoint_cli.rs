@@ -606,3 +606,34 @@ fn two_and_three_joint_fingers_mix_in_one_grasp() {
         "{header}"
     );
 }
+
+#[test]
+fn a_swept_n_joint_stiffness_is_used_at_every_point() {
+    // One evaluator over a sweep of the third joint's stiffness (its factor is cached while S
+    // stays the same) equals fresh evaluations of each value.
+    let text = read(THREE);
+    let swept = edit(
+        &edit(
+            &text,
+            "mode = { values = [\"sliding\", \"rolling\"] }",
+            "mode = { values = [\"rolling\"] }\nk3 = { values = [0.5, 2, 0.5] }",
+        ),
+        "stiffness = [1, 1, 0.5]            # N·m/rad",
+        "stiffness = [[1, 0.1, 0], [0.1, 1, 0], [0, 0, \"k3\"]]",
+    );
+    let s = Scenario::from_toml(&swept).unwrap();
+    let mut ev = PointEvaluator::new(&s);
+    for (index, k3) in [(0u64, "0.5"), (1, "2"), (2, "0.5")] {
+        ev.evaluate(index);
+        let fixed = edit(&swept, "k3 = { values = [0.5, 2, 0.5] }", "");
+        let fixed = edit(&fixed, "\"k3\"", k3);
+        let one = Scenario::from_toml(&fixed).unwrap();
+        let mut fresh = PointEvaluator::new(&one);
+        fresh.evaluate(0);
+        assert_eq!(ev.analysis.status, Status::Ok);
+        assert_eq!(ev.analysis.h, fresh.analysis.h, "point {index}");
+        let a = ev.analysis.fingers_n[0].as_ref().unwrap();
+        let b = fresh.analysis.fingers_n[0].as_ref().unwrap();
+        assert_eq!(a, b, "point {index}");
+    }
+}
