@@ -556,7 +556,7 @@ fn detail_says_it_does_not_generalise_to_n_joints() {
 fn two_and_three_joint_fingers_mix_in_one_grasp() {
     // Finger 1 keeps Example 1's two joints, finger 2 has three: each is analysed by its own
     // route, and the exact route of the whole grasp agrees.
-    let text = common::edit(
+    let text = edit(
         &read("scenarios/paper_ex1_rolling.toml"),
         "links = [0.03, 0.03]\nangles = [\"3*pi/4\", \"-pi/2\"]\ntip_radius = 0.005\nstiffness = [1, 1]",
         "links = [0.03, 0.03, 0.02]\nangles = [\"3*pi/4\", \"-pi/4\", \"-pi/4\"]\ntip_radius = 0.005\nstiffness = [1, 1, 0.5]",
