@@ -498,3 +498,142 @@ fn a_straight_three_joint_finger_is_singular_with_h_null() {
     assert_eq!(v["fingers"][0]["status"], "singular");
     assert!(v["fingers"][0]["internal_stable"].is_null());
 }
+
+#[test]
+fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
+    use graspopt::draw::picture::finger_geometry_n;
+    use graspopt::draw::{draw_point, ModeIndex, Role};
+    for (name, joints) in [
+        ("njoint_4r_redundant_pair", 8),
+        ("njoint_hand_three_finger_disc", 9),
+    ] {
+        let s = Scenario::from_toml(&read(&format!("scenarios/{name}.toml"))).unwrap();
+        let mut ev = PointEvaluator::new(&s);
+        ev.evaluate(0);
+        for (i, f) in ev.grasp.fingers.iter().enumerate() {
+            let fj = ev.grasp.finger_joints(i).expect("an n-joint finger");
+            let g = finger_geometry_n(f, fj, &ev.grasp.object.pose).expect("placed");
+            let n = fj.q.len();
+            assert_eq!(g.joints.len(), n);
+            // base, each joint's frame and moved frame, the tip centre.
+            assert_eq!(g.links.len(), 2 * n + 2);
+            let c = f.contact_frame(&ev.grasp.object.pose);
+            assert!(
+                (g.tip_centre - c.p_kf()).norm() <= 1e-12,
+                "{name} finger {i}"
+            );
+            assert_eq!(g.links.last().copied(), Some(g.tip_centre));
+        }
+        let picture = draw_point(&s, 0, ModeIndex::WEAKEST);
+        let drawn = picture
+            .items
+            .iter()
+            .filter(|it| it.role == Role::Joint)
+            .count();
+        assert_eq!(drawn, joints, "{name}: every revolute joint is drawn");
+    }
+}
+
+#[test]
+fn detail_says_it_does_not_generalise_to_n_joints() {
+    let v = json(&[
+        "analyze", THREE, "--format", "json", "--detail", "--index", "1",
+    ]);
+    assert!(v["H"].is_array());
+    assert!(v["detail"].is_null());
+    let out = graspopt()
+        .args(["analyze", THREE, "--detail", "--index", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("two-joint closed forms") && text.contains("more than two joints"),
+        "{text}"
+    );
+}
+
+#[test]
+fn two_and_three_joint_fingers_mix_in_one_grasp() {
+    // Finger 1 keeps Example 1's two joints, finger 2 has three: each is analysed by its own
+    // route, and the exact route of the whole grasp agrees.
+    let text = edit(
+        &read("scenarios/paper_ex1_rolling.toml"),
+        "links = [0.03, 0.03]\nangles = [\"3*pi/4\", \"-pi/2\"]\ntip_radius = 0.005\nstiffness = [1, 1]",
+        "links = [0.03, 0.03, 0.02]\nangles = [\"3*pi/4\", \"-pi/4\", \"-pi/4\"]\ntip_radius = 0.005\nstiffness = [1, 1, 0.5]",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mixed.toml");
+    std::fs::write(&path, &text).unwrap();
+    let v = json(&[
+        "analyze",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+        "--verify",
+    ]);
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["fingers"][0]["n_joints"], 2);
+    assert_eq!(v["fingers"][1]["n_joints"], 3);
+    let d = v["verify"]["max_rel_diff"].as_f64().unwrap();
+    assert!(d <= 1e-6, "{d}");
+    // Finger 1's own stiffness is the two-joint closed form's, unchanged by finger 2.
+    let alone = json(&[
+        "analyze",
+        "scenarios/paper_ex1_rolling.toml",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["fingers"][0]["H"], alone["fingers"][0]["H"]);
+    let out = dir.path().join("mixed.csv");
+    graspopt()
+        .args([
+            "sweep",
+            path.to_str().unwrap(),
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("f1_tau2,f1_u_aa") && header.contains("f2_tau3,f2_u_aa"),
+        "{header}"
+    );
+    assert!(
+        header.contains("f1_q2,f1_px") && header.contains("f2_q3,f2_px"),
+        "{header}"
+    );
+}
+
+#[test]
+fn a_swept_n_joint_stiffness_is_used_at_every_point() {
+    // One evaluator over a sweep of the third joint's stiffness (its factor is cached while S
+    // stays the same) equals fresh evaluations of each value.
+    let text = read(THREE);
+    let swept = edit(
+        &edit(
+            &text,
+            "mode = { values = [\"sliding\", \"rolling\"] }",
+            "mode = { values = [\"rolling\"] }\nk3 = { values = [0.5, 2, 0.5] }",
+        ),
+        "stiffness = [1, 1, 0.5]            # N·m/rad",
+        "stiffness = [[1, 0.1, 0], [0.1, 1, 0], [0, 0, \"k3\"]]",
+    );
+    let s = Scenario::from_toml(&swept).unwrap();
+    let mut ev = PointEvaluator::new(&s);
+    for (index, k3) in [(0u64, "0.5"), (1, "2"), (2, "0.5")] {
+        ev.evaluate(index);
+        let fixed = edit(&swept, "k3 = { values = [0.5, 2, 0.5] }", "");
+        let fixed = edit(&fixed, "\"k3\"", k3);
+        let one = Scenario::from_toml(&fixed).unwrap();
+        let mut fresh = PointEvaluator::new(&one);
+        fresh.evaluate(0);
+        assert_eq!(ev.analysis.status, Status::Ok);
+        assert_eq!(ev.analysis.h, fresh.analysis.h, "point {index}");
+        let a = ev.analysis.fingers_n[0].as_ref().unwrap();
+        let b = fresh.analysis.fingers_n[0].as_ref().unwrap();
+        assert_eq!(a, b, "point {index}");
+    }
+}
