@@ -16,7 +16,9 @@ use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
 use crate::status::Status;
 use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
-use crate::stiffness_n::{finger_stiffness_n, ContactN, FingerInput, FingerStiffnessN};
+use crate::stiffness_n::{
+    finger_stiffness_n_into, ContactN, FingerInput, FingerStiffnessN, ScratchN,
+};
 
 /// Relative zero-mode threshold of the stability rule.
 pub const ZERO_MODE: f64 = 1e-9;
@@ -65,14 +67,23 @@ pub struct FingerPlan {
 
 /// The outputs of a finger with n > 2 joints beside its [`FingerOutcome`] (whose `tau` and
 /// `q_c` hold only the first two entries there).
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct FingerOutcomeN {
     /// The joint values used (n entries, rad or m); set by the point evaluator with the
     /// planning outputs, empty where those are not reported.
     pub q: Vec<f64>,
-    /// The general route's result ([`finger_stiffness_n`]): n-entry `tau`, `q_c`, `q_rest`,
-    /// internal stability; `None` where the finger was not analysed.
+    /// The general route's result ([`finger_stiffness_n_into`]): n-entry `tau`, `q_c`,
+    /// `q_rest`, internal stability; `None` where the finger was not analysed.
     pub stiffness: Option<FingerStiffnessN>,
+    /// The last result's buffers while `stiffness` is `None`, reused by the next point.
+    spare: Option<FingerStiffnessN>,
+}
+
+/// Compares the outputs (`q`, `stiffness`), not the spare buffers.
+impl PartialEq for FingerOutcomeN {
+    fn eq(&self, other: &Self) -> bool {
+        self.q == other.q && self.stiffness == other.stiffness
+    }
 }
 
 /// Everything computed for one grasp.
@@ -115,6 +126,8 @@ pub struct Analysis {
     pub fingers_n: Vec<Option<FingerOutcomeN>>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Option<Placement>>,
+    /// Buffers of the general route (fingers of n > 2 joints).
+    scratch_n: ScratchN,
 }
 
 /// What kind of optimum the forces of `assign = "max_stability"` attain.
@@ -226,6 +239,7 @@ impl Default for Analysis {
             plan: Vec::new(),
             fingers_n: Vec::new(),
             placements: Vec::new(),
+            scratch_n: ScratchN::default(),
         }
     }
 }
@@ -257,7 +271,9 @@ impl Analysis {
         self.natural_freq_min = None;
         self.fingers.clear();
         for f in self.fingers_n.iter_mut().flatten() {
-            f.stiffness = None;
+            if let Some(s) = f.stiffness.take() {
+                f.spare = Some(s);
+            }
         }
     }
 
@@ -274,15 +290,19 @@ pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
     1e-9 * total.max(1.0)
 }
 
-/// The general route ([`finger_stiffness_n`]) for a finger with n > 2 joints placed at
-/// `contact`; `None` when a fixed base misses its contact (`invalid_input`).
+/// The general route ([`finger_stiffness_n_into`]) for a finger with n > 2 joints placed at
+/// `contact`, into `out`; `false` when a fixed base misses its contact (`invalid_input`).
 fn finger_n(
     finger: &Finger,
     fj: &crate::model::FingerJoints,
     object: &Pose,
     contact: &ContactFrame,
-) -> Option<FingerStiffnessN> {
-    let base = fj.base_pose(finger, contact).ok()?;
+    scratch: &mut ScratchN,
+    out: &mut FingerStiffnessN,
+) -> bool {
+    let Ok(base) = fj.base_pose(finger, contact) else {
+        return false;
+    };
     let input = FingerInput::new(
         &fj.chain,
         base,
@@ -297,9 +317,59 @@ fn finger_n(
             friction: finger.contact.friction,
         },
         *object,
-    )
-    .ok()?;
-    Some(finger_stiffness_n(&input))
+    );
+    match input {
+        Ok(input) => {
+            finger_stiffness_n_into(&input, scratch, out);
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+/// Finger `i` of n > 2 joints through the general route: its [`FingerOutcome`] pushed (with
+/// the first two entries of `tau`, `q_c` and S) and its n-joint result in
+/// [`Analysis::fingers_n`]; returns its status, G_i and H_i, or `None` at `invalid_input`.
+/// Kept out of line so that the two-joint loop of [`analyze_into`] stays as it was.
+#[inline(never)]
+fn push_finger_n(
+    out: &mut Analysis,
+    i: usize,
+    finger: &Finger,
+    fj: &crate::model::FingerJoints,
+    object: &Pose,
+    contact: &ContactFrame,
+) -> Option<(Status, Vec3, Option<Mat3>)> {
+    let slot = out.fingers_n[i].get_or_insert_with(FingerOutcomeN::default);
+    let mut fs = slot
+        .stiffness
+        .take()
+        .or_else(|| slot.spare.take())
+        .unwrap_or_else(FingerStiffnessN::empty);
+    if !finger_n(finger, fj, object, contact, &mut out.scratch_n, &mut fs) {
+        return None;
+    }
+    let two = |v: &[f64]| Vec2::new(v[0], v[1]);
+    let s = &fj.stiffness;
+    out.fingers.push(FingerOutcome {
+        stiffness: FingerStiffness {
+            status: fs.status,
+            tau: two(&fs.tau),
+            q_c: two(&fs.q_c),
+            g: fs.g,
+            h: fs.h,
+            u_alpha: fs.u_alpha,
+            u_alpha_alpha: fs.u_alpha_alpha,
+        },
+        force: finger.force,
+        joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
+        mode: finger.contact.mode,
+    });
+    let result = (fs.status, fs.g, fs.h);
+    if let Some(slot) = out.fingers_n[i].as_mut() {
+        slot.stiffness = Some(fs);
+    }
+    Some(result)
 }
 
 /// Analyses a grasp whose forces are set, writing into `out` (whose status may already
@@ -317,35 +387,18 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     for (i, finger) in grasp.fingers.iter().enumerate() {
         let contact = finger.contact_frame(&object);
         if let Some(fj) = grasp.finger_joints(i) {
-            let Some(fs) = finger_n(finger, fj, &object, &contact) else {
+            let Some((fs_status, fs_g, fs_h)) =
+                push_finger_n(out, i, finger, fj, &object, &contact)
+            else {
                 out.reset(Status::InvalidInput);
                 return;
             };
-            status = status.worst(fs.status);
-            g += fs.g;
-            h = match (h, fs.h) {
+            status = status.worst(fs_status);
+            g += fs_g;
+            h = match (h, fs_h) {
                 (Some(a), Some(b)) => Some(a + b),
                 _ => None,
             };
-            let two = |v: &[f64]| Vec2::new(v[0], v[1]);
-            let s = &fj.stiffness;
-            out.fingers.push(FingerOutcome {
-                stiffness: FingerStiffness {
-                    status: fs.status,
-                    tau: two(&fs.tau),
-                    q_c: two(&fs.q_c),
-                    g: fs.g,
-                    h: fs.h,
-                    u_alpha: fs.u_alpha,
-                    u_alpha_alpha: fs.u_alpha_alpha,
-                },
-                force: finger.force,
-                joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
-                mode: finger.contact.mode,
-            });
-            out.fingers_n[i]
-                .get_or_insert_with(FingerOutcomeN::default)
-                .stiffness = Some(fs);
             continue;
         }
         let Ok((_, kin)) = place_cached(&mut out.placements[i], finger, &contact) else {
