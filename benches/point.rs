@@ -21,7 +21,10 @@ fn bench_points(c: &mut Criterion) {
         ("ex1_sliding", "scenarios/paper_ex1_sliding.toml"),
         ("ex2_mixed", "scenarios/paper_ex2_mixed.toml"),
         ("force_sweep", "scenarios/paper_fig14_17_force.toml"),
-        ("njoint_3r_rolling", "scenarios/njoint_middle_joint_sweep.toml"),
+        (
+            "njoint_3r_rolling",
+            "scenarios/njoint_middle_joint_sweep.toml",
+        ),
     ] {
         let scenario = load(path);
         let n = scenario.len();

@@ -18,14 +18,14 @@
 //! (envelope theorem). ε = [x, y, ζ] is the object displacement in the initial object frame
 //! (Eq. 10); G in N and N·m, H in N/m, N and N·m/rad.
 //!
-//! **Exact second derivatives** in two parts that the chain rule joins exactly: the chain
-//! `p_X(q0 + d)` (X = Σlf rolling, Σkf sliding) in closed form (its Jacobian's classical
-//! columns and `∂J_b/∂q_a = Ω J_b` for a revolute joint a ≤ b, 0 for a prismatic one; checked
-//! against hyper-dual differentiation of the generic [`ChainN::point`] in a unit test), and
-//! the contact geometry `g(φ, ζ)` (φ = the last link's turn `Σ_rev d_j` when rolling, α when
-//! sliding) by forward-mode automatic differentiation with hyper-dual numbers
-//! (`num_dual::HyperDual64`, one evaluation per Hessian entry), so that `c = p_X(q) + g`
-//! (rolling) or `c = p_kf(q) − g − R_o [x, y]` (sliding). The translation x, y enters c additively through
+//! **Exact second derivatives** in closed form, in two parts that the chain rule joins
+//! exactly: the chain `p_X(q0 + d)` (X = Σlf rolling, Σkf sliding; its Jacobian's classical
+//! columns and `∂J_b/∂q_a = Ω J_b` for a revolute joint a ≤ b, 0 for a prismatic one) and the
+//! contact geometry `g(φ, ζ)` (φ = the last link's turn `Σ_rev d_j` when rolling, α when
+//! sliding; from the arc offsets of Eq. 13), so that `c = p_X(q) + g` (rolling) or
+//! `c = p_kf(q) − g − R_o [x, y]` (sliding). Unit tests check both against forward-mode
+//! automatic differentiation with hyper-dual numbers (`num_dual::HyperDual64`) of the generic
+//! [`ChainN::point`] and of the contact geometry written for any scalar. The translation x, y enters c additively through
 //! the constant `R_o`, so its first derivatives are those columns and its second derivatives
 //! vanish; no finite difference is used anywhere here.
 //!
@@ -62,6 +62,7 @@ use crate::model::{BaseMiss, Finger};
 use crate::status::Status;
 use crate::stiffness::{wrench_map, FORCE_TOL, SINGULAR_RATIO};
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix2xX};
+#[cfg(test)]
 use num_dual::{DualNum, HyperDual64};
 use std::f64::consts::PI;
 use thiserror::Error;
@@ -268,12 +269,14 @@ pub struct FingerStiffnessN {
     pub reduced_min: Option<f64>,
 }
 
+#[cfg(test)]
 #[inline]
 fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
     HyperDual64::new(re, e1, e2, 0.0)
 }
 
 /// `(Rot(κα) − I) u1 / κ` (Eq. 12) in the accurate form of Eq. (13), for any scalar.
+#[cfg(test)]
 #[inline]
 fn arc_offset_t<T: DualNum<f64> + Copy>(kappa: f64, alpha: T) -> [T; 2] {
     if kappa == 0.0 {
@@ -285,19 +288,24 @@ fn arc_offset_t<T: DualNum<f64> + Copy>(kappa: f64, alpha: T) -> [T; 2] {
 }
 
 /// `R v` for a constant rotation given by its x axis `a`.
+#[cfg(test)]
 #[inline]
 fn rotate<T: DualNum<f64> + Copy>(a: Vec2, v: [T; 2]) -> [T; 2] {
     [v[0] * a.x - v[1] * a.y, v[0] * a.y + v[1] * a.x]
 }
 
 /// `Rot(t) v` for a variable angle t.
+#[cfg(test)]
 #[inline]
 fn rotate_by<T: DualNum<f64> + Copy>(t: T, v: [T; 2]) -> [T; 2] {
     let (s, c) = t.sin_cos();
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
-/// The contact-geometry part `g(φ, ζ)` of the constraint (x = y = 0; see the module header).
+/// The contact-geometry part `g(φ, ζ)` of the constraint (x = y = 0; see the module header),
+/// for any scalar: differentiated by hyper-dual numbers, the check of the closed forms of
+/// [`contact_derivatives`].
+#[cfg(test)]
 fn contact_part<T: DualNum<f64> + Copy>(input: &FingerInput<'_>, phi: T, zeta: T) -> [T; 2] {
     let c = &input.contact;
     let obj = &input.object;
@@ -338,7 +346,74 @@ struct ContactDerivatives {
     l_zz: f64,
 }
 
+/// [`ContactDerivatives`] of [`contact_part`] at φ = ζ = 0 in closed form, from the arc
+/// offset `a(t) = (Rot(κt) − I) u1/κ` with `a(0) = 0`, `a'(0) = e2`, `a''(0) = −κ e1` (Eq. 13)
+/// and `d Rot(t) v/dt = Ω Rot(t) v`. Rolling, with `s = 1/(κo + κf)`, `α = s (φ − ζ)`:
+/// the finger part `R_lf Rot(φ) a_f(−α)` and the object part `p_o + R_o Rot(ζ) w(α)`,
+/// `w = p_lo + R_lo a_o(α)`. Sliding (φ = α): `p_o + R_o Rot(ζ) w(α)` with
+/// `w = p_lo + R_lo (a_o(α) + r_f (cos κo α, sin κo α))`. Exact; the hyper-dual evaluation
+/// of [`contact_part`] gives the same to rounding (unit test below).
 fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivatives {
+    let c = &input.contact;
+    let obj = &input.object;
+    let lo = &c.pose;
+    let ro = obj.x_axis();
+    let rlo = lo.x_axis();
+    let e1 = Vec2::new(1.0, 0.0);
+    let e2 = Vec2::new(0.0, 1.0);
+    let rot = |a: Vec2, v: Vec2| Vec2::new(v.x * a.x - v.y * a.y, v.x * a.y + v.y * a.x);
+    let omega = |v: Vec2| Vec2::new(-v.y, v.x);
+    // First and second derivatives of g in (φ, ζ): [g_φ, g_ζ], [g_φφ, g_φζ, g_ζζ].
+    let (g1, g2) = match c.mode {
+        ContactMode::Rolling => {
+            let s = 1.0 / (c.kappa_o + c.kappa_f);
+            let rlf = input.finger_frame().x_axis();
+            let w = lo.p;
+            let w_p = rot(rlo, e2) * s;
+            let w_z = -w_p;
+            let w_pp = rot(rlo, e1) * (-c.kappa_o * s * s);
+            let w_pz = -w_pp;
+            let w_zz = w_pp;
+            let f_p = rot(rlf, e2) * (-s);
+            let f_z = -f_p;
+            let f_pp = rot(rlf, e1) * (2.0 * s - c.kappa_f * s * s);
+            let f_pz = rot(rlf, e1) * (-s + c.kappa_f * s * s);
+            let f_zz = rot(rlf, e1) * (-c.kappa_f * s * s);
+            let o_p = rot(ro, w_p);
+            let o_z = rot(ro, omega(w) + w_z);
+            let o_pp = rot(ro, w_pp);
+            let o_pz = rot(ro, omega(w_p) + w_pz);
+            let o_zz = rot(ro, -w + omega(w_z) * 2.0 + w_zz);
+            (
+                [f_p - o_p, f_z - o_z],
+                [f_pp - o_pp, f_pz - o_pz, f_zz - o_zz],
+            )
+        }
+        ContactMode::Sliding => {
+            let r_f = 1.0 / c.kappa_f;
+            let grow = 1.0 + r_f * c.kappa_o;
+            let w = lo.p + rot(rlo, e1 * r_f);
+            let w_a = rot(rlo, e2 * grow);
+            let w_aa = rot(rlo, e1 * (-c.kappa_o * grow));
+            (
+                [rot(ro, w_a), rot(ro, omega(w))],
+                [rot(ro, w_aa), rot(ro, omega(w_a)), rot(ro, -w)],
+            )
+        }
+    };
+    ContactDerivatives {
+        g_phi: g1[0],
+        g_zeta: g1[1],
+        l_pp: lambda.dot(&g2[0]),
+        l_pz: lambda.dot(&g2[1]),
+        l_zz: lambda.dot(&g2[2]),
+    }
+}
+
+/// The same by three hyper-dual evaluations of [`contact_part`] (the check of
+/// [`contact_derivatives`]).
+#[cfg(test)]
+fn contact_derivatives_hd(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivatives {
     let second = |a: [f64; 2], b: [f64; 2]| {
         let g = contact_part(input, hd(0.0, a[0], b[0]), hd(0.0, a[1], b[1]));
         (
@@ -993,5 +1068,70 @@ mod tests {
             "{lam} vs {lam_ad}"
         );
         assert!(lam.amax() > 0.0);
+    }
+
+    #[test]
+    fn the_closed_form_contact_derivatives_equal_hyper_dual_differentiation() {
+        let chain = ChainN::shorthand(&[0.03, 0.03, 0.02], &[JointType::Revolute; 3]).unwrap();
+        let q0 = [0.4, 0.7, 0.3];
+        let stiffness = DMatrix::identity(3, 3);
+        for (mode, kappa_o) in [
+            (ContactMode::Rolling, 80.0),
+            (ContactMode::Rolling, -40.0),
+            (ContactMode::Rolling, 0.0),
+            (ContactMode::Sliding, 0.0),
+            (ContactMode::Sliding, 120.0),
+            (ContactMode::Sliding, -60.0),
+        ] {
+            let contact = ContactN {
+                pose: Pose::new(0.02, 0.01, 0.3),
+                kappa_o,
+                kappa_f: 200.0,
+                mode,
+                friction: None,
+            };
+            let object = Pose::new(0.01, -0.02, 0.7);
+            let lo = object.compose(&contact.pose);
+            let base = chain.base_for(
+                crate::geometry::Angle::new(0.2),
+                &q0,
+                lo.p + lo.x_axis() / 200.0,
+            );
+            let input = FingerInput::new(
+                &chain,
+                base,
+                &q0,
+                &stiffness,
+                Vec2::new(0.8, -0.3),
+                contact,
+                object,
+            )
+            .unwrap();
+            let lambda = Vec2::new(1.1, -0.4);
+            let a = contact_derivatives(&input, lambda);
+            let b = contact_derivatives_hd(&input, lambda);
+            let scale = [b.l_pp, b.l_pz, b.l_zz]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            let close = |x: f64, y: f64, s: f64| (x - y).abs() <= 1e-13 * s;
+            let gs = b.g_phi.amax().max(b.g_zeta.amax());
+            assert!(
+                (a.g_phi - b.g_phi).amax() <= 1e-13 * gs,
+                "{mode:?} {kappa_o}"
+            );
+            assert!(
+                (a.g_zeta - b.g_zeta).amax() <= 1e-13 * gs,
+                "{mode:?} {kappa_o}"
+            );
+            assert!(
+                close(a.l_pp, b.l_pp, scale)
+                    && close(a.l_pz, b.l_pz, scale)
+                    && close(a.l_zz, b.l_zz, scale),
+                "{mode:?} {kappa_o}: {:?} vs {:?}",
+                [a.l_pp, a.l_pz, a.l_zz],
+                [b.l_pp, b.l_pz, b.l_zz]
+            );
+            assert!(scale > 0.0);
+        }
     }
 }
