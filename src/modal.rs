@@ -70,6 +70,9 @@ pub struct MassMatrix {
     sqrt_m: f64,
     /// √I.
     sqrt_i: f64,
+    /// 1/√m and 1/√I, the entries of L⁻¹ (kept: the per-point reduction divides by nothing).
+    inv_sqrt_m: f64,
+    inv_sqrt_i: f64,
 }
 
 impl MassMatrix {
@@ -95,6 +98,8 @@ impl MassMatrix {
             inertia,
             sqrt_m: mass.sqrt(),
             sqrt_i: inertia.sqrt(),
+            inv_sqrt_m: 1.0 / mass.sqrt(),
+            inv_sqrt_i: 1.0 / inertia.sqrt(),
         })
     }
 
@@ -137,7 +142,7 @@ impl MassMatrix {
 
     /// `L⁻¹` (lower triangular).
     pub fn cholesky_inverse(&self) -> Mat3 {
-        let (a, b, c) = (1.0 / self.sqrt_m, 1.0 / self.sqrt_i, self.com);
+        let (a, b, c) = (self.inv_sqrt_m, self.inv_sqrt_i, self.com);
         Mat3::new(a, 0.0, 0.0, 0.0, a, 0.0, c.y * b, -c.x * b, b)
     }
 
@@ -146,7 +151,7 @@ impl MassMatrix {
     pub fn reduce(&self, h: &Mat3) -> Mat3 {
         // L⁻¹ = [[a, 0, 0], [0, a, 0], [u, v, b]]: the product in closed form, from the upper
         // triangle of H (symmetric by contract).
-        let (a, b) = (1.0 / self.sqrt_m, 1.0 / self.sqrt_i);
+        let (a, b) = (self.inv_sqrt_m, self.inv_sqrt_i);
         let (u, v) = (self.com.y * b, -self.com.x * b);
         let (h00, h01, h02) = (h[(0, 0)], h[(0, 1)], h[(0, 2)]);
         let (h11, h12, h22) = (h[(1, 1)], h[(1, 2)], h[(2, 2)]);
@@ -171,7 +176,7 @@ impl MassMatrix {
 
     /// `v = L⁻ᵀ w`: a mode shape in ε coordinates from an eigenvector of the reduced matrix.
     pub fn lift(&self, w: &Vec3) -> Vec3 {
-        let (a, b, c) = (1.0 / self.sqrt_m, 1.0 / self.sqrt_i, self.com);
+        let (a, b, c) = (self.inv_sqrt_m, self.inv_sqrt_i, self.com);
         Vec3::new(
             a * w[0] + c.y * b * w[2],
             a * w[1] - c.x * b * w[2],

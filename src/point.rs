@@ -47,6 +47,9 @@ pub struct PointEvaluator<'s> {
     /// Whether the modal outputs of the last point were left for [`PointEvaluator::complete_plan`]
     /// (see [`PointEvaluator::evaluate_unplanned`]).
     modal_deferred: bool,
+    /// The mass matrix of the last point with its mass, centre of gravity and inertia: rebuilt
+    /// only when they change.
+    mass_cache: Option<((f64, Vec2, f64), crate::modal::MassMatrix)>,
 }
 
 impl<'s> PointEvaluator<'s> {
@@ -67,6 +70,7 @@ impl<'s> PointEvaluator<'s> {
             detail: GraspDetail::default(),
             has_detail: false,
             modal_deferred: false,
+            mass_cache: None,
             analysis: Analysis::with_capacity(n),
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
@@ -132,14 +136,27 @@ impl<'s> PointEvaluator<'s> {
         if !self.program.needs.modal {
             return;
         }
-        if let (Some(h), Some(mass)) = (
-            &self.analysis.h,
-            self.scenario.mass_matrix(&self.grasp.object),
-        ) {
-            let (mu, freq) = crate::modal::modal_min(h, &mass);
-            self.analysis.modal_lambda_min = Some(mu);
-            self.analysis.natural_freq_min = freq;
-        }
+        let Some(h) = &self.analysis.h else {
+            return;
+        };
+        let object = &self.grasp.object;
+        let Some(inertia) = self.scenario.inertia(object) else {
+            return;
+        };
+        let key = (object.mass, object.com, inertia);
+        let mass = match self.mass_cache {
+            Some((k, mass)) if k == key => mass,
+            _ => match crate::modal::MassMatrix::new(key.0, key.1, key.2) {
+                Ok(mass) => {
+                    self.mass_cache = Some((key, mass));
+                    mass
+                }
+                Err(_) => return,
+            },
+        };
+        let (mu, freq) = crate::modal::modal_min(h, &mass);
+        self.analysis.modal_lambda_min = Some(mu);
+        self.analysis.natural_freq_min = freq;
     }
 
     /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what

@@ -179,6 +179,10 @@ fn every_committed_result_is_reproduced() {
             Some(name) => (name.to_owned(), true),
             None => (stem.to_owned(), false),
         };
+        if std::path::Path::new(&format!("benches/{name}.toml")).exists() {
+            // A benchmark's output (ignored by git), not a committed result.
+            continue;
+        }
         let scenario = format!("scenarios/{name}.toml");
         assert!(
             std::path::Path::new(&scenario).exists(),

@@ -451,14 +451,20 @@ impl Scenario {
     /// The object's mass matrix at a point (`object` as the point's slots filled it), where
     /// the modal outputs exist: an `inertia` is given and the mass is > 0.
     pub fn mass_matrix(&self, object: &crate::model::Object) -> Option<crate::modal::MassMatrix> {
+        let inertia = self.inertia(object)?;
+        crate::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
+    }
+
+    /// The object's moment of inertia about its centre of gravity at a point (kg·m²), where
+    /// the modal outputs exist (see [`Scenario::mass_matrix`]).
+    pub fn inertia(&self, object: &crate::model::Object) -> Option<f64> {
         if object.mass <= 0.0 {
             return None;
         }
-        let inertia = match self.object.inertia? {
+        Some(match self.object.inertia? {
             Inertia::Given(v) => v,
             Inertia::PerMass(k2) => object.mass * k2,
-        };
-        crate::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
+        })
     }
 
     /// What `[select]` ranks by (`lambda_min` without it).
