@@ -1,5 +1,6 @@
-//! The per-point path allocates nothing: after a warm-up, evaluating grid points (and
-//! formatting their CSV rows into a buffer with room) makes no heap allocation. Checked with a
+//! The per-point path allocates nothing (two-joint, planned, modal and n-joint grasps): after
+//! a warm-up, evaluating grid points (and formatting their CSV rows into a buffer with room)
+//! makes no heap allocation. Checked with a
 //! counting global allocator, so this file is its own test binary. The allocator counts per
 //! thread: the per-point path runs on the calling thread, and the test harness's own threads
 //! (which may still be allocating when the test starts) are not counted.
@@ -192,5 +193,21 @@ fn the_sweeps_checked_have_modal_outputs() {
             a.modal_lambda_min.is_some() && a.natural_freq_min.is_some(),
             "point {i}"
         );
+    }
+}
+
+/// Fingers with n > 2 joints (the general route of `stiffness_n`) allocate nothing either.
+#[test]
+fn n_joint_points_do_not_allocate() {
+    let before = allocations();
+    drop(std::hint::black_box(Vec::<u64>::with_capacity(16)));
+    assert!(allocations() > before, "allocations are counted");
+    for path in [
+        "scenarios/njoint_middle_joint_sweep.toml",
+        "scenarios/njoint_3r_two_finger.toml",
+        "scenarios/njoint_4r_redundant_pair.toml",
+        "scenarios/njoint_hand_three_finger_disc.toml",
+    ] {
+        assert_eq!(allocations_per_sweep(path, ""), 0, "{path}");
     }
 }
