@@ -1,11 +1,11 @@
-//! The shipped planning scenarios: their committed best lists in `results/` are reproduced
-//! bit for bit by `graspopt sweep --no-csv`, and Example 1 planned gives Table 2
-//! (tests/plan_at.rs).
+//! The shipped planning sweeps have `ok` points
+//! (their committed best lists are checked bit for bit by tests/scenarios.rs, and Example 1
+//! planned gives Table 2 in tests/plan_at.rs).
 
 use assert_cmd::Command;
 
 #[test]
-fn committed_planning_best_lists_are_reproduced() {
+fn the_planning_sweeps_have_ok_points() {
     for name in [
         "plan_three_finger_ellipse",
         "plan_fixture_plate",
@@ -24,14 +24,6 @@ fn committed_planning_best_lists_are_reproduced() {
             ])
             .assert()
             .success();
-        let best = dir.path().join(format!("{name}.best.csv"));
-        let fresh = std::fs::read(&best).unwrap();
-        let committed = std::fs::read(format!("results/{name}.best.csv")).unwrap();
-        assert!(
-            fresh == committed,
-            "results/{name}.best.csv is stale: rerun `graspopt sweep scenarios/{name}.toml --no-csv`"
-        );
-        // The sweep exercises the planning statuses, not only `ok`.
         let csv = std::fs::read_to_string(&out).unwrap();
         assert!(
             csv.lines().skip(1).any(|l| l.contains(",ok,")),

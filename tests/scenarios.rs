@@ -36,66 +36,6 @@ fn every_shipped_scenario_parses() {
 }
 
 #[test]
-fn committed_paper_curves_are_reproduced() {
-    for name in [
-        "paper_fig14_17_force",
-        "paper_fig19_20_curvature",
-        "paper_fig22_23_joint_angle",
-    ] {
-        let dir = tempfile::tempdir().unwrap();
-        let out = dir.path().join(format!("{name}.csv"));
-        Command::cargo_bin("graspopt")
-            .unwrap()
-            .args([
-                "sweep",
-                &format!("scenarios/{name}.toml"),
-                "--quiet",
-                "-o",
-                out.to_str().unwrap(),
-            ])
-            .assert()
-            .success();
-        let committed = std::fs::read(format!("results/{name}.csv")).unwrap();
-        let fresh = std::fs::read(&out).unwrap();
-        assert!(
-            fresh == committed,
-            "results/{name}.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`"
-        );
-        assert!(
-            committed.iter().filter(|&&b| b == b'\n').count() <= 2001,
-            "at most 2,000 rows"
-        );
-    }
-}
-
-#[test]
-fn committed_best_lists_are_reproduced() {
-    // The plain best list stays what it was; the refined one is `[select] refine = true`.
-    for name in ["paper_fig22_23_joint_angle", "paper_fig22_23_refined"] {
-        let dir = tempfile::tempdir().unwrap();
-        let out = dir.path().join(format!("{name}.csv"));
-        Command::cargo_bin("graspopt")
-            .unwrap()
-            .args([
-                "sweep",
-                &format!("scenarios/{name}.toml"),
-                "--quiet",
-                "--no-csv",
-                "-o",
-                out.to_str().unwrap(),
-            ])
-            .assert()
-            .success();
-        let committed = std::fs::read(format!("results/{name}.best.csv")).unwrap();
-        let fresh = std::fs::read(dir.path().join(format!("{name}.best.csv"))).unwrap();
-        assert!(
-            fresh == committed,
-            "results/{name}.best.csv is stale: rerun `graspopt sweep scenarios/{name}.toml`"
-        );
-    }
-}
-
-#[test]
 fn compiled_instantiation_equals_the_general_path() {
     let mut texts: Vec<String> = std::fs::read_dir("scenarios")
         .unwrap()
@@ -200,9 +140,15 @@ fn every_committed_result_is_reproduced() {
             .assert()
             .success();
         let fresh = std::fs::read(dir.path().join(&file)).unwrap();
+        let committed = std::fs::read(&path).unwrap();
         assert!(
-            fresh == std::fs::read(&path).unwrap(),
+            fresh == committed,
             "results/{file} is stale: rerun `graspopt sweep {scenario}`"
+        );
+        // results/ keeps small canonical outputs only.
+        assert!(
+            committed.iter().filter(|&&b| b == b'\n').count() <= 2001,
+            "results/{file}: at most 2,000 rows"
         );
         checked += 1;
     }
