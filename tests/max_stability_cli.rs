@@ -28,26 +28,19 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 }
 
 fn analyze_json(path: &Path, index: u64) -> Value {
-    let out = bin()
-        .args(["analyze", path.to_str().unwrap(), "--format", "json"])
-        .args(["--index", &index.to_string()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    let index = index.to_string();
+    common::run_json(&[
+        "analyze",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+        "--index",
+        &index,
+    ])
 }
 
 fn analyze_text(path: &Path) -> String {
-    let out = bin()
-        .args(["analyze", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    String::from_utf8(out.stdout).unwrap()
+    common::run_text(&["analyze", path.to_str().unwrap()])
 }
 
 /// The CSV of `graspopt sweep` with `threads` threads.

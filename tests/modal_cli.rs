@@ -2,6 +2,8 @@
 //! `modal_lambda_min` / `natural_freq_min`, the JSON `modal` object, `[select] objective =
 //! "natural_freq"`, frame invariance on the shipped pair, and bad input.
 
+mod common;
+
 use assert_cmd::Command;
 use serde_json::Value;
 use std::path::Path;
@@ -11,25 +13,11 @@ fn bin() -> Command {
 }
 
 fn analyze_json(path: &Path) -> Value {
-    let out = bin()
-        .args(["analyze", path.to_str().unwrap(), "--format", "json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::run_json(&["analyze", path.to_str().unwrap(), "--format", "json"])
 }
 
 fn analyze_text(path: &Path) -> String {
-    let out = bin()
-        .args(["analyze", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    String::from_utf8(out.stdout).unwrap()
+    common::run_text(&["analyze", path.to_str().unwrap()])
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {

@@ -27,13 +27,7 @@ fn graspopt() -> Command {
 }
 
 fn json(args: &[&str]) -> Value {
-    let out = graspopt().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::run_json(args)
 }
 
 fn floats(v: &Value) -> Vec<f64> {

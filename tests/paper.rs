@@ -4,7 +4,6 @@
 
 mod common;
 
-use assert_cmd::Command;
 use common::paper::{eq72, eq79};
 use common::{analyze, edit, example1, example1_prismatic, example1_with, rel};
 use graspopt::status::Status;
@@ -13,17 +12,7 @@ use serde_json::Value;
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
 fn analyze_json(file: &str) -> Value {
-    let out = Command::cargo_bin("graspopt")
-        .unwrap()
-        .args(["analyze", file, "--format", "json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::run_json(&["analyze", file, "--format", "json"])
 }
 
 /// Half a unit in the last printed digit of a table entry.

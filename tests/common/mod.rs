@@ -1,7 +1,7 @@
 //! Shared helpers of the integration tests: scenario text for the paper's Example 1, checked
 //! edits of scenario text, a one-call analysis through the library, and the paper's closed
-//! forms that more than one test file needs, and the `check`-must-reject helpers of the
-//! bad-input tests.
+//! forms that more than one test file needs, the `check`-must-reject helpers of the
+//! bad-input tests, and the run-and-read-its-output helpers of the CLI tests.
 #![allow(dead_code)]
 
 pub mod paper;
@@ -166,4 +166,30 @@ pub fn rejects(name: &str, text: &str, fragments: &[&str]) {
     for f in fragments {
         assert!(stderr.contains(f), "message {stderr:?} lacks {f:?}");
     }
+}
+
+/// Runs `graspopt ARGS`, which must succeed (else its stderr is the panic message), and returns
+/// its standard output.
+pub fn run_ok(args: &[&str]) -> Vec<u8> {
+    let out = assert_cmd::Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "graspopt {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// [`run_ok`] for a command that prints JSON (`analyze --format json`), parsed.
+pub fn run_json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&run_ok(args)).unwrap()
+}
+
+/// [`run_ok`] for a command that prints text.
+pub fn run_text(args: &[&str]) -> String {
+    String::from_utf8(run_ok(args)).unwrap()
 }
