@@ -25,8 +25,11 @@
 //!
 //! **What the next layer calls.** Per finger per point: [`FingerBody::new`]`(&base, &kin, q,
 //! r_f, Some((contact_point_b, outward_normal_b)))`; then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>` (the first
-//! collision, fingers in order, segments before the tip, tip pairs last).
+//! collision, fingers in order, segments before the tip, tip pairs last). A grasp with a finger
+//! of n > 2 joints uses [`FingerBodyN`] and [`check_n`] instead (the same tests over n + 1
+//! segments per finger), so that the two-joint path stays as it is.
 
+use crate::chain_n::KinematicsN;
 use crate::finger::{JointType, Kinematics};
 use crate::geometry::{Pose, Vec2};
 use crate::shape::Outline;
@@ -129,6 +132,114 @@ pub fn check(outline: &Outline, object: &Pose, fingers: &[FingerBody]) -> Option
             0.0
         } else {
             tip_overlap(outline, p[3], f.tip_radius)
+        };
+        if overlap > TOLERANCE {
+            return Some(Collision::Tip { finger: i, overlap });
+        }
+    }
+    for i in 0..fingers.len() {
+        for j in i + 1..fingers.len() {
+            let (a, b) = (&fingers[i], &fingers[j]);
+            let overlap = a.tip_radius + b.tip_radius - (a.tip - b.tip).norm();
+            if overlap > TOLERANCE {
+                return Some(Collision::Tips {
+                    first: i,
+                    second: j,
+                    overlap,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// The collision geometry of one finger of any number of joints (SCENARIO.md "Fingers with
+/// any number of joints"), in Σb: the same model as [`FingerBody`], with the segments base →
+/// joint 1 → … → joint n → tip-circle centre. A grasp with a finger of n > 2 joints is checked
+/// with these ([`check_n`]); the two-joint-only path keeps [`FingerBody`] and [`check`].
+/// The points live in a reused buffer: refilling a body allocates nothing once it has held
+/// as many points.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FingerBodyN {
+    /// The base origin and the n joint points (a revolute joint's rotation centre, a
+    /// prismatic joint's frame after it moves), base first.
+    pub points: Vec<Vec2>,
+    /// Fingertip-circle centre.
+    pub tip: Vec2,
+    /// Fingertip radius r_f (m).
+    pub tip_radius: f64,
+    /// The contact point and the object's outward unit normal there (Σb), as in
+    /// [`FingerBody::contact`].
+    pub contact: Option<(Vec2, Vec2)>,
+}
+
+impl FingerBodyN {
+    /// Refills the body with the geometry of an n-joint chain at joint values `q` (those `kin`
+    /// was computed with), base at `base`; see [`FingerBody::new`].
+    pub fn set_n(
+        &mut self,
+        base: &Pose,
+        kin: &KinematicsN,
+        q: &[f64],
+        tip_radius: f64,
+        contact: Option<(Vec2, Vec2)>,
+    ) {
+        self.points.clear();
+        self.points.push(base.p);
+        for (j, (frame, kind)) in kin.frames.iter().zip(&kin.kinds).enumerate() {
+            self.points.push(match kind {
+                JointType::Revolute => frame.p,
+                JointType::Prismatic => frame.p + frame.x_axis() * q[j],
+            });
+        }
+        self.tip = kin.p_kf;
+        self.tip_radius = tip_radius;
+        self.contact = contact;
+    }
+
+    /// Refills the body with a two-joint finger's geometry.
+    pub fn set_two(&mut self, body: &FingerBody) {
+        self.points.clear();
+        self.points.extend_from_slice(&body.points);
+        self.tip = body.tip;
+        self.tip_radius = body.tip_radius;
+        self.contact = body.contact;
+    }
+}
+
+/// [`check`] for fingers of any number of joints: the same tests in the same order (fingers in
+/// order, each finger's segments from the base out, then its tip; tip pairs last). In
+/// [`Collision::Link`] `segment` k is the segment from point k (0: the base) to point k + 1
+/// (the last: the tip-circle centre). No allocation.
+pub fn check_n(outline: &Outline, object: &Pose, fingers: &[FingerBodyN]) -> Option<Collision> {
+    let to_o = object.inverse();
+    for (i, f) in fingers.iter().enumerate() {
+        let tip = to_o.apply(f.tip);
+        let mut prev = None;
+        for (k, &b) in f.points.iter().chain(std::iter::once(&f.tip)).enumerate() {
+            let b = if k == f.points.len() {
+                tip
+            } else {
+                to_o.apply(b)
+            };
+            if let Some(a) = prev {
+                if segment_exceeds(outline, a, b, TOLERANCE) {
+                    return Some(Collision::Link {
+                        finger: i,
+                        segment: k - 1,
+                        depth: segment_depth(outline, a, b),
+                    });
+                }
+            }
+            prev = Some(b);
+        }
+        let touching_convex = outline.is_convex()
+            && f.contact
+                .is_some_and(|(c, n)| (c + n * f.tip_radius - f.tip).norm() <= 1e-9 * f.tip_radius);
+        let overlap = if touching_convex {
+            0.0
+        } else {
+            tip_overlap(outline, tip, f.tip_radius)
         };
         if overlap > TOLERANCE {
             return Some(Collision::Tip { finger: i, overlap });

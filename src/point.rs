@@ -6,7 +6,8 @@
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
 use crate::analysis::{analyze_into, Analysis, FingerPlan};
-use crate::collision::{self, FingerBody};
+use crate::chain_n::KinematicsN;
+use crate::collision::{self, FingerBody, FingerBodyN};
 use crate::contact::ContactMode;
 use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
@@ -42,6 +43,10 @@ pub struct PointEvaluator<'s> {
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
     bodies: Vec<FingerBody>,
+    /// The collision bodies of a grasp with a finger of n > 2 joints (reused buffers).
+    bodies_n: Vec<FingerBodyN>,
+    /// Forward kinematics of an n-joint finger for its collision body (reused buffers).
+    kin_n: KinematicsN,
     known: Vec<FingerKnown>,
     memo: PlanMemo,
     /// Whether the modal outputs of the last point were left for [`PointEvaluator::complete_plan`]
@@ -72,6 +77,8 @@ impl<'s> PointEvaluator<'s> {
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
             bodies: Vec::with_capacity(n),
+            bodies_n: Vec::new(),
+            kin_n: KinematicsN::default(),
             known: vec![
                 FingerKnown {
                     q: true,
@@ -259,6 +266,9 @@ impl<'s> PointEvaluator<'s> {
         if self.scenario.object.shape.is_none() {
             return false;
         }
+        if !self.grasp.joints_n.is_empty() {
+            return self.collides_n();
+        }
         let pose = self.grasp.object.pose;
         self.bodies.clear();
         for (i, f) in self.grasp.fingers.iter().enumerate() {
@@ -279,6 +289,40 @@ impl<'s> PointEvaluator<'s> {
         self.memo
             .outline(self.scenario)
             .is_some_and(|o| collision::check(o, &pose, &self.bodies).is_some())
+    }
+
+    /// [`PointEvaluator::collides`] for a grasp with a finger of n > 2 joints: every finger's
+    /// body as a [`FingerBodyN`] (an n-joint finger placed by
+    /// [`FingerJoints::base_pose`](crate::model::FingerJoints::base_pose), a two-joint one as
+    /// in the two-joint path), checked by [`collision::check_n`]. Allocation-free once the
+    /// buffers have their size.
+    #[inline(never)]
+    fn collides_n(&mut self) -> bool {
+        let pose = self.grasp.object.pose;
+        let n = self.grasp.fingers.len();
+        if self.bodies_n.len() != n {
+            self.bodies_n.resize_with(n, FingerBodyN::default);
+        }
+        for (i, f) in self.grasp.fingers.iter().enumerate() {
+            let c = f.contact_frame(&pose);
+            let contact = Some((c.p, c.n));
+            if let Some(fj) = self.grasp.joints_n.get(i).and_then(Option::as_ref) {
+                let Ok(base) = fj.base_pose(f, &c) else {
+                    return false;
+                };
+                fj.chain.forward_into(&base, &fj.q, &mut self.kin_n);
+                self.bodies_n[i].set_n(&base, &self.kin_n, &fj.q, f.tip_radius, contact);
+            } else {
+                let Ok((base, kin)) = self.analysis.placed(i, f, &c) else {
+                    return false;
+                };
+                let body = FingerBody::new(&base, &kin, f.chain.q(), f.tip_radius, contact);
+                self.bodies_n[i].set_two(&body);
+            }
+        }
+        self.memo
+            .outline(self.scenario)
+            .is_some_and(|o| collision::check_n(o, &pose, &self.bodies_n).is_some())
     }
 
     /// The object's outline at the last point: its own where a shape value is swept, else

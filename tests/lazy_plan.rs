@@ -17,8 +17,9 @@ fn sweep(file: &str, out: &Path, extra: &[&str]) {
 
 /// Every shipped scenario with `[select]`: planning (shapes, fixed hands, locators), modal
 /// and refined ones.
-const RANKED: [&str; 7] = [
+const RANKED: [&str; 8] = [
     "natural_freq_joint_angle",
+    "njoint_hand_on_ellipse",
     "njoint_middle_joint_sweep",
     "paper_fig22_23_joint_angle",
     "paper_fig22_23_refined",

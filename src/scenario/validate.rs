@@ -851,15 +851,6 @@ fn finger_spec(
     };
     let given = joints.iter().filter(|j| j.q.is_some()).count();
     let n = joints.len();
-    if n > 2 && has_shape {
-        return Err(ScenarioError::Conflict {
-            path: p,
-            message: format!(
-                "a finger of {n} joints with [object.shape]: the collision test and contacts \
-                 `at` the outline are for two-joint fingers in this version"
-            ),
-        });
-    }
     if n > 2 {
         // No inverse kinematics for n > 2 (SCENARIO.md "Fingers with any number of joints").
         if let Some(b) = &raw.branch {
