@@ -337,6 +337,61 @@ impl JointLimits {
     }
 }
 
+/// Validated joint ranges of a finger of n > 2 joints (SCENARIO.md "Fingers with any number
+/// of joints"): one `[lo, hi]` per joint, with the same rules as [`JointLimits`] (inclusive,
+/// rad or m, a revolute value inside when a value 2kπ away is).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointLimitsN {
+    ranges: Vec<[f64; 2]>,
+}
+
+impl JointLimitsN {
+    /// Validates the ranges (one per joint).
+    pub fn new(ranges: Vec<[f64; 2]>) -> Result<JointLimitsN, LimitsError> {
+        for (joint, [lo, hi]) in ranges.iter().copied().enumerate() {
+            if lo.is_nan() || hi.is_nan() {
+                return Err(LimitsError::NotANumber { joint });
+            }
+            if lo > hi {
+                return Err(LimitsError::Reversed { joint, lo, hi });
+            }
+        }
+        Ok(JointLimitsN { ranges })
+    }
+
+    /// The ranges, one per joint.
+    pub fn ranges(&self) -> &[[f64; 2]] {
+        &self.ranges
+    }
+
+    /// Checks the joint values `q` (revolute where `revolute(j)`) joint by joint, as
+    /// [`JointLimits::check`]: inside, a revolute value is replaced by the value to report
+    /// (shifted by 2kπ into its range) and `Ok` is returned; else the first joint outside and
+    /// its value (wrapped into (−π, π] for a revolute joint), with `q` left unchanged from
+    /// that joint on. No allocation.
+    pub fn check_into(
+        &self,
+        revolute: impl Fn(usize) -> bool,
+        q: &mut [f64],
+    ) -> Result<(), LimitCheck> {
+        for (j, (&[lo, hi], qj)) in self.ranges.iter().zip(q.iter_mut()).enumerate() {
+            if revolute(j) {
+                let w = wrap_angle(*qj);
+                match shift_into(w, lo, hi) {
+                    Some(v) => *qj = v,
+                    None => return Err(LimitCheck::Violated { joint: j, value: w }),
+                }
+            } else if !(*qj >= lo && *qj <= hi) {
+                return Err(LimitCheck::Violated {
+                    joint: j,
+                    value: *qj,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// `w + 2kπ` inside `[lo, hi]` with the smallest `|k|` (then the smaller value), if any.
 fn shift_into(w: f64, lo: f64, hi: f64) -> Option<f64> {
     let inside = |v: f64| v >= lo && v <= hi;

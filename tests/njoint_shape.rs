@@ -338,3 +338,27 @@ fn analytic_equals_exact_on_random_planned_n_joint_grasps() {
     assert!(compared >= 30, "only {compared} grasps compared");
     assert!(shapes.iter().all(|&c| c >= 5), "{shapes:?}");
 }
+
+/// The hand with its thumb replaced by a two-joint finger at base angle `angle`: a grasp that
+/// mixes two- and three-joint fingers.
+fn mixed_hand(angle: &str) -> String {
+    edit(
+        &hand_at(0.41),
+        "links = [0.035, 0.03, 0.02]\nangles = [0.4, 0.5, 0.3]\nbase_angle = \"-pi/2 + pi - 1.2\"",
+        &format!("links = [0.035, 0.03]\nangles = [0.4, 0.5]\nbase_angle = \"{angle}\""),
+    )
+    .replacen("stiffness = [1.5, 1, 0.6]", "stiffness = [1.5, 1]", 1)
+}
+
+#[test]
+fn a_two_joint_finger_beside_n_joint_ones_is_checked_too() {
+    // Head-on from below: no collision.
+    assert_eq!(
+        evaluate(&mixed_hand("-pi/2 + pi - 0.9")).analysis.status,
+        Status::Ok
+    );
+    // Its last link pointing down onto the bottom contact passes through the plate.
+    let ev = evaluate(&mixed_hand("-pi/2 - 0.9"));
+    assert_eq!(ev.analysis.status, Status::Collision);
+    assert!(ev.analysis.h.is_some());
+}

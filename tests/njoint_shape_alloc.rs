@@ -115,3 +115,20 @@ fn n_joint_collision_points_do_not_allocate() {
     std::fs::write(&path, text).unwrap();
     assert_eq!(allocations_per_sweep(path.to_str().unwrap(), ""), 0);
 }
+
+#[test]
+fn n_joint_limit_points_do_not_allocate() {
+    // The middle finger's third joint (0.5) outside its range [0.6, 1]: every point is
+    // checked and is `joint_limit`.
+    let text = std::fs::read_to_string("scenarios/njoint_hand_on_ellipse.toml")
+        .unwrap()
+        .replacen(
+            "angles = [0.5, 0.6, 0.5]\nbase_angle = \"3*pi/4 + pi - 1.6\"",
+            "angles = [0.5, 0.6, 0.5]\nlimits = [[0, 1], [0, 1], [0.6, 1]]\nbase_angle = \"3*pi/4 + pi - 1.6\"",
+            1,
+        );
+    assert!(text.contains("[0.6, 1]]"));
+    let path = std::env::temp_dir().join("njoint_shape_alloc_limits.toml");
+    std::fs::write(&path, text).unwrap();
+    assert_eq!(allocations_per_sweep(path.to_str().unwrap(), ""), 0);
+}

@@ -170,6 +170,33 @@ pub(crate) fn solve_hands(
         let branch = spec.branch_at(&scenario.grid, vars);
         worst = worse(worst, i, solve_finger(spec, branch, None, finger, &pose));
     }
+    limit_fingers_n(scenario, grasp, worst)
+}
+
+/// The joint-limit rule of the fingers with n > 2 joints (their values are always given):
+/// `joint_limit` where a value is outside its range, the revolute values inside shifted by
+/// 2kπ into it (as [`solve_finger`] does for two joints); `worst` is the planning status so
+/// far. Allocation-free.
+#[inline]
+fn limit_fingers_n(
+    scenario: &Scenario,
+    grasp: &mut Grasp,
+    mut worst: Option<PointError>,
+) -> Option<PointError> {
+    if grasp.joints_n.is_empty() {
+        return worst;
+    }
+    for (i, (spec, fj)) in scenario.fingers.iter().zip(&mut grasp.joints_n).enumerate() {
+        if let (Some(limits), Some(fj)) = (&spec.limits_n, fj) {
+            let chain = &fj.chain;
+            if limits
+                .check_into(|j| chain.is_revolute(j), &mut fj.q)
+                .is_err()
+            {
+                worst = worse(worst, i, Some((Status::JointLimit, "limits")));
+            }
+        }
+    }
     worst
 }
 
@@ -680,7 +707,7 @@ impl PlanNeeds {
             hands: scenario
                 .fingers
                 .iter()
-                .any(|f| f.solve.is_some() || f.limits.is_some()),
+                .any(|f| f.solve.is_some() || f.limits.is_some() || f.limits_n.is_some()),
             modal: scenario.object.inertia.is_some(),
         }
     }
@@ -853,7 +880,7 @@ impl PointProgram {
             };
             worst = worse(worst, i, flag);
         }
-        worst
+        limit_fingers_n(scenario, grasp, worst)
     }
 
     /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].

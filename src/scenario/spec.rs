@@ -13,7 +13,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::Vec3;
-use crate::ik::{Branch, JointLimits};
+use crate::ik::{Branch, JointLimits, JointLimitsN};
 use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
@@ -182,6 +182,9 @@ pub struct FingerSpec {
     pub branch_var: Option<usize>,
     /// `limits` on the joint values (given or solved), validated.
     pub limits: Option<JointLimits>,
+    /// `limits` of a finger with n > 2 joints (one range per joint), validated; `limits` is
+    /// then `None`.
+    pub limits_n: Option<JointLimitsN>,
     /// Stiffness.
     pub stiffness: StiffnessSpec,
     /// Force on the finger (Σb), unless forces are assigned.

@@ -28,7 +28,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::finger::JointType;
 use crate::geometry::Vec3;
-use crate::ik::{Branch, JointLimits};
+use crate::ik::{Branch, JointLimits, JointLimitsN};
 use crate::shape::{Outline, ShapeSpec};
 use crate::suggest::did_you_mean;
 use std::cell::RefCell;
@@ -869,13 +869,6 @@ fn finger_spec(
                 ),
             });
         }
-        if let Some(rows) = &raw.limits {
-            return Err(ScenarioError::value(
-                format!("{p}.limits"),
-                format!("{} rows", rows.len()),
-                format!("joint `limits` are for two-joint fingers in this version; this finger has {n} joints"),
-            ));
-        }
     }
     // A branch variable: its index, and the first value's branch as the constant one.
     let branch_var = match &raw.branch {
@@ -943,8 +936,12 @@ fn finger_spec(
         }
         _ => None,
     };
-    let limits = match &raw.limits {
-        None => None,
+    let (limits, limits_n) = match &raw.limits {
+        Some(rows) if n > 2 => (
+            None,
+            Some(limits_n(rows, n, &format!("{p}.limits"), names)?),
+        ),
+        None => (None, None),
         Some(rows) => {
             let lp = format!("{p}.limits");
             if rows.len() != 2 {
@@ -976,7 +973,7 @@ fn finger_spec(
                     };
                 }
             }
-            Some(JointLimits::new(ranges).map_err(|e| {
+            let limits = JointLimits::new(ranges).map_err(|e| {
                 ScenarioError::value(
                     lp.clone(),
                     format!(
@@ -985,7 +982,8 @@ fn finger_spec(
                     ),
                     e.to_string(),
                 )
-            })?)
+            })?;
+            (Some(limits), None)
         }
     };
     let sp = format!("{p}.stiffness");
@@ -1042,10 +1040,60 @@ fn finger_spec(
         solve,
         branch_var,
         limits,
+        limits_n,
         stiffness,
         force,
         contact,
     })
+}
+
+/// The `limits` of a finger with `n` > 2 joints (path `lp`): `n` rows `[lo, hi]` of
+/// constants, validated as for two joints.
+fn limits_n(
+    rows: &[Vec<RawNum>],
+    n: usize,
+    lp: &str,
+    names: &Names<'_>,
+) -> Result<JointLimitsN, ScenarioError> {
+    if rows.len() != n {
+        return Err(ScenarioError::value(
+            lp.to_owned(),
+            format!("{} rows", rows.len()),
+            format!("needs one [lo, hi] per joint: {n} rows for this finger of {n} joints"),
+        ));
+    }
+    let mut ranges = Vec::with_capacity(n);
+    for (j, row) in rows.iter().enumerate() {
+        if row.len() != 2 {
+            return Err(ScenarioError::Length {
+                path: format!("{lp}[{j}]"),
+                expected: "2 ([lo, hi])",
+                found: row.len(),
+            });
+        }
+        let mut range = [0.0; 2];
+        for k in 0..2 {
+            let path = format!("{lp}[{j}][{k}]");
+            range[k] = match names.param(&row[k], &path)? {
+                Param::Const(v) => v,
+                Param::Expr(e) => {
+                    return Err(ScenarioError::value(
+                        path,
+                        format!("\"{}\"", e.source()),
+                        "joint limits must be constants in this version",
+                    ))
+                }
+            };
+        }
+        ranges.push(range);
+    }
+    let shown = ranges
+        .iter()
+        .map(|[lo, hi]| format!("[{lo}, {hi}]"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    JointLimitsN::new(ranges)
+        .map_err(|e| ScenarioError::value(lp.to_owned(), format!("[{shown}]"), e.to_string()))
 }
 
 fn contact_spec(
