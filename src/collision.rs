@@ -78,12 +78,13 @@ impl FingerBody {
 /// The first collision found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Collision {
-    /// Segment `segment` (0: base → joint 1, 1: joint 1 → joint 2, 2: joint 2 → tip centre) of
-    /// finger `finger` enters the object by `depth` m.
+    /// Segment `segment` (0: base → joint 1, 1: joint 1 → joint 2, 2: joint 2 → tip centre;
+    /// for n joints, [`check_n`], up to n: joint n → tip centre) of finger `finger` enters the
+    /// object by `depth` m.
     Link {
         /// The finger (0-based, scenario order).
         finger: usize,
-        /// The segment (0, 1 or 2).
+        /// The segment (0, 1 or 2; 0 to n for a finger of n joints).
         segment: usize,
         /// How deep it enters (m).
         depth: f64,
