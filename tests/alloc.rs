@@ -211,3 +211,48 @@ fn n_joint_points_do_not_allocate() {
         assert_eq!(allocations_per_sweep(path, ""), 0, "{path}");
     }
 }
+
+/// Fingers with n > 2 joints on an object outline (contacts `at` the outline, the n-link
+/// collision test, joint limits), also at points where those checks fail.
+#[test]
+fn n_joint_points_on_an_outline_do_not_allocate() {
+    let before = allocations();
+    drop(std::hint::black_box(Vec::<u64>::with_capacity(16)));
+    assert!(allocations() > before, "allocations are counted");
+    assert_eq!(
+        allocations_per_sweep("scenarios/njoint_hand_on_ellipse.toml", ""),
+        0
+    );
+}
+
+#[test]
+fn n_joint_collision_points_do_not_allocate() {
+    // The thumb's last link through the plate: every point is `collision` (tests/njoint_shape.rs).
+    let text = std::fs::read_to_string("scenarios/njoint_hand_on_ellipse.toml")
+        .unwrap()
+        .replacen(
+            "base_angle = \"-pi/2 + pi - 1.2\"",
+            "base_angle = \"-pi/2 - 1.2\"",
+            1,
+        );
+    let path = std::env::temp_dir().join("njoint_shape_alloc_collision.toml");
+    std::fs::write(&path, text).unwrap();
+    assert_eq!(allocations_per_sweep(path.to_str().unwrap(), ""), 0);
+}
+
+#[test]
+fn n_joint_limit_points_do_not_allocate() {
+    // The middle finger's third joint (0.5) outside its range [0.6, 1]: every point is
+    // checked and is `joint_limit`.
+    let text = std::fs::read_to_string("scenarios/njoint_hand_on_ellipse.toml")
+        .unwrap()
+        .replacen(
+            "angles = [0.5, 0.6, 0.5]\nbase_angle = \"3*pi/4 + pi - 1.6\"",
+            "angles = [0.5, 0.6, 0.5]\nlimits = [[0, 1], [0, 1], [0.6, 1]]\nbase_angle = \"3*pi/4 + pi - 1.6\"",
+            1,
+        );
+    assert!(text.contains("[0.6, 1]]"));
+    let path = std::env::temp_dir().join("njoint_shape_alloc_limits.toml");
+    std::fs::write(&path, text).unwrap();
+    assert_eq!(allocations_per_sweep(path.to_str().unwrap(), ""), 0);
+}
