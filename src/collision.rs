@@ -126,32 +126,11 @@ pub fn check(outline: &Outline, object: &Pose, fingers: &[FingerBody]) -> Option
                 });
             }
         }
-        let touching_convex = outline.is_convex()
-            && f.contact
-                .is_some_and(|(c, n)| (c + n * f.tip_radius - f.tip).norm() <= 1e-9 * f.tip_radius);
-        let overlap = if touching_convex {
-            0.0
-        } else {
-            tip_overlap(outline, p[3], f.tip_radius)
-        };
-        if overlap > TOLERANCE {
-            return Some(Collision::Tip { finger: i, overlap });
+        if let Some(c) = tip_collision(outline, i, p[3], f.tip, f.tip_radius, f.contact) {
+            return Some(c);
         }
     }
-    for i in 0..fingers.len() {
-        for j in i + 1..fingers.len() {
-            let (a, b) = (&fingers[i], &fingers[j]);
-            let overlap = a.tip_radius + b.tip_radius - (a.tip - b.tip).norm();
-            if overlap > TOLERANCE {
-                return Some(Collision::Tips {
-                    first: i,
-                    second: j,
-                    overlap,
-                });
-            }
-        }
-    }
-    None
+    tip_pairs(fingers.len(), |i| (fingers[i].tip, fingers[i].tip_radius))
 }
 
 /// The collision geometry of one finger of any number of joints (SCENARIO.md "Fingers with
@@ -234,22 +213,42 @@ pub fn check_n(outline: &Outline, object: &Pose, fingers: &[FingerBodyN]) -> Opt
             }
             prev = Some(b);
         }
-        let touching_convex = outline.is_convex()
-            && f.contact
-                .is_some_and(|(c, n)| (c + n * f.tip_radius - f.tip).norm() <= 1e-9 * f.tip_radius);
-        let overlap = if touching_convex {
-            0.0
-        } else {
-            tip_overlap(outline, tip, f.tip_radius)
-        };
-        if overlap > TOLERANCE {
-            return Some(Collision::Tip { finger: i, overlap });
+        if let Some(c) = tip_collision(outline, i, tip, f.tip, f.tip_radius, f.contact) {
+            return Some(c);
         }
     }
-    for i in 0..fingers.len() {
-        for j in i + 1..fingers.len() {
-            let (a, b) = (&fingers[i], &fingers[j]);
-            let overlap = a.tip_radius + b.tip_radius - (a.tip - b.tip).norm();
+    tip_pairs(fingers.len(), |i| (fingers[i].tip, fingers[i].tip_radius))
+}
+
+/// The tip-circle test of finger `i`: its tip circle (centre `tip_o` in Σo, `tip` in Σb)
+/// overlaps the object, except where it touches a convex object at its own contact.
+#[inline]
+fn tip_collision(
+    outline: &Outline,
+    i: usize,
+    tip_o: Vec2,
+    tip: Vec2,
+    tip_radius: f64,
+    contact: Option<(Vec2, Vec2)>,
+) -> Option<Collision> {
+    let touching_convex = outline.is_convex()
+        && contact.is_some_and(|(c, n)| (c + n * tip_radius - tip).norm() <= 1e-9 * tip_radius);
+    let overlap = if touching_convex {
+        0.0
+    } else {
+        tip_overlap(outline, tip_o, tip_radius)
+    };
+    (overlap > TOLERANCE).then_some(Collision::Tip { finger: i, overlap })
+}
+
+/// The finger-pair test over `n` fingers, `tip(i)` the centre (Σb) and radius of finger i's
+/// tip circle: the first pair (in order) whose circles overlap.
+#[inline]
+fn tip_pairs(n: usize, tip: impl Fn(usize) -> (Vec2, f64)) -> Option<Collision> {
+    for i in 0..n {
+        for j in i + 1..n {
+            let ((a, ra), (b, rb)) = (tip(i), tip(j));
+            let overlap = ra + rb - (a - b).norm();
             if overlap > TOLERANCE {
                 return Some(Collision::Tips {
                     first: i,
