@@ -693,7 +693,7 @@ pub struct PlanNeeds {
     /// `[object.shape]` is given: contacts `at` a location (status `corner`) and collision.
     pub shape: bool,
     /// Some finger's joint values are solved by inverse kinematics or checked against
-    /// `limits` ([`solve_hands`]; statuses `unreachable`, `joint_limit`, `singular`).
+    /// `limits` (the hand solve; statuses `unreachable`, `joint_limit`, `singular`).
     pub hands: bool,
     /// The object has an `inertia` (given or the shape's): the modal outputs may exist.
     pub modal: bool,

@@ -165,8 +165,8 @@ pub struct ContactSpec {
 pub struct FingerSpec {
     /// Unique name; CSV columns are prefixed with it.
     pub name: String,
-    /// The joints, base first: n ≥ 2. Two-joint fingers go into the grasp's [`Finger`]
-    /// (`crate::model::Finger`) chain, those with more into its `joints_n`.
+    /// The joints, base first: n ≥ 2. Two-joint fingers go into the grasp's `Finger` chain
+    /// (the model's two-joint finger), those with more into its `joints_n`.
     pub joints: Vec<JointSpec>,
     /// Fingertip-circle centre in the last joint's moved frame.
     pub tip: [Param; 2],
