@@ -382,7 +382,9 @@ impl<'s> PointEvaluator<'s> {
             // the H of the reported forces.
             let value = self.scenario.objective().score(&self.analysis);
             self.analysis.force_objective = value;
-            self.analysis.force_gap = bound.zip(value).map(|(b, v)| b - v);
+            // The bound is certified on the affine model of H, the value comes from the H of
+            // the reported forces: they may differ by rounding, and a gap is never negative.
+            self.analysis.force_gap = bound.zip(value).map(|(b, v)| (b - v).max(0.0));
             self.analysis.force_optimum = value.map(|_| kind);
         }
         if self.scenario.detail {

@@ -30,8 +30,9 @@
 //! finger's U_αα ≤ 0 above all) not counting; [`local_ascent`] climbs from the best start (the
 //! first in that order on ties), and its end replaces the start only where it gains more than
 //! [`ASCENT_NOISE`] (relative). The result is never worse than that start, the optimum is
-//! local, and no bound is certified. Where no start has an objective, the `min_norm` forces
-//! are written and the analysis' status tells why ([`Found::NoObjective`]).
+//! local, and no bound is certified. Where no start has an objective, the forces of the first
+//! method that solved (`min_norm` first) are written and the analysis' status tells why
+//! ([`Found::NoObjective`]).
 //!
 //! Every score is the analysis' own number (`weighted_lambda_min` of [`analyze_into`] with the
 //! scenario's scale, or `modal_lambda_min` of [`modal_min`]), so the value the point evaluator
@@ -85,7 +86,8 @@ pub enum Found {
         bound: Option<f64>,
     },
     /// No admissible forces that were tried have an objective (H undefined, or a sliding
-    /// finger unstable at every start): the `min_norm` forces were written.
+    /// finger unstable at every start): the forces of the first LP method that solved
+    /// (`min_norm`, else `min_max`, else `max_margin`) were written.
     NoObjective,
 }
 
@@ -339,8 +341,9 @@ impl MostStable {
             match lp.assign(&p, &mut scratch_forces).status {
                 ForceStatus::Ok => {}
                 ForceStatus::Infeasible => {
+                    // The three methods share their constraints: none can succeed.
                     infeasible = true;
-                    continue;
+                    break;
                 }
                 _ => continue,
             }

@@ -324,7 +324,7 @@ fn check_optimum(name: &str, path: &Path, index: u64, grip: f64, limit: f64, w: 
     let reported = report["force_objective"].as_f64().unwrap();
     let gap = report["force_gap"].as_f64().unwrap();
     assert!(
-        gap >= -1e-12 * reported.abs().max(1.0) && gap <= 1e-6 * reported.abs().max(1.0),
+        gap >= 0.0 && gap <= 1e-6 * reported.abs().max(1.0),
         "{name}: gap {gap}"
     );
     let a = p.analysis(&f);
@@ -524,7 +524,12 @@ fn never_worse_than_min_norm_and_strictly_inside_the_bounds() {
         let squeeze: f64 = a["f1_fx"].parse().unwrap();
         assert!(squeeze > 0.1 + 1e-3 && squeeze < 30.0, "{squeeze}");
         let gap: f64 = a["force_gap"].parse().unwrap();
-        assert!(gap.abs() <= 1e-6 * best.abs().max(1.0));
+        assert!(gap >= 0.0 && gap <= 1e-6 * best.abs().max(1.0), "gap {gap}");
+        // The optimum is the least squeeze the cones allow, so the least-norm optimal forces
+        // are the min_norm forces themselves.
+        for column in ["f1_fx", "f1_fy", "f2_fx", "f2_fy"] {
+            assert_eq!(a[column], b[column], "{column}");
+        }
     }
 }
 

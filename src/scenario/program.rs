@@ -189,10 +189,11 @@ fn limit_fingers_n(
     for (i, (spec, fj)) in scenario.fingers.iter().zip(&mut grasp.joints_n).enumerate() {
         if let (Some(limits), Some(fj)) = (&spec.limits_n, fj) {
             let chain = &fj.chain;
-            if limits
-                .check_into(|j| chain.is_revolute(j), &mut fj.q)
-                .is_err()
+            if let Err(LimitCheck::Violated { joint, value }) =
+                limits.check_into(|j| chain.is_revolute(j), &mut fj.q)
             {
+                // Reported wrapped into (−π, π] (a prismatic value as it is).
+                fj.q[joint] = value;
                 worst = worse(worst, i, Some((Status::JointLimit, "limits")));
             }
         }
@@ -261,7 +262,11 @@ fn solve_finger(
                 joints[0].q = q[0];
                 joints[1].q = q[1];
             }
-            LimitCheck::Violated { .. } => return Some((Status::JointLimit, "limits")),
+            LimitCheck::Violated { joint, value } => {
+                // Reported wrapped into (−π, π] (a prismatic value as it is).
+                joints[joint].q = value;
+                return Some((Status::JointLimit, "limits"));
+            }
         }
     }
     None
