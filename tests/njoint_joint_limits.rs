@@ -91,6 +91,11 @@ fn a_revolute_value_two_pi_away_inside_counts_and_is_reported() {
     // No shift reaches [1, 2] from 0.5: `joint_limit`, with the value wrapped.
     let out = hand("0.6", "limits = [[1, 2], [0, 1], [-1, 1]]");
     assert_eq!(statuses(&out)[0].0, Status::JointLimit);
+    // A given middle value of 4 rad (outside (−π, π]) that no shift brings into [0, 1] is
+    // reported wrapped, 4 − 2π (SCENARIO.md "limits": a violating value is reported wrapped).
+    let out = statuses(&hand("4.0", "limits = [[-1, 1], [0, 1], [-1, 1]]"));
+    assert_eq!(out[0].0, Status::JointLimit);
+    assert_eq!(out[0].2.as_deref().map(|q| q[1]), Some(4.0 - tau));
 }
 
 #[test]
