@@ -60,16 +60,8 @@ fn each_point_equals_the_grasp_with_that_branch_as_a_constant() {
 
 #[test]
 fn the_csv_and_json_show_the_branch_as_a_string() {
-    let dir = tempfile::tempdir().unwrap();
+    let (dir, out) = common::sweep_text(&swept());
     let toml = dir.path().join("s.toml");
-    std::fs::write(&toml, swept()).unwrap();
-    let out = dir.path().join("s.csv");
-    Command::cargo_bin("graspopt")
-        .unwrap()
-        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&out)
-        .assert()
-        .success();
     let mut r = csv::Reader::from_path(&out).unwrap();
     assert_eq!(&r.headers().unwrap()[1], "b");
     let b: Vec<String> = r.records().map(|x| x.unwrap()[1].to_owned()).collect();
@@ -87,16 +79,9 @@ fn the_csv_and_json_show_the_branch_as_a_string() {
 #[test]
 fn a_branch_variable_is_not_a_number_or_a_mode_and_lists_do_not_mix() {
     let check = |text: &str| {
-        let dir = tempfile::tempdir().unwrap();
-        let toml = dir.path().join("s.toml");
-        std::fs::write(&toml, text).unwrap();
-        let out = Command::cargo_bin("graspopt")
-            .unwrap()
-            .args(["check", toml.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{text}");
-        String::from_utf8(out.stderr).unwrap()
+        let (code, stderr) = common::check("s.toml", text);
+        assert_eq!(code, 2, "{text}");
+        stderr
     };
     // In a numeric expression.
     let e = check(&common::edit(

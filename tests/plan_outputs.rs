@@ -3,6 +3,8 @@
 //! computation from the grasp, the empty fields at `corner` and `unreachable` points, and the
 //! JSON keys `q`, `base` and `contact`.
 
+mod common;
+
 use assert_cmd::Command;
 use graspopt::geometry::wrap_angle;
 use graspopt::model::BasePlacement;
@@ -17,16 +19,7 @@ const ADDED: [&str; 6] = ["q1", "q2", "px", "py", "normal", "kappa_o"];
 
 /// `sweep` of `text` with the CSV parsed: header and records.
 fn sweep(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
-    let dir = tempfile::tempdir().unwrap();
-    let toml = dir.path().join("s.toml");
-    std::fs::write(&toml, text).unwrap();
-    let out = dir.path().join("s.csv");
-    Command::cargo_bin("graspopt")
-        .unwrap()
-        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&out)
-        .assert()
-        .success();
+    let (_dir, out) = common::sweep_text(text);
     let mut r = csv::Reader::from_path(&out).unwrap();
     let h = r.headers().unwrap().iter().map(str::to_owned).collect();
     let rows = r

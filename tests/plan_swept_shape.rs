@@ -93,16 +93,7 @@ mode = "sliding"
 
 #[test]
 fn a_fillet_too_large_at_one_point_is_an_invalid_input_row() {
-    let dir = tempfile::tempdir().unwrap();
-    let toml = dir.path().join("plate.toml");
-    std::fs::write(&toml, PLATE).unwrap();
-    let out = dir.path().join("plate.csv");
-    Command::cargo_bin("graspopt")
-        .unwrap()
-        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&out)
-        .assert()
-        .success();
+    let (dir, out) = common::sweep_text(PLATE);
     let mut r = csv::Reader::from_path(&out).unwrap();
     let h = r.headers().unwrap().clone();
     let status = h.iter().position(|c| c == "status").unwrap();

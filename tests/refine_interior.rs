@@ -7,7 +7,6 @@
 
 mod common;
 
-use assert_cmd::Command;
 use graspopt::point::PointEvaluator;
 use graspopt::status::Status;
 
@@ -92,16 +91,7 @@ fn dense_max(ev: &mut PointEvaluator<'_>, a: f64, b: f64, n: usize) -> (f64, f64
 
 #[test]
 fn refinement_finds_an_interior_optimum_between_grid_values() {
-    let dir = tempfile::tempdir().unwrap();
-    let toml = dir.path().join("s.toml");
-    std::fs::write(&toml, TURNED).unwrap();
-    let out = dir.path().join("s.csv");
-    Command::cargo_bin("graspopt")
-        .unwrap()
-        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&out)
-        .assert()
-        .success();
+    let (dir, _) = common::sweep_text(TURNED);
     let mut r = csv::Reader::from_path(dir.path().join("s.best.csv")).unwrap();
     let h = r.headers().unwrap().clone();
     let col = |n: &str| h.iter().position(|c| c == n).unwrap();

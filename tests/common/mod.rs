@@ -193,3 +193,21 @@ pub fn run_json(args: &[&str]) -> serde_json::Value {
 pub fn run_text(args: &[&str]) -> String {
     String::from_utf8(run_ok(args)).unwrap()
 }
+
+/// Writes `text` to `s.toml` in a new temporary folder and runs `graspopt sweep` on it with
+/// `-o s.csv`, which must succeed. The folder (keep it alive while reading) and the CSV path;
+/// a best list, where `[select]` asks for one, is `s.best.csv` beside it.
+pub fn sweep_text(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, text).unwrap();
+    let out = dir.path().join("s.csv");
+    run_ok(&[
+        "sweep",
+        toml.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    (dir, out)
+}
