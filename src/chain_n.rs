@@ -382,9 +382,10 @@ impl KinematicsN {
     }
 }
 
-/// The factor L of [`lq_2xn`] (the same Gram–Schmidt with one re-orthogonalisation, without
-/// forming Q) and the coefficient `c` with `Q`'s second row `(b − (c/r11) a)/r22` (a, b the
-/// rows of J); `None` when the first row is zero.
+/// The factorisation `J = L Q` of a 2×n matrix (n ≥ 2), L lower triangular 2×2 and Q with
+/// orthonormal rows, by Gram–Schmidt with one re-orthogonalisation, without forming Q: L
+/// (which has the singular values of J) and the coefficient `c` with `Q`'s second row
+/// `(b − (c/r11) a)/r22` (a, b the rows of J); `None` when the first row is zero.
 fn lq_factor_2xn(j: &Matrix2xX<f64>) -> Option<(Mat2, f64)> {
     let n = j.ncols();
     let (mut aa, mut ab) = (0.0, 0.0);
@@ -412,7 +413,7 @@ fn lq_factor_2xn(j: &Matrix2xX<f64>) -> Option<(Mat2, f64)> {
 }
 
 /// The least-squares solution λ of `Jᵀ λ = τ` for a 2×n matrix J of rank 2, `λ = L⁻ᵀ Q τ`
-/// with `J = L Q` ([`lq_2xn`]), without allocating; `None` when J has rank < 2 (or τ is not n
+/// with `J = L Q` (Gram–Schmidt, as `lq_factor_2xn`), without allocating; `None` when J has rank < 2 (or τ is not n
 /// long).
 pub fn lq_solve_2xn(j: &Matrix2xX<f64>, tau: &[f64]) -> Option<Vec2> {
     let n = j.ncols();
@@ -435,32 +436,8 @@ pub fn lq_solve_2xn(j: &Matrix2xX<f64>, tau: &[f64]) -> Option<Vec2> {
     Some(Vec2::new((qt.x - l[(1, 0)] * ly) / r11, ly))
 }
 
-/// The factorisation `J = L Q` of a 2×n matrix (n ≥ 2): L lower triangular 2×2, Q with
-/// orthonormal rows, by Gram–Schmidt with one re-orthogonalisation; `None` when the first
-/// row is zero. L has the singular values of J.
-pub fn lq_2xn(j: &Matrix2xX<f64>) -> Option<(Mat2, Matrix2xX<f64>)> {
-    let a = j.row(0).transpose();
-    let mut b = j.row(1).transpose();
-    let r11 = a.norm();
-    if r11 == 0.0 || !r11.is_finite() {
-        return None;
-    }
-    let q1 = a / r11;
-    let mut r21 = q1.dot(&b);
-    b -= &q1 * r21;
-    let again = q1.dot(&b);
-    r21 += again;
-    b -= &q1 * again;
-    let r22 = b.norm();
-    let q2 = if r22 > 0.0 { b / r22 } else { b };
-    let mut q = Matrix2xX::zeros(j.ncols());
-    q.row_mut(0).copy_from(&q1.transpose());
-    q.row_mut(1).copy_from(&q2.transpose());
-    Some((Mat2::new(r11, 0.0, r21, r22), q))
-}
-
 /// `σ_min / σ_max` of a 2×n matrix (0 for the zero matrix): for n = 2 the rule of
-/// [`condition_ratio`] itself; otherwise that of the factor L of [`lq_2xn`], which has the
+/// [`condition_ratio`] itself; otherwise that of the factor L of `J = L Q` (Gram–Schmidt), which has the
 /// same singular values and keeps ratios far below 1e-8 accurate (forming `J Jᵀ` would not).
 pub fn condition_ratio_2xn(j: &Matrix2xX<f64>) -> f64 {
     if j.ncols() == 2 {
