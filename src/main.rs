@@ -131,8 +131,8 @@ enum Command {
         /// The merged list.
         #[arg(short = 'o', long = "output")]
         output: PathBuf,
-        /// How many points to keep.
-        #[arg(long, default_value_t = 10)]
+        /// How many points to keep, at least 1 (as `[select] top`).
+        #[arg(long, default_value_t = 10, value_parser = parse_top)]
         top: usize,
         /// The score column the lists are ranked by (`modal_lambda_min` for
         /// `objective = "natural_freq"`).
@@ -234,6 +234,15 @@ fn parse_threads(s: &str) -> Result<NonZeroUsize, String> {
     match s.trim().parse::<usize>() {
         Ok(n) => NonZeroUsize::new(n).ok_or_else(|| "expected at least 1 thread".to_owned()),
         Err(_) => Err(format!("expected a whole number of threads, got `{s}`")),
+    }
+}
+
+/// `merge-best --top N`: a whole number of at least 1, the rule of `[select] top`.
+fn parse_top(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be an integer ≥ 1 (as `[select] top`)".to_owned()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("expected a whole number ≥ 1, got `{s}`")),
     }
 }
 

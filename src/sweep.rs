@@ -139,13 +139,18 @@ pub struct TopK {
 }
 
 impl TopK {
-    /// An empty list of capacity k.
+    /// An empty list of capacity k. Memory grows with the points offered, never with `k`
+    /// alone: a `top` larger than the grid holds every ranked point and no more (the heap
+    /// starts with room for at most [`TopK::PREALLOCATED`] points).
     pub fn new(k: usize) -> Self {
         TopK {
             k,
-            heap: BinaryHeap::with_capacity(k + 1),
+            heap: BinaryHeap::with_capacity(k.min(Self::PREALLOCATED) + 1),
         }
     }
+
+    /// The most points a new list makes room for before any is offered.
+    pub const PREALLOCATED: usize = 64;
 
     /// Whether a point with this score and index would enter the list.
     #[inline]
@@ -550,5 +555,22 @@ mod tests {
         }
         let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
         assert_eq!(v, vec![1, 2]);
+    }
+
+    #[test]
+    fn a_list_longer_than_the_points_holds_them_all_in_their_own_room() {
+        // `[select] top = 1000000000` once reserved 48 GB before the first point.
+        let mut t = TopK::new(1_000_000_000);
+        assert!(t.heap.capacity() <= TopK::PREALLOCATED + 1);
+        for (i, s) in [(0, 2.0), (1, 1.0), (2, 3.0)] {
+            t.push(Ranked {
+                index: i,
+                score: s,
+                lambda_min: s,
+                row: Vec::new(),
+            });
+        }
+        let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
+        assert_eq!(v, vec![2, 0, 1]);
     }
 }

@@ -609,6 +609,60 @@ fn merged_shard_best_lists_equal_the_full_run() {
 }
 
 #[test]
+fn merge_best_refuses_top_zero_and_non_finite_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("merged.best.csv");
+    let csv = dir.path().join("s.csv");
+    sweep(
+        "scenarios/paper_fig22_23_joint_angle.toml",
+        &csv,
+        &["--no-csv"],
+    );
+    let best = dir.path().join("s.best.csv");
+    // `--top 0` is refused as `[select] top = 0` is.
+    let o = graspopt()
+        .arg("merge-best")
+        .arg(&best)
+        .args(["-o", out.to_str().unwrap(), "--top", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--top") && e.contains("≥ 1"), "{e}");
+    assert!(!out.exists());
+    // A NaN (or infinite) score is no score a sweep ranks: refused, naming the line.
+    let text = std::fs::read_to_string(&best).unwrap();
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let k = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|c| c == "weighted_lambda_min")
+        .unwrap();
+    for bad in ["NaN", "inf", "-inf"] {
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let mut fields: Vec<String> = lines[2].split(',').map(String::from).collect();
+        fields[k] = bad.to_owned();
+        lines[2] = fields.join(",");
+        let edited = dir.path().join("edited.best.csv");
+        std::fs::write(&edited, lines.join("\n") + "\n").unwrap();
+        let o = graspopt()
+            .arg("merge-best")
+            .arg(&edited)
+            .args(["-o", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains("line 3") && e.contains("weighted_lambda_min") && e.contains(bad),
+            "{e}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
 fn stiffness_by_design_reports_the_joint_stiffness() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("design.toml");

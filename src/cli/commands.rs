@@ -376,7 +376,7 @@ pub fn draw(
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}.svg", scenario.name)));
     ensure_parent(&svg_path)?;
-    write_atomically(&svg_path, svg.as_bytes())?;
+    write_output(&svg_path, svg.as_bytes())?;
     writeln!(
         out,
         "draw {}: grid point {index}, eigenvector {} → {}",
@@ -419,11 +419,97 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Writes `bytes` to `path` through `PATH.partial` and a rename.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), CommandError> {
-    let partial = partial_path(path);
-    std::fs::write(&partial, bytes).map_err(|e| CommandError::io(&partial, e))?;
-    std::fs::rename(&partial, path).map_err(|e| CommandError::io(path, e))
+/// An output file being written: a regular file (or a path that does not exist yet) through
+/// `PATH.partial` and a rename, so that its name never holds half a file; a path that exists
+/// and is not a regular file (a device such as `/dev/null` or `/dev/full`, a FIFO, a
+/// symbolic link such as `/dev/stdout`) directly, without a partial, so that it is never
+/// replaced (every writer of the CLI goes through here: sweep CSV and best list, `merge`,
+/// `merge-best`, `draw`).
+pub struct OutputFile {
+    /// The open file: the partial, or the path itself.
+    pub file: std::fs::File,
+    /// The path the output is meant for.
+    path: PathBuf,
+    /// `PATH.partial` when written through a rename; `None` when written directly.
+    partial: Option<PathBuf>,
+}
+
+/// Whether `path` is written directly (it exists and is not a regular file; a symbolic link
+/// is not followed for this test, so that a link is written through rather than replaced).
+pub fn writes_directly(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok_and(|m| !m.file_type().is_file())
+}
+
+impl OutputFile {
+    /// Opens the output for `path` (see [`OutputFile`]).
+    pub fn create(path: &Path) -> Result<OutputFile, CommandError> {
+        if writes_directly(path) {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .truncate(true)
+                .open(path)
+                .map_err(|e| CommandError::io(path, e))?;
+            return Ok(OutputFile {
+                file,
+                path: path.to_path_buf(),
+                partial: None,
+            });
+        }
+        let partial = partial_path(path);
+        let file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+        Ok(OutputFile {
+            file,
+            path: path.to_path_buf(),
+            partial: Some(partial),
+        })
+    }
+
+    /// The partial of a killed run reopened for `--resume` (see [`reopen_partial`]), to be
+    /// completed into `path`.
+    fn resumed(file: std::fs::File, path: &Path) -> OutputFile {
+        OutputFile {
+            file,
+            path: path.to_path_buf(),
+            partial: Some(partial_path(path)),
+        }
+    }
+
+    /// The file the bytes go to now (the partial, or the path itself), for messages.
+    pub fn writing(&self) -> &Path {
+        self.partial.as_deref().unwrap_or(&self.path)
+    }
+
+    /// Completes the output: the partial is renamed over the path (a direct output is
+    /// complete as written).
+    pub fn finish(self) -> Result<(), CommandError> {
+        drop(self.file);
+        match &self.partial {
+            Some(partial) => {
+                std::fs::rename(partial, &self.path).map_err(|e| CommandError::io(&self.path, e))
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// Gives the output up: the partial is removed (a direct output is left as written).
+    pub fn abandon(self) {
+        drop(self.file);
+        if let Some(partial) = &self.partial {
+            let _ = std::fs::remove_file(partial);
+        }
+    }
+}
+
+/// Writes `bytes` to `path` as an [`OutputFile`]: through `PATH.partial` and a rename, or
+/// directly where `path` is not a regular file.
+fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CommandError> {
+    let mut out = OutputFile::create(path)?;
+    if let Err(e) = out.file.write_all(bytes) {
+        let file = out.writing().to_path_buf();
+        out.abandon();
+        return Err(CommandError::io(file, e));
+    }
+    out.finish()
 }
 
 fn ensure_parent(path: &Path) -> Result<(), CommandError> {
@@ -513,6 +599,14 @@ pub fn sweep(
         top: scenario.select.as_ref().map_or(0, |s| s.top),
     };
     let partial = partial_path(&csv_path);
+    if args.resume && !args.no_csv && writes_directly(&csv_path) {
+        return Err(CommandError::Usage(format!(
+            "--resume continues {}, but {} is not a regular file: it is written directly, \
+             without a partial to resume from (drop --resume)",
+            partial.display(),
+            csv_path.display()
+        )));
+    }
     if args.resume && !partial.exists() && csv_path.exists() {
         return writeln!(
             out,
@@ -529,6 +623,8 @@ pub fn sweep(
     };
     let started = std::time::Instant::now();
     let mut kept_rows = None;
+    // The CSV being written (none with --no-csv): completed after the best list.
+    let mut csv_out: Option<OutputFile> = None;
     let summary = if args.no_csv {
         let progress = progress_bar(total, args.quiet);
         let s = run(&scenario, &opts, &mut std::io::sink(), &progress);
@@ -536,21 +632,26 @@ pub fn sweep(
         s
     } else {
         ensure_parent(&csv_path)?;
-        let (mut file, kept) = if args.resume && partial.exists() {
+        let (csv, kept) = if args.resume && partial.exists() {
             let (file, kept) = reopen_partial(&scenario, &partial, &opts)?;
-            (file, Some(kept))
+            (OutputFile::resumed(file, &csv_path), Some(kept))
         } else {
-            let mut file =
-                std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
-            file.write_all(&header_line(&scenario, false))
-                .map_err(|e| CommandError::io(&partial, e))?;
-            (file, None)
+            let mut csv = OutputFile::create(&csv_path)?;
+            if let Err(e) = csv.file.write_all(&header_line(&scenario, false)) {
+                let file = csv.writing().to_path_buf();
+                csv.abandon();
+                return Err(CommandError::io(file, e));
+            }
+            (csv, None)
         };
+        let csv = csv_out.insert(csv);
         opts.skip = kept.as_ref().map_or(0, |k| k.rows);
         let progress = progress_bar(total, args.quiet);
         progress.set_position(opts.skip);
         // The rows arrive in chunks of a megabyte or so: they go to the file unbuffered.
-        let summary = run(&scenario, &opts, &mut file, &progress).map(|mut s| {
+        // No fsync: the rename at the end is what protects against a killed run; durability
+        // across a power cut is the file system's business and would cost a disk flush.
+        let summary = run(&scenario, &opts, &mut csv.file, &progress).map(|mut s| {
             if let Some(k) = kept {
                 kept_rows = Some(k.rows);
                 s.absorb(k.summary, opts.top);
@@ -558,15 +659,13 @@ pub fn sweep(
             s
         });
         progress.finish_and_clear();
-        // No fsync: the rename below is what protects against a killed run; durability
-        // across a power cut is the file system's business and would cost a disk flush.
-        drop(file);
         summary
     }
     .map_err(|source| CommandError::Sweep {
-        // A write error is the partial's; the others are the sweep of the scenario.
-        file: match source {
-            SweepError::Write(_) if !args.no_csv => partial.clone(),
+        // A write error is the CSV's (its partial, or the path written directly); the others
+        // are the sweep of the scenario.
+        file: match (&source, &csv_out) {
+            (SweepError::Write(_), Some(csv)) => csv.writing().to_path_buf(),
             _ => path.to_path_buf(),
         },
         source,
@@ -605,10 +704,10 @@ pub fn sweep(
                 }
             }
         }
-        write_atomically(&best, &bytes)?;
+        write_output(&best, &bytes)?;
     }
-    if !args.no_csv {
-        std::fs::rename(&partial, &csv_path).map_err(|e| CommandError::io(&csv_path, e))?;
+    if let Some(csv) = csv_out {
+        csv.finish()?;
     }
 
     let mut s = String::new();
@@ -650,7 +749,18 @@ pub fn sweep(
             sel.scale.z
         );
         if summary.best.is_empty() {
-            let _ = writeln!(s, "  none: no point has status ok");
+            match summary.counts[Status::Ok.index()] {
+                0 => {
+                    let _ = writeln!(s, "  none: no point has status ok");
+                }
+                ok => {
+                    let _ = writeln!(
+                        s,
+                        "  none: {ok} point(s) have status ok, but none has a finite {}",
+                        sel.objective.label()
+                    );
+                }
+            }
         }
         let mut vars = vec![0.0; scenario.grid.vars.len()];
         /// A line of the summary: start index, variable values, objective, λ_min, and
@@ -762,6 +872,14 @@ pub fn merge_best(
             let s: f64 = rec[score]
                 .parse()
                 .map_err(|_| bad(&format!("`{by}` is not a number")))?;
+            // A best list ranks finite scores only: a NaN or an infinity was not written by
+            // a sweep, and would rank first (or last) by any order.
+            if !s.is_finite() {
+                return Err(bad(&format!(
+                    "`{by}` is {}: a best list holds finite scores only",
+                    &rec[score]
+                )));
+            }
             rows.push((s, i, rec));
         }
     }
@@ -785,7 +903,7 @@ pub fn merge_best(
         .into_inner()
         .map_err(|e| CommandError::io(output, e.into_error()))?;
     ensure_parent(output)?;
-    write_atomically(output, &bytes)?;
+    write_output(output, &bytes)?;
     Ok(rows.len())
 }
 
@@ -818,9 +936,8 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
         len: s.len(),
     });
     ensure_parent(&args.output)?;
-    let partial = partial_path(&args.output);
-    let file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
-    let mut sink = BufWriter::with_capacity(1 << 20, file);
+    let output = OutputFile::create(&args.output)?;
+    let mut sink = BufWriter::with_capacity(1 << 20, &output.file);
     let merged = merge_parts(
         &args.parts,
         &mut |p| Ok(BufReader::with_capacity(1 << 20, std::fs::File::open(p)?)),
@@ -835,7 +952,7 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     let summary = match merged {
         Ok(m) => m,
         Err(source) => {
-            let _ = std::fs::remove_file(&partial);
+            output.abandon();
             return Err(CommandError::Merge {
                 output: args.output.clone(),
                 source,
@@ -852,16 +969,20 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     if let Some(sel) = scenario.as_ref().and_then(|s| s.select.as_ref()) {
         let lists: Vec<PathBuf> = args.parts.iter().map(|p| best_path(p)).collect();
         let best = best_path(&args.output);
-        let n = merge_best(&lists, &best, sel.top, sel.objective.column()).inspect_err(|_| {
-            let _ = std::fs::remove_file(&partial);
-        })?;
+        let n = match merge_best(&lists, &best, sel.top, sel.objective.column()) {
+            Ok(n) => n,
+            Err(e) => {
+                output.abandon();
+                return Err(e);
+            }
+        };
         s.push_str(&format!(
             "  best: {n} points from {} best lists into {}\n",
             lists.len(),
             best.display()
         ));
     }
-    std::fs::rename(&partial, &args.output).map_err(|e| CommandError::io(&args.output, e))?;
+    output.finish()?;
     out.write_all(s.as_bytes())
         .map_err(|e| CommandError::io("<stdout>", e))
 }

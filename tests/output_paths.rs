@@ -1,0 +1,245 @@
+//! Output paths that are not regular files (issue 17): a device, a FIFO or a symbolic link
+//! such as `/dev/stdout` is written to directly, never through `PATH.partial` and a rename
+//! (which replaced `/dev/full` by a regular file), and a write error there is exit 1. Every
+//! writer: the sweep CSV and best list, `merge`, `merge-best`, `draw`.
+//!
+//! The device nodes are made by the test in its own folder (`mknod`, as root): a writer that
+//! renamed over one replaces only that copy. Without the rights to make one, the system's
+//! `/dev/full` and `/dev/null` are used (a correct writer leaves them as they are, and the
+//! tests check that).
+
+use assert_cmd::Command;
+use std::os::unix::fs::FileTypeExt;
+use std::path::{Path, PathBuf};
+
+fn graspopt() -> Command {
+    Command::cargo_bin("graspopt").unwrap()
+}
+
+/// Example 1 with a short force sweep and a `[select]` (so that a sweep writes a best list).
+const SWEPT: &str = r#"name = "paths"
+[sweep]
+fx = { from = 1, to = 3, steps = 5 }
+[select]
+top = 2
+[[finger]]
+name = "f1"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = ["fx", 0]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+curvature = 100
+mode = "rolling"
+[[finger]]
+name = "f2"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = ["-fx", 0]
+[finger.contact]
+point = [-0.02, 0]
+normal = "pi"
+curvature = 100
+mode = "rolling"
+"#;
+
+/// A character device `name` in `dir` with the numbers of `/dev/<name>` (1,7 full; 1,3
+/// null), or the system's own node when none can be made here.
+fn device(dir: &Path, name: &str) -> PathBuf {
+    let minor = match name {
+        "full" => "7",
+        _ => "3",
+    };
+    let path = dir.join(name);
+    let made = std::process::Command::new("mknod")
+        .arg(&path)
+        .args(["c", "1", minor])
+        .status()
+        .is_ok_and(|s| s.success());
+    if made {
+        path
+    } else {
+        PathBuf::from("/dev").join(name)
+    }
+}
+
+fn is_char_device(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_char_device())
+}
+
+fn partial(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+fn setup() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, SWEPT).unwrap();
+    (dir, toml)
+}
+
+#[test]
+fn a_full_device_is_a_write_error_and_stays_a_device() {
+    let (dir, toml) = setup();
+    let full = device(dir.path(), "full");
+    assert!(is_char_device(&full));
+    // The sweep CSV.
+    let out = graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    assert!(stderr.contains(full.to_str().unwrap()), "{stderr}");
+    assert!(is_char_device(&full), "the device was replaced");
+    assert!(!partial(&full).exists());
+    // The picture.
+    let out = graspopt()
+        .args(["draw", toml.to_str().unwrap(), "-o"])
+        .arg(&full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(is_char_device(&full) && !partial(&full).exists());
+    // `merge` and `merge-best` of a real sweep's shards.
+    let parts: Vec<PathBuf> = (0..2)
+        .map(|k| {
+            let csv = dir.path().join(format!("part{k}.csv"));
+            graspopt()
+                .args(["sweep", toml.to_str().unwrap(), "--quiet", "--shard"])
+                .arg(format!("{k}/2"))
+                .arg("-o")
+                .arg(&csv)
+                .assert()
+                .success();
+            csv
+        })
+        .collect();
+    let out = graspopt()
+        .arg("merge")
+        .arg(&full)
+        .args(&parts)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    assert!(is_char_device(&full) && !partial(&full).exists());
+    let bests: Vec<PathBuf> = (0..2)
+        .map(|k| dir.path().join(format!("part{k}.best.csv")))
+        .collect();
+    let out = graspopt()
+        .arg("merge-best")
+        .args(&bests)
+        .arg("-o")
+        .arg(&full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    assert!(is_char_device(&full) && !partial(&full).exists());
+}
+
+#[test]
+fn a_null_device_takes_the_rows_and_stays_a_device() {
+    let (dir, toml) = setup();
+    let null = device(dir.path(), "null");
+    graspopt()
+        .args(["merge-best"])
+        .arg(dir.path().join("none.best.csv"))
+        .arg("-o")
+        .arg(&null)
+        .assert()
+        .code(1);
+    let out = graspopt()
+        .args(["draw", toml.to_str().unwrap(), "-o"])
+        .arg(&null)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    assert!(is_char_device(&null) && !partial(&null).exists());
+    // A resumed run needs a partial, which a device does not have.
+    let out = graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "--resume", "-o"])
+        .arg(&null)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("not a regular file"), "{stderr}");
+}
+
+#[test]
+fn a_fifo_receives_the_csv_directly() {
+    let (dir, toml) = setup();
+    let fifo = dir.path().join("rows");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    // The reader: everything that comes through the FIFO.
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    let out = graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&fifo)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let received = reader.join().unwrap();
+    // The same bytes as a sweep into a regular file.
+    let csv = dir.path().join("plain.csv");
+    graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&csv)
+        .assert()
+        .success();
+    assert_eq!(received, std::fs::read(&csv).unwrap());
+    let meta = std::fs::symlink_metadata(&fifo).unwrap();
+    assert!(meta.file_type().is_fifo(), "the FIFO was replaced");
+    assert!(!partial(&fifo).exists());
+    // The best list beside it is a regular file, written as always.
+    assert_eq!(
+        std::fs::read(dir.path().join("rows.best.csv")).unwrap(),
+        std::fs::read(dir.path().join("plain.best.csv")).unwrap()
+    );
+}
+
+#[test]
+fn a_symbolic_link_is_written_through_not_replaced() {
+    let (dir, toml) = setup();
+    let target = dir.path().join("target.svg");
+    std::fs::write(&target, "old").unwrap();
+    let link = dir.path().join("link.svg");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    graspopt()
+        .args(["draw", toml.to_str().unwrap(), "-o"])
+        .arg(&link)
+        .assert()
+        .success();
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let svg = std::fs::read_to_string(&target).unwrap();
+    assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{svg}");
+    // A regular file is still replaced through its partial (none is left behind).
+    let plain = dir.path().join("plain.svg");
+    std::fs::write(&plain, "old").unwrap();
+    graspopt()
+        .args(["draw", toml.to_str().unwrap(), "-o"])
+        .arg(&plain)
+        .assert()
+        .success();
+    assert_ne!(std::fs::read_to_string(&plain).unwrap(), "old");
+    assert!(!partial(&plain).exists());
+}
