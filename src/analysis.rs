@@ -124,10 +124,146 @@ pub struct Analysis {
     /// Per finger, what only fingers of n > 2 joints have (`None` for two-joint fingers);
     /// empty when the grasp has no such finger.
     pub fingers_n: Vec<Option<FingerOutcomeN>>,
+    /// Why the status is `invalid_input`, where the analysis or the final check of the
+    /// outputs decided it (`None` otherwise, and for a rule of the scenario broken at this
+    /// point, which the point evaluator keeps).
+    pub invalid: Option<Invalid>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Option<Placement>>,
     /// Buffers of the general route (fingers of n > 2 joints).
     scratch_n: ScratchN,
+}
+
+/// Why the analysis, or the final check of a point's outputs, gave the point status
+/// `invalid_input` (a rule of the scenario broken by a swept value is the scenario layer's
+/// `PointError`, kept by the point evaluator).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Invalid {
+    /// Finger `finger`'s fixed base does not put its fingertip on its contact.
+    BaseMiss {
+        /// The finger (0-based).
+        finger: usize,
+        /// How far off it is.
+        miss: BaseMiss,
+    },
+    /// Finger `finger` (of n > 2 joints) cannot be set up for the general route (its
+    /// fingertip curvature 1/tip_radius is not positive and finite).
+    FingerInput {
+        /// The finger (0-based).
+        finger: usize,
+    },
+    /// A computed output is not finite (an overflow of the model's products at this point):
+    /// which one (`"H"`, `"G"`, `"tau"`, …), and the finger it belongs to.
+    NonFinite {
+        /// The output's name, as in the JSON report.
+        what: &'static str,
+        /// The finger (0-based), for a finger's output.
+        finger: Option<usize>,
+    },
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Invalid::BaseMiss { finger, miss } => write!(
+                f,
+                "finger[{finger}].base: the fingertip misses its contact by {:.3e} m (normal \
+                 off by {:.3e} rad); allowed 1e-9",
+                miss.distance, miss.angle
+            ),
+            Invalid::FingerInput { finger } => write!(
+                f,
+                "finger[{finger}].tip_radius: the curvature 1/tip_radius is not positive and \
+                 finite"
+            ),
+            Invalid::NonFinite {
+                what,
+                finger: Some(i),
+            } => write!(
+                f,
+                "finger[{i}] {what} is not finite at this point (a product of the model's \
+                 values overflows)"
+            ),
+            Invalid::NonFinite { what, finger: None } => write!(
+                f,
+                "{what} is not finite at this point (a product of the model's values overflows)"
+            ),
+        }
+    }
+}
+
+/// The first output of `a` that is not finite, where its status says it has outputs: its
+/// name (as in the JSON report) and its finger. `a.plan` is included where it is filled.
+/// Allocation-free.
+pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
+    if a.status == Status::InvalidInput {
+        return None;
+    }
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    let opt = |v: Option<f64>| v.is_none_or(f64::is_finite);
+    // The top-level values; G and the residual exist where the analysis ran.
+    let analysed = !a.fingers.is_empty();
+    let checks: [(&'static str, bool); 9] = [
+        ("G", !analysed || finite(a.g.as_slice())),
+        ("residual", !analysed || a.residual.is_finite()),
+        ("H", a.h.is_none_or(|h| finite(h.as_slice()))),
+        (
+            "eigenvalues",
+            a.eigen
+                .is_none_or(|e| finite(e.values.as_slice()) && finite(e.vectors.as_slice())),
+        ),
+        ("weighted_lambda_min", opt(a.weighted_lambda_min)),
+        ("modal_lambda_min", opt(a.modal_lambda_min)),
+        ("natural_freq_min", opt(a.natural_freq_min)),
+        ("force_objective", opt(a.force_objective)),
+        ("force_gap", opt(a.force_gap)),
+    ];
+    if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
+        return Some((what, None));
+    }
+    for (i, fo) in a.fingers.iter().enumerate() {
+        let st = &fo.stiffness;
+        let checks: [(&'static str, bool); 6] = [
+            ("force", finite(fo.force.as_slice())),
+            ("tau", finite(st.tau.as_slice())),
+            ("q_c", finite(st.q_c.as_slice())),
+            ("G", finite(st.g.as_slice())),
+            ("H", st.h.is_none_or(|h| finite(h.as_slice()))),
+            ("u_alpha_alpha", opt(st.u_alpha_alpha)),
+        ];
+        if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
+            return Some((what, Some(i)));
+        }
+    }
+    for (i, n) in a.fingers_n.iter().enumerate() {
+        let Some(n) = n else { continue };
+        if !finite(&n.q) {
+            return Some(("q", Some(i)));
+        }
+        if let Some(st) = &n.stiffness {
+            let checks: [(&'static str, bool); 3] = [
+                ("tau", finite(&st.tau)),
+                ("q_c", finite(&st.q_c)),
+                ("q_rest", finite(&st.q_rest)),
+            ];
+            if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
+                return Some((what, Some(i)));
+            }
+        }
+    }
+    for (i, p) in a.plan.iter().enumerate() {
+        let checks: [(&'static str, bool); 4] = [
+            ("q", p.q.is_none_or(|q| finite(&q))),
+            ("base", p.base.is_none_or(|b| finite(&b))),
+            ("contact.point", finite(p.point.as_slice())),
+            ("contact", opt(p.normal) && opt(p.kappa_o)),
+        ];
+        if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
+            return Some((what, Some(i)));
+        }
+    }
+    None
 }
 
 /// What kind of optimum the forces of `assign = "max_stability"` attain.
@@ -238,6 +374,7 @@ impl Default for Analysis {
             fingers: Vec::new(),
             plan: Vec::new(),
             fingers_n: Vec::new(),
+            invalid: None,
             placements: Vec::new(),
             scratch_n: ScratchN::default(),
         }
@@ -269,6 +406,7 @@ impl Analysis {
         self.force_optimum = None;
         self.modal_lambda_min = None;
         self.natural_freq_min = None;
+        self.invalid = None;
         self.fingers.clear();
         for f in self.fingers_n.iter_mut().flatten() {
             if let Some(s) = f.stiffness.take() {
@@ -391,6 +529,10 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
                 push_finger_n(out, i, finger, fj, &object, &contact)
             else {
                 out.reset(Status::InvalidInput);
+                out.invalid = Some(match fj.base_pose(finger, &contact) {
+                    Err(miss) => Invalid::BaseMiss { finger: i, miss },
+                    Ok(_) => Invalid::FingerInput { finger: i },
+                });
                 return;
             };
             status = status.worst(fs_status);
@@ -401,9 +543,13 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
             };
             continue;
         }
-        let Ok((_, kin)) = place_cached(&mut out.placements[i], finger, &contact) else {
-            out.reset(Status::InvalidInput);
-            return;
+        let (_, kin) = match place_cached(&mut out.placements[i], finger, &contact) {
+            Ok(placed) => placed,
+            Err(miss) => {
+                out.reset(Status::InvalidInput);
+                out.invalid = Some(Invalid::BaseMiss { finger: i, miss });
+                return;
+            }
         };
         let mut state = finger.state(contact, kin, Mat2::identity(), finger.force);
         let joint = match finger.stiffness {

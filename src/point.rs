@@ -5,7 +5,7 @@
 //! nothing once the evaluator exists; keep one per worker thread. `analyze` and `sweep` both
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
-use crate::analysis::{analyze_into, Analysis, FingerPlan};
+use crate::analysis::{analyze_into, first_non_finite, Analysis, FingerPlan, Invalid};
 use crate::chain_n::KinematicsN;
 use crate::collision::{self, FingerBody, FingerBodyN};
 use crate::contact::ContactMode;
@@ -15,8 +15,8 @@ use crate::geometry::wrap_angle;
 use crate::geometry::{Vec2, Vec3};
 use crate::model::{BasePlacement, Grasp};
 use crate::scenario::{
-    known_outputs, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo, PointProgram,
-    Scenario,
+    known_outputs, FieldPath, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo,
+    PointError, PointProblem, PointProgram, Scenario,
 };
 use crate::stability_forces::{Found, MostStable, Request};
 use crate::stability_opt::Weighting;
@@ -38,6 +38,9 @@ pub struct PointEvaluator<'s> {
     pub detail: GraspDetail,
     /// Whether [`PointEvaluator::detail`] holds values for the last point.
     pub has_detail: bool,
+    /// The rule of the scenario that the last point breaks, where its status is
+    /// `invalid_input` for that reason (see [`PointEvaluator::invalid_reason`]).
+    input_error: Option<PointError>,
     assigner: ForceAssigner,
     most_stable: MostStable,
     contacts: Vec<ForceContact>,
@@ -74,6 +77,7 @@ impl<'s> PointEvaluator<'s> {
             cursor: GridCursor::default(),
             detail: GraspDetail::default(),
             has_detail: false,
+            input_error: None,
             modal_deferred: false,
             mass_cache: None,
             analysis: Analysis::with_capacity(n),
@@ -174,6 +178,43 @@ impl<'s> PointEvaluator<'s> {
         if std::mem::take(&mut self.modal_deferred) {
             self.modal_outputs();
         }
+        self.plan_outputs();
+        self.settle();
+    }
+
+    /// The outputs of the last point are complete: a non-finite value among them (an
+    /// overflow that no rule of the format foresaw) makes the point `invalid_input`, with the
+    /// value's name as the reason, so that no output says `ok` (or `stable`) next to a NaN
+    /// or an infinity. The one check of every output, run where a point's outputs are
+    /// complete (the end of [`PointEvaluator::evaluate_grasp`], and again once
+    /// [`PointEvaluator::complete_plan`] has added the planning and deferred modal outputs).
+    /// Allocation-free.
+    fn settle(&mut self) {
+        if let Some((what, finger)) = first_non_finite(&self.analysis) {
+            self.analysis.reset(Status::InvalidInput);
+            self.analysis.invalid = Some(Invalid::NonFinite { what, finger });
+            self.analysis.plan.clear();
+            self.has_detail = false;
+        }
+    }
+
+    /// Why the last point has status `invalid_input` (`None` at any other status): the rule
+    /// of the scenario a value breaks there (`finger[0].limits: …`), or what the analysis
+    /// found (a fixed base that misses its contact, an output that is not finite).
+    pub fn invalid_reason(&self) -> Option<String> {
+        if self.analysis.status != Status::InvalidInput {
+            return None;
+        }
+        Some(match (&self.input_error, &self.analysis.invalid) {
+            (Some(e), _) => e.to_string(),
+            (None, Some(i)) => i.to_string(),
+            (None, None) => "a value of the scenario breaks a rule at this point".to_owned(),
+        })
+    }
+
+    /// The per-finger planning outputs of the last point into [`Analysis::plan`] (see
+    /// [`PointEvaluator::complete_plan`]).
+    fn plan_outputs(&mut self) {
         self.analysis.plan.clear();
         if self.analysis.status == Status::InvalidInput {
             // A broken rule: the grasp is not a point of the scenario; nothing is reported.
@@ -243,6 +284,7 @@ impl<'s> PointEvaluator<'s> {
     fn evaluate_grasp(&mut self) {
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
+        self.input_error = None;
         // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
         // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
         // `collision` the grasp exists and is analysed, and that status is reported.
@@ -257,6 +299,9 @@ impl<'s> PointEvaluator<'s> {
                 s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
                 s => {
                     self.analysis.reset(s);
+                    if s == Status::InvalidInput {
+                        self.input_error = Some(e);
+                    }
                     return;
                 }
             }
@@ -273,6 +318,16 @@ impl<'s> PointEvaluator<'s> {
                 self.analysis.stable = false;
             }
         }
+        self.settle();
+    }
+
+    /// Status `invalid_input` because a value breaks a rule at this point (`field`, `rule`).
+    fn invalid(&mut self, field: FieldPath, rule: &'static str) -> Status {
+        self.input_error = Some(PointError {
+            field,
+            problem: PointProblem::Rule(rule),
+        });
+        Status::InvalidInput
     }
 
     /// Whether the instantiated grasp collides with the object's outline (only with
@@ -352,8 +407,9 @@ impl<'s> PointEvaluator<'s> {
     fn evaluate_built(&mut self) {
         let mut most_stable = None;
         match self.program.force_bounds(self.scenario, &self.vars) {
-            Err(_) => {
+            Err(e) => {
                 self.analysis.reset(Status::InvalidInput);
+                self.input_error = Some(e);
                 return;
             }
             Ok(None) => {}
@@ -397,11 +453,17 @@ impl<'s> PointEvaluator<'s> {
     fn load_contacts(&mut self) -> Result<(), Status> {
         let object = self.grasp.object;
         self.contacts.clear();
-        for finger in &self.grasp.fingers {
+        for (i, finger) in self.grasp.fingers.iter().enumerate() {
             let c = finger.contact_frame(&object.pose);
-            let friction = match finger.contact.mode {
-                ContactMode::Sliding => None,
-                ContactMode::Rolling => Some(finger.contact.friction.ok_or(Status::InvalidInput)?),
+            let friction = match (finger.contact.mode, finger.contact.friction) {
+                (ContactMode::Sliding, _) => None,
+                (ContactMode::Rolling, Some(mu)) => Some(mu),
+                (ContactMode::Rolling, None) => {
+                    return Err(self.invalid(
+                        FieldPath::finger(i, "contact.friction"),
+                        "a rolling contact needs `friction` when [forces] assigns forces",
+                    ))
+                }
             };
             self.contacts.push(ForceContact {
                 point: c.p,
@@ -415,15 +477,24 @@ impl<'s> PointEvaluator<'s> {
     /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
     /// forces, maximising the `[select]` objective.
     fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
-        let limit = limit.ok_or(Status::InvalidInput)?;
+        let Some(limit) = limit else {
+            return Err(self.invalid(
+                FieldPath::top("forces.limit"),
+                "`max_stability` needs a `limit`",
+            ));
+        };
         self.load_contacts()?;
         let weighting = match self.scenario.objective() {
             Objective::LambdaMin => Weighting::Scale(self.scale),
-            Objective::NaturalFreq => Weighting::Modal(
-                self.scenario
-                    .mass_matrix(&self.grasp.object)
-                    .ok_or(Status::InvalidInput)?,
-            ),
+            Objective::NaturalFreq => match self.scenario.mass_matrix(&self.grasp.object) {
+                Some(mass) => Weighting::Modal(mass),
+                None => {
+                    return Err(self.invalid(
+                        FieldPath::top("object.mass"),
+                        "must be > 0 for `natural_freq` (the mass matrix needs it)",
+                    ))
+                }
+            },
         };
         let request = Request {
             contacts: &self.contacts,
@@ -446,7 +517,10 @@ impl<'s> PointEvaluator<'s> {
         let object = self.grasp.object;
         self.load_contacts()?;
         if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
-            return Err(Status::InvalidInput);
+            return Err(self.invalid(
+                FieldPath::top("forces.assign"),
+                "`max_margin` needs a rolling contact, and every contact slides at this point",
+            ));
         }
         let problem = ForceProblem {
             contacts: &self.contacts,

@@ -154,6 +154,11 @@ pub struct AnalyzeReport {
     pub point: serde_json::Map<String, serde_json::Value>,
     /// `ok` or the first failed check.
     pub status: Status,
+    /// Why the status is `invalid_input` (the field and the rule, or the output that is not
+    /// finite); only at such a point (set by the caller from
+    /// [`PointEvaluator::invalid_reason`](crate::point::PointEvaluator::invalid_reason)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// The stability verdict.
     pub stable: bool,
     /// H of Eq. (62).
@@ -349,6 +354,7 @@ impl AnalyzeReport {
             index,
             point: point_values(scenario, vars),
             status: a.status,
+            reason: None,
             stable: a.stable,
             h: a.h.as_ref().map(m3),
             g: v3(&a.g),
@@ -407,7 +413,14 @@ impl AnalyzeReport {
             (None, false) => format!("NO VERDICT (status {}: H is undefined)", self.status),
         };
         let _ = writeln!(s, "Verdict: {verdict}");
-        let _ = writeln!(s, "Status:  {}", self.status);
+        match &self.reason {
+            Some(r) => {
+                let _ = writeln!(s, "Status:  {} ({r})", self.status);
+            }
+            None => {
+                let _ = writeln!(s, "Status:  {}", self.status);
+            }
+        }
         let _ = writeln!(
             s,
             "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",

@@ -259,7 +259,7 @@ fn bad_modal_input_exits_2_naming_the_field() {
         (
             "negative_inertia.toml",
             base.replace("inertia = 1e-5", "inertia = \"-1e-5\""),
-            ["object.inertia", "-0.00001"],
+            ["object.inertia", "-1e-5"],
         ),
         (
             "massless.toml",

@@ -9,7 +9,7 @@ use graspopt::merge::MergeError;
 use graspopt::point::PointEvaluator;
 use graspopt::report::{AnalyzeReport, VerifyReport};
 use graspopt::resume::ResumeError;
-use graspopt::scenario::{Scenario, ScenarioError};
+use graspopt::scenario::{Scenario, ScenarioError, Shortest};
 use graspopt::sweep::{Shard, SweepError};
 use std::io::Write;
 use std::num::NonZeroUsize;
@@ -246,6 +246,7 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate(index);
     let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);
+    report.reason = ev.invalid_reason();
     if opts.detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
         match graspopt::detail::grasp_detail(&ev.grasp, &ev.analysis) {
@@ -744,9 +745,9 @@ pub fn sweep(
             s,
             "best points by {} (D = diag[{}, {}, {}]):",
             sel.objective.label(),
-            sel.scale.x,
-            sel.scale.y,
-            sel.scale.z
+            Shortest(sel.scale.x),
+            Shortest(sel.scale.y),
+            Shortest(sel.scale.z)
         );
         if summary.best.is_empty() {
             match summary.counts[Status::Ok.index()] {

@@ -109,6 +109,24 @@ pub enum ScenarioError {
     },
 }
 
+/// A number as messages print it: the shortest decimal that reads back as the same double,
+/// in scientific form where the plain one would be long (`1e308`, not 309 digits; `1e-7`,
+/// not `0.0000001`); `0.005`, `-1` and `1000000000` as they are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shortest(pub f64);
+
+impl fmt::Display for Shortest {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let a = v.abs();
+        if v.is_finite() && v != 0.0 && !(1e-4..1e16).contains(&a) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
 impl ScenarioError {
     /// A [`ScenarioError::Value`].
     pub(crate) fn value(
@@ -254,6 +272,24 @@ mod tests {
             FieldPath::finger(2, "contact.radius").to_string(),
             "finger[2].contact.radius"
         );
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short_and_read_back() {
+        for (v, shown) in [
+            (1e308, "1e308"),
+            (-1.5e300, "-1.5e300"),
+            (1e-7, "1e-7"),
+            (0.005, "0.005"),
+            (-1.0, "-1"),
+            (1e9, "1000000000"),
+            (0.0, "0"),
+            (0.1 + 0.2, "0.30000000000000004"),
+            (f64::MIN_POSITIVE, "2.2250738585072014e-308"),
+        ] {
+            assert_eq!(Shortest(v).to_string(), shown);
+            assert_eq!(shown.parse::<f64>().unwrap().to_bits(), v.to_bits());
+        }
     }
 
     #[test]

@@ -45,7 +45,7 @@ mod slots;
 mod spec;
 mod validate;
 
-pub use errors::{FieldPath, PointError, PointProblem, ScenarioError};
+pub use errors::{FieldPath, PointError, PointProblem, ScenarioError, Shortest};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};
 pub use memo::PlanMemo;
 pub use program::{known_outputs, FingerKnown, PlanNeeds, PointProgram};

@@ -1006,7 +1006,10 @@ friction = 0.5
     fn only_swept_rules_are_kept_per_point() {
         let s = scenario();
         let p = s.compile();
-        assert_eq!(p.rules, vec![Rule::Mass, Rule::JointStiffness(0)]);
+        assert_eq!(
+            p.rules,
+            vec![Rule::Mass, Rule::Weight, Rule::JointStiffness(0)]
+        );
         assert_eq!(p.force_rules, vec![Rule::Limit]);
         assert_eq!(p.bindings.len(), 3, "mass, s11, radius");
         assert_eq!(p.force_bindings.len(), 1);

@@ -28,6 +28,8 @@ use crate::status::Status;
 pub enum Rule {
     /// `object.mass ≥ 0`.
     Mass,
+    /// The weight m·g has a finite square (|m·g|² is formed for the equilibrium tolerance).
+    Weight,
     /// `tip_radius > 0`.
     TipRadius(usize),
     /// The joint stiffness is symmetric positive definite.
@@ -36,6 +38,8 @@ pub enum Rule {
     PrismaticStiffness(usize),
     /// `friction ≥ 0`.
     Friction(usize),
+    /// A given force has a finite |f|² (formed for its norm, the tolerances and H).
+    ForceSize(usize),
     /// `forces.grip > 0`.
     Grip,
     /// `forces.limit ≥ forces.grip`.
@@ -96,7 +100,8 @@ impl Rule {
                 StiffnessSpec::Prismatic(_) => Rule::PrismaticStiffness(i),
             };
             let friction = f.contact.friction.is_some().then_some(Rule::Friction(i));
-            [Some(Rule::TipRadius(i)), Some(stiffness), friction]
+            let force = f.force.is_some().then_some(Rule::ForceSize(i));
+            [Some(Rule::TipRadius(i)), Some(stiffness), friction, force]
         });
         let forces = match &scenario.forces {
             ForceSpec::Assign { limit, .. } => {
@@ -110,7 +115,8 @@ impl Rule {
             let fixed = matches!(f.base, BaseSpec::Fixed(_)) && f.solve.is_none();
             [Some(Rule::Touch(i)), fixed.then_some(Rule::BaseMeets(i))]
         });
-        std::iter::once(Some(Rule::Mass))
+        [Some(Rule::Mass), Some(Rule::Weight)]
+            .into_iter()
             .chain(values)
             .chain(forces)
             .chain(geometry)
@@ -122,6 +128,8 @@ impl Rule {
         use Slot as S;
         match self {
             Rule::Mass => slot == S::Mass,
+            Rule::Weight => matches!(slot, S::Mass | S::Gravity(_)),
+            Rule::ForceSize(i) => matches!(slot, S::Force(f, _) if f == i),
             Rule::TipRadius(i) => slot == S::TipRadius(i),
             Rule::JointStiffness(i) => {
                 matches!(slot, S::Stiffness(f, _) | S::StiffnessN(f, _) if f == i)
@@ -164,7 +172,8 @@ impl Rule {
     /// The slot whose field names the rule in messages.
     pub fn field_slot(self, scenario: &Scenario) -> Slot {
         match self {
-            Rule::Mass => Slot::Mass,
+            Rule::Mass | Rule::Weight => Slot::Mass,
+            Rule::ForceSize(i) => Slot::Force(i, 0),
             Rule::TipRadius(i) => Slot::TipRadius(i),
             Rule::JointStiffness(i) => Slot::Stiffness(i, 0),
             Rule::PrismaticStiffness(i) => Slot::Prismatic(i, 0),
@@ -195,7 +204,16 @@ impl Rule {
         };
         match self {
             Rule::Mass if grasp.object.mass < 0.0 => fail("must be ≥ 0"),
+            Rule::Weight if !grasp.object.weight().norm_squared().is_finite() => fail(
+                "is too large: the weight m·g (with object.gravity) has a square that overflows",
+            ),
             Rule::TipRadius(i) if finger(i)?.tip_radius <= 0.0 => fail("must be > 0"),
+            Rule::TipRadius(i) if !(1.0 / finger(i)?.tip_radius).powi(2).is_finite() => {
+                fail("is too small: the curvature 1/tip_radius is too large (its square overflows)")
+            }
+            Rule::ForceSize(i) if !finger(i)?.force.norm_squared().is_finite() => {
+                fail("is too large: |force|² overflows")
+            }
             Rule::JointStiffness(i) => match (grasp.finger_joints(i), &finger(i)?.stiffness) {
                 (Some(fj), _) if !is_spd_n(&fj.stiffness) => {
                     fail("must be symmetric positive definite")
@@ -280,9 +298,11 @@ r = {{ values = [0.005, -0.005, 0.001] }}
             Rule::all(&s).collect::<Vec<_>>(),
             vec![
                 Rule::Mass,
+                Rule::Weight,
                 Rule::TipRadius(0),
                 Rule::JointStiffness(0),
                 Rule::Friction(0),
+                Rule::ForceSize(0),
                 Rule::Touch(0)
             ]
         );

@@ -94,6 +94,22 @@ pub enum Slot {
     Limit,
 }
 
+/// The rule every number of a scenario keeps, constant or swept: its square is finite
+/// (|v| ≤ √f64::MAX ≈ 1.34e154). The model squares and multiplies its inputs (|f|², m·g, the
+/// terms of H); a value past this bound makes an infinity that the checks then compare
+/// against (a tolerance of `1e-9·|f|` is no tolerance when |f| is infinite).
+pub(crate) fn has_finite_square(v: f64) -> bool {
+    (v * v).is_finite()
+}
+
+/// The message of [`has_finite_square`].
+pub(crate) const TOO_LARGE: &str =
+    "is too large: its square overflows (the model squares its numbers; |value| must be ≤ 1.3e154)";
+
+/// A radius whose curvature 1/radius breaks [`has_finite_square`].
+const TOO_SMALL_RADIUS: &str =
+    "is too small: the curvature 1/radius is too large (its square overflows)";
+
 /// Why [`Slot::write`] could not store a value.
 const NO_SUCH_FINGER: &str = "has no place in this grasp (a grasp from another scenario?)";
 
@@ -171,6 +187,9 @@ impl Slot {
         v: f64,
     ) -> Result<(), &'static str> {
         use Slot::*;
+        if !has_finite_square(v) {
+            return Err(TOO_LARGE);
+        }
         let object = &mut grasp.object;
         let fingers = &mut grasp.fingers[..];
         match self {
@@ -225,6 +244,9 @@ impl Slot {
             Radius(i) => {
                 if v == 0.0 {
                     return Err("must not be 0 (use curvature = 0 for a flat surface)");
+                }
+                if !has_finite_square(1.0 / v) {
+                    return Err(TOO_SMALL_RADIUS);
                 }
                 finger(fingers, i)?.contact.kappa_o = 1.0 / v;
             }

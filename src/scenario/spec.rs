@@ -18,7 +18,7 @@ use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
 
-use super::errors::{FieldPath, PointError, PointProblem};
+use super::errors::{FieldPath, PointError, PointProblem, Shortest};
 use super::grid::Grid;
 
 /// A number of the scenario: a constant, or an expression over the sweep variables.
@@ -62,7 +62,7 @@ impl Param {
 impl fmt::Display for Param {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Param::Const(v) => write!(f, "{v}"),
+            Param::Const(v) => write!(f, "{}", Shortest(*v)),
             Param::Expr(e) => write!(f, "\"{}\"", e.source()),
         }
     }

@@ -9,7 +9,7 @@
 //! (`Scenario::check_constant_rules`); no placeholder values are involved.
 
 use super::errors::ScenarioError;
-use super::errors::{FieldPath, PointProblem};
+use super::errors::{FieldPath, PointProblem, Shortest};
 use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
 use super::raw::{
@@ -17,6 +17,7 @@ use super::raw::{
     RawValue,
 };
 use super::rules::{Rule, Violation};
+use super::slots::{has_finite_square, TOO_LARGE};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
     BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
@@ -46,10 +47,16 @@ impl Names<'_> {
     fn param(&self, raw: &RawNum, path: &str) -> Result<Param, ScenarioError> {
         match raw {
             RawNum::Num(v) => {
-                if v.is_finite() {
-                    Ok(Param::Const(*v))
+                if !v.is_finite() {
+                    Err(ScenarioError::value(
+                        path,
+                        Shortest(*v),
+                        "must be a finite number",
+                    ))
+                } else if !has_finite_square(*v) {
+                    Err(ScenarioError::value(path, Shortest(*v), TOO_LARGE))
                 } else {
-                    Err(ScenarioError::value(path, v, "must be a finite number"))
+                    Ok(Param::Const(*v))
                 }
             }
             RawNum::Expr(src) => {
@@ -86,6 +93,13 @@ impl Names<'_> {
                         expr: src.clone(),
                         source,
                     })?;
+                    if !has_finite_square(v) {
+                        return Err(ScenarioError::value(
+                            path,
+                            format!("\"{src}\" = {}", Shortest(v)),
+                            TOO_LARGE,
+                        ));
+                    }
                     Ok(Param::Const(v))
                 } else {
                     Ok(Param::Expr(Box::new(e)))
@@ -159,7 +173,7 @@ fn show_nums(raw: &[RawNum]) -> String {
     let items: Vec<String> = raw
         .iter()
         .map(|r| match r {
-            RawNum::Num(v) => v.to_string(),
+            RawNum::Num(v) => Shortest(*v).to_string(),
             RawNum::Expr(e) => format!("\"{e}\""),
         })
         .collect();
@@ -560,7 +574,11 @@ fn object_spec(o: &RawObject, names: &Names<'_>, grid: &Grid) -> Result<ObjectSp
             let area = shape.mass_properties().area;
             let mass = match &density {
                 Param::Const(v) if *v < 0.0 => {
-                    return Err(ScenarioError::value("object.density", v, "must be ≥ 0"))
+                    return Err(ScenarioError::value(
+                        "object.density",
+                        Shortest(*v),
+                        "must be ≥ 0",
+                    ))
                 }
                 Param::Const(v) => Param::Const(v * area),
                 // mass = density × area at each point: the expression times the area
@@ -608,7 +626,11 @@ fn object_spec(o: &RawObject, names: &Names<'_>, grid: &Grid) -> Result<ObjectSp
                 }
             };
             if v <= 0.0 {
-                return Err(ScenarioError::value("object.inertia", v, "must be > 0"));
+                return Err(ScenarioError::value(
+                    "object.inertia",
+                    Shortest(v),
+                    "must be > 0",
+                ));
             }
             Some(Inertia::Given(v))
         }
@@ -1089,7 +1111,7 @@ fn limits_n(
     }
     let shown = ranges
         .iter()
-        .map(|[lo, hi]| format!("[{lo}, {hi}]"))
+        .map(|[lo, hi]| format!("[{}, {}]", Shortest(*lo), Shortest(*hi)))
         .collect::<Vec<_>>()
         .join(", ");
     JointLimitsN::new(ranges)
@@ -1389,7 +1411,7 @@ impl TryFrom<RawScenario> for Scenario {
                         let path = format!("select.scale[{k}]");
                         let v = constant(r, &path)?;
                         if v <= 0.0 {
-                            return Err(ScenarioError::value(path, v, "must be > 0"));
+                            return Err(ScenarioError::value(path, Shortest(v), "must be > 0"));
                         }
                         scale[k] = v;
                     }
@@ -1444,7 +1466,7 @@ impl ObjectSpec {
         match self.mass.constant() {
             Some(m) if m <= 0.0 => Err(ScenarioError::value(
                 "object.mass",
-                m,
+                Shortest(m),
                 "must be > 0 for `natural_freq`",
             )),
             _ => Ok(()),
@@ -1491,7 +1513,11 @@ impl Scenario {
                 Violation::Rule(problem) => ScenarioError::value(path, self.shown(rule), problem),
                 Violation::Curvature { kappa_o, kappa_f } => ScenarioError::value(
                     path,
-                    format!("κo = {kappa_o}, κf = 1/tip_radius = {kappa_f}"),
+                    format!(
+                        "κo = {}, κf = 1/tip_radius = {}",
+                        Shortest(kappa_o),
+                        Shortest(kappa_f)
+                    ),
                     "κo + κf must be > 0 (the surfaces must touch at one point)",
                 ),
                 Violation::BaseMiss(miss) => ScenarioError::BaseMiss {
@@ -1542,6 +1568,15 @@ impl Scenario {
                 "[{}, {}]",
                 show(Slot::Prismatic(i, 0)),
                 show(Slot::Prismatic(i, 1))
+            ),
+            Rule::ForceSize(i) => {
+                format!("[{}, {}]", show(Slot::Force(i, 0)), show(Slot::Force(i, 1)))
+            }
+            Rule::Weight => format!(
+                "mass {}, gravity [{}, {}]",
+                show(Slot::Mass),
+                show(Slot::Gravity(0)),
+                show(Slot::Gravity(1))
             ),
             other => show(other.field_slot(self)),
         }
