@@ -263,6 +263,73 @@ pub enum LimitsError {
         /// The joint (0-based).
         joint: usize,
     },
+    /// A revolute range further than [`MAX_REVOLUTE_REACH`] from zero.
+    #[error(
+        "limits[{joint}]: a revolute range must reach within 4096 rad of zero (a joint value \
+         shifted by 2kπ into [{lo}, {hi}] would lose the precision the kinematics needs)"
+    )]
+    FarFromZero {
+        /// The joint (0-based).
+        joint: usize,
+        /// The lower bound given.
+        lo: f64,
+        /// The upper bound given.
+        hi: f64,
+    },
+}
+
+impl LimitsError {
+    /// The rule broken, without the values (for a point's `invalid_input`).
+    pub fn rule(&self) -> &'static str {
+        match self {
+            LimitsError::Reversed { .. } => "a range has lo > hi at this point",
+            LimitsError::NotANumber { .. } => "a bound is not a number at this point",
+            LimitsError::FarFromZero { .. } => {
+                "a revolute range lies further than 4096 rad from zero at this point (a \
+                 value shifted by 2kπ into it would lose its precision)"
+            }
+        }
+    }
+}
+
+/// How far from zero a revolute joint's range may lie (rad): the range must reach into
+/// `[-MAX_REVOLUTE_REACH, MAX_REVOLUTE_REACH]`. A value shifted by 2kπ into a range further out
+/// loses the precision the kinematics needs (a double near 1e9 rad is only known to about
+/// 1e-7 rad, and a fixed base then misses its contact); near 4096 rad it is known to 5e-13.
+pub const MAX_REVOLUTE_REACH: f64 = 4096.0;
+
+/// Checks one joint's range `[lo, hi]` (joint `joint`, 0-based; `revolute` for a revolute
+/// joint): both bounds numbers, `lo ≤ hi`, and a revolute range within
+/// [`MAX_REVOLUTE_REACH`] of zero. The one rule of `limits`, for constant bounds (at
+/// validation) and swept ones (at each point).
+pub fn check_range(joint: usize, lo: f64, hi: f64, revolute: bool) -> Result<(), LimitsError> {
+    if lo.is_nan() || hi.is_nan() {
+        return Err(LimitsError::NotANumber { joint });
+    }
+    if lo > hi {
+        return Err(LimitsError::Reversed { joint, lo, hi });
+    }
+    if revolute && (lo > MAX_REVOLUTE_REACH || hi < -MAX_REVOLUTE_REACH) {
+        return Err(LimitsError::FarFromZero { joint, lo, hi });
+    }
+    Ok(())
+}
+
+/// One joint value `q` against its range `[lo, hi]` (inclusive; rad or m): `Ok` with the value
+/// to use and report (a revolute value wrapped into (−π, π], or shifted by 2kπ into the range
+/// with the smallest |k|, then the smaller value), or `Err` with the violating value to report
+/// (a revolute value wrapped into (−π, π]). What [`JointLimits::check`] and
+/// [`JointLimitsN::check_into`] do for each joint.
+#[inline]
+pub fn check_joint(lo: f64, hi: f64, revolute: bool, q: f64) -> Result<f64, f64> {
+    if revolute {
+        let w = wrap_angle(q);
+        shift_into(w, lo, hi).ok_or(w)
+    } else if q >= lo && q <= hi {
+        Ok(q)
+    } else {
+        Err(q)
+    }
 }
 
 /// Validated joint ranges `[[lo1, hi1], [lo2, hi2]]` (inclusive; rad or m; infinite bounds
@@ -313,24 +380,9 @@ impl JointLimits {
         let mut out = q;
         for j in 0..2 {
             let [lo, hi] = self.ranges[j];
-            match kinds[j] {
-                JointType::Prismatic => {
-                    if !(q[j] >= lo && q[j] <= hi) {
-                        return LimitCheck::Violated {
-                            joint: j,
-                            value: q[j],
-                        };
-                    }
-                }
-                JointType::Revolute => {
-                    let w = wrap_angle(q[j]);
-                    match shift_into(w, lo, hi) {
-                        Some(v) => out[j] = v,
-                        None => {
-                            return LimitCheck::Violated { joint: j, value: w };
-                        }
-                    }
-                }
+            match check_joint(lo, hi, kinds[j] == JointType::Revolute, q[j]) {
+                Ok(v) => out[j] = v,
+                Err(value) => return LimitCheck::Violated { joint: j, value },
             }
         }
         LimitCheck::Within(out)
@@ -375,17 +427,9 @@ impl JointLimitsN {
         q: &mut [f64],
     ) -> Result<(), LimitCheck> {
         for (j, (&[lo, hi], qj)) in self.ranges.iter().zip(q.iter_mut()).enumerate() {
-            if revolute(j) {
-                let w = wrap_angle(*qj);
-                match shift_into(w, lo, hi) {
-                    Some(v) => *qj = v,
-                    None => return Err(LimitCheck::Violated { joint: j, value: w }),
-                }
-            } else if !(*qj >= lo && *qj <= hi) {
-                return Err(LimitCheck::Violated {
-                    joint: j,
-                    value: *qj,
-                });
+            match check_joint(lo, hi, revolute(j), *qj) {
+                Ok(v) => *qj = v,
+                Err(value) => return Err(LimitCheck::Violated { joint: j, value }),
             }
         }
         Ok(())

@@ -16,12 +16,13 @@
 use super::errors::{FieldPath, PointError, PointProblem};
 use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
-use super::slots::{Field, ForceBounds, Slot};
+use super::slots::{has_finite_square, Field, ForceBounds, Slot, TOO_LARGE};
 use super::spec::{FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
 use crate::contact::ContactMode;
 use crate::expr::Expr;
+use crate::finger::JointType;
 use crate::geometry::{Angle, Pose};
-use crate::ik::{Branch, Ik, IkOutcome, LimitCheck};
+use crate::ik::{check_joint, check_range, Branch, Ik, IkOutcome};
 use crate::model::{BasePlacement, Finger, Grasp};
 use crate::shape::{Location, Outline};
 use crate::status::Status;
@@ -168,9 +169,73 @@ pub(crate) fn solve_hands(
     let mut worst = None;
     for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
         let branch = spec.branch_at(&scenario.grid, vars);
-        worst = worse(worst, i, solve_finger(spec, branch, None, finger, &pose));
+        let limits = match limits_at(spec, i, finger, vars) {
+            Ok(l) => l,
+            Err(e) => return Some(e),
+        };
+        worst = worse(worst, i, solve_finger(branch, limits, None, finger, &pose));
     }
-    limit_fingers_n(scenario, grasp, worst)
+    limit_fingers_n(scenario, grasp, vars, worst)
+}
+
+/// One bound of finger `i`'s `limits` at `vars` (a swept bound keeps the rule of every number,
+/// [`has_finite_square`], here).
+#[inline]
+fn bound(p: &Param, i: usize, vars: &[f64]) -> Result<f64, PointError> {
+    let field = FieldPath::finger(i, "limits");
+    let v = match p {
+        Param::Const(v) => return Ok(*v),
+        Param::Expr(e) => e.eval(vars).map_err(|e| PointError {
+            field,
+            problem: PointProblem::Eval(e),
+        })?,
+    };
+    if has_finite_square(v) {
+        Ok(v)
+    } else {
+        Err(PointError {
+            field,
+            problem: PointProblem::Rule(TOO_LARGE),
+        })
+    }
+}
+
+/// Joint `j`'s range of finger `i` at `vars`, its rule ([`check_range`]) checked (a constant
+/// range was checked at validation and passes; a swept one may break it here:
+/// `invalid_input`).
+#[inline]
+fn range_at(
+    row: &[Param; 2],
+    i: usize,
+    j: usize,
+    revolute: bool,
+    vars: &[f64],
+) -> Result<[f64; 2], PointError> {
+    let (lo, hi) = (bound(&row[0], i, vars)?, bound(&row[1], i, vars)?);
+    check_range(j, lo, hi, revolute).map_err(|e| PointError {
+        field: FieldPath::finger(i, "limits"),
+        problem: PointProblem::Rule(e.rule()),
+    })?;
+    Ok([lo, hi])
+}
+
+/// The ranges of two-joint finger `i`'s `limits` at `vars`, or `None` without limits (or for a
+/// finger of n > 2 joints, whose ranges [`limit_fingers_n`] reads). Allocation-free.
+#[inline]
+fn limits_at(
+    spec: &FingerSpec,
+    i: usize,
+    finger: &Finger,
+    vars: &[f64],
+) -> Result<Option<[[f64; 2]; 2]>, PointError> {
+    let Some(rows) = spec.limits.as_deref().filter(|r| r.len() == 2) else {
+        return Ok(None);
+    };
+    let revolute = |j: usize| finger.chain.joints[j].kind == JointType::Revolute;
+    Ok(Some([
+        range_at(&rows[0], i, 0, revolute(0), vars)?,
+        range_at(&rows[1], i, 1, revolute(1), vars)?,
+    ]))
 }
 
 /// The joint-limit rule of the fingers with n > 2 joints (their values are always given):
@@ -181,20 +246,31 @@ pub(crate) fn solve_hands(
 fn limit_fingers_n(
     scenario: &Scenario,
     grasp: &mut Grasp,
+    vars: &[f64],
     mut worst: Option<PointError>,
 ) -> Option<PointError> {
     if grasp.joints_n.is_empty() {
         return worst;
     }
     for (i, (spec, fj)) in scenario.fingers.iter().zip(&mut grasp.joints_n).enumerate() {
-        if let (Some(limits), Some(fj)) = (&spec.limits_n, fj) {
-            let chain = &fj.chain;
-            if let Err(LimitCheck::Violated { joint, value }) =
-                limits.check_into(|j| chain.is_revolute(j), &mut fj.q)
-            {
-                // Reported wrapped into (−π, π] (a prismatic value as it is).
-                fj.q[joint] = value;
-                worst = worse(worst, i, Some((Status::JointLimit, "limits")));
+        let (Some(rows), Some(fj)) = (&spec.limits, fj) else {
+            continue;
+        };
+        // Joint by joint, in place; the joints after a violating one are left as they are.
+        for (j, row) in rows.iter().enumerate().take(fj.q.len()) {
+            let revolute = fj.chain.is_revolute(j);
+            let [lo, hi] = match range_at(row, i, j, revolute, vars) {
+                Ok(r) => r,
+                Err(e) => return Some(e),
+            };
+            match check_joint(lo, hi, revolute, fj.q[j]) {
+                Ok(v) => fj.q[j] = v,
+                Err(value) => {
+                    // Reported wrapped into (−π, π] (a prismatic value as it is).
+                    fj.q[j] = value;
+                    worst = worse(worst, i, Some((Status::JointLimit, "limits")));
+                    break;
+                }
             }
         }
     }
@@ -219,12 +295,13 @@ fn worse(
 
 /// One finger's step of [`solve_hands`]: writes its joint values (solved on `branch`, or
 /// zero where nothing is built) and returns its planning status with the field it names.
-/// `branch` is `None` where the joint values are given; `ik` is the finger's [`Ik`] when it
-/// was built once for a constant chain.
+/// `branch` is `None` where the joint values are given; `limits` the finger's ranges at this
+/// point ([`limits_at`]); `ik` is the finger's [`Ik`] when it was built once for a constant
+/// chain.
 #[inline]
 fn solve_finger(
-    spec: &FingerSpec,
     branch: Option<Branch>,
+    limits: Option<[[f64; 2]; 2]>,
     ik: Option<&Ik>,
     finger: &mut Finger,
     pose: &Pose,
@@ -254,20 +331,22 @@ fn solve_finger(
             }
         }
     }
-    if let Some(limits) = &spec.limits {
+    if let Some(ranges) = limits {
         let joints = &mut finger.chain.joints;
-        let kinds = [joints[0].kind, joints[1].kind];
-        match limits.check(kinds, [joints[0].q, joints[1].q]) {
-            LimitCheck::Within(q) => {
-                joints[0].q = q[0];
-                joints[1].q = q[1];
-            }
-            LimitCheck::Violated { joint, value } => {
-                // Reported wrapped into (−π, π] (a prismatic value as it is).
-                joints[joint].q = value;
-                return Some((Status::JointLimit, "limits"));
+        // Both values are written only when both are inside (as `JointLimits::check`).
+        let mut q = [joints[0].q, joints[1].q];
+        for (j, [lo, hi]) in ranges.into_iter().enumerate() {
+            match check_joint(lo, hi, joints[j].kind == JointType::Revolute, q[j]) {
+                Ok(v) => q[j] = v,
+                Err(value) => {
+                    // Reported wrapped into (−π, π] (a prismatic value as it is).
+                    joints[j].q = value;
+                    return Some((Status::JointLimit, "limits"));
+                }
             }
         }
+        joints[0].q = q[0];
+        joints[1].q = q[1];
     }
     None
 }
@@ -565,7 +644,8 @@ impl Scenario {
                     | Slot::Tip(i, _)
                     | Slot::TipRadius(i)
                     | Slot::BaseAngle(i)
-                    | Slot::Base(i, _) => other_swept[i] = true,
+                    | Slot::Base(i, _)
+                    | Slot::JointLimit(i, ..) => other_swept[i] = true,
                     _ => {}
                 }
             }
@@ -627,6 +707,8 @@ impl Scenario {
                     at: p.clone(),
                 })
             }
+            // Read by the hand solve at each point (`limits_at`, `limit_fingers_n`).
+            Field::Num(Slot::JointLimit(..), _) => {}
             Field::Num(slot, Param::Expr(e)) => {
                 let b = Binding {
                     slot,
@@ -712,7 +794,7 @@ impl PlanNeeds {
             hands: scenario
                 .fingers
                 .iter()
-                .any(|f| f.solve.is_some() || f.limits.is_some() || f.limits_n.is_some()),
+                .any(|f| f.solve.is_some() || f.limits.is_some()),
             modal: scenario.object.inertia.is_some(),
         }
     }
@@ -861,12 +943,16 @@ impl PointProgram {
         for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
             let ik = self.iks.get(i).and_then(Option::as_ref);
             let branch = spec.branch_at(&scenario.grid, vars);
+            let limits = match limits_at(spec, i, finger, vars) {
+                Ok(l) => l,
+                Err(e) => return Some(e),
+            };
             let table = memo.fingers.get_mut(i).and_then(Option::as_mut);
             let flag = match (self.value_index(scenario, i, vars), table) {
                 (Some(d), Some(t)) => {
                     let mut computed = None;
                     let solved = t.solved(d, || {
-                        let flag = solve_finger(spec, branch, ik, finger, &pose);
+                        let flag = solve_finger(branch, limits, ik, finger, &pose);
                         let q = finger.chain.q();
                         computed = Some(flag);
                         Solved { q, flag }
@@ -878,14 +964,14 @@ impl PointProgram {
                             finger.chain.joints[1].q = s.q[1];
                             s.flag
                         }
-                        (None, None) => solve_finger(spec, branch, ik, finger, &pose),
+                        (None, None) => solve_finger(branch, limits, ik, finger, &pose),
                     }
                 }
-                _ => solve_finger(spec, branch, ik, finger, &pose),
+                _ => solve_finger(branch, limits, ik, finger, &pose),
             };
             worst = worse(worst, i, flag);
         }
-        limit_fingers_n(scenario, grasp, worst)
+        limit_fingers_n(scenario, grasp, vars, worst)
     }
 
     /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].

@@ -88,6 +88,9 @@ pub enum Slot {
     /// Entry `k` (by rows, `k = r·n + c`) of the n×n joint stiffness, finger `i` with n > 2
     /// joints.
     StiffnessN(usize, usize),
+    /// Bound `k` (0 lo, 1 hi) of joint `j`'s range in `limits`, finger `i`. Not stored by
+    /// [`Slot::write`]: the hand solve of the program reads it (`program.rs`).
+    JointLimit(usize, usize, usize),
     /// `forces.grip`.
     Grip,
     /// `forces.limit`.
@@ -137,7 +140,8 @@ impl Slot {
             | OffsetN(i, ..)
             | QN(i, _)
             | TipN(i, _)
-            | StiffnessN(i, _) => Some(i),
+            | StiffnessN(i, _)
+            | JointLimit(i, ..) => Some(i),
         }
     }
 
@@ -173,6 +177,7 @@ impl Slot {
             Radius(i) => finger(i, "contact.radius"),
             Friction(i) => finger(i, "contact.friction"),
             At(i) => finger(i, "contact.at"),
+            JointLimit(i, ..) => finger(i, "limits"),
         }
     }
 
@@ -251,7 +256,7 @@ impl Slot {
                 finger(fingers, i)?.contact.kappa_o = 1.0 / v;
             }
             Friction(i) => finger(fingers, i)?.contact.friction = Some(v),
-            At(i) => {
+            At(i) | JointLimit(i, ..) => {
                 finger(fingers, i)?;
             }
             OffsetN(i, j, k) => {
@@ -395,6 +400,9 @@ impl Scenario {
             }
             if let Some(mu) = &c.friction {
                 num(Slot::Friction(i), mu);
+            }
+            for (j, row) in f.limits.iter().flatten().enumerate() {
+                (0..2).for_each(|k| num(Slot::JointLimit(i, j, k), &row[k]));
             }
         }
         if let ForceSpec::Assign { grip, limit, .. } = &self.forces {

@@ -13,7 +13,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::Vec3;
-use crate::ik::{Branch, JointLimits, JointLimitsN};
+use crate::ik::Branch;
 use crate::shape::{MassProperties, Outline, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
@@ -180,11 +180,11 @@ pub struct FingerSpec {
     /// `branch` given as a string sweep variable (its index): each point's branch is that
     /// variable's value there ([`FingerSpec::branch_at`]); `solve` holds its first value.
     pub branch_var: Option<usize>,
-    /// `limits` on the joint values (given or solved), validated.
-    pub limits: Option<JointLimits>,
-    /// `limits` of a finger with n > 2 joints (one range per joint), validated; `limits` is
-    /// then `None`.
-    pub limits_n: Option<JointLimitsN>,
+    /// `limits` on the joint values (given or solved): one `[lo, hi]` per joint (the count
+    /// validated), each bound a number or an expression of sweep variables. Constant rows
+    /// keep their rule ([`check_range`](crate::ik::check_range)) from validation on; a swept
+    /// row is checked at each point (`invalid_input`), see `program.rs`.
+    pub limits: Option<Vec<[Param; 2]>>,
     /// Stiffness.
     pub stiffness: StiffnessSpec,
     /// Force on the finger (Σb), unless forces are assigned.

@@ -29,7 +29,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::finger::JointType;
 use crate::geometry::Vec3;
-use crate::ik::{Branch, JointLimits, JointLimitsN};
+use crate::ik::{check_range, Branch, LimitsError, MAX_REVOLUTE_REACH};
 use crate::shape::{Outline, ShapeSpec};
 use crate::suggest::did_you_mean;
 use std::cell::RefCell;
@@ -958,56 +958,11 @@ fn finger_spec(
         }
         _ => None,
     };
-    let (limits, limits_n) = match &raw.limits {
-        Some(rows) if n > 2 => (
-            None,
-            Some(limits_n(rows, n, &format!("{p}.limits"), names)?),
-        ),
-        None => (None, None),
-        Some(rows) => {
-            let lp = format!("{p}.limits");
-            if rows.len() != 2 {
-                return Err(ScenarioError::JointCount {
-                    path: lp,
-                    found: rows.len(),
-                });
-            }
-            let mut ranges = [[0.0; 2]; 2];
-            for (j, row) in rows.iter().enumerate() {
-                if row.len() != 2 {
-                    return Err(ScenarioError::Length {
-                        path: format!("{lp}[{j}]"),
-                        expected: "2 ([lo, hi])",
-                        found: row.len(),
-                    });
-                }
-                for k in 0..2 {
-                    let path = format!("{lp}[{j}][{k}]");
-                    ranges[j][k] = match names.param(&row[k], &path)? {
-                        Param::Const(v) => v,
-                        Param::Expr(e) => {
-                            return Err(ScenarioError::value(
-                                path,
-                                format!("\"{}\"", e.source()),
-                                "joint limits must be constants in this version",
-                            ))
-                        }
-                    };
-                }
-            }
-            let limits = JointLimits::new(ranges).map_err(|e| {
-                ScenarioError::value(
-                    lp.clone(),
-                    format!(
-                        "[[{}, {}], [{}, {}]]",
-                        ranges[0][0], ranges[0][1], ranges[1][0], ranges[1][1]
-                    ),
-                    e.to_string(),
-                )
-            })?;
-            (Some(limits), None)
-        }
-    };
+    let limits = raw
+        .limits
+        .as_ref()
+        .map(|rows| limits_rows(rows, &joints, &format!("{p}.limits"), names))
+        .transpose()?;
     let sp = format!("{p}.stiffness");
     let stiffness = if n > 2 {
         stiffness_n(&raw.stiffness, n, &sp, names)?
@@ -1062,21 +1017,22 @@ fn finger_spec(
         solve,
         branch_var,
         limits,
-        limits_n,
         stiffness,
         force,
         contact,
     })
 }
 
-/// The `limits` of a finger with `n` > 2 joints (path `lp`): `n` rows `[lo, hi]` of
-/// constants, validated as for two joints.
-fn limits_n(
+/// The `limits` of a finger (path `lp`): one row `[lo, hi]` per joint, each bound a number
+/// or an expression of sweep variables; a row of constants is checked here by the rule of
+/// [`check_range`] (a swept one at each point).
+fn limits_rows(
     rows: &[Vec<RawNum>],
-    n: usize,
+    joints: &[JointSpec],
     lp: &str,
     names: &Names<'_>,
-) -> Result<JointLimitsN, ScenarioError> {
+) -> Result<Vec<[Param; 2]>, ScenarioError> {
+    let n = joints.len();
     if rows.len() != n {
         return Err(ScenarioError::value(
             lp.to_owned(),
@@ -1084,8 +1040,12 @@ fn limits_n(
             format!("needs one [lo, hi] per joint: {n} rows for this finger of {n} joints"),
         ));
     }
-    let mut ranges = Vec::with_capacity(n);
-    for (j, row) in rows.iter().enumerate() {
+    let shown = || {
+        let rows: Vec<String> = rows.iter().map(|r| show_nums(r)).collect();
+        format!("[{}]", rows.join(", "))
+    };
+    let mut out = Vec::with_capacity(n);
+    for (j, (row, joint)) in rows.iter().zip(joints).enumerate() {
         if row.len() != 2 {
             return Err(ScenarioError::Length {
                 path: format!("{lp}[{j}]"),
@@ -1093,29 +1053,33 @@ fn limits_n(
                 found: row.len(),
             });
         }
-        let mut range = [0.0; 2];
-        for k in 0..2 {
-            let path = format!("{lp}[{j}][{k}]");
-            range[k] = match names.param(&row[k], &path)? {
-                Param::Const(v) => v,
-                Param::Expr(e) => {
-                    return Err(ScenarioError::value(
-                        path,
-                        format!("\"{}\"", e.source()),
-                        "joint limits must be constants in this version",
-                    ))
-                }
-            };
+        let lo = names.param(&row[0], &format!("{lp}[{j}][0]"))?;
+        let hi = names.param(&row[1], &format!("{lp}[{j}][1]"))?;
+        if let (Some(l), Some(h)) = (lo.constant(), hi.constant()) {
+            let revolute = joint.kind == JointType::Revolute;
+            check_range(j, l, h, revolute)
+                .map_err(|e| ScenarioError::value(lp.to_owned(), shown(), limits_message(&e)))?;
         }
-        ranges.push(range);
+        out.push([lo, hi]);
     }
-    let shown = ranges
-        .iter()
-        .map(|[lo, hi]| format!("[{}, {}]", Shortest(*lo), Shortest(*hi)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    JointLimitsN::new(ranges)
-        .map_err(|e| ScenarioError::value(lp.to_owned(), format!("[{shown}]"), e.to_string()))
+    Ok(out)
+}
+
+/// A [`LimitsError`] with its numbers in the shortest form ([`Shortest`]).
+fn limits_message(e: &LimitsError) -> String {
+    match *e {
+        LimitsError::Reversed { joint, lo, hi } => {
+            format!("limits[{joint}]: lo {} > hi {}", Shortest(lo), Shortest(hi))
+        }
+        LimitsError::FarFromZero { joint, lo, hi } => format!(
+            "limits[{joint}]: a revolute range must reach within {} rad of zero (a joint \
+             value shifted by 2kπ into [{}, {}] would lose the precision the kinematics needs)",
+            Shortest(MAX_REVOLUTE_REACH),
+            Shortest(lo),
+            Shortest(hi)
+        ),
+        _ => e.to_string(),
+    }
 }
 
 fn contact_spec(
