@@ -57,6 +57,104 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// The bits of 1/(2π) after the binary point, most significant first (1280 bits: enough for
+/// the exponent of any double plus the 192 bits [`reduce_angle`] keeps).
+const INV_TWO_PI_BITS: [u64; 20] = [
+    0x28BE60DB9391054A,
+    0x7F09D5F47D4D3770,
+    0x36D8A5664F10E410,
+    0x7F9458EAF7AEF158,
+    0x6DC91B8E909374B8,
+    0x01924BBA82746487,
+    0x3F877AC72C4A69CF,
+    0xBA208D7D4BAED121,
+    0x3A671C09AD17DF90,
+    0x4E64758E60D4CE7D,
+    0x272117E2EF7E4A0E,
+    0xC7FE25FFF7816603,
+    0xFBCBC462D6829B47,
+    0xDB4D9FB3C9F2C26D,
+    0xD3D18FD9A797FA8B,
+    0x5D49EEB1FAF97C5E,
+    0xCF41CE7DE294A4BA,
+    0x9AFED7EC47E35742,
+    0x1580CC11BF1EDAEA,
+    0xFC33EF0826BD0D87,
+];
+
+/// 2π as a double-double (high part, then the rest).
+const TWO_PI_HI: f64 = 6.283185307179586;
+const TWO_PI_LO: f64 = 2.4492935982947064e-16;
+
+/// `a` reduced exactly into (−π, π]: `a − 2πk` for the integer k nearest `a/(2π)`, correctly
+/// to the last bit or so at any magnitude (Payne–Hanek: the fraction of `a/(2π)` from the
+/// bits of 1/(2π), in integer arithmetic). [`wrap_angle`]'s `rem_euclid` by a rounded 2π is off
+/// by about `|a|·1e-17` (4e-5 rad at a = 1e12); angles of the scenario outside (−π, π] are
+/// reduced by this function once, so that the angle used (its cosine and sine) and the angle
+/// reported are the same. A value inside (−π, π] (and a non-finite one) is returned as it is.
+/// Allocation-free.
+pub fn reduce_angle(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    if !a.is_finite() || (a > -PI && a <= PI) {
+        return a;
+    }
+    let bits = a.abs().to_bits();
+    // |a| > π: a normal number m·2^e with m < 2^53.
+    let m = u128::from((bits & ((1 << 52) - 1)) | (1 << 52));
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1075;
+    // The bits of 1/(2π) from position s = max(e + 1, 1) on (those before it make whole turns).
+    let s = (e + 1).max(1) as usize;
+    let bit = |i: usize| -> u64 {
+        // Bit i (1-based) after the binary point.
+        let (w, b) = ((i - 1) / 64, (i - 1) % 64);
+        INV_TWO_PI_BITS
+            .get(w)
+            .map_or(0, |word| (word >> (63 - b)) & 1)
+    };
+    let window = |from: usize| -> u64 { (0..64).fold(0, |acc, t| (acc << 1) | bit(from + t)) };
+    // W: 192 bits of 1/(2π) from position s, as three limbs (most significant first).
+    let w = [window(s), window(s + 64), window(s + 128)];
+    // P = m·W (256 bits, four limbs, least significant first).
+    let mut p = [0u64; 4];
+    let mut carry: u128 = 0;
+    for (k, &limb) in w.iter().rev().enumerate() {
+        let t = m * u128::from(limb) + carry;
+        p[k] = t as u64;
+        carry = t >> 64;
+    }
+    p[3] = carry as u64;
+    // a/(2π) = P·2^(e − s + 1 − 192): `frac_bits` bits of P are below the binary point.
+    let frac_bits = (192 - (e - s as i64 + 1)) as u32;
+    // The 128 bits just below the binary point.
+    let wide = |from: u32| -> u128 {
+        // Bits [from, from + 128) of P.
+        let (limb, off) = ((from / 64) as usize, from % 64);
+        let at = |k: usize| u128::from(p.get(k).copied().unwrap_or(0));
+        let lo = (at(limb) | (at(limb + 1) << 64)) >> off;
+        if off == 0 {
+            lo
+        } else {
+            lo | (at(limb + 2) << (128 - off))
+        }
+    };
+    let f = wide(frac_bits - 128);
+    // The fraction in [−1/2, 1/2): the two's complement reading of its 128 bits.
+    let signed = f as i128;
+    let hi = signed as f64;
+    let lo = (signed - hi as i128) as f64;
+    let scale = 2f64.powi(-128);
+    let (th, tl) = (hi * scale, lo * scale);
+    let prod = th * TWO_PI_HI;
+    let err = th.mul_add(TWO_PI_HI, -prod);
+    let r = prod + (err + th.mul_add(TWO_PI_LO, tl * TWO_PI_HI));
+    let r = if a < 0.0 { -r } else { r };
+    if r <= -PI {
+        r + 2.0 * PI
+    } else {
+        r
+    }
+}
+
 /// A planar angle (rad) with its cosine and sine, computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Angle {
@@ -245,6 +343,44 @@ pub fn arc_frame(kappa: f64, alpha: f64) -> Pose {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn angles_are_reduced_exactly_at_any_magnitude() {
+        // x − 2πk for the nearest k, from an exact rational computation with π to 1600 bits
+        // (an independent reference, not this function).
+        for (x, reduced) in [
+            (1e12, -0.6576247591367864),
+            (-1e12, 0.6576247591367864),
+            (1e300, -2.1838724841522326),
+            (2f64.powi(1000), -0.15988199027632277),
+            (-1e22, 1.020177392559087),
+            // The hardest double to reduce (closest to a multiple of π/2, Kahan–McDonald).
+            (6381956970095103.0 * 2f64.powi(797), 1.5707963267948966),
+            (f64::MAX, 3.136630678439006),
+            (4.0, -2.2831853071795867),
+            (100.0, -0.5309649148733836),
+            (3.15, -3.1331853071795868),
+            (12345.678, -0.7811286078875436),
+        ] {
+            let r = reduce_angle(x);
+            assert!(
+                (r - reduced).abs() <= 4.0 * f64::EPSILON * reduced.abs().max(1.0),
+                "{x}: {r} vs {reduced}"
+            );
+            assert!(r > -std::f64::consts::PI && r <= std::f64::consts::PI);
+            // The same direction as the platform's (exactly reduced) sine and cosine.
+            assert!((r.sin() - x.sin()).abs() < 1e-15 && (r.cos() - x.cos()).abs() < 1e-15);
+        }
+        // Inside (−π, π] (and a non-finite value) as it is.
+        for x in [0.0, -0.0, 1.0, -3.0, std::f64::consts::PI, f64::NAN] {
+            assert_eq!(reduce_angle(x).to_bits(), x.to_bits());
+        }
+        assert_eq!(
+            reduce_angle(-std::f64::consts::PI),
+            std::f64::consts::PI,
+            "−π is π"
+        );
+    }
+
     use super::*;
     use approx::assert_relative_eq;
 

@@ -227,6 +227,12 @@ pub fn natural_freq(mu: f64, max_abs: f64) -> Option<f64> {
 }
 
 /// The generalized eigenproblem `H v = μ M v` of a symmetric stiffness matrix H.
+///
+/// μ₁ and its frequency are those of [`modal_min`] (the per-point path's `modal_lambda_min`
+/// and `natural_freq_min`): one value from one computation, so that the JSON `modal.lambdas[0]`
+/// is the `modal_lambda_min` beside it (the Jacobi value differs in the last digits, and by
+/// far more where M and H are badly scaled, as with links of 1e-9 m). The mode shapes and the
+/// other μ come from the full decomposition.
 pub fn modal(h: &Mat3, mass: &MassMatrix) -> Modal {
     let e = crate::eigen::eigen_sym(&mass.reduce(h));
     let mut vectors = Mat3::zeros();
@@ -234,10 +240,13 @@ pub fn modal(h: &Mat3, mass: &MassMatrix) -> Modal {
         vectors.set_column(k, &sign_rule(mass.lift(&e.vector(k))));
     }
     let max_abs = e.values.amax();
+    let mut natural_freqs = [0, 1, 2].map(|k| natural_freq(e.values[k], max_abs));
+    let mut lambdas = e.values;
+    (lambdas[0], natural_freqs[0]) = modal_min(h, mass);
     Modal {
-        lambdas: e.values,
+        lambdas,
         vectors,
-        natural_freqs: [0, 1, 2].map(|k| natural_freq(e.values[k], max_abs)),
+        natural_freqs,
     }
 }
 

@@ -21,7 +21,7 @@ use super::spec::{
 use crate::chain_n::{ChainN, JointN};
 use crate::contact::ContactMode;
 use crate::finger::{Joint, JointType};
-use crate::geometry::{Angle, Mat2, Pose, Vec2};
+use crate::geometry::{reduce_angle, Angle, Mat2, Pose, Vec2};
 use crate::model::{BasePlacement, Contact, Finger, FingerJoints, Grasp, Object, Stiffness};
 use nalgebra::DMatrix;
 
@@ -224,7 +224,7 @@ impl Slot {
             TipRadius(i) => finger(fingers, i)?.tip_radius = v,
             BaseAngle(i) => {
                 finger(fingers, i)?.base = BasePlacement::Derived {
-                    angle: Angle::new(v),
+                    angle: Angle::new(angle(v)),
                 }
             }
             Base(i, k) => {
@@ -244,7 +244,9 @@ impl Slot {
             }
             Force(i, k) => finger(fingers, i)?.force[k.min(1)] = v,
             Point(i, k) => finger(fingers, i)?.contact.point[k.min(1)] = v,
-            Normal(i) => finger(fingers, i)?.contact.normal = Angle::new(v),
+            // The angle used (its cosine and sine) and the one reported are the same: see
+            // [`angle`].
+            Normal(i) => finger(fingers, i)?.contact.normal = Angle::new(angle(v)),
             Curvature(i) => finger(fingers, i)?.contact.kappa_o = v,
             Radius(i) => {
                 if v == 0.0 {
@@ -305,13 +307,26 @@ fn joints_n(
         .ok_or(NO_SUCH_FINGER)
 }
 
-/// Component `k` of a pose `[x, y, angle]`.
+/// An angle of the scenario as it is used and reported: one of more than two turns
+/// (|v| > 4π) reduced exactly into (−π, π] ([`reduce_angle`]) once, here. (The outputs wrap
+/// angles into (−π, π] by a `rem_euclid` with a rounded 2π, which is exact to a few ulps within
+/// two turns but 4e-5 rad off at 1e12 rad, where the normal reported was not the one used.)
+#[inline]
+fn angle(v: f64) -> f64 {
+    if v.abs() > 4.0 * std::f64::consts::PI {
+        reduce_angle(v)
+    } else {
+        v
+    }
+}
+
+/// Component `k` of a pose `[x, y, angle]` (the angle as [`angle`] says).
 #[inline]
 fn set_pose(pose: &mut Pose, k: usize, v: f64) {
     match k {
         0 => pose.p.x = v,
         1 => pose.p.y = v,
-        _ => *pose = Pose::at(pose.p, v),
+        _ => *pose = Pose::at(pose.p, angle(v)),
     }
 }
 
