@@ -31,13 +31,15 @@ pub enum ResumeError {
     /// Reading the partial failed.
     #[error("reading it failed")]
     Read(#[source] std::io::Error),
-    /// Its header is not the one this scenario writes.
-    #[error("its header differs from the one this scenario writes:\n  partial:  {found}\n  scenario: {expected}")]
+    /// Its header is not the one this scenario writes: the first column that differs.
+    #[error("its header differs from the one this scenario writes: {}", describe_column(*.column, found.as_deref(), expected.as_deref()))]
     HeaderMismatch {
-        /// The partial's first line.
-        found: String,
-        /// The scenario's header.
-        expected: String,
+        /// The first column (1-based) that differs.
+        column: usize,
+        /// The partial's column there (`None` past its last column).
+        found: Option<String>,
+        /// The scenario's column there (`None` past its last column).
+        expected: Option<String>,
     },
     /// A row carries another index than the next one of the shard.
     #[error("line {line}: index {found} where {expected} was expected (the rows must be the contiguous run of shard indices from {first}; was it written with another --shard?)")]
@@ -75,6 +77,46 @@ pub enum ResumeError {
         /// The grid index.
         index: u64,
     },
+}
+
+/// The first column in which a partial's header line `found` differs from `expected`.
+fn header_mismatch(found: &[u8], expected: &[u8]) -> ResumeError {
+    let fields = |line: &[u8]| -> Vec<String> {
+        let line = line.strip_suffix(b"\n").unwrap_or(line);
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(line);
+        match r.records().next() {
+            Some(Ok(rec)) => rec.iter().map(String::from).collect(),
+            _ => vec![String::from_utf8_lossy(line).into_owned()],
+        }
+    };
+    let (found, expected) = (fields(found), fields(expected));
+    let k = (0..found.len().max(expected.len()))
+        .find(|&k| found.get(k) != expected.get(k))
+        .unwrap_or(0);
+    ResumeError::HeaderMismatch {
+        column: k + 1,
+        found: found.get(k).cloned(),
+        expected: expected.get(k).cloned(),
+    }
+}
+
+/// One line naming the differing column of a [`ResumeError::HeaderMismatch`].
+fn describe_column(column: usize, found: Option<&str>, expected: Option<&str>) -> String {
+    match (found, expected) {
+        (Some(f), Some(e)) => format!("column {column} is `{f}` where the scenario has `{e}`"),
+        (Some(f), None) => format!(
+            "it has a column {column} (`{f}`) past the scenario's last, column {}",
+            column - 1
+        ),
+        (None, Some(e)) => format!(
+            "it ends after column {} where the scenario has a column {column} (`{e}`)",
+            column - 1
+        ),
+        (None, None) => format!("column {column}"),
+    }
 }
 
 /// What a killed run left behind.
@@ -370,15 +412,7 @@ pub fn scan_partial(
             // Killed while writing the header: nothing to keep.
             return Ok(kept);
         }
-        return Err(ResumeError::HeaderMismatch {
-            found: String::from_utf8_lossy(line.strip_suffix(b"\n").unwrap_or(&line)).into_owned(),
-            expected: String::from_utf8_lossy(
-                expected_header
-                    .strip_suffix(b"\n")
-                    .unwrap_or(&expected_header),
-            )
-            .into_owned(),
-        });
+        return Err(header_mismatch(&line, &expected_header));
     }
     let body = line.len() as u64;
     kept.bytes = body;

@@ -281,6 +281,7 @@ fn refused(file: &Path, out: &Path, extra: &[&str], needle: &str) {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains(needle), "expected `{needle}` in: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
     assert!(
         stderr.contains(&partial(out).display().to_string()),
         "the message names the partial: {stderr}"
@@ -308,6 +309,20 @@ fn a_partial_that_does_not_belong_is_refused_and_left_untouched() {
     std::fs::write(&big, BIG).expect("write");
     std::fs::write(partial(&out), half).expect("write");
     refused(&big, &out, &[], "header differs");
+
+    // One column renamed, one missing: one line that names the column.
+    let text = String::from_utf8(half.to_vec()).expect("utf-8");
+    let (header, rows) = text.split_once('\n').expect("a header line");
+    let mut cols: Vec<&str> = header.split(',').collect();
+    let fifth = cols[4].to_owned();
+    cols[4] = "renamed";
+    std::fs::write(partial(&out), format!("{}\n{rows}", cols.join(","))).expect("write");
+    let needle = format!("column 5 is `renamed` where the scenario has `{fifth}`");
+    refused(&three, &out, &[], &needle);
+    let shorter = &header[..header.rfind(',').expect("columns")];
+    std::fs::write(partial(&out), format!("{shorter}\n{rows}")).expect("write");
+    refused(&three, &out, &[], "it ends after column");
+    std::fs::write(partial(&out), half).expect("write");
 
     // The same columns, another scenario (another force).
     let four = select_scenario(d, "4");
