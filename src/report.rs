@@ -297,7 +297,8 @@ impl AnalyzeReport {
                     Some(e) => plan.map(|_| e.q.clone()),
                     None => plan.and_then(|p| p.q).map(|q| q.to_vec()),
                 };
-                let joint_stiffness = match grasp.finger_joints(k) {
+                // The S the analysis used: null where it did not run (as for two joints).
+                let joint_stiffness = match grasp.finger_joints(k).filter(|_| fo.is_some()) {
                     Some(fj) => Some(
                         (0..n_joints)
                             .map(|r| (0..n_joints).map(|c| fj.stiffness[(r, c)]).collect())

@@ -161,3 +161,141 @@ fn a_built_point_keeps_every_analysis_value() {
         assert_eq!(f["status"], "ok");
     }
 }
+
+/// The JSON `fingers` of grid point 0 against the CSV row of the same point: every finger
+/// listed, its contact point, normal, curvature and joint values those of the CSV (null where
+/// the CSV field is empty), and the analysis' values null (they are empty in the CSV).
+fn json_equals_csv(text: &str, status: &str) -> Value {
+    let v = analyze(text);
+    assert_eq!(v["status"], status);
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, text).unwrap();
+    let csv_path = dir.path().join("s.csv");
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&csv_path)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let mut r = csv::Reader::from_path(&csv_path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let row = r.records().next().unwrap().unwrap();
+    let field = |name: &str| -> Option<f64> {
+        let k = header.iter().position(|h| h == name).unwrap();
+        (!row[k].is_empty()).then(|| row[k].parse().unwrap())
+    };
+    let status_at = header.iter().position(|h| h == "status").unwrap();
+    assert_eq!(&row[status_at], status);
+    let fingers = v["fingers"].as_array().unwrap();
+    let names: Vec<&str> = header
+        .iter()
+        .filter_map(|h| h.strip_suffix("_px"))
+        .collect();
+    assert_eq!(fingers.len(), names.len(), "every finger is listed");
+    for (f, name) in fingers.iter().zip(names) {
+        assert_eq!(f["name"], name);
+        assert_unanalysed(f);
+        let c = &f["contact"];
+        assert_eq!(
+            c["point"][0].as_f64(),
+            field(&format!("{name}_px")),
+            "{name}"
+        );
+        assert_eq!(
+            c["point"][1].as_f64(),
+            field(&format!("{name}_py")),
+            "{name}"
+        );
+        assert_eq!(
+            c["normal"].as_f64(),
+            field(&format!("{name}_normal")),
+            "{name}"
+        );
+        assert_eq!(
+            c["curvature"].as_f64(),
+            field(&format!("{name}_kappa_o")),
+            "{name}"
+        );
+        if let Some(n) = c["normal"].as_f64() {
+            assert!(n > -PI && n <= PI, "{n}");
+        }
+        let n = f["n_joints"].as_u64().unwrap() as usize;
+        let csv_q: Vec<Option<f64>> = (1..=n).map(|j| field(&format!("{name}_q{j}"))).collect();
+        match f["q"].as_array() {
+            Some(q) => {
+                let q: Vec<Option<f64>> = q.iter().map(Value::as_f64).collect();
+                assert_eq!(q, csv_q, "{name}");
+            }
+            None => assert!(csv_q.iter().all(Option::is_none), "{name}: {csv_q:?}"),
+        }
+    }
+    v
+}
+
+#[test]
+fn unreachable_points_report_what_the_csv_reports() {
+    let text = PLANNED.replacen(
+        "base = [0.025, \"-0.03*sqrt(2)\", 0]",
+        "base = [0.025, -0.2, 0]",
+        1,
+    );
+    let v = json_equals_csv(&text, "unreachable");
+    assert!(v["fingers"][0]["q"].is_null() && !v["fingers"][1]["q"].is_null());
+}
+
+#[test]
+fn inverse_kinematics_singular_points_report_what_the_csv_reports() {
+    // Finger 1's base on its tip-circle centre with equal links: every q1 reaches it.
+    let text = PLANNED.replacen(
+        "base = [0.025, \"-0.03*sqrt(2)\", 0]",
+        "base = [0.025, 0, 0]",
+        1,
+    );
+    let v = json_equals_csv(&text, "singular");
+    let (f1, f2) = (&v["fingers"][0], &v["fingers"][1]);
+    assert!(f1["q"].is_null(), "not solved");
+    assert_eq!(nums(&f1["base"]), vec![0.025, 0.0, 0.0]);
+    assert!(
+        !f1["contact"]["normal"].is_null(),
+        "no corner: the normal exists"
+    );
+    assert!(!f2["q"].is_null(), "the other finger was solved");
+}
+
+#[test]
+fn corner_points_report_what_the_csv_reports_for_any_joint_count() {
+    // A three-joint finger at the top-right corner of a square, a two-joint one on the left.
+    let text = r#"name = "corner"
+[object.shape]
+type = "rectangle"
+size = [0.04, 0.04]
+[[finger]]
+name = "f"
+links = [0.02, 0.02, 0.02]
+angles = [0.3, 0.4, 0.5]
+tip_radius = 0.005
+stiffness = [1, 1, 1]
+force = [1, 0]
+[finger.contact]
+at = 0.125
+mode = "rolling"
+[[finger]]
+name = "g"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [-1, 0]
+[finger.contact]
+at = 0.5
+mode = "rolling"
+"#;
+    let v = json_equals_csv(text, "corner");
+    let (f, g) = (&v["fingers"][0], &v["fingers"][1]);
+    assert!(f["contact"]["normal"].is_null() && f["contact"]["curvature"].is_null());
+    assert_eq!(nums(&f["contact"]["point"]), vec![0.02, 0.02]);
+    assert_eq!(nums(&f["q"]), vec![0.3, 0.4, 0.5], "given values exist");
+    assert!(!g["contact"]["normal"].is_null(), "off the corner");
+}
