@@ -113,3 +113,54 @@ fn a_branch_variable_is_not_a_number_or_a_mode_and_lists_do_not_mix() {
     ));
     assert!(e.contains("branch") && e.contains("\"b\""), "{e}");
 }
+
+#[test]
+fn a_branch_value_that_is_no_branch_or_a_branch_variable_on_given_joints_is_named() {
+    let check = |text: &str| {
+        let (code, stderr) = common::check("s.toml", text);
+        assert_eq!(code, 2, "{text}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        stderr
+    };
+    // Both values mistyped: neither a branch, a mode nor an expression.
+    let e = check(&common::edit(
+        &swept(),
+        "b = { values = [\"high\", \"low\"] }",
+        "b = { values = [\"hihg\", \"lwo\"] }",
+    ));
+    for part in [
+        "sweep.b.values[0]",
+        "\"hihg\"",
+        "branch",
+        "did you mean `high`",
+    ] {
+        assert!(e.contains(part), "{part:?} in {e}");
+    }
+    // One of them.
+    let e = check(&common::edit(
+        &swept(),
+        "b = { values = [\"high\", \"low\"] }",
+        "b = { values = [\"high\", \"lo\"] }",
+    ));
+    assert!(
+        e.contains("sweep.b.values[1]") && e.contains("\"lo\""),
+        "{e}"
+    );
+    // A numeric variable named as a branch says what it holds.
+    let e = check(&common::edit(
+        &swept(),
+        "b = { values = [\"high\", \"low\"] }",
+        "b = { values = [1, 2] }",
+    ));
+    assert!(
+        e.contains("finger[0].branch") && e.contains("holds numbers"),
+        "{e}"
+    );
+    // A branch variable on a finger whose joint values are given, as a constant branch.
+    let e = check(&common::edit(
+        &swept(),
+        "branch = \"b\"",
+        "branch = \"b\"\nangles = [0.7, 1.5]",
+    ));
+    assert!(e.contains("finger[0].branch") && e.contains("given"), "{e}");
+}

@@ -295,11 +295,25 @@ fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, ScenarioError
             } else {
                 let mut nums = Vec::with_capacity(values.len());
                 for (k, v) in values.iter().enumerate() {
+                    let vp = format!("{path}.values[{k}]");
                     let raw = match v {
                         RawValue::Num(x) => RawNum::Num(*x),
+                        // A word that is no expression: a mistyped mode or branch.
+                        RawValue::Str(s) if is_identifier(s) && !is_reserved(s) => {
+                            const WORDS: [&str; 4] = ["sliding", "rolling", "high", "low"];
+                            return Err(ScenarioError::value(
+                                vp,
+                                format!("\"{s}\""),
+                                format!(
+                                    "a string value is a contact mode (\"sliding\", \"rolling\"), \
+                                     a branch (\"high\", \"low\") or a constant expression{}",
+                                    did_you_mean(s, WORDS)
+                                ),
+                            ));
+                        }
                         RawValue::Str(s) => RawNum::Expr(s.clone()),
                     };
-                    nums.push(constant(&raw, &format!("{path}.values[{k}]"))?);
+                    nums.push(constant(&raw, &vp)?);
                 }
                 Ok(SweepValues::Numbers(nums))
             }
@@ -906,6 +920,18 @@ fn finger_spec(
             (_, Some(k)) => names.branches[k].unwrap_or(Branch::High),
             (None, _) => Branch::High,
             (Some(b), None) => Branch::from_name(b).ok_or_else(|| {
+                // A sweep variable of another kind, named as a branch.
+                if let Some(k) = names.names.iter().position(|n| n == b) {
+                    return ScenarioError::value(
+                        format!("{p}.branch"),
+                        format!("\"{b}\""),
+                        if names.modes[k] {
+                            "this sweep variable holds contact modes, not branches (\"high\", \"low\")"
+                        } else {
+                            "this sweep variable holds numbers, not branches (\"high\", \"low\")"
+                        },
+                    );
+                }
                 let mut options = vec!["high", "low"];
                 options.extend(
                     names
