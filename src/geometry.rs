@@ -83,7 +83,7 @@ const INV_TWO_PI_BITS: [u64; 20] = [
 ];
 
 /// 2π as a double-double (high part, then the rest).
-const TWO_PI_HI: f64 = 6.283185307179586;
+const TWO_PI_HI: f64 = std::f64::consts::TAU;
 const TWO_PI_LO: f64 = 2.4492935982947064e-16;
 
 /// `a` reduced exactly into (−π, π]: `a − 2πk` for the integer k nearest `a/(2π)`, correctly
@@ -354,7 +354,7 @@ mod tests {
             (2f64.powi(1000), -0.15988199027632277),
             (-1e22, 1.020177392559087),
             // The hardest double to reduce (closest to a multiple of π/2, Kahan–McDonald).
-            (6381956970095103.0 * 2f64.powi(797), 1.5707963267948966),
+            (6381956970095103.0 * 2f64.powi(797), std::f64::consts::FRAC_PI_2),
             (f64::MAX, 3.136630678439006),
             (4.0, -2.2831853071795867),
             (100.0, -0.5309649148733836),
