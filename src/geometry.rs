@@ -354,7 +354,10 @@ mod tests {
             (2f64.powi(1000), -0.15988199027632277),
             (-1e22, 1.020177392559087),
             // The hardest double to reduce (closest to a multiple of π/2, Kahan–McDonald).
-            (6381956970095103.0 * 2f64.powi(797), std::f64::consts::FRAC_PI_2),
+            (
+                6381956970095103.0 * 2f64.powi(797),
+                std::f64::consts::FRAC_PI_2,
+            ),
             (f64::MAX, 3.136630678439006),
             (4.0, -2.2831853071795867),
             (100.0, -0.5309649148733836),

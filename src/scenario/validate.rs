@@ -594,6 +594,17 @@ fn object_spec(o: &RawObject, names: &Names<'_>, grid: &Grid) -> Result<ObjectSp
                         "must be ≥ 0",
                     ))
                 }
+                Param::Const(v) if !has_finite_square(v * area) => {
+                    return Err(ScenarioError::value(
+                        "object.density",
+                        Shortest(*v),
+                        format!(
+                            "is too large for the outline's area {}: the mass density × area \
+                             has a square that overflows",
+                            Shortest(area)
+                        ),
+                    ))
+                }
                 Param::Const(v) => Param::Const(v * area),
                 // mass = density × area at each point: the expression times the area
                 // (`{:?}` prints the shortest decimal that reads back to the same f64).
@@ -623,6 +634,15 @@ fn object_spec(o: &RawObject, names: &Names<'_>, grid: &Grid) -> Result<ObjectSp
         Some(_) if swept_shape => [0.0; 2],
         Some(s) => {
             let c = s.mass_properties().centroid;
+            // The default comes from the shape: a centroid out of range is the shape's fault.
+            if o.com.is_none() && !(has_finite_square(c.x) && has_finite_square(c.y)) {
+                return Err(ScenarioError::value(
+                    "object.shape",
+                    format!("centroid [{}, {}]", Shortest(c.x), Shortest(c.y)),
+                    "the outline's centroid (the default of `object.com`) is not a finite \
+                     point of a usable size: the outline is too small or too large to compute with",
+                ));
+            }
             [c.x, c.y]
         }
         None => [0.0; 2],
