@@ -547,7 +547,8 @@ fn every_validation_error() {
             value: 0.0
         }
     );
-    assert!(e.to_string().contains("radius"));
+    assert_eq!(e.key().as_deref(), Some("radius"));
+    assert_eq!(e.field(), "object.shape.radius");
     let e = Outline::new(&ShapeSpec::Ellipse {
         semi_axes: [1.0, -2.0],
     })
@@ -555,7 +556,7 @@ fn every_validation_error() {
     assert_eq!(
         e,
         NonPositive {
-            field: "semi_axes",
+            field: "semi_axes[1]",
             value: -2.0
         }
     );
@@ -564,7 +565,13 @@ fn every_validation_error() {
         corner_radius: 0.0,
     })
     .unwrap_err();
-    assert!(matches!(e, NonPositive { field: "size", .. }));
+    assert!(matches!(
+        e,
+        NonPositive {
+            field: "size[0]",
+            ..
+        }
+    ));
     let e = Outline::new(&ShapeSpec::Rectangle {
         size: [1.0, 1.0],
         corner_radius: -0.1,
@@ -577,7 +584,10 @@ fn every_validation_error() {
     );
     assert_eq!(
         polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]], 0.0).unwrap_err(),
-        ZeroLengthEdge { edge: 1 }
+        ZeroLengthEdge {
+            edge: 1,
+            length: 0.0
+        }
     );
     assert!(matches!(
         polygon(&[[0.0, 0.0], [f64::INFINITY, 0.0], [0.0, 1.0]], 0.0).unwrap_err(),
@@ -589,10 +599,12 @@ fn every_validation_error() {
         e,
         SelfIntersecting {
             first: 0,
-            second: 2
+            second: 2,
+            point: [0.5, 0.5]
         }
     );
     assert!(e.to_string().contains("edge 0 and edge 2"));
+    assert!(e.to_string().contains("at (0.5, 0.5)"), "{e}");
     // A fold-back spike: consecutive edges overlap.
     let e = polygon(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]], 0.0).unwrap_err();
     assert!(matches!(e, SelfIntersecting { .. }));

@@ -260,8 +260,8 @@ impl ShapeInfo {
             }),
             Some(Ok(())) => Outline::new(&self.spec.with_values(&values))
                 .map(Arc::new)
-                .map_err(|_| PointError {
-                    field: FieldPath::top("object.shape"),
+                .map_err(|e| PointError {
+                    field: FieldPath::top(e.field()),
                     problem: PointProblem::Rule(SWEPT_SHAPE_INVALID),
                 }),
         }

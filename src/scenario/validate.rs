@@ -460,10 +460,7 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
     };
     let swept = swept.into_inner();
     if swept.is_empty() {
-        let outline = Outline::new(&spec).map_err(|source| ScenarioError::Shape {
-            path: p.to_owned(),
-            source,
-        })?;
+        let outline = Outline::new(&spec).map_err(|source| shape_error(p, source))?;
         return Ok(ShapeInfo {
             spec,
             outline: Arc::new(outline),
@@ -510,16 +507,24 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
         }
     }
     Err(match first_error {
-        Some(source) => ScenarioError::Shape {
-            path: p.to_owned(),
-            source,
-        },
+        Some(source) => shape_error(p, source),
         None => ScenarioError::value(
             p,
             "…",
             "its values cannot be evaluated at any of the first grid points",
         ),
     })
+}
+
+/// The scenario error of a shape that is no valid outline, under the key it names
+/// (`object.shape.semi_axes[1]`, `object.shape.vertices[3]`, `object.shape.svg`).
+fn shape_error(p: &str, source: crate::shape::ShapeError) -> ScenarioError {
+    ScenarioError::Shape {
+        path: source
+            .key()
+            .map_or_else(|| p.to_owned(), |k| format!("{p}.{k}")),
+        source,
+    }
 }
 
 /// How many grid points a swept shape is tried at for a valid outline.

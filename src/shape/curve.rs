@@ -1,5 +1,6 @@
-//! Smooth parametric pieces (a whole ellipse, a cubic Bézier segment) and their arc-length
-//! tables: `s(t) = ∫ |p'(τ)| dτ` by Gauss–Legendre quadrature on adaptively chosen panels, and
+//! Smooth parametric pieces (a whole ellipse, an arc of an ellipse, a cubic Bézier segment) and
+//! their arc-length tables: `s(t) = ∫ |p'(τ)| dτ` by Gauss–Legendre quadrature on adaptively
+//! chosen panels, and
 //! its inverse `t(s)` by Newton's method started from a cubic Hermite guess. Each panel's
 //! inverse is also fitted once by a 10-term Chebyshev interpolant through Newton solutions and
 //! kept where it matches Newton to 1e-14 of the length at 17 test points; `param_at` uses it
@@ -8,6 +9,13 @@
 //!
 //! Accuracy: a panel is accepted when its 6-point and 16-point lengths agree to 4e-16 of the
 //! piece's length (the integrand is analytic, so the 16-point value is far more accurate still);
+//! panels are halved until they are, which grades them towards the near-singular places of the
+//! integrand (the ends of a slender ellipse's major axis, where `|p'|` has complex zeros at a
+//! distance ≈ b/a from the real axis), so the table of an ellipse of aspect ratio R has about
+//! 315 + 8 log₂(R/50) panels instead of O(R). **Bounded work:** a table holds at most
+//! [`MAX_PANELS`] panels and halves a panel at most [`MAX_DEPTH`] times; a piece that cannot be
+//! tabulated to 1e-13 of its length within that (or whose length is not finite) is a
+//! [`TableError`], which the caller turns into a scenario error naming the key.
 //! Newton then solves `s(t) = σ` with the 6-point rule on the partial panel, which is as accurate
 //! there. Lengths in m,
 //! the parameter `t` dimensionless (the ellipse's eccentric anomaly in rad).
@@ -22,7 +30,34 @@ pub(crate) enum Param {
     Ellipse { a: f64, b: f64 },
     /// Cubic Bézier `p0 … p3`, `t ∈ [0, 1]` (a quadratic is stored degree-elevated).
     Cubic { p: [Vec2; 4] },
+    /// An arc of an ellipse (an SVG arc with unequal radii): `c + Rot(φ) (rx cos θ, ry sin θ)`
+    /// with `θ = theta0 + dir·t`, `t ∈ [0, |Δθ|]` (`dir` = ±1, the sense of the arc), `(sin φ,
+    /// cos φ)` kept as `rot`.
+    EllipseArc {
+        c: Vec2,
+        rx: f64,
+        ry: f64,
+        rot: (f64, f64),
+        theta0: f64,
+        dir: f64,
+        span: f64,
+    },
 }
+
+/// Why an arc-length table cannot be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum TableError {
+    /// The length (or the speed somewhere) is not a finite number.
+    NotFinite,
+    /// More than [`MAX_PANELS`] panels, or a panel halved [`MAX_DEPTH`] times without its
+    /// length converging to 1e-13 of the piece's.
+    TooExtreme { panels: usize },
+}
+
+/// Most panels of one table.
+pub(crate) const MAX_PANELS: usize = 20_000;
+/// Most halvings of one panel.
+pub(crate) const MAX_DEPTH: u32 = 48;
 
 impl Param {
     /// The parameter interval.
@@ -30,6 +65,7 @@ impl Param {
         match self {
             Param::Ellipse { .. } => (0.0, std::f64::consts::TAU),
             Param::Cubic { .. } => (0.0, 1.0),
+            Param::EllipseArc { span, .. } => (0.0, *span),
         }
     }
 
@@ -56,6 +92,23 @@ impl Param {
                 let dd = ((d1 - d0) * u + (d2 - d1) * t) * 6.0;
                 (pt, d, dd)
             }
+            Param::EllipseArc {
+                c,
+                rx,
+                ry,
+                rot: (sp, cp),
+                theta0,
+                dir,
+                ..
+            } => {
+                let (s, co) = (theta0 + dir * t).sin_cos();
+                let turn = |u: f64, v: f64| Vec2::new(cp * u - sp * v, sp * u + cp * v);
+                (
+                    c + turn(rx * co, ry * s),
+                    turn(-rx * s, ry * co) * dir,
+                    turn(-rx * co, -ry * s),
+                )
+            }
         }
     }
 
@@ -71,6 +124,16 @@ impl Param {
                 let u = 1.0 - t;
                 let (d0, d1, d2) = (p[1] - p[0], p[2] - p[1], p[3] - p[2]);
                 ((d0 * (u * u) + d1 * (2.0 * u * t) + d2 * (t * t)) * 3.0).norm()
+            }
+            Param::EllipseArc {
+                rx,
+                ry,
+                theta0,
+                dir,
+                ..
+            } => {
+                let (s, c) = (theta0 + dir * t).sin_cos();
+                (rx * rx * s * s + ry * ry * c * c).sqrt()
             }
         }
     }
@@ -101,6 +164,7 @@ impl Param {
     pub(crate) fn scale(&self) -> f64 {
         match *self {
             Param::Ellipse { a, b } => a.max(b),
+            Param::EllipseArc { rx, ry, .. } => rx.max(ry),
             Param::Cubic { p } => {
                 (p[1] - p[0]).norm() + (p[2] - p[1]).norm() + (p[3] - p[2]).norm()
             }
@@ -175,15 +239,19 @@ fn small_sin_cos(u: f64) -> (f64, f64) {
 const MAX_TRIG_PANEL: f64 = 0.02;
 
 impl Curve {
-    /// Builds the table with at least `min_panels` equal panels, split until each is converged.
-    pub(crate) fn new(param: Param, min_panels: usize) -> Curve {
+    /// Builds the table with at least `min_panels` equal panels, split until each is converged
+    /// (within the bounds of the module header).
+    pub(crate) fn new(param: Param, min_panels: usize) -> Result<Curve, TableError> {
         let (lo, hi) = param.range();
         let len16 = |a: f64, b: f64| GL16.integrate(a, b, |t| param.speed(t));
         // A first estimate of the length for the relative tolerance.
         let n0 = match param {
             Param::Ellipse { .. } => min_panels.max(((hi - lo) / MAX_TRIG_PANEL).ceil() as usize),
-            Param::Cubic { .. } => min_panels.max(1),
+            Param::Cubic { .. } | Param::EllipseArc { .. } => min_panels.max(1),
         };
+        if n0 > MAX_PANELS {
+            return Err(TableError::TooExtreme { panels: n0 });
+        }
         let rough: f64 = (0..n0)
             .map(|i| {
                 let a = lo + (hi - lo) * i as f64 / n0 as f64;
@@ -191,6 +259,9 @@ impl Curve {
                 len16(a, b)
             })
             .sum();
+        if !(rough.is_finite() && rough > 0.0) {
+            return Err(TableError::NotFinite);
+        }
         // A panel is accepted when the 6-point rule (used by the inversion) agrees with the
         // 16-point rule on it, so every partial panel is integrated to rounding accuracy too.
         let tol = 4e-16 * rough;
@@ -208,10 +279,23 @@ impl Curve {
             let mut stack = vec![(a, b, 0u32)];
             while let Some((pa, pb, depth)) = stack.pop() {
                 let fine = len16(pa, pb);
-                if (len6(pa, pb) - fine).abs() <= tol || depth >= 40 {
-                    let base = *s.last().expect("non-empty");
+                let gap = (len6(pa, pb) - fine).abs();
+                if !fine.is_finite() {
+                    return Err(TableError::NotFinite);
+                }
+                if gap <= tol || (depth >= MAX_DEPTH && gap <= 1e-13 * rough) {
+                    let base = s[s.len() - 1];
                     t.push(pb);
                     s.push(base + fine);
+                    if t.len() > MAX_PANELS + 1 {
+                        return Err(TableError::TooExtreme {
+                            panels: t.len() - 1,
+                        });
+                    }
+                } else if depth >= MAX_DEPTH {
+                    return Err(TableError::TooExtreme {
+                        panels: t.len() - 1,
+                    });
                 } else {
                     let m = 0.5 * (pa + pb);
                     stack.push((m, pb, depth + 1));
@@ -222,7 +306,7 @@ impl Curve {
         let v = t.iter().map(|&x| param.speed(x)).collect();
         let trig = match param {
             Param::Ellipse { .. } => t.iter().map(|x| x.sin_cos()).collect(),
-            Param::Cubic { .. } => Vec::new(),
+            Param::Cubic { .. } | Param::EllipseArc { .. } => Vec::new(),
         };
         let mut curve = Curve {
             param,
@@ -239,7 +323,7 @@ impl Curve {
             .map(|j| curve.panel_search(len * j as f64 / m as f64) as u32)
             .collect();
         curve.fit();
-        curve
+        Ok(curve)
     }
 
     /// The piece's length.
@@ -255,7 +339,7 @@ impl Curve {
                 let (s, c) = self.panel_sin_cos(k, t);
                 (a * a * s * s + b * b * c * c).sqrt()
             }
-            Param::Cubic { .. } => self.param.speed(t),
+            Param::Cubic { .. } | Param::EllipseArc { .. } => self.param.speed(t),
         }
     }
 
@@ -279,12 +363,14 @@ impl Curve {
                     Vec2::new(-a * c, -b * s),
                 )
             }
-            Param::Cubic { .. } => self.param.eval(t),
+            Param::Cubic { .. } | Param::EllipseArc { .. } => self.param.eval(t),
         }
     }
 
     /// The panel containing arc length `sigma`: the last boundary with `s ≤ sigma`, kept below
-    /// the final boundary.
+    /// the final boundary. The lookup entry of `sigma`'s bucket and the next one bracket the
+    /// answer; a short forward scan finds it, and a binary search within the bracket where the
+    /// bucket holds many (graded) panels, so a call costs O(log n) at worst.
     #[inline]
     fn panel(&self, sigma: f64) -> usize {
         let n = self.s.len();
@@ -294,10 +380,19 @@ impl Curve {
             return n - 2;
         }
         let mut k = self.lookup[j] as usize;
-        while k + 2 < n && self.s[k + 1] <= sigma {
+        for _ in 0..8 {
+            if !(k + 2 < n && self.s[k + 1] <= sigma) {
+                return k;
+            }
             k += 1;
         }
-        k
+        // The answer lies in [k, n − 2]; binary search for the last boundary ≤ sigma.
+        let hi = self
+            .lookup
+            .get(j + 1)
+            .map_or(n - 2, |&h| (h as usize + 1).min(n - 2));
+        let hi = hi.max(k);
+        k + self.s[k + 1..=hi].partition_point(|&x| x <= sigma)
     }
 
     /// [`Curve::panel`] by binary search (used to build the lookup table).
@@ -441,7 +536,7 @@ mod tests {
                 ],
             },
         ] {
-            let c = Curve::new(param, 64);
+            let c = Curve::new(param, 64).unwrap();
             let verified = c.cheb.iter().filter(|x| x.is_some()).count();
             // Panels where the interpolant is not verified fall back to Newton (the slender
             // ellipse's ends); elsewhere the fast path covers every panel.
@@ -478,5 +573,47 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A slender ellipse's table is graded towards the ends of its major axis: O(log ratio)
+    /// panels (not O(ratio)), its length the closed form's to 1e-13; one too slender to
+    /// tabulate within the bounds, or one whose length overflows, is an error (no hang).
+    #[test]
+    fn slender_ellipses_are_bounded() {
+        for ratio in [1e2, 1e4, 1e7, 1e10] {
+            let (a, b) = (0.02, 0.02 / ratio);
+            let c = Curve::new(Param::Ellipse { a, b }, 64).unwrap();
+            let panels = c.s.len() - 1;
+            assert!(
+                panels < 315 + 40 * (ratio.log2() as usize),
+                "{ratio}: {panels} panels"
+            );
+            // Perimeter of a slender ellipse: 4a (1 + (m/2)(ln(4/√m) − 1/2) + …), m = (b/a)².
+            let m = (b / a).powi(2);
+            let approx = 4.0 * a * (1.0 + 0.5 * m * ((4.0 / m.sqrt()).ln() - 0.5));
+            assert!((c.length() - approx).abs() <= 1e-13 * approx + 4.0 * a * m * m.sqrt() * 10.0);
+            // The panel lookup agrees with the binary search everywhere.
+            for i in 0..=10_000 {
+                let sigma = c.length() * i as f64 / 10_000.0;
+                assert_eq!(c.panel(sigma), c.panel_search(sigma));
+            }
+            for &x in &c.s {
+                assert_eq!(c.panel(x), c.panel_search(x));
+            }
+        }
+        // Even a needle (b/a = 1e-300, a segment traced twice) is tabulated to its length 4a
+        // within the bounds.
+        let needle = Curve::new(Param::Ellipse { a: 1.0, b: 1e-300 }, 64).unwrap();
+        assert!((needle.length() - 4.0).abs() < 1e-13 && needle.s.len() < MAX_PANELS);
+        assert_eq!(
+            Curve::new(Param::Ellipse { a: 1.0, b: 0.5 }, MAX_PANELS + 1).unwrap_err(),
+            TableError::TooExtreme {
+                panels: MAX_PANELS + 1
+            }
+        );
+        assert_eq!(
+            Curve::new(Param::Ellipse { a: 1e200, b: 1e200 }, 64).unwrap_err(),
+            TableError::NotFinite
+        );
     }
 }

@@ -23,31 +23,43 @@
 //! 4. Collision: `collision::check` (a module above this one) takes the outline and the object pose.
 //! 5. Drawing: [`Outline::polyline`].
 //!
-//! **Accuracy.** Circles, lines and fillet arcs are evaluated in closed form. An ellipse and a
-//! Bézier are parametric curves whose arc length is tabulated once (adaptive Gauss–Legendre
-//! panels, see `curve.rs`) and inverted by Newton's method on Gauss–Legendre quadrature, to
-//! about 1e-15 of the perimeter; per panel that inverse is also fitted once by a Chebyshev
-//! interpolant, kept only where it agrees with Newton to 1e-14 of the length, so that a call
-//! usually costs one polynomial evaluation (Newton is the fallback). Area, centroid and inertia are exact for
-//! circles, ellipses, polygons and fillets, and by Green's theorem with an (exact) 8-point rule
-//! for cubics.
+//! **Accuracy.** Circles, lines and fillet arcs are evaluated in closed form. An ellipse, an
+//! elliptical SVG arc and a Bézier are parametric curves whose arc length is tabulated once
+//! (adaptive Gauss–Legendre panels, see `curve.rs`) and inverted by Newton's method on
+//! Gauss–Legendre quadrature, to about 1e-15 of the perimeter; per panel that inverse is also
+//! fitted once by a Chebyshev interpolant, kept only where it agrees with Newton to 1e-14 of the
+//! length, so that a call usually costs one polynomial evaluation (Newton is the fallback).
+//! Area, centroid and inertia are exact for circles, ellipses, polygons and fillets, by Green's
+//! theorem with an (exact) 8-point rule for cubics and a 16-point rule on panels of π/8 for
+//! elliptical arcs; they are taken about the centroid where the shape lies far from Σo's origin
+//! (so the polar moment keeps its digits).
 //!
 //! **Where pieces meet.** With a continuous tangent, the piece that starts there gives the
-//! curvature. Where the tangent turns by more than 1e-9 rad the junction is a sharp corner and
-//! every `s` within 1e-9 of it is [`Location::Corner`].
+//! curvature. Where the tangent turns by more than [`CORNER_TURN`] (1e-6 rad) the junction is a
+//! sharp corner and every `s` within 1e-9 of it is [`Location::Corner`].
 //!
-//! **Cost.** Construction is the expensive part (an ellipse ≈ 300 panels, each fitted with
-//! ~25 Newton solves: a fraction of a millisecond), so build once per scenario; a shape value
-//! that depends on a sweep variable rebuilds per point. `at`, `signed_distance` allocate nothing.
+//! **What is refused.** Every length (radius, semi-axis, size, edge, non-zero fillet radius)
+//! and coordinate must lie within [`MIN_LENGTH`]…[`MAX_LENGTH`] (1e-30…1e30 m), so that the
+//! area, the polar moment (∝ length⁴) and the squared distances of the collision test are
+//! finite, normal numbers; the outline must be simple (polygons and paths alike, with fillets
+//! too: an O(n log n) sweep, `simple.rs`); every table must converge within a bounded number of
+//! panels. Each refusal is a [`ShapeError`] naming its key ([`ShapeError::key`]).
 //!
-//! Not covered: cusps inside a single Bézier segment are not detected as corners;
-//! self-intersection is checked for polygons (and rectangles) only, not for SVG paths. An SVG
-//! arc `A` with equal radii is an exact circular arc; one with unequal radii is followed as
-//! cubic Béziers within 1e-15 of its larger radius (see `svg.rs`).
+//! **Cost.** Construction is the expensive part (an ellipse ≈ 315 panels, each fitted with
+//! ~25 Newton solves: a fraction of a millisecond; a slender one a few panels more per halving of
+//! b/a), so build once per scenario; a shape value that depends on a sweep variable rebuilds per
+//! point. Validation is O(n log n) in the number of vertices or segments (a 100,000-vertex
+//! polygon: about half a second). `at` allocates nothing and costs O(log n) (binary searches
+//! over pieces and corners, a bounded panel lookup); `signed_distance` allocates nothing.
+//!
+//! Not covered: cusps inside a single Bézier segment are not detected as corners. An SVG arc
+//! `A` with equal radii is an exact circular arc; one with unequal radii an exact elliptical
+//! piece with its own arc-length table (see `svg.rs`).
 
 mod curve;
 mod piece;
 mod quadrature;
+mod simple;
 mod svg;
 
 use crate::geometry::{cross, Vec2};
@@ -149,25 +161,34 @@ impl ShapeSpec {
 }
 
 /// Why a shape is rejected. Edge `i` runs from `vertices[i]` to `vertices[i+1]` (cyclically);
-/// a rectangle's edges are right, top, left, bottom.
+/// a rectangle's edges are right, top, left, bottom. [`ShapeError::key`] names the key of
+/// `[object.shape]` that is wrong (with its index), for the scenario error's field path.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ShapeError {
     /// A size that must be finite and positive is not.
-    #[error("{field} must be finite and > 0 (got {value})")]
+    #[error("must be finite and > 0 (got {value})")]
     NonPositive {
-        /// The key, e.g. `radius`.
+        /// The key, e.g. `radius` or `semi_axes[1]`.
         field: &'static str,
         /// Its value.
         value: f64,
     },
+    /// A length outside [[`MIN_LENGTH`], [`MAX_LENGTH`]].
+    #[error("{} m is outside the lengths an outline may have, {MIN_LENGTH:e} to {MAX_LENGTH:e} m{}: beyond them its area, perimeter, polar moment (∝ length⁴) and the squared distances of the collision test overflow or underflow", num(*value), if *field == "corner_radius" { " (or 0 for sharp corners)" } else { "" })]
+    Magnitude {
+        /// The key, e.g. `size[0]`.
+        field: &'static str,
+        /// Its value (m).
+        value: f64,
+    },
     /// `corner_radius` is negative or not finite.
-    #[error("corner_radius must be finite and ≥ 0 (got {value})")]
+    #[error("must be finite and ≥ 0 (got {value})")]
     NegativeCornerRadius {
         /// The value of `corner_radius`.
         value: f64,
     },
-    /// A vertex coordinate is not finite.
-    #[error("vertices[{vertex}] is not finite (got [{x}, {y}])")]
+    /// A vertex coordinate is not finite or beyond ±[`MAX_LENGTH`].
+    #[error("[{}, {}]: coordinates must be finite and within ±{MAX_LENGTH:e} m (beyond, the polar moment ∝ length⁴ and squared distances overflow)", num(*x), num(*y))]
     NonFiniteVertex {
         /// The index of the vertex.
         vertex: usize,
@@ -177,24 +198,36 @@ pub enum ShapeError {
         y: f64,
     },
     /// Fewer than three vertices.
-    #[error("vertices: a polygon needs at least 3 vertices (got {count})")]
+    #[error("a polygon needs at least 3 vertices (got {count})")]
     TooFewVertices {
         /// The number of vertices given.
         count: usize,
     },
-    /// Two consecutive vertices coincide.
-    #[error("vertices: edge {edge} (vertices[{edge}] → its successor) has zero length")]
+    /// Two consecutive vertices coincide, or are closer than [`MIN_LENGTH`].
+    #[error("edge {edge} (vertices[{edge}] → its successor) has length {} m (at least {MIN_LENGTH:e} m)", num(*length))]
     ZeroLengthEdge {
         /// The edge (from `vertices[edge]`).
         edge: usize,
+        /// Its length (m).
+        length: f64,
     },
     /// Two edges cross, touch or overlap.
-    #[error("vertices: the polygon is not simple: edge {first} and edge {second} intersect")]
+    #[error("the polygon is not simple: edge {first} and edge {second} cross or touch at ({}, {})", num(point[0]), num(point[1]))]
     SelfIntersecting {
         /// The lower-numbered edge.
         first: usize,
         /// The other edge.
         second: usize,
+        /// A point they share (the first found, sweeping from the smallest x).
+        point: [f64; 2],
+    },
+    /// The outline with its fillets crosses or touches itself (the vertices alone do not).
+    #[error("corner_radius {corner_radius}: with its fillets the outline crosses or touches itself at ({}, {})", num(point[0]), num(point[1]))]
+    FilletCrossing {
+        /// The value of `corner_radius` (m).
+        corner_radius: f64,
+        /// A point of the outline where it does.
+        point: [f64; 2],
     },
     /// An edge is too short for the fillets at its two ends.
     #[error("corner_radius {corner_radius} is too large: edge {edge} has length {length:.6e} but its two fillets need {needed:.6e}")]
@@ -218,39 +251,136 @@ pub enum ShapeError {
         /// The length of edge 0 that a fillet takes (m).
         setback: f64,
     },
-    /// kurbo could not parse the SVG path data.
-    #[error("svg: syntax error at character {position} (near \"{near}\"): {message}")]
+    /// The SVG path data does not parse.
+    #[error("syntax error at character {position} (counted from 0; the text there: \"{near}\"): {message}")]
     SvgSyntax {
-        /// The character position of the error in the path data.
+        /// The character position of the error in the path data, counted from 0.
         position: usize,
-        /// kurbo's message.
+        /// What is wrong there.
         message: String,
-        /// The path data around `position`.
+        /// The path data from `position` on (at most 12 characters).
         near: String,
     },
+    /// A coordinate or radius of the path beyond ±[`MAX_LENGTH`].
+    #[error("segment {segment} (counted from 0) reaches {} m: coordinates and radii must be finite and within ±{MAX_LENGTH:e} m (beyond, the polar moment ∝ length⁴ and squared distances overflow)", num(*value))]
+    SvgMagnitude {
+        /// The segment (counted from 0 in the order of the data).
+        segment: usize,
+        /// The offending coordinate or radius (m).
+        value: f64,
+    },
     /// The subpath does not end with `Z` and does not return to its first point.
-    #[error("svg: the path is open (no Z, and its end is {gap:.3e} m from its first point; allowed 1e-12)")]
+    #[error(
+        "the path is open (no Z, and its end is {gap:.3e} m from its first point; allowed 1e-12)"
+    )]
     OpenPath {
         /// The distance from the end to the first point (m).
         gap: f64,
     },
     /// A second subpath.
-    #[error(
-        "svg: only one closed subpath is allowed; a second one starts at character {position}"
-    )]
+    #[error("only one closed subpath is allowed; a second one starts at character {position} (counted from 0)")]
     MultiPart {
         /// The character position where the second subpath starts.
         position: usize,
     },
     /// No segments (or only zero-length ones).
-    #[error("svg: the path has no segments of non-zero length")]
+    #[error("the path has no segments of non-zero length")]
     EmptyPath,
-    /// The closed path encloses no area.
-    #[error("svg: the path encloses no area (signed area {area:e} m²)")]
+    /// The closed path encloses (almost) no area.
+    #[error("the path encloses no region: its signed area {area:e} m² is at most 1e-12 of the square of its longest segment ({scale:e} m), as for a path that goes out and back along itself")]
     ZeroArea {
         /// The signed area (m²).
         area: f64,
+        /// The length of its longest segment (m).
+        scale: f64,
     },
+    /// The path crosses, touches or retraces itself.
+    #[error("the path is not simple: it crosses or touches itself at ({}, {}), where segment {first} meets segment {second} (counted from 0 in the order of the data)", num(point[0]), num(point[1]))]
+    PathNotSimple {
+        /// The lower-numbered segment.
+        first: usize,
+        /// The other one (equal to `first` where a curve crosses itself).
+        second: usize,
+        /// The point (the first found, sweeping from the smallest x).
+        point: [f64; 2],
+    },
+    /// A piece whose arc-length table cannot be built to 1e-12 of its length within a bounded
+    /// number of panels (an ellipse or an SVG curve of extreme proportions).
+    #[error("{what} is too extreme to tabulate its arc length to 1e-12 of the perimeter within {} panels{}", curve::MAX_PANELS, if *panels > 0 { format!(" (it needed more than {panels})") } else { " (its length is not a finite number)".to_owned() })]
+    Untabulable {
+        /// The key (`semi_axes`, `svg`).
+        field: &'static str,
+        /// What it is, for the message (`the ellipse [a, b]`, `segment 4`).
+        what: String,
+        /// The panels it needed (0: its length is not finite).
+        panels: usize,
+    },
+    /// A derived quantity of the outline is not a finite positive number (a safety net behind
+    /// the range checks above).
+    #[error("the outline's {quantity} is {value:e}, not a finite positive number: the shape's lengths are too extreme to represent")]
+    Degenerate {
+        /// `area`, `perimeter` or `polar moment`.
+        quantity: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+impl ShapeError {
+    /// The key of `[object.shape]` that is wrong, with its index where it has one
+    /// (`radius`, `semi_axes[1]`, `vertices[3]`, `corner_radius`, `svg`); `None` where the
+    /// shape as a whole is (the field is then `object.shape`).
+    pub fn key(&self) -> Option<String> {
+        use ShapeError::*;
+        Some(match self {
+            NonPositive { field, .. } | Magnitude { field, .. } | Untabulable { field, .. } => {
+                (*field).to_owned()
+            }
+            NegativeCornerRadius { .. }
+            | FilletTooLarge { .. }
+            | StartOnFillet { .. }
+            | FilletCrossing { .. } => "corner_radius".to_owned(),
+            NonFiniteVertex { vertex, .. } => format!("vertices[{vertex}]"),
+            ZeroLengthEdge { edge, .. } => format!("vertices[{edge}]"),
+            TooFewVertices { .. } | SelfIntersecting { .. } => "vertices".to_owned(),
+            SvgSyntax { .. }
+            | SvgMagnitude { .. }
+            | OpenPath { .. }
+            | MultiPart { .. }
+            | EmptyPath
+            | ZeroArea { .. }
+            | PathNotSimple { .. } => "svg".to_owned(),
+            Degenerate { .. } => return None,
+        })
+    }
+
+    /// The field path of the key without an index (`object.shape.semi_axes`,
+    /// `object.shape.vertices`, `object.shape`), for a grid point's `invalid_input`.
+    pub fn field(&self) -> &'static str {
+        match self
+            .key()
+            .as_deref()
+            .map(|k| k.split('[').next().unwrap_or(k))
+        {
+            Some("radius") => "object.shape.radius",
+            Some("semi_axes") => "object.shape.semi_axes",
+            Some("size") => "object.shape.size",
+            Some("vertices") => "object.shape.vertices",
+            Some("corner_radius") => "object.shape.corner_radius",
+            Some("svg") => "object.shape.svg",
+            _ => "object.shape",
+        }
+    }
+}
+
+/// A number for a message: as Rust prints it between 1e-4 and 1e6 (`0.02`, `-1.5`), else in
+/// scientific notation (`1e308`, not 309 digits; `1.4e-200`).
+fn num(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// The boundary at some `s`.
@@ -335,17 +465,62 @@ pub struct Outline {
     convex: bool,
 }
 
-/// Tangent turn (rad) above which a junction is a sharp corner.
-pub const CORNER_TURN: f64 = 1e-9;
+/// Tangent turn (rad) above which a junction is a sharp corner (SCENARIO.md: `corner_angle`,
+/// default 1e-6 rad: CAD data of 9 significant digits has kinks of about 1e-7 rad, which are
+/// smooth junctions). A `corner_angle` key, when it comes, feeds this value.
+pub const CORNER_TURN: f64 = 1e-6;
+/// Smallest length (m) of an outline: every radius, semi-axis, size, edge and non-zero
+/// `corner_radius`. With lengths in [`MIN_LENGTH`], [`MAX_LENGTH`] the area (∝ L²), the
+/// perimeter, the polar moment (∝ L⁴) and the squared distances of the collision test stay
+/// normal, finite numbers with hundreds of orders of magnitude to spare for the density and
+/// mass they are multiplied by; outside it they overflow or underflow (a 1e-200 m ellipse has
+/// a NaN curvature, a 1e160 m square a NaN centroid).
+pub const MIN_LENGTH: f64 = 1e-30;
+/// Largest length or coordinate magnitude (m) of an outline (see [`MIN_LENGTH`]).
+pub const MAX_LENGTH: f64 = 1e30;
 /// Distance in `s` from a sharp corner within which a point is a corner.
 pub const CORNER_S: f64 = 1e-9;
 
+/// A length that must be positive and within [[`MIN_LENGTH`], [`MAX_LENGTH`]].
 fn positive(field: &'static str, value: f64) -> Result<f64, ShapeError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
+    if !(value.is_finite() && value > 0.0) {
         Err(ShapeError::NonPositive { field, value })
+    } else if !(MIN_LENGTH..=MAX_LENGTH).contains(&value) {
+        Err(ShapeError::Magnitude { field, value })
+    } else {
+        Ok(value)
     }
+}
+
+/// A `corner_radius`: 0, or a length within [[`MIN_LENGTH`], [`MAX_LENGTH`]].
+fn fillet_radius(value: f64) -> Result<f64, ShapeError> {
+    if !(value.is_finite() && value >= 0.0) {
+        Err(ShapeError::NegativeCornerRadius { value })
+    } else if value != 0.0 && !(MIN_LENGTH..=MAX_LENGTH).contains(&value) {
+        Err(ShapeError::Magnitude {
+            field: "corner_radius",
+            value,
+        })
+    } else {
+        Ok(value)
+    }
+}
+
+/// The table of an ellipse or a curve, its failure named by `field` and `what`.
+fn table(
+    param: Param,
+    min_panels: usize,
+    field: &'static str,
+    what: impl FnOnce() -> String,
+) -> Result<Curve, ShapeError> {
+    Curve::new(param, min_panels).map_err(|e| ShapeError::Untabulable {
+        field,
+        what: what(),
+        panels: match e {
+            curve::TableError::NotFinite => 0,
+            curve::TableError::TooExtreme { panels } => panels,
+        },
+    })
 }
 
 impl Outline {
@@ -354,7 +529,7 @@ impl Outline {
         match spec {
             ShapeSpec::Circle { radius } => {
                 let r = positive("radius", *radius)?;
-                Ok(Outline {
+                Outline::guarded(Outline {
                     form: Form::Circle { r },
                     perimeter: TAU * r,
                     corners: Vec::new(),
@@ -369,14 +544,17 @@ impl Outline {
                 })
             }
             ShapeSpec::Ellipse { semi_axes } => {
-                let a = positive("semi_axes", semi_axes[0])?;
-                let b = positive("semi_axes", semi_axes[1])?;
-                // Panels no wider than a quarter of the distance of the integrand's nearest
-                // complex singularity (≈ min/max for a slender ellipse).
-                let ratio = a.max(b) / a.min(b);
-                let panels = ((4.0 * TAU * ratio).ceil() as usize).max(64);
-                let curve = Curve::new(Param::Ellipse { a, b }, panels);
-                Ok(Outline {
+                let a = positive("semi_axes[0]", semi_axes[0])?;
+                let b = positive("semi_axes[1]", semi_axes[1])?;
+                // 0.02 rad panels, halved towards the ends of the major axis where the
+                // integrand is nearly singular (`curve.rs`): O(log(a/b)) panels, not O(a/b).
+                let curve = table(Param::Ellipse { a, b }, 64, "semi_axes", || {
+                    format!(
+                        "the ellipse [{a:e}, {b:e}] (aspect ratio {:.3e})",
+                        a.max(b) / a.min(b)
+                    )
+                })?;
+                Outline::guarded(Outline {
                     perimeter: curve.length(),
                     form: Form::Ellipse {
                         a,
@@ -398,8 +576,8 @@ impl Outline {
                 size,
                 corner_radius,
             } => {
-                let w = positive("size", size[0])?;
-                let h = positive("size", size[1])?;
+                let w = positive("size[0]", size[0])?;
+                let h = positive("size[1]", size[1])?;
                 let (x, y) = (0.5 * w, 0.5 * h);
                 let v = [[x, -y], [x, y], [-x, y], [-x, -y]];
                 Outline::polygon(&v, *corner_radius)
@@ -409,15 +587,20 @@ impl Outline {
                 corner_radius,
             } => Outline::polygon(vertices, *corner_radius),
             ShapeSpec::Path { svg } => {
-                let mut segs = svg::parse(svg)?;
+                let (segs, numbers) = svg::parse(svg)?;
                 // Signed area and size from the raw segments (no arc-length tables yet).
                 let area: f64 = segs
                     .iter()
                     .map(|s| match *s {
                         svg::Seg::Line(a, b) => piece::line_moments(a, b)[0],
-                        svg::Seg::Cubic(p) => piece::param_moments(&Param::Cubic { p })[0],
+                        svg::Seg::Cubic(p) => {
+                            piece::param_moments(&Param::Cubic { p }, Vec2::zeros())[0]
+                        }
                         svg::Seg::Arc { c, r, a0, sweep } => {
-                            Piece::arc(c, r, a0, sweep).moments()[0]
+                            Piece::arc(c, r, a0, sweep).moments_about(Vec2::zeros())[0]
+                        }
+                        svg::Seg::EllipseArc { .. } => {
+                            piece::param_moments(&ellipse_arc_param(s), Vec2::zeros())[0]
                         }
                     })
                     .sum();
@@ -427,16 +610,31 @@ impl Outline {
                         svg::Seg::Line(a, b) => (b - a).norm(),
                         svg::Seg::Cubic(p) => Param::Cubic { p }.scale(),
                         svg::Seg::Arc { r, .. } => 2.0 * r,
+                        svg::Seg::EllipseArc { rx, ry, .. } => 2.0 * rx.max(ry),
                     })
                     .fold(0.0, f64::max);
                 if area.is_nan() || area.abs() <= 1e-12 * scale * scale {
-                    return Err(ShapeError::ZeroArea { area });
+                    return Err(ShapeError::ZeroArea { area, scale });
                 }
+                // Simple outlines only (the fixture designer's contract), before any table.
+                simple::check_path(&segs).map_err(|(i, j, point)| {
+                    let (a, b) = (numbers[i], numbers[j]);
+                    ShapeError::PathNotSimple {
+                        first: a.min(b),
+                        second: a.max(b),
+                        point: [point.x, point.y],
+                    }
+                })?;
+                let mut numbered: Vec<(svg::Seg, usize)> = segs.into_iter().zip(numbers).collect();
                 if area < 0.0 {
-                    segs.reverse();
-                    segs.iter_mut().for_each(|s| *s = s.reversed());
+                    numbered.reverse();
+                    numbered.iter_mut().for_each(|(s, _)| *s = s.reversed());
                 }
-                Ok(Outline::from_pieces(segs.iter().map(seg_piece).collect()))
+                let pieces = numbered
+                    .iter()
+                    .map(|(s, k)| seg_piece(s, *k))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Outline::guarded(Outline::from_pieces(pieces))
             }
         }
     }
@@ -447,7 +645,7 @@ impl Outline {
             return Err(ShapeError::TooFewVertices { count: n });
         }
         for (i, v) in vertices.iter().enumerate() {
-            if !(v[0].is_finite() && v[1].is_finite()) {
+            if !(v[0].abs() <= MAX_LENGTH && v[1].abs() <= MAX_LENGTH) {
                 return Err(ShapeError::NonFiniteVertex {
                     vertex: i,
                     x: v[0],
@@ -455,20 +653,24 @@ impl Outline {
                 });
             }
         }
-        if !(corner_radius.is_finite() && corner_radius >= 0.0) {
-            return Err(ShapeError::NegativeCornerRadius {
-                value: corner_radius,
-            });
-        }
+        let corner_radius = fillet_radius(corner_radius)?;
         let v: Vec<Vec2> = vertices.iter().map(|p| Vec2::new(p[0], p[1])).collect();
-        let edge = |i: usize| (v[i], v[(i + 1) % n]);
         for i in 0..n {
-            let (a, b) = edge(i);
-            if a == b {
-                return Err(ShapeError::ZeroLengthEdge { edge: i });
+            let d = v[(i + 1) % n] - v[i];
+            // `hypot`: the length of a 1e-200 m edge is not 0 (its square would be).
+            let length = d.x.hypot(d.y);
+            if !(length >= MIN_LENGTH) {
+                return Err(ShapeError::ZeroLengthEdge { edge: i, length });
             }
         }
-        check_simple(&v)?;
+        // Simple polygons only: an O(n log n) sweep (`simple.rs`).
+        if let Err((i, j, point)) = simple::check_polygon(&v) {
+            return Err(ShapeError::SelfIntersecting {
+                first: i.min(j),
+                second: i.max(j),
+                point: [point.x, point.y],
+            });
+        }
         // Turn at vertex i (from edge i−1 to edge i), as given; its magnitude fixes the fillet.
         let turn = |i: usize| {
             let d0 = v[i] - v[(i + n - 1) % n];
@@ -537,7 +739,45 @@ impl Outline {
             }
         }
         push_line(&mut pieces, w[0] + (w[1] - w[0]).normalize() * d[0], mid);
-        Ok(Outline::from_pieces(pieces))
+        if corner_radius > 0.0 {
+            // The fillets replace the corners: the outline they make must still be simple.
+            let segs: Vec<svg::Seg> = pieces.iter().filter_map(Piece::as_seg).collect();
+            if let Err((_, _, point)) = simple::check_path(&segs) {
+                return Err(ShapeError::FilletCrossing {
+                    corner_radius,
+                    point: [point.x, point.y],
+                });
+            }
+        }
+        Outline::guarded(Outline::from_pieces(pieces))
+    }
+
+    /// The outline if its derived quantities are finite and positive (a safety net behind the
+    /// range checks of the shape values).
+    fn guarded(o: Outline) -> Result<Outline, ShapeError> {
+        let m = o.mass;
+        for (quantity, value) in [
+            ("perimeter", o.perimeter),
+            ("area", m.area),
+            ("polar moment", m.polar_inertia),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ShapeError::Degenerate { quantity, value });
+            }
+        }
+        for (quantity, value) in [
+            ("centroid", m.centroid.x),
+            ("centroid", m.centroid.y),
+            ("bounds", o.lo.x),
+            ("bounds", o.lo.y),
+            ("bounds", o.hi.x),
+            ("bounds", o.hi.y),
+        ] {
+            if !value.is_finite() {
+                return Err(ShapeError::Degenerate { quantity, value });
+            }
+        }
+        Ok(o)
     }
 
     fn from_pieces(pieces: Vec<Piece>) -> Outline {
@@ -565,17 +805,36 @@ impl Outline {
                 corners.push(starts[k] / perimeter);
             }
         }
-        let mut m = [0.0; 4];
+        let moments_about = |o: Vec2| {
+            let mut m = [0.0; 4];
+            for p in &pieces {
+                let pm = p.moments_about(o);
+                (0..4).for_each(|i| m[i] += pm[i]);
+            }
+            m
+        };
+        let mut m = moments_about(Vec2::zeros());
         let mut lo = Vec2::repeat(f64::INFINITY);
         let mut hi = Vec2::repeat(f64::NEG_INFINITY);
         for p in &pieces {
-            let pm = p.moments();
-            (0..4).for_each(|i| m[i] += pm[i]);
             let (l, h) = p.bounds();
             lo = lo.inf(&l);
             hi = hi.sup(&h);
         }
-        let centroid = Vec2::new(m[1] / m[0], m[2] / m[0]);
+        let mut centroid = Vec2::new(m[1] / m[0], m[2] / m[0]);
+        let mut polar = m[3] - m[0] * centroid.norm_squared();
+        // Far from Σo's origin (relative to its size) the polar moment about the centroid is a
+        // small difference of large numbers: take the moments about the centroid found.
+        if !(m[0] * centroid.norm_squared() <= 1e3 * polar)
+            && centroid.x.is_finite()
+            && centroid.y.is_finite()
+        {
+            let o = centroid;
+            m = moments_about(o);
+            let local = Vec2::new(m[1] / m[0], m[2] / m[0]);
+            centroid = o + local;
+            polar = m[3] - m[0] * local.norm_squared();
+        }
         let boxes = pieces.iter().map(|p| p.bounds()).collect();
         // Convex: no curves, no reflex fillet, every junction turning left (or straight).
         let convex = pieces.iter().all(|p| match p {
@@ -599,7 +858,7 @@ impl Outline {
             mass: MassProperties {
                 area: m[0],
                 centroid,
-                polar_inertia: m[3] - m[0] * centroid.norm_squared(),
+                polar_inertia: polar,
             },
             lo,
             hi,
@@ -830,62 +1089,43 @@ fn angle_of(x: f64, y: f64) -> f64 {
     }
 }
 
-fn seg_piece(s: &svg::Seg) -> Piece {
-    match *s {
+/// The piece of a raw SVG segment (`number`: its number in the data, for an error).
+fn seg_piece(s: &svg::Seg, number: usize) -> Result<Piece, ShapeError> {
+    let what = || format!("segment {number} (counted from 0)");
+    Ok(match *s {
         svg::Seg::Line(a, b) => Piece::line(a, b),
-        svg::Seg::Cubic(p) => Piece::Curve(Box::new(Curve::new(Param::Cubic { p }, 8))),
+        svg::Seg::Cubic(p) => Piece::Curve(Box::new(table(Param::Cubic { p }, 8, "svg", what)?)),
         svg::Seg::Arc { c, r, a0, sweep } => Piece::arc(c, r, a0, sweep),
-    }
+        svg::Seg::EllipseArc { dtheta, .. } => {
+            let panels = ((dtheta.abs() / 0.05).ceil() as usize).max(4);
+            Piece::Curve(Box::new(table(ellipse_arc_param(s), panels, "svg", what)?))
+        }
+    })
 }
 
-/// Whether the closed segments `a–b` and `c–d` share a point.
-fn segments_meet(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
-    let o = |p: Vec2, q: Vec2, r: Vec2| cross(q - p, r - p);
-    let on = |p: Vec2, q: Vec2, r: Vec2| {
-        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-    };
-    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
+/// The [`Param::EllipseArc`] of an elliptical SVG arc (any other segment gives a dummy).
+fn ellipse_arc_param(s: &svg::Seg) -> Param {
+    match *s {
+        svg::Seg::EllipseArc {
+            c,
+            rx,
+            ry,
+            phi,
+            theta0,
+            dtheta,
+        } => Param::EllipseArc {
+            c,
+            rx,
+            ry,
+            rot: phi.sin_cos(),
+            theta0,
+            dir: if dtheta < 0.0 { -1.0 } else { 1.0 },
+            span: dtheta.abs(),
+        },
+        _ => Param::Cubic {
+            p: [Vec2::zeros(); 4],
+        },
     }
-    (d1 == 0.0 && on(c, d, a))
-        || (d2 == 0.0 && on(c, d, b))
-        || (d3 == 0.0 && on(a, b, c))
-        || (d4 == 0.0 && on(a, b, d))
-}
-
-/// Rejects a polygon whose edges cross, touch (other than consecutive edges at their shared
-/// vertex) or fold back onto each other.
-fn check_simple(v: &[Vec2]) -> Result<(), ShapeError> {
-    let n = v.len();
-    let e = |i: usize| (v[i], v[(i + 1) % n]);
-    for i in 0..n {
-        // Consecutive edges i and i+1 overlap when they fold back (turn of π).
-        let j = (i + 1) % n;
-        let (a, b) = e(i);
-        let (_, c) = e(j);
-        if cross(b - a, c - b) == 0.0 && (b - a).dot(&(c - b)) < 0.0 {
-            return Err(ShapeError::SelfIntersecting {
-                first: i.min(j),
-                second: i.max(j),
-            });
-        }
-        for j in i + 2..n {
-            if i == 0 && j == n - 1 {
-                continue; // adjacent through vertex 0
-            }
-            let (c, d) = e(j);
-            if segments_meet(a, b, c, d) {
-                return Err(ShapeError::SelfIntersecting {
-                    first: i,
-                    second: j,
-                });
-            }
-        }
-    }
-    Ok(())
 }
 
 /// Signed distance from `p` to the ellipse `(x/a)² + (y/b)² = 1`: the foot point by the

@@ -16,7 +16,8 @@
 //! both slower at rounding-level accuracy and not exact.
 
 use super::curve::{Curve, Param};
-use super::quadrature::GL8;
+use super::quadrature::{GL16, GL8};
+use super::svg::Seg;
 use crate::geometry::{cross, perp, unit, Vec2};
 
 /// One piece of a boundary.
@@ -71,22 +72,38 @@ pub(crate) fn outward(t: Vec2) -> Vec2 {
     Vec2::new(t.y, -t.x)
 }
 
-/// Green's-theorem moments (see [`line_moments`]) of a parametric piece by the 8-point rule,
-/// exact for a cubic (its integrands are polynomials of degree ≤ 11).
-pub(crate) fn param_moments(param: &Param) -> [f64; 4] {
+/// Green's-theorem moments (see [`line_moments`]) of a parametric piece about the point `o`:
+/// by the 8-point rule for a cubic, exact (its integrands are polynomials of degree ≤ 11); by
+/// the 16-point rule on panels of at most π/8 for an elliptical arc, whose integrands are
+/// trigonometric polynomials of degree ≤ 4 (error far below rounding).
+pub(crate) fn param_moments(param: &Param, o: Vec2) -> [f64; 4] {
     let (lo, hi) = param.range();
     let mut m = [0.0; 4];
+    let integrand = |i: usize, t: f64| {
+        let (p, d, _) = param.eval(t);
+        let p = p - o;
+        let c = cross(p, d);
+        match i {
+            0 => 0.5 * c,
+            1 => p.x * c / 3.0,
+            2 => p.y * c / 3.0,
+            _ => 0.25 * p.norm_squared() * c,
+        }
+    };
     for (i, mi) in m.iter_mut().enumerate() {
-        *mi = GL8.integrate(lo, hi, |t| {
-            let (p, d, _) = param.eval(t);
-            let c = cross(p, d);
-            match i {
-                0 => 0.5 * c,
-                1 => p.x * c / 3.0,
-                2 => p.y * c / 3.0,
-                _ => 0.25 * p.norm_squared() * c,
+        *mi = match param {
+            Param::EllipseArc { .. } => {
+                let n = ((hi - lo) / (std::f64::consts::PI / 8.0)).ceil().max(1.0) as usize;
+                (0..n)
+                    .map(|k| {
+                        let a = lo + (hi - lo) * k as f64 / n as f64;
+                        let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+                        GL16.integrate(a, b, |t| integrand(i, t))
+                    })
+                    .sum()
             }
-        });
+            _ => GL8.integrate(lo, hi, |t| integrand(i, t)),
+        };
     }
     m
 }
@@ -148,7 +165,24 @@ impl Piece {
             Piece::Curve(c) => match c.param {
                 Param::Cubic { p } => (p[0], p[3]),
                 Param::Ellipse { a, .. } => (Vec2::new(a, 0.0), Vec2::new(a, 0.0)),
+                Param::EllipseArc { span, .. } => (c.param.eval(0.0).0, c.param.eval(span).0),
             },
+        }
+    }
+
+    /// The raw segment of a line or an arc piece (`None` for a curve).
+    pub(crate) fn as_seg(&self) -> Option<Seg> {
+        match self {
+            Piece::Line { a, b, .. } => Some(Seg::Line(*a, *b)),
+            Piece::Arc {
+                c, r, a0, sweep, ..
+            } => Some(Seg::Arc {
+                c: *c,
+                r: *r,
+                a0: *a0,
+                sweep: *sweep,
+            }),
+            Piece::Curve(_) => None,
         }
     }
 
@@ -205,16 +239,18 @@ impl Piece {
         }
     }
 
-    /// Green's-theorem moments `[A, ∫x, ∫y, ∫(x²+y²)]` of this piece (see [`line_moments`]):
-    /// exact for lines and arcs (a sector minus two triangles), 8-point Gauss–Legendre for a
-    /// cubic (whose integrands are polynomials of degree ≤ 11, so also exact).
-    pub(crate) fn moments(&self) -> [f64; 4] {
+    /// Green's-theorem moments `[A, ∫x, ∫y, ∫(x²+y²)]` of this piece about the point `o`
+    /// (see [`line_moments`]): exact for lines and arcs (a sector minus two triangles),
+    /// Gauss–Legendre for curves (see [`param_moments`]). About `o = 0` the arithmetic is that of
+    /// Σo's coordinates exactly (`x − 0 = x`).
+    pub(crate) fn moments_about(&self, o: Vec2) -> [f64; 4] {
         match self {
-            Piece::Line { a, b, .. } => line_moments(*a, *b),
+            Piece::Line { a, b, .. } => line_moments(a - o, b - o),
             Piece::Arc {
                 c, r, a0, sweep, ..
             } => {
                 let (p0, p1) = self.ends();
+                let (c, p0, p1) = (&(c - o), p0 - o, p1 - o);
                 let a1 = a0 + sweep;
                 let area = 0.5 * r * r * sweep;
                 let r3 = r * r * r / 3.0;
@@ -232,7 +268,7 @@ impl Piece {
                 let t1 = line_moments(p1, *c);
                 [0, 1, 2, 3].map(|i| sector[i] - t0[i] - t1[i])
             }
-            Piece::Curve(curve) => param_moments(&curve.param),
+            Piece::Curve(curve) => param_moments(&curve.param, o),
         }
     }
 
@@ -267,6 +303,31 @@ impl Piece {
                 Param::Ellipse { a, b } => {
                     add(Vec2::new(-a, -b));
                     add(Vec2::new(a, b));
+                }
+                Param::EllipseArc {
+                    c,
+                    rx,
+                    ry,
+                    rot: (sp, cp),
+                    theta0,
+                    dir,
+                    span,
+                } => {
+                    // The ends and the extremes in x and y that lie on the arc: x(θ) =
+                    // cx + cp rx cos θ − sp ry sin θ is extreme where tan θ = −sp ry/(cp rx).
+                    add(curve.param.eval(0.0).0);
+                    add(curve.param.eval(span).0);
+                    let tx = (-sp * ry).atan2(cp * rx);
+                    let ty = (cp * ry).atan2(sp * rx);
+                    for base in [tx, ty] {
+                        for k in 0..2 {
+                            let th = base + std::f64::consts::PI * k as f64;
+                            let rel = ((th - theta0) * dir).rem_euclid(std::f64::consts::TAU);
+                            if rel <= span {
+                                add(super::svg::ellipse_point(c, rx, ry, sp.atan2(cp), th));
+                            }
+                        }
+                    }
                 }
             },
         }
@@ -324,15 +385,15 @@ impl Piece {
                 }
             }
             Piece::Curve(curve) => {
-                let Param::Cubic { p: cp } = curve.param else {
-                    unreachable!("an ellipse is never a piece of a pieced outline")
-                };
                 let scale = curve.param.scale();
-                let t = cubic_nearest_t(&cp, p);
+                let t = match curve.param {
+                    Param::Cubic { p: cp } => cubic_nearest_t(&cp, p),
+                    _ => param_nearest_t(&curve.param, p),
+                };
                 let (b, d, _) = curve.param.eval(t);
                 let end = if t <= 0.0 {
                     Some(0)
-                } else if t >= 1.0 {
+                } else if t >= curve.param.range().1 {
                     Some(1)
                 } else {
                     None
@@ -543,6 +604,72 @@ pub(crate) fn cubic_nearest_t(cp: &[Vec2; 4], p: Vec2) -> f64 {
         } else {
             break;
         }
+    }
+    best.1
+}
+
+/// The parameter of the point of a smooth piece other than a cubic (an elliptical arc) nearest
+/// to `p`: `g(t) = (B(t) − p)·B'(t)` sampled at steps of at most π/32 of the eccentric anomaly,
+/// each − to + change of sign solved by safeguarded Newton steps, compared with both ends and
+/// every sample. For an ellipse `g` is a trigonometric polynomial of degree 2 (at most four
+/// roots a turn), so two roots hide between samples only where the distance is flat to the
+/// third order in the step. No allocation.
+pub(crate) fn param_nearest_t(param: &Param, p: Vec2) -> f64 {
+    let (lo, hi) = param.range();
+    let n = (((hi - lo) / (std::f64::consts::PI / 32.0)).ceil() as usize).clamp(2, 4096);
+    let g = |t: f64| {
+        let (b, d, dd) = param.eval(t);
+        let r = b - p;
+        (r.dot(&d), d.norm_squared() + r.dot(&dd), r.norm_squared())
+    };
+    let mut best = (f64::INFINITY, lo);
+    let (mut t_prev, mut g_prev) = (lo, g(lo));
+    if g_prev.2 < best.0 {
+        best = (g_prev.2, lo);
+    }
+    for k in 1..=n {
+        let t = if k == n {
+            hi
+        } else {
+            lo + (hi - lo) * k as f64 / n as f64
+        };
+        let gt = g(t);
+        if gt.2 < best.0 {
+            best = (gt.2, t);
+        }
+        if g_prev.0 < 0.0 && gt.0 > 0.0 {
+            // A minimum of the distance in (t_prev, t): Newton kept in the bracket.
+            let (mut a, mut b) = (t_prev, t);
+            let mut x = 0.5 * (a + b);
+            for _ in 0..60 {
+                let (v, dv, d2) = g(x);
+                if d2 < best.0 {
+                    best = (d2, x);
+                }
+                if v == 0.0 {
+                    break;
+                }
+                if v < 0.0 {
+                    a = x;
+                } else {
+                    b = x;
+                }
+                let mut next = if dv > 0.0 { x - v / dv } else { 0.5 * (a + b) };
+                if !(next > a && next < b) {
+                    next = 0.5 * (a + b);
+                }
+                let step = (next - x).abs();
+                x = next;
+                if step <= 1e-15 * (hi - lo).max(1.0) || b - a <= 1e-16 * (hi - lo) {
+                    break;
+                }
+            }
+            let d2 = g(x).2;
+            if d2 < best.0 {
+                best = (d2, x);
+            }
+        }
+        (t_prev, g_prev) = (t, gt);
     }
     best.1
 }

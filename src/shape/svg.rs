@@ -4,26 +4,29 @@
 //! y up, unlike an SVG viewer); one subpath only (a second `M`, or drawing on after `Z`, is an
 //! error); it must end with `Z` or return to its first point within 1e-12 m; segments of zero
 //! length (every point within 1e-12 m of the first) are dropped; quadratics are degree-elevated
-//! to cubics (exactly). Orientation is handled by the caller.
+//! to cubics (exactly). Orientation is handled by the caller. Every coordinate (after relative
+//! commands are added up) and every arc radius must lie within ±[`MAX_LENGTH`] m.
 //!
-//! **Parsing.** kurbo's parser (`BezPath::from_svg`) checks the syntax and gives the messages of
-//! syntax errors; kurbo's error carries no position, so the position is recovered by re-parsing
-//! prefixes: it is the length of the longest prefix that still parses (or only ends early). The
-//! segments themselves come from svgtypes' tokenizer (`PathParser`, the raw commands), turned
-//! into absolute segments here (relative coordinates, `H`/`V`, and the reflected control points
-//! of `S`/`T`, as the SVG specification defines them). This is done here rather than by kurbo
-//! or svgtypes' simplifying parser because both turn an elliptical arc `A` into cubic Béziers
-//! at a fixed tolerance of 0.1 units, which is 0.1 m here.
+//! **Parsing.** svgtypes' tokenizer (`PathParser`, the raw commands of the SVG grammar) reads
+//! the data once, front to back; a syntax error stops it and carries its own position, so the
+//! error's position costs one pass over the data (linear time, whatever the length). The
+//! message is this module's (one position, stated once: the character counted from 0, with the
+//! text there). The tokens are turned into absolute segments here (relative coordinates,
+//! `H`/`V`, and the reflected control points of `S`/`T`, as the SVG specification defines
+//! them). This is done here rather than by kurbo or svgtypes' simplifying parser because both
+//! turn an elliptical arc `A` into cubic Béziers at a fixed tolerance of 0.1 units, which is
+//! 0.1 m here.
 //!
-//! **Arcs.** An `A` command is put in centre form by kurbo (`Arc::from_svg_arc`, which also
-//! scales radii that are too small, as SVG asks). A circular arc (equal radii) becomes exact
+//! **Arcs.** An `A` command is put in centre form here, by the SVG specification's
+//! implementation notes (F.6.5, with the radii scaled up as F.6.6 asks where they are too small
+//! to reach the end point; a zero radius is a straight line, equal end points draw nothing).
+//! kurbo's `Arc::from_svg_arc` is not used: it takes every radius up to 1e-5 for a straight
+//! line, which is 10 µm here. A circular arc (equal radii within 1e-12) becomes exact
 //! circular-arc segments of at most a quarter turn each (closed-form point, normal and
-//! curvature, like fillets). An elliptical arc (unequal radii) becomes kurbo's cubic Béziers
-//! at a tolerance of [`ARC_TOLERANCE`] times its larger radius; those cubics are followed
-//! exactly (tests/plan_svg_arcs.rs measures the result against the true ellipse).
-use super::ShapeError;
+//! curvature, like fillets); an elliptical arc (unequal radii) is one exact elliptical piece,
+//! [`Seg::EllipseArc`], with its own arc-length table (as the whole ellipse has).
+use super::{ShapeError, MAX_LENGTH};
 use crate::geometry::Vec2;
-use kurbo::{BezPath, SvgParseError};
 use svgtypes::PathSegment;
 
 /// A raw segment before arc-length tables are built.
@@ -39,6 +42,26 @@ pub(crate) enum Seg {
         a0: f64,
         sweep: f64,
     },
+    /// An arc of the ellipse with centre `c`, semi-axes `rx`, `ry` along its own axes, which
+    /// are turned by `phi` (rad) from Σo's: the points `c + Rot(phi) (rx cos θ, ry sin θ)` for
+    /// the eccentric anomaly θ from `theta0` through the signed `dtheta`.
+    EllipseArc {
+        c: Vec2,
+        rx: f64,
+        ry: f64,
+        phi: f64,
+        theta0: f64,
+        dtheta: f64,
+    },
+}
+
+/// The point `c + Rot(phi) (rx cos θ, ry sin θ)` of an ellipse.
+#[inline]
+pub(crate) fn ellipse_point(c: Vec2, rx: f64, ry: f64, phi: f64, theta: f64) -> Vec2 {
+    let (sp, cp) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let (u, v) = (rx * ct, ry * st);
+    c + Vec2::new(cp * u - sp * v, sp * u + cp * v)
 }
 
 impl Seg {
@@ -47,6 +70,14 @@ impl Seg {
             Seg::Line(a, _) => a,
             Seg::Cubic(p) => p[0],
             Seg::Arc { c, r, a0, .. } => c + Vec2::new(a0.cos(), a0.sin()) * r,
+            Seg::EllipseArc {
+                c,
+                rx,
+                ry,
+                phi,
+                theta0,
+                ..
+            } => ellipse_point(c, rx, ry, phi, theta0),
         }
     }
 
@@ -58,6 +89,14 @@ impl Seg {
                 let a1 = a0 + sweep;
                 c + Vec2::new(a1.cos(), a1.sin()) * r
             }
+            Seg::EllipseArc {
+                c,
+                rx,
+                ry,
+                phi,
+                theta0,
+                dtheta,
+            } => ellipse_point(c, rx, ry, phi, theta0 + dtheta),
         }
     }
 
@@ -71,65 +110,73 @@ impl Seg {
                 a0: a0 + sweep,
                 sweep: -sweep,
             },
+            Seg::EllipseArc {
+                c,
+                rx,
+                ry,
+                phi,
+                theta0,
+                dtheta,
+            } => Seg::EllipseArc {
+                c,
+                rx,
+                ry,
+                phi,
+                theta0: theta0 + dtheta,
+                dtheta: -dtheta,
+            },
         }
     }
 }
-
-/// The cubic tolerance of an elliptical arc, relative to its larger radius.
-pub(crate) const ARC_TOLERANCE: f64 = 1e-15;
 
 /// Absolute tolerance (m) of the closing gap and of zero-length segments.
 pub(crate) const CLOSE_TOL: f64 = 1e-12;
 
-fn v(p: kurbo::Point) -> Vec2 {
-    Vec2::new(p.x, p.y)
+/// The character position (counted from 0) and the message of a syntax error of svgtypes'
+/// tokenizer, whose positions count characters from 1 (`chars` is the data's length in
+/// characters, where the data ends too early).
+fn syntax_error(e: &svgtypes::Error, chars: usize) -> (usize, &'static str) {
+    use svgtypes::Error as E;
+    match e {
+        E::UnexpectedEndOfStream => (chars, "the data ends inside a command (a number is missing)"),
+        E::UnexpectedData(p) => (
+            p.saturating_sub(1),
+            "unexpected text: a command letter (M L H V C S Q T A Z, or lowercase), a number or a flag was expected",
+        ),
+        E::InvalidNumber(p) => (
+            p.saturating_sub(1),
+            "not a number (a finite decimal such as 0.02, -1.5e-3 was expected)",
+        ),
+        E::InvalidChar(_, p) | E::InvalidString(_, p) => (p.saturating_sub(1), "unexpected character"),
+        E::InvalidValue | E::InvalidIdent => (chars, "the data is not SVG path data"),
+    }
 }
 
-/// The position of a syntax error in `data`: the longest prefix that parses or merely ends
-/// early (kurbo reports `UnexpectedEof` then).
-fn error_position(data: &str) -> usize {
-    let fine = |i: usize| {
-        matches!(
-            BezPath::from_svg(&data[..i]),
-            Ok(_) | Err(SvgParseError::UnexpectedEof)
-        )
-    };
-    (0..data.len())
-        .rev()
-        .find(|&i| data.is_char_boundary(i) && fine(i))
-        .unwrap_or(0)
-}
-
-/// Parses `data` into the segments of one closed subpath, starting at its first point.
-pub(crate) fn parse(data: &str) -> Result<Vec<Seg>, ShapeError> {
-    // kurbo checks the syntax (and names a syntax error's position); the segments come from
-    // `elements` (module header).
-    BezPath::from_svg(data).map_err(|e| {
-        let position = error_position(data);
-        let near: String = data[position..].chars().take(12).collect();
-        ShapeError::SvgSyntax {
-            position,
-            message: e.to_string(),
-            near,
-        }
-    })?;
+/// Parses `data` into the segments of one closed subpath, starting at its first point, with
+/// each segment's number in the data (segments counted from 0 in the order the data draws
+/// them, the closing `Z` included; an arc split into quarter turns keeps its number).
+pub(crate) fn parse(data: &str) -> Result<(Vec<Seg>, Vec<usize>), ShapeError> {
     // A second explicit moveto (kurbo merges consecutive ones, so look at the text).
+    let mut segs = Vec::new();
+    let mut numbers = Vec::new();
+    let mut first = None;
+    let mut cur = Vec2::zeros();
+    let mut closed = false;
+    let elements = elements(data)?;
     if let Some(position) = data
         .char_indices()
         .filter(|(_, c)| *c == 'M' || *c == 'm')
         .nth(1)
-        .map(|(i, _)| i)
+        .map(|(i, _)| data[..i].chars().count())
     {
         return Err(ShapeError::MultiPart { position });
     }
-    let mut segs = Vec::new();
-    let mut first = None;
-    let mut cur = Vec2::zeros();
-    let mut closed = false;
-    for el in elements(data)? {
+    for (el, number) in elements {
         if closed {
             // Drawing on after `Z` starts a second subpath at the first point.
-            let position = data.rfind(['Z', 'z']).unwrap_or(0);
+            let position = data
+                .rfind(['Z', 'z'])
+                .map_or(0, |i| data[..i].chars().count());
             return Err(ShapeError::MultiPart { position });
         }
         let seg = match el {
@@ -151,9 +198,11 @@ pub(crate) fn parse(data: &str) -> Result<Vec<Seg>, ShapeError> {
             Seg::Line(_, b) => (b - s).norm() <= CLOSE_TOL,
             Seg::Cubic(p) => p.iter().all(|q| (q - s).norm() <= CLOSE_TOL),
             Seg::Arc { r, sweep, .. } => r * sweep.abs() <= CLOSE_TOL,
+            Seg::EllipseArc { rx, ry, dtheta, .. } => rx.max(ry) * dtheta.abs() <= CLOSE_TOL,
         };
         if !zero {
             segs.push(seg);
+            numbers.push(number);
         }
     }
     let Some(f) = first else {
@@ -170,10 +219,10 @@ pub(crate) fn parse(data: &str) -> Result<Vec<Seg>, ShapeError> {
     match segs.last_mut() {
         Some(Seg::Line(_, b)) => *b = f,
         Some(Seg::Cubic(p)) => p[3] = f,
-        Some(Seg::Arc { .. }) => {}
+        Some(Seg::Arc { .. } | Seg::EllipseArc { .. }) => {}
         None => return Err(ShapeError::EmptyPath),
     }
-    Ok(segs)
+    Ok((segs, numbers))
 }
 
 /// A path element in absolute coordinates.
@@ -184,18 +233,38 @@ enum El {
     Close,
 }
 
-/// The elements of `data` (already checked by kurbo's parser), absolute, with `S`/`T`
-/// reflections resolved and arcs as in the module header.
-fn elements(data: &str) -> Result<Vec<El>, ShapeError> {
+/// Every point of a segment lies within ±[`MAX_LENGTH`] (else the error names the segment).
+fn in_range(points: &[Vec2], number: usize) -> Result<(), ShapeError> {
+    for p in points {
+        for value in [p.x, p.y] {
+            if !(value.abs() <= MAX_LENGTH) {
+                return Err(ShapeError::SvgMagnitude {
+                    segment: number,
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The elements of `data` (one pass of svgtypes' tokenizer), absolute, with `S`/`T`
+/// reflections resolved and arcs as in the module header, each with its segment number.
+fn elements(data: &str) -> Result<Vec<(El, usize)>, ShapeError> {
     let mut out = Vec::new();
     let (mut cur, mut start) = (Vec2::zeros(), Vec2::zeros());
     // The last cubic and quadratic control points, for `S` and `T`.
     let (mut last_c, mut last_q): (Option<Vec2>, Option<Vec2>) = (None, None);
+    let mut number = 0usize;
     for seg in svgtypes::PathParser::from(data) {
-        let seg = seg.map_err(|e| ShapeError::SvgSyntax {
-            position: error_position(data),
-            message: e.to_string(),
-            near: data[error_position(data)..].chars().take(12).collect(),
+        let seg = seg.map_err(|e| {
+            let (position, message) = syntax_error(&e, data.chars().count());
+            let near: String = data.chars().skip(position).take(12).collect();
+            ShapeError::SvgSyntax {
+                position,
+                message: message.to_owned(),
+                near,
+            }
         })?;
         let at = |abs: bool, x: f64, y: f64| {
             if abs {
@@ -205,25 +274,27 @@ fn elements(data: &str) -> Result<Vec<El>, ShapeError> {
             }
         };
         let (mut next_c, mut next_q) = (None, None);
+        let before = out.len();
         match seg {
             PathSegment::MoveTo { abs, x, y } => {
                 cur = at(abs, x, y);
                 start = cur;
-                out.push(El::Move(cur));
+                in_range(&[cur], number)?;
+                out.push((El::Move(cur), number));
             }
             PathSegment::LineTo { abs, x, y } => {
                 let p = at(abs, x, y);
-                out.push(El::Seg(Seg::Line(cur, p)));
+                out.push((El::Seg(Seg::Line(cur, p)), number));
                 cur = p;
             }
             PathSegment::HorizontalLineTo { abs, x } => {
                 let p = Vec2::new(if abs { x } else { cur.x + x }, cur.y);
-                out.push(El::Seg(Seg::Line(cur, p)));
+                out.push((El::Seg(Seg::Line(cur, p)), number));
                 cur = p;
             }
             PathSegment::VerticalLineTo { abs, y } => {
                 let p = Vec2::new(cur.x, if abs { y } else { cur.y + y });
-                out.push(El::Seg(Seg::Line(cur, p)));
+                out.push((El::Seg(Seg::Line(cur, p)), number));
                 cur = p;
             }
             PathSegment::CurveTo {
@@ -236,24 +307,26 @@ fn elements(data: &str) -> Result<Vec<El>, ShapeError> {
                 y,
             } => {
                 let (a, b, p) = (at(abs, x1, y1), at(abs, x2, y2), at(abs, x, y));
-                out.push(El::Seg(Seg::Cubic([cur, a, b, p])));
+                out.push((El::Seg(Seg::Cubic([cur, a, b, p])), number));
                 (cur, next_c) = (p, Some(b));
             }
             PathSegment::SmoothCurveTo { abs, x2, y2, x, y } => {
                 let a = last_c.map_or(cur, |c| cur * 2.0 - c);
                 let (b, p) = (at(abs, x2, y2), at(abs, x, y));
-                out.push(El::Seg(Seg::Cubic([cur, a, b, p])));
+                out.push((El::Seg(Seg::Cubic([cur, a, b, p])), number));
                 (cur, next_c) = (p, Some(b));
             }
             PathSegment::Quadratic { abs, x1, y1, x, y } => {
                 let (q, p) = (at(abs, x1, y1), at(abs, x, y));
-                out.push(El::Seg(quadratic(cur, q, p)));
+                in_range(&[q], number)?;
+                out.push((El::Seg(quadratic(cur, q, p)), number));
                 (cur, next_q) = (p, Some(q));
             }
             PathSegment::SmoothQuadratic { abs, x, y } => {
                 let q = last_q.map_or(cur, |c| cur * 2.0 - c);
                 let p = at(abs, x, y);
-                out.push(El::Seg(quadratic(cur, q, p)));
+                in_range(&[q], number)?;
+                out.push((El::Seg(quadratic(cur, q, p)), number));
                 (cur, next_q) = (p, Some(q));
             }
             PathSegment::EllipticalArc {
@@ -267,21 +340,27 @@ fn elements(data: &str) -> Result<Vec<El>, ShapeError> {
                 y,
             } => {
                 let p = at(abs, x, y);
-                arc(
-                    cur,
-                    p,
-                    [rx, ry],
-                    x_axis_rotation,
-                    large_arc,
-                    sweep,
-                    &mut out,
-                );
+                in_range(&[p, Vec2::new(rx, ry)], number)?;
+                for seg in arc(cur, p, [rx, ry], x_axis_rotation, large_arc, sweep) {
+                    out.push((El::Seg(seg), number));
+                }
                 cur = p;
             }
             PathSegment::ClosePath { .. } => {
-                out.push(El::Close);
+                out.push((El::Close, number));
                 cur = start;
             }
+        }
+        for (el, _) in &out[before..] {
+            match el {
+                El::Seg(Seg::Line(a, b)) => in_range(&[*a, *b], number)?,
+                El::Seg(Seg::Cubic(p)) => in_range(p, number)?,
+                El::Seg(Seg::Arc { c, .. } | Seg::EllipseArc { c, .. }) => in_range(&[*c], number)?,
+                El::Move(_) | El::Close => {}
+            }
+        }
+        if !matches!(seg, PathSegment::MoveTo { .. }) {
+            number += 1;
         }
         (last_c, last_q) = (next_c, next_q);
     }
@@ -298,9 +377,9 @@ fn quadratic(p0: Vec2, q: Vec2, p: Vec2) -> Seg {
     ])
 }
 
-/// The SVG arc from `from` to `to` (radii, x-axis rotation in degrees, flags) as segments:
-/// a line where SVG draws one (a zero radius), exact circular arcs of at most a quarter turn,
-/// or the cubics of an elliptical arc (module header).
+/// The SVG arc from `from` to `to` (radii, x-axis rotation in degrees, flags) as segments
+/// (module header): none where the end points coincide, a line where a radius is zero, exact
+/// circular arcs of at most a quarter turn for equal radii, else one elliptical arc.
 fn arc(
     from: Vec2,
     to: Vec2,
@@ -308,44 +387,73 @@ fn arc(
     rotation_deg: f64,
     large_arc: bool,
     sweep: bool,
-    out: &mut Vec<El>,
-) {
-    let svg_arc = kurbo::SvgArc {
-        from: kurbo::Point::new(from.x, from.y),
-        to: kurbo::Point::new(to.x, to.y),
-        radii: kurbo::Vec2::new(radii[0], radii[1]),
-        x_rotation: rotation_deg.to_radians(),
-        large_arc,
-        sweep,
+) -> Vec<Seg> {
+    use std::f64::consts::{FRAC_PI_2, TAU};
+    if from == to {
+        return Vec::new();
+    }
+    let (mut rx, mut ry) = (radii[0].abs(), radii[1].abs());
+    if rx == 0.0 || ry == 0.0 {
+        return vec![Seg::Line(from, to)];
+    }
+    let phi = (rotation_deg % 360.0).to_radians();
+    let (sp, cp) = phi.sin_cos();
+    // F.6.5.1: the half chord in the ellipse's own axes.
+    let (hx, hy) = (0.5 * (from.x - to.x), 0.5 * (from.y - to.y));
+    let (x1, y1) = (cp * hx + sp * hy, -sp * hx + cp * hy);
+    // F.6.6.2: radii too small to reach are scaled up (the centre is then the midpoint).
+    let lambda = (x1 / rx).powi(2) + (y1 / ry).powi(2);
+    if lambda > 1.0 {
+        let k = lambda.sqrt();
+        rx *= k;
+        ry *= k;
+    }
+    // F.6.5.2: the centre in the ellipse's axes (both quotients scaled by rx² ry²).
+    let (a, b) = (rx * y1, ry * x1);
+    let den = a * a + b * b;
+    let num = (rx * ry).powi(2) - den;
+    let mut coef = if num > 0.0 && den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        0.0
     };
-    let Some(a) = kurbo::Arc::from_svg_arc(&svg_arc) else {
-        // A straight line (a zero radius) or no arc at all (the same end points).
-        out.push(El::Seg(Seg::Line(from, to)));
-        return;
-    };
-    let (rx, ry) = (a.radii.x, a.radii.y);
+    if large_arc == sweep {
+        coef = -coef;
+    }
+    let (cx1, cy1) = (coef * rx * y1 / ry, -coef * ry * x1 / rx);
+    // F.6.5.3.
+    let mid = 0.5 * (from + to);
+    let c = Vec2::new(cp * cx1 - sp * cy1, sp * cx1 + cp * cy1) + mid;
+    // F.6.5.5–6: start angle and sweep of the eccentric anomaly.
+    let (ux, uy) = ((x1 - cx1) / rx, (y1 - cy1) / ry);
+    let (vx, vy) = ((-x1 - cx1) / rx, (-y1 - cy1) / ry);
+    let theta0 = uy.atan2(ux);
+    let mut dtheta = (ux * vy - uy * vx).atan2(ux * vx + uy * vy);
+    if !sweep && dtheta > 0.0 {
+        dtheta -= TAU;
+    } else if sweep && dtheta < 0.0 {
+        dtheta += TAU;
+    }
     if (rx - ry).abs() <= 1e-12 * rx.max(ry) {
-        let c = Vec2::new(a.center.x, a.center.y);
         let r = 0.5 * (rx + ry);
-        let n = (a.sweep_angle.abs() / std::f64::consts::FRAC_PI_2)
-            .ceil()
-            .max(1.0);
-        let step = a.sweep_angle / n;
-        let a0 = a.start_angle + a.x_rotation;
-        for k in 0..n as usize {
-            out.push(El::Seg(Seg::Arc {
+        let n = (dtheta.abs() / FRAC_PI_2).ceil().max(1.0);
+        let step = dtheta / n;
+        let a0 = theta0 + phi;
+        return (0..n as usize)
+            .map(|k| Seg::Arc {
                 c,
                 r,
                 a0: a0 + step * k as f64,
                 sweep: step,
-            }));
-        }
-        return;
+            })
+            .collect();
     }
-    let mut p0 = from;
-    a.to_cubic_beziers(ARC_TOLERANCE * rx.max(ry), |p1, p2, p3| {
-        let (p1, p2, p3) = (v(p1), v(p2), v(p3));
-        out.push(El::Seg(Seg::Cubic([p0, p1, p2, p3])));
-        p0 = p3;
-    });
+    vec![Seg::EllipseArc {
+        c,
+        rx,
+        ry,
+        phi,
+        theta0,
+        dtheta,
+    }]
 }
