@@ -148,6 +148,17 @@ impl Item {
         }
     }
 
+    /// Whether every number of the item (points, radius, head length) is finite.
+    pub fn is_finite(&self) -> bool {
+        let all = |v: &[Vec2]| v.iter().all(|p| p.x.is_finite() && p.y.is_finite());
+        match &self.shape {
+            Shape::Polyline { points, .. } => all(points),
+            Shape::Arrow { points, head } => all(points) && head.is_finite(),
+            Shape::Circle { centre, radius } => all(&[*centre]) && radius.is_finite(),
+            Shape::Text { at, .. } => all(&[*at]),
+        }
+    }
+
     /// The model points that bound the item (a circle by its four extremes).
     fn extent(&self, out: &mut Vec<Vec2>) {
         match &self.shape {
@@ -698,19 +709,57 @@ pub fn picture_with_shape(
         );
     }
 
-    let caption = caption(
+    let mut caption = caption(
         info,
         analysis,
         displacement.as_ref(),
         force_scale.map(|s| (s, weight.norm() > 0.0)),
         mode,
     );
+    // What cannot be drawn (a non-finite coordinate: an overflowing force, a NaN mode) is left
+    // out, and the caption says so; no SVG ever holds a non-finite number.
+    let before = items.len();
+    let mut left_out: Vec<&'static str> = Vec::new();
+    items.retain(|it| {
+        let keep = it.is_finite();
+        if !keep && !left_out.contains(&role_name(it.role)) {
+            left_out.push(role_name(it.role));
+        }
+        keep
+    });
+    if items.len() < before {
+        caption.push(format!(
+            "left out: {} item(s) whose coordinates are not finite numbers ({})",
+            before - items.len(),
+            left_out.join(", ")
+        ));
+    }
     Picture {
         items,
         caption,
         size,
         force_scale,
         displacement,
+    }
+}
+
+/// A role as the caption names it.
+fn role_name(role: Role) -> &'static str {
+    match role {
+        Role::Object => "object outline",
+        Role::Displaced => "displaced outline",
+        Role::ObjectFrame => "object frame",
+        Role::Com => "centre of gravity",
+        Role::Link => "links",
+        Role::Base => "bases",
+        Role::Joint => "joints",
+        Role::Slider => "sliders",
+        Role::Tip => "fingertips",
+        Role::Cone => "friction cones",
+        Role::Force => "forces",
+        Role::Contact => "contacts",
+        Role::Motion => "motion arrows",
+        Role::Label => "labels",
     }
 }
 
@@ -830,9 +879,12 @@ fn caption(
     lines.into_iter().map(|l| l.join(" · ")).collect()
 }
 
-/// A number with 4 significant digits: plain between 1e-3 and 1e4, scientific otherwise.
+/// A number with 4 significant digits: plain between 1e-3 and 1e4, scientific otherwise;
+/// "not finite" for NaN and ±∞ (no SVG holds a non-finite number).
 pub fn sci(x: f64) -> String {
-    if x == 0.0 {
+    if !x.is_finite() {
+        "not finite".to_owned()
+    } else if x == 0.0 {
         "0".to_owned()
     } else if (1e-3..1e4).contains(&x.abs()) {
         let e = x.abs().log10().floor() as i32;
@@ -845,6 +897,9 @@ pub fn sci(x: f64) -> String {
 
 /// Three decimals, without a "-0.000".
 fn fixed3(x: f64) -> String {
+    if !x.is_finite() {
+        return "not finite".to_owned();
+    }
     let s = format!("{x:.3}");
     if s == "-0.000" {
         "0.000".to_owned()

@@ -41,7 +41,16 @@ pub struct View {
 impl View {
     /// The view that fits every primitive of `picture` into the drawing area, centred.
     pub fn fit(picture: &Picture) -> View {
-        let (lo, hi) = bounds(&picture.extent());
+        let finite: Vec<Vec2> = picture
+            .extent()
+            .into_iter()
+            .filter(|p| p.x.is_finite() && p.y.is_finite())
+            .collect();
+        let (lo, hi) = if finite.is_empty() {
+            (Vec2::zeros(), Vec2::zeros())
+        } else {
+            bounds(&finite)
+        };
         let span = hi - lo;
         let pad = 0.02 * picture.size;
         let (w, h) = (span.x + 2.0 * pad, span.y + 2.0 * pad);
@@ -167,8 +176,29 @@ fn path_data(view: &View, points: &[Vec2], closed: bool) -> String {
     d
 }
 
+/// Whether every picture coordinate of `item` under `view` is finite (the picture layer leaves
+/// out items with non-finite model coordinates; this keeps the document free of them even if
+/// the map itself overflowed).
+fn drawable(view: &View, item: &Item) -> bool {
+    let ok = |p: Vec2| {
+        let q = view.to_px(p);
+        q.x.is_finite() && q.y.is_finite()
+    };
+    match &item.shape {
+        Shape::Polyline { points, .. } => points.iter().all(|p| ok(*p)),
+        Shape::Arrow { points, head } => {
+            points.iter().all(|p| ok(*p)) && view.len_px(*head).is_finite()
+        }
+        Shape::Circle { centre, radius } => ok(*centre) && view.len_px(*radius).is_finite(),
+        Shape::Text { at, .. } => ok(*at),
+    }
+}
+
 /// Writes one item.
 fn item(out: &mut String, view: &View, item: &Item) {
+    if !drawable(view, item) {
+        return;
+    }
     match &item.shape {
         Shape::Polyline { points, closed } => {
             let _ = writeln!(
@@ -278,7 +308,9 @@ pub fn scale_bar_mm(view: &View) -> f64 {
 }
 
 fn mm_label(mm: f64) -> String {
-    if mm >= 1.0 {
+    if !(1e-6..=1e9).contains(&mm) {
+        format!("{mm:e} mm")
+    } else if mm >= 1.0 {
         format!("{mm:.0} mm")
     } else {
         let decimals = (-mm.log10().floor()) as usize;

@@ -449,7 +449,67 @@ enum Form {
         pseudo: Vec<Vec2>,
         /// Bounds of each piece (to skip pieces farther than the best distance so far).
         boxes: Vec<(Vec2, Vec2)>,
+        /// A bounding-volume hierarchy over `boxes` where there are more than
+        /// [`BVH_MIN_PIECES`] pieces (fewer are scanned in order).
+        bvh: Option<Bvh>,
     },
+}
+
+/// Outlines with more pieces than this get a [`Bvh`] for their signed distance.
+const BVH_MIN_PIECES: usize = 64;
+
+/// A bounding-volume hierarchy over the pieces' boxes: nodes split at the median of the longer
+/// side of their box, leaves of at most 4 pieces. A signed-distance query visits the nearer
+/// child first and skips every node whose box is farther than the best distance so far, so it
+/// costs O(log n) pieces for a query near an outline of n pieces (instead of n box tests).
+#[derive(Clone, Debug, PartialEq)]
+struct Bvh {
+    /// `(lo, hi, first, count)`: a leaf holds `order[first..first + count]`; an inner node
+    /// (`count == 0`) has its children at `first` and `first + 1`.
+    nodes: Vec<(Vec2, Vec2, u32, u32)>,
+    /// Piece indices, grouped by leaf.
+    order: Vec<u32>,
+}
+
+impl Bvh {
+    fn new(boxes: &[(Vec2, Vec2)]) -> Bvh {
+        let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
+        let mut nodes = vec![(Vec2::zeros(), Vec2::zeros(), 0u32, 0u32)];
+        // (node, range start, range end)
+        let mut todo = vec![(0usize, 0usize, boxes.len())];
+        while let Some((node, a, b)) = todo.pop() {
+            let mut lo = Vec2::repeat(f64::INFINITY);
+            let mut hi = Vec2::repeat(f64::NEG_INFINITY);
+            for &k in &order[a..b] {
+                lo = lo.inf(&boxes[k as usize].0);
+                hi = hi.sup(&boxes[k as usize].1);
+            }
+            if b - a <= 4 {
+                nodes[node] = (lo, hi, a as u32, (b - a) as u32);
+                continue;
+            }
+            let axis = usize::from(hi.y - lo.y > hi.x - lo.x);
+            let mid = (a + b) / 2;
+            let centre = |k: &u32| {
+                let (l, h) = boxes[*k as usize];
+                l[axis] + h[axis]
+            };
+            order[a..b].select_nth_unstable_by(mid - a, |x, y| centre(x).total_cmp(&centre(y)));
+            let first = nodes.len();
+            nodes.push((Vec2::zeros(), Vec2::zeros(), 0, 0));
+            nodes.push((Vec2::zeros(), Vec2::zeros(), 0, 0));
+            nodes[node] = (lo, hi, first as u32, 0);
+            todo.push((first, a, mid));
+            todo.push((first + 1, mid, b));
+        }
+        Bvh { nodes, order }
+    }
+}
+
+/// The squared distance from `p` to the box `lo`–`hi` (0 inside).
+#[inline]
+fn box_gap2(lo: Vec2, hi: Vec2, p: Vec2) -> f64 {
+    (lo - p).sup(&(p - hi)).sup(&Vec2::zeros()).norm_squared()
 }
 
 /// A validated outline with everything precomputed (see the module header).
@@ -835,7 +895,8 @@ impl Outline {
             centroid = o + local;
             polar = m[3] - m[0] * local.norm_squared();
         }
-        let boxes = pieces.iter().map(|p| p.bounds()).collect();
+        let boxes: Vec<(Vec2, Vec2)> = pieces.iter().map(|p| p.bounds()).collect();
+        let bvh = (pieces.len() > BVH_MIN_PIECES).then(|| Bvh::new(&boxes));
         // Convex: no curves, no reflex fillet, every junction turning left (or straight).
         let convex = pieces.iter().all(|p| match p {
             Piece::Line { .. } => true,
@@ -852,6 +913,7 @@ impl Outline {
                 starts,
                 pseudo,
                 boxes,
+                bvh,
             },
             perimeter,
             corners,
@@ -1015,30 +1077,61 @@ impl Outline {
                 pieces,
                 pseudo,
                 boxes,
+                bvh,
                 ..
             } => {
                 let n = pieces.len();
                 let mut best = f64::INFINITY;
                 let mut sign = 1.0;
-                for (k, piece) in pieces.iter().enumerate() {
+                let visit = |k: usize, best: &mut f64, sign: &mut f64| {
                     let (lo, hi) = boxes[k];
-                    let gap = (lo - p).sup(&(p - hi)).sup(&Vec2::zeros());
-                    if gap.norm_squared() >= best * best {
-                        continue;
+                    if box_gap2(lo, hi, p) >= *best * *best {
+                        return;
                     }
-                    let f = piece.nearest(p);
-                    if f.dist < best {
-                        best = f.dist;
+                    let f = pieces[k].nearest(p);
+                    if f.dist < *best {
+                        *best = f.dist;
                         let normal = match f.end {
                             None => f.normal,
                             Some(0) => pseudo[k],
                             Some(_) => pseudo[(k + 1) % n],
                         };
-                        sign = if (p - f.foot).dot(&normal) < 0.0 {
+                        *sign = if (p - f.foot).dot(&normal) < 0.0 {
                             -1.0
                         } else {
                             1.0
                         };
+                    }
+                };
+                match bvh {
+                    None => (0..n).for_each(|k| visit(k, &mut best, &mut sign)),
+                    Some(t) => {
+                        // Depth-first, nearer child first; a balanced tree of up to 2^32
+                        // pieces is at most 32 levels deep, so 64 entries never overflow.
+                        let mut stack = [0u32; 64];
+                        let mut top = 1;
+                        while top > 0 {
+                            top -= 1;
+                            let (lo, hi, first, count) = t.nodes[stack[top] as usize];
+                            if box_gap2(lo, hi, p) >= best * best {
+                                continue;
+                            }
+                            if count > 0 {
+                                for &k in &t.order[first as usize..(first + count) as usize] {
+                                    visit(k as usize, &mut best, &mut sign);
+                                }
+                                continue;
+                            }
+                            let (a, b) = (first, first + 1);
+                            let ga = box_gap2(t.nodes[a as usize].0, t.nodes[a as usize].1, p);
+                            let gb = box_gap2(t.nodes[b as usize].0, t.nodes[b as usize].1, p);
+                            let (near, far) = if ga <= gb { (a, b) } else { (b, a) };
+                            if top + 2 <= stack.len() {
+                                stack[top] = far;
+                                stack[top + 1] = near;
+                                top += 2;
+                            }
+                        }
                     }
                 }
                 sign * best
