@@ -658,8 +658,134 @@ fn every_validation_error() {
     let e = path("M 0 0 L 1 0 L 1 1 Z L 5 5 L 6 5 Z").unwrap_err();
     assert!(matches!(e, MultiPart { .. }));
     assert_eq!(path("").unwrap_err(), EmptyPath);
-    assert!(matches!(
-        path("M 0 0 L 1 0 Z").unwrap_err(),
-        ZeroArea { .. }
-    ));
+    let e = path("M 0 0 L 1 0 Z").unwrap_err();
+    assert!(matches!(e, ZeroArea { scale, .. } if scale == 1.0));
+    assert!(
+        e.to_string()
+            .starts_with("the path encloses no region: its signed area 0e0 m²"),
+        "{e}"
+    );
+}
+
+/// SCENARIO.md ("corner_angle", default 1e-6 rad): a junction whose tangent turns by 1e-7 rad
+/// (CAD data of 9 digits) is smooth, and the piece that starts there gives the curvature; one
+/// that turns by 2e-6 rad is a corner.
+#[test]
+fn a_corner_turns_by_more_than_1e_6_rad() {
+    assert_eq!(graspopt::shape::CORNER_TURN, 1e-6);
+    for (delta, corner) in [(1e-7f64, false), (2e-6, true)] {
+        // A line along +x to (1, 0), then a quarter circle of radius 0.5 whose tangent at
+        // (1, 0) is turned by `delta`, then back to the start.
+        let r = 0.5;
+        let c = Vec2::new(1.0 - r * delta.sin(), r * delta.cos());
+        let end = c + Vec2::new(delta.cos(), delta.sin()) * r;
+        let o = path(&format!(
+            "M 0 0 L 1 0 A {r} {r} 0 0 1 {} {} L 0 {} Z",
+            end.x, end.y, end.y
+        ))
+        .unwrap();
+        let s = 1.0 / o.perimeter();
+        assert_eq!(
+            o.corners().contains(&s),
+            corner,
+            "turn {delta}: {:?}",
+            o.corners()
+        );
+        match (o.at(s), corner) {
+            (Location::Smooth(x), false) => {
+                assert!((x.curvature - 1.0 / r).abs() < 1e-9, "{}", x.curvature);
+            }
+            (Location::Corner { .. }, true) => {}
+            (other, _) => panic!("turn {delta}: {other:?}"),
+        }
+        // Kinks between straight edges too.
+        let p = polygon(
+            &[[0.0, 0.0], [1.0, 0.0], [2.0, delta], [2.0, 1.0], [0.0, 1.0]],
+            0.0,
+        )
+        .unwrap();
+        assert_eq!(
+            p.corners().len(),
+            if corner { 5 } else { 4 },
+            "turn {delta}"
+        );
+    }
+}
+
+/// Signed distances of an outline of many pieces (a bounding-volume hierarchy above 64) agree
+/// with an independent computation: the distance to the nearest edge, negative inside by the
+/// crossing number.
+#[test]
+fn signed_distance_of_a_polygon_of_many_edges() {
+    let n = 997;
+    let v: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let a = TAU * k as f64 / n as f64;
+            let r = 0.02 * (1.0 + 0.3 * (7.0 * a).sin());
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    let o = polygon(&v, 0.0).unwrap();
+    let pts: Vec<Vec2> = v.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+    let mut rng = 99u64;
+    let mut next = || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..3000 {
+        let p = Vec2::new(0.06 * next() - 0.03, 0.06 * next() - 0.03);
+        let mut d = f64::INFINITY;
+        let mut inside = false;
+        for i in 0..n {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+            d = d.min((a + (b - a) * t - p).norm());
+            if (a.y > p.y) != (b.y > p.y) && a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) > p.x {
+                inside = !inside;
+            }
+        }
+        let sd = o.signed_distance(p);
+        assert!((sd.abs() - d).abs() <= 1e-15, "{p:?}: {sd} vs {d}");
+        if d > 1e-12 {
+            assert_eq!(sd < 0.0, inside, "{p:?}");
+        }
+    }
+}
+
+/// A path whose arc crosses one of its lines is refused, naming the two segments and a point
+/// on both; one whose curves only meet tangentially at their junctions (a cam of arcs and
+/// cubics) is valid.
+#[test]
+fn svg_paths_must_be_simple() {
+    let e = path("M 0 0 L 0.05 0 A 0.05 0.05 0 0 1 0.05 0.1 L 0.12 0.02 L 0 0 Z").unwrap_err();
+    let ShapeError::PathNotSimple {
+        first,
+        second,
+        point,
+    } = e
+    else {
+        panic!("{e:?}")
+    };
+    // The arc (segment 1) crosses both lines that come back (segments 2 and 3).
+    assert!(
+        first == 1 && (second == 2 || second == 3),
+        "{first} {second}"
+    );
+    let q = Vec2::new(point[0], point[1]);
+    assert!(((q - Vec2::new(0.05, 0.05)).norm() - 0.05).abs() < 1e-14);
+    assert_eq!(e.key().as_deref(), Some("svg"));
+    // The shipped SVG outline and a stadium of arcs are simple.
+    for ok in [
+        "M 0.03 0 C 0.03 0.025 -0.03 0.025 -0.03 0 C -0.03 -0.015 0.03 -0.025 0.03 0 Z",
+        "M 0 -0.01 L 0.04 -0.01 A 0.01 0.01 0 0 1 0.04 0.01 L 0 0.01 a 0.01 0.01 0 0 1 0 -0.02 Z",
+        "M 0 0 C 0.02 -0.01 0.04 0.01 0.05 0.02 Q 0.03 0.05 0 0.03 S -0.01 0.01 0 0 Z",
+    ] {
+        assert!(path(ok).is_ok(), "{ok}");
+    }
+    // An ellipse traced twice (four half arcs) retraces itself.
+    let twice = "M 0.03 0 A 0.03 0.02 0 0 1 -0.03 0 A 0.03 0.02 0 0 1 0.03 0 \
+                 A 0.03 0.02 0 0 1 -0.03 0 A 0.03 0.02 0 0 1 0.03 0 Z";
+    assert!(matches!(path(twice), Err(ShapeError::PathNotSimple { .. })));
 }
