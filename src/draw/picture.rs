@@ -23,6 +23,10 @@
 //! into the object, the largest [`FORCE`]`·L` long, and the weight `m g` at the centre of
 //! gravity on the same scale. The friction cone `|γ| ≤ μ λ` of a rolling
 //! contact is drawn where μ is given (a rolling contact without `friction` has no cone to draw).
+//!
+//! **Nothing non-finite.** A primitive with a non-finite coordinate (what an overflow upstream
+//! would leave) is left out of the picture and a caption line names what was left out; caption
+//! numbers that are not finite read "not finite". So no SVG holds a NaN or an infinity.
 
 use crate::analysis::Analysis;
 use crate::contact::ContactMode;

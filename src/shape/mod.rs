@@ -287,7 +287,7 @@ pub enum ShapeError {
     #[error("the path has no segments of non-zero length")]
     EmptyPath,
     /// The closed path encloses (almost) no area.
-    #[error("the path encloses no region: its signed area {area:e} m² is at most 1e-12 of the square of its longest segment ({scale:e} m), as for a path that goes out and back along itself")]
+    #[error("the path encloses no region: its signed area {} m² is at most 1e-12 of the square of its longest segment ({} m), as for a path that goes out and back along itself", num(*area), num(*scale))]
     ZeroArea {
         /// The signed area (m²).
         area: f64,
@@ -719,7 +719,7 @@ impl Outline {
             let d = v[(i + 1) % n] - v[i];
             // `hypot`: the length of a 1e-200 m edge is not 0 (its square would be).
             let length = d.x.hypot(d.y);
-            if !(length >= MIN_LENGTH) {
+            if length.is_nan() || length < MIN_LENGTH {
                 return Err(ShapeError::ZeroLengthEdge { edge: i, length });
             }
         }
@@ -885,7 +885,8 @@ impl Outline {
         let mut polar = m[3] - m[0] * centroid.norm_squared();
         // Far from Σo's origin (relative to its size) the polar moment about the centroid is a
         // small difference of large numbers: take the moments about the centroid found.
-        if !(m[0] * centroid.norm_squared() <= 1e3 * polar)
+        let lost = m[0] * centroid.norm_squared();
+        if (lost.is_nan() || polar.is_nan() || lost > 1e3 * polar)
             && centroid.x.is_finite()
             && centroid.y.is_finite()
         {

@@ -13,7 +13,9 @@
 //! Gems I, 1990), solves each −/+ change by safeguarded Newton, and compares those minima with
 //! both ends. Hand-written: kurbo's `CubicBez::nearest` approximates the cubic by quadratics to
 //! a requested accuracy (more pieces and allocation-free only up to its own limits), which is
-//! both slower at rounding-level accuracy and not exact.
+//! both slower at rounding-level accuracy and not exact. An elliptical arc (an SVG arc with
+//! unequal radii) has at most four normals through a point per turn; [`param_nearest_t`]
+//! brackets them by sampling and solves each by Newton's method.
 
 use super::curve::{Curve, Param};
 use super::quadrature::{GL16, GL8};

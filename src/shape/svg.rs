@@ -237,7 +237,7 @@ enum El {
 fn in_range(points: &[Vec2], number: usize) -> Result<(), ShapeError> {
     for p in points {
         for value in [p.x, p.y] {
-            if !(value.abs() <= MAX_LENGTH) {
+            if value.is_nan() || value.abs() > MAX_LENGTH {
                 return Err(ShapeError::SvgMagnitude {
                     segment: number,
                     value,
