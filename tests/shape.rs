@@ -662,7 +662,7 @@ fn every_validation_error() {
     assert!(matches!(e, ZeroArea { scale, .. } if scale == 1.0));
     assert!(
         e.to_string()
-            .starts_with("the path encloses no region: its signed area 0e0 m²"),
+            .starts_with("the path encloses no region: its signed area 0 m²"),
         "{e}"
     );
 }

@@ -156,7 +156,7 @@ fn syntax_error(e: &svgtypes::Error, chars: usize) -> (usize, &'static str) {
 /// each segment's number in the data (segments counted from 0 in the order the data draws
 /// them, the closing `Z` included; an arc split into quarter turns keeps its number).
 pub(crate) fn parse(data: &str) -> Result<(Vec<Seg>, Vec<usize>), ShapeError> {
-    // A second explicit moveto (kurbo merges consecutive ones, so look at the text).
+    // A second subpath: a second `M`/`m` in the text (one pass; its position in characters).
     let mut segs = Vec::new();
     let mut numbers = Vec::new();
     let mut first = None;
