@@ -355,3 +355,202 @@ fn a_picture_leaves_out_what_is_not_finite_and_says_so() {
     );
     assert_finite(&to_svg(&pic, "picture"), "the SVG");
 }
+
+/// A seeded fuzz target for outlines: random shapes with magnitudes from 1e-320 to 1e308,
+/// random polygons and random SVG path data (every command, extreme numbers, crossings).
+/// `Outline::new` never panics or hangs; where it accepts a shape, its perimeter and mass
+/// properties are finite and positive and every point, normal, curvature and signed distance
+/// it gives is finite.
+mod random_outlines {
+    use graspopt::geometry::Vec2;
+    use graspopt::shape::{Location, Outline, ShapeSpec};
+    use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
+
+    /// A magnitude 10^e, e in −320…308, with a random sign where `signed`.
+    fn magnitude(signed: bool) -> impl Strategy<Value = f64> {
+        (-320i32..=308, 1.0f64..10.0, any::<bool>()).prop_map(move |(e, m, neg)| {
+            let v = m * 10f64.powi(e);
+            if signed && neg {
+                -v
+            } else {
+                v
+            }
+        })
+    }
+
+    /// Mostly ordinary lengths (1e-3…1), sometimes extreme ones.
+    fn length() -> impl Strategy<Value = f64> {
+        prop_oneof![4 => 1e-3f64..1.0, 1 => magnitude(false), 1 => Just(0.0)]
+    }
+
+    fn coordinate() -> impl Strategy<Value = f64> {
+        prop_oneof![6 => -0.05f64..0.05, 1 => magnitude(true)]
+    }
+
+    fn svg() -> impl Strategy<Value = String> {
+        let command = (0usize..12, prop::collection::vec(coordinate(), 7)).prop_map(|(k, v)| {
+            let f = |x: f64| format!("{x}");
+            match k {
+                0 | 1 => format!("L {} {}", f(v[0]), f(v[1])),
+                2 => format!("l {} {}", f(v[0]), f(v[1])),
+                3 => format!("H {}", f(v[0])),
+                4 => format!("v {}", f(v[1])),
+                5 | 6 => format!(
+                    "C {} {} {} {} {} {}",
+                    f(v[0]),
+                    f(v[1]),
+                    f(v[2]),
+                    f(v[3]),
+                    f(v[4]),
+                    f(v[5])
+                ),
+                7 => format!("S {} {} {} {}", f(v[0]), f(v[1]), f(v[2]), f(v[3])),
+                8 => format!("Q {} {} {} {}", f(v[0]), f(v[1]), f(v[2]), f(v[3])),
+                9 => format!("T {} {}", f(v[0]), f(v[1])),
+                10 => format!(
+                    "A {} {} {} {} {} {} {}",
+                    f(v[0].abs()),
+                    f(v[1].abs()),
+                    f(v[2] * 3000.0),
+                    u8::from(v[3] > 0.0),
+                    u8::from(v[4] > 0.0),
+                    f(v[5]),
+                    f(v[6])
+                ),
+                _ => "x".to_owned(),
+            }
+        });
+        (
+            coordinate(),
+            coordinate(),
+            prop::collection::vec(command, 1..8),
+            any::<bool>(),
+        )
+            .prop_map(|(x, y, cmds, z)| {
+                format!("M {x} {y} {}{}", cmds.join(" "), if z { " Z" } else { "" })
+            })
+    }
+
+    /// A star-shaped loop of `n` points (angles in order, random radii) at a random scale:
+    /// mostly simple, sometimes extreme in size.
+    fn star() -> impl Strategy<Value = Vec<[f64; 2]>> {
+        (
+            prop::collection::vec((0.0f64..1.0, 0.3f64..1.0), 3..24),
+            prop_oneof![6 => Just(0.03), 1 => magnitude(false)],
+        )
+            .prop_map(|(pts, scale)| {
+                let n = pts.len() as f64;
+                pts.iter()
+                    .enumerate()
+                    .map(|(k, (jitter, r))| {
+                        let a = std::f64::consts::TAU * (k as f64 + 0.8 * jitter) / n;
+                        [scale * r * a.cos(), scale * r * a.sin()]
+                    })
+                    .collect()
+            })
+    }
+
+    /// SVG data through the points of a star: each step a line, a cubic or a quadratic with
+    /// control points off the chord, or an arc (either flag), closed by `Z`.
+    fn star_svg() -> impl Strategy<Value = String> {
+        (
+            star(),
+            prop::collection::vec((0usize..5, -0.6f64..0.6, -0.6f64..0.6), 24),
+        )
+            .prop_map(|(pts, kinds)| {
+                let mut d = format!("M {} {}", pts[0][0], pts[0][1]);
+                let n = pts.len();
+                for k in 1..=n {
+                    let (a, b) = (pts[k - 1], pts[k % n]);
+                    let (kind, u, w) = kinds[k % kinds.len()];
+                    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                    // A control point beside the chord.
+                    let c = |t: f64, off: f64| (a[0] + t * dx - off * dy, a[1] + t * dy + off * dx);
+                    let (c1, c2) = (c(0.3, u), c(0.7, w));
+                    d.push_str(&match kind {
+                        0 => format!(" L {} {}", b[0], b[1]),
+                        1 => format!(" C {} {} {} {} {} {}", c1.0, c1.1, c2.0, c2.1, b[0], b[1]),
+                        2 => format!(" Q {} {} {} {}", c1.0, c1.1, b[0], b[1]),
+                        _ => {
+                            let chord = dx.hypot(dy);
+                            format!(
+                                " A {} {} {} 0 {} {} {}",
+                                chord * (0.5 + u.abs()),
+                                chord * (0.5 + w.abs() * 3.0),
+                                u * 180.0,
+                                u8::from(w > 0.0),
+                                b[0],
+                                b[1]
+                            )
+                        }
+                    });
+                }
+                d + " Z"
+            })
+    }
+
+    fn spec() -> impl Strategy<Value = ShapeSpec> {
+        prop_oneof![
+            length().prop_map(|radius| ShapeSpec::Circle { radius }),
+            (length(), length()).prop_map(|(a, b)| ShapeSpec::Ellipse { semi_axes: [a, b] }),
+            (length(), length(), prop_oneof![Just(0.0), length()]).prop_map(|(w, h, r)| {
+                ShapeSpec::Rectangle {
+                    size: [w, h],
+                    corner_radius: r * 0.1,
+                }
+            }),
+            (
+                prop_oneof![
+                    3 => star(),
+                    1 => prop::collection::vec((coordinate(), coordinate()), 3..24)
+                        .prop_map(|v| v.into_iter().map(|(x, y)| [x, y]).collect())
+                ],
+                prop_oneof![3 => Just(0.0), 1 => 0.0f64..0.003, 1 => length()]
+            )
+                .prop_map(|(vertices, corner_radius)| ShapeSpec::Polygon {
+                    vertices,
+                    corner_radius,
+                }),
+            prop_oneof![2 => star_svg(), 1 => svg()].prop_map(|svg| ShapeSpec::Path { svg }),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 3000,
+            rng_seed: RngSeed::Fixed(0x6675_7a7a_5f73_6870),
+            ..ProptestConfig::default()
+        })]
+        #[test]
+        fn outlines_are_refused_or_finite(spec in spec()) {
+            let Ok(o) = Outline::new(&spec) else {
+                return Ok(());
+            };
+            let m = o.mass_properties();
+            prop_assert!(o.perimeter().is_finite() && o.perimeter() > 0.0);
+            prop_assert!(m.area.is_finite() && m.area > 0.0, "{:?}", m);
+            prop_assert!(m.polar_inertia.is_finite() && m.polar_inertia > 0.0, "{:?}", m);
+            prop_assert!(m.centroid.x.is_finite() && m.centroid.y.is_finite());
+            let (lo, hi) = o.bounds();
+            for k in 0..64 {
+                let s = (k as f64 + 0.37) / 64.0;
+                match o.at(s) {
+                    Location::Smooth(c) => {
+                        prop_assert!(c.point.x.is_finite() && c.point.y.is_finite());
+                        prop_assert!(c.normal.is_finite() && c.curvature.is_finite(), "{:?}", c);
+                        prop_assert!((c.n.norm() - 1.0).abs() < 1e-12);
+                    }
+                    Location::Corner { point } => {
+                        prop_assert!(point.x.is_finite() && point.y.is_finite());
+                    }
+                }
+                let p = lo + (hi - lo).component_mul(&Vec2::new(
+                    (k as f64 * 0.618_034) % 1.0 * 1.4 - 0.2,
+                    (k as f64 * 0.414_214) % 1.0 * 1.4 - 0.2,
+                ));
+                prop_assert!(o.signed_distance(p).is_finite(), "{p:?}");
+            }
+        }
+    }
+}
