@@ -789,3 +789,26 @@ fn svg_paths_must_be_simple() {
                  A 0.03 0.02 0 0 1 -0.03 0 A 0.03 0.02 0 0 1 0.03 0 Z";
     assert!(matches!(path(twice), Err(ShapeError::PathNotSimple { .. })));
 }
+
+/// The practitioner's cam outline (`cam_hand.toml` of issue 17, coordinates of 9 significant
+/// digits): its junctions are tangent to about 1e-7 rad, so none is a corner (every contact at
+/// s = 0 was `corner` under the former 1e-9 rad rule); at s = 0 the line that starts there gives
+/// the curvature 0.
+#[test]
+fn the_cam_outline_of_nine_digits_has_no_corners() {
+    let o = path(
+        "M 0.013687404 0.006136364 L 0.005474962 0.024454545 A 0.006 0.006 0 0 1 -0.005474962 \
+         0.024454545 L -0.013687404 0.006136364 A 0.015 0.015 0 1 1 0.013687404 0.006136364 Z",
+    )
+    .unwrap();
+    assert!(o.corners().is_empty(), "{:?}", o.corners());
+    let c = smooth(&o, 0.0);
+    assert_eq!(c.curvature, 0.0);
+    assert!((c.point - Vec2::new(0.013687404, 0.006136364)).norm() < 1e-15);
+    // Pieces: a line, the small arc (two quarter-turn pieces at most), a line, the big arc (in
+    // quarter turns); at each junction the piece that starts there gives the curvature.
+    let j = o.junctions();
+    assert!((smooth(&o, j[1]).curvature - 1.0 / 0.006).abs() < 1e-9);
+    assert_eq!(smooth(&o, j[3]).curvature, 0.0);
+    assert!((smooth(&o, j[4]).curvature - 1.0 / 0.015).abs() < 1e-9);
+}
