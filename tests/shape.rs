@@ -812,3 +812,24 @@ fn the_cam_outline_of_nine_digits_has_no_corners() {
     assert_eq!(smooth(&o, j[3]).curvature, 0.0);
     assert!((smooth(&o, j[4]).curvature - 1.0 / 0.015).abs() < 1e-9);
 }
+
+/// A cusp inside one cubic (`C 1 1 0 1 1 0` from the origin: the derivative vanishes at
+/// t = 1/2, at (0.5, 0.75)) is a corner: the tangent turns by π there.
+#[test]
+fn a_cusp_inside_a_cubic_is_a_corner() {
+    let o = path("M 0 0 C 1 1 0 1 1 0 Z").unwrap();
+    let cusp = o
+        .corners()
+        .iter()
+        .copied()
+        .find(|&s| (o.at(s).point() - Vec2::new(0.5, 0.75)).norm() < 1e-12);
+    let Some(s) = cusp else {
+        panic!("no corner at the cusp: {:?}", o.corners())
+    };
+    assert!(matches!(o.at(s + 0.5e-9), Location::Corner { .. }));
+    // Away from it the curve is smooth, its normals on either side nearly opposite.
+    let (l, r) = (smooth(&o, s - 1e-3), smooth(&o, s + 1e-3));
+    assert!(l.n.dot(&r.n) < -0.99, "{:?} {:?}", l.n, r.n);
+    // A cubic without a cusp stays one piece.
+    assert_eq!(path("M 0 0 C 1 1 2 1 3 0 Z").unwrap().junctions().len(), 2);
+}

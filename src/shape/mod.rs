@@ -52,9 +52,10 @@
 //! polygon: about half a second). `at` allocates nothing and costs O(log n) (binary searches
 //! over pieces and corners, a bounded panel lookup); `signed_distance` allocates nothing.
 //!
-//! Not covered: cusps inside a single Bézier segment are not detected as corners. An SVG arc
-//! `A` with equal radii is an exact circular arc; one with unequal radii an exact elliptical
-//! piece with its own arc-length table (see `svg.rs`).
+//! A cusp inside an SVG cubic (its derivative vanishes, the tangent turns by π) splits it into
+//! two cubics, so the cusp is a corner. An SVG arc `A` with equal radii is an exact circular
+//! arc; one with unequal radii an exact elliptical piece with its own arc-length table (see
+//! `svg.rs`).
 
 mod curve;
 mod piece;
@@ -685,7 +686,22 @@ impl Outline {
                         point: [point.x, point.y],
                     }
                 })?;
-                let mut numbered: Vec<(svg::Seg, usize)> = segs.into_iter().zip(numbers).collect();
+                // A cusp inside a cubic (its derivative vanishes: the tangent turns by π) becomes
+                // a junction of two cubics, so that it is a corner like any other.
+                let mut numbered: Vec<(svg::Seg, usize)> = Vec::with_capacity(segs.len());
+                for (seg, k) in segs.into_iter().zip(numbers) {
+                    match seg {
+                        svg::Seg::Cubic(p) => match cubic_cusp(&p) {
+                            Some(t) => {
+                                let (a, b) = split_cubic(&p, t);
+                                numbered.push((svg::Seg::Cubic(a), k));
+                                numbered.push((svg::Seg::Cubic(b), k));
+                            }
+                            None => numbered.push((seg, k)),
+                        },
+                        _ => numbered.push((seg, k)),
+                    }
+                }
                 if area < 0.0 {
                     numbered.reverse();
                     numbered.iter_mut().for_each(|(s, _)| *s = s.reversed());
@@ -1195,6 +1211,50 @@ fn seg_piece(s: &svg::Seg, number: usize) -> Result<Piece, ShapeError> {
             Piece::Curve(Box::new(table(ellipse_arc_param(s), panels, "svg", what)?))
         }
     })
+}
+
+/// The parameter in (1e-9, 1 − 1e-9) where the cubic `p` has a cusp: its derivative
+/// `3 [(1−t)² d0 + 2(1−t)t d1 + t² d2]` vanishes (to 1e-9 of `|d0| + |d1| + |d2|`). Candidates
+/// are the roots of either component's quadratic.
+fn cubic_cusp(p: &[Vec2; 4]) -> Option<f64> {
+    let (d0, d1, d2) = (p[1] - p[0], p[2] - p[1], p[3] - p[2]);
+    let scale = d0.norm() + d1.norm() + d2.norm();
+    let a = d0 - d1 * 2.0 + d2;
+    let b = (d1 - d0) * 2.0;
+    let speed = |t: f64| (a * (t * t) + b * t + d0).norm();
+    let mut best: Option<(f64, f64)> = None;
+    for k in 0..2 {
+        let (qa, qb, qc) = (a[k], b[k], d0[k]);
+        let roots: [Option<f64>; 2] = if qa.abs() <= 1e-12 * scale {
+            [(qb.abs() > 1e-12 * scale).then(|| -qc / qb), None]
+        } else {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                [None, None]
+            } else {
+                let r = disc.sqrt();
+                [Some((-qb - r) / (2.0 * qa)), Some((-qb + r) / (2.0 * qa))]
+            }
+        };
+        for t in roots.into_iter().flatten() {
+            if t > 1e-9 && t < 1.0 - 1e-9 {
+                let v = speed(t);
+                if v <= 1e-9 * scale && best.is_none_or(|(_, w)| v < w) {
+                    best = Some((t, v));
+                }
+            }
+        }
+    }
+    best.map(|(t, _)| t)
+}
+
+/// The cubic `p` split at `t` (de Casteljau): the pieces before and after.
+fn split_cubic(p: &[Vec2; 4], t: f64) -> ([Vec2; 4], [Vec2; 4]) {
+    let lerp = |a: Vec2, b: Vec2| a + (b - a) * t;
+    let (q0, q1, q2) = (lerp(p[0], p[1]), lerp(p[1], p[2]), lerp(p[2], p[3]));
+    let (r0, r1) = (lerp(q0, q1), lerp(q1, q2));
+    let m = lerp(r0, r1);
+    ([p[0], q0, r0, m], [m, r1, q2, p[3]])
 }
 
 /// The [`Param::EllipseArc`] of an elliptical SVG arc (any other segment gives a dummy).
