@@ -110,17 +110,32 @@ fn tiny_polygon_coordinates_are_refused_not_a_panic() {
 
 #[test]
 fn huge_rectangles_are_refused_at_validation() {
+    // Past √f64::MAX every number of a scenario is refused, whatever field it is in.
     for (name, value) in [
-        ("draw_panic_huge_rectangle", "1e308 m"),
-        ("draw_nan_svg_huge_rectangle", "1e308 m"),
-        ("huge_shape_nan_H_status_ok", "1e160 m"),
+        ("draw_panic_huge_rectangle", "(got 1e308)"),
+        ("draw_nan_svg_huge_rectangle", "(got 1e308)"),
+        ("huge_shape_nan_H_status_ok", "(got 1e160)"),
     ] {
         refused(
             &data(name),
             "object.shape.size[0]",
-            &[value, "1e-30 to 1e30 m", "polar moment"],
+            &[value, "square overflows"],
         );
     }
+    // Below it, an outline length past 1e30 m is refused by the rule of outlines.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("huge_shape_1e100.toml");
+    let text = common::edit(
+        &common::read("tests/data/fuzz/huge_shape_nan_H_status_ok.toml"),
+        "size = [1e160, 1e160]",
+        "size = [1e100, 1e100]",
+    );
+    std::fs::write(&file, text).unwrap();
+    refused(
+        &file,
+        "object.shape.size[0]",
+        &["1e100 m", "1e-30 to 1e30 m", "polar moment"],
+    );
 }
 
 #[test]
@@ -145,7 +160,7 @@ fn ellipses_of_extreme_size_are_refused_with_the_key() {
     refused(
         &data("ellipse_huge_axes_hang"),
         "object.shape.semi_axes[0]",
-        &["1e200 m"],
+        &["(got 1e200)", "square overflows"],
     );
     // Formerly `κo = NaN` in the message.
     refused(
@@ -314,7 +329,7 @@ fn a_swept_shape_out_of_range_is_that_points_invalid_input() {
         &common::read("tests/data/fuzz/huge_shape_nan_H_status_ok.toml"),
         "size = [1e160, 1e160]",
         "size = [\"w\", \"w\"]",
-    ) + "[sweep]\nw = { values = [1e29, 1e160, 0.04] }\n";
+    ) + "[sweep]\nw = { values = [1e29, 1e100, 0.04] }\n";
     let (_dir, csv) = common::sweep_text(&text);
     let csv = std::fs::read_to_string(csv).unwrap();
     assert_finite(&csv, "the CSV");

@@ -60,14 +60,11 @@ fn constants_whose_squares_overflow_are_scenario_errors_naming_the_field() {
     let text = common::edit(&held, "mass = 0.1", "mass = 1e153");
     let text = common::edit(&text, "gravity = [0, -9.81]", "gravity = [0, -1e3]");
     common::rejects("s.toml", &text, &["object.mass", "m·g", "mass 1e153"]);
-    // A density whose mass (density × area) overflows names the density.
+    // A density whose mass (density × area) overflows names the density (the rectangle's
+    // size is within the range of outline lengths, its area 1e60 m²).
     let text = EX1.to_owned()
-        + "[object]\ndensity = 1e10\n[object.shape]\ntype = \"rectangle\"\nsize = [1e100, 1e100]\n";
-    common::rejects(
-        "s.toml",
-        &text,
-        &["object.density", "area", "(got 10000000000)"],
-    );
+        + "[object]\ndensity = 1e100\n[object.shape]\ntype = \"rectangle\"\nsize = [1e30, 1e30]\n";
+    common::rejects("s.toml", &text, &["object.density", "area", "(got 1e100)"]);
     // A scale whose square overflows (D·H·D was infinite, and said `stable`).
     let text = EX1.to_owned() + "[select]\nscale = [1e308, 1, 1]\n";
     common::rejects("s.toml", &text, &["select.scale[0]", "too large", "1e308"]);
