@@ -11,7 +11,7 @@
 //!
 //! The mutants are a pure function of the seed, so a failure is reproduced by running again;
 //! the failing file is printed in the message and kept under `target/fuzz-findings/`. The
-//! default budget (`GRASPOPT_FUZZ_CASES`, default 400 mutants; `GRASPOPT_FUZZ_SEED`, default
+//! default budget (`GRASPOPT_FUZZ_CASES`, default 5,000 mutants; `GRASPOPT_FUZZ_SEED`, default
 //! 17) keeps the run near a minute on two cores in the release build; raise it locally to
 //! search longer.
 
@@ -188,7 +188,12 @@ fn node<'a>(v: &'a mut Value, path: &[Step]) -> Option<&'a mut Value> {
 }
 
 fn number(rng: &mut Rng, old: Option<f64>) -> Value {
-    match (rng.below(4), old) {
+    match (rng.below(6), old) {
+        // A plausible change (the grasp stays physical, so the analysis runs deep).
+        (3 | 4, Some(x)) => {
+            let r = (rng.below(2001) as f64 - 1000.0) / 1000.0;
+            Value::Float(x * (1.0 + 0.5 * r) + if x == 0.0 { 0.01 * r } else { 0.0 })
+        }
         (0, Some(x)) if x != 0.0 => {
             let k = rng.below(601) as i32 - 300;
             Value::Float(x * 10f64.powi(k))
@@ -376,8 +381,9 @@ fn has_non_finite_text(text: &str) -> bool {
     })
 }
 
-/// Runs one mutant through every command and checks the invariants.
-fn exercise(text: &str, value: &Value, dir: &Path) -> Result<(), String> {
+/// Runs one mutant through every command and checks the invariants; `Ok(true)` when `check`
+/// accepted it (so that it went through every command).
+fn exercise(text: &str, value: &Value, dir: &Path) -> Result<bool, String> {
     let file = dir.join("case.toml");
     std::fs::write(&file, text).map_err(|e| e.to_string())?;
     let f = "case.toml";
@@ -388,7 +394,7 @@ fn exercise(text: &str, value: &Value, dir: &Path) -> Result<(), String> {
         if check.stderr.trim().is_empty() {
             return Err("check refused the file without a message".into());
         }
-        return Ok(());
+        return Ok(false);
     }
 
     let json = run(&["analyze", f, "--format", "json"], dir)?;
@@ -481,7 +487,7 @@ fn exercise(text: &str, value: &Value, dir: &Path) -> Result<(), String> {
             }
         }
     }
-    Ok(())
+    Ok(true)
 }
 
 fn corpus() -> Vec<(PathBuf, Value)> {
@@ -510,7 +516,7 @@ fn env_u64(name: &str, default: u64) -> u64 {
 
 #[test]
 fn mutated_shipped_scenarios_never_panic_hang_or_report_ok_beside_non_finite_numbers() {
-    let cases = env_u64("GRASPOPT_FUZZ_CASES", 400);
+    let cases = env_u64("GRASPOPT_FUZZ_CASES", 5000);
     let seed = env_u64("GRASPOPT_FUZZ_SEED", 17);
     let corpus = corpus();
     let values: Vec<Value> = corpus.iter().map(|(_, v)| v.clone()).collect();
@@ -520,13 +526,13 @@ fn mutated_shipped_scenarios_never_panic_hang_or_report_ok_beside_non_finite_num
 
     // Two workers over disjoint halves of the case list; each case is a function of
     // (seed, case number) only, so the split does not change what is tested.
-    let failures: Vec<String> = std::thread::scope(|scope| {
+    let (failures, accepted): (Vec<Vec<String>>, Vec<u64>) = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..2u64)
             .map(|w| {
                 let (corpus, vocabulary, findings) = (&corpus, &vocabulary, &findings);
                 scope.spawn(move || {
                     let dir = tempfile::tempdir().expect("temporary folder");
-                    let mut failures = Vec::new();
+                    let (mut failures, mut accepted) = (Vec::new(), 0u64);
                     for case in (w..cases).step_by(2) {
                         let mut rng = Rng(seed ^ case.wrapping_mul(0xD6E8_FEB8_6659_FD93));
                         let (origin, base) = &corpus[rng.below(corpus.len())];
@@ -537,32 +543,45 @@ fn mutated_shipped_scenarios_never_panic_hang_or_report_ok_beside_non_finite_num
                         let Ok(text) = toml::to_string(&value) else {
                             continue;
                         };
-                        if let Err(why) = exercise(&text, &value, dir.path()) {
-                            let kept = findings.join(format!("seed{seed}_case{case}.toml"));
-                            let _ = std::fs::write(&kept, &text);
-                            failures.push(format!(
+                        match exercise(&text, &value, dir.path()) {
+                            Ok(ran) => accepted += u64::from(ran),
+                            Err(why) => {
+                                let kept = findings.join(format!("seed{seed}_case{case}.toml"));
+                                let _ = std::fs::write(&kept, &text);
+                                failures.push(format!(
                                 "case {case} (from {}), kept as {}: {why}\n--- mutant ---\n{text}",
                                 origin.display(),
                                 kept.display()
                             ));
-                            if failures.len() >= 40 {
-                                break;
+                                if failures.len() >= 40 {
+                                    break;
+                                }
                             }
                         }
                     }
-                    failures
+                    (failures, accepted)
                 })
             })
             .collect();
         workers
             .into_iter()
-            .flat_map(|w| w.join().expect("worker"))
-            .collect()
+            .map(|w| w.join().expect("worker"))
+            .unzip()
     });
+    let failures: Vec<String> = failures.into_iter().flatten().collect();
+    let accepted: u64 = accepted.iter().sum();
+    println!(
+        "{cases} mutants (seed {seed}): {accepted} accepted by check and run through every command"
+    );
     assert!(
         failures.is_empty(),
         "{} mutant(s) broke an invariant:\n\n{}",
         failures.len(),
         failures.join("\n\n")
+    );
+    // A mutator whose mutants are nearly all refused would test only the parser.
+    assert!(
+        accepted * 10 >= cases,
+        "only {accepted} of {cases} mutants were accepted"
     );
 }
