@@ -19,8 +19,10 @@
 //! least-norm admissible forces of all) are within it, they are that answer exactly, and are
 //! reported (the barrier only approaches such a vertex from the interior: Example 1 with a
 //! weight, where the cones set the least squeeze and the stiffness falls with squeeze). The
-//! forces are checked like every other assignment ([`verify_forces`]); failing that is
-//! `solver_failed`.
+//! forces are checked like every other assignment ([`verify_forces`]). Where [`maximize`]
+//! certifies no optimum (admissible forces without an interior, as where the weight needs
+//! exactly the friction that `limit` allows) or its forces fail that check, the local path below
+//! answers instead, without a bound: the forces the LP methods find are never lost.
 //!
 //! # A contact slides, or a finger has more than two joints
 //! H is not affine there (U_αα enters non-linearly; the internal motion of a redundant finger
@@ -262,7 +264,10 @@ impl MostStable {
         };
         match r.status {
             OptStatus::Infeasible => return Err(Status::Infeasible),
-            OptStatus::SolverFailed => return Err(Status::SolverFailed),
+            // No certified optimum: admissible forces without an interior to follow a barrier
+            // path in (the weight needing exactly the friction that `limit` allows, say). The
+            // LP methods still find such forces: the local path answers, without a bound.
+            OptStatus::SolverFailed => return self.local(polytope, problem, request, lp),
             OptStatus::Optimal => {}
         }
         // The least-norm stage's answer is the least-norm admissible force whose objective is
@@ -288,7 +293,7 @@ impl MostStable {
         if self.accept(problem, &r.forces) {
             Ok(found)
         } else {
-            Err(Status::SolverFailed)
+            self.local(polytope, problem, request, lp)
         }
     }
 

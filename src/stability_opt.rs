@@ -26,7 +26,17 @@
 //! iterates satisfy equilibrium to rounding), a phase-1 LP (maximise the smallest row margin)
 //! decides feasibility and finds an interior start, then the barrier path
 //! `min −τ t − log det(B − tI) − Σ log(slack)` is followed with damped Newton steps up to a
-//! duality gap of about 1e-10 of the data's scale. Clarabel's PSD cone would need its `sdp`
+//! duality gap of about 1e-10 of the data's scale. τ grows a hundredfold between centrings; on
+//! a path that turns sharply (the optimal forces far from the previous centre's, as at a few
+//! points in a thousand of a three-finger cam study) the first damped steps
+//! after such a long step leave the iterate pinned against the LMI's boundary, from where it
+//! advances along the boundary by short steps only and would exhaust its Newton budget; that
+//! step is then retried from the previous centre with the square root of the growth (10, 3.2,
+//! 1.8), which keeps the iterate in Newton's region (`advance`). The exact centring at the
+//! final τ ends where rounding in the barrier's value (~1e-16 of τ·t) hides further descent;
+//! the point it reaches is kept whatever its last decrement, being at least as centred as the
+//! rough centre it started from, and the certificate of the previous centre is computed as well
+//! where it stopped short (the smaller bound is kept). Clarabel's PSD cone would need its `sdp`
 //! feature with BLAS/LAPACK from system packages (the default build must stay a plain
 //! `cargo build`), and a cutting-plane method on Clarabel LPs needs dozens of LP solves of
 //! ~50 µs each; the hand-written method needs neither. Measured (`--profile quick`, CPU time on
@@ -49,7 +59,10 @@
 //! **Least-norm optimum.** Optimal forces need not be unique. With `δ = 1e-9·max(1, |bound|)`
 //! (at least 1e-12 of the data's scale) a second barrier solve minimises `Σ f_k²` subject to
 //! `λ_min(B(f)) ≥ bound − δ` on the polytope; it starts at the optimum found, stays strictly
-//! feasible, and its answer is the reported one. So the reported value is within `δ` (plus the
+//! feasible, and its answer is the reported one (its LMI is active there, so the check that it
+//! reaches its level allows the rounding of evaluating λ_min, 1e-3·δ: without that allowance a
+//! coin flip of rounding replaced the least-norm forces by the optimum found, 2e-4 apart in the
+//! squeeze of `max_stability_ex1_jaw`). So the reported value is within `δ` (plus the
 //! rounding of evaluating λ_min) of the bound, `force_gap = bound − value ≤ 1e-6·max(1, |value|)`,
 //! and the forces are the least-norm ones within that gap. The whole computation depends only on
 //! the problem's numbers (no warm start across problems), so results are the same for any
@@ -60,8 +73,10 @@
 //! **Outcomes are data.** [`OptStatus::Infeasible`] when phase 1 certifies (by its barrier
 //! duality gap) that no point satisfies the rows to 1e-9 of the force scale;
 //! [`OptStatus::SolverFailed`] when the polytope has no interior (a feasible set of lower
-//! dimension that the equalities do not express), when Newton's method fails, or when the gap is
-//! not certified to the required tolerance.
+//! dimension that the equalities do not express, as where the weight needs exactly the friction
+//! that `limit` allows), when Newton's method fails even on the shortest step in τ, or when the
+//! gap is not certified to the required tolerance. The wiring then answers with the local path
+//! (the LP methods' forces, ascended), without a bound.
 //!
 //! **Sliding contacts.** H is not affine there (U_αα enters non-linearly), so [`local_ascent`]
 //! ascends a black-box objective (a closure returning `None` where a sliding finger's
@@ -672,6 +687,12 @@ const MAX_NEWTON: usize = 60;
 const MAX_OUTER: usize = 40;
 /// Growth of τ between centerings.
 const TAU_GROWTH: f64 = 100.0;
+/// The smallest growth of τ that [`advance`] retries with (after 100, 10, 3.2, 1.8).
+const MIN_GROWTH: f64 = 1.5;
+/// The rounding (relative to the least-norm slack δ) allowed in checking that the least-norm
+/// stage's answer reaches its level: evaluating λ_min carries ~1e-15 of the matrix' scale,
+/// δ is at least 1e-12 of it.
+const LEVEL_ROUNDING: f64 = 1e-3;
 /// Squared Newton decrement below which a point counts as centred: on the way, and for the
 /// point the certificate is taken from.
 const ROUGHLY_CENTRED: f64 = 1e-3;
@@ -903,19 +924,27 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     // The first τ puts the barrier's gap at a tenth of the scaled objective's range; the
     // target gap is a quarter of the least-norm slack.
     let mut tau = 10.0 * nu;
+    if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
+        return MaxStability::failed(OptStatus::SolverFailed, n);
+    }
     let mut best: Option<(f64, Vec<f64>)> = None;
-    // The last centred point: the certificate's source.
+    // The last centred point, the certificate's source, and (where the exact centring at the
+    // final τ stops short) the centre before it, a second source.
     let mut centred: Option<Vec<f64>> = None;
+    let mut second: Option<Vec<f64>> = None;
+    let mut saved = vec![0.0; d + 1];
     for _ in 0..MAX_OUTER {
-        if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
-            break;
-        }
+        // z is centred at τ.
         let f = red.forces(&z[..d]);
         let v = objective_at(b0, bk, &f);
         let delta = least_norm_slack(v, red.bscale);
         let last = nu / tau * red.bscale <= 0.25 * delta;
         if last && !bar.center(&mut z, tau, CENTRED) {
-            break;
+            // Stopped short of the exact centre, where rounding in the barrier's value hides
+            // further descent: only descent steps left the rough centre at this τ (whose
+            // barrier gap already meets the target), so z is at least as centred. Keep it, and
+            // the previous centre's certificate as well.
+            second = centred.take();
         }
         let f = red.forces(&z[..d]);
         let v = objective_at(b0, bk, &f);
@@ -926,7 +955,10 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
         if last {
             break;
         }
-        tau *= TAU_GROWTH;
+        match advance(&mut bar, &mut z, tau, &mut saved) {
+            Some(next) => tau = next,
+            None => break,
+        }
     }
     let (Some((_, zbest)), Some(zc)) = (best, centred) else {
         return MaxStability::failed(OptStatus::SolverFailed, n);
@@ -936,7 +968,14 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     let v_star = objective_at(b0, bk, &f_star);
     // A bound within a quarter of the least-norm slack of the best value needs no polishing.
     let enough = v_star + 0.25 * least_norm_slack(v_star, red.bscale);
-    let bound = certificate(polytope, b0, bk, &red, &bar, &zc, enough);
+    let mut bound = certificate(polytope, b0, bk, &red, &bar, &zc, enough);
+    if let Some(z2) = &second {
+        // Each is an upper bound: the smaller is kept.
+        let b2 = certificate(polytope, b0, bk, &red, &bar, z2, enough);
+        if b2 < bound || bound.is_nan() {
+            bound = b2;
+        }
+    }
     // Least-norm stage: min |f|² s.t. λ_min(B(f)) ≥ τ_ln on the polytope.
     let delta = least_norm_slack(bound, red.bscale);
     let level = if bound.is_finite() {
@@ -944,9 +983,11 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     } else {
         v_star - 0.5 * delta
     };
+    // The least-norm point lies on the level to rounding (its LMI is active there): the check,
+    // which only rejects a least-norm stage that went wrong, allows that rounding.
     let y_ln = least_norm(&red, ystar, level).filter(|y| {
         let f = red.forces(y);
-        objective_at(b0, bk, &f) >= level
+        objective_at(b0, bk, &f) >= level - LEVEL_ROUNDING * delta
     });
     let y_out = y_ln.as_deref().unwrap_or(ystar);
     let forces = red.forces(y_out);
@@ -961,6 +1002,29 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
         value,
         bound: if bound.is_finite() { bound } else { f64::NAN },
         forces,
+    }
+}
+
+/// One step along the central path of `bar`: from z, centred at `tau`, to the centre at a larger
+/// τ, which is returned. The step multiplies τ by [`TAU_GROWTH`]. Where that centring fails
+/// (on a path that turns sharply, the first damped Newton steps after a long step in τ leave
+/// the iterate pinned against the LMI's boundary, from where it advances along it by short
+/// steps and exhausts [`MAX_NEWTON`]), the step is retried from the centre at `tau` with the
+/// square root of the growth, down to [`MIN_GROWTH`]. `None` when even that fails; z is then
+/// the centre at `tau` again. `saved` is workspace of z's length.
+fn advance(bar: &mut Barrier, z: &mut [f64], tau: f64, saved: &mut [f64]) -> Option<f64> {
+    saved.copy_from_slice(z);
+    let mut growth = TAU_GROWTH;
+    loop {
+        let next = tau * growth;
+        if bar.center(z, next, ROUGHLY_CENTRED) {
+            return Some(next);
+        }
+        z.copy_from_slice(saved);
+        growth = growth.sqrt();
+        if growth < MIN_GROWTH {
+            return None;
+        }
     }
 }
 

@@ -508,6 +508,20 @@ fn the_jaw_gripper_is_most_stable_at_an_interior_squeeze_above_the_least_norm_on
 }
 
 #[test]
+fn the_least_norm_squeeze_of_the_jaw_is_reported_at_every_mass() {
+    // The jaw's optimum is flat along the squeeze, so the least-norm choice decides it. Its
+    // answer lies on its level to rounding, and a check without allowance for that rounding used
+    // to throw it away at some masses, reporting the optimum found instead: a squeeze 1.5e-3 N
+    // off a curve that is smooth in the mass (second differences now ~1e-8 N).
+    let ms = rows(&sweep_csv(&shipped("max_stability_ex1_jaw"), 1));
+    let squeeze: Vec<f64> = ms.iter().map(|r| r["f1_fx"].parse().unwrap()).collect();
+    for (i, w) in squeeze.windows(3).enumerate() {
+        let second = w[0] - 2.0 * w[1] + w[2];
+        assert!(second.abs() < 1e-6, "points {i}..{}: {w:?}", i + 2);
+    }
+}
+
+#[test]
 fn never_worse_than_min_norm_and_strictly_inside_the_bounds() {
     let ms = rows(&sweep_csv(&shipped("max_stability_ex1_rolling"), 1));
     let mn = rows(&sweep_csv(
