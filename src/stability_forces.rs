@@ -52,7 +52,7 @@ use crate::modal::modal_min;
 use crate::model::Grasp;
 use crate::stability_opt::{
     finger_force, local_ascent, maximize, AffineStiffness, ForcePolytope, OptStatus,
-    PolytopeContact, Weighting, LEAST_NORM_SLACK,
+    PolytopeContact, Probe, Weighting, LEAST_NORM_SLACK,
 };
 use crate::status::Status;
 
@@ -387,9 +387,13 @@ impl MostStable {
         let (scratch, analysis) = (&mut self.scratch, &mut self.analysis);
         let ascent = local_ascent(polytope, &start, ASCENT_EVALUATIONS, |f| {
             analyse_at(scratch, analysis, problem.contacts, &request.scale, f);
-            (analysis.status == Status::Ok)
-                .then(|| score(&request.weighting, analysis))
-                .flatten()
+            let h = analysis.h?;
+            Some(Probe {
+                matrix: request.weighting.apply(&h),
+                value: (analysis.status == Status::Ok)
+                    .then(|| score(&request.weighting, analysis))
+                    .flatten(),
+            })
         });
         let local = Found::Optimum {
             kind: ForceOptimum::Local,

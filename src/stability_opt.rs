@@ -79,11 +79,14 @@
 //! (the LP methods' forces, ascended), without a bound.
 //!
 //! **Sliding contacts.** H is not affine there (U_αα enters non-linearly), so [`local_ascent`]
-//! ascends a black-box objective (a closure returning `None` where a sliding finger's
-//! `U_αα ≤ 0`) from a feasible start by Nelder–Mead on the internal-force coordinates, treating
-//! points outside the polytope as infeasible. It never returns worse than its start; the optimum
-//! is local (say so in `analyze`). Start it from the best of `min_norm`, `min_max`,
-//! `max_margin` (and of [`maximize`] on the affine model at those forces, if wanted).
+//! climbs from a feasible start by a trust-region method whose steps are [`maximize`] on an
+//! affine model of H at the current forces (central differences), cut to a box around them:
+//! each step lands on the polytope's boundary or where λ_min is double exactly, as the global
+//! solver does, and the value reached is the local maximum to ~1e-9 (relative) or better. The
+//! evaluations it is given (a [`Probe`]: the objective's matrix wherever H exists, its value
+//! where the forces count, so not where a sliding finger's `U_αα ≤ 0`) come from the caller.
+//! It never returns worse than its start; the optimum is local (say so in `analyze`). Start it
+//! from the best of `min_norm`, `min_max`, `max_margin`.
 //!
 //! # Wiring
 //! `super::stability_forces` does it per grid point: it builds the contacts'
@@ -901,68 +904,22 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
         };
     }
     // Phase 1: maximise the smallest margin s over (y, s).
-    let m = red.rhs.len();
     let y = match phase1(&red) {
         Phase1::Interior(y) => y,
         Phase1::Infeasible => return MaxStability::failed(OptStatus::Infeasible, n),
         Phase1::Failed => return MaxStability::failed(OptStatus::SolverFailed, n),
     };
-    // Phase 2: max t subject to C(y) − t I ⪰ 0 and the rows; z = (y, t).
-    let mut rows2 = Vec::with_capacity(m * (d + 1));
-    for row in red.rows.chunks(d) {
-        rows2.extend_from_slice(row);
-        rows2.push(0.0);
-    }
-    let mut sj = red.cj.clone();
-    sj.push(-Mat3::identity());
-    let mut lin = vec![0.0; d + 1];
-    lin[d] = -1.0;
-    let mut bar = Barrier::new(d + 1, lin, 0.0, rows2, red.rhs.clone(), Some((red.c0, sj)));
-    let mut z = y.clone();
-    z.push(sym_min(&red.lmi(&y)) - 1.0);
-    let nu = bar.nu();
-    // The first τ puts the barrier's gap at a tenth of the scaled objective's range; the
-    // target gap is a quarter of the least-norm slack.
-    let mut tau = 10.0 * nu;
-    if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
-        return MaxStability::failed(OptStatus::SolverFailed, n);
-    }
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    // The last centred point, the certificate's source, and (where the exact centring at the
-    // final τ stops short) the centre before it, a second source.
-    let mut centred: Option<Vec<f64>> = None;
-    let mut second: Option<Vec<f64>> = None;
-    let mut saved = vec![0.0; d + 1];
-    for _ in 0..MAX_OUTER {
-        // z is centred at τ.
-        let f = red.forces(&z[..d]);
-        let v = objective_at(b0, bk, &f);
-        let delta = least_norm_slack(v, red.bscale);
-        let last = nu / tau * red.bscale <= 0.25 * delta;
-        if last && !bar.center(&mut z, tau, CENTRED) {
-            // Stopped short of the exact centre, where rounding in the barrier's value hides
-            // further descent: only descent steps left the rough centre at this τ (whose
-            // barrier gap already meets the target), so z is at least as centred. Keep it, and
-            // the previous centre's certificate as well.
-            second = centred.take();
-        }
-        let f = red.forces(&z[..d]);
-        let v = objective_at(b0, bk, &f);
-        if best.as_ref().is_none_or(|b| v > b.0) {
-            best = Some((v, z.clone()));
-        }
-        centred = Some(z.clone());
-        if last {
-            break;
-        }
-        match advance(&mut bar, &mut z, tau, &mut saved) {
-            Some(next) => tau = next,
-            None => break,
-        }
-    }
-    let (Some((_, zbest)), Some(zc)) = (best, centred) else {
+    // Phase 2 up to a barrier gap of a quarter of the least-norm slack.
+    let bscale = red.bscale;
+    let Some(path) = phase2(&red, b0, bk, y, |v| 0.25 * least_norm_slack(v, bscale)) else {
         return MaxStability::failed(OptStatus::SolverFailed, n);
     };
+    let PathEnd {
+        bar,
+        best: zbest,
+        centred: zc,
+        second,
+    } = path;
     let ystar = &zbest[..d];
     let f_star = red.forces(ystar);
     let v_star = objective_at(b0, bk, &f_star);
@@ -1004,6 +961,110 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
         forces,
     }
 }
+
+/// The end of [`phase2`]: its barrier, the best point seen, the last centred point (the
+/// certificate's source) and, where the exact centring at the final τ stopped short, the centre
+/// before it (a second source).
+struct PathEnd {
+    bar: Barrier,
+    best: Vec<f64>,
+    centred: Vec<f64>,
+    second: Option<Vec<f64>>,
+}
+
+/// Phase 2: `max t` subject to `C(y) − t I ⪰ 0` and the rows, `z = (y, t)`, from the interior
+/// point y of phase 1, along the central path until the barrier's gap `ν/τ·β` is at most
+/// `target(v)` (v the objective at the centre, SI units). `None` when even the first centring
+/// fails.
+fn phase2(
+    red: &Reduced,
+    b0: &Mat3,
+    bk: &[Mat3],
+    y: Vec<f64>,
+    target: impl Fn(f64) -> f64,
+) -> Option<PathEnd> {
+    let d = red.d;
+    let m = red.rhs.len();
+    let mut rows2 = Vec::with_capacity(m * (d + 1));
+    for row in red.rows.chunks(d) {
+        rows2.extend_from_slice(row);
+        rows2.push(0.0);
+    }
+    let mut sj = red.cj.clone();
+    sj.push(-Mat3::identity());
+    let mut lin = vec![0.0; d + 1];
+    lin[d] = -1.0;
+    let mut bar = Barrier::new(d + 1, lin, 0.0, rows2, red.rhs.clone(), Some((red.c0, sj)));
+    let mut z = y;
+    z.push(sym_min(&red.lmi(&z)) - 1.0);
+    let nu = bar.nu();
+    // The first τ puts the barrier's gap at a tenth of the scaled objective's range.
+    let mut tau = 10.0 * nu;
+    if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
+        return None;
+    }
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut centred: Option<Vec<f64>> = None;
+    let mut second: Option<Vec<f64>> = None;
+    let mut saved = vec![0.0; d + 1];
+    for _ in 0..MAX_OUTER {
+        // z is centred at τ.
+        let f = red.forces(&z[..d]);
+        let v = objective_at(b0, bk, &f);
+        let last = nu / tau * red.bscale <= target(v);
+        if last && !bar.center(&mut z, tau, CENTRED) {
+            // Stopped short of the exact centre, where rounding in the barrier's value hides
+            // further descent: only descent steps left the rough centre at this τ (whose
+            // barrier gap already meets the target), so z is at least as centred. Keep it, and
+            // the previous centre's certificate as well.
+            second = centred.take();
+        }
+        let f = red.forces(&z[..d]);
+        let v = objective_at(b0, bk, &f);
+        if best.as_ref().is_none_or(|b| v > b.0) {
+            best = Some((v, z.clone()));
+        }
+        centred = Some(z.clone());
+        if last {
+            break;
+        }
+        match advance(&mut bar, &mut z, tau, &mut saved) {
+            Some(next) => tau = next,
+            None => break,
+        }
+    }
+    Some(PathEnd {
+        bar,
+        best: best?.1,
+        centred: centred?,
+        second,
+    })
+}
+
+/// The maximiser of the model `λ_min(B0 + Σ f_k B_k)` over the polytope to a barrier gap of
+/// [`MODEL_GAP`] of the model's scale β, without certificate or least-norm choice (the steps of
+/// [`local_ascent`]): its forces and model value, `None` where the polytope has no interior or
+/// the path fails.
+fn model_optimum(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Option<(Vec<f64>, f64)> {
+    let Setup::Ok(red) = reduce(polytope, b0, bk) else {
+        return None;
+    };
+    let forces = if red.d == 0 {
+        red.forces(&[])
+    } else {
+        let Phase1::Interior(y) = phase1(&red) else {
+            return None;
+        };
+        let gap = 0.25 * MODEL_GAP * red.bscale;
+        let path = phase2(&red, b0, bk, y, |_| gap)?;
+        red.forces(&path.best[..red.d])
+    };
+    let value = objective_at(b0, bk, &forces);
+    value.is_finite().then_some((forces, value))
+}
+
+/// Barrier gap of [`model_optimum`], relative to the model's scale.
+const MODEL_GAP: f64 = 1e-12;
 
 /// One step along the central path of `bar`: from z, centred at `tau`, to the centre at a larger
 /// τ, which is returned. The step multiplies τ by [`TAU_GROWTH`]. Where that centring fails
@@ -1382,152 +1443,260 @@ pub struct Ascent {
     pub forces: Vec<f64>,
     /// The objective there.
     pub value: f64,
-    /// Objective evaluations used.
+    /// Evaluations of the grasp used.
     pub evaluations: usize,
 }
 
-/// Local ascent of a black-box objective inside the polytope, for grasps whose H is not affine
-/// in the forces (sliding contacts).
+/// What [`local_ascent`] learns from one evaluation of the grasp at forces f.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    /// The objective's matrix `B(f) = W H(f) Wᵀ`, wherever H exists (also at forces off
+    /// equilibrium: the affine models are built from such evaluations).
+    pub matrix: Mat3,
+    /// The objective `λ_min(B(f))` as reported, where the forces count (admissible forces at
+    /// which the grasp is `ok`, a sliding finger's `U_αα > 0` above all); `None` elsewhere.
+    pub value: Option<f64>,
+}
+
+/// Initial trust-region radius of [`local_ascent`], relative to the force scale F (the largest
+/// bound of a variable).
+const ASCENT_RADIUS: f64 = 0.1;
+/// Radius below which the ascent stops (relative to F).
+const ASCENT_MIN_RADIUS: f64 = 1e-9;
+/// Central-difference step of the affine models (relative to F).
+const ASCENT_STEP: f64 = 1e-6;
+/// Predicted gain (relative to the value) below which the ascent has converged.
+const ASCENT_PREDICTED: f64 = 1e-12;
+/// Halvings of a rejected step that the ascent tries along it.
+const ASCENT_HALVINGS: usize = 6;
+/// The eigenvalue cap of the ascent's models, in units of the model's largest change over its
+/// box.
+const ASCENT_CAP: f64 = 1e3;
+
+/// Local ascent of `λ_min(B(f))` inside the polytope, for grasps whose H is not affine in the
+/// forces (sliding contacts, fingers of more than two joints).
 ///
-/// `objective(f)` returns `λ_min(W H(f) Wᵀ)` at forces `f` (`[λ_1, γ_1, …]`), or `None` where the
-/// forces do not count (a sliding finger's `U_αα ≤ 0`). Starting from the admissible `start`
-/// (with a value), Nelder–Mead runs on the internal-force coordinates y, `f = start + F N y`
-/// (N an orthonormal basis of the equalities' null space including fixed variables, F the force
-/// scale), with points outside the polytope (rows violated by more than 1e-12 of F, or than the
-/// start is) or where the objective is `None` ranked worst. The start must be admissible to
-/// 1e-9 of F (the tolerance of the crate's force checks), as the other methods' forces are. The initial simplex has edges of `0.05 F`; the search
-/// stops after `max_evaluations` or when the simplex's values agree to 1e-12 (relative).
-/// The result is never worse than the start; `None` when `start` is not admissible or has no
+/// `probe(f)` evaluates the grasp at forces `f = [λ_1, γ_1, …]` ([`Probe`]; `None` where H does
+/// not exist). From the admissible `start` (with a value) it runs a trust-region method on
+/// affine models. At the current forces x, B is linearised by central differences (step 1e-6
+/// of the force scale F) in every variable that is not fixed; the model's λ_min, a concave
+/// function, is maximised over the polytope shifted to x and cut to the box `|f − x|∞ ≤ r` by the
+/// barrier method of [`maximize`] (phase 1 and 2, to a gap of 1e-12 of the model's scale, without
+/// certificate or least-norm choice), and its answer replaces x where the true objective rises.
+/// The model is written in B(x)'s eigenbasis with the eigenvalues that lie more than 1e3 times the
+/// model's largest change over the box above λ_min capped there: they cannot become the minimum
+/// in the box, the cap moves the model's λ_min by at most 1e-3 of its change, and it scales the
+/// subproblem to λ_min rather than to λ_max (which is 1e3–1e4 times larger in typical grasps, and
+/// would otherwise limit the solve to ~1e-8 relative). The radius doubles after a step that
+/// gains at least ¾ of the predicted gain, halves after one below ¼; a step that loses is
+/// halved along its direction up to six times on the true objective (its points are admissible),
+/// and where that fails too the radius shrinks fourfold. The ascent stops where the model
+/// predicts no gain above 1e-12 (relative) on a box small enough for the cap to resolve that,
+/// where r falls below 1e-9 F, or after `max_evaluations`.
+///
+/// Why this and not a derivative-free simplex (the method before): the optimum of such grasps
+/// often lies on the polytope's boundary (the cones of the rolling contacts, the grip) or where
+/// λ_min is double, and a simplex that ranks outside points worst creeps towards a boundary
+/// optimum and stops short of it, or, from an LP method's vertex whose neighbourhood is a thin
+/// wedge, does not move at all (up to 8.7 % short on `max_stability_sliding_below` swept over the
+/// height of the centre of gravity and the friction coefficient). Each
+/// model solve lands on the boundary or the eigenvalue crossing as the global solver does; at a
+/// smooth interior optimum the steps converge linearly, about fivefold per solve.
+///
+/// The start must be admissible to 1e-9 of F (the tolerance of the crate's force checks), as the
+/// other methods' forces are; every trial point is admissible to the start's violation or 1e-12
+/// F. The result is never worse than the start; `None` when `start` is not admissible or has no
 /// value.
 pub fn local_ascent(
     polytope: &ForcePolytope,
     start: &[f64],
     max_evaluations: usize,
-    mut objective: impl FnMut(&[f64]) -> Option<f64>,
+    mut probe: impl FnMut(&[f64]) -> Option<Probe>,
 ) -> Option<Ascent> {
     let n = polytope.n;
-    if start.len() != n {
+    if start.len() != n || polytope.lo.len() != n || polytope.hi.len() != n {
         return None;
     }
-    // The reduction needs matrices only for its LMI part; zero ones suffice here.
-    let zeros = vec![Mat3::zeros(); n];
-    let Setup::Ok(red) = reduce(polytope, &Mat3::zeros(), &zeros) else {
+    let fscale = polytope
+        .lo
+        .iter()
+        .chain(&polytope.hi)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(fscale.is_finite() && fscale > 0.0 && start.iter().all(|v| v.is_finite())) {
         return None;
-    };
-    let fscale = red.fscale;
-    // The start is accepted within the contract's 1e-9 (of the force scale); trial points may
-    // violate a row by no more than the start does, or 1e-12 of the force scale.
+    }
     let start_violation = polytope.violation(start);
     if start_violation > 1e-9 * fscale.max(1.0) {
         return None;
     }
     let tol = start_violation.max(1e-12 * fscale);
-    let v0 = objective(start)?;
-    let d = red.d;
+    let first = probe(start)?;
+    let mut value = first.value.filter(|v| v.is_finite())?;
     let mut evaluations = 1;
-    if d == 0 {
-        return Some(Ascent {
-            forces: start.to_vec(),
-            value: v0,
-            evaluations,
-        });
-    }
-    let to_f = |y: &[f64]| -> Vec<f64> {
-        (0..n)
-            .map(|k| {
-                if red.fixed[k].is_some() {
-                    start[k]
-                } else {
-                    start[k] + fscale * (0..d).map(|j| red.basis[k * d + j] * y[j]).sum::<f64>()
-                }
-            })
-            .collect()
-    };
-    let mut eval = |y: &[f64], evaluations: &mut usize| -> f64 {
-        let f = to_f(y);
-        if polytope.violation(&f) > tol {
-            return f64::NEG_INFINITY;
-        }
-        *evaluations += 1;
-        objective(&f)
-            .filter(|v| v.is_finite())
-            .unwrap_or(f64::NEG_INFINITY)
-    };
-    // Simplex (minimising −value), vertices y.
-    let mut simplex: Vec<(f64, Vec<f64>)> = vec![(-v0, vec![0.0; d])];
-    for j in 0..d {
-        let mut y = vec![0.0; d];
-        y[j] = 0.05;
-        let mut v = eval(&y, &mut evaluations);
-        if v == f64::NEG_INFINITY {
-            y[j] = -0.05;
-            v = eval(&y, &mut evaluations);
-        }
-        simplex.push((-v, y));
-    }
-    let order = |s: &mut Vec<(f64, Vec<f64>)>| s.sort_by(|a, b| a.0.total_cmp(&b.0));
-    order(&mut simplex);
-    while evaluations < max_evaluations {
-        let best = simplex[0].0;
-        let worst = simplex[d].0;
-        if worst.is_finite() && (worst - best).abs() <= 1e-12 * best.abs().max(1e-300) {
-            break;
-        }
-        let mut centroid = vec![0.0; d];
-        for (_, y) in &simplex[..d] {
-            for j in 0..d {
-                centroid[j] += y[j] / d as f64;
+    let mut x = start.to_vec();
+    let mut bx = first.matrix;
+    let free: Vec<usize> = (0..n)
+        .filter(|&k| polytope.hi[k] - polytope.lo[k] > ROW_TOL * fscale)
+        .collect();
+    let step = ASCENT_STEP * fscale;
+    let mut radius = ASCENT_RADIUS * fscale;
+    // The model at x: B(x)'s eigenvalues and, rotated into its eigenbasis, ∂B/∂f_k.
+    let mut model: Option<(Vec3, Vec<Mat3>)> = None;
+    let mut sub = polytope.clone();
+    let mut probe_at = x.clone();
+    while !free.is_empty() && radius >= ASCENT_MIN_RADIUS * fscale {
+        if model.is_none() {
+            if evaluations + 2 * free.len() > max_evaluations {
+                break;
             }
+            let e = crate::eigen::eigen_sym(&bx);
+            let v = Mat3::from_columns(&[e.vector(0), e.vector(1), e.vector(2)]);
+            let mut bk = vec![Mat3::zeros(); n];
+            for &k in &free {
+                probe_at.copy_from_slice(&x);
+                probe_at[k] = x[k] + step;
+                let up = probe(&probe_at);
+                probe_at[k] = x[k] - step;
+                let down = probe(&probe_at);
+                evaluations += 2;
+                let (Some(up), Some(down)) = (up, down) else {
+                    return Some(Ascent {
+                        forces: x,
+                        value,
+                        evaluations,
+                    });
+                };
+                let d = v.transpose() * ((up.matrix - down.matrix) / (2.0 * step)) * v;
+                bk[k] = (d + d.transpose()) * 0.5;
+            }
+            model = Some((e.values, bk));
         }
-        let along = |t: f64| -> Vec<f64> {
-            (0..d)
-                .map(|j| centroid[j] + t * (simplex[d].1[j] - centroid[j]))
-                .collect()
+        let Some((lambda, bk)) = model.as_ref() else {
+            break;
         };
-        let yr = along(-1.0);
-        let fr = -eval(&yr, &mut evaluations);
-        if fr < simplex[0].0 {
-            let ye = along(-2.0);
-            let fe = -eval(&ye, &mut evaluations);
-            simplex[d] = if fe < fr { (fe, ye) } else { (fr, yr) };
-        } else if fr < simplex[d - 1].0 {
-            simplex[d] = (fr, yr);
-        } else {
-            let t = if fr < simplex[d].0 { -0.5 } else { 0.5 };
-            let yc = along(t);
-            let fc = -eval(&yc, &mut evaluations);
-            if fc < simplex[d].0.min(fr) {
-                simplex[d] = (fc, yc);
+        if evaluations >= max_evaluations {
+            break;
+        }
+        // The step u = f − x on the polytope shifted to x (a row that x violates within the
+        // tolerance counts as met there) and cut to the box |u|∞ ≤ r.
+        for (i, row) in polytope.a.chunks(n).enumerate() {
+            sub.b[i] = polytope.b[i] - dot(row, &x);
+        }
+        for (i, row) in polytope.g.chunks(n).enumerate() {
+            sub.h[i] = (polytope.h[i] - dot(row, &x)).max(0.0);
+        }
+        for k in 0..n {
+            let (lo, hi) = (polytope.lo[k] - x[k], polytope.hi[k] - x[k]);
+            if free.contains(&k) {
+                sub.lo[k] = lo.min(0.0).max(-radius);
+                sub.hi[k] = hi.max(0.0).min(radius);
             } else {
-                // Shrink towards the best vertex.
-                let y0 = simplex[0].1.clone();
-                for (fv, y) in simplex.iter_mut().skip(1) {
-                    for j in 0..d {
-                        y[j] = y0[j] + 0.5 * (y[j] - y0[j]);
+                sub.lo[k] = 0.0;
+                sub.hi[k] = 0.0;
+            }
+        }
+        // In B(x)'s eigenbasis, eigenvalues more than K times the model's largest change over
+        // the box above λ_min cannot become the minimum there: capping them at that level
+        // changes the model's λ_min by at most 1/K of its change, and scales the subproblem to
+        // what matters in the box (so its barrier resolves λ_min, not λ_max).
+        let change: f64 = radius * bk.iter().map(|m| m.norm()).sum::<f64>();
+        let cap = lambda[0] + ASCENT_CAP * change;
+        let b0 = Mat3::from_diagonal(&Vec3::new(
+            lambda[0],
+            lambda[1].min(cap),
+            lambda[2].min(cap),
+        ));
+        let Some((u, predicted_value)) = model_optimum(&sub, &b0, bk) else {
+            radius *= 0.25;
+            continue;
+        };
+        let predicted = predicted_value - lambda[0];
+        if predicted <= ASCENT_PREDICTED * value.abs().max(1e-300) {
+            // No gain the model resolves. Its solve resolves ~1e-12 of its scale, which the cap
+            // brings down to a few |λ_min| only on a small enough box: shrink to that box once
+            // before concluding.
+            let total: f64 = bk.iter().map(|m| m.norm()).sum();
+            let resolving = 10.0 * lambda[0].abs() / (ASCENT_CAP * total);
+            // (A NaN, from a zero derivative, ends the ascent too.)
+            if resolving.is_nan() || resolving >= 0.5 * radius {
+                break;
+            }
+            radius = resolving;
+            continue;
+        }
+        for k in 0..n {
+            probe_at[k] = if free.contains(&k) { x[k] + u[k] } else { x[k] };
+        }
+        if polytope.violation(&probe_at) > tol {
+            radius *= 0.25;
+            continue;
+        }
+        evaluations += 1;
+        let trial = probe(&probe_at);
+        let gain = trial
+            .and_then(|t| t.value.filter(|v| v.is_finite()).map(|v| (v - value, t)))
+            .filter(|(g, _)| *g > 0.0);
+        match gain {
+            Some((g, t)) => {
+                let moved = u.iter().fold(0.0f64, |a, q| a.max(q.abs()));
+                x.copy_from_slice(&probe_at);
+                value = t.value.unwrap_or(value);
+                bx = t.matrix;
+                model = None;
+                let ratio = g / predicted;
+                if ratio >= 0.75 && moved >= 0.5 * radius {
+                    radius = (2.0 * radius).min(fscale);
+                } else if ratio < 0.25 {
+                    radius *= 0.5;
+                }
+            }
+            None => {
+                // The model overshoots along u: the true objective along the segment, halving
+                // the step (points between x and x + u are admissible as both ends are).
+                let moved = u.iter().fold(0.0f64, |a, q| a.max(q.abs()));
+                let mut alpha = 0.5;
+                let mut found = None;
+                for _ in 0..ASCENT_HALVINGS {
+                    if evaluations >= max_evaluations {
+                        break;
                     }
-                    *fv = -eval(y, &mut evaluations);
+                    for k in 0..n {
+                        probe_at[k] = if free.contains(&k) {
+                            x[k] + alpha * u[k]
+                        } else {
+                            x[k]
+                        };
+                    }
+                    evaluations += 1;
+                    let better = probe(&probe_at).and_then(|t| {
+                        t.value
+                            .filter(|v| v.is_finite() && *v > value)
+                            .map(|v| (v, t))
+                    });
+                    if better.is_some() {
+                        found = better;
+                        break;
+                    }
+                    alpha *= 0.5;
+                }
+                match found {
+                    Some((v, t)) => {
+                        x.copy_from_slice(&probe_at);
+                        value = v;
+                        bx = t.matrix;
+                        model = None;
+                        radius = (2.0 * alpha * moved).min(radius);
+                    }
+                    None => radius *= 0.25,
                 }
             }
         }
-        order(&mut simplex);
-        if simplex.iter().all(|s| s.0 == f64::INFINITY) {
-            break;
-        }
     }
-    let (fbest, ybest) = &simplex[0];
-    if -fbest > v0 {
-        Some(Ascent {
-            forces: to_f(ybest),
-            value: -fbest,
-            evaluations,
-        })
-    } else {
-        Some(Ascent {
-            forces: start.to_vec(),
-            value: v0,
-            evaluations,
-        })
-    }
+    Some(Ascent {
+        forces: x,
+        value,
+        evaluations,
+    })
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use graspopt::model::Grasp;
 use graspopt::scenario::Scenario;
 use graspopt::stability_opt::{
     finger_force, local_ascent, maximize, AffineStiffness, ForcePolytope, MaxStability, OptStatus,
-    PolytopeContact, Weighting, GAP_TOL,
+    PolytopeContact, Probe, Weighting, GAP_TOL,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -450,7 +450,7 @@ fn least_norm_among_equal_optima() {
 fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
     let c = case(shipped("gravity_held_from_below", 0.8), 0.5, 12.0);
     let w = Weighting::Scale(Vec3::repeat(1.0));
-    let objective = |f: &[f64]| -> Option<f64> {
+    let value = |f: &[f64]| -> Option<f64> {
         let a = c.analysis(f);
         let sliding_ok = a
             .fingers
@@ -458,17 +458,24 @@ fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
             .all(|o| o.stiffness.u_alpha_alpha.is_none_or(|u| u > 0.0));
         (sliding_ok && a.status == graspopt::status::Status::Ok).then(|| w.objective(&a.h.unwrap()))
     };
+    let objective = |f: &[f64]| -> Option<Probe> {
+        let h = c.analysis(f).h?;
+        Some(Probe {
+            matrix: w.apply(&h),
+            value: value(f),
+        })
+    };
     // An admissible start: the least-norm admissible forces (a constant objective makes
     // `maximize` return exactly those).
     let zeros = vec![Mat3::zeros(); c.polytope.n];
     let start = maximize(&c.polytope, &Mat3::zeros(), &zeros);
     assert_eq!(start.status, OptStatus::Optimal);
-    let v0 = objective(&start.forces).unwrap();
+    let v0 = value(&start.forces).unwrap();
     let r = local_ascent(&c.polytope, &start.forces, 2000, objective).unwrap();
     assert!(r.value >= v0);
     assert!(r.value > v0 + 1e-6 * v0.abs(), "{v0} → {}", r.value);
     assert!(c.polytope.violation(&r.forces) <= 1e-9 * 12.0);
-    assert_eq!(objective(&r.forces), Some(r.value));
+    assert_eq!(value(&r.forces), Some(r.value));
     // Deterministic.
     let again = local_ascent(&c.polytope, &start.forces, 2000, objective).unwrap();
     assert_eq!(again, r);
@@ -481,7 +488,7 @@ fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
     let mut near = start.forces.clone();
     near[2] += 1e-11;
     let r = local_ascent(&c.polytope, &near, 2000, objective).unwrap();
-    assert!(r.value >= objective(&near).unwrap());
+    assert!(r.value >= value(&near).unwrap());
     assert!(c.polytope.violation(&r.forces) <= c.polytope.violation(&near).max(1e-12 * 12.0));
 }
 

@@ -1,0 +1,243 @@
+//! `assign = "max_stability"` where a contact slides: the local ascent reaches the local
+//! optimum to 1e-9 (relative), checked independently of the library's search by a zooming grid
+//! over the internal forces around the reported forces.
+
+mod common;
+
+use graspopt::analysis::{analyze_into, Analysis};
+use graspopt::contact::ContactMode;
+use graspopt::geometry::{Vec2, Vec3};
+use graspopt::model::Grasp;
+use graspopt::point::PointEvaluator;
+use graspopt::scenario::Scenario;
+use graspopt::status::Status;
+use nalgebra::{DMatrix, DVector};
+
+/// One analysed grid point with its contacts in Σb and its force bounds.
+struct Point {
+    grasp: Grasp,
+    normals: Vec<Vec2>,
+    points: Vec<Vec2>,
+    friction: Vec<Option<f64>>,
+    grip: f64,
+    limit: f64,
+    scale: Vec3,
+}
+
+impl Point {
+    fn new(s: &Scenario, index: u64, grip: f64, limit: f64) -> Self {
+        let mut vars = vec![0.0; s.grid.vars.len()];
+        s.grid.point(index, &mut vars);
+        let mut grasp = s.empty_grasp();
+        s.instantiate(Some(&vars), &mut grasp).unwrap();
+        let pose = grasp.object.pose;
+        let frames: Vec<_> = grasp
+            .fingers
+            .iter()
+            .map(|f| f.contact_frame(&pose))
+            .collect();
+        Point {
+            normals: frames.iter().map(|c| c.n).collect(),
+            points: frames.iter().map(|c| c.p).collect(),
+            friction: grasp
+                .fingers
+                .iter()
+                .map(|f| match f.contact.mode {
+                    ContactMode::Rolling => Some(f.contact.friction.unwrap()),
+                    ContactMode::Sliding => None,
+                })
+                .collect(),
+            grasp,
+            grip,
+            limit,
+            scale: s.scale(),
+        }
+    }
+
+    /// The weighted λ_min at force variables `[λ_1, γ_1, …]`, −∞ where the grasp is not `ok`.
+    fn objective(&self, f: &[f64]) -> f64 {
+        let mut g = self.grasp.clone();
+        for (i, finger) in g.fingers.iter_mut().enumerate() {
+            let n = self.normals[i];
+            finger.force = n * f[2 * i] - Vec2::new(-n.y, n.x) * f[2 * i + 1];
+        }
+        let mut a = Analysis::with_capacity(g.fingers.len());
+        analyze_into(&g, &self.scale, &mut a);
+        match (a.status, a.weighted_lambda_min) {
+            (Status::Ok, Some(v)) if v.is_finite() => v,
+            _ => f64::NEG_INFINITY,
+        }
+    }
+
+    /// The variables of finger forces.
+    fn variables(&self, forces: &[Vec2]) -> Vec<f64> {
+        let mut f = Vec::new();
+        for (v, n) in forces.iter().zip(&self.normals) {
+            f.push(v.dot(n));
+            f.push(-v.dot(&Vec2::new(-n.y, n.x)));
+        }
+        f
+    }
+
+    /// Equilibrium rows (force x, y, moment about Σo's origin) and `γ_i = 0` at sliding
+    /// contacts: `A f = b`.
+    fn equalities(&self) -> (DMatrix<f64>, DVector<f64>) {
+        let n = 2 * self.normals.len();
+        let sliding: Vec<usize> = (0..self.normals.len())
+            .filter(|&i| self.friction[i].is_none())
+            .collect();
+        let mut a = DMatrix::zeros(3 + sliding.len(), n);
+        let origin = self.grasp.object.pose.p;
+        for (i, (nrm, p)) in self.normals.iter().zip(&self.points).enumerate() {
+            let t = Vec2::new(-nrm.y, nrm.x);
+            let r = p - origin;
+            for (k, v) in [(2 * i, -nrm), (2 * i + 1, t)] {
+                a[(0, k)] = v.x;
+                a[(1, k)] = v.y;
+                a[(2, k)] = r.x * v.y - r.y * v.x;
+            }
+        }
+        for (row, &i) in sliding.iter().enumerate() {
+            a[(3 + row, 2 * i + 1)] = 1.0;
+        }
+        let w = self.grasp.object.weight();
+        let rg = self.grasp.object.com_b() - origin;
+        let mut b = DVector::zeros(3 + sliding.len());
+        b[0] = -w.x;
+        b[1] = -w.y;
+        b[2] = -(rg.x * w.y - rg.y * w.x);
+        (a, b)
+    }
+
+    /// Grip, limit and the cones hold exactly (the equalities hold by construction).
+    fn inside(&self, f: &[f64]) -> bool {
+        self.friction.iter().enumerate().all(|(i, mu)| {
+            let (l, g) = (f[2 * i], f[2 * i + 1]);
+            self.grip <= l && l <= self.limit && mu.is_none_or(|mu| g.abs() <= mu * l)
+        })
+    }
+}
+
+/// The best objective a zooming grid over the internal forces finds around `start`: the null
+/// space of the equalities (orthonormal, from the eigenvectors of AᵀA), `per_dim` points per
+/// dimension over a cube of half-width `half` around the best point so far, shrunk by 0.7 per
+/// round; points outside the bounds and cones do not count.
+fn zoom_search(p: &Point, start: &[f64], half: f64, rounds: usize) -> f64 {
+    let (a, _) = p.equalities();
+    let n = a.ncols();
+    let ata = (a.transpose() * &a).symmetric_eigen();
+    let top = ata.eigenvalues.amax();
+    let basis: Vec<DVector<f64>> = (0..n)
+        .filter(|&k| ata.eigenvalues[k].abs() < 1e-12 * top)
+        .map(|k| ata.eigenvectors.column(k).into_owned())
+        .collect();
+    let d = basis.len();
+    let per_dim: usize = match d {
+        1 => 201,
+        2 => 41,
+        _ => 13,
+    };
+    let x0 = DVector::from_column_slice(start);
+    let mut best = (p.objective(start), vec![0.0; d]);
+    let mut half = half;
+    for _ in 0..rounds {
+        let centre = best.1.clone();
+        for idx in 0..per_dim.pow(d as u32) {
+            let mut rem = idx;
+            let y: Vec<f64> = centre
+                .iter()
+                .map(|c| {
+                    let i = rem % per_dim;
+                    rem /= per_dim;
+                    c + half * (2.0 * i as f64 / (per_dim - 1) as f64 - 1.0)
+                })
+                .collect();
+            let mut f = x0.clone();
+            for (bv, yj) in basis.iter().zip(&y) {
+                f += bv * *yj;
+            }
+            if !p.inside(f.as_slice()) {
+                continue;
+            }
+            let v = p.objective(f.as_slice());
+            if v > best.0 {
+                best = (v, y);
+            }
+        }
+        half *= 0.7;
+    }
+    best.0
+}
+
+/// Analyses grid point `index` of `text` and checks that a zooming search from the reported
+/// forces gains at most 1e-9 (relative): the ascent ended at the local optimum.
+fn check_local_optimum(name: &str, text: &str, index: u64, grip: f64, limit: f64) {
+    let s = common::scenario(text);
+    let mut ev = PointEvaluator::new(&s);
+    let a = ev.evaluate(index).clone();
+    assert_eq!(a.status, Status::Ok, "{name}");
+    assert_eq!(a.force_gap, None, "{name}: no bound where a contact slides");
+    let reported = a.force_objective.unwrap();
+    let p = Point::new(&s, index, grip, limit);
+    let forces: Vec<Vec2> = a.fingers.iter().map(|f| f.force).collect();
+    let f = p.variables(&forces);
+    let here = p.objective(&f);
+    assert!(
+        (here - reported).abs() <= 1e-13 * reported.abs(),
+        "{name}: {here} vs {reported}"
+    );
+    let found = zoom_search(&p, &f, 0.05 * limit, 80);
+    let gain = (found - reported) / reported.abs().max(1.0);
+    assert!(gain <= 1e-9, "{name}: the zooming search gains {gain:e}");
+}
+
+#[test]
+fn the_sliding_grasp_below_is_at_its_local_optimum() {
+    let text = common::read("scenarios/max_stability_sliding_below.toml");
+    check_local_optimum("sliding below", &text, 0, 0.5, 12.0);
+}
+
+/// `max_stability_sliding_below` with the height of the centre of gravity and the friction
+/// coefficient of the rolling fingers swept (4 × 4): the simplex ascent stopped up to 4.2 %
+/// short here, at points where the LP methods' forces sit on a vertex (grip and cones active).
+#[test]
+fn the_sliding_grasp_below_is_at_its_local_optimum_across_weights_and_friction() {
+    let text = common::read("scenarios/max_stability_sliding_below.toml");
+    let text = common::edit(&text, "com = [0, 0.005]", "com = [0, \"cy\"]");
+    let text = common::edit_n(&text, "friction = 0.8", "friction = \"mu\"", 2);
+    let text = format!(
+        "{text}\n[sweep]\ncy = {{ from = -0.005, to = 0.01, steps = 4 }}\nmu = {{ from = 0.3, to = 0.9, steps = 4 }}\n"
+    );
+    for index in 0..16 {
+        check_local_optimum(
+            &format!("sliding below, point {index}"),
+            &text,
+            index,
+            0.5,
+            12.0,
+        );
+    }
+}
+
+/// Example 2 (two sliding, two rolling fingers) with its forces assigned by `max_stability`: the
+/// simplex ascent stopped 6 % short.
+#[test]
+fn example_two_is_at_its_local_optimum() {
+    let text = common::read("scenarios/paper_ex2_mixed.toml");
+    let text = common::edit_n(
+        &text,
+        "mode = \"rolling\"",
+        "mode = \"rolling\"\nfriction = 0.5",
+        2,
+    );
+    let text = format!("{text}\n[forces]\nassign = \"max_stability\"\ngrip = 0.5\nlimit = 10\n");
+    check_local_optimum("example 2", &text, 0, 0.5, 10.0);
+}
+
+/// Example 1 sliding (two opposed sliding fingers: one internal force, the squeeze).
+#[test]
+fn example_one_sliding_is_at_its_local_optimum() {
+    let text = common::read("scenarios/paper_ex1_sliding.toml");
+    let text = format!("{text}\n[forces]\nassign = \"max_stability\"\ngrip = 0.5\nlimit = 10\n");
+    check_local_optimum("example 1 sliding", &text, 0, 0.5, 10.0);
+}
