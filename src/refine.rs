@@ -33,8 +33,12 @@ use crate::scenario::{Objective, Scenario, SweepValues};
 use crate::status::Status;
 use crate::sweep::Ranked;
 
-/// Two refined points whose variables all differ by at most this count as one.
-pub const SAME_POINT: f64 = 1e-9;
+/// Two refined points whose variables all differ by at most this fraction of the variable's
+/// grid step ([`same_point_tolerance`]) count as one. Refinement ends where a cycle no longer
+/// raises the objective by 1e-12 (relative), which at a smooth maximum leaves the point
+/// ~1e-9–1e-7 of a step from where another start ends (3.3e-9 in `s` on a step of 0.02 in the
+/// cam study of issue 17): a tolerance in absolute value (1e-9, before) listed one optimum twice.
+pub const SAME_POINT: f64 = 1e-6;
 
 /// Relative rise of the objective over one cycle of line searches below which the cycle stops.
 const CYCLE_TOL: f64 = 1e-12;
@@ -88,6 +92,37 @@ pub fn search_interval(values: &SweepValues, digit: u64) -> Option<(f64, f64)> {
         }
     };
     (lo < hi).then_some((lo, hi))
+}
+
+/// How far apart (in the variable's units) two refined values may be and count as one:
+/// [`SAME_POINT`] of the grid step, `|to − from|/(steps − 1)` for a range and the smallest gap
+/// between distinct values for a list of numbers; 0 (equal values only) for a variable that
+/// refinement does not move (a mode, a branch, a single value).
+pub fn same_point_tolerance(values: &SweepValues) -> f64 {
+    match values {
+        SweepValues::Modes(_) | SweepValues::Branches(_) => 0.0,
+        SweepValues::Range { from, to, steps } => {
+            if *steps < 2 {
+                0.0
+            } else {
+                SAME_POINT * (to - from).abs() / (*steps - 1) as f64
+            }
+        }
+        SweepValues::Numbers(list) => {
+            let mut sorted = list.clone();
+            sorted.sort_by(f64::total_cmp);
+            let gap = sorted
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .filter(|&g| g > 0.0)
+                .fold(f64::INFINITY, f64::min);
+            if gap.is_finite() {
+                SAME_POINT * gap
+            } else {
+                0.0
+            }
+        }
+    }
 }
 
 /// Brent's maximisation of `f` on `[a, b]` from `x0` (inside, with `f(x0) = f0`), also trying
@@ -248,8 +283,8 @@ fn refine_point(
 
 /// Refines every point of a best list (best first, as the sweep ranks it) and ranks the
 /// refined points again: by objective, best first, ties by start index. Of refined points
-/// within [`SAME_POINT`] of each other in every variable only the better-ranked start (the
-/// earlier one in `best`) is kept. Unmoved points keep their row (with `refined` false).
+/// within [`same_point_tolerance`] of each other in every variable only the better-ranked start
+/// (the earlier one in `best`) is kept. Unmoved points keep their row (with `refined` false).
 pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
     let objective = scenario
         .select
@@ -258,6 +293,12 @@ pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
     let mut ev = PointEvaluator::new(scenario);
     let mut kept: Vec<RefinedPoint> = Vec::with_capacity(best.len());
     let mut vars = vec![0.0; scenario.grid.vars.len()];
+    let tolerance: Vec<f64> = scenario
+        .grid
+        .vars
+        .iter()
+        .map(|v| same_point_tolerance(&v.values))
+        .collect();
     for r in best {
         scenario.grid.point(r.index, &mut vars);
         let start_vars = vars.clone();
@@ -267,7 +308,8 @@ pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
             p.vars
                 .iter()
                 .zip(&vars)
-                .all(|(a, b)| (a - b).abs() <= SAME_POINT)
+                .zip(&tolerance)
+                .all(|((a, b), tol)| (a - b).abs() <= *tol)
         }) {
             continue;
         }

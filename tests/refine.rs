@@ -246,8 +246,10 @@ fn coinciding_refined_points_count_as_one_keeping_the_better_start() {
     let rows = parse(&sweep_best(&text, &[]));
     for (i, a) in rows.iter().enumerate() {
         for b in &rows[i + 1..] {
+            // One optimum is one row: within 1e-6 of the grid step is the same point.
+            let step = (HI - LO) / (STEPS - 1) as f64;
             assert!(
-                a.mode != b.mode || (a.theta - b.theta).abs() > 1e-9,
+                a.mode != b.mode || (a.theta - b.theta).abs() > 1e-6 * step,
                 "starts {} and {} both kept at θ = {}",
                 a.index,
                 b.index,
