@@ -379,6 +379,26 @@ mod tests {
     }
 
     #[test]
+    fn points_count_as_one_within_a_millionth_of_the_step() {
+        let r = SweepValues::Range {
+            from: 0.9,
+            to: 1.1,
+            steps: 11,
+        };
+        assert!((same_point_tolerance(&r) - 2e-8).abs() < 1e-20);
+        let n = SweepValues::Numbers(vec![3.0, 1.0, 1.5, 10.0, 1.5]);
+        assert!((same_point_tolerance(&n) - 5e-7).abs() < 1e-20);
+        let one = SweepValues::Range {
+            from: 1.0,
+            to: 1.0,
+            steps: 1,
+        };
+        assert_eq!(same_point_tolerance(&one), 0.0);
+        let modes = SweepValues::Modes(vec![crate::contact::ContactMode::Rolling]);
+        assert_eq!(same_point_tolerance(&modes), 0.0);
+    }
+
+    #[test]
     fn intervals_are_one_step_inside_the_range() {
         let r = SweepValues::Range {
             from: 1.0,
