@@ -34,9 +34,10 @@
 //! step is then retried from the previous centre with the square root of the growth (10, 3.2,
 //! 1.8), which keeps the iterate in Newton's region (`advance`). The exact centring at the
 //! final τ ends where rounding in the barrier's value (~1e-16 of τ·t) hides further descent;
-//! the point it reaches is kept whatever its last decrement, being at least as centred as the
-//! rough centre it started from, and the certificate of the previous centre is computed as well
-//! where it stopped short (the smaller bound is kept). Clarabel's PSD cone would need its `sdp`
+//! where that happens with a decrement above 1e-6 (about a third of the points of the cam
+//! study), the centre before stays the source of the best point and of the certificate, and
+//! where its bound is too loose for the gap's tolerance the point reached, at least as centred
+//! as the rough centre it started from, gives a second one (the smaller bound is kept). Clarabel's PSD cone would need its `sdp`
 //! feature with BLAS/LAPACK from system packages (the default build must stay a plain
 //! `cargo build`), and a cutting-plane method on Clarabel LPs needs dozens of LP solves of
 //! ~50 µs each; the hand-written method needs neither. Measured (`--profile quick`, CPU time on
@@ -927,10 +928,15 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
     let enough = v_star + 0.25 * least_norm_slack(v_star, red.bscale);
     let mut bound = certificate(polytope, b0, bk, &red, &bar, &zc, enough);
     if let Some(z2) = &second {
-        // Each is an upper bound: the smaller is kept.
-        let b2 = certificate(polytope, b0, bk, &red, &bar, z2, enough);
-        if b2 < bound || bound.is_nan() {
-            bound = b2;
+        // Where the exact centring stopped short and the centre before leaves the bound too
+        // loose for the gap's tolerance (9e-5 relative at a point of the cam study, where the
+        // final point's is tight), the final point's certificate too. Each is an upper bound:
+        // the smaller is kept.
+        if bound.is_nan() || bound - v_star > 0.5 * GAP_TOL * v_star.abs().max(1.0) {
+            let b2 = certificate(polytope, b0, bk, &red, &bar, z2, enough);
+            if b2 < bound || bound.is_nan() {
+                bound = b2;
+            }
         }
     }
     // Least-norm stage: min |f|² s.t. λ_min(B(f)) ≥ τ_ln on the polytope.
@@ -963,8 +969,8 @@ pub fn maximize(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> MaxStabilit
 }
 
 /// The end of [`phase2`]: its barrier, the best point seen, the last centred point (the
-/// certificate's source) and, where the exact centring at the final τ stopped short, the centre
-/// before it (a second source).
+/// certificate's source) and, where the exact centring at the final τ stopped short, the point
+/// it reached (a second source).
 struct PathEnd {
     bar: Barrier,
     best: Vec<f64>,
@@ -1012,19 +1018,21 @@ fn phase2(
         let f = red.forces(&z[..d]);
         let v = objective_at(b0, bk, &f);
         let last = nu / tau * red.bscale <= target(v);
-        if last && !bar.center(&mut z, tau, CENTRED) {
+        if !last || bar.center(&mut z, tau, CENTRED) {
+            let f = red.forces(&z[..d]);
+            let v = objective_at(b0, bk, &f);
+            if best.as_ref().is_none_or(|b| v > b.0) {
+                best = Some((v, z.clone()));
+            }
+            centred = Some(z.clone());
+        } else {
             // Stopped short of the exact centre, where rounding in the barrier's value hides
-            // further descent: only descent steps left the rough centre at this τ (whose
-            // barrier gap already meets the target), so z is at least as centred. Keep it, and
-            // the previous centre's certificate as well.
-            second = centred.take();
+            // further descent. The best point and the certificate's source stay those of the
+            // centres before; but only descent steps left the rough centre at this τ (whose
+            // barrier gap already meets the target), so z is at least as centred: a second
+            // source of the certificate where the first leaves it loose.
+            second = Some(z.clone());
         }
-        let f = red.forces(&z[..d]);
-        let v = objective_at(b0, bk, &f);
-        if best.as_ref().is_none_or(|b| v > b.0) {
-            best = Some((v, z.clone()));
-        }
-        centred = Some(z.clone());
         if last {
             break;
         }
