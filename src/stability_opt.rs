@@ -26,24 +26,23 @@
 //! iterates satisfy equilibrium to rounding), a phase-1 LP (maximise the smallest row margin)
 //! decides feasibility and finds an interior start, then the barrier path
 //! `min −τ t − log det(B − tI) − Σ log(slack)` is followed with damped Newton steps up to a
-//! duality gap of about 1e-10 of the data's scale. τ grows a hundredfold between centrings; on
-//! a path that turns sharply (the optimal forces far from the previous centre's, as at a few
-//! points in a thousand of a three-finger cam study) the first damped steps
-//! after such a long step leave the iterate pinned against the LMI's boundary, from where it
-//! advances along the boundary by short steps only and would exhaust its Newton budget; that
-//! step is then retried from the previous centre with the square root of the growth (10, 3.2,
-//! 1.8), which keeps the iterate in Newton's region (`advance`). The exact centring at the
-//! final τ ends where rounding in the barrier's value (~1e-16 of τ·t) hides further descent;
-//! where that happens with a decrement above 1e-6 (about a third of the points of the cam
-//! study), the centre before stays the source of the best point and of the certificate, and
-//! where its bound is too loose for the gap's tolerance the point reached, at least as centred
-//! as the rough centre it started from, gives a second one (the smaller bound is kept). Clarabel's PSD cone would need its `sdp`
-//! feature with BLAS/LAPACK from system packages (the default build must stay a plain
-//! `cargo build`), and a cutting-plane method on Clarabel LPs needs dozens of LP solves of
-//! ~50 µs each; the hand-written method needs neither. Measured (`--profile quick`, CPU time on
-//! the shared 2-core machine under a load of ~6): 75–90 µs per solve for three rolling contacts
-//! with gravity, 30–45 µs for two, against the budget of 200 µs (about 100 Newton steps over
-//! the three barrier solves).
+//! duality gap of about 1e-10 of the data's scale. τ grows a hundredfold between centrings; on a
+//! path that turns sharply (the optimal forces far from the previous centre's, as at a few points
+//! in a thousand of a three-finger cam study) the first damped steps after such a long step leave
+//! the iterate pinned against the LMI's boundary, from where it advances along the boundary by
+//! short steps only and would exhaust its Newton budget; that step is then retried from the
+//! previous centre with the square root of the growth (10, 3.2, 1.8), which keeps the iterate in
+//! Newton's region (`advance`). The exact centring at the final τ ends where rounding in the
+//! barrier's value (~1e-16 of τ·t) hides further descent; where that happens with a decrement
+//! above 1e-6 (about a third of the points of the cam study), the centre before stays the source
+//! of the best point and of the certificate, and where its bound is too loose for the gap's
+//! tolerance the point reached, at least as centred as the rough centre it started from, gives a
+//! second one (the smaller bound is kept). Clarabel's PSD cone would need its `sdp` feature with
+//! BLAS/LAPACK from system packages (the default build must stay a plain `cargo build`), and a
+//! cutting-plane method on Clarabel LPs needs dozens of LP solves of ~50 µs each; the hand-written
+//! method needs neither. Measured (`--profile quick`, CPU time on the shared 2-core machine under
+//! a load of ~6): 75–90 µs per solve for three rolling contacts with gravity, 30–45 µs for two,
+//! against the budget of 200 µs (about 100 Newton steps over the three barrier solves).
 //!
 //! **Certificate.** For any `Z ⪰ 0` with `tr Z = 1`, `λ_min(B(f)) ≤ ⟨Z, B(f)⟩`, a linear function
 //! of f whose maximum over the polytope is bounded by LP duality. The barrier's central point
