@@ -30,12 +30,14 @@ mkdir -p "$out"/analyze "$out"/sweep "$out"/draw "$out"/bench
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# Runs a command with stdout and stderr into FILE, then appends its exit code.
+# Runs a command with stdout and stderr into FILE, then appends its exit code; the output
+# folder's path, where a message names a written file, is replaced by <out>.
 run() {
     local file=$1
     shift
     "$@" >"$file" 2>&1
     echo "exit $?" >>"$file"
+    sed -i "s#$out/#<out>/#g; s#$tmp/#<tmp>/#g" "$file"
 }
 
 # The sweep summary without what changes from run to run (timing, the paths of the outputs).
