@@ -5,20 +5,27 @@
 //! eigenvector a unit vector over `[x, y, ζ]` whose largest-magnitude component is positive.
 //! A grasp is `stable` when its status is `ok` and `λ_min > 1e-9·max|λ|` (a zero mode, as for
 //! a disk, is not stable). The weighted matrix `D·H·D` (D = diag of the user's units) ranks
-//! poses (Sec. 9.5). Units are SI: H in N/m, N and N·m/rad. The per-point path reuses the
-//! buffers of [`Analysis`] and never allocates once they have grown to the number of fingers.
-//! Naming the modes in words is a presentation concern ([`super::report::mode_name`]).
+//! poses (Sec. 9.5). Units are SI: H in N/m, N and N·m/rad. Every finger, whatever its number
+//! of joints, goes through the one entry point [`finger_stiffness`] and has one
+//! [`FingerOutcome`] with its n joint torques, pre-compressions and joint stiffness.
+//!
+//! The per-point path reuses the buffers of [`Analysis`] and never allocates once they have
+//! grown to the number of fingers (and their joint counts): the per-finger results and
+//! planning outputs are kept in place from point to point, so they are read through
+//! [`Analysis::fingers`] and [`Analysis::plan`]. Naming the modes in words is a presentation
+//! concern ([`super::report::mode_name`]).
 
+use crate::chain::{Chain, Kinematics};
 use crate::contact::{ContactFrame, ContactMode};
+use crate::design::joint_stiffness_for;
 pub use crate::eigen::{eigen_sym, min_eigenvalue, sign_rule, Eigen};
-use crate::finger::{Chain, Kinematics};
 use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
 use crate::status::Status;
-use crate::stiffness::{finger_stiffness, gravity, FingerStiffness};
-use crate::stiffness_n::{
-    finger_stiffness_n_into, ContactN, FingerInput, FingerStiffnessN, ScratchN,
+use crate::stiffness::{
+    finger_stiffness, gravity, FingerInput, FingerInputError, FingerState, FingerStiffness, Scratch,
 };
+use nalgebra::DMatrix;
 
 /// Relative zero-mode threshold of the stability rule.
 pub const ZERO_MODE: f64 = 1e-9;
@@ -35,25 +42,37 @@ pub fn is_stable(status: Status, values: &Vec3) -> bool {
 }
 
 /// The result for one finger, as reported.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FingerOutcome {
-    /// The analytic stiffness and its checks.
+    /// The stiffness and its checks, with the n entries of τ, q_c and q̄.
     pub stiffness: FingerStiffness,
     /// The contact force on the finger, Σb.
     pub force: Vec2,
-    /// The joint stiffness S that was used (given, or by design from Eqs. 35/49).
-    pub joint_stiffness: Mat2,
+    /// The joint stiffness S that was used (n×n: given, or by design from Eqs. 35/49).
+    pub joint_stiffness: DMatrix<f64>,
     /// The contact mode.
     pub mode: ContactMode,
 }
 
+impl Default for FingerOutcome {
+    /// Nothing computed yet (a buffer to fill).
+    fn default() -> Self {
+        FingerOutcome {
+            stiffness: FingerStiffness::default(),
+            force: Vec2::zeros(),
+            joint_stiffness: DMatrix::zeros(0, 0),
+            mode: ContactMode::Sliding,
+        }
+    }
+}
+
 /// The planning outputs of one finger at a point (`docs/scenario.md#csv-columns`), set by the
 /// point evaluator (module `point`); `None` where the value does not exist there.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct FingerPlan {
-    /// The joint values used (given or solved), rad or m; `None` where a fixed hand's
-    /// inverse kinematics was not solved.
-    pub q: Option<[f64; 2]>,
+    /// The joint values used (given or solved), n entries; empty where a fixed hand's inverse
+    /// kinematics was not solved (see [`FingerPlan::q`]).
+    q: Vec<f64>,
     /// `[x, y, angle]` of the finger base used, Σb (m, rad): for a `joints` chain the frame
     /// before joint 1's offset; `None` where it cannot be placed.
     pub base: Option<[f64; 3]>,
@@ -65,24 +84,65 @@ pub struct FingerPlan {
     pub kappa_o: Option<f64>,
 }
 
-/// The outputs of a finger with n > 2 joints beside its [`FingerOutcome`] (whose `tau` and
-/// `q_c` hold only the first two entries there).
-#[derive(Clone, Debug, Default)]
-pub struct FingerOutcomeN {
-    /// The joint values used (n entries, rad or m); set by the point evaluator with the
-    /// planning outputs, empty where those are not reported.
-    pub q: Vec<f64>,
-    /// The general route's result ([`finger_stiffness_n_into`]): n-entry `tau`, `q_c`,
-    /// `q_rest`, internal stability; `None` where the finger was not analysed.
-    pub stiffness: Option<FingerStiffnessN>,
-    /// The last result's buffers while `stiffness` is `None`, reused by the next point.
-    spare: Option<FingerStiffnessN>,
+impl FingerPlan {
+    /// The joint values used (n entries, rad or m); `None` where a fixed hand's inverse
+    /// kinematics was not solved.
+    pub fn q(&self) -> Option<&[f64]> {
+        (!self.q.is_empty()).then_some(&self.q[..])
+    }
+
+    /// Sets the joint values (`None`: not known at this point), reusing the buffer.
+    pub fn set_q(&mut self, q: Option<impl Iterator<Item = f64>>) {
+        self.q.clear();
+        if let Some(q) = q {
+            self.q.extend(q);
+        }
+    }
 }
 
-/// Compares the outputs (`q`, `stiffness`), not the spare buffers.
-impl PartialEq for FingerOutcomeN {
+/// Entries that keep their buffers from point to point: the first `len` are the current ones.
+#[derive(Clone, Debug)]
+struct Reused<T> {
+    items: Vec<T>,
+    len: usize,
+}
+
+impl<T: Default> Reused<T> {
+    fn with_capacity(n: usize) -> Self {
+        Reused {
+            items: Vec::with_capacity(n),
+            len: 0,
+        }
+    }
+
+    fn as_slice(&self) -> &[T] {
+        &self.items[..self.len]
+    }
+
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// The next entry (its buffers as the last point left them), now current.
+    fn push(&mut self) -> &mut T {
+        if self.items.len() == self.len {
+            self.items.push(T::default());
+        }
+        self.len += 1;
+        &mut self.items[self.len - 1]
+    }
+}
+
+impl<T: Default> Default for Reused<T> {
+    fn default() -> Self {
+        Reused::with_capacity(0)
+    }
+}
+
+/// Compares the current entries only.
+impl<T: Default + PartialEq> PartialEq for Reused<T> {
     fn eq(&self, other: &Self) -> bool {
-        self.q == other.q && self.stiffness == other.stiffness
+        self.as_slice() == other.as_slice()
     }
 }
 
@@ -116,22 +176,18 @@ pub struct Analysis {
     pub modal_lambda_min: Option<f64>,
     /// `√μ₁/(2π)` (Hz) where `μ₁ > 1e-9·max|μ|`, with [`Analysis::modal_lambda_min`].
     pub natural_freq_min: Option<f64>,
-    /// Per-finger results, in scenario order.
-    pub fingers: Vec<FingerOutcome>,
-    /// Per-finger planning outputs, in scenario order (every finger, also where nothing is
-    /// built); empty where the analysis did not come from the point evaluator.
-    pub plan: Vec<FingerPlan>,
-    /// Per finger, what only fingers of n > 2 joints have (`None` for two-joint fingers);
-    /// empty when the grasp has no such finger.
-    pub fingers_n: Vec<Option<FingerOutcomeN>>,
+    /// Per-finger results, in scenario order ([`Analysis::fingers`]).
+    fingers: Reused<FingerOutcome>,
+    /// Per-finger planning outputs, in scenario order ([`Analysis::plan`]).
+    plan: Reused<FingerPlan>,
     /// Why the status is `invalid_input`, where the analysis or the final check of the
     /// outputs decided it (`None` otherwise, and for a rule of the scenario broken at this
     /// point, which the point evaluator keeps).
     pub invalid: Option<Invalid>,
     /// The last placement of each finger, reused while its geometry does not change.
-    placements: Vec<Option<Placement>>,
-    /// Buffers of the general route (fingers of n > 2 joints).
-    scratch_n: ScratchN,
+    placements: Vec<Placement>,
+    /// Buffers of the stiffness routes.
+    scratch: Scratch,
 }
 
 /// Why the analysis, or the final check of a point's outputs, gave the point status
@@ -147,11 +203,14 @@ pub enum Invalid {
         /// How far off it is.
         miss: BaseMiss,
     },
-    /// Finger `finger` (of n > 2 joints) cannot be set up for the general route (its
-    /// fingertip curvature 1/tip_radius is not positive and finite).
+    /// Finger `finger` cannot be set up for the stiffness routes (its fingertip curvature
+    /// 1/tip_radius is not positive and finite, its joint stiffness does not fit its chain).
+    /// A validated scenario never gets here.
     FingerInput {
         /// The finger (0-based).
         finger: usize,
+        /// Why.
+        error: FingerInputError,
     },
     /// A computed output is not finite (an overflow of the model's products at this point):
     /// which one (`"H"`, `"G"`, `"tau"`, …), and the finger it belongs to.
@@ -172,11 +231,13 @@ impl std::fmt::Display for Invalid {
                  off by {:.3e} rad); allowed 1e-9",
                 miss.distance, miss.angle
             ),
-            Invalid::FingerInput { finger } => write!(
-                f,
-                "finger[{finger}].tip_radius: the curvature 1/tip_radius is not positive and \
-                 finite"
-            ),
+            Invalid::FingerInput { finger, error } => {
+                let field = match error {
+                    FingerInputError::TipCurvature { .. } => "tip_radius",
+                    _ => "stiffness",
+                };
+                write!(f, "finger[{finger}].{field}: {error}")
+            }
             Invalid::NonFinite {
                 what,
                 finger: Some(i),
@@ -203,7 +264,7 @@ pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
     let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
     let opt = |v: Option<f64>| v.is_none_or(f64::is_finite);
     // The top-level values; G and the residual exist where the analysis ran.
-    let analysed = !a.fingers.is_empty();
+    let analysed = !a.fingers().is_empty();
     let checks: [(&'static str, bool); 9] = [
         ("G", !analysed || finite(a.g.as_slice())),
         ("residual", !analysed || a.residual.is_finite()),
@@ -222,12 +283,12 @@ pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
     if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
         return Some((what, None));
     }
-    for (i, fo) in a.fingers.iter().enumerate() {
+    for (i, fo) in a.fingers().iter().enumerate() {
         let st = &fo.stiffness;
         let checks: [(&'static str, bool); 6] = [
             ("force", finite(fo.force.as_slice())),
-            ("tau", finite(st.tau.as_slice())),
-            ("q_c", finite(st.q_c.as_slice())),
+            ("tau", finite(&st.tau)),
+            ("q_c", finite(&st.q_c)),
             ("G", finite(st.g.as_slice())),
             ("H", st.h.is_none_or(|h| finite(h.as_slice()))),
             ("u_alpha_alpha", opt(st.u_alpha_alpha)),
@@ -236,25 +297,14 @@ pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
             return Some((what, Some(i)));
         }
     }
-    for (i, n) in a.fingers_n.iter().enumerate() {
-        let Some(n) = n else { continue };
-        if !finite(&n.q) {
-            return Some(("q", Some(i)));
-        }
-        if let Some(st) = &n.stiffness {
-            let checks: [(&'static str, bool); 3] = [
-                ("tau", finite(&st.tau)),
-                ("q_c", finite(&st.q_c)),
-                ("q_rest", finite(&st.q_rest)),
-            ];
-            if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
-                return Some((what, Some(i)));
-            }
+    for (i, fo) in a.fingers().iter().enumerate() {
+        if !finite(&fo.stiffness.q_rest) {
+            return Some(("q_rest", Some(i)));
         }
     }
-    for (i, p) in a.plan.iter().enumerate() {
+    for (i, p) in a.plan().iter().enumerate() {
         let checks: [(&'static str, bool); 4] = [
-            ("q", p.q.is_none_or(|q| finite(&q))),
+            ("q", p.q().is_none_or(finite)),
             ("base", p.base.is_none_or(|b| finite(&b))),
             ("contact.point", finite(p.point.as_slice())),
             ("contact", opt(p.normal) && opt(p.kappa_o)),
@@ -287,27 +337,29 @@ impl ForceOptimum {
     }
 }
 
-/// A finger's placement and what it was computed from.
-#[derive(Clone, Debug, PartialEq)]
+/// A finger's placement and what it was computed from (`chain` is `None` until the first
+/// placement).
+#[derive(Clone, Debug, Default, PartialEq)]
 struct Placement {
-    chain: Chain,
-    base: BasePlacement,
+    chain: Option<Chain>,
+    base: Option<BasePlacement>,
     p_kf: Vec2,
     theta: f64,
-    result: Result<(Pose, Kinematics), BaseMiss>,
+    result: Option<BaseMiss>,
+    kin: Kinematics,
 }
 
 impl Placement {
     fn matches(&self, finger: &Finger, contact: &ContactFrame) -> bool {
-        self.chain == finger.chain
-            && self.base == finger.base
+        self.chain.as_ref() == Some(&finger.chain)
+            && self.base == Some(finger.base)
             && self.p_kf == contact.p_kf()
             && self.theta == contact.theta
     }
 }
 
 impl Analysis {
-    /// The base pose of finger `i` placed at `contact` (as `Finger::place` does),
+    /// The base pose of finger `i` placed at `contact` (as [`Finger::base_pose`] does),
     /// from the placement the analysis made of that finger when the inputs are the same (no
     /// second forward-kinematics pass), else computed and cached.
     pub(crate) fn placed_base(
@@ -316,43 +368,84 @@ impl Analysis {
         finger: &Finger,
         contact: &ContactFrame,
     ) -> Option<Pose> {
-        self.placed(i, finger, contact).ok().map(|(base, _)| base)
+        self.placed(i, finger, contact).ok().map(|kin| kin.base)
     }
 
-    /// Finger `i` placed at `contact` (base pose and kinematics, as `Finger::place`), from
-    /// the same placement cache as [`Analysis::placed_base`].
+    /// Finger `i` placed at `contact` (base pose and kinematics, as
+    /// [`Finger::place_into`]), from the same placement cache as [`Analysis::placed_base`].
     pub(crate) fn placed(
         &mut self,
         i: usize,
         finger: &Finger,
         contact: &ContactFrame,
-    ) -> Result<(Pose, Kinematics), BaseMiss> {
+    ) -> Result<&Kinematics, BaseMiss> {
         if self.placements.len() <= i {
-            self.placements.resize(i + 1, None);
+            self.placements.resize_with(i + 1, Placement::default);
         }
         place_cached(&mut self.placements[i], finger, contact)
+    }
+
+    /// Finger `i`'s placement as the last analysis made it, where `finger` at `contact` is
+    /// what it was made from (`None` otherwise): its kinematics, or how its fixed base misses.
+    pub(crate) fn placement(
+        &self,
+        i: usize,
+        finger: &Finger,
+        contact: &ContactFrame,
+    ) -> Option<Result<&Kinematics, BaseMiss>> {
+        let p = self
+            .placements
+            .get(i)
+            .filter(|p| p.matches(finger, contact))?;
+        Some(match p.result {
+            Some(miss) => Err(miss),
+            None => Ok(&p.kin),
+        })
+    }
+
+    /// The per-finger results of the last analysis, in scenario order (empty where the
+    /// analysis did not run, e.g. at `invalid_input` or where no forces were found).
+    pub fn fingers(&self) -> &[FingerOutcome] {
+        self.fingers.as_slice()
+    }
+
+    /// The per-finger planning outputs of the last point, in scenario order (every finger,
+    /// also where nothing is built); empty where the analysis did not come from the point
+    /// evaluator, and at `invalid_input`.
+    pub fn plan(&self) -> &[FingerPlan] {
+        self.plan.as_slice()
+    }
+
+    /// Empties [`Analysis::plan`] (its buffers are kept).
+    pub(crate) fn clear_plan(&mut self) {
+        self.plan.clear();
+    }
+
+    /// The next entry of [`Analysis::plan`], to fill.
+    pub(crate) fn push_plan(&mut self) -> &mut FingerPlan {
+        self.plan.push()
     }
 }
 
 /// Places a finger, reusing the cached placement when the inputs are the same.
-fn place_cached(
-    cache: &mut Option<Placement>,
+fn place_cached<'c>(
+    cache: &'c mut Placement,
     finger: &Finger,
     contact: &ContactFrame,
-) -> Result<(Pose, Kinematics), BaseMiss> {
-    match cache {
-        Some(p) if p.matches(finger, contact) => p.result,
-        _ => {
-            let result = finger.place(contact);
-            *cache = Some(Placement {
-                chain: finger.chain,
-                base: finger.base,
-                p_kf: contact.p_kf(),
-                theta: contact.theta,
-                result,
-            });
-            result
+) -> Result<&'c Kinematics, BaseMiss> {
+    if !cache.matches(finger, contact) {
+        cache.result = finger.place_into(contact, &mut cache.kin).err();
+        match &mut cache.chain {
+            Some(chain) => chain.clone_from(&finger.chain),
+            none => *none = Some(finger.chain.clone()),
         }
+        cache.base = Some(finger.base);
+        cache.p_kf = contact.p_kf();
+        cache.theta = contact.theta;
+    }
+    match cache.result {
+        Some(miss) => Err(miss),
+        None => Ok(&cache.kin),
     }
 }
 
@@ -371,12 +464,11 @@ impl Default for Analysis {
             force_optimum: None,
             modal_lambda_min: None,
             natural_freq_min: None,
-            fingers: Vec::new(),
-            plan: Vec::new(),
-            fingers_n: Vec::new(),
+            fingers: Reused::default(),
+            plan: Reused::default(),
             invalid: None,
             placements: Vec::new(),
-            scratch_n: ScratchN::default(),
+            scratch: Scratch::default(),
         }
     }
 }
@@ -385,14 +477,15 @@ impl Analysis {
     /// An empty result with room for `fingers` fingers.
     pub fn with_capacity(fingers: usize) -> Self {
         Analysis {
-            fingers: Vec::with_capacity(fingers),
-            plan: Vec::with_capacity(fingers),
+            fingers: Reused::with_capacity(fingers),
+            plan: Reused::with_capacity(fingers),
             placements: Vec::with_capacity(fingers),
             ..Analysis::default()
         }
     }
 
-    /// Resets to an empty result with status `status` (buffers are kept).
+    /// Resets to an empty result with status `status` (buffers are kept; the planning
+    /// outputs are left to the point evaluator).
     pub fn reset(&mut self, status: Status) {
         self.status = status;
         self.g = Vec3::zeros();
@@ -408,11 +501,6 @@ impl Analysis {
         self.natural_freq_min = None;
         self.invalid = None;
         self.fingers.clear();
-        for f in self.fingers_n.iter_mut().flatten() {
-            if let Some(s) = f.stiffness.take() {
-                f.spare = Some(s);
-            }
-        }
     }
 
     /// The smallest eigenvalue, if H is defined.
@@ -428,86 +516,56 @@ pub fn equilibrium_tolerance(grasp: &Grasp) -> f64 {
     1e-9 * total.max(1.0)
 }
 
-/// The general route ([`finger_stiffness_n_into`]) for a finger with n > 2 joints placed at
-/// `contact`, into `out`; `false` when a fixed base misses its contact (`invalid_input`).
-fn finger_n(
-    finger: &Finger,
-    fj: &crate::model::FingerJoints,
-    object: &Pose,
-    contact: &ContactFrame,
-    scratch: &mut ScratchN,
-    out: &mut FingerStiffnessN,
-) -> bool {
-    let Ok(base) = fj.base_pose(finger, contact) else {
-        return false;
-    };
-    let input = FingerInput::new(
-        &fj.chain,
-        base,
-        &fj.q,
-        &fj.stiffness,
-        finger.force,
-        ContactN {
-            pose: Pose::oriented(finger.contact.point, finger.contact.normal),
-            kappa_o: finger.contact.kappa_o,
-            kappa_f: 1.0 / finger.tip_radius,
-            mode: finger.contact.mode,
-            friction: finger.contact.friction,
-        },
-        *object,
-    );
-    match input {
-        Ok(input) => {
-            finger_stiffness_n_into(&input, scratch, out);
-            true
-        }
-        Err(_) => false,
-    }
+/// Why a finger could not be analysed (before its own checks): `invalid_input` for the
+/// reason, or a `singular` Jacobian of stiffness by design.
+enum Unanalysed {
+    Invalid(Invalid),
+    Singular,
 }
 
-/// Finger `i` of n > 2 joints through the general route: its [`FingerOutcome`] pushed (with
-/// the first two entries of `tau`, `q_c` and S) and its n-joint result in
-/// [`Analysis::fingers_n`]; returns its status, G_i and H_i, or `None` at `invalid_input`.
-/// Kept out of line so that the two-joint loop of [`analyze_into`] stays as it was.
-#[inline(never)]
-fn push_finger_n(
-    out: &mut Analysis,
+/// Finger `i` of `grasp` placed (through the placement cache) and through
+/// [`finger_stiffness`] into `out`.
+fn analyze_finger(
+    placement: &mut Placement,
+    scratch: &mut Scratch,
     i: usize,
     finger: &Finger,
-    fj: &crate::model::FingerJoints,
-    object: &Pose,
-    contact: &ContactFrame,
-) -> Option<(Status, Vec3, Option<Mat3>)> {
-    let slot = out.fingers_n[i].get_or_insert_with(FingerOutcomeN::default);
-    let mut fs = slot
-        .stiffness
-        .take()
-        .or_else(|| slot.spare.take())
-        .unwrap_or_else(FingerStiffnessN::empty);
-    if !finger_n(finger, fj, object, contact, &mut out.scratch_n, &mut fs) {
-        return None;
+    object: Pose,
+    out: &mut FingerOutcome,
+) -> Result<(), Unanalysed> {
+    let contact = finger.contact_frame(&object);
+    let kin = place_cached(placement, finger, &contact)
+        .map_err(|miss| Unanalysed::Invalid(Invalid::BaseMiss { finger: i, miss }))?;
+    let s = &mut out.joint_stiffness;
+    match &finger.stiffness {
+        Stiffness::Joint(given) => {
+            if s.shape() == given.shape() {
+                s.copy_from(given);
+            } else {
+                s.clone_from(given);
+            }
+        }
+        Stiffness::AtContact(sp) => {
+            let design = FingerState::new(finger, contact, kin, Mat2::identity(), finger.force)
+                .ok_or(Unanalysed::Invalid(Invalid::FingerInput {
+                    finger: i,
+                    error: FingerInputError::Design {
+                        joints: finger.chain.len(),
+                    },
+                }))?;
+            let joint = joint_stiffness_for(&design, *sp).ok_or(Unanalysed::Singular)?;
+            if s.shape() != (2, 2) {
+                *s = DMatrix::zeros(2, 2);
+            }
+            s.copy_from(&joint);
+        }
     }
-    let two = |v: &[f64]| Vec2::new(v[0], v[1]);
-    let s = &fj.stiffness;
-    out.fingers.push(FingerOutcome {
-        stiffness: FingerStiffness {
-            status: fs.status,
-            tau: two(&fs.tau),
-            q_c: two(&fs.q_c),
-            g: fs.g,
-            h: fs.h,
-            u_alpha: fs.u_alpha,
-            u_alpha_alpha: fs.u_alpha_alpha,
-        },
-        force: finger.force,
-        joint_stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
-        mode: finger.contact.mode,
-    });
-    let result = (fs.status, fs.g, fs.h);
-    if let Some(slot) = out.fingers_n[i].as_mut() {
-        slot.stiffness = Some(fs);
-    }
-    Some(result)
+    let input = FingerInput::new(finger, kin, &out.joint_stiffness, object)
+        .map_err(|error| Unanalysed::Invalid(Invalid::FingerInput { finger: i, error }))?;
+    finger_stiffness(&input, scratch, &mut out.stiffness);
+    out.force = finger.force;
+    out.mode = finger.contact.mode;
+    Ok(())
 }
 
 /// Analyses a grasp whose forces are set, writing into `out` (whose status may already
@@ -518,64 +576,38 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
     out.fingers.clear();
     let mut g = Vec3::zeros();
     let mut h = Some(Mat3::zeros());
-    out.placements.resize(grasp.fingers.len(), None);
-    if !grasp.joints_n.is_empty() {
-        out.fingers_n.resize(grasp.fingers.len(), None);
+    if out.placements.len() < grasp.fingers.len() {
+        out.placements
+            .resize_with(grasp.fingers.len(), Placement::default);
     }
     for (i, finger) in grasp.fingers.iter().enumerate() {
-        let contact = finger.contact_frame(&object);
-        if let Some(fj) = grasp.finger_joints(i) {
-            let Some((fs_status, fs_g, fs_h)) =
-                push_finger_n(out, i, finger, fj, &object, &contact)
-            else {
+        let fo = out.fingers.push();
+        match analyze_finger(
+            &mut out.placements[i],
+            &mut out.scratch,
+            i,
+            finger,
+            object,
+            fo,
+        ) {
+            Ok(()) => {}
+            Err(Unanalysed::Invalid(invalid)) => {
                 out.reset(Status::InvalidInput);
-                out.invalid = Some(match fj.base_pose(finger, &contact) {
-                    Err(miss) => Invalid::BaseMiss { finger: i, miss },
-                    Ok(_) => Invalid::FingerInput { finger: i },
-                });
-                return;
-            };
-            status = status.worst(fs_status);
-            g += fs_g;
-            h = match (h, fs_h) {
-                (Some(a), Some(b)) => Some(a + b),
-                _ => None,
-            };
-            continue;
-        }
-        let (_, kin) = match place_cached(&mut out.placements[i], finger, &contact) {
-            Ok(placed) => placed,
-            Err(miss) => {
-                out.reset(Status::InvalidInput);
-                out.invalid = Some(Invalid::BaseMiss { finger: i, miss });
+                out.invalid = Some(invalid);
                 return;
             }
-        };
-        let mut state = finger.state(contact, kin, Mat2::identity(), finger.force);
-        let joint = match finger.stiffness {
-            Stiffness::Joint(s) => s,
-            Stiffness::AtContact(sp) => match crate::design::joint_stiffness_for(&state, sp) {
-                Some(s) => s,
-                None => {
-                    out.reset(Status::Singular);
-                    return;
-                }
-            },
-        };
-        state.stiffness = joint;
-        let fs = finger_stiffness(&state, &object);
+            Err(Unanalysed::Singular) => {
+                out.reset(Status::Singular);
+                return;
+            }
+        }
+        let fs = &out.fingers.as_slice()[i].stiffness;
         status = status.worst(fs.status);
         g += fs.g;
         h = match (h, fs.h) {
             (Some(a), Some(b)) => Some(a + b),
             _ => None,
         };
-        out.fingers.push(FingerOutcome {
-            stiffness: fs,
-            force: finger.force,
-            joint_stiffness: joint,
-            mode: finger.contact.mode,
-        });
     }
     let (gg, hg) = gravity(&object, grasp.object.com_b(), grasp.object.weight());
     g += gg;

@@ -1,8 +1,7 @@
-//! The `collision` status of SCENARIO.md ("Fixed hands", "Settled details (planning)"): a
-//! finger's chain (segments base → each joint → tip-circle centre) entering the object deeper
-//! than 1e-6 m, a tip circle overlapping the object by more than 1e-6 m away from its own
-//! contact, or two tip circles overlapping by more than 1e-6 m. Link–link and link–other-tip
-//! crossings are not collisions.
+//! The `collision` status of `docs/scenario.md#collision`: a finger's chain (segments base →
+//! each joint → tip-circle centre) entering the object deeper than 1e-6 m, a tip circle
+//! overlapping the object by more than 1e-6 m away from its own contact, or two tip circles
+//! overlapping by more than 1e-6 m. Link–link and link–other-tip crossings are not collisions.
 //!
 //! **Frames and units.** Finger geometry in Σb (m); the outline in Σo, placed by the object
 //! pose; points are mapped into Σo (one inverse pose per call).
@@ -23,26 +22,26 @@
 //! hence 1-Lipschitz) in a Lipschitz branch-and-bound along the segment that stops as soon as
 //! no sub-interval can exceed the threshold.
 //!
-//! **What the next layer calls.** Per finger per point: [`FingerBody::new`]`(&base, &kin, q,
-//! r_f, Some((contact_point_b, outward_normal_b)))`; then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>` (the first
-//! collision, fingers in order, segments before the tip, tip pairs last). A grasp with a finger
-//! of n > 2 joints uses [`FingerBodyN`] and [`check_n`] instead (the same tests over n + 1
-//! segments per finger), so that the two-joint path stays as it is.
+//! **What the next layer calls.** Per finger per point: [`FingerBody::set`]`(&kin, r_f,
+//! Some((contact_point_b, outward_normal_b)))` on a reused body (the finger's placed
+//! kinematics, any number n of joints: n + 1 segments base → joint 1 → … → joint n →
+//! tip-circle centre); then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>`
+//! (the first collision, fingers in order, segments before the tip, tip pairs last).
 
-use crate::chain_n::KinematicsN;
-use crate::finger::{JointType, Kinematics};
+use crate::chain::Kinematics;
 use crate::geometry::{Pose, Vec2};
 use crate::shape::Outline;
 
 /// Penetration (m) above which a collision is reported.
 pub const TOLERANCE: f64 = 1e-6;
 
-/// The collision geometry of one finger, in Σb.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The collision geometry of one finger of any number of joints, in Σb. The points live in a
+/// reused buffer: refilling a body allocates nothing once it has held as many points.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct FingerBody {
-    /// The base origin and the two joint points (a revolute joint's rotation centre, a
-    /// prismatic joint's frame after it moves).
-    pub points: [Vec2; 3],
+    /// The base origin and the n joint points (a revolute joint's rotation centre, a
+    /// prismatic joint's frame after it moves), base first.
+    pub points: Vec<Vec2>,
     /// Fingertip-circle centre.
     pub tip: Vec2,
     /// Fingertip radius r_f (m).
@@ -53,38 +52,37 @@ pub struct FingerBody {
 }
 
 impl FingerBody {
-    /// The geometry of a chain at joint values `q` (those `kin` was computed with), with its base
-    /// at `base`, touching the object at `contact` (point and outward unit normal, Σb) if known.
-    pub fn new(
-        base: &Pose,
-        kin: &Kinematics,
-        q: [f64; 2],
-        tip_radius: f64,
-        contact: Option<(Vec2, Vec2)>,
-    ) -> FingerBody {
-        let point = |j: usize| match kin.kinds[j] {
-            JointType::Revolute => kin.frames[j].p,
-            JointType::Prismatic => kin.frames[j].p + kin.frames[j].x_axis() * q[j],
-        };
-        FingerBody {
-            points: [base.p, point(0), point(1)],
-            tip: kin.p_kf,
-            tip_radius,
-            contact,
-        }
+    /// The geometry of a chain as `kin` evaluated it (at its joint values, placed at its
+    /// base), with tip radius `tip_radius`, touching the object at `contact` (point and outward
+    /// unit normal, Σb) if known.
+    pub fn new(kin: &Kinematics, tip_radius: f64, contact: Option<(Vec2, Vec2)>) -> FingerBody {
+        let mut body = FingerBody::default();
+        body.set(kin, tip_radius, contact);
+        body
+    }
+
+    /// Refills the body with the geometry of [`FingerBody::new`].
+    pub fn set(&mut self, kin: &Kinematics, tip_radius: f64, contact: Option<(Vec2, Vec2)>) {
+        self.points.clear();
+        self.points.push(kin.base.p);
+        self.points
+            .extend((0..kin.len()).map(|j| kin.joint_point(j)));
+        self.tip = kin.p_kf;
+        self.tip_radius = tip_radius;
+        self.contact = contact;
     }
 }
 
 /// The first collision found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Collision {
-    /// Segment `segment` (0: base → joint 1, 1: joint 1 → joint 2, 2: joint 2 → tip centre;
-    /// for n joints, [`check_n`], up to n: joint n → tip centre) of finger `finger` enters the
-    /// object by `depth` m.
+    /// Segment `segment` of finger `finger` (k: from point k of its body to point k + 1; 0
+    /// from the base to joint 1, n from joint n to the tip centre) enters the object by
+    /// `depth` m.
     Link {
         /// The finger (0-based, scenario order).
         finger: usize,
-        /// The segment (0, 1 or 2; 0 to n for a finger of n joints).
+        /// The segment (0 to n for a finger of n joints).
         segment: usize,
         /// How deep it enters (m).
         depth: f64,
@@ -107,91 +105,9 @@ pub enum Collision {
     },
 }
 
-/// The contract's collision check (see the module header). No allocation.
+/// The contract's collision check (see the module header): fingers in order, each finger's
+/// segments from the base out, then its tip; tip pairs last. No allocation.
 pub fn check(outline: &Outline, object: &Pose, fingers: &[FingerBody]) -> Option<Collision> {
-    let to_o = object.inverse();
-    for (i, f) in fingers.iter().enumerate() {
-        let p = [
-            to_o.apply(f.points[0]),
-            to_o.apply(f.points[1]),
-            to_o.apply(f.points[2]),
-            to_o.apply(f.tip),
-        ];
-        for k in 0..3 {
-            if segment_exceeds(outline, p[k], p[k + 1], TOLERANCE) {
-                return Some(Collision::Link {
-                    finger: i,
-                    segment: k,
-                    depth: segment_depth(outline, p[k], p[k + 1]),
-                });
-            }
-        }
-        if let Some(c) = tip_collision(outline, i, p[3], f.tip, f.tip_radius, f.contact) {
-            return Some(c);
-        }
-    }
-    tip_pairs(fingers.len(), |i| (fingers[i].tip, fingers[i].tip_radius))
-}
-
-/// The collision geometry of one finger of any number of joints (SCENARIO.md "Fingers with
-/// any number of joints"), in Σb: the same model as [`FingerBody`], with the segments base →
-/// joint 1 → … → joint n → tip-circle centre. A grasp with a finger of n > 2 joints is checked
-/// with these ([`check_n`]); the two-joint-only path keeps [`FingerBody`] and [`check`].
-/// The points live in a reused buffer: refilling a body allocates nothing once it has held
-/// as many points.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FingerBodyN {
-    /// The base origin and the n joint points (a revolute joint's rotation centre, a
-    /// prismatic joint's frame after it moves), base first.
-    pub points: Vec<Vec2>,
-    /// Fingertip-circle centre.
-    pub tip: Vec2,
-    /// Fingertip radius r_f (m).
-    pub tip_radius: f64,
-    /// The contact point and the object's outward unit normal there (Σb), as in
-    /// [`FingerBody::contact`].
-    pub contact: Option<(Vec2, Vec2)>,
-}
-
-impl FingerBodyN {
-    /// Refills the body with the geometry of an n-joint chain at joint values `q` (those `kin`
-    /// was computed with), base at `base`; see [`FingerBody::new`].
-    pub fn set_n(
-        &mut self,
-        base: &Pose,
-        kin: &KinematicsN,
-        q: &[f64],
-        tip_radius: f64,
-        contact: Option<(Vec2, Vec2)>,
-    ) {
-        self.points.clear();
-        self.points.push(base.p);
-        for (j, (frame, kind)) in kin.frames.iter().zip(&kin.kinds).enumerate() {
-            self.points.push(match kind {
-                JointType::Revolute => frame.p,
-                JointType::Prismatic => frame.p + frame.x_axis() * q[j],
-            });
-        }
-        self.tip = kin.p_kf;
-        self.tip_radius = tip_radius;
-        self.contact = contact;
-    }
-
-    /// Refills the body with a two-joint finger's geometry.
-    pub fn set_two(&mut self, body: &FingerBody) {
-        self.points.clear();
-        self.points.extend_from_slice(&body.points);
-        self.tip = body.tip;
-        self.tip_radius = body.tip_radius;
-        self.contact = body.contact;
-    }
-}
-
-/// [`check`] for fingers of any number of joints: the same tests in the same order (fingers in
-/// order, each finger's segments from the base out, then its tip; tip pairs last). In
-/// [`Collision::Link`] `segment` k is the segment from point k (0: the base) to point k + 1
-/// (the last: the tip-circle centre). No allocation.
-pub fn check_n(outline: &Outline, object: &Pose, fingers: &[FingerBodyN]) -> Option<Collision> {
     let to_o = object.inverse();
     for (i, f) in fingers.iter().enumerate() {
         let tip = to_o.apply(f.tip);

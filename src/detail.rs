@@ -327,10 +327,11 @@ pub fn grasp_detail_into(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDeta
 /// The body of [`grasp_detail_into`]; `false` as soon as something is undefined.
 fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
     let Some(h) = analysis.h else { return false };
-    if analysis.fingers.len() != grasp.fingers.len() {
+    let outcomes = analysis.fingers();
+    if outcomes.len() != grasp.fingers.len() {
         return false;
     }
-    if !grasp.joints_n.is_empty() {
+    if grasp.fingers.iter().any(|f| f.chain.len() != 2) {
         // Fingers of n > 2 joints: Q (Eqs. 37, 53) and ∂H/∂κo are two-joint closed forms
         // that do not generalise; nothing is reported for such a grasp.
         return false;
@@ -339,12 +340,29 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
     out.fingers.clear();
     out.h_fd_sum = Mat3::zeros();
     out.curvature_sensitivity = Mat3::zeros();
-    for (finger, outcome) in grasp.fingers.iter().zip(&analysis.fingers) {
+    for (i, (finger, outcome)) in grasp.fingers.iter().zip(outcomes).enumerate() {
         let contact = finger.contact_frame(&object);
-        let Ok((_, kin)) = finger.place(&contact) else {
+        // The analysis' own placement (no second pass), else a fresh one.
+        let fresh;
+        let kin = match analysis.placement(i, finger, &contact) {
+            Some(Ok(kin)) => kin,
+            Some(Err(_)) => return false,
+            None => match finger.place(&contact) {
+                Ok(kin) => {
+                    fresh = kin;
+                    &fresh
+                }
+                Err(_) => return false,
+            },
+        };
+        let s = &outcome.joint_stiffness;
+        if s.shape() != (2, 2) {
+            return false;
+        }
+        let stiffness = Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]);
+        let Some(st) = FingerState::new(finger, contact, kin, stiffness, outcome.force) else {
             return false;
         };
-        let st = finger.state(contact, kin, outcome.joint_stiffness, outcome.force);
         let Some(d) = finger_detail(&st, &object) else {
             return false;
         };

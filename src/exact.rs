@@ -1,43 +1,69 @@
-//! The independent exact route: potential energy of the displaced grasp, differentiated
-//! numerically (`docs/conventions.md#the-analytic-and-the-exact-route`).
+//! The independent exact route: the potential energy of the displaced grasp, with each
+//! finger's internal degrees of freedom settled numerically, then differentiated numerically
+//! (`docs/conventions.md#the-analytic-and-the-exact-route`). One route for fingers of any number
+//! n ≥ 2 of joints.
 //!
-//! For a small object displacement ε (in the initial object frame, Eq. 10) each finger's
-//! nonlinear contact constraint, Eq. (11), is solved by Newton's method:
-//! * rolling: `α_o = (c_qᵀ q_d − ζ)/(κo + κf)`, `α_f = −α_o` (Eqs. 15, 38–39, exact) and the two
-//!   position equations `p_Cf(q₀ + q_d, α_f) = p_Co(ε, α_o)` give `q_d`;
-//! * sliding: for a trial `α_o` the fingertip-circle centre must sit at
-//!   `p_Co(ε, α_o) + r_f ^bR_Co u1` (Eq. 18); `α_o` is then the stationary point of the finger
-//!   energy, `∂U_i/∂α_o = 0` (Eq. 27).
+//! For a small object displacement ε (initial object frame, Eq. 10) each finger's
+//! constrained equilibrium is solved: two "dependent" joints (the pair with the best
+//! conditioned 2×2 block of the constraint Jacobian at the grasp) follow from the two contact
+//! equations by Newton's method for given values of the free unknowns u (the other n − 2
+//! joints, and for sliding the contact location α_o); then u is the stationary point of the
+//! spring energy `e(u) = τᵀ d + ½ dᵀ S d` (Eq. 21, d = q − q0), found by Newton's method on
+//! fourth-order central differences of e at two steps, extrapolated. The contact constraints:
+//! * rolling: `α_o = (Σ_{revolute j} d_j − ζ)/(κo + κf)`, `α_f = −α_o`,
+//!   `p_Cf(q, α_f) = p_Co(ε, α_o)` (Eqs. 11, 15, 38–39, exact);
+//! * sliding: `p_kf(q) = p_Co(ε, α_o) + r_f ^bR_Co u1` (Eq. 18), α_o where the energy is
+//!   stationary (Eq. 27).
 //!
-//! The energy is `U(ε) = Σ U_i + U_g` with `U_i − U_i(0) = τᵀ q_d + ½ q_dᵀ S q_d` (Eq. 21,
-//! `S q_c = τ`) and `U_g = −m g·Δp_g` (`docs/conventions.md#gravity`). The torques `τ` come from a
-//! numerical derivative of the forward kinematics. G and H are central differences with one
-//! Richardson step. Nothing here calls the analytic stiffness formulas; it shares only the forward
-//! kinematics and the frames. Units as everywhere: m, rad, N.
+//! The energy is `U(ε) = Σ U_i + U_g` with `U_g = −m g·Δp_g` (`docs/conventions.md#gravity`).
+//! The torques τ come from a numerical derivative of the forward kinematics; G and H of the
+//! summed energy from central differences with Ridders' extrapolation (`ridders`). Nothing
+//! here uses the derivative code of the analytic routes: it shares only the forward kinematics
+//! and the frames. Units: m, rad, N.
+//!
+//! **For the wiring:** [`exact_stiffness`] gives the G, H of a model [`Grasp`] (its forces
+//! set; what `analyze --verify` compares with; one finger's G_i, H_i are those of a grasp of
+//! that finger alone without mass); [`max_rel_diff`] the figure `--verify` reports.
 
+use crate::chain::Chain;
 use crate::contact::ContactMode;
-use crate::finger::Chain;
-use crate::geometry::{arc_frame, arc_offset, Mat2, Mat3, Pose, Vec2, Vec3};
-use crate::model::Grasp;
+use crate::geometry::{arc_frame, arc_offset, Mat3, Pose, Vec2, Vec3};
+use crate::model::{Finger, Grasp};
+use nalgebra::{DMatrix, DVector, Matrix2};
 use thiserror::Error;
 
-/// Why the exact route could not evaluate a grasp.
+/// Why the exact route could not evaluate a finger or a grasp.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ExactError {
-    /// A finger could not be placed (a fixed base that misses its contact).
-    #[error("finger {finger}: the base does not put the fingertip on its contact")]
+    /// κo + κf ≤ 0 at a contact: the constraint has no meaning.
+    #[error("finger {finger}: κo + κf = {sum} ≤ 0")]
+    Curvature {
+        /// Finger index.
+        finger: usize,
+        /// κo + κf.
+        sum: f64,
+    },
+    /// No two joints can follow the contact (the constraint Jacobian has rank < 2).
+    #[error("finger {finger}: the contact constraint Jacobian is singular")]
+    Singular {
+        /// Finger index.
+        finger: usize,
+    },
+    /// A finger's fixed base does not put its fingertip on its contact.
+    #[error("finger {finger}: its base cannot be placed at the contact")]
     Placement {
         /// Finger index.
         finger: usize,
     },
-    /// κo + κf ≤ 0 at a contact: the constraint has no meaning.
-    #[error("finger {finger}: κo + κf ≤ 0")]
-    Curvature {
+    /// A finger's tip radius or joint stiffness cannot be used: 1/tip_radius is not positive
+    /// and finite, or no n×n joint stiffness is given for it.
+    #[error("finger {finger}: its tip radius or joint stiffness cannot be used")]
+    Input {
         /// Finger index.
         finger: usize,
     },
-    /// Newton's method did not converge on a contact constraint.
-    #[error("finger {finger}: the contact constraint did not converge at ε = {eps:?}")]
+    /// Newton's method did not converge on the finger's equilibrium.
+    #[error("finger {finger}: the constrained equilibrium did not converge at ε = {eps:?}")]
     NoConvergence {
         /// Finger index.
         finger: usize,
@@ -47,24 +73,309 @@ pub enum ExactError {
 }
 
 /// One finger prepared for energy evaluations.
-struct FingerEnergy {
+struct ExactFinger {
     chain: Chain,
     base: Pose,
-    q0: [f64; 2],
-    c_q: Vec2,
-    /// Σlf in the last joint's moved frame.
+    q0: Vec<f64>,
+    revolute: Vec<bool>,
     lf_in_last: Pose,
-    /// Σlo in Σo.
     lo_in_object: Pose,
+    object0: Pose,
     kappa_o: f64,
     kappa_f: f64,
-    stiffness: Mat2,
-    tau: Vec2,
+    stiffness: DMatrix<f64>,
+    tau: DVector<f64>,
     mode: ContactMode,
-    /// Arc-length step for the sliding stationarity condition.
-    d_alpha: f64,
-    /// Largest Newton step in α.
-    alpha_cap: f64,
+    /// The two joints solved from the contact equations.
+    dependent: [usize; 2],
+    /// The joints that are free unknowns.
+    free: Vec<usize>,
+    /// Smallest length of the finger and its contact (m).
+    scale: f64,
+    /// Largest lever arm of the contact about the object origin (m).
+    lever: f64,
+}
+
+/// The object pose displaced by ε: `^bA_o(ε) = ^bA_bo A_trans(x) A_rot(ζ)` (Eq. 10).
+fn displaced(object: &Pose, eps: &Vec3) -> Pose {
+    object.compose(&Pose::new(eps.x, eps.y, eps.z))
+}
+
+/// Solves `r(v) = 0` for a 2-vector by Newton's method with a numerical Jacobian.
+fn newton2(mut r: impl FnMut(Vec2) -> Vec2, h: f64) -> Option<Vec2> {
+    let mut v = Vec2::zeros();
+    let mut last_step = f64::INFINITY;
+    for _ in 0..60 {
+        let r0 = r(v);
+        let mut jac = Matrix2::zeros();
+        for j in 0..2 {
+            let mut dv = Vec2::zeros();
+            dv[j] = h;
+            let d = (r(v + dv) - r(v - dv)) / (2.0 * h);
+            jac[(0, j)] = d.x;
+            jac[(1, j)] = d.y;
+        }
+        let inv = jac.try_inverse()?;
+        let step = inv * r0;
+        v -= step;
+        let size = step.norm();
+        if !size.is_finite() {
+            return None;
+        }
+        if size <= 1e-15 * (1.0 + v.norm()) || (size >= last_step && size < 1e-13) {
+            let polished = v - inv * r(v);
+            return Some(if r(polished).norm() <= r(v).norm() {
+                polished
+            } else {
+                v
+            });
+        }
+        last_step = size;
+    }
+    None
+}
+
+impl ExactFinger {
+    /// Prepares finger `index` of a grasp whose object is at `object0`, with the joint
+    /// stiffness `stiffness`.
+    fn new(
+        finger: &Finger,
+        object0: Pose,
+        stiffness: &DMatrix<f64>,
+        index: usize,
+    ) -> Result<Self, ExactError> {
+        let chain = finger.chain.clone();
+        let n = chain.len();
+        let c = finger.contact_frame(&object0);
+        if !(c.kappa_f > 0.0 && c.kappa_f.is_finite()) || stiffness.shape() != (n, n) {
+            return Err(ExactError::Input { finger: index });
+        }
+        if c.kappa_o + c.kappa_f <= 0.0 {
+            return Err(ExactError::Curvature {
+                finger: index,
+                sum: c.kappa_o + c.kappa_f,
+            });
+        }
+        let base = finger
+            .base_pose(&c)
+            .map_err(|_| ExactError::Placement { finger: index })?;
+        let q0: Vec<f64> = chain.q().collect();
+        let last = chain.forward_at(&base, &q0).last;
+        let lf_in_last = last.inverse().compose(&c.finger_frame());
+        let lo_b = Pose::with_axis(c.p, c.theta, c.n);
+        let r_f = 1.0 / c.kappa_f;
+        let mut scale = r_f.min(1.0 / (c.kappa_o + c.kappa_f));
+        if c.kappa_o != 0.0 {
+            scale = scale.min(1.0 / c.kappa_o.abs());
+        }
+        for j in chain.joints() {
+            let l = j.offset.p.norm();
+            if l > 0.0 {
+                scale = scale.min(l);
+            }
+        }
+        if chain.tip().norm() > 0.0 {
+            scale = scale.min(chain.tip().norm());
+        }
+        let lever = (lo_b.p - object0.p)
+            .norm()
+            .max((lo_b.p + lo_b.x_axis() * r_f - object0.p).norm());
+        let mut prepared = ExactFinger {
+            revolute: (0..n).map(|j| chain.is_revolute(j)).collect(),
+            chain,
+            base,
+            q0,
+            lf_in_last,
+            lo_in_object: Pose::oriented(finger.contact.point, finger.contact.normal),
+            object0,
+            kappa_o: c.kappa_o,
+            kappa_f: c.kappa_f,
+            stiffness: stiffness.clone(),
+            tau: DVector::zeros(n),
+            mode: finger.contact.mode,
+            dependent: [0, 1],
+            free: Vec::new(),
+            scale,
+            lever,
+        };
+        // τ = J_Lfᵀ f with J_Lf from central differences of the kinematics (one Richardson
+        // step), and the dependent pair from the constraint Jacobian, likewise numerical.
+        let jac_of = |point: &dyn Fn(&[f64]) -> Vec2| {
+            let mut m = nalgebra::Matrix2xX::zeros(n);
+            for j in 0..n {
+                let h = 1e-3 * if prepared.revolute[j] { 1.0 } else { scale };
+                let diff = |h: f64| {
+                    let mut d = vec![0.0; n];
+                    d[j] = h;
+                    let p = point(&d);
+                    d[j] = -h;
+                    (p - point(&d)) / (2.0 * h)
+                };
+                let col = (diff(h / 2.0) * 4.0 - diff(h)) / 3.0;
+                m[(0, j)] = col.x;
+                m[(1, j)] = col.y;
+            }
+            m
+        };
+        let j_lf = jac_of(&|d: &[f64]| prepared.lf(d).p);
+        let j_c = jac_of(&|d: &[f64]| prepared.residual(d, 0.0, &prepared.object0, 0.0));
+        prepared.tau = j_lf.transpose() * finger.force;
+        let (mut best, mut pair) = (0.0, [0, 1]);
+        for a in 0..n {
+            for b in a + 1..n {
+                let det = (j_c[(0, a)] * j_c[(1, b)] - j_c[(0, b)] * j_c[(1, a)]).abs();
+                if det > best {
+                    (best, pair) = (det, [a, b]);
+                }
+            }
+        }
+        let size = j_c.amax();
+        if best.is_nan() || best <= 1e-10 * size * size {
+            return Err(ExactError::Singular { finger: index });
+        }
+        prepared.dependent = pair;
+        prepared.free = (0..n).filter(|j| !pair.contains(j)).collect();
+        Ok(prepared)
+    }
+
+    fn q(&self, d: &[f64]) -> Vec<f64> {
+        self.q0.iter().zip(d).map(|(q, d)| q + d).collect()
+    }
+
+    fn lf(&self, d: &[f64]) -> Pose {
+        self.chain
+            .forward_at(&self.base, &self.q(d))
+            .last
+            .compose(&self.lf_in_last)
+    }
+
+    /// The contact equations at deviations d (and α_o when sliding), object at `object`
+    /// displaced by the rotation `zeta`.
+    fn residual(&self, d: &[f64], alpha: f64, object: &Pose, zeta: f64) -> Vec2 {
+        let lo = object.compose(&self.lo_in_object);
+        match self.mode {
+            ContactMode::Rolling => {
+                let turn: f64 = d
+                    .iter()
+                    .zip(&self.revolute)
+                    .filter(|(_, r)| **r)
+                    .map(|(d, _)| d)
+                    .sum();
+                let alpha_o = (turn - zeta) / (self.kappa_o + self.kappa_f);
+                let p_co = lo.apply(arc_offset(self.kappa_o, alpha_o));
+                let p_cf = self.lf(d).apply(arc_offset(self.kappa_f, -alpha_o));
+                p_cf - p_co
+            }
+            ContactMode::Sliding => {
+                let target = lo
+                    .compose(&arc_frame(self.kappa_o, alpha))
+                    .apply(Vec2::new(1.0 / self.kappa_f, 0.0));
+                self.chain.forward_at(&self.base, &self.q(d)).p_kf - target
+            }
+        }
+    }
+
+    fn spring(&self, d: &[f64]) -> f64 {
+        let d = DVector::from_column_slice(d);
+        self.tau.dot(&d) + 0.5 * d.dot(&(&self.stiffness * &d))
+    }
+
+    /// The energy for free unknowns `u` (free joints, then α_o when sliding), the dependent
+    /// joints solved from the contact equations.
+    fn energy_at(&self, u: &[f64], object: &Pose, zeta: f64) -> Option<f64> {
+        let n = self.q0.len();
+        let mut d = vec![0.0; n];
+        for (k, &j) in self.free.iter().enumerate() {
+            d[j] = u[k];
+        }
+        let alpha = if self.mode == ContactMode::Sliding {
+            u[self.free.len()]
+        } else {
+            0.0
+        };
+        let [a, b] = self.dependent;
+        let h = 1e-7;
+        let v = newton2(
+            |v| {
+                let mut dd = d.clone();
+                dd[a] = v.x;
+                dd[b] = v.y;
+                self.residual(&dd, alpha, object, zeta)
+            },
+            h,
+        )?;
+        d[a] = v.x;
+        d[b] = v.y;
+        Some(self.spring(&d))
+    }
+
+    /// `U_i(ε) − U_i(0)`: the energy with the internal unknowns at their stationary point.
+    fn energy(&self, eps: &Vec3) -> Option<f64> {
+        let object = displaced(&self.object0, eps);
+        let k = self.free.len() + usize::from(self.mode == ContactMode::Sliding);
+        let mut u = vec![0.0; k];
+        if k == 0 {
+            return self.energy_at(&u, &object, eps.z);
+        }
+        // Steps of the free unknowns: rad for a revolute joint, m for a prismatic one and α.
+        let step: Vec<f64> = (0..k)
+            .map(|i| {
+                let length = i >= self.free.len() || !self.revolute[self.free[i]];
+                1e-3 * if length { self.scale } else { 1.0 }
+            })
+            .collect();
+        let cap: Vec<f64> = step.iter().map(|s| 100.0 * s).collect();
+        let e = |u: &[f64]| self.energy_at(u, &object, eps.z);
+        let mut last = f64::INFINITY;
+        for _ in 0..50 {
+            let mut grad = DVector::zeros(k);
+            let mut hess = DMatrix::zeros(k, k);
+            let e0 = e(&u)?;
+            let shifted = |i: usize, si: f64, j: usize, sj: f64| {
+                let mut v = u.clone();
+                v[i] += si * step[i];
+                v[j] += sj * step[j];
+                e(&v)
+            };
+            for i in 0..k {
+                let (p1, m1) = (shifted(i, 1.0, i, 0.0)?, shifted(i, -1.0, i, 0.0)?);
+                let (p2, m2) = (shifted(i, 2.0, i, 0.0)?, shifted(i, -2.0, i, 0.0)?);
+                let (ph, mh) = (shifted(i, 0.5, i, 0.0)?, shifted(i, -0.5, i, 0.0)?);
+                // Fourth-order gradients at steps s and s/2, extrapolated (error ∝ s⁶).
+                let coarse = (8.0 * (p1 - m1) - (p2 - m2)) / (12.0 * step[i]);
+                let fine = (8.0 * (ph - mh) - (p1 - m1)) / (6.0 * step[i]);
+                grad[i] = (16.0 * fine - coarse) / 15.0;
+                hess[(i, i)] =
+                    (-(p2 + m2) + 16.0 * (p1 + m1) - 30.0 * e0) / (12.0 * step[i] * step[i]);
+                for j in 0..i {
+                    let pp = shifted(i, 1.0, j, 1.0)?;
+                    let pm = shifted(i, 1.0, j, -1.0)?;
+                    let mp = shifted(i, -1.0, j, 1.0)?;
+                    let mm = shifted(i, -1.0, j, -1.0)?;
+                    let v = (pp - pm - mp + mm) / (4.0 * step[i] * step[j]);
+                    hess[(i, j)] = v;
+                    hess[(j, i)] = v;
+                }
+            }
+            let delta = hess.lu().solve(&grad)?;
+            let mut size: f64 = 0.0;
+            for i in 0..k {
+                let s = delta[i].clamp(-cap[i], cap[i]);
+                if !s.is_finite() {
+                    return None;
+                }
+                u[i] -= s;
+                size = size.max(s.abs() / step[i]);
+            }
+            // Converged: Newton's step fell below 1e-10 of the difference step, or below
+            // 1e-6 of it and stopped shrinking (the rounding noise of the gradient).
+            if size <= 1e-10 || (size <= 1e-6 && size >= 0.5 * last) {
+                return e(&u).filter(|v| v.is_finite());
+            }
+            last = size;
+        }
+        None
+    }
 }
 
 /// `(Rot(t) − I) v`, accurate for small t.
@@ -74,207 +385,31 @@ fn rot_minus_identity(t: f64, v: Vec2) -> Vec2 {
     Vec2::new(c1 * v.x - s * v.y, s * v.x + c1 * v.y)
 }
 
-/// The object pose displaced by ε: `^bA_o(ε) = ^bA_bo A_trans(x) A_rot(ζ)` (Eq. 10).
-fn displaced(object: &Pose, eps: &Vec3) -> Pose {
-    object.compose(&Pose::new(eps.x, eps.y, eps.z))
-}
-
-/// Solves `r(q_d) = 0` for a 2-vector by Newton's method with a numerical Jacobian.
-fn newton2(mut r: impl FnMut(Vec2) -> Vec2) -> Option<Vec2> {
-    let mut q = Vec2::zeros();
-    let h = 1e-7;
-    let mut last_step = f64::INFINITY;
-    for _ in 0..60 {
-        let r0 = r(q);
-        let mut jac = Mat2::zeros();
-        for j in 0..2 {
-            let mut dq = Vec2::zeros();
-            dq[j] = h;
-            let d = (r(q + dq) - r(q - dq)) / (2.0 * h);
-            jac[(0, j)] = d.x;
-            jac[(1, j)] = d.y;
-        }
-        let step = jac.try_inverse()? * r0;
-        q -= step;
-        let size = step.norm();
-        if size <= 1e-15 * (1.0 + q.norm()) || (size >= last_step && size < 1e-13) {
-            // One more step polishes the last bits; keep it only if it does not worsen r.
-            let polished = q - jac.try_inverse()? * r(q);
-            return Some(if r(polished).norm() <= r(q).norm() {
-                polished
-            } else {
-                q
-            });
-        }
-        last_step = size;
-    }
-    None
-}
-
-impl FingerEnergy {
-    fn kf(&self, q_d: Vec2) -> Vec2 {
-        self.chain
-            .forward(&self.base, [self.q0[0] + q_d.x, self.q0[1] + q_d.y])
-            .p_kf
-    }
-
-    fn lf(&self, q_d: Vec2) -> Pose {
-        self.chain
-            .forward(&self.base, [self.q0[0] + q_d.x, self.q0[1] + q_d.y])
-            .last
-            .compose(&self.lf_in_last)
-    }
-
-    fn spring(&self, q_d: Vec2) -> f64 {
-        self.tau.dot(&q_d) + 0.5 * q_d.dot(&(self.stiffness * q_d))
-    }
-
-    /// Sliding: the energy for a given `α_o`.
-    fn sliding_at(&self, object: &Pose, alpha: f64) -> Option<f64> {
-        let co = object
-            .compose(&self.lo_in_object)
-            .compose(&arc_frame(self.kappa_o, alpha));
-        let target = co.apply(Vec2::new(1.0 / self.kappa_f, 0.0));
-        let q_d = newton2(|q| self.kf(q) - target)?;
-        Some(self.spring(q_d))
-    }
-
-    /// `U_i(ε) − U_i(0)`.
-    fn energy(&self, object0: &Pose, eps: &Vec3) -> Option<f64> {
-        let object = displaced(object0, eps);
-        match self.mode {
-            ContactMode::Rolling => {
-                let lo = object.compose(&self.lo_in_object);
-                let ks = self.kappa_o + self.kappa_f;
-                let q_d = newton2(|q| {
-                    let alpha_o = (self.c_q.dot(&q) - eps.z) / ks;
-                    let p_co = lo.apply(arc_offset(self.kappa_o, alpha_o));
-                    let p_cf = self.lf(q).apply(arc_offset(self.kappa_f, -alpha_o));
-                    p_cf - p_co
-                })?;
-                Some(self.spring(q_d))
-            }
-            ContactMode::Sliding => {
-                // Newton on ∂U/∂α = 0 with fourth-order central differences in α.
-                let d = self.d_alpha;
-                let mut alpha = 0.0;
-                for _ in 0..40 {
-                    let u = |a: f64| self.sliding_at(&object, a);
-                    let (um2, um1, u0, up1, up2) = (
-                        u(alpha - 2.0 * d)?,
-                        u(alpha - d)?,
-                        u(alpha)?,
-                        u(alpha + d)?,
-                        u(alpha + 2.0 * d)?,
-                    );
-                    let g = (8.0 * (up1 - um1) - (up2 - um2)) / (12.0 * d);
-                    let gg = (-(up2 + um2) + 16.0 * (up1 + um1) - 30.0 * u0) / (12.0 * d * d);
-                    if gg == 0.0 || !gg.is_finite() {
-                        return None;
-                    }
-                    // Newton's step, kept within a tenth of the contact's curvature scale so
-                    // that a poor early estimate cannot throw α far from the contact.
-                    let step = (g / gg).clamp(-self.alpha_cap, self.alpha_cap);
-                    if !step.is_finite() {
-                        return None;
-                    }
-                    alpha -= step;
-                    if step.abs() <= 1e-13 * d {
-                        break;
-                    }
-                }
-                self.sliding_at(&object, alpha).filter(|u| u.is_finite())
-            }
-        }
-    }
-}
-
-/// Central first derivative of `p(q)` in each joint, with one Richardson step.
-fn numerical_jacobian(point: impl Fn([f64; 2]) -> Vec2, q0: [f64; 2]) -> Mat2 {
-    let diff = |j: usize, h: f64| {
-        let (mut qp, mut qm) = (q0, q0);
-        qp[j] += h;
-        qm[j] -= h;
-        (point(qp) - point(qm)) / (2.0 * h)
-    };
-    let mut m = Mat2::zeros();
-    for j in 0..2 {
-        let h = 1e-3;
-        let d = (4.0 * diff(j, h / 2.0) - diff(j, h)) / 3.0;
-        m[(0, j)] = d.x;
-        m[(1, j)] = d.y;
-    }
-    m
-}
-
-/// The exact-energy G and H of a grasp whose fingers have joint stiffnesses `joint_stiffness`
-/// (in finger order) and the forces stored in the grasp.
+/// The exact-energy G, H of a model grasp (its forces set), fingers of any number of joints,
+/// with the joint stiffness the analysis used (`joint_stiffness[i]` for finger i: n×n, given
+/// or by design) and gravity `U_g = −m g·Δp_g` (`docs/conventions.md#gravity`).
 pub fn exact_stiffness(
     grasp: &Grasp,
-    joint_stiffness: &[Mat2],
+    joint_stiffness: &[DMatrix<f64>],
 ) -> Result<(Vec3, Mat3), ExactError> {
     let object0 = grasp.object.pose;
-    let mut fingers = Vec::with_capacity(grasp.fingers.len());
-    let mut ell = f64::INFINITY; // smallest length of the grasp
-    let mut rho: f64 = 0.0; // largest lever arm about the object origin
+    let mut prepared = Vec::with_capacity(grasp.fingers.len());
+    let (mut ell, mut rho) = (f64::INFINITY, 0.0f64);
     for (i, finger) in grasp.fingers.iter().enumerate() {
-        let contact = finger.contact_frame(&object0);
-        if !contact.curvature_ok() {
-            return Err(ExactError::Curvature { finger: i });
-        }
-        let base = finger
-            .base_pose(&contact)
-            .map_err(|_| ExactError::Placement { finger: i })?;
-        let q0 = finger.chain.q();
-        let last = finger.chain.forward(&base, q0).last;
-        let lf_in_last = last.inverse().compose(&contact.finger_frame());
-        let j_num = numerical_jacobian(
-            |q| finger.chain.forward(&base, q).last.compose(&lf_in_last).p,
-            q0,
-        );
-        let tau = j_num.transpose() * finger.force;
-        let r_f = finger.tip_radius;
-        let mut scale = r_f.min(1.0 / (contact.kappa_o + contact.kappa_f));
-        if contact.kappa_o != 0.0 {
-            scale = scale.min(1.0 / contact.kappa_o.abs());
-        }
-        for j in &finger.chain.joints {
-            let l = j.offset.p.norm();
-            if l > 0.0 {
-                scale = scale.min(l);
-            }
-        }
-        if finger.chain.tip.norm() > 0.0 {
-            scale = scale.min(finger.chain.tip.norm());
-        }
-        ell = ell.min(scale);
-        rho = rho
-            .max((contact.p - object0.p).norm())
-            .max((contact.p_kf() - object0.p).norm());
-        fingers.push(FingerEnergy {
-            chain: finger.chain,
-            base,
-            q0,
-            c_q: finger.chain.c_q(),
-            lf_in_last,
-            lo_in_object: Pose::oriented(finger.contact.point, finger.contact.normal),
-            kappa_o: finger.contact.kappa_o,
-            kappa_f: 1.0 / r_f,
-            stiffness: joint_stiffness[i],
-            tau,
-            mode: finger.contact.mode,
-            d_alpha: 1e-4 * scale,
-            alpha_cap: 0.1 * scale,
-        });
+        let s = joint_stiffness
+            .get(i)
+            .ok_or(ExactError::Input { finger: i })?;
+        let f = ExactFinger::new(finger, object0, s, i)?;
+        ell = ell.min(f.scale);
+        rho = rho.max(f.lever);
+        prepared.push(f);
     }
-    let weight = grasp.object.weight();
-    let com = grasp.object.com;
+    let (weight, com) = (grasp.object.weight(), grasp.object.com);
     rho = rho.max(com.norm()).max(ell);
-
     let energy = |eps: &Vec3| -> Result<f64, ExactError> {
         let mut u = 0.0;
-        for (i, f) in fingers.iter().enumerate() {
-            u += f.energy(&object0, eps).ok_or(ExactError::NoConvergence {
+        for (i, f) in prepared.iter().enumerate() {
+            u += f.energy(eps).ok_or(ExactError::NoConvergence {
                 finger: i,
                 eps: [eps.x, eps.y, eps.z],
             })?;
@@ -283,8 +418,6 @@ pub fn exact_stiffness(
         let dp = object0.apply_dir(Vec2::new(eps.x, eps.y) + rot_minus_identity(eps.z, com));
         Ok(u - weight.dot(&dp))
     };
-
-    // Central differences extrapolated by Ridders' method (see [`ridders`]).
     ridders(
         &energy,
         ell,
@@ -301,9 +434,8 @@ pub fn exact_stiffness(
 /// estimate (Ridders' method); `ell` is the length scale (m), `rho` the lever arm (m) that
 /// turns it into a rotation step. A step whose energy cannot be evaluated (a constraint that
 /// does not converge that far from the initial grasp) starts the tableau lower; where no
-/// entry could be estimated, the last such error (or `no_convergence`) is returned. Shared by
-/// the exact routes of two- and n-joint fingers (`exact_n`).
-pub(crate) fn ridders<E>(
+/// entry could be estimated, the last such error (or `no_convergence`) is returned.
+fn ridders<E>(
     energy: &dyn Fn(&Vec3) -> Result<f64, E>,
     ell: f64,
     rho: f64,

@@ -1,6 +1,7 @@
 //! Closed-form inverse kinematics of two-joint chains (R-R, R-P, P-R, P-P, in both the
 //! `links` shorthand and the general `joints` form, which are the same [`Chain`]) and the
-//! joint-limit rule of SCENARIO.md ("Fixed hands", "Settled details (planning)").
+//! joint-limit rule of fingers of any number of joints
+//! (`docs/scenario.md#fixed-hands-joint-values-by-inverse-kinematics`).
 //!
 //! **Frames and units.** The target is the fingertip-circle centre `p + r_f·n` in Σb; the
 //! finger base pose is in Σb. Revolute values in rad, prismatic values in m. With
@@ -11,11 +12,11 @@
 //! runs on a circle (joint 2 revolute) or a line (prismatic). Each case is a circle–circle,
 //! circle–line or line–line intersection with at most two solutions.
 //!
-//! **What the next layer calls.** Once per finger: [`Ik::new`]`(&chain)`. Per point:
+//! **What the next layer calls.** Once per two-joint finger: [`Ik::new`]`(&chain)`. Per point:
 //! [`Ik::solve`]`(&base, target, branch)` → [`IkOutcome`] (`Solved(q)`, `Unreachable` → status
-//! `unreachable`, `Singular` → status `singular`); then, with `limits`,
-//! [`JointLimits::check`]`(kinds, q)` → [`LimitCheck`] (`Within(q_used)` or `Violated` → status
-//! `joint_limit`). Revolute values come back wrapped into (−π, π]; `branch = "high"` takes the
+//! `unreachable`, `Singular` → status `singular`); then, with `limits` (any number of joints),
+//! [`JointLimits::check`]`(kinds, q)` → [`LimitCheck`] (`Within` with the values to use or
+//! `Violated` → status `joint_limit`). Revolute values come back wrapped into (−π, π]; `branch = "high"` takes the
 //! solution with the larger second joint value (compared wrapped), `"low"` the smaller. The
 //! shorthand R-P "low" solution with a negative extension ("behind the base") is a solution.
 //! Build the chain with the solved `q` and call `Chain::forward` for frames and Jacobians.
@@ -26,7 +27,7 @@
 //! axis that the rest of the chain can reach in every direction, zero-length links, parallel
 //! prismatic axes) is `Singular`.
 
-use crate::finger::{Chain, JointType};
+use crate::chain::{Chain, JointType};
 use crate::geometry::{cross, wrap_angle as wrap_slow, Pose, Vec2};
 use std::f64::consts::{PI, TAU};
 use thiserror::Error;
@@ -110,15 +111,18 @@ pub struct Ik {
 }
 
 impl Ik {
-    /// Precomputes the chain's constants.
-    pub fn new(chain: &Chain) -> Ik {
-        let [j1, j2] = chain.joints;
+    /// Precomputes the chain's constants; `None` unless the chain has two joints.
+    pub fn new(chain: &Chain) -> Option<Ik> {
+        let &[j1, j2] = chain.joints() else {
+            return None;
+        };
+        let tip = chain.tip();
         let o2 = j2.offset.p;
         let phi2 = j2.offset.theta();
         let d = j2.offset.x_axis();
-        let a = o2 + j2.offset.apply_dir(chain.tip);
-        let scale = j1.offset.p.norm() + o2.norm() + chain.tip.norm();
-        Ik {
+        let a = o2 + j2.offset.apply_dir(tip);
+        let scale = j1.offset.p.norm() + o2.norm() + tip.norm();
+        Some(Ik {
             kinds: [j1.kind, j2.kind],
             o1_inv: j1.offset.inverse(),
             o2,
@@ -126,11 +130,11 @@ impl Ik {
             a,
             d,
             r_o: o2.norm(),
-            r_t: chain.tip.norm(),
+            r_t: tip.norm(),
             ang_o: o2.y.atan2(o2.x),
-            ang_t: chain.tip.y.atan2(chain.tip.x),
+            ang_t: tip.y.atan2(tip.x),
             tol: 1e-12 * scale.max(f64::MIN_POSITIVE),
-        }
+        })
     }
 
     /// The joint kinds, base first.
@@ -318,8 +322,7 @@ pub fn check_range(joint: usize, lo: f64, hi: f64, revolute: bool) -> Result<(),
 /// One joint value `q` against its range `[lo, hi]` (inclusive; rad or m): `Ok` with the value
 /// to use and report (a revolute value wrapped into (−π, π], or shifted by 2kπ into the range
 /// with the smallest |k|, then the smaller value), or `Err` with the violating value to report
-/// (a revolute value wrapped into (−π, π]). What [`JointLimits::check`] and
-/// [`JointLimitsN::check_into`] do for each joint.
+/// (a revolute value wrapped into (−π, π]). What [`JointLimits::check`] does for each joint.
 #[inline]
 pub fn check_joint(lo: f64, hi: f64, revolute: bool, q: f64) -> Result<f64, f64> {
     if revolute {
@@ -332,18 +335,18 @@ pub fn check_joint(lo: f64, hi: f64, revolute: bool, q: f64) -> Result<f64, f64>
     }
 }
 
-/// Validated joint ranges `[[lo1, hi1], [lo2, hi2]]` (inclusive; rad or m; infinite bounds
+/// Validated joint ranges, one `[lo, hi]` per joint (inclusive; rad or m; infinite bounds
 /// allowed).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct JointLimits {
-    ranges: [[f64; 2]; 2],
+    ranges: Vec<[f64; 2]>,
 }
 
 /// The outcome of checking joint values against limits.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum LimitCheck {
     /// Inside; the values to report (revolute values possibly shifted by 2kπ into the range).
-    Within([f64; 2]),
+    Within(Vec<f64>),
     /// Joint `joint` (0-based) is outside its range; `value` is its value (wrapped into
     /// (−π, π] for a revolute joint).
     Violated {
@@ -355,8 +358,8 @@ pub enum LimitCheck {
 }
 
 impl JointLimits {
-    /// Validates the ranges.
-    pub fn new(ranges: [[f64; 2]; 2]) -> Result<JointLimits, LimitsError> {
+    /// Validates the ranges (one per joint).
+    pub fn new(ranges: Vec<[f64; 2]>) -> Result<JointLimits, LimitsError> {
         for (joint, [lo, hi]) in ranges.iter().copied().enumerate() {
             if lo.is_nan() || hi.is_nan() {
                 return Err(LimitsError::NotANumber { joint });
@@ -368,71 +371,24 @@ impl JointLimits {
         Ok(JointLimits { ranges })
     }
 
-    /// The ranges.
-    pub fn ranges(&self) -> [[f64; 2]; 2] {
-        self.ranges
-    }
-
-    /// Checks `q` (given or solved) joint by joint. A revolute value counts as inside when a
-    /// value `wrap(q) + 2kπ` is; among several, the smallest `|k|`, then the smaller value, is
-    /// reported.
-    pub fn check(&self, kinds: [JointType; 2], q: [f64; 2]) -> LimitCheck {
-        let mut out = q;
-        for j in 0..2 {
-            let [lo, hi] = self.ranges[j];
-            match check_joint(lo, hi, kinds[j] == JointType::Revolute, q[j]) {
-                Ok(v) => out[j] = v,
-                Err(value) => return LimitCheck::Violated { joint: j, value },
-            }
-        }
-        LimitCheck::Within(out)
-    }
-}
-
-/// Validated joint ranges of a finger of n > 2 joints (SCENARIO.md "Fingers with any number
-/// of joints"): one `[lo, hi]` per joint, with the same rules as [`JointLimits`] (inclusive,
-/// rad or m, a revolute value inside when a value 2kπ away is).
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointLimitsN {
-    ranges: Vec<[f64; 2]>,
-}
-
-impl JointLimitsN {
-    /// Validates the ranges (one per joint).
-    pub fn new(ranges: Vec<[f64; 2]>) -> Result<JointLimitsN, LimitsError> {
-        for (joint, [lo, hi]) in ranges.iter().copied().enumerate() {
-            if lo.is_nan() || hi.is_nan() {
-                return Err(LimitsError::NotANumber { joint });
-            }
-            if lo > hi {
-                return Err(LimitsError::Reversed { joint, lo, hi });
-            }
-        }
-        Ok(JointLimitsN { ranges })
-    }
-
     /// The ranges, one per joint.
     pub fn ranges(&self) -> &[[f64; 2]] {
         &self.ranges
     }
 
-    /// Checks the joint values `q` (revolute where `revolute(j)`) joint by joint, as
-    /// [`JointLimits::check`]: inside, a revolute value is replaced by the value to report
-    /// (shifted by 2kπ into its range) and `Ok` is returned; else the first joint outside and
-    /// its value (wrapped into (−π, π] for a revolute joint), with `q` left unchanged from
-    /// that joint on. No allocation.
-    pub fn check_into(
-        &self,
-        revolute: impl Fn(usize) -> bool,
-        q: &mut [f64],
-    ) -> Result<(), LimitCheck> {
-        for (j, (&[lo, hi], qj)) in self.ranges.iter().zip(q.iter_mut()).enumerate() {
-            match check_joint(lo, hi, revolute(j), *qj) {
+    /// Checks `q` (given or solved; joint kinds `kinds`) joint by joint with
+    /// [`check_joint`]. A revolute value counts as inside when a value `wrap(q) + 2kπ` is;
+    /// among several, the smallest `|k|`, then the smaller value, is reported.
+    pub fn check(&self, kinds: &[JointType], q: &[f64]) -> LimitCheck {
+        let mut out = q.to_vec();
+        for (j, (&[lo, hi], qj)) in self.ranges.iter().zip(out.iter_mut()).enumerate() {
+            let revolute = kinds.get(j) == Some(&JointType::Revolute);
+            match check_joint(lo, hi, revolute, *qj) {
                 Ok(v) => *qj = v,
-                Err(value) => return Err(LimitCheck::Violated { joint: j, value }),
+                Err(value) => return LimitCheck::Violated { joint: j, value },
             }
         }
-        Ok(())
+        LimitCheck::Within(out)
     }
 }
 

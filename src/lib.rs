@@ -1,4 +1,4 @@
-//! graspopt: static stability of a planar object grasped by two-joint fingers, by the
+//! graspopt: static stability of a planar object grasped by fingers of two or more joints, by the
 //! potential-energy method of Yamada et al. ("Static Stability Analysis of a Single Planar
 //! Object Grasped by a Multifingered Hand").
 //!
@@ -68,9 +68,9 @@
 //! | layer | modules |
 //! |---|---|
 //! | mathematics | [`geometry`] (SE(2), Ω, ×), [`eigen`] (symmetric 3×3 eigen-solver) |
-//! | mechanics | [`finger`] (chains, Jacobians), [`chain_n`] (chains of n joints), [`ik`] (closed-form inverse kinematics), [`contact`] (frames, curvature), [`shape`] (object outlines), [`collision`] (fingers against the object), [`status`] |
-//! | the paper's model | [`stiffness`] (Eqs. 22–62), [`stiffness_n`] (the constrained-Hessian route for n joints), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces), [`stability_forces`] (`max_stability` on a grasp) |
-//! | the check | [`exact`], [`exact_n`] (exact-energy routes, independent of the formulas) |
+//! | mechanics | [`chain`] (finger chains of n ≥ 2 joints, Jacobians), [`ik`] (closed-form inverse kinematics of two joints, joint limits), [`contact`] (frames, curvature), [`shape`] (object outlines), [`collision`] (fingers against the object), [`status`] |
+//! | the paper's model | [`stiffness`] (the one entry point: Eqs. 22–62 for two joints, the constrained-Hessian route [`stiffness::general`] for more), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces), [`stability_forces`] (`max_stability` on a grasp) |
+//! | the check | [`exact`] (the exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
 //! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`draw`] (pictures: model → SVG) |
@@ -94,7 +94,7 @@ pub use scenario::{Scenario, ScenarioError};
 pub use status::Status;
 
 pub mod analysis;
-pub mod chain_n;
+pub mod chain;
 pub mod collision;
 pub mod contact;
 pub mod design;
@@ -103,9 +103,7 @@ pub mod draw;
 pub mod eigen;
 pub mod equilibrium;
 pub mod exact;
-pub mod exact_n;
 pub mod expr;
-pub mod finger;
 pub mod geometry;
 pub mod ik;
 pub mod merge;
@@ -122,6 +120,5 @@ pub mod stability_forces;
 pub mod stability_opt;
 pub mod status;
 pub mod stiffness;
-pub mod stiffness_n;
 pub mod suggest;
 pub mod sweep;

@@ -3,16 +3,17 @@
 //! A [`Grasp`] is what the scenario layer produces for a grid point and what the stiffness
 //! engine consumes. Object quantities are given in Σo where the scenario format says so
 //! (contact points, normals, centre of gravity) and in Σb otherwise (object pose, gravity,
-//! forces, a fixed finger base). Placing a finger ([`Finger::place`]) resolves its contact
-//! frame and its base pose in Σb: a derived base puts the fingertip circle on the contact
-//! with opposite normals (`docs/conventions.md#finger-kinematics`); a fixed base is checked
-//! to do so.
+//! forces, a fixed finger base). Every finger has one model, whatever its number of joints:
+//! its [`Chain`] (n ≥ 2 joints with their values) and its joint stiffness (n×n, or for two
+//! joints the stiffness wanted at the contact). Placing a finger ([`Finger::place_into`])
+//! resolves its base pose and kinematics in Σb: a derived base puts the fingertip circle on the
+//! contact with opposite normals (`docs/conventions.md#finger-kinematics`); a fixed base is
+//! checked to do so.
 
-use crate::chain_n::ChainN;
+use crate::chain::{Chain, Kinematics};
 use crate::contact::{ContactFrame, ContactMode};
-use crate::finger::{Chain, Kinematics};
-use crate::geometry::{wrap_angle, Angle, Mat2, Pose, Vec2};
-use crate::stiffness::FingerState;
+use crate::geometry::{wrap_angle, Angle, Pose, Vec2};
+use nalgebra::DMatrix;
 
 /// Tolerance of the fixed-base touch check: distance (m) and normal angle (rad).
 pub const TOUCH_TOL: f64 = 1e-9;
@@ -54,12 +55,12 @@ pub enum BasePlacement {
 }
 
 /// How the joint stiffness is given.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Stiffness {
-    /// The joint stiffness matrix S itself (symmetric positive definite).
-    Joint(Mat2),
-    /// The prismatic stiffness the finger must show at the contact, `diag(sx, sy)` in
-    /// contact axes (normal first); S follows from Eq. (35) or Eq. (49).
+    /// The joint stiffness matrix S itself, n×n symmetric positive definite (N·m/rad, N/m).
+    Joint(DMatrix<f64>),
+    /// Two-joint fingers only: the prismatic stiffness the finger must show at the contact,
+    /// `diag(sx, sy)` in contact axes (normal first); S follows from Eq. (35) or Eq. (49).
     AtContact([f64; 2]),
 }
 
@@ -79,9 +80,9 @@ pub struct Contact {
 }
 
 /// One finger.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Finger {
-    /// The two-joint chain.
+    /// The chain of n ≥ 2 joints, with the joint values of the grasp.
     pub chain: Chain,
     /// Fingertip radius 1/κf (m), > 0.
     pub tip_radius: f64,
@@ -93,6 +94,32 @@ pub struct Finger {
     pub force: Vec2,
     /// The contact.
     pub contact: Contact,
+}
+
+impl Clone for Finger {
+    fn clone(&self) -> Self {
+        Finger {
+            chain: self.chain.clone(),
+            tip_radius: self.tip_radius,
+            base: self.base,
+            stiffness: self.stiffness.clone(),
+            force: self.force,
+            contact: self.contact,
+        }
+    }
+
+    /// Reuses the chain's and the stiffness matrix's buffers where they fit.
+    fn clone_from(&mut self, source: &Self) {
+        self.chain.clone_from(&source.chain);
+        match (&mut self.stiffness, &source.stiffness) {
+            (Stiffness::Joint(a), Stiffness::Joint(b)) if a.shape() == b.shape() => a.copy_from(b),
+            (a, b) => *a = b.clone(),
+        }
+        self.tip_radius = source.tip_radius;
+        self.base = source.base;
+        self.force = source.force;
+        self.contact = source.contact;
+    }
 }
 
 /// A fixed base that does not put the fingertip on its contact.
@@ -116,68 +143,34 @@ impl Finger {
         )
     }
 
-    /// The base pose in Σb, derived or checked, and the chain's kinematics there.
-    pub fn place(&self, contact: &ContactFrame) -> Result<(Pose, Kinematics), BaseMiss> {
+    /// The base pose in Σb, derived or checked, and the chain's kinematics there, into
+    /// `out` (whose `base` is that pose; see [`Chain::place_into`]). Allocation-free once
+    /// `out` has held as many joints.
+    pub fn place_into(&self, contact: &ContactFrame, out: &mut Kinematics) -> Result<(), BaseMiss> {
         match self.base {
-            BasePlacement::Derived { angle } => Ok(self.chain.place(angle, contact.p_kf())),
-            BasePlacement::Fixed(base) => {
-                let kin = self.chain.forward(&base, self.chain.q());
-                touch_check(kin.p_kf, contact).map(|()| (base, kin))
-            }
-        }
-    }
-
-    /// The base pose in Σb, derived or checked.
-    pub fn base_pose(&self, contact: &ContactFrame) -> Result<Pose, BaseMiss> {
-        self.place(contact).map(|(base, _)| base)
-    }
-
-    /// The finger placed at the grasp (kinematics from [`Finger::place`]), with a given joint
-    /// stiffness and force.
-    pub fn state(
-        &self,
-        contact: ContactFrame,
-        kin: Kinematics,
-        stiffness: Mat2,
-        force: Vec2,
-    ) -> FingerState {
-        FingerState {
-            kin,
-            c_q: self.chain.c_q(),
-            contact,
-            stiffness,
-            force,
-            mode: self.contact.mode,
-            friction: self.contact.friction,
-        }
-    }
-}
-
-/// The chain of a finger with n > 2 joints (SCENARIO.md "Fingers with any number of
-/// joints"). Such a finger keeps its [`Finger`] for everything that does not depend on the
-/// joint count (tip radius, base placement, force, contact); its `chain` and `stiffness`
-/// there are unused, and these are the ones that count.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FingerJoints {
-    /// The n-joint chain (geometry).
-    pub chain: ChainN,
-    /// The initial joint values q0 (rad or m), n entries.
-    pub q: Vec<f64>,
-    /// The joint stiffness S, n×n symmetric positive definite (N·m/rad, N/m).
-    pub stiffness: nalgebra::DMatrix<f64>,
-}
-
-impl FingerJoints {
-    /// The base pose in Σb of `finger` (whose base placement and tip radius are used) at
-    /// `contact`, derived or checked as [`Finger::place`] does for two joints.
-    pub fn base_pose(&self, finger: &Finger, contact: &ContactFrame) -> Result<Pose, BaseMiss> {
-        match finger.base {
             BasePlacement::Derived { angle } => {
-                Ok(self.chain.base_for(angle, &self.q, contact.p_kf()))
+                self.chain.place_into(angle, contact.p_kf(), out);
+                Ok(())
             }
             BasePlacement::Fixed(base) => {
-                let p_kf = self.chain.tip_at(&base, &self.q);
-                touch_check(p_kf, contact).map(|()| base)
+                self.chain.forward_into(&base, out);
+                touch_check(out.p_kf, contact)
+            }
+        }
+    }
+
+    /// [`Finger::place_into`] into a new buffer.
+    pub fn place(&self, contact: &ContactFrame) -> Result<Kinematics, BaseMiss> {
+        let mut kin = Kinematics::default();
+        self.place_into(contact, &mut kin).map(|()| kin)
+    }
+
+    /// The base pose in Σb, derived or checked (without keeping the kinematics).
+    pub fn base_pose(&self, contact: &ContactFrame) -> Result<Pose, BaseMiss> {
+        match self.base {
+            BasePlacement::Derived { angle } => Ok(self.chain.base_for(angle, contact.p_kf())),
+            BasePlacement::Fixed(base) => {
+                touch_check(self.chain.tip_at(&base), contact).map(|()| base)
             }
         }
     }
@@ -203,21 +196,25 @@ fn touch_check(p_kf: Vec2, contact: &ContactFrame) -> Result<(), BaseMiss> {
 }
 
 /// A grasp: one object and its fingers.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Grasp {
     /// The object.
     pub object: Object,
     /// The fingers, in scenario order.
     pub fingers: Vec<Finger>,
-    /// Per finger, its n-joint chain where it has more than two joints; empty when no
-    /// finger does (then every finger is a two-joint [`Finger`] and nothing here is read).
-    pub joints_n: Vec<Option<FingerJoints>>,
 }
 
-impl Grasp {
-    /// The n-joint chain of finger `i`, when it has more than two joints.
-    #[inline]
-    pub fn finger_joints(&self, i: usize) -> Option<&FingerJoints> {
-        self.joints_n.get(i).and_then(Option::as_ref)
+impl Clone for Grasp {
+    fn clone(&self) -> Self {
+        Grasp {
+            object: self.object,
+            fingers: self.fingers.clone(),
+        }
+    }
+
+    /// Reuses the fingers' buffers (no allocation when the shapes are the same).
+    fn clone_from(&mut self, source: &Self) {
+        self.object = source.object;
+        self.fingers.clone_from(&source.fingers);
     }
 }

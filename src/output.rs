@@ -42,7 +42,8 @@ pub const GRASP_COLUMNS: [&str; 19] = [
     "natural_freq_min",
 ];
 
-/// Per-finger column suffixes.
+/// Per-finger column suffixes of a two-joint finger (a finger of n joints has `tau1 … tau<n>`
+/// and `q1 … q<n>` in the places of `tau1, tau2` and `q1, q2`).
 pub const FINGER_COLUMNS: [&str; 12] = [
     "fx", "fy", "tau1", "tau2", "u_aa", "ok", "q1", "q2", "px", "py", "normal", "kappa_o",
 ];
@@ -66,10 +67,6 @@ pub fn header(scenario: &Scenario) -> Vec<String> {
     cols.extend(GRASP_COLUMNS.iter().map(|c| (*c).to_owned()));
     for f in &scenario.fingers {
         let n = f.joints.len();
-        if n == 2 {
-            cols.extend(FINGER_COLUMNS.iter().map(|c| format!("{}_{c}", f.name)));
-            continue;
-        }
         // n joints: `tau1 … tau<n>` and `q1 … q<n>` in the places of the two-joint columns.
         for c in FINGER_COLUMNS {
             match c {
@@ -242,42 +239,7 @@ pub fn write_row(
     w.opt(a.modal_lambda_min);
     w.opt(a.natural_freq_min);
     for (k, spec) in scenario.fingers.iter().enumerate() {
-        let n = spec.joints.len();
-        if n > 2 {
-            write_finger_n(&mut w, a, k, n);
-            continue;
-        }
-        match a.fingers.get(k) {
-            Some(f) => {
-                w.float(f.force.x);
-                w.float(f.force.y);
-                w.float(f.stiffness.tau.x);
-                w.float(f.stiffness.tau.y);
-                match f.mode {
-                    ContactMode::Sliding => w.opt(f.stiffness.u_alpha_alpha),
-                    ContactMode::Rolling => w.float(f64::NAN),
-                }
-                w.bool(f.stiffness.status == crate::status::Status::Ok);
-            }
-            None => {
-                (0..5).for_each(|_| w.float(f64::NAN));
-                w.raw("");
-            }
-        }
-        // The planning outputs: empty where they do not exist at this point.
-        match a.plan.get(k) {
-            Some(p) => {
-                match p.q {
-                    Some(q) => q.iter().for_each(|&v| w.float(v)),
-                    None => (0..2).for_each(|_| w.float(f64::NAN)),
-                }
-                w.float(p.point.x);
-                w.float(p.point.y);
-                w.opt(p.normal);
-                w.opt(p.kappa_o);
-            }
-            None => (0..6).for_each(|_| w.float(f64::NAN)),
-        }
+        write_finger(&mut w, a, k, spec.joints.len());
     }
     if !matches!(scenario.forces, ForceSpec::Given) {
         w.opt(a.force_objective);
@@ -291,34 +253,38 @@ pub fn write_row(
     w.end();
 }
 
-/// The per-finger fields of a finger with `n` > 2 joints (columns of [`header`]).
-fn write_finger_n(w: &mut RowWriter<'_>, a: &Analysis, k: usize, n: usize) {
-    let extra = a.fingers_n.get(k).and_then(Option::as_ref);
-    match (a.fingers.get(k), extra.and_then(|e| e.stiffness.as_ref())) {
-        (Some(f), Some(fs)) => {
+/// The per-finger fields of finger `k` of `n` joints (columns of [`header`]); empty where
+/// they do not exist at this point.
+fn write_finger(w: &mut RowWriter<'_>, a: &Analysis, k: usize, n: usize) {
+    match a.fingers().get(k) {
+        Some(f) => {
             w.float(f.force.x);
             w.float(f.force.y);
-            fs.tau.iter().for_each(|&t| w.float(t));
+            f.stiffness.tau.iter().for_each(|&t| w.float(t));
             match f.mode {
                 ContactMode::Sliding => w.opt(f.stiffness.u_alpha_alpha),
                 ContactMode::Rolling => w.float(f64::NAN),
             }
             w.bool(f.stiffness.status == crate::status::Status::Ok);
         }
-        _ => {
+        None => {
             (0..n + 3).for_each(|_| w.float(f64::NAN));
             w.raw("");
         }
     }
-    match (a.plan.get(k), extra) {
-        (Some(p), Some(e)) => {
-            (0..n).for_each(|j| w.float(e.q.get(j).copied().unwrap_or(f64::NAN)));
+    // The planning outputs: empty where they do not exist at this point.
+    match a.plan().get(k) {
+        Some(p) => {
+            match p.q() {
+                Some(q) => q.iter().for_each(|&v| w.float(v)),
+                None => (0..n).for_each(|_| w.float(f64::NAN)),
+            }
             w.float(p.point.x);
             w.float(p.point.y);
             w.opt(p.normal);
             w.opt(p.kappa_o);
         }
-        _ => (0..n + 4).for_each(|_| w.float(f64::NAN)),
+        None => (0..n + 4).for_each(|_| w.float(f64::NAN)),
     }
 }
 

@@ -5,9 +5,8 @@
 //! nothing once the evaluator exists; keep one per worker thread. `analyze` and `sweep` both
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
-use crate::analysis::{analyze_into, first_non_finite, Analysis, FingerPlan, Invalid};
-use crate::chain_n::KinematicsN;
-use crate::collision::{self, FingerBody, FingerBodyN};
+use crate::analysis::{analyze_into, first_non_finite, Analysis, Invalid};
+use crate::collision::{self, FingerBody};
 use crate::contact::ContactMode;
 use crate::detail::{grasp_detail_into, GraspDetail};
 use crate::equilibrium::{AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus};
@@ -45,11 +44,8 @@ pub struct PointEvaluator<'s> {
     most_stable: MostStable,
     contacts: Vec<ForceContact>,
     forces: Vec<Vec2>,
+    /// The collision bodies of the fingers (reused buffers).
     bodies: Vec<FingerBody>,
-    /// The collision bodies of a grasp with a finger of n > 2 joints (reused buffers).
-    bodies_n: Vec<FingerBodyN>,
-    /// Forward kinematics of an n-joint finger for its collision body (reused buffers).
-    kin_n: KinematicsN,
     known: Vec<FingerKnown>,
     memo: PlanMemo,
     /// Whether the modal outputs of the last point were left for [`PointEvaluator::complete_plan`]
@@ -84,9 +80,7 @@ impl<'s> PointEvaluator<'s> {
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
-            bodies: Vec::with_capacity(n),
-            bodies_n: Vec::new(),
-            kin_n: KinematicsN::default(),
+            bodies: Vec::new(),
             known: vec![
                 FingerKnown {
                     q: true,
@@ -129,7 +123,7 @@ impl<'s> PointEvaluator<'s> {
         self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
         self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
         self.evaluate_grasp();
-        self.analysis.plan.clear();
+        self.analysis.clear_plan();
         &self.analysis
     }
 
@@ -193,7 +187,7 @@ impl<'s> PointEvaluator<'s> {
         if let Some((what, finger)) = first_non_finite(&self.analysis) {
             self.analysis.reset(Status::InvalidInput);
             self.analysis.invalid = Some(Invalid::NonFinite { what, finger });
-            self.analysis.plan.clear();
+            self.analysis.clear_plan();
             self.has_detail = false;
         }
     }
@@ -215,7 +209,7 @@ impl<'s> PointEvaluator<'s> {
     /// The per-finger planning outputs of the last point into [`Analysis::plan`] (see
     /// [`PointEvaluator::complete_plan`]).
     fn plan_outputs(&mut self) {
-        self.analysis.plan.clear();
+        self.analysis.clear_plan();
         if self.analysis.status == Status::InvalidInput {
             // A broken rule: the grasp is not a point of the scenario; nothing is reported.
             return;
@@ -233,18 +227,8 @@ impl<'s> PointEvaluator<'s> {
         // Without planning every output is known at every point: `known` keeps the
         // all-true value it was created with.
         let pose = self.grasp.object.pose;
-        if !self.grasp.joints_n.is_empty() {
-            self.plan_outputs_n();
-        }
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
-            if let Some(fj) = self.grasp.finger_joints(i) {
-                let plan = plan_n(finger, fj, &c, k);
-                self.analysis.plan.push(plan);
-                continue;
-            }
-            let q = k.q.then(|| finger.chain.q());
-
             let base = match finger.base {
                 BasePlacement::Fixed(b) => Some(b),
                 BasePlacement::Derived { .. } if k.q && k.normal => {
@@ -252,30 +236,12 @@ impl<'s> PointEvaluator<'s> {
                 }
                 BasePlacement::Derived { .. } => None,
             };
-            self.analysis.plan.push(FingerPlan {
-                q,
-                base: base.map(|b| [b.p.x, b.p.y, b.theta()]),
-                point: c.p,
-                normal: k.normal.then(|| wrap_angle(c.theta)),
-                kappa_o: k.normal.then_some(finger.contact.kappa_o),
-            });
-        }
-    }
-
-    /// The joint values of the fingers with n > 2 joints into [`Analysis::fingers_n`]
-    /// (reusing its buffers).
-    fn plan_outputs_n(&mut self) {
-        let a = &mut self.analysis;
-        a.fingers_n.resize(self.grasp.fingers.len(), None);
-        for (slot, fj) in a.fingers_n.iter_mut().zip(&self.grasp.joints_n) {
-            match fj {
-                Some(fj) => {
-                    let out = slot.get_or_insert_with(Default::default);
-                    out.q.clear();
-                    out.q.extend_from_slice(&fj.q);
-                }
-                None => *slot = None,
-            }
+            let plan = self.analysis.push_plan();
+            plan.set_q(k.q.then(|| finger.chain.q()));
+            plan.base = base.map(|b| [b.p.x, b.p.y, b.theta()]);
+            plan.point = c.p;
+            plan.normal = k.normal.then(|| wrap_angle(c.theta));
+            plan.kappa_o = k.normal.then_some(finger.contact.kappa_o);
         }
     }
 
@@ -333,68 +299,29 @@ impl<'s> PointEvaluator<'s> {
     /// Whether the instantiated grasp collides with the object's outline (only with
     /// `[object.shape]`): [`collision::check`] on every finger's chain and tip circle, placed
     /// at its base (fixed, or derived from the contact). A fixed base that misses its
-    /// contact is left to the analysis (`invalid_input`).
+    /// contact is left to the analysis (`invalid_input`). Allocation-free once the bodies
+    /// have their size.
     fn collides(&mut self) -> bool {
         if self.scenario.object.shape.is_none() {
             return false;
         }
-        if !self.grasp.joints_n.is_empty() {
-            return self.collides_n();
-        }
         let pose = self.grasp.object.pose;
-        self.bodies.clear();
-        for (i, f) in self.grasp.fingers.iter().enumerate() {
+        let n = self.grasp.fingers.len();
+        if self.bodies.len() != n {
+            self.bodies.resize_with(n, FingerBody::default);
+        }
+        for (i, (f, body)) in self.grasp.fingers.iter().zip(&mut self.bodies).enumerate() {
             let c = f.contact_frame(&pose);
             // The analysis' placement cache: the analysis that follows reuses this placement.
-            let Ok((base, kin)) = self.analysis.placed(i, f, &c) else {
+            let Ok(kin) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
-            self.bodies.push(FingerBody::new(
-                &base,
-                &kin,
-                f.chain.q(),
-                f.tip_radius,
-                Some((c.p, c.n)),
-            ));
+            body.set(kin, f.tip_radius, Some((c.p, c.n)));
         }
         // The point's outline (with a swept shape value) or the scenario's.
         self.memo
             .outline(self.scenario)
             .is_some_and(|o| collision::check(o, &pose, &self.bodies).is_some())
-    }
-
-    /// [`PointEvaluator::collides`] for a grasp with a finger of n > 2 joints: every finger's
-    /// body as a [`FingerBodyN`] (an n-joint finger placed by
-    /// [`FingerJoints::base_pose`](crate::model::FingerJoints::base_pose), a two-joint one as
-    /// in the two-joint path), checked by [`collision::check_n`]. Allocation-free once the
-    /// buffers have their size.
-    #[inline(never)]
-    fn collides_n(&mut self) -> bool {
-        let pose = self.grasp.object.pose;
-        let n = self.grasp.fingers.len();
-        if self.bodies_n.len() != n {
-            self.bodies_n.resize_with(n, FingerBodyN::default);
-        }
-        for (i, f) in self.grasp.fingers.iter().enumerate() {
-            let c = f.contact_frame(&pose);
-            let contact = Some((c.p, c.n));
-            if let Some(fj) = self.grasp.joints_n.get(i).and_then(Option::as_ref) {
-                let Ok(base) = fj.base_pose(f, &c) else {
-                    return false;
-                };
-                fj.chain.forward_into(&base, &fj.q, &mut self.kin_n);
-                self.bodies_n[i].set_n(&base, &self.kin_n, &fj.q, f.tip_radius, contact);
-            } else {
-                let Ok((base, kin)) = self.analysis.placed(i, f, &c) else {
-                    return false;
-                };
-                let body = FingerBody::new(&base, &kin, f.chain.q(), f.tip_radius, contact);
-                self.bodies_n[i].set_two(&body);
-            }
-        }
-        self.memo
-            .outline(self.scenario)
-            .is_some_and(|o| collision::check_n(o, &pose, &self.bodies_n).is_some())
     }
 
     /// The object's outline at the last point: its own where a shape value is swept, else
@@ -543,25 +470,5 @@ impl<'s> PointEvaluator<'s> {
             ForceStatus::Infeasible => Err(Status::Infeasible),
             ForceStatus::NumericalFailure => Err(Status::SolverFailed),
         }
-    }
-}
-
-/// The planning outputs of a finger with n > 2 joints (its joint values, always given, are in
-/// [`Analysis::fingers_n`](crate::analysis::Analysis)): base, contact point, normal and κo.
-/// Kept out of line so that the two-joint loop stays as it was.
-#[inline(never)]
-fn plan_n(
-    finger: &crate::model::Finger,
-    fj: &crate::model::FingerJoints,
-    c: &crate::contact::ContactFrame,
-    k: &FingerKnown,
-) -> FingerPlan {
-    let base = k.normal.then(|| fj.base_pose(finger, c).ok()).flatten();
-    FingerPlan {
-        q: None,
-        base: base.map(|b| [b.p.x, b.p.y, b.theta()]),
-        point: c.p,
-        normal: k.normal.then(|| wrap_angle(c.theta)),
-        kappa_o: k.normal.then_some(finger.contact.kappa_o),
     }
 }

@@ -10,7 +10,7 @@
 
 use crate::analysis::{Analysis, FingerOutcome};
 use crate::contact::ContactMode;
-use crate::geometry::{Mat2, Mat3, Vec2, Vec3};
+use crate::geometry::{Mat3, Vec2, Vec3};
 use crate::scenario::Scenario;
 use crate::status::Status;
 use serde::Serialize;
@@ -23,9 +23,6 @@ fn v2(v: &Vec2) -> [f64; 2] {
     [v.x, v.y]
 }
 fn m3(m: &Mat3) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
-}
-fn m2(m: &Mat2) -> [[f64; 2]; 2] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
@@ -234,17 +231,6 @@ fn list(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
     format!("[{}]", items.join(", "))
 }
 
-/// `internal_stable` of a two-joint finger from its closed-form checks: no internal freedom
-/// when rolling (true), `U_αα > 0` when sliding; null where `singular` or
-/// `invalid_curvature` stopped the checks.
-fn two_joint_internal(fo: &FingerOutcome) -> Option<bool> {
-    match fo.stiffness.status {
-        Status::Singular | Status::InvalidCurvature => None,
-        Status::FingerUnstable => Some(false),
-        _ => Some(true),
-    }
-}
-
 /// The sweep-variable values of the point, as JSON.
 pub fn point_values(
     scenario: &Scenario,
@@ -277,44 +263,25 @@ impl AnalyzeReport {
             .iter()
             .zip(&grasp.fingers)
             .enumerate()
-            .filter(|(k, _)| a.fingers.get(*k).is_some() || a.plan.get(*k).is_some())
+            .filter(|(k, _)| a.fingers().get(*k).is_some() || a.plan().get(*k).is_some())
             .map(|(k, (spec, finger))| {
-                let fo: Option<&FingerOutcome> = a.fingers.get(k);
+                let fo: Option<&FingerOutcome> = a.fingers().get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
-                let plan = a.plan.get(k);
+                let plan = a.plan().get(k);
                 let n_joints = spec.joints.len();
-                let extra = a.fingers_n.get(k).and_then(Option::as_ref);
-                let general = extra.and_then(|e| e.stiffness.as_ref());
-                let (tau, q_c) = match (fo, general) {
-                    (None, _) => (None, None),
-                    (Some(_), Some(g)) => (Some(g.tau.clone()), Some(g.q_c.clone())),
-                    (Some(fo), None) => (
-                        Some(v2(&fo.stiffness.tau).to_vec()),
-                        Some(v2(&fo.stiffness.q_c).to_vec()),
-                    ),
-                };
-                let q: Option<Vec<f64>> = match extra {
-                    Some(e) => plan.map(|_| e.q.clone()),
-                    None => plan.and_then(|p| p.q).map(|q| q.to_vec()),
-                };
-                // The S the analysis used: null where it did not run (as for two joints).
-                let joint_stiffness = match grasp.finger_joints(k).filter(|_| fo.is_some()) {
-                    Some(fj) => Some(
-                        (0..n_joints)
-                            .map(|r| (0..n_joints).map(|c| fj.stiffness[(r, c)]).collect())
-                            .collect(),
-                    ),
-                    None => {
-                        fo.map(|fo| m2(&fo.joint_stiffness).iter().map(|r| r.to_vec()).collect())
-                    }
-                };
+                let tau = fo.map(|fo| fo.stiffness.tau.clone());
+                let q_c = fo.map(|fo| fo.stiffness.q_c.clone());
+                let q: Option<Vec<f64>> = plan.and_then(|p| p.q()).map(<[f64]>::to_vec);
+                // The S the analysis used: null where it did not run.
+                let joint_stiffness = fo.map(|fo| {
+                    let s = &fo.joint_stiffness;
+                    (0..s.nrows())
+                        .map(|r| (0..s.ncols()).map(|c| s[(r, c)]).collect())
+                        .collect()
+                });
                 let mode = fo.map_or(finger.contact.mode, |fo| fo.mode);
                 let internal_dof = n_joints - if mode == ContactMode::Sliding { 1 } else { 2 };
-                let internal_stable = match (fo, general) {
-                    (None, _) => None,
-                    (Some(_), Some(g)) => g.internal_stable,
-                    (Some(fo), None) => two_joint_internal(fo),
-                };
+                let internal_stable = fo.and_then(|fo| fo.stiffness.internal_stable);
                 FingerReport {
                     name: spec.name.clone(),
                     mode: mode.as_str(),

@@ -200,9 +200,10 @@ impl MostStable {
         };
         // H is affine in the forces where every contact rolls and every finger has two joints
         // (with more, the internal joint motion enters through a Schur complement).
-        let affine = grasp.fingers.iter().enumerate().all(|(i, f)| {
-            f.contact.mode == ContactMode::Rolling && grasp.finger_joints(i).is_none()
-        });
+        let affine = grasp
+            .fingers
+            .iter()
+            .all(|f| f.contact.mode == ContactMode::Rolling && f.chain.len() == 2);
         let found = if affine {
             self.global(&polytope, &problem, request, lp)?
         } else {

@@ -1,35 +1,286 @@
-//! The analytic wrench G and stiffness H of each finger, of gravity, and their sums.
+//! The stiffness of one finger, whatever its number of joints, and of gravity: the wrench G_i
+//! and stiffness H_i of the paper, with the finger's checks.
 //!
+//! **The one entry point** is [`finger_stiffness`]: a placed finger ([`FingerInput`]: its
+//! model, its kinematics at the grasp, the joint stiffness used, the object pose) into a
+//! [`FingerStiffness`] with n-entry joint torques and pre-compression. Two joints take the
+//! paper's closed forms below; more take the constrained-Hessian route of [`general`], which
+//! reproduces the closed forms at n = 2 to 1e-12 (`tests/stiffness_general.rs`), so that the
+//! closed forms are a fast path and not a second model.
+//!
+//! **The closed forms** (two joints):
 //! * Frictionless sliding: Eqs. (22)–(25) give the 4×4 Hessian of `U_i(ε, α_o)` and
 //!   Eqs. (31)–(32) eliminate α_o: `H^fs = U_εε − U_εα U_αα⁻¹ U_αε`.
 //! * Frictional rolling: Eqs. (44)–(47) with `^o p_Lf` in the second term
 //!   (`docs/errata.md#eq-45-the-object-position-in-the-rolling-stiffness`).
 //! * Gravity: Eqs. (56)–(59) with the physical sign of `docs/conventions.md#gravity`.
-//! * The grasp: Eqs. (61)–(62).
+//! * The grasp: Eqs. (61)–(62) (summed by the analysis).
 //!
 //! `S_kf`/`S_Lf` use the Eq. (47) form without Ω (the Ω of Eq. 25 is an erratum). The force
 //! `f` is the paper's `^b f_Lf`: exerted **by the object on the finger**, in Σb; joint
 //! torques are `τ = J_Lfᵀ f` (Eq. 46) and the spring pre-compression `q_c = S⁻¹ τ` (Eq. 4).
 //! G and H are with respect to `ε = [x, y, ζ]` in the initial object frame (Eq. 10): G in N
-//! and N·m, H in N/m, N and N·m/rad. Every function is pure, allocation-free and works on
-//! fixed-size matrices.
+//! and N·m, H in N/m, N and N·m/rad. The closed forms are pure, allocation-free and work on
+//! fixed-size matrices; [`FingerState`] and the terms are public for the derived analyses of
+//! two-joint fingers (`design`, `detail`).
+//!
+//! The general route lives in `src/stiffness_general.rs` as the child module [`general`]
+//! (it uses the input and result types defined here).
 
+use crate::chain::{condition_ratio, JointType, Kinematics};
 use crate::contact::{ContactFrame, ContactMode};
-use crate::finger::{condition_ratio, Kinematics};
 use crate::geometry::{perp, Mat2, Mat3, Pose, Vec2, Vec3};
+use crate::model::Finger;
 use crate::status::Status;
-use nalgebra::{Matrix3x2, Matrix4, Matrix4x2, Vector4};
+use nalgebra::{DMatrix, Matrix3x2, Matrix4, Matrix4x2, Vector4};
+use thiserror::Error;
+
+#[path = "stiffness_general.rs"]
+pub mod general;
+
+pub use general::Scratch;
 
 /// A finger Jacobian is singular below this `σ_min/σ_max` (`docs/scenario.md#tolerances`).
 pub const SINGULAR_RATIO: f64 = 1e-12;
 /// Relative tolerance of the force checks (`docs/scenario.md#tolerances`).
 pub const FORCE_TOL: f64 = 1e-9;
 
-/// One finger at the initial grasp, with everything the formulas need (Σb).
+/// Why a [`FingerInput`] could not be built.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[non_exhaustive]
+pub enum FingerInputError {
+    /// The kinematics are not those of a chain of this many joints.
+    #[error("the kinematics have {got} joints for a chain of {joints}")]
+    Kinematics {
+        /// Number of joints of the chain.
+        joints: usize,
+        /// Joints of the kinematics given.
+        got: usize,
+    },
+    /// The stiffness matrix is not n×n.
+    #[error("the stiffness is {rows}×{cols} for a chain of {joints} joints")]
+    StiffnessShape {
+        /// Number of joints.
+        joints: usize,
+        /// Rows given.
+        rows: usize,
+        /// Columns given.
+        cols: usize,
+    },
+    /// The fingertip curvature 1/tip_radius is not positive and finite.
+    #[error("the curvature 1/tip_radius = {kappa_f} is not positive and finite")]
+    TipCurvature {
+        /// The value.
+        kappa_f: f64,
+    },
+    /// Stiffness by design (`{ prismatic = … }`, Eqs. 35/49) asked of a finger that has not
+    /// two joints.
+    #[error("stiffness by design is for two-joint fingers; this one has {joints} joints")]
+    Design {
+        /// Number of joints.
+        joints: usize,
+    },
+}
+
+/// One finger placed at the initial grasp, as the stiffness routes read it (borrowed, Σb):
+/// its model (chain with the joint values q0, tip radius, force on the finger, contact in Σo),
+/// its kinematics there, the joint stiffness S used (given, or by design) and the object pose.
+#[derive(Clone, Copy, Debug)]
+pub struct FingerInput<'a> {
+    finger: &'a Finger,
+    kin: &'a Kinematics,
+    stiffness: &'a DMatrix<f64>,
+    object: Pose,
+    contact: ContactFrame,
+}
+
+impl<'a> FingerInput<'a> {
+    /// A finger: `kin` must be its chain placed at its base with the tip circle on the contact
+    /// and opposite normals (as [`Finger::place_into`] does), `stiffness` its joint stiffness
+    /// (n×n, symmetric positive definite: the scenario layer checks that), `object` the pose
+    /// of Σo in Σb.
+    pub fn new(
+        finger: &'a Finger,
+        kin: &'a Kinematics,
+        stiffness: &'a DMatrix<f64>,
+        object: Pose,
+    ) -> Result<Self, FingerInputError> {
+        let n = finger.chain.len();
+        if kin.len() != n {
+            return Err(FingerInputError::Kinematics {
+                joints: n,
+                got: kin.len(),
+            });
+        }
+        if stiffness.nrows() != n || stiffness.ncols() != n {
+            return Err(FingerInputError::StiffnessShape {
+                joints: n,
+                rows: stiffness.nrows(),
+                cols: stiffness.ncols(),
+            });
+        }
+        let contact = finger.contact_frame(&object);
+        if !(contact.kappa_f > 0.0 && contact.kappa_f.is_finite()) {
+            return Err(FingerInputError::TipCurvature {
+                kappa_f: contact.kappa_f,
+            });
+        }
+        Ok(FingerInput {
+            finger,
+            kin,
+            stiffness,
+            object,
+            contact,
+        })
+    }
+
+    /// The finger's model.
+    pub fn finger(&self) -> &'a Finger {
+        self.finger
+    }
+    /// The chain placed at the grasp.
+    pub fn kinematics(&self) -> &'a Kinematics {
+        self.kin
+    }
+    /// The base pose in Σb.
+    pub fn base(&self) -> Pose {
+        self.kin.base
+    }
+    /// The joint stiffness S.
+    pub fn stiffness(&self) -> &'a DMatrix<f64> {
+        self.stiffness
+    }
+    /// The force on the finger, Σb.
+    pub fn force(&self) -> Vec2 {
+        self.finger.force
+    }
+    /// The object pose Σo in Σb.
+    pub fn object(&self) -> Pose {
+        self.object
+    }
+    /// The contact in Σb (Σlo, curvatures).
+    pub fn contact(&self) -> &ContactFrame {
+        &self.contact
+    }
+}
+
+/// The stiffness of one finger: its checks, its n-entry joint quantities, `G_i` and `H_i`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FingerStiffness {
+    /// `ok` or the first check this finger failed.
+    pub status: Status,
+    /// Joint torques `τ = J_Lfᵀ f` (n entries; N·m, or N for a prismatic joint).
+    pub tau: Vec<f64>,
+    /// Spring pre-compression `q_c = S⁻¹ τ` (n entries; rad or m).
+    pub q_c: Vec<f64>,
+    /// Spring rest position `q̄ = q0 − q_c` (n entries).
+    pub q_rest: Vec<f64>,
+    /// The finger's wrench `G_i` (Eqs. 31, 44).
+    pub g: Vec3,
+    /// The finger's stiffness `H_i` (Eqs. 32, 45); `None` where it means nothing.
+    pub h: Option<Mat3>,
+    /// `U_α` of Eq. (22), `∂E/∂α` (sliding only; zero when the force is normal).
+    pub u_alpha: Option<f64>,
+    /// `U_αα` of Eq. (23) (sliding only): for more joints `∂²E/∂α²` with the self-motion
+    /// relaxed. The two-joint finger is stable when it is > 0 (Eq. 28).
+    pub u_alpha_alpha: Option<f64>,
+    /// Internal degrees of freedom: n − 2 rolling, n − 1 sliding.
+    pub internal_dof: usize,
+    /// Whether they form a strict constrained minimum (two joints: none when rolling,
+    /// `U_αα > 0` when sliding); `None` when the checks before it (`singular`,
+    /// `invalid_curvature`) failed.
+    pub internal_stable: Option<bool>,
+    /// The smallest eigenvalue of the reduced Hessian in the basis used (its sign is the
+    /// verdict; its size depends on the basis; for two sliding joints `U_αα`); `None` when
+    /// not evaluated or dof = 0.
+    pub reduced_min: Option<f64>,
+}
+
+impl Default for FingerStiffness {
+    /// Nothing computed yet (a buffer to fill).
+    fn default() -> Self {
+        FingerStiffness {
+            status: Status::Ok,
+            tau: Vec::new(),
+            q_c: Vec::new(),
+            q_rest: Vec::new(),
+            g: Vec3::zeros(),
+            h: None,
+            u_alpha: None,
+            u_alpha_alpha: None,
+            internal_dof: 0,
+            internal_stable: None,
+            reduced_min: None,
+        }
+    }
+}
+
+/// The wrench, stiffness and checks of one finger into `out` (every field is set; its vectors
+/// are reused): the closed forms for two joints, the general route ([`general`]) for more,
+/// with the buffers of `scratch`. Allocation-free once the buffers have grown (see
+/// [`Scratch`]).
+#[inline]
+pub fn finger_stiffness(input: &FingerInput<'_>, scratch: &mut Scratch, out: &mut FingerStiffness) {
+    match JointFrames::of(input.kin) {
+        Some(joints) => closed_form_into(input, joints, out),
+        None => general::finger_stiffness_general(input, scratch, out),
+    }
+}
+
+/// The two joints of a two-joint chain as the closed forms read them (Σb).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointFrames {
+    /// Joint kinds, base first.
+    pub kinds: [JointType; 2],
+    /// Frame of each joint before its own motion (see [`Kinematics::frames`]).
+    pub frames: [Pose; 2],
+}
+
+impl JointFrames {
+    /// The joints of `kin`, when it is the kinematics of a two-joint chain.
+    #[inline]
+    pub fn of(kin: &Kinematics) -> Option<JointFrames> {
+        match (&kin.kinds[..], &kin.frames[..]) {
+            (&[a, b], &[fa, fb]) => Some(JointFrames {
+                kinds: [a, b],
+                frames: [fa, fb],
+            }),
+            _ => None,
+        }
+    }
+
+    /// `J_X = ∂p_X/∂q` for a point X fixed to the last link (Eqs. 25, 47, 131–132): a revolute
+    /// column is `Ω (p_X − o_j)`, a prismatic column the joint's axis.
+    #[inline]
+    pub fn jacobian(&self, x: Vec2) -> Mat2 {
+        let col = |j: usize| match self.kinds[j] {
+            JointType::Revolute => perp(x - self.frames[j].p),
+            JointType::Prismatic => self.frames[j].x_axis(),
+        };
+        let (a, b) = (col(0), col(1));
+        Mat2::new(a.x, b.x, a.y, b.y)
+    }
+
+    /// `S_X = ∂²(fᵀ p_X)/∂q∂qᵀ` for the Jacobian `j = J_X` (Eqs. 25, 47, 131–132 in the
+    /// corrected form of `docs/errata.md#eq-25-the-force-hessian-s_kf`): `S_ab = S_ba = fᵀ Ω J_b`
+    /// for a ≤ b when joint a is revolute, else 0.
+    #[inline]
+    pub fn force_hessian(&self, j: &Mat2, f: Vec2) -> Mat2 {
+        let fo = Vec2::new(f.y, -f.x); // fᵀ Ω = (Ωᵀ f)ᵀ
+        let col = |b: usize| Vec2::new(j[(0, b)], j[(1, b)]);
+        let rev = |a: usize| self.kinds[a] == JointType::Revolute;
+        let s11 = if rev(0) { fo.dot(&col(0)) } else { 0.0 };
+        let s12 = if rev(0) { fo.dot(&col(1)) } else { 0.0 };
+        let s22 = if rev(1) { fo.dot(&col(1)) } else { 0.0 };
+        Mat2::new(s11, s12, s12, s22)
+    }
+}
+
+/// One two-joint finger at the initial grasp, with everything the closed forms need (Σb).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FingerState {
-    /// Forward kinematics at the initial joint values.
-    pub kin: Kinematics,
+    /// The joints at the initial joint values.
+    pub kin: JointFrames,
     /// `c_q` of Eq. (15).
     pub c_q: Vec2,
     /// The contact with the object.
@@ -44,23 +295,46 @@ pub struct FingerState {
     pub friction: Option<f64>,
 }
 
-/// The analytic result for one finger.
+impl FingerState {
+    /// A two-joint finger placed at the grasp (kinematics from [`Finger::place_into`], contact
+    /// from [`Finger::contact_frame`]), with a given joint stiffness and force; `None` unless
+    /// the finger has two joints.
+    pub fn new(
+        finger: &Finger,
+        contact: ContactFrame,
+        kin: &Kinematics,
+        stiffness: Mat2,
+        force: Vec2,
+    ) -> Option<FingerState> {
+        Some(FingerState {
+            kin: JointFrames::of(kin)?,
+            c_q: c_q(&kin.kinds),
+            contact,
+            stiffness,
+            force,
+            mode: finger.contact.mode,
+            friction: finger.contact.friction,
+        })
+    }
+}
+
+/// `c_q` of Eq. (15) of two joints: 1 for a revolute joint, 0 for a prismatic one.
+#[inline]
+fn c_q(kinds: &[JointType]) -> Vec2 {
+    let c = |k: JointType| if k == JointType::Revolute { 1.0 } else { 0.0 };
+    Vec2::new(c(kinds[0]), c(kinds[1]))
+}
+
+/// The closed-form result for one two-joint finger.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FingerStiffness {
-    /// `ok` or the first check this finger failed.
-    pub status: Status,
-    /// Joint torques `τ = J_Lfᵀ f` (N·m, or N for a prismatic joint).
-    pub tau: Vec2,
-    /// Spring pre-compression `q_c = S⁻¹ τ` (rad or m).
-    pub q_c: Vec2,
-    /// The finger's wrench `G_i` (Eqs. 31, 44).
-    pub g: Vec3,
-    /// The finger's stiffness `H_i` (Eqs. 32, 45); `None` where it means nothing.
-    pub h: Option<Mat3>,
-    /// `U_α` of Eq. (22) (sliding only).
-    pub u_alpha: Option<f64>,
-    /// `U_αα` of Eq. (23) (sliding only); the finger is stable when it is > 0 (Eq. 28).
-    pub u_alpha_alpha: Option<f64>,
+struct ClosedForm {
+    status: Status,
+    tau: Vec2,
+    q_c: Vec2,
+    g: Vec3,
+    h: Option<Mat3>,
+    u_alpha: Option<f64>,
+    u_alpha_alpha: Option<f64>,
 }
 
 /// `W_X = [I₂; (^o p_X ⊗)] ^oR_b` of Eqs. (24)/(46), for `r = p_X − p_o` in Σb. Its ζ row
@@ -212,8 +486,45 @@ pub fn invert_jacobian(j: &Mat2) -> Option<Mat2> {
     j.try_inverse()
 }
 
-/// The analytic wrench and stiffness of one finger, with its checks.
-pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
+/// The closed forms for a two-joint finger placed at the grasp, into `out`.
+#[inline]
+fn closed_form_into(input: &FingerInput<'_>, kin: JointFrames, out: &mut FingerStiffness) {
+    let s = input.stiffness;
+    let st = FingerState {
+        kin,
+        c_q: c_q(&kin.kinds),
+        contact: input.contact,
+        stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
+        force: input.finger.force,
+        mode: input.finger.contact.mode,
+        friction: input.finger.contact.friction,
+    };
+    let cf = closed_form(&st, &input.object);
+    let set = |v: &mut Vec<f64>, x: [f64; 2]| {
+        v.clear();
+        v.extend_from_slice(&x);
+    };
+    set(&mut out.tau, [cf.tau.x, cf.tau.y]);
+    set(&mut out.q_c, [cf.q_c.x, cf.q_c.y]);
+    let q0 = input.finger.chain.joints();
+    set(&mut out.q_rest, [q0[0].q - cf.q_c.x, q0[1].q - cf.q_c.y]);
+    out.status = cf.status;
+    out.g = cf.g;
+    out.h = cf.h;
+    out.u_alpha = cf.u_alpha;
+    out.u_alpha_alpha = cf.u_alpha_alpha;
+    let sliding = st.mode == ContactMode::Sliding;
+    out.internal_dof = usize::from(sliding);
+    out.internal_stable = match cf.status {
+        Status::Singular | Status::InvalidCurvature => None,
+        Status::FingerUnstable => Some(false),
+        _ => Some(true),
+    };
+    out.reduced_min = if sliding { cf.u_alpha_alpha } else { None };
+}
+
+/// The closed-form wrench and stiffness of one two-joint finger, with its checks.
+fn closed_form(st: &FingerState, object: &Pose) -> ClosedForm {
     let c = &st.contact;
     let f = st.force;
     let j_lf = st.kin.jacobian(c.p);
@@ -223,7 +534,7 @@ pub fn finger_stiffness(st: &FingerState, object: &Pose) -> FingerStiffness {
         .try_inverse()
         .map_or(Vec2::repeat(f64::NAN), |s| s * tau);
     let g = wrench_map(object, c.p - object.p) * f;
-    let mut out = FingerStiffness {
+    let mut out = ClosedForm {
         status: Status::Ok,
         tau,
         q_c,

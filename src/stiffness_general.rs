@@ -1,5 +1,7 @@
 //! The general stiffness route for fingers of any number n ≥ 2 of joints, through the
-//! constrained Hessian (issue 13, SCENARIO.md "Fingers with any number of joints").
+//! constrained Hessian (`docs/scenario.md#fingers-of-more-than-two-joints`); the child
+//! `general` of module `stiffness`, whose [`finger_stiffness`](super::finger_stiffness) takes
+//! it for n > 2.
 //!
 //! **Model.** Finger i has the spring energy `E = ½ (q − q̄)ᵀ S (q − q̄)` with the rest
 //! position `q̄ = q0 − q_c`, `q_c = S⁻¹ τ`, `τ = J_Lfᵀ f` (Eqs. 4, 46; f the force by the object
@@ -24,317 +26,44 @@
 //! contact geometry `g(φ, ζ)` (φ = the last link's turn `Σ_rev d_j` when rolling, α when
 //! sliding; from the arc offsets of Eq. 13), so that `c = p_X(q) + g` (rolling) or
 //! `c = p_kf(q) − g − R_o [x, y]` (sliding). Unit tests check both against forward-mode
-//! automatic differentiation with hyper-dual numbers (`num_dual::HyperDual64`) of the generic
-//! [`ChainN::point`] and of the contact geometry written for any scalar. The translation x, y enters c additively through
-//! the constant `R_o`, so its first derivatives are those columns and its second derivatives
-//! vanish; no finite difference is used anywhere here.
+//! automatic differentiation with hyper-dual numbers (`num_dual::HyperDual64`) of the chain
+//! and of the contact geometry written for any scalar. The translation x, y enters c additively
+//! through the constant `R_o`, so its first derivatives are those columns and its second
+//! derivatives vanish; no finite difference is used anywhere here.
 //!
-//! **Checks** (order of SCENARIO.md): `singular` (σ_min/σ_max of the 2×n Jacobian J_Lf
-//! rolling, J_kf sliding, below 1e-12), `invalid_curvature`, `finger_unstable` (the reduced
-//! Hessian `Zᵀ L_xx Z` on the constraints' tangent space, Z a null-space basis of c_x, not
-//! positive definite; `internal_dof` = n − 2 rolling, n − 1 sliding), then `force_not_normal`
-//! (sliding) or `outside_friction_cone` (rolling) with the tolerances of
-//! [`super::stiffness`]. The reduced Hessian fails when its smallest eigenvalue is
+//! **Checks** (the order of `docs/scenario.md#statuses`): `singular` (σ_min/σ_max of the 2×n
+//! Jacobian J_Lf rolling, J_kf sliding, below 1e-12), `invalid_curvature`, `finger_unstable`
+//! (the reduced Hessian `Zᵀ L_xx Z` on the constraints' tangent space, Z a null-space basis of
+//! c_x, not positive definite; `internal_dof` = n − 2 rolling, n − 1 sliding), then
+//! `force_not_normal` (sliding) or `outside_friction_cone` (rolling) with the tolerances of
+//! module `stiffness`. The reduced Hessian fails when its smallest eigenvalue is
 //! ≤ [`INTERNAL_TOL`] times the size of its two parts (`Zᵀ S Z`, `Zᵀ λᵀc_xx Z`); for n = 2
-//! sliding this is the `U_αα` rule up to how that size is measured (the two can disagree only
-//! within 1e-12 of neutral). H is null for `singular`, `invalid_curvature`,
+//! sliding this is the `U_αα` rule of the closed form up to how that size is measured (the two
+//! can disagree only within 1e-12 of neutral). H is null for `singular`, `invalid_curvature`,
 //! `force_not_normal` and where the KKT system is singular (LU fails, or H is not finite, as
-//! the two-joint route's `U_αα = 0`); it is reported for `finger_unstable`.
-//! `internal_stable` is `None` when `singular` or `invalid_curvature` stopped the checks.
-//! `u_alpha_alpha` (sliding) is `∂²E/∂α²` with α prescribed and the self-motion relaxed: the
-//! same implicit-function formula with α as the parameter and (d, λ) as the unknowns (for
-//! n = 2 the paper's U_αα, Eq. 23).
+//! the closed form's `U_αα = 0`); it is reported for `finger_unstable`. `internal_stable` is
+//! `None` when `singular` or `invalid_curvature` stopped the checks. `u_alpha_alpha` (sliding)
+//! is `∂²E/∂α²` with α prescribed and the self-motion relaxed: the same implicit-function
+//! formula with α as the parameter and (d, λ) as the unknowns (for n = 2 the paper's U_αα,
+//! Eq. 23).
 //!
-//! **For the wiring:** build a [`FingerInput`] per finger (from a [`super::model::Finger`]
-//! with [`FingerInput::from_model`] for two joints, or from its parts with
-//! [`FingerInput::new`]) and call [`finger_stiffness_n`]; sum `g`/`h` over the fingers and add
-//! [`super::stiffness::gravity`] as for two joints. For n = 2 the result equals
-//! [`super::stiffness::finger_stiffness`] to rounding (tested to 1e-12), which stays the fast
-//! path. Cost: about 1.2 µs per 3R finger (quick profile) with [`finger_stiffness_n_into`]
-//! and a reused [`ScratchN`] (no allocation per finger); [`finger_stiffness_n`] allocates
-//! fresh buffers. The KKT systems are solved by Gaussian elimination with partial pivoting,
-//! written out here because it runs in place on the reused buffers.
+//! **For the wiring:** [`finger_stiffness_general`] takes the same [`FingerInput`] and fills
+//! the same [`FingerStiffness`] as the one entry point, for any n ≥ 2 (public so that its
+//! agreement with the closed forms at n = 2 can be shown: `tests/stiffness_general.rs`, to
+//! 1e-12). Cost: about 1.2 µs per 3R finger (quick profile) with a reused [`Scratch`] (no
+//! allocation per finger). The KKT systems are solved by Gaussian elimination with partial
+//! pivoting, written out here because it runs in place on the reused buffers.
 
-use crate::chain_n::{condition_ratio_2xn, lq_solve_2xn, ChainN, KinematicsN};
+use super::{wrench_map, FingerInput, FingerStiffness, FORCE_TOL, SINGULAR_RATIO};
+use crate::chain::{condition_ratio, lq_solve, Chain};
 use crate::contact::ContactMode;
 use crate::geometry::{Mat3, Pose, Vec2, Vec3};
-use crate::model::{BaseMiss, Finger};
 use crate::status::Status;
-use crate::stiffness::{wrench_map, FORCE_TOL, SINGULAR_RATIO};
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix2xX};
-#[cfg(test)]
-use num_dual::{DualNum, HyperDual64};
-use std::f64::consts::PI;
-use thiserror::Error;
 
 /// The reduced Hessian counts as not positive definite below this fraction of the size of
-/// its terms (as `U_AA_TOL` of the two-joint route).
+/// its terms (as `U_AA_TOL` of the closed form).
 pub const INTERNAL_TOL: f64 = 1e-12;
-
-/// Why a [`FingerInput`] could not be built.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum FingerInputError {
-    /// `q0` does not have one entry per joint.
-    #[error("q0 has {got} entries for a chain of {joints} joints")]
-    JointValues {
-        /// Number of joints.
-        joints: usize,
-        /// Entries given.
-        got: usize,
-    },
-    /// The stiffness matrix is not n×n.
-    #[error("the stiffness is {rows}×{cols} for a chain of {joints} joints")]
-    StiffnessShape {
-        /// Number of joints.
-        joints: usize,
-        /// Rows given.
-        rows: usize,
-        /// Columns given.
-        cols: usize,
-    },
-    /// The fingertip curvature is not positive and finite.
-    #[error("the fingertip curvature κf = {kappa_f} is not positive")]
-    TipCurvature {
-        /// The value given.
-        kappa_f: f64,
-    },
-}
-
-/// The contact of one finger.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactN {
-    /// The object's contact frame Σlo in Σo (origin the contact point, x axis the object's
-    /// outward normal).
-    pub pose: Pose,
-    /// Object surface curvature κo (1/m).
-    pub kappa_o: f64,
-    /// Fingertip curvature κf = 1/r_f (1/m), > 0.
-    pub kappa_f: f64,
-    /// Sliding or rolling.
-    pub mode: ContactMode,
-    /// Coulomb coefficient μ, when given.
-    pub friction: Option<f64>,
-}
-
-/// One finger at the initial grasp, as the general route needs it (borrowed data, Σb).
-#[derive(Clone, Copy, Debug)]
-pub struct FingerInput<'a> {
-    chain: &'a ChainN,
-    base: Pose,
-    q0: &'a [f64],
-    stiffness: &'a DMatrix<f64>,
-    force: Vec2,
-    contact: ContactN,
-    object: Pose,
-}
-
-impl<'a> FingerInput<'a> {
-    /// A finger: its chain, base pose in Σb (it must put the tip circle on the contact with
-    /// opposite normals, as [`Finger::place`] or [`ChainN::base_for`] do), initial joint
-    /// values, joint stiffness S (n×n, symmetric positive definite: checked by the scenario
-    /// layer), the force on the finger in Σb, its contact and the object pose Σo in Σb.
-    pub fn new(
-        chain: &'a ChainN,
-        base: Pose,
-        q0: &'a [f64],
-        stiffness: &'a DMatrix<f64>,
-        force: Vec2,
-        contact: ContactN,
-        object: Pose,
-    ) -> Result<Self, FingerInputError> {
-        let n = chain.len();
-        if q0.len() != n {
-            return Err(FingerInputError::JointValues {
-                joints: n,
-                got: q0.len(),
-            });
-        }
-        if stiffness.nrows() != n || stiffness.ncols() != n {
-            return Err(FingerInputError::StiffnessShape {
-                joints: n,
-                rows: stiffness.nrows(),
-                cols: stiffness.ncols(),
-            });
-        }
-        if !(contact.kappa_f > 0.0 && contact.kappa_f.is_finite()) {
-            return Err(FingerInputError::TipCurvature {
-                kappa_f: contact.kappa_f,
-            });
-        }
-        Ok(FingerInput {
-            chain,
-            base,
-            q0,
-            stiffness,
-            force,
-            contact,
-            object,
-        })
-    }
-
-    /// The input of a two-joint [`Finger`] of the model, placed at `object` (its base derived
-    /// or checked by [`Finger::place`]), with `chain`/`q0` from [`ChainN::from_chain`] and the
-    /// joint stiffness `stiffness` (2×2) it uses.
-    pub fn from_model(
-        finger: &Finger,
-        object: &Pose,
-        chain: &'a ChainN,
-        q0: &'a [f64],
-        stiffness: &'a DMatrix<f64>,
-    ) -> Result<Result<Self, FingerInputError>, BaseMiss> {
-        let frame = finger.contact_frame(object);
-        let base = finger.base_pose(&frame)?;
-        Ok(FingerInput::new(
-            chain,
-            base,
-            q0,
-            stiffness,
-            finger.force,
-            ContactN {
-                pose: Pose::oriented(finger.contact.point, finger.contact.normal),
-                kappa_o: finger.contact.kappa_o,
-                kappa_f: 1.0 / finger.tip_radius,
-                mode: finger.contact.mode,
-                friction: finger.contact.friction,
-            },
-            *object,
-        ))
-    }
-
-    /// The chain.
-    pub fn chain(&self) -> &'a ChainN {
-        self.chain
-    }
-    /// The base pose in Σb.
-    pub fn base(&self) -> Pose {
-        self.base
-    }
-    /// The initial joint values.
-    pub fn q0(&self) -> &'a [f64] {
-        self.q0
-    }
-    /// The joint stiffness S.
-    pub fn stiffness(&self) -> &'a DMatrix<f64> {
-        self.stiffness
-    }
-    /// The force on the finger, Σb.
-    pub fn force(&self) -> Vec2 {
-        self.force
-    }
-    /// The contact.
-    pub fn contact(&self) -> ContactN {
-        self.contact
-    }
-    /// The object pose Σo in Σb.
-    pub fn object(&self) -> Pose {
-        self.object
-    }
-    /// The object's contact frame Σlo in Σb.
-    pub fn contact_frame(&self) -> Pose {
-        self.object.compose(&self.contact.pose)
-    }
-    /// The finger's contact frame Σlf in Σb (Σlo turned by π, Eq. 12).
-    pub fn finger_frame(&self) -> Pose {
-        let lo = self.contact_frame();
-        Pose::with_axis(lo.p, lo.theta() + PI, -lo.x_axis())
-    }
-}
-
-/// The result of the general route for one finger.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FingerStiffnessN {
-    /// `ok` or the first check this finger failed.
-    pub status: Status,
-    /// Joint torques `τ = J_Lfᵀ f` (n entries).
-    pub tau: Vec<f64>,
-    /// Spring pre-compression `q_c = S⁻¹ τ` (n entries).
-    pub q_c: Vec<f64>,
-    /// Spring rest position `q̄ = q0 − q_c` (n entries).
-    pub q_rest: Vec<f64>,
-    /// The finger's wrench `G_i = −c_εᵀ λ`.
-    pub g: Vec3,
-    /// The finger's stiffness `H_i`; `None` where it means nothing.
-    pub h: Option<Mat3>,
-    /// `∂E/∂α` (sliding only; zero when the force is normal).
-    pub u_alpha: Option<f64>,
-    /// `∂²E/∂α²` with the self-motion relaxed (sliding only).
-    pub u_alpha_alpha: Option<f64>,
-    /// Internal degrees of freedom: n − 2 rolling, n − 1 sliding.
-    pub internal_dof: usize,
-    /// Whether they form a strict constrained minimum; `None` when the checks before it
-    /// (`singular`, `invalid_curvature`) failed.
-    pub internal_stable: Option<bool>,
-    /// The smallest eigenvalue of the reduced Hessian in the basis used (its sign is the
-    /// verdict; its size depends on the basis); `None` when not evaluated or dof = 0.
-    pub reduced_min: Option<f64>,
-}
-
-#[cfg(test)]
-#[inline]
-fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
-    HyperDual64::new(re, e1, e2, 0.0)
-}
-
-/// `(Rot(κα) − I) u1 / κ` (Eq. 12) in the accurate form of Eq. (13), for any scalar.
-#[cfg(test)]
-#[inline]
-fn arc_offset_t<T: DualNum<f64> + Copy>(kappa: f64, alpha: T) -> [T; 2] {
-    if kappa == 0.0 {
-        return [T::zero(), alpha];
-    }
-    let t = alpha * kappa;
-    let h = (t * 0.5).sin();
-    [h * h * (-2.0 / kappa), t.sin() * (1.0 / kappa)]
-}
-
-/// `R v` for a constant rotation given by its x axis `a`.
-#[cfg(test)]
-#[inline]
-fn rotate<T: DualNum<f64> + Copy>(a: Vec2, v: [T; 2]) -> [T; 2] {
-    [v[0] * a.x - v[1] * a.y, v[0] * a.y + v[1] * a.x]
-}
-
-/// `Rot(t) v` for a variable angle t.
-#[cfg(test)]
-#[inline]
-fn rotate_by<T: DualNum<f64> + Copy>(t: T, v: [T; 2]) -> [T; 2] {
-    let (s, c) = t.sin_cos();
-    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
-}
-
-/// The contact-geometry part `g(φ, ζ)` of the constraint (x = y = 0; see the module header),
-/// for any scalar: differentiated by hyper-dual numbers, the check of the closed forms of
-/// [`contact_derivatives`].
-#[cfg(test)]
-fn contact_part<T: DualNum<f64> + Copy>(input: &FingerInput<'_>, phi: T, zeta: T) -> [T; 2] {
-    let c = &input.contact;
-    let obj = &input.object;
-    let lo = &c.pose;
-    // A point v given in Σlo, moved with the object by ζ: p_o + R_o Rot(ζ) (p_lo + R_lo v).
-    let on_object = |v: [T; 2], zeta: T| -> [T; 2] {
-        let w = rotate(lo.x_axis(), v);
-        let w = [w[0] + lo.p.x, w[1] + lo.p.y];
-        let w = rotate(obj.x_axis(), rotate_by(zeta, w));
-        [w[0] + obj.p.x, w[1] + obj.p.y]
-    };
-    match c.mode {
-        ContactMode::Rolling => {
-            let alpha = (phi - zeta) * (1.0 / (c.kappa_o + c.kappa_f));
-            let a_f = arc_offset_t(c.kappa_f, -alpha);
-            let a_o = arc_offset_t(c.kappa_o, alpha);
-            let lf = input.finger_frame();
-            let finger = rotate(lf.x_axis(), rotate_by(phi, a_f));
-            let object = on_object(a_o, zeta);
-            [finger[0] - object[0], finger[1] - object[1]]
-        }
-        ContactMode::Sliding => {
-            let a_o = arc_offset_t(c.kappa_o, phi);
-            let (s, co) = (phi * c.kappa_o).sin_cos();
-            let r_f = 1.0 / c.kappa_f;
-            on_object([a_o[0] + co * r_f, a_o[1] + s * r_f], zeta)
-        }
-    }
-}
 
 /// The derivatives of the contact part: value, gradient in (φ, ζ) and the λ-weighted Hessian
 /// `[λ·g_φφ, λ·g_φζ, λ·g_ζζ]`.
@@ -354,9 +83,9 @@ struct ContactDerivatives {
 /// `w = p_lo + R_lo (a_o(α) + r_f (cos κo α, sin κo α))`. Exact; the hyper-dual evaluation
 /// of [`contact_part`] gives the same to rounding (unit test below).
 fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivatives {
-    let c = &input.contact;
-    let obj = &input.object;
-    let lo = &c.pose;
+    let c = input.contact();
+    let obj = input.object();
+    let lo = contact_in_object(input);
     let ro = obj.x_axis();
     let rlo = lo.x_axis();
     let e1 = Vec2::new(1.0, 0.0);
@@ -364,10 +93,10 @@ fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivati
     let rot = |a: Vec2, v: Vec2| Vec2::new(v.x * a.x - v.y * a.y, v.x * a.y + v.y * a.x);
     let omega = |v: Vec2| Vec2::new(-v.y, v.x);
     // First and second derivatives of g in (φ, ζ): [g_φ, g_ζ], [g_φφ, g_φζ, g_ζζ].
-    let (g1, g2) = match c.mode {
+    let (g1, g2) = match input.finger().contact.mode {
         ContactMode::Rolling => {
             let s = 1.0 / (c.kappa_o + c.kappa_f);
-            let rlf = input.finger_frame().x_axis();
+            let rlf = c.finger_frame().x_axis();
             let w = lo.p;
             let w_p = rot(rlo, e2) * s;
             let w_z = -w_p;
@@ -410,27 +139,12 @@ fn contact_derivatives(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivati
     }
 }
 
-/// The same by three hyper-dual evaluations of [`contact_part`] (the check of
-/// [`contact_derivatives`]).
-#[cfg(test)]
-fn contact_derivatives_hd(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivatives {
-    let second = |a: [f64; 2], b: [f64; 2]| {
-        let g = contact_part(input, hd(0.0, a[0], b[0]), hd(0.0, a[1], b[1]));
-        (
-            Vec2::new(g[0].eps1, g[1].eps1),
-            lambda.x * g[0].eps1eps2 + lambda.y * g[1].eps1eps2,
-        )
-    };
-    let (g_phi, l_pp) = second([1.0, 0.0], [1.0, 0.0]);
-    let (_, l_pz) = second([1.0, 0.0], [0.0, 1.0]);
-    let (g_zeta, l_zz) = second([0.0, 1.0], [0.0, 1.0]);
-    ContactDerivatives {
-        g_phi,
-        g_zeta,
-        l_pp,
-        l_pz,
-        l_zz,
-    }
+/// The object's contact frame Σlo in Σo (origin the contact point, x axis the object's
+/// outward normal).
+#[inline]
+fn contact_in_object(input: &FingerInput<'_>) -> Pose {
+    let c = &input.finger().contact;
+    Pose::oriented(c.point, c.normal)
 }
 
 /// The chain part `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for a point X fixed to the last link with
@@ -438,9 +152,9 @@ fn contact_derivatives_hd(input: &FingerInput<'_>, lambda: Vec2) -> ContactDeriv
 /// when joint a is revolute (it turns everything after it, J_b included; for a = b too) and
 /// 0 when it is prismatic (a translation leaves the columns after it unchanged), so
 /// `Λ_ab = Λ_ba = λᵀ Ω J_b` for a ≤ b with a revolute, else 0 (Eqs. 25, 47 with n joints:
-/// the two-joint `S_X` of [`super::finger`]). Exact, no trigonometry; the hyper-dual
-/// evaluation of [`ChainN::point`] gives the same to rounding (unit test below). Into `lam`.
-fn chain_hessian_into(chain: &ChainN, j: &Matrix2xX<f64>, lambda: Vec2, lam: &mut DMatrix<f64>) {
+/// the two-joint `S_X` of the closed forms). Exact, no trigonometry; the hyper-dual
+/// evaluation of the chain gives the same to rounding (unit test below). Into `lam`.
+fn chain_hessian_into(chain: &Chain, j: &Matrix2xX<f64>, lambda: Vec2, lam: &mut DMatrix<f64>) {
     let n = chain.len();
     let lo = Vec2::new(lambda.y, -lambda.x); // λᵀ Ω = (Ωᵀ λ)ᵀ
     zero_dm(lam, n, n);
@@ -454,38 +168,6 @@ fn chain_hessian_into(chain: &ChainN, j: &Matrix2xX<f64>, lambda: Vec2, lam: &mu
             lam[(b, a)] = v;
         }
     }
-}
-
-/// The chain part: `J_X` (2×n) and `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for the point at `local`
-/// in the last moved frame, by hyper-dual evaluation of [`ChainN::point`] (the check of
-/// [`chain_hessian_into`]).
-#[cfg(test)]
-fn chain_derivatives(
-    input: &FingerInput<'_>,
-    local: Vec2,
-    lambda: Vec2,
-) -> (Matrix2xX<f64>, DMatrix<f64>) {
-    let n = input.chain.len();
-    let mut j = Matrix2xX::zeros(n);
-    let mut lam = DMatrix::zeros(n, n);
-    let mut d = vec![HyperDual64::from_re(0.0); n];
-    for a in 0..n {
-        for b in a..n {
-            d[a] = hd(0.0, 1.0, if a == b { 1.0 } else { 0.0 });
-            d[b] = hd(0.0, if a == b { 1.0 } else { 0.0 }, 1.0);
-            let p = input.chain.point(&input.base, input.q0, &d, local);
-            if a == b {
-                j[(0, a)] = p[0].eps1;
-                j[(1, a)] = p[1].eps1;
-            }
-            let v = lambda.x * p[0].eps1eps2 + lambda.y * p[1].eps1eps2;
-            lam[(a, b)] = v;
-            lam[(b, a)] = v;
-            d[a] = HyperDual64::from_re(0.0);
-            d[b] = HyperDual64::from_re(0.0);
-        }
-    }
-    (j, lam)
 }
 
 /// Sets `m` to the zero r×c matrix, reusing its buffer when the shape is the same.
@@ -639,17 +321,17 @@ fn solve_in_place(k: &mut DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
     true
 }
 
-/// Reusable buffers of [`finger_stiffness_n_into`]: with one kept per thread (the analysis
+/// Reusable buffers of [`finger_stiffness_general`]: with one kept per thread (the analysis
 /// keeps one), evaluating fingers allocates nothing once each joint count and contact mode
 /// met has its set of buffers (but where the reduced Hessian is larger than 2×2, rolling
 /// n ≥ 5 or sliding n ≥ 4, whose eigenvalues nalgebra computes).
 #[derive(Clone, Debug, Default)]
-pub struct ScratchN {
+pub struct Scratch {
     /// One set per (joint count, sliding).
     sets: Vec<(usize, bool, Buffers)>,
 }
 
-impl ScratchN {
+impl Scratch {
     /// The buffers for fingers of `n` joints in the given mode.
     fn buffers(&mut self, n: usize, sliding: bool) -> &mut Buffers {
         let at = match self.sets.iter().position(|s| s.0 == n && s.1 == sliding) {
@@ -666,7 +348,6 @@ impl ScratchN {
 /// The buffers of one joint count and mode.
 #[derive(Clone, Debug, Default)]
 struct Buffers {
-    kin: Option<KinematicsN>,
     j_lf: Matrix2xX<f64>,
     j_kf: Matrix2xX<f64>,
     chol: Option<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>>,
@@ -685,61 +366,35 @@ struct Buffers {
     b_alpha: DMatrix<f64>,
 }
 
-impl FingerStiffnessN {
-    /// A result with nothing computed yet (a buffer for [`finger_stiffness_n_into`]).
-    pub fn empty() -> Self {
-        FingerStiffnessN {
-            status: Status::Ok,
-            tau: Vec::new(),
-            q_c: Vec::new(),
-            q_rest: Vec::new(),
-            g: Vec3::zeros(),
-            h: None,
-            u_alpha: None,
-            u_alpha_alpha: None,
-            internal_dof: 0,
-            internal_stable: None,
-            reduced_min: None,
-        }
-    }
-}
-
 /// Buffers carry no result: any two are equal (so that a result holding them compares by its
 /// values).
-impl PartialEq for ScratchN {
+impl PartialEq for Scratch {
     fn eq(&self, _: &Self) -> bool {
         true
     }
 }
 
-/// The general-route wrench, stiffness and checks of one finger.
-pub fn finger_stiffness_n(input: &FingerInput<'_>) -> FingerStiffnessN {
-    let mut out = FingerStiffnessN::empty();
-    finger_stiffness_n_into(input, &mut ScratchN::default(), &mut out);
-    out
-}
-
-/// [`finger_stiffness_n`] into `out` (every field is set; its vectors are reused) with the
-/// buffers of `ws`.
-pub fn finger_stiffness_n_into(
+/// The general-route wrench, stiffness and checks of one finger of any n ≥ 2 joints into `out`
+/// (every field is set; its vectors are reused) with the buffers of `ws`.
+pub fn finger_stiffness_general(
     input: &FingerInput<'_>,
-    ws: &mut ScratchN,
-    out: &mut FingerStiffnessN,
+    ws: &mut Scratch,
+    out: &mut FingerStiffness,
 ) {
-    let chain = input.chain;
+    let finger = input.finger();
+    let chain = &finger.chain;
     let n = chain.len();
-    let c = &input.contact;
-    let f = input.force;
-    let sliding = c.mode == ContactMode::Sliding;
-    let lo = input.contact_frame();
-    let p_c = lo.p;
-    let normal = lo.x_axis();
+    let c = input.contact();
+    let f = finger.force;
+    let sliding = finger.contact.mode == ContactMode::Sliding;
+    let p_c = c.p;
+    let normal = c.n;
     let tangent = Vec2::new(-normal.y, normal.x);
-    let p_kf = p_c + normal / c.kappa_f;
+    let p_kf = c.p_kf();
+    let object = input.object();
+    let kin = input.kinematics();
     let ws = ws.buffers(n, sliding);
 
-    let kin = ws.kin.get_or_insert_with(KinematicsN::default);
-    chain.forward_into(&input.base, input.q0, kin);
     kin.jacobian_into(p_c, &mut ws.j_lf);
     let j_lf = &ws.j_lf;
     out.tau.clear();
@@ -751,7 +406,7 @@ pub fn finger_stiffness_n_into(
         ws.q_c = DVector::zeros(n);
     }
     ws.q_c.iter_mut().zip(&out.tau).for_each(|(q, t)| *q = *t);
-    let stiffness = input.stiffness;
+    let stiffness = input.stiffness();
     if ws.chol_of.as_ref() != Some(stiffness) {
         // Refactor into the old factor's buffer when it has the shape.
         let mut m = ws
@@ -769,15 +424,21 @@ pub fn finger_stiffness_n_into(
     }
     match &ws.chol {
         Some(ch) => ch.solve_mut(&mut ws.q_c),
-        None => ws.q_c.fill(f64::NAN),
+        // Not positive definite (a joint stiffness by design can be indefinite; a given one is
+        // checked to be SPD): by LU, with its own buffers.
+        None => {
+            if !stiffness.clone().lu().solve_mut(&mut ws.q_c) {
+                ws.q_c.fill(f64::NAN);
+            }
+        }
     }
     out.q_c.clear();
     out.q_c.extend(ws.q_c.iter().copied());
     out.q_rest.clear();
     out.q_rest
-        .extend(input.q0.iter().zip(&out.q_c).map(|(q, c)| q - c));
+        .extend(chain.q().zip(&out.q_c).map(|(q, c)| q - c));
     out.status = Status::Ok;
-    out.g = wrench_map(&input.object, p_c - input.object.p) * f;
+    out.g = wrench_map(&object, p_c - object.p) * f;
     out.h = None;
     out.u_alpha = None;
     out.u_alpha_alpha = None;
@@ -792,7 +453,7 @@ pub fn finger_stiffness_n_into(
     } else {
         &ws.j_lf
     };
-    if condition_ratio_2xn(j_x) < SINGULAR_RATIO {
+    if condition_ratio(j_x) < SINGULAR_RATIO {
         out.status = Status::Singular;
         return;
     }
@@ -810,12 +471,12 @@ pub fn finger_stiffness_n_into(
         })
     } else {
         // Least squares of J_kfᵀ λ = τ: λ = (J Jᵀ)⁻¹ J τ through J = L Q, λ = L⁻ᵀ Q τ.
-        lq_solve_2xn(j_x, &out.tau).unwrap_or(Vec2::repeat(f64::NAN))
+        lq_solve(j_x, &out.tau).unwrap_or(Vec2::repeat(f64::NAN))
     };
     chain_hessian_into(chain, j_x, lambda, &mut ws.lam);
     let lam_chain = &ws.lam;
     let cd = contact_derivatives(input, lambda);
-    let rx = input.object.x_axis(); // R_o e1
+    let rx = object.x_axis(); // R_o e1
     let ry = Vec2::new(-rx.y, rx.x); // R_o e2
 
     // Assemble c_x (2×m), λᵀc_xx (m×m), λᵀc_xε (only its ζ column is non-zero), c_ε (2×3),
@@ -887,7 +548,7 @@ pub fn finger_stiffness_n_into(
     for r in 0..m {
         for s in 0..m {
             let sv = if r < n && s < n {
-                input.stiffness[(r, s)]
+                stiffness[(r, s)]
             } else {
                 0.0
             };
@@ -938,7 +599,7 @@ pub fn finger_stiffness_n_into(
                     for j in 0..m {
                         let w = zi * z[(j, l)];
                         if i < n && j < n {
-                            vs += w * input.stiffness[(i, j)];
+                            vs += w * stiffness[(i, j)];
                         }
                         vc += w * lcxx[(i, j)];
                     }
@@ -969,7 +630,9 @@ pub fn finger_stiffness_n_into(
     } else {
         let (fn_, ft) = (f.dot(&normal), f.dot(&tangent).abs());
         let outside = fn_ < -FORCE_TOL * f_norm
-            || c.friction
+            || finger
+                .contact
+                .friction
                 .is_some_and(|mu| ft > mu * fn_ + FORCE_TOL * f_norm);
         if outside && stable {
             out.status = Status::OutsideFrictionCone;
@@ -1011,8 +674,222 @@ pub fn finger_stiffness_n_into(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain_n::JointN;
-    use crate::finger::JointType;
+    use crate::chain::{Joint, JointType, Kinematics};
+    use crate::contact::ContactFrame;
+    use crate::geometry::Angle;
+    use crate::model::{BasePlacement, Contact, Finger, Stiffness};
+    use num_dual::{DualNum, HyperDual64};
+
+    #[inline]
+    fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
+        HyperDual64::new(re, e1, e2, 0.0)
+    }
+
+    /// A planar frame with a generic scalar: origin `p`, and `c = cos θ`, `s = sin θ`.
+    #[derive(Clone, Copy)]
+    struct Frame<T> {
+        p: [T; 2],
+        c: T,
+        s: T,
+    }
+
+    impl<T: DualNum<f64> + Copy> Frame<T> {
+        fn constant(pose: &Pose) -> Self {
+            let x = pose.x_axis();
+            Frame {
+                p: [T::from(pose.p.x), T::from(pose.p.y)],
+                c: T::from(x.x),
+                s: T::from(x.y),
+            }
+        }
+
+        fn apply(&self, v: Vec2) -> [T; 2] {
+            [
+                self.p[0] + self.c * v.x - self.s * v.y,
+                self.p[1] + self.s * v.x + self.c * v.y,
+            ]
+        }
+
+        fn then(&self, o: &Pose) -> Self {
+            let a = o.x_axis();
+            Frame {
+                p: self.apply(o.p),
+                c: self.c * a.x - self.s * a.y,
+                s: self.s * a.x + self.c * a.y,
+            }
+        }
+
+        fn then_rot(&self, t: T) -> Self {
+            let (st, ct) = t.sin_cos();
+            Frame {
+                p: self.p,
+                c: self.c * ct - self.s * st,
+                s: self.s * ct + self.c * st,
+            }
+        }
+
+        fn then_slide(&self, t: T) -> Self {
+            Frame {
+                p: [self.p[0] + self.c * t, self.p[1] + self.s * t],
+                c: self.c,
+                s: self.s,
+            }
+        }
+    }
+
+    /// The point at `local` in the last moved frame at joint values `q0 + d`, for any scalar:
+    /// the forward kinematics written once more, generically (Eqs. 5–7).
+    fn chain_point<T: DualNum<f64> + Copy>(
+        chain: &Chain,
+        base: &Pose,
+        d: &[T],
+        local: Vec2,
+    ) -> [T; 2] {
+        let mut frame = Frame::<T>::constant(base);
+        for (joint, &dj) in chain.joints().iter().zip(d) {
+            frame = frame.then(&joint.offset);
+            let q = dj + joint.q;
+            frame = match joint.kind {
+                JointType::Revolute => frame.then_rot(q),
+                JointType::Prismatic => frame.then_slide(q),
+            };
+        }
+        frame.apply(local)
+    }
+
+    /// `(Rot(κα) − I) u1 / κ` (Eq. 12) in the accurate form of Eq. (13), for any scalar.
+    fn arc_offset_t<T: DualNum<f64> + Copy>(kappa: f64, alpha: T) -> [T; 2] {
+        if kappa == 0.0 {
+            return [T::zero(), alpha];
+        }
+        let t = alpha * kappa;
+        let h = (t * 0.5).sin();
+        [h * h * (-2.0 / kappa), t.sin() * (1.0 / kappa)]
+    }
+
+    /// `R v` for a constant rotation given by its x axis `a`.
+    fn rotate<T: DualNum<f64> + Copy>(a: Vec2, v: [T; 2]) -> [T; 2] {
+        [v[0] * a.x - v[1] * a.y, v[0] * a.y + v[1] * a.x]
+    }
+
+    /// `Rot(t) v` for a variable angle t.
+    fn rotate_by<T: DualNum<f64> + Copy>(t: T, v: [T; 2]) -> [T; 2] {
+        let (s, c) = t.sin_cos();
+        [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+    }
+
+    /// The contact-geometry part `g(φ, ζ)` of the constraint (x = y = 0; see the module
+    /// header), for any scalar: differentiated by hyper-dual numbers, the check of the closed
+    /// forms of [`contact_derivatives`].
+    fn contact_part<T: DualNum<f64> + Copy>(input: &FingerInput<'_>, phi: T, zeta: T) -> [T; 2] {
+        let c = input.contact();
+        let obj = input.object();
+        let lo = contact_in_object(input);
+        // A point v given in Σlo, moved with the object by ζ: p_o + R_o Rot(ζ) (p_lo + R_lo v).
+        let on_object = |v: [T; 2], zeta: T| -> [T; 2] {
+            let w = rotate(lo.x_axis(), v);
+            let w = [w[0] + lo.p.x, w[1] + lo.p.y];
+            let w = rotate(obj.x_axis(), rotate_by(zeta, w));
+            [w[0] + obj.p.x, w[1] + obj.p.y]
+        };
+        match input.finger().contact.mode {
+            ContactMode::Rolling => {
+                let alpha = (phi - zeta) * (1.0 / (c.kappa_o + c.kappa_f));
+                let a_f = arc_offset_t(c.kappa_f, -alpha);
+                let a_o = arc_offset_t(c.kappa_o, alpha);
+                let lf = c.finger_frame();
+                let finger = rotate(lf.x_axis(), rotate_by(phi, a_f));
+                let object = on_object(a_o, zeta);
+                [finger[0] - object[0], finger[1] - object[1]]
+            }
+            ContactMode::Sliding => {
+                let a_o = arc_offset_t(c.kappa_o, phi);
+                let (s, co) = (phi * c.kappa_o).sin_cos();
+                let r_f = 1.0 / c.kappa_f;
+                on_object([a_o[0] + co * r_f, a_o[1] + s * r_f], zeta)
+            }
+        }
+    }
+
+    /// [`ContactDerivatives`] by three hyper-dual evaluations of [`contact_part`].
+    fn contact_derivatives_hd(input: &FingerInput<'_>, lambda: Vec2) -> ContactDerivatives {
+        let second = |a: [f64; 2], b: [f64; 2]| {
+            let g = contact_part(input, hd(0.0, a[0], b[0]), hd(0.0, a[1], b[1]));
+            (
+                Vec2::new(g[0].eps1, g[1].eps1),
+                lambda.x * g[0].eps1eps2 + lambda.y * g[1].eps1eps2,
+            )
+        };
+        let (g_phi, l_pp) = second([1.0, 0.0], [1.0, 0.0]);
+        let (_, l_pz) = second([1.0, 0.0], [0.0, 1.0]);
+        let (g_zeta, l_zz) = second([0.0, 1.0], [0.0, 1.0]);
+        ContactDerivatives {
+            g_phi,
+            g_zeta,
+            l_pp,
+            l_pz,
+            l_zz,
+        }
+    }
+
+    /// `J_X` (2×n) and `Λ = Σ_k λ_k ∂²p_X,k/∂q²` (n×n) for the point at `local` in the last
+    /// moved frame, by hyper-dual evaluation of [`chain_point`] (the check of
+    /// [`chain_hessian_into`]).
+    fn chain_derivatives(
+        chain: &Chain,
+        base: &Pose,
+        local: Vec2,
+        lambda: Vec2,
+    ) -> (Matrix2xX<f64>, DMatrix<f64>) {
+        let n = chain.len();
+        let mut j = Matrix2xX::zeros(n);
+        let mut lam = DMatrix::zeros(n, n);
+        let mut d = vec![HyperDual64::from_re(0.0); n];
+        for a in 0..n {
+            for b in a..n {
+                d[a] = hd(0.0, 1.0, if a == b { 1.0 } else { 0.0 });
+                d[b] = hd(0.0, if a == b { 1.0 } else { 0.0 }, 1.0);
+                let p = chain_point(chain, base, &d, local);
+                if a == b {
+                    j[(0, a)] = p[0].eps1;
+                    j[(1, a)] = p[1].eps1;
+                }
+                let v = lambda.x * p[0].eps1eps2 + lambda.y * p[1].eps1eps2;
+                lam[(a, b)] = v;
+                lam[(b, a)] = v;
+                d[a] = HyperDual64::from_re(0.0);
+                d[b] = HyperDual64::from_re(0.0);
+            }
+        }
+        (j, lam)
+    }
+
+    /// A finger of `chain` with its base derived (angle `base_angle`), touching at `point`
+    /// (normal angle `normal`, Σo) with curvature `kappa_o` and a 5 mm tip.
+    fn finger(chain: Chain, point: Vec2, normal: f64, kappa_o: f64, mode: ContactMode) -> Finger {
+        Finger {
+            chain,
+            tip_radius: 0.005,
+            base: BasePlacement::Derived {
+                angle: Angle::new(0.2),
+            },
+            stiffness: Stiffness::Joint(DMatrix::identity(1, 1)),
+            force: Vec2::new(0.8, -0.3),
+            contact: Contact {
+                point,
+                normal: Angle::new(normal),
+                kappa_o,
+                mode,
+                friction: None,
+            },
+        }
+    }
+
+    fn placed(finger: &Finger, object: &Pose) -> (ContactFrame, Kinematics) {
+        let contact = finger.contact_frame(object);
+        let kin = finger.place(&contact).expect("a derived base");
+        (contact, kin)
+    }
 
     #[test]
     fn the_closed_form_chain_hessian_equals_hyper_dual_differentiation() {
@@ -1023,42 +900,27 @@ mod tests {
             JointType::Revolute,
             JointType::Prismatic,
         ];
+        let q0 = [0.3, 0.01, -0.7, 1.1, -0.004];
         let joints = kinds
             .iter()
+            .zip(q0)
             .enumerate()
-            .map(|(j, &kind)| JointN {
+            .map(|(j, (&kind, q))| Joint {
                 kind,
                 offset: Pose::new(
                     0.01 + 0.003 * j as f64,
                     -0.002 * j as f64,
                     0.4 - 0.3 * j as f64,
                 ),
+                q,
             })
             .collect();
-        let chain = ChainN::new(joints, Vec2::new(0.012, 0.003)).unwrap();
-        let q0 = [0.3, 0.01, -0.7, 1.1, -0.004];
-        let stiffness = DMatrix::identity(5, 5);
+        let chain = Chain::new(joints, Vec2::new(0.012, 0.003)).unwrap();
         let base = Pose::new(0.02, -0.05, 0.2);
-        let input = FingerInput::new(
-            &chain,
-            base,
-            &q0,
-            &stiffness,
-            Vec2::new(1.0, 0.5),
-            ContactN {
-                pose: Pose::IDENTITY,
-                kappa_o: 10.0,
-                kappa_f: 200.0,
-                mode: ContactMode::Rolling,
-                friction: None,
-            },
-            Pose::IDENTITY,
-        )
-        .unwrap();
-        let kin = chain.forward(&base, &q0);
+        let kin = chain.forward(&base);
         let x = kin.p_kf + Vec2::new(0.004, -0.003);
         let lambda = Vec2::new(-1.3, 0.7);
-        let (j_ad, lam_ad) = chain_derivatives(&input, kin.last.inverse().apply(x), lambda);
+        let (j_ad, lam_ad) = chain_derivatives(&chain, &base, kin.last.inverse().apply(x), lambda);
         let j = kin.jacobian(x);
         assert!((&j - &j_ad).amax() <= 1e-15, "{j} vs {j_ad}");
         let mut lam = DMatrix::zeros(0, 0);
@@ -1072,8 +934,12 @@ mod tests {
 
     #[test]
     fn the_closed_form_contact_derivatives_equal_hyper_dual_differentiation() {
-        let chain = ChainN::shorthand(&[0.03, 0.03, 0.02], &[JointType::Revolute; 3]).unwrap();
-        let q0 = [0.4, 0.7, 0.3];
+        let chain = Chain::shorthand(
+            &[0.03, 0.03, 0.02],
+            &[0.4, 0.7, 0.3],
+            &[JointType::Revolute; 3],
+        )
+        .unwrap();
         let stiffness = DMatrix::identity(3, 3);
         for (mode, kappa_o) in [
             (ContactMode::Rolling, 80.0),
@@ -1083,30 +949,10 @@ mod tests {
             (ContactMode::Sliding, 120.0),
             (ContactMode::Sliding, -60.0),
         ] {
-            let contact = ContactN {
-                pose: Pose::new(0.02, 0.01, 0.3),
-                kappa_o,
-                kappa_f: 200.0,
-                mode,
-                friction: None,
-            };
+            let f = finger(chain.clone(), Vec2::new(0.02, 0.01), 0.3, kappa_o, mode);
             let object = Pose::new(0.01, -0.02, 0.7);
-            let lo = object.compose(&contact.pose);
-            let base = chain.base_for(
-                crate::geometry::Angle::new(0.2),
-                &q0,
-                lo.p + lo.x_axis() / 200.0,
-            );
-            let input = FingerInput::new(
-                &chain,
-                base,
-                &q0,
-                &stiffness,
-                Vec2::new(0.8, -0.3),
-                contact,
-                object,
-            )
-            .unwrap();
+            let (_, kin) = placed(&f, &object);
+            let input = FingerInput::new(&f, &kin, &stiffness, object).unwrap();
             let lambda = Vec2::new(1.1, -0.4);
             let a = contact_derivatives(&input, lambda);
             let b = contact_derivatives_hd(&input, lambda);

@@ -196,7 +196,7 @@ fn the_sweeps_checked_have_modal_outputs() {
     }
 }
 
-/// Fingers with n > 2 joints (the general route of `stiffness_n`) allocate nothing either.
+/// Fingers with n > 2 joints (the general route of `stiffness::general`) allocate nothing either.
 #[test]
 fn n_joint_points_do_not_allocate() {
     let before = allocations();

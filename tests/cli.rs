@@ -686,7 +686,7 @@ fn stiffness_by_design_reports_the_joint_stiffness() {
             .map(|x| x.as_f64().unwrap())
             .collect();
         assert_eq!(design, [1000.0, 2000.0], "finger {k}");
-        let s = library.fingers[k].joint_stiffness;
+        let s = &library.fingers()[k].joint_stiffness;
         for i in 0..2 {
             for j in 0..2 {
                 let reported = f["joint_stiffness"][i][j].as_f64().unwrap();

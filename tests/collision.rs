@@ -1,10 +1,10 @@
 //! The collision rule (`graspopt::collision`) on constructed cases of each kind, segment depths
 //! against closed forms and brute force, and the object pose.
 
+use graspopt::chain::{Chain, JointType};
 use graspopt::collision::{
     check, segment_depth, segment_exceeds, tip_overlap, Collision, FingerBody, TOLERANCE,
 };
-use graspopt::finger::{Chain, JointType};
 use graspopt::geometry::{Pose, Vec2};
 use graspopt::shape::{Outline, ShapeSpec};
 use proptest::prelude::*;
@@ -45,7 +45,7 @@ fn square(h: f64) -> Outline {
 /// A straight finger body from `base` through `j` to `tip` (Σb).
 fn body(base: [f64; 2], j: [f64; 2], tip: [f64; 2], r: f64) -> FingerBody {
     FingerBody {
-        points: [
+        points: vec![
             Vec2::new(base[0], base[1]),
             Vec2::new(base[0], base[1]),
             Vec2::new(j[0], j[1]),
@@ -73,12 +73,12 @@ fn circle_link_depth_closed_form_and_object_pose() {
     let b = pose.apply(Vec2::new(0.03, 0.004));
     let tip = pose.apply(Vec2::new(0.03, 0.02));
     let f = FingerBody {
-        points: [a, a, b],
+        points: vec![a, a, b],
         tip,
         tip_radius: 0.005,
         contact: None,
     };
-    match check(&o, &pose, &[f]) {
+    match check(&o, &pose, std::slice::from_ref(&f)) {
         Some(Collision::Link {
             finger: 0,
             segment: 1,
@@ -89,7 +89,10 @@ fn circle_link_depth_closed_form_and_object_pose() {
         other => panic!("{other:?}"),
     }
     // The same finger with the object at the origin misses it.
-    assert_eq!(check(&o, &Pose::new(1.0, 1.0, 0.0), &[f]), None);
+    assert_eq!(
+        check(&o, &Pose::new(1.0, 1.0, 0.0), std::slice::from_ref(&f)),
+        None
+    );
     // Depth just below and above the tolerance.
     let d = |y: f64| segment_depth(&o, Vec2::new(-0.03, y), Vec2::new(0.03, y));
     assert!((d(r - 0.5e-6) - 0.5e-6).abs() < 1e-15);
@@ -164,23 +167,26 @@ fn tip_overlap_away_from_its_contact() {
     let c = Vec2::new(0.025, 0.028);
     assert!((tip_overlap(&l, c, 0.008) - 0.003).abs() < 1e-15);
     let f = body([0.06, 0.06], [0.04, 0.05], [0.025, 0.028], 0.008);
-    match check(&l, &Pose::IDENTITY, &[f]) {
+    match check(&l, &Pose::IDENTITY, std::slice::from_ref(&f)) {
         Some(Collision::Tip { finger: 0, overlap }) => assert!((overlap - 0.003).abs() < 1e-15),
         other => panic!("{other:?}"),
     }
     // The contact hint does not hide it: the L-shape is not convex.
     let hinted = FingerBody {
         contact: Some((Vec2::new(0.025, 0.02), Vec2::new(0.0, 1.0))),
-        ..f
+        ..f.clone()
     };
     assert!(!l.is_convex());
     assert!(matches!(
-        check(&l, &Pose::IDENTITY, &[hinted]),
+        check(&l, &Pose::IDENTITY, std::slice::from_ref(&hinted)),
         Some(Collision::Tip { .. })
     ));
     // A smaller tip at the same contact clears the other edge.
     let small = body([0.06, 0.06], [0.04, 0.05], [0.025, 0.024], 0.004);
-    assert_eq!(check(&l, &Pose::IDENTITY, &[small]), None);
+    assert_eq!(
+        check(&l, &Pose::IDENTITY, std::slice::from_ref(&small)),
+        None
+    );
     // On a convex shape the tip touching at its contact never overlaps.
     let e = ellipse(0.03, 0.012);
     let ct = match e.at(0.1) {
@@ -197,14 +203,14 @@ fn tip_overlap_away_from_its_contact() {
         contact: Some((ct.point, ct.n)),
         ..ok
     };
-    assert_eq!(check(&e, &Pose::IDENTITY, &[ok]), None);
+    assert_eq!(check(&e, &Pose::IDENTITY, std::slice::from_ref(&ok)), None);
     let inside = FingerBody {
         tip: Vec2::zeros(),
         tip_radius: 0.005,
-        points: [Vec2::new(0.0, 0.05); 3],
-        ..ok
+        points: vec![Vec2::new(0.0, 0.05); 3],
+        ..ok.clone()
     };
-    match check(&e, &Pose::IDENTITY, &[inside]) {
+    match check(&e, &Pose::IDENTITY, std::slice::from_ref(&inside)) {
         Some(Collision::Link { segment: 2, .. }) => {}
         other => panic!("{other:?}"),
     }
@@ -218,7 +224,7 @@ fn tip_pairs_links_crossing_and_order() {
     // Two fingers above the object whose tips overlap by 0.005.
     let f1 = body([-0.05, 0.05], [-0.02, 0.04], [-0.0075, 0.02], 0.01);
     let f2 = body([0.05, 0.05], [0.02, 0.04], [0.0075, 0.02], 0.01);
-    match check(&o, &Pose::IDENTITY, &[f1, f2]) {
+    match check(&o, &Pose::IDENTITY, &[f1.clone(), f2.clone()]) {
         Some(Collision::Tips {
             first: 0,
             second: 1,
@@ -231,7 +237,7 @@ fn tip_pairs_links_crossing_and_order() {
     // Links crossing each other and another finger's tip: not collisions.
     let g1 = body([-0.05, 0.05], [0.03, 0.03], [0.0, 0.04], 0.005);
     let g2 = body([0.05, 0.05], [-0.03, 0.03], [0.03, 0.05], 0.005);
-    assert_eq!(check(&o, &Pose::IDENTITY, &[g1, g2]), None);
+    assert_eq!(check(&o, &Pose::IDENTITY, &[g1.clone(), g2.clone()]), None);
     // A finger whose base link enters the object is reported before any tip pair.
     let bad = body([-0.05, 0.0], [0.05, 0.0], [0.05, 0.02], 0.005);
     match check(&o, &Pose::IDENTITY, &[f1, bad, f2]) {
@@ -249,25 +255,27 @@ fn finger_body_points_of_prismatic_joints_move() {
     // P-R shorthand: joint 1 slides along x, so joint 2's point (the rotation centre) is at
     // [links[0] + q1, 0]; the base origin stays.
     let chain = Chain::shorthand(
-        [0.01, 0.02],
-        [0.03, 0.5],
-        [JointType::Prismatic, JointType::Revolute],
-    );
+        &[0.01, 0.02],
+        &[0.03, 0.5],
+        &[JointType::Prismatic, JointType::Revolute],
+    )
+    .unwrap();
     let base = Pose::new(0.1, 0.0, 0.0);
-    let kin = chain.forward(&base, chain.q());
-    let f = FingerBody::new(&base, &kin, chain.q(), 0.004, None);
+    let kin = chain.forward(&base);
+    let f = FingerBody::new(&kin, 0.004, None);
     assert_eq!(f.points[0], Vec2::new(0.1, 0.0));
     assert!((f.points[1] - Vec2::new(0.13, 0.0)).norm() < 1e-16); // joint 1 after it moves
     assert!((f.points[2] - Vec2::new(0.14, 0.0)).norm() < 1e-16);
     assert_eq!(f.tip, kin.p_kf);
     // R-P: joint 2's point is its frame after it moves, i.e. at q2 along link 1's direction.
     let rp = Chain::shorthand(
-        [0.01, 0.02],
-        [0.0, 0.03],
-        [JointType::Revolute, JointType::Prismatic],
-    );
-    let kin = rp.forward(&Pose::IDENTITY, rp.q());
-    let f = FingerBody::new(&Pose::IDENTITY, &kin, rp.q(), 0.004, None);
+        &[0.01, 0.02],
+        &[0.0, 0.03],
+        &[JointType::Revolute, JointType::Prismatic],
+    )
+    .unwrap();
+    let kin = rp.forward(&Pose::IDENTITY);
+    let f = FingerBody::new(&kin, 0.004, None);
     assert!((f.points[2] - Vec2::new(0.04, 0.0)).norm() < 1e-16);
     assert!((f.tip - Vec2::new(0.06, 0.0)).norm() < 1e-16);
 }

@@ -10,16 +10,19 @@ mod common;
 use common::random::{build, finger_draw, object_draw, well_posed};
 use common::{edit, edit_n, example1, rel, scenario};
 use graspopt::analysis::{analyze_into, Analysis};
+use graspopt::chain::Kinematics;
 use graspopt::contact::ContactMode;
 use graspopt::detail::{grasp_detail, grasp_detail_into, GraspDetail};
 use graspopt::geometry::{Mat2, Mat3, Pose, Vec3};
+use graspopt::model::Finger;
 use graspopt::model::Grasp;
 use graspopt::output::{
     detail_columns as csv_columns, write_detail_fields as write_csv_fields, RowWriter,
 };
 use graspopt::point::PointEvaluator;
 use graspopt::report::{detail_json, detail_text};
-use graspopt::stiffness::{finger_stiffness, FingerState};
+use graspopt::stiffness::{finger_stiffness, FingerInput, FingerState, FingerStiffness, Scratch};
+use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -52,17 +55,35 @@ fn mat_rel(a: &Mat3, b: &Mat3) -> f64 {
     (a - b).amax() / a.amax().max(b.amax()).max(1e-300)
 }
 
-/// The finger states of an analysed grasp (joint stiffness and force as used).
-fn states(grasp: &Grasp, a: &Analysis) -> Vec<FingerState> {
+/// One finger of an analysed grasp placed as the analysis placed it, with the joint stiffness
+/// and force it used.
+struct Placed {
+    finger: Finger,
+    kin: Kinematics,
+    stiffness: DMatrix<f64>,
+    st: FingerState,
+}
+
+/// The fingers of an analysed grasp.
+fn states(grasp: &Grasp, a: &Analysis) -> Vec<Placed> {
     let object = grasp.object.pose;
     grasp
         .fingers
         .iter()
-        .zip(&a.fingers)
+        .zip(a.fingers())
         .map(|(f, fo)| {
             let c = f.contact_frame(&object);
-            let (_, kin) = f.place(&c).expect("finger placed");
-            f.state(c, kin, fo.joint_stiffness, fo.force)
+            let kin = f.place(&c).expect("finger placed");
+            let s = &fo.joint_stiffness;
+            let s2 = Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]);
+            let mut finger = f.clone();
+            finger.force = fo.force;
+            Placed {
+                st: FingerState::new(&finger, c, &kin, s2, fo.force).expect("two joints"),
+                finger,
+                kin,
+                stiffness: s.clone(),
+            }
         })
         .collect()
 }
@@ -73,16 +94,23 @@ enum Curvature {
     Finger,
 }
 
-/// `H_i` of one finger with the contact curvature changed by `d` (everything else fixed).
-fn h_at(st: &FingerState, object: &Pose, which: Curvature, d: f64) -> Mat3 {
-    let mut s = *st;
+/// `H_i` of a finger through the one entry point, its kinematics kept.
+fn h_of(finger: &Finger, p: &Placed, object: &Pose) -> Mat3 {
+    let input = FingerInput::new(finger, &p.kin, &p.stiffness, *object).expect("valid");
+    let mut out = FingerStiffness::default();
+    finger_stiffness(&input, &mut Scratch::default(), &mut out);
+    out.h.expect("H_i defined near the grasp")
+}
+
+/// `H_i` of one finger with the contact curvature changed by `d` (everything else fixed, the
+/// joint frames too).
+fn h_at(p: &Placed, object: &Pose, which: Curvature, d: f64) -> Mat3 {
+    let mut f = p.finger.clone();
     match which {
-        Curvature::Object => s.contact.kappa_o += d,
-        Curvature::Finger => s.contact.kappa_f += d,
+        Curvature::Object => f.contact.kappa_o += d,
+        Curvature::Finger => f.tip_radius = 1.0 / (1.0 / f.tip_radius + d),
     }
-    finger_stiffness(&s, object)
-        .h
-        .expect("H_i defined near the grasp")
+    h_of(&f, p, object)
 }
 
 /// `df/dx` at 0 by Ridders' extrapolation of central differences (Numerical Recipes §5.7)
@@ -139,8 +167,8 @@ fn fd_rel(analytic: &Mat3, (fd, err): (Mat3, f64)) -> Option<f64> {
 }
 
 /// The first step: 5% of κo + κf, so that κo + κf stays positive.
-fn step(st: &FingerState) -> f64 {
-    0.05 * (st.contact.kappa_o + st.contact.kappa_f)
+fn step(p: &Placed) -> f64 {
+    0.05 * (p.st.contact.kappa_o + p.st.contact.kappa_f)
 }
 
 /// Checks `dH_dkappa_o`, `dH_dkappa_f` of every finger against finite differences; returns
@@ -149,14 +177,14 @@ fn worst_fd_error(grasp: &Grasp, a: &Analysis) -> Option<f64> {
     let detail = grasp_detail(grasp, a).expect("detail defined");
     let object = grasp.object.pose;
     let mut worst = 0.0f64;
-    for (st, d) in states(grasp, a).iter().zip(&detail.fingers) {
+    for (p, d) in states(grasp, a).iter().zip(&detail.fingers) {
         for (which, analytic) in [
             (Curvature::Object, d.dh_dkappa_o),
             (Curvature::Finger, d.dh_dkappa_f),
         ] {
             let e = fd_rel(
                 &analytic,
-                derivative(|h| h_at(st, &object, which, h), step(st)),
+                derivative(|h| h_at(p, &object, which, h), step(p)),
             )?;
             worst = worst.max(e);
         }
@@ -192,7 +220,7 @@ fn curvature_sensitivity_error(grasp: &Grasp, a: &Analysis) -> (Option<f64>, Gra
             .fold(f64::INFINITY, f64::min);
     let at = |d: f64| {
         let mut g = grasp.clone();
-        for (f, fo) in g.fingers.iter_mut().zip(&a.fingers) {
+        for (f, fo) in g.fingers.iter_mut().zip(a.fingers()) {
             f.contact.kappa_o += d;
             f.force = fo.force;
         }
@@ -238,7 +266,7 @@ proptest! {
         analyze_into(&grasp, &Vec3::repeat(1.0), &mut a);
         // The derivatives scale with the contact force (c1 of Eqs. 36, 52): a finger left
         // without force by the equilibrium correction has none to compare.
-        prop_assume!(well_posed(&grasp, &a) && a.fingers.iter().all(|f| f.force.norm() >= 0.1));
+        prop_assume!(well_posed(&grasp, &a) && a.fingers().iter().all(|f| f.force.norm() >= 0.1));
         let (fingers, (grasp_level, _)) = (worst_fd_error(&grasp, &a), curvature_sensitivity_error(&grasp, &a));
         // Rarely (about 1 grasp in 10⁴) rounding in H swamps a derivative many orders smaller
         // than H, and the reference's own error estimate says it cannot judge.
@@ -264,11 +292,16 @@ proptest! {
         prop_assume!(well_posed(&grasp, &a));
         let detail = grasp_detail(&grasp, &a).expect("detail defined");
         let object = grasp.object.pose;
-        for (st, d) in states(&grasp, &a).iter().zip(&detail.fingers) {
+        for (p, d) in states(&grasp, &a).iter().zip(&detail.fingers) {
+            let st = &p.st;
             let normal = st.force.dot(&st.contact.t()).abs() <= 1e-9 * st.force.norm();
             prop_assert_eq!(d.rolling_minus_sliding.is_some(), normal, "comparable exactly when the force is normal");
             let Some(fd) = d.rolling_minus_sliding else { continue };
-            let in_mode = |mode| finger_stiffness(&FingerState { mode, ..*st }, &object).h.expect("both modes' H defined");
+            let in_mode = |mode| {
+                let mut f = p.finger.clone();
+                f.contact.mode = mode;
+                h_of(&f, p, &object)
+            };
             let (hr, hs) = (in_mode(ContactMode::Rolling), in_mode(ContactMode::Sliding));
             let diff = hr - hs;
             let scale = hr.amax().max(hs.amax());
@@ -315,11 +348,12 @@ fn eq72_and_eq79_joint_stiffness_by_design() {
             for (mode, want) in [("sliding", eq72(sx, sy, fx)), ("rolling", eq79(sx, sy, fx))] {
                 let (grasp, a) = evaluate(&example1(mode, fx, 100.0, &design));
                 let d = grasp_detail(&grasp, &a).expect("detail");
-                assert_eq!((a.fingers.len(), d.fingers.len()), (2, 2));
-                for (fo, fd) in a.fingers.iter().zip(&d.fingers) {
+                assert_eq!((a.fingers().len(), d.fingers.len()), (2, 2));
+                for (fo, fd) in a.fingers().iter().zip(&d.fingers) {
                     // Eqs. (72) and (79) are printed for finger 1; finger 2 is its mirror
                     // image, which flips the sign of neither joint-space matrix.
-                    let s = fo.joint_stiffness;
+                    let j = &fo.joint_stiffness;
+                    let s = Mat2::new(j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]);
                     assert!(
                         (s - want).amax() <= EXACT_TOL * want.amax(),
                         "{mode} sx={sx} sy={sy} fx={fx}: S = {s:?}, paper {want:?}"

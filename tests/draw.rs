@@ -5,10 +5,10 @@
 
 use assert_cmd::Command;
 use graspopt::analysis::{analyze_into, Analysis};
+use graspopt::chain::JointType;
 use graspopt::draw::picture::{finger_geometry, FingerGeometry};
 use graspopt::draw::svg::{rgb, View, MARGIN, WIDTH};
 use graspopt::draw::{draw_point, to_svg, ModeIndex, Picture, Role, Shape};
-use graspopt::finger::JointType;
 use graspopt::geometry::{perp, Angle, Pose, Vec2, Vec3};
 use graspopt::model::{BasePlacement, Grasp};
 use graspopt::point::PointEvaluator;

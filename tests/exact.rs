@@ -1,18 +1,28 @@
-//! Analytic stiffness = exact-energy stiffness, on every shipped scenario and on random
-//! grasps: 2–5 fingers, revolute/prismatic/mixed joints, both contact modes, curvatures of
-//! both signs and zero, forces in equilibrium, with and without gravity.
+//! Analytic stiffness = exact-energy stiffness (src/exact.rs, one route for any number of
+//! joints): on every shipped scenario, on random two-joint grasps (2–5 fingers,
+//! revolute/prismatic/mixed joints, both contact modes, curvatures of both signs and zero,
+//! forces in equilibrium, with and without gravity), on random fingers of 3–5 joints and on a
+//! grasp of two such fingers with gravity.
 
 mod common;
+mod njoint_common;
 
 use common::random::{build, finger_draw, object_draw, well_posed};
 use graspopt::analysis::{analyze_into, Analysis};
+use graspopt::chain::condition_ratio;
+use graspopt::contact::ContactMode;
 use graspopt::exact::{exact_stiffness, max_rel_diff};
-use graspopt::geometry::{Mat2, Vec3};
+use graspopt::geometry::{Mat3, Vec2, Vec3};
 use graspopt::model::{Grasp, Object};
 use graspopt::point::PointEvaluator;
 use graspopt::status::Status;
+use graspopt::stiffness::gravity;
+use nalgebra::DMatrix;
+use njoint_common::{random_finger, RandomFinger};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use std::cell::RefCell;
 
 const TOL: f64 = 1e-6;
 
@@ -20,10 +30,14 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
     let mut a = Analysis::default();
     analyze_into(grasp, &Vec3::repeat(1.0), &mut a);
     let h = a.h.expect("H is defined");
-    let s: Vec<Mat2> = a.fingers.iter().map(|f| f.joint_stiffness).collect();
+    let s: Vec<DMatrix<f64>> = a
+        .fingers()
+        .iter()
+        .map(|f| f.joint_stiffness.clone())
+        .collect();
     let (g, he) = exact_stiffness(grasp, &s).unwrap_or_else(|e| {
         let u: Vec<_> = a
-            .fingers
+            .fingers()
             .iter()
             .map(|f| {
                 (
@@ -36,14 +50,13 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
         panic!("the exact route converges: {e:?} (U_αα, U_α, max|H_i|: {u:?}) for {grasp:?}")
     });
     if (g - a.g).amax() > 1e-6 * (1.0 + a.g.amax()) || max_rel_diff(&h, &he) > TOL {
-        for (i, (f, fo)) in grasp.fingers.iter().zip(&a.fingers).enumerate() {
+        for (i, (f, fo)) in grasp.fingers.iter().zip(a.fingers()).enumerate() {
             let one = Grasp {
                 object: Object {
                     mass: 0.0,
                     ..grasp.object
                 },
-                fingers: vec![*f],
-                joints_n: Vec::new(),
+                fingers: vec![f.clone()],
             };
             let (gi, hi) = exact_stiffness(&one, &s[i..=i]).unwrap();
             eprintln!("object {:?}", grasp.object);
@@ -81,19 +94,18 @@ fn shipped_scenarios_agree_with_the_exact_route() {
         let s = common::scenario(&std::fs::read_to_string(&path).unwrap());
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
-        if ev.analysis.h.is_none() || !ev.grasp.joints_n.is_empty() {
-            // Fingers of n > 2 joints have their own exact route (tests/njoint_cli.rs).
+        if ev.analysis.h.is_none() {
             continue;
         }
         let mut grasp = ev.grasp.clone();
-        for (f, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
             f.force = fo.force;
         }
         let (_, d) = analytic_vs_exact(&grasp);
         assert!(d < TOL, "{}: max_rel_diff = {d:e}", path.display());
         n += 1;
     }
-    assert!(n >= 6, "all shipped single-grasp scenarios were checked");
+    assert!(n >= 10, "all shipped single-grasp scenarios were checked");
 }
 
 proptest! {
@@ -114,4 +126,118 @@ proptest! {
         let (_, d) = analytic_vs_exact(&grasp);
         prop_assert!(d < TOL, "max_rel_diff = {d:e} for {grasp:?}");
     }
+}
+
+fn rel3(a: &Mat3, b: &Mat3) -> f64 {
+    (a - b).amax() / a.amax().max(1e-300)
+}
+
+/// The general route's H and G of a random finger where the comparison means something:
+/// H defined and internally stable, the Jacobian the checks use and the internal motion far
+/// from singular.
+fn well_conditioned(rf: &RandomFinger) -> Result<(Mat3, Vec3), TestCaseError> {
+    let a = rf.general();
+    let (Some(h), Some(true)) = (a.h, a.internal_stable) else {
+        return Err(TestCaseError::reject("no H or internally unstable"));
+    };
+    if condition_ratio(&rf.kin.jacobian(rf.constrained_point())) < 0.05 {
+        return Err(TestCaseError::reject("near-singular Jacobian"));
+    }
+    if a.reduced_min
+        .is_some_and(|m| m < 5e-2 * rf.stiffness.amax().min(1.0))
+    {
+        return Err(TestCaseError::reject("nearly neutral internal motion"));
+    }
+    Ok((h, a.g))
+}
+
+#[test]
+fn analytic_equals_exact_on_random_three_to_five_joint_fingers() {
+    let config = Config {
+        cases: 120,
+        max_global_rejects: 100_000,
+        ..Config::default()
+    };
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[0x6e; 32]);
+    let mut runner = TestRunner::new_with_rng(config, rng);
+    // Coverage: [mixed R/P, sliding, rolling, κo < 0, κo = 0, κo > 0, n = 3, 4, 5].
+    let seen = RefCell::new([0usize; 9]);
+    let worst = RefCell::new(0.0f64);
+    runner
+        .run(&random_finger(3..=5), |rf| {
+            let (h, g_a) = well_conditioned(&rf)?;
+            let (g, he) = exact_stiffness(&rf.grasp(), std::slice::from_ref(&rf.stiffness))
+                .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+            let d = rel3(&h, &he);
+            let gd = (g - g_a).amax() / g_a.amax().max(1e-300);
+            if d > 1e-6 || gd > 1e-6 {
+                return Err(TestCaseError::fail(format!(
+                    "rel {d:e}, G rel {gd:e}\nanalytic {h}\nexact {he}\n{rf:?}"
+                )));
+            }
+            let mut s = seen.borrow_mut();
+            let kappa_o = rf.finger.contact.kappa_o;
+            s[0] += usize::from(rf.is_mixed());
+            s[1] += usize::from(rf.mode() == ContactMode::Sliding);
+            s[2] += usize::from(rf.mode() == ContactMode::Rolling);
+            s[3] += usize::from(kappa_o < 0.0);
+            s[4] += usize::from(kappa_o == 0.0);
+            s[5] += usize::from(kappa_o > 0.0);
+            s[3 + rf.finger.chain.len()] += 1;
+            let mut w = worst.borrow_mut();
+            *w = w.max(d);
+            Ok(())
+        })
+        .unwrap();
+    let seen = seen.into_inner();
+    println!("coverage {seen:?}, worst rel {:e}", worst.into_inner());
+    assert!(seen.iter().all(|&c| c >= 5), "coverage {seen:?}");
+}
+
+#[test]
+fn a_grasp_of_longer_fingers_with_gravity_agrees_with_the_exact_route() {
+    let config = Config {
+        cases: 12,
+        max_global_rejects: 100_000,
+        ..Config::default()
+    };
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[0x67; 32]);
+    let mut runner = TestRunner::new_with_rng(config, rng);
+    let strategy = (
+        random_finger(3..=4),
+        random_finger(2..=5),
+        (0.05..0.5f64, -0.01..0.01f64, -0.01..0.01f64),
+    );
+    runner
+        .run(&strategy, |(a, b, (mass, cx, cy))| {
+            // Both fingers on one object: b's contact is re-expressed on a's object.
+            let b = b.in_frame(&b.object.inverse().compose(&a.object));
+            let mut h = Mat3::zeros();
+            let mut g = Vec3::zeros();
+            for rf in [&a, &b] {
+                let (hi, gi) = well_conditioned(rf)?;
+                h += hi;
+                g += gi;
+            }
+            let weight = Vec2::new(0.0, -9.81) * mass;
+            let com = Vec2::new(cx, cy);
+            let (gg, hg) = gravity(&a.object, a.object.apply(com), weight);
+            h += hg;
+            g += gg;
+            let mut grasp = a.grasp();
+            grasp.fingers.push(b.finger.clone());
+            grasp.object.mass = mass;
+            grasp.object.com = com;
+            let (ge, he) = exact_stiffness(&grasp, &[a.stiffness.clone(), b.stiffness.clone()])
+                .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+            let d = rel3(&h, &he);
+            let gd = (g - ge).amax() / g.amax().max(1e-300);
+            if d > 1e-6 || gd > 1e-6 {
+                return Err(TestCaseError::fail(format!(
+                    "rel {d:e}, G rel {gd:e}\n{h}\n{he}"
+                )));
+            }
+            Ok(())
+        })
+        .unwrap();
 }

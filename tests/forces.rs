@@ -29,8 +29,8 @@ fn symmetric_squeeze_gets_grip_on_both_contacts_and_reproduces_table2() {
         "",
     ));
     assert_eq!(a.status, Status::Ok);
-    let f1 = a.fingers[0].force;
-    let f2 = a.fingers[1].force;
+    let f1 = a.fingers()[0].force;
+    let f2 = a.fingers()[1].force;
     // λ = grip = 3 N along each outward normal, γ = 0: the forces of Example 1 at fx = 3 N.
     assert!((f1.x - 3.0).abs() < 1e-9 && f1.y.abs() < 1e-9, "{f1:?}");
     assert!((f2.x + 3.0).abs() < 1e-9 && f2.y.abs() < 1e-9, "{f2:?}");
@@ -60,7 +60,7 @@ fn weight_between_two_frictional_side_contacts() {
         let a = analyze(&held_mass(grip, None, mu));
         assert_eq!(a.status, Status::Ok, "grip {grip}, μ {mu}");
         let lambda = grip.max(mg / (2.0 * mu));
-        for (k, f) in a.fingers.iter().enumerate() {
+        for (k, f) in a.fingers().iter().enumerate() {
             let n = if k == 0 { 1.0 } else { -1.0 };
             // Force on the finger: λ along the object's outward normal; the object pushes the
             // fingers down by half its weight each.

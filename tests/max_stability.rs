@@ -453,7 +453,7 @@ fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
     let objective = |f: &[f64]| -> Option<f64> {
         let a = c.analysis(f);
         let sliding_ok = a
-            .fingers
+            .fingers()
             .iter()
             .all(|o| o.stiffness.u_alpha_alpha.is_none_or(|u| u > 0.0));
         (sliding_ok && a.status == graspopt::status::Status::Ok).then(|| w.objective(&a.h.unwrap()))

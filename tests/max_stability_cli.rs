@@ -564,7 +564,7 @@ fn sliding_contacts_never_lose_to_the_lp_methods_and_say_the_optimum_is_local() 
     p.assert_feasible("sliding", &f);
     let a = p.analysis(&f);
     assert!(a
-        .fingers
+        .fingers()
         .iter()
         .all(|o| o.stiffness.u_alpha_alpha.is_none_or(|u| u > 0.0)));
     let text = analyze_text(&path);

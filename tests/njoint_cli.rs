@@ -7,8 +7,8 @@ mod common;
 
 use assert_cmd::Command;
 use common::{edit, read, rejects};
-use graspopt::exact_n::exact_grasp_model;
-use graspopt::geometry::{Mat2, Mat3};
+use graspopt::exact::exact_stiffness;
+use graspopt::geometry::Mat3;
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use graspopt::status::Status;
@@ -388,16 +388,16 @@ fn analytic_equals_exact_on_random_grasps_of_three_to_five_joint_fingers() {
         let h = ev.analysis.h.expect("H at ok");
         assert!((h - h.transpose()).amax() <= 1e-9 * h.amax(), "H symmetric");
         let mut grasp = ev.grasp.clone();
-        for (f, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
             f.force = fo.force;
         }
-        let stiffness: Vec<Mat2> = ev
+        let stiffness: Vec<_> = ev
             .analysis
-            .fingers
+            .fingers()
             .iter()
-            .map(|f| f.joint_stiffness)
+            .map(|f| f.joint_stiffness.clone())
             .collect();
-        let (g, he) = exact_grasp_model(&grasp, &stiffness)
+        let (g, he) = exact_stiffness(&grasp, &stiffness)
             .unwrap_or_else(|e| panic!("the exact route converges: {e}\n{text}"));
         let d = (h - he).amax() / h.amax();
         assert!(d <= 1e-6, "max_rel_diff {d}\n{text}");
@@ -495,7 +495,7 @@ fn a_straight_three_joint_finger_is_singular_with_h_null() {
 
 #[test]
 fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
-    use graspopt::draw::picture::finger_geometry_n;
+    use graspopt::draw::picture::finger_geometry;
     use graspopt::draw::{draw_point, ModeIndex, Role};
     for (name, joints) in [
         ("njoint_4r_redundant_pair", 8),
@@ -505,9 +505,9 @@ fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
         for (i, f) in ev.grasp.fingers.iter().enumerate() {
-            let fj = ev.grasp.finger_joints(i).expect("an n-joint finger");
-            let g = finger_geometry_n(f, fj, &ev.grasp.object.pose).expect("placed");
-            let n = fj.q.len();
+            let g = finger_geometry(f, &ev.grasp.object.pose).expect("placed");
+            let n = f.chain.len();
+            assert!(n > 2, "an n-joint finger");
             assert_eq!(g.joints.len(), n);
             // base, each joint's frame and moved frame, the tip centre.
             assert_eq!(g.links.len(), 2 * n + 2);
@@ -601,6 +601,56 @@ fn two_and_three_joint_fingers_mix_in_one_grasp() {
     );
 }
 
+/// One finger model: the analysis of a mixed grasp holds, for every finger, all n entries of
+/// τ, q_c and q̄, the n×n joint stiffness it used, and the planning outputs' n joint values;
+/// the n-entry quantities are those of the general route for the three-joint finger and of
+/// the closed forms for the two-joint one (τ = J_Lfᵀ f, q_c = S⁻¹τ, q̄ = q0 − q_c).
+#[test]
+fn every_finger_outcome_holds_all_its_joint_entries() {
+    let text = edit(
+        &read("scenarios/paper_ex1_rolling.toml"),
+        "links = [0.03, 0.03]\nangles = [\"3*pi/4\", \"-pi/2\"]\ntip_radius = 0.005\nstiffness = [1, 1]",
+        "links = [0.03, 0.03, 0.02]\nangles = [\"3*pi/4\", \"-pi/4\", \"-pi/4\"]\ntip_radius = 0.005\nstiffness = [[1, 0.1, 0], [0.1, 1, 0], [0, 0, 0.5]]",
+    );
+    let s = Scenario::from_toml(&text).unwrap();
+    let mut ev = PointEvaluator::new(&s);
+    ev.evaluate(0);
+    let a = &ev.analysis;
+    assert_eq!(a.status, Status::Ok);
+    assert_eq!(a.fingers().len(), 2);
+    let object = ev.grasp.object.pose;
+    for (k, (finger, fo)) in ev.grasp.fingers.iter().zip(a.fingers()).enumerate() {
+        let n = finger.chain.len();
+        assert_eq!(n, 2 + k);
+        let st = &fo.stiffness;
+        assert_eq!((st.tau.len(), st.q_c.len(), st.q_rest.len()), (n, n, n));
+        let graspopt::model::Stiffness::Joint(given) = &finger.stiffness else {
+            panic!("a given stiffness")
+        };
+        assert_eq!(&fo.joint_stiffness, given, "finger {k}: the S used");
+        let contact = finger.contact_frame(&object);
+        let kin = finger.place(&contact).unwrap();
+        let j = kin.jacobian(contact.p);
+        let q0: Vec<f64> = finger.chain.q().collect();
+        assert_eq!(a.plan()[k].q(), Some(&q0[..]), "finger {k}: q");
+        for i in 0..n {
+            let tau = j.column(i).dot(&fo.force);
+            assert!(
+                (st.tau[i] - tau).abs() <= 1e-12 * tau.abs().max(1e-3),
+                "finger {k} τ{i}"
+            );
+            let s_qc: f64 = (0..n).map(|c| given[(i, c)] * st.q_c[c]).sum();
+            assert!(
+                (s_qc - st.tau[i]).abs() <= 1e-12 * tau.abs().max(1e-3),
+                "finger {k} S q_c"
+            );
+            assert_eq!(st.q_rest[i], q0[i] - st.q_c[i], "finger {k} q̄{i}");
+        }
+        assert_eq!(st.internal_dof, n - 2, "rolling");
+        assert_eq!(st.internal_stable, Some(true));
+    }
+}
+
 #[test]
 fn a_swept_n_joint_stiffness_is_used_at_every_point() {
     // One evaluator over a sweep of the third joint's stiffness (its factor is cached while S
@@ -626,8 +676,12 @@ fn a_swept_n_joint_stiffness_is_used_at_every_point() {
         fresh.evaluate(0);
         assert_eq!(ev.analysis.status, Status::Ok);
         assert_eq!(ev.analysis.h, fresh.analysis.h, "point {index}");
-        let a = ev.analysis.fingers_n[0].as_ref().unwrap();
-        let b = fresh.analysis.fingers_n[0].as_ref().unwrap();
+        let (a, b) = (&ev.analysis.fingers()[0], &fresh.analysis.fingers()[0]);
         assert_eq!(a, b, "point {index}");
+        assert_eq!(
+            ev.analysis.plan()[0],
+            fresh.analysis.plan()[0],
+            "point {index}"
+        );
     }
 }

@@ -40,7 +40,7 @@ fn statuses(text: &str) -> Vec<(Status, bool, Option<Vec<f64>>)> {
             (
                 a.status,
                 a.h.is_some(),
-                a.fingers_n[2].as_ref().map(|f| f.q.clone()),
+                a.plan().get(2).and_then(|p| p.q()).map(<[f64]>::to_vec),
             )
         })
         .collect()
@@ -82,7 +82,7 @@ fn a_revolute_value_two_pi_away_inside_counts_and_is_reported() {
     let mut ev = PointEvaluator::new(&scenario);
     let h = ev.evaluate(0).h.unwrap();
     assert_eq!(ev.analysis.status, Status::Ok);
-    let q = ev.analysis.fingers_n[2].as_ref().unwrap().q.clone();
+    let q = ev.analysis.plan()[2].q().unwrap().to_vec();
     assert_eq!(q, vec![0.5 + tau, 0.6, 0.5]);
     let free = Scenario::from_toml(&hand("0.6", "")).unwrap();
     let mut ev = PointEvaluator::new(&free);
@@ -140,4 +140,19 @@ fn a_wrong_count_of_ranges_or_lo_above_hi_is_a_scenario_error() {
     let short = hand("0.6", "limits = [[-1, 1], [0], [0, 1]]");
     let e = Scenario::from_toml(&short).unwrap_err().to_string();
     assert!(e.contains("finger[2].limits[1]"), "{e}");
+}
+
+#[test]
+fn at_a_joint_outside_its_range_the_others_are_reported_as_given() {
+    // Joint 1 is inside [6, 7] only when shifted by 2π, joint 2 is outside [0, 0.5]: the
+    // point is `joint_limit`, joint 2's value is reported (wrapped) and joint 1's as given,
+    // the rule of two-joint fingers (the values are rewritten only when every joint is inside).
+    let out = statuses(&hand("0.6", "limits = [[6, 7], [0, 0.5], [-1, 1]]"));
+    assert_eq!(out[0].0, Status::JointLimit);
+    assert_eq!(out[0].2.as_deref(), Some(&[0.5, 0.6, 0.5][..]));
+    // With joint 2 inside too, joint 1 is reported shifted.
+    let inside = statuses(&hand("0.4", "limits = [[6, 7], [0, 0.5], [-1, 1]]"));
+    assert_eq!(inside[0].0, Status::Ok);
+    let tau = std::f64::consts::TAU;
+    assert_eq!(inside[0].2.as_deref(), Some(&[0.5 + tau, 0.4, 0.5][..]));
 }

@@ -7,8 +7,8 @@
 //! polygons.
 
 use graspopt::analysis::FingerPlan;
+use graspopt::exact::exact_stiffness;
 use graspopt::exact::max_rel_diff;
-use graspopt::exact_n::exact_grasp_model;
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use graspopt::status::Status;
@@ -54,11 +54,11 @@ fn at_on_the_outline_equals_the_written_out_contacts() {
         let text = hand_at(s);
         let placed = evaluate(&text);
         assert_eq!(placed.analysis.status, Status::Ok, "s = {s}");
-        assert_eq!(placed.analysis.plan.len(), 3);
+        assert_eq!(placed.analysis.plan().len(), 3);
         let mut explicit = text.clone();
         for (at, plan) in ["at = 0.75", "at = 0.12", "at = \"s\""]
             .iter()
-            .zip(&placed.analysis.plan)
+            .zip(placed.analysis.plan())
         {
             explicit = edit(&explicit, at, &written_out(plan));
         }
@@ -73,14 +73,14 @@ fn at_on_the_outline_equals_the_written_out_contacts() {
         let d = rel_h(&placed, &written);
         assert!(d <= 1e-12, "s = {s}: relative H difference {d:e}");
         // The contact is on the ellipse x²/a² + y²/b² = 1 with its outward normal.
-        let middle = &placed.analysis.plan[2];
+        let middle = &placed.analysis.plan()[2];
         let (x, y) = (middle.point.x, middle.point.y);
         assert!((x * x / 0.03f64.powi(2) + y * y / 0.02f64.powi(2) - 1.0).abs() < 1e-12);
         let normal = (y / 0.02f64.powi(2)).atan2(x / 0.03f64.powi(2));
         assert!((normal - middle.normal.unwrap()).abs() < 1e-12, "s = {s}");
         // The joint values reported are the three given ones.
-        let q = &placed.analysis.fingers_n[2].as_ref().unwrap().q;
-        assert_eq!(q, &vec![0.5, 0.6, 0.5]);
+        let q = placed.analysis.plan()[2].q().unwrap();
+        assert_eq!(q, &[0.5, 0.6, 0.5][..]);
     }
 }
 
@@ -90,7 +90,7 @@ fn a_fixed_base_equals_the_derived_one_and_a_missed_contact_is_caught() {
     let derived = evaluate(&text);
     let bases: Vec<[f64; 3]> = derived
         .analysis
-        .plan
+        .plan()
         .iter()
         .map(|p| p.base.unwrap())
         .collect();
@@ -112,7 +112,7 @@ fn a_fixed_base_equals_the_derived_one_and_a_missed_contact_is_caught() {
     let fixed_ev = evaluate(&fixed);
     assert_eq!(fixed_ev.analysis.status, Status::Ok);
     assert!(rel_h(&derived, &fixed_ev) <= 1e-12);
-    for (a, b) in derived.analysis.plan.iter().zip(&fixed_ev.analysis.plan) {
+    for (a, b) in derived.analysis.plan().iter().zip(fixed_ev.analysis.plan()) {
         assert_eq!(a.base, b.base);
     }
     // The thumb's contact is constant: a base 1 mm off is a scenario error saying so.
@@ -190,10 +190,23 @@ s = { values = [0.05, 0.125] }
     ev.evaluate(1);
     assert_eq!(ev.analysis.status, Status::Corner);
     assert!(ev.analysis.h.is_none());
-    assert!(ev.analysis.plan[0].normal.is_none());
+    assert!(ev.analysis.plan()[0].normal.is_none());
+    // A derived base cannot be placed without the normal; the joint values are known.
+    assert_eq!(ev.analysis.plan()[0].base, None);
+    assert_eq!(ev.analysis.plan()[0].q(), Some(&[0.4, 0.5, 0.6][..]));
     ev.evaluate(0);
     assert_ne!(ev.analysis.status, Status::Corner);
     assert!(ev.analysis.h.is_some());
+    // A fixed base is the base used at every point, a corner too (as for two joints).
+    let fixed = text.replace(
+        "tip_radius = 0.005",
+        "base = [0.1, -0.05, 0.3]\ntip_radius = 0.005",
+    );
+    let scenario = Scenario::from_toml(&fixed).unwrap();
+    let mut ev = PointEvaluator::new(&scenario);
+    ev.evaluate(1);
+    assert_eq!(ev.analysis.status, Status::Corner);
+    assert_eq!(ev.analysis.plan()[0].base, Some([0.1, -0.05, 0.3]));
 }
 
 /// A small deterministic generator (xorshift64*), so that the random grasps are the same on
@@ -316,16 +329,16 @@ fn analytic_equals_exact_on_random_planned_n_joint_grasps() {
         let Some(h) = ev.analysis.h else { continue };
         let s: Vec<_> = ev
             .analysis
-            .fingers
+            .fingers()
             .iter()
-            .map(|f| f.joint_stiffness)
+            .map(|f| f.joint_stiffness.clone())
             .collect();
         let mut grasp = ev.grasp.clone();
-        for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+        for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
             finger.force = fo.force;
         }
-        assert!(!grasp.joints_n.is_empty());
-        let (_, he) = exact_grasp_model(&grasp, &s).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert!(grasp.fingers.iter().any(|f| f.chain.len() > 2));
+        let (_, he) = exact_stiffness(&grasp, &s).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let d = max_rel_diff(&h, &he);
         assert!(d <= 1e-6, "max_rel_diff {d:e}\n{text}");
         compared += 1;

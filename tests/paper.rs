@@ -135,8 +135,8 @@ fn eq68_sliding_closed_form() {
                 "fx = {fx}: {what} = {got}, Eq. 68 gives {want}"
             );
         }
-        assert_eq!(a.fingers.len(), 2);
-        for f in &a.fingers {
+        assert_eq!(a.fingers().len(), 2);
+        for f in a.fingers() {
             let u = f.stiffness.u_alpha_alpha.unwrap();
             assert!(rel(u, uaa) < 1e-9, "fx = {fx}: U_αα = {u}, paper {uaa}");
         }
@@ -198,8 +198,8 @@ fn sliding_finger_check_fails_from_125_over_3() {
             "fx = {fx}: status {}",
             a.status
         );
-        assert_eq!(a.fingers.len(), 2);
-        for f in &a.fingers {
+        assert_eq!(a.fingers().len(), 2);
+        for f in a.fingers() {
             assert_eq!(
                 f.stiffness.status == Status::FingerUnstable,
                 unstable,

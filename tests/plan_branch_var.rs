@@ -44,14 +44,18 @@ fn each_point_equals_the_grasp_with_that_branch_as_a_constant() {
         .enumerate()
     {
         let a = ev.evaluate(index as u64).clone();
-        let q = ev.grasp.fingers[0].chain.q();
+        let q: Vec<f64> = ev.grasp.fingers[0].chain.q().collect();
         let c = common::scenario(&constant(branch, u));
         let mut cv = PointEvaluator::new(&c);
         let b = cv.evaluate(0).clone();
         assert_eq!(a.status, b.status, "{branch} {u}");
         assert_eq!(a.h, b.h, "{branch} {u}");
-        assert_eq!(a.plan, b.plan, "{branch} {u}");
-        assert_eq!(q, cv.grasp.fingers[0].chain.q(), "{branch} {u}");
+        assert_eq!(a.plan(), b.plan(), "{branch} {u}");
+        assert_eq!(
+            q,
+            cv.grasp.fingers[0].chain.q().collect::<Vec<_>>(),
+            "{branch} {u}"
+        );
         seen.push(q);
     }
     // The two branches are different solutions (q2 of opposite signs at u = 0).

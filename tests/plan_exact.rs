@@ -3,9 +3,9 @@
 //! placed `at` random locations, fixed bases with joint values by inverse kinematics,
 //! forces by `min_norm`, with and without gravity (mass from `density`).
 
+use graspopt::chain::{Chain, JointType};
 use graspopt::exact::{exact_stiffness, max_rel_diff};
-use graspopt::finger::{Chain, JointType};
-use graspopt::geometry::{Mat2, Pose, Vec2};
+use graspopt::geometry::{Pose, Vec2};
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use graspopt::shape::Location;
@@ -103,8 +103,8 @@ fn scenario_text(d: &Draw) -> String {
         let theta_b = c.normal - std::f64::consts::FRAC_PI_2 + d.base_angle[i];
         let [l1, l2] = d.links[i];
         let q = d.q[i];
-        let chain = Chain::shorthand([l1, l2], q, [JointType::Revolute; 2]);
-        let at_origin = chain.forward(&Pose::at(Vec2::zeros(), theta_b), q);
+        let chain = Chain::shorthand(&[l1, l2], &q, &[JointType::Revolute; 2]).unwrap();
+        let at_origin = chain.forward(&Pose::at(Vec2::zeros(), theta_b));
         let target = c.point + d.tip_radius[i] * c.n;
         let base = target - at_origin.p_kf;
         text += &format!(
@@ -130,9 +130,9 @@ proptest! {
         // Built points only (not at a corner, reachable, forces found).
         prop_assume!(a.h.is_some());
         let h = a.h.unwrap();
-        let stiffness: Vec<Mat2> = a.fingers.iter().map(|f| f.joint_stiffness).collect();
+        let stiffness: Vec<_> = a.fingers().iter().map(|f| f.joint_stiffness.clone()).collect();
         let mut grasp = ev.grasp.clone();
-        for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+        for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
             finger.force = fo.force;
         }
         let (_, he) = exact_stiffness(&grasp, &stiffness)

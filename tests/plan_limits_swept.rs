@@ -44,7 +44,7 @@ fn each_point_equals_its_ranges_written_as_constants() {
     let mut statuses = Vec::new();
     for index in 0..s.len() {
         let a = ev.evaluate(index).clone();
-        let q = ev.grasp.fingers[0].chain.q();
+        let q: Vec<f64> = ev.grasp.fingers[0].chain.q().collect();
         let (w, at) = (
             ws[index as usize / 3],
             [0.0, 0.01, 0.02][index as usize % 3],
@@ -54,8 +54,12 @@ fn each_point_equals_its_ranges_written_as_constants() {
         let b = cv.evaluate(0).clone();
         assert_eq!(a.status, b.status, "w = {w}, s = {at}");
         assert_eq!(a.h, b.h, "w = {w}, s = {at}");
-        assert_eq!(a.plan, b.plan, "w = {w}, s = {at}");
-        assert_eq!(q, cv.grasp.fingers[0].chain.q(), "w = {w}, s = {at}");
+        assert_eq!(a.plan(), b.plan(), "w = {w}, s = {at}");
+        assert_eq!(
+            q,
+            cv.grasp.fingers[0].chain.q().collect::<Vec<_>>(),
+            "w = {w}, s = {at}"
+        );
         statuses.push(a.status);
     }
     // q1 ≈ π/4 is inside [−3, 3] and [−0.9, 0.9] (then the forces decide: they balance at

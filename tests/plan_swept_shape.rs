@@ -44,7 +44,7 @@ fn each_point_equals_the_grasp_with_that_semi_axis_as_a_constant() {
         let b = cv.evaluate(0).clone();
         assert_eq!(a.status, b.status, "a = {}", A[index as usize]);
         assert_eq!(a.h, b.h, "a = {}", A[index as usize]);
-        assert_eq!(a.plan, b.plan, "a = {}", A[index as usize]);
+        assert_eq!(a.plan(), b.plan(), "a = {}", A[index as usize]);
         assert_eq!(grasp, cv.grasp, "a = {}", A[index as usize]);
         // The perimeter changes, the fraction stays: s = 0 is (a, 0) at every point.
         let p = ev.grasp.fingers[0].contact.point;

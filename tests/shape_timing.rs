@@ -2,8 +2,8 @@
 //! `cargo test --profile quick --test shape_timing -- --ignored --nocapture`): the cost per
 //! call of `Outline::at`, `Ik::solve`, `collision::check` and `signed_distance`.
 
+use graspopt::chain::{Chain, JointType, Kinematics};
 use graspopt::collision::{check, FingerBody};
-use graspopt::finger::{Chain, JointType};
 use graspopt::geometry::{Pose, Vec2};
 use graspopt::ik::{Branch, Ik, IkOutcome};
 use graspopt::shape::{Location, Outline, ShapeSpec};
@@ -56,8 +56,8 @@ fn micro_figures() {
             },
         ),
     ];
-    let chain = Chain::shorthand([0.03, 0.03], [0.0, 0.0], [JointType::Revolute; 2]);
-    let ik = Ik::new(&chain);
+    let chain = Chain::shorthand(&[0.03, 0.03], &[0.0, 0.0], &[JointType::Revolute; 2]).unwrap();
+    let ik = Ik::new(&chain).expect("two joints");
     let r_f = 0.005;
     for (name, spec) in &shapes {
         let o = Outline::new(spec).unwrap();
@@ -87,13 +87,14 @@ fn micro_figures() {
             })
             .collect();
         let mut ok = 0usize;
+        let mut kin = Kinematics::default();
         let all = per_call(n / 4, |i| {
-            let mut bodies = [FingerBody {
-                points: [Vec2::zeros(); 3],
+            let mut bodies: [FingerBody; 3] = std::array::from_fn(|_| FingerBody {
+                points: vec![Vec2::zeros(); 3],
                 tip: Vec2::zeros(),
                 tip_radius: r_f,
                 contact: None,
-            }; 3];
+            });
             for (k, base) in bases.iter().enumerate() {
                 let s = (k as f64 / 3.0 + 0.05) + 0.02 * ((i % 97) as f64 / 97.0);
                 let Location::Smooth(c) = o.at(s) else {
@@ -101,8 +102,8 @@ fn micro_figures() {
                 };
                 let target = c.point + c.n * r_f;
                 if let IkOutcome::Solved(q) = ik.solve(base, target, Branch::High) {
-                    let kin = chain.forward(base, q);
-                    bodies[k] = FingerBody::new(base, &kin, q, r_f, Some((c.point, c.n)));
+                    chain.forward_at_into(base, &q, &mut kin);
+                    bodies[k].set(&kin, r_f, Some((c.point, c.n)));
                 }
             }
             if check(&o, &Pose::IDENTITY, &bodies).is_none() {
@@ -113,14 +114,12 @@ fn micro_figures() {
             black_box(check(
                 &o,
                 &Pose::IDENTITY,
-                black_box(
-                    &[FingerBody {
-                        points: [bases[0].p, bases[0].p, bases[0].p + Vec2::new(0.0, 0.01)],
-                        tip: centre + Vec2::new(0.03, 0.0),
-                        tip_radius: r_f,
-                        contact: None,
-                    }; 3],
-                ),
+                black_box(&std::array::from_fn::<_, 3, _>(|_| FingerBody {
+                    points: vec![bases[0].p, bases[0].p, bases[0].p + Vec2::new(0.0, 0.01)],
+                    tip: centre + Vec2::new(0.03, 0.0),
+                    tip_radius: r_f,
+                    contact: None,
+                })),
             ));
         });
         let targets: Vec<Vec2> = (0..1024)

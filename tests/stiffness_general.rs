@@ -1,23 +1,24 @@
-//! The general n-joint route (src/stiffness_n.rs) against the two-joint closed forms of
-//! src/stiffness.rs, and its limits, invariances and internal stability.
+//! The general route (src/stiffness_general.rs, every n ≥ 2) against the two-joint closed forms
+//! of src/stiffness.rs, which the one entry point takes for two joints: equal to 1e-12 on every
+//! shipped scenario and on random grasps. Then the general route's limits, invariances and
+//! internal stability.
 
 mod common;
 mod njoint_common;
 
 use common::random::{build, finger_draw, object_draw, well_posed};
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::chain_n::{ChainN, JointN};
+use graspopt::chain::{Chain, Joint, JointType};
 use graspopt::contact::ContactMode;
-use graspopt::finger::JointType;
 use graspopt::geometry::{perp, Angle, Mat3, Pose, Vec2, Vec3};
-use graspopt::model::Grasp;
+use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Stiffness};
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use graspopt::status::Status;
-use graspopt::stiffness_n::ContactN;
-use graspopt::stiffness_n::{finger_stiffness_n, FingerInput, FingerStiffnessN};
+use graspopt::stiffness::general::finger_stiffness_general;
+use graspopt::stiffness::{FingerInput, FingerStiffness, Scratch};
 use nalgebra::DMatrix;
-use njoint_common::random_finger;
+use njoint_common::{random_finger, RandomFinger};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -31,25 +32,36 @@ fn rel3(a: &Mat3, b: &Mat3) -> f64 {
 fn compare(grasp: &Grasp, analysis: &Analysis, what: &str) -> usize {
     let object = grasp.object.pose;
     let mut compared = 0;
-    for (i, (finger, fo)) in grasp.fingers.iter().zip(&analysis.fingers).enumerate() {
-        if grasp.finger_joints(i).is_some() {
+    let mut scratch = Scratch::default();
+    for (i, (finger, fo)) in grasp.fingers.iter().zip(analysis.fingers()).enumerate() {
+        if finger.chain.len() != 2 {
             continue; // n > 2 joints: the general route is the analysis itself
         }
-        let (chain, q0) = ChainN::from_chain(&finger.chain);
-        let s = DMatrix::from_fn(2, 2, |r, c| fo.joint_stiffness[(r, c)]);
-        let input = FingerInput::from_model(finger, &object, &chain, &q0, &s)
-            .expect("placed")
-            .expect("valid input");
-        let general: FingerStiffnessN = finger_stiffness_n(&input);
+        let kin = finger
+            .place(&finger.contact_frame(&object))
+            .expect("placed");
+        let input = FingerInput::new(finger, &kin, &fo.joint_stiffness, object).expect("valid");
+        let mut general = FingerStiffness::default();
+        finger_stiffness_general(&input, &mut scratch, &mut general);
         let closed = &fo.stiffness;
         let ctx = format!("{what}, finger {i}");
         assert_eq!(general.status, closed.status, "{ctx}: status");
+        assert_eq!(general.internal_stable, closed.internal_stable, "{ctx}");
+        assert_eq!(general.internal_dof, closed.internal_dof, "{ctx}");
+        let tau_scale = closed.tau.iter().fold(1e-300f64, |m, t| m.max(t.abs()));
         for k in 0..2 {
             assert!(
-                (general.tau[k] - closed.tau[k]).abs() <= 1e-12 * closed.tau.amax().max(1e-300),
+                (general.tau[k] - closed.tau[k]).abs() <= 1e-12 * tau_scale,
                 "{ctx}: tau {:?} vs {:?}",
                 general.tau,
                 closed.tau
+            );
+            let q_scale = closed.q_c[k].abs().max(1e-300);
+            assert!(
+                (general.q_c[k] - closed.q_c[k]).abs() <= 1e-12 * q_scale.max(tau_scale),
+                "{ctx}: q_c {:?} vs {:?}",
+                general.q_c,
+                closed.q_c
             );
         }
         let gs = closed.g.amax().max(general.g.amax()).max(1e-300);
@@ -104,7 +116,7 @@ fn general_route_reproduces_closed_forms_on_every_shipped_scenario() {
         let points = scenario.len();
         for index in 0..points {
             ev.evaluate(index);
-            if ev.analysis.fingers.len() != ev.grasp.fingers.len() {
+            if ev.analysis.fingers().len() != ev.grasp.fingers.len() {
                 continue; // a point without per-finger results (infeasible forces)
             }
             let grasp = ev.grasp.clone();
@@ -131,7 +143,7 @@ proptest! {
         let grasp = grasp.unwrap();
         let mut a = Analysis::default();
         analyze_into(&grasp, &Vec3::repeat(1.0), &mut a);
-        prop_assume!(a.fingers.len() == grasp.fingers.len() && well_posed(&grasp, &a));
+        prop_assume!(a.fingers().len() == grasp.fingers.len() && well_posed(&grasp, &a));
         prop_assert!(compare(&grasp, &a, "random grasp") >= 2);
     }
 
@@ -140,21 +152,15 @@ proptest! {
         rf in random_finger(2..=5),
         (dx, dy, dt) in (-0.05..0.05f64, -0.05..0.05f64, -3.1..3.1f64),
     ) {
-        let a = finger_stiffness_n(&rf.input());
+        let a = rf.general();
         prop_assume!(a.h.is_some() && a.reduced_min.is_none_or(|m| m > 5e-2 * rf.stiffness.amax().min(1.0)));
-        let kin = rf.chain.forward(&rf.base, &rf.q0);
-        let lo = rf.object.compose(&rf.contact.pose);
-        let x = if rf.contact.mode == ContactMode::Rolling { lo.p } else { lo.p + lo.x_axis() / rf.contact.kappa_f };
-        prop_assume!(graspopt::chain_n::condition_ratio_2xn(&kin.jacobian(x)) > 0.05);
+        prop_assume!(graspopt::chain::condition_ratio(&rf.kin.jacobian(rf.constrained_point())) > 0.05);
         let h = a.h.unwrap();
         prop_assert!((h - h.transpose()).amax() <= 1e-12 * h.amax(), "asymmetric {h}");
         // The same grasp described in a frame Σo' = Σo·D: contact pose D⁻¹·C, ε' = T ε with
         // T = [[R_dᵀ, R_dᵀ Ω p_d], [0, 1]] to first order, so G = Tᵀ G'.
         let d = Pose::new(dx, dy, dt);
-        let mut moved = rf.clone();
-        moved.object = rf.object.compose(&d);
-        moved.contact.pose = d.inverse().compose(&rf.contact.pose);
-        let b = finger_stiffness_n(&moved.input());
+        let b = rf.in_frame(&d).general();
         prop_assert_eq!(a.status, b.status);
         let hm = b.h.expect("H in the moved frame");
         let rt = d.rotation().transpose();
@@ -171,90 +177,99 @@ proptest! {
     }
 }
 
-/// A finger with `joints` and `tip` at joint values `q0`, tip radius 5 mm, base angle 0,
+/// A finger of `joints` (with their values) and `tip`, tip radius 5 mm, base angle 0,
 /// touching an object (Σo = Σb) whose outward normal at the contact has angle
-/// `normal_angle`; the force on the finger is `push` along that normal.
-fn three_joint(
-    joints: Vec<JointN>,
+/// `normal_angle`; the force on the finger is `push` along that normal plus `shear` times it
+/// along the tangent.
+fn touching(
+    joints: Vec<Joint>,
     tip: Vec2,
-    q0: &[f64],
     mode: ContactMode,
     kappa_o: f64,
     normal_angle: f64,
     push: f64,
-) -> (ChainN, Pose, ContactN, Vec2) {
-    let chain = ChainN::new(joints, tip).unwrap();
+    shear: f64,
+) -> Finger {
+    let chain = Chain::new(joints, tip).unwrap();
     let r_f = 0.005;
-    let kin = chain.forward(&Pose::IDENTITY, q0);
+    let p_kf = chain.tip_at(&Pose::IDENTITY);
     // Contact point on the tip circle opposite to the object's outward normal.
     let n = Vec2::new(normal_angle.cos(), normal_angle.sin());
-    let p_c = kin.p_kf - n * r_f;
-    let contact = ContactN {
-        pose: Pose::at(p_c, normal_angle),
-        kappa_o,
-        kappa_f: 1.0 / r_f,
-        mode,
-        friction: None,
-    };
-    let base = chain.base_for(Angle::ZERO, q0, kin.p_kf);
-    (chain, base, contact, n * push)
-}
-
-fn revolute(x: f64, y: f64, a: f64) -> JointN {
-    JointN {
-        kind: JointType::Revolute,
-        offset: Pose::new(x, y, a),
+    let f = n * push;
+    Finger {
+        chain,
+        tip_radius: r_f,
+        base: BasePlacement::Derived { angle: Angle::ZERO },
+        stiffness: Stiffness::Joint(DMatrix::identity(1, 1)),
+        force: f + perp(f) * shear,
+        contact: Contact {
+            point: p_kf - n * r_f,
+            normal: Angle::new(normal_angle),
+            kappa_o,
+            mode,
+            friction: None,
+        },
     }
 }
 
-/// The finger of `three_joint` with joint 3 frozen at its value: a two-joint chain whose tip
-/// is joint 3's frame turned by q3, then the tip.
-fn frozen(chain: &ChainN, q3: f64) -> ChainN {
-    let j = chain.joints();
-    let last = j[2].offset.compose(&Pose::rot(q3));
-    ChainN::new(vec![j[0], j[1]], last.apply(chain.tip())).unwrap()
+/// The general route on `finger` with joint stiffness `s`, the object at Σb.
+fn general(finger: &Finger, s: DMatrix<f64>) -> FingerStiffness {
+    RandomFinger::new(finger.clone(), s, Pose::IDENTITY).general()
+}
+
+fn revolute(x: f64, y: f64, a: f64, q: f64) -> Joint {
+    Joint {
+        kind: JointType::Revolute,
+        offset: Pose::new(x, y, a),
+        q,
+    }
+}
+
+/// `finger` with joint 3 frozen at its value: a two-joint chain whose tip is joint 3's frame
+/// turned by q3, then the tip.
+fn frozen(finger: &Finger) -> Finger {
+    let j = finger.chain.joints();
+    let last = j[2].offset.compose(&Pose::rot(j[2].q));
+    Finger {
+        chain: Chain::new(vec![j[0], j[1]], last.apply(finger.chain.tip())).unwrap(),
+        ..finger.clone()
+    }
 }
 
 #[test]
 fn a_stiff_third_joint_converges_to_the_frozen_two_joint_finger() {
-    let q0 = [0.6, 0.9, -0.5];
     let joints = vec![
-        revolute(0.0, 0.0, 0.0),
-        revolute(0.03, 0.0, 0.0),
-        revolute(0.025, 0.0, 0.0),
+        revolute(0.0, 0.0, 0.0, 0.6),
+        revolute(0.03, 0.0, 0.0, 0.9),
+        revolute(0.025, 0.0, 0.0, -0.5),
     ];
     for (mode, kappa_o) in [
         (ContactMode::Rolling, 100.0),
         (ContactMode::Sliding, -50.0),
         (ContactMode::Rolling, 0.0),
     ] {
-        let (chain, base, contact, f) = three_joint(
+        let shear = if mode == ContactMode::Rolling {
+            0.2
+        } else {
+            0.0
+        };
+        let three = touching(
             joints.clone(),
             Vec2::new(0.02, 0.0),
-            &q0,
             mode,
             kappa_o,
             -2.2,
             2.0,
+            shear,
         );
-        let force = if mode == ContactMode::Rolling {
-            f + perp(f) * 0.2
-        } else {
-            f
-        };
-        let two = frozen(&chain, q0[2]);
         let s2 = DMatrix::from_row_slice(2, 2, &[1.2, 0.1, 0.1, 0.7]);
-        let reference = finger_stiffness_n(
-            &FingerInput::new(&two, base, &q0[..2], &s2, force, contact, Pose::IDENTITY).unwrap(),
-        );
+        let reference = general(&frozen(&three), s2);
         let h2 = reference.h.unwrap();
         assert_eq!(reference.status, Status::Ok, "{mode:?}");
         let mut errors = Vec::new();
         for k in [1e6, 1e8, 1e10] {
             let s3 = DMatrix::from_row_slice(3, 3, &[1.2, 0.1, 0.0, 0.1, 0.7, 0.0, 0.0, 0.0, k]);
-            let r = finger_stiffness_n(
-                &FingerInput::new(&chain, base, &q0, &s3, force, contact, Pose::IDENTITY).unwrap(),
-            );
+            let r = general(&three, s3);
             assert_eq!(r.status, Status::Ok, "{mode:?} k = {k:e}");
             errors.push(rel3(&r.h.unwrap(), &h2));
             if mode == ContactMode::Sliding {
@@ -276,40 +291,34 @@ fn a_stiff_third_joint_converges_to_the_frozen_two_joint_finger() {
 
 #[test]
 fn a_soft_joint_at_the_fingertip_centre_turns_rolling_into_sliding() {
-    let q0 = [0.6, 0.9, 0.3];
     // Joint 3 sits at the tip-circle centre: the fingertip disc turns about its centre.
     let joints = vec![
-        revolute(0.0, 0.0, 0.0),
-        revolute(0.03, 0.0, 0.0),
-        revolute(0.03, 0.0, 0.0),
+        revolute(0.0, 0.0, 0.0, 0.6),
+        revolute(0.03, 0.0, 0.0, 0.9),
+        revolute(0.03, 0.0, 0.0, 0.3),
     ];
     for kappa_o in [100.0, 0.0, -60.0] {
-        let (chain, base, contact, f) = three_joint(
+        let three = touching(
             joints.clone(),
             Vec2::zeros(),
-            &q0,
             ContactMode::Rolling,
             kappa_o,
             -2.0,
             1.5,
+            0.0,
         );
-        let two = ChainN::shorthand(&[0.03, 0.03], &[JointType::Revolute; 2]).unwrap();
+        let mut two = three.clone();
+        two.chain =
+            Chain::shorthand(&[0.03, 0.03], &[0.6, 0.9], &[JointType::Revolute; 2]).unwrap();
+        two.contact.mode = ContactMode::Sliding;
         let s2 = DMatrix::from_row_slice(2, 2, &[1.0, 0.2, 0.2, 0.8]);
-        let sliding = ContactN {
-            mode: ContactMode::Sliding,
-            ..contact
-        };
-        let reference = finger_stiffness_n(
-            &FingerInput::new(&two, base, &q0[..2], &s2, f, sliding, Pose::IDENTITY).unwrap(),
-        );
+        let reference = general(&two, s2);
         assert_eq!(reference.status, Status::Ok);
         let h_s = reference.h.unwrap();
         let mut errors = Vec::new();
         for k in [1e-3, 1e-5, 1e-7] {
             let s3 = DMatrix::from_row_slice(3, 3, &[1.0, 0.2, 0.0, 0.2, 0.8, 0.0, 0.0, 0.0, k]);
-            let r = finger_stiffness_n(
-                &FingerInput::new(&chain, base, &q0, &s3, f, contact, Pose::IDENTITY).unwrap(),
-            );
+            let r = general(&three, s3);
             assert_eq!(r.status, Status::Ok, "κo {kappa_o} k {k:e}");
             assert_eq!(r.internal_dof, 1);
             errors.push(rel3(&r.h.unwrap(), &h_s));
@@ -328,26 +337,23 @@ fn a_soft_joint_at_the_fingertip_centre_turns_rolling_into_sliding() {
 #[test]
 fn a_compressed_three_joint_rolling_finger_buckles() {
     // A nearly straight 3R finger pushing along its length on a flat object.
-    let q0 = [0.15, -0.3, 0.15];
     let joints = vec![
-        revolute(0.0, 0.0, 0.0),
-        revolute(0.03, 0.0, 0.0),
-        revolute(0.03, 0.0, 0.0),
+        revolute(0.0, 0.0, 0.0, 0.15),
+        revolute(0.03, 0.0, 0.0, -0.3),
+        revolute(0.03, 0.0, 0.0, 0.15),
     ];
     let status_at = |push: f64| {
-        let (chain, base, contact, f) = three_joint(
+        let finger = touching(
             joints.clone(),
             Vec2::new(0.03, 0.0),
-            &q0,
             ContactMode::Rolling,
             0.0,
             std::f64::consts::PI,
             push,
+            0.0,
         );
         let s = DMatrix::from_row_slice(3, 3, &[0.5, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.5]);
-        let r = finger_stiffness_n(
-            &FingerInput::new(&chain, base, &q0, &s, f, contact, Pose::IDENTITY).unwrap(),
-        );
+        let r = general(&finger, s);
         assert_eq!(r.internal_dof, 1);
         assert!(r.h.is_some(), "H is still reported");
         (r.status, r.internal_stable)

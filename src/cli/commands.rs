@@ -256,8 +256,10 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
             }
             None => {
                 report.detail = Some(serde_json::Value::Null);
-                report.detail_text =
-                    Some(if ev.grasp.joints_n.is_empty() || ev.analysis.h.is_none() {
+                report.detail_text = Some(
+                    if ev.grasp.fingers.iter().all(|f| f.chain.len() == 2)
+                        || ev.analysis.h.is_none()
+                    {
                         format!(
                             "  not available: H is undefined at status {}",
                             ev.analysis.status
@@ -266,7 +268,8 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
                         "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
                      two-joint closed forms; this grasp has a finger of more than two joints"
                             .to_owned()
-                    });
+                    },
+                );
             }
         }
     }
@@ -281,21 +284,15 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
             Some(h) => {
                 let s: Vec<_> = ev
                     .analysis
-                    .fingers
+                    .fingers()
                     .iter()
-                    .map(|f| f.joint_stiffness)
+                    .map(|f| f.joint_stiffness.clone())
                     .collect();
                 let mut grasp = ev.grasp.clone();
-                for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+                for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
                     finger.force = fo.force;
                 }
-                // Fingers of n > 2 joints: the n-joint exact route for the whole grasp.
-                let exact = if grasp.joints_n.is_empty() {
-                    exact_stiffness(&grasp, &s).map_err(|e| e.to_string())
-                } else {
-                    graspopt::exact_n::exact_grasp_model(&grasp, &s).map_err(|e| e.to_string())
-                };
-                match exact {
+                match exact_stiffness(&grasp, &s).map_err(|e| e.to_string()) {
                     Ok((g, he)) => VerifyReport {
                         max_rel_diff: Some(max_rel_diff(&h, &he)),
                         h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),

@@ -29,8 +29,8 @@
 //! numbers that are not finite read "not finite". So no SVG holds a NaN or an infinity.
 
 use crate::analysis::Analysis;
+use crate::chain::JointType;
 use crate::contact::ContactMode;
-use crate::finger::JointType;
 use crate::geometry::{arc_offset, perp, unit, Pose, Vec2, Vec3};
 use crate::model::{Finger, Grasp};
 use crate::report::mode_name;
@@ -304,56 +304,21 @@ pub struct FingerGeometry {
     pub normal: Vec2,
 }
 
-/// The geometry of `finger` placed at the grasp (`None` when a fixed base misses its contact).
+/// The geometry of `finger` (any number of joints) placed at the grasp (`None` when a fixed
+/// base misses its contact).
 pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry> {
     let contact = finger.contact_frame(object);
-    let (base, kin) = finger.place(&contact).ok()?;
-    let q = finger.chain.q();
-    let moved = |j: usize, frame: &Pose| match finger.chain.joints[j].kind {
-        JointType::Revolute => frame.compose(&Pose::rot(q[j])),
-        JointType::Prismatic => frame.compose(&Pose::trans(Vec2::new(q[j], 0.0))),
-    };
-    let links = vec![
-        base.p,
-        kin.frames[0].p,
-        moved(0, &kin.frames[0]).p,
-        kin.frames[1].p,
-        kin.last.p,
-        kin.p_kf,
-    ];
-    Some(FingerGeometry {
-        base,
-        joints: vec![(kin.kinds[0], kin.frames[0]), (kin.kinds[1], kin.frames[1])],
-        links,
-        tip_centre: kin.p_kf,
-        tip_radius: finger.tip_radius,
-        contact: contact.p,
-        normal: contact.n,
-    })
-}
-
-/// The geometry of a finger with n > 2 joints (`fj`, with `finger`'s base placement, tip and
-/// contact) placed at the grasp; `None` when a fixed base misses its contact.
-pub fn finger_geometry_n(
-    finger: &Finger,
-    fj: &crate::model::FingerJoints,
-    object: &Pose,
-) -> Option<FingerGeometry> {
-    let contact = finger.contact_frame(object);
-    let base = fj.base_pose(finger, &contact).ok()?;
-    let kin = fj.chain.forward(&base, &fj.q);
-    let mut links = vec![base.p];
+    let kin = finger.place(&contact).ok()?;
+    let n = kin.len();
+    let mut links = Vec::with_capacity(2 * n + 2);
+    links.push(kin.base.p);
     for (j, frame) in kin.frames.iter().enumerate() {
         links.push(frame.p);
-        let moved = match kin.kinds[j] {
-            JointType::Revolute => frame.compose(&Pose::rot(fj.q[j])),
-            JointType::Prismatic => frame.compose(&Pose::trans(Vec2::new(fj.q[j], 0.0))),
-        };
-        links.push(moved.p);
+        links.push(kin.moved_frame(j).p);
     }
     links.push(kin.p_kf);
     Some(FingerGeometry {
-        base,
+        base: kin.base,
         joints: kin
             .kinds
             .iter()
@@ -468,11 +433,7 @@ pub fn picture_with_shape(
     let geometry: Vec<Option<FingerGeometry>> = grasp
         .fingers
         .iter()
-        .enumerate()
-        .map(|(i, f)| match grasp.finger_joints(i) {
-            Some(fj) => finger_geometry_n(f, fj, &object),
-            None => finger_geometry(f, &object),
-        })
+        .map(|f| finger_geometry(f, &object))
         .collect();
     let size = grasp_size(grasp, &geometry);
     let outline = match shape {
@@ -944,11 +905,12 @@ mod tests {
     }
 
     fn one_contact(kappa_o: f64) -> Grasp {
-        let chain = crate::finger::Chain::shorthand(
-            [0.03, 0.03],
-            [0.7, 1.2],
-            [JointType::Revolute, JointType::Revolute],
-        );
+        let chain = crate::chain::Chain::shorthand(
+            &[0.03, 0.03],
+            &[0.7, 1.2],
+            &[JointType::Revolute, JointType::Revolute],
+        )
+        .unwrap();
         Grasp {
             object: Object {
                 pose: Pose::new(0.1, -0.2, 0.4),
@@ -960,7 +922,7 @@ mod tests {
                 chain,
                 tip_radius: 0.005,
                 base: crate::model::BasePlacement::Derived { angle: Angle::ZERO },
-                stiffness: crate::model::Stiffness::Joint(crate::geometry::Mat2::identity()),
+                stiffness: crate::model::Stiffness::Joint(nalgebra::DMatrix::identity(2, 2)),
                 force: Vec2::new(1.0, 0.0),
                 contact: Contact {
                     point: Vec2::new(0.02, 0.01),
@@ -970,7 +932,6 @@ mod tests {
                     friction: Some(0.5),
                 },
             }],
-            joints_n: Vec::new(),
         }
     }
 

@@ -27,9 +27,8 @@
 //! `objective`) is a row of [`ASSIGN_METHODS`] or [`Objective::ALL`]. Quantities computed
 //! from others per point (a contact from a shape and its `at`, joint values from inverse
 //! kinematics) belong after the slot writes of [`PointProgram::instantiate`], reading the
-//! grasp the slots filled. Fingers hold a list of joints (n ≥ 2):
-//! two-joint fingers fill the grasp's `Finger` chain, longer ones its `joints_n` (through
-//! their own [`Slot`]s).
+//! grasp the slots filled. Fingers hold a list of joints (n ≥ 2), which fill the chain of
+//! the grasp's `Finger` whatever their number.
 //!
 //! Units are SI (m, rad, N, N·m/rad, N/m, kg, m/s²); object quantities in Σo, poses,
 //! gravity and forces in Σb.

@@ -18,9 +18,9 @@ use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{has_finite_square, Field, ForceBounds, Slot, TOO_LARGE};
 use super::spec::{FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
+use crate::chain::Chain;
 use crate::contact::ContactMode;
 use crate::expr::Expr;
-use crate::finger::JointType;
 use crate::geometry::{Angle, Pose};
 use crate::ik::{check_joint, check_range, Branch, Ik, IkOutcome};
 use crate::model::{BasePlacement, Finger, Grasp};
@@ -169,13 +169,13 @@ pub(crate) fn solve_hands(
     let mut worst = None;
     for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
         let branch = spec.branch_at(&scenario.grid, vars);
-        let limits = match limits_at(spec, i, finger, vars) {
+        let limits = match Ranges::at(spec, i, &finger.chain, vars) {
             Ok(l) => l,
             Err(e) => return Some(e),
         };
         worst = worse(worst, i, solve_finger(branch, limits, None, finger, &pose));
     }
-    limit_fingers_n(scenario, grasp, vars, worst)
+    worst
 }
 
 /// One bound of finger `i`'s `limits` at `vars` (a swept bound keeps the rule of every number,
@@ -219,62 +219,69 @@ fn range_at(
     Ok([lo, hi])
 }
 
-/// The ranges of two-joint finger `i`'s `limits` at `vars`, or `None` without limits (or for a
-/// finger of n > 2 joints, whose ranges [`limit_fingers_n`] reads). Allocation-free.
-#[inline]
-fn limits_at(
-    spec: &FingerSpec,
+/// Finger `i`'s joint ranges (`limits`, one row per joint) at a point, read on demand by
+/// [`range_at`].
+#[derive(Clone, Copy)]
+struct Ranges<'a> {
+    rows: &'a [[Param; 2]],
     i: usize,
-    finger: &Finger,
-    vars: &[f64],
-) -> Result<Option<[[f64; 2]; 2]>, PointError> {
-    let Some(rows) = spec.limits.as_deref().filter(|r| r.len() == 2) else {
-        return Ok(None);
-    };
-    let revolute = |j: usize| finger.chain.joints[j].kind == JointType::Revolute;
-    Ok(Some([
-        range_at(&rows[0], i, 0, revolute(0), vars)?,
-        range_at(&rows[1], i, 1, revolute(1), vars)?,
-    ]))
+    vars: &'a [f64],
 }
 
-/// The joint-limit rule of the fingers with n > 2 joints (their values are always given):
-/// `joint_limit` where a value is outside its range, the revolute values inside shifted by
-/// 2kπ into it (as [`solve_finger`] does for two joints); `worst` is the planning status so
-/// far. Allocation-free.
-#[inline]
-fn limit_fingers_n(
-    scenario: &Scenario,
-    grasp: &mut Grasp,
-    vars: &[f64],
-    mut worst: Option<PointError>,
-) -> Option<PointError> {
-    if grasp.joints_n.is_empty() {
-        return worst;
-    }
-    for (i, (spec, fj)) in scenario.fingers.iter().zip(&mut grasp.joints_n).enumerate() {
-        let (Some(rows), Some(fj)) = (&spec.limits, fj) else {
-            continue;
+impl<'a> Ranges<'a> {
+    /// Finger `i`'s ranges at `vars` (joint kinds those of `chain`), every range's rule
+    /// checked; `None` without limits. Allocation-free.
+    #[inline]
+    fn at(
+        spec: &'a FingerSpec,
+        i: usize,
+        chain: &Chain,
+        vars: &'a [f64],
+    ) -> Result<Option<Ranges<'a>>, PointError> {
+        let Some(rows) = spec.limits.as_deref() else {
+            return Ok(None);
         };
-        // Joint by joint, in place; the joints after a violating one are left as they are.
-        for (j, row) in rows.iter().enumerate().take(fj.q.len()) {
-            let revolute = fj.chain.is_revolute(j);
-            let [lo, hi] = match range_at(row, i, j, revolute, vars) {
-                Ok(r) => r,
-                Err(e) => return Some(e),
-            };
-            match check_joint(lo, hi, revolute, fj.q[j]) {
-                Ok(v) => fj.q[j] = v,
-                Err(value) => {
-                    // Reported wrapped into (−π, π] (a prismatic value as it is).
-                    fj.q[j] = value;
-                    worst = worse(worst, i, Some((Status::JointLimit, "limits")));
-                    break;
-                }
-            }
+        let ranges = Ranges { rows, i, vars };
+        for j in 0..rows.len().min(chain.len()) {
+            ranges.range(j, chain.is_revolute(j))?;
+        }
+        Ok(Some(ranges))
+    }
+
+    /// Joint `j`'s range.
+    #[inline]
+    fn range(&self, j: usize, revolute: bool) -> Result<[f64; 2], PointError> {
+        range_at(&self.rows[j], self.i, j, revolute, self.vars)
+    }
+}
+
+/// The joint-limit rule on a chain's values (given or solved), in place: where every joint
+/// is inside its range the values to use are written (a revolute value shifted by 2kπ into
+/// its range where it must be); else only the first joint outside is rewritten, with its value
+/// wrapped into (−π, π] (a prismatic value as it is), and the status is `joint_limit`. The
+/// ranges were checked by [`Ranges::at`]. Allocation-free.
+#[inline]
+fn apply_limits(ranges: Ranges<'_>, chain: &mut Chain) -> Option<(Status, &'static str)> {
+    let n = ranges.rows.len().min(chain.len());
+    let checked = |chain: &Chain, j: usize| {
+        let revolute = chain.is_revolute(j);
+        let q = chain.joints()[j].q;
+        match ranges.range(j, revolute) {
+            Ok([lo, hi]) => check_joint(lo, hi, revolute, q),
+            // Checked by `Ranges::at`, so not reached: the value is left as it is.
+            Err(_) => Ok(q),
+        }
+    };
+    if let Some((j, value)) = (0..n).find_map(|j| checked(chain, j).err().map(|v| (j, v))) {
+        chain.joints_mut()[j].q = value;
+        return Some((Status::JointLimit, "limits"));
+    }
+    for j in 0..n {
+        if let Ok(v) = checked(chain, j) {
+            chain.joints_mut()[j].q = v;
         }
     }
-    worst
+    None
 }
 
 /// The worse of `worst` and finger `i`'s planning status `flag` (on a tie the earlier finger).
@@ -295,13 +302,13 @@ fn worse(
 
 /// One finger's step of [`solve_hands`]: writes its joint values (solved on `branch`, or
 /// zero where nothing is built) and returns its planning status with the field it names.
-/// `branch` is `None` where the joint values are given; `limits` the finger's ranges at this
-/// point ([`limits_at`]); `ik` is the finger's [`Ik`] when it was built once for a constant
-/// chain.
+/// `branch` is `None` where the joint values are given (and always for more than two
+/// joints); `limits` the finger's ranges at this point ([`Ranges::at`]); `ik` is the finger's
+/// [`Ik`] when it was built once for a constant chain.
 #[inline]
 fn solve_finger(
     branch: Option<Branch>,
-    limits: Option<[[f64; 2]; 2]>,
+    limits: Option<Ranges<'_>>,
     ik: Option<&Ik>,
     finger: &mut Finger,
     pose: &Pose,
@@ -309,20 +316,23 @@ fn solve_finger(
     if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
         let contact = finger.contact_frame(pose);
         let target = contact.p + finger.tip_radius * contact.n;
+        // A branch is only given to a two-joint finger (validation): another chain has no
+        // inverse kinematics and is unreachable.
         let outcome = match ik {
             Some(ik) => ik.solve(&base, target, branch),
-            None => Ik::new(&finger.chain).solve(&base, target, branch),
+            None => Ik::new(&finger.chain)
+                .map_or(IkOutcome::Unreachable, |ik| ik.solve(&base, target, branch)),
         };
+        let joints = finger.chain.joints_mut();
         match outcome {
             IkOutcome::Solved(q) => {
-                finger.chain.joints[0].q = q[0];
-                finger.chain.joints[1].q = q[1];
+                joints[0].q = q[0];
+                joints[1].q = q[1];
             }
             // Nothing is built: the joint values are reset to zero (the general path's
             // fresh grasp), so that no value of an earlier point is left behind.
             IkOutcome::Unreachable | IkOutcome::Singular => {
-                finger.chain.joints[0].q = 0.0;
-                finger.chain.joints[1].q = 0.0;
+                joints.iter_mut().for_each(|j| j.q = 0.0);
                 let status = match outcome {
                     IkOutcome::Unreachable => Status::Unreachable,
                     _ => Status::Singular,
@@ -331,24 +341,7 @@ fn solve_finger(
             }
         }
     }
-    if let Some(ranges) = limits {
-        let joints = &mut finger.chain.joints;
-        // Both values are written only when both are inside (as `JointLimits::check`).
-        let mut q = [joints[0].q, joints[1].q];
-        for (j, [lo, hi]) in ranges.into_iter().enumerate() {
-            match check_joint(lo, hi, joints[j].kind == JointType::Revolute, q[j]) {
-                Ok(v) => q[j] = v,
-                Err(value) => {
-                    // Reported wrapped into (−π, π] (a prismatic value as it is).
-                    joints[j].q = value;
-                    return Some((Status::JointLimit, "limits"));
-                }
-            }
-        }
-        joints[0].q = q[0];
-        joints[1].q = q[1];
-    }
-    None
+    limits.and_then(|ranges| apply_limits(ranges, &mut finger.chain))
 }
 
 /// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
@@ -470,10 +463,9 @@ pub fn known_outputs(
                 if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
                     let contact = finger.contact_frame(&pose);
                     let target = contact.p + finger.tip_radius * contact.n;
-                    k.q = matches!(
-                        Ik::new(&finger.chain).solve(&base, target, branch),
-                        IkOutcome::Solved(_)
-                    );
+                    k.q = Ik::new(&finger.chain).is_some_and(|ik| {
+                        matches!(ik.solve(&base, target, branch), IkOutcome::Solved(_))
+                    });
                 }
             }
         }
@@ -527,7 +519,6 @@ fn scratch_grasp() -> Grasp {
             gravity: crate::geometry::Vec2::zeros(),
         },
         fingers: Vec::new(),
-        joints_n: Vec::new(),
     }
 }
 
@@ -621,7 +612,7 @@ impl Scenario {
             .fingers
             .iter()
             .zip(&swept)
-            .map(|(f, &s)| (!s).then(|| Ik::new(&f.chain)))
+            .map(|(f, &s)| if s { None } else { Ik::new(&f.chain) })
             .collect()
     }
 
@@ -707,7 +698,7 @@ impl Scenario {
                     at: p.clone(),
                 })
             }
-            // Read by the hand solve at each point (`limits_at`, `limit_fingers_n`).
+            // Read by the hand solve at each point (`Ranges::at`).
             Field::Num(Slot::JointLimit(..), _) => {}
             Field::Num(slot, Param::Expr(e)) => {
                 let b = Binding {
@@ -943,25 +934,34 @@ impl PointProgram {
         for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
             let ik = self.iks.get(i).and_then(Option::as_ref);
             let branch = spec.branch_at(&scenario.grid, vars);
-            let limits = match limits_at(spec, i, finger, vars) {
+            let limits = match Ranges::at(spec, i, &finger.chain, vars) {
                 Ok(l) => l,
                 Err(e) => return Some(e),
             };
-            let table = memo.fingers.get_mut(i).and_then(Option::as_mut);
+            // The table holds the two joint values of a two-joint finger's step.
+            let table = memo
+                .fingers
+                .get_mut(i)
+                .and_then(Option::as_mut)
+                .filter(|_| finger.chain.len() == 2);
             let flag = match (self.value_index(scenario, i, vars), table) {
                 (Some(d), Some(t)) => {
                     let mut computed = None;
                     let solved = t.solved(d, || {
                         let flag = solve_finger(branch, limits, ik, finger, &pose);
-                        let q = finger.chain.q();
+                        let j = finger.chain.joints();
                         computed = Some(flag);
-                        Solved { q, flag }
+                        Solved {
+                            q: [j[0].q, j[1].q],
+                            flag,
+                        }
                     });
                     match (computed, solved) {
                         (Some(flag), _) => flag,
                         (None, Some(s)) => {
-                            finger.chain.joints[0].q = s.q[0];
-                            finger.chain.joints[1].q = s.q[1];
+                            let joints = finger.chain.joints_mut();
+                            joints[0].q = s.q[0];
+                            joints[1].q = s.q[1];
                             s.flag
                         }
                         (None, None) => solve_finger(branch, limits, ik, finger, &pose),
@@ -971,7 +971,7 @@ impl PointProgram {
             };
             worst = worse(worst, i, flag);
         }
-        limit_fingers_n(scenario, grasp, vars, worst)
+        worst
     }
 
     /// The force-assignment method and bounds at a point, as [`Scenario::force_bounds`].

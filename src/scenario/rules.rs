@@ -18,9 +18,9 @@
 
 use super::slots::{ForceBounds, Slot};
 use super::spec::{BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, Scenario, StiffnessSpec};
-use crate::geometry::Mat2;
 use crate::model::{BaseMiss, BasePlacement, Grasp, Stiffness};
 use crate::status::Status;
+use nalgebra::DMatrix;
 
 /// A rule of the format, for one finger where it concerns one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,18 +75,20 @@ pub enum Violation {
     BaseMiss(BaseMiss),
 }
 
-/// Symmetric (to rounding) and positive definite.
-pub(crate) fn is_spd(m: &Mat2) -> bool {
-    let scale = m.amax();
-    (m[(0, 1)] - m[(1, 0)]).abs() <= 1e-12 * scale && m[(0, 0)] > 0.0 && m.determinant() > 0.0
-}
-
-/// Symmetric (to rounding) and positive definite, for an n×n matrix (Cholesky).
-pub(crate) fn is_spd_n(m: &nalgebra::DMatrix<f64>) -> bool {
+/// Symmetric (to rounding) and positive definite: for 2×2 by `s11 > 0` and `det > 0`, for
+/// n×n by Cholesky.
+pub(crate) fn is_spd(m: &DMatrix<f64>) -> bool {
     let scale = m.amax();
     let n = m.nrows();
+    if n != m.ncols() {
+        return false;
+    }
     let symmetric = (0..n).all(|r| (0..r).all(|c| (m[(r, c)] - m[(c, r)]).abs() <= 1e-12 * scale));
-    n == m.ncols() && symmetric && m.clone().cholesky().is_some()
+    if n == 2 {
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        return symmetric && m[(0, 0)] > 0.0 && det > 0.0;
+    }
+    symmetric && m.clone().cholesky().is_some()
 }
 
 impl Rule {
@@ -96,7 +98,7 @@ impl Rule {
         let fingers = scenario.fingers.iter().enumerate();
         let values = fingers.clone().flat_map(|(i, f)| {
             let stiffness = match f.stiffness {
-                StiffnessSpec::Joint(_) | StiffnessSpec::JointN(_) => Rule::JointStiffness(i),
+                StiffnessSpec::Joint(_) => Rule::JointStiffness(i),
                 StiffnessSpec::Prismatic(_) => Rule::PrismaticStiffness(i),
             };
             let friction = f.contact.friction.is_some().then_some(Rule::Friction(i));
@@ -131,9 +133,7 @@ impl Rule {
             Rule::Weight => matches!(slot, S::Mass | S::Gravity(_)),
             Rule::ForceSize(i) => matches!(slot, S::Force(f, _) if f == i),
             Rule::TipRadius(i) => slot == S::TipRadius(i),
-            Rule::JointStiffness(i) => {
-                matches!(slot, S::Stiffness(f, _) | S::StiffnessN(f, _) if f == i)
-            }
+            Rule::JointStiffness(i) => matches!(slot, S::Stiffness(f, _) if f == i),
             Rule::PrismaticStiffness(i) => matches!(slot, S::Prismatic(f, _) if f == i),
             Rule::Friction(i) => slot == S::Friction(i),
             Rule::Grip => slot == S::Grip,
@@ -148,7 +148,6 @@ impl Rule {
                 S::Offset(f, ..) | S::Q(f, _) | S::Tip(f, _) | S::Base(f, _) | S::Point(f, _) => {
                     f == i
                 }
-                S::OffsetN(f, ..) | S::QN(f, _) | S::TipN(f, _) => f == i,
                 S::TipRadius(f) | S::Normal(f) | S::At(f) => f == i,
                 _ => false,
             },
@@ -214,13 +213,8 @@ impl Rule {
             Rule::ForceSize(i) if !finger(i)?.force.norm_squared().is_finite() => {
                 fail("is too large: |force|² overflows")
             }
-            Rule::JointStiffness(i) => match (grasp.finger_joints(i), &finger(i)?.stiffness) {
-                (Some(fj), _) if !is_spd_n(&fj.stiffness) => {
-                    fail("must be symmetric positive definite")
-                }
-                (None, Stiffness::Joint(m)) if !is_spd(m) => {
-                    fail("must be symmetric positive definite")
-                }
+            Rule::JointStiffness(i) => match &finger(i)?.stiffness {
+                Stiffness::Joint(m) if !is_spd(m) => fail("must be symmetric positive definite"),
                 _ => Ok(()),
             },
             Rule::PrismaticStiffness(i) => match &finger(i)?.stiffness {
@@ -250,12 +244,9 @@ impl Rule {
                     return Ok(());
                 }
                 let contact = f.contact_frame(&grasp.object.pose);
-                match grasp.finger_joints(i) {
-                    Some(fj) => fj.base_pose(f, &contact),
-                    None => f.base_pose(&contact),
-                }
-                .map(|_| ())
-                .map_err(Violation::BaseMiss)
+                f.base_pose(&contact)
+                    .map(|_| ())
+                    .map_err(Violation::BaseMiss)
             }
             _ => Ok(()),
         }
@@ -351,7 +342,8 @@ r = {{ values = [0.005, -0.005, 0.001] }}
                 kappa_f: 1000.0
             })
         );
-        g.fingers[0].stiffness = Stiffness::Joint(Mat2::new(1.0, 0.1, 0.2, 1.0));
+        g.fingers[0].stiffness =
+            Stiffness::Joint(DMatrix::from_row_slice(2, 2, &[1.0, 0.1, 0.2, 1.0]));
         assert!(
             Rule::JointStiffness(0).check(&g, &b).is_err(),
             "not symmetric"
@@ -393,7 +385,7 @@ friction = 0.5
         let mut g = s.empty_grasp();
         s.instantiate(Some(&[0.0]), &mut g).unwrap();
         // Move the fixed base to where the derived one would be: then it meets its contact.
-        let f = g.fingers[0];
+        let f = g.fingers[0].clone();
         let contact = f.contact_frame(&g.object.pose);
         let derived = crate::model::Finger {
             base: BasePlacement::Derived {
@@ -430,9 +422,19 @@ friction = 0.5
 
     #[test]
     fn spd() {
-        assert!(is_spd(&Mat2::new(2.0, 0.5, 0.5, 1.0)));
-        assert!(!is_spd(&Mat2::new(1.0, 2.0, 2.0, 1.0)));
-        assert!(!is_spd(&Mat2::new(-1.0, 0.0, 0.0, 1.0)));
-        assert!(!is_spd(&Mat2::zeros()));
+        let m = |n: usize, v: &[f64]| DMatrix::from_row_slice(n, n, v);
+        assert!(is_spd(&m(2, &[2.0, 0.5, 0.5, 1.0])));
+        assert!(!is_spd(&m(2, &[1.0, 2.0, 2.0, 1.0])));
+        assert!(!is_spd(&m(2, &[-1.0, 0.0, 0.0, 1.0])));
+        assert!(!is_spd(&DMatrix::zeros(2, 2)));
+        assert!(is_spd(&m(
+            3,
+            &[2.0, 0.5, 0.0, 0.5, 1.0, 0.1, 0.0, 0.1, 1.0]
+        )));
+        assert!(!is_spd(&m(
+            3,
+            &[1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        )));
+        assert!(!is_spd(&DMatrix::zeros(2, 3)));
     }
 }

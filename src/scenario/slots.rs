@@ -18,11 +18,10 @@ use super::spec::{
     BaseSpec, ContactGeometry, CurvatureSpec, ForceMethod, ForceSpec, ModeSpec, Param, Scenario,
     StiffnessSpec,
 };
-use crate::chain_n::{ChainN, JointN};
+use crate::chain::{Chain, Joint};
 use crate::contact::ContactMode;
-use crate::finger::{Joint, JointType};
-use crate::geometry::{reduce_angle, Angle, Mat2, Pose, Vec2};
-use crate::model::{BasePlacement, Contact, Finger, FingerJoints, Grasp, Object, Stiffness};
+use crate::geometry::{reduce_angle, Angle, Pose, Vec2};
+use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
 use nalgebra::DMatrix;
 
 /// The bounds of an equilibrium force assignment at one point (`[forces]`, N).
@@ -59,7 +58,7 @@ pub enum Slot {
     BaseAngle(usize),
     /// `base[k]`, finger `i`.
     Base(usize, usize),
-    /// Entry `k` (by rows) of the joint stiffness, finger `i`.
+    /// Entry `k` (by rows, `k = r·n + c`) of the n×n joint stiffness, finger `i`.
     Stiffness(usize, usize),
     /// `stiffness.prismatic[k]`, finger `i`.
     Prismatic(usize, usize),
@@ -79,15 +78,6 @@ pub enum Slot {
     /// [`Slot::write`]: the program places the contact from it after the slot writes
     /// (`program.rs`, `place_at`).
     At(usize),
-    /// Component `k` of joint `j`'s offset, finger `i` with n > 2 joints.
-    OffsetN(usize, usize, usize),
-    /// Joint `j`'s value, finger `i` with n > 2 joints.
-    QN(usize, usize),
-    /// `tip[k]`, finger `i` with n > 2 joints.
-    TipN(usize, usize),
-    /// Entry `k` (by rows, `k = r·n + c`) of the n×n joint stiffness, finger `i` with n > 2
-    /// joints.
-    StiffnessN(usize, usize),
     /// Bound `k` (0 lo, 1 hi) of joint `j`'s range in `limits`, finger `i`. Not stored by
     /// [`Slot::write`]: the hand solve of the program reads it (`program.rs`).
     JointLimit(usize, usize, usize),
@@ -137,10 +127,6 @@ impl Slot {
             | Radius(i)
             | Friction(i)
             | At(i)
-            | OffsetN(i, ..)
-            | QN(i, _)
-            | TipN(i, _)
-            | StiffnessN(i, _)
             | JointLimit(i, ..) => Some(i),
         }
     }
@@ -162,13 +148,13 @@ impl Slot {
             Gravity(_) => top("object.gravity"),
             Grip => top("forces.grip"),
             Limit => top("forces.limit"),
-            Offset(i, j, _) | OffsetN(i, j, _) => FieldPath::joint(i, j, "offset"),
-            Q(i, j) | QN(i, j) => FieldPath::joint(i, j, "q"),
-            Tip(i, _) | TipN(i, _) => finger(i, "tip"),
+            Offset(i, j, _) => FieldPath::joint(i, j, "offset"),
+            Q(i, j) => FieldPath::joint(i, j, "q"),
+            Tip(i, _) => finger(i, "tip"),
             TipRadius(i) => finger(i, "tip_radius"),
             BaseAngle(i) => finger(i, "base_angle"),
             Base(i, _) => finger(i, "base"),
-            Stiffness(i, _) | StiffnessN(i, _) => finger(i, "stiffness"),
+            Stiffness(i, _) => finger(i, "stiffness"),
             Prismatic(i, _) => finger(i, "stiffness.prismatic"),
             Force(i, _) => finger(i, "force"),
             Point(i, _) => finger(i, "contact.point"),
@@ -207,7 +193,7 @@ impl Slot {
             Offset(i, j, k) => {
                 let joint = finger(fingers, i)?
                     .chain
-                    .joints
+                    .joints_mut()
                     .get_mut(j)
                     .ok_or(NO_SUCH_FINGER)?;
                 set_pose(&mut joint.offset, k, v)
@@ -215,12 +201,12 @@ impl Slot {
             Q(i, j) => {
                 finger(fingers, i)?
                     .chain
-                    .joints
+                    .joints_mut()
                     .get_mut(j)
                     .ok_or(NO_SUCH_FINGER)?
                     .q = v
             }
-            Tip(i, k) => finger(fingers, i)?.chain.tip[k.min(1)] = v,
+            Tip(i, k) => finger(fingers, i)?.chain.tip_mut()[k.min(1)] = v,
             TipRadius(i) => finger(fingers, i)?.tip_radius = v,
             BaseAngle(i) => {
                 finger(fingers, i)?.base = BasePlacement::Derived {
@@ -234,7 +220,11 @@ impl Slot {
             }
             Stiffness(i, k) => {
                 if let crate::model::Stiffness::Joint(m) = &mut finger(fingers, i)?.stiffness {
-                    m[((k / 2).min(1), k % 2)] = v;
+                    let n = m.nrows();
+                    if k >= n * m.ncols() {
+                        return Err(NO_SUCH_FINGER);
+                    }
+                    m[(k / n, k % n)] = v;
                 }
             }
             Prismatic(i, k) => {
@@ -261,29 +251,6 @@ impl Slot {
             At(i) | JointLimit(i, ..) => {
                 finger(fingers, i)?;
             }
-            OffsetN(i, j, k) => {
-                let joint = joints_n(&mut grasp.joints_n, i)?
-                    .chain
-                    .joints_mut()
-                    .get_mut(j)
-                    .ok_or(NO_SUCH_FINGER)?;
-                set_pose(&mut joint.offset, k, v)
-            }
-            QN(i, j) => {
-                *joints_n(&mut grasp.joints_n, i)?
-                    .q
-                    .get_mut(j)
-                    .ok_or(NO_SUCH_FINGER)? = v
-            }
-            TipN(i, k) => joints_n(&mut grasp.joints_n, i)?.chain.tip_mut()[k.min(1)] = v,
-            StiffnessN(i, k) => {
-                let m = &mut joints_n(&mut grasp.joints_n, i)?.stiffness;
-                let n = m.nrows();
-                if k >= n * n {
-                    return Err(NO_SUCH_FINGER);
-                }
-                m[(k / n, k % n)] = v;
-            }
         }
         Ok(())
     }
@@ -293,18 +260,6 @@ impl Slot {
 #[inline]
 fn finger(fingers: &mut [Finger], i: usize) -> Result<&mut Finger, &'static str> {
     fingers.get_mut(i).ok_or(NO_SUCH_FINGER)
-}
-
-/// The n-joint chain of finger `i`, which a grasp from another scenario may not have.
-#[inline]
-fn joints_n(
-    joints: &mut [Option<FingerJoints>],
-    i: usize,
-) -> Result<&mut FingerJoints, &'static str> {
-    joints
-        .get_mut(i)
-        .and_then(Option::as_mut)
-        .ok_or(NO_SUCH_FINGER)
 }
 
 /// An angle of the scenario as it is used and reported: one of more than two turns
@@ -355,44 +310,26 @@ impl Scenario {
         (0..2).for_each(|k| num(Slot::Com(k), &o.com[k]));
         (0..2).for_each(|k| num(Slot::Gravity(k), &o.gravity[k]));
         for (i, f) in self.fingers.iter().enumerate() {
-            // Two-joint fingers write into the grasp's `Finger` chain, longer ones into its
-            // `joints_n`.
-            let long = f.joints.len() > 2;
             for (j, js) in f.joints.iter().enumerate() {
-                let offset = |k| {
-                    if long {
-                        Slot::OffsetN(i, j, k)
-                    } else {
-                        Slot::Offset(i, j, k)
-                    }
-                };
-                (0..3).for_each(|k| num(offset(k), &js.offset[k]));
+                (0..3).for_each(|k| num(Slot::Offset(i, j, k), &js.offset[k]));
                 if let Some(q) = &js.q {
-                    num(if long { Slot::QN(i, j) } else { Slot::Q(i, j) }, q);
+                    num(Slot::Q(i, j), q);
                 }
             }
-            let tip = |k| {
-                if long {
-                    Slot::TipN(i, k)
-                } else {
-                    Slot::Tip(i, k)
-                }
-            };
-            (0..2).for_each(|k| num(tip(k), &f.tip[k]));
+            (0..2).for_each(|k| num(Slot::Tip(i, k), &f.tip[k]));
             num(Slot::TipRadius(i), &f.tip_radius);
             match &f.base {
                 BaseSpec::Derived(a) => num(Slot::BaseAngle(i), a),
                 BaseSpec::Fixed(b) => (0..3).for_each(|k| num(Slot::Base(i, k), &b[k])),
             }
             match &f.stiffness {
-                StiffnessSpec::Joint(s) => (0..4).for_each(|k| num(Slot::Stiffness(i, k), &s[k])),
+                StiffnessSpec::Joint(s) => s
+                    .iter()
+                    .enumerate()
+                    .for_each(|(k, p)| num(Slot::Stiffness(i, k), p)),
                 StiffnessSpec::Prismatic(s) => {
                     (0..2).for_each(|k| num(Slot::Prismatic(i, k), &s[k]))
                 }
-                StiffnessSpec::JointN(s) => s
-                    .iter()
-                    .enumerate()
-                    .for_each(|(k, p)| num(Slot::StiffnessN(i, k), p)),
             }
             if let Some(force) = &f.force {
                 (0..2).for_each(|k| num(Slot::Force(i, k), &force[k]));
@@ -485,112 +422,86 @@ impl Scenario {
                 gravity: Vec2::zeros(),
             },
             fingers: Vec::with_capacity(self.fingers.len()),
-            joints_n: Vec::new(),
         };
         self.shape_into(&mut g);
         g
     }
 
     /// Gives `out` this scenario's structure (see [`Scenario::empty_grasp`]) in place,
-    /// resetting every number a slot writes; allocates only when the finger count differs.
+    /// resetting every number a slot writes; allocates only where the structure differs (the
+    /// finger count, a finger's joint count or stiffness form).
     pub fn shape_into(&self, out: &mut Grasp) {
-        let blank = Finger {
-            chain: crate::finger::Chain::shorthand([0.0; 2], [0.0; 2], [JointType::Revolute; 2]),
-            tip_radius: 1.0,
-            base: BasePlacement::Derived { angle: Angle::ZERO },
-            stiffness: Stiffness::Joint(Mat2::identity()),
-            force: Vec2::zeros(),
-            contact: Contact {
-                point: Vec2::zeros(),
-                normal: Angle::ZERO,
-                kappa_o: 0.0,
-                mode: ContactMode::Sliding,
-                friction: None,
-            },
-        };
-        out.fingers.resize(self.fingers.len(), blank);
-        for (spec, f) in self.fingers.iter().zip(out.fingers.iter_mut()) {
-            for (joint, js) in f.chain.joints.iter_mut().zip(&spec.joints) {
-                *joint = Joint {
-                    kind: js.kind,
-                    offset: Pose::IDENTITY,
-                    q: 0.0,
-                };
-            }
-            f.base = match spec.base {
+        out.fingers.truncate(self.fingers.len());
+        for (i, spec) in self.fingers.iter().enumerate() {
+            let n = spec.joints.len();
+            let stiffness = match spec.stiffness {
+                StiffnessSpec::Joint(_) => Stiffness::Joint(DMatrix::zeros(n, n)),
+                StiffnessSpec::Prismatic(_) => Stiffness::AtContact([0.0; 2]),
+            };
+            let base = match spec.base {
                 BaseSpec::Derived(_) => BasePlacement::Derived { angle: Angle::ZERO },
                 BaseSpec::Fixed(_) => BasePlacement::Fixed(Pose::IDENTITY),
             };
-            f.stiffness = match spec.stiffness {
-                StiffnessSpec::Joint(_) => Stiffness::Joint(Mat2::zeros()),
-                StiffnessSpec::Prismatic(_) => Stiffness::AtContact([0.0; 2]),
-                // Unused: the n×n stiffness is in `joints_n`.
-                StiffnessSpec::JointN(_) => Stiffness::Joint(Mat2::identity()),
+            let contact = Contact {
+                point: Vec2::zeros(),
+                normal: Angle::ZERO,
+                kappa_o: 0.0,
+                mode: match spec.contact.mode {
+                    ModeSpec::Fixed(m) => m,
+                    ModeSpec::Var(_) => ContactMode::Sliding,
+                },
+                friction: spec.contact.friction.as_ref().map(|_| 0.0),
             };
-            f.force = Vec2::zeros();
-            f.contact.friction = spec.contact.friction.as_ref().map(|_| 0.0);
-            f.contact.mode = match spec.contact.mode {
-                ModeSpec::Fixed(m) => m,
-                ModeSpec::Var(_) => ContactMode::Sliding,
-            };
-        }
-        self.shape_joints_n(out);
-    }
-
-    /// The `joints_n` part of [`Scenario::shape_into`]: empty when every finger has two
-    /// joints, else one entry per finger (`Some` for those with more), every number zero;
-    /// an entry of the right structure is reset in place.
-    fn shape_joints_n(&self, out: &mut Grasp) {
-        if self.fingers.iter().all(|f| f.joints.len() <= 2) {
-            out.joints_n.clear();
-            return;
-        }
-        out.joints_n.resize(self.fingers.len(), None);
-        for (spec, slot) in self.fingers.iter().zip(out.joints_n.iter_mut()) {
-            let n = spec.joints.len();
-            if n <= 2 {
-                *slot = None;
-                continue;
-            }
-            let same = slot.as_ref().is_some_and(|fj| {
-                fj.q.len() == n
-                    && fj
-                        .chain
+            let same_chain = out.fingers.get(i).is_some_and(|f| {
+                f.chain.len() == n
+                    && f.chain
                         .joints()
                         .iter()
                         .zip(&spec.joints)
                         .all(|(a, b)| a.kind == b.kind)
             });
-            if same {
-                if let Some(fj) = slot.as_mut() {
-                    fj.chain
-                        .joints_mut()
-                        .iter_mut()
-                        .for_each(|j| j.offset = Pose::IDENTITY);
-                    *fj.chain.tip_mut() = Vec2::zeros();
-                    fj.q.iter_mut().for_each(|q| *q = 0.0);
-                    fj.stiffness.fill(0.0);
+            if !same_chain {
+                let joints = spec
+                    .joints
+                    .iter()
+                    .map(|js| Joint {
+                        kind: js.kind,
+                        offset: Pose::IDENTITY,
+                        q: 0.0,
+                    })
+                    .collect();
+                // A validated finger has n ≥ 2 joints; a hand-built spec of fewer gets two
+                // revolute ones (its slots then name what they cannot store).
+                let chain = Chain::new(joints, Vec2::zeros()).unwrap_or_default();
+                let finger = Finger {
+                    chain,
+                    tip_radius: 1.0,
+                    base,
+                    stiffness: stiffness.clone(),
+                    force: Vec2::zeros(),
+                    contact,
+                };
+                match out.fingers.get_mut(i) {
+                    Some(f) => *f = finger,
+                    None => out.fingers.push(finger),
                 }
-                continue;
             }
-            let joints = spec
-                .joints
-                .iter()
-                .map(|js| JointN {
-                    kind: js.kind,
-                    offset: Pose::IDENTITY,
-                })
-                .collect();
-            // n > 2 ≥ 2: the chain is valid by construction.
-            let Ok(chain) = ChainN::new(joints, Vec2::zeros()) else {
-                *slot = None;
+            let Some(f) = out.fingers.get_mut(i) else {
                 continue;
             };
-            *slot = Some(FingerJoints {
-                chain,
-                q: vec![0.0; n],
-                stiffness: DMatrix::zeros(n, n),
+            f.chain.joints_mut().iter_mut().for_each(|j| {
+                j.offset = Pose::IDENTITY;
+                j.q = 0.0;
             });
+            *f.chain.tip_mut() = Vec2::zeros();
+            f.tip_radius = 1.0;
+            f.base = base;
+            match (&mut f.stiffness, &stiffness) {
+                (Stiffness::Joint(m), Stiffness::Joint(z)) if m.shape() == z.shape() => m.fill(0.0),
+                (s, _) => *s = stiffness,
+            }
+            f.force = Vec2::zeros();
+            f.contact = contact;
         }
     }
 }
@@ -699,7 +610,7 @@ mode = "sliding"
         Slot::Stiffness(0, 1).write(&mut g, &mut b, 0.5).unwrap();
         assert_eq!(
             g.fingers[0].stiffness,
-            Stiffness::Joint(Mat2::new(0.0, 0.5, 0.0, 0.0))
+            Stiffness::Joint(DMatrix::from_row_slice(2, 2, &[0.0, 0.5, 0.0, 0.0]))
         );
         Slot::Radius(0).write(&mut g, &mut b, 0.01).unwrap();
         assert_eq!(g.fingers[0].contact.kappa_o, 100.0);
@@ -721,7 +632,10 @@ mode = "sliding"
         assert_eq!(g.fingers.len(), 2);
         assert_eq!(g.fingers[0].contact.friction, Some(0.0));
         assert_eq!(g.fingers[1].contact.friction, None);
-        assert_eq!(g.fingers[1].chain.joints[0].kind, JointType::Prismatic);
+        assert_eq!(
+            g.fingers[1].chain.joints()[0].kind,
+            crate::chain::JointType::Prismatic
+        );
         assert!(matches!(g.fingers[1].stiffness, Stiffness::AtContact(_)));
     }
 }

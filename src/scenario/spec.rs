@@ -8,10 +8,10 @@
 //! `slots.rs`. Units are SI (m, rad, N, N·m/rad, N/m, kg, m/s²); frames as in the
 //! project's conventions (object quantities in Σo, poses and forces in Σb).
 
+use crate::chain::JointType;
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
-use crate::finger::JointType;
 use crate::geometry::Vec3;
 use crate::ik::Branch;
 use crate::shape::{MassProperties, Outline, ShapeSpec};
@@ -93,13 +93,11 @@ pub enum BaseSpec {
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum StiffnessSpec {
-    /// `[[s11, s12], [s21, s22]]` by rows (a diagonal `[s1, s2]` has zero off-diagonal terms).
-    Joint([Param; 4]),
-    /// `{ prismatic = [sx, sy] }`: the stiffness required at the contact.
+    /// The n×n joint stiffness of a finger of n joints, by rows (n² entries; a diagonal
+    /// `[s1, …, sn]` has zero off-diagonal terms).
+    Joint(Vec<Param>),
+    /// `{ prismatic = [sx, sy] }` (two-joint fingers): the stiffness required at the contact.
     Prismatic([Param; 2]),
-    /// The n×n joint stiffness of a finger with n > 2 joints, by rows (n² entries; a
-    /// diagonal n-vector has zero off-diagonal terms).
-    JointN(Vec<Param>),
 }
 
 /// How the object's curvature is given.
@@ -165,8 +163,7 @@ pub struct ContactSpec {
 pub struct FingerSpec {
     /// Unique name; CSV columns are prefixed with it.
     pub name: String,
-    /// The joints, base first: n ≥ 2. Two-joint fingers go into the grasp's `Finger` chain
-    /// (the model's two-joint finger), those with more into its `joints_n`.
+    /// The joints, base first: n ≥ 2 (the chain of the grasp's `Finger`).
     pub joints: Vec<JointSpec>,
     /// Fingertip-circle centre in the last joint's moved frame.
     pub tip: [Param; 2],

@@ -24,10 +24,10 @@ use super::spec::{
     Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo,
     StiffnessSpec, ASSIGN_METHODS,
 };
+use crate::chain::JointType;
 use crate::contact::ContactMode;
 use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
-use crate::finger::JointType;
 use crate::geometry::Vec3;
 use crate::ik::{check_range, Branch, LimitsError, MAX_REVOLUTE_REACH};
 use crate::shape::{Outline, ShapeSpec};
@@ -694,14 +694,40 @@ fn object_spec(o: &RawObject, names: &Names<'_>, grid: &Grid) -> Result<ObjectSp
     })
 }
 
-/// The joint stiffness of a finger with n > 2 joints: an n-vector (the diagonal) or an n×n
-/// matrix, by rows (its symmetry and definiteness are [`Rule::JointStiffness`]'s).
-fn stiffness_n(
+/// The joint stiffness of a finger of n joints (path `sp`): a diagonal n-vector or an n×n
+/// matrix, by rows (its symmetry and definiteness are [`Rule::JointStiffness`]'s), or for two
+/// joints `{ prismatic = [sx, sy] }`. The messages for two joints name the lengths of the
+/// two-joint form.
+fn stiffness_spec(
     raw: &RawStiffness,
     n: usize,
     sp: &str,
     names: &Names<'_>,
 ) -> Result<StiffnessSpec, ScenarioError> {
+    if n == 2 {
+        return Ok(match raw {
+            RawStiffness::Diagonal(d) => {
+                let [s1, s2]: [Param; 2] =
+                    names.array(d, sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
+                StiffnessSpec::Joint(vec![s1, Param::ZERO, Param::ZERO, s2])
+            }
+            RawStiffness::Full(rows) => {
+                if rows.len() != 2 {
+                    return Err(ScenarioError::Length {
+                        path: sp.to_owned(),
+                        expected: "2 rows",
+                        found: rows.len(),
+                    });
+                }
+                let [a, b]: [Param; 2] = names.array(&rows[0], &format!("{sp}[0]"), "2")?;
+                let [c, d]: [Param; 2] = names.array(&rows[1], &format!("{sp}[1]"), "2")?;
+                StiffnessSpec::Joint(vec![a, b, c, d])
+            }
+            RawStiffness::Prismatic(s) => {
+                StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+            }
+        });
+    }
     let mismatch = |what: String| {
         ScenarioError::value(
             sp,
@@ -751,7 +777,7 @@ fn stiffness_n(
             ))
         }
     }
-    Ok(StiffnessSpec::JointN(entries))
+    Ok(StiffnessSpec::Joint(entries))
 }
 
 fn finger_spec(
@@ -913,7 +939,7 @@ fn finger_spec(
     let given = joints.iter().filter(|j| j.q.is_some()).count();
     let n = joints.len();
     if n > 2 {
-        // No inverse kinematics for n > 2 (SCENARIO.md "Fingers with any number of joints").
+        // No inverse kinematics for n > 2 (`docs/scenario.md#fingers-of-more-than-two-joints`).
         if let Some(b) = &raw.branch {
             return Err(ScenarioError::value(
                 format!("{p}.branch"),
@@ -1015,32 +1041,7 @@ fn finger_spec(
         .map(|rows| limits_rows(rows, &joints, &format!("{p}.limits"), names))
         .transpose()?;
     let sp = format!("{p}.stiffness");
-    let stiffness = if n > 2 {
-        stiffness_n(&raw.stiffness, n, &sp, names)?
-    } else {
-        match &raw.stiffness {
-            RawStiffness::Diagonal(d) => {
-                let [s1, s2]: [Param; 2] =
-                    names.array(d, &sp, "2 (a diagonal [s1, s2]) or a 2×2 matrix")?;
-                StiffnessSpec::Joint([s1, Param::ZERO, Param::ZERO, s2])
-            }
-            RawStiffness::Full(rows) => {
-                if rows.len() != 2 {
-                    return Err(ScenarioError::Length {
-                        path: sp,
-                        expected: "2 rows",
-                        found: rows.len(),
-                    });
-                }
-                let [a, b]: [Param; 2] = names.array(&rows[0], &format!("{sp}[0]"), "2")?;
-                let [c, d]: [Param; 2] = names.array(&rows[1], &format!("{sp}[1]"), "2")?;
-                StiffnessSpec::Joint([a, b, c, d])
-            }
-            RawStiffness::Prismatic(s) => {
-                StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
-            }
-        }
-    };
+    let stiffness = stiffness_spec(&raw.stiffness, n, &sp, names)?;
     let force = match &raw.force {
         Some(f) => Some(names.array(f, &format!("{p}.force"), "2")?),
         None if assigning => None,
@@ -1563,7 +1564,7 @@ impl Scenario {
         let show = |slot: Slot| self.param(slot).map_or_else(String::new, Param::to_string);
         match rule {
             Rule::JointStiffness(i) => match self.fingers.get(i).map(|f| &f.stiffness) {
-                Some(StiffnessSpec::JointN(e)) => {
+                Some(StiffnessSpec::Joint(e)) if self.fingers[i].joints.len() > 2 => {
                     let n = self.fingers[i].joints.len();
                     let rows: Vec<String> = e
                         .chunks(n.max(1))

@@ -3,9 +3,9 @@
 //! signs and zero, forces in equilibrium (with and without gravity).
 
 use graspopt::analysis::Analysis;
+use graspopt::chain::{condition_ratio, Chain, Joint, JointType};
 use graspopt::contact::ContactMode;
-use graspopt::finger::{condition_ratio, Chain, Joint, JointType};
-use graspopt::geometry::{perp, unit, Angle, Mat2, Pose, Vec2};
+use graspopt::geometry::{perp, unit, Angle, Pose, Vec2};
 use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -114,7 +114,7 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
         let (a, b) = (d.s[0] * scale(d.kinds[0]), d.s[1] * scale(d.kinds[1]));
         let c = d.s[2] * (a * b).sqrt();
         let q = d.q.map(|q| q * 0.01);
-        let joints = [
+        let joints = vec![
             Joint {
                 kind: d.kinds[0],
                 offset: d.offsets[0],
@@ -136,12 +136,12 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
         ];
         let kappa_o = d.kappa_o.max(-0.8 / d.tip_radius);
         fingers.push(Finger {
-            chain: Chain { joints, tip: d.tip },
+            chain: Chain::new(joints, d.tip).expect("two joints"),
             tip_radius: d.tip_radius,
             base: BasePlacement::Derived {
                 angle: Angle::new(d.base_angle),
             },
-            stiffness: Stiffness::Joint(Mat2::new(a, c, c, b)),
+            stiffness: Stiffness::Joint(DMatrix::from_row_slice(2, 2, &[a, c, c, b])),
             force: Vec2::zeros(),
             contact: Contact {
                 point: unit(d.contact_angle) * d.contact_radius,
@@ -165,7 +165,6 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
             gravity,
         },
         fingers,
-        joints_n: Vec::new(),
     };
     // Unknowns: λ_i (normal) for every finger, γ_i (tangential) for rolling fingers.
     let n = draws.len();
@@ -224,9 +223,9 @@ pub fn well_posed(grasp: &Grasp, a: &Analysis) -> bool {
     if !a.status.has_stiffness() || a.h.is_none() {
         return false;
     }
-    for (f, fo) in grasp.fingers.iter().zip(&a.fingers) {
+    for (f, fo) in grasp.fingers.iter().zip(a.fingers()) {
         let c = f.contact_frame(&grasp.object.pose);
-        let Ok((_, kin)) = f.place(&c) else {
+        let Ok(kin) = f.place(&c) else {
             return false;
         };
         if condition_ratio(&kin.jacobian(c.p)) < 0.05

@@ -1,50 +1,107 @@
-//! Random fingers of 2–5 joints for the tests of the general route (src/stiffness_n.rs) and
-//! the n-joint exact route (src/exact_n.rs): mixed revolute/prismatic joints with offsets,
-//! both contact modes, object curvature of both signs and zero, a pushing force (normal when
+//! Random fingers of 2–5 joints for the tests of the general route (src/stiffness_general.rs)
+//! and of the exact route (src/exact.rs): mixed revolute/prismatic joints with offsets, both
+//! contact modes, object curvature of both signs and zero, a pushing force (normal when
 //! sliding, with shear when rolling) and a random SPD stiffness matrix.
 #![allow(dead_code)]
 
-use graspopt::chain_n::{ChainN, JointN};
-use graspopt::contact::ContactMode;
-use graspopt::finger::JointType;
+use graspopt::chain::{Chain, Joint, JointType, Kinematics};
+use graspopt::contact::{ContactFrame, ContactMode};
 use graspopt::geometry::{perp, unit, Angle, Pose, Vec2};
-use graspopt::stiffness_n::{ContactN, FingerInput};
+use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
+use graspopt::stiffness::general::finger_stiffness_general;
+use graspopt::stiffness::{FingerInput, FingerStiffness, Scratch};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
 /// One random finger with everything a [`FingerInput`] borrows.
 #[derive(Clone, Debug)]
 pub struct RandomFinger {
-    pub chain: ChainN,
-    pub q0: Vec<f64>,
+    /// The finger (base derived from its contact; its force set).
+    pub finger: Finger,
+    /// Its joint stiffness S (n×n SPD).
     pub stiffness: DMatrix<f64>,
-    pub base: Pose,
-    pub force: Vec2,
-    pub contact: ContactN,
+    /// The object pose Σo in Σb.
     pub object: Pose,
+    /// The finger placed at the grasp.
+    pub kin: Kinematics,
 }
 
 impl RandomFinger {
-    /// The input of the general and exact routes.
+    /// A finger on an object at `object`, placed.
+    pub fn new(finger: Finger, stiffness: DMatrix<f64>, object: Pose) -> RandomFinger {
+        let kin = finger
+            .place(&finger.contact_frame(&object))
+            .expect("a derived base");
+        RandomFinger {
+            finger,
+            stiffness,
+            object,
+            kin,
+        }
+    }
+
+    /// The input of the stiffness routes.
     pub fn input(&self) -> FingerInput<'_> {
-        FingerInput::new(
-            &self.chain,
-            self.base,
-            &self.q0,
-            &self.stiffness,
-            self.force,
-            self.contact,
-            self.object,
-        )
-        .expect("a valid random finger")
+        FingerInput::new(&self.finger, &self.kin, &self.stiffness, self.object)
+            .expect("a valid random finger")
+    }
+
+    /// The general route's result.
+    pub fn general(&self) -> FingerStiffness {
+        let mut out = FingerStiffness::default();
+        finger_stiffness_general(&self.input(), &mut Scratch::default(), &mut out);
+        out
+    }
+
+    /// The contact in Σb.
+    pub fn contact(&self) -> ContactFrame {
+        self.finger.contact_frame(&self.object)
+    }
+
+    /// The contact mode.
+    pub fn mode(&self) -> ContactMode {
+        self.finger.contact.mode
+    }
+
+    /// The point whose Jacobian decides `singular`: Σlf rolling, Σkf sliding.
+    pub fn constrained_point(&self) -> Vec2 {
+        let c = self.contact();
+        match self.mode() {
+            ContactMode::Rolling => c.p,
+            ContactMode::Sliding => c.p_kf(),
+        }
+    }
+
+    /// The same finger with its object frame Σo replaced by `Σo·d` (the contact re-expressed
+    /// in the new frame, so that the grasp in Σb is the same), placed again.
+    pub fn in_frame(&self, d: &Pose) -> RandomFinger {
+        let mut finger = self.finger.clone();
+        let c = d
+            .inverse()
+            .compose(&Pose::oriented(finger.contact.point, finger.contact.normal));
+        finger.contact.point = c.p;
+        finger.contact.normal = Angle::new(c.theta());
+        RandomFinger::new(finger, self.stiffness.clone(), self.object.compose(d))
+    }
+
+    /// A grasp of this finger alone, without mass (for the exact route).
+    pub fn grasp(&self) -> Grasp {
+        Grasp {
+            object: Object {
+                pose: self.object,
+                mass: 0.0,
+                com: Vec2::zeros(),
+                gravity: Vec2::new(0.0, -9.81),
+            },
+            fingers: vec![self.finger.clone()],
+        }
     }
 
     /// Whether a joint of each kind is present.
     pub fn is_mixed(&self) -> bool {
-        let rev = (0..self.chain.len())
-            .filter(|&j| self.chain.is_revolute(j))
-            .count();
-        rev > 0 && rev < self.chain.len()
+        let chain = &self.finger.chain;
+        let rev = (0..chain.len()).filter(|&j| chain.is_revolute(j)).count();
+        rev > 0 && rev < chain.len()
     }
 }
 
@@ -76,22 +133,19 @@ pub fn random_finger(
         .prop_map(
             |(joints, mix, (tx, ty, r_f), (base_angle, ca, cr, tilt), kappa_o, rolling, (push, shear), obj)| {
                 let n = joints.len();
-                let chain = ChainN::new(
+                let chain = Chain::new(
                     joints
                         .iter()
                         .enumerate()
-                        .map(|(j, (kind, (x, y, a), _, _))| JointN {
+                        .map(|(j, (kind, (x, y, a), q, _))| Joint {
                             kind: *kind,
                             offset: if j == 0 { Pose::IDENTITY } else { Pose::new(*x, *y, *a) },
+                            q: if *kind == JointType::Revolute { *q } else { 0.01 * q },
                         })
                         .collect(),
                     Vec2::new(tx, ty),
                 )
                 .unwrap();
-                let q0: Vec<f64> = joints
-                    .iter()
-                    .map(|(kind, _, q, _)| if *kind == JointType::Revolute { *q } else { 0.01 * q })
-                    .collect();
                 // S = D^½ (I + M Mᵀ/n) D^½ with D = diag (N·m/rad revolute, N/m prismatic).
                 let d: Vec<f64> = joints
                     .iter()
@@ -102,19 +156,25 @@ pub fn random_finger(
                 let stiffness = DMatrix::from_fn(n, n, |r, c| core[(r, c)] * (d[r] * d[c]).sqrt());
                 let object = Pose::new(obj.0, obj.1, obj.2);
                 let kappa_f = 1.0 / r_f;
-                let contact = ContactN {
-                    pose: Pose::at(unit(ca) * cr, ca + tilt),
+                let mode = if rolling { ContactMode::Rolling } else { ContactMode::Sliding };
+                let contact = Contact {
+                    point: unit(ca) * cr,
+                    normal: Angle::new(ca + tilt),
                     kappa_o: kappa_o.max(-0.8 * kappa_f),
-                    kappa_f,
-                    mode: if rolling { ContactMode::Rolling } else { ContactMode::Sliding },
+                    mode,
                     friction: None,
                 };
-                let lo = object.compose(&contact.pose);
-                let normal = lo.x_axis();
-                let base = chain.base_for(Angle::new(base_angle), &q0, lo.p + normal * r_f);
+                let normal = object.apply_dir(contact.normal.unit());
                 let shear = if rolling { shear } else { 0.0 };
-                let force = (normal + perp(normal) * shear) * push;
-                RandomFinger { chain, q0, stiffness, base, force, contact, object }
+                let finger = Finger {
+                    chain,
+                    tip_radius: r_f,
+                    base: BasePlacement::Derived { angle: Angle::new(base_angle) },
+                    stiffness: Stiffness::Joint(stiffness.clone()),
+                    force: (normal + perp(normal) * shear) * push,
+                    contact,
+                };
+                RandomFinger::new(finger, stiffness, object)
             },
         )
 }
