@@ -255,65 +255,96 @@ impl std::fmt::Display for Invalid {
 }
 
 /// The first output of `a` that is not finite, where its status says it has outputs: its
-/// name (as in the JSON report) and its finger. `a.plan` is included where it is filled.
-/// Allocation-free.
+/// name (as in the JSON report) and its finger. [`Analysis::plan`] is included where it is
+/// filled. Allocation-free; where every output is finite (the common case) one branch-free
+/// pass over them decides it.
 pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
     if a.status == Status::InvalidInput {
         return None;
     }
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    let opt = |v: Option<f64>| v.is_none_or(f64::is_finite);
-    // The top-level values; G and the residual exist where the analysis ran.
+    // x·0 is ±0 for a finite x and NaN for ±∞ and NaN.
+    let mut poison = 0.0;
+    visit_outputs(a, |_, _, v| {
+        poison += v.iter().fold(0.0, |acc, &x| acc + x * 0.0);
+        true
+    });
+    if poison == 0.0 {
+        return None;
+    }
+    let mut found = None;
+    visit_outputs(a, |what, finger, v| {
+        let finite = v.iter().all(|x| x.is_finite());
+        if !finite {
+            found = Some((what, finger));
+        }
+        finite
+    });
+    found
+}
+
+/// Every output of `a` in the order [`first_non_finite`] names them, as (name, finger,
+/// values), until `visit` returns `false`: the top-level values (G and the residual where the
+/// analysis ran), then each finger's analysis values, each finger's q̄, then each finger's
+/// planning outputs.
+fn visit_outputs(a: &Analysis, mut visit: impl FnMut(&'static str, Option<usize>, &[f64]) -> bool) {
+    let one = std::slice::from_ref;
     let analysed = !a.fingers().is_empty();
-    let checks: [(&'static str, bool); 9] = [
-        ("G", !analysed || finite(a.g.as_slice())),
-        ("residual", !analysed || a.residual.is_finite()),
-        ("H", a.h.is_none_or(|h| finite(h.as_slice()))),
-        (
-            "eigenvalues",
-            a.eigen
-                .is_none_or(|e| finite(e.values.as_slice()) && finite(e.vectors.as_slice())),
-        ),
-        ("weighted_lambda_min", opt(a.weighted_lambda_min)),
-        ("modal_lambda_min", opt(a.modal_lambda_min)),
-        ("natural_freq_min", opt(a.natural_freq_min)),
-        ("force_objective", opt(a.force_objective)),
-        ("force_gap", opt(a.force_gap)),
+    let empty: &[f64] = &[];
+    let (values, vectors) = a.eigen.as_ref().map_or((empty, empty), |e| {
+        (e.values.as_slice(), e.vectors.as_slice())
+    });
+    let top: [(&'static str, &[f64]); 10] = [
+        ("G", if analysed { a.g.as_slice() } else { empty }),
+        ("residual", if analysed { one(&a.residual) } else { empty }),
+        ("H", a.h.as_ref().map_or(empty, |h| h.as_slice())),
+        ("eigenvalues", values),
+        ("eigenvalues", vectors),
+        ("weighted_lambda_min", a.weighted_lambda_min.as_slice()),
+        ("modal_lambda_min", a.modal_lambda_min.as_slice()),
+        ("natural_freq_min", a.natural_freq_min.as_slice()),
+        ("force_objective", a.force_objective.as_slice()),
+        ("force_gap", a.force_gap.as_slice()),
     ];
-    if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
-        return Some((what, None));
+    for (what, v) in top {
+        if !visit(what, None, v) {
+            return;
+        }
     }
     for (i, fo) in a.fingers().iter().enumerate() {
         let st = &fo.stiffness;
-        let checks: [(&'static str, bool); 6] = [
-            ("force", finite(fo.force.as_slice())),
-            ("tau", finite(&st.tau)),
-            ("q_c", finite(&st.q_c)),
-            ("G", finite(st.g.as_slice())),
-            ("H", st.h.is_none_or(|h| finite(h.as_slice()))),
-            ("u_alpha_alpha", opt(st.u_alpha_alpha)),
+        let values: [(&'static str, &[f64]); 6] = [
+            ("force", fo.force.as_slice()),
+            ("tau", &st.tau),
+            ("q_c", &st.q_c),
+            ("G", st.g.as_slice()),
+            ("H", st.h.as_ref().map_or(empty, |h| h.as_slice())),
+            ("u_alpha_alpha", st.u_alpha_alpha.as_slice()),
         ];
-        if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
-            return Some((what, Some(i)));
+        for (what, v) in values {
+            if !visit(what, Some(i), v) {
+                return;
+            }
         }
     }
     for (i, fo) in a.fingers().iter().enumerate() {
-        if !finite(&fo.stiffness.q_rest) {
-            return Some(("q_rest", Some(i)));
+        if !visit("q_rest", Some(i), &fo.stiffness.q_rest) {
+            return;
         }
     }
     for (i, p) in a.plan().iter().enumerate() {
-        let checks: [(&'static str, bool); 4] = [
-            ("q", p.q().is_none_or(finite)),
-            ("base", p.base.is_none_or(|b| finite(&b))),
-            ("contact.point", finite(p.point.as_slice())),
-            ("contact", opt(p.normal) && opt(p.kappa_o)),
+        let values: [(&'static str, &[f64]); 5] = [
+            ("q", p.q().unwrap_or(empty)),
+            ("base", p.base.as_ref().map_or(empty, |b| &b[..])),
+            ("contact.point", p.point.as_slice()),
+            ("contact", p.normal.as_slice()),
+            ("contact", p.kappa_o.as_slice()),
         ];
-        if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {
-            return Some((what, Some(i)));
+        for (what, v) in values {
+            if !visit(what, Some(i), v) {
+                return;
+            }
         }
     }
-    None
 }
 
 /// What kind of optimum the forces of `assign = "max_stability"` attain.
@@ -337,24 +368,40 @@ impl ForceOptimum {
     }
 }
 
-/// A finger's placement and what it was computed from (`chain` is `None` until the first
-/// placement).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// A finger's placement and what it was computed from (`filled` once a placement is held).
+#[derive(Clone, Debug, PartialEq)]
 struct Placement {
-    chain: Option<Chain>,
-    base: Option<BasePlacement>,
+    filled: bool,
+    chain: Chain,
+    base: BasePlacement,
     p_kf: Vec2,
     theta: f64,
     result: Option<BaseMiss>,
     kin: Kinematics,
 }
 
+impl Default for Placement {
+    fn default() -> Self {
+        Placement {
+            filled: false,
+            chain: Chain::default(),
+            base: BasePlacement::Fixed(Pose::IDENTITY),
+            p_kf: Vec2::zeros(),
+            theta: 0.0,
+            result: None,
+            kin: Kinematics::default(),
+        }
+    }
+}
+
 impl Placement {
+    #[inline]
     fn matches(&self, finger: &Finger, contact: &ContactFrame) -> bool {
-        self.chain.as_ref() == Some(&finger.chain)
-            && self.base == Some(finger.base)
+        self.filled
             && self.p_kf == contact.p_kf()
             && self.theta == contact.theta
+            && self.base == finger.base
+            && self.chain == finger.chain
     }
 }
 
@@ -435,11 +482,9 @@ fn place_cached<'c>(
 ) -> Result<&'c Kinematics, BaseMiss> {
     if !cache.matches(finger, contact) {
         cache.result = finger.place_into(contact, &mut cache.kin).err();
-        match &mut cache.chain {
-            Some(chain) => chain.clone_from(&finger.chain),
-            none => *none = Some(finger.chain.clone()),
-        }
-        cache.base = Some(finger.base);
+        cache.chain.clone_from(&finger.chain);
+        cache.filled = true;
+        cache.base = finger.base;
         cache.p_kf = contact.p_kf();
         cache.theta = contact.theta;
     }
@@ -540,7 +585,7 @@ fn analyze_finger(
     match &finger.stiffness {
         Stiffness::Joint(given) => {
             if s.shape() == given.shape() {
-                s.copy_from(given);
+                s.as_mut_slice().copy_from_slice(given.as_slice());
             } else {
                 s.clone_from(given);
             }
@@ -557,10 +602,10 @@ fn analyze_finger(
             if s.shape() != (2, 2) {
                 *s = DMatrix::zeros(2, 2);
             }
-            s.copy_from(&joint);
+            s.as_mut_slice().copy_from_slice(joint.as_slice());
         }
     }
-    let input = FingerInput::new(finger, kin, &out.joint_stiffness, object)
+    let input = FingerInput::with_contact(finger, kin, &out.joint_stiffness, object, contact)
         .map_err(|error| Unanalysed::Invalid(Invalid::FingerInput { finger: i, error }))?;
     finger_stiffness(&input, scratch, &mut out.stiffness);
     out.force = finger.force;

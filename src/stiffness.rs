@@ -105,6 +105,19 @@ impl<'a> FingerInput<'a> {
         stiffness: &'a DMatrix<f64>,
         object: Pose,
     ) -> Result<Self, FingerInputError> {
+        let contact = finger.contact_frame(&object);
+        FingerInput::with_contact(finger, kin, stiffness, object, contact)
+    }
+
+    /// [`FingerInput::new`] with the finger's contact frame already at hand (it must be
+    /// `finger.contact_frame(&object)`).
+    pub(crate) fn with_contact(
+        finger: &'a Finger,
+        kin: &'a Kinematics,
+        stiffness: &'a DMatrix<f64>,
+        object: Pose,
+        contact: ContactFrame,
+    ) -> Result<Self, FingerInputError> {
         let n = finger.chain.len();
         if kin.len() != n {
             return Err(FingerInputError::Kinematics {
@@ -119,7 +132,6 @@ impl<'a> FingerInput<'a> {
                 cols: stiffness.ncols(),
             });
         }
-        let contact = finger.contact_frame(&object);
         if !(contact.kappa_f > 0.0 && contact.kappa_f.is_finite()) {
             return Err(FingerInputError::TipCurvature {
                 kappa_f: contact.kappa_f,
@@ -221,9 +233,12 @@ impl Default for FingerStiffness {
 /// [`Scratch`]).
 #[inline]
 pub fn finger_stiffness(input: &FingerInput<'_>, scratch: &mut Scratch, out: &mut FingerStiffness) {
-    match JointFrames::of(input.kin) {
-        Some(joints) => closed_form_into(input, joints, out),
-        None => general::finger_stiffness_general(input, scratch, out),
+    match (JointFrames::of(input.kin), input.stiffness.as_slice()) {
+        // A two-joint chain has a 2×2 S (checked by `FingerInput`), stored column-major.
+        (Some(joints), &[s11, s21, s12, s22]) => {
+            closed_form_into(input, joints, Mat2::new(s11, s12, s21, s22), out)
+        }
+        _ => general::finger_stiffness_general(input, scratch, out),
     }
 }
 
@@ -486,28 +501,32 @@ pub fn invert_jacobian(j: &Mat2) -> Option<Mat2> {
     j.try_inverse()
 }
 
-/// The closed forms for a two-joint finger placed at the grasp, into `out`.
+/// The closed forms for a two-joint finger placed at the grasp, with its joint stiffness
+/// `stiffness`, into `out`.
 #[inline]
-fn closed_form_into(input: &FingerInput<'_>, kin: JointFrames, out: &mut FingerStiffness) {
-    let s = input.stiffness;
+fn closed_form_into(
+    input: &FingerInput<'_>,
+    kin: JointFrames,
+    stiffness: Mat2,
+    out: &mut FingerStiffness,
+) {
     let st = FingerState {
         kin,
         c_q: c_q(&kin.kinds),
         contact: input.contact,
-        stiffness: Mat2::new(s[(0, 0)], s[(0, 1)], s[(1, 0)], s[(1, 1)]),
+        stiffness,
         force: input.finger.force,
         mode: input.finger.contact.mode,
         friction: input.finger.contact.friction,
     };
     let cf = closed_form(&st, &input.object);
-    let set = |v: &mut Vec<f64>, x: [f64; 2]| {
-        v.clear();
-        v.extend_from_slice(&x);
+    let q0 = match input.finger.chain.joints() {
+        &[a, b] => Vec2::new(a.q, b.q),
+        _ => Vec2::repeat(f64::NAN),
     };
-    set(&mut out.tau, [cf.tau.x, cf.tau.y]);
-    set(&mut out.q_c, [cf.q_c.x, cf.q_c.y]);
-    let q0 = input.finger.chain.joints();
-    set(&mut out.q_rest, [q0[0].q - cf.q_c.x, q0[1].q - cf.q_c.y]);
+    set_pair(&mut out.tau, cf.tau);
+    set_pair(&mut out.q_c, cf.q_c);
+    set_pair(&mut out.q_rest, q0 - cf.q_c);
     out.status = cf.status;
     out.g = cf.g;
     out.h = cf.h;
@@ -521,6 +540,17 @@ fn closed_form_into(input: &FingerInput<'_>, kin: JointFrames, out: &mut FingerS
         _ => Some(true),
     };
     out.reduced_min = if sliding { cf.u_alpha_alpha } else { None };
+}
+
+/// `v = [x.x, x.y]`, in place.
+#[inline]
+fn set_pair(v: &mut Vec<f64>, x: Vec2) {
+    if let [a, b] = &mut v[..] {
+        (*a, *b) = (x.x, x.y);
+    } else {
+        v.clear();
+        v.extend_from_slice(&[x.x, x.y]);
+    }
 }
 
 /// The closed-form wrench and stiffness of one two-joint finger, with its checks.
