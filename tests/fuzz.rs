@@ -76,8 +76,8 @@ const EXTREMES: &[f64] = &[
     1e308,
     -1e308,
     9_007_199_254_740_993.0,
-    3.141_592_653_589_793,
-    6.283_185_307_179_586,
+    std::f64::consts::PI,
+    std::f64::consts::TAU,
 ];
 
 /// Expressions that are not numbers, or numbers only by a hair.
