@@ -33,6 +33,13 @@ enum FormatArg {
     Json,
 }
 
+/// `sweep --format`: the table's file format.
+#[derive(Clone, Copy, ValueEnum)]
+enum TableFormatArg {
+    Csv,
+    Parquet,
+}
+
 /// `--index N | --best`, shared by `analyze` and `draw`.
 #[derive(Args, Clone, Copy)]
 struct PointArgs {
@@ -88,13 +95,17 @@ enum Command {
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
     },
-    /// Run every grid point of the scenario's [sweep] and write CSV.
+    /// Run every grid point of the scenario's [sweep] and write the table (CSV or Parquet).
     Sweep {
         /// Scenario file (TOML).
         file: PathBuf,
-        /// CSV output path (default results/<name>.csv).
+        /// Table output path (default results/<name>.csv, or .parquet with --format
+        /// parquet); a path ending in .parquet is written as Parquet, .csv as CSV.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
+        /// Table format: csv or parquet (default: from the extension of -o, else csv).
+        #[arg(long, value_enum, value_name = "FORMAT")]
+        format: Option<TableFormatArg>,
         /// Worker threads, at least 1 (default: all cores).
         #[arg(long, value_name = "N", value_parser = parse_threads)]
         threads: Option<NonZeroUsize>,
@@ -104,18 +115,21 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
-        /// Evaluate every point but write only the best list and the summary.
+        /// Evaluate every point but write only the best list and the summary (no table in
+        /// either format).
         #[arg(long = "no-csv")]
         no_csv: bool,
         /// Continue a killed run from <output>.partial (a finished run is left as it is).
         #[arg(long)]
         resume: bool,
     },
-    /// Join the CSVs of the shards of one sweep into the CSV of the whole grid.
+    /// Join the tables (CSV, or Parquet by copying row groups) of the shards of one sweep
+    /// into the table of the whole grid.
     Merge {
-        /// The merged CSV (written through OUT.partial and a rename).
+        /// The merged table (written through OUT.partial and a rename); .parquet for Parquet
+        /// parts.
         output: PathBuf,
-        /// The shard CSVs, in any order.
+        /// The shard tables, in any order (all CSV or all Parquet).
         #[arg(required = true, value_name = "PART")]
         parts: Vec<PathBuf>,
         /// The scenario they were swept from: check the header and that every grid point is
@@ -196,6 +210,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             quiet,
             no_csv,
             resume,
+            format,
         } => {
             let opts = commands::SweepArgs {
                 output,
@@ -204,6 +219,10 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 quiet,
                 no_csv,
                 resume,
+                format: format.map(|f| match f {
+                    TableFormatArg::Csv => commands::TableFormat::Csv,
+                    TableFormatArg::Parquet => commands::TableFormat::Parquet,
+                }),
             };
             commands::sweep(&file, &opts, &mut stdout, &mut stderr)
         }

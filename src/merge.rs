@@ -94,6 +94,45 @@ pub enum MergeError {
         /// The grid length.
         len: u64,
     },
+    /// A Parquet part that cannot be read as one (not Parquet, or damaged).
+    #[error("{}: not a readable Parquet file", part.display())]
+    Parquet {
+        /// The part.
+        part: PathBuf,
+        /// The cause.
+        #[source]
+        source: parquet::errors::ParquetError,
+    },
+    /// A Parquet part whose key-value metadata differs from another part's or lacks a key.
+    #[error("{}: its metadata `{key}` {}", part.display(), match other { Some(o) => format!("differs from that of {o}"), None => "is missing: not written by a graspopt sweep".to_owned() })]
+    Metadata {
+        /// The part.
+        part: PathBuf,
+        /// The key.
+        key: String,
+        /// The part it was compared with (`None`: the key is missing).
+        other: Option<String>,
+    },
+    /// The scenario text in a Parquet part's metadata is not a valid scenario.
+    #[error("{}: the scenario in its metadata (`graspopt.scenario`) is invalid: {message}", part.display())]
+    ScenarioText {
+        /// The part.
+        part: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// A Parquet part whose `index` column is not a contiguous run of indices.
+    #[error("{}: row {row}: index {found} where {expected} was expected (the rows of a part are contiguous)", part.display())]
+    NotContiguous {
+        /// The part.
+        part: PathBuf,
+        /// 0-based row in the part.
+        row: u64,
+        /// The index found.
+        found: i64,
+        /// The index expected.
+        expected: u64,
+    },
 }
 
 /// What the merged file must be, when the scenario is known.

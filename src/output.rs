@@ -10,6 +10,12 @@
 //!
 //! The CSV columns of the derived analyses of [`super::detail`] (`[output] detail = true`) are
 //! [`detail_columns`] and [`write_detail_fields`].
+//!
+//! One row format, two writers: [`fill_row`] is the only definition of what each column of
+//! [`header`] holds at a point, and it hands the fields to a [`RowSink`]. [`RowWriter`] turns
+//! them into CSV text; the Arrow column builder of [`super::rows`] (Parquet and in-memory
+//! tables) stores them column-wise. The sinks share the value rules of the contract: a
+//! non-finite float is an empty field (a null), and −0.0 is written as 0.
 
 use crate::analysis::Analysis;
 use crate::contact::ContactMode;
@@ -106,6 +112,33 @@ pub fn header_line(scenario: &Scenario, rank: bool) -> Vec<u8> {
     w.into_inner().expect("writing to memory")
 }
 
+/// Receives the fields of one row in the order of [`header`], from [`fill_row`]. The kind of
+/// call is the column's type: `int` INT64 (`index`), `float`/`opt`/`same_float` DOUBLE, `raw`
+/// STRING (status, a string sweep variable's label), `bool` BOOLEAN; `null` is an empty
+/// field of a BOOLEAN or STRING column (a missing float is `float(NAN)`).
+pub trait RowSink {
+    /// An unsigned integer.
+    fn int(&mut self, v: u64);
+    /// A float: empty (null) when it is not finite, 0 for −0.0.
+    fn float(&mut self, v: f64);
+    /// The same float as the previous field (a writer may copy instead of formatting again).
+    #[inline]
+    fn same_float(&mut self, v: f64) {
+        self.float(v);
+    }
+    /// An optional float (`None` is empty).
+    #[inline]
+    fn opt(&mut self, v: Option<f64>) {
+        self.float(v.unwrap_or(f64::NAN));
+    }
+    /// A string field that needs no quoting (status and mode names).
+    fn raw(&mut self, s: &str);
+    /// A boolean.
+    fn bool(&mut self, b: bool);
+    /// An empty field of a BOOLEAN or STRING column.
+    fn null(&mut self);
+}
+
 /// Appends floats and integers to a row buffer.
 pub struct RowWriter<'a> {
     buf: &'a mut Vec<u8>,
@@ -133,17 +166,14 @@ impl<'a> RowWriter<'a> {
         self.first = false;
     }
 
-    /// A float, or an empty field when it is not finite.
+    /// A float, or an empty field when it is not finite; −0.0 is written as 0.
     #[inline]
     pub fn float(&mut self, v: f64) {
         self.sep();
         if v == 0.0 {
             // Exact zeros are common (forces along an axis, a symmetric H); skip the formatter.
-            self.buf.extend_from_slice(if v.is_sign_negative() {
-                b"-0.0"
-            } else {
-                b"0.0"
-            });
+            // Negative zero is written as 0 (the contract: no −0 in any table).
+            self.buf.extend_from_slice(b"0.0");
         } else if v.is_finite() {
             self.buf
                 .extend_from_slice(self.dtoa.format_finite(v).as_bytes());
@@ -196,6 +226,33 @@ impl<'a> RowWriter<'a> {
     }
 }
 
+impl RowSink for RowWriter<'_> {
+    #[inline]
+    fn int(&mut self, v: u64) {
+        RowWriter::int(self, v);
+    }
+    #[inline]
+    fn float(&mut self, v: f64) {
+        RowWriter::float(self, v);
+    }
+    #[inline]
+    fn same_float(&mut self, _v: f64) {
+        self.repeat_last();
+    }
+    #[inline]
+    fn raw(&mut self, s: &str) {
+        RowWriter::raw(self, s);
+    }
+    #[inline]
+    fn bool(&mut self, b: bool) {
+        RowWriter::bool(self, b);
+    }
+    #[inline]
+    fn null(&mut self) {
+        self.raw("");
+    }
+}
+
 /// Formats the row of grid point `index` into `buf` (columns of [`header`]).
 /// `detail` is the point's derived analyses when the scenario asks for them.
 pub fn write_row(
@@ -207,6 +264,20 @@ pub fn write_row(
     detail: Option<&GraspDetail>,
 ) {
     let mut w = RowWriter::new(buf);
+    fill_row(&mut w, scenario, index, vars, a, detail);
+    w.end();
+}
+
+/// The fields of grid point `index` (the columns of [`header`], in order) handed to `w`: the
+/// one definition of the row that the CSV and the Arrow writers follow.
+pub fn fill_row<S: RowSink>(
+    w: &mut S,
+    scenario: &Scenario,
+    index: u64,
+    vars: &[f64],
+    a: &Analysis,
+    detail: Option<&GraspDetail>,
+) {
     w.int(index);
     for (var, &v) in scenario.grid.vars.iter().zip(vars) {
         match var.values.label(v as u64) {
@@ -219,7 +290,7 @@ pub fn write_row(
     match &a.eigen {
         Some(e) => {
             w.float(e.values[0]);
-            w.repeat_last(); // lambda_1 = lambda_min
+            w.same_float(e.values[0]); // lambda_1 = lambda_min
             w.float(e.values[1]);
             w.float(e.values[2]);
         }
@@ -244,7 +315,7 @@ pub fn write_row(
     for (k, spec) in scenario.fingers.iter().enumerate() {
         let n = spec.joints.len();
         if n > 2 {
-            write_finger_n(&mut w, a, k, n);
+            write_finger_n(w, a, k, n);
             continue;
         }
         match a.fingers.get(k) {
@@ -261,7 +332,7 @@ pub fn write_row(
             }
             None => {
                 (0..5).for_each(|_| w.float(f64::NAN));
-                w.raw("");
+                w.null();
             }
         }
         // The planning outputs: empty where they do not exist at this point.
@@ -286,13 +357,12 @@ pub fn write_row(
         w.opt(a.force_gap);
     }
     if scenario.detail {
-        write_detail_fields(&mut w, detail, scenario.fingers.len());
+        write_detail_fields(w, detail, scenario.fingers.len());
     }
-    w.end();
 }
 
 /// The per-finger fields of a finger with `n` > 2 joints (columns of [`header`]).
-fn write_finger_n(w: &mut RowWriter<'_>, a: &Analysis, k: usize, n: usize) {
+fn write_finger_n<S: RowSink>(w: &mut S, a: &Analysis, k: usize, n: usize) {
     let extra = a.fingers_n.get(k).and_then(Option::as_ref);
     match (a.fingers.get(k), extra.and_then(|e| e.stiffness.as_ref())) {
         (Some(f), Some(fs)) => {
@@ -307,7 +377,7 @@ fn write_finger_n(w: &mut RowWriter<'_>, a: &Analysis, k: usize, n: usize) {
         }
         _ => {
             (0..n + 3).for_each(|_| w.float(f64::NAN));
-            w.raw("");
+            w.null();
         }
     }
     match (a.plan.get(k), extra) {
@@ -348,7 +418,7 @@ pub fn detail_columns(finger_names: &[&str]) -> Vec<String> {
 
 /// Writes the fields of [`detail_columns`] for `n_fingers` fingers; empty where `detail` is
 /// `None` (H undefined) or lacks a finger.
-pub fn write_detail_fields(w: &mut RowWriter<'_>, detail: Option<&GraspDetail>, n_fingers: usize) {
+pub fn write_detail_fields<S: RowSink>(w: &mut S, detail: Option<&GraspDetail>, n_fingers: usize) {
     for k in 0..n_fingers {
         let q = detail
             .and_then(|d| d.fingers.get(k))

@@ -77,6 +77,45 @@ pub enum ResumeError {
         /// The grid index.
         index: u64,
     },
+    /// A Parquet partial without one complete footer: not a Parquet file that a sweep began.
+    #[error("no complete Parquet footer in it: not the partial of a Parquet sweep")]
+    NoFooter,
+    /// A Parquet partial whose columns (names and types) are not this scenario's.
+    #[error("its columns differ from this scenario's: {}", describe_column(*.column, found.as_deref(), expected.as_deref()))]
+    SchemaMismatch {
+        /// The first column (1-based) that differs.
+        column: usize,
+        /// The partial's column there, `name (type)` (`None` past its last column).
+        found: Option<String>,
+        /// The scenario's column there (`None` past its last column).
+        expected: Option<String>,
+    },
+    /// A Parquet partial whose key-value metadata is not this run's.
+    #[error("its metadata `{key}` is {} where this run writes {}", show_value(found.as_deref()), show_value(expected.as_deref()))]
+    MetadataMismatch {
+        /// The key (`graspopt.version`, `graspopt.scenario`, `graspopt.shard`).
+        key: String,
+        /// The partial's value (the scenario text is not repeated).
+        found: Option<String>,
+        /// This run's value.
+        expected: Option<String>,
+    },
+    /// A Parquet partial whose row groups are not those of this shard's run.
+    #[error("{0}")]
+    RowGroups(String),
+    /// The kept rows of a Parquet partial cannot be decoded.
+    #[error("its kept rows cannot be read")]
+    Parquet(#[source] parquet::errors::ParquetError),
+}
+
+/// A metadata value in a message: quoted when short, described when it is a long text (the
+/// scenario file) or missing.
+fn show_value(v: Option<&str>) -> String {
+    match v {
+        None => "missing".to_owned(),
+        Some(v) if v.len() > 60 || v.contains('\n') => "another text".to_owned(),
+        Some(v) => format!("`{v}`"),
+    }
 }
 
 /// The first column in which a partial's header line `found` differs from `expected`.

@@ -16,11 +16,15 @@
 //! index order.
 //!
 //! The engine opens no file and draws nothing: the caller hands in the row sink (any
-//! [`Write`]) and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts
-//! after the rows a killed run already wrote (see [`super::resume`]).
+//! [`Write`] for CSV text with [`run`], a [`TableSink`] for Arrow batches with [`run_table`])
+//! and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts after the rows
+//! a killed run already wrote (see [`super::resume`]). Both kinds of rows follow the one row
+//! definition of [`crate::output::fill_row`]: CSV text is formatted into byte buffers, Arrow
+//! columns are built by a [`ColumnBuilder`] per worker, one batch per chunk, in the workers.
 
 use crate::output::write_row;
 use crate::point::PointEvaluator;
+use crate::rows::{ColumnBuilder, RowsError};
 use crate::scenario::Scenario;
 use crate::status::Status;
 use std::cmp::{Ordering, Reverse};
@@ -32,6 +36,8 @@ use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::{Condvar, Mutex};
 use thiserror::Error;
+
+pub use arrow_array::RecordBatch;
 
 /// A `--shard K/N` that does not parse or is out of range.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -97,7 +103,7 @@ pub struct SweepOptions {
     /// Rows of the shard already written by an earlier, killed run: evaluation starts at
     /// the shard's first index plus `skip` (0 for a fresh run).
     pub skip: u64,
-    /// Format CSV rows (off for `--no-csv`).
+    /// Format CSV rows (off for `--no-csv`). [`run_table`] builds its rows whatever this says.
     pub csv: bool,
     /// Length of the best list (0 without `[select]`).
     pub top: usize,
@@ -221,9 +227,36 @@ pub struct SweepSummary {
     pub best: Vec<Ranked>,
 }
 
+/// Where the rows of [`run_table`] go: Arrow batches of the table of
+/// [`crate::rows::schema`], in index order.
+pub trait TableSink {
+    /// The next rows (any number; the rows of one chunk).
+    fn write_batch(&mut self, batch: &RecordBatch) -> std::io::Result<()>;
+}
+
+/// Collects the batches in memory.
+impl TableSink for Vec<RecordBatch> {
+    fn write_batch(&mut self, batch: &RecordBatch) -> std::io::Result<()> {
+        self.push(batch.clone());
+        Ok(())
+    }
+}
+
+/// Which rows the workers build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Rows {
+    /// None (`--no-csv`): the best list's rows only.
+    None,
+    /// CSV text.
+    Csv,
+    /// Arrow columns.
+    Table,
+}
+
 /// The result of one chunk.
 struct ChunkOut {
     bytes: Vec<u8>,
+    batch: Option<Result<RecordBatch, RowsError>>,
     counts: [u64; Status::ALL.len()],
     top: TopK,
 }
@@ -244,33 +277,40 @@ fn evaluate_chunk(
     ev: &mut PointEvaluator<'_>,
     range: Range<u64>,
     opts: &SweepOptions,
+    rows: Rows,
+    columns: &mut ColumnBuilder,
     progress: &dyn Progress,
     buffers: &BufferPool,
 ) -> ChunkOut {
     let scenario = ev.scenario();
     let n = (range.end - range.start) as usize;
+    let csv = rows == Rows::Csv;
     let mut out = ChunkOut {
-        bytes: if opts.csv {
+        bytes: if csv {
             take_buffer(buffers, n * 32 * (8 + scenario.fingers.len()))
         } else {
             Vec::new()
         },
+        batch: None,
         counts: [0; Status::ALL.len()],
         top: TopK::new(opts.top),
     };
     let mut scratch = Vec::new();
     for index in range {
-        // Without CSV the planning outputs are needed only for the rows of the best list:
+        // Without rows the planning outputs are needed only for the rows of the best list:
         // they are completed below for a point that enters it.
-        if opts.csv {
-            ev.evaluate(index);
-        } else {
+        if rows == Rows::None {
             ev.evaluate_unplanned(index);
+        } else {
+            ev.evaluate(index);
+        }
+        if rows == Rows::Table {
+            columns.push(ev, index);
         }
         let a = &ev.analysis;
         out.counts[a.status.index()] += 1;
         let start = out.bytes.len();
-        if opts.csv {
+        if csv {
             write_row(
                 &mut out.bytes,
                 scenario,
@@ -283,10 +323,12 @@ fn evaluate_chunk(
         if a.status == Status::Ok {
             if let (Some(score), Some(lmin)) = (scenario.objective().score(a), a.lambda_min()) {
                 if score.is_finite() && out.top.admits(score, index) {
-                    let row = if opts.csv {
+                    let row = if csv {
                         out.bytes[start..].to_vec()
                     } else {
-                        ev.complete_plan();
+                        if rows == Rows::None {
+                            ev.complete_plan();
+                        }
                         let a = &ev.analysis;
                         scratch.clear();
                         write_row(
@@ -308,6 +350,9 @@ fn evaluate_chunk(
                 }
             }
         }
+    }
+    if rows == Rows::Table {
+        out.batch = Some(columns.finish());
     }
     progress.advance(n as u64);
     out
@@ -347,6 +392,9 @@ pub enum SweepError {
     /// A worker thread panicked (a bug): the rows after the last written chunk are missing.
     #[error("a sweep worker panicked")]
     WorkerPanicked,
+    /// The Arrow columns of a chunk could not be built (a bug of the row definition).
+    #[error("building the table's columns failed")]
+    Rows(#[source] RowsError),
 }
 
 /// Runs the sweep, writing rows (not the header) to `sink` in index order. With
@@ -356,6 +404,41 @@ pub fn run(
     scenario: &Scenario,
     opts: &SweepOptions,
     sink: &mut dyn Write,
+    progress: &dyn Progress,
+) -> Result<SweepSummary, SweepError> {
+    let rows = if opts.csv { Rows::Csv } else { Rows::None };
+    run_rows(scenario, opts, rows, &mut |out| {
+        if rows == Rows::Csv {
+            sink.write_all(&out.bytes).map_err(SweepError::Write)?;
+        }
+        Ok(())
+    }, progress)
+}
+
+/// Runs the sweep as [`run`] does, handing the rows to `sink` as Arrow batches of the table
+/// of [`crate::rows::schema`] in index order (one batch per chunk of consecutive indices).
+pub fn run_table(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    sink: &mut dyn TableSink,
+    progress: &dyn Progress,
+) -> Result<SweepSummary, SweepError> {
+    run_rows(scenario, opts, Rows::Table, &mut |out| match &out.batch {
+        Some(Ok(batch)) => sink.write_batch(batch).map_err(SweepError::Write),
+        Some(Err(_)) => match out.batch.take() {
+            Some(Err(e)) => Err(SweepError::Rows(e)),
+            _ => Ok(()),
+        },
+        None => Ok(()),
+    }, progress)
+}
+
+/// The engine of [`run`] and [`run_table`]: `write` gets every chunk in index order.
+fn run_rows(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    rows: Rows,
+    write: &mut dyn FnMut(&mut ChunkOut) -> Result<(), SweepError>,
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -371,7 +454,7 @@ pub fn run(
         let r = opts.shard.range(scenario.len());
         (r.start + opts.skip).min(r.end)..r.end
     };
-    let chunk: u64 = if opts.csv { 2048 } else { 8192 };
+    let chunk: u64 = if rows == Rows::Csv { 2048 } else { 8192 };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
@@ -392,6 +475,10 @@ pub fn run(
             let _stop = StopOnDrop(&order);
             pool.broadcast(|_| {
                 let mut ev = PointEvaluator::new(scenario);
+                let mut columns = ColumnBuilder::new(
+                    scenario,
+                    if rows == Rows::Table { chunk as usize } else { 0 },
+                );
                 loop {
                     let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);
                     if c >= n_chunks {
@@ -405,6 +492,8 @@ pub fn run(
                         &mut ev,
                         start..(start + chunk).min(range.end),
                         opts,
+                        rows,
+                        &mut columns,
                         progress,
                         &buffers,
                     );
@@ -415,13 +504,13 @@ pub fn run(
         // The writer (this thread): chunks in index order.
         let mut result = Ok(());
         for c in 0..n_chunks {
-            let Some(out) = order.take(c) else { break };
+            let Some(mut out) = order.take(c) else { break };
             for (total, n) in counts.iter_mut().zip(out.counts) {
                 *total += n;
             }
-            top.merge(out.top);
-            if opts.csv && result.is_ok() {
-                result = sink.write_all(&out.bytes).map_err(SweepError::Write);
+            top.merge(std::mem::take(&mut out.top));
+            if result.is_ok() {
+                result = write(&mut out);
                 if result.is_err() {
                     order.stop();
                 }

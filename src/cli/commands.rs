@@ -116,20 +116,26 @@ impl CommandError {
 
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, CommandError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CommandError::io(path, e))?;
-    Scenario::from_toml(&text).map_err(|source| CommandError::Scenario {
-        file: path.to_path_buf(),
-        source,
-    })
+    load_text(path).map(|(s, _)| s)
 }
 
-/// [`load`], then the scenario's warnings (an unused sweep variable, say) to `err`.
-fn load_warning(path: &Path, err: &mut dyn Write) -> Result<Scenario, CommandError> {
-    let scenario = load(path)?;
+/// Reads and validates a scenario file; also returns its text.
+fn load_text(path: &Path) -> Result<(Scenario, String), CommandError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CommandError::io(path, e))?;
+    let scenario = Scenario::from_toml(&text).map_err(|source| CommandError::Scenario {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    Ok((scenario, text))
+}
+
+/// [`load_text`], then the scenario's warnings (an unused sweep variable, say) to `err`.
+fn load_warning(path: &Path, err: &mut dyn Write) -> Result<(Scenario, String), CommandError> {
+    let (scenario, text) = load_text(path)?;
     for w in &scenario.warnings {
         let _ = writeln!(err, "warning: {}: {w}", path.display());
     }
-    Ok(scenario)
+    Ok((scenario, text))
 }
 
 /// Which grid point `analyze` and `draw` look at.
@@ -322,7 +328,7 @@ pub fn analyze(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
-    let scenario = load_warning(path, err)?;
+    let (scenario, _) = load_warning(path, err)?;
     let index =
         resolve_point(&scenario, opts.point, err).map_err(|source| CommandError::Point {
             file: path.to_path_buf(),
@@ -362,7 +368,7 @@ pub fn draw(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
-    let scenario = load_warning(path, err)?;
+    let (scenario, _) = load_warning(path, err)?;
     let point_error = |source| CommandError::Point {
         file: path.to_path_buf(),
         source,
@@ -403,6 +409,66 @@ pub struct SweepArgs {
     pub no_csv: bool,
     /// Continue from `<output>.partial`.
     pub resume: bool,
+    /// `--format` (None: from the extension of `output`, CSV by default).
+    pub format: Option<TableFormat>,
+}
+
+/// The file format of the sweep table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TableFormat {
+    /// CSV text.
+    Csv,
+    /// Apache Parquet.
+    Parquet,
+}
+
+impl TableFormat {
+    /// The file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            TableFormat::Csv => "csv",
+            TableFormat::Parquet => "parquet",
+        }
+    }
+
+    /// The format an extension names (`.csv`, `.parquet`; any case), if any.
+    pub fn of_path(path: &Path) -> Option<TableFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "csv" => Some(TableFormat::Csv),
+            "parquet" => Some(TableFormat::Parquet),
+            _ => None,
+        }
+    }
+}
+
+/// The table's path and format: `-o PATH` in the format its extension names (an explicit
+/// `--format` that contradicts it is a usage error), another extension in `--format` (CSV by
+/// default); without `-o`, `results/<name>.<csv|parquet>`.
+pub fn table_output(
+    name: &str,
+    output: Option<&Path>,
+    format: Option<TableFormat>,
+) -> Result<(PathBuf, TableFormat), CommandError> {
+    match output {
+        None => {
+            let f = format.unwrap_or(TableFormat::Csv);
+            Ok((
+                PathBuf::from("results").join(format!("{name}.{}", f.extension())),
+                f,
+            ))
+        }
+        Some(p) => match (TableFormat::of_path(p), format) {
+            (Some(by_ext), Some(f)) if by_ext != f => Err(CommandError::Usage(format!(
+                "--format {} contradicts the extension of -o {} (drop --format, or name the output .{})",
+                f.extension(),
+                p.display(),
+                f.extension()
+            ))),
+            (Some(by_ext), _) => Ok((p.to_path_buf(), by_ext)),
+            (None, f) => Ok((p.to_path_buf(), f.unwrap_or(TableFormat::Csv))),
+        },
+    }
 }
 
 /// `<dir>/<stem>.best.csv` beside a CSV path.
@@ -570,6 +636,85 @@ fn reopen_partial(
     Ok((file, kept))
 }
 
+/// Starts a Parquet table for `path`: through `PATH.partial` (whose magic and first footer are
+/// written under a temporary name and renamed, so that a partial always has a footer), or
+/// directly where `path` is not a regular file.
+fn create_parquet(
+    path: &Path,
+    scenario: &Scenario,
+    kv: Vec<(String, String)>,
+) -> Result<(OutputFile, graspopt::parquet_out::TableWriter), CommandError> {
+    use graspopt::parquet_out::TableWriter;
+    let schema = graspopt::rows::schema(scenario);
+    let io_err = |file: &Path| {
+        let file = file.to_path_buf();
+        move |e: parquet::errors::ParquetError| CommandError::io(&file, std::io::Error::other(e))
+    };
+    if writes_directly(path) {
+        let out = OutputFile::create(path)?;
+        let file = out.file.try_clone().map_err(|e| CommandError::io(path, e))?;
+        let w = TableWriter::create(file, schema, kv).map_err(io_err(path))?;
+        return Ok((out, w));
+    }
+    let partial = partial_path(path);
+    let mut tmp = partial.as_os_str().to_owned();
+    tmp.push(".new");
+    let tmp = PathBuf::from(tmp);
+    let file = std::fs::File::create(&tmp).map_err(|e| CommandError::io(&tmp, e))?;
+    let writer_file = file.try_clone().map_err(|e| CommandError::io(&tmp, e))?;
+    let w = match TableWriter::create(writer_file, schema, kv) {
+        Ok(w) => w,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io_err(&tmp)(e));
+        }
+    };
+    std::fs::rename(&tmp, &partial).map_err(|e| CommandError::io(&partial, e))?;
+    Ok((OutputFile::resumed(file, path), w))
+}
+
+/// Opens `<table>.parquet.partial` for a resumed run: checks that it is this run's (columns,
+/// metadata, row groups, first and last kept rows), then cuts it after its last complete
+/// footer and returns a writer that continues there, with the kept rows' summary. The partial
+/// is not modified when it cannot be resumed.
+fn reopen_parquet_partial(
+    scenario: &Scenario,
+    partial: &Path,
+    opts: &graspopt::sweep::SweepOptions,
+    kv: Vec<(String, String)>,
+) -> Result<
+    (
+        std::fs::File,
+        graspopt::parquet_out::TableWriter,
+        graspopt::parquet_out::KeptTable,
+    ),
+    CommandError,
+> {
+    use graspopt::parquet_out::{scan_partial, TableWriter};
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(partial)
+        .map_err(|e| CommandError::io(partial, e))?;
+    let range = opts.shard.range(scenario.len());
+    let kept = scan_partial(&mut file, scenario, &kv, range, opts.top).map_err(|source| {
+        CommandError::Resume {
+            file: partial.to_path_buf(),
+            source,
+        }
+    })?;
+    let writer_file = file.try_clone().map_err(|e| CommandError::io(partial, e))?;
+    let w = TableWriter::resume(
+        writer_file,
+        kept.end,
+        &kept.metadata,
+        graspopt::rows::schema(scenario),
+        kv,
+    )
+    .map_err(|e| CommandError::io(partial, std::io::Error::other(e)))?;
+    Ok((file, w, kept))
+}
+
 /// `graspopt sweep`.
 pub fn sweep(
     path: &Path,
@@ -581,17 +726,14 @@ pub fn sweep(
     use graspopt::status::Status;
     use graspopt::sweep::{run, SweepOptions};
 
-    let scenario = load_warning(path, err)?;
+    let (scenario, text) = load_warning(path, err)?;
     if args.resume && args.no_csv {
         return Err(CommandError::Usage(
-            "--resume continues the CSV of a killed run; with --no-csv there is no CSV to resume from (drop one of the two)".to_owned(),
+            "--resume continues the table of a killed run; with --no-csv there is no table to resume from (drop one of the two)".to_owned(),
         ));
     }
     let shard = args.shard.unwrap_or(Shard::ALL);
-    let csv_path = args
-        .output
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(format!("{}.csv", scenario.name)));
+    let (csv_path, format) = table_output(&scenario.name, args.output.as_deref(), args.format)?;
     let mut opts = SweepOptions {
         threads: args.threads,
         shard,
@@ -631,6 +773,35 @@ pub fn sweep(
         let s = run(&scenario, &opts, &mut std::io::sink(), &progress);
         progress.finish_and_clear();
         s
+    } else if format == TableFormat::Parquet {
+        ensure_parent(&csv_path)?;
+        let kv = graspopt::parquet_out::metadata_pairs(
+            &text,
+            (shard != Shard::ALL).then(|| shard.to_string()),
+        );
+        let (out_file, mut writer, kept) = if args.resume && partial.exists() {
+            let (file, writer, kept) = reopen_parquet_partial(&scenario, &partial, &opts, kv)?;
+            (OutputFile::resumed(file, &csv_path), writer, Some(kept))
+        } else {
+            let (o, w) = create_parquet(&csv_path, &scenario, kv)?;
+            (o, w, None)
+        };
+        let table = csv_out.insert(out_file);
+        opts.skip = kept.as_ref().map_or(0, |k| k.rows);
+        let progress = progress_bar(total, args.quiet);
+        progress.set_position(opts.skip);
+        let summary = graspopt::sweep::run_table(&scenario, &opts, &mut writer, &progress)
+            .and_then(|mut s| {
+                writer.finish().map_err(|e| SweepError::Write(std::io::Error::other(e)))?;
+                if let Some(k) = kept {
+                    kept_rows = Some(k.rows);
+                    s.absorb(k.summary, opts.top);
+                }
+                Ok(s)
+            });
+        let _ = table;
+        progress.finish_and_clear();
+        summary
     } else {
         ensure_parent(&csv_path)?;
         let (csv, kept) = if args.resume && partial.exists() {
@@ -728,7 +899,11 @@ pub fn sweep(
         );
     }
     if !args.no_csv {
-        let _ = writeln!(s, "  csv:  {}", csv_path.display());
+        let label = match format {
+            TableFormat::Csv => "csv: ",
+            TableFormat::Parquet => "parquet:",
+        };
+        let _ = writeln!(s, "  {label} {}", csv_path.display());
     }
     if scenario.select.is_some() {
         let _ = writeln!(s, "  best: {}", best.display());
@@ -931,6 +1106,18 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
             args.output.display()
         )));
     }
+    // Parts and output all CSV or all Parquet (by their extensions).
+    let parquet = |p: &PathBuf| TableFormat::of_path(p) == Some(TableFormat::Parquet);
+    let is_parquet = parquet(&args.output);
+    if let Some(odd) = args.parts.iter().find(|p| parquet(p) != is_parquet) {
+        return Err(CommandError::Usage(format!(
+            "merge: {} is {} but the output {} is {}: parts and output are all CSV or all Parquet",
+            odd.display(),
+            if is_parquet { "not Parquet" } else { "Parquet" },
+            args.output.display(),
+            if is_parquet { "Parquet" } else { "CSV" },
+        )));
+    }
     let scenario = args.scenario.as_deref().map(load).transpose()?;
     let expected = scenario.as_ref().map(|s| Expected {
         header: graspopt::output::header_line(s, false),
@@ -939,12 +1126,16 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     ensure_parent(&args.output)?;
     let output = OutputFile::create(&args.output)?;
     let mut sink = BufWriter::with_capacity(1 << 20, &output.file);
-    let merged = merge_parts(
-        &args.parts,
-        &mut |p| Ok(BufReader::with_capacity(1 << 20, std::fs::File::open(p)?)),
-        &mut sink,
-        expected.as_ref(),
-    )
+    let merged = if is_parquet {
+        graspopt::parquet_out::merge_parts(&args.parts, &mut sink, scenario.as_ref())
+    } else {
+        merge_parts(
+            &args.parts,
+            &mut |p| Ok(BufReader::with_capacity(1 << 20, std::fs::File::open(p)?)),
+            &mut sink,
+            expected.as_ref(),
+        )
+    }
     .and_then(|m| {
         sink.flush().map_err(MergeError::Write)?;
         Ok(m)

@@ -1,0 +1,591 @@
+//! Parquet output (`sweep -o PATH.parquet`, `--format`): the table equals the CSV field by
+//! field (names, types, nulls where the CSV is empty, every double bit-equal to the value its
+//! CSV text parses to), on every shipped scenario and on random grids; metadata, compression
+//! and row groups as the contract says; `--resume` of a cut partial, `--shard` and `merge`.
+//! Files are read back with the parquet crate.
+
+mod common;
+
+use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_schema::DataType;
+use assert_cmd::Command;
+use graspopt::parquet_out::{metadata_value, read_all, KEY_SCENARIO, KEY_SHARD, KEY_VERSION};
+use parquet::file::metadata::{ParquetMetaData, ParquetMetaDataReader};
+use proptest::prelude::*;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+fn graspopt() -> Command {
+    Command::cargo_bin("graspopt").unwrap()
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    graspopt().args(args).output().unwrap()
+}
+
+fn run_ok(args: &[&str]) {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn footer(path: &Path) -> ParquetMetaData {
+    ParquetMetaDataReader::new()
+        .parse_and_finish(&File::open(path).unwrap())
+        .unwrap()
+}
+
+fn table(path: &Path) -> Vec<RecordBatch> {
+    read_all(&File::open(path).unwrap()).unwrap()
+}
+
+/// Every row of `csv` (header first) equals the Parquet table field by field: names, types by
+/// the contract's rule, null ⇔ empty field, doubles bit-equal to the parsed text.
+fn assert_table_equals_csv(parquet: &[RecordBatch], csv: &str, what: &str) {
+    let mut r = csv::ReaderBuilder::new().from_reader(csv.as_bytes());
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let schema = parquet.first().expect("at least one batch").schema();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    assert_eq!(names, header, "{what}: column names and order");
+    for f in schema.fields() {
+        assert!(f.is_nullable(), "{what}: {} nullable", f.name());
+        let n = f.name().as_str();
+        let want = if n == "index" {
+            DataType::Int64
+        } else if n == "status" {
+            DataType::Utf8
+        } else if n == "stable" || n.ends_with("_ok") || n.ends_with("_internal_stable") {
+            DataType::Boolean
+        } else {
+            f.data_type().clone()
+        };
+        assert_eq!(f.data_type(), &want, "{what}: type of {n}");
+        assert!(
+            matches!(
+                f.data_type(),
+                DataType::Int64 | DataType::Utf8 | DataType::Boolean | DataType::Float64
+            ),
+            "{what}: {n} is {:?}",
+            f.data_type()
+        );
+    }
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    let total: usize = parquet.iter().map(RecordBatch::num_rows).sum();
+    assert_eq!(total, rows.len(), "{what}: row count");
+    let mut row = 0;
+    for b in parquet {
+        for i in 0..b.num_rows() {
+            let rec = &rows[row];
+            for (c, field) in rec.iter().enumerate() {
+                let col = b.column(c);
+                let at = format!("{what}: row {row}, column {}", header[c]);
+                if field.is_empty() {
+                    assert!(col.is_null(i), "{at}: null where the CSV is empty");
+                    continue;
+                }
+                assert!(col.is_valid(i), "{at}: `{field}` in the CSV, null in Parquet");
+                match col.data_type() {
+                    DataType::Int64 => {
+                        let v = col.as_any().downcast_ref::<Int64Array>().unwrap().value(i);
+                        assert_eq!(v.to_string(), field, "{at}");
+                    }
+                    DataType::Float64 => {
+                        let v = col.as_any().downcast_ref::<Float64Array>().unwrap().value(i);
+                        let parsed: f64 = field.parse().unwrap();
+                        assert_eq!(v.to_bits(), parsed.to_bits(), "{at}: {v:e} vs `{field}`");
+                        assert!(v.is_finite(), "{at}: non-finite");
+                        assert!(
+                            !(v == 0.0 && v.is_sign_negative()),
+                            "{at}: negative zero"
+                        );
+                    }
+                    DataType::Boolean => {
+                        let v = col.as_any().downcast_ref::<BooleanArray>().unwrap().value(i);
+                        assert_eq!(v.to_string(), field, "{at}");
+                    }
+                    DataType::Utf8 => {
+                        let v = col.as_any().downcast_ref::<StringArray>().unwrap().value(i);
+                        assert_eq!(v, field, "{at}");
+                    }
+                    t => panic!("{at}: type {t:?}"),
+                }
+            }
+            row += 1;
+        }
+    }
+}
+
+/// The scenario in `dir` under `name.toml`.
+fn write_scenario(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn every_shipped_sweep_as_parquet_equals_its_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    let mut paths: Vec<PathBuf> = std::fs::read_dir("scenarios")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paths.sort();
+    for path in paths {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let stem = path.file_stem().unwrap().to_str().unwrap().to_owned();
+        let csv = dir.path().join(format!("{stem}.csv"));
+        let pq = dir.path().join(format!("{stem}.parquet"));
+        let scenario_arg = path.to_str().unwrap();
+        run_ok(&["sweep", scenario_arg, "--quiet", "-o", csv.to_str().unwrap()]);
+        let csv_best = std::fs::read(dir.path().join(format!("{stem}.best.csv"))).ok();
+        run_ok(&["sweep", scenario_arg, "--quiet", "-o", pq.to_str().unwrap()]);
+        // The best list stays CSV, beside the table, and is the same.
+        let pq_best = std::fs::read(dir.path().join(format!("{stem}.best.csv"))).ok();
+        assert_eq!(pq_best, csv_best, "{stem}: best list");
+        assert!(!Path::new(&format!("{}.partial", pq.display())).exists());
+        let csv_text = std::fs::read_to_string(&csv).unwrap();
+        assert_table_equals_csv(&table(&pq), &csv_text, &stem);
+
+        let md = footer(&pq);
+        assert_eq!(
+            metadata_value(&md, KEY_VERSION),
+            Some(env!("CARGO_PKG_VERSION"))
+        );
+        assert_eq!(metadata_value(&md, KEY_SCENARIO), Some(text.as_str()));
+        assert_eq!(metadata_value(&md, KEY_SHARD), None, "{stem}: not a shard");
+        assert!(metadata_value(&md, "ARROW:schema").is_some());
+        for g in md.row_groups() {
+            assert!(g.num_rows() <= 1 << 20);
+            for c in g.columns() {
+                assert!(
+                    matches!(c.compression(), parquet::basic::Compression::ZSTD(_)),
+                    "{stem}: {:?}",
+                    c.compression()
+                );
+            }
+        }
+        n += 1;
+    }
+    assert!(n >= 9, "{n} scenarios");
+}
+
+/// Example 1 with a random sweep: numeric ranges and lists (zeros, negative values and
+/// forces whose sign flips, so that −0.0 and empty fields occur), a string mode variable.
+fn random_grid(
+    fx: (f64, f64, u64),
+    kappa: Vec<f64>,
+    modes: Vec<&'static str>,
+    theta: (f64, f64, u64),
+) -> String {
+    let text = common::example1("mode", 1.0, 100.0, "[2, 1]");
+    let text = common::edit_n(&text, "mode = \"mode\"", "mode = \"m\"", 2);
+    let text = common::edit(&text, "force = [1e0, 0]", "force = [\"fx\", 0]");
+    let text = common::edit(&text, "force = [-1e0, 0]", "force = [\"-fx\", 0]");
+    let text = common::edit_n(&text, "curvature = 1e2", "curvature = \"k\"", 2);
+    let text = common::edit(&text, "angles = [\"pi/4\", \"pi/2\"]", "angles = [\"t\", \"pi/2\"]");
+    let kappa: Vec<String> = kappa.iter().map(|k| format!("{k:e}")).collect();
+    let modes: Vec<String> = modes.iter().map(|m| format!("\"{m}\"")).collect();
+    format!(
+        "{text}\n[sweep]\nm = {{ values = [{}] }}\nfx = {{ from = {:e}, to = {:e}, steps = {} }}\nk = {{ values = [{}] }}\nt = {{ from = {:e}, to = {:e}, steps = {} }}\n",
+        modes.join(", "),
+        fx.0,
+        fx.1,
+        fx.2,
+        kappa.join(", "),
+        theta.0,
+        theta.1,
+        theta.2
+    )
+}
+
+fn tables_agree(text: &str) {
+    use graspopt::scenario::Scenario;
+    use graspopt::sweep::{run, run_table, SweepOptions};
+    let scenario = Scenario::from_toml(text).unwrap();
+    let opts = SweepOptions {
+        threads: std::num::NonZeroUsize::new(2),
+        shard: graspopt::sweep::Shard::ALL,
+        skip: 0,
+        csv: true,
+        top: 0,
+    };
+    let mut csv = graspopt::output::header_line(&scenario, false);
+    run(&scenario, &opts, &mut csv, &()).unwrap();
+    let mut batches: Vec<RecordBatch> = Vec::new();
+    run_table(&scenario, &opts, &mut batches, &()).unwrap();
+    assert_eq!(*batches[0].schema(), *graspopt::rows::schema(&scenario));
+    // Through a file too.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.parquet");
+    let mut w = graspopt::parquet_out::TableWriter::create(
+        File::create(&path).unwrap(),
+        graspopt::rows::schema(&scenario),
+        graspopt::parquet_out::metadata_pairs(text, None),
+    )
+    .unwrap();
+    for b in &batches {
+        w.write(b).unwrap();
+    }
+    w.finish().unwrap();
+    let csv = String::from_utf8(csv).unwrap();
+    assert_table_equals_csv(&batches, &csv, "in memory");
+    assert_table_equals_csv(&table(&path), &csv, "file");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #[test]
+    fn random_grids_as_parquet_equal_their_csv(
+        lo in -5.0f64..0.0,
+        hi in 0.0f64..5.0,
+        steps in 1u64..7,
+        kappa in proptest::collection::vec(prop_oneof![Just(0.0), Just(-300.0), -400.0f64..1000.0], 1..4),
+        sliding in any::<bool>(),
+        t0 in 0.3f64..1.0,
+        tsteps in 1u64..5,
+    ) {
+        let modes = if sliding { vec!["rolling", "sliding"] } else { vec!["rolling"] };
+        tables_agree(&random_grid((lo, hi, steps), kappa, modes, (t0, t0 + 0.4, tsteps)));
+    }
+}
+
+#[test]
+fn negative_zero_is_written_as_zero_in_both_tables() {
+    use graspopt::output::{RowSink, RowWriter};
+    let mut buf = Vec::new();
+    let mut w = RowWriter::new(&mut buf);
+    RowSink::float(&mut w, -0.0);
+    RowSink::float(&mut w, f64::NAN);
+    RowSink::float(&mut w, f64::NEG_INFINITY);
+    RowSink::float(&mut w, -1.5);
+    w.end();
+    assert_eq!(String::from_utf8(buf).unwrap(), "0.0,,,-1.5\n");
+    let schema = std::sync::Arc::new(arrow_schema::Schema::new(vec![
+        arrow_schema::Field::new("a", DataType::Float64, true),
+        arrow_schema::Field::new("b", DataType::Float64, true),
+        arrow_schema::Field::new("c", DataType::Float64, true),
+        arrow_schema::Field::new("d", DataType::Float64, true),
+    ]));
+    let mut b = graspopt::rows::ColumnBuilder::with_schema(schema, 1);
+    b.float(-0.0);
+    b.float(f64::NAN);
+    b.float(f64::NEG_INFINITY);
+    b.float(-1.5);
+    b.end_row();
+    let batch = b.finish().unwrap();
+    let col = |i: usize| {
+        batch
+            .column(i)
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(col(0).value(0).to_bits(), 0.0f64.to_bits());
+    assert!(col(1).is_null(0) && col(2).is_null(0));
+    assert_eq!(col(3).value(0), -1.5);
+}
+
+#[test]
+fn a_field_of_the_wrong_type_is_an_error_not_a_panic() {
+    use graspopt::output::RowSink;
+    let schema = std::sync::Arc::new(arrow_schema::Schema::new(vec![
+        arrow_schema::Field::new("index", DataType::Int64, true),
+        arrow_schema::Field::new("stable", DataType::Boolean, true),
+    ]));
+    let mut b = graspopt::rows::ColumnBuilder::with_schema(schema.clone(), 1);
+    b.int(0);
+    b.float(1.0);
+    b.end_row();
+    let e = b.finish().unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "column 1 (`stable`) is Boolean, but the row gave it a float field"
+    );
+    let mut b = graspopt::rows::ColumnBuilder::with_schema(schema, 1);
+    b.int(0);
+    b.end_row();
+    assert!(b.finish().unwrap_err().to_string().contains("1 fields"));
+}
+
+#[test]
+fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
+    let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml").unwrap();
+    let scenario = graspopt::scenario::Scenario::from_toml(&text).unwrap();
+    let batches = graspopt::rows::evaluate_indices(&scenario, &[5, 3, 5, 400], 2).unwrap();
+    let idx: Vec<i64> = batches
+        .iter()
+        .flat_map(|b| {
+            b.column(0)
+                .as_any()
+                .downcast_ref::<Int64Array>()
+                .unwrap()
+                .values()
+                .to_vec()
+        })
+        .collect();
+    assert_eq!(idx, vec![5, 3, 5, 400]);
+    assert_eq!(batches.len(), 2);
+    let empty = graspopt::rows::evaluate_indices(&scenario, &[], 8).unwrap();
+    assert_eq!(empty.len(), 1);
+    assert_eq!(empty[0].num_rows(), 0);
+    assert_eq!(*empty[0].schema(), *graspopt::rows::schema(&scenario));
+    let e = graspopt::rows::evaluate_indices(&scenario, &[401], 8).unwrap_err();
+    assert_eq!(e.to_string(), "index 401 is outside the grid (0..401)");
+}
+
+#[test]
+fn format_follows_the_extension_and_a_contradiction_is_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = "scenarios/paper_fig14_17_force.toml";
+    let csv = dir.path().join("a.csv");
+    let out = run(&["sweep", s, "--quiet", "--format", "parquet", "-o", csv.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--format parquet contradicts the extension of -o") && err.contains("a.csv"),
+        "{err}"
+    );
+    assert!(!csv.exists());
+    let pq = dir.path().join("a.parquet");
+    let out = run(&["sweep", s, "--quiet", "--format", "csv", "-o", pq.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    // Another extension follows --format (CSV by default).
+    let dat = dir.path().join("b.dat");
+    run_ok(&["sweep", s, "--quiet", "--format", "parquet", "-o", dat.to_str().unwrap()]);
+    assert_eq!(&std::fs::read(&dat).unwrap()[..4], b"PAR1");
+    run_ok(&["sweep", s, "--quiet", "-o", dat.to_str().unwrap()]);
+    assert!(std::fs::read_to_string(&dat).unwrap().starts_with("index,"));
+    // --format parquet without -o: results/<name>.parquet; --no-csv writes no table.
+    graspopt()
+        .current_dir(dir.path())
+        .args(["sweep", &std::fs::canonicalize(s).unwrap().to_string_lossy(), "--quiet", "--format", "parquet"])
+        .assert()
+        .success();
+    assert!(dir.path().join("results/paper_fig14_17_force.parquet").exists());
+    let none = dir.path().join("none.parquet");
+    run_ok(&["sweep", s, "--quiet", "--no-csv", "-o", none.to_str().unwrap()]);
+    assert!(!none.exists());
+}
+
+/// A scenario of 2^20 + 1000 cheap points: two row groups.
+fn two_group_scenario(dir: &Path) -> PathBuf {
+    let text = common::example1("rolling", 3.0, 100.0, "[2, 1]");
+    let text = common::edit(&text, "force = [3e0, 0]", "force = [\"fx\", 0]");
+    let text = common::edit(&text, "force = [-3e0, 0]", "force = [\"-fx\", 0]");
+    let text = format!(
+        "{text}\n[sweep]\nfx = {{ from = 1, to = 5, steps = {} }}\n",
+        (1u64 << 20) + 1000
+    );
+    write_scenario(dir, "ex1", &text)
+}
+
+fn tables_equal(a: &[RecordBatch], b: &[RecordBatch]) -> bool {
+    let cat = |t: &[RecordBatch]| arrow_select_concat(t);
+    cat(a) == cat(b)
+}
+
+/// All batches of a table as one list of columns (each a concatenation of the batches').
+fn arrow_select_concat(t: &[RecordBatch]) -> Vec<Vec<String>> {
+    // A text rendering per column is enough to compare two tables of the same schema exactly:
+    // doubles in their bits, nulls as a marker.
+    let Some(first) = t.first() else {
+        return Vec::new();
+    };
+    (0..first.num_columns())
+        .map(|c| {
+            let mut v = Vec::new();
+            for b in t {
+                let col = b.column(c);
+                for i in 0..b.num_rows() {
+                    if col.is_null(i) {
+                        v.push("∅".to_owned());
+                        continue;
+                    }
+                    v.push(match col.data_type() {
+                        DataType::Float64 => col
+                            .as_any()
+                            .downcast_ref::<Float64Array>()
+                            .unwrap()
+                            .value(i)
+                            .to_bits()
+                            .to_string(),
+                        DataType::Int64 => col
+                            .as_any()
+                            .downcast_ref::<Int64Array>()
+                            .unwrap()
+                            .value(i)
+                            .to_string(),
+                        DataType::Boolean => col
+                            .as_any()
+                            .downcast_ref::<BooleanArray>()
+                            .unwrap()
+                            .value(i)
+                            .to_string(),
+                        _ => col
+                            .as_any()
+                            .downcast_ref::<StringArray>()
+                            .unwrap()
+                            .value(i)
+                            .to_owned(),
+                    });
+                }
+            }
+            v
+        })
+        .collect()
+}
+
+#[test]
+fn a_cut_partial_resumes_to_the_same_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = two_group_scenario(dir.path());
+    let s = s.to_str().unwrap();
+    let full = dir.path().join("full.parquet");
+    run_ok(&["sweep", s, "--quiet", "--threads", "2", "-o", full.to_str().unwrap()]);
+    let md = footer(&full);
+    let groups: Vec<i64> = md.row_groups().iter().map(|g| g.num_rows()).collect();
+    assert_eq!(groups, vec![1 << 20, 1000], "row groups of 2^20 rows");
+    let bytes = std::fs::read(&full).unwrap();
+    let reference = table(&full);
+    // The file only grows while it is written: any prefix is what a killed run leaves. Cut
+    // inside the first row group (only F0 is complete), just after F1, inside the second row
+    // group, and inside the final footer.
+    let g1 = md.row_groups()[1].columns()[0].byte_range().0 as usize;
+    let cuts = [bytes.len() / 4, g1, g1 + 100, bytes.len() - 10];
+    let kept_rows = [0u64, 1 << 20, 1 << 20, 1 << 20];
+    for (&cut, &kept) in cuts.iter().zip(&kept_rows) {
+        let out = dir.path().join("cut.parquet");
+        let partial = dir.path().join("cut.parquet.partial");
+        std::fs::write(&partial, &bytes[..cut]).unwrap();
+        let o = run(&["sweep", s, "--quiet", "--resume", "-o", out.to_str().unwrap()]);
+        assert!(o.status.success(), "cut {cut}: {}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            stdout.contains(&format!("resumed: {kept} rows kept")),
+            "cut {cut}: {stdout}"
+        );
+        assert!(!partial.exists());
+        assert!(tables_equal(&table(&out), &reference), "cut {cut}");
+        std::fs::remove_file(&out).unwrap();
+    }
+}
+
+#[test]
+fn a_partial_of_another_run_is_exit_2_and_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = "scenarios/paper_fig14_17_force.toml";
+    let pq = dir.path().join("t.parquet");
+    let partial = dir.path().join("t.parquet.partial");
+    run_ok(&["sweep", a, "--quiet", "-o", pq.to_str().unwrap()]);
+    // Another scenario's table (other columns).
+    std::fs::rename(&pq, &partial).unwrap();
+    let before = std::fs::read(&partial).unwrap();
+    let b = "scenarios/paper_fig19_20_curvature.toml";
+    let o = run(&["sweep", b, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("cannot resume") && err.contains("columns differ"), "{err}");
+    assert_eq!(std::fs::read(&partial).unwrap(), before);
+    // The same columns, another scenario text: the metadata says so.
+    let text = std::fs::read_to_string(a).unwrap() + "\n# edited\n";
+    let edited = write_scenario(dir.path(), "edited", &text);
+    let o = run(&["sweep", edited.to_str().unwrap(), "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`graspopt.scenario`"), "{err}");
+    assert_eq!(std::fs::read(&partial).unwrap(), before);
+    // The same scenario as another shard.
+    let o = run(&["sweep", a, "--quiet", "--resume", "--shard", "1/2", "-o", pq.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`graspopt.shard`") && err.contains("`1/2`"), "{err}");
+    assert_eq!(std::fs::read(&partial).unwrap(), before);
+    // Not Parquet at all.
+    std::fs::write(&partial, b"index,fx\n0,1\n").unwrap();
+    let o = run(&["sweep", a, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no complete Parquet footer"));
+    // The same run's (finished) partial resumes with nothing to add.
+    std::fs::write(&partial, &before).unwrap();
+    run_ok(&["sweep", a, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    assert_eq!(std::fs::read(&pq).unwrap().len() >= before.len(), true);
+}
+
+#[test]
+fn shards_merge_into_the_full_table_by_copying_row_groups() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = "scenarios/paper_fig19_20_curvature.toml";
+    let full = dir.path().join("full.parquet");
+    run_ok(&["sweep", s, "--quiet", "-o", full.to_str().unwrap()]);
+    let parts: Vec<PathBuf> = (0..3)
+        .map(|k| {
+            let p = dir.path().join(format!("part{k}.parquet"));
+            run_ok(&["sweep", s, "--quiet", "--shard", &format!("{k}/3"), "-o", p.to_str().unwrap()]);
+            assert_eq!(
+                metadata_value(&footer(&p), KEY_SHARD),
+                Some(format!("{k}/3").as_str())
+            );
+            p
+        })
+        .collect();
+    let merged = dir.path().join("merged.parquet");
+    // Parts in any order, without --scenario.
+    run_ok(&[
+        "merge",
+        merged.to_str().unwrap(),
+        parts[2].to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        parts[1].to_str().unwrap(),
+    ]);
+    assert!(tables_equal(&table(&merged), &table(&full)));
+    let md = footer(&merged);
+    assert_eq!(metadata_value(&md, KEY_SHARD), None);
+    assert_eq!(
+        metadata_value(&md, KEY_SCENARIO),
+        Some(std::fs::read_to_string(s).unwrap().as_str())
+    );
+    // The column chunks are the parts' bytes.
+    let merged_bytes = std::fs::read(&merged).unwrap();
+    for (g, part) in md.row_groups().iter().zip(&parts) {
+        let part_bytes = std::fs::read(part).unwrap();
+        let pmd = footer(part);
+        for (c, pc) in g.columns().iter().zip(pmd.row_groups()[0].columns()) {
+            let (s0, l0) = c.byte_range();
+            let (s1, l1) = pc.byte_range();
+            assert_eq!(
+                merged_bytes[s0 as usize..(s0 + l0) as usize],
+                part_bytes[s1 as usize..(s1 + l1) as usize]
+            );
+        }
+    }
+    // A gap, and a missing last part (seen without --scenario).
+    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), parts[2].to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("gap: indices 192..=383 are missing before"));
+    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), parts[1].to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("gap: indices 384..=575 are missing at the end"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Parts of another scenario.
+    let other = dir.path().join("other.parquet");
+    run_ok(&["sweep", "scenarios/paper_fig14_17_force.toml", "--quiet", "-o", other.to_str().unwrap()]);
+    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), other.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    // CSV and Parquet mixed.
+    let csv = dir.path().join("p.csv");
+    run_ok(&["sweep", s, "--quiet", "--shard", "1/3", "-o", csv.to_str().unwrap()]);
+    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("all CSV or all Parquet"));
+    // With --scenario: the best lists beside the parts are merged too.
+    run_ok(&["merge", "--scenario", s, merged.to_str().unwrap(), parts[0].to_str().unwrap(), parts[1].to_str().unwrap(), parts[2].to_str().unwrap()]);
+    assert!(tables_equal(&table(&merged), &table(&full)));
+}
