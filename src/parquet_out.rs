@@ -37,7 +37,10 @@ use crate::status::Status;
 use crate::sweep::{Ranked, SweepSummary, TopK};
 use arrow_array::{Array, Int64Array, RecordBatch};
 use arrow_schema::SchemaRef;
-use parquet::arrow::arrow_reader::{ParquetRecordBatchReaderBuilder, RowSelection, RowSelector};
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection,
+    RowSelector,
+};
 use parquet::arrow::arrow_writer::{
     compute_leaves, ArrowColumnChunk, ArrowColumnWriter, ArrowRowGroupWriterFactory,
 };
@@ -163,11 +166,8 @@ impl TableWriter {
     ) -> PqResult<Self> {
         let descr = parquet_schema(&schema)?;
         let props: WriterPropertiesPtr = Arc::new(properties(&descr)?);
-        let mut writer = SerializedFileWriter::new(
-            SkipFile { file, skip },
-            descr.root_schema_ptr(),
-            props,
-        )?;
+        let mut writer =
+            SerializedFileWriter::new(SkipFile { file, skip }, descr.root_schema_ptr(), props)?;
         if skip > 4 {
             // Advance the byte count to the end of the kept bytes (the magic was the first 4).
             let zeros = vec![0u8; 1 << 16];
@@ -449,10 +449,28 @@ pub fn first_column_difference(
         .map(|k| (k, found.get(k).cloned(), expected.get(k).cloned()))
 }
 
-/// Reads rows `[start, start + len)` of a Parquet file as batches (all columns).
-pub fn read_rows(file: &File, start: u64, len: u64) -> PqResult<Vec<RecordBatch>> {
-    let f = file.try_clone()?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(f)?;
+/// A reader of `file` described by `md` (a footer found anywhere in the file, such as the
+/// last complete one of a partial), not by the file's tail.
+fn reader_with(
+    file: &File,
+    md: &ParquetMetaData,
+) -> PqResult<ParquetRecordBatchReaderBuilder<File>> {
+    let meta = ArrowReaderMetadata::try_new(Arc::new(md.clone()), ArrowReaderOptions::new())?;
+    Ok(ParquetRecordBatchReaderBuilder::new_with_metadata(
+        file.try_clone()?,
+        meta,
+    ))
+}
+
+/// Reads rows `[start, start + len)` of a Parquet file described by `md` as batches (all
+/// columns).
+pub fn read_rows(
+    file: &File,
+    md: &ParquetMetaData,
+    start: u64,
+    len: u64,
+) -> PqResult<Vec<RecordBatch>> {
+    let builder = reader_with(file, md)?;
     let total = builder.metadata().file_metadata().num_rows().max(0) as u64;
     let start = start.min(total);
     let len = len.min(total - start);
@@ -675,10 +693,12 @@ fn kept_summary(
             "the table lacks status or λ_min".into(),
         ));
     };
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file.try_clone().map_err(ResumeError::Read)?)
-        .map_err(pq)?;
     // The partial's footer, not the file's tail: decode only the kept row groups.
-    let mask = ProjectionMask::roots(builder.parquet_schema(), [0, status_col, lmin_col, score_col]);
+    let builder = reader_with(file, md).map_err(pq)?;
+    let mask = ProjectionMask::roots(
+        builder.parquet_schema(),
+        [0, status_col, lmin_col, score_col],
+    );
     let reader = builder
         .with_projection(mask)
         .with_row_groups((0..md.num_row_groups()).collect())
@@ -736,7 +756,7 @@ fn kept_summary(
     for index in [first, first + rows - 1] {
         let want = crate::rows::evaluate_indices(scenario, &[index], 1)
             .map_err(|_| ResumeError::ForeignRow { index })?;
-        let got = read_rows(file, index - first, 1).map_err(pq)?;
+        let got = read_rows(file, md, index - first, 1).map_err(pq)?;
         let same = want.len() == 1
             && got.len() == 1
             && want[0].num_rows() == 1
@@ -817,7 +837,9 @@ pub fn merge_parts<W: Write + Send>(
             })?,
         ),
     };
-    let scenario = expected.or(embedded.as_ref()).ok_or(MergeError::Write(io::Error::other("no scenario")))?;
+    let scenario = expected
+        .or(embedded.as_ref())
+        .ok_or(MergeError::Write(io::Error::other("no scenario")))?;
     let len = scenario.len();
     for (path, file, md, span) in &mut parts {
         if let Some(_d) = first_column_difference(md, scenario) {
@@ -870,7 +892,9 @@ pub fn merge_parts<W: Write + Send>(
             *span = (end - row)..end;
         }
     }
-    let mut order: Vec<usize> = (0..parts.len()).filter(|&p| !parts[p].3.is_empty()).collect();
+    let mut order: Vec<usize> = (0..parts.len())
+        .filter(|&p| !parts[p].3.is_empty())
+        .collect();
     order.sort_by_key(|&p| parts[p].3.start); // stable: equal starts keep their order
     let mut next = 0u64;
     let mut previous: Option<usize> = None;

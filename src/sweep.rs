@@ -407,12 +407,18 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
     let rows = if opts.csv { Rows::Csv } else { Rows::None };
-    run_rows(scenario, opts, rows, &mut |out| {
-        if rows == Rows::Csv {
-            sink.write_all(&out.bytes).map_err(SweepError::Write)?;
-        }
-        Ok(())
-    }, progress)
+    run_rows(
+        scenario,
+        opts,
+        rows,
+        &mut |out| {
+            if rows == Rows::Csv {
+                sink.write_all(&out.bytes).map_err(SweepError::Write)?;
+            }
+            Ok(())
+        },
+        progress,
+    )
 }
 
 /// Runs the sweep as [`run`] does, handing the rows to `sink` as Arrow batches of the table
@@ -423,14 +429,20 @@ pub fn run_table(
     sink: &mut dyn TableSink,
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
-    run_rows(scenario, opts, Rows::Table, &mut |out| match &out.batch {
-        Some(Ok(batch)) => sink.write_batch(batch).map_err(SweepError::Write),
-        Some(Err(_)) => match out.batch.take() {
-            Some(Err(e)) => Err(SweepError::Rows(e)),
-            _ => Ok(()),
+    run_rows(
+        scenario,
+        opts,
+        Rows::Table,
+        &mut |out| match &out.batch {
+            Some(Ok(batch)) => sink.write_batch(batch).map_err(SweepError::Write),
+            Some(Err(_)) => match out.batch.take() {
+                Some(Err(e)) => Err(SweepError::Rows(e)),
+                _ => Ok(()),
+            },
+            None => Ok(()),
         },
-        None => Ok(()),
-    }, progress)
+        progress,
+    )
 }
 
 /// The engine of [`run`] and [`run_table`]: `write` gets every chunk in index order.
@@ -477,7 +489,11 @@ fn run_rows(
                 let mut ev = PointEvaluator::new(scenario);
                 let mut columns = ColumnBuilder::new(
                     scenario,
-                    if rows == Rows::Table { chunk as usize } else { 0 },
+                    if rows == Rows::Table {
+                        chunk as usize
+                    } else {
+                        0
+                    },
                 );
                 loop {
                     let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);

@@ -86,24 +86,32 @@ fn assert_table_equals_csv(parquet: &[RecordBatch], csv: &str, what: &str) {
                     assert!(col.is_null(i), "{at}: null where the CSV is empty");
                     continue;
                 }
-                assert!(col.is_valid(i), "{at}: `{field}` in the CSV, null in Parquet");
+                assert!(
+                    col.is_valid(i),
+                    "{at}: `{field}` in the CSV, null in Parquet"
+                );
                 match col.data_type() {
                     DataType::Int64 => {
                         let v = col.as_any().downcast_ref::<Int64Array>().unwrap().value(i);
                         assert_eq!(v.to_string(), field, "{at}");
                     }
                     DataType::Float64 => {
-                        let v = col.as_any().downcast_ref::<Float64Array>().unwrap().value(i);
+                        let v = col
+                            .as_any()
+                            .downcast_ref::<Float64Array>()
+                            .unwrap()
+                            .value(i);
                         let parsed: f64 = field.parse().unwrap();
                         assert_eq!(v.to_bits(), parsed.to_bits(), "{at}: {v:e} vs `{field}`");
                         assert!(v.is_finite(), "{at}: non-finite");
-                        assert!(
-                            !(v == 0.0 && v.is_sign_negative()),
-                            "{at}: negative zero"
-                        );
+                        assert!(!(v == 0.0 && v.is_sign_negative()), "{at}: negative zero");
                     }
                     DataType::Boolean => {
-                        let v = col.as_any().downcast_ref::<BooleanArray>().unwrap().value(i);
+                        let v = col
+                            .as_any()
+                            .downcast_ref::<BooleanArray>()
+                            .unwrap()
+                            .value(i);
                         assert_eq!(v.to_string(), field, "{at}");
                     }
                     DataType::Utf8 => {
@@ -140,7 +148,13 @@ fn every_shipped_sweep_as_parquet_equals_its_csv() {
         let csv = dir.path().join(format!("{stem}.csv"));
         let pq = dir.path().join(format!("{stem}.parquet"));
         let scenario_arg = path.to_str().unwrap();
-        run_ok(&["sweep", scenario_arg, "--quiet", "-o", csv.to_str().unwrap()]);
+        run_ok(&[
+            "sweep",
+            scenario_arg,
+            "--quiet",
+            "-o",
+            csv.to_str().unwrap(),
+        ]);
         let csv_best = std::fs::read(dir.path().join(format!("{stem}.best.csv"))).ok();
         run_ok(&["sweep", scenario_arg, "--quiet", "-o", pq.to_str().unwrap()]);
         // The best list stays CSV, beside the table, and is the same.
@@ -186,7 +200,11 @@ fn random_grid(
     let text = common::edit(&text, "force = [1e0, 0]", "force = [\"fx\", 0]");
     let text = common::edit(&text, "force = [-1e0, 0]", "force = [\"-fx\", 0]");
     let text = common::edit_n(&text, "curvature = 1e2", "curvature = \"k\"", 2);
-    let text = common::edit(&text, "angles = [\"pi/4\", \"pi/2\"]", "angles = [\"t\", \"pi/2\"]");
+    let text = common::edit(
+        &text,
+        "angles = [\"pi/4\", \"pi/2\"]",
+        "angles = [\"t\", \"pi/2\"]",
+    );
     let kappa: Vec<String> = kappa.iter().map(|k| format!("{k:e}")).collect();
     let modes: Vec<String> = modes.iter().map(|m| format!("\"{m}\"")).collect();
     format!(
@@ -334,8 +352,8 @@ fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
     assert_eq!(empty.len(), 1);
     assert_eq!(empty[0].num_rows(), 0);
     assert_eq!(*empty[0].schema(), *graspopt::rows::schema(&scenario));
-    let e = graspopt::rows::evaluate_indices(&scenario, &[401], 8).unwrap_err();
-    assert_eq!(e.to_string(), "index 401 is outside the grid (0..401)");
+    let e = graspopt::rows::evaluate_indices(&scenario, &[3, 802], 8).unwrap_err();
+    assert_eq!(e.to_string(), "index 802 is outside the grid (0..802)");
 }
 
 #[test]
@@ -343,7 +361,15 @@ fn format_follows_the_extension_and_a_contradiction_is_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let s = "scenarios/paper_fig14_17_force.toml";
     let csv = dir.path().join("a.csv");
-    let out = run(&["sweep", s, "--quiet", "--format", "parquet", "-o", csv.to_str().unwrap()]);
+    let out = run(&[
+        "sweep",
+        s,
+        "--quiet",
+        "--format",
+        "parquet",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -352,23 +378,55 @@ fn format_follows_the_extension_and_a_contradiction_is_exit_2() {
     );
     assert!(!csv.exists());
     let pq = dir.path().join("a.parquet");
-    let out = run(&["sweep", s, "--quiet", "--format", "csv", "-o", pq.to_str().unwrap()]);
+    let out = run(&[
+        "sweep",
+        s,
+        "--quiet",
+        "--format",
+        "csv",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     // Another extension follows --format (CSV by default).
     let dat = dir.path().join("b.dat");
-    run_ok(&["sweep", s, "--quiet", "--format", "parquet", "-o", dat.to_str().unwrap()]);
+    run_ok(&[
+        "sweep",
+        s,
+        "--quiet",
+        "--format",
+        "parquet",
+        "-o",
+        dat.to_str().unwrap(),
+    ]);
     assert_eq!(&std::fs::read(&dat).unwrap()[..4], b"PAR1");
     run_ok(&["sweep", s, "--quiet", "-o", dat.to_str().unwrap()]);
     assert!(std::fs::read_to_string(&dat).unwrap().starts_with("index,"));
     // --format parquet without -o: results/<name>.parquet; --no-csv writes no table.
     graspopt()
         .current_dir(dir.path())
-        .args(["sweep", &std::fs::canonicalize(s).unwrap().to_string_lossy(), "--quiet", "--format", "parquet"])
+        .args([
+            "sweep",
+            &std::fs::canonicalize(s).unwrap().to_string_lossy(),
+            "--quiet",
+            "--format",
+            "parquet",
+        ])
         .assert()
         .success();
-    assert!(dir.path().join("results/paper_fig14_17_force.parquet").exists());
+    assert!(dir
+        .path()
+        .join("results/paper_fig14_17_force.parquet")
+        .exists());
     let none = dir.path().join("none.parquet");
-    run_ok(&["sweep", s, "--quiet", "--no-csv", "-o", none.to_str().unwrap()]);
+    run_ok(&[
+        "sweep",
+        s,
+        "--quiet",
+        "--no-csv",
+        "-o",
+        none.to_str().unwrap(),
+    ]);
     assert!(!none.exists());
 }
 
@@ -446,7 +504,15 @@ fn a_cut_partial_resumes_to_the_same_table() {
     let s = two_group_scenario(dir.path());
     let s = s.to_str().unwrap();
     let full = dir.path().join("full.parquet");
-    run_ok(&["sweep", s, "--quiet", "--threads", "2", "-o", full.to_str().unwrap()]);
+    run_ok(&[
+        "sweep",
+        s,
+        "--quiet",
+        "--threads",
+        "2",
+        "-o",
+        full.to_str().unwrap(),
+    ]);
     let md = footer(&full);
     let groups: Vec<i64> = md.row_groups().iter().map(|g| g.num_rows()).collect();
     assert_eq!(groups, vec![1 << 20, 1000], "row groups of 2^20 rows");
@@ -462,8 +528,19 @@ fn a_cut_partial_resumes_to_the_same_table() {
         let out = dir.path().join("cut.parquet");
         let partial = dir.path().join("cut.parquet.partial");
         std::fs::write(&partial, &bytes[..cut]).unwrap();
-        let o = run(&["sweep", s, "--quiet", "--resume", "-o", out.to_str().unwrap()]);
-        assert!(o.status.success(), "cut {cut}: {}", String::from_utf8_lossy(&o.stderr));
+        let o = run(&[
+            "sweep",
+            s,
+            "--quiet",
+            "--resume",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "cut {cut}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let stdout = String::from_utf8_lossy(&o.stdout);
         assert!(
             stdout.contains(&format!("resumed: {kept} rows kept")),
@@ -486,33 +563,76 @@ fn a_partial_of_another_run_is_exit_2_and_untouched() {
     std::fs::rename(&pq, &partial).unwrap();
     let before = std::fs::read(&partial).unwrap();
     let b = "scenarios/paper_fig19_20_curvature.toml";
-    let o = run(&["sweep", b, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    let o = run(&[
+        "sweep",
+        b,
+        "--quiet",
+        "--resume",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("cannot resume") && err.contains("columns differ"), "{err}");
+    assert!(
+        err.contains("cannot resume") && err.contains("columns differ"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(&partial).unwrap(), before);
     // The same columns, another scenario text: the metadata says so.
     let text = std::fs::read_to_string(a).unwrap() + "\n# edited\n";
     let edited = write_scenario(dir.path(), "edited", &text);
-    let o = run(&["sweep", edited.to_str().unwrap(), "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    let o = run(&[
+        "sweep",
+        edited.to_str().unwrap(),
+        "--quiet",
+        "--resume",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("`graspopt.scenario`"), "{err}");
     assert_eq!(std::fs::read(&partial).unwrap(), before);
     // The same scenario as another shard.
-    let o = run(&["sweep", a, "--quiet", "--resume", "--shard", "1/2", "-o", pq.to_str().unwrap()]);
+    let o = run(&[
+        "sweep",
+        a,
+        "--quiet",
+        "--resume",
+        "--shard",
+        "1/2",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("`graspopt.shard`") && err.contains("`1/2`"), "{err}");
+    assert!(
+        err.contains("`graspopt.shard`") && err.contains("`1/2`"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(&partial).unwrap(), before);
     // Not Parquet at all.
     std::fs::write(&partial, b"index,fx\n0,1\n").unwrap();
-    let o = run(&["sweep", a, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    let o = run(&[
+        "sweep",
+        a,
+        "--quiet",
+        "--resume",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no complete Parquet footer"));
     // The same run's (finished) partial resumes with nothing to add.
     std::fs::write(&partial, &before).unwrap();
-    run_ok(&["sweep", a, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    run_ok(&[
+        "sweep",
+        a,
+        "--quiet",
+        "--resume",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(std::fs::read(&pq).unwrap().len() >= before.len(), true);
 }
 
@@ -525,7 +645,15 @@ fn shards_merge_into_the_full_table_by_copying_row_groups() {
     let parts: Vec<PathBuf> = (0..3)
         .map(|k| {
             let p = dir.path().join(format!("part{k}.parquet"));
-            run_ok(&["sweep", s, "--quiet", "--shard", &format!("{k}/3"), "-o", p.to_str().unwrap()]);
+            run_ok(&[
+                "sweep",
+                s,
+                "--quiet",
+                "--shard",
+                &format!("{k}/3"),
+                "-o",
+                p.to_str().unwrap(),
+            ]);
             assert_eq!(
                 metadata_value(&footer(&p), KEY_SHARD),
                 Some(format!("{k}/3").as_str())
@@ -564,28 +692,73 @@ fn shards_merge_into_the_full_table_by_copying_row_groups() {
         }
     }
     // A gap, and a missing last part (seen without --scenario).
-    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), parts[2].to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("gap: indices 192..=383 are missing before"));
-    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), parts[1].to_str().unwrap()]);
+    let o = run(&[
+        "merge",
+        merged.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        parts[2].to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("gap: indices 384..=575 are missing at the end"),
+        String::from_utf8_lossy(&o.stderr).contains("gap: indices 384..=767 are missing before")
+    );
+    let o = run(&[
+        "merge",
+        merged.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        parts[1].to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("gap: indices 768..=1151 are missing at the end"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
     // Parts of another scenario.
     let other = dir.path().join("other.parquet");
-    run_ok(&["sweep", "scenarios/paper_fig14_17_force.toml", "--quiet", "-o", other.to_str().unwrap()]);
-    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), other.to_str().unwrap()]);
+    run_ok(&[
+        "sweep",
+        "scenarios/paper_fig14_17_force.toml",
+        "--quiet",
+        "-o",
+        other.to_str().unwrap(),
+    ]);
+    let o = run(&[
+        "merge",
+        merged.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        other.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     // CSV and Parquet mixed.
     let csv = dir.path().join("p.csv");
-    run_ok(&["sweep", s, "--quiet", "--shard", "1/3", "-o", csv.to_str().unwrap()]);
-    let o = run(&["merge", merged.to_str().unwrap(), parts[0].to_str().unwrap(), csv.to_str().unwrap()]);
+    run_ok(&[
+        "sweep",
+        s,
+        "--quiet",
+        "--shard",
+        "1/3",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    let o = run(&[
+        "merge",
+        merged.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("all CSV or all Parquet"));
     // With --scenario: the best lists beside the parts are merged too.
-    run_ok(&["merge", "--scenario", s, merged.to_str().unwrap(), parts[0].to_str().unwrap(), parts[1].to_str().unwrap(), parts[2].to_str().unwrap()]);
+    run_ok(&[
+        "merge",
+        "--scenario",
+        s,
+        merged.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        parts[1].to_str().unwrap(),
+        parts[2].to_str().unwrap(),
+    ]);
     assert!(tables_equal(&table(&merged), &table(&full)));
 }

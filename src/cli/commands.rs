@@ -652,7 +652,10 @@ fn create_parquet(
     };
     if writes_directly(path) {
         let out = OutputFile::create(path)?;
-        let file = out.file.try_clone().map_err(|e| CommandError::io(path, e))?;
+        let file = out
+            .file
+            .try_clone()
+            .map_err(|e| CommandError::io(path, e))?;
         let w = TableWriter::create(file, schema, kv).map_err(io_err(path))?;
         return Ok((out, w));
     }
@@ -792,7 +795,9 @@ pub fn sweep(
         progress.set_position(opts.skip);
         let summary = graspopt::sweep::run_table(&scenario, &opts, &mut writer, &progress)
             .and_then(|mut s| {
-                writer.finish().map_err(|e| SweepError::Write(std::io::Error::other(e)))?;
+                writer
+                    .finish()
+                    .map_err(|e| SweepError::Write(std::io::Error::other(e)))?;
                 if let Some(k) = kept {
                     kept_rows = Some(k.rows);
                     s.absorb(k.summary, opts.top);
