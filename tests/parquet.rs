@@ -443,59 +443,7 @@ fn two_group_scenario(dir: &Path) -> PathBuf {
 }
 
 fn tables_equal(a: &[RecordBatch], b: &[RecordBatch]) -> bool {
-    let cat = |t: &[RecordBatch]| arrow_select_concat(t);
-    cat(a) == cat(b)
-}
-
-/// All batches of a table as one list of columns (each a concatenation of the batches').
-fn arrow_select_concat(t: &[RecordBatch]) -> Vec<Vec<String>> {
-    // A text rendering per column is enough to compare two tables of the same schema exactly:
-    // doubles in their bits, nulls as a marker.
-    let Some(first) = t.first() else {
-        return Vec::new();
-    };
-    (0..first.num_columns())
-        .map(|c| {
-            let mut v = Vec::new();
-            for b in t {
-                let col = b.column(c);
-                for i in 0..b.num_rows() {
-                    if col.is_null(i) {
-                        v.push("∅".to_owned());
-                        continue;
-                    }
-                    v.push(match col.data_type() {
-                        DataType::Float64 => col
-                            .as_any()
-                            .downcast_ref::<Float64Array>()
-                            .unwrap()
-                            .value(i)
-                            .to_bits()
-                            .to_string(),
-                        DataType::Int64 => col
-                            .as_any()
-                            .downcast_ref::<Int64Array>()
-                            .unwrap()
-                            .value(i)
-                            .to_string(),
-                        DataType::Boolean => col
-                            .as_any()
-                            .downcast_ref::<BooleanArray>()
-                            .unwrap()
-                            .value(i)
-                            .to_string(),
-                        _ => col
-                            .as_any()
-                            .downcast_ref::<StringArray>()
-                            .unwrap()
-                            .value(i)
-                            .to_owned(),
-                    });
-                }
-            }
-            v
-        })
-        .collect()
+    common::table_text(a) == common::table_text(b)
 }
 
 #[test]

@@ -11,6 +11,8 @@
 //! missing it fails and says so; a developer without them may set `GRASPOPT_SKIP_SLURM=1`
 //! to turn that into a loud skip (CI does not set it).
 
+mod common;
+
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -324,6 +326,36 @@ PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
         task1.contains("resumed:") && task1.contains("rows kept"),
         "task 1 should have resumed its partial:\n{task1}"
     );
+
+    // The same with OUT.parquet: Parquet shards, merged by copying their row groups.
+    run(
+        Command::new(bin)
+            .arg("sweep")
+            .arg(&scenario)
+            .args(["--quiet", "-o"])
+            .arg(work.join("one.parquet")),
+        "one-machine Parquet sweep",
+    );
+    let out = run(
+        Command::new(root.join("scripts/slurm/sweep.sh"))
+            .arg(&scenario)
+            .arg("3")
+            .arg("grid.parquet")
+            .args(["--time=5", "--requeue"])
+            .current_dir(&work)
+            .env("SLURM_CONF", &conf)
+            .env("GRASPOPT", bin),
+        "scripts/slurm/sweep.sh with OUT.parquet",
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("merge: 722 rows from 3 parts"), "{stdout}");
+    assert!(
+        common::parquet_text(&work.join("grid.parquet"))
+            == common::parquet_text(&work.join("one.parquet")),
+        "the merged Parquet table differs from the one-machine run"
+    );
+    let merged_best = std::fs::read(work.join("grid.best.csv")).expect("merged best list");
+    assert!(merged_best == one_best, "the merged best list (Parquet run) differs");
 
     // A task that fails for good: the merge is cancelled and the recipe exits non-zero.
     let wrapper = work.join("failing-graspopt");

@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # Runs a graspopt sweep on a Slurm cluster: one shard per array task, then a merge.
 #
-#   scripts/slurm/sweep.sh SCENARIO.toml SHARDS OUT.csv [sbatch options…]
+#   scripts/slurm/sweep.sh SCENARIO.toml SHARDS OUT.csv|OUT.parquet [sbatch options…]
 #
 # Submits
 #   1. an array job of SHARDS tasks; task K runs
-#        graspopt sweep SCENARIO --resume --shard K/SHARDS -o OUT.parts/part.K.csv
-#      so a task that is requeued (preempted, node failure, `scontrol requeue`) continues from
-#      the rows it already wrote instead of starting again;
+#        graspopt sweep SCENARIO --resume --shard K/SHARDS -o OUT.parts/part.K.EXT
+#      (EXT = csv or parquet, that of OUT) so a task that is requeued (preempted, node
+#      failure, `scontrol requeue`) continues from the rows it already wrote (the finished
+#      row groups, for Parquet) instead of starting again;
 #   2. a job that starts once every task has succeeded (afterok) and runs
-#        graspopt merge --scenario SCENARIO OUT.csv OUT.parts/part.*.csv
-#      which joins the shard CSVs (checking header, gaps and overlaps) and, when the scenario
-#      has [select], merges the shards' best lists into OUT.best.csv.
+#        graspopt merge --scenario SCENARIO OUT OUT.parts/part.*.EXT
+#      which joins the shard tables (checking columns, gaps and overlaps; Parquet parts by
+#      copying their row groups) and, when the scenario has [select], merges the shards' best
+#      lists (CSV in both cases) into OUT.best.csv.
 # It waits for the merge job (sbatch --wait) and exits with its status. The sbatch options
 # (partition, --time, --cpus-per-task, --requeue, …) apply to both jobs; each task uses
 # $SLURM_CPUS_PER_TASK threads (1 when --cpus-per-task is not given).
@@ -25,15 +27,15 @@ die() { echo "sweep.sh: $*" >&2; exit 2; }
 # The job steps (this file is also the batch script of both jobs).
 case "${1:-}" in
 _task)
-    # _task GRASPOPT SCENARIO SHARDS PARTS
+    # _task GRASPOPT SCENARIO SHARDS PARTS EXT
     k="$SLURM_ARRAY_TASK_ID"
     exec "$2" sweep "$3" --quiet --resume --threads "${SLURM_CPUS_PER_TASK:-1}" \
-        --shard "$k/$4" -o "$5/part.$(printf %05d "$k").csv"
+        --shard "$k/$4" -o "$5/part.$(printf %05d "$k").$6"
     ;;
 _merge)
-    # _merge GRASPOPT SCENARIO SHARDS PARTS OUT
+    # _merge GRASPOPT SCENARIO SHARDS PARTS OUT EXT
     parts=()
-    for ((k = 0; k < $4; k++)); do parts+=("$5/part.$(printf %05d "$k").csv"); done
+    for ((k = 0; k < $4; k++)); do parts+=("$5/part.$(printf %05d "$k").$7"); done
     status=0
     "$2" merge --scenario "$3" "$6" "${parts[@]}" || status=$?
     # What the submitting script reads: sbatch --wait does not tell a merge job that was
@@ -43,12 +45,16 @@ _merge)
     ;;
 esac
 
-[[ $# -ge 3 ]] || die "usage: sweep.sh SCENARIO.toml SHARDS OUT.csv [sbatch options…]"
+[[ $# -ge 3 ]] || die "usage: sweep.sh SCENARIO.toml SHARDS OUT.csv|OUT.parquet [sbatch options…]"
 scenario="$1" shards="$2" out="$3"
 shift 3
 [[ "$shards" =~ ^[1-9][0-9]*$ ]] || die "SHARDS must be a whole number ≥ 1, got '$shards'"
 [[ -f "$scenario" ]] || die "no scenario file '$scenario'"
-[[ "$out" == *.csv ]] || die "OUT must end in .csv, got '$out'"
+case "$out" in
+*.csv) ext=csv ;;
+*.parquet) ext=parquet ;;
+*) die "OUT must end in .csv or .parquet, got '$out'" ;;
+esac
 command -v sbatch >/dev/null || die "sbatch is not on PATH: is this a Slurm login node?"
 
 exe="${GRASPOPT:-graspopt}"
@@ -60,15 +66,15 @@ exe="$(realpath "$exe")"
 scenario="$(realpath "$scenario")"
 out="$(realpath -m "$out")"
 self="$(realpath "${BASH_SOURCE[0]}")"
-parts="${out%.csv}.parts"
+parts="${out%.*}.parts"
 mkdir -p "$parts"
 # Fail here, not in SHARDS tasks, on a bad scenario.
 "$exe" check "$scenario" || die "$scenario does not validate"
 
-name="$(basename "${out%.csv}")"
+name="$(basename "${out%.*}")"
 array=$(sbatch --parsable --job-name="$name.sweep" --array="0-$((shards - 1))" \
     --chdir="$parts" --output="$parts/slurm-%A_%a.out" "$@" \
-    "$self" _task "$exe" "$scenario" "$shards" "$parts")
+    "$self" _task "$exe" "$scenario" "$shards" "$parts" "$ext")
 array="${array%%;*}"
 echo "sweep.sh: array job $array: $shards shards of $scenario into $parts/"
 
@@ -80,7 +86,7 @@ rm -f "$parts/merge.status" "$log"
 set +e
 merge=$(sbatch --parsable --wait --job-name="$name.merge" --dependency="afterok:$array" \
     --kill-on-invalid-dep=yes --chdir="$parts" --output="$log" "$@" \
-    "$self" _merge "$exe" "$scenario" "$shards" "$parts" "$out")
+    "$self" _merge "$exe" "$scenario" "$shards" "$parts" "$out" "$ext")
 waited=$?
 set -e
 [[ -f "$log" ]] && cat "$log"

@@ -211,3 +211,60 @@ pub fn sweep_text(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
     ]);
     (dir, out)
 }
+
+/// The columns of a table (all its batches) as text, for comparing two tables of one schema
+/// exactly whatever their batch boundaries: doubles by their bits, nulls as `∅`.
+pub fn table_text(t: &[arrow_array::RecordBatch]) -> Vec<Vec<String>> {
+    use arrow_array::Array;
+    let Some(first) = t.first() else {
+        return Vec::new();
+    };
+    (0..first.num_columns())
+        .map(|c| {
+            let mut v = Vec::new();
+            for b in t {
+                let col = b.column(c);
+                for i in 0..b.num_rows() {
+                    if col.is_null(i) {
+                        v.push("∅".to_owned());
+                        continue;
+                    }
+                    v.push(match col.data_type() {
+                        arrow_schema::DataType::Float64 => col
+                            .as_any()
+                            .downcast_ref::<arrow_array::Float64Array>()
+                            .unwrap()
+                            .value(i)
+                            .to_bits()
+                            .to_string(),
+                        arrow_schema::DataType::Int64 => col
+                            .as_any()
+                            .downcast_ref::<arrow_array::Int64Array>()
+                            .unwrap()
+                            .value(i)
+                            .to_string(),
+                        arrow_schema::DataType::Boolean => col
+                            .as_any()
+                            .downcast_ref::<arrow_array::BooleanArray>()
+                            .unwrap()
+                            .value(i)
+                            .to_string(),
+                        _ => col
+                            .as_any()
+                            .downcast_ref::<arrow_array::StringArray>()
+                            .unwrap()
+                            .value(i)
+                            .to_owned(),
+                    });
+                }
+            }
+            v
+        })
+        .collect()
+}
+
+/// [`table_text`] of a Parquet file.
+pub fn parquet_text(path: &std::path::Path) -> Vec<Vec<String>> {
+    let f = std::fs::File::open(path).unwrap();
+    table_text(&graspopt::parquet_out::read_all(&f).unwrap())
+}
