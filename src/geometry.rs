@@ -47,8 +47,13 @@ pub fn unit(a: f64) -> Vec2 {
     Vec2::new(c, s)
 }
 
-/// Wraps an angle to `(-π, π]`.
+/// Wraps an angle to `(-π, π]`. An angle already in `(-π, π]` is returned unchanged (going
+/// through `rem_euclid` would move an in-range negative angle by a rounding of 2π:
+/// -0.3 became -0.29999999999999982).
 pub fn wrap_angle(a: f64) -> f64 {
+    if a > -std::f64::consts::PI && a <= std::f64::consts::PI {
+        return a;
+    }
     let t = a.rem_euclid(std::f64::consts::TAU);
     if t > std::f64::consts::PI {
         t - std::f64::consts::TAU
@@ -386,6 +391,18 @@ mod tests {
 
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn wrap_angle_keeps_an_angle_in_range_as_it_is() {
+        // rem_euclid by the rounded 2π once turned -0.3 into -0.29999999999999982.
+        for x in [-0.3, -1e-300, -3.0, -0.0, 0.0, 0.3, std::f64::consts::PI] {
+            assert_eq!(wrap_angle(x).to_bits(), x.to_bits(), "{x}");
+        }
+        assert_eq!(wrap_angle(-std::f64::consts::PI), std::f64::consts::PI);
+        assert!((wrap_angle(4.0) - (4.0 - std::f64::consts::TAU)).abs() < 1e-15);
+        assert!((wrap_angle(-4.0) - (std::f64::consts::TAU - 4.0)).abs() < 1e-15);
+        assert!(wrap_angle(f64::NAN).is_nan());
+    }
 
     #[test]
     fn compose_and_inverse_round_trip() {
