@@ -72,7 +72,7 @@
 //! | the paper's model | [`stiffness`] (Eqs. 22–62), [`stiffness_n`] (the constrained-Hessian route for n joints), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces), [`stability_forces`] (`max_stability` on a grasp) |
 //! | the check | [`exact`], [`exact_n`] (exact-energy routes, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
-//! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
+//! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`select`] (the best list's `distinct` and `on_border` rules and its rows), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
 //! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`draw`] (pictures: model → SVG) |
 //!
 //! The command line is not part of the library. `src/main.rs` parses the arguments, and the
@@ -117,6 +117,7 @@ pub mod refine;
 pub mod report;
 pub mod resume;
 pub mod scenario;
+pub mod select;
 pub mod shape;
 pub mod stability_forces;
 pub mod stability_opt;

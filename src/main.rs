@@ -33,22 +33,32 @@ enum FormatArg {
     Json,
 }
 
-/// `--index N | --best`, shared by `analyze` and `draw`.
-#[derive(Args, Clone, Copy)]
+/// `--index N | --best | --rank R`, and `--set NAME=VALUE`, shared by `analyze` and `draw`.
+#[derive(Args, Clone)]
 struct PointArgs {
     /// The grid point to look at (default 0).
-    #[arg(long, value_name = "N", conflicts_with = "best")]
+    #[arg(long, value_name = "N", conflicts_with_all = ["best", "rank"])]
     index: Option<u64>,
     /// The top of the best list of a scenario with [select] (evaluates every grid point in
     /// process; no CSV is written).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "rank")]
     best: bool,
+    /// Row R of the best list that `sweep` writes (1 = the best; refined values where
+    /// refinement moved it; evaluates every grid point in process).
+    #[arg(long, value_name = "R")]
+    rank: Option<u64>,
+    /// Evaluate at this value of a sweep variable (repeatable; a number may be a constant
+    /// expression and lie off the grid; the other variables keep grid point 0's, or --index's).
+    #[arg(long, value_name = "NAME=VALUE", conflicts_with_all = ["best", "rank"])]
+    set: Vec<String>,
 }
 
 impl PointArgs {
-    fn choice(self) -> PointChoice {
+    fn choice(&self) -> PointChoice {
         if self.best {
             PointChoice::Best
+        } else if let Some(r) = self.rank {
+            PointChoice::Rank(r)
         } else {
             PointChoice::Index(self.index.unwrap_or(0))
         }
@@ -131,13 +141,19 @@ enum Command {
         /// The merged list.
         #[arg(short = 'o', long = "output")]
         output: PathBuf,
-        /// How many points to keep, at least 1 (as `[select] top`).
-        #[arg(long, default_value_t = 10, value_parser = parse_top)]
-        top: usize,
-        /// The score column the lists are ranked by (`modal_lambda_min` for
+        /// How many points to keep, at least 1 (as `[select] top`; default the scenario's
+        /// `top` with --scenario, else 10).
+        #[arg(long, value_parser = parse_top)]
+        top: Option<usize>,
+        /// The score column the lists are ranked by (default the scenario's objective column
+        /// with --scenario, else `weighted_lambda_min`; `modal_lambda_min` for
         /// `objective = "natural_freq"`).
-        #[arg(long, default_value = "weighted_lambda_min")]
-        by: String,
+        #[arg(long)]
+        by: Option<String>,
+        /// The scenario the lists were swept from: needed where it has `[select] distinct`
+        /// (the rule is applied again to the union); the lists' columns are checked against it.
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
     },
     /// Parse and validate a scenario; print nothing else on success.
     Check {
@@ -168,6 +184,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                     verify,
                     detail,
                     point: point.choice(),
+                    set: point.set,
                 },
                 &mut stdout,
                 &mut stderr,
@@ -184,6 +201,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 point: point.choice(),
                 mode,
                 output,
+                set: point.set,
             },
             &mut stdout,
             &mut stderr,
@@ -224,7 +242,17 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             output,
             top,
             by,
-        } => commands::merge_best(&inputs, &output, top, &by).map(|_| ()),
+            scenario,
+        } => {
+            let scenario = scenario.as_deref().map(commands::load).transpose()?;
+            let sel = scenario.as_ref().and_then(|s| s.select.as_ref());
+            let top = top.or(sel.map(|s| s.top)).unwrap_or(10);
+            let by = by.unwrap_or_else(|| {
+                sel.map_or("weighted_lambda_min", |s| s.objective.column())
+                    .to_owned()
+            });
+            commands::merge_best(&inputs, &output, top, &by, scenario.as_ref()).map(|_| ())
+        }
         Command::Check { file } => commands::check(&file, &mut stderr),
     }
 }

@@ -148,8 +148,12 @@ impl From<crate::modal::Modal> for ModalReport {
 pub struct AnalyzeReport {
     /// Scenario name.
     pub name: String,
-    /// Grid point reported (0 unless `--index N` or `--best` chose another).
-    pub index: u64,
+    /// Grid point reported (0 unless `--index N`, `--best` or `--rank` chose another; with
+    /// `--rank`, the grid point refinement started from); null under `--set`.
+    pub index: Option<u64>,
+    /// How the text names the point (`grid point 12`, `best-list rank 2 (…)`, …).
+    #[serde(skip)]
+    pub place: String,
     /// The sweep-variable values of that point.
     pub point: serde_json::Map<String, serde_json::Value>,
     /// `ok` or the first failed check.
@@ -242,6 +246,27 @@ fn two_joint_internal(fo: &FingerOutcome) -> Option<bool> {
         Status::Singular | Status::InvalidCurvature => None,
         Status::FingerUnstable => Some(false),
         _ => Some(true),
+    }
+}
+
+/// A number for text output with at most 12 significant digits, in its shortest form
+/// (`0.97`, not `0.9700000000000001`; `1.5e-7`; CSV, Parquet and JSON keep every digit).
+pub fn text_number(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{}", if v == 0.0 { 0.0 } else { v });
+    }
+    // Rounded to 12 significant digits, then written in the shortest form that reads back as
+    // that rounded value.
+    let rounded: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    crate::scenario::Shortest(rounded).to_string()
+}
+
+/// A sweep-variable value of [`point_values`] for text output: a number by [`text_number`], a
+/// string (a mode or a branch) as it is written in the JSON.
+pub fn text_value(v: &serde_json::Value) -> String {
+    match v.as_f64() {
+        Some(x) => text_number(x),
+        None => v.to_string(),
     }
 }
 
@@ -352,7 +377,8 @@ impl AnalyzeReport {
             .collect();
         AnalyzeReport {
             name: scenario.name.clone(),
-            index,
+            index: Some(index),
+            place: format!("grid point {index}"),
             point: point_values(scenario, vars),
             status: a.status,
             reason: None,
@@ -392,9 +418,9 @@ impl AnalyzeReport {
             let vals: Vec<String> = self
                 .point
                 .iter()
-                .map(|(k, v)| format!("{k} = {v}"))
+                .map(|(k, v)| format!("{k} = {}", text_value(v)))
                 .collect();
-            let _ = writeln!(s, "  grid point {}: {}", self.index, vals.join(", "));
+            let _ = writeln!(s, "  {}: {}", self.place, vals.join(", "));
         }
         let _ = writeln!(s);
         let verdict = match (&self.eigenvalues, self.stable) {

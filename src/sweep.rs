@@ -13,7 +13,8 @@
 //! concatenated in K order are the full run.
 //!
 //! Selection ranks points with status `ok` by the smallest eigenvalue of `D·H·D`; ties keep
-//! index order.
+//! index order. The engine keeps the `top` best ([`TopK`]); the best list's own rules
+//! (`distinct`, `on_border`, refinement) are applied to them afterwards by [`crate::select`].
 //!
 //! The engine opens no file and draws nothing: the caller hands in the row sink (any
 //! [`Write`]) and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts
@@ -99,8 +100,13 @@ pub struct SweepOptions {
     pub skip: u64,
     /// Format CSV rows (off for `--no-csv`).
     pub csv: bool,
-    /// Length of the best list (0 without `[select]`).
+    /// How many ranked points to keep (0 without `[select]`): the best list's `top`, or the
+    /// candidates of `distinct` ([`crate::select::candidate_capacity`]).
     pub top: usize,
+    /// Keep each ranked point's CSV row (true), or its index and scores only (false, with
+    /// `distinct`, whose many candidates would otherwise copy a row each: the rows of the few
+    /// points that enter the list are written by [`crate::select::best_list`]).
+    pub rows: bool,
 }
 
 /// One ranked point.
@@ -283,7 +289,9 @@ fn evaluate_chunk(
         if a.status == Status::Ok {
             if let (Some(score), Some(lmin)) = (scenario.objective().score(a), a.lambda_min()) {
                 if score.is_finite() && out.top.admits(score, index) {
-                    let row = if opts.csv {
+                    let row = if !opts.rows {
+                        Vec::new()
+                    } else if opts.csv {
                         out.bytes[start..].to_vec()
                     } else {
                         ev.complete_plan();

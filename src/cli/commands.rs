@@ -139,6 +139,28 @@ pub enum PointChoice {
     Index(u64),
     /// The top of the best list (`--best`), ranked as `sweep` ranks for `[select]`.
     Best,
+    /// Row R (1 = the best) of the best list that `sweep` writes (`--rank R`): refined values
+    /// where refinement moved it.
+    Rank(u64),
+}
+
+/// The point `analyze` and `draw` evaluate, resolved from `--index`, `--best`, `--rank` and
+/// `--set`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChosenPoint {
+    /// The grid point: `--index`'s (also the one whose other values `--set` keeps), `--best`'s,
+    /// or the one refinement started from (`--rank`).
+    pub index: u64,
+    /// The index JSON reports: `None` under `--set`.
+    pub json_index: Option<u64>,
+    /// The variable values to evaluate at (one per sweep variable; a string variable holds
+    /// its value's index).
+    pub vars: Vec<f64>,
+    /// Whether `vars` are grid point `index`'s own values.
+    pub on_grid: bool,
+    /// How text output names the point: `grid point 12`, `best-list rank 2 (refined from grid
+    /// point 12)`, `point set by --set (other variables at grid point 0)`.
+    pub place: String,
 }
 
 impl Default for PointChoice {
@@ -167,9 +189,228 @@ pub enum PointChoiceError {
     /// `--mode` outside 1..3.
     #[error(transparent)]
     Mode(#[from] graspopt::draw::ModeIndexError),
-    /// The in-process sweep of `--best` failed.
-    #[error("--best: the sweep failed: {0}")]
+    /// The in-process sweep of `--best` or `--rank` failed.
+    #[error("the in-process sweep failed: {0}")]
     Sweep(#[from] SweepError),
+    /// `--rank` on a scenario without `[select]`.
+    #[error("--rank needs a [select] table: without one there is no best list")]
+    RankWithoutSelect,
+    /// `--rank 0`.
+    #[error("--rank 0: ranks count from 1 (the best)")]
+    RankZero,
+    /// `--rank R` past the end of the best list.
+    #[error("--rank {rank}: the best list has {len} row(s)")]
+    RankOutOfRange {
+        /// The rank given.
+        rank: u64,
+        /// The rows of the best list.
+        len: usize,
+    },
+    /// `--set` without `=`.
+    #[error("--set {given}: expected NAME=VALUE (a sweep variable and its value)")]
+    SetSyntax {
+        /// What was given.
+        given: String,
+    },
+    /// `--set` of a name that is not a sweep variable.
+    #[error("--set {name}=…: `{name}` is not a sweep variable{suggestion}; the sweep variables are: {known}")]
+    SetUnknown {
+        /// The name.
+        name: String,
+        /// ` (did you mean `x`?)` or nothing.
+        suggestion: String,
+        /// The sweep variables.
+        known: String,
+    },
+    /// The same name twice.
+    #[error("--set {name}=… is given twice")]
+    SetRepeated {
+        /// The name.
+        name: String,
+    },
+    /// A value that the variable cannot take.
+    #[error("--set {name}={value}: {problem}")]
+    SetValue {
+        /// The variable.
+        name: String,
+        /// The value given.
+        value: String,
+        /// What is wrong.
+        problem: String,
+    },
+}
+
+/// The values of `--set NAME=VALUE` applied to `vars` (one per sweep variable).
+fn apply_sets(
+    scenario: &Scenario,
+    sets: &[String],
+    vars: &mut [f64],
+) -> Result<(), PointChoiceError> {
+    let grid = &scenario.grid;
+    let mut seen: Vec<usize> = Vec::new();
+    for given in sets {
+        let (name, value) = given
+            .split_once('=')
+            .map(|(n, v)| (n.trim(), v.trim()))
+            .ok_or_else(|| PointChoiceError::SetSyntax {
+                given: given.clone(),
+            })?;
+        let names = || grid.vars.iter().map(|v| v.name.as_str());
+        let k = grid
+            .position(name)
+            .ok_or_else(|| PointChoiceError::SetUnknown {
+                name: name.to_owned(),
+                suggestion: graspopt::suggest::did_you_mean(name, names()),
+                known: if grid.vars.is_empty() {
+                    "none (the scenario has no [sweep])".to_owned()
+                } else {
+                    names().collect::<Vec<_>>().join(", ")
+                },
+            })?;
+        if seen.contains(&k) {
+            return Err(PointChoiceError::SetRepeated {
+                name: name.to_owned(),
+            });
+        }
+        seen.push(k);
+        let values = &grid.vars[k].values;
+        let bad = |problem: String| PointChoiceError::SetValue {
+            name: name.to_owned(),
+            value: value.to_owned(),
+            problem,
+        };
+        vars[k] = if values.is_strings() {
+            let labels: Vec<&str> = (0..values.len()).filter_map(|i| values.label(i)).collect();
+            let text = value.trim_matches('"');
+            match labels.iter().position(|l| *l == text) {
+                Some(i) => i as f64,
+                None => {
+                    return Err(bad(format!(
+                        "not one of the variable's values ({}){}",
+                        labels.join(", "),
+                        graspopt::suggest::did_you_mean(text, labels.iter().copied())
+                    )))
+                }
+            }
+        } else {
+            let e = graspopt::expr::Expr::parse(value, &[])
+                .map_err(|e| bad(format!("not a constant expression: {e}")))?;
+            let v = e
+                .eval(&[])
+                .map_err(|e| bad(format!("not a constant expression: {e}")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("the value {v} is not finite")));
+            }
+            v
+        };
+    }
+    Ok(())
+}
+
+/// The final best list, as `sweep` writes it (evaluates every grid point in process).
+fn best_list_in_process(
+    scenario: &Scenario,
+) -> Result<Vec<graspopt::select::BestEntry>, PointChoiceError> {
+    let opts = graspopt::sweep::SweepOptions {
+        threads: None,
+        shard: Shard::ALL,
+        skip: 0,
+        csv: false,
+        top: graspopt::select::candidate_capacity(scenario),
+        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
+    };
+    let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
+    Ok(graspopt::select::best_list(
+        scenario,
+        &summary.best,
+        graspopt::select::ListKind::Final,
+    ))
+}
+
+/// Resolves `choice` and `sets` (`--set NAME=VALUE`, not with `--best` or `--rank`) to the
+/// point to evaluate. `--best` and `--rank` evaluate every grid point in process (no CSV is
+/// written) and say so on `err`.
+pub fn choose_point(
+    scenario: &Scenario,
+    choice: PointChoice,
+    sets: &[String],
+    err: &mut dyn Write,
+) -> Result<ChosenPoint, PointChoiceError> {
+    let grid_point = |index: u64, place: String| {
+        let mut vars = vec![0.0; scenario.grid.vars.len()];
+        scenario.grid.point(index, &mut vars);
+        ChosenPoint {
+            index,
+            json_index: Some(index),
+            vars,
+            on_grid: true,
+            place,
+        }
+    };
+    match choice {
+        PointChoice::Rank(rank) => {
+            if scenario.select.is_none() {
+                return Err(PointChoiceError::RankWithoutSelect);
+            }
+            if rank == 0 {
+                return Err(PointChoiceError::RankZero);
+            }
+            let _ = writeln!(
+                err,
+                "--rank: evaluating all {} grid points of {} in process to rank them (no CSV is written)",
+                scenario.len(),
+                scenario.name
+            );
+            let list = best_list_in_process(scenario)?;
+            let entry = usize::try_from(rank - 1)
+                .ok()
+                .and_then(|r| list.get(r))
+                .ok_or(PointChoiceError::RankOutOfRange {
+                    rank,
+                    len: list.len(),
+                })?;
+            let moved = entry.refined == Some(true);
+            let place = if moved {
+                format!(
+                    "best-list rank {rank} (refined from grid point {})",
+                    entry.index
+                )
+            } else {
+                format!("best-list rank {rank} (grid point {})", entry.index)
+            };
+            let _ = writeln!(
+                err,
+                "--rank {rank}: {place} ({} = {:.6e})",
+                scenario.objective().label(),
+                entry.score
+            );
+            let mut chosen = grid_point(entry.index, place);
+            if moved {
+                chosen.vars.clone_from(&entry.vars);
+                chosen.on_grid = false;
+            }
+            Ok(chosen)
+        }
+        PointChoice::Best => {
+            let index = resolve_point(scenario, choice, err)?;
+            Ok(grid_point(index, format!("grid point {index}")))
+        }
+        PointChoice::Index(_) => {
+            let index = resolve_point(scenario, choice, err)?;
+            let mut chosen = grid_point(index, format!("grid point {index}"));
+            if !sets.is_empty() {
+                apply_sets(scenario, sets, &mut chosen.vars)?;
+                chosen.json_index = None;
+                chosen.on_grid = false;
+                chosen.place = if scenario.grid.vars.len() > sets.len() {
+                    format!("point set by --set (other variables at grid point {index})")
+                } else {
+                    "point set by --set".to_owned()
+                };
+            }
+            Ok(chosen)
+        }
+    }
 }
 
 /// Resolves `choice` to a grid index. `--best` evaluates every grid point in process (no CSV
@@ -185,6 +426,7 @@ pub fn resolve_point(
             index,
             len: scenario.len(),
         }),
+        PointChoice::Rank(_) => Err(PointChoiceError::RankWithoutSelect),
         PointChoice::Best => {
             if scenario.select.is_none() {
                 return Err(PointChoiceError::BestWithoutSelect);
@@ -201,6 +443,7 @@ pub fn resolve_point(
                 skip: 0,
                 csv: false,
                 top: 1,
+                rows: true,
             };
             let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
             let best = summary
@@ -229,7 +472,7 @@ pub enum Format {
 }
 
 /// Options of `analyze`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct AnalyzeOptions {
     /// Text or JSON.
     pub format: Format,
@@ -239,13 +482,25 @@ pub struct AnalyzeOptions {
     pub detail: bool,
     /// The grid point to analyse.
     pub point: PointChoice,
+    /// `--set NAME=VALUE`, in the order given.
+    pub set: Vec<String>,
 }
 
-/// Builds the `analyze` report of grid point `index` (which must lie in the grid).
-pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) -> AnalyzeReport {
+/// Builds the `analyze` report of a chosen point ([`choose_point`]).
+pub fn analyze_chosen(
+    scenario: &Scenario,
+    chosen: &ChosenPoint,
+    opts: &AnalyzeOptions,
+) -> AnalyzeReport {
     let mut ev = PointEvaluator::new(scenario);
-    ev.evaluate(index);
-    let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);
+    if chosen.on_grid {
+        ev.evaluate(chosen.index);
+    } else {
+        ev.evaluate_values(&chosen.vars);
+    }
+    let mut report = AnalyzeReport::new(scenario, chosen.index, &ev.vars, &ev.grasp, &ev.analysis);
+    report.index = chosen.json_index;
+    report.place.clone_from(&chosen.place);
     report.reason = ev.invalid_reason();
     if opts.detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
@@ -323,12 +578,13 @@ pub fn analyze(
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
     let scenario = load_warning(path, err)?;
-    let index =
-        resolve_point(&scenario, opts.point, err).map_err(|source| CommandError::Point {
+    let chosen = choose_point(&scenario, opts.point, &opts.set, err).map_err(|source| {
+        CommandError::Point {
             file: path.to_path_buf(),
             source,
-        })?;
-    let report = analyze_report(&scenario, index, opts);
+        }
+    })?;
+    let report = analyze_chosen(&scenario, &chosen, opts);
     let text = match opts.format {
         Format::Json => {
             serde_json::to_string_pretty(&report).expect("the report serialises") + "\n"
@@ -353,6 +609,8 @@ pub struct DrawArgs {
     pub mode: Option<u64>,
     /// SVG path (default `results/<name>.svg`).
     pub output: Option<PathBuf>,
+    /// `--set NAME=VALUE`, in the order given.
+    pub set: Vec<String>,
 }
 
 /// `graspopt draw`: writes the SVG picture of one grid point.
@@ -369,9 +627,14 @@ pub fn draw(
     };
     let mode = graspopt::draw::ModeIndex::new(args.mode.unwrap_or(1))
         .map_err(|e| point_error(e.into()))?;
-    let index = resolve_point(&scenario, args.point, err).map_err(point_error)?;
-    let picture = graspopt::draw::draw_point(&scenario, index, mode);
-    let svg = graspopt::draw::to_svg(&picture, &format!("{}, grid point {index}", scenario.name));
+    let chosen = choose_point(&scenario, args.point, &args.set, err).map_err(point_error)?;
+    let picture = if chosen.on_grid {
+        graspopt::draw::draw_point(&scenario, chosen.index, mode)
+    } else {
+        graspopt::draw::draw_values(&scenario, chosen.index, &chosen.vars, &chosen.place, mode)
+    };
+    let place = &chosen.place;
+    let svg = graspopt::draw::to_svg(&picture, &format!("{}, {place}", scenario.name));
     let svg_path = args
         .output
         .clone()
@@ -380,7 +643,7 @@ pub fn draw(
     write_output(&svg_path, svg.as_bytes())?;
     writeln!(
         out,
-        "draw {}: grid point {index}, eigenvector {} → {}",
+        "draw {}: {place}, eigenvector {} → {}",
         scenario.name,
         mode.get(),
         svg_path.display()
@@ -597,7 +860,8 @@ pub fn sweep(
         shard,
         skip: 0,
         csv: !args.no_csv,
-        top: scenario.select.as_ref().map_or(0, |s| s.top),
+        top: graspopt::select::candidate_capacity(&scenario),
+        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
     };
     let partial = partial_path(&csv_path);
     if args.resume && !args.no_csv && writes_directly(&csv_path) {
@@ -676,36 +940,13 @@ pub fn sweep(
     // The best list before the rename: a final CSV under its name means the run is complete,
     // its best list included.
     let best = best_path(&csv_path);
-    // With `refine`, the best list is polished after the whole shard is known (resumed rows
-    // included), so it depends on the shard's best grid points only.
-    let refined = scenario
-        .select
-        .as_ref()
-        .filter(|s| s.refine)
-        .map(|_| graspopt::refine::refine_best(&scenario, &summary.best));
+    // The final list (`distinct`, refinement, `on_border`) after the whole shard is known
+    // (resumed rows included), so it depends on the shard's ranked grid points only.
+    let kind = graspopt::select::shard_list_kind(&scenario, shard.n);
+    let list = graspopt::select::best_list(&scenario, &summary.best, kind);
     if scenario.select.is_some() {
         ensure_parent(&best)?;
-        let mut itoa = itoa::Buffer::new();
-        let mut bytes;
-        match &refined {
-            Some(list) => {
-                bytes = graspopt::refine::best_header(&scenario);
-                for (rank, r) in list.iter().enumerate() {
-                    bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
-                    bytes.push(b',');
-                    bytes.extend_from_slice(&r.row);
-                }
-            }
-            None => {
-                bytes = header_line(&scenario, true);
-                for (rank, r) in summary.best.iter().enumerate() {
-                    bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
-                    bytes.push(b',');
-                    bytes.extend_from_slice(&r.row);
-                }
-            }
-        }
-        write_output(&best, &bytes)?;
+        write_output(&best, &graspopt::select::best_csv(&scenario, &list))?;
     }
     if let Some(csv) = csv_out {
         csv.finish()?;
@@ -741,14 +982,31 @@ pub fn sweep(
         .collect();
     let _ = writeln!(s, "status counts: {}", counts.join(", "));
     if let Some(sel) = &scenario.select {
-        let _ = writeln!(
-            s,
-            "best points by {} (D = diag[{}, {}, {}]):",
-            sel.objective.label(),
-            Shortest(sel.scale.x),
-            Shortest(sel.scale.y),
-            Shortest(sel.scale.z)
-        );
+        let distinct = if sel.distinct > 0.0 {
+            format!(", more than {} grid steps apart", Shortest(sel.distinct))
+        } else {
+            String::new()
+        };
+        match sel.objective {
+            graspopt::scenario::Objective::NaturalFreq => {
+                let _ = writeln!(
+                    s,
+                    "best points by {} (the smallest μ of H v = μ M v, in 1/s²; independent of \
+                     units and frame){distinct}:",
+                    sel.objective.label()
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "best points by {} (D = diag[{}, {}, {}]){distinct}:",
+                    sel.objective.label(),
+                    Shortest(sel.scale.x),
+                    Shortest(sel.scale.y),
+                    Shortest(sel.scale.z)
+                );
+            }
+        }
         if summary.best.is_empty() {
             match summary.counts[Status::Ok.index()] {
                 0 => {
@@ -763,49 +1021,69 @@ pub fn sweep(
                 }
             }
         }
-        let mut vars = vec![0.0; scenario.grid.vars.len()];
-        /// A line of the summary: start index, variable values, objective, λ_min, and
-        /// whether refinement moved it (None without refinement).
-        type Shown = (u64, Vec<f64>, f64, f64, Option<bool>);
-        let shown: Vec<Shown> = match &refined {
-            Some(list) => list
+        if kind == graspopt::select::ListKind::ShardCandidates {
+            let _ = writeln!(
+                s,
+                "  (shard {shard} of a scenario with distinct = {}: the list holds the shard's {} \
+                 ranked candidates; `merge-best --scenario` applies distinct to the shards' union)",
+                Shortest(sel.distinct),
+                list.len()
+            );
+        }
+        let mut borders: Vec<(usize, String)> = Vec::new();
+        for (rank, e) in list.iter().enumerate() {
+            let values = graspopt::report::point_values(&scenario, &e.vars);
+            let values: Vec<String> = values
                 .iter()
-                .map(|r| {
-                    (
-                        r.start,
-                        r.vars.clone(),
-                        r.score,
-                        r.lambda_min,
-                        Some(r.moved),
-                    )
-                })
-                .collect(),
-            None => summary
-                .best
-                .iter()
-                .map(|r| {
-                    scenario.grid.point(r.index, &mut vars);
-                    (r.index, vars.clone(), r.score, r.lambda_min, None)
-                })
-                .collect(),
-        };
-        for (rank, (index, vars, score, lambda_min, moved)) in shown.iter().enumerate() {
-            let values = graspopt::report::point_values(&scenario, vars);
-            let values: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-            let note = match moved {
+                .map(|(k, v)| format!("{k} = {}", graspopt::report::text_value(v)))
+                .collect();
+            let note = match e.refined {
                 Some(true) => "  (refined)",
                 Some(false) => "  (not moved by refinement)",
                 None => "",
             };
+            let border: Vec<String> = graspopt::select::on_border(&scenario.grid, &e.vars)
+                .into_iter()
+                .map(|k| {
+                    let value = graspopt::report::text_number(e.vars[k]);
+                    let name = &scenario.grid.vars[k].name;
+                    if !borders.iter().any(|(j, v)| *j == k && *v == value) {
+                        borders.push((k, value.clone()));
+                    }
+                    format!("{name} = {value}")
+                })
+                .collect();
+            let border = if border.is_empty() {
+                String::new()
+            } else {
+                format!("  [on the border: {}]", border.join(", "))
+            };
             let _ = writeln!(
                 s,
-                "  {:>3}. index {:>8}  {}  {} = {:.6e}  λ_min = {:.6e}{note}",
+                "  {:>3}. index {:>8}  {}  {} = {:.6e}  λ_min = {:.6e}{note}{border}",
                 rank + 1,
-                index,
+                e.index,
                 values.join(", "),
                 sel.objective.label(),
-                score,
-                lambda_min
+                e.score,
+                e.lambda_min
+            );
+        }
+        if !borders.is_empty() {
+            let on: Vec<String> = borders
+                .iter()
+                .map(|(k, v)| format!("{} = {v}", scenario.grid.vars[*k].name))
+                .collect();
+            let n = list
+                .iter()
+                .filter(|e| !graspopt::select::on_border(&scenario.grid, &e.vars).is_empty())
+                .count();
+            let _ = writeln!(
+                s,
+                "note: {n} of the {} best points lie on the border of the swept range ({}): \
+                 the optimum may lie outside it",
+                list.len(),
+                on.join(", ")
             );
         }
     }
@@ -817,11 +1095,17 @@ pub fn sweep(
 /// list a single run over the whole grid writes): points by weighted λ_min, best first, ties
 /// in index order, re-ranked from 1. `by` is the score column (`weighted_lambda_min`, or
 /// `modal_lambda_min` for `objective = "natural_freq"`).
+///
+/// With `scenario` (`--scenario FILE`), every list must have that scenario's best-list columns,
+/// and where it has `[select] distinct` the rule is applied again to the union (its rows' variable
+/// values give the distances) and `steps_to_better` is recomputed. A list ranked with `distinct`
+/// (it has a `steps_to_better` column) cannot be merged without the scenario.
 pub fn merge_best(
     inputs: &[PathBuf],
     output: &Path,
     top: usize,
     by: &str,
+    scenario: Option<&Scenario>,
 ) -> Result<usize, CommandError> {
     let mut header: Option<csv::StringRecord> = None;
     let mut rows: Vec<(f64, u64, csv::StringRecord)> = Vec::new();
@@ -832,6 +1116,29 @@ pub fn merge_best(
         };
         let mut r = csv::Reader::from_path(path).map_err(csv_err)?;
         let h = r.headers().map_err(csv_err)?.clone();
+        match scenario {
+            None if h.iter().any(|c| c == "steps_to_better") => {
+                return Err(CommandError::Usage(format!(
+                    "{}: this best list was ranked with [select] distinct (it has a \
+                     `steps_to_better` column): merge-best needs --scenario FILE to apply \
+                     distinct again to the union of the lists",
+                    path.display()
+                )));
+            }
+            Some(sc) => {
+                let expected = graspopt::select::best_header(sc);
+                let expected = String::from_utf8_lossy(&expected);
+                let fields: Vec<&str> = expected.trim_end().split(',').collect();
+                if h.iter().ne(fields.iter().copied()) {
+                    return Err(CommandError::Usage(format!(
+                        "{}: its columns are not those of the best list of scenario {}",
+                        path.display(),
+                        sc.name
+                    )));
+                }
+            }
+            None => {}
+        }
         match &header {
             None => header = Some(h.clone()),
             Some(first) if *first != h => {
@@ -888,6 +1195,30 @@ pub fn merge_best(
         .ok_or_else(|| CommandError::Usage("merge-best needs at least one best list".to_owned()))?;
     rows.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     rows.dedup_by_key(|r| r.1);
+    let distinct = scenario
+        .and_then(|sc| sc.select.as_ref().map(|sel| (sc, sel.distinct)))
+        .filter(|(_, d)| *d > 0.0);
+    if let Some((sc, d)) = distinct {
+        let positions = row_positions(sc, &header, &rows, inputs)?;
+        let kept = graspopt::select::greedy(&sc.grid, d, &positions, top);
+        let last = header.len() - 1;
+        let mut thinned = Vec::with_capacity(kept.len());
+        for (k, &i) in kept.iter().enumerate() {
+            let nearest = kept[..k]
+                .iter()
+                .map(|&j| graspopt::select::distance(&sc.grid, &positions[j], &positions[i]))
+                .fold(f64::INFINITY, f64::min);
+            let (score, index, rec) = &rows[i];
+            let mut fields: Vec<String> = rec.iter().map(String::from).collect();
+            fields[last] = if nearest.is_finite() {
+                zmij::Buffer::new().format_finite(nearest).to_owned()
+            } else {
+                String::new()
+            };
+            thinned.push((*score, *index, csv::StringRecord::from(fields)));
+        }
+        rows = thinned;
+    }
     rows.truncate(top);
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
     let io = |source| CommandError::Csv {
@@ -906,6 +1237,50 @@ pub fn merge_best(
     ensure_parent(output)?;
     write_output(output, &bytes)?;
     Ok(rows.len())
+}
+
+/// The positions of `distinct` of best-list rows, from their variable columns.
+fn row_positions(
+    scenario: &Scenario,
+    header: &csv::StringRecord,
+    rows: &[(f64, u64, csv::StringRecord)],
+    inputs: &[PathBuf],
+) -> Result<Vec<Vec<f64>>, CommandError> {
+    let grid = &scenario.grid;
+    let cols: Vec<usize> = grid
+        .vars
+        .iter()
+        .map(|v| header.iter().position(|c| c == v.name).unwrap_or(usize::MAX))
+        .collect();
+    let mut out = Vec::with_capacity(rows.len());
+    for (_, index, rec) in rows {
+        let bad = |name: &str, value: &str| {
+            CommandError::Usage(format!(
+                "{}: the row of index {index} has `{name}` = `{value}`, not a value of scenario {}",
+                inputs[0].display(),
+                scenario.name
+            ))
+        };
+        let mut vars = vec![0.0; grid.vars.len()];
+        for ((var, &c), v) in grid.vars.iter().zip(&cols).zip(vars.iter_mut()) {
+            let field = rec.get(c).unwrap_or("");
+            *v = if var.values.is_strings() {
+                (0..var.values.len())
+                    .find(|&i| var.values.label(i) == Some(field))
+                    .ok_or_else(|| bad(&var.name, field))? as f64
+            } else {
+                field
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(&var.name, field))?
+            };
+        }
+        let mut p = vec![0.0; grid.vars.len()];
+        graspopt::select::value_positions(grid, &vars, &mut p);
+        out.push(p);
+    }
+    Ok(out)
 }
 
 /// Options of `graspopt merge`.
@@ -970,7 +1345,13 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     if let Some(sel) = scenario.as_ref().and_then(|s| s.select.as_ref()) {
         let lists: Vec<PathBuf> = args.parts.iter().map(|p| best_path(p)).collect();
         let best = best_path(&args.output);
-        let n = match merge_best(&lists, &best, sel.top, sel.objective.column()) {
+        let n = match merge_best(
+            &lists,
+            &best,
+            sel.top,
+            sel.objective.column(),
+            scenario.as_ref(),
+        ) {
             Ok(n) => n,
             Err(e) => {
                 output.abandon();

@@ -36,6 +36,7 @@ pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
     PointInfo {
         name: scenario.name.clone(),
         index,
+        place: format!("grid point {index}"),
         values,
         fingers: scenario.fingers.iter().map(|f| f.name.clone()).collect(),
         ranked: scenario.select.is_some(),
@@ -49,6 +50,24 @@ pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
     ev.evaluate(index);
     let info = point_info(scenario, index, &ev.vars);
     // The point's own outline where a shape value is swept.
+    let shape = ev.outline();
+    picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
+}
+
+/// Evaluates `scenario` at the variable values `vars` (one per sweep variable; off the grid
+/// too, as `--set` and a refined `--rank` give them) and builds its picture; `place` names the
+/// point in the caption and `index` is the grid point it comes from.
+pub fn draw_values(
+    scenario: &Scenario,
+    index: u64,
+    vars: &[f64],
+    place: &str,
+    mode: ModeIndex,
+) -> Picture {
+    let mut ev = PointEvaluator::new(scenario);
+    ev.evaluate_values(vars);
+    let mut info = point_info(scenario, index, &ev.vars);
+    info.place = place.to_owned();
     let shape = ev.outline();
     picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
 }

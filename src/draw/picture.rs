@@ -228,8 +228,11 @@ impl ModeIndex {
 pub struct PointInfo {
     /// Scenario name.
     pub name: String,
-    /// Grid index.
+    /// Grid index (for `--set`, the grid point whose other values were used).
     pub index: u64,
+    /// How the caption names the point: `grid point N`, `best-list rank R (from grid point N)`,
+    /// `point set by --set`.
+    pub place: String,
     /// `(variable, value)` of the grid point, in declaration order.
     pub values: Vec<(String, String)>,
     /// Finger names, in scenario order.
@@ -811,14 +814,14 @@ fn caption(
 ) -> Vec<String> {
     let mut lines = Vec::new();
     let point = if info.values.is_empty() {
-        format!("grid point {}", info.index)
+        info.place.clone()
     } else {
         let v: Vec<String> = info
             .values
             .iter()
             .map(|(k, v)| format!("{k} = {v}"))
             .collect();
-        format!("grid point {}: {}", info.index, v.join(", "))
+        format!("{}: {}", info.place, v.join(", "))
     };
     lines.push(vec![info.name.clone(), point]);
 

@@ -416,6 +416,9 @@ pub struct RawSelect {
     pub top: Option<i64>,
     /// `refine`: polish the best list by a local optimisation (see [`super::super::refine`]).
     pub refine: Option<bool>,
+    /// `distinct`: how many grid steps apart the points of the best list must be (see
+    /// [`super::super::select`]).
+    pub distinct: Option<RawNum>,
 }
 
 /// `[forces]`.

@@ -371,6 +371,9 @@ pub struct Select {
     /// Refine the best list by a local optimisation over the numeric sweep variables
     /// (`refine`, default false; see [`super::super::refine`]).
     pub refine: bool,
+    /// A point enters the best list only if it is more than this many grid steps from every
+    /// better point in it (`distinct`, ≥ 0, default 0; see [`super::super::select`]).
+    pub distinct: f64,
 }
 
 /// How contact forces are obtained (`[forces]`).

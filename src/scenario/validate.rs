@@ -1442,11 +1442,26 @@ impl TryFrom<RawScenario> for Scenario {
                 if objective == Objective::NaturalFreq {
                     object.check_modal("select.objective")?;
                 }
+                let distinct = match &s.distinct {
+                    None => 0.0,
+                    Some(r) => {
+                        let v = constant(r, "select.distinct")?;
+                        if !(v >= 0.0) {
+                            return Err(ScenarioError::value(
+                                "select.distinct",
+                                Shortest(v),
+                                "must be ≥ 0 (a distance in grid steps)",
+                            ));
+                        }
+                        v
+                    }
+                };
                 Some(Select {
                     objective,
                     scale,
                     top: top as usize,
                     refine: s.refine.unwrap_or(false),
+                    distinct,
                 })
             }
         };
