@@ -244,6 +244,56 @@ impl Ik {
     }
 }
 
+/// How far a chain had to reach for a target ([`Ik::reach`]), for the report of an
+/// `unreachable` point.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Reach {
+    /// The distance (m) the chain must span: for a first revolute joint, from its axis to the
+    /// fingertip-circle centre; for a first prismatic joint, from the slide's line (through
+    /// joint 2's offset) to that centre.
+    pub distance: f64,
+    /// The least such distance the chain reaches (m).
+    pub min: f64,
+    /// The largest (m); null where a prismatic joint makes it unbounded.
+    #[serde(serialize_with = "finite_or_null")]
+    pub max: f64,
+}
+
+fn finite_or_null<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.serialize_f64(*v)
+    } else {
+        s.serialize_none()
+    }
+}
+
+impl Ik {
+    /// The distance the chain must span to put the fingertip-circle centre at `target` (Σb)
+    /// from a base at `base`, with the interval of distances it can span ([`Reach`]); `None`
+    /// for two prismatic joints (their reach is not a distance).
+    pub fn reach(&self, base: &Pose, target: Vec2) -> Option<Reach> {
+        let w = self.o1_inv.apply(base.inverse().apply(target));
+        match self.kinds {
+            [JointType::Revolute, JointType::Revolute] => Some(Reach {
+                distance: w.norm(),
+                min: (self.r_o - self.r_t).abs(),
+                max: self.r_o + self.r_t,
+            }),
+            [JointType::Revolute, JointType::Prismatic] => Some(Reach {
+                distance: w.norm(),
+                min: cross(self.a, self.d).abs(),
+                max: f64::INFINITY,
+            }),
+            [JointType::Prismatic, JointType::Revolute] => Some(Reach {
+                distance: (w.y - self.o2.y).abs(),
+                min: 0.0,
+                max: self.r_t,
+            }),
+            [JointType::Prismatic, JointType::Prismatic] => None,
+        }
+    }
+}
+
 /// Why `limits` is rejected.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum LimitsError {

@@ -226,6 +226,43 @@ pub fn natural_freq(mu: f64, max_abs: f64) -> Option<f64> {
     (mu > ZERO_MODE * max_abs).then(|| mu.sqrt() / (2.0 * std::f64::consts::PI))
 }
 
+/// The name of a natural mode `v = [x, y, ζ]` by where its kinetic energy goes: `"mainly
+/// rotation"` when the rotational share `I ζ² / (vᵀ M v)` about the centre of gravity exceeds
+/// one half, else `"mainly translation along x"` (or `y`, or `at θ°`) after the direction in
+/// which the centre of gravity moves, `[x − ζ c_y, y + ζ c_x]` (a direction within 1e-9 rad of
+/// an axis is that axis; θ in (−90°, 90°], as a mode's sign is arbitrary). `vᵀ M v` splits into
+/// `m |v_g|² + I ζ²`, so the shares add up to one.
+pub fn mode_name(v: &Vec3, mass: &MassMatrix) -> String {
+    let c = mass.com();
+    let vg = Vec2::new(v.x - v.z * c.y, v.y + v.z * c.x);
+    let rot = mass.inertia() * v.z * v.z;
+    let total = mass.mass() * vg.norm_squared() + rot;
+    if !(total > 0.0) {
+        return "no motion".to_owned();
+    }
+    if rot / total > 0.5 {
+        return "mainly rotation".to_owned();
+    }
+    // The direction modulo π, in (−π/2, π/2].
+    let mut a = vg.y.atan2(vg.x);
+    if a > std::f64::consts::FRAC_PI_2 {
+        a -= std::f64::consts::PI;
+    } else if a <= -std::f64::consts::FRAC_PI_2 {
+        a += std::f64::consts::PI;
+    }
+    const AXIS: f64 = 1e-9;
+    if a.abs() <= AXIS {
+        "mainly translation along x".to_owned()
+    } else if (a.abs() - std::f64::consts::FRAC_PI_2).abs() <= AXIS {
+        "mainly translation along y".to_owned()
+    } else {
+        format!(
+            "mainly translation at {}° from x",
+            crate::report::text_number((a.to_degrees() * 100.0).round() / 100.0)
+        )
+    }
+}
+
 /// The generalized eigenproblem `H v = μ M v` of a symmetric stiffness matrix H.
 ///
 /// μ₁ and its frequency are those of [`modal_min`] (the per-point path's `modal_lambda_min`
@@ -286,6 +323,41 @@ pub fn modal_min(h: &Mat3, mass: &MassMatrix) -> (f64, Option<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn modes_are_named_by_where_their_kinetic_energy_goes() {
+        // m = 2 kg, c = (0.1, 0), I = 0.01 kg·m²: vᵀMv = m|v_g|² + I ζ².
+        let mass = MassMatrix::new(2.0, Vec2::new(0.1, 0.0), 0.01).unwrap();
+        // ζ = 1 about Σo's origin moves the centre of gravity by (0, 0.1): energy 0.02
+        // translational against 0.01 rotational, so translation along y dominates (the
+        // component-wise name would say rotation).
+        assert_eq!(
+            mode_name(&Vec3::new(0.0, 0.0, 1.0), &mass),
+            "mainly translation along y"
+        );
+        // Rotation about the centre of gravity itself: all rotational.
+        assert_eq!(
+            mode_name(&Vec3::new(0.0, -0.1, 1.0), &mass),
+            "mainly rotation"
+        );
+        assert_eq!(
+            mode_name(&Vec3::new(-3.0, 1e-12, 0.0), &mass),
+            "mainly translation along x"
+        );
+        assert_eq!(
+            mode_name(&Vec3::new(1.0, 1.0, 0.0), &mass),
+            "mainly translation at 45° from x"
+        );
+        assert_eq!(
+            mode_name(&Vec3::new(-1.0, 1.0, 0.0), &mass),
+            "mainly translation at -45° from x"
+        );
+        // Translation with a rotation share just below one half, and just above.
+        let v = |z: f64| Vec3::new(1.0, -0.1 * z, z);
+        // v_g = (1, 0): energy 2 translational, 0.01 z² rotational.
+        assert_eq!(mode_name(&v(14.0), &mass), "mainly translation along x");
+        assert_eq!(mode_name(&v(14.2), &mass), "mainly rotation");
+    }
 
     fn mass() -> MassMatrix {
         MassMatrix::new(0.3, Vec2::new(0.004, -0.007), 2.5e-5).unwrap()

@@ -93,6 +93,10 @@ pub struct FingerReport {
     pub base: Option<[f64; 3]>,
     /// The contact in Σb.
     pub contact: Option<ContactReport>,
+    /// At `unreachable`, for a finger whose inverse kinematics cannot reach its target: the
+    /// distance the chain must span and the interval it can span ([`crate::ik::Reach`]);
+    /// null elsewhere.
+    pub reach: Option<crate::ik::Reach>,
 }
 
 /// A finger's contact location in the JSON report, Σb.
@@ -131,14 +135,18 @@ pub struct ModalReport {
     pub vectors: [[f64; 3]; 3],
     /// `√μ/(2π)` (Hz) per mode, null where `μ ≤ 1e-9·max|μ|`.
     pub natural_freqs: [Option<f64>; 3],
+    /// Each mode's name by where its kinetic energy goes ([`crate::modal::mode_name`]).
+    pub names: [String; 3],
 }
 
-impl From<crate::modal::Modal> for ModalReport {
-    fn from(m: crate::modal::Modal) -> Self {
+impl ModalReport {
+    /// The report of the modes `m` of the mass matrix `mass`.
+    pub fn new(m: &crate::modal::Modal, mass: &crate::modal::MassMatrix) -> Self {
         ModalReport {
             lambdas: v3(&m.lambdas),
             vectors: std::array::from_fn(|k| v3(&m.vector(k))),
             natural_freqs: m.natural_freqs,
+            names: std::array::from_fn(|k| crate::modal::mode_name(&m.vector(k), mass)),
         }
     }
 }
@@ -168,11 +176,11 @@ pub struct AnalyzeReport {
     /// H of Eq. (62).
     #[serde(rename = "H")]
     pub h: Option<[[f64; 3]; 3]>,
-    /// G of Eq. (61).
+    /// G of Eq. (61); null where no grasp is built ([`equilibrium_computed`]).
     #[serde(rename = "G")]
-    pub g: [f64; 3],
-    /// max |G_k|.
-    pub residual: f64,
+    pub g: Option<[f64; 3]>,
+    /// max |G_k|; null with `G`.
+    pub residual: Option<f64>,
     /// Eigenvalues, ascending.
     pub eigenvalues: Option<[f64; 3]>,
     /// Unit eigenvectors, same order.
@@ -267,6 +275,43 @@ pub fn text_value(v: &serde_json::Value) -> String {
     match v.as_f64() {
         Some(x) => text_number(x),
         None => v.to_string(),
+    }
+}
+
+/// Whether a point of this status (and stiffness) has an equilibrium wrench G to report: not
+/// where no grasp is built (`invalid_input`, `corner`, `unreachable`, `singular`,
+/// `solver_failed`, and `infeasible` without H), where G would read as a zero, an equilibrium.
+pub fn equilibrium_computed(status: Status, has_h: bool) -> bool {
+    match status {
+        Status::InvalidInput
+        | Status::Corner
+        | Status::Unreachable
+        | Status::Singular
+        | Status::SolverFailed => false,
+        Status::Infeasible => has_h,
+        _ => true,
+    }
+}
+
+/// The reach of a two-joint finger with a fixed base whose inverse kinematics cannot reach its
+/// target at this point (`None` when it can, or where the joint values are given).
+fn unreachable_reach(
+    spec: &crate::scenario::FingerSpec,
+    finger: &crate::model::Finger,
+    scenario: &Scenario,
+    vars: &[f64],
+    object: &crate::geometry::Pose,
+) -> Option<crate::ik::Reach> {
+    let branch = spec.branch_at(&scenario.grid, vars)?;
+    let crate::model::BasePlacement::Fixed(base) = finger.base else {
+        return None;
+    };
+    let contact = finger.contact_frame(object);
+    let target = contact.p + finger.tip_radius * contact.n;
+    let ik = crate::ik::Ik::new(&finger.chain);
+    match ik.solve(&base, target, branch) {
+        crate::ik::IkOutcome::Unreachable => ik.reach(&base, target),
+        _ => None,
     }
 }
 
@@ -372,9 +417,15 @@ impl AnalyzeReport {
                         normal: p.normal,
                         curvature: p.kappa_o,
                     }),
+                    reach: if a.status == Status::Unreachable && n_joints == 2 {
+                        unreachable_reach(spec, finger, scenario, vars, &grasp.object.pose)
+                    } else {
+                        None
+                    },
                 }
             })
             .collect();
+        let built = equilibrium_computed(a.status, a.h.is_some());
         AnalyzeReport {
             name: scenario.name.clone(),
             index: Some(index),
@@ -384,8 +435,8 @@ impl AnalyzeReport {
             reason: None,
             stable: a.stable,
             h: a.h.as_ref().map(m3),
-            g: v3(&a.g),
-            residual: a.residual,
+            g: built.then(|| v3(&a.g)),
+            residual: built.then_some(a.residual),
             eigenvalues: a.eigen.map(|e| v3(&e.values)),
             eigenvectors: a.eigen.map(|e| std::array::from_fn(|k| v3(&e.vector(k)))),
             lambda_min: a.lambda_min(),
@@ -397,7 +448,9 @@ impl AnalyzeReport {
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
             modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
-                (Some(h), Some(mass)) => Some(crate::modal::modal(h, &mass).into()),
+                (Some(h), Some(mass)) => {
+                    Some(ModalReport::new(&crate::modal::modal(h, &mass), &mass))
+                }
                 _ => None,
             },
             fingers,
@@ -448,11 +501,22 @@ impl AnalyzeReport {
                 let _ = writeln!(s, "Status:  {}", self.status);
             }
         }
-        let _ = writeln!(
-            s,
-            "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
-            self.residual, self.g[0], self.g[1], self.g[2]
-        );
+        match (self.residual, self.g) {
+            (Some(r), Some(g)) => {
+                let _ = writeln!(
+                    s,
+                    "Equilibrium residual max|G| = {r:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
+                    g[0], g[1], g[2]
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "Equilibrium: no equilibrium computed (no grasp is built at status {})",
+                    self.status
+                );
+            }
+        }
         match (self.force_optimum, self.force_objective) {
             (Some(kind), Some(obj)) => {
                 let gap = self
@@ -528,7 +592,7 @@ impl AnalyzeReport {
                     v[0],
                     v[1],
                     v[2],
-                    mode_name(&Vec3::new(v[0], v[1], v[2]))
+                    m.names[k]
                 );
             }
         }
@@ -587,6 +651,21 @@ impl AnalyzeReport {
                     c.point[1],
                     opt(c.normal),
                     opt(c.curvature)
+                );
+            }
+        }
+        for f in &self.fingers {
+            if let Some(r) = &f.reach {
+                let max = if r.max.is_finite() {
+                    format!("{:.6e} m", r.max)
+                } else {
+                    "unbounded".to_owned()
+                };
+                let _ = writeln!(
+                    s,
+                    "  {}: unreachable: the target (fingertip-circle centre) is {:.6e} m from the \
+                     chain's first joint; the chain reaches {:.6e} m to {max}",
+                    f.name, r.distance, r.min
                 );
             }
         }

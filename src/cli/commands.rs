@@ -1250,7 +1250,12 @@ fn row_positions(
     let cols: Vec<usize> = grid
         .vars
         .iter()
-        .map(|v| header.iter().position(|c| c == v.name).unwrap_or(usize::MAX))
+        .map(|v| {
+            header
+                .iter()
+                .position(|c| c == v.name)
+                .unwrap_or(usize::MAX)
+        })
         .collect();
     let mut out = Vec::with_capacity(rows.len());
     for (_, index, rec) in rows {
