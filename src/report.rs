@@ -90,6 +90,10 @@ pub struct FingerReport {
     pub base: Option<[f64; 3]>,
     /// The contact in Σb.
     pub contact: Option<ContactReport>,
+    /// At `unreachable`, for a finger whose inverse kinematics cannot reach its target: the
+    /// distance the chain must span and the interval it can span ([`crate::ik::Reach`]);
+    /// null elsewhere.
+    pub reach: Option<crate::ik::Reach>,
 }
 
 /// A finger's contact location in the JSON report, Σb.
@@ -128,14 +132,18 @@ pub struct ModalReport {
     pub vectors: [[f64; 3]; 3],
     /// `√μ/(2π)` (Hz) per mode, null where `μ ≤ 1e-9·max|μ|`.
     pub natural_freqs: [Option<f64>; 3],
+    /// Each mode's name by where its kinetic energy goes ([`crate::modal::mode_name`]).
+    pub names: [String; 3],
 }
 
-impl From<crate::modal::Modal> for ModalReport {
-    fn from(m: crate::modal::Modal) -> Self {
+impl ModalReport {
+    /// The report of the modes `m` of the mass matrix `mass`.
+    pub fn new(m: &crate::modal::Modal, mass: &crate::modal::MassMatrix) -> Self {
         ModalReport {
             lambdas: v3(&m.lambdas),
             vectors: std::array::from_fn(|k| v3(&m.vector(k))),
             natural_freqs: m.natural_freqs,
+            names: std::array::from_fn(|k| crate::modal::mode_name(&m.vector(k), mass)),
         }
     }
 }
@@ -145,8 +153,12 @@ impl From<crate::modal::Modal> for ModalReport {
 pub struct AnalyzeReport {
     /// Scenario name.
     pub name: String,
-    /// Grid point reported (0 unless `--index N` or `--best` chose another).
-    pub index: u64,
+    /// Grid point reported (0 unless `--index N`, `--best` or `--rank` chose another; with
+    /// `--rank`, the grid point refinement started from); null under `--set`.
+    pub index: Option<u64>,
+    /// How the text names the point (`grid point 12`, `best-list rank 2 (…)`, …).
+    #[serde(skip)]
+    pub place: String,
     /// The sweep-variable values of that point.
     pub point: serde_json::Map<String, serde_json::Value>,
     /// `ok` or the first failed check.
@@ -161,11 +173,11 @@ pub struct AnalyzeReport {
     /// H of Eq. (62).
     #[serde(rename = "H")]
     pub h: Option<[[f64; 3]; 3]>,
-    /// G of Eq. (61).
+    /// G of Eq. (61); null where no grasp is built ([`equilibrium_computed`]).
     #[serde(rename = "G")]
-    pub g: [f64; 3],
-    /// max |G_k|.
-    pub residual: f64,
+    pub g: Option<[f64; 3]>,
+    /// max |G_k|; null with `G`.
+    pub residual: Option<f64>,
     /// Eigenvalues, ascending.
     pub eigenvalues: Option<[f64; 3]>,
     /// Unit eigenvectors, same order.
@@ -229,6 +241,64 @@ pub fn force_parts(
 fn list(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
     let items: Vec<String> = v.iter().map(|&x| fmt(x)).collect();
     format!("[{}]", items.join(", "))
+}
+
+/// A number for text output with at most 12 significant digits, in its shortest form
+/// (`0.97`, not `0.9700000000000001`; `1.5e-7`; CSV, Parquet and JSON keep every digit).
+pub fn text_number(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{}", if v == 0.0 { 0.0 } else { v });
+    }
+    // Rounded to 12 significant digits, then written in the shortest form that reads back as
+    // that rounded value.
+    let rounded: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    crate::scenario::Shortest(rounded).to_string()
+}
+
+/// A sweep-variable value of [`point_values`] for text output: a number by [`text_number`], a
+/// string (a mode or a branch) as it is written in the JSON.
+pub fn text_value(v: &serde_json::Value) -> String {
+    match v.as_f64() {
+        Some(x) => text_number(x),
+        None => v.to_string(),
+    }
+}
+
+/// Whether a point of this status (and stiffness) has an equilibrium wrench G to report: not
+/// where no grasp is built (`invalid_input`, `corner`, `unreachable`, `singular`,
+/// `solver_failed`, and `infeasible` without H), where G would read as a zero, an equilibrium.
+pub fn equilibrium_computed(status: Status, has_h: bool) -> bool {
+    match status {
+        Status::InvalidInput
+        | Status::Corner
+        | Status::Unreachable
+        | Status::Singular
+        | Status::SolverFailed => false,
+        Status::Infeasible => has_h,
+        _ => true,
+    }
+}
+
+/// The reach of a two-joint finger with a fixed base whose inverse kinematics cannot reach its
+/// target at this point (`None` when it can, or where the joint values are given).
+fn unreachable_reach(
+    spec: &crate::scenario::FingerSpec,
+    finger: &crate::model::Finger,
+    scenario: &Scenario,
+    vars: &[f64],
+    object: &crate::geometry::Pose,
+) -> Option<crate::ik::Reach> {
+    let branch = spec.branch_at(&scenario.grid, vars)?;
+    let crate::model::BasePlacement::Fixed(base) = finger.base else {
+        return None;
+    };
+    let contact = finger.contact_frame(object);
+    let target = contact.p + finger.tip_radius * contact.n;
+    let ik = crate::ik::Ik::new(&finger.chain)?;
+    match ik.solve(&base, target, branch) {
+        crate::ik::IkOutcome::Unreachable => ik.reach(&base, target),
+        _ => None,
+    }
 }
 
 /// The sweep-variable values of the point, as JSON.
@@ -314,19 +384,26 @@ impl AnalyzeReport {
                         normal: p.normal,
                         curvature: p.kappa_o,
                     }),
+                    reach: if a.status == Status::Unreachable && n_joints == 2 {
+                        unreachable_reach(spec, finger, scenario, vars, &grasp.object.pose)
+                    } else {
+                        None
+                    },
                 }
             })
             .collect();
+        let built = equilibrium_computed(a.status, a.h.is_some());
         AnalyzeReport {
             name: scenario.name.clone(),
-            index,
+            index: Some(index),
+            place: format!("grid point {index}"),
             point: point_values(scenario, vars),
             status: a.status,
             reason: None,
             stable: a.stable,
             h: a.h.as_ref().map(m3),
-            g: v3(&a.g),
-            residual: a.residual,
+            g: built.then(|| v3(&a.g)),
+            residual: built.then_some(a.residual),
             eigenvalues: a.eigen.map(|e| v3(&e.values)),
             eigenvectors: a.eigen.map(|e| std::array::from_fn(|k| v3(&e.vector(k)))),
             lambda_min: a.lambda_min(),
@@ -338,7 +415,9 @@ impl AnalyzeReport {
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
             modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
-                (Some(h), Some(mass)) => Some(crate::modal::modal(h, &mass).into()),
+                (Some(h), Some(mass)) => {
+                    Some(ModalReport::new(&crate::modal::modal(h, &mass), &mass))
+                }
                 _ => None,
             },
             fingers,
@@ -359,9 +438,9 @@ impl AnalyzeReport {
             let vals: Vec<String> = self
                 .point
                 .iter()
-                .map(|(k, v)| format!("{k} = {v}"))
+                .map(|(k, v)| format!("{k} = {}", text_value(v)))
                 .collect();
-            let _ = writeln!(s, "  grid point {}: {}", self.index, vals.join(", "));
+            let _ = writeln!(s, "  {}: {}", self.place, vals.join(", "));
         }
         let _ = writeln!(s);
         let verdict = match (&self.eigenvalues, self.stable) {
@@ -389,11 +468,22 @@ impl AnalyzeReport {
                 let _ = writeln!(s, "Status:  {}", self.status);
             }
         }
-        let _ = writeln!(
-            s,
-            "Equilibrium residual max|G| = {:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
-            self.residual, self.g[0], self.g[1], self.g[2]
-        );
+        match (self.residual, self.g) {
+            (Some(r), Some(g)) => {
+                let _ = writeln!(
+                    s,
+                    "Equilibrium residual max|G| = {r:.3e}   G = [{:.3e}, {:.3e}, {:.3e}]",
+                    g[0], g[1], g[2]
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "Equilibrium: no equilibrium computed (no grasp is built at status {})",
+                    self.status
+                );
+            }
+        }
         match (self.force_optimum, self.force_objective) {
             (Some(kind), Some(obj)) => {
                 let gap = self
@@ -469,7 +559,7 @@ impl AnalyzeReport {
                     v[0],
                     v[1],
                     v[2],
-                    mode_name(&Vec3::new(v[0], v[1], v[2]))
+                    m.names[k]
                 );
             }
         }
@@ -528,6 +618,21 @@ impl AnalyzeReport {
                     c.point[1],
                     opt(c.normal),
                     opt(c.curvature)
+                );
+            }
+        }
+        for f in &self.fingers {
+            if let Some(r) = &f.reach {
+                let max = if r.max.is_finite() {
+                    format!("{:.6e} m", r.max)
+                } else {
+                    "unbounded".to_owned()
+                };
+                let _ = writeln!(
+                    s,
+                    "  {}: unreachable: the target (fingertip-circle centre) is {:.6e} m from the \
+                     chain's first joint; the chain reaches {:.6e} m to {max}",
+                    f.name, r.distance, r.min
                 );
             }
         }

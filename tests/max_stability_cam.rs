@@ -162,7 +162,7 @@ fn forces_without_an_interior_get_the_lp_answer_without_a_bound() {
     assert_eq!(a.status, Status::Ok, "max_stability too");
     assert_eq!(a.force_optimum, Some(ForceOptimum::Local));
     assert_eq!(a.force_gap, None, "no bound is certified");
-    for (fa, fb) in a.fingers.iter().zip(&b.fingers) {
+    for (fa, fb) in a.fingers().iter().zip(b.fingers()) {
         assert!(
             (fa.force - fb.force).amax() <= 1e-12,
             "{:?} against min_norm's {:?}",

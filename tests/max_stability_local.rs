@@ -179,7 +179,7 @@ fn check_local_optimum(name: &str, text: &str, index: u64, grip: f64, limit: f64
     assert_eq!(a.force_gap, None, "{name}: no bound where a contact slides");
     let reported = a.force_objective.unwrap();
     let p = Point::new(&s, index, grip, limit);
-    let forces: Vec<Vec2> = a.fingers.iter().map(|f| f.force).collect();
+    let forces: Vec<Vec2> = a.fingers().iter().map(|f| f.force).collect();
     let f = p.variables(&forces);
     let here = p.objective(&f);
     assert!(

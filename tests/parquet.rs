@@ -230,6 +230,7 @@ fn tables_agree(text: &str) {
         skip: 0,
         csv: true,
         top: 0,
+        rows: true,
     };
     let mut csv = graspopt::output::header_line(&scenario, false);
     run(&scenario, &opts, &mut csv, &()).unwrap();
