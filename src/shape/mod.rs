@@ -369,6 +369,8 @@ impl ShapeError {
             Some("vertices") => "object.shape.vertices",
             Some("corner_radius") => "object.shape.corner_radius",
             Some("svg") => "object.shape.svg",
+            Some("corner_angle") => "object.shape.corner_angle",
+            Some("scale") => "object.shape.scale",
             _ => "object.shape",
         }
     }
@@ -429,6 +431,184 @@ pub struct MassProperties {
     pub centroid: Vec2,
     /// `∫(|x − centroid|²) dA` (m⁴); the inertia about the centroid is density × this.
     pub polar_inertia: f64,
+}
+
+/// How an outline is read, beside its shape values (`[object.shape]` of SCENARIO.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutlineOptions {
+    /// `corner_angle` (rad, > 0): a junction where the tangent turns by more than this is a
+    /// sharp corner; below it the junction is smooth (default [`CORNER_TURN`]).
+    pub corner_angle: f64,
+    /// `scale` (> 0, paths): metres per unit of the SVG data, applied to every length
+    /// (coordinates and arc radii; default 1).
+    pub scale: f64,
+    /// `flip_y` (paths): the data is in SVG's y-down convention; y is negated after scaling
+    /// (the whole path mirrored, arcs included), and the traversal is still counter-clockwise.
+    pub flip_y: bool,
+    /// Rectangles and polygons: every vertex has a fillet piece even where it has length 0
+    /// (a swept `corner_radius` that is not the constant 0), so piece numbers do not change
+    /// from point to point. The geometry is the same either way.
+    pub keep_fillets: bool,
+}
+
+impl Default for OutlineOptions {
+    fn default() -> Self {
+        OutlineOptions {
+            corner_angle: CORNER_TURN,
+            scale: 1.0,
+            flip_y: false,
+            keep_fillets: false,
+        }
+    }
+}
+
+/// What a listed piece of an outline is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum PieceKind {
+    /// A straight piece (an edge of a polygon or a rectangle, an SVG `L`/`H`/`V`/`Z`).
+    Line,
+    /// A circular arc (a whole circle, or an SVG `A` with equal radii).
+    Arc,
+    /// The fillet of a rectangle's or polygon's corner (possibly of length 0).
+    Fillet,
+    /// An elliptical arc (a whole ellipse, or an SVG `A` with unequal radii).
+    Ellipse,
+    /// An SVG cubic Bézier (`C`/`S`).
+    Cubic,
+    /// An SVG quadratic Bézier (`Q`/`T`).
+    Quadratic,
+}
+
+impl PieceKind {
+    /// The name in `outline`'s output: `line`, `arc`, `fillet`, `ellipse`, `cubic`,
+    /// `quadratic`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PieceKind::Line => "line",
+            PieceKind::Arc => "arc",
+            PieceKind::Fillet => "fillet",
+            PieceKind::Ellipse => "ellipse",
+            PieceKind::Cubic => "cubic",
+            PieceKind::Quadratic => "quadratic",
+        }
+    }
+}
+
+/// One piece of an outline as `graspopt outline` lists it and `at = { piece = K, t }` names
+/// it: a polygon's or rectangle's edge (the straight part between its fillets) or fillet, one
+/// segment of SVG data, or the whole circle or ellipse. Σo, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PieceInfo {
+    /// What it is.
+    pub kind: PieceKind,
+    /// Arc length (m) from `s = 0` to its start, in [0, perimeter).
+    pub sigma: f64,
+    /// Its length (m; 0 for a fillet of radius 0).
+    pub length: f64,
+    /// `s` at its start and end, in [0, 1]; the start is larger for the piece that wraps
+    /// through `s = 0` (a polygon's edge 0); a piece that ends at the start point ends at 1.
+    pub s: [f64; 2],
+    /// Its first point (counter-clockwise).
+    pub start: Vec2,
+    /// Its last point.
+    pub end: Vec2,
+}
+
+impl PieceInfo {
+    /// The one piece of a circle or an ellipse, from `s = 0` at `start` all the way round.
+    fn whole(kind: PieceKind, length: f64, start: Vec2) -> PieceInfo {
+        PieceInfo {
+            kind,
+            sigma: 0.0,
+            length,
+            s: [0.0, 1.0],
+            start,
+            end: start,
+        }
+    }
+}
+
+/// A run of `count` internal pieces from `first` (cyclically) that is one listed piece; with
+/// `count = 0` a piece of length 0 at the start of piece `first` (at the end where `first` is
+/// past the last).
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    kind: PieceKind,
+    first: usize,
+    count: usize,
+}
+
+impl Span {
+    fn info(&self, pieces: &[Piece], starts: &[f64], perimeter: f64) -> PieceInfo {
+        let n = pieces.len();
+        let sigma = starts.get(self.first).copied().unwrap_or(perimeter);
+        let (start, end) = if self.count == 0 {
+            let p = match pieces.get(self.first) {
+                Some(p) => p.ends().0,
+                None => pieces.last().map_or(Vec2::zeros(), |p| p.ends().1),
+            };
+            (p, p)
+        } else {
+            let last = (self.first + self.count - 1) % n;
+            (pieces[self.first % n].ends().0, pieces[last].ends().1)
+        };
+        let length: f64 = (0..self.count)
+            .map(|i| pieces[(self.first + i) % n].len())
+            .sum();
+        let s0 = sigma / perimeter;
+        let end_sigma = sigma + length;
+        let s1 = if end_sigma > perimeter {
+            (end_sigma - perimeter) / perimeter
+        } else {
+            end_sigma / perimeter
+        };
+        PieceInfo {
+            kind: self.kind,
+            sigma: if s0 >= 1.0 { 0.0 } else { sigma },
+            length,
+            s: [if s0 >= 1.0 { 0.0 } else { s0 }, s1],
+            start,
+            end,
+        }
+    }
+}
+
+/// A piece or an edge named by `at = { piece = K, t }` or `at = { edge = K, t }`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PieceRef {
+    /// Listed piece `K` ([`Outline::pieces`]).
+    Piece(usize),
+    /// Edge `K` of a rectangle (0 right, 1 top, 2 left, 3 bottom) or a polygon
+    /// (`vertices[K] → vertices[K+1]`): the straight part between its fillets.
+    Edge(usize),
+}
+
+/// Why `at = { piece | edge, t }` names no place on an outline.
+#[derive(Debug, Error, Clone, Copy, PartialEq)]
+pub enum PieceRefError {
+    /// `piece = K` beyond the outline's pieces.
+    #[error("piece {piece} does not exist: the outline has {count} pieces, 0 to {}", count.saturating_sub(1))]
+    NoPiece {
+        /// The piece named.
+        piece: usize,
+        /// How many there are.
+        count: usize,
+    },
+    /// `edge = K` beyond the edges, or on a shape without edges.
+    #[error("{}", if *count == 0 { format!("edge {edge}: only a rectangle or a polygon has edges (name a piece of `graspopt outline` with `piece`)") } else { format!("edge {edge} does not exist: the shape has {count} edges, 0 to {}", count - 1) })]
+    NoEdge {
+        /// The edge named.
+        edge: usize,
+        /// How many there are (0 for a circle, an ellipse or a path).
+        count: usize,
+    },
+    /// `t` outside [0, 1].
+    #[error("t = {t} is outside [0, 1] (the fraction of the piece's length)")]
+    Outside {
+        /// The value.
+        t: f64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -520,6 +700,12 @@ pub struct Outline {
     perimeter: f64,
     /// `s` of every sharp corner, ascending in [0, 1).
     corners: Vec<f64>,
+    /// The signed turn of the tangent (rad) at each of `corners`.
+    corner_turns: Vec<f64>,
+    /// The pieces as `outline` lists them (see [`PieceInfo`]).
+    listed: Vec<PieceInfo>,
+    /// For a rectangle or polygon: the listed piece of edge `K` (`vertices[K] → vertices[K+1]`).
+    edges: Vec<usize>,
     mass: MassProperties,
     lo: Vec2,
     hi: Vec2,
@@ -528,7 +714,8 @@ pub struct Outline {
 
 /// Tangent turn (rad) above which a junction is a sharp corner (SCENARIO.md: `corner_angle`,
 /// default 1e-6 rad: CAD data of 9 significant digits has kinks of about 1e-7 rad, which are
-/// smooth junctions). A `corner_angle` key, when it comes, feeds this value.
+/// smooth junctions). It is the default of `[object.shape] corner_angle`
+/// ([`OutlineOptions::corner_angle`]).
 pub const CORNER_TURN: f64 = 1e-6;
 /// Smallest length (m) of an outline: every radius, semi-axis, size, edge and non-zero
 /// `corner_radius`. With lengths in [`MIN_LENGTH`], [`MAX_LENGTH`] the area (∝ L²), the
@@ -587,6 +774,18 @@ fn table(
 impl Outline {
     /// Validates `spec` and precomputes its tables.
     pub fn new(spec: &ShapeSpec) -> Result<Outline, ShapeError> {
+        Outline::with_options(spec, &OutlineOptions::default())
+    }
+
+    /// [`Outline::new`] read with `options` (`[object.shape] corner_angle`, `scale`,
+    /// `flip_y`, and whether fillets of zero length stay pieces).
+    pub fn with_options(spec: &ShapeSpec, options: &OutlineOptions) -> Result<Outline, ShapeError> {
+        let o = options;
+        for (field, value) in [("corner_angle", o.corner_angle), ("scale", o.scale)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ShapeError::NonPositive { field, value });
+            }
+        }
         match spec {
             ShapeSpec::Circle { radius } => {
                 let r = positive("radius", *radius)?;
@@ -594,6 +793,9 @@ impl Outline {
                     form: Form::Circle { r },
                     perimeter: TAU * r,
                     corners: Vec::new(),
+                    corner_turns: Vec::new(),
+                    listed: vec![PieceInfo::whole(PieceKind::Arc, TAU * r, Vec2::new(r, 0.0))],
+                    edges: Vec::new(),
                     mass: MassProperties {
                         area: PI * r * r,
                         centroid: Vec2::zeros(),
@@ -617,12 +819,19 @@ impl Outline {
                 })?;
                 Outline::guarded(Outline {
                     perimeter: curve.length(),
+                    listed: vec![PieceInfo::whole(
+                        PieceKind::Ellipse,
+                        curve.length(),
+                        Vec2::new(a, 0.0),
+                    )],
                     form: Form::Ellipse {
                         a,
                         b,
                         curve: Box::new(curve),
                     },
                     corners: Vec::new(),
+                    corner_turns: Vec::new(),
+                    edges: Vec::new(),
                     mass: MassProperties {
                         area: PI * a * b,
                         centroid: Vec2::zeros(),
@@ -641,14 +850,22 @@ impl Outline {
                 let h = positive("size[1]", size[1])?;
                 let (x, y) = (0.5 * w, 0.5 * h);
                 let v = [[x, -y], [x, y], [-x, y], [-x, -y]];
-                Outline::polygon(&v, *corner_radius)
+                Outline::polygon(&v, *corner_radius, o)
             }
             ShapeSpec::Polygon {
                 vertices,
                 corner_radius,
-            } => Outline::polygon(vertices, *corner_radius),
+            } => Outline::polygon(vertices, *corner_radius, o),
             ShapeSpec::Path { svg } => {
-                let (segs, numbers) = svg::parse(svg)?;
+                let units = svg::Units {
+                    scale: o.scale,
+                    flip_y: o.flip_y,
+                };
+                let svg::Parsed {
+                    segs,
+                    numbers,
+                    quadratic,
+                } = svg::parse(svg, units)?;
                 // Signed area and size from the raw segments (no arc-length tables yet).
                 let area: f64 = segs
                     .iter()
@@ -710,12 +927,37 @@ impl Outline {
                     .iter()
                     .map(|(s, k)| seg_piece(s, *k))
                     .collect::<Result<Vec<_>, _>>()?;
-                Outline::guarded(Outline::from_pieces(pieces))
+                // One listed piece per segment of the data (an arc split into quarter turns,
+                // a cubic split at its cusp: still one), in traversal order.
+                let mut spans: Vec<Span> = Vec::new();
+                for (i, (seg, k)) in numbered.iter().enumerate() {
+                    match spans.last_mut() {
+                        Some(last) if numbered[last.first].1 == *k => last.count += 1,
+                        _ => spans.push(Span {
+                            kind: match seg {
+                                svg::Seg::Line(..) => PieceKind::Line,
+                                svg::Seg::Arc { .. } => PieceKind::Arc,
+                                svg::Seg::EllipseArc { .. } => PieceKind::Ellipse,
+                                svg::Seg::Cubic(_) if quadratic.get(*k) == Some(&true) => {
+                                    PieceKind::Quadratic
+                                }
+                                svg::Seg::Cubic(_) => PieceKind::Cubic,
+                            },
+                            first: i,
+                            count: 1,
+                        }),
+                    }
+                }
+                Outline::guarded(Outline::from_pieces(pieces, &spans, o.corner_angle))
             }
         }
     }
 
-    fn polygon(vertices: &[[f64; 2]], corner_radius: f64) -> Result<Outline, ShapeError> {
+    fn polygon(
+        vertices: &[[f64; 2]],
+        corner_radius: f64,
+        options: &OutlineOptions,
+    ) -> Result<Outline, ShapeError> {
         let n = vertices.len();
         if n < 3 {
             return Err(ShapeError::TooFewVertices { count: n });
@@ -791,30 +1033,55 @@ impl Outline {
             .fold(0.0, f64::max);
         let tiny = 1e-14 * scale;
         let mut pieces = Vec::with_capacity(2 * n + 1);
+        // The listed pieces: edge k's line (counter-clockwise edge k), then the fillet at its
+        // end (where fillets are pieces: a non-zero corner_radius, or a swept one).
+        let fillets = corner_radius > 0.0 || options.keep_fillets;
+        let mut spans: Vec<Span> = Vec::with_capacity(2 * n);
         let mid = 0.5 * (w[0] + w[1]);
         let push_line = |pieces: &mut Vec<Piece>, a: Vec2, b: Vec2| {
             if (b - a).norm() > tiny {
                 pieces.push(Piece::line(a, b));
             }
         };
+        let span = |pieces: &Vec<Piece>, kind: PieceKind, before: usize| Span {
+            kind,
+            first: before,
+            count: pieces.len() - before,
+        };
         for k in 0..n {
             let (a, b) = (w[k], w[(k + 1) % n]);
             let u = (b - a).normalize();
             let from = if k == 0 { mid } else { a + u * d[k] };
             let t1 = b - u * d[(k + 1) % n];
+            let before = pieces.len();
             push_line(&mut pieces, from, t1);
+            spans.push(span(&pieces, PieceKind::Line, before));
             // The fillet at b.
             let j = (k + 1) % n;
             let next = (w[(j + 1) % n] - b).normalize();
             let delta = cross(u, next).atan2(u.dot(&next));
+            let before = pieces.len();
             if corner_radius > 0.0 && delta.abs() > 0.0 && d[j] > 0.0 {
                 let left = Vec2::new(-u.y, u.x);
                 let c = t1 + left * (corner_radius * delta.signum());
                 let e = t1 - c;
                 pieces.push(Piece::arc(c, corner_radius, e.y.atan2(e.x), delta));
             }
+            if fillets {
+                spans.push(span(&pieces, PieceKind::Fillet, before));
+            }
         }
+        let before = pieces.len();
         push_line(&mut pieces, w[0] + (w[1] - w[0]).normalize() * d[0], mid);
+        // Edge 0 is one listed piece that wraps through s = 0: its last part, then its first.
+        let tail = pieces.len() - before;
+        if tail > 0 {
+            spans[0] = Span {
+                kind: PieceKind::Line,
+                first: before,
+                count: spans[0].count + tail,
+            };
+        }
         if corner_radius > 0.0 {
             // The fillets replace the corners: the outline they make must still be simple.
             let segs: Vec<svg::Seg> = pieces.iter().filter_map(Piece::as_seg).collect();
@@ -825,7 +1092,13 @@ impl Outline {
                 });
             }
         }
-        Outline::guarded(Outline::from_pieces(pieces))
+        let mut outline = Outline::from_pieces(pieces, &spans, options.corner_angle);
+        // Edge K of the data is counter-clockwise edge K, or (n − K) mod n for a clockwise list.
+        let per_edge = if fillets { 2 } else { 1 };
+        outline.edges = (0..n)
+            .map(|k| per_edge * if signed > 0.0 { k } else { (n - k) % n })
+            .collect();
+        Outline::guarded(outline)
     }
 
     /// The outline if its derived quantities are finite and positive (a safety net behind the
@@ -856,7 +1129,10 @@ impl Outline {
         Ok(o)
     }
 
-    fn from_pieces(pieces: Vec<Piece>) -> Outline {
+    /// The outline of `pieces` (counter-clockwise, starting at `s = 0`), listed as `spans`
+    /// (runs of pieces, cyclically; the first contains `s = 0`), with the sharp corners where
+    /// the tangent turns by more than `corner_angle`.
+    fn from_pieces(pieces: Vec<Piece>, spans: &[Span], corner_angle: f64) -> Outline {
         let n = pieces.len();
         let mut starts = Vec::with_capacity(n);
         let mut acc = 0.0;
@@ -867,6 +1143,7 @@ impl Outline {
         let perimeter = acc;
         let mut pseudo = Vec::with_capacity(n);
         let mut corners = Vec::new();
+        let mut corner_turns = Vec::new();
         for k in 0..n {
             let (t_in, _) = pieces[k].end_tangents();
             let (_, t_prev) = pieces[(k + n - 1) % n].end_tangents();
@@ -877,8 +1154,9 @@ impl Outline {
                 outward(t_in)
             });
             let turn = cross(t_prev, t_in).atan2(t_prev.dot(&t_in));
-            if turn.abs() > CORNER_TURN {
+            if turn.abs() > corner_angle {
                 corners.push(starts[k] / perimeter);
+                corner_turns.push(turn);
             }
         }
         let moments_about = |o: Vec2| {
@@ -924,6 +1202,10 @@ impl Outline {
             let (t_in, _) = pieces[k].end_tangents();
             cross(t_prev, t_in) >= -1e-15
         });
+        let listed = spans
+            .iter()
+            .map(|sp| sp.info(&pieces, &starts, perimeter))
+            .collect();
         Outline {
             form: Form::Pieces {
                 pieces,
@@ -934,6 +1216,9 @@ impl Outline {
             },
             perimeter,
             corners,
+            corner_turns,
+            listed,
+            edges: Vec::new(),
             mass: MassProperties {
                 area: m[0],
                 centroid,
@@ -958,6 +1243,52 @@ impl Outline {
     /// `s` (in [0, 1)) of every sharp corner, ascending.
     pub fn corners(&self) -> &[f64] {
         &self.corners
+    }
+
+    /// The signed turn of the tangent (rad, > 0 to the left: a convex corner) at each of
+    /// [`Outline::corners`], in the same order.
+    pub fn corner_turns(&self) -> &[f64] {
+        &self.corner_turns
+    }
+
+    /// The pieces in traversal order, numbered from the one that contains `s = 0` (see
+    /// [`PieceInfo`]): `at = { piece = K, t }` refers to these.
+    pub fn pieces(&self) -> &[PieceInfo] {
+        &self.listed
+    }
+
+    /// The number of edges `at = { edge = K, t }` may name: a rectangle's 4, a polygon's
+    /// vertex count; 0 for other shapes.
+    pub fn edge_count(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// The arc-length fraction `s ∈ [0, 1)` at the fraction `t ∈ [0, 1]` of the length of a
+    /// piece or an edge, counter-clockwise (the `s` that `at = { piece | edge, t }` stands
+    /// for). Allocation-free.
+    #[inline]
+    pub fn s_of(&self, on: PieceRef, t: f64) -> Result<f64, PieceRefError> {
+        let piece = match on {
+            PieceRef::Piece(k) => self.listed.get(k).ok_or(PieceRefError::NoPiece {
+                piece: k,
+                count: self.listed.len(),
+            })?,
+            PieceRef::Edge(k) => {
+                let i = *self.edges.get(k).ok_or(PieceRefError::NoEdge {
+                    edge: k,
+                    count: self.edges.len(),
+                })?;
+                self.listed.get(i).ok_or(PieceRefError::NoPiece {
+                    piece: i,
+                    count: self.listed.len(),
+                })?
+            }
+        };
+        if !(0.0..=1.0).contains(&t) {
+            return Err(PieceRefError::Outside { t });
+        }
+        let s = (piece.sigma + t * piece.length) / self.perimeter;
+        Ok(if s >= 1.0 { s - 1.0 } else { s })
     }
 
     /// `s` (in [0, 1)) where each piece of the boundary starts (every junction of lines, arcs

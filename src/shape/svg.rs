@@ -1,7 +1,10 @@
 //! SVG path data → the raw segments of one closed subpath. Every SVG path command is accepted.
 //!
-//! Rules (SCENARIO.md, "Settled details (planning)"): the data is read literally in Σo (metres,
-//! y up, unlike an SVG viewer); one subpath only (a second `M`, or drawing on after `Z`, is an
+//! Rules (SCENARIO.md, "Settled details (planning)" and "Outlines: where things are on them"):
+//! the data is read in Σo, by default literally (metres, y up, unlike an SVG viewer); with
+//! `[object.shape] scale` every length of the data (coordinates and arc radii) is multiplied by
+//! it, and with `flip_y` y is negated after scaling (the data in an SVG viewer's y-down
+//! convention: the whole path, arcs included, is mirrored; see [`Units`]); one subpath only (a second `M`, or drawing on after `Z`, is an
 //! error); it must end with `Z` or return to its first point within 1e-12 m; segments of zero
 //! length (every point within 1e-12 m of the first) are dropped; quadratics are degree-elevated
 //! to cubics (exactly). Orientation is handled by the caller. Every coordinate (after relative
@@ -155,14 +158,19 @@ fn syntax_error(e: &svgtypes::Error, chars: usize) -> (usize, &'static str) {
 /// Parses `data` into the segments of one closed subpath, starting at its first point, with
 /// each segment's number in the data (segments counted from 0 in the order the data draws
 /// them, the closing `Z` included; an arc split into quarter turns keeps its number).
-pub(crate) fn parse(data: &str) -> Result<(Vec<Seg>, Vec<usize>), ShapeError> {
+///
+/// `units` maps the data's coordinates into Σo (`[object.shape] scale` and `flip_y`); the
+/// numbers are mapped as they are read, so every check here (ranges, closing gap, zero length)
+/// is in metres. Also returns, per segment number, whether the data drew it as a quadratic
+/// (`Q`/`T`; stored degree-elevated) for the outline's piece kinds.
+pub(crate) fn parse(data: &str, units: Units) -> Result<Parsed, ShapeError> {
     // A second subpath: a second `M`/`m` in the text (one pass; its position in characters).
     let mut segs = Vec::new();
     let mut numbers = Vec::new();
     let mut first = None;
     let mut cur = Vec2::zeros();
     let mut closed = false;
-    let elements = elements(data)?;
+    let (elements, quadratic) = elements(data, units)?;
     if let Some(position) = data
         .char_indices()
         .filter(|(_, c)| *c == 'M' || *c == 'm')
@@ -222,7 +230,48 @@ pub(crate) fn parse(data: &str) -> Result<(Vec<Seg>, Vec<usize>), ShapeError> {
         Some(Seg::Arc { .. } | Seg::EllipseArc { .. }) => {}
         None => return Err(ShapeError::EmptyPath),
     }
-    Ok((segs, numbers))
+    Ok(Parsed {
+        segs,
+        numbers,
+        quadratic,
+    })
+}
+
+/// The segments of a path (see [`parse`]).
+pub(crate) struct Parsed {
+    /// The segments in the order of the data.
+    pub(crate) segs: Vec<Seg>,
+    /// Each segment's number in the data.
+    pub(crate) numbers: Vec<usize>,
+    /// Per segment number, whether the data drew it as a quadratic.
+    pub(crate) quadratic: Vec<bool>,
+}
+
+/// How the data's coordinates become Σo's: `(x, y) ↦ scale·(x, ±y)`, the sign negative with
+/// `flip_y` (SVG's y-down data; a mirror, so the sweep flag of an arc and its x-axis rotation
+/// change sign too). With `scale = 1` and no flip every number is kept bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Units {
+    /// Metres per unit of the data, > 0.
+    pub(crate) scale: f64,
+    /// Negate y after scaling.
+    pub(crate) flip_y: bool,
+}
+
+impl Units {
+    #[inline]
+    fn x(self, x: f64) -> f64 {
+        x * self.scale
+    }
+
+    #[inline]
+    fn y(self, y: f64) -> f64 {
+        if self.flip_y {
+            -(y * self.scale)
+        } else {
+            y * self.scale
+        }
+    }
 }
 
 /// A path element in absolute coordinates.
@@ -250,8 +299,9 @@ fn in_range(points: &[Vec2], number: usize) -> Result<(), ShapeError> {
 
 /// The elements of `data` (one pass of svgtypes' tokenizer), absolute, with `S`/`T`
 /// reflections resolved and arcs as in the module header, each with its segment number.
-fn elements(data: &str) -> Result<Vec<(El, usize)>, ShapeError> {
+fn elements(data: &str, units: Units) -> Result<(Vec<(El, usize)>, Vec<bool>), ShapeError> {
     let mut out = Vec::new();
+    let mut drawn_quadratic = Vec::new();
     let (mut cur, mut start) = (Vec2::zeros(), Vec2::zeros());
     // The last cubic and quadratic control points, for `S` and `T`.
     let (mut last_c, mut last_q): (Option<Vec2>, Option<Vec2>) = (None, None);
@@ -267,6 +317,7 @@ fn elements(data: &str) -> Result<Vec<(El, usize)>, ShapeError> {
             }
         })?;
         let at = |abs: bool, x: f64, y: f64| {
+            let (x, y) = (units.x(x), units.y(y));
             if abs {
                 Vec2::new(x, y)
             } else {
@@ -288,11 +339,13 @@ fn elements(data: &str) -> Result<Vec<(El, usize)>, ShapeError> {
                 cur = p;
             }
             PathSegment::HorizontalLineTo { abs, x } => {
+                let x = units.x(x);
                 let p = Vec2::new(if abs { x } else { cur.x + x }, cur.y);
                 out.push((El::Seg(Seg::Line(cur, p)), number));
                 cur = p;
             }
             PathSegment::VerticalLineTo { abs, y } => {
+                let y = units.y(y);
                 let p = Vec2::new(cur.x, if abs { y } else { cur.y + y });
                 out.push((El::Seg(Seg::Line(cur, p)), number));
                 cur = p;
@@ -340,8 +393,15 @@ fn elements(data: &str) -> Result<Vec<(El, usize)>, ShapeError> {
                 y,
             } => {
                 let p = at(abs, x, y);
+                let (rx, ry) = (units.x(rx), units.x(ry));
                 in_range(&[p, Vec2::new(rx, ry)], number)?;
-                for seg in arc(cur, p, [rx, ry], x_axis_rotation, large_arc, sweep) {
+                // A mirror reverses the sense of rotation: the sweep flag and the axis angle.
+                let (rotation, sweep) = if units.flip_y {
+                    (-x_axis_rotation, !sweep)
+                } else {
+                    (x_axis_rotation, sweep)
+                };
+                for seg in arc(cur, p, [rx, ry], rotation, large_arc, sweep) {
                     out.push((El::Seg(seg), number));
                 }
                 cur = p;
@@ -360,11 +420,15 @@ fn elements(data: &str) -> Result<Vec<(El, usize)>, ShapeError> {
             }
         }
         if !matches!(seg, PathSegment::MoveTo { .. }) {
+            drawn_quadratic.push(matches!(
+                seg,
+                PathSegment::Quadratic { .. } | PathSegment::SmoothQuadratic { .. }
+            ));
             number += 1;
         }
         (last_c, last_q) = (next_c, next_q);
     }
-    Ok(out)
+    Ok((out, drawn_quadratic))
 }
 
 /// A quadratic `p0, q, p` degree-elevated to a cubic (exactly).
