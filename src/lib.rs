@@ -73,7 +73,7 @@
 //! | the check | [`exact`], [`exact_n`] (exact-energy routes, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
 //! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
-//! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`draw`] (pictures: model → SVG) |
+//! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`outline_report`] (the `outline` listing, `analyze`'s object block), [`draw`] (pictures: model → SVG) |
 //!
 //! The command line is not part of the library. `src/main.rs` parses the arguments, and the
 //! commands behind it (`src/cli/commands.rs`: reading files, choosing output paths, writing
@@ -111,6 +111,7 @@ pub mod ik;
 pub mod merge;
 pub mod modal;
 pub mod model;
+pub mod outline_report;
 pub mod output;
 pub mod point;
 pub mod refine;

@@ -139,6 +139,18 @@ enum Command {
         #[arg(long, default_value = "weighted_lambda_min")]
         by: String,
     },
+    /// List the object's outline: perimeter, area, mass, centroid, inertia, its pieces with
+    /// their ranges of s (for `at = { piece = K, t }`) and its corners.
+    Outline {
+        /// Scenario file (TOML) with an [object.shape].
+        file: PathBuf,
+        /// The grid point whose outline to list, where a shape value is swept (default 0).
+        #[arg(long, value_name = "N")]
+        index: Option<u64>,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "text")]
+        format: FormatArg,
+    },
     /// Parse and validate a scenario; print nothing else on success.
     Check {
         /// Scenario file (TOML).
@@ -226,6 +238,17 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             by,
         } => commands::merge_best(&inputs, &output, top, &by).map(|_| ()),
         Command::Check { file } => commands::check(&file, &mut stderr),
+        Command::Outline {
+            file,
+            index,
+            format,
+        } => {
+            let format = match format {
+                FormatArg::Text => Format::Text,
+                FormatArg::Json => Format::Json,
+            };
+            commands::outline(&file, format, index.unwrap_or(0), &mut stdout, &mut stderr)
+        }
     }
 }
 

@@ -194,6 +194,10 @@ pub struct AnalyzeReport {
     pub natural_freq_min: Option<f64>,
     /// The modes of `H v = μ M v`, where H and the mass matrix exist.
     pub modal: Option<ModalReport>,
+    /// The mass, centre of gravity and inertia the analysis used, with the outline's area,
+    /// perimeter and centroid: wherever a shape is given (not at `invalid_input`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<crate::outline_report::ObjectReport>,
     /// Per-finger results.
     pub fingers: Vec<FingerReport>,
     /// The exact-energy check, with `--verify`.
@@ -374,6 +378,13 @@ impl AnalyzeReport {
                 (Some(h), Some(mass)) => Some(crate::modal::modal(h, &mass).into()),
                 _ => None,
             },
+            object: scenario
+                .object
+                .shape
+                .as_ref()
+                .filter(|_| a.status != Status::InvalidInput)
+                .and_then(|shape| shape.outline_at(vars).ok())
+                .map(|o| crate::outline_report::ObjectReport::new(scenario, &grasp.object, &o)),
             fingers,
             verify: None,
             detail: None,
@@ -579,6 +590,9 @@ impl AnalyzeReport {
                     if f.mode == "sliding" { "35" } else { "49" }
                 );
             }
+        }
+        if let Some(o) = &self.object {
+            s.push_str(&o.to_text());
         }
         if let Some(d) = &self.detail_text {
             let _ = writeln!(s, "\n{d}");

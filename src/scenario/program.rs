@@ -17,14 +17,14 @@ use super::errors::{FieldPath, PointError, PointProblem};
 use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{has_finite_square, Field, ForceBounds, Slot, TOO_LARGE};
-use super::spec::{FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
+use super::spec::{ContactGeometry, FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
 use crate::contact::ContactMode;
 use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::{Angle, Pose};
 use crate::ik::{check_joint, check_range, Branch, Ik, IkOutcome};
 use crate::model::{BasePlacement, Finger, Grasp};
-use crate::shape::{Location, Outline};
+use crate::shape::{Location, Outline, PieceRefError};
 use crate::status::Status;
 
 /// One swept value and where it goes.
@@ -128,6 +128,13 @@ pub(crate) fn fill(
                 if swept && vars.is_none() {
                     return;
                 }
+                let s = match at_s(scenario, i, s, outline.as_deref()) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        result = Err(e);
+                        return;
+                    }
+                };
                 match place_at(outline.as_deref(), i, s, grasp) {
                     Err(e) if matches!(e.problem, PointProblem::Status(_)) => {
                         status = status.or(Some(e));
@@ -366,6 +373,39 @@ pub(crate) fn place_at(
     write_placed(i, placed, grasp)
 }
 
+/// The arc-length fraction of finger `i`'s contact for the value `v` of its `at`: `v` itself
+/// for `at = s`, else the place at the fraction `v` of the piece or edge it names
+/// ([`Outline::s_of`]); a `t` outside [0, 1] (or a piece the point's outline lacks) is that
+/// point's `invalid_input`. Allocation-free.
+#[inline]
+pub(crate) fn at_s(
+    scenario: &Scenario,
+    i: usize,
+    v: f64,
+    outline: Option<&Outline>,
+) -> Result<f64, PointError> {
+    let on = match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
+        Some(ContactGeometry::OnPiece { on, .. }) => *on,
+        _ => return Ok(v),
+    };
+    let Some(outline) = outline else {
+        return Ok(v); // no shape: `place_at` says so
+    };
+    outline.s_of(on, v).map_err(|e| match e {
+        PieceRefError::Outside { .. } => PointError {
+            field: FieldPath::finger(i, "contact.at.t"),
+            problem: PointProblem::Rule(T_OUTSIDE),
+        },
+        PieceRefError::NoPiece { .. } | PieceRefError::NoEdge { .. } => PointError {
+            field: FieldPath::finger(i, "contact.at"),
+            problem: PointProblem::Rule("names no piece or edge of the outline at this point"),
+        },
+    })
+}
+
+/// The rule of a swept `t` of `at = { piece | edge, t }`.
+pub const T_OUTSIDE: &str = "must lie in [0, 1] (the fraction of the piece's length)";
+
 /// The contact at arc-length fraction `s` of `outline` (see [`place_at`]).
 #[inline]
 fn locate(outline: &Outline, s: f64) -> Placed {
@@ -455,6 +495,7 @@ pub fn known_outputs(
                         Param::Const(v) => Some(*v),
                         Param::Expr(e) => e.eval(vars).ok(),
                     };
+                    let s = s.and_then(|v| at_s(scenario, i, v, Some(outline)).ok());
                     if let (Some(s), Some(k)) = (s, out.get_mut(i)) {
                         if matches!(outline.at(s), Location::Corner { .. }) {
                             k.normal = false;
@@ -898,6 +939,7 @@ impl PointProgram {
                 Some(o) => Some(&**o),
                 None => scenario.object.shape.as_ref().map(|s| &*s.outline),
             };
+            let s = at_s(scenario, b.finger, s, outline)?;
             let table = memo.fingers.get_mut(b.finger).and_then(Option::as_mut);
             let tabled = match (self.value_index(scenario, b.finger, vars), table, outline) {
                 (Some(d), Some(t), Some(o)) => t.placed(d, || locate(o, s)),

@@ -175,6 +175,13 @@ pub struct RawShape {
     pub corner_radius: Option<RawNum>,
     /// `svg` path data (path).
     pub svg: Option<String>,
+    /// `scale` (path): metres per unit of the SVG data.
+    pub scale: Option<RawNum>,
+    /// `flip_y` (path): the SVG data is y-down.
+    pub flip_y: Option<bool>,
+    /// `corner_angle` (rectangle, polygon, path): the turn (rad) above which a junction is a
+    /// sharp corner.
+    pub corner_angle: Option<RawNum>,
 }
 
 /// One `[[finger]]` table.
@@ -345,8 +352,9 @@ pub struct RawContact {
     pub point: Option<Vec<RawNum>>,
     /// `normal`: outward normal angle in Σo (not with `at`).
     pub normal: Option<RawNum>,
-    /// `at`: arc-length fraction on `[object.shape]`, instead of point, normal, curvature.
-    pub at: Option<RawNum>,
+    /// `at`: arc-length fraction on `[object.shape]`, or `{ piece = K, t = u }` /
+    /// `{ edge = K, t = u }`, instead of point, normal, curvature.
+    pub at: Option<RawAt>,
     /// `curvature` κo.
     pub curvature: Option<RawNum>,
     /// `radius` 1/κo.
@@ -355,6 +363,74 @@ pub struct RawContact {
     pub mode: String,
     /// `friction` μ.
     pub friction: Option<RawNum>,
+}
+
+/// `[finger.contact] at`: an arc-length fraction `s`, or a place on a piece or an edge.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RawAt {
+    /// `at = s` (a number or an expression).
+    Fraction(RawNum),
+    /// `at = { piece = K, t = u }` or `at = { edge = K, t = u }` (exactly one of the two).
+    Table(RawAtTable),
+}
+
+/// The table form of `at`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table `{ piece = K, t = u }` or `{ edge = K, t = u }`"
+)]
+pub struct RawAtTable {
+    /// `piece = K`: the piece of `graspopt outline`.
+    pub piece: Option<RawNum>,
+    /// `edge = K`: the edge of a rectangle or polygon.
+    pub edge: Option<RawNum>,
+    /// `t = u`: the fraction of the piece's length, counter-clockwise.
+    pub t: RawNum,
+}
+
+impl<'de> Deserialize<'de> for RawAt {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct AtVisitor;
+
+        impl<'de> Visitor<'de> for AtVisitor {
+            type Value = RawAt;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(
+                    "a number or an expression string (the arc-length fraction s), or a table \
+                     `{ piece = K, t = u }` or `{ edge = K, t = u }`",
+                )
+            }
+
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawAt, E> {
+                Ok(RawAt::Fraction(RawNum::Num(v as f64)))
+            }
+
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawAt, E> {
+                Ok(RawAt::Fraction(RawNum::Num(v as f64)))
+            }
+
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawAt, E> {
+                Ok(RawAt::Fraction(RawNum::Num(v)))
+            }
+
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<RawAt, E> {
+                Ok(RawAt::Fraction(RawNum::Expr(v.to_owned())))
+            }
+
+            fn visit_string<E: de::Error>(self, v: String) -> Result<RawAt, E> {
+                Ok(RawAt::Fraction(RawNum::Expr(v)))
+            }
+
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawAt, A::Error> {
+                RawAtTable::deserialize(MapAccessDeserializer::new(map)).map(RawAt::Table)
+            }
+        }
+
+        deserializer.deserialize_any(AtVisitor)
+    }
 }
 
 /// `[sweep]`: the sweep variables in declaration order.

@@ -181,7 +181,7 @@ impl Rule {
             Rule::Grip => Slot::Grip,
             Rule::Limit => Slot::Limit,
             Rule::Touch(i) => match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
-                Some(ContactGeometry::At(_)) => Slot::At(i),
+                Some(ContactGeometry::At(_) | ContactGeometry::OnPiece { .. }) => Slot::At(i),
                 Some(ContactGeometry::Given {
                     curvature: CurvatureSpec::Radius(_),
                     ..

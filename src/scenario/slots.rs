@@ -75,7 +75,8 @@ pub enum Slot {
     Radius(usize),
     /// `contact.friction`, finger `i`.
     Friction(usize),
-    /// `contact.at`, finger `i`: the arc-length fraction on the outline. Not stored by
+    /// `contact.at`, finger `i`: the arc-length fraction on the outline, or the fraction `t`
+    /// of a piece's or an edge's length (`at = { piece | edge = K, t }`). Not stored by
     /// [`Slot::write`]: the program places the contact from it after the slot writes
     /// (`program.rs`, `place_at`).
     At(usize),
@@ -412,6 +413,7 @@ impl Scenario {
                     }
                 }
                 ContactGeometry::At(s) => num(Slot::At(i), s),
+                ContactGeometry::OnPiece { t, .. } => num(Slot::At(i), t),
             }
             if let Some(mu) = &c.friction {
                 num(Slot::Friction(i), mu);

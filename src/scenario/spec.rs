@@ -14,7 +14,7 @@ use crate::expr::Expr;
 use crate::finger::JointType;
 use crate::geometry::Vec3;
 use crate::ik::Branch;
-use crate::shape::{MassProperties, Outline, ShapeSpec};
+use crate::shape::{MassProperties, Outline, OutlineOptions, PieceRef, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
 
@@ -147,6 +147,15 @@ pub enum ContactGeometry {
     },
     /// `at = s`: point, normal and curvature of `[object.shape]` at arc-length fraction s.
     At(Param),
+    /// `at = { piece = K, t = u }` or `at = { edge = K, t = u }`: the same at the fraction
+    /// `t` of piece or edge `K`'s length, counter-clockwise ([`Outline::s_of`]). `K` is a
+    /// constant; `t` may be swept (outside [0, 1] it is `invalid_input` at that point).
+    OnPiece {
+        /// The piece or edge.
+        on: PieceRef,
+        /// The fraction of its length.
+        t: Param,
+    },
 }
 
 /// A contact as given.
@@ -224,6 +233,9 @@ pub struct ShapeInfo {
     /// Where a shape value depends on a sweep variable: every value of the shape as a
     /// parameter, in the order of [`ShapeSpec::values`].
     pub swept: Option<Vec<Param>>,
+    /// How the outline is read (`corner_angle`, `scale`, `flip_y`; fillets of length 0 kept
+    /// as pieces where `corner_radius` is swept).
+    pub options: OutlineOptions,
 }
 
 impl ShapeInfo {
@@ -258,7 +270,7 @@ impl ShapeInfo {
                 field: FieldPath::top("object.shape"),
                 problem: PointProblem::Eval(e),
             }),
-            Some(Ok(())) => Outline::new(&self.spec.with_values(&values))
+            Some(Ok(())) => Outline::with_options(&self.spec.with_values(&values), &self.options)
                 .map(Arc::new)
                 .map_err(|e| PointError {
                     field: FieldPath::top(e.field()),

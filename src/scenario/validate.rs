@@ -13,7 +13,7 @@ use super::errors::{FieldPath, PointProblem, Shortest};
 use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
 use super::raw::{
-    RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
+    RawAt, RawAtTable, RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
     RawValue,
 };
 use super::rules::{Rule, Violation};
@@ -30,7 +30,7 @@ use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::finger::JointType;
 use crate::geometry::Vec3;
 use crate::ik::{check_range, Branch, LimitsError, MAX_REVOLUTE_REACH};
-use crate::shape::{Outline, ShapeSpec};
+use crate::shape::{Outline, OutlineOptions, PieceRef, ShapeSpec, CORNER_TURN};
 use crate::suggest::did_you_mean;
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -334,6 +334,9 @@ const SHAPE_KEYS: &[(&str, &[&str])] = &[
     ("vertices", &["polygon"]),
     ("corner_radius", &["rectangle", "polygon"]),
     ("svg", &["path"]),
+    ("scale", &["path"]),
+    ("flip_y", &["path"]),
+    ("corner_angle", &["rectangle", "polygon", "path"]),
 ];
 
 /// The shape types of `[object.shape] type`.
@@ -422,6 +425,9 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
         raw.vertices.is_some(),
         raw.corner_radius.is_some(),
         raw.svg.is_some(),
+        raw.scale.is_some(),
+        raw.flip_y.is_some(),
+        raw.corner_angle.is_some(),
     ];
     for ((key, types), present) in SHAPE_KEYS.iter().zip(given) {
         if present && !types.contains(&kind) {
@@ -487,12 +493,24 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
         },
     };
     let swept = swept.into_inner();
+    let options = OutlineOptions {
+        corner_angle: shape_option(names, raw.corner_angle.as_ref(), p, "corner_angle")?
+            .unwrap_or(CORNER_TURN),
+        scale: shape_option(names, raw.scale.as_ref(), p, "scale")?.unwrap_or(1.0),
+        flip_y: raw.flip_y.unwrap_or(false),
+        // Piece numbers must not change from point to point (SCENARIO.md, fixture designer).
+        keep_fillets: swept
+            .iter()
+            .any(|(path, _)| path == "object.shape.corner_radius"),
+    };
     if swept.is_empty() {
-        let outline = Outline::new(&spec).map_err(|source| shape_error(p, source))?;
+        let outline =
+            Outline::with_options(&spec, &options).map_err(|source| shape_error(p, source))?;
         return Ok(ShapeInfo {
             spec,
             outline: Arc::new(outline),
             swept: None,
+            options,
         });
     }
     // A swept shape: every value as a parameter, and the outline of the first grid point
@@ -521,12 +539,13 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
             continue;
         }
         let at_point = spec.with_values(&values);
-        match Outline::new(&at_point) {
+        match Outline::with_options(&at_point, &options) {
             Ok(outline) => {
                 return Ok(ShapeInfo {
                     spec: at_point,
                     outline: Arc::new(outline),
                     swept: Some(params),
+                    options,
                 })
             }
             Err(source) => {
@@ -542,6 +561,28 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
             "its values cannot be evaluated at any of the first grid points",
         ),
     })
+}
+
+/// `corner_angle` or `scale` of `[object.shape]`: a constant, finite and > 0.
+fn shape_option(
+    names: &Names<'_>,
+    raw: Option<&RawNum>,
+    p: &str,
+    key: &str,
+) -> Result<Option<f64>, ScenarioError> {
+    let Some(raw) = raw else {
+        return Ok(None);
+    };
+    let path = format!("{p}.{key}");
+    match names.param(raw, &path)? {
+        Param::Const(v) if v.is_finite() && v > 0.0 => Ok(Some(v)),
+        Param::Const(v) => Err(ScenarioError::value(path, Shortest(v), "must be > 0")),
+        expr @ Param::Expr(_) => Err(ScenarioError::value(
+            path,
+            expr,
+            "must be a constant (it may not depend on a sweep variable)",
+        )),
+    }
 }
 
 /// The scenario error of a shape that is no valid outline, under the key it names
@@ -1133,6 +1174,101 @@ fn limits_message(e: &LimitsError) -> String {
     }
 }
 
+/// `at = { piece = K, t = u }` or `{ edge = K, t = u }`: K a constant integer ≥ 0 (checked
+/// against the outline in [`check_piece_refs`]), u a number in [0, 1] where constant.
+fn at_on_piece(
+    table: &RawAtTable,
+    p: &str,
+    names: &Names<'_>,
+    has_shape: bool,
+) -> Result<ContactGeometry, ScenarioError> {
+    let (key, k, on): (&str, &RawNum, fn(usize) -> PieceRef) = match (&table.piece, &table.edge) {
+        (Some(k), None) => ("piece", k, PieceRef::Piece),
+        (None, Some(k)) => ("edge", k, PieceRef::Edge),
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.at"),
+                message: "give `piece` or `edge`, not both".to_owned(),
+            })
+        }
+        (None, None) => {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.at"),
+                message: "missing `piece = K` or `edge = K` (with `t`)".to_owned(),
+            })
+        }
+    };
+    let kp = format!("{p}.at.{key}");
+    let index = match names.param(k, &kp)? {
+        Param::Const(v) if v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64 => v as usize,
+        Param::Const(v) => {
+            return Err(ScenarioError::value(
+                kp,
+                Shortest(v),
+                "must be an integer ≥ 0 (a number of `graspopt outline`'s list)",
+            ))
+        }
+        expr @ Param::Expr(_) => {
+            return Err(ScenarioError::value(
+                kp,
+                expr,
+                "must be a constant integer (it may not depend on a sweep variable; sweep `t`)",
+            ))
+        }
+    };
+    let tp = format!("{p}.at.t");
+    let t = names.param(&table.t, &tp)?;
+    if let Param::Const(v) = t {
+        if !(0.0..=1.0).contains(&v) {
+            return Err(ScenarioError::value(
+                tp,
+                Shortest(v),
+                format!("must lie in [0, 1] (the fraction of the {key}'s length)"),
+            ));
+        }
+    }
+    if !has_shape {
+        return Err(ScenarioError::value(
+            format!("{p}.at"),
+            format!("{{ {key} = {index}, t = {t} }}"),
+            "`at` needs an [object.shape] to place the contact on",
+        ));
+    }
+    Ok(ContactGeometry::OnPiece { on: on(index), t })
+}
+
+/// Every `at = { piece | edge = K, t }` names a piece or an edge of the outline (that of the
+/// scenario's shape, or with a swept shape of its first valid point: the numbering is the same
+/// at every point).
+fn check_piece_refs(fingers: &[FingerSpec], object: &ObjectSpec) -> Result<(), ScenarioError> {
+    let Some(shape) = &object.shape else {
+        return Ok(());
+    };
+    for (i, f) in fingers.iter().enumerate() {
+        if let ContactGeometry::OnPiece { on, .. } = f.contact.geometry {
+            if let Err(e) = shape.outline.s_of(on, 0.0) {
+                let (key, k) = match on {
+                    PieceRef::Piece(k) => ("piece", k),
+                    PieceRef::Edge(k) => ("edge", k),
+                };
+                let what = match &shape.spec {
+                    ShapeSpec::Circle { .. } => "the circle: ",
+                    ShapeSpec::Ellipse { .. } => "the ellipse: ",
+                    ShapeSpec::Rectangle { .. } => "the rectangle: ",
+                    ShapeSpec::Polygon { .. } => "the polygon: ",
+                    ShapeSpec::Path { .. } => "the path: ",
+                };
+                return Err(ScenarioError::value(
+                    format!("finger[{i}].contact.at.{key}"),
+                    k,
+                    format!("{what}{e}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn contact_spec(
     raw: &RawContact,
     p: &str,
@@ -1156,15 +1292,20 @@ fn contact_spec(
                     ),
                 });
             }
-            let at = names.param(at, &format!("{p}.at"))?;
-            if !has_shape {
-                return Err(ScenarioError::value(
-                    format!("{p}.at"),
-                    at,
-                    "`at` needs an [object.shape] to place the contact on",
-                ));
+            match at {
+                RawAt::Fraction(at) => {
+                    let at = names.param(at, &format!("{p}.at"))?;
+                    if !has_shape {
+                        return Err(ScenarioError::value(
+                            format!("{p}.at"),
+                            at,
+                            "`at` needs an [object.shape] to place the contact on",
+                        ));
+                    }
+                    ContactGeometry::At(at)
+                }
+                RawAt::Table(table) => at_on_piece(table, p, names, has_shape)?,
             }
-            ContactGeometry::At(at)
         }
         None => {
             let curvature = match (&raw.curvature, &raw.radius) {
@@ -1381,6 +1522,7 @@ impl TryFrom<RawScenario> for Scenario {
                 object.shape.is_some(),
             )?);
         }
+        check_piece_refs(&fingers, &object)?;
         if let ForceSpec::Assign {
             method: ForceMethod::Program(AssignMethod::MaxMargin),
             ..

@@ -1263,6 +1263,11 @@ impl Outline {
         self.edges.len()
     }
 
+    /// The listed piece of edge `k` ([`PieceRef::Edge`]), where there is one.
+    pub fn edge_piece(&self, k: usize) -> Option<usize> {
+        self.edges.get(k).copied()
+    }
+
     /// The arc-length fraction `s ∈ [0, 1)` at the fraction `t ∈ [0, 1]` of the length of a
     /// piece or an edge, counter-clockwise (the `s` that `at = { piece | edge, t }` stands
     /// for). Allocation-free.
