@@ -169,7 +169,10 @@ impl OutlineReport {
                 let _ = writeln!(s, "mass       {} kg", num(m));
             }
             None => {
-                let _ = writeln!(s, "mass       none (the scenario gives no `mass` or `density`)");
+                let _ = writeln!(
+                    s,
+                    "mass       none (the scenario gives no `mass` or `density`)"
+                );
             }
         }
         let _ = writeln!(s, "centroid   {} m", pair(self.centroid));
@@ -191,7 +194,9 @@ impl OutlineReport {
             s,
             "\nPieces (s counter-clockwise, interior on the left, from s = 0 at {}; \
              at = {{ piece = K, t }}):",
-            self.pieces.first().map_or("-".to_owned(), |p| pair(p.start))
+            self.pieces
+                .first()
+                .map_or("-".to_owned(), |p| pair(p.start))
         );
         let _ = writeln!(
             s,

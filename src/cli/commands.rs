@@ -1025,14 +1025,17 @@ pub fn outline(
         None => shape.outline.clone(),
         Some(Err(e)) => return Err(at_point(format!("object.shape: {e}"))),
         Some(Ok(())) => std::sync::Arc::new(
-            graspopt::shape::Outline::with_options(&shape.spec.with_values(&values), &shape.options)
-                .map_err(|e| {
-                    at_point(format!(
-                        "{}: the shape is not a valid outline at this point: {e}",
-                        e.key()
-                            .map_or("object.shape".to_owned(), |k| format!("object.shape.{k}"))
-                    ))
-                })?,
+            graspopt::shape::Outline::with_options(
+                &shape.spec.with_values(&values),
+                &shape.options,
+            )
+            .map_err(|e| {
+                at_point(format!(
+                    "{}: the shape is not a valid outline at this point: {e}",
+                    e.key()
+                        .map_or("object.shape".to_owned(), |k| format!("object.shape.{k}"))
+                ))
+            })?,
         ),
     };
     let mass = match (&scenario.object.mass.constant(), &scenario.object.mass) {

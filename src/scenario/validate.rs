@@ -13,8 +13,8 @@ use super::errors::{FieldPath, PointProblem, Shortest};
 use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
 use super::raw::{
-    RawAt, RawAtTable, RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
-    RawValue,
+    RawAt, RawAtTable, RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape,
+    RawStiffness, RawSweepVar, RawValue,
 };
 use super::rules::{Rule, Violation};
 use super::slots::{has_finite_square, TOO_LARGE};
