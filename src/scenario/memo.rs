@@ -3,7 +3,8 @@
 //!
 //! A location grid sweeps each finger's `at` over one variable whose values repeat: the
 //! fastest variable runs through its whole list once per step of the slower ones. For a
-//! finger whose `at` reads exactly one numeric variable, the placed contact (point, outward
+//! finger whose `at` reads exactly one numeric variable (the `s` of `at = s`, or the `t` of
+//! `at = { piece | edge = K, t }`, whose `s` is resolved first), the placed contact (point, outward
 //! normal with its cosine and sine, κo, or a corner) depends on that variable's value only,
 //! and so do its joint values and limit outcome when the rest of its inputs (chain, base, tip
 //! radius, object pose) are constant. [`PlanMemo`] keeps those per value index, filled the

@@ -22,6 +22,8 @@
 //!    centroid per unit areal density: multiply by `density`, or scale by `mass / area`).
 //! 4. Collision: `collision::check` (a module above this one) takes the outline and the object pose.
 //! 5. Drawing: [`Outline::polyline`].
+//! 6. Listing (`graspopt outline`, `at` by piece or edge): [`Outline::pieces`],
+//!    [`Outline::corner_turns`], [`Outline::s_of`].
 //!
 //! **Accuracy.** Circles, lines and fillet arcs are evaluated in closed form. An ellipse, an
 //! elliptical SVG arc and a Bézier are parametric curves whose arc length is tabulated once
@@ -35,8 +37,16 @@
 //! (so the polar moment keeps its digits).
 //!
 //! **Where pieces meet.** With a continuous tangent, the piece that starts there gives the
-//! curvature. Where the tangent turns by more than [`CORNER_TURN`] (1e-6 rad) the junction is a
-//! sharp corner and every `s` within 1e-9 of it is [`Location::Corner`].
+//! curvature. Where the tangent turns by more than `corner_angle` ([`OutlineOptions`], default
+//! [`CORNER_TURN`], 1e-6 rad) the junction is a sharp corner and every `s` within 1e-9 of it is
+//! [`Location::Corner`].
+//!
+//! **Listed pieces.** [`Outline::pieces`] lists the boundary as `graspopt outline` shows it and
+//! `at = { piece | edge = K, t }` names it ([`Outline::s_of`]): a polygon's or rectangle's edges
+//! (the straight parts, edge 0 one piece wrapping through `s = 0`) and fillets, one piece per
+//! SVG segment (an arc split into quarter turns or a cubic split at a cusp stays one), or the
+//! whole circle or ellipse; each with its kind, range of `s`, length and end points. They are
+//! runs of the internal pieces above, so listing them changes no number of [`Outline::at`].
 //!
 //! **What is refused.** Every length (radius, semi-axis, size, edge, non-zero fillet radius)
 //! and coordinate must lie within [`MIN_LENGTH`]…[`MAX_LENGTH`] (1e-30…1e30 m), so that the
