@@ -1173,9 +1173,7 @@ friction = 0.5
     #[test]
     fn a_hand_built_scenario_with_a_bad_constant_fails_every_point() {
         let mut s = scenario();
-        if let super::super::spec::ContactGeometry::Given { curvature, .. } =
-            &mut s.fingers[0].contact.geometry
-        {
+        if let ContactGeometry::Given { curvature, .. } = &mut s.fingers[0].contact.geometry {
             *curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
         }
         let p = s.compile();

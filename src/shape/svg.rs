@@ -297,9 +297,12 @@ fn in_range(points: &[Vec2], number: usize) -> Result<(), ShapeError> {
     Ok(())
 }
 
+/// The elements with their segment numbers, and per segment number whether it is a quadratic.
+type Elements = (Vec<(El, usize)>, Vec<bool>);
+
 /// The elements of `data` (one pass of svgtypes' tokenizer), absolute, with `S`/`T`
 /// reflections resolved and arcs as in the module header, each with its segment number.
-fn elements(data: &str, units: Units) -> Result<(Vec<(El, usize)>, Vec<bool>), ShapeError> {
+fn elements(data: &str, units: Units) -> Result<Elements, ShapeError> {
     let mut out = Vec::new();
     let mut drawn_quadratic = Vec::new();
     let (mut cur, mut start) = (Vec2::zeros(), Vec2::zeros());
