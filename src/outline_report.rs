@@ -105,12 +105,13 @@ fn pair(p: [f64; 2]) -> String {
 }
 
 impl OutlineReport {
-    /// The report of `outline` (the outline at grid point `index`, with the sweep values
-    /// `vars` and the object's `mass` there, 0 for none).
+    /// The report of `outline`: the outline at grid point `index`, whose sweep values are
+    /// `point` (as `analyze` reports them, `report::point_values`), with the object's `mass`
+    /// there (0 for none).
     pub fn new(
         scenario: &Scenario,
         index: u64,
-        vars: &[f64],
+        point: serde_json::Map<String, serde_json::Value>,
         outline: &Outline,
         mass: f64,
     ) -> OutlineReport {
@@ -123,7 +124,7 @@ impl OutlineReport {
         OutlineReport {
             name: scenario.name.clone(),
             index,
-            point: crate::report::point_values(scenario, vars),
+            point,
             perimeter: outline.perimeter(),
             area: mp.area,
             mass: with_mass.then_some(mass),

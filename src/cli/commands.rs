@@ -1045,8 +1045,13 @@ pub fn outline(
             .map_err(|e| at_point(format!("object.mass: {e}")))?,
         (None, _) => 0.0,
     };
-    let report =
-        graspopt::outline_report::OutlineReport::new(&scenario, index, &vars, &outline, mass);
+    let report = graspopt::outline_report::OutlineReport::new(
+        &scenario,
+        index,
+        graspopt::report::point_values(&scenario, &vars),
+        &outline,
+        mass,
+    );
     let text = match format {
         Format::Json => {
             serde_json::to_string_pretty(&report).expect("the report serialises") + "\n"
