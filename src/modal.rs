@@ -256,10 +256,10 @@ pub fn mode_name(v: &Vec3, mass: &MassMatrix) -> String {
     } else if (a.abs() - std::f64::consts::FRAC_PI_2).abs() <= AXIS {
         "mainly translation along y".to_owned()
     } else {
-        format!(
-            "mainly translation at {}° from x",
-            crate::report::text_number((a.to_degrees() * 100.0).round() / 100.0)
-        )
+        // To 0.01°: k/100 is the double nearest that decimal, so it prints as it reads
+        // (`+ 0.0` makes a rounded −0 a 0).
+        let degrees = (a.to_degrees() * 100.0).round() / 100.0 + 0.0;
+        format!("mainly translation at {degrees}° from x")
     }
 }
 

@@ -478,7 +478,7 @@ fn every_bad_rank_and_set_is_exit_2_with_its_message() {
             (with(&["--rank", "1", "--best"]), "cannot be used with"),
             (with(&["--rank", "0"]), "--rank 0: ranks count from 1"),
             (with(&["--rank", "6"]), "--rank 6: the best list has 5 row(s)"),
-            (with(&["--rank", "-1"]), "--rank"),
+            (with(&["--rank", "-1"]), "unexpected argument '-1'"),
         ];
         for (args, message) in cases {
             let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -502,20 +502,47 @@ fn every_bad_rank_and_set_is_exit_2_with_its_message() {
 
 #[test]
 fn text_prints_sweep_values_with_12_significant_digits_and_json_every_digit() {
+    // Finger 1's first joint stiffness swept from 0.9 to 1.1 in 21 steps: value 7 is
+    // 0.9 + (1.1 − 0.9)·7/20 = 0.9700000000000001 in binary floating point.
+    let text = ROLLING
+        .replacen("stiffness = [1, 1]", "stiffness = [\"k\", 1]", 1)
+        .replacen(
+            "[[finger]]",
+            "[sweep]\nk = { from = 0.9, to = 1.1, steps = 21 }\n\n[[finger]]",
+            1,
+        );
     let dir = tempfile::tempdir().unwrap();
-    let toml = write(dir.path(), "f.toml", FIXTURE);
+    let toml = write(dir.path(), "k.toml", &text);
     let toml = toml.to_str().unwrap();
-    // s1 = 0.55 + 0.4·42/40 … grid point 1 is s2's second value 0.36000000000000004.
-    let v = json(&["analyze", toml, "--index", "1", "--format", "json"]);
-    let s2 = v["point"]["s2"].as_f64().unwrap();
-    assert_ne!(s2, 0.36, "this value has more than 12 digits: {s2:?}");
-    assert!((s2 - 0.36).abs() < 1e-15);
-    let (text, _) = run(&["analyze", toml, "--index", "1"]);
-    assert!(
-        text.contains("grid point 1: s1 = 0.55, s2 = 0.36\n"),
-        "{text}"
+    let v = json(&["analyze", toml, "--index", "7", "--format", "json"]);
+    let k = v["point"]["k"].as_f64().unwrap();
+    assert_eq!(
+        format!("{k}"),
+        "0.9700000000000001",
+        "JSON keeps every digit"
     );
-    assert!(!text.contains(&format!("{s2}")), "{text}");
+    let (out, _) = run(&["analyze", toml, "--index", "7"]);
+    assert!(out.contains("grid point 7: k = 0.97\n"), "{out}");
+    assert!(!out.contains("0.9700000000000001"), "{out}");
+    // The sweep summary too; the CSV keeps every digit.
+    let csv = dir.path().join("k.csv");
+    let ranked = write(
+        dir.path(),
+        "r.toml",
+        &format!("{text}\n[select]\ntop = 21\n"),
+    );
+    let (out, _) = run(&[
+        "sweep",
+        ranked.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(out.contains("k = 0.97  "), "{out}");
+    assert!(!out.contains("0.9700000000000001"), "{out}");
+    assert!(std::fs::read_to_string(&csv)
+        .unwrap()
+        .contains("\n7,0.9700000000000001,"));
 }
 
 /// `G`, `residual` and the equilibrium line of `analyze` at grid point 0 of `text`.

@@ -47,12 +47,15 @@ fn the_best_list_without_csv_equals_the_one_with_csv() {
         let rows: Vec<&str> = full.lines().skip(1).collect();
         let text = String::from_utf8(best).unwrap();
         let header = text.lines().next().unwrap();
-        if header.ends_with(",refined") {
+        if header.ends_with(",refined,on_border") {
             continue;
         }
+        assert!(header.ends_with(",on_border"), "{name}: {header}");
         let mut checked = 0;
         for line in text.lines().skip(1) {
+            // The row without `rank` and the best list's last column `on_border`.
             let (_rank, row) = line.split_once(',').unwrap();
+            let (row, _on_border) = row.rsplit_once(',').unwrap();
             let index: usize = row.split(',').next().unwrap().parse().unwrap();
             assert_eq!(row, rows[index], "{name}: best row of index {index}");
             checked += 1;

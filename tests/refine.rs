@@ -65,7 +65,11 @@ fn parse(bytes: &[u8]) -> Vec<Row> {
         col("weighted_lambda_min"),
         col("refined"),
     );
-    assert_eq!(refined, h.len() - 1, "`refined` is the last column");
+    assert_eq!(
+        (refined, &h[h.len() - 1]),
+        (h.len() - 2, "on_border"),
+        "`refined` is followed by the best list's last column `on_border`"
+    );
     r.records()
         .map(|rec| {
             let rec = rec.unwrap();
