@@ -237,7 +237,7 @@ pub fn mode_name(v: &Vec3, mass: &MassMatrix) -> String {
     let vg = Vec2::new(v.x - v.z * c.y, v.y + v.z * c.x);
     let rot = mass.inertia() * v.z * v.z;
     let total = mass.mass() * vg.norm_squared() + rot;
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return "no motion".to_owned();
     }
     if rot / total > 0.5 {

@@ -1446,7 +1446,7 @@ impl TryFrom<RawScenario> for Scenario {
                     None => 0.0,
                     Some(r) => {
                         let v = constant(r, "select.distinct")?;
-                        if !(v >= 0.0) {
+                        if v < 0.0 {
                             return Err(ScenarioError::value(
                                 "select.distinct",
                                 Shortest(v),
