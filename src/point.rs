@@ -40,6 +40,13 @@ pub struct PointEvaluator<'s> {
     /// The rule of the scenario that the last point breaks, where its status is
     /// `invalid_input` for that reason (see [`PointEvaluator::invalid_reason`]).
     input_error: Option<PointError>,
+    /// The planning status that stopped or flagged the last point (`corner`, `unreachable`,
+    /// `singular` of the inverse kinematics, `joint_limit`), with the field that names its
+    /// finger (see [`PointEvaluator::planning`]).
+    planning: Option<PointError>,
+    /// The first collision of the last point, where it has one (see
+    /// [`PointEvaluator::collision`]).
+    collision: Option<collision::Collision>,
     assigner: ForceAssigner,
     most_stable: MostStable,
     contacts: Vec<ForceContact>,
@@ -74,6 +81,8 @@ impl<'s> PointEvaluator<'s> {
             detail: GraspDetail::default(),
             has_detail: false,
             input_error: None,
+            planning: None,
+            collision: None,
             modal_deferred: false,
             mass_cache: None,
             analysis: Analysis::with_capacity(n),
@@ -206,6 +215,21 @@ impl<'s> PointEvaluator<'s> {
         })
     }
 
+    /// The planning check that stopped or flagged the last point (`corner`, `unreachable`,
+    /// `singular` of a fixed hand's inverse kinematics, `joint_limit`): its status and the
+    /// field of the finger it names (`finger[1].base`, the first such finger in precedence
+    /// order). `None` where no planning check failed (a collision is
+    /// [`PointEvaluator::collision`]).
+    pub fn planning(&self) -> Option<&PointError> {
+        self.planning.as_ref()
+    }
+
+    /// The first collision the last point found ([`collision::check`]), where its status
+    /// comes from one (`collision`, unless a check earlier in the order failed too).
+    pub fn collision(&self) -> Option<collision::Collision> {
+        self.collision
+    }
+
     /// The per-finger planning outputs of the last point into [`Analysis::plan`] (see
     /// [`PointEvaluator::complete_plan`]).
     fn plan_outputs(&mut self) {
@@ -251,6 +275,8 @@ impl<'s> PointEvaluator<'s> {
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
         self.input_error = None;
+        self.planning = None;
+        self.collision = None;
         // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
         // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
         // `collision` the grasp exists and is analysed, and that status is reported.
@@ -262,11 +288,16 @@ impl<'s> PointEvaluator<'s> {
             &mut self.memo,
         ) {
             match e.status() {
-                s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
+                s @ (Status::JointLimit | Status::Collision) => {
+                    flag = Some(s);
+                    self.planning = Some(e);
+                }
                 s => {
                     self.analysis.reset(s);
                     if s == Status::InvalidInput {
                         self.input_error = Some(e);
+                    } else {
+                        self.planning = Some(e);
                     }
                     return;
                 }
@@ -319,9 +350,11 @@ impl<'s> PointEvaluator<'s> {
             body.set(kin, f.tip_radius, Some((c.p, c.n)));
         }
         // The point's outline (with a swept shape value) or the scenario's.
-        self.memo
+        self.collision = self
+            .memo
             .outline(self.scenario)
-            .is_some_and(|o| collision::check(o, &pose, &self.bodies).is_some())
+            .and_then(|o| collision::check(o, &pose, &self.bodies));
+        self.collision.is_some()
     }
 
     /// The object's outline at the last point: its own where a shape value is swept, else

@@ -8,7 +8,7 @@ use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::chain::JointType;
 use graspopt::draw::picture::{finger_geometry, FingerGeometry};
 use graspopt::draw::svg::{rgb, View, MARGIN, WIDTH};
-use graspopt::draw::{draw_point, to_svg, ModeIndex, Picture, Role, Shape};
+use graspopt::draw::{draw_point, to_svg, Centre, ModeIndex, Picture, Role, Shape};
 use graspopt::geometry::{perp, Angle, Pose, Vec2, Vec3};
 use graspopt::model::{BasePlacement, Grasp};
 use graspopt::point::PointEvaluator;
@@ -60,6 +60,28 @@ fn colour_at(pixmap: &Pixmap, p: Vec2) -> [u8; 3] {
     [c.red(), c.green(), c.blue()]
 }
 
+/// Whether picture point `p` lies under the ink of what is drawn over the fingers and the
+/// forces: the displaced outline, its motion arrows and the centre of rotation (within 4 px).
+fn under_the_mode(picture: &Picture, view: &View, p: Vec2) -> bool {
+    picture
+        .items
+        .iter()
+        .filter(|i| matches!(i.role, Role::Displaced | Role::Motion | Role::Centre))
+        .any(|i| {
+            let d = match &i.shape {
+                // An outline is a stroke, not a filled area.
+                Shape::Polyline { points, .. } => {
+                    let q: Vec<Vec2> = points.iter().map(|x| view.to_px(*x)).collect();
+                    (0..q.len())
+                        .map(|k| to_segment(p, q[k], q[(k + 1) % q.len()]))
+                        .fold(f64::INFINITY, f64::min)
+                }
+                other => distance_to_ink(view, p, other),
+            };
+            d < 4.0
+        })
+}
+
 fn assert_inked(pixmap: &Pixmap, p: Vec2, role: Role, what: &str) {
     let got = colour_at(pixmap, p);
     let want = rgb(role);
@@ -104,6 +126,9 @@ fn drawn_geometry_sits_at_the_predicted_pixels() {
         let (_, grasp, _) = evaluated(name, 0);
         let fingers = geometry(&grasp);
         let mut checked = 0;
+        // The displaced outline and its arrows are drawn over the fingers: a point under them
+        // is not checked.
+        let visible = |p: Vec2| !under_the_mode(&picture, &view, p);
         for (i, g) in fingers.iter().enumerate() {
             assert_inked(
                 &pixmap,
@@ -118,7 +143,9 @@ fn drawn_geometry_sits_at_the_predicted_pixels() {
                 };
                 // A prismatic joint's sleeve is centred on its frame; in the paper's prismatic
                 // model that frame sits on the contact, which the contact dot covers.
-                if (frame.p - g.contact).norm() > 0.02 * picture.size {
+                if (frame.p - g.contact).norm() > 0.02 * picture.size
+                    && visible(view.to_px(frame.p))
+                {
                     assert_inked(
                         &pixmap,
                         view.to_px(frame.p),
@@ -131,6 +158,9 @@ fn drawn_geometry_sits_at_the_predicted_pixels() {
             // The tip ring, on its centre line, square to the contact normal.
             for side in [1.0, -1.0] {
                 let on_ring = g.tip_centre + perp(g.normal) * (side * g.tip_radius);
+                if !visible(view.to_px(on_ring)) {
+                    continue;
+                }
                 assert_inked(
                     &pixmap,
                     view.to_px(on_ring),
@@ -405,8 +435,27 @@ fn a_grasp_moved_rigidly_gives_the_picture_moved() {
         let second = graspopt::draw::picture(&moved, &a2, &info, ModeIndex::WEAKEST);
         let tol = 1e-9 * first.size;
         assert!((first.size - second.size).abs() <= tol);
-        assert_eq!(first.items.len(), second.items.len(), "{name}");
-        for (a, b) in first.items.iter().zip(&second.items) {
+        // Labels are placed in picture axes (text stays upright, `draw::labels`) and the centre
+        // of rotation is marked only inside the axis-aligned view: both are compared apart.
+        let texts = |p: &Picture| -> Vec<String> {
+            p.of_role(Role::Label)
+                .map(|i| match &i.shape {
+                    Shape::Text { text, .. } => text.clone(),
+                    other => panic!("a label is a text, not {other:?}"),
+                })
+                .collect()
+        };
+        assert_eq!(texts(&first), texts(&second), "{name}");
+        let rigid = |p: &Picture| -> Vec<graspopt::draw::Item> {
+            p.items
+                .iter()
+                .filter(|i| !matches!(i.role, Role::Label | Role::Centre))
+                .cloned()
+                .collect()
+        };
+        let (a_items, b_items) = (rigid(&first), rigid(&second));
+        assert_eq!(a_items.len(), b_items.len(), "{name}");
+        for (a, b) in a_items.iter().zip(&b_items) {
             let a = a.transformed(&t);
             assert_eq!(a.role, b.role);
             match (&a.shape, &b.shape) {
@@ -447,7 +496,36 @@ fn a_grasp_moved_rigidly_gives_the_picture_moved() {
                 (x, y) => panic!("{name}: {x:?} became {y:?}"),
             }
         }
-        assert_eq!(first.caption, second.caption, "{name}");
+        // The caption and the table say the same, but for the coordinates in Σb.
+        let words = |p: &Picture| -> Vec<String> {
+            p.caption
+                .iter()
+                .filter(|l| !l.starts_with("centre of rotation"))
+                .cloned()
+                .collect()
+        };
+        assert_eq!(words(&first), words(&second), "{name}");
+        let cells = |p: &Picture| -> Vec<Vec<String>> {
+            p.table
+                .rows
+                .iter()
+                .map(|r| [0, 1, 4, 5].map(|k| r.cells[k].clone()).to_vec())
+                .collect()
+        };
+        assert_eq!(cells(&first), cells(&second), "{name}");
+        // The centre of rotation moves with the grasp.
+        match (first.centre, second.centre) {
+            (Some(Centre::Point { at: p, .. }), Some(Centre::Point { at: q, .. })) => {
+                assert!((t.apply(p) - q).norm() <= 1e-6 * first.size, "{name}")
+            }
+            (
+                Some(Centre::Translation { direction: a }),
+                Some(Centre::Translation { direction: b }),
+            ) => {
+                assert!(graspopt::geometry::wrap_angle(a + t.theta() - b).abs() < 1e-9)
+            }
+            (a, b) => assert_eq!(a.is_none(), b.is_none(), "{name}: {a:?} and {b:?}"),
+        }
     }
 }
 

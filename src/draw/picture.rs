@@ -28,11 +28,12 @@
 //! would leave) is left out of the picture and a caption line names what was left out; caption
 //! numbers that are not finite read "not finite". So no SVG holds a NaN or an infinity.
 
-use crate::analysis::Analysis;
+use super::labels::{self, Wish};
+use crate::analysis::{Analysis, Invalid};
 use crate::chain::JointType;
 use crate::contact::ContactMode;
 use crate::geometry::{arc_offset, perp, unit, Pose, Vec2, Vec3};
-use crate::model::{Finger, Grasp};
+use crate::model::{BasePlacement, Finger, Grasp};
 use crate::report::mode_name;
 use crate::status::Status;
 
@@ -80,6 +81,14 @@ pub enum Role {
     Motion,
     /// A text label (finger names, axis names).
     Label,
+    /// The base and links of a finger that failed (warning colour), and the contact it was
+    /// to touch where it has no chain.
+    Failed,
+    /// The fingertip circle a finger without a chain was asked to reach (dashed, warning
+    /// colour), and the line from its base to it.
+    Target,
+    /// The centre of rotation of the mode drawn (the point that does not move).
+    Centre,
 }
 
 /// A geometric primitive in model coordinates (Σb, m).
@@ -163,8 +172,14 @@ impl Item {
         }
     }
 
-    /// The model points that bound the item (a circle by its four extremes).
-    fn extent(&self, out: &mut Vec<Vec2>) {
+    /// The model points that bound the item (a circle by its four extremes). Text labels
+    /// and the centre-of-rotation marker add none: the view is fitted to the drawing alone,
+    /// labels are then placed in it ([`super::labels`]), and the centre is drawn only where
+    /// it lies in that view.
+    pub(crate) fn extent(&self, out: &mut Vec<Vec2>) {
+        if self.role == Role::Centre {
+            return;
+        }
         match &self.shape {
             Shape::Polyline { points, .. } | Shape::Arrow { points, .. } => {
                 out.extend_from_slice(points)
@@ -179,7 +194,7 @@ impl Item {
                     out.push(centre + d * *radius);
                 }
             }
-            Shape::Text { at, .. } => out.push(*at),
+            Shape::Text { .. } => {}
         }
     }
 }
@@ -237,6 +252,198 @@ pub struct PointInfo {
     /// Whether the scenario ranks points (`[select]`): the caption then gives the weighted
     /// λ_min that the ranking uses.
     pub ranked: bool,
+    /// Each finger's contact location `s` on the outline (`at`, as a fraction of the
+    /// perimeter in [0, 1)), where the contact is placed by `at`; empty or `None` otherwise.
+    pub s: Vec<Option<f64>>,
+    /// What the point evaluator knows of each finger's failure (see [`Failure`]); empty or
+    /// `None` for a finger that no planning check failed. The picture adds what the analysis
+    /// itself says (a fixed base that misses its contact, a finger's own failed check).
+    pub failures: Vec<Option<Failure>>,
+}
+
+/// Why a finger is drawn in the warning colour, and whether it has a chain to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Failure {
+    /// Its contact lies on a sharp corner of the outline: no normal, nothing built.
+    Corner,
+    /// A fixed hand's inverse kinematics found no joint values: the target tip-circle
+    /// centre is `distance` (m) from the finger's first joint.
+    Unreachable {
+        /// Distance from the first joint to the target tip-circle centre (m).
+        distance: f64,
+    },
+    /// A fixed hand's inverse kinematics has a continuum of solutions: nothing built.
+    IkSingular,
+    /// A fixed hand whose joint values were not solved, because the point stopped at an
+    /// earlier check (another finger's `corner`): nothing built, through no fault of its own.
+    NotSolved,
+    /// The joint values are not known at this point (a fixed hand's inverse kinematics
+    /// was not solved; what the analysis alone can tell).
+    NoJointValues,
+    /// Its fixed base does not put the fingertip on the contact (`invalid_input`).
+    BaseMiss {
+        /// How far the fingertip-circle centre is from where it must be (m).
+        distance: f64,
+    },
+    /// A joint value, given or solved, is outside its `limits`; the chain is built.
+    JointLimit,
+    /// Its chain or tip circle collides ([`crate::collision::check`]); the chain is built.
+    Collision(crate::collision::Collision),
+    /// Its own check of the analysis failed (status `singular`, `finger_unstable`,
+    /// `invalid_curvature`, `force_not_normal`, `outside_friction_cone`); the chain is built.
+    Check(Status),
+}
+
+impl Failure {
+    /// Whether the finger's chain exists (is drawn) at this failure.
+    pub fn built(&self) -> bool {
+        matches!(
+            self,
+            Failure::JointLimit | Failure::Collision(_) | Failure::Check(_)
+        )
+    }
+
+    /// The status word of the failure (the table's last column).
+    pub fn word(&self) -> &'static str {
+        match self {
+            Failure::Corner => "corner",
+            Failure::Unreachable { .. } => "unreachable",
+            Failure::IkSingular => "singular",
+            Failure::NotSolved | Failure::NoJointValues => "not built",
+            Failure::BaseMiss { .. } => "invalid_input",
+            Failure::JointLimit => "joint_limit",
+            Failure::Collision(_) => "collision",
+            Failure::Check(s) => s.as_str(),
+        }
+    }
+
+    /// Why, in words, for the caption (`names`: the finger names, for a collision of two).
+    pub fn describe(&self, names: &[String]) -> String {
+        let name = |i: usize| {
+            names
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("finger[{i}]"))
+        };
+        match self {
+            Failure::Corner => {
+                "its contact is on a sharp corner of the outline (no normal); nothing built"
+                    .to_owned()
+            }
+            Failure::Unreachable { distance } => format!(
+                "unreachable: no joint values put its tip circle on the target (dashed), {} from its first joint",
+                mm(*distance)
+            ),
+            Failure::IkSingular => {
+                "singular: the inverse kinematics has a continuum of solutions; nothing built"
+                    .to_owned()
+            }
+            Failure::NotSolved => {
+                "not built: its joint values were not solved (the point stopped at an earlier check)"
+                    .to_owned()
+            }
+            Failure::NoJointValues => "not built: its joint values are not known here".to_owned(),
+            Failure::BaseMiss { distance } => format!(
+                "invalid_input: its fixed base misses the target (dashed) by {}",
+                mm(*distance)
+            ),
+            Failure::JointLimit => "joint_limit: a joint value is outside its `limits`".to_owned(),
+            Failure::Collision(c) => match *c {
+                crate::collision::Collision::Link { segment, depth, .. } => format!(
+                    "collision: its link {} enters the object by {}",
+                    segment + 1,
+                    mm(depth)
+                ),
+                crate::collision::Collision::Tip { overlap, .. } => format!(
+                    "collision: its tip circle overlaps the object by {} away from the contact",
+                    mm(overlap)
+                ),
+                crate::collision::Collision::Tips {
+                    first,
+                    second,
+                    overlap,
+                } => format!(
+                    "collision: the tip circles of {} and {} overlap by {}",
+                    name(first),
+                    name(second),
+                    mm(overlap)
+                ),
+            },
+            Failure::Check(s) => format!("{s}: its own check failed"),
+        }
+    }
+}
+
+/// The centre of rotation of the mode drawn: the point of the object that does not move
+/// under the small displacement ε = t·v, v = [x, y, ζ] (first order, so independent of t).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Centre {
+    /// The point (Σb, m), and whether it lies inside the drawing's box (then it is marked).
+    Point {
+        /// Where it is (Σb, m).
+        at: Vec2,
+        /// Whether it is inside the view (and drawn).
+        in_view: bool,
+    },
+    /// ζ = 0, or the centre lies more than [`FAR_CENTRE`] grasp sizes away: a translation
+    /// of the object along `direction` (Σb, rad).
+    Translation {
+        /// The direction of the motion (Σb, rad).
+        direction: f64,
+    },
+}
+
+/// Beyond this many grasp sizes from the object origin a centre of rotation is reported as a
+/// translation (its position is then dominated by rounding in ζ).
+pub const FAR_CENTRE: f64 = 1e6;
+
+/// The centre of rotation of mode `v` (see [`Centre`]) for an object at `object`: with the
+/// displacement of Eq. (10), a point q of Σo moves (to first order) by `[x, y] + ζ Ω q`
+/// (in the initial object frame), which is zero at `q = (−y, x)/ζ`; that point in Σb is
+/// `object · q`. `None` where v is not finite; `size` is the grasp size L.
+pub fn centre_of_rotation(object: &Pose, v: Vec3, size: f64) -> Option<Centre> {
+    if !(v.x.is_finite() && v.y.is_finite() && v.z.is_finite()) {
+        return None;
+    }
+    let shift = Vec2::new(v.x, v.y);
+    if v.z == 0.0 || shift.norm() > FAR_CENTRE * size * v.z.abs() {
+        let d = object.apply_dir(shift);
+        return (d.norm() > 0.0).then(|| Centre::Translation {
+            direction: d.y.atan2(d.x),
+        });
+    }
+    let q = Vec2::new(-v.y, v.x) / v.z;
+    let at = object.apply(q);
+    (at.x.is_finite() && at.y.is_finite()).then_some(Centre::Point { at, in_view: false })
+}
+
+/// The contact table of the caption: a header and one row per finger.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Table {
+    /// The column names.
+    pub header: Vec<String>,
+    /// The rows, in finger order.
+    pub rows: Vec<TableRow>,
+}
+
+impl Table {
+    /// The caption lines it takes (its header and rows; none when empty).
+    pub fn lines(&self) -> usize {
+        if self.header.is_empty() {
+            0
+        } else {
+            1 + self.rows.len()
+        }
+    }
+}
+
+/// One finger's row of the contact table.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TableRow {
+    /// The cells, as the header names them.
+    pub cells: Vec<String>,
+    /// Whether the finger failed (the row is in the warning colour).
+    pub failed: bool,
 }
 
 /// The displacement shown by the dashed outline.
@@ -265,6 +472,10 @@ pub struct Picture {
     pub force_scale: Option<f64>,
     /// The displacement drawn, when H has eigenvectors.
     pub displacement: Option<Displacement>,
+    /// The centre of rotation of the displacement drawn, where it is defined.
+    pub centre: Option<Centre>,
+    /// The contact table below the caption.
+    pub table: Table,
 }
 
 impl Picture {
@@ -346,7 +557,19 @@ pub fn grasp_size(grasp: &Grasp, fingers: &[Option<FingerGeometry>]) -> f64 {
                     pts.push(g.tip_centre + d * g.tip_radius);
                 }
             }
-            None => pts.push(grasp.object.pose.apply(finger.contact.point)),
+            None => {
+                // The contact, the target tip circle and a fixed base (see `draw_unbuilt`).
+                let c = finger.contact_frame(&grasp.object.pose);
+                pts.push(c.p);
+                if c.p_kf().x.is_finite() && c.p_kf().y.is_finite() {
+                    for d in [Vec2::new(1.0, 1.0), Vec2::new(-1.0, -1.0)] {
+                        pts.push(c.p_kf() + d * finger.tip_radius);
+                    }
+                }
+                if let BasePlacement::Fixed(b) = finger.base {
+                    pts.push(b.p);
+                }
+            }
         }
     }
     // The diameter of the point set: unlike a box, it does not change when the grasp turns.
@@ -422,6 +645,13 @@ pub const SHAPE_SAMPLES: usize = 256;
 
 /// [`picture`], with the object drawn as the closed boundary of its outline where one is
 /// given (`[object.shape]`, in Σo).
+///
+/// Drawing order, back to front: the object (filled where it is a closed outline), its frame
+/// and centre of gravity; the fingers (a failed one in the warning colour, one without a
+/// chain as its base and the target it was to reach); friction cones and forces; the
+/// displaced outline and its motion arrows, over everything drawn so far; the centre of
+/// rotation; the contact dots (where the hardware goes); the labels, placed last
+/// ([`super::labels`]).
 pub fn picture_with_shape(
     grasp: &Grasp,
     analysis: &Analysis,
@@ -430,10 +660,15 @@ pub fn picture_with_shape(
     shape: Option<&crate::shape::Outline>,
 ) -> Picture {
     let object = grasp.object.pose;
+    let failures = failures(grasp, analysis, info);
     let geometry: Vec<Option<FingerGeometry>> = grasp
         .fingers
         .iter()
-        .map(|f| finger_geometry(f, &object))
+        .zip(&failures)
+        .map(|(f, failure)| match failure {
+            Some(x) if !x.built() => None,
+            _ => finger_geometry(f, &object),
+        })
         .collect();
     let size = grasp_size(grasp, &geometry);
     let outline = match shape {
@@ -444,9 +679,9 @@ pub fn picture_with_shape(
         None => object_outline(grasp, size),
     };
     let mut items = Vec::new();
+    let mut wishes = Vec::new();
     let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
 
-    // The displaced object, behind everything.
     let displacement = analysis.eigen.and_then(|e| {
         let v = e.vector(mode.get() - 1);
         let reach = outline
@@ -463,19 +698,6 @@ pub fn picture_with_shape(
             amplitude: DISPLACEMENT * size / reach,
         })
     });
-    if let Some(d) = &displacement {
-        let moved = displaced_pose(&object, d.vector * d.amplitude);
-        for piece in &outline.pieces {
-            push(
-                &mut items,
-                Role::Displaced,
-                Shape::Polyline {
-                    points: piece.iter().map(|q| moved.apply(*q)).collect(),
-                    closed: outline.closed,
-                },
-            );
-        }
-    }
 
     // The object: outline, frame, centre of gravity.
     for piece in &outline.pieces {
@@ -499,14 +721,11 @@ pub fn picture_with_shape(
                 head: 0.025 * size,
             },
         );
-        push(
-            &mut items,
-            Role::Label,
-            Shape::Text {
-                at: object.apply(dir * axis + perp(dir) * (0.035 * size)),
-                text: name.to_owned(),
-            },
-        );
+        wishes.push(Wish {
+            text: name.to_owned(),
+            names: tip,
+            preferred: object.apply(dir * axis + perp(dir) * (0.035 * size)),
+        });
     }
     push(
         &mut items,
@@ -517,100 +736,32 @@ pub fn picture_with_shape(
         },
     );
 
-    if let Some(d) = &displacement {
-        let moved = displaced_pose(&object, d.vector * d.amplitude);
-        motion_arrows(&mut items, &object, &moved, d, size);
-    }
-
-    // The fingers.
-    for (i, g) in geometry.iter().enumerate() {
-        let Some(g) = g else { continue };
-        // The label sits beside the fingertip, square to the last link, on the side of the
-        // object's outward normal.
-        let label_at = {
-            let link = g.links[4] - g.tip_centre;
-            let link = if link.norm() > 0.0 {
-                link / link.norm()
-            } else {
-                g.normal
-            };
-            let across = perp(link);
-            let away = if across.dot(&g.normal) >= 0.0 {
-                across
-            } else {
-                -across
-            };
-            g.tip_centre + away * (g.tip_radius + 0.04 * size)
+    // The fingers: the finger labels are placed before the axis names.
+    let mut finger_wishes = Vec::new();
+    for (i, (finger, g)) in grasp.fingers.iter().zip(&geometry).enumerate() {
+        let failed = failures[i].is_some();
+        let wish = match g {
+            Some(g) => draw_chain(&mut items, g, failed, size),
+            None => draw_unbuilt(&mut items, finger, &object, failures[i], size),
         };
-        let b = 0.03 * size;
-        let block = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-            .iter()
-            .map(|&(x, y)| g.base.apply(Vec2::new(x * b, y * b)))
-            .collect();
-        push(
-            &mut items,
-            Role::Base,
-            Shape::Polyline {
-                points: block,
-                closed: true,
-            },
-        );
         if let Some(name) = info.fingers.get(i) {
-            push(
-                &mut items,
-                Role::Label,
-                Shape::Text {
-                    at: label_at,
-                    text: name.clone(),
-                },
-            );
+            finger_wishes.push(Wish {
+                text: name.clone(),
+                names: wish.0,
+                preferred: wish.1,
+            });
         }
-        push(
-            &mut items,
-            Role::Link,
-            Shape::Polyline {
-                points: g.links.clone(),
-                closed: false,
-            },
-        );
-        for (kind, frame) in &g.joints {
-            let shape = match kind {
-                JointType::Revolute => Shape::Circle {
-                    centre: frame.p,
-                    radius: JOINT * size,
-                },
-                JointType::Prismatic => {
-                    let (h, w) = (0.05 * size, 0.018 * size);
-                    Shape::Polyline {
-                        points: [(-h, -w), (h, -w), (h, w), (-h, w)]
-                            .iter()
-                            .map(|&(x, y)| frame.apply(Vec2::new(x, y)))
-                            .collect(),
-                        closed: true,
-                    }
-                }
-            };
-            let role = match kind {
-                JointType::Revolute => Role::Joint,
-                JointType::Prismatic => Role::Slider,
-            };
-            push(&mut items, role, shape);
-        }
-        push(
-            &mut items,
-            Role::Tip,
-            Shape::Circle {
-                centre: g.tip_centre,
-                radius: g.tip_radius,
-            },
-        );
     }
+    finger_wishes.append(&mut wishes);
+    let wishes = finger_wishes;
 
-    // Forces on the object and friction cones.
+    // Forces on the object (where the analysis found them) and friction cones.
+    let forces_known = analysis.fingers().len() == grasp.fingers.len();
     let weight = grasp.object.weight();
     let fmax = grasp
         .fingers
         .iter()
+        .filter(|_| forces_known)
         .map(|f| f.force.norm())
         .fold(weight.norm(), f64::max);
     let force_scale = (fmax > 0.0 && fmax.is_finite()).then(|| fmax / (FORCE * size));
@@ -635,7 +786,7 @@ pub fn picture_with_shape(
                 },
             );
         }
-        if let Some(scale) = force_scale {
+        if let (Some(scale), true) = (force_scale, forces_known) {
             let c = -finger.force / scale;
             if c.norm() > 1e-6 * size {
                 push(
@@ -663,6 +814,26 @@ pub fn picture_with_shape(
             );
         }
     }
+    // The displaced object, over the object and the fingers, and its motion.
+    let moved = displacement
+        .as_ref()
+        .map(|d| displaced_pose(&object, d.vector * d.amplitude));
+    if let Some(moved) = &moved {
+        for piece in &outline.pieces {
+            push(
+                &mut items,
+                Role::Displaced,
+                Shape::Polyline {
+                    points: piece.iter().map(|q| moved.apply(*q)).collect(),
+                    closed: outline.closed,
+                },
+            );
+        }
+    }
+    if let (Some(d), Some(moved)) = (&displacement, &moved) {
+        motion_arrows(&mut items, &object, moved, d, size);
+    }
+    // The contact dots over the displaced outline: they are where hardware goes.
     for g in geometry.iter().flatten() {
         push(
             &mut items,
@@ -674,30 +845,84 @@ pub fn picture_with_shape(
         );
     }
 
+    // What cannot be drawn (a non-finite coordinate: an overflowing force, a NaN mode) is left
+    // out, and the caption says so; no SVG ever holds a non-finite number.
+    let mut left_out = LeftOut::default();
+    items.retain(|it| left_out.keep(it));
+
+    // The centre of rotation, marked where it lies inside the view (which it never widens).
+    let (lo, hi) = super::svg::drawing_box(&items, size);
+    let centre = displacement
+        .as_ref()
+        .and_then(|d| centre_of_rotation(&object, d.vector, size))
+        .map(|c| match c {
+            Centre::Point { at, .. } => Centre::Point {
+                at,
+                in_view: (lo.x..=hi.x).contains(&at.x) && (lo.y..=hi.y).contains(&at.y),
+            },
+            t => t,
+        });
+    if let Some(Centre::Point { at, in_view: true }) = centre {
+        // Under the contact dots (a mode may turn about a contact), over the rest.
+        let under = items
+            .iter()
+            .position(|it| it.role == Role::Contact)
+            .unwrap_or(items.len());
+        items.insert(
+            under,
+            Item {
+                role: Role::Centre,
+                shape: Shape::Circle {
+                    centre: at,
+                    radius: 0.016 * size,
+                },
+            },
+        );
+    }
+
+    // The labels, placed in the view the SVG writer will use.
+    let view = super::svg::View::fit_items(&items, size);
+    let allowed = labels::allowed_box(&view, lo, hi);
+    let obstacles = labels::Obstacles::of(&items, &view);
+    let anchors = labels::place(&view, &wishes, &allowed, &obstacles);
+    for (w, at) in wishes.into_iter().zip(anchors) {
+        let label = Item {
+            role: Role::Label,
+            shape: Shape::Text {
+                at: view.to_model(at),
+                text: w.text,
+            },
+        };
+        if left_out.keep(&label) {
+            items.push(label);
+        }
+    }
+
     let mut caption = caption(
         info,
         analysis,
         displacement.as_ref(),
+        centre.as_ref(),
         force_scale.map(|s| (s, weight.norm() > 0.0)),
         mode,
+        mm_decimals(size),
     );
-    // What cannot be drawn (a non-finite coordinate: an overflowing force, a NaN mode) is left
-    // out, and the caption says so; no SVG ever holds a non-finite number.
-    let before = items.len();
-    let mut left_out: Vec<&'static str> = Vec::new();
-    items.retain(|it| {
-        let keep = it.is_finite();
-        if !keep && !left_out.contains(&role_name(it.role)) {
-            left_out.push(role_name(it.role));
+    for (i, failure) in failures.iter().enumerate() {
+        if let Some(f) = failure {
+            let name = info
+                .fingers
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("finger[{i}]"));
+            caption.push(format!(
+                "warning colour: {name}: {}",
+                f.describe(&info.fingers)
+            ));
         }
-        keep
-    });
-    if items.len() < before {
-        caption.push(format!(
-            "left out: {} item(s) whose coordinates are not finite numbers ({})",
-            before - items.len(),
-            left_out.join(", ")
-        ));
+    }
+    let table = contact_table(grasp, analysis, info, &failures, forces_known, size);
+    if let Some(line) = left_out.line() {
+        caption.push(line);
     }
     Picture {
         items,
@@ -705,7 +930,328 @@ pub fn picture_with_shape(
         size,
         force_scale,
         displacement,
+        centre,
+        table,
     }
+}
+
+/// The items left out of a picture because a coordinate is not finite, by role.
+#[derive(Default)]
+struct LeftOut {
+    count: usize,
+    roles: Vec<&'static str>,
+}
+
+impl LeftOut {
+    /// Whether `item` is kept (every number finite); counts it otherwise.
+    fn keep(&mut self, item: &Item) -> bool {
+        let keep = item.is_finite();
+        if !keep {
+            self.count += 1;
+            if !self.roles.contains(&role_name(item.role)) {
+                self.roles.push(role_name(item.role));
+            }
+        }
+        keep
+    }
+
+    /// The caption line that says what was left out, if anything was.
+    fn line(&self) -> Option<String> {
+        (self.count > 0).then(|| {
+            format!(
+                "left out: {} item(s) whose coordinates are not finite numbers ({})",
+                self.count,
+                self.roles.join(", ")
+            )
+        })
+    }
+}
+
+/// What each finger's failure is: the point evaluator's (in `info`) where it gives one, else
+/// what the analysis says (a fixed base that misses its contact; a contact without a normal
+/// or joint values without values in the planning outputs; the finger's own failed check).
+pub fn failures(grasp: &Grasp, analysis: &Analysis, info: &PointInfo) -> Vec<Option<Failure>> {
+    (0..grasp.fingers.len())
+        .map(|i| {
+            if let Some(Some(f)) = info.failures.get(i) {
+                return Some(*f);
+            }
+            if let Some(Invalid::BaseMiss { finger, miss }) = analysis.invalid {
+                if finger == i {
+                    return Some(Failure::BaseMiss {
+                        distance: miss.distance,
+                    });
+                }
+            }
+            if let Some(p) = analysis.plan().get(i) {
+                if p.normal.is_none() {
+                    return Some(Failure::Corner);
+                }
+                if p.q().is_none() {
+                    return Some(Failure::NoJointValues);
+                }
+            }
+            analysis
+                .fingers()
+                .get(i)
+                .map(|f| f.stiffness.status)
+                .filter(|s| *s != Status::Ok)
+                .map(Failure::Check)
+        })
+        .collect()
+}
+
+/// Draws a placed finger (base block, links, joints, tip circle; base and links in the
+/// warning colour where it `failed`) and returns its label's (named point, preferred anchor):
+/// beside the fingertip, square to the last link, on the side of the object's outward normal.
+fn draw_chain(items: &mut Vec<Item>, g: &FingerGeometry, failed: bool, size: f64) -> (Vec2, Vec2) {
+    let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
+    let label_at = {
+        // The last link: from the last chain point that is not the tip centre.
+        let link = g
+            .links
+            .iter()
+            .rev()
+            .map(|p| p - g.tip_centre)
+            .find(|d| d.norm() > 0.0);
+        let link = link.map_or(g.normal, |d| d / d.norm());
+        let across = perp(link);
+        let away = if across.dot(&g.normal) >= 0.0 {
+            across
+        } else {
+            -across
+        };
+        g.tip_centre + away * (g.tip_radius + 0.04 * size)
+    };
+    let b = 0.03 * size;
+    let block = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .iter()
+        .map(|&(x, y)| g.base.apply(Vec2::new(x * b, y * b)))
+        .collect();
+    let (base_role, link_role) = if failed {
+        (Role::Failed, Role::Failed)
+    } else {
+        (Role::Base, Role::Link)
+    };
+    push(
+        items,
+        base_role,
+        Shape::Polyline {
+            points: block,
+            closed: true,
+        },
+    );
+    push(
+        items,
+        link_role,
+        Shape::Polyline {
+            points: g.links.clone(),
+            closed: false,
+        },
+    );
+    for (kind, frame) in &g.joints {
+        let shape = match kind {
+            JointType::Revolute => Shape::Circle {
+                centre: frame.p,
+                radius: JOINT * size,
+            },
+            JointType::Prismatic => {
+                let (h, w) = (0.05 * size, 0.018 * size);
+                Shape::Polyline {
+                    points: [(-h, -w), (h, -w), (h, w), (-h, w)]
+                        .iter()
+                        .map(|&(x, y)| frame.apply(Vec2::new(x, y)))
+                        .collect(),
+                    closed: true,
+                }
+            }
+        };
+        let role = match kind {
+            JointType::Revolute => Role::Joint,
+            JointType::Prismatic => Role::Slider,
+        };
+        push(items, role, shape);
+    }
+    push(
+        items,
+        Role::Tip,
+        Shape::Circle {
+            centre: g.tip_centre,
+            radius: g.tip_radius,
+        },
+    );
+    (g.tip_centre, label_at)
+}
+
+/// Draws a finger without a chain (see [`Failure::built`]) in the warning colour: its base
+/// where it is fixed, the contact point it was to touch, and where the contact has a normal
+/// the fingertip circle it was asked to reach (dashed), joined to the base by a dashed line.
+/// Returns its label's (named point, preferred anchor).
+fn draw_unbuilt(
+    items: &mut Vec<Item>,
+    finger: &Finger,
+    object: &Pose,
+    failure: Option<Failure>,
+    size: f64,
+) -> (Vec2, Vec2) {
+    let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
+    let contact = finger.contact_frame(object);
+    let has_normal = failure != Some(Failure::Corner);
+    let target = if has_normal {
+        contact.p_kf()
+    } else {
+        contact.p
+    };
+    if let BasePlacement::Fixed(base) = finger.base {
+        let b = 0.03 * size;
+        let block = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .iter()
+            .map(|&(x, y)| base.apply(Vec2::new(x * b, y * b)))
+            .collect();
+        push(
+            items,
+            Role::Failed,
+            Shape::Polyline {
+                points: block,
+                closed: true,
+            },
+        );
+        push(
+            items,
+            Role::Target,
+            Shape::Polyline {
+                points: vec![base.p, target],
+                closed: false,
+            },
+        );
+    }
+    if has_normal {
+        push(
+            items,
+            Role::Target,
+            Shape::Circle {
+                centre: target,
+                radius: finger.tip_radius,
+            },
+        );
+    }
+    push(
+        items,
+        Role::Failed,
+        Shape::Circle {
+            centre: contact.p,
+            radius: 0.008 * size,
+        },
+    );
+    let out = if has_normal {
+        contact.n
+    } else {
+        Vec2::new(0.0, 1.0)
+    };
+    let reach = if has_normal { finger.tip_radius } else { 0.0 };
+    (target, target + out * (reach + 0.04 * size))
+}
+
+/// The contact table: per finger its name, `s`, contact point (Σb, mm), normal force
+/// λ = f·n (N, where the analysis found the forces) and its state.
+fn contact_table(
+    grasp: &Grasp,
+    analysis: &Analysis,
+    info: &PointInfo,
+    failures: &[Option<Failure>],
+    forces_known: bool,
+    size: f64,
+) -> Table {
+    let header = [
+        "finger",
+        "s",
+        "contact x (mm)",
+        "contact y (mm)",
+        "normal force (N)",
+        "state",
+    ]
+    .map(str::to_owned)
+    .to_vec();
+    let decimals = mm_decimals(size);
+    let object = grasp.object.pose;
+    let rows = grasp
+        .fingers
+        .iter()
+        .enumerate()
+        .map(|(i, finger)| {
+            let contact = finger.contact_frame(&object);
+            let name = info
+                .fingers
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("finger[{i}]"));
+            let s = match info.s.get(i).copied().flatten() {
+                Some(s) if s.is_finite() => format!("{s:.5}"),
+                Some(_) => "not finite".to_owned(),
+                None => "–".to_owned(),
+            };
+            let force = if forces_known && failures[i] != Some(Failure::Corner) {
+                sci(finger.force.dot(&contact.n))
+            } else {
+                "–".to_owned()
+            };
+            let mut cells = vec![
+                name,
+                s,
+                fixed(contact.p.x * 1e3, decimals),
+                fixed(contact.p.y * 1e3, decimals),
+                force,
+            ];
+            let state = match failures[i] {
+                Some(f) => f.word().to_owned(),
+                None => match analysis.fingers().get(i) {
+                    Some(f) => f.stiffness.status.to_string(),
+                    None => "–".to_owned(),
+                },
+            };
+            // Nothing says `ok` next to a number that is not finite.
+            let state = if state == "ok" && cells.iter().any(|c| c == "not finite") {
+                "not finite".to_owned()
+            } else {
+                state
+            };
+            cells.push(state);
+            TableRow {
+                cells,
+                failed: failures[i].is_some(),
+            }
+        })
+        .collect();
+    Table { header, rows }
+}
+
+/// Decimals of a millimetre value in a picture of grasp size `size` (m): a resolution of
+/// about 1e-4 of the grasp, between 0 and 6 decimals.
+fn mm_decimals(size: f64) -> usize {
+    let resolution = 1e-4 * size * 1e3;
+    if resolution.is_finite() && resolution > 0.0 {
+        (-resolution.log10()).ceil().clamp(0.0, 6.0) as usize
+    } else {
+        3
+    }
+}
+
+/// `x` with `decimals` decimals, without a negative zero; "not finite" for NaN and ±∞.
+fn fixed(x: f64, decimals: usize) -> String {
+    if !x.is_finite() {
+        return "not finite".to_owned();
+    }
+    let s = format!("{x:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_owned()
+    } else {
+        s
+    }
+}
+
+/// A length in mm with 4 significant digits.
+fn mm(x: f64) -> String {
+    format!("{} mm", sci(x * 1e3))
 }
 
 /// A role as the caption names it.
@@ -725,6 +1271,9 @@ fn role_name(role: Role) -> &'static str {
         Role::Contact => "contacts",
         Role::Motion => "motion arrows",
         Role::Label => "labels",
+        Role::Failed => "failed fingers",
+        Role::Target => "targets",
+        Role::Centre => "centre of rotation",
     }
 }
 
@@ -767,8 +1316,10 @@ fn caption(
     info: &PointInfo,
     analysis: &Analysis,
     displacement: Option<&Displacement>,
+    centre: Option<&Centre>,
     force_scale: Option<(f64, bool)>,
     mode: ModeIndex,
+    decimals: usize,
 ) -> Vec<String> {
     let mut lines = Vec::new();
     let point = if info.values.is_empty() {
@@ -827,6 +1378,21 @@ fn caption(
         )),
     }
     lines.push(std::mem::take(&mut shown));
+    if let (Some(d), Some(c)) = (displacement, centre) {
+        let k = d.mode.get();
+        lines.push(vec![match *c {
+            Centre::Point { at, in_view } => format!(
+                "centre of rotation of mode {k} (the point that does not move, ⊕): ({}, {}) mm in Σb{}",
+                fixed(at.x * 1e3, decimals),
+                fixed(at.y * 1e3, decimals),
+                if in_view { "" } else { ", outside the view" }
+            ),
+            Centre::Translation { direction } => format!(
+                "mode {k} is a translation along {} in Σb: no centre of rotation",
+                degrees(direction)
+            ),
+        }]);
+    }
     if let Some((s, weight)) = force_scale {
         shown.push(format!(
             "arrows: forces on the object{}, 1 mm = {}",
@@ -871,6 +1437,11 @@ fn fixed3(x: f64) -> String {
     } else {
         s
     }
+}
+
+/// An angle (rad) in degrees with one decimal, without a "-0.0".
+fn degrees(a: f64) -> String {
+    format!("{}°", fixed(a.to_degrees(), 1))
 }
 
 fn with_unit(x: f64, unit: &str) -> String {

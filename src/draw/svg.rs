@@ -12,7 +12,8 @@
 //! four kinds (path, circle, text, rect), and plain writing keeps every number's formatting
 //! (two decimals) under control, which the byte-for-byte check of the shipped pictures needs.
 
-use super::picture::{bounds, Item, Picture, Role, Shape};
+use super::labels::{arrow_head, FONT};
+use super::picture::{bounds, Item, Picture, Role, Shape, Table};
 use crate::geometry::Vec2;
 use std::fmt::Write as _;
 
@@ -26,6 +27,10 @@ pub const MARGIN: f64 = 40.0;
 pub const WIDTH: f64 = DRAW_W + 2.0 * MARGIN;
 /// Height of one caption line (px).
 pub const LINE: f64 = 18.0;
+/// The fill of a closed object outline.
+pub const OBJECT_FILL: &str = "#dedede";
+/// Font size of the caption and its table (px; the first caption line is 2 px larger).
+pub const CAPTION_FONT: f64 = 12.0;
 
 /// The map from model coordinates (Σb, m, y up) to picture coordinates (px, y down).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,24 +46,18 @@ pub struct View {
 impl View {
     /// The view that fits every primitive of `picture` into the drawing area, centred.
     pub fn fit(picture: &Picture) -> View {
-        let finite: Vec<Vec2> = picture
-            .extent()
-            .into_iter()
-            .filter(|p| p.x.is_finite() && p.y.is_finite())
-            .collect();
-        let (lo, hi) = if finite.is_empty() {
-            (Vec2::zeros(), Vec2::zeros())
-        } else {
-            bounds(&finite)
-        };
-        let span = hi - lo;
-        let pad = 0.02 * picture.size;
-        let (w, h) = (span.x + 2.0 * pad, span.y + 2.0 * pad);
+        View::fit_items(&picture.items, picture.size)
+    }
+
+    /// The view that fits `items` of a picture of grasp size `size` (see [`drawing_box`]).
+    pub fn fit_items(items: &[Item], size: f64) -> View {
+        let (lo, hi) = drawing_box(items, size);
+        let (w, h) = (hi.x - lo.x, hi.y - lo.y);
         let scale = (DRAW_W / w).min(DRAW_H / h);
         let scale = if scale.is_finite() && scale > 0.0 {
             scale
         } else {
-            DRAW_W / picture.size
+            DRAW_W / size
         };
         let dh = h * scale;
         let centre = (lo + hi) / 2.0;
@@ -73,6 +72,14 @@ impl View {
         }
     }
 
+    /// The model point (Σb, m) at picture point `p` (px).
+    pub fn to_model(&self, p: Vec2) -> Vec2 {
+        Vec2::new(
+            (p.x - self.offset.x) / self.scale,
+            (self.offset.y - p.y) / self.scale,
+        )
+    }
+
     /// Picture coordinates (px) of a model point.
     pub fn to_px(&self, p: Vec2) -> Vec2 {
         Vec2::new(
@@ -85,6 +92,24 @@ impl View {
     pub fn len_px(&self, l: f64) -> f64 {
         l * self.scale
     }
+}
+
+/// The box (Σb, m) that the view fits into the drawing area: the smallest box around the
+/// finite extent of `items` (text labels and the centre-of-rotation marker do not count, see
+/// [`Item`]), grown by 2 % of the grasp size `size` on every side.
+pub fn drawing_box(items: &[Item], size: f64) -> (Vec2, Vec2) {
+    let mut pts = Vec::new();
+    for it in items {
+        it.extent(&mut pts);
+    }
+    pts.retain(|p| p.x.is_finite() && p.y.is_finite());
+    let (lo, hi) = if pts.is_empty() {
+        (Vec2::zeros(), Vec2::zeros())
+    } else {
+        bounds(&pts)
+    };
+    let pad = Vec2::new(0.02 * size, 0.02 * size);
+    (lo - pad, hi + pad)
 }
 
 /// The colour (`#rrggbb`) of a role.
@@ -104,6 +129,9 @@ pub fn colour(role: Role) -> &'static str {
         Role::Contact => "#7b2fbf",
         Role::Motion => "#d62728",
         Role::Label => "#303030",
+        Role::Failed => "#d4007a",
+        Role::Target => "#d4007a",
+        Role::Centre => "#d62728",
     }
 }
 
@@ -119,7 +147,8 @@ pub fn stroke_width(role: Role) -> f64 {
     match role {
         Role::Object => 2.5,
         Role::Displaced => 2.0,
-        Role::Link => 6.0,
+        Role::Link | Role::Failed => 6.0,
+        Role::Target => 1.8,
         Role::Tip => 3.0,
         Role::Force => 2.5,
         Role::Motion => 1.6,
@@ -136,10 +165,18 @@ fn style(role: Role, closed: bool) -> String {
         Role::Displaced => {
             format!(r#"fill="none" stroke="{c}" stroke-width="{w}" stroke-dasharray="7 5""#)
         }
-        Role::Link => format!(
+        Role::Target => {
+            format!(r#"fill="none" stroke="{c}" stroke-width="{w}" stroke-dasharray="4 3""#)
+        }
+        // A filled outline is light, so that what is drawn on it (the frame, the centre of
+        // gravity, the displaced outline) reads.
+        Role::Object if closed => {
+            format!(r#"fill="{OBJECT_FILL}" stroke="{c}" stroke-width="{w}""#)
+        }
+        Role::Link | Role::Failed if !closed => format!(
             r#"fill="none" stroke="{c}" stroke-width="{w}" stroke-linecap="round" stroke-linejoin="round""#
         ),
-        Role::Base | Role::Slider | Role::Joint | Role::Contact => {
+        Role::Base | Role::Slider | Role::Joint | Role::Contact | Role::Failed => {
             format!(r#"fill="{c}" stroke="white" stroke-width="1""#)
         }
         Role::Cone => format!(r#"fill="{c}" fill-opacity="0.18" stroke="{c}" stroke-width="{w}""#),
@@ -229,6 +266,25 @@ fn item(out: &mut String, view: &View, item: &Item) {
                     yt = c.y - r,
                     yb = c.y + r,
                 );
+            } else if item.role == Role::Centre {
+                // The centre of rotation: a ring with a cross that reaches past it.
+                let k = colour(Role::Centre);
+                let e = 1.6 * r;
+                let _ = writeln!(
+                    out,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{r:.2}" fill="white" fill-opacity="0.7" stroke="{k}" stroke-width="1.5"/>"#,
+                    c.x, c.y
+                );
+                let _ = writeln!(
+                    out,
+                    r#"<path d="M{:.2} {y:.2} L{:.2} {y:.2} M{x:.2} {:.2} L{x:.2} {:.2}" fill="none" stroke="{k}" stroke-width="1.5"/>"#,
+                    c.x - e,
+                    c.x + e,
+                    c.y - e,
+                    c.y + e,
+                    x = c.x,
+                    y = c.y,
+                );
             } else {
                 let _ = writeln!(
                     out,
@@ -240,22 +296,13 @@ fn item(out: &mut String, view: &View, item: &Item) {
             }
         }
         Shape::Arrow { points, head } => {
+            let Some([tip, a, b]) = arrow_head(view, points, *head) else {
+                return;
+            };
             let n = points.len();
-            if n < 2 {
-                return;
-            }
             let px: Vec<Vec2> = points.iter().map(|p| view.to_px(*p)).collect();
-            let tip = px[n - 1];
-            let dir = tip - px[n - 2];
-            let len = dir.norm();
-            if len == 0.0 {
-                return;
-            }
-            let u = dir / len;
+            let u = (tip - px[n - 2]).normalize();
             let h = view.len_px(*head).max(4.0);
-            let w = 0.45 * h;
-            let back = tip - u * h;
-            let side = Vec2::new(-u.y, u.x) * w;
             let c = colour(item.role);
             // The shaft stops inside the head, so the head's point stays sharp.
             let mut d = String::new();
@@ -270,7 +317,6 @@ fn item(out: &mut String, view: &View, item: &Item) {
                 );
             }
             let _ = writeln!(out, r#"<path d="{d}" {}/>"#, style(item.role, false));
-            let (a, b) = (back + side, back - side);
             let _ = writeln!(
                 out,
                 r#"<path d="M{:.2} {:.2} L{:.2} {:.2} L{:.2} {:.2} Z" fill="{c}"/>"#,
@@ -281,7 +327,7 @@ fn item(out: &mut String, view: &View, item: &Item) {
             let p = view.to_px(*at);
             let _ = writeln!(
                 out,
-                r#"<text x="{:.2}" y="{:.2}" font-size="13" fill="{}" text-anchor="middle" dominant-baseline="central">{}</text>"#,
+                r#"<text x="{:.2}" y="{:.2}" font-size="{FONT}" fill="{}" text-anchor="middle" dominant-baseline="central">{}</text>"#,
                 p.x,
                 p.y,
                 colour(item.role),
@@ -289,6 +335,27 @@ fn item(out: &mut String, view: &View, item: &Item) {
             );
         }
     }
+}
+
+/// The left edge (px) of each column of a caption table: the columns follow each other with
+/// 14 px between them, each as wide as its widest cell (the width estimated as for labels,
+/// [`super::labels::CHAR_WIDTH`] em per character).
+pub fn table_columns(table: &Table) -> Vec<(f64, usize)> {
+    let columns = table.header.len();
+    let mut x = MARGIN;
+    (0..columns)
+        .map(|c| {
+            let at = x;
+            let widest = std::iter::once(&table.header)
+                .chain(table.rows.iter().map(|r| &r.cells))
+                .filter_map(|cells| cells.get(c))
+                .map(|s| s.chars().count())
+                .max()
+                .unwrap_or(0);
+            x += widest as f64 * super::labels::CHAR_WIDTH * CAPTION_FONT + 14.0;
+            (at, c)
+        })
+        .collect()
 }
 
 /// A round length (1, 2 or 5 × 10^k mm) near a fifth of the drawing width.
@@ -322,7 +389,8 @@ fn mm_label(mm: f64) -> String {
 pub fn to_svg(picture: &Picture, title: &str) -> String {
     let view = View::fit(picture);
     let caption_top = view.drawing_height;
-    let height = caption_top + LINE * (picture.caption.len() as f64 + 1.0) + 16.0;
+    let rows = picture.caption.len() + picture.table.lines();
+    let height = caption_top + LINE * (rows as f64 + 1.0) + 16.0;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -347,14 +415,43 @@ pub fn to_svg(picture: &Picture, title: &str) -> String {
             out,
             r##"<text x="{MARGIN:.0}" y="{:.2}" font-size="{}" fill="#202020">{}</text>"##,
             caption_top + LINE * i as f64,
-            if i == 0 { 14 } else { 12 },
+            if i == 0 {
+                CAPTION_FONT + 2.0
+            } else {
+                CAPTION_FONT
+            },
             escape(line)
         );
+    }
+    // The contact table: one text per cell, in columns as wide as their widest cell; the
+    // header bold, a failed finger's row in the warning colour.
+    let top = caption_top + LINE * picture.caption.len() as f64;
+    let table = &picture.table;
+    for (x, column) in table_columns(table) {
+        let rows = std::iter::once((&table.header, false))
+            .chain(table.rows.iter().map(|r| (&r.cells, r.failed)));
+        for (r, (cells, failed)) in rows.enumerate() {
+            let Some(cell) = cells.get(column) else {
+                continue;
+            };
+            let _ = writeln!(
+                out,
+                r##"<text x="{x:.2}" y="{:.2}" font-size="{CAPTION_FONT}" fill="{}"{}>{}</text>"##,
+                top + LINE * r as f64,
+                if failed {
+                    colour(Role::Failed)
+                } else {
+                    "#202020"
+                },
+                if r == 0 { r#" font-weight="bold""# } else { "" },
+                escape(cell)
+            );
+        }
     }
     // The scale bar, on the last row.
     let mm = scale_bar_mm(&view);
     let len = view.len_px(mm * 1e-3);
-    let y = caption_top + LINE * picture.caption.len() as f64;
+    let y = caption_top + LINE * rows as f64;
     let (x0, x1) = (MARGIN, MARGIN + len);
     let _ = writeln!(
         out,
@@ -388,9 +485,11 @@ mod tests {
                 },
             }],
             caption: vec!["a".to_owned()],
+            table: Table::default(),
             size,
             force_scale: None,
             displacement: None,
+            centre: None,
         }
     }
 
