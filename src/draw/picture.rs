@@ -903,7 +903,7 @@ pub fn picture_with_shape(
         analysis,
         displacement.as_ref(),
         centre.as_ref(),
-        force_scale.map(|s| (s, weight.norm() > 0.0)),
+        force_scale.map(|s| (s, weight.norm() > 0.0, forces_known)),
         mode,
         mm_decimals(size),
     );
@@ -1317,7 +1317,7 @@ fn caption(
     analysis: &Analysis,
     displacement: Option<&Displacement>,
     centre: Option<&Centre>,
-    force_scale: Option<(f64, bool)>,
+    force_scale: Option<(f64, bool, bool)>,
     mode: ModeIndex,
     decimals: usize,
 ) -> Vec<String> {
@@ -1393,13 +1393,15 @@ fn caption(
             ),
         }]);
     }
-    if let Some((s, weight)) = force_scale {
+    if let Some((s, weight, contacts)) = force_scale {
         shown.push(format!(
-            "arrows: forces on the object{}, 1 mm = {}",
-            if weight {
-                " (at the contacts, and the weight at the centre of gravity)"
-            } else {
-                " at the contacts"
+            "arrows: {}, 1 mm = {}",
+            match (contacts, weight) {
+                (true, true) => {
+                    "forces on the object (at the contacts, and the weight at the centre of gravity)"
+                }
+                (true, false) => "forces on the object at the contacts",
+                (false, _) => "the weight at the centre of gravity (no contact forces at this status)",
             },
             with_unit(s * 1e-3, "N")
         ));
