@@ -24,6 +24,14 @@
 //! gravity on the same scale. The friction cone `|γ| ≤ μ λ` of a rolling
 //! contact is drawn where μ is given (a rolling contact without `friction` has no cone to draw).
 //!
+//! **Failed fingers** ([`Failure`]) are drawn in the warning colour: with their chain where it
+//! exists (`joint_limit`, `collision`, a failed check of their own), else as their fixed base,
+//! their contact and the fingertip circle they were asked to reach. **Centre of rotation**
+//! ([`centre_of_rotation`]): the point of the object whose first-order motion under the mode
+//! drawn is zero, marked where it lies in the view. The **contact table** ([`Table`]) gives
+//! per finger `s`, the contact point in Σb (mm), the normal force λ = f·n (N) and its state.
+//! Labels are placed last, in picture coordinates ([`super::labels`]).
+//!
 //! **Nothing non-finite.** A primitive with a non-finite coordinate (what an overflow upstream
 //! would leave) is left out of the picture and a caption line names what was left out; caption
 //! numbers that are not finite read "not finite". So no SVG holds a NaN or an infinity.
@@ -1494,7 +1502,7 @@ mod tests {
             fingers: vec![Finger {
                 chain,
                 tip_radius: 0.005,
-                base: crate::model::BasePlacement::Derived { angle: Angle::ZERO },
+                base: BasePlacement::Derived { angle: Angle::ZERO },
                 stiffness: crate::model::Stiffness::Joint(nalgebra::DMatrix::identity(2, 2)),
                 force: Vec2::new(1.0, 0.0),
                 contact: Contact {

@@ -4,7 +4,9 @@
 //! Picture coordinates are SVG user units (one pixel at 100 %), x to the right and y
 //! **down**; model coordinates are Σb in metres, y up. [`View::fit`] chooses the scale and the
 //! offset so that the whole picture fits a drawing area of at most [`DRAW_W`]×[`DRAW_H`] px
-//! with a margin; the caption and the scale bar (in mm) sit below it. Stroke widths are in
+//! with a margin; the caption, the contact table (one text per cell, in columns as wide as
+//! their widest cell, [`table_columns`]) and the scale bar (in mm) sit below it. Labels and the
+//! centre-of-rotation marker do not widen the view ([`drawing_box`]). Stroke widths are in
 //! pixels: since the view scales every grasp to the same drawing size, they are in effect
 //! proportional to the grasp's size as well.
 //!
