@@ -83,6 +83,9 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+/// The crate's version (as in `graspopt.version` of a Parquet file's metadata).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
 pub use analysis::Analysis;
 pub use eigen::Eigen;
 pub use equilibrium::{

@@ -235,6 +235,28 @@ pub fn best_header(scenario: &Scenario) -> Vec<u8> {
     h
 }
 
+/// The best-list CSV (header and rows, ranked from 1) as `sweep` writes it: the refined list
+/// with its `refined` column where `refined` is given, else the sweep's ranked points.
+pub fn best_csv(scenario: &Scenario, best: &[Ranked], refined: Option<&[RefinedPoint]>) -> Vec<u8> {
+    let mut itoa = itoa::Buffer::new();
+    let (mut bytes, rows): (Vec<u8>, Vec<&[u8]>) = match refined {
+        Some(list) => (
+            best_header(scenario),
+            list.iter().map(|r| r.row.as_slice()).collect(),
+        ),
+        None => (
+            header_line(scenario, true),
+            best.iter().map(|r| r.row.as_slice()).collect(),
+        ),
+    };
+    for (rank, row) in rows.into_iter().enumerate() {
+        bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
+        bytes.push(b',');
+        bytes.extend_from_slice(row);
+    }
+    bytes
+}
+
 /// Maximises the objective from the variable values `vars` (those of grid point `start`) and
 /// leaves the result in `vars`; returns the objective reached (`f0` when nothing is better).
 fn refine_point(

@@ -601,6 +601,83 @@ impl AnalyzeReport {
     }
 }
 
+/// The `analyze` report of grid point `index` (which must lie in the grid): the point
+/// evaluated, with the exact-energy check (`verify`, Eq. 62 against the energy's own Hessian)
+/// and the derived analyses (`detail`) when asked for. This is the one definition of what
+/// `graspopt analyze` reports, for the command line and for the library's other users.
+pub fn analyze_report(scenario: &Scenario, index: u64, verify: bool, detail: bool) -> AnalyzeReport {
+    let mut ev = crate::point::PointEvaluator::new(scenario);
+    ev.evaluate(index);
+    let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);
+    report.reason = ev.invalid_reason();
+    if detail {
+        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
+        match crate::detail::grasp_detail(&ev.grasp, &ev.analysis) {
+            Some(d) => {
+                report.detail = Some(detail_json(&d, &names));
+                report.detail_text = Some(detail_text(&d, &names));
+            }
+            None => {
+                report.detail = Some(serde_json::Value::Null);
+                report.detail_text =
+                    Some(if ev.grasp.joints_n.is_empty() || ev.analysis.h.is_none() {
+                        format!(
+                            "  not available: H is undefined at status {}",
+                            ev.analysis.status
+                        )
+                    } else {
+                        "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
+                     two-joint closed forms; this grasp has a finger of more than two joints"
+                            .to_owned()
+                    });
+            }
+        }
+    }
+    if verify {
+        report.verify = Some(match ev.analysis.h {
+            None => VerifyReport {
+                max_rel_diff: None,
+                h_exact: None,
+                g_exact: None,
+                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
+            },
+            Some(h) => {
+                let s: Vec<_> = ev
+                    .analysis
+                    .fingers
+                    .iter()
+                    .map(|f| f.joint_stiffness)
+                    .collect();
+                let mut grasp = ev.grasp.clone();
+                for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
+                    finger.force = fo.force;
+                }
+                // Fingers of n > 2 joints: the n-joint exact route for the whole grasp.
+                let exact = if grasp.joints_n.is_empty() {
+                    crate::exact::exact_stiffness(&grasp, &s).map_err(|e| e.to_string())
+                } else {
+                    crate::exact_n::exact_grasp_model(&grasp, &s).map_err(|e| e.to_string())
+                };
+                match exact {
+                    Ok((g, he)) => VerifyReport {
+                        max_rel_diff: Some(crate::exact::max_rel_diff(&h, &he)),
+                        h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
+                        g_exact: Some([g.x, g.y, g.z]),
+                        error: None,
+                    },
+                    Err(e) => VerifyReport {
+                        max_rel_diff: None,
+                        h_exact: None,
+                        g_exact: None,
+                        error: Some(e),
+                    },
+                }
+            }
+        });
+    }
+    report
+}
+
 /// A plain-words name of a displacement direction, e.g. "mainly y translation".
 pub fn mode_name(v: &Vec3) -> String {
     const AXES: [&str; 3] = ["x translation", "y translation", "rotation"];

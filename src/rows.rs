@@ -13,6 +13,9 @@
 //! stored as 0, so every double is bit-equal to what the CSV's text parses to. The schema
 //! depends on the scenario only, never on the data.
 //!
+//! The best list has a table of its own ([`best_table`], from the text the sweep writes):
+//! `rank` and `index` INT64, `on_border` UTF8, `refined` BOOLEAN, the rest as in the main table.
+//!
 //! The builder is written for the sweep's workers: one `Vec` per column, reserved for a chunk
 //! of rows up front, so that adding a point does not allocate; a double column keeps NaN for
 //! a null until [`ColumnBuilder::finish`] derives its validity bitmap in one pass and hands the
@@ -128,6 +131,9 @@ pub enum RowsError {
     /// An index too large for INT64.
     #[error("index {0} does not fit an INT64 column")]
     IndexRange(u64),
+    /// A best list's text that does not read back (it is the library's own output).
+    #[error("the best list does not read back: {0}")]
+    BestList(String),
     /// Arrow refused the arrays (it should not: they follow the schema).
     #[error("building the batch failed")]
     Arrow(#[from] ArrowError),
@@ -475,6 +481,17 @@ pub fn evaluate_indices(
     indices: &[u64],
     batch_rows: usize,
 ) -> Result<Vec<RecordBatch>, EvaluateError> {
+    evaluate_indices_until(scenario, indices, batch_rows, &|| false)
+}
+
+/// [`evaluate_indices`], asking `stop` before every point: once it says true the evaluation
+/// ends with [`EvaluateError::Stopped`] (an interrupted interactive caller).
+pub fn evaluate_indices_until(
+    scenario: &Scenario,
+    indices: &[u64],
+    batch_rows: usize,
+    stop: &dyn Fn() -> bool,
+) -> Result<Vec<RecordBatch>, EvaluateError> {
     if let Some(&bad) = indices.iter().find(|&&i| i >= scenario.len()) {
         return Err(EvaluateError::OutsideGrid {
             index: bad,
@@ -487,6 +504,9 @@ pub fn evaluate_indices(
     let mut out = Vec::with_capacity(indices.len().div_ceil(batch_rows));
     for chunk in indices.chunks(batch_rows) {
         for &i in chunk {
+            if stop() {
+                return Err(EvaluateError::Stopped);
+            }
             ev.evaluate(i);
             b.push(&ev, i);
         }
@@ -513,4 +533,67 @@ pub enum EvaluateError {
     /// The batch could not be built.
     #[error(transparent)]
     Rows(#[from] RowsError),
+    /// The caller asked the evaluation to stop.
+    #[error("the evaluation was stopped before it was complete")]
+    Stopped,
+}
+
+/// The type of column `name` of a best list: `rank` and `index` INT64, `on_border` UTF8,
+/// `refined` BOOLEAN, any other the type of the main table's column of that name.
+fn best_column_type(scenario: &Scenario, main: &[(String, ColumnType)], name: &str) -> ColumnType {
+    match name {
+        "rank" | "index" => ColumnType::Int64,
+        "on_border" => ColumnType::Utf8,
+        "refined" => ColumnType::Boolean,
+        _ => match main.iter().position(|(n, _)| n == name) {
+            Some(p) => main[p].1,
+            None => column_type(scenario, usize::MAX, name),
+        },
+    }
+}
+
+/// The best list as one Arrow batch, from its CSV (the text `sweep` writes,
+/// [`crate::refine::best_csv`]): the same columns in the same order, with the types of
+/// [`best_column_type`]; an empty field is a null, and every double is the value its text
+/// parses to (the CSV's text is the shortest that round-trips, so nothing is lost).
+pub fn best_table(scenario: &Scenario, csv: &[u8]) -> Result<RecordBatch, RowsError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(csv);
+    let main = columns(scenario);
+    let names: Vec<String> = reader
+        .headers()
+        .map_err(|e| RowsError::BestList(e.to_string()))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let types: Vec<ColumnType> = names
+        .iter()
+        .map(|n| best_column_type(scenario, &main, n))
+        .collect();
+    let fields: Vec<Field> = names
+        .iter()
+        .zip(&types)
+        .map(|(n, t)| Field::new(n.clone(), t.data_type(), true))
+        .collect();
+    let mut b = ColumnBuilder::with_schema(Arc::new(Schema::new(fields)), 0);
+    for record in reader.records() {
+        let record = record.map_err(|e| RowsError::BestList(e.to_string()))?;
+        for ((field, t), name) in record.iter().zip(&types).zip(&names) {
+            let bad = || RowsError::BestList(format!("column `{name}`: cannot read {field:?}"));
+            match t {
+                _ if field.is_empty() => b.null(),
+                ColumnType::Int64 => b.int(field.parse().map_err(|_| bad())?),
+                ColumnType::Double => b.float(field.parse().map_err(|_| bad())?),
+                ColumnType::Utf8 => b.raw(field),
+                ColumnType::Boolean => b.bool(match field {
+                    "true" => true,
+                    "false" => false,
+                    _ => return Err(bad()),
+                }),
+            }
+        }
+        b.end_row();
+    }
+    b.finish()
 }

@@ -199,10 +199,18 @@ impl TopK {
     }
 }
 
-/// Where a sweep reports how many points it has done (a progress bar, or nothing).
+/// Where a sweep reports how many points it has done (a progress bar, or nothing), and where
+/// it asks whether to go on.
 pub trait Progress: Sync {
     /// `n` more points are done.
     fn advance(&self, n: u64);
+
+    /// Whether the caller wants the run to stop (an interrupted interactive caller). Asked by
+    /// the workers before every point; once it says true, the run stops within one point per
+    /// worker and returns [`SweepError::Stopped`]. Never, by default.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// No progress reporting.
@@ -259,6 +267,8 @@ struct ChunkOut {
     batch: Option<Result<RecordBatch, RowsError>>,
     counts: [u64; Status::ALL.len()],
     top: TopK,
+    /// The run was stopped before the chunk was complete.
+    stopped: bool,
 }
 
 /// Row buffers handed back by the writer, so that chunks reuse memory instead of mapping
@@ -294,9 +304,14 @@ fn evaluate_chunk(
         batch: None,
         counts: [0; Status::ALL.len()],
         top: TopK::new(opts.top),
+        stopped: false,
     };
     let mut scratch = Vec::new();
     for index in range {
+        if progress.stop_requested() {
+            out.stopped = true;
+            break;
+        }
         // Without rows the planning outputs are needed only for the rows of the best list:
         // they are completed below for a point that enters it.
         if rows == Rows::None {
@@ -395,6 +410,10 @@ pub enum SweepError {
     /// The Arrow columns of a chunk could not be built (a bug of the row definition).
     #[error("building the table's columns failed")]
     Rows(#[source] RowsError),
+    /// The caller asked the run to stop ([`Progress::stop_requested`]); the rows after the
+    /// last written chunk are missing.
+    #[error("the sweep was stopped before it was complete")]
+    Stopped,
 }
 
 /// Runs the sweep, writing rows (not the header) to `sink` in index order. With
@@ -525,6 +544,10 @@ fn run_rows(
                 *total += n;
             }
             top.merge(std::mem::take(&mut out.top));
+            if out.stopped && result.is_ok() {
+                result = Err(SweepError::Stopped);
+                order.stop();
+            }
             if result.is_ok() {
                 result = write(&mut out);
                 if result.is_err() {

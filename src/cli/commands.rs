@@ -4,10 +4,8 @@
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
-use graspopt::exact::{exact_stiffness, max_rel_diff};
 use graspopt::merge::MergeError;
-use graspopt::point::PointEvaluator;
-use graspopt::report::{AnalyzeReport, VerifyReport};
+use graspopt::report::AnalyzeReport;
 use graspopt::resume::ResumeError;
 use graspopt::scenario::{Scenario, ScenarioError, Shortest};
 use graspopt::sweep::{Shard, SweepError};
@@ -249,76 +247,7 @@ pub struct AnalyzeOptions {
 
 /// Builds the `analyze` report of grid point `index` (which must lie in the grid).
 pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) -> AnalyzeReport {
-    let mut ev = PointEvaluator::new(scenario);
-    ev.evaluate(index);
-    let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);
-    report.reason = ev.invalid_reason();
-    if opts.detail {
-        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
-        match graspopt::detail::grasp_detail(&ev.grasp, &ev.analysis) {
-            Some(d) => {
-                report.detail = Some(graspopt::report::detail_json(&d, &names));
-                report.detail_text = Some(graspopt::report::detail_text(&d, &names));
-            }
-            None => {
-                report.detail = Some(serde_json::Value::Null);
-                report.detail_text =
-                    Some(if ev.grasp.joints_n.is_empty() || ev.analysis.h.is_none() {
-                        format!(
-                            "  not available: H is undefined at status {}",
-                            ev.analysis.status
-                        )
-                    } else {
-                        "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
-                     two-joint closed forms; this grasp has a finger of more than two joints"
-                            .to_owned()
-                    });
-            }
-        }
-    }
-    if opts.verify {
-        report.verify = Some(match ev.analysis.h {
-            None => VerifyReport {
-                max_rel_diff: None,
-                h_exact: None,
-                g_exact: None,
-                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
-            },
-            Some(h) => {
-                let s: Vec<_> = ev
-                    .analysis
-                    .fingers
-                    .iter()
-                    .map(|f| f.joint_stiffness)
-                    .collect();
-                let mut grasp = ev.grasp.clone();
-                for (finger, fo) in grasp.fingers.iter_mut().zip(&ev.analysis.fingers) {
-                    finger.force = fo.force;
-                }
-                // Fingers of n > 2 joints: the n-joint exact route for the whole grasp.
-                let exact = if grasp.joints_n.is_empty() {
-                    exact_stiffness(&grasp, &s).map_err(|e| e.to_string())
-                } else {
-                    graspopt::exact_n::exact_grasp_model(&grasp, &s).map_err(|e| e.to_string())
-                };
-                match exact {
-                    Ok((g, he)) => VerifyReport {
-                        max_rel_diff: Some(max_rel_diff(&h, &he)),
-                        h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
-                        g_exact: Some([g.x, g.y, g.z]),
-                        error: None,
-                    },
-                    Err(e) => VerifyReport {
-                        max_rel_diff: None,
-                        h_exact: None,
-                        g_exact: None,
-                        error: Some(e),
-                    },
-                }
-            }
-        });
-    }
-    report
+    graspopt::report::analyze_report(scenario, index, opts.verify, opts.detail)
 }
 
 /// `graspopt analyze`.
@@ -861,26 +790,7 @@ pub fn sweep(
         .map(|_| graspopt::refine::refine_best(&scenario, &summary.best));
     if scenario.select.is_some() {
         ensure_parent(&best)?;
-        let mut itoa = itoa::Buffer::new();
-        let mut bytes;
-        match &refined {
-            Some(list) => {
-                bytes = graspopt::refine::best_header(&scenario);
-                for (rank, r) in list.iter().enumerate() {
-                    bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
-                    bytes.push(b',');
-                    bytes.extend_from_slice(&r.row);
-                }
-            }
-            None => {
-                bytes = header_line(&scenario, true);
-                for (rank, r) in summary.best.iter().enumerate() {
-                    bytes.extend_from_slice(itoa.format(rank + 1).as_bytes());
-                    bytes.push(b',');
-                    bytes.extend_from_slice(&r.row);
-                }
-            }
-        }
+        let bytes = graspopt::refine::best_csv(&scenario, &summary.best, refined.as_deref());
         write_output(&best, &bytes)?;
     }
     if let Some(csv) = csv_out {
