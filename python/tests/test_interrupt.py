@@ -1,0 +1,88 @@
+"""Ctrl-C and the GIL: evaluation runs without the GIL and stops on SIGINT.
+
+The runs below would take an hour or more to finish (a 10^8-point grid of the most stable
+forces, about 0.1 ms a point; 10^7 points for `evaluate`): each test sends SIGINT after half a
+second and simply completes when the run stops (if it did not stop, CI would time out).
+The time from the signal to the exception is printed (``pytest -s``), not asserted.
+"""
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+import graspopt
+
+from conftest import REPO
+
+SLOW = (REPO / "scenarios" / "max_stability_three_rolling.toml").read_text()
+SLOW = SLOW.replace(
+    "cy = { from = -0.005, to = 0.01, steps = 4 }", "cy = { from = -0.005, to = 0.01, steps = 10000 }"
+).replace("mu = { from = 0.3, to = 0.9, steps = 4 }", "mu = { from = 0.3, to = 0.9, steps = 10000 }")
+
+
+@pytest.fixture(scope="module")
+def slow():
+    s = graspopt.loads(SLOW)
+    assert s.size == 10**8
+    return s
+
+
+def interrupted(run, after=0.5):
+    """Runs `run()` with a SIGINT sent from another thread `after` seconds in; returns the
+    seconds from the signal to the KeyboardInterrupt."""
+    sent = []
+
+    def send():
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(after, send)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run()
+    finally:
+        timer.cancel()
+    return time.monotonic() - sent[0]
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_ctrl_c_stops_a_sweep(slow, threads):
+    latency = interrupted(lambda: slow.sweep(threads=threads))
+    print(f"sweep(threads={threads}): KeyboardInterrupt {latency:.3f} s after SIGINT")
+    # the scenario is still usable afterwards
+    assert len(slow.evaluate([0, 1])) == 2
+
+
+def test_ctrl_c_stops_evaluate(slow):
+    latency = interrupted(lambda: slow.evaluate(range(10**7)))
+    print(f"evaluate: KeyboardInterrupt {latency:.3f} s after SIGINT")
+
+
+def test_ctrl_c_stops_best(slow):
+    s = graspopt.loads(SLOW + "\n[select]\ntop = 5\n")
+    latency = interrupted(lambda: s.best())
+    print(f"best: KeyboardInterrupt {latency:.3f} s after SIGINT")
+
+
+def test_the_gil_is_released_while_evaluating(slow):
+    """Another Python thread runs while a sweep evaluates: with the GIL held it could not
+    count at all until the sweep returned."""
+    done = threading.Event()
+    result = []
+
+    def work():
+        result.append(len(slow.evaluate(range(2000))))
+        done.set()
+
+    worker = threading.Thread(target=work)
+    count = 0
+    worker.start()
+    while not done.is_set():
+        count += 1
+    worker.join()
+    assert result == [2000]
+    assert count > 10_000, count
