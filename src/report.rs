@@ -605,7 +605,12 @@ impl AnalyzeReport {
 /// evaluated, with the exact-energy check (`verify`, Eq. 62 against the energy's own Hessian)
 /// and the derived analyses (`detail`) when asked for. This is the one definition of what
 /// `graspopt analyze` reports, for the command line and for the library's other users.
-pub fn analyze_report(scenario: &Scenario, index: u64, verify: bool, detail: bool) -> AnalyzeReport {
+pub fn analyze_report(
+    scenario: &Scenario,
+    index: u64,
+    verify: bool,
+    detail: bool,
+) -> AnalyzeReport {
     let mut ev = crate::point::PointEvaluator::new(scenario);
     ev.evaluate(index);
     let mut report = AnalyzeReport::new(scenario, index, &ev.vars, &ev.grasp, &ev.analysis);

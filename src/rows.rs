@@ -557,9 +557,7 @@ fn best_column_type(scenario: &Scenario, main: &[(String, ColumnType)], name: &s
 /// [`best_column_type`]; an empty field is a null, and every double is the value its text
 /// parses to (the CSV's text is the shortest that round-trips, so nothing is lost).
 pub fn best_table(scenario: &Scenario, csv: &[u8]) -> Result<RecordBatch, RowsError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_reader(csv);
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(csv);
     let main = columns(scenario);
     let names: Vec<String> = reader
         .headers()

@@ -298,10 +298,7 @@ impl<T> Slot<T> {
 /// for signals every [`SIGNAL_POLL`]. On a signal whose handler raises (Ctrl-C:
 /// `KeyboardInterrupt`), the stop flag is set, the work is awaited (the library stops within a
 /// point per worker) and the handler's exception returned.
-fn interruptible<T: Send>(
-    py: Python<'_>,
-    work: impl FnOnce(&StopFlag) -> T + Send,
-) -> PyResult<T> {
+fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&StopFlag) -> T + Send) -> PyResult<T> {
     let stop = StopFlag::default();
     let slot = Slot {
         value: Mutex::new(None),
@@ -347,9 +344,9 @@ fn grid_index(item: &Bound<'_, PyAny>, len: u64) -> PyResult<u64> {
 fn thread_count(threads: Option<usize>) -> PyResult<Option<NonZeroUsize>> {
     match threads {
         None => Ok(None),
-        Some(t) => NonZeroUsize::new(t)
-            .map(Some)
-            .ok_or_else(|| PyValueError::new_err("threads must be at least 1 (or None: all cores)")),
+        Some(t) => NonZeroUsize::new(t).map(Some).ok_or_else(|| {
+            PyValueError::new_err("threads must be at least 1 (or None: all cores)")
+        }),
     }
 }
 
@@ -375,7 +372,12 @@ impl Scenario {
     /// The sweep variables' names, in grid order (the last varies fastest).
     #[getter]
     fn variables(&self) -> Vec<String> {
-        self.inner.grid.vars.iter().map(|v| v.name.clone()).collect()
+        self.inner
+            .grid
+            .vars
+            .iter()
+            .map(|v| v.name.clone())
+            .collect()
     }
 
     /// The table's column names (the CSV header; the same for Parquet and Python tables).
@@ -393,7 +395,7 @@ impl Scenario {
         )
     }
 
-        /// Analyses grid point ``index`` and returns the report as a dict: the same as
+    /// Analyses grid point ``index`` and returns the report as a dict: the same as
     /// ``json.loads`` of ``graspopt analyze FILE --format json --index INDEX`` (with
     /// ``--verify`` / ``--detail``), so keys, lists, ``None`` for null and floats are equal.
     /// It always carries ``index`` and ``point`` (the variables' values).
@@ -426,7 +428,7 @@ impl Scenario {
             .call_method1("loads", (PyString::new(py, &json),))
     }
 
-        /// Evaluates every grid point (of the shard ``"K/N"``: rows ⌊K·n/N⌋ to ⌊(K+1)·n/N⌋, K
+    /// Evaluates every grid point (of the shard ``"K/N"``: rows ⌊K·n/N⌋ to ⌊(K+1)·n/N⌋, K
     /// from 0) in parallel on ``threads`` worker threads (None: all cores) and returns the
     /// ``Table``, in index order. Its columns, types and values are those of
     /// ``graspopt sweep --format parquet``, for any thread count.
@@ -434,7 +436,12 @@ impl Scenario {
     /// The GIL is released while the points are evaluated; Ctrl-C stops the sweep and raises
     /// ``KeyboardInterrupt``.
     #[pyo3(signature = (threads=None, shard=None))]
-    fn sweep(&self, py: Python<'_>, threads: Option<usize>, shard: Option<&str>) -> PyResult<Table> {
+    fn sweep(
+        &self,
+        py: Python<'_>,
+        threads: Option<usize>,
+        shard: Option<&str>,
+    ) -> PyResult<Table> {
         let shard = match shard {
             None => Shard::ALL,
             Some(s) => s.parse::<Shard>().map_err(|_| {
@@ -459,7 +466,7 @@ impl Scenario {
         Ok(Table::new(graspopt::rows::schema(scenario), batches))
     }
 
-        /// Evaluates the grid points ``indices`` (an iterable of ints or anything with
+    /// Evaluates the grid points ``indices`` (an iterable of ints or anything with
     /// ``__index__``, such as NumPy integers) in the given order, duplicates kept, and returns
     /// their ``Table`` (the columns of ``sweep``). An empty iterable gives a table of zero rows.
     ///
@@ -487,7 +494,7 @@ impl Scenario {
         Ok(Table::new(graspopt::rows::schema(scenario), batches))
     }
 
-        /// Sweeps the whole grid and returns the best list as ``graspopt sweep`` writes it to
+    /// Sweeps the whole grid and returns the best list as ``graspopt sweep`` writes it to
     /// ``<name>.best.csv``: ``rank`` first, ranked by the ``[select]`` objective, refined where
     /// ``refine = true`` (with the column ``refined``). ``rank`` and ``index`` are int64, the
     /// other columns typed as in the sweep's table.
@@ -511,12 +518,16 @@ impl Scenario {
         };
         let refine = select.refine;
         let scenario = &*self.inner;
-        let batch = interruptible(py, |stop| -> Result<RecordBatch, Box<dyn std::error::Error + Send + Sync>> {
-            let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), stop)?;
-            let refined = refine.then(|| graspopt::refine::refine_best(scenario, &summary.best));
-            let csv = graspopt::refine::best_csv(scenario, &summary.best, refined.as_deref());
-            Ok(graspopt::rows::best_table(scenario, &csv)?)
-        })?
+        let batch = interruptible(
+            py,
+            |stop| -> Result<RecordBatch, Box<dyn std::error::Error + Send + Sync>> {
+                let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), stop)?;
+                let refined =
+                    refine.then(|| graspopt::refine::refine_best(scenario, &summary.best));
+                let csv = graspopt::refine::best_csv(scenario, &summary.best, refined.as_deref());
+                Ok(graspopt::rows::best_table(scenario, &csv)?)
+            },
+        )?
         .map_err(|e| internal(e.as_ref()))?;
         Ok(Table::new(batch.schema(), vec![batch]))
     }
