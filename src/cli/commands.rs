@@ -4,10 +4,8 @@
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
-use graspopt::exact::{exact_stiffness, max_rel_diff};
 use graspopt::merge::MergeError;
-use graspopt::point::PointEvaluator;
-use graspopt::report::{AnalyzeReport, VerifyReport};
+use graspopt::report::AnalyzeReport;
 use graspopt::resume::ResumeError;
 use graspopt::scenario::{Scenario, ScenarioError, Shortest};
 use graspopt::sweep::{Shard, SweepError};
@@ -317,20 +315,7 @@ fn apply_sets(
 fn best_list_in_process(
     scenario: &Scenario,
 ) -> Result<Vec<graspopt::select::BestEntry>, PointChoiceError> {
-    let opts = graspopt::sweep::SweepOptions {
-        threads: None,
-        shard: Shard::ALL,
-        skip: 0,
-        csv: false,
-        top: graspopt::select::candidate_capacity(scenario),
-        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
-    };
-    let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
-    Ok(graspopt::select::best_list(
-        scenario,
-        &summary.best,
-        graspopt::select::ListKind::Final,
-    ))
+    Ok(graspopt::select::best_list_of_grid(scenario, None, &())?)
 }
 
 /// Resolves `choice` and `sets` (`--set NAME=VALUE`, not with `--best` or `--rank`) to the
@@ -498,79 +483,13 @@ pub fn analyze_chosen(
     chosen: &ChosenPoint,
     opts: &AnalyzeOptions,
 ) -> AnalyzeReport {
-    let mut ev = PointEvaluator::new(scenario);
-    if chosen.on_grid {
-        ev.evaluate(chosen.index);
-    } else {
-        ev.evaluate_values(&chosen.vars);
-    }
-    let mut report = AnalyzeReport::new(scenario, chosen.index, &ev.vars, &ev.grasp, &ev.analysis);
-    report.index = chosen.json_index;
-    report.place.clone_from(&chosen.place);
-    report.reason = ev.invalid_reason();
-    if opts.detail {
-        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
-        match graspopt::detail::grasp_detail(&ev.grasp, &ev.analysis) {
-            Some(d) => {
-                report.detail = Some(graspopt::report::detail_json(&d, &names));
-                report.detail_text = Some(graspopt::report::detail_text(&d, &names));
-            }
-            None => {
-                report.detail = Some(serde_json::Value::Null);
-                report.detail_text = Some(
-                    if ev.grasp.fingers.iter().all(|f| f.chain.len() == 2)
-                        || ev.analysis.h.is_none()
-                    {
-                        format!(
-                            "  not available: H is undefined at status {}",
-                            ev.analysis.status
-                        )
-                    } else {
-                        "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
-                     two-joint closed forms; this grasp has a finger of more than two joints"
-                            .to_owned()
-                    },
-                );
-            }
-        }
-    }
-    if opts.verify {
-        report.verify = Some(match ev.analysis.h {
-            None => VerifyReport {
-                max_rel_diff: None,
-                h_exact: None,
-                g_exact: None,
-                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
-            },
-            Some(h) => {
-                let s: Vec<_> = ev
-                    .analysis
-                    .fingers()
-                    .iter()
-                    .map(|f| f.joint_stiffness.clone())
-                    .collect();
-                let mut grasp = ev.grasp.clone();
-                for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
-                    finger.force = fo.force;
-                }
-                match exact_stiffness(&grasp, &s).map_err(|e| e.to_string()) {
-                    Ok((g, he)) => VerifyReport {
-                        max_rel_diff: Some(max_rel_diff(&h, &he)),
-                        h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
-                        g_exact: Some([g.x, g.y, g.z]),
-                        error: None,
-                    },
-                    Err(e) => VerifyReport {
-                        max_rel_diff: None,
-                        h_exact: None,
-                        g_exact: None,
-                        error: Some(e),
-                    },
-                }
-            }
-        });
-    }
-    report
+    let point = graspopt::report::ReportPoint {
+        index: chosen.index,
+        json_index: chosen.json_index,
+        vars: (!chosen.on_grid).then_some(chosen.vars.as_slice()),
+        place: Some(chosen.place.as_str()),
+    };
+    graspopt::report::analyze_point(scenario, &point, opts.verify, opts.detail)
 }
 
 /// `graspopt analyze`.
