@@ -15,12 +15,12 @@
 //! [`Analysis::fingers`] and [`Analysis::plan`]. Naming the modes in words is a presentation
 //! concern ([`super::report::mode_name`]).
 
-use crate::chain::{Chain, Kinematics};
+use crate::chain::Kinematics;
 use crate::contact::{ContactFrame, ContactMode};
 use crate::design::joint_stiffness_for;
 pub use crate::eigen::{eigen_sym, min_eigenvalue, sign_rule, Eigen};
 use crate::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
-use crate::model::{BaseMiss, BasePlacement, Finger, Grasp, Stiffness};
+use crate::model::{BaseMiss, Body, Finger, Grasp, Stiffness};
 use crate::status::Status;
 use crate::stiffness::{
     finger_stiffness, gravity, FingerInput, FingerInputError, FingerState, FingerStiffness, Scratch,
@@ -337,12 +337,11 @@ impl ForceOptimum {
     }
 }
 
-/// A finger's placement and what it was computed from (`chain` is `None` until the first
+/// A finger's placement and what it was computed from (`body` is `None` until the first
 /// placement).
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Placement {
-    chain: Option<Chain>,
-    base: Option<BasePlacement>,
+    body: Option<Body>,
     p_kf: Vec2,
     theta: f64,
     result: Option<BaseMiss>,
@@ -351,8 +350,7 @@ struct Placement {
 
 impl Placement {
     fn matches(&self, finger: &Finger, contact: &ContactFrame) -> bool {
-        self.chain.as_ref() == Some(&finger.chain)
-            && self.base == Some(finger.base)
+        self.body.as_ref() == Some(&finger.body)
             && self.p_kf == contact.p_kf()
             && self.theta == contact.theta
     }
@@ -435,11 +433,10 @@ fn place_cached<'c>(
 ) -> Result<&'c Kinematics, BaseMiss> {
     if !cache.matches(finger, contact) {
         cache.result = finger.place_into(contact, &mut cache.kin).err();
-        match &mut cache.chain {
-            Some(chain) => chain.clone_from(&finger.chain),
-            none => *none = Some(finger.chain.clone()),
+        match &mut cache.body {
+            Some(body) => body.clone_from(&finger.body),
+            none => *none = Some(finger.body.clone()),
         }
-        cache.base = Some(finger.base);
         cache.p_kf = contact.p_kf();
         cache.theta = contact.theta;
     }
@@ -545,12 +542,21 @@ fn analyze_finger(
                 s.clone_from(given);
             }
         }
+        // A locator's virtual prismatic joints are its springs: S = diag(s_n, s_t).
+        Stiffness::AtContact(sp) if finger.is_locator() => {
+            if s.shape() != (2, 2) {
+                *s = DMatrix::zeros(2, 2);
+            }
+            s.fill(0.0);
+            s[(0, 0)] = sp[0];
+            s[(1, 1)] = sp[1];
+        }
         Stiffness::AtContact(sp) => {
             let design = FingerState::new(finger, contact, kin, Mat2::identity(), finger.force)
                 .ok_or(Unanalysed::Invalid(Invalid::FingerInput {
                     finger: i,
                     error: FingerInputError::Design {
-                        joints: finger.chain.len(),
+                        joints: finger.joint_count(),
                     },
                 }))?;
             let joint = joint_stiffness_for(&design, *sp).ok_or(Unanalysed::Singular)?;

@@ -25,7 +25,7 @@
 //! **What the next layer calls.** Per finger per point: [`FingerBody::set`]`(&kin, r_f,
 //! Some((contact_point_b, outward_normal_b)))` on a reused body (the finger's placed
 //! kinematics, any number n of joints: n + 1 segments base → joint 1 → … → joint n →
-//! tip-circle centre); then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>`
+//! tip-circle centre), or for a locator [`FingerBody::set_tip`] (its tip circle alone); then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>`
 //! (the first collision, fingers in order, segments before the tip, tip pairs last).
 
 use crate::chain::Kinematics;
@@ -68,6 +68,15 @@ impl FingerBody {
         self.points
             .extend((0..kin.len()).map(|j| kin.joint_point(j)));
         self.tip = kin.p_kf;
+        self.tip_radius = tip_radius;
+        self.contact = contact;
+    }
+
+    /// Refills the body with a tip circle alone (centre `tip`, Σb), no segments: a locator's
+    /// body (`docs/scenario.md#locators-and-clamps`).
+    pub fn set_tip(&mut self, tip: Vec2, tip_radius: f64, contact: Option<(Vec2, Vec2)>) {
+        self.points.clear();
+        self.tip = tip;
         self.tip_radius = tip_radius;
         self.contact = contact;
     }

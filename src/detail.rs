@@ -331,7 +331,7 @@ fn fill(grasp: &Grasp, analysis: &Analysis, out: &mut GraspDetail) -> bool {
     if outcomes.len() != grasp.fingers.len() {
         return false;
     }
-    if grasp.fingers.iter().any(|f| f.chain.len() != 2) {
+    if grasp.fingers.iter().any(|f| f.joint_count() != 2) {
         // Fingers of n > 2 joints: Q (Eqs. 37, 53) and ∂H/∂κo are two-joint closed forms
         // that do not generalise; nothing is reported for such a grasp.
         return false;

@@ -74,8 +74,7 @@ pub enum ExactError {
 
 /// One finger prepared for energy evaluations.
 struct ExactFinger {
-    chain: Chain,
-    base: Pose,
+    body: ExactBody,
     q0: Vec<f64>,
     revolute: Vec<bool>,
     lf_in_last: Pose,
@@ -94,6 +93,34 @@ struct ExactFinger {
     scale: f64,
     /// Largest lever arm of the contact about the object origin (m).
     lever: f64,
+}
+
+/// What moves a finger's tip circle, as the exact route evaluates it.
+#[derive(Clone, Debug)]
+enum ExactBody {
+    /// A chain on its base pose.
+    Chain { chain: Chain, base: Pose },
+    /// A locator: its tip circle translates by `q₁ n + q₂ t` from `rest` (the frame of the
+    /// tip-circle centre at the grasp, x axis along the object's outward normal n) and does not
+    /// turn (the paper's prismatic model). Its energy is the two springs'.
+    Locator { rest: Pose },
+}
+
+impl ExactBody {
+    /// The frame the fingertip is fixed in and the tip-circle centre, at joint values `q`.
+    fn forward(&self, q: &[f64]) -> (Pose, Vec2) {
+        match self {
+            ExactBody::Chain { chain, base } => {
+                let kin = chain.forward_at(base, q);
+                (kin.last, kin.p_kf)
+            }
+            ExactBody::Locator { rest } => {
+                let n = rest.x_axis();
+                let p = rest.p + n * q[0] + crate::geometry::perp(n) * q[1];
+                (rest.moved_to(p), p)
+            }
+        }
+    }
 }
 
 /// The object pose displaced by ε: `^bA_o(ε) = ^bA_bo A_trans(x) A_rot(ζ)` (Eq. 10).
@@ -144,8 +171,7 @@ impl ExactFinger {
         stiffness: &DMatrix<f64>,
         index: usize,
     ) -> Result<Self, ExactError> {
-        let chain = finger.chain.clone();
-        let n = chain.len();
+        let n = finger.joint_count();
         let c = finger.contact_frame(&object0);
         if !(c.kappa_f > 0.0 && c.kappa_f.is_finite()) || stiffness.shape() != (n, n) {
             return Err(ExactError::Input { finger: index });
@@ -159,8 +185,24 @@ impl ExactFinger {
         let base = finger
             .base_pose(&c)
             .map_err(|_| ExactError::Placement { finger: index })?;
-        let q0: Vec<f64> = chain.q().collect();
-        let last = chain.forward_at(&base, &q0).last;
+        let (body, q0, revolute): (_, Vec<f64>, Vec<bool>) = match finger.chain() {
+            Some(chain) => (
+                ExactBody::Chain {
+                    chain: chain.clone(),
+                    base,
+                },
+                chain.q().collect(),
+                (0..n).map(|j| chain.is_revolute(j)).collect(),
+            ),
+            None => (
+                ExactBody::Locator {
+                    rest: Pose::with_axis(c.p_kf(), c.theta, c.n),
+                },
+                vec![0.0; 2],
+                vec![false; 2],
+            ),
+        };
+        let last = body.forward(&q0).0;
         let lf_in_last = last.inverse().compose(&c.finger_frame());
         let lo_b = Pose::with_axis(c.p, c.theta, c.n);
         let r_f = 1.0 / c.kappa_f;
@@ -168,22 +210,23 @@ impl ExactFinger {
         if c.kappa_o != 0.0 {
             scale = scale.min(1.0 / c.kappa_o.abs());
         }
-        for j in chain.joints() {
-            let l = j.offset.p.norm();
-            if l > 0.0 {
-                scale = scale.min(l);
+        if let Some(chain) = finger.chain() {
+            for j in chain.joints() {
+                let l = j.offset.p.norm();
+                if l > 0.0 {
+                    scale = scale.min(l);
+                }
             }
-        }
-        if chain.tip().norm() > 0.0 {
-            scale = scale.min(chain.tip().norm());
+            if chain.tip().norm() > 0.0 {
+                scale = scale.min(chain.tip().norm());
+            }
         }
         let lever = (lo_b.p - object0.p)
             .norm()
             .max((lo_b.p + lo_b.x_axis() * r_f - object0.p).norm());
         let mut prepared = ExactFinger {
-            revolute: (0..n).map(|j| chain.is_revolute(j)).collect(),
-            chain,
-            base,
+            revolute,
+            body,
             q0,
             lf_in_last,
             lo_in_object: Pose::oriented(finger.contact.point, finger.contact.normal),
@@ -243,10 +286,7 @@ impl ExactFinger {
     }
 
     fn lf(&self, d: &[f64]) -> Pose {
-        self.chain
-            .forward_at(&self.base, &self.q(d))
-            .last
-            .compose(&self.lf_in_last)
+        self.body.forward(&self.q(d)).0.compose(&self.lf_in_last)
     }
 
     /// The contact equations at deviations d (and α_o when sliding), object at `object`
@@ -270,7 +310,7 @@ impl ExactFinger {
                 let target = lo
                     .compose(&arc_frame(self.kappa_o, alpha))
                     .apply(Vec2::new(1.0 / self.kappa_f, 0.0));
-                self.chain.forward_at(&self.base, &self.q(d)).p_kf - target
+                self.body.forward(&self.q(d)).1 - target
             }
         }
     }

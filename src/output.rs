@@ -66,7 +66,7 @@ pub fn header(scenario: &Scenario) -> Vec<String> {
     cols.extend(scenario.grid.vars.iter().map(|v| v.name.clone()));
     cols.extend(GRASP_COLUMNS.iter().map(|c| (*c).to_owned()));
     for f in &scenario.fingers {
-        let n = f.joints.len();
+        let n = f.joint_count();
         // n joints: `tau1 … tau<n>` and `q1 … q<n>` in the places of the two-joint columns.
         for c in FINGER_COLUMNS {
             match c {
@@ -239,7 +239,7 @@ pub fn write_row(
     w.opt(a.modal_lambda_min);
     w.opt(a.natural_freq_min);
     for (k, spec) in scenario.fingers.iter().enumerate() {
-        write_finger(&mut w, a, k, spec.joints.len());
+        write_finger(&mut w, a, k, spec.joint_count());
     }
     if !matches!(scenario.forces, ForceSpec::Given) {
         w.opt(a.force_objective);

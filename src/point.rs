@@ -229,15 +229,16 @@ impl<'s> PointEvaluator<'s> {
         let pose = self.grasp.object.pose;
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
-            let base = match finger.base {
-                BasePlacement::Fixed(b) => Some(b),
-                BasePlacement::Derived { .. } if k.q && k.normal => {
+            // A locator has no joint values and no base (`q`, `base` null).
+            let base = match finger.base() {
+                Some(BasePlacement::Fixed(b)) => Some(b),
+                Some(BasePlacement::Derived { .. }) if k.q && k.normal => {
                     self.analysis.placed_base(i, finger, &c)
                 }
-                BasePlacement::Derived { .. } => None,
+                Some(BasePlacement::Derived { .. }) | None => None,
             };
             let plan = self.analysis.push_plan();
-            plan.set_q(k.q.then(|| finger.chain.q()));
+            plan.set_q(finger.chain().filter(|_| k.q).map(|chain| chain.q()));
             plan.base = base.map(|b| [b.p.x, b.p.y, b.theta()]);
             plan.point = c.p;
             plan.normal = k.normal.then(|| wrap_angle(c.theta));
@@ -316,7 +317,12 @@ impl<'s> PointEvaluator<'s> {
             let Ok(kin) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
-            body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            if f.is_locator() {
+                // A locator's only body is its tip circle.
+                body.set_tip(kin.p_kf, f.tip_radius, Some((c.p, c.n)));
+            } else {
+                body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            }
         }
         // The point's outline (with a swept shape value) or the scenario's.
         self.memo

@@ -268,7 +268,7 @@ impl AnalyzeReport {
                 let fo: Option<&FingerOutcome> = a.fingers().get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan().get(k);
-                let n_joints = spec.joints.len();
+                let n_joints = spec.joint_count();
                 let tau = fo.map(|fo| fo.stiffness.tau.clone());
                 let q_c = fo.map(|fo| fo.stiffness.q_c.clone());
                 let q: Option<Vec<f64>> = plan.and_then(|p| p.q()).map(<[f64]>::to_vec);

@@ -203,7 +203,7 @@ impl MostStable {
         let affine = grasp
             .fingers
             .iter()
-            .all(|f| f.contact.mode == ContactMode::Rolling && f.chain.len() == 2);
+            .all(|f| f.contact.mode == ContactMode::Rolling && f.joint_count() == 2);
         let found = if affine {
             self.global(&polytope, &problem, request, lp)?
         } else {

@@ -105,7 +105,7 @@ impl<'a> FingerInput<'a> {
         stiffness: &'a DMatrix<f64>,
         object: Pose,
     ) -> Result<Self, FingerInputError> {
-        let n = finger.chain.len();
+        let n = finger.joint_count();
         if kin.len() != n {
             return Err(FingerInputError::Kinematics {
                 joints: n,
@@ -506,8 +506,9 @@ fn closed_form_into(input: &FingerInput<'_>, kin: JointFrames, out: &mut FingerS
     };
     set(&mut out.tau, [cf.tau.x, cf.tau.y]);
     set(&mut out.q_c, [cf.q_c.x, cf.q_c.y]);
-    let q0 = input.finger.chain.joints();
-    set(&mut out.q_rest, [q0[0].q - cf.q_c.x, q0[1].q - cf.q_c.y]);
+    // q0 as placed: the chain's joint values, a locator's virtual joints at 0.
+    let q0 = &input.kin.q;
+    set(&mut out.q_rest, [q0[0] - cf.q_c.x, q0[1] - cf.q_c.y]);
     out.status = cf.status;
     out.g = cf.g;
     out.h = cf.h;

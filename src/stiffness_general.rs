@@ -55,7 +55,7 @@
 //! pivoting, written out here because it runs in place on the reused buffers.
 
 use super::{wrench_map, FingerInput, FingerStiffness, FORCE_TOL, SINGULAR_RATIO};
-use crate::chain::{condition_ratio, lq_solve, Chain};
+use crate::chain::{condition_ratio, lq_solve, JointType};
 use crate::contact::ContactMode;
 use crate::geometry::{Mat3, Pose, Vec2, Vec3};
 use crate::status::Status;
@@ -154,12 +154,17 @@ fn contact_in_object(input: &FingerInput<'_>) -> Pose {
 /// `Λ_ab = Λ_ba = λᵀ Ω J_b` for a ≤ b with a revolute, else 0 (Eqs. 25, 47 with n joints:
 /// the two-joint `S_X` of the closed forms). Exact, no trigonometry; the hyper-dual
 /// evaluation of the chain gives the same to rounding (unit test below). Into `lam`.
-fn chain_hessian_into(chain: &Chain, j: &Matrix2xX<f64>, lambda: Vec2, lam: &mut DMatrix<f64>) {
-    let n = chain.len();
+fn chain_hessian_into(
+    kinds: &[JointType],
+    j: &Matrix2xX<f64>,
+    lambda: Vec2,
+    lam: &mut DMatrix<f64>,
+) {
+    let n = kinds.len();
     let lo = Vec2::new(lambda.y, -lambda.x); // λᵀ Ω = (Ωᵀ λ)ᵀ
     zero_dm(lam, n, n);
     for a in 0..n {
-        if !chain.is_revolute(a) {
+        if kinds[a] != JointType::Revolute {
             continue;
         }
         for b in a..n {
@@ -382,8 +387,8 @@ pub fn finger_stiffness_general(
     out: &mut FingerStiffness,
 ) {
     let finger = input.finger();
-    let chain = &finger.chain;
-    let n = chain.len();
+    let kin = input.kinematics();
+    let n = kin.len();
     let c = input.contact();
     let f = finger.force;
     let sliding = finger.contact.mode == ContactMode::Sliding;
@@ -392,7 +397,6 @@ pub fn finger_stiffness_general(
     let tangent = Vec2::new(-normal.y, normal.x);
     let p_kf = c.p_kf();
     let object = input.object();
-    let kin = input.kinematics();
     let ws = ws.buffers(n, sliding);
 
     kin.jacobian_into(p_c, &mut ws.j_lf);
@@ -436,7 +440,7 @@ pub fn finger_stiffness_general(
     out.q_c.extend(ws.q_c.iter().copied());
     out.q_rest.clear();
     out.q_rest
-        .extend(chain.q().zip(&out.q_c).map(|(q, c)| q - c));
+        .extend(kin.q.iter().zip(&out.q_c).map(|(q, c)| q - c));
     out.status = Status::Ok;
     out.g = wrench_map(&object, p_c - object.p) * f;
     out.h = None;
@@ -473,7 +477,7 @@ pub fn finger_stiffness_general(
         // Least squares of J_kfᵀ λ = τ: λ = (J Jᵀ)⁻¹ J τ through J = L Q, λ = L⁻ᵀ Q τ.
         lq_solve(j_x, &out.tau).unwrap_or(Vec2::repeat(f64::NAN))
     };
-    chain_hessian_into(chain, j_x, lambda, &mut ws.lam);
+    chain_hessian_into(&kin.kinds, j_x, lambda, &mut ws.lam);
     let lam_chain = &ws.lam;
     let cd = contact_derivatives(input, lambda);
     let rx = object.x_axis(); // R_o e1
@@ -482,7 +486,13 @@ pub fn finger_stiffness_general(
     // Assemble c_x (2×m), λᵀc_xx (m×m), λᵀc_xε (only its ζ column is non-zero), c_ε (2×3),
     // λᵀc_εε (ζζ only).
     let m = if sliding { n + 1 } else { n };
-    let rev = |j: usize| if chain.is_revolute(j) { 1.0 } else { 0.0 };
+    let rev = |j: usize| {
+        if kin.kinds[j] == JointType::Revolute {
+            1.0
+        } else {
+            0.0
+        }
+    };
     zero_2x(&mut ws.cx, m);
     zero_dm(&mut ws.lcxx, m, m);
     let cx = &mut ws.cx;
@@ -674,7 +684,7 @@ pub fn finger_stiffness_general(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::{Joint, JointType, Kinematics};
+    use crate::chain::{Chain, Joint, Kinematics};
     use crate::contact::ContactFrame;
     use crate::geometry::Angle;
     use crate::model::{BasePlacement, Contact, Finger, Stiffness};
@@ -868,11 +878,13 @@ mod tests {
     /// (normal angle `normal`, Σo) with curvature `kappa_o` and a 5 mm tip.
     fn finger(chain: Chain, point: Vec2, normal: f64, kappa_o: f64, mode: ContactMode) -> Finger {
         Finger {
-            chain,
-            tip_radius: 0.005,
-            base: BasePlacement::Derived {
-                angle: Angle::new(0.2),
+            body: crate::model::Body::Chain {
+                chain,
+                base: BasePlacement::Derived {
+                    angle: Angle::new(0.2),
+                },
             },
+            tip_radius: 0.005,
             stiffness: Stiffness::Joint(DMatrix::identity(1, 1)),
             force: Vec2::new(0.8, -0.3),
             contact: Contact {
@@ -881,6 +893,7 @@ mod tests {
                 kappa_o,
                 mode,
                 friction: None,
+                bounds: Default::default(),
             },
         }
     }
@@ -924,7 +937,7 @@ mod tests {
         let j = kin.jacobian(x);
         assert!((&j - &j_ad).amax() <= 1e-15, "{j} vs {j_ad}");
         let mut lam = DMatrix::zeros(0, 0);
-        chain_hessian_into(&chain, &j, lambda, &mut lam);
+        chain_hessian_into(&kin.kinds, &j, lambda, &mut lam);
         assert!(
             (&lam - &lam_ad).amax() <= 1e-15 * lam.amax(),
             "{lam} vs {lam_ad}"

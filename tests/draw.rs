@@ -374,12 +374,14 @@ fn moved_grasp(grasp: &Grasp, t: &Pose) -> Grasp {
     g.object.gravity = t.apply_dir(grasp.object.gravity);
     for f in &mut g.fingers {
         f.force = t.apply_dir(f.force);
-        f.base = match f.base {
-            BasePlacement::Derived { angle } => BasePlacement::Derived {
-                angle: Angle::new(angle.rad() + t.theta()),
-            },
-            BasePlacement::Fixed(p) => BasePlacement::Fixed(t.compose(&p)),
-        };
+        if let graspopt::model::Body::Chain { base, .. } = &mut f.body {
+            *base = match *base {
+                BasePlacement::Derived { angle } => BasePlacement::Derived {
+                    angle: Angle::new(angle.rad() + t.theta()),
+                },
+                BasePlacement::Fixed(p) => BasePlacement::Fixed(t.compose(&p)),
+            };
+        }
     }
     g
 }

@@ -183,7 +183,7 @@ fn analytic_equals_exact_on_random_three_to_five_joint_fingers() {
             s[3] += usize::from(kappa_o < 0.0);
             s[4] += usize::from(kappa_o == 0.0);
             s[5] += usize::from(kappa_o > 0.0);
-            s[3 + rf.finger.chain.len()] += 1;
+            s[3 + rf.finger.chain().unwrap().len()] += 1;
             let mut w = worst.borrow_mut();
             *w = w.max(d);
             Ok(())

@@ -506,7 +506,7 @@ fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
         ev.evaluate(0);
         for (i, f) in ev.grasp.fingers.iter().enumerate() {
             let g = finger_geometry(f, &ev.grasp.object.pose).expect("placed");
-            let n = f.chain.len();
+            let n = f.chain().unwrap().len();
             assert!(n > 2, "an n-joint finger");
             assert_eq!(g.joints.len(), n);
             // base, each joint's frame and moved frame, the tip centre.
@@ -620,7 +620,7 @@ fn every_finger_outcome_holds_all_its_joint_entries() {
     assert_eq!(a.fingers().len(), 2);
     let object = ev.grasp.object.pose;
     for (k, (finger, fo)) in ev.grasp.fingers.iter().zip(a.fingers()).enumerate() {
-        let n = finger.chain.len();
+        let n = finger.chain().unwrap().len();
         assert_eq!(n, 2 + k);
         let st = &fo.stiffness;
         assert_eq!((st.tau.len(), st.q_c.len(), st.q_rest.len()), (n, n, n));
@@ -631,7 +631,7 @@ fn every_finger_outcome_holds_all_its_joint_entries() {
         let contact = finger.contact_frame(&object);
         let kin = finger.place(&contact).unwrap();
         let j = kin.jacobian(contact.p);
-        let q0: Vec<f64> = finger.chain.q().collect();
+        let q0: Vec<f64> = finger.chain().unwrap().q().collect();
         assert_eq!(a.plan()[k].q(), Some(&q0[..]), "finger {k}: q");
         for i in 0..n {
             let tau = j.column(i).dot(&fo.force);

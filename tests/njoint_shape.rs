@@ -337,7 +337,7 @@ fn analytic_equals_exact_on_random_planned_n_joint_grasps() {
         for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
             finger.force = fo.force;
         }
-        assert!(grasp.fingers.iter().any(|f| f.chain.len() > 2));
+        assert!(grasp.fingers.iter().any(|f| f.chain().unwrap().len() > 2));
         let (_, he) = exact_stiffness(&grasp, &s).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let d = max_rel_diff(&h, &he);
         assert!(d <= 1e-6, "max_rel_diff {d:e}\n{text}");

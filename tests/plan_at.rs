@@ -156,7 +156,7 @@ fn example_1_planned_with_fixed_bases_reproduces_table_2() {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
     let expected = [[FRAC_PI_4, FRAC_PI_2], [3.0 * FRAC_PI_4, -FRAC_PI_2]];
     for (finger, q) in b.grasp.fingers.iter().zip(expected) {
-        for (j, (joint, want)) in finger.chain.joints().iter().zip(q).enumerate() {
+        for (j, (joint, want)) in finger.chain().unwrap().joints().iter().zip(q).enumerate() {
             let got = joint.q;
             assert!(
                 (got - want).abs() <= 1e-12,

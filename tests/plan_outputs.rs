@@ -76,7 +76,7 @@ fn check_rows(text: &str, q_known: impl Fn(Status, usize) -> bool) -> usize {
                 assert_eq!(num(&cell("kappa_o")), f.contact.kappa_o);
             }
             if q_known(status, k) {
-                let q: Vec<f64> = f.chain.q().collect();
+                let q: Vec<f64> = f.chain().unwrap().q().collect();
                 assert_eq!(vec![num(&cell("q1")), num(&cell("q2"))], q, "{index}");
             } else {
                 assert_eq!((cell("q1"), cell("q2")), (String::new(), String::new()));
@@ -233,9 +233,9 @@ fn the_json_report_has_q_base_and_contact() {
     for (k, f) in v["fingers"].as_array().unwrap().iter().enumerate() {
         let g = &e.grasp.fingers[k];
         let q: Vec<f64> = serde_json::from_value(f["q"].clone()).unwrap();
-        assert_eq!(q, g.chain.q().collect::<Vec<_>>());
+        assert_eq!(q, g.chain().unwrap().q().collect::<Vec<_>>());
         let base: Vec<f64> = serde_json::from_value(f["base"].clone()).unwrap();
-        let BasePlacement::Fixed(b) = g.base else {
+        let Some(BasePlacement::Fixed(b)) = g.base() else {
             panic!("fixed bases")
         };
         assert_eq!(base, vec![b.p.x, b.p.y, b.theta()]);

@@ -162,6 +162,9 @@ fn full_scenario_parses_every_key() {
             radius: None,
             mode: "rolling".into(),
             friction: Some(num(0.5)),
+            grip: None,
+            limit: None,
+            push: None,
         }
     );
 

@@ -11,7 +11,7 @@ use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::chain::{Chain, Joint, JointType};
 use graspopt::contact::ContactMode;
 use graspopt::geometry::{perp, Angle, Mat3, Pose, Vec2, Vec3};
-use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Stiffness};
+use graspopt::model::{BasePlacement, Body, Contact, Finger, Grasp, Stiffness};
 use graspopt::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use graspopt::status::Status;
@@ -34,7 +34,7 @@ fn compare(grasp: &Grasp, analysis: &Analysis, what: &str) -> usize {
     let mut compared = 0;
     let mut scratch = Scratch::default();
     for (i, (finger, fo)) in grasp.fingers.iter().zip(analysis.fingers()).enumerate() {
-        if finger.chain.len() != 2 {
+        if finger.chain().unwrap().len() != 2 {
             continue; // n > 2 joints: the general route is the analysis itself
         }
         let kin = finger
@@ -197,9 +197,11 @@ fn touching(
     let n = Vec2::new(normal_angle.cos(), normal_angle.sin());
     let f = n * push;
     Finger {
-        chain,
+        body: Body::Chain {
+            chain,
+            base: BasePlacement::Derived { angle: Angle::ZERO },
+        },
         tip_radius: r_f,
-        base: BasePlacement::Derived { angle: Angle::ZERO },
         stiffness: Stiffness::Joint(DMatrix::identity(1, 1)),
         force: f + perp(f) * shear,
         contact: Contact {
@@ -208,6 +210,7 @@ fn touching(
             kappa_o,
             mode,
             friction: None,
+            bounds: Default::default(),
         },
     }
 }
@@ -228,10 +231,13 @@ fn revolute(x: f64, y: f64, a: f64, q: f64) -> Joint {
 /// `finger` with joint 3 frozen at its value: a two-joint chain whose tip is joint 3's frame
 /// turned by q3, then the tip.
 fn frozen(finger: &Finger) -> Finger {
-    let j = finger.chain.joints();
+    let j = finger.chain().unwrap().joints();
     let last = j[2].offset.compose(&Pose::rot(j[2].q));
     Finger {
-        chain: Chain::new(vec![j[0], j[1]], last.apply(finger.chain.tip())).unwrap(),
+        body: Body::Chain {
+            chain: Chain::new(vec![j[0], j[1]], last.apply(finger.chain().unwrap().tip())).unwrap(),
+            base: finger.base().unwrap(),
+        },
         ..finger.clone()
     }
 }
@@ -308,7 +314,7 @@ fn a_soft_joint_at_the_fingertip_centre_turns_rolling_into_sliding() {
             0.0,
         );
         let mut two = three.clone();
-        two.chain =
+        *two.chain_mut().unwrap() =
             Chain::shorthand(&[0.03, 0.03], &[0.6, 0.9], &[JointType::Revolute; 2]).unwrap();
         two.contact.mode = ContactMode::Sliding;
         let s2 = DMatrix::from_row_slice(2, 2, &[1.0, 0.2, 0.2, 0.8]);

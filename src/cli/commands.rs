@@ -257,7 +257,7 @@ pub fn analyze_report(scenario: &Scenario, index: u64, opts: &AnalyzeOptions) ->
             None => {
                 report.detail = Some(serde_json::Value::Null);
                 report.detail_text = Some(
-                    if ev.grasp.fingers.iter().all(|f| f.chain.len() == 2)
+                    if ev.grasp.fingers.iter().all(|f| f.joint_count() == 2)
                         || ev.analysis.h.is_none()
                     {
                         format!(

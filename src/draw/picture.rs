@@ -919,9 +919,11 @@ mod tests {
                 gravity: Vec2::new(0.0, -9.81),
             },
             fingers: vec![Finger {
-                chain,
+                body: crate::model::Body::Chain {
+                    chain,
+                    base: crate::model::BasePlacement::Derived { angle: Angle::ZERO },
+                },
                 tip_radius: 0.005,
-                base: crate::model::BasePlacement::Derived { angle: Angle::ZERO },
                 stiffness: crate::model::Stiffness::Joint(nalgebra::DMatrix::identity(2, 2)),
                 force: Vec2::new(1.0, 0.0),
                 contact: Contact {
@@ -930,6 +932,7 @@ mod tests {
                     kappa_o,
                     mode: ContactMode::Rolling,
                     friction: Some(0.5),
+                    bounds: Default::default(),
                 },
             }],
         }

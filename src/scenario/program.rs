@@ -168,8 +168,12 @@ pub(crate) fn solve_hands(
     let pose = grasp.object.pose;
     let mut worst = None;
     for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
+        // A locator has no joints: no inverse kinematics, no limits.
+        let Some(chain) = finger.chain() else {
+            continue;
+        };
         let branch = spec.branch_at(&scenario.grid, vars);
-        let limits = match Ranges::at(spec, i, &finger.chain, vars) {
+        let limits = match Ranges::at(spec, i, chain, vars) {
             Ok(l) => l,
             Err(e) => return Some(e),
         };
@@ -313,17 +317,19 @@ fn solve_finger(
     finger: &mut Finger,
     pose: &Pose,
 ) -> Option<(Status, &'static str)> {
-    if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
+    if let (Some(branch), Some(BasePlacement::Fixed(base))) = (branch, finger.base()) {
         let contact = finger.contact_frame(pose);
         let target = contact.p + finger.tip_radius * contact.n;
+        let chain = finger.chain_mut()?;
         // A branch is only given to a two-joint finger (validation): another chain has no
         // inverse kinematics and is unreachable.
         let outcome = match ik {
             Some(ik) => ik.solve(&base, target, branch),
-            None => Ik::new(&finger.chain)
-                .map_or(IkOutcome::Unreachable, |ik| ik.solve(&base, target, branch)),
+            None => {
+                Ik::new(chain).map_or(IkOutcome::Unreachable, |ik| ik.solve(&base, target, branch))
+            }
         };
-        let joints = finger.chain.joints_mut();
+        let joints = chain.joints_mut();
         match outcome {
             IkOutcome::Solved(q) => {
                 joints[0].q = q[0];
@@ -341,7 +347,8 @@ fn solve_finger(
             }
         }
     }
-    limits.and_then(|ranges| apply_limits(ranges, &mut finger.chain))
+    let chain = finger.chain_mut()?;
+    limits.and_then(|ranges| apply_limits(ranges, chain))
 }
 
 /// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
@@ -460,10 +467,12 @@ pub fn known_outputs(
             let pose = grasp.object.pose;
             for ((k, spec), finger) in out.iter_mut().zip(&scenario.fingers).zip(&grasp.fingers) {
                 let branch = spec.branch_at(&scenario.grid, vars);
-                if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
+                if let (Some(branch), Some(BasePlacement::Fixed(base)), Some(chain)) =
+                    (branch, finger.base(), finger.chain())
+                {
                     let contact = finger.contact_frame(&pose);
                     let target = contact.p + finger.tip_radius * contact.n;
-                    k.q = Ik::new(&finger.chain).is_some_and(|ik| {
+                    k.q = Ik::new(chain).is_some_and(|ik| {
                         matches!(ik.solve(&base, target, branch), IkOutcome::Solved(_))
                     });
                 }
@@ -612,7 +621,7 @@ impl Scenario {
             .fingers
             .iter()
             .zip(&swept)
-            .map(|(f, &s)| if s { None } else { Ik::new(&f.chain) })
+            .map(|(f, &s)| if s { None } else { f.chain().and_then(Ik::new) })
             .collect()
     }
 
@@ -933,35 +942,42 @@ impl PointProgram {
         let mut worst = None;
         for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
             let ik = self.iks.get(i).and_then(Option::as_ref);
+            // A locator has no joints: no inverse kinematics, no limits.
+            let Some(chain) = finger.chain() else {
+                continue;
+            };
             let branch = spec.branch_at(&scenario.grid, vars);
-            let limits = match Ranges::at(spec, i, &finger.chain, vars) {
+            let limits = match Ranges::at(spec, i, chain, vars) {
                 Ok(l) => l,
                 Err(e) => return Some(e),
             };
             // The table holds the two joint values of a two-joint finger's step.
+            let two = chain.len() == 2;
             let table = memo
                 .fingers
                 .get_mut(i)
                 .and_then(Option::as_mut)
-                .filter(|_| finger.chain.len() == 2);
+                .filter(|_| two);
             let flag = match (self.value_index(scenario, i, vars), table) {
                 (Some(d), Some(t)) => {
                     let mut computed = None;
                     let solved = t.solved(d, || {
                         let flag = solve_finger(branch, limits, ik, finger, &pose);
-                        let j = finger.chain.joints();
+                        let q = finger.chain().map_or([0.0; 2], |c| {
+                            let j = c.joints();
+                            [j[0].q, j[1].q]
+                        });
                         computed = Some(flag);
-                        Solved {
-                            q: [j[0].q, j[1].q],
-                            flag,
-                        }
+                        Solved { q, flag }
                     });
                     match (computed, solved) {
                         (Some(flag), _) => flag,
                         (None, Some(s)) => {
-                            let joints = finger.chain.joints_mut();
-                            joints[0].q = s.q[0];
-                            joints[1].q = s.q[1];
+                            if let Some(chain) = finger.chain_mut() {
+                                let joints = chain.joints_mut();
+                                joints[0].q = s.q[0];
+                                joints[1].q = s.q[1];
+                            }
                             s.flag
                         }
                         (None, None) => solve_finger(branch, limits, ik, finger, &pose),

@@ -183,6 +183,8 @@ pub struct RawShape {
 pub struct RawFinger {
     /// `name`.
     pub name: String,
+    /// `locator = true`: a fixed pin (the paper's prismatic model at the contact).
+    pub locator: Option<bool>,
     /// `links = [l1, l2]` (shorthand chain).
     pub links: Option<Vec<RawNum>>,
     /// `angles = [q1, q2]` (with `links`).
@@ -355,6 +357,12 @@ pub struct RawContact {
     pub mode: String,
     /// `friction` μ.
     pub friction: Option<RawNum>,
+    /// `grip`: this contact's minimum normal push (N), over `[forces] grip`.
+    pub grip: Option<RawNum>,
+    /// `limit`: this contact's maximum normal push (N), over `[forces] limit`.
+    pub limit: Option<RawNum>,
+    /// `push`: this contact's set normal push (N), a clamp (grip = limit = push).
+    pub push: Option<RawNum>,
 }
 
 /// `[sweep]`: the sweep variables in declaration order.

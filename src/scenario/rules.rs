@@ -44,6 +44,12 @@ pub enum Rule {
     Grip,
     /// `forces.limit ≥ forces.grip`.
     Limit,
+    /// A contact's own `grip > 0`.
+    ContactGrip(usize),
+    /// A contact's own `limit ≥` its own `grip` (where both are given).
+    ContactLimit(usize),
+    /// A contact's `push > 0`.
+    Push(usize),
     /// κo + κf > 0: the surfaces touch at one point (Sec. 3.3).
     Touch(usize),
     /// A fixed base puts the fingertip on its contact (within [`super::super::model::TOUCH_TOL`]).
@@ -101,14 +107,27 @@ impl Rule {
                 StiffnessSpec::Joint(_) => Rule::JointStiffness(i),
                 StiffnessSpec::Prismatic(_) => Rule::PrismaticStiffness(i),
             };
-            let friction = f.contact.friction.is_some().then_some(Rule::Friction(i));
+            let c = &f.contact;
+            let friction = c.friction.is_some().then_some(Rule::Friction(i));
             let force = f.force.is_some().then_some(Rule::ForceSize(i));
-            [Some(Rule::TipRadius(i)), Some(stiffness), friction, force]
+            let grip = c.grip.is_some().then_some(Rule::ContactGrip(i));
+            let limit = (c.grip.is_some() && c.limit.is_some()).then_some(Rule::ContactLimit(i));
+            let push = c.push.is_some().then_some(Rule::Push(i));
+            [
+                Some(Rule::TipRadius(i)),
+                Some(stiffness),
+                friction,
+                force,
+                grip,
+                limit,
+                push,
+            ]
         });
         let forces = match &scenario.forces {
-            ForceSpec::Assign { limit, .. } => {
-                [Some(Rule::Grip), limit.is_some().then_some(Rule::Limit)]
-            }
+            ForceSpec::Assign { grip, limit, .. } => [
+                grip.is_some().then_some(Rule::Grip),
+                (grip.is_some() && limit.is_some()).then_some(Rule::Limit),
+            ],
             _ => [None, None],
         };
         let geometry = fingers.flat_map(|(i, f)| {
@@ -136,6 +155,11 @@ impl Rule {
             Rule::JointStiffness(i) => matches!(slot, S::Stiffness(f, _) if f == i),
             Rule::PrismaticStiffness(i) => matches!(slot, S::Prismatic(f, _) if f == i),
             Rule::Friction(i) => slot == S::Friction(i),
+            Rule::ContactGrip(i) => slot == S::ContactGrip(i),
+            Rule::ContactLimit(i) => {
+                matches!(slot, S::ContactGrip(f) | S::ContactLimit(f) if f == i)
+            }
+            Rule::Push(i) => slot == S::Push(i),
             Rule::Grip => slot == S::Grip,
             Rule::Limit => matches!(slot, S::Grip | S::Limit),
             Rule::Touch(i) => {
@@ -177,6 +201,9 @@ impl Rule {
             Rule::JointStiffness(i) => Slot::Stiffness(i, 0),
             Rule::PrismaticStiffness(i) => Slot::Prismatic(i, 0),
             Rule::Friction(i) => Slot::Friction(i),
+            Rule::ContactGrip(i) => Slot::ContactGrip(i),
+            Rule::ContactLimit(i) => Slot::ContactLimit(i),
+            Rule::Push(i) => Slot::Push(i),
             Rule::Grip => Slot::Grip,
             Rule::Limit => Slot::Limit,
             Rule::Touch(i) => match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
@@ -224,6 +251,19 @@ impl Rule {
             Rule::Friction(i) if finger(i)?.contact.friction.is_some_and(|mu| mu < 0.0) => {
                 fail("must be ≥ 0")
             }
+            Rule::ContactGrip(i) if finger(i)?.contact.bounds.grip.is_some_and(|g| g <= 0.0) => {
+                fail("must be > 0")
+            }
+            Rule::ContactLimit(i) => {
+                let b = finger(i)?.contact.bounds;
+                match (b.grip, b.limit) {
+                    (Some(g), Some(l)) if l < g => fail("must be ≥ this contact's grip"),
+                    _ => Ok(()),
+                }
+            }
+            Rule::Push(i) if finger(i)?.contact.bounds.push.is_some_and(|p| p <= 0.0) => {
+                fail("must be > 0 (a clamp's set normal push, N)")
+            }
             Rule::Grip if bounds.grip <= 0.0 => fail("must be > 0"),
             Rule::Limit if bounds.limit.is_some_and(|l| l < bounds.grip) => fail("must be ≥ grip"),
             Rule::Touch(i) => {
@@ -240,7 +280,7 @@ impl Rule {
             }
             Rule::BaseMeets(i) => {
                 let f = finger(i)?;
-                if !matches!(f.base, BasePlacement::Fixed(_)) {
+                if !matches!(f.base(), Some(BasePlacement::Fixed(_))) {
                     return Ok(());
                 }
                 let contact = f.contact_frame(&grasp.object.pose);
@@ -387,13 +427,20 @@ friction = 0.5
         // Move the fixed base to where the derived one would be: then it meets its contact.
         let f = g.fingers[0].clone();
         let contact = f.contact_frame(&g.object.pose);
+        let chain = f.chain().unwrap().clone();
         let derived = crate::model::Finger {
-            base: BasePlacement::Derived {
-                angle: crate::geometry::Angle::ZERO,
+            body: crate::model::Body::Chain {
+                chain: chain.clone(),
+                base: BasePlacement::Derived {
+                    angle: crate::geometry::Angle::ZERO,
+                },
             },
             ..f
         };
-        g.fingers[0].base = BasePlacement::Fixed(derived.base_pose(&contact).unwrap());
+        g.fingers[0].body = crate::model::Body::Chain {
+            chain,
+            base: BasePlacement::Fixed(derived.base_pose(&contact).unwrap()),
+        };
         let b = ForceBounds::default();
         let mut slots = Vec::new();
         s.fields(|field| {

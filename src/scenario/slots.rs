@@ -21,7 +21,7 @@ use super::spec::{
 use crate::chain::{Chain, Joint};
 use crate::contact::ContactMode;
 use crate::geometry::{reduce_angle, Angle, Pose, Vec2};
-use crate::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
+use crate::model::{BasePlacement, Body, Contact, ContactBounds, Finger, Grasp, Object, Stiffness};
 use nalgebra::DMatrix;
 
 /// The bounds of an equilibrium force assignment at one point (`[forces]`, N).
@@ -74,6 +74,12 @@ pub enum Slot {
     Radius(usize),
     /// `contact.friction`, finger `i`.
     Friction(usize),
+    /// `contact.grip`, finger `i`: the contact's own minimum normal push.
+    ContactGrip(usize),
+    /// `contact.limit`, finger `i`: the contact's own maximum normal push.
+    ContactLimit(usize),
+    /// `contact.push`, finger `i`: the contact's set normal push (a clamp).
+    Push(usize),
     /// `contact.at`, finger `i`: the arc-length fraction on the outline. Not stored by
     /// [`Slot::write`]: the program places the contact from it after the slot writes
     /// (`program.rs`, `place_at`).
@@ -126,6 +132,9 @@ impl Slot {
             | Curvature(i)
             | Radius(i)
             | Friction(i)
+            | ContactGrip(i)
+            | ContactLimit(i)
+            | Push(i)
             | At(i)
             | JointLimit(i, ..) => Some(i),
         }
@@ -162,6 +171,9 @@ impl Slot {
             Curvature(i) => finger(i, "contact.curvature"),
             Radius(i) => finger(i, "contact.radius"),
             Friction(i) => finger(i, "contact.friction"),
+            ContactGrip(i) => finger(i, "contact.grip"),
+            ContactLimit(i) => finger(i, "contact.limit"),
+            Push(i) => finger(i, "contact.push"),
             At(i) => finger(i, "contact.at"),
             JointLimit(i, ..) => finger(i, "limits"),
         }
@@ -191,30 +203,34 @@ impl Slot {
             Grip => bounds.grip = v,
             Limit => bounds.limit = Some(v),
             Offset(i, j, k) => {
-                let joint = finger(fingers, i)?
-                    .chain
+                let joint = chain(fingers, i)?
                     .joints_mut()
                     .get_mut(j)
                     .ok_or(NO_SUCH_FINGER)?;
                 set_pose(&mut joint.offset, k, v)
             }
             Q(i, j) => {
-                finger(fingers, i)?
-                    .chain
+                chain(fingers, i)?
                     .joints_mut()
                     .get_mut(j)
                     .ok_or(NO_SUCH_FINGER)?
                     .q = v
             }
-            Tip(i, k) => finger(fingers, i)?.chain.tip_mut()[k.min(1)] = v,
+            Tip(i, k) => chain(fingers, i)?.tip_mut()[k.min(1)] = v,
             TipRadius(i) => finger(fingers, i)?.tip_radius = v,
             BaseAngle(i) => {
-                finger(fingers, i)?.base = BasePlacement::Derived {
-                    angle: Angle::new(angle(v)),
+                if let Body::Chain { base, .. } = &mut finger(fingers, i)?.body {
+                    *base = BasePlacement::Derived {
+                        angle: Angle::new(angle(v)),
+                    };
                 }
             }
             Base(i, k) => {
-                if let BasePlacement::Fixed(pose) = &mut finger(fingers, i)?.base {
+                if let Body::Chain {
+                    base: BasePlacement::Fixed(pose),
+                    ..
+                } = &mut finger(fingers, i)?.body
+                {
                     set_pose(pose, k, v);
                 }
             }
@@ -248,6 +264,9 @@ impl Slot {
                 finger(fingers, i)?.contact.kappa_o = 1.0 / v;
             }
             Friction(i) => finger(fingers, i)?.contact.friction = Some(v),
+            ContactGrip(i) => finger(fingers, i)?.contact.bounds.grip = Some(v),
+            ContactLimit(i) => finger(fingers, i)?.contact.bounds.limit = Some(v),
+            Push(i) => finger(fingers, i)?.contact.bounds.push = Some(v),
             At(i) | JointLimit(i, ..) => {
                 finger(fingers, i)?;
             }
@@ -260,6 +279,12 @@ impl Slot {
 #[inline]
 fn finger(fingers: &mut [Finger], i: usize) -> Result<&mut Finger, &'static str> {
     fingers.get_mut(i).ok_or(NO_SUCH_FINGER)
+}
+
+/// Finger `i`'s chain (a locator has none).
+#[inline]
+fn chain(fingers: &mut [Finger], i: usize) -> Result<&mut Chain, &'static str> {
+    finger(fingers, i)?.chain_mut().ok_or(NO_SUCH_FINGER)
 }
 
 /// An angle of the scenario as it is used and reported: one of more than two turns
@@ -316,9 +341,13 @@ impl Scenario {
                     num(Slot::Q(i, j), q);
                 }
             }
-            (0..2).for_each(|k| num(Slot::Tip(i, k), &f.tip[k]));
+            // A locator has no chain: no tip, no base.
+            if !f.locator {
+                (0..2).for_each(|k| num(Slot::Tip(i, k), &f.tip[k]));
+            }
             num(Slot::TipRadius(i), &f.tip_radius);
             match &f.base {
+                _ if f.locator => {}
                 BaseSpec::Derived(a) => num(Slot::BaseAngle(i), a),
                 BaseSpec::Fixed(b) => (0..3).for_each(|k| num(Slot::Base(i, k), &b[k])),
             }
@@ -353,12 +382,23 @@ impl Scenario {
             if let Some(mu) = &c.friction {
                 num(Slot::Friction(i), mu);
             }
+            for (slot, v) in [
+                (Slot::ContactGrip(i), &c.grip),
+                (Slot::ContactLimit(i), &c.limit),
+                (Slot::Push(i), &c.push),
+            ] {
+                if let Some(v) = v {
+                    num(slot, v);
+                }
+            }
             for (j, row) in f.limits.iter().flatten().enumerate() {
                 (0..2).for_each(|k| num(Slot::JointLimit(i, j, k), &row[k]));
             }
         }
         if let ForceSpec::Assign { grip, limit, .. } = &self.forces {
-            num(Slot::Grip, grip);
+            if let Some(grip) = grip {
+                num(Slot::Grip, grip);
+            }
             if let Some(l) = limit {
                 num(Slot::Limit, l);
             }
@@ -451,32 +491,41 @@ impl Scenario {
                     ModeSpec::Var(_) => ContactMode::Sliding,
                 },
                 friction: spec.contact.friction.as_ref().map(|_| 0.0),
+                bounds: ContactBounds::default(),
             };
-            let same_chain = out.fingers.get(i).is_some_and(|f| {
-                f.chain.len() == n
-                    && f.chain
-                        .joints()
-                        .iter()
-                        .zip(&spec.joints)
-                        .all(|(a, b)| a.kind == b.kind)
+            let same_body = out.fingers.get(i).is_some_and(|f| match f.chain() {
+                None => spec.locator,
+                Some(chain) => {
+                    !spec.locator
+                        && chain.len() == n
+                        && chain
+                            .joints()
+                            .iter()
+                            .zip(&spec.joints)
+                            .all(|(a, b)| a.kind == b.kind)
+                }
             });
-            if !same_chain {
-                let joints = spec
-                    .joints
-                    .iter()
-                    .map(|js| Joint {
-                        kind: js.kind,
-                        offset: Pose::IDENTITY,
-                        q: 0.0,
-                    })
-                    .collect();
-                // A validated finger has n ≥ 2 joints; a hand-built spec of fewer gets two
-                // revolute ones (its slots then name what they cannot store).
-                let chain = Chain::new(joints, Vec2::zeros()).unwrap_or_default();
+            if !same_body {
+                let body = if spec.locator {
+                    Body::Locator
+                } else {
+                    let joints = spec
+                        .joints
+                        .iter()
+                        .map(|js| Joint {
+                            kind: js.kind,
+                            offset: Pose::IDENTITY,
+                            q: 0.0,
+                        })
+                        .collect();
+                    // A validated finger has n ≥ 2 joints; a hand-built spec of fewer gets two
+                    // revolute ones (its slots then name what they cannot store).
+                    let chain = Chain::new(joints, Vec2::zeros()).unwrap_or_default();
+                    Body::Chain { chain, base }
+                };
                 let finger = Finger {
-                    chain,
+                    body,
                     tip_radius: 1.0,
-                    base,
                     stiffness: stiffness.clone(),
                     force: Vec2::zeros(),
                     contact,
@@ -489,13 +538,15 @@ impl Scenario {
             let Some(f) = out.fingers.get_mut(i) else {
                 continue;
             };
-            f.chain.joints_mut().iter_mut().for_each(|j| {
-                j.offset = Pose::IDENTITY;
-                j.q = 0.0;
-            });
-            *f.chain.tip_mut() = Vec2::zeros();
+            if let Body::Chain { chain, base: b } = &mut f.body {
+                chain.joints_mut().iter_mut().for_each(|j| {
+                    j.offset = Pose::IDENTITY;
+                    j.q = 0.0;
+                });
+                *chain.tip_mut() = Vec2::zeros();
+                *b = base;
+            }
             f.tip_radius = 1.0;
-            f.base = base;
             match (&mut f.stiffness, &stiffness) {
                 (Stiffness::Joint(m), Stiffness::Joint(z)) if m.shape() == z.shape() => m.fill(0.0),
                 (s, _) => *s = stiffness,
@@ -633,7 +684,7 @@ mode = "sliding"
         assert_eq!(g.fingers[0].contact.friction, Some(0.0));
         assert_eq!(g.fingers[1].contact.friction, None);
         assert_eq!(
-            g.fingers[1].chain.joints()[0].kind,
+            g.fingers[1].chain().unwrap().joints()[0].kind,
             crate::chain::JointType::Prismatic
         );
         assert!(matches!(g.fingers[1].stiffness, Stiffness::AtContact(_)));

@@ -156,6 +156,12 @@ pub struct ContactSpec {
     pub mode: ModeSpec,
     /// μ, when given.
     pub friction: Option<Param>,
+    /// The contact's own minimum normal push (N), over `[forces] grip`.
+    pub grip: Option<Param>,
+    /// The contact's own maximum normal push (N), over `[forces] limit`.
+    pub limit: Option<Param>,
+    /// A set normal push (N, a clamp): grip = limit = push.
+    pub push: Option<Param>,
 }
 
 /// A finger as given.
@@ -163,6 +169,10 @@ pub struct ContactSpec {
 pub struct FingerSpec {
     /// Unique name; CSV columns are prefixed with it.
     pub name: String,
+    /// `locator = true`: a fixed pin ([`crate::model::Body::Locator`]); then `joints` is empty,
+    /// `tip` zero, `base` the default, `solve`, `branch_var` and `limits` `None`, and the
+    /// stiffness [`StiffnessSpec::Prismatic`].
+    pub locator: bool,
     /// The joints, base first: n ≥ 2 (the chain of the grasp's `Finger`).
     pub joints: Vec<JointSpec>,
     /// Fingertip-circle centre in the last joint's moved frame.
@@ -191,6 +201,17 @@ pub struct FingerSpec {
 }
 
 impl FingerSpec {
+    /// The number of joints reported (`_tau1 … _tau<n>`, `_q1 … _q<n>`): the chain's, or a
+    /// locator's two springs.
+    #[inline]
+    pub fn joint_count(&self) -> usize {
+        if self.locator {
+            2
+        } else {
+            self.joints.len()
+        }
+    }
+
     /// The inverse-kinematics branch at a point whose variable values are `vars` (`None`
     /// where the joint values are given): [`FingerSpec::solve`], or with a branch variable
     /// its value there.
@@ -380,8 +401,9 @@ pub enum ForceSpec {
     Assign {
         /// Objective.
         method: ForceMethod,
-        /// Minimum normal push (N).
-        grip: Param,
+        /// Minimum normal push (N); `None` where every contact gives its own `grip` or
+        /// `push`.
+        grip: Option<Param>,
         /// Maximum normal push (N).
         limit: Option<Param>,
     },

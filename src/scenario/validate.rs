@@ -795,6 +795,9 @@ fn finger_spec(
             "must not be empty",
         ));
     }
+    if raw.locator == Some(true) {
+        return locator_spec(&p, raw, names, assigning, has_shape);
+    }
     let zero = || [Param::ZERO, Param::ZERO, Param::ZERO];
     let (joints, tip) = match (&raw.links, &raw.joints) {
         (Some(_), Some(_)) => {
@@ -1049,6 +1052,34 @@ fn finger_spec(
             return Err(ScenarioError::Conflict { path: p, message: "missing `force` (the force of the object on the finger, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
         }
     };
+    let contact = finger_contact(&p, raw, names, assigning, has_shape)?;
+    let tip_radius = names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?;
+    Ok(FingerSpec {
+        name: raw.name.clone(),
+        locator: false,
+        joints,
+        tip,
+        tip_radius,
+        base,
+        solve,
+        branch_var,
+        limits,
+        stiffness,
+        force,
+        contact,
+    })
+}
+
+/// A finger's `[finger.contact]` (path `{p}.contact`) with the rules that depend on how forces
+/// are obtained: a rolling contact needs `friction` when they are assigned, and `push` sets an
+/// assigned force (with `assign = "given"` it is an error).
+fn finger_contact(
+    p: &str,
+    raw: &RawFinger,
+    names: &Names<'_>,
+    assigning: bool,
+    has_shape: bool,
+) -> Result<ContactSpec, ScenarioError> {
     let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names, has_shape)?;
     if assigning
         && contact.friction.is_none()
@@ -1059,16 +1090,80 @@ fn finger_spec(
             message: "a rolling contact needs `friction` when [forces] assigns forces".to_owned(),
         });
     }
-    let tip_radius = names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?;
+    if let (false, Some(push)) = (assigning, &contact.push) {
+        return Err(ScenarioError::value(
+            format!("{p}.contact.push"),
+            push,
+            "`push` sets the normal force that [forces] assigns; with `assign = \"given\"` \
+             give this finger's `force` instead",
+        ));
+    }
+    Ok(contact)
+}
+
+/// A `locator = true` finger (path `p`): a fixed pin with `tip_radius`, `stiffness =
+/// { prismatic = [s_normal, s_tangent] }` (N/m), a contact and, with given forces, `force`.
+/// Every key of a chain is an error naming it.
+fn locator_spec(
+    p: &str,
+    raw: &RawFinger,
+    names: &Names<'_>,
+    assigning: bool,
+    has_shape: bool,
+) -> Result<FingerSpec, ScenarioError> {
+    let chain_keys = [
+        ("links", raw.links.is_some()),
+        ("joints", raw.joints.is_some()),
+        ("angles", raw.angles.is_some()),
+        ("types", raw.types.is_some()),
+        ("tip", raw.tip.is_some()),
+        ("base", raw.base.is_some()),
+        ("base_angle", raw.base_angle.is_some()),
+        ("branch", raw.branch.is_some()),
+        ("limits", raw.limits.is_some()),
+    ];
+    if let Some((key, _)) = chain_keys.iter().find(|(_, given)| *given) {
+        return Err(ScenarioError::Conflict {
+            path: format!("{p}.{key}"),
+            message: format!(
+                "a locator (`locator = true`) is a fixed pin with no chain: `{key}` does not \
+                 apply (give `tip_radius`, `stiffness = {{ prismatic = [s_normal, s_tangent] }}` \
+                 and the contact)"
+            ),
+        });
+    }
+    let sp = format!("{p}.stiffness");
+    let stiffness = match &raw.stiffness {
+        RawStiffness::Prismatic(s) => {
+            StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+        }
+        other => {
+            return Err(ScenarioError::value(
+                sp,
+                show_stiffness(other),
+                "a locator's stiffness is its two springs at the contact: write \
+                 `{ prismatic = [s_normal, s_tangent] }` (N/m)",
+            ))
+        }
+    };
+    let force = match &raw.force {
+        Some(f) => Some(names.array(f, &format!("{p}.force"), "2")?),
+        None if assigning => None,
+        None => {
+            return Err(ScenarioError::Conflict { path: p.to_owned(), message: "missing `force` (the force of the object on the locator, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
+        }
+    };
+    let contact = finger_contact(p, raw, names, assigning, has_shape)?;
     Ok(FingerSpec {
         name: raw.name.clone(),
-        joints,
-        tip,
-        tip_radius,
-        base,
-        solve,
-        branch_var,
-        limits,
+        locator: true,
+        joints: Vec::new(),
+        tip: [Param::ZERO, Param::ZERO],
+        tip_radius: names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?,
+        base: BaseSpec::Derived(Param::ZERO),
+        solve: None,
+        branch_var: None,
+        limits: None,
         stiffness,
         force,
         contact,
@@ -1237,14 +1332,18 @@ fn contact_spec(
             }
         },
     };
+    let opt = |v: &Option<RawNum>, key: &str| {
+        v.as_ref()
+            .map(|v| names.param(v, &format!("{p}.{key}")))
+            .transpose()
+    };
     Ok(ContactSpec {
         geometry,
         mode,
-        friction: raw
-            .friction
-            .as_ref()
-            .map(|f| names.param(f, &format!("{p}.friction")))
-            .transpose()?,
+        friction: opt(&raw.friction, "friction")?,
+        grip: opt(&raw.grip, "grip")?,
+        limit: opt(&raw.limit, "limit")?,
+        push: opt(&raw.push, "push")?,
     })
 }
 
@@ -1310,28 +1409,42 @@ impl TryFrom<RawScenario> for Scenario {
                 match method {
                     None => ForceSpec::Given,
                     Some(method) => {
-                        let Some(grip) = &f.grip else {
-                            return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "missing `grip` (the minimum normal push, N), required when forces are assigned".to_owned() });
+                        // A contact's own `grip` or `push` stands for `[forces] grip`, its own
+                        // `limit` or `push` for `[forces] limit`.
+                        let contacts = raw.finger.iter().map(|f| &f.contact);
+                        let own_grips = contacts
+                            .clone()
+                            .all(|c| c.grip.is_some() || c.push.is_some());
+                        let own_limits = contacts
+                            .clone()
+                            .all(|c| c.limit.is_some() || c.push.is_some());
+                        let grip = match &f.grip {
+                            Some(grip) => Some(names.param(grip, "forces.grip")?),
+                            None if own_grips && !raw.finger.is_empty() => None,
+                            None => {
+                                return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "missing `grip` (the minimum normal push, N), required when forces are assigned unless every contact gives its own `grip` or `push`".to_owned() });
+                            }
                         };
-                        let grip = names.param(grip, "forces.grip")?;
                         let limit = f
                             .limit
                             .as_ref()
                             .map(|l| names.param(l, "forces.limit"))
                             .transpose()?;
-                        if method == ForceMethod::Program(AssignMethod::MaxMargin)
-                            && limit.is_none()
-                        {
+                        let has_limit = limit.is_some() || own_limits;
+                        if method == ForceMethod::Program(AssignMethod::MaxMargin) && !has_limit {
                             return Err(ScenarioError::Conflict {
                                 path: "forces".to_owned(),
-                                message: "`max_margin` needs a `limit`".to_owned(),
+                                message: "`max_margin` needs a `limit` (here, or a `limit` or \
+                                          `push` at every contact)"
+                                    .to_owned(),
                             });
                         }
-                        if method == ForceMethod::MaxStability && limit.is_none() {
+                        if method == ForceMethod::MaxStability && !has_limit {
                             return Err(ScenarioError::Conflict {
                                 path: "forces".to_owned(),
                                 message:
-                                    "`max_stability` needs a `limit` (the maximum normal push, N)"
+                                    "`max_stability` needs a `limit` (the maximum normal push, N; \
+                                     here, or a `limit` or `push` at every contact)"
                                         .to_owned(),
                             });
                         }

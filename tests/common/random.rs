@@ -6,7 +6,7 @@ use graspopt::analysis::Analysis;
 use graspopt::chain::{condition_ratio, Chain, Joint, JointType};
 use graspopt::contact::ContactMode;
 use graspopt::geometry::{perp, unit, Angle, Pose, Vec2};
-use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
+use graspopt::model::{BasePlacement, Body, Contact, Finger, Grasp, Object, Stiffness};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -136,11 +136,13 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
         ];
         let kappa_o = d.kappa_o.max(-0.8 / d.tip_radius);
         fingers.push(Finger {
-            chain: Chain::new(joints, d.tip).expect("two joints"),
-            tip_radius: d.tip_radius,
-            base: BasePlacement::Derived {
-                angle: Angle::new(d.base_angle),
+            body: Body::Chain {
+                chain: Chain::new(joints, d.tip).expect("two joints"),
+                base: BasePlacement::Derived {
+                    angle: Angle::new(d.base_angle),
+                },
             },
+            tip_radius: d.tip_radius,
             stiffness: Stiffness::Joint(DMatrix::from_row_slice(2, 2, &[a, c, c, b])),
             force: Vec2::zeros(),
             contact: Contact {
@@ -153,6 +155,7 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
                     ContactMode::Sliding
                 },
                 friction: None,
+                bounds: Default::default(),
             },
         });
     }

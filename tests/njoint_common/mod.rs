@@ -7,7 +7,7 @@
 use graspopt::chain::{Chain, Joint, JointType, Kinematics};
 use graspopt::contact::{ContactFrame, ContactMode};
 use graspopt::geometry::{perp, unit, Angle, Pose, Vec2};
-use graspopt::model::{BasePlacement, Contact, Finger, Grasp, Object, Stiffness};
+use graspopt::model::{BasePlacement, Body, Contact, Finger, Grasp, Object, Stiffness};
 use graspopt::stiffness::general::finger_stiffness_general;
 use graspopt::stiffness::{FingerInput, FingerStiffness, Scratch};
 use nalgebra::DMatrix;
@@ -99,7 +99,7 @@ impl RandomFinger {
 
     /// Whether a joint of each kind is present.
     pub fn is_mixed(&self) -> bool {
-        let chain = &self.finger.chain;
+        let chain = self.finger.chain().unwrap();
         let rev = (0..chain.len()).filter(|&j| chain.is_revolute(j)).count();
         rev > 0 && rev < chain.len()
     }
@@ -163,13 +163,16 @@ pub fn random_finger(
                     kappa_o: kappa_o.max(-0.8 * kappa_f),
                     mode,
                     friction: None,
+                    bounds: Default::default(),
                 };
                 let normal = object.apply_dir(contact.normal.unit());
                 let shear = if rolling { shear } else { 0.0 };
                 let finger = Finger {
-                    chain,
+                    body: Body::Chain {
+                        chain,
+                        base: BasePlacement::Derived { angle: Angle::new(base_angle) },
+                    },
                     tip_radius: r_f,
-                    base: BasePlacement::Derived { angle: Angle::new(base_angle) },
                     stiffness: Stiffness::Joint(stiffness.clone()),
                     force: (normal + perp(normal) * shear) * push,
                     contact,
