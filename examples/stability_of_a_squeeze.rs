@@ -60,6 +60,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 point: frame.p,
                 normal: frame.n,
                 friction: Some(0.5),
+                grip: None,
+                limit: None,
             }
         })
         .collect();

@@ -398,10 +398,14 @@ impl<'s> PointEvaluator<'s> {
                     ))
                 }
             };
+            // A set push (a clamp) is its grip and its limit.
+            let own = finger.contact.bounds;
             self.contacts.push(ForceContact {
                 point: c.p,
                 normal: c.n,
                 friction,
+                grip: own.push.or(own.grip),
+                limit: own.push.or(own.limit),
             });
         }
         Ok(())
@@ -410,13 +414,20 @@ impl<'s> PointEvaluator<'s> {
     /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
     /// forces, maximising the `[select]` objective.
     fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
-        let Some(limit) = limit else {
+        self.load_contacts()?;
+        // The shared limit, or where every contact has its own, the largest of them (then it
+        // only sets the size of the unit forces H is sampled at).
+        let limit = limit.or_else(|| {
+            self.contacts
+                .iter()
+                .try_fold(f64::NEG_INFINITY, |m, c| c.limit.map(|l| m.max(l)))
+        });
+        let Some(limit) = limit.filter(|l| l.is_finite()) else {
             return Err(self.invalid(
                 FieldPath::top("forces.limit"),
-                "`max_stability` needs a `limit`",
+                "`max_stability` needs a `limit` (here, or at every contact)",
             ));
         };
-        self.load_contacts()?;
         let weighting = match self.scenario.objective() {
             Objective::LambdaMin => Weighting::Scale(self.scale),
             Objective::NaturalFreq => match self.scenario.mass_matrix(&self.grasp.object) {

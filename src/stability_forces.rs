@@ -65,9 +65,9 @@ pub const ASCENT_NOISE: f64 = 1e-9;
 pub struct Request<'a> {
     /// The contacts in finger order (Σb), as for the equilibrium programs.
     pub contacts: &'a [ForceContact],
-    /// Minimum normal push (N).
+    /// Minimum normal push (N) at every contact without its own ([`ForceContact::grip`]).
     pub grip: f64,
-    /// Maximum normal push (N).
+    /// Maximum normal push (N) at every contact without its own ([`ForceContact::limit`]).
     pub limit: f64,
     /// The objective's weighting.
     pub weighting: Weighting,
@@ -169,7 +169,22 @@ impl MostStable {
         if !(request.grip.is_finite() && request.limit.is_finite()) {
             return Err(Status::InvalidInput);
         }
-        if request.limit < request.grip {
+        let bounds = |c: &ForceContact| {
+            (
+                c.grip.unwrap_or(request.grip),
+                c.limit.unwrap_or(request.limit),
+            )
+        };
+        if contacts.iter().any(|c| {
+            let (grip, limit) = bounds(c);
+            !(grip.is_finite() && limit.is_finite())
+        }) {
+            return Err(Status::InvalidInput);
+        }
+        if contacts.iter().any(|c| {
+            let (grip, limit) = bounds(c);
+            limit < grip
+        }) {
             return Err(Status::Infeasible);
         }
         self.scratch.clone_from(grasp);
@@ -181,13 +196,12 @@ impl MostStable {
                 normal: c.normal,
                 friction: c.friction,
             }));
-        let polytope = ForcePolytope::from_contacts(
+        let polytope = ForcePolytope::with_bounds(
             &self.polytope_contacts,
             object.pose.p,
             object.com_b(),
             object.weight(),
-            request.grip,
-            request.limit,
+            |i| bounds(&contacts[i]),
         );
         let problem = ForceProblem {
             contacts,

@@ -217,6 +217,18 @@ impl ForcePolytope {
         grip: f64,
         limit: f64,
     ) -> Self {
+        Self::with_bounds(contacts, origin, com, weight, |_| (grip, limit))
+    }
+
+    /// [`ForcePolytope::from_contacts`] with each contact's own bounds: `bounds(i)` is
+    /// `(grip_i, limit_i)`, so that `grip_i ≤ λ_i ≤ limit_i` (a set force where they are equal).
+    pub fn with_bounds(
+        contacts: &[PolytopeContact],
+        origin: Vec2,
+        com: Vec2,
+        weight: Vec2,
+        bounds: impl Fn(usize) -> (f64, f64),
+    ) -> Self {
         let n = 2 * contacts.len();
         let mut a = vec![0.0; 3 * n];
         let (mut g, mut h) = (Vec::new(), Vec::new());
@@ -232,6 +244,7 @@ impl ForcePolytope {
             a[n + y] = t.y;
             a[2 * n + l] = -cross(r, c.normal);
             a[2 * n + y] = cross(r, t);
+            let (grip, limit) = bounds(i);
             lo[l] = grip;
             hi[l] = limit;
             match c.friction {

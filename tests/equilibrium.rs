@@ -16,6 +16,8 @@ fn contact(x: f64, y: f64, normal_angle: f64, friction: Option<f64>) -> ForceCon
         point: Vec2::new(x, y),
         normal: Vec2::new(normal_angle.cos(), normal_angle.sin()),
         friction,
+        grip: None,
+        limit: None,
     }
 }
 

@@ -61,7 +61,9 @@ impl ForceProblem<'_> {
         }
         for (contact, c) in self.contacts.iter().enumerate() {
             let finite = c.point.iter().chain(c.normal.iter()).all(|v| v.is_finite())
-                && c.friction.is_none_or(f64::is_finite);
+                && c.friction.is_none_or(f64::is_finite)
+                && c.grip.is_none_or(f64::is_finite)
+                && c.limit.is_none_or(f64::is_finite);
             if !finite {
                 return Err(ForceInputError::NonFiniteContact { contact });
             }
@@ -71,6 +73,9 @@ impl ForceProblem<'_> {
             }
             if let Some(friction) = c.friction.filter(|&mu| mu < 0.0) {
                 return Err(ForceInputError::NegativeFriction { contact, friction });
+            }
+            if let Some(grip) = c.grip.filter(|&g| g < 0.0) {
+                return Err(ForceInputError::NegativeGrip(grip));
             }
         }
         let vectors = [
@@ -102,7 +107,11 @@ pub(super) fn verify(problem: &ForceProblem<'_>, lambda: &[f64], forces: &[Vec2]
     let mut net_force = -weight;
     let mut net_moment = -cross(problem.com - problem.origin, weight);
     let mut total = weight.norm();
-    let mut force_scale = problem.grip.max(weight.norm());
+    let mut force_scale = problem
+        .contacts
+        .iter()
+        .fold(problem.grip, |m, c| m.max(c.grip_in(problem)))
+        .max(weight.norm());
     for ((contact, f), &l) in problem.contacts.iter().zip(forces).zip(lambda) {
         if !(f.x.is_finite() && f.y.is_finite() && l.is_finite()) {
             return false;
@@ -129,8 +138,10 @@ pub(super) fn verify(problem: &ForceProblem<'_>, lambda: &[f64], forces: &[Vec2]
         .all(|((contact, f), &l)| {
             let tangent = perp(contact.normal);
             let (f_n, f_t, size) = (f.dot(&contact.normal), f.dot(&tangent), f.norm());
-            let in_bounds = l >= problem.grip - bound_tol
-                && problem.limit.is_none_or(|limit| l <= limit + bound_tol);
+            let in_bounds = l >= contact.grip_in(problem) - bound_tol
+                && contact
+                    .limit_in(problem)
+                    .is_none_or(|limit| l <= limit + bound_tol);
             let in_cone = match contact.friction {
                 Some(mu) => f_t.abs() <= mu * f_n + VERIFY_TOL * size && f_n >= -VERIFY_TOL * size,
                 None => f_t.abs() <= VERIFY_TOL * size,

@@ -23,7 +23,7 @@
 //! ```text
 //! Σ c_i + W = 0                                  force balance
 //! Σ (p_i − p_o) × c_i + (p_g − p_o) × W = 0      moment balance
-//! grip ≤ λ_i (≤ limit, when a limit is given)
+//! grip_i ≤ λ_i (≤ limit_i, when a limit is given)
 //! rolling contact:  |γ_i| ≤ μ_i λ_i              (two linear inequalities)
 //! sliding contact:  γ_i = 0                      (γ_i is not a variable at all)
 //! ```
@@ -61,6 +61,10 @@
 //! Before anything is returned as [`ForceStatus::Ok`] the forces are checked in SI units:
 //! equilibrium residual, grip and limit, friction cones and normality of sliding forces, each to
 //! [`VERIFY_TOL`] relative, far inside the caller's 1e-9 tolerances.
+//!
+//! Each contact may carry its own bounds ([`ForceContact::grip`], [`ForceContact::limit`]; a
+//! set force is `grip = limit`), which replace the problem's for that contact; where no contact
+//! has its own limit, the rows are exactly those of the shared bounds.
 //!
 //! Infeasibility comes from Clarabel's certificate. Where the solver ends without a verdict (its
 //! infeasibility detection can fail to converge on nearly degenerate contact sets) a phase-1 LP,
@@ -137,6 +141,27 @@ pub struct ForceContact {
     pub normal: Vec2,
     /// `Some(μ)`: rolling contact with Coulomb friction `μ ≥ 0`; `None`: frictionless sliding.
     pub friction: Option<f64>,
+    /// This contact's own smallest normal push (N), over the problem's `grip`.
+    pub grip: Option<f64>,
+    /// This contact's own largest normal push (N), over the problem's `limit`. A set force (a
+    /// clamp) is `grip = limit`.
+    pub limit: Option<f64>,
+}
+
+impl ForceContact {
+    /// The contact's smallest normal push in `problem` (N).
+    #[inline]
+    #[must_use]
+    pub fn grip_in(&self, problem: &ForceProblem<'_>) -> f64 {
+        self.grip.unwrap_or(problem.grip)
+    }
+
+    /// The contact's largest normal push in `problem` (N), if any.
+    #[inline]
+    #[must_use]
+    pub fn limit_in(&self, problem: &ForceProblem<'_>) -> Option<f64> {
+        self.limit.or(problem.limit)
+    }
 }
 
 /// A force-assignment problem; see the module documentation for the formulation.
@@ -150,9 +175,10 @@ pub struct ForceProblem<'a> {
     pub com: Vec2,
     /// The weight `W = m g` (N); zero without gravity.
     pub weight: Vec2,
-    /// Smallest normal push at every contact (N), `≥ 0`.
+    /// Smallest normal push at every contact without its own (N), `≥ 0`.
     pub grip: f64,
-    /// Largest normal push at every contact (N), if any; below `grip` the problem is infeasible.
+    /// Largest normal push at every contact without its own (N), if any; a contact whose
+    /// largest push is below its smallest makes the problem infeasible.
     pub limit: Option<f64>,
     /// The objective.
     pub method: AssignMethod,
@@ -256,7 +282,8 @@ impl ForceAssigner {
         if forces.len() != n || problem.validate().is_err() {
             return ForceOutcome::failed(ForceStatus::NumericalFailure);
         }
-        if problem.limit.is_some_and(|limit| limit < problem.grip) {
+        let empty = |c: &ForceContact| c.limit_in(problem).is_some_and(|l| l < c.grip_in(problem));
+        if problem.contacts.iter().any(empty) {
             return ForceOutcome::failed(ForceStatus::Infeasible);
         }
         self.scaled.load(problem);
@@ -298,7 +325,11 @@ impl ForceAssigner {
         let x = &self.polisher.x;
         let mut rolling_var = problem.contacts.len();
         for (i, contact) in problem.contacts.iter().enumerate() {
-            self.lambda[i] = scale * x[i];
+            // A set force (grip = limit, a clamp) is that force exactly.
+            self.lambda[i] = match (contact.grip, contact.limit) {
+                (Some(g), Some(l)) if g == l => g,
+                _ => scale * x[i],
+            };
             self.gamma[i] = match contact.friction {
                 Some(_) => {
                     rolling_var += 1;
@@ -362,11 +393,15 @@ mod fixtures {
                 point: Vec2::new(0.02, 0.0),
                 normal: Vec2::new(1.0, 0.0),
                 friction,
+                grip: None,
+                limit: None,
             },
             ForceContact {
                 point: Vec2::new(-0.02, 0.0),
                 normal: Vec2::new(-1.0, 0.0),
                 friction,
+                grip: None,
+                limit: None,
             },
         ]
     }

@@ -27,15 +27,19 @@ pub(super) enum Program {
 /// Variable and row indices of a program for the current contacts.
 ///
 /// Variables: `λ̂_0..λ̂_{n−1}`, then `γ̂` of each rolling contact in order, then `τ̂` for the LPs.
-/// Rows: 3 equalities, `n` grip rows `−λ̂_i ≤ −grip`, `n` upper rows (`λ̂_i ≤ upper`, or
-/// `λ̂_i − τ̂ ≤ 0` for `MinMaxLp`), for `MinMaxLp` with a limit one row `τ̂ ≤ limit`, two friction
-/// rows `±γ̂ − μ λ̂ (+ τ̂) ≤ −margin` per rolling contact, and for `MaxMarginLp` the row `−τ̂ ≤ 0`.
-/// The program, `upper` and the contact modes fix the sparsity pattern.
+/// Rows: 3 equalities, `n` grip rows `−λ̂_i ≤ −grip_i`, `n` upper rows (`λ̂_i ≤ upper_i`, or
+/// `λ̂_i − τ̂ ≤ 0` for `MinMaxLp`), for `MinMaxLp` with a shared limit one row `τ̂ ≤ limit`, with
+/// contacts' own limits `n` rows `λ̂_i ≤ limit_i`, two friction rows `±γ̂ − μ λ̂ (+ τ̂) ≤ −margin`
+/// per rolling contact, and for `MaxMarginLp` the row `−τ̂ ≤ 0`. A contact without an upper bound
+/// among rows that others have keeps its row as `0·λ̂_i ≤ 1` (never active), so that the
+/// program, `upper`, `own` and the contact modes alone fix the sparsity pattern.
 #[derive(Clone, Copy)]
 pub(super) struct Layout {
     pub(super) program: Program,
-    /// There is an upper bound (`limit`, or stage 2 of `MinMax`).
+    /// There is a shared upper bound (`limit`, or stage 2 of `MinMax`).
     pub(super) upper: bool,
+    /// Some contact has its own limit ([`ScaledProblem::own_limits`]).
+    pub(super) own: bool,
     n: usize,
     rolling_count: usize,
 }
@@ -46,6 +50,7 @@ impl Layout {
         Self {
             program,
             upper,
+            own: scaled.own_limits,
             n,
             rolling_count,
         }
@@ -60,7 +65,17 @@ impl Layout {
     }
 
     pub(super) fn has_upper_rows(&self) -> bool {
-        self.program == Program::MinMaxLp || self.upper
+        self.program == Program::MinMaxLp || self.upper || self.own
+    }
+
+    /// The rows `λ̂_i ≤ limit_i` of `MinMaxLp` with contacts' own limits (its upper rows hold
+    /// the epigraph).
+    fn has_limit_rows(&self) -> bool {
+        self.program == Program::MinMaxLp && self.own
+    }
+
+    fn limit_row(&self, i: usize) -> usize {
+        EQ_ROWS + 2 * self.n + i
     }
 
     pub(super) fn grip_row(&self, i: usize) -> usize {
@@ -73,13 +88,14 @@ impl Layout {
 
     pub(super) fn tau_limit_row(&self) -> Option<usize> {
         let first = EQ_ROWS + self.n + if self.has_upper_rows() { self.n } else { 0 };
-        (self.program == Program::MinMaxLp && self.upper).then_some(first)
+        (self.program == Program::MinMaxLp && self.upper && !self.own).then_some(first)
     }
 
     /// First of the two friction rows of rolling variable `r` (`+γ̂`, then `−γ̂`).
     pub(super) fn friction_row(&self, r: usize) -> usize {
         let first = EQ_ROWS + self.n + if self.has_upper_rows() { self.n } else { 0 };
-        first + usize::from(self.tau_limit_row().is_some()) + 2 * r
+        let limits = if self.has_limit_rows() { self.n } else { 0 };
+        first + usize::from(self.tau_limit_row().is_some()) + limits + 2 * r
     }
 
     pub(super) fn tau_sign_row(&self) -> Option<usize> {
@@ -111,7 +127,14 @@ pub(super) struct ScaledProblem {
     /// Per rolling variable: its contact, `μ`, and the coefficients of `γ̂` in the equalities.
     rolling_contacts: Vec<(usize, f64, [f64; 3])>,
     eq_rhs: [f64; 3],
-    grip: f64,
+    /// Per contact: its smallest normal push.
+    grips: Vec<f64>,
+    /// Per contact: its largest normal push, where it has one (only with `own_limits`).
+    limits: Vec<Option<f64>>,
+    /// Some contact has its own limit: the limits are per contact (`limits`, which hold the
+    /// shared one for the others) and `limit` is `None`.
+    pub(super) own_limits: bool,
+    /// The shared limit, where no contact has its own.
     pub(super) limit: Option<f64>,
 }
 
@@ -128,11 +151,18 @@ impl ScaledProblem {
             length = length.max((problem.com - centroid).norm());
         }
         let length = if length > 0.0 { length } else { 1.0 };
-        let force = problem.grip.max(weight.norm());
+        let force = contacts
+            .iter()
+            .fold(problem.grip, |m, c| m.max(c.grip_in(problem)))
+            .max(weight.norm());
         let force = if force > 0.0 {
             force
         } else {
-            problem.limit.filter(|&l| l > 0.0).unwrap_or(1.0)
+            let largest = contacts
+                .iter()
+                .filter_map(|c| c.limit_in(problem))
+                .fold(problem.limit.unwrap_or(0.0), f64::max);
+            Some(largest).filter(|&l| l > 0.0).unwrap_or(1.0)
         };
         self.force_scale = force;
         self.rolling.clear();
@@ -155,8 +185,26 @@ impl ScaledProblem {
             -weight.y / force,
             -weight_moment / (length * force),
         ];
-        self.grip = problem.grip / force;
-        self.limit = problem.limit.map(|l| l / force);
+        self.grips.clear();
+        self.grips
+            .extend(contacts.iter().map(|c| c.grip_in(problem) / force));
+        self.own_limits = contacts.iter().any(|c| c.limit.is_some());
+        self.limits.clear();
+        if self.own_limits {
+            self.limits.extend(
+                contacts
+                    .iter()
+                    .map(|c| c.limit_in(problem).map(|l| l / force)),
+            );
+            self.limit = None;
+        } else {
+            self.limit = problem.limit.map(|l| l / force);
+        }
+    }
+
+    /// Contact i's own upper bound (scaled), where limits are per contact.
+    fn own_limit(&self, i: usize) -> Option<f64> {
+        self.limits.get(i).copied().flatten()
     }
 }
 
@@ -183,7 +231,15 @@ impl Assembly {
             }
             self.entry(layout.grip_row(i), -1.0);
             if layout.has_upper_rows() {
-                self.entry(layout.upper_row(i), 1.0);
+                // Without a bound of either kind the row is `0 ≤ 1` (see [`Layout`]).
+                let bounded = program == Program::MinMaxLp
+                    || bounds.upper.is_some()
+                    || scaled.own_limit(i).is_some();
+                self.entry(layout.upper_row(i), if bounded { 1.0 } else { 0.0 });
+            }
+            if layout.has_limit_rows() {
+                let bounded = scaled.own_limit(i).is_some();
+                self.entry(layout.limit_row(i), if bounded { 1.0 } else { 0.0 });
             }
             if let Some(&(r, &(_, mu, _))) = rolling.peek().filter(|(_, rc)| rc.0 == i) {
                 self.entry(layout.friction_row(r), -mu);
@@ -227,9 +283,17 @@ impl Assembly {
         self.b.resize(layout.rows(), 0.0);
         self.b[..EQ_ROWS].copy_from_slice(&scaled.eq_rhs);
         for i in 0..layout.n {
-            self.b[layout.grip_row(i)] = -scaled.grip;
+            self.b[layout.grip_row(i)] = -scaled.grips[i];
             if layout.has_upper_rows() && program != Program::MinMaxLp {
-                self.b[layout.upper_row(i)] = bounds.upper.unwrap_or(0.0);
+                self.b[layout.upper_row(i)] = match (bounds.upper, scaled.own_limit(i)) {
+                    (Some(u), Some(l)) => u.min(l),
+                    (Some(u), None) => u,
+                    (None, Some(l)) => l,
+                    (None, None) => 1.0,
+                };
+            }
+            if layout.has_limit_rows() {
+                self.b[layout.limit_row(i)] = scaled.own_limit(i).unwrap_or(1.0);
             }
         }
         if let Some(row) = layout.tau_limit_row() {

@@ -2,7 +2,8 @@
 //! updated in place, the remembered canonical active set of each structure, and the least-norm
 //! solve that every strategy ends in.
 //!
-//! A structure is the program, whether an upper bound exists and which contacts roll: these fix
+//! A structure is the program, whether an upper bound exists (shared, or contacts' own) and which
+//! contacts roll: these fix
 //! the sparsity pattern, so a later problem only overwrites the numbers (`update_A`, `update_b`),
 //! which gives the same bits as a fresh solver. The last canonical active set of a structure is
 //! tried first ([`ForceAssigner::try_hint`]); it is accepted only after the full KKT certificate
@@ -47,6 +48,8 @@ pub(super) fn settings() -> DefaultSettings<f64> {
 pub(super) struct CachedSolver {
     pub(super) program: Program,
     pub(super) upper: bool,
+    /// Whether the contacts have limits of their own (upper rows for every contact).
+    pub(super) own: bool,
     pub(super) rolling: Vec<bool>,
     pub(super) solver: DefaultSolver<f64>,
     /// Canonical active set of the last solution of this structure.
@@ -190,7 +193,10 @@ impl ForceAssigner {
     pub(super) fn find_solver(&mut self, layout: &Layout) -> Option<usize> {
         let rolling = &self.scaled.rolling;
         let slot = self.solvers.iter().position(|s| {
-            s.program == layout.program && s.upper == layout.upper && s.rolling == *rolling
+            s.program == layout.program
+                && s.upper == layout.upper
+                && s.own == layout.own
+                && s.rolling == *rolling
         })?;
         self.clock += 1;
         self.solvers[slot].last_use = self.clock;
@@ -241,6 +247,7 @@ impl ForceAssigner {
         let cached = CachedSolver {
             program: layout.program,
             upper: layout.upper,
+            own: layout.own,
             rolling: self.scaled.rolling.clone(),
             solver,
             active_hint: None,
