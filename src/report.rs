@@ -51,7 +51,10 @@ pub struct FingerReport {
     pub force: Option<[f64; 2]>,
     /// Its normal and tangential parts.
     pub force_parts: Option<ForceParts>,
-    /// The number of joints n.
+    /// `true` for a locator (absent otherwise, so other reports are unchanged).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub locator: bool,
+    /// The number of joints n (a locator: its two springs).
     pub n_joints: usize,
     /// Joint torques τ (n entries).
     pub tau: Option<Vec<f64>>,
@@ -288,6 +291,7 @@ impl AnalyzeReport {
                     force: fo.map(|fo| v2(&fo.force)),
                     force_parts: fo
                         .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
+                    locator: finger.is_locator(),
                     n_joints,
                     q_rest: q
                         .as_ref()
@@ -515,9 +519,12 @@ impl AnalyzeReport {
         }
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
         for f in &self.fingers {
-            let q =
-                f.q.as_ref()
-                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}")));
+            let q = match &f.q {
+                _ if f.locator => "none (a locator)".to_owned(),
+                q => q
+                    .as_ref()
+                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}"))),
+            };
             if let Some(c) = &f.contact {
                 let _ = writeln!(
                     s,
@@ -532,7 +539,16 @@ impl AnalyzeReport {
             }
         }
         for f in &self.fingers {
-            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
+            if let (true, Some(sp)) = (f.locator, f.prismatic_stiffness) {
+                let _ = writeln!(
+                    s,
+                    "  {}: locator springs [{:.6e}, {:.6e}] N/m along the contact normal and tangent (the prismatic model, Eqs. {})",
+                    f.name,
+                    sp[0],
+                    sp[1],
+                    if f.mode == "sliding" { "70–71" } else { "77–78" }
+                );
+            } else if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",

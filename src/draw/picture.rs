@@ -302,12 +302,28 @@ pub struct FingerGeometry {
     pub contact: Vec2,
     /// The object's outward normal at the contact.
     pub normal: Vec2,
+    /// A locator: drawn as a pin (its tip circle and a fixed-ground mark behind it), without
+    /// base, links or joints (`joints` is empty, `links` the tip centre alone).
+    pub pin: bool,
 }
 
 /// The geometry of `finger` (any number of joints) placed at the grasp (`None` when a fixed
 /// base misses its contact).
 pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry> {
     let contact = finger.contact_frame(object);
+    if finger.is_locator() {
+        let tip_centre = contact.p_kf();
+        return Some(FingerGeometry {
+            base: Pose::with_axis(tip_centre, contact.theta, contact.n),
+            joints: Vec::new(),
+            links: vec![tip_centre],
+            tip_centre,
+            tip_radius: finger.tip_radius,
+            contact: contact.p,
+            normal: contact.n,
+            pin: true,
+        });
+    }
     let kin = finger.place(&contact).ok()?;
     let n = kin.len();
     let mut links = Vec::with_capacity(2 * n + 2);
@@ -330,7 +346,62 @@ pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry>
         tip_radius: finger.tip_radius,
         contact: contact.p,
         normal: contact.n,
+        pin: false,
     })
+}
+
+/// A locator as a pin: a stem from its tip centre away from the object to a ground line across
+/// the normal with three hatch strokes, its label beyond, and its tip circle.
+fn pin(items: &mut Vec<Item>, g: &FingerGeometry, name: Option<&String>, size: f64) {
+    let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
+    let (n, t) = (g.normal, perp(g.normal));
+    let ground = g.tip_centre + n * (g.tip_radius + 0.03 * size);
+    let half = 0.03 * size;
+    push(
+        items,
+        Role::Base,
+        Shape::Polyline {
+            points: vec![g.tip_centre + n * g.tip_radius, ground],
+            closed: false,
+        },
+    );
+    push(
+        items,
+        Role::Base,
+        Shape::Polyline {
+            points: vec![ground - t * half, ground + t * half],
+            closed: false,
+        },
+    );
+    for k in [-1.0, 0.0, 1.0] {
+        let from = ground + t * (k * 0.8 * half);
+        push(
+            items,
+            Role::Base,
+            Shape::Polyline {
+                points: vec![from, from + (n - t) * (0.35 * half)],
+                closed: false,
+            },
+        );
+    }
+    if let Some(name) = name {
+        push(
+            items,
+            Role::Label,
+            Shape::Text {
+                at: ground + n * (0.03 * size) + t * half,
+                text: name.clone(),
+            },
+        );
+    }
+    push(
+        items,
+        Role::Tip,
+        Shape::Circle {
+            centre: g.tip_centre,
+            radius: g.tip_radius,
+        },
+    );
 }
 
 /// The grasp size L: the diameter (largest distance between two points) of the object origin,
@@ -525,6 +596,10 @@ pub fn picture_with_shape(
     // The fingers.
     for (i, g) in geometry.iter().enumerate() {
         let Some(g) = g else { continue };
+        if g.pin {
+            pin(&mut items, g, info.fingers.get(i), size);
+            continue;
+        }
         // The label sits beside the fingertip, square to the last link, on the side of the
         // object's outward normal.
         let label_at = {
