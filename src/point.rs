@@ -253,15 +253,16 @@ impl<'s> PointEvaluator<'s> {
         let pose = self.grasp.object.pose;
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
-            let base = match finger.base {
-                BasePlacement::Fixed(b) => Some(b),
-                BasePlacement::Derived { .. } if k.q && k.normal => {
+            // A locator has no joint values and no base (`q`, `base` null).
+            let base = match finger.base() {
+                Some(BasePlacement::Fixed(b)) => Some(b),
+                Some(BasePlacement::Derived { .. }) if k.q && k.normal => {
                     self.analysis.placed_base(i, finger, &c)
                 }
-                BasePlacement::Derived { .. } => None,
+                Some(BasePlacement::Derived { .. }) | None => None,
             };
             let plan = self.analysis.push_plan();
-            plan.set_q(k.q.then(|| finger.chain.q()));
+            plan.set_q(finger.chain().filter(|_| k.q).map(|chain| chain.q()));
             plan.base = base.map(|b| [b.p.x, b.p.y, b.theta()]);
             plan.point = c.p;
             plan.normal = k.normal.then(|| wrap_angle(c.theta));
@@ -347,7 +348,12 @@ impl<'s> PointEvaluator<'s> {
             let Ok(kin) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
-            body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            if f.is_locator() {
+                // A locator's only body is its tip circle.
+                body.set_tip(kin.p_kf, f.tip_radius, Some((c.p, c.n)));
+            } else {
+                body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            }
         }
         // The point's outline (with a swept shape value) or the scenario's.
         self.collision = self
@@ -425,10 +431,14 @@ impl<'s> PointEvaluator<'s> {
                     ))
                 }
             };
+            // A set push (a clamp) is its grip and its limit.
+            let own = finger.contact.bounds;
             self.contacts.push(ForceContact {
                 point: c.p,
                 normal: c.n,
                 friction,
+                grip: own.push.or(own.grip),
+                limit: own.push.or(own.limit),
             });
         }
         Ok(())
@@ -437,13 +447,20 @@ impl<'s> PointEvaluator<'s> {
     /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
     /// forces, maximising the `[select]` objective.
     fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
-        let Some(limit) = limit else {
+        self.load_contacts()?;
+        // The shared limit, or where every contact has its own, the largest of them (then it
+        // only sets the size of the unit forces H is sampled at).
+        let limit = limit.or_else(|| {
+            self.contacts
+                .iter()
+                .try_fold(f64::NEG_INFINITY, |m, c| c.limit.map(|l| m.max(l)))
+        });
+        let Some(limit) = limit.filter(|l| l.is_finite()) else {
             return Err(self.invalid(
                 FieldPath::top("forces.limit"),
-                "`max_stability` needs a `limit`",
+                "`max_stability` needs a `limit` (here, or at every contact)",
             ));
         };
-        self.load_contacts()?;
         let weighting = match self.scenario.objective() {
             Objective::LambdaMin => Weighting::Scale(self.scale),
             Objective::NaturalFreq => match self.scenario.mass_matrix(&self.grasp.object) {

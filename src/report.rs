@@ -51,7 +51,10 @@ pub struct FingerReport {
     pub force: Option<[f64; 2]>,
     /// Its normal and tangential parts.
     pub force_parts: Option<ForceParts>,
-    /// The number of joints n.
+    /// `true` for a locator (absent otherwise, so other reports are unchanged).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub locator: bool,
+    /// The number of joints n (a locator: its two springs).
     pub n_joints: usize,
     /// Joint torques τ (n entries).
     pub tau: Option<Vec<f64>>,
@@ -293,12 +296,12 @@ fn unreachable_reach(
     object: &crate::geometry::Pose,
 ) -> Option<crate::ik::Reach> {
     let branch = spec.branch_at(&scenario.grid, vars)?;
-    let crate::model::BasePlacement::Fixed(base) = finger.base else {
+    let Some(crate::model::BasePlacement::Fixed(base)) = finger.base() else {
         return None;
     };
     let contact = finger.contact_frame(object);
     let target = contact.p + finger.tip_radius * contact.n;
-    let ik = crate::ik::Ik::new(&finger.chain)?;
+    let ik = crate::ik::Ik::new(finger.chain()?)?;
     match ik.solve(&base, target, branch) {
         crate::ik::IkOutcome::Unreachable => ik.reach(&base, target),
         _ => None,
@@ -342,7 +345,7 @@ impl AnalyzeReport {
                 let fo: Option<&FingerOutcome> = a.fingers().get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan().get(k);
-                let n_joints = spec.joints.len();
+                let n_joints = spec.joint_count();
                 let tau = fo.map(|fo| fo.stiffness.tau.clone());
                 let q_c = fo.map(|fo| fo.stiffness.q_c.clone());
                 let q: Option<Vec<f64>> = plan.and_then(|p| p.q()).map(<[f64]>::to_vec);
@@ -362,6 +365,7 @@ impl AnalyzeReport {
                     force: fo.map(|fo| v2(&fo.force)),
                     force_parts: fo
                         .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
+                    locator: finger.is_locator(),
                     n_joints,
                     q_rest: q
                         .as_ref()
@@ -616,9 +620,12 @@ impl AnalyzeReport {
         }
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
         for f in &self.fingers {
-            let q =
-                f.q.as_ref()
-                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}")));
+            let q = match &f.q {
+                _ if f.locator => "none (a locator)".to_owned(),
+                q => q
+                    .as_ref()
+                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}"))),
+            };
             if let Some(c) = &f.contact {
                 let _ = writeln!(
                     s,
@@ -648,7 +655,16 @@ impl AnalyzeReport {
             }
         }
         for f in &self.fingers {
-            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
+            if let (true, Some(sp)) = (f.locator, f.prismatic_stiffness) {
+                let _ = writeln!(
+                    s,
+                    "  {}: locator springs [{:.6e}, {:.6e}] N/m along the contact normal and tangent (the prismatic model, Eqs. {})",
+                    f.name,
+                    sp[0],
+                    sp[1],
+                    if f.mode == "sliding" { "70–71" } else { "77–78" }
+                );
+            } else if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",
@@ -748,7 +764,7 @@ pub fn analyze_point(
             None => {
                 report.detail = Some(serde_json::Value::Null);
                 report.detail_text = Some(
-                    if ev.grasp.fingers.iter().all(|f| f.chain.len() == 2)
+                    if ev.grasp.fingers.iter().all(|f| f.joint_count() == 2)
                         || ev.analysis.h.is_none()
                     {
                         format!(

@@ -118,7 +118,7 @@ impl<'a> FingerInput<'a> {
         object: Pose,
         contact: ContactFrame,
     ) -> Result<Self, FingerInputError> {
-        let n = finger.chain.len();
+        let n = finger.joint_count();
         if kin.len() != n {
             return Err(FingerInputError::Kinematics {
                 joints: n,
@@ -520,8 +520,9 @@ fn closed_form_into(
         friction: input.finger.contact.friction,
     };
     let cf = closed_form(&st, &input.object);
-    let q0 = match input.finger.chain.joints() {
-        &[a, b] => Vec2::new(a.q, b.q),
+    // q0 as placed: the chain's joint values, a locator's virtual joints at 0.
+    let q0 = match input.kin.q.as_slice() {
+        &[a, b] => Vec2::new(a, b),
         _ => Vec2::repeat(f64::NAN),
     };
     set_pair(&mut out.tau, cf.tau);

@@ -220,7 +220,7 @@ fn an_unreachable_finger_is_drawn_with_its_base_and_target() {
     };
     let f2 = &ev.grasp.fingers[1];
     let contact = f2.contact_frame(&ev.grasp.object.pose);
-    let graspopt::model::BasePlacement::Fixed(base) = f2.base else {
+    let Some(graspopt::model::BasePlacement::Fixed(base)) = f2.base() else {
         panic!("f2 has a fixed base")
     };
     // Beyond the chain's reach (links 0.04 + 0.04).

@@ -83,7 +83,8 @@ pub fn planning_failures(ev: &PointEvaluator) -> Vec<Option<Failure>> {
         if plan.normal.is_none() || plan.q().is_some() {
             continue;
         }
-        let (Some(spec), BasePlacement::Fixed(base)) = (scenario.fingers.get(i), finger.base)
+        let (Some(spec), Some(BasePlacement::Fixed(base)), Some(chain)) =
+            (scenario.fingers.get(i), finger.base(), finger.chain())
         else {
             continue;
         };
@@ -94,12 +95,11 @@ pub fn planning_failures(ev: &PointEvaluator) -> Vec<Option<Failure>> {
         // The target of `solve_hands`, as the planning outputs derive it.
         let target = contact.p + finger.tip_radius * contact.n;
         out[i] = Some(
-            match Ik::new(&finger.chain).map(|ik| ik.solve(&base, target, branch)) {
+            match Ik::new(chain).map(|ik| ik.solve(&base, target, branch)) {
                 Some(IkOutcome::Solved(_)) => Failure::NotSolved,
                 Some(IkOutcome::Singular) => Failure::IkSingular,
                 Some(IkOutcome::Unreachable) | None => {
-                    let first_joint = finger
-                        .chain
+                    let first_joint = chain
                         .joints()
                         .first()
                         .map_or(base.p, |j| base.apply(j.offset.p));

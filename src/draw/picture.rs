@@ -524,12 +524,28 @@ pub struct FingerGeometry {
     pub contact: Vec2,
     /// The object's outward normal at the contact.
     pub normal: Vec2,
+    /// A locator: drawn as a pin (its tip circle and a fixed-ground mark behind it), without
+    /// base, links or joints (`joints` is empty, `links` the tip centre alone).
+    pub pin: bool,
 }
 
 /// The geometry of `finger` (any number of joints) placed at the grasp (`None` when a fixed
 /// base misses its contact).
 pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry> {
     let contact = finger.contact_frame(object);
+    if finger.is_locator() {
+        let tip_centre = contact.p_kf();
+        return Some(FingerGeometry {
+            base: Pose::with_axis(tip_centre, contact.theta, contact.n),
+            joints: Vec::new(),
+            links: vec![tip_centre],
+            tip_centre,
+            tip_radius: finger.tip_radius,
+            contact: contact.p,
+            normal: contact.n,
+            pin: true,
+        });
+    }
     let kin = finger.place(&contact).ok()?;
     let n = kin.len();
     let mut links = Vec::with_capacity(2 * n + 2);
@@ -552,7 +568,54 @@ pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry>
         tip_radius: finger.tip_radius,
         contact: contact.p,
         normal: contact.n,
+        pin: false,
     })
+}
+
+/// A locator as a pin: a stem from its tip centre away from the object to a ground line across
+/// the normal with three hatch strokes, its label beyond, and its tip circle.
+fn pin(items: &mut Vec<Item>, g: &FingerGeometry, size: f64) -> (Vec2, Vec2) {
+    let push = |items: &mut Vec<Item>, role, shape| items.push(Item { role, shape });
+    let (n, t) = (g.normal, perp(g.normal));
+    let ground = g.tip_centre + n * (g.tip_radius + 0.03 * size);
+    let half = 0.03 * size;
+    push(
+        items,
+        Role::Base,
+        Shape::Polyline {
+            points: vec![g.tip_centre + n * g.tip_radius, ground],
+            closed: false,
+        },
+    );
+    push(
+        items,
+        Role::Base,
+        Shape::Polyline {
+            points: vec![ground - t * half, ground + t * half],
+            closed: false,
+        },
+    );
+    for k in [-1.0, 0.0, 1.0] {
+        let from = ground + t * (k * 0.8 * half);
+        push(
+            items,
+            Role::Base,
+            Shape::Polyline {
+                points: vec![from, from + (n - t) * (0.35 * half)],
+                closed: false,
+            },
+        );
+    }
+    push(
+        items,
+        Role::Tip,
+        Shape::Circle {
+            centre: g.tip_centre,
+            radius: g.tip_radius,
+        },
+    );
+    // The label's wish: it names the tip, beside the ground mark.
+    (g.tip_centre, ground + n * (0.03 * size) + t * half)
 }
 
 /// The grasp size L: the diameter (largest distance between two points) of the object origin,
@@ -577,7 +640,7 @@ pub fn grasp_size(grasp: &Grasp, fingers: &[Option<FingerGeometry>]) -> f64 {
                         pts.push(c.p_kf() + d * finger.tip_radius);
                     }
                 }
-                if let BasePlacement::Fixed(b) = finger.base {
+                if let Some(BasePlacement::Fixed(b)) = finger.base() {
                     pts.push(b.p);
                 }
             }
@@ -752,6 +815,7 @@ pub fn picture_with_shape(
     for (i, (finger, g)) in grasp.fingers.iter().zip(&geometry).enumerate() {
         let failed = failures[i].is_some();
         let wish = match g {
+            Some(g) if g.pin => pin(&mut items, g, size),
             Some(g) => draw_chain(&mut items, g, failed, size),
             None => draw_unbuilt(&mut items, finger, &object, failures[i], size),
         };
@@ -1113,7 +1177,7 @@ fn draw_unbuilt(
     } else {
         contact.p
     };
-    if let BasePlacement::Fixed(base) = finger.base {
+    if let Some(BasePlacement::Fixed(base)) = finger.base() {
         let b = 0.03 * size;
         let block = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
             .iter()
@@ -1503,9 +1567,11 @@ mod tests {
                 gravity: Vec2::new(0.0, -9.81),
             },
             fingers: vec![Finger {
-                chain,
+                body: crate::model::Body::Chain {
+                    chain,
+                    base: BasePlacement::Derived { angle: Angle::ZERO },
+                },
                 tip_radius: 0.005,
-                base: BasePlacement::Derived { angle: Angle::ZERO },
                 stiffness: crate::model::Stiffness::Joint(nalgebra::DMatrix::identity(2, 2)),
                 force: Vec2::new(1.0, 0.0),
                 contact: Contact {
@@ -1514,6 +1580,7 @@ mod tests {
                     kappa_o,
                     mode: ContactMode::Rolling,
                     friction: Some(0.5),
+                    bounds: Default::default(),
                 },
             }],
         }
