@@ -93,6 +93,7 @@
 //! final check are shared.
 
 mod check;
+mod farkas;
 mod lexicographic;
 mod polish;
 mod problem;
@@ -103,6 +104,7 @@ use crate::geometry::perp;
 pub use crate::geometry::Vec2;
 pub use check::ForceInputError;
 use clarabel::solver::DefaultSettings;
+use farkas::Certificate;
 use polish::Polisher;
 use problem::{Assembly, Bounds, DenseRows, Program, ScaledProblem};
 use solver::CachedSolver;
@@ -213,6 +215,8 @@ pub struct ForceAssigner {
     tau_source: Vec<usize>,
     lambda: Vec<f64>,
     gamma: Vec<f64>,
+    /// The infeasibility certificate of the last problem that had one (see `farkas`).
+    certificate: Option<Certificate>,
 }
 
 impl Default for ForceAssigner {
@@ -239,6 +243,7 @@ impl ForceAssigner {
             tau_source: Vec::new(),
             lambda: Vec::new(),
             gamma: Vec::new(),
+            certificate: None,
         }
     }
 
@@ -260,6 +265,9 @@ impl ForceAssigner {
             return ForceOutcome::failed(ForceStatus::Infeasible);
         }
         self.scaled.load(problem);
+        if self.certificate.is_some_and(|c| c.proves(&self.scaled)) {
+            return ForceOutcome::failed(ForceStatus::Infeasible);
+        }
         match self.solve_scaled(problem.method) {
             Ok(()) => self.finish(problem, forces),
             Err(status) => ForceOutcome::failed(status),
@@ -277,6 +285,15 @@ impl ForceAssigner {
     #[must_use]
     pub fn gamma(&self) -> &[f64] {
         &self.gamma
+    }
+
+    /// Keeps the equality multipliers `y` of a Clarabel infeasibility certificate of the
+    /// current problem as the certificate to try on the next problems, if they prove this one
+    /// infeasible by the margin of `farkas` (else the previous certificate stays).
+    fn learn_certificate(&mut self, y: [f64; 3]) {
+        if farkas::proves_infeasible(&self.scaled, y) {
+            self.certificate = Certificate::from_scaled(&self.scaled, y).or(self.certificate);
+        }
     }
 
     /// Runs the method's strategy on the scaled problem; the answer is left in `self.polisher.x`.

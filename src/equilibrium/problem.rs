@@ -106,11 +106,15 @@ pub(super) struct Bounds {
 pub(super) struct ScaledProblem {
     pub(super) force_scale: f64,
     pub(super) rolling: Vec<bool>,
+    /// The centroid of the contact points (Σb, m), the point moments are taken about.
+    pub(super) centroid: Vec2,
+    /// The length scale of moments (m).
+    pub(super) length: f64,
     /// Coefficients of `λ̂_i` in the three equalities.
-    normal_columns: Vec<[f64; 3]>,
+    pub(super) normal_columns: Vec<[f64; 3]>,
     /// Per rolling variable: its contact, `μ`, and the coefficients of `γ̂` in the equalities.
-    rolling_contacts: Vec<(usize, f64, [f64; 3])>,
-    eq_rhs: [f64; 3],
+    pub(super) rolling_contacts: Vec<(usize, f64, [f64; 3])>,
+    pub(super) eq_rhs: [f64; 3],
     grip: f64,
     pub(super) limit: Option<f64>,
 }
@@ -135,6 +139,8 @@ impl ScaledProblem {
             problem.limit.filter(|&l| l > 0.0).unwrap_or(1.0)
         };
         self.force_scale = force;
+        self.centroid = centroid;
+        self.length = length;
         self.rolling.clear();
         self.normal_columns.clear();
         self.rolling_contacts.clear();
@@ -157,6 +163,11 @@ impl ScaledProblem {
         ];
         self.grip = problem.grip / force;
         self.limit = problem.limit.map(|l| l / force);
+    }
+
+    /// The bounds of contact `i`'s normal push `λ̂_i`: lower, and upper if any.
+    pub(super) fn normal_bounds(&self, _i: usize) -> (f64, Option<f64>) {
+        (self.grip, self.limit)
     }
 }
 

@@ -112,6 +112,8 @@ impl ForceAssigner {
         solver.solve();
         let solution = &solver.solution;
         if reports_infeasible(solution.status) {
+            let y = [solution.z[0], solution.z[1], solution.z[2]];
+            self.learn_certificate(y);
             return Err(ForceStatus::Infeasible);
         }
         // Whatever the status, the iterate seeds the active set; only a KKT-certified polish
