@@ -125,7 +125,7 @@ pub(super) fn proves_infeasible(scaled: &ScaledProblem, y: [f64; 3]) -> bool {
 mod tests {
     use super::*;
     use crate::equilibrium::fixtures::{held, squeeze};
-    use crate::equilibrium::ForceProblem;
+    use crate::equilibrium::{AssignMethod, ForceAssigner, ForceProblem, ForceStatus};
 
     /// Two opposed contacts of μ = 0.5 at x = ±0.02 m, pushing at most 5 N, hold at most
     /// 2·μ·5 = 5 N of weight (the friction of both contacts at the limit): 6 N is infeasible,
@@ -212,5 +212,56 @@ mod tests {
         );
         let vertical = Certificate::from_scaled(&sa, [0.0, -1.0, 0.0]).unwrap();
         assert!(vertical.proves(&sa) && vertical.proves(&sb));
+    }
+
+    /// A walk of problems through the feasibility boundary and back (the weight grows past what
+    /// friction can hold while the contacts turn and move), solved in order by one assigner and
+    /// each by a fresh one, for every method: the same statuses and the same bits, while the
+    /// reused certificate proves most infeasible steps before any solve.
+    #[test]
+    fn a_reused_certificate_changes_the_cost_not_the_answer() {
+        let mut proved = 0;
+        let mut infeasible = 0;
+        for method in [
+            AssignMethod::MinNorm,
+            AssignMethod::MinMax,
+            AssignMethod::MaxMargin,
+        ] {
+            let mut warm = ForceAssigner::new();
+            for step in 0..200 {
+                let t = f64::from(step) / 199.0;
+                // 0 → 9 N → 0 of weight; at most 5 N can be held.
+                let weight = 9.0 * (std::f64::consts::PI * t).sin();
+                let mut contacts = squeeze(Some(0.5));
+                contacts[0].normal = Vec2::new((0.2 * t).cos(), (0.2 * t).sin());
+                contacts[1].point.y += 0.01 * t;
+                let problem = ForceProblem {
+                    weight: Vec2::new(0.1 * t, -weight),
+                    method,
+                    ..held(&contacts)
+                };
+                let mut scaled = ScaledProblem::default();
+                scaled.load(&problem);
+                let known = warm.certificate.is_some_and(|c| c.proves(&scaled));
+                let (mut fw, mut fc) = ([Vec2::zeros(); 2], [Vec2::zeros(); 2]);
+                let a = warm.assign(&problem, &mut fw);
+                let b = ForceAssigner::new().assign(&problem, &mut fc);
+                assert_eq!(a.status, b.status, "{method:?} step {step}");
+                let bits = |f: &[Vec2]| {
+                    f.iter()
+                        .map(|v| (v.x.to_bits(), v.y.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&fw), bits(&fc), "{method:?} step {step}");
+                assert_eq!(a.objective.to_bits(), b.objective.to_bits());
+                if known {
+                    assert_eq!(a.status, ForceStatus::Infeasible);
+                    proved += 1;
+                }
+                infeasible += usize::from(a.status == ForceStatus::Infeasible);
+            }
+        }
+        assert!(infeasible >= 150, "{infeasible}");
+        assert!(proved + 30 >= infeasible, "{proved} of {infeasible} proved");
     }
 }
