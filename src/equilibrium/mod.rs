@@ -65,7 +65,11 @@
 //! Infeasibility comes from Clarabel's certificate. Where the solver ends without a verdict (its
 //! infeasibility detection can fail to converge on nearly degenerate contact sets) a phase-1 LP,
 //! the least possible worst constraint violation, decides: above 1e-8 (scaled) the problem is
-//! [`ForceStatus::Infeasible`], otherwise it is a [`ForceStatus::NumericalFailure`].
+//! [`ForceStatus::Infeasible`], otherwise it is a [`ForceStatus::NumericalFailure`]. Before any
+//! of that, the infeasibility certificate learnt at an earlier problem (a wrench functional that
+//! separates the weight from every admissible contact wrench, `farkas`) is checked exactly at
+//! the problem; it is accepted only where it proves the phase-1 optimum above 1e-6, so that every
+//! path of the solve would also end in `Infeasible`.
 //!
 //! # Speed
 //! One [`ForceAssigner`] per worker thread keeps its buffers and one Clarabel solver per problem
@@ -73,7 +77,11 @@
 //! same structure only overwrite the numbers. It also remembers the last canonical active set of
 //! each structure and tries it first: in a sweep, neighbouring grid points nearly always share it,
 //! and then a problem costs a few polishes instead of interior-point solves. A guess is only
-//! accepted after the full certificate, so it does not change the answer.
+//! accepted after the full certificate, so it does not change the answer. Infeasible problems
+//! are the same in reverse: the equality multipliers of Clarabel's last infeasibility
+//! certificate, kept in Σb, usually prove the next infeasible grid point too, in a few dozen
+//! flops instead of an interior-point solve that ends in a dual ray (issue 19: on a 40³ grid of
+//! `benches/bracket_fixture_1e6.toml`, 12,538 of its 12,585 infeasible points, one thread).
 //!
 //! # Layout
 //! This file is the façade: the problem and outcome types, [`ForceAssigner`] and the dispatch
@@ -85,6 +93,7 @@
 //! | `polish` | exact least-norm point on an active set, KKT corrections, active-set descent |
 //! | `solver` | the Clarabel solver cache, the remembered active sets, the least-norm solve (`MinNorm`) |
 //! | `lexicographic` | the LP strategies `MinMax`/`MaxMargin` with the least-norm tie-break |
+//! | `farkas` | infeasibility certificates: the exact check at a problem, the transport between problems |
 //! | `check` | input validation ([`ForceInputError`], re-exported) and the SI-unit verification of every `Ok` answer |
 //!
 //! A new strategy is a new [`AssignMethod`] variant, its file (an `impl ForceAssigner` block

@@ -7,7 +7,9 @@
 //! which gives the same bits as a fresh solver. The last canonical active set of a structure is
 //! tried first ([`ForceAssigner::try_hint`]); it is accepted only after the full KKT certificate
 //! of [`super::polish`], so it changes the cost, never the answer. Where Clarabel ends without a
-//! verdict, a phase-1 LP decides between `Infeasible` and `NumericalFailure`.
+//! verdict, a phase-1 LP decides between `Infeasible` and `NumericalFailure`. Where it reports
+//! the problem infeasible, its certificate's equality multipliers are handed to
+//! [`super::farkas`] for the next problems.
 
 use super::polish::ACTIVE_TOL;
 use super::problem::{Bounds, Layout, Program, EQ_ROWS};
