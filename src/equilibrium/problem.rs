@@ -122,11 +122,15 @@ pub(super) struct Bounds {
 pub(super) struct ScaledProblem {
     pub(super) force_scale: f64,
     pub(super) rolling: Vec<bool>,
+    /// The centroid of the contact points (Σb, m), the point moments are taken about.
+    pub(super) centroid: Vec2,
+    /// The length scale of moments (m).
+    pub(super) length: f64,
     /// Coefficients of `λ̂_i` in the three equalities.
-    normal_columns: Vec<[f64; 3]>,
+    pub(super) normal_columns: Vec<[f64; 3]>,
     /// Per rolling variable: its contact, `μ`, and the coefficients of `γ̂` in the equalities.
-    rolling_contacts: Vec<(usize, f64, [f64; 3])>,
-    eq_rhs: [f64; 3],
+    pub(super) rolling_contacts: Vec<(usize, f64, [f64; 3])>,
+    pub(super) eq_rhs: [f64; 3],
     /// Per contact: its smallest normal push.
     grips: Vec<f64>,
     /// Per contact: its largest normal push, where it has one (only with `own_limits`).
@@ -165,6 +169,8 @@ impl ScaledProblem {
             Some(largest).filter(|&l| l > 0.0).unwrap_or(1.0)
         };
         self.force_scale = force;
+        self.centroid = centroid;
+        self.length = length;
         self.rolling.clear();
         self.normal_columns.clear();
         self.rolling_contacts.clear();
@@ -205,6 +211,16 @@ impl ScaledProblem {
     /// Contact i's own upper bound (scaled), where limits are per contact.
     fn own_limit(&self, i: usize) -> Option<f64> {
         self.limits.get(i).copied().flatten()
+    }
+
+    /// The bounds of contact `i`'s normal push `λ̂_i`: lower, and upper if any.
+    pub(super) fn normal_bounds(&self, i: usize) -> (f64, Option<f64>) {
+        let upper = if self.own_limits {
+            self.own_limit(i)
+        } else {
+            self.limit
+        };
+        (self.grips[i], upper)
     }
 }
 

@@ -8,7 +8,9 @@
 //! which gives the same bits as a fresh solver. The last canonical active set of a structure is
 //! tried first ([`ForceAssigner::try_hint`]); it is accepted only after the full KKT certificate
 //! of [`super::polish`], so it changes the cost, never the answer. Where Clarabel ends without a
-//! verdict, a phase-1 LP decides between `Infeasible` and `NumericalFailure`.
+//! verdict, a phase-1 LP decides between `Infeasible` and `NumericalFailure`. Where it reports
+//! the problem infeasible, its certificate's equality multipliers are handed to
+//! [`super::farkas`] for the next problems.
 
 use super::polish::ACTIVE_TOL;
 use super::problem::{Bounds, Layout, Program, EQ_ROWS};
@@ -115,6 +117,8 @@ impl ForceAssigner {
         solver.solve();
         let solution = &solver.solution;
         if reports_infeasible(solution.status) {
+            let y = [solution.z[0], solution.z[1], solution.z[2]];
+            self.learn_certificate(y);
             return Err(ForceStatus::Infeasible);
         }
         // Whatever the status, the iterate seeds the active set; only a KKT-certified polish
