@@ -71,8 +71,11 @@ pub const KEY_SCENARIO: &str = "graspopt.scenario";
 /// Key of `K/N` of a shard.
 pub const KEY_SHARD: &str = "graspopt.shard";
 
-/// The zstd level: level 1 costs about half the CPU of the default 3 for a file 3 % larger.
-const ZSTD_LEVEL: i32 = 1;
+/// The zstd level: a negative (fast) level leaves the literals of the high-entropy doubles
+/// uncompressed (no Huffman pass). On `benches/ex1_rolling_1e6.toml` zstd fell from 11 % to
+/// 5 % of the sweep's CPU samples against level 1, for a file 10 % larger (0.155 of the CSV
+/// instead of 0.141); level 3, zstd's default, costs about twice level 1.
+const ZSTD_LEVEL: i32 = -1;
 
 /// The `created_by` of the files.
 fn created_by() -> String {

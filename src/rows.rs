@@ -16,7 +16,10 @@
 //! The builder is written for the sweep's workers: one `Vec` per column, reserved for a chunk
 //! of rows up front, so that adding a point does not allocate; a double column keeps NaN for
 //! a null until [`ColumnBuilder::finish`] derives its validity bitmap in one pass and hands the
-//! values to Arrow without a copy. Units are those of the CSV (SI; points and angles in Σb).
+//! values to Arrow without a copy. The value buffers of a finished batch can come back to the
+//! builders through a [`ColumnPool`] once the batch is written (fresh buffers for every chunk
+//! cost page faults and the kernel's zeroing of every 4 KiB page). Units are those of the CSV
+//! (SI; points and angles in Σb).
 
 use crate::output::{fill_row, header, RowSink};
 use crate::point::PointEvaluator;
@@ -24,9 +27,9 @@ use crate::scenario::Scenario;
 use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, RecordBatchOptions, StringArray,
 };
-use arrow_buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
+use arrow_buffer::{BooleanBuffer, Buffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use thiserror::Error;
 
 /// The type of a table column.
@@ -153,6 +156,44 @@ enum Column {
 
 const NULL_ID: u32 = u32::MAX;
 
+/// Value buffers of DOUBLE columns handed back by the consumer of the batches (the sweep's
+/// writer) for the builders to fill again, instead of freeing them and allocating new ones.
+#[derive(Debug, Default)]
+pub struct ColumnPool {
+    free: Mutex<Vec<Vec<f64>>>,
+}
+
+impl ColumnPool {
+    /// Takes back the DOUBLE value buffers of `batch`. A buffer that something else still
+    /// shares (a clone of the batch, a slice of it) is left alone and freed as usual.
+    pub fn give(&self, batch: RecordBatch) {
+        let buffers: Vec<Buffer> = batch
+            .columns()
+            .iter()
+            .filter_map(|c| c.as_any().downcast_ref::<Float64Array>())
+            .map(|a| a.values().inner().clone())
+            .collect();
+        drop(batch);
+        let mut back: Vec<Vec<f64>> = buffers
+            .into_iter()
+            .filter_map(|b| b.into_vec::<f64>().ok())
+            .collect();
+        back.iter_mut().for_each(Vec::clear);
+        if let Ok(mut free) = self.free.lock() {
+            free.append(&mut back);
+        }
+    }
+
+    /// An empty buffer with room for `capacity` values: a recycled one when there is one.
+    fn take(&self, capacity: usize) -> Vec<f64> {
+        let recycled = self.free.lock().ok().and_then(|mut f| f.pop());
+        match recycled {
+            Some(v) if v.capacity() >= capacity => v,
+            _ => Vec::with_capacity(capacity),
+        }
+    }
+}
+
 /// Builds the table of evaluated points column-wise (see the module header). Feed a point with
 /// [`ColumnBuilder::push`] (or any [`RowSink`] calls followed by [`ColumnBuilder::end_row`]),
 /// take the rows so far with [`ColumnBuilder::finish`].
@@ -166,6 +207,8 @@ pub struct ColumnBuilder {
     capacity: usize,
     /// The first defect seen (reported by `finish`).
     defect: Option<RowsError>,
+    /// Where the next DOUBLE buffers come from (see [`ColumnPool`]).
+    pool: Option<Arc<ColumnPool>>,
 }
 
 impl ColumnBuilder {
@@ -188,7 +231,14 @@ impl ColumnBuilder {
             rows: 0,
             capacity,
             defect: None,
+            pool: None,
         }
+    }
+
+    /// Takes the DOUBLE buffers of the next batches from `pool` (see [`ColumnPool::give`]).
+    pub fn with_pool(mut self, pool: Arc<ColumnPool>) -> Self {
+        self.pool = Some(pool);
+        self
     }
 
     /// The table's schema.
@@ -279,10 +329,11 @@ impl ColumnBuilder {
         }
         let rows = self.rows;
         let capacity = self.capacity;
+        let pool = self.pool.as_deref();
         let arrays: Vec<ArrayRef> = self
             .cols
             .iter_mut()
-            .map(|c| c.take_array(rows, capacity))
+            .map(|c| c.take_array(rows, capacity, pool))
             .collect();
         self.rows = 0;
         let options = RecordBatchOptions::new().with_row_count(Some(rows));
@@ -325,15 +376,20 @@ impl Column {
         }
     }
 
-    /// The values as an Arrow array; the column starts again empty with `capacity` room.
-    fn take_array(&mut self, rows: usize, capacity: usize) -> ArrayRef {
+    /// The values as an Arrow array; the column starts again empty with `capacity` room (a
+    /// DOUBLE column's buffer from `pool` when there is one).
+    fn take_array(&mut self, rows: usize, capacity: usize, pool: Option<&ColumnPool>) -> ArrayRef {
         match self {
             Column::Int(v) => {
                 let v = std::mem::replace(v, Vec::with_capacity(capacity));
                 Arc::new(Int64Array::new(ScalarBuffer::from(v), None))
             }
             Column::Double(v) => {
-                let v = std::mem::replace(v, Vec::with_capacity(capacity));
+                let fresh = match pool {
+                    Some(p) => p.take(capacity),
+                    None => Vec::with_capacity(capacity),
+                };
+                let v = std::mem::replace(v, fresh);
                 let valid = BooleanBuffer::collect_bool(rows, |i| !v[i].is_nan());
                 let nulls = (valid.count_set_bits() < rows).then(|| NullBuffer::new(valid));
                 Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))

@@ -441,7 +441,7 @@ const ROW_TOL: f64 = 1e-12;
 
 fn reduce(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Setup {
     let n = p.n;
-    let valid = p.a.len() % n.max(1) == 0
+    let valid = p.a.len().is_multiple_of(n.max(1))
         && p.a.len() / n.max(1) == p.b.len()
         && p.g.len() == p.h.len() * n
         && p.lo.len() == n

@@ -24,7 +24,7 @@
 
 use crate::output::write_row;
 use crate::point::PointEvaluator;
-use crate::rows::{ColumnBuilder, RowsError};
+use crate::rows::{ColumnBuilder, ColumnPool, RowsError};
 use crate::scenario::Scenario;
 use crate::status::Status;
 use std::cmp::{Ordering, Reverse};
@@ -466,7 +466,10 @@ fn run_rows(
         let r = opts.shard.range(scenario.len());
         (r.start + opts.skip).min(r.end)..r.end
     };
-    let chunk: u64 = if rows == Rows::Csv { 2048 } else { 8192 };
+    // Rows (CSV text or Arrow columns) in chunks small enough for a worker's buffers to stay
+    // in its cache (46 columns × 2048 rows of doubles are 0.75 MB; 8192 rows cost the Parquet
+    // sweep ~15 % more CPU in an A/B on 10⁶ rows), bare evaluation in bigger ones.
+    let chunk: u64 = if rows == Rows::None { 8192 } else { 2048 };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
@@ -476,6 +479,8 @@ fn run_rows(
         changed: Condvar::new(),
     };
     let buffers: BufferPool = Mutex::new(Vec::new());
+    // The Arrow value buffers of written batches, back to the workers (see `ColumnPool`).
+    let column_pool = std::sync::Arc::new(ColumnPool::default());
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
 
@@ -494,7 +499,8 @@ fn run_rows(
                     } else {
                         0
                     },
-                );
+                )
+                .with_pool(column_pool.clone());
                 loop {
                     let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);
                     if c >= n_chunks {
@@ -533,6 +539,9 @@ fn run_rows(
             }
             if let Ok(mut pool) = buffers.lock() {
                 pool.push(out.bytes);
+            }
+            if let Some(Ok(batch)) = out.batch {
+                column_pool.give(batch);
             }
         }
         order.stop();

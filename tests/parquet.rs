@@ -357,6 +357,46 @@ fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
 }
 
 #[test]
+fn recycled_column_buffers_give_the_same_batches() {
+    // The sweep's writer hands written batches back to the workers' builders (`ColumnPool`):
+    // a builder that fills recycled buffers gives the rows a fresh one gives, and does reuse
+    // them (from the third batch on, the values live in buffers given back: the buffers of
+    // batch k + 1 are taken when batch k is finished, before it is given back).
+    use graspopt::rows::{evaluate_indices, ColumnBuilder, ColumnPool};
+    use std::collections::HashSet;
+    let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml").unwrap();
+    let scenario = graspopt::scenario::Scenario::from_toml(&text).unwrap();
+    let pool = std::sync::Arc::new(ColumnPool::default());
+    let mut builder = ColumnBuilder::new(&scenario, 64).with_pool(pool.clone());
+    let mut ev = graspopt::PointEvaluator::new(&scenario);
+    let indices: Vec<u64> = (0..scenario.len()).collect();
+    let mut given: HashSet<usize> = HashSet::new();
+    for (k, chunk) in indices.chunks(64).enumerate() {
+        for &i in chunk {
+            ev.evaluate(i);
+            builder.push(&ev, i);
+        }
+        let got = builder.finish().unwrap();
+        let want = evaluate_indices(&scenario, chunk, 64).unwrap();
+        assert_eq!(got.columns(), want[0].columns(), "batch {k}");
+        let doubles: Vec<usize> = got
+            .columns()
+            .iter()
+            .filter_map(|c| c.as_any().downcast_ref::<Float64Array>())
+            .map(|a| a.values().as_ptr() as usize)
+            .collect();
+        if k >= 2 {
+            assert!(
+                doubles.iter().all(|p| given.contains(p)),
+                "batch {k}: fresh buffers"
+            );
+        }
+        given.extend(doubles);
+        pool.give(got);
+    }
+}
+
+#[test]
 fn format_follows_the_extension_and_a_contradiction_is_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let s = "scenarios/paper_fig14_17_force.toml";
@@ -581,7 +621,10 @@ fn a_partial_of_another_run_is_exit_2_and_untouched() {
         "-o",
         pq.to_str().unwrap(),
     ]);
-    assert_eq!(std::fs::read(&pq).unwrap().len() >= before.len(), true);
+    let kept = dir.path().join("before.parquet");
+    std::fs::write(&kept, &before).unwrap();
+    assert!(tables_equal(&table(&pq), &table(&kept)));
+    assert!(!partial.exists());
 }
 
 #[test]
