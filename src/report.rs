@@ -720,7 +720,12 @@ pub struct ReportPoint<'a> {
 
 /// The `analyze` report of grid point `index` (which must lie in the grid), as
 /// `graspopt analyze FILE --index INDEX [--verify] [--detail]` prints it.
-pub fn analyze_report(scenario: &Scenario, index: u64, verify: bool, detail: bool) -> AnalyzeReport {
+pub fn analyze_report(
+    scenario: &Scenario,
+    index: u64,
+    verify: bool,
+    detail: bool,
+) -> AnalyzeReport {
     let point = ReportPoint {
         index,
         json_index: Some(index),

@@ -90,8 +90,7 @@ fn best_table_reads_the_best_list_with_its_types() {
         "plan_fixture_plate",
     ] {
         let s = load(name);
-        let list =
-            graspopt::select::best_list_of_grid(&s, NonZeroUsize::new(2), &()).unwrap();
+        let list = graspopt::select::best_list_of_grid(&s, NonZeroUsize::new(2), &()).unwrap();
         let csv = graspopt::select::best_csv(&s, &list);
         let committed = std::fs::read(format!("results/{name}.best.csv")).unwrap();
         assert_eq!(
@@ -147,7 +146,7 @@ fn best_table_reads_the_best_list_with_its_types() {
                         assert_eq!(v.to_string(), text, "{name} {n}");
                     }
                     DataType::Utf8 => {
-                        assert!(n == "status" || n == "mode", "{name} {n}");
+                        assert!(["status", "mode", "on_border"].contains(&n), "{name} {n}");
                         let v = col.as_any().downcast_ref::<StringArray>().unwrap().value(r);
                         assert_eq!(v, text, "{name} {n}");
                     }
