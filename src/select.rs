@@ -392,6 +392,27 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
     entries
 }
 
+/// The final best list of a run over the whole grid, as `sweep` writes it: evaluates every
+/// grid point on `threads` workers (`None`: all cores) without writing a table, keeps the
+/// candidates `distinct` needs ([`candidate_capacity`]) and applies [`best_list`]. The one
+/// path behind `analyze --rank`, `--best` and Python's `Scenario.best`.
+pub fn best_list_of_grid(
+    scenario: &Scenario,
+    threads: Option<std::num::NonZeroUsize>,
+    progress: &dyn Progress,
+) -> Result<Vec<BestEntry>, SweepError> {
+    let opts = SweepOptions {
+        threads,
+        shard: Shard::ALL,
+        skip: 0,
+        csv: false,
+        top: candidate_capacity(scenario),
+        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
+    };
+    let summary = crate::sweep::run(scenario, &opts, &mut std::io::sink(), progress)?;
+    Ok(best_list(scenario, &summary.best, ListKind::Final))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -495,25 +516,4 @@ mod tests {
         assert_eq!(border_field(&g, &[1.0, 1.0, 0.0, 5.0]), "a;b");
         assert_eq!(border_field(&g, &[0.5, 2.0, 0.0, 5.0]), "");
     }
-}
-
-/// The final best list of a run over the whole grid, as `sweep` writes it: evaluates every
-/// grid point on `threads` workers (`None`: all cores) without writing a table, keeps the
-/// candidates `distinct` needs ([`candidate_capacity`]) and applies [`best_list`]. The one
-/// path behind `analyze --rank`, `--best` and Python's `Scenario.best`.
-pub fn best_list_of_grid(
-    scenario: &Scenario,
-    threads: Option<std::num::NonZeroUsize>,
-    progress: &dyn Progress,
-) -> Result<Vec<BestEntry>, SweepError> {
-    let opts = SweepOptions {
-        threads,
-        shard: Shard::ALL,
-        skip: 0,
-        csv: false,
-        top: candidate_capacity(scenario),
-        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
-    };
-    let summary = crate::sweep::run(scenario, &opts, &mut std::io::sink(), progress)?;
-    Ok(best_list(scenario, &summary.best, ListKind::Final))
 }
