@@ -609,8 +609,8 @@ fn best_column_type(scenario: &Scenario, main: &[(String, ColumnType)], name: &s
 }
 
 /// The best list as one Arrow batch, from its CSV (the text `sweep` writes,
-/// [`crate::refine::best_csv`]): the same columns in the same order, with the types of
-/// [`best_column_type`]; an empty field is a null, and every double is the value its text
+/// [`select::best_csv`](super::select::best_csv)): the same columns in the same order, with
+/// the types of `best_column_type`; an empty field is a null, and every double is the value its text
 /// parses to (the CSV's text is the shortest that round-trips, so nothing is lost).
 pub fn best_table(scenario: &Scenario, csv: &[u8]) -> Result<RecordBatch, RowsError> {
     let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(csv);

@@ -14,7 +14,7 @@
 //!
 //! Selection ranks points with status `ok` by the smallest eigenvalue of `D·H·D`; ties keep
 //! index order. The engine keeps the `top` best ([`TopK`]); the best list's own rules
-//! (`distinct`, `on_border`, refinement) are applied to them afterwards by [`crate::select`].
+//! (`distinct`, `on_border`, refinement) are applied to them afterwards by [`select`](super::select).
 //!
 //! The engine opens no file and draws nothing: the caller hands in the row sink (any
 //! [`Write`] for CSV text with [`run`], a [`TableSink`] for Arrow batches with [`run_table`])
@@ -107,11 +107,11 @@ pub struct SweepOptions {
     /// Format CSV rows (off for `--no-csv`). [`run_table`] builds its rows whatever this says.
     pub csv: bool,
     /// How many ranked points to keep (0 without `[select]`): the best list's `top`, or the
-    /// candidates of `distinct` ([`crate::select::candidate_capacity`]).
+    /// candidates of `distinct` ([`candidate_capacity`](super::select::candidate_capacity)).
     pub top: usize,
     /// Keep each ranked point's CSV row (true), or its index and scores only (false, with
     /// `distinct`, whose many candidates would otherwise copy a row each: the rows of the few
-    /// points that enter the list are written by [`crate::select::best_list`]).
+    /// points that enter the list are written by [`best_list`](super::select::best_list)).
     pub rows: bool,
 }
 
