@@ -72,8 +72,8 @@
 //! | the paper's model | [`stiffness`] (the one entry point: Eqs. 22–62 for two joints, the constrained-Hessian route [`stiffness::general`] for more), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces), [`stability_forces`] (`max_stability` on a grasp) |
 //! | the check | [`exact`] (the exact-energy route, independent of the formulas) |
 //! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
-//! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`select`] (the best list's `distinct` and `on_border` rules and its rows), [`sweep`] (parallel, ordered, bounded), [`resume`] (reading back a killed sweep), [`merge`] (joining shard CSVs) |
-//! | output | [`output`] (CSV rows, detail columns, progress), [`report`] (analyze text/JSON, detail forms, mode names), [`outline_report`] (the `outline` listing, `analyze`'s object block), [`draw`] (pictures: model → SVG) |
+//! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`select`] (the best list's `distinct` and `on_border` rules and its rows), [`sweep`] (parallel, ordered, bounded), [`rows`] (the row format's Arrow columns and batches, evaluation of index lists), [`resume`] (reading back a killed sweep), [`merge`] (joining shard tables) |
+//! | output | [`output`] (the one row definition: CSV rows, detail columns, progress), [`parquet_out`] (the resumable Parquet writer, row-group merge), [`report`] (analyze text/JSON, detail forms, mode names), [`outline_report`] (the `outline` listing, `analyze`'s object block), [`draw`] (pictures: model → SVG) |
 //!
 //! The command line is not part of the library. `src/main.rs` parses the arguments, and the
 //! commands behind it (`src/cli/commands.rs`: reading files, choosing output paths, writing
