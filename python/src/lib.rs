@@ -497,8 +497,10 @@ impl Scenario {
 
     /// Sweeps the whole grid and returns the best list as ``graspopt sweep`` writes it to
     /// ``<name>.best.csv``: ``rank`` first, ranked by the ``[select]`` objective, refined where
-    /// ``refine = true`` (with the column ``refined``). ``rank`` and ``index`` are int64, the
-    /// other columns typed as in the sweep's table.
+    /// ``refine = true`` (with the column ``refined``), then ``on_border`` (the variables at the
+    /// first or last value of their grid, joined by ``;``) and, with ``distinct``,
+    /// ``steps_to_better``. ``rank`` and ``index`` are int64, ``on_border`` a string, the other
+    /// columns typed as in the sweep's table.
     ///
     /// Raises ``ValueError`` when the scenario has no ``[select]`` table. The GIL is released
     /// meanwhile; Ctrl-C raises ``KeyboardInterrupt``.

@@ -256,7 +256,9 @@ def test_best_without_select_is_a_value_error(ex1):
 def test_best_of_a_select(ex1):
     s = graspopt.loads(EX1 + "\n[select]\ntop = 3\n")
     best = pa.table(s.best())
-    assert best.column_names == ["rank"] + s.columns
+    # the sweep's columns between rank and on_border, which names the variables at a grid end
+    assert best.column_names == ["rank"] + s.columns + ["on_border"]
+    assert best.schema.field("on_border").type == pa.string()
     assert best.column("rank").to_pylist() == [1, 2, 3]
     assert best.schema.field("rank").type == pa.int64()
     assert best.schema.field("index").type == pa.int64()
@@ -266,7 +268,7 @@ def test_best_of_a_select(ex1):
                       [-i for i in ok.column("index").to_pylist()]), reverse=True)[:3]
     assert best.column("index").to_pylist() == [-i for _, i in want]
     for k, i in enumerate(best.column("index").to_pylist()):
-        assert best.drop_columns(["rank"]).slice(k, 1).equals(full.slice(i, 1))
+        assert best.drop_columns(["rank", "on_border"]).slice(k, 1).equals(full.slice(i, 1))
 
 
 def test_table_exports_many_times_without_copies(ex1):

@@ -111,7 +111,7 @@ def test_best_equals_the_best_list(path, swept):
     moved = got.column("refined").to_pylist() if "refined" in got.column_names else [False] * got.num_rows
     for k, i in enumerate(got.column("index").to_pylist()):
         if not moved[k]:
-            row = got.slice(k, 1).drop_columns([c for c in ("rank", "refined") if c in got.column_names])
+            row = got.slice(k, 1).drop_columns([c for c in ("rank", "refined", "on_border", "steps_to_better") if c in got.column_names])
             assert row.equals(full.slice(i, 1)), (path, k)
 
 
