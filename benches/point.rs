@@ -5,8 +5,8 @@
 //! Run with `cargo bench --bench point`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use graspopt::output::write_row;
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
+use graspopt::run::row::write_row;
 use graspopt::scenario::Scenario;
 use std::hint::black_box;
 
@@ -65,7 +65,7 @@ fn bench_assignment(c: &mut Criterion) {
 }
 
 fn bench_max_stability(c: &mut Criterion) {
-    // Three rolling contacts under gravity, 10,000 points (the benchmark of issue 10: ≤ 200 µs
+    // Three rolling contacts under gravity, 10,000 points (the planning benchmark: ≤ 200 µs
     // per point per core).
     let scenario = load("benches/max_stability_three_rolling_sweep.toml");
     let n = scenario.len();

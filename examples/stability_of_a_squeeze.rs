@@ -10,7 +10,7 @@
 //! `docs/conventions.md`).
 
 use graspopt::analysis::analyze_into;
-use graspopt::report::mode_name;
+use graspopt::present::report::mode_name;
 use graspopt::{
     Analysis, AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus, PointEvaluator,
     Scenario,
@@ -74,7 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         limit: None,
         method: AssignMethod::MinNorm,
     };
-    let mut forces = vec![graspopt::geometry::Vec2::zeros(); contacts.len()];
+    let mut forces = vec![graspopt::math::geometry::Vec2::zeros(); contacts.len()];
     let outcome = ForceAssigner::new().assign(&problem, &mut forces);
     if outcome.status != ForceStatus::Ok {
         println!("force assignment: {:?}", outcome.status);

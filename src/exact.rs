@@ -25,9 +25,9 @@
 //! set; what `analyze --verify` compares with; one finger's G_i, H_i are those of a grasp of
 //! that finger alone without mass); [`max_rel_diff`] the figure `--verify` reports.
 
-use crate::chain::Chain;
-use crate::contact::ContactMode;
-use crate::geometry::{arc_frame, arc_offset, Mat3, Pose, Vec2, Vec3};
+use crate::math::geometry::{arc_frame, arc_offset, Mat3, Pose, Vec2, Vec3};
+use crate::mechanics::chain::Chain;
+use crate::mechanics::contact::ContactMode;
 use crate::model::{Finger, Grasp};
 use nalgebra::{DMatrix, DVector, Matrix2};
 use thiserror::Error;
@@ -116,7 +116,7 @@ impl ExactBody {
             }
             ExactBody::Locator { rest } => {
                 let n = rest.x_axis();
-                let p = rest.p + n * q[0] + crate::geometry::perp(n) * q[1];
+                let p = rest.p + n * q[0] + crate::math::geometry::perp(n) * q[1];
                 (rest.moved_to(p), p)
             }
         }

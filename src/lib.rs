@@ -10,7 +10,7 @@
 //! matrix H (Eq. 62), its eigen-decomposition, the verdict and a [`Status`] (an unstable,
 //! infeasible or singular grasp is data, not an error). A [`ForceAssigner`] solves the
 //! equilibrium force-assignment problem ([`ForceProblem`], [`AssignMethod`]) on its own too.
-//! Sweeping a whole grid in parallel is [`sweep::run`].
+//! Sweeping a whole grid in parallel is [`run::sweep::run`].
 //!
 //! ```
 //! use graspopt::{PointEvaluator, Scenario, Status};
@@ -62,18 +62,21 @@
 //!
 //! # Layers
 //!
-//! Each layer depends only on those above it (`tests/architecture.rs` checks that there is no
-//! import circle and that the computation does not reach the presentation):
+//! The folders of `src/` are the layers, in this order; each imports only from the layers
+//! above it (`tests/architecture.rs` checks the order folder by folder):
 //!
-//! | layer | modules |
+//! | layer (folder) | modules |
 //! |---|---|
-//! | mathematics | [`geometry`] (SE(2), Ω, ×), [`eigen`] (symmetric 3×3 eigen-solver) |
-//! | mechanics | [`chain`] (finger chains of n ≥ 2 joints, Jacobians), [`ik`] (closed-form inverse kinematics of two joints, joint limits), [`contact`] (frames, curvature), [`shape`] (object outlines), [`collision`] (fingers against the object), [`status`] |
-//! | the paper's model | [`stiffness`] (the one entry point: Eqs. 22–62 for two joints, the constrained-Hessian route [`stiffness::general`] for more), [`design`] (Eqs. 33–35, 49), [`model`] (a concrete grasp), [`analysis`] (H, verdict, weighting), [`detail`] (Eqs. 36–37, 52–55), [`equilibrium`] (force assignment), [`modal`] (mass matrix, `H v = μ M v`), [`stability_opt`] (the most stable forces), [`stability_forces`] (`max_stability` on a grasp) |
-//! | the check | [`exact`] (the exact-energy route, independent of the formulas) |
-//! | input | [`expr`], [`suggest`], [`scenario`] (raw TOML → validated model → per-point program) |
-//! | running | [`point`] (one grid point end to end), [`refine`] (local polish of the best list), [`select`] (the best list's `distinct` and `on_border` rules and its rows), [`sweep`] (parallel, ordered, bounded), [`rows`] (the row format's Arrow columns and batches, evaluation of index lists), [`resume`] (reading back a killed sweep), [`merge`] (joining shard tables) |
-//! | output | [`output`] (the one row definition: CSV rows, detail columns, progress), [`parquet_out`] (the resumable Parquet writer, row-group merge), [`report`] (analyze text/JSON, detail forms, mode names), [`outline_report`] (the `outline` listing, `analyze`'s object block), [`draw`] (pictures: model → SVG) |
+//! | [`math`] | [`geometry`](math::geometry) (SE(2), Ω, ×), [`eigen`](math::eigen) (symmetric 3×3 eigen-solver), [`linalg`](math::linalg) (in-place dense kernels) |
+//! | [`mechanics`] | [`chain`](mechanics::chain) (finger chains of n ≥ 2 joints, Jacobians), [`ik`](mechanics::ik) (closed-form inverse kinematics of two joints, joint limits), [`contact`](mechanics::contact) (frames, curvature), [`shape`](mechanics::shape) (object outlines), [`collision`](mechanics::collision) (fingers against the object) |
+//! | [`model`] | a concrete grasp (fingers, locators, the object), [`status`](model::status) (what became of a point, with its precedence), [`tolerances`](model::tolerances) (every tolerance of a status check) |
+//! | [`stiffness`] | the one entry point (Eqs. 22–62 in closed form for two joints, the constrained-Hessian route [`general`](stiffness::general) for more), [`design`](stiffness::design) (Eqs. 33–35, 49) |
+//! | [`analysis`] | H, its eigen-decomposition, the verdict and weighting; [`detail`](analysis::detail) (Eqs. 36–37, 52–55); [`modal`](analysis::modal) (mass matrix, `H v = μ M v`) |
+//! | [`forces`] | [`equilibrium`](forces::equilibrium) (force assignment in the friction cones), [`stability_opt`](forces::stability_opt) (the most stable forces), [`stability_forces`](forces::stability_forces) (`max_stability` on one grasp) |
+//! | [`exact`] | the check: the exact-energy route, independent of the formulas |
+//! | [`scenario`] | raw TOML → validated scenario → per-point program, with [`expr`](scenario::expr) and [`suggest`](scenario::suggest) |
+//! | [`run`] | [`point`](run::point) (one grid point end to end), [`row`](run::row) (the one row definition; CSV text), [`columns`](run::columns) (the same rows as Arrow columns), [`sweep`](run::sweep), [`select`](run::select) and [`refine`](run::refine) (the best list), [`resume`](run::resume), [`merge`](run::merge), [`parquet_out`](run::parquet_out) |
+//! | [`present`] | [`report`](present::report) (analyze text/JSON, detail forms, mode names), [`outline_report`](present::outline_report), [`draw`](present::draw) (pictures: model → SVG) |
 //!
 //! The command line is not part of the library. `src/main.rs` parses the arguments, and the
 //! commands behind it (`src/cli/commands.rs`: reading files, choosing output paths, writing
@@ -87,45 +90,22 @@
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub use analysis::Analysis;
-pub use eigen::Eigen;
-pub use equilibrium::{
+pub use forces::equilibrium::{
     AssignMethod, ForceAssigner, ForceContact, ForceOutcome, ForceProblem, ForceStatus,
 };
+pub use math::eigen::Eigen;
+pub use model::status::Status;
 pub use model::Grasp;
-pub use point::PointEvaluator;
+pub use run::point::PointEvaluator;
 pub use scenario::{Scenario, ScenarioError};
-pub use status::Status;
 
 pub mod analysis;
-pub mod chain;
-pub mod collision;
-pub mod contact;
-pub mod design;
-pub mod detail;
-pub mod draw;
-pub mod eigen;
-pub mod equilibrium;
 pub mod exact;
-pub mod expr;
-pub mod geometry;
-pub mod ik;
-pub mod merge;
-pub mod modal;
+pub mod forces;
+pub mod math;
+pub mod mechanics;
 pub mod model;
-pub mod outline_report;
-pub mod output;
-pub mod parquet_out;
-pub mod point;
-pub mod refine;
-pub mod report;
-pub mod resume;
-pub mod rows;
+pub mod present;
+pub mod run;
 pub mod scenario;
-pub mod select;
-pub mod shape;
-pub mod stability_forces;
-pub mod stability_opt;
-pub mod status;
 pub mod stiffness;
-pub mod suggest;
-pub mod sweep;

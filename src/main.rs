@@ -7,11 +7,12 @@
 /// CLI glue: only the binary needs it, so it is not part of the library's API.
 mod cli {
     pub mod commands;
+    pub mod progress;
 }
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use cli::commands::{self, AnalyzeOptions, CommandError, Format, PointChoice};
-use graspopt::sweep::Shard;
+use graspopt::run::sweep::Shard;
 use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::process::ExitCode;

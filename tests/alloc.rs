@@ -10,8 +10,8 @@
 
 mod common;
 
-use graspopt::output::write_row;
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
+use graspopt::run::row::write_row;
 use graspopt::scenario::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

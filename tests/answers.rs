@@ -1,4 +1,4 @@
-//! Finding and reading the answers (issue 19, items 3 and 4): `[select] distinct` against a brute
+//! Finding and reading the answers: `[select] distinct` against a brute
 //! force over the whole grid, the `on_border` column and summary, `analyze`/`draw` `--rank` and
 //! `--set`, sweep values in text with 12 significant digits, null `G`/`residual` where no grasp
 //! is built, `reach` at `unreachable`, and the `natural_freq` summary.

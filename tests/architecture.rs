@@ -1,12 +1,29 @@
-//! The module graph under `src/` (issue 8): which top-level module uses which, read from the
-//! `crate::…` paths of its files. There is no import circle, and the computation modules do
-//! not reach the presentation ones (`output`, `report`). The CLI glue under `src/cli/` is
-//! compiled only into the binary: the library neither declares nor uses it.
+//! The module graph under `src/`, read from the `crate::…` paths of its files. The folders of
+//! `src/` are the layers of the table in `src/lib.rs`, in that order: a layer imports only from
+//! the layers above it, the table names every folder in the order of [`LAYERS`], and within a
+//! layer the modules form no import circle. The CLI glue under `src/cli/` is compiled only into
+//! the binary: the library neither declares nor uses it.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// The top-level modules (`src/X.rs` or `src/X/…`), each with the text of its files.
+/// The layers, top (imports nothing of the crate) to bottom (may import every layer above).
+const LAYERS: [&str; 10] = [
+    "math",
+    "mechanics",
+    "model",
+    "stiffness",
+    "analysis",
+    "forces",
+    "exact",
+    "scenario",
+    "run",
+    "present",
+];
+
+/// The modules of `src/` two levels deep (`run::sweep` for `src/run/sweep.rs`, `model` for
+/// `src/model/mod.rs`, `mechanics::shape` for everything under `src/mechanics/shape/`), each
+/// with the text of its files; `cli` for the binary's glue.
 fn modules() -> BTreeMap<String, String> {
     let mut out = BTreeMap::new();
     for entry in std::fs::read_dir("src").unwrap() {
@@ -15,11 +32,31 @@ fn modules() -> BTreeMap<String, String> {
         if name == "lib" || name == "main" {
             continue;
         }
-        let mut text = String::new();
-        collect(&path, &mut text);
-        out.entry(name).or_insert_with(String::new).push_str(&text);
+        if path.is_dir() && name != "cli" {
+            for inner in std::fs::read_dir(&path).unwrap() {
+                let inner = inner.unwrap().path();
+                let stem = inner.file_stem().unwrap().to_str().unwrap().to_owned();
+                let key = if stem == "mod" {
+                    name.clone()
+                } else {
+                    format!("{name}::{stem}")
+                };
+                let mut text = String::new();
+                collect(&inner, &mut text);
+                out.entry(key).or_insert_with(String::new).push_str(&text);
+            }
+        } else {
+            let mut text = String::new();
+            collect(&path, &mut text);
+            out.entry(name).or_insert_with(String::new).push_str(&text);
+        }
     }
     out
+}
+
+/// The layer of a module: its first path segment.
+fn layer(module: &str) -> &str {
+    module.split("::").next().unwrap_or(module)
 }
 
 fn collect(path: &Path, text: &mut String) {
@@ -37,15 +74,17 @@ fn collect(path: &Path, text: &mut String) {
     }
 }
 
+/// The path at the start of `s` (`a::b::C` of `a::b::C;`), up to its first `{` or non-path
+/// character.
 fn ident(s: &str) -> &str {
     let end = s
-        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == ':'))
         .unwrap_or(s.len());
-    &s[..end]
+    s[..end].trim_end_matches(':')
 }
 
-/// The first path segments after every `crate::` in `text`, including each item of a
-/// `crate::{a, b::c, d::{e}}` group.
+/// The paths after every `crate::` in `text` (`a::b::C`, or `d` of `d::{e, f}`), including
+/// each item of a `crate::{a, b::c, d::{e}}` group.
 fn crate_uses(text: &str) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
     for (at, _) in text.match_indices("crate::") {
@@ -74,15 +113,29 @@ fn crate_uses(text: &str) -> BTreeSet<String> {
     out
 }
 
-/// Module → the other top-level modules it uses.
+/// The module a `crate::` path names: its first two segments where they are a module
+/// (`run::sweep`), else its first (`model` of `model::Grasp`).
+fn module_of<'a>(path: &str, modules: &'a BTreeMap<String, String>) -> Option<&'a str> {
+    let mut parts = path.split("::");
+    let first = parts.next()?;
+    let two = parts.next().map(|second| format!("{first}::{second}"));
+    two.as_deref()
+        .and_then(|t| modules.get_key_value(t))
+        .or_else(|| modules.get_key_value(first))
+        .map(|(k, _)| k.as_str())
+}
+
+/// Module → the other modules it uses.
 fn graph() -> BTreeMap<String, BTreeSet<String>> {
     let modules = modules();
     modules
         .iter()
         .map(|(name, text)| {
             let uses = crate_uses(text)
-                .into_iter()
-                .filter(|u| u != name && modules.contains_key(u))
+                .iter()
+                .filter_map(|u| module_of(u, &modules))
+                .filter(|u| u != name)
+                .map(str::to_owned)
                 .collect();
             (name.clone(), uses)
         })
@@ -106,14 +159,14 @@ fn reach(graph: &BTreeMap<String, BTreeSet<String>>, from: &str) -> BTreeSet<Str
 #[test]
 fn the_scanner_reads_paths_and_groups() {
     let text = "use crate::a::B;\nuse crate::{c, d::{E, F}, g::H};\nlet x = crate::i::j();";
-    let want: BTreeSet<String> = ["a", "c", "d", "g", "i"].map(String::from).into();
+    let want: BTreeSet<String> = ["a::B", "c", "d", "g::H", "i::j"].map(String::from).into();
     assert_eq!(crate_uses(text), want);
 }
 
 #[test]
 fn no_import_circle() {
     let graph = graph();
-    assert!(graph.len() >= 15, "modules found: {:?}", graph.keys());
+    assert!(graph.len() >= 30, "modules found: {:?}", graph.keys());
     for (module, uses) in &graph {
         for used in uses {
             assert!(
@@ -125,21 +178,60 @@ fn no_import_circle() {
 }
 
 #[test]
-fn computation_does_not_reach_presentation() {
+fn the_folders_are_the_layers_of_the_table() {
+    let modules = modules();
+    let found: BTreeSet<&str> = modules
+        .keys()
+        .map(|m| layer(m))
+        .filter(|l| *l != "cli")
+        .collect();
+    let want: BTreeSet<&str> = LAYERS.into();
+    assert_eq!(
+        found, want,
+        "a top-level module of src/ is not a layer of LAYERS (or gone)"
+    );
+    // The table of src/lib.rs names the layers in this order.
+    let lib = std::fs::read_to_string("src/lib.rs").unwrap();
+    let table: Vec<&str> = lib
+        .lines()
+        .filter_map(|l| l.strip_prefix("//! | [`"))
+        .filter_map(|l| l.split('`').next())
+        .collect();
+    assert_eq!(table, LAYERS, "the layer table of src/lib.rs");
+}
+
+#[test]
+fn each_layer_imports_only_from_the_layers_above() {
     let graph = graph();
-    let presentation = ["output", "report", "cli"];
-    for module in [
-        "eigen",
-        "analysis",
-        "detail",
-        "equilibrium",
-        "stiffness",
-        "point",
-    ] {
-        let reached = reach(&graph, module);
-        for p in presentation {
-            assert!(!reached.contains(p), "{module} reaches {p}: {reached:?}");
+    let rank = |m: &str| LAYERS.iter().position(|l| *l == layer(m));
+    for (module, uses) in &graph {
+        let Some(own) = rank(module) else { continue };
+        for used in uses {
+            let theirs = rank(used).unwrap_or(usize::MAX);
+            assert!(
+                theirs <= own,
+                "{module} (layer {}) uses {used} (layer {}), which lies below it",
+                LAYERS[own],
+                layer(used)
+            );
         }
+    }
+}
+
+#[test]
+fn the_order_check_sees_every_layer() {
+    // Not vacuous: the graph has edges from the bottom layers to the top ones.
+    let graph = graph();
+    for (module, used) in [
+        ("run::sweep", "run::point"),
+        ("present::report", "analysis"),
+        ("forces::stability_opt", "math::eigen"),
+    ] {
+        assert!(
+            graph[module].contains(used),
+            "{module} -> {:?}",
+            graph[module]
+        );
     }
 }
 

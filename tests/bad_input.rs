@@ -72,7 +72,7 @@ fn missing_values() {
 
 #[test]
 fn finger_joint_counts_must_agree() {
-    // Fingers may have any n ≥ 2 joints (SCENARIO.md "Fingers with any number of joints"):
+    // Fingers may have any n ≥ 2 joints (`docs/scenario.md` "Fingers of more than two joints"):
     // the lists must agree in length, and one joint is an error.
     rejects(
         "joints3.toml",

@@ -1,12 +1,12 @@
-//! The collision rule (`graspopt::collision`) on constructed cases of each kind, segment depths
+//! The collision rule (`graspopt::mechanics::collision`) on constructed cases of each kind, segment depths
 //! against closed forms and brute force, and the object pose.
 
-use graspopt::chain::{Chain, JointType};
-use graspopt::collision::{
+use graspopt::math::geometry::{Pose, Vec2};
+use graspopt::mechanics::chain::{Chain, JointType};
+use graspopt::mechanics::collision::{
     check, segment_depth, segment_exceeds, tip_overlap, Collision, FingerBody, TOLERANCE,
 };
-use graspopt::geometry::{Pose, Vec2};
-use graspopt::shape::{Outline, ShapeSpec};
+use graspopt::mechanics::shape::{Outline, ShapeSpec};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -190,7 +190,7 @@ fn tip_overlap_away_from_its_contact() {
     // On a convex shape the tip touching at its contact never overlaps.
     let e = ellipse(0.03, 0.012);
     let ct = match e.at(0.1) {
-        graspopt::shape::Location::Smooth(s) => s,
+        graspopt::mechanics::shape::Location::Smooth(s) => s,
         _ => unreachable!(),
     };
     let centre = ct.point + ct.n * 0.02;

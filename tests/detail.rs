@@ -1,4 +1,4 @@
-//! The derived analyses of `graspopt::detail` (issue 5): the curvature derivatives of
+//! The derived analyses of `graspopt::analysis::detail`: the curvature derivatives of
 //! Eqs. (36)/(52) against finite differences of the analytic H, the closed forms of
 //! Example 1 that the derived analyses produce (Eqs. 69, 74–76), the rolling-minus-sliding
 //! difference of Eq. (54), the stiffness-by-design path (the joint stiffness of Eqs. 72 and 79)
@@ -9,18 +9,18 @@ mod common;
 
 use common::random::{build, finger_draw, object_draw, well_posed};
 use common::{edit, edit_n, example1, rel, scenario};
+use graspopt::analysis::detail::{grasp_detail, grasp_detail_into, GraspDetail};
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::chain::Kinematics;
-use graspopt::contact::ContactMode;
-use graspopt::detail::{grasp_detail, grasp_detail_into, GraspDetail};
-use graspopt::geometry::{Mat2, Mat3, Pose, Vec3};
+use graspopt::math::geometry::{Mat2, Mat3, Pose, Vec3};
+use graspopt::mechanics::chain::Kinematics;
+use graspopt::mechanics::contact::ContactMode;
 use graspopt::model::Finger;
 use graspopt::model::Grasp;
-use graspopt::output::{
+use graspopt::present::report::{detail_json, detail_text};
+use graspopt::run::point::PointEvaluator;
+use graspopt::run::row::{
     detail_columns as csv_columns, write_detail_fields as write_csv_fields, RowWriter,
 };
-use graspopt::point::PointEvaluator;
-use graspopt::report::{detail_json, detail_text};
 use graspopt::stiffness::{finger_stiffness, FingerInput, FingerState, FingerStiffness, Scratch};
 use nalgebra::DMatrix;
 use proptest::prelude::*;

@@ -5,13 +5,13 @@
 
 use assert_cmd::Command;
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::chain::JointType;
-use graspopt::draw::picture::{finger_geometry, FingerGeometry};
-use graspopt::draw::svg::{rgb, View, MARGIN, WIDTH};
-use graspopt::draw::{draw_point, to_svg, Centre, ModeIndex, Picture, Role, Shape};
-use graspopt::geometry::{perp, Angle, Pose, Vec2, Vec3};
+use graspopt::math::geometry::{perp, Angle, Pose, Vec2, Vec3};
+use graspopt::mechanics::chain::JointType;
 use graspopt::model::{BasePlacement, Grasp};
-use graspopt::point::PointEvaluator;
+use graspopt::present::draw::picture::{finger_geometry, FingerGeometry};
+use graspopt::present::draw::svg::{rgb, View, MARGIN, WIDTH};
+use graspopt::present::draw::{draw_point, to_svg, Centre, ModeIndex, Picture, Role, Shape};
+use graspopt::run::point::PointEvaluator;
 use resvg::tiny_skia::{Pixmap, Transform};
 use std::path::Path;
 
@@ -326,7 +326,7 @@ fn draw_writes_to_results_by_default_and_names_the_point_in_its_caption() {
     assert!(picture.caption[0].contains("grid point 400: mode = "));
     assert!(picture.caption[0].contains(&format!(
         "theta = {}",
-        graspopt::draw::picture::sci(vars[1])
+        graspopt::present::draw::picture::sci(vars[1])
     )));
     assert!(picture.caption[1].contains("weighted λ_min = "));
     assert!(picture.caption[2].contains("eigenvector 2"));
@@ -367,7 +367,7 @@ fn displaced_outline_moves_with_the_eigenvector_sign() {
         "gravity_held_from_below",
     ] {
         let (scenario, grasp, analysis) = evaluated(name, 0);
-        let info = graspopt::draw::point_info(&scenario, 0, &[]);
+        let info = graspopt::present::draw::point_info(&scenario, 0, &[]);
         for k in 1..=3u64 {
             let mode = ModeIndex::new(k).unwrap();
             let v = analysis.eigen.unwrap().vector(k as usize - 1);
@@ -377,7 +377,7 @@ fn displaced_outline_moves_with_the_eigenvector_sign() {
                 e.vectors.set_column(k as usize - 1, &c);
             }
             for (a, sign) in [(&analysis, 1.0), (&flipped, -1.0)] {
-                let picture = graspopt::draw::picture(&grasp, a, &info, mode);
+                let picture = graspopt::present::draw::picture(&grasp, a, &info, mode);
                 let d = picture.displacement.expect("H has eigenvectors");
                 assert_eq!(d.vector, v * sign);
                 let object = grasp.object.pose;
@@ -427,14 +427,14 @@ fn assert_points_close(a: &[Vec2], b: &[Vec2], tol: f64, what: &str) {
 fn a_grasp_moved_rigidly_gives_the_picture_moved() {
     for name in ["gravity_held_from_below", "paper_ex2_mixed"] {
         let (scenario, grasp, analysis) = evaluated(name, 0);
-        let info = graspopt::draw::point_info(&scenario, 0, &[]);
-        let first = graspopt::draw::picture(&grasp, &analysis, &info, ModeIndex::WEAKEST);
+        let info = graspopt::present::draw::point_info(&scenario, 0, &[]);
+        let first = graspopt::present::draw::picture(&grasp, &analysis, &info, ModeIndex::WEAKEST);
         let t = Pose::new(0.013, -0.007, 0.6);
         let moved = moved_grasp(&grasp, &t);
         let mut a2 = Analysis::with_capacity(moved.fingers.len());
         analyze_into(&moved, &Vec3::new(1.0, 1.0, 1.0), &mut a2);
         assert_eq!(a2.status, analysis.status);
-        let second = graspopt::draw::picture(&moved, &a2, &info, ModeIndex::WEAKEST);
+        let second = graspopt::present::draw::picture(&moved, &a2, &info, ModeIndex::WEAKEST);
         let tol = 1e-9 * first.size;
         assert!((first.size - second.size).abs() <= tol);
         // Labels are placed in picture axes (text stays upright, `draw::labels`) and the centre
@@ -448,7 +448,7 @@ fn a_grasp_moved_rigidly_gives_the_picture_moved() {
                 .collect()
         };
         assert_eq!(texts(&first), texts(&second), "{name}");
-        let rigid = |p: &Picture| -> Vec<graspopt::draw::Item> {
+        let rigid = |p: &Picture| -> Vec<graspopt::present::draw::Item> {
             p.items
                 .iter()
                 .filter(|i| !matches!(i.role, Role::Label | Role::Centre))
@@ -524,7 +524,7 @@ fn a_grasp_moved_rigidly_gives_the_picture_moved() {
                 Some(Centre::Translation { direction: a }),
                 Some(Centre::Translation { direction: b }),
             ) => {
-                assert!(graspopt::geometry::wrap_angle(a + t.theta() - b).abs() < 1e-9)
+                assert!(graspopt::math::geometry::wrap_angle(a + t.theta() - b).abs() < 1e-9)
             }
             (a, b) => assert_eq!(a.is_none(), b.is_none(), "{name}: {a:?} and {b:?}"),
         }

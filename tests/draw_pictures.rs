@@ -1,4 +1,4 @@
-//! What `graspopt draw` shows a fixture designer (issue 19, item 5): failed fingers with the
+//! What `graspopt draw` shows a fixture designer: failed fingers with the
 //! target they could not reach, the displaced outline over the object, the mode's centre of
 //! rotation, the contact table, and labels that cover neither each other nor an arrow head —
 //! checked on the picture model (the scene before SVG writing) through the writer's own
@@ -6,14 +6,14 @@
 
 mod common;
 
-use graspopt::draw::labels::{arrow_head, text_box, BoxPx};
-use graspopt::draw::svg::{rgb, View, WIDTH};
-use graspopt::draw::{
+use graspopt::math::geometry::{perp, Vec2, Vec3};
+use graspopt::present::draw::labels::{arrow_head, text_box, BoxPx};
+use graspopt::present::draw::svg::{rgb, View, WIDTH};
+use graspopt::present::draw::{
     draw_point, planning_failures, point_info, to_svg, Centre, Failure, ModeIndex, Picture, Role,
     Shape,
 };
-use graspopt::geometry::{perp, Vec2, Vec3};
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 use resvg::tiny_skia::{Pixmap, Transform};
 
@@ -101,7 +101,7 @@ fn assert_labels_clear(picture: &Picture, what: &str) {
             "{what}: {a} {ba:?} is outside the picture"
         );
         assert!(
-            ba.hi.y <= view.drawing_height - 0.5 * graspopt::draw::svg::MARGIN,
+            ba.hi.y <= view.drawing_height - 0.5 * graspopt::present::draw::svg::MARGIN,
             "{what}: {a} {ba:?} reaches into the caption"
         );
         for (b, bb) in &boxes[i + 1..] {
@@ -412,7 +412,7 @@ fn the_displaced_outline_is_drawn_over_the_object_and_the_fingers() {
 }
 
 /// The first-order motion `[x, y] + ζ Ω q` (Σo) of the object point at `c` (Σb).
-fn motion_at(object: &graspopt::geometry::Pose, v: Vec3, c: Vec2) -> Vec2 {
+fn motion_at(object: &graspopt::math::geometry::Pose, v: Vec3, c: Vec2) -> Vec2 {
     let q = object.inverse().apply(c);
     Vec2::new(v.x, v.y) + perp(q) * v.z
 }
@@ -443,8 +443,10 @@ fn the_centre_of_rotation_is_the_point_that_does_not_move() {
                     );
                     // Under the drawn (finite) displacement it moves far less than the point
                     // that moves most.
-                    let moved =
-                        graspopt::draw::picture::displaced_pose(&object, d.vector * d.amplitude);
+                    let moved = graspopt::present::draw::picture::displaced_pose(
+                        &object,
+                        d.vector * d.amplitude,
+                    );
                     let q = object.inverse().apply(at);
                     let shift = (moved.apply(q) - at).norm();
                     if at.norm() < 10.0 * picture.size {
@@ -462,7 +464,8 @@ fn the_centre_of_rotation_is_the_point_that_does_not_move() {
                         .iter()
                         .find(|l| l.starts_with(&format!("centre of rotation of mode {k}")))
                         .unwrap();
-                    let (lo, hi) = graspopt::draw::svg::drawing_box(&picture.items, picture.size);
+                    let (lo, hi) =
+                        graspopt::present::draw::svg::drawing_box(&picture.items, picture.size);
                     let inside_box = at.x >= lo.x && at.x <= hi.x && at.y >= lo.y && at.y <= hi.y;
                     assert_eq!(in_view, inside_box, "{name} mode {k}");
                     if in_view {
@@ -507,7 +510,7 @@ fn a_pure_translation_has_no_centre_and_says_its_direction() {
     e.vectors
         .set_column(0, &nalgebra::Vector3::new(0.0, 1.0, 0.0));
     let info = point_info(&s, 0, &[]);
-    let picture = graspopt::draw::picture(&ev.grasp, &analysis, &info, ModeIndex::WEAKEST);
+    let picture = graspopt::present::draw::picture(&ev.grasp, &analysis, &info, ModeIndex::WEAKEST);
     let Some(Centre::Translation { direction }) = picture.centre else {
         panic!("{:?}", picture.centre)
     };

@@ -1,9 +1,9 @@
-//! Integration tests of `graspopt::equilibrium`: hand-solved grasps, optimality against an
+//! Integration tests of `graspopt::forces::equilibrium`: hand-solved grasps, optimality against an
 //! independent reference (KKT certificates by NNLS, LP optima and feasibility by vertex
 //! enumeration), infeasible instances, malformed input and determinism.
 
 use approx::assert_relative_eq;
-use graspopt::equilibrium::*;
+use graspopt::forces::equilibrium::*;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestCaseError, TestRunner};

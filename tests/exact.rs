@@ -9,13 +9,13 @@ mod njoint_common;
 
 use common::random::{build, finger_draw, object_draw, well_posed};
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::chain::condition_ratio;
-use graspopt::contact::ContactMode;
 use graspopt::exact::{exact_stiffness, max_rel_diff};
-use graspopt::geometry::{Mat3, Vec2, Vec3};
+use graspopt::math::geometry::{Mat3, Vec2, Vec3};
+use graspopt::mechanics::chain::condition_ratio;
+use graspopt::mechanics::contact::ContactMode;
+use graspopt::model::status::Status;
 use graspopt::model::{Grasp, Object};
-use graspopt::point::PointEvaluator;
-use graspopt::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::stiffness::gravity;
 use nalgebra::DMatrix;
 use njoint_common::{random_finger, RandomFinger};

@@ -5,7 +5,7 @@ mod common;
 
 use assert_cmd::Command;
 use common::{analyze, rel};
-use graspopt::status::Status;
+use graspopt::model::status::Status;
 
 /// Example 1 with rolling contacts of friction `mu` and a `[forces]` table.
 fn example1_assigned(forces: &str, mu: f64, extra: &str) -> String {

@@ -1,4 +1,4 @@
-//! The reproductions of issue 17 that concern validation, statuses and outputs
+//! The fuzzing session's reproductions that concern validation, statuses and outputs
 //! (`tests/data/fuzz/`, copied from the issue's cases; the shape cases beside them are
 //! `tests/fuzz_shapes.rs`'s): each goes through the CLI (`check`, `analyze` in text and JSON,
 //! `sweep`) and ends with exit 0 or 2; an exit 2 names the field and the value, and no output

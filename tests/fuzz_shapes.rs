@@ -1,4 +1,4 @@
-//! The shape reproductions of issue 17 (`tests/data/fuzz/`, copies of the fuzzing session's
+//! The shape reproductions of the fuzzing session (`tests/data/fuzz/`, copies of the fuzzing session's
 //! files; the two big ones, a 100,000-vertex polygon and a 10,000-segment SVG path, are generated
 //! here) run through the command line: each ends with exit 0 or 2, an error names the field
 //! (`object.shape.size[0]`, `object.shape.svg`, …) and the value, and no output, SVG pictures
@@ -181,13 +181,17 @@ fn a_slender_ellipse_is_valid_and_exact() {
     let k = c["curvature"].as_f64().unwrap();
     assert!((k - a / (b * b)).abs() <= 1e-12 * a / (b * b), "{k}");
     let o =
-        graspopt::shape::Outline::new(&graspopt::shape::ShapeSpec::Ellipse { semi_axes: [a, b] })
-            .unwrap();
+        graspopt::mechanics::shape::Outline::new(&graspopt::mechanics::shape::ShapeSpec::Ellipse {
+            semi_axes: [a, b],
+        })
+        .unwrap();
     // At s = 1/4 the end of the minor axis, curvature b/a².
-    let graspopt::shape::Location::Smooth(q) = o.at(0.25) else {
+    let graspopt::mechanics::shape::Location::Smooth(q) = o.at(0.25) else {
         panic!("no corner on an ellipse")
     };
-    assert!((q.point - graspopt::geometry::Vec2::new(0.0, b)).norm() <= 1e-12 * o.perimeter());
+    assert!(
+        (q.point - graspopt::math::geometry::Vec2::new(0.0, b)).norm() <= 1e-12 * o.perimeter()
+    );
     assert!((q.curvature - b / (a * a)).abs() <= 1e-9 * b / (a * a));
 }
 
@@ -346,20 +350,20 @@ fn a_swept_shape_out_of_range_is_that_points_invalid_input() {
 #[test]
 fn a_picture_leaves_out_what_is_not_finite_and_says_so() {
     use graspopt::analysis::{analyze_into, Analysis};
-    use graspopt::draw::{picture, to_svg, ModeIndex};
+    use graspopt::present::draw::{picture, to_svg, ModeIndex};
     let s = common::scenario(&common::read("scenarios/paper_ex1_rolling.toml"));
-    let mut ev = graspopt::point::PointEvaluator::new(&s);
+    let mut ev = graspopt::run::point::PointEvaluator::new(&s);
     ev.evaluate(0);
     let mut grasp = ev.grasp.clone();
     // A centre of gravity that is not a number (what an overflow upstream would leave).
-    grasp.object.com = graspopt::geometry::Vec2::new(f64::NAN, 0.0);
+    grasp.object.com = graspopt::math::geometry::Vec2::new(f64::NAN, 0.0);
     let mut analysis = Analysis::with_capacity(grasp.fingers.len());
     analyze_into(
         &grasp,
-        &graspopt::geometry::Vec3::new(1.0, 1.0, 1.0),
+        &graspopt::math::geometry::Vec3::new(1.0, 1.0, 1.0),
         &mut analysis,
     );
-    let info = graspopt::draw::point_info(&s, 0, &[]);
+    let info = graspopt::present::draw::point_info(&s, 0, &[]);
     let pic = picture(&grasp, &analysis, &info, ModeIndex::WEAKEST);
     assert!(pic.items.iter().all(|i| i.is_finite()));
     let last = pic.caption.last().unwrap();
@@ -377,8 +381,8 @@ fn a_picture_leaves_out_what_is_not_finite_and_says_so() {
 /// properties are finite and positive and every point, normal, curvature and signed distance
 /// it gives is finite.
 mod random_outlines {
-    use graspopt::geometry::Vec2;
-    use graspopt::shape::{Location, Outline, ShapeSpec};
+    use graspopt::math::geometry::Vec2;
+    use graspopt::mechanics::shape::{Location, Outline, ShapeSpec};
     use proptest::prelude::*;
     use proptest::test_runner::RngSeed;
 

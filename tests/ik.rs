@@ -1,10 +1,10 @@
-//! Closed-form inverse kinematics (`graspopt::ik`): solutions re-checked by forward kinematics
+//! Closed-form inverse kinematics (`graspopt::mechanics::ik`): solutions re-checked by forward kinematics
 //! for random chains of every type in both chain forms; branch, unreachable, singular and the
 //! joint-limit rule on constructed cases.
 
-use graspopt::chain::{Chain, Joint, JointType};
-use graspopt::geometry::{wrap_angle, Pose, Vec2};
-use graspopt::ik::{Branch, Ik, IkOutcome, JointLimits, LimitCheck, LimitsError};
+use graspopt::math::geometry::{wrap_angle, Pose, Vec2};
+use graspopt::mechanics::chain::{Chain, Joint, JointType};
+use graspopt::mechanics::ik::{Branch, Ik, IkOutcome, JointLimits, LimitCheck, LimitsError};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};

@@ -1,4 +1,4 @@
-//! Infeasibility certificates reused between grid points (issue 19): a worker proves an
+//! Infeasibility certificates reused between grid points: a worker proves an
 //! infeasible point with the wrench functional learnt at an earlier one, checked exactly at the
 //! point, so every answer must be the one a fresh evaluator gives. Checked on the practitioner's
 //! L-bracket fixture (`tests/data/bracket_fixture.toml`, three locators and a clamp, `min_norm`,
@@ -8,9 +8,9 @@
 
 mod common;
 
-use graspopt::output::write_row;
-use graspopt::point::PointEvaluator;
-use graspopt::status::Status;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
+use graspopt::run::row::write_row;
 
 #[test]
 fn a_worker_that_saw_other_points_answers_as_a_fresh_one() {

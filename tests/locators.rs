@@ -6,7 +6,7 @@
 mod common;
 
 use common::{analyze, edit, example1_prismatic, rejects, run_json, sweep_text};
-use graspopt::status::Status;
+use graspopt::model::status::Status;
 
 /// Example 1 (Sec. 9) with two locators at its contacts: κo = 100, r_f = 0.005, forces
 /// ±[fx, 0], springs [sx, sy] along the contact normal and tangent.
@@ -41,7 +41,7 @@ fn max_abs_diff(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn rows(h: &graspopt::geometry::Mat3) -> [[f64; 3]; 3] {
+fn rows(h: &graspopt::math::geometry::Mat3) -> [[f64; 3]; 3] {
     [0, 1, 2].map(|r| [0, 1, 2].map(|c| h[(r, c)]))
 }
 
@@ -326,7 +326,7 @@ friction = 0.5
 /// The normal pushes λ_i = f_i·n_i of the fingers of an analysis of `text`.
 fn pushes(text: &str) -> Vec<f64> {
     let s = common::scenario(text);
-    let mut ev = graspopt::point::PointEvaluator::new(&s);
+    let mut ev = graspopt::run::point::PointEvaluator::new(&s);
     assert_eq!(ev.evaluate(0).status, Status::Ok, "{text}");
     let pose = ev.grasp.object.pose;
     ev.grasp
@@ -417,7 +417,7 @@ fn per_contact_force_keys_are_checked() {
     let swept =
         clamp_fixture("min_norm", "", "push = \"p\"") + "[sweep]\np = { values = [-1, 20] }\n";
     let s = common::scenario(&swept);
-    let mut ev = graspopt::point::PointEvaluator::new(&s);
+    let mut ev = graspopt::run::point::PointEvaluator::new(&s);
     assert_eq!(ev.evaluate(0).status, Status::InvalidInput);
     assert_eq!(ev.evaluate(1).status, Status::Ok);
 }
@@ -449,7 +449,7 @@ mode = "sliding"
     };
     let status = |text: &str| {
         let s = common::scenario(text);
-        let mut ev = graspopt::point::PointEvaluator::new(&s);
+        let mut ev = graspopt::run::point::PointEvaluator::new(&s);
         ev.evaluate(0).status
     };
     assert_eq!(status(&plate(0.045, 0.01)), Status::Collision);

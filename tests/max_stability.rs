@@ -1,18 +1,18 @@
-//! The most stable forces (graspopt::stability_opt) on real grasps of the crate: H is affine
+//! The most stable forces (graspopt::forces::stability_opt) on real grasps of the crate: H is affine
 //! in the forces of an all-rolling grasp; the certified optimum equals a dense search over the
 //! internal-force space; the gap, feasibility, infeasibility, determinism; the local ascent
 //! for grasps with sliding contacts.
 
+use graspopt::analysis::modal::MassMatrix;
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::contact::ContactMode;
-use graspopt::geometry::{Mat3, Vec2, Vec3};
-use graspopt::modal::MassMatrix;
-use graspopt::model::Grasp;
-use graspopt::scenario::Scenario;
-use graspopt::stability_opt::{
+use graspopt::forces::stability_opt::{
     finger_force, local_ascent, maximize, AffineStiffness, ForcePolytope, MaxStability, OptStatus,
     PolytopeContact, Probe, Weighting, GAP_TOL,
 };
+use graspopt::math::geometry::{Mat3, Vec2, Vec3};
+use graspopt::mechanics::contact::ContactMode;
+use graspopt::model::Grasp;
+use graspopt::scenario::Scenario;
 use nalgebra::{DMatrix, DVector};
 
 /// The grasp of a shipped scenario, with every rolling contact given friction `mu`.
@@ -275,7 +275,7 @@ fn check(name: &str, c: &Case, w: &Weighting, r: &MaxStability) {
         "{name}: {r:?}"
     );
     let a = c.analysis(&r.forces);
-    assert_eq!(a.status, graspopt::status::Status::Ok, "{name}");
+    assert_eq!(a.status, graspopt::model::status::Status::Ok, "{name}");
     assert!(a.residual <= 1e-9 * total.max(1.0));
     // The value is the objective of the H the analysis computes at the reported forces.
     let real = w.objective(&a.h.unwrap());
@@ -456,7 +456,8 @@ fn local_ascent_with_a_sliding_contact_improves_and_stays_admissible() {
             .fingers()
             .iter()
             .all(|o| o.stiffness.u_alpha_alpha.is_none_or(|u| u > 0.0));
-        (sliding_ok && a.status == graspopt::status::Status::Ok).then(|| w.objective(&a.h.unwrap()))
+        (sliding_ok && a.status == graspopt::model::status::Status::Ok)
+            .then(|| w.objective(&a.h.unwrap()))
     };
     let objective = |f: &[f64]| -> Option<Probe> {
         let h = c.analysis(f).h?;

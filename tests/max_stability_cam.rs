@@ -1,5 +1,5 @@
 //! `assign = "max_stability"` on a practitioner's study, `tests/data/cam_hand.toml` (copied
-//! from the report of issue 17: a three-finger hand with fixed bases holding a steel cam given as
+//! from a practitioner's report: a three-finger hand with fixed bases holding a steel cam given as
 //! SVG path data, ranked by natural frequency, 10,584 points). It used to answer
 //! `solver_failed` at 44 points where `min_norm` finds forces, all listed here: the barrier
 //! path's long step in τ ran out of Newton steps there (43 points), or the exact centring at the
@@ -15,9 +15,9 @@
 mod common;
 
 use graspopt::analysis::{Analysis, ForceOptimum};
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 
 /// The grid points of the cam study that were `solver_failed` before the barrier path learnt to
 /// shorten its step in τ (all `ok` with `min_norm`).

@@ -9,8 +9,8 @@ mod common;
 
 use assert_cmd::Command;
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::contact::ContactMode;
-use graspopt::geometry::{Mat3, Vec2, Vec3};
+use graspopt::math::geometry::{Mat3, Vec2, Vec3};
+use graspopt::mechanics::contact::ContactMode;
 use graspopt::model::Grasp;
 use graspopt::scenario::Scenario;
 use nalgebra::{DMatrix, DVector};

@@ -5,12 +5,12 @@
 mod common;
 
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::contact::ContactMode;
-use graspopt::geometry::{Vec2, Vec3};
+use graspopt::math::geometry::{Vec2, Vec3};
+use graspopt::mechanics::contact::ContactMode;
+use graspopt::model::status::Status;
 use graspopt::model::Grasp;
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 use nalgebra::{DMatrix, DVector};
 
 /// One analysed grid point with its contacts in Σb and its force bounds.

@@ -1,10 +1,10 @@
-//! The object's mass matrix and the modal eigenproblem `H v = μ M v` (graspopt::modal):
+//! The object's mass matrix and the modal eigenproblem `H v = μ M v` (graspopt::analysis::modal):
 //! M against the kinetic energy of a moving discretised body by finite differences, and the
 //! frame invariance of μ (while λ_min changes) on constructed matrices and on real grasps.
 
+use graspopt::analysis::modal::{modal, modal_lambda_min, MassMatrix};
 use graspopt::analysis::{analyze_into, min_eigenvalue, Analysis};
-use graspopt::geometry::{rot, Angle, Mat3, Pose, Vec2, Vec3, OMEGA};
-use graspopt::modal::{modal, modal_lambda_min, MassMatrix};
+use graspopt::math::geometry::{rot, Angle, Mat3, Pose, Vec2, Vec3, OMEGA};
 use graspopt::model::Grasp;
 use graspopt::scenario::Scenario;
 

@@ -1,4 +1,4 @@
-//! Fingers of n > 2 joints end to end (issue 13; SCENARIO.md "Fingers with any number of
+//! Fingers of n > 2 joints end to end (`docs/scenario.md` "Fingers of more than two
 //! joints"): scenario errors, JSON and CSV outputs, `--verify` on the shipped n-joint
 //! scenarios, the committed middle-joint sweep, analytic = exact on random scenario-level
 //! grasps of 3–5-joint fingers, and the frame invariance H' = TᵀHT.
@@ -8,10 +8,10 @@ mod common;
 use assert_cmd::Command;
 use common::{edit, read, rejects};
 use graspopt::exact::exact_stiffness;
-use graspopt::geometry::Mat3;
-use graspopt::point::PointEvaluator;
+use graspopt::math::geometry::Mat3;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 use serde_json::Value;
 
 const THREE: &str = "scenarios/njoint_3r_two_finger.toml";
@@ -408,8 +408,8 @@ fn analytic_equals_exact_on_random_grasps_of_three_to_five_joint_fingers() {
         checked += 1;
         for f in &grasp.fingers {
             match f.contact.mode {
-                graspopt::contact::ContactMode::Sliding => sliding += 1,
-                graspopt::contact::ContactMode::Rolling => rolling += 1,
+                graspopt::mechanics::contact::ContactMode::Sliding => sliding += 1,
+                graspopt::mechanics::contact::ContactMode::Rolling => rolling += 1,
             }
             let k = f.contact.kappa_o;
             curv[if k < 0.0 {
@@ -495,8 +495,8 @@ fn a_straight_three_joint_finger_is_singular_with_h_null() {
 
 #[test]
 fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
-    use graspopt::draw::picture::finger_geometry;
-    use graspopt::draw::{draw_point, ModeIndex, Role};
+    use graspopt::present::draw::picture::finger_geometry;
+    use graspopt::present::draw::{draw_point, ModeIndex, Role};
     for (name, joints) in [
         ("njoint_4r_redundant_pair", 8),
         ("njoint_hand_three_finger_disc", 9),

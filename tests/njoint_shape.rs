@@ -9,9 +9,9 @@
 use graspopt::analysis::FingerPlan;
 use graspopt::exact::exact_stiffness;
 use graspopt::exact::max_rel_diff;
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 
 const HAND: &str = include_str!("../scenarios/njoint_hand_on_ellipse.toml");
 const SWEEP: &str = "s = { from = 0.25, to = 0.65, steps = 41 }";

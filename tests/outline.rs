@@ -1,12 +1,12 @@
-//! Outlines: where things are on them (SCENARIO.md, "Additions for the fixture designer"):
+//! Outlines: where things are on them (`docs/scenario.md`, "Where things are: `graspopt outline`"):
 //! `graspopt outline` on every kind of shape, contacts `at = { piece | edge, t }` against the
 //! equivalent `at = s`, SVG `scale`/`flip_y`, `corner_angle`, and the errors of each.
 
 mod common;
 
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 use serde_json::Value;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 

@@ -1,4 +1,4 @@
-//! Output paths that are not regular files (issue 17): a device, a FIFO or a symbolic link
+//! Output paths that are not regular files: a device, a FIFO or a symbolic link
 //! such as `/dev/stdout` is written to directly, never through `PATH.partial` and a rename
 //! (which replaced `/dev/full` by a regular file), and a write error there is exit 1. Every
 //! writer: the sweep CSV and best list, `merge`, `merge-best`, `draw`.

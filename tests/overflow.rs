@@ -1,4 +1,4 @@
-//! Overflow (issue 17): a number whose square, or a product the model forms from it (|f|²,
+//! Overflow: a number whose square, or a product the model forms from it (|f|²,
 //! m·g, 1/tip_radius), overflows is refused at validation with the field named, or is that
 //! point's `invalid_input` where it is swept; and where an overflow no rule foresees makes
 //! an output non-finite, the point is `invalid_input` with that output named, so that no

@@ -6,7 +6,7 @@ mod common;
 
 use common::paper::{eq72, eq79};
 use common::{analyze, edit, example1, example1_prismatic, example1_with, rel};
-use graspopt::status::Status;
+use graspopt::model::status::Status;
 use serde_json::Value;
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
@@ -249,7 +249,7 @@ fn eq80(sx: f64, sy: f64, fx: f64) -> [[f64; 3]; 3] {
     ]
 }
 
-fn assert_matrix(h: &graspopt::geometry::Mat3, want: &[[f64; 3]; 3], tol: f64, what: &str) {
+fn assert_matrix(h: &graspopt::math::geometry::Mat3, want: &[[f64; 3]; 3], tol: f64, what: &str) {
     let scale = want.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..3 {
         for j in 0..3 {

@@ -9,7 +9,7 @@ mod common;
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::DataType;
 use assert_cmd::Command;
-use graspopt::parquet_out::{metadata_value, read_all, KEY_SCENARIO, KEY_SHARD, KEY_VERSION};
+use graspopt::run::parquet_out::{metadata_value, read_all, KEY_SCENARIO, KEY_SHARD, KEY_VERSION};
 use parquet::file::metadata::{ParquetMetaData, ParquetMetaDataReader};
 use proptest::prelude::*;
 use std::fs::File;
@@ -221,29 +221,32 @@ fn random_grid(
 }
 
 fn tables_agree(text: &str) {
+    use graspopt::run::sweep::{run, run_table, SweepOptions};
     use graspopt::scenario::Scenario;
-    use graspopt::sweep::{run, run_table, SweepOptions};
     let scenario = Scenario::from_toml(text).unwrap();
     let opts = SweepOptions {
         threads: std::num::NonZeroUsize::new(2),
-        shard: graspopt::sweep::Shard::ALL,
+        shard: graspopt::run::sweep::Shard::ALL,
         skip: 0,
         csv: true,
         top: 0,
         rows: true,
     };
-    let mut csv = graspopt::output::header_line(&scenario, false);
+    let mut csv = graspopt::run::row::header_line(&scenario, false);
     run(&scenario, &opts, &mut csv, &()).unwrap();
     let mut batches: Vec<RecordBatch> = Vec::new();
     run_table(&scenario, &opts, &mut batches, &()).unwrap();
-    assert_eq!(*batches[0].schema(), *graspopt::rows::schema(&scenario));
+    assert_eq!(
+        *batches[0].schema(),
+        *graspopt::run::columns::schema(&scenario)
+    );
     // Through a file too.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.parquet");
-    let mut w = graspopt::parquet_out::TableWriter::create(
+    let mut w = graspopt::run::parquet_out::TableWriter::create(
         File::create(&path).unwrap(),
-        graspopt::rows::schema(&scenario),
-        graspopt::parquet_out::metadata_pairs(text, None),
+        graspopt::run::columns::schema(&scenario),
+        graspopt::run::parquet_out::metadata_pairs(text, None),
     )
     .unwrap();
     for b in &batches {
@@ -274,7 +277,7 @@ proptest! {
 
 #[test]
 fn negative_zero_is_written_as_zero_in_both_tables() {
-    use graspopt::output::{RowSink, RowWriter};
+    use graspopt::run::row::{RowSink, RowWriter};
     let mut buf = Vec::new();
     let mut w = RowWriter::new(&mut buf);
     RowSink::float(&mut w, -0.0);
@@ -289,7 +292,7 @@ fn negative_zero_is_written_as_zero_in_both_tables() {
         arrow_schema::Field::new("c", DataType::Float64, true),
         arrow_schema::Field::new("d", DataType::Float64, true),
     ]));
-    let mut b = graspopt::rows::ColumnBuilder::with_schema(schema, 1);
+    let mut b = graspopt::run::columns::ColumnBuilder::with_schema(schema, 1);
     b.float(-0.0);
     b.float(f64::NAN);
     b.float(f64::NEG_INFINITY);
@@ -311,12 +314,12 @@ fn negative_zero_is_written_as_zero_in_both_tables() {
 
 #[test]
 fn a_field_of_the_wrong_type_is_an_error_not_a_panic() {
-    use graspopt::output::RowSink;
+    use graspopt::run::row::RowSink;
     let schema = std::sync::Arc::new(arrow_schema::Schema::new(vec![
         arrow_schema::Field::new("index", DataType::Int64, true),
         arrow_schema::Field::new("stable", DataType::Boolean, true),
     ]));
-    let mut b = graspopt::rows::ColumnBuilder::with_schema(schema.clone(), 1);
+    let mut b = graspopt::run::columns::ColumnBuilder::with_schema(schema.clone(), 1);
     b.int(0);
     b.float(1.0);
     b.end_row();
@@ -325,7 +328,7 @@ fn a_field_of_the_wrong_type_is_an_error_not_a_panic() {
         e.to_string(),
         "column 1 (`stable`) is Boolean, but the row gave it a float field"
     );
-    let mut b = graspopt::rows::ColumnBuilder::with_schema(schema, 1);
+    let mut b = graspopt::run::columns::ColumnBuilder::with_schema(schema, 1);
     b.int(0);
     b.end_row();
     assert!(b.finish().unwrap_err().to_string().contains("1 fields"));
@@ -335,7 +338,7 @@ fn a_field_of_the_wrong_type_is_an_error_not_a_panic() {
 fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
     let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml").unwrap();
     let scenario = graspopt::scenario::Scenario::from_toml(&text).unwrap();
-    let batches = graspopt::rows::evaluate_indices(&scenario, &[5, 3, 5, 400], 2).unwrap();
+    let batches = graspopt::run::columns::evaluate_indices(&scenario, &[5, 3, 5, 400], 2).unwrap();
     let idx: Vec<i64> = batches
         .iter()
         .flat_map(|b| {
@@ -349,11 +352,14 @@ fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
         .collect();
     assert_eq!(idx, vec![5, 3, 5, 400]);
     assert_eq!(batches.len(), 2);
-    let empty = graspopt::rows::evaluate_indices(&scenario, &[], 8).unwrap();
+    let empty = graspopt::run::columns::evaluate_indices(&scenario, &[], 8).unwrap();
     assert_eq!(empty.len(), 1);
     assert_eq!(empty[0].num_rows(), 0);
-    assert_eq!(*empty[0].schema(), *graspopt::rows::schema(&scenario));
-    let e = graspopt::rows::evaluate_indices(&scenario, &[3, 802], 8).unwrap_err();
+    assert_eq!(
+        *empty[0].schema(),
+        *graspopt::run::columns::schema(&scenario)
+    );
+    let e = graspopt::run::columns::evaluate_indices(&scenario, &[3, 802], 8).unwrap_err();
     assert_eq!(e.to_string(), "index 802 is outside the grid (0..802)");
 }
 
@@ -363,7 +369,7 @@ fn recycled_column_buffers_give_the_same_batches() {
     // a builder that fills recycled buffers gives the rows a fresh one gives, and does reuse
     // them (from the third batch on, the values live in buffers given back: the buffers of
     // batch k + 1 are taken when batch k is finished, before it is given back).
-    use graspopt::rows::{evaluate_indices, ColumnBuilder, ColumnPool};
+    use graspopt::run::columns::{evaluate_indices, ColumnBuilder, ColumnPool};
     use std::collections::HashSet;
     let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml").unwrap();
     let scenario = graspopt::scenario::Scenario::from_toml(&text).unwrap();

@@ -1,9 +1,9 @@
 //! Contacts by location (`[finger.contact] at`): the contact the outline gives at `s` is the
 //! one written out by hand, and a contact at a sharp corner has status `corner`.
 
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 
 const ROLLING: &str = include_str!("../scenarios/paper_ex1_rolling.toml");
 

@@ -1,5 +1,5 @@
 //! `branch` as a string sweep variable (`[sweep] b = { values = ["high", "low"] }`,
-//! `branch = "b"`; SCENARIO.md "Fixed hands": "a string sweep variable may stand for it, as for
+//! `branch = "b"`; `docs/scenario.md` "Fixed hands": "a string sweep variable may stand for it, as for
 //! `mode`"): each point takes its variable's branch and equals the same grasp written with
 //! that branch as a constant; the CSV and JSON show the string; such a variable is neither a
 //! number nor a mode, and it is not "unused".
@@ -7,7 +7,7 @@
 mod common;
 
 use assert_cmd::Command;
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
 
 const PLANNED: &str = include_str!("../scenarios/paper_ex1_planned.toml");
 

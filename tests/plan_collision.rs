@@ -2,9 +2,9 @@
 //! that overlap (here: two locators with derived bases close together on one edge) make the
 //! point `collision`; the grasp is still analysed (H kept).
 
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 
 /// Two fingers with derived bases on a 0.04 m square (perimeter 0.16 m): finger `a` at
 /// s = 0.05 (0.008 m up the right edge), finger `b` at `u`.

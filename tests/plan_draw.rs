@@ -1,7 +1,7 @@
 //! `draw` with `[object.shape]`: the object is the outline's closed boundary polyline (mapped
 //! into Σb by the object pose), not the contact arcs.
 
-use graspopt::draw::{draw_point, ModeIndex, Role, Shape};
+use graspopt::present::draw::{draw_point, ModeIndex, Role, Shape};
 use graspopt::scenario::Scenario;
 
 #[test]

@@ -3,12 +3,12 @@
 //! placed `at` random locations, fixed bases with joint values by inverse kinematics,
 //! forces by `min_norm`, with and without gravity (mass from `density`).
 
-use graspopt::chain::{Chain, JointType};
 use graspopt::exact::{exact_stiffness, max_rel_diff};
-use graspopt::geometry::{Pose, Vec2};
-use graspopt::point::PointEvaluator;
+use graspopt::math::geometry::{Pose, Vec2};
+use graspopt::mechanics::chain::{Chain, JointType};
+use graspopt::mechanics::shape::Location;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::shape::Location;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::cell::Cell;

@@ -3,9 +3,9 @@
 //! constructed case; and the file errors of these keys.
 
 use assert_cmd::Command;
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 
 const PLANNED: &str = include_str!("../scenarios/paper_ex1_planned.toml");
 const WRITTEN: &str = include_str!("../scenarios/paper_ex1_rolling.toml");

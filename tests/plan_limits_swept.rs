@@ -1,4 +1,4 @@
-//! `limits` as expressions of sweep variables (SCENARIO.md: every number may be an
+//! `limits` as expressions of sweep variables (`docs/scenario.md`: every number may be an
 //! expression): each point equals the grasp with that point's ranges written as constants, a
 //! swept range with lo > hi (or out of a revolute joint's reach of zero) is that point's
 //! `invalid_input` naming `finger[i].limits`, and the per-value tables of the planning path
@@ -8,8 +8,8 @@
 
 mod common;
 
-use graspopt::point::PointEvaluator;
-use graspopt::status::Status;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 
 const PLANNED: &str = include_str!("../scenarios/paper_ex1_planned.toml");
 

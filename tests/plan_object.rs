@@ -2,8 +2,8 @@
 //! validation; mass = density × area (also for a swept density, per point), `com` defaults to
 //! the shape's centroid and an explicit `com` wins.
 
+use graspopt::mechanics::shape::{Outline, ShapeSpec};
 use graspopt::scenario::{Param, Scenario};
-use graspopt::shape::{Outline, ShapeSpec};
 
 const BASE: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
 

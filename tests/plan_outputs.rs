@@ -6,11 +6,11 @@
 mod common;
 
 use assert_cmd::Command;
-use graspopt::geometry::wrap_angle;
+use graspopt::math::geometry::wrap_angle;
+use graspopt::model::status::Status;
 use graspopt::model::BasePlacement;
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 use std::f64::consts::PI;
 
 const PLANNED: &str = include_str!("../scenarios/paper_ex1_planned.toml");
@@ -91,7 +91,7 @@ fn check_rows(text: &str, q_known: impl Fn(Status, usize) -> bool) -> usize {
 fn the_columns_follow_each_fingers_ok_column_in_a_shipped_scenario() {
     let s =
         Scenario::from_toml(include_str!("../scenarios/paper_fig22_23_joint_angle.toml")).unwrap();
-    let h = graspopt::output::header(&s);
+    let h = graspopt::run::row::header(&s);
     for f in &s.fingers {
         let ok = col(&h, &format!("{}_ok", f.name));
         let want: Vec<String> = ADDED.iter().map(|c| format!("{}_{c}", f.name)).collect();

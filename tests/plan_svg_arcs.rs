@@ -4,8 +4,8 @@
 //! with either flag, radii scaled up where they are too small; and the other commands
 //! (relative, `H`/`V`, `S`/`T`) give the path kurbo's parser gives.
 
-use graspopt::geometry::{wrap_angle, Vec2};
-use graspopt::shape::{Location, Outline, ShapeSpec, Surface};
+use graspopt::math::geometry::{wrap_angle, Vec2};
+use graspopt::mechanics::shape::{Location, Outline, ShapeSpec, Surface};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 
 fn path(svg: &str) -> Outline {

@@ -1,4 +1,4 @@
-//! Shape values that depend on a sweep variable (SCENARIO.md "Settled details (planning)": "A
+//! Shape values that depend on a sweep variable (`docs/scenario.md#objectshape`: "A
 //! shape value that depends on a sweep variable changes the perimeter per point; `at` stays a
 //! fraction"): each point equals the same grasp written with that value as a constant, a
 //! point whose value makes the outline invalid (a fillet too large) is an `invalid_input` row
@@ -7,8 +7,8 @@
 mod common;
 
 use assert_cmd::Command;
-use graspopt::point::PointEvaluator;
-use graspopt::status::Status;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 
 const PLANNED: &str = include_str!("../scenarios/paper_ex1_planned.toml");
 

@@ -7,9 +7,9 @@
 mod common;
 
 use assert_cmd::Command;
-use graspopt::point::PointEvaluator;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 use std::f64::consts::PI;
 
 const LO: f64 = PI / 12.0;

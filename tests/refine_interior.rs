@@ -7,8 +7,8 @@
 
 mod common;
 
-use graspopt::point::PointEvaluator;
-use graspopt::status::Status;
+use graspopt::model::status::Status;
+use graspopt::run::point::PointEvaluator;
 
 const LO: f64 = -0.6;
 const HI: f64 = 0.6;

@@ -11,8 +11,8 @@
 
 mod common;
 
-use graspopt::point::PointEvaluator;
-use graspopt::refine::objective_value;
+use graspopt::run::point::PointEvaluator;
+use graspopt::run::refine::objective_value;
 use graspopt::scenario::{Scenario, SweepValues};
 
 /// One row of a best list: the start index, the variables' values and the objective.

@@ -1,9 +1,9 @@
-//! Outlines (`graspopt::shape`): points, normals and curvatures against closed forms, the
+//! Outlines (`graspopt::mechanics::shape`): points, normals and curvatures against closed forms, the
 //! arc-length parameter, curvature = dθ/ds, perimeters, area/centroid/inertia, signed distances
 //! and every validation error.
 
-use graspopt::geometry::{wrap_angle, Vec2};
-use graspopt::shape::{Location, Outline, ShapeError, ShapeSpec, Surface};
+use graspopt::math::geometry::{wrap_angle, Vec2};
+use graspopt::mechanics::shape::{Location, Outline, ShapeError, ShapeSpec, Surface};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::f64::consts::{PI, TAU};
@@ -667,12 +667,12 @@ fn every_validation_error() {
     );
 }
 
-/// SCENARIO.md ("corner_angle", default 1e-6 rad): a junction whose tangent turns by 1e-7 rad
+/// `docs/scenario.md` ("corner_angle", default 1e-6 rad): a junction whose tangent turns by 1e-7 rad
 /// (CAD data of 9 digits) is smooth, and the piece that starts there gives the curvature; one
 /// that turns by 2e-6 rad is a corner.
 #[test]
 fn a_corner_turns_by_more_than_1e_6_rad() {
-    assert_eq!(graspopt::shape::CORNER_TURN, 1e-6);
+    assert_eq!(graspopt::mechanics::shape::CORNER_TURN, 1e-6);
     for (delta, corner) in [(1e-7f64, false), (2e-6, true)] {
         // A line along +x to (1, 0), then a quarter circle of radius 0.5 whose tangent at
         // (1, 0) is turned by `delta`, then back to the start.
@@ -790,7 +790,7 @@ fn svg_paths_must_be_simple() {
     assert!(matches!(path(twice), Err(ShapeError::PathNotSimple { .. })));
 }
 
-/// The practitioner's cam outline (`cam_hand.toml` of issue 17, coordinates of 9 significant
+/// The practitioner's cam outline (`tests/data/cam_hand.toml`, coordinates of 9 significant
 /// digits): its junctions are tangent to about 1e-7 rad, so none is a corner (every contact at
 /// s = 0 was `corner` under the former 1e-9 rad rule); at s = 0 the line that starts there gives
 /// the curvature 0.

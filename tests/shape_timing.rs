@@ -2,11 +2,11 @@
 //! `cargo test --profile quick --test shape_timing -- --ignored --nocapture`): the cost per
 //! call of `Outline::at`, `Ik::solve`, `collision::check` and `signed_distance`.
 
-use graspopt::chain::{Chain, JointType, Kinematics};
-use graspopt::collision::{check, FingerBody};
-use graspopt::geometry::{Pose, Vec2};
-use graspopt::ik::{Branch, Ik, IkOutcome};
-use graspopt::shape::{Location, Outline, ShapeSpec};
+use graspopt::math::geometry::{Pose, Vec2};
+use graspopt::mechanics::chain::{Chain, JointType, Kinematics};
+use graspopt::mechanics::collision::{check, FingerBody};
+use graspopt::mechanics::ik::{Branch, Ik, IkOutcome};
+use graspopt::mechanics::shape::{Location, Outline, ShapeSpec};
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -1,5 +1,5 @@
-//! The general route (src/stiffness_general.rs, every n ≥ 2) against the two-joint closed forms
-//! of src/stiffness.rs, which the one entry point takes for two joints: equal to 1e-12 on every
+//! The general route (src/stiffness/general.rs, every n ≥ 2) against the two-joint closed forms
+//! of src/stiffness/mod.rs, which the one entry point takes for two joints: equal to 1e-12 on every
 //! shipped scenario and on random grasps. Then the general route's limits, invariances and
 //! internal stability.
 
@@ -8,13 +8,13 @@ mod njoint_common;
 
 use common::random::{build, finger_draw, object_draw, well_posed};
 use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::chain::{Chain, Joint, JointType};
-use graspopt::contact::ContactMode;
-use graspopt::geometry::{perp, Angle, Mat3, Pose, Vec2, Vec3};
+use graspopt::math::geometry::{perp, Angle, Mat3, Pose, Vec2, Vec3};
+use graspopt::mechanics::chain::{Chain, Joint, JointType};
+use graspopt::mechanics::contact::ContactMode;
+use graspopt::model::status::Status;
 use graspopt::model::{BasePlacement, Body, Contact, Finger, Grasp, Stiffness};
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
-use graspopt::status::Status;
 use graspopt::stiffness::general::finger_stiffness_general;
 use graspopt::stiffness::{FingerInput, FingerStiffness, Scratch};
 use nalgebra::DMatrix;
@@ -154,7 +154,7 @@ proptest! {
     ) {
         let a = rf.general();
         prop_assume!(a.h.is_some() && a.reduced_min.is_none_or(|m| m > 5e-2 * rf.stiffness.amax().min(1.0)));
-        prop_assume!(graspopt::chain::condition_ratio(&rf.kin.jacobian(rf.constrained_point())) > 0.05);
+        prop_assume!(graspopt::mechanics::chain::condition_ratio(&rf.kin.jacobian(rf.constrained_point())) > 0.05);
         let h = a.h.unwrap();
         prop_assert!((h - h.transpose()).amax() <= 1e-12 * h.amax(), "asymmetric {h}");
         // The same grasp described in a frame Σo' = Σo·D: contact pose D⁻¹·C, ε' = T ε with

@@ -4,8 +4,8 @@
 
 use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::DataType;
-use graspopt::rows::{best_table, evaluate_indices, evaluate_indices_until, EvaluateError};
-use graspopt::sweep::{run, run_table, Progress, Shard, SweepError, SweepOptions};
+use graspopt::run::columns::{best_table, evaluate_indices, evaluate_indices_until, EvaluateError};
+use graspopt::run::sweep::{run, run_table, Progress, Shard, SweepError, SweepOptions};
 use graspopt::Scenario;
 use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -90,8 +90,8 @@ fn best_table_reads_the_best_list_with_its_types() {
         "plan_fixture_plate",
     ] {
         let s = load(name);
-        let list = graspopt::select::best_list_of_grid(&s, NonZeroUsize::new(2), &()).unwrap();
-        let csv = graspopt::select::best_csv(&s, &list);
+        let list = graspopt::run::select::best_list_of_grid(&s, NonZeroUsize::new(2), &()).unwrap();
+        let csv = graspopt::run::select::best_csv(&s, &list);
         let committed = std::fs::read(format!("results/{name}.best.csv")).unwrap();
         assert_eq!(
             String::from_utf8_lossy(&csv),
@@ -178,7 +178,7 @@ fn best_table_of_text_that_is_not_a_best_list_is_an_error() {
 fn analyze_report_is_the_cli_json() {
     let path = "scenarios/paper_fig22_23_joint_angle.toml";
     let s = load("paper_fig22_23_joint_angle");
-    let report = graspopt::report::analyze_report(&s, 400, true, true);
+    let report = graspopt::present::report::analyze_report(&s, 400, true, true);
     let lib = serde_json::to_value(&report).unwrap();
     let out = assert_cmd::Command::cargo_bin("graspopt")
         .unwrap()

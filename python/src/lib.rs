@@ -1,8 +1,8 @@
 //! `graspopt._native`: the Python binding of the graspopt library (re-exported by the package
 //! `graspopt`, see `graspopt/__init__.py`). It is glue only: every number comes from the
-//! library, through the same functions as the command line (`graspopt::report::analyze_report`
-//! for `analyze`, `graspopt::sweep::run_table` for `sweep`, `graspopt::rows` for the tables,
-//! `graspopt::select` for the best list), so Python and the CLI give the same values.
+//! library, through the same functions as the command line (`graspopt::present::report::analyze_report`
+//! for `analyze`, `graspopt::run::sweep::run_table` for `sweep`, `graspopt::run::columns` for the tables,
+//! `graspopt::run::select` for the best list), so Python and the CLI give the same values.
 //! Units and frames are the library's (SI; points and angles in Σb), see `docs/conventions.md`.
 //!
 //! Tables leave through the Arrow PyCapsule stream interface (`__arrow_c_stream__`) built on
@@ -26,8 +26,8 @@ use arrow_array::ffi_stream::FFI_ArrowArrayStream;
 use arrow_array::{RecordBatch, RecordBatchIterator};
 use arrow_schema::ffi::FFI_ArrowSchema;
 use arrow_schema::{ArrowError, Schema, SchemaRef};
-use graspopt::rows::EvaluateError;
-use graspopt::sweep::{Progress, Shard, SweepOptions};
+use graspopt::run::columns::EvaluateError;
+use graspopt::run::sweep::{Progress, Shard, SweepOptions};
 use pyo3::exceptions::{
     PyIndexError, PyOSError, PyOverflowError, PyRuntimeError, PyUserWarning, PyValueError,
 };
@@ -383,7 +383,7 @@ impl Scenario {
     /// The table's column names (the CSV header; the same for Parquet and Python tables).
     #[getter]
     fn columns(&self) -> Vec<String> {
-        graspopt::output::header(&self.inner)
+        graspopt::run::row::header(&self.inner)
     }
 
     fn __repr__(&self) -> String {
@@ -420,7 +420,8 @@ impl Scenario {
         let scenario = &*self.inner;
         let json = py
             .detach(|| {
-                let report = graspopt::report::analyze_report(scenario, index, verify, detail);
+                let report =
+                    graspopt::present::report::analyze_report(scenario, index, verify, detail);
                 serde_json::to_string(&report)
             })
             .map_err(|e| internal(&e))?;
@@ -461,10 +462,13 @@ impl Scenario {
         let scenario = &*self.inner;
         let batches = interruptible(py, |stop| {
             let mut batches: Vec<RecordBatch> = Vec::new();
-            graspopt::sweep::run_table(scenario, &opts, &mut batches, stop).map(|_| batches)
+            graspopt::run::sweep::run_table(scenario, &opts, &mut batches, stop).map(|_| batches)
         })?
         .map_err(|e| internal(&e))?;
-        Ok(Table::new(graspopt::rows::schema(scenario), batches))
+        Ok(Table::new(
+            graspopt::run::columns::schema(scenario),
+            batches,
+        ))
     }
 
     /// Evaluates the grid points ``indices`` (an iterable of ints or anything with
@@ -482,9 +486,12 @@ impl Scenario {
             .collect::<PyResult<_>>()?;
         let scenario = &*self.inner;
         let batches = interruptible(py, |stop| {
-            graspopt::rows::evaluate_indices_until(scenario, &indices, EVALUATE_BATCH_ROWS, &|| {
-                stop.requested()
-            })
+            graspopt::run::columns::evaluate_indices_until(
+                scenario,
+                &indices,
+                EVALUATE_BATCH_ROWS,
+                &|| stop.requested(),
+            )
         })?
         .map_err(|e| match e {
             EvaluateError::OutsideGrid { index, len } => PyIndexError::new_err(format!(
@@ -492,7 +499,10 @@ impl Scenario {
             )),
             e => internal(&e),
         })?;
-        Ok(Table::new(graspopt::rows::schema(scenario), batches))
+        Ok(Table::new(
+            graspopt::run::columns::schema(scenario),
+            batches,
+        ))
     }
 
     /// Sweeps the whole grid and returns the best list as ``graspopt sweep`` writes it to
@@ -517,9 +527,9 @@ impl Scenario {
         let batch = interruptible(
             py,
             |stop| -> Result<RecordBatch, Box<dyn std::error::Error + Send + Sync>> {
-                let list = graspopt::select::best_list_of_grid(scenario, threads, stop)?;
-                let csv = graspopt::select::best_csv(scenario, &list);
-                Ok(graspopt::rows::best_table(scenario, &csv)?)
+                let list = graspopt::run::select::best_list_of_grid(scenario, threads, stop)?;
+                let csv = graspopt::run::select::best_csv(scenario, &list);
+                Ok(graspopt::run::columns::best_table(scenario, &csv)?)
             },
         )?
         .map_err(|e| internal(e.as_ref()))?;

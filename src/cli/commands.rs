@@ -4,11 +4,11 @@
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
-use graspopt::merge::MergeError;
-use graspopt::report::AnalyzeReport;
-use graspopt::resume::ResumeError;
+use graspopt::present::report::AnalyzeReport;
+use graspopt::run::merge::MergeError;
+use graspopt::run::resume::ResumeError;
+use graspopt::run::sweep::{Shard, SweepError};
 use graspopt::scenario::{Scenario, ScenarioError, Shortest};
-use graspopt::sweep::{Shard, SweepError};
 use std::io::Write;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
@@ -192,7 +192,7 @@ pub enum PointChoiceError {
     NoRankedPoint,
     /// `--mode` outside 1..3.
     #[error(transparent)]
-    Mode(#[from] graspopt::draw::ModeIndexError),
+    Mode(#[from] graspopt::present::draw::ModeIndexError),
     /// The in-process sweep of `--best` or `--rank` failed.
     #[error("the in-process sweep failed: {0}")]
     Sweep(#[from] SweepError),
@@ -264,7 +264,7 @@ fn apply_sets(
             .position(name)
             .ok_or_else(|| PointChoiceError::SetUnknown {
                 name: name.to_owned(),
-                suggestion: graspopt::suggest::did_you_mean(name, names()),
+                suggestion: graspopt::scenario::suggest::did_you_mean(name, names()),
                 known: if grid.vars.is_empty() {
                     "none (the scenario has no [sweep])".to_owned()
                 } else {
@@ -292,12 +292,12 @@ fn apply_sets(
                     return Err(bad(format!(
                         "not one of the variable's values ({}){}",
                         labels.join(", "),
-                        graspopt::suggest::did_you_mean(text, labels.iter().copied())
+                        graspopt::scenario::suggest::did_you_mean(text, labels.iter().copied())
                     )))
                 }
             }
         } else {
-            let e = graspopt::expr::Expr::parse(value, &[])
+            let e = graspopt::scenario::expr::Expr::parse(value, &[])
                 .map_err(|e| bad(format!("not a constant expression: {e}")))?;
             let v = e
                 .eval(&[])
@@ -314,8 +314,12 @@ fn apply_sets(
 /// The final best list, as `sweep` writes it (evaluates every grid point in process).
 fn best_list_in_process(
     scenario: &Scenario,
-) -> Result<Vec<graspopt::select::BestEntry>, PointChoiceError> {
-    Ok(graspopt::select::best_list_of_grid(scenario, None, &())?)
+) -> Result<Vec<graspopt::run::select::BestEntry>, PointChoiceError> {
+    Ok(graspopt::run::select::best_list_of_grid(
+        scenario,
+        None,
+        &(),
+    )?)
 }
 
 /// Resolves `choice` and `sets` (`--set NAME=VALUE`, not with `--best` or `--rank`) to the
@@ -428,7 +432,7 @@ pub fn resolve_point(
                 scenario.len(),
                 scenario.name
             );
-            let opts = graspopt::sweep::SweepOptions {
+            let opts = graspopt::run::sweep::SweepOptions {
                 threads: None,
                 shard: Shard::ALL,
                 skip: 0,
@@ -436,7 +440,7 @@ pub fn resolve_point(
                 top: 1,
                 rows: true,
             };
-            let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
+            let summary = graspopt::run::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
             let best = summary
                 .best
                 .first()
@@ -483,13 +487,13 @@ pub fn analyze_chosen(
     chosen: &ChosenPoint,
     opts: &AnalyzeOptions,
 ) -> AnalyzeReport {
-    let point = graspopt::report::ReportPoint {
+    let point = graspopt::present::report::ReportPoint {
         index: chosen.index,
         json_index: chosen.json_index,
         vars: (!chosen.on_grid).then_some(chosen.vars.as_slice()),
         place: Some(chosen.place.as_str()),
     };
-    graspopt::report::analyze_point(scenario, &point, opts.verify, opts.detail)
+    graspopt::present::report::analyze_point(scenario, &point, opts.verify, opts.detail)
 }
 
 /// `graspopt analyze`.
@@ -547,16 +551,22 @@ pub fn draw(
         file: path.to_path_buf(),
         source,
     };
-    let mode = graspopt::draw::ModeIndex::new(args.mode.unwrap_or(1))
+    let mode = graspopt::present::draw::ModeIndex::new(args.mode.unwrap_or(1))
         .map_err(|e| point_error(e.into()))?;
     let chosen = choose_point(&scenario, args.point, &args.set, err).map_err(point_error)?;
     let picture = if chosen.on_grid {
-        graspopt::draw::draw_point(&scenario, chosen.index, mode)
+        graspopt::present::draw::draw_point(&scenario, chosen.index, mode)
     } else {
-        graspopt::draw::draw_values(&scenario, chosen.index, &chosen.vars, &chosen.place, mode)
+        graspopt::present::draw::draw_values(
+            &scenario,
+            chosen.index,
+            &chosen.vars,
+            &chosen.place,
+            mode,
+        )
     };
     let place = &chosen.place;
-    let svg = graspopt::draw::to_svg(&picture, &format!("{}, {place}", scenario.name));
+    let svg = graspopt::present::draw::to_svg(&picture, &format!("{}, {place}", scenario.name));
     let svg_path = args
         .output
         .clone()
@@ -773,9 +783,9 @@ fn ensure_parent(path: &Path) -> Result<(), CommandError> {
 fn reopen_partial(
     scenario: &Scenario,
     partial: &Path,
-    opts: &graspopt::sweep::SweepOptions,
-) -> Result<(std::fs::File, graspopt::resume::Kept), CommandError> {
-    use graspopt::resume::{rows_match_scenario, scan_partial};
+    opts: &graspopt::run::sweep::SweepOptions,
+) -> Result<(std::fs::File, graspopt::run::resume::Kept), CommandError> {
+    use graspopt::run::resume::{rows_match_scenario, scan_partial};
     use std::io::{Seek, SeekFrom};
     let resume_err = |source| CommandError::Resume {
         file: partial.to_path_buf(),
@@ -809,7 +819,7 @@ fn reopen_partial(
     file.seek(SeekFrom::End(0))
         .map_err(|e| CommandError::io(partial, e))?;
     if kept.bytes == 0 {
-        file.write_all(&graspopt::output::header_line(scenario, false))
+        file.write_all(&graspopt::run::row::header_line(scenario, false))
             .map_err(|e| CommandError::io(partial, e))?;
     }
     Ok((file, kept))
@@ -822,9 +832,9 @@ fn create_parquet(
     path: &Path,
     scenario: &Scenario,
     kv: Vec<(String, String)>,
-) -> Result<(OutputFile, graspopt::parquet_out::TableWriter), CommandError> {
-    use graspopt::parquet_out::TableWriter;
-    let schema = graspopt::rows::schema(scenario);
+) -> Result<(OutputFile, graspopt::run::parquet_out::TableWriter), CommandError> {
+    use graspopt::run::parquet_out::TableWriter;
+    let schema = graspopt::run::columns::schema(scenario);
     let io_err = |file: &Path| {
         let file = file.to_path_buf();
         move |e: parquet::errors::ParquetError| CommandError::io(&file, std::io::Error::other(e))
@@ -862,17 +872,17 @@ fn create_parquet(
 fn reopen_parquet_partial(
     scenario: &Scenario,
     partial: &Path,
-    opts: &graspopt::sweep::SweepOptions,
+    opts: &graspopt::run::sweep::SweepOptions,
     kv: Vec<(String, String)>,
 ) -> Result<
     (
         std::fs::File,
-        graspopt::parquet_out::TableWriter,
-        graspopt::parquet_out::KeptTable,
+        graspopt::run::parquet_out::TableWriter,
+        graspopt::run::parquet_out::KeptTable,
     ),
     CommandError,
 > {
-    use graspopt::parquet_out::{scan_partial, TableWriter};
+    use graspopt::run::parquet_out::{scan_partial, TableWriter};
     let mut file = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
@@ -890,7 +900,7 @@ fn reopen_parquet_partial(
         writer_file,
         kept.end,
         &kept.metadata,
-        graspopt::rows::schema(scenario),
+        graspopt::run::columns::schema(scenario),
         kv,
     )
     .map_err(|e| CommandError::io(partial, std::io::Error::other(e)))?;
@@ -904,9 +914,10 @@ pub fn sweep(
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
-    use graspopt::output::{header_line, progress_bar};
-    use graspopt::status::Status;
-    use graspopt::sweep::{run, SweepOptions};
+    use crate::cli::progress::progress_bar;
+    use graspopt::model::status::Status;
+    use graspopt::run::row::header_line;
+    use graspopt::run::sweep::{run, SweepOptions};
 
     let (scenario, text) = load_warning(path, err)?;
     if args.resume && args.no_csv {
@@ -921,7 +932,7 @@ pub fn sweep(
         shard,
         skip: 0,
         csv: !args.no_csv,
-        top: graspopt::select::candidate_capacity(&scenario),
+        top: graspopt::run::select::candidate_capacity(&scenario),
         rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
     };
     let partial = partial_path(&csv_path);
@@ -958,7 +969,7 @@ pub fn sweep(
         s
     } else if format == TableFormat::Parquet {
         ensure_parent(&csv_path)?;
-        let kv = graspopt::parquet_out::metadata_pairs(
+        let kv = graspopt::run::parquet_out::metadata_pairs(
             &text,
             (shard != Shard::ALL).then(|| shard.to_string()),
         );
@@ -973,7 +984,7 @@ pub fn sweep(
         opts.skip = kept.as_ref().map_or(0, |k| k.rows);
         let progress = progress_bar(total, args.quiet);
         progress.set_position(opts.skip);
-        let summary = graspopt::sweep::run_table(&scenario, &opts, &mut writer, &progress)
+        let summary = graspopt::run::sweep::run_table(&scenario, &opts, &mut writer, &progress)
             .and_then(|mut s| {
                 writer
                     .finish()
@@ -1034,11 +1045,11 @@ pub fn sweep(
     let best = best_path(&csv_path);
     // The final list (`distinct`, refinement, `on_border`) after the whole shard is known
     // (resumed rows included), so it depends on the shard's ranked grid points only.
-    let kind = graspopt::select::shard_list_kind(&scenario, shard.n);
-    let list = graspopt::select::best_list(&scenario, &summary.best, kind);
+    let kind = graspopt::run::select::shard_list_kind(&scenario, shard.n);
+    let list = graspopt::run::select::best_list(&scenario, &summary.best, kind);
     if scenario.select.is_some() {
         ensure_parent(&best)?;
-        write_output(&best, &graspopt::select::best_csv(&scenario, &list))?;
+        write_output(&best, &graspopt::run::select::best_csv(&scenario, &list))?;
     }
     if let Some(csv) = csv_out {
         csv.finish()?;
@@ -1117,7 +1128,7 @@ pub fn sweep(
                 }
             }
         }
-        if kind == graspopt::select::ListKind::ShardCandidates {
+        if kind == graspopt::run::select::ListKind::ShardCandidates {
             let _ = writeln!(
                 s,
                 "  (shard {shard} of a scenario with distinct = {}: the list holds the shard's {} \
@@ -1128,20 +1139,20 @@ pub fn sweep(
         }
         let mut borders: Vec<(usize, String)> = Vec::new();
         for (rank, e) in list.iter().enumerate() {
-            let values = graspopt::report::point_values(&scenario, &e.vars);
+            let values = graspopt::present::report::point_values(&scenario, &e.vars);
             let values: Vec<String> = values
                 .iter()
-                .map(|(k, v)| format!("{k} = {}", graspopt::report::text_value(v)))
+                .map(|(k, v)| format!("{k} = {}", graspopt::present::report::text_value(v)))
                 .collect();
             let note = match e.refined {
                 Some(true) => "  (refined)",
                 Some(false) => "  (not moved by refinement)",
                 None => "",
             };
-            let border: Vec<String> = graspopt::select::on_border(&scenario.grid, &e.vars)
+            let border: Vec<String> = graspopt::run::select::on_border(&scenario.grid, &e.vars)
                 .into_iter()
                 .map(|k| {
-                    let value = graspopt::report::text_number(e.vars[k]);
+                    let value = graspopt::present::report::text_number(e.vars[k]);
                     let name = &scenario.grid.vars[k].name;
                     if !borders.iter().any(|(j, v)| *j == k && *v == value) {
                         borders.push((k, value.clone()));
@@ -1172,7 +1183,7 @@ pub fn sweep(
                 .collect();
             let n = list
                 .iter()
-                .filter(|e| !graspopt::select::on_border(&scenario.grid, &e.vars).is_empty())
+                .filter(|e| !graspopt::run::select::on_border(&scenario.grid, &e.vars).is_empty())
                 .count();
             let _ = writeln!(
                 s,
@@ -1222,7 +1233,7 @@ pub fn merge_best(
                 )));
             }
             Some(sc) => {
-                let expected = graspopt::select::best_header(sc);
+                let expected = graspopt::run::select::best_header(sc);
                 let expected = String::from_utf8_lossy(&expected);
                 let fields: Vec<&str> = expected.trim_end().split(',').collect();
                 if h.iter().ne(fields.iter().copied()) {
@@ -1296,13 +1307,13 @@ pub fn merge_best(
         .filter(|(_, d)| *d > 0.0);
     if let Some((sc, d)) = distinct {
         let positions = row_positions(sc, &header, &rows, inputs)?;
-        let kept = graspopt::select::greedy(&sc.grid, d, &positions, top);
+        let kept = graspopt::run::select::greedy(&sc.grid, d, &positions, top);
         let last = header.len() - 1;
         let mut thinned = Vec::with_capacity(kept.len());
         for (k, &i) in kept.iter().enumerate() {
             let nearest = kept[..k]
                 .iter()
-                .map(|&j| graspopt::select::distance(&sc.grid, &positions[j], &positions[i]))
+                .map(|&j| graspopt::run::select::distance(&sc.grid, &positions[j], &positions[i]))
                 .fold(f64::INFINITY, f64::min);
             let (score, index, rec) = &rows[i];
             let mut fields: Vec<String> = rec.iter().map(String::from).collect();
@@ -1378,7 +1389,7 @@ fn row_positions(
             };
         }
         let mut p = vec![0.0; grid.vars.len()];
-        graspopt::select::value_positions(grid, &vars, &mut p);
+        graspopt::run::select::value_positions(grid, &vars, &mut p);
         out.push(p);
     }
     Ok(out)
@@ -1399,7 +1410,7 @@ pub struct MergeArgs {
 /// `graspopt merge`: joins shard CSVs into the file one run over the whole grid writes,
 /// through `OUTPUT.partial` and a rename (the partial is removed when the parts do not fit).
 pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> {
-    use graspopt::merge::{merge_parts, Expected};
+    use graspopt::run::merge::{merge_parts, Expected};
     use std::io::{BufReader, BufWriter};
     if args.parts.contains(&args.output) {
         return Err(CommandError::Usage(format!(
@@ -1421,14 +1432,14 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     }
     let scenario = args.scenario.as_deref().map(load).transpose()?;
     let expected = scenario.as_ref().map(|s| Expected {
-        header: graspopt::output::header_line(s, false),
+        header: graspopt::run::row::header_line(s, false),
         len: s.len(),
     });
     ensure_parent(&args.output)?;
     let output = OutputFile::create(&args.output)?;
     let mut sink = BufWriter::with_capacity(1 << 20, &output.file);
     let merged = if is_parquet {
-        graspopt::parquet_out::merge_parts(&args.parts, &mut sink, scenario.as_ref())
+        graspopt::run::parquet_out::merge_parts(&args.parts, &mut sink, scenario.as_ref())
     } else {
         merge_parts(
             &args.parts,
@@ -1523,7 +1534,7 @@ pub fn outline(
         None => shape.outline.clone(),
         Some(Err(e)) => return Err(at_point(format!("object.shape: {e}"))),
         Some(Ok(())) => std::sync::Arc::new(
-            graspopt::shape::Outline::with_options(
+            graspopt::mechanics::shape::Outline::with_options(
                 &shape.spec.with_values(&values),
                 &shape.options,
             )
@@ -1543,10 +1554,10 @@ pub fn outline(
             .map_err(|e| at_point(format!("object.mass: {e}")))?,
         (None, _) => 0.0,
     };
-    let report = graspopt::outline_report::OutlineReport::new(
+    let report = graspopt::present::outline_report::OutlineReport::new(
         &scenario,
         index,
-        graspopt::report::point_values(&scenario, &vars),
+        graspopt::present::report::point_values(&scenario, &vars),
         &outline,
         mass,
     );

@@ -8,8 +8,8 @@
 //! gives a [`ScenarioError`]; swept inputs per point, which gives a [`PointError`].
 
 use super::raw::RawError;
-use crate::expr::{EvalError, ExprError};
-use crate::status::Status;
+use crate::model::status::Status;
+use crate::scenario::expr::{EvalError, ExprError};
 use std::fmt;
 use thiserror::Error;
 
@@ -95,7 +95,7 @@ pub enum ScenarioError {
         path: String,
         /// What is wrong.
         #[source]
-        source: crate::shape::ShapeError,
+        source: crate::mechanics::shape::ShapeError,
     },
     /// A fixed base that does not put the fingertip on its contact.
     #[error("{path}: the fingertip misses its contact by {distance:.3e} m (normal off by {angle:.3e} rad); allowed 1e-9")]
@@ -216,7 +216,7 @@ pub enum PointProblem {
     Rule(&'static str),
     /// The point's grasp cannot be built for a planning reason (`corner`: a contact `at` a
     /// sharp corner), which is the point's status rather than `invalid_input`. Such a
-    /// status is a status even where its cause is constant (SCENARIO.md, planning).
+    /// status is a status even where its cause is constant (`docs/scenario.md#rules-that-depend-on-swept-values`).
     Status(Status),
 }
 

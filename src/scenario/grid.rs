@@ -7,8 +7,8 @@
 //! divisions. Values are in the units of the fields that use them; a contact-mode variable
 //! stores the index into its list of modes.
 
-use crate::contact::ContactMode;
-use crate::ik::Branch;
+use crate::mechanics::contact::ContactMode;
+use crate::mechanics::ik::Branch;
 
 /// The largest grid this version accepts (points).
 pub const MAX_GRID_POINTS: u64 = 1_000_000_000_000;

@@ -12,7 +12,7 @@
 //! path calls, so a tabled point is bit-identical to an untabled one.
 //!
 //! A value that is not one of the variable's grid values (a refined point between grid
-//! values, [`super::super::refine`]) has no index and is computed directly. The tables are
+//! values, `run::refine`) has no index and is computed directly. The tables are
 //! sized at [`PointProgram::memo`](super::PointProgram::memo) (an allocation per evaluator,
 //! none per point); a variable with more than [`MAX_VALUES`] values is not tabled. Units are
 //! those of the grasp: m, rad, 1/m.
@@ -24,9 +24,9 @@
 use super::errors::{FieldPath, PointError, PointProblem};
 use super::grid::SweepValues;
 use super::spec::Scenario;
-use crate::geometry::{Angle, Vec2};
-use crate::shape::Outline;
-use crate::status::Status;
+use crate::math::geometry::{Angle, Vec2};
+use crate::mechanics::shape::Outline;
+use crate::model::status::Status;
 use std::collections::HashMap;
 use std::sync::Arc;
 

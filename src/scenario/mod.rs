@@ -33,11 +33,15 @@
 //! Units are SI (m, rad, N, N·m/rad, N/m, kg, m/s²); object quantities in Σo, poses,
 //! gravity and forces in Σb.
 
+pub mod expr;
+pub mod suggest;
+
 pub mod raw;
 
 mod errors;
 mod grid;
 mod memo;
+mod plan;
 mod program;
 mod rules;
 mod slots;
@@ -47,7 +51,8 @@ mod validate;
 pub use errors::{FieldPath, PointError, PointProblem, ScenarioError, Shortest};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};
 pub use memo::PlanMemo;
-pub use program::{known_outputs, FingerKnown, PlanNeeds, PointProgram};
+pub use plan::{known_outputs, FingerKnown};
+pub use program::{PlanNeeds, PointProgram};
 pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{

@@ -18,8 +18,9 @@
 
 use super::slots::{ForceBounds, Slot};
 use super::spec::{BaseSpec, ContactGeometry, CurvatureSpec, ForceSpec, Scenario, StiffnessSpec};
+use crate::model::status::Status;
+use crate::model::tolerances::SYMMETRY_TOL;
 use crate::model::{BaseMiss, BasePlacement, Grasp, Stiffness};
-use crate::status::Status;
 use nalgebra::DMatrix;
 
 /// A rule of the format, for one finger where it concerns one.
@@ -52,7 +53,7 @@ pub enum Rule {
     Push(usize),
     /// κo + κf > 0: the surfaces touch at one point (Sec. 3.3).
     Touch(usize),
-    /// A fixed base puts the fingertip on its contact (within [`super::super::model::TOUCH_TOL`]).
+    /// A fixed base puts the fingertip on its contact (within [`crate::model::TOUCH_TOL`]).
     BaseMeets(usize),
 }
 
@@ -89,7 +90,8 @@ pub(crate) fn is_spd(m: &DMatrix<f64>) -> bool {
     if n != m.ncols() {
         return false;
     }
-    let symmetric = (0..n).all(|r| (0..r).all(|c| (m[(r, c)] - m[(c, r)]).abs() <= 1e-12 * scale));
+    let symmetric =
+        (0..n).all(|r| (0..r).all(|c| (m[(r, c)] - m[(c, r)]).abs() <= SYMMETRY_TOL * scale));
     if n == 2 {
         let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
         return symmetric && m[(0, 0)] > 0.0 && det > 0.0;
@@ -432,7 +434,7 @@ friction = 0.5
             body: crate::model::Body::Chain {
                 chain: chain.clone(),
                 base: BasePlacement::Derived {
-                    angle: crate::geometry::Angle::ZERO,
+                    angle: crate::math::geometry::Angle::ZERO,
                 },
             },
             ..f

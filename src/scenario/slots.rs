@@ -18,9 +18,9 @@ use super::spec::{
     BaseSpec, ContactGeometry, CurvatureSpec, ForceMethod, ForceSpec, ModeSpec, Param, Scenario,
     StiffnessSpec,
 };
-use crate::chain::{Chain, Joint};
-use crate::contact::ContactMode;
-use crate::geometry::{reduce_angle, Angle, Pose, Vec2};
+use crate::math::geometry::{reduce_angle, Angle, Pose, Vec2};
+use crate::mechanics::chain::{Chain, Joint};
+use crate::mechanics::contact::ContactMode;
 use crate::model::{BasePlacement, Body, Contact, ContactBounds, Finger, Grasp, Object, Stiffness};
 use nalgebra::DMatrix;
 
@@ -687,7 +687,7 @@ mode = "sliding"
         assert_eq!(g.fingers[1].contact.friction, None);
         assert_eq!(
             g.fingers[1].chain().unwrap().joints()[0].kind,
-            crate::chain::JointType::Prismatic
+            crate::mechanics::chain::JointType::Prismatic
         );
         assert!(matches!(g.fingers[1].stiffness, Stiffness::AtContact(_)));
     }

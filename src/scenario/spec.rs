@@ -3,18 +3,18 @@
 //! Each number is a [`Param`]: a constant, or a compiled expression over the sweep
 //! variables. Structural choices (joint types, how the base, the stiffness and the
 //! curvature are given) are enums. Nothing here is checked again: the types are only
-//! built by [`Scenario::try_from`](super::super::scenario::Scenario) (see `validate.rs`), and the
-//! numbers are turned into a concrete [`Grasp`](super::super::model::Grasp) by the slots of
+//! built by [`Scenario::try_from`](crate::scenario::Scenario) (see `validate.rs`), and the
+//! numbers are turned into a concrete [`Grasp`](crate::model::Grasp) by the slots of
 //! `slots.rs`. Units are SI (m, rad, N, N·m/rad, N/m, kg, m/s²); frames as in the
 //! project's conventions (object quantities in Σo, poses and forces in Σb).
 
-use crate::chain::JointType;
-use crate::contact::ContactMode;
-use crate::equilibrium::AssignMethod;
-use crate::expr::Expr;
-use crate::geometry::Vec3;
-use crate::ik::Branch;
-use crate::shape::{MassProperties, Outline, OutlineOptions, PieceRef, ShapeSpec};
+use crate::forces::equilibrium::AssignMethod;
+use crate::math::geometry::Vec3;
+use crate::mechanics::chain::JointType;
+use crate::mechanics::contact::ContactMode;
+use crate::mechanics::ik::Branch;
+use crate::mechanics::shape::{MassProperties, Outline, OutlineOptions, PieceRef, ShapeSpec};
+use crate::scenario::expr::Expr;
 use std::fmt;
 use std::sync::Arc;
 
@@ -191,14 +191,14 @@ pub struct FingerSpec {
     /// Base placement.
     pub base: BaseSpec,
     /// `Some(branch)`: a fixed base without joint values, which inverse kinematics solves
-    /// at each point (`super::super::ik`) on this branch.
+    /// at each point (`crate::mechanics::ik`) on this branch.
     pub solve: Option<Branch>,
     /// `branch` given as a string sweep variable (its index): each point's branch is that
     /// variable's value there ([`FingerSpec::branch_at`]); `solve` holds its first value.
     pub branch_var: Option<usize>,
     /// `limits` on the joint values (given or solved): one `[lo, hi]` per joint (the count
     /// validated), each bound a number or an expression of sweep variables. Constant rows
-    /// keep their rule ([`check_range`](crate::ik::check_range)) from validation on; a swept
+    /// keep their rule ([`check_range`](crate::mechanics::ik::check_range)) from validation on; a swept
     /// row is checked at each point (`invalid_input`), see `program.rs`.
     pub limits: Option<Vec<[Param; 2]>>,
     /// Stiffness.
@@ -263,7 +263,7 @@ impl ShapeInfo {
         &self,
         vars: &[f64],
         values: &mut Vec<f64>,
-    ) -> Option<Result<(), crate::expr::EvalError>> {
+    ) -> Option<Result<(), crate::scenario::expr::EvalError>> {
         let swept = self.swept.as_ref()?;
         values.clear();
         for p in swept {
@@ -399,10 +399,10 @@ pub struct Select {
     /// Length of the best list.
     pub top: usize,
     /// Refine the best list by a local optimisation over the numeric sweep variables
-    /// (`refine`, default false; see [`super::super::refine`]).
+    /// (`refine`, default false; see `run::refine`).
     pub refine: bool,
     /// A point enters the best list only if it is more than this many grid steps from every
-    /// better point in it (`distinct`, ≥ 0, default 0; see [`super::super::select`]).
+    /// better point in it (`distinct`, ≥ 0, default 0; see `run::select`).
     pub distinct: f64,
 }
 
@@ -487,9 +487,12 @@ impl Scenario {
 
     /// The object's mass matrix at a point (`object` as the point's slots filled it), where
     /// the modal outputs exist: an `inertia` is given and the mass is > 0.
-    pub fn mass_matrix(&self, object: &crate::model::Object) -> Option<crate::modal::MassMatrix> {
+    pub fn mass_matrix(
+        &self,
+        object: &crate::model::Object,
+    ) -> Option<crate::analysis::modal::MassMatrix> {
         let inertia = self.inertia(object)?;
-        crate::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
+        crate::analysis::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
     }
 
     /// The object's moment of inertia about its centre of gravity at a point (kg·m²), where

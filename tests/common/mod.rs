@@ -8,7 +8,7 @@ pub mod paper;
 pub mod random;
 
 use graspopt::analysis::Analysis;
-use graspopt::point::PointEvaluator;
+use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
 
 /// Example 1 (Sec. 9) as TOML: two 2R fingers, `fx` on finger 1, `-fx` on finger 2,
@@ -266,5 +266,5 @@ pub fn table_text(t: &[arrow_array::RecordBatch]) -> Vec<Vec<String>> {
 /// [`table_text`] of a Parquet file.
 pub fn parquet_text(path: &std::path::Path) -> Vec<Vec<String>> {
     let f = std::fs::File::open(path).unwrap();
-    table_text(&graspopt::parquet_out::read_all(&f).unwrap())
+    table_text(&graspopt::run::parquet_out::read_all(&f).unwrap())
 }

@@ -3,9 +3,9 @@
 //! signs and zero, forces in equilibrium (with and without gravity).
 
 use graspopt::analysis::Analysis;
-use graspopt::chain::{condition_ratio, Chain, Joint, JointType};
-use graspopt::contact::ContactMode;
-use graspopt::geometry::{perp, unit, Angle, Pose, Vec2};
+use graspopt::math::geometry::{perp, unit, Angle, Pose, Vec2};
+use graspopt::mechanics::chain::{condition_ratio, Chain, Joint, JointType};
+use graspopt::mechanics::contact::ContactMode;
 use graspopt::model::{BasePlacement, Body, Contact, Finger, Grasp, Object, Stiffness};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -192,7 +192,7 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
         let r = frames[i].p - object.p;
         a[(0, k)] = dir.x;
         a[(1, k)] = dir.y;
-        a[(2, k)] = graspopt::geometry::cross(r, dir);
+        a[(2, k)] = graspopt::math::geometry::cross(r, dir);
         x0[k] = if tangential {
             draws[i].shear * draws[i].push
         } else {
@@ -202,7 +202,7 @@ pub fn build(draws: &[FingerDraw], object: Pose, mass: f64, com: Vec2) -> Option
     // Σ f_i = m g;  Σ r_i × f_i = (p_g − p_o) × m g  (forces on the fingers).
     let w = gravity * mass;
     let rg = grasp.object.com_b() - object.p;
-    let b = DVector::from_vec(vec![w.x, w.y, graspopt::geometry::cross(rg, w)]);
+    let b = DVector::from_vec(vec![w.x, w.y, graspopt::math::geometry::cross(rg, w)]);
     let aat = &a * a.transpose();
     let y = aat.try_inverse()? * (&b - &a * &x0);
     let x = x0 + a.transpose() * y;

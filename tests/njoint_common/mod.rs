@@ -1,12 +1,12 @@
-//! Random fingers of 2–5 joints for the tests of the general route (src/stiffness_general.rs)
+//! Random fingers of 2–5 joints for the tests of the general route (src/stiffness/general.rs)
 //! and of the exact route (src/exact.rs): mixed revolute/prismatic joints with offsets, both
 //! contact modes, object curvature of both signs and zero, a pushing force (normal when
 //! sliding, with shear when rolling) and a random SPD stiffness matrix.
 #![allow(dead_code)]
 
-use graspopt::chain::{Chain, Joint, JointType, Kinematics};
-use graspopt::contact::{ContactFrame, ContactMode};
-use graspopt::geometry::{perp, unit, Angle, Pose, Vec2};
+use graspopt::math::geometry::{perp, unit, Angle, Pose, Vec2};
+use graspopt::mechanics::chain::{Chain, Joint, JointType, Kinematics};
+use graspopt::mechanics::contact::{ContactFrame, ContactMode};
 use graspopt::model::{BasePlacement, Body, Contact, Finger, Grasp, Object, Stiffness};
 use graspopt::stiffness::general::finger_stiffness_general;
 use graspopt::stiffness::{FingerInput, FingerStiffness, Scratch};

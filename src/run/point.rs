@@ -1,0 +1,526 @@
+//! One grid point, from scenario to result: variable values → concrete grasp → contact
+//! forces (given, or assigned by the equilibrium step) → stiffness analysis.
+//!
+//! A [`PointEvaluator`] owns every buffer the path needs, so evaluating a point allocates
+//! nothing once the evaluator exists; keep one per worker thread. `analyze` and `sweep` both
+//! go through it, so a sweep row and `analyze` of the same point agree exactly.
+
+use crate::analysis::detail::{grasp_detail_into, GraspDetail};
+use crate::analysis::{analyze_into, first_non_finite, Analysis, Invalid};
+use crate::forces::equilibrium::{
+    AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus,
+};
+use crate::forces::stability_forces::{Found, MostStable, Request};
+use crate::forces::stability_opt::Weighting;
+use crate::math::geometry::wrap_angle;
+use crate::math::geometry::{Vec2, Vec3};
+use crate::mechanics::collision::{self, FingerBody};
+use crate::mechanics::contact::ContactMode;
+use crate::model::status::Status;
+use crate::model::{BasePlacement, Grasp};
+use crate::scenario::{
+    known_outputs, FieldPath, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo,
+    PointError, PointProblem, PointProgram, Scenario,
+};
+
+/// Evaluates grid points of one scenario, reusing its buffers.
+pub struct PointEvaluator<'s> {
+    scenario: &'s Scenario,
+    program: PointProgram,
+    cursor: GridCursor,
+    scale: Vec3,
+    /// Variable values of the last point.
+    pub vars: Vec<f64>,
+    /// The grasp of the last point.
+    pub grasp: Grasp,
+    /// The result of the last point.
+    pub analysis: Analysis,
+    /// The derived analyses of the last point (only with `[output] detail = true`).
+    pub detail: GraspDetail,
+    /// Whether [`PointEvaluator::detail`] holds values for the last point.
+    pub has_detail: bool,
+    /// The rule of the scenario that the last point breaks, where its status is
+    /// `invalid_input` for that reason (see [`PointEvaluator::invalid_reason`]).
+    input_error: Option<PointError>,
+    /// The planning status that stopped or flagged the last point (`corner`, `unreachable`,
+    /// `singular` of the inverse kinematics, `joint_limit`), with the field that names its
+    /// finger (see [`PointEvaluator::planning`]).
+    planning: Option<PointError>,
+    /// The first collision of the last point, where it has one (see
+    /// [`PointEvaluator::collision`]).
+    collision: Option<collision::Collision>,
+    assigner: ForceAssigner,
+    most_stable: MostStable,
+    contacts: Vec<ForceContact>,
+    forces: Vec<Vec2>,
+    /// The collision bodies of the fingers (reused buffers).
+    bodies: Vec<FingerBody>,
+    known: Vec<FingerKnown>,
+    memo: PlanMemo,
+    /// Whether the modal outputs of the last point were left for [`PointEvaluator::complete_plan`]
+    /// (see [`PointEvaluator::evaluate_unplanned`]).
+    modal_deferred: bool,
+    /// The mass matrix of the last point with its mass, centre of gravity and inertia: rebuilt
+    /// only when they change.
+    mass_cache: Option<((f64, Vec2, f64), crate::analysis::modal::MassMatrix)>,
+}
+
+impl<'s> PointEvaluator<'s> {
+    /// An evaluator for `scenario`.
+    pub fn new(scenario: &'s Scenario) -> Self {
+        let n = scenario.fingers.len();
+        let program = scenario.compile();
+        let grasp = program.grasp();
+        PointEvaluator {
+            scenario,
+            scale: scenario.scale(),
+            vars: vec![0.0; scenario.grid.vars.len()],
+            most_stable: MostStable::new(&grasp),
+            grasp,
+            memo: program.memo(),
+            program,
+            cursor: GridCursor::default(),
+            detail: GraspDetail::default(),
+            has_detail: false,
+            input_error: None,
+            planning: None,
+            collision: None,
+            modal_deferred: false,
+            mass_cache: None,
+            analysis: Analysis::with_capacity(n),
+            assigner: ForceAssigner::new(),
+            contacts: Vec::with_capacity(n),
+            forces: vec![Vec2::zeros(); n],
+            bodies: Vec::new(),
+            known: vec![
+                FingerKnown {
+                    q: true,
+                    normal: true,
+                };
+                n
+            ],
+        }
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &'s Scenario {
+        self.scenario
+    }
+
+    /// Evaluates grid point `index`; the result is in [`PointEvaluator::analysis`].
+    pub fn evaluate(&mut self, index: u64) -> &Analysis {
+        self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.evaluate_current()
+    }
+
+    /// Evaluates the grasp at arbitrary variable values (one per sweep variable, in
+    /// declaration order; a mode variable holds the index into its list), not only at grid
+    /// points: the local refinement of the best list ([`crate::run::refine`]) goes through here.
+    /// The values are copied into [`PointEvaluator::vars`]; the result is in
+    /// [`PointEvaluator::analysis`].
+    pub fn evaluate_values(&mut self, values: &[f64]) -> &Analysis {
+        self.vars.copy_from_slice(values);
+        // The cursor's digits no longer describe `vars`: the next grid point is sought afresh.
+        self.cursor = GridCursor::default();
+        self.evaluate_current()
+    }
+
+    /// Evaluates grid point `index` like [`PointEvaluator::evaluate`] but leaves
+    /// [`Analysis::plan`] empty, and the modal outputs too unless the ranking needs them
+    /// (`objective = "natural_freq"`): they are only output columns, and a sweep without CSV
+    /// completes them ([`PointEvaluator::complete_plan`]) only for the points whose row it
+    /// writes (the best list).
+    pub(crate) fn evaluate_unplanned(&mut self, index: u64) -> &Analysis {
+        self.cursor.seek(&self.scenario.grid, index, &mut self.vars);
+        self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
+        self.evaluate_grasp();
+        self.analysis.clear_plan();
+        &self.analysis
+    }
+
+    /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
+    /// outputs ([`Analysis::plan`]).
+    fn evaluate_current(&mut self) -> &Analysis {
+        self.evaluate_grasp();
+        self.complete_plan();
+        &self.analysis
+    }
+
+    /// `modal_lambda_min` and `natural_freq_min` of the last point, where the scenario has
+    /// modal outputs and H exists.
+    fn modal_outputs(&mut self) {
+        if !self.program.needs.modal {
+            return;
+        }
+        let Some(h) = &self.analysis.h else {
+            return;
+        };
+        let object = &self.grasp.object;
+        let Some(inertia) = self.scenario.inertia(object) else {
+            return;
+        };
+        let key = (object.mass, object.com, inertia);
+        let mass = match self.mass_cache {
+            Some((k, mass)) if k == key => mass,
+            _ => match crate::analysis::modal::MassMatrix::new(key.0, key.1, key.2) {
+                Ok(mass) => {
+                    self.mass_cache = Some((key, mass));
+                    mass
+                }
+                Err(_) => return,
+            },
+        };
+        let (mu, freq) = crate::analysis::modal::modal_min(h, &mass);
+        self.analysis.modal_lambda_min = Some(mu);
+        self.analysis.natural_freq_min = freq;
+    }
+
+    /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
+    /// exists is decided from the status ([`known_outputs`]), not from the values the grasp
+    /// holds where nothing was built. Also the modal outputs where
+    /// [`PointEvaluator::evaluate_unplanned`] left them.
+    pub(crate) fn complete_plan(&mut self) {
+        if std::mem::take(&mut self.modal_deferred) {
+            self.modal_outputs();
+        }
+        self.plan_outputs();
+        self.settle();
+    }
+
+    /// The outputs of the last point are complete: a non-finite value among them (an
+    /// overflow that no rule of the format foresaw) makes the point `invalid_input`, with the
+    /// value's name as the reason, so that no output says `ok` (or `stable`) next to a NaN
+    /// or an infinity. The one check of every output, run where a point's outputs are
+    /// complete (the end of [`PointEvaluator::evaluate_grasp`], and again once
+    /// [`PointEvaluator::complete_plan`] has added the planning and deferred modal outputs).
+    /// Allocation-free.
+    fn settle(&mut self) {
+        if let Some((what, finger)) = first_non_finite(&self.analysis) {
+            self.analysis.reset(Status::InvalidInput);
+            self.analysis.invalid = Some(Invalid::NonFinite { what, finger });
+            self.analysis.clear_plan();
+            self.has_detail = false;
+        }
+    }
+
+    /// Why the last point has status `invalid_input` (`None` at any other status): the rule
+    /// of the scenario a value breaks there (`finger[0].limits: …`), or what the analysis
+    /// found (a fixed base that misses its contact, an output that is not finite).
+    pub fn invalid_reason(&self) -> Option<String> {
+        if self.analysis.status != Status::InvalidInput {
+            return None;
+        }
+        Some(match (&self.input_error, &self.analysis.invalid) {
+            (Some(e), _) => e.to_string(),
+            (None, Some(i)) => i.to_string(),
+            (None, None) => "a value of the scenario breaks a rule at this point".to_owned(),
+        })
+    }
+
+    /// The planning check that stopped or flagged the last point (`corner`, `unreachable`,
+    /// `singular` of a fixed hand's inverse kinematics, `joint_limit`): its status and the
+    /// field of the finger it names (`finger[1].base`, the first such finger in precedence
+    /// order). `None` where no planning check failed (a collision is
+    /// [`PointEvaluator::collision`]).
+    pub fn planning(&self) -> Option<&PointError> {
+        self.planning.as_ref()
+    }
+
+    /// The first collision the last point found ([`collision::check`]), where its status
+    /// comes from one (`collision`, unless a check earlier in the order failed too).
+    pub fn collision(&self) -> Option<collision::Collision> {
+        self.collision
+    }
+
+    /// The per-finger planning outputs of the last point into [`Analysis::plan`] (see
+    /// [`PointEvaluator::complete_plan`]).
+    fn plan_outputs(&mut self) {
+        self.analysis.clear_plan();
+        if self.analysis.status == Status::InvalidInput {
+            // A broken rule: the grasp is not a point of the scenario; nothing is reported.
+            return;
+        }
+        if self.program.needs.planning() {
+            known_outputs(
+                self.scenario,
+                &self.vars,
+                &self.grasp,
+                self.memo.current_outline(),
+                self.analysis.status,
+                &mut self.known,
+            );
+        }
+        // Without planning every output is known at every point: `known` keeps the
+        // all-true value it was created with.
+        let pose = self.grasp.object.pose;
+        for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
+            let c = finger.contact_frame(&pose);
+            // A locator has no joint values and no base (`q`, `base` null).
+            let base = match finger.base() {
+                Some(BasePlacement::Fixed(b)) => Some(b),
+                Some(BasePlacement::Derived { .. }) if k.q && k.normal => {
+                    self.analysis.placed_base(i, finger, &c)
+                }
+                Some(BasePlacement::Derived { .. }) | None => None,
+            };
+            let plan = self.analysis.push_plan();
+            plan.set_q(finger.chain().filter(|_| k.q).map(|chain| chain.q()));
+            plan.base = base.map(|b| [b.p.x, b.p.y, b.theta()]);
+            plan.point = c.p;
+            plan.normal = k.normal.then(|| wrap_angle(c.theta));
+            plan.kappa_o = k.normal.then_some(finger.contact.kappa_o);
+        }
+    }
+
+    /// Evaluates the grasp at the values in [`PointEvaluator::vars`] into
+    /// [`PointEvaluator::analysis`].
+    fn evaluate_grasp(&mut self) {
+        self.analysis.reset(Status::Ok);
+        self.has_detail = false;
+        self.input_error = None;
+        self.planning = None;
+        self.collision = None;
+        // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
+        // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
+        // `collision` the grasp exists and is analysed, and that status is reported.
+        let mut flag = None;
+        if let Err(e) = self.program.instantiate_memo(
+            self.scenario,
+            &self.vars,
+            &mut self.grasp,
+            &mut self.memo,
+        ) {
+            match e.status() {
+                s @ (Status::JointLimit | Status::Collision) => {
+                    flag = Some(s);
+                    self.planning = Some(e);
+                }
+                s => {
+                    self.analysis.reset(s);
+                    if s == Status::InvalidInput {
+                        self.input_error = Some(e);
+                    } else {
+                        self.planning = Some(e);
+                    }
+                    return;
+                }
+            }
+        }
+        if flag.is_none() && self.collides() {
+            flag = Some(Status::Collision);
+        }
+        self.evaluate_built();
+        if let Some(s) = flag {
+            // Both precede every status of the analysis and of force assignment; only an
+            // `invalid_input` of the force bounds comes first.
+            if self.analysis.status > s {
+                self.analysis.status = s;
+                self.analysis.stable = false;
+            }
+        }
+        self.settle();
+    }
+
+    /// Status `invalid_input` because a value breaks a rule at this point (`field`, `rule`).
+    fn invalid(&mut self, field: FieldPath, rule: &'static str) -> Status {
+        self.input_error = Some(PointError {
+            field,
+            problem: PointProblem::Rule(rule),
+        });
+        Status::InvalidInput
+    }
+
+    /// Whether the instantiated grasp collides with the object's outline (only with
+    /// `[object.shape]`): [`collision::check`] on every finger's chain and tip circle, placed
+    /// at its base (fixed, or derived from the contact). A fixed base that misses its
+    /// contact is left to the analysis (`invalid_input`). Allocation-free once the bodies
+    /// have their size.
+    fn collides(&mut self) -> bool {
+        if self.scenario.object.shape.is_none() {
+            return false;
+        }
+        let pose = self.grasp.object.pose;
+        let n = self.grasp.fingers.len();
+        if self.bodies.len() != n {
+            self.bodies.resize_with(n, FingerBody::default);
+        }
+        for (i, (f, body)) in self.grasp.fingers.iter().zip(&mut self.bodies).enumerate() {
+            let c = f.contact_frame(&pose);
+            // The analysis' placement cache: the analysis that follows reuses this placement.
+            let Ok(kin) = self.analysis.placed(i, f, &c) else {
+                return false;
+            };
+            if f.is_locator() {
+                // A locator's only body is its tip circle.
+                body.set_tip(kin.p_kf, f.tip_radius, Some((c.p, c.n)));
+            } else {
+                body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            }
+        }
+        // The point's outline (with a swept shape value) or the scenario's.
+        self.collision = self
+            .memo
+            .outline(self.scenario)
+            .and_then(|o| collision::check(o, &pose, &self.bodies));
+        self.collision.is_some()
+    }
+
+    /// The object's outline at the last point: its own where a shape value is swept, else
+    /// the scenario's (`None` without `[object.shape]`).
+    pub fn outline(&self) -> Option<&crate::mechanics::shape::Outline> {
+        self.memo.outline(self.scenario)
+    }
+
+    /// Forces (given or assigned) and the analysis of the instantiated grasp.
+    fn evaluate_built(&mut self) {
+        let mut most_stable = None;
+        match self.program.force_bounds(self.scenario, &self.vars) {
+            Err(e) => {
+                self.analysis.reset(Status::InvalidInput);
+                self.input_error = Some(e);
+                return;
+            }
+            Ok(None) => {}
+            Ok(Some((ForceMethod::Program(method), grip, limit))) => {
+                if let Err(status) = self.assign(method, grip, limit) {
+                    self.analysis.reset(status);
+                    return;
+                }
+            }
+            Ok(Some((ForceMethod::MaxStability, grip, limit))) => {
+                match self.assign_most_stable(grip, limit) {
+                    Ok(found) => most_stable = Some(found),
+                    Err(status) => {
+                        self.analysis.reset(status);
+                        return;
+                    }
+                }
+            }
+        }
+        analyze_into(&self.grasp, &self.scale, &mut self.analysis);
+        if !self.modal_deferred {
+            self.modal_outputs();
+        }
+        if let Some(Found::Optimum { kind, bound }) = most_stable {
+            // The value at the written forces, from the analysis just made: the reported H is
+            // the H of the reported forces.
+            let value = self.scenario.objective().score(&self.analysis);
+            self.analysis.force_objective = value;
+            // The bound is certified on the affine model of H, the value comes from the H of
+            // the reported forces: they may differ by rounding, and a gap is never negative.
+            self.analysis.force_gap = bound.zip(value).map(|(b, v)| (b - v).max(0.0));
+            self.analysis.force_optimum = value.map(|_| kind);
+        }
+        if self.scenario.detail {
+            self.has_detail = grasp_detail_into(&self.grasp, &self.analysis, &mut self.detail);
+        }
+    }
+
+    /// The contacts of the instantiated grasp, for force assignment, into `self.contacts`
+    /// (`invalid_input` for a rolling contact without friction).
+    fn load_contacts(&mut self) -> Result<(), Status> {
+        let object = self.grasp.object;
+        self.contacts.clear();
+        for (i, finger) in self.grasp.fingers.iter().enumerate() {
+            let c = finger.contact_frame(&object.pose);
+            let friction = match (finger.contact.mode, finger.contact.friction) {
+                (ContactMode::Sliding, _) => None,
+                (ContactMode::Rolling, Some(mu)) => Some(mu),
+                (ContactMode::Rolling, None) => {
+                    return Err(self.invalid(
+                        FieldPath::finger(i, "contact.friction"),
+                        "a rolling contact needs `friction` when [forces] assigns forces",
+                    ))
+                }
+            };
+            // A set push (a clamp) is its grip and its limit.
+            let own = finger.contact.bounds;
+            self.contacts.push(ForceContact {
+                point: c.p,
+                normal: c.n,
+                friction,
+                grip: own.push.or(own.grip),
+                limit: own.push.or(own.limit),
+            });
+        }
+        Ok(())
+    }
+
+    /// `assign = "max_stability"` ([`crate::forces::stability_forces`]) into the grasp's finger
+    /// forces, maximising the `[select]` objective.
+    fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
+        self.load_contacts()?;
+        // The shared limit, or where every contact has its own, the largest of them (then it
+        // only sets the size of the unit forces H is sampled at).
+        let limit = limit.or_else(|| {
+            self.contacts
+                .iter()
+                .try_fold(f64::NEG_INFINITY, |m, c| c.limit.map(|l| m.max(l)))
+        });
+        let Some(limit) = limit.filter(|l| l.is_finite()) else {
+            return Err(self.invalid(
+                FieldPath::top("forces.limit"),
+                "`max_stability` needs a `limit` (here, or at every contact)",
+            ));
+        };
+        let weighting = match self.scenario.objective() {
+            Objective::LambdaMin => Weighting::Scale(self.scale),
+            Objective::NaturalFreq => match self.scenario.mass_matrix(&self.grasp.object) {
+                Some(mass) => Weighting::Modal(mass),
+                None => {
+                    return Err(self.invalid(
+                        FieldPath::top("object.mass"),
+                        "must be > 0 for `natural_freq` (the mass matrix needs it)",
+                    ))
+                }
+            },
+        };
+        let request = Request {
+            contacts: &self.contacts,
+            grip,
+            limit,
+            weighting,
+            scale: self.scale,
+        };
+        self.most_stable
+            .assign(&mut self.grasp, &request, &mut self.assigner)
+    }
+
+    /// Equilibrium force assignment into the grasp's finger forces.
+    fn assign(
+        &mut self,
+        method: AssignMethod,
+        grip: f64,
+        limit: Option<f64>,
+    ) -> Result<(), Status> {
+        let object = self.grasp.object;
+        self.load_contacts()?;
+        if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
+            return Err(self.invalid(
+                FieldPath::top("forces.assign"),
+                "`max_margin` needs a rolling contact, and every contact slides at this point",
+            ));
+        }
+        let problem = ForceProblem {
+            contacts: &self.contacts,
+            origin: object.pose.p,
+            com: object.com_b(),
+            weight: object.weight(),
+            grip,
+            limit,
+            method,
+        };
+        let outcome = self.assigner.assign(&problem, &mut self.forces);
+        match outcome.status {
+            ForceStatus::Ok => {
+                for (finger, f) in self.grasp.fingers.iter_mut().zip(&self.forces) {
+                    finger.force = *f;
+                }
+                self.analysis.force_objective = Some(outcome.objective);
+                Ok(())
+            }
+            ForceStatus::Infeasible => Err(Status::Infeasible),
+            ForceStatus::NumericalFailure => Err(Status::SolverFailed),
+        }
+    }
+}

@@ -1,0 +1,715 @@
+//! The sweep engine: every grid point evaluated in parallel, rows streamed in index order,
+//! the best poses kept in a bounded heap.
+//!
+//! Points are cut into chunks of consecutive indices. Every rayon worker (one
+//! [`PointEvaluator`] each) takes the next chunk, evaluates it and formats its CSV rows; the
+//! calling thread writes the chunks in index order from a reorder buffer, and a worker never
+//! runs more than a small window of chunks ahead of the writer. Memory is bounded by that
+//! window whatever the grid size, and every row depends on its index only, so the output is
+//! byte-identical for any thread count.
+//!
+//! Sharding: `--shard K/N` runs the contiguous index range
+//! `[⌊K·len/N⌋, ⌊(K+1)·len/N⌋)`; rows keep their global `index`, so the shards' rows
+//! concatenated in K order are the full run.
+//!
+//! Selection ranks points with status `ok` by the smallest eigenvalue of `D·H·D`; ties keep
+//! index order. The engine keeps the `top` best ([`TopK`]); the best list's own rules
+//! (`distinct`, `on_border`, refinement) are applied to them afterwards by [`select`](crate::run::select).
+//!
+//! The engine opens no file and draws nothing: the caller hands in the row sink (any
+//! [`Write`] for CSV text with [`run`], a [`TableSink`] for Arrow batches with [`run_table`])
+//! and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts after the rows
+//! a killed run already wrote (see [`crate::run::resume`]). Both kinds of rows follow the one row
+//! definition of [`crate::run::row::fill_row`]: CSV text is formatted into byte buffers, Arrow
+//! columns are built by a [`ColumnBuilder`] per worker, one batch per chunk, in the workers.
+
+use crate::model::status::Status;
+use crate::run::columns::{ColumnBuilder, ColumnPool, RowsError};
+use crate::run::point::PointEvaluator;
+use crate::run::row::write_row;
+use crate::scenario::Scenario;
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BTreeMap, BinaryHeap};
+use std::io::Write;
+use std::num::NonZeroUsize;
+use std::ops::Range;
+use std::str::FromStr;
+use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
+use std::sync::{Condvar, Mutex};
+use thiserror::Error;
+
+pub use arrow_array::RecordBatch;
+
+/// A `--shard K/N` that does not parse or is out of range.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("--shard {given}: expected K/N with 0 ≤ K < N (e.g. 0/4)")]
+pub struct ShardError {
+    /// What was given.
+    pub given: String,
+}
+
+/// Part K of N of a grid (0-based).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This part.
+    pub k: u64,
+    /// Number of parts.
+    pub n: u64,
+}
+
+impl FromStr for Shard {
+    type Err = ShardError;
+
+    /// Parses `K/N` (0-based K, spaces around the numbers allowed).
+    fn from_str(s: &str) -> Result<Shard, ShardError> {
+        let err = || ShardError {
+            given: s.to_owned(),
+        };
+        let (k, n) = s.split_once('/').ok_or_else(err)?;
+        let (k, n): (u64, u64) = (
+            k.trim().parse().map_err(|_| err())?,
+            n.trim().parse().map_err(|_| err())?,
+        );
+        if n == 0 || k >= n {
+            return Err(err());
+        }
+        Ok(Shard { k, n })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl Shard {
+    /// The whole grid.
+    pub const ALL: Shard = Shard { k: 0, n: 1 };
+
+    /// The index range of this part of a grid of `len` points.
+    pub fn range(&self, len: u64) -> Range<u64> {
+        let at = |k: u64| ((k as u128 * len as u128) / self.n as u128) as u64;
+        at(self.k)..at(self.k + 1)
+    }
+}
+
+/// How to run a sweep.
+#[derive(Clone, Copy, Debug)]
+pub struct SweepOptions {
+    /// Worker threads (None: all cores).
+    pub threads: Option<NonZeroUsize>,
+    /// The part of the grid to run.
+    pub shard: Shard,
+    /// Rows of the shard already written by an earlier, killed run: evaluation starts at
+    /// the shard's first index plus `skip` (0 for a fresh run).
+    pub skip: u64,
+    /// Format CSV rows (off for `--no-csv`). [`run_table`] builds its rows whatever this says.
+    pub csv: bool,
+    /// How many ranked points to keep (0 without `[select]`): the best list's `top`, or the
+    /// candidates of `distinct` ([`candidate_capacity`](crate::run::select::candidate_capacity)).
+    pub top: usize,
+    /// Keep each ranked point's CSV row (true), or its index and scores only (false, with
+    /// `distinct`, whose many candidates would otherwise copy a row each: the rows of the few
+    /// points that enter the list are written by [`best_list`](crate::run::select::best_list)).
+    pub rows: bool,
+}
+
+/// One ranked point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ranked {
+    /// Grid index.
+    pub index: u64,
+    /// Weighted λ_min.
+    pub score: f64,
+    /// λ_min in SI units.
+    pub lambda_min: f64,
+    /// The point's CSV row (without `rank`, with its newline).
+    pub row: Vec<u8>,
+}
+
+impl Eq for Ranked {}
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Ranked {
+    /// Greater is better: a larger score, then a smaller index.
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.score
+            .total_cmp(&other.score)
+            .then_with(|| other.index.cmp(&self.index))
+    }
+}
+
+/// The k best points seen so far (a bounded min-heap).
+#[derive(Clone, Debug, Default)]
+pub struct TopK {
+    k: usize,
+    heap: BinaryHeap<Reverse<Ranked>>,
+}
+
+impl TopK {
+    /// An empty list of capacity k. Memory grows with the points offered, never with `k`
+    /// alone: a `top` larger than the grid holds every ranked point and no more (the heap
+    /// starts with room for at most [`TopK::PREALLOCATED`] points).
+    pub fn new(k: usize) -> Self {
+        TopK {
+            k,
+            heap: BinaryHeap::with_capacity(k.min(Self::PREALLOCATED) + 1),
+        }
+    }
+
+    /// The most points a new list makes room for before any is offered.
+    pub const PREALLOCATED: usize = 64;
+
+    /// Whether a point with this score and index would enter the list.
+    #[inline]
+    pub fn admits(&self, score: f64, index: u64) -> bool {
+        if self.k == 0 {
+            return false;
+        }
+        if self.heap.len() < self.k {
+            return true;
+        }
+        let worst = &self.heap.peek().expect("non-empty").0;
+        score
+            .total_cmp(&worst.score)
+            .then_with(|| worst.index.cmp(&index))
+            == Ordering::Greater
+    }
+
+    /// Offers a point.
+    pub fn push(&mut self, r: Ranked) {
+        if self.admits(r.score, r.index) {
+            self.heap.push(Reverse(r));
+            if self.heap.len() > self.k {
+                self.heap.pop();
+            }
+        }
+    }
+
+    /// Merges another list.
+    pub fn merge(&mut self, other: TopK) {
+        for Reverse(r) in other.heap {
+            self.push(r);
+        }
+    }
+
+    /// The points, best first.
+    pub fn into_sorted(self) -> Vec<Ranked> {
+        let mut v: Vec<Ranked> = self.heap.into_iter().map(|r| r.0).collect();
+        v.sort_by(|a, b| b.cmp(a));
+        v
+    }
+}
+
+/// Where a sweep reports how many points it has done (a progress bar, or nothing), and where
+/// it asks whether to go on.
+pub trait Progress: Sync {
+    /// `n` more points are done.
+    fn advance(&self, n: u64);
+
+    /// Whether the caller wants the run to stop (an interrupted interactive caller). Asked by
+    /// the workers before every point; once it says true, the run stops within one point per
+    /// worker and returns [`SweepError::Stopped`]. Never, by default.
+    fn stop_requested(&self) -> bool {
+        false
+    }
+}
+
+/// No progress reporting.
+impl Progress for () {
+    fn advance(&self, _n: u64) {}
+}
+
+/// What a sweep found.
+#[derive(Clone, Debug)]
+pub struct SweepSummary {
+    /// Points evaluated.
+    pub points: u64,
+    /// How many points ended with each status, indexed like [`Status::ALL`].
+    pub counts: [u64; Status::ALL.len()],
+    /// The best points, best first.
+    pub best: Vec<Ranked>,
+}
+
+/// Where the rows of [`run_table`] go: Arrow batches of the table of
+/// [`crate::run::columns::schema`], in index order.
+pub trait TableSink {
+    /// The next rows (any number; the rows of one chunk).
+    fn write_batch(&mut self, batch: &RecordBatch) -> std::io::Result<()>;
+}
+
+/// Collects the batches in memory.
+impl TableSink for Vec<RecordBatch> {
+    fn write_batch(&mut self, batch: &RecordBatch) -> std::io::Result<()> {
+        self.push(batch.clone());
+        Ok(())
+    }
+}
+
+/// Which rows the workers build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Rows {
+    /// None (`--no-csv`): the best list's rows only.
+    None,
+    /// CSV text.
+    Csv,
+    /// Arrow columns.
+    Table,
+}
+
+/// The result of one chunk.
+struct ChunkOut {
+    bytes: Vec<u8>,
+    batch: Option<Result<RecordBatch, RowsError>>,
+    counts: [u64; Status::ALL.len()],
+    top: TopK,
+    /// The run was stopped before the chunk was complete.
+    stopped: bool,
+}
+
+/// Row buffers handed back by the writer, so that chunks reuse memory instead of mapping
+/// fresh pages for every chunk.
+type BufferPool = Mutex<Vec<Vec<u8>>>;
+
+fn take_buffer(pool: &BufferPool, capacity: usize) -> Vec<u8> {
+    let reused = pool.lock().ok().and_then(|mut p| p.pop());
+    let mut buf = reused.unwrap_or_default();
+    buf.clear();
+    buf.reserve(capacity);
+    buf
+}
+
+fn evaluate_chunk(
+    ev: &mut PointEvaluator<'_>,
+    range: Range<u64>,
+    opts: &SweepOptions,
+    rows: Rows,
+    columns: &mut ColumnBuilder,
+    progress: &dyn Progress,
+    buffers: &BufferPool,
+) -> ChunkOut {
+    let scenario = ev.scenario();
+    let n = (range.end - range.start) as usize;
+    let csv = rows == Rows::Csv;
+    let mut out = ChunkOut {
+        bytes: if csv {
+            take_buffer(buffers, n * 32 * (8 + scenario.fingers.len()))
+        } else {
+            Vec::new()
+        },
+        batch: None,
+        counts: [0; Status::ALL.len()],
+        top: TopK::new(opts.top),
+        stopped: false,
+    };
+    let mut scratch = Vec::new();
+    for index in range {
+        if progress.stop_requested() {
+            out.stopped = true;
+            break;
+        }
+        // Without rows the planning outputs are needed only for the rows of the best list:
+        // they are completed below for a point that enters it.
+        if rows == Rows::None {
+            ev.evaluate_unplanned(index);
+        } else {
+            ev.evaluate(index);
+        }
+        if rows == Rows::Table {
+            columns.push(ev, index);
+        }
+        let a = &ev.analysis;
+        out.counts[a.status.index()] += 1;
+        let start = out.bytes.len();
+        if csv {
+            write_row(
+                &mut out.bytes,
+                scenario,
+                index,
+                &ev.vars,
+                a,
+                ev.has_detail.then_some(&ev.detail),
+            );
+        }
+        if a.status == Status::Ok {
+            if let (Some(score), Some(lmin)) = (scenario.objective().score(a), a.lambda_min()) {
+                if score.is_finite() && out.top.admits(score, index) {
+                    let row = if !opts.rows {
+                        Vec::new()
+                    } else if csv {
+                        out.bytes[start..].to_vec()
+                    } else {
+                        if rows == Rows::None {
+                            ev.complete_plan();
+                        }
+                        let a = &ev.analysis;
+                        scratch.clear();
+                        write_row(
+                            &mut scratch,
+                            scenario,
+                            index,
+                            &ev.vars,
+                            a,
+                            ev.has_detail.then_some(&ev.detail),
+                        );
+                        scratch.clone()
+                    };
+                    out.top.push(Ranked {
+                        index,
+                        score,
+                        lambda_min: lmin,
+                        row,
+                    });
+                }
+            }
+        }
+    }
+    if rows == Rows::Table {
+        out.batch = Some(columns.finish());
+    }
+    progress.advance(n as u64);
+    out
+}
+
+impl SweepSummary {
+    /// Adds the points of another part of the same shard (a resumed run's kept rows).
+    pub fn absorb(&mut self, other: SweepSummary, top: usize) {
+        self.points += other.points;
+        for (total, n) in self.counts.iter_mut().zip(other.counts) {
+            *total += n;
+        }
+        let mut list = TopK::new(top);
+        for r in self.best.drain(..).chain(other.best) {
+            list.push(r);
+        }
+        self.best = list.into_sorted();
+    }
+}
+
+/// Errors of a sweep run.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// Writing the rows to the sink failed.
+    #[error("writing the rows failed")]
+    Write(#[source] std::io::Error),
+    /// The thread pool could not be built.
+    #[error("could not start {} worker threads", threads.map_or(0, NonZeroUsize::get))]
+    Threads {
+        /// Requested threads (None: all cores).
+        threads: Option<NonZeroUsize>,
+        /// The reason.
+        #[source]
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// A worker thread panicked (a bug): the rows after the last written chunk are missing.
+    #[error("a sweep worker panicked")]
+    WorkerPanicked,
+    /// The Arrow columns of a chunk could not be built (a bug of the row definition).
+    #[error("building the table's columns failed")]
+    Rows(#[source] RowsError),
+    /// The caller asked the run to stop ([`Progress::stop_requested`]); the rows after the
+    /// last written chunk are missing.
+    #[error("the sweep was stopped before it was complete")]
+    Stopped,
+}
+
+/// Runs the sweep, writing rows (not the header) to `sink` in index order. With
+/// [`SweepOptions::skip`] the first `skip` rows of the shard are not evaluated (they are on
+/// disk already) and the summary covers the evaluated points only.
+pub fn run(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    sink: &mut dyn Write,
+    progress: &dyn Progress,
+) -> Result<SweepSummary, SweepError> {
+    let rows = if opts.csv { Rows::Csv } else { Rows::None };
+    run_rows(
+        scenario,
+        opts,
+        rows,
+        &mut |out| {
+            if rows == Rows::Csv {
+                sink.write_all(&out.bytes).map_err(SweepError::Write)?;
+            }
+            Ok(())
+        },
+        progress,
+    )
+}
+
+/// Runs the sweep as [`run`] does, handing the rows to `sink` as Arrow batches of the table
+/// of [`crate::run::columns::schema`] in index order (one batch per chunk of consecutive indices).
+pub fn run_table(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    sink: &mut dyn TableSink,
+    progress: &dyn Progress,
+) -> Result<SweepSummary, SweepError> {
+    run_rows(
+        scenario,
+        opts,
+        Rows::Table,
+        &mut |out| match &out.batch {
+            Some(Ok(batch)) => sink.write_batch(batch).map_err(SweepError::Write),
+            Some(Err(_)) => match out.batch.take() {
+                Some(Err(e)) => Err(SweepError::Rows(e)),
+                _ => Ok(()),
+            },
+            None => Ok(()),
+        },
+        progress,
+    )
+}
+
+/// The engine of [`run`] and [`run_table`]: `write` gets every chunk in index order.
+fn run_rows(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    rows: Rows,
+    write: &mut dyn FnMut(&mut ChunkOut) -> Result<(), SweepError>,
+    progress: &dyn Progress,
+) -> Result<SweepSummary, SweepError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = opts.threads {
+        builder = builder.num_threads(t.get());
+    }
+    let pool = builder.build().map_err(|source| SweepError::Threads {
+        threads: opts.threads,
+        source,
+    })?;
+    let threads = pool.current_num_threads();
+    let range = {
+        let r = opts.shard.range(scenario.len());
+        (r.start + opts.skip).min(r.end)..r.end
+    };
+    // Rows (CSV text or Arrow columns) in chunks small enough for a worker's buffers to stay
+    // in its cache (46 columns × 2048 rows of doubles are 0.75 MB; 8192 rows cost the Parquet
+    // sweep ~15 % more CPU in an A/B on 10⁶ rows), bare evaluation in bigger ones.
+    let chunk: u64 = if rows == Rows::None { 8192 } else { 2048 };
+    let n_chunks = (range.end - range.start).div_ceil(chunk);
+    // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
+    let window = (threads as u64 * 4).max(2);
+    let next_chunk = AtomicU64::new(0);
+    let order = Reorder {
+        state: Mutex::new(ReorderState::default()),
+        changed: Condvar::new(),
+    };
+    let buffers: BufferPool = Mutex::new(Vec::new());
+    // The Arrow value buffers of written batches, back to the workers (see `ColumnPool`).
+    let column_pool = std::sync::Arc::new(ColumnPool::default());
+    let mut counts = [0u64; Status::ALL.len()];
+    let mut top = TopK::new(opts.top);
+
+    let written = std::thread::scope(|s| -> Result<(), SweepError> {
+        // The workers: rayon threads that take the next chunk index, wait while they would run
+        // more than `window` chunks ahead of the writer, and hand their chunk to the writer.
+        let workers = s.spawn(|| {
+            // Should a worker panic, the writer must not wait for its chunk forever.
+            let _stop = StopOnDrop(&order);
+            pool.broadcast(|_| {
+                let mut ev = PointEvaluator::new(scenario);
+                let mut columns = ColumnBuilder::new(
+                    scenario,
+                    if rows == Rows::Table {
+                        chunk as usize
+                    } else {
+                        0
+                    },
+                )
+                .with_pool(column_pool.clone());
+                loop {
+                    let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);
+                    if c >= n_chunks {
+                        break;
+                    }
+                    if !order.wait_for_room(c, window) {
+                        break; // the writer stopped
+                    }
+                    let start = range.start + c * chunk;
+                    let out = evaluate_chunk(
+                        &mut ev,
+                        start..(start + chunk).min(range.end),
+                        opts,
+                        rows,
+                        &mut columns,
+                        progress,
+                        &buffers,
+                    );
+                    order.put(c, out);
+                }
+            });
+        });
+        // The writer (this thread): chunks in index order.
+        let mut result = Ok(());
+        for c in 0..n_chunks {
+            let Some(mut out) = order.take(c) else { break };
+            for (total, n) in counts.iter_mut().zip(out.counts) {
+                *total += n;
+            }
+            top.merge(std::mem::take(&mut out.top));
+            if out.stopped && result.is_ok() {
+                result = Err(SweepError::Stopped);
+                order.stop();
+            }
+            if result.is_ok() {
+                result = write(&mut out);
+                if result.is_err() {
+                    order.stop();
+                }
+            }
+            if let Ok(mut pool) = buffers.lock() {
+                pool.push(out.bytes);
+            }
+            if let Some(Ok(batch)) = out.batch {
+                column_pool.give(batch);
+            }
+        }
+        order.stop();
+        workers.join().map_err(|_| SweepError::WorkerPanicked)?;
+        result
+    });
+    written?;
+    Ok(SweepSummary {
+        points: range.end - range.start,
+        counts,
+        best: top.into_sorted(),
+    })
+}
+
+/// Stops the reorder buffer when dropped (also while unwinding).
+struct StopOnDrop<'a>(&'a Reorder);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.stop();
+    }
+}
+
+/// Chunks evaluated out of order, waiting to be written in order.
+#[derive(Default)]
+struct ReorderState {
+    /// The next chunk the writer needs.
+    next: u64,
+    /// Finished chunks not yet written.
+    ready: BTreeMap<u64, ChunkOut>,
+    /// The writer has stopped (done or failed).
+    stopped: bool,
+}
+
+/// The bounded reorder buffer between the workers and the writer.
+struct Reorder {
+    state: Mutex<ReorderState>,
+    changed: Condvar,
+}
+
+impl Reorder {
+    fn lock(&self) -> std::sync::MutexGuard<'_, ReorderState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Blocks while chunk `c` is `window` or more chunks ahead of the writer; false if the
+    /// writer has stopped.
+    fn wait_for_room(&self, c: u64, window: u64) -> bool {
+        let mut st = self.lock();
+        while !st.stopped && c >= st.next + window {
+            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
+        }
+        !st.stopped
+    }
+
+    fn put(&self, c: u64, out: ChunkOut) {
+        self.lock().ready.insert(c, out);
+        self.changed.notify_all();
+    }
+
+    /// Waits for chunk `c` (the next in order) and removes it.
+    fn take(&self, c: u64) -> Option<ChunkOut> {
+        let mut st = self.lock();
+        loop {
+            if let Some(out) = st.ready.remove(&c) {
+                st.next = c + 1;
+                drop(st);
+                self.changed.notify_all();
+                return Some(out);
+            }
+            if st.stopped {
+                return None;
+            }
+            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn stop(&self) {
+        self.lock().stopped = true;
+        self.changed.notify_all();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_grid() {
+        for len in [0u64, 1, 7, 100, 1001] {
+            for n in 1..6 {
+                let mut next = 0;
+                for k in 0..n {
+                    let r = Shard { k, n }.range(len);
+                    assert_eq!(r.start, next);
+                    next = r.end;
+                }
+                assert_eq!(next, len);
+            }
+        }
+        assert_eq!("1/3".parse(), Ok(Shard { k: 1, n: 3 }));
+        assert_eq!(" 2 / 5 ".parse(), Ok(Shard { k: 2, n: 5 }));
+        assert_eq!(Shard { k: 2, n: 5 }.to_string(), "2/5");
+        for bad in ["3/3", "0/0", "a/b", "1", "-1/3", "1/3/4"] {
+            assert_eq!(
+                bad.parse::<Shard>(),
+                Err(ShardError {
+                    given: bad.to_owned()
+                }),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn top_k_keeps_best_and_breaks_ties_by_index() {
+        let mut t = TopK::new(2);
+        for (i, s) in [(0, 1.0), (1, 3.0), (2, 3.0), (3, 2.0), (4, 3.0)] {
+            t.push(Ranked {
+                index: i,
+                score: s,
+                lambda_min: s,
+                row: Vec::new(),
+            });
+        }
+        let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
+        assert_eq!(v, vec![1, 2]);
+    }
+
+    #[test]
+    fn a_list_longer_than_the_points_holds_them_all_in_their_own_room() {
+        // `[select] top = 1000000000` once reserved 48 GB before the first point.
+        let mut t = TopK::new(1_000_000_000);
+        assert!(t.heap.capacity() <= TopK::PREALLOCATED + 1);
+        for (i, s) in [(0, 2.0), (1, 1.0), (2, 3.0)] {
+            t.push(Ranked {
+                index: i,
+                score: s,
+                lambda_min: s,
+                row: Vec::new(),
+            });
+        }
+        let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
+        assert_eq!(v, vec![2, 0, 1]);
+    }
+}
