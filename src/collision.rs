@@ -26,7 +26,9 @@
 //! Some((contact_point_b, outward_normal_b)))` on a reused body (the finger's placed
 //! kinematics, any number n of joints: n + 1 segments base → joint 1 → … → joint n →
 //! tip-circle centre), or for a locator [`FingerBody::set_tip`] (its tip circle alone); then [`check`]`(&outline, &object_pose, &bodies)` → `Option<Collision>`
-//! (the first collision, fingers in order, segments before the tip, tip pairs last).
+//! (the first collision, fingers in order, segments before the tip, tip pairs last). The same
+//! test in its two parts, for a caller that keeps a finger's own result where its inputs
+//! repeat: [`finger_collision`] per finger in order, then [`tip_pair_collision`].
 
 use crate::chain::Kinematics;
 use crate::geometry::{Pose, Vec2};
@@ -115,34 +117,49 @@ pub enum Collision {
 }
 
 /// The contract's collision check (see the module header): fingers in order, each finger's
-/// segments from the base out, then its tip; tip pairs last. No allocation.
+/// segments from the base out, then its tip ([`finger_collision`]); tip pairs last
+/// ([`tip_pair_collision`]). No allocation.
 pub fn check(outline: &Outline, object: &Pose, fingers: &[FingerBody]) -> Option<Collision> {
     let to_o = object.inverse();
     for (i, f) in fingers.iter().enumerate() {
-        let tip = to_o.apply(f.tip);
-        let mut prev = None;
-        for (k, &b) in f.points.iter().chain(std::iter::once(&f.tip)).enumerate() {
-            let b = if k == f.points.len() {
-                tip
-            } else {
-                to_o.apply(b)
-            };
-            if let Some(a) = prev {
-                if segment_exceeds(outline, a, b, TOLERANCE) {
-                    return Some(Collision::Link {
-                        finger: i,
-                        segment: k - 1,
-                        depth: segment_depth(outline, a, b),
-                    });
-                }
-            }
-            prev = Some(b);
-        }
-        if let Some(c) = tip_collision(outline, i, tip, f.tip, f.tip_radius, f.contact) {
+        if let Some(c) = finger_collision(outline, &to_o, i, f) {
             return Some(c);
         }
     }
-    tip_pairs(fingers.len(), |i| (fingers[i].tip, fingers[i].tip_radius))
+    tip_pair_collision(fingers.len(), |i| (fingers[i].tip, fingers[i].tip_radius))
+}
+
+/// Finger `i`'s own part of [`check`]: the first of its segments (from the base out) that
+/// enters the object, else its tip circle's overlap away from its contact. `to_o` maps Σb
+/// into Σo (the inverse of the object pose). It reads only this finger's body, the outline
+/// and the pose, so where those repeat, so does its result (the sweep tables it per value of
+/// the finger's location variable, `point.rs`). No allocation.
+pub fn finger_collision(
+    outline: &Outline,
+    to_o: &Pose,
+    i: usize,
+    f: &FingerBody,
+) -> Option<Collision> {
+    let tip = to_o.apply(f.tip);
+    let mut prev = None;
+    for (k, &b) in f.points.iter().chain(std::iter::once(&f.tip)).enumerate() {
+        let b = if k == f.points.len() {
+            tip
+        } else {
+            to_o.apply(b)
+        };
+        if let Some(a) = prev {
+            if segment_exceeds(outline, a, b, TOLERANCE) {
+                return Some(Collision::Link {
+                    finger: i,
+                    segment: k - 1,
+                    depth: segment_depth(outline, a, b),
+                });
+            }
+        }
+        prev = Some(b);
+    }
+    tip_collision(outline, i, tip, f.tip, f.tip_radius, f.contact)
 }
 
 /// The tip-circle test of finger `i`: its tip circle (centre `tip_o` in Σo, `tip` in Σb)
@@ -166,10 +183,10 @@ fn tip_collision(
     (overlap > TOLERANCE).then_some(Collision::Tip { finger: i, overlap })
 }
 
-/// The finger-pair test over `n` fingers, `tip(i)` the centre (Σb) and radius of finger i's
-/// tip circle: the first pair (in order) whose circles overlap.
+/// The finger-pair test of [`check`] over `n` fingers, `tip(i)` the centre (Σb) and radius of
+/// finger i's tip circle: the first pair (in order) whose circles overlap.
 #[inline]
-fn tip_pairs(n: usize, tip: impl Fn(usize) -> (Vec2, f64)) -> Option<Collision> {
+pub fn tip_pair_collision(n: usize, tip: impl Fn(usize) -> (Vec2, f64)) -> Option<Collision> {
     for i in 0..n {
         for j in i + 1..n {
             let ((a, ra), (b, rb)) = (tip(i), tip(j));

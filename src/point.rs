@@ -53,6 +53,9 @@ pub struct PointEvaluator<'s> {
     forces: Vec<Vec2>,
     /// The collision bodies of the fingers (reused buffers).
     bodies: Vec<FingerBody>,
+    /// Per finger at the last point, where its own collision result is kept in `memo`
+    /// (the entry) and that result where it was already known.
+    touch: Vec<(Option<usize>, Option<Option<collision::Collision>>)>,
     known: Vec<FingerKnown>,
     memo: PlanMemo,
     /// Whether the modal outputs of the last point were left for [`PointEvaluator::complete_plan`]
@@ -90,6 +93,7 @@ impl<'s> PointEvaluator<'s> {
             contacts: Vec::with_capacity(n),
             forces: vec![Vec2::zeros(); n],
             bodies: Vec::new(),
+            touch: vec![(None, None); n],
             known: vec![
                 FingerKnown {
                     q: true,
@@ -331,8 +335,11 @@ impl<'s> PointEvaluator<'s> {
     /// Whether the instantiated grasp collides with the object's outline (only with
     /// `[object.shape]`): [`collision::check`] on every finger's chain and tip circle, placed
     /// at its base (fixed, or derived from the contact). A fixed base that misses its
-    /// contact is left to the analysis (`invalid_input`). Allocation-free once the bodies
-    /// have their size.
+    /// contact is left to the analysis (`invalid_input`). A finger's own part of the test
+    /// ([`collision::finger_collision`]) is looked up in the plan tables where its inputs
+    /// repeat (`scenario/memo.rs`): the same result, bit for bit, as computing it. The pairs
+    /// of tip circles are tested at every point. Allocation-free once the bodies have their
+    /// size.
     fn collides(&mut self) -> bool {
         if self.scenario.object.shape.is_none() {
             return false;
@@ -342,24 +349,54 @@ impl<'s> PointEvaluator<'s> {
         if self.bodies.len() != n {
             self.bodies.resize_with(n, FingerBody::default);
         }
-        for (i, (f, body)) in self.grasp.fingers.iter().zip(&mut self.bodies).enumerate() {
+        self.touch.resize(n, (None, None));
+        let fingers = self.grasp.fingers.iter().zip(&mut self.bodies);
+        for (i, ((f, body), touch)) in fingers.zip(&mut self.touch).enumerate() {
             let c = f.contact_frame(&pose);
             // The analysis' placement cache: the analysis that follows reuses this placement.
             let Ok(kin) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
-            if f.is_locator() {
+            let entry = self.program.collision_entry(self.scenario, i, &self.vars);
+            let known = entry.and_then(|d| self.memo.collision(i, d));
+            *touch = (entry, known);
+            if known.is_some() {
+                // Only the tip circle is read (by the pair test).
+                body.tip = kin.p_kf;
+                body.tip_radius = f.tip_radius;
+            } else if f.is_locator() {
                 // A locator's only body is its tip circle.
                 body.set_tip(kin.p_kf, f.tip_radius, Some((c.p, c.n)));
             } else {
                 body.set(kin, f.tip_radius, Some((c.p, c.n)));
             }
         }
-        // The point's outline (with a swept shape value) or the scenario's.
-        self.collision = self
-            .memo
-            .outline(self.scenario)
-            .and_then(|o| collision::check(o, &pose, &self.bodies));
+        // The order of `collision::check`: each finger's own test, then the tip pairs.
+        let to_o = pose.inverse();
+        for i in 0..n {
+            let own = match self.touch[i] {
+                (_, Some(known)) => known,
+                (entry, None) => {
+                    // The point's outline (with a swept shape value) or the scenario's.
+                    let Some(outline) = self.memo.outline(self.scenario) else {
+                        self.collision = None;
+                        return false;
+                    };
+                    let own = collision::finger_collision(outline, &to_o, i, &self.bodies[i]);
+                    if let Some(d) = entry {
+                        self.memo.keep_collision(i, d, own);
+                    }
+                    own
+                }
+            };
+            if own.is_some() {
+                self.collision = own;
+                return true;
+            }
+        }
+        let bodies = &self.bodies;
+        self.collision =
+            collision::tip_pair_collision(n, |i| (bodies[i].tip, bodies[i].tip_radius));
         self.collision.is_some()
     }
 

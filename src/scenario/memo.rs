@@ -17,6 +17,15 @@
 //! none per point); a variable with more than [`MAX_VALUES`] values is not tabled. Units are
 //! those of the grasp: m, rad, 1/m.
 //!
+//! The sweep's collision test is tabled the same way, one finger at a time: a finger's own
+//! part of it ([`finger_collision`](crate::collision::finger_collision): its chain and tip
+//! circle against the object) reads only the outline, the object pose and that finger's placed
+//! contact, joint values, base and tip radius, so where those are constants or come from the
+//! tables above, its result is kept per value index too (or once, for a finger whose inputs
+//! are all constant: a clamp at a set place) in a [`CollisionTable`], filled by the point
+//! evaluator (`point.rs`) with the result of the same function. The pairs of tip circles are
+//! tested at every point (they read two fingers).
+//!
 //! Where a shape value depends on a sweep variable, nothing is tabled (the outline changes);
 //! instead [`PlanMemo`] keeps the outline of each distinct set of shape values it has built
 //! (allocating once per set, not at a point that repeats one).
@@ -24,6 +33,7 @@
 use super::errors::{FieldPath, PointError, PointProblem};
 use super::grid::SweepValues;
 use super::spec::Scenario;
+use crate::collision::Collision;
 use crate::geometry::{Angle, Vec2};
 use crate::shape::Outline;
 use crate::status::Status;
@@ -93,12 +103,31 @@ impl FingerTable {
     }
 }
 
+/// One finger's own collision results ([`crate::collision::finger_collision`]) per value
+/// index of its location variable, or a single entry for a finger whose inputs are all
+/// constant; `None` until the first point with that value computes it.
+#[derive(Clone, Debug)]
+pub(crate) struct CollisionTable {
+    results: Box<[Option<Option<Collision>>]>,
+}
+
+impl CollisionTable {
+    /// An empty table of `len` entries.
+    pub fn new(len: u64) -> Self {
+        CollisionTable {
+            results: vec![None; len as usize].into_boxed_slice(),
+        }
+    }
+}
+
 /// The tables of one evaluator, per finger (`None`: the finger is not tabled), and the
 /// outlines of a swept shape (one per distinct set of shape values, built the first time:
 /// allocation happens then, not at a repeated value).
 #[derive(Clone, Debug, Default)]
 pub struct PlanMemo {
     pub(crate) fingers: Vec<Option<FingerTable>>,
+    /// Per finger, its own collision results (`None`: not tabled).
+    pub(crate) collisions: Vec<Option<CollisionTable>>,
     /// The outline of the current point, where a shape value is swept.
     pub(crate) current: Option<Arc<Outline>>,
     pub(crate) outlines: HashMap<Vec<u64>, Result<Arc<Outline>, PointError>>,
@@ -150,6 +179,28 @@ impl PlanMemo {
         };
         self.current = Some(built?);
         Ok(())
+    }
+
+    /// Finger `i`'s own collision result kept at entry `d`
+    /// ([`PointProgram::collision_entry`](super::PointProgram)): `None` where it is not known
+    /// yet (or the finger is not tabled), `Some(None)` for no collision.
+    #[inline]
+    pub(crate) fn collision(&self, i: usize, d: usize) -> Option<Option<Collision>> {
+        *self.collisions.get(i)?.as_ref()?.results.get(d)?
+    }
+
+    /// Keeps `result` as finger `i`'s own collision result at entry `d` (nothing where the
+    /// finger is not tabled).
+    #[inline]
+    pub(crate) fn keep_collision(&mut self, i: usize, d: usize, result: Option<Collision>) {
+        let entry = self
+            .collisions
+            .get_mut(i)
+            .and_then(Option::as_mut)
+            .and_then(|t| t.results.get_mut(d));
+        if let Some(e) = entry {
+            *e = Some(result);
+        }
     }
 
     /// The outline of the current point, where a shape value is swept.

@@ -14,7 +14,7 @@
 //! Forces that are assigned are left at zero in the grasp.
 
 use super::errors::{FieldPath, PointError, PointProblem};
-use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
+use super::memo::{index_of, CollisionTable, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{has_finite_square, Field, ForceBounds, Slot, TOO_LARGE};
 use super::spec::{ContactGeometry, FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
@@ -671,29 +671,8 @@ impl Scenario {
     /// other input of it is swept (the object pose, the finger's chain, joint values, tip,
     /// tip radius and base, a branch variable).
     fn tables(&self, at_bindings: &[AtBinding]) -> Vec<Option<Table>> {
-        let mut other_swept = vec![false; self.fingers.len()];
-        let mut pose_swept = false;
-        self.fields(|field| {
-            if let Field::Num(slot, p) = field {
-                if p.is_constant() {
-                    return;
-                }
-                match slot {
-                    Slot::ObjectPose(_) => pose_swept = true,
-                    Slot::Offset(i, ..)
-                    | Slot::Q(i, _)
-                    | Slot::Tip(i, _)
-                    | Slot::TipRadius(i)
-                    | Slot::BaseAngle(i)
-                    | Slot::Base(i, _)
-                    | Slot::JointLimit(i, ..) => other_swept[i] = true,
-                    _ => {}
-                }
-            }
-        });
-        for (swept, spec) in other_swept.iter_mut().zip(&self.fingers) {
-            *swept |= spec.branch_var.is_some();
-        }
+        let swept = self.hand_inputs_swept();
+        let (pose_swept, other_swept) = (swept.pose, &swept.hand);
         let mut tables = vec![None; self.fingers.len()];
         for b in at_bindings {
             if self
@@ -721,6 +700,68 @@ impl Scenario {
             }
         }
         tables
+    }
+
+    /// Which inputs of the fingers' placement and hand solve are swept (see
+    /// [`Scenario::tables`]).
+    fn hand_inputs_swept(&self) -> HandInputs {
+        let n = self.fingers.len();
+        let mut swept = HandInputs {
+            pose: false,
+            hand: vec![false; n],
+            contact: vec![false; n],
+        };
+        self.fields(|field| {
+            if let Field::Num(slot, p) = field {
+                if p.is_constant() {
+                    return;
+                }
+                match slot {
+                    Slot::ObjectPose(_) => swept.pose = true,
+                    Slot::Offset(i, ..)
+                    | Slot::Q(i, _)
+                    | Slot::Tip(i, _)
+                    | Slot::TipRadius(i)
+                    | Slot::BaseAngle(i)
+                    | Slot::Base(i, _)
+                    | Slot::JointLimit(i, ..) => swept.hand[i] = true,
+                    Slot::Point(i, _)
+                    | Slot::Normal(i)
+                    | Slot::Curvature(i)
+                    | Slot::Radius(i)
+                    | Slot::At(i) => swept.contact[i] = true,
+                    _ => {}
+                }
+            }
+        });
+        for (swept, spec) in swept.hand.iter_mut().zip(&self.fingers) {
+            *swept |= spec.branch_var.is_some();
+        }
+        swept
+    }
+
+    /// Per finger, how its own collision result is tabled (see [`Touch`]): by the value of
+    /// its location variable where its placement and hand solve are (`tables[i]` with
+    /// `solve`), once where every input of it is constant; never with a swept shape value
+    /// or without a shape.
+    fn touches(&self, tables: &[Option<Table>]) -> Vec<Option<Touch>> {
+        let constant_outline = self
+            .object
+            .shape
+            .as_ref()
+            .is_some_and(|s| s.swept.is_none());
+        if !constant_outline {
+            return vec![None; self.fingers.len()];
+        }
+        let swept = self.hand_inputs_swept();
+        (0..self.fingers.len())
+            .map(|i| match tables.get(i).copied().flatten() {
+                Some(t) if t.solve => Some(Touch::ByValue),
+                Some(_) => None,
+                None if !swept.pose && !swept.hand[i] && !swept.contact[i] => Some(Touch::Constant),
+                None => None,
+            })
+            .collect()
     }
 
     /// Compiles the scenario for fast per-point instantiation: constants are resolved once
@@ -783,10 +824,12 @@ impl Scenario {
         };
         let iks = self.constant_iks(&template);
         let tables = self.tables(&at_bindings);
+        let touches = self.touches(&tables);
         PointProgram {
             needs: PlanNeeds::of(self),
             iks,
             tables,
+            touches,
             template,
             bounds,
             method: self.assign_method(),
@@ -810,6 +853,34 @@ struct Table {
     var: usize,
     len: u64,
     solve: bool,
+}
+
+/// Which inputs of the fingers' geometry a scenario sweeps ([`Scenario::tables`],
+/// [`Scenario::touches`]).
+struct HandInputs {
+    /// The object pose.
+    pose: bool,
+    /// Per finger, an input of its placement or hand solve other than its contact: chain
+    /// offsets, joint values, tip, tip radius, base, base angle, joint limits, a branch
+    /// variable.
+    hand: Vec<bool>,
+    /// Per finger, its contact: `at`, point, normal, curvature.
+    contact: Vec<bool>,
+}
+
+/// How a finger's own collision result ([`finger_collision`](crate::collision::finger_collision):
+/// its chain and tip circle against the object) is tabled in a [`PlanMemo`]. That result reads
+/// the outline, the object pose, the finger's placed contact (point and normal), its chain with
+/// its joint values, its base and its tip radius, nothing else. Where the outline is constant
+/// these are either all constant, or (a finger tabled with `solve`, see [`Table`]) functions
+/// of the value of the finger's location variable: its contact is tabled per value, and so
+/// is (or is constant) its hand solve, which sets the joint values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Touch {
+    /// Every input is constant: one entry.
+    Constant,
+    /// One entry per value of the finger's tabled variable.
+    ByValue,
 }
 
 /// Which per-point planning and modal work a scenario can need, decided once at compile
@@ -856,6 +927,8 @@ pub struct PointProgram {
     iks: Vec<Option<Ik>>,
     /// Per finger, how it is tabled in a [`PlanMemo`] (see [`Table`]).
     tables: Vec<Option<Table>>,
+    /// Per finger, how its own collision result is tabled (see [`Touch`]).
+    touches: Vec<Option<Touch>>,
     template: Grasp,
     bounds: ForceBounds,
     method: Option<ForceMethod>,
@@ -897,7 +970,36 @@ impl PointProgram {
                 .iter()
                 .map(|t| t.map(|t| FingerTable::new(t.len, t.solve)))
                 .collect(),
+            collisions: self
+                .touches
+                .iter()
+                .zip(&self.tables)
+                .map(|(touch, table)| {
+                    let len = match (touch, table) {
+                        (Some(Touch::Constant), _) => 1,
+                        (Some(Touch::ByValue), Some(t)) => t.len,
+                        _ => return None,
+                    };
+                    Some(CollisionTable::new(len))
+                })
+                .collect(),
             ..PlanMemo::default()
+        }
+    }
+
+    /// Where finger `i`'s own collision result at `vars` is kept in a [`PlanMemo`] from
+    /// [`PointProgram::memo`] ([`PlanMemo::collision`]): its entry, `None` where it is not
+    /// tabled (and between grid values). Allocation-free.
+    #[inline]
+    pub(crate) fn collision_entry(
+        &self,
+        scenario: &Scenario,
+        i: usize,
+        vars: &[f64],
+    ) -> Option<usize> {
+        match self.touches.get(i).copied().flatten()? {
+            Touch::Constant => Some(0),
+            Touch::ByValue => self.value_index(scenario, i, vars),
         }
     }
 
