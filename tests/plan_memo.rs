@@ -1,9 +1,15 @@
 //! The per-value tables of the planning path (`src/scenario/memo.rs`): a point instantiated
 //! with tables filled by earlier points (in any order) is bit for bit the point instantiated
 //! without them, statuses included, on grids with corners, unreachable targets, joint limits
-//! and collisions, and between grid values (where nothing is tabled).
+//! and collisions, and between grid values (where nothing is tabled). The same for whole
+//! evaluated points, whose collision test is tabled per finger: an evaluator that has seen
+//! other points gives what a fresh one (every table empty) gives, collisions of every kind
+//! included.
 
+use graspopt::analysis::Analysis;
+use graspopt::collision::Collision;
 use graspopt::model::Grasp;
+use graspopt::point::PointEvaluator;
 use graspopt::scenario::{PlanMemo, PointError, PointProgram, Scenario};
 
 /// A polygon plate (sharp corners, so `corner` points) held by two fixed hands swept along
@@ -132,5 +138,120 @@ fn tabled_points_equal_untabled_ones_in_the_shipped_planning_scenarios() {
     ] {
         let text = std::fs::read_to_string(format!("scenarios/{name}.toml")).unwrap();
         check(&text);
+    }
+}
+
+/// The L-bracket fixture of issue 19 (`tests/data/bracket_fixture.toml`: three locators swept
+/// along its edges, a clamp at a set place, so one finger whose collision inputs are all
+/// constant) on a coarse grid that reaches the two bottom locators' overlapping tips, with a
+/// fifth finger swept along the inner edge into the concave corner (its chain comes from
+/// above, clear of the bracket; its tip circle overlaps the other arm near the corner).
+fn bracket_with_a_corner_finger() -> String {
+    let text = std::fs::read_to_string("tests/data/bracket_fixture.toml").unwrap();
+    let grid = |line: &str| {
+        text.lines()
+            .find(|l| l.starts_with(line))
+            .unwrap()
+            .to_string()
+    };
+    text.replace(
+        &grid("s1 = "),
+        "s1 = { from = 0.86, to = 0.995, steps = 10 }",
+    )
+    .replace(
+        &grid("s2 = "),
+        "s2 = { from = 0.005, to = 0.14, steps = 10 }",
+    )
+    .replace(
+        &grid("s3 = "),
+        "s3 = { from = 0.66, to = 0.835, steps = 3 }\ns4 = { from = 0.3, to = 0.442, steps = 8 }",
+    ) + r#"
+[[finger]]
+name = "P"
+links = [0.01, 0.01]
+angles = ["pi/4", "pi/2"]
+base_angle = "pi/2"
+tip_radius = 0.003
+stiffness = { prismatic = [1e4, 1e4] }
+[finger.contact]
+at = "s4"
+mode = "rolling"
+friction = 0.2
+"#
+}
+
+/// What an evaluated point reports (every output, not the evaluator's reused buffers), in a
+/// Debug form that shows every float exactly.
+fn reported(a: &Analysis) -> String {
+    format!(
+        "{:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
+        a.status,
+        a.g,
+        a.h,
+        a.eigen,
+        a.weighted_lambda_min,
+        a.residual,
+        a.stable,
+        a.force_objective,
+        a.force_gap,
+        a.force_optimum,
+        a.modal_lambda_min,
+        a.natural_freq_min,
+        a.invalid,
+        a.fingers(),
+        a.plan()
+    )
+}
+
+/// Every grid point (and a point between grid values) evaluated by one evaluator in an order
+/// that reuses every table entry from other points, and by a fresh evaluator: the same
+/// analysis and collision bit for bit. Returns the collisions' kinds seen.
+fn check_evaluated(text: &str) -> std::collections::BTreeSet<&'static str> {
+    let s = Scenario::from_toml(text).unwrap();
+    let mut warm = PointEvaluator::new(&s);
+    let n = s.len();
+    let order = (0..n).rev().chain((0..n).map(|i| (i * 7) % n));
+    let mut kinds = std::collections::BTreeSet::new();
+    for index in order {
+        let a = reported(warm.evaluate(index));
+        let mut cold = PointEvaluator::new(&s);
+        assert_eq!(a, reported(cold.evaluate(index)), "point {index}");
+        assert_eq!(warm.collision(), cold.collision(), "point {index}");
+        kinds.insert(match warm.collision() {
+            None => "none",
+            Some(Collision::Link { .. }) => "link",
+            Some(Collision::Tip { .. }) => "tip",
+            Some(Collision::Tips { .. }) => "tips",
+        });
+    }
+    // Between grid values (nothing is tabled for the swept fingers).
+    let (mut vars, mut next) = (vec![0.0; s.grid.vars.len()], vec![0.0; s.grid.vars.len()]);
+    for index in (0..n.saturating_sub(1)).step_by(5) {
+        s.grid.point(index, &mut vars);
+        s.grid.point(index + 1, &mut next);
+        let mid: Vec<f64> = vars.iter().zip(&next).map(|(a, b)| 0.5 * (a + b)).collect();
+        let a = reported(warm.evaluate_values(&mid));
+        let mut cold = PointEvaluator::new(&s);
+        let b = reported(cold.evaluate_values(&mid));
+        assert_eq!(a, b, "between {index} and {}", index + 1);
+        assert_eq!(warm.collision(), cold.collision());
+    }
+    kinds
+}
+
+#[test]
+fn tabled_collision_tests_equal_untabled_ones_at_tip_and_tip_pair_collisions() {
+    let kinds = check_evaluated(&bracket_with_a_corner_finger());
+    for k in ["none", "tip", "tips"] {
+        assert!(kinds.contains(k), "{k} among {kinds:?}");
+    }
+}
+
+#[test]
+fn tabled_collision_tests_equal_untabled_ones_with_fixed_hands_and_link_collisions() {
+    // Fixed hands solved by inverse kinematics (their joint values come from the tables too).
+    let kinds = check_evaluated(CORNERS);
+    for k in ["none", "link"] {
+        assert!(kinds.contains(k), "{k} among {kinds:?}");
     }
 }

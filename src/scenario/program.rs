@@ -1289,6 +1289,35 @@ friction = 0.5
     }
 
     #[test]
+    fn collision_results_are_tabled_where_their_inputs_repeat() {
+        use Touch::{ByValue, Constant};
+        let text = std::fs::read_to_string("tests/data/bracket_fixture.toml").unwrap();
+        let touches = |text: &str| Scenario::from_toml(text).unwrap().compile().touches;
+        // Three locators swept along the edges (placement per value), the clamp at a set place.
+        assert_eq!(
+            touches(&text),
+            vec![Some(ByValue), Some(ByValue), Some(ByValue), Some(Constant)]
+        );
+        // A swept tip radius: that finger is computed at every point.
+        let radius = text.replacen("tip_radius = 0.003", "tip_radius = \"0.003 + 0.01*s1\"", 1);
+        assert_eq!(
+            touches(&radius),
+            vec![None, Some(ByValue), Some(ByValue), Some(Constant)]
+        );
+        // A swept base angle of the clamp.
+        let angle = text.replace("base_angle = \"5*pi/4\"", "base_angle = \"5*pi/4 + s1\"");
+        assert_eq!(
+            touches(&angle),
+            vec![Some(ByValue), Some(ByValue), Some(ByValue), None]
+        );
+        // A swept object pose moves every finger relative to the object.
+        let pose = text.replace("mass = 0.05", "mass = 0.05\npose = [0, 0, \"0.01*s1\"]");
+        assert_eq!(touches(&pose), vec![None; 4]);
+        // Without a shape there is no collision test.
+        assert_eq!(touches(BASE), vec![None]);
+    }
+
+    #[test]
     fn a_hand_built_scenario_with_a_bad_constant_fails_every_point() {
         let mut s = scenario();
         if let ContactGeometry::Given { curvature, .. } = &mut s.fingers[0].contact.geometry {
