@@ -15,7 +15,7 @@
 //! limits, contacts `at` the outline) is `plan.rs`; both paths call it.
 
 use super::errors::{PointError, PointProblem};
-use super::memo::{index_of, FingerTable, PlanMemo, Solved, MAX_VALUES};
+use super::memo::{index_of, CollisionTable, FingerTable, PlanMemo, Solved, MAX_VALUES};
 use super::plan::{
     at_s, is_status, locate, mode_of, place_at, solve_finger, solve_hands, store, worse,
     write_placed, Ranges,
@@ -274,29 +274,8 @@ impl Scenario {
     /// other input of it is swept (the object pose, the finger's chain, joint values, tip,
     /// tip radius and base, a branch variable).
     fn tables(&self, at_bindings: &[AtBinding]) -> Vec<Option<Table>> {
-        let mut other_swept = vec![false; self.fingers.len()];
-        let mut pose_swept = false;
-        self.fields(|field| {
-            if let Field::Num(slot, p) = field {
-                if p.is_constant() {
-                    return;
-                }
-                match slot {
-                    Slot::ObjectPose(_) => pose_swept = true,
-                    Slot::Offset(i, ..)
-                    | Slot::Q(i, _)
-                    | Slot::Tip(i, _)
-                    | Slot::TipRadius(i)
-                    | Slot::BaseAngle(i)
-                    | Slot::Base(i, _)
-                    | Slot::JointLimit(i, ..) => other_swept[i] = true,
-                    _ => {}
-                }
-            }
-        });
-        for (swept, spec) in other_swept.iter_mut().zip(&self.fingers) {
-            *swept |= spec.branch_var.is_some();
-        }
+        let swept = self.hand_inputs_swept();
+        let (pose_swept, other_swept) = (swept.pose, &swept.hand);
         let mut tables = vec![None; self.fingers.len()];
         for b in at_bindings {
             if self
@@ -324,6 +303,68 @@ impl Scenario {
             }
         }
         tables
+    }
+
+    /// Which inputs of the fingers' placement and hand solve are swept (see
+    /// [`Scenario::tables`]).
+    fn hand_inputs_swept(&self) -> HandInputs {
+        let n = self.fingers.len();
+        let mut swept = HandInputs {
+            pose: false,
+            hand: vec![false; n],
+            contact: vec![false; n],
+        };
+        self.fields(|field| {
+            if let Field::Num(slot, p) = field {
+                if p.is_constant() {
+                    return;
+                }
+                match slot {
+                    Slot::ObjectPose(_) => swept.pose = true,
+                    Slot::Offset(i, ..)
+                    | Slot::Q(i, _)
+                    | Slot::Tip(i, _)
+                    | Slot::TipRadius(i)
+                    | Slot::BaseAngle(i)
+                    | Slot::Base(i, _)
+                    | Slot::JointLimit(i, ..) => swept.hand[i] = true,
+                    Slot::Point(i, _)
+                    | Slot::Normal(i)
+                    | Slot::Curvature(i)
+                    | Slot::Radius(i)
+                    | Slot::At(i) => swept.contact[i] = true,
+                    _ => {}
+                }
+            }
+        });
+        for (swept, spec) in swept.hand.iter_mut().zip(&self.fingers) {
+            *swept |= spec.branch_var.is_some();
+        }
+        swept
+    }
+
+    /// Per finger, how its own collision result is tabled (see [`Touch`]): by the value of
+    /// its location variable where its placement and hand solve are (`tables[i]` with
+    /// `solve`), once where every input of it is constant; never with a swept shape value
+    /// or without a shape.
+    fn touches(&self, tables: &[Option<Table>]) -> Vec<Option<Touch>> {
+        let constant_outline = self
+            .object
+            .shape
+            .as_ref()
+            .is_some_and(|s| s.swept.is_none());
+        if !constant_outline {
+            return vec![None; self.fingers.len()];
+        }
+        let swept = self.hand_inputs_swept();
+        (0..self.fingers.len())
+            .map(|i| match tables.get(i).copied().flatten() {
+                Some(t) if t.solve => Some(Touch::ByValue),
+                Some(_) => None,
+                None if !swept.pose && !swept.hand[i] && !swept.contact[i] => Some(Touch::Constant),
+                None => None,
+            })
+            .collect()
     }
 
     /// Compiles the scenario for fast per-point instantiation: constants are resolved once
@@ -386,10 +427,12 @@ impl Scenario {
         };
         let iks = self.constant_iks(&template);
         let tables = self.tables(&at_bindings);
+        let touches = self.touches(&tables);
         PointProgram {
             needs: PlanNeeds::of(self),
             iks,
             tables,
+            touches,
             template,
             bounds,
             method: self.assign_method(),
@@ -413,6 +456,34 @@ struct Table {
     var: usize,
     len: u64,
     solve: bool,
+}
+
+/// Which inputs of the fingers' geometry a scenario sweeps ([`Scenario::tables`],
+/// [`Scenario::touches`]).
+struct HandInputs {
+    /// The object pose.
+    pose: bool,
+    /// Per finger, an input of its placement or hand solve other than its contact: chain
+    /// offsets, joint values, tip, tip radius, base, base angle, joint limits, a branch
+    /// variable.
+    hand: Vec<bool>,
+    /// Per finger, its contact: `at`, point, normal, curvature.
+    contact: Vec<bool>,
+}
+
+/// How a finger's own collision result ([`finger_collision`](crate::mechanics::collision::finger_collision):
+/// its chain and tip circle against the object) is tabled in a [`PlanMemo`]. That result reads
+/// the outline, the object pose, the finger's placed contact (point and normal), its chain with
+/// its joint values, its base and its tip radius, nothing else. Where the outline is constant
+/// these are either all constant, or (a finger tabled with `solve`, see [`Table`]) functions
+/// of the value of the finger's location variable: its contact is tabled per value, and so
+/// is (or is constant) its hand solve, which sets the joint values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Touch {
+    /// Every input is constant: one entry.
+    Constant,
+    /// One entry per value of the finger's tabled variable.
+    ByValue,
 }
 
 /// Which per-point planning and modal work a scenario can need, decided once at compile
@@ -459,6 +530,8 @@ pub struct PointProgram {
     iks: Vec<Option<Ik>>,
     /// Per finger, how it is tabled in a [`PlanMemo`] (see [`Table`]).
     tables: Vec<Option<Table>>,
+    /// Per finger, how its own collision result is tabled (see [`Touch`]).
+    touches: Vec<Option<Touch>>,
     template: Grasp,
     bounds: ForceBounds,
     method: Option<ForceMethod>,
@@ -500,7 +573,36 @@ impl PointProgram {
                 .iter()
                 .map(|t| t.map(|t| FingerTable::new(t.len, t.solve)))
                 .collect(),
+            collisions: self
+                .touches
+                .iter()
+                .zip(&self.tables)
+                .map(|(touch, table)| {
+                    let len = match (touch, table) {
+                        (Some(Touch::Constant), _) => 1,
+                        (Some(Touch::ByValue), Some(t)) => t.len,
+                        _ => return None,
+                    };
+                    Some(CollisionTable::new(len))
+                })
+                .collect(),
             ..PlanMemo::default()
+        }
+    }
+
+    /// Where finger `i`'s own collision result at `vars` is kept in a [`PlanMemo`] from
+    /// [`PointProgram::memo`] ([`PlanMemo::collision`]): its entry, `None` where it is not
+    /// tabled (and between grid values). Allocation-free.
+    #[inline]
+    pub(crate) fn collision_entry(
+        &self,
+        scenario: &Scenario,
+        i: usize,
+        vars: &[f64],
+    ) -> Option<usize> {
+        match self.touches.get(i).copied().flatten()? {
+            Touch::Constant => Some(0),
+            Touch::ByValue => self.value_index(scenario, i, vars),
         }
     }
 
@@ -789,6 +891,35 @@ friction = 0.5
                 None
             )))
         );
+    }
+
+    #[test]
+    fn collision_results_are_tabled_where_their_inputs_repeat() {
+        use Touch::{ByValue, Constant};
+        let text = std::fs::read_to_string("tests/data/bracket_fixture.toml").unwrap();
+        let touches = |text: &str| Scenario::from_toml(text).unwrap().compile().touches;
+        // Three locators swept along the edges (placement per value), the clamp at a set place.
+        assert_eq!(
+            touches(&text),
+            vec![Some(ByValue), Some(ByValue), Some(ByValue), Some(Constant)]
+        );
+        // A swept tip radius: that finger is computed at every point.
+        let radius = text.replacen("tip_radius = 0.003", "tip_radius = \"0.003 + 0.01*s1\"", 1);
+        assert_eq!(
+            touches(&radius),
+            vec![None, Some(ByValue), Some(ByValue), Some(Constant)]
+        );
+        // A swept base angle of the clamp.
+        let angle = text.replace("base_angle = \"5*pi/4\"", "base_angle = \"5*pi/4 + s1\"");
+        assert_eq!(
+            touches(&angle),
+            vec![Some(ByValue), Some(ByValue), Some(ByValue), None]
+        );
+        // A swept object pose moves every finger relative to the object.
+        let pose = text.replace("mass = 0.05", "mass = 0.05\npose = [0, 0, \"0.01*s1\"]");
+        assert_eq!(touches(&pose), vec![None; 4]);
+        // Without a shape there is no collision test.
+        assert_eq!(touches(BASE), vec![None]);
     }
 
     #[test]
