@@ -23,8 +23,10 @@
 //! A dedicated primal barrier (interior-point) method for this small problem: one 3×3 LMI
 //! `B(f) − t I ⪰ 0` and a few dozen linear inequalities in at most 2n − 3 ≤ 13 internal-force
 //! coordinates. The equalities are eliminated with an orthonormal null-space basis (so the
-//! iterates satisfy equilibrium to rounding), a phase-1 LP (maximise the smallest row margin)
-//! decides feasibility and finds an interior start, then the barrier path
+//! iterates satisfy equilibrium to rounding), fixed variables (a clamp's set push) with them, and
+//! rows that then bound a single variable are folded into its bounds (`fold_bounds`: a clamp's
+//! cone is its tangential force's box, one row per bound); a phase-1 LP (maximise the smallest
+//! row margin) decides feasibility and finds an interior start, then the barrier path
 //! `min −τ t − log det(B − tI) − Σ log(slack)` is followed with damped Newton steps up to a
 //! duality gap of about 1e-10 of the data's scale. τ grows a hundredfold between centrings; on a
 //! path that turns sharply (the optimal forces far from the previous centre's, as at a few points
@@ -435,6 +437,11 @@ struct Reduced {
     /// Orthonormal basis of the row space of A (only A's rows), row-major, `arank` rows of n.
     arows: Vec<f64>,
     fixed: Vec<Option<f64>>,
+    /// The bounds of the variables (N), `p.lo` and `p.hi` tightened by the rows of G that bound
+    /// a single free variable (folded into them, see [`fold_bounds`]); they are the box rows and
+    /// the box of the certificate.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
     rows: Vec<f64>,
     rhs: Vec<f64>,
     /// Per row: source and `ρ = |Nᵀ a|` (the row's length before normalisation).
@@ -451,6 +458,95 @@ enum Setup {
 
 /// Row tolerance of the reduction (scaled units).
 const ROW_TOL: f64 = 1e-12;
+
+/// The variables' bounds after [`fold_bounds`].
+struct Folded {
+    /// The value (N) of each fixed variable (`hi − lo ≤ ROW_TOL` of the force scale).
+    fixed: Vec<Option<f64>>,
+    /// The bounds (N), tightened by the folded rows.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Per row of G: folded into the bounds (and so left out of the barrier's rows).
+    folded: Vec<bool>,
+}
+
+/// Fixes the variables whose bounds meet (within `ROW_TOL` of the force scale `f`) and folds
+/// every row of G that, with the fixed variables substituted by their values, bounds a single
+/// free variable into that variable's bounds (the tighter bound is kept); repeated until a pass
+/// fixes and folds nothing more. `None` where the bounds cross (infeasible).
+///
+/// The case this is for is a set normal push (`push`, a clamp: `grip = limit = F`, so λ_i is
+/// fixed): its cone rows `±γ_i − μ_i λ_i ≤ 0` become `|γ_i| ≤ μ_i F`, which are γ_i's own box
+/// rows `±γ_i ≤ μ_i·limit_i` again (limit_i = F). Left as rows of their own, each of these
+/// bounds entered the barrier twice; where the optimum has the clamp at the edge of its cone
+/// (that bound active with a small multiplier), the doubled barrier term kept the centres
+/// further from it than [`ACTIVE_SLACK`], the certificate was polished without it and its gap
+/// stayed above [`GAP_TOL`]: `maximize` said `SolverFailed` (24 of the 14,400 points of
+/// `scenarios/fixture_bracket.toml`, 143 of 149 feasible points of the grip sweep in
+/// `tests/max_stability_clamp.rs`), and the wiring answered with a local optimum without a
+/// bound. Folded, each bound is one row. The set of admissible forces is the same, and the
+/// certificate stays valid with the tightened box: every admissible f lies in it. Without a
+/// fixed variable no row of [`ForcePolytope::with_bounds`] bounds a single variable, and
+/// nothing changes.
+fn fold_bounds(p: &ForcePolytope, f: f64) -> Option<Folded> {
+    let n = p.n;
+    let mut out = Folded {
+        fixed: vec![None; n],
+        lo: p.lo.clone(),
+        hi: p.hi.clone(),
+        folded: vec![false; p.h.len()],
+    };
+    loop {
+        let mut more = false;
+        for k in 0..n {
+            let (lo, hi) = (out.lo[k] / f, out.hi[k] / f);
+            if lo > hi + INFEASIBILITY_TOL {
+                return None;
+            }
+            if out.fixed[k].is_none() && hi - lo <= ROW_TOL {
+                out.fixed[k] = Some(0.5 * (out.lo[k] + out.hi[k]));
+                more = true;
+            }
+        }
+        for (i, (row, &h)) in p.g.chunks(n).zip(&p.h).enumerate() {
+            if out.folded[i] {
+                continue;
+            }
+            // `a_k f_k ≤ h − Σ_fixed a_j v_j` where k is the only free variable of the row.
+            let mut free = None;
+            let mut rhs = h;
+            let mut single = true;
+            for (k, &a) in row.iter().enumerate() {
+                if a == 0.0 {
+                    continue;
+                }
+                match out.fixed[k] {
+                    Some(v) => rhs -= a * v,
+                    None if free.is_none() => free = Some((k, a)),
+                    None => single = false,
+                }
+            }
+            let Some((k, a)) = free.filter(|_| single) else {
+                continue;
+            };
+            let bound = rhs / a;
+            if !bound.is_finite() {
+                continue;
+            }
+            if a > 0.0 {
+                out.hi[k] = out.hi[k].min(bound);
+            } else {
+                out.lo[k] = out.lo[k].max(bound);
+            }
+            out.folded[i] = true;
+            // The tightened bounds are checked (and may fix k) on the next pass.
+            more = true;
+        }
+        if !more {
+            return Some(out);
+        }
+    }
+}
 
 fn reduce(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Setup {
     let n = p.n;
@@ -485,17 +581,16 @@ fn reduce(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Setup {
             .fold(0.0f64, |m, v| m.max(v.abs()))
             .max(f64::MIN_POSITIVE);
     let f = fscale;
-    // Fixed variables and the box check.
-    let mut fixed = vec![None; n];
-    for k in 0..n {
-        let (lo, hi) = (p.lo[k] / f, p.hi[k] / f);
-        if lo > hi + INFEASIBILITY_TOL {
-            return Setup::Infeasible;
-        }
-        if hi - lo <= ROW_TOL {
-            fixed[k] = Some(0.5 * (p.lo[k] + p.hi[k]));
-        }
-    }
+    // Fixed variables, the box check, and the rows of G folded into the bounds.
+    let Some(Folded {
+        fixed,
+        lo: box_lo,
+        hi: box_hi,
+        folded,
+    }) = fold_bounds(p, f)
+    else {
+        return Setup::Infeasible;
+    };
     // Equality rows (normalised): A's rows, then one per fixed variable.
     let mut eq: Vec<(Vec<f64>, f64)> = Vec::new();
     for (row, &b) in p.a.chunks(n).zip(&p.b) {
@@ -610,18 +705,18 @@ fn reduce(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Setup {
         true
     };
     for (i, (row, &h)) in p.g.chunks(n).zip(&p.h).enumerate() {
-        if !push(row, h, Source::G(i)) {
+        if !folded[i] && !push(row, h, Source::G(i)) {
             return Setup::Infeasible;
         }
     }
     for k in (0..n).filter(|&k| fixed[k].is_none()) {
         let mut e = vec![0.0; n];
         e[k] = 1.0;
-        if !push(&e, p.hi[k], Source::Hi(k)) {
+        if !push(&e, box_hi[k], Source::Hi(k)) {
             return Setup::Infeasible;
         }
         e[k] = -1.0;
-        if !push(&e, -p.lo[k], Source::Lo(k)) {
+        if !push(&e, -box_lo[k], Source::Lo(k)) {
             return Setup::Infeasible;
         }
     }
@@ -648,6 +743,8 @@ fn reduce(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Setup {
         basis,
         arows,
         fixed,
+        lo: box_lo,
+        hi: box_hi,
         rows,
         rhs,
         src,
@@ -1280,7 +1377,7 @@ fn certificate(
     let mut bound = base + dot(&proj, &f0) + dot(&zg, &p.h);
     for k in 0..n {
         let r = q[k] - proj[k];
-        bound += (r * p.lo[k]).max(r * p.hi[k]);
+        bound += (r * red.lo[k]).max(r * red.hi[k]);
     }
     if bound <= enough {
         return bound;
@@ -1309,17 +1406,17 @@ fn certificate(
             Source::Hi(k) => {
                 let mut e = vec![0.0; n];
                 e[k] = 1.0;
-                (e, p.hi[k])
+                (e, red.hi[k])
             }
             Source::Lo(k) => {
                 let mut e = vec![0.0; n];
                 e[k] = -1.0;
-                (e, -p.lo[k])
+                (e, -red.lo[k])
             }
         };
         cols.push((a, h, true));
     }
-    if let Some(polished) = polish(p, &cols, &zmat, b0, bk) {
+    if let Some(polished) = polish(red, &cols, &zmat, b0, bk) {
         bound = bound.min(polished);
     }
     if bound <= enough {
@@ -1380,7 +1477,7 @@ fn certificate(
                 let tr = zw.trace();
                 if tr > 0.0 && tr.is_finite() {
                     zw /= tr;
-                    if let Some(polished) = polish(p, &cols, &zw, b0, bk) {
+                    if let Some(polished) = polish(red, &cols, &zw, b0, bk) {
                         bound = bound.min(polished);
                     }
                 }
@@ -1392,15 +1489,16 @@ fn certificate(
 
 /// The bound `⟨Z, B0⟩ + max_f ⟨Z, Σ f_k B_k⟩` over the polytope, bounded through multipliers
 /// solved by least squares on the given rows (`(a, rhs, inequality)`; inequality multipliers
-/// clipped to ≥ 0) and the box for the residual. Valid for any PSD Z of unit trace.
+/// clipped to ≥ 0) and the box (`red.lo`, `red.hi`) for the residual. Valid for any PSD Z of
+/// unit trace.
 fn polish(
-    p: &ForcePolytope,
+    red: &Reduced,
     cols: &[(Vec<f64>, f64, bool)],
     zmat: &Mat3,
     b0: &Mat3,
     bk: &[Mat3],
 ) -> Option<f64> {
-    let n = p.n;
+    let n = red.n;
     let c: Vec<f64> = bk.iter().map(|b| frob(zmat, b)).collect();
     if cols.is_empty() || !c.iter().all(|v| v.is_finite()) {
         return None;
@@ -1438,7 +1536,7 @@ fn polish(
             }
         }
         for k in 0..n {
-            bound += (resid[k] * p.lo[k]).max(resid[k] * p.hi[k]);
+            bound += (resid[k] * red.lo[k]).max(resid[k] * red.hi[k]);
         }
         if bound.is_finite() {
             best = Some(best.map_or(bound, |b: f64| b.min(bound)));
@@ -1763,5 +1861,57 @@ mod tests {
             "{r:?}"
         );
         assert!((r.forces[0] - 1.0).abs() < 1e-6 && (r.forces[1] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_set_push_folds_its_cone_into_the_bounds_and_nothing_else() {
+        // Three rolling contacts; the third is a clamp with a set push of 20 N (grip = limit).
+        let contact = |x: f64, y: f64, angle: f64| PolytopeContact {
+            point: Vec2::new(x, y),
+            normal: Vec2::new(angle.cos(), angle.sin()),
+            friction: Some(0.25),
+        };
+        let contacts = [
+            contact(-0.05, 0.0, std::f64::consts::PI),
+            contact(0.0, -0.03, -std::f64::consts::FRAC_PI_2),
+            contact(0.05, 0.0, 0.0),
+        ];
+        let bounds = |i: usize| if i == 2 { (20.0, 20.0) } else { (1.0, 50.0) };
+        let weight = Vec2::new(0.0, -4.905);
+        let p = ForcePolytope::with_bounds(&contacts, Vec2::zeros(), Vec2::zeros(), weight, bounds);
+        let folded = fold_bounds(&p, 50.0).expect("feasible bounds");
+        // λ_3 is fixed at its push; its two cone rows ±γ_3 − μ λ_3 ≤ 0 (rows 4 and 5) became
+        // γ_3's bounds ±μ·20, the other contacts' rows stay rows.
+        assert_eq!(folded.fixed, [None, None, None, None, Some(20.0), None]);
+        assert_eq!(folded.folded, [false, false, false, false, true, true]);
+        assert_eq!((folded.lo[5], folded.hi[5]), (-5.0, 5.0));
+        assert_eq!(&folded.lo[..5], &p.lo[..5]);
+        assert_eq!(&folded.hi[..5], &p.hi[..5]);
+        // The reduced problem holds each bound once: 5 free variables and 3 equalities (the
+        // fixed variable is a fourth) leave d = 2; rows: the four cone rows left and a pair per
+        // free variable.
+        let b0 = Mat3::identity();
+        let bk = vec![Mat3::zeros(); 6];
+        let Setup::Ok(red) = reduce(&p, &b0, &bk) else {
+            panic!("the polytope reduces");
+        };
+        assert_eq!(red.d, 2);
+        assert_eq!(red.rhs.len(), 4 + 2 * 5);
+        // A row that bounds one variable tighter than its box is kept as the tighter bound; one
+        // that is looser leaves the box as it was; crossing bounds are infeasible.
+        let mut tight = p.clone();
+        // λ_2 ≤ 30 and −2 γ_1 ≤ 100 (γ_1 ≥ −50, looser than its box −μ·50).
+        tight
+            .g
+            .extend([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0]);
+        tight.h.extend([30.0, 100.0]);
+        let f = fold_bounds(&tight, 50.0).expect("feasible");
+        assert_eq!((f.lo[2], f.hi[2]), (1.0, 30.0));
+        assert_eq!((f.lo[1], f.hi[1]), (-12.5, 12.5));
+        assert_eq!(&f.folded[6..], [true, true]);
+        let mut crossing = p.clone();
+        crossing.g.extend([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        crossing.h.push(0.5);
+        assert!(fold_bounds(&crossing, 50.0).is_none());
     }
 }
