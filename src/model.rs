@@ -105,6 +105,26 @@ impl ContactBounds {
     pub fn limit_or(&self, limit: Option<f64>) -> Option<f64> {
         self.push.or(self.limit).or(limit)
     }
+
+    /// Where the contact gives one bound of its own and no `push`, whether that bound is on the
+    /// wrong side of the shared one it is paired with (`grip`, `limit`: `[forces]`'): its own
+    /// `limit` below `grip`, or its own `grip` above `limit`. The rule's message (the field is
+    /// `contact.limit`, resp. `contact.grip`); `None` where it holds or does not apply.
+    #[inline]
+    pub fn against_shared(&self, grip: f64, limit: Option<f64>) -> Option<&'static str> {
+        if self.push.is_some() {
+            return None;
+        }
+        match (self.grip, self.limit) {
+            (None, Some(own)) if own < grip => Some(
+                "must be ≥ forces.grip (a contact without a grip of its own pushes at least that)",
+            ),
+            (Some(own), None) if limit.is_some_and(|l| l < own) => Some(
+                "must be ≤ forces.limit (a contact without a limit of its own pushes at most that)",
+            ),
+            _ => None,
+        }
+    }
 }
 
 /// What carries a finger's fingertip circle.

@@ -415,8 +415,10 @@ impl<'s> PointEvaluator<'s> {
     }
 
     /// The contacts of the instantiated grasp, for force assignment, into `self.contacts`
-    /// (`invalid_input` for a rolling contact without friction).
-    fn load_contacts(&mut self) -> Result<(), Status> {
+    /// (`invalid_input` for a rolling contact without friction, and for a contact's own bound on
+    /// the wrong side of the shared one, `grip` and `limit` of `[forces]` at this point: the
+    /// rule `Rule::ContactBounds`, checked here where its inputs are swept).
+    fn load_contacts(&mut self, grip: f64, limit: Option<f64>) -> Result<(), Status> {
         let object = self.grasp.object;
         self.contacts.clear();
         for (i, finger) in self.grasp.fingers.iter().enumerate() {
@@ -433,6 +435,14 @@ impl<'s> PointEvaluator<'s> {
             };
             // A set push (a clamp) is its grip and its limit.
             let own = finger.contact.bounds;
+            if let Some(rule) = own.against_shared(grip, limit) {
+                let key = if own.limit.is_some() {
+                    "contact.limit"
+                } else {
+                    "contact.grip"
+                };
+                return Err(self.invalid(FieldPath::finger(i, key), rule));
+            }
             self.contacts.push(ForceContact {
                 point: c.p,
                 normal: c.n,
@@ -447,7 +457,7 @@ impl<'s> PointEvaluator<'s> {
     /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
     /// forces, maximising the `[select]` objective.
     fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
-        self.load_contacts()?;
+        self.load_contacts(grip, limit)?;
         // The shared limit, or where every contact has its own, the largest of them (then it
         // only sets the size of the unit forces H is sampled at).
         let limit = limit.or_else(|| {
@@ -492,7 +502,7 @@ impl<'s> PointEvaluator<'s> {
         limit: Option<f64>,
     ) -> Result<(), Status> {
         let object = self.grasp.object;
-        self.load_contacts()?;
+        self.load_contacts(grip, limit)?;
         if method == AssignMethod::MaxMargin && self.contacts.iter().all(|c| c.friction.is_none()) {
             return Err(self.invalid(
                 FieldPath::top("forces.assign"),

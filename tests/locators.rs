@@ -422,6 +422,59 @@ fn per_contact_force_keys_are_checked() {
     assert_eq!(ev.evaluate(1).status, Status::Ok);
 }
 
+/// A contact's own bound on the wrong side of the shared one it is paired with (`limit ≥ grip`
+/// per contact, SCENARIO.md `[forces]` and "Forces per contact"): a scenario error naming the
+/// contact's key where both are constant, the point's `invalid_input` where one is swept; a
+/// `push` overrides both bounds, so it is exempt.
+#[test]
+fn a_contacts_own_bound_against_the_shared_one_is_a_rule() {
+    for assign in ["min_norm", "max_stability"] {
+        // Its own limit below [forces] grip (the clamp at 4 N at most, every contact ≥ 5 N).
+        let low = clamp_fixture(assign, "limit = 50", "limit = 4").replace("grip = 1", "grip = 5");
+        rejects(
+            "f.toml",
+            &low,
+            &[
+                "finger[2].contact.limit",
+                "must be ≥ forces.grip",
+                "got 4, with forces.grip = 5",
+            ],
+        );
+        // Its own grip above [forces] limit.
+        let high = clamp_fixture(assign, "limit = 50", "grip = 60");
+        rejects(
+            "f.toml",
+            &high,
+            &[
+                "finger[2].contact.grip",
+                "must be ≤ forces.limit",
+                "got 60, with forces.limit = 50",
+            ],
+        );
+        // A push overrides its own bounds: no rule against the shared ones.
+        let pushed = clamp_fixture(assign, "limit = 50", "limit = 4\npush = 20");
+        assert!((pushes(&pushed)[2] - 20.0).abs() <= 1e-13 * 20.0);
+        // Swept (the contact's limit, then the shared grip): the points that break it are
+        // invalid_input with the reason, the others are solved.
+        let swept_own = clamp_fixture(assign, "limit = 50", "limit = \"l\"")
+            + "[sweep]\nl = { values = [0.5, 30] }\n";
+        let swept_shared = clamp_fixture(assign, "limit = 50", "limit = 30")
+            .replace("grip = 1", "grip = \"g\"")
+            + "[sweep]\ng = { values = [40, 1] }\n";
+        for text in [swept_own, swept_shared] {
+            let s = common::scenario(&text);
+            let mut ev = graspopt::point::PointEvaluator::new(&s);
+            assert_eq!(ev.evaluate(0).status, Status::InvalidInput, "{assign}");
+            let reason = ev.invalid_reason().unwrap();
+            assert!(
+                reason.contains("finger[2].contact.limit") && reason.contains("forces.grip"),
+                "{reason}"
+            );
+            assert_eq!(ev.evaluate(1).status, Status::Ok, "{assign}");
+        }
+    }
+}
+
 /// An L-shaped plate: a locator on the top of its lower arm near the inner corner overlaps the
 /// upright arm with its tip circle (a collision); further out it does not. No segment of a
 /// chain is tested: a locator has none.

@@ -48,6 +48,9 @@ pub enum Rule {
     ContactGrip(usize),
     /// A contact's own `limit ≥` its own `grip` (where both are given).
     ContactLimit(usize),
+    /// A contact with one own bound and no `push`: its own `limit ≥ forces.grip`, or its own
+    /// `grip ≤ forces.limit` (the other bound is the shared one).
+    ContactBounds(usize),
     /// A contact's `push > 0`.
     Push(usize),
     /// κo + κf > 0: the surfaces touch at one point (Sec. 3.3).
@@ -123,13 +126,31 @@ impl Rule {
                 push,
             ]
         });
-        let forces = match &scenario.forces {
-            ForceSpec::Assign { grip, limit, .. } => [
-                grip.is_some().then_some(Rule::Grip),
-                (grip.is_some() && limit.is_some()).then_some(Rule::Limit),
-            ],
-            _ => [None, None],
+        let (forces, shared) = match &scenario.forces {
+            ForceSpec::Assign { grip, limit, .. } => (
+                [
+                    grip.is_some().then_some(Rule::Grip),
+                    (grip.is_some() && limit.is_some()).then_some(Rule::Limit),
+                ],
+                (grip.is_some(), limit.is_some()),
+            ),
+            _ => ([None, None], (false, false)),
         };
+        // A contact's own bound against the shared one it is paired with (after the shared
+        // bounds' own rules, so that `forces.limit ≥ forces.grip` is reported first).
+        let against_shared = scenario
+            .fingers
+            .iter()
+            .enumerate()
+            .filter_map(move |(i, f)| {
+                let c = &f.contact;
+                let mixed = match (&c.grip, &c.limit) {
+                    (None, Some(_)) => shared.0,
+                    (Some(_), None) => shared.1,
+                    _ => false,
+                };
+                (c.push.is_none() && mixed).then_some(Rule::ContactBounds(i))
+            });
         let geometry = fingers.flat_map(|(i, f)| {
             // A fixed base with given joint values must meet its contact; one whose joint
             // values are solved meets it by construction.
@@ -140,8 +161,9 @@ impl Rule {
             .into_iter()
             .chain(values)
             .chain(forces)
-            .chain(geometry)
             .flatten()
+            .chain(against_shared)
+            .chain(geometry.flatten())
     }
 
     /// Whether the rule reads the value in `slot`.
@@ -158,6 +180,10 @@ impl Rule {
             Rule::ContactGrip(i) => slot == S::ContactGrip(i),
             Rule::ContactLimit(i) => {
                 matches!(slot, S::ContactGrip(f) | S::ContactLimit(f) if f == i)
+            }
+            Rule::ContactBounds(i) => {
+                matches!(slot, S::ContactGrip(f) | S::ContactLimit(f) if f == i)
+                    || matches!(slot, S::Grip | S::Limit)
             }
             Rule::Push(i) => slot == S::Push(i),
             Rule::Grip => slot == S::Grip,
@@ -183,11 +209,13 @@ impl Rule {
         matches!(self, Rule::Grip | Rule::Limit)
     }
 
-    /// Who checks the rule at a grid point where an input is swept.
+    /// Who checks the rule at a grid point where an input is swept. A contact's own bound
+    /// against the shared one is checked where the point's forces are assigned (its inputs are
+    /// written in two places, the grasp and the force bounds: `PointEvaluator`).
     pub fn at_point(self) -> AtPoint {
         match self {
             Rule::Touch(_) => AtPoint::Analysis(Status::InvalidCurvature),
-            Rule::BaseMeets(_) => AtPoint::Analysis(Status::InvalidInput),
+            Rule::BaseMeets(_) | Rule::ContactBounds(_) => AtPoint::Analysis(Status::InvalidInput),
             _ => AtPoint::Program,
         }
     }
@@ -203,6 +231,11 @@ impl Rule {
             Rule::Friction(i) => Slot::Friction(i),
             Rule::ContactGrip(i) => Slot::ContactGrip(i),
             Rule::ContactLimit(i) => Slot::ContactLimit(i),
+            // The contact's own bound.
+            Rule::ContactBounds(i) => match scenario.fingers.get(i).map(|f| &f.contact.limit) {
+                Some(Some(_)) => Slot::ContactLimit(i),
+                _ => Slot::ContactGrip(i),
+            },
             Rule::Push(i) => Slot::Push(i),
             Rule::Grip => Slot::Grip,
             Rule::Limit => Slot::Limit,
@@ -261,6 +294,14 @@ impl Rule {
                     _ => Ok(()),
                 }
             }
+            Rule::ContactBounds(i) => match finger(i)?
+                .contact
+                .bounds
+                .against_shared(bounds.grip, bounds.limit)
+            {
+                Some(problem) => fail(problem),
+                None => Ok(()),
+            },
             Rule::Push(i) if finger(i)?.contact.bounds.push.is_some_and(|p| p <= 0.0) => {
                 fail("must be > 0 (a clamp's set normal push, N)")
             }

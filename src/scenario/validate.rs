@@ -1864,6 +1864,19 @@ impl Scenario {
                 show(Slot::Gravity(0)),
                 show(Slot::Gravity(1))
             ),
+            // The contact's own bound and the shared one it breaks the rule against.
+            Rule::ContactBounds(i) => match rule.field_slot(self) {
+                Slot::ContactLimit(_) => format!(
+                    "{}, with forces.grip = {}",
+                    show(Slot::ContactLimit(i)),
+                    show(Slot::Grip)
+                ),
+                _ => format!(
+                    "{}, with forces.limit = {}",
+                    show(Slot::ContactGrip(i)),
+                    show(Slot::Limit)
+                ),
+            },
             other => show(other.field_slot(self)),
         }
     }
