@@ -75,6 +75,10 @@ pub struct OutlineReport {
     /// For a rectangle or polygon: the piece of each edge K (`at = { edge = K, t }`), in edge
     /// order; empty for other shapes.
     pub edges: Vec<usize>,
+    /// The boundary point at `s = 0` (Σo, m; text only). Not the first piece's start where that
+    /// piece wraps through `s = 0` (a polygon's edge 0, whose middle it is).
+    #[serde(skip)]
+    pub origin: [f64; 2],
 }
 
 fn v2(v: &crate::geometry::Vec2) -> [f64; 2] {
@@ -144,6 +148,7 @@ impl OutlineReport {
                 .map(|(&s, &turn)| CornerReport { s, turn })
                 .collect(),
             edges,
+            origin: v2(&outline.at(0.0).point()),
         }
     }
 
@@ -195,9 +200,7 @@ impl OutlineReport {
             s,
             "\nPieces (s counter-clockwise, interior on the left, from s = 0 at {}; \
              at = {{ piece = K, t }}):",
-            self.pieces
-                .first()
-                .map_or("-".to_owned(), |p| pair(p.start))
+            pair(self.origin)
         );
         let _ = writeln!(
             s,

@@ -186,6 +186,8 @@ fn a_sharp_rectangle_has_four_edges_four_corners_and_edge_0_wraps() {
         "kg·m² about the centroid",
         "Corners (",
         "turn = 1.57079632679 rad",
+        // s = 0 is the middle of edge 0 (which wraps through it), not that piece's start.
+        "from s = 0 at [0.02, 0];",
     ] {
         assert!(text.contains(needle), "{needle:?} in\n{text}");
     }
