@@ -573,6 +573,10 @@ fn the_contact_table_gives_each_contact_its_s_point_and_normal_force() {
             assert!(svg.contains(&format!(">{cell}</text>")), "{cell}");
         }
     }
+    // Its contacts are locators and a clamp (`locator = true`): having no joint values is what
+    // a locator is, not a failure to draw in the warning colour.
+    assert!(ev.grasp.fingers.iter().all(|f| f.is_locator()));
+    assert!(!svg.contains("warning colour"), "{svg}");
 }
 
 #[test]

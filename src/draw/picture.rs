@@ -1062,7 +1062,9 @@ pub fn failures(grasp: &Grasp, analysis: &Analysis, info: &PointInfo) -> Vec<Opt
                 if p.normal.is_none() {
                     return Some(Failure::Corner);
                 }
-                if p.q().is_none() {
+                // A locator has no joint values at all (`q` null): nothing is missing.
+                let locator = grasp.fingers.get(i).is_some_and(|f| f.is_locator());
+                if p.q().is_none() && !locator {
                     return Some(Failure::NoJointValues);
                 }
             }
