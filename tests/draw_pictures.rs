@@ -579,6 +579,34 @@ fn the_contact_table_gives_each_contact_its_s_point_and_normal_force() {
     assert!(!svg.contains("warning colour"), "{svg}");
 }
 
+/// Contacts placed by edge or piece (`at = { edge = K, t = u }`, `at = { piece = K, t }`): the
+/// table gives the perimeter fraction `s` they resolve to (not their `t`), so that the outline
+/// at that `s` is the contact point (to the table's 5 decimals).
+#[test]
+fn the_contact_table_gives_the_s_of_contacts_placed_by_edge_or_piece() {
+    let s = load("fixture_bracket");
+    let index = committed_index("fixture_bracket").unwrap();
+    let mut ev = PointEvaluator::new(&s);
+    ev.evaluate(index);
+    let picture = draw_point(&s, index, ModeIndex::WEAKEST);
+    let outline = &s.object.shape.as_ref().unwrap().outline;
+    let info = point_info(&s, index, &ev.vars);
+    for (i, row) in picture.table.rows.iter().enumerate() {
+        let cell: f64 = row.cells[1].parse().unwrap_or_else(|_| panic!("{row:?}"));
+        let plan = &ev.analysis.plan()[i];
+        let at = outline.at(cell).point();
+        // 5 decimals of s: at most 5e-6 of the perimeter (0.195 m) off.
+        assert!(
+            (at - plan.point).norm() <= 5e-6 * outline.perimeter() + 1e-12,
+            "{row:?}: outline at s = {cell} is {at:?}, the contact {:?}",
+            plan.point
+        );
+        assert_eq!(row.cells[1], format!("{:.5}", info.s[i].unwrap()));
+    }
+    // The clamp sits in the middle of the inner fillet (piece 5, t = 0.5), not at s = 0.5.
+    assert_eq!(picture.table.rows[3].cells[1], "0.45088");
+}
+
 #[test]
 fn every_shipped_picture_is_finite_and_renders() {
     for entry in std::fs::read_dir("results").unwrap() {

@@ -24,13 +24,29 @@ pub use svg::{to_svg, View};
 use crate::ik::{Ik, IkOutcome};
 use crate::model::BasePlacement;
 use crate::point::PointEvaluator;
-use crate::scenario::{Field, Param, Scenario, Slot};
+use crate::scenario::{ContactGeometry, Field, Param, Scenario, Slot};
+use crate::shape::Outline;
 use crate::status::Status;
 
 /// The caption facts of grid point `index` of `scenario`: its variable values in declaration
 /// order, a mode by its name and a number to 4 significant digits, and each contact's `s`
-/// where it is placed `at` a location of the outline.
+/// where it is placed `at` a location of the outline (for `at = { piece | edge = K, t }` the
+/// perimeter fraction `s` that `t` resolves to on the scenario's outline; see
+/// [`point_info_on`] for a point's own outline).
 pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
+    let outline = scenario.object.shape.as_ref().map(|s| &*s.outline);
+    point_info_on(scenario, index, vars, outline)
+}
+
+/// [`point_info`] with the contacts placed by piece or edge resolved on `outline` (the point's
+/// own where a shape value is swept: [`PointEvaluator::outline`]); `None` (no outline, a `t`
+/// outside [0, 1], a piece the outline lacks) leaves that contact's `s` unknown.
+pub fn point_info_on(
+    scenario: &Scenario,
+    index: u64,
+    vars: &[f64],
+    outline: Option<&Outline>,
+) -> PointInfo {
     let values = scenario
         .grid
         .vars
@@ -50,6 +66,15 @@ pub fn point_info(scenario: &Scenario, index: u64, vars: &[f64]) -> PointInfo {
             let v = match p {
                 Param::Const(v) => Some(*v),
                 Param::Expr(e) => e.eval(vars).ok(),
+            };
+            // `at = { piece | edge = K, t }`: v is t, the contact is at the s it resolves to.
+            let on = match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
+                Some(ContactGeometry::OnPiece { on, .. }) => Some(*on),
+                _ => None,
+            };
+            let v = match on {
+                Some(on) => v.and_then(|t| outline.and_then(|o| o.s_of(on, t).ok())),
+                None => v,
             };
             if let (Some(v), Some(slot)) = (v, s.get_mut(i)) {
                 // `at` wraps (s mod 1).
@@ -141,10 +166,10 @@ pub fn planning_failures(ev: &PointEvaluator) -> Vec<Option<Failure>> {
 pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate(index);
-    let mut info = point_info(scenario, index, &ev.vars);
-    info.failures = planning_failures(&ev);
     // The point's own outline where a shape value is swept.
     let shape = ev.outline();
+    let mut info = point_info_on(scenario, index, &ev.vars, shape);
+    info.failures = planning_failures(&ev);
     picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
 }
 
@@ -160,8 +185,8 @@ pub fn draw_values(
 ) -> Picture {
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate_values(vars);
-    let mut info = point_info(scenario, index, &ev.vars);
-    info.place = place.to_owned();
     let shape = ev.outline();
+    let mut info = point_info_on(scenario, index, &ev.vars, shape);
+    info.place = place.to_owned();
     picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
 }
