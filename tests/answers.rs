@@ -731,3 +731,42 @@ fn the_natural_freq_summary_says_what_it_ranks_by() {
     ]);
     assert!(out.contains("D = diag["), "{out}");
 }
+
+/// A grasp that is built but whose forces were never assigned (a `collision` point of the
+/// shipped fixture, where no forces exist either) has no G: null in JSON, and the text says
+/// why rather than printing the zero wrench of unassigned forces.
+#[test]
+fn a_built_grasp_without_assigned_forces_has_no_g() {
+    let toml = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/plan_fixture_plate.toml"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("p.csv");
+    run(&["sweep", toml, "--quiet", "-o", csv.to_str().unwrap()]);
+    let (h, rows) = read_csv(&csv);
+    let unassigned: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|r| r[col(&h, "status")] == "collision" && r[col(&h, "residual")].is_empty())
+        .collect();
+    assert!(
+        !unassigned.is_empty(),
+        "the fixture has collision points without forces"
+    );
+    for row in unassigned.iter().take(3) {
+        let index = &row[col(&h, "index")];
+        let v = json(&["analyze", toml, "--index", index, "--format", "json"]);
+        assert_eq!(v["status"], "collision");
+        assert!(
+            v["G"].is_null() && v["residual"].is_null(),
+            "{index}: {}",
+            v["G"]
+        );
+        let (t, _) = run(&["analyze", toml, "--index", index]);
+        assert!(
+            t.contains("no equilibrium computed (no forces were assigned at status collision)"),
+            "{t}"
+        );
+        assert!(!t.contains("NaN") && !t.contains("max|G|"), "{t}");
+    }
+}

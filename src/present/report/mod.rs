@@ -277,6 +277,7 @@ pub fn text_value(v: &serde_json::Value) -> String {
 /// Whether a point of this status (and stiffness) has an equilibrium wrench G to report: not
 /// where no grasp is built (`invalid_input`, `corner`, `unreachable`, `singular`,
 /// `solver_failed`, and `infeasible` without H), where G would read as a zero, an equilibrium.
+/// The report also leaves G out wherever the residual is not finite (forces never assigned).
 pub fn equilibrium_computed(status: Status, has_h: bool) -> bool {
     match status {
         Status::InvalidInput
@@ -403,7 +404,9 @@ impl AnalyzeReport {
                 }
             })
             .collect();
-        let built = equilibrium_computed(a.status, a.h.is_some());
+        // A built grasp whose forces were not assigned (a collision point where no forces exist)
+        // has no residual either: its G of zero forces would read as an equilibrium.
+        let built = equilibrium_computed(a.status, a.h.is_some()) && a.residual.is_finite();
         AnalyzeReport {
             name: scenario.name.clone(),
             index: Some(index),
@@ -498,9 +501,14 @@ impl AnalyzeReport {
                 );
             }
             _ => {
+                let why = if equilibrium_computed(self.status, self.h.is_some()) {
+                    "no forces were assigned"
+                } else {
+                    "no grasp is built"
+                };
                 let _ = writeln!(
                     s,
-                    "Equilibrium: no equilibrium computed (no grasp is built at status {})",
+                    "Equilibrium: no equilibrium computed ({why} at status {})",
                     self.status
                 );
             }
