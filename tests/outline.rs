@@ -716,3 +716,36 @@ fn analyze_reports_the_mass_properties_it_used_where_a_shape_is_given() {
     let shipped = Scenario::from_toml(&common::read("scenarios/plan_fixture_plate.toml")).unwrap();
     assert!(shipped.object.shape.is_some());
 }
+
+/// Text output writes a coordinate that is rounding residue (below 1e-12 of the outline's
+/// perimeter) as 0: the plate is symmetric about the x axis, so its centroid's y is 0 in the
+/// text (its exact value, about 1e-19, stays in the JSON).
+#[test]
+fn rounding_residue_of_a_symmetric_outline_reads_as_zero() {
+    let toml = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/plan_fixture_plate.toml"
+    );
+    let out = assert_cmd::Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["outline", toml])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("centroid   [0.00479561326656, 0] m"),
+        "{text}"
+    );
+    assert!(!text.contains("e-19"), "{text}");
+    let out = assert_cmd::Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["outline", toml, "--format", "json"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let y = v["centroid"][1].as_f64().unwrap();
+    assert!(
+        y != 0.0 && y.abs() < 1e-15,
+        "the JSON keeps the exact value: {y}"
+    );
+}

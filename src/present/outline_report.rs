@@ -104,8 +104,12 @@ fn num(x: f64) -> String {
     Shortest(if rounded == 0.0 { 0.0 } else { rounded }).to_string()
 }
 
-fn pair(p: [f64; 2]) -> String {
-    format!("[{}, {}]", num(p[0]), num(p[1]))
+/// A point of the outline for reading, with each coordinate below 1e-12 of the outline's size
+/// (`scale`, its perimeter) written as 0: the rounding residue of a symmetric shape's centroid
+/// (`-1.39e-19` for a shape symmetric about the x axis) says nothing. JSON keeps the values.
+fn pair(p: [f64; 2], scale: f64) -> String {
+    let snap = |x: f64| if x.abs() <= 1e-12 * scale { 0.0 } else { x };
+    format!("[{}, {}]", num(snap(p[0])), num(snap(p[1])))
 }
 
 impl OutlineReport {
@@ -181,7 +185,7 @@ impl OutlineReport {
                 );
             }
         }
-        let _ = writeln!(s, "centroid   {} m", pair(self.centroid));
+        let _ = writeln!(s, "centroid   {} m", pair(self.centroid, self.perimeter));
         if self.inertia_per_unit_mass {
             let _ = writeln!(
                 s,
@@ -200,7 +204,7 @@ impl OutlineReport {
             s,
             "\nPieces (s counter-clockwise, interior on the left, from s = 0 at {}; \
              at = {{ piece = K, t }}):",
-            pair(self.origin)
+            pair(self.origin, self.perimeter)
         );
         let _ = writeln!(
             s,
@@ -219,8 +223,8 @@ impl OutlineReport {
                 num(p.sigma),
                 num(to_m),
                 num(p.length),
-                pair(p.start),
-                pair(p.end)
+                pair(p.start, self.perimeter),
+                pair(p.end, self.perimeter)
             );
         }
         if !self.edges.is_empty() {
@@ -299,10 +303,10 @@ impl ObjectReport {
             "\nObject: mass {} kg, centre of gravity {} m, inertia {inertia}\n  outline: area {} m², \
              perimeter {} m, centroid {} m\n",
             num(self.mass),
-            pair(self.com),
+            pair(self.com, self.perimeter),
             num(self.area),
             num(self.perimeter),
-            pair(self.centroid)
+            pair(self.centroid, self.perimeter)
         )
     }
 }
