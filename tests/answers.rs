@@ -770,3 +770,25 @@ fn a_built_grasp_without_assigned_forces_has_no_g() {
         assert!(!t.contains("NaN") && !t.contains("max|G|"), "{t}");
     }
 }
+
+/// The border note names each variable once, with the ends its optima sit at: the bracket's
+/// best points lie at both ends of u1's range.
+#[test]
+fn the_border_note_names_each_variable_once() {
+    let toml = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/fixture_bracket.toml"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("b.csv");
+    let (out, _) = run(&["sweep", toml, "--quiet", "-o", csv.to_str().unwrap()]);
+    let note = out
+        .lines()
+        .find(|l| l.starts_with("note:") && l.contains("on the border"))
+        .unwrap_or_else(|| panic!("{out}"));
+    let names = note.split('(').nth(1).unwrap().split(')').next().unwrap();
+    assert!(names.contains("u1 = 0.05 or 0.45"), "{note}");
+    for var in ["u1", "u2", "u3"] {
+        assert!(names.matches(&format!("{var} = ")).count() <= 1, "{note}");
+    }
+}

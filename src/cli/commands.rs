@@ -1177,9 +1177,18 @@ pub fn sweep(
             );
         }
         if !borders.is_empty() {
-            let on: Vec<String> = borders
-                .iter()
-                .map(|(k, v)| format!("{} = {v}", scenario.grid.vars[*k].name))
+            // One entry per variable, in declaration order, with the ends it sits at
+            // (`u1 = 0.05 or 0.45`).
+            let on: Vec<String> = (0..scenario.grid.vars.len())
+                .filter_map(|k| {
+                    let ends: Vec<&str> = borders
+                        .iter()
+                        .filter(|(j, _)| *j == k)
+                        .map(|(_, v)| v.as_str())
+                        .collect();
+                    (!ends.is_empty())
+                        .then(|| format!("{} = {}", scenario.grid.vars[k].name, ends.join(" or ")))
+                })
                 .collect();
             let n = list
                 .iter()
