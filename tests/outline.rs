@@ -749,3 +749,30 @@ fn rounding_residue_of_a_symmetric_outline_reads_as_zero() {
         "the JSON keeps the exact value: {y}"
     );
 }
+
+/// `edge = "bottom"`: edges are numbered, and the message says so (not "unknown name").
+#[test]
+fn an_edge_by_a_word_is_told_that_edges_are_numbered() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/fixture_bracket.toml"
+    ))
+    .unwrap();
+    let bad = text.replacen("at = { edge = 0,", "at = { edge = \"bottom\",", 1);
+    assert_ne!(bad, text);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.toml");
+    std::fs::write(&path, bad).unwrap();
+    let out = assert_cmd::Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("finger[0].contact.at.edge: must be a constant integer ≥ 0: edges are numbered, not named"),
+        "{err}"
+    );
+    assert!(err.contains("(got \"bottom\")"), "{err}");
+}

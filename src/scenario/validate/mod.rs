@@ -1295,7 +1295,23 @@ fn at_on_piece(
         }
     };
     let kp = format!("{p}.at.{key}");
-    let index = match names.param(k, &kp)? {
+    let param = names.param(k, &kp).map_err(|e| match k {
+        // `edge = "bottom"`: pieces and edges are numbered, not named.
+        RawNum::Expr(text)
+            if !text.is_empty() && text.chars().all(|c| c.is_alphanumeric() || c == '_') =>
+        {
+            ScenarioError::value(
+                kp.clone(),
+                format!("\"{text}\""),
+                format!(
+                    "must be a constant integer ≥ 0: {key}s are numbered, not named (`graspopt \
+                     outline` lists them with their numbers)"
+                ),
+            )
+        }
+        _ => e,
+    })?;
+    let index = match param {
         Param::Const(v) if v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64 => v as usize,
         Param::Const(v) => {
             return Err(ScenarioError::value(
