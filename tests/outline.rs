@@ -742,7 +742,7 @@ fn rounding_residue_of_a_symmetric_outline_reads_as_zero() {
         .args(["outline", toml, "--format", "json"])
         .output()
         .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     let y = v["centroid"][1].as_f64().unwrap();
     assert!(
         y != 0.0 && y.abs() < 1e-15,
