@@ -184,6 +184,8 @@ pub struct Analysis {
     /// outputs decided it (`None` otherwise, and for a rule of the scenario broken at this
     /// point, which the point evaluator keeps).
     pub invalid: Option<Invalid>,
+    /// The robust measure of the point (only with `[select] robust`; see [`crate::robust`]).
+    pub robust: Option<crate::robust::RobustOutcome>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Placement>,
     /// Buffers of the stiffness routes.
@@ -512,6 +514,7 @@ impl Default for Analysis {
             fingers: Reused::default(),
             plan: Reused::default(),
             invalid: None,
+            robust: None,
             placements: Vec::new(),
             scratch: Scratch::default(),
         }
@@ -545,6 +548,7 @@ impl Analysis {
         self.modal_lambda_min = None;
         self.natural_freq_min = None;
         self.invalid = None;
+        self.robust = None;
         self.fingers.clear();
     }
 

@@ -115,6 +115,7 @@ pub mod point;
 pub mod refine;
 pub mod report;
 pub mod resume;
+pub mod robust;
 pub mod rows;
 pub mod scenario;
 pub mod select;

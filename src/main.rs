@@ -267,7 +267,10 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             let sel = scenario.as_ref().and_then(|s| s.select.as_ref());
             let top = top.or(sel.map(|s| s.top)).unwrap_or(10);
             let by = by.unwrap_or_else(|| {
-                sel.map_or("weighted_lambda_min", |s| s.objective.column())
+                scenario
+                    .as_ref()
+                    .filter(|_| sel.is_some())
+                    .map_or("weighted_lambda_min", |s| s.rank_column())
                     .to_owned()
             });
             commands::merge_best(&inputs, &output, top, &by, scenario.as_ref()).map(|_| ())

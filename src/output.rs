@@ -54,6 +54,9 @@ pub const FINGER_COLUMNS: [&str; 12] = [
     "fx", "fy", "tau1", "tau2", "u_aa", "ok", "q1", "q2", "px", "py", "normal", "kappa_o",
 ];
 
+/// The columns of `[select] robust` (only with it), right after `weighted_lambda_min`.
+pub const ROBUST_COLUMNS: [&str; 2] = ["robust_objective", "robust_ok_fraction"];
+
 /// Whether the scenario assigns `max_stability` forces: only then does the CSV have
 /// `force_gap` (right after `force_objective`), so that no other scenario's CSV changes.
 fn most_stable(scenario: &Scenario) -> bool {
@@ -70,7 +73,12 @@ fn most_stable(scenario: &Scenario) -> bool {
 pub fn header(scenario: &Scenario) -> Vec<String> {
     let mut cols = vec!["index".to_owned()];
     cols.extend(scenario.grid.vars.iter().map(|v| v.name.clone()));
-    cols.extend(GRASP_COLUMNS.iter().map(|c| (*c).to_owned()));
+    for c in GRASP_COLUMNS {
+        cols.push(c.to_owned());
+        if c == "weighted_lambda_min" && scenario.robust().is_some() {
+            cols.extend(ROBUST_COLUMNS.iter().map(|c| (*c).to_owned()));
+        }
+    }
     for f in &scenario.fingers {
         let n = f.joints.len();
         // n joints: `tau1 … tau<n>` and `q1 … q<n>` in the places of the two-joint columns.
@@ -294,6 +302,16 @@ pub fn fill_row<S: RowSink>(
         None => (0..4).for_each(|_| w.float(f64::NAN)),
     }
     w.opt(a.weighted_lambda_min);
+    if scenario.robust().is_some() {
+        // −∞ (a perturbation that is not `ok`) is an empty field, as every non-finite float.
+        match &a.robust {
+            Some(r) => {
+                w.float(r.objective);
+                w.float(r.ok_fraction);
+            }
+            None => (0..2).for_each(|_| w.float(f64::NAN)),
+        }
+    }
     match &a.eigen {
         Some(e) => (0..3).for_each(|i| w.float(e.vectors[(i, 0)])),
         None => (0..3).for_each(|_| w.float(f64::NAN)),

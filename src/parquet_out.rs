@@ -684,11 +684,9 @@ fn kept_summary(
     let pq = ResumeError::Parquet;
     let names = crate::output::header(scenario);
     let at = |name: &str| names.iter().position(|c| c == name);
-    let (Some(status_col), Some(lmin_col), Some(score_col)) = (
-        at("status"),
-        at("lambda_min"),
-        at(scenario.objective().column()),
-    ) else {
+    let (Some(status_col), Some(lmin_col), Some(score_col)) =
+        (at("status"), at("lambda_min"), at(scenario.rank_column()))
+    else {
         return Err(ResumeError::RowGroups(
             "the table lacks status or λ_min".into(),
         ));

@@ -54,11 +54,37 @@ pub struct PointEvaluator<'s> {
     /// The mass matrix of the last point with its mass, centre of gravity and inertia: rebuilt
     /// only when they change.
     mass_cache: Option<((f64, Vec2, f64), crate::modal::MassMatrix)>,
+    /// The evaluator of the perturbed points and its buffers (only with `[select] robust`).
+    robust: Option<Box<RobustState<'s>>>,
+}
+
+/// What [`PointEvaluator`] needs for `[select] robust` ([`crate::robust`]): a second evaluator
+/// for the perturbed points, so that the nominal point's outputs stay where they are, and the
+/// buffers of the values and the objective values (one per perturbation).
+struct RobustState<'s> {
+    inner: PointEvaluator<'s>,
+    values: Vec<f64>,
+    o: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 impl<'s> PointEvaluator<'s> {
     /// An evaluator for `scenario`.
     pub fn new(scenario: &'s Scenario) -> Self {
+        let mut ev = PointEvaluator::plain(scenario);
+        if let Some(r) = scenario.robust() {
+            ev.robust = Some(Box::new(RobustState {
+                inner: PointEvaluator::plain(scenario),
+                values: vec![0.0; scenario.grid.vars.len()],
+                o: vec![f64::NEG_INFINITY; r.samples + 1],
+                scratch: vec![0.0; r.samples + 1],
+            }));
+        }
+        ev
+    }
+
+    /// An evaluator of single points, without the perturbations of `[select] robust`.
+    fn plain(scenario: &'s Scenario) -> Self {
         let n = scenario.fingers.len();
         let program = scenario.compile();
         let grasp = program.grasp();
@@ -76,6 +102,7 @@ impl<'s> PointEvaluator<'s> {
             input_error: None,
             modal_deferred: false,
             mass_cache: None,
+            robust: None,
             analysis: Analysis::with_capacity(n),
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
@@ -124,6 +151,7 @@ impl<'s> PointEvaluator<'s> {
         self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
         self.evaluate_grasp();
         self.analysis.clear_plan();
+        self.robust_outputs();
         &self.analysis
     }
 
@@ -132,7 +160,61 @@ impl<'s> PointEvaluator<'s> {
     fn evaluate_current(&mut self) -> &Analysis {
         self.evaluate_grasp();
         self.complete_plan();
+        self.robust_outputs();
         &self.analysis
+    }
+
+    /// [`Analysis::robust`] of the point just evaluated (with `[select] robust`): its
+    /// perturbations 1..=samples evaluated as points of their own by the inner evaluator,
+    /// perturbation 0 being the nominal point itself (see [`crate::robust`]).
+    fn robust_outputs(&mut self) {
+        let (Some(spec), Some(state)) = (self.scenario.robust(), self.robust.as_deref_mut()) else {
+            return;
+        };
+        let objective = self.scenario.objective();
+        let value = |a: &Analysis| {
+            if a.status == Status::Ok {
+                objective
+                    .score(a)
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(f64::NEG_INFINITY)
+            } else {
+                f64::NEG_INFINITY
+            }
+        };
+        let nominal = &self.analysis;
+        state.o[0] = value(nominal);
+        let mut ok_stable = usize::from(nominal.status == Status::Ok && nominal.stable);
+        let mut worst = (state.o[0], 0, nominal.status);
+        for j in 1..=spec.samples {
+            crate::robust::perturbed(spec, &self.vars, j, &mut state.values);
+            let a = state.inner.evaluate_values(&state.values);
+            let o = value(a);
+            state.o[j] = o;
+            ok_stable += usize::from(a.status == Status::Ok && a.stable);
+            if o < worst.0 {
+                worst = (o, j, a.status);
+            }
+        }
+        let n = spec.samples + 1;
+        self.analysis.robust = Some(crate::robust::RobustOutcome {
+            objective: crate::robust::measure(spec.measure, &state.o, &mut state.scratch),
+            ok_fraction: ok_stable as f64 / n as f64,
+            ok_stable,
+            worst: worst.1,
+            worst_status: worst.2,
+        });
+    }
+
+    /// The perturbation values and analysis of perturbation `j` of the last point (with
+    /// `[select] robust`; `None` without it), evaluated again by the inner evaluator: for
+    /// `analyze` and `draw --robust-worst`.
+    pub fn perturbation(&mut self, j: usize) -> Option<(&[f64], &Analysis)> {
+        let spec = self.scenario.robust()?;
+        let state = self.robust.as_deref_mut()?;
+        crate::robust::perturbed(spec, &self.vars, j, &mut state.values);
+        state.inner.evaluate_values(&state.values);
+        Some((&state.values, &state.inner.analysis))
     }
 
     /// `modal_lambda_min` and `natural_freq_min` of the last point, where the scenario has
@@ -185,7 +267,9 @@ impl<'s> PointEvaluator<'s> {
     /// Allocation-free.
     fn settle(&mut self) {
         if let Some((what, finger)) = first_non_finite(&self.analysis) {
+            let robust = self.analysis.robust.take();
             self.analysis.reset(Status::InvalidInput);
+            self.analysis.robust = robust;
             self.analysis.invalid = Some(Invalid::NonFinite { what, finger });
             self.analysis.clear_plan();
             self.has_detail = false;

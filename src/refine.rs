@@ -25,6 +25,11 @@
 //! method is forty lines, evaluated with one [`PointEvaluator`] so that nothing is allocated per
 //! trial point. Everything is sequential and depends only on the start point, so the refined
 //! list is the same for any `--threads`.
+//!
+//! With `[select] robust` the maximised score is `robust_objective` ([`crate::robust`]), the
+//! ranking's score ([`Scenario::rank_score`]): a piecewise function of the variables (its
+//! minimum moves from one perturbation to another), which the same derivative-free search
+//! climbs without the 1e-9 guarantee of a smooth maximum.
 
 use crate::analysis::Analysis;
 use crate::output::{header_line, write_row};
@@ -237,13 +242,7 @@ pub fn best_header(scenario: &Scenario) -> Vec<u8> {
 
 /// Maximises the objective from the variable values `vars` (those of grid point `start`) and
 /// leaves the result in `vars`; returns the objective reached (`f0` when nothing is better).
-fn refine_point(
-    ev: &mut PointEvaluator<'_>,
-    objective: Objective,
-    start: u64,
-    vars: &mut [f64],
-    f0: f64,
-) -> f64 {
+fn refine_point(ev: &mut PointEvaluator<'_>, start: u64, vars: &mut [f64], f0: f64) -> f64 {
     let scenario = ev.scenario();
     let mut rest = start;
     let mut intervals: Vec<(usize, (f64, f64))> = Vec::new();
@@ -266,7 +265,10 @@ fn refine_point(
             trial.copy_from_slice(vars);
             let mut f = |t: f64| {
                 trial[k] = t;
-                objective_value(objective, ev.evaluate_values(&trial)).unwrap_or(f64::NEG_INFINITY)
+                // The ranking's score: the objective, or `robust_objective` with `robust`.
+                scenario
+                    .rank_score(ev.evaluate_values(&trial))
+                    .unwrap_or(f64::NEG_INFINITY)
             };
             let (t, ft) = brent_max(&mut f, a, b, vars[k], best);
             if ft > best {
@@ -286,10 +288,6 @@ fn refine_point(
 /// within [`same_point_tolerance`] of each other in every variable only the better-ranked start
 /// (the earlier one in `best`) is kept. Unmoved points keep their row (with `refined` false).
 pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
-    let objective = scenario
-        .select
-        .as_ref()
-        .map_or(Objective::default(), |s| s.objective);
     let mut ev = PointEvaluator::new(scenario);
     let mut kept: Vec<RefinedPoint> = Vec::with_capacity(best.len());
     let mut vars = vec![0.0; scenario.grid.vars.len()];
@@ -302,7 +300,7 @@ pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
     for r in best {
         scenario.grid.point(r.index, &mut vars);
         let start_vars = vars.clone();
-        let score = refine_point(&mut ev, objective, r.index, &mut vars, r.score);
+        let score = refine_point(&mut ev, r.index, &mut vars, r.score);
         let moved = vars != start_vars;
         if kept.iter().any(|p| {
             p.vars

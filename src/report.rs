@@ -26,6 +26,91 @@ fn m3(m: &Mat3) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
+/// JSON `robust` of `analyze` (see [`crate::robust`]).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RobustReport {
+    /// `robust_objective`; null where it is −∞ (it takes a perturbation that is not `ok`).
+    pub objective: Option<f64>,
+    /// `robust_ok_fraction`.
+    pub ok_fraction: f64,
+    /// The perturbation of the smallest objective value.
+    pub worst: RobustWorst,
+    /// The line of the text form (text only).
+    #[serde(skip)]
+    pub text: String,
+}
+
+/// JSON `robust.worst`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RobustWorst {
+    /// Its j (0 is the nominal point; the first on a tie).
+    pub perturbation: usize,
+    /// The varied variables' values there, by name.
+    pub values: serde_json::Map<String, serde_json::Value>,
+    /// Its status.
+    pub status: Status,
+}
+
+impl RobustReport {
+    /// The report of the robust outcome `r` of the point with variable values `vars`.
+    pub fn new(
+        scenario: &Scenario,
+        vars: &[f64],
+        r: &crate::robust::RobustOutcome,
+    ) -> Option<Self> {
+        let spec = scenario.robust()?;
+        let mut moved = vars.to_vec();
+        crate::robust::perturbed(spec, vars, r.worst, &mut moved);
+        let names = |k: usize| scenario.grid.vars[k].name.clone();
+        let values: serde_json::Map<String, serde_json::Value> = spec
+            .vary
+            .iter()
+            .map(|v| (names(v.var), serde_json::json!(moved[v.var])))
+            .collect();
+        let n = spec.samples + 1;
+        let how = match spec.measure {
+            crate::scenario::Measure::Worst => format!("worst of {n}"),
+            crate::scenario::Measure::Quantile(q) => {
+                format!("quantile {} of {n}", text_number(q))
+            }
+        };
+        let within: Vec<String> = spec
+            .vary
+            .iter()
+            .map(|v| format!("{} ± {}", names(v.var), text_number(v.tolerance)))
+            .collect();
+        let value = if r.objective.is_finite() {
+            format!("{:.6e}", r.objective)
+        } else {
+            "−∞ (a perturbation that is not ok)".to_owned()
+        };
+        let at: Vec<String> = spec
+            .vary
+            .iter()
+            .map(|v| format!("{} = {}", names(v.var), text_number(moved[v.var])))
+            .collect();
+        let text = format!(
+            "robust ({how} within {}): {} = {value}, stable at {}/{n}, worst at perturbation {}: {}, status {}",
+            within.join(", "),
+            scenario.objective().label(),
+            r.ok_stable,
+            r.worst,
+            at.join(", "),
+            r.worst_status.as_str(),
+        );
+        Some(RobustReport {
+            objective: r.objective.is_finite().then_some(r.objective),
+            ok_fraction: r.ok_fraction,
+            worst: RobustWorst {
+                perturbation: r.worst,
+                values,
+                status: r.worst_status,
+            },
+            text,
+        })
+    }
+}
+
 /// The normal/tangential split of a contact force and its friction use.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct ForceParts {
@@ -197,6 +282,9 @@ pub struct AnalyzeReport {
     /// The `[select]` objective's name in messages (text only).
     #[serde(skip)]
     pub objective_label: &'static str,
+    /// `[select] robust`: the measure over the perturbations (only with it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustReport>,
     /// The smallest μ of `H v = μ M v` (1/s²), where H and the mass matrix exist.
     pub modal_lambda_min: Option<f64>,
     /// The lowest natural frequency (Hz), null where `μ₁ ≤ 1e-9·max|μ|`.
@@ -412,6 +500,10 @@ impl AnalyzeReport {
             force_gap: a.force_gap,
             force_optimum: a.force_optimum,
             objective_label: scenario.objective().label(),
+            robust: a
+                .robust
+                .as_ref()
+                .and_then(|r| RobustReport::new(scenario, vars, r)),
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
             modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
@@ -539,6 +631,9 @@ impl AnalyzeReport {
             if let Some(w) = self.weighted_lambda_min {
                 let _ = writeln!(s, "  weighted λ_min (D·H·D) = {w:.6e}");
             }
+        }
+        if let Some(r) = &self.robust {
+            let _ = writeln!(s, "  {}", r.text);
         }
         if let Some(m) = &self.modal {
             let _ = writeln!(

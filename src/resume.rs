@@ -194,7 +194,7 @@ impl Columns {
             count: cols.len(),
             status: at("status"),
             lambda_min: at("lambda_min"),
-            weighted: at(scenario.objective().column()),
+            weighted: at(scenario.rank_column()),
         }
     }
 }

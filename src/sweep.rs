@@ -327,7 +327,7 @@ fn evaluate_chunk(
             );
         }
         if a.status == Status::Ok {
-            if let (Some(score), Some(lmin)) = (scenario.objective().score(a), a.lambda_min()) {
+            if let (Some(score), Some(lmin)) = (scenario.rank_score(a), a.lambda_min()) {
                 if score.is_finite() && out.top.admits(score, index) {
                     let row = if !opts.rows {
                         Vec::new()

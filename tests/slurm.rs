@@ -355,7 +355,10 @@ PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
         "the merged Parquet table differs from the one-machine run"
     );
     let merged_best = std::fs::read(work.join("grid.best.csv")).expect("merged best list");
-    assert!(merged_best == one_best, "the merged best list (Parquet run) differs");
+    assert!(
+        merged_best == one_best,
+        "the merged best list (Parquet run) differs"
+    );
 
     // A task that fails for good: the merge is cancelled and the recipe exits non-zero.
     let wrapper = work.join("failing-graspopt");

@@ -458,8 +458,13 @@ pub fn resolve_point(
                 .ok_or(PointChoiceError::NoRankedPoint)?;
             let _ = writeln!(
                 err,
-                "--best: grid point {} ({} = {:.6e})",
+                "--best: grid point {} ({}{} = {:.6e})",
                 best.index,
+                if scenario.robust().is_some() {
+                    "robust "
+                } else {
+                    ""
+                },
                 scenario.objective().label(),
                 best.score
             );
@@ -1547,7 +1552,9 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
             &lists,
             &best,
             sel.top,
-            sel.objective.column(),
+            scenario
+                .as_ref()
+                .map_or(sel.objective.column(), |s| s.rank_column()),
             scenario.as_ref(),
         ) {
             Ok(n) => n,

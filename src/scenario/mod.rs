@@ -52,8 +52,8 @@ pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{
     BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
-    Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo,
-    StiffnessSpec, ASSIGN_METHODS,
+    Inertia, JointSpec, Measure, ModeSpec, ObjectSpec, Objective, Param, Robust, Scenario, Select,
+    ShapeInfo, StiffnessSpec, Varied, ASSIGN_METHODS,
 };
 
 impl Scenario {

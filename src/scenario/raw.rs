@@ -419,6 +419,21 @@ pub struct RawSelect {
     /// `distinct`: how many grid steps apart the points of the best list must be (see
     /// [`super::super::select`]).
     pub distinct: Option<RawNum>,
+    /// `robust`: rank by the objective under perturbations of sweep variables (see
+    /// [`super::super::robust`]).
+    pub robust: Option<RawRobust>,
+}
+
+/// `[select] robust = { vary = { name = t, … }, samples = N, measure = "worst" | q }`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct RawRobust {
+    /// `vary`: sweep variable → tolerance (a constant expression).
+    pub vary: Option<std::collections::BTreeMap<String, RawNum>>,
+    /// `samples`.
+    pub samples: Option<i64>,
+    /// `measure`: the string `"worst"` or a quantile (a constant expression).
+    pub measure: Option<RawNum>,
 }
 
 /// `[forces]`.

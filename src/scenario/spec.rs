@@ -371,6 +371,40 @@ pub struct Select {
     /// A point enters the best list only if it is more than this many grid steps from every
     /// better point in it (`distinct`, ≥ 0, default 0; see [`super::super::select`]).
     pub distinct: f64,
+    /// Rank by the objective under perturbations of sweep variables (`robust`; see
+    /// [`super::super::robust`]).
+    pub robust: Option<Robust>,
+}
+
+/// `[select] robust`, validated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robust {
+    /// The varied variables in the sweep's declaration order.
+    pub vary: Vec<Varied>,
+    /// Number of perturbations (1..=4096); perturbation 0, the nominal point, comes in addition.
+    pub samples: usize,
+    /// How the samples + 1 objective values make one.
+    pub measure: Measure,
+}
+
+/// One varied sweep variable of [`Robust`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Varied {
+    /// Its position among the sweep variables.
+    pub var: usize,
+    /// Its tolerance t > 0 (the variable's units).
+    pub tolerance: f64,
+    /// The prime base of its Halton coordinate (2, 3, 5, … in the order of [`Robust::vary`]).
+    pub prime: u64,
+}
+
+/// `[select] robust.measure`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Measure {
+    /// The smallest of the values.
+    Worst,
+    /// The q-quantile, 0 < q < 1: the k-th smallest, k = max(1, ⌈q·(samples + 1) − 1e-9⌉).
+    Quantile(f64),
 }
 
 /// How contact forces are obtained (`[forces]`).
@@ -468,6 +502,36 @@ impl Scenario {
             Inertia::Given(v) => v,
             Inertia::PerMass(k2) => object.mass * k2,
         })
+    }
+
+    /// `[select] robust`, where given.
+    pub fn robust(&self) -> Option<&Robust> {
+        self.select.as_ref().and_then(|s| s.robust.as_ref())
+    }
+
+    /// The CSV column the best list is ranked by: `robust_objective` with `robust`, else the
+    /// objective's column.
+    pub fn rank_column(&self) -> &'static str {
+        if self.robust().is_some() {
+            "robust_objective"
+        } else {
+            self.objective().column()
+        }
+    }
+
+    /// The score a point is ranked by (greater is better): its `robust_objective` with
+    /// `robust`, else its objective; `None` where the point is not ranked (its own status is
+    /// not `ok`, or the score is not finite).
+    #[inline]
+    pub fn rank_score(&self, a: &crate::analysis::Analysis) -> Option<f64> {
+        if a.status != crate::status::Status::Ok {
+            return None;
+        }
+        let s = match self.robust() {
+            Some(_) => a.robust.map(|r| r.objective),
+            None => self.objective().score(a),
+        };
+        s.filter(|v| v.is_finite())
     }
 
     /// What `[select]` ranks by (`lambda_min` without it).

@@ -12,6 +12,7 @@ use super::errors::ScenarioError;
 use super::errors::{FieldPath, PointProblem, Shortest};
 use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
+use super::raw::RawRobust;
 use super::raw::{
     RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
     RawValue,
@@ -21,8 +22,8 @@ use super::slots::{has_finite_square, TOO_LARGE};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
     BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
-    Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo,
-    StiffnessSpec, ASSIGN_METHODS,
+    Inertia, JointSpec, Measure, ModeSpec, ObjectSpec, Objective, Param, Robust, Scenario, Select,
+    ShapeInfo, StiffnessSpec, Varied, ASSIGN_METHODS,
 };
 use crate::chain::JointType;
 use crate::contact::ContactMode;
@@ -151,6 +152,128 @@ impl Names<'_> {
 }
 
 /// A constant-only expression, as in `from`, `to`, `values` and `scale`.
+/// The most perturbations `[select] robust.samples` may ask for.
+pub const MAX_ROBUST_SAMPLES: i64 = 4096;
+
+/// The `i`-th prime (0-based: 2, 3, 5, …), by trial division (a handful of variables).
+fn nth_prime(i: usize) -> u64 {
+    let mut found = 0;
+    let mut n = 1u64;
+    loop {
+        n += 1;
+        if (2..n).take_while(|d| d * d <= n).all(|d| n % d != 0) {
+            if found == i {
+                return n;
+            }
+            found += 1;
+        }
+    }
+}
+
+/// `[select] robust`, validated against the sweep variables (see [`super::super::robust`]).
+fn robust(raw: &RawRobust, grid: &Grid) -> Result<Robust, ScenarioError> {
+    let numeric: Vec<&str> = grid
+        .vars
+        .iter()
+        .filter(|v| !v.values.is_strings())
+        .map(|v| v.name.as_str())
+        .collect();
+    let vary = match &raw.vary {
+        Some(v) if !v.is_empty() => v,
+        given => {
+            return Err(ScenarioError::value(
+                "select.robust.vary",
+                if given.is_some() { "{}" } else { "nothing" },
+                "must map at least one numeric sweep variable to its tolerance                  (e.g. vary = { s1 = 0.002 })",
+            ))
+        }
+    };
+    let mut tolerances: Vec<Option<f64>> = vec![None; grid.vars.len()];
+    for (name, t) in vary {
+        let path = format!("select.robust.vary.{name}");
+        let Some(k) = grid.vars.iter().position(|v| &v.name == name) else {
+            return Err(ScenarioError::value(
+                path,
+                name,
+                format!(
+                    "is not a sweep variable (the numeric ones: {}){}",
+                    numeric.join(", "),
+                    did_you_mean(name, numeric.iter().copied())
+                ),
+            ));
+        };
+        if grid.vars[k].values.is_strings() {
+            return Err(ScenarioError::value(
+                path,
+                name,
+                "is a contact-mode or branch variable; only numeric sweep variables can be varied",
+            ));
+        }
+        let v = constant(t, &path)?;
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(ScenarioError::value(
+                path,
+                Shortest(v),
+                "must be > 0 (a tolerance in the variable's units)",
+            ));
+        }
+        tolerances[k] = Some(v);
+    }
+    let vary = tolerances
+        .iter()
+        .enumerate()
+        .filter_map(|(var, t)| t.map(|t| (var, t)))
+        .enumerate()
+        .map(|(i, (var, tolerance))| Varied {
+            var,
+            tolerance,
+            prime: nth_prime(i),
+        })
+        .collect();
+    let samples = raw.samples.unwrap_or(16);
+    if !(1..=MAX_ROBUST_SAMPLES).contains(&samples) {
+        return Err(ScenarioError::value(
+            "select.robust.samples",
+            samples,
+            format!("must be an integer in 1..={MAX_ROBUST_SAMPLES}"),
+        ));
+    }
+    const MEASURE: &str = "must be \"worst\" or a quantile q with 0 < q < 1";
+    let measure = match &raw.measure {
+        None => Measure::Worst,
+        Some(RawNum::Expr(s)) if s.trim() == "worst" => Measure::Worst,
+        Some(r) => {
+            let shown = match r {
+                RawNum::Num(v) => Shortest(*v).to_string(),
+                RawNum::Expr(s) => format!("\"{s}\""),
+            };
+            let hint = did_you_mean(shown.trim_matches('"'), ["worst"]);
+            match constant(r, "select.robust.measure") {
+                Ok(q) if q > 0.0 && q < 1.0 => Measure::Quantile(q),
+                Ok(q) => {
+                    return Err(ScenarioError::value(
+                        "select.robust.measure",
+                        Shortest(q),
+                        MEASURE,
+                    ))
+                }
+                Err(_) => {
+                    return Err(ScenarioError::value(
+                        "select.robust.measure",
+                        shown,
+                        format!("{MEASURE}{hint}"),
+                    ))
+                }
+            }
+        }
+    };
+    Ok(Robust {
+        vary,
+        samples: samples as usize,
+        measure,
+    })
+}
+
 fn constant(raw: &RawNum, path: &str) -> Result<f64, ScenarioError> {
     let names = Names {
         names: Vec::new(),
@@ -1463,6 +1586,7 @@ impl TryFrom<RawScenario> for Scenario {
                     top: top as usize,
                     refine: s.refine.unwrap_or(false),
                     distinct,
+                    robust: s.robust.as_ref().map(|r| robust(r, &grid)).transpose()?,
                 })
             }
         };

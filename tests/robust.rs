@@ -1,0 +1,370 @@
+//! `[select] robust` (issue 21): the Halton perturbations, every perturbed point against a
+//! one-point scenario with its values as constants, the measures against a brute-force sort,
+//! −∞ where a perturbation is not `ok`, the ranking, the CSV columns for any `--threads` and
+//! `--shard` + `merge`, and bad `robust` tables (exit 2, the field named).
+
+mod common;
+
+use common::{edit, read, rejects, run_ok, scenario};
+use graspopt::point::PointEvaluator;
+use graspopt::robust::radical_inverse;
+use graspopt::scenario::{Measure, Scenario};
+use graspopt::status::Status;
+
+const CASE: &str = "tests/data/robust_plate.toml";
+
+#[test]
+fn radical_inverse_is_the_closed_form() {
+    let base2 = [
+        1. / 2.,
+        1. / 4.,
+        3. / 4.,
+        1. / 8.,
+        5. / 8.,
+        3. / 8.,
+        7. / 8.,
+        1. / 16.,
+    ];
+    let base3 = [
+        1. / 3.,
+        2. / 3.,
+        1. / 9.,
+        4. / 9.,
+        7. / 9.,
+        2. / 9.,
+        5. / 9.,
+        8. / 9.,
+    ];
+    for j in 1..=8u64 {
+        assert_eq!(radical_inverse(j, 2), base2[j as usize - 1], "φ({j}, 2)");
+        assert_eq!(radical_inverse(j, 3), base3[j as usize - 1], "φ({j}, 3)");
+    }
+    assert_eq!(radical_inverse(0, 5), 0.0);
+}
+
+/// The scenario text with `s1` and `s2` written as the constants `v1`, `v2` (one point).
+fn constant_point(text: &str, v1: f64, v2: f64) -> Scenario {
+    let t = edit(text, "at = \"s1\"", &format!("at = {v1:?}"));
+    let t = edit(&t, "at = \"s2\"", &format!("at = {v2:?}"));
+    let t = edit(&t, "s1 = { from = 0.6, to = 0.9, steps = 4 }", "");
+    let t = edit(&t, "s2 = { from = 0.38, to = 0.5, steps = 3 }", "");
+    scenario(&t)
+}
+
+/// o_j of a one-point evaluation: the objective where `ok`, else −∞; and (status, stable).
+fn one_point(s: &Scenario) -> (f64, Status, bool) {
+    let mut ev = PointEvaluator::new(s);
+    let a = ev.evaluate(0);
+    let o = match (a.status, a.weighted_lambda_min) {
+        (Status::Ok, Some(w)) if w.is_finite() => w,
+        _ => f64::NEG_INFINITY,
+    };
+    (o, a.status, a.stable)
+}
+
+/// Brute force: every perturbation of every grid point as its own one-point scenario, the
+/// measures by a full sort, against the sweep's evaluator.
+fn check_measures(text: &str, expect_measure: Measure) -> usize {
+    let s = scenario(text);
+    let spec = s.robust().expect("robust").clone();
+    assert_eq!(spec.measure, expect_measure);
+    // Declaration order: s1 (prime 2) before s2 (prime 3), whatever the order in `vary`.
+    assert_eq!((spec.vary[0].var, spec.vary[0].prime), (0, 2));
+    assert_eq!((spec.vary[1].var, spec.vary[1].prime), (1, 3));
+    let mut ev = PointEvaluator::new(&s);
+    let mut points_with_minus_infinity = 0;
+    for index in 0..s.len() {
+        ev.evaluate(index);
+        let nominal = ev.vars.clone();
+        let r = ev.analysis.robust.expect("robust outcome");
+        let mut o = Vec::new();
+        let mut stable = 0;
+        let mut statuses = Vec::new();
+        for j in 0..=spec.samples {
+            let mut v = nominal.clone();
+            for var in &spec.vary {
+                let phi = if j == 0 {
+                    0.5
+                } else {
+                    radical_inverse(j as u64, var.prime)
+                };
+                v[var.var] = nominal[var.var] + var.tolerance * (2.0 * phi - 1.0);
+            }
+            let (oj, status, st) = one_point(&constant_point(text, v[0], v[1]));
+            // The sweep's own evaluation of that perturbation is the one-point scenario's.
+            let (pv, pa) = ev.perturbation(j).unwrap();
+            assert_eq!(pv, &v[..], "values of perturbation {j} of point {index}");
+            assert_eq!(
+                pa.status, status,
+                "status of perturbation {j} of point {index}"
+            );
+            assert_eq!(pa.stable, st);
+            let po = if pa.status == Status::Ok {
+                pa.weighted_lambda_min.unwrap_or(f64::NEG_INFINITY)
+            } else {
+                f64::NEG_INFINITY
+            };
+            assert_eq!(po.to_bits(), oj.to_bits(), "o_{j} of point {index}");
+            o.push(oj);
+            statuses.push(status);
+            stable += usize::from(status == Status::Ok && st);
+        }
+        let mut sorted = o.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = o.len();
+        let expected = match spec.measure {
+            Measure::Worst => sorted[0],
+            Measure::Quantile(q) => {
+                let k = ((q * n as f64 - 1e-9).ceil() as usize).max(1);
+                sorted[k - 1]
+            }
+        };
+        assert_eq!(
+            r.objective.to_bits(),
+            expected.to_bits(),
+            "measure at {index}"
+        );
+        let worst = o.iter().position(|&x| x == sorted[0]).unwrap();
+        assert_eq!(r.worst, worst, "first minimum at {index}");
+        assert_eq!(r.worst_status, statuses[worst]);
+        assert_eq!(r.ok_stable, stable);
+        assert_eq!(r.ok_fraction, stable as f64 / n as f64);
+        if sorted[0] == f64::NEG_INFINITY {
+            points_with_minus_infinity += 1;
+            if spec.measure == Measure::Worst {
+                assert_eq!(r.objective, f64::NEG_INFINITY);
+            }
+        }
+    }
+    points_with_minus_infinity
+}
+
+#[test]
+fn every_perturbation_is_the_one_point_scenario_and_worst_is_the_minimum() {
+    let text = read(CASE);
+    let minus = check_measures(&text, Measure::Worst);
+    assert!(minus > 0, "the case has perturbations that are not ok");
+}
+
+#[test]
+fn the_quantile_is_the_kth_smallest() {
+    let text = edit(&read(CASE), "measure = \"worst\"", "measure = \"0.3\"");
+    check_measures(&text, Measure::Quantile(0.3));
+    let text = edit(&read(CASE), "measure = \"worst\"", "measure = 0.75");
+    check_measures(&text, Measure::Quantile(0.75));
+}
+
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+#[test]
+fn columns_ranking_threads_and_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("r.toml");
+    std::fs::write(&toml, read(CASE)).unwrap();
+    let t = toml.to_str().unwrap();
+    let out = |name: &str| dir.path().join(name);
+    let p1 = out("t1.csv");
+    let p2 = out("t2.csv");
+    run_ok(&[
+        "sweep",
+        t,
+        "--quiet",
+        "--threads",
+        "1",
+        "-o",
+        p1.to_str().unwrap(),
+    ]);
+    run_ok(&[
+        "sweep",
+        t,
+        "--quiet",
+        "--threads",
+        "2",
+        "-o",
+        p2.to_str().unwrap(),
+    ]);
+    let a = std::fs::read(&p1).unwrap();
+    assert_eq!(a, std::fs::read(&p2).unwrap(), "--threads 1 and 2");
+    assert_eq!(
+        std::fs::read(out("t1.best.csv")).unwrap(),
+        std::fs::read(out("t2.best.csv")).unwrap()
+    );
+    // Shards and merge give the same bytes.
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let p = out(&format!("part{k}.csv"));
+        let shard = format!("{k}/2");
+        run_ok(&[
+            "sweep",
+            t,
+            "--quiet",
+            "--shard",
+            &shard,
+            "-o",
+            p.to_str().unwrap(),
+        ]);
+        parts.push(p.to_str().unwrap().to_owned());
+    }
+    let merged = out("merged.csv");
+    let mut args = vec!["merge", "--scenario", t, "-o", merged.to_str().unwrap()];
+    args.extend(parts.iter().map(String::as_str));
+    run_ok(&args);
+    assert_eq!(std::fs::read(&merged).unwrap(), a, "shards merged");
+    assert_eq!(
+        std::fs::read(out("merged.best.csv")).unwrap(),
+        std::fs::read(out("t1.best.csv")).unwrap()
+    );
+
+    // The columns, right after weighted_lambda_min; −∞ is an empty field.
+    let rows = csv_rows(&p1);
+    let head = &rows[0];
+    let w = head
+        .iter()
+        .position(|c| c == "weighted_lambda_min")
+        .unwrap();
+    assert_eq!(head[w + 1], "robust_objective");
+    assert_eq!(head[w + 2], "robust_ok_fraction");
+    let s = scenario(&read(CASE));
+    let mut ev = PointEvaluator::new(&s);
+    let mut ranked: Vec<(f64, u64)> = Vec::new();
+    for row in &rows[1..] {
+        let index: u64 = row[0].parse().unwrap();
+        let r = ev.evaluate(index).robust.unwrap();
+        if r.objective.is_finite() {
+            assert_eq!(row[w + 1].parse::<f64>().unwrap(), r.objective);
+        } else {
+            assert_eq!(row[w + 1], "", "−∞ is empty at {index}");
+        }
+        assert_eq!(row[w + 2].parse::<f64>().unwrap(), r.ok_fraction);
+        if row[head.iter().position(|c| c == "status").unwrap()] == "ok" && r.objective.is_finite()
+        {
+            ranked.push((r.objective, index));
+        }
+    }
+    // The best list: by robust_objective, best first, ties by index; only ranked points.
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let best = csv_rows(&out("t1.best.csv"));
+    let idx = best[0].iter().position(|c| c == "index").unwrap();
+    let listed: Vec<u64> = best[1..].iter().map(|r| r[idx].parse().unwrap()).collect();
+    let expected: Vec<u64> = ranked.iter().take(3).map(|r| r.1).collect();
+    assert!(!expected.is_empty());
+    assert_eq!(listed, expected);
+}
+
+#[test]
+fn analyze_reports_robust() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("r.toml");
+    std::fs::write(&toml, read(CASE)).unwrap();
+    let t = toml.to_str().unwrap();
+    let s = scenario(&read(CASE));
+    let mut ev = PointEvaluator::new(&s);
+    for index in 0..s.len() {
+        let r = ev.evaluate(index).robust.unwrap();
+        let i = index.to_string();
+        let j = common::run_json(&["analyze", t, "--index", &i, "--format", "json"]);
+        let jr = &j["robust"];
+        match r.objective.is_finite() {
+            true => assert_eq!(jr["objective"].as_f64().unwrap(), r.objective),
+            false => assert!(jr["objective"].is_null()),
+        }
+        assert_eq!(jr["ok_fraction"].as_f64().unwrap(), r.ok_fraction);
+        assert_eq!(
+            jr["worst"]["perturbation"].as_u64().unwrap(),
+            r.worst as u64
+        );
+        assert_eq!(jr["worst"]["status"], r.worst_status.as_str());
+        let (v, _) = ev.perturbation(r.worst).unwrap();
+        assert_eq!(jr["worst"]["values"]["s1"].as_f64().unwrap(), v[0]);
+        assert_eq!(jr["worst"]["values"]["s2"].as_f64().unwrap(), v[1]);
+        let text = common::run_text(&["analyze", t, "--index", &i]);
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("robust ("))
+            .unwrap();
+        assert!(
+            line.contains("worst of 9 within s1 ± 0.04, s2 ± 0.03"),
+            "{line}"
+        );
+        assert!(
+            line.contains(&format!("stable at {}/9", r.ok_stable)),
+            "{line}"
+        );
+        assert!(
+            line.contains(&format!("worst at perturbation {}", r.worst)),
+            "{line}"
+        );
+        assert!(
+            !(line.contains("status ok") && line.contains("−∞")) || r.worst_status == Status::Ok
+        );
+    }
+}
+
+#[test]
+fn bad_robust_tables_exit_2_naming_the_field() {
+    let text = read(CASE);
+    let with = |r: &str| {
+        edit(
+            &text,
+            "robust = { vary = { s2 = 0.03, s1 = 0.04 }, samples = 8, measure = \"worst\" }",
+            &format!("robust = {r}"),
+        )
+    };
+    rejects(
+        "r.toml",
+        &with("{ vary = { s9 = 0.01 } }"),
+        &["select.robust.vary.s9", "not a sweep variable"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0 } }"),
+        &["select.robust.vary.s1", "must be > 0"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = -0.1 } }"),
+        &["select.robust.vary.s1", "-0.1"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = \"s2\" } }"),
+        &["select.robust.vary.s1"],
+    );
+    rejects("r.toml", &with("{ vary = {} }"), &["select.robust.vary"]);
+    rejects("r.toml", &with("{ samples = 4 }"), &["select.robust.vary"]);
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0.01 }, samples = 0 }"),
+        &["select.robust.samples", "1..=4096"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0.01 }, samples = 4097 }"),
+        &["select.robust.samples"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0.01 }, measure = 1 }"),
+        &["select.robust.measure", "0 < q < 1"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0.01 }, measure = 0 }"),
+        &["select.robust.measure"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0.01 }, measure = \"wrost\" }"),
+        &["select.robust.measure", "worst"],
+    );
+    rejects(
+        "r.toml",
+        &with("{ vary = { s1 = 0.01 }, spread = 2 }"),
+        &["spread"],
+    );
+}
