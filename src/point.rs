@@ -40,6 +40,13 @@ pub struct PointEvaluator<'s> {
     /// The rule of the scenario that the last point breaks, where its status is
     /// `invalid_input` for that reason (see [`PointEvaluator::invalid_reason`]).
     input_error: Option<PointError>,
+    /// The planning status that stopped or flagged the last point (`corner`, `unreachable`,
+    /// `singular` of the inverse kinematics, `joint_limit`), with the field that names its
+    /// finger (see [`PointEvaluator::planning`]).
+    planning: Option<PointError>,
+    /// The first collision of the last point, where it has one (see
+    /// [`PointEvaluator::collision`]).
+    collision: Option<collision::Collision>,
     assigner: ForceAssigner,
     most_stable: MostStable,
     contacts: Vec<ForceContact>,
@@ -100,6 +107,8 @@ impl<'s> PointEvaluator<'s> {
             detail: GraspDetail::default(),
             has_detail: false,
             input_error: None,
+            planning: None,
+            collision: None,
             modal_deferred: false,
             mass_cache: None,
             robust: None,
@@ -290,6 +299,21 @@ impl<'s> PointEvaluator<'s> {
         })
     }
 
+    /// The planning check that stopped or flagged the last point (`corner`, `unreachable`,
+    /// `singular` of a fixed hand's inverse kinematics, `joint_limit`): its status and the
+    /// field of the finger it names (`finger[1].base`, the first such finger in precedence
+    /// order). `None` where no planning check failed (a collision is
+    /// [`PointEvaluator::collision`]).
+    pub fn planning(&self) -> Option<&PointError> {
+        self.planning.as_ref()
+    }
+
+    /// The first collision the last point found ([`collision::check`]), where its status
+    /// comes from one (`collision`, unless a check earlier in the order failed too).
+    pub fn collision(&self) -> Option<collision::Collision> {
+        self.collision
+    }
+
     /// The per-finger planning outputs of the last point into [`Analysis::plan`] (see
     /// [`PointEvaluator::complete_plan`]).
     fn plan_outputs(&mut self) {
@@ -313,15 +337,16 @@ impl<'s> PointEvaluator<'s> {
         let pose = self.grasp.object.pose;
         for (i, (finger, k)) in self.grasp.fingers.iter().zip(&self.known).enumerate() {
             let c = finger.contact_frame(&pose);
-            let base = match finger.base {
-                BasePlacement::Fixed(b) => Some(b),
-                BasePlacement::Derived { .. } if k.q && k.normal => {
+            // A locator has no joint values and no base (`q`, `base` null).
+            let base = match finger.base() {
+                Some(BasePlacement::Fixed(b)) => Some(b),
+                Some(BasePlacement::Derived { .. }) if k.q && k.normal => {
                     self.analysis.placed_base(i, finger, &c)
                 }
-                BasePlacement::Derived { .. } => None,
+                Some(BasePlacement::Derived { .. }) | None => None,
             };
             let plan = self.analysis.push_plan();
-            plan.set_q(k.q.then(|| finger.chain.q()));
+            plan.set_q(finger.chain().filter(|_| k.q).map(|chain| chain.q()));
             plan.base = base.map(|b| [b.p.x, b.p.y, b.theta()]);
             plan.point = c.p;
             plan.normal = k.normal.then(|| wrap_angle(c.theta));
@@ -335,6 +360,8 @@ impl<'s> PointEvaluator<'s> {
         self.analysis.reset(Status::Ok);
         self.has_detail = false;
         self.input_error = None;
+        self.planning = None;
+        self.collision = None;
         // `invalid_input`, or a planning status: `corner`, `unreachable` and a continuum of
         // inverse-kinematics solutions (`singular`) stop here; at `joint_limit` and
         // `collision` the grasp exists and is analysed, and that status is reported.
@@ -346,11 +373,16 @@ impl<'s> PointEvaluator<'s> {
             &mut self.memo,
         ) {
             match e.status() {
-                s @ (Status::JointLimit | Status::Collision) => flag = Some(s),
+                s @ (Status::JointLimit | Status::Collision) => {
+                    flag = Some(s);
+                    self.planning = Some(e);
+                }
                 s => {
                     self.analysis.reset(s);
                     if s == Status::InvalidInput {
                         self.input_error = Some(e);
+                    } else {
+                        self.planning = Some(e);
                     }
                     return;
                 }
@@ -400,12 +432,19 @@ impl<'s> PointEvaluator<'s> {
             let Ok(kin) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
-            body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            if f.is_locator() {
+                // A locator's only body is its tip circle.
+                body.set_tip(kin.p_kf, f.tip_radius, Some((c.p, c.n)));
+            } else {
+                body.set(kin, f.tip_radius, Some((c.p, c.n)));
+            }
         }
         // The point's outline (with a swept shape value) or the scenario's.
-        self.memo
+        self.collision = self
+            .memo
             .outline(self.scenario)
-            .is_some_and(|o| collision::check(o, &pose, &self.bodies).is_some())
+            .and_then(|o| collision::check(o, &pose, &self.bodies));
+        self.collision.is_some()
     }
 
     /// The object's outline at the last point: its own where a shape value is swept, else
@@ -476,10 +515,14 @@ impl<'s> PointEvaluator<'s> {
                     ))
                 }
             };
+            // A set push (a clamp) is its grip and its limit.
+            let own = finger.contact.bounds;
             self.contacts.push(ForceContact {
                 point: c.p,
                 normal: c.n,
                 friction,
+                grip: own.push.or(own.grip),
+                limit: own.push.or(own.limit),
             });
         }
         Ok(())
@@ -488,13 +531,20 @@ impl<'s> PointEvaluator<'s> {
     /// `assign = "max_stability"` ([`crate::stability_forces`]) into the grasp's finger
     /// forces, maximising the `[select]` objective.
     fn assign_most_stable(&mut self, grip: f64, limit: Option<f64>) -> Result<Found, Status> {
-        let Some(limit) = limit else {
+        self.load_contacts()?;
+        // The shared limit, or where every contact has its own, the largest of them (then it
+        // only sets the size of the unit forces H is sampled at).
+        let limit = limit.or_else(|| {
+            self.contacts
+                .iter()
+                .try_fold(f64::NEG_INFINITY, |m, c| c.limit.map(|l| m.max(l)))
+        });
+        let Some(limit) = limit.filter(|l| l.is_finite()) else {
             return Err(self.invalid(
                 FieldPath::top("forces.limit"),
-                "`max_stability` needs a `limit`",
+                "`max_stability` needs a `limit` (here, or at every contact)",
             ));
         };
-        self.load_contacts()?;
         let weighting = match self.scenario.objective() {
             Objective::LambdaMin => Weighting::Scale(self.scale),
             Objective::NaturalFreq => match self.scenario.mass_matrix(&self.grasp.object) {

@@ -136,7 +136,10 @@ pub struct FingerReport {
     pub force: Option<[f64; 2]>,
     /// Its normal and tangential parts.
     pub force_parts: Option<ForceParts>,
-    /// The number of joints n.
+    /// `true` for a locator (absent otherwise, so other reports are unchanged).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub locator: bool,
+    /// The number of joints n (a locator: its two springs).
     pub n_joints: usize,
     /// Joint torques τ (n entries).
     pub tau: Option<Vec<f64>>,
@@ -291,6 +294,10 @@ pub struct AnalyzeReport {
     pub natural_freq_min: Option<f64>,
     /// The modes of `H v = μ M v`, where H and the mass matrix exist.
     pub modal: Option<ModalReport>,
+    /// The mass, centre of gravity and inertia the analysis used, with the outline's area,
+    /// perimeter and centroid: wherever a shape is given (not at `invalid_input`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<crate::outline_report::ObjectReport>,
     /// Per-finger results.
     pub fingers: Vec<FingerReport>,
     /// The exact-energy check, with `--verify`.
@@ -377,12 +384,12 @@ fn unreachable_reach(
     object: &crate::geometry::Pose,
 ) -> Option<crate::ik::Reach> {
     let branch = spec.branch_at(&scenario.grid, vars)?;
-    let crate::model::BasePlacement::Fixed(base) = finger.base else {
+    let Some(crate::model::BasePlacement::Fixed(base)) = finger.base() else {
         return None;
     };
     let contact = finger.contact_frame(object);
     let target = contact.p + finger.tip_radius * contact.n;
-    let ik = crate::ik::Ik::new(&finger.chain)?;
+    let ik = crate::ik::Ik::new(finger.chain()?)?;
     match ik.solve(&base, target, branch) {
         crate::ik::IkOutcome::Unreachable => ik.reach(&base, target),
         _ => None,
@@ -426,7 +433,7 @@ impl AnalyzeReport {
                 let fo: Option<&FingerOutcome> = a.fingers().get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
                 let plan = a.plan().get(k);
-                let n_joints = spec.joints.len();
+                let n_joints = spec.joint_count();
                 let tau = fo.map(|fo| fo.stiffness.tau.clone());
                 let q_c = fo.map(|fo| fo.stiffness.q_c.clone());
                 let q: Option<Vec<f64>> = plan.and_then(|p| p.q()).map(<[f64]>::to_vec);
@@ -446,6 +453,7 @@ impl AnalyzeReport {
                     force: fo.map(|fo| v2(&fo.force)),
                     force_parts: fo
                         .map(|fo| force_parts(fo.force, normal, fo.mode, finger.contact.friction)),
+                    locator: finger.is_locator(),
                     n_joints,
                     q_rest: q
                         .as_ref()
@@ -512,6 +520,13 @@ impl AnalyzeReport {
                 }
                 _ => None,
             },
+            object: scenario
+                .object
+                .shape
+                .as_ref()
+                .filter(|_| a.status != Status::InvalidInput)
+                .and_then(|shape| shape.outline_at(vars).ok())
+                .map(|o| crate::outline_report::ObjectReport::new(scenario, &grasp.object, &o)),
             fingers,
             verify: None,
             detail: None,
@@ -700,9 +715,12 @@ impl AnalyzeReport {
         }
         let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.6}"));
         for f in &self.fingers {
-            let q =
-                f.q.as_ref()
-                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}")));
+            let q = match &f.q {
+                _ if f.locator => "none (a locator)".to_owned(),
+                q => q
+                    .as_ref()
+                    .map_or("-".to_owned(), |q| list(q, |v| format!("{v:.6}"))),
+            };
             if let Some(c) = &f.contact {
                 let _ = writeln!(
                     s,
@@ -732,7 +750,16 @@ impl AnalyzeReport {
             }
         }
         for f in &self.fingers {
-            if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
+            if let (true, Some(sp)) = (f.locator, f.prismatic_stiffness) {
+                let _ = writeln!(
+                    s,
+                    "  {}: locator springs [{:.6e}, {:.6e}] N/m along the contact normal and tangent (the prismatic model, Eqs. {})",
+                    f.name,
+                    sp[0],
+                    sp[1],
+                    if f.mode == "sliding" { "70–71" } else { "77–78" }
+                );
+            } else if let (Some(sp), Some(s_)) = (f.prismatic_stiffness, &f.joint_stiffness) {
                 let _ = writeln!(
                     s,
                     "  {}: stiffness by design diag[{:.6e}, {:.6e}] N/m at the contact → joint stiffness S = [[{:.6e}, {:.6e}], [{:.6e}, {:.6e}]] (Eq. {})",
@@ -746,6 +773,9 @@ impl AnalyzeReport {
                     if f.mode == "sliding" { "35" } else { "49" }
                 );
             }
+        }
+        if let Some(o) = &self.object {
+            s.push_str(&o.to_text());
         }
         if let Some(d) = &self.detail_text {
             let _ = writeln!(s, "\n{d}");
@@ -766,6 +796,127 @@ impl AnalyzeReport {
         }
         s
     }
+}
+
+/// The point an `analyze` report describes: grid point `index`, or the variable values
+/// `vars` (one per sweep variable, a string variable as its value's index; `--set`, or a
+/// refined best-list row), with the `index` JSON reports and the name text gives the point.
+#[derive(Clone, Copy, Debug)]
+pub struct ReportPoint<'a> {
+    /// The grid point evaluated (without `vars`), or whose values `vars` started from.
+    pub index: u64,
+    /// JSON `index` (`None` under `--set`).
+    pub json_index: Option<u64>,
+    /// Values off the grid, evaluated in place of grid point `index`'s.
+    pub vars: Option<&'a [f64]>,
+    /// How text names the point; `grid point N` when `None`.
+    pub place: Option<&'a str>,
+}
+
+/// The `analyze` report of grid point `index` (which must lie in the grid), as
+/// `graspopt analyze FILE --index INDEX [--verify] [--detail]` prints it.
+pub fn analyze_report(
+    scenario: &Scenario,
+    index: u64,
+    verify: bool,
+    detail: bool,
+) -> AnalyzeReport {
+    let point = ReportPoint {
+        index,
+        json_index: Some(index),
+        vars: None,
+        place: None,
+    };
+    analyze_point(scenario, &point, verify, detail)
+}
+
+/// The `analyze` report of `point`: its evaluation, with the derived analyses (`detail`) and
+/// the exact-energy check (`verify`) where asked for. The one implementation behind the
+/// command line's `analyze` and Python's `Scenario.analyze`.
+pub fn analyze_point(
+    scenario: &Scenario,
+    point: &ReportPoint<'_>,
+    verify: bool,
+    detail: bool,
+) -> AnalyzeReport {
+    let mut ev = crate::point::PointEvaluator::new(scenario);
+    match point.vars {
+        None => {
+            ev.evaluate(point.index);
+        }
+        Some(vars) => {
+            ev.evaluate_values(vars);
+        }
+    }
+    let mut report = AnalyzeReport::new(scenario, point.index, &ev.vars, &ev.grasp, &ev.analysis);
+    report.index = point.json_index;
+    if let Some(place) = point.place {
+        place.clone_into(&mut report.place);
+    }
+    report.reason = ev.invalid_reason();
+    if detail {
+        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
+        match crate::detail::grasp_detail(&ev.grasp, &ev.analysis) {
+            Some(d) => {
+                report.detail = Some(detail_json(&d, &names));
+                report.detail_text = Some(detail_text(&d, &names));
+            }
+            None => {
+                report.detail = Some(serde_json::Value::Null);
+                report.detail_text = Some(
+                    if ev.grasp.fingers.iter().all(|f| f.joint_count() == 2)
+                        || ev.analysis.h.is_none()
+                    {
+                        format!(
+                            "  not available: H is undefined at status {}",
+                            ev.analysis.status
+                        )
+                    } else {
+                        "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
+                     two-joint closed forms; this grasp has a finger of more than two joints"
+                            .to_owned()
+                    },
+                );
+            }
+        }
+    }
+    if verify {
+        report.verify = Some(match ev.analysis.h {
+            None => VerifyReport {
+                max_rel_diff: None,
+                h_exact: None,
+                g_exact: None,
+                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
+            },
+            Some(h) => {
+                let s: Vec<_> = ev
+                    .analysis
+                    .fingers()
+                    .iter()
+                    .map(|f| f.joint_stiffness.clone())
+                    .collect();
+                let mut grasp = ev.grasp.clone();
+                for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
+                    finger.force = fo.force;
+                }
+                match crate::exact::exact_stiffness(&grasp, &s).map_err(|e| e.to_string()) {
+                    Ok((g, he)) => VerifyReport {
+                        max_rel_diff: Some(crate::exact::max_rel_diff(&h, &he)),
+                        h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
+                        g_exact: Some([g.x, g.y, g.z]),
+                        error: None,
+                    },
+                    Err(e) => VerifyReport {
+                        max_rel_diff: None,
+                        h_exact: None,
+                        g_exact: None,
+                        error: Some(e),
+                    },
+                }
+            }
+        });
+    }
+    report
 }
 
 /// A plain-words name of a displacement direction, e.g. "mainly y translation".

@@ -13,10 +13,16 @@
 //! stored as 0, so every double is bit-equal to what the CSV's text parses to. The schema
 //! depends on the scenario only, never on the data.
 //!
+//! The best list has a table of its own ([`best_table`], from the text the sweep writes):
+//! `rank` and `index` INT64, `on_border` UTF8, `refined` BOOLEAN, the rest as in the main table.
+//!
 //! The builder is written for the sweep's workers: one `Vec` per column, reserved for a chunk
 //! of rows up front, so that adding a point does not allocate; a double column keeps NaN for
 //! a null until [`ColumnBuilder::finish`] derives its validity bitmap in one pass and hands the
-//! values to Arrow without a copy. Units are those of the CSV (SI; points and angles in Σb).
+//! values to Arrow without a copy. The value buffers of a finished batch can come back to the
+//! builders through a [`ColumnPool`] once the batch is written (fresh buffers for every chunk
+//! cost page faults and the kernel's zeroing of every 4 KiB page). Units are those of the CSV
+//! (SI; points and angles in Σb).
 
 use crate::output::{fill_row, header, RowSink};
 use crate::point::PointEvaluator;
@@ -24,9 +30,9 @@ use crate::scenario::Scenario;
 use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, RecordBatchOptions, StringArray,
 };
-use arrow_buffer::{BooleanBuffer, NullBuffer, OffsetBuffer, ScalarBuffer};
+use arrow_buffer::{BooleanBuffer, Buffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use thiserror::Error;
 
 /// The type of a table column.
@@ -128,6 +134,9 @@ pub enum RowsError {
     /// An index too large for INT64.
     #[error("index {0} does not fit an INT64 column")]
     IndexRange(u64),
+    /// A best list's text that does not read back (it is the library's own output).
+    #[error("the best list does not read back: {0}")]
+    BestList(String),
     /// Arrow refused the arrays (it should not: they follow the schema).
     #[error("building the batch failed")]
     Arrow(#[from] ArrowError),
@@ -153,6 +162,44 @@ enum Column {
 
 const NULL_ID: u32 = u32::MAX;
 
+/// Value buffers of DOUBLE columns handed back by the consumer of the batches (the sweep's
+/// writer) for the builders to fill again, instead of freeing them and allocating new ones.
+#[derive(Debug, Default)]
+pub struct ColumnPool {
+    free: Mutex<Vec<Vec<f64>>>,
+}
+
+impl ColumnPool {
+    /// Takes back the DOUBLE value buffers of `batch`. A buffer that something else still
+    /// shares (a clone of the batch, a slice of it) is left alone and freed as usual.
+    pub fn give(&self, batch: RecordBatch) {
+        let buffers: Vec<Buffer> = batch
+            .columns()
+            .iter()
+            .filter_map(|c| c.as_any().downcast_ref::<Float64Array>())
+            .map(|a| a.values().inner().clone())
+            .collect();
+        drop(batch);
+        let mut back: Vec<Vec<f64>> = buffers
+            .into_iter()
+            .filter_map(|b| b.into_vec::<f64>().ok())
+            .collect();
+        back.iter_mut().for_each(Vec::clear);
+        if let Ok(mut free) = self.free.lock() {
+            free.append(&mut back);
+        }
+    }
+
+    /// An empty buffer with room for `capacity` values: a recycled one when there is one.
+    fn take(&self, capacity: usize) -> Vec<f64> {
+        let recycled = self.free.lock().ok().and_then(|mut f| f.pop());
+        match recycled {
+            Some(v) if v.capacity() >= capacity => v,
+            _ => Vec::with_capacity(capacity),
+        }
+    }
+}
+
 /// Builds the table of evaluated points column-wise (see the module header). Feed a point with
 /// [`ColumnBuilder::push`] (or any [`RowSink`] calls followed by [`ColumnBuilder::end_row`]),
 /// take the rows so far with [`ColumnBuilder::finish`].
@@ -166,6 +213,8 @@ pub struct ColumnBuilder {
     capacity: usize,
     /// The first defect seen (reported by `finish`).
     defect: Option<RowsError>,
+    /// Where the next DOUBLE buffers come from (see [`ColumnPool`]).
+    pool: Option<Arc<ColumnPool>>,
 }
 
 impl ColumnBuilder {
@@ -188,7 +237,14 @@ impl ColumnBuilder {
             rows: 0,
             capacity,
             defect: None,
+            pool: None,
         }
+    }
+
+    /// Takes the DOUBLE buffers of the next batches from `pool` (see [`ColumnPool::give`]).
+    pub fn with_pool(mut self, pool: Arc<ColumnPool>) -> Self {
+        self.pool = Some(pool);
+        self
     }
 
     /// The table's schema.
@@ -279,10 +335,11 @@ impl ColumnBuilder {
         }
         let rows = self.rows;
         let capacity = self.capacity;
+        let pool = self.pool.as_deref();
         let arrays: Vec<ArrayRef> = self
             .cols
             .iter_mut()
-            .map(|c| c.take_array(rows, capacity))
+            .map(|c| c.take_array(rows, capacity, pool))
             .collect();
         self.rows = 0;
         let options = RecordBatchOptions::new().with_row_count(Some(rows));
@@ -325,15 +382,20 @@ impl Column {
         }
     }
 
-    /// The values as an Arrow array; the column starts again empty with `capacity` room.
-    fn take_array(&mut self, rows: usize, capacity: usize) -> ArrayRef {
+    /// The values as an Arrow array; the column starts again empty with `capacity` room (a
+    /// DOUBLE column's buffer from `pool` when there is one).
+    fn take_array(&mut self, rows: usize, capacity: usize, pool: Option<&ColumnPool>) -> ArrayRef {
         match self {
             Column::Int(v) => {
                 let v = std::mem::replace(v, Vec::with_capacity(capacity));
                 Arc::new(Int64Array::new(ScalarBuffer::from(v), None))
             }
             Column::Double(v) => {
-                let v = std::mem::replace(v, Vec::with_capacity(capacity));
+                let fresh = match pool {
+                    Some(p) => p.take(capacity),
+                    None => Vec::with_capacity(capacity),
+                };
+                let v = std::mem::replace(v, fresh);
                 let valid = BooleanBuffer::collect_bool(rows, |i| !v[i].is_nan());
                 let nulls = (valid.count_set_bits() < rows).then(|| NullBuffer::new(valid));
                 Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
@@ -475,6 +537,17 @@ pub fn evaluate_indices(
     indices: &[u64],
     batch_rows: usize,
 ) -> Result<Vec<RecordBatch>, EvaluateError> {
+    evaluate_indices_until(scenario, indices, batch_rows, &|| false)
+}
+
+/// [`evaluate_indices`], asking `stop` before every point: once it says true the evaluation
+/// ends with [`EvaluateError::Stopped`] (an interrupted interactive caller).
+pub fn evaluate_indices_until(
+    scenario: &Scenario,
+    indices: &[u64],
+    batch_rows: usize,
+    stop: &dyn Fn() -> bool,
+) -> Result<Vec<RecordBatch>, EvaluateError> {
     if let Some(&bad) = indices.iter().find(|&&i| i >= scenario.len()) {
         return Err(EvaluateError::OutsideGrid {
             index: bad,
@@ -487,6 +560,9 @@ pub fn evaluate_indices(
     let mut out = Vec::with_capacity(indices.len().div_ceil(batch_rows));
     for chunk in indices.chunks(batch_rows) {
         for &i in chunk {
+            if stop() {
+                return Err(EvaluateError::Stopped);
+            }
             ev.evaluate(i);
             b.push(&ev, i);
         }
@@ -513,4 +589,65 @@ pub enum EvaluateError {
     /// The batch could not be built.
     #[error(transparent)]
     Rows(#[from] RowsError),
+    /// The caller asked the evaluation to stop.
+    #[error("the evaluation was stopped before it was complete")]
+    Stopped,
+}
+
+/// The type of column `name` of a best list: `rank` and `index` INT64, `on_border` UTF8,
+/// `refined` BOOLEAN, any other the type of the main table's column of that name.
+fn best_column_type(scenario: &Scenario, main: &[(String, ColumnType)], name: &str) -> ColumnType {
+    match name {
+        "rank" | "index" => ColumnType::Int64,
+        "on_border" => ColumnType::Utf8,
+        "refined" => ColumnType::Boolean,
+        _ => match main.iter().position(|(n, _)| n == name) {
+            Some(p) => main[p].1,
+            None => column_type(scenario, usize::MAX, name),
+        },
+    }
+}
+
+/// The best list as one Arrow batch, from its CSV (the text `sweep` writes,
+/// [`select::best_csv`](super::select::best_csv)): the same columns in the same order, with
+/// the types of `best_column_type`; an empty field is a null, and every double is the value its text
+/// parses to (the CSV's text is the shortest that round-trips, so nothing is lost).
+pub fn best_table(scenario: &Scenario, csv: &[u8]) -> Result<RecordBatch, RowsError> {
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(csv);
+    let main = columns(scenario);
+    let names: Vec<String> = reader
+        .headers()
+        .map_err(|e| RowsError::BestList(e.to_string()))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let types: Vec<ColumnType> = names
+        .iter()
+        .map(|n| best_column_type(scenario, &main, n))
+        .collect();
+    let fields: Vec<Field> = names
+        .iter()
+        .zip(&types)
+        .map(|(n, t)| Field::new(n.clone(), t.data_type(), true))
+        .collect();
+    let mut b = ColumnBuilder::with_schema(Arc::new(Schema::new(fields)), 0);
+    for record in reader.records() {
+        let record = record.map_err(|e| RowsError::BestList(e.to_string()))?;
+        for ((field, t), name) in record.iter().zip(&types).zip(&names) {
+            let bad = || RowsError::BestList(format!("column `{name}`: cannot read {field:?}"));
+            match t {
+                _ if field.is_empty() => b.null(),
+                ColumnType::Int64 => b.int(field.parse().map_err(|_| bad())?),
+                ColumnType::Double => b.float(field.parse().map_err(|_| bad())?),
+                ColumnType::Utf8 => b.raw(field),
+                ColumnType::Boolean => b.bool(match field {
+                    "true" => true,
+                    "false" => false,
+                    _ => return Err(bad()),
+                }),
+            }
+        }
+        b.end_row();
+    }
+    b.finish()
 }

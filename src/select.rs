@@ -31,7 +31,7 @@ use crate::output::{header_line, write_row};
 use crate::point::PointEvaluator;
 use crate::refine::{refine_best, RefinedPoint};
 use crate::scenario::{Grid, Scenario, SweepValues};
-use crate::sweep::Ranked;
+use crate::sweep::{Progress, Ranked, Shard, SweepError, SweepOptions};
 
 /// A position this close to a whole number of steps is that whole number, so that a grid value
 /// read back from its rounded decimal form (a best list's CSV) is exactly on its step.
@@ -390,6 +390,27 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
         e.row.push(b'\n');
     }
     entries
+}
+
+/// The final best list of a run over the whole grid, as `sweep` writes it: evaluates every
+/// grid point on `threads` workers (`None`: all cores) without writing a table, keeps the
+/// candidates `distinct` needs ([`candidate_capacity`]) and applies [`best_list`]. The one
+/// path behind `analyze --rank`, `--best` and Python's `Scenario.best`.
+pub fn best_list_of_grid(
+    scenario: &Scenario,
+    threads: Option<std::num::NonZeroUsize>,
+    progress: &dyn Progress,
+) -> Result<Vec<BestEntry>, SweepError> {
+    let opts = SweepOptions {
+        threads,
+        shard: Shard::ALL,
+        skip: 0,
+        csv: false,
+        top: candidate_capacity(scenario),
+        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
+    };
+    let summary = crate::sweep::run(scenario, &opts, &mut std::io::sink(), progress)?;
+    Ok(best_list(scenario, &summary.best, ListKind::Final))
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@
 //!
 //! Selection ranks points with status `ok` by the smallest eigenvalue of `D·H·D`; ties keep
 //! index order. The engine keeps the `top` best ([`TopK`]); the best list's own rules
-//! (`distinct`, `on_border`, refinement) are applied to them afterwards by [`crate::select`].
+//! (`distinct`, `on_border`, refinement) are applied to them afterwards by [`select`](super::select).
 //!
 //! The engine opens no file and draws nothing: the caller hands in the row sink (any
 //! [`Write`] for CSV text with [`run`], a [`TableSink`] for Arrow batches with [`run_table`])
@@ -25,7 +25,7 @@
 
 use crate::output::write_row;
 use crate::point::PointEvaluator;
-use crate::rows::{ColumnBuilder, RowsError};
+use crate::rows::{ColumnBuilder, ColumnPool, RowsError};
 use crate::scenario::Scenario;
 use crate::status::Status;
 use std::cmp::{Ordering, Reverse};
@@ -107,11 +107,11 @@ pub struct SweepOptions {
     /// Format CSV rows (off for `--no-csv`). [`run_table`] builds its rows whatever this says.
     pub csv: bool,
     /// How many ranked points to keep (0 without `[select]`): the best list's `top`, or the
-    /// candidates of `distinct` ([`crate::select::candidate_capacity`]).
+    /// candidates of `distinct` ([`candidate_capacity`](super::select::candidate_capacity)).
     pub top: usize,
     /// Keep each ranked point's CSV row (true), or its index and scores only (false, with
     /// `distinct`, whose many candidates would otherwise copy a row each: the rows of the few
-    /// points that enter the list are written by [`crate::select::best_list`]).
+    /// points that enter the list are written by [`best_list`](super::select::best_list)).
     pub rows: bool,
 }
 
@@ -205,10 +205,18 @@ impl TopK {
     }
 }
 
-/// Where a sweep reports how many points it has done (a progress bar, or nothing).
+/// Where a sweep reports how many points it has done (a progress bar, or nothing), and where
+/// it asks whether to go on.
 pub trait Progress: Sync {
     /// `n` more points are done.
     fn advance(&self, n: u64);
+
+    /// Whether the caller wants the run to stop (an interrupted interactive caller). Asked by
+    /// the workers before every point; once it says true, the run stops within one point per
+    /// worker and returns [`SweepError::Stopped`]. Never, by default.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// No progress reporting.
@@ -265,6 +273,8 @@ struct ChunkOut {
     batch: Option<Result<RecordBatch, RowsError>>,
     counts: [u64; Status::ALL.len()],
     top: TopK,
+    /// The run was stopped before the chunk was complete.
+    stopped: bool,
 }
 
 /// Row buffers handed back by the writer, so that chunks reuse memory instead of mapping
@@ -300,9 +310,14 @@ fn evaluate_chunk(
         batch: None,
         counts: [0; Status::ALL.len()],
         top: TopK::new(opts.top),
+        stopped: false,
     };
     let mut scratch = Vec::new();
     for index in range {
+        if progress.stop_requested() {
+            out.stopped = true;
+            break;
+        }
         // Without rows the planning outputs are needed only for the rows of the best list:
         // they are completed below for a point that enters it.
         if rows == Rows::None {
@@ -403,6 +418,10 @@ pub enum SweepError {
     /// The Arrow columns of a chunk could not be built (a bug of the row definition).
     #[error("building the table's columns failed")]
     Rows(#[source] RowsError),
+    /// The caller asked the run to stop ([`Progress::stop_requested`]); the rows after the
+    /// last written chunk are missing.
+    #[error("the sweep was stopped before it was complete")]
+    Stopped,
 }
 
 /// Runs the sweep, writing rows (not the header) to `sink` in index order. With
@@ -474,7 +493,10 @@ fn run_rows(
         let r = opts.shard.range(scenario.len());
         (r.start + opts.skip).min(r.end)..r.end
     };
-    let chunk: u64 = if rows == Rows::Csv { 2048 } else { 8192 };
+    // Rows (CSV text or Arrow columns) in chunks small enough for a worker's buffers to stay
+    // in its cache (46 columns × 2048 rows of doubles are 0.75 MB; 8192 rows cost the Parquet
+    // sweep ~15 % more CPU in an A/B on 10⁶ rows), bare evaluation in bigger ones.
+    let chunk: u64 = if rows == Rows::None { 8192 } else { 2048 };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
@@ -484,6 +506,8 @@ fn run_rows(
         changed: Condvar::new(),
     };
     let buffers: BufferPool = Mutex::new(Vec::new());
+    // The Arrow value buffers of written batches, back to the workers (see `ColumnPool`).
+    let column_pool = std::sync::Arc::new(ColumnPool::default());
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
 
@@ -502,7 +526,8 @@ fn run_rows(
                     } else {
                         0
                     },
-                );
+                )
+                .with_pool(column_pool.clone());
                 loop {
                     let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);
                     if c >= n_chunks {
@@ -533,6 +558,10 @@ fn run_rows(
                 *total += n;
             }
             top.merge(std::mem::take(&mut out.top));
+            if out.stopped && result.is_ok() {
+                result = Err(SweepError::Stopped);
+                order.stop();
+            }
             if result.is_ok() {
                 result = write(&mut out);
                 if result.is_err() {
@@ -541,6 +570,9 @@ fn run_rows(
             }
             if let Ok(mut pool) = buffers.lock() {
                 pool.push(out.bytes);
+            }
+            if let Some(Ok(batch)) = out.batch {
+                column_pool.give(batch);
             }
         }
         order.stop();

@@ -4,10 +4,8 @@
 //!
 //! Output goes to writers passed in, so the commands are testable without a terminal.
 
-use graspopt::exact::{exact_stiffness, max_rel_diff};
 use graspopt::merge::MergeError;
-use graspopt::point::PointEvaluator;
-use graspopt::report::{AnalyzeReport, VerifyReport};
+use graspopt::report::AnalyzeReport;
 use graspopt::resume::ResumeError;
 use graspopt::scenario::{Scenario, ScenarioError, Shortest};
 use graspopt::sweep::{Shard, SweepError};
@@ -317,20 +315,7 @@ fn apply_sets(
 fn best_list_in_process(
     scenario: &Scenario,
 ) -> Result<Vec<graspopt::select::BestEntry>, PointChoiceError> {
-    let opts = graspopt::sweep::SweepOptions {
-        threads: None,
-        shard: Shard::ALL,
-        skip: 0,
-        csv: false,
-        top: graspopt::select::candidate_capacity(scenario),
-        rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
-    };
-    let summary = graspopt::sweep::run(scenario, &opts, &mut std::io::sink(), &())?;
-    Ok(graspopt::select::best_list(
-        scenario,
-        &summary.best,
-        graspopt::select::ListKind::Final,
-    ))
+    Ok(graspopt::select::best_list_of_grid(scenario, None, &())?)
 }
 
 /// Resolves `choice` and `sets` (`--set NAME=VALUE`, not with `--best` or `--rank`) to the
@@ -503,79 +488,13 @@ pub fn analyze_chosen(
     chosen: &ChosenPoint,
     opts: &AnalyzeOptions,
 ) -> AnalyzeReport {
-    let mut ev = PointEvaluator::new(scenario);
-    if chosen.on_grid {
-        ev.evaluate(chosen.index);
-    } else {
-        ev.evaluate_values(&chosen.vars);
-    }
-    let mut report = AnalyzeReport::new(scenario, chosen.index, &ev.vars, &ev.grasp, &ev.analysis);
-    report.index = chosen.json_index;
-    report.place.clone_from(&chosen.place);
-    report.reason = ev.invalid_reason();
-    if opts.detail {
-        let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
-        match graspopt::detail::grasp_detail(&ev.grasp, &ev.analysis) {
-            Some(d) => {
-                report.detail = Some(graspopt::report::detail_json(&d, &names));
-                report.detail_text = Some(graspopt::report::detail_text(&d, &names));
-            }
-            None => {
-                report.detail = Some(serde_json::Value::Null);
-                report.detail_text = Some(
-                    if ev.grasp.fingers.iter().all(|f| f.chain.len() == 2)
-                        || ev.analysis.h.is_none()
-                    {
-                        format!(
-                            "  not available: H is undefined at status {}",
-                            ev.analysis.status
-                        )
-                    } else {
-                        "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
-                     two-joint closed forms; this grasp has a finger of more than two joints"
-                            .to_owned()
-                    },
-                );
-            }
-        }
-    }
-    if opts.verify {
-        report.verify = Some(match ev.analysis.h {
-            None => VerifyReport {
-                max_rel_diff: None,
-                h_exact: None,
-                g_exact: None,
-                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
-            },
-            Some(h) => {
-                let s: Vec<_> = ev
-                    .analysis
-                    .fingers()
-                    .iter()
-                    .map(|f| f.joint_stiffness.clone())
-                    .collect();
-                let mut grasp = ev.grasp.clone();
-                for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
-                    finger.force = fo.force;
-                }
-                match exact_stiffness(&grasp, &s).map_err(|e| e.to_string()) {
-                    Ok((g, he)) => VerifyReport {
-                        max_rel_diff: Some(max_rel_diff(&h, &he)),
-                        h_exact: Some(std::array::from_fn(|i| std::array::from_fn(|j| he[(i, j)]))),
-                        g_exact: Some([g.x, g.y, g.z]),
-                        error: None,
-                    },
-                    Err(e) => VerifyReport {
-                        max_rel_diff: None,
-                        h_exact: None,
-                        g_exact: None,
-                        error: Some(e),
-                    },
-                }
-            }
-        });
-    }
-    report
+    let point = graspopt::report::ReportPoint {
+        index: chosen.index,
+        json_index: chosen.json_index,
+        vars: (!chosen.on_grid).then_some(chosen.vars.as_slice()),
+        place: Some(chosen.place.as_str()),
+    };
+    graspopt::report::analyze_point(scenario, &point, opts.verify, opts.detail)
 }
 
 /// `graspopt analyze`.
@@ -1571,5 +1490,79 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
     }
     output.finish()?;
     out.write_all(s.as_bytes())
+        .map_err(|e| CommandError::io("<stdout>", e))
+}
+
+/// `graspopt outline`: the outline of grid point `index` (its own where a shape value is
+/// swept) with its mass properties, pieces and corners. A scenario without `[object.shape]`,
+/// an index outside the grid, or a point where the swept shape is no valid outline is exit 2.
+pub fn outline(
+    path: &Path,
+    format: Format,
+    index: u64,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), CommandError> {
+    let (scenario, _) = load_warning(path, err)?;
+    let index = resolve_point(&scenario, PointChoice::Index(index), err).map_err(|source| {
+        CommandError::Point {
+            file: path.to_path_buf(),
+            source,
+        }
+    })?;
+    let Some(shape) = scenario.object.shape.as_ref() else {
+        return Err(CommandError::Usage(format!(
+            "{}: outline: the scenario has no [object.shape]",
+            path.display()
+        )));
+    };
+    let mut vars = vec![0.0; scenario.grid.vars.len()];
+    scenario.grid.point(index, &mut vars);
+    let at_point = |problem: String| {
+        CommandError::Usage(format!(
+            "{}: outline --index {index}: {problem}",
+            path.display()
+        ))
+    };
+    // The point's outline: the scenario's, or built from the point's shape values.
+    let mut values = Vec::new();
+    let outline = match shape.values_at(&vars, &mut values) {
+        None => shape.outline.clone(),
+        Some(Err(e)) => return Err(at_point(format!("object.shape: {e}"))),
+        Some(Ok(())) => std::sync::Arc::new(
+            graspopt::shape::Outline::with_options(
+                &shape.spec.with_values(&values),
+                &shape.options,
+            )
+            .map_err(|e| {
+                at_point(format!(
+                    "{}: the shape is not a valid outline at this point: {e}",
+                    e.key()
+                        .map_or("object.shape".to_owned(), |k| format!("object.shape.{k}"))
+                ))
+            })?,
+        ),
+    };
+    let mass = match (&scenario.object.mass.constant(), &scenario.object.mass) {
+        (Some(v), _) => *v,
+        (None, graspopt::scenario::Param::Expr(e)) => e
+            .eval(&vars)
+            .map_err(|e| at_point(format!("object.mass: {e}")))?,
+        (None, _) => 0.0,
+    };
+    let report = graspopt::outline_report::OutlineReport::new(
+        &scenario,
+        index,
+        graspopt::report::point_values(&scenario, &vars),
+        &outline,
+        mass,
+    );
+    let text = match format {
+        Format::Json => {
+            serde_json::to_string_pretty(&report).expect("the report serialises") + "\n"
+        }
+        Format::Text => report.to_text(),
+    };
+    out.write_all(text.as_bytes())
         .map_err(|e| CommandError::io("<stdout>", e))
 }

@@ -23,7 +23,7 @@
 //! ```text
 //! Σ c_i + W = 0                                  force balance
 //! Σ (p_i − p_o) × c_i + (p_g − p_o) × W = 0      moment balance
-//! grip ≤ λ_i (≤ limit, when a limit is given)
+//! grip_i ≤ λ_i (≤ limit_i, when a limit is given)
 //! rolling contact:  |γ_i| ≤ μ_i λ_i              (two linear inequalities)
 //! sliding contact:  γ_i = 0                      (γ_i is not a variable at all)
 //! ```
@@ -62,10 +62,18 @@
 //! equilibrium residual, grip and limit, friction cones and normality of sliding forces, each to
 //! [`VERIFY_TOL`] relative, far inside the caller's 1e-9 tolerances.
 //!
+//! Each contact may carry its own bounds ([`ForceContact::grip`], [`ForceContact::limit`]; a
+//! set force is `grip = limit`), which replace the problem's for that contact; where no contact
+//! has its own limit, the rows are exactly those of the shared bounds.
+//!
 //! Infeasibility comes from Clarabel's certificate. Where the solver ends without a verdict (its
 //! infeasibility detection can fail to converge on nearly degenerate contact sets) a phase-1 LP,
 //! the least possible worst constraint violation, decides: above 1e-8 (scaled) the problem is
-//! [`ForceStatus::Infeasible`], otherwise it is a [`ForceStatus::NumericalFailure`].
+//! [`ForceStatus::Infeasible`], otherwise it is a [`ForceStatus::NumericalFailure`]. Before any
+//! of that, the infeasibility certificate learnt at an earlier problem (a wrench functional that
+//! separates the weight from every admissible contact wrench, `farkas`) is checked exactly at
+//! the problem; it is accepted only where it proves the phase-1 optimum above 1e-6, so that every
+//! path of the solve would also end in `Infeasible`.
 //!
 //! # Speed
 //! One [`ForceAssigner`] per worker thread keeps its buffers and one Clarabel solver per problem
@@ -73,7 +81,11 @@
 //! same structure only overwrite the numbers. It also remembers the last canonical active set of
 //! each structure and tries it first: in a sweep, neighbouring grid points nearly always share it,
 //! and then a problem costs a few polishes instead of interior-point solves. A guess is only
-//! accepted after the full certificate, so it does not change the answer.
+//! accepted after the full certificate, so it does not change the answer. Infeasible problems
+//! are the same in reverse: the equality multipliers of Clarabel's last infeasibility
+//! certificate, kept in Σb, usually prove the next infeasible grid point too, in a few dozen
+//! flops instead of an interior-point solve that ends in a dual ray (issue 19: on a 40³ grid of
+//! `benches/bracket_fixture_1e6.toml`, 12,538 of its 12,585 infeasible points, one thread).
 //!
 //! # Layout
 //! This file is the façade: the problem and outcome types, [`ForceAssigner`] and the dispatch
@@ -85,6 +97,7 @@
 //! | `polish` | exact least-norm point on an active set, KKT corrections, active-set descent |
 //! | `solver` | the Clarabel solver cache, the remembered active sets, the least-norm solve (`MinNorm`) |
 //! | `lexicographic` | the LP strategies `MinMax`/`MaxMargin` with the least-norm tie-break |
+//! | `farkas` | infeasibility certificates: the exact check at a problem, the transport between problems |
 //! | `check` | input validation ([`ForceInputError`], re-exported) and the SI-unit verification of every `Ok` answer |
 //!
 //! A new strategy is a new [`AssignMethod`] variant, its file (an `impl ForceAssigner` block
@@ -93,6 +106,7 @@
 //! final check are shared.
 
 mod check;
+mod farkas;
 mod lexicographic;
 mod polish;
 mod problem;
@@ -103,6 +117,7 @@ use crate::geometry::perp;
 pub use crate::geometry::Vec2;
 pub use check::ForceInputError;
 use clarabel::solver::DefaultSettings;
+use farkas::Certificate;
 use polish::Polisher;
 use problem::{Assembly, Bounds, DenseRows, Program, ScaledProblem};
 use solver::CachedSolver;
@@ -137,6 +152,27 @@ pub struct ForceContact {
     pub normal: Vec2,
     /// `Some(μ)`: rolling contact with Coulomb friction `μ ≥ 0`; `None`: frictionless sliding.
     pub friction: Option<f64>,
+    /// This contact's own smallest normal push (N), over the problem's `grip`.
+    pub grip: Option<f64>,
+    /// This contact's own largest normal push (N), over the problem's `limit`. A set force (a
+    /// clamp) is `grip = limit`.
+    pub limit: Option<f64>,
+}
+
+impl ForceContact {
+    /// The contact's smallest normal push in `problem` (N).
+    #[inline]
+    #[must_use]
+    pub fn grip_in(&self, problem: &ForceProblem<'_>) -> f64 {
+        self.grip.unwrap_or(problem.grip)
+    }
+
+    /// The contact's largest normal push in `problem` (N), if any.
+    #[inline]
+    #[must_use]
+    pub fn limit_in(&self, problem: &ForceProblem<'_>) -> Option<f64> {
+        self.limit.or(problem.limit)
+    }
 }
 
 /// A force-assignment problem; see the module documentation for the formulation.
@@ -150,9 +186,10 @@ pub struct ForceProblem<'a> {
     pub com: Vec2,
     /// The weight `W = m g` (N); zero without gravity.
     pub weight: Vec2,
-    /// Smallest normal push at every contact (N), `≥ 0`.
+    /// Smallest normal push at every contact without its own (N), `≥ 0`.
     pub grip: f64,
-    /// Largest normal push at every contact (N), if any; below `grip` the problem is infeasible.
+    /// Largest normal push at every contact without its own (N), if any; a contact whose
+    /// largest push is below its smallest makes the problem infeasible.
     pub limit: Option<f64>,
     /// The objective.
     pub method: AssignMethod,
@@ -213,6 +250,8 @@ pub struct ForceAssigner {
     tau_source: Vec<usize>,
     lambda: Vec<f64>,
     gamma: Vec<f64>,
+    /// The infeasibility certificate of the last problem that had one (see `farkas`).
+    certificate: Option<Certificate>,
 }
 
 impl Default for ForceAssigner {
@@ -239,6 +278,7 @@ impl ForceAssigner {
             tau_source: Vec::new(),
             lambda: Vec::new(),
             gamma: Vec::new(),
+            certificate: None,
         }
     }
 
@@ -256,10 +296,14 @@ impl ForceAssigner {
         if forces.len() != n || problem.validate().is_err() {
             return ForceOutcome::failed(ForceStatus::NumericalFailure);
         }
-        if problem.limit.is_some_and(|limit| limit < problem.grip) {
+        let empty = |c: &ForceContact| c.limit_in(problem).is_some_and(|l| l < c.grip_in(problem));
+        if problem.contacts.iter().any(empty) {
             return ForceOutcome::failed(ForceStatus::Infeasible);
         }
         self.scaled.load(problem);
+        if self.certificate.is_some_and(|c| c.proves(&self.scaled)) {
+            return ForceOutcome::failed(ForceStatus::Infeasible);
+        }
         match self.solve_scaled(problem.method) {
             Ok(()) => self.finish(problem, forces),
             Err(status) => ForceOutcome::failed(status),
@@ -277,6 +321,15 @@ impl ForceAssigner {
     #[must_use]
     pub fn gamma(&self) -> &[f64] {
         &self.gamma
+    }
+
+    /// Keeps the equality multipliers `y` of a Clarabel infeasibility certificate of the
+    /// current problem as the certificate to try on the next problems, if they prove this one
+    /// infeasible by the margin of `farkas` (else the previous certificate stays).
+    fn learn_certificate(&mut self, y: [f64; 3]) {
+        if farkas::proves_infeasible(&self.scaled, y) {
+            self.certificate = Certificate::from_scaled(&self.scaled, y).or(self.certificate);
+        }
     }
 
     /// Runs the method's strategy on the scaled problem; the answer is left in `self.polisher.x`.
@@ -298,7 +351,11 @@ impl ForceAssigner {
         let x = &self.polisher.x;
         let mut rolling_var = problem.contacts.len();
         for (i, contact) in problem.contacts.iter().enumerate() {
-            self.lambda[i] = scale * x[i];
+            // A set force (grip = limit, a clamp) is that force exactly.
+            self.lambda[i] = match (contact.grip, contact.limit) {
+                (Some(g), Some(l)) if g == l => g,
+                _ => scale * x[i],
+            };
             self.gamma[i] = match contact.friction {
                 Some(_) => {
                     rolling_var += 1;
@@ -362,11 +419,15 @@ mod fixtures {
                 point: Vec2::new(0.02, 0.0),
                 normal: Vec2::new(1.0, 0.0),
                 friction,
+                grip: None,
+                limit: None,
             },
             ForceContact {
                 point: Vec2::new(-0.02, 0.0),
                 normal: Vec2::new(-1.0, 0.0),
                 friction,
+                grip: None,
+                limit: None,
             },
         ]
     }

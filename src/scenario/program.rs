@@ -17,14 +17,14 @@ use super::errors::{FieldPath, PointError, PointProblem};
 use super::memo::{index_of, FingerTable, Placed, PlanMemo, Solved, MAX_VALUES};
 use super::rules::{AtPoint, Rule, Violation};
 use super::slots::{has_finite_square, Field, ForceBounds, Slot, TOO_LARGE};
-use super::spec::{FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
+use super::spec::{ContactGeometry, FingerSpec, ForceMethod, ModeSpec, Param, Scenario};
 use crate::chain::Chain;
 use crate::contact::ContactMode;
 use crate::expr::Expr;
 use crate::geometry::{Angle, Pose};
 use crate::ik::{check_joint, check_range, Branch, Ik, IkOutcome};
 use crate::model::{BasePlacement, Finger, Grasp};
-use crate::shape::{Location, Outline};
+use crate::shape::{Location, Outline, PieceRefError};
 use crate::status::Status;
 
 /// One swept value and where it goes.
@@ -128,6 +128,13 @@ pub(crate) fn fill(
                 if swept && vars.is_none() {
                     return;
                 }
+                let s = match at_s(scenario, i, s, outline.as_deref()) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        result = Err(e);
+                        return;
+                    }
+                };
                 match place_at(outline.as_deref(), i, s, grasp) {
                     Err(e) if matches!(e.problem, PointProblem::Status(_)) => {
                         status = status.or(Some(e));
@@ -168,8 +175,12 @@ pub(crate) fn solve_hands(
     let pose = grasp.object.pose;
     let mut worst = None;
     for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
+        // A locator has no joints: no inverse kinematics, no limits.
+        let Some(chain) = finger.chain() else {
+            continue;
+        };
         let branch = spec.branch_at(&scenario.grid, vars);
-        let limits = match Ranges::at(spec, i, &finger.chain, vars) {
+        let limits = match Ranges::at(spec, i, chain, vars) {
             Ok(l) => l,
             Err(e) => return Some(e),
         };
@@ -313,17 +324,19 @@ fn solve_finger(
     finger: &mut Finger,
     pose: &Pose,
 ) -> Option<(Status, &'static str)> {
-    if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
+    if let (Some(branch), Some(BasePlacement::Fixed(base))) = (branch, finger.base()) {
         let contact = finger.contact_frame(pose);
         let target = contact.p + finger.tip_radius * contact.n;
+        let chain = finger.chain_mut()?;
         // A branch is only given to a two-joint finger (validation): another chain has no
         // inverse kinematics and is unreachable.
         let outcome = match ik {
             Some(ik) => ik.solve(&base, target, branch),
-            None => Ik::new(&finger.chain)
-                .map_or(IkOutcome::Unreachable, |ik| ik.solve(&base, target, branch)),
+            None => {
+                Ik::new(chain).map_or(IkOutcome::Unreachable, |ik| ik.solve(&base, target, branch))
+            }
         };
-        let joints = finger.chain.joints_mut();
+        let joints = chain.joints_mut();
         match outcome {
             IkOutcome::Solved(q) => {
                 joints[0].q = q[0];
@@ -341,7 +354,8 @@ fn solve_finger(
             }
         }
     }
-    limits.and_then(|ranges| apply_limits(ranges, &mut finger.chain))
+    let chain = finger.chain_mut()?;
+    limits.and_then(|ranges| apply_limits(ranges, chain))
 }
 
 /// Places finger `i`'s contact on the outline at arc-length fraction `s` (`s mod 1`): the
@@ -358,6 +372,39 @@ pub(crate) fn place_at(
     let placed = outline.map(|o| locate(o, s));
     write_placed(i, placed, grasp)
 }
+
+/// The arc-length fraction of finger `i`'s contact for the value `v` of its `at`: `v` itself
+/// for `at = s`, else the place at the fraction `v` of the piece or edge it names
+/// ([`Outline::s_of`]); a `t` outside [0, 1] (or a piece the point's outline lacks) is that
+/// point's `invalid_input`. Allocation-free.
+#[inline]
+pub(crate) fn at_s(
+    scenario: &Scenario,
+    i: usize,
+    v: f64,
+    outline: Option<&Outline>,
+) -> Result<f64, PointError> {
+    let on = match scenario.fingers.get(i).map(|f| &f.contact.geometry) {
+        Some(ContactGeometry::OnPiece { on, .. }) => *on,
+        _ => return Ok(v),
+    };
+    let Some(outline) = outline else {
+        return Ok(v); // no shape: `place_at` says so
+    };
+    outline.s_of(on, v).map_err(|e| match e {
+        PieceRefError::Outside { .. } => PointError {
+            field: FieldPath::finger(i, "contact.at.t"),
+            problem: PointProblem::Rule(T_OUTSIDE),
+        },
+        PieceRefError::NoPiece { .. } | PieceRefError::NoEdge { .. } => PointError {
+            field: FieldPath::finger(i, "contact.at"),
+            problem: PointProblem::Rule("names no piece or edge of the outline at this point"),
+        },
+    })
+}
+
+/// The rule of a swept `t` of `at = { piece | edge, t }`.
+pub const T_OUTSIDE: &str = "must lie in [0, 1] (the fraction of the piece's length)";
 
 /// The contact at arc-length fraction `s` of `outline` (see [`place_at`]).
 #[inline]
@@ -448,6 +495,7 @@ pub fn known_outputs(
                         Param::Const(v) => Some(*v),
                         Param::Expr(e) => e.eval(vars).ok(),
                     };
+                    let s = s.and_then(|v| at_s(scenario, i, v, Some(outline)).ok());
                     if let (Some(s), Some(k)) = (s, out.get_mut(i)) {
                         if matches!(outline.at(s), Location::Corner { .. }) {
                             k.normal = false;
@@ -460,10 +508,12 @@ pub fn known_outputs(
             let pose = grasp.object.pose;
             for ((k, spec), finger) in out.iter_mut().zip(&scenario.fingers).zip(&grasp.fingers) {
                 let branch = spec.branch_at(&scenario.grid, vars);
-                if let (Some(branch), BasePlacement::Fixed(base)) = (branch, finger.base) {
+                if let (Some(branch), Some(BasePlacement::Fixed(base)), Some(chain)) =
+                    (branch, finger.base(), finger.chain())
+                {
                     let contact = finger.contact_frame(&pose);
                     let target = contact.p + finger.tip_radius * contact.n;
-                    k.q = Ik::new(&finger.chain).is_some_and(|ik| {
+                    k.q = Ik::new(chain).is_some_and(|ik| {
                         matches!(ik.solve(&base, target, branch), IkOutcome::Solved(_))
                     });
                 }
@@ -612,7 +662,7 @@ impl Scenario {
             .fingers
             .iter()
             .zip(&swept)
-            .map(|(f, &s)| if s { None } else { Ik::new(&f.chain) })
+            .map(|(f, &s)| if s { None } else { f.chain().and_then(Ik::new) })
             .collect()
     }
 
@@ -889,6 +939,7 @@ impl PointProgram {
                 Some(o) => Some(&**o),
                 None => scenario.object.shape.as_ref().map(|s| &*s.outline),
             };
+            let s = at_s(scenario, b.finger, s, outline)?;
             let table = memo.fingers.get_mut(b.finger).and_then(Option::as_mut);
             let tabled = match (self.value_index(scenario, b.finger, vars), table, outline) {
                 (Some(d), Some(t), Some(o)) => t.placed(d, || locate(o, s)),
@@ -933,35 +984,42 @@ impl PointProgram {
         let mut worst = None;
         for (i, (spec, finger)) in scenario.fingers.iter().zip(&mut grasp.fingers).enumerate() {
             let ik = self.iks.get(i).and_then(Option::as_ref);
+            // A locator has no joints: no inverse kinematics, no limits.
+            let Some(chain) = finger.chain() else {
+                continue;
+            };
             let branch = spec.branch_at(&scenario.grid, vars);
-            let limits = match Ranges::at(spec, i, &finger.chain, vars) {
+            let limits = match Ranges::at(spec, i, chain, vars) {
                 Ok(l) => l,
                 Err(e) => return Some(e),
             };
             // The table holds the two joint values of a two-joint finger's step.
+            let two = chain.len() == 2;
             let table = memo
                 .fingers
                 .get_mut(i)
                 .and_then(Option::as_mut)
-                .filter(|_| finger.chain.len() == 2);
+                .filter(|_| two);
             let flag = match (self.value_index(scenario, i, vars), table) {
                 (Some(d), Some(t)) => {
                     let mut computed = None;
                     let solved = t.solved(d, || {
                         let flag = solve_finger(branch, limits, ik, finger, &pose);
-                        let j = finger.chain.joints();
+                        let q = finger.chain().map_or([0.0; 2], |c| {
+                            let j = c.joints();
+                            [j[0].q, j[1].q]
+                        });
                         computed = Some(flag);
-                        Solved {
-                            q: [j[0].q, j[1].q],
-                            flag,
-                        }
+                        Solved { q, flag }
                     });
                     match (computed, solved) {
                         (Some(flag), _) => flag,
                         (None, Some(s)) => {
-                            let joints = finger.chain.joints_mut();
-                            joints[0].q = s.q[0];
-                            joints[1].q = s.q[1];
+                            if let Some(chain) = finger.chain_mut() {
+                                let joints = chain.joints_mut();
+                                joints[0].q = s.q[0];
+                                joints[1].q = s.q[1];
+                            }
                             s.flag
                         }
                         (None, None) => solve_finger(branch, limits, ik, finger, &pose),
@@ -1131,9 +1189,7 @@ friction = 0.5
     #[test]
     fn a_hand_built_scenario_with_a_bad_constant_fails_every_point() {
         let mut s = scenario();
-        if let super::super::spec::ContactGeometry::Given { curvature, .. } =
-            &mut s.fingers[0].contact.geometry
-        {
+        if let ContactGeometry::Given { curvature, .. } = &mut s.fingers[0].contact.geometry {
             *curvature = super::super::spec::CurvatureSpec::Radius(Param::ZERO);
         }
         let p = s.compile();

@@ -14,7 +14,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::Expr;
 use crate::geometry::Vec3;
 use crate::ik::Branch;
-use crate::shape::{MassProperties, Outline, ShapeSpec};
+use crate::shape::{MassProperties, Outline, OutlineOptions, PieceRef, ShapeSpec};
 use std::fmt;
 use std::sync::Arc;
 
@@ -145,6 +145,15 @@ pub enum ContactGeometry {
     },
     /// `at = s`: point, normal and curvature of `[object.shape]` at arc-length fraction s.
     At(Param),
+    /// `at = { piece = K, t = u }` or `at = { edge = K, t = u }`: the same at the fraction
+    /// `t` of piece or edge `K`'s length, counter-clockwise ([`Outline::s_of`]). `K` is a
+    /// constant; `t` may be swept (outside [0, 1] it is `invalid_input` at that point).
+    OnPiece {
+        /// The piece or edge.
+        on: PieceRef,
+        /// The fraction of its length.
+        t: Param,
+    },
 }
 
 /// A contact as given.
@@ -156,6 +165,12 @@ pub struct ContactSpec {
     pub mode: ModeSpec,
     /// μ, when given.
     pub friction: Option<Param>,
+    /// The contact's own minimum normal push (N), over `[forces] grip`.
+    pub grip: Option<Param>,
+    /// The contact's own maximum normal push (N), over `[forces] limit`.
+    pub limit: Option<Param>,
+    /// A set normal push (N, a clamp): grip = limit = push.
+    pub push: Option<Param>,
 }
 
 /// A finger as given.
@@ -163,6 +178,10 @@ pub struct ContactSpec {
 pub struct FingerSpec {
     /// Unique name; CSV columns are prefixed with it.
     pub name: String,
+    /// `locator = true`: a fixed pin ([`crate::model::Body::Locator`]); then `joints` is empty,
+    /// `tip` zero, `base` the default, `solve`, `branch_var` and `limits` `None`, and the
+    /// stiffness [`StiffnessSpec::Prismatic`].
+    pub locator: bool,
     /// The joints, base first: n ≥ 2 (the chain of the grasp's `Finger`).
     pub joints: Vec<JointSpec>,
     /// Fingertip-circle centre in the last joint's moved frame.
@@ -191,6 +210,17 @@ pub struct FingerSpec {
 }
 
 impl FingerSpec {
+    /// The number of joints reported (`_tau1 … _tau<n>`, `_q1 … _q<n>`): the chain's, or a
+    /// locator's two springs.
+    #[inline]
+    pub fn joint_count(&self) -> usize {
+        if self.locator {
+            2
+        } else {
+            self.joints.len()
+        }
+    }
+
     /// The inverse-kinematics branch at a point whose variable values are `vars` (`None`
     /// where the joint values are given): [`FingerSpec::solve`], or with a branch variable
     /// its value there.
@@ -221,6 +251,9 @@ pub struct ShapeInfo {
     /// Where a shape value depends on a sweep variable: every value of the shape as a
     /// parameter, in the order of [`ShapeSpec::values`].
     pub swept: Option<Vec<Param>>,
+    /// How the outline is read (`corner_angle`, `scale`, `flip_y`; fillets of length 0 kept
+    /// as pieces where `corner_radius` is swept).
+    pub options: OutlineOptions,
 }
 
 impl ShapeInfo {
@@ -255,7 +288,7 @@ impl ShapeInfo {
                 field: FieldPath::top("object.shape"),
                 problem: PointProblem::Eval(e),
             }),
-            Some(Ok(())) => Outline::new(&self.spec.with_values(&values))
+            Some(Ok(())) => Outline::with_options(&self.spec.with_values(&values), &self.options)
                 .map(Arc::new)
                 .map_err(|e| PointError {
                     field: FieldPath::top(e.field()),
@@ -417,8 +450,9 @@ pub enum ForceSpec {
     Assign {
         /// Objective.
         method: ForceMethod,
-        /// Minimum normal push (N).
-        grip: Param,
+        /// Minimum normal push (N); `None` where every contact gives its own `grip` or
+        /// `push`.
+        grip: Option<Param>,
         /// Maximum normal push (N).
         limit: Option<Param>,
     },

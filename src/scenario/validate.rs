@@ -14,8 +14,8 @@ use super::grid::{Grid, SweepValues, SweepVar, MAX_GRID_POINTS};
 use super::program::{fill, is_swept};
 use super::raw::RawRobust;
 use super::raw::{
-    RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape, RawStiffness, RawSweepVar,
-    RawValue,
+    RawAt, RawAtTable, RawContact, RawFinger, RawNum, RawObject, RawScenario, RawShape,
+    RawStiffness, RawSweepVar, RawValue,
 };
 use super::rules::{Rule, Violation};
 use super::slots::{has_finite_square, TOO_LARGE};
@@ -31,7 +31,7 @@ use crate::equilibrium::AssignMethod;
 use crate::expr::{is_identifier, is_reserved, Expr};
 use crate::geometry::Vec3;
 use crate::ik::{check_range, Branch, LimitsError, MAX_REVOLUTE_REACH};
-use crate::shape::{Outline, ShapeSpec};
+use crate::shape::{Outline, OutlineOptions, PieceRef, ShapeSpec, CORNER_TURN};
 use crate::suggest::did_you_mean;
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -457,6 +457,9 @@ const SHAPE_KEYS: &[(&str, &[&str])] = &[
     ("vertices", &["polygon"]),
     ("corner_radius", &["rectangle", "polygon"]),
     ("svg", &["path"]),
+    ("scale", &["path"]),
+    ("flip_y", &["path"]),
+    ("corner_angle", &["rectangle", "polygon", "path"]),
 ];
 
 /// The shape types of `[object.shape] type`.
@@ -545,6 +548,9 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
         raw.vertices.is_some(),
         raw.corner_radius.is_some(),
         raw.svg.is_some(),
+        raw.scale.is_some(),
+        raw.flip_y.is_some(),
+        raw.corner_angle.is_some(),
     ];
     for ((key, types), present) in SHAPE_KEYS.iter().zip(given) {
         if present && !types.contains(&kind) {
@@ -610,12 +616,24 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
         },
     };
     let swept = swept.into_inner();
+    let options = OutlineOptions {
+        corner_angle: shape_option(names, raw.corner_angle.as_ref(), p, "corner_angle")?
+            .unwrap_or(CORNER_TURN),
+        scale: shape_option(names, raw.scale.as_ref(), p, "scale")?.unwrap_or(1.0),
+        flip_y: raw.flip_y.unwrap_or(false),
+        // Piece numbers must not change from point to point (SCENARIO.md, fixture designer).
+        keep_fillets: swept
+            .iter()
+            .any(|(path, _)| path == "object.shape.corner_radius"),
+    };
     if swept.is_empty() {
-        let outline = Outline::new(&spec).map_err(|source| shape_error(p, source))?;
+        let outline =
+            Outline::with_options(&spec, &options).map_err(|source| shape_error(p, source))?;
         return Ok(ShapeInfo {
             spec,
             outline: Arc::new(outline),
             swept: None,
+            options,
         });
     }
     // A swept shape: every value as a parameter, and the outline of the first grid point
@@ -644,12 +662,13 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
             continue;
         }
         let at_point = spec.with_values(&values);
-        match Outline::new(&at_point) {
+        match Outline::with_options(&at_point, &options) {
             Ok(outline) => {
                 return Ok(ShapeInfo {
                     spec: at_point,
                     outline: Arc::new(outline),
                     swept: Some(params),
+                    options,
                 })
             }
             Err(source) => {
@@ -665,6 +684,28 @@ fn shape_info(raw: &RawShape, names: &Names<'_>, grid: &Grid) -> Result<ShapeInf
             "its values cannot be evaluated at any of the first grid points",
         ),
     })
+}
+
+/// `corner_angle` or `scale` of `[object.shape]`: a constant, finite and > 0.
+fn shape_option(
+    names: &Names<'_>,
+    raw: Option<&RawNum>,
+    p: &str,
+    key: &str,
+) -> Result<Option<f64>, ScenarioError> {
+    let Some(raw) = raw else {
+        return Ok(None);
+    };
+    let path = format!("{p}.{key}");
+    match names.param(raw, &path)? {
+        Param::Const(v) if v.is_finite() && v > 0.0 => Ok(Some(v)),
+        Param::Const(v) => Err(ScenarioError::value(path, Shortest(v), "must be > 0")),
+        expr @ Param::Expr(_) => Err(ScenarioError::value(
+            path,
+            expr,
+            "must be a constant (it may not depend on a sweep variable)",
+        )),
+    }
 }
 
 /// The scenario error of a shape that is no valid outline, under the key it names
@@ -917,6 +958,9 @@ fn finger_spec(
             "\"\"",
             "must not be empty",
         ));
+    }
+    if raw.locator == Some(true) {
+        return locator_spec(&p, raw, names, assigning, has_shape);
     }
     let zero = || [Param::ZERO, Param::ZERO, Param::ZERO];
     let (joints, tip) = match (&raw.links, &raw.joints) {
@@ -1172,6 +1216,34 @@ fn finger_spec(
             return Err(ScenarioError::Conflict { path: p, message: "missing `force` (the force of the object on the finger, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
         }
     };
+    let contact = finger_contact(&p, raw, names, assigning, has_shape)?;
+    let tip_radius = names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?;
+    Ok(FingerSpec {
+        name: raw.name.clone(),
+        locator: false,
+        joints,
+        tip,
+        tip_radius,
+        base,
+        solve,
+        branch_var,
+        limits,
+        stiffness,
+        force,
+        contact,
+    })
+}
+
+/// A finger's `[finger.contact]` (path `{p}.contact`) with the rules that depend on how forces
+/// are obtained: a rolling contact needs `friction` when they are assigned, and `push` sets an
+/// assigned force (with `assign = "given"` it is an error).
+fn finger_contact(
+    p: &str,
+    raw: &RawFinger,
+    names: &Names<'_>,
+    assigning: bool,
+    has_shape: bool,
+) -> Result<ContactSpec, ScenarioError> {
     let contact = contact_spec(&raw.contact, &format!("{p}.contact"), names, has_shape)?;
     if assigning
         && contact.friction.is_none()
@@ -1182,16 +1254,80 @@ fn finger_spec(
             message: "a rolling contact needs `friction` when [forces] assigns forces".to_owned(),
         });
     }
-    let tip_radius = names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?;
+    if let (false, Some(push)) = (assigning, &contact.push) {
+        return Err(ScenarioError::value(
+            format!("{p}.contact.push"),
+            push,
+            "`push` sets the normal force that [forces] assigns; with `assign = \"given\"` \
+             give this finger's `force` instead",
+        ));
+    }
+    Ok(contact)
+}
+
+/// A `locator = true` finger (path `p`): a fixed pin with `tip_radius`, `stiffness =
+/// { prismatic = [s_normal, s_tangent] }` (N/m), a contact and, with given forces, `force`.
+/// Every key of a chain is an error naming it.
+fn locator_spec(
+    p: &str,
+    raw: &RawFinger,
+    names: &Names<'_>,
+    assigning: bool,
+    has_shape: bool,
+) -> Result<FingerSpec, ScenarioError> {
+    let chain_keys = [
+        ("links", raw.links.is_some()),
+        ("joints", raw.joints.is_some()),
+        ("angles", raw.angles.is_some()),
+        ("types", raw.types.is_some()),
+        ("tip", raw.tip.is_some()),
+        ("base", raw.base.is_some()),
+        ("base_angle", raw.base_angle.is_some()),
+        ("branch", raw.branch.is_some()),
+        ("limits", raw.limits.is_some()),
+    ];
+    if let Some((key, _)) = chain_keys.iter().find(|(_, given)| *given) {
+        return Err(ScenarioError::Conflict {
+            path: format!("{p}.{key}"),
+            message: format!(
+                "a locator (`locator = true`) is a fixed pin with no chain: `{key}` does not \
+                 apply (give `tip_radius`, `stiffness = {{ prismatic = [s_normal, s_tangent] }}` \
+                 and the contact)"
+            ),
+        });
+    }
+    let sp = format!("{p}.stiffness");
+    let stiffness = match &raw.stiffness {
+        RawStiffness::Prismatic(s) => {
+            StiffnessSpec::Prismatic(names.array(s, &format!("{sp}.prismatic"), "2")?)
+        }
+        other => {
+            return Err(ScenarioError::value(
+                sp,
+                show_stiffness(other),
+                "a locator's stiffness is its two springs at the contact: write \
+                 `{ prismatic = [s_normal, s_tangent] }` (N/m)",
+            ))
+        }
+    };
+    let force = match &raw.force {
+        Some(f) => Some(names.array(f, &format!("{p}.force"), "2")?),
+        None if assigning => None,
+        None => {
+            return Err(ScenarioError::Conflict { path: p.to_owned(), message: "missing `force` (the force of the object on the locator, [fx, fy] in Σb); it is required unless [forces] assigns forces".to_owned() })
+        }
+    };
+    let contact = finger_contact(p, raw, names, assigning, has_shape)?;
     Ok(FingerSpec {
         name: raw.name.clone(),
-        joints,
-        tip,
-        tip_radius,
-        base,
-        solve,
-        branch_var,
-        limits,
+        locator: true,
+        joints: Vec::new(),
+        tip: [Param::ZERO, Param::ZERO],
+        tip_radius: names.param(&raw.tip_radius, &format!("{p}.tip_radius"))?,
+        base: BaseSpec::Derived(Param::ZERO),
+        solve: None,
+        branch_var: None,
+        limits: None,
         stiffness,
         force,
         contact,
@@ -1257,6 +1393,101 @@ fn limits_message(e: &LimitsError) -> String {
     }
 }
 
+/// `at = { piece = K, t = u }` or `{ edge = K, t = u }`: K a constant integer ≥ 0 (checked
+/// against the outline in [`check_piece_refs`]), u a number in [0, 1] where constant.
+fn at_on_piece(
+    table: &RawAtTable,
+    p: &str,
+    names: &Names<'_>,
+    has_shape: bool,
+) -> Result<ContactGeometry, ScenarioError> {
+    let (key, k, on): (&str, &RawNum, fn(usize) -> PieceRef) = match (&table.piece, &table.edge) {
+        (Some(k), None) => ("piece", k, PieceRef::Piece),
+        (None, Some(k)) => ("edge", k, PieceRef::Edge),
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.at"),
+                message: "give `piece` or `edge`, not both".to_owned(),
+            })
+        }
+        (None, None) => {
+            return Err(ScenarioError::Conflict {
+                path: format!("{p}.at"),
+                message: "missing `piece = K` or `edge = K` (with `t`)".to_owned(),
+            })
+        }
+    };
+    let kp = format!("{p}.at.{key}");
+    let index = match names.param(k, &kp)? {
+        Param::Const(v) if v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64 => v as usize,
+        Param::Const(v) => {
+            return Err(ScenarioError::value(
+                kp,
+                Shortest(v),
+                "must be an integer ≥ 0 (a number of `graspopt outline`'s list)",
+            ))
+        }
+        expr @ Param::Expr(_) => {
+            return Err(ScenarioError::value(
+                kp,
+                expr,
+                "must be a constant integer (it may not depend on a sweep variable; sweep `t`)",
+            ))
+        }
+    };
+    let tp = format!("{p}.at.t");
+    let t = names.param(&table.t, &tp)?;
+    if let Param::Const(v) = t {
+        if !(0.0..=1.0).contains(&v) {
+            return Err(ScenarioError::value(
+                tp,
+                Shortest(v),
+                format!("must lie in [0, 1] (the fraction of the {key}'s length)"),
+            ));
+        }
+    }
+    if !has_shape {
+        return Err(ScenarioError::value(
+            format!("{p}.at"),
+            format!("{{ {key} = {index}, t = {t} }}"),
+            "`at` needs an [object.shape] to place the contact on",
+        ));
+    }
+    Ok(ContactGeometry::OnPiece { on: on(index), t })
+}
+
+/// Every `at = { piece | edge = K, t }` names a piece or an edge of the outline (that of the
+/// scenario's shape, or with a swept shape of its first valid point: the numbering is the same
+/// at every point).
+fn check_piece_refs(fingers: &[FingerSpec], object: &ObjectSpec) -> Result<(), ScenarioError> {
+    let Some(shape) = &object.shape else {
+        return Ok(());
+    };
+    for (i, f) in fingers.iter().enumerate() {
+        if let ContactGeometry::OnPiece { on, .. } = f.contact.geometry {
+            if let Err(e) = shape.outline.s_of(on, 0.0) {
+                let (key, k) = match on {
+                    PieceRef::Piece(k) => ("piece", k),
+                    PieceRef::Edge(k) => ("edge", k),
+                };
+                let what = match &shape.spec {
+                    ShapeSpec::Circle { .. } => "the circle: ",
+                    ShapeSpec::Ellipse { .. } => "the ellipse: ",
+                    ShapeSpec::Rectangle { .. } => "the rectangle: ",
+                    ShapeSpec::Polygon { .. } => "the polygon: ",
+                    ShapeSpec::Path { .. } => "the path: ",
+                };
+                return Err(ScenarioError::value(
+                    format!("finger[{i}].contact.at.{key}"),
+                    k,
+                    format!("{what}{e}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn contact_spec(
     raw: &RawContact,
     p: &str,
@@ -1280,15 +1511,20 @@ fn contact_spec(
                     ),
                 });
             }
-            let at = names.param(at, &format!("{p}.at"))?;
-            if !has_shape {
-                return Err(ScenarioError::value(
-                    format!("{p}.at"),
-                    at,
-                    "`at` needs an [object.shape] to place the contact on",
-                ));
+            match at {
+                RawAt::Fraction(at) => {
+                    let at = names.param(at, &format!("{p}.at"))?;
+                    if !has_shape {
+                        return Err(ScenarioError::value(
+                            format!("{p}.at"),
+                            at,
+                            "`at` needs an [object.shape] to place the contact on",
+                        ));
+                    }
+                    ContactGeometry::At(at)
+                }
+                RawAt::Table(table) => at_on_piece(table, p, names, has_shape)?,
             }
-            ContactGeometry::At(at)
         }
         None => {
             let curvature = match (&raw.curvature, &raw.radius) {
@@ -1360,14 +1596,18 @@ fn contact_spec(
             }
         },
     };
+    let opt = |v: &Option<RawNum>, key: &str| {
+        v.as_ref()
+            .map(|v| names.param(v, &format!("{p}.{key}")))
+            .transpose()
+    };
     Ok(ContactSpec {
         geometry,
         mode,
-        friction: raw
-            .friction
-            .as_ref()
-            .map(|f| names.param(f, &format!("{p}.friction")))
-            .transpose()?,
+        friction: opt(&raw.friction, "friction")?,
+        grip: opt(&raw.grip, "grip")?,
+        limit: opt(&raw.limit, "limit")?,
+        push: opt(&raw.push, "push")?,
     })
 }
 
@@ -1433,28 +1673,42 @@ impl TryFrom<RawScenario> for Scenario {
                 match method {
                     None => ForceSpec::Given,
                     Some(method) => {
-                        let Some(grip) = &f.grip else {
-                            return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "missing `grip` (the minimum normal push, N), required when forces are assigned".to_owned() });
+                        // A contact's own `grip` or `push` stands for `[forces] grip`, its own
+                        // `limit` or `push` for `[forces] limit`.
+                        let contacts = raw.finger.iter().map(|f| &f.contact);
+                        let own_grips = contacts
+                            .clone()
+                            .all(|c| c.grip.is_some() || c.push.is_some());
+                        let own_limits = contacts
+                            .clone()
+                            .all(|c| c.limit.is_some() || c.push.is_some());
+                        let grip = match &f.grip {
+                            Some(grip) => Some(names.param(grip, "forces.grip")?),
+                            None if own_grips && !raw.finger.is_empty() => None,
+                            None => {
+                                return Err(ScenarioError::Conflict { path: "forces".to_owned(), message: "missing `grip` (the minimum normal push, N), required when forces are assigned unless every contact gives its own `grip` or `push`".to_owned() });
+                            }
                         };
-                        let grip = names.param(grip, "forces.grip")?;
                         let limit = f
                             .limit
                             .as_ref()
                             .map(|l| names.param(l, "forces.limit"))
                             .transpose()?;
-                        if method == ForceMethod::Program(AssignMethod::MaxMargin)
-                            && limit.is_none()
-                        {
+                        let has_limit = limit.is_some() || own_limits;
+                        if method == ForceMethod::Program(AssignMethod::MaxMargin) && !has_limit {
                             return Err(ScenarioError::Conflict {
                                 path: "forces".to_owned(),
-                                message: "`max_margin` needs a `limit`".to_owned(),
+                                message: "`max_margin` needs a `limit` (here, or a `limit` or \
+                                          `push` at every contact)"
+                                    .to_owned(),
                             });
                         }
-                        if method == ForceMethod::MaxStability && limit.is_none() {
+                        if method == ForceMethod::MaxStability && !has_limit {
                             return Err(ScenarioError::Conflict {
                                 path: "forces".to_owned(),
                                 message:
-                                    "`max_stability` needs a `limit` (the maximum normal push, N)"
+                                    "`max_stability` needs a `limit` (the maximum normal push, N; \
+                                     here, or a `limit` or `push` at every contact)"
                                         .to_owned(),
                             });
                         }
@@ -1505,6 +1759,7 @@ impl TryFrom<RawScenario> for Scenario {
                 object.shape.is_some(),
             )?);
         }
+        check_piece_refs(&fingers, &object)?;
         if let ForceSpec::Assign {
             method: ForceMethod::Program(AssignMethod::MaxMargin),
             ..
@@ -1570,7 +1825,7 @@ impl TryFrom<RawScenario> for Scenario {
                     None => 0.0,
                     Some(r) => {
                         let v = constant(r, "select.distinct")?;
-                        if !(v >= 0.0) {
+                        if v < 0.0 {
                             return Err(ScenarioError::value(
                                 "select.distinct",
                                 Shortest(v),
