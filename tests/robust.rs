@@ -48,6 +48,12 @@ fn constant_point(text: &str, v1: f64, v2: f64) -> Scenario {
     let t = edit(&t, "at = \"s2\"", &format!("at = {v2:?}"));
     let t = edit(&t, "s1 = { from = 0.6, to = 0.9, steps = 4 }", "");
     let t = edit(&t, "s2 = { from = 0.38, to = 0.5, steps = 3 }", "");
+    // Without the sweep variables the robust table has nothing to vary: drop it.
+    let t: String = t
+        .lines()
+        .filter(|l| !l.starts_with("robust = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
     scenario(&t)
 }
 
@@ -211,7 +217,7 @@ fn columns_ranking_threads_and_shards() {
         parts.push(p.to_str().unwrap().to_owned());
     }
     let merged = out("merged.csv");
-    let mut args = vec!["merge", "--scenario", t, "-o", merged.to_str().unwrap()];
+    let mut args = vec!["merge", "--scenario", t, merged.to_str().unwrap()];
     args.extend(parts.iter().map(String::as_str));
     run_ok(&args);
     assert_eq!(std::fs::read(&merged).unwrap(), a, "shards merged");
