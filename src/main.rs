@@ -104,6 +104,9 @@ enum Command {
         /// SVG output path (default results/<name>.svg).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
+        /// With [select] robust: draw the worst perturbed grasp beside the nominal one.
+        #[arg(long = "robust-worst")]
+        robust_worst: bool,
     },
     /// Run every grid point of the scenario's [sweep] and write the table (CSV or Parquet).
     Sweep {
@@ -221,6 +224,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             point,
             mode,
             output,
+            robust_worst,
         } => commands::draw(
             &file,
             &commands::DrawArgs {
@@ -228,6 +232,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 mode,
                 output,
                 set: point.set,
+                robust_worst,
             },
             &mut stdout,
             &mut stderr,

@@ -226,6 +226,17 @@ impl<'s> PointEvaluator<'s> {
         Some((&state.values, &state.inner.analysis))
     }
 
+    /// The evaluator of the perturbed points after evaluating perturbation `j` of the last
+    /// point (with `[select] robust`; `None` without it): its grasp, analysis and planning
+    /// checks, for `draw --robust-worst`.
+    pub fn perturbed_evaluator(&mut self, j: usize) -> Option<&PointEvaluator<'s>> {
+        let spec = self.scenario.robust()?;
+        let state = self.robust.as_deref_mut()?;
+        crate::robust::perturbed(spec, &self.vars, j, &mut state.values);
+        state.inner.evaluate_values(&state.values);
+        Some(&state.inner)
+    }
+
     /// `modal_lambda_min` and `natural_freq_min` of the last point, where the scenario has
     /// modal outputs and H exists.
     fn modal_outputs(&mut self) {

@@ -51,6 +51,30 @@ pub struct RobustWorst {
     pub status: Status,
 }
 
+/// How `[select] robust` measures a point, in words: "worst of 33 within s1 ± 0.002, s2 ±
+/// 0.002" or "quantile 0.1 of 33 within …" (`None` without `robust`). `analyze`'s robust line
+/// and the sweep summary's best-list heading say it so.
+pub fn robust_measure_words(scenario: &Scenario) -> Option<String> {
+    let spec = scenario.robust()?;
+    let n = spec.samples + 1;
+    let how = match spec.measure {
+        crate::scenario::Measure::Worst => format!("worst of {n}"),
+        crate::scenario::Measure::Quantile(q) => format!("quantile {} of {n}", text_number(q)),
+    };
+    let within: Vec<String> = spec
+        .vary
+        .iter()
+        .map(|v| {
+            format!(
+                "{} ± {}",
+                scenario.grid.vars[v.var].name,
+                text_number(v.tolerance)
+            )
+        })
+        .collect();
+    Some(format!("{how} within {}", within.join(", ")))
+}
+
 impl RobustReport {
     /// The report of the robust outcome `r` of the point with variable values `vars`.
     pub fn new(
@@ -68,17 +92,6 @@ impl RobustReport {
             .map(|v| (names(v.var), serde_json::json!(moved[v.var])))
             .collect();
         let n = spec.samples + 1;
-        let how = match spec.measure {
-            crate::scenario::Measure::Worst => format!("worst of {n}"),
-            crate::scenario::Measure::Quantile(q) => {
-                format!("quantile {} of {n}", text_number(q))
-            }
-        };
-        let within: Vec<String> = spec
-            .vary
-            .iter()
-            .map(|v| format!("{} ± {}", names(v.var), text_number(v.tolerance)))
-            .collect();
         let value = if r.objective.is_finite() {
             format!("{:.6e}", r.objective)
         } else {
@@ -90,8 +103,8 @@ impl RobustReport {
             .map(|v| format!("{} = {}", names(v.var), text_number(moved[v.var])))
             .collect();
         let text = format!(
-            "robust ({how} within {}): {} = {value}, stable at {}/{n}, worst at perturbation {}: {}, status {}",
-            within.join(", "),
+            "robust ({}): {} = {value}, stable at {}/{n}, worst at perturbation {}: {}, status {}",
+            robust_measure_words(scenario).unwrap_or_default(),
             scenario.objective().label(),
             r.ok_stable,
             r.worst,

@@ -170,6 +170,36 @@ fn planned_points_do_not_allocate() {
     );
 }
 
+/// `[select] robust`: the perturbed points of every grid point go through the same per-point
+/// path (a second evaluator and buffers made once), for the worst and for a quantile.
+#[test]
+fn robust_points_do_not_allocate() {
+    let planned = common::edit(
+        &common::edit(
+            &common::read("scenarios/paper_ex1_planned.toml"),
+            "at = 0\n",
+            "at = \"s1\"\n",
+        ),
+        "at = 0.5\n",
+        "at = \"s2\"\n",
+    ) + "[sweep]\ns1 = { from = -0.2, to = 0.2, steps = 21 }\ns2 = { from = 0.3, to = 0.7, steps = 21 }\n";
+    let path = std::env::temp_dir().join("graspopt_alloc_robust.toml");
+    for measure in ["\"worst\"", "0.25"] {
+        let text = format!(
+            "{planned}[select]\nrobust = {{ vary = {{ s1 = 0.03, s2 = 0.02 }}, samples = 12, measure = {measure} }}\n"
+        );
+        std::fs::write(&path, &text).unwrap();
+        let scenario = Scenario::from_toml(&text).unwrap();
+        let mut ev = PointEvaluator::new(&scenario);
+        assert!(ev.evaluate(0).robust.is_some(), "robust outcome");
+        assert_eq!(
+            allocations_per_sweep(path.to_str().unwrap(), ""),
+            0,
+            "robust, measure {measure}"
+        );
+    }
+}
+
 /// The modal outputs (mass matrix, `modal_lambda_min`, `natural_freq_min`) allocate nothing.
 #[test]
 fn modal_outputs_do_not_allocate() {

@@ -587,6 +587,12 @@ fn every_shipped_picture_is_finite_and_renders() {
             assert!(!svg.contains(bad), "{}: {bad}", path.display());
         }
         let pixmap = render(&svg);
-        assert!(pixmap.width() as f64 == WIDTH, "{}", path.display());
+        // One picture, or two side by side (`draw --robust-worst`).
+        let pictures = if svg.contains("<svg x=\"") { 2.0 } else { 1.0 };
+        assert!(
+            pixmap.width() as f64 == pictures * WIDTH,
+            "{}",
+            path.display()
+        );
     }
 }

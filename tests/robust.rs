@@ -374,3 +374,245 @@ fn bad_robust_tables_exit_2_naming_the_field() {
         &["spread"],
     );
 }
+
+/// A column of a CSV header.
+fn col(head: &[String], name: &str) -> usize {
+    head.iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name} in {head:?}"))
+}
+
+#[test]
+fn refine_maximises_the_robust_objective() {
+    let text = edit(&read(CASE), "top = 3", "top = 3\nrefine = true");
+    let (_dir, csv) = common::sweep_text(&text);
+    let best = csv_rows(&csv.with_file_name("s.best.csv"));
+    let head = &best[0];
+    let (i1, i2, iro, irf, iidx) = (
+        col(head, "s1"),
+        col(head, "s2"),
+        col(head, "robust_objective"),
+        col(head, "refined"),
+        col(head, "index"),
+    );
+    let s = scenario(&text);
+    let mut ev = PointEvaluator::new(&s);
+    let mut previous = f64::INFINITY;
+    let mut moved = 0;
+    for row in &best[1..] {
+        let vars = [row[i1].parse().unwrap(), row[i2].parse().unwrap()];
+        let r = ev.evaluate_values(&vars).robust.unwrap();
+        let listed: f64 = row[iro].parse().unwrap();
+        // The robust columns are those of the refined point itself.
+        assert_eq!(listed, r.objective, "robust_objective at {vars:?}");
+        assert!(listed <= previous, "ranked by robust_objective");
+        previous = listed;
+        // Never worse than the grid point it started from.
+        let start: u64 = row[iidx].parse().unwrap();
+        let r0 = ev.evaluate(start).robust.unwrap();
+        assert!(listed >= r0.objective, "refined from {start}");
+        moved += usize::from(row[irf] == "true");
+    }
+    assert!(moved > 0, "refinement moved a point");
+}
+
+#[test]
+fn analyze_verify_and_rank_work_with_robust() {
+    let text = edit(&read(CASE), "top = 3", "top = 3\nrefine = true");
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("r.toml");
+    std::fs::write(&toml, &text).unwrap();
+    let t = toml.to_str().unwrap();
+    // The exact-energy check is of the nominal point; the robust block is there beside it.
+    let j = common::run_json(&["analyze", t, "--best", "--verify", "--format", "json"]);
+    assert!(
+        j["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-6,
+        "{}",
+        j["verify"]
+    );
+    assert!(j["robust"]["objective"].as_f64().is_some());
+    // --rank 1 is the refined best point: its robust objective is the best list's first.
+    let (_d, csv) = common::sweep_text(&text);
+    let best = csv_rows(&csv.with_file_name("s.best.csv"));
+    let listed: f64 = best[1][col(&best[0], "robust_objective")].parse().unwrap();
+    let j = common::run_json(&["analyze", t, "--rank", "1", "--format", "json"]);
+    assert_eq!(j["robust"]["objective"].as_f64().unwrap(), listed);
+}
+
+#[test]
+fn draw_marks_tolerances_and_the_worst_perturbation() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("r.toml");
+    std::fs::write(&toml, read(CASE)).unwrap();
+    let t = toml.to_str().unwrap();
+    let s = scenario(&read(CASE));
+    let index = 5u64;
+    let mut ev = PointEvaluator::new(&s);
+    ev.evaluate(index);
+    // `at = s1` and `at = s2`: the stretches are exactly s ± t (the corners of the box).
+    let marks = graspopt::draw::tolerance_marks(&s, &ev);
+    assert_eq!(marks.iter().map(|m| m.finger).collect::<Vec<_>>(), [0, 1]);
+    for (m, (v, tol)) in marks.iter().zip([(ev.vars[0], 0.04), (ev.vars[1], 0.03)]) {
+        assert!((m.from - (v - tol)).abs() < 1e-12, "{m:?}");
+        assert!((m.to - (v + tol)).abs() < 1e-12, "{m:?}");
+        assert!(m.points.len() > 2);
+    }
+    let svg_path = dir.path().join("r.svg");
+    let i = index.to_string();
+    run_ok(&["draw", t, "--index", &i, "-o", svg_path.to_str().unwrap()]);
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    assert_eq!(svg.matches("stroke=\"#17becf\"").count(), 2, "two marks");
+    let sci = graspopt::draw::picture::sci;
+    let caption = format!(
+        "tolerance (broad teal) within s1 ± {}, s2 ± {}: loc1 s {}–{}, loc2 s {}–{}<",
+        sci(0.04),
+        sci(0.03),
+        sci(marks[0].from),
+        sci(marks[0].to),
+        sci(marks[1].from),
+        sci(marks[1].to)
+    );
+    assert!(svg.contains(&caption), "{caption}");
+
+    // Beside its worst perturbation.
+    let worst = ev.analysis.robust.unwrap().worst;
+    let pair = dir.path().join("pair.svg");
+    let stdout = run_ok(&[
+        "draw",
+        t,
+        "--index",
+        &i,
+        "--robust-worst",
+        "-o",
+        pair.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8(stdout)
+        .unwrap()
+        .contains("beside its worst perturbation"));
+    let svg = std::fs::read_to_string(&pair).unwrap();
+    assert_eq!(
+        svg.matches("<svg ").count(),
+        3,
+        "one document, two pictures"
+    );
+    assert!(svg.contains("<svg x=\"0\" y=\"0\" "));
+    assert!(svg.contains(&format!("worst perturbation {worst} of grid point {index}")));
+    assert_eq!(
+        svg.matches("stroke=\"#17becf\"").count(),
+        4,
+        "marks on both"
+    );
+    // The worst picture is the perturbed grasp's own picture.
+    let inner = ev.perturbed_evaluator(worst).unwrap();
+    let v = inner.vars.clone();
+    let lone = dir.path().join("lone.svg");
+    let set1 = format!("s1={:?}", v[0]);
+    let set2 = format!("s2={:?}", v[1]);
+    run_ok(&[
+        "draw",
+        t,
+        "--set",
+        &set1,
+        "--set",
+        &set2,
+        "-o",
+        lone.to_str().unwrap(),
+    ]);
+    let lone = std::fs::read_to_string(&lone).unwrap();
+    // Its items (everything before the caption rule) are those of the pair's right half.
+    let items = |doc: &str| -> String {
+        doc.lines()
+            .filter(|l| l.starts_with("<path") || l.starts_with("<circle"))
+            .filter(|l| !l.contains("#17becf"))
+            .map(|l| format!("{l}\n"))
+            .collect()
+    };
+    let right = svg.split("<svg x=\"").nth(2).unwrap();
+    assert_eq!(items(right), items(&lone), "the worst grasp drawn");
+
+    // Without robust, --robust-worst is a usage error (exit 2).
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(
+        &plain,
+        read(CASE)
+            .lines()
+            .filter(|l| !l.starts_with("robust = "))
+            .map(|l| format!("{l}\n"))
+            .collect::<String>(),
+    )
+    .unwrap();
+    let out = assert_cmd::Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["draw", plain.to_str().unwrap(), "--robust-worst"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--robust-worst"));
+}
+
+/// The shipped study (README, "Robust planning"): the nominal optimum is grid point 204, all
+/// three locators on corner fillets and a perturbation within ±1 mm not `ok`; the robust
+/// optimum is another point, and the committed pictures are what `draw` writes.
+#[test]
+fn the_bracket_study_moves_the_optimum() {
+    let name = "robust_fixture_bracket";
+    let path = format!("scenarios/{name}.toml");
+    let s = scenario(&read(&path));
+    let mut ev = PointEvaluator::new(&s);
+    let (mut nominal, mut robust) = ((f64::NEG_INFINITY, 0), (f64::NEG_INFINITY, 0));
+    for index in 0..s.len() {
+        let a = ev.evaluate(index);
+        if a.status != Status::Ok {
+            continue;
+        }
+        let w = a.weighted_lambda_min.unwrap();
+        let r = a.robust.unwrap().objective;
+        if w > nominal.0 {
+            nominal = (w, index);
+        }
+        if r > robust.0 {
+            robust = (r, index);
+        }
+    }
+    assert_eq!(
+        nominal.1, 204,
+        "the nominal optimum the README and the picture show"
+    );
+    let r204 = ev.evaluate(204).robust.unwrap();
+    assert_eq!(r204.objective, f64::NEG_INFINITY);
+    assert_ne!(robust.1, 204);
+    // The nominal optimum's locators lie on the fillets (pieces 11, 1 and 9 of the outline).
+    let outline = ev.outline().unwrap();
+    let piece = |s: f64| {
+        outline
+            .pieces()
+            .iter()
+            .position(|p| p.s[0] <= s && s < p.s[1])
+    };
+    let v = ev.vars.clone();
+    assert_eq!(
+        [piece(v[0]), piece(v[1]), piece(v[2])],
+        [Some(11), Some(1), Some(9)]
+    );
+    // The best list's first row is the robust optimum.
+    let best = csv_rows(std::path::Path::new(&format!("results/{name}.best.csv")));
+    assert_eq!(best[1][col(&best[0], "index")], robust.1.to_string());
+
+    let dir = tempfile::tempdir().unwrap();
+    for (file, args) in [
+        (format!("{name}.svg"), vec!["--best"]),
+        (
+            format!("{name}.nominal.svg"),
+            vec!["--index", "204", "--robust-worst"],
+        ),
+    ] {
+        let out = dir.path().join(&file);
+        let mut all = vec!["draw", path.as_str(), "-o", out.to_str().unwrap()];
+        all.extend(args);
+        run_ok(&all);
+        assert!(
+            std::fs::read(&out).unwrap() == std::fs::read(format!("results/{file}")).unwrap(),
+            "results/{file} is not what `graspopt draw` writes: scripts/regenerate_results.sh"
+        );
+    }
+}

@@ -538,6 +538,8 @@ pub struct DrawArgs {
     pub output: Option<PathBuf>,
     /// `--set NAME=VALUE`, in the order given.
     pub set: Vec<String>,
+    /// `--robust-worst`: the worst perturbation of `[select] robust` beside the point.
+    pub robust_worst: bool,
 }
 
 /// `graspopt draw`: writes the SVG picture of one grid point.
@@ -554,14 +556,41 @@ pub fn draw(
     };
     let mode = graspopt::draw::ModeIndex::new(args.mode.unwrap_or(1))
         .map_err(|e| point_error(e.into()))?;
+    if args.robust_worst && scenario.robust().is_none() {
+        return Err(CommandError::Usage(format!(
+            "--robust-worst draws the worst perturbation of [select] robust, which {} does not have",
+            path.display()
+        )));
+    }
     let chosen = choose_point(&scenario, args.point, &args.set, err).map_err(point_error)?;
-    let picture = if chosen.on_grid {
-        graspopt::draw::draw_point(&scenario, chosen.index, mode)
-    } else {
-        graspopt::draw::draw_values(&scenario, chosen.index, &chosen.vars, &chosen.place, mode)
-    };
     let place = &chosen.place;
-    let svg = graspopt::draw::to_svg(&picture, &format!("{}, {place}", scenario.name));
+    let title = format!("{}, {place}", scenario.name);
+    let svg = if args.robust_worst {
+        let vars = (!chosen.on_grid).then_some(&chosen.vars[..]);
+        match graspopt::draw::draw_robust_worst(&scenario, chosen.index, vars, place, mode) {
+            Some((nominal, worst, j)) => {
+                let worst_title = format!("{}, worst perturbation {j} of {place}", scenario.name);
+                graspopt::draw::svg::to_svg_pair(
+                    (&nominal, &title),
+                    (&worst, &worst_title),
+                    &format!("{title} and its worst perturbation"),
+                )
+            }
+            None => {
+                return Err(CommandError::Usage(format!(
+                    "--robust-worst: {} has no robust measure at {place}",
+                    path.display()
+                )))
+            }
+        }
+    } else {
+        let picture = if chosen.on_grid {
+            graspopt::draw::draw_point(&scenario, chosen.index, mode)
+        } else {
+            graspopt::draw::draw_values(&scenario, chosen.index, &chosen.vars, &chosen.place, mode)
+        };
+        graspopt::draw::to_svg(&picture, &title)
+    };
     let svg_path = args
         .output
         .clone()
@@ -570,8 +599,13 @@ pub fn draw(
     write_output(&svg_path, svg.as_bytes())?;
     writeln!(
         out,
-        "draw {}: {place}, eigenvector {} → {}",
+        "draw {}: {place}{}, eigenvector {} → {}",
         scenario.name,
+        if args.robust_worst {
+            " beside its worst perturbation"
+        } else {
+            ""
+        },
         mode.get(),
         svg_path.display()
     )
@@ -1088,20 +1122,28 @@ pub fn sweep(
         } else {
             String::new()
         };
+        // With `robust` the list is ranked by the robust measure of the objective.
+        let rank_label = match graspopt::report::robust_measure_words(&scenario) {
+            Some(words) => format!("robust {} ({words})", sel.objective.label()),
+            None => sel.objective.label().to_string(),
+        };
+        let entry_label = if scenario.robust().is_some() {
+            format!("robust {}", sel.objective.label())
+        } else {
+            sel.objective.label().to_string()
+        };
         match sel.objective {
             graspopt::scenario::Objective::NaturalFreq => {
                 let _ = writeln!(
                     s,
-                    "best points by {} (the smallest μ of H v = μ M v, in 1/s²; independent of \
-                     units and frame){distinct}:",
-                    sel.objective.label()
+                    "best points by {rank_label} (the smallest μ of H v = μ M v, in 1/s²; \
+                     independent of units and frame){distinct}:"
                 );
             }
             _ => {
                 let _ = writeln!(
                     s,
-                    "best points by {} (D = diag[{}, {}, {}]){distinct}:",
-                    sel.objective.label(),
+                    "best points by {rank_label} (D = diag[{}, {}, {}]){distinct}:",
                     Shortest(sel.scale.x),
                     Shortest(sel.scale.y),
                     Shortest(sel.scale.z)
@@ -1116,8 +1158,7 @@ pub fn sweep(
                 ok => {
                     let _ = writeln!(
                         s,
-                        "  none: {ok} point(s) have status ok, but none has a finite {}",
-                        sel.objective.label()
+                        "  none: {ok} point(s) have status ok, but none has a finite {entry_label}"
                     );
                 }
             }
@@ -1165,7 +1206,7 @@ pub fn sweep(
                 rank + 1,
                 e.index,
                 values.join(", "),
-                sel.objective.label(),
+                entry_label,
                 e.score,
                 e.lambda_min
             );

@@ -24,7 +24,7 @@ pub use svg::{to_svg, View};
 use crate::ik::{Ik, IkOutcome};
 use crate::model::BasePlacement;
 use crate::point::PointEvaluator;
-use crate::scenario::{Field, Param, Scenario, Slot};
+use crate::scenario::{ContactGeometry, Field, Param, Scenario, Slot};
 use crate::status::Status;
 
 /// The caption facts of grid point `index` of `scenario`: its variable values in declaration
@@ -145,7 +145,9 @@ pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
     info.failures = planning_failures(&ev);
     // The point's own outline where a shape value is swept.
     let shape = ev.outline();
-    picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
+    let mut picture = picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape);
+    mark_tolerances(&mut picture, scenario, &ev);
+    picture
 }
 
 /// Evaluates `scenario` at the variable values `vars` (one per sweep variable; off the grid
@@ -163,5 +165,196 @@ pub fn draw_values(
     let mut info = point_info(scenario, index, &ev.vars);
     info.place = place.to_owned();
     let shape = ev.outline();
-    picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape)
+    let mut picture = picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape);
+    mark_tolerances(&mut picture, scenario, &ev);
+    picture
+}
+
+/// The nominal grasp at the variable values `vars` (grid point `index`'s where `None`) and
+/// the worst perturbation of `[select] robust` there (the perturbation of the smallest o_j,
+/// [`crate::robust`]), each as its own picture with the tolerance marks of the nominal point:
+/// what `draw --robust-worst` puts side by side, and the perturbation's number. `None`
+/// without `robust`.
+pub fn draw_robust_worst(
+    scenario: &Scenario,
+    index: u64,
+    vars: Option<&[f64]>,
+    place: &str,
+    mode: ModeIndex,
+) -> Option<(Picture, Picture, usize)> {
+    scenario.robust()?;
+    let nominal = match vars {
+        None => draw_point(scenario, index, mode),
+        Some(v) => draw_values(scenario, index, v, place, mode),
+    };
+    let mut ev = PointEvaluator::new(scenario);
+    match vars {
+        None => ev.evaluate(index),
+        Some(v) => ev.evaluate_values(v),
+    };
+    let worst = ev.analysis.robust?.worst;
+    let marks = tolerance_marks(scenario, &ev);
+    let inner = ev.perturbed_evaluator(worst)?;
+    let mut info = point_info(scenario, index, &inner.vars);
+    info.place = format!("worst perturbation {worst} of {place}");
+    info.failures = planning_failures(inner);
+    let shape = inner.outline();
+    let mut picture = picture_with_shape(&inner.grasp, &inner.analysis, &info, mode, shape);
+    insert_marks(&mut picture, scenario, marks);
+    Some((nominal, picture, worst))
+}
+
+/// The stretch of outline one varied contact may move over under `[select] robust`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToleranceMark {
+    /// The finger.
+    pub finger: usize,
+    /// The stretch's ends as arc-length fractions, `from` ≤ `to` (`to` may pass 1: the
+    /// stretch then runs through `s = 0`); the nominal contact lies between them.
+    pub from: f64,
+    /// See [`ToleranceMark::from`].
+    pub to: f64,
+    /// The stretch in Σb, sampled along the outline.
+    pub points: Vec<crate::geometry::Vec2>,
+}
+
+/// Samples of the outline drawn per tolerance mark.
+const MARK_SAMPLES: usize = 48;
+
+/// The tolerance marks of the last point of `ev` (with `[select] robust` and an outline;
+/// empty otherwise): for every contact placed `at` a location of the outline that a varied
+/// variable moves, the stretch between the smallest and the largest `s` that its location
+/// takes over the tolerance box, found at the box's corners and at every perturbation
+/// (offsets from the nominal `s` taken in (−½, ½], so a stretch may run through `s = 0`). A
+/// perturbed `t` of `at = { piece | edge, t }` outside [0, 1] places no contact and is left
+/// out.
+pub fn tolerance_marks(scenario: &Scenario, ev: &PointEvaluator) -> Vec<ToleranceMark> {
+    let (Some(spec), Some(outline)) = (scenario.robust(), ev.outline()) else {
+        return Vec::new();
+    };
+    let nominal = &ev.vars;
+    // The perturbations, then the corners of the box (2^d of them, d ≤ a few).
+    let d = spec.vary.len().min(12);
+    let mut moved: Vec<Vec<f64>> = Vec::new();
+    let mut values = nominal.clone();
+    for j in 1..=spec.samples {
+        crate::robust::perturbed(spec, nominal, j, &mut values);
+        moved.push(values.clone());
+    }
+    for corner in 0..(1usize << d) {
+        let mut v = nominal.clone();
+        for (i, var) in spec.vary.iter().enumerate().take(d) {
+            let sign = if (corner >> i) & 1 == 1 { 1.0 } else { -1.0 };
+            v[var.var] = nominal[var.var] + sign * var.tolerance;
+        }
+        moved.push(v);
+    }
+    let pose = ev.grasp.object.pose;
+    let mut out = Vec::new();
+    for (i, finger) in scenario.fingers.iter().enumerate() {
+        let s_at = |vars: &[f64]| -> Option<f64> {
+            let value = |p: &Param| match p {
+                Param::Const(v) => Some(*v),
+                Param::Expr(e) => e.eval(vars).ok(),
+            };
+            match &finger.contact.geometry {
+                ContactGeometry::At(p) => value(p)
+                    .filter(|v| v.is_finite())
+                    .map(|v| v.rem_euclid(1.0)),
+                ContactGeometry::OnPiece { on, t } => {
+                    value(t).and_then(|t| outline.s_of(*on, t).ok())
+                }
+                _ => None,
+            }
+        };
+        let Some(s0) = s_at(nominal) else {
+            continue;
+        };
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for v in &moved {
+            if let Some(s) = s_at(v) {
+                let mut ds = (s - s0).rem_euclid(1.0);
+                if ds > 0.5 {
+                    ds -= 1.0;
+                }
+                lo = lo.min(ds);
+                hi = hi.max(ds);
+            }
+        }
+        if hi - lo <= 0.0 {
+            continue;
+        }
+        let (from, to) = (s0 + lo, s0 + hi);
+        let points = (0..=MARK_SAMPLES)
+            .map(|k| {
+                let s = from + (to - from) * k as f64 / MARK_SAMPLES as f64;
+                pose.apply(outline.at(s).point())
+            })
+            .collect();
+        out.push(ToleranceMark {
+            finger: i,
+            from: from.rem_euclid(1.0),
+            to: from.rem_euclid(1.0) + (to - from),
+            points,
+        });
+    }
+    out
+}
+
+/// Adds the tolerance marks of the last point of `ev` to its picture.
+fn mark_tolerances(picture: &mut Picture, scenario: &Scenario, ev: &PointEvaluator) {
+    let marks = tolerance_marks(scenario, ev);
+    insert_marks(picture, scenario, marks);
+}
+
+/// Draws `marks` over the object and the fingers (below the labels) and names them in the
+/// caption.
+fn insert_marks(picture: &mut Picture, scenario: &Scenario, marks: Vec<ToleranceMark>) {
+    let Some(spec) = scenario.robust() else {
+        return;
+    };
+    if marks.is_empty() {
+        return;
+    }
+    // Over the fingers (translucent, so that the contact shows through), below the labels.
+    let at = picture
+        .items
+        .iter()
+        .position(|it| it.role == Role::Label)
+        .unwrap_or(picture.items.len());
+    let mut words = Vec::new();
+    for (k, m) in marks.into_iter().enumerate() {
+        let name = scenario
+            .fingers
+            .get(m.finger)
+            .map_or_else(|| format!("finger[{}]", m.finger), |f| f.name.clone());
+        words.push(format!(
+            "{name} s {}–{}",
+            picture::sci(m.from),
+            picture::sci(m.to)
+        ));
+        picture.items.insert(
+            at + k,
+            Item {
+                role: Role::Tolerance,
+                shape: Shape::Polyline {
+                    points: m.points,
+                    closed: false,
+                },
+            },
+        );
+    }
+    let vary: Vec<String> = spec
+        .vary
+        .iter()
+        .filter_map(|v| {
+            let name = &scenario.grid.vars.get(v.var)?.name;
+            Some(format!("{name} ± {}", picture::sci(v.tolerance)))
+        })
+        .collect();
+    picture.caption.push(format!(
+        "tolerance (broad teal) within {}: {}",
+        vary.join(", "),
+        words.join(", ")
+    ));
 }

@@ -97,6 +97,9 @@ pub enum Role {
     Target,
     /// The centre of rotation of the mode drawn (the point that does not move).
     Centre,
+    /// The stretch of outline a contact may move over under `[select] robust`'s tolerances
+    /// (a broad translucent band along the outline).
+    Tolerance,
 }
 
 /// A geometric primitive in model coordinates (Σb, m).
@@ -1062,7 +1065,9 @@ pub fn failures(grasp: &Grasp, analysis: &Analysis, info: &PointInfo) -> Vec<Opt
                 if p.normal.is_none() {
                     return Some(Failure::Corner);
                 }
-                if p.q().is_none() {
+                // A locator has no joints: no joint values is no failure of it.
+                let locator = grasp.fingers.get(i).is_some_and(|f| f.is_locator());
+                if p.q().is_none() && !locator {
                     return Some(Failure::NoJointValues);
                 }
             }
@@ -1349,6 +1354,7 @@ fn role_name(role: Role) -> &'static str {
         Role::Failed => "failed fingers",
         Role::Target => "targets",
         Role::Centre => "centre of rotation",
+        Role::Tolerance => "tolerance marks",
     }
 }
 

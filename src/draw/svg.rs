@@ -134,6 +134,7 @@ pub fn colour(role: Role) -> &'static str {
         Role::Failed => "#d4007a",
         Role::Target => "#d4007a",
         Role::Centre => "#d62728",
+        Role::Tolerance => "#17becf",
     }
 }
 
@@ -155,6 +156,7 @@ pub fn stroke_width(role: Role) -> f64 {
         Role::Force => 2.5,
         Role::Motion => 1.6,
         Role::Cone => 1.0,
+        Role::Tolerance => 12.0,
         _ => 1.5,
     }
 }
@@ -182,6 +184,9 @@ fn style(role: Role, closed: bool) -> String {
             format!(r#"fill="{c}" stroke="white" stroke-width="1""#)
         }
         Role::Cone => format!(r#"fill="{c}" fill-opacity="0.18" stroke="{c}" stroke-width="{w}""#),
+        Role::Tolerance => format!(
+            r#"fill="none" stroke="{c}" stroke-opacity="0.55" stroke-width="{w}" stroke-linecap="butt" stroke-linejoin="round""#
+        ),
         Role::Tip => format!(r#"fill="white" fill-opacity="0.6" stroke="{c}" stroke-width="{w}""#),
         _ if closed => format!(r#"fill="{c}" stroke="{c}" stroke-width="{w}""#),
         _ => format!(
@@ -387,12 +392,46 @@ fn mm_label(mm: f64) -> String {
     }
 }
 
+/// The height (px) of [`to_svg`]'s document of `picture` drawn through `view`: the drawing,
+/// then the caption and the contact table.
+fn svg_height(picture: &Picture, view: &View) -> f64 {
+    let rows = picture.caption.len() + picture.table.lines();
+    view.drawing_height + LINE * (rows as f64 + 1.0) + 16.0
+}
+
+/// Two pictures side by side in one SVG document (`draw --robust-worst`: the nominal grasp
+/// and its worst perturbation): each drawn as [`to_svg`] draws it, with its own title, the
+/// first at x = 0 and the second to its right.
+pub fn to_svg_pair(left: (&Picture, &str), right: (&Picture, &str), title: &str) -> String {
+    let height =
+        svg_height(left.0, &View::fit(left.0)).max(svg_height(right.0, &View::fit(right.0)));
+    let width = 2.0 * WIDTH;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}">"#
+    );
+    let _ = writeln!(out, "<title>{}</title>", escape(title));
+    let _ = writeln!(
+        out,
+        r#"<rect x="0" y="0" width="{width:.0}" height="{height:.0}" fill="white"/>"#
+    );
+    for (k, (picture, title)) in [left, right].into_iter().enumerate() {
+        let inner = to_svg(picture, title);
+        // The same document nested at its place: an `<svg>` element takes x like a `<g>`.
+        let x = k as f64 * WIDTH;
+        out.push_str(&inner.replacen("<svg ", &format!(r#"<svg x="{x:.0}" y="0" "#), 1));
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
 /// The SVG document of `picture`, with `title` as its `<title>`.
 pub fn to_svg(picture: &Picture, title: &str) -> String {
     let view = View::fit(picture);
     let caption_top = view.drawing_height;
     let rows = picture.caption.len() + picture.table.lines();
-    let height = caption_top + LINE * (rows as f64 + 1.0) + 16.0;
+    let height = svg_height(picture, &view);
     let mut out = String::new();
     let _ = writeln!(
         out,
