@@ -13,7 +13,11 @@
 #     which writes the best list only;
 #   - results/NAME.svg:
 #       graspopt draw scenarios/NAME.toml [--best] -o results/NAME.svg
-#     with --best where the scenario has [select] (its best point), grid point 0 otherwise.
+#     with --best where the scenario has [select] (its best point), grid point 0 otherwise;
+#   - results/robust_fixture_bracket.nominal.svg (the study of README, "Robust planning"):
+#       graspopt draw scenarios/robust_fixture_bracket.toml --index 204 --robust-worst
+#     the nominal optimum (grid point 204, the largest weighted λ_min of the ok points) beside
+#     its worst perturbation.
 # These are the commands tests/scenarios.rs, tests/draw.rs and tests/plan_draw.rs compare the
 # committed files with. Only files that already exist in results/ are written; a file whose
 # scenario is missing is an error (exit 2). Run from anywhere: paths are the repository's.
@@ -52,6 +56,10 @@ for file in results/*.csv results/*.svg; do
         name="${base%.csv}"
         kind=csv
         ;;
+    robust_fixture_bracket.nominal.svg)
+        name=robust_fixture_bracket
+        kind=nominal_worst
+        ;;
     *.svg)
         name="${base%.svg}"
         kind=svg
@@ -68,6 +76,9 @@ for file in results/*.csv results/*.svg; do
         $had_best || rm -f "results/$name.best.csv"
         ;;
     best) "$bin" sweep "$scenario" --quiet --no-csv -o "results/$name.csv" >/dev/null ;;
+    nominal_worst)
+        "$bin" draw "$scenario" --index 204 --robust-worst -o "results/$base" >/dev/null
+        ;;
     svg)
         if grep -q '^\[select\]' "$scenario"; then
             "$bin" draw "$scenario" --best -o "results/$name.svg" >/dev/null
