@@ -184,8 +184,9 @@ pub struct Analysis {
     /// outputs decided it (`None` otherwise, and for a rule of the scenario broken at this
     /// point, which the point evaluator keeps).
     pub invalid: Option<Invalid>,
-    /// The robust measure of the point (only with `[select] robust`; see [`crate::robust`]).
-    pub robust: Option<crate::robust::RobustOutcome>,
+    /// The robust measure of the point (only with `[select] robust`, computed by the point
+    /// evaluator).
+    pub robust: Option<RobustOutcome>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Placement>,
     /// Buffers of the stiffness routes.
@@ -478,6 +479,22 @@ fn place_cached<'c>(
         Some(miss) => Err(miss),
         None => Ok(&cache.kin),
     }
+}
+
+/// The robust measure of one point (`[select] robust`, computed by the robust module and the
+/// point evaluator).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustOutcome {
+    /// `robust_objective`: the measure of the o_j (−∞ where it takes a point that is not `ok`).
+    pub objective: f64,
+    /// `robust_ok_fraction`: the fraction of the samples + 1 points that are `ok` and stable.
+    pub ok_fraction: f64,
+    /// Number of points that are `ok` and stable.
+    pub ok_stable: usize,
+    /// The perturbation of the smallest o_j (the first on a tie).
+    pub worst: usize,
+    /// Its status.
+    pub worst_status: Status,
 }
 
 impl Default for Analysis {

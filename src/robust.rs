@@ -19,7 +19,6 @@
 //! same for any `--threads` or `--shard`.
 
 use crate::scenario::{Measure, Robust};
-use crate::status::Status;
 
 /// φ(j, p): the radical inverse of `j` in base `p` (the digits of j in base p mirrored about
 /// the radix point), computed as one division of integers, the reversed digits over p^m.
@@ -54,20 +53,9 @@ pub fn perturbed(robust: &Robust, nominal: &[f64], j: usize, out: &mut [f64]) {
     }
 }
 
-/// The robust measure of one point.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobustOutcome {
-    /// `robust_objective`: the measure of the o_j (−∞ where it takes a point that is not `ok`).
-    pub objective: f64,
-    /// `robust_ok_fraction`: the fraction of the samples + 1 points that are `ok` and stable.
-    pub ok_fraction: f64,
-    /// Number of points that are `ok` and stable.
-    pub ok_stable: usize,
-    /// The perturbation of the smallest o_j (the first on a tie).
-    pub worst: usize,
-    /// Its status.
-    pub worst_status: Status,
-}
+/// The robust measure of one point (defined beside [`crate::analysis::Analysis`], which holds
+/// it, so that the analysis does not depend on this module).
+pub use crate::analysis::RobustOutcome;
 
 /// The k of a quantile q over n values: max(1, ⌈q·n − 1e-9⌉), at most n.
 pub fn quantile_rank(q: f64, n: usize) -> usize {

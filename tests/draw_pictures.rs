@@ -583,9 +583,14 @@ fn every_shipped_picture_is_finite_and_renders() {
             continue;
         }
         let svg = std::fs::read_to_string(&path).unwrap();
-        for bad in ["NaN", "=\"inf", "-inf", " inf", "not finite"] {
+        for bad in ["NaN", "=\"inf", "-inf", "not finite"] {
             assert!(!svg.contains(bad), "{}: {bad}", path.display());
         }
+        // A bare " inf" (not the start of a word such as "infeasible").
+        let bare_inf = svg
+            .match_indices(" inf")
+            .any(|(i, _)| !svg[i + 4..].starts_with(|c: char| c.is_alphabetic()));
+        assert!(!bare_inf, "{}:  inf", path.display());
         let pixmap = render(&svg);
         // One picture, or two side by side (`draw --robust-worst`).
         let pictures = if svg.contains("<svg x=\"") { 2.0 } else { 1.0 };

@@ -34,7 +34,11 @@ fn compare(grasp: &Grasp, analysis: &Analysis, what: &str) -> usize {
     let mut compared = 0;
     let mut scratch = Scratch::default();
     for (i, (finger, fo)) in grasp.fingers.iter().zip(analysis.fingers()).enumerate() {
-        if finger.chain().unwrap().len() != 2 {
+        // A locator has no chain (its H is the prismatic model's at the contact).
+        let Some(chain) = finger.chain() else {
+            continue;
+        };
+        if chain.len() != 2 {
             continue; // n > 2 joints: the general route is the analysis itself
         }
         let kin = finger

@@ -9,7 +9,10 @@
 //! maps everything through the public [`View`] transform to picture coordinates (pixels, y
 //! down) and writes the document. Tests compute pixel positions with the same [`View`] that
 //! the writer uses. This module adds what only the point evaluator knows: which finger a
-//! planning check failed on, and each contact's `s`.
+//! planning check failed on, each contact's `s`, and with `[select] robust` the tolerance
+//! marks (the stretch of outline each varied contact may move over, [`tolerance_marks`]) and
+//! the worst perturbed grasp ([`draw_robust_worst`], drawn beside the point by
+//! [`svg::to_svg_pair`]).
 
 pub mod labels;
 pub mod picture;
