@@ -164,6 +164,20 @@ impl<'s> PointEvaluator<'s> {
         &self.analysis
     }
 
+    /// Evaluates the grasp at arbitrary variable values as [`PointEvaluator::evaluate_values`]
+    /// does, but without the outputs that are only columns ([`Analysis::plan`], and the modal
+    /// outputs unless the ranking needs them), as a sweep without CSV evaluates its grid
+    /// points ([`PointEvaluator::evaluate_unplanned`]): what the perturbations of
+    /// `[select] robust` need is the status, `stable` and the objective.
+    fn evaluate_values_unplanned(&mut self, values: &[f64]) -> &Analysis {
+        self.vars.copy_from_slice(values);
+        self.cursor = GridCursor::default();
+        self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
+        self.evaluate_grasp();
+        self.analysis.clear_plan();
+        &self.analysis
+    }
+
     /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
     /// outputs ([`Analysis::plan`]).
     fn evaluate_current(&mut self) -> &Analysis {
@@ -197,7 +211,7 @@ impl<'s> PointEvaluator<'s> {
         let mut worst = (state.o[0], 0, nominal.status);
         for j in 1..=spec.samples {
             crate::robust::perturbed(spec, &self.vars, j, &mut state.values);
-            let a = state.inner.evaluate_values(&state.values);
+            let a = state.inner.evaluate_values_unplanned(&state.values);
             let o = value(a);
             state.o[j] = o;
             ok_stable += usize::from(a.status == Status::Ok && a.stable);

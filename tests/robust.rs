@@ -616,3 +616,38 @@ fn the_bracket_study_moves_the_optimum() {
         );
     }
 }
+
+/// `--resume` of a robust sweep cut at several bytes gives the uninterrupted table and best
+/// list (the best list is ranked again by `robust_objective` from the rows kept).
+#[test]
+fn a_cut_robust_sweep_resumes_to_the_same_table_and_best_list() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("r.toml");
+    std::fs::write(&toml, read(CASE)).unwrap();
+    let t = toml.to_str().unwrap();
+    let full = dir.path().join("full.csv");
+    run_ok(&["sweep", t, "--quiet", "-o", full.to_str().unwrap()]);
+    let bytes = std::fs::read(&full).unwrap();
+    let best = std::fs::read(dir.path().join("full.best.csv")).unwrap();
+    let header = bytes.iter().position(|&b| b == b'\n').unwrap() + 1;
+    for cut in [header, header + 7, bytes.len() / 2, bytes.len() - 3] {
+        let out = dir.path().join("cut.csv");
+        let _ = std::fs::remove_file(&out);
+        std::fs::write(dir.path().join("cut.csv.partial"), &bytes[..cut]).unwrap();
+        run_ok(&[
+            "sweep",
+            t,
+            "--quiet",
+            "--resume",
+            "--threads",
+            "2",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(std::fs::read(&out).unwrap() == bytes, "table, cut at {cut}");
+        assert!(
+            std::fs::read(dir.path().join("cut.best.csv")).unwrap() == best,
+            "best list, cut at {cut}"
+        );
+    }
+}

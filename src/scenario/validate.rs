@@ -161,7 +161,10 @@ fn nth_prime(i: usize) -> u64 {
     let mut n = 1u64;
     loop {
         n += 1;
-        if (2..n).take_while(|d| d * d <= n).all(|d| !n.is_multiple_of(d)) {
+        if (2..n)
+            .take_while(|d| d * d <= n)
+            .all(|d| !n.is_multiple_of(d))
+        {
             if found == i {
                 return n;
             }
