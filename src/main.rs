@@ -105,6 +105,9 @@ enum Command {
         /// SVG output path (default results/<name>.svg).
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
+        /// With [select] robust: draw the worst perturbed grasp beside the nominal one.
+        #[arg(long = "robust-worst")]
+        robust_worst: bool,
     },
     /// Run every grid point of the scenario's [sweep] and write the table (CSV or Parquet).
     Sweep {
@@ -222,6 +225,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             point,
             mode,
             output,
+            robust_worst,
         } => commands::draw(
             &file,
             &commands::DrawArgs {
@@ -229,6 +233,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 mode,
                 output,
                 set: point.set,
+                robust_worst,
             },
             &mut stdout,
             &mut stderr,
@@ -280,7 +285,10 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             let sel = scenario.as_ref().and_then(|s| s.select.as_ref());
             let top = top.or(sel.map(|s| s.top)).unwrap_or(10);
             let by = by.unwrap_or_else(|| {
-                sel.map_or("weighted_lambda_min", |s| s.objective.column())
+                scenario
+                    .as_ref()
+                    .filter(|_| sel.is_some())
+                    .map_or("weighted_lambda_min", |s| s.rank_column())
                     .to_owned()
             });
             commands::merge_best(&inputs, &output, top, &by, scenario.as_ref()).map(|_| ())

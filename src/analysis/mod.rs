@@ -186,6 +186,9 @@ pub struct Analysis {
     /// outputs decided it (`None` otherwise, and for a rule of the scenario broken at this
     /// point, which the point evaluator keeps).
     pub invalid: Option<Invalid>,
+    /// The robust measure of the point (only with `[select] robust`, computed by the point
+    /// evaluator).
+    pub robust: Option<RobustOutcome>,
     /// The last placement of each finger, reused while its geometry does not change.
     placements: Vec<Placement>,
     /// Buffers of the stiffness routes.
@@ -480,6 +483,22 @@ fn place_cached<'c>(
     }
 }
 
+/// The robust measure of one point (`[select] robust`, computed by the robust module and the
+/// point evaluator).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustOutcome {
+    /// `robust_objective`: the measure of the o_j (−∞ where it takes a point that is not `ok`).
+    pub objective: f64,
+    /// `robust_ok_fraction`: the fraction of the samples + 1 points that are `ok` and stable.
+    pub ok_fraction: f64,
+    /// Number of points that are `ok` and stable.
+    pub ok_stable: usize,
+    /// The perturbation of the smallest o_j (the first on a tie).
+    pub worst: usize,
+    /// Its status.
+    pub worst_status: Status,
+}
+
 impl Default for Analysis {
     fn default() -> Self {
         Analysis {
@@ -498,6 +517,7 @@ impl Default for Analysis {
             fingers: Reused::default(),
             plan: Reused::default(),
             invalid: None,
+            robust: None,
             placements: Vec::new(),
             scratch: Scratch::default(),
         }
@@ -531,6 +551,7 @@ impl Analysis {
         self.modal_lambda_min = None;
         self.natural_freq_min = None;
         self.invalid = None;
+        self.robust = None;
         self.fingers.clear();
     }
 

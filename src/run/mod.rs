@@ -10,6 +10,7 @@ pub mod parquet_out;
 pub mod point;
 pub mod refine;
 pub mod resume;
+pub mod robust;
 pub mod row;
 pub mod select;
 pub mod sweep;

@@ -97,6 +97,9 @@ pub enum Role {
     Target,
     /// The centre of rotation of the mode drawn (the point that does not move).
     Centre,
+    /// The stretch of outline a contact may move over under `[select] robust`'s tolerances
+    /// (a broad translucent band along the outline).
+    Tolerance,
 }
 
 /// A geometric primitive in model coordinates (Σb, m).
@@ -1351,6 +1354,7 @@ fn role_name(role: Role) -> &'static str {
         Role::Failed => "failed fingers",
         Role::Target => "targets",
         Role::Centre => "centre of rotation",
+        Role::Tolerance => "tolerance marks",
     }
 }
 

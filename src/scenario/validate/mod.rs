@@ -15,6 +15,7 @@
 mod contact;
 mod finger;
 mod object;
+mod robust;
 mod sweep;
 
 use super::errors::ScenarioError;
@@ -44,6 +45,7 @@ use crate::scenario::suggest::did_you_mean;
 use contact::*;
 use finger::*;
 use object::*;
+use robust::robust_spec;
 use std::cell::RefCell;
 use std::sync::Arc;
 use sweep::*;
@@ -456,6 +458,11 @@ impl TryFrom<RawScenario> for Scenario {
                     top: top as usize,
                     refine: s.refine.unwrap_or(false),
                     distinct,
+                    robust: s
+                        .robust
+                        .as_ref()
+                        .map(|r| robust_spec(r, &grid))
+                        .transpose()?,
                 })
             }
         };
