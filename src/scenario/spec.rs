@@ -405,7 +405,7 @@ pub struct Select {
     /// better point in it (`distinct`, ≥ 0, default 0; see `run::select`).
     pub distinct: f64,
     /// Rank by the objective under perturbations of sweep variables (`robust`; see
-    /// [`super::super::robust`]).
+    /// `run::robust`).
     pub robust: Option<Robust>,
 }
 

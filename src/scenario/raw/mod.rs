@@ -504,7 +504,7 @@ pub struct RawSelect {
     /// `run::select`).
     pub distinct: Option<RawNum>,
     /// `robust`: rank by the objective under perturbations of sweep variables (see
-    /// [`super::super::robust`]).
+    /// `run::robust`).
     pub robust: Option<RawRobust>,
 }
 
