@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{analyze, edit, example1_prismatic, rejects, run_json, sweep_text};
+use common::{analyze, clamp_fixture, edit, example1_prismatic, rejects, run_json, sweep_text};
 use graspopt::model::status::Status;
 
 /// Example 1 (Sec. 9) with two locators at its contacts: κo = 100, r_f = 0.005, forces
@@ -272,55 +272,6 @@ fn a_locator_refuses_every_key_of_a_chain() {
         &edit(PIN, "mode = \"sliding\"", "mode = \"sliding\"\npush = 20"),
         &["finger[0].contact.push", "assign = \"given\""],
     );
-}
-
-/// Two locators and a clamp (a two-joint finger) on a 0.1 m × 0.06 m block of 0.5 kg.
-fn clamp_fixture(assign: &str, limit: &str, clamp: &str) -> String {
-    format!(
-        r#"name = "fixture"
-[object]
-mass = 0.5
-[forces]
-assign = "{assign}"
-grip = 1
-{limit}
-[[finger]]
-name = "left"
-locator = true
-tip_radius = 0.005
-stiffness = {{ prismatic = [1e5, 1e5] }}
-[finger.contact]
-point = [-0.05, 0]
-normal = "pi"
-curvature = 0
-mode = "rolling"
-friction = 0.5
-[[finger]]
-name = "bottom"
-locator = true
-tip_radius = 0.005
-stiffness = {{ prismatic = [1e5, 1e5] }}
-[finger.contact]
-point = [0, -0.03]
-normal = "-pi/2"
-curvature = 0
-mode = "rolling"
-friction = 0.5
-[[finger]]
-name = "clamp"
-links = [0.05, 0.05]
-angles = ["pi/2", "pi/2"]
-tip_radius = 0.005
-stiffness = [10, 10]
-[finger.contact]
-point = [0.05, 0]
-normal = 0
-curvature = 0
-mode = "rolling"
-friction = 0.5
-{clamp}
-"#
-    )
 }
 
 /// The normal pushes λ_i = f_i·n_i of the fingers of an analysis of `text`.

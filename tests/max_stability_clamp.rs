@@ -8,6 +8,8 @@
 
 mod common;
 
+use common::{clamp_fixture, edit};
+
 use graspopt::analysis::ForceOptimum;
 use graspopt::model::status::Status;
 use graspopt::run::point::PointEvaluator;
@@ -74,52 +76,16 @@ push = 20
 "#;
 
 /// Two locators and a clamp (a two-joint finger) on a 0.5 kg block, `[forces] grip` swept: the
-/// clamp test of `tests/locators.rs` over the grip values the defect was reported at.
-const BLOCK: &str = r#"name = "block_clamp"
-[object]
-mass = 0.5
-[sweep]
-grip = { values = [0.5, 1, 1.2, 1.6, 2, 2.5, 3, 5, 10] }
-[forces]
-assign = "max_stability"
-grip = "grip"
-limit = 50
-[[finger]]
-name = "left"
-locator = true
-tip_radius = 0.005
-stiffness = { prismatic = [1e5, 1e5] }
-[finger.contact]
-point = [-0.05, 0]
-normal = "pi"
-curvature = 0
-mode = "rolling"
-friction = 0.5
-[[finger]]
-name = "bottom"
-locator = true
-tip_radius = 0.005
-stiffness = { prismatic = [1e5, 1e5] }
-[finger.contact]
-point = [0, -0.03]
-normal = "-pi/2"
-curvature = 0
-mode = "rolling"
-friction = 0.5
-[[finger]]
-name = "clamp"
-links = [0.05, 0.05]
-angles = ["pi/2", "pi/2"]
-tip_radius = 0.005
-stiffness = [10, 10]
-[finger.contact]
-point = [0.05, 0]
-normal = 0
-curvature = 0
-mode = "rolling"
-friction = 0.5
-push = 20
-"#;
+/// clamp fixture of `tests/locators.rs` over the grip values the defect was reported at.
+fn block() -> String {
+    let text = clamp_fixture("max_stability", "limit = 50", "push = 20");
+    let text = edit(&text, "grip = 1\n", "grip = \"grip\"\n");
+    edit(
+        &text,
+        "[forces]\n",
+        "[sweep]\ngrip = { values = [0.5, 1, 1.2, 1.6, 2, 2.5, 3, 5, 10] }\n[forces]\n",
+    )
+}
 
 /// Per grid point of `text` (the clamp is its last contact): the status under `max_stability`
 /// equals the `min_norm` twin's, never `solver_failed`; an `ok` point is a certified global
@@ -127,7 +93,7 @@ push = 20
 /// `ok` points and of the others.
 fn same_status_as_min_norm_and_certified(text: &str) -> (usize, usize) {
     let ms: Scenario = common::scenario(text);
-    let mn: Scenario = common::scenario(&common::edit(
+    let mn: Scenario = common::scenario(&edit(
         text,
         "assign = \"max_stability\"",
         "assign = \"min_norm\"",
@@ -173,6 +139,6 @@ fn a_clamp_at_the_edge_of_its_cone_gets_certified_optima_over_a_range_of_grips()
 
 #[test]
 fn the_block_clamp_is_certified_at_every_grip() {
-    let (ok, other) = same_status_as_min_norm_and_certified(BLOCK);
+    let (ok, other) = same_status_as_min_norm_and_certified(&block());
     assert_eq!((ok, other), (9, 0));
 }

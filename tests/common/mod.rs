@@ -268,3 +268,54 @@ pub fn parquet_text(path: &std::path::Path) -> Vec<Vec<String>> {
     let f = std::fs::File::open(path).unwrap();
     table_text(&graspopt::run::parquet_out::read_all(&f).unwrap())
 }
+
+/// Two locators and a clamp (a two-joint finger) on a 0.1 m × 0.06 m block of 0.5 kg, with
+/// `[forces] assign`, `grip = 1` and the line `limit`, and the line `clamp` in the clamp's
+/// contact (`push = 20`, say).
+pub fn clamp_fixture(assign: &str, limit: &str, clamp: &str) -> String {
+    format!(
+        r#"name = "fixture"
+[object]
+mass = 0.5
+[forces]
+assign = "{assign}"
+grip = 1
+{limit}
+[[finger]]
+name = "left"
+locator = true
+tip_radius = 0.005
+stiffness = {{ prismatic = [1e5, 1e5] }}
+[finger.contact]
+point = [-0.05, 0]
+normal = "pi"
+curvature = 0
+mode = "rolling"
+friction = 0.5
+[[finger]]
+name = "bottom"
+locator = true
+tip_radius = 0.005
+stiffness = {{ prismatic = [1e5, 1e5] }}
+[finger.contact]
+point = [0, -0.03]
+normal = "-pi/2"
+curvature = 0
+mode = "rolling"
+friction = 0.5
+[[finger]]
+name = "clamp"
+links = [0.05, 0.05]
+angles = ["pi/2", "pi/2"]
+tip_radius = 0.005
+stiffness = [10, 10]
+[finger.contact]
+point = [0.05, 0]
+normal = 0
+curvature = 0
+mode = "rolling"
+friction = 0.5
+{clamp}
+"#
+    )
+}
