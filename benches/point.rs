@@ -44,7 +44,7 @@ fn bench_points(c: &mut Criterion) {
                 if buf.len() > 1 << 15 {
                     buf.clear();
                 }
-                write_row(&mut buf, &scenario, i, &ev.vars, &ev.analysis, None);
+                write_row(&mut buf, &scenario, i, ev.vars(), ev.analysis(), None);
                 black_box(buf.len())
             })
         });

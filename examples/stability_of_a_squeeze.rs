@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     print_analysis(&given);
 
     // Force assignment on the same contacts.
-    let mut grasp = evaluator.grasp.clone();
+    let mut grasp = evaluator.grasp().clone();
     let object = grasp.object;
     let contacts: Vec<ForceContact> = grasp
         .fingers

@@ -65,9 +65,9 @@ fn allocations_per_sweep(path: &str, extra: &str) -> usize {
             &mut buf,
             &scenario,
             i,
-            &ev.vars,
-            &ev.analysis,
-            ev.has_detail.then_some(&ev.detail),
+            ev.vars(),
+            ev.analysis(),
+            ev.detail(),
         );
     }
     buf.clear();
@@ -81,9 +81,9 @@ fn allocations_per_sweep(path: &str, extra: &str) -> usize {
             &mut buf,
             &scenario,
             i,
-            &ev.vars,
-            &ev.analysis,
-            ev.has_detail.then_some(&ev.detail),
+            ev.vars(),
+            ev.analysis(),
+            ev.detail(),
         );
     }
     allocations() - before

@@ -43,7 +43,7 @@ fn evaluate(text: &str) -> (Grasp, Analysis) {
     let s = scenario(text);
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(0);
-    (ev.grasp.clone(), ev.analysis.clone())
+    (ev.grasp().clone(), ev.analysis().clone())
 }
 
 fn paper(file: &str) -> String {

@@ -101,7 +101,7 @@ fn evaluated(name: &str, index: u64) -> (graspopt::scenario::Scenario, Grasp, An
     let (grasp, analysis) = {
         let mut ev = PointEvaluator::new(&scenario);
         ev.evaluate(index);
-        (ev.grasp.clone(), ev.analysis.clone())
+        (ev.grasp().clone(), ev.analysis().clone())
     };
     (scenario, grasp, analysis)
 }

@@ -209,7 +209,7 @@ fn an_unreachable_finger_is_drawn_with_its_base_and_target() {
     let s = load("plan_three_finger_ellipse");
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(0);
-    assert_eq!(ev.analysis.status.as_str(), "unreachable");
+    assert_eq!(ev.analysis().status.as_str(), "unreachable");
     let failures = planning_failures(&ev);
     assert!(
         failures[0].is_none() && failures[2].is_none(),
@@ -218,8 +218,8 @@ fn an_unreachable_finger_is_drawn_with_its_base_and_target() {
     let Some(Failure::Unreachable { distance }) = failures[1] else {
         panic!("f2 is unreachable: {failures:?}")
     };
-    let f2 = &ev.grasp.fingers[1];
-    let contact = f2.contact_frame(&ev.grasp.object.pose);
+    let f2 = &ev.grasp().fingers[1];
+    let contact = f2.contact_frame(&ev.grasp().object.pose);
     let Some(graspopt::model::BasePlacement::Fixed(base)) = f2.base() else {
         panic!("f2 has a fixed base")
     };
@@ -349,7 +349,7 @@ fn a_finger_outside_its_limits_and_a_contact_on_a_corner_are_named() {
     let s = common::scenario(&text);
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(0);
-    assert_eq!(ev.analysis.status.as_str(), "corner");
+    assert_eq!(ev.analysis().status.as_str(), "corner");
     let picture = draw_point(&s, 0, ModeIndex::WEAKEST);
     let rows: Vec<(&str, &str)> = picture
         .table
@@ -433,7 +433,7 @@ fn the_centre_of_rotation_is_the_point_that_does_not_move() {
             ev.evaluate(0);
             let picture = draw_point(&s, 0, ModeIndex::new(k).unwrap());
             let d = picture.displacement.expect("a mode");
-            let object = ev.grasp.object.pose;
+            let object = ev.grasp().object.pose;
             match picture.centre.expect("a centre") {
                 Centre::Point { at, in_view } => {
                     let m = motion_at(&object, d.vector, at);
@@ -504,13 +504,14 @@ fn a_pure_translation_has_no_centre_and_says_its_direction() {
     let s = load("paper_ex1_rolling");
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(0);
-    let mut analysis = ev.analysis.clone();
+    let mut analysis = ev.analysis().clone();
     let e = analysis.eigen.as_mut().unwrap();
     // Mode 1 made a translation along y of Σo (= Σb here).
     e.vectors
         .set_column(0, &nalgebra::Vector3::new(0.0, 1.0, 0.0));
     let info = point_info(&s, 0, &[]);
-    let picture = graspopt::present::draw::picture(&ev.grasp, &analysis, &info, ModeIndex::WEAKEST);
+    let picture =
+        graspopt::present::draw::picture(ev.grasp(), &analysis, &info, ModeIndex::WEAKEST);
     let Some(Centre::Translation { direction }) = picture.centre else {
         panic!("{:?}", picture.centre)
     };
@@ -546,11 +547,11 @@ fn the_contact_table_gives_each_contact_its_s_point_and_normal_force() {
     );
     assert_eq!(picture.table.rows.len(), s.fingers.len());
     // s of each contact from the swept variables (`at = "s1"`, …) or its constant.
-    let info = point_info(&s, index, &ev.vars);
+    let info = point_info(&s, index, ev.vars());
     for (i, row) in picture.table.rows.iter().enumerate() {
-        let plan = &ev.analysis.plan()[i];
+        let plan = &ev.analysis().plan()[i];
         let normal = plan.normal.unwrap();
-        let f = ev.grasp.fingers[i].force;
+        let f = ev.grasp().fingers[i].force;
         let push = f.x * normal.cos() + f.y * normal.sin();
         assert_eq!(row.cells[0], s.fingers[i].name);
         assert_eq!(row.cells[1], format!("{:.5}", info.s[i].unwrap()));
@@ -567,7 +568,7 @@ fn the_contact_table_gives_each_contact_its_s_point_and_normal_force() {
         assert_eq!(row.cells[5], "ok");
     }
     // The swept values of the grid point are the table's s.
-    let vars: Vec<f64> = ev.vars.clone();
+    let vars: Vec<f64> = ev.vars().to_vec();
     assert_eq!(info.s[0], Some(vars[0].rem_euclid(1.0)));
     // And the SVG holds every cell.
     let svg = to_svg(&picture, "table");
@@ -578,7 +579,7 @@ fn the_contact_table_gives_each_contact_its_s_point_and_normal_force() {
     }
     // Its contacts are locators and a clamp (`locator = true`): having no joint values is what
     // a locator is, not a failure to draw in the warning colour.
-    assert!(ev.grasp.fingers.iter().all(|f| f.is_locator()));
+    assert!(ev.grasp().fingers.iter().all(|f| f.is_locator()));
     assert!(!svg.contains("warning colour"), "{svg}");
 }
 
@@ -593,10 +594,10 @@ fn the_contact_table_gives_the_s_of_contacts_placed_by_edge_or_piece() {
     ev.evaluate(index);
     let picture = draw_point(&s, index, ModeIndex::WEAKEST);
     let outline = &s.object.shape.as_ref().unwrap().outline;
-    let info = point_info(&s, index, &ev.vars);
+    let info = point_info(&s, index, ev.vars());
     for (i, row) in picture.table.rows.iter().enumerate() {
         let cell: f64 = row.cells[1].parse().unwrap_or_else(|_| panic!("{row:?}"));
-        let plan = &ev.analysis.plan()[i];
+        let plan = &ev.analysis().plan()[i];
         let at = outline.at(cell).point();
         // 5 decimals of s: at most 5e-6 of the perimeter (0.195 m) off.
         assert!(

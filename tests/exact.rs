@@ -94,11 +94,11 @@ fn shipped_scenarios_agree_with_the_exact_route() {
         let s = common::scenario(&std::fs::read_to_string(&path).unwrap());
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
-        if ev.analysis.h.is_none() {
+        if ev.analysis().h.is_none() {
             continue;
         }
-        let mut grasp = ev.grasp.clone();
-        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
+        let mut grasp = ev.grasp().clone();
+        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
             f.force = fo.force;
         }
         let (_, d) = analytic_vs_exact(&grasp);

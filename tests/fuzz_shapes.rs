@@ -354,7 +354,7 @@ fn a_picture_leaves_out_what_is_not_finite_and_says_so() {
     let s = common::scenario(&common::read("scenarios/paper_ex1_rolling.toml"));
     let mut ev = graspopt::run::point::PointEvaluator::new(&s);
     ev.evaluate(0);
-    let mut grasp = ev.grasp.clone();
+    let mut grasp = ev.grasp().clone();
     // A centre of gravity that is not a number (what an overflow upstream would leave).
     grasp.object.com = graspopt::math::geometry::Vec2::new(f64::NAN, 0.0);
     let mut analysis = Analysis::with_capacity(grasp.fingers.len());

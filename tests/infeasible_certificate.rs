@@ -29,11 +29,18 @@ fn a_worker_that_saw_other_points_answers_as_a_fresh_one() {
             continue;
         }
         a.clear();
-        write_row(&mut a, &scenario, index, &warm.vars, &warm.analysis, None);
+        write_row(&mut a, &scenario, index, warm.vars(), warm.analysis(), None);
         let mut fresh = PointEvaluator::new(&scenario);
         fresh.evaluate(index);
         b.clear();
-        write_row(&mut b, &scenario, index, &fresh.vars, &fresh.analysis, None);
+        write_row(
+            &mut b,
+            &scenario,
+            index,
+            fresh.vars(),
+            fresh.analysis(),
+            None,
+        );
         assert_eq!(
             String::from_utf8_lossy(&a),
             String::from_utf8_lossy(&b),

@@ -279,8 +279,8 @@ fn pushes(text: &str) -> Vec<f64> {
     let s = common::scenario(text);
     let mut ev = graspopt::run::point::PointEvaluator::new(&s);
     assert_eq!(ev.evaluate(0).status, Status::Ok, "{text}");
-    let pose = ev.grasp.object.pose;
-    ev.grasp
+    let pose = ev.grasp().object.pose;
+    ev.grasp()
         .fingers
         .iter()
         .map(|f| f.force.dot(&f.contact_frame(&pose).n))

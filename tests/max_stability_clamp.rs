@@ -118,8 +118,8 @@ fn same_status_as_min_norm_and_certified(text: &str) -> (usize, usize) {
             (0.0..=1e-6 * value.abs().max(1.0)).contains(&gap),
             "point {index}: gap {gap} at {value}"
         );
-        let pose = most.grasp.object.pose;
-        let clamp = most.grasp.fingers.last().expect("a clamp");
+        let pose = most.grasp().object.pose;
+        let clamp = most.grasp().fingers.last().expect("a clamp");
         let push = clamp.force.dot(&clamp.contact_frame(&pose).n);
         assert!(
             (push - 20.0).abs() <= 1e-13 * 20.0,

@@ -382,17 +382,17 @@ fn analytic_equals_exact_on_random_grasps_of_three_to_five_joint_fingers() {
         let s = Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
-        if ev.analysis.status != Status::Ok {
+        if ev.analysis().status != Status::Ok {
             continue;
         }
-        let h = ev.analysis.h.expect("H at ok");
+        let h = ev.analysis().h.expect("H at ok");
         assert!((h - h.transpose()).amax() <= 1e-9 * h.amax(), "H symmetric");
-        let mut grasp = ev.grasp.clone();
-        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
+        let mut grasp = ev.grasp().clone();
+        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
             f.force = fo.force;
         }
         let stiffness: Vec<_> = ev
-            .analysis
+            .analysis()
             .fingers()
             .iter()
             .map(|f| f.joint_stiffness.clone())
@@ -402,7 +402,7 @@ fn analytic_equals_exact_on_random_grasps_of_three_to_five_joint_fingers() {
         let d = (h - he).amax() / h.amax();
         assert!(d <= 1e-6, "max_rel_diff {d}\n{text}");
         assert!(
-            g.amax() <= 1e-6 * (1.0 + ev.analysis.g.amax()),
+            g.amax() <= 1e-6 * (1.0 + ev.analysis().g.amax()),
             "in equilibrium: {g}"
         );
         checked += 1;
@@ -462,8 +462,8 @@ fn moving_the_object_frame_transforms_h_by_t() {
         let s = Scenario::from_toml(t).unwrap_or_else(|e| panic!("{e}\n{t}"));
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
-        assert_eq!(ev.analysis.status, Status::Ok);
-        ev.analysis.h.unwrap()
+        assert_eq!(ev.analysis().status, Status::Ok);
+        ev.analysis().h.unwrap()
     };
     let (h, h2) = (h_of(&text), h_of(&t2));
     let (c, s) = (phi.cos(), phi.sin());
@@ -504,14 +504,14 @@ fn draw_shows_every_joint_and_link_of_n_joint_fingers() {
         let s = Scenario::from_toml(&read(&format!("scenarios/{name}.toml"))).unwrap();
         let mut ev = PointEvaluator::new(&s);
         ev.evaluate(0);
-        for (i, f) in ev.grasp.fingers.iter().enumerate() {
-            let g = finger_geometry(f, &ev.grasp.object.pose).expect("placed");
+        for (i, f) in ev.grasp().fingers.iter().enumerate() {
+            let g = finger_geometry(f, &ev.grasp().object.pose).expect("placed");
             let n = f.chain().unwrap().len();
             assert!(n > 2, "an n-joint finger");
             assert_eq!(g.joints.len(), n);
             // base, each joint's frame and moved frame, the tip centre.
             assert_eq!(g.links.len(), 2 * n + 2);
-            let c = f.contact_frame(&ev.grasp.object.pose);
+            let c = f.contact_frame(&ev.grasp().object.pose);
             assert!(
                 (g.tip_centre - c.p_kf()).norm() <= 1e-12,
                 "{name} finger {i}"
@@ -615,11 +615,11 @@ fn every_finger_outcome_holds_all_its_joint_entries() {
     let s = Scenario::from_toml(&text).unwrap();
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(0);
-    let a = &ev.analysis;
+    let a = &ev.analysis();
     assert_eq!(a.status, Status::Ok);
     assert_eq!(a.fingers().len(), 2);
-    let object = ev.grasp.object.pose;
-    for (k, (finger, fo)) in ev.grasp.fingers.iter().zip(a.fingers()).enumerate() {
+    let object = ev.grasp().object.pose;
+    for (k, (finger, fo)) in ev.grasp().fingers.iter().zip(a.fingers()).enumerate() {
         let n = finger.chain().unwrap().len();
         assert_eq!(n, 2 + k);
         let st = &fo.stiffness;
@@ -674,13 +674,13 @@ fn a_swept_n_joint_stiffness_is_used_at_every_point() {
         let one = Scenario::from_toml(&fixed).unwrap();
         let mut fresh = PointEvaluator::new(&one);
         fresh.evaluate(0);
-        assert_eq!(ev.analysis.status, Status::Ok);
-        assert_eq!(ev.analysis.h, fresh.analysis.h, "point {index}");
-        let (a, b) = (&ev.analysis.fingers()[0], &fresh.analysis.fingers()[0]);
+        assert_eq!(ev.analysis().status, Status::Ok);
+        assert_eq!(ev.analysis().h, fresh.analysis().h, "point {index}");
+        let (a, b) = (&ev.analysis().fingers()[0], &fresh.analysis().fingers()[0]);
         assert_eq!(a, b, "point {index}");
         assert_eq!(
-            ev.analysis.plan()[0],
-            fresh.analysis.plan()[0],
+            ev.analysis().plan()[0],
+            fresh.analysis().plan()[0],
             "point {index}"
         );
     }

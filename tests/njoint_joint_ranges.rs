@@ -81,8 +81,8 @@ fn a_revolute_value_two_pi_away_inside_counts_and_is_reported() {
     let scenario = Scenario::from_toml(&text).unwrap();
     let mut ev = PointEvaluator::new(&scenario);
     let h = ev.evaluate(0).h.unwrap();
-    assert_eq!(ev.analysis.status, Status::Ok);
-    let q = ev.analysis.plan()[2].q().unwrap().to_vec();
+    assert_eq!(ev.analysis().status, Status::Ok);
+    let q = ev.analysis().plan()[2].q().unwrap().to_vec();
     assert_eq!(q, vec![0.5 + tau, 0.6, 0.5]);
     let free = Scenario::from_toml(&hand("0.6", "")).unwrap();
     let mut ev = PointEvaluator::new(&free);

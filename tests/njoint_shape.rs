@@ -44,7 +44,7 @@ fn written_out(plan: &FingerPlan) -> String {
 }
 
 fn rel_h(a: &PointEvaluator<'_>, b: &PointEvaluator<'_>) -> f64 {
-    let (ha, hb) = (a.analysis.h.unwrap(), b.analysis.h.unwrap());
+    let (ha, hb) = (a.analysis().h.unwrap(), b.analysis().h.unwrap());
     (ha - hb).amax() / ha.amax()
 }
 
@@ -53,12 +53,12 @@ fn at_on_the_outline_equals_the_written_out_contacts() {
     for s in [0.25, 0.33, 0.41, 0.52, 0.65] {
         let text = hand_at(s);
         let placed = evaluate(&text);
-        assert_eq!(placed.analysis.status, Status::Ok, "s = {s}");
-        assert_eq!(placed.analysis.plan().len(), 3);
+        assert_eq!(placed.analysis().status, Status::Ok, "s = {s}");
+        assert_eq!(placed.analysis().plan().len(), 3);
         let mut explicit = text.clone();
         for (at, plan) in ["at = 0.75", "at = 0.12", "at = \"s\""]
             .iter()
-            .zip(placed.analysis.plan())
+            .zip(placed.analysis().plan())
         {
             explicit = edit(&explicit, at, &written_out(plan));
         }
@@ -69,17 +69,17 @@ fn at_on_the_outline_equals_the_written_out_contacts() {
             "unused = { values = [0] }",
         );
         let written = evaluate(&explicit);
-        assert_eq!(written.analysis.status, Status::Ok, "s = {s}");
+        assert_eq!(written.analysis().status, Status::Ok, "s = {s}");
         let d = rel_h(&placed, &written);
         assert!(d <= 1e-12, "s = {s}: relative H difference {d:e}");
         // The contact is on the ellipse x²/a² + y²/b² = 1 with its outward normal.
-        let middle = &placed.analysis.plan()[2];
+        let middle = &placed.analysis().plan()[2];
         let (x, y) = (middle.point.x, middle.point.y);
         assert!((x * x / 0.03f64.powi(2) + y * y / 0.02f64.powi(2) - 1.0).abs() < 1e-12);
         let normal = (y / 0.02f64.powi(2)).atan2(x / 0.03f64.powi(2));
         assert!((normal - middle.normal.unwrap()).abs() < 1e-12, "s = {s}");
         // The joint values reported are the three given ones.
-        let q = placed.analysis.plan()[2].q().unwrap();
+        let q = placed.analysis().plan()[2].q().unwrap();
         assert_eq!(q, &[0.5, 0.6, 0.5][..]);
     }
 }
@@ -89,7 +89,7 @@ fn a_fixed_base_equals_the_derived_one_and_a_missed_contact_is_caught() {
     let text = hand_at(0.41);
     let derived = evaluate(&text);
     let bases: Vec<[f64; 3]> = derived
-        .analysis
+        .analysis()
         .plan()
         .iter()
         .map(|p| p.base.unwrap())
@@ -110,9 +110,14 @@ fn a_fixed_base_equals_the_derived_one_and_a_missed_contact_is_caught() {
         );
     }
     let fixed_ev = evaluate(&fixed);
-    assert_eq!(fixed_ev.analysis.status, Status::Ok);
+    assert_eq!(fixed_ev.analysis().status, Status::Ok);
     assert!(rel_h(&derived, &fixed_ev) <= 1e-12);
-    for (a, b) in derived.analysis.plan().iter().zip(fixed_ev.analysis.plan()) {
+    for (a, b) in derived
+        .analysis()
+        .plan()
+        .iter()
+        .zip(fixed_ev.analysis().plan())
+    {
         assert_eq!(a.base, b.base);
     }
     // The thumb's contact is constant: a base 1 mm off is a scenario error saying so.
@@ -151,19 +156,19 @@ fn a_link_through_the_object_is_a_collision() {
         "base_angle = \"-pi/2 - 1.2\"",
     );
     let ev = evaluate(&text);
-    assert_eq!(ev.analysis.status, Status::Collision);
-    assert!(!ev.analysis.stable);
+    assert_eq!(ev.analysis().status, Status::Collision);
+    assert!(!ev.analysis().stable);
     // The grasp exists; it is just not allowed: H is kept.
-    assert!(ev.analysis.h.is_some());
+    assert!(ev.analysis().h.is_some());
     // The head-on thumb does not collide.
-    assert_eq!(evaluate(&hand_at(0.41)).analysis.status, Status::Ok);
+    assert_eq!(evaluate(&hand_at(0.41)).analysis().status, Status::Ok);
 }
 
 #[test]
 fn tip_circles_that_overlap_are_a_collision() {
     // The middle finger on top of the index finger's contact: the two tip circles overlap.
     let text = edit(&hand_at(0.41), "at = \"s\"", "at = 0.125");
-    assert_eq!(evaluate(&text).analysis.status, Status::Collision);
+    assert_eq!(evaluate(&text).analysis().status, Status::Collision);
 }
 
 #[test]
@@ -188,15 +193,15 @@ s = { values = [0.05, 0.125] }
     let scenario = Scenario::from_toml(text).unwrap();
     let mut ev = PointEvaluator::new(&scenario);
     ev.evaluate(1);
-    assert_eq!(ev.analysis.status, Status::Corner);
-    assert!(ev.analysis.h.is_none());
-    assert!(ev.analysis.plan()[0].normal.is_none());
+    assert_eq!(ev.analysis().status, Status::Corner);
+    assert!(ev.analysis().h.is_none());
+    assert!(ev.analysis().plan()[0].normal.is_none());
     // A derived base cannot be placed without the normal; the joint values are known.
-    assert_eq!(ev.analysis.plan()[0].base, None);
-    assert_eq!(ev.analysis.plan()[0].q(), Some(&[0.4, 0.5, 0.6][..]));
+    assert_eq!(ev.analysis().plan()[0].base, None);
+    assert_eq!(ev.analysis().plan()[0].q(), Some(&[0.4, 0.5, 0.6][..]));
     ev.evaluate(0);
-    assert_ne!(ev.analysis.status, Status::Corner);
-    assert!(ev.analysis.h.is_some());
+    assert_ne!(ev.analysis().status, Status::Corner);
+    assert!(ev.analysis().h.is_some());
     // A fixed base is the base used at every point, a corner too (as for two joints).
     let fixed = text.replace(
         "tip_radius = 0.005",
@@ -205,8 +210,8 @@ s = { values = [0.05, 0.125] }
     let scenario = Scenario::from_toml(&fixed).unwrap();
     let mut ev = PointEvaluator::new(&scenario);
     ev.evaluate(1);
-    assert_eq!(ev.analysis.status, Status::Corner);
-    assert_eq!(ev.analysis.plan()[0].base, Some([0.1, -0.05, 0.3]));
+    assert_eq!(ev.analysis().status, Status::Corner);
+    assert_eq!(ev.analysis().plan()[0].base, Some([0.1, -0.05, 0.3]));
 }
 
 /// A small deterministic generator (xorshift64*), so that the random grasps are the same on
@@ -323,18 +328,18 @@ fn analytic_equals_exact_on_random_planned_n_joint_grasps() {
         ev.evaluate(0);
         // Only the grasps the exact route is defined for: an internally stable finger
         // equilibrium (`ok`, or `collision`, which keeps H).
-        if !matches!(ev.analysis.status, Status::Ok | Status::Collision) {
+        if !matches!(ev.analysis().status, Status::Ok | Status::Collision) {
             continue;
         }
-        let Some(h) = ev.analysis.h else { continue };
+        let Some(h) = ev.analysis().h else { continue };
         let s: Vec<_> = ev
-            .analysis
+            .analysis()
             .fingers()
             .iter()
             .map(|f| f.joint_stiffness.clone())
             .collect();
-        let mut grasp = ev.grasp.clone();
-        for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
+        let mut grasp = ev.grasp().clone();
+        for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
             finger.force = fo.force;
         }
         assert!(grasp.fingers.iter().any(|f| f.chain().unwrap().len() > 2));
@@ -367,11 +372,11 @@ fn mixed_hand(angle: &str) -> String {
 fn a_two_joint_finger_beside_n_joint_ones_is_checked_too() {
     // Head-on from below: no collision.
     assert_eq!(
-        evaluate(&mixed_hand("-pi/2 + pi - 0.9")).analysis.status,
+        evaluate(&mixed_hand("-pi/2 + pi - 0.9")).analysis().status,
         Status::Ok
     );
     // Its last link pointing down onto the bottom contact passes through the plate.
     let ev = evaluate(&mixed_hand("-pi/2 - 0.9"));
-    assert_eq!(ev.analysis.status, Status::Collision);
-    assert!(ev.analysis.h.is_some());
+    assert_eq!(ev.analysis().status, Status::Collision);
+    assert!(ev.analysis().h.is_some());
 }

@@ -287,12 +287,12 @@ fn contact(text: &str, index: u64) -> ([f64; 2], f64, f64, Status) {
     let s = common::scenario(text);
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(index);
-    let c = &ev.grasp.fingers[0].contact;
+    let c = &ev.grasp().fingers[0].contact;
     (
         [c.point.x, c.point.y],
         c.normal.rad(),
         c.kappa_o,
-        ev.analysis.status,
+        ev.analysis().status,
     )
 }
 
@@ -396,7 +396,7 @@ fn a_swept_t_outside_0_1_is_invalid_input_there_and_tables_agree() {
         s.grid.point(index, &mut vars);
         let inside = (0.0..=1.0).contains(&vars[0]);
         assert_eq!(
-            ev.analysis.status == Status::InvalidInput,
+            ev.analysis().status == Status::InvalidInput,
             !inside,
             "u = {}",
             vars[0]

@@ -43,12 +43,12 @@ fn at_on_the_ellipse_equals_the_written_out_contacts() {
     let mut b = PointEvaluator::new(&placed);
     let ha = a.evaluate(0).h.unwrap();
     let hb = b.evaluate(0).h.unwrap();
-    assert_eq!(a.analysis.status, Status::Ok);
-    assert_eq!(b.analysis.status, Status::Ok);
+    assert_eq!(a.analysis().status, Status::Ok);
+    assert_eq!(b.analysis().status, Status::Ok);
     let scale = ha.amax();
     let diff = max_abs_diff(ha.as_slice(), hb.as_slice()) / scale;
     assert!(diff <= 1e-12, "relative H difference {diff:e}");
-    for (fa, fb) in a.grasp.fingers.iter().zip(&b.grasp.fingers) {
+    for (fa, fb) in a.grasp().fingers.iter().zip(&b.grasp().fingers) {
         let (ca, cb) = (&fa.contact, &fb.contact);
         // The outline is exact to 1e-12 of its perimeter (≈ 0.109 m) in point and normal.
         assert!((ca.point - cb.point).norm() <= 1e-13, "{ca:?} {cb:?}");
@@ -98,13 +98,15 @@ fn a_contact_at_a_sharp_corner_has_status_corner() {
     assert_eq!(statuses[2], Status::Corner);
     assert_eq!(statuses[3], Status::Corner);
     assert_eq!(statuses[4], Status::Corner);
-    assert!(e.analysis.h.is_none(), "H is empty at a corner");
+    assert!(e.analysis().h.is_none(), "H is empty at a corner");
     // The contact point is still placed: the corner itself.
     e.evaluate(0);
-    assert!((e.grasp.fingers[0].contact.point - nalgebra::Vector2::new(0.02, 0.02)).norm() < 1e-15);
+    assert!(
+        (e.grasp().fingers[0].contact.point - nalgebra::Vector2::new(0.02, 0.02)).norm() < 1e-15
+    );
     // At s = 0.05 (0.008 m up the right edge) the contact is the written-out one.
     e.evaluate(1);
-    let c = e.grasp.fingers[0].contact;
+    let c = e.grasp().fingers[0].contact;
     assert!(
         (c.point - nalgebra::Vector2::new(0.02, 0.008)).norm() < 1e-15,
         "{c:?}"
@@ -150,12 +152,12 @@ fn example_1_planned_with_fixed_bases_reproduces_table_2() {
     let mut b = PointEvaluator::new(&planned);
     let ha = a.evaluate(0).h.unwrap();
     let hb = b.evaluate(0).h.unwrap();
-    assert_eq!(b.analysis.status, Status::Ok);
+    assert_eq!(b.analysis().status, Status::Ok);
     let diff = max_abs_diff(ha.as_slice(), hb.as_slice()) / ha.amax();
     assert!(diff <= 1e-12, "relative H difference {diff:e}");
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
     let expected = [[FRAC_PI_4, FRAC_PI_2], [3.0 * FRAC_PI_4, -FRAC_PI_2]];
-    for (finger, q) in b.grasp.fingers.iter().zip(expected) {
+    for (finger, q) in b.grasp().fingers.iter().zip(expected) {
         for (j, (joint, want)) in finger.chain().unwrap().joints().iter().zip(q).enumerate() {
             let got = joint.q;
             assert!(

@@ -44,7 +44,7 @@ fn each_point_equals_the_grasp_with_that_branch_as_a_constant() {
         .enumerate()
     {
         let a = ev.evaluate(index as u64).clone();
-        let q: Vec<f64> = ev.grasp.fingers[0].chain().unwrap().q().collect();
+        let q: Vec<f64> = ev.grasp().fingers[0].chain().unwrap().q().collect();
         let c = common::scenario(&constant(branch, u));
         let mut cv = PointEvaluator::new(&c);
         let b = cv.evaluate(0).clone();
@@ -53,7 +53,11 @@ fn each_point_equals_the_grasp_with_that_branch_as_a_constant() {
         assert_eq!(a.plan(), b.plan(), "{branch} {u}");
         assert_eq!(
             q,
-            cv.grasp.fingers[0].chain().unwrap().q().collect::<Vec<_>>(),
+            cv.grasp().fingers[0]
+                .chain()
+                .unwrap()
+                .q()
+                .collect::<Vec<_>>(),
             "{branch} {u}"
         );
         seen.push(q);

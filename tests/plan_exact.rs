@@ -131,8 +131,8 @@ proptest! {
         prop_assume!(a.h.is_some());
         let h = a.h.unwrap();
         let stiffness: Vec<_> = a.fingers().iter().map(|f| f.joint_stiffness.clone()).collect();
-        let mut grasp = ev.grasp.clone();
-        for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
+        let mut grasp = ev.grasp().clone();
+        for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
             finger.force = fo.force;
         }
         let (_, he) = exact_stiffness(&grasp, &stiffness)

@@ -74,7 +74,7 @@ fn solved_values_outside_their_limits_are_joint_limit_and_keep_h() {
     let s = Scenario::from_toml(&text).unwrap();
     let mut e = PointEvaluator::new(&s);
     assert_eq!(e.evaluate(0).status, Status::Ok);
-    let q1 = e.grasp.fingers[0].chain().unwrap().joints()[0].q;
+    let q1 = e.grasp().fingers[0].chain().unwrap().joints()[0].q;
     assert!((q1 - (2.0 * std::f64::consts::PI + std::f64::consts::FRAC_PI_4)).abs() < 1e-12);
     // The other branch of finger 1 (q2 = −π/2) is outside [0, 2]: joint_limit, not the
     // other branch.

@@ -44,7 +44,7 @@ fn each_point_equals_its_ranges_written_as_constants() {
     let mut statuses = Vec::new();
     for index in 0..s.len() {
         let a = ev.evaluate(index).clone();
-        let q: Vec<f64> = ev.grasp.fingers[0].chain().unwrap().q().collect();
+        let q: Vec<f64> = ev.grasp().fingers[0].chain().unwrap().q().collect();
         let (w, at) = (
             ws[index as usize / 3],
             [0.0, 0.01, 0.02][index as usize % 3],
@@ -57,7 +57,11 @@ fn each_point_equals_its_ranges_written_as_constants() {
         assert_eq!(a.plan(), b.plan(), "w = {w}, s = {at}");
         assert_eq!(
             q,
-            cv.grasp.fingers[0].chain().unwrap().q().collect::<Vec<_>>(),
+            cv.grasp().fingers[0]
+                .chain()
+                .unwrap()
+                .q()
+                .collect::<Vec<_>>(),
             "w = {w}, s = {at}"
         );
         statuses.push(a.status);

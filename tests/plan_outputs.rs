@@ -53,9 +53,9 @@ fn check_rows(text: &str, q_known: impl Fn(Status, usize) -> bool) -> usize {
         let index: u64 = row[0].parse().unwrap();
         let status = e.evaluate(index).status;
         assert_eq!(row[status_col], status.as_str());
-        let pose = e.grasp.object.pose;
+        let pose = e.grasp().object.pose;
         for (k, spec) in s.fingers.iter().enumerate() {
-            let f = &e.grasp.fingers[k];
+            let f = &e.grasp().fingers[k];
             let cell = |c: &str| row[col(&h, &format!("{}_{c}", spec.name))].clone();
             let p = pose.apply(f.contact.point);
             assert!(
@@ -231,7 +231,7 @@ fn the_json_report_has_q_base_and_contact() {
     let mut e = PointEvaluator::new(&s);
     e.evaluate(0);
     for (k, f) in v["fingers"].as_array().unwrap().iter().enumerate() {
-        let g = &e.grasp.fingers[k];
+        let g = &e.grasp().fingers[k];
         let q: Vec<f64> = serde_json::from_value(f["q"].clone()).unwrap();
         assert_eq!(q, g.chain().unwrap().q().collect::<Vec<_>>());
         let base: Vec<f64> = serde_json::from_value(f["base"].clone()).unwrap();
@@ -240,7 +240,7 @@ fn the_json_report_has_q_base_and_contact() {
         };
         assert_eq!(base, vec![b.p.x, b.p.y, b.theta()]);
         let c = &f["contact"];
-        let p = e.grasp.object.pose.apply(g.contact.point);
+        let p = e.grasp().object.pose.apply(g.contact.point);
         let point: Vec<f64> = serde_json::from_value(c["point"].clone()).unwrap();
         assert_eq!(point, vec![p.x, p.y]);
         let n = c["normal"].as_f64().unwrap();

@@ -38,16 +38,16 @@ fn each_point_equals_the_grasp_with_that_semi_axis_as_a_constant() {
     // Forward and back again: the outlines kept by the evaluator give the same points.
     for index in [0, 1, 2, 3, 2, 0, 3, 1] {
         let a = ev.evaluate(index).clone();
-        let grasp = ev.grasp.clone();
+        let grasp = ev.grasp().clone();
         let c = common::scenario(&constant(A[index as usize]));
         let mut cv = PointEvaluator::new(&c);
         let b = cv.evaluate(0).clone();
         assert_eq!(a.status, b.status, "a = {}", A[index as usize]);
         assert_eq!(a.h, b.h, "a = {}", A[index as usize]);
         assert_eq!(a.plan(), b.plan(), "a = {}", A[index as usize]);
-        assert_eq!(grasp, cv.grasp, "a = {}", A[index as usize]);
+        assert_eq!(&grasp, cv.grasp(), "a = {}", A[index as usize]);
         // The perimeter changes, the fraction stays: s = 0 is (a, 0) at every point.
-        let p = ev.grasp.fingers[0].contact.point;
+        let p = ev.grasp().fingers[0].contact.point;
         assert!(
             (p.x - A[index as usize]).abs() < 1e-15 && p.y.abs() < 1e-15,
             "{p:?}"

@@ -81,8 +81,8 @@ fn check_measures(text: &str, expect_measure: Measure) -> usize {
     let mut points_with_minus_infinity = 0;
     for index in 0..s.len() {
         ev.evaluate(index);
-        let nominal = ev.vars.clone();
-        let r = ev.analysis.robust.expect("robust outcome");
+        let nominal = ev.vars().to_vec();
+        let r = ev.analysis().robust.expect("robust outcome");
         let mut o = Vec::new();
         let mut stable = 0;
         let mut statuses = Vec::new();
@@ -452,7 +452,10 @@ fn draw_marks_tolerances_and_the_worst_perturbation() {
     // `at = s1` and `at = s2`: the stretches are exactly s ± t (the corners of the box).
     let marks = graspopt::present::draw::tolerance_marks(&s, &ev);
     assert_eq!(marks.iter().map(|m| m.finger).collect::<Vec<_>>(), [0, 1]);
-    for (m, (v, tol)) in marks.iter().zip([(ev.vars[0], 0.04), (ev.vars[1], 0.03)]) {
+    for (m, (v, tol)) in marks
+        .iter()
+        .zip([(ev.vars()[0], 0.04), (ev.vars()[1], 0.03)])
+    {
         assert!((m.from - (v - tol)).abs() < 1e-12, "{m:?}");
         assert!((m.to - (v + tol)).abs() < 1e-12, "{m:?}");
         assert!(m.points.len() > 2);
@@ -475,7 +478,7 @@ fn draw_marks_tolerances_and_the_worst_perturbation() {
     assert!(svg.contains(&caption), "{caption}");
 
     // Beside its worst perturbation.
-    let worst = ev.analysis.robust.unwrap().worst;
+    let worst = ev.analysis().robust.unwrap().worst;
     let pair = dir.path().join("pair.svg");
     let stdout = run_ok(&[
         "draw",
@@ -504,7 +507,7 @@ fn draw_marks_tolerances_and_the_worst_perturbation() {
     );
     // The worst picture is the perturbed grasp's own picture.
     let inner = ev.perturbed_evaluator(worst).unwrap();
-    let v = inner.vars.clone();
+    let v = inner.vars().to_vec();
     let lone = dir.path().join("lone.svg");
     let set1 = format!("s1={:?}", v[0]);
     let set2 = format!("s2={:?}", v[1]);
@@ -589,7 +592,7 @@ fn the_bracket_study_moves_the_optimum() {
             .iter()
             .position(|p| p.s[0] <= s && s < p.s[1])
     };
-    let v = ev.vars.clone();
+    let v = ev.vars().to_vec();
     assert_eq!(
         [piece(v[0]), piece(v[1]), piece(v[2])],
         [Some(11), Some(1), Some(9)]

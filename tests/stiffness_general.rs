@@ -120,13 +120,13 @@ fn general_route_reproduces_closed_forms_on_every_shipped_scenario() {
         let points = scenario.len();
         for index in 0..points {
             ev.evaluate(index);
-            if ev.analysis.fingers().len() != ev.grasp.fingers.len() {
+            if ev.analysis().fingers().len() != ev.grasp().fingers.len() {
                 continue; // a point without per-finger results (infeasible forces)
             }
-            let grasp = ev.grasp.clone();
+            let grasp = ev.grasp().clone();
             total += compare(
                 &grasp,
-                &ev.analysis,
+                ev.analysis(),
                 &format!("{} point {index}", path.display()),
             );
         }

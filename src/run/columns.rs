@@ -268,9 +268,9 @@ impl ColumnBuilder {
             self,
             ev.scenario(),
             index,
-            &ev.vars,
-            &ev.analysis,
-            ev.has_detail.then_some(&ev.detail),
+            ev.vars(),
+            ev.analysis(),
+            ev.detail(),
         );
         self.end_row();
     }

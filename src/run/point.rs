@@ -30,15 +30,15 @@ pub struct PointEvaluator<'s> {
     cursor: GridCursor,
     scale: Vec3,
     /// Variable values of the last point.
-    pub vars: Vec<f64>,
+    vars: Vec<f64>,
     /// The grasp of the last point.
-    pub grasp: Grasp,
+    grasp: Grasp,
     /// The result of the last point.
-    pub analysis: Analysis,
+    analysis: Analysis,
     /// The derived analyses of the last point (only with `[output] detail = true`).
-    pub detail: GraspDetail,
-    /// Whether [`PointEvaluator::detail`] holds values for the last point.
-    pub has_detail: bool,
+    detail: GraspDetail,
+    /// Whether `detail` holds values for the last point.
+    has_detail: bool,
     /// The rule of the scenario that the last point breaks, where its status is
     /// `invalid_input` for that reason (see [`PointEvaluator::invalid_reason`]).
     input_error: Option<PointError>,
@@ -136,6 +136,26 @@ impl<'s> PointEvaluator<'s> {
     /// The scenario.
     pub fn scenario(&self) -> &'s Scenario {
         self.scenario
+    }
+
+    /// The variable values of the last point, in the sweep's variable order.
+    pub fn vars(&self) -> &[f64] {
+        &self.vars
+    }
+
+    /// The grasp of the last point (contacts placed, joints solved where it plans).
+    pub fn grasp(&self) -> &Grasp {
+        &self.grasp
+    }
+
+    /// The result of the last point.
+    pub fn analysis(&self) -> &Analysis {
+        &self.analysis
+    }
+
+    /// The derived analyses of the last point, where `[output] detail = true` computed them.
+    pub fn detail(&self) -> Option<&GraspDetail> {
+        self.has_detail.then_some(&self.detail)
     }
 
     /// Evaluates grid point `index`; the result is in [`PointEvaluator::analysis`].

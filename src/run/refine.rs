@@ -321,9 +321,9 @@ pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
                 &mut row,
                 scenario,
                 r.index,
-                &ev.vars,
-                &ev.analysis,
-                ev.has_detail.then_some(&ev.detail),
+                ev.vars(),
+                ev.analysis(),
+                ev.detail(),
             );
         } else {
             lambda_min = r.lambda_min;

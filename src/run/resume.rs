@@ -541,9 +541,9 @@ pub fn rows_match_scenario(
             &mut buf,
             scenario,
             *index,
-            &ev.vars,
-            &ev.analysis,
-            ev.has_detail.then_some(&ev.detail),
+            ev.vars(),
+            ev.analysis(),
+            ev.detail(),
         );
         if buf != *bytes {
             return Err(ResumeError::ForeignRow { index: *index });

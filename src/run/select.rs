@@ -304,9 +304,9 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
                     &mut r.row,
                     scenario,
                     r.index,
-                    &ev.vars,
-                    &ev.analysis,
-                    ev.has_detail.then_some(&ev.detail),
+                    ev.vars(),
+                    ev.analysis(),
+                    ev.detail(),
                 );
             }
             r

@@ -322,18 +322,11 @@ fn evaluate_chunk(
         if rows == Rows::Table {
             columns.push(ev, index);
         }
-        let a = &ev.analysis;
+        let a = &ev.analysis();
         out.counts[a.status.index()] += 1;
         let start = out.bytes.len();
         if csv {
-            write_row(
-                &mut out.bytes,
-                scenario,
-                index,
-                &ev.vars,
-                a,
-                ev.has_detail.then_some(&ev.detail),
-            );
+            write_row(&mut out.bytes, scenario, index, ev.vars(), a, ev.detail());
         }
         if a.status == Status::Ok {
             if let (Some(score), Some(lmin)) = (scenario.rank_score(a), a.lambda_min()) {
@@ -346,16 +339,9 @@ fn evaluate_chunk(
                         if rows == Rows::None {
                             ev.complete_plan();
                         }
-                        let a = &ev.analysis;
+                        let a = &ev.analysis();
                         scratch.clear();
-                        write_row(
-                            &mut scratch,
-                            scenario,
-                            index,
-                            &ev.vars,
-                            a,
-                            ev.has_detail.then_some(&ev.detail),
-                        );
+                        write_row(&mut scratch, scenario, index, ev.vars(), a, ev.detail());
                         scratch.clone()
                     };
                     out.top.push(Ranked {

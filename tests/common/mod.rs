@@ -105,7 +105,7 @@ pub fn analyze(text: &str) -> Analysis {
     let s = scenario(text);
     let mut ev = PointEvaluator::new(&s);
     ev.evaluate(0);
-    ev.analysis.clone()
+    ev.analysis().clone()
 }
 
 /// Relative difference of two numbers, scaled by the larger magnitude (or 1e-300).

@@ -103,8 +103,8 @@ pub fn point_info_on(
 /// the finger outside its `limits`, and the fingers of a collision.
 pub fn planning_failures(ev: &PointEvaluator) -> Vec<Option<Failure>> {
     let scenario = ev.scenario();
-    let grasp = &ev.grasp;
-    let analysis = &ev.analysis;
+    let grasp = &ev.grasp();
+    let analysis = &ev.analysis();
     let mut out = vec![None; grasp.fingers.len()];
     let pose = grasp.object.pose;
     for (i, (plan, finger)) in analysis.plan().iter().zip(&grasp.fingers).enumerate() {
@@ -116,7 +116,7 @@ pub fn planning_failures(ev: &PointEvaluator) -> Vec<Option<Failure>> {
         else {
             continue;
         };
-        let Some(branch) = spec.branch_at(&scenario.grid, &ev.vars) else {
+        let Some(branch) = spec.branch_at(&scenario.grid, ev.vars()) else {
             continue;
         };
         let contact = finger.contact_frame(&pose);
@@ -173,9 +173,9 @@ pub fn draw_point(scenario: &Scenario, index: u64, mode: ModeIndex) -> Picture {
     ev.evaluate(index);
     // The point's own outline where a shape value is swept.
     let shape = ev.outline();
-    let mut info = point_info_on(scenario, index, &ev.vars, shape);
+    let mut info = point_info_on(scenario, index, ev.vars(), shape);
     info.failures = planning_failures(&ev);
-    let mut picture = picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape);
+    let mut picture = picture_with_shape(ev.grasp(), ev.analysis(), &info, mode, shape);
     mark_tolerances(&mut picture, scenario, &ev);
     picture
 }
@@ -193,9 +193,9 @@ pub fn draw_values(
     let mut ev = PointEvaluator::new(scenario);
     ev.evaluate_values(vars);
     let shape = ev.outline();
-    let mut info = point_info_on(scenario, index, &ev.vars, shape);
+    let mut info = point_info_on(scenario, index, ev.vars(), shape);
     info.place = place.to_owned();
-    let mut picture = picture_with_shape(&ev.grasp, &ev.analysis, &info, mode, shape);
+    let mut picture = picture_with_shape(ev.grasp(), ev.analysis(), &info, mode, shape);
     mark_tolerances(&mut picture, scenario, &ev);
     picture
 }
@@ -222,14 +222,14 @@ pub fn draw_robust_worst(
         None => ev.evaluate(index),
         Some(v) => ev.evaluate_values(v),
     };
-    let worst = ev.analysis.robust?.worst;
+    let worst = ev.analysis().robust?.worst;
     let marks = tolerance_marks(scenario, &ev);
     let inner = ev.perturbed_evaluator(worst)?;
     let shape = inner.outline();
-    let mut info = point_info_on(scenario, index, &inner.vars, shape);
+    let mut info = point_info_on(scenario, index, inner.vars(), shape);
     info.place = format!("worst perturbation {worst} of {place}");
     info.failures = planning_failures(inner);
-    let mut picture = picture_with_shape(&inner.grasp, &inner.analysis, &info, mode, shape);
+    let mut picture = picture_with_shape(inner.grasp(), inner.analysis(), &info, mode, shape);
     insert_marks(&mut picture, scenario, marks);
     Some((nominal, picture, worst))
 }
@@ -262,24 +262,24 @@ pub fn tolerance_marks(scenario: &Scenario, ev: &PointEvaluator) -> Vec<Toleranc
     let (Some(spec), Some(outline)) = (scenario.robust(), ev.outline()) else {
         return Vec::new();
     };
-    let nominal = &ev.vars;
+    let nominal = ev.vars();
     // The perturbations, then the corners of the box (2^d of them, d ≤ a few).
     let d = spec.vary.len().min(12);
     let mut moved: Vec<Vec<f64>> = Vec::new();
-    let mut values = nominal.clone();
+    let mut values = nominal.to_vec();
     for j in 1..=spec.samples {
         crate::run::robust::perturbed(spec, nominal, j, &mut values);
         moved.push(values.clone());
     }
     for corner in 0..(1usize << d) {
-        let mut v = nominal.clone();
+        let mut v = nominal.to_vec();
         for (i, var) in spec.vary.iter().enumerate().take(d) {
             let sign = if (corner >> i) & 1 == 1 { 1.0 } else { -1.0 };
             v[var.var] = nominal[var.var] + sign * var.tolerance;
         }
         moved.push(v);
     }
-    let pose = ev.grasp.object.pose;
+    let pose = ev.grasp().object.pose;
     let mut out = Vec::new();
     for (i, finger) in scenario.fingers.iter().enumerate() {
         let s_at = |vars: &[f64]| -> Option<f64> {

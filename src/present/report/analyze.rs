@@ -54,7 +54,8 @@ pub fn analyze_point(
             ev.evaluate_values(vars);
         }
     }
-    let mut report = AnalyzeReport::new(scenario, point.index, &ev.vars, &ev.grasp, &ev.analysis);
+    let mut report =
+        AnalyzeReport::new(scenario, point.index, ev.vars(), ev.grasp(), ev.analysis());
     report.index = point.json_index;
     if let Some(place) = point.place {
         place.clone_into(&mut report.place);
@@ -62,7 +63,7 @@ pub fn analyze_point(
     report.reason = ev.invalid_reason();
     if detail {
         let names: Vec<&str> = scenario.fingers.iter().map(|f| f.name.as_str()).collect();
-        match crate::analysis::detail::grasp_detail(&ev.grasp, &ev.analysis) {
+        match crate::analysis::detail::grasp_detail(ev.grasp(), ev.analysis()) {
             Some(d) => {
                 report.detail = Some(detail_json(&d, &names));
                 report.detail_text = Some(detail_text(&d, &names));
@@ -70,12 +71,12 @@ pub fn analyze_point(
             None => {
                 report.detail = Some(serde_json::Value::Null);
                 report.detail_text = Some(
-                    if ev.grasp.fingers.iter().all(|f| f.joint_count() == 2)
-                        || ev.analysis.h.is_none()
+                    if ev.grasp().fingers.iter().all(|f| f.joint_count() == 2)
+                        || ev.analysis().h.is_none()
                     {
                         format!(
                             "  not available: H is undefined at status {}",
-                            ev.analysis.status
+                            ev.analysis().status
                         )
                     } else {
                         "  not available: the derived analyses (Q, ∂H/∂κo, rolling − sliding) are \
@@ -87,22 +88,22 @@ pub fn analyze_point(
         }
     }
     if verify {
-        report.verify = Some(match ev.analysis.h {
+        report.verify = Some(match ev.analysis().h {
             None => VerifyReport {
                 max_rel_diff: None,
                 h_exact: None,
                 g_exact: None,
-                error: Some(format!("H is undefined at status {}", ev.analysis.status)),
+                error: Some(format!("H is undefined at status {}", ev.analysis().status)),
             },
             Some(h) => {
                 let s: Vec<_> = ev
-                    .analysis
+                    .analysis()
                     .fingers()
                     .iter()
                     .map(|f| f.joint_stiffness.clone())
                     .collect();
-                let mut grasp = ev.grasp.clone();
-                for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis.fingers()) {
+                let mut grasp = ev.grasp().clone();
+                for (finger, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
                     finger.force = fo.force;
                 }
                 match crate::exact::exact_stiffness(&grasp, &s).map_err(|e| e.to_string()) {

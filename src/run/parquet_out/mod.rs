@@ -541,9 +541,9 @@ fn kept_summary(
                 &mut r.row,
                 scenario,
                 r.index,
-                &ev.vars,
-                &ev.analysis,
-                ev.has_detail.then_some(&ev.detail),
+                ev.vars(),
+                ev.analysis(),
+                ev.detail(),
             );
             r
         })
