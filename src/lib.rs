@@ -75,8 +75,8 @@
 //! | [`forces`] | [`equilibrium`](forces::equilibrium) (force assignment in the friction cones), [`stability_opt`](forces::stability_opt) (the most stable forces), [`stability_forces`](forces::stability_forces) (`max_stability` on one grasp) |
 //! | [`exact`] | the check: the exact-energy route, independent of the formulas |
 //! | [`scenario`] | raw TOML → validated scenario → per-point program, with [`expr`](scenario::expr) and [`suggest`](scenario::suggest) |
-//! | [`run`] | [`point`](run::point) (one grid point end to end), [`row`](run::row) (the one row definition; CSV text), [`columns`](run::columns) (the same rows as Arrow columns), [`sweep`](run::sweep), [`select`](run::select) and [`refine`](run::refine) (the best list), [`resume`](run::resume), [`merge`](run::merge), [`parquet_out`](run::parquet_out), [`robust`](run::robust) (placement-error perturbations) |
-//! | [`present`] | [`report`](present::report) (analyze text/JSON, detail forms, mode names), [`outline_report`](present::outline_report), [`draw`](present::draw) (pictures: model → SVG) |
+//! | [`run`] | [`point`](run::point) (one grid point end to end), [`row`](run::row) (the one row definition; CSV text), [`columns`](run::columns) (the same rows as Arrow columns), [`sweep`](run::sweep), [`select`](run::select) and [`refine`](run::refine) (the best list), [`resume`](run::resume), [`merge`](run::merge) and [`merge_best`](run::merge_best) (shards' tables and best lists), [`parquet_out`](run::parquet_out), [`robust`](run::robust) (placement-error perturbations) |
+//! | [`present`] | [`report`](present::report) (analyze text/JSON, detail forms, mode names), [`outline_report`](present::outline_report), [`sweep_report`](present::sweep_report) (the summary of a finished sweep), [`draw`](present::draw) (pictures: model → SVG) |
 //!
 //! The command line is not part of the library. `src/main.rs` parses the arguments, and the
 //! commands behind it (`src/cli/commands.rs`: reading files, choosing output paths, writing

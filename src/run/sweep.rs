@@ -33,6 +33,7 @@ use std::collections::{BTreeMap, BinaryHeap};
 use std::io::Write;
 use std::num::NonZeroUsize;
 use std::ops::Range;
+use std::path::Path;
 use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::{Condvar, Mutex};
@@ -46,6 +47,35 @@ pub use arrow_array::RecordBatch;
 pub struct ShardError {
     /// What was given.
     pub given: String,
+}
+
+/// The file format of the sweep table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TableFormat {
+    /// CSV text.
+    Csv,
+    /// Apache Parquet.
+    Parquet,
+}
+
+impl TableFormat {
+    /// The file extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            TableFormat::Csv => "csv",
+            TableFormat::Parquet => "parquet",
+        }
+    }
+
+    /// The format an extension names (`.csv`, `.parquet`; any case), if any.
+    pub fn of_path(path: &Path) -> Option<TableFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "csv" => Some(TableFormat::Csv),
+            "parquet" => Some(TableFormat::Parquet),
+            _ => None,
+        }
+    }
 }
 
 /// Part K of N of a grid (0-based).

@@ -19,9 +19,10 @@ pub use sweep::*;
 
 use graspopt::present::report::AnalyzeReport;
 use graspopt::run::merge::MergeError;
+use graspopt::run::merge_best::MergeBestError;
 use graspopt::run::resume::ResumeError;
 use graspopt::run::sweep::{Shard, SweepError};
-use graspopt::scenario::{Scenario, ScenarioError, Shortest};
+use graspopt::scenario::{Scenario, ScenarioError};
 use std::io::Write;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
@@ -58,14 +59,6 @@ pub enum CommandError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// Reading or writing a CSV file failed, or it is malformed (exit 1 for I/O, else 2).
-    #[error("{file}: {source}")]
-    Csv {
-        /// The file.
-        file: PathBuf,
-        /// The CSV error.
-        source: csv::Error,
-    },
     /// The sweep failed (exit 1); `file` is where its rows were going.
     #[error("{file}: {source}")]
     Sweep {
@@ -82,6 +75,9 @@ pub enum CommandError {
         /// Why.
         source: ResumeError,
     },
+    /// The best lists of `merge-best` do not make one ranking (exit 2, or 1 for I/O).
+    #[error(transparent)]
+    MergeBest(#[from] MergeBestError),
     /// The parts of `merge` do not make one sweep (exit 2, or 1 for I/O).
     #[error("merge into {output}: {source}")]
     Merge {
@@ -105,10 +101,13 @@ impl CommandError {
             } => 1,
             CommandError::Resume { .. } => 2,
             CommandError::Io { .. } | CommandError::Sweep { .. } => 1,
-            CommandError::Csv { source, .. } => match source.kind() {
-                csv::ErrorKind::Io(_) => 1,
-                _ => 2,
-            },
+            CommandError::MergeBest(e) => {
+                if e.is_io() {
+                    1
+                } else {
+                    2
+                }
+            }
             CommandError::Merge { source, .. } => match source {
                 MergeError::Read { .. } | MergeError::Write(_) => 1,
                 _ => 2,

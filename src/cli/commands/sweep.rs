@@ -2,6 +2,7 @@
 //! `--resume` from a partial, shards of a Slurm array; the progress bar lives here.
 
 use super::*;
+pub use graspopt::run::sweep::TableFormat;
 
 /// Command-line options of `sweep`.
 #[derive(Clone, Debug, Default)]
@@ -20,35 +21,6 @@ pub struct SweepArgs {
     pub resume: bool,
     /// `--format` (None: from the extension of `output`, CSV by default).
     pub format: Option<TableFormat>,
-}
-
-/// The file format of the sweep table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TableFormat {
-    /// CSV text.
-    Csv,
-    /// Apache Parquet.
-    Parquet,
-}
-
-impl TableFormat {
-    /// The file extension.
-    pub fn extension(self) -> &'static str {
-        match self {
-            TableFormat::Csv => "csv",
-            TableFormat::Parquet => "parquet",
-        }
-    }
-
-    /// The format an extension names (`.csv`, `.parquet`; any case), if any.
-    pub fn of_path(path: &Path) -> Option<TableFormat> {
-        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-        match ext.as_str() {
-            "csv" => Some(TableFormat::Csv),
-            "parquet" => Some(TableFormat::Parquet),
-            _ => None,
-        }
-    }
 }
 
 /// The table's path and format: `-o PATH` in the format its extension names (an explicit
@@ -218,7 +190,6 @@ pub fn sweep(
     err: &mut dyn Write,
 ) -> Result<(), CommandError> {
     use crate::cli::progress::progress_bar;
-    use graspopt::model::status::Status;
     use graspopt::run::row::header_line;
     use graspopt::run::sweep::{run, SweepOptions};
 
@@ -358,161 +329,19 @@ pub fn sweep(
         csv.finish()?;
     }
 
-    let mut s = String::new();
-    use std::fmt::Write as _;
-    let evaluated = summary.points - kept_rows.unwrap_or(0);
-    let rate = evaluated as f64 / elapsed.max(1e-9);
-    let _ = writeln!(
-        s,
-        "sweep {}: {} points (shard {}/{}) in {elapsed:.3} s, {rate:.0} points/s",
-        scenario.name, summary.points, shard.k, shard.n
+    let s = graspopt::present::sweep_report::sweep_summary(
+        &scenario,
+        &graspopt::present::sweep_report::FinishedSweep {
+            summary: &summary,
+            list: &list,
+            kind,
+            shard,
+            elapsed,
+            resumed: kept_rows.map(|k| (k, partial.as_path())),
+            table: (!args.no_csv).then_some((csv_path.as_path(), format)),
+            best: &best,
+        },
     );
-    if let Some(k) = kept_rows {
-        let _ = writeln!(
-            s,
-            "  resumed: {k} rows kept from {}, {evaluated} evaluated",
-            partial.display()
-        );
-    }
-    if !args.no_csv {
-        let label = match format {
-            TableFormat::Csv => "csv: ",
-            TableFormat::Parquet => "parquet:",
-        };
-        let _ = writeln!(s, "  {label} {}", csv_path.display());
-    }
-    if scenario.select.is_some() {
-        let _ = writeln!(s, "  best: {}", best.display());
-    }
-    let counts: Vec<String> = Status::ALL
-        .iter()
-        .zip(summary.counts)
-        .filter(|(_, c)| *c > 0)
-        .map(|(st, c)| format!("{st} {c}"))
-        .collect();
-    let _ = writeln!(s, "status counts: {}", counts.join(", "));
-    if let Some(sel) = &scenario.select {
-        let distinct = if sel.distinct > 0.0 {
-            format!(", more than {} grid steps apart", Shortest(sel.distinct))
-        } else {
-            String::new()
-        };
-        // With `robust` the list is ranked by the robust measure of the objective.
-        let rank_label = match graspopt::present::report::robust_measure_words(&scenario) {
-            Some(words) => format!("robust {} ({words})", sel.objective.label()),
-            None => sel.objective.label().to_string(),
-        };
-        let entry_label = if scenario.robust().is_some() {
-            format!("robust {}", sel.objective.label())
-        } else {
-            sel.objective.label().to_string()
-        };
-        match sel.objective {
-            graspopt::scenario::Objective::NaturalFreq => {
-                let _ = writeln!(
-                    s,
-                    "best points by {rank_label} (the smallest μ of H v = μ M v, in 1/s²; \
-                     independent of units and frame){distinct}:"
-                );
-            }
-            _ => {
-                let _ = writeln!(
-                    s,
-                    "best points by {rank_label} (D = diag[{}, {}, {}]){distinct}:",
-                    Shortest(sel.scale.x),
-                    Shortest(sel.scale.y),
-                    Shortest(sel.scale.z)
-                );
-            }
-        }
-        if summary.best.is_empty() {
-            match summary.counts[Status::Ok.index()] {
-                0 => {
-                    let _ = writeln!(s, "  none: no point has status ok");
-                }
-                ok => {
-                    let _ = writeln!(
-                        s,
-                        "  none: {ok} point(s) have status ok, but none has a finite {entry_label}"
-                    );
-                }
-            }
-        }
-        if kind == graspopt::run::select::ListKind::ShardCandidates {
-            let _ = writeln!(
-                s,
-                "  (shard {shard} of a scenario with distinct = {}: the list holds the shard's {} \
-                 ranked candidates; `merge-best --scenario` applies distinct to the shards' union)",
-                Shortest(sel.distinct),
-                list.len()
-            );
-        }
-        let mut borders: Vec<(usize, String)> = Vec::new();
-        for (rank, e) in list.iter().enumerate() {
-            let values = graspopt::present::report::point_values(&scenario, &e.vars);
-            let values: Vec<String> = values
-                .iter()
-                .map(|(k, v)| format!("{k} = {}", graspopt::present::report::text_value(v)))
-                .collect();
-            let note = match e.refined {
-                Some(true) => "  (refined)",
-                Some(false) => "  (not moved by refinement)",
-                None => "",
-            };
-            let border: Vec<String> = graspopt::run::select::on_border(&scenario.grid, &e.vars)
-                .into_iter()
-                .map(|k| {
-                    let value = graspopt::present::report::text_number(e.vars[k]);
-                    let name = &scenario.grid.vars[k].name;
-                    if !borders.iter().any(|(j, v)| *j == k && *v == value) {
-                        borders.push((k, value.clone()));
-                    }
-                    format!("{name} = {value}")
-                })
-                .collect();
-            let border = if border.is_empty() {
-                String::new()
-            } else {
-                format!("  [on the border: {}]", border.join(", "))
-            };
-            let _ = writeln!(
-                s,
-                "  {:>3}. index {:>8}  {}  {} = {:.6e}  λ_min = {:.6e}{note}{border}",
-                rank + 1,
-                e.index,
-                values.join(", "),
-                entry_label,
-                e.score,
-                e.lambda_min
-            );
-        }
-        if !borders.is_empty() {
-            // One entry per variable, in declaration order, with the ends it sits at
-            // (`u1 = 0.05 or 0.45`).
-            let on: Vec<String> = (0..scenario.grid.vars.len())
-                .filter_map(|k| {
-                    let ends: Vec<&str> = borders
-                        .iter()
-                        .filter(|(j, _)| *j == k)
-                        .map(|(_, v)| v.as_str())
-                        .collect();
-                    (!ends.is_empty())
-                        .then(|| format!("{} = {}", scenario.grid.vars[k].name, ends.join(" or ")))
-                })
-                .collect();
-            let n = list
-                .iter()
-                .filter(|e| !graspopt::run::select::on_border(&scenario.grid, &e.vars).is_empty())
-                .count();
-            let _ = writeln!(
-                s,
-                "note: {n} of the {} best points lie on the border of the swept range ({}): \
-                 the optimum may lie outside it",
-                list.len(),
-                on.join(", ")
-            );
-        }
-    }
     out.write_all(s.as_bytes())
         .map_err(|e| CommandError::io("<stdout>", e))
 }
