@@ -3,6 +3,8 @@
 //! `--set`, sweep values in text with 12 significant digits, null `G`/`residual` where no grasp
 //! is built, `reach` at `unreachable`, and the `natural_freq` summary.
 
+mod common;
+
 use assert_cmd::Command;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -595,21 +597,7 @@ fn where_no_grasp_is_built_g_and_residual_are_null_and_the_text_says_so() {
     let (v, _) = unbuilt(&on_axis, "singular");
     assert!(v["fingers"][0]["reach"].is_null());
     // corner: a contact at the corner of a square.
-    let corner = r#"name = "square"
-[object.shape]
-type = "rectangle"
-size = [0.04, 0.04]
-[[finger]]
-name = "f"
-links = [0.03, 0.03]
-angles = ["pi/4", "pi/2"]
-tip_radius = 0.005
-stiffness = [1, 1]
-force = [1, 0]
-[finger.contact]
-at = 0.125
-mode = "sliding"
-"#;
+    let corner = &common::on_square("0.125", "");
     unbuilt(corner, "corner");
     // invalid_input: a swept tip radius that is negative at grid point 0.
     let invalid = ROLLING

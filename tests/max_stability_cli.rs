@@ -8,10 +8,9 @@
 mod common;
 
 use assert_cmd::Command;
+use common::force_space::ForcePoint;
 use graspopt::analysis::{analyze_into, Analysis};
 use graspopt::math::geometry::{Mat3, Vec2, Vec3};
-use graspopt::mechanics::contact::ContactMode;
-use graspopt::model::Grasp;
 use graspopt::scenario::Scenario;
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
@@ -117,153 +116,64 @@ impl Objective {
     }
 }
 
-/// One grid point of a scenario as a grasp, with the contacts' geometry in Σb.
-struct Point {
-    grasp: Grasp,
-    normals: Vec<Vec2>,
-    points: Vec<Vec2>,
-    friction: Vec<Option<f64>>,
-    grip: f64,
-    limit: f64,
-    scale: Vec3,
+/// The scenario at `path`.
+fn load(path: &Path) -> Scenario {
+    Scenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-impl Point {
-    fn new(path: &Path, index: u64, grip: f64, limit: f64) -> Self {
-        let s = Scenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let mut vars = vec![0.0; s.grid.vars.len()];
-        s.grid.point(index, &mut vars);
-        let mut grasp = s.empty_grasp();
-        s.instantiate(Some(&vars), &mut grasp).unwrap();
-        let pose = grasp.object.pose;
-        let frames: Vec<_> = grasp
-            .fingers
-            .iter()
-            .map(|f| f.contact_frame(&pose))
-            .collect();
-        Point {
-            normals: frames.iter().map(|c| c.n).collect(),
-            points: frames.iter().map(|c| c.p).collect(),
-            friction: grasp
-                .fingers
-                .iter()
-                .map(|f| match f.contact.mode {
-                    ContactMode::Rolling => Some(f.contact.friction.unwrap()),
-                    ContactMode::Sliding => None,
-                })
-                .collect(),
-            grasp,
-            grip,
-            limit,
-            scale: s.scale(),
+/// Equilibrium to 1e-12 of the limit, bounds and cones exactly, γ = 0 where sliding.
+fn admissible(p: &ForcePoint, f: &[f64]) -> bool {
+    let (a, b) = p.equalities(false);
+    let r = &a * DVector::from_column_slice(f) - b;
+    r.amax() <= 1e-12 * p.limit
+        && p.inside(f)
+        && (0..p.normals.len()).all(|i| p.friction[i].is_some() || f[2 * i + 1] == 0.0)
+}
+
+/// The feasibility checks of the other methods on reported variables `f`, in SI units.
+fn assert_feasible(p: &ForcePoint, name: &str, f: &[f64]) {
+    let forces = p.forces(f);
+    let total: f64 = forces.iter().map(|v| v.norm()).sum::<f64>() + p.grasp.object.weight().norm();
+    let (a, b) = p.equalities(false);
+    let residual = (&a * DVector::from_column_slice(f) - b).amax();
+    assert!(
+        residual <= 1e-9 * total.max(1.0),
+        "{name}: residual {residual}"
+    );
+    for (i, (mu, v)) in p.friction.iter().zip(&forces).enumerate() {
+        let (l, g) = (f[2 * i], f[2 * i + 1]);
+        let tol = 1e-9 * p.limit;
+        assert!(
+            l >= p.grip - tol && l <= p.limit + tol,
+            "{name}: λ_{i} = {l}"
+        );
+        match mu {
+            Some(mu) => assert!(g.abs() <= mu * l + 1e-9 * v.norm(), "{name}: cone {i}"),
+            None => assert!(g.abs() <= 1e-9 * v.norm(), "{name}: sliding {i} not normal"),
         }
     }
+}
 
-    /// Finger forces from the variables `[λ_1, γ_1, …]`: `λ n − γ t`, `t = Rot(π/2) n`.
-    fn forces(&self, f: &[f64]) -> Vec<Vec2> {
-        self.normals
-            .iter()
-            .enumerate()
-            .map(|(i, n)| n * f[2 * i] - Vec2::new(-n.y, n.x) * f[2 * i + 1])
-            .collect()
-    }
-
-    fn analysis(&self, f: &[f64]) -> Analysis {
-        let mut g = self.grasp.clone();
-        for (finger, force) in g.fingers.iter_mut().zip(self.forces(f)) {
-            finger.force = force;
-        }
-        let mut a = Analysis::with_capacity(g.fingers.len());
-        analyze_into(&g, &self.scale, &mut a);
-        a
-    }
-
-    /// The variables of reported finger forces (JSON `fingers[].force`).
-    fn variables(&self, report: &Value) -> Vec<f64> {
-        let mut f = Vec::new();
-        for (finger, n) in report["fingers"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .zip(&self.normals)
-        {
-            let v = Vec2::new(
+/// The variables of reported finger forces (JSON `fingers[].force`).
+fn reported_variables(p: &ForcePoint, report: &Value) -> Vec<f64> {
+    let forces: Vec<Vec2> = report["fingers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|finger| {
+            Vec2::new(
                 finger["force"][0].as_f64().unwrap(),
                 finger["force"][1].as_f64().unwrap(),
-            );
-            f.push(v.dot(n));
-            f.push(-v.dot(&Vec2::new(-n.y, n.x)));
-        }
-        f
-    }
-
-    /// Equilibrium rows `A f = b` (force x, force y, moment about Σo's origin).
-    fn equalities(&self) -> (DMatrix<f64>, DVector<f64>) {
-        let n = 2 * self.normals.len();
-        let origin = self.grasp.object.pose.p;
-        let mut a = DMatrix::zeros(3, n);
-        for (i, (nrm, p)) in self.normals.iter().zip(&self.points).enumerate() {
-            let t = Vec2::new(-nrm.y, nrm.x);
-            let r = p - origin;
-            // Force on the object: −λ n + γ t.
-            for (k, v) in [(2 * i, -nrm), (2 * i + 1, t)] {
-                a[(0, k)] = v.x;
-                a[(1, k)] = v.y;
-                a[(2, k)] = r.x * v.y - r.y * v.x;
-            }
-        }
-        let w = self.grasp.object.weight();
-        let rg = self.grasp.object.com_b() - origin;
-        let b = DVector::from_vec(vec![-w.x, -w.y, -(rg.x * w.y - rg.y * w.x)]);
-        (a, b)
-    }
-
-    /// Bounds and cones hold exactly, equilibrium to 1e-12 of the limit.
-    fn admissible(&self, f: &[f64]) -> bool {
-        let (a, b) = self.equalities();
-        let r = &a * DVector::from_column_slice(f) - b;
-        r.amax() <= 1e-12 * self.limit
-            && self.friction.iter().enumerate().all(|(i, mu)| {
-                let (l, g) = (f[2 * i], f[2 * i + 1]);
-                self.grip <= l
-                    && l <= self.limit
-                    && match mu {
-                        Some(mu) => g.abs() <= mu * l,
-                        None => g == 0.0,
-                    }
-            })
-    }
-
-    /// The feasibility checks of the other methods on reported variables `f`, in SI units.
-    fn assert_feasible(&self, name: &str, f: &[f64]) {
-        let forces = self.forces(f);
-        let total: f64 =
-            forces.iter().map(|v| v.norm()).sum::<f64>() + self.grasp.object.weight().norm();
-        let (a, b) = self.equalities();
-        let residual = (&a * DVector::from_column_slice(f) - b).amax();
-        assert!(
-            residual <= 1e-9 * total.max(1.0),
-            "{name}: residual {residual}"
-        );
-        for (i, (mu, v)) in self.friction.iter().zip(&forces).enumerate() {
-            let (l, g) = (f[2 * i], f[2 * i + 1]);
-            let tol = 1e-9 * self.limit;
-            assert!(
-                l >= self.grip - tol && l <= self.limit + tol,
-                "{name}: λ_{i} = {l}"
-            );
-            match mu {
-                Some(mu) => assert!(g.abs() <= mu * l + 1e-9 * v.norm(), "{name}: cone {i}"),
-                None => assert!(g.abs() <= 1e-9 * v.norm(), "{name}: sliding {i} not normal"),
-            }
-        }
-    }
+            )
+        })
+        .collect();
+    p.variables(&forces)
 }
 
 /// The maximum of `objective` over the admissible forces by a zooming grid over the
 /// internal forces (null space of the equalities, from nalgebra's SVD).
-fn dense_search(p: &Point, objective: impl Fn(&[f64]) -> f64) -> f64 {
-    let (a, b) = p.equalities();
+fn dense_search(p: &ForcePoint, objective: impl Fn(&[f64]) -> f64) -> f64 {
+    let (a, b) = p.equalities(false);
     let n = a.ncols();
     let svd = a.clone().svd(true, true);
     let x0 = svd.solve(&b, 1e-12).unwrap();
@@ -298,7 +208,7 @@ fn dense_search(p: &Point, objective: impl Fn(&[f64]) -> f64) -> f64 {
             for (bv, yj) in basis.iter().zip(&y) {
                 f += bv * *yj;
             }
-            if !p.admissible(f.as_slice()) {
+            if !admissible(p, f.as_slice()) {
                 continue;
             }
             let v = objective(f.as_slice());
@@ -318,9 +228,9 @@ fn dense_search(p: &Point, objective: impl Fn(&[f64]) -> f64) -> f64 {
 fn check_optimum(name: &str, path: &Path, index: u64, grip: f64, limit: f64, w: Objective) {
     let report = analyze_json(path, index);
     assert_eq!(report["status"], "ok", "{name}");
-    let p = Point::new(path, index, grip, limit);
-    let f = p.variables(&report);
-    p.assert_feasible(name, &f);
+    let p = ForcePoint::new(&load(path), index, grip, limit);
+    let f = reported_variables(&p, &report);
+    assert_feasible(&p, name, &f);
     let reported = report["force_objective"].as_f64().unwrap();
     let gap = report["force_gap"].as_f64().unwrap();
     assert!(
@@ -360,7 +270,7 @@ fn stiffness_of_the_shipped_rolling_grasps_is_affine_in_the_forces() {
         ("max_stability_ex1_jaw", 0.1, 30.0),
         ("max_stability_three_rolling", 0.5, 12.0),
     ] {
-        let p = Point::new(&shipped(name), 5, grip, limit);
+        let p = ForcePoint::new(&load(&shipped(name)), 5, grip, limit);
         let n = 2 * p.normals.len();
         let h0 = p.analysis(&vec![0.0; n]).h.unwrap();
         let hk: Vec<Mat3> = (0..n)
@@ -573,9 +483,9 @@ fn sliding_contacts_never_lose_to_the_lp_methods_and_say_the_optimum_is_local() 
     // The local ascent does move here (a stiffer grasp than every LP answer).
     assert!(best > top * (1.0 + 1e-6), "{best} vs {top}");
     // Admissible, and the sliding finger is stable there.
-    let p = Point::new(&path, 0, 0.5, 12.0);
-    let f = p.variables(&report);
-    p.assert_feasible("sliding", &f);
+    let p = ForcePoint::new(&load(&path), 0, 0.5, 12.0);
+    let f = reported_variables(&p, &report);
+    assert_feasible(&p, "sliding", &f);
     let a = p.analysis(&f);
     assert!(a
         .fingers()

@@ -4,126 +4,18 @@
 
 mod common;
 
-use graspopt::analysis::{analyze_into, Analysis};
-use graspopt::math::geometry::{Vec2, Vec3};
-use graspopt::mechanics::contact::ContactMode;
+use common::force_space::ForcePoint;
+use graspopt::math::geometry::Vec2;
 use graspopt::model::status::Status;
-use graspopt::model::Grasp;
 use graspopt::run::point::PointEvaluator;
-use graspopt::scenario::Scenario;
-use nalgebra::{DMatrix, DVector};
-
-/// One analysed grid point with its contacts in Σb and its force bounds.
-struct Point {
-    grasp: Grasp,
-    normals: Vec<Vec2>,
-    points: Vec<Vec2>,
-    friction: Vec<Option<f64>>,
-    grip: f64,
-    limit: f64,
-    scale: Vec3,
-}
-
-impl Point {
-    fn new(s: &Scenario, index: u64, grip: f64, limit: f64) -> Self {
-        let mut vars = vec![0.0; s.grid.vars.len()];
-        s.grid.point(index, &mut vars);
-        let mut grasp = s.empty_grasp();
-        s.instantiate(Some(&vars), &mut grasp).unwrap();
-        let pose = grasp.object.pose;
-        let frames: Vec<_> = grasp
-            .fingers
-            .iter()
-            .map(|f| f.contact_frame(&pose))
-            .collect();
-        Point {
-            normals: frames.iter().map(|c| c.n).collect(),
-            points: frames.iter().map(|c| c.p).collect(),
-            friction: grasp
-                .fingers
-                .iter()
-                .map(|f| match f.contact.mode {
-                    ContactMode::Rolling => Some(f.contact.friction.unwrap()),
-                    ContactMode::Sliding => None,
-                })
-                .collect(),
-            grasp,
-            grip,
-            limit,
-            scale: s.scale(),
-        }
-    }
-
-    /// The weighted λ_min at force variables `[λ_1, γ_1, …]`, −∞ where the grasp is not `ok`.
-    fn objective(&self, f: &[f64]) -> f64 {
-        let mut g = self.grasp.clone();
-        for (i, finger) in g.fingers.iter_mut().enumerate() {
-            let n = self.normals[i];
-            finger.force = n * f[2 * i] - Vec2::new(-n.y, n.x) * f[2 * i + 1];
-        }
-        let mut a = Analysis::with_capacity(g.fingers.len());
-        analyze_into(&g, &self.scale, &mut a);
-        match (a.status, a.weighted_lambda_min) {
-            (Status::Ok, Some(v)) if v.is_finite() => v,
-            _ => f64::NEG_INFINITY,
-        }
-    }
-
-    /// The variables of finger forces.
-    fn variables(&self, forces: &[Vec2]) -> Vec<f64> {
-        let mut f = Vec::new();
-        for (v, n) in forces.iter().zip(&self.normals) {
-            f.push(v.dot(n));
-            f.push(-v.dot(&Vec2::new(-n.y, n.x)));
-        }
-        f
-    }
-
-    /// Equilibrium rows (force x, y, moment about Σo's origin) and `γ_i = 0` at sliding
-    /// contacts: `A f = b`.
-    fn equalities(&self) -> (DMatrix<f64>, DVector<f64>) {
-        let n = 2 * self.normals.len();
-        let sliding: Vec<usize> = (0..self.normals.len())
-            .filter(|&i| self.friction[i].is_none())
-            .collect();
-        let mut a = DMatrix::zeros(3 + sliding.len(), n);
-        let origin = self.grasp.object.pose.p;
-        for (i, (nrm, p)) in self.normals.iter().zip(&self.points).enumerate() {
-            let t = Vec2::new(-nrm.y, nrm.x);
-            let r = p - origin;
-            for (k, v) in [(2 * i, -nrm), (2 * i + 1, t)] {
-                a[(0, k)] = v.x;
-                a[(1, k)] = v.y;
-                a[(2, k)] = r.x * v.y - r.y * v.x;
-            }
-        }
-        for (row, &i) in sliding.iter().enumerate() {
-            a[(3 + row, 2 * i + 1)] = 1.0;
-        }
-        let w = self.grasp.object.weight();
-        let rg = self.grasp.object.com_b() - origin;
-        let mut b = DVector::zeros(3 + sliding.len());
-        b[0] = -w.x;
-        b[1] = -w.y;
-        b[2] = -(rg.x * w.y - rg.y * w.x);
-        (a, b)
-    }
-
-    /// Grip, limit and the cones hold exactly (the equalities hold by construction).
-    fn inside(&self, f: &[f64]) -> bool {
-        self.friction.iter().enumerate().all(|(i, mu)| {
-            let (l, g) = (f[2 * i], f[2 * i + 1]);
-            self.grip <= l && l <= self.limit && mu.is_none_or(|mu| g.abs() <= mu * l)
-        })
-    }
-}
+use nalgebra::DVector;
 
 /// The best objective a zooming grid over the internal forces finds around `start`: the null
 /// space of the equalities (orthonormal, from the eigenvectors of AᵀA), `per_dim` points per
 /// dimension over a cube of half-width `half` around the best point so far, shrunk by 0.7 per
 /// round; points outside the bounds and cones do not count.
-fn zoom_search(p: &Point, start: &[f64], half: f64, rounds: usize) -> f64 {
-    let (a, _) = p.equalities();
+fn zoom_search(p: &ForcePoint, start: &[f64], half: f64, rounds: usize) -> f64 {
+    let (a, _) = p.equalities(true);
     let n = a.ncols();
     let ata = (a.transpose() * &a).symmetric_eigen();
     let top = ata.eigenvalues.amax();
@@ -178,7 +70,7 @@ fn check_local_optimum(name: &str, text: &str, index: u64, grip: f64, limit: f64
     assert_eq!(a.status, Status::Ok, "{name}");
     assert_eq!(a.force_gap, None, "{name}: no bound where a contact slides");
     let reported = a.force_objective.unwrap();
-    let p = Point::new(&s, index, grip, limit);
+    let p = ForcePoint::new(&s, index, grip, limit);
     let forces: Vec<Vec2> = a.fingers().iter().map(|f| f.force).collect();
     let f = p.variables(&forces);
     let here = p.objective(&f);

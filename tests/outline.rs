@@ -10,29 +10,6 @@ use graspopt::scenario::Scenario;
 use serde_json::Value;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
-/// A one-finger scenario on `shape` (the TOML lines of `[object.shape]`) with the contact
-/// `at = {at}`, `object` extra lines of `[object]` and `tail` (a `[sweep]`, say).
-fn on(shape: &str, object: &str, at: &str, tail: &str) -> String {
-    format!(
-        r#"name = "outline_case"
-[object]
-{object}
-[object.shape]
-{shape}
-[[finger]]
-name = "f"
-links = [0.03, 0.03]
-angles = ["pi/4", "pi/2"]
-tip_radius = 0.005
-stiffness = [1, 1]
-force = [1, 0]
-[finger.contact]
-at = {at}
-mode = "sliding"
-{tail}"#
-    )
-}
-
 /// `graspopt outline FILE --format json ARGS` on `text` (which must succeed).
 fn outline_json(text: &str, args: &[&str]) -> Value {
     let dir = tempfile::tempdir().unwrap();
@@ -122,7 +99,10 @@ const RECT_FILLETS: &str = "type = \"rectangle\"\nsize = [0.04, 0.02]\ncorner_ra
 
 #[test]
 fn circle_and_ellipse_are_one_piece_without_corners() {
-    let o = outline_json(&on("type = \"circle\"\nradius = 0.02", "", "0", ""), &[]);
+    let o = outline_json(
+        &common::one_finger_on("type = \"circle\"\nradius = 0.02", "", "0", ""),
+        &[],
+    );
     assert_eq!(kinds(&o), ["arc"]);
     assert_tiles(&o);
     assert_eq!(f(&o["perimeter"]), 2.0 * PI * 0.02);
@@ -133,11 +113,16 @@ fn circle_and_ellipse_are_one_piece_without_corners() {
     assert_eq!(o["mass"], Value::Null);
     assert_eq!(o["inertia_per_unit_mass"], true);
     assert!(common::rel(f(&o["inertia"]), 0.5 * 0.02 * 0.02) <= 1e-15);
-    let text = outline_text(&on("type = \"circle\"\nradius = 0.02", "", "0", ""));
+    let text = outline_text(&common::one_finger_on(
+        "type = \"circle\"\nradius = 0.02",
+        "",
+        "0",
+        "",
+    ));
     assert!(text.contains("per unit mass"), "{text}");
     assert!(text.contains("mass       none"), "{text}");
 
-    let e = on(
+    let e = common::one_finger_on(
         "type = \"ellipse\"\nsemi_axes = [0.03, 0.01]",
         "mass = 2",
         "0",
@@ -155,7 +140,7 @@ fn circle_and_ellipse_are_one_piece_without_corners() {
 
 #[test]
 fn a_sharp_rectangle_has_four_edges_four_corners_and_edge_0_wraps() {
-    let o = outline_json(&on(RECT, "density = 1000", "0", ""), &[]);
+    let o = outline_json(&common::one_finger_on(RECT, "density = 1000", "0", ""), &[]);
     assert_eq!(kinds(&o), ["line"; 4]);
     assert_tiles(&o);
     // Perimeter 0.12: edge 0 (right) from s = 0.9583… through 0 to 0.0416….
@@ -180,7 +165,7 @@ fn a_sharp_rectangle_has_four_edges_four_corners_and_edge_0_wraps() {
             m * (0.04f64.powi(2) + 0.02f64.powi(2)) / 12.0
         ) <= 1e-13
     );
-    let text = outline_text(&on(RECT, "density = 1000", "0", ""));
+    let text = outline_text(&common::one_finger_on(RECT, "density = 1000", "0", ""));
     for needle in [
         "perimeter  0.12 m",
         "kg·m² about the centroid",
@@ -195,7 +180,7 @@ fn a_sharp_rectangle_has_four_edges_four_corners_and_edge_0_wraps() {
 
 #[test]
 fn a_filleted_rectangle_alternates_lines_and_fillets_without_corners() {
-    let o = outline_json(&on(RECT_FILLETS, "", "0", ""), &[]);
+    let o = outline_json(&common::one_finger_on(RECT_FILLETS, "", "0", ""), &[]);
     assert_eq!(
         kinds(&o),
         ["line", "fillet", "line", "fillet", "line", "fillet", "line", "fillet"]
@@ -214,7 +199,7 @@ const CW: &str = "type = \"polygon\"\nvertices = [[0, 0], [0.01, 0.03], [0.04, 0
 #[test]
 fn polygon_edges_follow_the_vertices_whatever_the_orientation() {
     for (shape, edge_of_piece) in [(CCW, [0, 1, 2, 3]), (CW, [0, 3, 2, 1])] {
-        let o = outline_json(&on(shape, "", "0", ""), &[]);
+        let o = outline_json(&common::one_finger_on(shape, "", "0", ""), &[]);
         assert_tiles(&o);
         assert_eq!(kinds(&o), ["line"; 4]);
         let edges: Vec<usize> = o["edges"]
@@ -248,7 +233,7 @@ fn svg_pieces_are_its_segments_with_their_kinds() {
     // elliptical arc, a cubic and the closing line.
     let svg = "type = \"path\"\nsvg = \"M 0 0 L 0.04 0 Q 0.05 0.005 0.05 0.01 A 0.01 0.01 0 0 1 0.04 0.02 \
                A 0.01 0.005 0 0 1 0.03 0.02 C 0.02 0.03 0.01 0.03 0 0.02 Z\"";
-    let o = outline_json(&on(svg, "density = 1", "0.1", ""), &[]);
+    let o = outline_json(&common::one_finger_on(svg, "density = 1", "0.1", ""), &[]);
     assert_eq!(
         kinds(&o),
         ["line", "quadratic", "arc", "ellipse", "cubic", "line"]
@@ -262,7 +247,7 @@ fn svg_pieces_are_its_segments_with_their_kinds() {
     // The same data clockwise is traversed counter-clockwise from the same first point.
     let cw = "type = \"path\"\nsvg = \"M 0 0 L 0 0.02 C 0.01 0.03 0.02 0.03 0.03 0.02 \
               A 0.01 0.005 0 0 0 0.04 0.02 A 0.01 0.01 0 0 0 0.05 0.01 Q 0.05 0.005 0.04 0 Z\"";
-    let r = outline_json(&on(cw, "density = 1", "0.1", ""), &[]);
+    let r = outline_json(&common::one_finger_on(cw, "density = 1", "0.1", ""), &[]);
     assert_eq!(
         kinds(&r),
         ["line", "quadratic", "arc", "ellipse", "cubic", "line"]
@@ -306,7 +291,7 @@ fn at_by_piece_or_edge_is_at_s_on_the_listed_range() {
         CW,
         "type = \"ellipse\"\nsemi_axes = [0.03, 0.01]",
     ] {
-        let o = outline_json(&on(shape, "", "0", ""), &[]);
+        let o = outline_json(&common::one_finger_on(shape, "", "0", ""), &[]);
         let p = f(&o["perimeter"]);
         let pieces = o["pieces"].as_array().unwrap();
         let mut refs: Vec<(String, usize)> = (0..pieces.len())
@@ -321,8 +306,11 @@ fn at_by_piece_or_edge_is_at_s_on_the_listed_range() {
                 let [s0, s1] = [f(&q["s"][0]), f(&q["s"][1])];
                 let span = if s1 >= s0 { s1 - s0 } else { s1 + 1.0 - s0 };
                 let s = (s0 + u * span).rem_euclid(1.0);
-                let by_piece = contact(&on(shape, "", &format!("{{ {name}, t = {u} }}"), ""), 0);
-                let by_s = contact(&on(shape, "", &format!("{s:?}"), ""), 0);
+                let by_piece = contact(
+                    &common::one_finger_on(shape, "", &format!("{{ {name}, t = {u} }}"), ""),
+                    0,
+                );
+                let by_s = contact(&common::one_finger_on(shape, "", &format!("{s:?}"), ""), 0);
                 let d = (by_piece.0[0] - by_s.0[0]).hypot(by_piece.0[1] - by_s.0[1]);
                 assert!(d <= 1e-12 * p, "{shape} {name} t = {u}: {d:e}");
                 assert!((by_piece.1 - by_s.1).sin().abs() <= 1e-12, "{name} {u}");
@@ -336,7 +324,10 @@ fn at_by_piece_or_edge_is_at_s_on_the_listed_range() {
 #[test]
 fn the_middle_of_a_right_angle_fillet_has_the_normal_pi_over_4() {
     // Piece 1 is the top-right fillet of the rectangle: from the right edge to the top one.
-    let (p, normal, kappa, _) = contact(&on(RECT_FILLETS, "", "{ piece = 1, t = 0.5 }", ""), 0);
+    let (p, normal, kappa, _) = contact(
+        &common::one_finger_on(RECT_FILLETS, "", "{ piece = 1, t = 0.5 }", ""),
+        0,
+    );
     assert!((normal - FRAC_PI_4).abs() <= f64::EPSILON, "{normal}");
     assert_eq!(kappa, 200.0);
     let c = [
@@ -347,14 +338,17 @@ fn the_middle_of_a_right_angle_fillet_has_the_normal_pi_over_4() {
     // The same fillet of a polygon turning by 90°, written clockwise: its fillet at
     // vertices[1] = (0.04, 0.03) is between the edges that meet there.
     let poly = "type = \"polygon\"\nvertices = [[0, 0], [0, 0.03], [0.04, 0.03], [0.04, 0]]\ncorner_radius = 0.005";
-    let o = outline_json(&on(poly, "", "0", ""), &[]);
+    let o = outline_json(&common::one_finger_on(poly, "", "0", ""), &[]);
     let k = o["pieces"]
         .as_array()
         .unwrap()
         .iter()
         .position(|q| q["kind"] == "fillet" && f(&q["start"][0]) == 0.04)
         .unwrap();
-    let (_, normal, _, _) = contact(&on(poly, "", &format!("{{ piece = {k}, t = 0.5 }}"), ""), 0);
+    let (_, normal, _, _) = contact(
+        &common::one_finger_on(poly, "", &format!("{{ piece = {k}, t = 0.5 }}"), ""),
+        0,
+    );
     // Through s and the fillet's own start angle: a few rounding units (the contract: 1e-12).
     assert!((normal - FRAC_PI_4).abs() <= 1e-14, "{normal}");
 }
@@ -362,8 +356,14 @@ fn the_middle_of_a_right_angle_fillet_has_the_normal_pi_over_4() {
 #[test]
 fn edges_run_between_the_fillets_and_end_at_the_tangent_points() {
     // Edge 1 of the filleted rectangle is the top: from (0.015, 0.01) to (−0.015, 0.01).
-    let (a, na, ka, sa) = contact(&on(RECT_FILLETS, "", "{ edge = 1, t = 0 }", ""), 0);
-    let (b, _, _, sb) = contact(&on(RECT_FILLETS, "", "{ edge = 1, t = 1 }", ""), 0);
+    let (a, na, ka, sa) = contact(
+        &common::one_finger_on(RECT_FILLETS, "", "{ edge = 1, t = 0 }", ""),
+        0,
+    );
+    let (b, _, _, sb) = contact(
+        &common::one_finger_on(RECT_FILLETS, "", "{ edge = 1, t = 1 }", ""),
+        0,
+    );
     assert!(sa != Status::Corner && sb != Status::Corner, "{sa} {sb}");
     assert!(
         (a[0] - 0.015).abs() <= 1e-17 && (a[1] - 0.01).abs() <= 1e-17,
@@ -376,13 +376,16 @@ fn edges_run_between_the_fillets_and_end_at_the_tangent_points() {
     assert!((na - FRAC_PI_2).abs() <= 1e-15);
     assert_eq!(ka, 0.0);
     // On a sharp polygon the ends of an edge are its corners.
-    let (_, _, _, s) = contact(&on(CCW, "", "{ edge = 2, t = 1 }", ""), 0);
+    let (_, _, _, s) = contact(
+        &common::one_finger_on(CCW, "", "{ edge = 2, t = 1 }", ""),
+        0,
+    );
     assert_eq!(s, Status::Corner);
 }
 
 #[test]
 fn a_swept_t_outside_0_1_is_invalid_input_there_and_tables_agree() {
-    let text = on(
+    let text = common::one_finger_on(
         RECT_FILLETS,
         "",
         "{ edge = 2, t = \"u\" }",
@@ -427,7 +430,7 @@ fn at_by_piece_errors_name_the_field_and_the_value() {
     // An edge on a circle.
     common::rejects(
         "edge_on_circle.toml",
-        &on(
+        &common::one_finger_on(
             "type = \"circle\"\nradius = 0.02",
             "",
             "{ edge = 0, t = 0.5 }",
@@ -442,28 +445,28 @@ fn at_by_piece_errors_name_the_field_and_the_value() {
     // K out of range.
     common::rejects(
         "piece_9.toml",
-        &on(RECT, "", "{ piece = 9, t = 0.5 }", ""),
+        &common::one_finger_on(RECT, "", "{ piece = 9, t = 0.5 }", ""),
         &["finger[0].contact.at.piece", "9", "4 pieces, 0 to 3"],
     );
     common::rejects(
         "edge_4.toml",
-        &on(CCW, "", "{ edge = 4, t = 0.5 }", ""),
+        &common::one_finger_on(CCW, "", "{ edge = 4, t = 0.5 }", ""),
         &["finger[0].contact.at.edge", "4 edges, 0 to 3"],
     );
     // A constant t outside [0, 1], a K that is not a constant integer, both keys, neither.
     common::rejects(
         "t_outside.toml",
-        &on(RECT, "", "{ edge = 1, t = 1.25 }", ""),
+        &common::one_finger_on(RECT, "", "{ edge = 1, t = 1.25 }", ""),
         &["finger[0].contact.at.t", "1.25", "[0, 1]"],
     );
     common::rejects(
         "k_fraction.toml",
-        &on(RECT, "", "{ piece = 1.5, t = 0.5 }", ""),
+        &common::one_finger_on(RECT, "", "{ piece = 1.5, t = 0.5 }", ""),
         &["finger[0].contact.at.piece", "1.5", "integer"],
     );
     common::rejects(
         "k_swept.toml",
-        &on(
+        &common::one_finger_on(
             RECT,
             "",
             "{ piece = \"k\", t = 0.5 }",
@@ -473,17 +476,17 @@ fn at_by_piece_errors_name_the_field_and_the_value() {
     );
     common::rejects(
         "both.toml",
-        &on(RECT, "", "{ piece = 1, edge = 1, t = 0.5 }", ""),
+        &common::one_finger_on(RECT, "", "{ piece = 1, edge = 1, t = 0.5 }", ""),
         &["finger[0].contact.at", "not both"],
     );
     common::rejects(
         "neither.toml",
-        &on(RECT, "", "{ t = 0.5 }", ""),
+        &common::one_finger_on(RECT, "", "{ t = 0.5 }", ""),
         &["finger[0].contact.at", "piece"],
     );
     common::rejects(
         "typo.toml",
-        &on(RECT, "", "{ piece = 1, u = 0.5 }", ""),
+        &common::one_finger_on(RECT, "", "{ piece = 1, u = 0.5 }", ""),
         &["finger[0].contact.at", "unknown"],
     );
 }
@@ -494,8 +497,8 @@ fn svg_scale_and_flip_y_read_millimetres_in_a_viewers_y_down_convention() {
     let mm = "type = \"path\"\nsvg = \"M 0 0 L 60 0 L 60 10 L 20 10 A 10 10 0 0 0 10 20 L 10 40 L 0 40 Z\"\nscale = 0.001\nflip_y = true";
     // … and the same outline in metres, y up (y negated, the sweep flag reversed).
     let m = "type = \"path\"\nsvg = \"M 0 0 L 0.06 0 L 0.06 -0.01 L 0.02 -0.01 A 0.01 0.01 0 0 1 0.01 -0.02 L 0.01 -0.04 L 0 -0.04 Z\"";
-    let a = outline_json(&on(mm, "density = 7850", "0.3", ""), &[]);
-    let b = outline_json(&on(m, "density = 7850", "0.3", ""), &[]);
+    let a = outline_json(&common::one_finger_on(mm, "density = 7850", "0.3", ""), &[]);
+    let b = outline_json(&common::one_finger_on(m, "density = 7850", "0.3", ""), &[]);
     assert_tiles(&a);
     assert_eq!(kinds(&a), kinds(&b));
     assert_eq!(kinds(&a)[3], "arc");
@@ -527,7 +530,10 @@ fn svg_scale_and_flip_y_read_millimetres_in_a_viewers_y_down_convention() {
     assert!(ca[1] < 0.0, "mirrored: the bracket hangs below y = 0");
     // Read literally, the same data is 1000 times larger (and its mass 10⁶ times).
     let raw = mm.replace("\nscale = 0.001\nflip_y = true", "");
-    let c = outline_json(&on(&raw, "density = 7850", "0.3", ""), &[]);
+    let c = outline_json(
+        &common::one_finger_on(&raw, "density = 7850", "0.3", ""),
+        &[],
+    );
     assert!(common::rel(f(&c["area"]), area * 1e6) <= 1e-12);
 }
 
@@ -536,21 +542,24 @@ fn corner_angle_sets_which_junctions_are_corners() {
     // A kink of 1e-5 rad in the top edge: a corner by default (1e-6), smooth with 1e-4.
     let kink = "type = \"path\"\nsvg = \"M 0 0 L 0.04 0 L 0.04 0.02 L 0.02 0.0200002 L 0 0.02 Z\"";
     let corners = |extra: &str| {
-        let o = outline_json(&on(&format!("{kink}{extra}"), "", "0.1", ""), &[]);
+        let o = outline_json(
+            &common::one_finger_on(&format!("{kink}{extra}"), "", "0.1", ""),
+            &[],
+        );
         o["corners"].as_array().unwrap().len()
     };
     assert_eq!(corners(""), 5);
     assert_eq!(corners("\ncorner_angle = 1e-4"), 4);
     // A contact at the kink is a corner by default and smooth with the larger corner_angle.
-    let o = outline_json(&on(kink, "", "0.1", ""), &[]);
+    let o = outline_json(&common::one_finger_on(kink, "", "0.1", ""), &[]);
     let k = &o["corners"][3];
     let s = f(&k["s"]);
     assert!(common::rel(f(&k["turn"]).abs(), 2e-5) <= 1e-3, "{k}");
     assert_eq!(
-        contact(&on(kink, "", &format!("{s:?}"), ""), 0).3,
+        contact(&common::one_finger_on(kink, "", &format!("{s:?}"), ""), 0).3,
         Status::Corner
     );
-    let smooth = on(
+    let smooth = common::one_finger_on(
         &format!("{kink}\ncorner_angle = 1e-4"),
         "",
         &format!("{s:?}"),
@@ -575,7 +584,7 @@ fn bad_shape_options_are_scenario_errors_naming_the_field() {
         ),
         ("\nflip_y = 1", vec!["object.shape.flip_y"]),
     ] {
-        let text = on(
+        let text = common::one_finger_on(
             &format!("{path}{extra}"),
             "",
             "0.1",
@@ -585,12 +594,12 @@ fn bad_shape_options_are_scenario_errors_naming_the_field() {
     }
     common::rejects(
         "scale_on_rect.toml",
-        &on(&format!("{RECT}\nscale = 0.001"), "", "0.1", ""),
+        &common::one_finger_on(&format!("{RECT}\nscale = 0.001"), "", "0.1", ""),
         &["object.shape.scale", "path"],
     );
     common::rejects(
         "flip_on_circle.toml",
-        &on(
+        &common::one_finger_on(
             "type = \"circle\"\nradius = 1\nflip_y = true",
             "",
             "0.1",
@@ -603,7 +612,7 @@ fn bad_shape_options_are_scenario_errors_naming_the_field() {
 #[test]
 fn a_swept_corner_radius_keeps_its_zero_length_fillets_as_pieces() {
     let shape = "type = \"polygon\"\nvertices = [[0, 0], [0.04, 0], [0.04, 0.03], [0, 0.03]]\ncorner_radius = \"r\"";
-    let text = on(
+    let text = common::one_finger_on(
         shape,
         "com = [0.02, 0.015]",
         "{ edge = 1, t = 0.5 }",
@@ -655,7 +664,7 @@ fn a_self_crossing_path_names_the_shape_and_the_crossing() {
     // A bow-tie whose two loops differ (so that it encloses a signed area): its first and
     // third segments cross at (0.024, 0.012).
     let bow = "type = \"path\"\nsvg = \"M 0 0 L 0.04 0.02 L 0.04 0 L 0 0.03 Z\"";
-    let (code, stderr) = common::check("bow.toml", &on(bow, "", "0.1", ""));
+    let (code, stderr) = common::check("bow.toml", &common::one_finger_on(bow, "", "0.1", ""));
     assert_eq!(code, 2, "{stderr}");
     for needle in [
         "object.shape.svg",
@@ -684,7 +693,7 @@ fn analyze_reports_the_mass_properties_it_used_where_a_shape_is_given() {
     let path = dir.path().join("s.toml");
     std::fs::write(
         &path,
-        on(RECT, "density = 1000", "{ edge = 0, t = 0.5 }", ""),
+        common::one_finger_on(RECT, "density = 1000", "{ edge = 0, t = 0.5 }", ""),
     )
     .unwrap();
     let a = common::run_json(&["analyze", path.to_str().unwrap(), "--format", "json"]);

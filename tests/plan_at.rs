@@ -1,6 +1,8 @@
 //! Contacts by location (`[finger.contact] at`): the contact the outline gives at `s` is the
 //! one written out by hand, and a contact at a sharp corner has status `corner`.
 
+mod common;
+
 use graspopt::model::status::Status;
 use graspopt::run::point::PointEvaluator;
 use graspopt::scenario::Scenario;
@@ -61,31 +63,9 @@ fn at_on_the_ellipse_equals_the_written_out_contacts() {
     }
 }
 
-/// One finger on the right edge of a 0.04 m square (perimeter 0.16 m): the top-right corner
-/// is at s = 0.02/0.16 = 0.125.
-fn square(at: &str, sweep: &str) -> String {
-    format!(
-        r#"name = "square"
-[object.shape]
-type = "rectangle"
-size = [0.04, 0.04]
-[[finger]]
-name = "f"
-links = [0.03, 0.03]
-angles = ["pi/4", "pi/2"]
-tip_radius = 0.005
-stiffness = [1, 1]
-force = [1, 0]
-[finger.contact]
-at = {at}
-mode = "sliding"
-{sweep}"#
-    )
-}
-
 #[test]
 fn a_contact_at_a_sharp_corner_has_status_corner() {
-    let s = Scenario::from_toml(&square(
+    let s = Scenario::from_toml(&common::on_square(
         "\"u\"",
         "[sweep]\nu = { values = [0.125, 0.05, 1.125, -0.875, 0.1250000001] }\n",
     ))
@@ -116,7 +96,7 @@ fn a_contact_at_a_sharp_corner_has_status_corner() {
 
 #[test]
 fn a_constant_corner_is_a_status_not_a_scenario_error() {
-    let s = Scenario::from_toml(&square("0.375", "")).unwrap();
+    let s = Scenario::from_toml(&common::on_square("0.375", "")).unwrap();
     let mut e = PointEvaluator::new(&s);
     assert_eq!(e.evaluate(0).status, Status::Corner);
     // The general path agrees.
@@ -130,7 +110,7 @@ fn a_constant_corner_is_a_status_not_a_scenario_error() {
 #[test]
 fn the_corner_status_comes_after_invalid_input() {
     // A negative tip radius at the same point as a corner: invalid_input wins.
-    let text = square(
+    let text = common::on_square(
         "\"u\"",
         "[sweep]\nu = { values = [0.125] }\nr = { values = [-1, 1] }\n",
     )

@@ -175,27 +175,13 @@ fn an_unreachable_finger_has_empty_joint_values_and_the_others_keep_theirs() {
 }
 
 /// One finger on the right edge of a 0.04 m square; the top-right corner is at s = 0.125.
-const SQUARE: &str = r#"name = "square"
-[object.shape]
-type = "rectangle"
-size = [0.04, 0.04]
-[[finger]]
-name = "f"
-links = [0.03, 0.03]
-angles = ["pi/4", "pi/2"]
-tip_radius = 0.005
-stiffness = [1, 1]
-force = [1, 0]
-[finger.contact]
-at = "u"
-mode = "sliding"
-[sweep]
-u = { values = [0.125, 0.05] }
-"#;
+fn square() -> String {
+    common::on_square("\"u\"", "[sweep]\nu = { values = [0.125, 0.05] }\n")
+}
 
 #[test]
 fn a_corner_has_the_point_and_empty_normal_and_curvature() {
-    let (h, rows) = sweep(SQUARE);
+    let (h, rows) = sweep(&square());
     let cell = |r: usize, c: &str| rows[r][col(&h, c)].clone();
     assert_eq!(cell(0, "status"), "corner");
     assert_eq!(
@@ -212,7 +198,7 @@ fn a_corner_has_the_point_and_empty_normal_and_curvature() {
         (cell(1, "f_normal"), cell(1, "f_kappa_o")),
         ("0.0".to_owned(), "0.0".to_owned())
     );
-    check_rows(SQUARE, |_, _| true);
+    check_rows(&square(), |_, _| true);
 }
 
 #[test]

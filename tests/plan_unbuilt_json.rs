@@ -4,6 +4,8 @@
 //! the fingers that were solved, and the analysis' values null, so that a user can see
 //! where the failure is. The values equal those of the CSV columns of the same point.
 
+mod common;
+
 use assert_cmd::Command;
 use serde_json::Value;
 use std::f64::consts::PI;
@@ -109,21 +111,7 @@ fn an_unreachable_point_lists_every_finger_with_its_contact_and_base() {
 #[test]
 fn a_corner_point_has_the_point_and_null_normal_and_curvature() {
     // The top-right corner of a 0.04 m square is at s = 0.125.
-    let text = r#"name = "square"
-[object.shape]
-type = "rectangle"
-size = [0.04, 0.04]
-[[finger]]
-name = "f"
-links = [0.03, 0.03]
-angles = ["pi/4", "pi/2"]
-tip_radius = 0.005
-stiffness = [1, 1]
-force = [1, 0]
-[finger.contact]
-at = 0.125
-mode = "sliding"
-"#;
+    let text = &common::on_square("0.125", "");
     let v = analyze(text);
     assert_eq!(v["status"], "corner");
     let f = &v["fingers"][0];

@@ -4,6 +4,7 @@
 //! bad-input tests, and the run-and-read-its-output helpers of the CLI tests.
 #![allow(dead_code)]
 
+pub mod force_space;
 pub mod paper;
 pub mod random;
 
@@ -318,4 +319,34 @@ friction = 0.5
 {clamp}
 "#
     )
+}
+
+/// One sliding two-joint finger (links 0.03 m, angles π/4 and π/2, 1 N along x) with its
+/// contact `at = {at}` on the object `shape` (the lines of `[object.shape]`), `object` extra
+/// lines of `[object]` and `tail` after the finger (a `[sweep]`, say).
+pub fn one_finger_on(shape: &str, object: &str, at: &str, tail: &str) -> String {
+    format!(
+        r#"name = "one_finger"
+[object]
+{object}
+[object.shape]
+{shape}
+[[finger]]
+name = "f"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [1, 0]
+[finger.contact]
+at = {at}
+mode = "sliding"
+{tail}"#
+    )
+}
+
+/// [`one_finger_on`] a 0.04 m square centred on Σo (perimeter 0.16 m, s = 0 at the middle
+/// of its right edge): its top-right corner is at s = 0.125.
+pub fn on_square(at: &str, tail: &str) -> String {
+    one_finger_on("type = \"rectangle\"\nsize = [0.04, 0.04]", "", at, tail)
 }
