@@ -100,6 +100,11 @@
 //! model's to rounding) and reports its objective as `force_objective` and the bound minus it
 //! as `force_gap`.
 
+// Where things are: the polytope, the affine H and the driver ([`maximize`]) here; the
+// null-space reduction and the folding of single-variable rows in `reduce.rs`; the barrier
+// Newton with phase 1 and the least-norm stage in `barrier.rs`; the dual certificate in
+// `certificate.rs`; the local ascent of sliding grasps in `ascent.rs`.
+
 // Dense small-matrix kernels index several arrays with one counter; iterator chains would hide
 // the row/column structure.
 #![allow(clippy::needless_range_loop)]
@@ -479,24 +484,6 @@ struct Folded {
     folded: Vec<bool>,
 }
 
-/// A barrier problem in z ∈ Rᵖ: minimise `τ (linᵀz + ½ quad |z|²) − Σ log(rhs_i − rows_iᵀz)
-/// − log det(S0 + Σ z_j S_j)` (the LMI term only when `lmi` is given).
-struct Barrier {
-    p: usize,
-    lin: Vec<f64>,
-    quad: f64,
-    rows: Vec<f64>,
-    rhs: Vec<f64>,
-    lmi: Option<(Mat3, Vec<Mat3>)>,
-    // Workspace.
-    grad: Vec<f64>,
-    hess: Vec<f64>,
-    step: Vec<f64>,
-    slack: Vec<f64>,
-    trial: Vec<f64>,
-    prods: Vec<Mat3>,
-}
-
 /// Maximises `λ_min(B0 + Σ_k f_k B_k)` over the polytope (`b0`, `bk` from
 /// [`AffineStiffness::weighted`]). See the module documentation for the method, the certificate
 /// and the least-norm choice. Never panics; a malformed problem (wrong lengths, non-finite
@@ -689,127 +676,6 @@ fn model_optimum(polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Option<(Ve
 
 /// Barrier gap of [`model_optimum`], relative to the model's scale.
 const MODEL_GAP: f64 = 1e-12;
-
-/// One step along the central path of `bar`: from z, centred at `tau`, to the centre at a larger
-/// τ, which is returned. The step multiplies τ by [`TAU_GROWTH`]. Where that centring fails
-/// (on a path that turns sharply, the first damped Newton steps after a long step in τ leave
-/// the iterate pinned against the LMI's boundary, from where it advances along it by short
-/// steps and exhausts [`MAX_NEWTON`]), the step is retried from the centre at `tau` with the
-/// square root of the growth, down to [`MIN_GROWTH`]. `None` when even that fails; z is then
-/// the centre at `tau` again. `saved` is workspace of z's length.
-fn advance(bar: &mut Barrier, z: &mut [f64], tau: f64, saved: &mut [f64]) -> Option<f64> {
-    saved.copy_from_slice(z);
-    let mut growth = TAU_GROWTH;
-    loop {
-        let next = tau * growth;
-        if bar.center(z, next, ROUGHLY_CENTRED) {
-            return Some(next);
-        }
-        z.copy_from_slice(saved);
-        growth = growth.sqrt();
-        if growth < MIN_GROWTH {
-            return None;
-        }
-    }
-}
-
-/// δ of the least-norm stage.
-fn least_norm_slack(v: f64, bscale: f64) -> f64 {
-    (LEAST_NORM_SLACK * v.abs().max(1.0)).max(1e-12 * bscale)
-}
-
-enum Phase1 {
-    Interior(Vec<f64>),
-    Infeasible,
-    Failed,
-}
-
-/// Phase 1: `max s` subject to `g_iᵀ y + s ≤ r_i`, stopped at the first centred point with a
-/// positive margin, or once its optimum is bounded below −[`INFEASIBILITY_TOL`] (by twice the
-/// barrier gap of the exact centre, for the rough centring).
-fn phase1(red: &Reduced) -> Phase1 {
-    let d = red.d;
-    let m = red.rhs.len();
-    if m == 0 {
-        return Phase1::Interior(vec![0.0; d]);
-    }
-    let mut rows = Vec::with_capacity(m * (d + 1));
-    for row in red.rows.chunks(d) {
-        rows.extend_from_slice(row);
-        rows.push(1.0);
-    }
-    let mut lin = vec![0.0; d + 1];
-    lin[d] = -1.0;
-    let mut bar = Barrier::new(d + 1, lin, 0.0, rows, red.rhs.clone(), None);
-    let mut z = vec![0.0; d + 1];
-    z[d] = red.rhs.iter().copied().fold(f64::INFINITY, f64::min) - 1.0;
-    let nu = bar.nu();
-    let mut tau = 30.0 * nu;
-    for _ in 0..MAX_OUTER {
-        if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
-            return Phase1::Failed;
-        }
-        let s = z[d];
-        // Twice the exact centre's gap, for the rough centring.
-        let gap = 2.0 * nu / tau;
-        if s + gap < -INFEASIBILITY_TOL {
-            return Phase1::Infeasible;
-        }
-        if s > 0.0 {
-            z.truncate(d);
-            return Phase1::Interior(z);
-        }
-        if gap < 1e-13 {
-            return if s < -INFEASIBILITY_TOL {
-                Phase1::Infeasible
-            } else {
-                Phase1::Failed
-            };
-        }
-        tau *= TAU_GROWTH;
-    }
-    Phase1::Failed
-}
-
-/// The least-norm stage: `min |x0 + N y|²` subject to `C(y) − (level/β) I ⪰ 0` and the rows,
-/// from the strictly feasible `y`.
-fn least_norm(red: &Reduced, y: &[f64], level: f64) -> Option<Vec<f64>> {
-    let d = red.d;
-    // |x0 + N y|² = |x0|² + 2 (Nᵀx0)ᵀ y + |y|²: lin = Nᵀ x0 (times 2, halved with quad = 2 → 1).
-    let mut lin = vec![0.0; d];
-    for (j, l) in lin.iter_mut().enumerate() {
-        *l = 2.0
-            * (0..red.n)
-                .map(|k| red.basis[k * d + j] * red.x0[k])
-                .sum::<f64>();
-    }
-    let s0 = red.c0 - Mat3::identity() * (level / red.bscale);
-    let mut bar = Barrier::new(
-        d,
-        lin,
-        2.0,
-        red.rows.clone(),
-        red.rhs.clone(),
-        Some((s0, red.cj.clone())),
-    );
-    let mut z = y.to_vec();
-    bar.value(&z, 1.0)?;
-    let nu = bar.nu();
-    let scale = dot(&red.x0, &red.x0).max(1.0);
-    let mut tau = 10.0 * nu;
-    let mut ok = false;
-    for _ in 0..MAX_OUTER {
-        if !bar.center(&mut z, tau, ROUGHLY_CENTRED) {
-            break;
-        }
-        ok = true;
-        if nu / tau <= 1e-11 * scale {
-            break;
-        }
-        tau *= TAU_GROWTH;
-    }
-    ok.then_some(z)
-}
 
 #[cfg(test)]
 mod tests;
