@@ -4,12 +4,14 @@
 //! and collisions, and between grid values (where nothing is tabled). The same for whole
 //! evaluated points, whose collision test is tabled per finger: an evaluator that has seen
 //! other points gives what a fresh one (every table empty) gives, collisions of every kind
-//! included.
+//! included. The perturbed points of `[select] robust`, looked up in tables per (grid value,
+//! perturbation), are bit for bit the same points computed without tables.
 
 use graspopt::analysis::Analysis;
 use graspopt::mechanics::collision::Collision;
 use graspopt::model::Grasp;
 use graspopt::run::point::PointEvaluator;
+use graspopt::run::robust::{offset, perturbed};
 use graspopt::scenario::{PlanMemo, PointError, PointProgram, Scenario};
 
 /// A polygon plate (sharp corners, so `corner` points) held by two fixed hands swept along
@@ -254,4 +256,158 @@ fn tabled_collision_tests_equal_untabled_ones_with_fixed_hands_and_link_collisio
     for k in ["none", "link"] {
         assert!(kinds.contains(k), "{k} among {kinds:?}");
     }
+}
+
+/// The planning benchmark's scenario (`benches/plan_three_finger_robust_1e5.toml`: fixed hands
+/// by inverse kinematics, collisions, a constant thumb) on a coarse grid.
+fn three_finger_robust() -> String {
+    std::fs::read_to_string("benches/plan_three_finger_robust_1e5.toml")
+        .unwrap()
+        .replace(
+            "s1 = { from = -0.2, to = 0.2, steps = 1000 }",
+            "s1 = { from = -0.2, to = 0.2, steps = 23 }",
+        )
+        .replace(
+            "s2 = { from = 0.3, to = 0.7, steps = 100 }",
+            "s2 = { from = 0.3, to = 0.7, steps = 9 }",
+        )
+        .replace("samples = 32", "samples = 12")
+}
+
+/// `text` with `[select] robust` varying `vary` (a TOML inline table's body), in its
+/// `[select]` table (added where it has none).
+fn with_robust(text: &str, vary: &str, samples: usize) -> String {
+    let robust = format!("robust = {{ vary = {{ {vary} }}, samples = {samples} }}");
+    if text.contains("\n[select]\n") {
+        text.replacen("\n[select]\n", &format!("\n[select]\n{robust}\n"), 1)
+    } else {
+        format!("{text}\n[select]\n{robust}\n")
+    }
+}
+
+/// The δ_j of every varied variable, as the evaluator of the perturbed points tables them.
+fn offsets(s: &Scenario) -> Vec<Vec<f64>> {
+    let r = s.robust().unwrap();
+    let mut o = vec![Vec::new(); s.grid.vars.len()];
+    for v in &r.vary {
+        o[v.var] = (0..=r.samples)
+            .map(|j| offset(j, v.tolerance, v.prime))
+            .collect();
+    }
+    o
+}
+
+/// Every perturbation of every grid point (in an order that reuses entries from other grid
+/// points) instantiated through the perturbed tables and without tables: the same result and
+/// grasp bit for bit; also when the tables are told another perturbation (the key is checked,
+/// so a wrong one costs only speed). Returns the statuses seen.
+fn check_perturbed_instantiation(text: &str) -> std::collections::BTreeSet<String> {
+    let s = Scenario::from_toml(text).unwrap();
+    let spec = s.robust().unwrap().clone();
+    let program = s.compile();
+    let mut warm = (program.grasp(), program.memo_perturbed(&offsets(&s)));
+    let mut cold = program.grasp();
+    let n = s.len();
+    let (mut nominal, mut v) = (vec![0.0; s.grid.vars.len()], vec![0.0; s.grid.vars.len()]);
+    let mut statuses = std::collections::BTreeSet::new();
+    let order: Vec<u64> = (0..n)
+        .chain((0..n).rev())
+        .chain((0..n).map(|i| (i * 7) % n))
+        .collect();
+    for &index in &order {
+        s.grid.point(index, &mut nominal);
+        for j in 0..=spec.samples {
+            perturbed(&spec, &nominal, j, &mut v);
+            for told in [j, (j + 1) % (spec.samples + 1)] {
+                warm.1.set_sample(told);
+                let (a, b) = instantiate_both(&s, &v, &mut warm, &mut cold, &program);
+                assert_eq!(a, b, "perturbation {j} of point {index} (told {told})");
+                assert_eq!(
+                    format!("{:?}", warm.0),
+                    format!("{cold:?}"),
+                    "perturbation {j} of point {index} (told {told})"
+                );
+                statuses.insert(format!("{:?}", a.map_err(|e| e.status())));
+            }
+        }
+    }
+    statuses
+}
+
+/// Every grid point of a robust scenario evaluated by one evaluator (its perturbed points
+/// through tables filled by other grid points), and each of its perturbations: the robust
+/// outcome equals a fresh evaluator's (whose tables hold nothing of other points), and every
+/// perturbed point (analysis, collision, planning check) equals that point evaluated by a fresh
+/// evaluator at those values, bit for bit. Returns the statuses seen at perturbed points.
+fn check_perturbed_points(text: &str) -> std::collections::BTreeSet<String> {
+    let s = Scenario::from_toml(text).unwrap();
+    let samples = s.robust().unwrap().samples;
+    let mut warm = PointEvaluator::new(&s);
+    let n = s.len();
+    let mut statuses = std::collections::BTreeSet::new();
+    for index in (0..n).rev().chain((0..n).map(|i| (i * 7) % n)) {
+        let robust = format!("{:?}", warm.evaluate(index).robust);
+        let mut fresh = PointEvaluator::new(&s);
+        assert_eq!(
+            robust,
+            format!("{:?}", fresh.evaluate(index).robust),
+            "robust outcome of point {index}"
+        );
+        for j in 0..=samples {
+            let (values, a) = warm.perturbation(j).unwrap();
+            let (values, a) = (values.to_vec(), reported(a));
+            let p = warm.perturbed_evaluator(j).unwrap();
+            let (collision, planning) = (p.collision(), format!("{:?}", p.planning()));
+            statuses.insert(format!("{:?}", p.analysis().status));
+            let mut cold = PointEvaluator::new(&s);
+            let b = reported(cold.evaluate_values(&values));
+            assert_eq!(a, b, "perturbation {j} of point {index}");
+            assert_eq!(
+                collision,
+                cold.collision(),
+                "perturbation {j} of point {index}"
+            );
+            assert_eq!(planning, format!("{:?}", cold.planning()));
+        }
+    }
+    statuses
+}
+
+#[test]
+fn perturbed_points_through_tables_equal_untabled_ones_on_corners_limits_and_lists() {
+    // s1 is a range, s2 a list of values; a tolerance of s1 that is not a multiple of its step.
+    let text = with_robust(CORNERS, "s1 = 0.007, s2 = 0.03", 6);
+    let kinds = check_perturbed_instantiation(&text);
+    for k in [
+        "Ok(())",
+        "Err(Corner)",
+        "Err(Unreachable)",
+        "Err(JointLimit)",
+    ] {
+        assert!(kinds.contains(k), "{k} among {kinds:?}");
+    }
+    let kinds = check_perturbed_points(&text);
+    for k in ["Collision", "JointLimit", "Unreachable"] {
+        assert!(kinds.contains(k), "{k} among {kinds:?}");
+    }
+}
+
+#[test]
+fn perturbed_points_through_tables_equal_untabled_ones_in_the_planning_benchmark() {
+    let text = three_finger_robust();
+    check_perturbed_instantiation(&text);
+    let kinds = check_perturbed_points(&text);
+    for k in ["Collision", "Unreachable"] {
+        assert!(kinds.contains(k), "{k} among {kinds:?}");
+    }
+}
+
+#[test]
+fn perturbed_points_through_tables_equal_untabled_ones_with_a_varied_and_an_unvaried_finger() {
+    // s4 moves the fifth finger into the concave corner; s1 is varied too, s2 and s3 are not
+    // (their fingers keep one entry per value).
+    let text = with_robust(&bracket_with_a_corner_finger(), "s4 = 0.01, s1 = 0.004", 5);
+    check_perturbed_instantiation(&text);
+    let kinds = check_perturbed_points(&text);
+    assert!(kinds.contains("Collision"), "{kinds:?}");
 }

@@ -72,7 +72,11 @@ pub struct PointEvaluator<'s> {
 
 /// What [`PointEvaluator`] needs for `[select] robust` ([`crate::run::robust`]): a second evaluator
 /// for the perturbed points, so that the nominal point's outputs stay where they are, and the
-/// buffers of the values and the objective values (one per perturbation).
+/// buffers of the values and the objective values (one per perturbation). The second
+/// evaluator's tables have an entry per (grid value, perturbation) of each varied variable
+/// ([`PointProgram::memo_perturbed`]): perturbation j of a variable is the same offset at every
+/// grid point, so its perturbed values repeat as the grid values do and are looked up as they
+/// are (`scenario/memo.rs`).
 struct RobustState<'s> {
     inner: PointEvaluator<'s>,
     values: Vec<f64>,
@@ -85,8 +89,19 @@ impl<'s> PointEvaluator<'s> {
     pub fn new(scenario: &'s Scenario) -> Self {
         let mut ev = PointEvaluator::plain(scenario);
         if let Some(r) = scenario.robust() {
+            let mut inner = PointEvaluator::plain(scenario);
+            // δ_j of each varied variable, from the function `perturbed` adds.
+            let mut offsets = vec![Vec::new(); scenario.grid.vars.len()];
+            for v in &r.vary {
+                if let Some(o) = offsets.get_mut(v.var) {
+                    *o = (0..=r.samples)
+                        .map(|j| crate::run::robust::offset(j, v.tolerance, v.prime))
+                        .collect();
+                }
+            }
+            inner.memo = inner.program.memo_perturbed(&offsets);
             ev.robust = Some(Box::new(RobustState {
-                inner: PointEvaluator::plain(scenario),
+                inner,
                 values: vec![0.0; scenario.grid.vars.len()],
                 o: vec![f64::NEG_INFINITY; r.samples + 1],
                 scratch: vec![0.0; r.samples + 1],
@@ -194,8 +209,10 @@ impl<'s> PointEvaluator<'s> {
     /// does, but without the outputs that are only columns ([`Analysis::plan`], and the modal
     /// outputs unless the ranking needs them), as a sweep without CSV evaluates its grid
     /// points ([`PointEvaluator::evaluate_unplanned`]): what the perturbations of
-    /// `[select] robust` need is the status, `stable` and the objective.
-    fn evaluate_values_unplanned(&mut self, values: &[f64]) -> &Analysis {
+    /// `[select] robust` need is the status, `stable` and the objective. The values are
+    /// perturbation `sample` of a point ([`PlanMemo::set_sample`]).
+    fn evaluate_perturbation_unplanned(&mut self, values: &[f64], sample: usize) -> &Analysis {
+        self.memo.set_sample(sample);
         self.vars.copy_from_slice(values);
         self.cursor = GridCursor::default();
         self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
@@ -237,7 +254,9 @@ impl<'s> PointEvaluator<'s> {
         let mut worst = (state.o[0], 0, nominal.status);
         for j in 1..=spec.samples {
             crate::run::robust::perturbed(spec, &self.vars, j, &mut state.values);
-            let a = state.inner.evaluate_values_unplanned(&state.values);
+            let a = state
+                .inner
+                .evaluate_perturbation_unplanned(&state.values, j);
             let o = value(a);
             state.o[j] = o;
             ok_stable += usize::from(a.status == Status::Ok && a.stable);
@@ -262,6 +281,7 @@ impl<'s> PointEvaluator<'s> {
         let spec = self.scenario.robust()?;
         let state = self.robust.as_deref_mut()?;
         crate::run::robust::perturbed(spec, &self.vars, j, &mut state.values);
+        state.inner.memo.set_sample(j);
         state.inner.evaluate_values(&state.values);
         Some((&state.values, &state.inner.analysis))
     }
@@ -273,6 +293,7 @@ impl<'s> PointEvaluator<'s> {
         let spec = self.scenario.robust()?;
         let state = self.robust.as_deref_mut()?;
         crate::run::robust::perturbed(spec, &self.vars, j, &mut state.values);
+        state.inner.memo.set_sample(j);
         state.inner.evaluate_values(&state.values);
         Some(&state.inner)
     }
@@ -488,7 +509,7 @@ impl<'s> PointEvaluator<'s> {
             let Ok(kin) = self.analysis.placed(i, f, &c) else {
                 return false;
             };
-            let entry = self.program.collision_entry(self.scenario, i, &self.vars);
+            let entry = self.program.collision_entry(i, &self.memo);
             let known = entry.and_then(|d| self.memo.collision(i, d));
             *touch = (entry, known);
             if known.is_some() {

@@ -17,6 +17,17 @@
 //! none per point); a variable with more than [`MAX_VALUES`] values is not tabled. Units are
 //! those of the grasp: m, rad, 1/m.
 //!
+//! The perturbed points of `[select] robust` (`run::robust`) are off the grid, but perturbation
+//! j of a variable is the fixed offset δ_j added to the nominal value, so its value at grid
+//! value d, g_d + δ_j, repeats as often as g_d does. The evaluator of the perturbed points
+//! ([`PointProgram::memo_perturbed`](super::PointProgram::memo_perturbed)) keeps, for a finger
+//! whose variable is varied, one entry per (d, j) at d·S + j (S = the perturbations kept per
+//! value, [`MAX_PERTURBED`] entries at most; past S a perturbation is computed directly), and
+//! [`PlanMemo::set_sample`] says which j the point is. The key is checked on every look-up:
+//! (d, j) is an entry of the value x only where g_d + δ_j equals x bit for bit (computed as
+//! `run::robust::perturbed` computes it), so an entry always holds the results for exactly
+//! the value looked up, whatever point filled it first.
+//!
 //! The sweep's collision test is tabled the same way, one finger at a time: a finger's own
 //! part of it ([`finger_collision`](crate::mechanics::collision::finger_collision): its chain and tip
 //! circle against the object) reads only the outline, the object pose and that finger's placed
@@ -43,6 +54,10 @@ use std::sync::Arc;
 /// The most values a tabled variable may have (tables are one entry per value: about
 /// 100 bytes each per finger and evaluator).
 pub const MAX_VALUES: u64 = 1 << 14;
+
+/// The most entries of one perturbed table (values × perturbations kept per value; each entry
+/// about 150 bytes per finger and evaluator, so about 20 MB at most).
+pub const MAX_PERTURBED: u64 = 1 << 17;
 
 /// Explicit value lists longer than this are not searched for a value's index.
 const MAX_SEARCHED: usize = 64;
@@ -75,16 +90,42 @@ pub(crate) struct FingerTable {
     placed: Box<[Option<Placed>]>,
     /// Only where the finger's other inputs to the solve are constant.
     solved: Option<Box<[Option<Solved>]>>,
+    /// Where the variable is perturbed (the evaluator of `[select] robust`'s perturbed
+    /// points): the offset δ_j of each perturbation j kept, S = its length entries per value
+    /// (see the module header). `None`: one entry per value, whatever the perturbation.
+    offsets: Option<Box<[f64]>>,
 }
 
 impl FingerTable {
-    /// Empty tables for `len` values.
-    pub fn new(len: u64, solved: bool) -> Self {
-        let n = len as usize;
+    /// Empty tables for `len` values, each with `offsets.len()` perturbations where
+    /// `offsets` is given (at least one: `offsets[0]` is perturbation 0's).
+    pub fn new(len: u64, solved: bool, offsets: Option<Box<[f64]>>) -> Self {
+        let n = len as usize * offsets.as_ref().map_or(1, |o| o.len().max(1));
         FingerTable {
             placed: vec![None; n].into_boxed_slice(),
             solved: solved.then(|| vec![None; n].into_boxed_slice()),
+            offsets,
         }
+    }
+
+    /// The entry of the value `x` of the finger's variable (grid values `values`) at
+    /// perturbation `sample`: `None` where `x` is not g_d + δ_sample bit for bit for a grid
+    /// value g_d (or g_d itself, for a table without perturbations), or past the
+    /// perturbations kept. Allocation-free.
+    #[inline]
+    pub fn entry(&self, values: &SweepValues, x: f64, sample: usize) -> Option<usize> {
+        match &self.offsets {
+            None => index_of(values, x),
+            Some(o) => {
+                let d = index_shifted(values, x, Some(*o.get(sample)?))?;
+                Some(d * o.len() + sample)
+            }
+        }
+    }
+
+    /// The number of entries (of [`FingerTable::entry`]).
+    pub fn len(&self) -> usize {
+        self.placed.len()
     }
 
     /// The placed contact of value index `d`, computed by `f` the first time; `None` past
@@ -133,6 +174,12 @@ pub struct PlanMemo {
     pub(crate) outlines: HashMap<Vec<u64>, Result<Arc<Outline>, PointError>>,
     pub(crate) values: Vec<f64>,
     pub(crate) key: Vec<u64>,
+    /// Per finger, its entry in `fingers` (and a by-value `collisions`) at the current point
+    /// (`None`: not tabled there), looked up once per point by `instantiate_memo`.
+    pub(crate) entries: Vec<Option<usize>>,
+    /// The perturbation of `[select] robust` the current point is (0: the nominal point, or
+    /// any point of an evaluator without perturbed tables); see [`PlanMemo::set_sample`].
+    pub(crate) sample: usize,
 }
 
 /// The most outlines of a swept shape kept (past it the cache starts afresh).
@@ -207,18 +254,42 @@ impl PlanMemo {
     pub fn current_outline(&self) -> Option<&Outline> {
         self.current.as_deref()
     }
+
+    /// The points instantiated next are perturbation `sample` of `[select] robust` (0: a
+    /// nominal point): the perturbed tables look their values up at that perturbation's
+    /// entries. A wrong `sample` costs speed, never correctness (the key is checked; see the
+    /// module header).
+    pub fn set_sample(&mut self, sample: usize) {
+        self.sample = sample;
+    }
 }
 
 /// The index of `v` among `values` when it is one of them bit for bit (see the module
 /// header); `None` otherwise.
 #[inline]
 pub(crate) fn index_of(values: &SweepValues, v: f64) -> Option<usize> {
+    index_shifted(values, v, None)
+}
+
+/// The index d of the grid value g_d with g_d + `shift` = `v` bit for bit (g_d = `v` without a
+/// shift; the sum is the one `run::robust::perturbed` makes); `None` where there is none.
+#[inline]
+fn index_shifted(values: &SweepValues, v: f64, shift: Option<f64>) -> Option<usize> {
+    let shifted = |g: f64| match shift {
+        Some(s) => g + s,
+        None => g,
+    };
     let d = match values {
         SweepValues::Range { from, to, steps } => {
             if *steps <= 1 || to == from {
                 0
             } else {
-                let x = (v - from) / (to - from) * (*steps - 1) as f64;
+                // The candidate; the check below decides.
+                let g = match shift {
+                    Some(s) => v - s,
+                    None => v,
+                };
+                let x = (g - from) / (to - from) * (*steps - 1) as f64;
                 if !(x >= -0.5 && x < *steps as f64 - 0.5) {
                     return None;
                 }
@@ -226,11 +297,12 @@ pub(crate) fn index_of(values: &SweepValues, v: f64) -> Option<usize> {
             }
         }
         SweepValues::Numbers(list) if list.len() <= MAX_SEARCHED => {
-            list.iter().position(|x| x.to_bits() == v.to_bits())? as u64
+            list.iter()
+                .position(|&g| shifted(g).to_bits() == v.to_bits())? as u64
         }
         _ => return None,
     };
-    (values.value(d).to_bits() == v.to_bits()).then_some(d as usize)
+    (shifted(values.value(d)).to_bits() == v.to_bits()).then_some(d as usize)
 }
 
 #[cfg(test)]
@@ -264,8 +336,41 @@ mod tests {
     }
 
     #[test]
+    fn a_perturbed_value_has_its_entry_and_others_none() {
+        let offsets = [0.0, 0.0031, -0.0017, 1e-12];
+        let r = SweepValues::Range {
+            from: -0.2,
+            to: 0.2,
+            steps: 1000,
+        };
+        let list = SweepValues::Numbers(vec![0.5, -0.0, 0.25]);
+        for values in [&r, &list] {
+            let n = values.len();
+            let t = FingerTable::new(n, true, Some(offsets.into()));
+            assert_eq!(t.len(), n as usize * offsets.len());
+            for d in 0..n {
+                for (j, &o) in offsets.iter().enumerate() {
+                    let x = values.value(d) + o;
+                    assert_eq!(
+                        t.entry(values, x, j),
+                        Some(d as usize * 4 + j),
+                        "({d}, {j})"
+                    );
+                }
+                // Past the perturbations kept, and at another perturbation's offset.
+                assert_eq!(t.entry(values, values.value(d) + 0.0031, 5), None);
+                assert_eq!(t.entry(values, values.value(d) + 0.0031, 2), None);
+                assert_eq!(t.entry(values, values.value(d) + 0.00311, 1), None);
+            }
+            // Without offsets: the plain index, whatever the perturbation.
+            let plain = FingerTable::new(n, false, None);
+            assert_eq!(plain.entry(values, values.value(2), 3), Some(2));
+        }
+    }
+
+    #[test]
     fn a_table_computes_each_value_once() {
-        let mut t = FingerTable::new(3, true);
+        let mut t = FingerTable::new(3, true, None);
         let mut calls = 0;
         let p = Placed {
             point: Vec2::new(1.0, 2.0),
@@ -290,7 +395,7 @@ mod tests {
         };
         assert_eq!(t.solved(2, || s), Some(s));
         assert_eq!(t.solved(2, || unreachable!()), Some(s));
-        let mut untabled = FingerTable::new(3, false);
+        let mut untabled = FingerTable::new(3, false, None);
         assert_eq!(untabled.solved(0, || s), None);
     }
 }

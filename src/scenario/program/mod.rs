@@ -15,7 +15,7 @@
 //! limits, contacts `at` the outline) is `plan.rs`; both paths call it.
 
 use super::errors::{PointError, PointProblem};
-use super::memo::{index_of, CollisionTable, FingerTable, PlanMemo, Solved, MAX_VALUES};
+use super::memo::{CollisionTable, FingerTable, PlanMemo, Solved, MAX_PERTURBED, MAX_VALUES};
 use super::plan::{
     at_s, is_status, locate, mode_of, place_at, solve_finger, solve_hands, store, worse,
     write_placed, Ranges,
@@ -567,42 +567,59 @@ impl PointProgram {
     /// Empty per-value tables for [`PointProgram::instantiate_memo`] (one per evaluator:
     /// this allocates, the points do not).
     pub fn memo(&self) -> PlanMemo {
-        PlanMemo {
-            fingers: self
-                .tables
-                .iter()
-                .map(|t| t.map(|t| FingerTable::new(t.len, t.solve)))
-                .collect(),
-            collisions: self
-                .touches
-                .iter()
-                .zip(&self.tables)
-                .map(|(touch, table)| {
-                    let len = match (touch, table) {
-                        (Some(Touch::Constant), _) => 1,
-                        (Some(Touch::ByValue), Some(t)) => t.len,
-                        _ => return None,
-                    };
-                    Some(CollisionTable::new(len))
+        self.memo_perturbed(&[])
+    }
+
+    /// Empty tables as [`PointProgram::memo`], for an evaluator of perturbed points
+    /// (`[select] robust`): `offsets[v]` holds δ_j, the offset of perturbation j = 0, 1, …
+    /// of variable v (empty, or past the end of `offsets`, where v is not perturbed). A
+    /// finger whose tabled variable is perturbed gets an entry per (value, perturbation),
+    /// as many perturbations as fit in [`MAX_PERTURBED`] entries (at least perturbation 0);
+    /// the point's perturbation is set with [`PlanMemo::set_sample`] (see `memo.rs`).
+    pub fn memo_perturbed(&self, offsets: &[Vec<f64>]) -> PlanMemo {
+        let fingers: Vec<Option<FingerTable>> = self
+            .tables
+            .iter()
+            .map(|t| {
+                t.map(|t| {
+                    let kept = (MAX_PERTURBED / t.len.max(1)).max(1) as usize;
+                    let offsets = offsets
+                        .get(t.var)
+                        .filter(|o| !o.is_empty())
+                        .map(|o| o[..o.len().min(kept)].into());
+                    FingerTable::new(t.len, t.solve, offsets)
                 })
-                .collect(),
+            })
+            .collect();
+        let collisions = self
+            .touches
+            .iter()
+            .zip(&fingers)
+            .map(|(touch, table)| {
+                let len = match (touch, table) {
+                    (Some(Touch::Constant), _) => 1,
+                    (Some(Touch::ByValue), Some(t)) => t.len() as u64,
+                    _ => return None,
+                };
+                Some(CollisionTable::new(len))
+            })
+            .collect();
+        PlanMemo {
+            entries: vec![None; fingers.len()],
+            fingers,
+            collisions,
             ..PlanMemo::default()
         }
     }
 
-    /// Where finger `i`'s own collision result at `vars` is kept in a [`PlanMemo`] from
-    /// [`PointProgram::memo`] ([`PlanMemo::collision`]): its entry, `None` where it is not
-    /// tabled (and between grid values). Allocation-free.
+    /// Where finger `i`'s own collision result at the point last instantiated into `memo`
+    /// ([`PointProgram::instantiate_memo`]) is kept in it ([`PlanMemo::collision`]): its
+    /// entry, `None` where it is not tabled (and between grid values). Allocation-free.
     #[inline]
-    pub(crate) fn collision_entry(
-        &self,
-        scenario: &Scenario,
-        i: usize,
-        vars: &[f64],
-    ) -> Option<usize> {
+    pub(crate) fn collision_entry(&self, i: usize, memo: &PlanMemo) -> Option<usize> {
         match self.touches.get(i).copied().flatten()? {
             Touch::Constant => Some(0),
-            Touch::ByValue => self.value_index(scenario, i, vars),
+            Touch::ByValue => memo.entries.get(i).copied().flatten(),
         }
     }
 
@@ -616,6 +633,12 @@ impl PointProgram {
         out: &mut Grasp,
         memo: &mut PlanMemo,
     ) -> Result<(), PointError> {
+        // Each tabled finger's entry at this point, looked up once (placement, hand solve and
+        // collision test read it), first, so that none is left from an earlier point.
+        for i in 0..memo.entries.len() {
+            let entry = self.value_index(scenario, i, vars, memo);
+            memo.entries[i] = entry;
+        }
         if let Some(e) = self.template_error {
             return Err(e);
         }
@@ -640,13 +663,14 @@ impl PointProgram {
                     problem: PointProblem::Eval(e),
                 })?,
             };
+            let entry = memo.entries.get(b.finger).copied().flatten();
             let outline = match &memo.current {
                 Some(o) => Some(&**o),
                 None => scenario.object.shape.as_ref().map(|s| &*s.outline),
             };
             let s = at_s(scenario, b.finger, s, outline)?;
             let table = memo.fingers.get_mut(b.finger).and_then(Option::as_mut);
-            let tabled = match (self.value_index(scenario, b.finger, vars), table, outline) {
+            let tabled = match (entry, table, outline) {
                 (Some(d), Some(t), Some(o)) => t.placed(d, || locate(o, s)),
                 _ => None,
             };
@@ -669,11 +693,21 @@ impl PointProgram {
         status.map_or(Ok(()), Err)
     }
 
-    /// The index of the value finger `i`'s tabled variable has at `vars` (see `memo.rs`).
+    /// The entry of finger `i`'s tables in `memo` for the value its tabled variable has at
+    /// `vars`: the value's index, or its (value, perturbation) entry in a perturbed table
+    /// (see `memo.rs`).
     #[inline]
-    fn value_index(&self, scenario: &Scenario, i: usize, vars: &[f64]) -> Option<usize> {
+    fn value_index(
+        &self,
+        scenario: &Scenario,
+        i: usize,
+        vars: &[f64],
+        memo: &PlanMemo,
+    ) -> Option<usize> {
         let t = self.tables.get(i).copied().flatten()?;
-        index_of(&scenario.grid.vars.get(t.var)?.values, *vars.get(t.var)?)
+        let values = &scenario.grid.vars.get(t.var)?.values;
+        let table = memo.fingers.get(i)?.as_ref()?;
+        table.entry(values, *vars.get(t.var)?, memo.sample)
     }
 
     /// [`solve_hands`] with each tabled finger's step looked up in `memo`.
@@ -700,12 +734,13 @@ impl PointProgram {
             };
             // The table holds the two joint values of a two-joint finger's step.
             let two = chain.len() == 2;
+            let entry = memo.entries.get(i).copied().flatten();
             let table = memo
                 .fingers
                 .get_mut(i)
                 .and_then(Option::as_mut)
                 .filter(|_| two);
-            let flag = match (self.value_index(scenario, i, vars), table) {
+            let flag = match (entry, table) {
                 (Some(d), Some(t)) => {
                     let mut computed = None;
                     let solved = t.solved(d, || {
