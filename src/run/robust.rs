@@ -13,6 +13,10 @@
 //! Each perturbed point is evaluated as a grid point with those values would be, by a second
 //! [`crate::run::point::PointEvaluator`] owned by the first (placement, inverse kinematics,
 //! collision, forces assigned anew, statuses, modal outputs; nothing allocated per point).
+//! Perturbation j of a variable is the same [`offset`] at every grid point, so that evaluator
+//! keeps the per-value tables of `scenario/memo.rs` per (grid value, perturbation): the
+//! placement, hand solve and own collision test of a perturbed value are computed once, not
+//! at every grid point that meets it, with the same results bit for bit.
 //! o_j is the objective at perturbation j where its status is `ok` and −∞ elsewhere;
 //! [`measure`] makes one value of the samples + 1 of them (the smallest, or the k-th smallest
 //! for a quantile). Everything depends only on the point's values, so robust sweeps are the
