@@ -351,6 +351,53 @@ impl ColumnBuilder {
     }
 }
 
+/// The values of one column of a [`ColumnBuilder`]'s rows, borrowed (see
+/// [`ColumnBuilder::finish_with`]): what an encoder reads instead of an Arrow array.
+#[derive(Clone, Copy, Debug)]
+pub enum ColumnValues<'a> {
+    /// INT64, never null.
+    Int(&'a [i64]),
+    /// DOUBLE: NaN is a null (a stored value is never NaN, infinite or −0.0).
+    Double(&'a [f64]),
+    /// BOOLEAN: 0 false, 1 true, 2 null.
+    Bool(&'a [u8]),
+    /// UTF8: per row an id into `labels`, or [`ColumnValues::NULL_ID`] for a null.
+    Str {
+        /// Per row.
+        ids: &'a [u32],
+        /// The distinct strings.
+        labels: &'a [Box<str>],
+    },
+}
+
+impl ColumnValues<'_> {
+    /// The id of a null string.
+    pub const NULL_ID: u32 = NULL_ID;
+}
+
+impl ColumnBuilder {
+    /// Hands the rows so far to `encode`, one [`ColumnValues`] per column in schema order (no
+    /// Arrow array is built), then empties the builder, keeping its buffers. A defect of the
+    /// row definition is returned instead (and the rows dropped), as by [`ColumnBuilder::finish`].
+    pub fn finish_with<R>(
+        &mut self,
+        encode: impl FnOnce(usize, &mut dyn Iterator<Item = ColumnValues<'_>>) -> R,
+    ) -> Result<R, RowsError> {
+        if self.at != 0 {
+            self.end_row();
+        }
+        let rows = self.rows;
+        self.rows = 0;
+        if let Some(e) = self.defect.take() {
+            self.cols.iter_mut().for_each(Column::clear);
+            return Err(e);
+        }
+        let r = encode(rows, &mut self.cols.iter().map(Column::values));
+        self.cols.iter_mut().for_each(Column::clear);
+        Ok(r)
+    }
+}
+
 fn new_column(t: &DataType, capacity: usize) -> Column {
     match t {
         DataType::Int64 => Column::Int(Vec::with_capacity(capacity)),
@@ -373,6 +420,15 @@ fn kind_of(t: &DataType) -> ColumnType {
 }
 
 impl Column {
+    fn values(&self) -> ColumnValues<'_> {
+        match self {
+            Column::Int(v) => ColumnValues::Int(v),
+            Column::Double(v) => ColumnValues::Double(v),
+            Column::Bool(v) => ColumnValues::Bool(v),
+            Column::Str { ids, labels } => ColumnValues::Str { ids, labels },
+        }
+    }
+
     fn clear(&mut self) {
         match self {
             Column::Int(v) => v.clear(),
@@ -452,19 +508,32 @@ impl RowSink for ColumnBuilder {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn float(&mut self, v: f64) {
         // No NaN, no infinity (null) and no −0.0 (+0.0: −0 + 0 is +0).
         let v = if v.is_finite() { v + 0.0 } else { f64::NAN };
-        let at = self.at;
-        match self.next() {
-            Some(Column::Double(c)) => c.push(v),
-            Some(c) => {
-                c.push_null();
-                self.mismatch(at, "float");
+        // The sweep's case, inlined into the row definition: a DOUBLE column with room (the
+        // builder was made for the chunk's rows). Everything else takes `float_slow`.
+        if let Some(Column::Double(c)) = self.cols.get_mut(self.at) {
+            if c.len() < c.capacity() {
+                c.push(v);
+                self.at += 1;
+                return;
             }
-            None => {}
         }
+        self.float_slow(v);
+    }
+
+    #[inline(always)]
+    fn bool(&mut self, b: bool) {
+        if let Some(Column::Bool(c)) = self.cols.get_mut(self.at) {
+            if c.len() < c.capacity() {
+                c.push(u8::from(b));
+                self.at += 1;
+                return;
+            }
+        }
+        self.bool_slow(b);
     }
 
     #[inline]
@@ -490,19 +559,6 @@ impl RowSink for ColumnBuilder {
     }
 
     #[inline]
-    fn bool(&mut self, b: bool) {
-        let at = self.at;
-        match self.next() {
-            Some(Column::Bool(c)) => c.push(u8::from(b)),
-            Some(c) => {
-                c.push_null();
-                self.mismatch(at, "boolean");
-            }
-            None => {}
-        }
-    }
-
-    #[inline]
     fn null(&mut self) {
         let at = self.at;
         match self.next() {
@@ -512,6 +568,38 @@ impl RowSink for ColumnBuilder {
                 self.mismatch(at, "empty");
             }
             Some(c) => c.push_null(),
+            None => {}
+        }
+    }
+}
+
+impl ColumnBuilder {
+    /// [`RowSink::float`] where the next column is not a DOUBLE column with room.
+    #[cold]
+    #[inline(never)]
+    fn float_slow(&mut self, v: f64) {
+        let at = self.at;
+        match self.next() {
+            Some(Column::Double(c)) => c.push(v),
+            Some(c) => {
+                c.push_null();
+                self.mismatch(at, "float");
+            }
+            None => {}
+        }
+    }
+
+    /// [`RowSink::bool`] where the next column is not a BOOLEAN column with room.
+    #[cold]
+    #[inline(never)]
+    fn bool_slow(&mut self, b: bool) {
+        let at = self.at;
+        match self.next() {
+            Some(Column::Bool(c)) => c.push(u8::from(b)),
+            Some(c) => {
+                c.push_null();
+                self.mismatch(at, "boolean");
+            }
             None => {}
         }
     }

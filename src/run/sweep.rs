@@ -21,7 +21,11 @@
 //! and a [`Progress`] handle, and a resumed run ([`SweepOptions::skip`]) starts after the rows
 //! a killed run already wrote (see [`crate::run::resume`]). Both kinds of rows follow the one row
 //! definition of [`crate::run::row::fill_row`]: CSV text is formatted into byte buffers, Arrow
-//! columns are built by a [`ColumnBuilder`] per worker, one batch per chunk, in the workers.
+//! columns are built by a [`ColumnBuilder`] per worker and turned, still in the worker, into
+//! what the sink takes by a [`ChunkEncoder`]: one Arrow batch per chunk ([`run_table`]), or
+//! the chunk's Parquet pages, encoded and compressed ([`run_encoded`] with
+//! [`ParquetChunks`](crate::run::parquet_out::ParquetChunks)), so that the writer thread only
+//! appends bytes.
 
 use crate::model::status::Status;
 use crate::run::columns::{ColumnBuilder, ColumnPool, RowsError};
@@ -250,6 +254,72 @@ impl TableSink for Vec<RecordBatch> {
     }
 }
 
+/// What the workers make of the columns they build for a chunk of rows, before the writer
+/// gets it: Arrow batches ([`run_table`]), or encoded Parquet pages
+/// ([`crate::run::parquet_out::PageEncoder`]). It runs in the workers, so that this work is
+/// spread over the threads like the evaluation; the writer only receives its output, in index
+/// order ([`run_encoded`]).
+pub trait ChunkEncoder: Sync {
+    /// A worker's own state (scratch buffers, a compressor), made once per worker.
+    type Worker;
+    /// What a chunk becomes.
+    type Output: Send;
+    /// A worker's state.
+    fn worker(&self) -> Self::Worker;
+    /// Rows per chunk (at least 1). A chunk holds consecutive indices and starts a multiple
+    /// of this after the first evaluated index.
+    fn chunk_rows(&self) -> u64 {
+        2048
+    }
+    /// A worker's column builder, with room for `rows` rows.
+    fn builder(&self, scenario: &Scenario, rows: usize) -> ColumnBuilder {
+        ColumnBuilder::new(scenario, rows)
+    }
+    /// The chunk whose first index is `first` and whose rows are those of `columns` (all of
+    /// them; the builder is to be left empty, its buffers kept).
+    fn encode(
+        &self,
+        worker: &mut Self::Worker,
+        first: u64,
+        columns: &mut ColumnBuilder,
+    ) -> Result<Self::Output, SweepError>;
+}
+
+/// The rows of [`run_table`]: one Arrow batch per chunk, whose DOUBLE buffers come back to the
+/// builders through a [`ColumnPool`] once the batch is written.
+struct ArrowBatches {
+    pool: std::sync::Arc<ColumnPool>,
+}
+
+impl ChunkEncoder for ArrowBatches {
+    type Worker = ();
+    type Output = RecordBatch;
+    fn worker(&self) {}
+    fn builder(&self, scenario: &Scenario, rows: usize) -> ColumnBuilder {
+        ColumnBuilder::new(scenario, rows).with_pool(self.pool.clone())
+    }
+    fn encode(
+        &self,
+        _: &mut (),
+        _: u64,
+        columns: &mut ColumnBuilder,
+    ) -> Result<RecordBatch, SweepError> {
+        columns.finish().map_err(SweepError::Rows)
+    }
+}
+
+/// No columns: the CSV and `--no-csv` runs.
+struct NoColumns;
+
+impl ChunkEncoder for NoColumns {
+    type Worker = ();
+    type Output = ();
+    fn worker(&self) {}
+    fn encode(&self, _: &mut (), _: u64, _: &mut ColumnBuilder) -> Result<(), SweepError> {
+        Ok(())
+    }
+}
+
 /// Which rows the workers build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Rows {
@@ -257,14 +327,14 @@ enum Rows {
     None,
     /// CSV text.
     Csv,
-    /// Arrow columns.
-    Table,
+    /// Columns, handed to a [`ChunkEncoder`].
+    Columns,
 }
 
 /// The result of one chunk.
-struct ChunkOut {
+struct ChunkOut<O> {
     bytes: Vec<u8>,
-    batch: Option<Result<RecordBatch, RowsError>>,
+    encoded: Option<Result<O, SweepError>>,
     counts: [u64; Status::ALL.len()],
     top: TopK,
     /// The run was stopped before the chunk was complete.
@@ -283,15 +353,17 @@ fn take_buffer(pool: &BufferPool, capacity: usize) -> Vec<u8> {
     buf
 }
 
-fn evaluate_chunk(
+#[allow(clippy::too_many_arguments)]
+fn evaluate_chunk<E: ChunkEncoder>(
     ev: &mut PointEvaluator<'_>,
     range: Range<u64>,
     opts: &SweepOptions,
     rows: Rows,
+    (encoder, worker): (&E, &mut E::Worker),
     columns: &mut ColumnBuilder,
     progress: &dyn Progress,
     buffers: &BufferPool,
-) -> ChunkOut {
+) -> ChunkOut<E::Output> {
     let scenario = ev.scenario();
     let n = (range.end - range.start) as usize;
     let csv = rows == Rows::Csv;
@@ -301,12 +373,13 @@ fn evaluate_chunk(
         } else {
             Vec::new()
         },
-        batch: None,
+        encoded: None,
         counts: [0; Status::ALL.len()],
         top: TopK::new(opts.top),
         stopped: false,
     };
     let mut scratch = Vec::new();
+    let first = range.start;
     for index in range {
         if progress.stop_requested() {
             out.stopped = true;
@@ -319,7 +392,7 @@ fn evaluate_chunk(
         } else {
             ev.evaluate(index);
         }
-        if rows == Rows::Table {
+        if rows == Rows::Columns {
             columns.push(ev, index);
         }
         let a = &ev.analysis();
@@ -354,8 +427,8 @@ fn evaluate_chunk(
             }
         }
     }
-    if rows == Rows::Table {
-        out.batch = Some(columns.finish());
+    if rows == Rows::Columns {
+        out.encoded = Some(encoder.encode(worker, first, columns));
     }
     progress.advance(n as u64);
     out
@@ -418,6 +491,7 @@ pub fn run(
         scenario,
         opts,
         rows,
+        &NoColumns,
         &mut |out| {
             if rows == Rows::Csv {
                 sink.write_all(&out.bytes).map_err(SweepError::Write)?;
@@ -436,28 +510,56 @@ pub fn run_table(
     sink: &mut dyn TableSink,
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
+    // The value buffers of written batches go back to the workers (see `ColumnPool`).
+    let batches = ArrowBatches {
+        pool: std::sync::Arc::new(ColumnPool::default()),
+    };
+    run_encoded(
+        scenario,
+        opts,
+        &batches,
+        &mut |batch| {
+            let written = sink.write_batch(&batch).map_err(SweepError::Write);
+            batches.pool.give(batch);
+            written
+        },
+        progress,
+    )
+}
+
+/// Runs the sweep as [`run`] does, the workers building each chunk's columns and handing them
+/// to `encoder`; `sink` gets the encoded chunks in index order (its error ends the run).
+pub fn run_encoded<E: ChunkEncoder>(
+    scenario: &Scenario,
+    opts: &SweepOptions,
+    encoder: &E,
+    sink: &mut dyn FnMut(E::Output) -> Result<(), SweepError>,
+    progress: &dyn Progress,
+) -> Result<SweepSummary, SweepError> {
     run_rows(
         scenario,
         opts,
-        Rows::Table,
-        &mut |out| match &out.batch {
-            Some(Ok(batch)) => sink.write_batch(batch).map_err(SweepError::Write),
-            Some(Err(_)) => match out.batch.take() {
-                Some(Err(e)) => Err(SweepError::Rows(e)),
-                _ => Ok(()),
-            },
+        Rows::Columns,
+        encoder,
+        &mut |out| match out.encoded.take() {
+            Some(Ok(encoded)) => sink(encoded),
+            Some(Err(e)) => Err(e),
             None => Ok(()),
         },
         progress,
     )
 }
 
-/// The engine of [`run`] and [`run_table`]: `write` gets every chunk in index order.
-fn run_rows(
+/// What the engine's writer does with a chunk.
+type WriteChunk<'a, O> = dyn FnMut(&mut ChunkOut<O>) -> Result<(), SweepError> + 'a;
+
+/// The engine of [`run`] and [`run_encoded`]: `write` gets every chunk in index order.
+fn run_rows<E: ChunkEncoder>(
     scenario: &Scenario,
     opts: &SweepOptions,
     rows: Rows,
-    write: &mut dyn FnMut(&mut ChunkOut) -> Result<(), SweepError>,
+    encoder: &E,
+    write: &mut WriteChunk<'_, E::Output>,
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -476,7 +578,11 @@ fn run_rows(
     // Rows (CSV text or Arrow columns) in chunks small enough for a worker's buffers to stay
     // in its cache (46 columns × 2048 rows of doubles are 0.75 MB; 8192 rows cost the Parquet
     // sweep ~15 % more CPU in an A/B on 10⁶ rows), bare evaluation in bigger ones.
-    let chunk: u64 = if rows == Rows::None { 8192 } else { 2048 };
+    let chunk: u64 = match rows {
+        Rows::None => 8192,
+        Rows::Csv => 2048,
+        Rows::Columns => encoder.chunk_rows().max(1),
+    };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
@@ -486,8 +592,6 @@ fn run_rows(
         changed: Condvar::new(),
     };
     let buffers: BufferPool = Mutex::new(Vec::new());
-    // The Arrow value buffers of written batches, back to the workers (see `ColumnPool`).
-    let column_pool = std::sync::Arc::new(ColumnPool::default());
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
 
@@ -499,15 +603,12 @@ fn run_rows(
             let _stop = StopOnDrop(&order);
             pool.broadcast(|_| {
                 let mut ev = PointEvaluator::new(scenario);
-                let mut columns = ColumnBuilder::new(
-                    scenario,
-                    if rows == Rows::Table {
-                        chunk as usize
-                    } else {
-                        0
-                    },
-                )
-                .with_pool(column_pool.clone());
+                let mut columns = if rows == Rows::Columns {
+                    encoder.builder(scenario, chunk as usize)
+                } else {
+                    ColumnBuilder::new(scenario, 0)
+                };
+                let mut worker = encoder.worker();
                 loop {
                     let c = next_chunk.fetch_add(1, AtomicOrdering::Relaxed);
                     if c >= n_chunks {
@@ -522,6 +623,7 @@ fn run_rows(
                         start..(start + chunk).min(range.end),
                         opts,
                         rows,
+                        (encoder, &mut worker),
                         &mut columns,
                         progress,
                         &buffers,
@@ -551,9 +653,6 @@ fn run_rows(
             if let Ok(mut pool) = buffers.lock() {
                 pool.push(out.bytes);
             }
-            if let Some(Ok(batch)) = out.batch {
-                column_pool.give(batch);
-            }
         }
         order.stop();
         workers.join().map_err(|_| SweepError::WorkerPanicked)?;
@@ -568,33 +667,42 @@ fn run_rows(
 }
 
 /// Stops the reorder buffer when dropped (also while unwinding).
-struct StopOnDrop<'a>(&'a Reorder);
+struct StopOnDrop<'a, O>(&'a Reorder<O>);
 
-impl Drop for StopOnDrop<'_> {
+impl<O> Drop for StopOnDrop<'_, O> {
     fn drop(&mut self) {
         self.0.stop();
     }
 }
 
 /// Chunks evaluated out of order, waiting to be written in order.
-#[derive(Default)]
-struct ReorderState {
+struct ReorderState<O> {
     /// The next chunk the writer needs.
     next: u64,
     /// Finished chunks not yet written.
-    ready: BTreeMap<u64, ChunkOut>,
+    ready: BTreeMap<u64, ChunkOut<O>>,
     /// The writer has stopped (done or failed).
     stopped: bool,
 }
 
+impl<O> Default for ReorderState<O> {
+    fn default() -> Self {
+        ReorderState {
+            next: 0,
+            ready: BTreeMap::new(),
+            stopped: false,
+        }
+    }
+}
+
 /// The bounded reorder buffer between the workers and the writer.
-struct Reorder {
-    state: Mutex<ReorderState>,
+struct Reorder<O> {
+    state: Mutex<ReorderState<O>>,
     changed: Condvar,
 }
 
-impl Reorder {
-    fn lock(&self) -> std::sync::MutexGuard<'_, ReorderState> {
+impl<O> Reorder<O> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, ReorderState<O>> {
         self.state.lock().unwrap_or_else(|e| e.into_inner())
     }
 
@@ -608,13 +716,13 @@ impl Reorder {
         !st.stopped
     }
 
-    fn put(&self, c: u64, out: ChunkOut) {
+    fn put(&self, c: u64, out: ChunkOut<O>) {
         self.lock().ready.insert(c, out);
         self.changed.notify_all();
     }
 
     /// Waits for chunk `c` (the next in order) and removes it.
-    fn take(&self, c: u64) -> Option<ChunkOut> {
+    fn take(&self, c: u64) -> Option<ChunkOut<O>> {
         let mut st = self.lock();
         loop {
             if let Some(out) = st.ready.remove(&c) {

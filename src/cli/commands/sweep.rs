@@ -287,17 +287,28 @@ pub fn sweep(
         opts.skip = kept.as_ref().map_or(0, |k| k.rows);
         let progress = progress_bar(total, args.quiet);
         progress.set_position(opts.skip);
-        let summary = graspopt::run::sweep::run_table(&scenario, &opts, &mut writer, &progress)
-            .and_then(|mut s| {
+        // The workers encode and compress the pages; this thread only appends them.
+        let summary = graspopt::run::sweep::run_encoded(
+            &scenario,
+            &opts,
+            &graspopt::run::parquet_out::ParquetChunks,
+            &mut |chunk| {
                 writer
-                    .finish()
-                    .map_err(|e| SweepError::Write(std::io::Error::other(e)))?;
-                if let Some(k) = kept {
-                    kept_rows = Some(k.rows);
-                    s.absorb(k.summary, opts.top);
-                }
-                Ok(s)
-            });
+                    .append(chunk)
+                    .map_err(|e| SweepError::Write(std::io::Error::other(e)))
+            },
+            &progress,
+        )
+        .and_then(|mut s| {
+            writer
+                .finish()
+                .map_err(|e| SweepError::Write(std::io::Error::other(e)))?;
+            if let Some(k) = kept {
+                kept_rows = Some(k.rows);
+                s.absorb(k.summary, opts.top);
+            }
+            Ok(s)
+        });
         let _ = table;
         progress.finish_and_clear();
         summary

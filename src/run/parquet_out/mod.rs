@@ -19,44 +19,50 @@
 //! Row groups hold [`ROW_GROUP_ROWS`] rows counted from the shard's first row (the last one
 //! fewer). Key-value metadata: `graspopt.version`, `graspopt.scenario` (the scenario file's
 //! text), `graspopt.shard` (`K/N`, for a shard), and `ARROW:schema` (so that Arrow readers get
-//! back exactly `utf8`, `bool`, `int64` and `double`). Encoding: zstd (a fast level); PLAIN
-//! for doubles and the index (dictionaries cost twice the CPU on these high-entropy columns for
-//! a 3 % smaller file), dictionary for strings; statistics per column chunk; no page index
-//! (footers are then self-contained and position-independent). No units: values are those of
+//! back exactly `utf8`, `bool`, `int64` and `double`). Pages (see [`PageEncoder`]): one data page
+//! per column per chunk of 2048 rows, PLAIN values behind RLE/bit-packed definition levels,
+//! zstd at a fast level; no dictionaries (on these high-entropy doubles they cost CPU for a
+//! few per cent of size, and zstd already shrinks the constant and repeated columns and the
+//! status strings); statistics (min, max, nulls) per column chunk; no page index (footers are
+//! then self-contained and position-independent). No units: values are those of
 //! [`crate::run::columns`].
 //!
-//! The writing goes through parquet-rs's Arrow column writers (`ArrowColumnWriter`), and the
-//! merge through `SerializedRowGroupWriter::append_column`, which copies a part's column chunk
-//! bytes and re-bases their offsets: no page is decoded or encoded again.
+//! The sweep's workers encode and compress the pages ([`ParquetChunks`]); [`TableWriter`]
+//! keeps a row group's pages in memory (a column chunk is contiguous, so a row group is
+//! complete before its first column can be written), then writes each column's pages with
+//! vectored writes, builds the row group's metadata and writes the footer. `merge` goes
+//! through `SerializedRowGroupWriter::append_column`, which copies a part's column chunk bytes
+//! and re-bases their offsets: no page is decoded or encoded again.
 
+mod encode;
 mod merge;
 mod read;
 
 use crate::model::status::Status;
+use crate::run::columns::ColumnValues;
 use crate::run::columns::{columns, ColumnType};
 use crate::run::merge::{MergeError, MergeSummary};
 use crate::run::resume::ResumeError;
 use crate::run::sweep::{Ranked, SweepSummary, TopK};
 use crate::scenario::Scenario;
 use arrow_array::{Array, Int64Array, RecordBatch};
-use arrow_schema::SchemaRef;
+use arrow_schema::{DataType, SchemaRef};
+use encode::{statistics, Range as ValueRange};
+pub use encode::{EncodedChunk, PageEncoder, PageInfo, ParquetChunks};
 pub use merge::merge_parts;
 use parquet::arrow::arrow_reader::{
     ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection,
     RowSelector,
 };
-use parquet::arrow::arrow_writer::{
-    compute_leaves, ArrowColumnChunk, ArrowColumnWriter, ArrowRowGroupWriterFactory,
-};
 use parquet::arrow::{add_encoded_arrow_schema_to_metadata, ArrowSchemaConverter, ProjectionMask};
-use parquet::basic::{Compression, Type as PhysicalType, ZstdLevel};
+use parquet::basic::{Compression, Encoding, Type as PhysicalType, ZstdLevel};
 use parquet::column::writer::ColumnCloseResult;
 use parquet::errors::{ParquetError, Result as PqResult};
 use parquet::file::metadata::{
-    FileMetaData, KeyValue, ParquetMetaData, ParquetMetaDataReader, ParquetMetaDataWriter,
-    RowGroupMetaData,
+    ColumnChunkMetaData, FileMetaData, KeyValue, ParquetMetaData, ParquetMetaDataReader,
+    ParquetMetaDataWriter, RowGroupMetaData,
 };
-use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterPropertiesPtr};
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::SchemaDescPtr;
 use read::reader_with;
@@ -65,7 +71,7 @@ pub use read::{
     read_all, read_index_column, read_rows,
 };
 use std::fs::File;
-use std::io::{self, Read, Seek, SeekFrom, Write};
+use std::io::{self, IoSlice, Read, Seek, SeekFrom, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -84,7 +90,7 @@ pub const KEY_SHARD: &str = "graspopt.shard";
 /// uncompressed (no Huffman pass). On `benches/ex1_rolling_1e6.toml` zstd fell from 11 % to
 /// 5 % of the sweep's CPU samples against level 1, for a file 10 % larger (0.155 of the CSV
 /// instead of 0.141); level 3, zstd's default, costs about twice level 1.
-const ZSTD_LEVEL: i32 = -1;
+pub(crate) const ZSTD_LEVEL: i32 = -1;
 
 /// The `created_by` of the files.
 fn created_by() -> String {
@@ -109,88 +115,58 @@ pub fn parquet_schema(schema: &SchemaRef) -> PqResult<SchemaDescPtr> {
     Ok(Arc::new(ArrowSchemaConverter::new().convert(schema)?))
 }
 
-/// The writer properties (see the module header).
-fn properties(descr: &SchemaDescPtr) -> PqResult<WriterProperties> {
-    let mut b = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(ZSTD_LEVEL)?))
-        .set_statistics_enabled(EnabledStatistics::Chunk)
-        .set_offset_index_disabled(true)
-        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS as usize))
-        .set_created_by(created_by());
-    for col in descr.columns() {
-        if matches!(
-            col.physical_type(),
-            PhysicalType::DOUBLE | PhysicalType::INT64
-        ) {
-            b = b.set_column_dictionary_enabled(col.path().clone(), false);
-        }
-    }
-    Ok(b.build())
+/// The compression of every column chunk.
+fn compression() -> PqResult<Compression> {
+    Ok(Compression::ZSTD(ZstdLevel::try_new(ZSTD_LEVEL)?))
 }
 
-/// A `Write` that drops the first `skip` bytes: lets a fresh `SerializedFileWriter` continue
-/// at byte `skip` of a kept partial with the right offsets (its magic, and zeros written
-/// through it, advance its byte count without touching the file).
-struct SkipFile {
-    file: File,
-    skip: u64,
-}
-
-impl Write for SkipFile {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        if self.skip > 0 {
-            let n = self.skip.min(buf.len() as u64) as usize;
-            self.skip -= n as u64;
-            return Ok(n);
-        }
-        self.file.write(buf)
-    }
-    fn flush(&mut self) -> io::Result<()> {
-        self.file.flush()
-    }
-}
-
-/// Streams record batches of one schema into a Parquet file with a footer after every row
-/// group (see the module header).
+/// Streams the sweep table into a Parquet file with a footer after every row group (see the
+/// module header): chunks of pages encoded by the sweep's workers ([`TableWriter::append`]),
+/// or Arrow batches ([`TableWriter::write`], encoded here by the same [`PageEncoder`]). The
+/// pages of a row group wait in memory until it is complete (a column chunk is contiguous in
+/// the file), then each column's pages are written with vectored writes, and its footer.
 pub struct TableWriter {
-    writer: SerializedFileWriter<SkipFile>,
-    factory: ArrowRowGroupWriterFactory,
-    schema: SchemaRef,
+    file: File,
+    /// Bytes in the file: the offset of the next byte.
+    offset: u64,
     descr: SchemaDescPtr,
     kv: Vec<KeyValue>,
-    /// Row groups kept from a resumed partial.
-    kept: Vec<RowGroupMetaData>,
-    /// The column writers of the row group being written.
-    columns: Option<Vec<ArrowColumnWriter>>,
+    /// Row groups kept from a resumed partial, then the ones written.
+    groups: Vec<RowGroupMetaData>,
+    /// The chunks of the row group being written.
+    pending: Vec<EncodedChunk>,
     rows_in_group: u64,
+    /// For [`TableWriter::write`].
+    encoder: Option<PageEncoder>,
     footer: Vec<u8>,
 }
 
 impl TableWriter {
-    /// A writer that appends to `file`, whose first `skip` bytes (a kept partial's, ending in
-    /// its last footer, which lists `kept`) are already there; `skip` = 0 for a new file.
+    /// A writer that appends to `file` at byte `offset` (a kept partial's length, ending in
+    /// its last footer, which lists `kept`; 0 for a new file).
     fn with_file(
         file: File,
-        skip: u64,
+        offset: u64,
         schema: SchemaRef,
         kv: Vec<(String, String)>,
         kept: Vec<RowGroupMetaData>,
     ) -> PqResult<Self> {
         let descr = parquet_schema(&schema)?;
-        let props: WriterPropertiesPtr = Arc::new(properties(&descr)?);
-        let mut writer =
-            SerializedFileWriter::new(SkipFile { file, skip }, descr.root_schema_ptr(), props)?;
-        if skip > 4 {
-            // Advance the byte count to the end of the kept bytes (the magic was the first 4).
-            let zeros = vec![0u8; 1 << 16];
-            let mut left = skip - 4;
-            while left > 0 {
-                let n = left.min(zeros.len() as u64) as usize;
-                writer.write_all(&zeros[..n])?;
-                left -= n as u64;
+        // The pages' layout (see `encode`) is that of flat, nullable columns of these types.
+        for (col, field) in descr.columns().iter().zip(schema.fields()) {
+            let want = match field.data_type() {
+                DataType::Int64 => PhysicalType::INT64,
+                DataType::Boolean => PhysicalType::BOOLEAN,
+                DataType::Utf8 => PhysicalType::BYTE_ARRAY,
+                _ => PhysicalType::DOUBLE,
+            };
+            if col.max_def_level() != 1 || col.max_rep_level() != 0 || col.physical_type() != want {
+                return Err(ParquetError::General(format!(
+                    "column `{}` is not a flat nullable {want} column",
+                    field.name()
+                )));
             }
         }
-        let factory = ArrowRowGroupWriterFactory::try_new(&writer, schema.clone())?;
         let mut tmp = WriterProperties::builder()
             .set_key_value_metadata(Some(
                 kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect(),
@@ -199,14 +175,14 @@ impl TableWriter {
         add_encoded_arrow_schema_to_metadata(&schema, &mut tmp);
         let kv = tmp.key_value_metadata().cloned().unwrap_or_default();
         Ok(TableWriter {
-            writer,
-            factory,
-            schema,
+            file,
+            offset,
             descr,
             kv,
-            kept,
-            columns: None,
+            groups: kept,
+            pending: Vec::new(),
             rows_in_group: 0,
+            encoder: None,
             footer: Vec::new(),
         })
     }
@@ -214,6 +190,8 @@ impl TableWriter {
     /// Starts a new file in `file` (empty, open for writing): the magic and the footer F0.
     pub fn create(file: File, schema: SchemaRef, kv: Vec<(String, String)>) -> PqResult<Self> {
         let mut w = Self::with_file(file, 0, schema, kv, Vec::new())?;
+        w.file.write_all(b"PAR1")?;
+        w.offset = 4;
         w.write_footer()?;
         Ok(w)
     }
@@ -232,56 +210,120 @@ impl TableWriter {
         Self::with_file(file, end, schema, kv, kept.row_groups().to_vec())
     }
 
-    /// Appends the rows of `batch`, closing a row group (and writing a footer) every
+    /// Appends the rows of `batch` (of the writer's schema; a NaN is written as a null, as
+    /// the table has none), closing a row group (and writing a footer) every
     /// [`ROW_GROUP_ROWS`] rows.
     pub fn write(&mut self, batch: &RecordBatch) -> PqResult<()> {
         let n = batch.num_rows() as u64;
         let mut off = 0;
         while off < n {
             let take = (ROW_GROUP_ROWS - self.rows_in_group).min(n - off);
-            self.encode(&batch.slice(off as usize, take as usize))?;
-            self.rows_in_group += take;
+            let part = batch.slice(off as usize, take as usize);
+            let owned: Vec<OwnedColumn> = part
+                .columns()
+                .iter()
+                .map(|c| OwnedColumn::of(c.as_ref()))
+                .collect::<PqResult<_>>()?;
+            let encoder = match &mut self.encoder {
+                Some(e) => e,
+                None => self.encoder.insert(PageEncoder::new()?),
+            };
+            let chunk =
+                encoder.encode(take as usize, &mut owned.iter().map(OwnedColumn::values))?;
+            self.append(chunk)?;
             off += take;
-            if self.rows_in_group == ROW_GROUP_ROWS {
-                self.flush_group()?;
-            }
         }
         Ok(())
     }
 
-    fn encode(&mut self, batch: &RecordBatch) -> PqResult<()> {
-        if self.columns.is_none() {
-            let index = self.kept.len() + self.writer.flushed_row_groups().len();
-            self.columns = Some(self.factory.create_column_writers(index)?);
+    /// Appends a chunk of encoded rows (one page per column, of this writer's schema), closing
+    /// the row group (and writing a footer) once it holds [`ROW_GROUP_ROWS`] rows. A chunk
+    /// that would cross a row group's end is refused (the sweep's chunks divide it).
+    pub fn append(&mut self, chunk: EncodedChunk) -> PqResult<()> {
+        if chunk.pages.len() != self.descr.num_columns() {
+            return Err(ParquetError::General(format!(
+                "a chunk of {} pages where the table has {} columns",
+                chunk.pages.len(),
+                self.descr.num_columns()
+            )));
         }
-        let Some(writers) = self.columns.as_mut() else {
+        for (page, col) in chunk.pages.iter().zip(self.descr.columns()) {
+            if page.physical != col.physical_type() {
+                return Err(ParquetError::General(format!(
+                    "a page of {} values for the {} column `{}`",
+                    page.physical,
+                    col.physical_type(),
+                    col.name()
+                )));
+            }
+        }
+        if self.rows_in_group + chunk.rows > ROW_GROUP_ROWS {
+            return Err(ParquetError::General(format!(
+                "a chunk of {} rows crosses the end of a row group at row {}",
+                chunk.rows, self.rows_in_group
+            )));
+        }
+        if chunk.rows == 0 {
             return Ok(());
-        };
-        for (w, (field, col)) in writers
-            .iter_mut()
-            .zip(self.schema.fields().iter().zip(batch.columns()))
-        {
-            // One leaf per column: the schema is flat.
-            for leaf in compute_leaves(field, col)? {
-                w.write(&leaf)?;
-            }
+        }
+        self.rows_in_group += chunk.rows;
+        self.pending.push(chunk);
+        if self.rows_in_group == ROW_GROUP_ROWS {
+            self.flush_group()?;
         }
         Ok(())
     }
 
+    /// Writes the pending chunks as a row group, column by column, and then a footer.
     fn flush_group(&mut self) -> PqResult<()> {
-        let Some(writers) = self.columns.take() else {
+        if self.pending.is_empty() {
             return Ok(());
-        };
-        let chunks: Vec<ArrowColumnChunk> = writers
-            .into_iter()
-            .map(ArrowColumnWriter::close)
-            .collect::<PqResult<_>>()?;
-        let mut rg = self.writer.next_row_group()?;
-        for c in chunks {
-            c.append_to_row_group(&mut rg)?;
         }
-        rg.close()?;
+        let start = self.offset;
+        let mut columns = Vec::with_capacity(self.descr.num_columns());
+        let mut total_uncompressed = 0i64;
+        for (c, descr) in self.descr.columns().iter().enumerate() {
+            let at = self.offset;
+            let (mut len, mut uncompressed, mut nulls) = (0u64, 0u64, 0u64);
+            let mut range: Option<ValueRange> = None;
+            let mut slices = Vec::with_capacity(self.pending.len());
+            for chunk in &self.pending {
+                let p = &chunk.pages[c];
+                slices.push(IoSlice::new(&chunk.bytes[p.start..p.start + p.len]));
+                len += p.len as u64;
+                uncompressed += p.uncompressed as u64;
+                nulls += p.nulls;
+                match (&mut range, &p.range) {
+                    (Some(r), Some(q)) => r.merge(q),
+                    (None, Some(q)) => range = Some(q.clone()),
+                    _ => {}
+                }
+            }
+            write_all_vectored(&mut self.file, &mut slices)?;
+            self.offset += len;
+            let size = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
+            total_uncompressed += size(uncompressed);
+            columns.push(
+                ColumnChunkMetaData::builder(descr.clone())
+                    .set_compression(compression()?)
+                    .set_encodings(vec![Encoding::PLAIN, Encoding::RLE])
+                    .set_num_values(size(self.rows_in_group))
+                    .set_total_compressed_size(size(len))
+                    .set_total_uncompressed_size(size(uncompressed))
+                    .set_data_page_offset(size(at))
+                    .set_statistics(statistics(descr.physical_type(), range.as_ref(), nulls))
+                    .build()?,
+            );
+        }
+        let group = RowGroupMetaData::builder(self.descr.clone())
+            .set_column_metadata(columns)
+            .set_total_byte_size(total_uncompressed)
+            .set_num_rows(i64::try_from(self.rows_in_group).unwrap_or(i64::MAX))
+            .set_ordinal(i32::try_from(self.groups.len()).unwrap_or(i32::MAX))
+            .set_file_offset(i64::try_from(start).unwrap_or(i64::MAX))
+            .build()?;
+        self.groups.push(group);
+        self.pending.clear();
         self.rows_in_group = 0;
         self.write_footer()
     }
@@ -289,9 +331,8 @@ impl TableWriter {
     /// The metadata of everything finished so far.
     fn metadata(&self) -> PqResult<ParquetMetaData> {
         let groups: Vec<RowGroupMetaData> = self
-            .kept
+            .groups
             .iter()
-            .chain(self.writer.flushed_row_groups())
             .cloned()
             .enumerate()
             .map(|(i, g)| {
@@ -316,24 +357,88 @@ impl TableWriter {
         let md = self.metadata()?;
         self.footer.clear();
         ParquetMetaDataWriter::new(&mut self.footer, &md).finish()?;
-        // Through the writer, so that its byte count (the next chunks' offsets) stays right.
-        self.writer.write_all(&self.footer)?;
-        self.writer.flush()?;
+        self.file.write_all(&self.footer)?;
+        self.offset += self.footer.len() as u64;
         Ok(())
     }
 
     /// Closes the last (short) row group and writes the final footer; returns the rows.
     pub fn finish(mut self) -> PqResult<u64> {
-        if self.rows_in_group > 0 {
-            self.flush_group()?;
+        self.flush_group()?;
+        self.file.flush()?;
+        Ok(self.groups.iter().map(|g| g.num_rows().max(0) as u64).sum())
+    }
+}
+
+/// Writes all of `slices` (`Write::write_all_vectored` is not stable).
+fn write_all_vectored(file: &mut File, mut slices: &mut [IoSlice<'_>]) -> io::Result<()> {
+    IoSlice::advance_slices(&mut slices, 0);
+    while !slices.is_empty() {
+        match file.write_vectored(slices) {
+            Ok(0) => return Err(io::Error::from(io::ErrorKind::WriteZero)),
+            Ok(n) => IoSlice::advance_slices(&mut slices, n),
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
         }
-        self.writer.flush()?;
-        Ok(self
-            .kept
-            .iter()
-            .chain(self.writer.flushed_row_groups())
-            .map(|g| g.num_rows() as u64)
-            .sum())
+    }
+    Ok(())
+}
+
+/// An Arrow array's values in the layout of [`ColumnValues`] (for [`TableWriter::write`]).
+enum OwnedColumn {
+    Int(Vec<i64>),
+    Double(Vec<f64>),
+    Bool(Vec<u8>),
+    Str(Vec<u32>, Vec<Box<str>>),
+}
+
+impl OwnedColumn {
+    fn of(array: &dyn Array) -> PqResult<Self> {
+        use arrow_array::{BooleanArray, Float64Array, StringArray};
+        let any = array.as_any();
+        if let Some(a) = any.downcast_ref::<Int64Array>() {
+            return Ok(OwnedColumn::Int(a.values().to_vec()));
+        }
+        if let Some(a) = any.downcast_ref::<Float64Array>() {
+            return Ok(OwnedColumn::Double(
+                a.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
+            ));
+        }
+        if let Some(a) = any.downcast_ref::<BooleanArray>() {
+            return Ok(OwnedColumn::Bool(
+                a.iter().map(|v| v.map_or(2, u8::from)).collect(),
+            ));
+        }
+        if let Some(a) = any.downcast_ref::<StringArray>() {
+            let mut labels: Vec<Box<str>> = Vec::new();
+            let ids = a
+                .iter()
+                .map(|v| match v {
+                    None => ColumnValues::NULL_ID,
+                    Some(s) => match labels.iter().position(|l| **l == *s) {
+                        Some(i) => i as u32,
+                        None => {
+                            labels.push(s.into());
+                            (labels.len() - 1) as u32
+                        }
+                    },
+                })
+                .collect();
+            return Ok(OwnedColumn::Str(ids, labels));
+        }
+        Err(ParquetError::General(format!(
+            "a column of type {} (the table's are INT64, DOUBLE, BOOLEAN and UTF8)",
+            array.data_type()
+        )))
+    }
+
+    fn values(&self) -> ColumnValues<'_> {
+        match self {
+            OwnedColumn::Int(v) => ColumnValues::Int(v),
+            OwnedColumn::Double(v) => ColumnValues::Double(v),
+            OwnedColumn::Bool(v) => ColumnValues::Bool(v),
+            OwnedColumn::Str(ids, labels) => ColumnValues::Str { ids, labels },
+        }
     }
 }
 

@@ -1,0 +1,500 @@
+//! Parquet data pages of the sweep table, encoded and compressed where the rows are built: in
+//! the sweep's workers ([`ParquetChunks`], a [`ChunkEncoder`]), so that the file's writer only
+//! appends bytes.
+//!
+//! A chunk of rows becomes one data page per column (format v1): the definition levels (the
+//! flat, nullable schema has levels 0 = null and 1 = value; RLE/bit-packed hybrid, bit width 1,
+//! behind their 4-byte length), then the non-null values PLAIN (DOUBLE and INT64 as 8 bytes
+//! little-endian, BOOLEAN bit-packed from the low bit, BYTE_ARRAY as a 4-byte length and the
+//! UTF-8 bytes), the whole page compressed by zstd ([`ZSTD_LEVEL`]). The page header is
+//! parquet-rs's (`SerializedPageWriter`); [`EncodedChunk`] carries each page's sizes and its
+//! statistics (min, max, nulls; merged into the column chunk's by
+//! [`super::TableWriter`]). The values are those of [`crate::run::columns`]: no NaN (a null), no
+//! −0.0.
+//!
+//! Why not parquet-rs's column writers: they take Arrow arrays (or typed batches with `i16`
+//! definition levels per value), copy the values through their own page buffers and encode on
+//! the thread that owns the file; on `benches/ex1_rolling_1e6.toml` that path (Arrow arrays,
+//! level computation, encoders, copies) took ~40 % of the Parquet sweep's CPU time and ran on
+//! the one writer thread. PLAIN pages of flat columns are a few lines of byte layout; here they
+//! are made straight from the worker's column buffers ([`ColumnValues`]), in parallel.
+
+use super::ZSTD_LEVEL;
+use crate::run::columns::ColumnValues;
+use crate::run::sweep::{ChunkEncoder, SweepError};
+use bytes::Bytes;
+use parquet::basic::{Encoding, Type as PhysicalType};
+use parquet::column::page::{CompressedPage, Page, PageWriter};
+use parquet::data_type::ByteArray;
+use parquet::errors::{ParquetError, Result as PqResult};
+use parquet::file::statistics::Statistics;
+use parquet::file::writer::{SerializedPageWriter, TrackedWrite};
+use std::io::{self, Write};
+
+/// The most 8-value groups in one bit-packed run of definition levels (a run header of one
+/// byte, as parquet-rs and parquet-mr write them).
+const GROUPS_PER_RUN: usize = 63;
+
+/// One column's page in an [`EncodedChunk`].
+#[derive(Clone, Debug)]
+pub struct PageInfo {
+    /// Where the page (header and compressed data) starts in [`EncodedChunk::bytes`].
+    pub start: usize,
+    /// Its length there.
+    pub len: usize,
+    /// Header plus uncompressed data (what Parquet counts as a chunk's uncompressed size).
+    pub uncompressed: usize,
+    /// The physical type of the values.
+    pub physical: PhysicalType,
+    /// Nulls in the page.
+    pub nulls: u64,
+    /// Smallest and largest value (None when every value is null).
+    pub range: Option<Range>,
+}
+
+/// The smallest and the largest value of a page or column chunk.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Range {
+    /// INT64.
+    Int(i64, i64),
+    /// DOUBLE.
+    Double(f64, f64),
+    /// BOOLEAN.
+    Bool(bool, bool),
+    /// BYTE_ARRAY (UTF-8), compared as bytes.
+    Str(Box<str>, Box<str>),
+}
+
+impl Range {
+    /// Widens `self` to include `other` (of the same type; another type is ignored).
+    pub fn merge(&mut self, other: &Range) {
+        match (self, other) {
+            (Range::Int(a, b), Range::Int(c, d)) => {
+                *a = (*a).min(*c);
+                *b = (*b).max(*d);
+            }
+            (Range::Double(a, b), Range::Double(c, d)) => {
+                // Never NaN (a NaN is a null).
+                *a = a.min(*c);
+                *b = b.max(*d);
+            }
+            (Range::Bool(a, b), Range::Bool(c, d)) => {
+                *a = *a && *c;
+                *b = *b || *d;
+            }
+            (Range::Str(a, b), Range::Str(c, d)) => {
+                if c.as_bytes() < a.as_bytes() {
+                    *a = c.clone();
+                }
+                if d.as_bytes() > b.as_bytes() {
+                    *b = d.clone();
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The statistics of a column chunk of type `physical` from its range and null count.
+pub fn statistics(physical: PhysicalType, range: Option<&Range>, nulls: u64) -> Statistics {
+    let nulls = Some(nulls);
+    match (physical, range) {
+        (PhysicalType::INT64, Some(Range::Int(a, b))) => {
+            Statistics::int64(Some(*a), Some(*b), None, nulls, false)
+        }
+        (PhysicalType::INT64, _) => Statistics::int64(None, None, None, nulls, false),
+        (PhysicalType::BOOLEAN, Some(Range::Bool(a, b))) => {
+            Statistics::boolean(Some(*a), Some(*b), None, nulls, false)
+        }
+        (PhysicalType::BOOLEAN, _) => Statistics::boolean(None, None, None, nulls, false),
+        (PhysicalType::BYTE_ARRAY, Some(Range::Str(a, b))) => Statistics::byte_array(
+            Some(ByteArray::from(a.as_bytes().to_vec())),
+            Some(ByteArray::from(b.as_bytes().to_vec())),
+            None,
+            nulls,
+            false,
+        ),
+        (PhysicalType::BYTE_ARRAY, _) => Statistics::byte_array(None, None, None, nulls, false),
+        (_, Some(Range::Double(a, b))) => {
+            Statistics::double(Some(*a), Some(*b), None, nulls, false)
+        }
+        _ => Statistics::double(None, None, None, nulls, false),
+    }
+}
+
+/// The pages of one chunk of rows: one per column, in schema order, back to back.
+#[derive(Debug)]
+pub struct EncodedChunk {
+    /// Rows (values per page, nulls included).
+    pub rows: u64,
+    /// The pages.
+    pub bytes: Vec<u8>,
+    /// Per column.
+    pub pages: Vec<PageInfo>,
+}
+
+/// Encodes chunks of rows into pages (one per worker: scratch buffers and a zstd context).
+pub struct PageEncoder {
+    zstd: zstd::bulk::Compressor<'static>,
+    /// The uncompressed page being built.
+    plain: Vec<u8>,
+    compressed: Vec<u8>,
+    /// The chunk's pages so far (headers by parquet-rs's page writer).
+    out: TrackedWrite<Vec<u8>>,
+}
+
+impl std::fmt::Debug for PageEncoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PageEncoder").finish_non_exhaustive()
+    }
+}
+
+impl PageEncoder {
+    /// An encoder (a zstd context at [`ZSTD_LEVEL`]).
+    pub fn new() -> io::Result<Self> {
+        Ok(PageEncoder {
+            zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,
+            plain: Vec::new(),
+            compressed: Vec::new(),
+            out: TrackedWrite::new(Vec::new()),
+        })
+    }
+
+    /// The pages of `rows` rows given column by column (every column `rows` long).
+    pub fn encode(
+        &mut self,
+        rows: usize,
+        columns: &mut dyn Iterator<Item = ColumnValues<'_>>,
+    ) -> PqResult<EncodedChunk> {
+        let mut pages = Vec::new();
+        let num_values = u32::try_from(rows)
+            .map_err(|_| ParquetError::General(format!("{rows} rows in one page")))?;
+        for (c, col) in columns.enumerate() {
+            let len = match col {
+                ColumnValues::Int(v) => v.len(),
+                ColumnValues::Double(v) => v.len(),
+                ColumnValues::Bool(v) => v.len(),
+                ColumnValues::Str { ids, .. } => ids.len(),
+            };
+            if len != rows {
+                return Err(ParquetError::General(format!(
+                    "column {c} has {len} values where the chunk has {rows} rows"
+                )));
+            }
+            let (physical, nulls, range) = self.plain_page(col);
+            self.compressed.clear();
+            self.compressed
+                .reserve(zstd::zstd_safe::compress_bound(self.plain.len()));
+            self.zstd
+                .compress_to_buffer(&self.plain[..], &mut self.compressed)?;
+            let page = Page::DataPage {
+                buf: Bytes::copy_from_slice(&self.compressed),
+                num_values,
+                encoding: Encoding::PLAIN,
+                def_level_encoding: Encoding::RLE,
+                rep_level_encoding: Encoding::RLE,
+                statistics: None,
+            };
+            let start = self.out.bytes_written();
+            let spec = SerializedPageWriter::new(&mut self.out)
+                .write_page(CompressedPage::new(page, self.plain.len()))?;
+            pages.push(PageInfo {
+                start,
+                len: self.out.bytes_written() - start,
+                uncompressed: spec.uncompressed_size,
+                physical,
+                nulls,
+                range,
+            });
+        }
+        self.out.flush()?;
+        let base = pages.first().map_or(0, |p| p.start);
+        pages.iter_mut().for_each(|p| p.start -= base);
+        let bytes = self.out.inner_mut();
+        let out = bytes.as_slice().to_vec();
+        bytes.clear();
+        Ok(EncodedChunk {
+            rows: rows as u64,
+            bytes: out,
+            pages,
+        })
+    }
+
+    /// Builds the uncompressed page of `col` in `self.plain`: its type, nulls and range.
+    fn plain_page(&mut self, col: ColumnValues<'_>) -> (PhysicalType, u64, Option<Range>) {
+        let p = &mut self.plain;
+        p.clear();
+        match col {
+            ColumnValues::Int(v) => {
+                levels(p, v.len(), 0, |_| true);
+                let at = p.len();
+                p.resize(at + v.len() * 8, 0);
+                for (d, x) in p[at..].chunks_exact_mut(8).zip(v) {
+                    d.copy_from_slice(&x.to_le_bytes());
+                }
+                let range = v.iter().min().zip(v.iter().max());
+                (
+                    PhysicalType::INT64,
+                    0,
+                    range.map(|(a, b)| Range::Int(*a, *b)),
+                )
+            }
+            ColumnValues::Double(v) => {
+                let nulls = v.iter().filter(|x| x.is_nan()).count();
+                levels(p, v.len(), nulls, |i| !v[i].is_nan());
+                let at = p.len();
+                p.resize(at + (v.len() - nulls) * 8, 0);
+                let out = p[at..].chunks_exact_mut(8);
+                if nulls == 0 {
+                    for (d, x) in out.zip(v) {
+                        d.copy_from_slice(&x.to_le_bytes());
+                    }
+                } else {
+                    for (d, x) in out.zip(v.iter().filter(|x| !x.is_nan())) {
+                        d.copy_from_slice(&x.to_le_bytes());
+                    }
+                }
+                let range = (nulls < v.len()).then(|| {
+                    let (lo, hi) = min_max(v);
+                    Range::Double(lo, hi)
+                });
+                (PhysicalType::DOUBLE, nulls as u64, range)
+            }
+            ColumnValues::Bool(v) => {
+                let nulls = v.iter().filter(|&&b| b > 1).count();
+                levels(p, v.len(), nulls, |i| v[i] <= 1);
+                let mut byte = 0u8;
+                let mut bit = 0;
+                let (mut any_false, mut any_true) = (false, false);
+                for &b in v.iter().filter(|&&b| b <= 1) {
+                    any_true |= b == 1;
+                    any_false |= b == 0;
+                    byte |= b << bit;
+                    bit += 1;
+                    if bit == 8 {
+                        p.push(byte);
+                        (byte, bit) = (0, 0);
+                    }
+                }
+                if bit > 0 {
+                    p.push(byte);
+                }
+                let range = (nulls < v.len()).then_some(Range::Bool(!any_false, any_true));
+                (PhysicalType::BOOLEAN, nulls as u64, range)
+            }
+            ColumnValues::Str { ids, labels } => {
+                let label = |id: u32| labels.get(id as usize);
+                let nulls = ids.iter().filter(|&&id| label(id).is_none()).count();
+                levels(p, ids.len(), nulls, |i| label(ids[i]).is_some());
+                let mut range: Option<(&str, &str)> = None;
+                let mut last = u32::MAX;
+                for &id in ids {
+                    let Some(s) = label(id) else { continue };
+                    // Labels are a few bytes: far from u32.
+                    p.extend_from_slice(&(s.len() as u32).to_le_bytes());
+                    p.extend_from_slice(s.as_bytes());
+                    if id != last {
+                        last = id;
+                        range = Some(match range {
+                            None => (s, s),
+                            Some((a, b)) => (
+                                if s.as_bytes() < a.as_bytes() { s } else { a },
+                                if s.as_bytes() > b.as_bytes() { s } else { b },
+                            ),
+                        });
+                    }
+                }
+                let range = range.map(|(a, b)| Range::Str(a.into(), b.into()));
+                (PhysicalType::BYTE_ARRAY, nulls as u64, range)
+            }
+        }
+    }
+}
+
+/// The smallest and the largest of the values of `v` that are not NaN (±infinity when all
+/// are): four independent accumulators, so that the comparisons do not wait on each other.
+fn min_max(v: &[f64]) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; 4];
+    let mut hi = [f64::NEG_INFINITY; 4];
+    let mut quads = v.chunks_exact(4);
+    for q in &mut quads {
+        for k in 0..4 {
+            // A NaN fails both comparisons and is skipped.
+            if q[k] < lo[k] {
+                lo[k] = q[k];
+            }
+            if q[k] > hi[k] {
+                hi[k] = q[k];
+            }
+        }
+    }
+    for &x in quads.remainder() {
+        if x < lo[0] {
+            lo[0] = x;
+        }
+        if x > hi[0] {
+            hi[0] = x;
+        }
+    }
+    let lo = lo
+        .iter()
+        .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
+    let hi = hi
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, &b| if b > a { b } else { a });
+    (lo, hi)
+}
+
+/// Appends the definition levels of `n` values (`valid(i)`: level 1, else 0; `nulls` of them
+/// 0) to `p` as the page's level section: a 4-byte little-endian length, then the
+/// RLE/bit-packed hybrid of bit width 1 (one RLE run when every level is the same, bit-packed
+/// runs otherwise, only the last one padded).
+fn levels(p: &mut Vec<u8>, n: usize, nulls: usize, valid: impl Fn(usize) -> bool) {
+    let at = p.len();
+    p.extend_from_slice(&[0; 4]);
+    if nulls == 0 || nulls == n {
+        varint(p, (n as u64) << 1);
+        p.push(u8::from(nulls == 0));
+    } else {
+        let mut i = 0;
+        while i < n {
+            let values = (n - i).min(GROUPS_PER_RUN * 8);
+            let groups = values.div_ceil(8);
+            varint(p, ((groups as u64) << 1) | 1);
+            for g in 0..groups {
+                let mut byte = 0u8;
+                for j in 0..8 {
+                    let k = i + g * 8 + j;
+                    if k < n && valid(k) {
+                        byte |= 1 << j;
+                    }
+                }
+                p.push(byte);
+            }
+            i += values;
+        }
+    }
+    let len = (p.len() - at - 4) as u32;
+    p[at..at + 4].copy_from_slice(&len.to_le_bytes());
+}
+
+/// ULEB128.
+fn varint(p: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        p.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    p.push(v as u8);
+}
+
+/// The sweep's Parquet pages: a [`ChunkEncoder`] for [`crate::run::sweep::run_encoded`] whose
+/// chunks go to [`super::TableWriter::append`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ParquetChunks;
+
+impl ParquetChunks {
+    /// Rows per chunk, and so per page: a divisor of [`super::ROW_GROUP_ROWS`] (so that no
+    /// chunk crosses a row group). On `benches/ex1_rolling_1e6.toml` 2048 rows cost less CPU
+    /// than 256, 512 or 1024 (fewer pages: less zstd set-up per page, smaller headers) and
+    /// give the smallest file (108 MB against 119 MB with 1024).
+    pub const ROWS: u64 = 2048;
+}
+
+impl ChunkEncoder for ParquetChunks {
+    type Worker = io::Result<PageEncoder>;
+    type Output = EncodedChunk;
+
+    fn worker(&self) -> io::Result<PageEncoder> {
+        PageEncoder::new()
+    }
+
+    fn chunk_rows(&self) -> u64 {
+        Self::ROWS
+    }
+
+    fn encode(
+        &self,
+        worker: &mut io::Result<PageEncoder>,
+        _first: u64,
+        columns: &mut crate::run::columns::ColumnBuilder,
+    ) -> Result<EncodedChunk, SweepError> {
+        let encoder = match worker {
+            Ok(e) => e,
+            Err(e) => return Err(SweepError::Write(io::Error::new(e.kind(), e.to_string()))),
+        };
+        columns
+            .finish_with(|rows, cols| encoder.encode(rows, cols))
+            .map_err(SweepError::Rows)?
+            .map_err(|e| SweepError::Write(super::into_io(e)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Decodes the level section written by `levels`.
+    fn decode_levels(p: &[u8], n: usize) -> Vec<bool> {
+        let len = u32::from_le_bytes([p[0], p[1], p[2], p[3]]) as usize;
+        assert_eq!(len, p.len() - 4);
+        let mut out = Vec::new();
+        let mut i = 4;
+        while out.len() < n {
+            let (mut h, mut shift) = (0u64, 0);
+            loop {
+                let b = p[i];
+                i += 1;
+                h |= u64::from(b & 0x7f) << shift;
+                shift += 7;
+                if b < 0x80 {
+                    break;
+                }
+            }
+            if h & 1 == 0 {
+                let v = p[i] == 1;
+                i += 1;
+                out.extend(std::iter::repeat_n(v, (h >> 1) as usize));
+            } else {
+                for _ in 0..(h >> 1) {
+                    out.extend((0..8).map(|j| p[i] >> j & 1 == 1));
+                    i += 1;
+                }
+            }
+        }
+        assert_eq!(i, p.len());
+        out.truncate(n);
+        out
+    }
+
+    #[test]
+    fn levels_round_trip() {
+        for n in [1usize, 7, 8, 9, 503, 504, 505, 1024, 2000] {
+            for pattern in 0..4 {
+                let valid = |i: usize| match pattern {
+                    0 => true,
+                    1 => false,
+                    2 => !i.is_multiple_of(3),
+                    _ => i + 1 != n,
+                };
+                let nulls = (0..n).filter(|&i| !valid(i)).count();
+                let mut p = Vec::new();
+                levels(&mut p, n, nulls, valid);
+                let want: Vec<bool> = (0..n).map(valid).collect();
+                assert_eq!(decode_levels(&p, n), want, "n {n}, pattern {pattern}");
+            }
+        }
+    }
+
+    #[test]
+    fn ranges_merge() {
+        let mut r = Range::Double(1.0, 2.0);
+        r.merge(&Range::Double(-3.0, 1.5));
+        assert_eq!(r, Range::Double(-3.0, 2.0));
+        let mut r = Range::Bool(true, true);
+        r.merge(&Range::Bool(false, false));
+        assert_eq!(r, Range::Bool(false, true));
+        let mut r = Range::Str("ok".into(), "ok".into());
+        r.merge(&Range::Str("infeasible".into(), "unstable".into()));
+        assert_eq!(r, Range::Str("infeasible".into(), "unstable".into()));
+    }
+}
