@@ -760,3 +760,90 @@ fn shards_merge_into_the_full_table_by_copying_row_groups() {
     ]);
     assert!(tables_equal(&table(&merged), &table(&full)));
 }
+
+/// The column chunk statistics that the writer computes from its pages (min, max, nulls) are
+/// those of the values read back, for every column of a table with nulls, booleans and strings.
+#[test]
+fn column_chunk_statistics_are_those_of_the_values() {
+    use parquet::file::statistics::Statistics;
+    let dir = tempfile::tempdir().unwrap();
+    let pq = dir.path().join("t.parquet");
+    run_ok(&[
+        "sweep",
+        "scenarios/fixture_bracket.toml",
+        "--quiet",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
+    let md = footer(&pq);
+    let batches = table(&pq);
+    assert_eq!(md.num_row_groups(), 1);
+    let rows = md.row_groups()[0].num_rows() as usize;
+    let (mut checked, mut mixed) = (0, 0);
+    for (c, meta) in md.row_groups()[0].columns().iter().enumerate() {
+        let stats = meta.statistics().expect("statistics per column chunk");
+        let col: Vec<&dyn Array> = batches.iter().map(|b| b.column(c).as_ref()).collect();
+        let nulls: usize = col.iter().map(|a| a.null_count()).sum();
+        assert_eq!(stats.null_count_opt(), Some(nulls as u64), "column {c}");
+        mixed += usize::from(nulls > 0 && nulls < rows);
+        match stats {
+            Statistics::Double(s) => {
+                let v: Vec<f64> = col
+                    .iter()
+                    .flat_map(|a| {
+                        let a = a.as_any().downcast_ref::<Float64Array>().unwrap();
+                        a.iter().flatten().collect::<Vec<_>>()
+                    })
+                    .collect();
+                let lo = v.iter().copied().reduce(f64::min);
+                let hi = v.iter().copied().reduce(f64::max);
+                assert_eq!(s.min_opt().copied(), lo, "column {c} min");
+                assert_eq!(s.max_opt().copied(), hi, "column {c} max");
+            }
+            Statistics::Int64(s) => {
+                let v: Vec<i64> = col
+                    .iter()
+                    .flat_map(|a| {
+                        let a = a.as_any().downcast_ref::<Int64Array>().unwrap();
+                        a.iter().flatten().collect::<Vec<_>>()
+                    })
+                    .collect();
+                assert_eq!(s.min_opt(), v.iter().min(), "column {c} min");
+                assert_eq!(s.max_opt(), v.iter().max(), "column {c} max");
+            }
+            Statistics::Boolean(s) => {
+                let v: Vec<bool> = col
+                    .iter()
+                    .flat_map(|a| {
+                        let a = a.as_any().downcast_ref::<BooleanArray>().unwrap();
+                        a.iter().flatten().collect::<Vec<_>>()
+                    })
+                    .collect();
+                assert_eq!(s.min_opt(), v.iter().min(), "column {c} min");
+                assert_eq!(s.max_opt(), v.iter().max(), "column {c} max");
+            }
+            Statistics::ByteArray(s) => {
+                let v: Vec<&str> = col
+                    .iter()
+                    .flat_map(|a| {
+                        let a = a.as_any().downcast_ref::<StringArray>().unwrap();
+                        a.iter().flatten().collect::<Vec<_>>()
+                    })
+                    .collect();
+                let bytes = |b: Option<&parquet::data_type::ByteArray>| {
+                    b.map(|b| std::str::from_utf8(b.data()).unwrap().to_owned())
+                };
+                let own = |s: Option<&&str>| s.map(|s| (*s).to_owned());
+                assert_eq!(bytes(s.min_opt()), own(v.iter().min()), "column {c} min");
+                assert_eq!(bytes(s.max_opt()), own(v.iter().max()), "column {c} max");
+            }
+            other => panic!("column {c}: statistics of another type: {other:?}"),
+        }
+        checked += 1;
+    }
+    assert!(checked > 40, "{checked} columns");
+    assert!(
+        mixed > 0,
+        "some column has nulls and values (bit-packed levels)"
+    );
+}

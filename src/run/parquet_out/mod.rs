@@ -89,8 +89,10 @@ pub const KEY_SHARD: &str = "graspopt.shard";
 /// The zstd level: a negative (fast) level leaves the literals of the high-entropy doubles
 /// uncompressed (no Huffman pass). On `benches/ex1_rolling_1e6.toml` zstd fell from 11 % to
 /// 5 % of the sweep's CPU samples against level 1, for a file 10 % larger (0.155 of the CSV
-/// instead of 0.141); level 3, zstd's default, costs about twice level 1.
-pub(crate) const ZSTD_LEVEL: i32 = -1;
+/// instead of 0.141); level 3, zstd's default, costs about twice level 1. With the pages of
+/// 2048 rows that the workers compress (see [`PageEncoder`]), −5 costs less CPU than −1 for a
+/// file 2 % larger (110.7 MB against 108.2 MB, 0.177 of the CSV).
+pub(crate) const ZSTD_LEVEL: i32 = -5;
 
 /// The `created_by` of the files.
 fn created_by() -> String {
