@@ -79,7 +79,7 @@
 //! | [`present`] | [`report`](present::report) (analyze text/JSON, detail forms, mode names), [`outline_report`](present::outline_report), [`sweep_report`](present::sweep_report) (the summary of a finished sweep), [`draw`](present::draw) (pictures: model → SVG) |
 //!
 //! The command line is not part of the library. `src/main.rs` parses the arguments, and the
-//! commands behind it (`src/cli/commands.rs`: reading files, choosing output paths, writing
+//! commands behind it (`src/cli/commands/`: reading files, choosing output paths, writing
 //! atomically, mapping errors to exit codes) are CLI glue compiled only into the binary; they
 //! call the modules above and nothing else.
 

@@ -1,4 +1,4 @@
-//! The general route (src/stiffness/general.rs, every n ≥ 2) against the two-joint closed forms
+//! The general route (src/stiffness/general/, every n ≥ 2) against the two-joint closed forms
 //! of src/stiffness/mod.rs, which the one entry point takes for two joints: equal to 1e-12 on every
 //! shipped scenario and on random grasps. Then the general route's limits, invariances and
 //! internal stability.

@@ -24,7 +24,7 @@
 //! fixed-size matrices; [`FingerState`] and the terms are public for the derived analyses of
 //! two-joint fingers (`design`, `detail`).
 //!
-//! The general route lives in `src/stiffness/general.rs` as the child module [`general`]
+//! The general route lives in `src/stiffness/general/` as the child module [`general`]
 //! (it uses the input and result types defined here).
 
 use crate::math::geometry::{perp, Mat2, Mat3, Pose, Vec2, Vec3};

@@ -1,4 +1,4 @@
-//! Random fingers of 2–5 joints for the tests of the general route (src/stiffness/general.rs)
+//! Random fingers of 2–5 joints for the tests of the general route (src/stiffness/general/)
 //! and of the exact route (src/exact.rs): mixed revolute/prismatic joints with offsets, both
 //! contact modes, object curvature of both signs and zero, a pushing force (normal when
 //! sliding, with shear when rolling) and a random SPD stiffness matrix.
