@@ -21,7 +21,7 @@ const LAYERS: [&str; 10] = [
     "present",
 ];
 
-/// The modules of `src/` two levels deep (`run::sweep` for `src/run/sweep.rs`, `model` for
+/// The modules of `src/` two levels deep (`run::point` for `src/run/point.rs`, `model` for
 /// `src/model/mod.rs`, `mechanics::shape` for everything under `src/mechanics/shape/`), each
 /// with the text of its files; `cli` for the binary's glue.
 fn modules() -> BTreeMap<String, String> {

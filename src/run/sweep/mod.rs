@@ -3,7 +3,7 @@
 //!
 //! Points are cut into chunks of consecutive indices. Every rayon worker (one
 //! [`PointEvaluator`] each) takes the next chunk, evaluates it and formats its CSV rows; the
-//! calling thread writes the chunks in index order from a reorder buffer, and a worker never
+//! calling thread writes the chunks in index order from a reorder buffer (`reorder.rs`), and a worker never
 //! runs more than a small window of chunks ahead of the writer. Memory is bounded by that
 //! window whatever the grid size, and every row depends on its index only, so the output is
 //! byte-identical for any thread count.
@@ -33,14 +33,14 @@ use crate::run::point::PointEvaluator;
 use crate::run::row::write_row;
 use crate::scenario::Scenario;
 use std::cmp::{Ordering, Reverse};
-use std::collections::{BTreeMap, BinaryHeap};
+use std::collections::BinaryHeap;
 use std::io::Write;
 use std::num::NonZeroUsize;
 use std::ops::Range;
 use std::path::Path;
 use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
-use std::sync::{Condvar, Mutex};
+use std::sync::Mutex;
 use thiserror::Error;
 
 pub use arrow_array::RecordBatch;
@@ -617,10 +617,7 @@ fn run_rows<E: ChunkEncoder>(
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
     let next_chunk = AtomicU64::new(0);
-    let order = Reorder {
-        state: Mutex::new(ReorderState::default()),
-        changed: Condvar::new(),
-    };
+    let order = Reorder::new();
     let buffers: BufferPool = Mutex::new(Vec::new());
     let mut counts = [0u64; Status::ALL.len()];
     let mut top = TopK::new(opts.top);
@@ -696,144 +693,8 @@ fn run_rows<E: ChunkEncoder>(
     })
 }
 
-/// Stops the reorder buffer when dropped (also while unwinding).
-struct StopOnDrop<'a, O>(&'a Reorder<O>);
-
-impl<O> Drop for StopOnDrop<'_, O> {
-    fn drop(&mut self) {
-        self.0.stop();
-    }
-}
-
-/// Chunks evaluated out of order, waiting to be written in order.
-struct ReorderState<O> {
-    /// The next chunk the writer needs.
-    next: u64,
-    /// Finished chunks not yet written.
-    ready: BTreeMap<u64, ChunkOut<O>>,
-    /// The writer has stopped (done or failed).
-    stopped: bool,
-}
-
-impl<O> Default for ReorderState<O> {
-    fn default() -> Self {
-        ReorderState {
-            next: 0,
-            ready: BTreeMap::new(),
-            stopped: false,
-        }
-    }
-}
-
-/// The bounded reorder buffer between the workers and the writer.
-struct Reorder<O> {
-    state: Mutex<ReorderState<O>>,
-    changed: Condvar,
-}
-
-impl<O> Reorder<O> {
-    fn lock(&self) -> std::sync::MutexGuard<'_, ReorderState<O>> {
-        self.state.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// Blocks while chunk `c` is `window` or more chunks ahead of the writer; false if the
-    /// writer has stopped.
-    fn wait_for_room(&self, c: u64, window: u64) -> bool {
-        let mut st = self.lock();
-        while !st.stopped && c >= st.next + window {
-            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
-        }
-        !st.stopped
-    }
-
-    fn put(&self, c: u64, out: ChunkOut<O>) {
-        self.lock().ready.insert(c, out);
-        self.changed.notify_all();
-    }
-
-    /// Waits for chunk `c` (the next in order) and removes it.
-    fn take(&self, c: u64) -> Option<ChunkOut<O>> {
-        let mut st = self.lock();
-        loop {
-            if let Some(out) = st.ready.remove(&c) {
-                st.next = c + 1;
-                drop(st);
-                self.changed.notify_all();
-                return Some(out);
-            }
-            if st.stopped {
-                return None;
-            }
-            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
-        }
-    }
-
-    fn stop(&self) {
-        self.lock().stopped = true;
-        self.changed.notify_all();
-    }
-}
+mod reorder;
+use reorder::{Reorder, StopOnDrop};
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shards_partition_the_grid() {
-        for len in [0u64, 1, 7, 100, 1001] {
-            for n in 1..6 {
-                let mut next = 0;
-                for k in 0..n {
-                    let r = Shard { k, n }.range(len);
-                    assert_eq!(r.start, next);
-                    next = r.end;
-                }
-                assert_eq!(next, len);
-            }
-        }
-        assert_eq!("1/3".parse(), Ok(Shard { k: 1, n: 3 }));
-        assert_eq!(" 2 / 5 ".parse(), Ok(Shard { k: 2, n: 5 }));
-        assert_eq!(Shard { k: 2, n: 5 }.to_string(), "2/5");
-        for bad in ["3/3", "0/0", "a/b", "1", "-1/3", "1/3/4"] {
-            assert_eq!(
-                bad.parse::<Shard>(),
-                Err(ShardError {
-                    given: bad.to_owned()
-                }),
-                "{bad}"
-            );
-        }
-    }
-
-    #[test]
-    fn top_k_keeps_best_and_breaks_ties_by_index() {
-        let mut t = TopK::new(2);
-        for (i, s) in [(0, 1.0), (1, 3.0), (2, 3.0), (3, 2.0), (4, 3.0)] {
-            t.push(Ranked {
-                index: i,
-                score: s,
-                lambda_min: s,
-                row: Vec::new(),
-            });
-        }
-        let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
-        assert_eq!(v, vec![1, 2]);
-    }
-
-    #[test]
-    fn a_list_longer_than_the_points_holds_them_all_in_their_own_room() {
-        // `[select] top = 1000000000` once reserved 48 GB before the first point.
-        let mut t = TopK::new(1_000_000_000);
-        assert!(t.heap.capacity() <= TopK::PREALLOCATED + 1);
-        for (i, s) in [(0, 2.0), (1, 1.0), (2, 3.0)] {
-            t.push(Ranked {
-                index: i,
-                score: s,
-                lambda_min: s,
-                row: Vec::new(),
-            });
-        }
-        let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
-        assert_eq!(v, vec![2, 0, 1]);
-    }
-}
+mod tests;
