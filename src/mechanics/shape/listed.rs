@@ -122,7 +122,7 @@ impl Span {
 /// A piece or an edge named by `at = { piece = K, t }` or `at = { edge = K, t }`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PieceRef {
-    /// Listed piece `K` ([`Outline::pieces`]).
+    /// Listed piece `K` ([`Outline::pieces`](super::Outline::pieces)).
     Piece(usize),
     /// Edge `K` of a rectangle (0 right, 1 top, 2 left, 3 bottom) or a polygon
     /// (`vertices[K] → vertices[K+1]`): the straight part between its fillets.

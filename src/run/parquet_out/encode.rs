@@ -150,7 +150,7 @@ impl std::fmt::Debug for PageEncoder {
 }
 
 impl PageEncoder {
-    /// An encoder (a zstd context at [`ZSTD_LEVEL`]).
+    /// An encoder (a zstd context at `ZSTD_LEVEL`).
     pub fn new() -> io::Result<Self> {
         Ok(PageEncoder {
             zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,

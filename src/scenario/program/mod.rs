@@ -574,7 +574,7 @@ impl PointProgram {
     /// (`[select] robust`): `offsets[v]` holds δ_j, the offset of perturbation j = 0, 1, …
     /// of variable v (empty, or past the end of `offsets`, where v is not perturbed). A
     /// finger whose tabled variable is perturbed gets an entry per (value, perturbation),
-    /// as many perturbations as fit in [`MAX_PERTURBED`] entries (at least perturbation 0);
+    /// as many perturbations as fit in `MAX_PERTURBED` entries (at least perturbation 0);
     /// the point's perturbation is set with [`PlanMemo::set_sample`] (see `memo.rs`).
     pub fn memo_perturbed(&self, offsets: &[Vec<f64>]) -> PlanMemo {
         let fingers: Vec<Option<FingerTable>> = self
