@@ -52,6 +52,15 @@ pub fn table_output(
     }
 }
 
+/// Opens a partial for reading and appending.
+fn open_partial(partial: &Path) -> Result<std::fs::File, CommandError> {
+    std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(partial)
+        .map_err(|e| CommandError::io(partial, e))
+}
+
 /// Opens `<csv>.partial` for a resumed run: checks what a killed run left there, cuts a torn
 /// last line and returns the file positioned after the kept rows, with the kept rows'
 /// summary. The partial is not modified when it cannot be resumed.
@@ -66,11 +75,7 @@ pub(super) fn reopen_partial(
         file: partial.to_path_buf(),
         source,
     };
-    let mut file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(partial)
-        .map_err(|e| CommandError::io(partial, e))?;
+    let mut file = open_partial(partial)?;
     let range = opts.shard.range(scenario.len());
     // The kept rows are scanned in parallel pieces, on as many threads as the sweep uses.
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -158,11 +163,7 @@ pub(super) fn reopen_parquet_partial(
     CommandError,
 > {
     use graspopt::run::parquet_out::{scan_partial, TableWriter};
-    let mut file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(partial)
-        .map_err(|e| CommandError::io(partial, e))?;
+    let mut file = open_partial(partial)?;
     let range = opts.shard.range(scenario.len());
     let kept = scan_partial(&mut file, scenario, &kv, range, opts.top).map_err(|source| {
         CommandError::Resume {
