@@ -115,14 +115,7 @@ pub(super) fn draw_chain(
         };
         push(items, role, shape);
     }
-    push(
-        items,
-        Role::Tip,
-        Shape::Circle {
-            centre: g.tip_centre,
-            radius: g.tip_radius,
-        },
-    );
+    items.push(tip_circle(g));
     (g.tip_centre, label_at)
 }
 

@@ -584,6 +584,17 @@ pub fn finger_geometry(finger: &Finger, object: &Pose) -> Option<FingerGeometry>
     })
 }
 
+/// The fingertip circle of a finger or a locator.
+fn tip_circle(g: &FingerGeometry) -> Item {
+    Item {
+        role: Role::Tip,
+        shape: Shape::Circle {
+            centre: g.tip_centre,
+            radius: g.tip_radius,
+        },
+    }
+}
+
 /// A locator as a pin: a stem from its tip centre away from the object to a ground line across
 /// the normal with three hatch strokes, its label beyond, and its tip circle.
 fn pin(items: &mut Vec<Item>, g: &FingerGeometry, size: f64) -> (Vec2, Vec2) {
@@ -618,14 +629,7 @@ fn pin(items: &mut Vec<Item>, g: &FingerGeometry, size: f64) -> (Vec2, Vec2) {
             },
         );
     }
-    push(
-        items,
-        Role::Tip,
-        Shape::Circle {
-            centre: g.tip_centre,
-            radius: g.tip_radius,
-        },
-    );
+    items.push(tip_circle(g));
     // The label's wish: it names the tip, beside the ground mark.
     (g.tip_centre, ground + n * (0.03 * size) + t * half)
 }
