@@ -264,20 +264,46 @@ impl std::fmt::Display for Invalid {
 /// filled. Allocation-free; where every output is finite (the common case) one branch-free
 /// pass over them decides it.
 pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
+    first_non_finite_of(a, Outputs::All)
+}
+
+/// [`first_non_finite`] of the outputs that completing a point adds to an analysis whose
+/// other outputs are finite (the modal outputs where `modal`, and [`Analysis::plan`]): the
+/// same answer as [`first_non_finite`] there, without a second pass over the rest.
+pub fn first_non_finite_added(a: &Analysis, modal: bool) -> Option<(&'static str, Option<usize>)> {
+    first_non_finite_of(a, Outputs::Added { modal })
+}
+
+/// The outputs a search for a non-finite value looks at.
+#[derive(Clone, Copy)]
+enum Outputs {
+    /// All of them.
+    All,
+    /// The planning outputs, and the modal ones where `modal`.
+    Added { modal: bool },
+}
+
+fn first_non_finite_of(a: &Analysis, scope: Outputs) -> Option<(&'static str, Option<usize>)> {
     if a.status == Status::InvalidInput {
         return None;
     }
-    // x·0 is ±0 for a finite x and NaN for ±∞ and NaN.
-    let mut poison = 0.0;
-    visit_outputs(a, |_, _, v| {
-        poison += v.iter().fold(0.0, |acc, &x| acc + x * 0.0);
+    // The exponent field of a finite double is not all ones: adding its lowest bit to it
+    // carries into the sign bit only for ±∞ and NaN. Integer OR and add: no dependency on a
+    // floating-point latency, and no branch.
+    const EXPONENT: u64 = 0x7FF0_0000_0000_0000;
+    const LOWEST: u64 = 0x0010_0000_0000_0000;
+    let mut poison = 0u64;
+    visit_outputs(a, scope, |_, _, v| {
+        poison |= v.iter().fold(0, |acc, x| {
+            acc | (x.to_bits() & EXPONENT).wrapping_add(LOWEST)
+        });
         true
     });
-    if poison == 0.0 {
+    if poison >> 63 == 0 {
         return None;
     }
     let mut found = None;
-    visit_outputs(a, |what, finger, v| {
+    visit_outputs(a, scope, |what, finger, v| {
         let finite = v.iter().all(|x| x.is_finite());
         if !finite {
             found = Some((what, finger));
@@ -287,53 +313,73 @@ pub fn first_non_finite(a: &Analysis) -> Option<(&'static str, Option<usize>)> {
     found
 }
 
-/// Every output of `a` in the order [`first_non_finite`] names them, as (name, finger,
-/// values), until `visit` returns `false`: the top-level values (G and the residual where the
-/// analysis ran), then each finger's analysis values, each finger's q̄, then each finger's
-/// planning outputs.
-fn visit_outputs(a: &Analysis, mut visit: impl FnMut(&'static str, Option<usize>, &[f64]) -> bool) {
+/// Every output of `a` in `scope` in the order [`first_non_finite`] names them, as (name,
+/// finger, values), until `visit` returns `false`: the top-level values (G and the residual
+/// where the analysis ran), then each finger's analysis values, each finger's q̄, then each
+/// finger's planning outputs.
+fn visit_outputs(
+    a: &Analysis,
+    scope: Outputs,
+    mut visit: impl FnMut(&'static str, Option<usize>, &[f64]) -> bool,
+) {
     let one = std::slice::from_ref;
-    let analysed = !a.fingers().is_empty();
     let empty: &[f64] = &[];
-    let (values, vectors) = a.eigen.as_ref().map_or((empty, empty), |e| {
-        (e.values.as_slice(), e.vectors.as_slice())
-    });
-    let top: [(&'static str, &[f64]); 10] = [
-        ("G", if analysed { a.g.as_slice() } else { empty }),
-        ("residual", if analysed { one(&a.residual) } else { empty }),
-        ("H", a.h.as_ref().map_or(empty, |h| h.as_slice())),
-        ("eigenvalues", values),
-        ("eigenvalues", vectors),
-        ("weighted_lambda_min", a.weighted_lambda_min.as_slice()),
+    let modal: [(&'static str, &[f64]); 2] = [
         ("modal_lambda_min", a.modal_lambda_min.as_slice()),
         ("natural_freq_min", a.natural_freq_min.as_slice()),
-        ("force_objective", a.force_objective.as_slice()),
-        ("force_gap", a.force_gap.as_slice()),
     ];
-    for (what, v) in top {
-        if !visit(what, None, v) {
-            return;
-        }
-    }
-    for (i, fo) in a.fingers().iter().enumerate() {
-        let st = &fo.stiffness;
-        let values: [(&'static str, &[f64]); 6] = [
-            ("force", fo.force.as_slice()),
-            ("tau", &st.tau),
-            ("q_c", &st.q_c),
-            ("G", st.g.as_slice()),
-            ("H", st.h.as_ref().map_or(empty, |h| h.as_slice())),
-            ("u_alpha_alpha", st.u_alpha_alpha.as_slice()),
-        ];
-        for (what, v) in values {
-            if !visit(what, Some(i), v) {
-                return;
+    match scope {
+        Outputs::Added { modal: false } => {}
+        Outputs::Added { modal: true } => {
+            for (what, v) in modal {
+                if !visit(what, None, v) {
+                    return;
+                }
             }
         }
-    }
-    for (i, fo) in a.fingers().iter().enumerate() {
-        if !visit("q_rest", Some(i), &fo.stiffness.q_rest) {
-            return;
+        Outputs::All => {
+            let analysed = !a.fingers().is_empty();
+            let (values, vectors) = a.eigen.as_ref().map_or((empty, empty), |e| {
+                (e.values.as_slice(), e.vectors.as_slice())
+            });
+            let top: [(&'static str, &[f64]); 6] = [
+                ("G", if analysed { a.g.as_slice() } else { empty }),
+                ("residual", if analysed { one(&a.residual) } else { empty }),
+                ("H", a.h.as_ref().map_or(empty, |h| h.as_slice())),
+                ("eigenvalues", values),
+                ("eigenvalues", vectors),
+                ("weighted_lambda_min", a.weighted_lambda_min.as_slice()),
+            ];
+            let rest: [(&'static str, &[f64]); 2] = [
+                ("force_objective", a.force_objective.as_slice()),
+                ("force_gap", a.force_gap.as_slice()),
+            ];
+            for (what, v) in top.into_iter().chain(modal).chain(rest) {
+                if !visit(what, None, v) {
+                    return;
+                }
+            }
+            for (i, fo) in a.fingers().iter().enumerate() {
+                let st = &fo.stiffness;
+                let values: [(&'static str, &[f64]); 6] = [
+                    ("force", fo.force.as_slice()),
+                    ("tau", &st.tau),
+                    ("q_c", &st.q_c),
+                    ("G", st.g.as_slice()),
+                    ("H", st.h.as_ref().map_or(empty, |h| h.as_slice())),
+                    ("u_alpha_alpha", st.u_alpha_alpha.as_slice()),
+                ];
+                for (what, v) in values {
+                    if !visit(what, Some(i), v) {
+                        return;
+                    }
+                }
+            }
+            for (i, fo) in a.fingers().iter().enumerate() {
+                if !visit("q_rest", Some(i), &fo.stiffness.q_rest) {
+                    return;
+                }
+            }
         }
     }
     for (i, p) in a.plan().iter().enumerate() {

@@ -6,7 +6,7 @@
 //! go through it, so a sweep row and `analyze` of the same point agree exactly.
 
 use crate::analysis::detail::{grasp_detail_into, GraspDetail};
-use crate::analysis::{analyze_into, first_non_finite, Analysis, Invalid};
+use crate::analysis::{analyze_into, first_non_finite, first_non_finite_added, Analysis, Invalid};
 use crate::forces::equilibrium::{
     AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus,
 };
@@ -332,22 +332,31 @@ impl<'s> PointEvaluator<'s> {
     /// holds where nothing was built. Also the modal outputs where
     /// [`PointEvaluator::evaluate_unplanned`] left them.
     pub(crate) fn complete_plan(&mut self) {
-        if std::mem::take(&mut self.modal_deferred) {
+        let modal = std::mem::take(&mut self.modal_deferred);
+        if modal {
             self.modal_outputs();
         }
         self.plan_outputs();
-        self.settle();
+        // The rest was found finite where the grasp was evaluated (`evaluate_grasp`).
+        let found = first_non_finite_added(&self.analysis, modal);
+        self.settle_with(found);
     }
 
     /// The outputs of the last point are complete: a non-finite value among them (an
     /// overflow that no rule of the format foresaw) makes the point `invalid_input`, with the
     /// value's name as the reason, so that no output says `ok` (or `stable`) next to a NaN
     /// or an infinity. The one check of every output, run where a point's outputs are
-    /// complete (the end of [`PointEvaluator::evaluate_grasp`], and again once
-    /// [`PointEvaluator::complete_plan`] has added the planning and deferred modal outputs).
+    /// complete: the end of [`PointEvaluator::evaluate_grasp`]; [`PointEvaluator::complete_plan`]
+    /// then checks the planning and deferred modal outputs it adds ([`first_non_finite_added`]).
     /// Allocation-free.
     fn settle(&mut self) {
-        if let Some((what, finger)) = first_non_finite(&self.analysis) {
+        let found = first_non_finite(&self.analysis);
+        self.settle_with(found);
+    }
+
+    /// [`PointEvaluator::settle`] with the non-finite output already sought.
+    fn settle_with(&mut self, found: Option<(&'static str, Option<usize>)>) {
+        if let Some((what, finger)) = found {
             let robust = self.analysis.robust.take();
             self.analysis.reset(Status::InvalidInput);
             self.analysis.robust = robust;
