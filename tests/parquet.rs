@@ -799,6 +799,16 @@ fn column_chunk_statistics_are_those_of_the_values() {
                 let hi = v.iter().copied().reduce(f64::max);
                 assert_eq!(s.min_opt().copied(), lo, "column {c} min");
                 assert_eq!(s.max_opt().copied(), hi, "column {c} max");
+                assert_eq!(
+                    s.nan_count_opt(),
+                    Some(0),
+                    "column {c}: no NaN, and said so"
+                );
+                assert!(
+                    meta.encodings()
+                        .any(|e| e == parquet::basic::Encoding::BYTE_STREAM_SPLIT),
+                    "column {c}: DOUBLE values byte-stream split"
+                );
             }
             Statistics::Int64(s) => {
                 let v: Vec<i64> = col

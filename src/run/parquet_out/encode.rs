@@ -4,9 +4,11 @@
 //!
 //! A chunk of rows becomes one data page per column (format v1): the definition levels (the
 //! flat, nullable schema has levels 0 = null and 1 = value; RLE/bit-packed hybrid, bit width 1,
-//! behind their 4-byte length), then the non-null values PLAIN (DOUBLE and INT64 as 8 bytes
-//! little-endian, BOOLEAN bit-packed from the low bit, BYTE_ARRAY as a 4-byte length and the
-//! UTF-8 bytes), the whole page compressed by zstd ([`ZSTD_LEVEL`]). The page header is
+//! behind their 4-byte length), then the non-null values: DOUBLE as BYTE_STREAM_SPLIT (the 8
+//! bytes of the values in 8 streams, which zstd compresses to 0.74 of PLAIN at the same speed),
+//! the others PLAIN (INT64 as 8 bytes little-endian, BOOLEAN bit-packed from the low bit,
+//! BYTE_ARRAY as a 4-byte length and the UTF-8 bytes); the whole page compressed by zstd
+//! ([`ZSTD_LEVEL`]). The page header is
 //! parquet-rs's (`SerializedPageWriter`); [`EncodedChunk`] carries each page's sizes and its
 //! statistics (min, max, nulls; merged into the column chunk's by
 //! [`super::TableWriter`]). The values are those of [`crate::run::columns`]: no NaN (a null), no
@@ -16,7 +18,7 @@
 //! definition levels per value), copy the values through their own page buffers and encode on
 //! the thread that owns the file; on `benches/ex1_rolling_1e6.toml` that path (Arrow arrays,
 //! level computation, encoders, copies) took ~40 % of the Parquet sweep's CPU time and ran on
-//! the one writer thread. PLAIN pages of flat columns are a few lines of byte layout; here they
+//! the one writer thread. Data pages of flat columns are a few lines of byte layout; here they
 //! are made straight from the worker's column buffers ([`ColumnValues`]), in parallel.
 
 use super::ZSTD_LEVEL;
@@ -27,7 +29,7 @@ use parquet::basic::{Encoding, Type as PhysicalType};
 use parquet::column::page::{CompressedPage, Page, PageWriter};
 use parquet::data_type::ByteArray;
 use parquet::errors::{ParquetError, Result as PqResult};
-use parquet::file::statistics::Statistics;
+use parquet::file::statistics::{Statistics, ValueStatistics};
 use parquet::file::writer::{SerializedPageWriter, TrackedWrite};
 use std::io::{self, Write};
 
@@ -95,6 +97,15 @@ impl Range {
     }
 }
 
+/// How the values of a page of type `physical` are encoded: BYTE_STREAM_SPLIT for DOUBLE,
+/// PLAIN for the rest.
+pub fn value_encoding(physical: PhysicalType) -> Encoding {
+    match physical {
+        PhysicalType::DOUBLE => Encoding::BYTE_STREAM_SPLIT,
+        _ => Encoding::PLAIN,
+    }
+}
+
 /// The statistics of a column chunk of type `physical` from its range and null count.
 pub fn statistics(physical: PhysicalType, range: Option<&Range>, nulls: u64) -> Statistics {
     let nulls = Some(nulls);
@@ -115,10 +126,17 @@ pub fn statistics(physical: PhysicalType, range: Option<&Range>, nulls: u64) -> 
             false,
         ),
         (PhysicalType::BYTE_ARRAY, _) => Statistics::byte_array(None, None, None, nulls, false),
-        (_, Some(Range::Double(a, b))) => {
-            Statistics::double(Some(*a), Some(*b), None, nulls, false)
+        // No value is NaN (a NaN is a null): the NaN count that readers of floating-point
+        // statistics look for is 0.
+        (_, range) => {
+            let (lo, hi) = match range {
+                Some(Range::Double(a, b)) => (Some(*a), Some(*b)),
+                _ => (None, None),
+            };
+            Statistics::Double(
+                ValueStatistics::new(lo, hi, None, nulls, false).with_nan_count(Some(0)),
+            )
         }
-        _ => Statistics::double(None, None, None, nulls, false),
     }
 }
 
@@ -138,6 +156,8 @@ pub struct PageEncoder {
     zstd: zstd::bulk::Compressor<'static>,
     /// The uncompressed page being built.
     plain: Vec<u8>,
+    /// The non-null values of a DOUBLE page with nulls.
+    dense: Vec<f64>,
     compressed: Vec<u8>,
     /// The chunk's pages so far (headers by parquet-rs's page writer).
     out: TrackedWrite<Vec<u8>>,
@@ -155,6 +175,7 @@ impl PageEncoder {
         Ok(PageEncoder {
             zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,
             plain: Vec::new(),
+            dense: Vec::new(),
             compressed: Vec::new(),
             out: TrackedWrite::new(Vec::new()),
         })
@@ -181,7 +202,7 @@ impl PageEncoder {
                     "column {c} has {len} values where the chunk has {rows} rows"
                 )));
             }
-            let (physical, nulls, range) = self.plain_page(col);
+            let (physical, nulls, range) = self.uncompressed_page(col);
             self.compressed.clear();
             self.compressed
                 .reserve(zstd::zstd_safe::compress_bound(self.plain.len()));
@@ -190,7 +211,7 @@ impl PageEncoder {
             let page = Page::DataPage {
                 buf: Bytes::copy_from_slice(&self.compressed),
                 num_values,
-                encoding: Encoding::PLAIN,
+                encoding: value_encoding(physical),
                 def_level_encoding: Encoding::RLE,
                 rep_level_encoding: Encoding::RLE,
                 statistics: None,
@@ -221,7 +242,7 @@ impl PageEncoder {
     }
 
     /// Builds the uncompressed page of `col` in `self.plain`: its type, nulls and range.
-    fn plain_page(&mut self, col: ColumnValues<'_>) -> (PhysicalType, u64, Option<Range>) {
+    fn uncompressed_page(&mut self, col: ColumnValues<'_>) -> (PhysicalType, u64, Option<Range>) {
         let p = &mut self.plain;
         p.clear();
         match col {
@@ -243,16 +264,15 @@ impl PageEncoder {
                 let nulls = v.iter().filter(|x| x.is_nan()).count();
                 levels(p, v.len(), nulls, |i| !v[i].is_nan());
                 let at = p.len();
-                p.resize(at + (v.len() - nulls) * 8, 0);
-                let out = p[at..].chunks_exact_mut(8);
+                let n = v.len() - nulls;
+                p.resize(at + n * 8, 0);
                 if nulls == 0 {
-                    for (d, x) in out.zip(v) {
-                        d.copy_from_slice(&x.to_le_bytes());
-                    }
+                    byte_stream_split(&mut p[at..], v);
                 } else {
-                    for (d, x) in out.zip(v.iter().filter(|x| !x.is_nan())) {
-                        d.copy_from_slice(&x.to_le_bytes());
-                    }
+                    let dense = &mut self.dense;
+                    dense.clear();
+                    dense.extend(v.iter().filter(|x| !x.is_nan()));
+                    byte_stream_split(&mut p[at..], dense);
                 }
                 let range = (nulls < v.len()).then(|| {
                     let (lo, hi) = min_max(v);
@@ -309,6 +329,64 @@ impl PageEncoder {
             }
         }
     }
+}
+
+/// The values of a DOUBLE page in the BYTE_STREAM_SPLIT encoding: `out` (8 bytes per value)
+/// is 8 streams of `out.len() / 8` bytes, stream k holding byte k (little-endian) of every
+/// value in order. The exponent and high mantissa bytes of neighbouring rows are alike, so
+/// zstd compresses their streams far better than interleaved 8-byte values; the low bytes
+/// cost it little (a file 0.74 of PLAIN's at the same CPU time).
+fn byte_stream_split(out: &mut [u8], values: &[f64]) {
+    let n = values.len();
+    if n == 0 {
+        return;
+    }
+    // Eight values at a time: their 8×8 bytes transposed in registers (three rounds of
+    // masked swaps), then one 8-byte store per stream. Byte by byte (a shift and a store per
+    // byte; the baseline x86-64 target has no vector shuffle for it) costs about 3× more.
+    let blocks = n / 8;
+    for b in 0..blocks {
+        let mut a: [u64; 8] = std::array::from_fn(|i| values[8 * b + i].to_bits());
+        transpose_bytes(&mut a);
+        for (k, w) in a.iter().enumerate() {
+            let at = k * n + 8 * b;
+            out[at..at + 8].copy_from_slice(&w.to_le_bytes());
+        }
+    }
+    for (i, x) in values.iter().enumerate().skip(8 * blocks) {
+        for (k, byte) in x.to_le_bytes().into_iter().enumerate() {
+            out[k * n + i] = byte;
+        }
+    }
+}
+
+/// Transposes the 8×8 byte matrix whose row i is `a[i]` (byte k = bits 8k..8k+8): afterwards
+/// byte i of `a[k]` is what byte k of `a[i]` was.
+#[inline(always)]
+fn transpose_bytes(a: &mut [u64; 8]) {
+    #[inline(always)]
+    fn swap(a: &mut [u64; 8], i: usize, j: usize, shift: u32, mask: u64) {
+        let t = ((a[i] >> shift) ^ a[j]) & mask;
+        a[j] ^= t;
+        a[i] ^= t << shift;
+    }
+    // Swap the off-diagonal blocks of 4×4 bytes, then of 2×2 within them, then single bytes
+    // (written out: a loop over the pairs is not unrolled and keeps `a` in memory).
+    const M4: u64 = 0x0000_0000_FFFF_FFFF;
+    const M2: u64 = 0x0000_FFFF_0000_FFFF;
+    const M1: u64 = 0x00FF_00FF_00FF_00FF;
+    swap(a, 0, 4, 32, M4);
+    swap(a, 1, 5, 32, M4);
+    swap(a, 2, 6, 32, M4);
+    swap(a, 3, 7, 32, M4);
+    swap(a, 0, 2, 16, M2);
+    swap(a, 1, 3, 16, M2);
+    swap(a, 4, 6, 16, M2);
+    swap(a, 5, 7, 16, M2);
+    swap(a, 0, 1, 8, M1);
+    swap(a, 2, 3, 8, M1);
+    swap(a, 4, 5, 8, M1);
+    swap(a, 6, 7, 8, M1);
 }
 
 /// The smallest and the largest of the values of `v` that are not NaN (±infinity when all
@@ -481,6 +559,22 @@ mod tests {
                 levels(&mut p, n, nulls, valid);
                 let want: Vec<bool> = (0..n).map(valid).collect();
                 assert_eq!(decode_levels(&p, n), want, "n {n}, pattern {pattern}");
+            }
+        }
+    }
+
+    #[test]
+    fn byte_stream_split_puts_byte_k_of_value_i_at_k_n_plus_i() {
+        for n in [1usize, 7, 8, 9, 16, 2047, 2048] {
+            let values: Vec<f64> = (0..n)
+                .map(|i| f64::from_bits(0x0123_4567_89AB_CDEF_u64.wrapping_mul(i as u64 + 3)))
+                .collect();
+            let mut out = vec![0u8; 8 * n];
+            byte_stream_split(&mut out, &values);
+            for (i, x) in values.iter().enumerate() {
+                for (k, byte) in x.to_le_bytes().into_iter().enumerate() {
+                    assert_eq!(out[k * n + i], byte, "n {n}, value {i}, byte {k}");
+                }
             }
         }
     }

@@ -20,17 +20,23 @@
 //! fewer). Key-value metadata: `graspopt.version`, `graspopt.scenario` (the scenario file's
 //! text), `graspopt.shard` (`K/N`, for a shard), and `ARROW:schema` (so that Arrow readers get
 //! back exactly `utf8`, `bool`, `int64` and `double`). Pages (see [`PageEncoder`]): one data page
-//! per column per chunk of 2048 rows, PLAIN values behind RLE/bit-packed definition levels,
-//! zstd at a fast level; no dictionaries (on these high-entropy doubles they cost CPU for a
+//! per column per chunk of 2048 rows, DOUBLE values BYTE_STREAM_SPLIT and the others PLAIN,
+//! behind RLE/bit-packed definition levels, zstd at a fast level; no dictionaries (on these high-entropy doubles they cost CPU for a
 //! few per cent of size, and zstd already shrinks the constant and repeated columns and the
-//! status strings); statistics (min, max, nulls) per column chunk; no page index (footers are
+//! status strings); statistics (min, max, nulls; for DOUBLE a NaN count of 0) per column chunk.
+//! parquet-rs writes the footer's column orders itself, IEEE 754 total order for DOUBLE (the
+//! same as the signed order here: no NaN, no −0.0), which pyarrow 26 does not know yet: it reads
+//! the INT64, BOOLEAN and UTF-8 statistics and drops the DOUBLE ones. No page index (footers are
 //! then self-contained and position-independent). No units: values are those of
 //! [`crate::run::columns`].
 //!
 //! The sweep's workers encode and compress the pages ([`ParquetChunks`]); [`TableWriter`]
-//! keeps a row group's pages in memory (a column chunk is contiguous, so a row group is
-//! complete before its first column can be written), then writes each column's pages with
-//! vectored writes, builds the row group's metadata and writes the footer. `merge` goes
+//! copies each column's pages into that column's buffer as a chunk arrives (a column chunk is
+//! contiguous, so a row group is complete before its first column can be written), then
+//! writes the column chunks at their offsets (in parallel: at the end of a sweep that copy
+//! into the page cache is all that is left to do), builds the row group's metadata and writes
+//! the footer. One buffer per column rather than the chunks themselves: freeing a row group of
+//! chunk buffers (hundreds of `munmap`s) took as long as writing them. `merge` goes
 //! through `SerializedRowGroupWriter::append_column`, which copies a part's column chunk bytes
 //! and re-bases their offsets: no page is decoded or encoded again.
 
@@ -47,7 +53,7 @@ use crate::run::sweep::{Ranked, SweepSummary, TopK};
 use crate::scenario::Scenario;
 use arrow_array::{Array, Int64Array, RecordBatch};
 use arrow_schema::{DataType, SchemaRef};
-use encode::{statistics, Range as ValueRange};
+use encode::{statistics, value_encoding, Range as ValueRange};
 pub use encode::{EncodedChunk, PageEncoder, PageInfo, ParquetChunks};
 pub use merge::merge_parts;
 use parquet::arrow::arrow_reader::{
@@ -71,7 +77,7 @@ pub use read::{
     read_all, read_index_column, read_rows,
 };
 use std::fs::File;
-use std::io::{self, IoSlice, Read, Seek, SeekFrom, Write};
+use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -96,7 +102,7 @@ pub(crate) const ZSTD_LEVEL: i32 = -5;
 
 /// The `created_by` of the files.
 fn created_by() -> String {
-    concat!("graspopt ", env!("CARGO_PKG_VERSION")).to_owned()
+    concat!("graspopt version ", env!("CARGO_PKG_VERSION")).to_owned()
 }
 
 /// The key-value metadata of a sweep's file: version, scenario text, and `K/N` for a shard
@@ -125,8 +131,10 @@ fn compression() -> PqResult<Compression> {
 /// Streams the sweep table into a Parquet file with a footer after every row group (see the
 /// module header): chunks of pages encoded by the sweep's workers ([`TableWriter::append`]),
 /// or Arrow batches ([`TableWriter::write`], encoded here by the same [`PageEncoder`]). The
-/// pages of a row group wait in memory until it is complete (a column chunk is contiguous in
-/// the file), then each column's pages are written with vectored writes, and its footer.
+/// pages of a row group wait in memory, each column's copied into one buffer as its chunk
+/// arrives, until the row group is complete (a column chunk is contiguous in the file); then
+/// the column chunks are written at their offsets, on [`TableWriter::with_write_threads`]
+/// threads, and the footer after them.
 pub struct TableWriter {
     file: File,
     /// Bytes in the file: the offset of the next byte.
@@ -135,9 +143,11 @@ pub struct TableWriter {
     kv: Vec<KeyValue>,
     /// Row groups kept from a resumed partial, then the ones written.
     groups: Vec<RowGroupMetaData>,
-    /// The chunks of the row group being written.
-    pending: Vec<EncodedChunk>,
+    /// The column chunks of the row group being written (one per column, in schema order).
+    pending: Vec<PendingColumn>,
     rows_in_group: u64,
+    /// Threads that write a row group's column chunks.
+    write_threads: usize,
     /// For [`TableWriter::write`].
     encoder: Option<PageEncoder>,
     footer: Vec<u8>,
@@ -176,17 +186,29 @@ impl TableWriter {
             .build();
         add_encoded_arrow_schema_to_metadata(&schema, &mut tmp);
         let kv = tmp.key_value_metadata().cloned().unwrap_or_default();
+        let pending = (0..descr.num_columns())
+            .map(|_| PendingColumn::default())
+            .collect();
         Ok(TableWriter {
             file,
             offset,
             descr,
             kv,
             groups: kept,
-            pending: Vec::new(),
+            pending,
             rows_in_group: 0,
+            write_threads: 1,
             encoder: None,
             footer: Vec::new(),
         })
+    }
+
+    /// Writes each row group's column chunks on up to `threads` threads (1 by default): they
+    /// are copied into the page cache at known offsets, and at the end of a sweep, where
+    /// nothing else runs, that copy is the writer's whole work.
+    pub fn with_write_threads(mut self, threads: usize) -> Self {
+        self.write_threads = threads.max(1);
+        self
     }
 
     /// Starts a new file in `file` (empty, open for writing): the magic and the footer F0.
@@ -269,51 +291,54 @@ impl TableWriter {
             return Ok(());
         }
         self.rows_in_group += chunk.rows;
-        self.pending.push(chunk);
+        for (col, p) in self.pending.iter_mut().zip(&chunk.pages) {
+            col.bytes
+                .extend_from_slice(&chunk.bytes[p.start..p.start + p.len]);
+            col.uncompressed += p.uncompressed as u64;
+            col.nulls += p.nulls;
+            match (&mut col.range, &p.range) {
+                (Some(r), Some(q)) => r.merge(q),
+                (None, Some(q)) => col.range = Some(q.clone()),
+                _ => {}
+            }
+        }
         if self.rows_in_group == ROW_GROUP_ROWS {
             self.flush_group()?;
         }
         Ok(())
     }
 
-    /// Writes the pending chunks as a row group, column by column, and then a footer.
+    /// Writes the pending column chunks as a row group, and then a footer.
     fn flush_group(&mut self) -> PqResult<()> {
-        if self.pending.is_empty() {
+        if self.rows_in_group == 0 {
             return Ok(());
         }
         let start = self.offset;
+        let mut at = Vec::with_capacity(self.pending.len());
+        for col in &self.pending {
+            at.push(self.offset);
+            self.offset += col.bytes.len() as u64;
+        }
+        write_columns(&self.file, &self.pending, &at, self.write_threads)?;
+        self.file.seek(SeekFrom::Start(self.offset))?;
+        let size = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
         let mut columns = Vec::with_capacity(self.descr.num_columns());
         let mut total_uncompressed = 0i64;
-        for (c, descr) in self.descr.columns().iter().enumerate() {
-            let at = self.offset;
-            let (mut len, mut uncompressed, mut nulls) = (0u64, 0u64, 0u64);
-            let mut range: Option<ValueRange> = None;
-            let mut slices = Vec::with_capacity(self.pending.len());
-            for chunk in &self.pending {
-                let p = &chunk.pages[c];
-                slices.push(IoSlice::new(&chunk.bytes[p.start..p.start + p.len]));
-                len += p.len as u64;
-                uncompressed += p.uncompressed as u64;
-                nulls += p.nulls;
-                match (&mut range, &p.range) {
-                    (Some(r), Some(q)) => r.merge(q),
-                    (None, Some(q)) => range = Some(q.clone()),
-                    _ => {}
-                }
-            }
-            write_all_vectored(&mut self.file, &mut slices)?;
-            self.offset += len;
-            let size = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
-            total_uncompressed += size(uncompressed);
+        for ((descr, col), &at) in self.descr.columns().iter().zip(&self.pending).zip(&at) {
+            total_uncompressed += size(col.uncompressed);
             columns.push(
                 ColumnChunkMetaData::builder(descr.clone())
                     .set_compression(compression()?)
-                    .set_encodings(vec![Encoding::PLAIN, Encoding::RLE])
+                    .set_encodings(vec![value_encoding(descr.physical_type()), Encoding::RLE])
                     .set_num_values(size(self.rows_in_group))
-                    .set_total_compressed_size(size(len))
-                    .set_total_uncompressed_size(size(uncompressed))
+                    .set_total_compressed_size(size(col.bytes.len() as u64))
+                    .set_total_uncompressed_size(size(col.uncompressed))
                     .set_data_page_offset(size(at))
-                    .set_statistics(statistics(descr.physical_type(), range.as_ref(), nulls))
+                    .set_statistics(statistics(
+                        descr.physical_type(),
+                        col.range.as_ref(),
+                        col.nulls,
+                    ))
                     .build()?,
             );
         }
@@ -325,7 +350,8 @@ impl TableWriter {
             .set_file_offset(i64::try_from(start).unwrap_or(i64::MAX))
             .build()?;
         self.groups.push(group);
-        self.pending.clear();
+        // The buffers keep their room for the next row group.
+        self.pending.iter_mut().for_each(PendingColumn::clear);
         self.rows_in_group = 0;
         self.write_footer()
     }
@@ -372,18 +398,75 @@ impl TableWriter {
     }
 }
 
-/// Writes all of `slices` (`Write::write_all_vectored` is not stable).
-fn write_all_vectored(file: &mut File, mut slices: &mut [IoSlice<'_>]) -> io::Result<()> {
-    IoSlice::advance_slices(&mut slices, 0);
-    while !slices.is_empty() {
-        match file.write_vectored(slices) {
-            Ok(0) => return Err(io::Error::from(io::ErrorKind::WriteZero)),
-            Ok(n) => IoSlice::advance_slices(&mut slices, n),
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
+/// One column's pages of the row group being written, and what its metadata needs.
+#[derive(Debug, Default)]
+struct PendingColumn {
+    /// The pages (headers and compressed data), back to back.
+    bytes: Vec<u8>,
+    /// Headers plus uncompressed data.
+    uncompressed: u64,
+    nulls: u64,
+    range: Option<ValueRange>,
+}
+
+impl PendingColumn {
+    fn clear(&mut self) {
+        self.bytes.clear();
+        self.uncompressed = 0;
+        self.nulls = 0;
+        self.range = None;
+    }
+}
+
+/// Writes each column's bytes at its offset `at` of `file` on up to `threads` threads, each
+/// taking a run of neighbouring columns of about the same number of bytes.
+fn write_columns(
+    file: &File,
+    columns: &[PendingColumn],
+    at: &[u64],
+    threads: usize,
+) -> io::Result<()> {
+    use std::ops::Range;
+    use std::os::unix::fs::FileExt;
+    let write = |range: Range<usize>| -> io::Result<()> {
+        for c in range {
+            file.write_all_at(&columns[c].bytes, at[c])?;
+        }
+        Ok(())
+    };
+    let total: usize = columns.iter().map(|c| c.bytes.len()).sum();
+    let threads = threads.min(columns.len()).max(1);
+    if threads == 1 || total < (1 << 20) {
+        return write(0..columns.len());
+    }
+    // Cut the columns into `threads` runs at the byte counts k·total/threads.
+    let mut cuts = vec![0];
+    let mut sum = 0;
+    for (c, col) in columns.iter().enumerate() {
+        sum += col.bytes.len();
+        if cuts.len() < threads && sum * threads >= total * cuts.len() {
+            cuts.push(c + 1);
         }
     }
-    Ok(())
+    cuts.push(columns.len());
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = cuts
+            .windows(2)
+            .skip(1)
+            .map(|w| {
+                let range = w[0]..w[1];
+                scope.spawn(move || write(range))
+            })
+            .collect();
+        let first = write(cuts[0]..cuts[1]);
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(io::Error::other("a writer thread panicked")))
+            })
+            .fold(first, |acc, r| acc.and(r))
+    })
 }
 
 /// An Arrow array's values in the layout of [`ColumnValues`] (for [`TableWriter::write`]).
@@ -656,4 +739,43 @@ fn kept_summary(
         })
         .collect();
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Column chunks written on 1, 2, 3 or 7 threads land at their offsets: the file is the
+    /// same bytes (a run of column chunks each, cut at about equal byte counts).
+    #[test]
+    fn column_chunks_written_in_parallel_land_at_their_offsets() {
+        let columns: Vec<PendingColumn> = (0..11u8)
+            .map(|c| PendingColumn {
+                // Uneven sizes, over the 1 MiB below which one thread writes.
+                bytes: (0..(40_000 + 90_000 * usize::from(c % 4)))
+                    .map(|i| (i as u8).wrapping_mul(31) ^ c)
+                    .collect(),
+                ..PendingColumn::default()
+            })
+            .collect();
+        let mut at = vec![];
+        let mut end = 7u64;
+        for c in &columns {
+            at.push(end);
+            end += c.bytes.len() as u64;
+        }
+        let mut want = vec![0u8; 7];
+        columns
+            .iter()
+            .for_each(|c| want.extend_from_slice(&c.bytes));
+        for threads in [1, 2, 3, 7] {
+            let mut file = tempfile::tempfile().unwrap();
+            file.write_all(&want[..7]).unwrap();
+            write_columns(&file, &columns, &at, threads).unwrap();
+            let mut got = vec![];
+            file.seek(SeekFrom::Start(0)).unwrap();
+            file.read_to_end(&mut got).unwrap();
+            assert!(got == want, "{threads} threads");
+        }
+    }
 }
