@@ -166,3 +166,42 @@ fn an_output_that_overflows_makes_the_point_invalid_input_naming_it() {
         "{stdout}"
     );
 }
+
+/// The status counts of a sweep without a table are those of one with a table: where only
+/// `modal_lambda_min` overflows (μ = H/m near 1e308), `--no-csv`, which defers the modal
+/// outputs, still counts that point `invalid_input`.
+#[test]
+fn a_modal_overflow_is_counted_alike_with_and_without_a_table() {
+    let text = common::edit_n(EX1, "stiffness = [1, 1]", "stiffness = [\"s\", \"s\"]", 2)
+        + "[object]\nmass = 1e-154\ninertia = 1e-154\n"
+        + "[sweep]\ns = { values = [1e153, 1.3e154] }\n";
+    let (dir, csv_path) = common::sweep_text(&text);
+    let mut r = csv::Reader::from_path(&csv_path).unwrap();
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    let status: Vec<&str> = rows.iter().map(|r| &r[2]).collect();
+    assert_eq!(status, ["ok", "invalid_input"]);
+    let toml = dir.path().join("s.toml");
+    let mut counts = vec![];
+    for table in [
+        &["-o", dir.path().join("t.csv").to_str().unwrap()][..],
+        &["--no-csv"],
+    ] {
+        let out = graspopt()
+            .arg("sweep")
+            .arg(&toml)
+            .arg("--quiet")
+            .args(table)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("status counts:"))
+            .unwrap_or_else(|| panic!("{stdout}"))
+            .to_owned();
+        counts.push(line);
+    }
+    assert_eq!(counts[0], "status counts: invalid_input 1, ok 1");
+    assert_eq!(counts[1], counts[0], "--no-csv counts as the table does");
+}

@@ -201,6 +201,7 @@ impl<'s> PointEvaluator<'s> {
         self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
         self.evaluate_grasp();
         self.analysis.clear_plan();
+        self.settle_deferred_modal();
         self.robust_outputs();
         &self.analysis
     }
@@ -218,7 +219,35 @@ impl<'s> PointEvaluator<'s> {
         self.modal_deferred = self.scenario.objective() != Objective::NaturalFreq;
         self.evaluate_grasp();
         self.analysis.clear_plan();
+        self.settle_deferred_modal();
         &self.analysis
+    }
+
+    /// The deferred modal outputs of the last point computed now where they might not be
+    /// finite, so that its status is the one a sweep with a table gives it (`invalid_input`
+    /// where `modal_lambda_min` overflows) and the status counts do not depend on the output.
+    /// Elsewhere they stay deferred: with `L⁻¹` the inverse Cholesky factor of M and r its
+    /// largest absolute row sum, every entry of `C = L⁻¹ H L⁻ᵀ` is at most r²·max|H|, and
+    /// below 1e100 neither μ nor the cubic whose root it is can overflow.
+    fn settle_deferred_modal(&mut self) {
+        if !self.modal_deferred || !self.program.needs.modal {
+            return;
+        }
+        let Some(h_max) = self.analysis.h.as_ref().map(|h| h.amax()) else {
+            return;
+        };
+        let Some(mass) = self.mass_matrix() else {
+            return;
+        };
+        let l_inv = mass.cholesky_inverse();
+        let r = (0..3).map(|i| l_inv.row(i).abs().sum()).fold(0.0, f64::max);
+        if r * r * h_max < 1e100 {
+            return;
+        }
+        self.modal_deferred = false;
+        self.modal_outputs();
+        let found = first_non_finite_added(&self.analysis, true);
+        self.settle_with(found);
     }
 
     /// Evaluates the grasp at the values in [`PointEvaluator::vars`], then its planning
@@ -304,27 +333,34 @@ impl<'s> PointEvaluator<'s> {
         if !self.program.needs.modal {
             return;
         }
+        if self.analysis.h.is_none() {
+            return;
+        }
+        let Some(mass) = self.mass_matrix() else {
+            return;
+        };
         let Some(h) = &self.analysis.h else {
             return;
-        };
-        let object = &self.grasp.object;
-        let Some(inertia) = self.scenario.inertia(object) else {
-            return;
-        };
-        let key = (object.mass, object.com, inertia);
-        let mass = match self.mass_cache {
-            Some((k, mass)) if k == key => mass,
-            _ => match crate::analysis::modal::MassMatrix::new(key.0, key.1, key.2) {
-                Ok(mass) => {
-                    self.mass_cache = Some((key, mass));
-                    mass
-                }
-                Err(_) => return,
-            },
         };
         let (mu, freq) = crate::analysis::modal::modal_min(h, &mass);
         self.analysis.modal_lambda_min = Some(mu);
         self.analysis.natural_freq_min = freq;
+    }
+
+    /// The object's mass matrix at the last point (cached while mass, centre and inertia stay
+    /// the same), where it has an inertia and a valid one.
+    fn mass_matrix(&mut self) -> Option<crate::analysis::modal::MassMatrix> {
+        let object = &self.grasp.object;
+        let inertia = self.scenario.inertia(object)?;
+        let key = (object.mass, object.com, inertia);
+        match self.mass_cache {
+            Some((k, mass)) if k == key => Some(mass),
+            _ => {
+                let mass = crate::analysis::modal::MassMatrix::new(key.0, key.1, key.2).ok()?;
+                self.mass_cache = Some((key, mass));
+                Some(mass)
+            }
+        }
     }
 
     /// The per-finger planning outputs of the last point into [`Analysis::plan`]: what
