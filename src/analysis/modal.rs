@@ -299,8 +299,9 @@ pub fn modal_lambda_min(h: &Mat3, mass: &MassMatrix) -> f64 {
 ///
 /// μ₁ comes from [`modal_lambda_min`]. The frequency rule needs max|μ| only where μ₁ > 0;
 /// then the reduced matrix C is positive definite and `tr C / 3 ≤ max μ ≤ tr C`, so the
-/// rule is decided by the trace except in the narrow band between the two bounds, where the
-/// full decomposition answers. Allocates nothing.
+/// rule is decided by the trace except in the narrow band between the two bounds, and where
+/// the trace overflows (μ near f64::MAX), where the full decomposition answers. Allocates
+/// nothing.
 #[inline]
 pub fn modal_min(h: &Mat3, mass: &MassMatrix) -> (f64, Option<f64>) {
     let c = mass.reduce(h);
@@ -310,7 +311,12 @@ pub fn modal_min(h: &Mat3, mass: &MassMatrix) -> (f64, Option<f64>) {
     }
     let trace = c.trace();
     let freq = mu.sqrt() / (2.0 * std::f64::consts::PI);
-    if mu > ZERO_MODE * trace {
+    if !trace.is_finite() {
+        // The sum of finite diagonal entries overflowed (μ near f64::MAX): the bounds say
+        // nothing, the decomposition does.
+        let max = crate::math::eigen::eigen_sym(&c).values.amax();
+        (mu, (mu > ZERO_MODE * max).then_some(freq))
+    } else if mu > ZERO_MODE * trace {
         (mu, Some(freq))
     } else if mu <= ZERO_MODE * trace / 3.0 {
         (mu, None)
@@ -323,6 +329,20 @@ pub fn modal_min(h: &Mat3, mass: &MassMatrix) -> (f64, Option<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Where the trace of the reduced matrix overflows (μ near f64::MAX, every entry finite)
+    /// the lowest mode still has its frequency.
+    #[test]
+    fn a_trace_that_overflows_keeps_the_frequency() {
+        let mass = MassMatrix::new(1e-154, Vec2::zeros(), 1e-154).unwrap();
+        let h = Mat3::from_diagonal(&Vec3::new(1.5e154, 1.6e154, 1.7e154));
+        let c = mass.reduce(&h);
+        assert!(c.amax().is_finite() && c.trace().is_infinite());
+        let (mu, freq) = modal_min(&h, &mass);
+        assert!((mu / 1.5e308 - 1.0).abs() < 1e-12, "{mu}");
+        assert_eq!(freq, Some(mu.sqrt() / (2.0 * std::f64::consts::PI)));
+        assert_eq!(modal(&h, &mass).natural_freq_min(), freq);
+    }
 
     #[test]
     fn modes_are_named_by_where_their_kinetic_energy_goes() {
