@@ -333,9 +333,6 @@ impl<'s> PointEvaluator<'s> {
         if !self.program.needs.modal {
             return;
         }
-        if self.analysis.h.is_none() {
-            return;
-        }
         let Some(mass) = self.mass_matrix() else {
             return;
         };
