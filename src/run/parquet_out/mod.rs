@@ -21,9 +21,9 @@
 //! text), `graspopt.shard` (`K/N`, for a shard), and `ARROW:schema` (so that Arrow readers get
 //! back exactly `utf8`, `bool`, `int64` and `double`). Pages (see [`PageEncoder`]): one data page
 //! per column per chunk of 2048 rows, DOUBLE values BYTE_STREAM_SPLIT and the others PLAIN,
-//! behind RLE/bit-packed definition levels, zstd at a fast level; no dictionaries (on these high-entropy doubles they cost CPU for a
-//! few per cent of size, and zstd already shrinks the constant and repeated columns and the
-//! status strings); statistics (min, max, nulls; for DOUBLE a NaN count of 0) per column chunk.
+//! behind RLE/bit-packed definition levels, zstd at a fast level; no dictionaries (on these
+//! high-entropy doubles they cost CPU for a few per cent of size, and zstd already shrinks the
+//! constant and repeated columns and the status strings); statistics (min, max, nulls; for DOUBLE a NaN count of 0) per column chunk.
 //! parquet-rs writes the footer's column orders itself, IEEE 754 total order for DOUBLE (the
 //! same as the signed order here: no NaN, no −0.0), which pyarrow 26 does not know yet: it reads
 //! the INT64, BOOLEAN and UTF-8 statistics and drops the DOUBLE ones. No page index (footers are
@@ -291,16 +291,8 @@ impl TableWriter {
             return Ok(());
         }
         self.rows_in_group += chunk.rows;
-        for (col, p) in self.pending.iter_mut().zip(&chunk.pages) {
-            col.bytes
-                .extend_from_slice(&chunk.bytes[p.start..p.start + p.len]);
-            col.uncompressed += p.uncompressed as u64;
-            col.nulls += p.nulls;
-            match (&mut col.range, &p.range) {
-                (Some(r), Some(q)) => r.merge(q),
-                (None, Some(q)) => col.range = Some(q.clone()),
-                _ => {}
-            }
+        for (col, page) in self.pending.iter_mut().zip(&chunk.pages) {
+            col.add(page, &chunk.bytes[page.start..page.start + page.len]);
         }
         if self.rows_in_group == ROW_GROUP_ROWS {
             self.flush_group()?;
@@ -410,6 +402,18 @@ struct PendingColumn {
 }
 
 impl PendingColumn {
+    /// Appends `page` (its header and data, `bytes`) and takes in its sizes and statistics.
+    fn add(&mut self, page: &PageInfo, bytes: &[u8]) {
+        self.bytes.extend_from_slice(bytes);
+        self.uncompressed += page.uncompressed as u64;
+        self.nulls += page.nulls;
+        match (&mut self.range, &page.range) {
+            (Some(r), Some(q)) => r.merge(q),
+            (None, Some(q)) => self.range = Some(q.clone()),
+            _ => {}
+        }
+    }
+
     fn clear(&mut self) {
         self.bytes.clear();
         self.uncompressed = 0;
