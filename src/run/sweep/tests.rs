@@ -31,32 +31,30 @@ fn shards_partition_the_grid() {
 
 #[test]
 fn top_k_keeps_best_and_breaks_ties_by_index() {
-    let mut t = TopK::new(2);
-    for (i, s) in [(0, 1.0), (1, 3.0), (2, 3.0), (3, 2.0), (4, 3.0)] {
+    let t = TopK::new(2);
+    assert_eq!(
+        ranked(t, &[(0, 1.0), (1, 3.0), (2, 3.0), (3, 2.0), (4, 3.0)]),
+        [1, 2]
+    );
+}
+
+/// The indices `t` keeps of the (index, score) points pushed into it, best first.
+fn ranked(mut t: TopK, points: &[(u64, f64)]) -> Vec<u64> {
+    for &(index, score) in points {
         t.push(Ranked {
-            index: i,
-            score: s,
-            lambda_min: s,
+            index,
+            score,
+            lambda_min: score,
             row: Vec::new(),
         });
     }
-    let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
-    assert_eq!(v, vec![1, 2]);
+    t.into_sorted().iter().map(|r| r.index).collect()
 }
 
 #[test]
 fn a_list_longer_than_the_points_holds_them_all_in_their_own_room() {
     // `[select] top = 1000000000` once reserved 48 GB before the first point.
-    let mut t = TopK::new(1_000_000_000);
+    let t = TopK::new(1_000_000_000);
     assert!(t.heap.capacity() <= TopK::PREALLOCATED + 1);
-    for (i, s) in [(0, 2.0), (1, 1.0), (2, 3.0)] {
-        t.push(Ranked {
-            index: i,
-            score: s,
-            lambda_min: s,
-            row: Vec::new(),
-        });
-    }
-    let v: Vec<u64> = t.into_sorted().iter().map(|r| r.index).collect();
-    assert_eq!(v, vec![2, 0, 1]);
+    assert_eq!(ranked(t, &[(0, 2.0), (1, 1.0), (2, 3.0)]), [2, 0, 1]);
 }
