@@ -317,6 +317,11 @@ fn first_non_finite_of(a: &Analysis, scope: Outputs) -> Option<(&'static str, Op
 /// finger, values), until `visit` returns `false`: the top-level values (G and the residual
 /// where the analysis ran), then each finger's analysis values, each finger's q̄, then each
 /// finger's planning outputs.
+///
+/// One call of `visit` per output, written out rather than drawn from arrays of (name, values):
+/// inlined into [`first_non_finite_of`], the first pass (which ignores the names) then keeps
+/// no names and no slices on the stack. It runs at every point of a sweep.
+#[inline(always)]
 fn visit_outputs(
     a: &Analysis,
     scope: Outputs,
@@ -324,76 +329,67 @@ fn visit_outputs(
 ) {
     let one = std::slice::from_ref;
     let empty: &[f64] = &[];
-    let modal: [(&'static str, &[f64]); 2] = [
-        ("modal_lambda_min", a.modal_lambda_min.as_slice()),
-        ("natural_freq_min", a.natural_freq_min.as_slice()),
-    ];
-    match scope {
-        Outputs::Added { modal: false } => {}
-        Outputs::Added { modal: true } => {
-            for (what, v) in modal {
-                if !visit(what, None, v) {
-                    return;
-                }
-            }
-        }
+    #[inline(always)]
+    fn modal(
+        a: &Analysis,
+        visit: &mut impl FnMut(&'static str, Option<usize>, &[f64]) -> bool,
+    ) -> bool {
+        visit("modal_lambda_min", None, a.modal_lambda_min.as_slice())
+            && visit("natural_freq_min", None, a.natural_freq_min.as_slice())
+    }
+    let complete = match scope {
+        Outputs::Added { modal: false } => true,
+        Outputs::Added { modal: true } => modal(a, &mut visit),
         Outputs::All => {
             let analysed = !a.fingers().is_empty();
             let (values, vectors) = a.eigen.as_ref().map_or((empty, empty), |e| {
                 (e.values.as_slice(), e.vectors.as_slice())
             });
-            let top: [(&'static str, &[f64]); 6] = [
-                ("G", if analysed { a.g.as_slice() } else { empty }),
-                ("residual", if analysed { one(&a.residual) } else { empty }),
-                ("H", a.h.as_ref().map_or(empty, |h| h.as_slice())),
-                ("eigenvalues", values),
-                ("eigenvalues", vectors),
-                ("weighted_lambda_min", a.weighted_lambda_min.as_slice()),
-            ];
-            let rest: [(&'static str, &[f64]); 2] = [
-                ("force_objective", a.force_objective.as_slice()),
-                ("force_gap", a.force_gap.as_slice()),
-            ];
-            for (what, v) in top.into_iter().chain(modal).chain(rest) {
-                if !visit(what, None, v) {
-                    return;
-                }
-            }
-            for (i, fo) in a.fingers().iter().enumerate() {
+            let top = visit("G", None, if analysed { a.g.as_slice() } else { empty })
+                && visit(
+                    "residual",
+                    None,
+                    if analysed { one(&a.residual) } else { empty },
+                )
+                && visit("H", None, a.h.as_ref().map_or(empty, |h| h.as_slice()))
+                && visit("eigenvalues", None, values)
+                && visit("eigenvalues", None, vectors)
+                && visit(
+                    "weighted_lambda_min",
+                    None,
+                    a.weighted_lambda_min.as_slice(),
+                )
+                && modal(a, &mut visit)
+                && visit("force_objective", None, a.force_objective.as_slice())
+                && visit("force_gap", None, a.force_gap.as_slice());
+            top && a.fingers().iter().enumerate().all(|(i, fo)| {
                 let st = &fo.stiffness;
-                let values: [(&'static str, &[f64]); 6] = [
-                    ("force", fo.force.as_slice()),
-                    ("tau", &st.tau),
-                    ("q_c", &st.q_c),
-                    ("G", st.g.as_slice()),
-                    ("H", st.h.as_ref().map_or(empty, |h| h.as_slice())),
-                    ("u_alpha_alpha", st.u_alpha_alpha.as_slice()),
-                ];
-                for (what, v) in values {
-                    if !visit(what, Some(i), v) {
-                        return;
-                    }
-                }
-            }
-            for (i, fo) in a.fingers().iter().enumerate() {
-                if !visit("q_rest", Some(i), &fo.stiffness.q_rest) {
-                    return;
-                }
-            }
+                let i = Some(i);
+                visit("force", i, fo.force.as_slice())
+                    && visit("tau", i, &st.tau)
+                    && visit("q_c", i, &st.q_c)
+                    && visit("G", i, st.g.as_slice())
+                    && visit("H", i, st.h.as_ref().map_or(empty, |h| h.as_slice()))
+                    && visit("u_alpha_alpha", i, st.u_alpha_alpha.as_slice())
+            }) && a
+                .fingers()
+                .iter()
+                .enumerate()
+                .all(|(i, fo)| visit("q_rest", Some(i), &fo.stiffness.q_rest))
         }
+    };
+    if !complete {
+        return;
     }
     for (i, p) in a.plan().iter().enumerate() {
-        let values: [(&'static str, &[f64]); 5] = [
-            ("q", p.q().unwrap_or(empty)),
-            ("base", p.base.as_ref().map_or(empty, |b| &b[..])),
-            ("contact.point", p.point.as_slice()),
-            ("contact", p.normal.as_slice()),
-            ("contact", p.kappa_o.as_slice()),
-        ];
-        for (what, v) in values {
-            if !visit(what, Some(i), v) {
-                return;
-            }
+        let i = Some(i);
+        let complete = visit("q", i, p.q().unwrap_or(empty))
+            && visit("base", i, p.base.as_ref().map_or(empty, |b| &b[..]))
+            && visit("contact.point", i, p.point.as_slice())
+            && visit("contact", i, p.normal.as_slice())
+            && visit("contact", i, p.kappa_o.as_slice());
+        if !complete {
+            return;
         }
     }
 }
