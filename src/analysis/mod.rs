@@ -19,7 +19,7 @@ pub mod detail;
 pub mod modal;
 
 pub use crate::math::eigen::{eigen_sym, min_eigenvalue, sign_rule, Eigen};
-use crate::math::geometry::{Mat2, Mat3, Pose, Vec2, Vec3};
+use crate::math::geometry::{bits_differ, Mat2, Mat3, Pose, Vec2, Vec3};
 use crate::mechanics::chain::Kinematics;
 use crate::mechanics::contact::{ContactFrame, ContactMode};
 use crate::model::status::Status;
@@ -416,22 +416,26 @@ impl ForceOptimum {
 }
 
 /// A finger's placement and what it was computed from (`body` is `None` until the first
-/// placement).
+/// placement; `frame` is [`ContactFrame::placement_key`] of the contact).
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Placement {
     body: Option<Body>,
-    p_kf: Vec2,
-    theta: f64,
+    frame: [f64; 6],
     result: Option<BaseMiss>,
     kin: Kinematics,
 }
 
 impl Placement {
+    /// Whether the placement was made from `finger` at `contact`: the same body and the
+    /// same contact values bit for bit (the identity of a cache key, branch-free: it runs
+    /// twice per finger at every point of a sweep).
     #[inline]
     fn matches(&self, finger: &Finger, contact: &ContactFrame) -> bool {
-        self.body.as_ref() == Some(&finger.body)
-            && self.p_kf == contact.p_kf()
-            && self.theta == contact.theta
+        bits_differ(&self.frame, &contact.placement_key()) == 0
+            && self
+                .body
+                .as_ref()
+                .is_some_and(|b| b.same_bits(&finger.body))
     }
 }
 
@@ -516,8 +520,7 @@ fn place_cached<'c>(
             Some(body) => body.clone_from(&finger.body),
             none => *none = Some(finger.body.clone()),
         }
-        cache.p_kf = contact.p_kf();
-        cache.theta = contact.theta;
+        cache.frame = contact.placement_key();
     }
     match cache.result {
         Some(miss) => Err(miss),
@@ -738,6 +741,76 @@ pub fn analyze_into(grasp: &Grasp, scale: &Vec3, out: &mut Analysis) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::geometry::Angle;
+    use crate::mechanics::chain::{Chain, JointType};
+    use crate::model::{BasePlacement, Body, Contact, ContactBounds};
+
+    fn finger(q: [f64; 2], base: BasePlacement) -> Finger {
+        Finger {
+            body: Body::Chain {
+                chain: Chain::shorthand(&[0.03, 0.03], &q, &[JointType::Revolute; 2]).unwrap(),
+                base,
+            },
+            tip_radius: 0.005,
+            stiffness: Stiffness::Joint(DMatrix::identity(2, 2)),
+            force: Vec2::new(1.0, 0.0),
+            contact: Contact {
+                point: Vec2::new(0.02, 0.0),
+                normal: Angle::ZERO,
+                kappa_o: 0.0,
+                mode: ContactMode::Rolling,
+                friction: None,
+                bounds: ContactBounds::default(),
+            },
+        }
+    }
+
+    #[test]
+    fn the_placement_cache_answers_as_a_fresh_placement_whatever_changes() {
+        let derived = |a| BasePlacement::Derived {
+            angle: Angle::new(a),
+        };
+        let f = finger([0.7, 1.5], derived(0.0));
+        let c = f.contact_frame(&Pose::IDENTITY);
+        let fixed = BasePlacement::Fixed(f.base_pose(&c).unwrap());
+        let mut moved = c;
+        moved.p.y += 1e-3;
+        let mut tip = c;
+        tip.kappa_f = 150.0;
+        // The same fingertip centre and angle, another normal: a locator's frames follow it.
+        let mut normal = c;
+        normal.n = Vec2::new(0.6, 0.8);
+        let mut curved = c;
+        curved.kappa_o = 40.0;
+        let locator = Finger {
+            body: Body::Locator,
+            ..finger([0.0, 0.0], derived(0.0))
+        };
+        let cases = [
+            (f.clone(), c),
+            (f.clone(), c),
+            (finger([0.7, 1.5 + 1e-12], derived(0.0)), c),
+            (finger([0.7, 1.5], derived(0.1)), c),
+            (finger([0.7, 1.5], fixed), c),
+            (finger([0.7, 1.5], fixed), moved),
+            (finger([0.7, 1.5], fixed), c),
+            (f.clone(), tip),
+            (f.clone(), curved),
+            (locator.clone(), c),
+            (locator, normal),
+            (f, c),
+        ];
+        let mut a = Analysis::default();
+        for (k, (finger, contact)) in cases.iter().enumerate() {
+            let fresh = finger.place(contact);
+            let cached = a.placed(0, finger, contact).cloned();
+            assert_eq!(cached, fresh, "case {k}");
+            assert_eq!(
+                a.placement(0, finger, contact).map(|p| p.cloned()),
+                Some(fresh)
+            );
+        }
+    }
 
     #[test]
     fn zero_mode_is_not_stable() {

@@ -194,6 +194,26 @@ impl Angle {
     pub fn unit(&self) -> Vec2 {
         Vec2::new(self.c, self.s)
     }
+
+    /// The bits in which `self` and `other` differ, OR-ed together: 0 where they are the
+    /// same bit for bit (see [`bits_differ`]).
+    #[inline]
+    pub fn bits_differ(&self, other: &Angle) -> u64 {
+        bits_differ(&[self.rad, self.c, self.s], &[other.rad, other.c, other.s])
+    }
+}
+
+/// The bits in which the doubles of `a` and `b` differ, OR-ed together (and a set bit where
+/// the lengths differ): 0 exactly where both hold the same values bit for bit. This is the
+/// identity of a cache key, not `==`: a NaN is the same as itself and −0.0 is not +0.0,
+/// and a function of the values gives the same result for both. Branch-free, for the
+/// placement cache's compare at every point of a sweep.
+#[inline]
+pub fn bits_differ(a: &[f64], b: &[f64]) -> u64 {
+    let lengths = u64::from(a.len() != b.len());
+    a.iter()
+        .zip(b)
+        .fold(lengths, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits()))
 }
 
 /// A frame in SE(2): origin `p` and orientation `theta` relative to a parent frame. The
@@ -276,6 +296,14 @@ impl Pose {
     #[inline]
     pub fn theta(&self) -> f64 {
         self.theta
+    }
+
+    /// The bits in which `self` and `other` differ, OR-ed together: 0 where they are the
+    /// same bit for bit (see [`bits_differ`]).
+    #[inline]
+    pub fn bits_differ(&self, other: &Pose) -> u64 {
+        let [a, b] = [self, other].map(|q| [q.p.x, q.p.y, q.theta, q.c, q.s]);
+        bits_differ(&a, &b)
     }
 
     /// The rotation block `R` of this pose.
@@ -437,5 +465,27 @@ mod tests {
         );
         let f = arc_frame(-50.0, 0.01);
         assert_relative_eq!(f.theta(), -0.5);
+    }
+
+    #[test]
+    fn bits_differ_is_identity_bit_for_bit() {
+        assert_eq!(
+            bits_differ(&[1.0, -2.5, f64::NAN], &[1.0, -2.5, f64::NAN]),
+            0
+        );
+        assert_eq!(bits_differ(&[], &[]), 0);
+        // Not `==`: −0.0 is not +0.0 (an angle's sine keeps the sign), and lengths count.
+        assert_ne!(bits_differ(&[0.0], &[-0.0]), 0);
+        assert_ne!(bits_differ(&[1.0], &[1.0, 2.0]), 0);
+        assert_ne!(
+            bits_differ(&[1.0, 2.0], &[1.0, 2.0 + 2.0 * f64::EPSILON]),
+            0
+        );
+        let (a, b) = (Pose::new(0.1, -0.2, 0.7), Pose::new(0.1, -0.2, 0.7));
+        assert_eq!(a.bits_differ(&b), 0);
+        assert_ne!(a.bits_differ(&Pose::new(0.1, -0.2, 0.7000000000000001)), 0);
+        assert_ne!(a.bits_differ(&a.moved_to(Vec2::new(0.1, 0.2))), 0);
+        assert_eq!(Angle::new(0.3).bits_differ(&Angle::new(0.3)), 0);
+        assert_ne!(Angle::new(0.0).bits_differ(&Angle::new(-0.0)), 0);
     }
 }

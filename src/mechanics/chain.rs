@@ -22,7 +22,7 @@
 //!
 //! Everything is in the base frame Σb; lengths in m, angles in rad.
 
-use crate::math::geometry::{perp, Angle, Mat2, Pose, Vec2};
+use crate::math::geometry::{bits_differ, perp, Angle, Mat2, Pose, Vec2};
 use nalgebra::{Dim, Matrix, Matrix2xX, Storage, U2};
 use thiserror::Error;
 
@@ -224,6 +224,23 @@ impl Chain {
     #[inline]
     pub fn joints_mut(&mut self) -> &mut [Joint] {
         &mut self.joints
+    }
+
+    /// The bits in which `self` and `other` differ, OR-ed together: 0 where they are the
+    /// same chain bit for bit, joint kinds, offsets, values and tip (see
+    /// [`crate::math::geometry::bits_differ`]).
+    #[inline]
+    pub fn bits_differ(&self, other: &Chain) -> u64 {
+        let count = u64::from(self.joints.len() != other.joints.len());
+        let tip = bits_differ(self.tip.as_slice(), other.tip.as_slice());
+        self.joints
+            .iter()
+            .zip(&other.joints)
+            .fold(count | tip, |acc, (a, b)| {
+                acc | u64::from(a.kind != b.kind)
+                    | a.offset.bits_differ(&b.offset)
+                    | (a.q.to_bits() ^ b.q.to_bits())
+            })
     }
 
     /// The tip-circle centre in the last joint's moved frame.

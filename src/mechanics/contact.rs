@@ -86,6 +86,22 @@ impl ContactFrame {
         1.0 / self.kappa_f
     }
 
+    /// The values a finger's placement at this contact is computed from (every field but
+    /// κo, which no placement reads): `[p.x, p.y, n.x, n.y, θ, κf]`, the key of the
+    /// placement cache (compared bit for bit, without the division of
+    /// [`ContactFrame::p_kf`]).
+    #[inline]
+    pub fn placement_key(&self) -> [f64; 6] {
+        [
+            self.p.x,
+            self.p.y,
+            self.n.x,
+            self.n.y,
+            self.theta,
+            self.kappa_f,
+        ]
+    }
+
     /// Centre of the fingertip circle, Σkf.
     #[inline]
     pub fn p_kf(&self) -> Vec2 {

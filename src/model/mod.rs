@@ -146,6 +146,29 @@ pub enum Body {
     Locator,
 }
 
+impl Body {
+    /// Whether `self` and `other` are the same body bit for bit (the identity of a cache
+    /// key: see [`crate::math::geometry::bits_differ`]). Where it holds, they are equal
+    /// (`==`) too, unless a value is NaN.
+    #[inline]
+    pub fn same_bits(&self, other: &Body) -> bool {
+        match (self, other) {
+            (Body::Chain { chain, base }, Body::Chain { chain: c, base: b }) => {
+                let base = match (base, b) {
+                    (BasePlacement::Derived { angle }, BasePlacement::Derived { angle: a }) => {
+                        angle.bits_differ(a)
+                    }
+                    (BasePlacement::Fixed(p), BasePlacement::Fixed(q)) => p.bits_differ(q),
+                    _ => 1,
+                };
+                (chain.bits_differ(c) | base) == 0
+            }
+            (Body::Locator, Body::Locator) => true,
+            _ => false,
+        }
+    }
+}
+
 impl Clone for Body {
     fn clone(&self) -> Self {
         match self {
@@ -387,5 +410,68 @@ impl Clone for Grasp {
     fn clone_from(&mut self, source: &Self) {
         self.object = source.object;
         self.fingers.clone_from(&source.fingers);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(q1: f64, kinds: [JointType; 2], base: BasePlacement) -> Body {
+        Body::Chain {
+            chain: Chain::shorthand(&[0.03, 0.03], &[0.7, q1], &kinds).unwrap(),
+            base,
+        }
+    }
+
+    #[test]
+    fn same_bits_tells_every_input_of_a_placement_apart() {
+        let rr = [JointType::Revolute; 2];
+        let rp = [JointType::Revolute, JointType::Prismatic];
+        let derived = BasePlacement::Derived {
+            angle: Angle::new(0.2),
+        };
+        let a = chain(1.1, rr, derived);
+        assert!(a.same_bits(&chain(1.1, rr, derived)));
+        assert!(a.same_bits(&a.clone()));
+        assert!(Body::Locator.same_bits(&Body::Locator));
+        for other in [
+            chain(1.1 + 1e-15, rr, derived),
+            chain(1.1, rp, derived),
+            chain(
+                1.1,
+                rr,
+                BasePlacement::Derived {
+                    angle: Angle::new(0.2 + 1e-15),
+                },
+            ),
+            chain(1.1, rr, BasePlacement::Fixed(Pose::new(0.0, 0.0, 0.2))),
+            Body::Locator,
+        ] {
+            assert!(!a.same_bits(&other) && !other.same_bits(&a), "{other:?}");
+        }
+        let fixed = |x| chain(1.1, rr, BasePlacement::Fixed(Pose::new(x, 0.0, 0.2)));
+        assert!(fixed(0.01).same_bits(&fixed(0.01)));
+        assert!(!fixed(0.01).same_bits(&fixed(0.010000000000000002)));
+        // The tip and the joint count are inputs too.
+        let Body::Chain { chain: c, .. } = &a else {
+            unreachable!()
+        };
+        let mut tip = c.clone();
+        *tip.tip_mut() += Vec2::new(0.0, 1e-9);
+        assert!(!a.same_bits(&Body::Chain {
+            chain: tip,
+            base: derived
+        }));
+        let three = Chain::shorthand(
+            &[0.03, 0.03, 0.03],
+            &[0.7, 1.1, 0.0],
+            &[JointType::Revolute; 3],
+        )
+        .unwrap();
+        assert!(!a.same_bits(&Body::Chain {
+            chain: three,
+            base: derived
+        }));
     }
 }
