@@ -248,7 +248,7 @@ pub fn sweep(
             &text,
             (shard != Shard::ALL).then(|| shard.to_string()),
         );
-        let (out_file, writer, kept) = if args.resume && partial.exists() {
+        let (out_file, mut writer, kept) = if args.resume && partial.exists() {
             let (file, writer, kept) = reopen_parquet_partial(&scenario, &partial, &opts, kv)?;
             (OutputFile::resumed(file, &csv_path), writer, Some(kept))
         } else {
@@ -256,12 +256,6 @@ pub fn sweep(
             (o, w, None)
         };
         let table = csv_out.insert(out_file);
-        // The column chunks are written on as many threads as the sweep evaluates on.
-        let threads = opts.threads.map_or_else(
-            || std::thread::available_parallelism().map_or(1, |n| n.get()),
-            |t| t.get(),
-        );
-        let mut writer = writer.with_write_threads(threads);
         opts.skip = kept.as_ref().map_or(0, |k| k.rows);
         let progress = progress_bar(total, args.quiet);
         progress.set_position(opts.skip);

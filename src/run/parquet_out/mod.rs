@@ -133,8 +133,8 @@ fn compression() -> PqResult<Compression> {
 /// or Arrow batches ([`TableWriter::write`], encoded here by the same [`PageEncoder`]). The
 /// pages of a row group wait in memory, each column's copied into one buffer as its chunk
 /// arrives, until the row group is complete (a column chunk is contiguous in the file); then
-/// the column chunks are written at their offsets, on [`TableWriter::with_write_threads`]
-/// threads, and the footer after them.
+/// the column chunks are written at their offsets, one after the other, and the footer after
+/// them.
 pub struct TableWriter {
     file: File,
     /// Bytes in the file: the offset of the next byte.
@@ -146,8 +146,6 @@ pub struct TableWriter {
     /// The column chunks of the row group being written (one per column, in schema order).
     pending: Vec<PendingColumn>,
     rows_in_group: u64,
-    /// Threads that write a row group's column chunks.
-    write_threads: usize,
     /// For [`TableWriter::write`].
     encoder: Option<PageEncoder>,
     footer: Vec<u8>,
@@ -197,18 +195,9 @@ impl TableWriter {
             groups: kept,
             pending,
             rows_in_group: 0,
-            write_threads: 1,
             encoder: None,
             footer: Vec::new(),
         })
-    }
-
-    /// Writes each row group's column chunks on up to `threads` threads (1 by default): they
-    /// are copied into the page cache at known offsets, and at the end of a sweep, where
-    /// nothing else runs, that copy is the writer's whole work.
-    pub fn with_write_threads(mut self, threads: usize) -> Self {
-        self.write_threads = threads.max(1);
-        self
     }
 
     /// Starts a new file in `file` (empty, open for writing): the magic and the footer F0.
@@ -311,7 +300,7 @@ impl TableWriter {
             at.push(self.offset);
             self.offset += col.bytes.len() as u64;
         }
-        write_columns(&self.file, &self.pending, &at, self.write_threads)?;
+        write_columns(&self.file, &self.pending, &at)?;
         self.file.seek(SeekFrom::Start(self.offset))?;
         let size = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
         let mut columns = Vec::with_capacity(self.descr.num_columns());
@@ -422,55 +411,16 @@ impl PendingColumn {
     }
 }
 
-/// Writes each column's bytes at its offset `at` of `file` on up to `threads` threads, each
-/// taking a run of neighbouring columns of about the same number of bytes.
-fn write_columns(
-    file: &File,
-    columns: &[PendingColumn],
-    at: &[u64],
-    threads: usize,
-) -> io::Result<()> {
-    use std::ops::Range;
+/// Writes each column's bytes at its offset `at` of `file`, one thread. A second thread
+/// writing half of the columns at their offsets gained nothing: buffered writes to one file
+/// take its inode's lock on ext4 and tmpfs, and the second thread spun on it (whole-process
+/// A/B on ext4, 21 pairs: one thread 0.97 of the wall and of the CPU time of two).
+fn write_columns(file: &File, columns: &[PendingColumn], at: &[u64]) -> io::Result<()> {
     use std::os::unix::fs::FileExt;
-    let write = |range: Range<usize>| -> io::Result<()> {
-        for c in range {
-            file.write_all_at(&columns[c].bytes, at[c])?;
-        }
-        Ok(())
-    };
-    let total: usize = columns.iter().map(|c| c.bytes.len()).sum();
-    let threads = threads.min(columns.len()).max(1);
-    if threads == 1 || total < (1 << 20) {
-        return write(0..columns.len());
-    }
-    // Cut the columns into `threads` runs at the byte counts k·total/threads.
-    let mut cuts = vec![0];
-    let mut sum = 0;
-    for (c, col) in columns.iter().enumerate() {
-        sum += col.bytes.len();
-        if cuts.len() < threads && sum * threads >= total * cuts.len() {
-            cuts.push(c + 1);
-        }
-    }
-    cuts.push(columns.len());
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = cuts
-            .windows(2)
-            .skip(1)
-            .map(|w| {
-                let range = w[0]..w[1];
-                scope.spawn(move || write(range))
-            })
-            .collect();
-        let first = write(cuts[0]..cuts[1]);
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(io::Error::other("a writer thread panicked")))
-            })
-            .fold(first, |acc, r| acc.and(r))
-    })
+    columns
+        .iter()
+        .zip(at)
+        .try_for_each(|(c, &at)| file.write_all_at(&c.bytes, at))
 }
 
 /// An Arrow array's values in the layout of [`ColumnValues`] (for [`TableWriter::write`]).
@@ -743,43 +693,4 @@ fn kept_summary(
         })
         .collect();
     Ok(summary)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Column chunks written on 1, 2, 3 or 7 threads land at their offsets: the file is the
-    /// same bytes (a run of column chunks each, cut at about equal byte counts).
-    #[test]
-    fn column_chunks_written_in_parallel_land_at_their_offsets() {
-        let columns: Vec<PendingColumn> = (0..11u8)
-            .map(|c| PendingColumn {
-                // Uneven sizes, over the 1 MiB below which one thread writes.
-                bytes: (0..(40_000 + 90_000 * usize::from(c % 4)))
-                    .map(|i| (i as u8).wrapping_mul(31) ^ c)
-                    .collect(),
-                ..PendingColumn::default()
-            })
-            .collect();
-        let mut at = vec![];
-        let mut end = 7u64;
-        for c in &columns {
-            at.push(end);
-            end += c.bytes.len() as u64;
-        }
-        let mut want = vec![0u8; 7];
-        columns
-            .iter()
-            .for_each(|c| want.extend_from_slice(&c.bytes));
-        for threads in [1, 2, 3, 7] {
-            let mut file = tempfile::tempfile().unwrap();
-            file.write_all(&want[..7]).unwrap();
-            write_columns(&file, &columns, &at, threads).unwrap();
-            let mut got = vec![];
-            file.seek(SeekFrom::Start(0)).unwrap();
-            file.read_to_end(&mut got).unwrap();
-            assert!(got == want, "{threads} threads");
-        }
-    }
 }
