@@ -33,8 +33,8 @@
 //! The sweep's workers encode and compress the pages ([`ParquetChunks`]); [`TableWriter`]
 //! copies each column's pages into that column's buffer as a chunk arrives (a column chunk is
 //! contiguous, so a row group is complete before its first column can be written), then
-//! writes the column chunks at their offsets (in parallel: at the end of a sweep that copy
-//! into the page cache is all that is left to do), builds the row group's metadata and writes
+//! writes the column chunks at their offsets, one after the other (a second thread only waited
+//! on the file's inode lock: see `write_columns`), builds the row group's metadata and writes
 //! the footer. One buffer per column rather than the chunks themselves: freeing a row group of
 //! chunk buffers (hundreds of `munmap`s) took as long as writing them. `merge` goes
 //! through `SerializedRowGroupWriter::append_column`, which copies a part's column chunk bytes
