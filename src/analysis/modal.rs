@@ -73,6 +73,8 @@ pub struct MassMatrix {
     /// 1/√m and 1/√I, the entries of L⁻¹ (kept: the per-point reduction divides by nothing).
     inv_sqrt_m: f64,
     inv_sqrt_i: f64,
+    /// r², with r the largest absolute row sum of L⁻¹ ([`MassMatrix::reduction_gain`]).
+    gain: f64,
 }
 
 impl MassMatrix {
@@ -92,7 +94,7 @@ impl MassMatrix {
         if let Some(&c) = com.iter().find(|c| !c.is_finite()) {
             return Err(MassError::Com(c));
         }
-        Ok(Self {
+        let mut m = Self {
             mass,
             com,
             inertia,
@@ -100,7 +102,19 @@ impl MassMatrix {
             sqrt_i: inertia.sqrt(),
             inv_sqrt_m: 1.0 / mass.sqrt(),
             inv_sqrt_i: 1.0 / inertia.sqrt(),
-        })
+            gain: 0.0,
+        };
+        let l_inv = m.cholesky_inverse();
+        let r = (0..3).map(|i| l_inv.row(i).abs().sum()).fold(0.0, f64::max);
+        m.gain = r * r;
+        Ok(m)
+    }
+
+    /// r², with r the largest absolute row sum of L⁻¹: every entry of
+    /// [`MassMatrix::reduce`]`(h)` is at most `reduction_gain() · max|h|` (up to rounding).
+    /// Computed once, with the matrix.
+    pub fn reduction_gain(&self) -> f64 {
+        self.gain
     }
 
     /// The mass (kg).

@@ -227,8 +227,10 @@ impl<'s> PointEvaluator<'s> {
     /// finite, so that its status is the one a sweep with a table gives it (`invalid_input`
     /// where `modal_lambda_min` overflows) and the status counts do not depend on the output.
     /// Elsewhere they stay deferred: with `L⁻¹` the inverse Cholesky factor of M and r its
-    /// largest absolute row sum, every entry of `C = L⁻¹ H L⁻ᵀ` is at most r²·max|H|, and
-    /// below 1e100 neither μ nor the cubic whose root it is can overflow.
+    /// largest absolute row sum, every entry of `C = L⁻¹ H L⁻ᵀ` is at most r²·max|H|
+    /// ([`MassMatrix::reduction_gain`](crate::analysis::modal::MassMatrix::reduction_gain),
+    /// computed with the cached matrix), and below 1e100 neither μ nor the cubic whose root
+    /// it is can overflow.
     fn settle_deferred_modal(&mut self) {
         if !self.modal_deferred || !self.program.needs.modal {
             return;
@@ -239,9 +241,7 @@ impl<'s> PointEvaluator<'s> {
         let Some(mass) = self.mass_matrix() else {
             return;
         };
-        let l_inv = mass.cholesky_inverse();
-        let r = (0..3).map(|i| l_inv.row(i).abs().sum()).fold(0.0, f64::max);
-        if r * r * h_max < 1e100 {
+        if mass.reduction_gain() * h_max < 1e100 {
             return;
         }
         self.modal_deferred = false;
