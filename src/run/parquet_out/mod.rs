@@ -23,7 +23,8 @@
 //! per column per chunk of 2048 rows, DOUBLE values BYTE_STREAM_SPLIT and the others PLAIN,
 //! behind RLE/bit-packed definition levels, zstd at a fast level; no dictionaries (on these
 //! high-entropy doubles they cost CPU for a few per cent of size, and zstd already shrinks the
-//! constant and repeated columns and the status strings); statistics (min, max, nulls; for DOUBLE a NaN count of 0) per column chunk.
+//! constant and repeated columns and the status strings); statistics (min, max, nulls; for
+//! DOUBLE a NaN count of 0) per column chunk.
 //! parquet-rs writes the footer's column orders itself, IEEE 754 total order for DOUBLE (the
 //! same as the signed order here: no NaN, no −0.0), which pyarrow 26 does not know yet: it reads
 //! the INT64, BOOLEAN and UTF-8 statistics and drops the DOUBLE ones. No page index (footers are
