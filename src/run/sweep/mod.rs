@@ -315,8 +315,18 @@ pub trait ChunkEncoder: Sync {
     ) -> Result<Self::Output, SweepError>;
 }
 
-/// The rows of [`run_table`]: one Arrow batch per chunk, whose DOUBLE buffers come back to the
-/// builders through a [`ColumnPool`] once the batch is written.
+/// Rows per chunk, and so per batch, of [`run_table`]. Larger than the 2048 rows of the CSV and
+/// Parquet chunks, whose buffers are reused and stay in a worker's cache: an in-memory table
+/// keeps every batch, so no buffer comes back, and what a chunk costs beyond its rows is a
+/// batch for the reader to import. With 2048 rows, 10⁶ points made 489 batches, and
+/// `pyarrow.table` of them took 0.04 s against 0.008 s for 62 batches of 16384 rows (and the
+/// sweep itself ~4 % less); the whole Python process went from 1.38 to 1.20 times the CLI's
+/// Parquet sweep (`benches/ex1_rolling_1e6.toml`, 2 threads, 9 pairs). A chunk takes a
+/// worker ~20 ms on that grid, a bound on how unevenly the threads finish.
+pub const TABLE_CHUNK_ROWS: u64 = 16384;
+
+/// The rows of [`run_table`]: one Arrow batch per chunk of [`TABLE_CHUNK_ROWS`], whose DOUBLE
+/// buffers come back to the builders through a [`ColumnPool`] once the batch is written.
 struct ArrowBatches {
     pool: std::sync::Arc<ColumnPool>,
 }
@@ -325,6 +335,9 @@ impl ChunkEncoder for ArrowBatches {
     type Worker = ();
     type Output = RecordBatch;
     fn worker(&self) {}
+    fn chunk_rows(&self) -> u64 {
+        TABLE_CHUNK_ROWS
+    }
     fn builder(&self, scenario: &Scenario, rows: usize) -> ColumnBuilder {
         ColumnBuilder::new(scenario, rows).with_pool(self.pool.clone())
     }
@@ -533,7 +546,7 @@ pub fn run(
 }
 
 /// Runs the sweep as [`run`] does, handing the rows to `sink` as Arrow batches of the table
-/// of [`crate::run::columns::schema`] in index order (one batch per chunk of consecutive indices).
+/// of [`crate::run::columns::schema`] in index order (one batch per chunk of [`TABLE_CHUNK_ROWS`] consecutive indices).
 pub fn run_table(
     scenario: &Scenario,
     opts: &SweepOptions,
