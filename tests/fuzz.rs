@@ -1,19 +1,23 @@
 //! A seeded mutation fuzzer over the shipped scenarios: every `scenarios/*.toml` is parsed as
 //! TOML, mutated (numbers pushed to extremes, expressions that fail, keys removed or added,
 //! arrays lengthened or cut, strings swapped), written back and run through the command line
-//! (`check`, `analyze --format json`, `analyze` text, `draw`, and `sweep` on small grids).
+//! (`check`, `analyze --format json`, `analyze` text, `draw`, and `sweep` on small grids, to
+//! CSV and to Parquet).
 //!
 //! Each run must end with exit 0 or 2 (1 is an I/O or internal failure, and no I/O fails here),
 //! never by a signal, a panic or a hang, and no output may report `ok` next to a non-finite
 //! number or write `NaN`/`inf` where a number belongs. A file that `check` accepts must also be
 //! accepted by `analyze`, `draw` and `sweep` (a rule that only breaks later is a hole in the
-//! validation).
+//! validation), and the Parquet table of a sweep must equal its CSV field by field (names,
+//! types, nulls where the CSV is empty, doubles bit-equal to the text).
 //!
 //! The mutants are a pure function of the seed, so a failure is reproduced by running again;
 //! the failing file is printed in the message and kept under `target/fuzz-findings/`. The
 //! default budget (`GRASPOPT_FUZZ_CASES`, default 5,000 mutants; `GRASPOPT_FUZZ_SEED`, default
 //! 17) keeps the run near a minute on two cores in the release build; raise it locally to
 //! search longer.
+
+mod common;
 
 use serde_json::Value as Json;
 use std::io::Read;
@@ -470,6 +474,31 @@ fn exercise(text: &str, value: &Value, dir: &Path) -> Result<bool, String> {
         if has_non_finite_text(&csv) {
             return Err("the CSV holds a non-finite number".into());
         }
+        // The same sweep as Parquet: the same exit, and the table the CSV's field by field.
+        let parquet = run(
+            &[
+                "sweep",
+                f,
+                "-o",
+                "case.parquet",
+                "--quiet",
+                "--threads",
+                "1",
+            ],
+            dir,
+        )?;
+        clean(&parquet, "sweep -o case.parquet")?;
+        if parquet.code != Some(0) {
+            return Err(format!(
+                "the CSV sweep ran but the Parquet one did not:\n{}",
+                parquet.stderr
+            ));
+        }
+        let table = std::fs::File::open(dir.join("case.parquet"))
+            .map_err(|e| e.to_string())
+            .and_then(|f| graspopt::run::parquet_out::read_all(&f).map_err(|e| e.to_string()))
+            .map_err(|e| format!("the Parquet sweep's file does not read back: {e}"))?;
+        common::table_differs_from_csv(&table, &csv, "sweep -o case.parquet")?;
         let mut lines = csv.lines();
         let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
         let status = header.iter().position(|h| *h == "status");

@@ -42,87 +42,11 @@ fn table(path: &Path) -> Vec<RecordBatch> {
     read_all(&File::open(path).unwrap()).unwrap()
 }
 
-/// Every row of `csv` (header first) equals the Parquet table field by field: names, types by
-/// the contract's rule, null ⇔ empty field, doubles bit-equal to the parsed text.
+/// Every row of `csv` (header first) equals the Parquet table field by field
+/// ([`common::table_differs_from_csv`]).
 fn assert_table_equals_csv(parquet: &[RecordBatch], csv: &str, what: &str) {
-    let mut r = csv::ReaderBuilder::new().from_reader(csv.as_bytes());
-    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-    let schema = parquet.first().expect("at least one batch").schema();
-    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
-    assert_eq!(names, header, "{what}: column names and order");
-    for f in schema.fields() {
-        assert!(f.is_nullable(), "{what}: {} nullable", f.name());
-        let n = f.name().as_str();
-        let want = if n == "index" {
-            DataType::Int64
-        } else if n == "status" {
-            DataType::Utf8
-        } else if n == "stable" || n.ends_with("_ok") || n.ends_with("_internal_stable") {
-            DataType::Boolean
-        } else {
-            f.data_type().clone()
-        };
-        assert_eq!(f.data_type(), &want, "{what}: type of {n}");
-        assert!(
-            matches!(
-                f.data_type(),
-                DataType::Int64 | DataType::Utf8 | DataType::Boolean | DataType::Float64
-            ),
-            "{what}: {n} is {:?}",
-            f.data_type()
-        );
-    }
-    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
-    let total: usize = parquet.iter().map(RecordBatch::num_rows).sum();
-    assert_eq!(total, rows.len(), "{what}: row count");
-    let mut row = 0;
-    for b in parquet {
-        for i in 0..b.num_rows() {
-            let rec = &rows[row];
-            for (c, field) in rec.iter().enumerate() {
-                let col = b.column(c);
-                let at = format!("{what}: row {row}, column {}", header[c]);
-                if field.is_empty() {
-                    assert!(col.is_null(i), "{at}: null where the CSV is empty");
-                    continue;
-                }
-                assert!(
-                    col.is_valid(i),
-                    "{at}: `{field}` in the CSV, null in Parquet"
-                );
-                match col.data_type() {
-                    DataType::Int64 => {
-                        let v = col.as_any().downcast_ref::<Int64Array>().unwrap().value(i);
-                        assert_eq!(v.to_string(), field, "{at}");
-                    }
-                    DataType::Float64 => {
-                        let v = col
-                            .as_any()
-                            .downcast_ref::<Float64Array>()
-                            .unwrap()
-                            .value(i);
-                        let parsed: f64 = field.parse().unwrap();
-                        assert_eq!(v.to_bits(), parsed.to_bits(), "{at}: {v:e} vs `{field}`");
-                        assert!(v.is_finite(), "{at}: non-finite");
-                        assert!(!(v == 0.0 && v.is_sign_negative()), "{at}: negative zero");
-                    }
-                    DataType::Boolean => {
-                        let v = col
-                            .as_any()
-                            .downcast_ref::<BooleanArray>()
-                            .unwrap()
-                            .value(i);
-                        assert_eq!(v.to_string(), field, "{at}");
-                    }
-                    DataType::Utf8 => {
-                        let v = col.as_any().downcast_ref::<StringArray>().unwrap().value(i);
-                        assert_eq!(v, field, "{at}");
-                    }
-                    t => panic!("{at}: type {t:?}"),
-                }
-            }
-            row += 1;
-        }
+    if let Err(e) = common::table_differs_from_csv(parquet, csv, what) {
+        panic!("{e}");
     }
 }
 

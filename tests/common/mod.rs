@@ -350,3 +350,141 @@ mode = "sliding"
 pub fn on_square(at: &str, tail: &str) -> String {
     one_finger_on("type = \"rectangle\"\nsize = [0.04, 0.04]", "", at, tail)
 }
+
+/// Whether the Parquet table `parquet` equals the CSV text `csv` (header first) field by field,
+/// as the contract says: the same names in the same order, every field nullable, `index`
+/// INT64, a sweep variable DOUBLE or STRING, `status` STRING, `stable`, `refined`, `*_ok` and
+/// `*_internal_stable` BOOLEAN, every other column DOUBLE, a null exactly where the CSV is empty, and every double bit-equal to the
+/// value its text parses to, finite and never −0.0. `Err` says where it first differs
+/// (`what` names the run).
+pub fn table_differs_from_csv(
+    parquet: &[arrow_array::RecordBatch],
+    csv: &str,
+    what: &str,
+) -> Result<(), String> {
+    use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, StringArray};
+    use arrow_schema::DataType;
+    let mut r = csv::ReaderBuilder::new().from_reader(csv.as_bytes());
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("{what}: the CSV header does not parse: {e}"))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let schema = parquet
+        .first()
+        .ok_or_else(|| format!("{what}: the Parquet file has no batch"))?
+        .schema();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    if names != header {
+        return Err(format!(
+            "{what}: column names and order: Parquet {names:?}, CSV {header:?}"
+        ));
+    }
+    // The sweep variables sit between `index` and `status`.
+    let status = names
+        .iter()
+        .position(|n| *n == "status")
+        .unwrap_or(names.len());
+    for (position, f) in schema.fields().iter().enumerate() {
+        let n = f.name().as_str();
+        if !f.is_nullable() {
+            return Err(format!("{what}: {n} is not nullable"));
+        }
+        let want: &[DataType] = if position == 0 {
+            &[DataType::Int64]
+        } else if position < status {
+            &[DataType::Float64, DataType::Utf8]
+        } else if n == "status" {
+            &[DataType::Utf8]
+        } else if n == "stable"
+            || n == "refined"
+            || n.ends_with("_ok")
+            || n.ends_with("_internal_stable")
+        {
+            &[DataType::Boolean]
+        } else {
+            &[DataType::Float64]
+        };
+        if !want.contains(f.data_type()) {
+            return Err(format!("{what}: {n} is {:?}", f.data_type()));
+        }
+    }
+    let rows: Vec<csv::StringRecord> = r
+        .records()
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{what}: a CSV row does not parse: {e}"))?;
+    let total: usize = parquet.iter().map(arrow_array::RecordBatch::num_rows).sum();
+    if total != rows.len() {
+        return Err(format!(
+            "{what}: {total} Parquet rows, {} CSV rows",
+            rows.len()
+        ));
+    }
+    let mut row = 0;
+    for b in parquet {
+        for i in 0..b.num_rows() {
+            let rec = &rows[row];
+            if rec.len() != header.len() {
+                return Err(format!(
+                    "{what}: CSV row {row} has {} fields for {} columns",
+                    rec.len(),
+                    header.len()
+                ));
+            }
+            for (c, field) in rec.iter().enumerate() {
+                let col = b.column(c);
+                let at = format!("{what}: row {row}, column {}", header[c]);
+                if field.is_empty() {
+                    if !col.is_null(i) {
+                        return Err(format!("{at}: the CSV is empty, Parquet is not null"));
+                    }
+                    continue;
+                }
+                if !col.is_valid(i) {
+                    return Err(format!("{at}: `{field}` in the CSV, null in Parquet"));
+                }
+                let same = match col.data_type() {
+                    DataType::Int64 => {
+                        let v = col.as_any().downcast_ref::<Int64Array>().unwrap().value(i);
+                        v.to_string() == field
+                    }
+                    DataType::Float64 => {
+                        let v = col
+                            .as_any()
+                            .downcast_ref::<Float64Array>()
+                            .unwrap()
+                            .value(i);
+                        let parsed: f64 = field
+                            .parse()
+                            .map_err(|e| format!("{at}: `{field}` is not a number: {e}"))?;
+                        if !v.is_finite() || (v == 0.0 && v.is_sign_negative()) {
+                            return Err(format!("{at}: Parquet holds {v:?}"));
+                        }
+                        v.to_bits() == parsed.to_bits()
+                    }
+                    DataType::Boolean => {
+                        let v = col
+                            .as_any()
+                            .downcast_ref::<BooleanArray>()
+                            .unwrap()
+                            .value(i);
+                        v.to_string() == field
+                    }
+                    DataType::Utf8 => {
+                        let v = col.as_any().downcast_ref::<StringArray>().unwrap().value(i);
+                        v == field
+                    }
+                    t => return Err(format!("{at}: type {t:?}")),
+                };
+                if !same {
+                    return Err(format!(
+                        "{at}: `{field}` in the CSV, another value in Parquet"
+                    ));
+                }
+            }
+            row += 1;
+        }
+    }
+    Ok(())
+}
