@@ -781,3 +781,73 @@ fn column_chunk_statistics_are_those_of_the_values() {
         "some column has nulls and values (bit-packed levels)"
     );
 }
+
+#[test]
+fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_footer() {
+    use arrow_schema::{Field, Schema};
+    use graspopt::run::parquet_out::{find_last_footer, TableWriter, ROW_GROUP_ROWS};
+    use std::sync::Arc;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.parquet");
+    let schema = Arc::new(Schema::new(vec![
+        Field::new("index", DataType::Int64, true),
+        Field::new("x", DataType::Float64, true),
+    ]));
+    let batch = |from: u64, n: u64| {
+        RecordBatch::try_new(
+            schema.clone(),
+            vec![
+                Arc::new(Int64Array::from_iter_values(
+                    (from..from + n).map(|i| i as i64),
+                )),
+                Arc::new(Float64Array::from_iter_values(
+                    (from..from + n).map(|i| (i as f64).sqrt()),
+                )),
+            ],
+        )
+        .unwrap()
+    };
+    let rows = ROW_GROUP_ROWS + 1000;
+    let write = |finish: bool| {
+        let file = File::create(&path).unwrap();
+        let mut w = TableWriter::create(file, schema.clone(), Vec::new()).unwrap();
+        w.write(&batch(0, ROW_GROUP_ROWS / 2)).unwrap();
+        w.write(&batch(ROW_GROUP_ROWS / 2, ROW_GROUP_ROWS / 2))
+            .unwrap();
+        // The first row group is complete and being written on the writer's own thread.
+        if finish {
+            w.write(&batch(ROW_GROUP_ROWS, 1000)).unwrap();
+            assert_eq!(w.finish().unwrap(), rows);
+        }
+    };
+    // Dropped right away (a run that failed or was stopped): the row group in flight is
+    // written out, and its footer is the file's end.
+    write(false);
+    let (md, end) = find_last_footer(&mut File::open(&path).unwrap())
+        .unwrap()
+        .expect("a complete footer");
+    assert_eq!(end, std::fs::metadata(&path).unwrap().len());
+    assert_eq!(md.num_row_groups(), 1);
+    assert_eq!(md.file_metadata().num_rows(), ROW_GROUP_ROWS as i64);
+    let index: Vec<i64> = table(&path)
+        .iter()
+        .flat_map(|b| {
+            b.column(0)
+                .as_any()
+                .downcast_ref::<Int64Array>()
+                .unwrap()
+                .values()
+                .to_vec()
+        })
+        .collect();
+    assert_eq!(index, (0..ROW_GROUP_ROWS as i64).collect::<Vec<_>>());
+    // Finished: both row groups, every row.
+    write(true);
+    let md = footer(&path);
+    assert_eq!(md.num_row_groups(), 2);
+    assert_eq!(md.file_metadata().num_rows(), rows as i64);
+    assert!(tables_equal(
+        &table(&path),
+        &[batch(0, ROW_GROUP_ROWS), batch(ROW_GROUP_ROWS, 1000)]
+    ));
+}

@@ -34,12 +34,19 @@
 //! The sweep's workers encode and compress the pages ([`ParquetChunks`]); [`TableWriter`]
 //! copies each column's pages into that column's buffer as a chunk arrives (a column chunk is
 //! contiguous, so a row group is complete before its first column can be written), then
-//! writes the column chunks at their offsets, one after the other (a second thread only waited
-//! on the file's inode lock: see `write_columns`), builds the row group's metadata and writes
-//! the footer. One buffer per column rather than the chunks themselves: freeing a row group of
-//! chunk buffers (hundreds of `munmap`s) took as long as writing them. `merge` goes
-//! through `SerializedRowGroupWriter::append_column`, which copies a part's column chunk bytes
-//! and re-bases their offsets: no page is decoded or encoded again.
+//! builds the row group's metadata and footer and hands the buffers to a thread of their own,
+//! which writes the column chunks at their offsets, one after the other (a second writing
+//! thread only waited on the file's inode lock: see `write_columns`), and the footer after
+//! them, while the sweep's next rows go into a second set of buffers. Only one row group is
+//! written at a time, so the file stays a prefix of its final bytes. Before, the workers
+//! waited while a row group went to the page cache: on Example 1 over 4·2^20 points (row
+//! groups of 86 MB, 2 threads) one core stood idle for 50–90 ms at each row group, and the
+//! run takes 0.965 (0.83–1.09) of that time now (7 whole-process pairs), for a peak RSS of
+//! 193 MB instead of 103 MB. With more cores per writer the wait grew with them. One buffer
+//! per column rather than the chunks themselves: freeing a row group of chunk buffers
+//! (hundreds of `munmap`s) took as long as writing them. `merge` goes through
+//! `SerializedRowGroupWriter::append_column`, which copies a part's column chunk bytes and
+//! re-bases their offsets: no page is decoded or encoded again.
 
 mod encode;
 mod merge;
@@ -80,6 +87,7 @@ pub use read::{
 use std::fs::File;
 use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::ops::Range;
+use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -135,9 +143,11 @@ fn compression() -> PqResult<Compression> {
 /// pages of a row group wait in memory, each column's copied into one buffer as its chunk
 /// arrives, until the row group is complete (a column chunk is contiguous in the file); then
 /// the column chunks are written at their offsets, one after the other, and the footer after
-/// them.
+/// them, on a thread of their own while the next row group's pages arrive (so at most two
+/// row groups of buffers are held).
 pub struct TableWriter {
-    file: File,
+    /// Shared with the thread that writes the previous row group (see `flushing`).
+    file: Arc<File>,
     /// Bytes in the file: the offset of the next byte.
     offset: u64,
     descr: SchemaDescPtr,
@@ -149,6 +159,17 @@ pub struct TableWriter {
     rows_in_group: u64,
     /// For [`TableWriter::write`].
     encoder: Option<PageEncoder>,
+    /// The write of the last completed row group and of its footer, on a thread of its own, so
+    /// that the sweep's next rows are taken in meanwhile; it hands the column buffers back.
+    /// At most one runs: the next row group is written only after it has finished, so that the
+    /// file stays a prefix of its final bytes whose last complete footer lists exactly the
+    /// row groups written before it.
+    flushing: Option<std::thread::JoinHandle<io::Result<Flushed>>>,
+}
+
+/// What a row group's write hands back: the column buffers, emptied, and the footer's buffer.
+struct Flushed {
+    columns: Vec<PendingColumn>,
     footer: Vec<u8>,
 }
 
@@ -189,7 +210,7 @@ impl TableWriter {
             .map(|_| PendingColumn::default())
             .collect();
         Ok(TableWriter {
-            file,
+            file: Arc::new(file),
             offset,
             descr,
             kv,
@@ -197,30 +218,31 @@ impl TableWriter {
             pending,
             rows_in_group: 0,
             encoder: None,
-            footer: Vec::new(),
+            flushing: None,
         })
     }
 
     /// Starts a new file in `file` (empty, open for writing): the magic and the footer F0.
     pub fn create(file: File, schema: SchemaRef, kv: Vec<(String, String)>) -> PqResult<Self> {
         let mut w = Self::with_file(file, 0, schema, kv, Vec::new())?;
-        w.file.write_all(b"PAR1")?;
+        w.file.write_all_at(b"PAR1", 0)?;
         w.offset = 4;
-        w.write_footer()?;
+        let footer = w.footer(Vec::new())?;
+        w.file.write_all_at(&footer, w.offset)?;
+        w.offset += footer.len() as u64;
         Ok(w)
     }
 
     /// Continues a partial that [`find_last_footer`] found valid up to byte `end` (its
     /// `kept` footer): the file is cut there and the next row group follows.
     pub fn resume(
-        mut file: File,
+        file: File,
         end: u64,
         kept: &ParquetMetaData,
         schema: SchemaRef,
         kv: Vec<(String, String)>,
     ) -> PqResult<Self> {
         file.set_len(end)?;
-        file.seek(SeekFrom::Start(end))?;
         Self::with_file(file, end, schema, kv, kept.row_groups().to_vec())
     }
 
@@ -290,19 +312,33 @@ impl TableWriter {
         Ok(())
     }
 
-    /// Writes the pending column chunks as a row group, and then a footer.
+    /// Waits for the write of the previous row group (if any) and takes its buffers back.
+    fn wait_for_flush(&mut self) -> PqResult<Option<Flushed>> {
+        match self.flushing.take() {
+            None => Ok(None),
+            Some(job) => match job.join() {
+                Ok(done) => Ok(Some(done?)),
+                Err(_) => Err(ParquetError::General(
+                    "the thread writing a row group panicked".to_owned(),
+                )),
+            },
+        }
+    }
+
+    /// Closes the pending column chunks as a row group: its metadata is made here, and its
+    /// column chunks and the footer after them are written on a thread of their own (see
+    /// `flushing`), once the previous row group's write has finished.
     fn flush_group(&mut self) -> PqResult<()> {
         if self.rows_in_group == 0 {
             return Ok(());
         }
+        let recycled = self.wait_for_flush()?;
         let start = self.offset;
         let mut at = Vec::with_capacity(self.pending.len());
         for col in &self.pending {
             at.push(self.offset);
             self.offset += col.bytes.len() as u64;
         }
-        write_columns(&self.file, &self.pending, &at)?;
-        self.file.seek(SeekFrom::Start(self.offset))?;
         let size = |v: u64| i64::try_from(v).unwrap_or(i64::MAX);
         let mut columns = Vec::with_capacity(self.descr.num_columns());
         let mut total_uncompressed = 0i64;
@@ -332,10 +368,33 @@ impl TableWriter {
             .set_file_offset(i64::try_from(start).unwrap_or(i64::MAX))
             .build()?;
         self.groups.push(group);
-        // The buffers keep their room for the next row group.
-        self.pending.iter_mut().for_each(PendingColumn::clear);
+        let (next, footer) = match recycled {
+            Some(Flushed { columns, footer }) => (columns, footer),
+            None => (
+                (0..self.pending.len())
+                    .map(|_| PendingColumn::default())
+                    .collect(),
+                Vec::new(),
+            ),
+        };
+        let footer = self.footer(footer)?;
+        let footer_at = self.offset;
+        self.offset += footer.len() as u64;
+        let columns = std::mem::replace(&mut self.pending, next);
         self.rows_in_group = 0;
-        self.write_footer()
+        let file = Arc::clone(&self.file);
+        let job = std::thread::Builder::new()
+            .name("graspopt-parquet-write".to_owned())
+            .spawn(move || -> io::Result<Flushed> {
+                let mut columns = columns;
+                write_columns(&file, &columns, &at)?;
+                file.write_all_at(&footer, footer_at)?;
+                // The buffers keep their room for a later row group.
+                columns.iter_mut().for_each(PendingColumn::clear);
+                Ok(Flushed { columns, footer })
+            })?;
+        self.flushing = Some(job);
+        Ok(())
     }
 
     /// The metadata of everything finished so far.
@@ -363,20 +422,29 @@ impl TableWriter {
         Ok(ParquetMetaData::new(fm, groups))
     }
 
-    fn write_footer(&mut self) -> PqResult<()> {
+    /// The footer of everything finished so far, in `buf` (emptied first).
+    fn footer(&self, mut buf: Vec<u8>) -> PqResult<Vec<u8>> {
         let md = self.metadata()?;
-        self.footer.clear();
-        ParquetMetaDataWriter::new(&mut self.footer, &md).finish()?;
-        self.file.write_all(&self.footer)?;
-        self.offset += self.footer.len() as u64;
-        Ok(())
+        buf.clear();
+        ParquetMetaDataWriter::new(&mut buf, &md).finish()?;
+        Ok(buf)
     }
 
-    /// Closes the last (short) row group and writes the final footer; returns the rows.
+    /// Closes the last (short) row group, writes the final footer and waits for the writes;
+    /// returns the rows.
     pub fn finish(mut self) -> PqResult<u64> {
         self.flush_group()?;
-        self.file.flush()?;
+        self.wait_for_flush()?;
         Ok(self.groups.iter().map(|g| g.num_rows().max(0) as u64).sum())
+    }
+}
+
+impl Drop for TableWriter {
+    /// A writer dropped without [`TableWriter::finish`] (a run that failed or was stopped)
+    /// still waits for the row group being written, so that the partial ends at that row
+    /// group's footer rather than inside it.
+    fn drop(&mut self) {
+        let _ = self.wait_for_flush();
     }
 }
 
@@ -412,12 +480,11 @@ impl PendingColumn {
     }
 }
 
-/// Writes each column's bytes at its offset `at` of `file`, one thread. A second thread
+/// Writes each column's bytes at its offset `at` of `file`, from one thread. A second thread
 /// writing half of the columns at their offsets gained nothing: buffered writes to one file
 /// take its inode's lock on ext4 and tmpfs, and the second thread spun on it (whole-process
 /// A/B on ext4, 21 pairs: one thread 0.97 of the wall and of the CPU time of two).
 fn write_columns(file: &File, columns: &[PendingColumn], at: &[u64]) -> io::Result<()> {
-    use std::os::unix::fs::FileExt;
     columns
         .iter()
         .zip(at)
