@@ -215,6 +215,83 @@ fn a_fifo_receives_the_csv_directly() {
 }
 
 #[test]
+fn a_fifo_receives_the_parquet_table_directly() {
+    let (dir, toml) = setup();
+    let fifo = dir.path().join("rows.parquet");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    // The writer only appends, so a stream takes the file as a regular file does.
+    let out = graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&fifo)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let received = reader.join().unwrap();
+    let plain = dir.path().join("plain.parquet");
+    graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(&plain)
+        .assert()
+        .success();
+    assert_eq!(received, std::fs::read(&plain).unwrap());
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    assert!(!partial(&fifo).exists());
+}
+
+#[test]
+fn a_table_on_standard_output_is_the_whole_stream_and_the_summary_goes_to_stderr() {
+    // Without `[select]`: a best list would go beside the table, as `/dev/stdout.best.csv`.
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, SWEPT.replace("[select]\ntop = 2\n", "")).unwrap();
+    for (name, format) in [("plain.csv", "csv"), ("plain.parquet", "parquet")] {
+        let out = graspopt()
+            .args([
+                "sweep",
+                toml.to_str().unwrap(),
+                "--quiet",
+                "--format",
+                format,
+            ])
+            .args(["-o", "/dev/stdout"])
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{out:?}");
+        let plain = dir.path().join(name);
+        graspopt()
+            .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+            .arg(&plain)
+            .assert()
+            .success();
+        assert_eq!(out.stdout, std::fs::read(&plain).unwrap(), "{format}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("sweep paths: 5 points") && stderr.contains("/dev/stdout"),
+            "{format}: {stderr}"
+        );
+    }
+    // A table written elsewhere leaves the summary on stdout.
+    let out = graspopt()
+        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
+        .arg(dir.path().join("t.parquet"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("sweep paths: 5 points"));
+}
+
+#[test]
 fn a_symbolic_link_is_written_through_not_replaced() {
     let (dir, toml) = setup();
     let target = dir.path().join("target.svg");

@@ -184,6 +184,18 @@ pub fn writes_directly(path: &Path) -> bool {
     std::fs::symlink_metadata(path).is_ok_and(|m| !m.file_type().is_file())
 }
 
+/// Whether `path` is, once links are followed, the file, pipe or terminal that this process's
+/// standard output is (`-o /dev/stdout`, or a FIFO that stdout also goes to): a command that
+/// writes its table there prints its summary to stderr, so that the stream holds the table
+/// alone.
+pub fn is_stdout(path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(path), std::fs::metadata("/dev/stdout")) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
 impl OutputFile {
     /// Opens the output for `path` (see [`OutputFile`]).
     pub fn create(path: &Path) -> Result<OutputFile, CommandError> {

@@ -341,6 +341,14 @@ pub fn sweep(
         csv.finish()?;
     }
 
+    // A table written directly to this process's own standard output (`-o /dev/stdout`, a
+    // pipe) is the whole stream: the summary goes to stderr instead.
+    let out: &mut dyn Write = if !args.no_csv && writes_directly(&csv_path) && is_stdout(&csv_path)
+    {
+        err
+    } else {
+        out
+    };
     let s = graspopt::present::sweep_report::sweep_summary(
         &scenario,
         &graspopt::present::sweep_report::FinishedSweep {

@@ -87,7 +87,6 @@ pub use read::{
 use std::fs::File;
 use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::ops::Range;
-use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -225,10 +224,10 @@ impl TableWriter {
     /// Starts a new file in `file` (empty, open for writing): the magic and the footer F0.
     pub fn create(file: File, schema: SchemaRef, kv: Vec<(String, String)>) -> PqResult<Self> {
         let mut w = Self::with_file(file, 0, schema, kv, Vec::new())?;
-        w.file.write_all_at(b"PAR1", 0)?;
+        (&*w.file).write_all(b"PAR1")?;
         w.offset = 4;
         let footer = w.footer(Vec::new())?;
-        w.file.write_all_at(&footer, w.offset)?;
+        (&*w.file).write_all(&footer)?;
         w.offset += footer.len() as u64;
         Ok(w)
     }
@@ -236,13 +235,14 @@ impl TableWriter {
     /// Continues a partial that [`find_last_footer`] found valid up to byte `end` (its
     /// `kept` footer): the file is cut there and the next row group follows.
     pub fn resume(
-        file: File,
+        mut file: File,
         end: u64,
         kept: &ParquetMetaData,
         schema: SchemaRef,
         kv: Vec<(String, String)>,
     ) -> PqResult<Self> {
         file.set_len(end)?;
+        file.seek(SeekFrom::Start(end))?;
         Self::with_file(file, end, schema, kv, kept.row_groups().to_vec())
     }
 
@@ -378,7 +378,6 @@ impl TableWriter {
             ),
         };
         let footer = self.footer(footer)?;
-        let footer_at = self.offset;
         self.offset += footer.len() as u64;
         let columns = std::mem::replace(&mut self.pending, next);
         self.rows_in_group = 0;
@@ -387,8 +386,8 @@ impl TableWriter {
             .name("graspopt-parquet-write".to_owned())
             .spawn(move || -> io::Result<Flushed> {
                 let mut columns = columns;
-                write_columns(&file, &columns, &at)?;
-                file.write_all_at(&footer, footer_at)?;
+                write_columns(&file, &columns)?;
+                (&*file).write_all(&footer)?;
                 // The buffers keep their room for a later row group.
                 columns.iter_mut().for_each(PendingColumn::clear);
                 Ok(Flushed { columns, footer })
@@ -480,15 +479,15 @@ impl PendingColumn {
     }
 }
 
-/// Writes each column's bytes at its offset `at` of `file`, from one thread. A second thread
-/// writing half of the columns at their offsets gained nothing: buffered writes to one file
-/// take its inode's lock on ext4 and tmpfs, and the second thread spun on it (whole-process
-/// A/B on ext4, 21 pairs: one thread 0.97 of the wall and of the CPU time of two).
-fn write_columns(file: &File, columns: &[PendingColumn], at: &[u64]) -> io::Result<()> {
-    columns
-        .iter()
-        .zip(at)
-        .try_for_each(|(c, &at)| file.write_all_at(&c.bytes, at))
+/// Writes the columns' bytes back to back at the file's position, which is the first one's
+/// offset: the writer only appends, and writes nothing else while a row group is being
+/// written, so that the offsets of the metadata hold and a pipe or a FIFO (`-o /dev/stdout`)
+/// takes the file as a regular file does. One thread: a second one writing half of the columns
+/// at their offsets gained nothing, since buffered writes to one file take its inode's lock on
+/// ext4 and tmpfs and the second thread spun on it (whole-process A/B on ext4, 21 pairs: one
+/// thread 0.97 of the wall and of the CPU time of two).
+fn write_columns(mut file: &File, columns: &[PendingColumn]) -> io::Result<()> {
+    columns.iter().try_for_each(|c| file.write_all(&c.bytes))
 }
 
 /// An Arrow array's values in the layout of [`ColumnValues`] (for [`TableWriter::write`]).
