@@ -175,10 +175,11 @@ fn a_null_device_takes_the_rows_and_stays_a_device() {
     assert!(stderr.contains("not a regular file"), "{stderr}");
 }
 
-#[test]
-fn a_fifo_receives_the_csv_directly() {
-    let (dir, toml) = setup();
-    let fifo = dir.path().join("rows");
+/// Sweeps the scenario `toml` into a FIFO `name` made in `dir`, and returns what a reader of
+/// the FIFO received and the bytes of the same sweep into the regular file `plain` there; the
+/// FIFO must still be one, with no partial beside it.
+fn sweep_through_fifo(dir: &Path, toml: &Path, name: &str, plain: &str) -> (Vec<u8>, Vec<u8>) {
+    let fifo = dir.join(name);
     let made = std::process::Command::new("mkfifo")
         .arg(&fifo)
         .status()
@@ -196,17 +197,24 @@ fn a_fifo_receives_the_csv_directly() {
         .unwrap();
     assert!(out.status.success(), "{out:?}");
     let received = reader.join().unwrap();
-    // The same bytes as a sweep into a regular file.
-    let csv = dir.path().join("plain.csv");
+    let plain = dir.join(plain);
     graspopt()
         .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&csv)
+        .arg(&plain)
         .assert()
         .success();
-    assert_eq!(received, std::fs::read(&csv).unwrap());
     let meta = std::fs::symlink_metadata(&fifo).unwrap();
     assert!(meta.file_type().is_fifo(), "the FIFO was replaced");
     assert!(!partial(&fifo).exists());
+    (received, std::fs::read(&plain).unwrap())
+}
+
+#[test]
+fn a_fifo_receives_the_csv_directly() {
+    let (dir, toml) = setup();
+    // The same bytes as a sweep into a regular file.
+    let (received, plain) = sweep_through_fifo(dir.path(), &toml, "rows", "plain.csv");
+    assert_eq!(received, plain);
     // The best list beside it is a regular file, written as always.
     assert_eq!(
         std::fs::read(dir.path().join("rows.best.csv")).unwrap(),
@@ -217,36 +225,9 @@ fn a_fifo_receives_the_csv_directly() {
 #[test]
 fn a_fifo_receives_the_parquet_table_directly() {
     let (dir, toml) = setup();
-    let fifo = dir.path().join("rows.parquet");
-    let made = std::process::Command::new("mkfifo")
-        .arg(&fifo)
-        .status()
-        .unwrap();
-    assert!(made.success());
-    let reader = {
-        let fifo = fifo.clone();
-        std::thread::spawn(move || std::fs::read(fifo).unwrap())
-    };
     // The writer only appends, so a stream takes the file as a regular file does.
-    let out = graspopt()
-        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&fifo)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{out:?}");
-    let received = reader.join().unwrap();
-    let plain = dir.path().join("plain.parquet");
-    graspopt()
-        .args(["sweep", toml.to_str().unwrap(), "--quiet", "-o"])
-        .arg(&plain)
-        .assert()
-        .success();
-    assert_eq!(received, std::fs::read(&plain).unwrap());
-    assert!(std::fs::symlink_metadata(&fifo)
-        .unwrap()
-        .file_type()
-        .is_fifo());
-    assert!(!partial(&fifo).exists());
+    let (received, plain) = sweep_through_fifo(dir.path(), &toml, "rows.parquet", "plain.parquet");
+    assert_eq!(received, plain);
 }
 
 #[test]

@@ -263,17 +263,7 @@ fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
     let text = std::fs::read_to_string("scenarios/paper_fig14_17_force.toml").unwrap();
     let scenario = graspopt::scenario::Scenario::from_toml(&text).unwrap();
     let batches = graspopt::run::columns::evaluate_indices(&scenario, &[5, 3, 5, 400], 2).unwrap();
-    let idx: Vec<i64> = batches
-        .iter()
-        .flat_map(|b| {
-            b.column(0)
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .values()
-                .to_vec()
-        })
-        .collect();
+    let idx = index_column(&batches);
     assert_eq!(idx, vec![5, 3, 5, 400]);
     assert_eq!(batches.len(), 2);
     let empty = graspopt::run::columns::evaluate_indices(&scenario, &[], 8).unwrap();
@@ -411,6 +401,21 @@ fn two_group_scenario(dir: &Path) -> PathBuf {
         (1u64 << 20) + 1000
     );
     write_scenario(dir, "ex1", &text)
+}
+
+/// The `index` column (the first) of a table's batches, in order.
+fn index_column(batches: &[RecordBatch]) -> Vec<i64> {
+    batches
+        .iter()
+        .flat_map(|b| {
+            b.column(0)
+                .as_any()
+                .downcast_ref::<Int64Array>()
+                .unwrap()
+                .values()
+                .to_vec()
+        })
+        .collect()
 }
 
 fn tables_equal(a: &[RecordBatch], b: &[RecordBatch]) -> bool {
@@ -829,17 +834,7 @@ fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_foote
     assert_eq!(end, std::fs::metadata(&path).unwrap().len());
     assert_eq!(md.num_row_groups(), 1);
     assert_eq!(md.file_metadata().num_rows(), ROW_GROUP_ROWS as i64);
-    let index: Vec<i64> = table(&path)
-        .iter()
-        .flat_map(|b| {
-            b.column(0)
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .values()
-                .to_vec()
-        })
-        .collect();
+    let index = index_column(&table(&path));
     assert_eq!(index, (0..ROW_GROUP_ROWS as i64).collect::<Vec<_>>());
     // Finished: both row groups, every row.
     write(true);
