@@ -273,6 +273,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 scenario,
             },
             &mut stdout,
+            &mut stderr,
         ),
         Command::MergeBest {
             inputs,

@@ -231,7 +231,7 @@ fn a_fifo_receives_the_parquet_table_directly() {
 }
 
 #[test]
-fn a_table_on_standard_output_is_the_whole_stream_and_the_summary_goes_to_stderr() {
+fn an_output_on_standard_output_is_the_whole_stream_and_the_summary_goes_to_stderr() {
     // Without `[select]`: a best list would go beside the table, as `/dev/stdout.best.csv`.
     let dir = tempfile::tempdir().unwrap();
     let toml = dir.path().join("s.toml");
@@ -270,6 +270,49 @@ fn a_table_on_standard_output_is_the_whole_stream_and_the_summary_goes_to_stderr
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&out.stdout).contains("sweep paths: 5 points"));
+    // `merge` and `draw` do the same.
+    // (A merge's format is its output's extension: CSV to `/dev/stdout`.)
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let part = dir.path().join(format!("p{k}.csv"));
+        graspopt()
+            .args(["sweep", toml.to_str().unwrap(), "--quiet", "--shard"])
+            .arg(format!("{k}/2"))
+            .arg("-o")
+            .arg(&part)
+            .assert()
+            .success();
+        parts.push(part);
+    }
+    let merged = dir.path().join("merged.csv");
+    for output in [merged.as_path(), Path::new("/dev/stdout")] {
+        let out = graspopt()
+            .arg("merge")
+            .arg(output)
+            .args(&parts)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{out:?}");
+        if output == merged {
+            assert!(String::from_utf8_lossy(&out.stdout).contains("merge: 5 rows"));
+        } else {
+            assert_eq!(out.stdout, std::fs::read(&merged).unwrap());
+            assert!(String::from_utf8_lossy(&out.stderr).contains("merge: 5 rows"));
+        }
+    }
+    let svg = dir.path().join("plain.svg");
+    graspopt()
+        .args(["draw", toml.to_str().unwrap(), "-o"])
+        .arg(&svg)
+        .assert()
+        .success();
+    let out = graspopt()
+        .args(["draw", toml.to_str().unwrap(), "-o", "/dev/stdout"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    assert_eq!(out.stdout, std::fs::read(&svg).unwrap());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("draw paths"));
 }
 
 #[test]

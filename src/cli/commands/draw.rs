@@ -80,7 +80,7 @@ pub fn draw(
     ensure_parent(&svg_path)?;
     write_output(&svg_path, svg.as_bytes())?;
     writeln!(
-        out,
+        summary_stream(&svg_path, out, err),
         "draw {}: {place}{}, eigenvector {} → {}",
         scenario.name,
         if args.robust_worst {

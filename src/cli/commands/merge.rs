@@ -38,7 +38,11 @@ pub struct MergeArgs {
 
 /// `graspopt merge`: joins shard CSVs into the file one run over the whole grid writes,
 /// through `OUTPUT.partial` and a rename (the partial is removed when the parts do not fit).
-pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> {
+pub fn merge(
+    args: &MergeArgs,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), CommandError> {
     use graspopt::run::merge::{merge_parts, Expected};
     use std::io::{BufReader, BufWriter};
     if args.parts.contains(&args.output) {
@@ -124,6 +128,7 @@ pub fn merge(args: &MergeArgs, out: &mut dyn Write) -> Result<(), CommandError> 
         ));
     }
     output.finish()?;
-    out.write_all(s.as_bytes())
+    summary_stream(&args.output, out, err)
+        .write_all(s.as_bytes())
         .map_err(|e| CommandError::io("<stdout>", e))
 }

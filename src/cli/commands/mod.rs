@@ -184,15 +184,30 @@ pub fn writes_directly(path: &Path) -> bool {
     std::fs::symlink_metadata(path).is_ok_and(|m| !m.file_type().is_file())
 }
 
-/// Whether `path` is, once links are followed, the file, pipe or terminal that this process's
-/// standard output is (`-o /dev/stdout`, or a FIFO that stdout also goes to): a command that
-/// writes its table there prints its summary to stderr, so that the stream holds the table
-/// alone.
-pub fn is_stdout(path: &Path) -> bool {
+/// Whether `path` is written directly ([`writes_directly`]) and is, once links are followed,
+/// the file, pipe or terminal that this process's standard output is (`-o /dev/stdout`, or a
+/// FIFO that stdout also goes to).
+fn is_stdout(path: &Path) -> bool {
     use std::os::unix::fs::MetadataExt;
-    match (std::fs::metadata(path), std::fs::metadata("/dev/stdout")) {
-        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
-        _ => false,
+    writes_directly(path)
+        && match (std::fs::metadata(path), std::fs::metadata("/dev/stdout")) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+}
+
+/// Where a command that wrote its output to `path` prints its summary: stdout, or stderr when
+/// the output went to this process's own standard output, so that the stream holds the output
+/// alone (`graspopt sweep FILE -o /dev/stdout | reader`).
+pub fn summary_stream<'a>(
+    path: &Path,
+    out: &'a mut dyn Write,
+    err: &'a mut dyn Write,
+) -> &'a mut dyn Write {
+    if is_stdout(path) {
+        err
+    } else {
+        out
     }
 }
 

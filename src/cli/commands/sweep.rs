@@ -341,13 +341,10 @@ pub fn sweep(
         csv.finish()?;
     }
 
-    // A table written directly to this process's own standard output (`-o /dev/stdout`, a
-    // pipe) is the whole stream: the summary goes to stderr instead.
-    let out: &mut dyn Write = if !args.no_csv && writes_directly(&csv_path) && is_stdout(&csv_path)
-    {
-        err
+    let out: &mut dyn Write = if args.no_csv {
+        &mut *out
     } else {
-        out
+        summary_stream(&csv_path, &mut *out, &mut *err)
     };
     let s = graspopt::present::sweep_report::sweep_summary(
         &scenario,
