@@ -45,7 +45,8 @@ pyo3::create_exception!(
 /// How often the waiting thread looks for signals (Ctrl-C).
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
-/// Rows per record batch of `evaluate` (the sweep's batches are its chunks).
+/// Rows per record batch of `evaluate` (a sweep's batches hold
+/// `graspopt::run::sweep::TABLE_CHUNK_ROWS`).
 const EVALUATE_BATCH_ROWS: usize = 8192;
 
 // ---------------------------------------------------------------------------------------------
