@@ -546,7 +546,8 @@ pub fn run(
 }
 
 /// Runs the sweep as [`run`] does, handing the rows to `sink` as Arrow batches of the table
-/// of [`crate::run::columns::schema`] in index order (one batch per chunk of [`TABLE_CHUNK_ROWS`] consecutive indices).
+/// of [`crate::run::columns::schema`] in index order (one batch per chunk of
+/// [`TABLE_CHUNK_ROWS`] consecutive indices).
 pub fn run_table(
     scenario: &Scenario,
     opts: &SweepOptions,
@@ -618,9 +619,10 @@ fn run_rows<E: ChunkEncoder>(
         let r = opts.shard.range(scenario.len());
         (r.start + opts.skip).min(r.end)..r.end
     };
-    // Rows (CSV text or Arrow columns) in chunks small enough for a worker's buffers to stay
+    // CSV text and Parquet pages in chunks small enough for a worker's reused buffers to stay
     // in its cache (46 columns × 2048 rows of doubles are 0.75 MB; 8192 rows cost the Parquet
-    // sweep ~15 % more CPU in an A/B on 10⁶ rows), bare evaluation in bigger ones.
+    // sweep ~15 % more CPU in an A/B on 10⁶ rows); the encoder says (an in-memory table,
+    // whose buffers are kept, takes `TABLE_CHUNK_ROWS`); bare evaluation in bigger ones.
     let chunk: u64 = match rows {
         Rows::None => 8192,
         Rows::Csv => 2048,
