@@ -780,3 +780,89 @@ fn the_border_note_names_each_variable_once() {
         assert!(names.matches(&format!("{var} = ")).count() <= 1, "{note}");
     }
 }
+
+/// An ellipse on two locators placed by `at` (9 × 9 grid) and a sliding one opposite:
+/// refinement brings some of the best distinct grid points within `distinct` of better ones.
+const REFILL: &str = r#"name = "refill"
+[object]
+mass = 0.01
+[object.shape]
+type = "ellipse"
+semi_axes = [0.03, 0.02]
+[sweep]
+s1 = { from = 0.55, to = 0.95, steps = 9 }
+s2 = { from = 0.05, to = 0.45, steps = 9 }
+[select]
+top = 4
+distinct = 1.5
+refine = true
+[forces]
+assign = "min_norm"
+grip = 0.5
+[[finger]]
+name = "A"
+locator = true
+tip_radius = 0.003
+stiffness = { prismatic = [1e5, 1e5] }
+[finger.contact]
+at = "s1"
+mode = "rolling"
+friction = 0.5
+[[finger]]
+name = "B"
+locator = true
+tip_radius = 0.003
+stiffness = { prismatic = [1e5, 1e5] }
+[finger.contact]
+at = "s2"
+mode = "rolling"
+friction = 0.5
+[[finger]]
+name = "C"
+locator = true
+tip_radius = 0.003
+stiffness = { prismatic = [1e4, 1e4] }
+[finger.contact]
+at = 0.5
+mode = "sliding"
+"#;
+
+#[test]
+fn a_refined_distinct_list_is_refilled_to_top_from_the_next_starts() {
+    // The greedy grid list is 0, 80, 18, 78; 18 and 78 refine to within 1.5 steps of 0 and
+    // 80, so the list takes the next distinct grid points instead of stopping at two rows.
+    let dir = tempfile::tempdir().unwrap();
+    let toml = write(dir.path(), "refill.toml", REFILL);
+    let csv = dir.path().join("refill.csv");
+    run(&[
+        "sweep",
+        toml.to_str().unwrap(),
+        "--quiet",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    let (h, rows) = read_csv(&dir.path().join("refill.best.csv"));
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    let (s1, s2, w, refined) = (
+        col(&h, "s1"),
+        col(&h, "s2"),
+        col(&h, "weighted_lambda_min"),
+        col(&h, "refined"),
+    );
+    let value = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        for better in &rows[..k] {
+            let steps = ((value(r, s1) - value(better, s1)).abs() / 0.05)
+                .max((value(r, s2) - value(better, s2)).abs() / 0.05);
+            assert!(steps > 1.5, "rows {better:?} and {r:?} are {steps} steps apart");
+            assert!(value(better, w) >= value(r, w));
+        }
+    }
+    assert!(rows.iter().any(|r| r[refined] == "true"), "{rows:?}");
+    // `--rank 4` reads the same list.
+    let v = json(&["analyze", toml.to_str().unwrap(), "--rank", "4", "--format", "json"]);
+    assert_eq!(
+        v["weighted_lambda_min"].as_f64(),
+        Some(value(&rows[3], w))
+    );
+}

@@ -283,57 +283,81 @@ fn refine_point(ev: &mut PointEvaluator<'_>, start: u64, vars: &mut [f64], f0: f
     best
 }
 
-/// Refines every point of a best list (best first, as the sweep ranks it) and ranks the
-/// refined points again: by objective, best first, ties by start index. Of refined points
-/// within [`same_point_tolerance`] of each other in every variable only the better-ranked start
-/// (the earlier one in `best`) is kept. Unmoved points keep their row (with `refined` false).
-pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
-    let mut ev = PointEvaluator::new(scenario);
-    let mut kept: Vec<RefinedPoint> = Vec::with_capacity(best.len());
-    let mut vars = vec![0.0; scenario.grid.vars.len()];
-    let tolerance: Vec<f64> = scenario
-        .grid
-        .vars
-        .iter()
-        .map(|v| same_point_tolerance(&v.values))
-        .collect();
-    for r in best {
-        scenario.grid.point(r.index, &mut vars);
-        let start_vars = vars.clone();
-        let score = refine_point(&mut ev, r.index, &mut vars, r.score);
-        let moved = vars != start_vars;
-        if kept.iter().any(|p| {
+/// Refines the points of a best list one start at a time (best first, as the sweep ranks them)
+/// and keeps the refined points: of refined points within [`same_point_tolerance`] of each
+/// other in every variable only the better-ranked start (the one added first) is kept. Unmoved
+/// points keep their row (with `refined` false); a start without its row is evaluated again.
+/// [`crate::run::select::best_list`] adds starts until its list is full.
+pub struct Refiner<'a> {
+    scenario: &'a Scenario,
+    ev: PointEvaluator<'a>,
+    tolerance: Vec<f64>,
+    kept: Vec<RefinedPoint>,
+    vars: Vec<f64>,
+}
+
+impl<'a> Refiner<'a> {
+    /// A refiner with no points yet.
+    pub fn new(scenario: &'a Scenario) -> Self {
+        let tolerance = scenario
+            .grid
+            .vars
+            .iter()
+            .map(|v| same_point_tolerance(&v.values))
+            .collect();
+        Refiner {
+            scenario,
+            ev: PointEvaluator::new(scenario),
+            tolerance,
+            kept: Vec::new(),
+            vars: vec![0.0; scenario.grid.vars.len()],
+        }
+    }
+
+    /// Refines the start `r` (ranked after every start added before it); returns whether its
+    /// refined point is kept (false: it reached a point already kept).
+    pub fn add(&mut self, r: &Ranked) -> bool {
+        self.scenario.grid.point(r.index, &mut self.vars);
+        let start_vars = self.vars.clone();
+        let score = refine_point(&mut self.ev, r.index, &mut self.vars, r.score);
+        let vars = &self.vars;
+        let moved = *vars != start_vars;
+        if self.kept.iter().any(|p| {
             p.vars
                 .iter()
-                .zip(&vars)
-                .zip(&tolerance)
+                .zip(vars)
+                .zip(&self.tolerance)
                 .all(|((a, b), tol)| (a - b).abs() <= *tol)
         }) {
-            continue;
+            return false;
         }
-        let mut row;
-        let lambda_min;
-        if moved {
-            let a = ev.evaluate_values(&vars);
-            lambda_min = a.lambda_min().unwrap_or(f64::NAN);
-            row = Vec::new();
+        let lambda_min = if moved {
+            self.ev.evaluate_values(vars).lambda_min().unwrap_or(f64::NAN)
+        } else {
+            if r.row.is_empty() {
+                self.ev.evaluate(r.index);
+            }
+            r.lambda_min
+        };
+        let mut row = if moved || r.row.is_empty() {
+            let mut row = Vec::new();
             write_row(
                 &mut row,
-                scenario,
+                self.scenario,
                 r.index,
-                ev.vars(),
-                ev.analysis(),
-                ev.detail(),
+                self.ev.vars(),
+                self.ev.analysis(),
+                self.ev.detail(),
             );
+            row
         } else {
-            lambda_min = r.lambda_min;
-            row = r.row.clone();
-        }
+            r.row.clone()
+        };
         if row.last() == Some(&b'\n') {
             row.pop();
         }
         row.extend_from_slice(if moved { b",true\n" } else { b",false\n" });
-        kept.push(RefinedPoint {
+        self.kept.push(RefinedPoint {
             start: r.index,
             vars: vars.clone(),
             score,
@@ -341,9 +365,16 @@ pub fn refine_best(scenario: &Scenario, best: &[Ranked]) -> Vec<RefinedPoint> {
             moved,
             row,
         });
+        true
     }
-    kept.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.start.cmp(&b.start)));
-    kept
+
+    /// The refined points kept so far, ranked again: by objective, best first, ties by start
+    /// index.
+    pub fn ranked(&self) -> Vec<RefinedPoint> {
+        let mut kept = self.kept.clone();
+        kept.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.start.cmp(&b.start)));
+        kept
+    }
 }
 
 #[cfg(test)]

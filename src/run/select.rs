@@ -22,13 +22,14 @@
 //! rule to them. Memory is bounded by `top`·N_d whatever the grid size, and the list is the same
 //! for any `--threads`.
 //!
-//! With `refine`, the greedy list of grid points is refined ([`crate::run::refine::refine_best`]), and
-//! the rule is applied again to the refined ranking (refined points count by their fractional
-//! positions), so the list may hold fewer than `top` points where refinement brought two starts
-//! within d of each other.
+//! With `refine`, the greedy list of grid points is refined ([`crate::run::refine::Refiner`]),
+//! and the rule is applied again to the refined ranking (refined points count by their
+//! fractional positions). Where refinement brings two starts to one point or within d of each
+//! other, the list is refilled from the next starts of the greedy list, so that it holds `top`
+//! points while there are starts left; the sweep keeps twice the candidates for that.
 
 use crate::run::point::PointEvaluator;
-use crate::run::refine::{refine_best, RefinedPoint};
+use crate::run::refine::{RefinedPoint, Refiner};
 use crate::run::row::{header_line, write_row};
 use crate::run::sweep::{Progress, Ranked, Shard, SweepError, SweepOptions};
 use crate::scenario::{Grid, Scenario, SweepValues};
@@ -129,16 +130,21 @@ pub fn neighbourhood(grid: &Grid, d: f64) -> u64 {
 }
 
 /// How many ranked points the sweep keeps: `top` without `distinct`, else `top`·N_d (see the
-/// module header), at most the grid's size and at least `top`; 0 without `[select]`.
+/// module header), twice that with `refine` (the starts that refill the list where refined
+/// points merge or come within `distinct` of each other), at most the grid's size and at least
+/// `top`; 0 without `[select]`.
 pub fn candidate_capacity(scenario: &Scenario) -> usize {
     let Some(sel) = &scenario.select else {
         return 0;
     };
-    if sel.distinct <= 0.0 {
-        return sel.top;
-    }
-    let n = neighbourhood(&scenario.grid, sel.distinct)
+    let n = if sel.distinct <= 0.0 {
+        1
+    } else {
+        neighbourhood(&scenario.grid, sel.distinct)
+    };
+    let n = n
         .saturating_mul(sel.top as u64)
+        .saturating_mul(if sel.refine { 2 } else { 1 })
         .min(scenario.len());
     usize::try_from(n).unwrap_or(usize::MAX).max(sel.top)
 }
@@ -275,7 +281,7 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
     let grid = &scenario.grid;
     let n = grid.vars.len();
     let d = sel.distinct;
-    // The grid points that enter, with their rows.
+    // The grid points that enter (with `refine`: the order in which they are refined), ranked.
     let chosen: Vec<&Ranked> = if d > 0.0 && kind == ListKind::Final {
         let positions: Vec<Vec<f64>> = candidates
             .iter()
@@ -285,52 +291,16 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
                 p
             })
             .collect();
-        greedy(grid, d, &positions, sel.top)
+        let top = if sel.refine { usize::MAX } else { sel.top };
+        greedy(grid, d, &positions, top)
             .into_iter()
             .map(|i| &candidates[i])
             .collect()
     } else {
         candidates.iter().collect()
     };
-    let mut ev: Option<PointEvaluator<'_>> = None;
-    let grid_points: Vec<Ranked> = chosen
-        .into_iter()
-        .map(|r| {
-            let mut r = r.clone();
-            if r.row.is_empty() {
-                let ev = ev.get_or_insert_with(|| PointEvaluator::new(scenario));
-                ev.evaluate(r.index);
-                write_row(
-                    &mut r.row,
-                    scenario,
-                    r.index,
-                    ev.vars(),
-                    ev.analysis(),
-                    ev.detail(),
-                );
-            }
-            r
-        })
-        .collect();
     let mut entries: Vec<BestEntry> = if sel.refine {
-        let refined: Vec<RefinedPoint> = refine_best(scenario, &grid_points);
-        let refined: Vec<RefinedPoint> = if d > 0.0 {
-            let positions: Vec<Vec<f64>> = refined
-                .iter()
-                .map(|p| {
-                    let mut q = vec![0.0; n];
-                    value_positions(grid, &p.vars, &mut q);
-                    q
-                })
-                .collect();
-            greedy(grid, d, &positions, sel.top)
-                .into_iter()
-                .map(|i| refined[i].clone())
-                .collect()
-        } else {
-            refined
-        };
-        refined
+        refined_list(scenario, &chosen, d, sel.top)
             .into_iter()
             .map(|p| BestEntry {
                 index: p.start,
@@ -343,9 +313,23 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
             })
             .collect()
     } else {
-        grid_points
+        let mut ev: Option<PointEvaluator<'_>> = None;
+        chosen
             .into_iter()
             .map(|r| {
+                let mut row = r.row.clone();
+                if row.is_empty() {
+                    let ev = ev.get_or_insert_with(|| PointEvaluator::new(scenario));
+                    ev.evaluate(r.index);
+                    write_row(
+                        &mut row,
+                        scenario,
+                        r.index,
+                        ev.vars(),
+                        ev.analysis(),
+                        ev.detail(),
+                    );
+                }
                 let mut vars = vec![0.0; n];
                 grid.point(r.index, &mut vars);
                 BestEntry {
@@ -355,7 +339,7 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
                     lambda_min: r.lambda_min,
                     refined: None,
                     steps_to_better: None,
-                    row: r.row,
+                    row,
                 }
             })
             .collect()
@@ -390,6 +374,43 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
         e.row.push(b'\n');
     }
     entries
+}
+
+/// The refined list: the starts (grid points in rank order; with `distinct`, those its greedy
+/// rule accepts) refined best first, the first `top` of them and then, while the refined
+/// ranking (thinned again by `distinct` when `d > 0`) holds fewer than `top` points because
+/// refined points merged or came within `d` of each other, as many more as it lacks, until it
+/// is full or the starts run out.
+fn refined_list(scenario: &Scenario, starts: &[&Ranked], d: f64, top: usize) -> Vec<RefinedPoint> {
+    let grid = &scenario.grid;
+    let mut refiner = Refiner::new(scenario);
+    let mut list: Vec<RefinedPoint> = Vec::new();
+    let mut next = 0;
+    while list.len() < top && next < starts.len() {
+        let upto = (next + (top - list.len())).min(starts.len());
+        for r in &starts[next..upto] {
+            refiner.add(r);
+        }
+        next = upto;
+        let ranked = refiner.ranked();
+        list = if d > 0.0 {
+            let positions: Vec<Vec<f64>> = ranked
+                .iter()
+                .map(|p| {
+                    let mut q = vec![0.0; grid.vars.len()];
+                    value_positions(grid, &p.vars, &mut q);
+                    q
+                })
+                .collect();
+            greedy(grid, d, &positions, top)
+                .into_iter()
+                .map(|i| ranked[i].clone())
+                .collect()
+        } else {
+            ranked.into_iter().take(top).collect()
+        };
+    }
+    list
 }
 
 /// The final best list of a run over the whole grid, as `sweep` writes it: evaluates every
