@@ -395,3 +395,105 @@ fn two_numeric_variables_are_refined_together_to_the_best_of_their_box() {
     }
     assert!(rows > 1);
 }
+
+/// A rectangle held by two fingers and a thumb placed by `at`, `min_max` forces, refined: some
+/// starts on either side of a shard boundary refine to one point.
+const SHARDED_REFINE: &str = r#"name = "sharded_refine"
+[object]
+density = 50
+[object.shape]
+type = "rectangle"
+size = [0.04, 0.03]
+[sweep]
+s1 = { values = [-0.05, 0, 0.05, "3/28", 0.15] }
+s2 = { from = 0.4, to = 0.6, steps = 9 }
+s3 = { from = 0.7, to = 0.8, steps = 6 }
+[forces]
+assign = "min_max"
+grip = 0.5
+limit = 20
+[select]
+objective = "lambda_min"
+top = 6
+refine = true
+[[finger]]
+name = "r"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+[finger.contact]
+at = "s1"
+mode = "rolling"
+friction = 0.3
+[[finger]]
+name = "l"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+[finger.contact]
+at = "s2"
+mode = "rolling"
+friction = 0.3
+[[finger]]
+name = "thumb"
+links = [0.025, 0.025]
+base = [0.0, -0.06, "pi/2"]
+branch = "low"
+tip_radius = 0.004
+stiffness = [2, 2]
+[finger.contact]
+at = "s3"
+mode = "rolling"
+friction = 0.3
+"#;
+
+#[test]
+fn merged_refined_lists_show_each_refined_point_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, SHARDED_REFINE).unwrap();
+    let graspopt = || Command::cargo_bin("graspopt").unwrap();
+    let mut parts = Vec::new();
+    for k in [2, 3] {
+        let part = dir.path().join(format!("part{k}.csv"));
+        graspopt()
+            .args(["sweep", toml.to_str().unwrap(), "--quiet", "--shard"])
+            .arg(format!("{k}/7"))
+            .arg("-o")
+            .arg(&part)
+            .assert()
+            .success();
+        parts.push(dir.path().join(format!("part{k}.best.csv")));
+    }
+    let merged = dir.path().join("merged.best.csv");
+    graspopt()
+        .args(["merge-best", "--scenario", toml.to_str().unwrap(), "-o"])
+        .arg(&merged)
+        .args(&parts)
+        .assert()
+        .success();
+    let mut r = csv::Reader::from_path(&merged).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (s1, s2, s3) = (col("s1"), col("s2"), col("s3"));
+    let rows: Vec<[f64; 3]> = r
+        .records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            [s1, s2, s3].map(|c| rec[c].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len(), 6);
+    // 1e-6 of each variable's step (for s1's list, of its smallest gap 3/28 − 0.05).
+    let tolerance = [1e-6 * (3.0 / 28.0 - 0.05), 1e-6 * 0.025, 1e-6 * 0.02];
+    for (i, a) in rows.iter().enumerate() {
+        for b in &rows[i + 1..] {
+            assert!(
+                (0..3).any(|k| (a[k] - b[k]).abs() > tolerance[k]),
+                "one refined point listed twice: {a:?}"
+            );
+        }
+    }
+}

@@ -3,7 +3,8 @@
 //!
 //! Points are ranked by their score column (`weighted_lambda_min`, `modal_lambda_min` or
 //! `robust_objective`, as the scenario's [`Scenario::rank_column`] says), best first, ties in
-//! index order; a point listed by several inputs is kept once; ranks are renumbered from 1.
+//! index order; a point listed by several inputs is kept once, and so is a refined point that
+//! several starts reached (lists with a `refined` column); ranks are renumbered from 1.
 //! With the scenario, every list must have its best-list columns, and where it has
 //! `[select] distinct` the rule is applied again to the union ([`select::greedy`] on the rows'
 //! variable values) and `steps_to_better` is recomputed. A list ranked with `distinct` (it has
@@ -13,6 +14,7 @@
 //! as CSV bytes: writing it (atomically) is the caller's. Rows are carried as their CSV text,
 //! so every value is the one its shard wrote. No units beyond those of the columns.
 
+use crate::run::refine::same_point_tolerance;
 use crate::run::select;
 use crate::scenario::Scenario;
 use std::io::Read;
@@ -242,6 +244,9 @@ pub fn merge_best<R: Read>(
     let header = header.ok_or(MergeBestError::NoInput)?;
     rows.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     rows.dedup_by_key(|r| r.1);
+    if header.iter().any(|c| c == "refined") {
+        rows = one_row_per_point(scenario, &header, rows);
+    }
     let distinct = scenario
         .and_then(|sc| sc.select.as_ref().map(|sel| (sc, sel.distinct)))
         .filter(|(_, d)| *d > 0.0);
@@ -268,6 +273,43 @@ pub fn merge_best<R: Read>(
         csv,
         rows: rows.len(),
     })
+}
+
+/// The rows of refined lists (best first) with one row per refined point: rows of different
+/// starts that refinement brought to one point count as one, as within one run
+/// ([`crate::run::refine::Refiner`]), and the better-ranked (the first) is kept. Their sweep
+/// variables (the columns between `index` and `status`) are within
+/// [`same_point_tolerance`] of each other with the scenario, and equal as text without it.
+fn one_row_per_point(
+    scenario: Option<&Scenario>,
+    header: &csv::StringRecord,
+    rows: Vec<Listed>,
+) -> Vec<Listed> {
+    let first = header.iter().position(|c| c == "index").map_or(0, |i| i + 1);
+    let end = header.iter().position(|c| c == "status").unwrap_or(first);
+    // Per variable column: the tolerance of a numeric variable (None: compare the text).
+    let tolerance: Vec<Option<f64>> = (first..end)
+        .map(|c| {
+            let var = scenario?.grid.vars.iter().find(|v| v.name == header[c])?;
+            (!var.values.is_strings()).then(|| same_point_tolerance(&var.values))
+        })
+        .collect();
+    let same = |a: &csv::StringRecord, b: &csv::StringRecord| {
+        (first..end).zip(&tolerance).all(|(c, tol)| {
+            let (x, y) = (a.get(c).unwrap_or(""), b.get(c).unwrap_or(""));
+            match (tol, x.parse::<f64>(), y.parse::<f64>()) {
+                (Some(tol), Ok(x), Ok(y)) => (x - y).abs() <= *tol,
+                _ => x == y,
+            }
+        })
+    };
+    let mut kept: Vec<Listed> = Vec::with_capacity(rows.len());
+    for row in rows {
+        if !kept.iter().any(|k| same(&k.2, &row.2)) {
+            kept.push(row);
+        }
+    }
+    kept
 }
 
 /// The rows that `distinct = d` keeps (best first, at most `top`), each with its
