@@ -405,6 +405,9 @@ fn a_contacts_own_bound_against_the_shared_one_is_a_rule() {
         // A push overrides its own bounds: no rule against the shared ones.
         let pushed = clamp_fixture(assign, "limit = 50", "limit = 4\npush = 20");
         assert!((pushes(&pushed)[2] - 20.0).abs() <= 1e-13 * 20.0);
+        // Nor between them: its own grip above its own limit, both overridden.
+        let pushed = clamp_fixture(assign, "limit = 50", "grip = 30\nlimit = 4\npush = 20");
+        assert!((pushes(&pushed)[2] - 20.0).abs() <= 1e-13 * 20.0);
         // Swept (the contact's limit, then the shared grip): the points that break it are
         // invalid_input with the reason, the others are solved.
         let swept_own = clamp_fixture(assign, "limit = 50", "limit = \"l\"")

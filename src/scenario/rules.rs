@@ -292,7 +292,10 @@ impl Rule {
             Rule::ContactLimit(i) => {
                 let b = finger(i)?.contact.bounds;
                 match (b.grip, b.limit) {
-                    (Some(g), Some(l)) if l < g => fail("must be ≥ this contact's grip"),
+                    // A `push` overrides both, so they need not agree.
+                    (Some(g), Some(l)) if l < g && b.push.is_none() => {
+                        fail("must be ≥ this contact's grip")
+                    }
                     _ => Ok(()),
                 }
             }
