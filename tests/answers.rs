@@ -854,15 +854,22 @@ fn a_refined_distinct_list_is_refilled_to_top_from_the_next_starts() {
         for better in &rows[..k] {
             let steps = ((value(r, s1) - value(better, s1)).abs() / 0.05)
                 .max((value(r, s2) - value(better, s2)).abs() / 0.05);
-            assert!(steps > 1.5, "rows {better:?} and {r:?} are {steps} steps apart");
+            assert!(
+                steps > 1.5,
+                "rows {better:?} and {r:?} are {steps} steps apart"
+            );
             assert!(value(better, w) >= value(r, w));
         }
     }
     assert!(rows.iter().any(|r| r[refined] == "true"), "{rows:?}");
     // `--rank 4` reads the same list.
-    let v = json(&["analyze", toml.to_str().unwrap(), "--rank", "4", "--format", "json"]);
-    assert_eq!(
-        v["weighted_lambda_min"].as_f64(),
-        Some(value(&rows[3], w))
-    );
+    let v = json(&[
+        "analyze",
+        toml.to_str().unwrap(),
+        "--rank",
+        "4",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["weighted_lambda_min"].as_f64(), Some(value(&rows[3], w)));
 }

@@ -788,6 +788,20 @@ fn svg_paths_must_be_simple() {
     let twice = "M 0.03 0 A 0.03 0.02 0 0 1 -0.03 0 A 0.03 0.02 0 0 1 0.03 0 \
                  A 0.03 0.02 0 0 1 -0.03 0 A 0.03 0.02 0 0 1 0.03 0 Z";
     assert!(matches!(path(twice), Err(ShapeError::PathNotSimple { .. })));
+    // A symmetric figure eight encloses no net area (its lobes cancel), but it is refused for
+    // its crossing, which the message names: segments 0 and 6 cross at (0.005, 0.005).
+    let eight = "M 0 0 L 0.01 0.01 L 0.02 0 L 0.03 0.01 L 0.03 0 L 0.02 0.01 L 0.01 0 L 0 0.01 Z";
+    let e = path(eight).unwrap_err();
+    let ShapeError::PathNotSimple {
+        first,
+        second,
+        point,
+    } = e
+    else {
+        panic!("{e:?}")
+    };
+    assert_eq!((first, second), (0, 6));
+    assert!((point[0] - 0.005).abs() < 1e-15 && (point[1] - 0.005).abs() < 1e-15);
 }
 
 /// The practitioner's cam outline (`tests/data/cam_hand.toml`, coordinates of 9 significant

@@ -285,7 +285,10 @@ fn one_row_per_point(
     header: &csv::StringRecord,
     rows: Vec<Listed>,
 ) -> Vec<Listed> {
-    let first = header.iter().position(|c| c == "index").map_or(0, |i| i + 1);
+    let first = header
+        .iter()
+        .position(|c| c == "index")
+        .map_or(0, |i| i + 1);
     let end = header.iter().position(|c| c == "status").unwrap_or(first);
     // Per variable column: the tolerance of a numeric variable (None: compare the text).
     let tolerance: Vec<Option<f64>> = (first..end)

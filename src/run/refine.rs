@@ -332,7 +332,10 @@ impl<'a> Refiner<'a> {
             return false;
         }
         let lambda_min = if moved {
-            self.ev.evaluate_values(vars).lambda_min().unwrap_or(f64::NAN)
+            self.ev
+                .evaluate_values(vars)
+                .lambda_min()
+                .unwrap_or(f64::NAN)
         } else {
             if r.row.is_empty() {
                 self.ev.evaluate(r.index);

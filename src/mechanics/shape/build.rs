@@ -168,10 +168,8 @@ impl Outline {
                         svg::Seg::EllipseArc { rx, ry, .. } => 2.0 * rx.max(ry),
                     })
                     .fold(0.0, f64::max);
-                if area.is_nan() || area.abs() <= 1e-12 * scale * scale {
-                    return Err(ShapeError::ZeroArea { area, scale });
-                }
-                // Simple outlines only (the fixture designer's contract), before any table.
+                // Simple outlines only (the fixture designer's contract), before any table;
+                // first, so that a figure eight whose lobes cancel is named by its crossing.
                 simple::check_path(&segs).map_err(|(i, j, point)| {
                     let (a, b) = (numbers[i], numbers[j]);
                     ShapeError::PathNotSimple {
@@ -180,6 +178,9 @@ impl Outline {
                         point: [point.x, point.y],
                     }
                 })?;
+                if area.is_nan() || area.abs() <= 1e-12 * scale * scale {
+                    return Err(ShapeError::ZeroArea { area, scale });
+                }
                 // A cusp inside a cubic (its derivative vanishes: the tangent turns by π) becomes
                 // a junction of two cubics, so that it is a corner like any other.
                 let mut numbered: Vec<(svg::Seg, usize)> = Vec::with_capacity(segs.len());
