@@ -2,7 +2,8 @@
 //! shape value that depends on a sweep variable changes the perimeter per point; `at` stays a
 //! fraction"): each point equals the same grasp written with that value as a constant, a
 //! point whose value makes the outline invalid (a fillet too large) is an `invalid_input` row
-//! and the sweep goes on, and the object defaults that would change per point are asked for.
+//! and the sweep goes on, and the object defaults (mass of a density, centre of gravity,
+//! inertia) come from each point's own outline.
 
 mod common;
 
@@ -114,29 +115,111 @@ fn a_fillet_too_large_at_one_point_is_an_invalid_input_row() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("corner_radius"));
 }
 
+/// A quadrilateral plate whose top-left vertex moves with `r`, of areal density 1000 kg/m²
+/// and no `com` or `inertia`, under gravity.
+const MOVING_VERTEX: &str = r#"name = "moving_vertex"
+[object]
+density = 1000
+[object.shape]
+type = "polygon"
+vertices = [[0.02, -0.02], [0.02, 0.02], ["-r", 0.02], [-0.02, -0.02]]
+[sweep]
+r = { values = [0.02, 0.03, 0.005] }
+[[finger]]
+name = "f1"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [1, 0]
+[finger.contact]
+at = 0
+mode = "rolling"
+friction = 1
+[[finger]]
+name = "f2"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [-1, 0]
+[finger.contact]
+at = 0.5
+mode = "rolling"
+friction = 1
+"#;
+
 #[test]
-fn defaults_that_would_change_per_point_are_asked_for() {
-    let err = |text: &str| {
-        graspopt::scenario::Scenario::from_toml(text)
-            .unwrap_err()
-            .to_string()
-    };
-    // density × area with a swept area.
-    let dense = common::edit(PLATE, "mass = 0.1", "density = 1000");
-    assert!(err(&dense).contains("object.density"), "{}", err(&dense));
-    // A swept polygon's centroid moves: `com` is needed.
-    let poly = common::edit(
-        PLATE,
-        "type = \"rectangle\"\nsize = [0.04, 0.04]\ncorner_radius = \"r\"",
-        "type = \"polygon\"\nvertices = [[0.02, -0.02], [0.02, 0.02], [\"-r\", 0.02], [-0.02, -0.02]]",
+fn each_point_takes_mass_centroid_and_inertia_from_its_own_outline() {
+    // `[object]` with a shape: mass = density × area, `com` the centroid, `inertia` the uniform
+    // shape's; with a swept vertex all three change per point, and each point equals the
+    // scenario with that value as a constant (whose defaults come from its one outline).
+    let s = common::scenario(MOVING_VERTEX);
+    let mut ev = PointEvaluator::new(&s);
+    let mut masses = Vec::new();
+    for index in [0, 1, 2, 1, 0] {
+        let r = [0.02, 0.03, 0.005][index as usize];
+        let a = ev.evaluate(index).clone();
+        let grasp = ev.grasp().clone();
+        let c = common::scenario(&common::edit(
+            MOVING_VERTEX,
+            "[\"-r\", 0.02]",
+            &format!("[{:?}, 0.02]", -r),
+        ));
+        let mut cv = PointEvaluator::new(&c);
+        let b = cv.evaluate(0).clone();
+        assert_eq!(&grasp.object, &cv.grasp().object, "r = {r}");
+        assert_eq!(a.status, b.status, "r = {r}");
+        assert_eq!(a.h, b.h, "r = {r}");
+        assert!(a.modal_lambda_min.is_some(), "r = {r}");
+        assert_eq!(a.modal_lambda_min, b.modal_lambda_min, "r = {r}");
+        assert_eq!(a.natural_freq_min, b.natural_freq_min, "r = {r}");
+        // The trapezoid's area by hand: (0.04 + 0.02 + r) / 2 × 0.04, times the density.
+        let area = (0.04 + 0.02 + r) / 2.0 * 0.04;
+        assert!(
+            (grasp.object.mass - 1000.0 * area).abs() <= 1e-15,
+            "r = {r}"
+        );
+        masses.push(grasp.object.mass);
+    }
+    assert!(masses[0] != masses[1] && masses[1] != masses[2]);
+    // `outline --index` reports the point's mass too.
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("m.toml");
+    std::fs::write(&toml, MOVING_VERTEX).unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args([
+            "outline",
+            toml.to_str().unwrap(),
+            "--index",
+            "1",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    let poly = common::edit(
-        &poly,
-        "r = { values = [0.002, 0.025, 0.005] }",
-        "r = { values = [0.02, 0.03] }",
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["mass"].as_f64(), Some(masses[1]));
+}
+
+#[test]
+fn a_given_com_still_leaves_a_swept_shape_without_a_default_inertia() {
+    let s = common::scenario(&common::edit(
+        MOVING_VERTEX,
+        "density = 1000",
+        "density = 1000\ncom = [0, 0]",
+    ));
+    assert_eq!(s.object.inertia, None);
+    let mut ev = PointEvaluator::new(&s);
+    assert_eq!(ev.evaluate(1).modal_lambda_min, None);
+    assert_eq!(
+        ev.grasp().object.com,
+        graspopt::math::geometry::Vec2::zeros()
     );
-    assert!(err(&poly).contains("object.com"), "{}", err(&poly));
-    // With `com` given it is accepted.
-    let poly_com = common::edit(&poly, "mass = 0.1", "mass = 0.1\ncom = [0, 0]");
-    graspopt::scenario::Scenario::from_toml(&poly_com).unwrap();
 }

@@ -286,7 +286,7 @@ impl ObjectReport {
         ObjectReport {
             mass: object.mass,
             com: v2(&object.com),
-            inertia: scenario.inertia(object),
+            inertia: scenario.inertia(object, Some(outline)),
             area: mp.area,
             perimeter: outline.perimeter(),
             centroid: v2(&mp.centroid),

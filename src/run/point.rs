@@ -348,7 +348,9 @@ impl<'s> PointEvaluator<'s> {
     /// the same), where it has an inertia and a valid one.
     fn mass_matrix(&mut self) -> Option<crate::analysis::modal::MassMatrix> {
         let object = &self.grasp.object;
-        let inertia = self.scenario.inertia(object)?;
+        let inertia = self
+            .scenario
+            .inertia(object, self.memo.outline(self.scenario))?;
         let key = (object.mass, object.com, inertia);
         match self.mass_cache {
             Some((k, mass)) if k == key => Some(mass),
@@ -704,7 +706,10 @@ impl<'s> PointEvaluator<'s> {
         };
         let weighting = match self.scenario.objective() {
             Objective::LambdaMin => Weighting::Scale(self.scale),
-            Objective::NaturalFreq => match self.scenario.mass_matrix(&self.grasp.object) {
+            Objective::NaturalFreq => match self
+                .scenario
+                .mass_matrix(&self.grasp.object, self.memo.outline(self.scenario))
+            {
                 Some(mass) => Weighting::Modal(mass),
                 None => {
                     return Err(self.invalid(

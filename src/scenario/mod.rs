@@ -57,8 +57,8 @@ pub use rules::{AtPoint, Rule, Violation};
 pub use slots::{Field, ForceBounds, Slot};
 pub use spec::{
     BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
-    Inertia, JointSpec, Measure, ModeSpec, ObjectSpec, Objective, Param, Robust, Scenario, Select,
-    ShapeInfo, StiffnessSpec, Varied, ASSIGN_METHODS,
+    FromOutline, Inertia, JointSpec, Measure, ModeSpec, ObjectSpec, Objective, Param, Robust,
+    Scenario, Select, ShapeInfo, StiffnessSpec, Varied, ASSIGN_METHODS,
 };
 
 impl Scenario {

@@ -322,6 +322,19 @@ pub enum Inertia {
     /// The uniform shape's, per unit mass (J/A in m²: the polar moment of area about the
     /// centroid over the area); the inertia at a point is its mass times this.
     PerMass(f64),
+    /// The uniform shape's at each point, where a shape value is swept: the point's mass
+    /// times J/A of the point's own outline.
+    PerMassOfOutline,
+}
+
+/// The object's defaults that a swept shape value changes from point to point: they come
+/// from each point's outline (its area and centroid; its J/A is [`Inertia::PerMassOfOutline`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FromOutline {
+    /// The mass is `density` × the point's area.
+    pub mass: bool,
+    /// The centre of gravity is the point's centroid (no `com` given).
+    pub com: bool,
 }
 
 /// The object as given.
@@ -329,12 +342,17 @@ pub enum Inertia {
 pub struct ObjectSpec {
     /// `[x, y, angle]` of Σo in Σb.
     pub pose: [Param; 3],
-    /// Mass (kg): `mass` as given, or `density × area` of the shape.
+    /// Mass (kg): `mass` as given, or `density × area` of the shape (with a swept shape value
+    /// 0 here: each point's is [`Scenario::mass_at`], see [`FromOutline`]).
     pub mass: Param,
     /// `density` (kg/m²) as given, when the mass comes from it.
     pub density: Option<Param>,
-    /// Centre of gravity in Σo (defaults to the shape's centroid).
+    /// Centre of gravity in Σo (defaults to the shape's centroid; with a swept shape value,
+    /// to each point's, see [`FromOutline`]).
     pub com: [Param; 2],
+    /// What each point takes from its own outline where a shape value is swept (nothing for
+    /// a constant shape, whose defaults are resolved into the fields above).
+    pub from_outline: FromOutline,
     /// Gravitational acceleration in Σb.
     pub gravity: [Param; 2],
     /// Moment of inertia about the centre of gravity, where the modal outputs need one:
@@ -519,26 +537,71 @@ impl Scenario {
         false
     }
 
-    /// The object's mass matrix at a point (`object` as the point's slots filled it), where
-    /// the modal outputs exist: an `inertia` is given and the mass is > 0.
+    /// The object's mass matrix at a point (`object` as the point's slots filled it, on the
+    /// point's `outline`), where the modal outputs exist: an `inertia` is given and the mass
+    /// is > 0.
     pub fn mass_matrix(
         &self,
         object: &crate::model::Object,
+        outline: Option<&Outline>,
     ) -> Option<crate::analysis::modal::MassMatrix> {
-        let inertia = self.inertia(object)?;
+        let inertia = self.inertia(object, outline)?;
         crate::analysis::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
     }
 
-    /// The object's moment of inertia about its centre of gravity at a point (kg·m²), where
-    /// the modal outputs exist (see [`Scenario::mass_matrix`]).
-    pub fn inertia(&self, object: &crate::model::Object) -> Option<f64> {
+    /// The object's moment of inertia about its centre of gravity at a point (kg·m²), on the
+    /// point's `outline` (needed where a shape value is swept), where the modal outputs exist
+    /// (see [`Scenario::mass_matrix`]).
+    pub fn inertia(&self, object: &crate::model::Object, outline: Option<&Outline>) -> Option<f64> {
         if object.mass <= 0.0 {
             return None;
         }
         Some(match self.object.inertia? {
             Inertia::Given(v) => v,
             Inertia::PerMass(k2) => object.mass * k2,
+            Inertia::PerMassOfOutline => {
+                let mp = outline?.mass_properties();
+                object.mass * (mp.polar_inertia / mp.area)
+            }
         })
+    }
+
+    /// The object's mass at the point `vars` whose outline is `outline`: `density` × its area
+    /// where a swept shape gives the mass ([`FromOutline::mass`]), else `mass` (or the
+    /// constant shape's `density` × area) there.
+    pub fn mass_at(&self, vars: &[f64], outline: Option<&Outline>) -> Result<f64, PointError> {
+        let eval = |p: &Param, field: &'static str| match p {
+            Param::Const(v) => Ok(*v),
+            Param::Expr(e) => e.eval(vars).map_err(|e| PointError {
+                field: FieldPath::top(field),
+                problem: PointProblem::Eval(e),
+            }),
+        };
+        match (&self.object.density, outline) {
+            (Some(d), Some(o)) if self.object.from_outline.mass => {
+                Ok(eval(d, "object.density")? * o.mass_properties().area)
+            }
+            _ => eval(&self.object.mass, "object.mass"),
+        }
+    }
+
+    /// Writes into `object` what the point `vars` takes from its own `outline` where a shape
+    /// value is swept ([`FromOutline`]): the mass of a `density` and the centroid as the
+    /// centre of gravity. Nothing for a constant shape.
+    pub(crate) fn object_from_outline(
+        &self,
+        vars: &[f64],
+        outline: &Outline,
+        object: &mut crate::model::Object,
+    ) -> Result<(), PointError> {
+        let from = self.object.from_outline;
+        if from.mass {
+            object.mass = self.mass_at(vars, Some(outline))?;
+        }
+        if from.com {
+            object.com = outline.mass_properties().centroid;
+        }
+        Ok(())
     }
 
     /// `[select] robust`, where given.

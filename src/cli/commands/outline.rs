@@ -52,13 +52,9 @@ pub fn outline(
             })?,
         ),
     };
-    let mass = match (&scenario.object.mass.constant(), &scenario.object.mass) {
-        (Some(v), _) => *v,
-        (None, graspopt::scenario::Param::Expr(e)) => e
-            .eval(&vars)
-            .map_err(|e| at_point(format!("object.mass: {e}")))?,
-        (None, _) => 0.0,
-    };
+    let mass = scenario
+        .mass_at(&vars, Some(&outline))
+        .map_err(|e| at_point(e.to_string()))?;
     let report = graspopt::present::outline_report::OutlineReport::new(
         &scenario,
         index,

@@ -510,6 +510,12 @@ impl AnalyzeReport {
         // A built grasp whose forces were not assigned (a collision point where no forces exist)
         // has no residual either: its G of zero forces would read as an equilibrium.
         let built = equilibrium_computed(a.status, a.h.is_some()) && a.residual.is_finite();
+        // The point's outline (its own where a shape value is swept).
+        let outline = scenario
+            .object
+            .shape
+            .as_ref()
+            .and_then(|shape| shape.outline_at(vars).ok());
         AnalyzeReport {
             name: scenario.name.clone(),
             index: Some(index),
@@ -535,19 +541,18 @@ impl AnalyzeReport {
                 .and_then(|r| RobustReport::new(scenario, vars, r)),
             modal_lambda_min: a.modal_lambda_min,
             natural_freq_min: a.natural_freq_min,
-            modal: match (&a.h, scenario.mass_matrix(&grasp.object)) {
+            modal: match (
+                &a.h,
+                scenario.mass_matrix(&grasp.object, outline.as_deref()),
+            ) {
                 (Some(h), Some(mass)) => Some(ModalReport::new(
                     &crate::analysis::modal::modal(h, &mass),
                     &mass,
                 )),
                 _ => None,
             },
-            object: scenario
-                .object
-                .shape
-                .as_ref()
+            object: outline
                 .filter(|_| a.status != Status::InvalidInput)
-                .and_then(|shape| shape.outline_at(vars).ok())
                 .map(|o| {
                     crate::present::outline_report::ObjectReport::new(scenario, &grasp.object, &o)
                 }),

@@ -156,6 +156,9 @@ pub(crate) fn fill(
         }
     });
     result?;
+    if let (Some(o), Some(vars), true) = (&outline, vars, swept) {
+        scenario.object_from_outline(vars, o, &mut grasp.object)?;
+    }
     if let (None, Some(vars)) = (status, vars) {
         status = solve_hands(scenario, vars, grasp);
     }
@@ -175,9 +178,10 @@ fn scratch_grasp() -> Grasp {
     }
 }
 
-/// Whether some input of `rule` is swept in `scenario`.
+/// Whether some input of `rule` is swept in `scenario` (the mass is where a swept shape's
+/// area gives it).
 pub(crate) fn is_swept(scenario: &Scenario, rule: Rule) -> bool {
-    let mut swept = false;
+    let mut swept = scenario.object.from_outline.mass && rule.reads(Slot::Mass);
     scenario.fields(|field| {
         if let Field::Num(slot, p) = field {
             swept |= !p.is_constant() && rule.reads(slot);
@@ -646,6 +650,9 @@ impl PointProgram {
         let mut bounds = self.bounds;
         for b in &self.bindings {
             b.apply(vars, out, &mut bounds)?;
+        }
+        if let Some(o) = memo.current.as_deref() {
+            scenario.object_from_outline(vars, o, &mut out.object)?;
         }
         for m in &self.modes {
             if let Some(f) = out.fingers.get_mut(m.finger) {

@@ -31,8 +31,8 @@ use super::slots::{has_finite_square, TOO_LARGE};
 use super::slots::{Field, ForceBounds, Slot};
 use super::spec::{
     BaseSpec, ContactGeometry, ContactSpec, CurvatureSpec, FingerSpec, ForceMethod, ForceSpec,
-    Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select, ShapeInfo,
-    StiffnessSpec, ASSIGN_METHODS,
+    FromOutline, Inertia, JointSpec, ModeSpec, ObjectSpec, Objective, Param, Scenario, Select,
+    ShapeInfo, StiffnessSpec, ASSIGN_METHODS,
 };
 use crate::forces::equilibrium::AssignMethod;
 use crate::math::geometry::Vec3;
@@ -347,6 +347,7 @@ impl TryFrom<RawScenario> for Scenario {
                 mass: Param::ZERO,
                 density: None,
                 com: [0.0; 2].map(Param::Const),
+                from_outline: FromOutline::default(),
                 gravity: [0.0, -9.81].map(Param::Const),
                 inertia: None,
                 shape: None,

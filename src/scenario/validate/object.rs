@@ -306,13 +306,20 @@ pub(super) fn object_spec(
                 "`density` needs an [object.shape] (mass = density × area)",
             ))
         }
-        (_, Some(_), Some(_)) if swept_shape => {
-            return Err(ScenarioError::Conflict {
-                path: "object.density".to_owned(),
-                message: "`density` needs a constant shape in this version (its area gives \
-                          the mass); with a swept shape value give `mass`"
-                    .to_owned(),
-            })
+        // A swept shape's area changes per point: each point's mass is the density times its
+        // own area (`Scenario::mass_at`); the mass field stays 0.
+        (_, Some(d), Some(_)) if swept_shape => {
+            let density = names.param(d, "object.density")?;
+            if let Param::Const(v) = density {
+                if v < 0.0 {
+                    return Err(ScenarioError::value(
+                        "object.density",
+                        Shortest(v),
+                        "must be ≥ 0",
+                    ));
+                }
+            }
+            (Param::ZERO, Some(density))
         }
         (_, Some(d), Some(shape)) => {
             let density = names.param(d, "object.density")?;
@@ -352,15 +359,12 @@ pub(super) fn object_spec(
             None,
         ),
     };
-    // A swept circle, ellipse or rectangle stays centred on the origin; a swept polygon's
-    // centroid moves, so its `com` must be given.
-    if swept_shape && o.com.is_none() && matches!(o.shape.as_ref(), Some(s) if s.kind == "polygon")
-    {
-        return Err(ScenarioError::Conflict {
-            path: "object.com".to_owned(),
-            message: "a polygon with a swept value needs `com` (its centroid moves)".to_owned(),
-        });
-    }
+    // A swept shape's centroid, area and polar moment change per point: without a `com`, each
+    // point takes its own (`Scenario::object_from_outline`, `Inertia::PerMassOfOutline`).
+    let from_outline = FromOutline {
+        mass: swept_shape && density.is_some(),
+        com: swept_shape && o.com.is_none(),
+    };
     let com_default = match &shape {
         Some(_) if swept_shape => [0.0; 2],
         Some(s) => {
@@ -399,10 +403,11 @@ pub(super) fn object_spec(
             }
             Some(Inertia::Given(v))
         }
-        // The uniform shape's, unless the centre of gravity is given apart from the shape.
-        // (Not for a swept shape: its inertia changes per point; give `inertia`.)
+        // The uniform shape's, unless the centre of gravity is given apart from the shape
+        // (with a swept shape value, each point's own).
         None => match (&shape, &o.com) {
-            (Some(s), None) if !swept_shape => {
+            (Some(_), None) if swept_shape => Some(Inertia::PerMassOfOutline),
+            (Some(s), None) => {
                 let mp = s.mass_properties();
                 Some(Inertia::PerMass(mp.polar_inertia / mp.area))
             }
@@ -414,6 +419,7 @@ pub(super) fn object_spec(
         mass,
         density,
         com: names.opt_array(&o.com, "object.com", "2", com_default)?,
+        from_outline,
         gravity: names.opt_array(&o.gravity, "object.gravity", "2", [0.0, -9.81])?,
         inertia,
         shape,
