@@ -38,6 +38,19 @@ fn footer(path: &Path) -> ParquetMetaData {
         .unwrap()
 }
 
+/// The metadata of the Arrow schema stored in the file (`ARROW:schema`), which Arrow readers
+/// (pyarrow's `read_table(f).schema.metadata`) give a table.
+fn arrow_metadata(path: &Path) -> std::collections::HashMap<String, String> {
+    parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+        File::open(path).unwrap(),
+    )
+    .unwrap()
+    .schema()
+    .metadata()
+    .clone()
+    .into()
+}
+
 fn table(path: &Path) -> Vec<RecordBatch> {
     read_all(&File::open(path).unwrap()).unwrap()
 }
@@ -96,6 +109,11 @@ fn every_shipped_sweep_as_parquet_equals_its_csv() {
         assert_eq!(metadata_value(&md, KEY_SCENARIO), Some(text.as_str()));
         assert_eq!(metadata_value(&md, KEY_SHARD), None, "{stem}: not a shard");
         assert!(metadata_value(&md, "ARROW:schema").is_some());
+        // The Arrow schema carries the same keys.
+        let arrow = arrow_metadata(&pq);
+        assert_eq!(arrow.len(), 2, "{stem}: {:?}", arrow.keys());
+        assert_eq!(arrow[KEY_SCENARIO], text, "{stem}");
+        assert_eq!(arrow[KEY_VERSION], env!("CARGO_PKG_VERSION"), "{stem}");
         for g in md.row_groups() {
             assert!(g.num_rows() <= 1 << 20);
             for c in g.columns() {
@@ -585,6 +603,7 @@ fn shards_merge_into_the_full_table_by_copying_row_groups() {
                 metadata_value(&footer(&p), KEY_SHARD),
                 Some(format!("{k}/3").as_str())
             );
+            assert_eq!(arrow_metadata(&p)[KEY_SHARD], format!("{k}/3"));
             p
         })
         .collect();
@@ -600,6 +619,13 @@ fn shards_merge_into_the_full_table_by_copying_row_groups() {
     assert!(tables_equal(&table(&merged), &table(&full)));
     let md = footer(&merged);
     assert_eq!(metadata_value(&md, KEY_SHARD), None);
+    // The merged file's Arrow schema holds its own metadata, not the first part's shard.
+    let arrow = arrow_metadata(&merged);
+    assert!(!arrow.contains_key(KEY_SHARD), "{:?}", arrow.keys());
+    assert_eq!(
+        arrow.get(KEY_VERSION).map(String::as_str),
+        Some(env!("CARGO_PKG_VERSION"))
+    );
     assert_eq!(
         metadata_value(&md, KEY_SCENARIO),
         Some(std::fs::read_to_string(s).unwrap().as_str())

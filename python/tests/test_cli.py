@@ -70,6 +70,15 @@ def test_sweep_equals_the_parquet_output(path, swept):
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=ids(SCENARIOS))
+def test_the_parquet_tables_schema_carries_the_graspopt_keys(path, swept):
+    want, _ = swept(path)
+    meta = want.schema.metadata
+    assert meta[b"graspopt.version"].decode() == graspopt.__version__
+    assert meta[b"graspopt.scenario"] == path.read_bytes()
+    assert b"graspopt.shard" not in meta
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=ids(SCENARIOS))
 def test_evaluate_equals_the_parquet_rows(path, swept):
     s = graspopt.load(path)
     want, _ = swept(path)

@@ -108,6 +108,24 @@ pub const KEY_SHARD: &str = "graspopt.shard";
 /// file 2 % larger (110.7 MB against 108.2 MB, 0.177 of the CSV).
 pub(crate) const ZSTD_LEVEL: i32 = -5;
 
+/// The file's key-value metadata: `kv` and `ARROW:schema`, the Arrow schema of the table with
+/// `kv` as its metadata too (Arrow readers take a table's schema metadata from `ARROW:schema`:
+/// so `pyarrow.parquet.read_table(f).schema.metadata` holds the `graspopt.*` keys).
+pub(crate) fn with_arrow_schema(
+    schema: &arrow_schema::Schema,
+    kv: Vec<(String, String)>,
+) -> Vec<KeyValue> {
+    let metadata: std::collections::HashMap<String, String> = kv.iter().cloned().collect();
+    let schema = schema.clone().with_metadata(metadata);
+    let mut props = WriterProperties::builder()
+        .set_key_value_metadata(Some(
+            kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect(),
+        ))
+        .build();
+    add_encoded_arrow_schema_to_metadata(&schema, &mut props);
+    props.key_value_metadata().cloned().unwrap_or_default()
+}
+
 /// The `created_by` of the files.
 fn created_by() -> String {
     concat!("graspopt version ", env!("CARGO_PKG_VERSION")).to_owned()
@@ -198,13 +216,7 @@ impl TableWriter {
                 )));
             }
         }
-        let mut tmp = WriterProperties::builder()
-            .set_key_value_metadata(Some(
-                kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect(),
-            ))
-            .build();
-        add_encoded_arrow_schema_to_metadata(&schema, &mut tmp);
-        let kv = tmp.key_value_metadata().cloned().unwrap_or_default();
+        let kv = with_arrow_schema(&schema, kv);
         let pending = (0..descr.num_columns())
             .map(|_| PendingColumn::default())
             .collect();

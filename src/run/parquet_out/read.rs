@@ -201,7 +201,8 @@ pub fn read_index_column(file: &File, group: usize) -> PqResult<Vec<i64>> {
 
 /// Writes a file that holds the row groups of `parts` (opened Parquet files of one schema,
 /// with their metadata) in the given order, by copying their column chunks; `kv` is the
-/// output's key-value metadata (`ARROW:schema` is taken from the first part). Returns the
+/// output's key-value metadata (with `ARROW:schema`: the first part's Arrow schema, with `kv` as
+/// its metadata). Returns the
 /// rows written.
 pub fn copy_row_groups<W: Write + Send>(
     out: W,
@@ -212,14 +213,12 @@ pub fn copy_row_groups<W: Write + Send>(
         return Err(ParquetError::General("no parts".into()));
     };
     let descr = first.file_metadata().schema_descr_ptr();
-    let mut kvs: Vec<KeyValue> = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
-    if let Some(a) = first
-        .file_metadata()
-        .key_value_metadata()
-        .and_then(|m| m.iter().find(|k| k.key == "ARROW:schema"))
-    {
-        kvs.push(a.clone());
-    }
+    // The parts' Arrow schema, with the output's metadata (a part's holds its shard).
+    let schema = parquet::arrow::parquet_to_arrow_schema(
+        &descr,
+        first.file_metadata().key_value_metadata(),
+    )?;
+    let kvs = with_arrow_schema(&schema, kv);
     let props = WriterProperties::builder()
         .set_statistics_enabled(EnabledStatistics::Chunk)
         .set_offset_index_disabled(true)
