@@ -714,6 +714,30 @@ fn shards_merge_into_the_full_table_by_copying_row_groups() {
         parts[2].to_str().unwrap(),
     ]);
     assert!(tables_equal(&table(&merged), &table(&full)));
+    // A --scenario whose text is not the one the parts were swept from (a comment added) is
+    // refused: its [select] would rank rows it did not write.
+    let edited = dir.path().join("edited.toml");
+    std::fs::write(
+        &edited,
+        std::fs::read_to_string(s).unwrap() + "# edited after the sweep\n",
+    )
+    .unwrap();
+    let o = run(&[
+        "merge",
+        "--scenario",
+        edited.to_str().unwrap(),
+        merged.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        parts[1].to_str().unwrap(),
+        parts[2].to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("`graspopt.scenario` differs from that of --scenario")
+            && err.contains("edited.toml"),
+        "{err}"
+    );
 }
 
 /// The column chunk statistics that the writer computes from its pages (min, max, nulls) are

@@ -63,8 +63,9 @@ pub fn merge(
             if is_parquet { "Parquet" } else { "CSV" },
         )));
     }
-    let scenario = args.scenario.as_deref().map(load).transpose()?;
-    let expected = scenario.as_ref().map(|s| Expected {
+    let loaded = args.scenario.as_deref().map(load_text).transpose()?;
+    let scenario = loaded.as_ref().map(|(s, _)| s);
+    let expected = scenario.map(|s| Expected {
         header: graspopt::run::row::header_line(s, false),
         len: s.len(),
     });
@@ -72,7 +73,18 @@ pub fn merge(
     let output = OutputFile::create(&args.output)?;
     let mut sink = BufWriter::with_capacity(1 << 20, &output.file);
     let merged = if is_parquet {
-        graspopt::run::parquet_out::merge_parts(&args.parts, &mut sink, scenario.as_ref())
+        let given =
+            loaded
+                .as_ref()
+                .zip(args.scenario.as_deref())
+                .map(
+                    |((scenario, text), file)| graspopt::run::parquet_out::GivenScenario {
+                        scenario,
+                        text,
+                        file,
+                    },
+                );
+        graspopt::run::parquet_out::merge_parts(&args.parts, &mut sink, given)
     } else {
         merge_parts(
             &args.parts,
@@ -103,17 +115,15 @@ pub fn merge(
         args.output.display()
     );
     // The best lists before the rename, as `sweep` does: a final CSV means a complete merge.
-    if let Some(sel) = scenario.as_ref().and_then(|s| s.select.as_ref()) {
+    if let Some(sel) = scenario.and_then(|s| s.select.as_ref()) {
         let lists: Vec<PathBuf> = args.parts.iter().map(|p| best_path(p)).collect();
         let best = best_path(&args.output);
         let n = match merge_best(
             &lists,
             &best,
             sel.top,
-            scenario
-                .as_ref()
-                .map_or(sel.objective.column(), |s| s.rank_column()),
-            scenario.as_ref(),
+            scenario.map_or(sel.objective.column(), |s| s.rank_column()),
+            scenario,
         ) {
             Ok(n) => n,
             Err(e) => {

@@ -3,16 +3,27 @@
 
 use super::*;
 
+/// The scenario a Parquet merge is given (`merge --scenario FILE`).
+#[derive(Clone, Copy, Debug)]
+pub struct GivenScenario<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// Its file's text, which the parts' `graspopt.scenario` must equal.
+    pub text: &'a str,
+    /// Its file, for messages.
+    pub file: &'a Path,
+}
+
 /// Joins Parquet parts (any order) into `out` by copying their row groups (see
 /// [`copy_row_groups`]), with the checks of the CSV merge: the same columns, version and
 /// scenario text in every part, indices contiguous in each part and covering the grid
 /// exactly. The grid's length is that of the scenario in the parts' metadata, or of
-/// `expected` when given (whose columns the parts must then have). The output has no
-/// `graspopt.shard`.
+/// `expected` when given (whose columns the parts must then have, and whose text their
+/// `graspopt.scenario`). The output has no `graspopt.shard`.
 pub fn merge_parts<W: Write + Send>(
     paths: &[PathBuf],
     out: W,
-    expected: Option<&Scenario>,
+    expected: Option<GivenScenario<'_>>,
 ) -> Result<MergeSummary, MergeError> {
     let mut parts: Vec<(PathBuf, File, ParquetMetaData, Range<u64>)> = Vec::new();
     let pq = |part: &Path| {
@@ -44,6 +55,15 @@ pub fn merge_parts<W: Write + Send>(
         };
         kv.push((key.to_owned(), v.to_owned()));
     }
+    if let Some(given) = expected {
+        if kv[1].1 != given.text {
+            return Err(MergeError::Metadata {
+                part: first_path.clone(),
+                key: KEY_SCENARIO.to_owned(),
+                other: Some(format!("--scenario {}", given.file.display())),
+            });
+        }
+    }
     let embedded = match expected {
         Some(_) => None,
         None => Some(
@@ -54,6 +74,7 @@ pub fn merge_parts<W: Write + Send>(
         ),
     };
     let scenario = expected
+        .map(|g| g.scenario)
         .or(embedded.as_ref())
         .ok_or(MergeError::Write(io::Error::other("no scenario")))?;
     let len = scenario.len();

@@ -63,7 +63,7 @@ use arrow_array::{Array, Int64Array, RecordBatch};
 use arrow_schema::{DataType, SchemaRef};
 use encode::{statistics, value_encoding, Range as ValueRange};
 pub use encode::{EncodedChunk, PageEncoder, PageInfo, ParquetChunks};
-pub use merge::merge_parts;
+pub use merge::{merge_parts, GivenScenario};
 use parquet::arrow::arrow_reader::{
     ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder, RowSelection,
     RowSelector,
