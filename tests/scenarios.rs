@@ -154,3 +154,66 @@ fn every_committed_result_is_reproduced() {
     }
     assert!(checked >= 17, "only {checked} committed results");
 }
+
+/// Every column of every shipped scenario's table and best list that is not a sweep variable
+/// is one that `is_output_column` knows, with `[output] detail` and `robust` too: so a sweep
+/// variable can never share a column's name (it is a scenario error), and a table never has
+/// two columns of one name.
+#[test]
+fn output_column_names_are_known_to_the_sweep_name_check() {
+    use graspopt::scenario::{is_output_column, Scenario};
+    for entry in std::fs::read_dir("scenarios").unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for text in [text.clone(), text.clone() + "\n[output]\ndetail = true\n"] {
+            let Ok(s) = Scenario::from_toml(&text) else {
+                continue; // [output] given twice
+            };
+            let fingers: Vec<&str> = s.fingers.iter().map(|f| f.name.as_str()).collect();
+            let mut header = graspopt::run::row::header(&s);
+            if s.select.is_some() {
+                let best = String::from_utf8(graspopt::run::select::best_header(&s)).unwrap();
+                header.extend(best.trim_end().split(',').map(str::to_owned));
+            }
+            for col in header {
+                if s.grid.vars.iter().any(|v| v.name == col) {
+                    continue;
+                }
+                assert!(
+                    is_output_column(&col, &fingers),
+                    "{}: column `{col}` is unknown to the check",
+                    path.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_sweep_variable_named_like_an_output_column_is_a_scenario_error() {
+    let text = common::read("scenarios/paper_fig14_17_force.toml");
+    let var = text
+        .lines()
+        .find_map(|l| l.split_once(" = { from"))
+        .map(|(name, _)| name.trim().to_owned())
+        .unwrap();
+    for name in ["status", "index", "lambda_min", "f1_q1", "f2_tau2", "f1_fx"] {
+        let renamed = text
+            .replace(&format!("{var} = {{"), &format!("{name} = {{"))
+            .replace(&format!("\"{var}\""), &format!("\"{name}\""))
+            .replace(&format!("-{var}"), &format!("-{name}"));
+        let e = graspopt::scenario::Scenario::from_toml(&renamed)
+            .expect_err(name)
+            .to_string();
+        assert!(
+            e.contains(&format!("sweep.{name}")) && e.contains("output column"),
+            "{name}: {e}"
+        );
+    }
+    // A name that only begins like a finger's columns is a name of its own.
+    let renamed = text
+        .replace(&format!("{var} = {{"), "f1_push = {")
+        .replace(&format!("\"{var}\""), "\"f1_push\"")
+        .replace(&format!("-{var}"), "-f1_push");
+    graspopt::scenario::Scenario::from_toml(&renamed).unwrap();
+}

@@ -47,6 +47,7 @@ mod rules;
 mod slots;
 mod spec;
 mod validate;
+pub use validate::{is_output_column, OUTPUT_COLUMNS};
 
 pub use errors::{FieldPath, PointError, PointProblem, ScenarioError, Shortest};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};

@@ -17,6 +17,7 @@ mod finger;
 mod object;
 mod robust;
 mod sweep;
+pub use sweep::{is_output_column, OUTPUT_COLUMNS};
 
 use super::errors::ScenarioError;
 use super::errors::{FieldPath, PointProblem, Shortest};
@@ -468,6 +469,7 @@ impl TryFrom<RawScenario> for Scenario {
             }
         };
 
+        check_names_apart(&grid, &fingers)?;
         let mut scenario = Scenario {
             name: raw.name.clone(),
             description: raw.description.clone(),
