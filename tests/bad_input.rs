@@ -362,3 +362,30 @@ proptest! {
         prop_assert!(code == 0 || code == 2, "exit {}: {}", code, stderr);
     }
 }
+
+/// A file that is not UTF-8 (a description saved as Latin-1) is a bad scenario, exit 2,
+/// naming the line and byte; not an I/O failure (exit 1).
+#[test]
+fn a_file_that_is_not_utf8_is_exit_2_naming_line_and_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("latin1.toml");
+    let mut bytes = edit("name = \"f1\"", "name = \"f1\"").into_bytes();
+    bytes.extend_from_slice(b"# caf\xe9\n");
+    std::fs::write(&path, &bytes).unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = bytes.iter().filter(|&&b| b == b'\n').count();
+    assert!(
+        err.contains(&format!(
+            "line {line}: not UTF-8 text (byte {}",
+            bytes.len() - 2
+        )),
+        "{err}"
+    );
+    assert!(err.contains("latin1.toml"), "{err}");
+}

@@ -391,3 +391,28 @@ PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
     );
     drop(daemons);
 }
+
+/// The recipe's message for a `GRASPOPT` that is not on `PATH` names it (it printed `''`).
+/// Needs no Slurm: a stand-in `sbatch` is enough to get past that check.
+#[test]
+fn a_graspopt_not_on_path_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let sbatch = dir.path().join("sbatch");
+    std::fs::write(&sbatch, "#!/bin/sh\nexit 0\n").unwrap();
+    std::fs::set_permissions(&sbatch, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    let path = format!("{}:/usr/bin:/bin", dir.path().display());
+    let out = Command::new("bash")
+        .arg("scripts/slurm/sweep.sh")
+        .args(["scenarios/paper_ex1_rolling.toml", "2"])
+        .arg(dir.path().join("out.csv"))
+        .env("PATH", path)
+        .env("GRASPOPT", "no_such_graspopt_binary")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("'no_such_graspopt_binary' is not on PATH"),
+        "{err}"
+    );
+}

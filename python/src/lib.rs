@@ -217,7 +217,7 @@ fn with_causes(e: &dyn std::error::Error) -> String {
 /// issued as ``UserWarning``.
 #[pyfunction]
 fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let bytes = std::fs::read(&path).map_err(|e| {
         // OSError(errno, strerror, filename): Python picks the subclass from errno.
         let strerror = e.to_string();
         let filename = path.display().to_string();
@@ -226,7 +226,10 @@ fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
             None => PyOSError::new_err(format!("{filename}: {strerror}")),
         }
     })?;
-    parse(py, &path.display().to_string(), &text)
+    let file = path.display().to_string();
+    let text = graspopt::scenario::raw::scenario_text(bytes)
+        .map_err(|e| ScenarioError::new_err(format!("{file}: {e}")))?;
+    parse(py, &file, &text)
 }
 
 /// Parses and validates scenario TOML text. Messages name the file ``<string>``.

@@ -127,6 +127,13 @@ def test_scenario_error_of_a_file_names_the_file(tmp_path):
     assert "colour" in msg, msg
 
 
+def test_a_file_that_is_not_utf8_is_a_scenario_error(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes(b'name = "ex1"\ndescription = "caf\xe9"\n')
+    with pytest.raises(graspopt.ScenarioError, match=r"line 2: not UTF-8 text \(byte 31"):
+        graspopt.load(path)
+
+
 def test_toml_syntax_error_is_a_scenario_error():
     with pytest.raises(graspopt.ScenarioError, match=r"^<string>: "):
         graspopt.loads("name = \n")

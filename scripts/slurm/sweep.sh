@@ -59,7 +59,8 @@ command -v sbatch >/dev/null || die "sbatch is not on PATH: is this a Slurm logi
 
 exe="${GRASPOPT:-graspopt}"
 if [[ "$exe" != */* ]]; then
-    exe="$(command -v "$exe")" || die "'$exe' is not on PATH (set GRASPOPT to the binary)"
+    found="$(command -v "$exe")" || die "'$exe' is not on PATH (set GRASPOPT to the binary)"
+    exe="$found"
 fi
 [[ -x "$exe" ]] || die "'$exe' is not an executable (GRASPOPT)"
 exe="$(realpath "$exe")"

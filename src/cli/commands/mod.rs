@@ -131,11 +131,14 @@ pub fn load(path: &Path) -> Result<Scenario, CommandError> {
 
 /// Reads and validates a scenario file; also returns its text.
 fn load_text(path: &Path) -> Result<(Scenario, String), CommandError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CommandError::io(path, e))?;
-    let scenario = Scenario::from_toml(&text).map_err(|source| CommandError::Scenario {
+    let bytes = std::fs::read(path).map_err(|e| CommandError::io(path, e))?;
+    let scenario_error = |source| CommandError::Scenario {
         file: path.to_path_buf(),
         source,
-    })?;
+    };
+    let text = graspopt::scenario::raw::scenario_text(bytes)
+        .map_err(|e| scenario_error(ScenarioError::Raw(e)))?;
+    let scenario = Scenario::from_toml(&text).map_err(scenario_error)?;
     Ok((scenario, text))
 }
 

@@ -546,6 +546,15 @@ pub struct RawOutput {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum RawError {
+    /// The file is not UTF-8 text (TOML is): `line` (1-based) holds the first byte that is
+    /// not, `byte` (0-based) its offset in the file.
+    #[error("line {line}: not UTF-8 text (byte {byte} counted from 0): a TOML file is UTF-8")]
+    NotUtf8 {
+        /// 1-based line.
+        line: usize,
+        /// 0-based byte offset.
+        byte: usize,
+    },
     /// The file is not valid TOML (this includes duplicate keys). `line` and `column`
     /// are 1-based; the column counts characters.
     #[error("line {line}, column {column}: TOML syntax error: {msg}")]
@@ -603,6 +612,15 @@ fn display_schema(path: &str, line: Option<usize>, msg: &str) -> String {
 fn unknown_key_of(msg: &str) -> Option<&str> {
     let rest = msg.strip_prefix("unknown key `")?;
     rest.find('`').map(|end| &rest[..end])
+}
+
+/// A scenario file's bytes as its text, or [`RawError::NotUtf8`] where they are not UTF-8.
+pub fn scenario_text(bytes: Vec<u8>) -> Result<String, RawError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let byte = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..byte].iter().filter(|&&b| b == b'\n').count();
+        RawError::NotUtf8 { line, byte }
+    })
 }
 
 /// Parses a scenario file into its raw form; see the module documentation.
