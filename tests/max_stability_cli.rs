@@ -619,10 +619,11 @@ fn bad_input_is_a_scenario_error() {
 }
 
 #[test]
-fn sliding_fingers_unstable_at_every_start_keep_the_min_norm_forces() {
+fn sliding_fingers_unstable_at_every_admissible_force_are_infeasible() {
     // Example 1 with both contacts sliding and no weight: the squeeze is the only internal
     // force, U_αα falls with it and is lost above 125/3 N (Sec. 9.3). With grip 45 N no
-    // admissible force counts: the min_norm forces are reported with the analysis' status.
+    // admissible force counts ("Forces at which a sliding finger's U_αα ≤ 0 do not count as
+    // feasible"): the point is `infeasible`, as for the other methods.
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(shipped("max_stability_ex1_rolling"))
         .unwrap()
@@ -650,19 +651,22 @@ fn sliding_fingers_unstable_at_every_start_keep_the_min_norm_forces() {
     assert_eq!(ms[0]["f1_fx"], mn[0]["f1_fx"]);
     assert_eq!(ms[0]["force_objective"], mn[0]["weighted_lambda_min"]);
     assert!(ms[0]["f1_fx"].parse::<f64>().unwrap() >= 30.0);
-    // At 45 N nothing counts.
-    assert_eq!(ms[1]["status"], "finger_unstable");
-    assert_eq!(ms[1]["force_objective"], "");
-    assert_eq!(ms[1]["force_gap"], "");
-    assert_eq!(ms[1]["f1_fx"], mn[1]["f1_fx"]);
+    assert!(ms[0]["f1_u_aa"].parse::<f64>().unwrap() > 0.0);
+    // At 45 N nothing counts (min_norm's forces there leave the fingers unstable).
+    assert_eq!(mn[1]["status"], "finger_unstable");
+    assert_eq!(ms[1]["status"], "infeasible");
+    for column in ["force_objective", "force_gap", "f1_fx", "lambda_min"] {
+        assert_eq!(ms[1][column], "", "{column}");
+    }
     let json = analyze_json(&path, 1);
     assert!(json["force_objective"].is_null() && json["force_gap"].is_null());
+    assert!(json["H"].is_null());
     let out = bin()
         .args(["analyze", path.to_str().unwrap(), "--index", "1"])
         .output()
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("finger_unstable") && !text.contains("Most stable forces"));
+    assert!(text.contains("infeasible") && !text.contains("Most stable forces"));
 }
 
 #[test]

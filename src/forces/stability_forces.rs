@@ -26,7 +26,10 @@
 //!
 //! # A contact slides, or a finger has more than two joints
 //! H is not affine there (U_αα enters non-linearly; the internal motion of a redundant finger
-//! enters through a Schur complement of the general route). The LP methods `min_norm`, `min_max` and
+//! enters through a Schur complement of the general route). First, each sliding contact of a
+//! two-joint finger keeps only the normal pushes at which U_αα > 0 (U_αα is affine in that
+//! finger's push: `MostStable::narrow_to_stable_sliding`); where none is left no forces count
+//! and the point is `infeasible`. The LP methods `min_norm`, `min_max` and
 //! (with a rolling contact) `max_margin` give admissible starts; each is scored by the true
 //! objective (through the analysis), forces at which the analysis is not `ok` (a sliding
 //! finger's U_αα ≤ 0 above all) not counting; [`local_ascent`] climbs from the best start (the
@@ -107,6 +110,11 @@ pub struct MostStable {
     scratch: Grasp,
     analysis: Analysis,
     polytope_contacts: Vec<PolytopeContact>,
+    /// Each contact's interval of normal pushes (N) for the current request, narrowed where a
+    /// sliding finger's U_αα ≤ 0 (see [`MostStable::narrow_to_stable_sliding`]).
+    bounds: Vec<(f64, f64)>,
+    /// The request's contacts with those intervals as their own bounds.
+    contacts: Vec<ForceContact>,
     /// Finger forces of the last candidate checked.
     forces: Vec<Vec2>,
     /// Normal pushes of the last candidate checked.
@@ -144,6 +152,8 @@ impl MostStable {
             scratch: template.clone(),
             analysis: Analysis::with_capacity(n),
             polytope_contacts: Vec::with_capacity(n),
+            bounds: Vec::with_capacity(n),
+            contacts: Vec::with_capacity(n),
             forces: Vec::with_capacity(n),
             normal: Vec::with_capacity(n),
             accepted: Vec::with_capacity(2 * n),
@@ -191,6 +201,34 @@ impl MostStable {
         }
         self.scratch.clone_from(grasp);
         let object = grasp.object;
+        // H is affine in the forces where every contact rolls and every finger has two joints
+        // (with more, the internal joint motion enters through a Schur complement).
+        let affine = grasp
+            .fingers
+            .iter()
+            .all(|f| f.contact.mode == ContactMode::Rolling && f.joint_count() == 2);
+        // Each contact's interval of normal pushes, narrowed for a sliding two-joint finger to
+        // where its U_αα > 0 (forces elsewhere do not count); an empty one: no forces count.
+        self.bounds.clear();
+        self.bounds.extend(contacts.iter().map(bounds));
+        if !affine {
+            self.narrow_to_stable_sliding(grasp, request)?;
+        }
+        // Moved out of `self` while the search borrows it mutably (their buffers are kept).
+        let own = std::mem::take(&mut self.bounds);
+        let mut narrowed = std::mem::take(&mut self.contacts);
+        narrowed.clear();
+        narrowed.extend(
+            contacts
+                .iter()
+                .zip(&own)
+                .map(|(c, &(grip, limit))| ForceContact {
+                    grip: Some(grip),
+                    limit: Some(limit),
+                    ..*c
+                }),
+        );
+        let contacts = &narrowed[..];
         self.polytope_contacts.clear();
         self.polytope_contacts
             .extend(contacts.iter().map(|c| PolytopeContact {
@@ -203,7 +241,7 @@ impl MostStable {
             object.pose.p,
             object.com_b(),
             object.weight(),
-            |i| bounds(&contacts[i]),
+            |i| own[i],
         );
         let problem = ForceProblem {
             contacts,
@@ -214,19 +252,91 @@ impl MostStable {
             limit: Some(request.limit),
             method: AssignMethod::MinNorm,
         };
-        // H is affine in the forces where every contact rolls and every finger has two joints
-        // (with more, the internal joint motion enters through a Schur complement).
-        let affine = grasp
-            .fingers
-            .iter()
-            .all(|f| f.contact.mode == ContactMode::Rolling && f.joint_count() == 2);
         let found = if affine {
-            self.global(&polytope, &problem, request, lp)?
+            self.global(&polytope, &problem, request, lp)
         } else {
-            self.local(&polytope, &problem, request, lp)?
+            self.local(&polytope, &problem, request, lp)
         };
-        write_forces(grasp, contacts, &self.accepted);
-        Ok(found)
+        if found.is_ok() {
+            write_forces(grasp, contacts, &self.accepted);
+        }
+        self.bounds = own;
+        self.contacts = narrowed;
+        found
+    }
+
+    /// Narrows `self.bounds` of each sliding contact of a two-joint finger to the normal pushes
+    /// at which its U_αα > 0. For two joints U_αα is affine in the finger's force (the force
+    /// Hessian `S_kf` and the curvature term of Eq. 28 are linear in it, the springs' part does
+    /// not depend on it), and a sliding finger's force is its normal push λ times −n: so
+    /// U_αα(λ) = a + b λ, read from the analysis at λ = 1 and 2 and checked at λ = 1/2. Forces
+    /// outside the narrowed interval do not count for `max_stability` (SCENARIO.md); where it
+    /// is empty no forces count: [`Status::Infeasible`]. A finger whose U_αα is not defined
+    /// there, or not affine to 1e-9, keeps its interval (the search then scores as before).
+    fn narrow_to_stable_sliding(
+        &mut self,
+        grasp: &Grasp,
+        request: &Request<'_>,
+    ) -> Result<(), Status> {
+        let n = grasp.fingers.len();
+        let sliding: Vec<usize> = (0..n)
+            .filter(|&i| {
+                let f = &grasp.fingers[i];
+                f.contact.mode == ContactMode::Sliding && f.joint_count() == 2
+            })
+            .collect();
+        if sliding.is_empty() {
+            return Ok(());
+        }
+        let mut u = [vec![None; n], vec![None; n], vec![None; n]];
+        for (k, push) in [1.0, 2.0, 0.5].into_iter().enumerate() {
+            let f: Vec<f64> = (0..n).flat_map(|_| [push, 0.0]).collect();
+            analyse_at(
+                &mut self.scratch,
+                &mut self.analysis,
+                request.contacts,
+                &request.scale,
+                &f,
+            );
+            for &i in &sliding {
+                u[k][i] = self
+                    .analysis
+                    .fingers()
+                    .get(i)
+                    .and_then(|fo| fo.stiffness.u_alpha_alpha)
+                    .filter(|v| v.is_finite());
+            }
+        }
+        for &i in &sliding {
+            let (Some(u1), Some(u2), Some(uh)) = (u[0][i], u[1][i], u[2][i]) else {
+                continue;
+            };
+            let b = u2 - u1;
+            let a = u1 - b;
+            let scale = a.abs() + b.abs();
+            if (a + 0.5 * b - uh).abs() > 1e-9 * scale {
+                continue;
+            }
+            let (grip, limit) = &mut self.bounds[i];
+            if b.abs() <= 1e-12 * scale {
+                if a <= 0.0 {
+                    return Err(Status::Infeasible);
+                }
+                continue;
+            }
+            // The root, moved 1e-6 (relative) to the stable side.
+            let root = -a / b;
+            let margin = 1e-6 * root.abs().max(f64::MIN_POSITIVE);
+            if b < 0.0 {
+                *limit = limit.min(root - margin);
+            } else {
+                *grip = grip.max(root + margin);
+            }
+            if *limit < *grip {
+                return Err(Status::Infeasible);
+            }
+        }
+        Ok(())
     }
 
     /// Accepts `f` when it passes the equilibrium module's final check.
