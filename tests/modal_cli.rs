@@ -266,11 +266,6 @@ fn bad_modal_input_exits_2_naming_the_field() {
             base.replace("mass = 0.05", "mass = 0"),
             ["object.mass", "natural_freq"],
         ),
-        (
-            "swept_inertia.toml",
-            base.replace("inertia = 1e-5", "inertia = \"1e-5*theta\""),
-            ["object.inertia", "constant"],
-        ),
     ];
     for (name, text, fragments) in cases {
         let p = write(dir.path(), name, &text);
@@ -282,6 +277,55 @@ fn bad_modal_input_exits_2_naming_the_field() {
             assert!(err.contains(frag), "{name}: `{frag}` in {err}");
         }
     }
+}
+
+/// "Wherever a number is expected … a string holding an expression may stand": a swept
+/// `inertia` gives each point the modal outputs of that value as a constant, and a point where
+/// it is ≤ 0 is `invalid_input` naming `object.inertia` (the sweep goes on).
+#[test]
+fn a_swept_inertia_is_each_points_constant() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string("scenarios/natural_freq_joint_angle.toml").unwrap();
+    let swept = common::edit(
+        &common::edit(&base, "inertia = 1e-5", "inertia = \"j\""),
+        "[sweep]\n",
+        "[sweep]\nj = { values = [1e-5, 3e-5, -1e-5] }\n",
+    );
+    let s = common::scenario(&swept);
+    let per_j = s.len() / 3;
+    let mut ev = graspopt::run::point::PointEvaluator::new(&s);
+    for (k, j) in [1e-5, 3e-5].into_iter().enumerate() {
+        let c = common::scenario(&common::edit(
+            &base,
+            "inertia = 1e-5",
+            &format!("inertia = {j:?}"),
+        ));
+        let mut cv = graspopt::run::point::PointEvaluator::new(&c);
+        for i in [0, per_j / 2, per_j - 1] {
+            let a = ev.evaluate(k as u64 * per_j + i).clone();
+            let b = cv.evaluate(i).clone();
+            assert!(a.modal_lambda_min.is_some(), "j = {j}");
+            assert_eq!(a.modal_lambda_min, b.modal_lambda_min, "j = {j}, point {i}");
+            assert_eq!(a.natural_freq_min, b.natural_freq_min, "j = {j}, point {i}");
+        }
+    }
+    let p = write(dir.path(), "swept_inertia.toml", &swept);
+    let v = common::run_json(&[
+        "analyze",
+        p.to_str().unwrap(),
+        "--format",
+        "json",
+        "--index",
+        &(2 * per_j).to_string(),
+    ]);
+    assert_eq!(v["status"], "invalid_input");
+    let text = common::run_text(&[
+        "analyze",
+        p.to_str().unwrap(),
+        "--index",
+        &(2 * per_j).to_string(),
+    ]);
+    assert!(text.contains("object.inertia: must be > 0"), "{text}");
 }
 
 #[test]

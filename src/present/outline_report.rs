@@ -280,13 +280,18 @@ pub struct ObjectReport {
 }
 
 impl ObjectReport {
-    /// The object block of a point whose grasp holds `object`, on `outline`.
-    pub fn new(scenario: &Scenario, object: &Object, outline: &Outline) -> ObjectReport {
+    /// The object block of the point `vars` whose grasp holds `object`, on `outline`.
+    pub fn new(
+        scenario: &Scenario,
+        object: &Object,
+        outline: &Outline,
+        vars: &[f64],
+    ) -> ObjectReport {
         let mp = outline.mass_properties();
         ObjectReport {
             mass: object.mass,
             com: v2(&object.com),
-            inertia: scenario.inertia(object, Some(outline)),
+            inertia: scenario.inertia(object, Some(outline), vars),
             area: mp.area,
             perimeter: outline.perimeter(),
             centroid: v2(&mp.centroid),

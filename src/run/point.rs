@@ -19,7 +19,7 @@ use crate::mechanics::contact::ContactMode;
 use crate::model::status::Status;
 use crate::model::{BasePlacement, Grasp};
 use crate::scenario::{
-    known_outputs, FieldPath, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo,
+    known_outputs, FieldPath, FingerKnown, ForceMethod, GridCursor, Inertia, Objective, PlanMemo,
     PointError, PointProblem, PointProgram, Scenario,
 };
 
@@ -348,9 +348,9 @@ impl<'s> PointEvaluator<'s> {
     /// the same), where it has an inertia and a valid one.
     fn mass_matrix(&mut self) -> Option<crate::analysis::modal::MassMatrix> {
         let object = &self.grasp.object;
-        let inertia = self
-            .scenario
-            .inertia(object, self.memo.outline(self.scenario))?;
+        let inertia =
+            self.scenario
+                .inertia(object, self.memo.outline(self.scenario), &self.vars)?;
         let key = (object.mass, object.com, inertia);
         match self.mass_cache {
             Some((k, mass)) if k == key => Some(mass),
@@ -605,6 +605,14 @@ impl<'s> PointEvaluator<'s> {
     /// Forces (given or assigned) and the analysis of the instantiated grasp.
     fn evaluate_built(&mut self) {
         let mut most_stable = None;
+        // A swept `inertia` ≤ 0 (or without a value) at this point.
+        if matches!(self.scenario.object.inertia, Some(Inertia::Swept(_))) {
+            if let Err(e) = self.scenario.inertia_at(&self.vars) {
+                self.analysis.reset(Status::InvalidInput);
+                self.input_error = Some(e);
+                return;
+            }
+        }
         match self.program.force_bounds(self.scenario, &self.vars) {
             Err(e) => {
                 self.analysis.reset(Status::InvalidInput);
@@ -706,10 +714,11 @@ impl<'s> PointEvaluator<'s> {
         };
         let weighting = match self.scenario.objective() {
             Objective::LambdaMin => Weighting::Scale(self.scale),
-            Objective::NaturalFreq => match self
-                .scenario
-                .mass_matrix(&self.grasp.object, self.memo.outline(self.scenario))
-            {
+            Objective::NaturalFreq => match self.scenario.mass_matrix(
+                &self.grasp.object,
+                self.memo.outline(self.scenario),
+                &self.vars,
+            ) {
                 Some(mass) => Weighting::Modal(mass),
                 None => {
                     return Err(self.invalid(

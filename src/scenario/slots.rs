@@ -15,8 +15,8 @@
 
 use super::errors::FieldPath;
 use super::spec::{
-    BaseSpec, ContactGeometry, CurvatureSpec, ForceMethod, ForceSpec, ModeSpec, Param, Scenario,
-    StiffnessSpec,
+    BaseSpec, ContactGeometry, CurvatureSpec, ForceMethod, ForceSpec, Inertia, ModeSpec, Param,
+    Scenario, StiffnessSpec,
 };
 use crate::math::geometry::{reduce_angle, Angle, Pose, Vec2};
 use crate::mechanics::chain::{Chain, Joint};
@@ -428,7 +428,8 @@ impl Scenario {
             .as_ref()
             .and_then(|s| s.swept.as_ref())
             .is_some_and(|values| values.iter().any(|p| p.uses(k)));
-        used || in_shape || self.fingers.iter().any(|f| f.branch_var == Some(k))
+        let in_inertia = matches!(&self.object.inertia, Some(Inertia::Swept(e)) if e.uses_var(k));
+        used || in_shape || in_inertia || self.fingers.iter().any(|f| f.branch_var == Some(k))
     }
 
     /// The parameter in `slot`, if the scenario has that field.

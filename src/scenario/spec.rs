@@ -314,11 +314,14 @@ impl ShapeInfo {
 }
 
 /// The object's moment of inertia about its centre of gravity (kg·m²).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Inertia {
     /// `[object] inertia`, a constant > 0.
     Given(f64),
+    /// `[object] inertia`, an expression of sweep variables (> 0 at a point, else the point
+    /// is `invalid_input`: [`Scenario::inertia_at`]).
+    Swept(Box<Expr>),
     /// The uniform shape's, per unit mass (J/A in m²: the polar moment of area about the
     /// centroid over the area); the inertia at a point is its mass times this.
     PerMass(f64),
@@ -544,26 +547,56 @@ impl Scenario {
         &self,
         object: &crate::model::Object,
         outline: Option<&Outline>,
+        vars: &[f64],
     ) -> Option<crate::analysis::modal::MassMatrix> {
-        let inertia = self.inertia(object, outline)?;
+        let inertia = self.inertia(object, outline, vars)?;
         crate::analysis::modal::MassMatrix::new(object.mass, object.com, inertia).ok()
     }
 
-    /// The object's moment of inertia about its centre of gravity at a point (kg·m²), on the
-    /// point's `outline` (needed where a shape value is swept), where the modal outputs exist
-    /// (see [`Scenario::mass_matrix`]).
-    pub fn inertia(&self, object: &crate::model::Object, outline: Option<&Outline>) -> Option<f64> {
+    /// The object's moment of inertia about its centre of gravity at the point `vars` (kg·m²),
+    /// on the point's `outline` (needed where a shape value is swept), where the modal outputs
+    /// exist (see [`Scenario::mass_matrix`]).
+    pub fn inertia(
+        &self,
+        object: &crate::model::Object,
+        outline: Option<&Outline>,
+        vars: &[f64],
+    ) -> Option<f64> {
         if object.mass <= 0.0 {
             return None;
         }
-        Some(match self.object.inertia? {
-            Inertia::Given(v) => v,
+        Some(match self.object.inertia.as_ref()? {
+            Inertia::Given(v) => *v,
+            Inertia::Swept(_) => self.inertia_at(vars).ok()?,
             Inertia::PerMass(k2) => object.mass * k2,
             Inertia::PerMassOfOutline => {
                 let mp = outline?.mass_properties();
                 object.mass * (mp.polar_inertia / mp.area)
             }
         })
+    }
+
+    /// A swept `[object] inertia` at the point `vars`: its value where it is > 0 (with a finite
+    /// square), else the point's error (also where the inertia is not swept: ask first).
+    pub fn inertia_at(&self, vars: &[f64]) -> Result<f64, PointError> {
+        let Some(Inertia::Swept(e)) = &self.object.inertia else {
+            return Err(PointError {
+                field: FieldPath::top("object.inertia"),
+                problem: PointProblem::Rule("is not swept"),
+            });
+        };
+        let field = FieldPath::top("object.inertia");
+        match e.eval(vars) {
+            Ok(v) if v > 0.0 && (v * v).is_finite() => Ok(v),
+            Ok(_) => Err(PointError {
+                field,
+                problem: PointProblem::Rule("must be > 0 (with a square that does not overflow)"),
+            }),
+            Err(e) => Err(PointError {
+                field,
+                problem: PointProblem::Eval(e),
+            }),
+        }
     }
 
     /// The object's mass at the point `vars` whose outline is `outline`: `density` × its area

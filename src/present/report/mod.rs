@@ -543,7 +543,7 @@ impl AnalyzeReport {
             natural_freq_min: a.natural_freq_min,
             modal: match (
                 &a.h,
-                scenario.mass_matrix(&grasp.object, outline.as_deref()),
+                scenario.mass_matrix(&grasp.object, outline.as_deref(), vars),
             ) {
                 (Some(h), Some(mass)) => Some(ModalReport::new(
                     &crate::analysis::modal::modal(h, &mass),
@@ -554,7 +554,12 @@ impl AnalyzeReport {
             object: outline
                 .filter(|_| a.status != Status::InvalidInput)
                 .map(|o| {
-                    crate::present::outline_report::ObjectReport::new(scenario, &grasp.object, &o)
+                    crate::present::outline_report::ObjectReport::new(
+                        scenario,
+                        &grasp.object,
+                        &o,
+                        vars,
+                    )
                 }),
             fingers,
             verify: None,

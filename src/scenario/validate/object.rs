@@ -383,26 +383,18 @@ pub(super) fn object_spec(
         None => [0.0; 2],
     };
     let inertia = match &o.inertia {
-        Some(r) => {
-            let v = match names.param(r, "object.inertia")? {
-                Param::Const(v) => v,
-                Param::Expr(e) => {
-                    return Err(ScenarioError::value(
-                        "object.inertia",
-                        format!("\"{}\"", e.source()),
-                        "must be a constant (no sweep variables)",
-                    ))
-                }
-            };
-            if v <= 0.0 {
+        Some(r) => match names.param(r, "object.inertia")? {
+            Param::Const(v) if v <= 0.0 => {
                 return Err(ScenarioError::value(
                     "object.inertia",
                     Shortest(v),
                     "must be > 0",
-                ));
+                ))
             }
-            Some(Inertia::Given(v))
-        }
+            Param::Const(v) => Some(Inertia::Given(v)),
+            // Checked (> 0) at each point: `Scenario::inertia_at`.
+            Param::Expr(e) => Some(Inertia::Swept(e)),
+        },
         // The uniform shape's, unless the centre of gravity is given apart from the shape
         // (with a swept shape value, each point's own).
         None => match (&shape, &o.com) {
