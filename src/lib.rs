@@ -74,7 +74,7 @@
 //! | [`analysis`] | H, its eigen-decomposition, the verdict and weighting; [`detail`](analysis::detail) (Eqs. 36–37, 52–55); [`modal`](analysis::modal) (mass matrix, `H v = μ M v`) |
 //! | [`forces`] | [`equilibrium`](forces::equilibrium) (force assignment in the friction cones), [`stability_opt`](forces::stability_opt) (the most stable forces), [`stability_forces`](forces::stability_forces) (`max_stability` on one grasp) |
 //! | [`exact`] | the check: the exact-energy route, independent of the formulas |
-//! | [`scenario`] | raw TOML → validated scenario → per-point program, with [`expr`](scenario::expr) and [`suggest`](scenario::suggest) |
+//! | [`scenario`] | raw TOML → validated scenario → per-point program, with [`expr`](scenario::expr), [`suggest`](scenario::suggest) and [`names`](scenario::names) (the output columns' names) |
 //! | [`run`] | [`point`](run::point) (one grid point end to end), [`row`](run::row) (the one row definition; CSV text), [`columns`](run::columns) (the same rows as Arrow columns), [`sweep`](run::sweep), [`select`](run::select) and [`refine`](run::refine) (the best list), [`resume`](run::resume), [`merge`](run::merge) and [`merge_best`](run::merge_best) (shards' tables and best lists), [`parquet_out`](run::parquet_out), [`robust`](run::robust) (placement-error perturbations) |
 //! | [`present`] | [`report`](present::report) (analyze text/JSON, detail forms, mode names), [`outline_report`](present::outline_report), [`sweep_report`](present::sweep_report) (the summary of a finished sweep), [`draw`](present::draw) (pictures: model → SVG) |
 //!

@@ -161,7 +161,7 @@ fn every_committed_result_is_reproduced() {
 /// two columns of one name.
 #[test]
 fn output_column_names_are_known_to_the_sweep_name_check() {
-    use graspopt::scenario::{is_output_column, Scenario};
+    use graspopt::scenario::{names::is_output_column, Scenario};
     for entry in std::fs::read_dir("scenarios").unwrap() {
         let path = entry.unwrap().path();
         let text = std::fs::read_to_string(&path).unwrap();

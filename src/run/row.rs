@@ -23,37 +23,8 @@ use crate::math::geometry::Vec3;
 use crate::mechanics::contact::ContactMode;
 use crate::scenario::{ForceMethod, ForceSpec, Scenario};
 
-/// The fixed columns after `index` and the sweep variables.
-pub const GRASP_COLUMNS: [&str; 19] = [
-    "status",
-    "stable",
-    "lambda_min",
-    "lambda_1",
-    "lambda_2",
-    "lambda_3",
-    "weighted_lambda_min",
-    "v_min_x",
-    "v_min_y",
-    "v_min_zeta",
-    "h_xx",
-    "h_xy",
-    "h_xzeta",
-    "h_yy",
-    "h_yzeta",
-    "h_zetazeta",
-    "residual",
-    "modal_lambda_min",
-    "natural_freq_min",
-];
-
-/// Per-finger column suffixes of a two-joint finger (a finger of n joints has `tau1 … tau<n>`
-/// and `q1 … q<n>` in the places of `tau1, tau2` and `q1, q2`).
-pub const FINGER_COLUMNS: [&str; 12] = [
-    "fx", "fy", "tau1", "tau2", "u_aa", "ok", "q1", "q2", "px", "py", "normal", "kappa_o",
-];
-
-/// The columns of `[select] robust` (only with it), right after `weighted_lambda_min`.
-pub const ROBUST_COLUMNS: [&str; 2] = ["robust_objective", "robust_ok_fraction"];
+use crate::scenario::names::{DETAIL_COLUMN, DETAIL_FINGER_COLUMNS};
+pub use crate::scenario::names::{FINGER_COLUMNS, GRASP_COLUMNS, ROBUST_COLUMNS};
 
 /// Whether the scenario assigns `max_stability` forces: only then does the CSV have
 /// `force_gap` (right after `force_objective`), so that no other scenario's CSV changes.
@@ -379,9 +350,9 @@ fn write_finger<S: RowSink>(w: &mut S, a: &Analysis, k: usize, n: usize) {
 pub fn detail_columns(finger_names: &[&str]) -> Vec<String> {
     let mut cols: Vec<String> = finger_names
         .iter()
-        .flat_map(|n| ["Q_x", "Q_y", "Q_zeta"].map(|c| format!("{n}_{c}")))
+        .flat_map(|n| DETAIL_FINGER_COLUMNS.map(|c| format!("{n}_{c}")))
         .collect();
-    cols.push("curvature_sensitivity_min_eig".to_owned());
+    cols.push(DETAIL_COLUMN.to_owned());
     cols
 }
 

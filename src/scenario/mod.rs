@@ -36,6 +36,7 @@
 pub mod expr;
 pub mod suggest;
 
+pub mod names;
 pub mod raw;
 
 mod errors;
@@ -47,7 +48,6 @@ mod rules;
 mod slots;
 mod spec;
 mod validate;
-pub use validate::{is_output_column, OUTPUT_COLUMNS};
 
 pub use errors::{FieldPath, PointError, PointProblem, ScenarioError, Shortest};
 pub use grid::{Grid, GridCursor, SweepValues, SweepVar, MAX_GRID_POINTS};

@@ -17,7 +17,6 @@ mod finger;
 mod object;
 mod robust;
 mod sweep;
-pub use sweep::{is_output_column, OUTPUT_COLUMNS};
 
 use super::errors::ScenarioError;
 use super::errors::{FieldPath, PointProblem, Shortest};

@@ -116,66 +116,14 @@ pub(super) fn sweep_var(name: &str, raw: &RawSweepVar) -> Result<SweepValues, Sc
     }
 }
 
-/// The output columns (CSV, Parquet, best list) whose names are not a sweep variable's or a
-/// finger's: a sweep variable of one of these names would give a table two columns of one name
-/// (`run::row::header`; `tests/scenarios.rs` checks that this list covers it).
-pub const OUTPUT_COLUMNS: [&str; 29] = [
-    "index",
-    "rank",
-    "status",
-    "stable",
-    "lambda_min",
-    "lambda_1",
-    "lambda_2",
-    "lambda_3",
-    "weighted_lambda_min",
-    "robust_objective",
-    "robust_ok_fraction",
-    "v_min_x",
-    "v_min_y",
-    "v_min_zeta",
-    "h_xx",
-    "h_xy",
-    "h_xzeta",
-    "h_yy",
-    "h_yzeta",
-    "h_zetazeta",
-    "residual",
-    "modal_lambda_min",
-    "natural_freq_min",
-    "force_objective",
-    "force_gap",
-    "curvature_sensitivity_min_eig",
-    "refined",
-    "on_border",
-    "steps_to_better",
-];
-
-/// Whether `name` is the name of an output column other than a sweep variable's: one of
-/// [`OUTPUT_COLUMNS`], or `<finger>_<column>` of one of `fingers` (its forces, torques
-/// `tau<j>`, joint values `q<j>`, contact and detail columns).
-pub fn is_output_column(name: &str, fingers: &[&str]) -> bool {
-    const PER_FINGER: [&str; 11] = [
-        "fx", "fy", "u_aa", "ok", "px", "py", "normal", "kappa_o", "Q_x", "Q_y", "Q_zeta",
-    ];
-    let numbered = |rest: &str, stem: &str| {
-        rest.strip_prefix(stem)
-            .is_some_and(|j| !j.is_empty() && j.bytes().all(|b| b.is_ascii_digit()))
-    };
-    OUTPUT_COLUMNS.contains(&name)
-        || fingers.iter().any(|f| {
-            name.strip_prefix(f)
-                .and_then(|r| r.strip_prefix('_'))
-                .is_some_and(|rest| {
-                    PER_FINGER.contains(&rest) || numbered(rest, "tau") || numbered(rest, "q")
-                })
-        })
-}
-
 /// A sweep variable named like an output column is a scenario error.
 pub(super) fn check_names_apart(grid: &Grid, fingers: &[FingerSpec]) -> Result<(), ScenarioError> {
     let names: Vec<&str> = fingers.iter().map(|f| f.name.as_str()).collect();
-    match grid.vars.iter().find(|v| is_output_column(&v.name, &names)) {
+    match grid
+        .vars
+        .iter()
+        .find(|v| crate::scenario::names::is_output_column(&v.name, &names))
+    {
         Some(v) => Err(ScenarioError::value(
             format!("sweep.{}", v.name),
             format!("`{}`", v.name),
