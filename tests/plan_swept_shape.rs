@@ -223,3 +223,21 @@ fn a_given_com_still_leaves_a_swept_shape_without_a_default_inertia() {
         graspopt::math::geometry::Vec2::zeros()
     );
 }
+
+#[test]
+fn natural_freq_takes_a_swept_shapes_mass_from_its_density() {
+    // The mass field of a swept shape's density is 0 until each point's area is known: the
+    // `natural_freq` objective asks the density instead.
+    let ranked = format!("{MOVING_VERTEX}\n[select]\nobjective = \"natural_freq\"\n");
+    let s = common::scenario(&ranked);
+    let mut ev = PointEvaluator::new(&s);
+    assert!(ev.evaluate(0).modal_lambda_min.is_some());
+    let e =
+        graspopt::scenario::Scenario::from_toml(&ranked.replace("density = 1000", "density = 0"))
+            .unwrap_err()
+            .to_string();
+    assert!(
+        e.contains("object.density") && e.contains("natural_freq"),
+        "{e}"
+    );
+}

@@ -496,9 +496,14 @@ impl ObjectSpec {
                 message: "`natural_freq` needs `object.inertia` (and `object.mass` > 0)".to_owned(),
             });
         }
-        match self.mass.constant() {
+        // Where a swept shape's area gives the mass, its density tells (the mass field is 0).
+        let (field, value) = match (&self.density, self.from_outline.mass) {
+            (Some(d), true) => ("object.density", d.constant()),
+            _ => ("object.mass", self.mass.constant()),
+        };
+        match value {
             Some(m) if m <= 0.0 => Err(ScenarioError::value(
-                "object.mass",
+                field,
                 Shortest(m),
                 "must be > 0 for `natural_freq`",
             )),
