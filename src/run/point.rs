@@ -19,7 +19,7 @@ use crate::mechanics::contact::ContactMode;
 use crate::model::status::Status;
 use crate::model::{BasePlacement, Grasp};
 use crate::scenario::{
-    known_outputs, FieldPath, FingerKnown, ForceMethod, GridCursor, Inertia, Objective, PlanMemo,
+    known_outputs, FieldPath, FingerKnown, ForceMethod, GridCursor, Objective, PlanMemo,
     PointError, PointProblem, PointProgram, Scenario,
 };
 
@@ -606,12 +606,10 @@ impl<'s> PointEvaluator<'s> {
     fn evaluate_built(&mut self) {
         let mut most_stable = None;
         // A swept `inertia` ≤ 0 (or without a value) at this point.
-        if matches!(self.scenario.object.inertia, Some(Inertia::Swept(_))) {
-            if let Err(e) = self.scenario.inertia_at(&self.vars) {
-                self.analysis.reset(Status::InvalidInput);
-                self.input_error = Some(e);
-                return;
-            }
+        if let Some(Err(e)) = self.scenario.swept_inertia(&self.vars) {
+            self.analysis.reset(Status::InvalidInput);
+            self.input_error = Some(e);
+            return;
         }
         match self.program.force_bounds(self.scenario, &self.vars) {
             Err(e) => {

@@ -320,7 +320,7 @@ pub enum Inertia {
     /// `[object] inertia`, a constant > 0.
     Given(f64),
     /// `[object] inertia`, an expression of sweep variables (> 0 at a point, else the point
-    /// is `invalid_input`: [`Scenario::inertia_at`]).
+    /// is `invalid_input`: [`Scenario::swept_inertia`]).
     Swept(Box<Expr>),
     /// The uniform shape's, per unit mass (J/A in m²: the polar moment of area about the
     /// centroid over the area); the inertia at a point is its mass times this.
@@ -567,7 +567,7 @@ impl Scenario {
         }
         Some(match self.object.inertia.as_ref()? {
             Inertia::Given(v) => *v,
-            Inertia::Swept(_) => self.inertia_at(vars).ok()?,
+            Inertia::Swept(_) => self.swept_inertia(vars)?.ok()?,
             Inertia::PerMass(k2) => object.mass * k2,
             Inertia::PerMassOfOutline => {
                 let mp = outline?.mass_properties();
@@ -576,17 +576,14 @@ impl Scenario {
         })
     }
 
-    /// A swept `[object] inertia` at the point `vars`: its value where it is > 0 (with a finite
-    /// square), else the point's error (also where the inertia is not swept: ask first).
-    pub fn inertia_at(&self, vars: &[f64]) -> Result<f64, PointError> {
+    /// A swept `[object] inertia` at the point `vars` (`None` where it is not swept): its
+    /// value where it is > 0 (with a finite square), else the point's error.
+    pub fn swept_inertia(&self, vars: &[f64]) -> Option<Result<f64, PointError>> {
         let Some(Inertia::Swept(e)) = &self.object.inertia else {
-            return Err(PointError {
-                field: FieldPath::top("object.inertia"),
-                problem: PointProblem::Rule("is not swept"),
-            });
+            return None;
         };
         let field = FieldPath::top("object.inertia");
-        match e.eval(vars) {
+        Some(match e.eval(vars) {
             Ok(v) if v > 0.0 && (v * v).is_finite() => Ok(v),
             Ok(_) => Err(PointError {
                 field,
@@ -596,7 +593,7 @@ impl Scenario {
                 field,
                 problem: PointProblem::Eval(e),
             }),
-        }
+        })
     }
 
     /// The object's mass at the point `vars` whose outline is `outline`: `density` × its area

@@ -392,7 +392,7 @@ pub(super) fn object_spec(
                 ))
             }
             Param::Const(v) => Some(Inertia::Given(v)),
-            // Checked (> 0) at each point: `Scenario::inertia_at`.
+            // Checked (> 0) at each point: `Scenario::swept_inertia`.
             Param::Expr(e) => Some(Inertia::Swept(e)),
         },
         // The uniform shape's, unless the centre of gravity is given apart from the shape
