@@ -6,7 +6,8 @@
 //! final τ stopped at rounding and the certificate of the centre before it was loose (index
 //! 9618). Compared point by point with a `min_norm` twin of the scenario on every formerly
 //! failing point and a sample of the grid; plus forces that leave no interior (the weight
-//! needs exactly the friction that `limit` allows), where the LP methods' answer stands.
+//! needs exactly the friction that `limit` allows), where the LP methods' answer stands and,
+//! being the only admissible force system, is certified as the optimum.
 //!
 //! The contacts at `s2 = 1.0` (s = 0 on the outline) sit on a junction whose kink (~1.5e-7 rad)
 //! is near the corner threshold; the points checked here keep away from it, so they do not
@@ -145,7 +146,7 @@ fn knife_edge(assign: &str) -> String {
 }
 
 #[test]
-fn forces_without_an_interior_get_the_lp_answer_without_a_bound() {
+fn forces_without_an_interior_get_the_lp_answer_certified_where_it_is_the_only_one() {
     let ms = common::scenario(&knife_edge("max_stability"));
     let mn = common::scenario(&knife_edge("min_norm"));
     let mut most = PointEvaluator::new(&ms);
@@ -160,8 +161,10 @@ fn forces_without_an_interior_get_the_lp_answer_without_a_bound() {
     let b = least.evaluate(1).clone();
     assert_eq!(b.status, Status::Ok, "min_norm finds the forces");
     assert_eq!(a.status, Status::Ok, "max_stability too");
-    assert_eq!(a.force_optimum, Some(ForceOptimum::Local));
-    assert_eq!(a.force_gap, None, "no bound is certified");
+    // The only admissible forces are the optimum: certified from that point alone (SCENARIO.md:
+    // with every contact rolling the optimum is global, its gap at most 1e-6).
+    assert_eq!(a.force_optimum, Some(ForceOptimum::Global));
+    assert!(relative_gap(&a) <= 1e-6, "gap {:?}", a.force_gap);
     for (fa, fb) in a.fingers().iter().zip(b.fingers()) {
         assert!(
             (fa.force - fb.force).amax() <= 1e-12,

@@ -22,7 +22,10 @@
 //! forces are checked like every other assignment ([`verify_forces`]). Where [`maximize`]
 //! certifies no optimum (admissible forces without an interior, as where the weight needs
 //! exactly the friction that `limit` allows) or its forces fail that check, the local path below
-//! answers instead, without a bound: the forces the LP methods find are never lost.
+//! answers instead: the forces the LP methods find are never lost. Where there was no interior,
+//! the local answer is certified from that point alone ([`bound_at`], on the same affine
+//! model); where the bound meets it to [`GAP_TOL`] (always where the admissible forces are one
+//! point) it is reported as the global optimum with that bound, else without a bound.
 //!
 //! # A contact slides, or a finger has more than two joints
 //! H is not affine there (U_αα enters non-linearly; the internal motion of a redundant finger
@@ -51,9 +54,10 @@ use crate::forces::equilibrium::{
     verify_forces, AssignMethod, ForceAssigner, ForceContact, ForceProblem, ForceStatus,
 };
 use crate::forces::stability_opt::{
-    finger_force, local_ascent, maximize, AffineStiffness, ForcePolytope, OptStatus,
-    PolytopeContact, Probe, Weighting, LEAST_NORM_SLACK,
+    bound_at, finger_force, local_ascent, maximize, AffineStiffness, ForcePolytope, OptStatus,
+    PolytopeContact, Probe, Weighting, GAP_TOL, LEAST_NORM_SLACK,
 };
+use crate::math::eigen::min_eigenvalue_fast as sym_min;
 use crate::math::geometry::{Mat3, Vec2, Vec3};
 use crate::mechanics::contact::ContactMode;
 use crate::model::status::Status;
@@ -391,8 +395,14 @@ impl MostStable {
             OptStatus::Infeasible => return Err(Status::Infeasible),
             // No certified optimum: admissible forces without an interior to follow a barrier
             // path in (the weight needing exactly the friction that `limit` allows, say). The
-            // LP methods still find such forces: the local path answers, without a bound.
-            OptStatus::SolverFailed => return self.local(polytope, problem, request, lp),
+            // LP methods still find such forces: the local path answers, and its answer is
+            // global where a bound from that point alone meets it (`bound_at`: always where
+            // the admissible forces are one point). λ_min of the affine model is concave, so a
+            // certified local answer is the global optimum.
+            OptStatus::SolverFailed => {
+                let found = self.local(polytope, problem, request, lp)?;
+                return Ok(self.certified(found, polytope, &b0, &bk));
+            }
             OptStatus::Optimal => {}
         }
         // The least-norm stage's answer is the least-norm admissible force whose objective is
@@ -419,6 +429,30 @@ impl MostStable {
             Ok(found)
         } else {
             self.local(polytope, problem, request, lp)
+        }
+    }
+
+    /// `found` (the local path's answer of an all-rolling grasp, `self.accepted`) as the
+    /// global optimum where [`bound_at`] certifies it to [`GAP_TOL`] on the affine model
+    /// `(b0, bk)`; else as it is.
+    fn certified(&self, found: Found, polytope: &ForcePolytope, b0: &Mat3, bk: &[Mat3]) -> Found {
+        if !matches!(found, Found::Optimum { .. }) {
+            return found;
+        }
+        let f = &self.accepted;
+        let Some(bound) = bound_at(polytope, b0, bk, f) else {
+            return found;
+        };
+        let b = b0 + bk.iter().zip(f).map(|(m, &fk)| m * fk).sum::<Mat3>();
+        let value = sym_min(&b);
+        if bound.is_finite() && value.is_finite() && bound - value <= GAP_TOL * value.abs().max(1.0)
+        {
+            Found::Optimum {
+                kind: ForceOptimum::Global,
+                bound: Some(bound.max(value)),
+            }
+        } else {
+            found
         }
     }
 

@@ -133,6 +133,25 @@ pub(super) fn certificate(
         .take_while(|&i| es.values[i] <= 1e3 * es.values[0].max(0.0))
         .count()
         + 1;
+    if let Some(zw) = mixed_z(&es, k, &cols, bk, n) {
+        if let Some(polished) = polish(red, &cols, &zw, b0, bk) {
+            bound = bound.min(polished);
+        }
+    }
+    bound
+}
+
+/// The mix Z = V W Vᵀ (tr W = 1, W made PSD) of the first `k` eigenvectors V of `es` that,
+/// together with multipliers on `cols`, solves the stationarity condition `⟨Z, B_k⟩ = Σ μ_j
+/// a_jk` in the least-squares sense: the optimal Z at a maximum where λ_min is multiple lives
+/// on those eigenvectors. `None` where the numbers are not finite or W has no positive part.
+fn mixed_z(
+    es: &crate::math::eigen::Eigen,
+    k: usize,
+    cols: &[(Vec<f64>, f64, bool)],
+    bk: &[Mat3],
+    n: usize,
+) -> Option<Mat3> {
     let mut params: Vec<(usize, usize)> = Vec::new();
     for a in 0..k {
         for b in a..k {
@@ -163,30 +182,23 @@ pub(super) fn certificate(
     }
     let mut rhs = nalgebra::DVector::zeros(n + 1);
     rhs[n] = 1.0;
-    if sys.iter().all(|v| v.is_finite()) {
-        if let Some(svd) = nalgebra::linalg::SVD::try_new(sys, true, true, f64::EPSILON, 200) {
-            if let Ok(sol) = svd.solve(&rhs, 1e-12) {
-                let mut w = Mat3::zeros();
-                for (j, &(a, b)) in params.iter().enumerate() {
-                    w += basis_mat(a, b) * sol[j];
-                }
-                let ew = crate::math::eigen::eigen_sym(&((w + w.transpose()) * 0.5));
-                let mut zw = Mat3::zeros();
-                for i in 0..3 {
-                    let v = ew.vector(i);
-                    zw += v * v.transpose() * ew.values[i].max(0.0);
-                }
-                let tr = zw.trace();
-                if tr > 0.0 && tr.is_finite() {
-                    zw /= tr;
-                    if let Some(polished) = polish(red, &cols, &zw, b0, bk) {
-                        bound = bound.min(polished);
-                    }
-                }
-            }
-        }
+    if !sys.iter().all(|v| v.is_finite()) {
+        return None;
     }
-    bound
+    let svd = nalgebra::linalg::SVD::try_new(sys, true, true, f64::EPSILON, 200)?;
+    let sol = svd.solve(&rhs, 1e-12).ok()?;
+    let mut w = Mat3::zeros();
+    for (j, &(a, b)) in params.iter().enumerate() {
+        w += basis_mat(a, b) * sol[j];
+    }
+    let ew = crate::math::eigen::eigen_sym(&((w + w.transpose()) * 0.5));
+    let mut zw = Mat3::zeros();
+    for i in 0..3 {
+        let v = ew.vector(i);
+        zw += v * v.transpose() * ew.values[i].max(0.0);
+    }
+    let tr = zw.trace();
+    (tr > 0.0 && tr.is_finite()).then(|| zw / tr)
 }
 
 /// The bound `⟨Z, B0⟩ + max_f ⟨Z, Σ f_k B_k⟩` over the polytope, bounded through multipliers
@@ -251,4 +263,63 @@ pub(super) fn polish(
         }
     }
     best
+}
+
+/// A certified upper bound on `max λ_min(B(f))` over the polytope from an admissible point
+/// `f` alone, without a barrier path: where the polytope has no interior (the weight needing
+/// exactly the friction that `limit` allows, so that the admissible forces are one point or a
+/// set of lower dimension that the equalities do not express), the local path's answer is all
+/// there is. For the unit eigenvector v of λ_min(B(f)), `λ_min(B(f')) ≤ vᵀ B(f') v` at every
+/// f', a linear function of f' whose maximum over the polytope is bounded by multipliers on
+/// the rows active at f ([`polish`]; valid whatever they are). Where λ_min(B(f)) is nearly
+/// multiple, a mix of its eigenvectors ([`mixed_z`]) is tried too (a maximum there needs Z of
+/// higher rank). Where f is the only admissible point, or a maximum at which λ_min is simple, the
+/// bound meets λ_min(B(f)) to rounding. `None` where nothing bounds (no active row, numbers
+/// that are not finite).
+pub fn bound_at(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3], f: &[f64]) -> Option<f64> {
+    let n = p.n;
+    if f.len() != n || bk.len() != n || !f.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let Setup::Ok(red) = reduce(p, b0, bk) else {
+        return None;
+    };
+    let tol = ACTIVE_SLACK * red.fscale;
+    let mut cols: Vec<(Vec<f64>, f64, bool)> = Vec::new();
+    for (row, &b) in p.a.chunks(n).zip(&p.b) {
+        cols.push((row.to_vec(), b, false));
+    }
+    for (row, &h) in p.g.chunks(n).zip(&p.h) {
+        if h - dot(row, f) <= tol {
+            cols.push((row.to_vec(), h, true));
+        }
+    }
+    for k in 0..n {
+        let mut e = vec![0.0; n];
+        if red.hi[k] - f[k] <= tol {
+            e[k] = 1.0;
+            cols.push((e.clone(), red.hi[k], true));
+        }
+        if f[k] - red.lo[k] <= tol {
+            e[k] = -1.0;
+            cols.push((e, -red.lo[k], true));
+        }
+    }
+    let b = b0 + bk.iter().zip(f).map(|(m, &fk)| m * fk).sum::<Mat3>();
+    let e = crate::math::eigen::eigen_sym(&((b + b.transpose()) * 0.5));
+    // The eigenvectors whose eigenvalues are within 1e-4 of the scale of λ_min: where there
+    // are several, the optimal Z mixes them ([`mixed_z`]).
+    let scale = e.values.amax().max(f64::MIN_POSITIVE);
+    let k = (1..3)
+        .take_while(|&i| e.values[i] - e.values[0] <= 1e-4 * scale)
+        .count()
+        + 1;
+    let mut candidates = vec![e.vector(0) * e.vector(0).transpose()];
+    if k > 1 {
+        candidates.extend(mixed_z(&e, k, &cols, bk, n));
+    }
+    candidates
+        .iter()
+        .filter_map(|z| polish(&red, &cols, z, b0, bk))
+        .reduce(f64::min)
 }

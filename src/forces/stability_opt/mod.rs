@@ -78,7 +78,11 @@
 //! dimension that the equalities do not express, as where the weight needs exactly the friction
 //! that `limit` allows), when Newton's method fails even on the shortest step in τ, or when the
 //! gap is not certified to the required tolerance. The wiring then answers with the local path
-//! (the LP methods' forces, ascended), without a bound.
+//! (the LP methods' forces, ascended) and certifies that answer where it can: [`bound_at`]
+//! bounds the optimum from an admissible point alone (`vᵀ B(f) v` for the eigenvector v of
+//! λ_min, bounded over the polytope by multipliers on the rows active there), which meets the
+//! value where the admissible forces are a single point (the weight needing both friction cones
+//! fully at `limit`), and at any maximum where λ_min is simple.
 //!
 //! **Sliding contacts.** H is not affine there (U_αα enters non-linearly), so [`local_ascent`]
 //! climbs from a feasible start by a trust-region method whose steps are [`maximize`] on an
@@ -119,6 +123,7 @@ use crate::math::eigen::min_eigenvalue_fast as sym_min;
 use crate::math::geometry::{cross, perp, Mat3, Vec2, Vec3};
 pub use ascent::{local_ascent, Ascent, Probe};
 use barrier::*;
+pub use certificate::bound_at;
 use certificate::*;
 use reduce::*;
 
