@@ -563,6 +563,16 @@ fn unbuilt(text: &str, status: &str) -> (Value, String) {
     let (t, _) = run(&["analyze", toml]);
     assert!(t.contains("no equilibrium computed"), "{status}: {t}");
     assert!(!t.contains("NaN") && !t.contains("max|G|"), "{status}: {t}");
+    // The table says the same: no residual where the JSON has none.
+    let csv = dir.path().join("u.csv");
+    run(&["sweep", toml, "--quiet", "-o", csv.to_str().unwrap()]);
+    let (h, rows) = read_csv(&csv);
+    assert_eq!(rows[0][col(&h, "status")], status);
+    assert_eq!(
+        rows[0][col(&h, "residual")],
+        "",
+        "{status}: the CSV's residual"
+    );
     (v, t)
 }
 
@@ -596,6 +606,12 @@ fn where_no_grasp_is_built_g_and_residual_are_null_and_the_text_says_so() {
     );
     let (v, _) = unbuilt(&on_axis, "singular");
     assert!(v["fingers"][0]["reach"].is_null());
+    // singular: a straight sliding finger (its Jacobian, given joint values; G of its given
+    // forces is no equilibrium of a built grasp either).
+    let straight = ROLLING
+        .replacen("angles = [\"pi/4\", \"pi/2\"]", "angles = [\"pi/4\", 0]", 1)
+        .replacen("mode = \"rolling\"", "mode = \"sliding\"", 1);
+    unbuilt(&straight, "singular");
     // corner: a contact at the corner of a square.
     let corner = &common::on_square("0.125", "");
     unbuilt(corner, "corner");

@@ -600,6 +600,16 @@ impl Analysis {
         self.fingers.clear();
     }
 
+    /// The equilibrium residual max|G_k| where an equilibrium was computed
+    /// ([`Status::has_equilibrium`]), `None` elsewhere: where no grasp is built, and at a built
+    /// grasp whose forces were never assigned (a collision point where no forces exist, its
+    /// residual not finite), whose G of zero forces would read as an equilibrium. What the
+    /// JSON, the text and the table report as `residual` (G with it).
+    pub fn residual_computed(&self) -> Option<f64> {
+        (self.status.has_equilibrium(self.h.is_some()) && self.residual.is_finite())
+            .then_some(self.residual)
+    }
+
     /// The smallest eigenvalue, if H is defined.
     pub fn lambda_min(&self) -> Option<f64> {
         self.eigen.map(|e| e.values[0])

@@ -99,6 +99,23 @@ impl Status {
         self.min(other)
     }
 
+    /// Whether a point of this status (`has_h`: with a stiffness matrix) has an equilibrium
+    /// wrench G and its residual to report: not where no grasp is built (`invalid_input`,
+    /// `corner`, `unreachable`, `singular`, `solver_failed`, and `infeasible` without H), where
+    /// G would read as a zero, an equilibrium (SCENARIO.md, "Where no grasp is built"). The one
+    /// rule of the JSON, the text and the table ([`crate::analysis::Analysis::residual_computed`]).
+    pub fn has_equilibrium(self, has_h: bool) -> bool {
+        match self {
+            Status::InvalidInput
+            | Status::Corner
+            | Status::Unreachable
+            | Status::Singular
+            | Status::SolverFailed => false,
+            Status::Infeasible => has_h,
+            _ => true,
+        }
+    }
+
     /// Whether H and the values derived from it mean anything at this status (they do at
     /// `joint_limit` and `collision`: the grasp exists, it is just not allowed).
     pub fn has_stiffness(self) -> bool {

@@ -293,7 +293,7 @@ pub fn fill_row<S: RowSink>(
         }
         None => (0..6).for_each(|_| w.float(f64::NAN)),
     }
-    w.float(a.residual);
+    w.opt(a.residual_computed());
     w.opt(a.modal_lambda_min);
     w.opt(a.natural_freq_min);
     for (k, spec) in scenario.fingers.iter().enumerate() {

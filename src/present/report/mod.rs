@@ -279,7 +279,7 @@ pub struct AnalyzeReport {
     /// H of Eq. (62).
     #[serde(rename = "H")]
     pub h: Option<[[f64; 3]; 3]>,
-    /// G of Eq. (61); null where no grasp is built ([`equilibrium_computed`]).
+    /// G of Eq. (61); null where no grasp is built ([`Analysis::residual_computed`]).
     #[serde(rename = "G")]
     pub g: Option<[f64; 3]>,
     /// max |G_k|; null with `G`.
@@ -374,22 +374,6 @@ pub fn text_value(v: &serde_json::Value) -> String {
     match v.as_f64() {
         Some(x) => text_number(x),
         None => v.to_string(),
-    }
-}
-
-/// Whether a point of this status (and stiffness) has an equilibrium wrench G to report: not
-/// where no grasp is built (`invalid_input`, `corner`, `unreachable`, `singular`,
-/// `solver_failed`, and `infeasible` without H), where G would read as a zero, an equilibrium.
-/// The report also leaves G out wherever the residual is not finite (forces never assigned).
-pub fn equilibrium_computed(status: Status, has_h: bool) -> bool {
-    match status {
-        Status::InvalidInput
-        | Status::Corner
-        | Status::Unreachable
-        | Status::Singular
-        | Status::SolverFailed => false,
-        Status::Infeasible => has_h,
-        _ => true,
     }
 }
 
@@ -507,9 +491,7 @@ impl AnalyzeReport {
                 }
             })
             .collect();
-        // A built grasp whose forces were not assigned (a collision point where no forces exist)
-        // has no residual either: its G of zero forces would read as an equilibrium.
-        let built = equilibrium_computed(a.status, a.h.is_some()) && a.residual.is_finite();
+        let built = a.residual_computed().is_some();
         // The point's outline (its own where a shape value is swept).
         let outline = scenario
             .object

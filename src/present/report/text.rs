@@ -3,7 +3,7 @@
 //! modes (and the natural modes), the per-finger table, the object block, the derived analyses
 //! and the exact-energy check. Units as in the JSON ([`super`]).
 
-use super::{equilibrium_computed, list, mode_name, text_value, AnalyzeReport};
+use super::{list, mode_name, text_value, AnalyzeReport};
 use crate::math::geometry::Vec3;
 use crate::model::status::Status;
 use std::fmt::Write as _;
@@ -68,7 +68,7 @@ impl AnalyzeReport {
                 );
             }
             _ => {
-                let why = if equilibrium_computed(self.status, self.h.is_some()) {
+                let why = if self.status.has_equilibrium(self.h.is_some()) {
                     "no forces were assigned"
                 } else {
                     "no grasp is built"
