@@ -143,16 +143,16 @@ fn a_wrong_count_of_ranges_or_lo_above_hi_is_a_scenario_error() {
 }
 
 #[test]
-fn at_a_joint_outside_its_range_the_others_are_reported_as_given() {
+fn at_a_joint_outside_its_range_the_others_are_reported_by_their_own_ranges() {
     // Joint 1 is inside [6, 7] only when shifted by 2π, joint 2 is outside [0, 0.5]: the
-    // point is `joint_limit`, joint 2's value is reported (wrapped) and joint 1's as given,
-    // the rule of two-joint fingers (the values are rewritten only when every joint is inside).
+    // point is `joint_limit`, joint 2's value is reported (wrapped) and joint 1's shifted into
+    // its range, as where joint 2 is inside too (SCENARIO.md: "a revolute value counts as
+    // inside when any value 2kπ away is; the reported value is then that one").
+    let tau = std::f64::consts::TAU;
     let out = statuses(&hand("0.6", "limits = [[6, 7], [0, 0.5], [-1, 1]]"));
     assert_eq!(out[0].0, Status::JointLimit);
-    assert_eq!(out[0].2.as_deref(), Some(&[0.5, 0.6, 0.5][..]));
-    // With joint 2 inside too, joint 1 is reported shifted.
+    assert_eq!(out[0].2.as_deref(), Some(&[0.5 + tau, 0.6, 0.5][..]));
     let inside = statuses(&hand("0.4", "limits = [[6, 7], [0, 0.5], [-1, 1]]"));
     assert_eq!(inside[0].0, Status::Ok);
-    let tau = std::f64::consts::TAU;
     assert_eq!(inside[0].2.as_deref(), Some(&[0.5 + tau, 0.4, 0.5][..]));
 }

@@ -120,36 +120,36 @@ impl<'a> Ranges<'a> {
     }
 }
 
-/// The joint-limit rule on a chain's values (given or solved), in place: where every joint
-/// is inside its range the values to use are written (a revolute value shifted by 2kπ into
-/// its range where it must be); else only the first joint outside is rewritten, with its value
-/// wrapped into (−π, π] (a prismatic value as it is), and the status is `joint_limit`. The
-/// ranges were checked by [`Ranges::at`]. Allocation-free.
+/// The joint-limit rule on a chain's values (given or solved), in place: every joint's value
+/// is rewritten to the one to report, a revolute value inside its range 2kπ away shifted
+/// there, a value outside its range wrapped into (−π, π] (a prismatic value as it is)
+/// (SCENARIO.md: "a revolute value counts as inside when any value 2kπ away is; the reported
+/// value is then that one"), whether or not another joint is outside; where one is, the status
+/// is `joint_limit`. The ranges were checked by [`Ranges::at`]. Allocation-free.
 #[inline]
 pub(super) fn apply_limits(
     ranges: Ranges<'_>,
     chain: &mut Chain,
 ) -> Option<(Status, &'static str)> {
     let n = ranges.rows.len().min(chain.len());
-    let checked = |chain: &Chain, j: usize| {
+    let mut violated = false;
+    for j in 0..n {
         let revolute = chain.is_revolute(j);
         let q = chain.joints()[j].q;
-        match ranges.range(j, revolute) {
+        let checked = match ranges.range(j, revolute) {
             Ok([lo, hi]) => check_joint(lo, hi, revolute, q),
             // Checked by `Ranges::at`, so not reached: the value is left as it is.
             Err(_) => Ok(q),
-        }
-    };
-    if let Some((j, value)) = (0..n).find_map(|j| checked(chain, j).err().map(|v| (j, v))) {
-        chain.joints_mut()[j].q = value;
-        return Some((Status::JointLimit, "limits"));
+        };
+        chain.joints_mut()[j].q = match checked {
+            Ok(v) => v,
+            Err(v) => {
+                violated = true;
+                v
+            }
+        };
     }
-    for j in 0..n {
-        if let Ok(v) = checked(chain, j) {
-            chain.joints_mut()[j].q = v;
-        }
-    }
-    None
+    violated.then_some((Status::JointLimit, "limits"))
 }
 
 /// The worse of `worst` and finger `i`'s planning status `flag` (on a tie the earlier finger).
