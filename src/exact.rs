@@ -91,6 +91,10 @@ struct ExactFinger {
     free: Vec<usize>,
     /// Smallest length of the finger and its contact (m).
     scale: f64,
+    /// The shortest link or tip radius (m): where the steps in ε start.
+    shortest: f64,
+    /// The length over which the contact's kinematics bend (m): how far down they go.
+    bend: f64,
     /// Largest lever arm of the contact about the object origin (m).
     lever: f64,
 }
@@ -210,15 +214,27 @@ impl ExactFinger {
         if c.kappa_o != 0.0 {
             scale = scale.min(1.0 / c.kappa_o.abs());
         }
+        // The length over which the contact's kinematics bend, for the steps in ε: the tip
+        // radius, shrunk where the surfaces nearly conform. Rolling, the contact's arc angles on
+        // the object and the fingertip are Δφ·κo/(κo + κf) and Δφ·κf/(κo + κf) (Eqs. 38–39);
+        // sliding, the tip centre runs on the offset curve of radius |1/κo + 1/κf| =
+        // r_f·|κo + κf|/|κo|. A concave object of nearly the tip's radius (κo + κf → 0⁺) makes
+        // both large for tiny motions; a sharp edge (κo → ∞) does not, as it neither rolls far
+        // nor bends the offset curve (`scale`'s 1/κo made the steps in ε of an edge so short
+        // that rounding swamped the differences: 5e-2 at κo = 1e6).
+        let conform = (c.kappa_o + c.kappa_f) / c.kappa_o.abs().max(c.kappa_f);
+        let mut reach = r_f;
         if let Some(chain) = finger.chain() {
             for j in chain.joints() {
                 let l = j.offset.p.norm();
                 if l > 0.0 {
                     scale = scale.min(l);
+                    reach = reach.min(l);
                 }
             }
             if chain.tip().norm() > 0.0 {
                 scale = scale.min(chain.tip().norm());
+                reach = reach.min(chain.tip().norm());
             }
         }
         let lever = (lo_b.p - object0.p)
@@ -239,6 +255,8 @@ impl ExactFinger {
             dependent: [0, 1],
             free: Vec::new(),
             scale,
+            shortest: reach,
+            bend: reach.min(r_f * conform),
             lever,
         };
         // τ = J_Lfᵀ f with J_Lf from central differences of the kinematics (one Richardson
@@ -398,6 +416,10 @@ impl ExactFinger {
                 }
             }
             let delta = hess.lu().solve(&grad)?;
+            // The energy Newton's step would still gain, against the rounding of e itself: on a
+            // flat energy (a sliding finger near its limit of stability, U_αα small) the
+            // step's noise stays large although no digit of e changes any more.
+            let gain = 0.5 * grad.dot(&delta).abs();
             let mut size: f64 = 0.0;
             for i in 0..k {
                 let s = delta[i].clamp(-cap[i], cap[i]);
@@ -409,7 +431,7 @@ impl ExactFinger {
             }
             // Converged: Newton's step fell below 1e-10 of the difference step, or below
             // 1e-6 of it and stopped shrinking (the rounding noise of the gradient).
-            if size <= 1e-10 || (size <= 1e-6 && size >= 0.5 * last) {
+            if size <= 1e-10 || (size <= 1e-6 && size >= 0.5 * last) || gain <= 1e-15 * e0.abs() {
                 return e(&u).filter(|v| v.is_finite());
             }
             last = size;
@@ -434,13 +456,14 @@ pub fn exact_stiffness(
 ) -> Result<(Vec3, Mat3), ExactError> {
     let object0 = grasp.object.pose;
     let mut prepared = Vec::with_capacity(grasp.fingers.len());
-    let (mut ell, mut rho) = (f64::INFINITY, 0.0f64);
+    let (mut ell, mut bend, mut rho) = (f64::INFINITY, f64::INFINITY, 0.0f64);
     for (i, finger) in grasp.fingers.iter().enumerate() {
         let s = joint_stiffness
             .get(i)
             .ok_or(ExactError::Input { finger: i })?;
         let f = ExactFinger::new(finger, object0, s, i)?;
-        ell = ell.min(f.scale);
+        ell = ell.min(f.shortest);
+        bend = bend.min(f.bend);
         rho = rho.max(f.lever);
         prepared.push(f);
     }
@@ -461,6 +484,7 @@ pub fn exact_stiffness(
     ridders(
         &energy,
         ell,
+        bend,
         rho,
         ExactError::NoConvergence {
             finger: 0,
@@ -471,17 +495,26 @@ pub fn exact_stiffness(
 
 /// G and H of an energy function of ε by central differences at steps `h_k = h_0/2^k` with a
 /// Richardson (Neville) tableau per entry, keeping the estimate with the smallest error
-/// estimate (Ridders' method); `ell` is the length scale (m), `rho` the lever arm (m) that
+/// estimate (Ridders' method); `ell` is the length scale (m) where the steps start, `bend` the
+/// shortest length on which the contact's kinematics bend (m), `rho` the lever arm (m) that
 /// turns it into a rotation step. A step whose energy cannot be evaluated (a constraint that
 /// does not converge that far from the initial grasp) starts the tableau lower; where no
 /// entry could be estimated, the last such error (or `no_convergence`) is returned.
 fn ridders<E>(
     energy: &dyn Fn(&Vec3) -> Result<f64, E>,
     ell: f64,
+    bend: f64,
     rho: f64,
     no_convergence: E,
 ) -> Result<(Vec3, Mat3), E> {
-    const LEVELS: usize = 9;
+    // Nine halvings below 2e-2·ell, more where the contact bends on a shorter length, down to
+    // 2e-2·bend/2⁸ (at most 40 levels).
+    let extra = if bend < ell {
+        (ell / bend).log2().ceil()
+    } else {
+        0.0
+    };
+    let levels = 9 + extra.min(31.0) as usize;
     let central = |base_step: f64| -> Result<[f64; 9], E> {
         let steps = Vec3::new(base_step, base_step, base_step / rho);
         let at = |k: usize, sk: f64, l: usize, sl: f64| {
@@ -511,7 +544,7 @@ fn ridders<E>(
     let mut best_err = [f64::INFINITY; 9];
     let mut prev: Option<Vec<[f64; 9]>> = None;
     let mut last_error = None;
-    for level in 0..LEVELS {
+    for level in 0..levels {
         let d0 = match central(h0 / 2f64.powi(level as i32)) {
             Ok(d) => d,
             Err(e) => {

@@ -241,3 +241,37 @@ fn a_grasp_of_longer_fingers_with_gravity_agrees_with_the_exact_route() {
         })
         .unwrap();
 }
+
+/// Example 1 (both fingers) with the contact curvature `kappa` and `mode`.
+fn example_one(kappa: &str, mode: &str) -> String {
+    let text = std::fs::read_to_string("scenarios/paper_ex1_rolling.toml").unwrap();
+    let text = text.replace("curvature = 100", &format!("curvature = {kappa}"));
+    text.replace("mode = \"rolling\"", &format!("mode = \"{mode}\""))
+}
+
+#[test]
+fn nearly_conforming_and_sharp_contacts_agree_with_the_exact_route() {
+    // A concave object of nearly the tip's radius (κo + κf = 0.01 1/m: the contact rolls, or
+    // the tip centre turns, a long way for a micrometre of motion) and a 1 µm edge (κo = 1e6,
+    // which neither rolls far nor bends the sliding tip's path): the steps of the exact route
+    // follow the length on which the contact bends, not 1/κo (false alarms of 5e-2 and 7e-2,
+    // and a sliding solve that did not converge, before).
+    let mut checked = 0;
+    for (kappa, mode) in [
+        ("-199.99", "rolling"),
+        ("-199.99", "sliding"),
+        ("1e6", "rolling"),
+        ("1e6", "sliding"),
+    ] {
+        let text = example_one(kappa, mode);
+        assert_eq!(text.matches(&format!("curvature = {kappa}")).count(), 2);
+        let s = common::scenario(&text);
+        let mut ev = PointEvaluator::new(&s);
+        ev.evaluate(0);
+        let grasp = ev.grasp().clone();
+        let (_, d) = analytic_vs_exact(&grasp);
+        assert!(d < TOL, "κo = {kappa}, {mode}: max_rel_diff = {d:e}");
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+}
