@@ -244,3 +244,33 @@ fn a_huge_normal_is_reported_as_the_angle_used() {
         w["fingers"][0]["force_parts"]
     );
 }
+
+/// Grid point 0 of an accepted case is `invalid_input` with the reason naming `what`.
+fn overflow_is_invalid_input(name: &str, what: &str) {
+    let (v, rows) = accepted(name);
+    assert_eq!(v["status"], "invalid_input", "{name}: {v}");
+    let reason = v["reason"].as_str().unwrap_or_default();
+    assert!(
+        reason.starts_with(&format!("{what} is not finite")),
+        "{name}: {reason}"
+    );
+    let status = rows[0].iter().position(|c| c == "status").unwrap();
+    assert_eq!(rows[1][status], "invalid_input", "{name}: the CSV row");
+}
+
+#[test]
+fn a_sliding_finger_whose_h_overflows_is_invalid_input_not_ok_without_h() {
+    // Accepted values (≤ 1.3e154) whose products overflow in a sliding finger's H: it was
+    // dropped (H null) and the point said `ok` ("NO VERDICT").
+    overflow_is_invalid_input("ok_null_H_sliding_curvature", "H");
+    overflow_is_invalid_input("ok_with_null_H_stiff_prismatic", "H");
+}
+
+#[test]
+fn an_overflowing_weighted_or_modal_matrix_is_invalid_input_not_its_diagonal() {
+    // D·H·D with D = 1e154·I, and the mass-reduced H of a subnormal mass or inertia, hold an
+    // infinity: the eigen-solver returned the diagonal (a wrong, finite λ_min at `ok`).
+    overflow_is_invalid_input("scale_overflow_wrong_weighted", "weighted_lambda_min");
+    overflow_is_invalid_input("modal_subnormal_inertia_wrong_min", "modal_lambda_min");
+    overflow_is_invalid_input("modal_subnormal_mass_wrong_min", "modal_lambda_min");
+}

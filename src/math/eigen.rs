@@ -63,9 +63,16 @@ fn jacobi(h: &Mat3, mut vectors: Option<&mut [[f64; 3]; 3]>) -> [f64; 3] {
         [h[(2, 0)], h[(2, 1)], h[(2, 2)]],
     ];
     const PAIRS: [(usize, usize, usize); 3] = [(0, 1, 2), (0, 2, 1), (1, 2, 0)];
+    // A matrix with an entry that is not finite (an overflow upstream: D·H·D of a huge scale,
+    // the mass-reduced H of a subnormal mass) has no eigenvalues to report: NaN, which the
+    // callers' checks of non-finite outputs catch. Its diagonal would be a wrong finite answer.
+    let finite = |a: &[[f64; 3]; 3]| a.iter().flatten().all(|v| v.is_finite());
+    if !finite(&a) {
+        return [f64::NAN; 3];
+    }
     for sweep in 0..50 {
-        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
-        if off == 0.0 || !off.is_finite() {
+        let off = a[0][1].abs().max(a[0][2].abs()).max(a[1][2].abs());
+        if off == 0.0 {
             break;
         }
         for (p, q, r) in PAIRS {
@@ -115,6 +122,10 @@ fn jacobi(h: &Mat3, mut vectors: Option<&mut [[f64; 3]; 3]>) -> [f64; 3] {
                 }
             }
         }
+    }
+    if !finite(&a) {
+        // The rotations themselves overflowed (entries near the largest double).
+        return [f64::NAN; 3];
     }
     [a[0][0], a[1][1], a[2][2]]
 }
@@ -225,6 +236,25 @@ pub(crate) fn fast_min(a: &Mat3) -> Option<f64> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_matrix_with_an_infinite_entry_has_no_eigenvalues() {
+        // Not its diagonal: that was a wrong, finite λ_min of an overflowed D·H·D.
+        let mut h = Mat3::from_diagonal(&Vec3::new(1.0, 2.0, 3.0));
+        h[(0, 1)] = f64::INFINITY;
+        h[(1, 0)] = f64::INFINITY;
+        assert!(min_eigenvalue(&h).is_nan());
+        assert!(min_eigenvalue_fast(&h).is_nan());
+        assert!(eigen_sym(&h).values.iter().all(|v| v.is_nan()));
+        let mut d = Mat3::from_diagonal(&Vec3::new(1.0, 2.0, 3.0));
+        d[(2, 2)] = f64::INFINITY;
+        assert!(min_eigenvalue(&d).is_nan());
+        // Finite entries near the largest double whose rotations overflow: NaN too, never a
+        // finite answer that is not an eigenvalue.
+        let big = Mat3::new(1e308, 1.5e308, 0.0, 1.5e308, -1e308, 0.0, 0.0, 0.0, 1.0);
+        let m = min_eigenvalue(&big);
+        assert!(m.is_nan() || m <= -1e308, "{m}");
+    }
 
     #[test]
     fn sign_rule_makes_largest_positive() {

@@ -591,9 +591,10 @@ fn closed_form(st: &FingerState, object: &Pose) -> ClosedForm {
             } else if f.dot(&c.t()).abs() > FORCE_TOL * f_norm {
                 out.status = Status::ForceNotNormal;
             }
+            // H as computed, finite or not: an overflow is the point's `invalid_input` (the
+            // check of every output), never an `ok` without H.
             if out.status != Status::ForceNotNormal && u_aa != 0.0 {
-                let h = terms.h();
-                out.h = h.iter().all(|v| v.is_finite()).then_some(h);
+                out.h = Some(terms.h());
             }
         }
         ContactMode::Rolling => {
