@@ -163,9 +163,9 @@ enum Command {
         /// `top` with --scenario, else 10).
         #[arg(long, value_parser = parse_top)]
         top: Option<usize>,
-        /// The score column the lists are ranked by (default the scenario's objective column
-        /// with --scenario, else `weighted_lambda_min`; `modal_lambda_min` for
-        /// `objective = "natural_freq"`).
+        /// The score column the lists are ranked by (default the scenario's ranking column
+        /// with --scenario, else the lists': `robust_objective` where they have it, else
+        /// `weighted_lambda_min` or, for lists ranked by natural frequency, `modal_lambda_min`).
         #[arg(long)]
         by: Option<String>,
         /// The scenario the lists were swept from: needed where it has `[select] distinct`
@@ -285,14 +285,15 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             let scenario = scenario.as_deref().map(commands::load).transpose()?;
             let sel = scenario.as_ref().and_then(|s| s.select.as_ref());
             let top = top.or(sel.map(|s| s.top)).unwrap_or(10);
-            let by = by.unwrap_or_else(|| {
+            // Without a column, the scenario's ranking column, or the one the lists show.
+            let by = by.or_else(|| {
                 scenario
                     .as_ref()
                     .filter(|_| sel.is_some())
-                    .map_or("weighted_lambda_min", |s| s.rank_column())
-                    .to_owned()
+                    .map(|s| s.rank_column().to_owned())
             });
-            commands::merge_best(&inputs, &output, top, &by, scenario.as_ref()).map(|_| ())
+            commands::merge_best(&inputs, &output, top, by.as_deref(), scenario.as_ref())
+                .map(|_| ())
         }
         Command::Check { file } => commands::check(&file, &mut stderr),
         Command::Outline {

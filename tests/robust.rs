@@ -654,3 +654,70 @@ fn a_cut_robust_sweep_resumes_to_the_same_table_and_best_list() {
         );
     }
 }
+
+#[test]
+fn merge_best_ranks_robust_lists_by_robust_objective_without_the_scenario() {
+    // Locators and a clamp on a plate, ranked by the worst case over `u ± 0.05`: the shards'
+    // lists merged without `--scenario` are the unsharded list (they were once ranked by
+    // `weighted_lambda_min`, the default column, and rows 9 and 10 came out swapped).
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("m.toml");
+    std::fs::write(&toml, read("tests/data/merge_best_robust_order.toml")).unwrap();
+    let t = toml.to_str().unwrap();
+    let out = |name: &str| dir.path().join(name);
+    let whole = out("whole.csv");
+    run_ok(&["sweep", t, "--quiet", "-o", whole.to_str().unwrap()]);
+    let mut lists = Vec::new();
+    for k in 0..2 {
+        let p = out(&format!("part{k}.csv"));
+        let shard = format!("{k}/2");
+        run_ok(&[
+            "sweep",
+            t,
+            "--quiet",
+            "--shard",
+            &shard,
+            "-o",
+            p.to_str().unwrap(),
+        ]);
+        lists.push(out(&format!("part{k}.best.csv")));
+    }
+    let merged = out("merged.best.csv");
+    let mut args = vec!["merge-best", "-o", merged.to_str().unwrap()];
+    args.extend(lists.iter().map(|p| p.to_str().unwrap()));
+    run_ok(&args);
+    let expected = std::fs::read(out("whole.best.csv")).unwrap();
+    let rows = csv_rows(&out("whole.best.csv"));
+    assert_eq!(rows.len(), 11, "ten points listed");
+    let w = col(&rows[0], "weighted_lambda_min");
+    let r = col(&rows[0], "robust_objective");
+    let by = |c: usize| -> Vec<f64> { rows[1..].iter().map(|x| x[c].parse().unwrap()).collect() };
+    assert!(
+        by(w).windows(2).any(|p| p[1] > p[0]),
+        "the robust order is not the weighted one"
+    );
+    assert!(by(r).windows(2).all(|p| p[1] <= p[0]));
+    assert_eq!(std::fs::read(&merged).unwrap(), expected);
+    // Another column than the lists' own: each point is still listed once.
+    let by_rank = out("by_rank.best.csv");
+    let mut args = vec![
+        "merge-best",
+        "-o",
+        by_rank.to_str().unwrap(),
+        "--by",
+        "rank",
+    ];
+    let both = [
+        lists[0].to_str().unwrap(),
+        lists[1].to_str().unwrap(),
+        merged.to_str().unwrap(),
+    ];
+    args.extend(both);
+    run_ok(&args);
+    let listed = csv_rows(&by_rank);
+    let i = col(&listed[0], "index");
+    let mut seen = std::collections::HashSet::new();
+    for row in &listed[1..] {
+        assert!(seen.insert(row[i].clone()), "index {} listed twice", row[i]);
+    }
+}

@@ -157,18 +157,42 @@ pub struct MergedBest {
 /// One listed point: its score, grid index and row.
 type Listed = (f64, u64, csv::StringRecord);
 
+/// The column a best list was ranked by, read from the list itself (`header` and each
+/// input's records in rank order): `robust_objective` where the lists have it (SCENARIO.md:
+/// "ranks by the column the lists were ranked by (`robust_objective` where present)"), else
+/// the first of `weighted_lambda_min` and `modal_lambda_min` (the `natural_freq` objective)
+/// that never increases down any of the lists.
+pub fn ranked_by(header: &csv::StringRecord, lists: &[Vec<csv::StringRecord>]) -> &'static str {
+    if header.iter().any(|c| c == "robust_objective") {
+        return "robust_objective";
+    }
+    let descending = |name: &str| {
+        let Some(col) = header.iter().position(|c| c == name) else {
+            return false;
+        };
+        lists.iter().all(|rows| {
+            let scores: Option<Vec<f64>> = rows.iter().map(|r| r[col].parse().ok()).collect();
+            scores.is_some_and(|s| s.windows(2).all(|w| w[1] <= w[0]))
+        })
+    };
+    ["weighted_lambda_min", "modal_lambda_min"]
+        .into_iter()
+        .find(|c| descending(c))
+        .unwrap_or("weighted_lambda_min")
+}
+
 /// Merges the best lists `inputs` (opened with `open`) into the best `top` points by the
-/// column `by`; with `scenario`, checks their columns against it and applies its `distinct`
-/// again (see the module paragraph).
+/// column `by` (by [`ranked_by`] where `None`); with `scenario`, checks their columns against
+/// it and applies its `distinct` again (see the module paragraph).
 pub fn merge_best<R: Read>(
     inputs: &[PathBuf],
     open: &mut dyn FnMut(&Path) -> std::io::Result<R>,
     top: usize,
-    by: &str,
+    by: Option<&str>,
     scenario: Option<&Scenario>,
 ) -> Result<MergedBest, MergeBestError> {
     let mut header: Option<csv::StringRecord> = None;
-    let mut rows: Vec<Listed> = Vec::new();
+    let mut lists: Vec<(PathBuf, Vec<csv::StringRecord>)> = Vec::new();
     for path in inputs {
         let file = || path.clone();
         let csv_err = |source| MergeBestError::Csv {
@@ -207,8 +231,27 @@ pub fn merge_best<R: Read>(
             }
             Some(_) => {}
         }
+        let records = r
+            .records()
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(csv_err)?;
+        lists.push((path.clone(), records));
+    }
+    let header = header.ok_or(MergeBestError::NoInput)?;
+    let by = match by {
+        Some(by) => by,
+        None => {
+            let records: Vec<Vec<csv::StringRecord>> =
+                lists.iter().map(|(_, r)| r.clone()).collect();
+            ranked_by(&header, &records)
+        }
+    };
+    let mut rows: Vec<Listed> = Vec::new();
+    for (path, records) in lists {
+        let file = || path.clone();
         let col = |name: &str| {
-            h.iter()
+            header
+                .iter()
                 .position(|c| c == name)
                 .ok_or_else(|| MergeBestError::MissingColumn {
                     file: file(),
@@ -219,8 +262,7 @@ pub fn merge_best<R: Read>(
         if rank != 0 {
             return Err(MergeBestError::RankNotFirst { file: file() });
         }
-        for rec in r.records() {
-            let rec = rec.map_err(csv_err)?;
+        for rec in records {
             let line = rec.position().map_or(0, |p| p.line());
             let i: u64 = rec[index]
                 .parse()
@@ -241,9 +283,11 @@ pub fn merge_best<R: Read>(
             rows.push((s, i, rec));
         }
     }
-    let header = header.ok_or(MergeBestError::NoInput)?;
     rows.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    rows.dedup_by_key(|r| r.1);
+    // A point listed by several inputs is kept once, at its best place (with another `--by`
+    // than the lists' own column its rows need not be neighbours).
+    let mut seen = std::collections::HashSet::new();
+    rows.retain(|r| seen.insert(r.1));
     if header.iter().any(|c| c == "refined") {
         rows = one_row_per_point(scenario, &header, rows);
     }
@@ -400,7 +444,7 @@ mod tests {
             let i = names.iter().position(|n| n == p).expect("a listed name");
             Ok(lists[i].as_bytes())
         };
-        merge_best(&names, &mut open, top, "weighted_lambda_min", None)
+        merge_best(&names, &mut open, top, Some("weighted_lambda_min"), None)
     }
 
     const HEADER: &str = "rank,index,u,weighted_lambda_min\n";
@@ -447,7 +491,7 @@ mod tests {
         let mut open = |_: &Path| -> std::io::Result<&[u8]> {
             Err(std::io::Error::from(std::io::ErrorKind::NotFound))
         };
-        let e = merge_best(&names, &mut open, 3, "weighted_lambda_min", None).unwrap_err();
+        let e = merge_best(&names, &mut open, 3, Some("weighted_lambda_min"), None).unwrap_err();
         assert!(e.is_io());
         assert!(e.to_string().starts_with("gone.csv: "), "{e}");
     }

@@ -4,12 +4,13 @@ use super::*;
 
 /// `graspopt merge-best`: merges the best lists of several shards into one ranking (the same
 /// list a single run over the whole grid writes; `graspopt::run::merge_best` has the rules)
-/// and writes it to `output` atomically. `by` is the score column. Returns its number of rows.
+/// and writes it to `output` atomically. `by` is the score column (`None`: the one the lists
+/// were ranked by, `graspopt::run::merge_best::ranked_by`). Returns its number of rows.
 pub fn merge_best(
     inputs: &[PathBuf],
     output: &Path,
     top: usize,
-    by: &str,
+    by: Option<&str>,
     scenario: Option<&Scenario>,
 ) -> Result<usize, CommandError> {
     let merged = graspopt::run::merge_best::merge_best(
@@ -122,7 +123,7 @@ pub fn merge(
             &lists,
             &best,
             sel.top,
-            scenario.map_or(sel.objective.column(), |s| s.rank_column()),
+            Some(scenario.map_or(sel.objective.column(), |s| s.rank_column())),
             scenario,
         ) {
             Ok(n) => n,
