@@ -120,7 +120,8 @@ enum Command {
         /// Table format: csv or parquet (default: from the extension of -o, else csv).
         #[arg(long, value_enum, value_name = "FORMAT")]
         format: Option<TableFormatArg>,
-        /// Worker threads, at least 1 (default: all cores).
+        /// Worker threads, 1 to 1024 (default: all cores; never more than the chunks of
+        /// points to evaluate).
         #[arg(long, value_name = "N", value_parser = parse_threads)]
         threads: Option<NonZeroUsize>,
         /// Run part K of N (0-based): the contiguous index range [K·len/N, (K+1)·len/N).
@@ -310,9 +311,11 @@ fn run(cli: Cli) -> Result<(), CommandError> {
     }
 }
 
-/// `--threads N`: a whole number of at least 1.
+/// `--threads N`: a whole number of at least 1 and at most `MAX_THREADS`.
 fn parse_threads(s: &str) -> Result<NonZeroUsize, String> {
+    use graspopt::run::sweep::MAX_THREADS;
     match s.trim().parse::<usize>() {
+        Ok(n) if n > MAX_THREADS => Err(format!("at most {MAX_THREADS} threads (got {n})")),
         Ok(n) => NonZeroUsize::new(n).ok_or_else(|| "expected at least 1 thread".to_owned()),
         Err(_) => Err(format!("expected a whole number of threads, got `{s}`")),
     }

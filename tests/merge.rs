@@ -196,6 +196,10 @@ fn shard_and_threads_are_parsed_by_clap_with_clear_messages() {
         (&["--shard", "x"][..], "--shard x: expected K/N"),
         (&["--threads", "0"][..], "at least 1 thread"),
         (&["--threads", "two"][..], "whole number of threads"),
+        (
+            &["--threads", "100000"][..],
+            "at most 1024 threads (got 100000)",
+        ),
     ] {
         let o = graspopt()
             .arg("sweep")
@@ -209,4 +213,20 @@ fn shard_and_threads_are_parsed_by_clap_with_clear_messages() {
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
         assert!(stderr.contains(args[0]), "names the option: {stderr}");
     }
+    // More threads than chunks of points: the extra ones are not started (a thousand threads
+    // on a small grid took seconds); the output is the same.
+    let dir = tempfile::tempdir().unwrap();
+    let csv = |threads: &str| {
+        let path = dir.path().join(format!("t{threads}.csv"));
+        let o = graspopt()
+            .arg("sweep")
+            .arg(scenario())
+            .args(["--threads", threads, "--quiet", "-o"])
+            .arg(&path)
+            .output()
+            .expect("run");
+        assert_eq!(o.status.code(), Some(0));
+        std::fs::read(&path).unwrap()
+    };
+    assert_eq!(csv("1024"), csv("1"));
 }

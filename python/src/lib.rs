@@ -348,6 +348,10 @@ fn grid_index(item: &Bound<'_, PyAny>, len: u64) -> PyResult<u64> {
 fn thread_count(threads: Option<usize>) -> PyResult<Option<NonZeroUsize>> {
     match threads {
         None => Ok(None),
+        Some(t) if t > graspopt::run::sweep::MAX_THREADS => Err(PyValueError::new_err(format!(
+            "threads must be at most {} (got {t})",
+            graspopt::run::sweep::MAX_THREADS
+        ))),
         Some(t) => NonZeroUsize::new(t).map(Some).ok_or_else(|| {
             PyValueError::new_err("threads must be at least 1 (or None: all cores)")
         }),

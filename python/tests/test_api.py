@@ -253,6 +253,8 @@ def test_sweep_arguments(ex1):
             ex1.sweep(shard=bad)
     with pytest.raises(ValueError, match="threads"):
         ex1.sweep(threads=0)
+    with pytest.raises(ValueError, match="at most 1024"):
+        ex1.sweep(threads=100000)
 
 
 def test_best_without_select_is_a_value_error(ex1):

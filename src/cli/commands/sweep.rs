@@ -78,10 +78,15 @@ pub(super) fn reopen_partial(
     let mut file = open_partial(partial)?;
     let range = opts.shard.range(scenario.len());
     // The kept rows are scanned in parallel pieces, on as many threads as the sweep uses.
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = opts.threads {
-        pool = pool.num_threads(t.get());
-    }
+    // No more threads than megabytes to scan (a thread costs its start; the scan's result does
+    // not depend on their number).
+    let size = file.metadata().map_or(0, |m| m.len());
+    let wanted = opts.threads.map_or_else(
+        || std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
+        NonZeroUsize::get,
+    );
+    let threads = wanted.min(usize::try_from(size >> 20).unwrap_or(usize::MAX).max(1));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
     let pool = pool.build().map_err(|source| CommandError::Sweep {
         file: partial.to_path_buf(),
         source: SweepError::Threads {

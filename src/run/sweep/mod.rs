@@ -315,6 +315,10 @@ pub trait ChunkEncoder: Sync {
     ) -> Result<Self::Output, SweepError>;
 }
 
+/// The most worker threads a sweep takes (`--threads`, Python's `threads=`): more would
+/// only cost their start and their buffers (each worker keeps a chunk's columns).
+pub const MAX_THREADS: usize = 1024;
+
 /// Rows per chunk, and so per batch, of [`run_table`]. Larger than the 2048 rows of the CSV and
 /// Parquet chunks, whose buffers are reused and stay in a worker's cache: an in-memory table
 /// keeps every batch, so no buffer comes back, and what a chunk costs beyond its rows is a
@@ -606,15 +610,6 @@ fn run_rows<E: ChunkEncoder>(
     write: &mut WriteChunk<'_, E::Output>,
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = opts.threads {
-        builder = builder.num_threads(t.get());
-    }
-    let pool = builder.build().map_err(|source| SweepError::Threads {
-        threads: opts.threads,
-        source,
-    })?;
-    let threads = pool.current_num_threads();
     let range = {
         let r = opts.shard.range(scenario.len());
         (r.start + opts.skip).min(r.end)..r.end
@@ -629,6 +624,23 @@ fn run_rows<E: ChunkEncoder>(
         Rows::Columns => encoder.chunk_rows().max(1),
     };
     let n_chunks = (range.end - range.start).div_ceil(chunk);
+    // No more workers than chunks: a thread without a chunk only costs its start (a thousand
+    // threads on a 15-point grid took seconds), and the results do not depend on the count.
+    let wanted = opts.threads.map_or_else(
+        || std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
+        NonZeroUsize::get,
+    );
+    let workers = wanted
+        .min(MAX_THREADS)
+        .min(usize::try_from(n_chunks).unwrap_or(usize::MAX).max(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers)
+        .build()
+        .map_err(|source| SweepError::Threads {
+            threads: opts.threads,
+            source,
+        })?;
+    let threads = pool.current_num_threads();
     // At most this many chunks are evaluated ahead of the writer: the bound of the reorder buffer.
     let window = (threads as u64 * 4).max(2);
     let next_chunk = AtomicU64::new(0);
