@@ -62,6 +62,19 @@ pub enum ExactError {
         /// Finger index.
         finger: usize,
     },
+    /// A finger with more joints than the exact route takes ([`MAX_EXACT_JOINTS`]): its
+    /// numerical Hessians over the n − 2 free joints cost ~n³ energy evaluations per step.
+    #[error(
+        "finger {finger}: {joints} joints; the exact route checks fingers of at most {max} joints"
+    )]
+    TooManyJoints {
+        /// Finger index.
+        finger: usize,
+        /// Its joints.
+        joints: usize,
+        /// [`MAX_EXACT_JOINTS`].
+        max: usize,
+    },
     /// Newton's method did not converge on the finger's equilibrium.
     #[error("finger {finger}: the constrained equilibrium did not converge at ε = {eps:?}")]
     NoConvergence {
@@ -71,6 +84,10 @@ pub enum ExactError {
         eps: [f64; 3],
     },
 }
+
+/// The most joints of a finger the exact route evaluates: with 16 an `analyze --verify` takes a
+/// few seconds, with 40 minutes (the free joints' Hessians are numerical).
+pub const MAX_EXACT_JOINTS: usize = 16;
 
 /// One finger prepared for energy evaluations.
 struct ExactFinger {
@@ -176,6 +193,13 @@ impl ExactFinger {
         index: usize,
     ) -> Result<Self, ExactError> {
         let n = finger.joint_count();
+        if n > MAX_EXACT_JOINTS {
+            return Err(ExactError::TooManyJoints {
+                finger: index,
+                joints: n,
+                max: MAX_EXACT_JOINTS,
+            });
+        }
         let c = finger.contact_frame(&object0);
         if !(c.kappa_f > 0.0 && c.kappa_f.is_finite()) || stiffness.shape() != (n, n) {
             return Err(ExactError::Input { finger: index });

@@ -275,3 +275,44 @@ fn nearly_conforming_and_sharp_contacts_agree_with_the_exact_route() {
     }
     assert_eq!(checked, 4);
 }
+
+#[test]
+fn a_finger_beyond_the_exact_routes_joints_is_said_not_checked() {
+    // Example 1 with finger 1 split into n equal links: up to `MAX_EXACT_JOINTS` the exact
+    // route checks it; beyond, `--verify` says why it does not (it took minutes at n = 40).
+    use graspopt::exact::MAX_EXACT_JOINTS;
+    let split = |n: usize| {
+        let text = std::fs::read_to_string("scenarios/paper_ex1_rolling.toml").unwrap();
+        let links = vec![format!("{}", 0.06 / n as f64); n].join(", ");
+        let mut angles = vec!["\"pi/4\"".to_owned()];
+        angles.extend((1..n).map(|_| format!("\"pi/2/{}\"", n - 1)));
+        let ones = vec!["1"; n].join(", ");
+        let text = text.replacen(
+            "links = [0.03, 0.03]\nangles = [\"pi/4\", \"pi/2\"]",
+            &format!("links = [{links}]\nangles = [{}]", angles.join(", ")),
+            1,
+        );
+        text.replacen("stiffness = [1, 1]", &format!("stiffness = [{ones}]"), 1)
+    };
+    let grasp_of = |n: usize| {
+        let s = common::scenario(&split(n));
+        assert_eq!(s.fingers[0].joint_count(), n);
+        let mut ev = PointEvaluator::new(&s);
+        ev.evaluate(0);
+        (ev.grasp().clone(), ev.analysis().clone())
+    };
+    let (grasp, a) = grasp_of(MAX_EXACT_JOINTS + 1);
+    let s: Vec<DMatrix<f64>> = a
+        .fingers()
+        .iter()
+        .map(|f| f.joint_stiffness.clone())
+        .collect();
+    let e = exact_stiffness(&grasp, &s).unwrap_err().to_string();
+    assert!(
+        e.contains("17 joints") && e.contains("at most 16 joints"),
+        "{e}"
+    );
+    let (grasp, _) = grasp_of(6);
+    let (_, d) = analytic_vs_exact(&grasp);
+    assert!(d < TOL, "six joints: {d:e}");
+}
