@@ -344,3 +344,37 @@ fn a_symbolic_link_is_written_through_not_replaced() {
     assert_ne!(std::fs::read_to_string(&plain).unwrap(), "old");
     assert!(!partial(&plain).exists());
 }
+
+#[test]
+fn no_output_is_written_over_the_scenario_file() {
+    // `sweep F.toml -o F.toml` replaced the scenario with its table and said nothing.
+    let (dir, toml) = setup();
+    let t = toml.to_str().unwrap();
+    // The table, its best list (`s.best.csv` beside `s.csv` when the scenario is named so),
+    // and the picture.
+    let best_named = dir.path().join("s.best.csv");
+    std::fs::write(&best_named, SWEPT).unwrap();
+    let table = dir.path().join("s.csv");
+    for (args, what, file) in [
+        (vec!["sweep", t, "--quiet", "-o", t], "output", &toml),
+        (
+            vec!["sweep", best_named.to_str().unwrap(), "--quiet", "-o"],
+            "best list",
+            &best_named,
+        ),
+        (vec!["draw", t, "-o", t], "picture", &toml),
+    ] {
+        let mut args = args;
+        if args.last() == Some(&"-o") {
+            args.push(table.to_str().unwrap());
+        }
+        let o = graspopt().args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(&format!("the {what}")) && stderr.contains("is the scenario file"),
+            "{stderr}"
+        );
+        assert_eq!(std::fs::read_to_string(file).unwrap(), SWEPT, "{args:?}");
+    }
+}

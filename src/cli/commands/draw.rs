@@ -77,6 +77,7 @@ pub fn draw(
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}.svg", scenario.name)));
+    not_the_scenario(&svg_path, path, "picture")?;
     ensure_parent(&svg_path)?;
     write_output(&svg_path, svg.as_bytes())?;
     writeln!(

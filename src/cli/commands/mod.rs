@@ -151,6 +151,23 @@ fn load_warning(path: &Path, err: &mut dyn Write) -> Result<(Scenario, String), 
     Ok((scenario, text))
 }
 
+/// Refuses to write `output` over the scenario file `scenario` (`sweep F.toml -o F.toml`
+/// replaced the scenario with its table): exit 2 naming both. An output that does not exist
+/// yet is no file of the scenario.
+pub fn not_the_scenario(output: &Path, scenario: &Path, what: &str) -> Result<(), CommandError> {
+    match (
+        std::fs::canonicalize(output),
+        std::fs::canonicalize(scenario),
+    ) {
+        (Ok(a), Ok(b)) if a == b => Err(CommandError::Usage(format!(
+            "the {what} {} is the scenario file {}: choose another output",
+            output.display(),
+            scenario.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// `<dir>/<stem>.best.csv` beside a CSV path.
 pub fn best_path(csv: &Path) -> PathBuf {
     let stem = csv

@@ -216,6 +216,13 @@ pub fn sweep(
         rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
     };
     let partial = partial_path(&csv_path);
+    if !args.no_csv {
+        not_the_scenario(&csv_path, path, "output")?;
+        not_the_scenario(&partial, path, "partial output")?;
+    }
+    if scenario.select.is_some() {
+        not_the_scenario(&best_path(&csv_path), path, "best list")?;
+    }
     if args.resume && !args.no_csv && writes_directly(&csv_path) {
         return Err(CommandError::Usage(format!(
             "--resume continues {}, but {} is not a regular file: it is written directly, \
