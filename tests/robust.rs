@@ -721,3 +721,86 @@ fn merge_best_ranks_robust_lists_by_robust_objective_without_the_scenario() {
         assert!(seen.insert(row[i].clone()), "index {} listed twice", row[i]);
     }
 }
+
+/// Says "stop" from its `after`-th question on, and counts the questions.
+struct StopAfter {
+    after: usize,
+    asked: std::sync::atomic::AtomicUsize,
+}
+
+impl graspopt::run::sweep::Progress for StopAfter {
+    fn advance(&self, _n: u64) {}
+    fn stop_requested(&self) -> bool {
+        self.asked
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            + 1
+            >= self.after
+    }
+}
+
+#[test]
+fn a_stop_is_heard_between_the_perturbations_of_one_point() {
+    // One grid point with 4096 perturbations (seconds with `max_stability`): an interrupted
+    // caller (Ctrl-C in Python) is answered within a perturbation, not after the point. The
+    // sweep, the evaluation of indices and the refined best list each return "stopped".
+    use graspopt::run::sweep::{run, Shard, SweepError, SweepOptions};
+    let text = edit(&read(CASE), "samples = 8", "samples = 4096");
+    let text = edit(
+        &text,
+        "s1 = { from = 0.6, to = 0.9, steps = 4 }",
+        "s1 = { values = [0.7] }",
+    );
+    let text = edit(
+        &text,
+        "s2 = { from = 0.38, to = 0.5, steps = 3 }",
+        "s2 = { values = [0.44] }",
+    );
+    let s = scenario(&text);
+    assert_eq!(s.len(), 1);
+    let opts = SweepOptions {
+        threads: Some(std::num::NonZeroUsize::new(1).unwrap()),
+        shard: Shard::ALL,
+        skip: 0,
+        csv: false,
+        top: 3,
+        rows: true,
+    };
+    let stop = StopAfter {
+        after: 10,
+        asked: Default::default(),
+    };
+    let r = run(&s, &opts, &mut std::io::sink(), &stop);
+    assert!(
+        matches!(r, Err(SweepError::Stopped)),
+        "{:?}",
+        r.map(|s| s.points)
+    );
+    let asked = stop.asked.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(
+        asked < 4096,
+        "stopped within the first point: asked {asked} times"
+    );
+    let stop_now = || true;
+    let e = graspopt::run::columns::evaluate_indices_until(&s, &[0, 0], 16, &stop_now);
+    assert!(matches!(
+        e,
+        Err(graspopt::run::columns::EvaluateError::Stopped)
+    ));
+    // Refinement asks too: the list of a scenario with `refine` is not made.
+    let refined = scenario(&edit(&text, "top = 3", "top = 3\nrefine = true"));
+    let mut ev = PointEvaluator::new(&refined);
+    ev.evaluate(0);
+    let candidates = [graspopt::run::sweep::Ranked {
+        index: 0,
+        score: 1.0,
+        lambda_min: 1.0,
+        row: Vec::new(),
+    }];
+    let list = graspopt::run::select::best_list_until(
+        &refined,
+        &candidates,
+        graspopt::run::select::ListKind::Final,
+        &stop_now,
+    );
+    assert!(list.is_none());
+}

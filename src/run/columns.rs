@@ -628,13 +628,14 @@ pub fn evaluate_indices(
     evaluate_indices_until(scenario, indices, batch_rows, &|| false)
 }
 
-/// [`evaluate_indices`], asking `stop` before every point: once it says true the evaluation
-/// ends with [`EvaluateError::Stopped`] (an interrupted interactive caller).
+/// [`evaluate_indices`], asking `stop` after every point and between its robust perturbations
+/// ([`PointEvaluator::with_stop`]): once it says true the evaluation ends with
+/// [`EvaluateError::Stopped`] (an interrupted interactive caller).
 pub fn evaluate_indices_until(
     scenario: &Scenario,
     indices: &[u64],
     batch_rows: usize,
-    stop: &dyn Fn() -> bool,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<RecordBatch>, EvaluateError> {
     if let Some(&bad) = indices.iter().find(|&&i| i >= scenario.len()) {
         return Err(EvaluateError::OutsideGrid {
@@ -643,15 +644,15 @@ pub fn evaluate_indices_until(
         });
     }
     let batch_rows = batch_rows.max(1);
-    let mut ev = PointEvaluator::new(scenario);
+    let mut ev = PointEvaluator::new(scenario).with_stop(stop);
     let mut b = ColumnBuilder::new(scenario, batch_rows.min(indices.len()));
     let mut out = Vec::with_capacity(indices.len().div_ceil(batch_rows));
     for chunk in indices.chunks(batch_rows) {
         for &i in chunk {
+            ev.evaluate(i);
             if stop() {
                 return Err(EvaluateError::Stopped);
             }
-            ev.evaluate(i);
             b.push(&ev, i);
         }
         out.push(b.finish()?);

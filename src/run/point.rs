@@ -68,6 +68,8 @@ pub struct PointEvaluator<'s> {
     mass_cache: Option<((f64, Vec2, f64), crate::analysis::modal::MassMatrix)>,
     /// The evaluator of the perturbed points and its buffers (only with `[select] robust`).
     robust: Option<Box<RobustState<'s>>>,
+    /// Asked between the perturbations of `[select] robust` ([`PointEvaluator::with_stop`]).
+    stop: Option<&'s (dyn Fn() -> bool + Sync)>,
 }
 
 /// What [`PointEvaluator`] needs for `[select] robust` ([`crate::run::robust`]): a second evaluator
@@ -110,6 +112,23 @@ impl<'s> PointEvaluator<'s> {
         ev
     }
 
+    /// The evaluator, asking `stop` between the perturbations of `[select] robust` (thousands
+    /// of evaluations per point, seconds with `max_stability`): once it says true, the point's
+    /// remaining perturbations are skipped and its robust outputs are left out, so that an
+    /// interrupted caller (Ctrl-C in Python) is answered within a perturbation, not a point.
+    /// The caller then discards the point ([`PointEvaluator::stop_requested`]).
+    #[must_use]
+    pub fn with_stop(mut self, stop: &'s (dyn Fn() -> bool + Sync)) -> Self {
+        self.stop = Some(stop);
+        self
+    }
+
+    /// Whether the stop of [`PointEvaluator::with_stop`] says true (false without one): the
+    /// last point's outputs may then be incomplete.
+    pub fn stop_requested(&self) -> bool {
+        self.stop.is_some_and(|s| s())
+    }
+
     /// An evaluator of single points, without the perturbations of `[select] robust`.
     fn plain(scenario: &'s Scenario) -> Self {
         let n = scenario.fingers.len();
@@ -132,6 +151,7 @@ impl<'s> PointEvaluator<'s> {
             modal_deferred: false,
             mass_cache: None,
             robust: None,
+            stop: None,
             analysis: Analysis::with_capacity(n),
             assigner: ForceAssigner::new(),
             contacts: Vec::with_capacity(n),
@@ -281,7 +301,12 @@ impl<'s> PointEvaluator<'s> {
         state.o[0] = value(nominal);
         let mut ok_stable = usize::from(nominal.status == Status::Ok && nominal.stable);
         let mut worst = (state.o[0], 0, nominal.status);
+        let stop = self.stop;
         for j in 1..=spec.samples {
+            if stop.is_some_and(|s| s()) {
+                self.analysis.robust = None;
+                return;
+            }
             crate::run::robust::perturbed(spec, &self.vars, j, &mut state.values);
             let a = state
                 .inner

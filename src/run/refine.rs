@@ -314,6 +314,13 @@ impl<'a> Refiner<'a> {
         }
     }
 
+    /// The refiner, its evaluations asking `stop` (see [`PointEvaluator::with_stop`]).
+    #[must_use]
+    pub fn with_stop(mut self, stop: &'a (dyn Fn() -> bool + Sync)) -> Self {
+        self.ev = self.ev.with_stop(stop);
+        self
+    }
+
     /// Refines the start `r` (ranked after every start added before it); returns whether its
     /// refined point is kept (false: it reached a point already kept).
     pub fn add(&mut self, r: &Ranked) -> bool {

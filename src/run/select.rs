@@ -275,8 +275,19 @@ pub fn shard_list_kind(scenario: &Scenario, shards: u64) -> ListKind {
 /// points that enter (a candidate kept without its row is evaluated again), refined and thinned
 /// again with `refine`, and the `on_border` (and `steps_to_better`) fields appended.
 pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> Vec<BestEntry> {
+    best_list_until(scenario, candidates, kind, &|| false).unwrap_or_default()
+}
+
+/// [`best_list`], asking `stop` between the points refinement evaluates (and between their
+/// robust perturbations): `None` once it says true.
+pub fn best_list_until(
+    scenario: &Scenario,
+    candidates: &[Ranked],
+    kind: ListKind,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Option<Vec<BestEntry>> {
     let Some(sel) = &scenario.select else {
-        return Vec::new();
+        return Some(Vec::new());
     };
     let grid = &scenario.grid;
     let n = grid.vars.len();
@@ -300,7 +311,7 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
         candidates.iter().collect()
     };
     let mut entries: Vec<BestEntry> = if sel.refine {
-        refined_list(scenario, &chosen, d, sel.top)
+        refined_list(scenario, &chosen, d, sel.top, stop)?
             .into_iter()
             .map(|p| BestEntry {
                 index: p.start,
@@ -373,7 +384,7 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
         }
         e.row.push(b'\n');
     }
-    entries
+    Some(entries)
 }
 
 /// The refined list: the starts (grid points in rank order; with `distinct`, those its greedy
@@ -381,15 +392,24 @@ pub fn best_list(scenario: &Scenario, candidates: &[Ranked], kind: ListKind) -> 
 /// ranking (thinned again by `distinct` when `d > 0`) holds fewer than `top` points because
 /// refined points merged or came within `d` of each other, as many more as it lacks, until it
 /// is full or the starts run out.
-fn refined_list(scenario: &Scenario, starts: &[&Ranked], d: f64, top: usize) -> Vec<RefinedPoint> {
+fn refined_list<'a>(
+    scenario: &'a Scenario,
+    starts: &[&Ranked],
+    d: f64,
+    top: usize,
+    stop: &'a (dyn Fn() -> bool + Sync),
+) -> Option<Vec<RefinedPoint>> {
     let grid = &scenario.grid;
-    let mut refiner = Refiner::new(scenario);
+    let mut refiner = Refiner::new(scenario).with_stop(stop);
     let mut list: Vec<RefinedPoint> = Vec::new();
     let mut next = 0;
     while list.len() < top && next < starts.len() {
         let upto = (next + (top - list.len())).min(starts.len());
         for r in &starts[next..upto] {
             refiner.add(r);
+            if stop() {
+                return None;
+            }
         }
         next = upto;
         let ranked = refiner.ranked();
@@ -410,7 +430,7 @@ fn refined_list(scenario: &Scenario, starts: &[&Ranked], d: f64, top: usize) -> 
             ranked.into_iter().take(top).collect()
         };
     }
-    list
+    Some(list)
 }
 
 /// The final best list of a run over the whole grid, as `sweep` writes it: evaluates every
@@ -431,7 +451,8 @@ pub fn best_list_of_grid(
         rows: scenario.select.as_ref().is_none_or(|s| s.distinct <= 0.0),
     };
     let summary = crate::run::sweep::run(scenario, &opts, &mut std::io::sink(), progress)?;
-    Ok(best_list(scenario, &summary.best, ListKind::Final))
+    let stop = || progress.stop_requested();
+    best_list_until(scenario, &summary.best, ListKind::Final, &stop).ok_or(SweepError::Stopped)
 }
 
 #[cfg(test)]

@@ -246,8 +246,10 @@ pub trait Progress: Sync {
     fn advance(&self, n: u64);
 
     /// Whether the caller wants the run to stop (an interrupted interactive caller). Asked by
-    /// the workers before every point; once it says true, the run stops within one point per
-    /// worker and returns [`SweepError::Stopped`]. Never, by default.
+    /// the workers after every point and between the perturbations of `[select] robust`
+    /// (and between the points a best list's refinement evaluates); once it says true, the
+    /// run stops within one point (one perturbation) per worker and returns
+    /// [`SweepError::Stopped`]. Never, by default.
     fn stop_requested(&self) -> bool {
         false
     }
@@ -428,16 +430,18 @@ fn evaluate_chunk<E: ChunkEncoder>(
     let mut scratch = Vec::new();
     let first = range.start;
     for index in range {
-        if progress.stop_requested() {
-            out.stopped = true;
-            break;
-        }
         // Without rows the planning outputs are needed only for the rows of the best list:
         // they are completed below for a point that enters it.
         if rows == Rows::None {
             ev.evaluate_unplanned(index);
         } else {
             ev.evaluate(index);
+        }
+        // Asked after the point (whose robust perturbations ask too, `with_stop`): a point
+        // the stop cut short is never counted or written (the chunk is dropped).
+        if progress.stop_requested() {
+            out.stopped = true;
+            break;
         }
         if rows == Rows::Columns {
             columns.push(ev, index);
@@ -656,7 +660,8 @@ fn run_rows<E: ChunkEncoder>(
             // Should a worker panic, the writer must not wait for its chunk forever.
             let _stop = StopOnDrop(&order);
             pool.broadcast(|_| {
-                let mut ev = PointEvaluator::new(scenario);
+                let stop = || progress.stop_requested();
+                let mut ev = PointEvaluator::new(scenario).with_stop(&stop);
                 let mut columns = if rows == Rows::Columns {
                     encoder.builder(scenario, chunk as usize)
                 } else {
