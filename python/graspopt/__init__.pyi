@@ -1,13 +1,16 @@
 """Type stubs of graspopt (the extension module graspopt._native, re-exported here)."""
 
 import os
-from typing import Any, Iterable, List, Optional, SupportsIndex, Union
+from typing import Any, Iterable, List, Optional, SupportsIndex, Union, final
+
+__all__ = ["Scenario", "ScenarioError", "Table", "__version__", "load", "loads"]
 
 __version__: str
 
 class ScenarioError(ValueError):
     """A scenario that cannot be used; the message names the file, the field and the value."""
 
+@final
 class Table:
     """Evaluated grid points (or a best list) as Arrow record batches in memory.
 
@@ -26,6 +29,7 @@ class Table:
     def to_pandas(self) -> Any:
         """The table as a ``pandas.DataFrame`` (needs pyarrow)."""
 
+@final
 class Scenario:
     """A parsed and validated scenario (made by ``load`` or ``loads``)."""
 

@@ -105,6 +105,23 @@ def test_the_package_ships_type_stubs():
         assert name in stub, name
 
 
+def test_the_stubs_say_what_the_module_has():
+    import ast
+    root = pathlib.Path(graspopt.__file__).parent
+    tree = ast.parse((root / "__init__.pyi").read_text())
+    exported = next(
+        ast.literal_eval(node.value) for node in tree.body
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "__all__" for t in node.targets)
+    )
+    assert exported == graspopt.__all__
+    classes = {node.name: node for node in tree.body if isinstance(node, ast.ClassDef)}
+    for name in ("Scenario", "Table"):
+        decorators = [getattr(d, "id", None) for d in classes[name].decorator_list]
+        assert "final" in decorators, name
+        with pytest.raises(TypeError):
+            type("Sub", (getattr(graspopt, name),), {})
+
+
 def test_scenario_error_names_string_field_and_value():
     text = EX1.replace("tip_radius = 0.005\nstiffness = [1, 1]\nforce = [\"-fx\", 0]",
                        "tip_radius = -0.005\nstiffness = [1, 1]\nforce = [\"-fx\", 0]")
