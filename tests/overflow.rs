@@ -174,7 +174,9 @@ fn an_output_that_overflows_makes_the_point_invalid_input_naming_it() {
 fn a_modal_overflow_is_counted_alike_with_and_without_a_table() {
     let text = common::edit_n(EX1, "stiffness = [1, 1]", "stiffness = [\"s\", \"s\"]", 2)
         + "[object]\nmass = 1e-154\ninertia = 1e-154\n"
-        + "[sweep]\ns = { values = [1e153, 1.3e154] }\n";
+        // At s = 1e153 two of the three μ ≈ 1e310 overflow: `invalid_input` too (its
+        // modal_lambda_min was once the diagonal entry h_ζζ/I, a wrong finite value).
+        + "[sweep]\ns = { values = [1e149, 1.3e154] }\n";
     let (dir, csv_path) = common::sweep_text(&text);
     let mut r = csv::Reader::from_path(&csv_path).unwrap();
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();

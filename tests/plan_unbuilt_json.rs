@@ -41,8 +41,9 @@ fn nums(v: &Value) -> Vec<f64> {
     serde_json::from_value(v.clone()).unwrap()
 }
 
-/// The analysis' keys of a finger that was not analysed.
-const ANALYSIS_KEYS: [&str; 9] = [
+/// The analysis' keys of a finger that was not analysed: null, as the CSV's fields are empty
+/// (`ok` too: `<name>_ok` is empty there).
+const ANALYSIS_KEYS: [&str; 10] = [
     "force",
     "force_parts",
     "tau",
@@ -52,13 +53,13 @@ const ANALYSIS_KEYS: [&str; 9] = [
     "H",
     "u_alpha_alpha",
     "status",
+    "ok",
 ];
 
 fn assert_unanalysed(f: &Value) {
     for k in ANALYSIS_KEYS {
         assert!(f[k].is_null(), "{k} = {}", f[k]);
     }
-    assert_eq!(f["ok"], Value::Bool(false));
 }
 
 #[test]
@@ -286,4 +287,39 @@ mode = "rolling"
     assert_eq!(nums(&f["contact"]["point"]), vec![0.02, 0.02]);
     assert_eq!(nums(&f["q"]), vec![0.3, 0.4, 0.5], "given values exist");
     assert!(!g["contact"]["normal"].is_null(), "off the corner");
+}
+
+#[test]
+fn an_invalid_input_point_lists_every_finger_with_null_values() {
+    // A swept tip radius that is negative at grid point 0: nothing is known but the fingers'
+    // names and modes, as the table keeps every finger's (empty) columns.
+    let text = include_str!("../scenarios/paper_ex1_rolling.toml")
+        .replacen("tip_radius = 0.005", "tip_radius = \"r\"", 1)
+        .replacen(
+            "[[finger]]",
+            "[sweep]\nr = { values = [-0.005, 0.005] }\n\n[[finger]]",
+            1,
+        );
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("s.toml");
+    std::fs::write(&toml, &text).unwrap();
+    let out = Command::cargo_bin("graspopt")
+        .unwrap()
+        .args(["analyze", toml.to_str().unwrap(), "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "invalid_input");
+    let fingers = v["fingers"].as_array().unwrap();
+    let names: Vec<&str> = fingers
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["f1", "f2"]);
+    for f in fingers {
+        assert_eq!(f["mode"], "rolling");
+        assert_unanalysed(f);
+        assert!(f["q"].is_null() && f["contact"].is_null(), "{f}");
+    }
 }

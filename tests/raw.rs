@@ -309,7 +309,7 @@ fn duplicate_key_is_a_syntax_error() {
         RawError::Syntax {
             line: 13,
             column: 1,
-            msg: "duplicate key".into()
+            msg: "duplicate key `normal`".into()
         }
     );
     // A table defined twice is a duplicate too.

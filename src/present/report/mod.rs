@@ -184,8 +184,9 @@ pub struct FingerReport {
     pub u_alpha_alpha: Option<f64>,
     /// `ok` or the finger's failed check.
     pub status: Option<Status>,
-    /// Whether the finger passes its own checks.
-    pub ok: bool,
+    /// Whether the finger passes its own checks; null where it was not analysed (the CSV's
+    /// `<name>_ok` is empty there).
+    pub ok: Option<bool>,
     /// The joint values used (given or solved, n entries); null where they were not solved.
     pub q: Option<Vec<f64>>,
     /// `[x, y, angle]` of the finger base used, Σb (for a `joints` chain the frame before
@@ -424,14 +425,13 @@ impl AnalyzeReport {
         grasp: &crate::model::Grasp,
         a: &Analysis,
     ) -> Self {
-        // Every finger with an analysis or a location (at an unbuilt point only the
-        // location exists; at `invalid_input` neither, and the list is empty).
+        // Every finger, as the table has every finger's columns: at an unbuilt point only the
+        // location exists, at `invalid_input` neither (their values are null).
         let fingers = scenario
             .fingers
             .iter()
             .zip(&grasp.fingers)
             .enumerate()
-            .filter(|(k, _)| a.fingers().get(*k).is_some() || a.plan().get(*k).is_some())
             .map(|(k, (spec, finger))| {
                 let fo: Option<&FingerOutcome> = a.fingers().get(k);
                 let normal = finger.contact_frame(&grasp.object.pose).n;
@@ -475,7 +475,7 @@ impl AnalyzeReport {
                     h: fo.and_then(|fo| fo.stiffness.h.as_ref().map(m3)),
                     u_alpha_alpha: fo.and_then(|fo| fo.stiffness.u_alpha_alpha),
                     status: fo.map(|fo| fo.stiffness.status),
-                    ok: fo.is_some_and(|fo| fo.stiffness.status == Status::Ok),
+                    ok: fo.map(|fo| fo.stiffness.status == Status::Ok),
                     q,
                     base: plan.and_then(|p| p.base),
                     contact: plan.map(|p| ContactReport {

@@ -627,11 +627,15 @@ pub fn scenario_text(bytes: Vec<u8>) -> Result<String, RawError> {
 pub fn parse_raw(src: &str) -> Result<RawScenario, RawError> {
     let root = toml::de::DeTable::parse(src).map_err(|err| {
         let (line, column) = err.span().map_or((1, 1), |span| line_col(src, span.start));
-        RawError::Syntax {
-            line,
-            column,
-            msg: err.message().trim_end().to_owned(),
+        let mut msg = err.message().trim_end().to_owned();
+        // The parser says "duplicate key" without the key; its span is the key.
+        if msg.starts_with("duplicate") {
+            let key = err.span().and_then(|span| src.get(span)).map(str::trim);
+            if let Some(key) = key.filter(|k| !k.is_empty() && k.len() <= 200) {
+                msg = format!("{msg} `{key}`");
+            }
         }
+        RawError::Syntax { line, column, msg }
     })?;
     let sweep_order = sweep_declaration_order(root.get_ref());
     let deserializer = toml::Deserializer::from(root);

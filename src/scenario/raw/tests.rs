@@ -276,3 +276,14 @@ fn date_times_are_named() {
         "object: a date-time is not allowed here (line 2)"
     );
 }
+
+#[test]
+fn a_duplicate_key_or_table_is_named() {
+    let e = parse_raw("name = \"x\"\n[object]\nmass = 0\nmass = 1\n").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 4, column 1: TOML syntax error: duplicate key `mass`"
+    );
+    let e = parse_raw("name = \"x\"\n[object]\nmass = 0\n[object]\nmass = 1\n").unwrap_err();
+    assert!(e.to_string().contains("`object`"), "{e}");
+}
