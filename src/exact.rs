@@ -249,16 +249,20 @@ impl ExactFinger {
         let conform = (c.kappa_o + c.kappa_f) / c.kappa_o.abs().max(c.kappa_f);
         let mut reach = r_f;
         if let Some(chain) = finger.chain() {
-            for j in chain.joints() {
-                let l = j.offset.p.norm();
-                if l > 0.0 {
+            // Offsets far below the chain's longest (a tip offset of 5e-15 m, say) bend
+            // nothing: as step scales they only bring rounding in.
+            let longest = chain
+                .joints()
+                .iter()
+                .map(|j| j.offset.p.norm())
+                .chain(std::iter::once(chain.tip().norm()))
+                .fold(r_f, f64::max);
+            let lengths = chain.joints().iter().map(|j| j.offset.p.norm());
+            for l in lengths.chain(std::iter::once(chain.tip().norm())) {
+                if l > 1e-3 * longest {
                     scale = scale.min(l);
                     reach = reach.min(l);
                 }
-            }
-            if chain.tip().norm() > 0.0 {
-                scale = scale.min(chain.tip().norm());
-                reach = reach.min(chain.tip().norm());
             }
         }
         let lever = (lo_b.p - object0.p)
@@ -492,7 +496,12 @@ pub fn exact_stiffness(
         prepared.push(f);
     }
     let (weight, com) = (grasp.object.weight(), grasp.object.com);
-    rho = rho.max(com.norm()).max(ell);
+    // The centre of gravity's lever arm only where there is a weight (a massless object's com
+    // does not enter the energy; `com = [1e6, 0]` made the rotation steps vanish).
+    if weight.norm() > 0.0 {
+        rho = rho.max(com.norm());
+    }
+    rho = rho.max(ell);
     let energy = |eps: &Vec3| -> Result<f64, ExactError> {
         let mut u = 0.0;
         for (i, f) in prepared.iter().enumerate() {

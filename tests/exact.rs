@@ -316,3 +316,18 @@ fn a_finger_beyond_the_exact_routes_joints_is_said_not_checked() {
     let (_, d) = analytic_vs_exact(&grasp);
     assert!(d < TOL, "six joints: {d:e}");
 }
+
+#[test]
+fn a_massless_far_centre_of_gravity_and_a_tiny_tip_offset_do_not_shrink_the_steps() {
+    // A massless object with `com = [1e6, 0]` (its com does not enter the energy) and a
+    // prismatic finger whose tip is offset by 5e-15 m (which bends nothing): their lengths
+    // once set the steps of the exact route, and rounding gave max_rel_diff 27 and 2.7e-2.
+    for name in ["verify_far_com_massless", "verify_tiny_tip_offset"] {
+        let text = std::fs::read_to_string(format!("tests/data/fuzz/{name}.toml")).unwrap();
+        let s = common::scenario(&text);
+        let mut ev = PointEvaluator::new(&s);
+        ev.evaluate(0);
+        let (_, d) = analytic_vs_exact(ev.grasp());
+        assert!(d < TOL, "{name}: max_rel_diff = {d:e}");
+    }
+}
