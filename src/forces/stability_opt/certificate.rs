@@ -271,10 +271,10 @@ pub(super) fn polish(
 /// set of lower dimension that the equalities do not express), the local path's answer is all
 /// there is. For the unit eigenvector v of λ_min(B(f)), `λ_min(B(f')) ≤ vᵀ B(f') v` at every
 /// f', a linear function of f' whose maximum over the polytope is bounded by multipliers on
-/// the rows active at f ([`polish`]; valid whatever they are). Where λ_min(B(f)) is nearly
-/// multiple, a mix of its eigenvectors ([`mixed_z`]) is tried too (a maximum there needs Z of
-/// higher rank). Where f is the only admissible point, or a maximum at which λ_min is simple, the
-/// bound meets λ_min(B(f)) to rounding. `None` where nothing bounds (no active row, numbers
+/// the rows active at f (least squares, signs clipped: valid whatever they are). Where
+/// λ_min(B(f)) is nearly multiple, a mix of its eigenvectors (solved with the multipliers) is
+/// tried too (a maximum there needs Z of higher rank). Where f is the only admissible point,
+/// or a maximum at which λ_min is simple, the bound meets λ_min(B(f)) to rounding. `None` where nothing bounds (no active row, numbers
 /// that are not finite).
 pub fn bound_at(p: &ForcePolytope, b0: &Mat3, bk: &[Mat3], f: &[f64]) -> Option<f64> {
     let n = p.n;
