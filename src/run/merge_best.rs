@@ -162,7 +162,7 @@ type Listed = (f64, u64, csv::StringRecord);
 /// "ranks by the column the lists were ranked by (`robust_objective` where present)"), else
 /// the first of `weighted_lambda_min` and `modal_lambda_min` (the `natural_freq` objective)
 /// that never increases down any of the lists.
-pub fn ranked_by(header: &csv::StringRecord, lists: &[Vec<csv::StringRecord>]) -> &'static str {
+pub fn ranked_by(header: &csv::StringRecord, lists: &[&[csv::StringRecord]]) -> &'static str {
     if header.iter().any(|c| c == "robust_objective") {
         return "robust_objective";
     }
@@ -241,8 +241,8 @@ pub fn merge_best<R: Read>(
     let by = match by {
         Some(by) => by,
         None => {
-            let records: Vec<Vec<csv::StringRecord>> =
-                lists.iter().map(|(_, r)| r.clone()).collect();
+            let records: Vec<&[csv::StringRecord]> =
+                lists.iter().map(|(_, r)| r.as_slice()).collect();
             ranked_by(&header, &records)
         }
     };

@@ -116,17 +116,11 @@ impl<'s> PointEvaluator<'s> {
     /// of evaluations per point, seconds with `max_stability`): once it says true, the point's
     /// remaining perturbations are skipped and its robust outputs are left out, so that an
     /// interrupted caller (Ctrl-C in Python) is answered within a perturbation, not a point.
-    /// The caller then discards the point ([`PointEvaluator::stop_requested`]).
+    /// The caller, asking `stop` again after the point, then discards it.
     #[must_use]
     pub fn with_stop(mut self, stop: &'s (dyn Fn() -> bool + Sync)) -> Self {
         self.stop = Some(stop);
         self
-    }
-
-    /// Whether the stop of [`PointEvaluator::with_stop`] says true (false without one): the
-    /// last point's outputs may then be incomplete.
-    pub fn stop_requested(&self) -> bool {
-        self.stop.is_some_and(|s| s())
     }
 
     /// An evaluator of single points, without the perturbations of `[select] robust`.
