@@ -160,6 +160,26 @@ fn the_quantile_is_the_kth_smallest() {
     check_measures(&text, Measure::Quantile(0.75));
 }
 
+/// Sweeps scenario file `t` as shards 0/n … n−1/n into `dir/part<k>.csv`; their paths.
+fn sweep_shards(t: &str, dir: &std::path::Path, n: usize) -> Vec<std::path::PathBuf> {
+    (0..n)
+        .map(|k| {
+            let p = dir.join(format!("part{k}.csv"));
+            let shard = format!("{k}/{n}");
+            run_ok(&[
+                "sweep",
+                t,
+                "--quiet",
+                "--shard",
+                &shard,
+                "-o",
+                p.to_str().unwrap(),
+            ]);
+            p
+        })
+        .collect()
+}
+
 fn csv_rows(path: &std::path::Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(path).unwrap();
     text.lines()
@@ -201,21 +221,10 @@ fn columns_ranking_threads_and_shards() {
         std::fs::read(out("t2.best.csv")).unwrap()
     );
     // Shards and merge give the same bytes.
-    let mut parts = Vec::new();
-    for k in 0..2 {
-        let p = out(&format!("part{k}.csv"));
-        let shard = format!("{k}/2");
-        run_ok(&[
-            "sweep",
-            t,
-            "--quiet",
-            "--shard",
-            &shard,
-            "-o",
-            p.to_str().unwrap(),
-        ]);
-        parts.push(p.to_str().unwrap().to_owned());
-    }
+    let parts: Vec<String> = sweep_shards(t, dir.path(), 2)
+        .iter()
+        .map(|p| p.to_str().unwrap().to_owned())
+        .collect();
     let merged = out("merged.csv");
     let mut args = vec!["merge", "--scenario", t, merged.to_str().unwrap()];
     args.extend(parts.iter().map(String::as_str));
@@ -667,21 +676,10 @@ fn merge_best_ranks_robust_lists_by_robust_objective_without_the_scenario() {
     let out = |name: &str| dir.path().join(name);
     let whole = out("whole.csv");
     run_ok(&["sweep", t, "--quiet", "-o", whole.to_str().unwrap()]);
-    let mut lists = Vec::new();
-    for k in 0..2 {
-        let p = out(&format!("part{k}.csv"));
-        let shard = format!("{k}/2");
-        run_ok(&[
-            "sweep",
-            t,
-            "--quiet",
-            "--shard",
-            &shard,
-            "-o",
-            p.to_str().unwrap(),
-        ]);
-        lists.push(out(&format!("part{k}.best.csv")));
-    }
+    let lists: Vec<std::path::PathBuf> = sweep_shards(t, dir.path(), 2)
+        .iter()
+        .map(|p| p.with_extension("best.csv"))
+        .collect();
     let merged = out("merged.best.csv");
     let mut args = vec!["merge-best", "-o", merged.to_str().unwrap()];
     args.extend(lists.iter().map(|p| p.to_str().unwrap()));

@@ -103,7 +103,7 @@ impl Status {
     /// wrench G and its residual to report: not where no grasp is built (`invalid_input`,
     /// `corner`, `unreachable`, `singular`, `solver_failed`, and `infeasible` without H), where
     /// G would read as a zero, an equilibrium (SCENARIO.md, "Where no grasp is built"). The one
-    /// rule of the JSON, the text and the table ([`crate::analysis::Analysis::residual_computed`]).
+    /// rule of the JSON, the text and the table (through the analysis' `residual_computed`).
     pub fn has_equilibrium(self, has_h: bool) -> bool {
         match self {
             Status::InvalidInput
