@@ -534,6 +534,13 @@ fn a_partial_of_another_run_is_exit_2_and_untouched() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("`graspopt.scenario`"), "{err}");
+    let line = text.lines().count() - 1;
+    assert!(
+        err.contains(&format!(
+            "differs from this run's at line {line}: the text's end where this run has ``"
+        )),
+        "the first line that differs: {err}"
+    );
     assert_eq!(std::fs::read(&partial).unwrap(), before);
     // The same scenario as another shard.
     let o = run(&[

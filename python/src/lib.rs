@@ -326,6 +326,12 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&StopFlag) -> T + Se
     })
 }
 
+/// A flag argument by its truth value (`bool(obj)`; absent: false), as Python's own flags take
+/// `1` or `numpy.True_` as well as `True`.
+fn flag(obj: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+    obj.map_or(Ok(false), |o| o.is_truthy())
+}
+
 /// A grid index from any object with `__index__`: `IndexError` outside `0..len`.
 fn grid_index(item: &Bound<'_, PyAny>, len: u64) -> PyResult<u64> {
     let outside = |shown: String| {
@@ -409,18 +415,21 @@ impl Scenario {
     /// It always carries ``index`` and ``point`` (the variables' values).
     ///
     /// ``verify`` adds the exact-energy check (``verify.max_rel_diff``); ``detail`` the derived
-    /// analyses. Raises ``IndexError`` for an index outside the grid.
+    /// analyses; either takes any object with a truth value (``1``, ``numpy.True_``), as Python's
+    /// own flags do. Raises ``IndexError`` for an index outside the grid.
     #[pyo3(
-        signature = (index=None, verify=false, detail=false),
+        signature = (index=None, verify=None, detail=None),
         text_signature = "($self, index=0, verify=False, detail=False)"
     )]
     fn analyze<'py>(
         &self,
         py: Python<'py>,
         index: Option<&Bound<'py, PyAny>>,
-        verify: bool,
-        detail: bool,
+        verify: Option<&Bound<'py, PyAny>>,
+        detail: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let verify = flag(verify)?;
+        let detail = flag(detail)?;
         let index = match index {
             Some(i) => grid_index(i, self.inner.len())?,
             None => 0,

@@ -195,6 +195,16 @@ def test_analyze_carries_index_and_point(ex1):
     assert "detail" in ex1.analyze(7, detail=True)
 
 
+def test_analyze_flags_take_truth_values(ex1):
+    # Python's own flags take 1 or numpy.True_ as well as True.
+    assert ex1.analyze(7, verify=1) == ex1.analyze(7, verify=True)
+    assert ex1.analyze(7, verify=np.True_)["verify"]["max_rel_diff"] < 1e-6
+    assert ex1.analyze(7, verify=0, detail=np.False_) == ex1.analyze(7)
+    assert "detail" in ex1.analyze(7, detail=1)
+    with pytest.raises(ValueError, match="ambiguous"):
+        ex1.analyze(7, verify=np.array([True, False]))
+
+
 def test_analyze_index_outside_the_grid(ex1):
     for bad in (20, -1, 2**70, -(2**70)):
         with pytest.raises(IndexError, match="outside the grid"):

@@ -41,6 +41,12 @@ pub enum ResumeError {
         /// The scenario's column there (`None` past its last column).
         expected: Option<String>,
     },
+    /// A header line that is no text: a binary file under the partial's name.
+    #[error("it is not CSV text (its first line is not UTF-8 without NUL bytes): a binary file under the partial's name?")]
+    NotText,
+    /// A header line that ends in CRLF: the file went through an editor or a transfer.
+    #[error("its lines end in CRLF (\\r\\n) where graspopt writes LF (\\n): was it converted by an editor or a transfer? Convert it back (dos2unix) or remove it")]
+    LineEndings,
     /// A row carries another index than the next one of the shard.
     #[error("line {line}: index {found} where {expected} was expected (the rows must be the contiguous run of shard indices from {first}; was it written with another --shard?)")]
     UnexpectedIndex {
@@ -91,7 +97,7 @@ pub enum ResumeError {
         expected: Option<String>,
     },
     /// A Parquet partial whose key-value metadata is not this run's.
-    #[error("its metadata `{key}` is {} where this run writes {}", show_value(found.as_deref()), show_value(expected.as_deref()))]
+    #[error("its metadata `{key}` {}", describe_value(found.as_deref(), expected.as_deref()))]
     MetadataMismatch {
         /// The key (`graspopt.version`, `graspopt.scenario`, `graspopt.shard`).
         key: String,
@@ -108,18 +114,57 @@ pub enum ResumeError {
     Parquet(#[source] parquet::errors::ParquetError),
 }
 
-/// A metadata value in a message: quoted when short, described when it is a long text (the
-/// scenario file) or missing.
-fn show_value(v: Option<&str>) -> String {
-    match v {
-        None => "missing".to_owned(),
-        Some(v) if v.len() > 60 || v.contains('\n') => "another text".to_owned(),
-        Some(v) => format!("`{v}`"),
+/// How a partial's metadata value differs from this run's, in a message: short values quoted,
+/// a long or multi-line text (the scenario file) by its first differing line.
+fn describe_value(found: Option<&str>, expected: Option<&str>) -> String {
+    let short = |v: &str| v.len() <= 60 && !v.contains('\n');
+    match (found, expected) {
+        (Some(f), Some(e)) if !(short(f) && short(e)) => {
+            let (fl, el) = (f.lines(), e.lines());
+            let (line, a, b) = fl
+                .map(Some)
+                .chain(std::iter::repeat(None))
+                .zip(el.map(Some).chain(std::iter::repeat(None)))
+                .enumerate()
+                .find(|(_, (a, b))| a != b)
+                .map(|(k, (a, b))| (k + 1, a, b))
+                .unwrap_or((1, None, None));
+            let show = |l: Option<&str>| match l {
+                None => "the text's end".to_owned(),
+                Some(l) => show_text(l),
+            };
+            format!(
+                "differs from this run's at line {line}: {} where this run has {}",
+                show(a),
+                show(b)
+            )
+        }
+        (f, e) => format!(
+            "is {} where this run writes {}",
+            f.map_or("missing".to_owned(), show_text),
+            e.map_or("none".to_owned(), show_text)
+        ),
     }
+}
+
+/// A piece of text in a message: quoted, control characters escaped (a `\r` shows), cut at 60
+/// characters.
+fn show_text(v: &str) -> String {
+    let mut s: String = v.chars().take(60).collect::<String>().escape_debug().to_string();
+    if v.chars().count() > 60 {
+        s.push('…');
+    }
+    format!("`{s}`")
 }
 
 /// The first column in which a partial's header line `found` differs from `expected`.
 fn header_mismatch(found: &[u8], expected: &[u8]) -> ResumeError {
+    if found.contains(&0) || std::str::from_utf8(found).is_err() {
+        return ResumeError::NotText;
+    }
+    if found.strip_suffix(b"\r\n").is_some() && found.strip_suffix(b"\r\n") == expected.strip_suffix(b"\n") {
+        return ResumeError::LineEndings;
+    }
     let fields = |line: &[u8]| -> Vec<String> {
         let line = line.strip_suffix(b"\n").unwrap_or(line);
         let mut r = csv::ReaderBuilder::new()
@@ -145,14 +190,20 @@ fn header_mismatch(found: &[u8], expected: &[u8]) -> ResumeError {
 /// One line naming the differing column of a [`ResumeError::HeaderMismatch`].
 fn describe_column(column: usize, found: Option<&str>, expected: Option<&str>) -> String {
     match (found, expected) {
-        (Some(f), Some(e)) => format!("column {column} is `{f}` where the scenario has `{e}`"),
+        (Some(f), Some(e)) => format!(
+            "column {column} is {} where the scenario has {}",
+            show_text(f),
+            show_text(e)
+        ),
         (Some(f), None) => format!(
-            "it has a column {column} (`{f}`) past the scenario's last, column {}",
+            "it has a column {column} ({}) past the scenario's last, column {}",
+            show_text(f),
             column - 1
         ),
         (None, Some(e)) => format!(
-            "it ends after column {} where the scenario has a column {column} (`{e}`)",
-            column - 1
+            "it ends after column {} where the scenario has a column {column} ({})",
+            column - 1,
+            show_text(e)
         ),
         (None, None) => format!("column {column}"),
     }

@@ -222,16 +222,16 @@ fn path_data(view: &View, points: &[Vec2], closed: bool) -> String {
 
 /// Whether every picture coordinate of `item` under `view` is finite (the picture layer leaves
 /// out items with non-finite model coordinates; this keeps the document free of them even if
-/// the map itself overflowed).
+/// the map itself overflowed), and an empty path (`d=" Z"` is no path) out as well.
 fn drawable(view: &View, item: &Item) -> bool {
     let ok = |p: Vec2| {
         let q = view.to_px(p);
         q.x.is_finite() && q.y.is_finite()
     };
     match &item.shape {
-        Shape::Polyline { points, .. } => points.iter().all(|p| ok(*p)),
+        Shape::Polyline { points, .. } => !points.is_empty() && points.iter().all(|p| ok(*p)),
         Shape::Arrow { points, head } => {
-            points.iter().all(|p| ok(*p)) && view.len_px(*head).is_finite()
+            !points.is_empty() && points.iter().all(|p| ok(*p)) && view.len_px(*head).is_finite()
         }
         Shape::Circle { centre, radius } => ok(*centre) && view.len_px(*radius).is_finite(),
         Shape::Text { at, .. } => ok(*at),
@@ -568,6 +568,26 @@ mod tests {
                 (0.08 * DRAW_W..=0.21 * DRAW_W).contains(&px),
                 "{mm} mm is {px} px"
             );
+        }
+    }
+
+    #[test]
+    fn an_empty_path_is_left_out() {
+        let pic = picture_of(vec![Vec2::zeros(), Vec2::new(0.1, 0.0)], 0.1);
+        let v = View::fit(&pic);
+        for closed in [false, true] {
+            let empty = Item {
+                role: Role::Object,
+                shape: Shape::Polyline {
+                    points: vec![],
+                    closed,
+                },
+            };
+            let mut out = String::new();
+            item(&mut out, &v, &empty);
+            assert_eq!(out, "");
+            item(&mut out, &v, &pic.items[0]);
+            assert!(out.starts_with(r#"<path d="M"#), "{out}");
         }
     }
 

@@ -71,14 +71,17 @@ impl TableFormat {
         }
     }
 
-    /// The format an extension names (`.csv`, `.parquet`; any case), if any.
+    /// The format the end of a path's file name names (`.csv`, `.parquet`; any case), if any.
+    /// The whole name counts, so `.parquet` (which [`Path::extension`] sees as a stem without
+    /// an extension) ends in `.parquet` as the contract says.
     pub fn of_path(path: &Path) -> Option<TableFormat> {
-        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-        match ext.as_str() {
-            "csv" => Some(TableFormat::Csv),
-            "parquet" => Some(TableFormat::Parquet),
-            _ => None,
-        }
+        let name = path.file_name()?.to_str()?.to_ascii_lowercase();
+        [TableFormat::Csv, TableFormat::Parquet]
+            .into_iter()
+            .find(|f| {
+                name.strip_suffix(f.extension())
+                    .is_some_and(|stem| stem.ends_with('.'))
+            })
     }
 }
 

@@ -58,3 +58,24 @@ fn a_list_longer_than_the_points_holds_them_all_in_their_own_room() {
     assert!(t.heap.capacity() <= TopK::PREALLOCATED + 1);
     assert_eq!(ranked(t, &[(0, 2.0), (1, 1.0), (2, 3.0)]), [2, 0, 1]);
 }
+
+#[test]
+fn the_format_is_named_by_the_end_of_the_file_name() {
+    let of = |p: &str| TableFormat::of_path(Path::new(p));
+    for (p, f) in [
+        ("t.parquet", Some(TableFormat::Parquet)),
+        ("dir/T.PARQUET", Some(TableFormat::Parquet)),
+        (".parquet", Some(TableFormat::Parquet)),
+        ("out/.parquet", Some(TableFormat::Parquet)),
+        ("a.b.csv", Some(TableFormat::Csv)),
+        (".csv", Some(TableFormat::Csv)),
+        ("parquet", None),
+        ("tparquet", None),
+        ("t.parquet/", Some(TableFormat::Parquet)),
+        ("t.txt", None),
+        ("", None),
+        ("..", None),
+    ] {
+        assert_eq!(of(p), f, "{p:?}");
+    }
+}
