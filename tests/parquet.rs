@@ -114,8 +114,16 @@ fn every_shipped_sweep_as_parquet_equals_its_csv() {
         assert_eq!(arrow.len(), 2, "{stem}: {:?}", arrow.keys());
         assert_eq!(arrow[KEY_SCENARIO], text, "{stem}");
         assert_eq!(arrow[KEY_VERSION], env!("CARGO_PKG_VERSION"), "{stem}");
-        for g in md.row_groups() {
+        let rows = md.file_metadata().num_rows() as u64;
+        let group = graspopt::run::parquet_out::row_group_rows(rows) as i64;
+        let groups = md.row_groups();
+        for (k, g) in groups.iter().enumerate() {
             assert!(g.num_rows() <= 1 << 20);
+            if k + 1 < groups.len() {
+                assert_eq!(g.num_rows(), group, "{stem}: row group {k}");
+            } else {
+                assert!(g.num_rows() <= group && g.num_rows() > 0, "{stem}: the last row group");
+            }
             for c in g.columns() {
                 assert!(
                     matches!(c.compression(), parquet::basic::Compression::ZSTD(_)),
@@ -189,6 +197,7 @@ fn tables_agree(text: &str) {
         File::create(&path).unwrap(),
         graspopt::run::columns::schema(&scenario),
         graspopt::run::parquet_out::metadata_pairs(text, None),
+        graspopt::run::parquet_out::row_group_rows(scenario.len()),
     )
     .unwrap();
     for b in &batches {
@@ -409,14 +418,17 @@ fn format_follows_the_extension_and_a_contradiction_is_exit_2() {
     assert!(!none.exists());
 }
 
-/// A scenario of 2^20 + 1000 cheap points: two row groups.
-fn two_group_scenario(dir: &Path) -> PathBuf {
+/// The rows in row groups of 2^16 (of a shard of fewer than 2^20 + 1 rows).
+const GROUP: u64 = 1 << 16;
+
+/// A scenario of 3·2^16 + 1000 cheap points: four row groups, the last of 1000 rows.
+fn four_group_scenario(dir: &Path) -> PathBuf {
     let text = common::example1("rolling", 3.0, 100.0, "[2, 1]");
     let text = common::edit(&text, "force = [3e0, 0]", "force = [\"fx\", 0]");
     let text = common::edit(&text, "force = [-3e0, 0]", "force = [\"-fx\", 0]");
     let text = format!(
         "{text}\n[sweep]\nfx = {{ from = 1, to = 5, steps = {} }}\n",
-        (1u64 << 20) + 1000
+        3 * GROUP + 1000
     );
     write_scenario(dir, "ex1", &text)
 }
@@ -443,7 +455,7 @@ fn tables_equal(a: &[RecordBatch], b: &[RecordBatch]) -> bool {
 #[test]
 fn a_cut_partial_resumes_to_the_same_table() {
     let dir = tempfile::tempdir().unwrap();
-    let s = two_group_scenario(dir.path());
+    let s = four_group_scenario(dir.path());
     let s = s.to_str().unwrap();
     let full = dir.path().join("full.parquet");
     run_ok(&[
@@ -457,15 +469,21 @@ fn a_cut_partial_resumes_to_the_same_table() {
     ]);
     let md = footer(&full);
     let groups: Vec<i64> = md.row_groups().iter().map(|g| g.num_rows()).collect();
-    assert_eq!(groups, vec![1 << 20, 1000], "row groups of 2^20 rows");
+    assert_eq!(
+        graspopt::run::parquet_out::row_group_rows(3 * GROUP + 1000),
+        GROUP
+    );
+    let g = GROUP as i64;
+    assert_eq!(groups, vec![g, g, g, 1000], "row groups of 2^16 rows");
     let bytes = std::fs::read(&full).unwrap();
     let reference = table(&full);
     // The file only grows while it is written: any prefix is what a killed run leaves. Cut
     // inside the first row group (only F0 is complete), just after F1, inside the second row
-    // group, and inside the final footer.
-    let g1 = md.row_groups()[1].columns()[0].byte_range().0 as usize;
-    let cuts = [bytes.len() / 4, g1, g1 + 100, bytes.len() - 10];
-    let kept_rows = [0u64, 1 << 20, 1 << 20, 1 << 20];
+    // group, just after F3 and inside the final footer.
+    let start = |g: usize| md.row_groups()[g].columns()[0].byte_range().0 as usize;
+    let (g1, g3) = (start(1), start(3));
+    let cuts = [g1 / 4, g1, g1 + 100, g3, bytes.len() - 10];
+    let kept_rows = [0u64, GROUP, GROUP, 3 * GROUP, 3 * GROUP];
     for (&cut, &kept) in cuts.iter().zip(&kept_rows) {
         let out = dir.path().join("cut.parquet");
         let partial = dir.path().join("cut.parquet.partial");
@@ -492,6 +510,47 @@ fn a_cut_partial_resumes_to_the_same_table() {
         assert!(tables_equal(&table(&out), &reference), "cut {cut}");
         std::fs::remove_file(&out).unwrap();
     }
+}
+
+#[test]
+fn a_partial_of_other_row_groups_is_exit_2_and_untouched() {
+    use graspopt::run::parquet_out::{metadata_pairs, row_group_rows, TableWriter};
+    let dir = tempfile::tempdir().unwrap();
+    let a = "scenarios/paper_fig14_17_force.toml";
+    let text = std::fs::read_to_string(a).unwrap();
+    let pq = dir.path().join("t.parquet");
+    run_ok(&["sweep", a, "--quiet", "-o", pq.to_str().unwrap()]);
+    let batches = table(&pq);
+    let rows: usize = batches.iter().map(RecordBatch::num_rows).sum();
+    assert!(rows >= 3, "{rows}");
+    assert_eq!(footer(&pq).num_row_groups(), 1);
+    assert_eq!(row_group_rows(rows as u64), 1 << 16);
+    // The same rows and metadata in row groups of a third of them: not what this run writes.
+    let partial = dir.path().join("t.parquet.partial");
+    let mut w = TableWriter::create(
+        File::create(&partial).unwrap(),
+        batches[0].schema(),
+        metadata_pairs(&text, None),
+        (rows / 3) as u64,
+    )
+    .unwrap();
+    for b in &batches {
+        w.write(b).unwrap();
+    }
+    w.finish().unwrap();
+    assert!(footer(&partial).num_row_groups() >= 3);
+    let before = std::fs::read(&partial).unwrap();
+    let o = run(&["sweep", a, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!(
+            "row group 0 holds {} rows where this run writes {rows}",
+            rows / 3
+        )),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&partial).unwrap(), before);
 }
 
 #[test]
@@ -847,7 +906,7 @@ fn column_chunk_statistics_are_those_of_the_values() {
 #[test]
 fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_footer() {
     use arrow_schema::{Field, Schema};
-    use graspopt::run::parquet_out::{find_last_footer, TableWriter, ROW_GROUP_ROWS};
+    use graspopt::run::parquet_out::{find_last_footer, TableWriter, MAX_ROW_GROUP_ROWS};
     use std::sync::Arc;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.parquet");
@@ -869,16 +928,16 @@ fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_foote
         )
         .unwrap()
     };
-    let rows = ROW_GROUP_ROWS + 1000;
+    let rows = MAX_ROW_GROUP_ROWS + 1000;
     let write = |finish: bool| {
         let file = File::create(&path).unwrap();
-        let mut w = TableWriter::create(file, schema.clone(), Vec::new()).unwrap();
-        w.write(&batch(0, ROW_GROUP_ROWS / 2)).unwrap();
-        w.write(&batch(ROW_GROUP_ROWS / 2, ROW_GROUP_ROWS / 2))
+        let mut w = TableWriter::create(file, schema.clone(), Vec::new(), MAX_ROW_GROUP_ROWS).unwrap();
+        w.write(&batch(0, MAX_ROW_GROUP_ROWS / 2)).unwrap();
+        w.write(&batch(MAX_ROW_GROUP_ROWS / 2, MAX_ROW_GROUP_ROWS / 2))
             .unwrap();
         // The first row group is complete and being written on the writer's own thread.
         if finish {
-            w.write(&batch(ROW_GROUP_ROWS, 1000)).unwrap();
+            w.write(&batch(MAX_ROW_GROUP_ROWS, 1000)).unwrap();
             assert_eq!(w.finish().unwrap(), rows);
         }
     };
@@ -890,9 +949,9 @@ fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_foote
         .expect("a complete footer");
     assert_eq!(end, std::fs::metadata(&path).unwrap().len());
     assert_eq!(md.num_row_groups(), 1);
-    assert_eq!(md.file_metadata().num_rows(), ROW_GROUP_ROWS as i64);
+    assert_eq!(md.file_metadata().num_rows(), MAX_ROW_GROUP_ROWS as i64);
     let index = index_column(&table(&path));
-    assert_eq!(index, (0..ROW_GROUP_ROWS as i64).collect::<Vec<_>>());
+    assert_eq!(index, (0..MAX_ROW_GROUP_ROWS as i64).collect::<Vec<_>>());
     // Finished: both row groups, every row.
     write(true);
     let md = footer(&path);
@@ -900,6 +959,6 @@ fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_foote
     assert_eq!(md.file_metadata().num_rows(), rows as i64);
     assert!(tables_equal(
         &table(&path),
-        &[batch(0, ROW_GROUP_ROWS), batch(ROW_GROUP_ROWS, 1000)]
+        &[batch(0, MAX_ROW_GROUP_ROWS), batch(MAX_ROW_GROUP_ROWS, 1000)]
     ));
 }

@@ -112,14 +112,16 @@ pub(super) fn reopen_partial(
 
 /// Starts a Parquet table for `path`: through `PATH.partial` (whose magic and first footer are
 /// written under a temporary name and renamed, so that a partial always has a footer), or
-/// directly where `path` is not a regular file.
+/// directly where `path` is not a regular file; row groups as a shard of `rows` rows has them.
 pub(super) fn create_parquet(
     path: &Path,
     scenario: &Scenario,
     kv: Vec<(String, String)>,
+    rows: u64,
 ) -> Result<(OutputFile, graspopt::run::parquet_out::TableWriter), CommandError> {
-    use graspopt::run::parquet_out::TableWriter;
+    use graspopt::run::parquet_out::{row_group_rows, TableWriter};
     let schema = graspopt::run::columns::schema(scenario);
+    let group_rows = row_group_rows(rows);
     let io_err = |file: &Path| {
         let file = file.to_path_buf();
         move |e: parquet::errors::ParquetError| CommandError::io(&file, std::io::Error::other(e))
@@ -130,7 +132,7 @@ pub(super) fn create_parquet(
             .file
             .try_clone()
             .map_err(|e| CommandError::io(path, e))?;
-        let w = TableWriter::create(file, schema, kv).map_err(io_err(path))?;
+        let w = TableWriter::create(file, schema, kv, group_rows).map_err(io_err(path))?;
         return Ok((out, w));
     }
     let partial = partial_path(path);
@@ -139,7 +141,7 @@ pub(super) fn create_parquet(
     let tmp = PathBuf::from(tmp);
     let file = std::fs::File::create(&tmp).map_err(|e| CommandError::io(&tmp, e))?;
     let writer_file = file.try_clone().map_err(|e| CommandError::io(&tmp, e))?;
-    let w = match TableWriter::create(writer_file, schema, kv) {
+    let w = match TableWriter::create(writer_file, schema, kv, group_rows) {
         Ok(w) => w,
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
@@ -167,9 +169,10 @@ pub(super) fn reopen_parquet_partial(
     ),
     CommandError,
 > {
-    use graspopt::run::parquet_out::{scan_partial, TableWriter};
+    use graspopt::run::parquet_out::{row_group_rows, scan_partial, TableWriter};
     let mut file = open_partial(partial)?;
     let range = opts.shard.range(scenario.len());
+    let group_rows = row_group_rows(range.end - range.start);
     let kept = scan_partial(&mut file, scenario, &kv, range, opts.top).map_err(|source| {
         CommandError::Resume {
             file: partial.to_path_buf(),
@@ -183,6 +186,7 @@ pub(super) fn reopen_parquet_partial(
         &kept.metadata,
         graspopt::run::columns::schema(scenario),
         kv,
+        group_rows,
     )
     .map_err(|e| CommandError::io(partial, std::io::Error::other(e)))?;
     Ok((file, w, kept))
@@ -264,7 +268,7 @@ pub fn sweep(
             let (file, writer, kept) = reopen_parquet_partial(&scenario, &partial, &opts, kv)?;
             (OutputFile::resumed(file, &csv_path), writer, Some(kept))
         } else {
-            let (o, w) = create_parquet(&csv_path, &scenario, kv)?;
+            let (o, w) = create_parquet(&csv_path, &scenario, kv, total)?;
             (o, w, None)
         };
         let table = csv_out.insert(out_file);

@@ -471,8 +471,8 @@ fn varint(p: &mut Vec<u8>, mut v: u64) {
 pub struct ParquetChunks;
 
 impl ParquetChunks {
-    /// Rows per chunk, and so per page: a divisor of [`super::ROW_GROUP_ROWS`] (so that no
-    /// chunk crosses a row group). On `benches/ex1_rolling_1e6.toml` 2048 rows cost less CPU
+    /// Rows per chunk, and so per page: a divisor of every [`super::row_group_rows`] (powers
+    /// of two from 2^16), so that no chunk crosses a row group. On `benches/ex1_rolling_1e6.toml` 2048 rows cost less CPU
     /// than 256, 512 or 1024 (fewer pages: less zstd set-up per page, smaller headers) and
     /// give the smallest file (108 MB against 119 MB with 1024).
     pub const ROWS: u64 = 2048;

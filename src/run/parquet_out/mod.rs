@@ -16,8 +16,8 @@
 //! only grows, so a killed run leaves a prefix of the final byte stream whose last complete
 //! footer describes exactly the finished row groups; [`find_last_footer`] scans back for it.
 //!
-//! Row groups hold [`ROW_GROUP_ROWS`] rows counted from the shard's first row (the last one
-//! fewer). Key-value metadata: `graspopt.version`, `graspopt.scenario` (the scenario file's
+//! Row groups hold [`row_group_rows`] of the shard's rows (a power of two from 2^16 to the
+//! contract's most, 2^20), counted from the shard's first row (the last one fewer). Key-value metadata: `graspopt.version`, `graspopt.scenario` (the scenario file's
 //! text), `graspopt.shard` (`K/N`, for a shard), and `ARROW:schema` (so that Arrow readers get
 //! back exactly `utf8`, `bool`, `int64` and `double`). Pages (see [`PageEncoder`]): one data page
 //! per column per chunk of 2048 rows, DOUBLE values BYTE_STREAM_SPLIT and the others PLAIN,
@@ -90,8 +90,32 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Rows per row group (the contract: 2^20, counted from the shard's first row).
-pub const ROW_GROUP_ROWS: u64 = 1 << 20;
+/// The most rows in a row group (the contract's "at most 1,048,576").
+pub const MAX_ROW_GROUP_ROWS: u64 = 1 << 20;
+
+/// The fewest rows in a row group of a shard of more rows: 32 pages of 2048 rows per column.
+pub const MIN_ROW_GROUP_ROWS: u64 = 1 << 16;
+
+/// The rows of each row group (the last one fewer) in the table of a shard of `rows` rows: the
+/// power of two that makes about 16 row groups, from [`MIN_ROW_GROUP_ROWS`] to
+/// [`MAX_ROW_GROUP_ROWS`]. A function of the shard's size alone, so that `--resume` knows
+/// the row groups a partial must have.
+///
+/// Why not always the most: a column chunk is contiguous, so a row group is held in memory
+/// until its last row is in and then written while the sweep's workers go on. With one row
+/// group of 2^20 rows, a 10⁶-row Example 1 sweep held its whole 82 MB table until the end
+/// (peak RSS 90 MB) and then wrote it with a core idle; with row groups of 2^16 rows it runs
+/// in 0.925 (0.80–1.00) of the time (11 whole-process pairs) with a peak RSS of 23 MB, and a
+/// killed run loses at most 2^16 rows. Why not always the fewest: every row group writes the
+/// footer again (see the module header), so the dead footer bytes grow with the square of the
+/// row groups' number; about 16 of them cost about 1 % of the file, and a shard of 10⁸ rows
+/// still has row groups of 2^20 (96 of them, as before).
+pub fn row_group_rows(rows: u64) -> u64 {
+    rows.div_ceil(16)
+        .checked_next_power_of_two()
+        .unwrap_or(MAX_ROW_GROUP_ROWS)
+        .clamp(MIN_ROW_GROUP_ROWS, MAX_ROW_GROUP_ROWS)
+}
 
 /// Key of the graspopt version in the key-value metadata.
 pub const KEY_VERSION: &str = "graspopt.version";
@@ -174,6 +198,8 @@ pub struct TableWriter {
     /// The column chunks of the row group being written (one per column, in schema order).
     pending: Vec<PendingColumn>,
     rows_in_group: u64,
+    /// Rows of every row group but the last.
+    group_rows: u64,
     /// For [`TableWriter::write`].
     encoder: Option<PageEncoder>,
     /// The write of the last completed row group and of its footer, on a thread of its own, so
@@ -192,14 +218,21 @@ struct Flushed {
 
 impl TableWriter {
     /// A writer that appends to `file` at byte `offset` (a kept partial's length, ending in
-    /// its last footer, which lists `kept`; 0 for a new file).
+    /// its last footer, which lists `kept`; 0 for a new file), closing a row group every
+    /// `group_rows` rows (from 1 to [`MAX_ROW_GROUP_ROWS`]).
     fn with_file(
         file: File,
         offset: u64,
         schema: SchemaRef,
         kv: Vec<(String, String)>,
         kept: Vec<RowGroupMetaData>,
+        group_rows: u64,
     ) -> PqResult<Self> {
+        if !(1..=MAX_ROW_GROUP_ROWS).contains(&group_rows) {
+            return Err(ParquetError::General(format!(
+                "row groups of {group_rows} rows (from 1 to {MAX_ROW_GROUP_ROWS})"
+            )));
+        }
         let descr = parquet_schema(&schema)?;
         // The pages' layout (see `encode`) is that of flat, nullable columns of these types.
         for (col, field) in descr.columns().iter().zip(schema.fields()) {
@@ -228,14 +261,21 @@ impl TableWriter {
             groups: kept,
             pending,
             rows_in_group: 0,
+            group_rows,
             encoder: None,
             flushing: None,
         })
     }
 
     /// Starts a new file in `file` (empty, open for writing): the magic and the footer F0.
-    pub fn create(file: File, schema: SchemaRef, kv: Vec<(String, String)>) -> PqResult<Self> {
-        let mut w = Self::with_file(file, 0, schema, kv, Vec::new())?;
+    /// Row groups of `group_rows` rows: a sweep's are [`row_group_rows`] of its shard's rows.
+    pub fn create(
+        file: File,
+        schema: SchemaRef,
+        kv: Vec<(String, String)>,
+        group_rows: u64,
+    ) -> PqResult<Self> {
+        let mut w = Self::with_file(file, 0, schema, kv, Vec::new(), group_rows)?;
         (&*w.file).write_all(b"PAR1")?;
         w.offset = 4;
         let footer = w.footer(Vec::new())?;
@@ -245,27 +285,36 @@ impl TableWriter {
     }
 
     /// Continues a partial that [`find_last_footer`] found valid up to byte `end` (its
-    /// `kept` footer): the file is cut there and the next row group follows.
+    /// `kept` footer): the file is cut there and the next row group follows, of `group_rows`
+    /// rows as the kept ones.
     pub fn resume(
         mut file: File,
         end: u64,
         kept: &ParquetMetaData,
         schema: SchemaRef,
         kv: Vec<(String, String)>,
+        group_rows: u64,
     ) -> PqResult<Self> {
         file.set_len(end)?;
         file.seek(SeekFrom::Start(end))?;
-        Self::with_file(file, end, schema, kv, kept.row_groups().to_vec())
+        Self::with_file(
+            file,
+            end,
+            schema,
+            kv,
+            kept.row_groups().to_vec(),
+            group_rows,
+        )
     }
 
     /// Appends the rows of `batch` (of the writer's schema; a NaN is written as a null, as
-    /// the table has none), closing a row group (and writing a footer) every
-    /// [`ROW_GROUP_ROWS`] rows.
+    /// the table has none), closing a row group (and writing a footer) every `group_rows`
+    /// rows.
     pub fn write(&mut self, batch: &RecordBatch) -> PqResult<()> {
         let n = batch.num_rows() as u64;
         let mut off = 0;
         while off < n {
-            let take = (ROW_GROUP_ROWS - self.rows_in_group).min(n - off);
+            let take = (self.group_rows - self.rows_in_group).min(n - off);
             let part = batch.slice(off as usize, take as usize);
             let owned: Vec<OwnedColumn> = part
                 .columns()
@@ -285,7 +334,7 @@ impl TableWriter {
     }
 
     /// Appends a chunk of encoded rows (one page per column, of this writer's schema), closing
-    /// the row group (and writing a footer) once it holds [`ROW_GROUP_ROWS`] rows. A chunk
+    /// the row group (and writing a footer) once it holds `group_rows` rows. A chunk
     /// that would cross a row group's end is refused (the sweep's chunks divide it).
     pub fn append(&mut self, chunk: EncodedChunk) -> PqResult<()> {
         if chunk.pages.len() != self.descr.num_columns() {
@@ -305,7 +354,7 @@ impl TableWriter {
                 )));
             }
         }
-        if self.rows_in_group + chunk.rows > ROW_GROUP_ROWS {
+        if self.rows_in_group + chunk.rows > self.group_rows {
             return Err(ParquetError::General(format!(
                 "a chunk of {} rows crosses the end of a row group at row {}",
                 chunk.rows, self.rows_in_group
@@ -318,7 +367,7 @@ impl TableWriter {
         for (col, page) in self.pending.iter_mut().zip(&chunk.pages) {
             col.add(page, &chunk.bytes[page.start..page.start + page.len]);
         }
-        if self.rows_in_group == ROW_GROUP_ROWS {
+        if self.rows_in_group == self.group_rows {
             self.flush_group()?;
         }
         Ok(())
@@ -624,14 +673,15 @@ pub fn scan_partial(
     }
     let groups = md.row_groups();
     let shard_rows = range.end - range.start;
+    let group_rows = row_group_rows(shard_rows);
     let mut rows = 0u64;
     for (g, rg) in groups.iter().enumerate() {
         let n = rg.num_rows().max(0) as u64;
         let last = g + 1 == groups.len();
-        if n != ROW_GROUP_ROWS && !(last && rows + n == shard_rows) {
+        if n != group_rows && !(last && rows + n == shard_rows) {
             return Err(ResumeError::RowGroups(format!(
                 "row group {g} holds {n} rows where this run writes {} (the partial of another run?)",
-                ROW_GROUP_ROWS.min(shard_rows - rows.min(shard_rows))
+                group_rows.min(shard_rows - rows.min(shard_rows))
             )));
         }
         rows += n;
@@ -772,4 +822,31 @@ fn kept_summary(
         })
         .collect();
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn row_groups_are_powers_of_two_of_about_a_sixteenth() {
+        let chunk = ParquetChunks::ROWS;
+        for (rows, want) in [
+            (0, 1 << 16),
+            (1, 1 << 16),
+            (1_000_000, 1 << 16),
+            (1 << 20, 1 << 16),
+            ((1 << 20) + 1, 1 << 17),
+            (4 << 20, 1 << 18),
+            (100_000_000, 1 << 20),
+            (u64::MAX, 1 << 20),
+        ] {
+            let r = row_group_rows(rows);
+            assert_eq!(r, want, "{rows}");
+            assert_eq!(r % chunk, 0, "a chunk never crosses a row group");
+            if rows >= 16 * MIN_ROW_GROUP_ROWS && rows <= 16 * MAX_ROW_GROUP_ROWS {
+                assert!((8..=16).contains(&rows.div_ceil(r)), "{rows}: {r}");
+            }
+        }
+    }
 }
