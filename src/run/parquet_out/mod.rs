@@ -844,7 +844,7 @@ mod tests {
             let r = row_group_rows(rows);
             assert_eq!(r, want, "{rows}");
             assert_eq!(r % chunk, 0, "a chunk never crosses a row group");
-            if rows >= 16 * MIN_ROW_GROUP_ROWS && rows <= 16 * MAX_ROW_GROUP_ROWS {
+            if (16 * MIN_ROW_GROUP_ROWS..=16 * MAX_ROW_GROUP_ROWS).contains(&rows) {
                 assert!((8..=16).contains(&rows.div_ceil(r)), "{rows}: {r}");
             }
         }
