@@ -83,7 +83,24 @@ pub enum ExactError {
         /// The displacement.
         eps: [f64; 3],
     },
+    /// The differences of the energy did not settle to [`RESOLUTION`] of H: rounding swamps
+    /// them before the steps are short enough (a finger very near a singularity, nearly
+    /// straight, follows the contact by joint motions that amplify the rounding of its
+    /// contact equations).
+    #[error("the exact energy resolves H only to {estimate:.1e} of its largest entry here (at most {RESOLUTION:e} is a check): a finger near a singularity amplifies rounding")]
+    Unresolved {
+        /// Ridders' error estimate of H over its largest entry.
+        estimate: f64,
+    },
 }
+
+/// The error estimate of H, over its largest entry, above which the exact route reports
+/// [`ExactError::Unresolved`] for a grasp with a finger near a singularity (its steps set by
+/// that nearness), rather than an H: the tolerance the tests hold the analytic H to. (Ridders'
+/// estimate can be optimistic by 100× there: a probe of 600 random grasps with nearly straight
+/// sliding fingers gave differences up to 4e-4 under it, against up to 1.05 before the check
+/// was made; elsewhere it is pessimistic, so it decides nothing for other grasps.)
+pub const RESOLUTION: f64 = 1e-6;
 
 /// The most joints of a finger the exact route evaluates: with 16 an `analyze --verify` takes a
 /// few seconds, with 40 minutes (the free joints' Hessians are numerical).
@@ -114,6 +131,8 @@ struct ExactFinger {
     bend: f64,
     /// Largest lever arm of the contact about the object origin (m).
     lever: f64,
+    /// Whether the chain's nearness to a singularity sets `bend` (see `new`).
+    near_singular: bool,
 }
 
 /// What moves a finger's tip circle, as the exact route evaluates it.
@@ -149,12 +168,14 @@ fn displaced(object: &Pose, eps: &Vec3) -> Pose {
     object.compose(&Pose::new(eps.x, eps.y, eps.z))
 }
 
-/// Solves `r(v) = 0` for a 2-vector by Newton's method with a numerical Jacobian.
+/// Solves `r(v) = 0` for a 2-vector by Newton's method with a numerical Jacobian, each step
+/// halved until it lowers |r| (a nearly singular Jacobian, a nearly straight finger, makes
+/// the full step overshoot into a region without solution).
 fn newton2(mut r: impl FnMut(Vec2) -> Vec2, h: f64) -> Option<Vec2> {
     let mut v = Vec2::zeros();
+    let mut r0 = r(v);
     let mut last_step = f64::INFINITY;
     for _ in 0..60 {
-        let r0 = r(v);
         let mut jac = Matrix2::zeros();
         for j in 0..2 {
             let mut dv = Vec2::zeros();
@@ -164,15 +185,29 @@ fn newton2(mut r: impl FnMut(Vec2) -> Vec2, h: f64) -> Option<Vec2> {
             jac[(1, j)] = d.y;
         }
         let inv = jac.try_inverse()?;
-        let step = inv * r0;
-        v -= step;
-        let size = step.norm();
-        if !size.is_finite() {
+        let full = inv * r0;
+        let full_size = full.norm();
+        if !full_size.is_finite() {
             return None;
         }
+        // Steps at the rounding level are taken whole (|r| no longer falls there).
+        let floor = 1e-13 * (1.0 + v.norm());
+        let mut t = 1.0;
+        let mut next = v - full;
+        let mut r_next = r(next);
+        // A NaN residual (a step out of the kinematics' domain) is no decrease either.
+        let lower = |a: f64, b: f64| a.partial_cmp(&b) == Some(std::cmp::Ordering::Less);
+        while !lower(r_next.norm(), r0.norm()) && full_size * t > floor && t > 1e-6 {
+            t *= 0.5;
+            next = v - full * t;
+            r_next = r(next);
+        }
+        let size = full_size * t;
+        v = next;
+        r0 = r_next;
         if size <= 1e-15 * (1.0 + v.norm()) || (size >= last_step && size < 1e-13) {
-            let polished = v - inv * r(v);
-            return Some(if r(polished).norm() <= r(v).norm() {
+            let polished = v - inv * r0;
+            return Some(if r(polished).norm() <= r0.norm() {
                 polished
             } else {
                 v
@@ -286,6 +321,7 @@ impl ExactFinger {
             shortest: reach,
             bend: reach.min(r_f * conform),
             lever,
+            near_singular: false,
         };
         // τ = J_Lfᵀ f with J_Lf from central differences of the kinematics (one Richardson
         // step), and the dependent pair from the constraint Jacobian, likewise numerical.
@@ -324,6 +360,37 @@ impl ExactFinger {
         }
         prepared.dependent = pair;
         prepared.free = (0..n).filter(|j| !pair.contains(j)).collect();
+        if let Some(chain) = finger.chain() {
+            // A chain near a singularity (nearly straight, say) follows the contact by large
+            // joint motions: the solution of the contact equations bends on the length
+            // σ_min²/L, σ_min the smallest singular value of the dependent pair's block (a
+            // prismatic column in units of L, the chain's length) and L the most any joint's
+            // second derivative can turn it; the tip leaves reach after a few such lengths.
+            // A 2R finger at q2 = 0.03 rad bends on ~4 µm (its stiffness along the finger
+            // ~1e7 N/m), one at q2 = −0.007 leaves reach after 0.85 µm: steps of 2e-2 of
+            // the tip radius on eight halvings gave its H_xx 38 % off, or no convergence.
+            let length = chain
+                .joints()
+                .iter()
+                .map(|j| j.offset.p.norm())
+                .sum::<f64>()
+                + chain.tip().norm()
+                + r_f;
+            let column = |j: usize| {
+                let unit = if prepared.revolute[j] { 1.0 } else { length };
+                Vec2::new(j_c[(0, j)], j_c[(1, j)]) * unit
+            };
+            let block = Matrix2::from_columns(&[column(pair[0]), column(pair[1])]);
+            let smin = block.singular_values().min();
+            let straight = smin * smin / length;
+            if straight.is_finite() && straight > 0.0 {
+                prepared.near_singular = straight < prepared.bend;
+                prepared.bend = prepared.bend.min(straight);
+                // The free unknowns' steps too: moving the contact along the surface by
+                // more than this may leave the reach (by 0.85 µm at q2 = −0.007 rad).
+                prepared.scale = prepared.scale.min(straight);
+            }
+        }
         Ok(prepared)
     }
 
@@ -413,10 +480,10 @@ impl ExactFinger {
         let cap: Vec<f64> = step.iter().map(|s| 100.0 * s).collect();
         let e = |u: &[f64]| self.energy_at(u, &object, eps.z);
         let mut last = f64::INFINITY;
+        let mut e0 = e(&u)?;
         for _ in 0..50 {
             let mut grad = DVector::zeros(k);
             let mut hess = DMatrix::zeros(k, k);
-            let e0 = e(&u)?;
             let shifted = |i: usize, si: f64, j: usize, sj: f64| {
                 let mut v = u.clone();
                 v[i] += si * step[i];
@@ -448,19 +515,40 @@ impl ExactFinger {
             // flat energy (a sliding finger near its limit of stability, U_αα small) the
             // step's noise stays large although no digit of e changes any more.
             let gain = 0.5 * grad.dot(&delta).abs();
-            let mut size: f64 = 0.0;
-            for i in 0..k {
-                let s = delta[i].clamp(-cap[i], cap[i]);
-                if !s.is_finite() {
+            let mut s: Vec<f64> = (0..k).map(|i| delta[i].clamp(-cap[i], cap[i])).collect();
+            if s.iter().any(|s| !s.is_finite()) {
+                return None;
+            }
+            // Newton's step, halved until the contact equations have a solution there: a
+            // nearly straight finger reaches the offset curve of a convex object only for
+            // contact locations within ~√(spare reach · radius) (0.2 mm for a 2R finger at
+            // q2 = 0.03 rad on a 6 mm radius), less than the step's cap.
+            let mut halvings = 0;
+            let (next, e_next) = loop {
+                let trial: Vec<f64> = u.iter().zip(&s).map(|(u, s)| u - s).collect();
+                if let Some(v) = e(&trial) {
+                    break (trial, v);
+                }
+                halvings += 1;
+                if halvings > 40 {
                     return None;
                 }
-                u[i] -= s;
-                size = size.max(s.abs() / step[i]);
-            }
+                s.iter_mut().for_each(|s| *s *= 0.5);
+            };
+            let size = (0..k).map(|i| s[i].abs() / step[i]).fold(0.0, f64::max);
+            u = next;
+            e0 = e_next;
             // Converged: Newton's step fell below 1e-10 of the difference step, or below
-            // 1e-6 of it and stopped shrinking (the rounding noise of the gradient).
-            if size <= 1e-10 || (size <= 1e-6 && size >= 0.5 * last) || gain <= 1e-15 * e0.abs() {
-                return e(&u).filter(|v| v.is_finite());
+            // 1e-3 of it and stopped shrinking (the rounding noise of the gradient; the
+            // energy's error is of second order in it: ½ U_αα (1e-3·step)²). A nearly
+            // straight finger amplifies the rounding of its contact equations by 1/σ_min:
+            // at q2 = 0.03 rad its steps stalled at 1e-5 of the difference step.
+            if halvings == 0
+                && (size <= 1e-10
+                    || (size <= 1e-3 && size >= 0.5 * last)
+                    || gain <= 1e-15 * e0.abs())
+            {
+                return Some(e0).filter(|v| v.is_finite());
             }
             last = size;
         }
@@ -514,7 +602,7 @@ pub fn exact_stiffness(
         let dp = object0.apply_dir(Vec2::new(eps.x, eps.y) + rot_minus_identity(eps.z, com));
         Ok(u - weight.dot(&dp))
     };
-    ridders(
+    let (g, h, error) = ridders(
         &energy,
         ell,
         bend,
@@ -523,7 +611,12 @@ pub fn exact_stiffness(
             finger: 0,
             eps: [0.0; 3],
         },
-    )
+    )?;
+    let estimate = error / h.amax();
+    if estimate > RESOLUTION && prepared.iter().any(|f| f.near_singular) {
+        return Err(ExactError::Unresolved { estimate });
+    }
+    Ok((g, h))
 }
 
 /// G and H of an energy function of ε by central differences at steps `h_k = h_0/2^k` with a
@@ -532,14 +625,15 @@ pub fn exact_stiffness(
 /// shortest length on which the contact's kinematics bend (m), `rho` the lever arm (m) that
 /// turns it into a rotation step. A step whose energy cannot be evaluated (a constraint that
 /// does not converge that far from the initial grasp) starts the tableau lower; where no
-/// entry could be estimated, the last such error (or `no_convergence`) is returned.
+/// entry could be estimated, the last such error (or `no_convergence`) is returned. Also
+/// returns the largest error estimate of an entry of H.
 fn ridders<E>(
     energy: &dyn Fn(&Vec3) -> Result<f64, E>,
     ell: f64,
     bend: f64,
     rho: f64,
     no_convergence: E,
-) -> Result<(Vec3, Mat3), E> {
+) -> Result<(Vec3, Mat3, f64), E> {
     // Nine halvings below 2e-2·ell, more where the contact bends on a shorter length, down to
     // 2e-2·bend/2⁸ (at most 40 levels).
     let extra = if bend < ell {
@@ -575,9 +669,19 @@ fn ridders<E>(
     let h0 = 2e-2 * ell;
     let mut best = [f64::NAN; 9];
     let mut best_err = [f64::INFINITY; 9];
+    // Levels since an entry's error estimate last improved, counted where the steps are below
+    // 2e-2·bend (above, the differences may still be settling on the bend): after STALE of
+    // them the entry is final (Ridders' rule: once rounding takes over, the error only grows;
+    // on the levels far below, two noisy differences can agree by chance, which gave a nearly
+    // straight finger's H_yy 5.8e3 for −9.63 from a level 12 halvings below its best).
+    const STALE: usize = 4;
+    let mut stale = [0usize; 9];
     let mut prev: Option<Vec<[f64; 9]>> = None;
     let mut last_error = None;
     for level in 0..levels {
+        if prev.is_some() && stale.iter().all(|&s| s >= STALE) {
+            break;
+        }
         let d0 = match central(h0 / 2f64.powi(level as i32)) {
             Ok(d) => d,
             Err(e) => {
@@ -590,19 +694,29 @@ fn ridders<E>(
         };
         let mut row = vec![d0];
         if let Some(p) = &prev {
+            let mut improved = [false; 9];
             let mut factor = 4.0;
             for j in 1..=p.len() {
                 let mut t = [0.0; 9];
                 for q in 0..9 {
                     t[q] = (factor * row[j - 1][q] - p[j - 1][q]) / (factor - 1.0);
                     let err = (t[q] - row[j - 1][q]).abs().max((t[q] - p[j - 1][q]).abs());
-                    if err < best_err[q] {
+                    if stale[q] < STALE && err < best_err[q] {
                         best_err[q] = err;
                         best[q] = t[q];
+                        improved[q] = true;
                     }
                 }
                 row.push(t);
                 factor *= 4.0;
+            }
+            let settled = h0 / 2f64.powi(level as i32) <= 2e-2 * bend;
+            for q in 0..9 {
+                if improved[q] {
+                    stale[q] = 0;
+                } else if settled && best_err[q].is_finite() {
+                    stale[q] += 1;
+                }
             }
         }
         prev = Some(row);
@@ -614,7 +728,8 @@ fn ridders<E>(
     let h = Mat3::new(
         best[3], best[6], best[7], best[6], best[4], best[8], best[7], best[8], best[5],
     );
-    Ok((g, h))
+    let error = best_err[3..].iter().copied().fold(0.0, f64::max);
+    Ok((g, h, error))
 }
 
 /// `max|H_a − H_e| / max|H_a|`, the figure `analyze --verify` reports.

@@ -276,6 +276,98 @@ fn nearly_conforming_and_sharp_contacts_agree_with_the_exact_route() {
     assert_eq!(checked, 4);
 }
 
+/// Two sliding 2R fingers squeezing along x, finger `f1` nearly straight along the squeeze.
+fn nearly_straight(f1_q2: &str, f2_angles: &str, f2_mode: &str) -> String {
+    format!(
+        r#"name = "nearly_straight"
+
+[[finger]]
+name = "f1"
+links = [0.06905654065761127, 0.031703633770245356]
+angles = [3.1137044568930126, {f1_q2}]
+tip_radius = 0.011605850209232948
+stiffness = [48.82053185616663, 3.4014484125935067]
+force = [0.09406614722621137, 0]
+[finger.contact]
+point = [0.01129725, 0]
+normal = 0
+curvature = 163.43116871706212
+mode = "sliding"
+
+[[finger]]
+name = "f2"
+links = [0.07413888848537059, 0.07455319937289212]
+angles = {f2_angles}
+tip_radius = 0.018792371149189732
+stiffness = [4.049692408283495, 3.597152487638843]
+force = [-0.09406614722621137, 0]
+[finger.contact]
+point = [-0.01129725, 0]
+normal = "pi"
+curvature = 82.15884997877836
+mode = "{f2_mode}"
+"#
+    )
+}
+
+#[test]
+fn nearly_straight_fingers_agree_with_the_exact_route() {
+    // A finger nearly straight along its force is stiff along it (here ~1.4e7 N/m, ∝ 1/sin²q2)
+    // and follows the contact by large joint motions: its contact equations bend on
+    // σ_min²/L (4 µm at q2 = 0.03 rad) and leave its reach a little further (0.85 µm at
+    // q2 = −0.0068). The exact route's steps of 2e-2 of the tip radius, its undamped Newton
+    // steps and its noisy deep Ridders levels gave max_rel_diff 0.38 on the first grasp and no
+    // convergence on the second, before.
+    let cases = [
+        (
+            nearly_straight(
+                "0.02974776432778297",
+                "[-2.7986804360098847, -1.091696292956992]",
+                "sliding",
+            ),
+            Some(0),
+        ),
+        (
+            nearly_straight(
+                "0.02974776432778297",
+                "[-2.513272419524631, -0.006787939508538012]",
+                "sliding",
+            ),
+            None,
+        ),
+        (
+            nearly_straight(
+                "0.02974776432778297",
+                "[-2.513272419524631, -0.006787939508538012]",
+                "rolling",
+            ),
+            None,
+        ),
+    ];
+    for (k, (text, golden)) in cases.iter().enumerate() {
+        let s = common::scenario(text);
+        let mut ev = PointEvaluator::new(&s);
+        let status = ev.evaluate(0).status;
+        assert_eq!(status, Status::Ok, "case {k}");
+        let grasp = ev.grasp().clone();
+        let (a, d) = analytic_vs_exact(&grasp);
+        assert!(d < TOL, "case {k}: max_rel_diff = {d:e}");
+        if let Some(f) = golden {
+            // The finger's H_xx by an independent route: the same energy (a tip circle on the
+            // object's osculating circle, 2R inverse kinematics, the contact angle minimised)
+            // in 60-digit arithmetic (mpmath), second differences at 1e-10…1e-12 m:
+            // 13800235.924922 N/m.
+            let h = a.fingers()[*f].stiffness.h.expect("H of the finger");
+            let independent = 13_800_235.924_922;
+            assert!(
+                (h[(0, 0)] - independent).abs() < 1e-8 * independent,
+                "H_xx = {}",
+                h[(0, 0)]
+            );
+        }
+    }
+}
+
 #[test]
 fn a_finger_beyond_the_exact_routes_joints_is_said_not_checked() {
     // Example 1 with finger 1 split into n equal links: up to `MAX_EXACT_JOINTS` the exact

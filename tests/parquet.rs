@@ -122,7 +122,10 @@ fn every_shipped_sweep_as_parquet_equals_its_csv() {
             if k + 1 < groups.len() {
                 assert_eq!(g.num_rows(), group, "{stem}: row group {k}");
             } else {
-                assert!(g.num_rows() <= group && g.num_rows() > 0, "{stem}: the last row group");
+                assert!(
+                    g.num_rows() <= group && g.num_rows() > 0,
+                    "{stem}: the last row group"
+                );
             }
             for c in g.columns() {
                 assert!(
@@ -540,7 +543,14 @@ fn a_partial_of_other_row_groups_is_exit_2_and_untouched() {
     w.finish().unwrap();
     assert!(footer(&partial).num_row_groups() >= 3);
     let before = std::fs::read(&partial).unwrap();
-    let o = run(&["sweep", a, "--quiet", "--resume", "-o", pq.to_str().unwrap()]);
+    let o = run(&[
+        "sweep",
+        a,
+        "--quiet",
+        "--resume",
+        "-o",
+        pq.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -931,7 +941,8 @@ fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_foote
     let rows = MAX_ROW_GROUP_ROWS + 1000;
     let write = |finish: bool| {
         let file = File::create(&path).unwrap();
-        let mut w = TableWriter::create(file, schema.clone(), Vec::new(), MAX_ROW_GROUP_ROWS).unwrap();
+        let mut w =
+            TableWriter::create(file, schema.clone(), Vec::new(), MAX_ROW_GROUP_ROWS).unwrap();
         w.write(&batch(0, MAX_ROW_GROUP_ROWS / 2)).unwrap();
         w.write(&batch(MAX_ROW_GROUP_ROWS / 2, MAX_ROW_GROUP_ROWS / 2))
             .unwrap();
@@ -959,6 +970,9 @@ fn a_writer_dropped_unfinished_leaves_its_finished_row_groups_behind_their_foote
     assert_eq!(md.file_metadata().num_rows(), rows as i64);
     assert!(tables_equal(
         &table(&path),
-        &[batch(0, MAX_ROW_GROUP_ROWS), batch(MAX_ROW_GROUP_ROWS, 1000)]
+        &[
+            batch(0, MAX_ROW_GROUP_ROWS),
+            batch(MAX_ROW_GROUP_ROWS, 1000)
+        ]
     ));
 }

@@ -324,7 +324,12 @@ fn a_partial_that_does_not_belong_is_refused_and_left_untouched() {
     refused(&three, &out, &[], "it ends after column");
     // CRLF line endings (an editor's or a transfer's), and a binary file.
     std::fs::write(partial(&out), text.replace('\n', "\r\n")).expect("write");
-    refused(&three, &out, &[], "its lines end in CRLF (\\r\\n) where graspopt writes LF");
+    refused(
+        &three,
+        &out,
+        &[],
+        "its lines end in CRLF (\\r\\n) where graspopt writes LF",
+    );
     std::fs::write(partial(&out), b"PAR1\x15\x04\x15\x80\x01\xff\n\x00").expect("write");
     refused(&three, &out, &[], "it is not CSV text");
     // A control character in a name shows escaped.

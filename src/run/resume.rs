@@ -150,7 +150,12 @@ fn describe_value(found: Option<&str>, expected: Option<&str>) -> String {
 /// A piece of text in a message: quoted, control characters escaped (a `\r` shows), cut at 60
 /// characters.
 fn show_text(v: &str) -> String {
-    let mut s: String = v.chars().take(60).collect::<String>().escape_debug().to_string();
+    let mut s: String = v
+        .chars()
+        .take(60)
+        .collect::<String>()
+        .escape_debug()
+        .to_string();
     if v.chars().count() > 60 {
         s.push('…');
     }
@@ -162,7 +167,9 @@ fn header_mismatch(found: &[u8], expected: &[u8]) -> ResumeError {
     if found.contains(&0) || std::str::from_utf8(found).is_err() {
         return ResumeError::NotText;
     }
-    if found.strip_suffix(b"\r\n").is_some() && found.strip_suffix(b"\r\n") == expected.strip_suffix(b"\n") {
+    if found.strip_suffix(b"\r\n").is_some()
+        && found.strip_suffix(b"\r\n") == expected.strip_suffix(b"\n")
+    {
         return ResumeError::LineEndings;
     }
     let fields = |line: &[u8]| -> Vec<String> {
