@@ -121,14 +121,18 @@ fn describe_value(found: Option<&str>, expected: Option<&str>) -> String {
     match (found, expected) {
         (Some(f), Some(e)) if !(short(f) && short(e)) => {
             let (fl, el) = (f.lines(), e.lines());
-            let (line, a, b) = fl
+            let Some((line, a, b)) = fl
                 .map(Some)
                 .chain(std::iter::repeat(None))
                 .zip(el.map(Some).chain(std::iter::repeat(None)))
+                .take(f.len().max(e.len()) + 1)
                 .enumerate()
                 .find(|(_, (a, b))| a != b)
                 .map(|(k, (a, b))| (k + 1, a, b))
-                .unwrap_or((1, None, None));
+            else {
+                // `lines` drops the line ends: the same lines, other ends.
+                return "differs from this run's only in its line ends (CRLF or LF) or its final newline".to_owned();
+            };
             let show = |l: Option<&str>| match l {
                 None => "the text's end".to_owned(),
                 Some(l) => show_text(l),
@@ -612,7 +616,32 @@ pub fn rows_match_scenario(
 
 #[cfg(test)]
 mod tests {
-    use super::parse_index;
+    use super::{describe_value, parse_index};
+
+    #[test]
+    fn a_long_metadata_text_is_shown_by_its_first_differing_line() {
+        let d = |f: &str, e: &str| describe_value(Some(f), Some(e));
+        let a = "name = \"a\"\n[sweep]\nx = 1\n";
+        assert_eq!(
+            d(a, "name = \"a\"\n[sweep]\nx = 2\n"),
+            "differs from this run's at line 3: `x = 1` where this run has `x = 2`"
+        );
+        assert_eq!(
+            d(a, &format!("{a}# edited\n")),
+            "differs from this run's at line 4: the text's end where this run has `# edited`"
+        );
+        for other in [a.replace('\n', "\r\n"), a.trim_end().to_owned()] {
+            assert!(d(a, &other).contains("only in its line ends"), "{other:?}");
+        }
+        assert_eq!(
+            describe_value(None, Some("0/4")),
+            "is missing where this run writes `0/4`"
+        );
+        assert_eq!(
+            describe_value(Some("1/2"), None),
+            "is `1/2` where this run writes none"
+        );
+    }
 
     #[test]
     fn indices_parse_strictly() {
