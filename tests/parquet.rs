@@ -515,6 +515,25 @@ fn a_cut_partial_resumes_to_the_same_table() {
     }
 }
 
+/// Runs `sweep SCENARIO --quiet --resume EXTRA… -o OUT` on a partial that must be refused:
+/// exit 2, the partial's bytes untouched. Returns the message.
+fn refused_resume(scenario: &str, out: &Path, extra: &[&str]) -> String {
+    let partial = PathBuf::from(format!("{}.partial", out.display()));
+    let before = std::fs::read(&partial).unwrap();
+    let mut args = vec!["sweep", scenario, "--quiet", "--resume"];
+    args.extend_from_slice(extra);
+    args.extend(["-o", out.to_str().unwrap()]);
+    let o = run(&args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(
+        std::fs::read(&partial).unwrap(),
+        before,
+        "the partial is untouched"
+    );
+    err
+}
+
 #[test]
 fn a_partial_of_other_row_groups_is_exit_2_and_untouched() {
     use graspopt::run::parquet_out::{metadata_pairs, row_group_rows, TableWriter};
@@ -542,17 +561,7 @@ fn a_partial_of_other_row_groups_is_exit_2_and_untouched() {
     }
     w.finish().unwrap();
     assert!(footer(&partial).num_row_groups() >= 3);
-    let before = std::fs::read(&partial).unwrap();
-    let o = run(&[
-        "sweep",
-        a,
-        "--quiet",
-        "--resume",
-        "-o",
-        pq.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused_resume(a, &pq, &[]);
     assert!(
         err.contains(&format!(
             "row group 0 holds {} rows where this run writes {rows}",
@@ -560,7 +569,6 @@ fn a_partial_of_other_row_groups_is_exit_2_and_untouched() {
         )),
         "{err}"
     );
-    assert_eq!(std::fs::read(&partial).unwrap(), before);
 }
 
 #[test]
@@ -574,34 +582,15 @@ fn a_partial_of_another_run_is_exit_2_and_untouched() {
     std::fs::rename(&pq, &partial).unwrap();
     let before = std::fs::read(&partial).unwrap();
     let b = "scenarios/paper_fig19_20_curvature.toml";
-    let o = run(&[
-        "sweep",
-        b,
-        "--quiet",
-        "--resume",
-        "-o",
-        pq.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused_resume(b, &pq, &[]);
     assert!(
         err.contains("cannot resume") && err.contains("columns differ"),
         "{err}"
     );
-    assert_eq!(std::fs::read(&partial).unwrap(), before);
     // The same columns, another scenario text: the metadata says so.
     let text = std::fs::read_to_string(a).unwrap() + "\n# edited\n";
     let edited = write_scenario(dir.path(), "edited", &text);
-    let o = run(&[
-        "sweep",
-        edited.to_str().unwrap(),
-        "--quiet",
-        "--resume",
-        "-o",
-        pq.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused_resume(edited.to_str().unwrap(), &pq, &[]);
     assert!(err.contains("`graspopt.scenario`"), "{err}");
     let line = text.lines().count() - 1;
     assert!(
@@ -610,37 +599,16 @@ fn a_partial_of_another_run_is_exit_2_and_untouched() {
         )),
         "the first line that differs: {err}"
     );
-    assert_eq!(std::fs::read(&partial).unwrap(), before);
     // The same scenario as another shard.
-    let o = run(&[
-        "sweep",
-        a,
-        "--quiet",
-        "--resume",
-        "--shard",
-        "1/2",
-        "-o",
-        pq.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused_resume(a, &pq, &["--shard", "1/2"]);
     assert!(
         err.contains("`graspopt.shard`") && err.contains("`1/2`"),
         "{err}"
     );
-    assert_eq!(std::fs::read(&partial).unwrap(), before);
     // Not Parquet at all.
     std::fs::write(&partial, b"index,fx\n0,1\n").unwrap();
-    let o = run(&[
-        "sweep",
-        a,
-        "--quiet",
-        "--resume",
-        "-o",
-        pq.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no complete Parquet footer"));
+    let err = refused_resume(a, &pq, &[]);
+    assert!(err.contains("no complete Parquet footer"), "{err}");
     // The same run's (finished) partial resumes with nothing to add.
     std::fs::write(&partial, &before).unwrap();
     run_ok(&[
