@@ -474,7 +474,10 @@ impl ParquetChunks {
     /// Rows per chunk, and so per page: a divisor of every [`super::row_group_rows`] (powers
     /// of two from 2^16), so that no chunk crosses a row group. On `benches/ex1_rolling_1e6.toml` 2048 rows cost less CPU
     /// than 256, 512 or 1024 (fewer pages: less zstd set-up per page, smaller headers) and
-    /// give the smallest file (108 MB against 119 MB with 1024).
+    /// give the smallest file (108 MB against 119 MB with 1024). Larger chunks give smaller
+    /// files but no faster sweep: with this stop's encoder, 8192 rows took 1.02 of the CPU
+    /// of 2048 for a file of 72.9 MB instead of 82.1 MB (15 rotating rounds, 2026-12-24),
+    /// and 4096 rows with zstd at −20 the same CPU as 2048 at −5 (81.4 MB).
     pub const ROWS: u64 = 2048;
 }
 

@@ -129,7 +129,9 @@ pub const KEY_SHARD: &str = "graspopt.shard";
 /// 5 % of the sweep's CPU samples against level 1, for a file 10 % larger (0.155 of the CSV
 /// instead of 0.141); level 3, zstd's default, costs about twice level 1. With the pages of
 /// 2048 rows that the workers compress (see [`PageEncoder`]), −5 costs less CPU than −1 for a
-/// file 2 % larger (110.7 MB against 108.2 MB, 0.177 of the CSV).
+/// file 2 % larger (110.7 MB against 108.2 MB, 0.177 of the CSV). Faster levels gain
+/// nothing more: −20 and −100 took the CPU of −5 to within the noise of 11–15 rotating
+/// rounds (2026-12-24) for files of 88.7 and 101.8 MB against 82.1 MB.
 pub(crate) const ZSTD_LEVEL: i32 = -5;
 
 /// The file's key-value metadata: `kv` and `ARROW:schema`, the Arrow schema of the table with
