@@ -173,7 +173,9 @@ fn random_grid(
     )
 }
 
-fn tables_agree(text: &str) {
+/// The in-memory table and the Parquet file of `text`'s sweep equal its CSV; returns the
+/// in-memory batches.
+fn tables_agree(text: &str) -> Vec<RecordBatch> {
     use graspopt::run::sweep::{run, run_table, SweepOptions};
     use graspopt::scenario::Scenario;
     let scenario = Scenario::from_toml(text).unwrap();
@@ -210,6 +212,73 @@ fn tables_agree(text: &str) {
     let csv = String::from_utf8(csv).unwrap();
     assert_table_equals_csv(&batches, &csv, "in memory");
     assert_table_equals_csv(&table(&path), &csv, "file");
+    batches
+}
+
+/// An in-memory table's batches of at least `PACK_MIN_BYTES` of doubles (here 16384 rows of
+/// some forty DOUBLE columns, over 5 MB) hold their first DOUBLE columns one after the other
+/// in one allocation of whole huge pages (`ColumnBuilder::packed`: 16 columns of 16384 rows
+/// per 2 MiB), with the values and nulls of the CSV; smaller batches (the last one's 416
+/// rows) keep a buffer per column.
+#[test]
+fn large_in_memory_batches_pack_their_doubles_and_equal_the_csv() {
+    use arrow_array::Float64Array;
+    // 2 modes × 35 forces × 3 curvatures × 80 angles = 16800 points: one full batch and a
+    // short one.
+    let text = random_grid(
+        (-2.0, 3.0, 35),
+        vec![0.0, -300.0, 150.0],
+        vec!["rolling", "sliding"],
+        (0.3, 0.9, 80),
+    );
+    let batches = tables_agree(&text);
+    let rows: Vec<usize> = batches.iter().map(RecordBatch::num_rows).collect();
+    assert_eq!(rows, [16384, 416], "{rows:?}");
+    let starts = |b: &RecordBatch| -> Vec<usize> {
+        b.columns()
+            .iter()
+            .filter_map(|c| c.as_any().downcast_ref::<Float64Array>())
+            .map(|a| a.values().inner().as_ptr() as usize)
+            .collect()
+    };
+    let full = starts(&batches[0]);
+    assert!(full.len() * 16384 * 8 >= graspopt::run::columns::PACK_MIN_BYTES);
+    let packed = full.len() / 16 * 16;
+    assert!(
+        packed >= 16 && packed < full.len(),
+        "{} DOUBLE columns",
+        full.len()
+    );
+    for (k, w) in full[..packed].windows(2).enumerate() {
+        assert_eq!(
+            w[1] - w[0],
+            16384 * 8,
+            "DOUBLE columns {k} and {} of the full batch",
+            k + 1
+        );
+    }
+    // One allocation: every column's buffer is a slice of the same bytes.
+    let first = batches[0]
+        .columns()
+        .iter()
+        .find_map(|c| c.as_any().downcast_ref::<Float64Array>())
+        .unwrap();
+    assert_eq!(
+        first.values().inner().as_ptr() as usize % 4096,
+        0,
+        "a mapping starts a page"
+    );
+    // The columns past the whole pages keep buffers of their own.
+    let rest = &full[packed - 1..];
+    assert!(
+        rest.windows(2).any(|w| w[1].abs_diff(w[0]) != 16384 * 8),
+        "the columns past the huge pages were packed too"
+    );
+    let short = starts(&batches[1]);
+    assert!(
+        short.windows(2).any(|w| w[1].abs_diff(w[0]) != 416 * 8),
+        "the short batch was packed too"
+    );
 }
 
 proptest! {

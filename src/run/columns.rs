@@ -21,8 +21,10 @@
 //! a null until [`ColumnBuilder::finish`] derives its validity bitmap in one pass and hands the
 //! values to Arrow without a copy. The value buffers of a finished batch can come back to the
 //! builders through a [`ColumnPool`] once the batch is written (fresh buffers for every chunk
-//! cost page faults and the kernel's zeroing of every 4 KiB page). Units are those of the CSV
-//! (SI; points and angles in Σb).
+//! cost page faults and the kernel's zeroing of every 4 KiB page), or, for batches that are
+//! kept (an in-memory table for Python), be copied into one allocation on transparent huge
+//! pages per batch ([`ColumnBuilder::packed`]). Units are those of the CSV (SI; points and
+//! angles in Σb).
 
 use crate::run::point::PointEvaluator;
 use crate::run::row::{fill_row, header, RowSink};
@@ -30,7 +32,7 @@ use crate::scenario::Scenario;
 use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, RecordBatchOptions, StringArray,
 };
-use arrow_buffer::{BooleanBuffer, Buffer, NullBuffer, OffsetBuffer, ScalarBuffer};
+use arrow_buffer::{BooleanBuffer, Buffer, NullBuffer, OffsetBuffer, ScalarBuffer, ToByteSlice};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
@@ -215,6 +217,9 @@ pub struct ColumnBuilder {
     defect: Option<RowsError>,
     /// Where the next DOUBLE buffers come from (see [`ColumnPool`]).
     pool: Option<Arc<ColumnPool>>,
+    /// Whether [`ColumnBuilder::finish`] packs large batches' DOUBLE columns into one
+    /// allocation on huge pages (see [`ColumnBuilder::packed`]).
+    pack: bool,
 }
 
 impl ColumnBuilder {
@@ -238,12 +243,31 @@ impl ColumnBuilder {
             capacity,
             defect: None,
             pool: None,
+            pack: false,
         }
     }
 
     /// Takes the DOUBLE buffers of the next batches from `pool` (see [`ColumnPool::give`]).
     pub fn with_pool(mut self, pool: Arc<ColumnPool>) -> Self {
         self.pool = Some(pool);
+        self
+    }
+
+    /// For batches that are kept (an in-memory table): [`ColumnBuilder::finish`] copies the
+    /// DOUBLE columns of a batch of at least [`PACK_MIN_BYTES`], as many as fill whole huge
+    /// pages, into one anonymous mapping advised for transparent huge pages, which those
+    /// columns share (as an Arrow IPC reader's batch shares its body), and keeps its own
+    /// buffers for them, which stay in the worker's cache; the other columns are handed over
+    /// as they are. Each new 4 KiB page of a table costs a page fault and its zeroing; on the 2-core
+    /// virtual machine of the README, the ~90,000 of a 10⁶-row table took 0.3 s of system time,
+    /// where a 2 MiB page costs one fault: packed (32 of its 41 DOUBLE columns), a Python
+    /// process that sweeps `benches/ex1_rolling_1e6.toml` into pyarrow took 29,000 faults
+    /// instead of 90,000, 0.175 s of system time instead of 0.36 and 0.92 s instead of 1.03
+    /// (medians of 10 alternating runs, 2026-12-24 19:11). Where the kernel gives no huge
+    /// pages (THP `never`) the copy still leaves the builder's buffers warm. A batch whose
+    /// consumer drops it should rather come back through a [`ColumnPool`].
+    pub fn packed(mut self) -> Self {
+        self.pack = true;
         self
     }
 
@@ -336,11 +360,33 @@ impl ColumnBuilder {
         let rows = self.rows;
         let capacity = self.capacity;
         let pool = self.pool.as_deref();
-        let arrays: Vec<ArrayRef> = self
-            .cols
-            .iter_mut()
-            .map(|c| c.take_array(rows, capacity, pool))
-            .collect();
+        let packed = if self.pack {
+            pack_doubles(&self.cols, rows)
+        } else {
+            None
+        };
+        let arrays: Vec<ArrayRef> = match packed {
+            Some((values, columns)) => {
+                let mut next = 0;
+                self.cols
+                    .iter_mut()
+                    .map(|c| match c {
+                        Column::Double(v) if next < columns * rows => {
+                            let array = double_array(&v[..rows], &values, next);
+                            next += rows;
+                            v.clear();
+                            array
+                        }
+                        other => other.take_array(rows, capacity, pool),
+                    })
+                    .collect()
+            }
+            None => self
+                .cols
+                .iter_mut()
+                .map(|c| c.take_array(rows, capacity, pool))
+                .collect(),
+        };
         self.rows = 0;
         let options = RecordBatchOptions::new().with_row_count(Some(rows));
         Ok(RecordBatch::try_new_with_options(
@@ -396,6 +442,62 @@ impl ColumnBuilder {
         self.cols.iter_mut().for_each(Column::clear);
         Ok(r)
     }
+}
+
+/// The smallest batch (bytes of DOUBLE values) that [`ColumnBuilder::packed`] packs: one
+/// huge page. Below it the columns go to Arrow as they are.
+pub const PACK_MIN_BYTES: usize = HUGE_PAGE;
+
+/// The size of a transparent huge page on x86-64 and (with 4 KiB base pages) aarch64.
+const HUGE_PAGE: usize = 2 << 20;
+
+/// The first `rows` values of as many of the first DOUBLE columns as fit in whole huge pages
+/// (less than one column's bytes short of them), one after the other in column order, in an
+/// anonymous mapping advised for huge pages (its length a multiple of [`HUGE_PAGE`], so that
+/// the kernel aligns it and no huge page is faulted in for a few bytes), and how many
+/// columns that is. The rest keep their own buffers (with 16384 rows, 16 columns fill 2 MiB
+/// exactly). `None` for a batch smaller than [`PACK_MIN_BYTES`], or when the mapping fails
+/// (the caller then hands over every column's own buffer).
+fn pack_doubles(cols: &[Column], rows: usize) -> Option<(Buffer, usize)> {
+    let doubles = cols
+        .iter()
+        .filter(|c| matches!(c, Column::Double(_)))
+        .count();
+    let column_bytes = rows.checked_mul(8)?;
+    let len = doubles.checked_mul(column_bytes)? / HUGE_PAGE * HUGE_PAGE;
+    if len < PACK_MIN_BYTES {
+        return None;
+    }
+    let packed = len / column_bytes;
+    if packed == 0 {
+        return None;
+    }
+    let bytes = packed * column_bytes;
+    let mut map = memmap2::MmapOptions::new().len(len).map_anon().ok()?;
+    // Advice only: where transparent huge pages are off (or on other systems), the mapping
+    // has base pages.
+    #[cfg(target_os = "linux")]
+    let _ = map.advise(memmap2::Advice::HugePage);
+    let values = cols.iter().filter_map(|c| match c {
+        Column::Double(v) => Some(&v[..rows]),
+        _ => None,
+    });
+    for (dst, v) in map[..bytes].chunks_exact_mut(column_bytes).zip(values) {
+        dst.copy_from_slice(v.to_byte_slice());
+    }
+    Some((Buffer::from(bytes::Bytes::from_owner(map)), packed))
+}
+
+/// The Arrow array of `v`, whose values are `values` from the `first`-th f64 on (a copy of
+/// `v`), with the nulls of `v` (NaN).
+fn double_array(v: &[f64], values: &Buffer, first: usize) -> ArrayRef {
+    let rows = v.len();
+    let valid = BooleanBuffer::collect_bool(rows, |i| !v[i].is_nan());
+    let nulls = (valid.count_set_bits() < rows).then(|| NullBuffer::new(valid));
+    Arc::new(Float64Array::new(
+        ScalarBuffer::new(values.clone(), first, rows),
+        nulls,
+    ))
 }
 
 fn new_column(t: &DataType, capacity: usize) -> Column {
@@ -645,7 +747,7 @@ pub fn evaluate_indices_until(
     }
     let batch_rows = batch_rows.max(1);
     let mut ev = PointEvaluator::new(scenario).with_stop(stop);
-    let mut b = ColumnBuilder::new(scenario, batch_rows.min(indices.len()));
+    let mut b = ColumnBuilder::new(scenario, batch_rows.min(indices.len())).packed();
     let mut out = Vec::with_capacity(indices.len().div_ceil(batch_rows));
     for chunk in indices.chunks(batch_rows) {
         for &i in chunk {

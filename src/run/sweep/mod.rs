@@ -279,6 +279,12 @@ pub struct SweepSummary {
 pub trait TableSink {
     /// The next rows (any number; the rows of one chunk).
     fn write_batch(&mut self, batch: &RecordBatch) -> std::io::Result<()>;
+    /// Whether the sink keeps the batches (an in-memory table) rather than writing and
+    /// dropping them: kept batches are built for keeping ([`ColumnBuilder::packed`]), the
+    /// value buffers of dropped ones go back to the workers ([`ColumnPool`]).
+    fn keeps_batches(&self) -> bool {
+        false
+    }
 }
 
 /// Collects the batches in memory.
@@ -286,6 +292,9 @@ impl TableSink for Vec<RecordBatch> {
     fn write_batch(&mut self, batch: &RecordBatch) -> std::io::Result<()> {
         self.push(batch.clone());
         Ok(())
+    }
+    fn keeps_batches(&self) -> bool {
+        true
     }
 }
 
@@ -335,9 +344,11 @@ pub const MAX_THREADS: usize = 1024;
 pub const TABLE_CHUNK_ROWS: u64 = 16384;
 
 /// The rows of [`run_table`]: one Arrow batch per chunk of [`TABLE_CHUNK_ROWS`], whose DOUBLE
-/// buffers come back to the builders through a [`ColumnPool`] once the batch is written.
+/// buffers come back to the builders through a [`ColumnPool`] once the batch is written, or,
+/// for a sink that keeps the batches, are packed for keeping ([`ColumnBuilder::packed`]).
 struct ArrowBatches {
     pool: std::sync::Arc<ColumnPool>,
+    keep: bool,
 }
 
 impl ChunkEncoder for ArrowBatches {
@@ -348,7 +359,12 @@ impl ChunkEncoder for ArrowBatches {
         TABLE_CHUNK_ROWS
     }
     fn builder(&self, scenario: &Scenario, rows: usize) -> ColumnBuilder {
-        ColumnBuilder::new(scenario, rows).with_pool(self.pool.clone())
+        let builder = ColumnBuilder::new(scenario, rows);
+        if self.keep {
+            builder.packed()
+        } else {
+            builder.with_pool(self.pool.clone())
+        }
     }
     fn encode(
         &self,
@@ -568,6 +584,7 @@ pub fn run_table(
     // The value buffers of written batches go back to the workers (see `ColumnPool`).
     let batches = ArrowBatches {
         pool: std::sync::Arc::new(ColumnPool::default()),
+        keep: sink.keeps_batches(),
     };
     run_encoded(
         scenario,
@@ -623,7 +640,8 @@ fn run_rows<E: ChunkEncoder>(
     };
     // CSV text and Parquet pages in chunks small enough for a worker's reused buffers to stay
     // in its cache (46 columns × 2048 rows of doubles are 0.75 MB; 8192 rows cost the Parquet
-    // sweep ~15 % more CPU in an A/B on 10⁶ rows); the encoder says (an in-memory table,
+    // sweep ~15 % more CPU in an A/B on 10⁶ rows with an earlier encoder, 2 % with today's:
+    // see `ParquetChunks::ROWS`); the encoder says (an in-memory table,
     // whose buffers are kept, takes `TABLE_CHUNK_ROWS`); bare evaluation in bigger ones.
     let chunk: u64 = match rows {
         Rows::None => 8192,
