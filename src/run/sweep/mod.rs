@@ -581,7 +581,8 @@ pub fn run_table(
     sink: &mut dyn TableSink,
     progress: &dyn Progress,
 ) -> Result<SweepSummary, SweepError> {
-    // The value buffers of written batches go back to the workers (see `ColumnPool`).
+    // The value buffers of written batches go back to the workers (see `ColumnPool`); kept
+    // ones stay where they are.
     let batches = ArrowBatches {
         pool: std::sync::Arc::new(ColumnPool::default()),
         keep: sink.keeps_batches(),
@@ -592,7 +593,9 @@ pub fn run_table(
         &batches,
         &mut |batch| {
             let written = sink.write_batch(&batch).map_err(SweepError::Write);
-            batches.pool.give(batch);
+            if !batches.keep {
+                batches.pool.give(batch);
+            }
             written
         },
         progress,
