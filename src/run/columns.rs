@@ -491,13 +491,16 @@ fn pack_doubles(cols: &[Column], rows: usize) -> Option<(Buffer, usize)> {
 /// The Arrow array of `v`, whose values are `values` from the `first`-th f64 on (a copy of
 /// `v`), with the nulls of `v` (NaN).
 fn double_array(v: &[f64], values: &Buffer, first: usize) -> ArrayRef {
-    let rows = v.len();
-    let valid = BooleanBuffer::collect_bool(rows, |i| !v[i].is_nan());
-    let nulls = (valid.count_set_bits() < rows).then(|| NullBuffer::new(valid));
     Arc::new(Float64Array::new(
-        ScalarBuffer::new(values.clone(), first, rows),
-        nulls,
+        ScalarBuffer::new(values.clone(), first, v.len()),
+        nan_nulls(v),
     ))
+}
+
+/// The validity of a DOUBLE column's values (NaN is a null); `None` where none is null.
+fn nan_nulls(v: &[f64]) -> Option<NullBuffer> {
+    let valid = BooleanBuffer::collect_bool(v.len(), |i| !v[i].is_nan());
+    (valid.count_set_bits() < v.len()).then(|| NullBuffer::new(valid))
 }
 
 fn new_column(t: &DataType, capacity: usize) -> Column {
@@ -554,8 +557,7 @@ impl Column {
                     None => Vec::with_capacity(capacity),
                 };
                 let v = std::mem::replace(v, fresh);
-                let valid = BooleanBuffer::collect_bool(rows, |i| !v[i].is_nan());
-                let nulls = (valid.count_set_bits() < rows).then(|| NullBuffer::new(valid));
+                let nulls = nan_nulls(&v[..rows]);
                 Arc::new(Float64Array::new(ScalarBuffer::from(v), nulls))
             }
             Column::Bool(v) => {
