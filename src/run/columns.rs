@@ -19,7 +19,8 @@
 //! The builder is written for the sweep's workers: one `Vec` per column, reserved for a chunk
 //! of rows up front, so that adding a point does not allocate; a double column keeps NaN for
 //! a null until [`ColumnBuilder::finish`] derives its validity bitmap in one pass and hands the
-//! values to Arrow without a copy. The value buffers of a finished batch can come back to the
+//! values to Arrow (without a copy, but for the packed batches below). The value buffers of a
+//! finished batch can come back to the
 //! builders through a [`ColumnPool`] once the batch is written (fresh buffers for every chunk
 //! cost page faults and the kernel's zeroing of every 4 KiB page), or, for batches that are
 //! kept (an in-memory table for Python), be copied into one allocation on transparent huge
