@@ -889,3 +889,45 @@ fn a_refined_distinct_list_is_refilled_to_top_from_the_next_starts() {
     ]);
     assert_eq!(v["weighted_lambda_min"].as_f64(), Some(value(&rows[3], w)));
 }
+
+/// Sweep values are listed in the order the `[sweep]` declares them (the grid's and the CSV
+/// columns' order), not by name: in `analyze` text and JSON `point`, and in the sweep summary.
+#[test]
+fn sweep_values_are_listed_in_declaration_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = JOINT_ANGLE.replacen(
+        "mode = { values = [\"sliding\", \"rolling\"] }\ntheta = { from = \"pi/12\", to = \"5*pi/12\", steps = 361 }\n",
+        "theta = { from = \"pi/12\", to = \"5*pi/12\", steps = 361 }\nmode = { values = [\"sliding\", \"rolling\"] }\n",
+        1,
+    );
+    assert_ne!(text, JOINT_ANGLE);
+    let toml = write(dir.path(), "t.toml", &text);
+    let toml = toml.to_str().unwrap();
+    let v = json(&["analyze", toml, "--index", "1", "--format", "json"]);
+    let keys: Vec<&str> = v["point"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(keys, ["theta", "mode"]);
+    assert_eq!(v["point"]["mode"], "rolling");
+    let (out, _) = run(&["analyze", toml, "--index", "1"]);
+    assert!(
+        out.contains("grid point 1: theta = 0.261799387799, mode = \"rolling\""),
+        "{out}"
+    );
+    let csv = dir.path().join("t.csv");
+    let (summary, _) = run(&["sweep", toml, "-o", csv.to_str().unwrap()]);
+    let first = summary
+        .lines()
+        .find(|l| l.trim_start().starts_with("1. index"))
+        .unwrap();
+    let (t, m) = (
+        first.find("theta = ").unwrap(),
+        first.find("mode = ").unwrap(),
+    );
+    assert!(t < m, "{first}");
+    let header = std::fs::read_to_string(&csv).unwrap();
+    assert!(header.starts_with("index,theta,mode,"), "{header:.40}");
+}
