@@ -17,7 +17,9 @@
 //!
 //! The energy is `U(ε) = Σ U_i + U_g` with `U_g = −m g·Δp_g` (`docs/conventions.md#gravity`).
 //! The torques τ come from a numerical derivative of the forward kinematics; G and H of the
-//! summed energy from central differences with Ridders' extrapolation (`ridders`). Nothing
+//! summed energy from central differences with Ridders' extrapolation (`ridders`; with a
+//! finger near a singularity, checked against the differences of the steps below its bend
+//! alone, [`AGREEMENT`]). Nothing
 //! here uses the derivative code of the analytic routes: it shares only the forward kinematics
 //! and the frames. Units: m, rad, N.
 //!
@@ -101,6 +103,13 @@ pub enum ExactError {
 /// sliding fingers gave differences up to 4e-4 under it, against up to 1.05 before the check
 /// was made; elsewhere it is pessimistic, so it decides nothing for other grasps.)
 pub const RESOLUTION: f64 = 1e-6;
+
+/// How far apart (over H's largest entry) the differences from all steps and those from the
+/// steps below the bend may be for a grasp with a finger near a singularity to count as
+/// resolved (see [`exact_stiffness`]). Below the bend rounding is larger: on the random n-joint
+/// grasps of the tests the two were up to 1.1e-5 apart where the first agreed with the analytic
+/// H to 1e-6; on the grasp that needed the check, 1.4e-1.
+pub const AGREEMENT: f64 = 1e-4;
 
 /// The most joints of a finger the exact route evaluates: with 16 an `analyze --verify` takes a
 /// few seconds, with 40 minutes (the free joints' Hessians are numerical).
@@ -602,19 +611,33 @@ pub fn exact_stiffness(
         let dp = object0.apply_dir(Vec2::new(eps.x, eps.y) + rot_minus_identity(eps.z, com));
         Ok(u - weight.dot(&dp))
     };
-    let (g, h, error) = ridders(
-        &energy,
-        ell,
-        bend,
-        rho,
-        ExactError::NoConvergence {
-            finger: 0,
-            eps: [0.0; 3],
-        },
-    )?;
+    let no_convergence = ExactError::NoConvergence {
+        finger: 0,
+        eps: [0.0; 3],
+    };
+    let near_singular = prepared.iter().any(|f| f.near_singular);
+    let (g, h, error) = ridders(&energy, ell, bend, rho, no_convergence.clone(), false)?;
     let estimate = error / h.amax();
-    if estimate > RESOLUTION && prepared.iter().any(|f| f.near_singular) {
-        return Err(ExactError::Unresolved { estimate });
+    if near_singular {
+        if estimate > RESOLUTION {
+            return Err(ExactError::Unresolved { estimate });
+        }
+        // The same differences from the steps below the bend only. Above it a nearly straight
+        // finger's energy can be another smooth function, whose differences agree with each
+        // other (an optimistic error estimate) on a wrong second derivative: a sliding finger
+        // at q2 = 0.0024 rad (bending on 17 nm) beside a stiff rolling one gave H_xx 1.2e5 N/m
+        // too large, estimated to 2e-7 of H. Where the two disagree, H is not resolved.
+        let below = ridders(&energy, ell, bend, rho, no_convergence, true);
+        let apart = match below {
+            Ok((_, hb, _)) => (hb - h).amax() / h.amax(),
+            Err(ExactError::NoConvergence { .. }) => f64::INFINITY,
+            Err(e) => return Err(e),
+        };
+        if apart.is_nan() || apart > AGREEMENT {
+            return Err(ExactError::Unresolved {
+                estimate: apart.max(estimate),
+            });
+        }
     }
     Ok((g, h))
 }
@@ -623,16 +646,19 @@ pub fn exact_stiffness(
 /// Richardson (Neville) tableau per entry, keeping the estimate with the smallest error
 /// estimate (Ridders' method); `ell` is the length scale (m) where the steps start, `bend` the
 /// shortest length on which the contact's kinematics bend (m), `rho` the lever arm (m) that
-/// turns it into a rotation step. A step whose energy cannot be evaluated (a constraint that
-/// does not converge that far from the initial grasp) starts the tableau lower; where no
-/// entry could be estimated, the last such error (or `no_convergence`) is returned. Also
-/// returns the largest error estimate of an entry of H.
+/// turns it into a rotation step; with `below_bend` only the steps at or below 2e-2·bend are
+/// taken (none where the 9 + log2(ell/bend) levels, at most 40, do not reach it). A step
+/// whose energy cannot be evaluated (a constraint that does not converge that far from the
+/// initial grasp) starts the tableau lower; where no entry could be estimated, the last such
+/// error (or `no_convergence`) is returned. Also returns the largest error estimate of an
+/// entry of H.
 fn ridders<E>(
     energy: &dyn Fn(&Vec3) -> Result<f64, E>,
     ell: f64,
     bend: f64,
     rho: f64,
     no_convergence: E,
+    below_bend: bool,
 ) -> Result<(Vec3, Mat3, f64), E> {
     // Nine halvings below 2e-2·ell, more where the contact bends on a shorter length, down to
     // 2e-2·bend/2⁸ (at most 40 levels).
@@ -678,7 +704,14 @@ fn ridders<E>(
     let mut stale = [0usize; 9];
     let mut prev: Option<Vec<[f64; 9]>> = None;
     let mut last_error = None;
-    for level in 0..levels {
+    let first = if below_bend {
+        (0..levels)
+            .find(|&l| h0 / 2f64.powi(l as i32) <= 2e-2 * bend)
+            .unwrap_or(levels)
+    } else {
+        0
+    };
+    for level in first..levels {
         if prev.is_some() && stale.iter().all(|&s| s >= STALE) {
             break;
         }

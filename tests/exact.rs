@@ -368,6 +368,73 @@ fn nearly_straight_fingers_agree_with_the_exact_route() {
     }
 }
 
+/// A nearly straight sliding finger (q2 = 0.0024 rad, its contact equations bending on 17 nm)
+/// beside a stiff rolling one: the exact route either resolves H and agrees with the analytic
+/// one, or says it cannot resolve it; it never reports a difference that is its own rounding.
+/// (Its differences at steps above the bend agreed with each other on an H_xx 1.2e5 N/m too
+/// large, estimated to 0.2 N/m: `analyze --verify` said 1.37e-1 where the analytic H is right.)
+#[test]
+fn a_finger_too_near_straight_is_said_unresolved_not_different() {
+    let text = r#"name = "nearly_straight_slider"
+
+[[finger]]
+name = "f1"
+links = [0.029019004394400416, 0.03242366543079867]
+angles = [2.3174373741728527, 0.12291270563659988]
+tip_radius = 0.0055364261680837445
+stiffness = [0.4101057281062734, 17.945038851431878]
+force = [5.512201118839349, 0]
+[finger.contact]
+point = [0.04736928685467719, 0]
+normal = 0
+curvature = -133.7925227393429
+mode = "rolling"
+
+[[finger]]
+name = "f2"
+links = [0.05278536332877308, 0.026380541476379096]
+angles = [-2.6763927932335894, 0.0024281387054860713]
+tip_radius = 0.019454503812221184
+stiffness = [56.57276246249226, 91.82661478848577]
+force = [-5.512201118839349, 0]
+[finger.contact]
+point = [-0.04736928685467719, 0]
+normal = "pi"
+curvature = 159.39203053354538
+mode = "sliding"
+"#;
+    let s = common::scenario(text);
+    let mut ev = PointEvaluator::new(&s);
+    assert_eq!(ev.evaluate(0).status, Status::Ok);
+    let grasp = ev.grasp().clone();
+    let mut a = Analysis::default();
+    analyze_into(&grasp, &Vec3::repeat(1.0), &mut a);
+    let h = a.h.expect("H");
+    // An independent route: each finger's energy under a translation of the object (a tip
+    // circle on the object's osculating circle by 2R inverse kinematics, the contact angle
+    // minimised for the slider, the rolling constraint solved for the other) in 60-digit
+    // arithmetic (mpmath), second differences at 1e-10…1e-12 m: H_xx = 829734.60732 +
+    // 41294.53822 N/m, H_yy = 589538.06507 N/m.
+    for (got, want) in [(h[(0, 0)], 871_029.145_539), (h[(1, 1)], 589_538.065_074)] {
+        assert!((got - want).abs() < 1e-9 * want, "{got} against {want}");
+    }
+    let stiffness: Vec<DMatrix<f64>> = a
+        .fingers()
+        .iter()
+        .map(|f| f.joint_stiffness.clone())
+        .collect();
+    match exact_stiffness(&grasp, &stiffness) {
+        Ok((_, he)) => {
+            let d = max_rel_diff(&h, &he);
+            assert!(d < TOL, "the exact route says {d:e} for an H that is right");
+        }
+        Err(graspopt::exact::ExactError::Unresolved { estimate }) => {
+            assert!(estimate > graspopt::exact::RESOLUTION, "{estimate}");
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
 #[test]
 fn a_finger_beyond_the_exact_routes_joints_is_said_not_checked() {
     // Example 1 with finger 1 split into n equal links: up to `MAX_EXACT_JOINTS` the exact
