@@ -108,7 +108,7 @@ pub const RESOLUTION: f64 = 1e-6;
 /// steps below the bend may be for a grasp with a finger near a singularity to count as
 /// resolved (see [`exact_stiffness`]). Below the bend rounding is larger: on the random n-joint
 /// grasps of the tests the two were up to 1.1e-5 apart where the first agreed with the analytic
-/// H to 1e-6; on the grasp that needed the check, 1.4e-1.
+/// H to 1e-6; on the grasp that needed the check 1.9e-2 (the first 1.4e-1 off the analytic H).
 pub const AGREEMENT: f64 = 1e-4;
 
 /// The most joints of a finger the exact route evaluates: with 16 an `analyze --verify` takes a
