@@ -627,12 +627,9 @@ pub fn exact_stiffness(
         // other (an optimistic error estimate) on a wrong second derivative: a sliding finger
         // at q2 = 0.0024 rad (bending on 17 nm) beside a stiff rolling one gave H_xx 1.2e5 N/m
         // too large, estimated to 2e-7 of H. Where the two disagree, H is not resolved.
-        let below = ridders(&energy, ell, bend, rho, no_convergence, true);
-        let apart = match below {
-            Ok((_, hb, _)) => (hb - h).amax() / h.amax(),
-            Err(ExactError::NoConvergence { .. }) => f64::INFINITY,
-            Err(e) => return Err(e),
-        };
+        // (The energy fails only by not converging: such steps cannot confirm H either.)
+        let apart = ridders(&energy, ell, bend, rho, no_convergence, true)
+            .map_or(f64::INFINITY, |(_, hb, _)| (hb - h).amax() / h.amax());
         if apart.is_nan() || apart > AGREEMENT {
             return Err(ExactError::Unresolved {
                 estimate: apart.max(estimate),
