@@ -497,3 +497,107 @@ fn merged_refined_lists_show_each_refined_point_once() {
         }
     }
 }
+
+/// Two rolling contacts on an ellipse, at the fractions `s1` and `s2` of its perimeter near its
+/// two ends, forces by `min_norm`: λ_min has a ridge along the symmetric placements
+/// (s2 − 0.5 = −s1, a kink across it where the assigned forces change branch) and rises along
+/// it to its maximum near (−5.2e-4, 0.50052), inside the boxes of the grid points (0, 0.5) and
+/// (0, 0.525). Coordinate line searches stop wherever they first meet the ridge.
+const RIDGE: &str = r#"
+name = "ridge"
+[object]
+density = 10
+[object.shape]
+type = "ellipse"
+semi_axes = [0.025, 0.018]
+
+[sweep]
+s1 = { from = -0.05, to = 0.05, steps = 5 }
+s2 = { from = 0.45, to = 0.55, steps = 5 }
+
+[select]
+top = 4
+refine = true
+
+[forces]
+assign = "min_norm"
+grip = 1
+
+[[finger]]
+name = "r"
+links = [0.03, 0.03]
+angles = ["pi/4", "pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+[finger.contact]
+at = "s1"
+mode = "rolling"
+friction = 0.5
+
+[[finger]]
+name = "l"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+[finger.contact]
+at = "s2"
+mode = "rolling"
+friction = 0.5
+"#;
+
+#[test]
+fn refinement_climbs_a_ridge_oblique_to_the_variables_to_its_maximum() {
+    let rows = parse_vars(&sweep_best(RIDGE, &[]), &["s1", "s2"]);
+    let scenario: Scenario = common::scenario(RIDGE);
+    let mut ev = PointEvaluator::new(&scenario);
+    let mut score = |x: &[f64]| {
+        let a = ev.evaluate_values(x);
+        assert_eq!(a.status, Status::Ok, "{x:?}");
+        a.weighted_lambda_min.unwrap()
+    };
+    let (best, f) = (rows[0].0, rows[0].1);
+    assert!((score(&best) - f).abs() <= 1e-15 * f, "{best:?}: {f}");
+    // A local maximum: no straight line from it rises, in 16 directions (the ridge's tangent,
+    // 3π/4, among them) and at steps from 1e-6 to 1e-3 of the grid step (0.025), by more than
+    // 1e-9 of the objective. The coordinate search's point (−1.0e-4, 0.5001) rises by 6e-6.
+    for k in 0..16 {
+        let t = k as f64 * PI / 8.0;
+        for h in [2.5e-8, 2.5e-7, 2.5e-6, 2.5e-5] {
+            let x = [best[0] + h * t.cos(), best[1] + h * t.sin()];
+            let g = score(&x);
+            assert!(
+                g <= f * (1.0 + 1e-9),
+                "at {x:?} (direction {k}π/8, step {h}) the objective is {g}, above the refined {f} at {best:?}"
+            );
+        }
+    }
+    // Both grid points whose boxes hold the maximum reach it and count as one: index 12
+    // (0, 0.5) is listed, 13 (0, 0.525) is not.
+    let indices: Vec<u64> = rows.iter().map(|r| r.2).collect();
+    assert_eq!(indices[0], 12, "{indices:?}");
+    assert!(!indices.contains(&13), "{indices:?}");
+}
+
+/// The best list's rows as (values of `vars`, weighted λ_min, index).
+fn parse_vars(bytes: &[u8], vars: &[&str]) -> Vec<([f64; 2], f64, u64)> {
+    let mut r = csv::Reader::from_reader(bytes);
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (a, b, w, i) = (
+        col(vars[0]),
+        col(vars[1]),
+        col("weighted_lambda_min"),
+        col("index"),
+    );
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            (
+                [rec[a].parse().unwrap(), rec[b].parse().unwrap()],
+                rec[w].parse().unwrap(),
+                rec[i].parse().unwrap(),
+            )
+        })
+        .collect()
+}

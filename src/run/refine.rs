@@ -16,8 +16,23 @@
 //! whose status is not `ok` (or whose objective is not finite) counts as −∞, the worst value; a
 //! move is accepted only when it raises the objective strictly, so the refined value is never
 //! below the start's. On a smooth maximum the objective is then within 1e-9 relative of the
-//! local maximum along every variable; where λ_min has a kink that no coordinate direction
-//! climbs (two eigenvalues crossing along a diagonal), coordinate search stops at the kink.
+//! local maximum along every variable.
+//!
+//! Ridges: λ_min falls off linearly on both sides of a curve where the assigned forces change
+//! branch (or two eigenvalues cross). Where such a ridge runs obliquely to the variables, every
+//! coordinate line search from a point on it falls, and coordinate search stops wherever it
+//! first met the ridge (6e-6 below the maximum, relative, on the ellipse of
+//! `tests/refine.rs`). So once the cycles converge, every variable is tested for a kink
+//! ([`on_kink`]: the drop a step away is twice the drop half a step away, not four times), each
+//! pair of variables with a kinked one for a rise in their plane ([`rises_obliquely`]), and
+//! where it rises the pair is maximised together ([`pair_search`]): Brent over one variable,
+//! each trial scored by Brent's maximum over the other, which lands on the ridge, so the outer
+//! search climbs along it; then the cycles start again. With two variables that is the box's
+//! local maximum to the 1e-9 of a smooth one; with more, pairs are cycled (block ascent along
+//! the ridge), which can stop where several ridges meet. A pair search costs a few thousand
+//! evaluations and the tests a few dozen, paid only at a converged point: refining the best
+//! lists of the shipped fixtures takes as long as before (their optima lie on the borders of
+//! their boxes or off any ridge).
 //!
 //! Written here rather than taken from a crate: argmin's Brent and golden-section solvers work
 //! on one variable through its `Executor` with boxed state and no way to seed the start point
@@ -29,7 +44,8 @@
 //! With `[select] robust` the maximised score is `robust_objective` ([`crate::run::robust`]), the
 //! ranking's score ([`Scenario::rank_score`]): a piecewise function of the variables (its
 //! minimum moves from one perturbation to another), which the same derivative-free search
-//! climbs without the 1e-9 guarantee of a smooth maximum.
+//! climbs without the 1e-9 guarantee of a smooth maximum (by the cycles of line searches alone:
+//! each evaluation there is a set of perturbed points, too many for the pair searches).
 
 use crate::analysis::Analysis;
 use crate::model::status::Status;
@@ -53,6 +69,18 @@ const MAX_CYCLES: usize = 100;
 
 /// At most this many iterations of one Brent line search.
 const MAX_ITER: usize = 200;
+
+/// At most this many rounds of pair searches along ridges per point (each after the line
+/// searches have converged).
+const MAX_RIDGE_CYCLES: usize = 20;
+
+/// The step (a fraction of the variable's search interval) at which [`on_kink`] compares the
+/// objective's drop with the drop at half the step.
+const KINK_STEP: f64 = 1e-4;
+
+/// A drop at the full step below this multiple of the drop at half the step is linear: a kink
+/// (a smooth maximum gives 4, a kink 2).
+const KINK_RATIO: f64 = 3.0;
 
 /// The value of `objective` for an analysed point: `None` where the point does not count
 /// (status not `ok`, or no finite value). Greater is better. A new objective plugs in here.
@@ -257,30 +285,217 @@ fn refine_point(ev: &mut PointEvaluator<'_>, start: u64, vars: &mut [f64], f0: f
             intervals.push((k, iv));
         }
     }
-    let mut trial = vars.to_vec();
+    // The ranking's score: the objective, or `robust_objective` with `robust`.
+    let mut score = |x: &[f64]| {
+        scenario
+            .rank_score(ev.evaluate_values(x))
+            .unwrap_or(f64::NEG_INFINITY)
+    };
+    // Ridges are followed for the objectives that promise the local maximum (not for a robust
+    // score, whose every evaluation is a set of perturbed points; the contract waives it).
+    let ridges = intervals.len() >= 2 && scenario.robust().is_none();
     let mut best = f0;
+    let mut ridge_rounds = 0;
     for _ in 0..MAX_CYCLES {
         let before = best;
-        for &(k, (a, b)) in &intervals {
-            trial.copy_from_slice(vars);
-            let mut f = |t: f64| {
-                trial[k] = t;
-                // The ranking's score: the objective, or `robust_objective` with `robust`.
-                scenario
-                    .rank_score(ev.evaluate_values(&trial))
-                    .unwrap_or(f64::NEG_INFINITY)
-            };
-            let (t, ft) = brent_max(&mut f, a, b, vars[k], best);
-            if ft > best {
-                vars[k] = t;
-                best = ft;
+        best = coordinate_cycle(&mut score, vars, &intervals, best);
+        let tol = CYCLE_TOL * best.abs().max(f64::MIN_POSITIVE);
+        if best - before > tol {
+            continue;
+        }
+        // The line searches have converged: a ridge is all that can still rise.
+        if !ridges || ridge_rounds == MAX_RIDGE_CYCLES {
+            break;
+        }
+        ridge_rounds += 1;
+        let before = best;
+        let kinked: Vec<bool> = intervals
+            .iter()
+            .map(|&(k, iv)| on_kink(&mut score, vars, k, iv, best))
+            .collect();
+        for p in 0..intervals.len() {
+            for q in p + 1..intervals.len() {
+                if (kinked[p] || kinked[q])
+                    && rises_obliquely(&mut score, vars, intervals[p], intervals[q], best)
+                {
+                    best = pair_search(&mut score, vars, intervals[p], intervals[q], best);
+                }
             }
         }
-        if best - before <= CYCLE_TOL * best.abs().max(f64::MIN_POSITIVE) {
+        if best - before <= tol {
             break;
         }
     }
     best
+}
+
+/// One cycle of line searches, one variable after the other; returns the objective reached.
+fn coordinate_cycle(
+    score: &mut dyn FnMut(&[f64]) -> f64,
+    vars: &mut [f64],
+    intervals: &[(usize, (f64, f64))],
+    mut best: f64,
+) -> f64 {
+    let mut trial = vars.to_vec();
+    for &(k, (a, b)) in intervals {
+        trial.copy_from_slice(vars);
+        let mut f = |t: f64| {
+            trial[k] = t;
+            score(&trial)
+        };
+        let (t, ft) = brent_max(&mut f, a, b, vars[k], best);
+        if ft > best {
+            vars[k] = t;
+            best = ft;
+        }
+    }
+    best
+}
+
+/// Whether the objective has a kink across variable `k` at `vars` (where it is `f`): it falls
+/// off linearly rather than quadratically on both sides inside the interval, the drop at a
+/// step of [`KINK_STEP`] of the interval at least [`KINK_RATIO`] times the drop at half that
+/// step on the side that falls least. A line search cannot leave such a point along `k`, but
+/// the objective may still rise along a ridge that runs obliquely to the coordinates.
+fn on_kink(
+    score: &mut dyn FnMut(&[f64]) -> f64,
+    vars: &[f64],
+    k: usize,
+    (a, b): (f64, f64),
+    f: f64,
+) -> bool {
+    let h = KINK_STEP * (b - a);
+    let mut trial = vars.to_vec();
+    let mut drop = |t: f64| -> Option<f64> {
+        (a..=b).contains(&t).then(|| {
+            trial[k] = t;
+            f - score(&trial)
+        })
+    };
+    let x = vars[k];
+    // The side that falls least (a side outside the interval does not count).
+    let least = |d: [Option<f64>; 2]| d.into_iter().flatten().reduce(f64::min);
+    let (Some(full), Some(half)) = (
+        least([drop(x + h), drop(x - h)]),
+        least([drop(x + 0.5 * h), drop(x - 0.5 * h)]),
+    ) else {
+        return false;
+    };
+    // Linear: full = 2·half; quadratic: full = 4·half. Drops at rounding level say nothing.
+    let noise = 1e-13 * f.abs().max(f64::MIN_POSITIVE);
+    half > noise && full.is_finite() && full < KINK_RATIO * half
+}
+
+/// Whether the objective rises from `vars` (where it is `f`) along some direction in the plane
+/// of the variables of `p` and `q`, which their line searches cannot see: it is evaluated a
+/// step of [`KINK_STEP`] of the intervals away in 16 directions, then along the steepest ascent
+/// of the ridge model `f + min(g1·d, g2·d)` whose two gradients are read off the four one-sided
+/// slopes along the variables (paired by the slope along their diagonal), at that step and at
+/// a sixteenth of it. (The 16 directions miss an ascent in a cone narrower than π/8, as on a
+/// sharp ridge that rises slowly; the model's direction finds it.)
+fn rises_obliquely(
+    score: &mut dyn FnMut(&[f64]) -> f64,
+    vars: &[f64],
+    (i, (ai, bi)): (usize, (f64, f64)),
+    (j, (aj, bj)): (usize, (f64, f64)),
+    f: f64,
+) -> bool {
+    let noise = 1e-13 * f.abs().max(f64::MIN_POSITIVE);
+    let mut trial = vars.to_vec();
+    // The rise at `step` (a fraction of the intervals) along the unit direction (c, s), in
+    // units of the intervals; `None` outside the box.
+    let mut rise = |c: f64, s: f64, step: f64| -> Option<f64> {
+        let (x, y) = (
+            vars[i] + step * c * (bi - ai),
+            vars[j] + step * s * (bj - aj),
+        );
+        ((ai..=bi).contains(&x) && (aj..=bj).contains(&y)).then(|| {
+            trial[i] = x;
+            trial[j] = y;
+            score(&trial) - f
+        })
+    };
+    let mut around = [None; 16];
+    for (k, r) in around.iter_mut().enumerate() {
+        let t = k as f64 * std::f64::consts::PI / 8.0;
+        *r = rise(t.cos(), t.sin(), KINK_STEP);
+        if r.is_some_and(|r| r > noise) {
+            return true;
+        }
+    }
+    // One-sided slopes along +i, +j, −i, −j (directions 0, 4, 8, 12) and the diagonal (2).
+    let [Some(pi), Some(pj), Some(mi), Some(mj), Some(diag)] = [0, 4, 8, 12, 2].map(|k| around[k])
+    else {
+        return false;
+    };
+    // The pieces' slopes along i are {pi, −mi} (the smaller one seen going up, the larger
+    // going down), along j {pj, −mj}; along the diagonal the pairing (lo, lo)/(hi, hi) gives
+    // (pi + pj)/√2, the other min(pi − mj, pj − mi)/√2.
+    let same = (pi + pj) * std::f64::consts::FRAC_1_SQRT_2;
+    let crossed = (pi - mj).min(pj - mi) * std::f64::consts::FRAC_1_SQRT_2;
+    let (g1, g2) = if (diag - same).abs() <= (diag - crossed).abs() {
+        ([pi, pj], [-mi, -mj])
+    } else {
+        ([pi, -mj], [-mi, pj])
+    };
+    // The steepest ascent of min(g1·d, g2·d): the shortest vector of the segment g1–g2.
+    let e = [g2[0] - g1[0], g2[1] - g1[1]];
+    let ee = e[0] * e[0] + e[1] * e[1];
+    let t = if ee > 0.0 {
+        (-(g1[0] * e[0] + g1[1] * e[1]) / ee).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let m = [g1[0] + t * e[0], g1[1] + t * e[1]];
+    let n = m[0].hypot(m[1]);
+    n > 0.0
+        && [KINK_STEP, KINK_STEP / 16.0]
+            .into_iter()
+            .any(|step| rise(m[0] / n, m[1] / n, step).is_some_and(|r| r > noise))
+}
+
+/// Maximises over the two variables of `p` and `q` together, the others fixed: Brent's search
+/// over q's interval, each trial value of q scored by the maximum over p's interval (a second
+/// Brent search from p's current value). Where the objective has a ridge (a kink, such as a
+/// change of the forces' active constraints, along a curve oblique to both variables), the
+/// inner search lands on the ridge and the outer one climbs along it, which coordinate search
+/// cannot. Returns the objective reached and leaves the point in `vars` when it is better.
+fn pair_search(
+    score: &mut dyn FnMut(&[f64]) -> f64,
+    vars: &mut [f64],
+    (i, (ai, bi)): (usize, (f64, f64)),
+    (j, (aj, bj)): (usize, (f64, f64)),
+    best: f64,
+) -> f64 {
+    let mut trial = vars.to_vec();
+    let xi0 = vars[i];
+    let mut found = (vars[i], vars[j], best);
+    let mut along = |xj: f64| -> f64 {
+        trial[j] = xj;
+        trial[i] = xi0;
+        let start = score(&trial);
+        let (xi, fi) = brent_max(
+            &mut |xi| {
+                trial[i] = xi;
+                score(&trial)
+            },
+            ai,
+            bi,
+            xi0,
+            start,
+        );
+        if fi > found.2 {
+            found = (xi, xj, fi);
+        }
+        fi
+    };
+    let f0 = along(vars[j]);
+    brent_max(&mut along, aj, bj, vars[j], f0);
+    if found.2 > best {
+        vars[i] = found.0;
+        vars[j] = found.1;
+    }
+    found.2.max(best)
 }
 
 /// Refines the points of a best list one start at a time (best first, as the sweep ranks them)
