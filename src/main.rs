@@ -190,6 +190,10 @@ enum Command {
     Check {
         /// Scenario file (TOML).
         file: PathBuf,
+        /// Also print the scenario's warnings (a sweep variable that no value uses) to stderr;
+        /// without it a valid file prints nothing at all.
+        #[arg(long)]
+        warnings: bool,
     },
 }
 
@@ -296,7 +300,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             commands::merge_best(&inputs, &output, top, by.as_deref(), scenario.as_ref())
                 .map(|_| ())
         }
-        Command::Check { file } => commands::check(&file, &mut stderr),
+        Command::Check { file, warnings } => commands::check(&file, warnings, &mut stderr),
         Command::Outline {
             file,
             index,

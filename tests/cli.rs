@@ -456,7 +456,7 @@ fn select_writes_the_best_list_with_rank() {
 }
 
 #[test]
-fn unused_sweep_variable_warns() {
+fn unused_sweep_variable_warns_but_check_prints_nothing_without_warnings() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("unused.toml");
     let text = format!(
@@ -464,12 +464,26 @@ fn unused_sweep_variable_warns() {
         std::fs::read_to_string("scenarios/paper_ex1_rolling.toml").unwrap()
     );
     std::fs::write(&path, text).unwrap();
+    let warns = |out: &std::process::Output| {
+        assert!(out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        err.contains("warning") && err.contains("`zeta`")
+    };
+    // `check` prints nothing else on success (the contract), not even on stderr.
     let out = graspopt().arg("check").arg(&path).output().unwrap();
-    assert!(out.status.success());
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("warning")
-            && String::from_utf8_lossy(&out.stderr).contains("`zeta`")
-    );
+    assert!(!warns(&out) && out.stdout.is_empty() && out.stderr.is_empty());
+    let out = graspopt()
+        .args(["check", "--warnings"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(warns(&out) && out.stdout.is_empty());
+    let out = graspopt()
+        .args(["analyze", "--format", "json"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(warns(&out));
 }
 
 #[test]

@@ -393,7 +393,13 @@ pub fn analyze(
         .map_err(|e| CommandError::io("<stdout>", e))
 }
 
-/// `graspopt check`: validates, prints nothing on success (warnings go to `err`).
-pub fn check(path: &Path, err: &mut dyn Write) -> Result<(), CommandError> {
-    load_warning(path, err).map(drop)
+/// `graspopt check`: validates and prints nothing on success (the contract's "nothing else"),
+/// the scenario's warnings only when `warnings` is set (to `err`); the other commands print
+/// them always.
+pub fn check(path: &Path, warnings: bool, err: &mut dyn Write) -> Result<(), CommandError> {
+    if warnings {
+        load_warning(path, err).map(drop)
+    } else {
+        load_text(path).map(drop)
+    }
 }
