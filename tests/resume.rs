@@ -382,6 +382,85 @@ fn resuming_a_finished_run_says_so_and_changes_nothing() {
     assert!(!partial(&out).exists());
 }
 
+/// `--resume` beside a finished `out` (no partial) that is not this run's table: exit 2, one
+/// line naming the file and `needle`, the file untouched and no partial made.
+fn finished_refused(file: &Path, out: &Path, extra: &[&str], needle: &str) {
+    let before = std::fs::read(out).expect("finished table");
+    let o = graspopt()
+        .arg("sweep")
+        .arg(file)
+        .arg("-o")
+        .arg(out)
+        .args(["--quiet", "--resume"])
+        .args(extra)
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "{}: --resume found this finished table, but it is not this run's",
+            out.display()
+        )) && stderr.contains(needle),
+        "expected `{needle}` in: {stderr}"
+    );
+    assert!(
+        std::fs::read(out).expect("table") == before,
+        "left untouched"
+    );
+    assert!(!partial(out).exists());
+}
+
+#[test]
+fn a_finished_table_of_another_run_is_not_taken_for_this_runs() {
+    // It was reported complete ("nothing to do", exit 0) whatever it held.
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (three, four) = (select_scenario(d, "3"), select_scenario(d, "4"));
+    for ext in ["csv", "parquet"] {
+        let out = d.join(format!("done.{ext}"));
+        sweep(&three, &out, &[]);
+        // Another scenario with the same columns (another force).
+        let another = if ext == "csv" {
+            "another scenario"
+        } else {
+            "its metadata `graspopt.scenario` differs"
+        };
+        finished_refused(&four, &out, &[], another);
+        // Resumed as a shard of the same scenario.
+        let shard = if ext == "csv" {
+            "was expected"
+        } else {
+            "its metadata `graspopt.shard`"
+        };
+        finished_refused(&three, &out, &["--shard", "2/3"], shard);
+        // The right run still finds it complete.
+        let stdout = sweep(&three, &out, &["--resume"]);
+        assert!(stdout.contains("nothing to do"), "{stdout}");
+    }
+    // A CSV cut after complete rows, and a file that is no table.
+    let out = d.join("done.csv");
+    let bytes = std::fs::read(&out).expect("csv");
+    let cut = bytes[..bytes.len() / 2]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .expect("a line");
+    let rows = bytes[..=cut].iter().filter(|&&b| b == b'\n').count() - 1;
+    std::fs::write(&out, &bytes[..=cut]).expect("write");
+    finished_refused(
+        &three,
+        &out,
+        &[],
+        &format!("it holds {rows} complete rows where the shard has"),
+    );
+    std::fs::write(&out, "garbage\n").expect("write");
+    finished_refused(&three, &out, &[], "header differs");
+    let out = d.join("done.parquet");
+    std::fs::write(&out, "garbage\n").expect("write");
+    finished_refused(&three, &out, &[], "no complete Parquet footer");
+}
+
 #[test]
 fn resume_without_a_partial_runs_the_sweep() {
     let dir = tempfile::tempdir().expect("tmp");

@@ -109,6 +109,17 @@ pub enum ResumeError {
     /// A Parquet partial whose row groups are not those of this shard's run.
     #[error("{0}")]
     RowGroups(String),
+    /// A finished table (no partial beside it, so `--resume` would keep it as it is) without
+    /// every row of the shard, or with bytes after them.
+    #[error(
+        "it holds {rows} complete rows where the shard has {expected}, or more bytes after them"
+    )]
+    Incomplete {
+        /// The complete rows read.
+        rows: u64,
+        /// The shard's rows.
+        expected: u64,
+    },
     /// The kept rows of a Parquet partial cannot be decoded.
     #[error("its kept rows cannot be read")]
     Parquet(#[source] parquet::errors::ParquetError),

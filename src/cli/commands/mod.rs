@@ -75,6 +75,15 @@ pub enum CommandError {
         /// Why.
         source: ResumeError,
     },
+    /// `--resume` found the finished table (no partial beside it) of another run (exit 2, or 1
+    /// for I/O); it is left untouched.
+    #[error("{file}: --resume found this finished table, but it is not this run's: {source} (remove it, or drop --resume to write it again)")]
+    Finished {
+        /// The table.
+        file: PathBuf,
+        /// What differs.
+        source: ResumeError,
+    },
     /// The best lists of `merge-best` do not make one ranking (exit 2, or 1 for I/O).
     #[error(transparent)]
     MergeBest(#[from] MergeBestError),
@@ -98,8 +107,12 @@ impl CommandError {
             CommandError::Resume {
                 source: ResumeError::Read(_),
                 ..
+            }
+            | CommandError::Finished {
+                source: ResumeError::Read(_),
+                ..
             } => 1,
-            CommandError::Resume { .. } => 2,
+            CommandError::Resume { .. } | CommandError::Finished { .. } => 2,
             CommandError::Io { .. } | CommandError::Sweep { .. } => 1,
             CommandError::MergeBest(e) => {
                 if e.is_io() {

@@ -192,6 +192,49 @@ pub(super) fn reopen_parquet_partial(
     Ok((file, w, kept))
 }
 
+/// Checks that `path`, a finished table that `--resume` leaves as it is (no partial beside
+/// it), is this run's: the checks a partial gets (header, or columns and metadata; contiguous
+/// indices; the first and last rows as the scenario computes them) and every row of the shard.
+/// A finished file of another scenario or shard was reported "complete; nothing to do".
+fn finished_is_this_runs(
+    scenario: &Scenario,
+    path: &Path,
+    format: TableFormat,
+    shard: Shard,
+    kv: Vec<(String, String)>,
+) -> Result<(), CommandError> {
+    use graspopt::run::resume::{rows_match_scenario, ResumeError};
+    let finished = |source| CommandError::Finished {
+        file: path.to_path_buf(),
+        source,
+    };
+    let mut file = std::fs::File::open(path).map_err(|e| CommandError::io(path, e))?;
+    let len = file
+        .metadata()
+        .map_err(|e| CommandError::io(path, e))?
+        .len();
+    let range = shard.range(scenario.len());
+    let expected = range.end - range.start;
+    let (rows, end) = match format {
+        TableFormat::Parquet => {
+            let kept = graspopt::run::parquet_out::scan_partial(&mut file, scenario, &kv, range, 0)
+                .map_err(finished)?;
+            (kept.rows, kept.end)
+        }
+        TableFormat::Csv => {
+            let pieces = 4 * rayon::current_num_threads();
+            let kept = graspopt::run::resume::scan_partial(&file, scenario, range, 0, pieces)
+                .map_err(finished)?;
+            rows_match_scenario(scenario, &kept.ends).map_err(finished)?;
+            (kept.rows, kept.bytes)
+        }
+    };
+    if rows != expected || end != len {
+        return Err(finished(ResumeError::Incomplete { rows, expected }));
+    }
+    Ok(())
+}
+
 /// `graspopt sweep`.
 pub fn sweep(
     path: &Path,
@@ -236,6 +279,11 @@ pub fn sweep(
         )));
     }
     if args.resume && !partial.exists() && csv_path.exists() {
+        let kv = graspopt::run::parquet_out::metadata_pairs(
+            &text,
+            (shard != Shard::ALL).then(|| shard.to_string()),
+        );
+        finished_is_this_runs(&scenario, &csv_path, format, shard, kv)?;
         return writeln!(
             out,
             "sweep {}: {} is complete (no {} to resume from); nothing to do",
