@@ -373,7 +373,10 @@ fn evaluate_gives_the_rows_of_any_indices_in_their_order() {
         *graspopt::run::columns::schema(&scenario)
     );
     let e = graspopt::run::columns::evaluate_indices(&scenario, &[3, 802], 8).unwrap_err();
-    assert_eq!(e.to_string(), "index 802 is outside the grid (0..802)");
+    assert_eq!(
+        e.to_string(),
+        "index 802 is outside the grid, which has 802 point(s): indices 0..=801"
+    );
 }
 
 #[test]

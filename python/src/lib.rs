@@ -336,7 +336,8 @@ fn flag(obj: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
 fn grid_index(item: &Bound<'_, PyAny>, len: u64) -> PyResult<u64> {
     let outside = |shown: String| {
         PyIndexError::new_err(format!(
-            "index {shown} is outside the grid, which has {len} point(s): indices 0..{len}"
+            "index {shown} is outside the grid, which has {len} point(s): indices 0..={}",
+            len.saturating_sub(1)
         ))
     };
     match item.extract::<i64>() {
@@ -512,7 +513,8 @@ impl Scenario {
         })?
         .map_err(|e| match e {
             EvaluateError::OutsideGrid { index, len } => PyIndexError::new_err(format!(
-                "index {index} is outside the grid, which has {len} point(s): indices 0..{len}"
+                "index {index} is outside the grid, which has {len} point(s): indices 0..={}",
+                len.saturating_sub(1)
             )),
             e => internal(&e),
         })?;

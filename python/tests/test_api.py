@@ -207,7 +207,8 @@ def test_analyze_flags_take_truth_values(ex1):
 
 def test_analyze_index_outside_the_grid(ex1):
     for bad in (20, -1, 2**70, -(2**70)):
-        with pytest.raises(IndexError, match="outside the grid"):
+        # The CLI's words: the grid of 20 points has the indices 0..=19.
+        with pytest.raises(IndexError, match=r"outside the grid, which has 20 point\(s\): indices 0\.\.=19$"):
             ex1.analyze(bad)
     with pytest.raises(TypeError):
         ex1.analyze(1.5)
@@ -236,7 +237,7 @@ def test_evaluate_empty_is_a_zero_row_table(ex1):
 def test_evaluate_index_errors(ex1):
     with pytest.raises(IndexError, match="-1"):
         ex1.evaluate([0, -1])
-    with pytest.raises(IndexError, match="20"):
+    with pytest.raises(IndexError, match=r"^index 20 is outside the grid, which has 20 point\(s\): indices 0\.\.=19$"):
         ex1.evaluate([20])
     with pytest.raises(IndexError):
         ex1.evaluate([2**64])

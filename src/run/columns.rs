@@ -773,7 +773,7 @@ pub fn evaluate_indices_until(
 #[non_exhaustive]
 pub enum EvaluateError {
     /// An index outside the grid.
-    #[error("index {index} is outside the grid (0..{len})")]
+    #[error("index {index} is outside the grid, which has {len} point(s): indices 0..={}", len.saturating_sub(1))]
     OutsideGrid {
         /// The index.
         index: u64,
