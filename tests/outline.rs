@@ -283,6 +283,46 @@ fn contact(text: &str, index: u64) -> ([f64; 2], f64, f64, Status) {
 
 /// `at = { piece | edge, t }` is `at = s` at the `s` the listing gives for it.
 #[test]
+fn a_path_s_last_piece_ends_at_1_and_does_not_wrap() {
+    // A half disc, drawn from its `M` point: the line, then the arc back to the start. The
+    // arc's summed length rounds past the perimeter, and its end was listed at s = 1.3e-16
+    // (start > end: the mark of the piece that wraps through s = 0, which a path has none of).
+    let text = r#"
+name = "half"
+[object]
+density = 2
+[object.shape]
+type = "path"
+svg = "M 0 0 L 20 0 A 10 10 0 0 1 0 0 Z"
+scale = 0.001
+[[finger]]
+name = "a"
+locator = true
+tip_radius = 0.001
+stiffness = { prismatic = [1000, 1000] }
+force = [1, 0]
+[finger.contact]
+at = 0.3
+mode = "rolling"
+friction = 0.5
+"#;
+    let o = outline_json(text, &[]);
+    assert_tiles(&o);
+    let pieces = o["pieces"].as_array().unwrap();
+    assert_eq!(kinds(&o), ["line", "arc"]);
+    let p = 0.02 + PI * 0.01;
+    assert!((f(&o["perimeter"]) - p).abs() <= 1e-15 * p);
+    assert_eq!(pt(&pieces[0]["s"]), [0.0, f(&pieces[1]["s"][0])]);
+    assert!((f(&pieces[1]["s"][0]) - 0.02 / p).abs() <= 1e-15);
+    assert_eq!(f(&pieces[1]["s"][1]), 1.0, "{}", pieces[1]);
+    // The text's `s to` and `to (m)` columns: 1 and the perimeter, not ~1e-16 and ~1e-18.
+    let t = outline_text(text);
+    let arc = t.lines().find(|l| l.trim_start().starts_with("1  arc")).unwrap();
+    let cols: Vec<&str> = arc.split_whitespace().collect();
+    assert_eq!((cols[3], cols[5]), ("1", "0.0514159265359"), "{t}");
+}
+
+#[test]
 fn at_by_piece_or_edge_is_at_s_on_the_listed_range() {
     for shape in [
         RECT,

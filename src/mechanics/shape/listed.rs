@@ -103,10 +103,13 @@ impl Span {
             .sum();
         let s0 = sigma / perimeter;
         let end_sigma = sigma + length;
-        let s1 = if end_sigma > perimeter {
-            (end_sigma - perimeter) / perimeter
+        // Whether it wraps is which pieces it holds, not its summed length: the last piece of a
+        // path ends at `s = 1` however the rounding of the lengths falls (it ended at 1.3e-16,
+        // listed as if it wrapped).
+        let s1 = if self.first + self.count > n {
+            ((end_sigma - perimeter) / perimeter).clamp(0.0, 1.0)
         } else {
-            end_sigma / perimeter
+            (end_sigma / perimeter).min(1.0)
         };
         PieceInfo {
             kind: self.kind,
