@@ -317,7 +317,10 @@ friction = 0.5
     assert_eq!(f(&pieces[1]["s"][1]), 1.0, "{}", pieces[1]);
     // The text's `s to` and `to (m)` columns: 1 and the perimeter, not ~1e-16 and ~1e-18.
     let t = outline_text(text);
-    let arc = t.lines().find(|l| l.trim_start().starts_with("1  arc")).unwrap();
+    let arc = t
+        .lines()
+        .find(|l| l.trim_start().starts_with("1  arc"))
+        .unwrap();
     let cols: Vec<&str> = arc.split_whitespace().collect();
     assert_eq!((cols[3], cols[5]), ("1", "0.0514159265359"), "{t}");
 }

@@ -181,7 +181,7 @@ impl OutlineReport {
             None => {
                 let _ = writeln!(
                     s,
-                    "mass       none (the scenario gives no `mass` or `density`)"
+                    "mass       none (no `mass`, and no `density` or `density = 0`: no mass)"
                 );
             }
         }

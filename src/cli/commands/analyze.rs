@@ -94,7 +94,7 @@ pub enum PointChoiceError {
         known: String,
     },
     /// The same name twice.
-    #[error("--set {name}=… is given twice")]
+    #[error("--set {name}=… is given twice: give each sweep variable once (the last one is not taken over the first)")]
     SetRepeated {
         /// The name.
         name: String,
