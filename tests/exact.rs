@@ -490,3 +490,94 @@ fn a_massless_far_centre_of_gravity_and_a_tiny_tip_offset_do_not_shrink_the_step
         assert!(d < TOL, "{name}: max_rel_diff = {d:e}");
     }
 }
+
+/// Example 1 with sliding contacts, forces ±3 N, finger f1 at q = (π/4, `q2`): as q2 → 0 the
+/// finger straightens (σ_min/σ_max of J_kf ≈ q2/2), `U_εε`, `U_εα` and `U_αα` grow like 1/q2²
+/// while H stays finite.
+fn straightening_slider(q2: f64) -> String {
+    format!(
+        r#"
+name = "straightening_slider"
+[[finger]]
+name = "f1"
+links = [0.03, 0.03]
+angles = ["pi/4", {q2:e}]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [3, 0]
+[finger.contact]
+point = [0.02, 0]
+normal = 0
+curvature = 100
+mode = "sliding"
+[[finger]]
+name = "f2"
+links = [0.03, 0.03]
+angles = ["3*pi/4", "-pi/2"]
+tip_radius = 0.005
+stiffness = [1, 1]
+force = [-3, 0]
+[finger.contact]
+point = [-0.02, 0]
+normal = "pi"
+curvature = 100
+mode = "sliding"
+"#
+    )
+}
+
+#[test]
+fn a_nearly_straight_sliding_finger_keeps_its_stiffness_and_its_equilibrium() {
+    // H of the grasp by an independent 90-digit evaluation (mpmath: each finger's energy with
+    // its contact constraint solved and the contact location minimised, differentiated at
+    // steps of 1e-34), at q2 = 1e-3 and 1e-8. The exact route of this crate cannot check
+    // these (it resolves H only to 2.7e-2 at 1e-3). Eq. (32) as written subtracted numbers of
+    // 1/q2² and gave H_xx = 691 N/m at 1e-7 and −3693 at 1e-8 (status ok), and the rounding of
+    // J_kf⁻ᵀ J_Lfᵀ f a residual of 5e-7 N at 1e-9 (`not_in_equilibrium`).
+    let reference: [(f64, [[f64; 3]; 3]); 2] = [
+        (
+            1e-3,
+            [
+                [721.1276182733285, -248.350750135267, -1.5117150697892385],
+                [-248.350750135267, -415.51725540525746, 0.1551722735336318],
+                [
+                    -1.5117150697892385,
+                    0.1551722735336318,
+                    -0.10155172554052574,
+                ],
+            ],
+        ),
+        (
+            1e-8,
+            [
+                [721.3186941452614, -248.58961918810115, -1.51410376031758],
+                [-248.58961918810115, -415.5172413793103, 0.15517241379310312],
+                [-1.51410376031758, 0.15517241379310312, -0.10155172413793104],
+            ],
+        ),
+    ];
+    for (q2, want) in reference {
+        let a = common::analyze(&straightening_slider(q2));
+        assert_eq!(a.status, Status::Ok, "q2 = {q2}");
+        let h = a.h.expect("H");
+        let want = Mat3::from_fn(|i, j| want[i][j]);
+        assert!(
+            max_rel_diff(&want, &h) <= 1e-12,
+            "q2 = {q2}: H = {h} against {want}"
+        );
+    }
+    // Down to q2 = 5.5e-12 (σ_min/σ_max ≈ 3e-12, above the 1e-12 of `singular`), H follows its
+    // limit linearly (H(q2) − H(1e-8) ≈ (q2 − 1e-8)·dH/dq2, dH_xx/dq2 ≈ −191 N/m/rad) and
+    // the residual stays at rounding.
+    let at_1e8 = common::analyze(&straightening_slider(1e-8)).h.unwrap();
+    for q2 in [1e-9, 1e-10, 1e-11, 5.5e-12] {
+        let a = common::analyze(&straightening_slider(q2));
+        assert_eq!(a.status, Status::Ok, "q2 = {q2}");
+        let h = a.h.expect("H");
+        assert!(
+            max_rel_diff(&at_1e8, &h) <= 1e-8,
+            "q2 = {q2}: H = {h} against {at_1e8} at 1e-8"
+        );
+        assert!(a.residual <= 1e-14, "q2 = {q2}: residual {}", a.residual);
+    }
+}

@@ -207,3 +207,25 @@ fn a_modal_overflow_is_counted_alike_with_and_without_a_table() {
     assert_eq!(counts[0], "status counts: invalid_input 1, ok 1");
     assert_eq!(counts[1], counts[0], "--no-csv counts as the table does");
 }
+
+#[test]
+fn a_tiny_normal_force_is_normal_however_small() {
+    // |f| was f.norm(), the square root of a square that underflows below 1e-154 N: |f| = 0,
+    // and the rounding of f·t (1e-186 N for a normal at π) counted as a tangential part, so
+    // Example 1's sliding contacts were `force_not_normal` at 1e-170 N and below.
+    let sliding = common::edit_n(EX1, "mode = \"rolling\"", "mode = \"sliding\"", 2);
+    for f in ["1e-150", "1e-170", "1e-200", "1e-300"] {
+        let text = common::edit(
+            &common::edit(&sliding, "force = [3, 0]", &format!("force = [{f}, 0]")),
+            "force = [-3, 0]",
+            &format!("force = [-{f}, 0]"),
+        );
+        let a = common::analyze(&text);
+        assert_eq!(
+            a.status,
+            graspopt::model::status::Status::Ok,
+            "force {f} N: {}",
+            a.status.as_str()
+        );
+    }
+}

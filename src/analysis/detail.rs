@@ -187,7 +187,7 @@ fn rolling_terms_of(st: &FingerState, object: &Pose) -> Option<RollingTerms> {
 
 /// Whether the contact force is normal (`U_α = 0`, the tolerance of `force_not_normal`).
 fn force_is_normal(st: &FingerState) -> bool {
-    st.force.dot(&st.contact.t()).abs() <= FORCE_TOL * st.force.norm()
+    st.force.dot(&st.contact.t()).abs() <= FORCE_TOL * st.force.x.hypot(st.force.y)
 }
 
 /// Eqs. (54)–(55) from both modes' terms, when the force is normal and `U_αα ≠ 0`.

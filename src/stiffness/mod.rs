@@ -376,6 +376,9 @@ pub struct SlidingTerms {
     pub hess: Matrix4<f64>,
     /// Sum of the magnitudes of the terms of `U_αα`, the scale of its rounding error.
     pub u_aa_scale: f64,
+    /// `H^fs` of Eq. (32) without its cancellation near a singularity, where one is needed
+    /// ([`stable_schur`]); `None`: [`SlidingTerms::h`] takes Eq. (32) as it is written.
+    pub h_near_singular: Option<Mat3>,
 }
 
 impl SlidingTerms {
@@ -397,6 +400,9 @@ impl SlidingTerms {
     }
     /// `H^fs` of Eq. (32).
     pub fn h(&self) -> Mat3 {
+        if let Some(h) = self.h_near_singular {
+            return h;
+        }
         let u = self.u_ea();
         self.u_ee() - u * u.transpose() / self.u_aa()
     }
@@ -414,7 +420,18 @@ pub fn sliding_terms(
     let p_kf = c.p_kf();
     let lever = c.lever(); // κo ^kf p_ko = (1 + κo/κf) u1
     let t = c.t(); // ^bR_kf u2 = −t
-    let f_kf = j_kf_inv.transpose() * tau;
+    let near_singular = condition_ratio(&j_kf) < STABLE_SCHUR_RATIO;
+    let f_kf = if near_singular {
+        // J_Lf = J_kf + perp(p − p_kf) c_qᵀ (a revolute joint turns the last link), so
+        // J_kf⁻ᵀ τ = f + J_kf⁻ᵀ c_q ((p − p_kf) × f): exactly f for a normal force, where
+        // J_kf⁻ᵀ (J_Lfᵀ f) amplifies the rounding of τ by 1/(σ_min/σ_max) (a residual of
+        // 5e-7 of the force at q2 = 1e-9 rad, read as `not_in_equilibrium`).
+        let r = c.p - p_kf;
+        let moment = r.x * st.force.y - r.y * st.force.x;
+        st.force + j_kf_inv.transpose() * (c_q(&st.kin.kinds) * moment)
+    } else {
+        j_kf_inv.transpose() * tau
+    };
     let s_kf = st.kin.force_hessian(&j_kf, f_kf);
     let w = wrench_map(object, p_kf - object.p);
     // M = [W_kf; −κo (^kf p_ko ⊗) ^kfR_b]; its 4th row is −(1 + κo/κf) (R_kf u2)ᵀ = lever tᵀ.
@@ -440,6 +457,16 @@ pub fn sliding_terms(
     hess[(3, 2)] += lever * c1;
     hess[(3, 3)] += c.kappa_o * lever * c1;
     let u_aa_scale = spring.abs() + geometric.abs() + (c.kappa_o * lever * c1).abs();
+    let h_near_singular = near_singular
+        .then(|| {
+            let corrections = SchurCorrections {
+                zeta_zeta: -f_kf.dot(&(p_kf - object.p)),
+                zeta_alpha: lever * c1,
+                alpha_alpha: c.kappa_o * lever * c1,
+            };
+            stable_schur(&j_kf, &(st.stiffness - s_kf), &w, lever * t, corrections)
+        })
+        .flatten();
     SlidingTerms {
         j_kf,
         f_kf,
@@ -448,7 +475,67 @@ pub fn sliding_terms(
         grad,
         hess,
         u_aa_scale,
+        h_near_singular,
     }
+}
+
+/// Below this `σ_min/σ_max` of `J_kf` the sliding H is taken by [`stable_schur`]: there
+/// Eq. (32)'s rounding, about 1e-16 of H over the square of the ratio, would pass 1e-12 of H.
+/// Above it Eq. (32) as written (the same H to rounding), so that the outputs of grasps away
+/// from a singularity stay bit for bit those of earlier versions.
+const STABLE_SCHUR_RATIO: f64 = 1e-2;
+
+/// The O(1) terms of Eq. (23)'s Hessian beside `M K Mᵀ`: at (ζ, ζ), (ζ, α) and (α, α).
+#[derive(Clone, Copy, Debug)]
+struct SchurCorrections {
+    zeta_zeta: f64,
+    zeta_alpha: f64,
+    alpha_alpha: f64,
+}
+
+/// `H^fs = U_εε − U_εα U_αα⁻¹ U_αε` (Eq. 32) in a form without cancellation.
+///
+/// Eq. (23)'s Hessian is `M K Mᵀ + C`, with `M = [W_kf; m_αᵀ]` (the wrench map and the α row
+/// `(1 + κo/κf) t`), `K = J⁻ᵀ A J⁻¹` the Cartesian stiffness of the tip (`A = S − S_kf`) and
+/// `C` the O(1) corrections. Near a singularity of `J = J_kf` (a nearly straight finger), K
+/// grows like the inverse square of `σ_min/σ_max` along one direction, and so do `U_εε`,
+/// `U_εα` and `U_αα`, while H stays finite: Eq. (32) subtracts numbers of that size (at
+/// q2 = 1e-8 rad it gave H_xx = −3693 N/m for 721 N/m). Exactly, with `D = mᵀ K m`,
+/// `β = M_ε K m / D`, `c = C_εα`, `d = C_αα`:
+///
+/// `H = M_ε (K − K m mᵀ K / D) M_εᵀ + C_εε + (d ββᵀ − βcᵀ − cβᵀ − ccᵀ/D) / (1 + d/D)`,
+///
+/// and for a symmetric 2×2 K, `K − K m mᵀ K / D = det(K)/D · m⊥ m⊥ᵀ` (it annihilates m).
+/// With `adj(J) = det(J) J⁻¹`, `det(J)² K = adj(J)ᵀ A adj(J)`, so every factor is a ratio of
+/// bounded numbers: `D⁻¹ = det(J)² / g`, `β = M_ε adj(J)ᵀ A g⃗ / g`, `det(K)/D = det(A) / g`
+/// with `g⃗ = adj(J) m`, `g = g⃗ᵀ A g⃗`. `None` where `g` is 0 or not finite (m along the
+/// direction the tip cannot move; Eq. 32 then has no cancellation to avoid).
+fn stable_schur(
+    j: &Mat2,
+    a: &Mat2,
+    w_eps: &Matrix3x2<f64>,
+    m: Vec2,
+    corr: SchurCorrections,
+) -> Option<Mat3> {
+    let adj = Mat2::new(j[(1, 1)], -j[(0, 1)], -j[(1, 0)], j[(0, 0)]);
+    let gv = adj * m;
+    let g = gv.dot(&(a * gv));
+    if g == 0.0 || !g.is_finite() {
+        return None;
+    }
+    let inv_d = j.determinant().powi(2) / g;
+    let beta: Vec3 = w_eps * (adj.transpose() * (a * gv)) / g;
+    let v: Vec3 = w_eps * perp(m);
+    let c = Vec3::new(0.0, 0.0, corr.zeta_alpha);
+    let d = corr.alpha_alpha;
+    let mut h = v * v.transpose() * (a.determinant() / g)
+        + (beta * beta.transpose() * d
+            - beta * c.transpose()
+            - c * beta.transpose()
+            - c * c.transpose() * inv_d)
+            / (1.0 + d * inv_d);
+    h[(2, 2)] += corr.zeta_zeta;
+    Some(h)
 }
 
 /// The terms of the rolling-contact stiffness (Eqs. 44–47, 53).
@@ -568,7 +655,9 @@ fn closed_form(st: &FingerState, object: &Pose) -> ClosedForm {
         u_alpha: None,
         u_alpha_alpha: None,
     };
-    let f_norm = f.norm();
+    // |f| by hypot: f.norm() squares, and a force below 1e-154 N squared to a subnormal or 0
+    // (|f| = 0 read a normal force of 1e-170 N as `force_not_normal`).
+    let f_norm = f.x.hypot(f.y);
     match st.mode {
         ContactMode::Sliding => {
             let j_kf = st.kin.jacobian(c.p_kf());

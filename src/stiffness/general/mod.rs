@@ -476,7 +476,9 @@ pub fn finger_stiffness_general(
         true
     };
     out.internal_stable = Some(stable);
-    let f_norm = f.norm();
+    // |f| by hypot: f.norm() squares, and a force below 1e-154 N squared to a subnormal or 0
+    // (|f| = 0 read a normal force of 1e-170 N as `force_not_normal`).
+    let f_norm = f.x.hypot(f.y);
     if !stable {
         out.status = Status::FingerUnstable;
     }
