@@ -230,3 +230,48 @@ fn shard_and_threads_are_parsed_by_clap_with_clear_messages() {
     };
     assert_eq!(csv("1024"), csv("1"));
 }
+
+#[test]
+fn an_output_that_is_a_part_or_the_scenario_under_another_name_is_refused_untouched() {
+    // A link is written directly, and `out.csv -> part.0.csv` was truncated before it was
+    // read (exit 2, the part lost); a link to the scenario was replaced by the merged table.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let parts = shards(d, 3);
+    let refs: Vec<&PathBuf> = parts.iter().collect();
+    let bytes = std::fs::read(&parts[0]).unwrap();
+    let link = d.join("out.csv");
+    std::os::unix::fs::symlink(&parts[0], &link).unwrap();
+    for out in [link.clone(), d.join(".").join("part.0.csv")] {
+        let o = merge(&out, &refs, false);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("is also one of the parts"), "{stderr}");
+        assert_eq!(
+            std::fs::read(&parts[0]).unwrap(),
+            bytes,
+            "the part is untouched"
+        );
+    }
+    let copy = d.join("scenario.toml");
+    std::fs::copy(scenario(), &copy).unwrap();
+    let text = std::fs::read(&copy).unwrap();
+    let to_scenario = d.join("merged.csv");
+    std::os::unix::fs::symlink(&copy, &to_scenario).unwrap();
+    let o = graspopt()
+        .arg("merge")
+        .arg("--scenario")
+        .arg(&copy)
+        .arg(&to_scenario)
+        .args(&refs)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is the scenario file"), "{stderr}");
+    assert_eq!(
+        std::fs::read(&copy).unwrap(),
+        text,
+        "the scenario is untouched"
+    );
+}

@@ -46,11 +46,17 @@ pub fn merge(
 ) -> Result<(), CommandError> {
     use graspopt::run::merge::{merge_parts, Expected};
     use std::io::{BufReader, BufWriter};
-    if args.parts.contains(&args.output) {
+    // The same file, not only the same name: an output that is a link to a part (written
+    // directly, as links are) was truncated before the part was read.
+    if let Some(part) = args.parts.iter().find(|p| same_file(p, &args.output)) {
         return Err(CommandError::Usage(format!(
-            "merge: the output {} is also one of the parts",
-            args.output.display()
+            "merge: the output {} is also one of the parts ({})",
+            args.output.display(),
+            part.display()
         )));
+    }
+    if let Some(scenario) = &args.scenario {
+        not_the_scenario(&args.output, scenario, "output")?;
     }
     // Parts and output all CSV or all Parquet (by their extensions).
     let parquet = |p: &PathBuf| TableFormat::of_path(p) == Some(TableFormat::Parquet);

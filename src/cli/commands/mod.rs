@@ -181,6 +181,17 @@ pub fn not_the_scenario(output: &Path, scenario: &Path, what: &str) -> Result<()
     }
 }
 
+/// Whether `a` and `b` name the same existing file once links are followed (the same device
+/// and inode: `out.csv` a link to `part0.csv`, `./res/p.csv` and `res/p.csv`), or are the same
+/// path.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => a == b,
+    }
+}
+
 /// `<dir>/<stem>.best.csv` beside a CSV path.
 pub fn best_path(csv: &Path) -> PathBuf {
     let stem = csv
