@@ -378,3 +378,50 @@ fn no_output_is_written_over_the_scenario_file() {
         assert_eq!(std::fs::read_to_string(file).unwrap(), SWEPT, "{args:?}");
     }
 }
+
+#[test]
+fn a_partial_another_run_is_writing_is_left_to_it() {
+    // Two runs on one output shared its partial: the second emptied what the first was
+    // writing, and the run that exited 0 left rows of both and a run of NUL bytes. A run now
+    // holds the partial's lock while it writes; here the test holds it.
+    let (dir, toml) = setup();
+    for ext in ["csv", "parquet"] {
+        let out = dir.path().join(format!("busy.{ext}"));
+        let held = std::fs::File::create(partial(&out)).unwrap();
+        std::fs::write(partial(&out), b"another run's rows\n").unwrap();
+        held.lock().unwrap();
+        for extra in [&[][..], &["--resume"][..]] {
+            let o = graspopt()
+                .arg("sweep")
+                .arg(&toml)
+                .arg("-o")
+                .arg(&out)
+                .arg("--quiet")
+                .args(extra)
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{ext} {extra:?}: {stderr}");
+            assert!(
+                stderr.contains("is being written by another graspopt run"),
+                "{stderr}"
+            );
+            assert_eq!(
+                std::fs::read(partial(&out)).unwrap(),
+                b"another run's rows\n"
+            );
+            assert!(!out.exists());
+        }
+        // Once that run is gone the partial is this one's.
+        drop(held);
+        graspopt()
+            .arg("sweep")
+            .arg(&toml)
+            .arg("-o")
+            .arg(&out)
+            .arg("--quiet")
+            .assert()
+            .success();
+        assert!(out.exists() && !partial(&out).exists());
+    }
+}

@@ -192,6 +192,29 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Takes the advisory lock of a partial that this run writes (held while `file` is open):
+/// exit 2 when another graspopt run holds it, so that two runs never write one partial. A
+/// file system without locks (some network ones) takes none and goes on.
+pub fn lock_partial(file: &std::fs::File, partial: &Path) -> Result<(), CommandError> {
+    match file.try_lock() {
+        Err(std::fs::TryLockError::WouldBlock) => Err(CommandError::Usage(format!(
+            "{} is being written by another graspopt run (it holds the file's lock): wait for \
+             that run to end, or write to another output",
+            partial.display()
+        ))),
+        Ok(()) | Err(std::fs::TryLockError::Error(_)) => Ok(()),
+    }
+}
+
+/// Refuses to start a partial where another run holds the lock of `partial` (see
+/// [`lock_partial`]); a partial that does not exist or that nobody holds is no obstacle.
+pub fn partial_not_taken(partial: &Path) -> Result<(), CommandError> {
+    match std::fs::File::open(partial) {
+        Ok(f) => lock_partial(&f, partial),
+        Err(_) => Ok(()),
+    }
+}
+
 /// `<dir>/<stem>.best.csv` beside a CSV path.
 pub fn best_path(csv: &Path) -> PathBuf {
     let stem = csv
@@ -271,7 +294,16 @@ impl OutputFile {
             });
         }
         let partial = partial_path(path);
-        let file = std::fs::File::create(&partial).map_err(|e| CommandError::io(&partial, e))?;
+        // Opened without truncating, locked, then emptied: a second run on the same output
+        // emptied the partial a first one was still writing (exit 0 with a corrupt file).
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&partial)
+            .map_err(|e| CommandError::io(&partial, e))?;
+        lock_partial(&file, &partial)?;
+        file.set_len(0).map_err(|e| CommandError::io(&partial, e))?;
         Ok(OutputFile {
             file,
             path: path.to_path_buf(),

@@ -54,11 +54,13 @@ pub fn table_output(
 
 /// Opens a partial for reading and appending.
 fn open_partial(partial: &Path) -> Result<std::fs::File, CommandError> {
-    std::fs::OpenOptions::new()
+    let file = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
         .open(partial)
-        .map_err(|e| CommandError::io(partial, e))
+        .map_err(|e| CommandError::io(partial, e))?;
+    lock_partial(&file, partial)?;
+    Ok(file)
 }
 
 /// Opens `<csv>.partial` for a resumed run: checks what a killed run left there, cuts a torn
@@ -139,7 +141,12 @@ pub(super) fn create_parquet(
     let mut tmp = partial.as_os_str().to_owned();
     tmp.push(".new");
     let tmp = PathBuf::from(tmp);
+    // Not over the partial (or the first footer) of a run that is still writing it; the new
+    // one is locked before it takes the partial's name.
+    partial_not_taken(&partial)?;
+    partial_not_taken(&tmp)?;
     let file = std::fs::File::create(&tmp).map_err(|e| CommandError::io(&tmp, e))?;
+    lock_partial(&file, &tmp)?;
     let writer_file = file.try_clone().map_err(|e| CommandError::io(&tmp, e))?;
     let w = match TableWriter::create(writer_file, schema, kv, group_rows) {
         Ok(w) => w,
