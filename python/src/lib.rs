@@ -351,17 +351,36 @@ fn grid_index(item: &Bound<'_, PyAny>, len: u64) -> PyResult<u64> {
     }
 }
 
-/// The worker threads of `threads=` (None: all cores).
-fn thread_count(threads: Option<usize>) -> PyResult<Option<NonZeroUsize>> {
-    match threads {
-        None => Ok(None),
-        Some(t) if t > graspopt::run::sweep::MAX_THREADS => Err(PyValueError::new_err(format!(
-            "threads must be at most {} (got {t})",
-            graspopt::run::sweep::MAX_THREADS
+/// The worker threads of `threads=` (None: all cores), from any object with `__index__`: a
+/// count below 1 or above the most is `ValueError` however large (a negative one, or one
+/// past 64 bits, was the `OverflowError` of a conversion to an unsigned integer).
+fn thread_count(threads: Option<&Bound<'_, PyAny>>) -> PyResult<Option<NonZeroUsize>> {
+    let Some(obj) = threads.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let most = graspopt::run::sweep::MAX_THREADS;
+    let t: i128 = match obj.extract::<i64>() {
+        Ok(t) => i128::from(t),
+        Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => {
+            // Past 64 bits: below 1 or above the most by its sign.
+            return Err(PyValueError::new_err(if obj.lt(0)? {
+                format!("threads must be at least 1 (or None: all cores) (got {obj})")
+            } else {
+                format!("threads must be at most {most} (got {obj})")
+            }));
+        }
+        Err(e) => return Err(e),
+    };
+    if t < 1 {
+        return Err(PyValueError::new_err(format!(
+            "threads must be at least 1 (or None: all cores) (got {t})"
+        )));
+    }
+    match usize::try_from(t) {
+        Ok(t) if t <= most => Ok(NonZeroUsize::new(t)),
+        _ => Err(PyValueError::new_err(format!(
+            "threads must be at most {most} (got {t})"
         ))),
-        Some(t) => NonZeroUsize::new(t).map(Some).ok_or_else(|| {
-            PyValueError::new_err("threads must be at least 1 (or None: all cores)")
-        }),
     }
 }
 
@@ -458,7 +477,7 @@ impl Scenario {
     fn sweep(
         &self,
         py: Python<'_>,
-        threads: Option<usize>,
+        threads: Option<&Bound<'_, PyAny>>,
         shard: Option<&str>,
     ) -> PyResult<Table> {
         let shard = match shard {
@@ -534,7 +553,7 @@ impl Scenario {
     /// Raises ``ValueError`` when the scenario has no ``[select]`` table. The GIL is released
     /// meanwhile; Ctrl-C raises ``KeyboardInterrupt``.
     #[pyo3(signature = (threads=None))]
-    fn best(&self, py: Python<'_>, threads: Option<usize>) -> PyResult<Table> {
+    fn best(&self, py: Python<'_>, threads: Option<&Bound<'_, PyAny>>) -> PyResult<Table> {
         if self.inner.select.is_none() {
             return Err(PyValueError::new_err(format!(
                 "{}: best() needs a [select] table: without one there is no best list",

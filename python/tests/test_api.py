@@ -283,6 +283,16 @@ def test_sweep_arguments(ex1):
         ex1.sweep(threads=0)
     with pytest.raises(ValueError, match="at most 1024"):
         ex1.sweep(threads=100000)
+    # Below 1 or past 64 bits: ValueError too (a negative count was an OverflowError).
+    for bad in (-1, np.int64(-1), -(2**70)):
+        with pytest.raises(ValueError, match="at least 1"):
+            ex1.sweep(threads=bad)
+    for bad in (2**64, 2**70):
+        with pytest.raises(ValueError, match="at most 1024"):
+            ex1.sweep(threads=bad)
+    with pytest.raises(TypeError):
+        ex1.sweep(threads=1.5)
+    assert pa.table(ex1.sweep(threads=np.int64(1))).equals(pa.table(ex1.sweep()))
 
 
 def test_best_without_select_is_a_value_error(ex1):
