@@ -23,9 +23,9 @@
 //! coordinate line search from a point on it falls, and coordinate search stops wherever it
 //! first met the ridge (6e-6 below the maximum, relative, on the ellipse of
 //! `tests/refine.rs`). So once the cycles converge, every variable is tested for a kink
-//! ([`on_kink`]: the drop a step away is twice the drop half a step away, not four times), each
-//! pair of variables with a kinked one for a rise in their plane ([`rises_obliquely`]), and
-//! where it rises the pair is maximised together ([`pair_search`]): Brent over one variable,
+//! (`on_kink`: the drop a step away is twice the drop half a step away, not four times), each
+//! pair of variables with a kinked one for a rise in their plane (`rises_obliquely`), and
+//! where it rises the pair is maximised together (`pair_search`): Brent over one variable,
 //! each trial scored by Brent's maximum over the other, which lands on the ridge, so the outer
 //! search climbs along it; then the cycles start again. With two variables that is the box's
 //! local maximum to the 1e-9 of a smooth one; with more, pairs are cycled (block ascent along

@@ -377,7 +377,7 @@ pub struct SlidingTerms {
     /// Sum of the magnitudes of the terms of `U_αα`, the scale of its rounding error.
     pub u_aa_scale: f64,
     /// `H^fs` of Eq. (32) without its cancellation near a singularity, where one is needed
-    /// ([`stable_schur`]); `None`: [`SlidingTerms::h`] takes Eq. (32) as it is written.
+    /// (`stable_schur`); `None`: [`SlidingTerms::h`] takes Eq. (32) as it is written.
     pub h_near_singular: Option<Mat3>,
 }
 
