@@ -353,9 +353,9 @@ fn coordinate_cycle(
 }
 
 /// Whether the objective has a kink across variable `k` at `vars` (where it is `f`): it falls
-/// off linearly rather than quadratically on both sides inside the interval, the drop at a
-/// step of [`KINK_STEP`] of the interval at least [`KINK_RATIO`] times the drop at half that
-/// step on the side that falls least. A line search cannot leave such a point along `k`, but
+/// off linearly rather than quadratically on both sides inside the interval: on the side that
+/// falls least, the drop at a step of [`KINK_STEP`] of the interval is less than
+/// [`KINK_RATIO`] times the drop at half that step (and that drop is above rounding). A line search cannot leave such a point along `k`, but
 /// the objective may still rise along a ridge that runs obliquely to the coordinates.
 fn on_kink(
     score: &mut dyn FnMut(&[f64]) -> f64,
