@@ -581,3 +581,68 @@ fn a_nearly_straight_sliding_finger_keeps_its_stiffness_and_its_equilibrium() {
         assert!(a.residual <= 1e-14, "q2 = {q2}: residual {}", a.residual);
     }
 }
+
+#[test]
+fn a_nearly_straight_three_joint_sliding_finger_keeps_its_equilibrium() {
+    // The 3R finger at q = (π/4, s, −s) in place of Example 1's f1 (links 0.03, 0.02, 0.02):
+    // its 2×3 Jacobian J_kf loses rank as s → 0. Its multiplier λ came from the least squares
+    // of J_kfᵀ λ = τ, which amplified the rounding of τ: a residual of 3e-8 N at s = 1e-4
+    // (`not_in_equilibrium`) and 0.12 N at 1e-7. The reference H: the independent 90-digit
+    // evaluation of the test above, for this grasp.
+    let text = |s: f64| {
+        common::edit(
+            &common::edit(
+                &straightening_slider(0.0),
+                "links = [0.03, 0.03]\nangles = [\"pi/4\", 0e0]\ntip_radius = 0.005\nstiffness = [1, 1]",
+                &format!(
+                    "links = [0.03, 0.02, 0.02]\nangles = [\"pi/4\", {s:e}, {:e}]\ntip_radius = 0.005\nstiffness = [1, 1, 1]",
+                    -s
+                ),
+            ),
+            "name = \"straightening_slider\"",
+            "name = \"straightening_3r\"",
+        )
+    };
+    let reference: [(f64, [[f64; 3]; 3]); 2] = [
+        (
+            1e-3,
+            [
+                [557.9047837759362, -248.4623896107046, -1.5128314645436147],
+                [-248.4623896107046, -415.5172491433538, 0.15517233615266846],
+                [
+                    -1.5128314645436147,
+                    0.15517233615266846,
+                    -0.10155172491433538,
+                ],
+            ],
+        ),
+        (
+            1e-6,
+            [
+                [557.8972463094435, -248.589494306187, -1.5141025114984386],
+                [-248.589494306187, -415.5172413793181, 0.15517241379302543],
+                [
+                    -1.5141025114984386,
+                    0.15517241379302543,
+                    -0.10155172413793181,
+                ],
+            ],
+        ),
+    ];
+    for (s, want) in reference {
+        let a = common::analyze(&text(s));
+        assert_eq!(a.status, Status::Ok, "s = {s}");
+        assert!(a.residual <= 1e-14, "s = {s}: residual {}", a.residual);
+        let h = a.h.expect("H");
+        let want = Mat3::from_fn(|i, j| want[i][j]);
+        assert!(
+            max_rel_diff(&want, &h) <= 1e-12,
+            "s = {s}: H = {h} against {want}"
+        );
+    }
+    for s in [1e-7, 1e-9] {
+        let a = common::analyze(&text(s));
+        assert_eq!(a.status, Status::Ok, "s = {s}");
+        assert!(a.residual <= 1e-14, "s = {s}: residual {}", a.residual);
+    }
+}

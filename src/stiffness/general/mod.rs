@@ -14,7 +14,9 @@
 //!   `x = (d, α)`.
 //!
 //! With the Lagrangian `L = E − λᵀ c` (λ = f for rolling; for sliding the solution of
-//! `J_kfᵀ λ = τ`, in least squares for n > 2, which is f when f is normal), the
+//! `J_kfᵀ λ = τ`, in least squares for n > 2, which is f when f is normal: computed as f plus
+//! the solution for `c_q ((p − p_kf) × f)`, so that a nearly singular J_kf does not amplify
+//! the rounding of τ), the
 //! implicit-function theorem on `∇_{x,λ} L = 0` gives `H_i = L_εε − Bᵀ K⁻¹ B` with the KKT matrix
 //! `K = [[L_xx, −c_xᵀ], [−c_x, 0]]` and `B = [L_xε; −c_ε]`, and `G_i = L_ε = −c_εᵀ λ`
 //! (envelope theorem). ε = [x, y, ζ] is the object displacement in the initial object frame
@@ -315,15 +317,44 @@ pub fn finger_stiffness_general(
     }
     let lambda = if !sliding {
         f
-    } else if n == 2 {
-        // J_kfᵀ λ = τ: λ = J_kf⁻ᵀ τ, as Eq. (24).
-        let j2 = Matrix2::new(j_x[(0, 0)], j_x[(0, 1)], j_x[(1, 0)], j_x[(1, 1)]);
-        j2.try_inverse().map_or(Vec2::repeat(f64::NAN), |inv| {
-            inv.transpose() * Vec2::new(out.tau[0], out.tau[1])
-        })
     } else {
-        // Least squares of J_kfᵀ λ = τ: λ = (J Jᵀ)⁻¹ J τ through J = L Q, λ = L⁻ᵀ Q τ.
-        lq_solve(j_x, &out.tau).unwrap_or(Vec2::repeat(f64::NAN))
+        // J_kfᵀ λ = τ (in least squares for n > 2), with τ = J_Lfᵀ f and J_Lf = J_kf +
+        // perp(p − p_kf) c_qᵀ (a revolute joint turns the last link): λ = f + the solution for
+        // c_q ((p − p_kf) × f), which is 0 for a normal force. Solving for τ itself amplifies
+        // its rounding by the Jacobian's conditioning (a residual of 3e-8 N on a 3R finger
+        // 1e-4 rad from straight: `not_in_equilibrium`).
+        let r = p_c - p_kf;
+        let moment = r.x * f.y - r.y * f.x;
+        let turn = |j: usize| {
+            if kin.kinds[j] == JointType::Revolute {
+                moment
+            } else {
+                0.0
+            }
+        };
+        let extra = if moment == 0.0 {
+            Some(Vec2::zeros())
+        } else if n == 2 {
+            // As Eq. (24): J_kf⁻ᵀ.
+            let j2 = Matrix2::new(j_x[(0, 0)], j_x[(0, 1)], j_x[(1, 0)], j_x[(1, 1)]);
+            j2.try_inverse()
+                .map(|inv| inv.transpose() * Vec2::new(turn(0), turn(1)))
+        } else {
+            // λ = (J Jᵀ)⁻¹ J τ through J = L Q, λ = L⁻ᵀ Q τ; τ on the stack up to 32
+            // joints (a sweep's point allocates nothing), in a vector beyond.
+            let mut on_stack = [0.0; 32];
+            if n <= on_stack.len() {
+                on_stack
+                    .iter_mut()
+                    .take(n)
+                    .enumerate()
+                    .for_each(|(j, t)| *t = turn(j));
+                lq_solve(j_x, &on_stack[..n])
+            } else {
+                lq_solve(j_x, &(0..n).map(turn).collect::<Vec<_>>())
+            }
+        };
+        extra.map_or(Vec2::repeat(f64::NAN), |e| f + e)
     };
     chain_hessian_into(&kin.kinds, j_x, lambda, &mut ws.lam);
     let lam_chain = &ws.lam;
