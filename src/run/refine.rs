@@ -30,9 +30,9 @@
 //! search climbs along it; then the cycles start again. With two variables that is the box's
 //! local maximum to the 1e-9 of a smooth one; with more, pairs are cycled (block ascent along
 //! the ridge), which can stop where several ridges meet. A pair search costs a few thousand
-//! evaluations and the tests a few dozen, paid only at a converged point: refining the best
-//! lists of the shipped fixtures takes as long as before (their optima lie on the borders of
-//! their boxes or off any ridge).
+//! evaluations and the tests a few dozen per converged point: on the shipped fixtures with
+//! `refine` (their optima on the borders of their boxes or off any ridge, the lists unchanged)
+//! the sweep with its refinement takes 1.2–1.3× as long as with line searches alone.
 //!
 //! Written here rather than taken from a crate: argmin's Brent and golden-section solvers work
 //! on one variable through its `Executor` with boxed state and no way to seed the start point
