@@ -556,16 +556,7 @@ fn a_nearly_straight_sliding_finger_keeps_its_stiffness_and_its_equilibrium() {
             ],
         ),
     ];
-    for (q2, want) in reference {
-        let a = common::analyze(&straightening_slider(q2));
-        assert_eq!(a.status, Status::Ok, "q2 = {q2}");
-        let h = a.h.expect("H");
-        let want = Mat3::from_fn(|i, j| want[i][j]);
-        assert!(
-            max_rel_diff(&want, &h) <= 1e-12,
-            "q2 = {q2}: H = {h} against {want}"
-        );
-    }
+    matches_reference(&straightening_slider, &reference);
     // Down to q2 = 5.5e-12 (σ_min/σ_max ≈ 3e-12, above the 1e-12 of `singular`), H follows its
     // limit linearly (H(q2) − H(1e-8) ≈ (q2 − 1e-8)·dH/dq2, dH_xx/dq2 ≈ −191 N/m/rad) and
     // the residual stays at rounding.
@@ -629,20 +620,26 @@ fn a_nearly_straight_three_joint_sliding_finger_keeps_its_equilibrium() {
             ],
         ),
     ];
-    for (s, want) in reference {
-        let a = common::analyze(&text(s));
-        assert_eq!(a.status, Status::Ok, "s = {s}");
-        assert!(a.residual <= 1e-14, "s = {s}: residual {}", a.residual);
-        let h = a.h.expect("H");
-        let want = Mat3::from_fn(|i, j| want[i][j]);
-        assert!(
-            max_rel_diff(&want, &h) <= 1e-12,
-            "s = {s}: H = {h} against {want}"
-        );
-    }
+    matches_reference(&text, &reference);
     for s in [1e-7, 1e-9] {
         let a = common::analyze(&text(s));
         assert_eq!(a.status, Status::Ok, "s = {s}");
         assert!(a.residual <= 1e-14, "s = {s}: residual {}", a.residual);
+    }
+}
+
+/// Each `(value, H)` of `reference` (an independent 90-digit evaluation) against the analysis
+/// of `text(value)`: status `ok`, the residual at rounding and H to 1e-12 of its largest entry.
+fn matches_reference(text: &dyn Fn(f64) -> String, reference: &[(f64, [[f64; 3]; 3])]) {
+    for &(v, want) in reference {
+        let a = common::analyze(&text(v));
+        assert_eq!(a.status, Status::Ok, "at {v}");
+        assert!(a.residual <= 1e-14, "at {v}: residual {}", a.residual);
+        let h = a.h.expect("H");
+        let want = Mat3::from_fn(|i, j| want[i][j]);
+        assert!(
+            max_rel_diff(&want, &h) <= 1e-12,
+            "at {v}: H = {h} against {want}"
+        );
     }
 }

@@ -265,10 +265,9 @@ fn a_killed_shard_resumes_to_the_uninterrupted_shard() {
     check_kills(&["--shard", "1/2"]);
 }
 
-/// `sweep --resume` that must fail with exit 2, mentioning `needle`, with the partial
-/// untouched and no final file written.
-fn refused(file: &Path, out: &Path, extra: &[&str], needle: &str) {
-    let before = std::fs::read(partial(out)).expect("partial");
+/// `sweep FILE -o OUT --quiet --resume` plus `extra`, which must end with exit 2 and a
+/// message of one line: that line.
+fn resume_refused(file: &Path, out: &Path, extra: &[&str]) -> String {
     let o = graspopt()
         .arg("sweep")
         .arg(file)
@@ -278,10 +277,18 @@ fn refused(file: &Path, out: &Path, extra: &[&str], needle: &str) {
         .args(extra)
         .output()
         .expect("run");
-    let stderr = String::from_utf8_lossy(&o.stderr);
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains(needle), "expected `{needle}` in: {stderr}");
     assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    stderr
+}
+
+/// `sweep --resume` that must fail with exit 2, mentioning `needle`, with the partial
+/// untouched and no final file written.
+fn refused(file: &Path, out: &Path, extra: &[&str], needle: &str) {
+    let before = std::fs::read(partial(out)).expect("partial");
+    let stderr = resume_refused(file, out, extra);
+    assert!(stderr.contains(needle), "expected `{needle}` in: {stderr}");
     assert!(
         stderr.contains(&partial(out).display().to_string()),
         "the message names the partial: {stderr}"
@@ -386,18 +393,7 @@ fn resuming_a_finished_run_says_so_and_changes_nothing() {
 /// line naming the file and `needle`, the file untouched and no partial made.
 fn finished_refused(file: &Path, out: &Path, extra: &[&str], needle: &str) {
     let before = std::fs::read(out).expect("finished table");
-    let o = graspopt()
-        .arg("sweep")
-        .arg(file)
-        .arg("-o")
-        .arg(out)
-        .args(["--quiet", "--resume"])
-        .args(extra)
-        .output()
-        .expect("run");
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    let stderr = resume_refused(file, out, extra);
     assert!(
         stderr.contains(&format!(
             "{}: --resume found this finished table, but it is not this run's",
