@@ -30,9 +30,12 @@
 //! search climbs along it; then the cycles start again. With two variables that is the box's
 //! local maximum to the 1e-9 of a smooth one; with more, pairs are cycled (block ascent along
 //! the ridge), which can stop where several ridges meet. A pair search costs a few thousand
-//! evaluations and the tests a few dozen per converged point: on the shipped fixtures with
-//! `refine` (their optima on the borders of their boxes or off any ridge, the lists unchanged)
-//! the sweep with its refinement takes 1.2–1.3× as long as with line searches alone.
+//! evaluations and the tests a few dozen per converged point (the pair test takes its four
+//! axis points from the kink tests): on the shipped fixtures and hands with `refine` (their
+//! optima on the borders of their boxes or off any ridge, so no pair search runs and the lists
+//! are those of line searches alone) the tests are 5.7–7.5 % of the refinement's evaluations
+//! (368 of 6,274 for the 15 starts of `cam_hand`, 450 of 7,915 for the 30 of
+//! `fixture_bracket`).
 //!
 //! Written here rather than taken from a crate: argmin's Brent and golden-section solvers work
 //! on one variable through its `Executor` with boxed state and no way to seed the start point
@@ -309,16 +312,26 @@ fn refine_point(ev: &mut PointEvaluator<'_>, start: u64, vars: &mut [f64], f0: f
         }
         ridge_rounds += 1;
         let before = best;
-        let kinked: Vec<bool> = intervals
+        let kinks: Vec<Kink> = intervals
             .iter()
             .map(|&(k, iv)| on_kink(&mut score, vars, k, iv, best))
             .collect();
+        // The kink tests' one-sided rises are the pair tests' axis points while the point
+        // has not moved (the evaluations are pure: reusing them changes nothing).
+        let mut moved = false;
         for p in 0..intervals.len() {
             for q in p + 1..intervals.len() {
-                if (kinked[p] || kinked[q])
-                    && rises_obliquely(&mut score, vars, intervals[p], intervals[q], best)
-                {
-                    best = pair_search(&mut score, vars, intervals[p], intervals[q], best);
+                if !(kinks[p].kinked || kinks[q].kinked) {
+                    continue;
+                }
+                let axes = (!moved).then(|| {
+                    let ([pi, mi], [pj, mj]) = (kinks[p].rises, kinks[q].rises);
+                    [pi, pj, mi, mj]
+                });
+                if rises_obliquely(&mut score, vars, intervals[p], intervals[q], best, axes) {
+                    let reached = pair_search(&mut score, vars, intervals[p], intervals[q], best);
+                    moved |= reached > best;
+                    best = reached;
                 }
             }
         }
@@ -363,7 +376,7 @@ fn on_kink(
     k: usize,
     (a, b): (f64, f64),
     f: f64,
-) -> bool {
+) -> Kink {
     let h = KINK_STEP * (b - a);
     let mut trial = vars.to_vec();
     let mut drop = |t: f64| -> Option<f64> {
@@ -375,15 +388,30 @@ fn on_kink(
     let x = vars[k];
     // The side that falls least (a side outside the interval does not count).
     let least = |d: [Option<f64>; 2]| d.into_iter().flatten().reduce(f64::min);
-    let (Some(full), Some(half)) = (
-        least([drop(x + h), drop(x - h)]),
-        least([drop(x + 0.5 * h), drop(x - 0.5 * h)]),
-    ) else {
-        return false;
+    let full = [drop(x + h), drop(x - h)];
+    let rises = full.map(|d| d.map(|d| -d));
+    let (Some(full), Some(half)) = (least(full), least([drop(x + 0.5 * h), drop(x - 0.5 * h)]))
+    else {
+        return Kink {
+            kinked: false,
+            rises,
+        };
     };
     // Linear: full = 2·half; quadratic: full = 4·half. Drops at rounding level say nothing.
     let noise = 1e-13 * f.abs().max(f64::MIN_POSITIVE);
-    half > noise && full.is_finite() && full < KINK_RATIO * half
+    Kink {
+        kinked: half > noise && full.is_finite() && full < KINK_RATIO * half,
+        rises,
+    }
+}
+
+/// What [`on_kink`] found across one variable.
+struct Kink {
+    /// Whether the objective has a kink across the variable.
+    kinked: bool,
+    /// The rises (negative: drops) of the objective a step of [`KINK_STEP`] of the interval
+    /// up and down the variable, `None` outside the interval.
+    rises: [Option<f64>; 2],
 }
 
 /// Whether the objective rises from `vars` (where it is `f`) along some direction in the plane
@@ -392,23 +420,24 @@ fn on_kink(
 /// of the ridge model `f + min(g1·d, g2·d)` whose two gradients are read off the four one-sided
 /// slopes along the variables (paired by the slope along their diagonal), at that step and at
 /// a sixteenth of it. (The 16 directions miss an ascent in a cone narrower than π/8, as on a
-/// sharp ridge that rises slowly; the model's direction finds it.)
+/// sharp ridge that rises slowly; the model's direction finds it.) `axes`, when given, holds
+/// the rises already evaluated along +i, +j, −i and −j at that step (by [`on_kink`]).
 fn rises_obliquely(
     score: &mut dyn FnMut(&[f64]) -> f64,
     vars: &[f64],
     (i, (ai, bi)): (usize, (f64, f64)),
     (j, (aj, bj)): (usize, (f64, f64)),
     f: f64,
+    axes: Option<[Option<f64>; 4]>,
 ) -> bool {
     let noise = 1e-13 * f.abs().max(f64::MIN_POSITIVE);
     let mut trial = vars.to_vec();
     // The rise at `step` (a fraction of the intervals) along the unit direction (c, s), in
     // units of the intervals; `None` outside the box.
     let mut rise = |c: f64, s: f64, step: f64| -> Option<f64> {
-        let (x, y) = (
-            vars[i] + step * c * (bi - ai),
-            vars[j] + step * s * (bj - aj),
-        );
+        // A zero component leaves its variable as it is (−0 stays −0).
+        let off = |v: f64, u: f64, w: f64| if u == 0.0 { v } else { v + step * u * w };
+        let (x, y) = (off(vars[i], c, bi - ai), off(vars[j], s, bj - aj));
         ((ai..=bi).contains(&x) && (aj..=bj).contains(&y)).then(|| {
             trial[i] = x;
             trial[j] = y;
@@ -417,8 +446,18 @@ fn rises_obliquely(
     };
     let mut around = [None; 16];
     for (k, r) in around.iter_mut().enumerate() {
-        let t = k as f64 * std::f64::consts::PI / 8.0;
-        *r = rise(t.cos(), t.sin(), KINK_STEP);
+        // The axis directions exactly (cos(π/2) is 6e-17, not 0): they are on_kink's points.
+        *r = match (k, axes) {
+            (0 | 4 | 8 | 12, Some(axes)) => axes[k / 4],
+            (0 | 4 | 8 | 12, None) => {
+                let (c, s) = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][k / 4];
+                rise(c, s, KINK_STEP)
+            }
+            _ => {
+                let t = k as f64 * std::f64::consts::PI / 8.0;
+                rise(t.cos(), t.sin(), KINK_STEP)
+            }
+        };
         if r.is_some_and(|r| r > noise) {
             return true;
         }
@@ -680,5 +719,43 @@ mod tests {
             ),
             None
         );
+    }
+
+    #[test]
+    fn the_pair_test_reuses_the_kink_tests_axis_points() {
+        // A peak of kinks at (0.5, 0.5): every direction falls, so the pair test evaluates all
+        // of its points.
+        let ridge = |v: &[f64]| -(v[0] - v[1]).abs() - 0.1 * (v[0] + v[1] - 1.0).abs();
+        let iv = (0.0, 1.0);
+        let at = [0.5, 0.5];
+        let f = ridge(&at);
+        let seen = std::cell::RefCell::new(Vec::new());
+        let mut score = |v: &[f64]| {
+            seen.borrow_mut().push([v[0], v[1]]);
+            ridge(v)
+        };
+        let kinks = [0, 1].map(|k| on_kink(&mut score, &at, k, iv, f));
+        assert!(kinks.iter().all(|k| k.kinked));
+        let axis_points = seen.take();
+        let axes = [
+            kinks[0].rises[0],
+            kinks[1].rises[0],
+            kinks[0].rises[1],
+            kinks[1].rises[1],
+        ];
+        let with = rises_obliquely(&mut score, &at, (0, iv), (1, iv), f, Some(axes));
+        let reused = seen.take();
+        let without = rises_obliquely(&mut score, &at, (0, iv), (1, iv), f, None);
+        let seen = seen.take();
+        assert!(!with && !without);
+        // Without the kink tests' rises the pair test evaluates their full-step points itself,
+        // the same points bit for bit; with them it evaluates none of them.
+        let full_steps: Vec<_> = axis_points.iter().filter(|p| seen.contains(p)).collect();
+        assert_eq!(full_steps.len(), 4, "{axis_points:?} against {seen:?}");
+        assert!(
+            reused.iter().all(|p| !axis_points.contains(p)),
+            "{reused:?}"
+        );
+        assert_eq!(seen.len(), reused.len() + 4);
     }
 }
