@@ -351,6 +351,25 @@ fn limits_with_the_2k_pi_rule() {
             value: 0.0100001
         }
     );
+    // Rounding outside a bound is inside (1e-12 of max(1, |bound|)), and is reported as it is;
+    // more is not.
+    assert_eq!(
+        l.check(&kinds, &[PI, 0.01 + 5e-13]),
+        LimitCheck::Within(vec![PI, 0.01 + 5e-13])
+    );
+    assert!(matches!(
+        l.check(&kinds, &[PI, 0.01 + 2e-12]),
+        LimitCheck::Violated { joint: 1, .. }
+    ));
+    let far = JointLimits::new(vec![[0.0, 1000.0]]).unwrap();
+    assert!(matches!(
+        far.check(&[P], &[1000.0 + 5e-10]),
+        LimitCheck::Within(_)
+    ));
+    assert!(matches!(
+        far.check(&[P], &[1000.0 + 2e-9]),
+        LimitCheck::Violated { .. }
+    ));
     // A violating revolute value is reported wrapped.
     let l2 = JointLimits::new(vec![[0.0, 1.0], [-1.0, 1.0]]).unwrap();
     match l2.check(&[R, R], &[5.0, 0.0]) {

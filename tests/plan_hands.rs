@@ -87,6 +87,37 @@ fn solved_values_outside_their_limits_are_joint_limit_and_keep_h() {
 }
 
 #[test]
+fn a_solved_value_on_its_limit_is_inside_it() {
+    // Inverse kinematics solves Example 1's joint values to a few ulps of (π/4, π/2) and
+    // (3π/4, −π/2) (f2's q2 to −π/2 − 5e-15): limits written as those exact values hold them,
+    // as inclusive limits promise; moved by 1e-9 they do not.
+    let on = |d: &str| {
+        let text = edit(
+            PLANNED,
+            "branch = \"high\"",
+            &format!("branch = \"high\"\nlimits = [[\"pi/4\", \"pi/4\"], [\"pi/2\", \"pi/2\"]]"),
+        );
+        edit(
+            &text,
+            "branch = \"low\"",
+            &format!(
+                "branch = \"low\"\nlimits = [[\"3*pi/4\", \"3*pi/4\"], [\"-pi/2{d}\", \"-pi/2{d}\"]]"
+            ),
+        )
+    };
+    assert_eq!(status_and_h(&on("")), (Status::Ok, true));
+    let s = Scenario::from_toml(&on("")).unwrap();
+    let mut e = PointEvaluator::new(&s);
+    assert_eq!(e.evaluate(0).status, Status::Ok);
+    let q2 = e.grasp().fingers[1].chain().unwrap().joints()[1].q;
+    assert!(
+        q2 != -std::f64::consts::FRAC_PI_2 && (q2 + std::f64::consts::FRAC_PI_2).abs() < 1e-13,
+        "{q2}"
+    );
+    assert_eq!(status_and_h(&on(" + 1e-9")), (Status::JointLimit, true));
+}
+
+#[test]
 fn limits_apply_to_given_joint_values() {
     let text = edit(
         WRITTEN,

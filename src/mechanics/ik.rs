@@ -25,7 +25,10 @@
 //! (`|offset_1| + |offset_2| + |tip|`): a target that far outside the workspace boundary is
 //! reached on the boundary (both branches coincide). A continuum (the target on a revolute
 //! axis that the rest of the chain can reach in every direction, zero-length links, parallel
-//! prismatic axes) is `Singular`.
+//! prismatic axes) is `Singular`. A joint value counts as inside its inclusive limits when it
+//! is at most [`LIMIT_SLACK`] of `max(1, |bound|)` outside: a solved value lands up to a few
+//! ulps from its exact value (Example 1's q2 = −π/2 solves to −π/2 − 5e-15), so a limit
+//! written as the exact value (`"-pi/2"`) holds it, as inclusive limits promise.
 
 use crate::math::geometry::{cross, wrap_angle as wrap_slow, Pose, Vec2};
 use crate::mechanics::chain::{Chain, JointType};
@@ -369,7 +372,19 @@ pub fn check_range(joint: usize, lo: f64, hi: f64, revolute: bool) -> Result<(),
     Ok(())
 }
 
-/// One joint value `q` against its range `[lo, hi]` (inclusive; rad or m): `Ok` with the value
+/// How far (a fraction of `max(1, |bound|)`, in rad or m) a joint value may lie outside a
+/// bound of its limits and still count as inside: the rounding of a solved or 2kπ-shifted
+/// value, far below any joint's precision.
+pub const LIMIT_SLACK: f64 = 1e-12;
+
+/// Whether `v` lies in `[lo, hi]` to [`LIMIT_SLACK`].
+#[inline]
+fn within(v: f64, lo: f64, hi: f64) -> bool {
+    let slack = |b: f64| LIMIT_SLACK * b.abs().max(1.0);
+    v >= lo - slack(lo) && v <= hi + slack(hi)
+}
+
+/// One joint value `q` against its range `[lo, hi]` (inclusive, to [`LIMIT_SLACK`]; rad or m): `Ok` with the value
 /// to use and report (a revolute value wrapped into (−π, π], or shifted by 2kπ into the range
 /// with the smallest |k|, then the smaller value), or `Err` with the violating value to report
 /// (a revolute value wrapped into (−π, π]). What [`JointLimits::check`] does for each joint.
@@ -378,7 +393,7 @@ pub fn check_joint(lo: f64, hi: f64, revolute: bool, q: f64) -> Result<f64, f64>
     if revolute {
         let w = wrap_angle(q);
         shift_into(w, lo, hi).ok_or(w)
-    } else if q >= lo && q <= hi {
+    } else if within(q, lo, hi) {
         Ok(q)
     } else {
         Err(q)
@@ -444,7 +459,7 @@ impl JointLimits {
 
 /// `w + 2kπ` inside `[lo, hi]` with the smallest `|k|` (then the smaller value), if any.
 fn shift_into(w: f64, lo: f64, hi: f64) -> Option<f64> {
-    let inside = |v: f64| v >= lo && v <= hi;
+    let inside = |v: f64| within(v, lo, hi);
     if inside(w) {
         return Some(w);
     }
