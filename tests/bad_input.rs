@@ -389,3 +389,25 @@ fn a_file_that_is_not_utf8_is_exit_2_naming_line_and_byte() {
     );
     assert!(err.contains("latin1.toml"), "{err}");
 }
+
+/// An endless or huge input (a device given by mistake) is refused once it passes 256 MiB,
+/// exit 2 naming the file; it was read until memory ran out.
+#[test]
+fn an_endless_file_is_refused_at_256_mib() {
+    for file in ["/dev/zero", "/dev/urandom"] {
+        let out = Command::cargo_bin("graspopt")
+            .unwrap()
+            .args(["check", file])
+            .timeout(std::time::Duration::from_secs(60))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{file}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!(
+                "{file}: the file is larger than 256 MiB, the most a scenario file may hold"
+            )),
+            "{err}"
+        );
+    }
+}

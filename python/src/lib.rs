@@ -217,15 +217,17 @@ fn with_causes(e: &dyn std::error::Error) -> String {
 /// issued as ``UserWarning``.
 #[pyfunction]
 fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
-    let bytes = std::fs::read(&path).map_err(|e| {
-        // OSError(errno, strerror, filename): Python picks the subclass from errno.
-        let strerror = e.to_string();
-        let filename = path.display().to_string();
-        match e.raw_os_error() {
-            Some(errno) => PyOSError::new_err((errno, strerror, filename)),
-            None => PyOSError::new_err(format!("{filename}: {strerror}")),
-        }
-    })?;
+    let bytes = std::fs::File::open(&path)
+        .and_then(graspopt::scenario::raw::read_scenario_bytes)
+        .map_err(|e| {
+            // OSError(errno, strerror, filename): Python picks the subclass from errno.
+            let strerror = e.to_string();
+            let filename = path.display().to_string();
+            match e.raw_os_error() {
+                Some(errno) => PyOSError::new_err((errno, strerror, filename)),
+                None => PyOSError::new_err(format!("{filename}: {strerror}")),
+            }
+        })?;
     let file = path.display().to_string();
     let text = graspopt::scenario::raw::scenario_text(bytes)
         .map_err(|e| ScenarioError::new_err(format!("{file}: {e}")))?;

@@ -151,6 +151,11 @@ def test_a_file_that_is_not_utf8_is_a_scenario_error(tmp_path):
         graspopt.load(path)
 
 
+def test_an_endless_file_is_refused_at_256_mib():
+    with pytest.raises(graspopt.ScenarioError, match=r"^/dev/zero: the file is larger than 256 MiB"):
+        graspopt.load("/dev/zero")
+
+
 def test_toml_syntax_error_is_a_scenario_error():
     with pytest.raises(graspopt.ScenarioError, match=r"^<string>: "):
         graspopt.loads("name = \n")

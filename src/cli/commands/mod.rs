@@ -144,7 +144,9 @@ pub fn load(path: &Path) -> Result<Scenario, CommandError> {
 
 /// Reads and validates a scenario file; also returns its text.
 fn load_text(path: &Path) -> Result<(Scenario, String), CommandError> {
-    let bytes = std::fs::read(path).map_err(|e| CommandError::io(path, e))?;
+    let bytes = std::fs::File::open(path)
+        .and_then(graspopt::scenario::raw::read_scenario_bytes)
+        .map_err(|e| CommandError::io(path, e))?;
     let scenario_error = |source| CommandError::Scenario {
         file: path.to_path_buf(),
         source,

@@ -546,6 +546,13 @@ pub struct RawOutput {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum RawError {
+    /// The file holds more than [`MAX_SCENARIO_BYTES`] bytes (`check /dev/zero` read until
+    /// memory ran out).
+    #[error(
+        "the file is larger than {} MiB, the most a scenario file may hold (is it a scenario?)",
+        MAX_SCENARIO_BYTES >> 20
+    )]
+    TooLarge,
     /// The file is not UTF-8 text (TOML is): `line` (1-based) holds the first byte that is
     /// not, `byte` (0-based) its offset in the file.
     #[error("line {line}: not UTF-8 text (byte {byte} counted from 0): a TOML file is UTF-8")]
@@ -614,8 +621,29 @@ fn unknown_key_of(msg: &str) -> Option<&str> {
     rest.find('`').map(|end| &rest[..end])
 }
 
-/// A scenario file's bytes as its text, or [`RawError::NotUtf8`] where they are not UTF-8.
+/// The most bytes a scenario file may hold: 256 MiB, far above any outline's vertices (a
+/// polygon of 10⁶ vertices takes about 40 MB), and a bound on what reading a wrong path (a
+/// device, a disk image) costs.
+pub const MAX_SCENARIO_BYTES: usize = 256 << 20;
+
+/// Reads a scenario file's bytes from `reader`, at most one byte more than
+/// [`MAX_SCENARIO_BYTES`] (which [`scenario_text`] then refuses), so that an endless or huge
+/// input stops there.
+pub fn read_scenario_bytes(reader: impl std::io::Read) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    reader
+        .take(MAX_SCENARIO_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// A scenario file's bytes as its text: [`RawError::TooLarge`] above [`MAX_SCENARIO_BYTES`],
+/// [`RawError::NotUtf8`] where they are not UTF-8.
 pub fn scenario_text(bytes: Vec<u8>) -> Result<String, RawError> {
+    if bytes.len() > MAX_SCENARIO_BYTES {
+        return Err(RawError::TooLarge);
+    }
     String::from_utf8(bytes).map_err(|e| {
         let byte = e.utf8_error().valid_up_to();
         let line = 1 + e.as_bytes()[..byte].iter().filter(|&&b| b == b'\n').count();

@@ -24,7 +24,7 @@ fn value<T: for<'de> Deserialize<'de>>(value: &str) -> Result<T, RawError> {
 fn msg_of(err: RawError) -> String {
     match err {
         RawError::Schema { msg, .. } | RawError::Syntax { msg, .. } => msg,
-        e @ RawError::NotUtf8 { .. } => e.to_string(),
+        e @ (RawError::NotUtf8 { .. } | RawError::TooLarge) => e.to_string(),
     }
 }
 
