@@ -95,7 +95,7 @@ fn a_solved_value_on_its_limit_is_inside_it() {
         let text = edit(
             PLANNED,
             "branch = \"high\"",
-            &format!("branch = \"high\"\nlimits = [[\"pi/4\", \"pi/4\"], [\"pi/2\", \"pi/2\"]]"),
+            "branch = \"high\"\nlimits = [[\"pi/4\", \"pi/4\"], [\"pi/2\", \"pi/2\"]]",
         );
         edit(
             &text,
