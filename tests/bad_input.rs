@@ -33,6 +33,26 @@ fn toml_syntax_error_with_line() {
     );
 }
 
+/// A table that the format has once, written as an array of tables (`[[finger.contact]]`),
+/// is named as such; it read "finger[0].contact[0]: expected an array, found a table".
+#[test]
+fn an_array_of_tables_for_one_table_says_so() {
+    rejects(
+        "contacts.toml",
+        &edit("[finger.contact]\n", "[[finger.contact]]\n"),
+        &[
+            "finger[0].contact: expected one table `[finger.contact]`, found an array of tables \
+             `[[finger.contact]]`: write `[finger.contact]` (line 12)",
+        ],
+    );
+    let text = BASE.replacen("[[finger]]", "[[object]]\nmass = 1\n\n[[finger]]", 1);
+    rejects(
+        "objects.toml",
+        &text,
+        &["object: expected one table `[object]`, found an array of tables `[[object]]`"],
+    );
+}
+
 #[test]
 fn unknown_key_suggests_the_nearest() {
     rejects(

@@ -121,17 +121,22 @@ pub struct RawScenario {
     /// `description`.
     pub description: Option<String>,
     /// `[object]`.
+    #[serde(default, deserialize_with = "some_table")]
     pub object: Option<RawObject>,
     /// The `[[finger]]` tables, in file order (empty when there are none).
     #[serde(default)]
     pub finger: Vec<RawFinger>,
     /// `[sweep]`.
+    #[serde(default, deserialize_with = "some_table")]
     pub sweep: Option<RawSweep>,
     /// `[select]`.
+    #[serde(default, deserialize_with = "some_table")]
     pub select: Option<RawSelect>,
     /// `[forces]`.
+    #[serde(default, deserialize_with = "some_table")]
     pub forces: Option<RawForces>,
     /// `[output]`.
+    #[serde(default, deserialize_with = "some_table")]
     pub output: Option<RawOutput>,
 }
 
@@ -152,6 +157,7 @@ pub struct RawObject {
     /// `density` (kg/m², with a shape; not with `mass`).
     pub density: Option<RawNum>,
     /// `[object.shape]`.
+    #[serde(default, deserialize_with = "some_table")]
     pub shape: Option<RawShape>,
 }
 
@@ -217,6 +223,7 @@ pub struct RawFinger {
     /// `force = [fx, fy]`.
     pub force: Option<Vec<RawNum>>,
     /// `[finger.contact]`.
+    #[serde(deserialize_with = "one_table")]
     pub contact: RawContact,
 }
 
@@ -344,6 +351,39 @@ impl<'de> Deserialize<'de> for RawStiffness {
 
         deserializer.deserialize_any(StiffnessVisitor)
     }
+}
+
+/// The message of [`one_table`] for an array of tables, which [`schema_error`] replaces by one
+/// naming the table.
+const ARRAY_OF_TABLES: &str = "found an array of tables";
+
+/// Deserializes a table that the format has once (`[object]`, `[finger.contact]`), refusing an
+/// array of tables (`[[object]]`) with [`ARRAY_OF_TABLES`]: serde reads a struct from a
+/// sequence too, and then named the type of its first field (`object[0]: expected an array,
+/// found a table`).
+fn one_table<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<T, D::Error> {
+    struct OneTable<T>(std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> Visitor<'de> for OneTable<T> {
+        type Value = T;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a table")
+        }
+
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+            T::deserialize(MapAccessDeserializer::new(map))
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, _: A) -> Result<T, A::Error> {
+            Err(de::Error::custom(ARRAY_OF_TABLES))
+        }
+    }
+    d.deserialize_any(OneTable(std::marker::PhantomData))
+}
+
+/// [`one_table`] for an optional table.
+fn some_table<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    one_table(d).map(Some)
 }
 
 /// `[finger.contact]`.
@@ -717,6 +757,19 @@ fn schema_error(src: &str, err: &serde_path_to_error::Error<toml::de::Error>) ->
     {
         msg.truncate(msg.len() - "a table".len());
         msg.push_str("a date-time");
+    }
+    if msg == ARRAY_OF_TABLES {
+        // The table's header: the path without its array indices.
+        let mut header = path.clone();
+        while let (Some(a), Some(b)) = (header.find('['), header.find(']')) {
+            if b < a {
+                break;
+            }
+            header.replace_range(a..=b, "");
+        }
+        msg = format!(
+            "expected one table `[{header}]`, found an array of tables `[[{header}]]`: write `[{header}]`"
+        );
     }
     // A key missing at the root has the whole document as its span: no useful line.
     let line = match span {
