@@ -26,6 +26,8 @@ use std::cell::RefCell;
 
 const TOL: f64 = 1e-6;
 
+const BASE_SLIDING: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
+
 fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
     let mut a = Analysis::default();
     analyze_into(grasp, &Vec3::repeat(1.0), &mut a);
@@ -625,6 +627,60 @@ fn a_nearly_straight_three_joint_sliding_finger_keeps_its_equilibrium() {
         let a = common::analyze(&text(s));
         assert_eq!(a.status, Status::Ok, "s = {s}");
         assert!(a.residual <= 1e-14, "s = {s}: residual {}", a.residual);
+    }
+}
+
+#[test]
+fn a_sliding_grasp_with_a_huge_fingertip_keeps_its_equilibrium() {
+    // Example 1 sliding on a flat object with fingertips of radius 1000 m (a flat pad), its
+    // forces ±[3, 0] exactly: their tip centres lie 1000 m behind the contacts, and the
+    // normal of angle π is (−1, 1.2e-16) in floating point, so the force's torque about the tip
+    // centre, r_f |f| 1.2e-16 = 3.7e-13 N·m, came back in G_ζ through a lever of r_f again:
+    // G_ζ = 8.7e-9 (`not_in_equilibrium`; 1.2e-8 with 3R fingers), where the energy with the
+    // contact locations relaxed has 9.3e-15. The reference G: an independent 70-digit
+    // evaluation (mpmath) of that energy for the float64 inputs, differentiated numerically.
+    let two_joint = BASE_SLIDING
+        .replace("tip_radius = 0.005", "tip_radius = 1000")
+        .replace("curvature = 100", "curvature = 0");
+    let three_joint = two_joint
+        .replace(
+            "links = [0.03, 0.03]\nangles = [\"pi/4\", \"pi/2\"]",
+            "links = [0.03, 0.03, 0.02]\nangles = [\"pi/4\", \"pi/4\", \"pi/4\"]",
+        )
+        .replace(
+            "links = [0.03, 0.03]\nangles = [\"3*pi/4\", \"-pi/2\"]",
+            "links = [0.03, 0.03, 0.02]\nangles = [\"3*pi/4\", \"-pi/4\", \"-pi/4\"]",
+        )
+        .replace("stiffness = [1, 1]", "stiffness = [1, 1, 0.5]");
+    assert_eq!(three_joint.matches("0.02]").count(), 2, "{three_joint}");
+    let reference = [
+        (
+            &two_joint,
+            [
+                1.0611991929805011e-11,
+                3.6739403974290634e-16,
+                9.345374312077964e-15,
+            ],
+        ),
+        (
+            &three_joint,
+            [
+                8.115157322861223e-12,
+                3.673940397432121e-16,
+                2.7044281041839857e-14,
+            ],
+        ),
+    ];
+    for (text, want) in reference {
+        let a = common::analyze(text);
+        assert_eq!(a.status, Status::Ok, "{text}");
+        for k in 0..3 {
+            assert!(
+                (a.g[k] - want[k]).abs() <= 1e-15,
+                "G = {:?} against {want:?}",
+                a.g
+            );
+        }
     }
 }
 

@@ -398,6 +398,17 @@ impl SlidingTerms {
     pub fn q_fs(&self) -> Vec3 {
         -self.u_ea() / self.u_aa()
     }
+    /// `G^fs = U_ε − U_εα U_αα⁻¹ U_α`: the gradient of the energy with the contact location α
+    /// at its equilibrium, as `H^fs` (Eq. 32) is its Hessian. Eq. (31)'s `U_ε` where `U_α = 0`,
+    /// as it is for a normal force; a force normal only to the tolerance of `force_not_normal`
+    /// (or to the rounding of the normal's angle) leaves `U_α ≠ 0`, and its torque about the
+    /// tip centre, `r_f` times the force's tangential part, came back in `U_ε`'s moment through
+    /// a lever of `r_f` again: Example 1 sliding with `tip_radius = 1000`, its forces ±[3, 0],
+    /// had G_ζ = 8.7e-9 (`not_in_equilibrium`) where the energy with α relaxed has 1e-14.
+    pub fn reduced_gradient(&self) -> Vec3 {
+        let g = self.grad.fixed_rows::<3>(0).into_owned();
+        g - self.u_ea() * (self.grad[3] / self.u_aa())
+    }
     /// `H^fs` of Eq. (32).
     pub fn h(&self) -> Mat3 {
         if let Some(h) = self.h_near_singular {
@@ -673,12 +684,16 @@ fn closed_form(st: &FingerState, object: &Pose) -> ClosedForm {
             let u_aa = terms.u_aa();
             out.u_alpha = Some(terms.grad[3]);
             out.u_alpha_alpha = Some(u_aa);
-            // G^fs = U_ε (Eq. 31); equal to W_Lf f when the force is normal.
+            // G^fs = U_ε (Eq. 31), equal to W_Lf f when the force is normal; with α relaxed
+            // (`reduced_gradient`) where α has an equilibrium (U_αα > 0).
             out.g = terms.grad.fixed_rows::<3>(0).into_owned();
             if u_aa <= U_AA_TOL * terms.u_aa_scale {
                 out.status = Status::FingerUnstable;
-            } else if f.dot(&c.t()).abs() > FORCE_TOL * f_norm {
-                out.status = Status::ForceNotNormal;
+            } else {
+                out.g = terms.reduced_gradient();
+                if f.dot(&c.t()).abs() > FORCE_TOL * f_norm {
+                    out.status = Status::ForceNotNormal;
+                }
             }
             // H as computed, finite or not: an overflow is the point's `invalid_input` (the
             // check of every output), never an `ok` without H.

@@ -356,6 +356,20 @@ pub fn finger_stiffness_general(
         };
         extra.map_or(Vec2::repeat(f64::NAN), |e| f + e)
     };
+    // The finger's imbalance at the placed point, ∇_x L = (τ − J_kfᵀ λ, U_α) for sliding:
+    // τ − J_kfᵀ λ = c_q ((p − p_kf) × f) − J_kfᵀ (λ − f), without τ's rounding (0 for a
+    // normal force, and for n = 2).
+    let imbalance = |j: usize| -> f64 {
+        let r = p_c - p_kf;
+        let moment = r.x * f.y - r.y * f.x;
+        let turn = if kin.kinds[j] == JointType::Revolute {
+            moment
+        } else {
+            0.0
+        };
+        let e = lambda - f;
+        turn - (j_x[(0, j)] * e.x + j_x[(1, j)] * e.y)
+    };
     chain_hessian_into(&kin.kinds, j_x, lambda, &mut ws.lam);
     let lam_chain = &ws.lam;
     let cd = contact_derivatives(input, lambda);
@@ -554,6 +568,21 @@ pub fn finger_stiffness_general(
                     corr += b[(i, r)] * y[(i, s)];
                 }
                 h[(r, s)] -= corr;
+            }
+        }
+        if sliding {
+            // G with the unknowns x = (d, α) at their equilibrium, as H is its Hessian:
+            // L_ε − Bᵀ K⁻¹ [∇_x L; −c] (c = 0 here). A force normal only to the tolerance of
+            // `force_not_normal` (or to the rounding of the normal's angle) leaves ∇_x L ≠ 0,
+            // and L_ε alone read its torque about the tip centre through a lever of r_f (G_ζ
+            // 1.2e-8 on two 3R fingers sliding with tip_radius = 1000).
+            let u_alpha = out.u_alpha.unwrap_or(0.0);
+            for r in 0..3 {
+                let mut corr = y[(n, r)] * u_alpha;
+                for j in 0..n {
+                    corr += y[(j, r)] * imbalance(j);
+                }
+                out.g[r] -= corr;
             }
         }
         h.iter().all(|v| v.is_finite()).then_some(h)
