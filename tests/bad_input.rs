@@ -53,6 +53,19 @@ fn an_array_of_tables_for_one_table_says_so() {
     );
 }
 
+/// A finger name with a line break would split the CSV header over two lines.
+#[test]
+fn a_finger_name_with_a_control_character_is_refused() {
+    rejects(
+        "newline.toml",
+        &edit("name = \"f1\"", "name = \"f\\n1\""),
+        &[
+            "finger[0].name: must not contain a control character",
+            "(got \"f\\n1\")",
+        ],
+    );
+}
+
 #[test]
 fn unknown_key_suggests_the_nearest() {
     rejects(

@@ -674,6 +674,23 @@ fn merge_best_refuses_top_zero_and_non_finite_scores() {
         );
         assert!(!out.exists());
     }
+    // An empty file among the lists is named itself (the next list was blamed for differing
+    // from it).
+    let empty = dir.path().join("empty.best.csv");
+    std::fs::write(&empty, "").unwrap();
+    let o = graspopt()
+        .arg("merge-best")
+        .arg(&empty)
+        .arg(&best)
+        .args(["-o", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("empty.best.csv: `rank` is not the first column: not a best list"),
+        "{e}"
+    );
 }
 
 #[test]

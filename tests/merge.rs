@@ -275,3 +275,55 @@ fn an_output_that_is_a_part_or_the_scenario_under_another_name_is_refused_untouc
         "the scenario is untouched"
     );
 }
+
+/// A finger name with a comma and a double quote is quoted in the headers, and the best lists'
+/// check against the scenario reads it as CSV: the headers were split at every comma, so
+/// `merge --scenario` (and the Slurm recipe, which passes it) refused the shards' own lists.
+#[test]
+fn shards_with_a_quoted_finger_name_merge() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let text = std::fs::read_to_string(scenario()).expect("scenario");
+    let text = text.replacen("name = \"f1\"", "name = 'f,\"1'", 1);
+    assert!(text.contains("name = 'f,\"1'"));
+    let file = d.join("quoted.toml");
+    std::fs::write(&file, text).expect("write");
+    let run = |out: &Path, extra: &[&str]| {
+        graspopt()
+            .arg("sweep")
+            .arg(&file)
+            .arg("-o")
+            .arg(out)
+            .arg("--quiet")
+            .args(extra)
+            .assert()
+            .success();
+    };
+    let full = d.join("full.csv");
+    run(&full, &[]);
+    assert!(std::fs::read_to_string(&full)
+        .expect("full")
+        .contains(",\"f,\"\"1_fx\","));
+    let parts: Vec<PathBuf> = (0..2)
+        .map(|k| {
+            let p = d.join(format!("part.{k}.csv"));
+            run(&p, &["--shard", &format!("{k}/2")]);
+            p
+        })
+        .collect();
+    let out = d.join("merged.csv");
+    let o = graspopt()
+        .arg("merge")
+        .arg("--scenario")
+        .arg(&file)
+        .arg(&out)
+        .args(&parts)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&full).unwrap());
+    assert_eq!(
+        std::fs::read(d.join("merged.best.csv")).unwrap(),
+        std::fs::read(d.join("full.best.csv")).unwrap()
+    );
+}

@@ -205,14 +205,26 @@ pub fn merge_best<R: Read>(
         })?;
         let mut r = csv::Reader::from_reader(reader);
         let h = r.headers().map_err(csv_err)?.clone();
+        // Each list is a best list before lists are compared (an empty file was taken for the
+        // first list, and the next one blamed for differing from it).
+        if h.get(0) != Some("rank") {
+            return Err(MergeBestError::RankNotFirst { file: file() });
+        }
         match scenario {
             None if h.iter().any(|c| c == "steps_to_better") => {
                 return Err(MergeBestError::NeedsScenario { file: file() });
             }
             Some(sc) => {
+                // The expected header as CSV reads it (a finger name with a comma is quoted).
                 let expected = select::best_header(sc);
-                let expected = String::from_utf8_lossy(&expected);
-                if h.iter().ne(expected.trim_end().split(',')) {
+                let expected = csv::ReaderBuilder::new()
+                    .has_headers(false)
+                    .from_reader(expected.as_slice())
+                    .records()
+                    .next()
+                    .and_then(Result::ok)
+                    .unwrap_or_default();
+                if h != expected {
                     return Err(MergeBestError::NotTheScenarios {
                         file: file(),
                         scenario: sc.name.clone(),

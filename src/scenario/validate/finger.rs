@@ -104,6 +104,15 @@ pub(super) fn finger_spec(
             "must not be empty",
         ));
     }
+    if raw.name.chars().any(char::is_control) {
+        // A line break in a column name splits the CSV header over two lines.
+        return Err(ScenarioError::value(
+            format!("{p}.name"),
+            format!("{:?}", raw.name),
+            "must not contain a control character (a line break, a tab): it starts the names \
+             of the finger's table columns",
+        ));
+    }
     if raw.locator == Some(true) {
         return locator_spec(&p, raw, names, assigning, has_shape);
     }
