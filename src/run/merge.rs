@@ -5,13 +5,16 @@
 //! the parts are ordered by that index, then their rows are streamed to the sink one line at
 //! a time (memory stays flat whatever their size). Every row's index is checked on the way:
 //! the indices must run 0, 1, 2, … without a gap or an overlap, the headers must be equal, and
-//! no part may end in a torn line (a shard that was killed). A part with a header only (an
-//! empty shard) is allowed.
+//! no part may end in a torn line (a shard that was killed), and each row must have the
+//! header's number of fields and a known `status`, as `sweep --resume` checks the rows it
+//! keeps (a hand-edited or damaged part was copied into the table). A part with a header only
+//! (an empty shard) is allowed.
 //!
 //! "Complete" is known from the indices alone (they start at 0 and are contiguous); with the
 //! scenario given ([`Expected`]) the header must also be that scenario's and the rows must
 //! end at its grid length. No units: rows are copied byte for byte.
 
+use crate::model::status::Status;
 use crate::run::resume::parse_index;
 use std::io::{BufRead, Write};
 use std::ops::Range;
@@ -65,6 +68,17 @@ pub enum MergeError {
         line: u64,
         /// The field.
         found: String,
+    },
+    /// A row that is not one of a sweep's: its fields do not match the header, or its status is
+    /// not one.
+    #[error("{}: line {line}: {what}", part.display())]
+    Malformed {
+        /// The part.
+        part: PathBuf,
+        /// 1-based line number.
+        line: u64,
+        /// What is wrong.
+        what: String,
     },
     /// Indices are missing.
     #[error("gap: indices {}..={} are missing{}", missing.start, missing.end - 1, before.as_ref().map_or_else(|| " at the end".to_owned(), |p| format!(" before {}", p.display())))]
@@ -179,6 +193,42 @@ fn row_index(line: &[u8], part: &Path, line_no: u64) -> Result<u64, MergeError> 
     })
 }
 
+/// The shape of a sweep's row, from its header: the number of fields and the `status` column.
+struct RowShape {
+    fields: usize,
+    status: Option<usize>,
+}
+
+impl RowShape {
+    /// Whether `line` (with its newline) has the header's number of fields and a known status,
+    /// as `sweep --resume` checks the rows it keeps (the fields of a row are never quoted).
+    fn check(&self, line: &[u8], part: &Path, line_no: u64) -> Result<(), MergeError> {
+        let row = &line[..line.len() - 1];
+        let malformed = |what: String| MergeError::Malformed {
+            part: part.to_path_buf(),
+            line: line_no,
+            what,
+        };
+        let n = row.iter().filter(|&&b| b == b',').count() + 1;
+        if n != self.fields {
+            return Err(malformed(format!(
+                "{n} fields where the header has {}",
+                self.fields
+            )));
+        }
+        if let Some(at) = self.status {
+            let field = row.split(|&b| b == b',').nth(at).unwrap_or_default();
+            if !Status::ALL.iter().any(|s| s.as_str().as_bytes() == field) {
+                return Err(malformed(format!(
+                    "unknown status `{}`",
+                    String::from_utf8_lossy(field)
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Merges the parts at `paths` (opened with `open`, each read twice: once for its head, once
 /// to stream its rows) into `out`: the header once, then every row in index order.
 pub fn merge_parts<R: BufRead>(
@@ -222,6 +272,18 @@ pub fn merge_parts<R: BufRead>(
         return Ok(MergeSummary { rows: 0, parts: 0 });
     };
     heads.sort_by_key(|h| h.0); // stable: equal first indices keep their order (an overlap)
+                                // The header's fields as CSV reads them (a finger name may be quoted), and where `status` is.
+    let columns = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(header.as_slice())
+        .records()
+        .next()
+        .and_then(Result::ok)
+        .unwrap_or_default();
+    let shape = RowShape {
+        fields: columns.len(),
+        status: columns.iter().position(|c| c == "status"),
+    };
 
     out.write_all(&header).map_err(MergeError::Write)?;
     let mut next: u64 = 0;
@@ -246,6 +308,7 @@ pub fn merge_parts<R: BufRead>(
         while read_line(&mut r, &mut line, path)? > 0 {
             line_no += 1;
             let index = row_index(&line, path, line_no)?;
+            shape.check(&line, path, line_no)?;
             if let Some(e) = expected {
                 if index >= e.len {
                     return Err(MergeError::PastEnd {
@@ -357,5 +420,19 @@ mod tests {
             short.to_string(),
             "gap: indices 1..=2 are missing at the end"
         );
+    }
+
+    #[test]
+    fn rows_of_another_shape_or_status_are_named() {
+        let head = "index,status,\"f,1_fx\"\n";
+        let good = format!("{head}0,ok,1\n1,singular,\n");
+        assert_eq!(run(&[("a", &good)], None).expect("merges"), good);
+        let short = run(&[("a", &format!("{head}0,ok,1\n1,ok\n"))], None).unwrap_err();
+        assert_eq!(
+            short.to_string(),
+            "a: line 3: 2 fields where the header has 3"
+        );
+        let status = run(&[("a", &format!("{head}0,okay,1\n"))], None).unwrap_err();
+        assert_eq!(status.to_string(), "a: line 2: unknown status `okay`");
     }
 }
