@@ -598,6 +598,36 @@ fn where_no_grasp_is_built_g_and_residual_are_null_and_the_text_says_so() {
         t.contains("f1: unreachable: the target (fingertip-circle centre) is 2.000000e-1 m from the chain's first joint; the chain reaches 0.000000e0 m to 6.000000e-2 m"),
         "{t}"
     );
+    // A first joint that slides: the distance is the target's from the slide's line (the
+    // text said "from the chain's first joint", 0.0968 m away).
+    let slide = r#"name = "pr_reach"
+[object.shape]
+type = "circle"
+radius = 0.02
+[forces]
+assign = "min_norm"
+grip = 1
+[[finger]]
+name = "pr"
+links = [0.01, 0.02]
+types = ["prismatic", "revolute"]
+base = [-0.08, 0.0, 0.0]
+tip_radius = 0.005
+stiffness = [100, 1]
+[finger.contact]
+at = 0.15
+mode = "rolling"
+friction = 0.5
+"#;
+    let (v, t) = unbuilt(slide, "unreachable");
+    let d = v["fingers"][0]["reach"]["distance"].as_f64().unwrap();
+    // The target: the tip-circle centre 0.025 m out from the circle's centre at s = 0.15.
+    let a = 0.3 * std::f64::consts::PI;
+    assert!((d - 0.025 * a.sin()).abs() < 1e-15, "{d}");
+    assert!(
+        t.contains("m from the line of the chain's first joint, a slide; the chain reaches 0.000000e0 m to 2.000000e-2 m"),
+        "{t}"
+    );
     // singular: the target on joint 1's axis.
     let on_axis = PLANNED.replacen(
         "base = [0.025, \"-0.03*sqrt(2)\", 0]",

@@ -317,6 +317,42 @@ fn colliding_fingers_are_drawn_with_their_links_in_the_warning_colour() {
 }
 
 #[test]
+fn a_colliding_link_is_named_by_its_number() {
+    // A two-link finger over the L bracket whose second link (joint 2 to the tip centre) runs
+    // through the part: the caption said "link 3", counting the base's offset to joint 1.
+    let s = common::scenario(
+        r#"
+name = "col1"
+[object.shape]
+type = "polygon"
+vertices = [[0, 0], [0.06, 0], [0.06, 0.01], [0.01, 0.01], [0.01, 0.04], [0, 0.04]]
+corner_radius = 0.002
+[[finger]]
+name = "f"
+links = [0.025, 0.02]
+base = [0.03, 0.03, 0]
+branch = "low"
+tip_radius = 0.0015
+stiffness = [1, 1]
+force = [0, 0]
+[finger.contact]
+at = 0
+mode = "rolling"
+friction = 0.5
+"#,
+    );
+    let picture = draw_point(&s, 0, ModeIndex::WEAKEST);
+    assert!(
+        picture
+            .caption
+            .iter()
+            .any(|l| l.contains("f: collision: its link 2 enters the object by 5.000 mm")),
+        "{:?}",
+        picture.caption
+    );
+}
+
+#[test]
 fn a_finger_outside_its_limits_and_a_contact_on_a_corner_are_named() {
     // Example 1 planned, with f1's second joint kept below its solved +π/2.
     let text = common::edit(

@@ -264,6 +264,11 @@ pub struct Reach {
     /// The largest (m); null where a prismatic joint makes it unbounded.
     #[serde(serialize_with = "finite_or_null")]
     pub max: f64,
+    /// Whether `distance` is measured from the slide's line (a first prismatic joint) rather
+    /// than from the first joint's axis; for the text (the JSON's `reach` is `{ distance, min,
+    /// max }`).
+    #[serde(skip)]
+    pub from_slide: bool,
 }
 
 fn finite_or_null<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
@@ -285,16 +290,19 @@ impl Ik {
                 distance: w.norm(),
                 min: (self.r_o - self.r_t).abs(),
                 max: self.r_o + self.r_t,
+                from_slide: false,
             }),
             [JointType::Revolute, JointType::Prismatic] => Some(Reach {
                 distance: w.norm(),
                 min: cross(self.a, self.d).abs(),
                 max: f64::INFINITY,
+                from_slide: false,
             }),
             [JointType::Prismatic, JointType::Revolute] => Some(Reach {
                 distance: (w.y - self.o2.y).abs(),
                 min: 0.0,
                 max: self.r_t,
+                from_slide: true,
             }),
             [JointType::Prismatic, JointType::Prismatic] => None,
         }

@@ -238,10 +238,15 @@ impl AnalyzeReport {
                 } else {
                     "unbounded".to_owned()
                 };
+                let from = if r.from_slide {
+                    "line of the chain's first joint, a slide"
+                } else {
+                    "chain's first joint"
+                };
                 let _ = writeln!(
                     s,
                     "  {}: unreachable: the target (fingertip-circle centre) is {:.6e} m from the \
-                     chain's first joint; the chain reaches {:.6e} m to {max}",
+                     {from}; the chain reaches {:.6e} m to {max}",
                     f.name, r.distance, r.min
                 );
             }

@@ -372,11 +372,15 @@ impl Failure {
             ),
             Failure::JointLimit => "joint_limit: a joint value is outside its `limits`".to_owned(),
             Failure::Collision(c) => match *c {
-                crate::mechanics::collision::Collision::Link { segment, depth, .. } => format!(
-                    "collision: its link {} enters the object by {}",
-                    segment + 1,
-                    mm(depth)
-                ),
+                // Segment k ≥ 1 runs from joint k to joint k + 1 (the tip centre after the
+                // last): link k. Segment 0 is the base's offset to joint 1.
+                crate::mechanics::collision::Collision::Link { segment, depth, .. } => {
+                    let what = match segment {
+                        0 => "the offset from its base to joint 1".to_owned(),
+                        k => format!("its link {k}"),
+                    };
+                    format!("collision: {what} enters the object by {}", mm(depth))
+                }
                 crate::mechanics::collision::Collision::Tip { overlap, .. } => format!(
                     "collision: its tip circle overlaps the object by {} away from the contact",
                     mm(overlap)
