@@ -178,7 +178,7 @@ fn best_table_of_text_that_is_not_a_best_list_is_an_error() {
 fn analyze_report_is_the_cli_json() {
     let path = "scenarios/paper_fig22_23_joint_angle.toml";
     let s = load("paper_fig22_23_joint_angle");
-    let report = graspopt::present::report::analyze_report(&s, 400, true, true);
+    let report = graspopt::present::report::analyze_report(&s, 400, true, true, None);
     let lib = serde_json::to_value(&report).unwrap();
     let out = assert_cmd::Command::cargo_bin("graspopt")
         .unwrap()

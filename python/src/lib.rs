@@ -29,7 +29,8 @@ use arrow_schema::{ArrowError, Schema, SchemaRef};
 use graspopt::run::columns::EvaluateError;
 use graspopt::run::sweep::{Progress, Shard, SweepOptions};
 use pyo3::exceptions::{
-    PyIndexError, PyOSError, PyOverflowError, PyRuntimeError, PyUserWarning, PyValueError,
+    PyIndexError, PyMemoryError, PyOSError, PyOverflowError, PyRuntimeError, PyUserWarning,
+    PyValueError,
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyCapsule, PyString};
@@ -457,13 +458,20 @@ impl Scenario {
             None => 0,
         };
         let scenario = &*self.inner;
-        let json = py
-            .detach(|| {
-                let report =
-                    graspopt::present::report::analyze_report(scenario, index, verify, detail);
-                serde_json::to_string(&report)
-            })
-            .map_err(|e| internal(&e))?;
+        // On a thread of its own, as the sweeps: Ctrl-C stops a long point (a robust score of
+        // thousands of perturbations) within one perturbation.
+        let json = interruptible(py, |stop| {
+            let stop = || stop.requested();
+            let report = graspopt::present::report::analyze_report(
+                scenario,
+                index,
+                verify,
+                detail,
+                Some(&stop),
+            );
+            serde_json::to_string(&report)
+        })?
+        .map_err(|e| internal(&e))?;
         py.import("json")?
             .call_method1("loads", (PyString::new(py, &json),))
     }
@@ -519,10 +527,24 @@ impl Scenario {
     /// raises ``KeyboardInterrupt``.
     fn evaluate(&self, py: Python<'_>, indices: &Bound<'_, PyAny>) -> PyResult<Table> {
         let len = self.inner.len();
-        let indices: Vec<u64> = indices
-            .try_iter()?
-            .map(|item| grid_index(&item?, len))
-            .collect::<PyResult<_>>()?;
+        // Collected with fallible growth (`range(10**12)` aborted the process when the vector
+        // could not grow: MemoryError instead) and Ctrl-C honoured while a long iterable runs.
+        let mut list: Vec<u64> = Vec::new();
+        for (k, item) in indices.try_iter()?.enumerate() {
+            if list.len() == list.capacity() {
+                list.try_reserve(list.len().max(1024)).map_err(|_| {
+                    PyMemoryError::new_err(format!(
+                        "evaluate: no memory for more than {} indices",
+                        list.len()
+                    ))
+                })?;
+            }
+            list.push(grid_index(&item?, len)?);
+            if k % 65536 == 65535 {
+                py.check_signals()?;
+            }
+        }
+        let indices = list;
         let scenario = &*self.inner;
         let batches = interruptible(py, |stop| {
             graspopt::run::columns::evaluate_indices_until(

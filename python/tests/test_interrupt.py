@@ -68,6 +68,47 @@ def test_ctrl_c_stops_best(slow):
     print(f"best: KeyboardInterrupt {latency:.3f} s after SIGINT")
 
 
+# One point that takes seconds: the most stable forces of five rolling fingers, scored over the
+# 4097 placements of a robust ranking (the two extra fingers those of the test above, moved up).
+SLOW_POINT = (
+    (REPO / "scenarios" / "max_stability_three_rolling.toml").read_text()
+    + """
+[select]
+robust = { vary = { cy = 0.002 }, samples = 4096 }
+"""
+    + "".join(
+        f"""
+[[finger]]
+name = "{name}"
+links = [0.03, 0.03]
+angles = [{angles}]
+tip_radius = 0.005
+stiffness = [1, 1]
+[finger.contact]
+point = [{x}, 0.005]
+normal = {normal}
+curvature = 50
+mode = "rolling"
+friction = "mu"
+"""
+        for name, angles, x, normal in [
+            ("r2", '"pi/4", "pi/2"', 0.02, 0.2),
+            ("l2", '"3*pi/4", "-pi/2"', -0.02, '"pi-0.2"'),
+        ]
+    )
+)
+
+
+def test_ctrl_c_stops_analyze():
+    """A robust point is thousands of evaluations: `analyze` stops between them (it ran to the
+    point's end, 2-4 s after the signal)."""
+    s = graspopt.loads(SLOW_POINT)
+    latency = interrupted(lambda: s.analyze(0), after=0.3)
+    print(f"analyze: KeyboardInterrupt {latency:.3f} s after SIGINT")
+    # the scenario is still usable afterwards
+    assert s.size == 16
+
+
 def test_the_gil_is_released_while_evaluating(slow):
     """Another Python thread runs while a sweep evaluates: with the GIL held it could not
     count at all until the sweep returned."""

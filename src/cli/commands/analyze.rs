@@ -365,7 +365,7 @@ pub fn analyze_chosen(
         vars: (!chosen.on_grid).then_some(chosen.vars.as_slice()),
         place: Some(chosen.place.as_str()),
     };
-    graspopt::present::report::analyze_point(scenario, &point, opts.verify, opts.detail)
+    graspopt::present::report::analyze_point(scenario, &point, opts.verify, opts.detail, None)
 }
 
 /// `graspopt analyze`.

@@ -26,6 +26,7 @@ pub fn analyze_report(
     index: u64,
     verify: bool,
     detail: bool,
+    stop: Option<&(dyn Fn() -> bool + Sync)>,
 ) -> AnalyzeReport {
     let point = ReportPoint {
         index,
@@ -33,19 +34,26 @@ pub fn analyze_report(
         vars: None,
         place: None,
     };
-    analyze_point(scenario, &point, verify, detail)
+    analyze_point(scenario, &point, verify, detail, stop)
 }
 
 /// The `analyze` report of `point`: its evaluation, with the derived analyses (`detail`) and
 /// the exact-energy check (`verify`) where asked for. The one implementation behind the
-/// command line's `analyze` and Python's `Scenario.analyze`.
+/// command line's `analyze` and Python's `Scenario.analyze`. With `stop`, the evaluation asks
+/// it between the perturbations of `[select] robust` (see
+/// [`PointEvaluator::with_stop`](crate::run::point::PointEvaluator::with_stop)); a caller that
+/// was asked to stop discards the report.
 pub fn analyze_point(
     scenario: &Scenario,
     point: &ReportPoint<'_>,
     verify: bool,
     detail: bool,
+    stop: Option<&(dyn Fn() -> bool + Sync)>,
 ) -> AnalyzeReport {
     let mut ev = crate::run::point::PointEvaluator::new(scenario);
+    if let Some(stop) = stop {
+        ev = ev.with_stop(stop);
+    }
     match point.vars {
         None => {
             ev.evaluate(point.index);
