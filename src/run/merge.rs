@@ -209,15 +209,23 @@ impl RowShape {
             line: line_no,
             what,
         };
-        let n = row.iter().filter(|&&b| b == b',').count() + 1;
+        // The commas counted 64 bytes at a time in u8 lanes (vectorised; a byte-by-byte filter,
+        // or memchr's search stopping at each of the 45 commas of a row, made the merge of 10⁶
+        // rows several times as costly in CPU), then the status field, early in the row.
+        let n = 1 + row
+            .chunks(64)
+            .map(|c| usize::from(c.iter().map(|&b| u8::from(b == b',')).sum::<u8>()))
+            .sum::<usize>();
+        let status = self
+            .status
+            .and_then(|at| row.split(|&b| b == b',').nth(at));
         if n != self.fields {
             return Err(malformed(format!(
                 "{n} fields where the header has {}",
                 self.fields
             )));
         }
-        if let Some(at) = self.status {
-            let field = row.split(|&b| b == b',').nth(at).unwrap_or_default();
+        if let Some(field) = status {
             if !Status::ALL.iter().any(|s| s.as_str().as_bytes() == field) {
                 return Err(malformed(format!(
                     "unknown status `{}`",
