@@ -216,9 +216,7 @@ impl RowShape {
             .chunks(64)
             .map(|c| usize::from(c.iter().map(|&b| u8::from(b == b',')).sum::<u8>()))
             .sum::<usize>();
-        let status = self
-            .status
-            .and_then(|at| row.split(|&b| b == b',').nth(at));
+        let status = self.status.and_then(|at| row.split(|&b| b == b',').nth(at));
         if n != self.fields {
             return Err(malformed(format!(
                 "{n} fields where the header has {}",
