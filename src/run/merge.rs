@@ -279,13 +279,7 @@ pub fn merge_parts<R: BufRead>(
     };
     heads.sort_by_key(|h| h.0); // stable: equal first indices keep their order (an overlap)
                                 // The header's fields as CSV reads them (a finger name may be quoted), and where `status` is.
-    let columns = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .from_reader(header.as_slice())
-        .records()
-        .next()
-        .and_then(Result::ok)
-        .unwrap_or_default();
+    let columns = crate::run::row::header_fields(&header);
     let shape = RowShape {
         fields: columns.len(),
         status: columns.iter().position(|c| c == "status"),

@@ -214,24 +214,14 @@ pub fn merge_best<R: Read>(
             None if h.iter().any(|c| c == "steps_to_better") => {
                 return Err(MergeBestError::NeedsScenario { file: file() });
             }
-            Some(sc) => {
-                // The expected header as CSV reads it (a finger name with a comma is quoted).
-                let expected = select::best_header(sc);
-                let expected = csv::ReaderBuilder::new()
-                    .has_headers(false)
-                    .from_reader(expected.as_slice())
-                    .records()
-                    .next()
-                    .and_then(Result::ok)
-                    .unwrap_or_default();
-                if h != expected {
-                    return Err(MergeBestError::NotTheScenarios {
-                        file: file(),
-                        scenario: sc.name.clone(),
-                    });
-                }
+            // The expected header as CSV reads it (a finger name with a comma is quoted).
+            Some(sc) if h != crate::run::row::header_fields(&select::best_header(sc)) => {
+                return Err(MergeBestError::NotTheScenarios {
+                    file: file(),
+                    scenario: sc.name.clone(),
+                });
             }
-            None => {}
+            _ => {}
         }
         match &header {
             None => header = Some(h.clone()),

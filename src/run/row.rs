@@ -86,6 +86,18 @@ pub fn header_line(scenario: &Scenario, rank: bool) -> Vec<u8> {
     w.into_inner().expect("writing to memory")
 }
 
+/// The fields of a CSV header line as CSV reads them (a finger name with a comma or a quote is
+/// quoted in it): what [`header_line`] wrote, read back. Empty for a line that is not CSV.
+pub fn header_fields(line: &[u8]) -> csv::StringRecord {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(line)
+        .records()
+        .next()
+        .and_then(Result::ok)
+        .unwrap_or_default()
+}
+
 /// Receives the fields of one row in the order of [`header`], from [`fill_row`]. The kind of
 /// call is the column's type: `int` INT64 (`index`), `float`/`opt`/`same_float` DOUBLE, `raw`
 /// STRING (status, a string sweep variable's label), `bool` BOOLEAN; `null` is an empty

@@ -315,6 +315,19 @@ pub fn finger_stiffness_general(
         out.status = Status::InvalidCurvature;
         return;
     }
+    // The force's torque about the tip centre, (p − p_kf) × f: 0 for a normal force.
+    let moment = {
+        let r = p_c - p_kf;
+        r.x * f.y - r.y * f.x
+    };
+    // A revolute joint j turns the last link: the torque enters its row of τ − J_kfᵀ f.
+    let turn = |j: usize| {
+        if kin.kinds[j] == JointType::Revolute {
+            moment
+        } else {
+            0.0
+        }
+    };
     let lambda = if !sliding {
         f
     } else {
@@ -323,15 +336,6 @@ pub fn finger_stiffness_general(
         // c_q ((p − p_kf) × f), which is 0 for a normal force. Solving for τ itself amplifies
         // its rounding by the Jacobian's conditioning (a residual of 3e-8 N on a 3R finger
         // 1e-4 rad from straight: `not_in_equilibrium`).
-        let r = p_c - p_kf;
-        let moment = r.x * f.y - r.y * f.x;
-        let turn = |j: usize| {
-            if kin.kinds[j] == JointType::Revolute {
-                moment
-            } else {
-                0.0
-            }
-        };
         let extra = if moment == 0.0 {
             Some(Vec2::zeros())
         } else if n == 2 {
@@ -359,17 +363,8 @@ pub fn finger_stiffness_general(
     // The finger's imbalance at the placed point, ∇_x L = (τ − J_kfᵀ λ, U_α) for sliding:
     // τ − J_kfᵀ λ = c_q ((p − p_kf) × f) − J_kfᵀ (λ − f), without τ's rounding (0 for a
     // normal force, and for n = 2).
-    let imbalance = |j: usize| -> f64 {
-        let r = p_c - p_kf;
-        let moment = r.x * f.y - r.y * f.x;
-        let turn = if kin.kinds[j] == JointType::Revolute {
-            moment
-        } else {
-            0.0
-        };
-        let e = lambda - f;
-        turn - (j_x[(0, j)] * e.x + j_x[(1, j)] * e.y)
-    };
+    let e = lambda - f;
+    let imbalance = |j: usize| -> f64 { turn(j) - (j_x[(0, j)] * e.x + j_x[(1, j)] * e.y) };
     chain_hessian_into(&kin.kinds, j_x, lambda, &mut ws.lam);
     let lam_chain = &ws.lam;
     let cd = contact_derivatives(input, lambda);
