@@ -48,7 +48,9 @@ class Scenario:
     def analyze(
         self, index: SupportsIndex = 0, verify: bool = False, detail: bool = False
     ) -> dict[str, Any]:
-        """The report of grid point ``index``: ``json.loads`` of ``graspopt analyze --format json``."""
+        """The report of grid point ``index``: ``json.loads`` of ``graspopt analyze --format json``.
+
+        The GIL is released meanwhile; Ctrl-C raises KeyboardInterrupt."""
     def sweep(self, threads: Optional[int] = None, shard: Optional[str] = None) -> Table:
         """Every grid point (of the shard ``"K/N"``), in index order."""
     def evaluate(self, indices: Iterable[SupportsIndex]) -> Table:

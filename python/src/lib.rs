@@ -439,7 +439,9 @@ impl Scenario {
     ///
     /// ``verify`` adds the exact-energy check (``verify.max_rel_diff``); ``detail`` the derived
     /// analyses; either takes any object with a truth value (``1``, ``numpy.True_``), as Python's
-    /// own flags do. Raises ``IndexError`` for an index outside the grid.
+    /// own flags do. Raises ``IndexError`` for an index outside the grid. The GIL is released
+    /// while the point is evaluated; Ctrl-C raises ``KeyboardInterrupt`` (within one of the
+    /// placements of a ``[select] robust`` score).
     #[pyo3(
         signature = (index=None, verify=None, detail=None),
         text_signature = "($self, index=0, verify=False, detail=False)"
