@@ -572,12 +572,15 @@ pub fn finger_stiffness_general(
             // and L_ε alone read its torque about the tip centre through a lever of r_f (G_ζ
             // 1.2e-8 on two 3R fingers sliding with tip_radius = 1000).
             let u_alpha = out.u_alpha.unwrap_or(0.0);
-            for r in 0..3 {
-                let mut corr = y[(n, r)] * u_alpha;
-                for j in 0..n {
-                    corr += y[(j, r)] * imbalance(j);
+            let mut corr: [f64; 3] = std::array::from_fn(|r| y[(n, r)] * u_alpha);
+            for j in 0..n {
+                let b = imbalance(j);
+                for (r, c) in corr.iter_mut().enumerate() {
+                    *c += y[(j, r)] * b;
                 }
-                out.g[r] -= corr;
+            }
+            for (g, c) in out.g.iter_mut().zip(corr) {
+                *g -= c;
             }
         }
         h.iter().all(|v| v.is_finite()).then_some(h)
