@@ -15,20 +15,27 @@
 //! * sliding: `p_kf(q) = p_Co(ε, α_o) + r_f ^bR_Co u1` (Eq. 18), α_o where the energy is
 //!   stationary (Eq. 27).
 //!
+//! Both sides of the contact equations are displacements from the initial grasp, where the
+//! contact closes, each a sum of small terms (a `Moved` frame: the chain walked joint by
+//! joint, Eqs. 6–7, from its initial values and the object by Eq. 10). Their rounding is then
+//! relative to the motion, not to the lengths: placed points of a fingertip of 100 m on links
+//! of 3 cm carry 1e-14 m of rounding, which a nearly aligned joint pair turns into joint angles
+//! noisy at 1e-12 rad, far more than the steps such a grasp needs can difference.
+//!
 //! The energy is `U(ε) = Σ U_i + U_g` with `U_g = −m g·Δp_g` (`docs/conventions.md#gravity`).
-//! The torques τ come from a numerical derivative of the forward kinematics; G and H of the
+//! The torques τ come from a numerical derivative of the same displacements; G and H of the
 //! summed energy from central differences with Ridders' extrapolation (`ridders`; with a
 //! finger near a singularity, checked against the differences of the steps below its bend
-//! alone, [`AGREEMENT`]). Nothing
-//! here uses the derivative code of the analytic routes: it shares only the forward kinematics
-//! and the frames. Units: m, rad, N.
+//! alone, [`AGREEMENT`]). Nothing here uses the kinematics or the derivative code of the
+//! analytic routes: it shares only the joints' description, the base placement and the
+//! contact frames at the grasp. Units: m, rad, N.
 //!
 //! **For the wiring:** [`exact_stiffness`] gives the G, H of a model [`Grasp`] (its forces
 //! set; what `analyze --verify` compares with; one finger's G_i, H_i are those of a grasp of
 //! that finger alone without mass); [`max_rel_diff`] the figure `--verify` reports.
 
 use crate::math::geometry::{arc_frame, arc_offset, Mat3, Pose, Vec2, Vec3};
-use crate::mechanics::chain::Chain;
+use crate::mechanics::chain::{Chain, JointType};
 use crate::mechanics::contact::ContactMode;
 use crate::model::{Finger, Grasp};
 use nalgebra::{DMatrix, DVector, Matrix2};
@@ -98,10 +105,11 @@ pub enum ExactError {
 
 /// The error estimate of H, over its largest entry, above which the exact route reports
 /// [`ExactError::Unresolved`] for a grasp with a finger near a singularity (its steps set by
-/// that nearness), rather than an H: the tolerance the tests hold the analytic H to. (Ridders'
-/// estimate can be optimistic by 100× there: a probe of 600 random grasps with nearly straight
-/// sliding fingers gave differences up to 4e-4 under it, against up to 1.05 before the check
-/// was made; elsewhere it is pessimistic, so it decides nothing for other grasps.)
+/// that nearness), rather than an H. (Ridders' estimate can be optimistic there: on 1,600
+/// random two-finger grasps with one finger 1e-4…5e-2 rad from straight, all resolved, two
+/// differed from the analytic H by more than this, up to 7.5e-6, where the analytic H equals
+/// an independent 70-digit evaluation to 1e-15; elsewhere the estimate is pessimistic, so it
+/// decides nothing for other grasps.)
 pub const RESOLUTION: f64 = 1e-6;
 
 /// How far apart (over H's largest entry) the differences from all steps and those from the
@@ -155,74 +163,163 @@ enum ExactBody {
     Locator { rest: Pose },
 }
 
-impl ExactBody {
-    /// The frame the fingertip is fixed in and the tip-circle centre, at joint values `q`.
-    fn forward(&self, q: &[f64]) -> (Pose, Vec2) {
-        match self {
-            ExactBody::Chain { chain, base } => {
-                let kin = chain.forward_at(base, q);
-                (kin.last, kin.p_kf)
-            }
-            ExactBody::Locator { rest } => {
-                let n = rest.x_axis();
-                let p = rest.p + n * q[0] + crate::math::geometry::perp(n) * q[1];
-                (rest.moved_to(p), p)
-            }
+/// A frame moved a little from a reference pose: its origin at `base.p + shift`, its axes
+/// those of `base` turned by `turn`. The exact route computes every point as such an increment
+/// from its place in the initial grasp, as a sum of small terms (`(Rot(t) − I) v` by
+/// [`rot_minus_identity`], never a difference of two placed points), so that its rounding is
+/// relative to the motion and not to the distances. A fingertip of 100 m on links of 3 cm
+/// placed its points at ~100 m, whose rounding (1e-14 m) the contact equations of a nearly
+/// aligned pair of joints amplify into joint angles noisy at 1e-12 rad: the steps that such a
+/// finger's bend asks for (1e-10 m) then differenced noise.
+#[derive(Clone, Copy, Debug)]
+struct Moved {
+    /// The pose in the initial grasp.
+    base: Pose,
+    /// The rotation since (rad).
+    turn: f64,
+    /// The origin's displacement since (m, in the parent frame).
+    shift: Vec2,
+}
+
+impl Moved {
+    /// A frame at its reference pose.
+    fn at_rest(base: Pose) -> Self {
+        Moved {
+            base,
+            turn: 0.0,
+            shift: Vec2::zeros(),
+        }
+    }
+
+    /// The displacement of the point at `v + dv` in this frame from its reference place
+    /// `base.apply(v)` (`dv` the point's own motion in the frame, 0 for a fixed point).
+    fn displacement(&self, v: Vec2, dv: Vec2) -> Vec2 {
+        self.shift
+            + self.base.apply_dir(
+                rot_minus_identity(self.turn, v) + crate::math::geometry::rot(self.turn) * dv,
+            )
+    }
+
+    /// `self · fixed`: the frame at the fixed pose `fixed` in this one.
+    fn then(&self, fixed: &Pose) -> Moved {
+        Moved {
+            base: self.base.compose(fixed),
+            turn: self.turn,
+            shift: self.displacement(fixed.p, Vec2::zeros()),
+        }
+    }
+
+    /// `self · small`: the frame at a pose `small` in this one that is the identity in the
+    /// reference (a contact frame moved along its surface, Eq. 12).
+    fn carried(&self, small: &Pose) -> Moved {
+        Moved {
+            base: self.base,
+            turn: self.turn + small.theta(),
+            shift: self.displacement(Vec2::zeros(), small.p),
         }
     }
 }
 
-/// The object pose displaced by ε: `^bA_o(ε) = ^bA_bo A_trans(x) A_rot(ζ)` (Eq. 10).
-fn displaced(object: &Pose, eps: &Vec3) -> Pose {
-    object.compose(&Pose::new(eps.x, eps.y, eps.z))
+impl ExactBody {
+    /// The frame the fingertip is fixed in, at joint deviations `d` from the grasp, as an
+    /// increment from its reference pose (the chain at its initial joint values, Eqs. 6–7).
+    fn moved(&self, d: &[f64]) -> Moved {
+        match self {
+            ExactBody::Chain { chain, base } => {
+                let mut m = Moved::at_rest(*base);
+                for (joint, &dj) in chain.joints().iter().zip(d) {
+                    m = m.then(&joint.offset);
+                    match joint.kind {
+                        JointType::Revolute => {
+                            m = m.then(&Pose::rot(joint.q));
+                            m.turn += dj;
+                        }
+                        JointType::Prismatic => {
+                            m = m.then(&Pose::trans(Vec2::new(joint.q, 0.0)));
+                            m.shift = m.displacement(Vec2::zeros(), Vec2::new(dj, 0.0));
+                        }
+                    }
+                }
+                m
+            }
+            ExactBody::Locator { rest } => {
+                let n = rest.x_axis();
+                Moved {
+                    base: *rest,
+                    turn: 0.0,
+                    shift: n * d[0] + crate::math::geometry::perp(n) * d[1],
+                }
+            }
+        }
+    }
+
+    /// The tip-circle centre in the frame [`ExactBody::moved`] gives.
+    fn tip(&self) -> Vec2 {
+        match self {
+            ExactBody::Chain { chain, .. } => chain.tip(),
+            ExactBody::Locator { .. } => Vec2::zeros(),
+        }
+    }
 }
 
-/// Solves `r(v) = 0` for a 2-vector by Newton's method with a numerical Jacobian, each step
-/// halved until it lowers |r| (a nearly singular Jacobian, a nearly straight finger, makes
-/// the full step overshoot into a region without solution).
-fn newton2(mut r: impl FnMut(Vec2) -> Vec2, h: f64) -> Option<Vec2> {
+/// Solves `r(v) = 0` for a 2-vector by Newton's method with a numerical Jacobian, from
+/// `v = 0`; `unit` is the size of a unit of each component (1 for an angle in rad, the
+/// finger's length scale for a length in m), the scale of the differences and of the
+/// convergence test. Each step is halved until it lowers |r| (a nearly singular Jacobian, a
+/// nearly straight finger, makes the full step overshoot into a region without solution).
+/// The residuals are increments (see [`Moved`]), so their rounding is relative to v: it ends
+/// where a step lowers |r| no more while it is below 1e-9 of v (the rounding amplified by
+/// the Jacobian's condition), or below 1e-16 of v.
+fn newton2(mut r: impl FnMut(Vec2) -> Vec2, unit: Vec2) -> Option<Vec2> {
+    let scaled = |v: Vec2| v.component_div(&unit).norm();
     let mut v = Vec2::zeros();
     let mut r0 = r(v);
-    let mut last_step = f64::INFINITY;
+    // A NaN residual (a step out of the kinematics' domain) is no decrease either.
+    let lower = |a: f64, b: f64| a.partial_cmp(&b) == Some(std::cmp::Ordering::Less);
     for _ in 0..60 {
+        // Differences on the scale of v itself, down to 1e-12 of a unit: the contact equations
+        // of a nearly aligned pair of joints bend on a short length (a fixed 1e-7 rad left a
+        // fingertip of 1e4 m on links of 3 cm with an exact H 5e-7 off the analytic one,
+        // 1e-11 with these).
+        let h = (1e-6 * scaled(v)).clamp(1e-12, 1e-7);
         let mut jac = Matrix2::zeros();
         for j in 0..2 {
             let mut dv = Vec2::zeros();
-            dv[j] = h;
-            let d = (r(v + dv) - r(v - dv)) / (2.0 * h);
+            dv[j] = h * unit[j];
+            let d = (r(v + dv) - r(v - dv)) / (2.0 * dv[j]);
             jac[(0, j)] = d.x;
             jac[(1, j)] = d.y;
         }
         let inv = jac.try_inverse()?;
         let full = inv * r0;
-        let full_size = full.norm();
+        let (full_size, size) = (scaled(full), scaled(v));
         if !full_size.is_finite() {
             return None;
         }
-        // Steps at the rounding level are taken whole (|r| no longer falls there).
-        let floor = 1e-13 * (1.0 + v.norm());
-        let mut t = 1.0;
-        let mut next = v - full;
-        let mut r_next = r(next);
-        // A NaN residual (a step out of the kinematics' domain) is no decrease either.
-        let lower = |a: f64, b: f64| a.partial_cmp(&b) == Some(std::cmp::Ordering::Less);
-        while !lower(r_next.norm(), r0.norm()) && full_size * t > floor && t > 1e-6 {
-            t *= 0.5;
-            next = v - full * t;
-            r_next = r(next);
-        }
-        let size = full_size * t;
-        v = next;
-        r0 = r_next;
-        if size <= 1e-15 * (1.0 + v.norm()) || (size >= last_step && size < 1e-13) {
-            let polished = v - inv * r0;
-            return Some(if r(polished).norm() <= r0.norm() {
-                polished
+        if full_size <= 1e-9 * size {
+            // Within the rounding amplified by the Jacobian's condition: one more step, taken
+            // if it lowers |r| (with no search: a search there follows the noise).
+            let next = v - full;
+            return Some(if lower(r(next).norm(), r0.norm()) {
+                next
             } else {
                 v
             });
         }
-        last_step = size;
+        let mut t = 1.0;
+        let mut next = v - full;
+        let mut r_next = r(next);
+        while !lower(r_next.norm(), r0.norm()) && t > 1e-6 {
+            t *= 0.5;
+            next = v - full * t;
+            r_next = r(next);
+        }
+        if !lower(r_next.norm(), r0.norm()) {
+            // No step lowers |r|: there is no solution there.
+            return None;
+        }
+        v = next;
+        r0 = r_next;
     }
     None
 }
@@ -274,7 +371,7 @@ impl ExactFinger {
                 vec![false; 2],
             ),
         };
-        let last = body.forward(&q0).0;
+        let last = body.moved(&vec![0.0; n]).base;
         let lf_in_last = last.inverse().compose(&c.finger_frame());
         let lo_b = Pose::with_axis(c.p, c.theta, c.n);
         let r_f = 1.0 / c.kappa_f;
@@ -351,8 +448,8 @@ impl ExactFinger {
             }
             m
         };
-        let j_lf = jac_of(&|d: &[f64]| prepared.lf(d).p);
-        let j_c = jac_of(&|d: &[f64]| prepared.residual(d, 0.0, &prepared.object0, 0.0));
+        let j_lf = jac_of(&|d: &[f64]| prepared.lf(d).shift);
+        let j_c = jac_of(&|d: &[f64]| prepared.residual(d, 0.0, &Vec3::zeros()));
         prepared.tau = j_lf.transpose() * finger.force;
         let (mut best, mut pair) = (0.0, [0, 1]);
         for a in 0..n {
@@ -403,18 +500,22 @@ impl ExactFinger {
         Ok(prepared)
     }
 
-    fn q(&self, d: &[f64]) -> Vec<f64> {
-        self.q0.iter().zip(d).map(|(q, d)| q + d).collect()
+    /// The finger's contact frame Σlf at joint deviations `d`.
+    fn lf(&self, d: &[f64]) -> Moved {
+        self.body.moved(d).then(&self.lf_in_last)
     }
 
-    fn lf(&self, d: &[f64]) -> Pose {
-        self.body.forward(&self.q(d)).0.compose(&self.lf_in_last)
-    }
-
-    /// The contact equations at deviations d (and α_o when sliding), object at `object`
-    /// displaced by the rotation `zeta`.
-    fn residual(&self, d: &[f64], alpha: f64, object: &Pose, zeta: f64) -> Vec2 {
-        let lo = object.compose(&self.lo_in_object);
+    /// The contact equations at deviations d (and α_o when sliding), the object displaced by
+    /// ε: the displacement of the finger's contact point (rolling) or tip-circle centre
+    /// (sliding) minus that of its place on the object, both from the initial grasp, where
+    /// the two coincide.
+    fn residual(&self, d: &[f64], alpha: f64, eps: &Vec3) -> Vec2 {
+        let object = Moved {
+            base: self.object0,
+            turn: eps.z,
+            shift: self.object0.apply_dir(Vec2::new(eps.x, eps.y)),
+        };
+        let lo = object.then(&self.lo_in_object);
         match self.mode {
             ContactMode::Rolling => {
                 let turn: f64 = d
@@ -423,16 +524,21 @@ impl ExactFinger {
                     .filter(|(_, r)| **r)
                     .map(|(d, _)| d)
                     .sum();
-                let alpha_o = (turn - zeta) / (self.kappa_o + self.kappa_f);
-                let p_co = lo.apply(arc_offset(self.kappa_o, alpha_o));
-                let p_cf = self.lf(d).apply(arc_offset(self.kappa_f, -alpha_o));
+                let alpha_o = (turn - eps.z) / (self.kappa_o + self.kappa_f);
+                let p_co = lo.displacement(Vec2::zeros(), arc_offset(self.kappa_o, alpha_o));
+                let p_cf = self
+                    .lf(d)
+                    .displacement(Vec2::zeros(), arc_offset(self.kappa_f, -alpha_o));
                 p_cf - p_co
             }
             ContactMode::Sliding => {
                 let target = lo
-                    .compose(&arc_frame(self.kappa_o, alpha))
-                    .apply(Vec2::new(1.0 / self.kappa_f, 0.0));
-                self.body.forward(&self.q(d)).1 - target
+                    .carried(&arc_frame(self.kappa_o, alpha))
+                    .displacement(Vec2::new(1.0 / self.kappa_f, 0.0), Vec2::zeros());
+                self.body
+                    .moved(d)
+                    .displacement(self.body.tip(), Vec2::zeros())
+                    - target
             }
         }
     }
@@ -444,7 +550,7 @@ impl ExactFinger {
 
     /// The energy for free unknowns `u` (free joints, then α_o when sliding), the dependent
     /// joints solved from the contact equations.
-    fn energy_at(&self, u: &[f64], object: &Pose, zeta: f64) -> Option<f64> {
+    fn energy_at(&self, u: &[f64], eps: &Vec3) -> Option<f64> {
         let n = self.q0.len();
         let mut d = vec![0.0; n];
         for (k, &j) in self.free.iter().enumerate() {
@@ -456,15 +562,15 @@ impl ExactFinger {
             0.0
         };
         let [a, b] = self.dependent;
-        let h = 1e-7;
+        let unit = |j: usize| if self.revolute[j] { 1.0 } else { self.scale };
         let v = newton2(
             |v| {
                 let mut dd = d.clone();
                 dd[a] = v.x;
                 dd[b] = v.y;
-                self.residual(&dd, alpha, object, zeta)
+                self.residual(&dd, alpha, eps)
             },
-            h,
+            Vec2::new(unit(a), unit(b)),
         )?;
         d[a] = v.x;
         d[b] = v.y;
@@ -473,11 +579,10 @@ impl ExactFinger {
 
     /// `U_i(ε) − U_i(0)`: the energy with the internal unknowns at their stationary point.
     fn energy(&self, eps: &Vec3) -> Option<f64> {
-        let object = displaced(&self.object0, eps);
         let k = self.free.len() + usize::from(self.mode == ContactMode::Sliding);
         let mut u = vec![0.0; k];
         if k == 0 {
-            return self.energy_at(&u, &object, eps.z);
+            return self.energy_at(&u, eps);
         }
         // Steps of the free unknowns: rad for a revolute joint, m for a prismatic one and α.
         let step: Vec<f64> = (0..k)
@@ -487,7 +592,7 @@ impl ExactFinger {
             })
             .collect();
         let cap: Vec<f64> = step.iter().map(|s| 100.0 * s).collect();
-        let e = |u: &[f64]| self.energy_at(u, &object, eps.z);
+        let e = |u: &[f64]| self.energy_at(u, eps);
         let mut last = f64::INFINITY;
         let mut e0 = e(&u)?;
         for _ in 0..50 {
@@ -644,10 +749,11 @@ pub fn exact_stiffness(
 /// estimate (Ridders' method); `ell` is the length scale (m) where the steps start, `bend` the
 /// shortest length on which the contact's kinematics bend (m), `rho` the lever arm (m) that
 /// turns it into a rotation step; with `below_bend` only the steps at or below 2e-2·bend are
-/// taken (none where the 9 + log2(ell/bend) levels, at most 40, do not reach it). A step
+/// taken (none where the 9 + log2(ell/bend) levels, at most 60, do not reach it). A step
 /// whose energy cannot be evaluated (a constraint that does not converge that far from the
-/// initial grasp) starts the tableau lower; where no entry could be estimated, the last such
-/// error (or `no_convergence`) is returned. Also returns the largest error estimate of an
+/// initial grasp) starts the tableau lower, and ends it one level lower too (at most 60
+/// levels in all); where no entry could be estimated, the last such error (or
+/// `no_convergence`) is returned. Also returns the largest error estimate of an
 /// entry of H.
 fn ridders<E>(
     energy: &dyn Fn(&Vec3) -> Result<f64, E>,
@@ -658,13 +764,14 @@ fn ridders<E>(
     below_bend: bool,
 ) -> Result<(Vec3, Mat3, f64), E> {
     // Nine halvings below 2e-2·ell, more where the contact bends on a shorter length, down to
-    // 2e-2·bend/2⁸ (at most 40 levels).
+    // 2e-2·bend/2⁸ (at most 60 levels).
     let extra = if bend < ell {
         (ell / bend).log2().ceil()
     } else {
         0.0
     };
-    let levels = 9 + extra.min(31.0) as usize;
+    const MAX_LEVELS: usize = 60;
+    let levels = 9 + extra.min((MAX_LEVELS - 9) as f64) as usize;
     let central = |base_step: f64| -> Result<[f64; 9], E> {
         let steps = Vec3::new(base_step, base_step, base_step / rho);
         let at = |k: usize, sk: f64, l: usize, sl: f64| {
@@ -708,8 +815,12 @@ fn ridders<E>(
     } else {
         0
     };
-    for level in first..levels {
-        if prev.is_some() && stale.iter().all(|&s| s >= STALE) {
+    // A level whose energy cannot be evaluated before the first that can moves the end down
+    // with it: the tableau keeps its levels (a sliding RPR finger whose first five levels left
+    // its reach kept four, and H_xy 1.2e-8 off).
+    let mut end = levels;
+    for level in first.. {
+        if level >= end || (prev.is_some() && stale.iter().all(|&s| s >= STALE)) {
             break;
         }
         let d0 = match central(h0 / 2f64.powi(level as i32)) {
@@ -719,6 +830,7 @@ fn ridders<E>(
                 if prev.is_some() {
                     break;
                 }
+                end = (end + 1).min(MAX_LEVELS);
                 continue;
             }
         };

@@ -24,7 +24,12 @@ use proptest::test_runner::RngSeed;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use std::cell::RefCell;
 
-const TOL: f64 = 1e-6;
+/// How far the analytic H may be from the exact one, over its largest entry, and G from the
+/// exact G (over 1 + its largest entry). The exact route on displacements (`src/exact.rs`) agrees
+/// to 5e-12 at worst on the ~900 random grasps and shipped scenarios of these tests and of
+/// `njoint_*.rs`, `plan_exact.rs` and `locators.rs`, and to 3.6e-10 with fingertips of 100 m on
+/// links of 3 cm; on placed points it agreed to 1.4e-8, and this was 1e-6.
+const TOL: f64 = 1e-9;
 
 const BASE_SLIDING: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
 
@@ -51,7 +56,7 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
             .collect();
         panic!("the exact route converges: {e:?} (U_αα, U_α, max|H_i|: {u:?}) for {grasp:?}")
     });
-    if (g - a.g).amax() > 1e-6 * (1.0 + a.g.amax()) || max_rel_diff(&h, &he) > TOL {
+    if (g - a.g).amax() > TOL * (1.0 + a.g.amax()) || max_rel_diff(&h, &he) > TOL {
         for (i, (f, fo)) in grasp.fingers.iter().zip(a.fingers()).enumerate() {
             let one = Grasp {
                 object: Object {
@@ -76,7 +81,7 @@ fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
         }
     }
     assert!(
-        (g - a.g).amax() <= 1e-6 * (1.0 + a.g.amax()),
+        (g - a.g).amax() <= TOL * (1.0 + a.g.amax()),
         "G analytic {:?} vs exact {:?}",
         a.g,
         g
@@ -172,7 +177,7 @@ fn analytic_equals_exact_on_random_three_to_five_joint_fingers() {
                 .map_err(|e| TestCaseError::fail(format!("{e}")))?;
             let d = rel3(&h, &he);
             let gd = (g - g_a).amax() / g_a.amax().max(1e-300);
-            if d > 1e-6 || gd > 1e-6 {
+            if d > TOL || gd > TOL {
                 return Err(TestCaseError::fail(format!(
                     "rel {d:e}, G rel {gd:e}\nanalytic {h}\nexact {he}\n{rf:?}"
                 )));
@@ -234,7 +239,7 @@ fn a_grasp_of_longer_fingers_with_gravity_agrees_with_the_exact_route() {
                 .map_err(|e| TestCaseError::fail(format!("{e}")))?;
             let d = rel3(&h, &he);
             let gd = (g - ge).amax() / g.amax().max(1e-300);
-            if d > 1e-6 || gd > 1e-6 {
+            if d > TOL || gd > TOL {
                 return Err(TestCaseError::fail(format!(
                     "rel {d:e}, G rel {gd:e}\n{h}\n{he}"
                 )));
@@ -371,12 +376,13 @@ fn nearly_straight_fingers_agree_with_the_exact_route() {
 }
 
 /// A nearly straight sliding finger (q2 = 0.0024 rad, its contact equations bending on 17 nm)
-/// beside a stiff rolling one: the exact route either resolves H and agrees with the analytic
-/// one, or says it cannot resolve it; it never reports a difference that is its own rounding.
-/// (Its differences at steps above the bend agreed with each other on an H_xx 1.2e5 N/m too
-/// large, estimated to 0.2 N/m: `analyze --verify` said 1.37e-1 where the analytic H is right.)
+/// beside a stiff rolling one: the exact route resolves H and agrees with the analytic one.
+/// (On placed points its differences at steps above the bend agreed with each other on an
+/// H_xx 1.2e5 N/m too large, estimated to 0.2 N/m: `analyze --verify` said 1.37e-1 where the
+/// analytic H is right; then, with the steps below the bend compared, that it resolved H only
+/// to 3.5e-2. On displacements it agrees to 2e-13.)
 #[test]
-fn a_finger_too_near_straight_is_said_unresolved_not_different() {
+fn a_finger_near_straight_beside_a_stiff_one_agrees_with_the_exact_route() {
     let text = r#"name = "nearly_straight_slider"
 
 [[finger]]
@@ -425,15 +431,59 @@ mode = "sliding"
         .iter()
         .map(|f| f.joint_stiffness.clone())
         .collect();
-    match exact_stiffness(&grasp, &stiffness) {
-        Ok((_, he)) => {
-            let d = max_rel_diff(&h, &he);
-            assert!(d < TOL, "the exact route says {d:e} for an H that is right");
+    let (_, he) = exact_stiffness(&grasp, &stiffness).unwrap_or_else(|e| panic!("{e}"));
+    let d = max_rel_diff(&h, &he);
+    assert!(d < TOL, "the exact route says {d:e} for an H that is right");
+}
+
+/// Fingertips of 1 m to 10 km on Example 1's links of 3 cm. On placed points (up to 10 km
+/// from the object) the exact route did not converge for the tips of 100 m and more, or said
+/// it resolved H only to 5e-6, and agreed to 4e-8 at 1 m. (A sliding tip of 10 km is still
+/// beyond it: its differences do not settle to `RESOLUTION`.)
+#[test]
+fn fingertips_far_larger_than_the_links_agree_with_the_exact_route() {
+    let mut checked = 0;
+    for (mode, tips) in [
+        ("rolling", &["1", "100", "1e4"][..]),
+        ("sliding", &["1", "100"]),
+    ] {
+        for tip in tips {
+            for kappa in ["100", "0"] {
+                let text = example_one(kappa, mode)
+                    .replace("tip_radius = 0.005", &format!("tip_radius = {tip}"));
+                assert_eq!(text.matches(&format!("tip_radius = {tip}")).count(), 2);
+                let s = common::scenario(&text);
+                let mut ev = PointEvaluator::new(&s);
+                ev.evaluate(0);
+                let (_, d) = analytic_vs_exact(ev.grasp());
+                assert!(
+                    d < TOL,
+                    "{mode}, tip {tip} m, κo = {kappa}: max_rel_diff = {d:e}"
+                );
+                checked += 1;
+            }
         }
-        Err(graspopt::exact::ExactError::Unresolved { estimate }) => {
-            assert!(estimate > graspopt::exact::RESOLUTION, "{estimate}");
+    }
+    assert_eq!(checked, 10);
+}
+
+/// Two three-finger grasps with mixed and prismatic joints where no finger is near a
+/// singularity: one with tips of 1 m on a concave object, one of 3 cm links scaled up 1000×
+/// (lengths × 1e3, forces / 1e3, prismatic stiffness / 1e6, mass / 1e3). On placed points
+/// neither converged (the same grasp at its own size did).
+#[test]
+fn large_tips_and_a_scaled_up_grasp_agree_with_the_exact_route() {
+    for name in ["large_tips_concave.toml", "scaled_up_1e3.toml"] {
+        let text = std::fs::read_to_string(format!("tests/data/exact/{name}")).unwrap();
+        let s = common::scenario(&text);
+        let mut ev = PointEvaluator::new(&s);
+        assert_eq!(ev.evaluate(0).status, Status::Ok, "{name}");
+        let mut grasp = ev.grasp().clone();
+        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
+            f.force = fo.force;
         }
-        Err(e) => panic!("{e}"),
+        let (_, d) = analytic_vs_exact(&grasp);
+        assert!(d < TOL, "{name}: max_rel_diff = {d:e}");
     }
 }
 
@@ -532,8 +582,8 @@ mode = "sliding"
 fn a_nearly_straight_sliding_finger_keeps_its_stiffness_and_its_equilibrium() {
     // H of the grasp by an independent 90-digit evaluation (mpmath: each finger's energy with
     // its contact constraint solved and the contact location minimised, differentiated at
-    // steps of 1e-34), at q2 = 1e-3 and 1e-8. The exact route of this crate cannot check
-    // these (it resolves H only to 2.7e-2 at 1e-3). Eq. (32) as written subtracted numbers of
+    // steps of 1e-34), at q2 = 1e-3 and 1e-8. The exact route of this crate agrees to 1.4e-8
+    // at 1e-3 (it resolved H only to 2.7e-2 on placed points) and cannot resolve 1e-8. Eq. (32) as written subtracted numbers of
     // 1/q2² and gave H_xx = 691 N/m at 1e-7 and −3693 at 1e-8 (status ok), and the rounding of
     // J_kf⁻ᵀ J_Lfᵀ f a residual of 5e-7 N at 1e-9 (`not_in_equilibrium`).
     let reference: [(f64, [[f64; 3]; 3]); 2] = [
