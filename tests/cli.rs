@@ -108,7 +108,7 @@ fn analyze_json_has_the_contract_keys() {
         "rolling finger has no U_αα"
     );
     assert!(fingers[0]["u_alpha_alpha"].is_number());
-    assert!(v["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-6);
+    assert!(v["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-9);
 }
 
 #[test]

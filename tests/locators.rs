@@ -165,7 +165,7 @@ fn the_exact_route_agrees_on_locators() {
         let v = run_json(&["analyze", &path, "--verify", "--format", "json"]);
         assert_eq!(v["status"], "ok", "{v}");
         let diff = v["verify"]["max_rel_diff"].as_f64().unwrap();
-        assert!(diff < 1e-7, "max_rel_diff = {diff}");
+        assert!(diff < 1e-9, "max_rel_diff = {diff}");
     }
 }
 

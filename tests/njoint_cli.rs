@@ -228,7 +228,7 @@ fn verify_agrees_on_every_shipped_n_joint_scenario() {
             let d = v["verify"]["max_rel_diff"]
                 .as_f64()
                 .unwrap_or_else(|| panic!("{name} {index}: {}", v["verify"]));
-            assert!(d <= 1e-6, "{name} point {index}: max_rel_diff {d}");
+            assert!(d <= 1e-9, "{name} point {index}: max_rel_diff {d}");
         }
     }
 }
@@ -400,9 +400,9 @@ fn analytic_equals_exact_on_random_grasps_of_three_to_five_joint_fingers() {
         let (g, he) = exact_stiffness(&grasp, &stiffness)
             .unwrap_or_else(|e| panic!("the exact route converges: {e}\n{text}"));
         let d = (h - he).amax() / h.amax();
-        assert!(d <= 1e-6, "max_rel_diff {d}\n{text}");
+        assert!(d <= 1e-9, "max_rel_diff {d}\n{text}");
         assert!(
-            g.amax() <= 1e-6 * (1.0 + ev.analysis().g.amax()),
+            g.amax() <= 1e-9 * (1.0 + ev.analysis().g.amax()),
             "in equilibrium: {g}"
         );
         checked += 1;
@@ -569,7 +569,7 @@ fn two_and_three_joint_fingers_mix_in_one_grasp() {
     assert_eq!(v["fingers"][0]["n_joints"], 2);
     assert_eq!(v["fingers"][1]["n_joints"], 3);
     let d = v["verify"]["max_rel_diff"].as_f64().unwrap();
-    assert!(d <= 1e-6, "{d}");
+    assert!(d <= 1e-9, "{d}");
     // Finger 1's own stiffness is the two-joint closed form's, unchanged by finger 2.
     let alone = json(&[
         "analyze",

@@ -3,7 +3,7 @@
 //! values is the derived one it equals (and one that misses its contact is an error, or
 //! `invalid_input` where the contact is swept), `corner` and `collision` (a link through the
 //! object) on constructed cases, and the analytic H equals the exact-energy H of the n-joint
-//! route (`--verify`, 1e-6) on random planned n-joint grasps on circles, ellipses and
+//! route (`--verify`, 1e-9) on random planned n-joint grasps on circles, ellipses and
 //! polygons.
 
 use graspopt::analysis::FingerPlan;
@@ -345,7 +345,7 @@ fn analytic_equals_exact_on_random_planned_n_joint_grasps() {
         assert!(grasp.fingers.iter().any(|f| f.chain().unwrap().len() > 2));
         let (_, he) = exact_stiffness(&grasp, &s).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let d = max_rel_diff(&h, &he);
-        assert!(d <= 1e-6, "max_rel_diff {d:e}\n{text}");
+        assert!(d <= 1e-9, "max_rel_diff {d:e}\n{text}");
         compared += 1;
         for (k, name) in ["circle", "ellipse", "polygon"].iter().enumerate() {
             if text.contains(&format!("type = \"{name}\"")) {

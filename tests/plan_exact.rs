@@ -1,4 +1,4 @@
-//! The analytic H equals the exact-energy H (`graspopt::exact`, as `analyze --verify`, to 1e-6)
+//! The analytic H equals the exact-energy H (`graspopt::exact`, as `analyze --verify`, to 1e-9)
 //! on random planned grasps: random shapes (circle, ellipse, filleted rectangle), contacts
 //! placed `at` random locations, fixed bases with joint values by inverse kinematics,
 //! forces by `min_norm`, with and without gravity (mass from `density`).
@@ -13,7 +13,7 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::cell::Cell;
 
-const TOL: f64 = 1e-6;
+const TOL: f64 = 1e-9;
 
 thread_local! {
     /// How many random grasps this thread built and compared (proptest runs the cases on

@@ -435,7 +435,7 @@ fn analyze_verify_and_rank_work_with_robust() {
     // The exact-energy check is of the nominal point; the robust block is there beside it.
     let j = common::run_json(&["analyze", t, "--best", "--verify", "--format", "json"]);
     assert!(
-        j["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-6,
+        j["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-9,
         "{}",
         j["verify"]
     );

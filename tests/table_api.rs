@@ -191,5 +191,5 @@ fn analyze_report_is_the_cli_json() {
     let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(lib, cli);
     assert_eq!(lib["index"], 400);
-    assert!(lib["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-6);
+    assert!(lib["verify"]["max_rel_diff"].as_f64().unwrap() < 1e-9);
 }

@@ -196,14 +196,14 @@ def test_analyze_carries_index_and_point(ex1):
     assert ex1.analyze(np.int64(7)) == r
     assert "verify" not in r and "detail" not in r
     v = ex1.analyze(7, verify=True)
-    assert v["verify"]["max_rel_diff"] < 1e-6
+    assert v["verify"]["max_rel_diff"] < 1e-9
     assert "detail" in ex1.analyze(7, detail=True)
 
 
 def test_analyze_flags_take_truth_values(ex1):
     # Python's own flags take 1 or numpy.True_ as well as True.
     assert ex1.analyze(7, verify=1) == ex1.analyze(7, verify=True)
-    assert ex1.analyze(7, verify=np.True_)["verify"]["max_rel_diff"] < 1e-6
+    assert ex1.analyze(7, verify=np.True_)["verify"]["max_rel_diff"] < 1e-9
     assert ex1.analyze(7, verify=0, detail=np.False_) == ex1.analyze(7)
     assert "detail" in ex1.analyze(7, detail=1)
     with pytest.raises(ValueError, match="ambiguous"):
