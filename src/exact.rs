@@ -105,11 +105,12 @@ pub enum ExactError {
 
 /// The error estimate of H, over its largest entry, above which the exact route reports
 /// [`ExactError::Unresolved`] for a grasp with a finger near a singularity (its steps set by
-/// that nearness), rather than an H. (Ridders' estimate can be optimistic there: on 1,600
-/// random two-finger grasps with one finger 1e-4…5e-2 rad from straight, all resolved, two
-/// differed from the analytic H by more than this, up to 7.5e-6, where the analytic H equals
-/// an independent 70-digit evaluation to 1e-15; elsewhere the estimate is pessimistic, so it
-/// decides nothing for other grasps.)
+/// that nearness), rather than an H. (Ridders' estimate can be optimistic there: before the
+/// tableau stopped at its first rise, two of 1,600 random two-finger grasps with one finger
+/// 1e-4…5e-2 rad from straight differed from the analytic H by more than this, up to 7.5e-6,
+/// where the analytic H equals an independent 70-digit evaluation to 1e-15; now all of them
+/// are resolved, to 9.2e-8 at worst. Elsewhere the estimate is pessimistic, so it decides
+/// nothing for other grasps.)
 pub const RESOLUTION: f64 = 1e-6;
 
 /// How far apart (over H's largest entry) the differences from all steps and those from the
@@ -805,6 +806,7 @@ fn ridders<E>(
     // on the levels far below, two noisy differences can agree by chance, which gave a nearly
     // straight finger's H_yy 5.8e3 for −9.63 from a level 12 halvings below its best).
     const STALE: usize = 4;
+    const SAFE: f64 = 2.0;
     let mut stale = [0usize; 9];
     let mut prev: Option<Vec<[f64; 9]>> = None;
     let mut last_error = None;
@@ -836,25 +838,39 @@ fn ridders<E>(
         };
         let mut row = vec![d0];
         if let Some(p) = &prev {
-            let mut improved = [false; 9];
             let mut factor = 4.0;
+            let mut candidate = [(f64::INFINITY, f64::NAN); 9];
             for j in 1..=p.len() {
                 let mut t = [0.0; 9];
                 for q in 0..9 {
                     t[q] = (factor * row[j - 1][q] - p[j - 1][q]) / (factor - 1.0);
                     let err = (t[q] - row[j - 1][q]).abs().max((t[q] - p[j - 1][q]).abs());
-                    if stale[q] < STALE && err < best_err[q] {
-                        best_err[q] = err;
-                        best[q] = t[q];
-                        improved[q] = true;
+                    if err < candidate[q].0 {
+                        candidate[q] = (err, t[q]);
                     }
                 }
                 row.push(t);
                 factor *= 4.0;
             }
             let settled = h0 / 2f64.powi(level as i32) <= 2e-2 * bend;
+            let (newest, last) = (row[row.len() - 1], p[p.len() - 1]);
             for q in 0..9 {
-                if improved[q] {
+                // Ridders' own rule (as Numerical Recipes' dfridr has it): where the steps are
+                // settled, a newest diagonal that moves from the last by SAFE times the best
+                // error says rounding has taken over, and the entry is final. (Deeper, two
+                // noisy differences can agree by chance: a finger 1e-4 rad from straight,
+                // settled at 1.6e-5 on H_xx = 2486.4267, took 2486.4081 with an "error" of
+                // 4.5e-13 from level 30.)
+                if settled
+                    && best_err[q].is_finite()
+                    && stale[q] < STALE
+                    && (newest[q] - last[q]).abs() >= SAFE * best_err[q]
+                {
+                    stale[q] = STALE;
+                    continue;
+                }
+                if stale[q] < STALE && candidate[q].0 < best_err[q] {
+                    (best_err[q], best[q]) = candidate[q];
                     stale[q] = 0;
                 } else if settled && best_err[q].is_finite() {
                     stale[q] += 1;

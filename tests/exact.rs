@@ -27,8 +27,9 @@ use std::cell::RefCell;
 /// How far the analytic H may be from the exact one, over its largest entry, and G from the
 /// exact G (over 1 + its largest entry). The exact route on displacements (`src/exact.rs`) agrees
 /// to 5e-12 at worst on the ~900 random grasps and shipped scenarios of these tests and of
-/// `njoint_*.rs`, `plan_exact.rs` and `locators.rs`, and to 3.6e-10 with fingertips of 100 m on
-/// links of 3 cm; on placed points it agreed to 1.4e-8, and this was 1e-6.
+/// `njoint_*.rs`, `plan_exact.rs` and `locators.rs`, and to 3.1e-11 with fingertips of 1 m to
+/// 10 km on links of 3 cm and a grasp scaled up 1000×; on placed points it agreed to 1.4e-8 on
+/// the random grasps, not at all on most of the others, and this was 1e-6.
 const TOL: f64 = 1e-9;
 
 const BASE_SLIDING: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
@@ -436,6 +437,64 @@ mode = "sliding"
     assert!(d < TOL, "the exact route says {d:e} for an H that is right");
 }
 
+/// A sliding finger 1.08e-4 rad from straight (its contact equations bending on 49 pm; no
+/// step above 1e-10 m keeps it in reach) beside an ordinary one. Its H_xx settled at 2486.4267
+/// (error 1.6e-5) and then, twelve levels below, two noisy differences agreed by chance on
+/// 2486.4081: `--verify` said 7.5e-6 where the analytic H equals an independent 70-digit
+/// evaluation (mpmath; `H_xx = 2486.426663768216`, `H_yy = −1057.538235716637`,
+/// `H_ζζ = −0.05829998237420463`) to 1e-15. The tableau now stops at its first rise. (So near
+/// a singularity the exact route resolves H to ~1e-8, not to `TOL`.)
+#[test]
+fn a_finger_a_tenth_of_a_milliradian_from_straight_is_not_misjudged() {
+    let text = r#"name = "near_straight"
+[[finger]]
+name = "f1"
+links = [0.04260107150178239, 0.04717353279871299]
+angles = [0.7852924951628424, 0.00010785675382729901]
+tip_radius = 0.0043158444799303725
+stiffness = [5.05825537120033, 9.832239949363661]
+force = [4.411377908433748, 0]
+[finger.contact]
+point = [0.01766569121906623, 0]
+normal = 0
+curvature = -59.793563684593664
+mode = "sliding"
+[[finger]]
+name = "f2"
+links = [0.047785525491988556, 0.04826510273327618]
+angles = [-1.7973134861716624, -1.3342842380069448]
+tip_radius = 0.003431973199472304
+stiffness = [6.316845169890903, 2.1519380220074815]
+force = [-4.411377908433748, 0]
+[finger.contact]
+point = [-0.01766569121906623, 0]
+normal = "pi"
+curvature = 254.23870955814047
+mode = "sliding"
+"#;
+    let s = common::scenario(text);
+    let mut ev = PointEvaluator::new(&s);
+    assert_eq!(ev.evaluate(0).status, Status::Ok);
+    let h = ev.analysis().h.expect("H");
+    for (got, want) in [
+        (h[(0, 0)], 2486.426663768216),
+        (h[(1, 1)], -1057.538235716637),
+        (h[(2, 2)], -0.05829998237420463),
+    ] {
+        assert!((got - want).abs() <= 1e-12 * 2486.4, "{got} against {want}");
+    }
+    let grasp = ev.grasp().clone();
+    let stiffness: Vec<DMatrix<f64>> = ev
+        .analysis()
+        .fingers()
+        .iter()
+        .map(|f| f.joint_stiffness.clone())
+        .collect();
+    let (_, he) = exact_stiffness(&grasp, &stiffness).unwrap_or_else(|e| panic!("{e}"));
+    let d = max_rel_diff(&h, &he);
+    assert!(d < 1e-7, "the exact route says {d:e} for an H that is right");
+}
+
 /// Fingertips of 1 m to 10 km on Example 1's links of 3 cm. On placed points (up to 10 km
 /// from the object) the exact route did not converge for the tips of 100 m and more, or said
 /// it resolved H only to 5e-6, and agreed to 4e-8 at 1 m. (A sliding tip of 10 km is still
@@ -582,7 +641,7 @@ mode = "sliding"
 fn a_nearly_straight_sliding_finger_keeps_its_stiffness_and_its_equilibrium() {
     // H of the grasp by an independent 90-digit evaluation (mpmath: each finger's energy with
     // its contact constraint solved and the contact location minimised, differentiated at
-    // steps of 1e-34), at q2 = 1e-3 and 1e-8. The exact route of this crate agrees to 1.4e-8
+    // steps of 1e-34), at q2 = 1e-3 and 1e-8. The exact route of this crate agrees to 3.7e-10
     // at 1e-3 (it resolved H only to 2.7e-2 on placed points) and cannot resolve 1e-8. Eq. (32) as written subtracted numbers of
     // 1/q2² and gave H_xx = 691 N/m at 1e-7 and −3693 at 1e-8 (status ok), and the rounding of
     // J_kf⁻ᵀ J_Lfᵀ f a residual of 5e-7 N at 1e-9 (`not_in_equilibrium`).
