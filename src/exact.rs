@@ -34,7 +34,7 @@
 //! set; what `analyze --verify` compares with; one finger's G_i, H_i are those of a grasp of
 //! that finger alone without mass); [`max_rel_diff`] the figure `--verify` reports.
 
-use crate::math::geometry::{arc_frame, arc_offset, Mat3, Pose, Vec2, Vec3};
+use crate::math::geometry::{arc_frame, arc_offset, perp, rot, Mat3, Pose, Vec2, Vec3};
 use crate::mechanics::chain::{Chain, JointType};
 use crate::mechanics::contact::ContactMode;
 use crate::model::{Finger, Grasp};
@@ -165,13 +165,9 @@ enum ExactBody {
 }
 
 /// A frame moved a little from a reference pose: its origin at `base.p + shift`, its axes
-/// those of `base` turned by `turn`. The exact route computes every point as such an increment
-/// from its place in the initial grasp, as a sum of small terms (`(Rot(t) − I) v` by
-/// [`rot_minus_identity`], never a difference of two placed points), so that its rounding is
-/// relative to the motion and not to the distances. A fingertip of 100 m on links of 3 cm
-/// placed its points at ~100 m, whose rounding (1e-14 m) the contact equations of a nearly
-/// aligned pair of joints amplify into joint angles noisy at 1e-12 rad: the steps that such a
-/// finger's bend asks for (1e-10 m) then differenced noise.
+/// those of `base` turned by `turn`. Points are taken as their displacement from their place
+/// in the initial grasp, a sum of small terms (`(Rot(t) − I) v` by [`rot_minus_identity`],
+/// never a difference of two placed points; see the module header for why).
 #[derive(Clone, Copy, Debug)]
 struct Moved {
     /// The pose in the initial grasp.
@@ -196,9 +192,9 @@ impl Moved {
     /// `base.apply(v)` (`dv` the point's own motion in the frame, 0 for a fixed point).
     fn displacement(&self, v: Vec2, dv: Vec2) -> Vec2 {
         self.shift
-            + self.base.apply_dir(
-                rot_minus_identity(self.turn, v) + crate::math::geometry::rot(self.turn) * dv,
-            )
+            + self
+                .base
+                .apply_dir(rot_minus_identity(self.turn, v) + rot(self.turn) * dv)
     }
 
     /// `self · fixed`: the frame at the fixed pose `fixed` in this one.
@@ -248,7 +244,7 @@ impl ExactBody {
                 Moved {
                     base: *rest,
                     turn: 0.0,
-                    shift: n * d[0] + crate::math::geometry::perp(n) * d[1],
+                    shift: n * d[0] + perp(n) * d[1],
                 }
             }
         }
@@ -268,9 +264,9 @@ impl ExactBody {
 /// finger's length scale for a length in m), the scale of the differences and of the
 /// convergence test. Each step is halved until it lowers |r| (a nearly singular Jacobian, a
 /// nearly straight finger, makes the full step overshoot into a region without solution).
-/// The residuals are increments (see [`Moved`]), so their rounding is relative to v: it ends
-/// where a step lowers |r| no more while it is below 1e-9 of v (the rounding amplified by
-/// the Jacobian's condition), or below 1e-16 of v.
+/// The residuals are increments (see [`Moved`]), so their rounding is relative to v: once the
+/// full step is below 1e-9 of v (the rounding amplified by the Jacobian's condition) it takes
+/// that step if it lowers |r| and ends; where no step lowers |r| there is no solution.
 fn newton2(mut r: impl FnMut(Vec2) -> Vec2, unit: Vec2) -> Option<Vec2> {
     let scaled = |v: Vec2| v.component_div(&unit).norm();
     let mut v = Vec2::zeros();

@@ -26,10 +26,10 @@ use std::cell::RefCell;
 
 /// How far the analytic H may be from the exact one, over its largest entry, and G from the
 /// exact G (over 1 + its largest entry). The exact route on displacements (`src/exact.rs`) agrees
-/// to 5e-12 at worst on the ~900 random grasps and shipped scenarios of these tests and of
-/// `njoint_*.rs`, `plan_exact.rs` and `locators.rs`, and to 3.1e-11 with fingertips of 1 m to
-/// 10 km on links of 3 cm and a grasp scaled up 1000×; on placed points it agreed to 1.4e-8 on
-/// the random grasps, not at all on most of the others, and this was 1e-6.
+/// to 3.1e-11 at worst on the ~900 random grasps and shipped scenarios of these tests and of
+/// `njoint_*.rs`, `plan_exact.rs` and `locators.rs` (most to 1e-12), with fingertips of 1 m
+/// to 10 km on links of 3 cm and on a grasp scaled up 1000×; on placed points it agreed to
+/// 1.5e-7 on the random grasps, not at all on most of the others, and this was 1e-6.
 const TOL: f64 = 1e-9;
 
 const BASE_SLIDING: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
@@ -415,9 +415,7 @@ mode = "sliding"
     let s = common::scenario(text);
     let mut ev = PointEvaluator::new(&s);
     assert_eq!(ev.evaluate(0).status, Status::Ok);
-    let grasp = ev.grasp().clone();
-    let mut a = Analysis::default();
-    analyze_into(&grasp, &Vec3::repeat(1.0), &mut a);
+    let (a, d) = analytic_vs_exact(ev.grasp());
     let h = a.h.expect("H");
     // An independent route: each finger's energy under a translation of the object (a tip
     // circle on the object's osculating circle by 2R inverse kinematics, the contact angle
@@ -427,13 +425,6 @@ mode = "sliding"
     for (got, want) in [(h[(0, 0)], 871_029.145_539), (h[(1, 1)], 589_538.065_074)] {
         assert!((got - want).abs() < 1e-9 * want, "{got} against {want}");
     }
-    let stiffness: Vec<DMatrix<f64>> = a
-        .fingers()
-        .iter()
-        .map(|f| f.joint_stiffness.clone())
-        .collect();
-    let (_, he) = exact_stiffness(&grasp, &stiffness).unwrap_or_else(|e| panic!("{e}"));
-    let d = max_rel_diff(&h, &he);
     assert!(d < TOL, "the exact route says {d:e} for an H that is right");
 }
 
@@ -483,16 +474,11 @@ mode = "sliding"
     ] {
         assert!((got - want).abs() <= 1e-12 * 2486.4, "{got} against {want}");
     }
-    let grasp = ev.grasp().clone();
-    let stiffness: Vec<DMatrix<f64>> = ev
-        .analysis()
-        .fingers()
-        .iter()
-        .map(|f| f.joint_stiffness.clone())
-        .collect();
-    let (_, he) = exact_stiffness(&grasp, &stiffness).unwrap_or_else(|e| panic!("{e}"));
-    let d = max_rel_diff(&h, &he);
-    assert!(d < 1e-7, "the exact route says {d:e} for an H that is right");
+    let (_, d) = analytic_vs_exact(ev.grasp());
+    assert!(
+        d < 1e-7,
+        "the exact route says {d:e} for an H that is right"
+    );
 }
 
 /// Fingertips of 1 m to 10 km on Example 1's links of 3 cm. On placed points (up to 10 km
