@@ -293,6 +293,13 @@ fn newton2(mut r: impl FnMut(Vec2) -> Vec2, unit: Vec2) -> Option<Vec2> {
         if !full_size.is_finite() {
             return None;
         }
+        // The contact followed by more than two units (rad, or the finger's length scale)
+        // is another branch of the contact equations, not the grasp displaced by a small ε:
+        // a step of 2 m on fingertips of 100 m took one, and its smooth energy gave an H_ζζ
+        // of 6.2e5 for 0.09, estimated to 5e-8. Such a step cannot be evaluated.
+        if size > 2.0 {
+            return None;
+        }
         if full_size <= 1e-9 * size {
             // Within the rounding amplified by the Jacobian's condition: one more step, taken
             // if it lowers |r| (with no search: a search there follows the noise).

@@ -481,6 +481,43 @@ mode = "sliding"
     );
 }
 
+/// Two nearly straight fingers with tips of 100 m: steps of 2 m in ε made Newton's method
+/// follow a far branch of the contact equations, whose smooth energy gave an H_ζζ of 6.2e5
+/// where the analytic one is 0.09, estimated to 5e-8 (`--verify` said 1.2e2). The exact route
+/// may not resolve such a grasp, but it must not give a figure that is its own error.
+#[test]
+fn a_far_branch_of_the_contact_equations_is_not_taken() {
+    let text = std::fs::read_to_string("tests/data/exact/far_branch_big_tips.toml").unwrap();
+    let s = common::scenario(&text);
+    let mut ev = PointEvaluator::new(&s);
+    assert_eq!(ev.evaluate(0).status, Status::Ok);
+    let mut grasp = ev.grasp().clone();
+    for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
+        f.force = fo.force;
+    }
+    let h = ev.analysis().h.expect("H");
+    let stiffness: Vec<DMatrix<f64>> = ev
+        .analysis()
+        .fingers()
+        .iter()
+        .map(|f| f.joint_stiffness.clone())
+        .collect();
+    match exact_stiffness(&grasp, &stiffness) {
+        Ok((_, he)) => {
+            let d = max_rel_diff(&h, &he);
+            assert!(d < 1e-6, "the exact route says {d:e}");
+        }
+        Err(e) => assert!(
+            matches!(
+                e,
+                graspopt::exact::ExactError::NoConvergence { .. }
+                    | graspopt::exact::ExactError::Unresolved { .. }
+            ),
+            "{e}"
+        ),
+    }
+}
+
 /// Fingertips of 1 m to 10 km on Example 1's links of 3 cm. On placed points (up to 10 km
 /// from the object) the exact route did not converge for the tips of 100 m and more, or said
 /// it resolved H only to 5e-6, and agreed to 4e-8 at 1 m. (A sliding tip of 10 km is still
