@@ -34,15 +34,28 @@ const TOL: f64 = 1e-9;
 
 const BASE_SLIDING: &str = include_str!("../scenarios/paper_ex1_sliding.toml");
 
+/// The joint stiffness each finger of an analysis used, as the exact route takes it.
+fn joint_stiffness(a: &Analysis) -> Vec<DMatrix<f64>> {
+    a.fingers()
+        .iter()
+        .map(|f| f.joint_stiffness.clone())
+        .collect()
+}
+
+/// The grasp of an evaluated point with the forces its analysis assigned.
+fn with_assigned_forces(ev: &PointEvaluator) -> Grasp {
+    let mut grasp = ev.grasp().clone();
+    for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
+        f.force = fo.force;
+    }
+    grasp
+}
+
 fn analytic_vs_exact(grasp: &Grasp) -> (Analysis, f64) {
     let mut a = Analysis::default();
     analyze_into(grasp, &Vec3::repeat(1.0), &mut a);
     let h = a.h.expect("H is defined");
-    let s: Vec<DMatrix<f64>> = a
-        .fingers()
-        .iter()
-        .map(|f| f.joint_stiffness.clone())
-        .collect();
+    let s = joint_stiffness(&a);
     let (g, he) = exact_stiffness(grasp, &s).unwrap_or_else(|e| {
         let u: Vec<_> = a
             .fingers()
@@ -105,11 +118,7 @@ fn shipped_scenarios_agree_with_the_exact_route() {
         if ev.analysis().h.is_none() {
             continue;
         }
-        let mut grasp = ev.grasp().clone();
-        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
-            f.force = fo.force;
-        }
-        let (_, d) = analytic_vs_exact(&grasp);
+        let (_, d) = analytic_vs_exact(&with_assigned_forces(&ev));
         assert!(d < TOL, "{}: max_rel_diff = {d:e}", path.display());
         n += 1;
     }
@@ -491,18 +500,8 @@ fn a_far_branch_of_the_contact_equations_is_not_taken() {
     let s = common::scenario(&text);
     let mut ev = PointEvaluator::new(&s);
     assert_eq!(ev.evaluate(0).status, Status::Ok);
-    let mut grasp = ev.grasp().clone();
-    for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
-        f.force = fo.force;
-    }
     let h = ev.analysis().h.expect("H");
-    let stiffness: Vec<DMatrix<f64>> = ev
-        .analysis()
-        .fingers()
-        .iter()
-        .map(|f| f.joint_stiffness.clone())
-        .collect();
-    match exact_stiffness(&grasp, &stiffness) {
+    match exact_stiffness(&with_assigned_forces(&ev), &joint_stiffness(ev.analysis())) {
         Ok((_, he)) => {
             let d = max_rel_diff(&h, &he);
             assert!(d < 1e-6, "the exact route says {d:e}");
@@ -560,11 +559,7 @@ fn large_tips_and_a_scaled_up_grasp_agree_with_the_exact_route() {
         let s = common::scenario(&text);
         let mut ev = PointEvaluator::new(&s);
         assert_eq!(ev.evaluate(0).status, Status::Ok, "{name}");
-        let mut grasp = ev.grasp().clone();
-        for (f, fo) in grasp.fingers.iter_mut().zip(ev.analysis().fingers()) {
-            f.force = fo.force;
-        }
-        let (_, d) = analytic_vs_exact(&grasp);
+        let (_, d) = analytic_vs_exact(&with_assigned_forces(&ev));
         assert!(d < TOL, "{name}: max_rel_diff = {d:e}");
     }
 }
@@ -595,12 +590,9 @@ fn a_finger_beyond_the_exact_routes_joints_is_said_not_checked() {
         (ev.grasp().clone(), ev.analysis().clone())
     };
     let (grasp, a) = grasp_of(MAX_EXACT_JOINTS + 1);
-    let s: Vec<DMatrix<f64>> = a
-        .fingers()
-        .iter()
-        .map(|f| f.joint_stiffness.clone())
-        .collect();
-    let e = exact_stiffness(&grasp, &s).unwrap_err().to_string();
+    let e = exact_stiffness(&grasp, &joint_stiffness(&a))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("17 joints") && e.contains("at most 16 joints"),
         "{e}"
