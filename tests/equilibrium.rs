@@ -505,12 +505,19 @@ impl Reference {
                 continue;
             }
             let x = &rhs;
-            let scale = x.iter().fold(1.0_f64, |s, v| s.max(v.abs()));
+            // Each row to 1e-9 of the size of its own terms (a margin of 1e9 N beside pushes
+            // of 1 N must not widen the equilibrium's tolerance).
+            let terms = |row: &[f64], b: f64| {
+                row.iter()
+                    .zip(x)
+                    .fold(b.abs().max(1.0), |m, (a, v)| m + (a * v).abs())
+            };
             let eq = &self.e * DVector::from_column_slice(x) - &self.eb;
-            if eq.amax() > 1e-9 * scale {
+            let row = |k: usize| self.e.row(k).iter().copied().collect::<Vec<f64>>();
+            if (0..3).any(|k| eq[k].abs() > 1e-9 * terms(&row(k), self.eb[k])) {
                 continue;
             }
-            if (0..m).any(|j| self.slack(j, x) < -1e-9 * scale.max(self.h[j].abs())) {
+            if (0..m).any(|j| self.slack(j, x) < -1e-9 * terms(&self.g[j], self.h[j])) {
                 continue;
             }
             let value: f64 = c.iter().zip(x).map(|(a, b)| a * b).sum();
@@ -523,8 +530,39 @@ impl Reference {
 }
 
 /// Gaussian elimination with partial pivoting of the row-major `n × n` system; the solution
-/// replaces `rhs`. `false` if the matrix is (numerically) singular.
+/// replaces `rhs`. `false` if the matrix is (numerically) singular. Rows, then columns, are
+/// first scaled to a largest entry of 1, so that the singularity test does not depend on the
+/// units of a row or a variable (a friction row with μ = 1e9 beside moment arms of 1e-2).
 fn solve_square(mat: &mut [f64], rhs: &mut [f64], n: usize) -> bool {
+    for row in 0..n {
+        let size = mat[row * n..(row + 1) * n]
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        if size == 0.0 {
+            return false;
+        }
+        mat[row * n..(row + 1) * n]
+            .iter_mut()
+            .for_each(|v| *v /= size);
+        rhs[row] /= size;
+    }
+    let mut columns = vec![0.0_f64; n];
+    for (col, c) in columns.iter_mut().enumerate() {
+        *c = (0..n).fold(0.0_f64, |m, row| m.max(mat[row * n + col].abs()));
+        if *c == 0.0 {
+            return false;
+        }
+        (0..n).for_each(|row| mat[row * n + col] /= *c);
+    }
+    if !eliminate(mat, rhs, n) {
+        return false;
+    }
+    rhs.iter_mut().zip(&columns).for_each(|(x, c)| *x /= c);
+    true
+}
+
+/// [`solve_square`] on the scaled system.
+fn eliminate(mat: &mut [f64], rhs: &mut [f64], n: usize) -> bool {
     let size = mat.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     for col in 0..n {
         let pivot = (col..n)
@@ -978,6 +1016,147 @@ fn answers_do_not_depend_on_history() {
             }
         }
     }
+}
+
+/// Friction coefficients far above 1 are scaled out of the friction rows and the margin, so
+/// that each answer comes from its problem alone. Two families, each solved in order by one
+/// assigner and point by point by fresh ones, must agree bit for bit, with no numerical failure:
+/// the squeeze of `side_pair` with μ from 1e3 to 1e9 and 0–3 kg held, and random problems whose
+/// rolling contacts have μ = 10^k (k from −1 to 9, per contact). `MaxMargin` answers are also
+/// held to the vertex-enumeration optimum. Before the scaling, `MaxMargin` on the squeeze at
+/// μ = 1e7 and 1 kg was `Ok` after μ = 1e5 and a numerical failure alone.
+#[test]
+fn high_friction_answers_do_not_depend_on_history() {
+    let methods = [
+        AssignMethod::MinNorm,
+        AssignMethod::MinMax,
+        AssignMethod::MaxMargin,
+    ];
+    let compare = |sweeping: &mut ForceAssigner, p: &ForceProblem<'_>, what: &str| {
+        let mut swept = vec![Vec2::zeros(); p.contacts.len()];
+        let a = sweeping.assign(p, &mut swept);
+        let (b, fresh, _, _) = run(p);
+        assert_eq!(a.status, b.status, "{what}");
+        assert_ne!(b.status, ForceStatus::NumericalFailure, "{what}");
+        assert_eq!(a.objective.to_bits(), b.objective.to_bits(), "{what}");
+        for (f, g) in swept.iter().zip(&fresh) {
+            assert_eq!(
+                (f.x.to_bits(), f.y.to_bits()),
+                (g.x.to_bits(), g.y.to_bits()),
+                "{what}"
+            );
+        }
+        if b.status == ForceStatus::Ok {
+            assert_downstream_checks(p, &fresh);
+        }
+        b
+    };
+    for method in methods {
+        let mut sweeping = ForceAssigner::new();
+        for mass in [0.0, 0.3, 1.0, 3.0] {
+            for mu in [1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6, 3e6, 1e7, 3e7, 1e8, 1e9] {
+                let contacts = side_pair(Some(mu));
+                let p = problem(
+                    &contacts,
+                    Vec2::new(0.0, -mass * G),
+                    1.0,
+                    Some(50.0),
+                    method,
+                );
+                let outcome = compare(&mut sweeping, &p, &format!("{method:?} μ {mu:e} m {mass}"));
+                assert_eq!(
+                    outcome.status,
+                    ForceStatus::Ok,
+                    "{method:?} μ {mu:e} m {mass}"
+                );
+            }
+        }
+    }
+    let sweeping = RefCell::new(ForceAssigner::new());
+    let optimal = [Cell::new(0), Cell::new(0)];
+    let strategy = (
+        instance(2..=4),
+        prop::collection::vec(-1..=9i32, 4),
+        prop_oneof![
+            Just(AssignMethod::MinNorm),
+            Just(AssignMethod::MinMax),
+            Just(AssignMethod::MaxMargin)
+        ],
+        1.5..20.0f64,
+    );
+    check(
+        runner(600, 0, 0x5eed_0005),
+        &strategy,
+        |(mut inst, exponents, method, limit)| {
+            for (c, k) in inst.contacts.iter_mut().zip(&exponents) {
+                c.friction = c.friction.map(|mu| mu * 10f64.powi(*k));
+            }
+            if method == AssignMethod::MaxMargin {
+                inst.limit = Some(inst.grip * limit);
+                if inst.contacts.iter().all(|c| c.friction.is_none()) {
+                    inst.contacts[0].friction = Some(10f64.powi(exponents[0]));
+                }
+            }
+            let p = inst.problem(method);
+            let outcome = compare(
+                &mut sweeping.borrow_mut(),
+                &p,
+                &format!("{method:?} {inst:?}"),
+            );
+            if method != AssignMethod::MaxMargin {
+                return Ok(());
+            }
+            let n = p.contacts.len();
+            let mut lp = Reference::new(&p, true);
+            let tau = lp.vars - 1;
+            let mut c = vec![0.0; lp.vars];
+            c[tau] = -1.0;
+            let mut k = n;
+            for (i, contact) in p.contacts.iter().enumerate() {
+                if let Some(mu) = contact.friction {
+                    lp.row(&[(tau, 1.0), (k, 1.0), (i, -mu)], 0.0);
+                    lp.row(&[(tau, 1.0), (k, -1.0), (i, -mu)], 0.0);
+                    k += 1;
+                }
+            }
+            lp.row(&[(tau, -1.0)], 0.0);
+            if binomial(lp.g.len(), lp.vars.saturating_sub(3)) > 20_000 {
+                return Ok(());
+            }
+            match lp.lp_min(&c) {
+                None => assert_eq!(outcome.status, ForceStatus::Infeasible),
+                Some((value, _)) => {
+                    assert_eq!(outcome.status, ForceStatus::Ok);
+                    // Up to HISTORY_FREE_FRICTION the optimum is certified exactly; above it the
+                    // answer may be the relaxed one, within LP_OPTIMUM_SLACK (plus the LP's gap).
+                    let largest = p
+                        .contacts
+                        .iter()
+                        .filter_map(|c| c.friction)
+                        .fold(0.0, f64::max);
+                    let tol = if largest <= HISTORY_FREE_FRICTION {
+                        1e-9
+                    } else {
+                        2.0 * LP_OPTIMUM_SLACK
+                    };
+                    assert!(
+                        (outcome.objective + value).abs() <= tol * value.abs().max(1.0),
+                        "objective {} vs optimum {}",
+                        outcome.objective,
+                        -value
+                    );
+                    optimal[usize::from(largest > HISTORY_FREE_FRICTION)]
+                        .set(optimal[usize::from(largest > HISTORY_FREE_FRICTION)].get() + 1);
+                }
+            }
+            Ok(())
+        },
+    );
+    let optimal = optimal.map(|c| c.get());
+    assert!(
+        optimal[0] >= 20 && optimal[1] >= 20,
+        "optima checked (up to and above HISTORY_FREE_FRICTION): {optimal:?}"
+    );
 }
 
 // ---------------------------------------------------------------- arbitrary input

@@ -188,3 +188,95 @@ fn analyze_reports_each_contact_force_split() {
         "{text}"
     );
 }
+
+/// A `max_margin` sweep over friction coefficients from 1e3 to 1e9 and held masses of 0–3 kg
+/// (the squeeze of a new user's report): each grid point's row is the same in the full sweep,
+/// in every shard of 12, and alone (`analyze --index`), and every point is `ok` with both
+/// contacts at the limit. Before the friction rows were scaled, 7 of the 48 points were `ok` in
+/// the sweep and `solver_failed` in a shard or alone, at μ from 1e6 to 1e7.
+#[test]
+fn high_friction_rows_are_the_same_in_a_shard_and_alone() {
+    let text = common::edit_n(
+        &common::example1("rolling", 3.0, 100.0, "[1, 1]"),
+        "mode = \"rolling\"",
+        "mode = \"rolling\"\nfriction = \"mu\"",
+        2,
+    ) + "\n[object]\nmass = \"m\"\ninertia = 1e-4\n\n[sweep]\n\
+         mu = { values = [1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6, 3e6, 1e7, 3e7, 1e8, 1e9] }\n\
+         m = { values = [0, 0.3, 1, 3] }\n\n\
+         [forces]\nassign = \"max_margin\"\ngrip = 1\nlimit = 50\n";
+    let (dir, full) = common::sweep_text(&text);
+    let toml = dir.path().join("s.toml");
+    let toml = toml.to_str().unwrap();
+    let rows = |path: &std::path::Path| -> Vec<String> {
+        let text = std::fs::read_to_string(path).unwrap();
+        text.lines().skip(1).map(String::from).collect()
+    };
+    let full_rows = rows(&full);
+    assert_eq!(full_rows.len(), 48);
+    for row in &full_rows {
+        assert!(row.contains(",ok,"), "{row}");
+    }
+    let mut sharded = Vec::new();
+    for k in 0..12 {
+        let part = dir.path().join(format!("part{k}.csv"));
+        let shard = format!("{k}/12");
+        common::run_ok(&[
+            "sweep",
+            toml,
+            "--quiet",
+            "--shard",
+            &shard,
+            "-o",
+            part.to_str().unwrap(),
+        ]);
+        sharded.extend(rows(&part));
+    }
+    assert_eq!(sharded, full_rows);
+    for index in [1, 6, 8, 9, 20, 33, 44] {
+        let alone = common::run_json(&[
+            "analyze",
+            toml,
+            "--index",
+            &index.to_string(),
+            "--format",
+            "json",
+        ]);
+        assert_eq!(alone["status"], "ok", "index {index}");
+        for finger in alone["fingers"].as_array().unwrap() {
+            let lambda = finger["force"][0].as_f64().unwrap().abs();
+            assert!(
+                (lambda - 50.0).abs() <= 1e-9 * 50.0,
+                "index {index}: {finger}"
+            );
+        }
+    }
+}
+
+/// Example 2 without weight under `max_margin` (the first 100 points of
+/// `benches/ex2_assign_max_margin.toml`, μ = 0.5): every contact pushes at the limit of 20 N
+/// with no tangential force, so the margin is 0.5 · 20 = 10 N. The LP's optimum is a degenerate
+/// vertex (every upper row and both rows of each friction cone active), whose interior-point
+/// solution did not certify it; the crossover to the vertex does. Before it, these points got
+/// the answer relaxed by 1e-8: pushes of 19.9999998 N and a margin of 9.9999999 N.
+#[test]
+fn a_degenerate_max_margin_optimum_is_exact() {
+    let bench = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/benches/ex2_assign_max_margin.toml"
+    );
+    for index in ["0", "57", "99"] {
+        let a = common::run_json(&["analyze", bench, "--index", index, "--format", "json"]);
+        assert_eq!(a["status"], "ok");
+        let objective = a["force_objective"].as_f64().unwrap();
+        assert!(
+            rel(objective, 10.0) < 1e-14,
+            "index {index}: margin {objective}"
+        );
+        for finger in a["fingers"].as_array().unwrap() {
+            let f = &finger["force"];
+            let push = f[0].as_f64().unwrap().hypot(f[1].as_f64().unwrap());
+            assert!(rel(push, 20.0) < 1e-14, "index {index}: {finger}");
+        }
+    }
+}

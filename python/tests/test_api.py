@@ -231,6 +231,33 @@ def test_evaluate_keeps_order_and_duplicates(ex1):
     assert t.column("index").to_pylist() == list(range(19, -1, -1))
 
 
+def test_a_high_friction_point_alone_equals_its_sweep_row():
+    # max_margin with friction from 1e3 to 1e9 and 0-3 kg held (a new user's report): every
+    # point alone (evaluate, analyze) equals its row of the sweep and is ok. Before the friction
+    # rows were scaled, evaluate([1]) of the first two points gave solver_failed where the sweep
+    # gave ok.
+    text = (
+        EX1.replace('name = "ex1_grid"', 'name = "high_friction"')
+        .replace(
+            'fx = { from = 1, to = 4, steps = 4 }\nkappa = { from = -100, to = 300, steps = 5 }',
+            "mu = { values = [1e5, 1e7, 1e3, 3e6, 1e8, 1e9] }\nm = { values = [0, 1, 3] }",
+        )
+        .replace('curvature = "kappa"', 'curvature = 100\nfriction = "mu"')
+        .replace('force = ["fx", 0]\n', "")
+        .replace('force = ["-fx", 0]\n', "")
+        + '\n[object]\nmass = "m"\ninertia = 1e-4\n\n'
+        + '[forces]\nassign = "max_margin"\ngrip = 1\nlimit = 50\n'
+    )
+    s = graspopt.loads(text)
+    full = pa.table(s.sweep())
+    assert full.column("status").to_pylist() == ["ok"] * 18
+    for i in range(18):
+        assert pa.table(s.evaluate([i])).equals(full.slice(i, 1)), i
+        assert s.analyze(i)["status"] == "ok", i
+    backwards = pa.table(s.evaluate(range(17, -1, -1)))
+    assert backwards.equals(pa.concat_tables([full.slice(i, 1) for i in range(17, -1, -1)]))
+
+
 def test_evaluate_empty_is_a_zero_row_table(ex1):
     t = ex1.evaluate([])
     assert len(t) == 0

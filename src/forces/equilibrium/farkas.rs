@@ -17,8 +17,9 @@
 //!
 //! The certificate must also agree with the cold solve's verdict, which calls a problem
 //! infeasible when the phase-1 LP's least worst violation `t*` exceeds 1e-8 (scaled; see
-//! [`super::solver`]). Relaxing every row of that LP by `t` bounds it from below:
-//! `t* ≥ (m(y) − y·b) / (‖y‖₁ + Σ_i (|c_i| + |y·t_i|))` with `m(y)` the minimum above, so a
+//! [`super::solver`]). Relaxing every row of that LP by `t` (a friction row is divided by
+//! `d_i = max(1, μ_i)`, so it allows `|γ̂_i| ≤ μ_i λ̂_i + d_i t`) bounds it from below:
+//! `t* ≥ (m(y) − y·b) / (‖y‖₁ + Σ_i (|c_i| + d_i |y·t_i|))` with `m(y)` the minimum above, so a
 //! certificate is accepted only where that bound exceeds [`CERTIFICATE_MARGIN`] = 1e-6, a
 //! hundred times the cold solve's threshold (and far beyond the 1e-11 tolerances of a polished
 //! answer), less a bound on the rounding of the check itself. Such a problem has no polished
@@ -36,7 +37,7 @@
 //! Written here rather than with a crate: the check is a closed form over a handful of contacts,
 //! and no LP crate offers a reusable, exactly checked Farkas ray.
 
-use super::problem::ScaledProblem;
+use super::problem::{friction_row_scale, ScaledProblem};
 use super::Vec2;
 
 /// Least lower bound on the phase-1 optimum (scaled units) that a certificate must prove.
@@ -98,7 +99,8 @@ pub(super) fn proves_infeasible(scaled: &ScaledProblem, y: [f64; 3]) -> bool {
         let (edge, across) = match rolling.next_if(|rc| rc.0 == i) {
             Some(&(_, mu, ref tangent)) => {
                 let across = dot(tangent).abs();
-                (along - mu * across, across)
+                // The phase-1 LP relaxes the friction rows divided by `d`, so `|γ̂| ≤ μ λ̂ + d t`.
+                (along - mu * across, friction_row_scale(mu) * across)
             }
             None => (along, 0.0),
         };

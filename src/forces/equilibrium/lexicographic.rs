@@ -8,12 +8,29 @@
 //! multipliers of dual-feasible sign make it a bound on the optimum (weak duality), so a feasible
 //! stage 2 at that bound proves it optimal. Stage 2's interior-point solve uses the bound
 //! relaxed by [`LP_OPTIMUM_SLACK`] and is then re-polished at `τ*`.
+//!
+//! Two fallbacks keep the answer exact where the interior-point solution is not enough: a
+//! crossover ([`super::polish::Polisher::crossover`]) from the stage-1 iterate to an optimal
+//! vertex when the iterate's active rows do not certify `τ*`, and the LP's vertex itself as the
+//! answer when stage 2 cannot be polished at `τ*` and the optimum is unique
+//! (`unique_vertex`). `MaxMargin`'s variable is `τ̃ = τ̂ / m` (see [`super::problem`]); every
+//! `tau` here is in the LP's own unit, and [`ForceAssigner::stage2_bounds`] turns it into the
+//! margin.
 
 use super::polish::{ACTIVE_TOL, MULTIPLIER_TOL};
 use super::problem::{Bounds, Layout, Program, EQ_ROWS};
 use super::solver::{confident_active_rows, reports_infeasible};
 use super::{ForceAssigner, ForceStatus, LP_OPTIMUM_SLACK};
 use clarabel::solver::{IPSolver, SolverStatus};
+
+/// The sign of `τ̂` in the LP's objective: `min τ̂` for `MinMax`, `min −τ̃` for `MaxMargin`.
+fn objective_sign(program: Program) -> f64 {
+    if program == Program::MaxMarginLp {
+        -1.0
+    } else {
+        1.0
+    }
+}
 
 impl ForceAssigner {
     /// `MinMax` and `MaxMargin`: the least-norm point among the optima of the stage-1 LP.
@@ -48,7 +65,13 @@ impl ForceAssigner {
         };
         let layout = self.load_least_norm(self.stage2_bounds(program, relaxed));
         if !self.try_hint(&layout) {
-            self.solve_with_clarabel(&layout)?;
+            if let Err(status) = self.solve_with_clarabel(&layout) {
+                return if exact.is_some() && self.unique_vertex(program) {
+                    Ok(())
+                } else {
+                    Err(status)
+                };
+            }
         }
         let Some(tau) = exact else { return Ok(()) };
         // The relaxed solution's active set, with the bound moved to the certified optimum.
@@ -56,10 +79,55 @@ impl ForceAssigner {
         let layout = self.load_least_norm(self.stage2_bounds(program, tau));
         if self.try_hint(&layout) {
             self.canonicalize_lexicographic(program, tau);
-        } else {
+        } else if !self.unique_vertex(program) {
             self.polisher.x.clone_from(&self.saved);
         }
         Ok(())
+    }
+
+    /// Where stage 2 cannot be polished at the certified optimum but the optimum is unique, the
+    /// LP's vertex is the answer: the least-norm point of a one-point optimal set. That is when
+    /// the rows with strictly dual-feasible multipliers (beyond [`MULTIPLIER_TOL`]) fix every
+    /// variable together with the equalities: complementary slackness then holds every optimum
+    /// on them. Stage 2 fails there when its feasible set is that one point, cut out by more
+    /// rows than variables that agree only to rounding; at friction far above 1 (a margin of
+    /// `μ λ̂` beside a `γ̂` of order 1) that rounding exceeds the polish's tolerances. The vertex
+    /// is recomputed from every LP row active at the certified point, in row order, so it does
+    /// not depend on how that point was found. `true` with the answer left in `polisher.x`.
+    fn unique_vertex(&mut self, program: Program) -> bool {
+        let layout = self.load_epigraph(program);
+        let (rows, point) = (&self.rows, &self.lp_point);
+        if point.len() != rows.vars {
+            return false;
+        }
+        self.seed.clear();
+        self.seed.extend(
+            (EQ_ROWS..rows.count)
+                .filter(|&j| rows.slack(j, point) <= ACTIVE_TOL * rows.scale(j, point)),
+        );
+        let column = layout.tau_column();
+        self.polisher.start(rows, self.seed.iter().copied());
+        if !(self.polisher.solve(rows) && self.polisher.express_unit_vector(column)) {
+            return false;
+        }
+        let sign = objective_sign(program);
+        let polisher = &mut self.polisher;
+        self.seed.clear();
+        self.seed.extend(
+            (0..polisher.active.len())
+                .filter(|&i| sign * polisher.expression[EQ_ROWS + i] < -MULTIPLIER_TOL)
+                .map(|i| polisher.active[i]),
+        );
+        polisher.start(rows, self.seed.iter().copied());
+        if !(polisher.solve(rows) && polisher.rank() == rows.vars) {
+            return false;
+        }
+        let x = &polisher.x;
+        if (EQ_ROWS..rows.count).any(|j| rows.slack(j, x) < -ACTIVE_TOL * rows.scale(j, x)) {
+            return false;
+        }
+        polisher.x.truncate(column);
+        true
     }
 
     /// Stage-2 bounds for the stage-1 objective value `tau`.
@@ -68,7 +136,7 @@ impl ForceAssigner {
         match program {
             Program::MaxMarginLp => Bounds {
                 upper: limit,
-                margin: tau.max(0.0),
+                margin: (self.scaled.margin_scale * tau).max(0.0),
             },
             _ => Bounds {
                 upper: Some(limit.map_or(tau, |l| l.min(tau))),
@@ -119,9 +187,23 @@ impl ForceAssigner {
         }
         let solved =
             (solution.status == SolverStatus::Solved).then(|| solution.x[layout.tau_column()]);
+        self.iterate.clone_from(&solution.x);
         confident_active_rows(&layout, &solution.z, &solution.s, &mut self.seed);
         self.polisher.start(&self.rows, self.seed.iter().copied());
-        let exact = self.certified_optimum(&layout);
+        let mut exact = self.certified_optimum(&layout);
+        if exact.is_none() && solved.is_some() {
+            // The iterate's active rows do not certify, as on a nearly degenerate LP (one
+            // whose optimum barely depends on a row, such as a friction cone of μ = 10⁶ beside
+            // one of 10⁷): the crossover walks from the iterate to an optimal vertex.
+            let sign = objective_sign(program);
+            let column = layout.tau_column();
+            if self
+                .polisher
+                .crossover(&self.rows, &self.iterate, column, sign)
+            {
+                exact = self.certified_optimum(&layout);
+            }
+        }
         match solved.or(exact) {
             Some(value) => Ok((value, exact)),
             None => Err(self.classify_unsettled()),
@@ -134,11 +216,7 @@ impl ForceAssigner {
     /// objective: a lower bound on `min τ`, an upper bound on `max τ`).
     pub(super) fn certified_optimum(&mut self, layout: &Layout) -> Option<f64> {
         let tau = layout.tau_column();
-        let direction = if layout.program == Program::MaxMarginLp {
-            -1.0
-        } else {
-            1.0
-        };
+        let direction = objective_sign(layout.program);
         let polisher = &mut self.polisher;
         let certified = polisher.solve(&self.rows)
             && polisher.express_unit_vector(tau)
@@ -146,6 +224,9 @@ impl ForceAssigner {
                 .iter()
                 .all(|&v| direction * v <= MULTIPLIER_TOL);
         self.tau_source.clone_from(&polisher.active);
+        if certified {
+            self.lp_point.clone_from(&polisher.x);
+        }
         certified.then(|| polisher.x[tau])
     }
 

@@ -43,13 +43,22 @@
 //! bound on the optimum (weak duality); a feasible stage 2 at that bound then proves it is the
 //! optimum. As the bound leaves stage 2 without interior, its interior-point solve uses the bound
 //! relaxed by [`LP_OPTIMUM_SLACK`] (1e-8 relative), and the result is then re-polished at `τ*`.
-//! Should no bound be certified (never seen in testing) the relaxed solution is returned, within
-//! about 1e-8 (relative) of the exact one.
+//! Where the interior-point iterate's active rows do not certify `τ*` (a nearly degenerate LP,
+//! whose optimum barely depends on some row), a crossover walks from the iterate along the edges
+//! of the feasible set to an optimal vertex, whose rows do. Where stage 2 cannot be polished at
+//! `τ*` but the optimum is unique (strictly positive multipliers on rows that fix every
+//! variable), the LP's vertex is the answer. Should neither hold, the relaxed solution is
+//! returned, within about 1e-8 (relative) of the exact one. In testing that happened only with
+//! friction coefficients above [`HISTORY_FREE_FRICTION`] (10⁵): on 5 of the 600 random problems
+//! of the high-friction test, all `MaxMargin` with μ above 2·10⁷. (Before the crossover it also
+//! happened at μ = 0.5: on 100 of the 10⁵ points of `benches/ex2_assign_max_margin.toml`.)
 //!
 //! # Numerics
 //! The problems are solved with Clarabel after scaling forces by `max(grip, |W|)` and lengths by
 //! the spread of the contact points about their centroid (moments are taken about the centroid
-//! internally, which is equivalent under force balance). Each QP solution is then **polished**:
+//! internally, which is equivalent under force balance), each friction row by `max(1, μ)` and
+//! the `MaxMargin` margin by `max(1, min μ)` (see `problem`; with every μ ≤ 1 nothing changes).
+//! Each QP solution is then **polished**:
 //! the active constraints are identified, the equality-constrained least-norm problem on them is
 //! solved exactly (Gram–Schmidt on the active rows) and the KKT conditions are checked — primal
 //! feasibility of every inequality and non-negative multipliers of the active ones. A few
@@ -81,7 +90,9 @@
 //! same structure only overwrite the numbers. It also remembers the last canonical active set of
 //! each structure and tries it first: in a sweep, neighbouring grid points nearly always share it,
 //! and then a problem costs a few polishes instead of interior-point solves. A guess is only
-//! accepted after the full certificate, so it does not change the answer. Infeasible problems
+//! accepted after the full certificate, so it does not change the answer; above a friction
+//! coefficient of [`HISTORY_FREE_FRICTION`] no guess is tried, since there the certificate of a
+//! guess may succeed where the cold solve ends in the relaxed answer. Infeasible problems
 //! are the same in reverse: the equality multipliers of Clarabel's last infeasibility
 //! certificate, kept in Σb, usually prove the next infeasible grid point too, in a few dozen
 //! flops instead of an interior-point solve that ends in a dual ray (measured on a 40³ grid of
@@ -125,6 +136,15 @@ use solver::CachedSolver;
 /// Relative slack on the LP optimum used by the second (least-norm) stage of `MinMax` and
 /// `MaxMargin`.
 pub const LP_OPTIMUM_SLACK: f64 = 1e-8;
+
+/// The friction coefficient above which a problem is solved without the active sets remembered
+/// from earlier problems. There a friction row carries `γ̂` with the weight `1/μ` beside a
+/// margin of order `μ λ̂`, so the exact polish of an LP's optimal face can miss its `1e-11`
+/// tolerances by rounding: the remembered set of a neighbouring point may then certify where the
+/// cold solve returns the relaxed answer (see [`LP_OPTIMUM_SLACK`]), and the answer would
+/// depend on the points solved before it. Up to this value the random problems of the tests are
+/// exact either way.
+pub const HISTORY_FREE_FRICTION: f64 = 1e5;
 
 /// Relative tolerance of the final check of every `Ok` answer (equilibrium residual against
 /// `max(1, Σ|f_i| + |W|)`, friction cone and sliding normality against `|f_i|`, grip and limit
@@ -246,6 +266,10 @@ pub struct ForceAssigner {
     saved: Vec<f64>,
     /// A stage-2 solution extended by `τ`, as a point of the stage-1 LP.
     point: Vec<f64>,
+    /// The stage-1 LP's interior-point solution, the start of a crossover.
+    iterate: Vec<f64>,
+    /// The stage-1 LP's point at its last certified optimum.
+    lp_point: Vec<f64>,
     /// The LP rows (in processing order) whose polish gave the last certified `τ`.
     tau_source: Vec<usize>,
     lambda: Vec<f64>,
@@ -275,6 +299,8 @@ impl ForceAssigner {
             seed: Vec::new(),
             saved: Vec::new(),
             point: Vec::new(),
+            iterate: Vec::new(),
+            lp_point: Vec::new(),
             tau_source: Vec::new(),
             lambda: Vec::new(),
             gamma: Vec::new(),
@@ -301,6 +327,11 @@ impl ForceAssigner {
             return ForceOutcome::failed(ForceStatus::Infeasible);
         }
         self.scaled.load(problem);
+        if self.scaled.largest_friction() > HISTORY_FREE_FRICTION {
+            for cached in &mut self.solvers {
+                cached.active_hint = None;
+            }
+        }
         if self.certificate.is_some_and(|c| c.proves(&self.scaled)) {
             return ForceOutcome::failed(ForceStatus::Infeasible);
         }

@@ -108,6 +108,11 @@ impl Polisher {
         }
     }
 
+    /// The number of independent rows (equalities and active) of the last `solve`.
+    pub(super) fn rank(&self) -> usize {
+        self.basis_source.len()
+    }
+
     fn selected(&self, position: usize) -> usize {
         if position < EQ_ROWS {
             position
@@ -194,7 +199,8 @@ impl Polisher {
     }
 
     /// Writes into `expression` the coefficients (per row of `[0, 1, 2] ++ active`) of the unit
-    /// vector `e_k` in the rows used by the last `solve`; `false` if it is not in their span.
+    /// vector `e_k` in the rows used by the last `solve`; `false` if it is not in their span,
+    /// and then `work` holds the component of `e_k` orthogonal to them.
     pub(super) fn express_unit_vector(&mut self, k: usize) -> bool {
         let vars = self.x.len();
         self.work.clear();
@@ -283,6 +289,67 @@ impl Polisher {
             if !self.drop_wrong_signed() {
                 return true;
             }
+        }
+        false
+    }
+
+    /// The LP counterpart of [`Self::descend`], a crossover from an interior-point solution to
+    /// an optimal vertex: minimises `sign · x_k` over the rows from `start`, a point that
+    /// satisfies the inequalities. While `e_k` is not in the span of the working rows it steps
+    /// along the component of `−sign · e_k` orthogonal to them, to the first row that blocks
+    /// the step, which joins them; once it is, it drops the working row whose multiplier has the
+    /// most wrong sign (`sign · u_j` above [`MULTIPLIER_TOL`]), which turns the next step away
+    /// from that row. `true` when none is left: the working rows, left in `active`, then certify
+    /// the optimum (as `certified_optimum` of the LP strategies checks again). `false` on an
+    /// unbounded direction, a failed solve or more than `3 · rows` steps (a degenerate vertex
+    /// that cycles).
+    pub(super) fn crossover(
+        &mut self,
+        rows: &DenseRows,
+        start: &[f64],
+        k: usize,
+        sign: f64,
+    ) -> bool {
+        self.current.clear();
+        self.current.extend_from_slice(start);
+        self.start(rows, std::iter::empty());
+        for _ in 0..3 * rows.count {
+            if !self.solve(rows) {
+                return false;
+            }
+            if self.express_unit_vector(k) {
+                let tol = MULTIPLIER_TOL * self.x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+                let wrong_sign = (0..self.active.len())
+                    .map(|i| (i, sign * self.expression[EQ_ROWS + i]))
+                    .filter(|&(_, u)| u > tol)
+                    .max_by(|a, b| a.1.total_cmp(&b.1));
+                let Some((i, _)) = wrong_sign else {
+                    return true;
+                };
+                let j = self.active.remove(i);
+                self.is_active[j] = false;
+                continue;
+            }
+            self.direction.clear();
+            self.direction.extend(self.work.iter().map(|r| -sign * r));
+            let mut blocking: Option<(f64, usize)> = None;
+            for j in (EQ_ROWS..rows.count).filter(|&j| !self.is_active[j]) {
+                let rate = dot(rows.row(j), &self.direction);
+                if rate > 0.0 {
+                    let reach = rows.slack(j, &self.current).max(0.0) / rate;
+                    if blocking.is_none_or(|(step, _)| reach < step) {
+                        blocking = Some((reach, j));
+                    }
+                }
+            }
+            let Some((step, j)) = blocking else {
+                return false;
+            };
+            for (c, d) in self.current.iter_mut().zip(&self.direction) {
+                *c += step * d;
+            }
+            self.active.push(j);
+            self.is_active[j] = true;
         }
         false
     }

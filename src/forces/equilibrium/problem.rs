@@ -6,6 +6,16 @@
 //! scale times the spread of the contact points about it (equivalent to moments about `p_o`
 //! under force balance). Rows `0..3` are the equalities (force x, force y, moment); every other
 //! row is an inequality `a_j·x ≤ b_j`.
+//!
+//! A high friction coefficient would put large numbers into the friction rows and into the
+//! margin of `MaxMargin` (up to `μ` times the pushes), so those are scaled too: each friction
+//! row `±γ̂ − μ λ̂ (+ τ̂) ≤ −margin` is divided by [`friction_row_scale`]`(μ) = max(1, μ)`, and
+//! the `MaxMargin` LP's variable is `τ̃ = τ̂ / m` with the margin scale
+//! `m = max(1, min μ_i)` over the rolling contacts (the margin is at most `min μ_i λ̂_i`). With
+//! every `μ ≤ 1` both are 1 and the rows are the plain ones, bit for bit. Without this the
+//! interior-point solve of `MaxMargin` at `μ = 10⁷` ended without a verdict from a cold start,
+//! while a neighbouring grid point's remembered active set still certified: the status of a
+//! point depended on the points solved before it.
 
 use super::ForceProblem;
 use crate::math::geometry::{cross, perp, Vec2};
@@ -24,13 +34,21 @@ pub(super) enum Program {
     MaxMarginLp,
 }
 
+/// The divisor of a rolling contact's two friction rows: `max(1, μ)`, so that the coefficient
+/// of `λ̂` is at most 1 (see the module documentation).
+pub(super) fn friction_row_scale(mu: f64) -> f64 {
+    mu.max(1.0)
+}
+
 /// Variable and row indices of a program for the current contacts.
 ///
-/// Variables: `λ̂_0..λ̂_{n−1}`, then `γ̂` of each rolling contact in order, then `τ̂` for the LPs.
+/// Variables: `λ̂_0..λ̂_{n−1}`, then `γ̂` of each rolling contact in order, then `τ̂` for the LPs
+/// (`τ̃ = τ̂ / m` for `MaxMarginLp`, see [`ScaledProblem::margin_scale`]).
 /// Rows: 3 equalities, `n` grip rows `−λ̂_i ≤ −grip_i`, `n` upper rows (`λ̂_i ≤ upper_i`, or
 /// `λ̂_i − τ̂ ≤ 0` for `MinMaxLp`), for `MinMaxLp` with a shared limit one row `τ̂ ≤ limit`, with
-/// contacts' own limits `n` rows `λ̂_i ≤ limit_i`, two friction rows `±γ̂ − μ λ̂ (+ τ̂) ≤ −margin`
-/// per rolling contact, and for `MaxMarginLp` the row `−τ̂ ≤ 0`. A contact without an upper bound
+/// contacts' own limits `n` rows `λ̂_i ≤ limit_i`, two friction rows `(±γ̂ − μ λ̂ (+ m τ̃)) / d ≤
+/// −margin / d` per rolling contact (`d` = [`friction_row_scale`]`(μ)`), and for `MaxMarginLp`
+/// the row `−τ̃ ≤ 0`. A contact without an upper bound
 /// among rows that others have keeps its row as `0·λ̂_i ≤ 1` (never active), so that the
 /// program, `upper`, `own` and the contact modes alone fix the sparsity pattern.
 #[derive(Clone, Copy)]
@@ -112,7 +130,8 @@ impl Layout {
 pub(super) struct Bounds {
     /// Upper bound on every `λ̂` (on `τ̂` for `MinMaxLp`), if any.
     pub(super) upper: Option<f64>,
-    /// Required friction margin `μ λ̂ − |γ̂|` at every rolling contact.
+    /// Required friction margin `μ λ̂ − |γ̂|` at every rolling contact (scaled force units,
+    /// `τ̂`, not `τ̃`).
     pub(super) margin: f64,
 }
 
@@ -140,6 +159,9 @@ pub(super) struct ScaledProblem {
     pub(super) own_limits: bool,
     /// The shared limit, where no contact has its own.
     pub(super) limit: Option<f64>,
+    /// The unit of the `MaxMargin` LP's variable: `τ̂ = margin_scale · τ̃`, with
+    /// `margin_scale = max(1, min μ_i)` over the rolling contacts (1 without any).
+    pub(super) margin_scale: f64,
 }
 
 impl ScaledProblem {
@@ -185,6 +207,16 @@ impl ScaledProblem {
                 self.rolling_contacts.push((i, mu, column));
             }
         }
+        let least_mu = self
+            .rolling_contacts
+            .iter()
+            .map(|rc| rc.1)
+            .fold(f64::INFINITY, f64::min);
+        self.margin_scale = if least_mu.is_finite() {
+            least_mu.max(1.0)
+        } else {
+            1.0
+        };
         let weight_moment = cross(problem.com - centroid, weight);
         self.eq_rhs = [
             -weight.x / force,
@@ -206,6 +238,11 @@ impl ScaledProblem {
         } else {
             self.limit = problem.limit.map(|l| l / force);
         }
+    }
+
+    /// The largest friction coefficient of the rolling contacts (0 without any).
+    pub(super) fn largest_friction(&self) -> f64 {
+        self.rolling_contacts.iter().fold(0.0, |m, rc| m.max(rc.1))
     }
 
     /// Contact i's own upper bound (scaled), where limits are per contact.
@@ -258,18 +295,20 @@ impl Assembly {
                 self.entry(layout.limit_row(i), if bounded { 1.0 } else { 0.0 });
             }
             if let Some(&(r, &(_, mu, _))) = rolling.peek().filter(|(_, rc)| rc.0 == i) {
-                self.entry(layout.friction_row(r), -mu);
-                self.entry(layout.friction_row(r) + 1, -mu);
+                let v = -mu / friction_row_scale(mu);
+                self.entry(layout.friction_row(r), v);
+                self.entry(layout.friction_row(r) + 1, v);
                 rolling.next();
             }
             self.colptr.push(self.rowval.len());
         }
-        for (r, (_, _, column)) in scaled.rolling_contacts.iter().enumerate() {
+        for (r, &(_, mu, ref column)) in scaled.rolling_contacts.iter().enumerate() {
             for (row, &v) in column.iter().enumerate() {
                 self.entry(row, v);
             }
-            self.entry(layout.friction_row(r), 1.0);
-            self.entry(layout.friction_row(r) + 1, -1.0);
+            let v = 1.0 / friction_row_scale(mu);
+            self.entry(layout.friction_row(r), v);
+            self.entry(layout.friction_row(r) + 1, -v);
             self.colptr.push(self.rowval.len());
         }
         match program {
@@ -284,9 +323,10 @@ impl Assembly {
                 self.colptr.push(self.rowval.len());
             }
             Program::MaxMarginLp => {
-                for r in 0..layout.rolling_count {
-                    self.entry(layout.friction_row(r), 1.0);
-                    self.entry(layout.friction_row(r) + 1, 1.0);
+                for (r, &(_, mu, _)) in scaled.rolling_contacts.iter().enumerate() {
+                    let v = scaled.margin_scale / friction_row_scale(mu);
+                    self.entry(layout.friction_row(r), v);
+                    self.entry(layout.friction_row(r) + 1, v);
                 }
                 if let Some(row) = layout.tau_sign_row() {
                     self.entry(row, -1.0);
@@ -315,9 +355,10 @@ impl Assembly {
         if let Some(row) = layout.tau_limit_row() {
             self.b[row] = bounds.upper.unwrap_or(0.0);
         }
-        for r in 0..layout.rolling_count {
-            self.b[layout.friction_row(r)] = -bounds.margin;
-            self.b[layout.friction_row(r) + 1] = -bounds.margin;
+        for (r, &(_, mu, _)) in scaled.rolling_contacts.iter().enumerate() {
+            let v = -bounds.margin / friction_row_scale(mu);
+            self.b[layout.friction_row(r)] = v;
+            self.b[layout.friction_row(r) + 1] = v;
         }
     }
 
