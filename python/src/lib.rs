@@ -387,6 +387,27 @@ fn thread_count(threads: Option<&Bound<'_, PyAny>>) -> PyResult<Option<NonZeroUs
     }
 }
 
+/// `MemoryError` where the table of `rows` rows of `scenario` could not be held: its least
+/// size ([`graspopt::run::columns::table_bytes`]) is asked of the allocator (and given back at
+/// once) before any point is evaluated. The batches themselves are allocated as they fill, by
+/// Arrow, which aborts the process when an allocation fails; asking first turns the usual case,
+/// a table far larger than the memory, into an exception.
+fn reserve_table(scenario: &graspopt::Scenario, rows: u64, what: &str) -> PyResult<()> {
+    let bytes = graspopt::run::columns::table_bytes(scenario, rows);
+    let fits = usize::try_from(bytes)
+        .ok()
+        .is_some_and(|b| Vec::<u8>::new().try_reserve_exact(b).is_ok());
+    if fits {
+        return Ok(());
+    }
+    Err(PyMemoryError::new_err(format!(
+        "{what}: the table of {rows} rows needs at least {:.3} GiB, which cannot be allocated; \
+         take part of it (shard=\"K/N\", fewer indices) or write it to a file \
+         (graspopt sweep FILE -o OUT.parquet)",
+        bytes as f64 / f64::from(1u32 << 30)
+    )))
+}
+
 /// A library failure that is not the caller's (it should not happen).
 fn internal(e: &dyn std::error::Error) -> PyErr {
     PyRuntimeError::new_err(format!("graspopt: {}", with_causes(e)))
@@ -509,6 +530,8 @@ impl Scenario {
             rows: true,
         };
         let scenario = &*self.inner;
+        let range = shard.range(scenario.len());
+        reserve_table(scenario, range.end - range.start, "sweep")?;
         let batches = interruptible(py, |stop| {
             let mut batches: Vec<RecordBatch> = Vec::new();
             graspopt::run::sweep::run_table(scenario, &opts, &mut batches, stop).map(|_| batches)
@@ -548,6 +571,7 @@ impl Scenario {
         }
         let indices = list;
         let scenario = &*self.inner;
+        reserve_table(scenario, indices.len() as u64, "evaluate")?;
         let batches = interruptible(py, |stop| {
             graspopt::run::columns::evaluate_indices_until(
                 scenario,

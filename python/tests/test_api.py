@@ -258,6 +258,37 @@ def test_a_high_friction_point_alone_equals_its_sweep_row():
     assert backwards.equals(pa.concat_tables([full.slice(i, 1) for i in range(17, -1, -1)]))
 
 
+def test_a_table_larger_than_the_memory_is_a_memory_error():
+    # In a child limited to 2 GiB of address space: sweep() of 10^8 points and evaluate() of
+    # 3·10^7 indices ask for tables of 37 and 11 GiB. Both raise MemoryError at once, before
+    # any point is evaluated; before, the process aborted when an allocation failed partway.
+    text = EX1.replace(
+        'fx = { from = 1, to = 4, steps = 4 }\nkappa = { from = -100, to = 300, steps = 5 }',
+        "fx = { from = 1, to = 4, steps = 10000 }\nkappa = { from = -100, to = 300, steps = 10000 }",
+    )
+    code = f"""
+import resource, graspopt
+resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+s = graspopt.loads({text!r})
+for call in (lambda: s.sweep(), lambda: s.evaluate(range(3 * 10**7))):
+    try:
+        call()
+        print("no error")
+    except MemoryError as e:
+        print("MemoryError:", e)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert len(lines) == 2, out.stdout
+    assert re.fullmatch(
+        r"MemoryError: sweep: the table of 100000000 rows needs at least 3\d\.\d{3} GiB, which "
+        r"cannot be allocated; take part of it .*",
+        lines[0],
+    ), lines[0]
+    assert lines[1].startswith("MemoryError: evaluate: the table of 30000000 rows"), lines[1]
+
+
 def test_evaluate_empty_is_a_zero_row_table(ex1):
     t = ex1.evaluate([])
     assert len(t) == 0

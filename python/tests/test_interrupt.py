@@ -1,8 +1,9 @@
 """Ctrl-C and the GIL: evaluation runs without the GIL and stops on SIGINT.
 
-The runs below would take an hour or more to finish (a 10^8-point grid of the most stable
-forces, about 0.1 ms a point; 10^7 points for `evaluate`): each test sends SIGINT after half a
-second and simply completes when the run stops (if it did not stop, CI would time out).
+The runs below would take many minutes to finish (a 10^7-point grid of the most stable forces,
+about 0.1 ms a point, for `sweep` and `evaluate`; a table that fits the memory, which `sweep`
+and `evaluate` ask for first): each test sends SIGINT after half a second and simply completes
+when the run stops (if it did not stop, CI would time out).
 The time from the signal to the exception is printed (``pytest -s``), not asserted.
 """
 
@@ -20,13 +21,13 @@ from conftest import REPO
 SLOW = (REPO / "scenarios" / "max_stability_three_rolling.toml").read_text()
 SLOW = SLOW.replace(
     "cy = { from = -0.005, to = 0.01, steps = 4 }", "cy = { from = -0.005, to = 0.01, steps = 10000 }"
-).replace("mu = { from = 0.3, to = 0.9, steps = 4 }", "mu = { from = 0.3, to = 0.9, steps = 10000 }")
+).replace("mu = { from = 0.3, to = 0.9, steps = 4 }", "mu = { from = 0.3, to = 0.9, steps = 1000 }")
 
 
 @pytest.fixture(scope="module")
 def slow():
     s = graspopt.loads(SLOW)
-    assert s.size == 10**8
+    assert s.size == 10**7
     return s
 
 

@@ -109,6 +109,24 @@ pub fn schema(scenario: &Scenario) -> SchemaRef {
     Arc::new(Schema::new(fields))
 }
 
+/// A lower bound on the memory (bytes) of the in-memory table of `rows` rows of `scenario`: 8
+/// bytes per INT64 or DOUBLE value, 4 per UTF8 offset plus 2 of text (the shortest status,
+/// `ok`), 1/8 per BOOLEAN value, and 1/8 per value for the validity bitmaps. A caller that keeps
+/// the whole table in memory (Python's `sweep` and `evaluate`) asks for this much first, so that
+/// a table that cannot fit is refused before any point is evaluated, instead of the process
+/// aborting when an allocation fails partway.
+pub fn table_bytes(scenario: &Scenario, rows: u64) -> u128 {
+    let eighths: u128 = columns(scenario)
+        .iter()
+        .map(|(_, t)| match t {
+            ColumnType::Int64 | ColumnType::Double => 64 + 1,
+            ColumnType::Utf8 => 48 + 1,
+            ColumnType::Boolean => 1 + 1,
+        })
+        .sum();
+    (eighths * u128::from(rows)).div_ceil(8)
+}
+
 /// Why a batch could not be built. Each is a defect of the row definition (a field of another
 /// type than its column's, or a row with the wrong number of fields), never of the input.
 #[derive(Debug, Error)]
