@@ -52,9 +52,9 @@ class Scenario:
 
         The GIL is released meanwhile; Ctrl-C raises KeyboardInterrupt."""
     def sweep(self, threads: Optional[int] = None, shard: Optional[str] = None) -> Table:
-        """Every grid point (of the shard ``"K/N"``), in index order."""
+        """Every grid point (of the shard ``"K/N"``), in index order; MemoryError where the table cannot be allocated."""
     def evaluate(self, indices: Iterable[SupportsIndex]) -> Table:
-        """The given grid points, in the given order (duplicates kept)."""
+        """The given grid points, in the given order (duplicates kept); MemoryError where the table cannot be allocated."""
     def best(self, threads: Optional[int] = None) -> Table:
         """The best list (``rank`` first); ValueError without ``[select]``."""
 

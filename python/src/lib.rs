@@ -505,7 +505,8 @@ impl Scenario {
     /// ``graspopt sweep --format parquet``, for any thread count.
     ///
     /// The GIL is released while the points are evaluated; Ctrl-C stops the sweep and raises
-    /// ``KeyboardInterrupt``.
+    /// ``KeyboardInterrupt``. Raises ``MemoryError``, before any point is evaluated, where the
+    /// table cannot be allocated.
     #[pyo3(signature = (threads=None, shard=None))]
     fn sweep(
         &self,
@@ -548,7 +549,8 @@ impl Scenario {
     /// their ``Table`` (the columns of ``sweep``). An empty iterable gives a table of zero rows.
     ///
     /// Raises ``IndexError`` for an index outside the grid (negative indices too: they are not
-    /// counted from the end). The GIL is released while the points are evaluated; Ctrl-C
+    /// counted from the end), and ``MemoryError``, before any point is evaluated, where the
+    /// table cannot be allocated. The GIL is released while the points are evaluated; Ctrl-C
     /// raises ``KeyboardInterrupt``.
     fn evaluate(&self, py: Python<'_>, indices: &Bound<'_, PyAny>) -> PyResult<Table> {
         let len = self.inner.len();
