@@ -973,22 +973,32 @@ fn limit_below_the_needed_push_is_infeasible() {
 }
 
 /// The answer depends only on the problem: a smooth sweep solved by one assigner (which reuses
-/// solvers and active sets) gives bit-identical forces to a fresh assigner per point.
+/// solvers and active sets) gives bit-identical forces to a fresh assigner per point, with the
+/// friction coefficients of 0.3–0.6 and those times 10, 10³, 10⁵ (where the remembered active
+/// sets are still tried) and 10⁷ (where they are not).
 #[test]
 fn answers_do_not_depend_on_history() {
     let mut sweeping = ForceAssigner::new();
-    for method in [
+    for (method, scale) in [
         AssignMethod::MinNorm,
         AssignMethod::MinMax,
         AssignMethod::MaxMargin,
-    ] {
+    ]
+    .into_iter()
+    .flat_map(|m| [1.0, 10.0, 1e3, 1e5, 1e7].map(|k| (m, k)))
+    {
         for step in 0..60 {
             let tilt = 0.1 - 0.005 * step as f64;
             let contacts = vec![
-                contact(0.02, 0.0, tilt, Some(0.6)),
-                contact(-0.02, 0.0, std::f64::consts::PI + 0.05, Some(0.6)),
+                contact(0.02, 0.0, tilt, Some(0.6 * scale)),
+                contact(-0.02, 0.0, std::f64::consts::PI + 0.05, Some(0.6 * scale)),
                 contact(0.0, -0.02, -std::f64::consts::FRAC_PI_2, None),
-                contact(0.0, 0.02, std::f64::consts::FRAC_PI_2 + 0.1, Some(0.3)),
+                contact(
+                    0.0,
+                    0.02,
+                    std::f64::consts::FRAC_PI_2 + 0.1,
+                    Some(0.3 * scale),
+                ),
             ];
             let p = ForceProblem {
                 contacts: &contacts,
@@ -1002,16 +1012,22 @@ fn answers_do_not_depend_on_history() {
             let mut swept = vec![Vec2::zeros(); 4];
             let a = sweeping.assign(&p, &mut swept);
             let (b, fresh, _, _) = run(&p);
-            assert_eq!(a.status, b.status, "{method:?} step {step}");
+            assert_eq!(a.status, b.status, "{method:?} μ × {scale} step {step}");
+            assert_eq!(
+                a.status,
+                ForceStatus::Ok,
+                "{method:?} μ × {scale} step {step}"
+            );
             assert_eq!(
                 a.objective.to_bits(),
                 b.objective.to_bits(),
-                "{method:?} step {step}"
+                "{method:?} μ × {scale} step {step}"
             );
             for (f, g) in swept.iter().zip(&fresh) {
                 assert_eq!(
                     (f.x.to_bits(), f.y.to_bits()),
-                    (g.x.to_bits(), g.y.to_bits())
+                    (g.x.to_bits(), g.y.to_bits()),
+                    "{method:?} μ × {scale} step {step}"
                 );
             }
         }
