@@ -2,14 +2,15 @@
 //! TOML, mutated (numbers pushed to extremes, expressions that fail, keys removed or added,
 //! arrays lengthened or cut, strings swapped), written back and run through the command line
 //! (`check`, `analyze --format json`, `analyze` text, `draw`, and `sweep` on small grids, to
-//! CSV and to Parquet).
+//! CSV and to Parquet, and its second shard of two on two threads).
 //!
 //! Each run must end with exit 0 or 2 (1 is an I/O or internal failure, and no I/O fails here),
 //! never by a signal, a panic or a hang, and no output may report `ok` next to a non-finite
 //! number or write `NaN`/`inf` where a number belongs. A file that `check` accepts must also be
 //! accepted by `analyze`, `draw` and `sweep` (a rule that only breaks later is a hole in the
-//! validation), and the Parquet table of a sweep must equal its CSV field by field (names,
-//! types, nulls where the CSV is empty, doubles bit-equal to the text).
+//! validation), the Parquet table of a sweep must equal its CSV field by field (names,
+//! types, nulls where the CSV is empty, doubles bit-equal to the text), and the shard's rows
+//! must be the full sweep's, byte for byte.
 //!
 //! The mutants are a pure function of the seed, so a failure is reproduced by running again;
 //! the failing file is printed in the message and kept under `target/fuzz-findings/`. The
@@ -499,6 +500,44 @@ fn exercise(text: &str, value: &Value, dir: &Path) -> Result<bool, String> {
             .and_then(|f| graspopt::run::parquet_out::read_all(&f).map_err(|e| e.to_string()))
             .map_err(|e| format!("the Parquet sweep's file does not read back: {e}"))?;
         common::table_differs_from_csv(&table, &csv, "sweep -o case.parquet")?;
+        // A point's row is a function of that point alone: the second shard of two, on two
+        // threads, is the second half of the one-thread run, line for line (the forces'
+        // remembered active sets, say, must not change what a point gets).
+        let half = run(
+            &[
+                "sweep",
+                f,
+                "-o",
+                "case_half.csv",
+                "--quiet",
+                "--threads",
+                "2",
+                "--shard",
+                "1/2",
+            ],
+            dir,
+        )?;
+        clean(&half, "sweep --shard 1/2")?;
+        if half.code != Some(0) {
+            return Err(format!(
+                "the sweep ran but its shard 1/2 did not:\n{}",
+                half.stderr
+            ));
+        }
+        let half_csv = std::fs::read_to_string(dir.join("case_half.csv"))
+            .map_err(|e| format!("sweep --shard 1/2 wrote no CSV: {e}"))?;
+        let rows: Vec<&str> = csv.lines().skip(1).collect();
+        let expected = &rows[rows.len() / 2..];
+        let got: Vec<&str> = half_csv.lines().skip(1).collect();
+        if let Some(k) = (0..expected.len().max(got.len())).find(|&k| expected.get(k) != got.get(k))
+        {
+            return Err(format!(
+                "row {} of shard 1/2 differs from the full sweep's:\n  full:  {}\n  shard: {}",
+                rows.len() / 2 + k,
+                expected.get(k).unwrap_or(&"(none)"),
+                got.get(k).unwrap_or(&"(none)")
+            ));
+        }
         let mut lines = csv.lines();
         let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
         let status = header.iter().position(|h| *h == "status");
