@@ -685,3 +685,46 @@ fn a_swept_n_joint_stiffness_is_used_at_every_point() {
         );
     }
 }
+
+/// Two 3R fingers (the middle-joint study) with one finger's last two joints nearly rigid,
+/// stiffness [1, 1e20, 1e20]: eliminating them absorbs the soft joint, so the KKT matrix is
+/// singular to working precision at some points. Those are `singular`; before, they were `ok`
+/// with no H and an empty λ_min (a mutant of the fuzz target, seed 4242). At [1, 1e6, 1e6]
+/// every point is `ok` and the exact route agrees.
+#[test]
+fn a_finger_whose_kkt_matrix_is_singular_to_rounding_is_not_ok() {
+    let study = read("scenarios/njoint_middle_joint_sweep.toml");
+    // Only the second finger's joints are stiffened.
+    let old = "stiffness = [1, 1, 0.5]";
+    let at = study.rfind(old).unwrap();
+    assert_ne!(study.find(old), Some(at), "two fingers, one stiffness each");
+    let stiff = |k: &str| {
+        format!(
+            "{}stiffness = [1, {k}, {k}]{}",
+            &study[..at],
+            &study[at + old.len()..]
+        )
+    };
+    let rigid = Scenario::from_toml(&stiff("1e20")).unwrap();
+    let mut ev = PointEvaluator::new(&rigid);
+    let mut singular = 0;
+    for i in 0..rigid.len() {
+        ev.evaluate(i);
+        let a = ev.analysis();
+        match a.status {
+            Status::Ok => assert!(
+                a.h.is_some() && a.eigen.is_some(),
+                "point {i}: ok without H"
+            ),
+            Status::Singular => singular += 1,
+            other => panic!("point {i}: {other:?}"),
+        }
+    }
+    assert!(singular > 0, "no point reached the singular KKT matrix");
+    let firm = Scenario::from_toml(&stiff("1e6")).unwrap();
+    let mut ev = PointEvaluator::new(&firm);
+    for i in 0..firm.len() {
+        ev.evaluate(i);
+        assert_eq!(ev.analysis().status, Status::Ok, "point {i}");
+    }
+}

@@ -32,7 +32,8 @@ pub enum Status {
     Infeasible,
     /// The force-assignment solver failed numerically.
     SolverFailed,
-    /// A finger Jacobian is not invertible (σ_min/σ_max < 1e-12).
+    /// A finger Jacobian is not invertible (σ_min/σ_max < 1e-12), or an n-joint finger that
+    /// passes its other checks has a KKT matrix singular to working precision.
     Singular,
     /// κo + κf ≤ 0 at a contact.
     InvalidCurvature,

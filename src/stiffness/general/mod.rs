@@ -587,6 +587,13 @@ pub fn finger_stiffness_general(
     } else {
         None
     };
+    // A KKT matrix that is singular to working precision (joint stiffnesses so far apart that
+    // eliminating one absorbs the others: [1, 1e20, 1e20] on a 3R finger) or an H that
+    // overflows leaves no H. A stable finger then has no verdict to give: `singular`, not
+    // `ok` beside an empty H (an unstable one keeps `finger_unstable`, whose H may be null).
+    if out.h.is_none() && out.status == Status::Ok {
+        out.status = Status::Singular;
+    }
 }
 
 #[cfg(test)]
