@@ -9,9 +9,10 @@ as the ``graspopt`` command line and the same numbers::
     table = pa.table(s.sweep())           # every grid point, the columns of the Parquet output
     best = pa.table(s.best())             # the best list, as `graspopt sweep` writes it
 
-Tables implement the Arrow PyCapsule stream interface (``__arrow_c_stream__``): pyarrow,
-polars (``polars.DataFrame(t)``) and pandas (``t.to_pandas()``, through pyarrow) read them
-without copying. None of those packages is needed to import graspopt.
+Tables implement the Arrow PyCapsule stream interface (``__arrow_c_stream__``): pyarrow
+(``pyarrow.table(t)``, or ``t.to_arrow()``, which does not import pandas), polars
+(``polars.DataFrame(t)``) and pandas (``t.to_pandas()``, through pyarrow) read them without
+copying. None of those packages is needed to import graspopt.
 """
 
 from ._native import (

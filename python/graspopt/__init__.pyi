@@ -14,7 +14,8 @@ class ScenarioError(ValueError):
 class Table:
     """Evaluated grid points (or a best list) as Arrow record batches in memory.
 
-    Read it with ``pyarrow.table(t)``, ``polars.DataFrame(t)`` or ``t.to_pandas()``.
+    Read it with ``pyarrow.table(t)`` (or ``t.to_arrow()``), ``polars.DataFrame(t)`` or
+    ``t.to_pandas()``.
     """
 
     @property
@@ -26,6 +27,8 @@ class Table:
         """A new ``arrow_array_stream`` PyCapsule; another ``requested_schema`` raises ValueError."""
     def __arrow_c_schema__(self) -> object:
         """An ``arrow_schema`` PyCapsule of the table's schema."""
+    def to_arrow(self) -> Any:
+        """The table as a ``pyarrow.Table`` (needs pyarrow), without importing pandas."""
     def to_pandas(self) -> Any:
         """The table as a ``pandas.DataFrame`` (needs pyarrow)."""
 

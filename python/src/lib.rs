@@ -55,7 +55,8 @@ const EVALUATE_BATCH_ROWS: usize = 8192;
 
 /// A table of evaluated grid points (or a best list): Arrow record batches in memory.
 ///
-/// Export it with ``pyarrow.table(t)``, ``polars.DataFrame(t)`` or ``t.to_pandas()``: it
+/// Export it with ``pyarrow.table(t)`` (or ``t.to_arrow()``), ``polars.DataFrame(t)`` or
+/// ``t.to_pandas()``: it
 /// implements the Arrow PyCapsule stream interface (``__arrow_c_stream__``), and every export is
 /// a fresh stream over the same buffers (shared, not copied). Columns, types and values are
 /// those of the Parquet output of ``graspopt sweep``.
@@ -159,13 +160,29 @@ impl Table {
         PyCapsule::new_with_value(py, ffi, c"arrow_schema")
     }
 
+    /// The table as a ``pyarrow.Table`` (pyarrow is imported only now), sharing the buffers.
+    ///
+    /// The same table as ``pyarrow.table(t)``, without the import of pandas that the first
+    /// ``pyarrow.table()`` of a process makes where pandas is installed (pyarrow asks whether
+    /// its argument is a DataFrame before it reads the stream: 0.2–0.5 s).
+    fn to_arrow<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        let pyarrow = slf.py().import("pyarrow")?;
+        let reader = pyarrow.getattr("RecordBatchReader")?;
+        // `RecordBatchReader.from_stream` came with pyarrow 15; pyarrow 14 reads the
+        // PyCapsule stream through `table()` only.
+        if reader.hasattr("from_stream")? {
+            reader
+                .call_method1("from_stream", (slf,))?
+                .call_method0("read_all")
+        } else {
+            pyarrow.call_method1("table", (slf,))
+        }
+    }
+
     /// The table as a ``pandas.DataFrame`` (through pyarrow, which is imported only now; pandas
     /// copies the values into its own arrays).
     fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        let pyarrow = slf.py().import("pyarrow")?;
-        pyarrow
-            .call_method1("table", (slf,))?
-            .call_method0("to_pandas")
+        Self::to_arrow(slf)?.call_method0("to_pandas")
     }
 }
 

@@ -89,7 +89,8 @@ def test_every_function_has_a_docstring():
     objects += [getattr(graspopt.Scenario, n) for n in
                 ("name", "size", "variables", "columns", "analyze", "sweep", "evaluate", "best")]
     objects += [getattr(graspopt.Table, n) for n in
-                ("column_names", "to_pandas", "__arrow_c_stream__", "__arrow_c_schema__")]
+                ("column_names", "to_arrow", "to_pandas", "__arrow_c_stream__",
+                 "__arrow_c_schema__")]
     for obj in objects:
         assert obj.__doc__ and len(obj.__doc__.strip()) > 10, obj
     assert graspopt.ScenarioError.__doc__
@@ -405,6 +406,24 @@ def test_requested_schema(ex1):
     with pytest.raises(ValueError):
         t.__arrow_c_stream__(t.__arrow_c_stream__())
     assert pa.schema(t) == own
+
+
+def test_to_arrow_is_pyarrows_table_without_importing_pandas(ex1):
+    t = ex1.sweep()
+    got = t.to_arrow()
+    assert type(got) is pa.Table and got.equals(pa.table(t))
+    assert got.schema.metadata == pa.table(t).schema.metadata
+    assert ex1.evaluate([]).to_arrow().num_rows == 0
+    # In a fresh interpreter: pandas is installed here (the next test uses it), yet to_arrow
+    # leaves it alone, where pyarrow.table() would import it.
+    pytest.importorskip("pandas")
+    code = (
+        "import sys, graspopt; "
+        f"t = graspopt.loads({EX1!r}).evaluate([3, 1, 3]).to_arrow(); "
+        "print(type(t).__name__, t.num_rows, t.column('index').to_pylist(), 'pandas' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "Table 3 [3, 1, 3] False", out.stdout + out.stderr
 
 
 def test_pandas_and_polars(ex1):
