@@ -431,6 +431,24 @@ impl Reference {
         self.h.push(rhs);
     }
 
+    /// The `max_margin` LP on a reference made `with_tau`: adds the rows τ ≤ μ λ − |γ| of every
+    /// rolling contact and τ ≥ 0, and returns the cost `c` (minimise `c·x`, that is maximise τ).
+    fn max_margin_objective(&mut self, p: &ForceProblem<'_>) -> Vec<f64> {
+        let tau = self.vars - 1;
+        let mut c = vec![0.0; self.vars];
+        c[tau] = -1.0;
+        let mut k = p.contacts.len();
+        for (i, contact) in p.contacts.iter().enumerate() {
+            if let Some(mu) = contact.friction {
+                self.row(&[(tau, 1.0), (k, 1.0), (i, -mu)], 0.0);
+                self.row(&[(tau, 1.0), (k, -1.0), (i, -mu)], 0.0);
+                k += 1;
+            }
+        }
+        self.row(&[(tau, -1.0)], 0.0);
+        c
+    }
+
     fn slack(&self, j: usize, x: &[f64]) -> f64 {
         self.h[j] - self.g[j].iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
     }
@@ -863,18 +881,7 @@ fn lp_methods_are_optimal_and_least_norm_on_random_problems() {
                         lp.row(&[(i, 1.0), (tau, -1.0)], 0.0);
                     }
                 }
-                _ => {
-                    c[tau] = -1.0;
-                    let mut k = n;
-                    for (i, contact) in p.contacts.iter().enumerate() {
-                        if let Some(mu) = contact.friction {
-                            lp.row(&[(tau, 1.0), (k, 1.0), (i, -mu)], 0.0);
-                            lp.row(&[(tau, 1.0), (k, -1.0), (i, -mu)], 0.0);
-                            k += 1;
-                        }
-                    }
-                    lp.row(&[(tau, -1.0)], 0.0);
-                }
+                _ => c = lp.max_margin_objective(&p),
             }
             if binomial(lp.g.len(), lp.vars.saturating_sub(3)) > 20_000 {
                 return Ok(());
@@ -1122,20 +1129,8 @@ fn high_friction_answers_do_not_depend_on_history() {
             if method != AssignMethod::MaxMargin {
                 return Ok(());
             }
-            let n = p.contacts.len();
             let mut lp = Reference::new(&p, true);
-            let tau = lp.vars - 1;
-            let mut c = vec![0.0; lp.vars];
-            c[tau] = -1.0;
-            let mut k = n;
-            for (i, contact) in p.contacts.iter().enumerate() {
-                if let Some(mu) = contact.friction {
-                    lp.row(&[(tau, 1.0), (k, 1.0), (i, -mu)], 0.0);
-                    lp.row(&[(tau, 1.0), (k, -1.0), (i, -mu)], 0.0);
-                    k += 1;
-                }
-            }
-            lp.row(&[(tau, -1.0)], 0.0);
+            let c = lp.max_margin_objective(&p);
             if binomial(lp.g.len(), lp.vars.saturating_sub(3)) > 20_000 {
                 return Ok(());
             }

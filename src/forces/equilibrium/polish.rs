@@ -318,12 +318,10 @@ impl Polisher {
                 return false;
             }
             if self.express_unit_vector(k) {
-                let tol = MULTIPLIER_TOL * self.x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
-                let wrong_sign = (0..self.active.len())
-                    .map(|i| (i, sign * self.expression[EQ_ROWS + i]))
-                    .filter(|&(_, u)| u > tol)
-                    .max_by(|a, b| a.1.total_cmp(&b.1));
-                let Some((i, _)) = wrong_sign else {
+                let multipliers = &self.expression[EQ_ROWS..EQ_ROWS + self.active.len()];
+                let wrong_sign =
+                    most_wrong_signed(multipliers.iter().map(|u| sign * u), self.multiplier_tol());
+                let Some(i) = wrong_sign else {
                     return true;
                 };
                 let j = self.active.remove(i);
@@ -354,16 +352,18 @@ impl Polisher {
         false
     }
 
-    /// Drops the active row whose multiplier has the most wrong sign (beyond [`MULTIPLIER_TOL`]
-    /// relative to `max(1, max|x|)`); `false` if there is none, i.e. the multipliers are dual
+    /// [`MULTIPLIER_TOL`] relative to `max(1, max|x|)`: how far a multiplier may be on the
+    /// wrong side of zero and still count as dual feasible.
+    fn multiplier_tol(&self) -> f64 {
+        MULTIPLIER_TOL * self.x.iter().fold(1.0_f64, |m, v| m.max(v.abs()))
+    }
+
+    /// Drops the active row whose multiplier has the most wrong sign (beyond
+    /// [`Self::multiplier_tol`]); `false` if there is none, i.e. the multipliers are dual
     /// feasible.
     fn drop_wrong_signed(&mut self) -> bool {
-        let tol = MULTIPLIER_TOL * self.x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
-        let wrong_sign = (0..self.active.len())
-            .map(|k| (k, self.coefficients[EQ_ROWS + k]))
-            .filter(|&(_, u)| u > tol)
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((k, _)) = wrong_sign else {
+        let multipliers = &self.coefficients[EQ_ROWS..EQ_ROWS + self.active.len()];
+        let Some(k) = most_wrong_signed(multipliers.iter().copied(), self.multiplier_tol()) else {
             return false;
         };
         let j = self.active.remove(k);
@@ -395,6 +395,17 @@ impl Polisher {
         }
         false
     }
+}
+
+/// The position of the largest of `multipliers` (one per working row, in order, signed so that
+/// a positive one is wrong) that exceeds `tol`: the working row to drop; `None` when every one
+/// is dual feasible.
+fn most_wrong_signed(multipliers: impl Iterator<Item = f64>, tol: f64) -> Option<usize> {
+    multipliers
+        .enumerate()
+        .filter(|&(_, u)| u > tol)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
 }
 
 #[cfg(test)]
