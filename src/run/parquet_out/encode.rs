@@ -14,6 +14,18 @@
 //! [`super::TableWriter`]). The values are those of [`crate::run::columns`]: no NaN (a null), no
 //! −0.0.
 //!
+//! A page is made once where its bytes are known already: a DOUBLE column whose values are
+//! the same bits as an earlier column's in the chunk (`lambda_min` and `lambda_1`; a sweep
+//! variable and the contact value it sets) gets that column's compressed page again, and a
+//! constant DOUBLE or string column (the scenario's fixed values, the status) the page the
+//! encoder made of the same value and rows at an earlier chunk. A page is a function of its
+//! values and rows alone, so the file's bytes are the same as without the reuse (every
+//! shipped scenario's file is byte-identical to the writer's before it). On
+//! `benches/ex1_rolling_1e6.toml` (46 columns: 13 of high-entropy doubles, 3 of those equal to
+//! another, and 24 constant or nearly so) the Parquet sweep took 0.953 and 0.958 of the CPU
+//! time of the writer before (two series of 21 interleaved whole-process pairs, 2026-12-25;
+//! the reuse within a chunk alone, 0.968).
+//!
 //! Why not parquet-rs's column writers: they take Arrow arrays (or typed batches with `i16`
 //! definition levels per value), copy the values through their own page buffers and encode on
 //! the thread that owns the file; on `benches/ex1_rolling_1e6.toml` that path (Arrow arrays,
@@ -161,6 +173,59 @@ pub struct PageEncoder {
     compressed: Vec<u8>,
     /// The chunk's pages so far (headers by parquet-rs's page writer).
     out: TrackedWrite<Vec<u8>>,
+    /// Per column, the last page this encoder made of a constant column (its value and
+    /// rows): a column that is constant again, as the scenario's fixed values are at every
+    /// chunk, gets that page again instead of being encoded and compressed anew.
+    constants: Vec<Option<(ConstantKey, Compressed)>>,
+}
+
+/// A compressed data page without its header, and what the page's [`PageInfo`] says of it.
+#[derive(Clone, Debug)]
+struct Compressed {
+    /// The compressed levels and values.
+    buf: Bytes,
+    /// Their length before compression.
+    plain: usize,
+    physical: PhysicalType,
+    nulls: u64,
+    range: Option<Range>,
+}
+
+/// What a page of a constant column is made from: its rows and its one value (bit for bit;
+/// a null is NaN in a DOUBLE column and no label in a string one). Only DOUBLE and string
+/// columns: those are the scenario's fixed values and the status.
+#[derive(Clone, Debug, PartialEq)]
+enum ConstantKey {
+    Double {
+        rows: usize,
+        bits: u64,
+    },
+    Str {
+        rows: usize,
+        label: Option<Box<str>>,
+    },
+}
+
+impl ConstantKey {
+    /// The key of `col` (of `rows` values) when every value is the same, else `None`.
+    fn of(col: ColumnValues<'_>, rows: usize) -> Option<ConstantKey> {
+        match col {
+            ColumnValues::Double(v) => {
+                let bits = v.first()?.to_bits();
+                v.iter()
+                    .all(|x| x.to_bits() == bits)
+                    .then_some(ConstantKey::Double { rows, bits })
+            }
+            ColumnValues::Str { ids, labels } => {
+                let id = *ids.first()?;
+                ids.iter().all(|&i| i == id).then(|| ConstantKey::Str {
+                    rows,
+                    label: labels.get(id as usize).cloned(),
+                })
+            }
+            ColumnValues::Int(_) | ColumnValues::Bool(_) => None,
+        }
+    }
 }
 
 impl std::fmt::Debug for PageEncoder {
@@ -178,6 +243,7 @@ impl PageEncoder {
             dense: Vec::new(),
             compressed: Vec::new(),
             out: TrackedWrite::new(Vec::new()),
+            constants: Vec::new(),
         })
     }
 
@@ -187,7 +253,11 @@ impl PageEncoder {
         rows: usize,
         columns: &mut dyn Iterator<Item = ColumnValues<'_>>,
     ) -> PqResult<EncodedChunk> {
-        let mut pages = Vec::new();
+        let mut pages: Vec<PageInfo> = Vec::new();
+        // The DOUBLE pages compressed so far in this chunk, with their values: a column whose
+        // values are the same bits as an earlier one's (λ_min and λ_1; a sweep variable and
+        // the contact value it sets) gets that page again.
+        let mut doubles: Vec<(&[f64], Compressed)> = Vec::new();
         let num_values = u32::try_from(rows)
             .map_err(|_| ParquetError::General(format!("{rows} rows in one page")))?;
         for (c, col) in columns.enumerate() {
@@ -202,14 +272,57 @@ impl PageEncoder {
                     "column {c} has {len} values where the chunk has {rows} rows"
                 )));
             }
-            let (physical, nulls, range) = self.uncompressed_page(col);
-            self.compressed.clear();
-            self.compressed
-                .reserve(zstd::zstd_safe::compress_bound(self.plain.len()));
-            self.zstd
-                .compress_to_buffer(&self.plain[..], &mut self.compressed)?;
+            if self.constants.len() <= c {
+                self.constants.resize(c + 1, None);
+            }
+            let values = match col {
+                ColumnValues::Double(v) => Some(v),
+                _ => None,
+            };
+            let constant = ConstantKey::of(col, rows);
+            let cached = self.constants[c]
+                .as_ref()
+                .filter(|(key, _)| constant.as_ref() == Some(key))
+                .map(|(_, page)| page.clone());
+            let earlier = || {
+                let v = values?;
+                let (_, page) = doubles.iter().find(|(w, _)| same_bits(v, w))?;
+                Some(page.clone())
+            };
+            let page = match cached.or_else(earlier) {
+                Some(page) => page,
+                None => {
+                    let (physical, nulls, range) = self.uncompressed_page(col);
+                    self.compressed.clear();
+                    self.compressed
+                        .reserve(zstd::zstd_safe::compress_bound(self.plain.len()));
+                    self.zstd
+                        .compress_to_buffer(&self.plain[..], &mut self.compressed)?;
+                    let page = Compressed {
+                        buf: Bytes::copy_from_slice(&self.compressed),
+                        plain: self.plain.len(),
+                        physical,
+                        nulls,
+                        range,
+                    };
+                    if let Some(key) = constant {
+                        self.constants[c] = Some((key, page.clone()));
+                    }
+                    if let Some(v) = values {
+                        doubles.push((v, page.clone()));
+                    }
+                    page
+                }
+            };
+            let Compressed {
+                buf,
+                plain,
+                physical,
+                nulls,
+                range,
+            } = page;
             let page = Page::DataPage {
-                buf: Bytes::copy_from_slice(&self.compressed),
+                buf,
                 num_values,
                 encoding: value_encoding(physical),
                 def_level_encoding: Encoding::RLE,
@@ -218,7 +331,7 @@ impl PageEncoder {
             };
             let start = self.out.bytes_written();
             let spec = SerializedPageWriter::new(&mut self.out)
-                .write_page(CompressedPage::new(page, self.plain.len()))?;
+                .write_page(CompressedPage::new(page, plain))?;
             pages.push(PageInfo {
                 start,
                 len: self.out.bytes_written() - start,
@@ -329,6 +442,20 @@ impl PageEncoder {
             }
         }
     }
+}
+
+/// Whether `a` and `b` hold the same values bit for bit (a null, NaN, equals a null): the
+/// first, middle and last values are compared before the rest, so that the columns of a chunk
+/// that differ (most of them, at their first value) cost three comparisons each.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    let at = |v: &[f64], i: usize| v[i].to_bits();
+    let n = a.len();
+    n == b.len()
+        && (n == 0
+            || (at(a, 0) == at(b, 0)
+                && at(a, n / 2) == at(b, n / 2)
+                && at(a, n - 1) == at(b, n - 1)
+                && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())))
 }
 
 /// The values of a DOUBLE page in the BYTE_STREAM_SPLIT encoding: `out` (8 bytes per value)
@@ -580,6 +707,101 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The bytes of each page of `chunk` (header and data), in column order.
+    fn page_bytes(chunk: &EncodedChunk) -> Vec<&[u8]> {
+        chunk
+            .pages
+            .iter()
+            .map(|p| &chunk.bytes[p.start..p.start + p.len])
+            .collect()
+    }
+
+    #[test]
+    fn reused_pages_are_the_pages_a_fresh_encoder_makes_of_each_column_alone() {
+        let n = 2048;
+        let noise: Vec<f64> = (0..n)
+            .map(|i| (i as f64 * 0.37).sin() * 1e3 + i as f64)
+            .collect();
+        // Equal to `noise` at the first, middle and last value only.
+        let mut decoy = noise.clone();
+        decoy[1] += 1.0;
+        let mut nulls = noise.clone();
+        nulls[7] = f64::NAN;
+        let constant = vec![1.5; n];
+        let all_null = vec![f64::NAN; n];
+        let zeros = vec![0.0; n];
+        let labels: Vec<Box<str>> = vec!["ok".into(), "unstable".into()];
+        let ok = vec![0u32; n];
+        let none = vec![ColumnValues::NULL_ID; n];
+        let mut mixed = ok.clone();
+        mixed[9] = 1;
+        let index: Vec<i64> = (0..n as i64).collect();
+        let columns = [
+            ColumnValues::Int(&index),
+            ColumnValues::Double(&noise),
+            ColumnValues::Double(&decoy),
+            ColumnValues::Double(&noise),
+            ColumnValues::Double(&constant),
+            ColumnValues::Double(&nulls),
+            ColumnValues::Double(&all_null),
+            ColumnValues::Double(&constant),
+            ColumnValues::Double(&nulls),
+            ColumnValues::Double(&zeros),
+            ColumnValues::Double(&all_null),
+            ColumnValues::Str {
+                ids: &ok,
+                labels: &labels,
+            },
+            ColumnValues::Str {
+                ids: &none,
+                labels: &labels,
+            },
+            ColumnValues::Str {
+                ids: &mixed,
+                labels: &labels,
+            },
+        ];
+        let alone: Vec<EncodedChunk> = columns
+            .iter()
+            .map(|&c| {
+                let mut fresh = PageEncoder::new().unwrap();
+                fresh.encode(n, &mut std::iter::once(c)).unwrap()
+            })
+            .collect();
+        let mut encoder = PageEncoder::new().unwrap();
+        // Twice: the second chunk takes the constant columns' pages from the first.
+        for round in 0..2 {
+            let chunk = encoder.encode(n, &mut columns.iter().copied()).unwrap();
+            let pages = page_bytes(&chunk);
+            for (c, one) in alone.iter().enumerate() {
+                assert_eq!(pages[c], page_bytes(one)[0], "round {round}, column {c}");
+                let (got, want) = (&chunk.pages[c], &one.pages[0]);
+                assert_eq!(
+                    (got.uncompressed, got.physical, got.nulls, &got.range),
+                    (want.uncompressed, want.physical, want.nulls, &want.range),
+                    "round {round}, column {c}"
+                );
+            }
+        }
+        // The decoy is its own page (it differs from `noise` at one value).
+        assert_ne!(page_bytes(&alone[1])[0], page_bytes(&alone[2])[0]);
+        // A constant column of fewer rows (column 4 again) is not the page of more.
+        let short = [
+            ColumnValues::Int(&index[..100]),
+            ColumnValues::Double(&noise[..100]),
+            ColumnValues::Double(&decoy[..100]),
+            ColumnValues::Double(&noise[..100]),
+            ColumnValues::Double(&constant[..100]),
+        ];
+        let got = encoder.encode(100, &mut short.iter().copied()).unwrap();
+        let want = PageEncoder::new()
+            .unwrap()
+            .encode(100, &mut short.iter().copied())
+            .unwrap();
+        assert_eq!(got.bytes, want.bytes);
+        assert_ne!(page_bytes(&got)[4], page_bytes(&alone[4])[0]);
     }
 
     #[test]
