@@ -216,67 +216,129 @@ fn tables_agree(text: &str) -> Vec<RecordBatch> {
 }
 
 /// An in-memory table's batches of at least `PACK_MIN_BYTES` of doubles (here 16384 rows of
-/// some forty DOUBLE columns, over 5 MB) hold their first DOUBLE columns one after the other
-/// in one allocation of whole huge pages (`ColumnBuilder::packed`: 16 columns of 16384 rows
-/// per 2 MiB), with the values and nulls of the CSV; smaller batches (the last one's 416
-/// rows) keep a buffer per column.
+/// some forty DOUBLE columns, over 5 MB) hold their first DOUBLE columns of values of their
+/// own one after the other in one allocation of whole huge pages (`ColumnBuilder::packed`: 16
+/// columns of 16384 rows per 2 MiB), with the values and nulls of the CSV; smaller batches
+/// (the last one's 832 rows) keep a buffer per column. A column with the same values as an
+/// earlier one (`lambda_1` and `lambda_min`) shares its buffer, and a column that holds the
+/// same one value in two full batches of one worker shares the first batch's buffer.
 #[test]
 fn large_in_memory_batches_pack_their_doubles_and_equal_the_csv() {
     use arrow_array::Float64Array;
-    // 2 modes × 35 forces × 3 curvatures × 80 angles = 16800 points: one full batch and a
+    // 2 modes × 35 forces × 3 curvatures × 160 angles = 33600 points: two full batches and a
     // short one.
     let text = random_grid(
         (-2.0, 3.0, 35),
         vec![0.0, -300.0, 150.0],
         vec!["rolling", "sliding"],
-        (0.3, 0.9, 80),
+        (0.3, 0.9, 160),
     );
     let batches = tables_agree(&text);
     let rows: Vec<usize> = batches.iter().map(RecordBatch::num_rows).collect();
-    assert_eq!(rows, [16384, 416], "{rows:?}");
-    let starts = |b: &RecordBatch| -> Vec<usize> {
-        b.columns()
+    assert_eq!(rows, [16384, 16384, 832], "{rows:?}");
+    let doubles = |b: &RecordBatch| -> Vec<(String, Float64Array)> {
+        b.schema()
+            .fields()
             .iter()
-            .filter_map(|c| c.as_any().downcast_ref::<Float64Array>())
-            .map(|a| a.values().inner().as_ptr() as usize)
+            .zip(b.columns())
+            .filter_map(|(f, c)| {
+                let a = c.as_any().downcast_ref::<Float64Array>()?;
+                Some((f.name().clone(), a.clone()))
+            })
             .collect()
     };
+    let start = |a: &Float64Array| a.values().inner().as_ptr() as usize;
+    // The distinct buffers of a batch's DOUBLE columns, in column order.
+    let starts = |b: &RecordBatch| -> Vec<usize> {
+        let mut seen = Vec::new();
+        for (_, a) in doubles(b) {
+            if !seen.contains(&start(&a)) {
+                seen.push(start(&a));
+            }
+        }
+        seen
+    };
+    let column = |b: &RecordBatch, name: &str| {
+        doubles(b)
+            .into_iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, a)| a)
+            .unwrap()
+    };
+    for b in &batches {
+        assert_eq!(
+            start(&column(b, "lambda_1")),
+            start(&column(b, "lambda_min"))
+        );
+        assert_ne!(
+            start(&column(b, "lambda_2")),
+            start(&column(b, "lambda_min"))
+        );
+    }
+    // Constant in both batches, with the same value: where one worker made both batches, the
+    // second shares the first's buffer (each worker's builder keeps its own).
+    let one_worker = {
+        use graspopt::run::sweep::{run_table, SweepOptions};
+        let scenario = graspopt::scenario::Scenario::from_toml(&text).unwrap();
+        let opts = SweepOptions {
+            threads: std::num::NonZeroUsize::new(1),
+            shard: graspopt::run::sweep::Shard::ALL,
+            skip: 0,
+            csv: true,
+            top: 0,
+            rows: true,
+        };
+        let mut b: Vec<RecordBatch> = Vec::new();
+        run_table(&scenario, &opts, &mut b, &()).unwrap();
+        b
+    };
+    assert_eq!(one_worker, batches);
+    let constant = |a: &Float64Array| {
+        let bits = a.values()[0].to_bits();
+        // (A null is NaN in the values: an all-null column is constant too.)
+        a.values()
+            .iter()
+            .all(|x| x.to_bits() == bits)
+            .then_some(bits)
+    };
+    let mut shared = 0;
+    for ((name, a), (_, b)) in doubles(&one_worker[0]).iter().zip(doubles(&one_worker[1])) {
+        match (constant(a), constant(&b)) {
+            (Some(x), Some(y)) if x == y => {
+                assert_eq!(start(a), start(&b), "{name}");
+                shared += 1;
+            }
+            _ => assert_ne!(start(a), start(&b), "{name}"),
+        }
+    }
+    assert!(shared > 0, "no column is constant in both batches");
     let full = starts(&batches[0]);
     assert!(full.len() * 16384 * 8 >= graspopt::run::columns::PACK_MIN_BYTES);
     let packed = full.len() / 16 * 16;
     assert!(
         packed >= 16 && packed < full.len(),
-        "{} DOUBLE columns",
+        "{} distinct DOUBLE columns",
         full.len()
     );
     for (k, w) in full[..packed].windows(2).enumerate() {
         assert_eq!(
             w[1] - w[0],
             16384 * 8,
-            "DOUBLE columns {k} and {} of the full batch",
+            "distinct DOUBLE columns {k} and {} of the full batch",
             k + 1
         );
     }
     // One allocation: every column's buffer is a slice of the same bytes.
-    let first = batches[0]
-        .columns()
-        .iter()
-        .find_map(|c| c.as_any().downcast_ref::<Float64Array>())
-        .unwrap();
-    assert_eq!(
-        first.values().inner().as_ptr() as usize % 4096,
-        0,
-        "a mapping starts a page"
-    );
+    assert_eq!(full[0] % 4096, 0, "a mapping starts a page");
     // The columns past the whole pages keep buffers of their own.
     let rest = &full[packed - 1..];
     assert!(
         rest.windows(2).any(|w| w[1].abs_diff(w[0]) != 16384 * 8),
         "the columns past the huge pages were packed too"
     );
-    let short = starts(&batches[1]);
+    let short = starts(&batches[2]);
     assert!(
-        short.windows(2).any(|w| w[1].abs_diff(w[0]) != 416 * 8),
+        short.windows(2).any(|w| w[1].abs_diff(w[0]) != 832 * 8),
         "the short batch was packed too"
     );
 }

@@ -34,7 +34,7 @@
 //! are made straight from the worker's column buffers ([`ColumnValues`]), in parallel.
 
 use super::ZSTD_LEVEL;
-use crate::run::columns::ColumnValues;
+use crate::run::columns::{same_bits, ColumnValues};
 use crate::run::sweep::{ChunkEncoder, SweepError};
 use bytes::Bytes;
 use parquet::basic::{Encoding, Type as PhysicalType};
@@ -442,20 +442,6 @@ impl PageEncoder {
             }
         }
     }
-}
-
-/// Whether `a` and `b` hold the same values bit for bit (a null, NaN, equals a null): the
-/// first, middle and last values are compared before the rest, so that the columns of a chunk
-/// that differ (most of them, at their first value) cost three comparisons each.
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    let at = |v: &[f64], i: usize| v[i].to_bits();
-    let n = a.len();
-    n == b.len()
-        && (n == 0
-            || (at(a, 0) == at(b, 0)
-                && at(a, n / 2) == at(b, n / 2)
-                && at(a, n - 1) == at(b, n - 1)
-                && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())))
 }
 
 /// The values of a DOUBLE page in the BYTE_STREAM_SPLIT encoding: `out` (8 bytes per value)
