@@ -54,10 +54,7 @@ impl ColumnBuilder {
                 continue;
             };
             let v = &v[..rows];
-            constant[c] = v
-                .first()
-                .map(|x| x.to_bits())
-                .filter(|&bits| v.iter().all(|x| x.to_bits() == bits));
+            constant[c] = constant_bits(v);
             let cached = self.constants[c]
                 .as_ref()
                 .filter(|(bits, r, _)| *r == rows && constant[c] == Some(*bits));
@@ -112,6 +109,14 @@ fn doubles(col: &Column, rows: usize) -> &[f64] {
         Column::Double(v) => &v[..rows],
         _ => &[],
     }
+}
+
+/// The bits of the one value of `v` where every value has the same bits (a null is NaN, so
+/// an all-null column is constant too), else `None` (and for an empty `v`): stops at the
+/// first value that differs.
+pub(crate) fn constant_bits(v: &[f64]) -> Option<u64> {
+    let bits = v.first()?.to_bits();
+    v.iter().all(|x| x.to_bits() == bits).then_some(bits)
 }
 
 /// Whether `a` and `b` hold the same values bit for bit (a null, NaN, equals a null): the

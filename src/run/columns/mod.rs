@@ -38,8 +38,8 @@ use arrow_array::{
 };
 use arrow_buffer::{BooleanBuffer, Buffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
-pub(crate) use kept::same_bits;
 pub use kept::PACK_MIN_BYTES;
+pub(crate) use kept::{constant_bits, same_bits};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
 

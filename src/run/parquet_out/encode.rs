@@ -34,7 +34,7 @@
 //! are made straight from the worker's column buffers ([`ColumnValues`]), in parallel.
 
 use super::ZSTD_LEVEL;
-use crate::run::columns::{same_bits, ColumnValues};
+use crate::run::columns::{constant_bits, same_bits, ColumnValues};
 use crate::run::sweep::{ChunkEncoder, SweepError};
 use bytes::Bytes;
 use parquet::basic::{Encoding, Type as PhysicalType};
@@ -211,10 +211,7 @@ impl ConstantKey {
     fn of(col: ColumnValues<'_>, rows: usize) -> Option<ConstantKey> {
         match col {
             ColumnValues::Double(v) => {
-                let bits = v.first()?.to_bits();
-                v.iter()
-                    .all(|x| x.to_bits() == bits)
-                    .then_some(ConstantKey::Double { rows, bits })
+                constant_bits(v).map(|bits| ConstantKey::Double { rows, bits })
             }
             ColumnValues::Str { ids, labels } => {
                 let id = *ids.first()?;
