@@ -496,6 +496,32 @@ pub fn condition_ratio<C: Dim, S: Storage<f64, U2, C>>(j: &Matrix<f64, U2, C, S>
     s_min / s_max2.sqrt()
 }
 
+/// Whether `condition_ratio(j) < ratio` for a 2×2 matrix (`ratio > 0`), without the two
+/// square roots and two divisions of [`condition_ratio`] where the answer is clear from
+/// bounds: `σ_min/σ_max = |det J|/σ_max²` with `‖J‖²/2 ≤ σ_max² ≤ ‖J‖²`, so a ratio from
+/// `|det J|/‖J‖²` to twice that. Only between the bounds (with a margin far above the few
+/// roundings of either route) does it compute [`condition_ratio`]; the same `|det J|` and
+/// `‖J‖²` enter both, so the answer is [`condition_ratio`]'s at every matrix. Outside
+/// `1e-100 ≤ ‖J‖² ≤ 1e100` (where `ratio ‖J‖²` could underflow, or `‖J‖⁴` overflow inside
+/// [`condition_ratio`]) it is [`condition_ratio`] too. Every point of a sweep inverts a
+/// Jacobian per finger by this rule: on `benches/ex1_rolling_1e6.toml` the condition ratio
+/// took ~6 % of the Parquet sweep's CPU samples.
+#[inline]
+pub fn condition_below(j: &Mat2, ratio: f64) -> bool {
+    const MARGIN: f64 = 1.0 + 1e-9;
+    let fro2 = j.norm_squared();
+    if (1e-100..=1e100).contains(&fro2) {
+        let det = j.determinant().abs();
+        if det >= ratio * fro2 * MARGIN {
+            return false;
+        }
+        if 2.0 * det * MARGIN < ratio * fro2 {
+            return true;
+        }
+    }
+    condition_ratio(j) < ratio
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -622,6 +648,72 @@ mod tests {
         let m = Mat2::new(0.3, -1.2, 0.7, 0.05);
         let d = Matrix2xX::from_column_slice(&[0.3, 0.7, -1.2, 0.05]);
         assert_eq!(condition_ratio(&m), condition_ratio(&d));
+    }
+
+    /// A 2×2 matrix of singular values `1` and `r` times `scale`, rotated by `a` and `b`.
+    fn with_ratio(r: f64, scale: f64, a: f64, b: f64) -> Mat2 {
+        let rot = |t: f64| Mat2::new(t.cos(), -t.sin(), t.sin(), t.cos());
+        rot(a) * Mat2::new(scale, 0.0, 0.0, r * scale) * rot(b)
+    }
+
+    proptest::proptest! {
+        /// `condition_below` gives `condition_ratio`'s answer: on matrices of any scale and
+        /// on matrices whose ratio is the threshold to within a few roundings.
+        #[test]
+        fn condition_below_is_the_condition_ratio_rule(
+            e in proptest::array::uniform4(-1e3f64..1e3),
+            exp in -200i32..200,
+            r_exp in -14.0f64..0.0,
+            rel in -1e-6f64..1e-6,
+            a in -3.2f64..3.2,
+            b in -3.2f64..3.2,
+        ) {
+            let scale = 2f64.powi(exp);
+            let m = Mat2::new(e[0], e[1], e[2], e[3]) * scale;
+            for ratio in [1e-12, 1e-2, 10f64.powf(r_exp)] {
+                proptest::prop_assert_eq!(condition_below(&m, ratio), condition_ratio(&m) < ratio);
+                // Singular values 1 and ratio·(1 + rel): the bounds cannot decide it.
+                let near = with_ratio(ratio * (1.0 + rel), scale, a, b);
+                proptest::prop_assert_eq!(
+                    condition_below(&near, ratio),
+                    condition_ratio(&near) < ratio
+                );
+                // Ratios at the edges of the bounds: |det|/‖J‖² at the threshold, and twice it.
+                for f in [1.0, 2.0] {
+                    let edge = with_ratio(ratio * f * (1.0 + rel), scale, a, b);
+                    proptest::prop_assert_eq!(
+                        condition_below(&edge, ratio),
+                        condition_ratio(&edge) < ratio
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn condition_below_at_the_special_matrices() {
+        for m in [
+            Mat2::zeros(),
+            Mat2::identity(),
+            Mat2::new(1.0, 2.0, 2.0, 4.0),
+            Mat2::repeat(f64::NAN),
+            Mat2::new(f64::INFINITY, 0.0, 0.0, 1.0),
+            Mat2::identity() * 1e80,
+            Mat2::identity() * 1e-80,
+            Mat2::new(1e-160, 0.0, 0.0, 1e-160),
+        ] {
+            for ratio in [1e-12, 1e-2] {
+                assert_eq!(
+                    condition_below(&m, ratio),
+                    condition_ratio(&m) < ratio,
+                    "{m}"
+                );
+            }
+        }
+        assert!(!condition_below(&Mat2::identity(), 1e-12));
+        assert!(condition_below(&Mat2::new(1.0, 2.0, 2.0, 4.0), 1e-12));
+        assert!(condition_below(&with_ratio(1e-3, 1.0, 0.4, -1.1), 1e-2));
+        assert!(!condition_below(&with_ratio(1e-1, 1.0, 0.4, -1.1), 1e-2));
     }
 
     #[test]

@@ -28,7 +28,7 @@
 //! (it uses the input and result types defined here).
 
 use crate::math::geometry::{perp, Mat2, Mat3, Pose, Vec2, Vec3};
-use crate::mechanics::chain::{condition_ratio, JointType, Kinematics};
+use crate::mechanics::chain::{condition_below, JointType, Kinematics};
 use crate::mechanics::contact::{ContactFrame, ContactMode};
 use crate::model::status::Status;
 use crate::model::Finger;
@@ -431,7 +431,7 @@ pub fn sliding_terms(
     let p_kf = c.p_kf();
     let lever = c.lever(); // κo ^kf p_ko = (1 + κo/κf) u1
     let t = c.t(); // ^bR_kf u2 = −t
-    let near_singular = condition_ratio(&j_kf) < STABLE_SCHUR_RATIO;
+    let near_singular = condition_below(&j_kf, STABLE_SCHUR_RATIO);
     let f_kf = if near_singular {
         // J_Lf = J_kf + perp(p − p_kf) c_qᵀ (a revolute joint turns the last link), so
         // J_kf⁻ᵀ τ = f + J_kf⁻ᵀ c_q ((p − p_kf) × f): exactly f for a normal force, where
@@ -587,7 +587,7 @@ pub fn rolling_terms(st: &FingerState, object: &Pose, j_lf: Mat2, j_lf_inv: Mat2
 /// Whether a 2×2 Jacobian is invertible by the `σ_min/σ_max` rule; its inverse if so.
 #[inline]
 pub fn invert_jacobian(j: &Mat2) -> Option<Mat2> {
-    if condition_ratio(j) < SINGULAR_RATIO {
+    if condition_below(j, SINGULAR_RATIO) {
         return None;
     }
     j.try_inverse()
