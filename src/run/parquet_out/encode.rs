@@ -295,8 +295,16 @@ impl PageEncoder {
                         .reserve(zstd::zstd_safe::compress_bound(self.plain.len()));
                     self.zstd
                         .compress_to_buffer(&self.plain[..], &mut self.compressed)?;
+                    // A constant column's page is kept for the next chunks: a copy of its few
+                    // bytes. Any other page's buffer is handed over as it is (no copy; the
+                    // next page compresses into a new one).
+                    let buf = if constant.is_some() {
+                        Bytes::copy_from_slice(&self.compressed)
+                    } else {
+                        Bytes::from(std::mem::take(&mut self.compressed))
+                    };
                     let page = Compressed {
-                        buf: Bytes::copy_from_slice(&self.compressed),
+                        buf,
                         plain: self.plain.len(),
                         physical,
                         nulls,
@@ -341,9 +349,11 @@ impl PageEncoder {
         self.out.flush()?;
         let base = pages.first().map_or(0, |p| p.start);
         pages.iter_mut().for_each(|p| p.start -= base);
+        // The chunk's bytes are handed over (no copy); the next chunk's go into a buffer of
+        // the same capacity.
         let bytes = self.out.inner_mut();
-        let out = bytes.as_slice().to_vec();
-        bytes.clear();
+        let capacity = bytes.capacity();
+        let out = std::mem::replace(bytes, Vec::with_capacity(capacity));
         Ok(EncodedChunk {
             rows: rows as u64,
             bytes: out,
