@@ -10,7 +10,7 @@
 //! Arrow's array builders know neither huge pages nor which columns repeat, so the arrays are
 //! made here from the builder's buffers (`memmap2` makes the mapping).
 
-use super::{nan_nulls, Column, ColumnBuilder};
+use super::{constant_bits, nan_nulls, same_bits, Column, ColumnBuilder};
 use arrow_array::{ArrayRef, Float64Array};
 use arrow_buffer::{Buffer, ScalarBuffer, ToByteSlice};
 use std::sync::Arc;
@@ -109,28 +109,6 @@ fn doubles(col: &Column, rows: usize) -> &[f64] {
         Column::Double(v) => &v[..rows],
         _ => &[],
     }
-}
-
-/// The bits of the one value of `v` where every value has the same bits (a null is NaN, so
-/// an all-null column is constant too), else `None` (and for an empty `v`): stops at the
-/// first value that differs.
-pub(crate) fn constant_bits(v: &[f64]) -> Option<u64> {
-    let bits = v.first()?.to_bits();
-    v.iter().all(|x| x.to_bits() == bits).then_some(bits)
-}
-
-/// Whether `a` and `b` hold the same values bit for bit (a null, NaN, equals a null): the
-/// first, middle and last values are compared before the rest, so that columns that differ
-/// (most of them, at their first value) cost three comparisons each.
-pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    let at = |v: &[f64], i: usize| v[i].to_bits();
-    let n = a.len();
-    n == b.len()
-        && (n == 0
-            || (at(a, 0) == at(b, 0)
-                && at(a, n / 2) == at(b, n / 2)
-                && at(a, n - 1) == at(b, n - 1)
-                && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())))
 }
 
 /// The smallest batch (bytes of DOUBLE values) that [`ColumnBuilder::packed`] packs: one

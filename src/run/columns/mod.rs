@@ -39,7 +39,6 @@ use arrow_array::{
 use arrow_buffer::{BooleanBuffer, Buffer, NullBuffer, OffsetBuffer, ScalarBuffer};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 pub use kept::PACK_MIN_BYTES;
-pub(crate) use kept::{constant_bits, same_bits};
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
 
@@ -452,6 +451,28 @@ impl ColumnBuilder {
         self.cols.iter_mut().for_each(Column::clear);
         Ok(r)
     }
+}
+
+/// The bits of the one value of `v` where every value has the same bits (a null is NaN, so
+/// an all-null column is constant too), else `None` (and for an empty `v`): stops at the
+/// first value that differs.
+pub(crate) fn constant_bits(v: &[f64]) -> Option<u64> {
+    let bits = v.first()?.to_bits();
+    v.iter().all(|x| x.to_bits() == bits).then_some(bits)
+}
+
+/// Whether `a` and `b` hold the same values bit for bit (a null, NaN, equals a null): the
+/// first, middle and last values are compared before the rest, so that columns that differ
+/// (most of them, at their first value) cost three comparisons each.
+pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    let at = |v: &[f64], i: usize| v[i].to_bits();
+    let n = a.len();
+    n == b.len()
+        && (n == 0
+            || (at(a, 0) == at(b, 0)
+                && at(a, n / 2) == at(b, n / 2)
+                && at(a, n - 1) == at(b, n - 1)
+                && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())))
 }
 
 /// The validity of a DOUBLE column's values (NaN is a null); `None` where none is null.
